@@ -1,0 +1,92 @@
+cmake_minimum_required(VERSION 3.20)
+project(fwvr VERSION 0.1.0 LANGUAGES C CXX
+        DESCRIPTION "Fourier and Fourier-wavelet X-ray volume rendering on OpenCL")
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(FWVR_BUILD_TESTS "Build the Catch2 test suite" ON)
+option(FWVR_BUILD_BENCH "Build the benchmark programs" ON)
+option(FWVR_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(FWVR_NATIVE "Compile host code with -march=native" OFF)
+
+include(GNUInstallDirs)
+include(CMakePackageConfigHelpers)
+
+find_package(OpenCL REQUIRED)
+find_package(clFFT REQUIRED)
+find_package(ZLIB REQUIRED)
+find_package(PNG REQUIRED)
+find_package(OpenMP REQUIRED COMPONENTS CXX)
+find_package(nlohmann_json 3 REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(FFTW3F REQUIRED IMPORTED_TARGET fftw3f)
+find_library(FFTW3F_THREADS_LIB fftw3f_threads REQUIRED)
+
+set(FWVR_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion)
+if(FWVR_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -g)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+# --- kernels/*.cl embedded as C++ strings, so binaries run from any directory ---
+file(GLOB FWVR_KERNEL_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/kernels/*.cl)
+set(FWVR_EMBEDDED ${CMAKE_BINARY_DIR}/generated/embedded_kernels.cpp)
+add_custom_command(
+  OUTPUT ${FWVR_EMBEDDED}
+  COMMAND ${CMAKE_COMMAND} -DOUT=${FWVR_EMBEDDED} "-DSOURCES=${FWVR_KERNEL_SOURCES}"
+          -P ${CMAKE_SOURCE_DIR}/cmake/EmbedKernels.cmake
+  DEPENDS ${FWVR_KERNEL_SOURCES} ${CMAKE_SOURCE_DIR}/cmake/EmbedKernels.cmake
+  COMMENT "Embedding OpenCL kernels")
+
+# --- the library ---
+file(GLOB_RECURSE FWVR_LIB_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/host/*.cpp)
+list(FILTER FWVR_LIB_SOURCES EXCLUDE REGEX "/host/cli/")
+add_library(fwvr SHARED ${FWVR_LIB_SOURCES} ${FWVR_EMBEDDED})
+add_library(fwvr::fwvr ALIAS fwvr)
+set_target_properties(fwvr PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION 0)
+target_include_directories(fwvr
+  PUBLIC $<BUILD_INTERFACE:${CMAKE_SOURCE_DIR}/include> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
+  PRIVATE ${CMAKE_SOURCE_DIR}/host)
+target_compile_definitions(fwvr PRIVATE CL_TARGET_OPENCL_VERSION=120 CL_USE_DEPRECATED_OPENCL_1_2_APIS)
+target_compile_options(fwvr PRIVATE ${FWVR_WARNINGS})
+if(FWVR_NATIVE)
+  target_compile_options(fwvr PRIVATE -march=native)
+endif()
+target_link_libraries(fwvr PRIVATE OpenCL::OpenCL clFFT PkgConfig::FFTW3F ${FFTW3F_THREADS_LIB}
+                      ZLIB::ZLIB PNG::PNG OpenMP::OpenMP_CXX nlohmann_json::nlohmann_json)
+
+# --- the CLI ---
+file(GLOB FWVR_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/host/cli/*.cpp)
+add_executable(fwvr_cli ${FWVR_CLI_SOURCES})
+set_target_properties(fwvr_cli PROPERTIES OUTPUT_NAME fwvr)
+target_include_directories(fwvr_cli PRIVATE ${CMAKE_SOURCE_DIR}/host)
+target_compile_options(fwvr_cli PRIVATE ${FWVR_WARNINGS})
+target_link_libraries(fwvr_cli PRIVATE fwvr CLI11::CLI11 nlohmann_json::nlohmann_json)
+
+# --- install: a relocatable CMake package fwvr::fwvr ---
+install(TARGETS fwvr EXPORT fwvrTargets
+        LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
+        ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+        RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(TARGETS fwvr_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(DIRECTORY include/fwvr DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(EXPORT fwvrTargets NAMESPACE fwvr:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/fwvr)
+configure_package_config_file(cmake/fwvrConfig.cmake.in ${CMAKE_BINARY_DIR}/fwvrConfig.cmake
+                              INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/fwvr)
+write_basic_package_version_file(${CMAKE_BINARY_DIR}/fwvrConfigVersion.cmake COMPATIBILITY SameMinorVersion)
+install(FILES ${CMAKE_BINARY_DIR}/fwvrConfig.cmake ${CMAKE_BINARY_DIR}/fwvrConfigVersion.cmake
+        DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/fwvr)
+
+if(FWVR_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(FWVR_BUILD_BENCH AND EXISTS ${CMAKE_SOURCE_DIR}/bench/CMakeLists.txt)
+  add_subdirectory(bench)
+endif()

@@ -1,0 +1,146 @@
+#include "cli/cli_common.hpp"
+
+#include <chrono>
+#include <cmath>
+#include <sstream>
+#include <vector>
+
+#include "fwvr/error.hpp"
+#include "fwvr/phantom.hpp"
+
+namespace fwvr::cli {
+namespace {
+
+std::vector<std::string> split(const std::string& s, char sep) {
+  std::vector<std::string> parts;
+  std::stringstream ss(s);
+  std::string item;
+  while (std::getline(ss, item, sep)) parts.push_back(item);
+  return parts;
+}
+
+double parse_number(const std::string& text, const std::string& what) {
+  try {
+    std::size_t used = 0;
+    double v = std::stod(text, &used);
+    if (used != text.size() || !std::isfinite(v)) throw std::invalid_argument(text);
+    return v;
+  } catch (const std::exception&) {
+    fail(ErrorKind::Usage, what + " '" + text + "': not a number");
+  }
+}
+
+}  // namespace
+
+void VolumeOptions::add(CLI::App& app) {
+  app.add_option("VOLUME", spec, "volume file (.nrrd .nhdr .mhd .mha .npy .raw) or phantom:shepp-logan[:N] / phantom:gaussians[:N]")->required();
+  app.add_option("--dims", dims, ".raw only: X,Y,Z");
+  app.add_option("--type", type, ".raw only: uint8|int8|uint16|int16|uint32|int32|float|double");
+  app.add_option("--spacing", spacing, "voxel spacing SX,SY,SZ (.raw; overrides nothing else)");
+  app.add_option("--endian", endian, ".raw only: little|big")->check(CLI::IsMember({"little", "big"}));
+  app.add_option("--values", values, "value mapping before the transform: auto (HU→μ when min < -500), none, hu, window:LO,HI")->capture_default_str();
+}
+
+LoadedVolume load_volume(const VolumeOptions& o) {
+  auto t0 = std::chrono::steady_clock::now();
+  LoadedVolume out;
+  ValueMapping mapping = parse_value_mapping(o.values);
+  Phantom phantom;
+  if (!parse_phantom_spec(o.spec, phantom, out.volume)) {
+    RawOptions raw;
+    if (!o.dims.empty()) {
+      auto p = split(o.dims, ',');
+      if (p.size() != 3) fail(ErrorKind::Usage, "--dims '" + o.dims + "': expected X,Y,Z");
+      std::array<std::size_t, 3> d{};
+      for (int a = 0; a < 3; ++a) {
+        double v = parse_number(p[a], "--dims");
+        if (v < 1 || v != std::floor(v) || v > 1e6) fail(ErrorKind::Usage, "--dims '" + o.dims + "': each size must be an integer in 1..1000000");
+        d[a] = static_cast<std::size_t>(v);
+      }
+      raw.dims = d;
+    }
+    if (!o.type.empty()) raw.type = o.type;
+    if (!o.spacing.empty()) {
+      auto p = split(o.spacing, ',');
+      if (p.size() != 3) fail(ErrorKind::Usage, "--spacing '" + o.spacing + "': expected SX,SY,SZ");
+      std::array<double, 3> s{};
+      for (int a = 0; a < 3; ++a) {
+        s[a] = parse_number(p[a], "--spacing");
+        if (!(s[a] > 0)) fail(ErrorKind::Usage, "--spacing '" + o.spacing + "': spacings must be positive");
+      }
+      raw.spacing = s;
+    }
+    raw.big_endian = o.endian == "big";
+    out.volume = load_volume_file(o.spec, raw);
+    if (raw.spacing) out.volume.spacing = *raw.spacing;
+  }
+  ValueMap applied = apply_value_mapping(out.volume, mapping);
+  switch (applied) {
+    case ValueMap::hu_to_mu: out.value_map = "hu"; break;
+    case ValueMap::window: out.value_map = "window"; break;
+    default: out.value_map = "none";
+  }
+  out.load_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  return out;
+}
+
+void RenderSettings::add(CLI::App& app) {
+  app.add_option("--method", method, "fvr (Algorithm 1)")->check(CLI::IsMember({"fvr"}))->capture_default_str();
+  app.add_option("--interp", interp, "spectrum interpolation: nearest, trilinear, keys, bspline3, es4, es6, es8")->capture_default_str();
+  app.add_option("--pad", pad, "zero-padding fraction per axis (paper: 0.2)")->capture_default_str();
+  app.add_flag("--no-deapod", no_deapodize, "do not divide the volume by the kernel's transform (shows dishing)");
+  app.add_flag("--no-prefilter", no_prefilter, "bspline3 without deapodisation: skip the interpolating prefilter");
+  app.add_option("--size", size, "image size W or WxH (default: the volume's diagonal over the pixel size)");
+  app.add_option("--pixel", pixel, "pixel spacing Δ in world units (default: the smallest voxel spacing)");
+  app.add_option("--fft", fft, "inverse FFT backend: auto, clfft, fftw")->capture_default_str();
+  app.add_option("--device", device, "OpenCL device: index or name substring (env FWVR_DEVICE)");
+}
+
+SpectrumOptions RenderSettings::spectrum() const {
+  SpectrumOptions s;
+  if (!(pad >= 0.0) || pad > 4.0) fail(ErrorKind::Usage, "--pad " + std::to_string(pad) + ": must be between 0 and 4");
+  s.pad = pad;
+  s.interp = parse_interp(interp);
+  s.deapodize = !no_deapodize;
+  s.prefilter = !no_prefilter;
+  return s;
+}
+
+ImageGeometry RenderSettings::geometry(const ImageGeometry& fallback) const {
+  ImageGeometry g = fallback;
+  if (pixel) {
+    if (!(*pixel > 0) || !std::isfinite(*pixel)) fail(ErrorKind::Usage, "--pixel " + std::to_string(*pixel) + ": must be positive");
+    // Keep the field of view when only the pixel size changes.
+    double fov = fallback.width * fallback.pixel;
+    g.pixel = *pixel;
+    g.width = g.height = std::max(1, static_cast<int>(std::ceil(fov / *pixel - 1e-9)));
+  }
+  if (!size.empty()) {
+    auto p = split(size, 'x');
+    if (p.empty() || p.size() > 2) fail(ErrorKind::Usage, "--size '" + size + "': expected W or WxH");
+    double w = parse_number(p[0], "--size"), h = p.size() == 2 ? parse_number(p[1], "--size") : w;
+    if (w < 1 || h < 1 || w > 16384 || h > 16384 || w != std::floor(w) || h != std::floor(h))
+      fail(ErrorKind::Usage, "--size '" + size + "': each side must be an integer in 1..16384");
+    g.width = static_cast<int>(w);
+    g.height = static_cast<int>(h);
+  }
+  return g;
+}
+
+nlohmann::json to_json(const DeviceInfo& i) {
+  return {{"index", i.index}, {"platform", i.platform}, {"name", i.name}, {"type", i.type}, {"version", i.version},
+          {"driver", i.driver}, {"global_memory_bytes", i.global_memory}, {"max_allocation_bytes", i.max_allocation},
+          {"compute_units", i.compute_units}};
+}
+nlohmann::json to_json(const FrameTimes& t) {
+  return {{"tables_ms", t.tables_ms}, {"slice_ms", t.slice_ms}, {"ifft_ms", t.ifft_ms}, {"crop_ms", t.crop_ms}, {"total_ms", t.total_ms}};
+}
+nlohmann::json to_json(const PreprocessTimes& t) {
+  return {{"weight_pad_ms", t.weight_pad_ms}, {"fft3d_ms", t.fft3d_ms}, {"halo_ms", t.halo_ms}, {"upload_ms", t.upload_ms}, {"total_ms", t.total_ms}};
+}
+nlohmann::json to_json(const SpectrumGeometry& g) {
+  return {{"dims", g.dims}, {"padded", g.padded}, {"spacing", g.spacing}, {"stored", g.stored}, {"halo", g.halo},
+          {"es_beta", g.es_beta}, {"device_bytes", g.device_bytes()}};
+}
+
+}  // namespace fwvr::cli

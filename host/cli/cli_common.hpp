@@ -1,0 +1,51 @@
+#pragma once
+// Options shared by the fwvr subcommands and the helpers that turn them into library calls.
+#include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
+
+#include <optional>
+#include <string>
+
+#include "fwvr/device.hpp"
+#include "fwvr/io.hpp"
+#include "fwvr/render.hpp"
+#include "fwvr/values.hpp"
+#include "fwvr/volume.hpp"
+
+namespace fwvr::cli {
+
+struct VolumeOptions {
+  std::string spec;           // file path or phantom:NAME[:N]
+  std::string dims, type, spacing, endian = "little";
+  std::string values = "auto";
+  void add(CLI::App& app);
+};
+
+struct LoadedVolume {
+  Volume volume;
+  std::string value_map;  // the mapping applied
+  double load_ms = 0;
+};
+LoadedVolume load_volume(const VolumeOptions& options);
+
+struct RenderSettings {
+  std::string method = "fvr";
+  std::string interp = "es4";
+  double pad = 0.2;
+  bool no_deapodize = false;
+  bool no_prefilter = false;
+  std::string size;           // W or WxH
+  std::optional<double> pixel;
+  std::string fft = "auto";
+  std::string device;
+  void add(CLI::App& app);
+  SpectrumOptions spectrum() const;
+  ImageGeometry geometry(const ImageGeometry& fallback) const;
+};
+
+nlohmann::json to_json(const DeviceInfo& info);
+nlohmann::json to_json(const FrameTimes& t);
+nlohmann::json to_json(const PreprocessTimes& t);
+nlohmann::json to_json(const SpectrumGeometry& g);
+
+}  // namespace fwvr::cli

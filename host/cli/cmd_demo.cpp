@@ -1,0 +1,81 @@
+// The main job of the README: render the built-in phantom and, when ../shared/data is
+// present, the real CT heads, to PNG at a few views.
+#include <filesystem>
+#include <iostream>
+
+#include "cli/cli_common.hpp"
+#include "cli/commands.hpp"
+#include "fwvr/metrics.hpp"
+#include "fwvr/phantom.hpp"
+
+namespace fwvr::cli {
+namespace {
+
+struct DemoCommand {
+  std::string output = "demo-out";
+  std::string data = "../shared/data";
+  std::string device;
+};
+
+int run_demo(const DemoCommand& c) {
+  namespace fs = std::filesystem;
+  fs::create_directories(c.output);
+  Device device = Device::open(c.device);
+  std::cout << "device: " << device.info().platform << " / " << device.info().name << "\n";
+  const std::pair<double, double> views[] = {{90, 0}, {90, 90}, {0, 0}, {60, 30}};
+
+  // Phantom: compare against its exact projection.
+  Phantom phantom;
+  Volume volume;
+  parse_phantom_spec("phantom:shepp-logan:128", phantom, volume);
+  FvrRenderer fvr(device, volume, {});
+  auto geometry = fvr.default_geometry();
+  for (auto [t, p] : views) {
+    FrameTimes times;
+    View view = View::degrees(t, p);
+    Image image = fvr.render(view, geometry, &times);
+    Image exact = phantom.project(view, geometry);
+    char name[64];
+    std::snprintf(name, sizeof name, "shepp_logan_t%03.0f_p%03.0f.png", t, p);
+    write_png((fs::path(c.output) / name).string(), image);
+    std::cout << name << ": " << times.total_ms << " ms, rel_l2 vs exact projection " << rel_l2(image, exact) << "\n";
+  }
+  // Real CT heads.
+  const char* heads[] = {"ct_head_cthead_stanford_256x256x113_uint16le.nhdr", "ct_head_invesalius_0051_256x256x108_int16le.nhdr"};
+  for (const char* head : heads) {
+    fs::path path = fs::path(c.data) / head;
+    if (!fs::exists(path)) {
+      std::cout << path.string() << ": not present, skipped\n";
+      continue;
+    }
+    VolumeOptions vo;
+    vo.spec = path.string();
+    auto loaded = load_volume(vo);
+    FvrRenderer head_fvr(device, loaded.volume, {});
+    auto g = head_fvr.default_geometry();
+    std::cout << head << ": preprocessing " << head_fvr.preprocess_times().total_ms << " ms\n";
+    for (auto [t, p] : views) {
+      FrameTimes times;
+      Image image = head_fvr.render(View::degrees(t, p), g, &times);
+      char name[96];
+      std::snprintf(name, sizeof name, "%.12s_t%03.0f_p%03.0f.png", head + 8, t, p);
+      write_png((fs::path(c.output) / name).string(), image);
+      std::cout << name << ": " << times.total_ms << " ms\n";
+    }
+  }
+  std::cout << "images written to " << c.output << "/\n";
+  return 0;
+}
+
+}  // namespace
+
+void add_demo_command(CLI::App& root, Action& run) {
+  auto* cmd = root.add_subcommand("demo", "render the Shepp-Logan phantom and (if present) the CT heads to PNG");
+  auto c = std::make_shared<DemoCommand>();
+  cmd->add_option("-o,--output", c->output, "output directory")->capture_default_str();
+  cmd->add_option("--data", c->data, "directory with the CT heads")->capture_default_str();
+  cmd->add_option("--device", c->device, "OpenCL device: index or name substring");
+  cmd->callback([&run, c] { run = [c] { return run_demo(*c); }; });
+}
+
+}  // namespace fwvr::cli

@@ -1,0 +1,141 @@
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <sstream>
+#include <vector>
+
+#include "cli/cli_common.hpp"
+#include "cli/commands.hpp"
+#include "fwvr/error.hpp"
+
+namespace fwvr::cli {
+namespace {
+
+struct RenderCommand {
+  VolumeOptions volume;
+  RenderSettings settings;
+  std::optional<double> theta, phi;
+  std::string views_file;
+  std::string output;
+  bool json = false;
+};
+
+void check_angles(double theta, double phi, const std::string& where) {
+  if (!std::isfinite(theta) || theta < 0 || theta > 180)
+    fail(where.empty() ? ErrorKind::Usage : ErrorKind::Data, where + "--theta " + std::to_string(theta) + ": must be within [0, 180] degrees");
+  if (!std::isfinite(phi) || std::fabs(phi) > 1e6)
+    fail(where.empty() ? ErrorKind::Usage : ErrorKind::Data, where + "--phi " + std::to_string(phi) + ": must be a finite angle in degrees");
+}
+
+std::vector<std::pair<double, double>> read_views(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) fail(ErrorKind::Data, path + ": cannot open views file");
+  std::vector<std::pair<double, double>> views;
+  std::string line;
+  int number = 0;
+  while (std::getline(in, line)) {
+    ++number;
+    auto hash = line.find('#');
+    if (hash != std::string::npos) line.resize(hash);
+    std::istringstream ss(line);
+    std::string a, b, extra;
+    if (!(ss >> a)) continue;
+    std::string where = path + ":" + std::to_string(number) + ": ";
+    if (!(ss >> b) || (ss >> extra)) fail(ErrorKind::Data, where + "expected two angles 'theta phi' in degrees");
+    double t = 0, p = 0;
+    try {
+      std::size_t ua = 0, ub = 0;
+      t = std::stod(a, &ua);
+      p = std::stod(b, &ub);
+      if (ua != a.size() || ub != b.size()) throw std::invalid_argument(line);
+    } catch (const std::exception&) {
+      fail(ErrorKind::Data, where + "'" + line + "' is not two numbers");
+    }
+    check_angles(t, p, where);
+    views.emplace_back(t, p);
+  }
+  if (views.empty()) fail(ErrorKind::Data, path + ": no views in file");
+  return views;
+}
+
+int run_render(const RenderCommand& c) {
+  const bool many = !c.views_file.empty();
+  if (!many && (!c.theta || !c.phi)) fail(ErrorKind::Usage, "render: --theta and --phi are required (or --views FILE)");
+  if (many && (c.theta || c.phi)) fail(ErrorKind::Usage, "render: use either --views or --theta/--phi, not both");
+  std::vector<std::pair<double, double>> views;
+  if (many) views = read_views(c.views_file);
+  else {
+    check_angles(*c.theta, *c.phi, "");
+    views.emplace_back(*c.theta, *c.phi);
+  }
+  if (!many) {
+    auto ext = std::filesystem::path(c.output).extension().string();
+    if (ext != ".npy" && ext != ".pfm" && ext != ".png")
+      fail(ErrorKind::Usage, "-o " + c.output + ": unknown image extension (use .npy, .pfm or .png)");
+  }
+  SpectrumOptions spectrum_options = c.settings.spectrum();
+  FftBackend fft = parse_fft_backend(c.settings.fft);
+
+  auto loaded = load_volume(c.volume);
+  Device device = Device::open(c.settings.device);
+  FvrRenderer renderer(device, loaded.volume, spectrum_options, fft);
+  ImageGeometry geometry = c.settings.geometry(renderer.default_geometry());
+
+  nlohmann::json frames = nlohmann::json::array();
+  std::filesystem::path dir(c.output);
+  if (many) std::filesystem::create_directories(dir);
+  for (std::size_t i = 0; i < views.size(); ++i) {
+    FrameTimes times;
+    Image image = renderer.render(View::degrees(views[i].first, views[i].second), geometry, &times);
+    std::string path = c.output;
+    if (many) {
+      char name[32];
+      std::snprintf(name, sizeof name, "view_%04zu.npy", i);
+      path = (dir / name).string();
+    }
+    write_image(path, image);
+    auto f = to_json(times);
+    f["theta_deg"] = views[i].first;
+    f["phi_deg"] = views[i].second;
+    f["output"] = path;
+    frames.push_back(f);
+  }
+  nlohmann::json report = {
+      {"command", "render"},
+      {"method", c.settings.method},
+      {"volume", {{"source", loaded.volume.source}, {"dims", loaded.volume.dims}, {"spacing", loaded.volume.spacing},
+                  {"type", loaded.volume.stored_type}, {"value_map", loaded.value_map}, {"load_ms", loaded.load_ms}}},
+      {"settings", {{"interp", interp_name(spectrum_options.interp)}, {"pad", spectrum_options.pad},
+                    {"deapodize", spectrum_options.deapodize}, {"prefilter", spectrum_options.prefilter},
+                    {"fft", fft_backend_name(renderer.fft_backend())}}},
+      {"image", {{"width", geometry.width}, {"height", geometry.height}, {"pixel", geometry.pixel},
+                 {"fft_size", renderer.plan_info(geometry).fft_size}}},
+      {"device", to_json(device.info())},
+      {"spectrum", to_json(renderer.spectrum())},
+      {"preprocess", to_json(renderer.preprocess_times())},
+      {"frames", frames}};
+  if (many) {
+    std::ofstream out(dir / "timings.json");
+    out << report.dump(2) << "\n";
+    if (!out) fail(ErrorKind::Other, (dir / "timings.json").string() + ": cannot write");
+  }
+  if (c.json) std::cout << report.dump(2) << "\n";
+  return 0;
+}
+
+}  // namespace
+
+void add_render_command(CLI::App& root, Action& run) {
+  auto* cmd = root.add_subcommand("render", "render X-ray images (line integrals) of a volume");
+  auto c = std::make_shared<RenderCommand>();
+  c->volume.add(*cmd);
+  c->settings.add(*cmd);
+  cmd->add_option("--theta", c->theta, "polar angle θ in degrees, [0, 180]");
+  cmd->add_option("--phi", c->phi, "azimuth φ in degrees");
+  cmd->add_option("--views", c->views_file, "file of 'θ φ' lines (degrees): writes OUT/view_NNNN.npy and OUT/timings.json");
+  cmd->add_option("-o,--output", c->output, "output image (.npy .pfm .png) or, with --views, a directory")->required();
+  cmd->add_flag("--json", c->json, "print settings, device and per-stage timings as one JSON object");
+  cmd->callback([&run, c] { run = [c] { return run_render(*c); }; });
+}
+
+}  // namespace fwvr::cli

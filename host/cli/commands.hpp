@@ -1,0 +1,15 @@
+#pragma once
+// Each subcommand registers its options on the root app and sets `run` when chosen.
+#include <CLI/CLI.hpp>
+
+#include <functional>
+
+namespace fwvr::cli {
+
+using Action = std::function<int()>;
+void add_devices_command(CLI::App& root, Action& run);
+void add_info_command(CLI::App& root, Action& run);
+void add_render_command(CLI::App& root, Action& run);
+void add_demo_command(CLI::App& root, Action& run);
+
+}  // namespace fwvr::cli

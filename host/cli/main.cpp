@@ -1,0 +1,41 @@
+// fwvr: the command-line front end. Every failure ends as one line on stderr and the
+// exit code of DESIGN.md (2 usage, 3 data, 4 device, 1 other).
+#include <CLI/CLI.hpp>
+
+#include <iostream>
+#include <new>
+
+#include "cli/commands.hpp"
+#include "fwvr/error.hpp"
+
+int main(int argc, char** argv) {
+  CLI::App app{"fwvr: Fourier (and Fourier-wavelet) X-ray volume rendering on OpenCL"};
+  app.require_subcommand(1);
+  fwvr::cli::Action run;
+  fwvr::cli::add_devices_command(app, run);
+  fwvr::cli::add_info_command(app, run);
+  fwvr::cli::add_render_command(app, run);
+  fwvr::cli::add_demo_command(app, run);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    std::cerr << "fwvr: " << e.what() << " (see fwvr --help)\n";
+    return 2;
+  }
+  try {
+    return run ? run() : 2;
+  } catch (const fwvr::Error& e) {
+    std::cerr << "fwvr: " << e.what() << "\n";
+    return e.exit_code();
+  } catch (const std::bad_alloc&) {
+    std::cerr << "fwvr: out of host memory (try a smaller --pad, --size or volume)\n";
+    return 1;
+  } catch (const std::exception& e) {
+    std::cerr << "fwvr: " << e.what() << "\n";
+    return 1;
+  }
+}

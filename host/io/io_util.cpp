@@ -1,0 +1,167 @@
+#include "io/io_util.hpp"
+
+#include <cctype>
+#include <cerrno>
+#include <charconv>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <filesystem>
+#include <limits>
+#include <memory>
+#include <system_error>
+
+#include "fwvr/error.hpp"
+#include "fwvr/io.hpp"
+
+namespace fwvr::io {
+
+void data_error(const std::string& path, const std::string& what) { fail(ErrorKind::Data, path + ": " + what); }
+void usage_error(const std::string& path, const std::string& what) { fail(ErrorKind::Usage, path + ": " + what); }
+
+std::string quote(std::string_view value) {
+  constexpr std::size_t kMax = 60;
+  std::string out = "'";
+  std::size_t n = 0;
+  for (char ch : value) {
+    if (n++ == kMax) {
+      out += "...";
+      break;
+    }
+    const auto c = static_cast<unsigned char>(ch);
+    if (c >= 0x20 && c < 0x7f && c != '\'') {
+      out += ch;
+    } else {
+      char buf[8];
+      std::snprintf(buf, sizeof buf, "\\x%02x", static_cast<unsigned>(c));
+      out += buf;
+    }
+  }
+  out += "'";
+  return out;
+}
+
+std::string read_file(const std::string& path) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  const auto status = fs::status(path, ec);
+  if (ec || !fs::exists(status)) data_error(path, "cannot open: no such file");
+  if (!fs::is_regular_file(status)) data_error(path, "cannot open: not a regular file");
+  std::unique_ptr<std::FILE, int (*)(std::FILE*)> fp(std::fopen(path.c_str(), "rb"), &std::fclose);
+  if (!fp) data_error(path, std::string("cannot open: ") + std::strerror(errno));
+  std::string data;
+  const auto size = fs::file_size(path, ec);
+  if (!ec && size > 0) data.reserve(static_cast<std::size_t>(size));
+  char buf[1 << 16];
+  for (;;) {
+    const std::size_t got = std::fread(buf, 1, sizeof buf, fp.get());
+    data.append(buf, got);
+    if (got < sizeof buf) break;
+  }
+  if (std::ferror(fp.get())) data_error(path, std::string("read error: ") + std::strerror(errno));
+  return data;
+}
+
+std::optional<std::size_t> checked_mul(std::size_t a, std::size_t b) {
+  std::size_t r = 0;
+  if (__builtin_mul_overflow(a, b, &r)) return std::nullopt;
+  return r;
+}
+
+std::optional<std::size_t> checked_add(std::size_t a, std::size_t b) {
+  std::size_t r = 0;
+  if (__builtin_add_overflow(a, b, &r)) return std::nullopt;
+  return r;
+}
+
+std::size_t checked_voxel_count(const std::string& path, const std::string& field,
+                                const std::array<std::size_t, 3>& dims, std::size_t element_size) {
+  const std::string shown = field + " " + std::to_string(dims[0]) + " " + std::to_string(dims[1]) + " " +
+                            std::to_string(dims[2]);
+  for (std::size_t d : dims)
+    if (d == 0) data_error(path, "zero dimension in " + shown);
+  std::optional<std::size_t> n = checked_mul(dims[0], dims[1]);
+  if (n) n = checked_mul(*n, dims[2]);
+  if (!n || *n > kMaxVoxels)
+    data_error(path, "dimensions too large in " + shown + " (limit " + std::to_string(kMaxVoxels) + " voxels)");
+  if (!checked_mul(*n, element_size)) data_error(path, "dimensions too large in " + shown);
+  return *n;
+}
+
+std::string_view trim(std::string_view s) {
+  while (!s.empty() && std::isspace(static_cast<unsigned char>(s.front()))) s.remove_prefix(1);
+  while (!s.empty() && std::isspace(static_cast<unsigned char>(s.back()))) s.remove_suffix(1);
+  return s;
+}
+
+std::string lower(std::string_view s) {
+  std::string out(s);
+  for (char& c : out) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  return out;
+}
+
+bool iequals(std::string_view a, std::string_view b) {
+  if (a.size() != b.size()) return false;
+  for (std::size_t i = 0; i < a.size(); ++i)
+    if (std::tolower(static_cast<unsigned char>(a[i])) != std::tolower(static_cast<unsigned char>(b[i])))
+      return false;
+  return true;
+}
+
+std::vector<std::string_view> split_ws(std::string_view s) {
+  std::vector<std::string_view> out;
+  std::size_t i = 0;
+  while (i < s.size()) {
+    while (i < s.size() && std::isspace(static_cast<unsigned char>(s[i]))) ++i;
+    const std::size_t start = i;
+    while (i < s.size() && !std::isspace(static_cast<unsigned char>(s[i]))) ++i;
+    if (i > start) out.push_back(s.substr(start, i - start));
+  }
+  return out;
+}
+
+bool parse_size(std::string_view s, std::size_t& out) {
+  if (!s.empty() && s.front() == '+') s.remove_prefix(1);
+  if (s.empty() || s.front() == '-' || s.front() == '+') return false;
+  const auto res = std::from_chars(s.data(), s.data() + s.size(), out);
+  return res.ec == std::errc() && res.ptr == s.data() + s.size();
+}
+
+bool parse_int64(std::string_view s, std::int64_t& out) {
+  if (!s.empty() && s.front() == '+') s.remove_prefix(1);
+  if (s.empty() || s.front() == '+') return false;
+  const auto res = std::from_chars(s.data(), s.data() + s.size(), out);
+  return res.ec == std::errc() && res.ptr == s.data() + s.size();
+}
+
+bool parse_double(std::string_view s, double& out) {
+  if (!s.empty() && s.front() == '+') s.remove_prefix(1);
+  if (s.empty() || s.front() == '+') return false;
+  const auto res = std::from_chars(s.data(), s.data() + s.size(), out);
+  if (res.ec == std::errc::result_out_of_range && res.ptr == s.data() + s.size()) {
+    // Overflow (reported as non-finite by the caller) or underflow (tiny value).
+    const std::string copy(s);
+    out = std::strtod(copy.c_str(), nullptr);
+    return true;
+  }
+  return res.ec == std::errc() && res.ptr == s.data() + s.size();
+}
+
+std::string extension_lower(const std::string& path) {
+  return lower(std::filesystem::path(path).extension().string());
+}
+
+bool has_suffix_ci(std::string_view s, std::string_view suffix) {
+  return s.size() >= suffix.size() && iequals(s.substr(s.size() - suffix.size()), suffix);
+}
+
+std::string resolve_relative(const std::string& header_path, const std::string& file) {
+  namespace fs = std::filesystem;
+  const fs::path p(file);
+  if (p.is_absolute()) return file;
+  const fs::path dir = fs::path(header_path).parent_path();
+  return dir.empty() ? file : (dir / p).string();
+}
+
+}  // namespace fwvr::io

@@ -1,0 +1,198 @@
+// MetaImage reader: .mhd (detached ElementDataFile, or LOCAL) and .mha (attached).
+#include <cmath>
+#include <utility>
+#include <vector>
+
+#include "fwvr/error.hpp"
+#include "fwvr/io.hpp"
+#include "io/io_util.hpp"
+#include "io/payload.hpp"
+#include "io/voxel_convert.hpp"
+
+namespace fwvr {
+
+namespace {
+
+using io::data_error;
+using io::quote;
+
+struct MetaHeader {
+  HeaderInfo info;
+  io::VoxelType type = io::VoxelType::Float;
+  io::Encoding encoding = io::Encoding::Raw;
+  std::int64_t header_size = 0;
+};
+
+bool parse_bool(const std::string& path, const std::string& key, std::string_view v) {
+  const std::string b = io::lower(v);
+  if (b == "true" || b == "1" || b == "yes") return true;
+  if (b == "false" || b == "0" || b == "no") return false;
+  data_error(path, "field '" + key + "': bad boolean " + quote(v) + " (expected True or False)");
+}
+
+std::array<double, 3> parse_spacing(const std::string& path, const std::string& key, std::string_view v) {
+  const auto toks = io::split_ws(v);
+  if (toks.size() != 3)
+    data_error(path, "field '" + key + "' " + quote(v) + " has " + std::to_string(toks.size()) + " values, NDims is 3");
+  std::array<double, 3> s{1, 1, 1};
+  for (std::size_t a = 0; a < 3; ++a) {
+    if (!io::parse_double(toks[a], s[a]) || !std::isfinite(s[a]) || !(s[a] > 0))
+      data_error(path, "field '" + key + "': bad spacing " + quote(toks[a]) + " (must be finite and > 0)");
+  }
+  return s;
+}
+
+MetaHeader parse_meta(std::string_view text, const std::string& path) {
+  MetaHeader h;
+  std::vector<std::pair<std::string, std::string_view>> fields;  // key lower-cased
+  std::vector<std::string> original;                            // key as written (for messages)
+  std::size_t pos = 0;
+  bool have_data_file = false;
+  while (pos < text.size()) {
+    const std::size_t nl = text.find('\n', pos);
+    const std::size_t end = nl == std::string_view::npos ? text.size() : nl;
+    std::string_view line = text.substr(pos, end - pos);
+    pos = nl == std::string_view::npos ? text.size() : nl + 1;
+    if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
+    if (io::trim(line).empty()) continue;
+    const std::size_t eq = line.find('=');
+    if (eq == std::string_view::npos)
+      data_error(path, "malformed header line " + quote(line) + " (expected 'Key = Value')");
+    const std::string_view key = io::trim(line.substr(0, eq));
+    const std::string_view value = io::trim(line.substr(eq + 1));
+    std::string lk = io::lower(key);
+    if (lk.empty()) data_error(path, "malformed header line " + quote(line) + " (empty key)");
+    for (const auto& f : fields)
+      if (f.first == lk) data_error(path, "duplicate field " + quote(key));
+    fields.emplace_back(std::move(lk), value);
+    original.emplace_back(key);
+    if (fields.back().first == "elementdatafile") {
+      have_data_file = true;
+      break;  // ElementDataFile ends the header; LOCAL data starts on the next byte
+    }
+  }
+  if (!have_data_file) data_error(path, "missing field 'ElementDataFile' (it must end the header)");
+  h.info.data_offset = pos;
+
+  auto get = [&](const char* lk) -> const std::string_view* {
+    for (const auto& f : fields)
+      if (f.first == lk) return &f.second;
+    return nullptr;
+  };
+  auto require = [&](const char* lk, const char* shown) -> std::string_view {
+    const std::string_view* v = get(lk);
+    if (!v) data_error(path, std::string("missing field '") + shown + "'");
+    return *v;
+  };
+
+  if (const std::string_view* v = get("objecttype"))
+    if (!io::iequals(*v, "Image")) data_error(path, "field 'ObjectType' is " + quote(*v) + ", expected Image");
+  {
+    const std::string_view v = require("ndims", "NDims");
+    std::size_t n = 0;
+    if (!io::parse_size(v, n)) data_error(path, "field 'NDims': bad value " + quote(v));
+    if (n != 3) data_error(path, "field 'NDims' is " + std::to_string(n) + ": only 3-D volumes are supported");
+  }
+  {
+    const std::string_view v = require("elementtype", "ElementType");
+    const auto t = io::metaimage_type(v);
+    if (!t) {
+      if (io::has_suffix_ci(v, "_ARRAY"))
+        data_error(path, "field 'ElementType': multi-component type " + quote(v) + " is not supported");
+      data_error(path, "field 'ElementType': unknown or unsupported type " + quote(v));
+    }
+    h.type = *t;
+    h.info.type = io::type_name(*t);
+  }
+  {
+    const std::string_view v = require("dimsize", "DimSize");
+    const auto toks = io::split_ws(v);
+    if (toks.size() != 3)
+      data_error(path, "field 'DimSize' " + quote(v) + " has " + std::to_string(toks.size()) + " values, NDims is 3");
+    for (std::size_t a = 0; a < 3; ++a)
+      if (!io::parse_size(toks[a], h.info.dims[a])) data_error(path, "field 'DimSize': bad size " + quote(toks[a]));
+    io::checked_voxel_count(path, "field 'DimSize'", h.info.dims, io::type_size(h.type));
+  }
+  if (const std::string_view* v = get("elementnumberofchannels")) {
+    std::size_t c = 0;
+    if (!io::parse_size(*v, c)) data_error(path, "field 'ElementNumberOfChannels': bad value " + quote(*v));
+    if (c != 1)
+      data_error(path, "field 'ElementNumberOfChannels' is " + std::to_string(c) + ": only 1 channel is supported");
+  }
+  if (const std::string_view* v = get("elementspacing"))
+    h.info.spacing = parse_spacing(path, "ElementSpacing", *v);
+  else if (const std::string_view* s = get("elementsize"))
+    h.info.spacing = parse_spacing(path, "ElementSize", *s);
+
+  bool msb = false;
+  const std::pair<const char*, const char*> msb_keys[] = {{"binarydatabyteordermsb", "BinaryDataByteOrderMSB"},
+                                                          {"elementbyteordermsb", "ElementByteOrderMSB"},
+                                                          {"byteordermsb", "ByteOrderMSB"}};
+  for (const auto& [lk, shown] : msb_keys)
+    if (const std::string_view* v = get(lk)) msb = parse_bool(path, shown, *v);
+  h.info.big_endian = msb;
+
+  bool compressed = false;
+  bool binary = true;
+  if (const std::string_view* v = get("compresseddata")) compressed = parse_bool(path, "CompressedData", *v);
+  if (const std::string_view* v = get("binarydata")) binary = parse_bool(path, "BinaryData", *v);
+  if (const std::string_view* v = get("compresseddatasize")) {
+    std::size_t n = 0;
+    if (!io::parse_size(*v, n)) data_error(path, "field 'CompressedDataSize': bad value " + quote(*v));
+  }
+  if (compressed && !binary) data_error(path, "field 'CompressedData' is True but 'BinaryData' is False");
+  h.encoding = compressed ? io::Encoding::Compressed : binary ? io::Encoding::Raw : io::Encoding::Ascii;
+  h.info.encoding = compressed ? "zlib" : binary ? "raw" : "ascii";
+
+  if (const std::string_view* v = get("headersize")) {
+    if (!io::parse_int64(*v, h.header_size) || h.header_size < -1)
+      data_error(path, "field 'HeaderSize': bad value " + quote(*v));
+    if (h.header_size == -1 && h.encoding != io::Encoding::Raw)
+      data_error(path, "field 'HeaderSize' is -1, which needs uncompressed binary data");
+  }
+
+  const std::string_view df = *get("elementdatafile");
+  const auto toks = io::split_ws(df);
+  if (toks.empty()) data_error(path, "field 'ElementDataFile' is empty");
+  if (io::iequals(df, "LOCAL")) {
+    h.info.data_file.clear();
+  } else {
+    if (io::iequals(toks[0], "LIST") || (toks.size() >= 4 && toks[0].find('%') != std::string_view::npos))
+      data_error(path, "field 'ElementDataFile' " + quote(df) + ": multiple data files are not supported");
+    h.info.data_file = std::string(df);
+    h.info.data_offset = 0;
+  }
+  return h;
+}
+
+}  // namespace
+
+HeaderInfo parse_metaimage_header(const std::string& text) { return parse_meta(text, "<metaimage header>").info; }
+
+Volume read_metaimage(const std::string& path) {
+  const std::string text = io::read_file(path);
+  const MetaHeader h = parse_meta(text, path);
+  io::PayloadSpec spec;
+  spec.encoding = h.encoding;
+  spec.type = h.type;
+  spec.big_endian = h.info.big_endian;
+  spec.dims = h.info.dims;
+  spec.byte_skip = h.header_size;
+
+  Volume vol;
+  if (h.info.data_file.empty()) {
+    spec.path = path;
+    vol.voxels = io::decode_payload(std::string_view(text).substr(h.info.data_offset), spec);
+  } else {
+    spec.path = io::resolve_relative(path, h.info.data_file);
+    const std::string data = io::read_file(spec.path);
+    vol.voxels = io::decode_payload(data, spec);
+  }
+  vol.dims = h.info.dims;
+  vol.spacing = h.info.spacing;
+  vol.source = path;
+  vol.stored_type = h.info.type;
+  return vol;
+}
+
+}  // namespace fwvr

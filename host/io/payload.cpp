@@ -1,0 +1,104 @@
+#include "io/payload.hpp"
+
+#include <algorithm>
+
+#include "io/decompress.hpp"
+#include "io/io_util.hpp"
+
+namespace fwvr::io {
+
+namespace {
+
+std::vector<float> decode_ascii(std::string_view text, std::size_t count, const PayloadSpec& spec) {
+  std::vector<float> values;
+  values.reserve(std::min(count, text.size() / 2 + 1));
+  std::size_t i = 0;
+  auto is_sep = [](char c) { return c == ' ' || c == '\t' || c == '\n' || c == '\r' || c == ',' || c == '\f' || c == '\v'; };
+  while (i < text.size()) {
+    while (i < text.size() && is_sep(text[i])) ++i;
+    if (i >= text.size()) break;
+    const std::size_t start = i;
+    while (i < text.size() && !is_sep(text[i])) ++i;
+    const std::string_view tok = text.substr(start, i - start);
+    if (values.size() == count)
+      data_error(spec.path, "too much data: expected " + std::to_string(count) + " ASCII values, got more");
+    double v = 0;
+    if (!parse_double(tok, v))
+      data_error(spec.path, "bad ASCII value " + quote(tok) + " at element " + std::to_string(values.size()));
+    values.push_back(static_cast<float>(v));
+  }
+  if (values.size() < count)
+    data_error(spec.path, "truncated: expected " + std::to_string(count) + " ASCII values, got " +
+                              std::to_string(values.size()));
+  check_finite_values(values, spec.path, spec.dims);
+  return values;
+}
+
+}  // namespace
+
+std::vector<float> decode_payload(std::string_view bytes, const PayloadSpec& spec) {
+  const std::size_t esize = type_size(spec.type);
+  const std::size_t count = checked_voxel_count(spec.path, "sizes", spec.dims, esize);
+  const std::size_t nbytes = count * esize;
+
+  // Line skip: whole lines before the data (before decompression).
+  for (std::size_t l = 0; l < spec.line_skip; ++l) {
+    const std::size_t nl = bytes.find('\n');
+    if (nl == std::string_view::npos)
+      data_error(spec.path, "truncated: line skip " + std::to_string(spec.line_skip) + " passes the end of the file");
+    bytes.remove_prefix(nl + 1);
+  }
+  if (spec.byte_skip < -1) data_error(spec.path, "bad byte skip " + std::to_string(spec.byte_skip));
+  const bool skip_to_end = spec.byte_skip == -1;
+  const std::size_t skip = skip_to_end ? 0 : static_cast<std::size_t>(spec.byte_skip);
+
+  if (spec.encoding == Encoding::Ascii) {
+    if (skip_to_end) data_error(spec.path, "byte skip -1 needs raw encoding");
+    if (skip > bytes.size())
+      data_error(spec.path, "truncated: byte skip " + std::to_string(skip) + " passes the end of the file");
+    return decode_ascii(bytes.substr(skip), count, spec);
+  }
+
+  std::string_view payload;
+  Inflated inflated;
+  if (spec.encoding == Encoding::Raw) {
+    if (skip_to_end) {
+      if (bytes.size() < nbytes)
+        data_error(spec.path, "truncated: expected " + std::to_string(nbytes) + " bytes, got " +
+                                  std::to_string(bytes.size()));
+      payload = bytes.substr(bytes.size() - nbytes);
+    } else {
+      if (skip > bytes.size())
+        data_error(spec.path, "truncated: byte skip " + std::to_string(skip) + " passes the end of the file (" +
+                                  std::to_string(bytes.size()) + " bytes)");
+      payload = bytes.substr(skip);
+      if (payload.size() < nbytes)
+        data_error(spec.path, "truncated: expected " + std::to_string(nbytes) + " bytes, got " +
+                                  std::to_string(payload.size()));
+      if (payload.size() > nbytes)
+        data_error(spec.path, "too much data: expected " + std::to_string(nbytes) + " bytes, got " +
+                                  std::to_string(payload.size()) + " (" + std::to_string(payload.size() - nbytes) +
+                                  " extra)");
+    }
+  } else {
+    if (skip_to_end) data_error(spec.path, "byte skip -1 needs raw encoding");
+    const auto total = checked_add(nbytes, skip);
+    if (!total) data_error(spec.path, "byte skip " + std::to_string(skip) + " too large");
+    inflated = inflate_stream(bytes, *total, spec.path);
+    const std::size_t got = inflated.bytes.size();
+    if (got < *total)
+      data_error(spec.path, "truncated: expected " + std::to_string(*total) + " bytes, got " + std::to_string(got) +
+                                (inflated.complete ? "" : " (compressed stream ends early)"));
+    if (got > *total)
+      data_error(spec.path, "too much data: expected " + std::to_string(*total) +
+                                " bytes, the compressed stream holds more");
+    if (!inflated.complete)
+      data_error(spec.path, "truncated compressed stream (all " + std::to_string(*total) +
+                                " bytes present but the stream does not end)");
+    payload = std::string_view(inflated.bytes).substr(skip);
+  }
+  return convert_voxels(reinterpret_cast<const unsigned char*>(payload.data()), count, spec.type, spec.big_endian,
+                        spec.path, spec.dims);
+}
+
+}  // namespace fwvr::io

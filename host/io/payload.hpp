@@ -1,0 +1,32 @@
+#pragma once
+// Decoding the voxel payload that a header describes: line/byte skips, decompression,
+// exact size check, ASCII numbers, conversion to float.
+#include <array>
+#include <cstddef>
+#include <cstdint>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "io/voxel_convert.hpp"
+
+namespace fwvr::io {
+
+enum class Encoding { Raw, Compressed, Ascii };
+
+struct PayloadSpec {
+  std::string path;  // the file holding the payload (named in messages)
+  Encoding encoding = Encoding::Raw;
+  VoxelType type = VoxelType::Float;
+  bool big_endian = false;
+  std::array<std::size_t, 3> dims{0, 0, 0};
+  std::size_t line_skip = 0;   // lines skipped before the (compressed) data
+  std::int64_t byte_skip = 0;  // bytes skipped (after decompression); -1: data ends the file (raw)
+};
+
+// `bytes` is everything after the header (attached) or the whole data file (detached).
+// The payload must hold exactly the number of bytes the header implies: truncated and
+// oversized data both throw Error(Data) naming spec.path and both sizes.
+std::vector<float> decode_payload(std::string_view bytes, const PayloadSpec& spec);
+
+}  // namespace fwvr::io

@@ -1,0 +1,53 @@
+// Headerless .raw (or .raw.gz) volumes described by RawOptions (--dims, --type, ...).
+#include <cmath>
+
+#include "fwvr/error.hpp"
+#include "fwvr/io.hpp"
+#include "io/io_util.hpp"
+#include "io/payload.hpp"
+#include "io/voxel_convert.hpp"
+
+namespace fwvr {
+
+Volume read_raw(const std::string& path, const RawOptions& raw) {
+  if (!raw.dims) io::usage_error(path, "a headerless raw volume needs --dims X,Y,Z");
+  if (!raw.type)
+    io::usage_error(path, "a headerless raw volume needs --type uint8|int8|uint16|int16|uint32|int32|float|double");
+  const auto type = io::type_from_name(*raw.type);
+  if (!type) io::usage_error(path, "unknown --type " + io::quote(*raw.type));
+  const auto& d = *raw.dims;
+  for (std::size_t a = 0; a < 3; ++a)
+    if (d[a] == 0) io::usage_error(path, "--dims " + std::to_string(d[0]) + "," + std::to_string(d[1]) + "," +
+                                             std::to_string(d[2]) + " has a zero dimension");
+  std::optional<std::size_t> n = io::checked_mul(d[0], d[1]);
+  if (n) n = io::checked_mul(*n, d[2]);
+  if (!n || *n > kMaxVoxels || !io::checked_mul(*n, io::type_size(*type)))
+    io::usage_error(path, "--dims " + std::to_string(d[0]) + "," + std::to_string(d[1]) + "," + std::to_string(d[2]) +
+                              " is too large (limit " + std::to_string(kMaxVoxels) + " voxels)");
+  std::array<double, 3> spacing{1, 1, 1};
+  if (raw.spacing) {
+    spacing = *raw.spacing;
+    for (double s : spacing)
+      if (!std::isfinite(s) || !(s > 0)) io::usage_error(path, "--spacing values must be finite and > 0");
+  }
+  if (raw.header_bytes > static_cast<std::size_t>(INT64_MAX)) io::usage_error(path, "header bytes too large");
+
+  io::PayloadSpec spec;
+  spec.path = path;
+  spec.encoding = io::has_suffix_ci(path, ".gz") ? io::Encoding::Compressed : io::Encoding::Raw;
+  spec.type = *type;
+  spec.big_endian = raw.big_endian;
+  spec.dims = d;
+  spec.byte_skip = static_cast<std::int64_t>(raw.header_bytes);
+
+  Volume vol;
+  const std::string data = io::read_file(path);
+  vol.voxels = io::decode_payload(data, spec);
+  vol.dims = d;
+  vol.spacing = spacing;
+  vol.source = path;
+  vol.stored_type = io::type_name(*type);
+  return vol;
+}
+
+}  // namespace fwvr

@@ -1,0 +1,29 @@
+#pragma once
+// The 2-D complex-to-real inverse FFT of a slice, behind a small backend interface:
+// clFFT runs on any OpenCL device; FFTW on the mapped, host-visible slice buffer is
+// 4–6× faster when the device is the CPU (measured-facts.md).
+#include <CL/cl.h>
+
+#include <memory>
+
+#include "device/device_state.hpp"
+#include "fwvr/image.hpp"
+#include "fwvr/render.hpp"
+
+namespace fwvr::detail {
+
+class InverseFft2d {
+ public:
+  virtual ~InverseFft2d() = default;
+  // `slice` holds the (M/2+1) × M Hermitian half-plane (row-major, M rows). Writes the
+  // top-left W × H of the M × M real result into `image` (unnormalised transform).
+  virtual void execute(cl_mem slice, Image& image, FrameTimes& times) = 0;
+  // Flags the slice buffer should be created with (host-visible memory for FFTW).
+  virtual cl_mem_flags slice_flags() const = 0;
+  virtual FftBackend backend() const = 0;
+};
+
+FftBackend resolve_fft_backend(const DeviceState& device, FftBackend requested);
+std::unique_ptr<InverseFft2d> make_inverse_fft(DeviceState& device, FftBackend backend, int size);
+
+}  // namespace fwvr::detail

@@ -1,0 +1,100 @@
+// clFFT backend: the whole transform stays on the device; only the W × H crop is read back.
+#include <clFFT.h>
+
+#include <chrono>
+#include <mutex>
+
+#include "device/cl_error.hpp"
+#include "fwvr/error.hpp"
+#include "render/inverse_fft.hpp"
+
+namespace fwvr::detail {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+void check_clfft(clfftStatus status, const char* call) {
+  if (status != CLFFT_SUCCESS) cl::throw_cl_error(call, static_cast<cl_int>(status));
+}
+
+// clFFT keeps global state: set it up once per process and tear it down at exit.
+struct ClfftLibrary {
+  ClfftLibrary() {
+    clfftSetupData setup;
+    check_clfft(clfftInitSetupData(&setup), "clfftInitSetupData");
+    check_clfft(clfftSetup(&setup), "clfftSetup");
+  }
+  ~ClfftLibrary() { clfftTeardown(); }
+};
+void ensure_clfft() { static ClfftLibrary library; }
+std::mutex& clfft_mutex() { static std::mutex m; return m; }
+
+class ClfftInverse final : public InverseFft2d {
+ public:
+  ClfftInverse(DeviceState& device, int size) : device_(device), size_(size) {
+    std::lock_guard lock(clfft_mutex());
+    ensure_clfft();
+    std::size_t lengths[2] = {std::size_t(size), std::size_t(size)};
+    check_clfft(clfftCreateDefaultPlan(&plan_, device.context.get(), CLFFT_2D, lengths), "clfftCreateDefaultPlan");
+    check_clfft(clfftSetPlanPrecision(plan_, CLFFT_SINGLE), "clfftSetPlanPrecision");
+    check_clfft(clfftSetLayout(plan_, CLFFT_HERMITIAN_INTERLEAVED, CLFFT_REAL), "clfftSetLayout");
+    check_clfft(clfftSetResultLocation(plan_, CLFFT_OUTOFPLACE), "clfftSetResultLocation");
+    std::size_t in_strides[2] = {1, std::size_t(size / 2 + 1)};
+    std::size_t out_strides[2] = {1, std::size_t(size)};
+    check_clfft(clfftSetPlanInStride(plan_, CLFFT_2D, in_strides), "clfftSetPlanInStride");
+    check_clfft(clfftSetPlanOutStride(plan_, CLFFT_2D, out_strides), "clfftSetPlanOutStride");
+    check_clfft(clfftSetPlanDistance(plan_, std::size_t(size / 2 + 1) * size, std::size_t(size) * size), "clfftSetPlanDistance");
+    check_clfft(clfftSetPlanScale(plan_, CLFFT_BACKWARD, 1.0f), "clfftSetPlanScale");
+    cl_command_queue q = device.queue.get();
+    check_clfft(clfftBakePlan(plan_, 1, &q, nullptr, nullptr), "clfftBakePlan");
+    result_ = create_buffer(device, CL_MEM_READ_WRITE, std::size_t(size) * size * sizeof(float), "inverse FFT result");
+    std::size_t tmp = 0;
+    check_clfft(clfftGetTmpBufSize(plan_, &tmp), "clfftGetTmpBufSize");
+    if (tmp > 0) temp_ = create_buffer(device, CL_MEM_READ_WRITE, tmp, "clFFT scratch");
+  }
+  ~ClfftInverse() override {
+    std::lock_guard lock(clfft_mutex());
+    clfftDestroyPlan(&plan_);
+  }
+
+  void execute(cl_mem slice, Image& image, FrameTimes& times) override {
+    auto t0 = Clock::now();
+    cl_command_queue q = device_.queue.get();
+    cl_mem out = result_.get();
+    check_clfft(clfftEnqueueTransform(plan_, CLFFT_BACKWARD, 1, &q, 0, nullptr, nullptr, &slice, &out, temp_.get()),
+                "clfftEnqueueTransform");
+    cl::check(clFinish(q), "clFinish(inverse FFT)");
+    times.ifft_ms += std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+    t0 = Clock::now();
+    std::size_t buffer_origin[3] = {0, 0, 0}, host_origin[3] = {0, 0, 0};
+    std::size_t region[3] = {sizeof(float) * image.width, std::size_t(image.height), 1};
+    cl::check(clEnqueueReadBufferRect(q, out, CL_TRUE, buffer_origin, host_origin, region, sizeof(float) * size_, 0,
+                                      sizeof(float) * image.width, 0, image.pixels.data(), 0, nullptr, nullptr),
+              "clEnqueueReadBufferRect(image)");
+    times.crop_ms += std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+  }
+  cl_mem_flags slice_flags() const override { return CL_MEM_READ_WRITE; }
+  FftBackend backend() const override { return FftBackend::clfft; }
+
+ private:
+  DeviceState& device_;
+  int size_;
+  clfftPlanHandle plan_ = 0;
+  cl::Mem result_, temp_;
+};
+
+}  // namespace
+
+std::unique_ptr<InverseFft2d> make_fftw_inverse(DeviceState& device, int size);
+
+FftBackend resolve_fft_backend(const DeviceState& device, FftBackend requested) {
+  if (requested != FftBackend::automatic) return requested;
+  return device.info.is_cpu ? FftBackend::fftw : FftBackend::clfft;
+}
+
+std::unique_ptr<InverseFft2d> make_inverse_fft(DeviceState& device, FftBackend backend, int size) {
+  if (resolve_fft_backend(device, backend) == FftBackend::fftw) return make_fftw_inverse(device, size);
+  return std::make_unique<ClfftInverse>(device, size);
+}
+
+}  // namespace fwvr::detail

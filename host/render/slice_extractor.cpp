@@ -1,0 +1,120 @@
+#include "render/slice_extractor.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <complex>
+#include <vector>
+
+#include "device/cl_error.hpp"
+#include "fwvr/error.hpp"
+
+namespace fwvr::detail {
+namespace {
+constexpr double kPi = 3.14159265358979323846;
+
+template <typename T>
+void set_arg(cl_kernel k, cl_uint index, const T& value) {
+  cl::check(clSetKernelArg(k, index, sizeof(T), &value), "clSetKernelArg(extract_slice)");
+}
+}  // namespace
+
+int slice_grid_size(const SpectrumGeometry& spectrum, const ImageGeometry& image, int multiple) {
+  double diag2 = 0;
+  for (int a = 0; a < 3; ++a) {
+    double e = double(spectrum.dims[a]) * spectrum.spacing[a];
+    diag2 += e * e;
+  }
+  auto need = static_cast<std::size_t>(std::ceil(std::sqrt(diag2) / image.pixel - 1e-9));
+  need = std::max({need, std::size_t(image.width), std::size_t(image.height), std::size_t(8)});
+  return static_cast<int>(fast_size_multiple(need, std::size_t(multiple)));
+}
+
+SliceExtractor::SliceExtractor(DeviceState& device, const DeviceSpectrum& spectrum)
+    : device_(device), spectrum_(spectrum),
+      kernel_(device.kernel("slice_extract.cl", spectrum.kernel.build_options(), "extract_slice")) {}
+
+void SliceExtractor::ensure_tables(int size) {
+  if (size == table_size_) return;
+  std::size_t n = std::size_t(size) + 1;
+  col_bin_ = create_buffer(device_, CL_MEM_READ_ONLY, n * sizeof(cl_int4), "slice tables");
+  row_bin_ = create_buffer(device_, CL_MEM_READ_ONLY, n * sizeof(cl_int4), "slice tables");
+  col_frac_ = create_buffer(device_, CL_MEM_READ_ONLY, n * sizeof(cl_float4), "slice tables");
+  row_frac_ = create_buffer(device_, CL_MEM_READ_ONLY, n * sizeof(cl_float4), "slice tables");
+  col_phase_ = create_buffer(device_, CL_MEM_READ_ONLY, n * sizeof(cl_float2), "slice tables");
+  row_phase_ = create_buffer(device_, CL_MEM_READ_ONLY, n * sizeof(cl_float2), "slice tables");
+  table_size_ = size;
+}
+
+double SliceExtractor::extract(const View& view, const SliceGrid& grid, cl_mem out) {
+  const int M = grid.size;
+  ensure_tables(M);
+  const auto& g = spectrum_.geometry;
+  const double dw = grid.step();
+  // Spectrum bins per unit step along u and v: ω_a · P_a · s_a.
+  Vec3 u = view.u(), v = view.v();
+  std::array<double, 3> bins_u, bins_v;
+  for (int a = 0; a < 3; ++a) {
+    double scale = dw * double(g.padded[a]) * g.spacing[a];
+    bins_u[a] = u[a] * scale;
+    bins_v[a] = v[a] * scale;
+  }
+  // Line integrals: ∫∫ F dω ≈ δω² Σ, and G carries no voxel volume yet.
+  const double scale = dw * dw * g.spacing[0] * g.spacing[1] * g.spacing[2];
+  const double cw = (grid.image.width - 1) / 2.0, ch = (grid.image.height - 1) / 2.0;
+  std::size_t n = std::size_t(M) + 1;
+  std::vector<cl_int4> cb(n), rb(n);
+  std::vector<cl_float4> cf(n), rf(n);
+  std::vector<cl_float2> cp(n), rp(n);
+  auto split = [](const std::array<double, 3>& k, double s, cl_int4& bin, cl_float4& frac) {
+    for (int a = 0; a < 3; ++a) {
+      double x = k[a] * s;
+      double f = std::floor(x);
+      float fr = static_cast<float>(x - f);
+      if (fr >= 1.0f) { fr = 0.0f; f += 1.0; }
+      bin.s[a] = static_cast<cl_int>(f);
+      frac.s[a] = fr;
+    }
+    bin.s[3] = 0;
+    frac.s[3] = 0.0f;
+  };
+  for (int s = -M / 2; s <= M / 2; ++s) {
+    std::size_t i = std::size_t(s + M / 2);
+    split(bins_u, s, cb[i], cf[i]);
+    split(bins_v, s, rb[i], rf[i]);
+    auto pc = std::polar(scale, -2.0 * kPi * s * cw / M);
+    auto pr = std::polar(1.0, -2.0 * kPi * s * ch / M);
+    cp[i] = {{static_cast<float>(pc.real()), static_cast<float>(pc.imag())}};
+    rp[i] = {{static_cast<float>(pr.real()), static_cast<float>(pr.imag())}};
+  }
+  cl_command_queue q = device_.queue.get();
+  cl::check(clEnqueueWriteBuffer(q, col_bin_.get(), CL_FALSE, 0, n * sizeof(cl_int4), cb.data(), 0, nullptr, nullptr), "clEnqueueWriteBuffer(tables)");
+  cl::check(clEnqueueWriteBuffer(q, row_bin_.get(), CL_FALSE, 0, n * sizeof(cl_int4), rb.data(), 0, nullptr, nullptr), "clEnqueueWriteBuffer(tables)");
+  cl::check(clEnqueueWriteBuffer(q, col_frac_.get(), CL_FALSE, 0, n * sizeof(cl_float4), cf.data(), 0, nullptr, nullptr), "clEnqueueWriteBuffer(tables)");
+  cl::check(clEnqueueWriteBuffer(q, row_frac_.get(), CL_FALSE, 0, n * sizeof(cl_float4), rf.data(), 0, nullptr, nullptr), "clEnqueueWriteBuffer(tables)");
+  cl::check(clEnqueueWriteBuffer(q, col_phase_.get(), CL_FALSE, 0, n * sizeof(cl_float2), cp.data(), 0, nullptr, nullptr), "clEnqueueWriteBuffer(tables)");
+  cl::check(clEnqueueWriteBuffer(q, row_phase_.get(), CL_FALSE, 0, n * sizeof(cl_float2), rp.data(), 0, nullptr, nullptr), "clEnqueueWriteBuffer(tables)");
+
+  auto origin = spectrum_.origin();
+  cl_int4 ext = {{cl_int(g.stored[0]), cl_int(g.stored[1]), cl_int(g.stored[2]), 0}};
+  cl_int4 org = {{origin[0], origin[1], origin[2], 0}};
+  cl_int4 half = {{cl_int(g.padded[0] / 2), cl_int(g.padded[1] / 2), cl_int(g.padded[2] / 2), 0}};
+  cl_kernel k = kernel_.get();
+  cl_mem spec = spectrum_.buffer.get();
+  cl_mem bufs[6] = {col_bin_.get(), col_frac_.get(), row_bin_.get(), row_frac_.get(), col_phase_.get(), row_phase_.get()};
+  cl_int m_arg = M;
+  set_arg(k, 0, spec);
+  set_arg(k, 1, ext);
+  set_arg(k, 2, org);
+  set_arg(k, 3, half);
+  set_arg(k, 4, m_arg);
+  for (cl_uint i = 0; i < 6; ++i) set_arg(k, 5 + i, bufs[i]);
+  set_arg(k, 11, out);
+  std::size_t global[2] = {std::size_t(M / 2 + 1), std::size_t(M)};
+  cl::Event done;
+  cl::check(clEnqueueNDRangeKernel(q, k, 2, nullptr, global, nullptr, 0, nullptr, done.out()), "clEnqueueNDRangeKernel(extract_slice)");
+  cl_event e = done.get();
+  cl::check(clWaitForEvents(1, &e), "clWaitForEvents(extract_slice)");
+  return event_ms(e);
+}
+
+}  // namespace fwvr::detail

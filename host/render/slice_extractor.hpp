@@ -1,0 +1,41 @@
+#pragma once
+// Runs kernels/slice_extract.cl: the view's central plane of the spectrum, sampled on
+// the (M/2+1) × M half-plane grid that the inverse FFT consumes, with the image-centring
+// phase and the line-integral scale folded in.
+#include <CL/cl.h>
+
+#include "device/cl_handles.hpp"
+#include "device/device_state.hpp"
+#include "fwvr/view.hpp"
+#include "render/spectrum.hpp"
+
+namespace fwvr::detail {
+
+// The frequency grid of one view: M × M bins of step δω = 1/(M·Δ), centred so that
+// pixel (r, c) of the inverse FFT is the ray at ((c-(W-1)/2)·Δ, (r-(H-1)/2)·Δ).
+struct SliceGrid {
+  int size = 0;  // M
+  ImageGeometry image;
+  double step() const { return 1.0 / (size * image.pixel); }
+};
+
+// M for an image: at least W, H and the volume's diagonal over Δ (so the projection
+// cannot wrap, i.e. δω ≤ F0/√3 for a cube), a multiple of `multiple`, 2·3·5·7-smooth.
+int slice_grid_size(const SpectrumGeometry& spectrum, const ImageGeometry& image, int multiple = 4);
+
+class SliceExtractor {
+ public:
+  SliceExtractor(DeviceState& device, const DeviceSpectrum& spectrum);
+  // Fills `out` ((M/2+1)·M float2). Returns the kernel time in ms (profiling event).
+  double extract(const View& view, const SliceGrid& grid, cl_mem out);
+
+ private:
+  void ensure_tables(int size);
+  DeviceState& device_;
+  const DeviceSpectrum& spectrum_;
+  cl::Kernel kernel_;
+  int table_size_ = 0;
+  cl::Mem col_bin_, col_frac_, row_bin_, row_frac_, col_phase_, row_phase_;
+};
+
+}  // namespace fwvr::detail

@@ -1,0 +1,19 @@
+#pragma once
+// A 2-D float image: H rows × W columns, row-major, row 0 first (top of a PNG).
+#include <cstddef>
+#include <vector>
+
+namespace fwvr {
+
+struct Image {
+  int width = 0;
+  int height = 0;
+  std::vector<float> pixels;  // width*height, row-major
+
+  Image() = default;
+  Image(int w, int h) : width(w), height(h), pixels(static_cast<std::size_t>(w) * static_cast<std::size_t>(h), 0.0f) {}
+  float& at(int r, int c) { return pixels[static_cast<std::size_t>(r) * static_cast<std::size_t>(width) + static_cast<std::size_t>(c)]; }
+  float at(int r, int c) const { return pixels[static_cast<std::size_t>(r) * static_cast<std::size_t>(width) + static_cast<std::size_t>(c)]; }
+};
+
+}  // namespace fwvr

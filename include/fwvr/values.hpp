@@ -1,0 +1,23 @@
+#pragma once
+// CT value mapping applied before the transform.
+// Default (ValueMap::automatic): data whose minimum is below -500 is taken as Hounsfield
+// units and mapped to attenuation μ = max(0, (HU+1000)/1000); anything else is used as is.
+#include <string>
+
+#include "fwvr/volume.hpp"
+
+namespace fwvr {
+
+enum class ValueMap { automatic, none, hu_to_mu, window };
+
+struct ValueMapping {
+  ValueMap map = ValueMap::automatic;
+  double window_lo = 0.0;  // ValueMap::window: clamp to [lo, hi], then rescale to [0, 1]
+  double window_hi = 1.0;
+};
+
+ValueMapping parse_value_mapping(const std::string& text);  // "auto", "none", "hu", "window:LO,HI"
+// Returns the mapping actually applied (automatic resolved to none or hu_to_mu).
+ValueMap apply_value_mapping(Volume& volume, const ValueMapping& mapping);
+
+}  // namespace fwvr

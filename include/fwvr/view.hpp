@@ -1,0 +1,37 @@
+#pragma once
+// View directions and image geometry, exactly as DESIGN.md fixes them.
+//   d = (sinθ cosφ, sinθ sinφ, cosθ)   ray direction
+//   u = (-sinφ, cosφ, 0)               image columns (x-y plane, as in the paper)
+//   v = u × d = (cosθ cosφ, cosθ sinφ, -sinθ)   image rows
+// Pixel (r, c) is the ray through s = (c-(W-1)/2)·Δ·u + (r-(H-1)/2)·Δ·v.
+#include <array>
+#include <cmath>
+
+namespace fwvr {
+
+using Vec3 = std::array<double, 3>;
+
+struct View {
+  double theta = 0.0;  // radians, [0, π]
+  double phi = 0.0;    // radians, [0, 2π)
+
+  static View degrees(double theta_deg, double phi_deg) {
+    constexpr double kDeg = 3.14159265358979323846 / 180.0;
+    return View{theta_deg * kDeg, phi_deg * kDeg};
+  }
+  Vec3 direction() const { return {std::sin(theta) * std::cos(phi), std::sin(theta) * std::sin(phi), std::cos(theta)}; }
+  Vec3 u() const { return {-std::sin(phi), std::cos(phi), 0.0}; }
+  Vec3 v() const { return {std::cos(theta) * std::cos(phi), std::cos(theta) * std::sin(phi), -std::sin(theta)}; }
+};
+
+struct ImageGeometry {
+  int width = 0;       // W columns
+  int height = 0;      // H rows
+  double pixel = 0.0;  // Δ, world units per pixel
+
+  // World offset of column c along u, and of row r along v.
+  double column_offset(double c) const { return (c - (width - 1) / 2.0) * pixel; }
+  double row_offset(double r) const { return (r - (height - 1) / 2.0) * pixel; }
+};
+
+}  // namespace fwvr

@@ -1,0 +1,140 @@
+// Slice extraction (Algorithm 1, step 1): samples the Hermitian half-spectrum of the
+// padded volume on the central plane of a view, by separable interpolation.
+//
+// Build options select the interpolation kernel at compile time, so the tap loops
+// have constant trip counts the compiler can unroll:
+//   KW     taps per axis (1, 2, 4, 6, 8)
+//   KTYPE  0 nearest, 1 linear, 2 Keys cubic (a = -0.5), 3 cubic B-spline, 4 exponential of semicircle
+//   ES_BETA, ES_NORM  shape and DC normalisation of the exponential of semicircle
+//
+// The spectrum is stored with a halo (ghost planes filled by periodicity and conjugate
+// symmetry), so no tap needs wrap-around arithmetic or a branch.
+// Point coordinates come from per-column and per-row tables computed in double on the
+// host and stored as (integer bin, fractional part): a float coordinate near bin 200
+// would carry 1e-5 bins of rounding error, which is 3e-5 relative at the volume's edge.
+
+#ifndef KW
+#error "KW must be defined"
+#endif
+
+inline float tap_weight(float t) {
+  float a = fabs(t);
+#if KTYPE == 0
+  return 1.0f;
+#elif KTYPE == 1
+  return 1.0f - a;
+#elif KTYPE == 2
+  // Keys (1981) cubic convolution, a = -0.5.
+  if (a < 1.0f) return (1.5f * a - 2.5f) * a * a + 1.0f;
+  if (a < 2.0f) return ((-0.5f * a + 2.5f) * a - 4.0f) * a + 2.0f;
+  return 0.0f;
+#elif KTYPE == 3
+  // Cubic B-spline.
+  if (a < 1.0f) return (0.5f * a - 1.0f) * a * a + 2.0f / 3.0f;
+  if (a < 2.0f) { float b = 2.0f - a; return b * b * b / 6.0f; }
+  return 0.0f;
+#elif KTYPE == 4
+  // Exponential of semicircle (Barnett et al., FINUFFT), support |t| < KW/2.
+  float z = 2.0f * a / (float)KW;
+  if (z >= 1.0f) return 0.0f;
+  return ES_NORM * exp(ES_BETA * (sqrt(1.0f - z * z) - 1.0f));
+#else
+#error "unknown KTYPE"
+#endif
+}
+
+// First tap index for a coordinate of integer part `i` and fraction `f` in [0, 1).
+inline int first_tap(int i, float f) {
+#if KW == 1
+  return f < 0.5f ? i : i + 1;
+#else
+  return i - KW / 2 + 1;
+#endif
+}
+
+// Band weight of one axis: 1 inside the padded DFT's band, 1/2 on its edge (the edge
+// bin stands for both +B and -B), 0 beyond (the volume is band-limited).
+inline float band_weight(int i, float f, int nyq) {
+  float k = fabs((float)i + f);
+  float d = k - (float)nyq;
+  if (d > 1e-4f) return 0.0f;
+  if (d > -1e-4f) return 0.5f;
+  return 1.0f;
+}
+
+inline float2 cmul(float2 a, float2 b) { return (float2)(a.x * b.x - a.y * b.y, a.x * b.y + a.y * b.x); }
+
+// Interpolated spectrum at one point; (ix, fx) ... are integer bin and fraction per axis.
+inline float2 sample_point(__global const float2* restrict spec, int4 ext, int4 origin, int4 nyq,
+                           int ix, float fx, int iy, float fy, int iz, float fz) {
+  float band = band_weight(ix, fx, nyq.x) * band_weight(iy, fy, nyq.y) * band_weight(iz, fz, nyq.z);
+  if (band == 0.0f) return (float2)(0.0f, 0.0f);
+  // Hermitian symmetry: only kx >= 0 is stored; G(-k) = conj(G(k)).
+  float conj_sign = 1.0f;
+  if ((float)ix + fx < 0.0f) {
+    conj_sign = -1.0f;
+    ix = -ix - 1; fx = 1.0f - fx;
+    iy = -iy - 1; fy = 1.0f - fy;
+    iz = -iz - 1; fz = 1.0f - fz;
+    if (fx >= 1.0f) { fx -= 1.0f; ix += 1; }
+    if (fy >= 1.0f) { fy -= 1.0f; iy += 1; }
+    if (fz >= 1.0f) { fz -= 1.0f; iz += 1; }
+  }
+  int bx = first_tap(ix, fx), by = first_tap(iy, fy), bz = first_tap(iz, fz);
+  float wx[KW], wy[KW], wz[KW];
+  for (int t = 0; t < KW; ++t) {
+    wx[t] = tap_weight((float)(ix - bx - t) + fx);
+    wy[t] = tap_weight((float)(iy - by - t) + fy);
+    wz[t] = tap_weight((float)(iz - bz - t) + fz);
+  }
+  float2 acc = (float2)(0.0f, 0.0f);
+  int base = (bx + origin.x) + ext.x * ((by + origin.y) + ext.y * (bz + origin.z));
+  for (int c = 0; c < KW; ++c) {
+    float2 plane = (float2)(0.0f, 0.0f);
+    for (int b = 0; b < KW; ++b) {
+      __global const float2* row = spec + base + ext.x * (b + ext.y * c);
+      float2 line = (float2)(0.0f, 0.0f);
+      for (int a = 0; a < KW; ++a) line += wx[a] * row[a];
+      plane += wy[b] * line;
+    }
+    acc += wz[c] * plane;
+  }
+  acc.y *= conj_sign;
+  return band * acc;
+}
+
+// One work-item per bin (m, n) of the (M/2+1) × M half-plane that a complex-to-real
+// inverse FFT consumes. Tables are indexed by signed frequency + M/2 (length M+1):
+//   col_bin/col_frac, row_bin/row_frac: continuous spectrum bin of m·u-step, n·v-step
+//   col_phase, row_phase: centring phase (and the overall scale, folded into col_phase)
+__kernel void extract_slice(__global const float2* restrict spec, int4 ext, int4 origin, int4 nyq, int M,
+                            __global const int4* restrict col_bin, __global const float4* restrict col_frac,
+                            __global const int4* restrict row_bin, __global const float4* restrict row_frac,
+                            __global const float2* restrict col_phase, __global const float2* restrict row_phase,
+                            __global float2* restrict out) {
+  int m = get_global_id(0);
+  int n = get_global_id(1);
+  int mh = M / 2 + 1;
+  if (m >= mh || n >= M) return;
+  int ns = n < M / 2 ? n : n - M;
+  // On the image grid's Nyquist row/column one bin stands for both +M/2 and -M/2.
+  int m_count = (m == M / 2) ? 2 : 1;
+  int n_count = (n == M / 2) ? 2 : 1;
+  float2 total = (float2)(0.0f, 0.0f);
+  for (int vm = 0; vm < m_count; ++vm) {
+    int mm = vm == 0 ? m : -m;
+    for (int vn = 0; vn < n_count; ++vn) {
+      int nn = vn == 0 ? ns : -ns;
+      int4 cb = col_bin[mm + M / 2], rb = row_bin[nn + M / 2];
+      float4 cf = col_frac[mm + M / 2], rf = row_frac[nn + M / 2];
+      int ix = cb.x + rb.x, iy = cb.y + rb.y, iz = cb.z + rb.z;
+      float fx = cf.x + rf.x, fy = cf.y + rf.y, fz = cf.z + rf.z;
+      if (fx >= 1.0f) { fx -= 1.0f; ix += 1; }
+      if (fy >= 1.0f) { fy -= 1.0f; iy += 1; }
+      if (fz >= 1.0f) { fz -= 1.0f; iz += 1; }
+      float2 g = sample_point(spec, ext, origin, nyq, ix, fx, iy, fy, iz, fz);
+      total += cmul(g, cmul(col_phase[mm + M / 2], row_phase[nn + M / 2]));
+    }
+  }
+  out[n * mh + m] = total;
+}

@@ -1,0 +1,24 @@
+#!/usr/bin/env bash
+# Installs every Debian package fwvr needs to build, test and benchmark.
+# Idempotent: only missing packages are fetched; safe to run repeatedly.
+set -euo pipefail
+packages=(
+  build-essential cmake pkg-config
+  ocl-icd-opencl-dev opencl-headers opencl-clhpp-headers pocl-opencl-icd clinfo
+  libclfft-dev libfftw3-dev catch2 zlib1g-dev libpng-dev
+  nlohmann-json3-dev libcli11-dev
+  python3-numpy python3-pywt python3-matplotlib python3-scipy
+)
+missing=()
+for p in "${packages[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+if [ ${#missing[@]} -eq 0 ]; then
+  echo "install-deps: all ${#packages[@]} packages present"
+  exit 0
+fi
+echo "install-deps: installing ${missing[*]}"
+SUDO=""
+[ "$(id -u)" -eq 0 ] || SUDO="sudo"
+$SUDO apt-get update -qq
+DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"

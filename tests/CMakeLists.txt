@@ -1,0 +1,12 @@
+find_package(Catch2 2 REQUIRED)
+include(Catch)
+file(GLOB FWVR_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
+add_executable(fwvr_tests main.cpp ${FWVR_TEST_SOURCES})
+target_include_directories(fwvr_tests PRIVATE ${CMAKE_SOURCE_DIR}/host ${CMAKE_CURRENT_SOURCE_DIR})
+target_compile_definitions(fwvr_tests PRIVATE
+  FWVR_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
+  FWVR_DATA_DIR="${CMAKE_SOURCE_DIR}/../shared/data"
+  FWVR_CLI="$<TARGET_FILE:fwvr_cli>")
+target_link_libraries(fwvr_tests PRIVATE fwvr Catch2::Catch2)
+add_dependencies(fwvr_tests fwvr_cli)
+catch_discover_tests(fwvr_tests PROPERTIES TIMEOUT 600)
