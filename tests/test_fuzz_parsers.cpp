@@ -2,6 +2,7 @@
 // return or throw fwvr::Error (never another exception type, never crash). Fixed seeds.
 #include <catch2/catch.hpp>
 
+#include <cstdlib>
 #include <functional>
 #include <random>
 #include <string>
@@ -105,6 +106,13 @@ std::string printable(const std::string& s) {
   return out;
 }
 
+// FWVR_FUZZ_SCALE=N in the environment runs N times as many mutations (for long local runs).
+int fuzz_scale() {
+  const char* env = std::getenv("FWVR_FUZZ_SCALE");
+  const int n = env ? std::atoi(env) : 1;
+  return n >= 1 ? n : 1;
+}
+
 struct Tally {
   std::size_t ok = 0, error = 0, bad = 0;
   std::string first_bad;
@@ -135,7 +143,7 @@ void fuzz_parser(const std::vector<std::string>& seeds, const std::function<fwvr
   std::mt19937 rng(seed);
   Tally t;
   std::size_t insane = 0;
-  constexpr int kIterations = 12000;
+  const int kIterations = 12000 * fuzz_scale();
   for (int i = 0; i < kIterations; ++i) {
     const std::string input = mutate(seeds[static_cast<std::size_t>(i) % seeds.size()], rng);
     run_one(t, input, [&] {
@@ -178,7 +186,7 @@ TEST_CASE("fuzz parse_nrrd_header", "[fuzz]") {
       "encoding: raw\nbyte skip: 0\nline skip: 1\nkey:=value\n\n\x01\x02\x03",
       "NRRD0001\ntype: unsigned char\ndimension: 3\nsizes: 1 1 1\nencoding: ascii\n\n7\n",
       "NRRD0004\ntype: signed short int\ndimension: 3\nsizes: 3 2 2\nendian: little\nencoding: gz\n"
-      "byteskip: -1\ndatafile: ./data/v.raw.gz\n",
+      "byteskip: 5\ndatafile: ./data/v.raw.gz\n",
   };
   fuzz_parser(seeds, [](const std::string& s) { return fwvr::parse_nrrd_header(s); }, 1234u);
 }
@@ -249,7 +257,7 @@ TEST_CASE("fuzz the full readers on mutated small files", "[fuzz]") {
   std::mt19937 rng(424242u);
   Tally t;
   std::size_t wrong_size = 0;
-  constexpr int kIterations = 800;
+  const int kIterations = 800 * fuzz_scale();
   for (int i = 0; i < kIterations; ++i) {
     const Seed& s = seeds[static_cast<std::size_t>(i) % seeds.size()];
     const std::string path = dir.file(s.name);

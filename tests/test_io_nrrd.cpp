@@ -166,7 +166,7 @@ TEST_CASE("NRRD failure modes name the file, the field and the value", "[io][nrr
   CHECK_THAT(m, Contains("sizes") && Contains("'-2'"));
   m = read_with("NRRD0004\ntype: short\ndimension: 3\nsizes: 2 2 2\nencoding: raw\n\n" + data8 + data8);
   CHECK_THAT(m, Contains("endian"));
-  m = read_with(header("uchar", "2 2 2", "endian: middle\n\n") + data8);
+  m = read_with("NRRD0004\ntype: short\ndimension: 3\nsizes: 2 2 2\nendian: middle\nencoding: raw\n\n" + data8 + data8);
   CHECK_THAT(m, Contains("endian") && Contains("'middle'"));
   m = read_with("PNG0004\n");
   CHECK_THAT(m, Contains("not a NRRD file"));

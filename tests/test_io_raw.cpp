@@ -67,7 +67,7 @@ TEST_CASE("raw failure modes", "[io][raw][errors]") {
   o.dims = std::array<std::size_t, 3>{2, 3, 2};
   m = error_of([&] { fwvr::load_volume_file(gz, o); }, ErrorKind::Data);
   CHECK(m == gz + ": truncated: expected 24 bytes, got 10");
-  write_bytes(gz, "\x1f\x8b\x08\x00\x00\x00\x00\x00\x00\x03 not deflate at all");
+  write_bytes(gz, std::string("\x1f\x8b\x08\x00\x00\x00\x00\x00\x00\x03", 10) + " not deflate at all");
   m = error_of([&] { fwvr::load_volume_file(gz, o); }, ErrorKind::Data);
   CHECK_THAT(m, Contains(gz) && Contains("corrupt gzip"));
   m = error_of([&] { fwvr::load_volume_file(dir.file("absent.raw"), o); }, ErrorKind::Data);

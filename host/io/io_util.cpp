@@ -63,6 +63,14 @@ std::string read_file(const std::string& path) {
   return data;
 }
 
+std::string read_data_file(const std::string& data_path, const std::string& header_path, const std::string& field) {
+  try {
+    return read_file(data_path);
+  } catch (const Error& e) {
+    throw Error(e.kind(), std::string(e.what()) + " (named by '" + field + "' in " + header_path + ")");
+  }
+}
+
 std::optional<std::size_t> checked_mul(std::size_t a, std::size_t b) {
   std::size_t r = 0;
   if (__builtin_mul_overflow(a, b, &r)) return std::nullopt;

@@ -21,6 +21,10 @@ std::string quote(std::string_view value);
 // Reads a whole regular file; Error(Data) naming the path if it cannot.
 std::string read_file(const std::string& path);
 
+// Reads a detached data file named by `field` of the header at `header_path`; failures to
+// open it say which header named it.
+std::string read_data_file(const std::string& data_path, const std::string& header_path, const std::string& field);
+
 // Checked arithmetic.
 std::optional<std::size_t> checked_mul(std::size_t a, std::size_t b);
 std::optional<std::size_t> checked_add(std::size_t a, std::size_t b);

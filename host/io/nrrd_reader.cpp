@@ -251,7 +251,7 @@ Volume read_nrrd(const std::string& path) {
     vol.voxels = io::decode_payload(std::string_view(text).substr(h.info.data_offset), spec);
   } else {
     spec.path = io::resolve_relative(path, h.info.data_file);
-    const std::string data = io::read_file(spec.path);
+    const std::string data = io::read_data_file(spec.path, path, "data file");
     vol.voxels = io::decode_payload(data, spec);
   }
   vol.dims = h.info.dims;

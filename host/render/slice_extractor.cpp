@@ -45,10 +45,8 @@ void SliceExtractor::ensure_tables(int size) {
   table_size_ = size;
 }
 
-double SliceExtractor::extract(const View& view, const SliceGrid& grid, cl_mem out) {
+SliceTables make_slice_tables(const SpectrumGeometry& g, const View& view, const SliceGrid& grid) {
   const int M = grid.size;
-  ensure_tables(M);
-  const auto& g = spectrum_.geometry;
   const double dw = grid.step();
   // Spectrum bins per unit step along u and v: ω_a · P_a · s_a.
   Vec3 u = view.u(), v = view.v();
@@ -62,9 +60,8 @@ double SliceExtractor::extract(const View& view, const SliceGrid& grid, cl_mem o
   const double scale = dw * dw * g.spacing[0] * g.spacing[1] * g.spacing[2];
   const double cw = (grid.image.width - 1) / 2.0, ch = (grid.image.height - 1) / 2.0;
   std::size_t n = std::size_t(M) + 1;
-  std::vector<cl_int4> cb(n), rb(n);
-  std::vector<cl_float4> cf(n), rf(n);
-  std::vector<cl_float2> cp(n), rp(n);
+  SliceTables t;
+  t.col_bin.resize(n); t.row_bin.resize(n); t.col_frac.resize(n); t.row_frac.resize(n); t.col_phase.resize(n); t.row_phase.resize(n);
   auto split = [](const std::array<double, 3>& k, double s, cl_int4& bin, cl_float4& frac) {
     for (int a = 0; a < 3; ++a) {
       double x = k[a] * s;
@@ -79,20 +76,29 @@ double SliceExtractor::extract(const View& view, const SliceGrid& grid, cl_mem o
   };
   for (int s = -M / 2; s <= M / 2; ++s) {
     std::size_t i = std::size_t(s + M / 2);
-    split(bins_u, s, cb[i], cf[i]);
-    split(bins_v, s, rb[i], rf[i]);
+    split(bins_u, s, t.col_bin[i], t.col_frac[i]);
+    split(bins_v, s, t.row_bin[i], t.row_frac[i]);
     auto pc = std::polar(scale, -2.0 * kPi * s * cw / M);
     auto pr = std::polar(1.0, -2.0 * kPi * s * ch / M);
-    cp[i] = {{static_cast<float>(pc.real()), static_cast<float>(pc.imag())}};
-    rp[i] = {{static_cast<float>(pr.real()), static_cast<float>(pr.imag())}};
+    t.col_phase[i] = {{static_cast<float>(pc.real()), static_cast<float>(pc.imag())}};
+    t.row_phase[i] = {{static_cast<float>(pr.real()), static_cast<float>(pr.imag())}};
   }
+  return t;
+}
+
+double SliceExtractor::extract(const View& view, const SliceGrid& grid, cl_mem out) {
+  const int M = grid.size;
+  ensure_tables(M);
+  const auto& g = spectrum_.geometry;
+  SliceTables t = make_slice_tables(g, view, grid);
+  std::size_t n = std::size_t(M) + 1;
   cl_command_queue q = device_.queue.get();
-  cl::check(clEnqueueWriteBuffer(q, col_bin_.get(), CL_FALSE, 0, n * sizeof(cl_int4), cb.data(), 0, nullptr, nullptr), "clEnqueueWriteBuffer(tables)");
-  cl::check(clEnqueueWriteBuffer(q, row_bin_.get(), CL_FALSE, 0, n * sizeof(cl_int4), rb.data(), 0, nullptr, nullptr), "clEnqueueWriteBuffer(tables)");
-  cl::check(clEnqueueWriteBuffer(q, col_frac_.get(), CL_FALSE, 0, n * sizeof(cl_float4), cf.data(), 0, nullptr, nullptr), "clEnqueueWriteBuffer(tables)");
-  cl::check(clEnqueueWriteBuffer(q, row_frac_.get(), CL_FALSE, 0, n * sizeof(cl_float4), rf.data(), 0, nullptr, nullptr), "clEnqueueWriteBuffer(tables)");
-  cl::check(clEnqueueWriteBuffer(q, col_phase_.get(), CL_FALSE, 0, n * sizeof(cl_float2), cp.data(), 0, nullptr, nullptr), "clEnqueueWriteBuffer(tables)");
-  cl::check(clEnqueueWriteBuffer(q, row_phase_.get(), CL_FALSE, 0, n * sizeof(cl_float2), rp.data(), 0, nullptr, nullptr), "clEnqueueWriteBuffer(tables)");
+  cl::check(clEnqueueWriteBuffer(q, col_bin_.get(), CL_FALSE, 0, n * sizeof(cl_int4), t.col_bin.data(), 0, nullptr, nullptr), "clEnqueueWriteBuffer(tables)");
+  cl::check(clEnqueueWriteBuffer(q, row_bin_.get(), CL_FALSE, 0, n * sizeof(cl_int4), t.row_bin.data(), 0, nullptr, nullptr), "clEnqueueWriteBuffer(tables)");
+  cl::check(clEnqueueWriteBuffer(q, col_frac_.get(), CL_FALSE, 0, n * sizeof(cl_float4), t.col_frac.data(), 0, nullptr, nullptr), "clEnqueueWriteBuffer(tables)");
+  cl::check(clEnqueueWriteBuffer(q, row_frac_.get(), CL_FALSE, 0, n * sizeof(cl_float4), t.row_frac.data(), 0, nullptr, nullptr), "clEnqueueWriteBuffer(tables)");
+  cl::check(clEnqueueWriteBuffer(q, col_phase_.get(), CL_FALSE, 0, n * sizeof(cl_float2), t.col_phase.data(), 0, nullptr, nullptr), "clEnqueueWriteBuffer(tables)");
+  cl::check(clEnqueueWriteBuffer(q, row_phase_.get(), CL_FALSE, 0, n * sizeof(cl_float2), t.row_phase.data(), 0, nullptr, nullptr), "clEnqueueWriteBuffer(tables)");
 
   auto origin = spectrum_.origin();
   cl_int4 ext = {{cl_int(g.stored[0]), cl_int(g.stored[1]), cl_int(g.stored[2]), 0}};

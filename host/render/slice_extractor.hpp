@@ -4,6 +4,9 @@
 // phase and the line-integral scale folded in.
 #include <CL/cl.h>
 
+#include <complex>
+#include <vector>
+
 #include "device/cl_handles.hpp"
 #include "device/device_state.hpp"
 #include "fwvr/view.hpp"
@@ -22,6 +25,21 @@ struct SliceGrid {
 // M for an image: at least W, H and the volume's diagonal over Δ (so the projection
 // cannot wrap, i.e. δω ≤ F0/√3 for a cube), a multiple of `multiple`, 2·3·5·7-smooth.
 int slice_grid_size(const SpectrumGeometry& spectrum, const ImageGeometry& image, int multiple = 4);
+
+// Per-view coordinate and phase tables, indexed by signed frequency + M/2 (length M+1),
+// computed in double: (integer bin, fraction) per axis, and the centring phases with
+// the line-integral scale δω²·sx·sy·sz folded into the column phase.
+struct SliceTables {
+  std::vector<cl_int4> col_bin, row_bin;
+  std::vector<cl_float4> col_frac, row_frac;
+  std::vector<cl_float2> col_phase, row_phase;
+};
+SliceTables make_slice_tables(const SpectrumGeometry& spectrum, const View& view, const SliceGrid& grid);
+
+// The same extraction as kernels/slice_extract.cl, as a plain C++/OpenMP loop over the
+// host-visible spectrum: the roofline proxy of the benchmarks and a cross-check in tests.
+void extract_slice_host(const std::complex<float>* spectrum, const SpectrumGeometry& geometry, const InterpKernel& kernel,
+                        const SliceTables& tables, int size, std::complex<float>* out);
 
 class SliceExtractor {
  public:

@@ -25,6 +25,24 @@ inline constexpr std::size_t kMaxVoxels = std::size_t(1) << 31;  // 2 Gi voxels 
 
 // Loads .nrrd/.nhdr, .mhd/.mha, .npy or .raw (needs RawOptions). Values converted to float.
 // Rejects NaN/Inf voxels, zero or absurd dimensions, truncated or oversized data.
+// Dispatch is by extension (case-insensitive): .nrrd/.nhdr, .mhd/.mha, .npy; .raw or .raw.gz
+// (gzip by extension), or any other file when RawOptions gives dims/type. RawOptions set for a
+// file with a header, or an unknown extension without them, is Error(Usage). Phantom specs
+// ("phantom:...") are not handled here.
+// Formats in detail:
+//  - NRRD: NRRD0001..0005, dimension 3 only; types uint8..int64/uint64, float, double with all
+//    NRRD synonyms; encodings raw, gzip/gz, ascii/text/txt; endian little/big (required for
+//    multi-byte binary types); spacing from "space directions" (vector norms) or "spacings"
+//    (NaN = unknown = 1); "data file"/"datafile" relative to the header's directory (one file);
+//    "line skip" (before decompression) and "byte skip" (after it; -1 = data ends a raw file).
+//  - MetaImage: NDims 3, MET_UCHAR/CHAR/USHORT/SHORT/UINT/INT/LONG_LONG/ULONG_LONG/FLOAT/DOUBLE,
+//    ElementNumberOfChannels 1, CompressedData (zlib or gzip stream), BinaryData False (ASCII),
+//    BinaryDataByteOrderMSB/ElementByteOrderMSB, ElementSpacing (else ElementSize), HeaderSize,
+//    ElementDataFile LOCAL or one file relative to the header.
+//  - .npy: versions 1.0/2.0/3.0, 3-D, dtypes [<>|=]{u1,i1,u2,i2,u4,i4,u8,i8,f4,f8}; shape
+//    (nz, ny, nx) -> dims (nx, ny, nz); fortran_order True is transposed to x-fastest.
+//  - raw: header_bytes are skipped after decompression for .raw.gz.
+// Every byte count must match the header exactly (truncated and oversized data are errors).
 Volume load_volume_file(const std::string& path, const RawOptions& raw = {});
 
 // Individual parsers, exposed for tests and fuzzing. `path` is used for messages and to

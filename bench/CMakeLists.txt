@@ -1,0 +1,21 @@
+# Benchmark programs. fwvr-bench measures the FVR stages (issue 2) and compares the
+# OpenCL slice kernel with the library's C++/OpenMP reference loop side by side.
+add_executable(fwvr_bench fwvr_bench.cpp bench_support.cpp)
+set_target_properties(fwvr_bench PROPERTIES OUTPUT_NAME fwvr-bench)
+# host/ is private to the library; the bench uses its internal pieces (spectrum,
+# slice extractor, reference loop), which the shared library exports.
+target_include_directories(fwvr_bench PRIVATE ${CMAKE_SOURCE_DIR}/host)
+if(FWVR_NATIVE)
+  set(FWVR_BENCH_NATIVE 1)
+else()
+  set(FWVR_BENCH_NATIVE 0)
+endif()
+target_compile_definitions(fwvr_bench PRIVATE
+  CL_TARGET_OPENCL_VERSION=120 CL_USE_DEPRECATED_OPENCL_1_2_APIS
+  FWVR_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
+  FWVR_DATA_DIR="${CMAKE_SOURCE_DIR}/../shared/data"
+  FWVR_LIB_NATIVE=${FWVR_BENCH_NATIVE}
+  FWVR_BENCH_BUILD_TYPE="${CMAKE_BUILD_TYPE}")
+target_compile_options(fwvr_bench PRIVATE ${FWVR_WARNINGS})
+target_link_libraries(fwvr_bench PRIVATE fwvr OpenCL::OpenCL OpenMP::OpenMP_CXX
+                      nlohmann_json::nlohmann_json CLI11::CLI11)

@@ -1,0 +1,69 @@
+#pragma once
+// Small, self-contained helpers of fwvr-bench: robust statistics, machine facts,
+// the view spiral, the 2× volume reduction, the roofline limits of this machine and
+// splicing one generated section into bench/results/REPORT.md.
+#include <array>
+#include <chrono>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "fwvr/view.hpp"
+#include "fwvr/volume.hpp"
+
+namespace fwvr::bench {
+
+using Clock = std::chrono::steady_clock;
+inline double ms_since(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
+
+// Order statistics of a sample. Shared machines jitter 1.5–2× (measured-facts.md), so
+// the report leads with the median and keeps min/p90 to show the spread.
+struct Stats {
+  double median = 0, min = 0, p90 = 0, max = 0;
+  std::size_t count = 0;
+};
+Stats stats_of(std::vector<double> sample);
+nlohmann::json to_json(const Stats& s);
+
+// What the numbers were measured on: CPU model, logical cores, RAM, kernel, threads.
+nlohmann::json machine_facts();
+// The 1/5/15-minute load averages: on a machine shared with others' builds and tests
+// they tell how much of a result is contention rather than code.
+std::array<double, 3> load_average();
+
+// n views spread evenly over the whole sphere (Fibonacci spiral): θ from the pole to
+// the opposite pole, φ advancing by the golden angle, so axis-aligned and oblique
+// slices (different gather patterns) are both sampled.
+std::vector<View> spiral_views(int n);
+
+// Averages 2×2×2 blocks: 256×256×113 → 128×128×56 (a trailing odd slice is dropped),
+// spacing doubled. The "128³-class" volume of the benchmark.
+Volume downsample2(const Volume& v);
+
+// Limits of the machine the project runs on, from shared/notes/measured-facts.md. They
+// are references for the roofline columns, not measurements of this run.
+struct MachineLimits {
+  double triad_gbs = 35.0;        // STREAM-style triad, 2 threads (33–40 GB/s)
+  double fp32_gflops = 229.0;     // tight FMA loop, both cores
+  // FFTW single precision, 2 threads, MEASURE plans (measured-facts.md FFT table).
+  double fftw_c2c_640sq_ms = 0.67;
+  double fftw_r2c_320cube_ms = 75.0;
+};
+// FFTW's benchFFT convention: 5 N log2 N flops for a complex transform of N points.
+double fft_flops(double n_points);
+nlohmann::json limits_json(const MachineLimits& l);
+
+// Replaces the text between `<!-- NAME:begin -->` and `<!-- NAME:end -->` in the
+// markdown file (creating the file, or appending the section, as needed) so that other
+// generators' sections in the same report survive a rerun. Written via rename.
+void splice_report_section(const std::string& path, const std::string& name, const std::string& body);
+
+// Writes text to path through a temporary file and rename (no partial results).
+void write_text_file(const std::string& path, const std::string& text);
+
+// `git rev-parse --short HEAD` of the source tree (read-only), or "" if unavailable.
+std::string source_revision(const std::string& source_dir);
+
+}  // namespace fwvr::bench

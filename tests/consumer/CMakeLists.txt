@@ -1,0 +1,12 @@
+# A stand-alone consumer of the installed fwvr package: proves that find_package(fwvr)
+# works from an installed (and moved) prefix and that fwvr::fwvr is all a user links.
+# Built and run by scripts/check-consumer.sh; not part of the main build.
+cmake_minimum_required(VERSION 3.20)
+project(fwvr_consumer LANGUAGES CXX)
+
+# Deliberately no CMAKE_CXX_STANDARD: the public headers must compile with the
+# compiler's default standard (C++17 for GCC 12) or say what they need via the target.
+find_package(fwvr 0.1 REQUIRED)
+
+add_executable(app main.cpp)
+target_link_libraries(app PRIVATE fwvr::fwvr)

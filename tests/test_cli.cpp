@@ -1,0 +1,423 @@
+// End-to-end tests of the fwvr command-line tool (DESIGN.md "Command-line contract"):
+// the binary FWVR_CLI runs as a subprocess with stdout and stderr captured to files.
+// Success paths: devices, render to .npy/.png/.pfm, --views FILE -o DIR/, --json.
+// Failure paths: the exit code (2 usage, 3 data), exactly one line on stderr that names
+// the offending file/option/value, no crash, and no output file left behind.
+// Every render uses a 32³ (or smaller) phantom; the whole file runs in well under 40 s.
+#include <catch2/catch.hpp>
+#include <nlohmann/json.hpp>
+
+#include <fcntl.h>
+#include <signal.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdint>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <limits>
+#include <random>
+#include <set>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "fwvr/io.hpp"
+#include "fwvr/metrics.hpp"
+#include "fwvr/phantom.hpp"
+
+extern char** environ;
+
+namespace clitest {
+namespace {
+
+namespace fs = std::filesystem;
+
+class TempDir {
+ public:
+  TempDir() {
+    std::random_device rd;
+    std::mt19937_64 rng((static_cast<std::uint64_t>(rd()) << 32) ^ rd());
+    for (int attempt = 0; attempt < 100; ++attempt) {
+      fs::path p = fs::temp_directory_path() / ("fwvr-cli-test-" + std::to_string(rng() % 1000000000));
+      std::error_code ec;
+      if (fs::create_directory(p, ec)) {
+        path_ = p;
+        return;
+      }
+    }
+    throw std::runtime_error("cannot create a temp directory");
+  }
+  ~TempDir() {
+    std::error_code ec;
+    fs::remove_all(path_, ec);
+  }
+  TempDir(const TempDir&) = delete;
+  TempDir& operator=(const TempDir&) = delete;
+  std::string file(const std::string& name) const { return (path_ / name).string(); }
+  const fs::path& path() const { return path_; }
+
+  // Every entry below the directory (relative paths), to prove nothing was left behind.
+  std::set<std::string> listing() const {
+    std::set<std::string> out;
+    for (auto& e : fs::recursive_directory_iterator(path_)) out.insert(fs::relative(e.path(), path_).string());
+    return out;
+  }
+
+ private:
+  fs::path path_;
+};
+
+std::string read_file(const std::string& path) {
+  std::ifstream f(path, std::ios::binary);
+  return std::string(std::istreambuf_iterator<char>(f), std::istreambuf_iterator<char>());
+}
+
+void write_file(const std::string& path, const std::string& bytes) {
+  std::ofstream f(path, std::ios::binary);
+  f.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+  REQUIRE(f.good());
+}
+
+std::string floats(const std::vector<float>& v) {
+  std::string out(v.size() * sizeof(float), '\0');
+  std::memcpy(out.data(), v.data(), out.size());  // little-endian host (x86-64, aarch64)
+  return out;
+}
+
+struct Result {
+  int code = -1;        // exit status; -1 when killed by a signal or timed out
+  int signal = 0;       // the signal that ended the process, if any
+  bool timed_out = false;
+  std::string out, err;
+  std::string describe() const {
+    std::string s = "exit " + std::to_string(code);
+    if (signal) s += " (signal " + std::to_string(signal) + ")";
+    if (timed_out) s += " (timed out)";
+    return s + "\n--- stdout ---\n" + out + "--- stderr ---\n" + err;
+  }
+};
+
+// Runs FWVR_CLI with args (no shell), stdin from /dev/null, stdout/stderr to files.
+Result run_cli(const std::vector<std::string>& args, double timeout_s = 60) {
+  TempDir capture;
+  const std::string out_path = capture.file("stdout"), err_path = capture.file("stderr");
+  std::vector<std::string> argv_store{FWVR_CLI};
+  argv_store.insert(argv_store.end(), args.begin(), args.end());
+  std::vector<char*> argv;
+  for (auto& a : argv_store) argv.push_back(a.data());
+  argv.push_back(nullptr);
+
+  posix_spawn_file_actions_t actions;
+  posix_spawn_file_actions_init(&actions);
+  posix_spawn_file_actions_addopen(&actions, 0, "/dev/null", O_RDONLY, 0);
+  posix_spawn_file_actions_addopen(&actions, 1, out_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  posix_spawn_file_actions_addopen(&actions, 2, err_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  pid_t pid = 0;
+  const int rc = posix_spawn(&pid, argv[0], &actions, nullptr, argv.data(), environ);
+  posix_spawn_file_actions_destroy(&actions);
+  REQUIRE(rc == 0);
+
+  Result r;
+  int status = 0;
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
+  for (;;) {
+    const pid_t w = waitpid(pid, &status, WNOHANG);
+    if (w == pid) break;
+    REQUIRE(w == 0);
+    if (std::chrono::steady_clock::now() > deadline) {
+      kill(pid, SIGKILL);
+      waitpid(pid, &status, 0);
+      r.timed_out = true;
+      break;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  if (!r.timed_out && WIFEXITED(status)) r.code = WEXITSTATUS(status);
+  if (WIFSIGNALED(status)) r.signal = WTERMSIG(status);
+  r.out = read_file(out_path);
+  r.err = read_file(err_path);
+  return r;
+}
+
+// The CLI failed with `code`, printed exactly one non-empty line on stderr that contains
+// every string of `names`, and left `dir` exactly as it was before (`before`).
+void check_failure(const Result& r, int code, const std::vector<std::string>& names, const TempDir& dir,
+                   const std::set<std::string>& before) {
+  INFO(r.describe());
+  CHECK_FALSE(r.timed_out);
+  CHECK(r.signal == 0);
+  CHECK(r.code == code);
+  CHECK(!r.err.empty());
+  CHECK(r.err.back() == '\n');
+  CHECK(std::count(r.err.begin(), r.err.end(), '\n') == 1);
+  CHECK(r.err.size() > 8);
+  CHECK(r.err.find("terminate called") == std::string::npos);
+  for (auto& n : names) {
+    INFO("stderr should name: " << n);
+    CHECK(r.err.find(n) != std::string::npos);
+  }
+  const auto after = dir.listing();
+  std::vector<std::string> extra;
+  for (auto& f : after)
+    if (!before.count(f)) extra.push_back(f);
+  INFO("files left behind: " << Catch::Detail::stringify(extra));
+  CHECK(extra.empty());
+}
+
+std::vector<std::string> render_args(const std::string& volume, const std::string& out,
+                                     std::vector<std::string> more = {}) {
+  std::vector<std::string> a{"render", volume, "--theta", "30", "--phi", "40", "-o", out};
+  a.insert(a.end(), more.begin(), more.end());
+  return a;
+}
+
+fwvr::Image exact_projection(const std::string& spec, double theta, double phi, const fwvr::ImageGeometry& g) {
+  fwvr::Phantom phantom;
+  fwvr::Volume volume;
+  REQUIRE(fwvr::parse_phantom_spec(spec, phantom, volume));
+  return phantom.project(fwvr::View::degrees(theta, phi), g);
+}
+
+const char* const kPhantom = "phantom:gaussians:32";
+
+}  // namespace
+}  // namespace clitest
+
+using namespace clitest;
+
+TEST_CASE("cli: devices lists at least one OpenCL device", "[cli]") {
+  Result r = run_cli({"devices"});
+  INFO(r.describe());
+  REQUIRE(r.code == 0);
+  CHECK(r.out.rfind("0: ", 0) == 0);  // first line "0: platform / device [...]"
+  CHECK(r.out.find("no OpenCL devices") == std::string::npos);
+
+  Result j = run_cli({"devices", "--json"});
+  INFO(j.describe());
+  REQUIRE(j.code == 0);
+  auto devices = nlohmann::json::parse(j.out);
+  REQUIRE(devices.is_array());
+  REQUIRE(devices.size() >= 1);
+  CHECK(devices[0].contains("name"));
+}
+
+TEST_CASE("cli: render writes .npy of shape (H, W) with the line integrals; --json prints one object", "[cli]") {
+  TempDir dir;
+  const std::string npy = dir.file("X.npy");
+  Result r = run_cli(render_args(kPhantom, npy, {"--json"}));
+  INFO(r.describe());
+  REQUIRE(r.code == 0);
+
+  // stdout is exactly one JSON object (parse() rejects trailing garbage).
+  nlohmann::json report;
+  REQUIRE_NOTHROW(report = nlohmann::json::parse(r.out));
+  REQUIRE(report.is_object());
+  for (const char* key : {"settings", "device", "image", "frames", "preprocess"}) {
+    INFO("key " << key);
+    CHECK(report.contains(key));
+  }
+  REQUIRE(report["frames"].is_array());
+  REQUIRE(report["frames"].size() == 1);
+  CHECK(report["frames"][0].contains("total_ms"));
+  CHECK(report["device"].contains("name"));
+
+  REQUIRE(fs::exists(npy));
+  fwvr::Image img = fwvr::read_npy_image(npy);
+  fwvr::ImageGeometry g;
+  g.width = report["image"]["width"].get<int>();
+  g.height = report["image"]["height"].get<int>();
+  g.pixel = report["image"]["pixel"].get<double>();
+  CHECK(img.width == g.width);
+  CHECK(img.height == g.height);
+  // Default geometry of a 32³ unit-spacing volume: W = H = ⌈32·√3⌉ = 56.
+  CHECK(img.width == 56);
+  CHECK(img.height == 56);
+  REQUIRE(img.pixels.size() == static_cast<std::size_t>(img.width) * static_cast<std::size_t>(img.height));
+  CHECK(std::all_of(img.pixels.begin(), img.pixels.end(), [](float v) { return std::isfinite(v); }));
+  // The image is the line-integral image: compare with the phantom's exact projection.
+  const double err = fwvr::rel_l2(img, exact_projection(kPhantom, 30, 40, g));
+  INFO("rel_l2 vs exact projection " << err);
+  CHECK(err < 1e-2);
+  // Only the requested output was written.
+  CHECK(dir.listing() == std::set<std::string>{"X.npy"});
+}
+
+TEST_CASE("cli: render writes .png and .pfm", "[cli]") {
+  TempDir dir;
+  const std::string png = dir.file("X.png"), pfm = dir.file("X.pfm");
+  Result a = run_cli(render_args("phantom:gaussians:16", png));
+  INFO(a.describe());
+  REQUIRE(a.code == 0);
+  REQUIRE(fs::exists(png));
+  CHECK(read_file(png).rfind("\x89PNG\r\n\x1a\n", 0) == 0);
+
+  Result b = run_cli(render_args("phantom:gaussians:16", pfm));
+  INFO(b.describe());
+  REQUIRE(b.code == 0);
+  REQUIRE(fs::exists(pfm));
+  const std::string bytes = read_file(pfm);
+  CHECK(bytes.rfind("Pf\n", 0) == 0);
+  // 16³ → W = H = ⌈16·√3⌉ = 28: the header "Pf\n28 28\n-1.0..\n" then 28·28 floats.
+  CHECK(bytes.find("28 28") != std::string::npos);
+  CHECK(bytes.size() > 28u * 28u * 4u);
+  CHECK(dir.listing() == (std::set<std::string>{"X.png", "X.pfm"}));
+}
+
+TEST_CASE("cli: render --views FILE -o DIR/ writes view_NNNN.npy in order and timings.json", "[cli]") {
+  TempDir dir;
+  const std::string views = dir.file("views.txt");
+  write_file(views, "# theta phi\n90 0\n\n30 40   # the single-view test's angles\n 90\t90\n");
+  const std::string out = dir.file("out") + "/";
+  Result r = run_cli({"render", kPhantom, "--views", views, "-o", out});
+  INFO(r.describe());
+  REQUIRE(r.code == 0);
+
+  const fs::path od = dir.path() / "out";
+  CHECK(dir.listing() == (std::set<std::string>{"views.txt", "out", "out/view_0000.npy", "out/view_0001.npy",
+                                                "out/view_0002.npy", "out/timings.json"}));
+  nlohmann::json t;
+  REQUIRE_NOTHROW(t = nlohmann::json::parse(read_file((od / "timings.json").string())));
+  REQUIRE(t.is_object());
+  REQUIRE(t["frames"].is_array());
+  REQUIRE(t["frames"].size() == 3);
+  const double angles[3][2] = {{90, 0}, {30, 40}, {90, 90}};
+  fwvr::ImageGeometry g;
+  g.width = t["image"]["width"].get<int>();
+  g.height = t["image"]["height"].get<int>();
+  g.pixel = t["image"]["pixel"].get<double>();
+  for (int i = 0; i < 3; ++i) {
+    INFO("view " << i);
+    const auto& f = t["frames"][i];
+    CHECK(f["theta_deg"].get<double>() == angles[i][0]);
+    CHECK(f["phi_deg"].get<double>() == angles[i][1]);
+    CHECK(f.contains("total_ms"));
+    char name[32];
+    std::snprintf(name, sizeof name, "view_%04d.npy", i);
+    REQUIRE(fs::exists(od / name));
+    fwvr::Image img = fwvr::read_npy_image((od / name).string());
+    REQUIRE(img.width == g.width);
+    REQUIRE(img.height == g.height);
+    // Each file holds its own view: it matches that view's exact projection, and not the others'.
+    const double own = fwvr::rel_l2(img, exact_projection(kPhantom, angles[i][0], angles[i][1], g));
+    CHECK(own < 1e-2);
+    for (int j = 0; j < 3; ++j) {
+      if (j == i) continue;
+      const double other = fwvr::rel_l2(img, exact_projection(kPhantom, angles[j][0], angles[j][1], g));
+      CHECK(other > 10 * own);
+    }
+  }
+}
+
+// ---------------------------------------------------------------------------------------
+// Bad input data or file: exit 3.
+
+TEST_CASE("cli: bad input data exits 3 with one line naming the problem, no output", "[cli][errors]") {
+  TempDir dir;
+  const std::string out = dir.file("out.npy");
+  const std::string nan = floats({1, 2, std::numeric_limits<float>::quiet_NaN(), 4, 5, 6, 7, 8});
+
+  // Attached NRRD: the magic, dimension 3, `fields` (each line ending in '\n'), the blank
+  // line, then the payload.
+  auto nrrd = [&](const std::string& name, const std::string& fields, const std::string& payload) {
+    write_file(dir.file(name), "NRRD0004\ndimension: 3\n" + fields + "\n" + payload);
+    return dir.file(name);
+  };
+  const std::string eight = floats({1, 2, 3, 4, 5, 6, 7, 8});
+  const std::string le = "endian: little\nencoding: raw\n";
+
+  // Truncated detached data: the header promises 4x4x4 float (256 bytes), the file has 100.
+  write_file(dir.file("trunc.raw"), std::string(100, '\1'));
+  write_file(dir.file("trunc.nhdr"),
+             "NRRD0004\ntype: float\ndimension: 3\nsizes: 4 4 4\nendian: little\nencoding: raw\ndata file: trunc.raw\n");
+  // MetaImage whose data file is larger than DimSize × element size.
+  write_file(dir.file("big.raw"), std::string(300, '\0'));
+  write_file(dir.file("big.mhd"),
+             "ObjectType = Image\nNDims = 3\nDimSize = 4 4 4\nElementType = MET_UCHAR\nElementDataFile = big.raw\n");
+  // .npy whose header shape disagrees with the data size.
+  {
+    std::string header = "{'descr': '<f4', 'fortran_order': False, 'shape': (4, 4, 4), }";
+    while ((10 + header.size() + 1) % 64 != 0) header += ' ';
+    header += '\n';
+    std::string npy("\x93NUMPY\x01\x00", 8);
+    npy += static_cast<char>(header.size() & 0xff);
+    npy += static_cast<char>(header.size() >> 8);
+    write_file(dir.file("short.npy"), npy + header + eight);
+  }
+  const std::string type_file = nrrd("type.nrrd", "type: complex\nsizes: 2 2 2\n" + le, eight);
+  const std::string enc_file = nrrd("enc.nrrd", "type: float\nsizes: 2 2 2\nendian: little\nencoding: bzip3\n", eight);
+  const std::string zero_file = nrrd("zero.nrrd", "type: float\nsizes: 2 0 2\n" + le, "");
+  const std::string huge_file = nrrd("huge.nrrd", "type: float\nsizes: 100000 100000 100000\n" + le, eight);
+  const std::string gz_file = nrrd("gz.nrrd", "type: float\nsizes: 2 2 2\nendian: little\nencoding: gzip\n",
+                                   std::string("\x1f\x8b\x08\x00\x00\x00\x00\x00\x00\x03garbage-not-deflate!", 30));
+  const std::string nan_file = nrrd("nan.nrrd", "type: float\nsizes: 2 2 2\n" + le, nan);
+  write_file(dir.file("nan.raw"), nan);
+  write_file(dir.file("views.txt"), "90 0\n45 abc\n");
+
+  struct Case {
+    const char* what;
+    std::vector<std::string> args;
+    std::vector<std::string> names;  // substrings stderr must contain
+  };
+  const std::vector<Case> cases = {
+      {"missing file", render_args(dir.file("missing.nrrd"), out), {"missing.nrrd"}},
+      {"truncated detached data", render_args(dir.file("trunc.nhdr"), out), {"trunc", "truncated"}},
+      {"header/size mismatch (.mhd, too much data)", render_args(dir.file("big.mhd"), out), {"big."}},
+      {"header/size mismatch (.npy, too little data)", render_args(dir.file("short.npy"), out), {"short.npy"}},
+      {"unknown type", render_args(type_file, out), {"type.nrrd", "complex"}},
+      {"unknown encoding", render_args(enc_file, out), {"enc.nrrd", "bzip3"}},
+      {"zero dims", render_args(zero_file, out), {"zero.nrrd", "sizes"}},
+      {"absurd dims", render_args(huge_file, out), {"huge.nrrd"}},
+      {"corrupt gzip", render_args(gz_file, out), {"gz.nrrd"}},
+      {"NaN voxels (.nrrd)", render_args(nan_file, out), {"nan.nrrd", "NaN"}},
+      {"NaN voxels (.raw)",
+       render_args(dir.file("nan.raw"), out, {"--dims", "2,2,2", "--type", "float"}),
+       {"nan.raw", "NaN"}},
+      {"bad views file line", {"render", kPhantom, "--views", dir.file("views.txt"), "-o", dir.file("vdir") + "/"},
+       {"views.txt:2", "abc"}},
+      {"info: truncated data", {"info", dir.file("trunc.nhdr")}, {"trunc"}},
+  };
+  const auto before = dir.listing();
+  for (const auto& c : cases) {
+    DYNAMIC_SECTION(c.what) {
+      Result r = run_cli(c.args, 30);
+      check_failure(r, 3, c.names, dir, before);
+    }
+  }
+}
+
+// ---------------------------------------------------------------------------------------
+// Bad usage: exit 2.
+
+TEST_CASE("cli: bad usage exits 2 with one line naming the option or value, no output", "[cli][errors]") {
+  TempDir dir;
+  const std::string out = dir.file("out.npy");
+  const std::string vol = "phantom:gaussians:8";
+  struct Case {
+    const char* what;
+    std::vector<std::string> args;
+    std::vector<std::string> names;
+  };
+  const std::vector<Case> cases = {
+      {"negative --pad", render_args(vol, out, {"--pad", "-0.5"}), {"--pad"}},
+      {"non-numeric --theta", {"render", vol, "--theta", "abc", "--phi", "0", "-o", out}, {"theta", "abc"}},
+      {"--theta 200", {"render", vol, "--theta", "200", "--phi", "0", "-o", out}, {"--theta", "200"}},
+      {"unknown --device", render_args(vol, out, {"--device", "no-such-device-xyz"}), {"no-such-device-xyz"}},
+      {"unknown --interp", render_args(vol, out, {"--interp", "sinc99"}), {"sinc99"}},
+      {"unknown output extension", render_args(vol, dir.file("out.tiff")), {"out.tiff"}},
+      {"unknown phantom", render_args("phantom:no-such-phantom", out), {"no-such-phantom"}},
+  };
+  const auto before = dir.listing();
+  for (const auto& c : cases) {
+    DYNAMIC_SECTION(c.what) {
+      Result r = run_cli(c.args, 30);
+      check_failure(r, 2, c.names, dir, before);
+    }
+  }
+}
