@@ -50,6 +50,7 @@ struct Options {
   std::vector<std::string> kernels;  // empty: the mode's default list
   bool clfft = true;
   int prep_repeats = 3, load_repeats = 3;
+  int slice_repeats = 3;  // timed runs per view and path in the side-by-side comparison (best kept)
   std::string command;  // how this run was invoked, for the report
 };
 
@@ -237,7 +238,7 @@ double max_rel_diff(const std::complex<float>* a, const std::complex<float>* b, 
 // view so that machine-load drift hits both equally. Tables are built outside the
 // timed host region, as the kernel's profiling time excludes them too.
 json compare_slice(Device& device, const Volume& volume, Interp interp, const ImageGeometry& geom,
-                   const std::vector<View>& views, StageSamples& prep) {
+                   const std::vector<View>& views, int repeats, StageSamples& prep) {
   DeviceState& s = device.state();
   DeviceSpectrum spec = detail::build_device_spectrum(s, volume, spectrum_options(interp));
   add_preprocess(prep, spec.times);
@@ -270,16 +271,26 @@ json compare_slice(Device& device, const Volume& volume, Interp interp, const Im
     // measured hot (threads awake, caches holding that path's data), as frames run back
     // to back in a render loop; on 2 shared cores a cold start costs a scheduler slice
     // (≈ 5–10 ms) to whichever side happens to wake its threads last.
+    // Then the best of `repeats` runs per view and path: another job preempting one of
+    // the two threads for a scheduler slice is noise about the machine, not the code.
+    // The median is still taken over the views.
     auto run_cl = [&] {
       extractor.extract(v, grid, out.get());
-      auto t0 = Clock::now();
-      cl_ms.push_back(extractor.extract(v, grid, out.get()));
-      cl_wall_ms.push_back(ms_since(t0));
+      double best = 1e300, best_wall = 1e300;
+      for (int r = 0; r < repeats; ++r) {
+        auto t0 = Clock::now();
+        best = std::min(best, extractor.extract(v, grid, out.get()));
+        best_wall = std::min(best_wall, ms_since(t0));
+      }
+      cl_ms.push_back(best);
+      cl_wall_ms.push_back(best_wall);
     };
     auto run_cpp = [&] {
       auto tables = detail::make_slice_tables(spec.geometry, v, grid);  // untimed, like the kernel's tables
       run_host(tables);
-      host_ms.push_back(run_host(tables));
+      double best = 1e300;
+      for (int r = 0; r < repeats; ++r) best = std::min(best, run_host(tables));
+      host_ms.push_back(best);
     };
     // Alternate the order too, so neither side always inherits the other's tail.
     if (i % 2 == 0) { run_cl(); run_cpp(); }
@@ -301,9 +312,12 @@ json compare_slice(Device& device, const Volume& volume, Interp interp, const Im
           {"opencl_wall_ms", to_json(stats_of(cl_wall_ms))},
           {"cpp_ms", to_json(h)},
           {"ratio_opencl_over_cpp", h.median > 0 ? c.median / h.median : 0.0},
+          // Best of all views: the capability of each path when no other job preempted it.
+          {"ratio_of_min", h.min > 0 ? c.min / h.min : 0.0},
           // Per-view pairs run back to back, so slow drifts in others' load cancel.
           {"ratio_per_view", to_json(stats_of(ratios))},
-          {"max_rel_diff", worst}};
+          {"max_rel_diff", worst},
+          {"timing", "per view: 1 untimed + best of " + std::to_string(repeats) + " timed runs per path; stats over views"}};
 }
 
 // Extra preprocessing runs so that its median rests on `repeats` samples.
@@ -395,7 +409,7 @@ json bench_volume(Device& device, VolumeCase& vc, const Options& o, const Machin
     json cfg = measure_frames(device, vc.volume, interp, FftBackend::fftw, views, prep);
     ImageGeometry geom{cfg["image"]["width"], cfg["image"]["height"], cfg["image"]["pixel"]};
     std::cerr << ", slice C++ vs OpenCL" << std::flush;
-    json cmp = compare_slice(device, vc.volume, interp, geom, views, prep);
+    json cmp = compare_slice(device, vc.volume, interp, geom, views, o.slice_repeats, prep);
     cmp["roofline"] = slice_roofline(cmp, lim);
     compares.push_back(cmp);
     repeat_preprocess(device, vc.volume, interp, o.prep_repeats, prep);
@@ -447,8 +461,9 @@ void report_targets(std::ostringstream& md, const json& vol) {
   for (const auto& c : vol["slice_compare"]) {
     if (c["interp"] != "bspline3") continue;
     double ratio = c["ratio_opencl_over_cpp"];
-    md << "- OpenCL slice kernel / C++ loop (bspline3): " << fmt(ratio) << "x; target <= " << kTargetSliceRatio << "x: "
-       << verdict(ratio <= kTargetSliceRatio) << ".\n";
+    md << "- OpenCL slice kernel / C++ loop (bspline3): " << fmt(ratio) << "x (ratio of medians; best of all views "
+       << fmt(c["ratio_of_min"]) << "x); target <= " << kTargetSliceRatio << "x: " << verdict(ratio <= kTargetSliceRatio)
+       << ".\n";
   }
 }
 
@@ -477,13 +492,14 @@ void report_volume(std::ostringstream& md, const json& vol) {
 
   md << "\nSlice extraction side by side, same spectrum, same views (OpenCL: profiling-event time of the kernel; "
         "C++: `extract_slice_host`, steady_clock; max rel diff = max|a-b| / max|b| over all views):\n\n";
-  md << "| kernel | taps | OpenCL ms | C++ ms | **OpenCL / C++** | per-view ratio (median, p90) | max rel diff | OpenCL GB/s | C++ GB/s | OpenCL GFLOP/s | C++ GFLOP/s |\n";
-  md << "|---|---|---|---|---|---|---|---|---|---|---|\n";
+  md << "| kernel | taps | OpenCL ms | C++ ms | **OpenCL / C++** | per-view ratio (median, p90) | min OpenCL / min C++ (ms) | max rel diff | OpenCL GB/s | C++ GB/s | OpenCL GFLOP/s | C++ GFLOP/s |\n";
+  md << "|---|---|---|---|---|---|---|---|---|---|---|---|\n";
   for (const auto& c : vol["slice_compare"]) {
     const auto& r = c["roofline"];
     md << "| " << c["interp"].get<std::string>() << " | " << c["taps"] << " | " << med(c["opencl_kernel_ms"]) << " | "
        << med(c["cpp_ms"]) << " | **" << fmt(c["ratio_opencl_over_cpp"]) << "** | " << med(c["ratio_per_view"]) << ", "
-       << fmt(c["ratio_per_view"]["p90"]) << " | " << fmt(c["max_rel_diff"], 3) << " | "
+       << fmt(c["ratio_per_view"]["p90"]) << " | " << fmt(c["ratio_of_min"]) << " (" << fmt(c["opencl_kernel_ms"]["min"]) << " / "
+       << fmt(c["cpp_ms"]["min"]) << ") | " << fmt(c["max_rel_diff"], 3) << " | "
        << fmt(r["opencl"]["bandwidth"]["achieved"], 1) << " | " << fmt(r["cpp"]["bandwidth"]["achieved"], 1) << " | "
        << fmt(r["opencl"]["compute"]["achieved"], 1) << " | " << fmt(r["cpp"]["compute"]["achieved"], 1) << " |\n";
   }
@@ -534,6 +550,13 @@ std::string render_markdown(const json& r) {
   md << "- Regenerate: `bench/run_bench.sh` (or `build-bench/bench/fwvr-bench --json-out bench/results/fvr_stages.json`).\n";
   for (const auto& s : r["skipped"]) md << "- Skipped " << s["volume"].get<std::string>() << ": " << s["reason"].get<std::string>() << ".\n";
   for (const auto& v : r["volumes"]) report_volume(md, v);
+  md << "\nHow the slice comparison is measured: the spectrum is mapped once (zero-copy on PoCL) and both paths "
+        "read the same bytes; per view, each path does one untimed run and then the best of 3 timed runs (hot threads "
+        "and caches, as in a render loop), the order OpenCL/C++ alternating from view to view; medians are over the "
+        "views. Without this, the side that woke its threads last paid a scheduler slice (5-10 ms) and the ratio "
+        "flipped between 0.1x and 2x from run to run. The C++ loop uses a static OpenMP schedule, so when another job "
+        "preempts one of its two threads it waits a whole slice; PoCL hands out work-groups dynamically and degrades "
+        "less. The frame table above is single runs (what a user sees), so its slice column is noisier.\n";
   md << "\nReading the slice roofline: the gathered bytes mostly hit L1/L2 (neighbouring points share taps), so "
         "GB/s there is load throughput and may exceed DRAM triad; the flop count (4 per tap) is the better roof for "
         "the wide kernels.\n";
@@ -591,6 +614,8 @@ int main_impl(int argc, char** argv) {
   app.add_option("--data", o.data, "directory holding " + std::string(kCtheadFile) + " (or the .nhdr itself)");
   app.add_option("--kernels", kernels, "comma-separated interpolation kernels to run (default: all; --quick: bspline3,es4)");
   app.add_flag("--no-clfft", no_clfft, "skip the clFFT backend run");
+  app.add_option("--slice-repeats", o.slice_repeats, "timed runs per view and path in the slice comparison, best kept (default 3)")
+      ->check(CLI::Range(1, 100));
   app.add_option("--prep-repeats", o.prep_repeats, "preprocessing builds per kernel (default 3)")->check(CLI::Range(1, 100));
   try {
     app.parse(argc, argv);

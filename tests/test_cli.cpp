@@ -354,6 +354,8 @@ TEST_CASE("cli: bad input data exits 3 with one line naming the problem, no outp
   const std::string enc_file = nrrd("enc.nrrd", "type: float\nsizes: 2 2 2\nendian: little\nencoding: bzip3\n", eight);
   const std::string zero_file = nrrd("zero.nrrd", "type: float\nsizes: 2 0 2\n" + le, "");
   const std::string huge_file = nrrd("huge.nrrd", "type: float\nsizes: 100000 100000 100000\n" + le, eight);
+  // Under the voxel limit but 6.9 GB as float: must be refused from the file size, not allocated.
+  const std::string big_file = nrrd("big.nrrd", "type: float\nsizes: 1200 1200 1200\n" + le, eight);
   const std::string gz_file = nrrd("gz.nrrd", "type: float\nsizes: 2 2 2\nendian: little\nencoding: gzip\n",
                                    std::string("\x1f\x8b\x08\x00\x00\x00\x00\x00\x00\x03garbage-not-deflate!", 30));
   const std::string nan_file = nrrd("nan.nrrd", "type: float\nsizes: 2 2 2\n" + le, nan);
@@ -374,6 +376,7 @@ TEST_CASE("cli: bad input data exits 3 with one line naming the problem, no outp
       {"unknown encoding", render_args(enc_file, out), {"enc.nrrd", "bzip3"}},
       {"zero dims", render_args(zero_file, out), {"zero.nrrd", "sizes"}},
       {"absurd dims", render_args(huge_file, out), {"huge.nrrd"}},
+      {"huge dims, tiny file", render_args(big_file, out), {"big.nrrd", "truncated"}},
       {"corrupt gzip", render_args(gz_file, out), {"gz.nrrd"}},
       {"NaN voxels (.nrrd)", render_args(nan_file, out), {"nan.nrrd", "NaN"}},
       {"NaN voxels (.raw)",

@@ -24,25 +24,30 @@ int run_demo(const DemoCommand& c) {
   std::cout << "device: " << device.info().platform << " / " << device.info().name << "\n";
   const std::pair<double, double> views[] = {{90, 0}, {90, 90}, {0, 0}, {60, 30}};
 
-  // Phantom: compare against its exact projection.
-  Phantom phantom;
-  Volume volume;
-  parse_phantom_spec("phantom:shepp-logan:128", phantom, volume);
-  FvrRenderer fvr(device, volume, {});
-  auto geometry = fvr.default_geometry();
-  for (auto [t, p] : views) {
-    FrameTimes times;
-    View view = View::degrees(t, p);
-    Image image = fvr.render(view, geometry, &times);
-    Image exact = phantom.project(view, geometry);
-    char name[64];
-    std::snprintf(name, sizeof name, "shepp_logan_t%03.0f_p%03.0f.png", t, p);
-    write_png((fs::path(c.output) / name).string(), image);
-    std::cout << name << ": " << times.total_ms << " ms, rel_l2 vs exact projection " << rel_l2(image, exact) << "\n";
+  // Phantoms, each against its exact projection. The Gaussian blobs are smooth, so the
+  // error is FVR's own; the Shepp-Logan head is sharp-edged, and sampling it on a grid
+  // (not FVR) dominates its difference from the continuous projection.
+  for (const char* spec : {"phantom:gaussians:128", "phantom:shepp-logan:128"}) {
+    Phantom phantom;
+    Volume volume;
+    parse_phantom_spec(spec, phantom, volume);
+    FvrRenderer fvr(device, volume, {});
+    auto geometry = fvr.default_geometry();
+    for (auto [t, p] : views) {
+      FrameTimes times;
+      View view = View::degrees(t, p);
+      Image image = fvr.render(view, geometry, &times);
+      Image exact = phantom.project(view, geometry);
+      char name[64];
+      std::snprintf(name, sizeof name, "%s_t%03.0f_p%03.0f.png", phantom.name.c_str(), t, p);
+      write_png((fs::path(c.output) / name).string(), image);
+      std::cout << name << ": " << times.total_ms << " ms, rel_l2 vs exact projection " << rel_l2(image, exact) << "\n";
+    }
   }
   // Real CT heads.
-  const char* heads[] = {"ct_head_cthead_stanford_256x256x113_uint16le.nhdr", "ct_head_invesalius_0051_256x256x108_int16le.nhdr"};
-  for (const char* head : heads) {
+  const std::pair<const char*, const char*> heads[] = {{"cthead", "ct_head_cthead_stanford_256x256x113_uint16le.nhdr"},
+                                                       {"invesalius", "ct_head_invesalius_0051_256x256x108_int16le.nhdr"}};
+  for (auto [label, head] : heads) {
     fs::path path = fs::path(c.data) / head;
     if (!fs::exists(path)) {
       std::cout << path.string() << ": not present, skipped\n";
@@ -58,7 +63,7 @@ int run_demo(const DemoCommand& c) {
       FrameTimes times;
       Image image = head_fvr.render(View::degrees(t, p), g, &times);
       char name[96];
-      std::snprintf(name, sizeof name, "%.12s_t%03.0f_p%03.0f.png", head + 8, t, p);
+      std::snprintf(name, sizeof name, "%s_t%03.0f_p%03.0f.png", label, t, p);
       write_png((fs::path(c.output) / name).string(), image);
       std::cout << name << ": " << times.total_ms << " ms\n";
     }

@@ -168,11 +168,30 @@ DeviceSpectrum build_device_spectrum(DeviceState& device, const Volume& volume, 
   cl::check(err, "clEnqueueMapBuffer(spectrum)");
   auto origin = out.origin();
   const long sx = long(g.stored[0]), sy = long(g.stored[1]), sz = long(g.stored[2]);
+  // Rows are handled whole: the row's canonical (y, z), sign and phase are found once,
+  // and the stored kx ∈ [0, Px/2] part is a straight multiply; only the few halo
+  // columns (kx < 0 or > Px/2) take the general conjugate-symmetric path.
 #pragma omp parallel for schedule(static)
   for (long z = 0; z < sz; ++z)
-    for (long y = 0; y < sy; ++y)
-      for (long x = 0; x < sx; ++x)
-        mapped[x + sx * (y + sy * z)] = std::complex<float>(g_any(x - origin[0], y - origin[1], z - origin[2]));
+    for (long y = 0; y < sy; ++y) {
+      const long ky = y - origin[1], kz = z - origin[2];
+      std::complex<float>* dst = mapped + sx * (y + sy * z);
+      for (long x = 0; x < origin[0]; ++x) dst[x] = std::complex<float>(g_any(x - origin[0], ky, kz));
+      double sign = 1.0;
+      long cy = canon(ky, 1, sign), cz = canon(kz, 2, sign);
+      long iy = cy < 0 ? cy + py : cy, iz = cz < 0 ? cz + pz : cz;
+      const std::complex<double> row_phase = sign * phase[1][cy + py / 2] * phase[2][cz + pz / 2];
+      const std::complex<float>* src = spec + hx * (iy + py * iz);
+      // Written out: std::complex's operator* checks for NaN/Inf (__muldc3) and is 5× slower.
+      for (long kx = 0; kx <= px / 2; ++kx) {
+        const std::complex<double> p = phase[0][kx + px / 2];
+        const double pr = p.real() * row_phase.real() - p.imag() * row_phase.imag();
+        const double pi = p.real() * row_phase.imag() + p.imag() * row_phase.real();
+        const double ar = src[kx].real(), ai = src[kx].imag();
+        dst[kx + origin[0]] = {static_cast<float>(ar * pr - ai * pi), static_cast<float>(ar * pi + ai * pr)};
+      }
+      for (long x = origin[0] + px / 2 + 1; x < sx; ++x) dst[x] = std::complex<float>(g_any(x - origin[0], ky, kz));
+    }
   out.times.halo_ms = ms_since(t0);
   t0 = Clock::now();
   cl::Event unmap_done;
