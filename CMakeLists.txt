@@ -37,12 +37,15 @@ endif()
 # --- kernels/*.cl embedded as C++ strings, so binaries run from any directory ---
 file(GLOB FWVR_KERNEL_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/kernels/*.cl)
 set(FWVR_EMBEDDED ${CMAKE_BINARY_DIR}/generated/embedded_kernels.cpp)
+# Passed as one argument; '|' instead of ';' so no shell or list splitting intervenes.
+string(REPLACE ";" "|" FWVR_KERNEL_SOURCES_ARG "${FWVR_KERNEL_SOURCES}")
 add_custom_command(
   OUTPUT ${FWVR_EMBEDDED}
-  COMMAND ${CMAKE_COMMAND} -DOUT=${FWVR_EMBEDDED} "-DSOURCES=${FWVR_KERNEL_SOURCES}"
+  COMMAND ${CMAKE_COMMAND} -DOUT=${FWVR_EMBEDDED} "-DSOURCES=${FWVR_KERNEL_SOURCES_ARG}"
           -P ${CMAKE_SOURCE_DIR}/cmake/EmbedKernels.cmake
   DEPENDS ${FWVR_KERNEL_SOURCES} ${CMAKE_SOURCE_DIR}/cmake/EmbedKernels.cmake
-  COMMENT "Embedding OpenCL kernels")
+  COMMENT "Embedding OpenCL kernels"
+  VERBATIM)
 
 # --- the library ---
 file(GLOB_RECURSE FWVR_LIB_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/host/*.cpp)

@@ -1,5 +1,6 @@
 # Writes OUT: a C++ file defining fwvr::detail::embedded_kernel_sources(), a table of
 # {file name, source text} for every kernels/*.cl. Raw string literals keep the text exact.
+string(REPLACE "|" ";" SOURCES "${SOURCES}")
 set(body "")
 foreach(src IN LISTS SOURCES)
   get_filename_component(name ${src} NAME)

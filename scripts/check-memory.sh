@@ -44,10 +44,23 @@ if [ "${SKIP_VALGRIND:-0}" != 1 ]; then
   command -v valgrind > /dev/null || { echo "check-memory: valgrind is not installed (apt-get install valgrind)" >&2; exit 1; }
   [ -x "$build/tests/fwvr_tests" ] || { echo "check-memory: $build/tests/fwvr_tests not built" >&2; exit 1; }
   t0=$SECONDS
-  # OpenMP's thread pool (libgomp) keeps its threads' TLS until exit: "possibly lost" blocks
-  # allocated by pthread_create are a known false positive, so only definite leaks count.
-  if valgrind --error-exitcode=1 --leak-check=full --errors-for-leak-kinds=definite \
-       --show-leak-kinds=definite --num-callers=30 --log-file="$tmp/valgrind.log" \
+  # One suppression: OpenMP's thread pool (libgomp) never joins its worker threads, so the
+  # TLS block pthread_create allocates for each (allocate_dtv) is "possibly lost" at exit.
+  # Everything else, definite and possible leaks included, counts as an error.
+  cat > "$tmp/valgrind.supp" <<'SUPP'
+{
+   libgomp-thread-pool-tls
+   Memcheck:Leak
+   match-leak-kinds: possible
+   ...
+   fun:_dl_allocate_tls
+   ...
+   fun:pthread_create*
+   obj:*/libgomp.so*
+}
+SUPP
+  if valgrind --error-exitcode=1 --leak-check=full --suppressions="$tmp/valgrind.supp" \
+       --num-callers=30 --log-file="$tmp/valgrind.log" \
        "$build/tests/fwvr_tests" "$cpu_tags"; then
     echo "valgrind: clean ($((SECONDS - t0)) s)"
   else
@@ -55,7 +68,7 @@ if [ "${SKIP_VALGRIND:-0}" != 1 ]; then
     echo "valgrind: FAILED ($((SECONDS - t0)) s); its report:" >&2
     cat "$tmp/valgrind.log" >&2
   fi
-  grep -E "ERROR SUMMARY|definitely lost|indirectly lost|possibly lost" "$tmp/valgrind.log" || true
+  grep -E "ERROR SUMMARY|definitely lost|indirectly lost|possibly lost|suppressed:" "$tmp/valgrind.log" || true
 fi
 
 if [ "${SKIP_ASAN:-0}" != 1 ]; then

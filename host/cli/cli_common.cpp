@@ -85,7 +85,10 @@ LoadedVolume load_volume(const VolumeOptions& o) {
 }
 
 void RenderSettings::add(CLI::App& app) {
-  app.add_option("--method", method, "fvr (Algorithm 1)")->check(CLI::IsMember({"fvr"}))->capture_default_str();
+  app.add_option("--method", method, "fvr (Algorithm 1) or fwvr (Algorithm 2, see --level)")->check(CLI::IsMember({"fvr", "fwvr"}))->capture_default_str();
+  app.add_option("--level", level, "fwvr: image level K (0 = full resolution ... M)")->capture_default_str();
+  app.add_flag("--native", native, "fwvr: the level-K image at its own resolution (2^K·Δ pixels)");
+  add_wavelet(app);
   app.add_option("--interp", interp, "spectrum interpolation: nearest, trilinear, keys, bspline3, es4, es6, es8")->capture_default_str();
   app.add_option("--pad", pad, "zero-padding fraction per axis (paper: 0.2)")->capture_default_str();
   app.add_flag("--no-deapod", no_deapodize, "do not divide the volume by the kernel's transform (shows dishing)");
@@ -94,6 +97,17 @@ void RenderSettings::add(CLI::App& app) {
   app.add_option("--pixel", pixel, "pixel spacing Δ in world units (default: the smallest voxel spacing)");
   app.add_option("--fft", fft, "inverse FFT backend: auto, clfft, fftw")->capture_default_str();
   app.add_option("--device", device, "OpenCL device: index or name substring (env FWVR_DEVICE)");
+}
+
+void RenderSettings::add_wavelet(CLI::App& app) {
+  app.add_option("--wavelet", wavelet, "wavelet: haar, bspline1..4, ortho-spline1..4, bior2.2, bior4.4, db2..db10")->capture_default_str();
+  app.add_option("--levels", levels, "decomposition depth M (default: 2 for 128³, 3 for 256³)");
+  app.add_flag("--pyramidal", pyramidal, "reconstruct level by level (eq. 12) instead of the non-pyramidal combined filters");
+}
+
+WaveletOptions RenderSettings::wavelet_options() const {
+  if (levels < 0 || levels > 8) fail(ErrorKind::Usage, "--levels " + std::to_string(levels) + ": must be 1..8");
+  return {wavelet, levels, pyramidal};
 }
 
 SpectrumOptions RenderSettings::spectrum() const {
@@ -137,6 +151,9 @@ nlohmann::json to_json(const FrameTimes& t) {
 }
 nlohmann::json to_json(const PreprocessTimes& t) {
   return {{"weight_pad_ms", t.weight_pad_ms}, {"fft3d_ms", t.fft3d_ms}, {"halo_ms", t.halo_ms}, {"upload_ms", t.upload_ms}, {"total_ms", t.total_ms}};
+}
+nlohmann::json to_json(const WaveletTimes& t) {
+  return {{"slice_ms", t.slice_ms}, {"expand_ms", t.expand_ms}, {"fwd_ms", t.fwd_ms}, {"fwr_ms", t.fwr_ms}, {"ifft_ms", t.ifft_ms}, {"total_ms", t.total_ms}};
 }
 nlohmann::json to_json(const SpectrumGeometry& g) {
   return {{"dims", g.dims}, {"padded", g.padded}, {"spacing", g.spacing}, {"stored", g.stored}, {"halo", g.halo},

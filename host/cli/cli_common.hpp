@@ -7,6 +7,7 @@
 #include <string>
 
 #include "fwvr/device.hpp"
+#include "fwvr/fwvr.hpp"
 #include "fwvr/io.hpp"
 #include "fwvr/render.hpp"
 #include "fwvr/values.hpp"
@@ -30,6 +31,11 @@ LoadedVolume load_volume(const VolumeOptions& options);
 
 struct RenderSettings {
   std::string method = "fvr";
+  std::string wavelet = "bspline4";
+  int levels = 0;             // 0: from the data size
+  int level = 0;              // --level K for --method fwvr
+  bool native = false;        // level-K image at its own resolution
+  bool pyramidal = false;
   std::string interp = "es4";
   double pad = 0.2;
   bool no_deapodize = false;
@@ -40,6 +46,8 @@ struct RenderSettings {
   std::string device;
   void add(CLI::App& app);
   SpectrumOptions spectrum() const;
+  WaveletOptions wavelet_options() const;
+  void add_wavelet(CLI::App& app);  // --wavelet, --levels, --pyramidal
   ImageGeometry geometry(const ImageGeometry& fallback) const;
 };
 
@@ -47,5 +55,6 @@ nlohmann::json to_json(const DeviceInfo& info);
 nlohmann::json to_json(const FrameTimes& t);
 nlohmann::json to_json(const PreprocessTimes& t);
 nlohmann::json to_json(const SpectrumGeometry& g);
+nlohmann::json to_json(const WaveletTimes& t);
 
 }  // namespace fwvr::cli

@@ -1,4 +1,5 @@
 #include <filesystem>
+#include <memory>
 #include <fstream>
 #include <iostream>
 #include <sstream>
@@ -76,17 +77,36 @@ int run_render(const RenderCommand& c) {
   SpectrumOptions spectrum_options = c.settings.spectrum();
   FftBackend fft = parse_fft_backend(c.settings.fft);
 
+  const bool wavelet = c.settings.method == "fwvr";
+  WaveletOptions wavelet_options = c.settings.wavelet_options();
+
   auto loaded = load_volume(c.volume);
   Device device = Device::open(c.settings.device);
-  FvrRenderer renderer(device, loaded.volume, spectrum_options, fft);
+  std::unique_ptr<FvrRenderer> fvr_owner;
+  std::unique_ptr<FwvrRenderer> fwvr;
+  if (wavelet) fwvr = std::make_unique<FwvrRenderer>(device, loaded.volume, spectrum_options, wavelet_options, fft);
+  else fvr_owner = std::make_unique<FvrRenderer>(device, loaded.volume, spectrum_options, fft);
+  FvrRenderer& renderer = wavelet ? fwvr->fvr() : *fvr_owner;
   ImageGeometry geometry = c.settings.geometry(renderer.default_geometry());
+  if (wavelet && (c.settings.level < 0 || c.settings.level > fwvr->levels()))
+    fail(ErrorKind::Usage, "--level " + std::to_string(c.settings.level) + ": must be 0.." + std::to_string(fwvr->levels()) + " (--levels)");
 
   nlohmann::json frames = nlohmann::json::array();
   std::filesystem::path dir(c.output);
   if (many) std::filesystem::create_directories(dir);
   for (std::size_t i = 0; i < views.size(); ++i) {
-    FrameTimes times;
-    Image image = renderer.render(View::degrees(views[i].first, views[i].second), geometry, &times);
+    View view = View::degrees(views[i].first, views[i].second);
+    Image image;
+    nlohmann::json f;
+    if (wavelet) {
+      WaveletTimes times;
+      image = fwvr->render(view, geometry, c.settings.level, c.settings.native, &times);
+      f = to_json(times);
+    } else {
+      FrameTimes times;
+      image = renderer.render(view, geometry, &times);
+      f = to_json(times);
+    }
     std::string path = c.output;
     if (many) {
       char name[32];
@@ -94,7 +114,6 @@ int run_render(const RenderCommand& c) {
       path = (dir / name).string();
     }
     write_image(path, image);
-    auto f = to_json(times);
     f["theta_deg"] = views[i].first;
     f["phi_deg"] = views[i].second;
     f["output"] = path;
@@ -108,6 +127,9 @@ int run_render(const RenderCommand& c) {
       {"settings", {{"interp", interp_name(spectrum_options.interp)}, {"pad", spectrum_options.pad},
                     {"deapodize", spectrum_options.deapodize}, {"prefilter", spectrum_options.prefilter},
                     {"fft", fft_backend_name(renderer.fft_backend())}}},
+      {"wavelet", wavelet ? nlohmann::json{{"wavelet", fwvr->wavelet()}, {"levels", fwvr->levels()}, {"level", c.settings.level},
+                                           {"native", c.settings.native}, {"pyramidal", c.settings.pyramidal}}
+                          : nlohmann::json(nullptr)},
       {"image", {{"width", geometry.width}, {"height", geometry.height}, {"pixel", geometry.pixel},
                  {"fft_size", renderer.plan_info(geometry).fft_size}}},
       {"device", to_json(device.info())},

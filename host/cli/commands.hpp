@@ -11,5 +11,6 @@ void add_devices_command(CLI::App& root, Action& run);
 void add_info_command(CLI::App& root, Action& run);
 void add_render_command(CLI::App& root, Action& run);
 void add_demo_command(CLI::App& root, Action& run);
+void add_progressive_command(CLI::App& root, Action& run);
 
 }  // namespace fwvr::cli

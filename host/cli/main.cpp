@@ -15,6 +15,7 @@ int main(int argc, char** argv) {
   fwvr::cli::add_devices_command(app, run);
   fwvr::cli::add_info_command(app, run);
   fwvr::cli::add_render_command(app, run);
+  fwvr::cli::add_progressive_command(app, run);
   fwvr::cli::add_demo_command(app, run);
   try {
     app.parse(argc, argv);

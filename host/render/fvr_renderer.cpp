@@ -5,9 +5,7 @@
 
 #include "fwvr/error.hpp"
 #include "fwvr/render.hpp"
-#include "render/inverse_fft.hpp"
-#include "render/slice_extractor.hpp"
-#include "render/spectrum.hpp"
+#include "render/fvr_impl.hpp"
 
 namespace fwvr {
 namespace detail {
@@ -27,61 +25,45 @@ void validate_view(const View& v) {
   if (!std::isfinite(v.phi)) fail(ErrorKind::Usage, "--phi: must be a finite angle");
 }
 
-class FvrImpl {
- public:
-  FvrImpl(Device& device, const Volume& volume, const SpectrumOptions& options, FftBackend fft)
-      : device_(device), state_(device.state()), options_(options),
-        spectrum_(build_device_spectrum(state_, volume, options)), extractor_(state_, spectrum_),
-        backend_(resolve_fft_backend(state_, fft)) {}
+FvrImpl::FvrImpl(Device& device, const Volume& volume, const SpectrumOptions& options, FftBackend fft)
+    : device_(device), state_(device.state()), options_(options),
+      spectrum_(build_device_spectrum(state_, volume, options)), extractor_(state_, spectrum_),
+      backend_(resolve_fft_backend(state_, fft)) {}
 
-  struct SizeResources {
-    std::unique_ptr<InverseFft2d> fft;
-    cl::Mem slice;
-  };
+FvrImpl::SizeResources& FvrImpl::resources(int size) {
+  auto it = sizes_.find(size);
+  if (it != sizes_.end()) return it->second;
+  SizeResources r;
+  r.fft = make_inverse_fft(state_, backend_, size);
+  r.slice = create_buffer(state_, r.fft->slice_flags(), std::size_t(size / 2 + 1) * size * sizeof(cl_float2), "slice");
+  return sizes_.emplace(size, std::move(r)).first->second;
+}
 
-  SizeResources& resources(int size) {
-    auto it = sizes_.find(size);
-    if (it != sizes_.end()) return it->second;
-    SizeResources r;
-    r.fft = make_inverse_fft(state_, backend_, size);
-    r.slice = create_buffer(state_, r.fft->slice_flags(), std::size_t(size / 2 + 1) * size * sizeof(cl_float2), "slice");
-    return sizes_.emplace(size, std::move(r)).first->second;
-  }
+Image FvrImpl::render(const View& view, const ImageGeometry& geometry, FrameTimes* times) {
+  validate_geometry(geometry);
+  validate_view(view);
+  auto t0 = Clock::now();
+  FrameTimes t;
+  SliceGrid g = grid(geometry);
+  auto& res = resources(g.size);
+  auto t1 = Clock::now();
+  t.slice_ms = extractor_.extract(view, g, res.slice.get());
+  t.tables_ms = std::chrono::duration<double, std::milli>(Clock::now() - t1).count() - t.slice_ms;
+  Image image(geometry.width, geometry.height);
+  res.fft->execute(res.slice.get(), std::size_t(g.size / 2 + 1), image, t);
+  t.total_ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+  if (times) *times = t;
+  return image;
+}
 
-  Image render(const View& view, const ImageGeometry& geometry, FrameTimes* times) {
-    validate_geometry(geometry);
-    validate_view(view);
-    auto t0 = Clock::now();
-    FrameTimes t;
-    SliceGrid grid{slice_grid_size(spectrum_.geometry, geometry), geometry};
-    auto& res = resources(grid.size);
-    auto t1 = Clock::now();
-    t.slice_ms = extractor_.extract(view, grid, res.slice.get());
-    t.tables_ms = std::chrono::duration<double, std::milli>(Clock::now() - t1).count() - t.slice_ms;
-    Image image(geometry.width, geometry.height);
-    res.fft->execute(res.slice.get(), image, t);
-    t.total_ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
-    if (times) *times = t;
-    return image;
-  }
-
-  ImageGeometry default_geometry() const {
-    const auto& g = spectrum_.geometry;
-    double pixel = std::min({g.spacing[0], g.spacing[1], g.spacing[2]});
-    double diag2 = 0;
-    for (int a = 0; a < 3; ++a) diag2 += std::pow(double(g.dims[a]) * g.spacing[a], 2);
-    int side = static_cast<int>(std::ceil(std::sqrt(diag2) / pixel - 1e-9));
-    return {side, side, pixel};
-  }
-
-  Device device_;
-  DeviceState& state_;
-  SpectrumOptions options_;
-  DeviceSpectrum spectrum_;
-  SliceExtractor extractor_;
-  FftBackend backend_;
-  std::map<int, SizeResources> sizes_;
-};
+ImageGeometry FvrImpl::default_geometry() const {
+  const auto& g = spectrum_.geometry;
+  double pixel = std::min({g.spacing[0], g.spacing[1], g.spacing[2]});
+  double diag2 = 0;
+  for (int a = 0; a < 3; ++a) diag2 += std::pow(double(g.dims[a]) * g.spacing[a], 2);
+  int side = static_cast<int>(std::ceil(std::sqrt(diag2) / pixel - 1e-9));
+  return {side, side, pixel};
+}
 
 }  // namespace detail
 
@@ -100,7 +82,7 @@ const PreprocessTimes& FvrRenderer::preprocess_times() const { return impl_->spe
 const SpectrumOptions& FvrRenderer::options() const { return impl_->options_; }
 FftBackend FvrRenderer::fft_backend() const { return impl_->backend_; }
 RenderPlanInfo FvrRenderer::plan_info(const ImageGeometry& geometry) const {
-  int m = detail::slice_grid_size(impl_->spectrum_.geometry, geometry);
+  int m = impl_->grid(geometry).size;
   return {m, 1.0 / (m * geometry.pixel)};
 }
 

@@ -15,9 +15,11 @@ namespace fwvr::detail {
 class InverseFft2d {
  public:
   virtual ~InverseFft2d() = default;
-  // `slice` holds the (M/2+1) × M Hermitian half-plane (row-major, M rows). Writes the
+  // `input` holds M rows of a Hermitian spectrum, `row_stride` complex values apart; the
+  // first M/2+1 of each row are used (row_stride = M/2+1: the slice's half-plane; = M: a
+  // full plane, e.g. wavelet coefficients, which is then left intact). Writes the
   // top-left W × H of the M × M real result into `image` (unnormalised transform).
-  virtual void execute(cl_mem slice, Image& image, FrameTimes& times) = 0;
+  virtual void execute(cl_mem input, std::size_t row_stride, Image& image, FrameTimes& times) = 0;
   // Flags the slice buffer should be created with (host-visible memory for FFTW).
   virtual cl_mem_flags slice_flags() const = 0;
   virtual FftBackend backend() const = 0;

@@ -57,10 +57,21 @@ class ClfftInverse final : public InverseFft2d {
     clfftDestroyPlan(&plan_);
   }
 
-  void execute(cl_mem slice, Image& image, FrameTimes& times) override {
+  void execute(cl_mem slice, std::size_t row_stride, Image& image, FrameTimes& times) override {
     auto t0 = Clock::now();
     cl_command_queue q = device_.queue.get();
     cl_mem out = result_.get();
+    const std::size_t half = std::size_t(size_ / 2 + 1);
+    if (row_stride != half) {
+      // clFFT may overwrite a real transform's input: gather the half-plane into a copy.
+      if (!half_copy_) half_copy_ = create_buffer(device_, CL_MEM_READ_WRITE, half * size_ * sizeof(cl_float2), "inverse FFT input copy");
+      std::size_t src_origin[3] = {0, 0, 0}, dst_origin[3] = {0, 0, 0};
+      std::size_t region[3] = {half * sizeof(cl_float2), std::size_t(size_), 1};
+      cl::check(clEnqueueCopyBufferRect(q, slice, half_copy_.get(), src_origin, dst_origin, region, row_stride * sizeof(cl_float2), 0,
+                                        half * sizeof(cl_float2), 0, 0, nullptr, nullptr),
+                "clEnqueueCopyBufferRect(inverse FFT input)");
+      slice = half_copy_.get();
+    }
     check_clfft(clfftEnqueueTransform(plan_, CLFFT_BACKWARD, 1, &q, 0, nullptr, nullptr, &slice, &out, temp_.get()),
                 "clfftEnqueueTransform");
     cl::check(clFinish(q), "clFinish(inverse FFT)");
@@ -80,7 +91,7 @@ class ClfftInverse final : public InverseFft2d {
   DeviceState& device_;
   int size_;
   clfftPlanHandle plan_ = 0;
-  cl::Mem result_, temp_;
+  cl::Mem result_, temp_, half_copy_;
 };
 
 }  // namespace

@@ -24,15 +24,21 @@ class FftwInverse final : public InverseFft2d {
     if (!plan_) fail(ErrorKind::Other, "FFTW could not plan the 2-D inverse FFT of size " + std::to_string(size));
   }
 
-  void execute(cl_mem slice, Image& image, FrameTimes& times) override {
+  void execute(cl_mem slice, std::size_t row_stride, Image& image, FrameTimes& times) override {
     auto t0 = Clock::now();
-    std::size_t bytes = std::size_t(size_) * (size_ / 2 + 1) * sizeof(fftwf_complex);
+    const std::size_t half = std::size_t(size_ / 2 + 1);
+    std::size_t bytes = std::size_t(size_) * row_stride * sizeof(fftwf_complex);
     cl_int err = CL_SUCCESS;
     void* mapped = clEnqueueMapBuffer(device_.queue.get(), slice, CL_TRUE, CL_MAP_READ | CL_MAP_WRITE, 0, bytes, 0, nullptr, nullptr, &err);
     cl::check(err, "clEnqueueMapBuffer(slice)");
     auto* in = static_cast<fftwf_complex*>(mapped);
-    // New-array execution needs the planned alignment; copy when the mapping differs.
-    if (fftwf_alignment_of(reinterpret_cast<float*>(in)) != fftwf_alignment_of(reinterpret_cast<float*>(scratch_.get()))) {
+    // A multi-dimensional c2r destroys its input: a full plane (wavelet coefficients the
+    // caller keeps) is copied first; so is a half-plane whose mapping lacks the planned
+    // alignment (new-array execution requires it).
+    if (row_stride != half) {
+      for (int r = 0; r < size_; ++r) std::memcpy(scratch_.get() + r * half, in + r * row_stride, half * sizeof(fftwf_complex));
+      in = scratch_.get();
+    } else if (fftwf_alignment_of(reinterpret_cast<float*>(in)) != fftwf_alignment_of(reinterpret_cast<float*>(scratch_.get()))) {
       std::memcpy(scratch_.get(), in, bytes);
       in = scratch_.get();
     }

@@ -115,9 +115,13 @@ double SliceExtractor::extract(const View& view, const SliceGrid& grid, cl_mem o
   set_arg(k, 4, m_arg);
   for (cl_uint i = 0; i < 6; ++i) set_arg(k, 5 + i, bufs[i]);
   set_arg(k, 11, out);
-  std::size_t global[2] = {std::size_t(M / 2 + 1), std::size_t(M)};
+  // An explicit 32×1 work-group (a warp on NVIDIA) over a padded range: M/2+1 is odd, and
+  // left to itself a runtime may pick a work-group that divides it (7 or 31 for M = 432).
+  // On PoCL both choices measured the same (bench, single-threaded A/B).
+  std::size_t local[2] = {32, 1};
+  std::size_t global[2] = {(std::size_t(M / 2 + 1) + 31) / 32 * 32, std::size_t(M)};
   cl::Event done;
-  cl::check(clEnqueueNDRangeKernel(q, k, 2, nullptr, global, nullptr, 0, nullptr, done.out()), "clEnqueueNDRangeKernel(extract_slice)");
+  cl::check(clEnqueueNDRangeKernel(q, k, 2, nullptr, global, local, 0, nullptr, done.out()), "clEnqueueNDRangeKernel(extract_slice)");
   cl_event e = done.get();
   cl::check(clWaitForEvents(1, &e), "clWaitForEvents(extract_slice)");
   return event_ms(e);

@@ -14,8 +14,12 @@
 //   [X]^down_{k,l} = ¼ Σ of the four aliases (eq. 7), [X]^up = X tiled 2×2 (eq. 9)
 //   τ = 1: (row filter H, column filter G), τ = 2: (G, H), τ = 3: (G, G)   [row = first index]
 // Spatially this is c^{j+1}[k] = Σ_n h̃[n − 2k] c^j[n] (correlation with the dual filter),
-// c^j[n] = Σ_k h[n − 2k] c^{j+1}[k] + …, i.e. PyWavelets' periodized DWT up to the
-// alignment shift documented in filters.cpp.
+// c^j[n] = Σ_k h[n − 2k] c^{j+1}[k] + …, with the FIR taps advanced by p = F/2 − 1 samples
+// (F = pywt filter length) so that FWD equals PyWavelets' wavedec2(mode='periodization')
+// exactly (filters.hpp): D^{j,1} = pywt cV, D^{j,2} = cH, D^{j,3} = cD, C^M = cA, each the
+// unnormalised DFT of pywt's array. Spline filters are centred (cubic: taps −2..2).
+// Every call is enqueued on device.queue and waited for; the object is not thread-safe
+// (its kernels carry arguments), use one per thread.
 #include <CL/cl.h>
 
 #include <array>
@@ -55,8 +59,12 @@ std::vector<std::string> wavelet_names();
 // (e.g. with create_buffer) or by allocate_pyramid().
 class FourierWavelet {
  public:
+  // rows, cols: positive multiples of 2^levels (else Error(Usage)); levels in 1..16.
+  // Builds the per-level filter tables (double on the host, uploaded as float) once.
   FourierWavelet(DeviceState& device, const WaveletFilter& filter, int rows, int cols, int levels);
   ~FourierWavelet();
+  FourierWavelet(FourierWavelet&&) noexcept;
+  FourierWavelet& operator=(FourierWavelet&&) noexcept;
 
   int rows(int level) const;  // rows / 2^level
   int cols(int level) const;

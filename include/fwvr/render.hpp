@@ -76,6 +76,8 @@ class FvrRenderer {
   FftBackend fft_backend() const;  // the backend in use (automatic resolved)
   RenderPlanInfo plan_info(const ImageGeometry& geometry) const;
 
+  detail::FvrImpl& internals() { return *impl_; }  // for the library's own layers (FWVR)
+
  private:
   std::unique_ptr<detail::FvrImpl> impl_;
 };

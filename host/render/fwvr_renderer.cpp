@@ -1,0 +1,209 @@
+// Algorithm 2 on top of the FVR plan: the slice (shared code and spectrum), its
+// Fourier-wavelet decomposition, and progressive reconstruction. Full-size images use
+// the non-pyramidal scheme by default: each refinement step adds one level's details to
+// an accumulated level-0 spectrum, so stepping M → M−1 → … → 0 does each level's work once.
+#include "fwvr/fwvr.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <map>
+
+#include "device/cl_error.hpp"
+#include "fwvr/error.hpp"
+#include "render/fvr_impl.hpp"
+#include "wavelet/fourier_wavelet.hpp"
+
+namespace fwvr {
+
+int default_levels(const Volume& volume) {
+  std::size_t n = std::max({volume.dims[0], volume.dims[1], volume.dims[2]});
+  int log2n = 0;
+  while ((std::size_t(1) << (log2n + 1)) <= n) ++log2n;
+  return std::max(1, log2n - 5);
+}
+
+namespace detail {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double ms_since(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
+
+template <typename T>
+void set_arg(cl_kernel k, cl_uint index, const T& value) {
+  cl::check(clSetKernelArg(k, index, sizeof(T), &value), "clSetKernelArg");
+}
+
+double run_2d(DeviceState& state, cl_kernel k, std::size_t gx, std::size_t gy) {
+  std::size_t global[2] = {gx, gy};
+  cl::Event done;
+  cl::check(clEnqueueNDRangeKernel(state.queue.get(), k, 2, nullptr, global, nullptr, 0, nullptr, done.out()), "clEnqueueNDRangeKernel");
+  cl_event e = done.get();
+  cl::check(clWaitForEvents(1, &e), "clWaitForEvents");
+  return event_ms(e);
+}
+
+}  // namespace
+
+class FwvrImpl {
+ public:
+  FwvrImpl(Device& device, const Volume& volume, const SpectrumOptions& spectrum, const WaveletOptions& wavelet, FftBackend fft)
+      : fvr_(device, volume, spectrum, fft), filter_(WaveletFilter::make(wavelet.wavelet)), wavelet_(wavelet) {
+    if (wavelet_.levels == 0) wavelet_.levels = default_levels(volume);
+    if (wavelet_.levels < 1 || wavelet_.levels > 8)
+      fail(ErrorKind::Usage, "--levels " + std::to_string(wavelet_.levels) + ": must be 1..8");
+    // Level K's native inverse FFT has M/2^K bins per side, which must stay even.
+    fvr_.internals().grid_multiple_ = std::max(4, 1 << (wavelet_.levels + 1));
+  }
+
+  struct Plan {
+    int size = 0;
+    std::unique_ptr<FourierWavelet> transform;
+    FourierWavelet::Pyramid pyramid;
+    cl::Mem c0, accum, scratch[2];
+  };
+
+  Plan& plan(int size) {
+    auto it = plans_.find(size);
+    if (it != plans_.end()) return it->second;
+    auto& state = fvr_.internals().state_;
+    // Host-visible when the inverse FFT runs on the host (FFTW), so it can read the planes.
+    cl_mem_flags flags = fvr_.internals().resources(size).fft->slice_flags();
+    Plan p;
+    p.size = size;
+    p.transform = std::make_unique<FourierWavelet>(state, filter_, size, size, wavelet_.levels);
+    p.pyramid = p.transform->allocate_pyramid(flags);
+    std::size_t bytes = std::size_t(size) * size * sizeof(cl_float2);
+    p.c0 = create_buffer(state, flags, bytes, "FWVR level-0 plane");
+    p.accum = create_buffer(state, flags, bytes, "FWVR reconstruction");
+    for (auto& s : p.scratch) s = create_buffer(state, flags, bytes, "FWVR reconstruction scratch");
+    return plans_.emplace(size, std::move(p)).first->second;
+  }
+
+  WaveletTimes start(const View& view, const ImageGeometry& geometry) {
+    validate_geometry(geometry);
+    validate_view(view);
+    auto t0 = Clock::now();
+    WaveletTimes t;
+    auto& core = fvr_.internals();
+    SliceGrid grid = core.grid(geometry);
+    auto& res = core.resources(grid.size);
+    Plan& p = plan(grid.size);
+    t.slice_ms = core.extractor_.extract(view, grid, res.slice.get());
+    if (!expand_) expand_ = core.state_.kernel("spectrum_planes.cl", "", "expand_hermitian");
+    cl_kernel k = expand_.get();
+    cl_mem half = res.slice.get(), full = p.c0.get();
+    cl_int m = grid.size;
+    set_arg(k, 0, half);
+    set_arg(k, 1, m);
+    set_arg(k, 2, full);
+    t.expand_ms = run_2d(core.state_, k, std::size_t(m), std::size_t(m));
+    t.fwd_ms = p.transform->analyze(p.c0.get(), p.pyramid);
+    current_ = &p;
+    geometry_ = geometry;
+    accumulated_level_ = -1;
+    t.total_ms = ms_since(t0);
+    return t;
+  }
+
+  Image image(int level, bool native, WaveletTimes* times) {
+    if (!current_) fail(ErrorKind::Usage, "FWVR: image() before start()");
+    if (level < 0 || level > wavelet_.levels)
+      fail(ErrorKind::Usage, "--level " + std::to_string(level) + ": must be 0..M = " + std::to_string(wavelet_.levels));
+    auto t0 = Clock::now();
+    WaveletTimes t;
+    Plan& p = *current_;
+    auto& core = fvr_.internals();
+    FrameTimes ft;
+    Image out;
+    if (native) {
+      // C^K itself is the level-K approximation (perfect reconstruction makes the FWR of
+      // C^M with details down to K equal to the FWD's C^K): only its inverse FFT remains.
+      int size = p.transform->rows(level);
+      cl_mem plane = level == 0 ? p.c0.get() : p.pyramid.approx[level].get();
+      int scale = 1 << level;
+      out = Image((geometry_.width + scale - 1) / scale, (geometry_.height + scale - 1) / scale);
+      core.resources(size).fft->execute(plane, std::size_t(size), out, ft);
+      const float s = 1.0f / float(scale);
+      for (float& v : out.pixels) v *= s;
+    } else {
+      cl_mem plane = reconstruct(p, level, t);
+      out = Image(geometry_.width, geometry_.height);
+      core.resources(p.size).fft->execute(plane, std::size_t(p.size), out, ft);
+    }
+    t.ifft_ms = ft.ifft_ms + ft.crop_ms;
+    t.total_ms = ms_since(t0);
+    if (times) *times = t;
+    return out;
+  }
+
+  // The level-0 plane of the level-K image (details of levels > K only).
+  cl_mem reconstruct(Plan& p, int level, WaveletTimes& t) {
+    const int M = wavelet_.levels;
+    if (wavelet_.pyramidal) {
+      // Eq. (12) level by level from C^M: details for j > K, zero below.
+      cl_mem from = p.pyramid.approx[M].get();
+      int ping = 0;
+      for (int j = M - 1; j >= 0; --j) {
+        cl_mem to = p.scratch[ping].get();
+        std::array<cl_mem, 3> d{p.pyramid.detail[j + 1][0].get(), p.pyramid.detail[j + 1][1].get(), p.pyramid.detail[j + 1][2].get()};
+        t.fwr_ms += p.transform->synthesize(j, from, j + 1 > level ? &d : nullptr, to);
+        from = to;
+        ping ^= 1;
+      }
+      return from;
+    }
+    if (accumulated_level_ < 0 || accumulated_level_ < level) {
+      t.fwr_ms += p.transform->add_approximation(p.pyramid.approx[M].get(), p.accum.get());
+      accumulated_level_ = M;
+    }
+    while (accumulated_level_ > level) {
+      std::array<cl_mem, 3> d{p.pyramid.detail[accumulated_level_][0].get(), p.pyramid.detail[accumulated_level_][1].get(),
+                              p.pyramid.detail[accumulated_level_][2].get()};
+      t.fwr_ms += p.transform->add_details(accumulated_level_, d, p.accum.get());
+      --accumulated_level_;
+    }
+    return p.accum.get();
+  }
+
+  FvrRenderer fvr_;
+  WaveletFilter filter_;
+  WaveletOptions wavelet_;
+  cl::Kernel expand_;
+  std::map<int, Plan> plans_;
+  Plan* current_ = nullptr;
+  ImageGeometry geometry_;
+  int accumulated_level_ = -1;  // level of the image held in Plan::accum, -1: none
+};
+
+}  // namespace detail
+
+FwvrRenderer::FwvrRenderer(Device& device, const Volume& volume, const SpectrumOptions& spectrum, const WaveletOptions& wavelet,
+                           FftBackend fft)
+    : impl_(std::make_unique<detail::FwvrImpl>(device, volume, spectrum, wavelet, fft)) {}
+FwvrRenderer::~FwvrRenderer() = default;
+FwvrRenderer::FwvrRenderer(FwvrRenderer&&) noexcept = default;
+FwvrRenderer& FwvrRenderer::operator=(FwvrRenderer&&) noexcept = default;
+
+int FwvrRenderer::levels() const { return impl_->wavelet_.levels; }
+const std::string& FwvrRenderer::wavelet() const { return impl_->filter_.name(); }
+ImageGeometry FwvrRenderer::default_geometry() const { return impl_->fvr_.default_geometry(); }
+WaveletTimes FwvrRenderer::start(const View& view, const ImageGeometry& geometry) { return impl_->start(view, geometry); }
+Image FwvrRenderer::image(int level, bool native, WaveletTimes* times) { return impl_->image(level, native, times); }
+Image FwvrRenderer::render(const View& view, const ImageGeometry& geometry, int level, bool native, WaveletTimes* times) {
+  WaveletTimes s = impl_->start(view, geometry);
+  WaveletTimes t;
+  Image out = impl_->image(level, native, &t);
+  if (times) {
+    t.slice_ms = s.slice_ms;
+    t.expand_ms = s.expand_ms;
+    t.fwd_ms = s.fwd_ms;
+    t.total_ms += s.total_ms;
+    *times = t;
+  }
+  return out;
+}
+FvrRenderer& FwvrRenderer::fvr() { return impl_->fvr_; }
+int FwvrRenderer::slice_size(const ImageGeometry& geometry) const { return impl_->fvr_.internals().grid(geometry).size; }
+
+}  // namespace fwvr

@@ -1,0 +1,131 @@
+// Wavelet filter responses (host only): perfect reconstruction identities, normalisation,
+// the closed-form spline autocorrelations, and name handling.
+#include <catch2/catch.hpp>
+
+#include <cmath>
+#include <complex>
+#include <numbers>
+
+#include "fwvr/error.hpp"
+#include "wavelet/filters.hpp"
+#include "wavelet/fourier_wavelet.hpp"
+
+using fwvr::detail::WaveletFilter;
+using cplx = std::complex<double>;
+
+namespace {
+
+// Frequencies spread over a period, including the special points 0, ¼, ½ (Nyquist) and
+// irrational-looking ones, so identities are not checked only on a dyadic grid.
+std::vector<double> test_frequencies() {
+  std::vector<double> nu = {0.0, 0.25, 0.5, -0.5, 0.125, 1.0 / 3.0, 0.49999, 1e-7};
+  for (int i = 0; i < 200; ++i) nu.push_back(-0.5 + (i + 0.3183098861837907) / 200.0);
+  return nu;
+}
+
+double sinc(double x) { return x == 0 ? 1.0 : std::sin(std::numbers::pi * x) / (std::numbers::pi * x); }
+
+}  // namespace
+
+TEST_CASE("every wavelet satisfies the perfect-reconstruction identities", "[wavelet]") {
+  // Exact responses in double: the identities hold to rounding (≈1e-15 per term; the
+  // spline duals divide by A(2ν) ≥ 0.054, so 1e-12 leaves a wide margin).
+  for (const auto& name : fwvr::detail::wavelet_names()) {
+    CAPTURE(name);
+    const auto f = WaveletFilter::make(name);
+    REQUIRE(f.name() == name);
+    double worst_pr = 0, worst_alias = 0;
+    for (double nu : test_frequencies()) {
+      const auto a = f.at(nu), b = f.at(nu + 0.5);
+      const cplx pr = std::conj(a.ht) * a.h + std::conj(a.gt) * a.g;
+      const cplx alias = std::conj(b.ht) * a.h + std::conj(b.gt) * a.g;
+      worst_pr = std::max(worst_pr, std::abs(pr - 2.0));
+      worst_alias = std::max(worst_alias, std::abs(alias));
+    }
+    CHECK(worst_pr < 1e-12);
+    CHECK(worst_alias < 1e-12);
+    // Normalisation Σh = Σh̃ = √2, and lowpass/highpass are genuine: H(½) = G(0) = 0.
+    const auto dc = f.at(0.0), nyq = f.at(0.5);
+    CHECK(std::abs(dc.h - std::sqrt(2.0)) < 1e-12);
+    CHECK(std::abs(dc.ht - std::sqrt(2.0)) < 1e-12);
+    CHECK(std::abs(dc.g) < 1e-12);
+    CHECK(std::abs(dc.gt) < 1e-12);
+    CHECK(std::abs(nyq.h) < 1e-12);
+    CHECK(std::abs(nyq.ht) < 1e-12);
+    // Real taps: H(−ν) = conj(H(ν)), so Hermitian spectra stay Hermitian.
+    for (double nu : {0.1, 0.37, 0.5}) {
+      const auto p = f.at(nu), m = f.at(-nu);
+      CHECK(std::abs(p.h - std::conj(m.h)) < 1e-13);
+      CHECK(std::abs(p.g - std::conj(m.g)) < 1e-13);
+      CHECK(std::abs(p.ht - std::conj(m.ht)) < 1e-13);
+      CHECK(std::abs(p.gt - std::conj(m.gt)) < 1e-13);
+    }
+  }
+}
+
+TEST_CASE("orthonormal wavelets are their own duals and power-complementary", "[wavelet]") {
+  for (const char* name : {"haar", "db2", "db4", "db10", "ortho-spline1", "ortho-spline2", "ortho-spline3", "ortho-spline4"}) {
+    CAPTURE(name);
+    const auto f = WaveletFilter::make(name);
+    for (double nu : test_frequencies()) {
+      const auto a = f.at(nu), b = f.at(nu + 0.5);
+      CHECK(std::abs(a.h - a.ht) < 1e-12);
+      CHECK(std::abs(a.g - a.gt) < 1e-12);
+      CHECK(std::abs(std::norm(a.h) + std::norm(b.h) - 2.0) < 1e-12);
+    }
+  }
+}
+
+TEST_CASE("closed-form spline autocorrelation equals the sinc series", "[wavelet]") {
+  // A(ν) = Σ_k sinc^{2n}(ν+k). The tail beyond |k| = K is below 2·Σ_{k>K} (πk)^{−2n}
+  // ≈ 2/((2n−1)π^{2n}K^{2n−1}), < 1e-15 for n ≥ 2 at K = 20000 (n = 1 is A ≡ 1).
+  for (int n = 2; n <= 4; ++n) {
+    for (double nu : {0.0, 0.1, 0.25, 0.4, 0.5}) {
+      double sum = 0;
+      for (int k = -20000; k <= 20000; ++k) sum += std::pow(sinc(nu + k), 2 * n);
+      CAPTURE(n, nu);
+      CHECK(std::abs(fwvr::detail::spline_autocorrelation(n, nu) - sum) < 1e-11);
+    }
+  }
+  CHECK(fwvr::detail::spline_autocorrelation(1, 0.3) == 1.0);
+  // The notes' cubic value at Nyquist: (2416 − 2382 + 240 − 2)/5040.
+  CHECK(std::abs(fwvr::detail::spline_autocorrelation(4, 0.5) - 272.0 / 5040.0) < 1e-15);
+}
+
+TEST_CASE("spline families of order 1 are haar", "[wavelet]") {
+  const auto haar = WaveletFilter::make("haar");
+  for (const char* name : {"bspline1", "ortho-spline1"}) {
+    const auto f = WaveletFilter::make(name);
+    for (double nu : {0.0, 0.1, 0.3, 0.5, 0.77}) {
+      const auto a = f.at(nu), b = haar.at(nu);
+      CHECK(std::abs(a.h - b.h) < 1e-14);
+      CHECK(std::abs(a.g - b.g) < 1e-14);
+      CHECK(std::abs(a.ht - b.ht) < 1e-14);
+      CHECK(std::abs(a.gt - b.gt) < 1e-14);
+    }
+  }
+}
+
+TEST_CASE("the cubic B-spline lowpass is centred and equals the two-scale filter", "[wavelet]") {
+  // h = √2/16 · [1 4 6 4 1] at n = −2..2: a real (zero-phase) response.
+  const auto f = WaveletFilter::make("bspline4");
+  for (double nu : {0.05, 0.2, 0.45}) {
+    const double w = 2 * std::numbers::pi * nu;
+    const double expect = std::sqrt(2.0) / 16.0 * (6 + 8 * std::cos(w) + 2 * std::cos(2 * w));
+    CHECK(std::abs(f.at(nu).h - cplx(expect, 0)) < 1e-14);
+  }
+}
+
+TEST_CASE("unknown wavelet names are usage errors that list the known names", "[wavelet]") {
+  try {
+    WaveletFilter::make("db11");
+    FAIL("no error");
+  } catch (const fwvr::Error& e) {
+    CHECK(e.kind() == fwvr::ErrorKind::Usage);
+    CHECK(std::string(e.what()).find("db11") != std::string::npos);
+    CHECK(std::string(e.what()).find("ortho-spline4") != std::string::npos);
+  }
+  CHECK(fwvr::detail::wavelet_names().size() == 21);
+  CHECK(fwvr::detail::find_fir_taps("bior4.4")->dec_lo.size() == 10);
+  CHECK(fwvr::detail::find_fir_taps("bspline4") == nullptr);
+}
