@@ -28,7 +28,11 @@ TEST_CASE("FWVR level 0 equals FVR and the image integral is the same at every l
   for (const char* wavelet : {"bspline4", "haar", "db4", "bior4.4", "ortho-spline2"}) {
     for (bool pyramidal : {false, true}) {
       FwvrRenderer fwvr(test::device(), volume, {}, WaveletOptions{wavelet, 2, pyramidal});
+      // The whole period of the inverse FFT (W = H = M): a coarse level blurs the image
+      // beyond any smaller crop, and only the full period keeps the integral exactly.
       auto g = fwvr.default_geometry();
+      g.width = g.height = fwvr.slice_size(g);
+      REQUIRE(fwvr.slice_size(g) == g.width);
       View view = View::degrees(70, 40);
       Image fvr = fwvr.fvr().render(view, g);
       fwvr.start(view, g);

@@ -34,6 +34,10 @@ TEST_CASE("every wavelet satisfies the perfect-reconstruction identities", "[wav
     CAPTURE(name);
     const auto f = WaveletFilter::make(name);
     REQUIRE(f.name() == name);
+    // PyWavelets' bior4.4 (CDF 9/7) taps are themselves rounded at ~1e-12 (Σ dec_hi =
+    // −1.4e-12, PR defect 2.5e-12 in pywt's own numbers); they are kept bit-exact so FWD
+    // equals pywt, so that family gets 1e-11. Everything else is exact to rounding.
+    const double tol = name == "bior4.4" ? 1e-11 : 1e-12;
     double worst_pr = 0, worst_alias = 0;
     for (double nu : test_frequencies()) {
       const auto a = f.at(nu), b = f.at(nu + 0.5);
@@ -42,16 +46,16 @@ TEST_CASE("every wavelet satisfies the perfect-reconstruction identities", "[wav
       worst_pr = std::max(worst_pr, std::abs(pr - 2.0));
       worst_alias = std::max(worst_alias, std::abs(alias));
     }
-    CHECK(worst_pr < 1e-12);
-    CHECK(worst_alias < 1e-12);
+    CHECK(worst_pr < tol);
+    CHECK(worst_alias < tol);
     // Normalisation Σh = Σh̃ = √2, and lowpass/highpass are genuine: H(½) = G(0) = 0.
     const auto dc = f.at(0.0), nyq = f.at(0.5);
-    CHECK(std::abs(dc.h - std::sqrt(2.0)) < 1e-12);
-    CHECK(std::abs(dc.ht - std::sqrt(2.0)) < 1e-12);
-    CHECK(std::abs(dc.g) < 1e-12);
-    CHECK(std::abs(dc.gt) < 1e-12);
-    CHECK(std::abs(nyq.h) < 1e-12);
-    CHECK(std::abs(nyq.ht) < 1e-12);
+    CHECK(std::abs(dc.h - std::sqrt(2.0)) < tol);
+    CHECK(std::abs(dc.ht - std::sqrt(2.0)) < tol);
+    CHECK(std::abs(dc.g) < tol);
+    CHECK(std::abs(dc.gt) < tol);
+    CHECK(std::abs(nyq.h) < tol);
+    CHECK(std::abs(nyq.ht) < tol);
     // Real taps: H(−ν) = conj(H(ν)), so Hermitian spectra stay Hermitian.
     for (double nu : {0.1, 0.37, 0.5}) {
       const auto p = f.at(nu), m = f.at(-nu);
@@ -125,7 +129,23 @@ TEST_CASE("unknown wavelet names are usage errors that list the known names", "[
     CHECK(std::string(e.what()).find("db11") != std::string::npos);
     CHECK(std::string(e.what()).find("ortho-spline4") != std::string::npos);
   }
-  CHECK(fwvr::detail::wavelet_names().size() == 21);
+  CHECK(fwvr::detail::wavelet_names().size() == 20);
   CHECK(fwvr::detail::find_fir_taps("bior4.4")->dec_lo.size() == 10);
   CHECK(fwvr::detail::find_fir_taps("bspline4") == nullptr);
+}
+
+TEST_CASE("approximations do not shift the image: H·conj(H̃) is real for every wavelet", "[wavelet]") {
+  // The level-M approximation seen at full resolution is C⁰ filtered by
+  // Π_i H(2^iν)·conj(H̃(2^iν)) (per axis); a real product means a zero-phase, unshifted
+  // projection. The pywt alignment shift p multiplies H and H̃ by the same phase, so it
+  // cancels here; the spline filters are centred. Same for the detail band G·conj(G̃).
+  for (const auto& name : fwvr::detail::wavelet_names()) {
+    CAPTURE(name);
+    const auto f = WaveletFilter::make(name);
+    for (double nu : test_frequencies()) {
+      const auto a = f.at(nu);
+      CHECK(std::abs((a.h * std::conj(a.ht)).imag()) < 1e-11);
+      CHECK(std::abs((a.g * std::conj(a.gt)).imag()) < 1e-11);
+    }
+  }
 }

@@ -30,6 +30,7 @@
 
 #include "device/cl_error.hpp"
 #include "device/device_state.hpp"
+#include "fwvr/error.hpp"
 #include "test_support.hpp"
 #include "wavelet/filters.hpp"
 #include "wavelet/fourier_wavelet.hpp"
@@ -414,7 +415,7 @@ bool run_pywt(const Array2& img, int levels, const std::vector<std::string>& nam
     fs::remove_all(dir);
     return false;
   }
-  std::string cmd = "/usr/bin/python3 " + py_path.string() + " " + in_path.string() + " " + out_path.string() + " " +
+  std::string cmd = "/usr/bin/python3 -W ignore " + py_path.string() + " " + in_path.string() + " " + out_path.string() + " " +
                     std::to_string(levels);
   for (const auto& n : names) cmd += " " + n;
   const int rc = std::system(cmd.c_str());

@@ -124,7 +124,9 @@ class FwvrImpl {
       int scale = 1 << level;
       out = Image((geometry_.width + scale - 1) / scale, (geometry_.height + scale - 1) / scale);
       core.resources(size).fft->execute(plane, std::size_t(size), out, ft);
-      const float s = 1.0f / float(scale);
+      // The unnormalised inverse FFT of C^K (M/2^K bins) gives 2^-K times the image values:
+      // each FWD level halves the DC bin and the bin count per side.
+      const float s = float(scale);
       for (float& v : out.pixels) v *= s;
     } else {
       cl_mem plane = reconstruct(p, level, t);

@@ -9,7 +9,8 @@
 // on that level's own grid, H^j_k = H(k / N_j) (eq. 10).
 //
 // Conventions (unnormalised DFTs, as in the paper):
-//   analysis   C^{j+1} = [conj(H̃)·conj(H̃) • C^j]^down,  D^{j+1,τ} likewise with G̃ (τ = 1: H̃⊗G̃ ... see below)
+//   analysis   C^{j+1} = [conj(H̃⊗H̃) • C^j]^down,  D^{j+1,τ} = [conj(G̃^τ) • C^j]^down, with
+//              G̃^1 = H̃⊗G̃, G̃^2 = G̃⊗H̃, G̃^3 = G̃⊗G̃ (the paper's H̃, G̃ matrices are these conjugates)
 //   synthesis  C^j = H⊗H • [C^{j+1}]^up + Σ_τ G^{j,τ} • [D^{j+1,τ}]^up
 //   [X]^down_{k,l} = ¼ Σ of the four aliases (eq. 7), [X]^up = X tiled 2×2 (eq. 9)
 //   τ = 1: (row filter H, column filter G), τ = 2: (G, H), τ = 3: (G, G)   [row = first index]
@@ -34,7 +35,9 @@
 namespace fwvr::detail {
 
 // Frequency responses at ν (cycles per sample) of the synthesis lowpass h, synthesis
-// highpass g and the analysis (dual) filters h̃, g̃. Σ h = √2 normalisation.
+// highpass g and the analysis (dual) filters h̃, g̃ (applied conjugated: correlation).
+// Σ h = Σ h̃ = √2. Perfect reconstruction: conj(H̃)H + conj(G̃)G = 2 and
+// conj(H̃(ν+½))H(ν) + conj(G̃(ν+½))G(ν) = 0. All responses are 1-periodic.
 struct WaveletResponse {
   std::complex<double> h, g, ht, gt;
 };

@@ -51,7 +51,7 @@ class FwvrRenderer {
   // of levels K+1..M. Full size: W × H pixels at Δ, reusing the reconstruction of the
   // previous, coarser call (refinement adds one level's details per step). Native: the
   // level's own resolution, ⌈W/2^K⌉ × ⌈H/2^K⌉ pixels at 2^K·Δ (pixel (r, c) is level-0
-  // pixel (2^K r, 2^K c)), values scaled by 2^-K so that pixel sum × area is kept.
+  // pixel (2^K r, 2^K c)), values scaled so that they are line integrals and pixel sum × area is kept.
   Image image(int level, bool native = false, WaveletTimes* times = nullptr);
   // start() + image(): one call.
   Image render(const View& view, const ImageGeometry& geometry, int level, bool native = false, WaveletTimes* times = nullptr);
