@@ -4,6 +4,7 @@
 
 #include <numeric>
 
+#include "fwvr/error.hpp"
 #include "fwvr/fwvr.hpp"
 #include "fwvr/io.hpp"
 #include "fwvr/metrics.hpp"
@@ -77,4 +78,24 @@ TEST_CASE("FWVR refinement shrinks the error against level 0 at every step on th
       CHECK(rel_l2(images[3], fwvr.fvr().render(view, g)) <= 1e-5);
     }
   }
+}
+
+TEST_CASE("a depth the slice grid cannot hold is refused, naming the largest valid level", "[fwvr]") {
+  Phantom phantom;
+  Volume volume;
+  REQUIRE(parse_phantom_spec("phantom:gaussians:16", phantom, volume));
+  // 16³ → a 28-bin diagonal: db10 (20 taps) fits at no depth that keeps 20 bins per side
+  // without inflating the grid; level 6 of bspline4 leaves 2 bins for a 5-tap filter.
+  FwvrRenderer deep(test::device(), volume, {}, WaveletOptions{"bspline4", 6, false});
+  auto g = deep.default_geometry();
+  try {
+    deep.start(View::degrees(40, 10), g);
+    FAIL("expected an error");
+  } catch (const Error& e) {
+    CHECK(e.kind() == ErrorKind::Usage);
+    CHECK_THAT(e.what(), Catch::Contains("largest valid level here is"));
+    CHECK_THAT(e.what(), Catch::Contains("5 taps of bspline4"));
+  }
+  FwvrRenderer fits(test::device(), volume, {}, WaveletOptions{"bspline4", 2, false});
+  CHECK_NOTHROW(fits.start(View::degrees(40, 10), g));
 }

@@ -12,6 +12,7 @@
 #include "device/cl_error.hpp"
 #include "fwvr/error.hpp"
 #include "render/fvr_impl.hpp"
+#include "wavelet/filters.hpp"
 #include "wavelet/fourier_wavelet.hpp"
 
 namespace fwvr {
@@ -41,6 +42,14 @@ double run_2d(DeviceState& state, cl_kernel k, std::size_t gx, std::size_t gy) {
   cl_event e = done.get();
   cl::check(clWaitForEvents(1, &e), "clWaitForEvents");
   return event_ms(e);
+}
+
+// Taps of the synthesis lowpass: the paper's spatial-domain form needs the coarsest
+// level's signal to be at least this long (eq. 10). FIR: PyWavelets' tap count;
+// spline families: the B-spline of order n has n + 1 taps.
+int filter_support(const std::string& name) {
+  if (const FirTaps* taps = find_fir_taps(name)) return int(taps->rec_lo.size());
+  return (name.back() - '0') + 1;
 }
 
 }  // namespace
@@ -87,6 +96,7 @@ class FwvrImpl {
     WaveletTimes t;
     auto& core = fvr_.internals();
     SliceGrid grid = core.grid(geometry);
+    check_depth(grid.size, geometry);
     auto& res = core.resources(grid.size);
     Plan& p = plan(grid.size);
     t.slice_ms = core.extractor_.extract(view, grid, res.slice.get());
@@ -137,6 +147,22 @@ class FwvrImpl {
     t.total_ms = ms_since(t0);
     if (times) *times = t;
     return out;
+  }
+
+  // A depth the slice cannot hold: the coarsest level must keep at least as many bins as
+  // the filter has taps. Names the largest level that would work for this geometry.
+  void check_depth(int size, const ImageGeometry& geometry) {
+    const int support = filter_support(filter_.name());
+    const int levels = wavelet_.levels;
+    if ((size >> levels) >= support) return;
+    const auto& spectrum = fvr_.internals().spectrum_.geometry;
+    int best = 0;
+    for (int l = 1; l <= 8; ++l)
+      if ((slice_grid_size(spectrum, geometry, std::max(4, 1 << (l + 1))) >> l) >= support) best = l;
+    fail(ErrorKind::Usage, "--levels " + std::to_string(levels) + ": level " + std::to_string(levels) + " of the " +
+                               std::to_string(size) + "-bin slice grid keeps " + std::to_string(size >> levels) +
+                               " bins, fewer than the " + std::to_string(support) + " taps of " + filter_.name() +
+                               (best > 0 ? "; the largest valid level here is " + std::to_string(best) : "; no level fits this image size"));
   }
 
   // The level-0 plane of the level-K image (details of levels > K only).
