@@ -11,9 +11,8 @@
 
 #include "device/cl_error.hpp"
 #include "fwvr/error.hpp"
-#include "render/fvr_impl.hpp"
+#include "render/fwvr_impl.hpp"
 #include "wavelet/filters.hpp"
-#include "wavelet/fourier_wavelet.hpp"
 
 namespace fwvr {
 
@@ -44,165 +43,171 @@ double run_2d(DeviceState& state, cl_kernel k, std::size_t gx, std::size_t gy) {
   return event_ms(e);
 }
 
-// Taps of the synthesis lowpass: the paper's spatial-domain form needs the coarsest
-// level's signal to be at least this long (eq. 10). FIR: PyWavelets' tap count;
-// spline families: the B-spline of order n has n + 1 taps.
+}  // namespace
+
+// The paper's spatial-domain form needs the coarsest level's signal to be at least as
+// long as the filter (eq. 10). FIR: PyWavelets' tap count; spline families: the B-spline
+// of order n has n + 1 taps.
 int filter_support(const std::string& name) {
   if (const FirTaps* taps = find_fir_taps(name)) return int(taps->rec_lo.size());
   return (name.back() - '0') + 1;
 }
 
-}  // namespace
+FwvrImpl::FwvrImpl(Device& device, const Volume& volume, const SpectrumOptions& spectrum, const WaveletOptions& wavelet, FftBackend fft)
+    : fvr_(device, volume, spectrum, fft), filter_(WaveletFilter::make(wavelet.wavelet)), wavelet_(wavelet) {
+  if (wavelet_.levels == 0) wavelet_.levels = default_levels(volume);
+  if (wavelet_.levels < 1 || wavelet_.levels > 8)
+    fail(ErrorKind::Usage, "--levels " + std::to_string(wavelet_.levels) + ": must be 1..8");
+  // Level K's native inverse FFT has M/2^K bins per side, which must stay even.
+  fvr_.internals().grid_multiple_ = std::max(4, 1 << (wavelet_.levels + 1));
+}
 
-class FwvrImpl {
- public:
-  FwvrImpl(Device& device, const Volume& volume, const SpectrumOptions& spectrum, const WaveletOptions& wavelet, FftBackend fft)
-      : fvr_(device, volume, spectrum, fft), filter_(WaveletFilter::make(wavelet.wavelet)), wavelet_(wavelet) {
-    if (wavelet_.levels == 0) wavelet_.levels = default_levels(volume);
-    if (wavelet_.levels < 1 || wavelet_.levels > 8)
-      fail(ErrorKind::Usage, "--levels " + std::to_string(wavelet_.levels) + ": must be 1..8");
-    // Level K's native inverse FFT has M/2^K bins per side, which must stay even.
-    fvr_.internals().grid_multiple_ = std::max(4, 1 << (wavelet_.levels + 1));
+FwvrImpl::Plan& FwvrImpl::plan(int size) {
+  auto it = plans_.find(size);
+  if (it != plans_.end()) return it->second;
+  auto& state = fvr_.internals().state_;
+  // Host-visible when the inverse FFT runs on the host (FFTW), so it can read the planes.
+  cl_mem_flags flags = fvr_.internals().resources(size).fft->slice_flags();
+  Plan p;
+  p.size = size;
+  p.transform = std::make_unique<FourierWavelet>(state, filter_, size, size, wavelet_.levels);
+  p.pyramid = p.transform->allocate_pyramid(flags);
+  std::size_t bytes = std::size_t(size) * size * sizeof(cl_float2);
+  p.c0 = create_buffer(state, flags, bytes, "FWVR level-0 plane");
+  p.accum = create_buffer(state, flags, bytes, "FWVR reconstruction");
+  for (auto& s : p.scratch) s = create_buffer(state, flags, bytes, "FWVR reconstruction scratch");
+  return plans_.emplace(size, std::move(p)).first->second;
+}
+
+WaveletTimes FwvrImpl::start(const View& view, const ImageGeometry& geometry) {
+  validate_geometry(geometry);
+  validate_view(view);
+  auto t0 = Clock::now();
+  WaveletTimes t;
+  auto& core = fvr_.internals();
+  SliceGrid grid = core.grid(geometry);
+  check_depth(grid.size, geometry);
+  auto& res = core.resources(grid.size);
+  Plan& p = plan(grid.size);
+  t.slice_ms = core.extractor_.extract(view, grid, res.slice.get());
+  if (!expand_) expand_ = core.state_.kernel("spectrum_planes.cl", "", "expand_hermitian");
+  cl_kernel k = expand_.get();
+  cl_mem half = res.slice.get(), full = p.c0.get();
+  cl_int m = grid.size;
+  set_arg(k, 0, half);
+  set_arg(k, 1, m);
+  set_arg(k, 2, full);
+  t.expand_ms = run_2d(core.state_, k, std::size_t(m), std::size_t(m));
+  t.fwd_ms = p.transform->analyze(p.c0.get(), p.pyramid);
+  current_ = &p;
+  geometry_ = geometry;
+  accumulated_level_ = -1;
+  t.total_ms = ms_since(t0);
+  return t;
+}
+
+Image FwvrImpl::image(int level, bool native, WaveletTimes* times) {
+  if (!current_) fail(ErrorKind::Usage, "FWVR: image() before start()");
+  if (level < 0 || level > wavelet_.levels)
+    fail(ErrorKind::Usage, "--level " + std::to_string(level) + ": must be 0..M = " + std::to_string(wavelet_.levels));
+  auto t0 = Clock::now();
+  WaveletTimes t;
+  Plan& p = *current_;
+  auto& core = fvr_.internals();
+  FrameTimes ft;
+  Image out;
+  if (native) {
+    // C^K itself is the level-K approximation (perfect reconstruction makes the FWR of
+    // C^M with details down to K equal to the FWD's C^K): only its inverse FFT remains.
+    int size = p.transform->rows(level);
+    cl_mem plane = level == 0 ? p.c0.get() : p.pyramid.approx[level].get();
+    int scale = 1 << level;
+    out = Image((geometry_.width + scale - 1) / scale, (geometry_.height + scale - 1) / scale);
+    core.resources(size).fft->execute(plane, std::size_t(size), out, ft);
+    // The unnormalised inverse FFT of C^K (M/2^K bins) gives 2^-K times the image values:
+    // each FWD level halves the DC bin and the bin count per side.
+    const float s = float(scale);
+    for (float& v : out.pixels) v *= s;
+  } else {
+    cl_mem plane = reconstruct(p, level, t);
+    out = Image(geometry_.width, geometry_.height);
+    core.resources(p.size).fft->execute(plane, std::size_t(p.size), out, ft);
   }
+  t.ifft_ms = ft.ifft_ms + ft.crop_ms;
+  t.total_ms = ms_since(t0);
+  if (times) *times = t;
+  return out;
+}
 
-  struct Plan {
-    int size = 0;
-    std::unique_ptr<FourierWavelet> transform;
-    FourierWavelet::Pyramid pyramid;
-    cl::Mem c0, accum, scratch[2];
-  };
+void FwvrImpl::check_depth(int size, const ImageGeometry& geometry) {
+  const int support = filter_support(filter_.name());
+  const int levels = wavelet_.levels;
+  if ((size >> levels) >= support) return;
+  const auto& spectrum = fvr_.internals().spectrum_.geometry;
+  int best = 0;
+  for (int l = 1; l <= 8; ++l)
+    if ((slice_grid_size(spectrum, geometry, std::max(4, 1 << (l + 1))) >> l) >= support) best = l;
+  fail(ErrorKind::Usage, "--levels " + std::to_string(levels) + ": level " + std::to_string(levels) + " of the " +
+                             std::to_string(size) + "-bin slice grid keeps " + std::to_string(size >> levels) +
+                             " bins, fewer than the " + std::to_string(support) + " taps of " + filter_.name() +
+                             (best > 0 ? "; the largest valid level here is " + std::to_string(best) : "; no level fits this image size"));
+}
 
-  Plan& plan(int size) {
-    auto it = plans_.find(size);
-    if (it != plans_.end()) return it->second;
-    auto& state = fvr_.internals().state_;
-    // Host-visible when the inverse FFT runs on the host (FFTW), so it can read the planes.
-    cl_mem_flags flags = fvr_.internals().resources(size).fft->slice_flags();
-    Plan p;
-    p.size = size;
-    p.transform = std::make_unique<FourierWavelet>(state, filter_, size, size, wavelet_.levels);
-    p.pyramid = p.transform->allocate_pyramid(flags);
-    std::size_t bytes = std::size_t(size) * size * sizeof(cl_float2);
-    p.c0 = create_buffer(state, flags, bytes, "FWVR level-0 plane");
-    p.accum = create_buffer(state, flags, bytes, "FWVR reconstruction");
-    for (auto& s : p.scratch) s = create_buffer(state, flags, bytes, "FWVR reconstruction scratch");
-    return plans_.emplace(size, std::move(p)).first->second;
-  }
-
-  WaveletTimes start(const View& view, const ImageGeometry& geometry) {
-    validate_geometry(geometry);
-    validate_view(view);
-    auto t0 = Clock::now();
-    WaveletTimes t;
-    auto& core = fvr_.internals();
-    SliceGrid grid = core.grid(geometry);
-    check_depth(grid.size, geometry);
-    auto& res = core.resources(grid.size);
-    Plan& p = plan(grid.size);
-    t.slice_ms = core.extractor_.extract(view, grid, res.slice.get());
-    if (!expand_) expand_ = core.state_.kernel("spectrum_planes.cl", "", "expand_hermitian");
-    cl_kernel k = expand_.get();
-    cl_mem half = res.slice.get(), full = p.c0.get();
-    cl_int m = grid.size;
-    set_arg(k, 0, half);
-    set_arg(k, 1, m);
-    set_arg(k, 2, full);
-    t.expand_ms = run_2d(core.state_, k, std::size_t(m), std::size_t(m));
-    t.fwd_ms = p.transform->analyze(p.c0.get(), p.pyramid);
-    current_ = &p;
-    geometry_ = geometry;
-    accumulated_level_ = -1;
-    t.total_ms = ms_since(t0);
-    return t;
-  }
-
-  Image image(int level, bool native, WaveletTimes* times) {
-    if (!current_) fail(ErrorKind::Usage, "FWVR: image() before start()");
-    if (level < 0 || level > wavelet_.levels)
-      fail(ErrorKind::Usage, "--level " + std::to_string(level) + ": must be 0..M = " + std::to_string(wavelet_.levels));
-    auto t0 = Clock::now();
-    WaveletTimes t;
-    Plan& p = *current_;
-    auto& core = fvr_.internals();
-    FrameTimes ft;
-    Image out;
-    if (native) {
-      // C^K itself is the level-K approximation (perfect reconstruction makes the FWR of
-      // C^M with details down to K equal to the FWD's C^K): only its inverse FFT remains.
-      int size = p.transform->rows(level);
-      cl_mem plane = level == 0 ? p.c0.get() : p.pyramid.approx[level].get();
-      int scale = 1 << level;
-      out = Image((geometry_.width + scale - 1) / scale, (geometry_.height + scale - 1) / scale);
-      core.resources(size).fft->execute(plane, std::size_t(size), out, ft);
-      // The unnormalised inverse FFT of C^K (M/2^K bins) gives 2^-K times the image values:
-      // each FWD level halves the DC bin and the bin count per side.
-      const float s = float(scale);
-      for (float& v : out.pixels) v *= s;
-    } else {
-      cl_mem plane = reconstruct(p, level, t);
-      out = Image(geometry_.width, geometry_.height);
-      core.resources(p.size).fft->execute(plane, std::size_t(p.size), out, ft);
+cl_mem FwvrImpl::reconstruct(Plan& p, int level, WaveletTimes& t) {
+  const int M = wavelet_.levels;
+  if (wavelet_.pyramidal) {
+    // Eq. (12) level by level from C^M: details for j > K, zero below.
+    cl_mem from = p.pyramid.approx[M].get();
+    int ping = 0;
+    for (int j = M - 1; j >= 0; --j) {
+      cl_mem to = p.scratch[ping].get();
+      std::array<cl_mem, 3> d{p.pyramid.detail[j + 1][0].get(), p.pyramid.detail[j + 1][1].get(), p.pyramid.detail[j + 1][2].get()};
+      t.fwr_ms += p.transform->synthesize(j, from, j + 1 > level ? &d : nullptr, to);
+      from = to;
+      ping ^= 1;
     }
-    t.ifft_ms = ft.ifft_ms + ft.crop_ms;
-    t.total_ms = ms_since(t0);
-    if (times) *times = t;
-    return out;
+    return from;
   }
-
-  // A depth the slice cannot hold: the coarsest level must keep at least as many bins as
-  // the filter has taps. Names the largest level that would work for this geometry.
-  void check_depth(int size, const ImageGeometry& geometry) {
-    const int support = filter_support(filter_.name());
-    const int levels = wavelet_.levels;
-    if ((size >> levels) >= support) return;
-    const auto& spectrum = fvr_.internals().spectrum_.geometry;
-    int best = 0;
-    for (int l = 1; l <= 8; ++l)
-      if ((slice_grid_size(spectrum, geometry, std::max(4, 1 << (l + 1))) >> l) >= support) best = l;
-    fail(ErrorKind::Usage, "--levels " + std::to_string(levels) + ": level " + std::to_string(levels) + " of the " +
-                               std::to_string(size) + "-bin slice grid keeps " + std::to_string(size >> levels) +
-                               " bins, fewer than the " + std::to_string(support) + " taps of " + filter_.name() +
-                               (best > 0 ? "; the largest valid level here is " + std::to_string(best) : "; no level fits this image size"));
+  if (accumulated_level_ < 0 || accumulated_level_ < level) {
+    t.fwr_ms += p.transform->add_approximation(p.pyramid.approx[M].get(), p.accum.get());
+    accumulated_level_ = M;
   }
-
-  // The level-0 plane of the level-K image (details of levels > K only).
-  cl_mem reconstruct(Plan& p, int level, WaveletTimes& t) {
-    const int M = wavelet_.levels;
-    if (wavelet_.pyramidal) {
-      // Eq. (12) level by level from C^M: details for j > K, zero below.
-      cl_mem from = p.pyramid.approx[M].get();
-      int ping = 0;
-      for (int j = M - 1; j >= 0; --j) {
-        cl_mem to = p.scratch[ping].get();
-        std::array<cl_mem, 3> d{p.pyramid.detail[j + 1][0].get(), p.pyramid.detail[j + 1][1].get(), p.pyramid.detail[j + 1][2].get()};
-        t.fwr_ms += p.transform->synthesize(j, from, j + 1 > level ? &d : nullptr, to);
-        from = to;
-        ping ^= 1;
-      }
-      return from;
-    }
-    if (accumulated_level_ < 0 || accumulated_level_ < level) {
-      t.fwr_ms += p.transform->add_approximation(p.pyramid.approx[M].get(), p.accum.get());
-      accumulated_level_ = M;
-    }
-    while (accumulated_level_ > level) {
-      std::array<cl_mem, 3> d{p.pyramid.detail[accumulated_level_][0].get(), p.pyramid.detail[accumulated_level_][1].get(),
-                              p.pyramid.detail[accumulated_level_][2].get()};
-      t.fwr_ms += p.transform->add_details(accumulated_level_, d, p.accum.get());
-      --accumulated_level_;
-    }
-    return p.accum.get();
+  while (accumulated_level_ > level) {
+    std::array<cl_mem, 3> d{p.pyramid.detail[accumulated_level_][0].get(), p.pyramid.detail[accumulated_level_][1].get(),
+                            p.pyramid.detail[accumulated_level_][2].get()};
+    t.fwr_ms += p.transform->add_details(accumulated_level_, d, p.accum.get());
+    --accumulated_level_;
   }
+  return p.accum.get();
+}
 
-  FvrRenderer fvr_;
-  WaveletFilter filter_;
-  WaveletOptions wavelet_;
-  cl::Kernel expand_;
-  std::map<int, Plan> plans_;
-  Plan* current_ = nullptr;
-  ImageGeometry geometry_;
-  int accumulated_level_ = -1;  // level of the image held in Plan::accum, -1: none
-};
+Image FwvrImpl::image_from_approximation(cl_mem c_top, const ImageGeometry& geometry, bool native, WaveletTimes* times) {
+  validate_geometry(geometry);
+  auto t0 = Clock::now();
+  WaveletTimes t;
+  auto& core = fvr_.internals();
+  SliceGrid grid = core.grid(geometry);
+  check_depth(grid.size, geometry);
+  Plan& p = plan(grid.size);
+  const int M = wavelet_.levels;
+  FrameTimes ft;
+  Image out;
+  if (native) {
+    int size = p.transform->rows(M), scale = 1 << M;
+    out = Image((geometry.width + scale - 1) / scale, (geometry.height + scale - 1) / scale);
+    core.resources(size).fft->execute(c_top, std::size_t(size), out, ft);
+    for (float& v : out.pixels) v *= float(scale);
+  } else {
+    // Uses the scratch plane, so the current view's accumulated refinement is kept.
+    t.fwr_ms = p.transform->add_approximation(c_top, p.scratch[0].get());
+    out = Image(geometry.width, geometry.height);
+    core.resources(p.size).fft->execute(p.scratch[0].get(), std::size_t(p.size), out, ft);
+  }
+  t.ifft_ms = ft.ifft_ms + ft.crop_ms;
+  t.total_ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+  if (times) *times = t;
+  return out;
+}
 
 }  // namespace detail
 
