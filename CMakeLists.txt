@@ -67,7 +67,8 @@ target_link_libraries(fwvr PRIVATE OpenCL::OpenCL clFFT PkgConfig::FFTW3F ${FFTW
 # --- the CLI ---
 file(GLOB FWVR_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/host/cli/*.cpp)
 add_executable(fwvr_cli ${FWVR_CLI_SOURCES})
-set_target_properties(fwvr_cli PROPERTIES OUTPUT_NAME fwvr)
+# $ORIGIN-relative RPATH: the installed CLI finds libfwvr wherever the prefix is moved.
+set_target_properties(fwvr_cli PROPERTIES OUTPUT_NAME fwvr INSTALL_RPATH "\$ORIGIN/../${CMAKE_INSTALL_LIBDIR}")
 target_include_directories(fwvr_cli PRIVATE ${CMAKE_SOURCE_DIR}/host)
 target_compile_options(fwvr_cli PRIVATE ${FWVR_WARNINGS})
 target_link_libraries(fwvr_cli PRIVATE fwvr CLI11::CLI11 nlohmann_json::nlohmann_json)

@@ -19,3 +19,15 @@ target_compile_definitions(fwvr_bench PRIVATE
 target_compile_options(fwvr_bench PRIVATE ${FWVR_WARNINGS})
 target_link_libraries(fwvr_bench PRIVATE fwvr OpenCL::OpenCL OpenMP::OpenMP_CXX
                       nlohmann_json::nlohmann_json CLI11::CLI11)
+
+# fwvr-table1: the paper's Table I for FWVR (Algorithm 2, issue 3): per-stage and
+# cumulative times to each level, both reconstruction schemes, errors vs M. Public API only.
+add_executable(fwvr_table1 fwvr_table1.cpp bench_support.cpp)
+set_target_properties(fwvr_table1 PROPERTIES OUTPUT_NAME fwvr-table1)
+target_compile_definitions(fwvr_table1 PRIVATE
+  FWVR_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
+  FWVR_DATA_DIR="${CMAKE_SOURCE_DIR}/../shared/data"
+  FWVR_LIB_NATIVE=${FWVR_BENCH_NATIVE}
+  FWVR_BENCH_BUILD_TYPE="${CMAKE_BUILD_TYPE}")
+target_compile_options(fwvr_table1 PRIVATE ${FWVR_WARNINGS})
+target_link_libraries(fwvr_table1 PRIVATE fwvr OpenMP::OpenMP_CXX nlohmann_json::nlohmann_json CLI11::CLI11)

@@ -6,6 +6,9 @@
 //   KW     taps per axis (1, 2, 4, 6, 8)
 //   KTYPE  0 nearest, 1 linear, 2 Keys cubic (a = -0.5), 3 cubic B-spline, 4 exponential of semicircle
 //   ES_BETA, ES_NORM  shape and DC normalisation of the exponential of semicircle
+//   PRECISION_INT16   the spectrum is short2 per bin, dequantised by one float scale per
+//                     block of QBX × QBY × QBZ stored bins (scales[bz][by][bx], nblk blocks
+//                     per axis); without it the spectrum is float2 and `scales` is unused
 //
 // The spectrum is stored with a halo (ghost planes filled by periodicity and conjugate
 // symmetry), so no tap needs wrap-around arithmetic or a branch.
@@ -62,11 +65,17 @@ inline float band_weight(int i, float f, int nyq) {
   return 1.0f;
 }
 
+#ifdef PRECISION_INT16
+typedef short2 spec_t;
+#else
+typedef float2 spec_t;
+#endif
+
 inline float2 cmul(float2 a, float2 b) { return (float2)(a.x * b.x - a.y * b.y, a.x * b.y + a.y * b.x); }
 
 // Interpolated spectrum at one point; (ix, fx) ... are integer bin and fraction per axis.
-inline float2 sample_point(__global const float2* restrict spec, int4 ext, int4 origin, int4 nyq,
-                           int ix, float fx, int iy, float fy, int iz, float fz) {
+inline float2 sample_point(__global const spec_t* restrict spec, __global const float* restrict scales, int4 nblk,
+                           int4 ext, int4 origin, int4 nyq, int ix, float fx, int iy, float fy, int iz, float fz) {
   float band = band_weight(ix, fx, nyq.x) * band_weight(iy, fy, nyq.y) * band_weight(iz, fz, nyq.z);
   if (band == 0.0f) return (float2)(0.0f, 0.0f);
   // Hermitian symmetry: only kx >= 0 is stored; G(-k) = conj(G(k)).
@@ -89,12 +98,25 @@ inline float2 sample_point(__global const float2* restrict spec, int4 ext, int4 
   }
   float2 acc = (float2)(0.0f, 0.0f);
   int base = (bx + origin.x) + ext.x * ((by + origin.y) + ext.y * (bz + origin.z));
+#ifdef PRECISION_INT16
+  int xb[KW], yb[KW], zb[KW];
+  for (int t = 0; t < KW; ++t) {
+    xb[t] = (bx + origin.x + t) / QBX;
+    yb[t] = (by + origin.y + t) / QBY;
+    zb[t] = (bz + origin.z + t) / QBZ;
+  }
+#endif
   for (int c = 0; c < KW; ++c) {
     float2 plane = (float2)(0.0f, 0.0f);
     for (int b = 0; b < KW; ++b) {
-      __global const float2* row = spec + base + ext.x * (b + ext.y * c);
+      __global const spec_t* row = spec + base + ext.x * (b + ext.y * c);
       float2 line = (float2)(0.0f, 0.0f);
+#ifdef PRECISION_INT16
+      __global const float* srow = scales + nblk.x * (yb[b] + nblk.y * zb[c]);
+      for (int a = 0; a < KW; ++a) line += (wx[a] * srow[xb[a]]) * convert_float2(row[a]);
+#else
       for (int a = 0; a < KW; ++a) line += wx[a] * row[a];
+#endif
       plane += wy[b] * line;
     }
     acc += wz[c] * plane;
@@ -107,11 +129,11 @@ inline float2 sample_point(__global const float2* restrict spec, int4 ext, int4 
 // inverse FFT consumes. Tables are indexed by signed frequency + M/2 (length M+1):
 //   col_bin/col_frac, row_bin/row_frac: continuous spectrum bin of m·u-step, n·v-step
 //   col_phase, row_phase: centring phase (and the overall scale, folded into col_phase)
-__kernel void extract_slice(__global const float2* restrict spec, int4 ext, int4 origin, int4 nyq, int M,
+__kernel void extract_slice(__global const spec_t* restrict spec, int4 ext, int4 origin, int4 nyq, int M,
                             __global const int4* restrict col_bin, __global const float4* restrict col_frac,
                             __global const int4* restrict row_bin, __global const float4* restrict row_frac,
                             __global const float2* restrict col_phase, __global const float2* restrict row_phase,
-                            __global float2* restrict out) {
+                            __global float2* restrict out, __global const float* restrict scales, int4 nblk) {
   int m = get_global_id(0);
   int n = get_global_id(1);
   int mh = M / 2 + 1;
@@ -132,7 +154,7 @@ __kernel void extract_slice(__global const float2* restrict spec, int4 ext, int4
       if (fx >= 1.0f) { fx -= 1.0f; ix += 1; }
       if (fy >= 1.0f) { fy -= 1.0f; iy += 1; }
       if (fz >= 1.0f) { fz -= 1.0f; iz += 1; }
-      float2 g = sample_point(spec, ext, origin, nyq, ix, fx, iy, fy, iz, fz);
+      float2 g = sample_point(spec, scales, nblk, ext, origin, nyq, ix, fx, iy, fy, iz, fz);
       total += cmul(g, cmul(col_phase[mm + M / 2], row_phase[nn + M / 2]));
     }
   }

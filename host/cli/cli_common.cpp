@@ -85,18 +85,32 @@ LoadedVolume load_volume(const VolumeOptions& o) {
 }
 
 void RenderSettings::add(CLI::App& app) {
-  app.add_option("--method", method, "fvr (Algorithm 1) or fwvr (Algorithm 2, see --level)")->check(CLI::IsMember({"fvr", "fwvr"}))->capture_default_str();
+  app.add_option("--method", method, "fvr (Algorithm 1), fwvr (Algorithm 2, see --level) raycast (spatial-domain reference) or interp (Algorithm 3, see --stack)")
+      ->check(CLI::IsMember({"fvr", "fwvr", "raycast", "interp"}))
+      ->capture_default_str();
+  app.add_option("--step", step, "raycast: step along the ray in world units (default: half the smallest spacing)");
+  app.add_flag("--cubic", cubic, "raycast: Catmull-Rom instead of trilinear sampling");
   app.add_option("--level", level, "fwvr: image level K (0 = full resolution ... M)")->capture_default_str();
   app.add_flag("--native", native, "fwvr: the level-K image at its own resolution (2^K·Δ pixels)");
   add_wavelet(app);
   app.add_option("--interp", interp, "spectrum interpolation: nearest, trilinear, keys, bspline3, es4, es6, es8")->capture_default_str();
   app.add_option("--pad", pad, "zero-padding fraction per axis (paper: 0.2)")->capture_default_str();
+  add_spectrum(app);
   app.add_flag("--no-deapod", no_deapodize, "do not divide the volume by the kernel's transform (shows dishing)");
   app.add_flag("--no-prefilter", no_prefilter, "bspline3 without deapodisation: skip the interpolating prefilter");
   app.add_option("--size", size, "image size W or WxH (default: the volume's diagonal over the pixel size)");
   app.add_option("--pixel", pixel, "pixel spacing Δ in world units (default: the smallest voxel spacing)");
   app.add_option("--fft", fft, "inverse FFT backend: auto, clfft, fftw")->capture_default_str();
   app.add_option("--device", device, "OpenCL device: index or name substring (env FWVR_DEVICE)");
+}
+
+void RenderSettings::add_spectrum(CLI::App& app) {
+  app.add_option("--precision", precision, "spectrum storage: float32, or int16 (short2 + a float scale per 8x8x8 block)")
+      ->check(CLI::IsMember({"float32", "int16"}))
+      ->capture_default_str();
+  app.add_option("--crop", crop, "auto: transform only the bounding box of non-zero voxels (images unchanged); off")
+      ->check(CLI::IsMember({"auto", "off"}))
+      ->capture_default_str();
 }
 
 void RenderSettings::add_wavelet(CLI::App& app) {
@@ -117,6 +131,8 @@ SpectrumOptions RenderSettings::spectrum() const {
   s.interp = parse_interp(interp);
   s.deapodize = !no_deapodize;
   s.prefilter = !no_prefilter;
+  s.precision = parse_precision(precision);
+  s.crop = crop == "auto";
   return s;
 }
 
@@ -157,7 +173,8 @@ nlohmann::json to_json(const WaveletTimes& t) {
 }
 nlohmann::json to_json(const SpectrumGeometry& g) {
   return {{"dims", g.dims}, {"padded", g.padded}, {"spacing", g.spacing}, {"stored", g.stored}, {"halo", g.halo},
-          {"es_beta", g.es_beta}, {"device_bytes", g.device_bytes()}};
+          {"es_beta", g.es_beta}, {"device_bytes", g.device_bytes()}, {"precision", precision_name(g.precision)},
+          {"box", g.box}, {"box_offset", g.box_offset}, {"box_centre", g.box_centre}, {"quant_block", g.quant_block}};
 }
 
 }  // namespace fwvr::cli

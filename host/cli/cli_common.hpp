@@ -36,8 +36,12 @@ struct RenderSettings {
   int level = 0;              // --level K for --method fwvr
   bool native = false;        // level-K image at its own resolution
   bool pyramidal = false;
+  double step = 0;            // --method raycast: world units per sample (0: half the smallest spacing)
+  bool cubic = false;         // --method raycast: Catmull-Rom sampling
   std::string interp = "es4";
   double pad = 0.2;
+  std::string precision = "float32";  // --precision float32|int16
+  std::string crop = "off";           // --crop auto|off
   bool no_deapodize = false;
   bool no_prefilter = false;
   std::string size;           // W or WxH
@@ -45,6 +49,7 @@ struct RenderSettings {
   std::string fft = "auto";
   std::string device;
   void add(CLI::App& app);
+  void add_spectrum(CLI::App& app);  // --precision, --crop (also used by fwvr info)
   SpectrumOptions spectrum() const;
   WaveletOptions wavelet_options() const;
   void add_wavelet(CLI::App& app);  // --wavelet, --levels, --pyramidal

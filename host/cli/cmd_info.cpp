@@ -7,6 +7,13 @@
 
 namespace fwvr::cli {
 
+namespace {
+std::string mib(std::size_t b) {
+  if (b == std::size_t(-1)) return "unlimited";
+  return std::to_string((b + (1u << 20) - 1) >> 20) + " MiB";
+}
+}  // namespace
+
 void add_info_command(CLI::App& root, Action& run) {
   auto* cmd = root.add_subcommand("info", "dims, type, spacing, value range and memory plan of a volume");
   auto vol = std::make_shared<VolumeOptions>();
@@ -15,21 +22,46 @@ void add_info_command(CLI::App& root, Action& run) {
   vol->add(*cmd);
   cmd->add_option("--interp", settings->interp, "kernel the plan is for")->capture_default_str();
   cmd->add_option("--pad", settings->pad, "zero-padding fraction")->capture_default_str();
+  settings->add_spectrum(*cmd);
+  cmd->add_option("--size", settings->size, "image size W or WxH the plan is for (default: the volume's diagonal)");
+  cmd->add_option("--device", settings->device, "OpenCL device whose limits the plan is checked against");
   cmd->add_flag("--json", *json, "print one JSON object");
   cmd->callback([&run, vol, settings, json] {
     run = [vol, settings, json] {
       auto loaded = load_volume(*vol);
       const Volume& v = loaded.volume;
       auto [lo, hi] = std::minmax_element(v.voxels.begin(), v.voxels.end());
-      auto geometry = detail::plan_spectrum(v, settings->spectrum());
-      std::size_t volume_bytes = v.count() * sizeof(float);
-      std::size_t fft_bytes = 2 * (geometry.padded[0] / 2 + 1) * geometry.padded[1] * geometry.padded[2] * sizeof(float);
+      SpectrumOptions options = settings->spectrum();
+      auto geometry = detail::plan_spectrum(v, options);
+      ImageGeometry image = settings->geometry(default_image_geometry(v.dims, v.spacing));
+      Device device = Device::open(settings->device);
+      MemoryPlan plan = plan_memory(v, options, image, device.info());
+      nlohmann::json mp = {{"voxels", plan.voxels},
+                           {"volume_host_bytes", plan.volume_host},
+                           {"planes_host_bytes", plan.planes_host},
+                           {"work_host_bytes", plan.work_host},
+                           {"spectrum_device_bytes", plan.spectrum_device},
+                           {"spectrum_float32_bytes", plan.spectrum_float32},
+                           {"spectrum_int16_bytes", plan.spectrum_int16},
+                           {"slice_device_bytes", plan.slice_device},
+                           {"slice_size", plan.slice_size},
+                           {"ifft_host_bytes", plan.ifft_host},
+                           {"image_host_bytes", plan.image_host},
+                           {"device_total_bytes", plan.device_total},
+                           {"host_peak_bytes", plan.host_peak},
+                           {"host_render_bytes", plan.host_render},
+                           {"spectrum_bytes_per_voxel", double(plan.spectrum_device) / double(std::max<std::size_t>(plan.voxels, 1))},
+                           {"unified_memory", plan.unified},
+                           {"limits", {{"device_global_bytes", plan.device_global},
+                                       {"device_max_allocation_bytes", plan.device_max_allocation},
+                                       {"host_ram_bytes", plan.host_ram},
+                                       {"from_env", plan.limited_by_env}}},
+                           {"fits", plan.problem.empty()},
+                           {"problem", plan.problem}};
       nlohmann::json out = {
           {"source", v.source}, {"dims", v.dims}, {"type", v.stored_type}, {"spacing", v.spacing},
           {"value_map", loaded.value_map}, {"min", *lo}, {"max", *hi},
-          {"memory_plan", {{"volume_host_bytes", volume_bytes}, {"fft3d_host_bytes", fft_bytes},
-                           {"spectrum_device_bytes", geometry.device_bytes()}}},
-          {"spectrum", to_json(geometry)}};
+          {"memory_plan", mp}, {"spectrum", to_json(geometry)}};
       if (*json) {
         std::cout << out.dump(2) << "\n";
         return 0;
@@ -37,11 +69,24 @@ void add_info_command(CLI::App& root, Action& run) {
       std::cout << "source      " << v.source << "\n"
                 << "dims        " << v.dims[0] << " x " << v.dims[1] << " x " << v.dims[2] << " (" << v.stored_type << ")\n"
                 << "spacing     " << v.spacing[0] << ", " << v.spacing[1] << ", " << v.spacing[2] << "\n"
-                << "values      " << *lo << " .. " << *hi << " (after value map '" << loaded.value_map << "')\n"
-                << "padded FFT  " << geometry.padded[0] << " x " << geometry.padded[1] << " x " << geometry.padded[2]
-                << " (pad " << settings->pad << ", " << settings->interp << ")\n"
-                << "memory      volume " << (volume_bytes >> 20) << " MiB host, 3-D FFT " << (fft_bytes >> 20)
-                << " MiB host (transient), spectrum " << (geometry.device_bytes() >> 20) << " MiB device\n";
+                << "values      " << *lo << " .. " << *hi << " (after value map '" << loaded.value_map << "')\n";
+      if (options.crop)
+        std::cout << "crop box    " << geometry.box[0] << " x " << geometry.box[1] << " x " << geometry.box[2] << " at voxel ("
+                  << geometry.box_offset[0] << ", " << geometry.box_offset[1] << ", " << geometry.box_offset[2] << ")\n";
+      std::cout << "padded FFT  " << geometry.padded[0] << " x " << geometry.padded[1] << " x " << geometry.padded[2]
+                << " (pad " << settings->pad << ", " << settings->interp << ", " << precision_name(options.precision) << ")\n"
+                << "memory plan (image " << image.width << " x " << image.height << ", slice grid M = " << plan.slice_size << ")\n"
+                << "  spectrum    " << mib(plan.spectrum_device) << " resident (float32 " << mib(plan.spectrum_float32) << ", int16 "
+                << mib(plan.spectrum_int16) << "; " << double(plan.spectrum_device) / double(plan.voxels) << " bytes/voxel)\n"
+                << "  volume      " << mib(plan.volume_host) << " host (input)\n"
+                << "  3-D FFT     " << mib(plan.planes_host) << " plane spectra + " << mib(plan.work_host) << " work, host, preprocessing only\n"
+                << "  per frame   slice " << mib(plan.slice_device) << " device, inverse FFT " << mib(plan.ifft_host) << " host, image "
+                << mib(plan.image_host) << "\n"
+                << "  totals      device " << mib(plan.device_total) << ", host peak " << mib(plan.host_peak) << " (preprocessing), "
+                << mib(plan.host_render) << " (rendering)" << (plan.unified ? ", device memory is host memory" : "") << "\n"
+                << "  limits      device global " << mib(plan.device_global) << ", max allocation " << mib(plan.device_max_allocation)
+                << ", host RAM " << mib(plan.host_ram) << (plan.limited_by_env ? " (FWVR_MEMORY_LIMIT_MB)" : "") << "\n"
+                << "  verdict     " << (plan.problem.empty() ? "fits" : "does not fit: " + plan.problem) << "\n";
       return 0;
     };
   });

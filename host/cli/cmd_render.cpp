@@ -1,3 +1,4 @@
+#include <chrono>
 #include <filesystem>
 #include <memory>
 #include <fstream>
@@ -6,8 +7,10 @@
 #include <vector>
 
 #include "cli/cli_common.hpp"
+#include "cli/cmd_interp.hpp"
 #include "cli/commands.hpp"
 #include "fwvr/error.hpp"
+#include "fwvr/raycast.hpp"
 
 namespace fwvr::cli {
 namespace {
@@ -15,6 +18,7 @@ namespace {
 struct RenderCommand {
   VolumeOptions volume;
   RenderSettings settings;
+  InterpSettings interp;  // --method interp
   std::optional<double> theta, phi;
   std::string views_file;
   std::string output;
@@ -59,6 +63,53 @@ std::vector<std::pair<double, double>> read_views(const std::string& path) {
   return views;
 }
 
+std::string output_path(const RenderCommand& c, std::size_t index, bool many) {
+  if (!many) return c.output;
+  char name[32];
+  std::snprintf(name, sizeof name, "view_%04zu.npy", index);
+  return (std::filesystem::path(c.output) / name).string();
+}
+
+void write_report(const RenderCommand& c, bool many, const nlohmann::json& report) {
+  if (many) {
+    auto path = std::filesystem::path(c.output) / "timings.json";
+    std::ofstream out(path);
+    out << report.dump(2) << "\n";
+    if (!out) fail(ErrorKind::Other, path.string() + ": cannot write");
+  }
+  if (c.json) std::cout << report.dump(2) << "\n";
+}
+
+// --method raycast: the spatial-domain reference, same outputs and report layout.
+int run_raycast(const RenderCommand& c, const std::vector<std::pair<double, double>>& views, const LoadedVolume& loaded, Device& device) {
+  RaycastOptions options{c.settings.step, c.settings.cubic};
+  RayCaster caster(device, loaded.volume, options);
+  ImageGeometry geometry = c.settings.geometry(default_image_geometry(loaded.volume.dims, loaded.volume.spacing));
+  const bool many = !c.views_file.empty();
+  if (many) std::filesystem::create_directories(c.output);
+  nlohmann::json frames = nlohmann::json::array();
+  for (std::size_t i = 0; i < views.size(); ++i) {
+    auto t0 = std::chrono::steady_clock::now();
+    double kernel_ms = 0;
+    Image image = caster.render(View::degrees(views[i].first, views[i].second), geometry, &kernel_ms);
+    double total = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    std::string path = output_path(c, i, many);
+    write_image(path, image);
+    frames.push_back({{"theta_deg", views[i].first}, {"phi_deg", views[i].second}, {"raycast_ms", kernel_ms}, {"total_ms", total}, {"output", path}});
+  }
+  nlohmann::json report = {
+      {"command", "render"}, {"method", "raycast"},
+      {"volume", {{"source", loaded.volume.source}, {"dims", loaded.volume.dims}, {"spacing", loaded.volume.spacing},
+                  {"type", loaded.volume.stored_type}, {"value_map", loaded.value_map}, {"load_ms", loaded.load_ms}}},
+      {"settings", {{"step", caster.step()}, {"sampling", options.cubic ? "catmull-rom" : "trilinear"}}},
+      {"image", {{"width", geometry.width}, {"height", geometry.height}, {"pixel", geometry.pixel}}},
+      {"device", to_json(device.info())},
+      {"preprocess", {{"upload_ms", caster.upload_ms()}}},
+      {"frames", frames}};
+  write_report(c, many, report);
+  return 0;
+}
+
 int run_render(const RenderCommand& c) {
   const bool many = !c.views_file.empty();
   if (!many && (!c.theta || !c.phi)) fail(ErrorKind::Usage, "render: --theta and --phi are required (or --views FILE)");
@@ -78,10 +129,19 @@ int run_render(const RenderCommand& c) {
   FftBackend fft = parse_fft_backend(c.settings.fft);
 
   const bool wavelet = c.settings.method == "fwvr";
+  const bool raycast = c.settings.method == "raycast";
   WaveletOptions wavelet_options = c.settings.wavelet_options();
 
   auto loaded = load_volume(c.volume);
   Device device = Device::open(c.settings.device);
+  if (raycast) return run_raycast(c, views, loaded, device);
+  if (c.settings.method == "interp") {
+    if (many) std::filesystem::create_directories(c.output);
+    std::vector<std::string> outputs;
+    for (std::size_t i = 0; i < views.size(); ++i) outputs.push_back(output_path(c, i, many));
+    return run_interp_render(c.settings, c.interp, loaded, device, views, outputs, c.json,
+                             many ? (std::filesystem::path(c.output) / "timings.json").string() : std::string());
+  }
   std::unique_ptr<FvrRenderer> fvr_owner;
   std::unique_ptr<FwvrRenderer> fwvr;
   if (wavelet) fwvr = std::make_unique<FwvrRenderer>(device, loaded.volume, spectrum_options, wavelet_options, fft);
@@ -107,12 +167,7 @@ int run_render(const RenderCommand& c) {
       image = renderer.render(view, geometry, &times);
       f = to_json(times);
     }
-    std::string path = c.output;
-    if (many) {
-      char name[32];
-      std::snprintf(name, sizeof name, "view_%04zu.npy", i);
-      path = (dir / name).string();
-    }
+    std::string path = output_path(c, i, many);
     write_image(path, image);
     f["theta_deg"] = views[i].first;
     f["phi_deg"] = views[i].second;
@@ -136,12 +191,7 @@ int run_render(const RenderCommand& c) {
       {"spectrum", to_json(renderer.spectrum())},
       {"preprocess", to_json(renderer.preprocess_times())},
       {"frames", frames}};
-  if (many) {
-    std::ofstream out(dir / "timings.json");
-    out << report.dump(2) << "\n";
-    if (!out) fail(ErrorKind::Other, (dir / "timings.json").string() + ": cannot write");
-  }
-  if (c.json) std::cout << report.dump(2) << "\n";
+  write_report(c, many, report);
   return 0;
 }
 
@@ -152,6 +202,7 @@ void add_render_command(CLI::App& root, Action& run) {
   auto c = std::make_shared<RenderCommand>();
   c->volume.add(*cmd);
   c->settings.add(*cmd);
+  c->interp.add(*cmd);
   cmd->add_option("--theta", c->theta, "polar angle θ in degrees, [0, 180]");
   cmd->add_option("--phi", c->phi, "azimuth φ in degrees");
   cmd->add_option("--views", c->views_file, "file of 'θ φ' lines (degrees): writes OUT/view_NNNN.npy and OUT/timings.json");

@@ -12,5 +12,7 @@ void add_info_command(CLI::App& root, Action& run);
 void add_render_command(CLI::App& root, Action& run);
 void add_demo_command(CLI::App& root, Action& run);
 void add_progressive_command(CLI::App& root, Action& run);
+void add_precompute_command(CLI::App& root, Action& run);  // cmd_interp.cpp
+void add_orbit_command(CLI::App& root, Action& run);       // cmd_interp.cpp
 
 }  // namespace fwvr::cli

@@ -95,9 +95,13 @@ std::vector<DeviceInfo> list_devices() {
 
 Device Device::open(const std::string& selector_in) {
   std::string selector = selector_in;
+  std::string origin = "device";
   if (selector.empty()) {
     const char* env = std::getenv("FWVR_DEVICE");
-    if (env) selector = env;
+    if (env) {
+      selector = env;
+      origin = "FWVR_DEVICE";
+    }
   }
   auto found = enumerate();
   if (found.empty()) fail(ErrorKind::Device, "no OpenCL device found (is an ICD such as pocl-opencl-icd installed?)");
@@ -107,12 +111,12 @@ Device Device::open(const std::string& selector_in) {
   } else if (std::all_of(selector.begin(), selector.end(), [](unsigned char c) { return std::isdigit(c); })) {
     std::size_t idx = std::stoul(selector.substr(0, 9));
     if (idx >= found.size())
-      fail(ErrorKind::Usage, "device '" + selector + "': no such index (" + std::to_string(found.size()) + " device(s); see 'fwvr devices')");
+      fail(ErrorKind::Usage, origin + " '" + selector + "': no such index (" + std::to_string(found.size()) + " device(s); see 'fwvr devices')");
     pick = &found[idx];
   } else {
     for (auto& f : found)
       if (lower(f.info.platform + " / " + f.info.name).find(lower(selector)) != std::string::npos) { pick = &f; break; }
-    if (!pick) fail(ErrorKind::Usage, "device '" + selector + "': no device name matches (see 'fwvr devices')");
+    if (!pick) fail(ErrorKind::Usage, origin + " '" + selector + "': no device name matches (see 'fwvr devices')");
   }
   auto state = std::make_shared<detail::DeviceState>();
   state->info = pick->info;

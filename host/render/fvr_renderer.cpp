@@ -56,16 +56,17 @@ Image FvrImpl::render(const View& view, const ImageGeometry& geometry, FrameTime
   return image;
 }
 
-ImageGeometry FvrImpl::default_geometry() const {
-  const auto& g = spectrum_.geometry;
-  double pixel = std::min({g.spacing[0], g.spacing[1], g.spacing[2]});
+ImageGeometry FvrImpl::default_geometry() const { return default_image_geometry(spectrum_.geometry.dims, spectrum_.geometry.spacing); }
+
+}  // namespace detail
+
+ImageGeometry default_image_geometry(const std::array<std::size_t, 3>& dims, const std::array<double, 3>& spacing) {
+  double pixel = std::min({spacing[0], spacing[1], spacing[2]});
   double diag2 = 0;
-  for (int a = 0; a < 3; ++a) diag2 += std::pow(double(g.dims[a]) * g.spacing[a], 2);
+  for (int a = 0; a < 3; ++a) diag2 += std::pow(double(dims[a]) * spacing[a], 2);
   int side = static_cast<int>(std::ceil(std::sqrt(diag2) / pixel - 1e-9));
   return {side, side, pixel};
 }
-
-}  // namespace detail
 
 FvrRenderer::FvrRenderer(Device& device, const Volume& volume, const SpectrumOptions& options, FftBackend fft)
     : impl_(std::make_unique<detail::FvrImpl>(device, volume, options, fft)) {}

@@ -31,7 +31,7 @@ int slice_grid_size(const SpectrumGeometry& spectrum, const ImageGeometry& image
 
 SliceExtractor::SliceExtractor(DeviceState& device, const DeviceSpectrum& spectrum)
     : device_(device), spectrum_(spectrum),
-      kernel_(device.kernel("slice_extract.cl", spectrum.kernel.build_options(), "extract_slice")) {}
+      kernel_(device.kernel("slice_extract.cl", spectrum.build_options(), "extract_slice")) {}
 
 void SliceExtractor::ensure_tables(int size) {
   if (size == table_size_) return;
@@ -59,6 +59,10 @@ SliceTables make_slice_tables(const SpectrumGeometry& g, const View& view, const
   // Line integrals: ∫∫ F dω ≈ δω² Σ, and G carries no voxel volume yet.
   const double scale = dw * dw * g.spacing[0] * g.spacing[1] * g.spacing[2];
   const double cw = (grid.image.width - 1) / 2.0, ch = (grid.image.height - 1) / 2.0;
+  // A cropped box centred at c: G(ω) = e^{-2πi ω·c} G_box(ω), and ω = δω (m u + n v), so
+  // the ramp splits exactly into a column factor and a row factor.
+  double cu = 0, cv = 0;
+  for (int a = 0; a < 3; ++a) { cu += u[a] * g.box_centre[a]; cv += v[a] * g.box_centre[a]; }
   std::size_t n = std::size_t(M) + 1;
   SliceTables t;
   t.col_bin.resize(n); t.row_bin.resize(n); t.col_frac.resize(n); t.row_frac.resize(n); t.col_phase.resize(n); t.row_phase.resize(n);
@@ -78,8 +82,8 @@ SliceTables make_slice_tables(const SpectrumGeometry& g, const View& view, const
     std::size_t i = std::size_t(s + M / 2);
     split(bins_u, s, t.col_bin[i], t.col_frac[i]);
     split(bins_v, s, t.row_bin[i], t.row_frac[i]);
-    auto pc = std::polar(scale, -2.0 * kPi * s * cw / M);
-    auto pr = std::polar(1.0, -2.0 * kPi * s * ch / M);
+    auto pc = std::polar(scale, -2.0 * kPi * s * (cw / M + dw * cu));
+    auto pr = std::polar(1.0, -2.0 * kPi * s * (ch / M + dw * cv));
     t.col_phase[i] = {{static_cast<float>(pc.real()), static_cast<float>(pc.imag())}};
     t.row_phase[i] = {{static_cast<float>(pr.real()), static_cast<float>(pr.imag())}};
   }
@@ -115,6 +119,10 @@ double SliceExtractor::extract(const View& view, const SliceGrid& grid, cl_mem o
   set_arg(k, 4, m_arg);
   for (cl_uint i = 0; i < 6; ++i) set_arg(k, 5 + i, bufs[i]);
   set_arg(k, 11, out);
+  cl_mem scales = spectrum_.scales.get();
+  cl_int4 nblk = {{cl_int(g.scale_blocks[0]), cl_int(g.scale_blocks[1]), cl_int(g.scale_blocks[2]), 0}};
+  set_arg(k, 12, scales);
+  set_arg(k, 13, nblk);
   // An explicit 32×1 work-group (a warp on NVIDIA) over a padded range: M/2+1 is odd, and
   // left to itself a runtime may pick a work-group that divides it (7 or 31 for M = 432).
   // On PoCL both choices measured the same (bench, single-threaded A/B).

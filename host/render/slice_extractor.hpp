@@ -5,6 +5,7 @@
 #include <CL/cl.h>
 
 #include <complex>
+#include <cstdint>
 #include <vector>
 
 #include "device/cl_handles.hpp"
@@ -40,6 +41,9 @@ SliceTables make_slice_tables(const SpectrumGeometry& spectrum, const View& view
 // host-visible spectrum: the roofline proxy of the benchmarks and a cross-check in tests.
 void extract_slice_host(const std::complex<float>* spectrum, const SpectrumGeometry& geometry, const InterpKernel& kernel,
                         const SliceTables& tables, int size, std::complex<float>* out);
+// The int16 storage: `spectrum` holds (re, im) int16 pairs, `scales` one float per block.
+void extract_slice_host(const std::int16_t* spectrum, const float* scales, const SpectrumGeometry& geometry,
+                        const InterpKernel& kernel, const SliceTables& tables, int size, std::complex<float>* out);
 
 class SliceExtractor {
  public:

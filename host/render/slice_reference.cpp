@@ -3,12 +3,16 @@
 // roofline proxy of the benchmarks (how fast the gather can go on this CPU) and as a
 // cross-check of the OpenCL kernel in the tests.
 #include <cmath>
+#include <cstdint>
+#include <type_traits>
 
 #include "fwvr/error.hpp"
 #include "render/slice_extractor.hpp"
 
 namespace fwvr::detail {
 namespace {
+
+struct Short2 { std::int16_t re, im; };
 
 template <int KW, int KTYPE>
 inline float tap_weight(float t, float beta, float norm) {
@@ -45,11 +49,13 @@ inline float band_weight(int i, float f, int nyq) {
   return 1.0f;
 }
 
-struct Layout { int ext[3]; int origin[3]; int nyq[3]; };
+struct Layout { int ext[3]; int origin[3]; int nyq[3]; int qb[3]; int nblk[3]; const float* scales; };
 
-template <int KW, int KTYPE>
-std::complex<float> sample_point(const std::complex<float>* spec, const Layout& L, float beta, float norm, int ix, float fx, int iy,
+// Storage: float32 (std::complex<float>) or int16 (pairs of int16_t, dequantised per block).
+template <int KW, int KTYPE, typename Bin>
+std::complex<float> sample_point(const Bin* spec, const Layout& L, float beta, float norm, int ix, float fx, int iy,
                                  float fy, int iz, float fz) {
+  constexpr bool kInt16 = std::is_same_v<Bin, Short2>;
   float band = band_weight(ix, fx, L.nyq[0]) * band_weight(iy, fy, L.nyq[1]) * band_weight(iz, fz, L.nyq[2]);
   if (band == 0.0f) return {0.0f, 0.0f};
   float conj_sign = 1.0f;
@@ -70,13 +76,28 @@ std::complex<float> sample_point(const std::complex<float>* spec, const Layout& 
     wz[t] = tap_weight<KW, KTYPE>(float(iz - bz - t) + fz, beta, norm);
   }
   float ar = 0, ai = 0;
-  const std::complex<float>* base = spec + (bx + L.origin[0]) + std::ptrdiff_t(L.ext[0]) * ((by + L.origin[1]) + std::ptrdiff_t(L.ext[1]) * (bz + L.origin[2]));
+  const Bin* base = spec + (bx + L.origin[0]) + std::ptrdiff_t(L.ext[0]) * ((by + L.origin[1]) + std::ptrdiff_t(L.ext[1]) * (bz + L.origin[2]));
+  int xb[KW], yb[KW], zb[KW];
+  if constexpr (kInt16)
+    for (int t = 0; t < KW; ++t) {
+      xb[t] = (bx + L.origin[0] + t) / L.qb[0];
+      yb[t] = (by + L.origin[1] + t) / L.qb[1];
+      zb[t] = (bz + L.origin[2] + t) / L.qb[2];
+    }
   for (int c = 0; c < KW; ++c) {
     float pr = 0, pi = 0;
     for (int b = 0; b < KW; ++b) {
-      const std::complex<float>* row = base + std::ptrdiff_t(L.ext[0]) * (b + std::ptrdiff_t(L.ext[1]) * c);
+      const Bin* row = base + std::ptrdiff_t(L.ext[0]) * (b + std::ptrdiff_t(L.ext[1]) * c);
       float lr = 0, li = 0;
-      for (int a = 0; a < KW; ++a) { lr += wx[a] * row[a].real(); li += wx[a] * row[a].imag(); }
+      if constexpr (kInt16) {
+        const float* srow = L.scales + std::ptrdiff_t(L.nblk[0]) * (yb[b] + std::ptrdiff_t(L.nblk[1]) * zb[c]);
+        for (int a = 0; a < KW; ++a) {
+          float w = wx[a] * srow[xb[a]];
+          lr += w * float(row[a].re); li += w * float(row[a].im);
+        }
+      } else {
+        for (int a = 0; a < KW; ++a) { lr += wx[a] * row[a].real(); li += wx[a] * row[a].imag(); }
+      }
       pr += wy[b] * lr; pi += wy[b] * li;
     }
     ar += wz[c] * pr; ai += wz[c] * pi;
@@ -84,8 +105,8 @@ std::complex<float> sample_point(const std::complex<float>* spec, const Layout& 
   return {band * ar, band * ai * conj_sign};
 }
 
-template <int KW, int KTYPE>
-void run(const std::complex<float>* spec, const Layout& L, float beta, float norm, const SliceTables& t, int M,
+template <int KW, int KTYPE, typename Bin>
+void run(const Bin* spec, const Layout& L, float beta, float norm, const SliceTables& t, int M,
          std::complex<float>* out) {
   const int mh = M / 2 + 1;
 #pragma omp parallel for schedule(static)
@@ -105,7 +126,7 @@ void run(const std::complex<float>* spec, const Layout& L, float beta, float nor
           if (fx >= 1.0f) { fx -= 1.0f; ix += 1; }
           if (fy >= 1.0f) { fy -= 1.0f; iy += 1; }
           if (fz >= 1.0f) { fz -= 1.0f; iz += 1; }
-          std::complex<float> g = sample_point<KW, KTYPE>(spec, L, beta, norm, ix, fx, iy, fy, iz, fz);
+          std::complex<float> g = sample_point<KW, KTYPE, Bin>(spec, L, beta, norm, ix, fx, iy, fy, iz, fz);
           const auto &pc = t.col_phase[mm + M / 2], &pr = t.row_phase[nn + M / 2];
           std::complex<float> phase = std::complex<float>(pc.s[0], pc.s[1]) * std::complex<float>(pr.s[0], pr.s[1]);
           total += g * phase;
@@ -118,11 +139,16 @@ void run(const std::complex<float>* spec, const Layout& L, float beta, float nor
 
 }  // namespace
 
-void extract_slice_host(const std::complex<float>* spectrum, const SpectrumGeometry& g, const InterpKernel& kernel,
-                        const SliceTables& tables, int size, std::complex<float>* out) {
+namespace {
+template <typename Bin>
+void dispatch(const Bin* spectrum, const float* scales, const SpectrumGeometry& g, const InterpKernel& kernel,
+              const SliceTables& tables, int size, std::complex<float>* out) {
   Layout L{{int(g.stored[0]), int(g.stored[1]), int(g.stored[2])},
            {g.halo, int(g.padded[1] / 2) + g.halo, int(g.padded[2] / 2) + g.halo},
-           {int(g.padded[0] / 2), int(g.padded[1] / 2), int(g.padded[2] / 2)}};
+           {int(g.padded[0] / 2), int(g.padded[1] / 2), int(g.padded[2] / 2)},
+           {int(g.quant_block[0]), int(g.quant_block[1]), int(g.quant_block[2])},
+           {int(g.scale_blocks[0]), int(g.scale_blocks[1]), int(g.scale_blocks[2])},
+           scales};
   float beta = float(kernel.beta), norm = float(kernel.norm);
   switch (kernel.interp) {
     case Interp::nearest: return run<1, 0>(spectrum, L, beta, norm, tables, size, out);
@@ -134,6 +160,19 @@ void extract_slice_host(const std::complex<float>* spectrum, const SpectrumGeome
     case Interp::es8: return run<8, 4>(spectrum, L, beta, norm, tables, size, out);
   }
   fail(ErrorKind::Other, "internal: unknown interpolation kernel");
+}
+}  // namespace
+
+void extract_slice_host(const std::complex<float>* spectrum, const SpectrumGeometry& g, const InterpKernel& kernel,
+                        const SliceTables& tables, int size, std::complex<float>* out) {
+  if (g.precision != Precision::float32) fail(ErrorKind::Other, "internal: float32 reference called on an int16 spectrum");
+  dispatch(spectrum, nullptr, g, kernel, tables, size, out);
+}
+
+void extract_slice_host(const std::int16_t* spectrum, const float* scales, const SpectrumGeometry& g, const InterpKernel& kernel,
+                        const SliceTables& tables, int size, std::complex<float>* out) {
+  if (g.precision != Precision::int16) fail(ErrorKind::Other, "internal: int16 reference called on a float32 spectrum");
+  dispatch(reinterpret_cast<const Short2*>(spectrum), scales, g, kernel, tables, size, out);
 }
 
 }  // namespace fwvr::detail

@@ -59,6 +59,8 @@ class FwvrRenderer {
   FvrRenderer& fvr();  // the underlying FVR plan (same spectrum), e.g. to compare level 0 with FVR
   int slice_size(const ImageGeometry& geometry) const;  // M of the slice grid (a multiple of 2^(levels+1))
 
+  detail::FwvrImpl& internals() { return *impl_; }  // for the library's own layers (view interpolation)
+
  private:
   std::unique_ptr<detail::FwvrImpl> impl_;
 };

@@ -1,0 +1,286 @@
+// Algorithm 3 on the command line:
+//   fwvr precompute VOLUME -o STACK.fwvs [--dtheta --dphi --levels --wavelet]
+//   fwvr orbit VOLUME -o DIR [--stack FILE | --dtheta --dphi] [--path FILE | --sweep ...]
+//   fwvr render VOLUME --method interp ... (run_interp_render, called by cmd_render.cpp)
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <sstream>
+
+#include "cli/cli_common.hpp"
+#include "cli/cmd_interp.hpp"
+#include "cli/commands.hpp"
+#include "fwvr/error.hpp"
+#include "fwvr/interp.hpp"
+
+namespace fwvr::cli {
+namespace {
+
+void add_stack_options(CLI::App& app, InterpSettings& s, bool with_stack) {
+  if (with_stack) app.add_option("--stack", s.stack, "precomputed .fwvs stack (else built from --dtheta/--dphi)");
+  app.add_option("--dtheta", s.dtheta, "θ increment of the stack in degrees (divides 90)")->capture_default_str();
+  app.add_option("--dphi", s.dphi, "φ increment of the stack in degrees (divides 360)")->capture_default_str();
+  if (with_stack) app.add_option("--view-interp", s.scheme, "view interpolation: bilinear (paper), cubic (Catmull-Rom) or aligned (in-plane rotation per node; pole)")->capture_default_str();
+}
+
+// The stack for a renderer: loaded (geometry from the file unless --size/--pixel ask for
+// another, which is refused) or built.
+ViewStack obtain_stack(const InterpSettings& s, const RenderSettings& settings, FwvrRenderer& renderer, const Volume& volume,
+                       ImageGeometry& geometry, bool progress) {
+  if (!s.stack.empty()) {
+    ViewStack stack = ViewStack::load(renderer, volume, s.stack);
+    ImageGeometry sg = stack.info().geometry;
+    if (!settings.size.empty() || settings.pixel) {
+      ImageGeometry want = settings.geometry(sg);
+      if (want.width != sg.width || want.height != sg.height || want.pixel != sg.pixel)
+        fail(ErrorKind::Usage, "--size/--pixel: the stack " + s.stack + " was built for " + std::to_string(sg.width) + "x" +
+                                   std::to_string(sg.height) + " at " + std::to_string(sg.pixel) + "; rebuild it for another geometry");
+    }
+    geometry = sg;
+    return stack;
+  }
+  geometry = settings.geometry(renderer.default_geometry());
+  ViewStack::Progress report;
+  if (progress)
+    report = [](int done, int total) {
+      if (done == total || done % std::max(1, total / 50) == 0) std::cerr << "\rprecompute: " << done << "/" << total << " views" << std::flush;
+      if (done == total) std::cerr << "\n";
+    };
+  return ViewStack::build(renderer, volume, geometry, {s.dtheta, s.dphi}, report);
+}
+
+nlohmann::json stack_json(const ViewStack& stack) {
+  const auto& i = stack.info();
+  return {{"ntheta", i.ntheta}, {"nphi", i.nphi}, {"dtheta_deg", 90.0 / (i.ntheta - 1)}, {"dphi_deg", 360.0 / i.nphi},
+          {"slice_size", i.slice_size}, {"coef_size", i.coef_size}, {"levels", i.levels}, {"wavelet", i.wavelet},
+          {"bytes", i.bytes}, {"build_ms", i.build_ms},
+          {"geometry", {{"width", i.geometry.width}, {"height", i.geometry.height}, {"pixel", i.geometry.pixel}}}};
+}
+
+// ---- precompute ----
+struct PrecomputeCommand {
+  VolumeOptions volume;
+  RenderSettings settings;
+  InterpSettings interp;
+  std::string output;
+  bool json = false;
+};
+
+int run_precompute(const PrecomputeCommand& c) {
+  if (std::filesystem::path(c.output).extension() != ".fwvs") fail(ErrorKind::Usage, "-o " + c.output + ": the stack file must end in .fwvs");
+  SpectrumOptions spectrum = c.settings.spectrum();
+  WaveletOptions wavelet = c.settings.wavelet_options();
+  auto loaded = load_volume(c.volume);
+  Device device = Device::open(c.settings.device);
+  FwvrRenderer renderer(device, loaded.volume, spectrum, wavelet, parse_fft_backend(c.settings.fft));
+  ImageGeometry geometry;
+  InterpSettings s = c.interp;
+  s.stack.clear();
+  ViewStack stack = obtain_stack(s, c.settings, renderer, loaded.volume, geometry, true);
+  auto t0 = std::chrono::steady_clock::now();
+  stack.save(c.output);
+  double save_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  nlohmann::json report = {{"command", "precompute"}, {"output", c.output}, {"stack", stack_json(stack)}, {"save_ms", save_ms},
+                           {"preprocess", to_json(renderer.fvr().preprocess_times())}, {"device", to_json(device.info())}};
+  if (c.json) std::cout << report.dump(2) << "\n";
+  else
+    std::cout << c.output << ": " << stack.info().ntheta << " x " << stack.info().nphi << " views of " << stack.info().coef_size << "² C^"
+              << stack.info().levels << " coefficients, " << stack.info().bytes / 1048576.0 << " MiB, built in " << stack.info().build_ms << " ms\n";
+  return 0;
+}
+
+// ---- orbit ----
+struct OrbitCommand {
+  VolumeOptions volume;
+  RenderSettings settings;
+  InterpSettings interp;
+  std::string output;
+  std::string path_file;
+  double theta = 90, phi_from = 0, phi_to = 90, phi_step = 3;
+  bool json = false;
+};
+
+std::vector<View> read_path(const std::string& file) {
+  std::ifstream in(file);
+  if (!in) fail(ErrorKind::Data, file + ": cannot open path file");
+  std::vector<View> path;
+  std::string line;
+  int number = 0;
+  while (std::getline(in, line)) {
+    ++number;
+    if (auto h = line.find('#'); h != std::string::npos) line.resize(h);
+    std::istringstream ss(line);
+    double t, p;
+    if (!(ss >> t)) continue;
+    if (!(ss >> p) || !std::isfinite(t) || !std::isfinite(p) || t < 0 || t > 180)
+      fail(ErrorKind::Data, file + ":" + std::to_string(number) + ": expected 'theta phi' in degrees, theta in [0, 180]");
+    path.push_back(View::degrees(t, std::fmod(std::fmod(p, 360.0) + 360.0, 360.0)));
+  }
+  if (path.empty()) fail(ErrorKind::Data, file + ": no views in path file");
+  return path;
+}
+
+// Frames side by side in rows of `per_row`, 4-pixel gaps.
+Image contact_sheet(const std::vector<OrbitFrame>& frames, int per_row) {
+  int w = 0, h = 0;
+  for (auto& f : frames) {
+    w = std::max(w, f.image.width);
+    h = std::max(h, f.image.height);
+  }
+  const int gap = 4, n = int(frames.size()), rows = (n + per_row - 1) / per_row;
+  Image sheet(per_row * (w + gap) - gap, rows * (h + gap) - gap);
+  for (int i = 0; i < n; ++i) {
+    const Image& im = frames[i].image;
+    int x0 = (i % per_row) * (w + gap), y0 = (i / per_row) * (h + gap);
+    // Centre smaller (native) frames in their cell.
+    int ox = (w - im.width) / 2, oy = (h - im.height) / 2;
+    for (int r = 0; r < im.height; ++r)
+      for (int col = 0; col < im.width; ++col) sheet.at(y0 + oy + r, x0 + ox + col) = im.at(r, col);
+  }
+  return sheet;
+}
+
+int run_orbit(const OrbitCommand& c) {
+  std::vector<View> path;
+  if (!c.path_file.empty()) path = read_path(c.path_file);
+  else {
+    if (!(c.phi_step > 0) || !std::isfinite(c.phi_from) || !std::isfinite(c.phi_to) || c.theta < 0 || c.theta > 180)
+      fail(ErrorKind::Usage, "orbit: --phi-step must be positive and --theta within [0, 180]");
+    for (double p = c.phi_from; p <= c.phi_to + 1e-9; p += c.phi_step)
+      path.push_back(View::degrees(c.theta, std::fmod(std::fmod(p, 360.0) + 360.0, 360.0)));
+  }
+  SpectrumOptions spectrum = c.settings.spectrum();
+  WaveletOptions wavelet = c.settings.wavelet_options();
+  ViewScheme scheme = parse_view_scheme(c.interp.scheme);
+  auto loaded = load_volume(c.volume);
+  Device device = Device::open(c.settings.device);
+  FwvrRenderer renderer(device, loaded.volume, spectrum, wavelet, parse_fft_backend(c.settings.fft));
+  ImageGeometry geometry;
+  ViewStack stack = obtain_stack(c.interp, c.settings, renderer, loaded.volume, geometry, true);
+  namespace fs = std::filesystem;
+  fs::create_directories(c.output);
+  // One grey window for every frame: that of the first interpolated frame.
+  double lo = 0, hi = 0;
+  nlohmann::json frames = nlohmann::json::array();
+  int index = 0;
+  auto on_frame = [&](const OrbitFrame& f) {
+    if (index == 0) {
+      auto [a, b] = std::minmax_element(f.image.pixels.begin(), f.image.pixels.end());
+      lo = *a;
+      hi = *b;
+    }
+    char name[64];
+    std::snprintf(name, sizeof name, "frame_%04d", index);
+    std::string base = (fs::path(c.output) / name).string();
+    write_png(base + ".png", f.image, lo, hi);
+    write_npy(base + ".npy", f.image);
+    constexpr double kDeg = 180.0 / 3.14159265358979323846;
+    frames.push_back({{"index", index}, {"theta_deg", f.view.theta * kDeg}, {"phi_deg", f.view.phi * kDeg},
+                      {"kind", f.moving ? "interpolated" : "refinement"}, {"level", f.level}, {"ms", f.ms},
+                      {"width", f.image.width}, {"height", f.image.height}, {"outputs", {base + ".png", base + ".npy"}}});
+    ++index;
+  };
+  auto all = replay_orbit(stack, renderer, path, c.settings.native, scheme, on_frame);
+  std::string sheet = (fs::path(c.output) / "contact_sheet.png").string();
+  write_png(sheet, contact_sheet(all, 8), lo, hi);
+  nlohmann::json report = {{"command", "orbit"}, {"view_interp", view_scheme_name(scheme)}, {"native", c.settings.native},
+                           {"stack", stack_json(stack)}, {"device", to_json(device.info())},
+                           {"preprocess", to_json(renderer.fvr().preprocess_times())}, {"contact_sheet", sheet}, {"frames", frames}};
+  std::ofstream out(fs::path(c.output) / "timings.json");
+  out << report.dump(2) << "\n";
+  if (!out) fail(ErrorKind::Other, (fs::path(c.output) / "timings.json").string() + ": cannot write");
+  if (c.json) std::cout << report.dump(2) << "\n";
+  else {
+    std::vector<double> moving;
+    for (auto& f : all)
+      if (f.moving) moving.push_back(f.ms);
+    std::sort(moving.begin(), moving.end());
+    std::cout << c.output << ": " << all.size() << " frames (" << moving.size() << " interpolated, median " << moving[moving.size() / 2]
+              << " ms; " << all.size() - moving.size() << " refinement steps at rest)\n";
+  }
+  return 0;
+}
+
+}  // namespace
+
+void InterpSettings::add(CLI::App& app) { add_stack_options(app, *this, true); }
+
+int run_interp_render(const RenderSettings& settings, const InterpSettings& interp, const LoadedVolume& loaded, Device& device,
+                      const std::vector<std::pair<double, double>>& views, const std::vector<std::string>& outputs, bool json,
+                      const std::string& timings_path) {
+  SpectrumOptions spectrum = settings.spectrum();
+  WaveletOptions wavelet = settings.wavelet_options();
+  ViewScheme scheme = parse_view_scheme(interp.scheme);
+  FwvrRenderer renderer(device, loaded.volume, spectrum, wavelet, parse_fft_backend(settings.fft));
+  if (settings.level != 0 && settings.level != renderer.levels())
+    fail(ErrorKind::Usage, "--level " + std::to_string(settings.level) + ": --method interp renders the level-M approximation (M = " +
+                               std::to_string(renderer.levels()) + ")");
+  ImageGeometry geometry;
+  ViewStack stack = obtain_stack(interp, settings, renderer, loaded.volume, geometry, false);
+  nlohmann::json frames = nlohmann::json::array();
+  for (std::size_t i = 0; i < views.size(); ++i) {
+    InterpTimes t;
+    Image image = stack.render(View::degrees(views[i].first, views[i].second), settings.native, scheme, &t);
+    write_image(outputs[i], image);
+    frames.push_back({{"theta_deg", views[i].first}, {"phi_deg", views[i].second}, {"interp_ms", t.interp_ms}, {"fwr_ms", t.fwr_ms},
+                      {"ifft_ms", t.ifft_ms}, {"total_ms", t.total_ms}, {"output", outputs[i]}});
+  }
+  nlohmann::json report = {{"command", "render"}, {"method", "interp"}, {"view_interp", view_scheme_name(scheme)},
+                           {"volume", {{"source", loaded.volume.source}, {"dims", loaded.volume.dims}, {"spacing", loaded.volume.spacing}}},
+                           {"wavelet", {{"wavelet", renderer.wavelet()}, {"levels", renderer.levels()}, {"native", settings.native}}},
+                           {"image", {{"width", geometry.width}, {"height", geometry.height}, {"pixel", geometry.pixel}}},
+                           {"stack", stack_json(stack)}, {"device", to_json(device.info())},
+                           {"preprocess", to_json(renderer.fvr().preprocess_times())}, {"frames", frames}};
+  if (!timings_path.empty()) {
+    std::ofstream out(timings_path);
+    out << report.dump(2) << "\n";
+    if (!out) fail(ErrorKind::Other, timings_path + ": cannot write");
+  }
+  if (json) std::cout << report.dump(2) << "\n";
+  return 0;
+}
+
+void add_precompute_command(CLI::App& root, Action& run) {
+  auto* cmd = root.add_subcommand("precompute", "Algorithm 3 preprocessing: the (θ, φ) stack of level-M coefficients → STACK.fwvs");
+  auto c = std::make_shared<PrecomputeCommand>();
+  c->volume.add(*cmd);
+  cmd->add_option("-o,--output", c->output, "stack file (.fwvs)")->required();
+  add_stack_options(*cmd, c->interp, false);
+  c->settings.add_wavelet(*cmd);
+  cmd->add_option("--interp", c->settings.interp, "spectrum interpolation kernel")->capture_default_str();
+  cmd->add_option("--pad", c->settings.pad, "zero-padding fraction")->capture_default_str();
+  cmd->add_option("--size", c->settings.size, "image size W or WxH");
+  cmd->add_option("--pixel", c->settings.pixel, "pixel spacing Δ");
+  cmd->add_option("--fft", c->settings.fft, "inverse FFT backend: auto, clfft, fftw")->capture_default_str();
+  cmd->add_option("--device", c->settings.device, "OpenCL device: index or name substring");
+  cmd->add_flag("--json", c->json, "print the stack's size and build time as JSON");
+  cmd->callback([&run, c] { run = [c] { return run_precompute(*c); }; });
+}
+
+void add_orbit_command(CLI::App& root, Action& run) {
+  auto* cmd = root.add_subcommand("orbit", "interaction replay: interpolated frames along a path, then refinement at rest");
+  auto c = std::make_shared<OrbitCommand>();
+  c->volume.add(*cmd);
+  cmd->add_option("-o,--output", c->output, "output directory (frame_NNNN.png/.npy, contact_sheet.png, timings.json)")->required();
+  c->interp.add(*cmd);
+  cmd->add_option("--path", c->path_file, "file of 'θ φ' lines (degrees), one per frame; the last is where the motion stops");
+  cmd->add_option("--theta", c->theta, "default path: θ of the φ sweep (degrees)")->capture_default_str();
+  cmd->add_option("--phi-from", c->phi_from, "default path: first φ")->capture_default_str();
+  cmd->add_option("--phi-to", c->phi_to, "default path: last φ")->capture_default_str();
+  cmd->add_option("--phi-step", c->phi_step, "default path: φ step per frame")->capture_default_str();
+  c->settings.add_wavelet(*cmd);
+  cmd->add_flag("--native", c->settings.native, "frames at their level's own resolution");
+  cmd->add_option("--interp", c->settings.interp, "spectrum interpolation kernel")->capture_default_str();
+  cmd->add_option("--pad", c->settings.pad, "zero-padding fraction")->capture_default_str();
+  cmd->add_option("--size", c->settings.size, "image size W or WxH");
+  cmd->add_option("--pixel", c->settings.pixel, "pixel spacing Δ");
+  cmd->add_option("--fft", c->settings.fft, "inverse FFT backend: auto, clfft, fftw")->capture_default_str();
+  cmd->add_option("--device", c->settings.device, "OpenCL device: index or name substring");
+  cmd->add_flag("--json", c->json, "print the report as JSON too");
+  cmd->callback([&run, c] { run = [c] { return run_orbit(*c); }; });
+}
+
+}  // namespace fwvr::cli

@@ -1,0 +1,25 @@
+#pragma once
+// View interpolation (Algorithm 3) on the command line: shared options and the
+// `render --method interp` path (host/cli/cmd_interp.cpp).
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "cli/cli_common.hpp"
+
+namespace fwvr::cli {
+
+struct InterpSettings {
+  std::string stack;              // --stack FILE (.fwvs); empty: build from --dtheta/--dphi
+  double dtheta = 10, dphi = 10;  // degrees
+  std::string scheme = "bilinear";
+  void add(CLI::App& app);        // --stack, --dtheta, --dphi, --view-interp
+};
+
+// Renders `views` with a loaded or freshly built stack, writing outputs[i] for view i and
+// (when non-empty) the report to timings_path.
+int run_interp_render(const RenderSettings& settings, const InterpSettings& interp, const LoadedVolume& loaded, Device& device,
+                      const std::vector<std::pair<double, double>>& views, const std::vector<std::string>& outputs, bool json,
+                      const std::string& timings_path);
+
+}  // namespace fwvr::cli

@@ -1,0 +1,114 @@
+#pragma once
+// Algorithm 3: FWVR with view interpolation. A stack of level-M approximation
+// coefficients C^M(θi, φj) is precomputed on a regular angular grid
+//   θi = iπ/(2(Nθ−1)), i = 0..Nθ−1 (θ ∈ [0, π/2]),  φj = 2πj/Nφ, j = 0..Nφ−1,
+// held in one device buffer; a view is rendered by interpolating the stack in (θ, φ)
+// (views with θ > π/2 through the mirror identity of DESIGN.md), then the partial
+// reconstruction and inverse FFT of Algorithm 2.
+//   fwvr::FwvrRenderer fwvr(device, volume, {}, {"bspline4", 3});
+//   auto stack = fwvr::ViewStack::build(fwvr, volume, fwvr.default_geometry(), {10, 10});
+//   stack.save("head.fwvs");
+//   fwvr::Image frame = stack.render(fwvr::View::degrees(90, 37), /*native=*/true);
+#include <complex>
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "fwvr/fwvr.hpp"
+
+namespace fwvr {
+
+enum class ViewScheme {
+  bilinear,  // the paper's formula (4 nodes)
+  cubic,     // Catmull-Rom in θ and φ (16 nodes; linearly extrapolated ghost rings beyond θ = 0 and π/2)
+  aligned,   // the bilinear nodes, each reconstructed and rotated in plane onto the view's frame before
+             // blending: removes the in-plane rotation cos θ·Δφ between azimuth neighbours (the pole)
+};
+ViewScheme parse_view_scheme(const std::string& name);  // "bilinear" | "cubic" | "aligned"; Error(Usage) otherwise
+std::string view_scheme_name(ViewScheme scheme);
+
+struct StackOptions {
+  double dtheta_deg = 10.0;  // Δθ: Nθ = round(90/Δθ) + 1 (90 must be a multiple of Δθ within 1e-6)
+  double dphi_deg = 10.0;    // Δφ: Nφ = round(360/Δφ) (360 must be a multiple of Δφ)
+};
+
+struct StackInfo {
+  int ntheta = 0, nphi = 0;
+  int slice_size = 0;   // level-0 slice grid M
+  int coef_size = 0;    // bins per side of C^M: M / 2^levels
+  int levels = 0;
+  std::string wavelet;
+  ImageGeometry geometry;  // the image geometry the stack was built for (fixed)
+  std::size_t bytes = 0;   // device (and payload) bytes
+  double build_ms = 0;     // wall time of build() (0 after load())
+  double dtheta() const;   // radians
+  double dphi() const;
+};
+
+struct InterpTimes {
+  double interp_ms = 0;  // interpolation kernel (device)
+  double fwr_ms = 0;     // reconstruction to full size (device; 0 for native)
+  double ifft_ms = 0;    // inverse FFT + crop
+  double total_ms = 0;   // wall time
+};
+
+// A content fingerprint of a volume (dims, spacing and voxels, FNV-1a 64): a stack file
+// records it so a stack is never applied to another volume.
+std::uint64_t volume_fingerprint(const Volume& volume);
+
+namespace detail { struct ViewStackImpl; }
+
+class ViewStack {
+ public:
+  using Progress = std::function<void(int done, int total)>;
+  // Precomputes the stack on the device: one slice + FWD per node. `renderer` must outlive
+  // the stack. Error(Usage) for increments that do not divide 90° / 360°.
+  static ViewStack build(FwvrRenderer& renderer, const Volume& volume, const ImageGeometry& geometry,
+                         const StackOptions& options = {}, const Progress& progress = {});
+  // Loads a .fwvs file for `renderer` and `volume`. Error(Data) naming the file and the
+  // field for a wrong magic or version, a truncated or altered file (size, CRC32) or a
+  // stack made for another volume or other spectrum / wavelet settings.
+  static ViewStack load(FwvrRenderer& renderer, const Volume& volume, const std::string& path);
+  // Writes the stack (versioned header + payload + CRC32) atomically (temp + rename).
+  void save(const std::string& path) const;
+
+  ViewStack(ViewStack&&) noexcept;
+  ViewStack& operator=(ViewStack&&) noexcept;
+  ~ViewStack();
+
+  const StackInfo& info() const;
+  // The interpolated level-M coefficients of a view ((coef_size)² complex, row-major, DFT order);
+  // beyond θ = π/2 mirrored in the coefficient domain (index flip + centring phase; aligned: as bilinear).
+  std::vector<std::complex<float>> coefficients(const View& view, ViewScheme scheme = ViewScheme::bilinear);
+  // The stored coefficients of node (i, j).
+  std::vector<std::complex<float>> node(int i, int j) const;
+  // Algorithm 3's image of a view: native level-M resolution or full size (the stack's
+  // geometry). `geometry`, when given, must equal the stack's (Error(Usage) otherwise).
+  Image render(const View& view, bool native, ViewScheme scheme = ViewScheme::bilinear, InterpTimes* times = nullptr);
+  Image render(const View& view, const ImageGeometry& geometry, bool native, ViewScheme scheme = ViewScheme::bilinear,
+               InterpTimes* times = nullptr);
+
+ private:
+  explicit ViewStack(std::unique_ptr<detail::ViewStackImpl> impl);
+  std::unique_ptr<detail::ViewStackImpl> impl_;
+};
+
+// Interaction session (Algorithm 3 then Algorithm 2): frames during motion come from the
+// stack; when the view stops, the exact image is refined level by level M..0.
+struct OrbitFrame {
+  View view;
+  bool moving = true;  // true: interpolated from the stack; false: a refinement step at rest
+  int level = 0;       // level of the image (M for interpolated frames)
+  Image image;
+  double ms = 0;       // wall time of this frame
+};
+// Replays `path`: one interpolated frame per view; then, at the last view (the stop),
+// start() + image(M), image(M−1), …, image(0) of the exact renderer (levels − 0 + 1 frames;
+// the first carries the start() time).
+std::vector<OrbitFrame> replay_orbit(ViewStack& stack, FwvrRenderer& renderer, const std::vector<View>& path, bool native,
+                                     ViewScheme scheme = ViewScheme::bilinear,
+                                     const std::function<void(const OrbitFrame&)>& on_frame = {});
+
+}  // namespace fwvr

@@ -1,0 +1,44 @@
+// Algorithm 3, step 1: the level-M approximation coefficients of a view as a weighted
+// sum of precomputed stack nodes C^M(θi, φj) (bilinear: 4 nodes, Catmull-Rom: 16).
+//
+// stack: nodes × n × n complex (float2), node-major, each row-major [k][l] in DFT order.
+// node[q], weight[q], q < count: which nodes and their weights (the host finds the cell).
+// flags[q]: bit 0 = mirror columns (l → −l), bit 1 = mirror rows (k → −k). A mirrored
+//   node stands for the view whose u (bit 0) or v (bit 1) is reversed (DESIGN.md's
+//   identity image(π−θ, φ+π)[r][c] = image(θ, φ)[r][W−1−c]): the image reflected about
+//   its centre, i.e. the index flip plus the centring phase exp(−2πi·m·(W−1)/M0)
+//   (m the signed frequency, M0 the level-0 slice size; col_shift = (W−1)/M0,
+//   row_shift = (H−1)/M0).
+// out: n × n complex.
+
+inline float2 cmul(float2 a, float2 b) { return (float2)(a.x * b.x - a.y * b.y, a.x * b.y + a.y * b.x); }
+
+__kernel void view_interp(__global const float2* restrict stack, int n, int count, int16 node, float16 weight, int16 flags,
+                          float col_shift, float row_shift, __global float2* restrict out) {
+  const int l = get_global_id(0), k = get_global_id(1);
+  if (l >= n || k >= n) return;
+  const size_t plane = (size_t)n * (size_t)n;
+  const int ks = k < n / 2 ? k : k - n, ls = l < n / 2 ? l : l - n;  // signed frequencies
+  const int kf = k == 0 ? 0 : n - k, lf = l == 0 ? 0 : n - l;        // mirrored indices
+  // Centring phases of the mirrors (angle in turns: −m·shift).
+  float sc, cc, sr, cr;
+  sc = sincos(-2.0f * M_PI_F * (float)ls * col_shift, &cc);
+  sr = sincos(-2.0f * M_PI_F * (float)ks * row_shift, &cr);
+  const float2 pc = (float2)(cc, sc), pr = (float2)(cr, sr);
+  int nodes[16] = {node.s0, node.s1, node.s2, node.s3, node.s4, node.s5, node.s6, node.s7,
+                   node.s8, node.s9, node.sa, node.sb, node.sc, node.sd, node.se, node.sf};
+  float weights[16] = {weight.s0, weight.s1, weight.s2, weight.s3, weight.s4, weight.s5, weight.s6, weight.s7,
+                       weight.s8, weight.s9, weight.sa, weight.sb, weight.sc, weight.sd, weight.se, weight.sf};
+  int fl[16] = {flags.s0, flags.s1, flags.s2, flags.s3, flags.s4, flags.s5, flags.s6, flags.s7,
+                flags.s8, flags.s9, flags.sa, flags.sb, flags.sc, flags.sd, flags.se, flags.sf};
+  float2 acc = (float2)(0.0f, 0.0f);
+  for (int q = 0; q < count; ++q) {
+    const int f = fl[q];
+    const int kk = (f & 2) ? kf : k, ll = (f & 1) ? lf : l;
+    float2 c = stack[(size_t)nodes[q] * plane + (size_t)kk * (size_t)n + (size_t)ll];
+    if (f & 1) c = cmul(c, pc);
+    if (f & 2) c = cmul(c, pr);
+    acc += weights[q] * c;
+  }
+  out[(size_t)k * (size_t)n + (size_t)l] = acc;
+}
