@@ -31,3 +31,25 @@ target_compile_definitions(fwvr_table1 PRIVATE
   FWVR_BENCH_BUILD_TYPE="${CMAKE_BUILD_TYPE}")
 target_compile_options(fwvr_table1 PRIVATE ${FWVR_WARNINGS})
 target_link_libraries(fwvr_table1 PRIVATE fwvr OpenMP::OpenMP_CXX nlohmann_json::nlohmann_json CLI11::CLI11)
+
+# compact-bench (issue 6): int16 spectrum error on the CThead, bytes per voxel, peak RSS
+# and timings of a 512³ phantom (float32 and int16, each in a child process).
+add_executable(compact_bench compact_bench.cpp bench_support.cpp)
+set_target_properties(compact_bench PROPERTIES OUTPUT_NAME compact-bench)
+target_compile_definitions(compact_bench PRIVATE
+  FWVR_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
+  FWVR_DATA_DIR="${CMAKE_SOURCE_DIR}/../shared/data"
+  FWVR_LIB_NATIVE=${FWVR_BENCH_NATIVE}
+  FWVR_BENCH_BUILD_TYPE="${CMAKE_BUILD_TYPE}")
+target_compile_options(compact_bench PRIVATE ${FWVR_WARNINGS})
+target_link_libraries(compact_bench PRIVATE fwvr OpenMP::OpenMP_CXX nlohmann_json::nlohmann_json CLI11::CLI11)
+
+# fwvr-interp-bench: Algorithm 3 (view interpolation, issue 4): Figs. 3–5 accuracy vs direct
+# FWVR and frame / stack-build times. Public API only.
+add_executable(fwvr_interp_bench interp_bench.cpp)
+set_target_properties(fwvr_interp_bench PROPERTIES OUTPUT_NAME fwvr-interp-bench)
+target_compile_definitions(fwvr_interp_bench PRIVATE
+  FWVR_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
+  FWVR_DATA_DIR="${CMAKE_SOURCE_DIR}/../shared/data")
+target_compile_options(fwvr_interp_bench PRIVATE ${FWVR_WARNINGS})
+target_link_libraries(fwvr_interp_bench PRIVATE fwvr nlohmann_json::nlohmann_json CLI11::CLI11)

@@ -98,6 +98,31 @@ inline float2 sample_point(__global const spec_t* restrict spec, __global const 
   }
   float2 acc = (float2)(0.0f, 0.0f);
   int base = (bx + origin.x) + ext.x * ((by + origin.y) + ext.y * (bz + origin.z));
+#if defined(PRECISION_INT16) && QBX >= KW && QBY >= KW && QBZ >= KW
+  // Blocks at least as wide as the kernel: a point's taps touch at most 2 blocks per axis,
+  // so its 8 candidate scales are loaded once and each row picks its two (x split).
+  int gx = bx + origin.x, gy = by + origin.y, gz = bz + origin.z;
+  int x0 = gx / QBX, y0 = gy / QBY, z0 = gz / QBZ;
+  int x1 = min(x0 + 1, nblk.x - 1), y1 = min(y0 + 1, nblk.y - 1), z1 = min(z0 + 1, nblk.z - 1);
+  int xsplit = (x0 + 1) * QBX - gx, ysplit = (y0 + 1) * QBY - gy, zsplit = (z0 + 1) * QBZ - gz;
+  float sc[8];
+  sc[0] = scales[x0 + nblk.x * (y0 + nblk.y * z0)]; sc[1] = scales[x1 + nblk.x * (y0 + nblk.y * z0)];
+  sc[2] = scales[x0 + nblk.x * (y1 + nblk.y * z0)]; sc[3] = scales[x1 + nblk.x * (y1 + nblk.y * z0)];
+  sc[4] = scales[x0 + nblk.x * (y0 + nblk.y * z1)]; sc[5] = scales[x1 + nblk.x * (y0 + nblk.y * z1)];
+  sc[6] = scales[x0 + nblk.x * (y1 + nblk.y * z1)]; sc[7] = scales[x1 + nblk.x * (y1 + nblk.y * z1)];
+  for (int c = 0; c < KW; ++c) {
+    float2 plane = (float2)(0.0f, 0.0f);
+    for (int b = 0; b < KW; ++b) {
+      __global const spec_t* row = spec + base + ext.x * (b + ext.y * c);
+      int si = (c < zsplit ? 0 : 4) + (b < ysplit ? 0 : 2);
+      float s0 = sc[si], s1 = sc[si + 1];
+      float2 line = (float2)(0.0f, 0.0f);
+      for (int a = 0; a < KW; ++a) line += (wx[a] * (a < xsplit ? s0 : s1)) * convert_float2(row[a]);
+      plane += wy[b] * line;
+    }
+    acc += wz[c] * plane;
+  }
+#else
 #ifdef PRECISION_INT16
   int xb[KW], yb[KW], zb[KW];
   for (int t = 0; t < KW; ++t) {
@@ -121,6 +146,7 @@ inline float2 sample_point(__global const spec_t* restrict spec, __global const 
     }
     acc += wz[c] * plane;
   }
+#endif
   acc.y *= conj_sign;
   return band * acc;
 }

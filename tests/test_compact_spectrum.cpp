@@ -19,6 +19,7 @@
 #include "fwvr/metrics.hpp"
 #include "fwvr/phantom.hpp"
 #include "fwvr/render.hpp"
+#include "render/fvr_impl.hpp"
 #include "render/slice_extractor.hpp"
 #include "render/spectrum.hpp"
 #include "test_support.hpp"
@@ -58,6 +59,7 @@ TEST_CASE("cropping to the content box keeps images unchanged (phase ramp of the
   Volume vol = boxed_volume({40, 36, 30}, {5, 14, 3}, {30, 33, 18}, {1.0, 1.25, 1.5}, 3);
   SpectrumOptions full;
   full.interp = Interp::es8;
+  full.pad = 1.0;  // content reaches the box faces: 2× oversampling keeps es8's alias leak ≈ 1e-9
   SpectrumOptions crop = full;
   crop.crop = true;
   FvrRenderer a(device, vol, full, FftBackend::fftw);
@@ -81,6 +83,7 @@ TEST_CASE("per-axis padding and cubic padding give the same images", "[compact]"
   Volume vol = boxed_volume({36, 28, 16}, {2, 3, 1}, {34, 26, 15}, {1.0, 1.2, 2.0}, 5);
   SpectrumOptions axis;
   axis.interp = Interp::es8;
+  axis.pad = 1.0;
   SpectrumOptions cubic = axis;
   cubic.cubic_padding = true;
   FvrRenderer a(device, vol, axis, FftBackend::fftw);
@@ -162,8 +165,8 @@ TEST_CASE("an impossible memory plan fails before allocating, naming sizes and a
     REQUIRE(f32.problem.empty());
     // A limit between the int16 and the float32 plan.
     std::size_t need16 = plan_memory(vol, [] { SpectrumOptions o; o.precision = Precision::int16; return o; }(), {}, device.info()).host_peak;
-    std::size_t mb = (need16 + f32.host_peak) / 2 / (1024 * 1024) + 1;
-    REQUIRE(mb * 1024 * 1024 < f32.host_peak);
+    double mb = double(need16 + f32.host_peak) / 2.0 / (1024.0 * 1024.0);
+    REQUIRE(need16 < f32.host_peak);
     EnvGuard env(std::to_string(mb).c_str());
     try {
       FvrRenderer r(device, vol, {}, FftBackend::fftw);
@@ -183,7 +186,7 @@ TEST_CASE("an impossible memory plan fails before allocating, naming sizes and a
     }
   }
   SECTION("the CLI exits 4 with one line") {
-    std::string cmd = std::string("FWVR_MEMORY_LIMIT_MB=1 ") + FWVR_CLI + " render phantom:gaussians:32 --theta 90 --phi 0 -o /tmp/fwvr_compact_never.npy 2>&1; echo \"rc=$?\"";
+    std::string cmd = std::string("FWVR_MEMORY_LIMIT_MB=0.1 ") + FWVR_CLI + " render phantom:gaussians:32 --theta 90 --phi 0 -o /tmp/fwvr_compact_never.npy 2>&1; echo \"rc=$?\"";
     FILE* p = popen(cmd.c_str(), "r");
     REQUIRE(p);
     std::string text;

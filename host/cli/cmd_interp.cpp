@@ -23,6 +23,7 @@ void add_stack_options(CLI::App& app, InterpSettings& s, bool with_stack) {
   if (with_stack) app.add_option("--stack", s.stack, "precomputed .fwvs stack (else built from --dtheta/--dphi)");
   app.add_option("--dtheta", s.dtheta, "θ increment of the stack in degrees (divides 90)")->capture_default_str();
   app.add_option("--dphi", s.dphi, "φ increment of the stack in degrees (divides 360)")->capture_default_str();
+  app.add_option("--pole-refine", s.pole_refine, "K: ring θ holds ⌈K cos θ⌉·Nφ azimuths (1 = the paper's regular grid)")->capture_default_str();
   if (with_stack) app.add_option("--view-interp", s.scheme, "view interpolation: bilinear (paper), cubic (Catmull-Rom) or aligned (in-plane rotation per node; pole)")->capture_default_str();
 }
 
@@ -49,12 +50,12 @@ ViewStack obtain_stack(const InterpSettings& s, const RenderSettings& settings, 
       if (done == total || done % std::max(1, total / 50) == 0) std::cerr << "\rprecompute: " << done << "/" << total << " views" << std::flush;
       if (done == total) std::cerr << "\n";
     };
-  return ViewStack::build(renderer, volume, geometry, {s.dtheta, s.dphi}, report);
+  return ViewStack::build(renderer, volume, geometry, {s.dtheta, s.dphi, s.pole_refine}, report);
 }
 
 nlohmann::json stack_json(const ViewStack& stack) {
   const auto& i = stack.info();
-  return {{"ntheta", i.ntheta}, {"nphi", i.nphi}, {"dtheta_deg", 90.0 / (i.ntheta - 1)}, {"dphi_deg", 360.0 / i.nphi},
+  return {{"ntheta", i.ntheta}, {"nphi", i.nphi}, {"dtheta_deg", 90.0 / (i.ntheta - 1)}, {"dphi_deg", 360.0 / i.nphi}, {"pole_refine", i.pole_refine}, {"nodes", i.nodes}, {"ring_nphi", i.ring_nphi},
           {"slice_size", i.slice_size}, {"coef_size", i.coef_size}, {"levels", i.levels}, {"wavelet", i.wavelet},
           {"bytes", i.bytes}, {"build_ms", i.build_ms},
           {"geometry", {{"width", i.geometry.width}, {"height", i.geometry.height}, {"pixel", i.geometry.pixel}}}};
@@ -87,7 +88,7 @@ int run_precompute(const PrecomputeCommand& c) {
                            {"preprocess", to_json(renderer.fvr().preprocess_times())}, {"device", to_json(device.info())}};
   if (c.json) std::cout << report.dump(2) << "\n";
   else
-    std::cout << c.output << ": " << stack.info().ntheta << " x " << stack.info().nphi << " views of " << stack.info().coef_size << "² C^"
+    std::cout << c.output << ": " << stack.info().nodes << " views (" << stack.info().ntheta << " rings, " << stack.info().nphi << "+ azimuths) of " << stack.info().coef_size << "² C^"
               << stack.info().levels << " coefficients, " << stack.info().bytes / 1048576.0 << " MiB, built in " << stack.info().build_ms << " ms\n";
   return 0;
 }

@@ -12,6 +12,7 @@ namespace fwvr::cli {
 struct InterpSettings {
   std::string stack;              // --stack FILE (.fwvs); empty: build from --dtheta/--dphi
   double dtheta = 10, dphi = 10;  // degrees
+  int pole_refine = 2;            // --pole-refine K (1: the paper's regular grid)
   std::string scheme = "bilinear";
   void add(CLI::App& app);        // --stack, --dtheta, --dphi, --view-interp
 };

@@ -61,7 +61,7 @@ struct Header {
   std::uint8_t deapodize = 0, prefilter = 0;
   std::string wavelet;  // 32 bytes
   std::int32_t levels = 0;
-  std::int32_t ntheta = 0, nphi = 0;
+  std::int32_t ntheta = 0, nphi = 0, pole_refine = 1;
   std::int32_t slice_size = 0, coef_size = 0;
   std::int32_t width = 0, height = 0;
   double pixel = 0;
@@ -120,6 +120,7 @@ std::string header_bytes(const Header& h) {
   w.put(h.levels);
   w.put(h.ntheta);
   w.put(h.nphi);
+  w.put(h.pole_refine);
   w.put(h.slice_size);
   w.put(h.coef_size);
   w.put(h.width);
@@ -176,6 +177,19 @@ std::string view_scheme_name(ViewScheme s) { return s == ViewScheme::cubic ? "cu
 
 double StackInfo::dtheta() const { return kPi / (2.0 * (ntheta - 1)); }
 double StackInfo::dphi() const { return 2.0 * kPi / nphi; }
+void StackInfo::layout() {
+  ring_nphi.assign(std::size_t(ntheta), nphi);
+  ring_offset.assign(std::size_t(ntheta), 0);
+  nodes = 0;
+  for (int i = 0; i < ntheta; ++i) {
+    // Latitude-adaptive azimuths: ⌈K cos θi⌉ times as many, so the in-plane rotation
+    // between azimuth neighbours, cos θi · Δφ / k, stays ≤ Δφ / K (the pole's problem).
+    int k = std::max(1, int(std::ceil(pole_refine * std::cos(i * dtheta()) - 1e-9)));
+    ring_nphi[std::size_t(i)] = nphi * k;
+    ring_offset[std::size_t(i)] = nodes;
+    nodes += nphi * k;
+  }
+}
 
 std::uint64_t volume_fingerprint(const Volume& v) {
   std::uint64_t h = 1469598103934665603ull;
@@ -213,7 +227,7 @@ struct ViewStackImpl {
 
   void allocate() {
     auto& st = state();
-    info.bytes = plane_bytes() * std::size_t(info.ntheta) * std::size_t(info.nphi);
+    info.bytes = plane_bytes() * std::size_t(info.nodes);
     stack = create_buffer(st, CL_MEM_READ_WRITE, info.bytes, "view-interpolation stack");
     cl_mem_flags flags = fwvr->fvr_.internals().resources(info.coef_size).fft->slice_flags();
     out = create_buffer(st, flags, plane_bytes(), "interpolated coefficients");
@@ -226,9 +240,21 @@ struct ViewStackImpl {
   };
   // Node of ring i (0..Nθ−1) and azimuth index j (any, wrapped).
   Ref ref(int i, int j) const {
-    const int np = info.nphi;
+    const int np = info.ring_nphi[std::size_t(i)];
     j = ((j % np) + np) % np;
-    return {i * np + j, 0};
+    return {info.ring_offset[std::size_t(i)] + j, 0};
+  }
+  // Azimuth cell of φ on ring i: index j and fraction b.
+  void cell(int i, double phi, int& j, double& b) const {
+    const int np = info.ring_nphi[std::size_t(i)];
+    double s = phi / (2 * kPi / np);
+    double fj = std::floor(s);
+    b = s - fj;
+    if (b >= 1.0) {
+      b = 0.0;
+      fj += 1.0;
+    }
+    j = int(std::fmod(fj, double(np)));
   }
 
   struct Weights {
@@ -286,40 +312,42 @@ struct ViewStackImpl {
     const double t = theta / info.dtheta();
     int i = std::min(int(std::floor(t)), info.ntheta - 2);
     double a = std::clamp(t - i, 0.0, 1.0);
-    double s = phi / info.dphi();
-    double fj = std::floor(s);
-    double b = s - fj;
-    if (b >= 1.0) {
-      b = 0.0;
-      fj += 1.0;
-    }
-    int j = int(std::fmod(fj, double(info.nphi)));
     Weights w;
     if (scheme != ViewScheme::cubic) {
-      // The paper's formula.
-      w.add(ref(i, j), (1 - a) * (1 - b));
-      w.add(ref(i, j + 1), (1 - a) * b);
-      w.add(ref(i + 1, j), a * (1 - b));
-      w.add(ref(i + 1, j + 1), a * b);
+      // The paper's formula (each ring with its own azimuth step).
+      int j0, j1;
+      double b0, b1;
+      cell(i, phi, j0, b0);
+      cell(i + 1, phi, j1, b1);
+      w.add(ref(i, j0), (1 - a) * (1 - b0));
+      w.add(ref(i, j0 + 1), (1 - a) * b0);
+      w.add(ref(i + 1, j1), a * (1 - b1));
+      w.add(ref(i + 1, j1 + 1), a * b1);
     } else {
       // Catmull-Rom; beyond the first and last ring, ghost rings extrapolated linearly
       // (C₋₁ = 2C₀ − C₁, C_Nθ = 2C_{Nθ−1} − C_{Nθ−2}), so the stack alone decides.
-      auto wa = catmull_rom(a), wb = catmull_rom(b);
+      auto wa = catmull_rom(a);
       const int last = info.ntheta - 1;
-      for (int p = 0; p < 4; ++p)
-        for (int q = 0; q < 4; ++q) {
-          const int ring = i - 1 + p, col = j - 1 + q;
-          const double wt = wa[p] * wb[q];
-          if (ring < 0) {
-            w.add(ref(0, col), 2 * wt);
-            w.add(ref(1, col), -wt);
-          } else if (ring > last) {
-            w.add(ref(last, col), 2 * wt);
-            w.add(ref(last - 1, col), -wt);
-          } else {
-            w.add(ref(ring, col), wt);
-          }
+      // One ring's Catmull-Rom in φ, weighted by `wt`.
+      auto ring_add = [&](int ring, double wt) {
+        int j;
+        double b;
+        cell(ring, phi, j, b);
+        auto wb = catmull_rom(b);
+        for (int q = 0; q < 4; ++q) w.add(ref(ring, j - 1 + q), wt * wb[q]);
+      };
+      for (int p = 0; p < 4; ++p) {
+        const int ring = i - 1 + p;
+        if (ring < 0) {
+          ring_add(0, 2 * wa[p]);
+          ring_add(1, -wa[p]);
+        } else if (ring > last) {
+          ring_add(last, 2 * wa[p]);
+          ring_add(last - 1, -wa[p]);
+        } else {
+          ring_add(ring, wa[p]);
         }
+      }
     }
     return w;
   }
@@ -391,7 +419,12 @@ struct ViewStackImpl {
       }
   }
 
-  View node_view(int node) const { return View{(node / info.nphi) * info.dtheta(), (node % info.nphi) * info.dphi()}; }
+  View node_view(int node) const {
+    int i = 0;
+    while (i + 1 < info.ntheta && info.ring_offset[std::size_t(i + 1)] <= node) ++i;
+    const int j = node - info.ring_offset[std::size_t(i)];
+    return View{i * info.dtheta(), j * 2 * kPi / info.ring_nphi[std::size_t(i)]};
+  }
 
   // The aligned scheme: each of the bilinear nodes reconstructed on its own, rotated in
   // plane onto the target's frame, then blended.
@@ -454,19 +487,24 @@ ViewStack ViewStack::build(FwvrRenderer& renderer, const Volume& volume, const I
   info.slice_size = renderer.slice_size(geometry);
   info.coef_size = info.slice_size >> info.levels;
   impl->fingerprint = volume_fingerprint(volume);
+  info.pole_refine = options.pole_refine;
+  if (info.pole_refine < 1 || info.pole_refine > 64) fail(ErrorKind::Usage, "--pole-refine " + std::to_string(info.pole_refine) + ": must be 1..64");
+  info.layout();
   impl->allocate();
-  const int total = info.ntheta * info.nphi;
+  const int total = info.nodes;
   const int M = info.levels;
   auto& q = impl->state().queue;
   for (int i = 0; i < info.ntheta; ++i) {
-    for (int j = 0; j < info.nphi; ++j) {
-      View view{i * info.dtheta(), j * info.dphi()};
+    const int np = info.ring_nphi[std::size_t(i)];
+    for (int j = 0; j < np; ++j) {
+      View view{i * info.dtheta(), j * 2 * kPi / np};
       impl->fwvr->start(view, geometry);
       cl_mem src = impl->fwvr->current_->pyramid.approx[M].get();
-      std::size_t offset = std::size_t(i * info.nphi + j) * impl->plane_bytes();
+      const int index = info.ring_offset[std::size_t(i)] + j;
+      std::size_t offset = std::size_t(index) * impl->plane_bytes();
       cl::check(clEnqueueCopyBuffer(q.get(), src, impl->stack.get(), 0, offset, impl->plane_bytes(), 0, nullptr, nullptr),
                 "clEnqueueCopyBuffer(stack)");
-      if (progress) progress(i * info.nphi + j + 1, total);
+      if (progress) progress(index + 1, total);
     }
   }
   cl::check(clFinish(q.get()), "clFinish(stack)");
@@ -479,6 +517,7 @@ void ViewStack::save(const std::string& path) const {
   Header h = header_for(*im.renderer, im.fingerprint);
   h.ntheta = im.info.ntheta;
   h.nphi = im.info.nphi;
+  h.pole_refine = im.info.pole_refine;
   h.slice_size = im.info.slice_size;
   h.coef_size = im.info.coef_size;
   h.width = im.info.geometry.width;
@@ -518,6 +557,7 @@ ViewStack ViewStack::load(FwvrRenderer& renderer, const Volume& volume, const st
   h.levels = r.get<std::int32_t>("levels");
   h.ntheta = r.get<std::int32_t>("ntheta");
   h.nphi = r.get<std::int32_t>("nphi");
+  h.pole_refine = r.get<std::int32_t>("pole_refine");
   h.slice_size = r.get<std::int32_t>("slice_size");
   h.coef_size = r.get<std::int32_t>("coef_size");
   h.width = r.get<std::int32_t>("width");
@@ -531,10 +571,16 @@ ViewStack ViewStack::load(FwvrRenderer& renderer, const Volume& volume, const st
     fail(ErrorKind::Data, path + ": field '" + field + "' " + detail);
   };
   if (h.element_type != kComplexFloat32) bad("element_type", "= " + std::to_string(h.element_type) + ", expected 1 (complex float32)");
+  if (h.pole_refine < 1 || h.pole_refine > 64) bad("pole_refine", "= " + std::to_string(h.pole_refine) + " is invalid");
   if (h.ntheta < 2 || h.ntheta > 100000 || h.nphi < 4 || h.nphi > 100000) bad("grid", "Nθ × Nφ = " + std::to_string(h.ntheta) + " × " + std::to_string(h.nphi) + " is invalid");
   if (h.coef_size < 1 || h.levels < 1 || h.levels > 8 || h.slice_size != (h.coef_size << h.levels))
     bad("coef_size", "= " + std::to_string(h.coef_size) + " does not match slice_size " + std::to_string(h.slice_size) + " at levels " + std::to_string(h.levels));
-  const std::uint64_t expect_payload = std::uint64_t(h.ntheta) * std::uint64_t(h.nphi) * std::uint64_t(h.coef_size) * std::uint64_t(h.coef_size) * 8u;
+  StackInfo shape;
+  shape.ntheta = h.ntheta;
+  shape.nphi = h.nphi;
+  shape.pole_refine = h.pole_refine;
+  shape.layout();
+  const std::uint64_t expect_payload = std::uint64_t(shape.nodes) * std::uint64_t(h.coef_size) * std::uint64_t(h.coef_size) * 8u;
   if (h.payload_bytes != expect_payload) bad("payload_bytes", "= " + std::to_string(h.payload_bytes) + ", the grid needs " + std::to_string(expect_payload));
   if (file.size() != r.pos + h.payload_bytes)
     fail(ErrorKind::Data, path + ": truncated or padded stack file: " + std::to_string(file.size()) + " bytes, header says " +
@@ -567,6 +613,8 @@ ViewStack ViewStack::load(FwvrRenderer& renderer, const Volume& volume, const st
   auto& info = impl->info;
   info.ntheta = h.ntheta;
   info.nphi = h.nphi;
+  info.pole_refine = h.pole_refine;
+  info.layout();
   info.slice_size = h.slice_size;
   info.coef_size = h.coef_size;
   info.levels = h.levels;
@@ -586,8 +634,8 @@ std::vector<std::complex<float>> ViewStack::coefficients(const View& view, ViewS
 
 std::vector<std::complex<float>> ViewStack::node(int i, int j) const {
   const auto& info = impl_->info;
-  if (i < 0 || i >= info.ntheta || j < 0 || j >= info.nphi) fail(ErrorKind::Usage, "stack node index out of range");
-  return impl_->read(impl_->stack.get(), std::size_t(i * info.nphi + j) * impl_->plane_bytes());
+  if (i < 0 || i >= info.ntheta || j < 0 || j >= info.ring_nphi[std::size_t(i)]) fail(ErrorKind::Usage, "stack node index out of range");
+  return impl_->read(impl_->stack.get(), std::size_t(info.ring_offset[std::size_t(i)] + j) * impl_->plane_bytes());
 }
 
 Image ViewStack::render(const View& view, bool native, ViewScheme scheme, InterpTimes* times) {

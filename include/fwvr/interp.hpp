@@ -32,10 +32,18 @@ std::string view_scheme_name(ViewScheme scheme);
 struct StackOptions {
   double dtheta_deg = 10.0;  // Δθ: Nθ = round(90/Δθ) + 1 (90 must be a multiple of Δθ within 1e-6)
   double dphi_deg = 10.0;    // Δφ: Nφ = round(360/Δφ) (360 must be a multiple of Δφ)
+  // K: ring i holds ⌈K cos θi⌉·Nφ azimuths (at least Nφ), so neighbours in φ differ by an
+  // in-plane rotation of at most Δφ/K (near the pole a regular grid blends rotated copies).
+  // 1 = the paper's regular grid; 2 (default) makes the pole no worse than the equator (tests).
+  int pole_refine = 2;
 };
 
 struct StackInfo {
-  int ntheta = 0, nphi = 0;
+  int ntheta = 0, nphi = 0;   // rings, and the azimuths of the regular grid (ring i has ring_nphi[i])
+  int pole_refine = 1;
+  std::vector<int> ring_nphi, ring_offset;  // per ring: azimuth count, first node index
+  int nodes = 0;
+  void layout();  // ring_nphi, ring_offset, nodes from ntheta, nphi, pole_refine
   int slice_size = 0;   // level-0 slice grid M
   int coef_size = 0;    // bins per side of C^M: M / 2^levels
   int levels = 0;
@@ -82,7 +90,7 @@ class ViewStack {
   // The interpolated level-M coefficients of a view ((coef_size)² complex, row-major, DFT order);
   // beyond θ = π/2 mirrored in the coefficient domain (index flip + centring phase; aligned: as bilinear).
   std::vector<std::complex<float>> coefficients(const View& view, ViewScheme scheme = ViewScheme::bilinear);
-  // The stored coefficients of node (i, j).
+  // The stored coefficients of node (i, j), j < ring_nphi[i] (φ = 2πj / ring_nphi[i]).
   std::vector<std::complex<float>> node(int i, int j) const;
   // Algorithm 3's image of a view: native level-M resolution or full size (the stack's
   // geometry). `geometry`, when given, must equal the stack's (Error(Usage) otherwise).

@@ -102,6 +102,10 @@ struct MemoryPlan {
 MemoryPlan plan_memory(const Volume& volume, const SpectrumOptions& options, const ImageGeometry& image,
                        const DeviceInfo& device);
 
+// Preprocessing is done without a padded 3-D array (spectrum.cpp): weight_pad_ms is the
+// plane stage (weights, zero padding and the 2-D FFT of every z-plane of the box),
+// fft3d_ms the column stage (z FFTs of every stored column, phases, halo, int16
+// quantisation); halo_ms stays 0 (the halo is part of the column stage).
 struct PreprocessTimes {
   double weight_pad_ms = 0, fft3d_ms = 0, halo_ms = 0, upload_ms = 0, total_ms = 0;
 };
