@@ -8,6 +8,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <iostream>
 #include <sstream>
 #include <thread>
 
@@ -182,6 +183,28 @@ std::string source_revision(const std::string& source_dir) {
   std::string rev = fgets(buf, sizeof buf, p) ? trim(buf) : "";
   pclose(p);
   return rev;
+}
+
+void publish_result(const std::string& program, const nlohmann::json& result, const std::string& json_out,
+                    const std::string& report, const std::string& section, const std::string& markdown) {
+  write_text_file(json_out, result.dump(2) + "\n");
+  if (report != "none") splice_report_section(report, section, markdown);
+  std::cout << markdown;
+  char wall[32];
+  std::snprintf(wall, sizeof wall, "%.1f", result.value("wall_s", 0.0));
+  std::cerr << program << ": wrote " << json_out << (report != "none" ? " and " + report : "") << " in " << wall << " s\n";
+}
+
+int guarded_main(const std::string& program, int (*impl)(int, char**), int argc, char** argv) {
+  try {
+    return impl(argc, argv);
+  } catch (const fwvr::Error& e) {
+    std::cerr << program << ": " << e.what() << "\n";
+    return e.exit_code();
+  } catch (const std::exception& e) {
+    std::cerr << program << ": " << e.what() << "\n";
+    return 1;
+  }
 }
 
 }  // namespace fwvr::bench

@@ -63,6 +63,15 @@ void splice_report_section(const std::string& path, const std::string& name, con
 // Writes text to path through a temporary file and rename (no partial results).
 void write_text_file(const std::string& path, const std::string& text);
 
+// The end of every benchmark run: writes the JSON result, splices `markdown` into the
+// report's `section` (unless report is "none"), prints the markdown and a summary line.
+void publish_result(const std::string& program, const nlohmann::json& result, const std::string& json_out,
+                    const std::string& report, const std::string& section, const std::string& markdown);
+
+// Runs a benchmark's real main; fwvr::Error and other exceptions become one stderr line
+// and the DESIGN.md exit codes.
+int guarded_main(const std::string& program, int (*impl)(int, char**), int argc, char** argv);
+
 // `git rev-parse --short HEAD` of the source tree (read-only), or "" if unavailable.
 std::string source_revision(const std::string& source_dir);
 

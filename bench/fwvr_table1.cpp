@@ -677,26 +677,11 @@ int main_impl(int argc, char** argv) {
   auto t0 = Clock::now();
   json r = run(o);
   r["wall_s"] = ms_since(t0) / 1000.0;
-  write_text_file(o.json_out, r.dump(2) + "\n");
-  std::string md = render_markdown(r);
-  if (o.report != "none") splice_report_section(o.report, "fwvr-table1", md);
-  std::cout << md;
-  std::cerr << "fwvr-table1: wrote " << o.json_out << (o.report != "none" ? " and " + o.report : "") << " in "
-            << fmt(r["wall_s"], 1) << " s\n";
+  publish_result("fwvr-table1", r, o.json_out, o.report, "fwvr-table1", render_markdown(r));
   return 0;
 }
 
 }  // namespace
 }  // namespace fwvr::bench
 
-int main(int argc, char** argv) {
-  try {
-    return fwvr::bench::main_impl(argc, argv);
-  } catch (const fwvr::Error& e) {
-    std::cerr << "fwvr-table1: " << e.what() << "\n";
-    return e.exit_code();
-  } catch (const std::exception& e) {
-    std::cerr << "fwvr-table1: " << e.what() << "\n";
-    return 1;
-  }
-}
+int main(int argc, char** argv) { return fwvr::bench::guarded_main("fwvr-table1", fwvr::bench::main_impl, argc, argv); }

@@ -31,6 +31,7 @@
 #include "fwvr/io.hpp"
 #include "fwvr/metrics.hpp"
 #include "fwvr/phantom.hpp"
+#include "test_io_helpers.hpp"
 
 extern char** environ;
 
@@ -39,40 +40,7 @@ namespace {
 
 namespace fs = std::filesystem;
 
-class TempDir {
- public:
-  TempDir() {
-    std::random_device rd;
-    std::mt19937_64 rng((static_cast<std::uint64_t>(rd()) << 32) ^ rd());
-    for (int attempt = 0; attempt < 100; ++attempt) {
-      fs::path p = fs::temp_directory_path() / ("fwvr-cli-test-" + std::to_string(rng() % 1000000000));
-      std::error_code ec;
-      if (fs::create_directory(p, ec)) {
-        path_ = p;
-        return;
-      }
-    }
-    throw std::runtime_error("cannot create a temp directory");
-  }
-  ~TempDir() {
-    std::error_code ec;
-    fs::remove_all(path_, ec);
-  }
-  TempDir(const TempDir&) = delete;
-  TempDir& operator=(const TempDir&) = delete;
-  std::string file(const std::string& name) const { return (path_ / name).string(); }
-  const fs::path& path() const { return path_; }
-
-  // Every entry below the directory (relative paths), to prove nothing was left behind.
-  std::set<std::string> listing() const {
-    std::set<std::string> out;
-    for (auto& e : fs::recursive_directory_iterator(path_)) out.insert(fs::relative(e.path(), path_).string());
-    return out;
-  }
-
- private:
-  fs::path path_;
-};
+using iotest::TempDir;
 
 std::string read_file(const std::string& path) {
   std::ifstream f(path, std::ios::binary);

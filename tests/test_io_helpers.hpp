@@ -12,6 +12,7 @@
 #include <fstream>
 #include <iterator>
 #include <random>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -45,6 +46,12 @@ class TempDir {
   TempDir& operator=(const TempDir&) = delete;
   std::string file(const std::string& name) const { return (path_ / name).string(); }
   const fs::path& path() const { return path_; }
+  // Every entry below the directory (relative paths), to prove nothing was left behind.
+  std::set<std::string> listing() const {
+    std::set<std::string> out;
+    for (auto& e : fs::recursive_directory_iterator(path_)) out.insert(fs::relative(e.path(), path_).string());
+    return out;
+  }
 
  private:
   fs::path path_;

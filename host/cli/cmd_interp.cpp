@@ -89,7 +89,7 @@ int run_precompute(const PrecomputeCommand& c) {
   if (c.json) std::cout << report.dump(2) << "\n";
   else
     std::cout << c.output << ": " << stack.info().nodes << " views (" << stack.info().ntheta << " rings, " << stack.info().nphi << "+ azimuths) of " << stack.info().coef_size << "² C^"
-              << stack.info().levels << " coefficients, " << stack.info().bytes / 1048576.0 << " MiB, built in " << stack.info().build_ms << " ms\n";
+              << stack.info().levels << " coefficients, " << double(stack.info().bytes) / 1048576.0 << " MiB, built in " << stack.info().build_ms << " ms\n";
   return 0;
 }
 
