@@ -2,6 +2,8 @@
 //   fwvr precompute VOLUME -o STACK.fwvs [--dtheta --dphi --levels --wavelet]
 //   fwvr orbit VOLUME -o DIR [--stack FILE | --dtheta --dphi] [--path FILE | --sweep ...]
 //   fwvr render VOLUME --method interp ... (run_interp_render, called by cmd_render.cpp)
+#include <unistd.h>
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -46,9 +48,12 @@ ViewStack obtain_stack(const InterpSettings& s, const RenderSettings& settings, 
   geometry = settings.geometry(renderer.default_geometry());
   ViewStack::Progress report;
   if (progress)
-    report = [](int done, int total) {
-      if (done == total || done % std::max(1, total / 50) == 0) std::cerr << "\rprecompute: " << done << "/" << total << " views" << std::flush;
-      if (done == total) std::cerr << "\n";
+    // A live counter on a terminal; on a pipe or log, one line per 10 %.
+    report = [tty = isatty(STDERR_FILENO) != 0](int done, int total) {
+      const int every = std::max(1, total / (tty ? 50 : 10));
+      if (done != total && done % every != 0) return;
+      if (tty) std::cerr << "\rprecompute: " << done << "/" << total << " views" << (done == total ? "\n" : "") << std::flush;
+      else std::cerr << "precompute: " << done << "/" << total << " views\n";
     };
   return ViewStack::build(renderer, volume, geometry, {s.dtheta, s.dphi, s.pole_refine}, report);
 }
