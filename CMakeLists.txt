@@ -70,6 +70,7 @@ add_executable(fwvr_cli ${FWVR_CLI_SOURCES})
 # $ORIGIN-relative RPATH: the installed CLI finds libfwvr wherever the prefix is moved.
 set_target_properties(fwvr_cli PROPERTIES OUTPUT_NAME fwvr INSTALL_RPATH "\$ORIGIN/../${CMAKE_INSTALL_LIBDIR}")
 target_include_directories(fwvr_cli PRIVATE ${CMAKE_SOURCE_DIR}/host)
+target_compile_definitions(fwvr_cli PRIVATE CL_TARGET_OPENCL_VERSION=120 CL_USE_DEPRECATED_OPENCL_1_2_APIS)
 target_compile_options(fwvr_cli PRIVATE ${FWVR_WARNINGS})
 target_link_libraries(fwvr_cli PRIVATE fwvr CLI11::CLI11 nlohmann_json::nlohmann_json)
 

@@ -53,3 +53,14 @@ target_compile_definitions(fwvr_interp_bench PRIVATE
   FWVR_DATA_DIR="${CMAKE_SOURCE_DIR}/../shared/data")
 target_compile_options(fwvr_interp_bench PRIVATE ${FWVR_WARNINGS})
 target_link_libraries(fwvr_interp_bench PRIVATE fwvr nlohmann_json::nlohmann_json CLI11::CLI11)
+
+# fwvr-pareto (issue 5): accuracy-speed Pareto chart on the Gaussian-blob phantom — every
+# slice kernel x padding x deapodisation and the ray caster; chart by bench/plot_pareto.py.
+add_executable(fwvr_pareto fwvr_pareto.cpp bench_support.cpp)
+set_target_properties(fwvr_pareto PROPERTIES OUTPUT_NAME fwvr-pareto)
+target_compile_definitions(fwvr_pareto PRIVATE
+  FWVR_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
+  FWVR_LIB_NATIVE=${FWVR_BENCH_NATIVE}
+  FWVR_BENCH_BUILD_TYPE="${CMAKE_BUILD_TYPE}")
+target_compile_options(fwvr_pareto PRIVATE ${FWVR_WARNINGS})
+target_link_libraries(fwvr_pareto PRIVATE fwvr OpenMP::OpenMP_CXX nlohmann_json::nlohmann_json CLI11::CLI11)

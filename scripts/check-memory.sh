@@ -90,7 +90,10 @@ leak:libltdl
 leak:libgomp
 SUPP
   t0=$SECONDS
-  if ASAN_OPTIONS=detect_leaks=1:abort_on_error=0:detect_stack_use_after_return=1 \
+  # new_delete_type_mismatch=0: clFFT itself (FFTRepo::deletePlan, called from
+  # clfftDestroyPlan) deletes its plan objects through a pointer of another type; that bug
+  # is inside libclFFT.so, not in fwvr, and would otherwise abort the first clFFT test.
+  if ASAN_OPTIONS=detect_leaks=1:abort_on_error=0:detect_stack_use_after_return=1:new_delete_type_mismatch=0 \
      LSAN_OPTIONS="suppressions=$tmp/lsan.supp:print_suppressions=0" \
      UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1 \
      "$asan/tests/fwvr_tests"; then
