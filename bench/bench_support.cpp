@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <ctime>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -183,6 +184,35 @@ std::string source_revision(const std::string& source_dir) {
   std::string rev = fgets(buf, sizeof buf, p) ? trim(buf) : "";
   pclose(p);
   return rev;
+}
+
+std::string now_utc() {
+  std::time_t t = std::time(nullptr);
+  char buf[32];
+  std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", std::gmtime(&t));
+  return buf;
+}
+
+std::string joined_command(int argc, char** argv) {
+  std::string s = std::filesystem::path(argv[0]).filename().string();
+  for (int i = 1; i < argc; ++i) s += std::string(" ") + argv[i];
+  return s;
+}
+
+nlohmann::json result_header(const std::string& benchmark, int issue, const std::string& command, bool quick,
+                             const std::string& json_out) {
+  nlohmann::json r;
+  r["benchmark"] = benchmark;
+  r["issue"] = issue;
+  r["generated"] = now_utc();
+  r["command"] = command;
+  r["mode"] = quick ? "quick" : "full";
+  r["json_out"] = json_out;
+  r["machine"] = machine_facts();
+  r["machine"]["loadavg_start"] = load_average();
+  r["build"] = {{"type", FWVR_BENCH_BUILD_TYPE}, {"library_march_native", FWVR_LIB_NATIVE != 0},
+                {"revision", source_revision(FWVR_SOURCE_DIR)}};
+  return r;
 }
 
 void publish_result(const std::string& program, const nlohmann::json& result, const std::string& json_out,

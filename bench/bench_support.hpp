@@ -63,6 +63,17 @@ void splice_report_section(const std::string& path, const std::string& name, con
 // Writes text to path through a temporary file and rename (no partial results).
 void write_text_file(const std::string& path, const std::string& text);
 
+// The current time, UTC, ISO 8601.
+std::string now_utc();
+
+// The program name and arguments as one line, for the result's "command" field.
+std::string joined_command(int argc, char** argv);
+
+// The fields every result starts with: what ran, when and how, the machine (with the load
+// average at the start) and the build (type, -march=native, source revision).
+nlohmann::json result_header(const std::string& benchmark, int issue, const std::string& command, bool quick,
+                             const std::string& json_out);
+
 // The end of every benchmark run: writes the JSON result, splices `markdown` into the
 // report's `section` (unless report is "none"), prints the markdown and a summary line.
 void publish_result(const std::string& program, const nlohmann::json& result, const std::string& json_out,

@@ -67,13 +67,6 @@ int taps_of(Interp interp) {
   return w * w * w;
 }
 
-std::string now_utc() {
-  std::time_t t = std::time(nullptr);
-  char buf[32];
-  std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", std::gmtime(&t));
-  return buf;
-}
-
 // Collects named per-stage samples and turns them into Stats in one go.
 struct StageSamples {
   std::map<std::string, std::vector<double>> samples;
@@ -567,16 +560,7 @@ std::string render_markdown(const json& r) {
 
 json run(const Options& o) {
   MachineLimits lim;
-  json r;
-  r["benchmark"] = "fvr_stages";
-  r["issue"] = 2;
-  r["generated"] = now_utc();
-  r["command"] = o.command;
-  r["mode"] = o.quick ? "quick" : "full";
-  r["json_out"] = o.json_out;
-  r["machine"] = machine_facts();
-  r["build"] = {{"type", FWVR_BENCH_BUILD_TYPE}, {"library_march_native", FWVR_LIB_NATIVE != 0},
-                {"revision", source_revision(FWVR_SOURCE_DIR)}};
+  json r = result_header("fvr_stages", 2, o.command, o.quick, o.json_out);
   r["limits"] = limits_json(lim);
   r["targets"] = {{"frame_ms", kTargetFrameMs}, {"preprocess_ms", kTargetPreprocessMs}, {"slice_ratio", kTargetSliceRatio}};
   r["settings"] = {{"pad", kPad}, {"views", o.views}, {"deapodize", SpectrumOptions{}.deapodize},
@@ -587,17 +571,10 @@ json run(const Options& o) {
             << " cores; device " << device.info().name << " (" << device.info().platform << ", " << device.info().version << ")\n";
   r["skipped"] = json::array();
   r["volumes"] = json::array();
-  r["machine"]["loadavg_start"] = load_average();
   auto volumes = load_volumes(o, r["skipped"]);
   for (auto& vc : volumes) r["volumes"].push_back(bench_volume(device, vc, o, lim));
   r["machine"]["loadavg_end"] = load_average();
   return r;
-}
-
-std::string joined_command(int argc, char** argv) {
-  std::string s = std::filesystem::path(argv[0]).filename().string();
-  for (int i = 1; i < argc; ++i) s += std::string(" ") + argv[i];
-  return s;
 }
 
 int main_impl(int argc, char** argv) {

@@ -46,13 +46,6 @@ struct Options {
   std::string python = "/usr/bin/python3";
 };
 
-std::string now_utc() {
-  std::time_t t = std::time(nullptr);
-  char buf[32];
-  std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", std::gmtime(&t));
-  return buf;
-}
-
 std::string fmt(double v, int prec = 2) {
   char buf[64];
   if (std::fabs(v) > 0 && (std::fabs(v) < 1e-2 || std::fabs(v) >= 1e5)) std::snprintf(buf, sizeof buf, "%.2e", v);
@@ -291,17 +284,7 @@ std::string render_markdown(const json& r) {
 }
 
 json run(const Options& o) {
-  json r;
-  r["benchmark"] = "pareto";
-  r["issue"] = 5;
-  r["generated"] = now_utc();
-  r["command"] = o.command;
-  r["mode"] = o.quick ? "quick" : "full";
-  r["json_out"] = o.json_out;
-  r["machine"] = machine_facts();
-  r["machine"]["loadavg_start"] = load_average();
-  r["build"] = {{"type", FWVR_BENCH_BUILD_TYPE}, {"library_march_native", FWVR_LIB_NATIVE != 0},
-                {"revision", source_revision(FWVR_SOURCE_DIR)}};
+  json r = result_header("pareto", 5, o.command, o.quick, o.json_out);
   Device device = Device::open(o.device);
   r["device"] = device_json(device.info());
   std::cerr << "fwvr-pareto: device " << device.info().name << " (" << device.info().platform << ")\n";
@@ -365,12 +348,6 @@ json run(const Options& o) {
   r["machine"]["loadavg_end"] = load_average();
   r["machine"]["loaded"] = r["machine"]["loadavg_end"][0].get<double>() > 1.5;
   return r;
-}
-
-std::string joined_command(int argc, char** argv) {
-  std::string s = std::filesystem::path(argv[0]).filename().string();
-  for (int i = 1; i < argc; ++i) s += std::string(" ") + argv[i];
-  return s;
 }
 
 int main_impl(int argc, char** argv) {

@@ -75,13 +75,6 @@ json device_json(const DeviceInfo& d) {
           {"global_memory_mib", double(d.global_memory) / (1024.0 * 1024.0)}};
 }
 
-std::string now_utc() {
-  std::time_t t = std::time(nullptr);
-  char buf[32];
-  std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", std::gmtime(&t));
-  return buf;
-}
-
 std::string fmt(double v, int prec = 2) {
   if (std::isnan(v)) return "—";
   char buf[64];
@@ -577,16 +570,7 @@ std::string render_markdown(const json& r) {
 // ---------------------------------------------------------------- main
 
 json run(const Options& o) {
-  json r;
-  r["benchmark"] = "fwvr_table1";
-  r["issue"] = 3;
-  r["generated"] = now_utc();
-  r["command"] = o.command;
-  r["mode"] = o.quick ? "quick" : "full";
-  r["json_out"] = o.json_out;
-  r["machine"] = machine_facts();
-  r["build"] = {{"type", FWVR_BENCH_BUILD_TYPE}, {"library_march_native", FWVR_LIB_NATIVE != 0},
-                {"revision", source_revision(FWVR_SOURCE_DIR)}};
+  json r = result_header("fwvr_table1", 3, o.command, o.quick, o.json_out);
   r["targets"] = {{"full_fwvr_ms", kTargetFullMs}, {"refinement_step_ms", kTargetStepMs},
                   {"applies_to", "CThead 256x256x113, non-pyramidal (default), wall medians"}};
   SpectrumOptions so;
@@ -602,7 +586,6 @@ json run(const Options& o) {
   r["device"] = device_json(device.info());
   std::cerr << "fwvr-table1: " << r["machine"]["cpu_model"].get<std::string>() << ", " << r["machine"]["logical_cores"]
             << " cores; device " << device.info().name << " (" << device.info().platform << ")\n";
-  r["machine"]["loadavg_start"] = load_average();
   r["skipped"] = json::array();
   r["volumes"] = json::array();
 
@@ -638,12 +621,6 @@ json run(const Options& o) {
   }
   r["machine"]["loadavg_end"] = load_average();
   return r;
-}
-
-std::string joined_command(int argc, char** argv) {
-  std::string s = std::filesystem::path(argv[0]).filename().string();
-  for (int i = 1; i < argc; ++i) s += std::string(" ") + argv[i];
-  return s;
 }
 
 int main_impl(int argc, char** argv) {
