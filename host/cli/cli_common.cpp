@@ -93,11 +93,15 @@ void RenderSettings::add(CLI::App& app) {
   app.add_option("--level", level, "fwvr: image level K (0 = full resolution ... M)")->capture_default_str();
   app.add_flag("--native", native, "fwvr: the level-K image at its own resolution (2^K·Δ pixels)");
   add_wavelet(app);
-  app.add_option("--interp", interp, "spectrum interpolation: nearest, trilinear, keys, bspline3, es4, es6, es8")->capture_default_str();
-  app.add_option("--pad", pad, "zero-padding fraction per axis (paper: 0.2)")->capture_default_str();
+  add_common(app);
   add_spectrum(app);
   app.add_flag("--no-deapod", no_deapodize, "do not divide the volume by the kernel's transform (shows dishing)");
   app.add_flag("--no-prefilter", no_prefilter, "bspline3 without deapodisation: skip the interpolating prefilter");
+}
+
+void RenderSettings::add_common(CLI::App& app) {
+  app.add_option("--interp", interp, "spectrum interpolation: nearest, trilinear, keys, bspline3, es4, es6, es8")->capture_default_str();
+  app.add_option("--pad", pad, "zero-padding fraction per axis (paper: 0.2)")->capture_default_str();
   app.add_option("--size", size, "image size W or WxH (default: the volume's diagonal over the pixel size)");
   app.add_option("--pixel", pixel, "pixel spacing Δ in world units (default: the smallest voxel spacing)");
   app.add_option("--fft", fft, "inverse FFT backend: auto, clfft, fftw")->capture_default_str();

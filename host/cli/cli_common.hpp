@@ -49,6 +49,8 @@ struct RenderSettings {
   std::string fft = "auto";
   std::string device;
   void add(CLI::App& app);
+  // --interp, --pad, --size, --pixel, --fft, --device: shared by every command that renders.
+  void add_common(CLI::App& app);
   void add_spectrum(CLI::App& app);  // --precision, --crop (also used by fwvr info)
   SpectrumOptions spectrum() const;
   WaveletOptions wavelet_options() const;

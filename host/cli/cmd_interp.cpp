@@ -256,12 +256,7 @@ void add_precompute_command(CLI::App& root, Action& run) {
   cmd->add_option("-o,--output", c->output, "stack file (.fwvs)")->required();
   add_stack_options(*cmd, c->interp, false);
   c->settings.add_wavelet(*cmd);
-  cmd->add_option("--interp", c->settings.interp, "spectrum interpolation kernel")->capture_default_str();
-  cmd->add_option("--pad", c->settings.pad, "zero-padding fraction")->capture_default_str();
-  cmd->add_option("--size", c->settings.size, "image size W or WxH");
-  cmd->add_option("--pixel", c->settings.pixel, "pixel spacing Δ");
-  cmd->add_option("--fft", c->settings.fft, "inverse FFT backend: auto, clfft, fftw")->capture_default_str();
-  cmd->add_option("--device", c->settings.device, "OpenCL device: index or name substring");
+  c->settings.add_common(*cmd);
   cmd->add_flag("--json", c->json, "print the stack's size and build time as JSON");
   cmd->callback([&run, c] { run = [c] { return run_precompute(*c); }; });
 }
@@ -279,12 +274,7 @@ void add_orbit_command(CLI::App& root, Action& run) {
   cmd->add_option("--phi-step", c->phi_step, "default path: φ step per frame")->capture_default_str();
   c->settings.add_wavelet(*cmd);
   cmd->add_flag("--native", c->settings.native, "frames at their level's own resolution");
-  cmd->add_option("--interp", c->settings.interp, "spectrum interpolation kernel")->capture_default_str();
-  cmd->add_option("--pad", c->settings.pad, "zero-padding fraction")->capture_default_str();
-  cmd->add_option("--size", c->settings.size, "image size W or WxH");
-  cmd->add_option("--pixel", c->settings.pixel, "pixel spacing Δ");
-  cmd->add_option("--fft", c->settings.fft, "inverse FFT backend: auto, clfft, fftw")->capture_default_str();
-  cmd->add_option("--device", c->settings.device, "OpenCL device: index or name substring");
+  c->settings.add_common(*cmd);
   cmd->add_flag("--json", c->json, "print the report as JSON too");
   cmd->callback([&run, c] { run = [c] { return run_orbit(*c); }; });
 }

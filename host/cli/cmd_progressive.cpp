@@ -112,13 +112,8 @@ void add_progressive_command(CLI::App& root, Action& run) {
   cmd->add_option("--theta", c->theta, "polar angle θ in degrees, [0, 180]")->required();
   cmd->add_option("--phi", c->phi, "azimuth φ in degrees")->required();
   cmd->add_option("-o,--output", c->prefix, "output prefix")->required();
-  cmd->add_option("--interp", c->settings.interp, "spectrum interpolation kernel")->capture_default_str();
-  cmd->add_option("--pad", c->settings.pad, "zero-padding fraction")->capture_default_str();
+  c->settings.add_common(*cmd);
   cmd->add_flag("--no-deapod", c->settings.no_deapodize, "no deapodisation");
-  cmd->add_option("--size", c->settings.size, "image size W or WxH");
-  cmd->add_option("--pixel", c->settings.pixel, "pixel spacing Δ");
-  cmd->add_option("--fft", c->settings.fft, "inverse FFT backend: auto, clfft, fftw")->capture_default_str();
-  cmd->add_option("--device", c->settings.device, "OpenCL device: index or name substring");
   cmd->add_flag("--native", c->settings.native, "each level at its own resolution instead of full size");
   c->settings.add_wavelet(*cmd);
   cmd->add_flag("--json", c->json, "print settings, device and cumulative per-level timings as JSON");
