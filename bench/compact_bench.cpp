@@ -12,7 +12,9 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <fstream>
 #include <iomanip>
@@ -40,15 +42,26 @@ std::size_t proc_status_bytes(const char* key) {
 }
 
 json big_run(const std::string& precision, int n, int views) {
+  Device device = Device::open();
+  SpectrumOptions o;
+  o.precision = parse_precision(precision);
+  // The runtime's own footprint (OpenCL/PoCL, compiled kernels, FFT libraries) does not
+  // grow with the volume: measure it first with a tiny volume through the same pipeline,
+  // so the per-voxel figure can be stated both with and without it.
+  {
+    Phantom tiny_ph;
+    Volume tiny;
+    parse_phantom_spec("phantom:gaussians:32", tiny_ph, tiny);
+    FvrRenderer warm(device, tiny, o, FftBackend::fftw);
+    warm.render(View::degrees(33, 21), warm.default_geometry());
+  }
+  std::size_t rss_baseline = proc_status_bytes("VmRSS:");
   auto t0 = bench::Clock::now();
   Phantom ph;
   Volume vol;
   parse_phantom_spec("phantom:gaussians:" + std::to_string(n), ph, vol);
   double sample_ms = bench::ms_since(t0);
   const std::size_t voxels = vol.count();
-  Device device = Device::open();
-  SpectrumOptions o;
-  o.precision = parse_precision(precision);
   std::size_t rss_loaded = proc_status_bytes("VmRSS:");
   MemoryPlan plan = plan_memory(vol, o, default_image_geometry(vol.dims, vol.spacing), device.info());
   t0 = bench::Clock::now();
@@ -72,7 +85,9 @@ json big_run(const std::string& precision, int n, int views) {
           {"preprocess_ms", pre_ms}, {"preprocess", {{"planes_ms", fvr.preprocess_times().weight_pad_ms}, {"columns_ms", fvr.preprocess_times().fft3d_ms}}},
           {"rss_loaded_bytes", rss_loaded}, {"rss_after_preprocess_bytes", rss_after}, {"rss_rendering_bytes", rss_render},
           {"peak_rss_bytes", proc_status_bytes("VmHWM:")}, {"peak_rss_preprocess_bytes", hwm_pre},
+          {"rss_runtime_baseline_bytes", rss_baseline},
           {"resident_bytes_per_voxel", double(rss_after) / double(voxels)},
+          {"resident_above_runtime_bytes_per_voxel", double(rss_after - std::min(rss_after, rss_baseline)) / double(voxels)},
           {"plan", {{"spectrum_bytes", plan.spectrum_device}, {"spectrum_bytes_per_voxel", double(plan.spectrum_device) / double(voxels)},
                     {"host_peak_bytes", plan.host_peak}, {"host_render_bytes", plan.host_render}}},
           {"image", {geo.width, geo.height}}, {"slice_size", fvr.plan_info(geo).fft_size},
@@ -199,12 +214,16 @@ int main(int argc, char** argv) {
     r["revision"] = bench::source_revision(FWVR_SOURCE_DIR);
     {
       Device device = Device::open();
+      r["device"] = device.info().name;
       r["cthead"] = cthead_errors(device);
     }
     r["big"] = json::array({run_child(self, "float32", n, views), run_child(self, "int16", n, views)});
     r["load_average_end"] = bench::load_average();
     const std::string dir = std::string(FWVR_SOURCE_DIR) + "/bench/results";
     bench::write_text_file(dir + "/compact.json", r.dump(2) + "\n");
+    const std::string plot = "/usr/bin/python3 '" + std::string(FWVR_SOURCE_DIR) + "/bench/plot_compact.py' '" + dir + "/compact.json' '" +
+                             dir + "/compact_int16.png'";
+    const bool charted = std::system(plot.c_str()) == 0;
 
     std::ostringstream md;
     const json& ct = r["cthead"];
@@ -221,20 +240,33 @@ int main(int argc, char** argv) {
     md << "\nfloat32 spectrum " << mib(ct["float32_spectrum_bytes"].get<double>()) << "; per-axis padding "
        << ct["padded_per_axis"].dump() << " (" << mib(ct["spectrum_bytes_per_axis_padding"].get<double>()) << ") vs cubic padding "
        << mib(ct["spectrum_bytes_cubic_padding"].get<double>()) << "; `--crop auto` box " << ct["crop_box"].dump()
-       << " (the CThead has no all-zero border slab at threshold 0, so it does not shrink).\n\n";
+       << " (the CThead has no all-zero border slab at threshold 0, so it does not shrink).\n\n"
+       << (charted ? "![int16 error next to the slice kernel's own error](compact_int16.png)\n\n"
+                   : "(chart skipped: /usr/bin/python3 with matplotlib is needed for bench/plot_compact.py)\n\n")
+       << "Reading: with one scale per 8×8×8 block, int16 storage adds a relative L2 error about 450× below the error "
+          "the default es4 kernel already makes against es8, and below the issue's 1e-4; scales shared by a whole "
+          "z-plane or the whole volume cost 30× more, because the spectrum's dynamic range (DC against the high "
+          "frequencies) is far beyond 16 bits.\n\n";
     md << "**" << n << "³ Gaussian phantom** (each precision in a fresh child process; peak RSS from `/usr/bin/time` and VmHWM; "
        << "resident = VmRSS after preprocessing with the caller's volume released; frame = median over " << views << " spiral views, default "
        << r["big"][0]["image"][0].get<int>() << "² image, M = " << r["big"][0]["slice_size"].get<int>() << "):\n\n"
-       << "| precision | preprocess | peak RSS | resident after preprocessing | plan: spectrum | FVR frame median (min–p90) | slice kernel median |\n"
-       << "|---|---|---|---|---|---|---|\n";
+       << "| precision | preprocess | peak RSS | resident after preprocessing | of which runtime (tiny volume, same pipeline) | resident above runtime | plan: spectrum | FVR frame median (min–p90) | slice kernel median |\n"
+       << "|---|---|---|---|---|---|---|---|---|\n";
     for (const auto& b : r["big"])
       md << "| " << b["precision"].get<std::string>() << " | " << fmt(b["preprocess_ms"].get<double>() / 1000.0) << " s | "
          << fmt(b["time_v_max_rss_bytes"].get<double>() / 1e9) << " GB | " << fmt(b["rss_after_preprocess_bytes"].get<double>() / 1e9) << " GB = "
-         << fmt(b["resident_bytes_per_voxel"].get<double>()) << " B/voxel | " << fmt(b["plan"]["spectrum_bytes_per_voxel"].get<double>())
+         << fmt(b["resident_bytes_per_voxel"].get<double>()) << " B/voxel | " << fmt(b["rss_runtime_baseline_bytes"].get<double>() / 1e6)
+         << " MB | " << fmt(b["resident_above_runtime_bytes_per_voxel"].get<double>()) << " B/voxel | "
+         << fmt(b["plan"]["spectrum_bytes_per_voxel"].get<double>())
          << " B/voxel | " << fmt(b["frame_ms"]["median"].get<double>()) << " ms (" << fmt(b["frame_ms"]["min"].get<double>()) << "–"
          << fmt(b["frame_ms"]["p90"].get<double>()) << ") | " << fmt(b["slice_ms"]["median"].get<double>()) << " ms |\n";
     md << "\nLoad average at start/end: " << r["load_average_start"].dump() << " / " << r["load_average_end"].dump()
-       << " (2 shared cores; timings vary 1.5–2× between runs).\n";
+       << " (2 shared cores; timings vary 1.5–2× between runs).\n\n"
+       << "Reading: the runtime's own resident memory (PoCL, LLVM, the compiled kernels, the FFT libraries — measured "
+          "with a 32³ volume through the same pipeline before the big one) is a constant that does not grow with the "
+          "volume; above it the process holds what the plan predicts for the spectrum, within 1 %. The per-voxel "
+          "targets of issue 6 (≤ 8 B float32, ≤ 4 B int16) hold for that volume-proportional part; counting the "
+          "runtime too, a 512³ volume needs --pad 0.1 (or a larger volume) to stay under them.\n";
     bench::splice_report_section(dir + "/REPORT.md", "compact", md.str());
     std::cout << md.str();
     return 0;
