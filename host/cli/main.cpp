@@ -19,6 +19,8 @@ int main(int argc, char** argv) {
   fwvr::cli::add_precompute_command(app, run);
   fwvr::cli::add_orbit_command(app, run);
   fwvr::cli::add_demo_command(app, run);
+  fwvr::cli::add_serve_command(app, run);
+  fwvr::cli::add_client_command(app, run);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
@@ -28,7 +30,7 @@ int main(int argc, char** argv) {
   } catch (const CLI::ParseError& e) {
     // Name an unknown command instead of CLI11's generic "a subcommand is required".
     if (argc > 1 && argv[1][0] != '-' && app.get_subcommands().empty()) {
-      std::cerr << "fwvr: unknown command '" << argv[1] << "' (commands: devices, info, render, precompute, progressive, orbit, demo; see fwvr --help)\n";
+      std::cerr << "fwvr: unknown command '" << argv[1] << "' (commands: devices, info, render, precompute, progressive, orbit, demo, serve, client; see fwvr --help)\n";
       return 2;
     }
     std::cerr << "fwvr: " << e.what() << " (see fwvr --help)\n";

@@ -1,0 +1,150 @@
+// fwvr serve / fwvr client end to end: the server in the background on port 0 (its
+// "listening on HOST:PORT" line parsed), a client writing every level and its log, the
+// client's images against the library's local renderer, SIGTERM → exit 0, and the exit
+// codes of an unreachable server (1) and of bad usage (2).
+#include <catch2/catch.hpp>
+#include <nlohmann/json.hpp>
+
+#include <fcntl.h>
+#include <signal.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <filesystem>
+#include <fstream>
+#include <regex>
+#include <thread>
+
+#include "fwvr/fwvr.hpp"
+#include "fwvr/io.hpp"
+#include "fwvr/metrics.hpp"
+#include "fwvr/stream.hpp"
+#include "test_io_helpers.hpp"
+#include "test_stream_support.hpp"
+
+extern char** environ;
+
+namespace {
+
+// A CLI process with stdout and stderr captured to files.
+class Process {
+ public:
+  Process(const std::vector<std::string>& args, const iotest::TempDir& dir, const std::string& name)
+      : out_(dir.file(name + ".out")), err_(dir.file(name + ".err")) {
+    std::vector<std::string> store{FWVR_CLI};
+    store.insert(store.end(), args.begin(), args.end());
+    std::vector<char*> argv;
+    for (auto& a : store) argv.push_back(a.data());
+    argv.push_back(nullptr);
+    posix_spawn_file_actions_t actions;
+    posix_spawn_file_actions_init(&actions);
+    posix_spawn_file_actions_addopen(&actions, 0, "/dev/null", O_RDONLY, 0);
+    posix_spawn_file_actions_addopen(&actions, 1, out_.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    posix_spawn_file_actions_addopen(&actions, 2, err_.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    REQUIRE(posix_spawn(&pid_, argv[0], &actions, nullptr, argv.data(), environ) == 0);
+    posix_spawn_file_actions_destroy(&actions);
+  }
+  ~Process() {
+    if (pid_ > 0 && !exited_) {
+      kill(pid_, SIGKILL);
+      waitpid(pid_, nullptr, 0);
+    }
+  }
+  // Exit status, or -1 on a timeout / a signal.
+  int wait(double timeout_s) {
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
+    int status = 0;
+    while (waitpid(pid_, &status, WNOHANG) == 0) {
+      if (std::chrono::steady_clock::now() > deadline) return -1;
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    }
+    exited_ = true;
+    return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  }
+  void signal(int sig) { kill(pid_, sig); }
+  std::string out() const { return iotest::read_bytes(out_); }
+  std::string err() const { return iotest::read_bytes(err_); }
+
+ private:
+  std::string out_, err_;
+  pid_t pid_ = 0;
+  bool exited_ = false;
+};
+
+}  // namespace
+
+TEST_CASE("stream cli: fwvr serve on port 0 + fwvr client write every level and a log; SIGTERM stops the server", "[stream][cli]") {
+  iotest::TempDir dir;
+  Process server({"serve", "phantom:gaussians:32", "--port", "0", "--levels", "2"}, dir, "server");
+  int port = 0;
+  const std::regex listening("listening on 127\\.0\\.0\\.1:([0-9]+)");
+  for (int i = 0; i < 3000 && port == 0; ++i) {  // up to 30 s (a cold PoCL kernel cache)
+    std::smatch m;
+    const std::string out = server.out();
+    if (std::regex_search(out, m, listening)) port = std::stoi(m[1]);
+    else std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  INFO("server stdout:\n" << server.out() << "\nstderr:\n" << server.err());
+  REQUIRE(port > 0);
+  const std::string address = "127.0.0.1:" + std::to_string(port), prefix = dir.file("view");
+  Process client({"client", address, "--theta", "30", "--phi", "40", "-o", prefix, "--record", dir.file("view.fwvrec")}, dir, "client");
+  const int code = client.wait(60);
+  INFO("client stdout:\n" << client.out() << "\nstderr:\n" << client.err());
+  REQUIRE(code == 0);
+
+  // Every level's image, equal to the library's local FWVR image of that level.
+  auto& f = streamtest::fixture();  // the same volume, wavelet and M as the server's defaults
+  f.renderer.start(fwvr::View::degrees(30, 40), f.geometry);
+  for (int level = 2; level >= 0; --level) {
+    const std::string base = prefix + "_level" + std::to_string(level);
+    REQUIRE(std::filesystem::exists(base + ".png"));
+    fwvr::Image got = fwvr::read_npy_image(base + ".npy");
+    fwvr::Image local = f.renderer.image(level);
+    INFO("level " << level << " rel L2 " << fwvr::rel_l2(got, local));
+    CHECK(fwvr::rel_l2(got, local) <= 1e-5);
+  }
+  // The log: one entry per level in arrival order, times and bytes growing.
+  auto log = nlohmann::json::parse(iotest::read_bytes(prefix + "_log.json"));
+  CHECK(log["header"]["levels"] == 2);
+  CHECK(log["header"]["wavelet"] == "bspline4");
+  CHECK(log["header"]["source"] == "direct");
+  CHECK(log["header"]["width"] == f.geometry.width);
+  REQUIRE(log["levels"].size() == 3);
+  double last_ms = -1;
+  std::size_t last_bytes = 0;
+  for (int i = 0; i < 3; ++i) {
+    auto& l = log["levels"][std::size_t(i)];
+    CHECK(l["level"] == 2 - i);
+    CHECK(l["ms_since_request"].get<double>() >= last_ms);
+    CHECK(l["bytes_so_far"].get<std::size_t>() > last_bytes);
+    last_ms = l["ms_since_request"];
+    last_bytes = l["bytes_so_far"];
+  }
+  CHECK(log["total_bytes"].get<std::size_t>() > last_bytes);  // + the End message
+  // The recording holds exactly the frames received: header, 3 chunks, End.
+  auto recorded = fwvr::stream::read_recording(dir.file("view.fwvrec"));
+  REQUIRE(recorded.size() == 5);
+  CHECK(fwvr::stream::decode_header(recorded.front()).levels == 2);
+  std::size_t recorded_bytes = 0;
+  for (auto& m : recorded) recorded_bytes += m.size() + 4;
+  CHECK(recorded_bytes == log["total_bytes"].get<std::size_t>());
+  // The server logged the connection, and stops with exit 0 on SIGTERM.
+  CHECK(server.out().find("request 1") != std::string::npos);
+  server.signal(SIGTERM);
+  CHECK(server.wait(10) == 0);
+  CHECK(server.out().find("stopped") != std::string::npos);
+
+  // Now nobody listens there: the client exits 1 with one line naming the address.
+  Process unreachable({"client", address, "--theta", "30", "--phi", "40", "-o", dir.file("none"), "--timeout", "2"}, dir, "unreachable");
+  CHECK(unreachable.wait(30) == 1);
+  const std::string err = unreachable.err();
+  CHECK(err.find(address) != std::string::npos);
+  CHECK(std::count(err.begin(), err.end(), '\n') == 1);
+  Process usage({"client", "localhost", "--theta", "30", "--phi", "40", "-o", dir.file("none")}, dir, "usage");
+  CHECK(usage.wait(30) == 2);
+  CHECK(usage.err().find("localhost") != std::string::npos);
+  CHECK_FALSE(std::filesystem::exists(dir.file("none_log.json")));
+}
