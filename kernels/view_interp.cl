@@ -24,7 +24,12 @@ __kernel void view_interp(__global const float2* restrict stack, int n, int coun
   float sc, cc, sr, cr;
   sc = sincos(-2.0f * M_PI_F * (float)ls * col_shift, &cc);
   sr = sincos(-2.0f * M_PI_F * (float)ks * row_shift, &cr);
-  const float2 pc = (float2)(cc, sc), pr = (float2)(cr, sr);
+  float2 pc = (float2)(cc, sc), pr = (float2)(cr, sr);
+  // The Nyquist bin (m = −n/2) is its own mirror, and its phase exp(iπ·n·shift) is complex
+  // unless n·shift is an integer: that would break the Hermitian symmetry of a real image's
+  // spectrum. Its real part is the reflection of the bin's (real-valued) cosine.
+  if (ls == -n / 2) pc = (float2)(cos(M_PI_F * (float)n * col_shift), 0.0f);
+  if (ks == -n / 2) pr = (float2)(cos(M_PI_F * (float)n * row_shift), 0.0f);
   int nodes[16] = {node.s0, node.s1, node.s2, node.s3, node.s4, node.s5, node.s6, node.s7,
                    node.s8, node.s9, node.sa, node.sb, node.sc, node.sd, node.se, node.sf};
   float weights[16] = {weight.s0, weight.s1, weight.s2, weight.s3, weight.s4, weight.s5, weight.s6, weight.s7,
@@ -41,4 +46,16 @@ __kernel void view_interp(__global const float2* restrict stack, int n, int coun
     acc += weights[q] * c;
   }
   out[(size_t)k * (size_t)n + (size_t)l] = acc;
+}
+
+// The mirror view's level-0 slice (build() of a whole-sphere stack): out = in with the
+// columns flipped (l → −l) times phase[l], the centring phase of view_interp's flag 1
+// (Nyquist column included), tabulated on the host: on PoCL a sincos per work item and
+// view_interp's 16-way node tables each cost more than the gather itself.
+__kernel void mirror_columns(__global const float2* restrict in, int n, __global const float2* restrict phase,
+                             __global float2* restrict out) {
+  const int l = get_global_id(0), k = get_global_id(1);
+  if (l >= n || k >= n) return;
+  const int lf = l == 0 ? 0 : n - l;
+  out[(size_t)k * (size_t)n + (size_t)l] = cmul(in[(size_t)k * (size_t)n + (size_t)lf], phase[l]);
 }

@@ -25,7 +25,8 @@ void add_stack_options(CLI::App& app, InterpSettings& s, bool with_stack) {
   if (with_stack) app.add_option("--stack", s.stack, "precomputed .fwvs stack (else built from --dtheta/--dphi)");
   app.add_option("--dtheta", s.dtheta, "θ increment of the stack in degrees (divides 90)")->capture_default_str();
   app.add_option("--dphi", s.dphi, "φ increment of the stack in degrees (divides 360)")->capture_default_str();
-  app.add_option("--pole-refine", s.pole_refine, "K: ring θ holds ⌈K cos θ⌉·Nφ azimuths (1 = the paper's regular grid)")->capture_default_str();
+  app.add_option("--pole-refine", s.pole_refine, "K: ring θ holds ⌈K |cos θ|⌉·Nφ azimuths (1 = the paper's regular grid)")->capture_default_str();
+  app.add_flag("--hemisphere", s.hemisphere, "store θ ≤ 90° only and mirror beyond (the paper's half-size stack; not exact at level M)");
   if (with_stack) app.add_option("--view-interp", s.scheme, "view interpolation: bilinear (paper), cubic (Catmull-Rom) or aligned (in-plane rotation per node; pole)")->capture_default_str();
 }
 
@@ -55,12 +56,12 @@ ViewStack obtain_stack(const InterpSettings& s, const RenderSettings& settings, 
       if (tty) std::cerr << "\rprecompute: " << done << "/" << total << " views" << (done == total ? "\n" : "") << std::flush;
       else std::cerr << "precompute: " << done << "/" << total << " views\n";
     };
-  return ViewStack::build(renderer, volume, geometry, {s.dtheta, s.dphi, s.pole_refine}, report);
+  return ViewStack::build(renderer, volume, geometry, {s.dtheta, s.dphi, s.pole_refine, s.hemisphere}, report);
 }
 
 nlohmann::json stack_json(const ViewStack& stack) {
   const auto& i = stack.info();
-  return {{"ntheta", i.ntheta}, {"nphi", i.nphi}, {"dtheta_deg", 90.0 / (i.ntheta - 1)}, {"dphi_deg", 360.0 / i.nphi}, {"pole_refine", i.pole_refine}, {"nodes", i.nodes}, {"ring_nphi", i.ring_nphi},
+  return {{"ntheta", i.ntheta}, {"nphi", i.nphi}, {"dtheta_deg", i.dtheta() * 180.0 / 3.14159265358979323846}, {"hemisphere", i.hemisphere}, {"dphi_deg", 360.0 / i.nphi}, {"pole_refine", i.pole_refine}, {"nodes", i.nodes}, {"ring_nphi", i.ring_nphi},
           {"slice_size", i.slice_size}, {"coef_size", i.coef_size}, {"levels", i.levels}, {"wavelet", i.wavelet},
           {"bytes", i.bytes}, {"build_ms", i.build_ms},
           {"geometry", {{"width", i.geometry.width}, {"height", i.geometry.height}, {"pixel", i.geometry.pixel}}}};

@@ -13,6 +13,7 @@ struct InterpSettings {
   std::string stack;              // --stack FILE (.fwvs); empty: build from --dtheta/--dphi
   double dtheta = 10, dphi = 10;  // degrees
   int pole_refine = 2;            // --pole-refine K (1: the paper's regular grid)
+  bool hemisphere = false;        // --hemisphere: the paper's θ ≤ 90° stack, mirrored beyond
   std::string scheme = "bilinear";
   void add(CLI::App& app);        // --stack, --dtheta, --dphi, --view-interp
 };

@@ -1,9 +1,9 @@
 // Algorithm 3: the (θi, φj) stack of level-M approximation coefficients, its .fwvs file,
 // the interpolation kernel (kernels/view_interp.cl) and the interaction replay.
 //
-// Stack file (.fwvs, little-endian), version 1:
-//   "FWVSTACK" | u32 version | u32 header bytes | fields (see write_header) | u32 CRC32
-//   | payload: Nθ·Nφ nodes × n × n complex float32, node (i, j) at index i·Nφ + j.
+// Stack file (.fwvs, little-endian), version 2 (version 1 had no 'hemisphere' field):
+//   "FWVSTACK" | u32 version | u32 header bytes | fields (see header_bytes) | u32 CRC32
+//   | payload: nodes × n × n complex float32, ring by ring (StackInfo::ring_offset).
 // The CRC32 (zlib) covers the header (CRC field zeroed) and the payload.
 #include "fwvr/interp.hpp"
 
@@ -31,7 +31,7 @@ namespace fwvr {
 namespace {
 constexpr double kPi = 3.14159265358979323846;
 constexpr char kMagic[8] = {'F', 'W', 'V', 'S', 'T', 'A', 'C', 'K'};
-constexpr std::uint32_t kVersion = 1;
+constexpr std::uint32_t kVersion = 2;
 constexpr std::uint32_t kComplexFloat32 = 1;
 using Clock = std::chrono::steady_clock;
 double ms_since(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
@@ -61,7 +61,7 @@ struct Header {
   std::uint8_t deapodize = 0, prefilter = 0;
   std::string wavelet;  // 32 bytes
   std::int32_t levels = 0;
-  std::int32_t ntheta = 0, nphi = 0, pole_refine = 1;
+  std::int32_t ntheta = 0, nphi = 0, pole_refine = 1, hemisphere = 0;
   std::int32_t slice_size = 0, coef_size = 0;
   std::int32_t width = 0, height = 0;
   double pixel = 0;
@@ -121,6 +121,7 @@ std::string header_bytes(const Header& h) {
   w.put(h.ntheta);
   w.put(h.nphi);
   w.put(h.pole_refine);
+  w.put(h.hemisphere);
   w.put(h.slice_size);
   w.put(h.coef_size);
   w.put(h.width);
@@ -175,7 +176,7 @@ ViewScheme parse_view_scheme(const std::string& name) {
 }
 std::string view_scheme_name(ViewScheme s) { return s == ViewScheme::cubic ? "cubic" : s == ViewScheme::aligned ? "aligned" : "bilinear"; }
 
-double StackInfo::dtheta() const { return kPi / (2.0 * (ntheta - 1)); }
+double StackInfo::dtheta() const { return (hemisphere ? kPi / 2 : kPi) / (ntheta - 1); }
 double StackInfo::dphi() const { return 2.0 * kPi / nphi; }
 void StackInfo::layout() {
   ring_nphi.assign(std::size_t(ntheta), nphi);
@@ -184,7 +185,7 @@ void StackInfo::layout() {
   for (int i = 0; i < ntheta; ++i) {
     // Latitude-adaptive azimuths: ⌈K cos θi⌉ times as many, so the in-plane rotation
     // between azimuth neighbours, cos θi · Δφ / k, stays ≤ Δφ / K (the pole's problem).
-    int k = std::max(1, int(std::ceil(pole_refine * std::cos(i * dtheta()) - 1e-9)));
+    int k = std::max(1, int(std::ceil(pole_refine * std::fabs(std::cos(i * dtheta())) - 1e-9)));
     ring_nphi[std::size_t(i)] = nphi * k;
     ring_offset[std::size_t(i)] = nodes;
     nodes += nphi * k;
@@ -220,7 +221,7 @@ struct ViewStackImpl {
   StackInfo info;
   std::uint64_t fingerprint = 0;
   cl::Mem stack, out;
-  cl::Kernel kernel;
+  cl::Kernel kernel, mirror_kernel;
 
   DeviceState& state() { return fwvr->fvr_.internals().state_; }
   std::size_t plane_bytes() const { return std::size_t(info.coef_size) * info.coef_size * sizeof(cl_float2); }
@@ -280,13 +281,14 @@ struct ViewStackImpl {
     return {0.5 * (-t3 + 2 * t2 - t), 0.5 * (3 * t3 - 5 * t2 + 2), 0.5 * (-3 * t3 + 4 * t2 + t), 0.5 * (t3 - t2)};
   }
 
-  // The view in the stored hemisphere: θ ≤ π/2, and whether the image is mirrored.
-  static View hemisphere(const View& view, bool& mirror) {
+  // The view in the stored θ range (φ in [0, 2π)), and whether the image is mirrored:
+  // hemisphere stacks hold θ ≤ π/2 only and reach beyond through DESIGN.md's identity.
+  View stored(const View& view, bool& mirror) const {
     double theta = view.theta, phi = view.phi;
     if (!std::isfinite(theta) || !std::isfinite(phi) || theta < -1e-12 || theta > kPi + 1e-12)
       fail(ErrorKind::Usage, "view: θ = " + std::to_string(theta) + " rad outside [0, π]");
     theta = std::clamp(theta, 0.0, kPi);
-    mirror = theta > kPi / 2;
+    mirror = info.hemisphere && theta > kPi / 2;
     if (mirror) {  // image(θ, φ) = mirror of image(π−θ, φ+π)
       theta = kPi - theta;
       phi += kPi;
@@ -296,18 +298,18 @@ struct ViewStackImpl {
     return {theta, phi};
   }
 
-  // Weights for a view of the stored hemisphere (θ ≤ π/2); `mirror` flips every node's
-  // columns in the coefficient domain (used for native images beyond θ = π/2).
+  // Weights for a view; for hemisphere stacks beyond π/2 `mirror_coefficients` flips every
+  // node's columns in the coefficient domain (used for native images).
   Weights weights(const View& view, ViewScheme scheme, bool mirror_coefficients = false) const {
     bool beyond = false;
-    View h = hemisphere(view, beyond);
-    Weights w = hemisphere_weights(h, scheme);
+    View h = stored(view, beyond);
+    Weights w = stored_weights(h, scheme);
     if (beyond && mirror_coefficients)
       for (int q = 0; q < w.count; ++q) w.flags[q] ^= 1;
     return w;
   }
 
-  Weights hemisphere_weights(const View& view, ViewScheme scheme) const {
+  Weights stored_weights(const View& view, ViewScheme scheme) const {
     const double theta = view.theta, phi = view.phi;
     const double t = theta / info.dtheta();
     int i = std::min(int(std::floor(t)), info.ntheta - 2);
@@ -324,21 +326,31 @@ struct ViewStackImpl {
       w.add(ref(i + 1, j1), a * (1 - b1));
       w.add(ref(i + 1, j1 + 1), a * b1);
     } else {
-      // Catmull-Rom; beyond the first and last ring, ghost rings extrapolated linearly
-      // (C₋₁ = 2C₀ − C₁, C_Nθ = 2C_{Nθ−1} − C_{Nθ−2}), so the stack alone decides.
+      // Catmull-Rom. Beyond a pole of the whole-sphere stack the rings continue through
+      // it: view (−θ, φ) is view (θ, φ+π) with u and v reversed, i.e. that node rotated by
+      // 180° in plane (view_interp.cl flags 3: exact at level 0, at level M up to the grid
+      // asymmetry). Hemisphere stacks extrapolate linearly beyond θ = 0 and π/2
+      // (C₋₁ = 2C₀ − C₁), as before.
       auto wa = catmull_rom(a);
       const int last = info.ntheta - 1;
       // One ring's Catmull-Rom in φ, weighted by `wt`.
-      auto ring_add = [&](int ring, double wt) {
+      auto ring_add = [&](int ring, double wt, int flags = 0, double phi_shift = 0.0) {
         int j;
         double b;
-        cell(ring, phi, j, b);
+        double ph = std::fmod(phi + phi_shift, 2 * kPi);
+        cell(ring, ph, j, b);
         auto wb = catmull_rom(b);
-        for (int q = 0; q < 4; ++q) w.add(ref(ring, j - 1 + q), wt * wb[q]);
+        for (int q = 0; q < 4; ++q) {
+          Ref r = ref(ring, j - 1 + q);
+          r.flags = flags;
+          w.add(r, wt * wb[q]);
+        }
       };
       for (int p = 0; p < 4; ++p) {
         const int ring = i - 1 + p;
-        if (ring < 0) {
+        if (!info.hemisphere && (ring < 0 || ring > last)) {
+          ring_add(ring < 0 ? -ring : 2 * last - ring, wa[p], 3, kPi);
+        } else if (ring < 0) {
           ring_add(0, 2 * wa[p]);
           ring_add(1, -wa[p]);
         } else if (ring > last) {
@@ -383,6 +395,38 @@ struct ViewStackImpl {
     cl_event e = done.get();
     cl::check(clWaitForEvents(1, &e), "clWaitForEvents(view_interp)");
     return event_ms(e);
+  }
+
+  // dst = src (an n × n level-0 plane, n = the slice size) with its columns mirrored:
+  // kernels/view_interp.cl. The phase table exp(−2πi·m·(W−1)/M0) per signed column
+  // frequency m is made on first use.
+  cl::Mem mirror_phase;
+  void mirror_columns(cl_mem src, int n, cl_mem dst) {
+    if (!mirror_kernel) {
+      mirror_kernel = state().kernel("view_interp.cl", "", "mirror_columns");
+      const double shift = (info.geometry.width - 1) / double(info.slice_size);
+      std::vector<cl_float2> phase(static_cast<std::size_t>(n));
+      for (int l = 0; l < n; ++l) {
+        const int m = l < n / 2 ? l : l - n;
+        // The Nyquist column is its own mirror: the real part keeps the image real.
+        const double angle = -2 * kPi * m * shift;
+        phase[std::size_t(l)] = m == -n / 2 ? cl_float2{{float(std::cos(angle)), 0.0f}} : cl_float2{{float(std::cos(angle)), float(std::sin(angle))}};
+      }
+      mirror_phase = create_buffer(state(), CL_MEM_READ_ONLY, phase.size() * sizeof(cl_float2), "mirror phase");
+      cl::check(clEnqueueWriteBuffer(state().queue.get(), mirror_phase.get(), CL_TRUE, 0, phase.size() * sizeof(cl_float2), phase.data(), 0,
+                                     nullptr, nullptr),
+                "clEnqueueWriteBuffer(mirror phase)");
+    }
+    cl_kernel k = mirror_kernel.get();
+    const cl_int nn = n;
+    cl_mem ph = mirror_phase.get();
+    set_arg(k, 0, src);
+    set_arg(k, 1, nn);
+    set_arg(k, 2, ph);
+    set_arg(k, 3, dst);
+    std::size_t global[2] = {std::size_t(n), std::size_t(n)};
+    cl::check(clEnqueueNDRangeKernel(state().queue.get(), k, 2, nullptr, global, nullptr, 0, nullptr, nullptr),
+              "clEnqueueNDRangeKernel(mirror_columns)");
   }
 
   // In-plane angle ψ of node view n against target view t: the node's frame carried onto
@@ -430,8 +474,8 @@ struct ViewStackImpl {
   // plane onto the target's frame, then blended.
   Image aligned(const View& view, bool native, InterpTimes& t) {
     bool beyond = false;
-    View h = hemisphere(view, beyond);
-    Weights w = hemisphere_weights(h, ViewScheme::bilinear);
+    View h = stored(view, beyond);
+    Weights w = stored_weights(h, ViewScheme::bilinear);
     const auto& g = info.geometry;
     const double scale = native ? double(1 << info.levels) : 1.0;
     const double cx = (g.width - 1) / 2.0 / scale, cy = (g.height - 1) / 2.0 / scale;
@@ -478,7 +522,8 @@ ViewStack ViewStack::build(FwvrRenderer& renderer, const Volume& volume, const I
   impl->fwvr = &renderer.internals();
   detail::validate_geometry(geometry);
   auto& info = impl->info;
-  info.ntheta = grid_count(90.0, options.dtheta_deg, "--dtheta") + 1;
+  info.hemisphere = options.hemisphere;
+  info.ntheta = grid_count(90.0, options.dtheta_deg, "--dtheta") * (info.hemisphere ? 1 : 2) + 1;
   info.nphi = grid_count(360.0, options.dphi_deg, "--dphi");
   if (info.nphi < 4) fail(ErrorKind::Usage, "--dphi " + std::to_string(options.dphi_deg) + ": at most 90 degrees (4 azimuths)");
   info.levels = renderer.levels();
@@ -494,20 +539,48 @@ ViewStack ViewStack::build(FwvrRenderer& renderer, const Volume& volume, const I
   const int total = info.nodes;
   const int M = info.levels;
   auto& q = impl->state().queue;
-  for (int i = 0; i < info.ntheta; ++i) {
+  auto& fw = *impl->fwvr;
+  int done = 0;
+  auto store = [&](int i, int j) {  // C^M of the renderer's pyramid → node (i, j)
+    cl_mem src = fw.current_->pyramid.approx[M].get();
+    std::size_t offset = std::size_t(info.ring_offset[std::size_t(i)] + j) * impl->plane_bytes();
+    cl::check(clEnqueueCopyBuffer(q.get(), src, impl->stack.get(), 0, offset, impl->plane_bytes(), 0, nullptr, nullptr),
+              "clEnqueueCopyBuffer(stack)");
+    if (progress) progress(++done, total);
+  };
+  // Mirror nodes: view (π−θ, φ+π) has u reversed and the same v, so its level-0 slice is
+  // this one's with the columns flipped (plus the centring phase, view_interp.cl's flag 1):
+  // DESIGN.md's identity, exact at level 0. Its FWD then gives the direct level-M
+  // coefficients, asymmetry of the level-M grid included, without a slice extraction.
+  const int n0 = info.slice_size;
+  cl::Mem flipped;
+  // Full sphere: rings 0..Nθ/2 (θ ≤ π/2) directly, each with its mirror ring Nθ−1−i.
+  const int direct_rings = info.hemisphere ? info.ntheta : (info.ntheta + 1) / 2;
+  for (int i = 0; i < direct_rings; ++i) {
     const int np = info.ring_nphi[std::size_t(i)];
+    const int partner = info.ntheta - 1 - i;
+    const bool mirror_ring = !info.hemisphere && partner != i && np % 2 == 0 && info.ring_nphi[std::size_t(partner)] == np;
     for (int j = 0; j < np; ++j) {
-      View view{i * info.dtheta(), j * 2 * kPi / np};
-      impl->fwvr->start(view, geometry);
-      cl_mem src = impl->fwvr->current_->pyramid.approx[M].get();
-      const int index = info.ring_offset[std::size_t(i)] + j;
-      std::size_t offset = std::size_t(index) * impl->plane_bytes();
-      cl::check(clEnqueueCopyBuffer(q.get(), src, impl->stack.get(), 0, offset, impl->plane_bytes(), 0, nullptr, nullptr),
-                "clEnqueueCopyBuffer(stack)");
-      if (progress) progress(index + 1, total);
+      fw.start(View{i * info.dtheta(), j * 2 * kPi / np}, geometry);
+      store(i, j);
+      if (!mirror_ring) continue;
+      detail::FwvrImpl::Plan& plan = *fw.current_;
+      if (!flipped) flipped = create_buffer(impl->state(), CL_MEM_READ_WRITE, std::size_t(n0) * n0 * sizeof(cl_float2), "mirrored slice");
+      impl->mirror_columns(plan.c0.get(), n0, flipped.get());
+      plan.transform->analyze(flipped.get(), plan.pyramid);
+      store(partner, (j + np / 2) % np);
     }
+    // An odd azimuth count has no partner at φ + π: the mirror ring is rendered directly.
+    if (!info.hemisphere && partner != i && !mirror_ring)
+      for (int j = 0; j < np; ++j) {
+        fw.start(View{partner * info.dtheta(), j * 2 * kPi / np}, geometry);
+        store(partner, j);
+      }
   }
   cl::check(clFinish(q.get()), "clFinish(stack)");
+  // The renderer's pyramid may now hold a mirror node's coefficients, not its current view's.
+  fw.current_ = nullptr;
+  fw.accumulated_level_ = -1;
   info.build_ms = ms_since(t0);
   return ViewStack(std::move(impl));
 }
@@ -518,6 +591,7 @@ void ViewStack::save(const std::string& path) const {
   h.ntheta = im.info.ntheta;
   h.nphi = im.info.nphi;
   h.pole_refine = im.info.pole_refine;
+  h.hemisphere = im.info.hemisphere ? 1 : 0;
   h.slice_size = im.info.slice_size;
   h.coef_size = im.info.coef_size;
   h.width = im.info.geometry.width;
@@ -558,6 +632,7 @@ ViewStack ViewStack::load(FwvrRenderer& renderer, const Volume& volume, const st
   h.ntheta = r.get<std::int32_t>("ntheta");
   h.nphi = r.get<std::int32_t>("nphi");
   h.pole_refine = r.get<std::int32_t>("pole_refine");
+  h.hemisphere = r.get<std::int32_t>("hemisphere");
   h.slice_size = r.get<std::int32_t>("slice_size");
   h.coef_size = r.get<std::int32_t>("coef_size");
   h.width = r.get<std::int32_t>("width");
@@ -572,6 +647,7 @@ ViewStack ViewStack::load(FwvrRenderer& renderer, const Volume& volume, const st
   };
   if (h.element_type != kComplexFloat32) bad("element_type", "= " + std::to_string(h.element_type) + ", expected 1 (complex float32)");
   if (h.pole_refine < 1 || h.pole_refine > 64) bad("pole_refine", "= " + std::to_string(h.pole_refine) + " is invalid");
+  if (h.hemisphere != 0 && h.hemisphere != 1) bad("hemisphere", "= " + std::to_string(h.hemisphere) + ", expected 0 or 1");
   if (h.ntheta < 2 || h.ntheta > 100000 || h.nphi < 4 || h.nphi > 100000) bad("grid", "Nθ × Nφ = " + std::to_string(h.ntheta) + " × " + std::to_string(h.nphi) + " is invalid");
   if (h.coef_size < 1 || h.levels < 1 || h.levels > 8 || h.slice_size != (h.coef_size << h.levels))
     bad("coef_size", "= " + std::to_string(h.coef_size) + " does not match slice_size " + std::to_string(h.slice_size) + " at levels " + std::to_string(h.levels));
@@ -579,6 +655,7 @@ ViewStack ViewStack::load(FwvrRenderer& renderer, const Volume& volume, const st
   shape.ntheta = h.ntheta;
   shape.nphi = h.nphi;
   shape.pole_refine = h.pole_refine;
+  shape.hemisphere = h.hemisphere != 0;
   shape.layout();
   const std::uint64_t expect_payload = std::uint64_t(shape.nodes) * std::uint64_t(h.coef_size) * std::uint64_t(h.coef_size) * 8u;
   if (h.payload_bytes != expect_payload) bad("payload_bytes", "= " + std::to_string(h.payload_bytes) + ", the grid needs " + std::to_string(expect_payload));
@@ -614,6 +691,7 @@ ViewStack ViewStack::load(FwvrRenderer& renderer, const Volume& volume, const st
   info.ntheta = h.ntheta;
   info.nphi = h.nphi;
   info.pole_refine = h.pole_refine;
+  info.hemisphere = h.hemisphere != 0;
   info.layout();
   info.slice_size = h.slice_size;
   info.coef_size = h.coef_size;
@@ -651,13 +729,13 @@ Image ViewStack::render(const View& view, const ImageGeometry& geometry, bool na
   auto t0 = Clock::now();
   InterpTimes t;
   bool beyond = false;
-  detail::ViewStackImpl::hemisphere(view, beyond);
+  impl_->stored(view, beyond);
   Image out;
   if (scheme == ViewScheme::aligned) {
     out = impl_->aligned(view, native, t);
   } else {
-    // Native images beyond θ = π/2 are mirrored in the coefficient domain (their pixel
-    // grid does not reflect onto itself); full-size ones in the image, exactly as DESIGN.md.
+    // Hemisphere stacks: native images beyond θ = π/2 are mirrored in the coefficient
+    // domain (their pixel grid does not reflect onto itself); full-size ones in the image.
     t.interp_ms = impl_->interpolate(view, scheme, native);
     WaveletTimes w;
     out = impl_->fwvr->image_from_approximation(impl_->out.get(), g, native, &w);

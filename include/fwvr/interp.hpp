@@ -1,10 +1,16 @@
 #pragma once
 // Algorithm 3: FWVR with view interpolation. A stack of level-M approximation
 // coefficients C^M(θi, φj) is precomputed on a regular angular grid
-//   θi = iπ/(2(Nθ−1)), i = 0..Nθ−1 (θ ∈ [0, π/2]),  φj = 2πj/Nφ, j = 0..Nφ−1,
-// held in one device buffer; a view is rendered by interpolating the stack in (θ, φ)
-// (views with θ > π/2 through the mirror identity of DESIGN.md), then the partial
-// reconstruction and inverse FFT of Algorithm 2.
+//   θi = iπ/(Nθ−1), i = 0..Nθ−1 (θ ∈ [0, π]),  φj = 2πj/Nφ, j = 0..Nφ−1,
+// held in one device buffer; a view is rendered by interpolating the stack in (θ, φ),
+// then the partial reconstruction and inverse FFT of Algorithm 2.
+// Why the whole sphere and not the paper's hemisphere θ ≤ π/2 plus DESIGN.md's mirror
+// identity: the identity is exact for line integrals (level 0) but not for direct FWVR at
+// level M, whose level-M sample grid is not mapped onto itself by c → W−1−c in general;
+// mirroring then differs from direct FWVR by that asymmetry (6–15 % relative L2 at level
+// 2–3 on the test phantom unless 2^M divides W − 1; tests/test_interp.cpp). The nodes beyond π/2 cost no slice extraction: each is the FWD of its mirror
+// partner's level-0 slice, flipped in the Fourier domain (exact at level 0).
+// `StackOptions::hemisphere` keeps the paper's half-size layout for comparison.
 //   fwvr::FwvrRenderer fwvr(device, volume, {}, {"bspline4", 3});
 //   auto stack = fwvr::ViewStack::build(fwvr, volume, fwvr.default_geometry(), {10, 10});
 //   stack.save("head.fwvs");
@@ -22,7 +28,8 @@ namespace fwvr {
 
 enum class ViewScheme {
   bilinear,  // the paper's formula (4 nodes)
-  cubic,     // Catmull-Rom in θ and φ (16 nodes; linearly extrapolated ghost rings beyond θ = 0 and π/2)
+  cubic,     // Catmull-Rom in θ and φ (16 nodes; through a pole the ring beyond is the ring at φ + π
+             // rotated by 180° in plane; hemisphere stacks extrapolate linearly beyond θ = 0 and π/2)
   aligned,   // the bilinear nodes, each reconstructed and rotated in plane onto the view's frame before
              // blending: removes the in-plane rotation cos θ·Δφ between azimuth neighbours (the pole)
 };
@@ -30,20 +37,24 @@ ViewScheme parse_view_scheme(const std::string& name);  // "bilinear" | "cubic" 
 std::string view_scheme_name(ViewScheme scheme);
 
 struct StackOptions {
-  double dtheta_deg = 10.0;  // Δθ: Nθ = round(90/Δθ) + 1 (90 must be a multiple of Δθ within 1e-6)
+  double dtheta_deg = 10.0;  // Δθ: Nθ = round(180/Δθ) + 1 rings (90 must be a multiple of Δθ within 1e-6)
   double dphi_deg = 10.0;    // Δφ: Nφ = round(360/Δφ) (360 must be a multiple of Δφ)
-  // K: ring i holds ⌈K cos θi⌉·Nφ azimuths (at least Nφ), so neighbours in φ differ by an
-  // in-plane rotation of at most Δφ/K (near the pole a regular grid blends rotated copies).
+  // K: ring i holds ⌈K |cos θi|⌉·Nφ azimuths (at least Nφ), so neighbours in φ differ by an
+  // in-plane rotation of at most Δφ/K (near the poles a regular grid blends rotated copies).
   // 1 = the paper's regular grid; 2 (default) makes the pole no worse than the equator (tests).
   int pole_refine = 2;
+  // true: the paper's layout, θ ∈ [0, π/2] only (Nθ = 90/Δθ + 1, about half the memory),
+  // views beyond π/2 mirrored through DESIGN.md's identity (not exact at level M, see above).
+  bool hemisphere = false;
 };
 
 struct StackInfo {
   int ntheta = 0, nphi = 0;   // rings, and the azimuths of the regular grid (ring i has ring_nphi[i])
   int pole_refine = 1;
+  bool hemisphere = false;    // rings cover θ ∈ [0, π/2] (mirrored beyond) instead of [0, π]
   std::vector<int> ring_nphi, ring_offset;  // per ring: azimuth count, first node index
   int nodes = 0;
-  void layout();  // ring_nphi, ring_offset, nodes from ntheta, nphi, pole_refine
+  void layout();  // ring_nphi, ring_offset, nodes from ntheta, nphi, pole_refine, hemisphere
   int slice_size = 0;   // level-0 slice grid M
   int coef_size = 0;    // bins per side of C^M: M / 2^levels
   int levels = 0;
@@ -51,7 +62,7 @@ struct StackInfo {
   ImageGeometry geometry;  // the image geometry the stack was built for (fixed)
   std::size_t bytes = 0;   // device (and payload) bytes
   double build_ms = 0;     // wall time of build() (0 after load())
-  double dtheta() const;   // radians
+  double dtheta() const;   // radians: (π or π/2) / (Nθ − 1)
   double dphi() const;
 };
 
@@ -71,8 +82,9 @@ namespace detail { struct ViewStackImpl; }
 class ViewStack {
  public:
   using Progress = std::function<void(int done, int total)>;
-  // Precomputes the stack on the device: one slice + FWD per node. `renderer` must outlive
-  // the stack. Error(Usage) for increments that do not divide 90° / 360°.
+  // Precomputes the stack on the device: one slice + FWD per node with θ ≤ π/2, one flip +
+  // FWD per mirror node beyond. `renderer` must outlive the stack; its current view is
+  // cleared (call start() again). Error(Usage) for increments that do not divide 90° / 360°.
   static ViewStack build(FwvrRenderer& renderer, const Volume& volume, const ImageGeometry& geometry,
                          const StackOptions& options = {}, const Progress& progress = {});
   // Loads a .fwvs file for `renderer` and `volume`. Error(Data) naming the file and the
@@ -88,7 +100,8 @@ class ViewStack {
 
   const StackInfo& info() const;
   // The interpolated level-M coefficients of a view ((coef_size)² complex, row-major, DFT order);
-  // beyond θ = π/2 mirrored in the coefficient domain (index flip + centring phase; aligned: as bilinear).
+  // hemisphere stacks: beyond θ = π/2 mirrored in the coefficient domain (index flip +
+  // centring phase). Aligned: as bilinear.
   std::vector<std::complex<float>> coefficients(const View& view, ViewScheme scheme = ViewScheme::bilinear);
   // The stored coefficients of node (i, j), j < ring_nphi[i] (φ = 2πj / ring_nphi[i]).
   std::vector<std::complex<float>> node(int i, int j) const;
