@@ -1,11 +1,13 @@
 #include "bench_support.hpp"
 
+#include <CLI/CLI.hpp>
 #include <omp.h>
 #include <sys/utsname.h>
 
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <ctime>
 #include <filesystem>
 #include <fstream>
@@ -236,5 +238,34 @@ int guarded_main(const std::string& program, int (*impl)(int, char**), int argc,
     return 1;
   }
 }
+
+std::size_t proc_status_bytes(const char* key) {
+  std::ifstream f("/proc/self/status");
+  std::string line;
+  while (std::getline(f, line))
+    if (line.rfind(key, 0) == 0) return std::stoull(line.substr(std::strlen(key))) * 1024;
+  return 0;
+}
+
+nlohmann::json device_facts(const DeviceInfo& d) {
+  return {{"name", d.name}, {"platform", d.platform}, {"version", d.version}, {"driver", d.driver}, {"type", d.type},
+          {"compute_units", d.compute_units}};
+}
+
+bool parse_cli(CLI::App& app, int argc, char** argv, int& rc) {
+  try {
+    app.parse(argc, argv);
+    return true;
+  } catch (const CLI::ParseError& e) {
+    rc = app.exit(e) == 0 ? 0 : 2;
+    return false;
+  }
+}
+
+std::string default_result_path(const std::string& stem, bool quick, const std::string& ext) {
+  return std::string(FWVR_SOURCE_DIR) + "/bench/results/" + stem + (quick ? "_quick." : ".") + ext;
+}
+
+std::string default_report_path(bool quick) { return quick ? "none" : std::string(FWVR_SOURCE_DIR) + "/bench/results/REPORT.md"; }
 
 }  // namespace fwvr::bench

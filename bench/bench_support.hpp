@@ -10,8 +10,11 @@
 
 #include <nlohmann/json.hpp>
 
+#include "fwvr/device.hpp"
 #include "fwvr/view.hpp"
 #include "fwvr/volume.hpp"
+
+namespace CLI { class App; }
 
 namespace fwvr::bench {
 
@@ -82,6 +85,22 @@ void publish_result(const std::string& program, const nlohmann::json& result, co
 // Runs a benchmark's real main; fwvr::Error and other exceptions become one stderr line
 // and the DESIGN.md exit codes.
 int guarded_main(const std::string& program, int (*impl)(int, char**), int argc, char** argv);
+
+// VmRSS:, VmHWM:, ... of this process from /proc/self/status, in bytes (0 if unavailable).
+std::size_t proc_status_bytes(const char* key);
+
+// The device's name, platform, version, driver, type and compute units, for a result.
+nlohmann::json device_facts(const DeviceInfo& device);
+
+// CLI11 parsing with the DESIGN.md exit codes: true to go on; false with `rc` set to 0
+// (--help printed) or 2 (the usage error printed).
+bool parse_cli(CLI::App& app, int argc, char** argv, int& rc);
+
+// Where a run's outputs go unless the command line says otherwise: bench/results/STEM.EXT
+// (STEM_quick.EXT for a --quick smoke run, which is not tracked), and REPORT.md ("none"
+// for --quick, so a smoke run never touches the published report).
+std::string default_result_path(const std::string& stem, bool quick, const std::string& ext = "json");
+std::string default_report_path(bool quick);
 
 // `git rev-parse --short HEAD` of the source tree (read-only), or "" if unavailable.
 std::string source_revision(const std::string& source_dir);

@@ -32,15 +32,6 @@ using nlohmann::json;
 
 namespace {
 
-// VmRSS / VmHWM of this process in bytes.
-std::size_t proc_status_bytes(const char* key) {
-  std::ifstream f("/proc/self/status");
-  std::string line;
-  while (std::getline(f, line))
-    if (line.rfind(key, 0) == 0) return std::stoull(line.substr(std::strlen(key))) * 1024;
-  return 0;
-}
-
 json big_run(const std::string& precision, int n, int views) {
   Device device = Device::open();
   SpectrumOptions o;
@@ -55,22 +46,22 @@ json big_run(const std::string& precision, int n, int views) {
     FvrRenderer warm(device, tiny, o, FftBackend::fftw);
     warm.render(View::degrees(33, 21), warm.default_geometry());
   }
-  std::size_t rss_baseline = proc_status_bytes("VmRSS:");
+  std::size_t rss_baseline = bench::proc_status_bytes("VmRSS:");
   auto t0 = bench::Clock::now();
   Phantom ph;
   Volume vol;
   parse_phantom_spec("phantom:gaussians:" + std::to_string(n), ph, vol);
   double sample_ms = bench::ms_since(t0);
   const std::size_t voxels = vol.count();
-  std::size_t rss_loaded = proc_status_bytes("VmRSS:");
+  std::size_t rss_loaded = bench::proc_status_bytes("VmRSS:");
   MemoryPlan plan = plan_memory(vol, o, default_image_geometry(vol.dims, vol.spacing), device.info());
   t0 = bench::Clock::now();
   FvrRenderer fvr(device, vol, o, FftBackend::fftw);
   double pre_ms = bench::ms_since(t0);
-  std::size_t hwm_pre = proc_status_bytes("VmHWM:");
+  std::size_t hwm_pre = bench::proc_status_bytes("VmHWM:");
   // The renderer keeps nothing of the volume: release the caller's copy.
   std::vector<float>().swap(vol.voxels);
-  std::size_t rss_after = proc_status_bytes("VmRSS:");
+  std::size_t rss_after = bench::proc_status_bytes("VmRSS:");
   ImageGeometry geo = fvr.default_geometry();
   fvr.render(View::degrees(33, 21), geo);  // warm-up (kernel build, FFT plan)
   std::vector<double> total, slice;
@@ -80,11 +71,11 @@ json big_run(const std::string& precision, int n, int views) {
     total.push_back(t.total_ms);
     slice.push_back(t.slice_ms);
   }
-  std::size_t rss_render = proc_status_bytes("VmRSS:");
+  std::size_t rss_render = bench::proc_status_bytes("VmRSS:");
   return {{"n", n}, {"precision", precision}, {"voxels", voxels}, {"sample_ms", sample_ms},
           {"preprocess_ms", pre_ms}, {"preprocess", {{"planes_ms", fvr.preprocess_times().weight_pad_ms}, {"columns_ms", fvr.preprocess_times().fft3d_ms}}},
           {"rss_loaded_bytes", rss_loaded}, {"rss_after_preprocess_bytes", rss_after}, {"rss_rendering_bytes", rss_render},
-          {"peak_rss_bytes", proc_status_bytes("VmHWM:")}, {"peak_rss_preprocess_bytes", hwm_pre},
+          {"peak_rss_bytes", bench::proc_status_bytes("VmHWM:")}, {"peak_rss_preprocess_bytes", hwm_pre},
           {"rss_runtime_baseline_bytes", rss_baseline},
           {"resident_bytes_per_voxel", double(rss_after) / double(voxels)},
           {"resident_above_runtime_bytes_per_voxel", double(rss_after - std::min(rss_after, rss_baseline)) / double(voxels)},

@@ -49,6 +49,7 @@ struct Options {
   int views = 30;
   std::vector<std::string> kernels;  // empty: the mode's default list
   bool clfft = true;
+  bool all_devices = false;  // also the per-frame table on every OpenCL device found
   int prep_repeats = 3, load_repeats = 3;
   int slice_repeats = 3;  // timed runs per view and path in the side-by-side comparison (best kept)
   std::string command;  // how this run was invoked, for the report
@@ -431,6 +432,37 @@ json bench_volume(Device& device, VolumeCase& vc, const Options& o, const Machin
   return v;
 }
 
+// ---------------------------------------------------------------- every device
+
+// The per-frame benchmark (FFT backend chosen per device, as a user gets it) on every
+// OpenCL device found, so one table compares devices; a device that cannot run it is
+// listed with the error instead of being left out.
+json bench_all_devices(std::vector<VolumeCase>& volumes, const Options& o) {
+  json rows = json::array();
+  const std::vector<std::string> kernels{"bspline3", "es4"};
+  auto views = spiral_views(o.views);
+  for (const DeviceInfo& info : list_devices()) {
+    json d = device_json(info);
+    d["index"] = info.index;
+    d["frames"] = json::array();
+    try {
+      Device device = Device::open(std::to_string(info.index));
+      for (auto& vc : volumes)
+        for (const auto& k : kernels) {
+          std::cerr << "  all-devices: [" << info.index << "] " << info.name << " " << vc.name << " " << k << "\n";
+          StageSamples prep;
+          json f = measure_frames(device, vc.volume, parse_interp(k), FftBackend::automatic, views, prep);
+          d["frames"].push_back({{"volume", vc.name}, {"interp", k}, {"fft", f["fft"]}, {"frame", f["frame"]["total_ms"]},
+                                 {"preprocess_ms", prep.to_json()["total_ms"]["median"]}});
+        }
+    } catch (const std::exception& e) {
+      d["error"] = e.what();
+    }
+    rows.push_back(d);
+  }
+  return rows;
+}
+
 // ---------------------------------------------------------------- the report
 
 std::string fmt(double v, int prec = 2) {
@@ -441,6 +473,29 @@ std::string fmt(double v, int prec = 2) {
 }
 std::string med(const json& stats) { return fmt(stats["median"].get<double>()); }
 const char* verdict(bool ok) { return ok ? "**met**" : "**not met**"; }
+
+void report_all_devices(std::ostringstream& md, const json& rows) {
+  md << "\n### Every OpenCL device (`--all-devices`)\n\n";
+  md << rows.size() << " device(s) found on this machine; per-frame medians over the same spiral views, FFT backend "
+        "chosen automatically per device"
+     << (rows.size() == 1 ? " (this machine has one OpenCL device, PoCL on the CPU, so the table has one row per "
+                            "volume and kernel; with a GPU's ICD installed the same command adds its rows)" : "")
+     << ":\n\n";
+  md << "| # | device | platform | type | volume | kernel | FFT | frame ms (median) | frame p90 | preprocessing ms |\n";
+  md << "|---|---|---|---|---|---|---|---|---|---|\n";
+  for (const auto& d : rows) {
+    if (d.contains("error")) {
+      md << "| " << d["index"] << " | " << d["name"].get<std::string>() << " | " << d["platform"].get<std::string>() << " | "
+         << d["type"].get<std::string>() << " | failed: " << d["error"].get<std::string>() << " | | | | | |\n";
+      continue;
+    }
+    for (const auto& f : d["frames"])
+      md << "| " << d["index"] << " | " << d["name"].get<std::string>() << " | " << d["platform"].get<std::string>() << " | "
+         << d["type"].get<std::string>() << " | " << f["volume"].get<std::string>() << " | " << f["interp"].get<std::string>()
+         << " | " << f["fft"].get<std::string>() << " | " << fmt(f["frame"]["median"]) << " | " << fmt(f["frame"]["p90"])
+         << " | " << fmt(f["preprocess_ms"]) << " |\n";
+  }
+}
 
 void report_targets(std::ostringstream& md, const json& vol) {
   for (const auto& c : vol["configs"]) {
@@ -553,6 +608,7 @@ std::string render_markdown(const json& r) {
   md << "\nReading the slice roofline: the gathered bytes mostly hit L1/L2 (neighbouring points share taps), so "
         "GB/s there is load throughput and may exceed DRAM triad; the flop count (4 per tap) is the better roof for "
         "the wide kernels.\n";
+  if (r.contains("all_devices")) report_all_devices(md, r["all_devices"]);
   return md.str();
 }
 
@@ -573,6 +629,7 @@ json run(const Options& o) {
   r["volumes"] = json::array();
   auto volumes = load_volumes(o, r["skipped"]);
   for (auto& vc : volumes) r["volumes"].push_back(bench_volume(device, vc, o, lim));
+  if (o.all_devices) r["all_devices"] = bench_all_devices(volumes, o);
   r["machine"]["loadavg_end"] = load_average();
   return r;
 }
@@ -591,22 +648,18 @@ int main_impl(int argc, char** argv) {
   app.add_option("--data", o.data, "directory holding " + std::string(kCtheadFile) + " (or the .nhdr itself)");
   app.add_option("--kernels", kernels, "comma-separated interpolation kernels to run (default: all; --quick: bspline3,es4)");
   app.add_flag("--no-clfft", no_clfft, "skip the clFFT backend run");
+  app.add_flag("--all-devices", o.all_devices,
+               "also run the per-frame benchmark (bspline3, es4) on every OpenCL device found and tabulate them by name");
   app.add_option("--slice-repeats", o.slice_repeats, "timed runs per view and path in the slice comparison, best kept (default 3)")
       ->check(CLI::Range(1, 100));
   app.add_option("--prep-repeats", o.prep_repeats, "preprocessing builds per kernel (default 3)")->check(CLI::Range(1, 100));
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    int rc = app.exit(e);
-    return rc == 0 ? 0 : 2;
-  }
+  if (int rc = 0; !parse_cli(app, argc, argv, rc)) return rc;
   o.command = joined_command(argc, argv);
-  const std::string results = std::string(FWVR_SOURCE_DIR) + "/bench/results/";
   o.views = views.value_or(o.quick ? 5 : 30);
   o.clfft = !no_clfft && !o.quick;  // clFFT bakes plans for seconds when PoCL's cache is cold
   if (o.quick) o.prep_repeats = 1, o.load_repeats = 1;
-  o.json_out = json_out.empty() ? results + (o.quick ? "fvr_stages_quick.json" : "fvr_stages.json") : json_out;
-  o.report = report.empty() ? (o.quick ? "none" : results + "REPORT.md") : report;
+  o.json_out = json_out.empty() ? default_result_path("fvr_stages", o.quick) : json_out;
+  o.report = report.empty() ? default_report_path(o.quick) : report;
   std::stringstream ks(kernels);
   for (std::string k; std::getline(ks, k, ',');)
     if (!k.empty()) o.kernels.push_back(k);

@@ -362,18 +362,12 @@ int main_impl(int argc, char** argv) {
   app.add_option("--report", report, "markdown report to update, or 'none' (default bench/results/REPORT.md; --quick: none)");
   app.add_option("--chart", chart, "PNG chart, or 'none' (default bench/results/pareto.png; --quick: pareto_quick.png)");
   app.add_option("--python", o.python, "Python with matplotlib for the chart (default /usr/bin/python3)");
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    int rc = app.exit(e);
-    return rc == 0 ? 0 : 2;
-  }
+  if (int rc = 0; !parse_cli(app, argc, argv, rc)) return rc;
   o.command = joined_command(argc, argv);
-  const std::string results = std::string(FWVR_SOURCE_DIR) + "/bench/results/";
   o.views = views.value_or(o.quick ? 3 : 24);
-  o.json_out = json_out.empty() ? results + (o.quick ? "pareto_quick.json" : "pareto.json") : json_out;
-  o.report = report.empty() ? (o.quick ? "none" : results + "REPORT.md") : report;
-  o.chart = chart.empty() ? results + (o.quick ? "pareto_quick.png" : "pareto.png") : chart;
+  o.json_out = json_out.empty() ? default_result_path("pareto", o.quick) : json_out;
+  o.report = report.empty() ? default_report_path(o.quick) : report;
+  o.chart = chart.empty() ? default_result_path("pareto", o.quick, "png") : chart;
 
   auto t0 = Clock::now();
   json r = run(o);

@@ -638,18 +638,12 @@ int main_impl(int argc, char** argv) {
   app.add_option("--repeats", repeats, "progressive sequences per view and scheme, least wall time kept (default 3)")
       ->check(CLI::Range(1, 100));
   app.add_flag("--no-errors", no_errors, "skip the error-vs-M table");
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    int rc = app.exit(e);
-    return rc == 0 ? 0 : 2;
-  }
+  if (int rc = 0; !parse_cli(app, argc, argv, rc)) return rc;
   o.errors = !no_errors;
   o.repeats = repeats.value_or(3);
   o.command = joined_command(argc, argv);
-  const std::string results = std::string(FWVR_SOURCE_DIR) + "/bench/results/";
-  o.json_out = json_out.empty() ? results + (o.quick ? "fwvr_table1_quick.json" : "fwvr_table1.json") : json_out;
-  o.report = report.empty() ? (o.quick ? "none" : results + "REPORT.md") : report;
+  o.json_out = json_out.empty() ? default_result_path("fwvr_table1", o.quick) : json_out;
+  o.report = report.empty() ? default_report_path(o.quick) : report;
 
   auto t0 = Clock::now();
   json r = run(o);
