@@ -389,8 +389,18 @@ struct ViewStackImpl {
     set_arg(k, 7, row_shift);
     set_arg(k, 8, o);
     std::size_t global[2] = {std::size_t(n), std::size_t(n)};
+    // Whole rows per work-group, as few groups as the device allows but at least two (both
+    // CPU cores): left to itself PoCL cuts the tiny n × n range into many groups, and their
+    // dispatch dominated the frame (n = 54: kernel 0.26 → 0.14 ms, frame 0.38 → 0.23 ms).
+    std::size_t max_group = 0;
+    cl::check(clGetKernelWorkGroupInfo(k, state().device, CL_KERNEL_WORK_GROUP_SIZE, sizeof max_group, &max_group, nullptr),
+              "clGetKernelWorkGroupInfo(view_interp)");
+    std::size_t rows = 0;
+    for (std::size_t d = 1; d <= std::size_t(n) / 2; ++d)
+      if (n % d == 0 && std::size_t(n) * d <= max_group) rows = d;
+    std::size_t local[2] = {std::size_t(n), rows};
     cl::Event done;
-    cl::check(clEnqueueNDRangeKernel(state().queue.get(), k, 2, nullptr, global, nullptr, 0, nullptr, done.out()),
+    cl::check(clEnqueueNDRangeKernel(state().queue.get(), k, 2, nullptr, global, rows ? local : nullptr, 0, nullptr, done.out()),
               "clEnqueueNDRangeKernel(view_interp)");
     cl_event e = done.get();
     cl::check(clWaitForEvents(1, &e), "clWaitForEvents(view_interp)");
