@@ -18,6 +18,20 @@ __kernel void view_interp(__global const float2* restrict stack, int n, int coun
   const int l = get_global_id(0), k = get_global_id(1);
   if (l >= n || k >= n) return;
   const size_t plane = (size_t)n * (size_t)n;
+  // The vector arguments read as arrays in place: copying them into private tables per work
+  // item cost more than the gather itself on PoCL.
+  const int* nodes = (const int*)&node;
+  const float* weights = (const float*)&weight;
+  const int* fl = (const int*)&flags;
+  int any = 0;
+  for (int q = 0; q < count; ++q) any |= fl[q];
+  float2 acc = (float2)(0.0f, 0.0f);
+  if (!any) {  // the whole-sphere stack: a plain weighted sum
+    const size_t at = (size_t)k * (size_t)n + (size_t)l;
+    for (int q = 0; q < count; ++q) acc += weights[q] * stack[(size_t)nodes[q] * plane + at];
+    out[at] = acc;
+    return;
+  }
   const int ks = k < n / 2 ? k : k - n, ls = l < n / 2 ? l : l - n;  // signed frequencies
   const int kf = k == 0 ? 0 : n - k, lf = l == 0 ? 0 : n - l;        // mirrored indices
   // Centring phases of the mirrors (angle in turns: −m·shift).
@@ -30,13 +44,6 @@ __kernel void view_interp(__global const float2* restrict stack, int n, int coun
   // spectrum. Its real part is the reflection of the bin's (real-valued) cosine.
   if (ls == -n / 2) pc = (float2)(cos(M_PI_F * (float)n * col_shift), 0.0f);
   if (ks == -n / 2) pr = (float2)(cos(M_PI_F * (float)n * row_shift), 0.0f);
-  int nodes[16] = {node.s0, node.s1, node.s2, node.s3, node.s4, node.s5, node.s6, node.s7,
-                   node.s8, node.s9, node.sa, node.sb, node.sc, node.sd, node.se, node.sf};
-  float weights[16] = {weight.s0, weight.s1, weight.s2, weight.s3, weight.s4, weight.s5, weight.s6, weight.s7,
-                       weight.s8, weight.s9, weight.sa, weight.sb, weight.sc, weight.sd, weight.se, weight.sf};
-  int fl[16] = {flags.s0, flags.s1, flags.s2, flags.s3, flags.s4, flags.s5, flags.s6, flags.s7,
-                flags.s8, flags.s9, flags.sa, flags.sb, flags.sc, flags.sd, flags.se, flags.sf};
-  float2 acc = (float2)(0.0f, 0.0f);
   for (int q = 0; q < count; ++q) {
     const int f = fl[q];
     const int kk = (f & 2) ? kf : k, ll = (f & 1) ? lf : l;
