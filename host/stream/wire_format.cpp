@@ -255,7 +255,8 @@ Chunk decode_chunk(const Bytes& m, const StreamHeader& h) {
   if (r.remaining() != expect_scales * 4 + value_bytes)
     r.bad("payload", "holds " + std::to_string(r.remaining()) + " bytes, the counts need " + std::to_string(expect_scales * 4 + value_bytes));
   c.scales.resize(expect_scales);
-  std::memcpy(c.scales.data(), r.take(expect_scales * 4, "scales"), expect_scales * 4);
+  const std::uint8_t* scale_bytes = r.take(expect_scales * 4, "scales");
+  if (expect_scales > 0) std::memcpy(c.scales.data(), scale_bytes, expect_scales * 4);  // float32 chunks have none (data() may be null)
   for (float s : c.scales)
     if (!std::isfinite(s) || s < 0) r.bad("scales", "holds " + std::to_string(s) + ", not a finite non-negative scale");
   c.values.resize(expect_count);
