@@ -249,7 +249,7 @@ std::size_t proc_status_bytes(const char* key) {
 
 nlohmann::json device_facts(const DeviceInfo& d) {
   return {{"name", d.name}, {"platform", d.platform}, {"version", d.version}, {"driver", d.driver}, {"type", d.type},
-          {"compute_units", d.compute_units}};
+          {"compute_units", d.compute_units}, {"global_memory_mib", double(d.global_memory) / (1024.0 * 1024.0)}};
 }
 
 bool parse_cli(CLI::App& app, int argc, char** argv, int& rc) {

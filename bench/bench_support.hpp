@@ -89,7 +89,7 @@ int guarded_main(const std::string& program, int (*impl)(int, char**), int argc,
 // VmRSS:, VmHWM:, ... of this process from /proc/self/status, in bytes (0 if unavailable).
 std::size_t proc_status_bytes(const char* key);
 
-// The device's name, platform, version, driver, type and compute units, for a result.
+// The device's name, platform, version, driver, type, compute units and memory, for a result.
 nlohmann::json device_facts(const DeviceInfo& device);
 
 // CLI11 parsing with the DESIGN.md exit codes: true to go on; false with `rc` set to 0

@@ -57,12 +57,6 @@ struct Options {
 
 // ---------------------------------------------------------------- small helpers
 
-json device_json(const DeviceInfo& d) {
-  return {{"name", d.name}, {"platform", d.platform}, {"version", d.version}, {"driver", d.driver},
-          {"type", d.type}, {"compute_units", d.compute_units},
-          {"global_memory_mib", double(d.global_memory) / (1024.0 * 1024.0)}};
-}
-
 int taps_of(Interp interp) {
   int w = interp_width(interp);
   return w * w * w;
@@ -442,7 +436,7 @@ json bench_all_devices(std::vector<VolumeCase>& volumes, const Options& o) {
   const std::vector<std::string> kernels{"bspline3", "es4"};
   auto views = spiral_views(o.views);
   for (const DeviceInfo& info : list_devices()) {
-    json d = device_json(info);
+    json d = device_facts(info);
     d["index"] = info.index;
     d["frames"] = json::array();
     try {
@@ -622,7 +616,7 @@ json run(const Options& o) {
   r["settings"] = {{"pad", kPad}, {"views", o.views}, {"deapodize", SpectrumOptions{}.deapodize},
                    {"prefilter", SpectrumOptions{}.prefilter}, {"warmup_frames", 1}};
   Device device = Device::open(o.device);
-  r["device"] = device_json(device.info());
+  r["device"] = device_facts(device.info());
   std::cerr << "fwvr-bench: " << r["machine"]["cpu_model"].get<std::string>() << ", " << r["machine"]["logical_cores"]
             << " cores; device " << device.info().name << " (" << device.info().platform << ", " << device.info().version << ")\n";
   r["skipped"] = json::array();

@@ -53,11 +53,6 @@ std::string fmt(double v, int prec = 2) {
   return buf;
 }
 
-json device_json(const DeviceInfo& d) {
-  return {{"name", d.name}, {"platform", d.platform}, {"version", d.version}, {"driver", d.driver},
-          {"type", d.type}, {"compute_units", d.compute_units}};
-}
-
 // Errors of one configuration over the views: worst and median rel L2, plus the sample.
 void add_errors(json& c, const std::vector<double>& errs) {
   Stats s = stats_of(errs);
@@ -286,7 +281,7 @@ std::string render_markdown(const json& r) {
 json run(const Options& o) {
   json r = result_header("pareto", 5, o.command, o.quick, o.json_out);
   Device device = Device::open(o.device);
-  r["device"] = device_json(device.info());
+  r["device"] = device_facts(device.info());
   std::cerr << "fwvr-pareto: device " << device.info().name << " (" << device.info().platform << ")\n";
 
   Phantom ph = gaussians_phantom(kExtent);

@@ -69,12 +69,6 @@ struct Options {
 
 // ---------------------------------------------------------------- helpers
 
-json device_json(const DeviceInfo& d) {
-  return {{"name", d.name}, {"platform", d.platform}, {"version", d.version}, {"driver", d.driver},
-          {"type", d.type}, {"compute_units", d.compute_units},
-          {"global_memory_mib", double(d.global_memory) / (1024.0 * 1024.0)}};
-}
-
 std::string fmt(double v, int prec = 2) {
   if (std::isnan(v)) return "—";
   char buf[64];
@@ -583,7 +577,7 @@ json run(const Options& o) {
                      {"ct_head_256_s", pr.large}});
   r["paper_table1"] = {{"machine", "Pentium III 500 MHz"}, {"unit", "s"}, {"alg2_cumulative", true}, {"rows", paper}};
   Device device = Device::open(o.device);
-  r["device"] = device_json(device.info());
+  r["device"] = device_facts(device.info());
   std::cerr << "fwvr-table1: " << r["machine"]["cpu_model"].get<std::string>() << ", " << r["machine"]["logical_cores"]
             << " cores; device " << device.info().name << " (" << device.info().platform << ")\n";
   r["skipped"] = json::array();

@@ -65,11 +65,6 @@ std::string fmt(double v, int prec = 2) {
   return buf;
 }
 
-json device_json(const DeviceInfo& d) {
-  return {{"name", d.name}, {"platform", d.platform}, {"version", d.version}, {"type", d.type},
-          {"compute_units", d.compute_units}};
-}
-
 SpectrumOptions fvr_options(const std::string& interp, double pad, bool deapodize) {
   SpectrumOptions s;
   s.interp = parse_interp(interp);
@@ -634,7 +629,7 @@ int main_impl(int argc, char** argv) {
   auto t0 = Clock::now();
   json r = result_header("peers", 5, o.command, o.quick, o.json_out);
   Device device = Device::open(o.device);
-  r["device"] = device_json(device.info());
+  r["device"] = device_facts(device.info());
   r["skipped"] = json::array();
   std::cerr << "fwvr-peers: device " << device.info().name << "; phantom accuracy\n";
   r["phantom"] = phantom_part(device, o);
