@@ -252,6 +252,28 @@ nlohmann::json device_facts(const DeviceInfo& d) {
           {"compute_units", d.compute_units}, {"global_memory_mib", double(d.global_memory) / (1024.0 * 1024.0)}};
 }
 
+std::string shell_quote(const std::string& s) {
+  std::string q = "'";
+  for (char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return q + "'";
+}
+
+void run_plot_script(const std::string& program, const std::string& python, const std::string& script,
+                     const std::vector<std::string>& args, nlohmann::json& chart) {
+  std::string quoted;
+  for (const auto& a : args) quoted += " " + shell_quote(a);
+  chart["written"] = false;
+  if (std::system((shell_quote(python) + " -c 'import matplotlib' >/dev/null 2>&1").c_str()) != 0) {
+    chart["message"] = "chart skipped: " + python + " has no matplotlib (pip install matplotlib, then run " + python + " bench/" +
+                       script + quoted + ")";
+  } else {
+    int rc = std::system((shell_quote(python) + " " + shell_quote(std::string(FWVR_SOURCE_DIR) + "/bench/" + script) + quoted).c_str());
+    chart["written"] = rc == 0;
+    chart["message"] = rc == 0 ? "chart written by bench/" + script : "bench/" + script + " failed (rc " + std::to_string(rc) + ")";
+  }
+  if (!chart["written"].get<bool>()) std::cerr << program << ": " << chart["message"].get<std::string>() << "\n";
+}
+
 bool parse_cli(CLI::App& app, int argc, char** argv, int& rc) {
   try {
     app.parse(argc, argv);

@@ -92,6 +92,16 @@ std::size_t proc_status_bytes(const char* key);
 // The device's name, platform, version, driver, type, compute units and memory, for a result.
 nlohmann::json device_facts(const DeviceInfo& device);
 
+// Quotes a string for /bin/sh.
+std::string shell_quote(const std::string& s);
+
+// Draws a chart: `python bench/SCRIPT ARGS...` (each argument shell-quoted). Sets
+// chart["written"] and chart["message"]; without matplotlib the chart is skipped with a
+// message saying how to draw it later. Unless written, the message goes to stderr as
+// "PROGRAM: message".
+void run_plot_script(const std::string& program, const std::string& python, const std::string& script,
+                     const std::vector<std::string>& args, nlohmann::json& chart);
+
 // CLI11 parsing with the DESIGN.md exit codes: true to go on; false with `rc` set to 0
 // (--help printed) or 2 (the usage error printed).
 bool parse_cli(CLI::App& app, int argc, char** argv, int& rc);

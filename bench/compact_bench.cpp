@@ -212,9 +212,9 @@ int main(int argc, char** argv) {
     r["load_average_end"] = bench::load_average();
     const std::string dir = std::string(FWVR_SOURCE_DIR) + "/bench/results";
     bench::write_text_file(dir + "/compact.json", r.dump(2) + "\n");
-    const std::string plot = "/usr/bin/python3 '" + std::string(FWVR_SOURCE_DIR) + "/bench/plot_compact.py' '" + dir + "/compact.json' '" +
-                             dir + "/compact_int16.png'";
-    const bool charted = std::system(plot.c_str()) == 0;
+    json chart;
+    bench::run_plot_script("compact-bench", "/usr/bin/python3", "plot_compact.py", {dir + "/compact.json", dir + "/compact_int16.png"}, chart);
+    const bool charted = chart["written"].get<bool>();
 
     std::ostringstream md;
     const json& ct = r["cthead"];

@@ -182,18 +182,7 @@ void run_chart(const Options& o, const std::string& json_path, json& chart) {
     chart["message"] = "chart skipped (--chart none)";
     return;
   }
-  const std::string script = std::string(FWVR_SOURCE_DIR) + "/bench/plot_pareto.py";
-  if (std::system((o.python + " -c 'import matplotlib' >/dev/null 2>&1").c_str()) != 0) {
-    chart["message"] = "chart skipped: " + o.python + " has no matplotlib (pip install matplotlib, then run " +
-                       o.python + " bench/plot_pareto.py " + json_path + " " + o.chart + ")";
-    std::cerr << "fwvr-pareto: " << chart["message"].get<std::string>() << "\n";
-    return;
-  }
-  std::string cmd = o.python + " '" + script + "' '" + json_path + "' '" + o.chart + "'";
-  int rc = std::system(cmd.c_str());
-  chart["written"] = rc == 0;
-  chart["message"] = rc == 0 ? "chart written by bench/plot_pareto.py" : "bench/plot_pareto.py failed (rc " + std::to_string(rc) + ")";
-  if (rc != 0) std::cerr << "fwvr-pareto: " << chart["message"].get<std::string>() << "\n";
+  run_plot_script("fwvr-pareto", o.python, "plot_pareto.py", {json_path, o.chart}, chart);
 }
 
 std::string render_markdown(const json& r) {

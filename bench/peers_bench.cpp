@@ -595,9 +595,7 @@ std::string render_markdown(const json& r) {
 void run_chart(const Options& o, const std::string& json_path, json& chart) {
   chart = {{"path", o.chart}, {"written", false}};
   if (o.chart == "none") return;
-  std::string cmd = "/usr/bin/python3 " + shell_quote(std::string(FWVR_SOURCE_DIR) + "/bench/plot_peers.py") + " " +
-                    shell_quote(json_path) + " " + shell_quote(o.chart);
-  chart["written"] = std::system(cmd.c_str()) == 0;
+  run_plot_script("fwvr-peers", "/usr/bin/python3", "plot_peers.py", {json_path, o.chart}, chart);
 }
 
 int main_impl(int argc, char** argv) {

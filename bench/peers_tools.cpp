@@ -110,10 +110,4 @@ bool have_program(const std::string& program) {
   return std::system(("command -v " + shell_quote(program) + " >/dev/null 2>&1").c_str()) == 0;
 }
 
-std::string shell_quote(const std::string& s) {
-  std::string q = "'";
-  for (char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
-  return q + "'";
-}
-
 }  // namespace fwvr::bench

@@ -36,7 +36,4 @@ ProcessRun run_process(const std::string& command, const std::string& log);
 // True when `program` is an executable found on PATH (or an existing path).
 bool have_program(const std::string& program);
 
-// Quotes a string for /bin/sh.
-std::string shell_quote(const std::string& s);
-
 }  // namespace fwvr::bench

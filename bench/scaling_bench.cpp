@@ -346,16 +346,7 @@ void run_chart(const Options& o, json& chart) {
     chart["message"] = "chart skipped (--chart none)";
     return;
   }
-  const std::string script = std::string(FWVR_SOURCE_DIR) + "/bench/plot_scaling.py";
-  if (std::system((o.python + " -c 'import matplotlib' >/dev/null 2>&1").c_str()) != 0) {
-    chart["message"] = "chart skipped: " + o.python + " has no matplotlib (then run " + o.python + " bench/plot_scaling.py " + o.json_out +
-                       " " + o.chart + ")";
-    std::cerr << "fwvr-scaling: " << chart["message"].get<std::string>() << "\n";
-    return;
-  }
-  int rc = std::system((o.python + " '" + script + "' '" + o.json_out + "' '" + o.chart + "'").c_str());
-  chart["written"] = rc == 0;
-  chart["message"] = rc == 0 ? "chart written by bench/plot_scaling.py" : "bench/plot_scaling.py failed (rc " + std::to_string(rc) + ")";
+  run_plot_script("fwvr-scaling", o.python, "plot_scaling.py", {o.json_out, o.chart}, chart);
 }
 
 // The view count of the ray caster at size n: its frames cost O(N³) (3 s at 256³ here).

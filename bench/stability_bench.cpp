@@ -478,16 +478,7 @@ void run_charts(const Options& o, json& chart) {
     chart["message"] = "charts skipped (--chart-dir none)";
     return;
   }
-  const std::string script = std::string(FWVR_SOURCE_DIR) + "/bench/plot_stability.py";
-  if (std::system((o.python + " -c 'import matplotlib' >/dev/null 2>&1").c_str()) != 0) {
-    chart["message"] = "charts skipped: " + o.python + " has no matplotlib (then run " + o.python + " bench/plot_stability.py " + o.json_out +
-                       " " + o.chart_dir + ")";
-    std::cerr << "fwvr-stability: " << chart["message"].get<std::string>() << "\n";
-    return;
-  }
-  int rc = std::system((o.python + " '" + script + "' '" + o.json_out + "' '" + o.chart_dir + "' '" + o.suffix + "'").c_str());
-  chart["written"] = rc == 0;
-  chart["message"] = rc == 0 ? "charts written by bench/plot_stability.py" : "bench/plot_stability.py failed (rc " + std::to_string(rc) + ")";
+  run_plot_script("fwvr-stability", o.python, "plot_stability.py", {o.json_out, o.chart_dir, o.suffix}, chart);
 }
 
 const json* find_ghost(const json& runs, const std::string& interp, double pad) {
