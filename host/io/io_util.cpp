@@ -1,5 +1,8 @@
 #include "io/io_util.hpp"
 
+#include <zlib.h>
+
+#include <algorithm>
 #include <cctype>
 #include <cerrno>
 #include <charconv>
@@ -19,6 +22,17 @@ namespace fwvr::io {
 
 void data_error(const std::string& path, const std::string& what) { fail(ErrorKind::Data, path + ": " + what); }
 void usage_error(const std::string& path, const std::string& what) { fail(ErrorKind::Usage, path + ": " + what); }
+
+std::uint32_t crc32_update(std::uint32_t crc, const void* data, std::size_t size) {
+  const auto* bytes = static_cast<const Bytef*>(data);
+  uLong c = crc;
+  for (std::size_t done = 0; done < size;) {
+    const std::size_t n = std::min<std::size_t>(size - done, std::size_t(1) << 30);
+    c = crc32(c, bytes + done, uInt(n));
+    done += n;
+  }
+  return std::uint32_t(c);
+}
 
 std::string quote(std::string_view value) {
   constexpr std::size_t kMax = 60;

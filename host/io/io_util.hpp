@@ -25,6 +25,10 @@ std::string read_file(const std::string& path);
 // open it say which header named it.
 std::string read_data_file(const std::string& data_path, const std::string& header_path, const std::string& field);
 
+// zlib's CRC-32 of `size` bytes, continuing `crc` (0 to start), for any size (zlib itself
+// takes 32-bit lengths): the checksum of the stack files and of the stream's messages.
+std::uint32_t crc32_update(std::uint32_t crc, const void* data, std::size_t size);
+
 // Checked arithmetic.
 std::optional<std::size_t> checked_mul(std::size_t a, std::size_t b);
 std::optional<std::size_t> checked_add(std::size_t a, std::size_t b);

@@ -7,8 +7,6 @@
 // The CRC32 (zlib) covers the header (CRC field zeroed) and the payload.
 #include "fwvr/interp.hpp"
 
-#include <zlib.h>
-
 #include <algorithm>
 #include <array>
 #include <bit>
@@ -22,6 +20,7 @@
 #include "device/cl_error.hpp"
 #include "fwvr/error.hpp"
 #include "io/atomic_file.hpp"
+#include "io/io_util.hpp"
 #include "render/fwvr_impl.hpp"
 
 static_assert(std::endian::native == std::endian::little, "the .fwvs reader/writer assumes a little-endian host");
@@ -136,15 +135,7 @@ std::string header_bytes(const Header& h) {
 }
 
 std::uint32_t crc_of(const std::string& header, const char* payload, std::size_t bytes) {
-  uLong crc = crc32(0L, Z_NULL, 0);
-  crc = crc32(crc, reinterpret_cast<const Bytef*>(header.data()), uInt(header.size()));
-  std::size_t done = 0;
-  while (done < bytes) {
-    std::size_t chunk = std::min<std::size_t>(bytes - done, std::size_t(1) << 30);
-    crc = crc32(crc, reinterpret_cast<const Bytef*>(payload + done), uInt(chunk));
-    done += chunk;
-  }
-  return std::uint32_t(crc);
+  return io::crc32_update(io::crc32_update(0, header.data(), header.size()), payload, bytes);
 }
 
 Header header_for(FwvrRenderer& r, std::uint64_t fingerprint) {

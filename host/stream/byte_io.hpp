@@ -8,13 +8,11 @@
 #include <vector>
 
 #include "fwvr/error.hpp"
+#include "io/io_util.hpp"
 
 static_assert(std::endian::native == std::endian::little, "the stream codec copies fields as little-endian");
 
 namespace fwvr::stream::detail {
-
-// zlib CRC-32 of bytes [0, size).
-std::uint32_t crc32_of(const std::uint8_t* data, std::size_t size);
 
 class ByteWriter {
  public:
@@ -33,7 +31,7 @@ class ByteWriter {
   void put_text(const std::string& text, std::size_t width) {  // NUL-padded, truncated to width
     for (std::size_t i = 0; i < width; ++i) bytes_.push_back(i < text.size() ? std::uint8_t(text[i]) : 0);
   }
-  void put_crc() { put(crc32_of(bytes_.data(), bytes_.size())); }  // CRC of everything so far
+  void put_crc() { put(io::crc32_update(0, bytes_.data(), bytes_.size())); }  // CRC of everything so far
   std::vector<std::uint8_t>& bytes() { return bytes_; }
 
  private:
@@ -87,7 +85,7 @@ class ByteReader {
     if (b_.size() < pos_ + 4) bad("crc32", "missing: the message is truncated (" + std::to_string(b_.size()) + " bytes)");
     std::uint32_t stored;
     std::memcpy(&stored, b_.data() + b_.size() - 4, 4);
-    if (crc32_of(b_.data(), b_.size() - 4) != stored)
+    if (io::crc32_update(0, b_.data(), b_.size() - 4) != stored)
       bad("crc32", "mismatch over " + std::to_string(b_.size()) + " bytes: the message is truncated or corrupt");
     end_ = b_.size() - 4;
   }

@@ -1,6 +1,4 @@
 // Encoding and validating decoding of the stream messages (layout: include/fwvr/stream.hpp).
-#include <zlib.h>
-
 #include <algorithm>
 #include <cmath>
 #include <cstring>
@@ -15,19 +13,6 @@
 #include "stream/quantise.hpp"
 
 namespace fwvr::stream {
-
-namespace detail {
-std::uint32_t crc32_of(const std::uint8_t* data, std::size_t size) {
-  uLong crc = crc32(0L, Z_NULL, 0);
-  std::size_t done = 0;
-  while (done < size) {  // zlib takes uInt lengths
-    const std::size_t n = std::min<std::size_t>(size - done, std::size_t(1) << 30);
-    crc = crc32(crc, data + done, uInt(n));
-    done += n;
-  }
-  return std::uint32_t(crc);
-}
-}  // namespace detail
 
 namespace {
 
