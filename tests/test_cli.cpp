@@ -7,9 +7,7 @@
 #include <catch2/catch.hpp>
 #include <nlohmann/json.hpp>
 
-#include <fcntl.h>
 #include <signal.h>
-#include <spawn.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -31,9 +29,8 @@
 #include "fwvr/io.hpp"
 #include "fwvr/metrics.hpp"
 #include "fwvr/phantom.hpp"
+#include "test_cli_support.hpp"
 #include "test_io_helpers.hpp"
-
-extern char** environ;
 
 namespace clitest {
 namespace {
@@ -76,21 +73,7 @@ struct Result {
 Result run_cli(const std::vector<std::string>& args, double timeout_s = 60) {
   TempDir capture;
   const std::string out_path = capture.file("stdout"), err_path = capture.file("stderr");
-  std::vector<std::string> argv_store{FWVR_CLI};
-  argv_store.insert(argv_store.end(), args.begin(), args.end());
-  std::vector<char*> argv;
-  for (auto& a : argv_store) argv.push_back(a.data());
-  argv.push_back(nullptr);
-
-  posix_spawn_file_actions_t actions;
-  posix_spawn_file_actions_init(&actions);
-  posix_spawn_file_actions_addopen(&actions, 0, "/dev/null", O_RDONLY, 0);
-  posix_spawn_file_actions_addopen(&actions, 1, out_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-  posix_spawn_file_actions_addopen(&actions, 2, err_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-  pid_t pid = 0;
-  const int rc = posix_spawn(&pid, argv[0], &actions, nullptr, argv.data(), environ);
-  posix_spawn_file_actions_destroy(&actions);
-  REQUIRE(rc == 0);
+  const pid_t pid = clitest::spawn_cli(args, out_path, err_path);
 
   Result r;
   int status = 0;

@@ -5,9 +5,7 @@
 #include <catch2/catch.hpp>
 #include <nlohmann/json.hpp>
 
-#include <fcntl.h>
 #include <signal.h>
-#include <spawn.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -22,10 +20,9 @@
 #include "fwvr/io.hpp"
 #include "fwvr/metrics.hpp"
 #include "fwvr/stream.hpp"
+#include "test_cli_support.hpp"
 #include "test_io_helpers.hpp"
 #include "test_stream_support.hpp"
-
-extern char** environ;
 
 namespace {
 
@@ -33,20 +30,7 @@ namespace {
 class Process {
  public:
   Process(const std::vector<std::string>& args, const iotest::TempDir& dir, const std::string& name)
-      : out_(dir.file(name + ".out")), err_(dir.file(name + ".err")) {
-    std::vector<std::string> store{FWVR_CLI};
-    store.insert(store.end(), args.begin(), args.end());
-    std::vector<char*> argv;
-    for (auto& a : store) argv.push_back(a.data());
-    argv.push_back(nullptr);
-    posix_spawn_file_actions_t actions;
-    posix_spawn_file_actions_init(&actions);
-    posix_spawn_file_actions_addopen(&actions, 0, "/dev/null", O_RDONLY, 0);
-    posix_spawn_file_actions_addopen(&actions, 1, out_.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    posix_spawn_file_actions_addopen(&actions, 2, err_.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    REQUIRE(posix_spawn(&pid_, argv[0], &actions, nullptr, argv.data(), environ) == 0);
-    posix_spawn_file_actions_destroy(&actions);
-  }
+      : out_(dir.file(name + ".out")), err_(dir.file(name + ".err")), pid_(clitest::spawn_cli(args, out_, err_)) {}
   ~Process() {
     if (pid_ > 0 && !exited_) {
       kill(pid_, SIGKILL);
