@@ -15,6 +15,7 @@
 #include <cstring>
 #include <fstream>
 #include <iterator>
+#include <optional>
 #include <sstream>
 
 #include "device/cl_error.hpp"
@@ -213,6 +214,7 @@ struct ViewStackImpl {
   std::uint64_t fingerprint = 0;
   cl::Mem stack, out;
   cl::Kernel kernel, mirror_kernel;
+  std::optional<std::size_t> interp_rows;  // rows per work-group of view_interp (0: the device's choice), found once
 
   DeviceState& state() { return fwvr->fvr_.internals().state_; }
   std::size_t plane_bytes() const { return std::size_t(info.coef_size) * info.coef_size * sizeof(cl_float2); }
@@ -357,6 +359,19 @@ struct ViewStackImpl {
 
   double interpolate(const View& view, ViewScheme scheme, bool mirror_coefficients) { return run(weights(view, scheme, mirror_coefficients)); }
 
+  // Whole rows per work-group, as few groups as the device allows but at least two (both
+  // CPU cores): left to itself PoCL cuts the tiny n × n range into many groups, and their
+  // dispatch dominated the frame (n = 54: kernel 0.26 → 0.14 ms, frame 0.38 → 0.23 ms).
+  std::size_t rows_per_group(cl_kernel k, std::size_t n) {
+    std::size_t max_group = 0;
+    cl::check(clGetKernelWorkGroupInfo(k, state().device, CL_KERNEL_WORK_GROUP_SIZE, sizeof max_group, &max_group, nullptr),
+              "clGetKernelWorkGroupInfo(view_interp)");
+    std::size_t rows = 0;
+    for (std::size_t d = 1; d <= n / 2; ++d)
+      if (n % d == 0 && n * d <= max_group) rows = d;
+    return rows;
+  }
+
   double run(const Weights& w) {
     cl_int16 node{}, flags{};
     cl_float16 weight{};
@@ -380,15 +395,8 @@ struct ViewStackImpl {
     set_arg(k, 7, row_shift);
     set_arg(k, 8, o);
     std::size_t global[2] = {std::size_t(n), std::size_t(n)};
-    // Whole rows per work-group, as few groups as the device allows but at least two (both
-    // CPU cores): left to itself PoCL cuts the tiny n × n range into many groups, and their
-    // dispatch dominated the frame (n = 54: kernel 0.26 → 0.14 ms, frame 0.38 → 0.23 ms).
-    std::size_t max_group = 0;
-    cl::check(clGetKernelWorkGroupInfo(k, state().device, CL_KERNEL_WORK_GROUP_SIZE, sizeof max_group, &max_group, nullptr),
-              "clGetKernelWorkGroupInfo(view_interp)");
-    std::size_t rows = 0;
-    for (std::size_t d = 1; d <= std::size_t(n) / 2; ++d)
-      if (n % d == 0 && std::size_t(n) * d <= max_group) rows = d;
+    if (!interp_rows) interp_rows = rows_per_group(k, std::size_t(n));
+    const std::size_t rows = *interp_rows;
     std::size_t local[2] = {std::size_t(n), rows};
     cl::Event done;
     cl::check(clEnqueueNDRangeKernel(state().queue.get(), k, 2, nullptr, global, rows ? local : nullptr, 0, nullptr, done.out()),
