@@ -58,6 +58,19 @@ void quantise_int16(const std::complex<float>* values, int arrays, int rows, int
   }
 }
 
+double sum_of_squared_scales(const float* scales, int arrays, int rows, int cols, int block) {
+  const Blocking b = blocking(rows, cols, block);
+  double sum = 0;
+  for (int a = 0; a < arrays; ++a)
+    for (int by = 0; by < b.nby; ++by)
+      for (int bx = 0; bx < b.nbx; ++bx) {
+        const double s = scales[(std::size_t(a) * b.nby + by) * b.nbx + bx];
+        const int h = std::min(rows, (by + 1) * b.bh) - by * b.bh, w = std::min(cols, (bx + 1) * b.bw) - bx * b.bw;
+        sum += double(h) * w * s * s;
+      }
+  return sum;
+}
+
 void dequantise_int16(const std::int16_t* q, const float* scales, int arrays, int rows, int cols, int block,
                       std::complex<float>* values) {
   const Blocking b = blocking(rows, cols, block);

@@ -16,6 +16,9 @@ std::size_t scale_blocks(int rows, int cols, int block);
 // per-block scales (arrays × scale_blocks each).
 void quantise_int16(const std::complex<float>* values, int arrays, int rows, int cols, int block, std::vector<std::int16_t>& q,
                     std::vector<float>& scales);
+// Σ over every value of s², s being the scale of the value's block (a value's quantisation
+// error is bounded by a multiple of its scale).
+double sum_of_squared_scales(const float* scales, int arrays, int rows, int cols, int block);
 // The inverse: x̂ = q · s.
 void dequantise_int16(const std::int16_t* q, const float* scales, int arrays, int rows, int cols, int block,
                       std::complex<float>* values);

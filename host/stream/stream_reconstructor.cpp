@@ -11,6 +11,7 @@
 #include "fwvr/stream.hpp"
 #include "render/inverse_fft.hpp"
 #include "stream/hermitian.hpp"
+#include "stream/quantise.hpp"
 #include "wavelet/fourier_wavelet.hpp"
 
 namespace fwvr {
@@ -87,17 +88,8 @@ struct StreamReconstructor::Impl {
     if (c.element != Element::int16) return;
     // Per bin |Δre|, |Δim| ≤ 0.504 s, so |Δ|² ≤ 2 (0.504 s)²; a half-plane bin stands for
     // at most 2 bins of the full array.
-    const int cols = c.columns();
-    const int bh = c.quant_block == 0 ? 1 : c.quant_block, bw = c.quant_block == 0 ? cols : c.quant_block;
-    const int nbx = (cols + bw - 1) / bw, nby = (c.size + bh - 1) / bh;
-    double sum = 0;
-    for (int a = 0; a < c.arrays; ++a)
-      for (int r = 0; r < c.size; ++r)
-        for (int col = 0; col < cols; ++col) {
-          const double s = c.scales[std::size_t(a) * nbx * nby + std::size_t(r / bh) * nbx + col / bw];
-          sum += 2.0 * 2.0 * (kInt16StepBound * s) * (kInt16StepBound * s);
-        }
-    sum_sq_bound += sum / (double(c.size) * c.size);
+    const double sum_s2 = stream::detail::sum_of_squared_scales(c.scales.data(), c.arrays, c.size, c.columns(), c.quant_block);
+    sum_sq_bound += 2.0 * 2.0 * kInt16StepBound * kInt16StepBound * sum_s2 / (double(c.size) * c.size);
   }
 
   void add(const Chunk& c) {
