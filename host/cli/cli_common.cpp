@@ -141,24 +141,18 @@ SpectrumOptions RenderSettings::spectrum() const {
 }
 
 ImageGeometry RenderSettings::geometry(const ImageGeometry& fallback) const {
-  ImageGeometry g = fallback;
-  if (pixel) {
-    if (!(*pixel > 0) || !std::isfinite(*pixel)) fail(ErrorKind::Usage, "--pixel " + std::to_string(*pixel) + ": must be positive");
-    // Keep the field of view when only the pixel size changes.
-    double fov = fallback.width * fallback.pixel;
-    g.pixel = *pixel;
-    g.width = g.height = std::max(1, static_cast<int>(std::ceil(fov / *pixel - 1e-9)));
-  }
+  if (pixel && (!(*pixel > 0) || !std::isfinite(*pixel))) fail(ErrorKind::Usage, "--pixel " + std::to_string(*pixel) + ": must be positive");
+  int width = 0, height = 0;
   if (!size.empty()) {
     auto p = split(size, 'x');
     if (p.empty() || p.size() > 2) fail(ErrorKind::Usage, "--size '" + size + "': expected W or WxH");
     double w = parse_number(p[0], "--size"), h = p.size() == 2 ? parse_number(p[1], "--size") : w;
     if (w < 1 || h < 1 || w > 16384 || h > 16384 || w != std::floor(w) || h != std::floor(h))
       fail(ErrorKind::Usage, "--size '" + size + "': each side must be an integer in 1..16384");
-    g.width = static_cast<int>(w);
-    g.height = static_cast<int>(h);
+    width = static_cast<int>(w);
+    height = static_cast<int>(h);
   }
-  return g;
+  return fallback.resized(pixel.value_or(0.0), width, height);
 }
 
 nlohmann::json to_json(const DeviceInfo& i) {

@@ -89,17 +89,8 @@ StreamSource::Job StreamSource::begin(const Request& q) {
   FwvrRenderer& r = *impl_->renderer;
   auto& impl = r.internals();
   auto& state = impl.fvr_.internals().state_;
-  // The geometry: the server's default unless the request names one (as RenderSettings::geometry).
-  ImageGeometry g = impl_->geometry;
-  if (q.pixel > 0 && q.width == 0) {
-    const double fov = g.width * g.pixel;
-    g.pixel = q.pixel;
-    g.width = g.height = std::max(1, int(std::ceil(fov / q.pixel - 1e-9)));
-  } else if (q.width > 0) {
-    g.width = q.width;
-    g.height = q.height;
-    if (q.pixel > 0) g.pixel = q.pixel;
-  }
+  // The geometry: the server's default unless the request names one (as the CLI's --pixel / --size).
+  const ImageGeometry g = impl_->geometry.resized(q.pixel, q.width, q.height);
   fwvr::detail::validate_view(q.view);
   fwvr::detail::validate_geometry(g);
   if (g.width > impl_->max_side || g.height > impl_->max_side)

@@ -4,6 +4,7 @@
 //   u = (-sinφ, cosφ, 0)               image columns (x-y plane, as in the paper)
 //   v = u × d = (cosθ cosφ, cosθ sinφ, -sinθ)   image rows
 // Pixel (r, c) is the ray through s = (c-(W-1)/2)·Δ·u + (r-(H-1)/2)·Δ·v.
+#include <algorithm>
 #include <array>
 #include <cmath>
 
@@ -32,6 +33,21 @@ struct ImageGeometry {
   // World offset of column c along u, and of row r along v.
   double column_offset(double c) const { return (c - (width - 1) / 2.0) * pixel; }
   double row_offset(double r) const { return (r - (height - 1) / 2.0) * pixel; }
+
+  // This geometry asked for at another pixel size and/or size (0 keeps what is there): a new
+  // pixel size alone keeps the field of view (W = H = ⌈W·Δ / Δ'⌉); a new W × H replaces it.
+  ImageGeometry resized(double new_pixel, int new_width = 0, int new_height = 0) const {
+    ImageGeometry g = *this;
+    if (new_pixel > 0) {
+      g.pixel = new_pixel;
+      g.width = g.height = std::max(1, static_cast<int>(std::ceil(width * pixel / new_pixel - 1e-9)));
+    }
+    if (new_width > 0) {
+      g.width = new_width;
+      g.height = new_height;
+    }
+    return g;
+  }
 };
 
 }  // namespace fwvr
