@@ -14,6 +14,12 @@ option(FWVR_BUILD_BENCH "Build the benchmark programs" ON)
 option(FWVR_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(FWVR_NATIVE "Compile host code with -march=native" OFF)
 
+# ccache, when installed, makes rebuilds across build trees and worktrees cheap.
+find_program(FWVR_CCACHE ccache)
+if(FWVR_CCACHE AND NOT CMAKE_CXX_COMPILER_LAUNCHER)
+  set(CMAKE_CXX_COMPILER_LAUNCHER ${FWVR_CCACHE})
+endif()
+
 include(GNUInstallDirs)
 include(CMakePackageConfigHelpers)
 
