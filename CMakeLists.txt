@@ -54,28 +54,55 @@ add_custom_command(
   VERBATIM)
 
 # --- the library ---
-file(GLOB_RECURSE FWVR_LIB_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/host/*.cpp)
-list(FILTER FWVR_LIB_SOURCES EXCLUDE REGEX "/host/cli/")
-add_library(fwvr SHARED ${FWVR_LIB_SOURCES} ${FWVR_EMBEDDED})
+# host/ minus the CLI is the core (pipeline stages, renderers, stack, I/O); host/stream and
+# host/net are the streaming layer, its own target on top of the core. Both are compiled
+# once, with hidden visibility, into
+#   libfwvr.so        the installed library: only the FWVR_API declarations are exported;
+#   libfwvr_internal  a static archive of the same objects for the test suite, whose stage
+#                     tests call the internal stage interfaces directly.
+file(GLOB_RECURSE FWVR_CORE_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/host/*.cpp)
+list(FILTER FWVR_CORE_SOURCES EXCLUDE REGEX "/host/(cli|stream|net)/")
+file(GLOB FWVR_STREAM_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/host/stream/*.cpp ${CMAKE_SOURCE_DIR}/host/net/*.cpp)
+
+function(fwvr_library_objects target)
+  set_target_properties(${target} PROPERTIES POSITION_INDEPENDENT_CODE ON CXX_VISIBILITY_PRESET hidden
+                        VISIBILITY_INLINES_HIDDEN ON)
+  target_include_directories(${target}
+    PUBLIC $<BUILD_INTERFACE:${CMAKE_SOURCE_DIR}/include> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
+    PRIVATE ${CMAKE_SOURCE_DIR}/host)
+  target_compile_definitions(${target} PRIVATE CL_TARGET_OPENCL_VERSION=120 CL_USE_DEPRECATED_OPENCL_1_2_APIS)
+  target_compile_options(${target} PRIVATE ${FWVR_WARNINGS})
+  if(FWVR_NATIVE)
+    target_compile_options(${target} PRIVATE -march=native)
+  endif()
+  target_link_libraries(${target} PRIVATE OpenCL::OpenCL clFFT PkgConfig::FFTW3F ZLIB::ZLIB PNG::PNG OpenMP::OpenMP_CXX
+                        nlohmann_json::nlohmann_json)
+endfunction()
+
+add_library(fwvr_core OBJECT ${FWVR_CORE_SOURCES} ${FWVR_EMBEDDED})
+fwvr_library_objects(fwvr_core)
+add_library(fwvr_stream OBJECT ${FWVR_STREAM_SOURCES})
+fwvr_library_objects(fwvr_stream)
+target_link_libraries(fwvr_stream PUBLIC fwvr_core)
+
+set(FWVR_LINK_LIBS OpenCL::OpenCL clFFT PkgConfig::FFTW3F ${FFTW3F_THREADS_LIB} ZLIB::ZLIB PNG::PNG OpenMP::OpenMP_CXX)
+add_library(fwvr SHARED $<TARGET_OBJECTS:fwvr_core> $<TARGET_OBJECTS:fwvr_stream>)
 add_library(fwvr::fwvr ALIAS fwvr)
 set_target_properties(fwvr PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION 0)
-target_include_directories(fwvr
-  PUBLIC $<BUILD_INTERFACE:${CMAKE_SOURCE_DIR}/include> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
-  PRIVATE ${CMAKE_SOURCE_DIR}/host)
-target_compile_definitions(fwvr PRIVATE CL_TARGET_OPENCL_VERSION=120 CL_USE_DEPRECATED_OPENCL_1_2_APIS)
-target_compile_options(fwvr PRIVATE ${FWVR_WARNINGS})
-if(FWVR_NATIVE)
-  target_compile_options(fwvr PRIVATE -march=native)
-endif()
-target_link_libraries(fwvr PRIVATE OpenCL::OpenCL clFFT PkgConfig::FFTW3F ${FFTW3F_THREADS_LIB}
-                      ZLIB::ZLIB PNG::PNG OpenMP::OpenMP_CXX nlohmann_json::nlohmann_json)
+target_include_directories(fwvr PUBLIC $<BUILD_INTERFACE:${CMAKE_SOURCE_DIR}/include>
+                                       $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_link_libraries(fwvr PRIVATE ${FWVR_LINK_LIBS})
+
+add_library(fwvr_internal STATIC $<TARGET_OBJECTS:fwvr_core> $<TARGET_OBJECTS:fwvr_stream>)
+target_include_directories(fwvr_internal PUBLIC ${CMAKE_SOURCE_DIR}/include ${CMAKE_SOURCE_DIR}/host)
+target_link_libraries(fwvr_internal PUBLIC ${FWVR_LINK_LIBS})
 
 # --- the CLI ---
 file(GLOB FWVR_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/host/cli/*.cpp)
 add_executable(fwvr_cli ${FWVR_CLI_SOURCES})
 # $ORIGIN-relative RPATH: the installed CLI finds libfwvr wherever the prefix is moved.
 set_target_properties(fwvr_cli PROPERTIES OUTPUT_NAME fwvr INSTALL_RPATH "\$ORIGIN/../${CMAKE_INSTALL_LIBDIR}")
-target_include_directories(fwvr_cli PRIVATE ${CMAKE_SOURCE_DIR}/host)
+target_include_directories(fwvr_cli PRIVATE ${CMAKE_SOURCE_DIR}/host)  # cli/ headers; it links only the exported API
 target_compile_definitions(fwvr_cli PRIVATE CL_TARGET_OPENCL_VERSION=120 CL_USE_DEPRECATED_OPENCL_1_2_APIS)
 target_compile_options(fwvr_cli PRIVATE ${FWVR_WARNINGS})
 target_link_libraries(fwvr_cli PRIVATE fwvr CLI11::CLI11 nlohmann_json::nlohmann_json)

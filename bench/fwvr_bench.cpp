@@ -22,14 +22,14 @@
 #include <sstream>
 
 #include "bench_support.hpp"
-#include "device/cl_error.hpp"
-#include "device/device_state.hpp"
+#include "cl/cl_error.hpp"
+#include "cl/device_state.hpp"
 #include "fwvr/device.hpp"
 #include "fwvr/error.hpp"
 #include "fwvr/io.hpp"
 #include "fwvr/render.hpp"
-#include "render/slice_extractor.hpp"
-#include "render/spectrum.hpp"
+#include "pipeline/slice.hpp"
+#include "pipeline/spectrum.hpp"
 
 namespace fwvr::bench {
 namespace {

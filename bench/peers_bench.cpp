@@ -24,8 +24,8 @@
 #include <sstream>
 
 #include "bench_support.hpp"
-#include "device/cl_error.hpp"
-#include "device/device_state.hpp"
+#include "cl/cl_error.hpp"
+#include "cl/device_state.hpp"
 #include "fwvr/device.hpp"
 #include "fwvr/error.hpp"
 #include "fwvr/io.hpp"
@@ -34,8 +34,8 @@
 #include "fwvr/raycast.hpp"
 #include "fwvr/render.hpp"
 #include "peers_tools.hpp"
-#include "render/slice_extractor.hpp"
-#include "render/spectrum.hpp"
+#include "pipeline/slice.hpp"
+#include "pipeline/spectrum.hpp"
 
 namespace fwvr::bench {
 namespace {

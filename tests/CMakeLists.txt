@@ -8,7 +8,8 @@ target_compile_definitions(fwvr_tests PRIVATE
   FWVR_DATA_DIR="${CMAKE_SOURCE_DIR}/../shared/data"
   FWVR_CLI="$<TARGET_FILE:fwvr_cli>")
 target_compile_definitions(fwvr_tests PRIVATE CL_TARGET_OPENCL_VERSION=120 CL_USE_DEPRECATED_OPENCL_1_2_APIS)
-# Tests reach into host/ internals (device buffers, slice tables), so they use OpenCL directly.
-target_link_libraries(fwvr_tests PRIVATE fwvr Catch2::Catch2 OpenCL::OpenCL nlohmann_json::nlohmann_json)
+# The stage tests call host/'s internal interfaces (device buffers, slice tables), which
+# libfwvr.so does not export: they link the same objects as a static archive.
+target_link_libraries(fwvr_tests PRIVATE fwvr_internal Catch2::Catch2 OpenCL::OpenCL nlohmann_json::nlohmann_json)
 add_dependencies(fwvr_tests fwvr_cli)
 catch_discover_tests(fwvr_tests PROPERTIES TIMEOUT 600)

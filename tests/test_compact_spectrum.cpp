@@ -14,14 +14,14 @@
 #include <string>
 #include <vector>
 
-#include "device/cl_error.hpp"
+#include "cl/cl_error.hpp"
 #include "fwvr/error.hpp"
 #include "fwvr/metrics.hpp"
 #include "fwvr/phantom.hpp"
 #include "fwvr/render.hpp"
 #include "render/fvr_impl.hpp"
-#include "render/slice_extractor.hpp"
-#include "render/spectrum.hpp"
+#include "pipeline/slice.hpp"
+#include "pipeline/spectrum.hpp"
 #include "test_support.hpp"
 
 using namespace fwvr;
@@ -116,8 +116,8 @@ TEST_CASE("int16 spectrum: small added error, kernel equals its C++ twin", "[com
     CHECK(e <= 1e-4);
   }
   // The OpenCL kernel against extract_slice_host on the same int16 spectrum.
-  auto& state = device.state();
-  auto& spec = b.internals().spectrum_;
+  auto& state = fwvr::detail::state_of(device);
+  auto& spec = fwvr::detail::impl_of(b).spectrum_;
   const auto& g = spec.geometry;
   SliceGrid grid{slice_grid_size(g, geo), geo};
   std::size_t count = std::size_t(grid.size / 2 + 1) * grid.size;

@@ -5,7 +5,7 @@
 
 #include "fwvr/phantom.hpp"
 #include "fwvr/render.hpp"
-#include "render/interp_kernel.hpp"
+#include "pipeline/interp_kernel.hpp"
 #include "test_support.hpp"
 
 using namespace fwvr;

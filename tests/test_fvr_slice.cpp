@@ -16,9 +16,9 @@
 #include <random>
 #include <vector>
 
-#include "device/cl_error.hpp"
-#include "render/slice_extractor.hpp"
-#include "render/spectrum.hpp"
+#include "cl/cl_error.hpp"
+#include "pipeline/slice.hpp"
+#include "pipeline/spectrum.hpp"
 #include "test_support.hpp"
 
 using namespace fwvr;
@@ -87,7 +87,7 @@ cd reference_bin(const Volume& vol, const SpectrumGeometry& g, const View& view,
 }
 
 std::vector<std::complex<float>> device_slice(const DeviceSpectrum& spec, const View& view, const SliceGrid& grid) {
-  auto& state = test::device().state();
+  auto& state = fwvr::detail::state_of(test::device());
   std::size_t count = std::size_t(grid.size / 2 + 1) * grid.size;
   auto out = create_buffer(state, CL_MEM_READ_WRITE, count * sizeof(cl_float2), "test slice");
   SliceExtractor extractor(state, spec);
@@ -123,7 +123,7 @@ TEST_CASE("slice values equal a brute-force DTFT within the kernel's aliasing bo
       SpectrumOptions options;
       options.interp = interp;
       options.pad = pad;
-      DeviceSpectrum spec = build_device_spectrum(test::device().state(), vol, options);
+      DeviceSpectrum spec = build_device_spectrum(fwvr::detail::state_of(test::device()), vol, options);
       const auto& g = spec.geometry;
       SliceGrid grid{40, ImageGeometry{30, 26, 0.6}};
       auto got = device_slice(spec, view, grid);
@@ -158,7 +158,7 @@ TEST_CASE("interpolating kernels reproduce the DFT samples exactly on grid point
     options.pad = 0.0;
     options.deapodize = false;
     options.prefilter = true;
-    DeviceSpectrum spec = build_device_spectrum(test::device().state(), vol, options);
+    DeviceSpectrum spec = build_device_spectrum(fwvr::detail::state_of(test::device()), vol, options);
     const auto& g = spec.geometry;
     REQUIRE(g.padded[0] * g.spacing[0] == Approx(g.padded[1] * g.spacing[1]));
     int M = int(g.padded[1]);
@@ -179,11 +179,11 @@ TEST_CASE("the C++ reference loop computes the same slice as the OpenCL kernel",
   for (Interp interp : {Interp::nearest, Interp::bspline3, Interp::es6}) {
     SpectrumOptions options;
     options.interp = interp;
-    DeviceSpectrum spec = build_device_spectrum(test::device().state(), vol, options);
+    DeviceSpectrum spec = build_device_spectrum(fwvr::detail::state_of(test::device()), vol, options);
     View view = View::degrees(71, 212);
     SliceGrid grid{slice_grid_size(spec.geometry, ImageGeometry{30, 30, 1.0}), ImageGeometry{30, 30, 1.0}};
     auto got = device_slice(spec, view, grid);
-    auto& state = test::device().state();
+    auto& state = fwvr::detail::state_of(test::device());
     std::size_t bytes = spec.geometry.device_bytes();
     cl_int err = CL_SUCCESS;
     void* mapped = clEnqueueMapBuffer(state.queue.get(), spec.buffer.get(), CL_TRUE, CL_MAP_READ, 0, bytes, 0, nullptr, nullptr, &err);

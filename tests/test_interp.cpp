@@ -81,11 +81,11 @@ double rel_diff(const std::vector<std::complex<float>>& a, const std::vector<std
 
 std::vector<std::complex<float>> direct(Fixture& f, const View& view) {
   f.renderer.start(view, f.geometry);
-  auto& impl = f.renderer.internals();
-  cl_mem c = impl.current_->pyramid.approx[f.renderer.levels()].get();
+  auto& impl = fwvr::detail::impl_of(f.renderer);
+  cl_mem c = impl.pyramid().approx[std::size_t(f.renderer.levels())].get();
   const int n = f.stack.info().coef_size;
   std::vector<std::complex<float>> out(std::size_t(n) * n);
-  auto& state = impl.fvr_.internals().state_;
+  auto& state = impl.state();
   REQUIRE(clEnqueueReadBuffer(state.queue.get(), c, CL_TRUE, 0, out.size() * 8, out.data(), 0, nullptr, nullptr) == CL_SUCCESS);
   return out;
 }

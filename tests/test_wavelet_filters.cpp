@@ -7,8 +7,8 @@
 #include <numbers>
 
 #include "fwvr/error.hpp"
-#include "wavelet/filters.hpp"
-#include "wavelet/fourier_wavelet.hpp"
+#include "pipeline/wavelet_filters.hpp"
+#include "pipeline/wavelet.hpp"
 
 using fwvr::detail::WaveletFilter;
 using cplx = std::complex<double>;

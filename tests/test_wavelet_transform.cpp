@@ -28,12 +28,12 @@
 
 #include <unistd.h>
 
-#include "device/cl_error.hpp"
-#include "device/device_state.hpp"
+#include "cl/cl_error.hpp"
+#include "cl/device_state.hpp"
 #include "fwvr/error.hpp"
 #include "test_support.hpp"
-#include "wavelet/filters.hpp"
-#include "wavelet/fourier_wavelet.hpp"
+#include "pipeline/wavelet_filters.hpp"
+#include "pipeline/wavelet.hpp"
 
 using fwvr::detail::FourierWavelet;
 using fwvr::detail::WaveletFilter;
@@ -109,7 +109,7 @@ Array2 dft2(const Array2& x, int sign) {
 
 // ---------------------------------------------------------------- device helpers
 
-fwvr::detail::DeviceState& state() { return fwvr::test::device().state(); }
+fwvr::detail::DeviceState& state() { return fwvr::detail::state_of(fwvr::test::device()); }
 
 fwvr::cl::Mem upload(const Array2& a) {
   std::vector<cl_float2> f(a.v.size());

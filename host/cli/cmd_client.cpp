@@ -13,8 +13,6 @@
 #include "cli/commands.hpp"
 #include "fwvr/error.hpp"
 #include "fwvr/stream.hpp"
-#include "io/atomic_file.hpp"
-#include "net/client.hpp"
 
 namespace fwvr::cli {
 namespace {
@@ -30,7 +28,7 @@ struct ClientCommand {
 };
 
 int run_client(const ClientCommand& c) {
-  auto [host, port] = net::parse_host_port(c.address);
+  auto [host, port] = parse_host_port(c.address);
   if (!std::isfinite(c.theta) || c.theta < 0 || c.theta > 180)
     fail(ErrorKind::Usage, "--theta " + std::to_string(c.theta) + ": must be within [0, 180] degrees");
   if (!std::isfinite(c.phi)) fail(ErrorKind::Usage, "--phi: must be a finite angle");
@@ -90,7 +88,7 @@ int run_client(const ClientCommand& c) {
     stream::write_recording(c.record, client.last_messages());
     log["recording"] = c.record;
   }
-  io::write_file_atomic(c.prefix + "_log.json", {log.dump(2) + "\n"});
+  write_text_file(c.prefix + "_log.json", log.dump(2) + "\n");
   if (!c.quiet) std::cout << "done: " << levels.size() << " levels, " << total_bytes << " bytes in " << total_ms << " ms" << std::endl;
   return 0;
 }

@@ -3,7 +3,6 @@
 
 #include "cli/cli_common.hpp"
 #include "cli/commands.hpp"
-#include "render/spectrum.hpp"
 
 namespace fwvr::cli {
 
@@ -32,7 +31,7 @@ void add_info_command(CLI::App& root, Action& run) {
       const Volume& v = loaded.volume;
       auto [lo, hi] = std::minmax_element(v.voxels.begin(), v.voxels.end());
       SpectrumOptions options = settings->spectrum();
-      auto geometry = detail::plan_spectrum(v, options);
+      auto geometry = plan_spectrum(v, options);
       ImageGeometry image = settings->geometry(default_image_geometry(v.dims, v.spacing));
       Device device = Device::open(settings->device);
       MemoryPlan plan = plan_memory(v, options, image, device.info());

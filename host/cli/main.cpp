@@ -5,6 +5,7 @@
 #include <iostream>
 #include <new>
 
+#include "cli/api_flags.hpp"
 #include "cli/commands.hpp"
 #include "fwvr/error.hpp"
 
@@ -39,7 +40,7 @@ int main(int argc, char** argv) {
   try {
     return run ? run() : 2;
   } catch (const fwvr::Error& e) {
-    std::cerr << "fwvr: " << e.what() << "\n";
+    std::cerr << "fwvr: " << fwvr::cli::in_cli_terms(e.what()) << "\n";
     return e.exit_code();
   } catch (const std::bad_alloc&) {
     std::cerr << "fwvr: out of host memory (try a smaller --pad, --size or volume)\n";

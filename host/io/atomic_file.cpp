@@ -1,5 +1,7 @@
 #include "io/atomic_file.hpp"
 
+#include "fwvr/io.hpp"
+
 #include <unistd.h>
 
 #include <atomic>
@@ -46,3 +48,7 @@ void write_file_atomic(const std::string& path, std::initializer_list<std::strin
 }
 
 }  // namespace fwvr::io
+
+namespace fwvr {
+void write_text_file(const std::string& path, const std::string& text) { io::write_file_atomic(path, {text}); }
+}  // namespace fwvr

@@ -10,7 +10,7 @@ Volume load_volume_file(const std::string& path, const RawOptions& raw) {
   const bool header_format = ext == ".nrrd" || ext == ".nhdr" || ext == ".mhd" || ext == ".mha" || ext == ".npy";
   const bool raw_options = raw.dims || raw.type || raw.spacing || raw.big_endian || raw.header_bytes != 0;
   if (header_format && raw_options)
-    io::usage_error(path, "--dims/--type/--spacing/--endian apply only to headerless raw files; this file has a header");
+    io::usage_error(path, "RawOptions apply only to headerless raw files; this file has a header");
   if (ext == ".nrrd" || ext == ".nhdr") return read_nrrd(path);
   if (ext == ".mhd" || ext == ".mha") return read_metaimage(path);
   if (ext == ".npy") return read_npy_volume(path);

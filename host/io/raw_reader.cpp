@@ -1,4 +1,4 @@
-// Headerless .raw (or .raw.gz) volumes described by RawOptions (--dims, --type, ...).
+// Headerless .raw (or .raw.gz) volumes described by RawOptions (dims, type, spacing, endian).
 #include <cmath>
 
 #include "fwvr/error.hpp"
@@ -17,18 +17,18 @@ Volume read_raw(const std::string& path, const RawOptions& raw) {
   if (!type) io::usage_error(path, "unknown --type " + io::quote(*raw.type));
   const auto& d = *raw.dims;
   for (std::size_t a = 0; a < 3; ++a)
-    if (d[a] == 0) io::usage_error(path, "--dims " + std::to_string(d[0]) + "," + std::to_string(d[1]) + "," +
+    if (d[a] == 0) io::usage_error(path, "RawOptions::dims " + std::to_string(d[0]) + "," + std::to_string(d[1]) + "," +
                                              std::to_string(d[2]) + " has a zero dimension");
   std::optional<std::size_t> n = io::checked_mul(d[0], d[1]);
   if (n) n = io::checked_mul(*n, d[2]);
   if (!n || *n > kMaxVoxels || !io::checked_mul(*n, io::type_size(*type)))
-    io::usage_error(path, "--dims " + std::to_string(d[0]) + "," + std::to_string(d[1]) + "," + std::to_string(d[2]) +
+    io::usage_error(path, "RawOptions::dims " + std::to_string(d[0]) + "," + std::to_string(d[1]) + "," + std::to_string(d[2]) +
                               " is too large (limit " + std::to_string(kMaxVoxels) + " voxels)");
   std::array<double, 3> spacing{1, 1, 1};
   if (raw.spacing) {
     spacing = *raw.spacing;
     for (double s : spacing)
-      if (!std::isfinite(s) || !(s > 0)) io::usage_error(path, "--spacing values must be finite and > 0");
+      if (!std::isfinite(s) || !(s > 0)) io::usage_error(path, "RawOptions::spacing values must be finite and > 0");
   }
   if (raw.header_bytes > static_cast<std::size_t>(INT64_MAX)) io::usage_error(path, "header bytes too large");
 

@@ -1,14 +1,15 @@
 #pragma once
 // The FVR plan's state, shared with the Fourier-wavelet renderer (same spectrum, same
 // slice extraction, same inverse-FFT resources).
+#include <algorithm>
 #include <chrono>
 #include <map>
 #include <memory>
 
 #include "fwvr/render.hpp"
-#include "render/inverse_fft.hpp"
-#include "render/slice_extractor.hpp"
-#include "render/spectrum.hpp"
+#include "pipeline/ifft.hpp"
+#include "pipeline/slice.hpp"
+#include "pipeline/spectrum.hpp"
 
 namespace fwvr::detail {
 
@@ -27,7 +28,12 @@ class FvrImpl {
   SizeResources& resources(int size);
   SliceGrid grid(const ImageGeometry& geometry) const { return {slice_grid_size(spectrum_.geometry, geometry, grid_multiple_), geometry}; }
   Image render(const View& view, const ImageGeometry& geometry, FrameTimes* times);
+  // The image into a device buffer; the event completes when it is there (nothing waited for).
+  cl::Event render_to(const View& view, const ImageGeometry& geometry, cl_mem out, std::size_t offset, FrameTimes& times);
   ImageGeometry default_geometry() const;
+  // Slice grids of M a multiple of `multiple` from now on (FWVR: 2^(levels+1), so that
+  // every level's native grid stays even).
+  void require_grid_multiple(int multiple) { grid_multiple_ = std::max(grid_multiple_, multiple); }
 
   Device device_;
   DeviceState& state_;
@@ -35,7 +41,7 @@ class FvrImpl {
   DeviceSpectrum spectrum_;
   SliceExtractor extractor_;
   FftBackend backend_;
-  int grid_multiple_ = 4;  // M is a multiple of this (FWVR raises it to 2^(levels+1))
+  int grid_multiple_ = 4;  // M is a multiple of this (require_grid_multiple)
   std::map<int, SizeResources> sizes_;
 };
 

@@ -8,7 +8,7 @@
 
 #include "fwvr/fwvr.hpp"
 #include "render/fvr_impl.hpp"
-#include "wavelet/fourier_wavelet.hpp"
+#include "pipeline/wavelet.hpp"
 
 namespace fwvr::detail {
 
@@ -38,6 +38,22 @@ class FwvrImpl {
   // native resolution or full size for `geometry`, without touching the current view.
   Image image_from_approximation(cl_mem c_top, const ImageGeometry& geometry, bool native, WaveletTimes* times);
 
+  // The stage interface the view-interpolation stack builds on (host/stack/):
+  // slice + FWD of `view` → its level-M approximation (valid until the next call);
+  cl_mem approximation(const View& view, const ImageGeometry& geometry);
+  // the level-0 plane of that view;
+  cl_mem level0_plane() const;
+  // the FWD of a plane made from it (same grid) → that plane's level-M approximation. The
+  // pyramid then belongs to no view: image() needs a new start().
+  cl_mem approximation_of_plane(cl_mem level0);
+  // The current view's pyramid (after start()), e.g. for streaming it out.
+  const FourierWavelet::Pyramid& pyramid() const;
+  DeviceState& state() { return core().state_; }
+  // Memory flags of coefficient planes of side `size` for the inverse FFT in use.
+  cl_mem_flags plane_flags(int size) { return core().resources(size).fft->slice_flags(); }
+  FvrImpl& core() { return impl_of(fvr_); }
+  const FvrImpl& core() const { return impl_of(const_cast<FvrRenderer&>(fvr_)); }
+
   FvrRenderer fvr_;
   WaveletFilter filter_;
   WaveletOptions wavelet_;
@@ -45,6 +61,7 @@ class FwvrImpl {
   std::map<int, Plan> plans_;
   Plan* current_ = nullptr;
   ImageGeometry geometry_;
+  bool has_view_ = false;       // the current plan's pyramid is start()'s view
   int accumulated_level_ = -1;  // level of the image held in Plan::accum, -1: none
 };
 

@@ -102,3 +102,7 @@ StreamHeader StreamClient::fetch(const Request& request, Device& device, const s
 }
 
 }  // namespace fwvr
+
+namespace fwvr {
+std::pair<std::string, int> parse_host_port(const std::string& text) { return net::parse_host_port(text); }
+}  // namespace fwvr

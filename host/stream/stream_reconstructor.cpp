@@ -6,13 +6,13 @@
 #include <cmath>
 #include <map>
 
-#include "device/cl_error.hpp"
+#include "cl/cl_error.hpp"
 #include "fwvr/error.hpp"
 #include "fwvr/stream.hpp"
-#include "render/inverse_fft.hpp"
+#include "pipeline/ifft.hpp"
 #include "stream/hermitian.hpp"
-#include "stream/quantise.hpp"
-#include "wavelet/fourier_wavelet.hpp"
+#include "pipeline/quantise.hpp"
+#include "pipeline/wavelet.hpp"
 
 namespace fwvr {
 
@@ -57,7 +57,7 @@ struct StreamReconstructor::Impl {
   double norm_r = 1;
 
   Impl(Device& device, const StreamHeader& h, FftBackend fft)
-      : header(h), state(device.state()), backend(fft), filter(make_filter(h.wavelet)) {
+      : header(h), state(fwvr::detail::state_of(device)), backend(fft), filter(make_filter(h.wavelet)) {
     const int N = h.slice_size;
     transform = std::make_unique<fwvr::detail::FourierWavelet>(state, filter, N, N, h.levels);
     flags = inverse_fft(N).slice_flags();

@@ -3,7 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
-#include "device/cl_error.hpp"
+#include "cl/cl_error.hpp"
 #include "fwvr/error.hpp"
 #include "fwvr/interp.hpp"
 #include "fwvr/stream.hpp"
@@ -87,8 +87,8 @@ void StreamSource::set_max_image_side(int pixels) { impl_->max_side = std::clamp
 
 StreamSource::Job StreamSource::begin(const Request& q) {
   FwvrRenderer& r = *impl_->renderer;
-  auto& impl = r.internals();
-  auto& state = impl.fvr_.internals().state_;
+  auto& impl = fwvr::detail::impl_of(r);
+  auto& state = impl.state();
   // The geometry: the server's default unless the request names one (as the CLI's --pixel / --size).
   const ImageGeometry g = impl_->geometry.resized(q.pixel, q.width, q.height);
   fwvr::detail::validate_view(q.view);
@@ -125,7 +125,7 @@ StreamSource::Job StreamSource::begin(const Request& q) {
   }
   h.source = Source::direct;
   r.start(q.view, g);
-  auto& pyramid = impl.current_->pyramid;
+  const auto& pyramid = impl.pyramid();
   // Copied to the host now: the renderer holds one view, and the next request may replace it.
   auto c = read_plane(state, pyramid.approx[std::size_t(M)].get(), N >> M);
   stream::detail::append_half_plane(c.data(), N >> M, top.half);

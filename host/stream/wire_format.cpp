@@ -9,15 +9,15 @@
 #include "fwvr/stream.hpp"
 #include "io/atomic_file.hpp"
 #include "net/frame.hpp"
-#include "stream/byte_io.hpp"
-#include "stream/quantise.hpp"
+#include "io/byte_codec.hpp"
+#include "pipeline/quantise.hpp"
 
 namespace fwvr::stream {
 
 namespace {
 
-using detail::ByteReader;
-using detail::ByteWriter;
+using io::ByteReader;
+using io::ByteWriter;
 
 constexpr char kRequestMagic[4] = {'F', 'W', 'V', 'Q'};
 constexpr char kHeaderMagic[4] = {'F', 'W', 'V', 'C'};
@@ -87,7 +87,7 @@ Bytes encode(const Request& q) {
 }
 
 Request decode_request(const Bytes& m) {
-  ByteReader r(m, "request");
+  ByteReader r(m, "stream request");
   r.expect_start(kRequestMagic);
   Request q;
   q.id = r.get<std::uint32_t>("request_id");
@@ -126,7 +126,7 @@ Bytes encode(const StreamHeader& h) {
 }
 
 StreamHeader decode_header(const Bytes& m) {
-  ByteReader r(m, "header");
+  ByteReader r(m, "stream header");
   r.expect_start(kHeaderMagic);
   r.expect_trailing_crc();
   StreamHeader h;
@@ -199,7 +199,7 @@ Bytes encode_chunk(std::uint32_t id, ChunkKind kind, int level, int size, Elemen
 }
 
 Chunk decode_chunk(const Bytes& m, const StreamHeader& h) {
-  ByteReader r(m, "chunk");
+  ByteReader r(m, "stream chunk");
   r.expect_start(kChunkMagic);
   r.expect_trailing_crc();
   Chunk c;
@@ -268,7 +268,7 @@ Bytes encode(const End& e) {
 }
 
 End decode_end(const Bytes& m) {
-  ByteReader r(m, "end");
+  ByteReader r(m, "stream end");
   r.expect_start(kEndMagic);
   End e;
   e.id = r.get<std::uint32_t>("request_id");
@@ -290,7 +290,7 @@ Bytes encode(const ErrorMessage& e) {
 }
 
 ErrorMessage decode_error(const Bytes& m) {
-  ByteReader r(m, "error");
+  ByteReader r(m, "stream error");
   r.expect_start(kErrorMagic);
   ErrorMessage e;
   e.id = r.get<std::uint32_t>("request_id");

@@ -6,9 +6,12 @@
 #include <string>
 #include <vector>
 
+#include "fwvr/cl_types.hpp"
+#include "fwvr/export.hpp"
+
 namespace fwvr {
 
-struct DeviceInfo {
+struct FWVR_API DeviceInfo {
   int index = 0;              // position in the flat list over all platforms
   std::string platform;
   std::string name;
@@ -22,20 +25,32 @@ struct DeviceInfo {
 };
 
 // Every device of every platform, in a stable order (platform, then device).
-std::vector<DeviceInfo> list_devices();
+FWVR_API std::vector<DeviceInfo> list_devices();
 
-namespace detail { struct DeviceState; }
+class Device;
+namespace detail {
+struct DeviceState;
+DeviceState& state_of(const Device& device);  // the library's own access (hidden symbol)
+}  // namespace detail
 
-class Device {
+class FWVR_API Device {
  public:
   // selector: "" (then env FWVR_DEVICE, else device 0), an index, or a case-insensitive
   // substring of "platform name / device name". Unknown selector → Error(Usage).
   static Device open(const std::string& selector = "");
+  // An application's own OpenCL objects, shared rather than taken over: the library holds
+  // its own references (clRetain*) while the Device lives, and every command it issues goes
+  // to `queue` (in order, as OpenCL orders one queue). Kernels are built for `device` in
+  // `context`. A queue without CL_QUEUE_PROFILING_ENABLE works; the device-side stage
+  // times then read 0. Error(Usage) when the queue does not belong to the context/device.
+  static Device wrap(ClContext context, ClDeviceId device, ClQueue queue);
 
   const DeviceInfo& info() const;
-  detail::DeviceState& state() const { return *state_; }
+  ClContext context() const;  // the context and queue the library uses (not retained for you)
+  ClQueue queue() const;
 
  private:
+  friend detail::DeviceState& detail::state_of(const Device& device);
   explicit Device(std::shared_ptr<detail::DeviceState> state) : state_(std::move(state)) {}
   std::shared_ptr<detail::DeviceState> state_;
 };

@@ -3,6 +3,7 @@
 // CLI exit codes of DESIGN.md, so callers never have to parse messages.
 #include <stdexcept>
 #include <string>
+#include "fwvr/export.hpp"
 
 namespace fwvr {
 
@@ -13,7 +14,7 @@ enum class ErrorKind : int {
   Device = 4,  // OpenCL / device failure
 };
 
-class Error : public std::runtime_error {
+class FWVR_API Error : public std::runtime_error {
  public:
   Error(ErrorKind kind, const std::string& message) : std::runtime_error(message), kind_(kind) {}
   ErrorKind kind() const noexcept { return kind_; }

@@ -9,19 +9,20 @@
 #include <string>
 
 #include "fwvr/render.hpp"
+#include "fwvr/export.hpp"
 
 namespace fwvr {
 
-struct WaveletOptions {
+struct FWVR_API WaveletOptions {
   std::string wavelet = "bspline4";  // DESIGN.md names: haar, bspline1..4, ortho-spline1..4, bior2.2, bior4.4, db2..db10
   int levels = 0;                    // M; 0 = from the data size as the paper does (2 for 128³, 3 for 256³)
   bool pyramidal = false;            // reconstruct level by level (eq. 12) instead of the non-pyramidal combined filters
 };
 
 // M the paper would pick for a volume: log2(largest dimension) − 5, at least 1.
-int default_levels(const Volume& volume);
+FWVR_API int default_levels(const Volume& volume);
 
-struct WaveletTimes {
+struct FWVR_API WaveletTimes {
   double slice_ms = 0;   // slice extraction (device)
   double expand_ms = 0;  // half-plane → full plane (device)
   double fwd_ms = 0;     // Fourier-wavelet decomposition, all levels (device)
@@ -30,9 +31,13 @@ struct WaveletTimes {
   double total_ms = 0;   // wall time of the call
 };
 
-namespace detail { class FwvrImpl; }
+class FwvrRenderer;
+namespace detail {
+class FwvrImpl;
+FwvrImpl& impl_of(FwvrRenderer& renderer);  // the library's own access (hidden symbol)
+}  // namespace detail
 
-class FwvrRenderer {
+class FWVR_API FwvrRenderer {
  public:
   FwvrRenderer(Device& device, const Volume& volume, const SpectrumOptions& spectrum = {}, const WaveletOptions& wavelet = {},
                FftBackend fft = FftBackend::automatic);
@@ -59,9 +64,8 @@ class FwvrRenderer {
   FvrRenderer& fvr();  // the underlying FVR plan (same spectrum), e.g. to compare level 0 with FVR
   int slice_size(const ImageGeometry& geometry) const;  // M of the slice grid (a multiple of 2^(levels+1))
 
-  detail::FwvrImpl& internals() { return *impl_; }  // for the library's own layers (view interpolation)
-
  private:
+  friend detail::FwvrImpl& detail::impl_of(FwvrRenderer& renderer);
   std::unique_ptr<detail::FwvrImpl> impl_;
 };
 

@@ -2,10 +2,11 @@
 // A 2-D float image: H rows × W columns, row-major, row 0 first (top of a PNG).
 #include <cstddef>
 #include <vector>
+#include "fwvr/export.hpp"
 
 namespace fwvr {
 
-struct Image {
+struct FWVR_API Image {
   int width = 0;
   int height = 0;
   std::vector<float> pixels;  // width*height, row-major

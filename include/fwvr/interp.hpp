@@ -23,6 +23,7 @@
 #include <vector>
 
 #include "fwvr/fwvr.hpp"
+#include "fwvr/export.hpp"
 
 namespace fwvr {
 
@@ -33,10 +34,10 @@ enum class ViewScheme {
   aligned,   // the bilinear nodes, each reconstructed and rotated in plane onto the view's frame before
              // blending: removes the in-plane rotation cos θ·Δφ between azimuth neighbours (the pole)
 };
-ViewScheme parse_view_scheme(const std::string& name);  // "bilinear" | "cubic" | "aligned"; Error(Usage) otherwise
-std::string view_scheme_name(ViewScheme scheme);
+FWVR_API ViewScheme parse_view_scheme(const std::string& name);  // "bilinear" | "cubic" | "aligned"; Error(Usage) otherwise
+FWVR_API std::string view_scheme_name(ViewScheme scheme);
 
-struct StackOptions {
+struct FWVR_API StackOptions {
   double dtheta_deg = 10.0;  // Δθ: Nθ = round(180/Δθ) + 1 rings (90 must be a multiple of Δθ within 1e-6)
   double dphi_deg = 10.0;    // Δφ: Nφ = round(360/Δφ) (360 must be a multiple of Δφ)
   // K: ring i holds ⌈K |cos θi|⌉·Nφ azimuths (at least Nφ), so neighbours in φ differ by an
@@ -48,7 +49,7 @@ struct StackOptions {
   bool hemisphere = false;
 };
 
-struct StackInfo {
+struct FWVR_API StackInfo {
   int ntheta = 0, nphi = 0;   // rings, and the azimuths of the regular grid (ring i has ring_nphi[i])
   int pole_refine = 1;
   bool hemisphere = false;    // rings cover θ ∈ [0, π/2] (mirrored beyond) instead of [0, π]
@@ -66,7 +67,7 @@ struct StackInfo {
   double dphi() const;
 };
 
-struct InterpTimes {
+struct FWVR_API InterpTimes {
   double interp_ms = 0;  // interpolation kernel (device)
   double fwr_ms = 0;     // reconstruction to full size (device; 0 for native)
   double ifft_ms = 0;    // inverse FFT + crop
@@ -75,11 +76,11 @@ struct InterpTimes {
 
 // A content fingerprint of a volume (dims, spacing and voxels, FNV-1a 64): a stack file
 // records it so a stack is never applied to another volume.
-std::uint64_t volume_fingerprint(const Volume& volume);
+FWVR_API std::uint64_t volume_fingerprint(const Volume& volume);
 
 namespace detail { struct ViewStackImpl; }
 
-class ViewStack {
+class FWVR_API ViewStack {
  public:
   using Progress = std::function<void(int done, int total)>;
   // Precomputes the stack on the device: one slice + FWD per node with θ ≤ π/2, one flip +
@@ -118,7 +119,7 @@ class ViewStack {
 
 // Interaction session (Algorithm 3 then Algorithm 2): frames during motion come from the
 // stack; when the view stops, the exact image is refined level by level M..0.
-struct OrbitFrame {
+struct FWVR_API OrbitFrame {
   View view;
   bool moving = true;  // true: interpolated from the stack; false: a refinement step at rest
   int level = 0;       // level of the image (M for interpolated frames)
@@ -128,7 +129,7 @@ struct OrbitFrame {
 // Replays `path`: one interpolated frame per view; then, at the last view (the stop),
 // start() + image(M), image(M−1), …, image(0) of the exact renderer (levels − 0 + 1 frames;
 // the first carries the start() time).
-std::vector<OrbitFrame> replay_orbit(ViewStack& stack, FwvrRenderer& renderer, const std::vector<View>& path, bool native,
+FWVR_API std::vector<OrbitFrame> replay_orbit(ViewStack& stack, FwvrRenderer& renderer, const std::vector<View>& path, bool native,
                                      ViewScheme scheme = ViewScheme::bilinear,
                                      const std::function<void(const OrbitFrame&)>& on_frame = {});
 

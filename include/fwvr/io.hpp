@@ -8,11 +8,12 @@
 
 #include "fwvr/image.hpp"
 #include "fwvr/volume.hpp"
+#include "fwvr/export.hpp"
 
 namespace fwvr {
 
 // Options a headerless .raw file needs (and that may override nothing else).
-struct RawOptions {
+struct FWVR_API RawOptions {
   std::optional<std::array<std::size_t, 3>> dims;   // --dims X,Y,Z
   std::optional<std::string> type;                  // --type uint8|int8|uint16|int16|uint32|int32|float|double
   std::optional<std::array<double, 3>> spacing;     // --spacing SX,SY,SZ
@@ -43,17 +44,17 @@ inline constexpr std::size_t kMaxVoxels = std::size_t(1) << 31;  // 2 Gi voxels 
 //    (nz, ny, nx) -> dims (nx, ny, nz); fortran_order True is transposed to x-fastest.
 //  - raw: header_bytes are skipped after decompression for .raw.gz.
 // Every byte count must match the header exactly (truncated and oversized data are errors).
-Volume load_volume_file(const std::string& path, const RawOptions& raw = {});
+FWVR_API Volume load_volume_file(const std::string& path, const RawOptions& raw = {});
 
 // Individual parsers, exposed for tests and fuzzing. `path` is used for messages and to
 // resolve detached data files relative to the header's directory.
-Volume read_nrrd(const std::string& path);
-Volume read_metaimage(const std::string& path);
-Volume read_npy_volume(const std::string& path);
-Volume read_raw(const std::string& path, const RawOptions& raw);
+FWVR_API Volume read_nrrd(const std::string& path);
+FWVR_API Volume read_metaimage(const std::string& path);
+FWVR_API Volume read_npy_volume(const std::string& path);
+FWVR_API Volume read_raw(const std::string& path, const RawOptions& raw);
 
 // Header-only parsing from memory (no data read): used by the fuzz tests. Throws Error(Data).
-struct HeaderInfo {
+struct FWVR_API HeaderInfo {
   std::array<std::size_t, 3> dims{0, 0, 0};
   std::array<double, 3> spacing{1, 1, 1};
   std::string type;
@@ -62,19 +63,21 @@ struct HeaderInfo {
   std::string data_file;  // empty: attached
   std::size_t data_offset = 0;  // byte offset of attached data after the header
 };
-HeaderInfo parse_nrrd_header(const std::string& text);
-HeaderInfo parse_metaimage_header(const std::string& text);
-HeaderInfo parse_npy_header(const std::string& bytes);
+FWVR_API HeaderInfo parse_nrrd_header(const std::string& text);
+FWVR_API HeaderInfo parse_metaimage_header(const std::string& text);
+FWVR_API HeaderInfo parse_npy_header(const std::string& bytes);
 
 // Image output. Writes to a temporary file and renames, so a failure leaves no partial file.
-void write_npy(const std::string& path, const Image& image);  // float32, shape (H, W)
-void write_pfm(const std::string& path, const Image& image);  // grey PFM (bottom row first, per the format)
+FWVR_API void write_npy(const std::string& path, const Image& image);  // float32, shape (H, W)
+FWVR_API void write_pfm(const std::string& path, const Image& image);  // grey PFM (bottom row first, per the format)
 // PNG windowed for display: [lo, hi] → [0, 255]; lo == hi means min/max of the image.
-void write_png(const std::string& path, const Image& image, double lo = 0.0, double hi = 0.0);
-void write_image(const std::string& path, const Image& image);  // by extension: .npy .pfm .png
-Image read_npy_image(const std::string& path);                   // float32/float64 2-D .npy (tests)
+FWVR_API void write_png(const std::string& path, const Image& image, double lo = 0.0, double hi = 0.0);
+FWVR_API void write_image(const std::string& path, const Image& image);  // by extension: .npy .pfm .png
+FWVR_API Image read_npy_image(const std::string& path);                   // float32/float64 2-D .npy (tests)
 
 // Writing a volume (tests, demos): NRRD with raw or gzip encoding, float32 little-endian.
-void write_nrrd(const std::string& path, const Volume& volume, bool gzip = false);
+FWVR_API void write_nrrd(const std::string& path, const Volume& volume, bool gzip = false);
+// `text` to `path` atomically (a temporary file renamed over it): never a partial file.
+FWVR_API void write_text_file(const std::string& path, const std::string& text);
 
 }  // namespace fwvr

@@ -8,17 +8,18 @@
 #include "fwvr/image.hpp"
 #include "fwvr/view.hpp"
 #include "fwvr/volume.hpp"
+#include "fwvr/export.hpp"
 
 namespace fwvr {
 
-struct RaycastOptions {
+struct FWVR_API RaycastOptions {
   double step = 0;     // world units per sample; 0 = half the smallest voxel spacing
   bool cubic = false;  // Catmull–Rom instead of trilinear sampling
 };
 
 namespace detail { class RaycastImpl; }
 
-class RayCaster {
+class FWVR_API RayCaster {
  public:
   RayCaster(Device& device, const Volume& volume, const RaycastOptions& options = {});
   ~RayCaster();

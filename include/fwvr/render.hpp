@@ -8,7 +8,9 @@
 #include <memory>
 #include <string>
 
+#include "fwvr/cl_types.hpp"
 #include "fwvr/device.hpp"
+#include "fwvr/export.hpp"
 #include "fwvr/error.hpp"
 #include "fwvr/image.hpp"
 #include "fwvr/view.hpp"
@@ -18,25 +20,25 @@ namespace fwvr {
 
 // Spectrum interpolation kernels. es4/es6/es8: exponential of semicircle of width 4/6/8.
 enum class Interp { nearest, trilinear, keys, bspline3, es4, es6, es8 };
-Interp parse_interp(const std::string& name);  // Error(Usage) on unknown names
-std::string interp_name(Interp interp);
-int interp_width(Interp interp);
+FWVR_API Interp parse_interp(const std::string& name);  // Error(Usage) on unknown names
+FWVR_API std::string interp_name(Interp interp);
+FWVR_API int interp_width(Interp interp);
 
 enum class FftBackend { automatic, clfft, fftw };
 
 // DESIGN.md's default image: Δ = the smallest spacing, W = H = ⌈|(Nx sx, Ny sy, Nz sz)| / Δ⌉,
 // so no view is clipped.
-ImageGeometry default_image_geometry(const std::array<std::size_t, 3>& dims, const std::array<double, 3>& spacing);
-FftBackend parse_fft_backend(const std::string& name);
-std::string fft_backend_name(FftBackend backend);
+FWVR_API ImageGeometry default_image_geometry(const std::array<std::size_t, 3>& dims, const std::array<double, 3>& spacing);
+FWVR_API FftBackend parse_fft_backend(const std::string& name);
+FWVR_API std::string fft_backend_name(FftBackend backend);
 
 // Storage of the resident spectrum. int16: short2 per bin with one float scale per block
 // of `SpectrumOptions::quant_block` stored bins (max |re|,|im| of the block → 32767).
 enum class Precision { float32, int16 };
-Precision parse_precision(const std::string& name);  // "float32" | "int16", else Error(Usage)
-std::string precision_name(Precision precision);
+FWVR_API Precision parse_precision(const std::string& name);  // "float32" | "int16", else Error(Usage)
+FWVR_API std::string precision_name(Precision precision);
 
-struct SpectrumOptions {
+struct FWVR_API SpectrumOptions {
   double pad = 0.2;           // zero-padding fraction per axis (paper: 0.2)
   Interp interp = Interp::es4;
   bool deapodize = true;      // divide the volume by the kernel's per-axis transform
@@ -53,7 +55,7 @@ struct SpectrumOptions {
   bool cubic_padding = false;  // pad every axis to the largest padded size (for comparisons)
 };
 
-struct SpectrumGeometry {
+struct FWVR_API SpectrumGeometry {
   std::array<std::size_t, 3> dims{};     // volume N per axis (images and slice grids follow it)
   std::array<std::size_t, 3> box{};      // the part transformed (= dims unless cropped)
   std::array<std::size_t, 3> box_offset{};  // first voxel of the box
@@ -75,7 +77,7 @@ struct SpectrumGeometry {
 
 // What a plan needs before anything is allocated (bytes). On a CPU device the device
 // buffers live in host memory, so the host figures include them.
-struct MemoryPlan {
+struct FWVR_API MemoryPlan {
   std::size_t voxels = 0;
   std::size_t volume_host = 0;         // the caller's float volume (input)
   std::size_t planes_host = 0;         // 2-D spectra of the box's planes (preprocessing only)
@@ -97,31 +99,38 @@ struct MemoryPlan {
   std::string problem;
   ErrorKind problem_kind = ErrorKind::Other;  // Device (device memory) or Data (host memory)
 };
+// The spectrum's layout for `volume` (padded sizes, halo, crop box, storage), without
+// building it: dims alone unless options.crop, which scans the voxels for the box.
+FWVR_API SpectrumGeometry plan_spectrum(const Volume& volume, const SpectrumOptions& options);
 // The plan for `volume` rendered at `image` on `device` (dims only unless cropping,
 // which scans the voxels for the bounding box).
-MemoryPlan plan_memory(const Volume& volume, const SpectrumOptions& options, const ImageGeometry& image,
+FWVR_API MemoryPlan plan_memory(const Volume& volume, const SpectrumOptions& options, const ImageGeometry& image,
                        const DeviceInfo& device);
 
 // Preprocessing is done without a padded 3-D array (spectrum.cpp): weight_pad_ms is the
 // plane stage (weights, zero padding and the 2-D FFT of every z-plane of the box),
 // fft3d_ms the column stage (z FFTs of every stored column, phases, halo, int16
 // quantisation); halo_ms stays 0 (the halo is part of the column stage).
-struct PreprocessTimes {
+struct FWVR_API PreprocessTimes {
   double weight_pad_ms = 0, fft3d_ms = 0, halo_ms = 0, upload_ms = 0, total_ms = 0;
 };
 
-struct FrameTimes {
+struct FWVR_API FrameTimes {
   double tables_ms = 0, slice_ms = 0, ifft_ms = 0, crop_ms = 0, total_ms = 0;
 };
 
-struct RenderPlanInfo {
+struct FWVR_API RenderPlanInfo {
   int fft_size = 0;  // M: the slice grid is (M/2+1) × M half-plane, image period M·Δ
   double frequency_step = 0;  // δω in cycles per world unit
 };
 
-namespace detail { class FvrImpl; }
+class FvrRenderer;
+namespace detail {
+class FvrImpl;
+FvrImpl& impl_of(FvrRenderer& renderer);  // the library's own access (hidden symbol)
+}  // namespace detail
 
-class FvrRenderer {
+class FWVR_API FvrRenderer {
  public:
   FvrRenderer(Device& device, const Volume& volume, const SpectrumOptions& options = {},
               FftBackend fft = FftBackend::automatic);
@@ -133,6 +142,17 @@ class FvrRenderer {
   ImageGeometry default_geometry() const;
   // Renders the line-integral image of one view. `times` (optional) gets per-stage ms.
   Image render(const View& view, const ImageGeometry& geometry, FrameTimes* times = nullptr);
+  // The same image written into the caller's device buffer `out` (W·H floats, row-major,
+  // from byte `offset`; a buffer of the device's context) on the device's queue. With the
+  // clFFT backend the image never leaves the device; with FFTW (CPU devices, where device
+  // memory is host memory) it is computed on the host and written. Returns when it is there.
+  void render_to(const View& view, const ImageGeometry& geometry, ClMem out, std::size_t offset = 0,
+                 FrameTimes* times = nullptr);
+  // render_to without waiting at the end: the returned event (the caller releases it with
+  // clReleaseEvent) completes when the image is in `out`, and the queue is not drained, so
+  // the caller may enqueue work that uses `out` right behind it. The host-side stages
+  // (tables; FFTW's transform) still run inside the call.
+  ClEvent render_async(const View& view, const ImageGeometry& geometry, ClMem out, std::size_t offset = 0);
 
   const SpectrumGeometry& spectrum() const;
   const PreprocessTimes& preprocess_times() const;
@@ -140,9 +160,8 @@ class FvrRenderer {
   FftBackend fft_backend() const;  // the backend in use (automatic resolved)
   RenderPlanInfo plan_info(const ImageGeometry& geometry) const;
 
-  detail::FvrImpl& internals() { return *impl_; }  // for the library's own layers (FWVR)
-
  private:
+  friend detail::FvrImpl& detail::impl_of(FvrRenderer& renderer);
   std::unique_ptr<detail::FvrImpl> impl_;
 };
 

@@ -70,6 +70,7 @@
 #include <functional>
 #include <memory>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "fwvr/device.hpp"
@@ -77,6 +78,7 @@
 #include "fwvr/image.hpp"
 #include "fwvr/render.hpp"
 #include "fwvr/view.hpp"
+#include "fwvr/export.hpp"
 
 namespace fwvr {
 
@@ -89,7 +91,6 @@ using Bytes = std::vector<std::uint8_t>;
 constexpr std::uint16_t kWireVersion = 1;
 constexpr int kMaxLevels = 8;
 constexpr int kMaxSliceSize = 16384;  // bins per side of the level-0 slice grid
-constexpr int kMaxImageSide = 16384;
 constexpr std::size_t kMaxErrorText = 1024;
 constexpr int kDefaultQuantBlock = 0;  // one scale per half-plane row (measured best per byte)
 // |x̂ − x| ≤ kInt16StepBound · s per real component (see above).
@@ -101,11 +102,11 @@ enum class Source : std::uint8_t { direct = 0, stack = 1 };
 enum class ChunkKind : std::uint8_t { approximation = 0, details = 1 };
 enum class MessageType { request, header, chunk, end, error, unknown };
 
-std::string element_name(Element e);  // "float32" | "int16"
-std::string mode_name(Mode m);        // "interactive" | "at-rest"
-std::string source_name(Source s);    // "direct" | "stack"
+FWVR_API std::string element_name(Element e);  // "float32" | "int16"
+FWVR_API std::string mode_name(Mode m);        // "interactive" | "at-rest"
+FWVR_API std::string source_name(Source s);    // "direct" | "stack"
 
-struct Request {
+struct FWVR_API Request {
   std::uint32_t id = 0;
   View view;
   Mode mode = Mode::at_rest;
@@ -114,7 +115,7 @@ struct Request {
   double pixel = 0;           // 0 = the server's default
 };
 
-struct StreamHeader {
+struct FWVR_API StreamHeader {
   std::uint32_t id = 0;
   View view;
   Mode mode = Mode::at_rest;
@@ -128,7 +129,7 @@ struct StreamHeader {
   std::string wavelet;
 };
 
-struct Chunk {
+struct FWVR_API Chunk {
   std::uint32_t id = 0;
   ChunkKind kind = ChunkKind::approximation;
   int level = 0;
@@ -141,47 +142,47 @@ struct Chunk {
   int columns() const { return size / 2 + 1; }
 };
 
-struct End {
+struct FWVR_API End {
   std::uint32_t id = 0;
   int chunk_count = 0;
 };
 
-struct ErrorMessage {
+struct FWVR_API ErrorMessage {
   std::uint32_t id = 0;
   std::string text;
 };
 
 // The message's type from its magic (unknown for anything else, including < 4 bytes).
-MessageType message_type(const Bytes& message);
+FWVR_API MessageType message_type(const Bytes& message);
 
-Bytes encode(const Request& r);
-Bytes encode(const StreamHeader& h);
-Bytes encode(const End& e);
-Bytes encode(const ErrorMessage& e);
+FWVR_API Bytes encode(const Request& r);
+FWVR_API Bytes encode(const StreamHeader& h);
+FWVR_API Bytes encode(const End& e);
+FWVR_API Bytes encode(const ErrorMessage& e);
 // `values`: arrays × n × (n/2+1) complex half-planes (float). int16 quantises them in
 // blocks of quant_block² (0: per row). Error(Usage) for inconsistent arguments.
-Bytes encode_chunk(std::uint32_t id, ChunkKind kind, int level, int size, Element element, int quant_block,
+FWVR_API Bytes encode_chunk(std::uint32_t id, ChunkKind kind, int level, int size, Element element, int quant_block,
                    const std::complex<float>* values);
 
 // Each throws Error(Data) naming the message and field on anything malformed.
-Request decode_request(const Bytes& message);
-StreamHeader decode_header(const Bytes& message);
+FWVR_API Request decode_request(const Bytes& message);
+FWVR_API StreamHeader decode_header(const Bytes& message);
 // Validates the chunk against the stream's header too (id, element, level, sizes).
-Chunk decode_chunk(const Bytes& message, const StreamHeader& header);
-End decode_end(const Bytes& message);
-ErrorMessage decode_error(const Bytes& message);
+FWVR_API Chunk decode_chunk(const Bytes& message, const StreamHeader& header);
+FWVR_API End decode_end(const Bytes& message);
+FWVR_API ErrorMessage decode_error(const Bytes& message);
 
 // A recorded stream: the frames of one request's answer, back to back, exactly as on the
 // socket (u32 length + message each).
-void write_recording(const std::string& path, const std::vector<Bytes>& messages);
-std::vector<Bytes> read_recording(const std::string& path);  // Error(Data) naming the file for bad framing
+FWVR_API void write_recording(const std::string& path, const std::vector<Bytes>& messages);
+FWVR_API std::vector<Bytes> read_recording(const std::string& path);  // Error(Data) naming the file for bad framing
 
 }  // namespace stream
 
 // Server side: turns a request into the header and the chunks (from the FWVR pyramid of
 // `renderer`, or C^M interpolated from `stack` for interactive requests when one is given
 // and the geometry is the stack's). `renderer` (and `stack`) must outlive it.
-class StreamSource {
+class FWVR_API StreamSource {
  public:
   // `geometry`: the image a request with size 0 gets (width 0: the renderer's default).
   explicit StreamSource(FwvrRenderer& renderer, ViewStack* stack = nullptr, int quant_block = stream::kDefaultQuantBlock,
@@ -226,7 +227,7 @@ class StreamSource {
 
 // Client side: the reconstruction of one stream on the client's own device, built from
 // the header alone (no volume): FourierWavelet for (N, M, wavelet) + the inverse FFT.
-class StreamReconstructor {
+class FWVR_API StreamReconstructor {
  public:
   StreamReconstructor(Device& device, const stream::StreamHeader& header, FftBackend fft = FftBackend::automatic);
   ~StreamReconstructor();
@@ -253,7 +254,7 @@ class StreamReconstructor {
 };
 
 // One level as a client receives it.
-struct StreamLevel {
+struct FWVR_API StreamLevel {
   int level = 0;
   Image image;
   double ms_since_request = 0;    // when its chunk had arrived (before reconstruction)
@@ -262,8 +263,11 @@ struct StreamLevel {
   std::size_t chunk_bytes = 0;    // this level's chunk message
 };
 
+// "host:port" → (host, port); Error(Usage) naming the text otherwise.
+FWVR_API std::pair<std::string, int> parse_host_port(const std::string& text);
+
 // A blocking client over TCP (fwvr::net underneath).
-class StreamClient {
+class FWVR_API StreamClient {
  public:
   // Error(Other) naming host:port when the server is unreachable.
   StreamClient(const std::string& host, int port, double connect_timeout_s = 5);
@@ -290,7 +294,7 @@ class StreamClient {
   std::unique_ptr<Impl> impl_;
 };
 
-struct StreamServerOptions {
+struct FWVR_API StreamServerOptions {
   std::string bind = "127.0.0.1";
   int port = 0;                       // 0 = ephemeral
   double bandwidth_mbit = 0;          // link model per connection (0 = unlimited)
@@ -314,7 +318,7 @@ struct StreamServerOptions {
 
 // The serving loop: a FrameServer answering requests with StreamSource jobs, one job per
 // connection (a new request cancels the queued frames and the rest of the old job).
-class StreamServer {
+class FWVR_API StreamServer {
  public:
   StreamServer(FwvrRenderer& renderer, ViewStack* stack, const StreamServerOptions& options);
   ~StreamServer();

@@ -5,19 +5,20 @@
 #include <string>
 
 #include "fwvr/volume.hpp"
+#include "fwvr/export.hpp"
 
 namespace fwvr {
 
 enum class ValueMap { automatic, none, hu_to_mu, window };
 
-struct ValueMapping {
+struct FWVR_API ValueMapping {
   ValueMap map = ValueMap::automatic;
   double window_lo = 0.0;  // ValueMap::window: clamp to [lo, hi], then rescale to [0, 1]
   double window_hi = 1.0;
 };
 
-ValueMapping parse_value_mapping(const std::string& text);  // "auto", "none", "hu", "window:LO,HI"
+FWVR_API ValueMapping parse_value_mapping(const std::string& text);  // "auto", "none", "hu", "window:LO,HI"
 // Returns the mapping actually applied (automatic resolved to none or hu_to_mu).
-ValueMap apply_value_mapping(Volume& volume, const ValueMapping& mapping);
+FWVR_API ValueMap apply_value_mapping(Volume& volume, const ValueMapping& mapping);
 
 }  // namespace fwvr

@@ -7,12 +7,13 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include "fwvr/export.hpp"
 
 namespace fwvr {
 
 using Vec3 = std::array<double, 3>;
 
-struct View {
+struct FWVR_API View {
   double theta = 0.0;  // radians, [0, π]
   double phi = 0.0;    // radians, [0, 2π)
 
@@ -25,7 +26,10 @@ struct View {
   Vec3 v() const { return {std::cos(theta) * std::cos(phi), std::cos(theta) * std::sin(phi), -std::sin(theta)}; }
 };
 
-struct ImageGeometry {
+// The largest image side any renderer accepts (and the largest default it picks).
+constexpr int kMaxImageSide = 16384;
+
+struct FWVR_API ImageGeometry {
   int width = 0;       // W columns
   int height = 0;      // H rows
   double pixel = 0.0;  // Δ, world units per pixel
@@ -40,7 +44,10 @@ struct ImageGeometry {
     ImageGeometry g = *this;
     if (new_pixel > 0) {
       g.pixel = new_pixel;
-      g.width = g.height = std::max(1, static_cast<int>(std::ceil(width * pixel / new_pixel - 1e-9)));
+      // In double and clamped: a tiny pixel asks for more than kMaxImageSide (refused by name
+      // later), never for an int overflow.
+      const double side = std::ceil(width * pixel / new_pixel - 1e-9);
+      g.width = g.height = side >= 1 && side <= kMaxImageSide ? int(side) : side > kMaxImageSide ? kMaxImageSide + 1 : 1;
     }
     if (new_width > 0) {
       g.width = new_width;

@@ -6,10 +6,11 @@
 #include <cstddef>
 #include <string>
 #include <vector>
+#include "fwvr/export.hpp"
 
 namespace fwvr {
 
-struct Volume {
+struct FWVR_API Volume {
   std::array<std::size_t, 3> dims{0, 0, 0};   // Nx, Ny, Nz
   std::array<double, 3> spacing{1.0, 1.0, 1.0};  // sx, sy, sz (world units per voxel)
   std::vector<float> voxels;                  // Nx*Ny*Nz values, x fastest

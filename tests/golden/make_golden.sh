@@ -9,4 +9,4 @@ grep -v '^#' cases.txt | while IFS='|' read -r name args; do
   # shellcheck disable=SC2086
   "$cli" render $args -o "$name.npy" </dev/null >/dev/null
 done
-{ grep -m1 'model name' /proc/cpuinfo | sed 's/.*: //'; "$cli" devices | sed -n 2p; } > recorded_on.txt
+{ grep -m1 'model name' /proc/cpuinfo | sed 's/.*: //'; "$cli" devices | sed -n 1p; } > recorded_on.txt

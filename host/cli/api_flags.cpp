@@ -1,0 +1,46 @@
+#include "cli/api_flags.hpp"
+
+#include <array>
+#include <string_view>
+#include <utility>
+
+namespace fwvr::cli {
+namespace {
+
+// Longer names first where one is a prefix of another (SpectrumOptions::precision/pad).
+constexpr std::array<std::pair<std::string_view, std::string_view>, 20> kApiToFlag{{
+    {"SpectrumOptions::precision/pad", "--precision/--pad"},
+    {"SpectrumOptions::precision", "--precision"},
+    {"SpectrumOptions::pad", "--pad"},
+    {"SpectrumOptions::interp", "--interp"},
+    {"SpectrumOptions::crop", "--crop auto"},
+    {"FftBackend", "--fft"},
+    {"ImageGeometry::size", "--size"},
+    {"ImageGeometry::pixel", "--pixel"},
+    {"View::theta", "--theta"},
+    {"View::phi", "--phi"},
+    {"RaycastOptions::step", "--step"},
+    {"WaveletOptions::levels", "--levels"},
+    {"FwvrRenderer::image level", "--level"},
+    {"ViewScheme", "--view-interp"},
+    {"StackOptions::dtheta_deg", "--dtheta"},
+    {"StackOptions::dphi_deg", "--dphi"},
+    {"StackOptions::pole_refine", "--pole-refine"},
+    {"StreamServerOptions::max_clients", "--max-clients"},
+    {"RawOptions::dims", "--dims"},
+    {"RawOptions::spacing", "--spacing"},
+}};
+
+}  // namespace
+
+std::string in_cli_terms(std::string message) {
+  for (const auto& [api, flag] : kApiToFlag) {
+    for (std::size_t at = message.find(api); at != std::string::npos; at = message.find(api, at + flag.size()))
+      message.replace(at, api.size(), flag);
+  }
+  const std::string_view raw = "RawOptions apply";
+  if (auto at = message.find(raw); at != std::string::npos) message.replace(at, raw.size(), "--dims/--type/--spacing/--endian apply");
+  return message;
+}
+
+}  // namespace fwvr::cli

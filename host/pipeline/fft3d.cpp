@@ -1,0 +1,169 @@
+// Stage 2 of preprocessing: for every stored column (x, y), halo included, the canonical
+// column of the plane spectra it comes from (periodicity, anti-periodicity, conjugate
+// symmetry), its zero-padded z FFT and the centring phases, written over all stored z
+// into the mapped device buffer. int16: a slab holds whole scale blocks, so each block is
+// quantised once, by the one rule of pipeline/quantise.hpp. Every stored value comes
+// straight from its own FFT column, so the halo is exact.
+#include <omp.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdint>
+#include <cstring>
+#include <mutex>
+
+#include "fwvr/error.hpp"
+#include "pipeline/quantise.hpp"
+#include "pipeline/spectrum.hpp"
+
+namespace fwvr::detail {
+
+double column_ffts(PlaneSpectra& in, const SpectrumGeometry& g, std::array<int, 3> origin, void* mapped,
+                   std::vector<float>& scales) {
+  constexpr double kPi = 3.14159265358979323846;
+  const auto t0 = std::chrono::steady_clock::now();
+  const auto& axes = in.axes;
+  const long px = axes[0].p_size, py = axes[1].p_size, pz = axes[2].p_size;
+  const long hx = in.hx, nz = axes[2].n_size;
+  const long sx = long(g.stored[0]), sy = long(g.stored[1]), sz = long(g.stored[2]);
+  const int threads = omp_get_max_threads();
+  const int slab_rows = g.precision == Precision::int16 ? int(g.quant_block[1]) : 1;
+  std::vector<FftwBuffer<std::complex<float>>> column_work, slab_work;
+  for (int t = 0; t < threads; ++t) column_work.push_back(fftw_alloc<std::complex<float>>(std::size_t(sx) * pz));
+  FftwPlan plan_z;
+  {
+    std::lock_guard lock(fftw_planner_mutex());
+    fftw_use_threads();
+    fftwf_plan_with_nthreads(1);  // executed by many threads at once, each on its own columns
+    int n = int(pz);
+    auto* c = reinterpret_cast<fftwf_complex*>(column_work[0].get());
+    plan_z.reset(fftwf_plan_many_dft(1, &n, int(sx), c, nullptr, 1, int(pz), c, nullptr, 1, int(pz), FFTW_FORWARD, FFTW_ESTIMATE));
+    fftw_use_threads();
+  }
+  if (!plan_z) fail(ErrorKind::Other, "FFTW could not plan the preprocessing column FFT");
+  std::array<std::vector<std::complex<double>>, 3> phase;  // e^{-2πi c δ / P} for canonical c + P/2
+  for (int a = 0; a < 3; ++a) {
+    long p = axes[a].p_size;
+    phase[a].resize(p + 1);
+    for (long c = -p / 2; c <= p / 2; ++c)
+      phase[a][c + p / 2] = std::polar(1.0, -2.0 * kPi * double(c) * axes[a].delta / double(p));
+  }
+  // Canonical index c in [-P/2, P/2) of k, accumulating the (anti)periodic sign.
+  auto canon = [&](long k, int a, double& sign) {
+    long p = axes[a].p_size;
+    long j = static_cast<long>(std::floor((double(k) + double(p / 2)) / double(p)));
+    if (j % 2 != 0) sign *= axes[a].sign;
+    return k - j * p;
+  };
+  // Per stored z, for kz = z - origin and for -kz: the z-FFT index and sign·phase.
+  std::vector<long> iz_tab[2];
+  std::vector<std::complex<double>> pz_tab[2];
+  for (int r = 0; r < 2; ++r) {
+    iz_tab[r].resize(std::size_t(sz));
+    pz_tab[r].resize(std::size_t(sz));
+    for (long z = 0; z < sz; ++z) {
+      long kz = r == 0 ? z - origin[2] : -(z - origin[2]);
+      double sign = 1.0;
+      long cz = canon(kz, 2, sign);
+      iz_tab[r][std::size_t(z)] = cz < 0 ? cz + pz : cz;
+      pz_tab[r][std::size_t(z)] = sign * phase[2][cz + pz / 2];
+    }
+  }
+  std::vector<long> to_z(static_cast<std::size_t>(nz));
+  for (long k = 0; k < nz; ++k) to_z[std::size_t(k)] = axes[2].to_array(k);
+
+  auto* out_f32 = static_cast<std::complex<float>*>(mapped);
+  auto* out_i16 = static_cast<std::int16_t*>(mapped);
+  const bool int16 = g.precision == Precision::int16;
+  const long qx = long(g.quant_block[0]), qz = long(g.quant_block[2]);
+  const long bx_n = long(g.scale_blocks[0]), by_n = long(g.scale_blocks[1]), bz_n = long(g.scale_blocks[2]);
+  scales.assign(int16 ? g.scale_blocks[0] * g.scale_blocks[1] * g.scale_blocks[2] : 1, 0.0f);
+  if (int16)
+    for (int t = 0; t < threads; ++t) slab_work.push_back(fftw_alloc<std::complex<float>>(std::size_t(sx) * slab_rows * sz));
+  const long slabs = (sy + slab_rows - 1) / slab_rows;
+
+#pragma omp parallel num_threads(threads)
+  {
+    const int tid = omp_get_thread_num();
+    std::complex<float>* cols = column_work[std::size_t(tid)].get();
+    std::complex<float>* slab = int16 ? slab_work[std::size_t(tid)].get() : nullptr;
+    std::vector<long> col_x(static_cast<std::size_t>(sx)), col_y(static_cast<std::size_t>(sx));
+    std::vector<int> col_conj(static_cast<std::size_t>(sx));
+    std::vector<std::complex<double>> col_phase(static_cast<std::size_t>(sx));
+    std::vector<double> block_max(int16 ? std::size_t(bx_n * bz_n) : 0);
+#pragma omp for schedule(dynamic, 1)
+    for (long s = 0; s < slabs; ++s) {
+      const long y0 = s * slab_rows, y1 = std::min(sy, y0 + slab_rows);
+      for (long y = y0; y < y1; ++y) {
+        const long ky = y - origin[1];
+        for (long x = 0; x < sx; ++x) {
+          double sign = 1.0;
+          long cx = canon(x - origin[0], 0, sign);
+          bool conj = cx < 0;
+          if (conj) cx = -cx;
+          long cy = canon(conj ? -ky : ky, 1, sign);
+          col_x[std::size_t(x)] = cx;
+          col_y[std::size_t(x)] = cy < 0 ? cy + py : cy;
+          col_conj[std::size_t(x)] = conj;
+          col_phase[std::size_t(x)] = sign * phase[0][cx + px / 2] * phase[1][cy + py / 2];
+        }
+        std::memset(static_cast<void*>(cols), 0, sizeof(std::complex<float>) * std::size_t(sx) * pz);
+        for (long k = 0; k < nz; ++k) {
+          const std::complex<float>* plane = in.planes.get() + in.plane_complex * std::size_t(k);
+          const long zk = to_z[std::size_t(k)];
+          for (long x = 0; x < sx; ++x) cols[std::size_t(x) * pz + zk] = plane[col_y[std::size_t(x)] * hx + col_x[std::size_t(x)]];
+        }
+        fftwf_execute_dft(plan_z.get(), reinterpret_cast<fftwf_complex*>(cols), reinterpret_cast<fftwf_complex*>(cols));
+        for (long z = 0; z < sz; ++z) {
+          std::complex<float>* dst = int16 ? slab + std::size_t(sx) * (std::size_t(y - y0) + std::size_t(slab_rows) * std::size_t(z))
+                                           : out_f32 + std::size_t(sx) * (std::size_t(y) + std::size_t(sy) * std::size_t(z));
+          for (long x = 0; x < sx; ++x) {
+            const int r = col_conj[std::size_t(x)];
+            const std::complex<double> a = cols[std::size_t(x) * pz + iz_tab[r][std::size_t(z)]];
+            const std::complex<double> p = col_phase[std::size_t(x)];
+            const std::complex<double> q = pz_tab[r][std::size_t(z)];
+            // Written out: std::complex's operator* checks for NaN/Inf (__muldc3) and is 5× slower.
+            const double fr = p.real() * q.real() - p.imag() * q.imag(), fi = p.real() * q.imag() + p.imag() * q.real();
+            const double vr = a.real() * fr - a.imag() * fi, vi = a.real() * fi + a.imag() * fr;
+            dst[x] = {static_cast<float>(vr), static_cast<float>(r ? -vi : vi)};
+          }
+        }
+      }
+      if (!int16) continue;
+      // Quantise the slab's blocks: scale = max(|re|, |im|) / 32767 per block.
+      const long rows = y1 - y0, by = y0 / long(g.quant_block[1]);
+      std::fill(block_max.begin(), block_max.end(), 0.0);
+      for (long z = 0; z < sz; ++z)
+        for (long yy = 0; yy < rows; ++yy) {
+          const std::complex<float>* src = slab + std::size_t(sx) * (std::size_t(yy) + std::size_t(slab_rows) * std::size_t(z));
+          double* bm = block_max.data() + (z / qz) * bx_n;
+          for (long x = 0; x < sx; ++x) {
+            double m = std::max(std::fabs(double(src[x].real())), std::fabs(double(src[x].imag())));
+            double& b = bm[x / qx];
+            if (m > b) b = m;
+          }
+        }
+      for (long bz = 0; bz < bz_n; ++bz)
+        for (long bx = 0; bx < bx_n; ++bx) {
+          double m = block_max[std::size_t(bz * bx_n + bx)];
+          scales[std::size_t(bx + bx_n * (by + by_n * bz))] = int16_scale(m);
+        }
+      for (long z = 0; z < sz; ++z)
+        for (long yy = 0; yy < rows; ++yy) {
+          const std::complex<float>* src = slab + std::size_t(sx) * (std::size_t(yy) + std::size_t(slab_rows) * std::size_t(z));
+          std::int16_t* dst = out_i16 + 2 * std::size_t(sx) * (std::size_t(y0 + yy) + std::size_t(sy) * std::size_t(z));
+          const double* bm = block_max.data() + (z / qz) * bx_n;
+          for (long x = 0; x < sx; ++x) {
+            const double inv = int16_inverse(int16_scale(bm[x / qx]));
+            dst[2 * x] = int16_round(src[x].real(), inv);
+            dst[2 * x + 1] = int16_round(src[x].imag(), inv);
+          }
+        }
+    }
+  }
+  in.planes.reset();
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+}
+
+}  // namespace fwvr::detail

@@ -1,0 +1,130 @@
+#include "pipeline/interp_kernel.hpp"
+
+#include <array>
+#include <cmath>
+#include <sstream>
+
+#include "fwvr/error.hpp"
+
+namespace fwvr {
+
+namespace {
+struct InterpEntry { Interp interp; const char* name; int width; int type; };
+constexpr std::array<InterpEntry, 7> kInterps{{
+    {Interp::nearest, "nearest", 1, 0}, {Interp::trilinear, "trilinear", 2, 1}, {Interp::keys, "keys", 4, 2},
+    {Interp::bspline3, "bspline3", 4, 3}, {Interp::es4, "es4", 4, 4}, {Interp::es6, "es6", 6, 4},
+    {Interp::es8, "es8", 8, 4}}};
+const InterpEntry& entry(Interp interp) {
+  for (auto& e : kInterps)
+    if (e.interp == interp) return e;
+  fail(ErrorKind::Other, "internal: unknown interpolation kernel");
+}
+constexpr double kPi = 3.14159265358979323846;
+}  // namespace
+
+Interp parse_interp(const std::string& name) {
+  for (auto& e : kInterps)
+    if (name == e.name) return e.interp;
+  std::string known;
+  for (auto& e : kInterps) known += std::string(known.empty() ? "" : ", ") + e.name;
+  fail(ErrorKind::Usage, "SpectrumOptions::interp '" + name + "': unknown kernel (known: " + known + ")");
+}
+std::string interp_name(Interp interp) { return entry(interp).name; }
+int interp_width(Interp interp) { return entry(interp).width; }
+
+FftBackend parse_fft_backend(const std::string& name) {
+  if (name == "auto") return FftBackend::automatic;
+  if (name == "clfft") return FftBackend::clfft;
+  if (name == "fftw") return FftBackend::fftw;
+  fail(ErrorKind::Usage, "FftBackend '" + name + "': unknown backend (known: auto, clfft, fftw)");
+}
+std::string fft_backend_name(FftBackend backend) {
+  switch (backend) {
+    case FftBackend::clfft: return "clfft";
+    case FftBackend::fftw: return "fftw";
+    default: return "auto";
+  }
+}
+
+namespace detail {
+
+double es_beta_for(int width, double oversampling) {
+  double sigma = std::max(oversampling, 1.0);
+  // Measured on the Gaussian-blob phantom (64³, 20 views): the best β/w is 2.2–2.4 for
+  // σ = 1.2–1.5, and FINUFFT's β = 0.97π(1 − 1/(2σ))·w (1.78·w at σ = 1.2) is 3× less
+  // accurate there. 2.3·w is the value measured-facts.md's 1-D model used.
+  (void)sigma;
+  return 2.3 * width;
+}
+
+InterpKernel make_interp_kernel(Interp interp, double oversampling) {
+  const auto& e = entry(interp);
+  InterpKernel k{interp, e.width, e.type, 0.0};
+  if (e.type == 4) {
+    k.beta = es_beta_for(e.width, oversampling);
+    k.norm = 1.0 / k.transform(0.0);  // unit DC gain, so the kernel works without deapodisation too
+  }
+  return k;
+}
+
+double InterpKernel::weight(double t) const {
+  double a = std::fabs(t);
+  switch (type) {
+    case 0: return a < 0.5 ? 1.0 : (a == 0.5 ? 0.5 : 0.0);
+    case 1: return a < 1.0 ? 1.0 - a : 0.0;
+    case 2:
+      if (a < 1.0) return (1.5 * a - 2.5) * a * a + 1.0;
+      if (a < 2.0) return ((-0.5 * a + 2.5) * a - 4.0) * a + 2.0;
+      return 0.0;
+    case 3:
+      if (a < 1.0) return (0.5 * a - 1.0) * a * a + 2.0 / 3.0;
+      if (a < 2.0) { double b = 2.0 - a; return b * b * b / 6.0; }
+      return 0.0;
+    default: {
+      double z = 2.0 * a / width;
+      if (z >= 1.0) return 0.0;
+      return norm * std::exp(beta * (std::sqrt(1.0 - z * z) - 1.0));
+    }
+  }
+}
+
+double InterpKernel::transform(double xi) const {
+  // 16-point Gauss–Legendre nodes/weights on [-1, 1].
+  static const double x16[8] = {0.0950125098376374, 0.2816035507792589, 0.4580167776572274, 0.6178762444026438,
+                                0.7554044083550030, 0.8656312023878318, 0.9445750230732326, 0.9894009349916499};
+  static const double w16[8] = {0.1894506104550685, 0.1826034150449236, 0.1691565193950025, 0.1495959888165767,
+                                0.1246289712555339, 0.0951585116824928, 0.0622535239386479, 0.0271524594117541};
+  double half = width / 2.0;
+  // Pieces of 1/16 bin: breakpoints of every kernel (integers, half-integers) are piece
+  // ends, and the ES kernel's square-root edge is resolved finely enough.
+  int pieces = static_cast<int>(std::lround(2.0 * half * 16.0));
+  double h = 2.0 * half / pieces;
+  double sum = 0.0;
+  for (int p = 0; p < pieces; ++p) {
+    double mid = -half + (p + 0.5) * h;
+    for (int q = 0; q < 8; ++q)
+      for (int s : {-1, 1}) {
+        double t = mid + s * x16[q] * h / 2.0;
+        sum += w16[q] * weight(t) * std::cos(2.0 * kPi * t * xi);
+      }
+  }
+  return sum * h / 2.0;
+}
+
+double InterpKernel::pre_weight(double xi, bool deapodize, bool prefilter) const {
+  if (deapodize) return 1.0 / transform(xi);
+  if (prefilter && type == 3) return 1.0 / (2.0 / 3.0 + std::cos(2.0 * kPi * xi) / 3.0);
+  return 1.0;
+}
+
+std::string InterpKernel::build_options() const {
+  std::ostringstream s;
+  s.precision(12);
+  s << std::fixed;
+  s << "-DKW=" << width << " -DKTYPE=" << type;
+  if (type == 4) s << " -DES_BETA=" << beta << "f -DES_NORM=" << norm << "f";
+  return s.str();
+}
+
+}  // namespace detail
+}  // namespace fwvr

@@ -1,0 +1,134 @@
+#include "pipeline/slice.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <complex>
+#include <vector>
+
+#include "cl/cl_error.hpp"
+#include "cl/launch.hpp"
+#include "fwvr/error.hpp"
+
+namespace fwvr::detail {
+namespace {
+constexpr double kPi = 3.14159265358979323846;
+}  // namespace
+
+int slice_grid_size(const SpectrumGeometry& spectrum, const ImageGeometry& image, int multiple) {
+  double diag2 = 0;
+  for (int a = 0; a < 3; ++a) {
+    double e = double(spectrum.dims[a]) * spectrum.spacing[a];
+    diag2 += e * e;
+  }
+  auto need = static_cast<std::size_t>(std::ceil(std::sqrt(diag2) / image.pixel - 1e-9));
+  need = std::max({need, std::size_t(image.width), std::size_t(image.height), std::size_t(8)});
+  return static_cast<int>(fast_size_multiple(need, std::size_t(multiple)));
+}
+
+SliceExtractor::SliceExtractor(DeviceState& device, const DeviceSpectrum& spectrum)
+    : device_(device), spectrum_(spectrum),
+      kernel_(device.kernel("slice_extract.cl", spectrum.build_options(), "extract_slice")) {}
+
+void SliceExtractor::ensure_tables(int size) {
+  if (size == table_size_) return;
+  std::size_t n = std::size_t(size) + 1;
+  col_bin_ = create_buffer(device_, CL_MEM_READ_ONLY, n * sizeof(cl_int4), "slice tables");
+  row_bin_ = create_buffer(device_, CL_MEM_READ_ONLY, n * sizeof(cl_int4), "slice tables");
+  col_frac_ = create_buffer(device_, CL_MEM_READ_ONLY, n * sizeof(cl_float4), "slice tables");
+  row_frac_ = create_buffer(device_, CL_MEM_READ_ONLY, n * sizeof(cl_float4), "slice tables");
+  col_phase_ = create_buffer(device_, CL_MEM_READ_ONLY, n * sizeof(cl_float2), "slice tables");
+  row_phase_ = create_buffer(device_, CL_MEM_READ_ONLY, n * sizeof(cl_float2), "slice tables");
+  table_size_ = size;
+}
+
+SliceTables make_slice_tables(const SpectrumGeometry& g, const View& view, const SliceGrid& grid) {
+  const int M = grid.size;
+  const double dw = grid.step();
+  // Spectrum bins per unit step along u and v: ω_a · P_a · s_a.
+  Vec3 u = view.u(), v = view.v();
+  std::array<double, 3> bins_u, bins_v;
+  for (int a = 0; a < 3; ++a) {
+    double scale = dw * double(g.padded[a]) * g.spacing[a];
+    bins_u[a] = u[a] * scale;
+    bins_v[a] = v[a] * scale;
+  }
+  // Line integrals: ∫∫ F dω ≈ δω² Σ, and G carries no voxel volume yet.
+  const double scale = dw * dw * g.spacing[0] * g.spacing[1] * g.spacing[2];
+  const double cw = (grid.image.width - 1) / 2.0, ch = (grid.image.height - 1) / 2.0;
+  // A cropped box centred at c: G(ω) = e^{-2πi ω·c} G_box(ω), and ω = δω (m u + n v), so
+  // the ramp splits exactly into a column factor and a row factor.
+  double cu = 0, cv = 0;
+  for (int a = 0; a < 3; ++a) { cu += u[a] * g.box_centre[a]; cv += v[a] * g.box_centre[a]; }
+  std::size_t n = std::size_t(M) + 1;
+  SliceTables t;
+  t.col_bin.resize(n); t.row_bin.resize(n); t.col_frac.resize(n); t.row_frac.resize(n); t.col_phase.resize(n); t.row_phase.resize(n);
+  auto split = [](const std::array<double, 3>& k, double s, cl_int4& bin, cl_float4& frac) {
+    for (int a = 0; a < 3; ++a) {
+      double x = k[a] * s;
+      double f = std::floor(x);
+      float fr = static_cast<float>(x - f);
+      if (fr >= 1.0f) { fr = 0.0f; f += 1.0; }
+      bin.s[a] = static_cast<cl_int>(f);
+      frac.s[a] = fr;
+    }
+    bin.s[3] = 0;
+    frac.s[3] = 0.0f;
+  };
+  for (int s = -M / 2; s <= M / 2; ++s) {
+    std::size_t i = std::size_t(s + M / 2);
+    split(bins_u, s, t.col_bin[i], t.col_frac[i]);
+    split(bins_v, s, t.row_bin[i], t.row_frac[i]);
+    auto pc = std::polar(scale, -2.0 * kPi * s * (cw / M + dw * cu));
+    auto pr = std::polar(1.0, -2.0 * kPi * s * (ch / M + dw * cv));
+    t.col_phase[i] = {{static_cast<float>(pc.real()), static_cast<float>(pc.imag())}};
+    t.row_phase[i] = {{static_cast<float>(pr.real()), static_cast<float>(pr.imag())}};
+  }
+  return t;
+}
+
+cl::Event SliceExtractor::enqueue(const View& view, const SliceGrid& grid, cl_mem out) {
+  const int M = grid.size;
+  ensure_tables(M);
+  const auto& g = spectrum_.geometry;
+  // The table writes do not block, so their host memory must outlive them: it is a member,
+  // refilled only once the previous call's last write has completed.
+  if (tables_written_) {
+    cl_event e = tables_written_.get();
+    cl::check(clWaitForEvents(1, &e), "clWaitForEvents(tables)");
+  }
+  tables_ = make_slice_tables(g, view, grid);
+  const SliceTables& t = tables_;
+  std::size_t n = std::size_t(M) + 1;
+  cl_command_queue q = device_.queue.get();
+  cl::check(clEnqueueWriteBuffer(q, col_bin_.get(), CL_FALSE, 0, n * sizeof(cl_int4), t.col_bin.data(), 0, nullptr, nullptr), "clEnqueueWriteBuffer(tables)");
+  cl::check(clEnqueueWriteBuffer(q, row_bin_.get(), CL_FALSE, 0, n * sizeof(cl_int4), t.row_bin.data(), 0, nullptr, nullptr), "clEnqueueWriteBuffer(tables)");
+  cl::check(clEnqueueWriteBuffer(q, col_frac_.get(), CL_FALSE, 0, n * sizeof(cl_float4), t.col_frac.data(), 0, nullptr, nullptr), "clEnqueueWriteBuffer(tables)");
+  cl::check(clEnqueueWriteBuffer(q, row_frac_.get(), CL_FALSE, 0, n * sizeof(cl_float4), t.row_frac.data(), 0, nullptr, nullptr), "clEnqueueWriteBuffer(tables)");
+  cl::check(clEnqueueWriteBuffer(q, col_phase_.get(), CL_FALSE, 0, n * sizeof(cl_float2), t.col_phase.data(), 0, nullptr, nullptr), "clEnqueueWriteBuffer(tables)");
+  cl::check(clEnqueueWriteBuffer(q, row_phase_.get(), CL_FALSE, 0, n * sizeof(cl_float2), t.row_phase.data(), 0, nullptr,
+                                 tables_written_.out()),
+            "clEnqueueWriteBuffer(tables)");
+
+  auto origin = spectrum_.origin();
+  cl_int4 ext = {{cl_int(g.stored[0]), cl_int(g.stored[1]), cl_int(g.stored[2]), 0}};
+  cl_int4 org = {{origin[0], origin[1], origin[2], 0}};
+  cl_int4 half = {{cl_int(g.padded[0] / 2), cl_int(g.padded[1] / 2), cl_int(g.padded[2] / 2), 0}};
+  cl_kernel k = kernel_.get();
+  cl_mem spec = spectrum_.buffer.get();
+  cl_mem bufs[6] = {col_bin_.get(), col_frac_.get(), row_bin_.get(), row_frac_.get(), col_phase_.get(), row_phase_.get()};
+  cl_int m_arg = M;
+  cl_mem scales = spectrum_.scales.get();
+  cl_int4 nblk = {{cl_int(g.scale_blocks[0]), cl_int(g.scale_blocks[1]), cl_int(g.scale_blocks[2]), 0}};
+  set_args(k, spec, ext, org, half, m_arg, bufs[0], bufs[1], bufs[2], bufs[3], bufs[4], bufs[5], out, scales, nblk);
+  // An explicit 32×1 work-group (a warp on NVIDIA) over a padded range: M/2+1 is odd, and
+  // left to itself a runtime may pick a work-group that divides it (7 or 31 for M = 432).
+  // On PoCL both choices measured the same (bench, single-threaded A/B).
+  const std::size_t local[2] = {32, 1};
+  return enqueue_kernel(device_, k, "extract_slice", {(std::size_t(M / 2 + 1) + 31) / 32 * 32, std::size_t(M)}, local);
+}
+
+double SliceExtractor::extract(const View& view, const SliceGrid& grid, cl_mem out) {
+  return wait_ms(enqueue(view, grid, out), "extract_slice");
+}
+
+}  // namespace fwvr::detail

@@ -1,0 +1,67 @@
+#pragma once
+// Runs kernels/slice_extract.cl: the view's central plane of the spectrum, sampled on
+// the (M/2+1) × M half-plane grid that the inverse FFT consumes, with the image-centring
+// phase and the line-integral scale folded in.
+#include <CL/cl.h>
+
+#include <complex>
+#include <cstdint>
+#include <vector>
+
+#include "cl/cl_handles.hpp"
+#include "cl/device_state.hpp"
+#include "fwvr/view.hpp"
+#include "pipeline/spectrum.hpp"
+
+namespace fwvr::detail {
+
+// The frequency grid of one view: M × M bins of step δω = 1/(M·Δ), centred so that
+// pixel (r, c) of the inverse FFT is the ray at ((c-(W-1)/2)·Δ, (r-(H-1)/2)·Δ).
+struct SliceGrid {
+  int size = 0;  // M
+  ImageGeometry image;
+  double step() const { return 1.0 / (size * image.pixel); }
+};
+
+// M for an image: at least W, H and the volume's diagonal over Δ (so the projection
+// cannot wrap, i.e. δω ≤ F0/√3 for a cube), a multiple of `multiple`, 2·3·5·7-smooth.
+int slice_grid_size(const SpectrumGeometry& spectrum, const ImageGeometry& image, int multiple = 4);
+
+// Per-view coordinate and phase tables, indexed by signed frequency + M/2 (length M+1),
+// computed in double: (integer bin, fraction) per axis, and the centring phases with
+// the line-integral scale δω²·sx·sy·sz folded into the column phase.
+struct SliceTables {
+  std::vector<cl_int4> col_bin, row_bin;
+  std::vector<cl_float4> col_frac, row_frac;
+  std::vector<cl_float2> col_phase, row_phase;
+};
+SliceTables make_slice_tables(const SpectrumGeometry& spectrum, const View& view, const SliceGrid& grid);
+
+// The same extraction as kernels/slice_extract.cl, as a plain C++/OpenMP loop over the
+// host-visible spectrum: the roofline proxy of the benchmarks and a cross-check in tests.
+void extract_slice_host(const std::complex<float>* spectrum, const SpectrumGeometry& geometry, const InterpKernel& kernel,
+                        const SliceTables& tables, int size, std::complex<float>* out);
+// The int16 storage: `spectrum` holds (re, im) int16 pairs, `scales` one float per block.
+void extract_slice_host(const std::int16_t* spectrum, const float* scales, const SpectrumGeometry& geometry,
+                        const InterpKernel& kernel, const SliceTables& tables, int size, std::complex<float>* out);
+
+class SliceExtractor {
+ public:
+  SliceExtractor(DeviceState& device, const DeviceSpectrum& spectrum);
+  // Fills `out` ((M/2+1)·M float2). Returns the kernel time in ms (profiling event).
+  double extract(const View& view, const SliceGrid& grid, cl_mem out);
+  // The same without waiting: the kernel's event (tables are written before it, in order).
+  cl::Event enqueue(const View& view, const SliceGrid& grid, cl_mem out);
+
+ private:
+  void ensure_tables(int size);
+  DeviceState& device_;
+  const DeviceSpectrum& spectrum_;
+  cl::Kernel kernel_;
+  int table_size_ = 0;
+  cl::Mem col_bin_, col_frac_, row_bin_, row_frac_, col_phase_, row_phase_;
+  SliceTables tables_;        // the host side of the last table writes
+  cl::Event tables_written_;  // the last of them
+};
+
+}  // namespace fwvr::detail

@@ -1,0 +1,178 @@
+// extract_slice_host: kernels/slice_extract.cl written as a C++/OpenMP loop, the same
+// arithmetic in the same order (float taps, double-built tables). It serves as the
+// roofline proxy of the benchmarks (how fast the gather can go on this CPU) and as a
+// cross-check of the OpenCL kernel in the tests.
+#include <cmath>
+#include <cstdint>
+#include <type_traits>
+
+#include "fwvr/error.hpp"
+#include "pipeline/slice.hpp"
+
+namespace fwvr::detail {
+namespace {
+
+struct Short2 { std::int16_t re, im; };
+
+template <int KW, int KTYPE>
+inline float tap_weight(float t, float beta, float norm) {
+  float a = std::fabs(t);
+  if constexpr (KTYPE == 0) {
+    return 1.0f;
+  } else if constexpr (KTYPE == 1) {
+    return 1.0f - a;
+  } else if constexpr (KTYPE == 2) {
+    if (a < 1.0f) return (1.5f * a - 2.5f) * a * a + 1.0f;
+    if (a < 2.0f) return ((-0.5f * a + 2.5f) * a - 4.0f) * a + 2.0f;
+    return 0.0f;
+  } else if constexpr (KTYPE == 3) {
+    if (a < 1.0f) return (0.5f * a - 1.0f) * a * a + 2.0f / 3.0f;
+    if (a < 2.0f) { float b = 2.0f - a; return b * b * b / 6.0f; }
+    return 0.0f;
+  } else {
+    float z = 2.0f * a / float(KW);
+    if (z >= 1.0f) return 0.0f;
+    return norm * std::exp(beta * (std::sqrt(1.0f - z * z) - 1.0f));
+  }
+}
+
+template <int KW>
+inline int first_tap(int i, float f) {
+  if constexpr (KW == 1) return f < 0.5f ? i : i + 1;
+  else return i - KW / 2 + 1;
+}
+
+inline float band_weight(int i, float f, int nyq) {
+  float d = std::fabs(float(i) + f) - float(nyq);
+  if (d > 1e-4f) return 0.0f;
+  if (d > -1e-4f) return 0.5f;
+  return 1.0f;
+}
+
+struct Layout { int ext[3]; int origin[3]; int nyq[3]; int qb[3]; int nblk[3]; const float* scales; };
+
+// Storage: float32 (std::complex<float>) or int16 (pairs of int16_t, dequantised per block).
+template <int KW, int KTYPE, typename Bin>
+std::complex<float> sample_point(const Bin* spec, const Layout& L, float beta, float norm, int ix, float fx, int iy,
+                                 float fy, int iz, float fz) {
+  constexpr bool kInt16 = std::is_same_v<Bin, Short2>;
+  float band = band_weight(ix, fx, L.nyq[0]) * band_weight(iy, fy, L.nyq[1]) * band_weight(iz, fz, L.nyq[2]);
+  if (band == 0.0f) return {0.0f, 0.0f};
+  float conj_sign = 1.0f;
+  if (float(ix) + fx < 0.0f) {
+    conj_sign = -1.0f;
+    ix = -ix - 1; fx = 1.0f - fx;
+    iy = -iy - 1; fy = 1.0f - fy;
+    iz = -iz - 1; fz = 1.0f - fz;
+    if (fx >= 1.0f) { fx -= 1.0f; ix += 1; }
+    if (fy >= 1.0f) { fy -= 1.0f; iy += 1; }
+    if (fz >= 1.0f) { fz -= 1.0f; iz += 1; }
+  }
+  int bx = first_tap<KW>(ix, fx), by = first_tap<KW>(iy, fy), bz = first_tap<KW>(iz, fz);
+  float wx[KW], wy[KW], wz[KW];
+  for (int t = 0; t < KW; ++t) {
+    wx[t] = tap_weight<KW, KTYPE>(float(ix - bx - t) + fx, beta, norm);
+    wy[t] = tap_weight<KW, KTYPE>(float(iy - by - t) + fy, beta, norm);
+    wz[t] = tap_weight<KW, KTYPE>(float(iz - bz - t) + fz, beta, norm);
+  }
+  float ar = 0, ai = 0;
+  const Bin* base = spec + (bx + L.origin[0]) + std::ptrdiff_t(L.ext[0]) * ((by + L.origin[1]) + std::ptrdiff_t(L.ext[1]) * (bz + L.origin[2]));
+  int xb[KW], yb[KW], zb[KW];
+  if constexpr (kInt16)
+    for (int t = 0; t < KW; ++t) {
+      xb[t] = (bx + L.origin[0] + t) / L.qb[0];
+      yb[t] = (by + L.origin[1] + t) / L.qb[1];
+      zb[t] = (bz + L.origin[2] + t) / L.qb[2];
+    }
+  for (int c = 0; c < KW; ++c) {
+    float pr = 0, pi = 0;
+    for (int b = 0; b < KW; ++b) {
+      const Bin* row = base + std::ptrdiff_t(L.ext[0]) * (b + std::ptrdiff_t(L.ext[1]) * c);
+      float lr = 0, li = 0;
+      if constexpr (kInt16) {
+        const float* srow = L.scales + std::ptrdiff_t(L.nblk[0]) * (yb[b] + std::ptrdiff_t(L.nblk[1]) * zb[c]);
+        for (int a = 0; a < KW; ++a) {
+          float w = wx[a] * srow[xb[a]];
+          lr += w * float(row[a].re); li += w * float(row[a].im);
+        }
+      } else {
+        for (int a = 0; a < KW; ++a) { lr += wx[a] * row[a].real(); li += wx[a] * row[a].imag(); }
+      }
+      pr += wy[b] * lr; pi += wy[b] * li;
+    }
+    ar += wz[c] * pr; ai += wz[c] * pi;
+  }
+  return {band * ar, band * ai * conj_sign};
+}
+
+template <int KW, int KTYPE, typename Bin>
+void run(const Bin* spec, const Layout& L, float beta, float norm, const SliceTables& t, int M,
+         std::complex<float>* out) {
+  const int mh = M / 2 + 1;
+#pragma omp parallel for schedule(static)
+  for (int n = 0; n < M; ++n) {
+    int ns = n < M / 2 ? n : n - M;
+    for (int m = 0; m < mh; ++m) {
+      int m_count = (m == M / 2) ? 2 : 1, n_count = (n == M / 2) ? 2 : 1;
+      std::complex<float> total{0, 0};
+      for (int vm = 0; vm < m_count; ++vm) {
+        int mm = vm == 0 ? m : -m;
+        for (int vn = 0; vn < n_count; ++vn) {
+          int nn = vn == 0 ? ns : -ns;
+          const auto &cb = t.col_bin[mm + M / 2], &rb = t.row_bin[nn + M / 2];
+          const auto &cf = t.col_frac[mm + M / 2], &rf = t.row_frac[nn + M / 2];
+          int ix = cb.s[0] + rb.s[0], iy = cb.s[1] + rb.s[1], iz = cb.s[2] + rb.s[2];
+          float fx = cf.s[0] + rf.s[0], fy = cf.s[1] + rf.s[1], fz = cf.s[2] + rf.s[2];
+          if (fx >= 1.0f) { fx -= 1.0f; ix += 1; }
+          if (fy >= 1.0f) { fy -= 1.0f; iy += 1; }
+          if (fz >= 1.0f) { fz -= 1.0f; iz += 1; }
+          std::complex<float> g = sample_point<KW, KTYPE, Bin>(spec, L, beta, norm, ix, fx, iy, fy, iz, fz);
+          const auto &pc = t.col_phase[mm + M / 2], &pr = t.row_phase[nn + M / 2];
+          std::complex<float> phase = std::complex<float>(pc.s[0], pc.s[1]) * std::complex<float>(pr.s[0], pr.s[1]);
+          total += g * phase;
+        }
+      }
+      out[std::size_t(n) * mh + m] = total;
+    }
+  }
+}
+
+}  // namespace
+
+namespace {
+template <typename Bin>
+void dispatch(const Bin* spectrum, const float* scales, const SpectrumGeometry& g, const InterpKernel& kernel,
+              const SliceTables& tables, int size, std::complex<float>* out) {
+  Layout L{{int(g.stored[0]), int(g.stored[1]), int(g.stored[2])},
+           {g.halo, int(g.padded[1] / 2) + g.halo, int(g.padded[2] / 2) + g.halo},
+           {int(g.padded[0] / 2), int(g.padded[1] / 2), int(g.padded[2] / 2)},
+           {int(g.quant_block[0]), int(g.quant_block[1]), int(g.quant_block[2])},
+           {int(g.scale_blocks[0]), int(g.scale_blocks[1]), int(g.scale_blocks[2])},
+           scales};
+  float beta = float(kernel.beta), norm = float(kernel.norm);
+  switch (kernel.interp) {
+    case Interp::nearest: return run<1, 0>(spectrum, L, beta, norm, tables, size, out);
+    case Interp::trilinear: return run<2, 1>(spectrum, L, beta, norm, tables, size, out);
+    case Interp::keys: return run<4, 2>(spectrum, L, beta, norm, tables, size, out);
+    case Interp::bspline3: return run<4, 3>(spectrum, L, beta, norm, tables, size, out);
+    case Interp::es4: return run<4, 4>(spectrum, L, beta, norm, tables, size, out);
+    case Interp::es6: return run<6, 4>(spectrum, L, beta, norm, tables, size, out);
+    case Interp::es8: return run<8, 4>(spectrum, L, beta, norm, tables, size, out);
+  }
+  fail(ErrorKind::Other, "internal: unknown interpolation kernel");
+}
+}  // namespace
+
+void extract_slice_host(const std::complex<float>* spectrum, const SpectrumGeometry& g, const InterpKernel& kernel,
+                        const SliceTables& tables, int size, std::complex<float>* out) {
+  if (g.precision != Precision::float32) fail(ErrorKind::Other, "internal: float32 reference called on an int16 spectrum");
+  dispatch(spectrum, nullptr, g, kernel, tables, size, out);
+}
+
+void extract_slice_host(const std::int16_t* spectrum, const float* scales, const SpectrumGeometry& g, const InterpKernel& kernel,
+                        const SliceTables& tables, int size, std::complex<float>* out) {
+  if (g.precision != Precision::int16) fail(ErrorKind::Other, "internal: int16 reference called on a float32 spectrum");
+  dispatch(reinterpret_cast<const Short2*>(spectrum), scales, g, kernel, tables, size, out);
+}
+
+}  // namespace fwvr::detail

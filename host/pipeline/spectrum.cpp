@@ -1,0 +1,65 @@
+// The preprocessing pipeline strung together: plan → stage 1 (weight_pad.cpp) → map the
+// device buffer → stage 2 (fft3d.cpp) → unmap and upload the scales.
+#include <chrono>
+
+#include "cl/cl_error.hpp"
+#include "fwvr/error.hpp"
+#include "pipeline/spectrum.hpp"
+
+namespace fwvr::detail {
+
+std::string DeviceSpectrum::build_options() const {
+  std::string o = kernel.build_options();
+  if (geometry.precision == Precision::int16)
+    o += " -DPRECISION_INT16=1 -DQBX=" + std::to_string(geometry.quant_block[0]) + " -DQBY=" + std::to_string(geometry.quant_block[1]) +
+         " -DQBZ=" + std::to_string(geometry.quant_block[2]);
+  return o;
+}
+
+DeviceSpectrum build_device_spectrum(DeviceState& device, const Volume& volume, const SpectrumOptions& options) {
+  const auto t_start = std::chrono::steady_clock::now();
+  auto ms_since = [](std::chrono::steady_clock::time_point t0) {
+    return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  };
+  DeviceSpectrum out;
+  out.geometry = plan_spectrum(volume, options);
+  const auto& g = out.geometry;
+  out.plan = plan_memory(g, volume.count(), default_image_geometry(g.dims, g.spacing), device.info);
+  if (!out.plan.problem.empty()) {
+    // Re-plan through the public entry point to name an option that fits.
+    out.plan = fwvr::plan_memory(volume, options, default_image_geometry(g.dims, g.spacing), device.info);
+    require_fits(out.plan);
+  }
+  if (volume.voxels.size() != volume.count())
+    fail(ErrorKind::Data, volume.source + ": " + std::to_string(volume.voxels.size()) + " voxels for dims of " + std::to_string(volume.count()));
+  double oversampling = 1e9;
+  for (int a = 0; a < 3; ++a) oversampling = std::min(oversampling, double(g.padded[a]) / double(g.box[a]));
+  out.kernel = make_interp_kernel(options.interp, oversampling);
+
+
+  PlaneSpectra planes = weight_pad_planes(volume, g, out.kernel, options);
+  out.times.weight_pad_ms = planes.ms;
+
+  const std::size_t stored_bytes = g.spectrum_bytes();
+  out.buffer = create_buffer(device, CL_MEM_READ_ONLY | CL_MEM_ALLOC_HOST_PTR, stored_bytes, "spectrum");
+  cl_int err = CL_SUCCESS;
+  void* mapped = clEnqueueMapBuffer(device.queue.get(), out.buffer.get(), CL_TRUE, CL_MAP_WRITE_INVALIDATE_REGION, 0,
+                                    stored_bytes, 0, nullptr, nullptr, &err);
+  cl::check(err, "clEnqueueMapBuffer(spectrum)");
+  std::vector<float> scales;
+  out.times.fft3d_ms = column_ffts(planes, g, out.origin(), mapped, scales);
+
+  auto t0 = std::chrono::steady_clock::now();
+  cl::Event unmap_done;
+  cl::check(clEnqueueUnmapMemObject(device.queue.get(), out.buffer.get(), mapped, 0, nullptr, unmap_done.out()),
+            "clEnqueueUnmapMemObject(spectrum)");
+  cl_event unmap_event = unmap_done.get();
+  cl::check(clWaitForEvents(1, &unmap_event), "clWaitForEvents(spectrum)");
+  out.scales = create_buffer(device, CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, scales.size() * sizeof(float),
+                             "spectrum scales", scales.data());
+  out.times.upload_ms = ms_since(t0);
+  out.times.total_ms = ms_since(t_start);
+  return out;
+}
+
+}  // namespace fwvr::detail

@@ -1,0 +1,93 @@
+#pragma once
+// The padded, deapodised, Hermitian half-spectrum of a volume, resident on the device.
+#include <array>
+#include <complex>
+#include <string>
+#include <vector>
+
+#include "cl/cl_handles.hpp"
+#include "cl/device_state.hpp"
+#include "fwvr/render.hpp"
+#include "pipeline/fftw_util.hpp"
+#include "pipeline/interp_kernel.hpp"
+
+namespace fwvr::detail {
+
+// Smallest even n' ≥ n whose prime factors are 2, 3, 5, 7 (fast FFT sizes).
+std::size_t fast_even_size(std::size_t n);
+// Smallest multiple of `multiple` ≥ n that is 2·3·5·7-smooth.
+std::size_t fast_size_multiple(std::size_t n, std::size_t multiple);
+
+// fwvr::plan_spectrum for a given box (no voxel scan): what plan_memory uses for absurd sizes.
+SpectrumGeometry plan_spectrum_box(const Volume& volume, std::array<std::size_t, 3> box_offset,
+                                   std::array<std::size_t, 3> box, const SpectrumOptions& options);
+// Bounding box of |v| > threshold (whole volume if none), at least 2 voxels per axis.
+void content_box(const Volume& volume, float threshold, std::array<std::size_t, 3>& offset, std::array<std::size_t, 3>& box);
+// The memory plan for a spectrum geometry (the library's own numbers).
+MemoryPlan plan_memory(const SpectrumGeometry& g, std::size_t volume_voxels, const ImageGeometry& image, const DeviceInfo& device);
+// "123 MiB" / "12.5 GiB": the memory plan's unit in messages.
+std::string mib(std::size_t bytes);
+// Throws Error(plan.problem_kind) with plan.problem when the plan does not fit.
+void require_fits(const MemoryPlan& plan);
+
+struct DeviceSpectrum {
+  SpectrumGeometry geometry;
+  InterpKernel kernel;
+  cl::Mem buffer;  // float2 or short2 [stored z][stored y][stored x]
+  cl::Mem scales;  // int16: float per scale block [z][y][x]; float32: one unused float
+  MemoryPlan plan;
+  PreprocessTimes times;
+  // slice_extract.cl options: kernel + precision (+ scale block sizes).
+  std::string build_options() const;
+  // Offsets of bin (0,0,0) inside the stored array, per axis.
+  std::array<int, 3> origin() const {
+    return {geometry.halo, static_cast<int>(geometry.padded[1] / 2) + geometry.halo,
+            static_cast<int>(geometry.padded[2] / 2) + geometry.halo};
+  }
+};
+
+// The preprocessing pipeline, stage by stage (spectrum.cpp strings them together):
+//  1. weight_pad.cpp — per z-plane of the box: the kernel's separable pre-weight
+//     (deapodisation), zero padding and the 2-D real-to-complex FFT (x, y);
+//  2. fft3d.cpp — per slab of stored rows: the z FFT of every stored column, the
+//     centring phases, the halo and (int16) the block quantisation, straight into the
+//     mapped device buffer.
+// No padded 3-D array is ever held: peak = volume + the box's plane spectra + spectrum.
+// Per-axis facts about the centred placement. Voxel i sits at world (n + δ)·s with
+// n = i - ⌊N/2⌋ the (wrapped) index in the padded array and δ = 1/2 for even N.
+struct AxisLayout {
+  long n_size, p_size;
+  double delta;   // 0 or 1/2
+  double sign;    // G(k + P) = sign · G(k): -1 for even N (half-integer positions)
+  long to_array(long i) const { long n = i - n_size / 2; return n < 0 ? n + p_size : n; }
+  double position(long i) const { return static_cast<double>(i - n_size / 2) + delta; }
+};
+
+inline AxisLayout axis_layout(std::size_t n, std::size_t p) {
+  bool even = n % 2 == 0;
+  return {static_cast<long>(n), static_cast<long>(p), even ? 0.5 : 0.0, even ? -1.0 : 1.0};
+}
+
+
+// Output of stage 1: the 2-D spectra of the box's weighted, padded z-planes.
+struct PlaneSpectra {
+  std::array<AxisLayout, 3> axes;
+  long hx = 0;                   // complex columns of the r2c output, P_x/2 + 1
+  std::size_t plane_complex = 0; // hx · P_y values per plane
+  FftwBuffer<std::complex<float>> planes;  // [box z][P_y][hx]
+  double ms = 0;
+};
+PlaneSpectra weight_pad_planes(const Volume& volume, const SpectrumGeometry& g, const InterpKernel& kernel,
+                               const SpectrumOptions& options);
+
+// Stage 2: writes the stored half-spectrum (float2 or short2) to `mapped` and, for int16,
+// the per-block scales. Consumes (frees) the planes. Returns its milliseconds.
+double column_ffts(PlaneSpectra& planes, const SpectrumGeometry& g, std::array<int, 3> origin, void* mapped,
+                   std::vector<float>& scales);
+
+// Pads (volume centre at the world origin), applies the kernel's separable pre-weight,
+// runs the 3-D real-to-complex FFT (FFTW, host), turns it into the spectrum of the
+// centred volume, G(k) = Σ V e^{-2πi k·p/(P s)}, adds the halo and uploads it.
+DeviceSpectrum build_device_spectrum(DeviceState& device, const Volume& volume, const SpectrumOptions& options);
+
+}  // namespace fwvr::detail

@@ -1,0 +1,249 @@
+#include "pipeline/spectrum.hpp"
+
+#include <omp.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <complex>
+#include <cstdint>
+#include <cstdlib>
+#include <cstring>
+#include <iomanip>
+#include <sstream>
+#include <vector>
+
+#include "cl/cl_error.hpp"
+#include "fwvr/error.hpp"
+#include "pipeline/fftw_util.hpp"
+#include "pipeline/slice.hpp"
+
+namespace fwvr {
+
+Precision parse_precision(const std::string& name) {
+  if (name == "float32" || name == "float") return Precision::float32;
+  if (name == "int16") return Precision::int16;
+  fail(ErrorKind::Usage, "SpectrumOptions::precision '" + name + "': expected float32 or int16");
+}
+std::string precision_name(Precision p) { return p == Precision::int16 ? "int16" : "float32"; }
+
+}  // namespace fwvr
+
+namespace fwvr::detail {
+namespace {
+
+bool smooth_2357(std::size_t n) {
+  for (std::size_t p : {2, 3, 5, 7})
+    while (n % p == 0) n /= p;
+  return n == 1;
+}
+
+// Byte counts in double, so absurd dimensions cannot overflow; saturated on the way out.
+std::size_t to_bytes(double b) {
+  return b >= 1.8e19 ? std::size_t(-1) : static_cast<std::size_t>(b);
+}
+}  // namespace
+
+std::string mib(std::size_t b) {
+  std::ostringstream s;
+  double m = double(b) / (1024.0 * 1024.0);
+  if (m >= 10240) s << std::fixed << std::setprecision(1) << m / 1024.0 << " GiB";
+  else s << static_cast<long long>(std::ceil(m)) << " MiB";
+  return s.str();
+}
+
+
+std::size_t fast_size_multiple(std::size_t n, std::size_t multiple) {
+  std::size_t m = (n + multiple - 1) / multiple * multiple;
+  while (!smooth_2357(m)) m += multiple;
+  return m;
+}
+std::size_t fast_even_size(std::size_t n) { return fast_size_multiple(std::max<std::size_t>(n, 2), 2); }
+
+void content_box(const Volume& volume, float threshold, std::array<std::size_t, 3>& offset, std::array<std::size_t, 3>& box) {
+  const long nx = long(volume.dims[0]), ny = long(volume.dims[1]), nz = long(volume.dims[2]);
+  long lo[3] = {nx, ny, nz}, hi[3] = {-1, -1, -1};
+#pragma omp parallel
+  {
+    long tlo[3] = {nx, ny, nz}, thi[3] = {-1, -1, -1};
+#pragma omp for schedule(static)
+    for (long k = 0; k < nz; ++k)
+      for (long j = 0; j < ny; ++j) {
+        const float* line = volume.voxels.data() + nx * (j + ny * k);
+        long first = -1, last = -1;
+        for (long i = 0; i < nx; ++i)
+          if (std::fabs(line[i]) > threshold) { first = i; break; }
+        if (first < 0) continue;
+        for (long i = nx - 1; i >= first; --i)
+          if (std::fabs(line[i]) > threshold) { last = i; break; }
+        tlo[0] = std::min(tlo[0], first); thi[0] = std::max(thi[0], last);
+        tlo[1] = std::min(tlo[1], j); thi[1] = std::max(thi[1], j);
+        tlo[2] = std::min(tlo[2], k); thi[2] = std::max(thi[2], k);
+      }
+#pragma omp critical
+    for (int a = 0; a < 3; ++a) { lo[a] = std::min(lo[a], tlo[a]); hi[a] = std::max(hi[a], thi[a]); }
+  }
+  for (int a = 0; a < 3; ++a) {
+    long n = long(volume.dims[a]);
+    if (hi[a] < 0) { lo[a] = 0; hi[a] = n - 1; }  // nothing above the threshold: keep it all
+    if (hi[a] - lo[a] + 1 < 2) {                  // the plan needs ≥ 2 samples per axis
+      if (lo[a] + 1 < n) hi[a] = lo[a] + 1;
+      else lo[a] = hi[a] - 1;
+    }
+    offset[a] = std::size_t(lo[a]);
+    box[a] = std::size_t(hi[a] - lo[a] + 1);
+  }
+}
+
+SpectrumGeometry plan_spectrum_box(const Volume& volume, std::array<std::size_t, 3> box_offset,
+                                   std::array<std::size_t, 3> box, const SpectrumOptions& options) {
+  if (!(options.pad >= 0.0) || options.pad > 4.0)
+    fail(ErrorKind::Usage, "SpectrumOptions::pad " + std::to_string(options.pad) + ": must be between 0 and 4");
+  for (int a = 0; a < 3; ++a)
+    if (volume.dims[a] < 2) fail(ErrorKind::Data, volume.source + ": dimension " + std::to_string(volume.dims[a]) + " along axis " + "xyz"[a] + " is too small (need >= 2)");
+  SpectrumGeometry g;
+  g.dims = volume.dims;
+  g.spacing = volume.spacing;
+  g.box = box;
+  g.box_offset = box_offset;
+  for (int a = 0; a < 3; ++a)
+    g.box_centre[a] = (double(box_offset[a]) + (double(box[a]) - 1.0) / 2.0 - (double(volume.dims[a]) - 1.0) / 2.0) * volume.spacing[a];
+  for (int a = 0; a < 3; ++a) {
+    auto target = static_cast<std::size_t>(std::ceil(static_cast<double>(box[a]) * (1.0 + options.pad) - 1e-9));
+    g.padded[a] = fast_even_size(std::max(target, box[a]));
+  }
+  if (options.cubic_padding) {
+    std::size_t p = std::max({g.padded[0], g.padded[1], g.padded[2]});
+    g.padded = {p, p, p};
+  }
+  double oversampling = 1e9;
+  for (int a = 0; a < 3; ++a) oversampling = std::min(oversampling, static_cast<double>(g.padded[a]) / static_cast<double>(box[a]));
+  auto kernel = make_interp_kernel(options.interp, oversampling);
+  g.es_beta = kernel.beta;
+  g.halo = kernel.width / 2 + 1;
+  g.stored = {g.padded[0] / 2 + 1 + 2 * g.halo, g.padded[1] + 1 + 2 * g.halo, g.padded[2] + 1 + 2 * g.halo};
+  g.precision = options.precision;
+  if (g.precision == Precision::int16) {
+    for (int a = 0; a < 3; ++a) {
+      int q = options.quant_block[a];
+      if (q < 0) fail(ErrorKind::Usage, "quantisation block " + std::to_string(q) + ": must be >= 0");
+      g.quant_block[a] = q == 0 ? g.stored[a] : std::min<std::size_t>(std::size_t(q), g.stored[a]);
+      g.scale_blocks[a] = (g.stored[a] + g.quant_block[a] - 1) / g.quant_block[a];
+    }
+  }
+  return g;
+}
+
+
+MemoryPlan plan_memory(const SpectrumGeometry& g, std::size_t volume_voxels, const ImageGeometry& image, const DeviceInfo& device) {
+  MemoryPlan p;
+  const double px = double(g.padded[0]), py = double(g.padded[1]), pz = double(g.padded[2]);
+  const double hx = std::floor(px / 2) + 1;
+  const double bins = double(g.stored[0]) * double(g.stored[1]) * double(g.stored[2]);
+  const double threads = omp_get_max_threads();
+  auto blocks8 = [&](int a) { return std::ceil(double(g.stored[a]) / 8.0); };
+  double scales_i16 = g.precision == Precision::int16 ? double(g.scale_bytes()) : 4.0 * blocks8(0) * blocks8(1) * blocks8(2);
+  p.voxels = volume_voxels;
+  p.volume_host = to_bytes(4.0 * double(volume_voxels));
+  p.planes_host = to_bytes(8.0 * double(g.box[2]) * py * hx);
+  // Per thread: one padded real plane, and a slab of z columns (quant_block[1] rows × all x).
+  double slab_rows = g.precision == Precision::int16 ? double(g.quant_block[1]) : 1.0;
+  p.work_host = to_bytes(threads * (8.0 * hx * py + 8.0 * double(g.stored[0]) * pz + slab_rows * 8.0 * double(g.stored[0]) * double(g.stored[2])));
+  p.spectrum_float32 = to_bytes(8.0 * bins);
+  p.spectrum_int16 = to_bytes(4.0 * bins + scales_i16);
+  p.spectrum_device = g.precision == Precision::int16 ? p.spectrum_int16 : p.spectrum_float32;
+  SliceGrid grid{slice_grid_size(g, image, 4), image};
+  double m = grid.size;
+  p.slice_size = grid.size;
+  p.slice_device = to_bytes(8.0 * (std::floor(m / 2) + 1) * m);
+  p.ifft_host = to_bytes(8.0 * (std::floor(m / 2) + 1) * m + 4.0 * m * m);
+  p.image_host = to_bytes(4.0 * double(image.width) * double(image.height));
+  p.unified = device.is_cpu;
+  double tables = 6.0 * 16.0 * (m + 1);
+  double dev_total = double(p.spectrum_device) + double(p.slice_device) + tables;
+  p.device_total = to_bytes(dev_total);
+  p.host_peak = to_bytes(double(p.volume_host) + double(p.planes_host) + double(p.work_host) + (p.unified ? double(p.spectrum_device) : 0.0));
+  p.host_render = to_bytes(double(p.volume_host) + double(p.ifft_host) + double(p.image_host) + (p.unified ? dev_total : 0.0));
+
+  p.device_global = device.global_memory;
+  p.device_max_allocation = device.max_allocation;
+  long pages = sysconf(_SC_PHYS_PAGES), page = sysconf(_SC_PAGE_SIZE);
+  p.host_ram = pages > 0 && page > 0 ? std::size_t(pages) * std::size_t(page) : std::size_t(-1);
+  if (const char* env = std::getenv("FWVR_MEMORY_LIMIT_MB"); env && *env) {
+    char* end = nullptr;
+    double mb = std::strtod(env, &end);
+    if (end != env && mb >= 0) {
+      std::size_t cap = to_bytes(mb * 1024.0 * 1024.0);
+      p.device_global = std::min(p.device_global, cap);
+      p.device_max_allocation = std::min(p.device_max_allocation, cap);
+      p.host_ram = std::min(p.host_ram, cap);
+      p.limited_by_env = true;
+    }
+  }
+  const std::string limit_note = p.limited_by_env ? " (FWVR_MEMORY_LIMIT_MB)" : "";
+  std::ostringstream what;
+  what << g.stored[0] << "x" << g.stored[1] << "x" << g.stored[2] << " bins, " << precision_name(g.precision) << ", padded "
+       << g.padded[0] << "x" << g.padded[1] << "x" << g.padded[2];
+  if (p.spectrum_device > p.device_max_allocation) {
+    p.problem_kind = ErrorKind::Device;
+    p.problem = "the spectrum needs " + mib(p.spectrum_device) + " in one buffer (" + what.str() + "), more than the device's max allocation of " +
+                mib(p.device_max_allocation) + limit_note;
+  } else if (p.device_total > p.device_global) {
+    p.problem_kind = ErrorKind::Device;
+    p.problem = "the device needs " + mib(p.device_total) + " (spectrum " + mib(p.spectrum_device) + ", slice " + mib(p.slice_device) +
+                "), more than its global memory of " + mib(p.device_global) + limit_note;
+  } else if (p.host_peak > p.host_ram || p.host_render > p.host_ram) {
+    p.problem_kind = ErrorKind::Data;
+    p.problem = "preprocessing needs " + mib(std::max(p.host_peak, p.host_render)) + " of host memory (volume " + mib(p.volume_host) +
+                ", plane spectra " + mib(p.planes_host) + ", work " + mib(p.work_host) +
+                (p.unified ? ", spectrum " + mib(p.spectrum_device) : std::string()) + "), more than the host's " + mib(p.host_ram) + limit_note;
+  }
+  return p;
+}
+
+void require_fits(const MemoryPlan& plan) {
+  if (!plan.problem.empty()) fail(plan.problem_kind, "memory plan: " + plan.problem);
+}
+
+}  // namespace fwvr::detail
+
+namespace fwvr {
+
+
+SpectrumGeometry plan_spectrum(const Volume& volume, const SpectrumOptions& options) {
+  std::array<std::size_t, 3> offset{0, 0, 0}, box = volume.dims;
+  if (options.crop) {
+    if (volume.voxels.size() != volume.count())
+      fail(ErrorKind::Data, volume.source + ": " + std::to_string(volume.voxels.size()) + " voxels for dims of " + std::to_string(volume.count()));
+    detail::content_box(volume, options.crop_threshold, offset, box);
+  }
+  return detail::plan_spectrum_box(volume, offset, box, options);
+}
+
+MemoryPlan plan_memory(const Volume& volume, const SpectrumOptions& options, const ImageGeometry& image, const DeviceInfo& device) {
+  SpectrumGeometry g = plan_spectrum(volume, options);
+  ImageGeometry img = image.width > 0 ? image : default_image_geometry(g.dims, g.spacing);
+  MemoryPlan p = detail::plan_memory(g, volume.count(), img, device);
+  if (p.problem.empty()) return p;
+  // Name the first cheaper setting that would fit.
+  struct Alt { const char* flags; SpectrumOptions o; };
+  std::vector<Alt> alts;
+  SpectrumOptions a = options;
+  if (options.precision != Precision::int16) { a.precision = Precision::int16; alts.push_back({"SpectrumOptions::precision int16", a}); }
+  a.precision = Precision::int16;
+  if (options.pad > 0) { SpectrumOptions b = a; b.pad = 0; alts.push_back({"SpectrumOptions::precision int16 with SpectrumOptions::pad 0", b}); }
+  for (const auto& alt : alts) {
+    SpectrumGeometry ga = detail::plan_spectrum_box(volume, g.box_offset, g.box, alt.o);
+    MemoryPlan pa = detail::plan_memory(ga, volume.count(), img, device);
+    if (pa.problem.empty()) {
+      p.problem += "; " + std::string(alt.flags) + " would fit (spectrum " + detail::mib(pa.spectrum_device) + ", host peak " + detail::mib(pa.host_peak) + ")";
+      return p;
+    }
+  }
+  p.problem += std::string("; no SpectrumOptions::precision/pad setting fits") + (options.crop ? "" : " (try SpectrumOptions::crop or a smaller volume)");
+  return p;
+}
+
+}  // namespace fwvr
+

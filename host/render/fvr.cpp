@@ -1,0 +1,132 @@
+#include <chrono>
+#include <cmath>
+#include <algorithm>
+#include <map>
+
+#include "cl/cl_error.hpp"
+#include "fwvr/error.hpp"
+#include "fwvr/render.hpp"
+#include "render/fvr_impl.hpp"
+
+namespace fwvr {
+namespace detail {
+
+using Clock = std::chrono::steady_clock;
+
+void validate_geometry(const ImageGeometry& g) {
+  if (g.width < 1 || g.height < 1 || g.width > kMaxImageSide || g.height > kMaxImageSide)
+    fail(ErrorKind::Usage, "ImageGeometry::size " + std::to_string(g.width) + "x" + std::to_string(g.height) + ": each side must be 1.." +
+                               std::to_string(kMaxImageSide));
+  if (!(g.pixel > 0.0) || !std::isfinite(g.pixel)) fail(ErrorKind::Usage, "ImageGeometry::pixel " + std::to_string(g.pixel) + ": must be a positive number");
+}
+
+void validate_view(const View& v) {
+  constexpr double kPi = 3.14159265358979323846;
+  if (!std::isfinite(v.theta) || v.theta < -1e-12 || v.theta > kPi + 1e-12)
+    fail(ErrorKind::Usage, "View::theta " + std::to_string(v.theta * 180 / kPi) + " degrees: must be within [0, 180] degrees");
+  if (!std::isfinite(v.phi)) fail(ErrorKind::Usage, "View::phi: must be a finite angle");
+}
+
+FvrImpl::FvrImpl(Device& device, const Volume& volume, const SpectrumOptions& options, FftBackend fft)
+    : device_(device), state_(detail::state_of(device)), options_(options),
+      spectrum_(build_device_spectrum(state_, volume, options)), extractor_(state_, spectrum_),
+      backend_(resolve_fft_backend(state_, fft)) {}
+
+FvrImpl::SizeResources& FvrImpl::resources(int size) {
+  auto it = sizes_.find(size);
+  if (it != sizes_.end()) return it->second;
+  SizeResources r;
+  r.fft = make_inverse_fft(state_, backend_, size);
+  r.slice = create_buffer(state_, r.fft->slice_flags(), std::size_t(size / 2 + 1) * size * sizeof(cl_float2), "slice");
+  return sizes_.emplace(size, std::move(r)).first->second;
+}
+
+Image FvrImpl::render(const View& view, const ImageGeometry& geometry, FrameTimes* times) {
+  validate_geometry(geometry);
+  validate_view(view);
+  auto t0 = Clock::now();
+  FrameTimes t;
+  SliceGrid g = grid(geometry);
+  auto& res = resources(g.size);
+  auto t1 = Clock::now();
+  t.slice_ms = extractor_.extract(view, g, res.slice.get());
+  t.tables_ms = std::chrono::duration<double, std::milli>(Clock::now() - t1).count() - t.slice_ms;
+  Image image(geometry.width, geometry.height);
+  res.fft->execute(res.slice.get(), std::size_t(g.size / 2 + 1), image, t);
+  t.total_ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+  if (times) *times = t;
+  return image;
+}
+
+cl::Event FvrImpl::render_to(const View& view, const ImageGeometry& geometry, cl_mem out, std::size_t offset, FrameTimes& t) {
+  validate_geometry(geometry);
+  validate_view(view);
+  if (!out) fail(ErrorKind::Usage, "FvrRenderer::render_to: the output buffer is null");
+  std::size_t size = 0;
+  cl::check(clGetMemObjectInfo(out, CL_MEM_SIZE, sizeof size, &size, nullptr), "clGetMemObjectInfo(output image)");
+  const std::size_t need = std::size_t(geometry.width) * std::size_t(geometry.height) * sizeof(float);
+  if (offset > size || size - offset < need)
+    fail(ErrorKind::Usage, "FvrRenderer::render_to: the output buffer holds " + std::to_string(size) + " bytes, the image needs " +
+                               std::to_string(need) + " from offset " + std::to_string(offset));
+  auto t0 = Clock::now();
+  SliceGrid g = grid(geometry);
+  auto& res = resources(g.size);
+  extractor_.enqueue(view, g, res.slice.get());
+  cl::Event done = res.fft->execute_to_buffer(res.slice.get(), std::size_t(g.size / 2 + 1), geometry.width, geometry.height, out,
+                                              offset, t);
+  t.total_ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+  return done;
+}
+
+FvrImpl& impl_of(FvrRenderer& renderer) { return *renderer.impl_; }
+
+ImageGeometry FvrImpl::default_geometry() const { return default_image_geometry(spectrum_.geometry.dims, spectrum_.geometry.spacing); }
+
+}  // namespace detail
+
+ImageGeometry default_image_geometry(const std::array<std::size_t, 3>& dims, const std::array<double, 3>& spacing) {
+  double pixel = std::min({spacing[0], spacing[1], spacing[2]});
+  double diag2 = 0;
+  for (int a = 0; a < 3; ++a) diag2 += std::pow(double(dims[a]) * spacing[a], 2);
+  // Clamped to the largest image any renderer accepts, so no default is refused (or overflows).
+  const double side = std::ceil(std::sqrt(diag2) / pixel - 1e-9);
+  const int s = side >= 1 && side <= kMaxImageSide ? int(side) : side > kMaxImageSide ? kMaxImageSide : 1;
+  return {s, s, pixel};
+}
+
+FvrRenderer::FvrRenderer(Device& device, const Volume& volume, const SpectrumOptions& options, FftBackend fft)
+    : impl_(std::make_unique<detail::FvrImpl>(device, volume, options, fft)) {}
+FvrRenderer::~FvrRenderer() = default;
+FvrRenderer::FvrRenderer(FvrRenderer&&) noexcept = default;
+FvrRenderer& FvrRenderer::operator=(FvrRenderer&&) noexcept = default;
+
+ImageGeometry FvrRenderer::default_geometry() const { return impl_->default_geometry(); }
+void FvrRenderer::render_to(const View& view, const ImageGeometry& geometry, ClMem out, std::size_t offset, FrameTimes* times) {
+  FrameTimes t;
+  cl::Event done = impl_->render_to(view, geometry, out, offset, t);
+  cl_event e = done.get();
+  cl::check(clWaitForEvents(1, &e), "clWaitForEvents(render_to)");
+  if (times) *times = t;
+}
+
+ClEvent FvrRenderer::render_async(const View& view, const ImageGeometry& geometry, ClMem out, std::size_t offset) {
+  FrameTimes t;
+  cl::Event done = impl_->render_to(view, geometry, out, offset, t);
+  cl_event e = done.get();
+  cl::check(clRetainEvent(e), "clRetainEvent(render_async)");
+  return e;
+}
+
+Image FvrRenderer::render(const View& view, const ImageGeometry& geometry, FrameTimes* times) {
+  return impl_->render(view, geometry, times);
+}
+const SpectrumGeometry& FvrRenderer::spectrum() const { return impl_->spectrum_.geometry; }
+const PreprocessTimes& FvrRenderer::preprocess_times() const { return impl_->spectrum_.times; }
+const SpectrumOptions& FvrRenderer::options() const { return impl_->options_; }
+FftBackend FvrRenderer::fft_backend() const { return impl_->backend_; }
+RenderPlanInfo FvrRenderer::plan_info(const ImageGeometry& geometry) const {
+  int m = impl_->grid(geometry).size;
+  return {m, 1.0 / (m * geometry.pixel)};
+}
+
+}  // namespace fwvr

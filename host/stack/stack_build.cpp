@@ -1,0 +1,77 @@
+// The stack's precomputation (Algorithm 3, preprocessing): the level-M coefficients of
+// every node, rendered directly for θ ≤ π/2 and, on the whole sphere, mirrored onto the
+// partner ring through DESIGN.md's identity where the azimuths pair up.
+#include <chrono>
+
+#include "cl/cl_error.hpp"
+#include "fwvr/error.hpp"
+#include "stack/stack_impl.hpp"
+
+namespace fwvr {
+
+using detail::kPi;
+
+ViewStack ViewStack::build(FwvrRenderer& renderer, const Volume& volume, const ImageGeometry& geometry, const StackOptions& options,
+                           const Progress& progress) {
+  const auto t0 = std::chrono::steady_clock::now();
+  auto impl = std::make_unique<detail::ViewStackImpl>();
+  impl->renderer = &renderer;
+  impl->fwvr = &detail::impl_of(renderer);
+  detail::validate_geometry(geometry);
+  auto& info = impl->info;
+  info.hemisphere = options.hemisphere;
+  info.ntheta = detail::grid_count(90.0, options.dtheta_deg, "StackOptions::dtheta_deg") * (info.hemisphere ? 1 : 2) + 1;
+  info.nphi = detail::grid_count(360.0, options.dphi_deg, "StackOptions::dphi_deg");
+  if (info.nphi < 4) fail(ErrorKind::Usage, "StackOptions::dphi_deg " + std::to_string(options.dphi_deg) + ": at most 90 degrees (4 azimuths)");
+  info.levels = renderer.levels();
+  info.wavelet = renderer.wavelet();
+  info.geometry = geometry;
+  info.slice_size = renderer.slice_size(geometry);
+  info.coef_size = info.slice_size >> info.levels;
+  impl->fingerprint = volume_fingerprint(volume);
+  info.pole_refine = options.pole_refine;
+  if (info.pole_refine < 1 || info.pole_refine > 64) fail(ErrorKind::Usage, "StackOptions::pole_refine " + std::to_string(info.pole_refine) + ": must be 1..64");
+  info.layout();
+  impl->allocate();
+  const int total = info.nodes;
+  const int M = info.levels;
+  auto& q = impl->state().queue;
+  auto& fw = *impl->fwvr;
+  int done = 0;
+  auto store = [&](int i, int j, cl_mem src) {  // level-M coefficients → node (i, j)
+    std::size_t offset = std::size_t(info.ring_offset[std::size_t(i)] + j) * impl->plane_bytes();
+    cl::check(clEnqueueCopyBuffer(q.get(), src, impl->stack.get(), 0, offset, impl->plane_bytes(), 0, nullptr, nullptr),
+              "clEnqueueCopyBuffer(stack)");
+    if (progress) progress(++done, total);
+  };
+  // Mirror nodes: view (π−θ, φ+π) has u reversed and the same v, so its level-0 slice is
+  // this one's with the columns flipped (plus the centring phase, view_interp.cl's flag 1):
+  // DESIGN.md's identity, exact at level 0. Its FWD then gives the direct level-M
+  // coefficients, asymmetry of the level-M grid included, without a slice extraction.
+  const int n0 = info.slice_size;
+  cl::Mem flipped;
+  // Full sphere: rings 0..Nθ/2 (θ ≤ π/2) directly, each with its mirror ring Nθ−1−i.
+  const int direct_rings = info.hemisphere ? info.ntheta : (info.ntheta + 1) / 2;
+  for (int i = 0; i < direct_rings; ++i) {
+    const int np = info.ring_nphi[std::size_t(i)];
+    const int partner = info.ntheta - 1 - i;
+    const bool mirror_ring = !info.hemisphere && partner != i && np % 2 == 0 && info.ring_nphi[std::size_t(partner)] == np;
+    for (int j = 0; j < np; ++j) {
+      store(i, j, fw.approximation(View{i * info.dtheta(), j * 2 * kPi / np}, geometry));
+      if (!mirror_ring) continue;
+      if (!flipped) flipped = create_buffer(impl->state(), CL_MEM_READ_WRITE, std::size_t(n0) * n0 * sizeof(cl_float2), "mirrored slice");
+      impl->mirror_columns(fw.level0_plane(), n0, flipped.get());
+      store(partner, (j + np / 2) % np, fw.approximation_of_plane(flipped.get()));
+    }
+    // An odd azimuth count has no partner at φ + π: the mirror ring is rendered directly.
+    if (!info.hemisphere && partner != i && !mirror_ring)
+      for (int j = 0; j < np; ++j) {
+        store(partner, j, fw.approximation(View{partner * info.dtheta(), j * 2 * kPi / np}, geometry));
+      }
+  }
+  cl::check(clFinish(q.get()), "clFinish(stack)");
+  info.build_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  return ViewStack(std::move(impl));
+}
+
+}  // namespace fwvr
