@@ -3,9 +3,9 @@
 
 Usage: finufft_peer.py MANIFEST.json OUT.json [--quick]
 
-The manifest (written by bench/peers_bench.cpp) names the volume V[z][y][x] (.npy), its
-spacing, the slice points of each view as frequencies omega (cycles per world unit, x y z)
-and our kernels' estimates of G(omega) = sum V exp(-2 pi i omega . p), with p the voxel's
+The manifest (written by bench/study_peers.cpp) names the volume V[z][y][x] (raw float32), its
+spacing, the slice points of each view as frequencies omega (raw float64, cycles per world unit,
+x y z) and our kernels' estimates (raw complex64) of G(omega) = sum V exp(-2 pi i omega . p), with p the voxel's
 world position (volume centre at the origin, DESIGN.md).
 
 FINUFFT's type 2 computes c_j = sum_k f_k exp(-i k . x_j) for integer modes
@@ -39,11 +39,11 @@ def main():
 
     base = os.path.dirname(manifest_path)
     man = json.load(open(manifest_path))
-    vol = np.load(os.path.join(base, man["volume"]))  # float32, (nz, ny, nx)
-    spacing = np.array(man["spacing"], dtype=np.float64)  # x, y, z
     dims = np.array(man["dims"])  # x, y, z
+    vol = np.fromfile(os.path.join(base, man["volume"]), dtype=np.float32).reshape(dims[::-1])  # (nz, ny, nx)
+    spacing = np.array(man["spacing"], dtype=np.float64)  # x, y, z
     delta = np.where(dims % 2 == 0, 0.5, 0.0)
-    omegas = [np.load(os.path.join(base, v["omega"])) for v in man["views"]]  # (n, 3) x y z
+    omegas = [np.fromfile(os.path.join(base, v["omega"])).reshape(-1, 3) for v in man["views"]]  # (n, 3) x y z
 
     def nufft_args(om):
         t = 2 * np.pi * om * spacing  # radians per mode step, x y z
@@ -100,7 +100,7 @@ def main():
 
     ours = []
     for o in man["ours"]:
-        g = np.concatenate([np.load(os.path.join(base, f)).astype(np.complex128) for f in o["files"]])
+        g = np.concatenate([np.fromfile(os.path.join(base, f), dtype=np.complex64) for f in o["files"]]).astype(np.complex128)
         ours.append({"interp": o["interp"], "pad": o["pad"], "slice_ms": o["slice_ms"]["median"],
                      "preprocess_ms": o["preprocess_ms"], "rel_err": rel_err(g, all_ref)})
 

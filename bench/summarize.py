@@ -1,23 +1,29 @@
 #!/usr/bin/env python3
-"""Writes the headline numbers of the latest full benchmark run (issue 5).
+"""Writes bench/results/REPORT.md from the JSON the studies of fwvr-bench leave there.
 
-usage: summarize.py [RESULTS_DIR] [README]
+usage: summarize.py [RESULTS_DIR] [README] [--quick]
 
-Reads bench/results/*.json (fvr_stages, fwvr_table1, pareto, peers, interp_*, compact,
-suite_timing) and rewrites
-  - the preamble of RESULTS_DIR/REPORT.md (everything before the first section marker):
-    machine, device, how to regenerate, and "Where we stand" against the paper and peers;
-  - the block between <!-- bench-headline:begin --> and <!-- bench-headline:end --> in
-    README (appended to its "## Results" section if the markers are missing).
-Every number comes from a JSON file; a missing file or field leaves its line out.
+Every section (between <!-- NAME:begin --> and <!-- NAME:end -->) and the preamble come from the
+JSON of the same directory; a study whose JSON is missing keeps its old section. README's block
+between <!-- bench-headline:begin --> and <!-- bench-headline:end --> gets the headline numbers.
+--quick reads the *_quick.json of a smoke run and writes REPORT_quick.md (REPORT.md untouched).
+The derived numbers (roofline, Pareto front, growth exponents) are computed here, from the raw
+measurements, and are shared with bench/plots.py.
 """
 import glob
 import json
+import math
 import os
 import re
 import sys
 
 HERE = os.path.dirname(os.path.abspath(__file__))
+# Limits of the project's 2-core machine (shared/notes/measured-facts.md): roofline references.
+LIMITS = {"triad_gbs": 35.0, "fp32_gflops": 229.0, "fftw_c2c_640sq_ms": 0.67, "fftw_r2c_320cube_ms": 75.0}
+PAPER_TABLE1 = [  # the paper's Table I (s, Pentium III 500 MHz): label, key, 128^3, 256^3
+    ("Slice extraction", "slice", 0.25, 1.05), ("Fourier-wavelet decomposition", "fwd", 0.32, 1.35),
+    ("Level 3 approximation", "L3", None, 1.45), ("Level 2 approximation", "L2", 0.34, 1.63),
+    ("Level 1 approximation", "L1", 0.37, 1.44), ("Full reconstruction", "L0", 0.42, 2.14)]
 
 
 def load(path):
@@ -30,8 +36,6 @@ def load(path):
 
 def get(d, *keys):
     for k in keys:
-        if d is None:
-            return None
         if isinstance(k, int):
             d = d[k] if isinstance(d, list) and len(d) > k else None
         else:
@@ -39,156 +43,671 @@ def get(d, *keys):
     return d
 
 
+def fmt(v, p=2, g=False):
+    """The one number format: '—' for none, %.{p}g with g, else %.{p}f (%.1e below 1e-3)."""
+    if v is None or (isinstance(v, float) and math.isnan(v)):
+        return "—"
+    if g:
+        return f"{v:.{p}g}"
+    return f"{v:.1e}" if 0 < abs(v) < 1e-3 else f"{v:.{p}f}"
+
+
+def pct(v, p=3):
+    return fmt(100 * v, p, g=True) + " %"
+
+
+def med(stats):
+    return get(stats, "median")
+
+
+def row(*cells):
+    return "| " + " | ".join(str(c) for c in cells) + " |"
+
+
+def table(head, rows):
+    return [row(*head), "|" + "---|" * len(head)] + rows + [""]
+
+
+def header(r, what):
+    b = r.get("build", {})
+    return [f"Generated {r.get('generated')} by `{r.get('command')}` (revision {b.get('revision')}, {b.get('type')}, "
+            f"{r.get('mode')} mode, {fmt(r.get('wall_s', 0), 1)} s) on {get(r, 'machine', 'cpu_model')} "
+            f"({get(r, 'machine', 'logical_cores')} logical cores, load average {fmt(get(r, 'machine', 'loadavg_start', 0))} "
+            f"at start, {fmt(get(r, 'machine', 'loadavg_end', 0))} at end), OpenCL device {get(r, 'device', 'name')}; "
+            f"raw numbers in `{os.path.basename(r.get('json_out', ''))}`{what}.", ""]
+
+
+def image(res, name, alt):
+    return [f"![{alt}]({name})", ""] if os.path.exists(os.path.join(res, name)) else [f"(No chart: run bench/plots.py.)", ""]
+
+
+# ---------------------------------------------------------------- derived numbers
+
+def fft_flops(n):
+    return 5 * n * math.log2(n) if n > 1 else 0.0
+
+
+def rate(amount, ms, limit):
+    r = amount / (ms * 1e-3) * 1e-9 if ms else 0.0
+    return r, (r / limit if limit else 0.0)
+
+
+def roofline(c, dims):
+    """Per-stage models of one FVR configuration: what build_device_spectrum and a frame do."""
+    f, p, L = c["frame"], c["preprocess"], LIMITS
+    M, W, H = c["image"]["fft_size"], c["image"]["width"], c["image"]["height"]
+    P, S, box = c["spectrum"]["padded"], c["spectrum"]["stored"], c["spectrum"].get("box", dims)
+    hx, points = P[0] // 2 + 1, (M // 2 + 1) * M
+    ref2 = L["fftw_c2c_640sq_ms"] * fft_flops(M * M) / fft_flops(640 ** 2)
+    fft3 = fft_flops(P[0] * P[1] * P[2]) / 2
+    ref3 = L["fftw_r2c_320cube_ms"] * fft3 / (fft_flops(320 ** 3) / 2)
+    # Plane stage: per z-plane of the box, a (Px+2) x Py real plane zeroed, the box's weighted
+    # voxels written, its 2-D r2c FFT, (Px/2+1) x Py complex kept. Column stage: per stored
+    # column, a Pz-point z-FFT of the box's nz planes, phases, halo, stored bins written.
+    plane_bytes = box[2] * (4 * (P[0] + 2) * P[1] + 8 * box[0] * box[1] + 8 * hx * P[1])
+    plane_flops = box[2] * fft_flops(P[0] * P[1]) / 2
+    col_bytes = 8 * hx * P[1] * box[2] + 8 * S[0] * S[1] * S[2]
+    col_flops = hx * P[1] * fft_flops(P[2])
+    sl = med(f["slice_ms"])
+    return [
+        ("slice", "taps x 8 B gathered, 4 flops per tap", rate(c["taps"] * 8 * points, sl, L["triad_gbs"]), "GB/s",
+         rate(4 * c["taps"] * points, sl, L["fp32_gflops"])),
+        ("ifft", f"5 N log2 N, N = M^2 (FFTW 640^2 C2C scaled: {fmt(ref2, 3)} ms)",
+         rate(fft_flops(M * M), med(f["ifft_ms"]), L["fp32_gflops"]), "GFLOP/s", (ref2 / med(f["ifft_ms"]), 1)),
+        ("crop", "2 x W x H x 4 B", rate(8 * W * H, med(f["crop_ms"]), L["triad_gbs"]), "GB/s", None),
+        ("weight_pad (planes)", "per z-plane: (Px+2)Py zeroed, weighted box written, 2-D r2c FFT, half plane kept",
+         rate(plane_bytes, med(p["weight_pad_ms"]), L["triad_gbs"]), "GB/s", rate(plane_flops, med(p["weight_pad_ms"]), L["fp32_gflops"])),
+        ("fft3d (columns)", f"z-FFT per stored column, phases, halo, stored bins written (FFTW 320^3 R2C scaled: "
+         f"{fmt(ref3, 1)} ms for both stages)", rate(col_bytes, med(p["fft3d_ms"]), L["triad_gbs"]), "GB/s",
+         rate(col_flops, med(p["fft3d_ms"]), L["fp32_gflops"])),
+    ]
+
+
+def pareto_front(cfgs):
+    """Labels of the configurations no other one beats in both median time and worst error, fastest first."""
+    ok = [c for c in cfgs if "error" not in c]
+    front = [a for a in ok if not any(b is not a and b["ms_median"] <= a["ms_median"] and b["rel_l2_worst"] <= a["rel_l2_worst"]
+                                      and (b["ms_median"] < a["ms_median"] or b["rel_l2_worst"] < a["rel_l2_worst"]) for b in ok)]
+    return sorted(front, key=lambda c: c["ms_median"])
+
+
+def fit_power(ns, ys):
+    """Least-squares slope, intercept and residual RMS of log y against log N."""
+    if len(ns) < 2:
+        return None, None, None
+    lx, ly = [math.log(n) for n in ns], [math.log(y) for y in ys]
+    mx, my = sum(lx) / len(lx), sum(ly) / len(ly)
+    slope = sum((a - mx) * (b - my) for a, b in zip(lx, ly)) / sum((a - mx) ** 2 for a in lx)
+    icept = my - slope * mx
+    return slope, icept, math.sqrt(sum((b - icept - slope * a) ** 2 for a, b in zip(lx, ly)) / len(lx))
+
+
+SCALING_SERIES = [  # key, label, group, path in the child's result, kind, model N^a (log N)^b, model text
+    ("fvr_frame", "FVR frame", "spectral", "fvr/ms_median", "frame", 2, 1, "N^2 log N (slice N^2 + 2-D FFT N^2 log N)"),
+    ("fwvr_full_l0_frame", "FWVR level 0, full size", "spectral", "fwvr_full_l0/ms_median", "frame", 2, 1, "N^2 log N"),
+    ("fwvr_native_lM_frame", "FWVR level M, native", "spectral", "fwvr_native_lM/ms_median", "frame", 2, 1,
+     "N^2 log N (slice and FWD stay full size)"),
+    ("interp_native_frame", "view interp., native level M", "spectral", "interp_native/ms_median", "frame", 0, 0,
+     "N^0 (coefficient grid (N/2^M)^2, M = log2 N - 5)"),
+    ("interp_full_frame", "view interp., full size", "spectral", "interp_full/ms_median", "frame", 2, 1, "N^2 log N"),
+    ("raycast_frame", "ray caster (step 0.5)", "raycast", "raycast/ms_median", "frame", 3, 0, "N^3 (N^2 rays x 2N steps)"),
+    ("fvr_preprocess", "FVR/FWVR spectrum (3-D FFT)", "spectral", "preprocess_ms", "preprocess", 3, 1, "N^3 log N"),
+    ("stack_build", "view stack build, 30 deg grid", "spectral", "stack/build_ms", "preprocess", 2, 1, "nodes x N^2 log N"),
+    ("raycast_upload", "ray caster volume upload", "raycast", "upload_ms", "preprocess", 3, 0, "N^3"),
+    ("fvr_peak_rss", "FVR/FWVR preprocessing peak RSS", "spectral", "peak_preprocess_bytes", "memory", 3, 0, "N^3"),
+    ("fvr_resident_rss", "FVR/FWVR resident after preprocessing", "spectral", "resident_after_preprocess_bytes", "memory", 3, 0,
+     "N^3"),
+    ("spectral_total_peak_rss", "FVR+FWVR+stack peak RSS", "spectral", "peak_total_bytes", "memory", 3, 0, "N^3"),
+    ("plan_host_peak", "MemoryPlan host_peak", "spectral", "plan/host_peak", "memory", 3, 0, "N^3"),
+    ("plan_spectrum", "MemoryPlan spectrum_device", "spectral", "plan/spectrum_device", "memory", 3, 0, "N^3"),
+    ("raycast_peak_rss", "ray caster peak RSS", "raycast", "peak_total_bytes", "memory", 3, 0, "N^3"),
+]
+LARGE_N = 256  # the "large-N" fit: fixed per-call costs no longer flatten the curves
+
+
+def scaling_series(runs):
+    """Each series' points and fitted exponents (all N and N >= 256), beside its cost model's over the same N."""
+    out = {}
+    for key, label, group, path, kind, a, b, model in SCALING_SERIES:
+        pts = [(r["n"], get(r, *path.split("/"))) for r in runs if r.get("group") == group and "error" not in r]
+        pts = [(n, y) for n, y in pts if isinstance(y, (int, float)) and y > 0]
+        ns, ys = [p[0] for p in pts], [p[1] for p in pts]
+        s = {"label": label, "kind": kind, "n": ns, "y": ys, "model": model}
+        for suffix, sel in (("", ns), ("_large", [n for n in ns if n >= LARGE_N])):
+            e, c, res = fit_power(sel, [y for n, y in pts if n in sel])
+            m = fit_power(sel, [n ** a * math.log(n) ** b for n in sel])[0] if len(sel) > 1 else None
+            s.update({"exponent" + suffix: e, "model_exponent" + suffix: m})
+            if not suffix:
+                s.update({"log_coefficient": c, "log_residual_rms": res})
+        out[key] = s
+    return out
+
+
+# ---------------------------------------------------------------- sections
+
+def sec_fvr(r, res):
+    L = ["## FVR stage timings (issue 2)", ""] + header(r, "")
+    L += [f"Settings: pad {get(r, 'settings', 'pad')}, deapodised (library default), one untimed warm-up frame per "
+          "configuration; figures are medians of steady_clock or profiling-event times. Targets (full CThead, bspline3, "
+          "FFTW): frame <= 20 ms, preprocessing <= 1500 ms, OpenCL slice / C++ loop <= 1.5x.", ""]
+    L += [f"- Skipped {s['volume']}: {s['reason']}." for s in r.get("skipped", [])]
+    for v in r.get("volumes", []):
+        c0 = v["configs"][0]
+        L += [f"### {v['name']}", "", f"Volume {v['dims']}, spacing {v['spacing']}; load (read + decode) "
+              f"{fmt(med(v['load_ms']))} ms. Image {c0['image']['width']}x{c0['image']['height']}, slice grid M = "
+              f"{c0['image']['fft_size']} ((M/2+1) x M points), {v['views']} views on a sphere spiral.", ""]
+        for c in v["configs"]:
+            if c["interp"] == "bspline3" and c["fft"] == "fftw":
+                fr, pr = med(c["frame"]["total_ms"]), med(c["preprocess"]["total_ms"])
+                L += [f"- Frame (bspline3, FFTW): {fmt(fr)} ms, target <= 20 ms: **{'met' if fr <= 20 else 'not met'}**; "
+                      f"preprocessing {fmt(pr)} ms, target <= 1500 ms: **{'met' if pr <= 1500 else 'not met'}**."]
+        for c in v["slice_compare"]:
+            if c["interp"] == "bspline3":
+                q = c["ratio_opencl_over_cpp"]
+                L += [f"- OpenCL slice kernel / C++ loop: {fmt(q)}x (ratio of medians; best of all views "
+                      f"{fmt(c['ratio_of_min'])}x), target <= 1.5x: **{'met' if q <= 1.5 else 'not met'}**.", ""]
+        stages = ["tables_ms", "slice_ms", "ifft_ms", "crop_ms"]
+        L += table(["kernel", "taps", "FFT", "tables", "slice", "ifft", "crop", "**frame**", "frame p90", "planes (weight_pad)",
+                    "columns (fft3d)", "upload", "**prep**"],
+                   [row(c["interp"], c["taps"], c["fft"], *[fmt(med(c["frame"][s])) for s in stages],
+                        f"**{fmt(med(c['frame']['total_ms']))}**", fmt(c["frame"]["total_ms"]["p90"]),
+                        *[fmt(med(c["preprocess"][s])) for s in ("weight_pad_ms", "fft3d_ms", "upload_ms")],
+                        f"**{fmt(med(c['preprocess']['total_ms']))}**") for c in v["configs"]])
+        L += ["Slice extraction side by side, same spectrum, same views (OpenCL: profiling-event time; C++: the "
+              "library's reference loop via `fwvr/experimental/slice_stage.hpp`; per view one untimed run and the best "
+              "of 3, the order alternating; max rel diff = max|a-b| / max|b|):", ""]
+        rows = []
+        for c in v["slice_compare"]:
+            bw = lambda key: rate(c["taps"] * 8 * c["points"], med(c[key]), 1)[0]
+            fl = lambda key: rate(4 * c["taps"] * c["points"], med(c[key]), 1)[0]
+            rows.append(row(c["interp"], c["taps"], fmt(med(c["opencl_kernel_ms"])), fmt(med(c["cpp_ms"])),
+                            f"**{fmt(c['ratio_opencl_over_cpp'])}**",
+                            f"{fmt(med(c['ratio_per_view']))}, {fmt(c['ratio_per_view']['p90'])}",
+                            f"{fmt(c['ratio_of_min'])} ({fmt(c['opencl_kernel_ms']['min'])} / {fmt(c['cpp_ms']['min'])})",
+                            fmt(c["max_rel_diff"], 3), *[fmt(x(k), 1) for x in (bw, fl) for k in ("opencl_kernel_ms", "cpp_ms")]))
+        L += table(["kernel", "taps", "OpenCL ms", "C++ ms", "**OpenCL / C++**", "per-view ratio (median, p90)",
+                    "min OpenCL / min C++ (ms)", "max rel diff", "OpenCL GB/s", "C++ GB/s", "OpenCL GFLOP/s", "C++ GFLOP/s"], rows)
+        for c in v["configs"]:
+            if c["interp"] == "bspline3" and c["fft"] == "fftw":
+                L += [f"Roofline distance per stage (bspline3, FFTW; limits of the reference machine: triad "
+                      f"{LIMITS['triad_gbs']:g} GB/s, {LIMITS['fp32_gflops']:g} GFLOP/s fp32 on 2 cores):", ""]
+                L += table(["stage", "model", "achieved", "of limit", "compute", "of limit"],
+                           [row(n, m, f"{fmt(a[0], 1)} {u}", pct(a[1]), "" if x is None else
+                                (f"{fmt(x[0], 1)} GFLOP/s" if u == "GB/s" else "of the FFTW reference"),
+                                "" if x is None else pct(x[1])) for n, m, a, u, x in roofline(c, v["dims"])])
+    if r.get("all_devices"):
+        L += ["### Every OpenCL device (`--all-devices`)", "", f"{len(r['all_devices'])} device(s); per-frame medians over "
+              "the same views, FFT backend chosen per device:", ""]
+        L += table(["#", "device", "platform", "type", "volume", "kernel", "FFT", "frame ms (median)", "frame p90",
+                    "preprocessing ms"],
+                   [row(d["index"], d["name"], d["platform"], d["type"], f"failed: {d['error']}", "", "", "", "", "")
+                    for d in r["all_devices"] if "error" in d] +
+                   [row(d["index"], d["name"], d["platform"], d["type"], f["volume"], f["interp"], f["fft"],
+                        fmt(med(f["frame"])), fmt(f["frame"]["p90"]), fmt(f["preprocess_ms"]))
+                    for d in r["all_devices"] for f in d.get("frames", [])])
+    L += ["Reading the slice roofline: the gathered bytes mostly hit L1/L2 (neighbouring points share taps), so GB/s "
+          "there is load throughput and may exceed DRAM triad; the flop count is the better roof for the wide kernels."]
+    return L
+
+
+def sec_table1(r, res):
+    L = ["## FWVR Table I (issue 3)", ""] + header(r, "")
+    s = r.get("settings", {})
+    L += [f"Settings: wavelet {s.get('wavelet')}, M = 3 for the CThead and 2 for its 2x2x2 reduction; spectrum defaults "
+          f"(pad {s.get('pad')}, {s.get('interp')}); full-size images; per view start(), image(M) ... image(0), then "
+          "image(M, native), the least-wall of 3 sequences kept; the two schemes alternate. Targets (full CThead, "
+          "non-pyramidal): full FWVR <= 30 ms, each refinement step <= 5 ms.", ""]
+    vols = {v["paper_column"]: v for v in r.get("volumes", [])}
+    big = vols.get("large")
+    for name in ("non_pyramidal", "pyramidal") if big else ():
+        m, M = big["schemes"][name]["medians"], big["levels"]
+        full = med(m["cum_wall_L0"])
+        steps = [med(m[f"L{k}_wall"]) for k in range(M - 1, -1, -1)]
+        L += [f"- {name.replace('_', '-')}: full FWVR {fmt(full)} ms (target 30: **{'met' if full <= 30 else 'not met'}**); "
+              f"refinement steps {', '.join(fmt(x) for x in steps)} ms (target 5 each: "
+              f"**{'met' if max(steps) <= 5 else 'not met'}**); device + FFT work alone {fmt(med(m['cum_sum_L0']))} ms; "
+              f"quietest view {fmt(m['cum_wall_L0']['min'])} ms; median over all runs "
+              f"{fmt(med(big['schemes'][name]['medians_all_runs']['cum_wall_L0']))} ms."]
+
+    def cell(v, scheme, key, wall=True):
+        m = get(v, "schemes", scheme, "medians") or {}
+        if "cum_sum_" + key not in m:
+            return "—"
+        return fmt(med(m["cum_sum_" + key])) + (f" / {fmt(med(m['cum_wall_' + key]))}" if wall else "")
+    sm = vols.get("small")
+    L += ["", "### Table I next to the paper", "", "Cumulative time until each stage's result is available; paper: seconds "
+          "on a Pentium III 500 MHz; ours: ms, `stage sum / wall` (stage sum: profiling times + host inverse FFT), medians "
+          "over views. The paper's 1.44 s for level 1 is below its level 2 although cumulative (quoted as printed).", ""]
+    rows = [row("FWVR with view interpolation (Alg. 3)", 0.04, "see the interp section", "", 0.18, "see the interp section", "")]
+    for label, key, a, b in PAPER_TABLE1 + [("Native level-M preview (slice + FWD + image(M, native))", "native", None, None)]:
+        rows.append(row(label, fmt(a), cell(sm, "non_pyramidal", key, key != "slice"), cell(sm, "pyramidal", key, key != "slice"),
+                        fmt(b), cell(big, "non_pyramidal", key, key != "slice"), cell(big, "pyramidal", key, key != "slice")))
+    L += table(["Table I row", "paper 128^3 (s)", f"ours {get(sm, 'name')} non-pyr (ms)", "pyr (ms)", "paper 256^3 (s)",
+                f"ours {get(big, 'name')} non-pyr (ms)", "pyr (ms)"], rows)
+    for v in r.get("volumes", []):
+        M, a, b = v["levels"], v["schemes"]["non_pyramidal"]["medians"], v["schemes"]["pyramidal"]["medians"]
+        mm = lambda m, k: med(m.get(k)) if k in m else None
+        wall = lambda m, k: f"**{fmt(mm(m, k))}** ({fmt(m[k]['p90'])})"
+        L += [f"### {v['name']} (M = {M})", "", f"Volume {v['dims']}, image {v['image']['width']}x{v['image']['height']}, "
+              f"slice grid {v['slice_grid']}, {v['views']} views x {v['repeats']} sequences; preprocessing "
+              f"{fmt(v['preprocess']['total_ms'])} ms once. kernel: OpenCL profiling time; FFT: host inverse FFT + crop; "
+              "rest: wall - kernel - FFT (latency, uploads and scheduler slices lost to other jobs); wall p90 in brackets:", ""]
+        rows = [row(n, fmt(mm(a, k)), "", "", "", fmt(mm(b, k)), "", "", "")
+                for n, k in (("slice extraction", "slice"), ("expand half → full plane", "expand"), (f"FWD ({M} levels)", "fwd"))]
+        k3 = lambda m: mm(m, "slice") + mm(m, "expand") + mm(m, "fwd")
+        rows.append(row("start() = slice + expand + FWD", *[x for m in (a, b) for x in
+                        (fmt(k3(m)), "", fmt(mm(m, "start_wall") - k3(m)), wall(m, "start_wall"))]))
+        for k in range(M, -1, -1):
+            rows.append(row(f"image({k}): {'first picture' if k == M else 'refinement'}", *[x for m in (a, b) for x in
+                            (fmt(mm(m, f"L{k}_fwr")), fmt(mm(m, f"L{k}_ifft")), fmt(mm(m, f"L{k}_over")), wall(m, f"L{k}_wall"))]))
+        f = v["fvr_reference"]["medians"]
+        rows.append(row("reference: FVR frame (tables + slice kernel, half-plane C2R)",
+                        f"{fmt(med(f['tables']))} + {fmt(med(f['slice']))}", fmt(med(f["ifft"])), "", f"**{fmt(med(f['wall']))}**",
+                        "", "", "", ""))
+        rows.append(row(f"image({M}, native): preview at 2^-{M}", *[x for m in (a, b) for x in
+                        ("0", fmt(mm(m, "native_ifft")), fmt(mm(m, "native_over")), wall(m, "native_wall"))]))
+        L += table(["step", "non-pyr kernel", "FFT", "rest", "**wall**", "pyr kernel", "FFT", "rest", "**wall**"], rows)
+    e = r.get("errors")
+    if e:
+        L += [f"### Error of each level against level 0 ({e['volume']}, theta {e['theta_deg']}, phi {e['phi_deg']}, "
+              f"{e['wavelet']}, full-size images)", "", "Grey values as DESIGN.md (level 0's range → 0..255); level 0 against "
+              "the FVR image of the same spectrum should be ~1e-7 (perfect reconstruction).", ""]
+        rows = []
+        for x in e["rows"]:
+            for i, l in enumerate(x["per_level"]):
+                first = i == 0
+                rows.append(row(x["levels"] if first else "", x["slice_grid"] if first else "", x["coarsest_bins"] if first else "",
+                                l["level"], fmt(l["rel_l2"], 4), fmt(l["grey_rms"]), fmt(l["grey_linf"], 1), pct(l["within5"]),
+                                fmt(x["level0_vs_fvr_rel_l2"]) if first else ""))
+        L += table(["M", "slice grid", "coarsest bins", "level K", "rel L2", "grey RMS", "grey L∞", "within 5 grey",
+                    "level 0 vs FVR"], rows)
+        L += [f"M = {s['levels']} skipped: {s['reason']}" for s in e.get("skipped", [])]
+    if big:
+        m = big["schemes"]["non_pyramidal"]["medians"]
+        L += [f"Reading: the {big['name']} shows its level-3 picture after {fmt(med(m['cum_wall_L3']))} ms and the exact "
+              f"image after {fmt(med(m['cum_wall_L0']))} ms (wall, medians), against 1.45 s and 2.14 s on the paper's "
+              f"Pentium III: {fmt(2140 / med(m['cum_wall_L0']), 0)}x faster end to end. The pyramidal scheme spends "
+              f"{fmt(sum(med(big['schemes']['pyramidal']['medians'][f'L{k}_fwr']) for k in range(4)))} ms of FWR kernel time "
+              f"over the sequence against {fmt(sum(med(m[f'L{k}_fwr']) for k in range(4)))} ms: its coarse levels run on "
+              "small grids, whereas every non-pyramidal step is a pass over the full-resolution plane."]
+    return L
+
+
+def sec_compact(r, res):
+    ct, big = r.get("cthead", {}), r.get("big", [])
+    L = ["## Compact spectrum: int16 storage, memory per voxel, 512³ (issue 6)", ""] + header(r, "")
+    if "int16" in ct:
+        L += [f"**int16 spectrum on the CThead** ({'×'.join(map(str, ct['dims']))}, es4, pad 0.2; {len(ct['views'])} views; "
+              f"error of int16 against float32 images; the interpolation error es4 vs es8 is "
+              f"{fmt(ct['interp_es4_vs_es8_max_rel_l2'], 3, True)} for scale):", ""]
+        L += table(["scale per", "max rel L2", "mean rel L2", "max grey L∞", "max grey RMS", "spectrum"],
+                   [row(s["scheme"], *[fmt(s[k], 3, True) for k in ("max_rel_l2", "mean_rel_l2", "max_grey_linf", "max_grey_rms")],
+                        f"{fmt(s['spectrum_bytes'] / 2 ** 20, 4, True)} MiB") for s in ct["int16"]])
+        L += [f"float32 spectrum {fmt(ct['float32_spectrum_bytes'] / 2 ** 20, 4, True)} MiB; per-axis padding "
+              f"{ct['padded_per_axis']} vs cubic padding {fmt(ct['spectrum_bytes_cubic_padding'] / 2 ** 20, 4, True)} MiB; "
+              f"`--crop auto` box {ct['crop_box']}.", ""] + image(res, "compact_int16.png", "int16 error next to the kernel's")
+    elif ct:
+        L += [f"CThead part skipped: {ct.get('skipped')}.", ""]
+    ok = [b for b in big if "error" not in b]
+    if ok:
+        L += [f"**{ok[0]['n']}³ Gaussian phantom** (each precision in a fresh child process; peak RSS from `/usr/bin/time`; "
+              "resident = VmRSS after preprocessing with the caller's volume released; runtime = the same pipeline on a "
+              f"32³ volume first; frame = median over spiral views, {ok[0]['image'][0]}² image, M = {ok[0]['slice_size']}):", ""]
+        L += table(["precision", "preprocess", "peak RSS", "resident after preprocessing", "of which runtime",
+                    "resident above runtime", "plan: spectrum", "FVR frame median (min–p90)", "slice kernel median"],
+                   [row(b["precision"], f"{fmt(b['preprocess_ms'] / 1000, 3, True)} s",
+                        f"{fmt(b['time_v_max_rss_bytes'] / 1e9, 3, True)} GB",
+                        f"{fmt(b['rss_after_preprocess_bytes'] / 1e9, 3, True)} GB = "
+                        f"{fmt(b['resident_bytes_per_voxel'], 3, True)} B/voxel",
+                        f"{fmt(b['rss_runtime_baseline_bytes'] / 1e6, 3, True)} MB",
+                        f"{fmt(b['resident_above_runtime_bytes_per_voxel'], 3, True)} B/voxel",
+                        f"{fmt(b['plan']['spectrum_bytes_per_voxel'], 3, True)} B/voxel",
+                        f"{fmt(med(b['frame_ms']), 3, True)} ms ({fmt(b['frame_ms']['min'], 3, True)}–"
+                        f"{fmt(b['frame_ms']['p90'], 3, True)})", f"{fmt(med(b['slice_ms']), 3, True)} ms") for b in ok])
+        L += ["Reading: the runtime's own resident memory (OpenCL, compiled kernels, FFT libraries) is a constant; above "
+              "it the process holds what the plan predicts for the spectrum. The per-voxel targets of issue 6 (≤ 8 B "
+              "float32, ≤ 4 B int16) apply to that volume-proportional part."]
+    return L
+
+
+def sec_interp(runs_by_file, res):
+    L = ["## View interpolation (Algorithm 3): Figs. 3–5, the poles, memory and speed (issue 4)", ""]
+    first = next(iter(runs_by_file.values()))
+    L += header(first, " (and the other interp_*.json)")
+    L += ["Errors are DESIGN.md grey values of the full-size level-M image against direct FWVR at level M; stacks hold "
+          "the whole sphere with K = 2 pole rings unless marked (hemisphere: the paper's mirrored layout; K = 1: its "
+          "regular grid). Paper: 93 % (10°) and 98 % (5°) within 5 grey values at the worst view, L2 < 1 grey value.", ""]
+    names = {"d10": "10°", "d5": "5°", "d10x5": "Δθ 10°, Δφ 5°", "d10-hemisphere": "10°, hemisphere", "d10-K1": "10°, K = 1"}
+    rows, speed = [], []
+    for stem, d in runs_by_file.items():
+        if "runs" not in d:
+            continue
+        data = f"CThead M{d['levels']}" if d["dataset"] == "cthead" else f"128³ M{d['levels']}"
+        for x in d["runs"]:
+            p, t = x["phi_sweep_theta90"], x["theta_sweep_phi45"]
+            rows.append(row(f"{data}, {names.get(x['stack'], x['stack'])}", x["scheme"], f"{fmt(x['stack_bytes'] / 2 ** 20, 1)} MiB",
+                            f"{fmt(x['build_ms'] / 1000, 1)} s", f"{pct(p['worst_within5'], 4)} / {fmt(p['max_grey_linf'], 1)} / "
+                            f"{fmt(p['max_grey_rms'])}", f"{pct(t['worst_within5'], 4)} ({fmt(t['worst_view_deg'][0], 0)}°) / "
+                            f"{fmt(t['max_grey_rms'])}"))
+            if "frame_native_ms_median" in x:
+                speed.append(row(f"{data}, {names.get(x['stack'], x['stack'])}", x["scheme"],
+                                 f"{fmt(d['direct_native_ms_median'])} / {fmt(d['direct_full_ms_median'])}",
+                                 f"{fmt(x['frame_native_ms_median'])} / {fmt(x['frame_full_ms_median'])}",
+                                 f"{fmt(x['speedup_native'], 1)}x / {fmt(x['speedup_full'], 1)}x"))
+    L += table(["data, Δ", "scheme", "memory", "build", "φ sweep (θ = 90°): worst-view within 5 / max L∞ / max RMS",
+                "θ sweep (φ = 45°): worst-view within 5 (at θ) / max RMS"], rows)
+    L += ["**Speed** (medians; direct = `start` + `image(M)`):", ""]
+    L += table(["data, Δ", "scheme", "direct FWVR frame, native / full (ms)", "interpolated: native / full (ms)",
+                "speed-up native / full"], speed)
+    for stem in runs_by_file:
+        L += image(res, f"{stem}_fig3_phi.png", "Fig. 3, φ sweep") + image(res, f"{stem}_fig4_phi.png", "Fig. 4, worst view")
+    return L + image(res, "interp_memory.png", "accuracy against stack memory")
+
+
+def sec_pareto(r, res):
+    cfgs, front = r.get("configs", []), pareto_front(r.get("configs", []))
+    L = ["## Accuracy-speed Pareto chart (issue 5)", ""] + header(r, ", chart `pareto.png` by `bench/plots.py`")
+    L += image(res, "pareto.png", "Pareto chart: median ms per frame vs worst rel L2")
+    L += [f"Reading the chart: x is the median wall time per frame over {get(r, 'settings', 'views')} spiral views, y the "
+          "worst relative L2 error against the analytic projection (lower left is better). The Pareto front, fastest "
+          "first: " + "; ".join(f"{c['label']} ({fmt(c['ms_median'])} ms, {fmt(c['rel_l2_worst'], 4)})" for c in front) + "."]
+    for key in ("paper", "default"):
+        c = next((c for c in cfgs if c.get(key) and "error" not in c), None)
+        if c:
+            better = [f for f in front if f["ms_median"] <= c["ms_median"] and f["rel_l2_worst"] < c["rel_l2_worst"]]
+            L += [f"The {key} setting ({c['label']}) takes {fmt(c['ms_median'])} ms with worst error {fmt(c['rel_l2_worst'], 4)}"
+                  + ("; it is on the front." if c in front else f"; in no more time {better[0]['label']} reaches "
+                     f"{fmt(better[0]['rel_l2_worst'], 4)}." if better else ".")]
+    L += ["Timings on a shared CPU jitter 1.5-2x; errors are exact.", ""]
+    L += table(["configuration", "median ms", "p90 ms", "worst rel L2", "median rel L2", "front"],
+               [row(c["label"] + (" **(paper)**" if c.get("paper") else "") + (" **(default)**" if c.get("default") else ""),
+                    *((f"failed: {c['error']}", "", "", "", "") if "error" in c else
+                      (fmt(c["ms_median"]), fmt(c["frame_ms"]["p90"]), fmt(c["rel_l2_worst"], 4), fmt(c["rel_l2_median"], 4),
+                       "**yes**" if c in front else ""))) for c in cfgs])
+    return L
+
+
+def sec_scaling(r, res):
+    ser, runs = scaling_series(r.get("runs", [])), r.get("runs", [])
+    L = ["## Scaling with the volume size N (issue 5)", ""] + header(r, ", chart `scaling.png` by `bench/plots.py`")
+    L += image(res, "scaling.png", "Scaling: time per frame, preprocessing and memory vs N")
+    ex = lambda k, s="": fmt(ser[k]["exponent" + s], 3, True)
+    L += [f"Reading: per frame, FVR grows like N^{ex('fvr_frame')} (N >= {LARGE_N}: N^{ex('fvr_frame', '_large')}) where "
+          f"N^2 log N has {ex('fvr_frame') and fmt(ser['fvr_frame']['model_exponent'], 3, True)}, the ray caster like "
+          f"N^{ex('raycast_frame')} (model 3); only view interpolation at native level M escapes the growth "
+          f"(N^{ex('interp_native_frame')}). Preprocessing grows like N^{ex('fvr_preprocess')} (N^3 log N). A 2x jitter of "
+          "one point moves a fitted exponent by up to log 2 / log(N_max / N_min).", ""]
+    L += table(["series", "fitted exponent, all N", "cost model", "model's exponent over these N", f"exponent N >= {LARGE_N}",
+                f"model's exponent N >= {LARGE_N}", "log residual RMS (all N)", "values (N: value)"],
+               [row(s["label"], fmt(s["exponent"], 3, True), s["model"], fmt(s["model_exponent"], 3, True),
+                    fmt(s["exponent_large"], 3, True), fmt(s["model_exponent_large"], 3, True), fmt(s["log_residual_rms"], 2, True),
+                    ", ".join(f"{n}: " + (f"{fmt(y / 2 ** 20, 3, True)} MiB" if s["kind"] == "memory" else f"{fmt(y, 3, True)} ms")
+                              for n, y in zip(s["n"], s["y"]))) for s in ser.values()])
+    find = lambda g, n: next((x for x in runs if x.get("group") == g and x["n"] == n and "error" not in x), None)
+    ms = lambda x, k: f"{fmt(get(x, k, 'ms_median'), 3, True)} ms"
+    rows, mem = [], []
+    mib = lambda v: f"{fmt(v / 2 ** 20, 3, True)} MiB"
+    for n in get(r, "settings", "sizes") or []:
+        a, b = find("spectral", n), find("raycast", n)
+        cast = f"{ms(b, 'raycast')} ({b['raycast']['views']} views)" if b else "failed"
+        rows.append(row(f"{n}^3", *((f"{a['image'][0] if 'image' in a else ''}", a["levels"], a["slice_size"],
+                                     mib(a["plan"]["spectrum_device"]), f"{fmt(a['preprocess_ms'], 3, True)} ms", ms(a, "fvr"),
+                                     ms(a, "fwvr_full_l0"), ms(a, "fwvr_native_lM"),
+                                     f"{a['stack']['nodes']} / {fmt(a['stack']['build_ms'] / 1000, 3, True)} s",
+                                     ms(a, "interp_native"), ms(a, "interp_full")) if a else ("failed",) + ("",) * 10), cast,
+                        fmt(get(a, "fvr", "rel_l2_first_view"), 3, True), fmt(get(b, "raycast", "rel_l2_first_view"), 3, True)))
+        mem.append(row(f"{n}^3", *((mib(a["peak_preprocess_bytes"]), mib(a["resident_after_preprocess_bytes"]),
+                                    mib(a["resident_render_bytes"]), mib(a["peak_total_bytes"]), mib(a["plan"]["host_peak"]),
+                                    mib(a["plan"]["host_render"])) if a else ("",) * 6), mib(b["peak_total_bytes"]) if b else ""))
+    L += table(["N", "image", "M", "slice", "spectrum (plan)", "preprocess", "FVR frame", "FWVR L0 full", "FWVR LM native",
+                "stack nodes / build", "interp native", "interp full", "ray caster", "FVR rel L2", "ray rel L2"], rows)
+    L += table(["N", "preprocessing peak RSS", "resident after preprocessing", "after FWVR frames", "peak with stack",
+                "MemoryPlan host_peak", "MemoryPlan host_render", "ray caster peak"], mem)
+    L += ["Method: `phantom:gaussians:N`, default image, library defaults (es4, pad 0.2, deapodised; bspline4, M = log2 N - 5); "
+          "frame time = wall time of one render call, median over spiral views after a warm-up; view interpolation on a 30° "
+          "stack; each (N, method group) in a fresh child process, RSS as deltas from its baseline, peaks from a VmHWM reset."]
+    return L
+
+
+def sec_stability(r, res):
+    L = ["## Stability: where the methods fail (issue 5)", ""] + header(r, ", charts `stability_*.png` by `bench/plots.py`")
+    gh = r.get("ghosts", {})
+    L += ["### No zero padding: aliasing ghosts", ""] + image(res, "stability_ghosts.png", "energy outside the shadow vs padding")
+    rows = []
+    for part, name in (("phantom", "Gaussians 64^3"), ("cthead", "CThead")):
+        for x in get(gh, part, "runs") or []:
+            rows.append(row(name, x["config"], x["pad"], *((f"failed: {x['error']}", "", "", "", "") if "error" in x else
+                            ("x".join(map(str, x["padded"])), pct(x["ghost_fraction_max"]), pct(x["ghost_fraction_median"]),
+                             pct(x["ghost_peak_max"]), fmt(x["rel_l2_max"], 3, True)))))
+    L += table(["volume", "configuration", "pad", "padded size", "ghost energy, worst view", "median view",
+                "brightest ghost / image peak", "worst rel L2 (vs reference)"], rows)
+    if "skipped" in gh.get("cthead", {}):
+        L += [f"CThead part skipped: {gh['cthead']['skipped']}.", ""]
+    L += ["Reading: the exact projection has no energy outside the shadow of the volume's box (grown by one voxel), so every "
+          "bit there is a replica aliased in by the kernel's sidelobes; padding keeps the replicas out at the cost of the "
+          "spectrum's size ((1 + pad)^3), not of the frame time.", ""]
+    di = r.get("dishing", {})
+    L += ["### No deapodisation: dishing", ""] + image(res, "stability_dishing.png", "ball profile over exact")
+    L += table(["kernel", "deapodised", "centre / exact", "edge / exact (0.6–0.75 R)", "dishing 1 - edge/centre",
+                "max deviation, |s| <= 0.75 R", "axis-aligned view: centre / exact", "axis-aligned: max deviation"],
+               [row(x["interp"], "yes" if x["deapodize"] else "no", fmt(x["centre_ratio"], 5, True), fmt(x["edge_ratio"], 5, True),
+                    pct(x["dishing"]), pct(x["max_deviation"]), fmt(x["aligned"]["centre_ratio"], 5, True),
+                    pct(x["aligned"]["max_deviation"])) for x in di.get("runs", [])])
+    L += [f"Reading: a uniform ball ({di.get('n')}^3, radius {fmt(di.get('radius'), 3, True)} voxels) against its exact "
+          f"projection along the middle row of view {di.get('view')}: interpolating the spectrum multiplies the volume by "
+          "the kernel's transform, so without deapodisation the profile sags away from the centre; at an axis-aligned view "
+          "an interpolating kernel does not interpolate along that axis, so the division over-corrects there.", ""]
+    de = r.get("depth", {})
+    L += ["### M too deep", ""] + image(res, "stability_depth.png", "error of the level-M image vs M")
+    L += table(["M", "allowed", "slice grid", "C^M bins per side", "level-M rel L2 (worst view)", "level-M within-5 (worst)",
+                "level-0 rel L2", "refusal"],
+               [row(x["levels"], "yes", x["slice_size"], x["coef_bins"], fmt(x["rel_l2_level_M_max"], 3, True),
+                    pct(x["within5_level_M_worst"]), fmt(x["rel_l2_level_0_max"], 3, True), "") if x["allowed"] else
+                row(x["levels"], "**no**", "", "", "", "", "", f"exit {x['refusal_kind']}: {x['refusal']}") for x in de.get("runs", [])])
+    gr, po = get(r, "interp", "grid") or {}, get(r, "interp", "pole") or {}
+    L += ["### Coarse angle grids (view interpolation, bilinear)", ""] + image(res, "stability_grid.png", "error vs increment")
+    L += [f"On {gr.get('volume')} (M = {gr.get('levels')}, {gr.get('views')}, reference {gr.get('reference')}); paper, Fig. 4: "
+          "98 % at 5°, 93 % at 10°.", ""]
+    L += table(["increment", "nodes", "build", "worst-view within-5", "worst view (theta, phi)", "max grey RMS",
+                "median grey RMS", "max rel L2"],
+               [row(f"{x['delta_deg']:g} deg", f"failed: {x['error']}", "", "", "", "", "", "") if "error" in x else
+                row(f"{x['delta_deg']:g} deg", x["nodes"], f"{fmt(x['build_s'], 3, True)} s", pct(x["within5_worst"]),
+                    f"({fmt(x['worst_view'][0], 3, True)}, {fmt(x['worst_view'][1], 3, True)})", fmt(x["grey_rms_max"], 3, True),
+                    fmt(x["grey_rms_median"], 3, True), fmt(x["rel_l2_max"], 3, True)) for x in gr.get("runs", [])])
+    L += ["### Near the pole (theta < delta theta)", ""] + image(res, "stability_pole.png", "pole refinement 1 vs 2")
+    L += table(["pole refinement", "nodes", "pole views: worst within-5", "pole: max grey RMS",
+                "equator (45, 85 deg): worst within-5", "equator: max grey RMS"],
+               [row(f"{x['pole_refine']} ({'paper' if x['pole_refine'] == 1 else 'library default'})", x["nodes"],
+                    pct(x["pole"]["within5_worst"]), fmt(x["pole"]["grey_rms_max"], 3, True), pct(x["equator"]["within5_worst"]),
+                    fmt(x["equator"]["grey_rms_max"], 3, True)) for x in po.get("runs", [])])
+    return L
+
+
+def sec_peers(r, res):
+    ph, ct, fn = r.get("phantom", {}), r.get("cthead", {}), r.get("finufft", {})
+    pl = ct.get("plastimatch", {})
+    L = ["## Peers: plastimatch DRR, the library's ray caster, FINUFFT (issue 5)", ""] + header(r, ", chart `peers.png`")
+    L += image(res, "peers.png", "FINUFFT and our slice kernels; one CThead image per method")
+    if "skipped" in ct:
+        return L + [f"CThead parts skipped: {ct['skipped']}."]
+    f_ms, rc = med(ct["fvr"]["frame_wall_ms"]), ct["ratio_raycast_over_fvr"]
+    L += [f"**Acceptance, measured in this run** (CThead {ct['dims']}, {ct['views']} spiral views, image "
+          f"{ct['image'][0]}x{ct['image'][1]}; frame = wall time of one `render` call, median over the views):", ""]
+    rows = [row(f"FVR, {ct['fvr']['setting']}", fmt(f_ms), 1, "", ""),
+            row(f"ray caster, {ct['raycast']['sampling']}, step {fmt(ct['raycast']['step'])} world units"
+                + ("" if ct["raycast"]["as_accurate_on_phantom"] else " (less accurate than FVR even so)"),
+                fmt(med(ct["raycast"]["frame_wall_ms"])), f"{fmt(rc, 1)}x", ">= 5x", f"**{'met' if rc >= 5 else 'not met'}**")]
+    if "skipped" in pl:
+        rows.append(row("plastimatch exact DRR", f"skipped: {pl['skipped']}", "", ">= 10x", "not measured"))
+    else:
+        q = pl["ratio_net_over_fvr"]
+        rows += [row(f"plastimatch exact DRR, minus start-up ({fmt(med(pl['startup_ms']))} ms on a 4^3 volume)",
+                     fmt(pl["net_ms_median"]), f"{fmt(q, 1)}x", ">= 10x", f"**{'met' if q >= 10 else 'not met'}**"),
+                 row("plastimatch, whole process", fmt(med(pl["gross_ms"])), f"{fmt(pl['ratio_gross_over_fvr'], 1)}x", "", "")]
+    L += table(["", "median ms per view", "/ FVR frame", "target", "verdict"], rows)
+    L += [f"Accuracy that chose the ray caster (Gaussian-blob phantom 64^3, {ph.get('views')} views, worst rel L2 against "
+          "the analytic projection):", ""]
+    L += table(["method", "worst rel L2", "median rel L2", "median ms", "cheapest ray caster at <= that error"],
+               [row(f"FVR {f['label']}", fmt(f["rel_l2_worst"]), fmt(f["rel_l2_median"]), fmt(med(f["ms"])),
+                    f"{f['raycast_match']['sampling']} step {fmt(f['raycast_match']['step_voxels'])} voxel "
+                    f"({fmt(f['raycast_match']['rel_l2_worst'])}{'' if f['raycast_match']['as_accurate'] else '; none as accurate'})")
+                for f in ph.get("fvr", [])] +
+               [row(f"ray caster {c['sampling']} step {fmt(c['step_voxels'])} voxel", fmt(c["rel_l2_worst"]),
+                    fmt(c["rel_l2_median"]), fmt(med(c["ms"])), "") for c in ph.get("raycast", [])])
+    if "skipped" not in pl:
+        agree = lambda a: [fmt(a["rel_l2"]), fmt(a["rel_l2_center"]), fmt(a["grey_linf"]), fmt(a["grey_rms"]),
+                           pct(a["within5"]), fmt(a["scale_fit_median"], 4)]
+        L += ["plastimatch against FVR on the CThead (worst over the views; plastimatch's output x 10 for cm → mm; centre = "
+              "the middle half; scale = least-squares factor image / plastimatch):", ""]
+        L += table(["image vs plastimatch", "rel L2", "rel L2 centre", "grey Linf", "grey RMS", "within 5", "scale"],
+                   [row(n, *agree(pl[k])) for n, k in (("FVR default (es4, pad 0.2)", "fvr_vs_plastimatch"),
+                                                        ("FVR es8, pad 1.0", "es8_vs_plastimatch"),
+                                                        ("ray caster (setting above)", "raycast_vs_plastimatch"))])
+        L += [f"Geometry: a cone beam with SAD 100 m (near-parallel), the same pixel grid; plastimatch integrates voxels as "
+              f"boxes (Siddon), FVR the band-limited interpolant. Command per view: `{pl['command_template']}`.", ""]
+    L += ["**FINUFFT** (type-2 3-D NUFFT of the same volume at the same slice points):", ""]
+    if "skipped" in fn:
+        L += [f"Skipped: {fn['skipped']}."]
+    else:
+        L += [f"Volume {fn['volume']['name']}, {fn['views']} view(s), {fn['points_per_view']} points per slice; error = "
+              f"||G - G_ref|| / ||G_ref||, G_ref from FINUFFT double at eps 1e-12 (checked against a direct sum at "
+              f"{fn['reference_check']['points']} points: {fmt(fn['reference_check']['rel_diff'])}); FINUFFT "
+              f"{fn['finufft_version']}, {fn['nthreads']} threads; our time is the slice kernel's profiling time.", ""]
+        L += table(["method", "tolerance / setting", "precision", "ms per slice", "ms per slice batched", "rel error"],
+                   [row("FINUFFT", f"eps {fmt(e['eps'])}", e["precision"], fmt(e["ms_single"]), fmt(e["ms_batched"]),
+                        fmt(e["rel_err"])) for e in fn["runs"]] +
+                   [row("fwvr slice kernel", f"{e['interp']}, pad {fmt(e['pad'], 1)} (preprocessing {fmt(e['preprocess_ms'])} "
+                        "ms once)", "float32", fmt(e["slice_ms"]), "", fmt(e["rel_err"])) for e in fn["ours_errors"]])
+    return L + [f"- Skipped: {s}" for s in r.get("skipped", [])]
+
+
+def sec_stream(r, res):
+    L = ["## Client–server progressive streaming (issue 7)", ""] + header(r, "")
+    L += [f"Server (`StreamServer`) and client (`StreamClient`, its own OpenCL context) over loopback TCP throttled to "
+          f"{get(r, 'link', 'bandwidth_mbit')} Mbit/s and {get(r, 'link', 'latency_ms')} ms one-way latency; times from the "
+          f"request to the image on the client, medians of {r.get('repeats')} runs.", ""]
+    L += [f"Skipped {s['volume']}: {s['reason']}." for s in r.get("skipped", [])]
+    for v in r.get("volumes", []):
+        u = v["uncompressed_image"]
+        L += [f"### {v['name']} (M = {v['levels']}, {v['wavelet']}, image {v['width']}x{v['height']}, slice grid "
+              f"{v['slice_size']}, view θ {fmt(v['view_deg'][0], 0)}° φ {fmt(v['view_deg'][1], 0)}°)", ""]
+        L += table(["payload", "level", "chunk bytes", "bytes so far", "arrived ms", "image ready ms"],
+                   [row(e, l["level"], l["chunk_bytes"], l["bytes_so_far"], fmt(l["arrived_ms"], 1), fmt(l["shown_ms"], 1))
+                    for e in ("float32", "int16") for l in v[e]["levels"]])
+        L += table(["what", "bytes", "first image ms", "full resolution ms"],
+                   [row(f"coefficient stream, {e}", v[e]["total_bytes"], fmt(v[e]["first_image_ms"], 1),
+                        fmt(v[e]["full_resolution_ms"], 1)) for e in ("float32", "int16")] +
+                   [row("final image, W×H float32", u["bytes"], fmt(u["ms"], 1), fmt(u["ms"], 1))])
+        L += [f"Link time alone for the uncompressed image: {fmt(u['link_only_ms'], 1)} ms; server work per at-rest answer: "
+              f"{fmt(v['server_answer_ms'], 1)} ms; local full render {fmt(v['local_render_ms'], 1)} ms; final streamed image "
+              f"vs local: float32 rel L2 {fmt(v['float32']['rel_l2_final_vs_local'])}, int16 "
+              f"{fmt(v['int16']['rel_l2_final_vs_local'])}. The first image is ready "
+              f"{fmt(u['ms'] / v['float32']['first_image_ms'], 1)}× sooner than the uncompressed final image.", ""]
+        L += table(["scales", "bytes", "rel L2", "grey L∞", "‖Δ‖₂", "a-priori bound ‖Δ‖₂"],
+                   [row(b["scheme"], b["total_bytes"], fmt(b["rel_l2_vs_float32"], 3, True), fmt(b["grey_linf"], 3),
+                        fmt(b["l2_error"], 3, True), fmt(b["bound_l2"], 3, True)) for b in v["int16_blocking"]])
+    return L
+
+
+SECTIONS = [("fvr-stages", "fvr_stages", sec_fvr), ("fwvr-table1", "fwvr_table1", sec_table1), ("compact", "compact", sec_compact),
+            ("interp", "interp_*", sec_interp), ("pareto", "pareto", sec_pareto), ("scaling", "scaling", sec_scaling),
+            ("stability", "stability", sec_stability), ("peers", "peers", sec_peers), ("stream", "stream", sec_stream)]
+
+
+# ---------------------------------------------------------------- preamble and README headline
+
 def ms(v):
     return f"{v:.1f} ms" if v >= 10 else f"{v:.2f} ms"
 
 
-def sci(v):
-    return f"{v:.1e}" if v < 0.01 else f"{v:.3f}"
-
-
-def fvr_config(stages, volume, interp, fft="fftw"):
-    for v in get(stages, "volumes") or []:
-        if v.get("name") == volume:
-            for c in v.get("configs", []):
-                if c.get("interp") == interp and c.get("fft") == fft:
-                    return c
-    return None
-
-
-def facts(res):
-    """Collects the headline numbers: list of (key, text) with the JSON they came from."""
-    f = {}
-    stages = load(os.path.join(res, "fvr_stages.json"))
-    c = fvr_config(stages, "cthead-256x256x113", "bspline3")
-    if c:
-        f["fvr_bspline3"] = get(c, "frame", "total_ms", "median")
-        f["prep"] = get(c, "preprocess", "total_ms", "median")
-    for k in ("es4", "es8"):
-        c = fvr_config(stages, "cthead-256x256x113", k)
-        if c:
-            f["fvr_" + k] = get(c, "frame", "total_ms", "median")
-    for v in get(stages, "volumes") or []:
-        for c in v.get("slice_compare", []) if v.get("name") == "cthead-256x256x113" else []:
-            if c.get("interp") == "bspline3":
-                f["slice_ratio"] = c.get("ratio_opencl_over_cpp")
-    f["stages_device"] = get(stages, "device", "name")
-    f["stages_devices_found"] = len(get(stages, "all_devices") or []) or None
-
-    t1 = load(os.path.join(res, "fwvr_table1.json"))
-    for v in get(t1, "volumes") or []:
-        if v.get("name") == "cthead-256x256x113":
-            m = get(v, "schemes", "non_pyramidal", "medians") or {}
-            f["fwvr_l3"] = get(m, "cum_wall_L3", "median")
-            f["fwvr_all"] = get(m, "cum_wall_L0", "median")
-            steps = [get(m, f"L{i}_wall", "median") for i in range(3)]
-            if all(s is not None for s in steps):
-                f["fwvr_step"] = max(steps)
-
-    par = load(os.path.join(res, "pareto.json"))
-    for c in get(par, "configs") or []:
-        if c.get("paper"):
-            f["pareto_paper"] = c.get("rel_l2_worst")
-        if c.get("default"):
-            f["pareto_default"] = c.get("rel_l2_worst")
-
-    peers = load(os.path.join(res, "peers.json"))
-    ct = get(peers, "cthead")
-    if ct:
-        f["peer_fvr_ms"] = get(ct, "fvr", "frame_wall_ms", "median")
-        f["peer_raycast_ms"] = get(ct, "raycast", "frame_wall_ms", "median")
-        f["peer_raycast_ratio"] = ct.get("ratio_raycast_over_fvr")
-        f["peer_raycast_setting"] = f"{get(ct, 'raycast', 'sampling')}, step {get(ct, 'raycast', 'step'):g}"
-        pl = ct.get("plastimatch", {})
+def facts(res, sfx):
+    """The headline numbers, each from a JSON file of the run; a missing file or field drops its line."""
+    f, J = {}, lambda stem: load(os.path.join(res, stem + sfx + ".json"))
+    st = J("fvr_stages")
+    for v in get(st, "volumes") or []:
+        if v["name"] == "cthead-256x256x113":
+            for c in v["configs"]:
+                if c["fft"] == "fftw":
+                    f["fvr_" + c["interp"]] = med(c["frame"]["total_ms"])
+                    f.setdefault("prep", med(c["preprocess"]["total_ms"]))
+            f["slice_ratio"] = next((c["ratio_opencl_over_cpp"] for c in v["slice_compare"] if c["interp"] == "bspline3"), None)
+    for v in get(J("fwvr_table1"), "volumes") or []:
+        if v["name"] == "cthead-256x256x113":
+            m = v["schemes"]["non_pyramidal"]["medians"]
+            f.update(fwvr_l3=med(m["cum_wall_L3"]), fwvr_all=med(m["cum_wall_L0"]), fwvr_step=max(med(m[f"L{i}_wall"]) for i in range(3)))
+    for c in get(J("pareto"), "configs") or []:
+        for k in ("paper", "default"):
+            if c.get(k):
+                f["pareto_" + k] = c.get("rel_l2_worst")
+    peers = J("peers")
+    ct, pl = get(peers, "cthead") or {}, get(peers, "cthead", "plastimatch") or {}
+    if "fvr" in ct:
+        f.update(peer_fvr_ms=med(ct["fvr"]["frame_wall_ms"]), peer_raycast_ms=med(ct["raycast"]["frame_wall_ms"]),
+                 peer_raycast_ratio=ct["ratio_raycast_over_fvr"], peer_es8=get(ct, "fvr_vs_es8", "rel_l2"),
+                 peer_raycast_setting=f"{ct['raycast']['sampling']}, step {ct['raycast']['step']:g}")
         if "skipped" in pl:
-            f["peer_plastimatch_skipped"] = pl["skipped"]
+            f["peer_pl_skipped"] = pl["skipped"]
         else:
-            f["peer_pl_ms"] = pl.get("net_ms_median")
-            f["peer_pl_ratio"] = pl.get("ratio_net_over_fvr")
-            f["peer_pl_gross_ratio"] = pl.get("ratio_gross_over_fvr")
-            f["peer_pl_rel"] = get(pl, "es8_vs_plastimatch", "rel_l2")
-            f["peer_pl_within5"] = get(pl, "fvr_vs_plastimatch", "within5")
-        f["peer_default_vs_es8"] = get(ct, "fvr_vs_es8", "rel_l2")
-        f["peer_loadavg"] = get(peers, "machine", "loadavg_start", 0)
-    fn = get(peers, "finufft")
-    if fn and "skipped" not in fn:
-        runs = [r for r in fn.get("runs", []) if r["precision"] == "double" and r["eps"] == 1e-6]
-        ours = [o for o in fn.get("ours_errors", []) if o["interp"] == "es8" and o["pad"] == 1.0]
-        if runs and ours:
-            f["fn_ms"], f["fn_batched"], f["fn_err"] = runs[0]["ms_single"], runs[0]["ms_batched"], runs[0]["rel_err"]
-            f["our_es8_ms"], f["our_es8_err"] = ours[0]["slice_ms"], ours[0]["rel_err"]
-    elif fn:
+            f.update(peer_pl_ms=pl["net_ms_median"], peer_pl_ratio=pl["ratio_net_over_fvr"],
+                     peer_pl_gross=pl["ratio_gross_over_fvr"], peer_pl_rel=get(pl, "es8_vs_plastimatch", "rel_l2"))
+    fn = get(peers, "finufft") or {}
+    runs = [x for x in fn.get("runs", []) if x["precision"] == "double" and x["eps"] == 1e-6]
+    ours = [x for x in fn.get("ours_errors", []) if x["interp"] == "es8" and x["pad"] == 1.0]
+    if runs and ours:
+        f.update(fn_ms=runs[0]["ms_single"], fn_batched=runs[0]["ms_batched"], fn_err=runs[0]["rel_err"],
+                 our_es8_ms=ours[0]["slice_ms"], our_es8_err=ours[0]["rel_err"])
+    elif "skipped" in fn:
         f["fn_skipped"] = fn["skipped"]
-
-    paths = sorted(glob.glob(os.path.join(res, "interp*.json")), key=lambda p: "cthead_M3" not in p)
-    for path in [p for p in paths if "quick" not in p]:
-        j = load(path)
-        j = j.get("result", j) if isinstance(j, dict) else j  # the result may be wrapped
-        direct = get(j, "direct_full_ms_median")
-        frame = get(j, "runs", 0, "frame_full_ms_median")
-        if direct and frame:
-            f["interp_direct"], f["interp_frame"] = direct, frame
-            f["interp_native"] = get(j, "runs", 0, "frame_native_ms_median")
-            f["interp_direct_native"] = get(j, "direct_native_ms_median")
-            break
-
-    sc = get(load(os.path.join(res, "scaling.json")), "series")
+    it = J("interp_cthead_M3") or J("interp_cthead128_M2")
+    if it and it.get("runs"):
+        f.update(interp_direct=it["direct_full_ms_median"], interp_frame=it["runs"][0]["frame_full_ms_median"],
+                 interp_native=it["runs"][0].get("frame_native_ms_median"), interp_direct_native=it["direct_native_ms_median"])
+    sc = J("scaling")
     if sc:
-        f["scale_fvr"] = get(sc, "fvr_frame", "exponent")
-        f["scale_ray"] = get(sc, "raycast_frame", "exponent")
-    timing = load(os.path.join(res, "suite_timing.json"))
-    if timing:
-        f["suite_s"] = timing.get("total_seconds")
-    f["machine"] = get(stages, "machine") or get(peers, "machine")
-    f["device"] = get(stages, "device") or get(peers, "device")
+        ser = scaling_series(sc.get("runs", []))
+        f.update(scale_fvr=ser["fvr_frame"]["exponent"], scale_ray=ser["raycast_frame"]["exponent"])
+    f["suite_s"] = get(load(os.path.join(res, "suite_timing" + sfx + ".json")), "total_seconds")
+    f["machine"], f["device"] = get(st, "machine") or get(peers, "machine"), get(st, "device") or get(peers, "device")
+    f["devices_found"] = len(get(st, "all_devices") or []) or None
     return {k: v for k, v in f.items() if v is not None}
 
 
 def where_we_stand(f):
     s = []
     if "fvr_bspline3" in f:
-        s.append(f"An FVR frame of the CThead (256×256×113, 427² image) takes {ms(f['fvr_bspline3'])} with the paper's "
-                 f"cubic B-spline and {ms(f.get('fvr_es4', float('nan')))} with the default es4 kernel, after "
-                 f"{f['prep'] / 1000:.2f} s of preprocessing; the paper gives no FVR frame time, but its FWVR slice "
-                 "extraction alone took 1.05 s on a Pentium III 500 MHz.")
+        s.append(f"An FVR frame of the CThead (256×256×113, 427² image) takes {ms(f['fvr_bspline3'])} with the paper's cubic "
+                 f"B-spline and {ms(f.get('fvr_es4', math.nan))} with the default es4 kernel, after {f['prep'] / 1000:.2f} s "
+                 "of preprocessing; the paper's FWVR slice extraction alone took 1.05 s on a Pentium III 500 MHz.")
     if "fwvr_l3" in f:
         s.append(f"FWVR (Algorithm 2) shows its level-3 image after {ms(f['fwvr_l3'])} and all levels after "
                  f"{ms(f['fwvr_all'])} (paper: 1.45 s and 2.14 s).")
     if "interp_frame" in f:
         s.append(f"View interpolation (Algorithm 3) renders a full-size frame in {ms(f['interp_frame'])} against "
-                 f"{ms(f['interp_direct'])} for direct FWVR ({f['interp_direct'] / f['interp_frame']:.1f}×)"
-                 + (f", and a native-size level-3 frame in {ms(f['interp_native'])} against {ms(f['interp_direct_native'])} "
-                    f"({f['interp_direct_native'] / f['interp_native']:.0f}×; paper: 0.18 s)" if f.get("interp_native") else "")
-                 + ".")
+                 f"{ms(f['interp_direct'])} for direct FWVR" + (f", and a native-size level-M frame in {ms(f['interp_native'])} "
+                 f"against {ms(f['interp_direct_native'])} (paper: 0.18 s)" if "interp_native" in f else "") + ".")
     if "scale_fvr" in f and "scale_ray" in f:
-        s.append(f"Per frame, FVR grows like N^{f['scale_fvr']:.2f} over phantoms 64³…512³ (model N² log N) and the ray caster "
-                 f"like N^{f['scale_ray']:.2f} (model N³).")
-    if "pareto_paper" in f:
-        s.append(f"On the Gaussian-blob phantom the paper's setting (cubic B-spline, 20 % padding, no correction) has a "
-                 f"worst relative L2 error of {sci(f['pareto_paper'])}; the default (es4, deapodised) "
-                 f"{sci(f['pareto_default'])} at about the same cost (see the Pareto chart).")
+        s.append(f"Per frame, FVR grows like N^{f['scale_fvr']:.2f} over phantoms 64³…512³ (model N² log N) and the ray "
+                 f"caster like N^{f['scale_ray']:.2f} (model N³).")
+    if "pareto_paper" in f and "pareto_default" in f:
+        s.append(f"On the Gaussian-blob phantom the paper's setting (cubic B-spline, 20 % padding, no correction) has a worst "
+                 f"relative L2 error of {fmt(f['pareto_paper'], 2, True)}; the default (es4, deapodised) "
+                 f"{fmt(f['pareto_default'], 2, True)} at about the same cost.")
     if "peer_raycast_ratio" in f:
-        load_note = ("so absolute times are inflated, ratios less so" if f.get("peer_loadavg", 0) > 1.5
-                     else "a quiet machine")
-        t = (f"Against the peers, measured in one run (load average {f.get('peer_loadavg', 0):.1f}; {load_note}): the FVR frame "
-             f"({ms(f['peer_fvr_ms'])}) is {f['peer_raycast_ratio']:.0f}× faster "
-             f"than the library's ray caster at equal phantom accuracy ({f['peer_raycast_setting']}, {ms(f['peer_raycast_ms'])})")
+        t = (f"Against the peers, measured in one run: the FVR frame ({ms(f['peer_fvr_ms'])}) is "
+             f"{f['peer_raycast_ratio']:.0f}× faster than the library's ray caster at equal phantom accuracy "
+             f"({f['peer_raycast_setting']}, {ms(f['peer_raycast_ms'])})")
         if "peer_pl_ratio" in f:
             t += (f" and {f['peer_pl_ratio']:.0f}× faster than plastimatch's exact DRR ({ms(f['peer_pl_ms'])} net of process "
-                  f"start-up, {f['peer_pl_gross_ratio']:.0f}× counting it), whose images agree with converged FVR to "
-                  f"{sci(f['peer_pl_rel'])} relative L2 (box vs band-limited voxel model, near-parallel cone beam)")
-        elif "peer_plastimatch_skipped" in f:
-            t += f"; plastimatch was skipped ({f['peer_plastimatch_skipped']})"
+                  f"start-up, {f['peer_pl_gross']:.0f}× counting it), whose images agree with converged FVR to "
+                  f"{fmt(f['peer_pl_rel'], 2, True)} relative L2")
+        elif "peer_pl_skipped" in f:
+            t += f"; plastimatch was skipped ({f['peer_pl_skipped']})"
         s.append(t + ".")
-        if "peer_default_vs_es8" in f:
-            s.append(f"On the real CT the default setting is {sci(f['peer_default_vs_es8'])} (relative L2) from converged "
-                     "FVR (es8, pad 1.0) — far more than on the smooth phantom, because CT data carry energy up to the "
-                     "Nyquist band, where 20 % padding aliases most; use `--interp es8 --pad 1.0` when accuracy matters.")
     if "fn_ms" in f:
         s.append(f"FINUFFT at tolerance 1e-6 evaluates the same slice points in {ms(f['fn_ms'])} per slice "
-                 f"({ms(f['fn_batched'])} batched), error {sci(f['fn_err'])}; our es8 kernel at pad 1.0 reaches "
-                 f"{sci(f['our_es8_err'])} in {ms(f['our_es8_ms'])}, because FVR pays the 3-D FFT once while a type-2 "
-                 "NUFFT pays it on every call.")
+                 f"({ms(f['fn_batched'])} batched), error {fmt(f['fn_err'], 2, True)}; our es8 kernel at pad 1.0 reaches "
+                 f"{fmt(f['our_es8_err'], 2, True)} in {ms(f['our_es8_ms'])}: FVR pays the 3-D FFT once, a type-2 NUFFT on "
+                 "every call.")
     elif "fn_skipped" in f:
         s.append(f"FINUFFT was skipped ({f['fn_skipped']}).")
     return " ".join(s)
@@ -196,92 +715,97 @@ def where_we_stand(f):
 
 def preamble(f):
     m, d = f.get("machine", {}), f.get("device", {})
-    lines = ["# fwvr benchmark report", "",
-             "Each section below is written by one generator between `<!-- name:begin -->` and",
-             "`<!-- name:end -->` markers; rerunning a generator replaces only its own section. This",
-             "preamble is written by `bench/summarize.py` from the JSON files of the same directory.", ""]
+    L = ["# fwvr benchmark report", "", "Each section below is written by `bench/summarize.py` from the JSON of one study "
+         "of `fwvr-bench` in this directory (between `<!-- name:begin -->` and `<!-- name:end -->` markers).", ""]
     if m:
-        lines.append(f"**Machine**: {m.get('cpu_model', '?')}, {m.get('logical_cores', '?')} logical cores (shared with "
-                     f"other jobs), {m.get('ram_gib', '?')} GiB RAM, {m.get('kernel', '?')}. **OpenCL device**: "
-                     f"{d.get('name', '?')} ({d.get('platform', '?')}, {d.get('version', '?')})"
-                     + (f"; {f['stages_devices_found']} OpenCL device(s) found (`fwvr-bench --all-devices`)" if f.get("stages_devices_found") else "")
-                     + ". Timings on these shared machines jitter 1.5–2× between runs; compare numbers within one section.")
-        lines.append("")
-    lines.append("**Regenerate**: `bench/run_bench.sh` (full suite"
-                 + (f", {f['suite_s'] / 60:.0f} min in the last run" if f.get("suite_s") else "")
-                 + "; `--quick` is the ≤ 3 min CI smoke test). Peers: `scripts/install-peers.sh` (plastimatch, FINUFFT).")
-    lines.append("")
+        L += [f"**Machine**: {m.get('cpu_model', '?')}, {m.get('logical_cores', '?')} logical cores (shared with other jobs), "
+              f"{m.get('ram_gib', '?')} GiB RAM, {m.get('kernel', '?')}. **OpenCL device**: {d.get('name', '?')} "
+              f"({d.get('platform', '?')}, {d.get('version', '?')})" + (f"; {f['devices_found']} OpenCL device(s) found "
+              "(`fwvr-bench fvr --all-devices`)" if "devices_found" in f else "") + ". Timings on these shared machines "
+              "jitter 1.5–2× between runs; compare numbers within one section.", ""]
+    L += ["**Regenerate**: `bench/run_bench.sh` (full suite" + (f", {f['suite_s'] / 60:.0f} min in the last run"
+          if "suite_s" in f else "") + "; `--quick` is the ≤ 3 min CI smoke test). Peers: `scripts/install-peers.sh`.", ""]
     wws = where_we_stand(f)
-    if wws:
-        lines += ["## Where we stand", "", wws, ""]
-    lines.append("")
-    return "\n".join(lines)
+    return "\n".join(L + (["## Where we stand", "", wws, ""] if wws else []) + [""])
 
 
 def readme_block(f):
     rows = []
     if "fvr_bspline3" in f:
-        rows.append(f"| FVR frame, CThead 256×256×113 → 427²: cubic B-spline / default es4 / es8 | "
-                    f"{ms(f['fvr_bspline3'])} / {ms(f.get('fvr_es4', 0))} / {ms(f.get('fvr_es8', 0))} | `fvr_stages.json` |")
-        rows.append(f"| preprocessing (pad, deapodise, 3-D FFT, upload) | {f['prep'] / 1000:.2f} s | `fvr_stages.json` |")
+        rows += [f"| FVR frame, CThead 256×256×113 → 427²: cubic B-spline / default es4 / es8 | {ms(f['fvr_bspline3'])} / "
+                 f"{ms(f.get('fvr_es4', 0))} / {ms(f.get('fvr_es8', 0))} | `fvr_stages.json` |",
+                 f"| preprocessing (pad, deapodise, 3-D FFT, upload) | {f['prep'] / 1000:.2f} s | `fvr_stages.json` |"]
     if "slice_ratio" in f:
         rows.append(f"| OpenCL slice kernel / the same loop in C++ (2 threads), bspline3 | {f['slice_ratio']:.2f}× | `fvr_stages.json` |")
     if "fwvr_l3" in f:
-        rows.append(f"| FWVR: level-3 image / all levels (paper, Pentium III: 1.45 s / 2.14 s) | {ms(f['fwvr_l3'])} / "
-                    f"{ms(f['fwvr_all'])} | `fwvr_table1.json` |")
-        if "fwvr_step" in f:
-            rows.append(f"| FWVR refinement step (slowest level; paper ≈ 0.2–0.5 s) | {ms(f['fwvr_step'])} | `fwvr_table1.json` |")
+        rows += [f"| FWVR: level-3 image / all levels (paper, Pentium III: 1.45 s / 2.14 s) | {ms(f['fwvr_l3'])} / "
+                 f"{ms(f['fwvr_all'])} | `fwvr_table1.json` |",
+                 f"| FWVR refinement step (slowest level; paper ≈ 0.2–0.5 s) | {ms(f['fwvr_step'])} | `fwvr_table1.json` |"]
     if "interp_frame" in f:
-        rows.append(f"| view interpolation frame, full size / native level 3 (direct FWVR: {ms(f['interp_direct'])} / "
-                    f"{ms(f.get('interp_direct_native', 0))}) | {ms(f['interp_frame'])} / {ms(f.get('interp_native', 0))} | `interp_*.json` |")
+        rows.append(f"| view interpolation frame, full size / native level M (direct FWVR: {ms(f['interp_direct'])} / "
+                    f"{ms(f['interp_direct_native'])}) | {ms(f['interp_frame'])} / {ms(f.get('interp_native', 0))} | `interp_*.json` |")
     if "scale_fvr" in f and "scale_ray" in f:
-        rows.append(f"| growth of the frame time with N (64³…512³): FVR / ray caster | N^{f['scale_fvr']:.2f} / N^{f['scale_ray']:.2f} | `scaling.json` |")
-    if "pareto_paper" in f:
-        rows.append(f"| worst rel. L2 on the Gaussian phantom: paper setting / default | {sci(f['pareto_paper'])} / "
-                    f"{sci(f['pareto_default'])} | `pareto.json` |")
+        rows.append(f"| growth of the frame time with N (64³…512³): FVR / ray caster | N^{f['scale_fvr']:.2f} / "
+                    f"N^{f['scale_ray']:.2f} | `scaling.json` |")
+    if "pareto_paper" in f and "pareto_default" in f:
+        rows.append(f"| worst rel. L2 on the Gaussian phantom: paper setting / default | {fmt(f['pareto_paper'], 2, True)} / "
+                    f"{fmt(f['pareto_default'], 2, True)} | `pareto.json` |")
     if "peer_raycast_ratio" in f:
         rows.append(f"| FVR frame vs the ray caster at equal phantom accuracy ({f['peer_raycast_setting']}) | "
                     f"{f['peer_raycast_ratio']:.0f}× faster | `peers.json` |")
     if "peer_pl_ratio" in f:
         rows.append(f"| FVR frame vs plastimatch exact DRR (net of start-up / whole process); image agreement (rel. L2) | "
-                    f"{f['peer_pl_ratio']:.0f}× / {f['peer_pl_gross_ratio']:.0f}× faster; {sci(f['peer_pl_rel'])} | `peers.json` |")
+                    f"{f['peer_pl_ratio']:.0f}× / {f['peer_pl_gross']:.0f}× faster; {fmt(f['peer_pl_rel'], 2, True)} | `peers.json` |")
     if "fn_ms" in f:
         rows.append(f"| slice values: FINUFFT eps 1e-6 vs our es8 pad 1.0 (ms per slice, error) | {ms(f['fn_ms'])}, "
-                    f"{sci(f['fn_err'])} vs {ms(f['our_es8_ms'])}, {sci(f['our_es8_err'])} | `peers.json` |")
+                    f"{fmt(f['fn_err'], 2, True)} vs {ms(f['our_es8_ms'])}, {fmt(f['our_es8_err'], 2, True)} | `peers.json` |")
     if not rows:
         return ""
-    head = ("Headline numbers of the last full `bench/run_bench.sh` run (written by `bench/summarize.py` from the JSON in "
-            "`bench/results/`; the whole story, charts and the peers in [`bench/results/REPORT.md`](bench/results/REPORT.md)):\n\n"
-            "| measured | result | from |\n|---|---|---|\n")
-    return head + "\n".join(rows) + "\n"
+    return ("Headline numbers of the last full `bench/run_bench.sh` run (written by `bench/summarize.py` from the JSON in "
+            "`bench/results/`; the whole story, charts and the peers in [`bench/results/REPORT.md`](bench/results/REPORT.md)):"
+            "\n\n| measured | result | from |\n|---|---|---|\n" + "\n".join(rows) + "\n")
+
+
+def splice(text, name, body):
+    block = f"<!-- {name}:begin -->\n{body.rstrip()}\n<!-- {name}:end -->"
+    pat = re.compile(rf"<!-- {re.escape(name)}:begin -->.*?<!-- {re.escape(name)}:end -->", re.S)
+    return pat.sub(lambda _: block, text) if pat.search(text) else text.rstrip() + "\n\n" + block + "\n"
 
 
 def main(argv):
-    res = argv[1] if len(argv) > 1 else os.path.join(HERE, "results")
-    readme = argv[2] if len(argv) > 2 else os.path.join(HERE, "..", "README.md")
-    f = facts(res)
-    report = os.path.join(res, "REPORT.md")
+    quick = "--quick" in argv
+    args = [a for a in argv[1:] if a != "--quick"]
+    res = args[0] if args else os.path.join(HERE, "results")
+    readme = args[1] if len(args) > 1 else None
+    sfx = "_quick" if quick else ""
+    report = os.path.join(res, f"REPORT{sfx}.md")
     text = open(report).read() if os.path.exists(report) else ""
-    first = re.search(r"^<!-- [\w-]+:begin -->$", text, flags=re.M)  # the first section marker line
+    first = re.search(r"^<!-- [\w-]+:begin -->$", text, flags=re.M)
     body = text[first.start():] if first else ""
+    for name, stem, make in SECTIONS:
+        if stem == "interp_*":
+            files = sorted(p for p in glob.glob(os.path.join(res, "interp_*.json")) if p.endswith("_quick.json") == quick)
+            data = {os.path.basename(p)[:-5].replace("_quick", ""): load(p) for p in files}
+            data = {k: v for k, v in data.items() if v}
+        else:
+            data = load(os.path.join(res, stem + sfx + ".json"))
+        if data:
+            body = splice(body, name, "\n".join(make(data, res)) + "\n")
     with open(report + ".tmp", "w") as out:
-        out.write(preamble(f) + body)
+        out.write(preamble(facts(res, sfx)) + body.lstrip())
     os.replace(report + ".tmp", report)
-
-    block = readme_block(f)
-    if block and os.path.exists(readme):
+    print(f"summarize.py: wrote {report}")
+    block = readme_block(facts(res, sfx))
+    if readme and block and os.path.exists(readme):
         r = open(readme).read()
         new = "<!-- bench-headline:begin -->\n" + block + "<!-- bench-headline:end -->"
         if "<!-- bench-headline:begin -->" in r:
             r = re.sub(r"<!-- bench-headline:begin -->.*?<!-- bench-headline:end -->", lambda _: new, r, flags=re.S)
-        elif "## Results" in r:
-            r = r.replace("## Results\n", "## Results\n\n" + new + "\n", 1)
         else:
-            r += "\n## Results\n\n" + new + "\n"
+            r = r.replace("## Results\n", "## Results\n\n" + new + "\n", 1)
         with open(readme + ".tmp", "w") as out:
             out.write(r)
         os.replace(readme + ".tmp", readme)
-    print("summarize.py: REPORT.md preamble" + (" and README headline block" if block else "") + " written")
     return 0
 
 

@@ -1,0 +1,336 @@
+#include "harness.hpp"
+
+#include <CLI/CLI.hpp>
+#include <omp.h>
+#include <sys/utsname.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <ctime>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <sstream>
+#include <thread>
+
+#include "fwvr/error.hpp"
+#include "fwvr/io.hpp"
+
+namespace fwvr::bench {
+
+json study_fvr(Context&);
+json study_table1(Context&);
+json study_pareto(Context&);
+json study_peers(Context&);
+json study_compact(Context&);
+json study_interp(Context&);
+json study_scaling(Context&);
+json study_stability(Context&);
+json study_stream(Context&);
+
+namespace {
+
+struct Study {
+  const char* name;
+  const char* stem;  // result file; nullptr: the study returns {stem: result, ...}
+  int issue;
+  json (*run)(Context&);
+  const char* what;
+};
+const Study kStudies[] = {
+    {"fvr", "fvr_stages", 2, study_fvr, "FVR per-stage timings, OpenCL slice kernel vs the C++ loop, roofline"},
+    {"table1", "fwvr_table1", 3, study_table1, "the paper's Table I for FWVR (Algorithm 2), errors vs M"},
+    {"pareto", "pareto", 5, study_pareto, "accuracy-speed Pareto front of kernels, padding, deapodisation, ray caster"},
+    {"peers", "peers", 5, study_peers, "FVR against plastimatch's DRR, the ray caster and FINUFFT"},
+    {"compact", "compact", 6, study_compact, "int16 spectrum error, memory per voxel, 512^3 timings"},
+    {"interp", nullptr, 4, study_interp, "view interpolation (Algorithm 3): Figs. 3-5 and speed"},
+    {"scaling", "scaling", 5, study_scaling, "preprocessing, frame time and memory vs N"},
+    {"stability", "stability", 5, study_stability, "where the methods fail: padding, deapodisation, depth, grids, pole"},
+    {"stream", "stream", 7, study_stream, "progressive streaming over a throttled link vs the final image"},
+};
+
+std::string trim(const std::string& s) {
+  auto b = s.find_first_not_of(" \t");
+  auto e = s.find_last_not_of(" \t\r\n");
+  return b == std::string::npos ? "" : s.substr(b, e - b + 1);
+}
+
+// The "key : value" lines of a /proc file with that key.
+std::vector<std::string> proc_fields(const char* file, const std::string& key) {
+  std::ifstream in(file);
+  std::vector<std::string> out;
+  for (std::string line; std::getline(in, line);) {
+    auto colon = line.find(':');
+    if (colon != std::string::npos && trim(line.substr(0, colon)) == key) out.push_back(trim(line.substr(colon + 1)));
+  }
+  return out;
+}
+
+// What the numbers were measured on, and the load of the machine (shared with others' builds).
+json machine_facts() {
+  auto first = [](const char* file, const char* key) {
+    auto v = proc_fields(file, key);
+    return v.empty() ? std::string() : v[0];
+  };
+  json m;
+  m["cpu_model"] = first("/proc/cpuinfo", "model name");
+  m["logical_cores"] = proc_fields("/proc/cpuinfo", "processor").size();
+  m["hardware_concurrency"] = std::thread::hardware_concurrency();
+  m["omp_max_threads"] = omp_get_max_threads();
+  std::string mem = first("/proc/meminfo", "MemTotal");  // "23456789 kB"
+  m["ram_gib"] = std::round((mem.empty() ? 0.0 : std::stod(mem)) / (1024.0 * 1024.0) * 10.0) / 10.0;
+  utsname u{};
+  if (uname(&u) == 0) m["kernel"] = std::string(u.sysname) + " " + u.release + " " + u.machine;
+  std::string flags = first("/proc/cpuinfo", "flags");
+  m["avx512f"] = flags.find("avx512f") != std::string::npos;
+  m["avx2"] = flags.find("avx2") != std::string::npos;
+  m["loadavg_start"] = load_average();
+  return m;
+}
+
+std::string capture(const std::string& command) {
+  FILE* p = popen(command.c_str(), "r");
+  if (!p) fail(ErrorKind::Other, "popen failed: " + command);
+  std::string text;
+  char buf[1 << 14];
+  while (std::fgets(buf, sizeof buf, p)) text += buf;
+  pclose(p);
+  return text;
+}
+
+json result_header(const Study& s, const Options& o, const DeviceInfo& d) {
+  time_t t = std::time(nullptr);
+  char when[32];
+  std::strftime(when, sizeof when, "%Y-%m-%dT%H:%M:%SZ", std::gmtime(&t));
+  return {{"benchmark", s.stem ? s.stem : s.name}, {"issue", s.issue}, {"generated", when}, {"command", o.command},
+          {"mode", o.quick ? "quick" : "full"}, {"machine", machine_facts()},
+          {"build", {{"type", FWVR_BENCH_BUILD_TYPE}, {"library_march_native", FWVR_LIB_NATIVE != 0},
+                     {"revision", trim(capture("git -C '" FWVR_SOURCE_DIR "' rev-parse --short HEAD 2>/dev/null"))}}},
+          {"device", {{"name", d.name}, {"platform", d.platform}, {"version", d.version}, {"driver", d.driver},
+                      {"type", d.type}, {"compute_units", d.compute_units},
+                      {"global_memory_mib", double(d.global_memory) / (1024.0 * 1024.0)}}}};
+}
+
+Volume downsample2(const Volume& v) {
+  Volume d;
+  for (int a = 0; a < 3; ++a) {
+    d.dims[a] = v.dims[a] / 2;
+    d.spacing[a] = v.spacing[a] * 2.0;
+  }
+  d.source = v.source + " (2x2x2 block mean)";
+  d.voxels.assign(d.count(), 0.0f);
+#pragma omp parallel for schedule(static)
+  for (long k = 0; k < long(d.dims[2]); ++k)
+    for (std::size_t j = 0; j < d.dims[1]; ++j)
+      for (std::size_t i = 0; i < d.dims[0]; ++i) {
+        double sum = 0;
+        for (std::size_t c = 0; c < 8; ++c) sum += v.at(2 * i + (c & 1), 2 * j + (c >> 1 & 1), 2 * std::size_t(k) + (c >> 2));
+        d.at(i, j, std::size_t(k)) = static_cast<float>(sum / 8.0);
+      }
+  return d;
+}
+
+int run(int argc, char** argv) {
+  Options o;
+  CLI::App app{"fwvr-bench: the benchmark studies of fwvr (bench/run_bench.sh runs them all)"};
+  std::string names;
+  for (const auto& s : kStudies) names += std::string("\n  ") + s.name + ": " + s.what;
+  app.footer("Studies:" + names);
+  app.add_option("study", o.study, "which study to run")->required();
+  app.add_flag("--quick", o.quick, "CI smoke: small cases, few views (writes *_quick.json)");
+  app.add_option("--device", o.device, "OpenCL device: index or name substring (default: FWVR_DEVICE, else 0)");
+  o.data = FWVR_DATA_DIR;
+  app.add_option("--data", o.data, "directory holding the CThead .nhdr (default ../shared/data)");
+  const char* env_out = std::getenv("RESULTS_DIR");
+  o.out_dir = env_out && *env_out ? env_out : FWVR_SOURCE_DIR "/bench/results";
+  app.add_option("--out", o.out_dir, "results directory (default $RESULTS_DIR, else bench/results)");
+  if (const char* py = std::getenv("FWVR_PEERS_PYTHON")) o.python = py;
+  app.add_option("--python", o.python, "Python with numpy and finufft for the FINUFFT peer (env FWVR_PEERS_PYTHON)");
+  app.add_flag("--all-devices", o.all_devices, "fvr: also the per-frame table on every OpenCL device found");
+  app.add_option("--views", o.views, "views per configuration (default: the study's)");
+  app.add_option("--child", o.child, "internal: one measurement in a fresh process, printed as one JSON line");
+  app.add_option("--n", o.n, "internal: the child's size");
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e) == 0 ? 0 : 2;
+  }
+  const Study* study = nullptr;
+  for (const auto& s : kStudies)
+    if (o.study == s.name) study = &s;
+  if (!study) fail(ErrorKind::Usage, "unknown study '" + o.study + "' (see --help)");
+  char exe[4096];
+  ssize_t len = readlink("/proc/self/exe", exe, sizeof exe - 1);
+  o.self = len > 0 ? std::string(exe, std::size_t(len)) : argv[0];
+  o.command = std::filesystem::path(argv[0]).filename().string();
+  for (int i = 1; i < argc; ++i) o.command += std::string(" ") + argv[i];
+
+  auto t0 = Clock::now();
+  Device device = Device::open(o.device);
+  Context ctx(o, device);
+  if (!o.child.empty()) {  // a child's result is one line on stdout for its parent
+    std::cout << study->run(ctx).dump() << "\n";
+    return 0;
+  }
+  std::cerr << "fwvr-bench " << study->name << ": device " << device.info().name << " (" << device.info().platform << ")\n";
+  const json header = result_header(*study, o, device.info());  // before the study: the load at its start
+  json r = study->run(ctx);
+  json outputs = study->stem ? json{{study->stem, r}} : r;
+  for (auto& [stem, result] : outputs.items()) {
+    json full = header;
+    full["json_out"] = o.out_dir + "/" + stem + (o.quick ? "_quick" : "") + ".json";
+    full.update(result);
+    full["machine"]["loadavg_end"] = load_average();
+    full["wall_s"] = ms_since(t0) / 1000.0;
+    write_text_file(full["json_out"], full.dump(1) + "\n");
+    std::cerr << "fwvr-bench " << study->name << ": wrote " << full["json_out"].get<std::string>() << "\n";
+  }
+  return 0;
+}
+
+}  // namespace
+
+Stats stats_of(std::vector<double> sample) {
+  Stats s;
+  s.count = sample.size();
+  if (sample.empty()) return s;
+  std::sort(sample.begin(), sample.end());
+  auto at = [&](double q) {  // linear interpolation between order statistics
+    double pos = q * double(sample.size() - 1);
+    auto lo = static_cast<std::size_t>(std::floor(pos));
+    std::size_t hi = std::min(lo + 1, sample.size() - 1);
+    return sample[lo] + (pos - double(lo)) * (sample[hi] - sample[lo]);
+  };
+  s.median = at(0.5);
+  s.p90 = at(0.9);
+  s.min = sample.front();
+  s.max = sample.back();
+  return s;
+}
+
+json to_json(const Stats& s) {
+  return {{"median", s.median}, {"min", s.min}, {"p90", s.p90}, {"max", s.max}, {"n", s.count}};
+}
+
+std::vector<View> spiral_views(int n) {
+  constexpr double kPi = 3.14159265358979323846;
+  const double golden = kPi * (3.0 - std::sqrt(5.0));
+  std::vector<View> views;
+  for (int i = 0; i < n; ++i)
+    views.push_back(View{std::acos(std::clamp(1.0 - 2.0 * (i + 0.5) / n, -1.0, 1.0)), std::fmod(golden * i, 2.0 * kPi)});
+  return views;
+}
+
+json view_json(const View& v) { return {v.theta * kDeg, v.phi * kDeg}; }
+
+json volume_json(const Volume& v) {
+  return {{"source", v.source}, {"dims", v.dims}, {"spacing", v.spacing}, {"stored_type", v.stored_type}};
+}
+
+std::array<double, 3> load_average() {
+  std::array<double, 3> l{0, 0, 0};
+  std::ifstream("/proc/loadavg") >> l[0] >> l[1] >> l[2];
+  return l;
+}
+
+std::size_t proc_status_bytes(const char* key) {
+  for (const auto& v : proc_fields("/proc/self/status", std::string(key, std::strlen(key) - 1)))
+    return std::stoull(v) * 1024;  // "123456 kB"
+  return 0;
+}
+
+std::string shell_quote(const std::string& s) {
+  std::string q = "'";
+  for (char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return q + "'";
+}
+
+ProcessRun run_process(const std::string& command, const std::string& log) {
+  ProcessRun r;
+  auto t0 = Clock::now();
+  int rc = std::system((command + " >>" + shell_quote(log) + " 2>&1").c_str());
+  r.wall_ms = ms_since(t0);
+  r.status = rc == -1 ? -1 : (WIFEXITED(rc) ? WEXITSTATUS(rc) : 128 + WTERMSIG(rc));
+  return r;
+}
+
+void write_text_file(const std::string& path, const std::string& text) {
+  std::filesystem::path p(path);
+  if (p.has_parent_path()) std::filesystem::create_directories(p.parent_path());
+  {
+    std::ofstream out(path + ".tmp", std::ios::binary);
+    out << text;
+    if (!out) fail(ErrorKind::Other, path + ".tmp: cannot write");
+  }
+  std::filesystem::rename(path + ".tmp", p);
+}
+
+const Volume* Context::cthead() {
+  if (!tried_) {
+    tried_ = true;
+    std::filesystem::path p(opt.data);
+    if (!std::filesystem::is_regular_file(p)) p /= "ct_head_cthead_stanford_256x256x113_uint16le.nhdr";
+    if (std::filesystem::is_regular_file(p)) {
+      auto t0 = Clock::now();
+      full_ = load_volume_file(p.string());
+      load_ms = ms_since(t0);
+      t0 = Clock::now();
+      half_ = downsample2(*full_);
+      downsample_ms = ms_since(t0);
+    } else {
+      std::cerr << "fwvr-bench: " << cthead_missing() << ": its parts are skipped\n";
+    }
+  }
+  return full_ ? &*full_ : nullptr;
+}
+
+const Volume* Context::cthead_half() { return cthead() ? &*half_ : nullptr; }
+
+std::string Context::cthead_missing() const {
+  return "CThead not found under " + opt.data + " (use --data DIR; see shared/data/README.md)";
+}
+
+Volume Context::phantom(const std::string& spec, Phantom* projector) {
+  Phantom ph;
+  Volume v;
+  parse_phantom_spec(spec, ph, v);
+  if (projector) *projector = std::move(ph);
+  return v;
+}
+
+json Context::child(const std::string& args, bool time_rss) const {
+  std::string cmd = shell_quote(opt.self) + " " + opt.study + " --child " + args;
+  if (!opt.device.empty()) cmd += " --device " + shell_quote(opt.device);
+  if (time_rss) cmd = "/usr/bin/time -f 'TIME_MAXRSS_KB=%M' " + cmd + " 2>&1";
+  std::istringstream lines(capture(cmd));
+  json j;
+  long rss_kb = -1;
+  for (std::string line; std::getline(lines, line);) {
+    if (line.rfind('{', 0) == 0) j = json::parse(line);
+    if (line.rfind("TIME_MAXRSS_KB=", 0) == 0) rss_kb = std::stol(line.substr(15));
+  }
+  if (j.is_null()) {
+    std::cerr << "fwvr-bench: child '" << args << "' failed\n";
+    return {{"error", "child '" + args + "' failed"}};
+  }
+  if (time_rss) j["time_v_max_rss_bytes"] = rss_kb * 1024;
+  return j;
+}
+
+}  // namespace fwvr::bench
+
+int main(int argc, char** argv) {
+  try {
+    return fwvr::bench::run(argc, argv);
+  } catch (const fwvr::Error& e) {
+    std::cerr << "fwvr-bench: " << e.what() << "\n";
+    return e.exit_code();
+  } catch (const std::exception& e) {
+    std::cerr << "fwvr-bench: " << e.what() << "\n";
+    return 1;
+  }
+}

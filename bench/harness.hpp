@@ -1,0 +1,114 @@
+#pragma once
+// The benchmark harness: one program, `fwvr-bench STUDY [options]`, in the CLBlast sense.
+// A study (one table row in harness.cpp) gets a Context: the parsed common options, the
+// device, the cases it measures on (the CThead and its 2x reduction, phantoms) and the
+// shared measurement loops; it returns JSON, which the runner stamps with the machine,
+// build and load facts and writes to RESULTS/<stem>[_quick].json. Charts come from
+// bench/plots.py and the REPORT.md sections from bench/summarize.py, both reading that JSON.
+#include <array>
+#include <chrono>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "fwvr/device.hpp"
+#include "fwvr/image.hpp"
+#include "fwvr/metrics.hpp"
+#include "fwvr/phantom.hpp"
+#include "fwvr/view.hpp"
+#include "fwvr/volume.hpp"
+
+namespace fwvr::bench {
+
+using nlohmann::json;
+using Clock = std::chrono::steady_clock;
+inline double ms_since(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
+constexpr double kDeg = 180.0 / 3.14159265358979323846;
+// Outside every measured set of views: the untimed first frame compiles the kernels and bakes the FFT plans.
+inline const View kWarmupView = View::degrees(37.0, 11.0);
+
+// Order statistics of a sample. Shared machines jitter 1.5-2x, so results lead with the
+// median and keep min/p90/max to show the spread.
+struct Stats {
+  double median = 0, min = 0, p90 = 0, max = 0;
+  std::size_t count = 0;
+};
+Stats stats_of(std::vector<double> sample);
+json to_json(const Stats& s);
+inline json stats_json(const std::vector<double>& sample) { return to_json(stats_of(sample)); }
+
+// n views spread over the whole sphere (Fibonacci spiral), so axis-aligned and oblique
+// slices (different gather patterns) are both sampled.
+std::vector<View> spiral_views(int n);
+json view_json(const View& v);  // [theta, phi] in degrees
+json volume_json(const Volume& v);
+// VmRSS:, VmHWM:, ... of this process from /proc/self/status, in bytes (0 if unavailable).
+std::size_t proc_status_bytes(const char* key);
+std::array<double, 3> load_average();
+std::string shell_quote(const std::string& s);
+// Runs `command` through /bin/sh, output appended to `log`: exit status and wall ms.
+struct ProcessRun {
+  int status = -1;
+  double wall_ms = 0;
+};
+ProcessRun run_process(const std::string& command, const std::string& log);
+void write_text_file(const std::string& path, const std::string& text);
+
+// What one sweep of views measured: wall ms per view (after one untimed warm-up frame) and,
+// given reference images, the relative L2 error per view.
+struct ViewSweep {
+  std::vector<double> ms, rel_l2;
+  std::vector<Image> images;  // only with keep_images
+  json timing() const { return stats_json(ms); }
+  double worst() const { return stats_of(rel_l2).max; }
+  double median_error() const { return stats_of(rel_l2).median; }
+};
+template <class Render>
+ViewSweep sweep(const std::vector<View>& views, Render&& render, const std::vector<Image>* exact = nullptr,
+                bool keep_images = false, bool warm_up = true) {
+  if (warm_up) render(kWarmupView);
+  ViewSweep s;
+  for (std::size_t i = 0; i < views.size(); ++i) {
+    auto t0 = Clock::now();
+    Image img = render(views[i]);
+    s.ms.push_back(ms_since(t0));
+    if (exact) s.rel_l2.push_back(rel_l2(img, (*exact)[i]));
+    if (keep_images) s.images.push_back(std::move(img));
+  }
+  return s;
+}
+
+struct Options {
+  std::string study, device, data, out_dir, python = "python3", self, command;
+  bool quick = false, all_devices = false;
+  std::string child;  // internal: one measurement in a fresh process (scaling, compact)
+  int n = 0, views = 0;
+};
+
+class Context {
+ public:
+  Context(const Options& o, Device& d) : opt(o), device(d) {}
+  const Options& opt;
+  Device& device;
+  bool quick() const { return opt.quick; }
+  int views(int full, int quick) const { return opt.views > 0 ? opt.views : opt.quick ? quick : full; }
+  // The Stanford CThead 256x256x113 (loaded once; load_ms = its read + decode time), or
+  // nothing when the data directory lacks it (the study then reports it as skipped).
+  const Volume* cthead();
+  const Volume* cthead_half();  // 2x2x2 block means: 128x128x56, spacing doubled
+  std::string cthead_missing() const;
+  double load_ms = 0, downsample_ms = 0;
+  // A phantom spec of the CLI ("phantom:gaussians:64"), its volume and exact projector.
+  static Volume phantom(const std::string& spec, Phantom* projector = nullptr);
+  // Reruns this program as `STUDY --child ARGS` and returns the JSON line it printed;
+  // with `time_rss`, the peak RSS /usr/bin/time measured goes into "time_v_max_rss_bytes".
+  json child(const std::string& args, bool time_rss = false) const;
+
+ private:
+  std::optional<Volume> full_, half_;
+  bool tried_ = false;
+};
+
+}  // namespace fwvr::bench

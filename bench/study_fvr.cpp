@@ -1,0 +1,195 @@
+// fvr (issue 2): per-stage timings of Fourier volume rendering on the CThead and its 2x
+// reduction, for every interpolation kernel and both inverse-FFT backends, and the device
+// slice kernel side by side with the library's C++ reference loop on the same spectrum.
+#include <iostream>
+
+#include "fwvr/experimental/slice_stage.hpp"
+#include "fwvr/render.hpp"
+#include "harness.hpp"
+
+namespace fwvr::bench {
+namespace {
+
+SpectrumOptions options_for(Interp interp) {
+  SpectrumOptions s;
+  s.pad = 0.2;  // the paper's zero padding; deapodise/prefilter at the library defaults
+  s.interp = interp;
+  return s;
+}
+
+// Named per-stage samples, turned into Stats in one go.
+struct StageSamples {
+  std::vector<std::pair<std::string, std::vector<double>>> stages;
+  void add(const std::string& stage, double ms) {
+    for (auto& [name, v] : stages)
+      if (name == stage) return v.push_back(ms);
+    stages.push_back({stage, {ms}});
+  }
+  void add(const PreprocessTimes& t) {  // halo_ms is not a stage: the halo is part of the column stage
+    add("weight_pad_ms", t.weight_pad_ms), add("fft3d_ms", t.fft3d_ms), add("upload_ms", t.upload_ms);
+    add("total_ms", t.total_ms);
+  }
+  std::size_t count() const { return stages.empty() ? 0 : stages.back().second.size(); }
+  json to_json() const {
+    json j = json::object();
+    for (const auto& [name, v] : stages) j[name] = stats_json(v);
+    return j;
+  }
+};
+
+// Frames through the public API: preprocessing once, one warm-up frame, then the views.
+json measure_frames(Device& device, const Volume& volume, Interp interp, FftBackend fft, const std::vector<View>& views,
+                    StageSamples& prep) {
+  FvrRenderer renderer(device, volume, options_for(interp), fft);
+  prep.add(renderer.preprocess_times());
+  ImageGeometry geom = renderer.default_geometry();
+  auto tw = Clock::now();
+  renderer.render(kWarmupView, geom);
+  double warmup_ms = ms_since(tw);
+  StageSamples frame;
+  for (const View& v : views) {
+    FrameTimes t;
+    renderer.render(v, geom, &t);
+    frame.add("tables_ms", t.tables_ms), frame.add("slice_ms", t.slice_ms), frame.add("ifft_ms", t.ifft_ms);
+    frame.add("crop_ms", t.crop_ms), frame.add("total_ms", t.total_ms);
+  }
+  const auto& sg = renderer.spectrum();
+  return {{"interp", interp_name(interp)}, {"fft", fft_backend_name(renderer.fft_backend())},
+          {"taps", interp_width(interp) * interp_width(interp) * interp_width(interp)}, {"warmup_frame_ms", warmup_ms},
+          {"image", {{"width", geom.width}, {"height", geom.height}, {"pixel", geom.pixel},
+                     {"fft_size", renderer.plan_info(geom).fft_size}}},
+          {"spectrum", {{"box", sg.box}, {"padded", sg.padded}, {"stored", sg.stored}, {"halo", sg.halo},
+                        {"device_mib", double(sg.device_bytes()) / (1024.0 * 1024.0)}}},
+          {"frame", frame.to_json()}};
+}
+
+// max|a-b| / max|b|: relative to the slice's peak (per-bin relative errors are meaningless
+// at the spectrum's many near-zero bins).
+double max_rel_diff(const std::vector<std::complex<float>>& a, const std::vector<std::complex<float>>& b) {
+  double diff = 0, peak = 0;
+  for (std::size_t i = 0; i < a.size(); ++i)
+    diff = std::max(diff, double(std::abs(a[i] - b[i]))), peak = std::max(peak, double(std::abs(b[i])));
+  return peak > 0 ? diff / peak : diff;
+}
+
+// The device kernel against the C++ loop, interleaved view by view so that load drift hits
+// both alike. Per view and path: one untimed run (threads awake, caches hot, as frames run
+// back to back in a render loop; on 2 shared cores a cold start costs a scheduler slice to
+// whichever side wakes its threads last), then the best of `repeats` (another job
+// preempting a thread is noise about the machine, not the code); the order alternates.
+json compare_slice(Device& device, const Volume& volume, Interp interp, const ImageGeometry& geom,
+                   const std::vector<View>& views, int repeats, StageSamples& prep) {
+  experimental::SliceStage stage(device, volume, options_for(interp));
+  prep.add(stage.preprocess_times());
+  stage.run_device(kWarmupView, geom);
+  stage.run_reference(kWarmupView, geom);
+  std::vector<double> cl_ms, cl_wall_ms, host_ms, ratios;
+  double worst = 0;
+  for (std::size_t i = 0; i < views.size(); ++i) {
+    auto run_cl = [&] {
+      stage.run_device(views[i], geom);
+      double best = 1e300, best_wall = 1e300;
+      for (int r = 0; r < repeats; ++r) {
+        auto t0 = Clock::now();
+        best = std::min(best, stage.run_device(views[i], geom));
+        best_wall = std::min(best_wall, ms_since(t0));
+      }
+      cl_ms.push_back(best), cl_wall_ms.push_back(best_wall);
+    };
+    auto run_cpp = [&] {
+      stage.run_reference(views[i], geom);
+      double best = 1e300;
+      for (int r = 0; r < repeats; ++r) best = std::min(best, stage.run_reference(views[i], geom));
+      host_ms.push_back(best);
+    };
+    if (i % 2 == 0) run_cl(), run_cpp();
+    else run_cpp(), run_cl();
+    ratios.push_back(cl_ms.back() / host_ms.back());
+    worst = std::max(worst, max_rel_diff(stage.device_slice(), stage.reference_slice()));
+  }
+  Stats c = stats_of(cl_ms), h = stats_of(host_ms);
+  const int M = stage.slice_size(geom);
+  return {{"interp", interp_name(interp)}, {"taps", stage.taps()}, {"fft_size", M},
+          {"points", std::size_t(M / 2 + 1) * std::size_t(M)}, {"opencl_kernel_ms", to_json(c)},
+          {"opencl_wall_ms", stats_json(cl_wall_ms)}, {"cpp_ms", to_json(h)},
+          {"ratio_opencl_over_cpp", h.median > 0 ? c.median / h.median : 0.0},
+          {"ratio_of_min", h.min > 0 ? c.min / h.min : 0.0},  // best of all views: each path unpreempted
+          {"ratio_per_view", stats_json(ratios)},             // back-to-back pairs: slow load drifts cancel
+          {"max_rel_diff", worst}, {"repeats", repeats}};
+}
+
+json bench_volume(Context& ctx, const std::string& name, const Volume& volume) {
+  const auto views = spiral_views(ctx.views(30, 5));
+  const std::vector<std::string> kernels = ctx.quick() ? std::vector<std::string>{"bspline3", "es4"}
+      : std::vector<std::string>{"bspline3", "nearest", "trilinear", "keys", "es4", "es6", "es8"};
+  json configs = json::array(), compares = json::array();
+  for (const auto& k : kernels) {
+    const Interp interp = parse_interp(k);
+    std::cerr << "  " << name << " " << k << ": frames, slice OpenCL vs C++\n";
+    StageSamples prep;
+    json cfg = measure_frames(ctx.device, volume, interp, FftBackend::fftw, views, prep);
+    ImageGeometry geom{cfg["image"]["width"], cfg["image"]["height"], cfg["image"]["pixel"]};
+    compares.push_back(compare_slice(ctx.device, volume, interp, geom, views, 3, prep));
+    while (prep.count() < (ctx.quick() ? 2u : 3u))  // the median of preprocessing rests on 3 builds
+      prep.add(experimental::SliceStage(ctx.device, volume, options_for(interp)).preprocess_times());
+    std::vector<json> per_fft{cfg};
+    // clFFT bakes plans for seconds when PoCL's cache is cold: full mode only.
+    if (interp == Interp::bspline3 && !ctx.quick()) {
+      StageSamples unused;
+      per_fft.push_back(measure_frames(ctx.device, volume, interp, FftBackend::clfft, views, unused));
+    }
+    for (auto& c : per_fft) {
+      c["preprocess"] = prep.to_json();
+      configs.push_back(c);
+    }
+  }
+  json v = volume_json(volume);
+  v.update({{"name", name}, {"views", views.size()}, {"configs", configs}, {"slice_compare", compares},
+            {"load_ms", {{"median", ctx.load_ms}}}});
+  if (&volume == ctx.cthead_half()) v["downsample_ms"] = ctx.downsample_ms;
+  return v;
+}
+
+// The per-frame benchmark (FFT backend chosen per device, as a user gets it) on every OpenCL
+// device found; a device that cannot run it is listed with the error.
+json all_devices(Context& ctx, const std::vector<std::pair<std::string, const Volume*>>& volumes) {
+  json rows = json::array();
+  const auto views = spiral_views(ctx.views(30, 5));
+  for (const DeviceInfo& info : list_devices()) {
+    json d = {{"index", info.index}, {"name", info.name}, {"platform", info.platform}, {"type", info.type},
+              {"frames", json::array()}};
+    try {
+      Device device = Device::open(std::to_string(info.index));
+      for (const auto& [name, vol] : volumes)
+        for (const char* k : {"bspline3", "es4"}) {
+          StageSamples prep;
+          json f = measure_frames(device, *vol, parse_interp(k), FftBackend::automatic, views, prep);
+          d["frames"].push_back({{"volume", name}, {"interp", k}, {"fft", f["fft"]}, {"frame", f["frame"]["total_ms"]},
+                                 {"preprocess_ms", prep.to_json()["total_ms"]["median"]}});
+        }
+    } catch (const std::exception& e) {
+      d["error"] = e.what();
+    }
+    rows.push_back(d);
+  }
+  return rows;
+}
+
+}  // namespace
+
+json study_fvr(Context& ctx) {
+  json r = {{"settings", {{"pad", 0.2}, {"deapodize", SpectrumOptions{}.deapodize}, {"warmup_frames", 1}}},
+            {"skipped", json::array()}, {"volumes", json::array()}};
+  if (!ctx.cthead()) {
+    r["skipped"].push_back({{"volume", "cthead"}, {"reason", ctx.cthead_missing()}});
+    return r;
+  }
+  std::vector<std::pair<std::string, const Volume*>> volumes;
+  if (!ctx.quick()) volumes.push_back({"cthead-256x256x113", ctx.cthead()});
+  volumes.push_back({"cthead-128x128x56", ctx.cthead_half()});
+  for (const auto& [name, vol] : volumes) r["volumes"].push_back(bench_volume(ctx, name, *vol));
+  if (ctx.opt.all_devices) r["all_devices"] = all_devices(ctx, volumes);
+  return r;
+}
+
+}  // namespace fwvr::bench

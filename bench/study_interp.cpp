@@ -1,0 +1,146 @@
+// interp (issue 4): Algorithm 3 (view interpolation) against direct FWVR, the paper's Figs. 3-5,
+// on the CThead at M = 3 and its 2x reduction at M = 2. For each stack (Δθ, Δφ, pole refinement
+// K, whole sphere or the paper's hemisphere) and scheme, over two sweeps (θ = 90° around φ, and
+// φ = 45° through the poles): grey L∞, RMS and within-5 per view; at the worst view the
+// cumulative histogram and the difference image (.npy in $TMPDIR/fwvr-interp-diff); and the
+// frame times (native, full size) beside direct FWVR's.
+#include <filesystem>
+#include <iostream>
+
+#include "fwvr/fwvr.hpp"
+#include "fwvr/interp.hpp"
+#include "fwvr/io.hpp"
+#include "harness.hpp"
+
+namespace fwvr::bench {
+namespace {
+
+struct StackConfig {
+  std::string label;
+  double dtheta, dphi;
+  int refine;
+  bool hemisphere;
+  std::vector<ViewScheme> schemes;
+  bool timed;  // measure native frame times too
+};
+
+// a − b in DESIGN.md grey values (min(b) → 0, max(b) → 255), for the difference images.
+Image grey_difference(const Image& a, const Image& b) {
+  auto [lo, hi] = std::minmax_element(b.pixels.begin(), b.pixels.end());
+  const double scale = *hi > *lo ? 255.0 / (*hi - *lo) : 1.0;
+  Image d(a.width, a.height);
+  for (std::size_t i = 0; i < a.pixels.size(); ++i) d.pixels[i] = float((a.pixels[i] - b.pixels[i]) * scale);
+  return d;
+}
+
+json run_dataset(Context& ctx, const std::string& name, const Volume& volume, int levels,
+                 const std::vector<StackConfig>& configs, double step) {
+  const std::string diff_dir = (std::filesystem::temp_directory_path() / "fwvr-interp-diff").string();
+  std::filesystem::create_directories(diff_dir);
+  auto t0 = Clock::now();
+  FwvrRenderer fwvr(ctx.device, volume, {}, WaveletOptions{"bspline4", levels});
+  const double preprocess_ms = ms_since(t0);
+  const ImageGeometry g = fwvr.default_geometry();
+  const int M = fwvr.levels();
+  std::vector<std::pair<std::string, std::vector<View>>> sweeps = {{"phi_sweep_theta90", {}}, {"theta_sweep_phi45", {}}};
+  for (double p = 0; p < 360 - 1e-9; p += step) sweeps[0].second.push_back(View::degrees(90, p));
+  for (double t = 0; t <= 180 + 1e-9; t += step) sweeps[1].second.push_back(View::degrees(t, 45));
+  // The references (direct FWVR at level M, full size) and the time of such a direct frame.
+  std::vector<std::vector<Image>> exact;
+  std::vector<double> direct_full_ms;
+  for (const auto& [sweep_name, views] : sweeps) {
+    ViewSweep s = sweep(views, [&](const View& v) {
+      fwvr.start(v, g);
+      return fwvr.image(M, false);
+    }, nullptr, true);
+    exact.push_back(std::move(s.images));
+    direct_full_ms.insert(direct_full_ms.end(), s.ms.begin(), s.ms.end());
+  }
+  std::vector<View> off_sweep;  // views off the sweeps, for the native frame times
+  for (int r = 0; r < 100; ++r) off_sweep.push_back(View::degrees(90 - 0.7 * r, 3.3 * r));
+  const std::vector<View> direct_views(off_sweep.begin(), off_sweep.begin() + 20);
+  const double direct_native = stats_of(sweep(direct_views, [&](const View& v) {
+    fwvr.start(v, g);
+    return fwvr.image(M, true);
+  }).ms).median;
+  json runs = json::array();
+  for (const StackConfig& c : configs) {
+    ViewStack stack = ViewStack::build(fwvr, volume, g, {c.dtheta, c.dphi, c.refine, c.hemisphere});
+    std::cerr << "  " << name << " stack " << c.label << ": " << stack.info().nodes << " nodes\n";
+    for (ViewScheme scheme : c.schemes) {
+      json run = {{"stack", c.label}, {"dtheta_deg", c.dtheta}, {"dphi_deg", c.dphi}, {"pole_refine", c.refine},
+                  {"hemisphere", c.hemisphere}, {"scheme", view_scheme_name(scheme)}, {"nodes", stack.info().nodes},
+                  {"stack_bytes", stack.info().bytes}, {"build_ms", stack.info().build_ms}};
+      std::vector<double> full_ms;
+      for (std::size_t k = 0; k < sweeps.size(); ++k) {
+        const auto& [sweep_name, views] = sweeps[k];
+        std::vector<double> linf, rms, w5;
+        std::size_t worst = 0;
+        GreyStats worst_stats;
+        Image worst_image;
+        for (std::size_t i = 0; i < views.size(); ++i) {
+          InterpTimes t;
+          Image im = stack.render(views[i], false, scheme, &t);
+          full_ms.push_back(t.total_ms);
+          GreyStats gs = grey_stats(im, exact[k][i]);
+          linf.push_back(gs.grey_linf), rms.push_back(gs.grey_rms), w5.push_back(gs.within5);
+          if (i == 0 || gs.within5 < worst_stats.within5) {
+            worst = i;
+            worst_stats = gs;
+            worst_image = std::move(im);
+          }
+        }
+        const std::string npy = diff_dir + "/" + name + "_" + c.label + "_" + view_scheme_name(scheme) + "_" + sweep_name + ".npy";
+        write_npy(npy, grey_difference(worst_image, exact[k][worst]));
+        run[sweep_name] = {{"grey_linf", linf}, {"grey_rms", rms}, {"within5", w5}, {"max_grey_linf", stats_of(linf).max},
+                           {"max_grey_rms", stats_of(rms).max}, {"worst_view_deg", view_json(views[worst])},
+                           {"worst_within5", worst_stats.within5}, {"worst_grey_linf", worst_stats.grey_linf},
+                           {"worst_grey_rms", worst_stats.grey_rms}, {"worst_cumulative", worst_stats.cumulative},
+                           {"worst_difference_npy", npy}};
+      }
+      run["frame_full_ms_median"] = stats_of(full_ms).median;
+      if (c.timed) {
+        std::vector<double> native_ms;
+        for (const View& v : off_sweep) {
+          InterpTimes t;
+          stack.render(v, true, scheme, &t);
+          native_ms.push_back(t.total_ms);
+        }
+        run.update({{"frame_native_ms_median", stats_of(native_ms).median},
+                    {"speedup_native", direct_native / stats_of(native_ms).median},
+                    {"speedup_full", stats_of(direct_full_ms).median / stats_of(full_ms).median}});
+      }
+      runs.push_back(run);
+    }
+  }
+  return {{"dataset", name}, {"dims", volume.dims}, {"spacing", volume.spacing}, {"levels", M},
+          {"downsampling", name == "cthead128" ? "2x2x2 block means of the CThead: 128x128x56, spacing 2:2:4 mm" : "none"},
+          {"image", {{"width", g.width}, {"height", g.height}, {"pixel", g.pixel}}}, {"slice_size", fwvr.slice_size(g)},
+          {"coef_size", fwvr.slice_size(g) >> M}, {"preprocess_ms", preprocess_ms},
+          {"direct_full_ms_median", stats_of(direct_full_ms).median}, {"direct_native_ms_median", direct_native},
+          {"step_deg", step}, {"runs", runs}};
+}
+
+}  // namespace
+
+json study_interp(Context& ctx) {
+  if (!ctx.cthead()) return {{"interp_cthead_M3", {{"skipped", ctx.cthead_missing()}}}};
+  const ViewScheme bl = ViewScheme::bilinear, cr = ViewScheme::cubic;
+  // d10 / d5: the default whole-sphere stacks (K = 2); d10-hemisphere: the paper's layout
+  // (mirrored beyond 90°); d10-K1: the paper's regular grid at the pole; d10x5: what finer
+  // azimuths alone buy on the φ sweep, against memory.
+  if (ctx.quick())  // 7° view steps: off the 10° nodes
+    return {{"interp_cthead128_M2", run_dataset(ctx, "cthead128", *ctx.cthead_half(), 2,
+                                                {{"d10", 10, 10, 2, false, {bl}, true}}, 7.0)}};
+  return {{"interp_cthead_M3", run_dataset(ctx, "cthead", *ctx.cthead(), 3,
+                                           {{"d10", 10, 10, 2, false, {bl, cr}, true},
+                                            {"d10-hemisphere", 10, 10, 2, true, {bl}, false},
+                                            {"d10-K1", 10, 10, 1, false, {bl, cr}, false},
+                                            {"d10x5", 10, 5, 2, false, {bl, cr}, false},
+                                            {"d5", 5, 5, 2, false, {bl, cr}, true}}, 1.0)},
+          {"interp_cthead128_M2", run_dataset(ctx, "cthead128", *ctx.cthead_half(), 2,
+                                              {{"d10", 10, 10, 2, false, {bl, cr}, true},
+                                               {"d5", 5, 5, 2, false, {bl, cr}, true}}, 1.0)}};
+}
+
+}  // namespace fwvr::bench

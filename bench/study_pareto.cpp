@@ -1,0 +1,78 @@
+// pareto (issue 5): on the Gaussian-blob phantom (64^3, exact line integrals), every slice
+// kernel x zero padding x deapodisation on/off and the ray caster (trilinear/cubic, three
+// steps): median frame time over a spiral of views and the worst and median relative L2 error
+// against the analytic projection. The Pareto front is marked by bench/summarize.py.
+#include <iostream>
+
+#include "fwvr/raycast.hpp"
+#include "fwvr/render.hpp"
+#include "harness.hpp"
+
+namespace fwvr::bench {
+namespace {
+
+// One configuration: its frame times and errors, or the error that stopped it.
+template <class Make>
+json measure(json c, Make&& make) {
+  try {
+    ViewSweep s = make(c);
+    c.update({{"frame_ms", s.timing()}, {"ms_median", stats_of(s.ms).median}, {"rel_l2_worst", s.worst()},
+              {"rel_l2_median", s.median_error()}, {"rel_l2", stats_json(s.rel_l2)}});
+    std::cerr << "  " << c["label"].get<std::string>() << ": " << c["ms_median"] << " ms, worst " << c["rel_l2_worst"] << "\n";
+  } catch (const std::exception& e) {
+    c["error"] = e.what();
+  }
+  return c;
+}
+
+}  // namespace
+
+json study_pareto(Context& ctx) {
+  Phantom ph;
+  const Volume vol = Context::phantom("phantom:gaussians:64", &ph);
+  const ImageGeometry geom = default_image_geometry(vol.dims, vol.spacing);
+  const auto views = spiral_views(ctx.views(24, 3));
+  std::vector<Image> exact;
+  for (const auto& v : views) exact.push_back(ph.project(v, geom));
+  std::vector<std::string> kernels = {"nearest", "trilinear", "keys", "bspline3", "es4", "es6", "es8"};
+  std::vector<double> pads = {0.0, 0.1, 0.2, 0.5, 1.0}, steps = {1.0, 0.5, 0.25};
+  if (ctx.quick()) kernels = {"bspline3", "es4"}, pads = {0.2, 0.5}, steps = {0.5};
+  const SpectrumOptions def{};
+  json configs = json::array();
+  for (const auto& k : kernels)
+    for (double pad : pads)
+      for (bool deap : {true, false}) {
+        char label[96];
+        std::snprintf(label, sizeof label, "%s pad %.1f %s", k.c_str(), pad, deap ? "deap" : "no-deap");
+        json c = {{"method", "fvr"}, {"interp", k}, {"pad", pad}, {"deapodize", deap}, {"prefilter", true},
+                  {"label", label}, {"paper", k == "bspline3" && pad == 0.2 && !deap},
+                  {"default", parse_interp(k) == def.interp && pad == def.pad && deap == def.deapodize}};
+        configs.push_back(measure(c, [&](json& out) {
+          SpectrumOptions so;
+          so.interp = parse_interp(k), so.pad = pad, so.deapodize = deap;
+          FvrRenderer r(ctx.device, vol, so);
+          out.update({{"fft", fft_backend_name(r.fft_backend())}, {"padded", r.spectrum().padded},
+                    {"preprocess_ms", r.preprocess_times().total_ms}, {"fft_size", r.plan_info(geom).fft_size}});
+          return sweep(views, [&](const View& v) { return r.render(v, geom); }, &exact);
+        }));
+      }
+  for (bool cubic : {false, true})
+    for (double step : steps) {
+      char label[96];
+      std::snprintf(label, sizeof label, "raycast %s step %.2f", cubic ? "cubic" : "trilinear", step);
+      json c = {{"method", "raycast"}, {"interp", cubic ? "cubic" : "trilinear"}, {"step", step}, {"label", label},
+                {"paper", false}, {"default", false}};
+      configs.push_back(measure(c, [&](json&) {
+        RaycastOptions ro;
+        ro.cubic = cubic, ro.step = step;
+        RayCaster rc(ctx.device, vol, ro);
+        return sweep(views, [&](const View& v) { return rc.render(v, geom); }, &exact);
+      }));
+    }
+  return {{"settings", {{"phantom", "gaussians_phantom(64.0), seed 1"}, {"volume_dims", vol.dims}, {"views", views.size()},
+                        {"image", {{"width", geom.width}, {"height", geom.height}, {"pixel", geom.pixel}}},
+                        {"frame_time", "wall time of one render call (FVR and ray caster alike)"}}},
+          {"configs", configs}};
+}
+
+}  // namespace fwvr::bench

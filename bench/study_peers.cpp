@@ -1,0 +1,321 @@
+// peers (issue 5): FVR against its peers, measured side by side in one run.
+//  1. Accuracy on the Gaussian-blob phantom: FVR at the library default and the paper's
+//     setting, the ray caster at several steps; for each FVR setting the cheapest ray caster
+//     whose worst error is no larger.
+//  2. Speed on the CThead, same views: the FVR frame, that ray caster and plastimatch's exact
+//     (Siddon) DRR in near-parallel geometry, and how their images agree.
+//  3. FINUFFT (bench/finufft_peer.py): a type-2 3-D NUFFT at the same slice points as our
+//     slice kernels, against their time and error.
+// A peer that is not installed is reported as skipped, never faked.
+#include <unistd.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <sstream>
+
+#include "fwvr/experimental/slice_stage.hpp"
+#include "fwvr/raycast.hpp"
+#include "fwvr/render.hpp"
+#include "harness.hpp"
+
+namespace fwvr::bench {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct FvrSetting {
+  std::string label, interp;
+  double pad;
+  bool deapodize;
+  SpectrumOptions options() const {
+    SpectrumOptions s;
+    s.interp = parse_interp(interp), s.pad = pad, s.deapodize = deapodize;
+    return s;
+  }
+};
+const FvrSetting kDefault{"default (es4, pad 0.2, deapodised)", "es4", 0.2, true};
+const FvrSetting kPaper{"paper (bspline3, pad 0.2, no deapodisation)", "bspline3", 0.2, false};
+const FvrSetting kAccurate{"es8, pad 1.0", "es8", 1.0, true};
+// plastimatch's near-parallel geometry: source 100 m away, detector 200 mm behind the
+// isocentre; rays at the image corner move <= 0.35 mm over the head's depth (cone residual).
+constexpr double kSad = 100000.0, kSid = 100200.0;
+
+template <class T>
+void write_raw(const std::string& path, const std::vector<T>& data, const std::string& header = "") {
+  std::ofstream f(path, std::ios::binary);
+  f << header;
+  f.write(reinterpret_cast<const char*>(data.data()), std::streamsize(data.size() * sizeof(T)));
+  if (!f) throw std::runtime_error("cannot write " + path);
+}
+
+// MetaImage with the Offset that puts the volume's centre at the world origin (DESIGN.md).
+void write_mha(const std::string& path, const Volume& v) {
+  std::ostringstream h;
+  h.precision(17);
+  h << "ObjectType = Image\nNDims = 3\nBinaryData = True\nBinaryDataByteOrderMSB = False\nCompressedData = False\n"
+    << "TransformMatrix = 1 0 0 0 1 0 0 0 1\nOffset = " << v.world(0, 0) << " " << v.world(1, 0) << " " << v.world(2, 0)
+    << "\nCenterOfRotation = 0 0 0\nAnatomicalOrientation = RAI\nElementSpacing = " << v.spacing[0] << " " << v.spacing[1]
+    << " " << v.spacing[2] << "\nDimSize = " << v.dims[0] << " " << v.dims[1] << " " << v.dims[2]
+    << "\nElementType = MET_FLOAT\nElementDataFile = LOCAL\n";
+  write_raw(path, v.voxels, h.str());
+}
+
+// A grey PFM as plastimatch writes it: top row first (checked: only the unflipped image
+// matches FVR), big-endian when the scale is positive.
+Image read_pfm(const std::string& path) {
+  std::ifstream f(path, std::ios::binary);
+  std::string magic;
+  int w = 0, h = 0;
+  double scale = 0;
+  f >> magic >> w >> h >> scale;
+  f.get();
+  if (magic != "Pf" || w <= 0 || h <= 0) throw std::runtime_error(path + ": not a grey PFM");
+  Image img(w, h);
+  f.read(reinterpret_cast<char*>(img.pixels.data()), std::streamsize(img.pixels.size() * sizeof(float)));
+  if (scale > 0)
+    for (float& p : img.pixels) {
+      auto* b = reinterpret_cast<unsigned char*>(&p);
+      std::swap(b[0], b[3]), std::swap(b[1], b[2]);
+    }
+  return img;
+}
+
+// plastimatch's DRR of a view: detector normal along d, top row toward -v, pixel Δ at the
+// isocentre, `-P none` (output Σ value × cm), `-i exact` (Siddon).
+std::string plastimatch_command(const std::string& mha, const std::string& prefix, const View& view,
+                                const ImageGeometry& g) {
+  auto vec = [](const Vec3& a) { return std::to_string(a[0]) + " " + std::to_string(a[1]) + " " + std::to_string(a[2]); };
+  const Vec3 d = view.direction(), v = view.v();
+  const double mag = kSid / kSad;
+  std::ostringstream c;
+  c.precision(12);
+  c << "plastimatch drr -A cpu -i exact -P none --sad " << kSad << " --sid " << kSid << " -z \"" << g.height * g.pixel * mag
+    << " " << g.width * g.pixel * mag << "\" -r \"" << g.height << " " << g.width << "\" --nrm \"" << vec(d) << "\" --vup \""
+    << vec({-v[0], -v[1], -v[2]}) << "\" -t pfm -O " << shell_quote(prefix) << " -I " << shell_quote(mha);
+  return c.str();
+}
+
+// How image a agrees with ref: rel L2 (whole, middle half), grey metrics, least-squares scale.
+json agreement(const Image& a, const Image& ref) {
+  GreyStats g = grey_stats(a, ref);
+  double num = 0, den = 0, ab = 0, bb = 0;
+  for (int r = ref.height / 4; r < ref.height * 3 / 4; ++r)
+    for (int c = ref.width / 4; c < ref.width * 3 / 4; ++c)
+      num += std::pow(a.at(r, c) - ref.at(r, c), 2), den += double(ref.at(r, c)) * ref.at(r, c);
+  for (std::size_t i = 0; i < a.pixels.size(); ++i) ab += double(a.pixels[i]) * ref.pixels[i], bb += double(ref.pixels[i]) * ref.pixels[i];
+  return {{"rel_l2", rel_l2(a, ref)}, {"rel_l2_center", den > 0 ? std::sqrt(num / den) : 0.0}, {"grey_linf", g.grey_linf},
+          {"grey_rms", g.grey_rms}, {"within5", g.within5}, {"scale_fit", bb > 0 ? ab / bb : 0.0}};
+}
+
+// Worst over the views (largest errors, smallest within-5), median scale.
+json worst_of(const std::vector<Image>& images, const std::vector<Image>& refs) {
+  json w = {{"rel_l2", 0.0}, {"rel_l2_center", 0.0}, {"grey_linf", 0.0}, {"grey_rms", 0.0}, {"within5", 1.0}};
+  std::vector<double> scales;
+  for (std::size_t i = 0; i < images.size(); ++i) {
+    json a = agreement(images[i], refs[i]);
+    for (const char* k : {"rel_l2", "rel_l2_center", "grey_linf", "grey_rms"}) w[k] = std::max(w[k].get<double>(), a[k].get<double>());
+    w["within5"] = std::min(w["within5"].get<double>(), a["within5"].get<double>());
+    scales.push_back(a["scale_fit"]);
+  }
+  w["scale_fit_median"] = stats_of(scales).median;
+  return w;
+}
+
+json phantom_part(Context& ctx) {
+  Phantom ph;
+  const Volume vol = Context::phantom("phantom:gaussians:64", &ph);
+  const auto views = spiral_views(ctx.quick() ? 3 : 12);
+  const ImageGeometry geom = default_image_geometry(vol.dims, vol.spacing);
+  std::vector<Image> exact;
+  for (const auto& v : views) exact.push_back(ph.project(v, geom));
+  json p = {{"phantom", "gaussians_phantom(64), seed 1, 64^3, spacing 1"}, {"views", views.size()},
+            {"fvr", json::array()}, {"raycast", json::array()}};
+  for (const auto* s : {&kDefault, &kPaper}) {
+    FvrRenderer r(ctx.device, vol, s->options());
+    ViewSweep w = sweep(views, [&](const View& v) { return r.render(v, geom); }, &exact);
+    p["fvr"].push_back({{"label", s->label}, {"interp", s->interp}, {"pad", s->pad}, {"deapodize", s->deapodize},
+                        {"ms", w.timing()}, {"rel_l2_worst", w.worst()}, {"rel_l2_median", w.median_error()}});
+  }
+  const std::vector<std::pair<bool, double>> casts = ctx.quick()
+      ? std::vector<std::pair<bool, double>>{{false, 0.5}, {true, 1.0}}
+      : std::vector<std::pair<bool, double>>{{false, 1.0}, {false, 0.5}, {false, 0.25}, {true, 2.0}, {true, 1.0}, {true, 0.5}};
+  for (auto [cubic, step] : casts) {
+    RaycastOptions ro;
+    ro.cubic = cubic, ro.step = step;
+    RayCaster rc(ctx.device, vol, ro);
+    ViewSweep w = sweep(views, [&](const View& v) { return rc.render(v, geom); }, &exact);
+    p["raycast"].push_back({{"sampling", cubic ? "cubic" : "trilinear"}, {"step_voxels", step}, {"ms", w.timing()},
+                            {"rel_l2_worst", w.worst()}, {"rel_l2_median", w.median_error()}});
+  }
+  // The cheapest ray caster at no larger worst error; if none is that accurate, the most
+  // accurate one, flagged (the speed ratio is then a lower bound).
+  auto err = [](const json& c) { return c["rel_l2_worst"].get<double>(); };
+  for (auto& f : p["fvr"]) {
+    const json* best = nullptr;
+    for (const auto& c : p["raycast"])
+      if (err(c) <= err(f) && (!best || c["ms"]["median"].get<double>() < (*best)["ms"]["median"].get<double>())) best = &c;
+    const bool as_accurate = best != nullptr;
+    for (const auto& c : p["raycast"])
+      if (!as_accurate && (!best || err(c) < err(*best))) best = &c;
+    f["raycast_match"] = *best;
+    f["raycast_match"]["as_accurate"] = as_accurate;
+  }
+  return p;
+}
+
+json cthead_part(Context& ctx, const Volume& vol, const json& phantom, const std::string& work) {
+  const auto views = spiral_views(ctx.views(5, 2));
+  const ImageGeometry geom = default_image_geometry(vol.dims, vol.spacing);
+  json c = {{"volume", vol.source}, {"dims", vol.dims}, {"spacing", vol.spacing}, {"views", views.size()},
+            {"image", {geom.width, geom.height}}, {"pixel", geom.pixel}, {"view_list_deg", json::array()}};
+  for (const auto& v : views) c["view_list_deg"].push_back(view_json(v));
+  // The default renderer stays alive: its frames are timed again between the peers' runs of
+  // each view, so load from other jobs hits both sides alike.
+  FvrRenderer fvr(ctx.device, vol, kDefault.options());
+  std::vector<double> fvr_ms;
+  auto time_fvr = [&](const View& v) {
+    ViewSweep s = sweep(std::vector<View>(3, v), [&](const View& w) { return fvr.render(w, geom); }, nullptr, true, false);
+    fvr_ms.insert(fvr_ms.end(), s.ms.begin(), s.ms.end());
+    return s.images.back();
+  };
+  fvr.render(kWarmupView, geom);
+  std::vector<Image> fvr_img, ref_img;
+  for (const auto& v : views) fvr_img.push_back(time_fvr(v));
+  {
+    FvrRenderer r(ctx.device, vol, kAccurate.options());
+    for (const auto& v : views) ref_img.push_back(r.render(v, geom));
+  }
+  // The ray caster the phantom chose for the default FVR, its step scaled from voxels to the
+  // CThead's smallest spacing.
+  const json& match = phantom["fvr"][0]["raycast_match"];
+  RaycastOptions ro;
+  ro.cubic = match["sampling"] == "cubic";
+  ro.step = match["step_voxels"].get<double>() * *std::min_element(vol.spacing.begin(), vol.spacing.end());
+  RayCaster rc(ctx.device, vol, ro);
+  ViewSweep cast = sweep(views, [&](const View& v) { return rc.render(v, geom); }, nullptr, true);
+  c["raycast"] = {{"sampling", match["sampling"]}, {"step", ro.step}, {"as_accurate_on_phantom", match["as_accurate"]},
+                  {"frame_wall_ms", cast.timing()}};
+  c["fvr_vs_es8"] = worst_of(fvr_img, ref_img);
+  c["raycast_vs_es8"] = worst_of(cast.images, ref_img);
+
+  // plastimatch, one process per view, minus the start-up of the same command on a 4^3 volume.
+  json pl = {{"command_template", ""}};
+  if (std::system("command -v plastimatch >/dev/null 2>&1") != 0) {
+    pl["skipped"] = "plastimatch not found on PATH (scripts/install-peers.sh installs Debian's plastimatch)";
+  } else {
+    const std::string mha = work + "/cthead.mha", tiny_mha = work + "/tiny.mha", log = work + "/plastimatch.log";
+    write_mha(mha, vol);
+    Volume tiny;
+    tiny.dims = {4, 4, 4}, tiny.spacing = vol.spacing, tiny.voxels.assign(64, 0.0f);
+    write_mha(tiny_mha, tiny);
+    pl["command_template"] = plastimatch_command(mha, work + "/drr_0_", views[0], geom);
+    std::vector<double> gross, startup;
+    std::vector<Image> drr;
+    for (std::size_t i = 0; i < views.size() && !pl.contains("skipped"); ++i) {
+      const std::string prefix = work + "/drr_" + std::to_string(i) + "_";
+      auto st = run_process(plastimatch_command(tiny_mha, work + "/tiny_", views[i], geom), log);
+      auto run = run_process(plastimatch_command(mha, prefix, views[i], geom), log);
+      if (run.status != 0 || st.status != 0) {
+        pl["skipped"] = "plastimatch failed (exit " + std::to_string(run.status) + "), see " + log;
+        break;
+      }
+      gross.push_back(run.wall_ms), startup.push_back(st.wall_ms);
+      time_fvr(views[i]);
+      drr.push_back(read_pfm(prefix + "0000.pfm"));
+      for (float& p : drr.back().pixels) p *= 10.0f;  // Σ value × cm → Σ value × mm (world units)
+    }
+    if (!pl.contains("skipped")) {
+      Stats g = stats_of(gross), s = stats_of(startup);
+      const double f = stats_of(fvr_ms).median;
+      pl.update({{"version", "Debian plastimatch (exact Siddon, -A cpu)"}, {"gross_ms", to_json(g)}, {"startup_ms", to_json(s)},
+                 {"net_ms_median", g.median - s.median}, {"ratio_net_over_fvr", (g.median - s.median) / f},
+                 {"ratio_gross_over_fvr", g.median / f}, {"fvr_vs_plastimatch", worst_of(fvr_img, drr)},
+                 {"es8_vs_plastimatch", worst_of(ref_img, drr)}, {"raycast_vs_plastimatch", worst_of(cast.images, drr)}});
+    }
+  }
+  c["plastimatch"] = pl;
+  c["fvr"] = {{"setting", kDefault.label}, {"preprocess_ms", fvr.preprocess_times().total_ms},
+              {"frame_wall_ms", stats_json(fvr_ms)},
+              {"timing", "3 renders per view before the ray caster and 3 more between the plastimatch runs of each view"}};
+  c["ratio_raycast_over_fvr"] = stats_of(cast.ms).median / stats_of(fvr_ms).median;
+  return c;
+}
+
+// Our slice values G(ω) at the slice points of each view, per kernel x pad, with the kernel's
+// device time, as raw files and a manifest for bench/finufft_peer.py; then the script's result.
+json finufft_part(Context& ctx, const Volume& vol, const std::string& work) {
+  if (std::system((shell_quote(ctx.opt.python) + " -c 'import finufft, numpy' >/dev/null 2>&1").c_str()) != 0)
+    return {{"skipped", ctx.opt.python + " cannot import finufft (scripts/install-peers.sh makes a venv with it)"}};
+  const auto views = spiral_views(ctx.quick() ? 1 : 3);
+  const ImageGeometry geom = default_image_geometry(vol.dims, vol.spacing);
+  const std::string dir = work + "/finufft";
+  fs::create_directories(dir);
+  write_raw(dir + "/volume.f32", vol.voxels);
+  json man = {{"volume", "volume.f32"}, {"spacing", vol.spacing}, {"dims", vol.dims}, {"views", json::array()},
+              {"ours", json::array()}};
+  std::vector<std::pair<std::string, double>> ks = {{"es4", 0.2}, {"es8", 0.2}};
+  if (!ctx.quick()) ks = {{"bspline3", 0.2}, {"es4", 0.2}, {"es6", 0.2}, {"es8", 0.2}, {"es4", 1.0}, {"es8", 1.0}};
+  for (const auto& [interp, pad] : ks) {
+    experimental::SliceStage stage(ctx.device, vol, FvrSetting{"", interp, pad, true}.options());
+    stage.run_device(kWarmupView, geom);
+    std::vector<double> ms;
+    json entry = {{"interp", interp}, {"pad", pad}, {"files", json::array()}};
+    for (std::size_t i = 0; i < views.size(); ++i) {
+      for (int k = 0; k < 3; ++k) ms.push_back(stage.run_device(views[i], geom));
+      experimental::SpectrumSamples s = stage.spectrum_samples(views[i], geom);
+      const std::string f = interp + "_pad" + std::to_string(int(pad * 10)) + "_view" + std::to_string(i) + ".c64";
+      write_raw(dir + "/" + f, s.values);
+      entry["files"].push_back(f);
+      if (man["views"].size() <= i) {
+        write_raw(dir + "/omega_view" + std::to_string(i) + ".f64", s.omega);
+        man["views"].push_back({{"view_deg", view_json(views[i])}, {"omega", "omega_view" + std::to_string(i) + ".f64"},
+                                {"points", s.values.size()}, {"M", stage.slice_size(geom)}});
+      }
+    }
+    entry.update({{"slice_ms", stats_json(ms)}, {"preprocess_ms", stage.preprocess_times().total_ms}});
+    man["ours"].push_back(entry);
+  }
+  write_text_file(dir + "/manifest.json", man.dump(1));
+  const std::string cmd = shell_quote(ctx.opt.python) + " " + shell_quote(FWVR_SOURCE_DIR "/bench/finufft_peer.py") + " " +
+                          shell_quote(dir + "/manifest.json") + " " + shell_quote(dir + "/result.json") +
+                          (ctx.quick() ? " --quick" : "");
+  std::cerr << "  finufft: " << cmd << "\n";
+  auto run = run_process(cmd, dir + "/finufft.log");
+  if (run.status != 0) return {{"skipped", "bench/finufft_peer.py failed (exit " + std::to_string(run.status) + ")"}};
+  json f = json::parse(std::ifstream(dir + "/result.json"));
+  f.update({{"volume", {{"dims", vol.dims}, {"spacing", vol.spacing}, {"name", "cthead-128x128x56"}}},
+            {"ours", man["ours"]}, {"script_wall_s", run.wall_ms / 1000.0}});
+  return f;
+}
+
+}  // namespace
+
+json study_peers(Context& ctx) {
+  const std::string work = (fs::temp_directory_path() / ("fwvr-peers-" + std::to_string(::getpid()))).string();
+  fs::create_directories(work);
+  json r = {{"skipped", json::array()}};
+  std::cerr << "  phantom accuracy\n";
+  r["phantom"] = phantom_part(ctx);
+  if (!ctx.cthead()) {
+    r["cthead"] = {{"skipped", ctx.cthead_missing()}, {"plastimatch", {{"skipped", ctx.cthead_missing()}}}};
+    r["finufft"] = {{"skipped", ctx.cthead_missing()}};
+  } else {
+    std::cerr << "  CThead speed and plastimatch\n";
+    r["cthead"] = cthead_part(ctx, ctx.quick() ? *ctx.cthead_half() : *ctx.cthead(), r["phantom"], work);
+    // FINUFFT on the 128^3-class head: its 2x oversampled complex128 grid of the full head is
+    // 1 GB and an FFT per evaluation; the points and kernels are of the same kind.
+    std::cerr << "  FINUFFT\n";
+    r["finufft"] = finufft_part(ctx, *ctx.cthead_half(), work);
+  }
+  for (const char* part : {"cthead", "finufft"})
+    if (r[part].contains("skipped")) r["skipped"].push_back(std::string(part) + ": " + r[part]["skipped"].get<std::string>());
+  if (!r["cthead"].contains("skipped") && r["cthead"]["plastimatch"].contains("skipped"))
+    r["skipped"].push_back("plastimatch: " + r["cthead"]["plastimatch"]["skipped"].get<std::string>());
+  std::error_code ec;
+  fs::remove_all(work, ec);
+  return r;
+}
+
+}  // namespace fwvr::bench

@@ -1,0 +1,315 @@
+// stability (issue 5): where the methods fail, each failure with the number that shows it:
+//   ghosts   no zero padding: replicas of the volume alias into the image; the fraction of
+//            image energy outside the volume's shadow, pad 0 / 0.2 / 1.0 (phantom and CThead);
+//   dishing  no deapodisation: the kernel's transform multiplies the image; a uniform ball's
+//            projection profile over the exact one;
+//   depth    M too deep: the library's refusal, and the error of the deepest allowed level;
+//   grid     coarse angle grids: bilinear view interpolation error vs Δ;
+//   pole     views with θ < Δθ: pole refinement 1 (the paper's regular grid) vs 2.
+#include <cmath>
+#include <iostream>
+
+#include "fwvr/error.hpp"
+#include "fwvr/fwvr.hpp"
+#include "fwvr/interp.hpp"
+#include "harness.hpp"
+
+namespace fwvr::bench {
+namespace {
+
+// Pixels whose ray meets the volume's box grown by one voxel per side (the blur of a sampled
+// edge is not a ghost): the exact projection is zero everywhere else.
+std::vector<char> shadow_mask(const Volume& vol, const View& view, const ImageGeometry& g) {
+  const Vec3 d = view.direction(), u = view.u(), v = view.v();
+  std::vector<char> mask(std::size_t(g.width) * std::size_t(g.height), 0);
+  for (int r = 0; r < g.height; ++r)
+    for (int c = 0; c < g.width; ++c) {
+      double tmin = -1e300, tmax = 1e300;
+      bool hit = true;
+      for (int a = 0; a < 3 && hit; ++a) {
+        const double h = (double(vol.dims[a]) / 2.0 + 1.0) * vol.spacing[a];
+        const double s = g.column_offset(c) * u[a] + g.row_offset(r) * v[a];
+        if (std::fabs(d[a]) < 1e-12) {
+          hit = std::fabs(s) <= h;
+        } else {
+          tmin = std::max(tmin, std::min((-h - s) / d[a], (h - s) / d[a]));
+          tmax = std::min(tmax, std::max((-h - s) / d[a], (h - s) / d[a]));
+          hit = tmin <= tmax;
+        }
+      }
+      mask[std::size_t(r) * std::size_t(g.width) + std::size_t(c)] = hit;
+    }
+  return mask;
+}
+
+// Outside the shadow: the fraction of the image's energy, and the brightest |value| over the
+// image's brightest (×255 = grey values of a display window).
+std::pair<double, double> ghost(const Image& img, const std::vector<char>& mask) {
+  double out = 0, all = 0, peak_out = 0, peak = 0;
+  for (std::size_t i = 0; i < img.pixels.size(); ++i) {
+    const double e = double(img.pixels[i]) * img.pixels[i], a = std::fabs(img.pixels[i]);
+    all += e, peak = std::max(peak, a);
+    if (!mask[i]) out += e, peak_out = std::max(peak_out, a);
+  }
+  return {all > 0 ? out / all : 0.0, peak > 0 ? peak_out / peak : 0.0};
+}
+
+json ghosts_on(Context& ctx, const Volume& vol, const std::vector<View>& views, const std::vector<Image>& refs,
+               const std::string& ref_name, const std::vector<double>& pads) {
+  const ImageGeometry g = default_image_geometry(vol.dims, vol.spacing);
+  std::vector<std::vector<char>> masks;
+  json out = {{"image", {g.width, g.height}}, {"reference", ref_name}, {"runs", json::array()},
+              {"reference_ghost_fraction", json::array()}, {"reference_ghost_peak", json::array()}};
+  for (std::size_t i = 0; i < views.size(); ++i) {
+    masks.push_back(shadow_mask(vol, views[i], g));
+    auto [frac, peak] = ghost(refs[i], masks[i]);
+    out["reference_ghost_fraction"].push_back(frac), out["reference_ghost_peak"].push_back(peak);
+  }
+  for (auto [interp, deap, label] : {std::tuple{Interp::es4, true, "es4 deapodised (default)"},
+                                     {Interp::bspline3, false, "bspline3 no deapodisation (paper)"}})
+    for (double pad : pads) {
+      json run = {{"config", label}, {"interp", interp_name(interp)}, {"deapodize", deap}, {"pad", pad}};
+      try {
+        SpectrumOptions so;
+        so.interp = interp, so.deapodize = deap, so.pad = pad;
+        FvrRenderer r(ctx.device, vol, so);
+        std::vector<double> frac, peak, err;
+        for (std::size_t i = 0; i < views.size(); ++i) {
+          Image img = r.render(views[i], g);
+          auto [f, p] = ghost(img, masks[i]);
+          frac.push_back(f), peak.push_back(p), err.push_back(rel_l2(img, refs[i]));
+        }
+        run.update({{"padded", r.spectrum().padded}, {"ghost_fraction", frac}, {"ghost_peak", peak}, {"rel_l2", err},
+                    {"ghost_fraction_max", stats_of(frac).max}, {"ghost_fraction_median", stats_of(frac).median},
+                    {"ghost_peak_max", stats_of(peak).max}, {"rel_l2_max", stats_of(err).max}});
+      } catch (const Error& e) {
+        run["error"] = e.what();
+      }
+      out["runs"].push_back(run);
+    }
+  return out;
+}
+
+json study_ghosts(Context& ctx) {
+  std::vector<View> views = {View::degrees(90, 0), View::degrees(90, 30), View::degrees(45, 30), View::degrees(60, 120),
+                             View::degrees(20, 200), View::degrees(0, 0)};
+  if (ctx.quick()) views = {View::degrees(90, 30), View::degrees(45, 30)};
+  const std::vector<double> pads = ctx.quick() ? std::vector<double>{0.0, 0.2} : std::vector<double>{0.0, 0.2, 1.0};
+  json j = {{"views", json::array()}, {"pads", pads}, {"margin_voxels", 1.0}};
+  for (const View& v : views) j["views"].push_back(view_json(v));
+  Phantom ph;
+  const Volume vol = Context::phantom("phantom:gaussians:64", &ph);
+  std::vector<Image> exact;
+  for (const View& v : views) exact.push_back(ph.project(v, default_image_geometry(vol.dims, vol.spacing)));
+  j["phantom"] = ghosts_on(ctx, vol, views, exact, "analytic projection", pads);
+  j["phantom"]["volume"] = "phantom:gaussians:64";
+  if (ctx.quick() || !ctx.cthead()) {
+    j["cthead"] = {{"skipped", ctx.quick() ? "quick mode: the CThead part runs in the full mode only" : ctx.cthead_missing()}};
+    return j;
+  }
+  // No analytic image: the reference is FVR with es8 and 100 % padding (kernel error about 1e-8,
+  // ghosts pushed a whole volume away).
+  SpectrumOptions fine;
+  fine.interp = Interp::es8, fine.pad = 1.0;
+  FvrRenderer ref(ctx.device, *ctx.cthead(), fine);
+  const auto refs = sweep(views, [&](const View& v) { return ref.render(v, ref.default_geometry()); }, nullptr, true).images;
+  j["cthead"] = ghosts_on(ctx, *ctx.cthead(), views, refs, "FVR es8, pad 1.0, deapodised", pads);
+  j["cthead"]["volume"] = ctx.cthead()->source;
+  return j;
+}
+
+// A uniform ball of radius R = 0.4 N whose edge is a linear ramp 2 voxels wide (a hard sampled
+// edge would add staircase noise and Gibbs ringing unrelated to dishing).
+constexpr double kRamp = 2.0;
+double ball_value(double dist, double radius) { return std::clamp((radius - dist) / kRamp + 0.5, 0.0, 1.0); }
+
+// Its exact line integral at distance r from the centre (any view): Simpson over the chord.
+double ball_projection(double r, double radius) {
+  const double reach = radius + kRamp;
+  if (r >= reach) return 0.0;
+  const double half = std::sqrt(reach * reach - r * r), h = 2 * half / 4000;
+  double sum = 0;
+  for (int i = 0; i <= 4000; ++i)
+    sum += (i == 0 || i == 4000 ? 1 : i % 2 ? 4 : 2) * ball_value(std::hypot(r, -half + i * h), radius);
+  return sum * h / 3.0;
+}
+
+json study_dishing(Context& ctx) {
+  const std::size_t n = 64;
+  const double radius = 0.4 * double(n);
+  Volume vol;
+  vol.dims = {n, n, n}, vol.voxels.assign(vol.count(), 0.0f);
+  vol.source = "uniform ball, radius 0.4 N, 2-voxel linear edge";
+  for (std::size_t k = 0; k < n; ++k)
+    for (std::size_t j = 0; j < n; ++j)
+      for (std::size_t i = 0; i < n; ++i)
+        vol.at(i, j, k) = float(ball_value(std::hypot(vol.world(0, double(i)), vol.world(1, double(j)), vol.world(2, double(k))), radius));
+  const ImageGeometry g = default_image_geometry(vol.dims, vol.spacing);  // odd W: the middle row crosses the centre
+  const int row = g.height / 2;
+  std::vector<double> pos, exact;
+  for (int c = 0; c < g.width; ++c)
+    pos.push_back(g.column_offset(c)), exact.push_back(ball_projection(std::hypot(g.column_offset(c), g.row_offset(row)), radius));
+  // Oblique: every axis of the spectrum is interpolated. Axis-aligned: the slice lies on a grid
+  // plane, where an interpolating kernel returns the samples unchanged along that axis, so the
+  // deapodisation over-corrects there.
+  const View oblique = View::degrees(55, 30), aligned = View::degrees(0, 0);
+  struct Profile {
+    json ratio = json::array();
+    double centre = 0, edge = 0, worst = 0;
+  };
+  auto profile_of = [&](const Image& img) {
+    Profile p;
+    int nc = 0, ne = 0;
+    for (int c = 0; c < g.width; ++c) {
+      const double s = std::fabs(pos[std::size_t(c)]), q = img.at(row, c) / exact[std::size_t(c)];
+      p.ratio.push_back(s <= radius ? json(q) : json(nullptr));
+      if (s <= 0.75 * radius) p.worst = std::max(p.worst, std::fabs(q - 1.0));
+      if (s <= 2.0) p.centre += q, ++nc;
+      if (s >= 0.6 * radius && s <= 0.75 * radius) p.edge += q, ++ne;
+    }
+    p.centre /= nc, p.edge /= ne;
+    return p;
+  };
+  json j = {{"volume", vol.source}, {"n", n}, {"radius", radius}, {"view", view_json(oblique)},
+            {"aligned_view", view_json(aligned)}, {"pad", 0.2}, {"row", row}, {"position", pos}, {"exact", exact},
+            {"runs", json::array()}};
+  for (const char* k : ctx.quick() ? std::vector<const char*>{"trilinear", "bspline3"}
+                                   : std::vector<const char*>{"trilinear", "keys", "bspline3", "es4"})
+    for (bool deap : {true, false}) {
+      SpectrumOptions so;
+      so.interp = parse_interp(k), so.deapodize = deap, so.pad = 0.2;
+      FvrRenderer r(ctx.device, vol, so);
+      Profile p = profile_of(r.render(oblique, g)), q = profile_of(r.render(aligned, g));
+      j["runs"].push_back({{"interp", k}, {"deapodize", deap}, {"ratio", p.ratio}, {"centre_ratio", p.centre},
+                           {"edge_ratio", p.edge}, {"dishing", 1.0 - p.edge / p.centre}, {"max_deviation", p.worst},
+                           {"aligned", {{"centre_ratio", q.centre}, {"edge_ratio", q.edge},
+                                        {"dishing", 1.0 - q.edge / q.centre}, {"max_deviation", q.worst}}}});
+    }
+  return j;
+}
+
+json study_depth(Context& ctx) {
+  Phantom ph;
+  const Volume vol = Context::phantom("phantom:gaussians:64", &ph);
+  const ImageGeometry g = default_image_geometry(vol.dims, vol.spacing);
+  std::vector<View> views = {View::degrees(90, 30), View::degrees(45, 30), View::degrees(20, 200)};
+  if (ctx.quick()) views.resize(1);
+  json j = {{"volume", "phantom:gaussians:64"}, {"wavelet", "bspline4"}, {"image", {g.width, g.height}},
+            {"default_levels", default_levels(vol)}, {"views", json::array()}, {"runs", json::array()}};
+  for (const View& v : views) j["views"].push_back(view_json(v));
+  for (int m = 1; m <= (ctx.quick() ? 6 : 9); ++m) {
+    json run = {{"levels", m}};
+    try {
+      FwvrRenderer fw(ctx.device, vol, {}, WaveletOptions{"bspline4", m});
+      std::vector<double> coarse, fine, w5;
+      for (const View& v : views) {
+        const Image exact = ph.project(v, g);
+        fw.start(v, g);
+        const Image c = fw.image(m, false);  // from C^M alone, full size
+        coarse.push_back(rel_l2(c, exact)), fine.push_back(rel_l2(fw.image(0, false), exact));
+        w5.push_back(grey_stats(c, exact).within5);
+      }
+      run.update({{"allowed", true}, {"slice_size", fw.slice_size(g)}, {"coef_bins", fw.slice_size(g) >> m},
+                  {"rel_l2_level_M_max", stats_of(coarse).max}, {"rel_l2_level_0_max", stats_of(fine).max},
+                  {"within5_level_M_worst", stats_of(w5).min}});
+    } catch (const Error& e) {
+      run.update({{"allowed", false}, {"refusal", e.what()}, {"refusal_kind", int(e.kind())}});
+    }
+    j["runs"].push_back(run);
+  }
+  return j;
+}
+
+json errors_over(ViewStack& stack, const std::vector<View>& views, const std::vector<Image>& refs) {
+  json per = json::array();
+  std::vector<double> w5, rms, rel;
+  for (std::size_t i = 0; i < views.size(); ++i) {
+    const Image img = stack.render(views[i], false);
+    GreyStats gs = grey_stats(img, refs[i]);
+    w5.push_back(gs.within5), rms.push_back(gs.grey_rms), rel.push_back(rel_l2(img, refs[i]));
+    per.push_back({{"view", view_json(views[i])}, {"within5", gs.within5}, {"grey_rms", gs.grey_rms},
+                   {"grey_linf", gs.grey_linf}, {"rel_l2", rel.back()}});
+  }
+  const auto worst = std::min_element(w5.begin(), w5.end()) - w5.begin();
+  return {{"within5_worst", w5[std::size_t(worst)]}, {"worst_view", view_json(views[std::size_t(worst)])},
+          {"grey_rms_max", stats_of(rms).max}, {"grey_rms_median", stats_of(rms).median}, {"rel_l2_max", stats_of(rel).max},
+          {"per_view", per}};
+}
+
+// Grid and pole: bilinear view interpolation against direct FWVR at level M (full size).
+json study_interp(Context& ctx) {
+  Volume vol;
+  std::string name;
+  if (!ctx.quick() && ctx.cthead()) {
+    vol = *ctx.cthead_half(), name = "CThead 2x2x2 block mean (128x128x56, spacing 2:2:4)";
+  } else {
+    const int n = ctx.quick() ? 64 : 128;
+    vol = Context::phantom("phantom:shepp-logan:" + std::to_string(n));
+    name = "phantom:shepp-logan:" + std::to_string(n) + (ctx.quick() ? " (quick mode)" : " (CThead not found)");
+  }
+  FwvrRenderer fw(ctx.device, vol, {}, WaveletOptions{"bspline4", 0});
+  const int M = fw.levels();
+  const ImageGeometry g = fw.default_geometry();
+  // Test views: the spiral, the pole cap θ < 10° (mid-cell in φ) and the equator band as control.
+  const std::vector<View> spiral = spiral_views(ctx.quick() ? 8 : 24);
+  const std::vector<double> pole_thetas = ctx.quick() ? std::vector<double>{3, 7} : std::vector<double>{1, 3, 5, 7, 9};
+  const std::vector<double> phis = ctx.quick() ? std::vector<double>{15, 195} : std::vector<double>{15, 75, 135, 195, 255, 315};
+  std::vector<View> pole, equator;
+  for (double p : phis) {
+    for (double t : pole_thetas) pole.push_back(View::degrees(t, p));
+    for (double t : {45.0, 85.0}) equator.push_back(View::degrees(t, p));
+  }
+  auto refs_of = [&](const std::vector<View>& vs) {
+    return sweep(vs, [&](const View& v) {
+      fw.start(v, g);
+      return fw.image(M, false);
+    }, nullptr, true, false).images;
+  };
+  const auto spiral_ref = refs_of(spiral), pole_ref = refs_of(pole), equator_ref = refs_of(equator);
+  json grid = {{"volume", name}, {"levels", M}, {"image", {g.width, g.height}}, {"scheme", "bilinear"},
+               {"views", "Fibonacci spiral, " + std::to_string(spiral.size()) + " views"},
+               {"reference", "direct FWVR, level M, full size"}, {"runs", json::array()}};
+  json pole_j = {{"volume", name}, {"levels", M}, {"dtheta_deg", 10.0}, {"pole_thetas_deg", pole_thetas}, {"phis_deg", phis},
+                 {"equator_thetas_deg", {45.0, 85.0}}, {"runs", json::array()}};
+  auto pole_run = [&](ViewStack& stack, int refine) {
+    return json{{"pole_refine", refine}, {"nodes", stack.info().nodes}, {"pole", errors_over(stack, pole, pole_ref)},
+                {"equator", errors_over(stack, equator, equator_ref)}};
+  };
+  {
+    StackOptions so;
+    so.dtheta_deg = so.dphi_deg = 10.0, so.pole_refine = 1;
+    ViewStack stack = ViewStack::build(fw, vol, g, so);
+    pole_j["runs"].push_back(pole_run(stack, 1));
+  }
+  // Increments must divide 90° (ViewStack refuses others): 22.5° stands in for 20°.
+  for (double delta : ctx.quick() ? std::vector<double>{10, 30} : std::vector<double>{5, 10, 15, 22.5, 30}) {
+    StackOptions so;
+    so.dtheta_deg = so.dphi_deg = delta;
+    auto t0 = Clock::now();
+    try {
+      ViewStack stack = ViewStack::build(fw, vol, g, so);
+      json run = errors_over(stack, spiral, spiral_ref);
+      run.update({{"delta_deg", delta}, {"nodes", stack.info().nodes}, {"build_s", ms_since(t0) / 1000.0}});
+      grid["runs"].push_back(run);
+      if (delta == 10.0) pole_j["runs"].push_back(pole_run(stack, so.pole_refine));  // the default refinement
+    } catch (const Error& e) {
+      grid["runs"].push_back({{"delta_deg", delta}, {"error", e.what()}});
+    }
+  }
+  return {{"grid", grid}, {"pole", pole_j}};
+}
+
+}  // namespace
+
+json study_stability(Context& ctx) {
+  json r;
+  using Part = json (*)(Context&);
+  for (auto [part, run] : {std::pair<const char*, Part>{"ghosts", study_ghosts}, {"dishing", study_dishing},
+                           {"depth", study_depth}, {"interp", study_interp}}) {
+    std::cerr << "  " << part << "\n";
+    r[part] = run(ctx);
+  }
+  return r;
+}
+
+}  // namespace fwvr::bench
