@@ -77,8 +77,12 @@ def header(r, what):
             f"raw numbers in `{os.path.basename(r.get('json_out', ''))}`{what}.", ""]
 
 
-def image(res, name, alt):
-    return [f"![{alt}]({name})", ""] if os.path.exists(os.path.join(res, name)) else [f"(No chart: run bench/plots.py.)", ""]
+SFX = ""  # "_quick" for a smoke run's files
+
+
+def image(res, stem, alt):
+    name = f"{stem}{SFX}.png"
+    return [f"![{alt}]({name})", ""] if os.path.exists(os.path.join(res, name)) else ["(No chart: run bench/plots.py.)", ""]
 
 
 # ---------------------------------------------------------------- derived numbers
@@ -108,18 +112,21 @@ def roofline(c, dims):
     plane_flops = box[2] * fft_flops(P[0] * P[1]) / 2
     col_bytes = 8 * hx * P[1] * box[2] + 8 * S[0] * S[1] * S[2]
     col_flops = hx * P[1] * fft_flops(P[2])
-    sl = med(f["slice_ms"])
+    sl, ifft = med(f["slice_ms"]), med(f["ifft_ms"])
+    bw = lambda amount, t: rate(amount, t, L["triad_gbs"])
+    fl = lambda amount, t: rate(amount, t, L["fp32_gflops"])
+    cells = lambda b, c=None: [f"{fmt(b[0], 1)} GB/s", pct(b[1])] + ([f"{fmt(c[0], 1)} GFLOP/s", pct(c[1])] if c else ["", ""])
     return [
-        ("slice", "taps x 8 B gathered, 4 flops per tap", rate(c["taps"] * 8 * points, sl, L["triad_gbs"]), "GB/s",
-         rate(4 * c["taps"] * points, sl, L["fp32_gflops"])),
-        ("ifft", f"5 N log2 N, N = M^2 (FFTW 640^2 C2C scaled: {fmt(ref2, 3)} ms)",
-         rate(fft_flops(M * M), med(f["ifft_ms"]), L["fp32_gflops"]), "GFLOP/s", (ref2 / med(f["ifft_ms"]), 1)),
-        ("crop", "2 x W x H x 4 B", rate(8 * W * H, med(f["crop_ms"]), L["triad_gbs"]), "GB/s", None),
-        ("weight_pad (planes)", "per z-plane: (Px+2)Py zeroed, weighted box written, 2-D r2c FFT, half plane kept",
-         rate(plane_bytes, med(p["weight_pad_ms"]), L["triad_gbs"]), "GB/s", rate(plane_flops, med(p["weight_pad_ms"]), L["fp32_gflops"])),
-        ("fft3d (columns)", f"z-FFT per stored column, phases, halo, stored bins written (FFTW 320^3 R2C scaled: "
-         f"{fmt(ref3, 1)} ms for both stages)", rate(col_bytes, med(p["fft3d_ms"]), L["triad_gbs"]), "GB/s",
-         rate(col_flops, med(p["fft3d_ms"]), L["fp32_gflops"])),
+        ["slice", "taps x 8 B gathered, 4 flops per tap"] + cells(bw(c["taps"] * 8 * points, sl), fl(4 * c["taps"] * points, sl)),
+        ["ifft", "5 N log2 N, N = M^2", "", "", f"{fmt(fl(fft_flops(M * M), ifft)[0], 1)} GFLOP/s",
+         f"{pct(ref2 / ifft)} of FFTW 640^2 C2C scaled ({fmt(ref2, 3)} ms; a C2R needs about half)"],
+        ["crop", "2 x W x H x 4 B"] + cells(bw(8 * W * H, med(f["crop_ms"]))),
+        ["weight_pad (planes)", "per z-plane of the box: (Px+2) x Py zeroed, weighted voxels written, 2-D r2c FFT, "
+         "(Px/2+1) x Py kept"] + cells(bw(plane_bytes, med(p["weight_pad_ms"])), fl(plane_flops, med(p["weight_pad_ms"]))),
+        ["fft3d (columns)", "per stored column: Pz-point z-FFT of the kept planes, phases, halo, stored bins written"]
+        + cells(bw(col_bytes, med(p["fft3d_ms"])), fl(col_flops, med(p["fft3d_ms"]))),
+        ["both stages", "FFTW 320^3 R2C scaled by N log N", "", "", "",
+         f"{pct(ref3 / med(p['total_ms']))} of the FFTW reference ({fmt(ref3, 1)} ms)"],
     ]
 
 
@@ -231,10 +238,8 @@ def sec_fvr(r, res):
             if c["interp"] == "bspline3" and c["fft"] == "fftw":
                 L += [f"Roofline distance per stage (bspline3, FFTW; limits of the reference machine: triad "
                       f"{LIMITS['triad_gbs']:g} GB/s, {LIMITS['fp32_gflops']:g} GFLOP/s fp32 on 2 cores):", ""]
-                L += table(["stage", "model", "achieved", "of limit", "compute", "of limit"],
-                           [row(n, m, f"{fmt(a[0], 1)} {u}", pct(a[1]), "" if x is None else
-                                (f"{fmt(x[0], 1)} GFLOP/s" if u == "GB/s" else "of the FFTW reference"),
-                                "" if x is None else pct(x[1])) for n, m, a, u, x in roofline(c, v["dims"])])
+                L += table(["stage", "model", "bandwidth", "of triad", "compute", "of fp32 / reference"],
+                           [row(*cells) for cells in roofline(c, v["dims"])])
     if r.get("all_devices"):
         L += ["### Every OpenCL device (`--all-devices`)", "", f"{len(r['all_devices'])} device(s); per-frame medians over "
               "the same views, FFT backend chosen per device:", ""]
@@ -345,7 +350,7 @@ def sec_compact(r, res):
                         f"{fmt(s['spectrum_bytes'] / 2 ** 20, 4, True)} MiB") for s in ct["int16"]])
         L += [f"float32 spectrum {fmt(ct['float32_spectrum_bytes'] / 2 ** 20, 4, True)} MiB; per-axis padding "
               f"{ct['padded_per_axis']} vs cubic padding {fmt(ct['spectrum_bytes_cubic_padding'] / 2 ** 20, 4, True)} MiB; "
-              f"`--crop auto` box {ct['crop_box']}.", ""] + image(res, "compact_int16.png", "int16 error next to the kernel's")
+              f"`--crop auto` box {ct['crop_box']}.", ""] + image(res, "compact_int16", "int16 error next to the kernel's")
     elif ct:
         L += [f"CThead part skipped: {ct.get('skipped')}.", ""]
     ok = [b for b in big if "error" not in b]
@@ -400,14 +405,14 @@ def sec_interp(runs_by_file, res):
     L += table(["data, Δ", "scheme", "direct FWVR frame, native / full (ms)", "interpolated: native / full (ms)",
                 "speed-up native / full"], speed)
     for stem in runs_by_file:
-        L += image(res, f"{stem}_fig3_phi.png", "Fig. 3, φ sweep") + image(res, f"{stem}_fig4_phi.png", "Fig. 4, worst view")
-    return L + image(res, "interp_memory.png", "accuracy against stack memory")
+        L += image(res, f"{stem}_fig3_phi", "Fig. 3, φ sweep") + image(res, f"{stem}_fig4_phi", "Fig. 4, worst view")
+    return L + image(res, "interp_memory", "accuracy against stack memory")
 
 
 def sec_pareto(r, res):
     cfgs, front = r.get("configs", []), pareto_front(r.get("configs", []))
     L = ["## Accuracy-speed Pareto chart (issue 5)", ""] + header(r, ", chart `pareto.png` by `bench/plots.py`")
-    L += image(res, "pareto.png", "Pareto chart: median ms per frame vs worst rel L2")
+    L += image(res, "pareto", "Pareto chart: median ms per frame vs worst rel L2")
     L += [f"Reading the chart: x is the median wall time per frame over {get(r, 'settings', 'views')} spiral views, y the "
           "worst relative L2 error against the analytic projection (lower left is better). The Pareto front, fastest "
           "first: " + "; ".join(f"{c['label']} ({fmt(c['ms_median'])} ms, {fmt(c['rel_l2_worst'], 4)})" for c in front) + "."]
@@ -430,7 +435,7 @@ def sec_pareto(r, res):
 def sec_scaling(r, res):
     ser, runs = scaling_series(r.get("runs", [])), r.get("runs", [])
     L = ["## Scaling with the volume size N (issue 5)", ""] + header(r, ", chart `scaling.png` by `bench/plots.py`")
-    L += image(res, "scaling.png", "Scaling: time per frame, preprocessing and memory vs N")
+    L += image(res, "scaling", "Scaling: time per frame, preprocessing and memory vs N")
     ex = lambda k, s="": fmt(ser[k]["exponent" + s], 3, True)
     L += [f"Reading: per frame, FVR grows like N^{ex('fvr_frame')} (N >= {LARGE_N}: N^{ex('fvr_frame', '_large')}) where "
           f"N^2 log N has {ex('fvr_frame') and fmt(ser['fvr_frame']['model_exponent'], 3, True)}, the ray caster like "
@@ -472,7 +477,7 @@ def sec_scaling(r, res):
 def sec_stability(r, res):
     L = ["## Stability: where the methods fail (issue 5)", ""] + header(r, ", charts `stability_*.png` by `bench/plots.py`")
     gh = r.get("ghosts", {})
-    L += ["### No zero padding: aliasing ghosts", ""] + image(res, "stability_ghosts.png", "energy outside the shadow vs padding")
+    L += ["### No zero padding: aliasing ghosts", ""] + image(res, "stability_ghosts", "energy outside the shadow vs padding")
     rows = []
     for part, name in (("phantom", "Gaussians 64^3"), ("cthead", "CThead")):
         for x in get(gh, part, "runs") or []:
@@ -487,7 +492,7 @@ def sec_stability(r, res):
           "bit there is a replica aliased in by the kernel's sidelobes; padding keeps the replicas out at the cost of the "
           "spectrum's size ((1 + pad)^3), not of the frame time.", ""]
     di = r.get("dishing", {})
-    L += ["### No deapodisation: dishing", ""] + image(res, "stability_dishing.png", "ball profile over exact")
+    L += ["### No deapodisation: dishing", ""] + image(res, "stability_dishing", "ball profile over exact")
     L += table(["kernel", "deapodised", "centre / exact", "edge / exact (0.6–0.75 R)", "dishing 1 - edge/centre",
                 "max deviation, |s| <= 0.75 R", "axis-aligned view: centre / exact", "axis-aligned: max deviation"],
                [row(x["interp"], "yes" if x["deapodize"] else "no", fmt(x["centre_ratio"], 5, True), fmt(x["edge_ratio"], 5, True),
@@ -498,14 +503,14 @@ def sec_stability(r, res):
           "the kernel's transform, so without deapodisation the profile sags away from the centre; at an axis-aligned view "
           "an interpolating kernel does not interpolate along that axis, so the division over-corrects there.", ""]
     de = r.get("depth", {})
-    L += ["### M too deep", ""] + image(res, "stability_depth.png", "error of the level-M image vs M")
+    L += ["### M too deep", ""] + image(res, "stability_depth", "error of the level-M image vs M")
     L += table(["M", "allowed", "slice grid", "C^M bins per side", "level-M rel L2 (worst view)", "level-M within-5 (worst)",
                 "level-0 rel L2", "refusal"],
                [row(x["levels"], "yes", x["slice_size"], x["coef_bins"], fmt(x["rel_l2_level_M_max"], 3, True),
                     pct(x["within5_level_M_worst"]), fmt(x["rel_l2_level_0_max"], 3, True), "") if x["allowed"] else
                 row(x["levels"], "**no**", "", "", "", "", "", f"exit {x['refusal_kind']}: {x['refusal']}") for x in de.get("runs", [])])
     gr, po = get(r, "interp", "grid") or {}, get(r, "interp", "pole") or {}
-    L += ["### Coarse angle grids (view interpolation, bilinear)", ""] + image(res, "stability_grid.png", "error vs increment")
+    L += ["### Coarse angle grids (view interpolation, bilinear)", ""] + image(res, "stability_grid", "error vs increment")
     L += [f"On {gr.get('volume')} (M = {gr.get('levels')}, {gr.get('views')}, reference {gr.get('reference')}); paper, Fig. 4: "
           "98 % at 5°, 93 % at 10°.", ""]
     L += table(["increment", "nodes", "build", "worst-view within-5", "worst view (theta, phi)", "max grey RMS",
@@ -514,7 +519,7 @@ def sec_stability(r, res):
                 row(f"{x['delta_deg']:g} deg", x["nodes"], f"{fmt(x['build_s'], 3, True)} s", pct(x["within5_worst"]),
                     f"({fmt(x['worst_view'][0], 3, True)}, {fmt(x['worst_view'][1], 3, True)})", fmt(x["grey_rms_max"], 3, True),
                     fmt(x["grey_rms_median"], 3, True), fmt(x["rel_l2_max"], 3, True)) for x in gr.get("runs", [])])
-    L += ["### Near the pole (theta < delta theta)", ""] + image(res, "stability_pole.png", "pole refinement 1 vs 2")
+    L += ["### Near the pole (theta < delta theta)", ""] + image(res, "stability_pole", "pole refinement 1 vs 2")
     L += table(["pole refinement", "nodes", "pole views: worst within-5", "pole: max grey RMS",
                 "equator (45, 85 deg): worst within-5", "equator: max grey RMS"],
                [row(f"{x['pole_refine']} ({'paper' if x['pole_refine'] == 1 else 'library default'})", x["nodes"],
@@ -527,7 +532,7 @@ def sec_peers(r, res):
     ph, ct, fn = r.get("phantom", {}), r.get("cthead", {}), r.get("finufft", {})
     pl = ct.get("plastimatch", {})
     L = ["## Peers: plastimatch DRR, the library's ray caster, FINUFFT (issue 5)", ""] + header(r, ", chart `peers.png`")
-    L += image(res, "peers.png", "FINUFFT and our slice kernels; one CThead image per method")
+    L += image(res, "peers", "FINUFFT and our slice kernels; one CThead image per method")
     if "skipped" in ct:
         return L + [f"CThead parts skipped: {ct['skipped']}."]
     f_ms, rc = med(ct["fvr"]["frame_wall_ms"]), ct["ratio_raycast_over_fvr"]
@@ -614,156 +619,79 @@ SECTIONS = [("fvr-stages", "fvr_stages", sec_fvr), ("fwvr-table1", "fwvr_table1"
             ("stability", "stability", sec_stability), ("peers", "peers", sec_peers), ("stream", "stream", sec_stream)]
 
 
-# ---------------------------------------------------------------- preamble and README headline
+# ---------------------------------------------------------------- the headline numbers
 
 def ms(v):
     return f"{v:.1f} ms" if v >= 10 else f"{v:.2f} ms"
 
 
-def facts(res, sfx):
-    """The headline numbers, each from a JSON file of the run; a missing file or field drops its line."""
-    f, J = {}, lambda stem: load(os.path.join(res, stem + sfx + ".json"))
-    st = J("fvr_stages")
-    for v in get(st, "volumes") or []:
-        if v["name"] == "cthead-256x256x113":
-            for c in v["configs"]:
-                if c["fft"] == "fftw":
-                    f["fvr_" + c["interp"]] = med(c["frame"]["total_ms"])
-                    f.setdefault("prep", med(c["preprocess"]["total_ms"]))
-            f["slice_ratio"] = next((c["ratio_opencl_over_cpp"] for c in v["slice_compare"] if c["interp"] == "bspline3"), None)
-    for v in get(J("fwvr_table1"), "volumes") or []:
-        if v["name"] == "cthead-256x256x113":
-            m = v["schemes"]["non_pyramidal"]["medians"]
-            f.update(fwvr_l3=med(m["cum_wall_L3"]), fwvr_all=med(m["cum_wall_L0"]), fwvr_step=max(med(m[f"L{i}_wall"]) for i in range(3)))
-    for c in get(J("pareto"), "configs") or []:
-        for k in ("paper", "default"):
-            if c.get(k):
-                f["pareto_" + k] = c.get("rel_l2_worst")
+def headline(res, sfx):
+    """The headline rows (measured, result, from), each from a JSON file of the run; a missing file drops its rows."""
+    J = lambda stem: load(os.path.join(res, stem + sfx + ".json")) or {}
+    rows, e = [], lambda v: fmt(v, 2, True)
+    for v in J("fvr_stages").get("volumes", []):
+        frame = {c["interp"]: med(c["frame"]["total_ms"]) for c in v["configs"] if c["fft"] == "fftw"}
+        prep = next(med(c["preprocess"]["total_ms"]) for c in v["configs"])
+        ratio = next((c["ratio_opencl_over_cpp"] for c in v["slice_compare"] if c["interp"] == "bspline3"), math.nan)
+        rows += [(f"FVR frame, {v['name']}: " + " / ".join(frame), " / ".join(ms(x) for x in frame.values()), "fvr_stages.json"),
+                 (f"preprocessing (pad, deapodise, 3-D FFT, upload), {v['name']}", f"{prep / 1000:.2f} s", "fvr_stages.json"),
+                 ("OpenCL slice kernel / the same loop in C++, bspline3", f"{ratio:.2f}×", "fvr_stages.json")][:3 if frame else 0]
+        break
+    for v in J("fwvr_table1").get("volumes", [])[-1:]:
+        m = v["schemes"]["non_pyramidal"]["medians"]
+        rows += [(f"FWVR {v['name']}: level-M image / all levels (paper, Pentium III, 256³: 1.45 s / 2.14 s)",
+                  f"{ms(med(m[f'cum_wall_L' + str(v['levels'])]))} / {ms(med(m['cum_wall_L0']))}", "fwvr_table1.json"),
+                 ("FWVR refinement step (slowest level; paper ≈ 0.2–0.5 s)",
+                  ms(max(med(m[f"L{i}_wall"]) for i in range(v["levels"]))), "fwvr_table1.json")]
+    it = J("interp_cthead_M3") or J("interp_cthead128_M2")
+    if it.get("runs") and "frame_native_ms_median" in it["runs"][0]:
+        x = it["runs"][0]
+        rows.append((f"view interpolation frame, native level M / full size (direct FWVR: {ms(it['direct_native_ms_median'])} / "
+                     f"{ms(it['direct_full_ms_median'])}; paper: 0.18 s)",
+                     f"{ms(x['frame_native_ms_median'])} / {ms(x['frame_full_ms_median'])}", "interp_*.json"))
+    ser = scaling_series(J("scaling").get("runs", []))
+    if ser["fvr_frame"]["exponent"] and ser["raycast_frame"]["exponent"]:
+        rows.append(("growth of the frame time with N: FVR / ray caster (models N² log N / N³)",
+                     f"N^{ser['fvr_frame']['exponent']:.2f} / N^{ser['raycast_frame']['exponent']:.2f}", "scaling.json"))
+    worst = {k: c["rel_l2_worst"] for c in J("pareto").get("configs", []) for k in ("paper", "default") if c.get(k)}
+    if len(worst) == 2:
+        rows.append(("worst rel. L2 on the Gaussian phantom: paper setting / default (es4, deapodised)",
+                     f"{e(worst['paper'])} / {e(worst['default'])}", "pareto.json"))
     peers = J("peers")
-    ct, pl = get(peers, "cthead") or {}, get(peers, "cthead", "plastimatch") or {}
+    ct, fn = peers.get("cthead", {}), peers.get("finufft", {})
+    pl = ct.get("plastimatch", {})
     if "fvr" in ct:
-        f.update(peer_fvr_ms=med(ct["fvr"]["frame_wall_ms"]), peer_raycast_ms=med(ct["raycast"]["frame_wall_ms"]),
-                 peer_raycast_ratio=ct["ratio_raycast_over_fvr"], peer_es8=get(ct, "fvr_vs_es8", "rel_l2"),
-                 peer_raycast_setting=f"{ct['raycast']['sampling']}, step {ct['raycast']['step']:g}")
-        if "skipped" in pl:
-            f["peer_pl_skipped"] = pl["skipped"]
-        else:
-            f.update(peer_pl_ms=pl["net_ms_median"], peer_pl_ratio=pl["ratio_net_over_fvr"],
-                     peer_pl_gross=pl["ratio_gross_over_fvr"], peer_pl_rel=get(pl, "es8_vs_plastimatch", "rel_l2"))
-    fn = get(peers, "finufft") or {}
+        rows.append((f"FVR frame ({ms(med(ct['fvr']['frame_wall_ms']))}) vs the ray caster at equal phantom accuracy "
+                     f"({ct['raycast']['sampling']}, step {ct['raycast']['step']:g})", f"{ct['ratio_raycast_over_fvr']:.0f}× faster",
+                     "peers.json"))
+        rows.append(("FVR frame vs plastimatch exact DRR (net of start-up / whole process); image agreement (rel. L2)",
+                     f"skipped: {pl['skipped']}" if "skipped" in pl else f"{pl['ratio_net_over_fvr']:.0f}× / "
+                     f"{pl['ratio_gross_over_fvr']:.0f}× faster; {e(pl['es8_vs_plastimatch']['rel_l2'])}", "peers.json"))
     runs = [x for x in fn.get("runs", []) if x["precision"] == "double" and x["eps"] == 1e-6]
     ours = [x for x in fn.get("ours_errors", []) if x["interp"] == "es8" and x["pad"] == 1.0]
     if runs and ours:
-        f.update(fn_ms=runs[0]["ms_single"], fn_batched=runs[0]["ms_batched"], fn_err=runs[0]["rel_err"],
-                 our_es8_ms=ours[0]["slice_ms"], our_es8_err=ours[0]["rel_err"])
+        rows.append(("slice values: FINUFFT eps 1e-6 vs our es8 pad 1.0 (ms per slice, error; FVR pays its 3-D FFT once)",
+                     f"{ms(runs[0]['ms_single'])}, {e(runs[0]['rel_err'])} vs {ms(ours[0]['slice_ms'])}, {e(ours[0]['rel_err'])}",
+                     "peers.json"))
     elif "skipped" in fn:
-        f["fn_skipped"] = fn["skipped"]
-    it = J("interp_cthead_M3") or J("interp_cthead128_M2")
-    if it and it.get("runs"):
-        f.update(interp_direct=it["direct_full_ms_median"], interp_frame=it["runs"][0]["frame_full_ms_median"],
-                 interp_native=it["runs"][0].get("frame_native_ms_median"), interp_direct_native=it["direct_native_ms_median"])
-    sc = J("scaling")
-    if sc:
-        ser = scaling_series(sc.get("runs", []))
-        f.update(scale_fvr=ser["fvr_frame"]["exponent"], scale_ray=ser["raycast_frame"]["exponent"])
-    f["suite_s"] = get(load(os.path.join(res, "suite_timing" + sfx + ".json")), "total_seconds")
-    f["machine"], f["device"] = get(st, "machine") or get(peers, "machine"), get(st, "device") or get(peers, "device")
-    f["devices_found"] = len(get(st, "all_devices") or []) or None
-    return {k: v for k, v in f.items() if v is not None}
+        rows.append(("slice values: FINUFFT", f"skipped: {fn['skipped']}", "peers.json"))
+    return [row(a, b, f"`{c}`") for a, b, c in rows]
 
 
-def where_we_stand(f):
-    s = []
-    if "fvr_bspline3" in f:
-        s.append(f"An FVR frame of the CThead (256×256×113, 427² image) takes {ms(f['fvr_bspline3'])} with the paper's cubic "
-                 f"B-spline and {ms(f.get('fvr_es4', math.nan))} with the default es4 kernel, after {f['prep'] / 1000:.2f} s "
-                 "of preprocessing; the paper's FWVR slice extraction alone took 1.05 s on a Pentium III 500 MHz.")
-    if "fwvr_l3" in f:
-        s.append(f"FWVR (Algorithm 2) shows its level-3 image after {ms(f['fwvr_l3'])} and all levels after "
-                 f"{ms(f['fwvr_all'])} (paper: 1.45 s and 2.14 s).")
-    if "interp_frame" in f:
-        s.append(f"View interpolation (Algorithm 3) renders a full-size frame in {ms(f['interp_frame'])} against "
-                 f"{ms(f['interp_direct'])} for direct FWVR" + (f", and a native-size level-M frame in {ms(f['interp_native'])} "
-                 f"against {ms(f['interp_direct_native'])} (paper: 0.18 s)" if "interp_native" in f else "") + ".")
-    if "scale_fvr" in f and "scale_ray" in f:
-        s.append(f"Per frame, FVR grows like N^{f['scale_fvr']:.2f} over phantoms 64³…512³ (model N² log N) and the ray "
-                 f"caster like N^{f['scale_ray']:.2f} (model N³).")
-    if "pareto_paper" in f and "pareto_default" in f:
-        s.append(f"On the Gaussian-blob phantom the paper's setting (cubic B-spline, 20 % padding, no correction) has a worst "
-                 f"relative L2 error of {fmt(f['pareto_paper'], 2, True)}; the default (es4, deapodised) "
-                 f"{fmt(f['pareto_default'], 2, True)} at about the same cost.")
-    if "peer_raycast_ratio" in f:
-        t = (f"Against the peers, measured in one run: the FVR frame ({ms(f['peer_fvr_ms'])}) is "
-             f"{f['peer_raycast_ratio']:.0f}× faster than the library's ray caster at equal phantom accuracy "
-             f"({f['peer_raycast_setting']}, {ms(f['peer_raycast_ms'])})")
-        if "peer_pl_ratio" in f:
-            t += (f" and {f['peer_pl_ratio']:.0f}× faster than plastimatch's exact DRR ({ms(f['peer_pl_ms'])} net of process "
-                  f"start-up, {f['peer_pl_gross']:.0f}× counting it), whose images agree with converged FVR to "
-                  f"{fmt(f['peer_pl_rel'], 2, True)} relative L2")
-        elif "peer_pl_skipped" in f:
-            t += f"; plastimatch was skipped ({f['peer_pl_skipped']})"
-        s.append(t + ".")
-    if "fn_ms" in f:
-        s.append(f"FINUFFT at tolerance 1e-6 evaluates the same slice points in {ms(f['fn_ms'])} per slice "
-                 f"({ms(f['fn_batched'])} batched), error {fmt(f['fn_err'], 2, True)}; our es8 kernel at pad 1.0 reaches "
-                 f"{fmt(f['our_es8_err'], 2, True)} in {ms(f['our_es8_ms'])}: FVR pays the 3-D FFT once, a type-2 NUFFT on "
-                 "every call.")
-    elif "fn_skipped" in f:
-        s.append(f"FINUFFT was skipped ({f['fn_skipped']}).")
-    return " ".join(s)
-
-
-def preamble(f):
-    m, d = f.get("machine", {}), f.get("device", {})
+def preamble(res, sfx, rows):
+    first = next((r for r in (load(p) for p in sorted(glob.glob(os.path.join(res, f"*{sfx}.json")))) if r and "machine" in r), {})
+    m, d = first.get("machine", {}), first.get("device", {})
+    suite = get(load(os.path.join(res, f"suite_timing{sfx}.json")), "total_seconds")
     L = ["# fwvr benchmark report", "", "Each section below is written by `bench/summarize.py` from the JSON of one study "
          "of `fwvr-bench` in this directory (between `<!-- name:begin -->` and `<!-- name:end -->` markers).", ""]
     if m:
         L += [f"**Machine**: {m.get('cpu_model', '?')}, {m.get('logical_cores', '?')} logical cores (shared with other jobs), "
               f"{m.get('ram_gib', '?')} GiB RAM, {m.get('kernel', '?')}. **OpenCL device**: {d.get('name', '?')} "
-              f"({d.get('platform', '?')}, {d.get('version', '?')})" + (f"; {f['devices_found']} OpenCL device(s) found "
-              "(`fwvr-bench fvr --all-devices`)" if "devices_found" in f else "") + ". Timings on these shared machines "
-              "jitter 1.5–2× between runs; compare numbers within one section.", ""]
-    L += ["**Regenerate**: `bench/run_bench.sh` (full suite" + (f", {f['suite_s'] / 60:.0f} min in the last run"
-          if "suite_s" in f else "") + "; `--quick` is the ≤ 3 min CI smoke test). Peers: `scripts/install-peers.sh`.", ""]
-    wws = where_we_stand(f)
-    return "\n".join(L + (["## Where we stand", "", wws, ""] if wws else []) + [""])
-
-
-def readme_block(f):
-    rows = []
-    if "fvr_bspline3" in f:
-        rows += [f"| FVR frame, CThead 256×256×113 → 427²: cubic B-spline / default es4 / es8 | {ms(f['fvr_bspline3'])} / "
-                 f"{ms(f.get('fvr_es4', 0))} / {ms(f.get('fvr_es8', 0))} | `fvr_stages.json` |",
-                 f"| preprocessing (pad, deapodise, 3-D FFT, upload) | {f['prep'] / 1000:.2f} s | `fvr_stages.json` |"]
-    if "slice_ratio" in f:
-        rows.append(f"| OpenCL slice kernel / the same loop in C++ (2 threads), bspline3 | {f['slice_ratio']:.2f}× | `fvr_stages.json` |")
-    if "fwvr_l3" in f:
-        rows += [f"| FWVR: level-3 image / all levels (paper, Pentium III: 1.45 s / 2.14 s) | {ms(f['fwvr_l3'])} / "
-                 f"{ms(f['fwvr_all'])} | `fwvr_table1.json` |",
-                 f"| FWVR refinement step (slowest level; paper ≈ 0.2–0.5 s) | {ms(f['fwvr_step'])} | `fwvr_table1.json` |"]
-    if "interp_frame" in f:
-        rows.append(f"| view interpolation frame, full size / native level M (direct FWVR: {ms(f['interp_direct'])} / "
-                    f"{ms(f['interp_direct_native'])}) | {ms(f['interp_frame'])} / {ms(f.get('interp_native', 0))} | `interp_*.json` |")
-    if "scale_fvr" in f and "scale_ray" in f:
-        rows.append(f"| growth of the frame time with N (64³…512³): FVR / ray caster | N^{f['scale_fvr']:.2f} / "
-                    f"N^{f['scale_ray']:.2f} | `scaling.json` |")
-    if "pareto_paper" in f and "pareto_default" in f:
-        rows.append(f"| worst rel. L2 on the Gaussian phantom: paper setting / default | {fmt(f['pareto_paper'], 2, True)} / "
-                    f"{fmt(f['pareto_default'], 2, True)} | `pareto.json` |")
-    if "peer_raycast_ratio" in f:
-        rows.append(f"| FVR frame vs the ray caster at equal phantom accuracy ({f['peer_raycast_setting']}) | "
-                    f"{f['peer_raycast_ratio']:.0f}× faster | `peers.json` |")
-    if "peer_pl_ratio" in f:
-        rows.append(f"| FVR frame vs plastimatch exact DRR (net of start-up / whole process); image agreement (rel. L2) | "
-                    f"{f['peer_pl_ratio']:.0f}× / {f['peer_pl_gross']:.0f}× faster; {fmt(f['peer_pl_rel'], 2, True)} | `peers.json` |")
-    if "fn_ms" in f:
-        rows.append(f"| slice values: FINUFFT eps 1e-6 vs our es8 pad 1.0 (ms per slice, error) | {ms(f['fn_ms'])}, "
-                    f"{fmt(f['fn_err'], 2, True)} vs {ms(f['our_es8_ms'])}, {fmt(f['our_es8_err'], 2, True)} | `peers.json` |")
-    if not rows:
-        return ""
-    return ("Headline numbers of the last full `bench/run_bench.sh` run (written by `bench/summarize.py` from the JSON in "
-            "`bench/results/`; the whole story, charts and the peers in [`bench/results/REPORT.md`](bench/results/REPORT.md)):"
-            "\n\n| measured | result | from |\n|---|---|---|\n" + "\n".join(rows) + "\n")
+              f"({d.get('platform', '?')}, {d.get('version', '?')}). Timings on these shared machines jitter 1.5–2× between "
+              "runs; compare numbers within one section.", ""]
+    L += ["**Regenerate**: `bench/run_bench.sh` (full suite" + (f", {suite / 60:.0f} min in the last run" if suite else "")
+          + "; `--quick` is the ≤ 3 min CI smoke test). Peers: `scripts/install-peers.sh`.", ""]
+    return "\n".join(L + (["## Where we stand", ""] + table(["measured", "result", "from"], rows) if rows else []) + [""])
 
 
 def splice(text, name, body):
@@ -777,9 +705,11 @@ def main(argv):
     args = [a for a in argv[1:] if a != "--quick"]
     res = args[0] if args else os.path.join(HERE, "results")
     readme = args[1] if len(args) > 1 else None
-    sfx = "_quick" if quick else ""
+    global SFX
+    sfx = SFX = "_quick" if quick else ""
     report = os.path.join(res, f"REPORT{sfx}.md")
     text = open(report).read() if os.path.exists(report) else ""
+    rows = headline(res, sfx)
     first = re.search(r"^<!-- [\w-]+:begin -->$", text, flags=re.M)
     body = text[first.start():] if first else ""
     for name, stem, make in SECTIONS:
@@ -792,11 +722,13 @@ def main(argv):
         if data:
             body = splice(body, name, "\n".join(make(data, res)) + "\n")
     with open(report + ".tmp", "w") as out:
-        out.write(preamble(facts(res, sfx)) + body.lstrip())
+        out.write(preamble(res, sfx, rows) + body.lstrip())
     os.replace(report + ".tmp", report)
     print(f"summarize.py: wrote {report}")
-    block = readme_block(facts(res, sfx))
-    if readme and block and os.path.exists(readme):
+    if readme and rows and os.path.exists(readme):
+        block = ("Headline numbers of the last full `bench/run_bench.sh` run (written by `bench/summarize.py` from the JSON "
+                 "in `bench/results/`; the whole story, charts and the peers in "
+                 "[`bench/results/REPORT.md`](bench/results/REPORT.md)):\n\n" + "\n".join(table(["measured", "result", "from"], rows)))
         r = open(readme).read()
         new = "<!-- bench-headline:begin -->\n" + block + "<!-- bench-headline:end -->"
         if "<!-- bench-headline:begin -->" in r:
