@@ -15,7 +15,6 @@
 #include <fstream>
 #include <iostream>
 #include <sstream>
-#include <thread>
 
 #include "fwvr/error.hpp"
 #include "fwvr/io.hpp"
@@ -55,41 +54,30 @@ const Study kStudies[] = {
 
 std::string trim(const std::string& s) {
   auto b = s.find_first_not_of(" \t");
-  auto e = s.find_last_not_of(" \t\r\n");
-  return b == std::string::npos ? "" : s.substr(b, e - b + 1);
+  return b == std::string::npos ? "" : s.substr(b, s.find_last_not_of(" \t\r\n") - b + 1);
 }
 
-// The "key : value" lines of a /proc file with that key.
+// The values of the "key : value" lines of a /proc file with that key.
 std::vector<std::string> proc_fields(const char* file, const std::string& key) {
   std::ifstream in(file);
   std::vector<std::string> out;
-  for (std::string line; std::getline(in, line);) {
-    auto colon = line.find(':');
-    if (colon != std::string::npos && trim(line.substr(0, colon)) == key) out.push_back(trim(line.substr(colon + 1)));
-  }
+  for (std::string line; std::getline(in, line);)
+    if (auto colon = line.find(':'); colon != std::string::npos && trim(line.substr(0, colon)) == key)
+      out.push_back(trim(line.substr(colon + 1)));
   return out;
 }
 
 // What the numbers were measured on, and the load of the machine (shared with others' builds).
 json machine_facts() {
-  auto first = [](const char* file, const char* key) {
-    auto v = proc_fields(file, key);
-    return v.empty() ? std::string() : v[0];
-  };
-  json m;
-  m["cpu_model"] = first("/proc/cpuinfo", "model name");
-  m["logical_cores"] = proc_fields("/proc/cpuinfo", "processor").size();
-  m["hardware_concurrency"] = std::thread::hardware_concurrency();
-  m["omp_max_threads"] = omp_get_max_threads();
-  std::string mem = first("/proc/meminfo", "MemTotal");  // "23456789 kB"
-  m["ram_gib"] = std::round((mem.empty() ? 0.0 : std::stod(mem)) / (1024.0 * 1024.0) * 10.0) / 10.0;
+  auto first = [](const char* file, const char* key) { return proc_fields(file, key).at(0); };
   utsname u{};
-  if (uname(&u) == 0) m["kernel"] = std::string(u.sysname) + " " + u.release + " " + u.machine;
-  std::string flags = first("/proc/cpuinfo", "flags");
-  m["avx512f"] = flags.find("avx512f") != std::string::npos;
-  m["avx2"] = flags.find("avx2") != std::string::npos;
-  m["loadavg_start"] = load_average();
-  return m;
+  uname(&u);
+  return {{"cpu_model", first("/proc/cpuinfo", "model name")},
+          {"logical_cores", proc_fields("/proc/cpuinfo", "processor").size()},
+          {"omp_max_threads", omp_get_max_threads()},
+          {"kernel", std::string(u.sysname) + " " + u.release + " " + u.machine},
+          {"ram_gib", std::round(std::stod(first("/proc/meminfo", "MemTotal")) / (1024.0 * 1024.0) * 10.0) / 10.0},
+          {"loadavg_start", load_average()}};
 }
 
 std::string capture(const std::string& command) {
@@ -223,6 +211,18 @@ std::vector<View> spiral_views(int n) {
   for (int i = 0; i < n; ++i)
     views.push_back(View{std::acos(std::clamp(1.0 - 2.0 * (i + 0.5) / n, -1.0, 1.0)), std::fmod(golden * i, 2.0 * kPi)});
   return views;
+}
+
+SpectrumOptions spectrum_options(const std::string& interp, double pad, bool deapodize) {
+  SpectrumOptions s;
+  s.interp = parse_interp(interp), s.pad = pad, s.deapodize = deapodize;
+  return s;
+}
+
+std::vector<Image> projections(const Phantom& ph, const std::vector<View>& views, const ImageGeometry& g) {
+  std::vector<Image> out;
+  for (const View& v : views) out.push_back(ph.project(v, g));
+  return out;
 }
 
 json view_json(const View& v) { return {v.theta * kDeg, v.phi * kDeg}; }

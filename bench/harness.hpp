@@ -17,6 +17,7 @@
 #include "fwvr/image.hpp"
 #include "fwvr/metrics.hpp"
 #include "fwvr/phantom.hpp"
+#include "fwvr/render.hpp"
 #include "fwvr/view.hpp"
 #include "fwvr/volume.hpp"
 
@@ -29,8 +30,7 @@ constexpr double kDeg = 180.0 / 3.14159265358979323846;
 // Outside every measured set of views: the untimed first frame compiles the kernels and bakes the FFT plans.
 inline const View kWarmupView = View::degrees(37.0, 11.0);
 
-// Order statistics of a sample. Shared machines jitter 1.5-2x, so results lead with the
-// median and keep min/p90/max to show the spread.
+// Order statistics of a sample: shared machines jitter 1.5-2x, so results lead with the median.
 struct Stats {
   double median = 0, min = 0, p90 = 0, max = 0;
   std::size_t count = 0;
@@ -39,11 +39,14 @@ Stats stats_of(std::vector<double> sample);
 json to_json(const Stats& s);
 inline json stats_json(const std::vector<double>& sample) { return to_json(stats_of(sample)); }
 
-// n views spread over the whole sphere (Fibonacci spiral), so axis-aligned and oblique
-// slices (different gather patterns) are both sampled.
+// n views spread over the whole sphere (Fibonacci spiral): axis-aligned and oblique slices alike.
 std::vector<View> spiral_views(int n);
 json view_json(const View& v);  // [theta, phi] in degrees
 json volume_json(const Volume& v);
+// A study's spectrum: kernel, zero padding, deapodisation; the rest at the library defaults.
+SpectrumOptions spectrum_options(const std::string& interp, double pad = 0.2, bool deapodize = true);
+// The exact projections of a phantom at the views.
+std::vector<Image> projections(const Phantom& ph, const std::vector<View>& views, const ImageGeometry& g);
 // VmRSS:, VmHWM:, ... of this process from /proc/self/status, in bytes (0 if unavailable).
 std::size_t proc_status_bytes(const char* key);
 std::array<double, 3> load_average();

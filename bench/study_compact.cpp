@@ -78,9 +78,9 @@ json cthead_errors(Context& ctx, const Volume& vol) {
                             {"max_grey_linf", stats_of(linf).max}, {"max_grey_rms", stats_of(rms).max},
                             {"spectrum_bytes", r.spectrum().device_bytes()}});
   }
-  SpectrumOptions e8, crop, cubic;
-  e8.interp = Interp::es8, crop.crop = true, cubic.cubic_padding = true;
-  FvrRenderer r8(ctx.device, vol, e8, FftBackend::fftw);
+  SpectrumOptions crop, cubic;
+  crop.crop = true, cubic.cubic_padding = true;
+  FvrRenderer r8(ctx.device, vol, spectrum_options("es8"), FftBackend::fftw);
   double worst = 0;  // the interpolation error for scale: es4 (the default) against es8 (about exact)
   for (std::size_t i = 0; i < views.size(); ++i) worst = std::max(worst, rel_l2(f32[i], r8.render(views[i], geo)));
   out.update({{"interp_es4_vs_es8_max_rel_l2", worst},

@@ -10,12 +10,8 @@
 namespace fwvr::bench {
 namespace {
 
-SpectrumOptions options_for(Interp interp) {
-  SpectrumOptions s;
-  s.pad = 0.2;  // the paper's zero padding; deapodise/prefilter at the library defaults
-  s.interp = interp;
-  return s;
-}
+// The paper's zero padding, deapodised (the library default).
+SpectrumOptions options_for(Interp interp) { return spectrum_options(interp_name(interp)); }
 
 // Named per-stage samples, turned into Stats in one go.
 struct StageSamples {

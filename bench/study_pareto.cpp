@@ -32,8 +32,7 @@ json study_pareto(Context& ctx) {
   const Volume vol = Context::phantom("phantom:gaussians:64", &ph);
   const ImageGeometry geom = default_image_geometry(vol.dims, vol.spacing);
   const auto views = spiral_views(ctx.views(24, 3));
-  std::vector<Image> exact;
-  for (const auto& v : views) exact.push_back(ph.project(v, geom));
+  const std::vector<Image> exact = projections(ph, views, geom);
   std::vector<std::string> kernels = {"nearest", "trilinear", "keys", "bspline3", "es4", "es6", "es8"};
   std::vector<double> pads = {0.0, 0.1, 0.2, 0.5, 1.0}, steps = {1.0, 0.5, 0.25};
   if (ctx.quick()) kernels = {"bspline3", "es4"}, pads = {0.2, 0.5}, steps = {0.5};
@@ -48,9 +47,7 @@ json study_pareto(Context& ctx) {
                   {"label", label}, {"paper", k == "bspline3" && pad == 0.2 && !deap},
                   {"default", parse_interp(k) == def.interp && pad == def.pad && deap == def.deapodize}};
         configs.push_back(measure(c, [&](json& out) {
-          SpectrumOptions so;
-          so.interp = parse_interp(k), so.pad = pad, so.deapodize = deap;
-          FvrRenderer r(ctx.device, vol, so);
+          FvrRenderer r(ctx.device, vol, spectrum_options(k, pad, deap));
           out.update({{"fft", fft_backend_name(r.fft_backend())}, {"padded", r.spectrum().padded},
                     {"preprocess_ms", r.preprocess_times().total_ms}, {"fft_size", r.plan_info(geom).fft_size}});
           return sweep(views, [&](const View& v) { return r.render(v, geom); }, &exact);

@@ -29,11 +29,7 @@ struct FvrSetting {
   std::string label, interp;
   double pad;
   bool deapodize;
-  SpectrumOptions options() const {
-    SpectrumOptions s;
-    s.interp = parse_interp(interp), s.pad = pad, s.deapodize = deapodize;
-    return s;
-  }
+  SpectrumOptions options() const { return spectrum_options(interp, pad, deapodize); }
 };
 const FvrSetting kDefault{"default (es4, pad 0.2, deapodised)", "es4", 0.2, true};
 const FvrSetting kPaper{"paper (bspline3, pad 0.2, no deapodisation)", "bspline3", 0.2, false};
@@ -128,8 +124,7 @@ json phantom_part(Context& ctx) {
   const Volume vol = Context::phantom("phantom:gaussians:64", &ph);
   const auto views = spiral_views(ctx.quick() ? 3 : 12);
   const ImageGeometry geom = default_image_geometry(vol.dims, vol.spacing);
-  std::vector<Image> exact;
-  for (const auto& v : views) exact.push_back(ph.project(v, geom));
+  const std::vector<Image> exact = projections(ph, views, geom);
   json p = {{"phantom", "gaussians_phantom(64), seed 1, 64^3, spacing 1"}, {"views", views.size()},
             {"fvr", json::array()}, {"raycast", json::array()}};
   for (const auto* s : {&kDefault, &kPaper}) {
@@ -258,7 +253,7 @@ json finufft_part(Context& ctx, const Volume& vol, const std::string& work) {
   std::vector<std::pair<std::string, double>> ks = {{"es4", 0.2}, {"es8", 0.2}};
   if (!ctx.quick()) ks = {{"bspline3", 0.2}, {"es4", 0.2}, {"es6", 0.2}, {"es8", 0.2}, {"es4", 1.0}, {"es8", 1.0}};
   for (const auto& [interp, pad] : ks) {
-    experimental::SliceStage stage(ctx.device, vol, FvrSetting{"", interp, pad, true}.options());
+    experimental::SliceStage stage(ctx.device, vol, spectrum_options(interp, pad));
     stage.run_device(kWarmupView, geom);
     std::vector<double> ms;
     json entry = {{"interp", interp}, {"pad", pad}, {"files", json::array()}};

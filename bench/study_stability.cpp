@@ -65,14 +65,12 @@ json ghosts_on(Context& ctx, const Volume& vol, const std::vector<View>& views, 
     auto [frac, peak] = ghost(refs[i], masks[i]);
     out["reference_ghost_fraction"].push_back(frac), out["reference_ghost_peak"].push_back(peak);
   }
-  for (auto [interp, deap, label] : {std::tuple{Interp::es4, true, "es4 deapodised (default)"},
-                                     {Interp::bspline3, false, "bspline3 no deapodisation (paper)"}})
+  for (auto [interp, deap, label] : {std::tuple{"es4", true, "es4 deapodised (default)"},
+                                     {"bspline3", false, "bspline3 no deapodisation (paper)"}})
     for (double pad : pads) {
-      json run = {{"config", label}, {"interp", interp_name(interp)}, {"deapodize", deap}, {"pad", pad}};
+      json run = {{"config", label}, {"interp", interp}, {"deapodize", deap}, {"pad", pad}};
       try {
-        SpectrumOptions so;
-        so.interp = interp, so.deapodize = deap, so.pad = pad;
-        FvrRenderer r(ctx.device, vol, so);
+        FvrRenderer r(ctx.device, vol, spectrum_options(interp, pad, deap));
         std::vector<double> frac, peak, err;
         for (std::size_t i = 0; i < views.size(); ++i) {
           Image img = r.render(views[i], g);
@@ -99,8 +97,7 @@ json study_ghosts(Context& ctx) {
   for (const View& v : views) j["views"].push_back(view_json(v));
   Phantom ph;
   const Volume vol = Context::phantom("phantom:gaussians:64", &ph);
-  std::vector<Image> exact;
-  for (const View& v : views) exact.push_back(ph.project(v, default_image_geometry(vol.dims, vol.spacing)));
+  const auto exact = projections(ph, views, default_image_geometry(vol.dims, vol.spacing));
   j["phantom"] = ghosts_on(ctx, vol, views, exact, "analytic projection", pads);
   j["phantom"]["volume"] = "phantom:gaussians:64";
   if (ctx.quick() || !ctx.cthead()) {
@@ -109,9 +106,7 @@ json study_ghosts(Context& ctx) {
   }
   // No analytic image: the reference is FVR with es8 and 100 % padding (kernel error about 1e-8,
   // ghosts pushed a whole volume away).
-  SpectrumOptions fine;
-  fine.interp = Interp::es8, fine.pad = 1.0;
-  FvrRenderer ref(ctx.device, *ctx.cthead(), fine);
+  FvrRenderer ref(ctx.device, *ctx.cthead(), spectrum_options("es8", 1.0));
   const auto refs = sweep(views, [&](const View& v) { return ref.render(v, ref.default_geometry()); }, nullptr, true).images;
   j["cthead"] = ghosts_on(ctx, *ctx.cthead(), views, refs, "FVR es8, pad 1.0, deapodised", pads);
   j["cthead"]["volume"] = ctx.cthead()->source;
@@ -147,8 +142,10 @@ json study_dishing(Context& ctx) {
   const ImageGeometry g = default_image_geometry(vol.dims, vol.spacing);  // odd W: the middle row crosses the centre
   const int row = g.height / 2;
   std::vector<double> pos, exact;
-  for (int c = 0; c < g.width; ++c)
-    pos.push_back(g.column_offset(c)), exact.push_back(ball_projection(std::hypot(g.column_offset(c), g.row_offset(row)), radius));
+  for (int c = 0; c < g.width; ++c) {
+    pos.push_back(g.column_offset(c));
+    exact.push_back(ball_projection(std::hypot(g.column_offset(c), g.row_offset(row)), radius));
+  }
   // Oblique: every axis of the spectrum is interpolated. Axis-aligned: the slice lies on a grid
   // plane, where an interpolating kernel returns the samples unchanged along that axis, so the
   // deapodisation over-corrects there.
@@ -176,9 +173,7 @@ json study_dishing(Context& ctx) {
   for (const char* k : ctx.quick() ? std::vector<const char*>{"trilinear", "bspline3"}
                                    : std::vector<const char*>{"trilinear", "keys", "bspline3", "es4"})
     for (bool deap : {true, false}) {
-      SpectrumOptions so;
-      so.interp = parse_interp(k), so.deapodize = deap, so.pad = 0.2;
-      FvrRenderer r(ctx.device, vol, so);
+      FvrRenderer r(ctx.device, vol, spectrum_options(k, 0.2, deap));
       Profile p = profile_of(r.render(oblique, g)), q = profile_of(r.render(aligned, g));
       j["runs"].push_back({{"interp", k}, {"deapodize", deap}, {"ratio", p.ratio}, {"centre_ratio", p.centre},
                            {"edge_ratio", p.edge}, {"dishing", 1.0 - p.edge / p.centre}, {"max_deviation", p.worst},

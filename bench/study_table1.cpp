@@ -52,7 +52,7 @@ struct SchemeSamples {
     s["cum_wall_fwd"].push_back(wall);
     for (int k = int(q.level.size()) - 1; k >= 0; --k) {
       const auto& l = q.level[std::size_t(k)];
-      const std::string L = "L" + std::to_string(k);
+      const std::string L = std::string(1, 'L').append(std::to_string(k));
       s[L + "_fwr"].push_back(l.fwr_ms), s[L + "_ifft"].push_back(l.ifft_ms), s[L + "_wall"].push_back(l.total_ms);
       s[L + "_over"].push_back(l.total_ms - l.fwr_ms - l.ifft_ms);
       s["cum_sum_" + L].push_back(sum += l.fwr_ms + l.ifft_ms);

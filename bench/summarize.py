@@ -250,8 +250,6 @@ def sec_fvr(r, res):
                    [row(d["index"], d["name"], d["platform"], d["type"], f["volume"], f["interp"], f["fft"],
                         fmt(med(f["frame"])), fmt(f["frame"]["p90"]), fmt(f["preprocess_ms"]))
                     for d in r["all_devices"] for f in d.get("frames", [])])
-    L += ["Reading the slice roofline: the gathered bytes mostly hit L1/L2 (neighbouring points share taps), so GB/s "
-          "there is load throughput and may exceed DRAM triad; the flop count is the better roof for the wide kernels."]
     return L
 
 
@@ -369,9 +367,6 @@ def sec_compact(r, res):
                         f"{fmt(b['plan']['spectrum_bytes_per_voxel'], 3, True)} B/voxel",
                         f"{fmt(med(b['frame_ms']), 3, True)} ms ({fmt(b['frame_ms']['min'], 3, True)}–"
                         f"{fmt(b['frame_ms']['p90'], 3, True)})", f"{fmt(med(b['slice_ms']), 3, True)} ms") for b in ok])
-        L += ["Reading: the runtime's own resident memory (OpenCL, compiled kernels, FFT libraries) is a constant; above "
-              "it the process holds what the plan predicts for the spectrum. The per-voxel targets of issue 6 (≤ 8 B "
-              "float32, ≤ 4 B int16) apply to that volume-proportional part."]
     return L
 
 
@@ -468,9 +463,6 @@ def sec_scaling(r, res):
                 "stack nodes / build", "interp native", "interp full", "ray caster", "FVR rel L2", "ray rel L2"], rows)
     L += table(["N", "preprocessing peak RSS", "resident after preprocessing", "after FWVR frames", "peak with stack",
                 "MemoryPlan host_peak", "MemoryPlan host_render", "ray caster peak"], mem)
-    L += ["Method: `phantom:gaussians:N`, default image, library defaults (es4, pad 0.2, deapodised; bspline4, M = log2 N - 5); "
-          "frame time = wall time of one render call, median over spiral views after a warm-up; view interpolation on a 30° "
-          "stack; each (N, method group) in a fresh child process, RSS as deltas from its baseline, peaks from a VmHWM reset."]
     return L
 
 
@@ -488,9 +480,6 @@ def sec_stability(r, res):
                 "brightest ghost / image peak", "worst rel L2 (vs reference)"], rows)
     if "skipped" in gh.get("cthead", {}):
         L += [f"CThead part skipped: {gh['cthead']['skipped']}.", ""]
-    L += ["Reading: the exact projection has no energy outside the shadow of the volume's box (grown by one voxel), so every "
-          "bit there is a replica aliased in by the kernel's sidelobes; padding keeps the replicas out at the cost of the "
-          "spectrum's size ((1 + pad)^3), not of the frame time.", ""]
     di = r.get("dishing", {})
     L += ["### No deapodisation: dishing", ""] + image(res, "stability_dishing", "ball profile over exact")
     L += table(["kernel", "deapodised", "centre / exact", "edge / exact (0.6–0.75 R)", "dishing 1 - edge/centre",
@@ -498,10 +487,6 @@ def sec_stability(r, res):
                [row(x["interp"], "yes" if x["deapodize"] else "no", fmt(x["centre_ratio"], 5, True), fmt(x["edge_ratio"], 5, True),
                     pct(x["dishing"]), pct(x["max_deviation"]), fmt(x["aligned"]["centre_ratio"], 5, True),
                     pct(x["aligned"]["max_deviation"])) for x in di.get("runs", [])])
-    L += [f"Reading: a uniform ball ({di.get('n')}^3, radius {fmt(di.get('radius'), 3, True)} voxels) against its exact "
-          f"projection along the middle row of view {di.get('view')}: interpolating the spectrum multiplies the volume by "
-          "the kernel's transform, so without deapodisation the profile sags away from the centre; at an axis-aligned view "
-          "an interpolating kernel does not interpolate along that axis, so the division over-corrects there.", ""]
     de = r.get("depth", {})
     L += ["### M too deep", ""] + image(res, "stability_depth", "error of the level-M image vs M")
     L += table(["M", "allowed", "slice grid", "C^M bins per side", "level-M rel L2 (worst view)", "level-M within-5 (worst)",
