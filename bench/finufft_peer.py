@@ -100,7 +100,8 @@ def main():
 
     ours = []
     for o in man["ours"]:
-        g = np.concatenate([np.fromfile(os.path.join(base, f), dtype=np.complex64) for f in o["files"]]).astype(np.complex128)
+        g = np.concatenate([np.fromfile(os.path.join(base, f),
+                                        dtype=np.complex64) for f in o["files"]]).astype(np.complex128)
         ours.append({"interp": o["interp"], "pad": o["pad"], "slice_ms": o["slice_ms"]["median"],
                      "preprocess_ms": o["preprocess_ms"], "rel_err": rel_err(g, all_ref)})
 

@@ -48,7 +48,8 @@ const Study kStudies[] = {
     {"compact", "compact", 6, study_compact, "int16 spectrum error, memory per voxel, 512^3 timings"},
     {"interp", nullptr, 4, study_interp, "view interpolation (Algorithm 3): Figs. 3-5 and speed"},
     {"scaling", "scaling", 5, study_scaling, "preprocessing, frame time and memory vs N"},
-    {"stability", "stability", 5, study_stability, "where the methods fail: padding, deapodisation, depth, grids, pole"},
+    {"stability", "stability", 5, study_stability,
+     "where the methods fail: padding, deapodisation, depth, grids, pole"},
     {"stream", "stream", 7, study_stream, "progressive streaming over a throttled link vs the final image"},
 };
 
@@ -116,7 +117,8 @@ Volume downsample2(const Volume& v) {
     for (std::size_t j = 0; j < d.dims[1]; ++j)
       for (std::size_t i = 0; i < d.dims[0]; ++i) {
         double sum = 0;
-        for (std::size_t c = 0; c < 8; ++c) sum += v.at(2 * i + (c & 1), 2 * j + (c >> 1 & 1), 2 * std::size_t(k) + (c >> 2));
+        for (std::size_t c = 0; c < 8; ++c)
+          sum += v.at(2 * i + (c & 1), 2 * j + (c >> 1 & 1), 2 * std::size_t(k) + (c >> 2));
         d.at(i, j, std::size_t(k)) = static_cast<float>(sum / 8.0);
       }
   return d;
@@ -164,7 +166,8 @@ int run(int argc, char** argv) {
     std::cout << study->run(ctx).dump() << "\n";
     return 0;
   }
-  std::cerr << "fwvr-bench " << study->name << ": device " << device.info().name << " (" << device.info().platform << ")\n";
+  std::cerr << "fwvr-bench " << study->name << ": device " << device.info().name << " (" << device.info().platform
+            << ")\n";
   const json header = result_header(*study, o, device.info());  // before the study: the load at its start
   json r = study->run(ctx);
   json outputs = study->stem ? json{{study->stem, r}} : r;
@@ -209,7 +212,8 @@ std::vector<View> spiral_views(int n) {
   const double golden = kPi * (3.0 - std::sqrt(5.0));
   std::vector<View> views;
   for (int i = 0; i < n; ++i)
-    views.push_back(View{std::acos(std::clamp(1.0 - 2.0 * (i + 0.5) / n, -1.0, 1.0)), std::fmod(golden * i, 2.0 * kPi)});
+    views.push_back(
+        View{std::acos(std::clamp(1.0 - 2.0 * (i + 0.5) / n, -1.0, 1.0)), std::fmod(golden * i, 2.0 * kPi)});
   return views;
 }
 

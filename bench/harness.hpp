@@ -25,7 +25,9 @@ namespace fwvr::bench {
 
 using nlohmann::json;
 using Clock = std::chrono::steady_clock;
-inline double ms_since(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
+inline double ms_since(Clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+}
 constexpr double kDeg = 180.0 / 3.14159265358979323846;
 // Outside every measured set of views: the untimed first frame compiles the kernels and bakes the FFT plans.
 inline const View kWarmupView = View::degrees(37.0, 11.0);

@@ -34,7 +34,8 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from summarize import load, pareto_front, scaling_series  # noqa: E402
 
 KERNELS = {"nearest": ("s", "tab:gray"), "trilinear": ("^", "tab:olive"), "keys": ("D", "tab:purple"),
-           "bspline3": ("o", "tab:blue"), "es4": ("P", "tab:green"), "es6": ("X", "tab:orange"), "es8": ("*", "tab:red")}
+           "bspline3": ("o", "tab:blue"), "es4": ("P", "tab:green"), "es6": ("X", "tab:orange"), "es8": ("*",
+                                                                                                         "tab:red")}
 
 
 def subtitle(r):
@@ -57,13 +58,15 @@ def pareto(r, path):
         x, y = c["ms_median"], max(c["rel_l2_worst"], 1e-12)
         if c["method"] == "fvr":  # bigger = more padding, filled = deapodised
             m, col = KERNELS.get(c["interp"], ("o", "tab:cyan"))
-            ax.scatter([x], [y], marker=m, s=40 + 25 * pads.index(c["pad"]), facecolors=col if c["deapodize"] else "none",
+            ax.scatter([x], [y], marker=m, s=40 + 25 * pads.index(c["pad"]),
+                       facecolors=col if c["deapodize"] else "none",
                        edgecolors=col, linewidths=1.3, zorder=3)
         else:
             ax.scatter([x], [y], marker="v" if c["interp"] == "trilinear" else "h", s=160 * c["step"] ** -0.5 / 2,
                        facecolors="none", edgecolors="black", linewidths=1.6, zorder=3)
     front = pareto_front(cfgs)
-    ax.step([c["ms_median"] for c in front], [c["rel_l2_worst"] for c in front], where="post", color="crimson", ls="--", zorder=2)
+    ax.step([c["ms_median"] for c in front], [c["rel_l2_worst"] for c in front], where="post", color="crimson",
+            ls="--", zorder=2)
     last = None  # label only front points that are apart on the log-log plot
     for c in front:
         pt = (math.log10(c["ms_median"]), math.log10(max(c["rel_l2_worst"], 1e-12)))
@@ -76,7 +79,8 @@ def pareto(r, path):
             if c.get(key):
                 ax.annotate(f"{text}\n{c['label']}", (c["ms_median"], c["rel_l2_worst"]), xytext=(25, dy), fontsize=8,
                             textcoords="offset points", fontweight="bold", arrowprops=dict(arrowstyle="->", color="k"))
-    ax.set(xscale="log", yscale="log", xlabel="median time per frame (ms)", ylabel="worst relative L2 error over the views")
+    ax.set(xscale="log", yscale="log", xlabel="median time per frame (ms)",
+           ylabel="worst relative L2 error over the views")
     ax.grid(True, which="both", alpha=0.3)
     handles = [Line2D([], [], marker=mk, color=col, ls="none", label=k) for k, (mk, col) in KERNELS.items()
                if any(c["interp"] == k for c in cfgs)]
@@ -85,7 +89,8 @@ def pareto(r, path):
                 Line2D([], [], color="crimson", ls="--", label="Pareto front"),
                 Line2D([], [], ls="none", label="filled: deapodised; larger: more pad / finer step")]
     ax.legend(handles=handles, fontsize=7.5, ncol=2)
-    fig.suptitle(f"FVR accuracy vs speed, Gaussian blobs 64^3, {r['settings']['views']} views\n{subtitle(r)}", fontsize=9)
+    fig.suptitle(f"FVR accuracy vs speed, Gaussian blobs 64^3, {r['settings']['views']} views\n{subtitle(r)}",
+                 fontsize=9)
     save(fig, path)
 
 
@@ -97,14 +102,18 @@ def peers(r, path):
     else:
         for prec, col in (("single", "tab:purple"), ("double", "tab:brown")):
             runs = [x for x in fn["runs"] if x["precision"] == prec]
-            for key, ls, what in (("ms_single", "-s", "one slice per call"), ("ms_batched", "--s", "batched, per slice")):
-                ax.plot([x[key] for x in runs], [x["rel_err"] for x in runs], ls, color=col, label=f"FINUFFT {prec}, {what}")
+            for key, ls, what in (("ms_single", "-s", "one slice per call"), ("ms_batched", "--s",
+                                                                              "batched, per slice")):
+                ax.plot([x[key] for x in runs], [x["rel_err"] for x in runs], ls, color=col,
+                        label=f"FINUFFT {prec}, {what}")
             for x in runs:
-                ax.annotate(f"{x['eps']:.0e}", (x["ms_single"], x["rel_err"]), xytext=(5, 3), textcoords="offset points",
+                ax.annotate(f"{x['eps']:.0e}", (x["ms_single"], x["rel_err"]), xytext=(5, 3),
+                            textcoords="offset points",
                             fontsize=7, color=col)
         for o in fn["ours_errors"]:
             m, col = KERNELS.get(o["interp"], ("o", "black"))
-            ax.scatter([o["slice_ms"]], [max(o["rel_err"], 1e-12)], marker=m, s=110, facecolors=col if o["pad"] < 0.5 else "none",
+            ax.scatter([o["slice_ms"]], [max(o["rel_err"], 1e-12)], marker=m, s=110,
+                       facecolors=col if o["pad"] < 0.5 else "none",
                        edgecolors=col, label=f"fwvr {o['interp']} pad {o['pad']:.1f}", zorder=3)
         ax.set_title(f"Slice values vs FINUFFT reference: {fn['volume']['name']}, {fn['points_per_view']} points per slice",
                      fontsize=9)
@@ -114,18 +123,21 @@ def peers(r, path):
     if "skipped" in ct:
         bx.text(0.5, 0.5, "CThead skipped:\n" + textwrap.fill(ct["skipped"], 40), ha="center", transform=bx.transAxes)
     else:
-        names = ["FVR frame\n(es4, pad 0.2)", f"ray caster\n({ct['raycast']['sampling']}, step {ct['raycast']['step']:g})"]
+        names = ["FVR frame\n(es4, pad 0.2)",
+                 f"ray caster\n({ct['raycast']['sampling']}, step {ct['raycast']['step']:g})"]
         vals = [ct["fvr"]["frame_wall_ms"]["median"], ct["raycast"]["frame_wall_ms"]["median"]]
         pl = ct["plastimatch"]
         if "skipped" in pl:
-            bx.text(0.5, 0.15, "plastimatch skipped:\n" + textwrap.fill(pl["skipped"], 40), ha="center", transform=bx.transAxes,
+            bx.text(0.5, 0.15, "plastimatch skipped:\n" + textwrap.fill(pl["skipped"], 40), ha="center",
+                    transform=bx.transAxes,
                     fontsize=8)
         else:
             names += ["plastimatch\nexact DRR (net)", "plastimatch\nwhole process"]
             vals += [pl["net_ms_median"], pl["gross_ms"]["median"]]
         bars = bx.bar(range(len(vals)), vals, color=["tab:green", "tab:gray", "tab:red", "salmon"][:len(vals)])
         for b, v in zip(bars, vals):
-            bx.annotate(f"{v:.1f} ms" + (f"\n({v / vals[0]:.0f}x)" if v != vals[0] else ""), (b.get_x() + b.get_width() / 2, v),
+            bx.annotate(f"{v:.1f} ms" + (f"\n({v / vals[0]:.0f}x)" if v != vals[0] else ""),
+                        (b.get_x() + b.get_width() / 2, v),
                         ha="center", va="bottom", fontsize=8)
         bx.set_xticks(range(len(vals)), names, fontsize=8)
         bx.set(yscale="log", ylim=(min(vals) / 2, max(vals) * 3), ylabel="median time per view [ms]",
@@ -162,7 +174,8 @@ def scaling(r, path):
 def stability(r, out, sfx):
     g = r["ghosts"]
     fig, axes = plt.subplots(1, 2, figsize=(13, 5.5), dpi=110)
-    series = [(f"{name}: {c}", [next((x for x in g[k]["runs"] if x["config"] == c and x["pad"] == p and "error" not in x), None)
+    series = [(f"{name}: {c}",
+               [next((x for x in g[k]["runs"] if x["config"] == c and x["pad"] == p and "error" not in x), None)
                                 for p in g["pads"]])
               for k, name in (("phantom", "Gaussians 64^3"), ("cthead", "CThead")) if "runs" in g.get(k, {})
               for c in dict.fromkeys(x["config"] for x in g[k]["runs"])]
@@ -171,7 +184,8 @@ def stability(r, out, sfx):
         xs = [j + (i - (len(series) - 1) / 2) * w for j in range(len(g["pads"]))]
         for ax, key, scale in ((axes[0], "ghost_fraction_max", 100), (axes[1], "ghost_peak_max", 255)):
             ax.bar(xs, [scale * x[key] if x else math.nan for x in runs], w, label=label)
-    for ax, ylabel in zip(axes, ("energy outside the shadow, worst view (%)", "brightest ghost, worst view (grey values)")):
+    for ax, ylabel in zip(axes, ("energy outside the shadow, worst view (%)",
+                                 "brightest ghost, worst view (grey values)")):
         ax.set_xticks(range(len(g["pads"])), [f"pad {p:g}" for p in g["pads"]])
         ax.set(yscale="log", ylabel=ylabel, xlabel="zero-padding fraction per axis")
         ax.legend(fontsize=7.5)
@@ -195,12 +209,16 @@ def stability(r, out, sfx):
     d = r["depth"]
     ok, bad = [x for x in d["runs"] if x["allowed"]], [x for x in d["runs"] if not x["allowed"]]
     fig, ax = plt.subplots(figsize=(9, 5.5), dpi=110)
-    ax.plot([x["levels"] for x in ok], [x["rel_l2_level_M_max"] for x in ok], "o-", label="level-M image vs exact, worst view")
-    ax.plot([x["levels"] for x in ok], [max(x["rel_l2_level_0_max"], 1e-12) for x in ok], "s--", label="level-0 image vs exact")
+    ax.plot([x["levels"] for x in ok], [x["rel_l2_level_M_max"] for x in ok], "o-",
+            label="level-M image vs exact, worst view")
+    ax.plot([x["levels"] for x in ok], [max(x["rel_l2_level_0_max"], 1e-12) for x in ok], "s--",
+            label="level-0 image vs exact")
     if ok and bad:
-        ax.plot([x["levels"] for x in bad], [2 * max(x["rel_l2_level_M_max"] for x in ok)] * len(bad), "x", color="crimson",
+        ax.plot([x["levels"] for x in bad], [2 * max(x["rel_l2_level_M_max"] for x in ok)] * len(bad), "x",
+                color="crimson",
                 ms=12, mew=2.5, label=f"refused by the library (exit {bad[0]['refusal_kind']})")
-        ax.text(0.02, 0.97, "first refusal: " + textwrap.fill(bad[0]["refusal"], 60), transform=ax.transAxes, fontsize=7.5,
+        ax.text(0.02, 0.97, "first refusal: " + textwrap.fill(bad[0]["refusal"], 60), transform=ax.transAxes,
+                fontsize=7.5,
                 color="crimson", va="top")
     ax.set(yscale="log", xlabel="decomposition depth M", ylabel="relative L2 error against the analytic projection")
     ax.legend(fontsize=8, loc="center right")
@@ -222,7 +240,8 @@ def stability(r, out, sfx):
         ax.xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
         ax.set_xlabel("stack increment, delta theta = delta phi (deg)")
         ax.legend(fontsize=8)
-    fig.suptitle(f"Coarse angle grids, level M = {g['levels']}, {g['views']}\n{g['volume']}; {subtitle(r)}", fontsize=10)
+    fig.suptitle(f"Coarse angle grids, level M = {g['levels']}, {g['views']}\n{g['volume']}; {subtitle(r)}",
+                 fontsize=10)
     save(fig, os.path.join(out, f"stability_grid{sfx}.png"))
 
     p = r["interp"]["pole"]
@@ -231,10 +250,12 @@ def stability(r, out, sfx):
         per = x["pole"]["per_view"]
         ax.plot([v["view"][0] for v in per], [v["grey_rms"] for v in per], m, color=col, alpha=0.7,
                 label=f"pole refinement {x['pole_refine']} ({x['nodes']} nodes): views with theta < 10 deg")
-        ax.axhline(x["equator"]["grey_rms_max"], color=col, ls=":", label=f"refinement {x['pole_refine']}: worst equator view")
+        ax.axhline(x["equator"]["grey_rms_max"], color=col, ls=":",
+                   label=f"refinement {x['pole_refine']}: worst equator view")
     ax.set(yscale="log", xlabel="view polar angle theta (deg)", ylabel="grey RMS difference from direct FWVR")
     ax.legend(fontsize=8)
-    fig.suptitle(f"Near the pole: {p['dtheta_deg']:g} deg grid, level M = {p['levels']}\n{p['volume']}; {subtitle(r)}", fontsize=10)
+    fig.suptitle(f"Near the pole: {p['dtheta_deg']:g} deg grid, level M = {p['levels']}\n{p['volume']}; {subtitle(r)}",
+                 fontsize=10)
     save(fig, os.path.join(out, f"stability_pole{sfx}.png"))
 
 
@@ -249,7 +270,8 @@ def compact(r, path):
     a.axhline(1e-4, color="gray", ls=":", label="issue 6 target 1e-4")
     a.set(yscale="log", ylabel="relative L2 error of the image")
     b.bar(names, [s["max_grey_rms"] for s in ct["int16"]], color="tab:green", label="grey RMS (worst view)")
-    b.bar(names, [s["max_grey_linf"] for s in ct["int16"]], color="none", edgecolor="black", label="grey L∞ (worst view)")
+    b.bar(names, [s["max_grey_linf"] for s in ct["int16"]], color="none", edgecolor="black",
+          label="grey L∞ (worst view)")
     b.set(yscale="log", ylabel="grey values (0–255 over the float32 image's range)")
     for ax in (a, b):
         ax.set_xlabel("int16 scale shared by")
@@ -262,17 +284,21 @@ def compact(r, path):
 
 INTERP_NAMES = {"d10": "Δ = 10°", "d5": "Δ = 5°", "d10x5": "Δθ = 10°, Δφ = 5°", "d10-hemisphere": "Δ = 10°, hemisphere",
                 "d10-K1": "Δ = 10°, regular grid (K = 1)"}
-INTERP_COLOURS = {"d10": "tab:blue", "d5": "tab:orange", "d10x5": "tab:green", "d10-hemisphere": "tab:red", "d10-K1": "tab:purple"}
+INTERP_COLOURS = {"d10": "tab:blue", "d5": "tab:orange", "d10x5": "tab:green", "d10-hemisphere": "tab:red",
+                  "d10-K1": "tab:purple"}
 
 
 def interp(d, prefix, sfx):
     label = lambda x: f"{INTERP_NAMES.get(x['stack'], x['stack'])}, {x['scheme']}"
-    style = lambda x: dict(color=INTERP_COLOURS.get(x["stack"], "k"), ls="-" if x["scheme"] == "bilinear" else "--", lw=0.9)
+    style = lambda x: dict(color=INTERP_COLOURS.get(x["stack"], "k"), ls="-" if x["scheme"] == "bilinear" else "--",
+                           lw=0.9)
     title = lambda what: (f"{what}\nCThead {'×'.join(map(str, d['dims']))}, M = {d['levels']}, image {d['image']['width']}², "
                           f"C^M {d['coef_size']}²; {d['device']['name']}")
     runs = d["runs"]
-    for key, sel, xl, name in (("phi_sweep_theta90", [x for x in runs if x["stack"] in ("d10", "d5", "d10x5")], "φ, θ = 90°", "phi"),
-                               ("theta_sweep_phi45", [x for x in runs if x["scheme"] == "bilinear" or x["stack"] in ("d10", "d5")],
+    for key, sel, xl, name in (("phi_sweep_theta90", [x for x in runs if x["stack"] in ("d10", "d5", "d10x5")],
+                                "φ, θ = 90°", "phi"),
+                               ("theta_sweep_phi45",
+                                [x for x in runs if x["scheme"] == "bilinear" or x["stack"] in ("d10", "d5")],
                                 "θ, φ = 45° (through both poles)", "theta")):
         fig, (a, b) = plt.subplots(1, 2, figsize=(12, 4.2))  # Fig. 3: the errors over the sweep
         for x in sel:
@@ -289,25 +315,30 @@ def interp(d, prefix, sfx):
         for ax, stack in zip(axes, ("d10", "d5")):
             for x in [x for x in runs if x["stack"].startswith(stack) and (stack != "d5" or x["stack"] == "d5")]:
                 s = x[key]
-                ax.plot(100 * np.array(s["worst_cumulative"][:31]), label=f"{label(x)}: {100 * s['worst_within5']:.2f} % at "
+                ax.plot(100 * np.array(s["worst_cumulative"][:31]),
+                        label=f"{label(x)}: {100 * s['worst_within5']:.2f} % at "
                         f"{s['worst_view_deg'][0]:.0f}°, {s['worst_view_deg'][1]:.0f}°", **style(x))
             if name == "phi":
                 ax.plot([5], [{"d10": 93, "d5": 98}[stack]], "kv", label="paper (bilinear)")
             ax.axvline(5, color="grey", ls=":")
-            ax.set(xlim=(0, 30), ylim=(85, 100.3), xlabel="|interpolated − direct| (grey values)", ylabel="% of pixels within",
+            ax.set(xlim=(0, 30), ylim=(85, 100.3), xlabel="|interpolated − direct| (grey values)",
+                   ylabel="% of pixels within",
                    title=f"{INTERP_NAMES[stack]}: cumulative histogram at the worst view")
             ax.legend(fontsize=7, loc="lower right")
         fig.suptitle(title(f"Fig. 4, {xl}"), fontsize=9)
         save(fig, f"{prefix}_fig4_{name}{sfx}.png", 0.9)
-    panels = sorted([x for x in runs if x["stack"] in ("d10", "d5") and os.path.exists(x["phi_sweep_theta90"]["worst_difference_npy"])],
+    panels = sorted([x for x in runs if x["stack"] in ("d10",
+                                                       "d5") and os.path.exists(x["phi_sweep_theta90"]["worst_difference_npy"])],
                     key=lambda x: (x["stack"] != "d10", x["scheme"]))
     if panels:  # Fig. 5: difference images at the worst view of the φ sweep
         fig, axes = plt.subplots(1, len(panels), figsize=(3.6 * len(panels) + 0.8, 3.9), squeeze=False)
         for ax, x in zip(axes[0], panels):
             s = x["phi_sweep_theta90"]
             im = ax.imshow(np.load(s["worst_difference_npy"]), cmap="RdBu_r", vmin=-20, vmax=20)
-            ax.set_title(f"{label(x)}\n{100 * s['worst_within5']:.2f} % within 5, L∞ {s['worst_grey_linf']:.1f}", fontsize=7)
-        fig.colorbar(im, ax=list(axes[0]), shrink=0.85).set_label("interpolated − direct (grey values, ±20)", fontsize=7)
+            ax.set_title(f"{label(x)}\n{100 * s['worst_within5']:.2f} % within 5, L∞ {s['worst_grey_linf']:.1f}",
+                         fontsize=7)
+        fig.colorbar(im, ax=list(axes[0]), shrink=0.85).set_label("interpolated − direct (grey values, ±20)",
+                                                                  fontsize=7)
         fig.suptitle(title("Fig. 5, worst view of the φ sweep"), fontsize=8)
         fig.savefig(f"{prefix}_fig5{sfx}.png", dpi=90)
         plt.close(fig)
@@ -317,10 +348,12 @@ def interp(d, prefix, sfx):
         if os.path.exists(f):
             diff = np.load(f)
             p = np.abs(np.fft.fft2(diff)) ** 2
-            rad = np.hypot(*np.meshgrid(np.fft.fftfreq(diff.shape[1]), np.fft.fftfreq(diff.shape[0]))).ravel() * d["slice_size"]
+            rad = np.hypot(*np.meshgrid(np.fft.fftfreq(diff.shape[1]),
+                                        np.fft.fftfreq(diff.shape[0]))).ravel() * d["slice_size"]
             order = np.argsort(rad)
             keep = rad[order] <= 1.5 * d["coef_size"]
-            ax.plot(rad[order][keep][::50], 100 * (np.cumsum(p.ravel()[order]) / p.sum())[keep][::50], label=label(x), **style(x))
+            ax.plot(rad[order][keep][::50], 100 * (np.cumsum(p.ravel()[order]) / p.sum())[keep][::50], label=label(x),
+                    **style(x))
             ax.axvline(180 / (math.pi * x["dphi_deg"]), color=style(x)["color"], ls=":")
     ax.axvline(d["coef_size"] / 2, color="k", ls="--", label="band edge of C^M")
     ax.set(xlabel="radius of the difference's spectrum (slice bins)", ylabel="% of the difference's energy within")
@@ -337,7 +370,8 @@ def interp_memory(data, path):
             for ax, key in zip(axes, ("phi_sweep_theta90", "theta_sweep_phi45")):
                 ax.plot(mib, 100 * x[key]["worst_within5"], "o" if d["levels"] == 3 else "s", ls="none",
                         color=INTERP_COLOURS.get(x["stack"], "k"), mfc="none" if x["scheme"] == "cubic" else None)
-                ax.annotate(f"{x['stack']} {x['scheme'][:2]} M{d['levels']}", (mib, 100 * x[key]["worst_within5"]), fontsize=6)
+                ax.annotate(f"{x['stack']} {x['scheme'][:2]} M{d['levels']}", (mib, 100 * x[key]["worst_within5"]),
+                            fontsize=6)
     for ax, what in zip(axes, ("θ = 90°, φ sweep", "φ = 45°, θ sweep")):
         ax.axhline(98, color="grey", ls=":"), ax.axhline(99.5, color="grey", ls=":")
         ax.set(xscale="log", xlabel="stack memory (MiB)", ylabel="worst-view % within 5 grey values",

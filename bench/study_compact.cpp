@@ -37,15 +37,24 @@ json big_run(Context& ctx, const std::string& precision, int n, int views) {
     return img;
   });
   slice.erase(slice.begin());  // the warm-up frame
-  return {{"n", n}, {"precision", precision}, {"voxels", voxels}, {"preprocess_ms", pre_ms},
-          {"rss_after_preprocess_bytes", rss_after}, {"rss_runtime_baseline_bytes", rss_baseline},
+  return {{"n", n},
+          {"precision", precision},
+          {"voxels", voxels},
+          {"preprocess_ms", pre_ms},
+          {"rss_after_preprocess_bytes", rss_after},
+          {"rss_runtime_baseline_bytes", rss_baseline},
           {"peak_rss_bytes", proc_status_bytes("VmHWM:")},
           {"resident_bytes_per_voxel", double(rss_after) / double(voxels)},
-          {"resident_above_runtime_bytes_per_voxel", double(rss_after - std::min(rss_after, rss_baseline)) / double(voxels)},
-          {"plan", {{"spectrum_bytes", plan.spectrum_device}, {"host_peak_bytes", plan.host_peak},
-                    {"spectrum_bytes_per_voxel", double(plan.spectrum_device) / double(voxels)}}},
-          {"image", {geo.width, geo.height}}, {"slice_size", fvr.plan_info(geo).fft_size},
-          {"frame_ms", s.timing()}, {"slice_ms", stats_json(slice)}};
+          {"resident_above_runtime_bytes_per_voxel",
+           double(rss_after - std::min(rss_after, rss_baseline)) / double(voxels)},
+          {"plan",
+           {{"spectrum_bytes", plan.spectrum_device},
+            {"host_peak_bytes", plan.host_peak},
+            {"spectrum_bytes_per_voxel", double(plan.spectrum_device) / double(voxels)}}},
+          {"image", {geo.width, geo.height}},
+          {"slice_size", fvr.plan_info(geo).fft_size},
+          {"frame_ms", s.timing()},
+          {"slice_ms", stats_json(slice)}};
 }
 
 json cthead_errors(Context& ctx, const Volume& vol) {
@@ -61,8 +70,9 @@ json cthead_errors(Context& ctx, const Volume& vol) {
     const char* name;
     std::array<int, 3> block;
   };
-  for (Scheme s : {Scheme{"block 4x4x4", {4, 4, 4}}, Scheme{"block 8x8x8", {8, 8, 8}}, Scheme{"block 16x16x16", {16, 16, 16}},
-                   Scheme{"per z-plane", {0, 0, 1}}, Scheme{"global", {0, 0, 0}}}) {
+  for (Scheme s :
+       {Scheme{"block 4x4x4", {4, 4, 4}}, Scheme{"block 8x8x8", {8, 8, 8}}, Scheme{"block 16x16x16", {16, 16, 16}},
+        Scheme{"per z-plane", {0, 0, 1}}, Scheme{"global", {0, 0, 0}}}) {
     SpectrumOptions o;
     o.precision = Precision::int16, o.quant_block = s.block;
     FvrRenderer r(ctx.device, vol, o, FftBackend::fftw);
@@ -74,8 +84,12 @@ json cthead_errors(Context& ctx, const Volume& vol) {
     }
     double mean = 0;
     for (double e : err) mean += e / double(err.size());
-    out["int16"].push_back({{"scheme", s.name}, {"block", s.block}, {"max_rel_l2", stats_of(err).max}, {"mean_rel_l2", mean},
-                            {"max_grey_linf", stats_of(linf).max}, {"max_grey_rms", stats_of(rms).max},
+    out["int16"].push_back({{"scheme", s.name},
+                            {"block", s.block},
+                            {"max_rel_l2", stats_of(err).max},
+                            {"mean_rel_l2", mean},
+                            {"max_grey_linf", stats_of(linf).max},
+                            {"max_grey_rms", stats_of(rms).max},
                             {"spectrum_bytes", r.spectrum().device_bytes()}});
   }
   SpectrumOptions crop, cubic;
@@ -85,7 +99,8 @@ json cthead_errors(Context& ctx, const Volume& vol) {
   for (std::size_t i = 0; i < views.size(); ++i) worst = std::max(worst, rel_l2(f32[i], r8.render(views[i], geo)));
   out.update({{"interp_es4_vs_es8_max_rel_l2", worst},
               {"crop_box", FvrRenderer(ctx.device, vol, crop, FftBackend::fftw).spectrum().box},
-              {"padded_per_axis", ref.spectrum().padded}, {"spectrum_bytes_per_axis_padding", ref.spectrum().device_bytes()},
+              {"padded_per_axis", ref.spectrum().padded},
+              {"spectrum_bytes_per_axis_padding", ref.spectrum().device_bytes()},
               {"spectrum_bytes_cubic_padding", plan_memory(vol, cubic, geo, ctx.device.info()).spectrum_float32}});
   return out;
 }
@@ -100,7 +115,8 @@ json study_compact(Context& ctx) {
   else r["cthead"] = {{"skipped", ctx.cthead_missing()}};
   r["big"] = json::array();
   for (const char* p : {"float32", "int16"})
-    r["big"].push_back(ctx.child(std::string(p) + " --n " + std::to_string(n) + " --views " + std::to_string(views), true));
+    r["big"].push_back(
+        ctx.child(std::string(p) + " --n " + std::to_string(n) + " --views " + std::to_string(views), true));
   return r;
 }
 

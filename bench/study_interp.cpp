@@ -42,7 +42,8 @@ json run_dataset(Context& ctx, const std::string& name, const Volume& volume, in
   const double preprocess_ms = ms_since(t0);
   const ImageGeometry g = fwvr.default_geometry();
   const int M = fwvr.levels();
-  std::vector<std::pair<std::string, std::vector<View>>> sweeps = {{"phi_sweep_theta90", {}}, {"theta_sweep_phi45", {}}};
+  std::vector<std::pair<std::string, std::vector<View>>> sweeps = {{"phi_sweep_theta90", {}},
+                                                                   {"theta_sweep_phi45", {}}};
   for (double p = 0; p < 360 - 1e-9; p += step) sweeps[0].second.push_back(View::degrees(90, p));
   for (double t = 0; t <= 180 + 1e-9; t += step) sweeps[1].second.push_back(View::degrees(t, 45));
   // The references (direct FWVR at level M, full size) and the time of such a direct frame.
@@ -90,12 +91,19 @@ json run_dataset(Context& ctx, const std::string& name, const Volume& volume, in
             worst_image = std::move(im);
           }
         }
-        const std::string npy = diff_dir + "/" + name + "_" + c.label + "_" + view_scheme_name(scheme) + "_" + sweep_name + ".npy";
+        const std::string npy =
+            diff_dir + "/" + name + "_" + c.label + "_" + view_scheme_name(scheme) + "_" + sweep_name + ".npy";
         write_npy(npy, grey_difference(worst_image, exact[k][worst]));
-        run[sweep_name] = {{"grey_linf", linf}, {"grey_rms", rms}, {"within5", w5}, {"max_grey_linf", stats_of(linf).max},
-                           {"max_grey_rms", stats_of(rms).max}, {"worst_view_deg", view_json(views[worst])},
-                           {"worst_within5", worst_stats.within5}, {"worst_grey_linf", worst_stats.grey_linf},
-                           {"worst_grey_rms", worst_stats.grey_rms}, {"worst_cumulative", worst_stats.cumulative},
+        run[sweep_name] = {{"grey_linf", linf},
+                           {"grey_rms", rms},
+                           {"within5", w5},
+                           {"max_grey_linf", stats_of(linf).max},
+                           {"max_grey_rms", stats_of(rms).max},
+                           {"worst_view_deg", view_json(views[worst])},
+                           {"worst_within5", worst_stats.within5},
+                           {"worst_grey_linf", worst_stats.grey_linf},
+                           {"worst_grey_rms", worst_stats.grey_rms},
+                           {"worst_cumulative", worst_stats.cumulative},
                            {"worst_difference_npy", npy}};
       }
       run["frame_full_ms_median"] = stats_of(full_ms).median;
@@ -113,12 +121,20 @@ json run_dataset(Context& ctx, const std::string& name, const Volume& volume, in
       runs.push_back(run);
     }
   }
-  return {{"dataset", name}, {"dims", volume.dims}, {"spacing", volume.spacing}, {"levels", M},
-          {"downsampling", name == "cthead128" ? "2x2x2 block means of the CThead: 128x128x56, spacing 2:2:4 mm" : "none"},
-          {"image", {{"width", g.width}, {"height", g.height}, {"pixel", g.pixel}}}, {"slice_size", fwvr.slice_size(g)},
-          {"coef_size", fwvr.slice_size(g) >> M}, {"preprocess_ms", preprocess_ms},
-          {"direct_full_ms_median", stats_of(direct_full_ms).median}, {"direct_native_ms_median", direct_native},
-          {"step_deg", step}, {"runs", runs}};
+  return {
+      {"dataset", name},
+      {"dims", volume.dims},
+      {"spacing", volume.spacing},
+      {"levels", M},
+      {"downsampling", name == "cthead128" ? "2x2x2 block means of the CThead: 128x128x56, spacing 2:2:4 mm" : "none"},
+      {"image", {{"width", g.width}, {"height", g.height}, {"pixel", g.pixel}}},
+      {"slice_size", fwvr.slice_size(g)},
+      {"coef_size", fwvr.slice_size(g) >> M},
+      {"preprocess_ms", preprocess_ms},
+      {"direct_full_ms_median", stats_of(direct_full_ms).median},
+      {"direct_native_ms_median", direct_native},
+      {"step_deg", step},
+      {"runs", runs}};
 }
 
 }  // namespace

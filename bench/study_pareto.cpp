@@ -18,7 +18,8 @@ json measure(json c, Make&& make) {
     ViewSweep s = make(c);
     c.update({{"frame_ms", s.timing()}, {"ms_median", stats_of(s.ms).median}, {"rel_l2_worst", s.worst()},
               {"rel_l2_median", s.median_error()}, {"rel_l2", stats_json(s.rel_l2)}});
-    std::cerr << "  " << c["label"].get<std::string>() << ": " << c["ms_median"] << " ms, worst " << c["rel_l2_worst"] << "\n";
+    std::cerr << "  " << c["label"].get<std::string>() << ": " << c["ms_median"] << " ms, worst " << c["rel_l2_worst"]
+              << "\n";
   } catch (const std::exception& e) {
     c["error"] = e.what();
   }
@@ -66,9 +67,12 @@ json study_pareto(Context& ctx) {
         return sweep(views, [&](const View& v) { return rc.render(v, geom); }, &exact);
       }));
     }
-  return {{"settings", {{"phantom", "gaussians_phantom(64.0), seed 1"}, {"volume_dims", vol.dims}, {"views", views.size()},
-                        {"image", {{"width", geom.width}, {"height", geom.height}, {"pixel", geom.pixel}}},
-                        {"frame_time", "wall time of one render call (FVR and ray caster alike)"}}},
+  return {{"settings",
+           {{"phantom", "gaussians_phantom(64.0), seed 1"},
+            {"volume_dims", vol.dims},
+            {"views", views.size()},
+            {"image", {{"width", geom.width}, {"height", geom.height}, {"pixel", geom.pixel}}},
+            {"frame_time", "wall time of one render call (FVR and ray caster alike)"}}},
           {"configs", configs}};
 }
 

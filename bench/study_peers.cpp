@@ -52,8 +52,8 @@ void write_mha(const std::string& path, const Volume& v) {
   h.precision(17);
   h << "ObjectType = Image\nNDims = 3\nBinaryData = True\nBinaryDataByteOrderMSB = False\nCompressedData = False\n"
     << "TransformMatrix = 1 0 0 0 1 0 0 0 1\nOffset = " << v.world(0, 0) << " " << v.world(1, 0) << " " << v.world(2, 0)
-    << "\nCenterOfRotation = 0 0 0\nAnatomicalOrientation = RAI\nElementSpacing = " << v.spacing[0] << " " << v.spacing[1]
-    << " " << v.spacing[2] << "\nDimSize = " << v.dims[0] << " " << v.dims[1] << " " << v.dims[2]
+    << "\nCenterOfRotation = 0 0 0\nAnatomicalOrientation = RAI\nElementSpacing = " << v.spacing[0] << " "
+    << v.spacing[1] << " " << v.spacing[2] << "\nDimSize = " << v.dims[0] << " " << v.dims[1] << " " << v.dims[2]
     << "\nElementType = MET_FLOAT\nElementDataFile = LOCAL\n";
   write_raw(path, v.voxels, h.str());
 }
@@ -82,14 +82,17 @@ Image read_pfm(const std::string& path) {
 // isocentre, `-P none` (output Σ value × cm), `-i exact` (Siddon).
 std::string plastimatch_command(const std::string& mha, const std::string& prefix, const View& view,
                                 const ImageGeometry& g) {
-  auto vec = [](const Vec3& a) { return std::to_string(a[0]) + " " + std::to_string(a[1]) + " " + std::to_string(a[2]); };
+  auto vec = [](const Vec3& a) {
+    return std::to_string(a[0]) + " " + std::to_string(a[1]) + " " + std::to_string(a[2]);
+  };
   const Vec3 d = view.direction(), v = view.v();
   const double mag = kSid / kSad;
   std::ostringstream c;
   c.precision(12);
-  c << "plastimatch drr -A cpu -i exact -P none --sad " << kSad << " --sid " << kSid << " -z \"" << g.height * g.pixel * mag
-    << " " << g.width * g.pixel * mag << "\" -r \"" << g.height << " " << g.width << "\" --nrm \"" << vec(d) << "\" --vup \""
-    << vec({-v[0], -v[1], -v[2]}) << "\" -t pfm -O " << shell_quote(prefix) << " -I " << shell_quote(mha);
+  c << "plastimatch drr -A cpu -i exact -P none --sad " << kSad << " --sid " << kSid << " -z \""
+    << g.height * g.pixel * mag << " " << g.width * g.pixel * mag << "\" -r \"" << g.height << " " << g.width
+    << "\" --nrm \"" << vec(d) << "\" --vup \"" << vec({-v[0], -v[1], -v[2]}) << "\" -t pfm -O " << shell_quote(prefix)
+    << " -I " << shell_quote(mha);
   return c.str();
 }
 
@@ -100,9 +103,11 @@ json agreement(const Image& a, const Image& ref) {
   for (int r = ref.height / 4; r < ref.height * 3 / 4; ++r)
     for (int c = ref.width / 4; c < ref.width * 3 / 4; ++c)
       num += std::pow(a.at(r, c) - ref.at(r, c), 2), den += double(ref.at(r, c)) * ref.at(r, c);
-  for (std::size_t i = 0; i < a.pixels.size(); ++i) ab += double(a.pixels[i]) * ref.pixels[i], bb += double(ref.pixels[i]) * ref.pixels[i];
-  return {{"rel_l2", rel_l2(a, ref)}, {"rel_l2_center", den > 0 ? std::sqrt(num / den) : 0.0}, {"grey_linf", g.grey_linf},
-          {"grey_rms", g.grey_rms}, {"within5", g.within5}, {"scale_fit", bb > 0 ? ab / bb : 0.0}};
+  for (std::size_t i = 0; i < a.pixels.size(); ++i)
+    ab += double(a.pixels[i]) * ref.pixels[i], bb += double(ref.pixels[i]) * ref.pixels[i];
+  return {{"rel_l2", rel_l2(a, ref)}, {"rel_l2_center", den > 0 ? std::sqrt(num / den) : 0.0},
+          {"grey_linf", g.grey_linf}, {"grey_rms", g.grey_rms},
+          {"within5", g.within5},     {"scale_fit", bb > 0 ? ab / bb : 0.0}};
 }
 
 // Worst over the views (largest errors, smallest within-5), median scale.
@@ -111,7 +116,8 @@ json worst_of(const std::vector<Image>& images, const std::vector<Image>& refs) 
   std::vector<double> scales;
   for (std::size_t i = 0; i < images.size(); ++i) {
     json a = agreement(images[i], refs[i]);
-    for (const char* k : {"rel_l2", "rel_l2_center", "grey_linf", "grey_rms"}) w[k] = std::max(w[k].get<double>(), a[k].get<double>());
+    for (const char* k : {"rel_l2", "rel_l2_center", "grey_linf", "grey_rms"})
+      w[k] = std::max(w[k].get<double>(), a[k].get<double>());
     w["within5"] = std::min(w["within5"].get<double>(), a["within5"].get<double>());
     scales.push_back(a["scale_fit"]);
   }
@@ -133,9 +139,10 @@ json phantom_part(Context& ctx) {
     p["fvr"].push_back({{"label", s->label}, {"interp", s->interp}, {"pad", s->pad}, {"deapodize", s->deapodize},
                         {"ms", w.timing()}, {"rel_l2_worst", w.worst()}, {"rel_l2_median", w.median_error()}});
   }
-  const std::vector<std::pair<bool, double>> casts = ctx.quick()
-      ? std::vector<std::pair<bool, double>>{{false, 0.5}, {true, 1.0}}
-      : std::vector<std::pair<bool, double>>{{false, 1.0}, {false, 0.5}, {false, 0.25}, {true, 2.0}, {true, 1.0}, {true, 0.5}};
+  const std::vector<std::pair<bool, double>> casts =
+      ctx.quick() ? std::vector<std::pair<bool, double>>{{false, 0.5}, {true, 1.0}}
+                  : std::vector<std::pair<bool, double>>{{false, 1.0}, {false, 0.5}, {false, 0.25},
+                                                         {true, 2.0},  {true, 1.0},  {true, 0.5}};
   for (auto [cubic, step] : casts) {
     RaycastOptions ro;
     ro.cubic = cubic, ro.step = step;
@@ -150,7 +157,8 @@ json phantom_part(Context& ctx) {
   for (auto& f : p["fvr"]) {
     const json* best = nullptr;
     for (const auto& c : p["raycast"])
-      if (err(c) <= err(f) && (!best || c["ms"]["median"].get<double>() < (*best)["ms"]["median"].get<double>())) best = &c;
+      if (err(c) <= err(f) && (!best || c["ms"]["median"].get<double>() < (*best)["ms"]["median"].get<double>()))
+        best = &c;
     const bool as_accurate = best != nullptr;
     for (const auto& c : p["raycast"])
       if (!as_accurate && (!best || err(c) < err(*best))) best = &c;
@@ -171,7 +179,8 @@ json cthead_part(Context& ctx, const Volume& vol, const json& phantom, const std
   FvrRenderer fvr(ctx.device, vol, kDefault.options());
   std::vector<double> fvr_ms;
   auto time_fvr = [&](const View& v) {
-    ViewSweep s = sweep(std::vector<View>(3, v), [&](const View& w) { return fvr.render(w, geom); }, nullptr, true, false);
+    ViewSweep s = sweep(
+        std::vector<View>(3, v), [&](const View& w) { return fvr.render(w, geom); }, nullptr, true, false);
     fvr_ms.insert(fvr_ms.end(), s.ms.begin(), s.ms.end());
     return s.images.back();
   };
@@ -224,16 +233,23 @@ json cthead_part(Context& ctx, const Volume& vol, const json& phantom, const std
     if (!pl.contains("skipped")) {
       Stats g = stats_of(gross), s = stats_of(startup);
       const double f = stats_of(fvr_ms).median;
-      pl.update({{"version", "Debian plastimatch (exact Siddon, -A cpu)"}, {"gross_ms", to_json(g)}, {"startup_ms", to_json(s)},
-                 {"net_ms_median", g.median - s.median}, {"ratio_net_over_fvr", (g.median - s.median) / f},
-                 {"ratio_gross_over_fvr", g.median / f}, {"fvr_vs_plastimatch", worst_of(fvr_img, drr)},
-                 {"es8_vs_plastimatch", worst_of(ref_img, drr)}, {"raycast_vs_plastimatch", worst_of(cast.images, drr)}});
+      pl.update({{"version", "Debian plastimatch (exact Siddon, -A cpu)"},
+                 {"gross_ms", to_json(g)},
+                 {"startup_ms", to_json(s)},
+                 {"net_ms_median", g.median - s.median},
+                 {"ratio_net_over_fvr", (g.median - s.median) / f},
+                 {"ratio_gross_over_fvr", g.median / f},
+                 {"fvr_vs_plastimatch", worst_of(fvr_img, drr)},
+                 {"es8_vs_plastimatch", worst_of(ref_img, drr)},
+                 {"raycast_vs_plastimatch", worst_of(cast.images, drr)}});
     }
   }
   c["plastimatch"] = pl;
-  c["fvr"] = {{"setting", kDefault.label}, {"preprocess_ms", fvr.preprocess_times().total_ms},
-              {"frame_wall_ms", stats_json(fvr_ms)},
-              {"timing", "3 renders per view before the ray caster and 3 more between the plastimatch runs of each view"}};
+  c["fvr"] = {
+      {"setting", kDefault.label},
+      {"preprocess_ms", fvr.preprocess_times().total_ms},
+      {"frame_wall_ms", stats_json(fvr_ms)},
+      {"timing", "3 renders per view before the ray caster and 3 more between the plastimatch runs of each view"}};
   c["ratio_raycast_over_fvr"] = stats_of(cast.ms).median / stats_of(fvr_ms).median;
   return c;
 }
@@ -273,8 +289,8 @@ json finufft_part(Context& ctx, const Volume& vol, const std::string& work) {
     man["ours"].push_back(entry);
   }
   write_text_file(dir + "/manifest.json", man.dump(1));
-  const std::string cmd = shell_quote(ctx.opt.python) + " " + shell_quote(FWVR_SOURCE_DIR "/bench/finufft_peer.py") + " " +
-                          shell_quote(dir + "/manifest.json") + " " + shell_quote(dir + "/result.json") +
+  const std::string cmd = shell_quote(ctx.opt.python) + " " + shell_quote(FWVR_SOURCE_DIR "/bench/finufft_peer.py") +
+                          " " + shell_quote(dir + "/manifest.json") + " " + shell_quote(dir + "/result.json") +
                           (ctx.quick() ? " --quick" : "");
   std::cerr << "  finufft: " << cmd << "\n";
   auto run = run_process(cmd, dir + "/finufft.log");
@@ -305,7 +321,8 @@ json study_peers(Context& ctx) {
     r["finufft"] = finufft_part(ctx, *ctx.cthead_half(), work);
   }
   for (const char* part : {"cthead", "finufft"})
-    if (r[part].contains("skipped")) r["skipped"].push_back(std::string(part) + ": " + r[part]["skipped"].get<std::string>());
+    if (r[part].contains("skipped"))
+      r["skipped"].push_back(std::string(part) + ": " + r[part]["skipped"].get<std::string>());
   if (!r["cthead"].contains("skipped") && r["cthead"]["plastimatch"].contains("skipped"))
     r["skipped"].push_back("plastimatch: " + r["cthead"]["plastimatch"]["skipped"].get<std::string>());
   std::error_code ec;

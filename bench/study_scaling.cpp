@@ -30,7 +30,8 @@ struct Baseline {
 // Frame times of one method, and the first view's error against the exact projection (a
 // check that larger N did not break accuracy; not for images that are not comparable).
 template <class Render>
-json frames(const std::vector<View>& views, const Phantom& ph, const ImageGeometry& g, Render&& render, bool error = true) {
+json frames(const std::vector<View>& views, const Phantom& ph, const ImageGeometry& g, Render&& render,
+            bool error = true) {
   ViewSweep s = sweep(views, render, nullptr, error);
   json j = {{"frame_ms", s.timing()}, {"ms_median", stats_of(s.ms).median}};
   if (error) j["rel_l2_first_view"] = rel_l2(s.images[0], ph.project(views[0], g));
@@ -43,8 +44,13 @@ json child_spectral(Context& ctx, const Volume& vol, const Phantom& ph, const st
   const ImageGeometry g = default_image_geometry(vol.dims, vol.spacing);
   const SpectrumOptions so;  // library defaults: es4, pad 0.2, deapodised
   const MemoryPlan p = plan_memory(vol, so, g, ctx.device.info());
-  json j = {{"plan", {{"volume_host", p.volume_host}, {"spectrum_device", p.spectrum_device}, {"host_peak", p.host_peak},
-                      {"host_render", p.host_render}, {"device_total", p.device_total}, {"slice_size", p.slice_size}}}};
+  json j = {{"plan",
+             {{"volume_host", p.volume_host},
+              {"spectrum_device", p.spectrum_device},
+              {"host_peak", p.host_peak},
+              {"host_render", p.host_render},
+              {"device_total", p.device_total},
+              {"slice_size", p.slice_size}}}};
   Baseline base;
   auto t0 = Clock::now();
   FwvrRenderer fw(ctx.device, vol, so, WaveletOptions{});  // bspline4, M = log2 N - 5 as the paper
@@ -113,8 +119,12 @@ json study_scaling(Context& ctx) {
       runs.push_back(j);
     }
   }
-  return {{"settings", {{"sizes", sizes}, {"views", views}, {"raycast_max", sizes.back()}, {"phantom", "phantom:gaussians:N"},
-                        {"stack", {{"dtheta_deg", kStackDeg}, {"dphi_deg", kStackDeg}}}}},
+  return {{"settings",
+           {{"sizes", sizes},
+            {"views", views},
+            {"raycast_max", sizes.back()},
+            {"phantom", "phantom:gaussians:N"},
+            {"stack", {{"dtheta_deg", kStackDeg}, {"dphi_deg", kStackDeg}}}}},
           {"runs", runs}};
 }
 

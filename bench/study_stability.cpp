@@ -101,13 +101,16 @@ json study_ghosts(Context& ctx) {
   j["phantom"] = ghosts_on(ctx, vol, views, exact, "analytic projection", pads);
   j["phantom"]["volume"] = "phantom:gaussians:64";
   if (ctx.quick() || !ctx.cthead()) {
-    j["cthead"] = {{"skipped", ctx.quick() ? "quick mode: the CThead part runs in the full mode only" : ctx.cthead_missing()}};
+    j["cthead"] = {
+        {"skipped", ctx.quick() ? "quick mode: the CThead part runs in the full mode only" : ctx.cthead_missing()}};
     return j;
   }
   // No analytic image: the reference is FVR with es8 and 100 % padding (kernel error about 1e-8,
   // ghosts pushed a whole volume away).
   FvrRenderer ref(ctx.device, *ctx.cthead(), spectrum_options("es8", 1.0));
-  const auto refs = sweep(views, [&](const View& v) { return ref.render(v, ref.default_geometry()); }, nullptr, true).images;
+  const auto refs = sweep(
+                        views, [&](const View& v) { return ref.render(v, ref.default_geometry()); }, nullptr, true)
+                        .images;
   j["cthead"] = ghosts_on(ctx, *ctx.cthead(), views, refs, "FVR es8, pad 1.0, deapodised", pads);
   j["cthead"]["volume"] = ctx.cthead()->source;
   return j;
@@ -138,7 +141,8 @@ json study_dishing(Context& ctx) {
   for (std::size_t k = 0; k < n; ++k)
     for (std::size_t j = 0; j < n; ++j)
       for (std::size_t i = 0; i < n; ++i)
-        vol.at(i, j, k) = float(ball_value(std::hypot(vol.world(0, double(i)), vol.world(1, double(j)), vol.world(2, double(k))), radius));
+        vol.at(i, j, k) = float(
+            ball_value(std::hypot(vol.world(0, double(i)), vol.world(1, double(j)), vol.world(2, double(k))), radius));
   const ImageGeometry g = default_image_geometry(vol.dims, vol.spacing);  // odd W: the middle row crosses the centre
   const int row = g.height / 2;
   std::vector<double> pos, exact;
@@ -227,8 +231,8 @@ json errors_over(ViewStack& stack, const std::vector<View>& views, const std::ve
   }
   const auto worst = std::min_element(w5.begin(), w5.end()) - w5.begin();
   return {{"within5_worst", w5[std::size_t(worst)]}, {"worst_view", view_json(views[std::size_t(worst)])},
-          {"grey_rms_max", stats_of(rms).max}, {"grey_rms_median", stats_of(rms).median}, {"rel_l2_max", stats_of(rel).max},
-          {"per_view", per}};
+          {"grey_rms_max", stats_of(rms).max},       {"grey_rms_median", stats_of(rms).median},
+          {"rel_l2_max", stats_of(rel).max},         {"per_view", per}};
 }
 
 // Grid and pole: bilinear view interpolation against direct FWVR at level M (full size).
@@ -248,7 +252,8 @@ json study_interp(Context& ctx) {
   // Test views: the spiral, the pole cap θ < 10° (mid-cell in φ) and the equator band as control.
   const std::vector<View> spiral = spiral_views(ctx.quick() ? 8 : 24);
   const std::vector<double> pole_thetas = ctx.quick() ? std::vector<double>{3, 7} : std::vector<double>{1, 3, 5, 7, 9};
-  const std::vector<double> phis = ctx.quick() ? std::vector<double>{15, 195} : std::vector<double>{15, 75, 135, 195, 255, 315};
+  const std::vector<double> phis =
+      ctx.quick() ? std::vector<double>{15, 195} : std::vector<double>{15, 75, 135, 195, 255, 315};
   std::vector<View> pole, equator;
   for (double p : phis) {
     for (double t : pole_thetas) pole.push_back(View::degrees(t, p));
@@ -264,8 +269,10 @@ json study_interp(Context& ctx) {
   json grid = {{"volume", name}, {"levels", M}, {"image", {g.width, g.height}}, {"scheme", "bilinear"},
                {"views", "Fibonacci spiral, " + std::to_string(spiral.size()) + " views"},
                {"reference", "direct FWVR, level M, full size"}, {"runs", json::array()}};
-  json pole_j = {{"volume", name}, {"levels", M}, {"dtheta_deg", 10.0}, {"pole_thetas_deg", pole_thetas}, {"phis_deg", phis},
-                 {"equator_thetas_deg", {45.0, 85.0}}, {"runs", json::array()}};
+  json pole_j = {{"volume", name},       {"levels", M},
+                 {"dtheta_deg", 10.0},   {"pole_thetas_deg", pole_thetas},
+                 {"phis_deg", phis},     {"equator_thetas_deg", {45.0, 85.0}},
+                 {"runs", json::array()}};
   auto pole_run = [&](ViewStack& stack, int refine) {
     return json{{"pole_refine", refine}, {"nodes", stack.info().nodes}, {"pole", errors_over(stack, pole, pole_ref)},
                 {"equator", errors_over(stack, equator, equator_ref)}};

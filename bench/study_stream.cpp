@@ -41,8 +41,12 @@ std::size_t wire_bytes(const std::vector<Bytes>& messages) {
 json stream_once(StreamClient& client, Device& device, const Request& request, Image& last) {
   json levels = json::array();
   StreamHeader h = client.fetch(request, device, [&](const StreamLevel& l) {
-    levels.push_back({{"level", l.level}, {"arrived_ms", l.ms_since_request}, {"shown_ms", l.ms_since_request + l.reconstruct_ms},
-                      {"reconstruct_ms", l.reconstruct_ms}, {"bytes_so_far", l.bytes_so_far}, {"chunk_bytes", l.chunk_bytes}});
+    levels.push_back({{"level", l.level},
+                      {"arrived_ms", l.ms_since_request},
+                      {"shown_ms", l.ms_since_request + l.reconstruct_ms},
+                      {"reconstruct_ms", l.reconstruct_ms},
+                      {"bytes_so_far", l.bytes_so_far},
+                      {"chunk_bytes", l.chunk_bytes}});
     last = l.image;
   });
   return {{"levels", levels}, {"total_bytes", wire_bytes(client.last_messages())}, {"slice_size", h.slice_size}};
@@ -88,10 +92,14 @@ json bench_volume(Context& ctx, Device& client_device, const Volume& volume, int
     StreamReconstructor rec(client_device, h);
     for (std::size_t i = 1; i + 1 < messages.size(); ++i) rec.add(decode_chunk(messages[i], h));
     const Image img = rec.image();
-    r["int16_blocking"].push_back({{"quant_block", block}, {"total_bytes", wire_bytes(messages)},
-                                   {"scheme", block == 0 ? "per row" : std::to_string(block) + "x" + std::to_string(block)},
-                                   {"rel_l2_vs_float32", rel_l2(img, exact)}, {"grey_linf", grey_stats(img, exact).grey_linf},
-                                   {"bound_l2", rec.int16_error_bound()}, {"l2_error", rel_l2(img, exact) * std::sqrt(norm)}});
+    r["int16_blocking"].push_back(
+        {{"quant_block", block},
+         {"total_bytes", wire_bytes(messages)},
+         {"scheme", block == 0 ? "per row" : std::to_string(block) + "x" + std::to_string(block)},
+         {"rel_l2_vs_float32", rel_l2(img, exact)},
+         {"grey_linf", grey_stats(img, exact).grey_linf},
+         {"bound_l2", rec.int16_error_bound()},
+         {"l2_error", rel_l2(img, exact) * std::sqrt(norm)}});
   }
   StreamServerOptions so;
   so.bandwidth_mbit = kBandwidthMbit, so.latency_ms = kLatencyMs, so.log = [](const std::string&) {};
@@ -103,7 +111,8 @@ json bench_volume(Context& ctx, Device& client_device, const Volume& volume, int
     for (Element e : {Element::float32, Element::int16}) {
       std::vector<json> runs;
       Image last;
-      for (int k = 0; k < repeats; ++k) runs.push_back(stream_once(client, client_device, {id++, view, Mode::at_rest, e}, last));
+      for (int k = 0; k < repeats; ++k)
+        runs.push_back(stream_once(client, client_device, {id++, view, Mode::at_rest, e}, last));
       r[element_name(e)] = summarise(runs);
       r[element_name(e)]["rel_l2_final_vs_local"] = rel_l2(last, exact);
     }

@@ -150,8 +150,11 @@ json error_table(Context& ctx, const Volume& volume, const std::string& name, in
         rows.push_back({{"level", k}, {"rel_l2", rel_l2(img[std::size_t(k)], img[0])}, {"grey_rms", g.grey_rms},
                         {"grey_linf", g.grey_linf}, {"within5", g.within5}});
       }
-      out["rows"].push_back({{"levels", M}, {"slice_grid", r.slice_size(geom)}, {"coarsest_bins", r.slice_size(geom) >> M},
-                             {"level0_vs_fvr_rel_l2", rel_l2(img[0], r.fvr().render(view, geom))}, {"per_level", rows}});
+      out["rows"].push_back({{"levels", M},
+                             {"slice_grid", r.slice_size(geom)},
+                             {"coarsest_bins", r.slice_size(geom) >> M},
+                             {"level0_vs_fvr_rel_l2", rel_l2(img[0], r.fvr().render(view, geom))},
+                             {"per_level", rows}});
     } catch (const Error& e) {
       out["skipped"].push_back({{"levels", M}, {"reason", e.what()}});
     }

@@ -82,7 +82,8 @@ SFX = ""  # "_quick" for a smoke run's files
 
 def image(res, stem, alt):
     name = f"{stem}{SFX}.png"
-    return [f"![{alt}]({name})", ""] if os.path.exists(os.path.join(res, name)) else ["(No chart: run bench/plots.py.)", ""]
+    return [f"![{alt}]({name})", ""] if os.path.exists(os.path.join(res,
+                                                                    name)) else ["(No chart: run bench/plots.py.)", ""]
 
 
 # ---------------------------------------------------------------- derived numbers
@@ -115,14 +116,17 @@ def roofline(c, dims):
     sl, ifft = med(f["slice_ms"]), med(f["ifft_ms"])
     bw = lambda amount, t: rate(amount, t, L["triad_gbs"])
     fl = lambda amount, t: rate(amount, t, L["fp32_gflops"])
-    cells = lambda b, c=None: [f"{fmt(b[0], 1)} GB/s", pct(b[1])] + ([f"{fmt(c[0], 1)} GFLOP/s", pct(c[1])] if c else ["", ""])
+    cells = lambda b, c=None: [f"{fmt(b[0], 1)} GB/s", pct(b[1])] + ([f"{fmt(c[0], 1)} GFLOP/s",
+                                                                      pct(c[1])] if c else ["", ""])
     return [
-        ["slice", "taps x 8 B gathered, 4 flops per tap"] + cells(bw(c["taps"] * 8 * points, sl), fl(4 * c["taps"] * points, sl)),
+        ["slice", "taps x 8 B gathered, 4 flops per tap"] + cells(bw(c["taps"] * 8 * points, sl),
+                                                                  fl(4 * c["taps"] * points, sl)),
         ["ifft", "5 N log2 N, N = M^2", "", "", f"{fmt(fl(fft_flops(M * M), ifft)[0], 1)} GFLOP/s",
          f"{pct(ref2 / ifft)} of FFTW 640^2 C2C scaled ({fmt(ref2, 3)} ms; a C2R needs about half)"],
         ["crop", "2 x W x H x 4 B"] + cells(bw(8 * W * H, med(f["crop_ms"]))),
         ["weight_pad (planes)", "per z-plane of the box: (Px+2) x Py zeroed, weighted voxels written, 2-D r2c FFT, "
-         "(Px/2+1) x Py kept"] + cells(bw(plane_bytes, med(p["weight_pad_ms"])), fl(plane_flops, med(p["weight_pad_ms"]))),
+         "(Px/2+1) x Py kept"] + cells(bw(plane_bytes, med(p["weight_pad_ms"])), fl(plane_flops,
+                                                                                    med(p["weight_pad_ms"]))),
         ["fft3d (columns)", "per stored column: Pz-point z-FFT of the kept planes, phases, halo, stored bins written"]
         + cells(bw(col_bytes, med(p["fft3d_ms"])), fl(col_flops, med(p["fft3d_ms"]))),
         ["both stages", "FFTW 320^3 R2C scaled by N log N", "", "", "",
@@ -157,12 +161,15 @@ SCALING_SERIES = [  # key, label, group, path in the child's result, kind, model
     ("interp_native_frame", "view interp., native level M", "spectral", "interp_native/ms_median", "frame", 0, 0,
      "N^0 (coefficient grid (N/2^M)^2, M = log2 N - 5)"),
     ("interp_full_frame", "view interp., full size", "spectral", "interp_full/ms_median", "frame", 2, 1, "N^2 log N"),
-    ("raycast_frame", "ray caster (step 0.5)", "raycast", "raycast/ms_median", "frame", 3, 0, "N^3 (N^2 rays x 2N steps)"),
+    ("raycast_frame", "ray caster (step 0.5)", "raycast", "raycast/ms_median", "frame", 3, 0,
+     "N^3 (N^2 rays x 2N steps)"),
     ("fvr_preprocess", "FVR/FWVR spectrum (3-D FFT)", "spectral", "preprocess_ms", "preprocess", 3, 1, "N^3 log N"),
-    ("stack_build", "view stack build, 30 deg grid", "spectral", "stack/build_ms", "preprocess", 2, 1, "nodes x N^2 log N"),
+    ("stack_build", "view stack build, 30 deg grid", "spectral", "stack/build_ms", "preprocess", 2, 1,
+     "nodes x N^2 log N"),
     ("raycast_upload", "ray caster volume upload", "raycast", "upload_ms", "preprocess", 3, 0, "N^3"),
     ("fvr_peak_rss", "FVR/FWVR preprocessing peak RSS", "spectral", "peak_preprocess_bytes", "memory", 3, 0, "N^3"),
-    ("fvr_resident_rss", "FVR/FWVR resident after preprocessing", "spectral", "resident_after_preprocess_bytes", "memory", 3, 0,
+    ("fvr_resident_rss", "FVR/FWVR resident after preprocessing", "spectral", "resident_after_preprocess_bytes",
+     "memory", 3, 0,
      "N^3"),
     ("spectral_total_peak_rss", "FVR+FWVR+stack peak RSS", "spectral", "peak_total_bytes", "memory", 3, 0, "N^3"),
     ("plan_host_peak", "MemoryPlan host_peak", "spectral", "plan/host_peak", "memory", 3, 0, "N^3"),
@@ -214,7 +221,8 @@ def sec_fvr(r, res):
                 L += [f"- OpenCL slice kernel / C++ loop: {fmt(q)}x (ratio of medians; best of all views "
                       f"{fmt(c['ratio_of_min'])}x), target <= 1.5x: **{'met' if q <= 1.5 else 'not met'}**.", ""]
         stages = ["tables_ms", "slice_ms", "ifft_ms", "crop_ms"]
-        L += table(["kernel", "taps", "FFT", "tables", "slice", "ifft", "crop", "**frame**", "frame p90", "planes (weight_pad)",
+        L += table(["kernel", "taps", "FFT", "tables", "slice", "ifft", "crop", "**frame**", "frame p90",
+                    "planes (weight_pad)",
                     "columns (fft3d)", "upload", "**prep**"],
                    [row(c["interp"], c["taps"], c["fft"], *[fmt(med(c["frame"][s])) for s in stages],
                         f"**{fmt(med(c['frame']['total_ms']))}**", fmt(c["frame"]["total_ms"]["p90"]),
@@ -231,7 +239,8 @@ def sec_fvr(r, res):
                             f"**{fmt(c['ratio_opencl_over_cpp'])}**",
                             f"{fmt(med(c['ratio_per_view']))}, {fmt(c['ratio_per_view']['p90'])}",
                             f"{fmt(c['ratio_of_min'])} ({fmt(c['opencl_kernel_ms']['min'])} / {fmt(c['cpp_ms']['min'])})",
-                            fmt(c["max_rel_diff"], 3), *[fmt(x(k), 1) for x in (bw, fl) for k in ("opencl_kernel_ms", "cpp_ms")]))
+                            fmt(c["max_rel_diff"], 3), *[fmt(x(k), 1) for x in (bw, fl) for k in ("opencl_kernel_ms",
+                                                                                                  "cpp_ms")]))
         L += table(["kernel", "taps", "OpenCL ms", "C++ ms", "**OpenCL / C++**", "per-view ratio (median, p90)",
                     "min OpenCL / min C++ (ms)", "max rel diff", "OpenCL GB/s", "C++ GB/s", "OpenCL GFLOP/s", "C++ GFLOP/s"], rows)
         for c in v["configs"]:
@@ -241,7 +250,8 @@ def sec_fvr(r, res):
                 L += table(["stage", "model", "bandwidth", "of triad", "compute", "of fp32 / reference"],
                            [row(*cells) for cells in roofline(c, v["dims"])])
     if r.get("all_devices"):
-        L += ["### Every OpenCL device (`--all-devices`)", "", f"{len(r['all_devices'])} device(s); per-frame medians over "
+        L += ["### Every OpenCL device (`--all-devices`)", "",
+              f"{len(r['all_devices'])} device(s); per-frame medians over "
               "the same views, FFT backend chosen per device:", ""]
         L += table(["#", "device", "platform", "type", "volume", "kernel", "FFT", "frame ms (median)", "frame p90",
                     "preprocessing ms"],
@@ -278,31 +288,39 @@ def sec_table1(r, res):
             return "—"
         return fmt(med(m["cum_sum_" + key])) + (f" / {fmt(med(m['cum_wall_' + key]))}" if wall else "")
     sm = vols.get("small")
-    L += ["", "### Table I next to the paper", "", "Cumulative time until each stage's result is available; paper: seconds "
+    L += ["", "### Table I next to the paper", "",
+          "Cumulative time until each stage's result is available; paper: seconds "
           "on a Pentium III 500 MHz; ours: ms, `stage sum / wall` (stage sum: profiling times + host inverse FFT), medians "
           "over views. The paper's 1.44 s for level 1 is below its level 2 although cumulative (quoted as printed).", ""]
-    rows = [row("FWVR with view interpolation (Alg. 3)", 0.04, "see the interp section", "", 0.18, "see the interp section", "")]
-    for label, key, a, b in PAPER_TABLE1 + [("Native level-M preview (slice + FWD + image(M, native))", "native", None, None)]:
-        rows.append(row(label, fmt(a), cell(sm, "non_pyramidal", key, key != "slice"), cell(sm, "pyramidal", key, key != "slice"),
-                        fmt(b), cell(big, "non_pyramidal", key, key != "slice"), cell(big, "pyramidal", key, key != "slice")))
+    rows = [row("FWVR with view interpolation (Alg. 3)", 0.04, "see the interp section", "", 0.18,
+                "see the interp section", "")]
+    for label, key, a, b in PAPER_TABLE1 + [("Native level-M preview (slice + FWD + image(M, native))", "native", None,
+                                             None)]:
+        rows.append(row(label, fmt(a), cell(sm, "non_pyramidal", key, key != "slice"), cell(sm, "pyramidal", key,
+                                                                                            key != "slice"),
+                        fmt(b), cell(big, "non_pyramidal", key, key != "slice"), cell(big, "pyramidal", key,
+                                                                                      key != "slice")))
     L += table(["Table I row", "paper 128^3 (s)", f"ours {get(sm, 'name')} non-pyr (ms)", "pyr (ms)", "paper 256^3 (s)",
                 f"ours {get(big, 'name')} non-pyr (ms)", "pyr (ms)"], rows)
     for v in r.get("volumes", []):
         M, a, b = v["levels"], v["schemes"]["non_pyramidal"]["medians"], v["schemes"]["pyramidal"]["medians"]
         mm = lambda m, k: med(m.get(k)) if k in m else None
         wall = lambda m, k: f"**{fmt(mm(m, k))}** ({fmt(m[k]['p90'])})"
-        L += [f"### {v['name']} (M = {M})", "", f"Volume {v['dims']}, image {v['image']['width']}x{v['image']['height']}, "
+        L += [f"### {v['name']} (M = {M})", "",
+              f"Volume {v['dims']}, image {v['image']['width']}x{v['image']['height']}, "
               f"slice grid {v['slice_grid']}, {v['views']} views x {v['repeats']} sequences; preprocessing "
               f"{fmt(v['preprocess']['total_ms'])} ms once. kernel: OpenCL profiling time; FFT: host inverse FFT + crop; "
               "rest: wall - kernel - FFT (latency, uploads and scheduler slices lost to other jobs); wall p90 in brackets:", ""]
         rows = [row(n, fmt(mm(a, k)), "", "", "", fmt(mm(b, k)), "", "", "")
-                for n, k in (("slice extraction", "slice"), ("expand half → full plane", "expand"), (f"FWD ({M} levels)", "fwd"))]
+                for n, k in (("slice extraction", "slice"), ("expand half → full plane", "expand"),
+                             (f"FWD ({M} levels)", "fwd"))]
         k3 = lambda m: mm(m, "slice") + mm(m, "expand") + mm(m, "fwd")
         rows.append(row("start() = slice + expand + FWD", *[x for m in (a, b) for x in
                         (fmt(k3(m)), "", fmt(mm(m, "start_wall") - k3(m)), wall(m, "start_wall"))]))
         for k in range(M, -1, -1):
             rows.append(row(f"image({k}): {'first picture' if k == M else 'refinement'}", *[x for m in (a, b) for x in
-                            (fmt(mm(m, f"L{k}_fwr")), fmt(mm(m, f"L{k}_ifft")), fmt(mm(m, f"L{k}_over")), wall(m, f"L{k}_wall"))]))
+                            (fmt(mm(m, f"L{k}_fwr")), fmt(mm(m, f"L{k}_ifft")), fmt(mm(m, f"L{k}_over")), wall(m,
+                                                                                                               f"L{k}_wall"))]))
         f = v["fvr_reference"]["medians"]
         rows.append(row("reference: FVR frame (tables + slice kernel, half-plane C2R)",
                         f"{fmt(med(f['tables']))} + {fmt(med(f['slice']))}", fmt(med(f["ifft"])), "", f"**{fmt(med(f['wall']))}**",
@@ -319,8 +337,10 @@ def sec_table1(r, res):
         for x in e["rows"]:
             for i, l in enumerate(x["per_level"]):
                 first = i == 0
-                rows.append(row(x["levels"] if first else "", x["slice_grid"] if first else "", x["coarsest_bins"] if first else "",
-                                l["level"], fmt(l["rel_l2"], 4), fmt(l["grey_rms"]), fmt(l["grey_linf"], 1), pct(l["within5"]),
+                rows.append(row(x["levels"] if first else "", x["slice_grid"] if first else "",
+                                x["coarsest_bins"] if first else "",
+                                l["level"], fmt(l["rel_l2"], 4), fmt(l["grey_rms"]), fmt(l["grey_linf"],
+                                                                                         1), pct(l["within5"]),
                                 fmt(x["level0_vs_fvr_rel_l2"]) if first else ""))
         L += table(["M", "slice grid", "coarsest bins", "level K", "rel L2", "grey RMS", "grey L∞", "within 5 grey",
                     "level 0 vs FVR"], rows)
@@ -344,11 +364,13 @@ def sec_compact(r, res):
               f"error of int16 against float32 images; the interpolation error es4 vs es8 is "
               f"{fmt(ct['interp_es4_vs_es8_max_rel_l2'], 3, True)} for scale):", ""]
         L += table(["scale per", "max rel L2", "mean rel L2", "max grey L∞", "max grey RMS", "spectrum"],
-                   [row(s["scheme"], *[fmt(s[k], 3, True) for k in ("max_rel_l2", "mean_rel_l2", "max_grey_linf", "max_grey_rms")],
+                   [row(s["scheme"], *[fmt(s[k], 3, True) for k in ("max_rel_l2", "mean_rel_l2", "max_grey_linf",
+                                                                    "max_grey_rms")],
                         f"{fmt(s['spectrum_bytes'] / 2 ** 20, 4, True)} MiB") for s in ct["int16"]])
         L += [f"float32 spectrum {fmt(ct['float32_spectrum_bytes'] / 2 ** 20, 4, True)} MiB; per-axis padding "
               f"{ct['padded_per_axis']} vs cubic padding {fmt(ct['spectrum_bytes_cubic_padding'] / 2 ** 20, 4, True)} MiB; "
-              f"`--crop auto` box {ct['crop_box']}.", ""] + image(res, "compact_int16", "int16 error next to the kernel's")
+              f"`--crop auto` box {ct['crop_box']}.", ""] + image(res, "compact_int16",
+                                                                  "int16 error next to the kernel's")
     elif ct:
         L += [f"CThead part skipped: {ct.get('skipped')}.", ""]
     ok = [b for b in big if "error" not in b]
@@ -377,7 +399,8 @@ def sec_interp(runs_by_file, res):
     L += ["Errors are DESIGN.md grey values of the full-size level-M image against direct FWVR at level M; stacks hold "
           "the whole sphere with K = 2 pole rings unless marked (hemisphere: the paper's mirrored layout; K = 1: its "
           "regular grid). Paper: 93 % (10°) and 98 % (5°) within 5 grey values at the worst view, L2 < 1 grey value.", ""]
-    names = {"d10": "10°", "d5": "5°", "d10x5": "Δθ 10°, Δφ 5°", "d10-hemisphere": "10°, hemisphere", "d10-K1": "10°, K = 1"}
+    names = {"d10": "10°", "d5": "5°", "d10x5": "Δθ 10°, Δφ 5°", "d10-hemisphere": "10°, hemisphere",
+             "d10-K1": "10°, K = 1"}
     rows, speed = [], []
     for stem, d in runs_by_file.items():
         if "runs" not in d:
@@ -385,7 +408,8 @@ def sec_interp(runs_by_file, res):
         data = f"CThead M{d['levels']}" if d["dataset"] == "cthead" else f"128³ M{d['levels']}"
         for x in d["runs"]:
             p, t = x["phi_sweep_theta90"], x["theta_sweep_phi45"]
-            rows.append(row(f"{data}, {names.get(x['stack'], x['stack'])}", x["scheme"], f"{fmt(x['stack_bytes'] / 2 ** 20, 1)} MiB",
+            rows.append(row(f"{data}, {names.get(x['stack'], x['stack'])}", x["scheme"],
+                            f"{fmt(x['stack_bytes'] / 2 ** 20, 1)} MiB",
                             f"{fmt(x['build_ms'] / 1000, 1)} s", f"{pct(p['worst_within5'], 4)} / {fmt(p['max_grey_linf'], 1)} / "
                             f"{fmt(p['max_grey_rms'])}", f"{pct(t['worst_within5'], 4)} ({fmt(t['worst_view_deg'][0], 0)}°) / "
                             f"{fmt(t['max_grey_rms'])}"))
@@ -422,7 +446,8 @@ def sec_pareto(r, res):
     L += table(["configuration", "median ms", "p90 ms", "worst rel L2", "median rel L2", "front"],
                [row(c["label"] + (" **(paper)**" if c.get("paper") else "") + (" **(default)**" if c.get("default") else ""),
                     *((f"failed: {c['error']}", "", "", "", "") if "error" in c else
-                      (fmt(c["ms_median"]), fmt(c["frame_ms"]["p90"]), fmt(c["rel_l2_worst"], 4), fmt(c["rel_l2_median"], 4),
+                      (fmt(c["ms_median"]), fmt(c["frame_ms"]["p90"]), fmt(c["rel_l2_worst"], 4),
+                       fmt(c["rel_l2_median"], 4),
                        "**yes**" if c in front else ""))) for c in cfgs])
     return L
 
@@ -437,10 +462,12 @@ def sec_scaling(r, res):
           f"N^{ex('raycast_frame')} (model 3); only view interpolation at native level M escapes the growth "
           f"(N^{ex('interp_native_frame')}). Preprocessing grows like N^{ex('fvr_preprocess')} (N^3 log N). A 2x jitter of "
           "one point moves a fitted exponent by up to log 2 / log(N_max / N_min).", ""]
-    L += table(["series", "fitted exponent, all N", "cost model", "model's exponent over these N", f"exponent N >= {LARGE_N}",
+    L += table(["series", "fitted exponent, all N", "cost model", "model's exponent over these N",
+                f"exponent N >= {LARGE_N}",
                 f"model's exponent N >= {LARGE_N}", "log residual RMS (all N)", "values (N: value)"],
                [row(s["label"], fmt(s["exponent"], 3, True), s["model"], fmt(s["model_exponent"], 3, True),
-                    fmt(s["exponent_large"], 3, True), fmt(s["model_exponent_large"], 3, True), fmt(s["log_residual_rms"], 2, True),
+                    fmt(s["exponent_large"], 3, True), fmt(s["model_exponent_large"], 3,
+                                                           True), fmt(s["log_residual_rms"], 2, True),
                     ", ".join(f"{n}: " + (f"{fmt(y / 2 ** 20, 3, True)} MiB" if s["kind"] == "memory" else f"{fmt(y, 3, True)} ms")
                               for n, y in zip(s["n"], s["y"]))) for s in ser.values()])
     find = lambda g, n: next((x for x in runs if x.get("group") == g and x["n"] == n and "error" not in x), None)
@@ -451,15 +478,19 @@ def sec_scaling(r, res):
         a, b = find("spectral", n), find("raycast", n)
         cast = f"{ms(b, 'raycast')} ({b['raycast']['views']} views)" if b else "failed"
         rows.append(row(f"{n}^3", *((f"{a['image'][0] if 'image' in a else ''}", a["levels"], a["slice_size"],
-                                     mib(a["plan"]["spectrum_device"]), f"{fmt(a['preprocess_ms'], 3, True)} ms", ms(a, "fvr"),
+                                     mib(a["plan"]["spectrum_device"]), f"{fmt(a['preprocess_ms'], 3, True)} ms", ms(a,
+                                                                                                                     "fvr"),
                                      ms(a, "fwvr_full_l0"), ms(a, "fwvr_native_lM"),
                                      f"{a['stack']['nodes']} / {fmt(a['stack']['build_ms'] / 1000, 3, True)} s",
-                                     ms(a, "interp_native"), ms(a, "interp_full")) if a else ("failed",) + ("",) * 10), cast,
-                        fmt(get(a, "fvr", "rel_l2_first_view"), 3, True), fmt(get(b, "raycast", "rel_l2_first_view"), 3, True)))
+                                     ms(a, "interp_native"), ms(a,
+                                                                "interp_full")) if a else ("failed",) + ("",) * 10), cast,
+                        fmt(get(a, "fvr", "rel_l2_first_view"), 3, True), fmt(get(b, "raycast", "rel_l2_first_view"),
+                                                                              3, True)))
         mem.append(row(f"{n}^3", *((mib(a["peak_preprocess_bytes"]), mib(a["resident_after_preprocess_bytes"]),
                                     mib(a["resident_render_bytes"]), mib(a["peak_total_bytes"]), mib(a["plan"]["host_peak"]),
                                     mib(a["plan"]["host_render"])) if a else ("",) * 6), mib(b["peak_total_bytes"]) if b else ""))
-    L += table(["N", "image", "M", "slice", "spectrum (plan)", "preprocess", "FVR frame", "FWVR L0 full", "FWVR LM native",
+    L += table(["N", "image", "M", "slice", "spectrum (plan)", "preprocess", "FVR frame", "FWVR L0 full",
+                "FWVR LM native",
                 "stack nodes / build", "interp native", "interp full", "ray caster", "FVR rel L2", "ray rel L2"], rows)
     L += table(["N", "preprocessing peak RSS", "resident after preprocessing", "after FWVR frames", "peak with stack",
                 "MemoryPlan host_peak", "MemoryPlan host_render", "ray caster peak"], mem)
@@ -467,14 +498,18 @@ def sec_scaling(r, res):
 
 
 def sec_stability(r, res):
-    L = ["## Stability: where the methods fail (issue 5)", ""] + header(r, ", charts `stability_*.png` by `bench/plots.py`")
+    L = ["## Stability: where the methods fail (issue 5)", ""] + header(r,
+                                                                        ", charts `stability_*.png` by `bench/plots.py`")
     gh = r.get("ghosts", {})
-    L += ["### No zero padding: aliasing ghosts", ""] + image(res, "stability_ghosts", "energy outside the shadow vs padding")
+    L += ["### No zero padding: aliasing ghosts", ""] + image(res, "stability_ghosts",
+                                                              "energy outside the shadow vs padding")
     rows = []
     for part, name in (("phantom", "Gaussians 64^3"), ("cthead", "CThead")):
         for x in get(gh, part, "runs") or []:
-            rows.append(row(name, x["config"], x["pad"], *((f"failed: {x['error']}", "", "", "", "") if "error" in x else
-                            ("x".join(map(str, x["padded"])), pct(x["ghost_fraction_max"]), pct(x["ghost_fraction_median"]),
+            rows.append(row(name, x["config"], x["pad"], *((f"failed: {x['error']}", "", "", "",
+                                                            "") if "error" in x else
+                            ("x".join(map(str, x["padded"])), pct(x["ghost_fraction_max"]),
+                             pct(x["ghost_fraction_median"]),
                              pct(x["ghost_peak_max"]), fmt(x["rel_l2_max"], 3, True)))))
     L += table(["volume", "configuration", "pad", "padded size", "ghost energy, worst view", "median view",
                 "brightest ghost / image peak", "worst rel L2 (vs reference)"], rows)
@@ -484,31 +519,37 @@ def sec_stability(r, res):
     L += ["### No deapodisation: dishing", ""] + image(res, "stability_dishing", "ball profile over exact")
     L += table(["kernel", "deapodised", "centre / exact", "edge / exact (0.6–0.75 R)", "dishing 1 - edge/centre",
                 "max deviation, |s| <= 0.75 R", "axis-aligned view: centre / exact", "axis-aligned: max deviation"],
-               [row(x["interp"], "yes" if x["deapodize"] else "no", fmt(x["centre_ratio"], 5, True), fmt(x["edge_ratio"], 5, True),
+               [row(x["interp"], "yes" if x["deapodize"] else "no", fmt(x["centre_ratio"], 5, True),
+                    fmt(x["edge_ratio"], 5, True),
                     pct(x["dishing"]), pct(x["max_deviation"]), fmt(x["aligned"]["centre_ratio"], 5, True),
                     pct(x["aligned"]["max_deviation"])) for x in di.get("runs", [])])
     de = r.get("depth", {})
     L += ["### M too deep", ""] + image(res, "stability_depth", "error of the level-M image vs M")
-    L += table(["M", "allowed", "slice grid", "C^M bins per side", "level-M rel L2 (worst view)", "level-M within-5 (worst)",
+    L += table(["M", "allowed", "slice grid", "C^M bins per side", "level-M rel L2 (worst view)",
+                "level-M within-5 (worst)",
                 "level-0 rel L2", "refusal"],
                [row(x["levels"], "yes", x["slice_size"], x["coef_bins"], fmt(x["rel_l2_level_M_max"], 3, True),
                     pct(x["within5_level_M_worst"]), fmt(x["rel_l2_level_0_max"], 3, True), "") if x["allowed"] else
-                row(x["levels"], "**no**", "", "", "", "", "", f"exit {x['refusal_kind']}: {x['refusal']}") for x in de.get("runs", [])])
+                row(x["levels"], "**no**", "", "", "", "", "",
+                    f"exit {x['refusal_kind']}: {x['refusal']}") for x in de.get("runs", [])])
     gr, po = get(r, "interp", "grid") or {}, get(r, "interp", "pole") or {}
-    L += ["### Coarse angle grids (view interpolation, bilinear)", ""] + image(res, "stability_grid", "error vs increment")
+    L += ["### Coarse angle grids (view interpolation, bilinear)", ""] + image(res, "stability_grid",
+                                                                               "error vs increment")
     L += [f"On {gr.get('volume')} (M = {gr.get('levels')}, {gr.get('views')}, reference {gr.get('reference')}); paper, Fig. 4: "
           "98 % at 5°, 93 % at 10°.", ""]
     L += table(["increment", "nodes", "build", "worst-view within-5", "worst view (theta, phi)", "max grey RMS",
                 "median grey RMS", "max rel L2"],
                [row(f"{x['delta_deg']:g} deg", f"failed: {x['error']}", "", "", "", "", "", "") if "error" in x else
                 row(f"{x['delta_deg']:g} deg", x["nodes"], f"{fmt(x['build_s'], 3, True)} s", pct(x["within5_worst"]),
-                    f"({fmt(x['worst_view'][0], 3, True)}, {fmt(x['worst_view'][1], 3, True)})", fmt(x["grey_rms_max"], 3, True),
+                    f"({fmt(x['worst_view'][0], 3, True)}, {fmt(x['worst_view'][1], 3, True)})", fmt(x["grey_rms_max"],
+                                                                                                     3, True),
                     fmt(x["grey_rms_median"], 3, True), fmt(x["rel_l2_max"], 3, True)) for x in gr.get("runs", [])])
     L += ["### Near the pole (theta < delta theta)", ""] + image(res, "stability_pole", "pole refinement 1 vs 2")
     L += table(["pole refinement", "nodes", "pole views: worst within-5", "pole: max grey RMS",
                 "equator (45, 85 deg): worst within-5", "equator: max grey RMS"],
                [row(f"{x['pole_refine']} ({'paper' if x['pole_refine'] == 1 else 'library default'})", x["nodes"],
-                    pct(x["pole"]["within5_worst"]), fmt(x["pole"]["grey_rms_max"], 3, True), pct(x["equator"]["within5_worst"]),
+                    pct(x["pole"]["within5_worst"]), fmt(x["pole"]["grey_rms_max"], 3,
+                                                         True), pct(x["equator"]["within5_worst"]),
                     fmt(x["equator"]["grey_rms_max"], 3, True)) for x in po.get("runs", [])])
     return L
 
@@ -516,7 +557,8 @@ def sec_stability(r, res):
 def sec_peers(r, res):
     ph, ct, fn = r.get("phantom", {}), r.get("cthead", {}), r.get("finufft", {})
     pl = ct.get("plastimatch", {})
-    L = ["## Peers: plastimatch DRR, the library's ray caster, FINUFFT (issue 5)", ""] + header(r, ", chart `peers.png`")
+    L = ["## Peers: plastimatch DRR, the library's ray caster, FINUFFT (issue 5)", ""] + header(r,
+                                                                                                ", chart `peers.png`")
     L += image(res, "peers", "FINUFFT and our slice kernels; one CThead image per method")
     if "skipped" in ct:
         return L + [f"CThead parts skipped: {ct['skipped']}."]
@@ -533,7 +575,8 @@ def sec_peers(r, res):
         q = pl["ratio_net_over_fvr"]
         rows += [row(f"plastimatch exact DRR, minus start-up ({fmt(med(pl['startup_ms']))} ms on a 4^3 volume)",
                      fmt(pl["net_ms_median"]), f"{fmt(q, 1)}x", ">= 10x", f"**{'met' if q >= 10 else 'not met'}**"),
-                 row("plastimatch, whole process", fmt(med(pl["gross_ms"])), f"{fmt(pl['ratio_gross_over_fvr'], 1)}x", "", "")]
+                 row("plastimatch, whole process", fmt(med(pl["gross_ms"])), f"{fmt(pl['ratio_gross_over_fvr'], 1)}x",
+                     "", "")]
     L += table(["", "median ms per view", "/ FVR frame", "target", "verdict"], rows)
     L += [f"Accuracy that chose the ray caster (Gaussian-blob phantom 64^3, {ph.get('views')} views, worst rel L2 against "
           "the analytic projection):", ""]
@@ -566,7 +609,8 @@ def sec_peers(r, res):
         L += table(["method", "tolerance / setting", "precision", "ms per slice", "ms per slice batched", "rel error"],
                    [row("FINUFFT", f"eps {fmt(e['eps'])}", e["precision"], fmt(e["ms_single"]), fmt(e["ms_batched"]),
                         fmt(e["rel_err"])) for e in fn["runs"]] +
-                   [row("fwvr slice kernel", f"{e['interp']}, pad {fmt(e['pad'], 1)} (preprocessing {fmt(e['preprocess_ms'])} "
+                   [row("fwvr slice kernel",
+                        f"{e['interp']}, pad {fmt(e['pad'], 1)} (preprocessing {fmt(e['preprocess_ms'])} "
                         "ms once)", "float32", fmt(e["slice_ms"]), "", fmt(e["rel_err"])) for e in fn["ours_errors"]])
     return L + [f"- Skipped: {s}" for s in r.get("skipped", [])]
 
@@ -582,7 +626,8 @@ def sec_stream(r, res):
         L += [f"### {v['name']} (M = {v['levels']}, {v['wavelet']}, image {v['width']}x{v['height']}, slice grid "
               f"{v['slice_size']}, view θ {fmt(v['view_deg'][0], 0)}° φ {fmt(v['view_deg'][1], 0)}°)", ""]
         L += table(["payload", "level", "chunk bytes", "bytes so far", "arrived ms", "image ready ms"],
-                   [row(e, l["level"], l["chunk_bytes"], l["bytes_so_far"], fmt(l["arrived_ms"], 1), fmt(l["shown_ms"], 1))
+                   [row(e, l["level"], l["chunk_bytes"], l["bytes_so_far"], fmt(l["arrived_ms"], 1), fmt(l["shown_ms"],
+                                                                                                         1))
                     for e in ("float32", "int16") for l in v[e]["levels"]])
         L += table(["what", "bytes", "first image ms", "full resolution ms"],
                    [row(f"coefficient stream, {e}", v[e]["total_bytes"], fmt(v[e]["first_image_ms"], 1),
@@ -599,7 +644,8 @@ def sec_stream(r, res):
     return L
 
 
-SECTIONS = [("fvr-stages", "fvr_stages", sec_fvr), ("fwvr-table1", "fwvr_table1", sec_table1), ("compact", "compact", sec_compact),
+SECTIONS = [("fvr-stages", "fvr_stages", sec_fvr), ("fwvr-table1", "fwvr_table1", sec_table1), ("compact", "compact",
+                                                                                                sec_compact),
             ("interp", "interp_*", sec_interp), ("pareto", "pareto", sec_pareto), ("scaling", "scaling", sec_scaling),
             ("stability", "stability", sec_stability), ("peers", "peers", sec_peers), ("stream", "stream", sec_stream)]
 
@@ -618,9 +664,12 @@ def headline(res, sfx):
         frame = {c["interp"]: med(c["frame"]["total_ms"]) for c in v["configs"] if c["fft"] == "fftw"}
         prep = next(med(c["preprocess"]["total_ms"]) for c in v["configs"])
         ratio = next((c["ratio_opencl_over_cpp"] for c in v["slice_compare"] if c["interp"] == "bspline3"), math.nan)
-        rows += [(f"FVR frame, {v['name']}: " + " / ".join(frame), " / ".join(ms(x) for x in frame.values()), "fvr_stages.json"),
-                 (f"preprocessing (pad, deapodise, 3-D FFT, upload), {v['name']}", f"{prep / 1000:.2f} s", "fvr_stages.json"),
-                 ("OpenCL slice kernel / the same loop in C++, bspline3", f"{ratio:.2f}×", "fvr_stages.json")][:3 if frame else 0]
+        rows += [(f"FVR frame, {v['name']}: " + " / ".join(frame), " / ".join(ms(x) for x in frame.values()),
+                  "fvr_stages.json"),
+                 (f"preprocessing (pad, deapodise, 3-D FFT, upload), {v['name']}", f"{prep / 1000:.2f} s",
+                  "fvr_stages.json"),
+                 ("OpenCL slice kernel / the same loop in C++, bspline3", f"{ratio:.2f}×",
+                  "fvr_stages.json")][:3 if frame else 0]
         break
     for v in J("fwvr_table1").get("volumes", [])[-1:]:
         m = v["schemes"]["non_pyramidal"]["medians"]
@@ -664,10 +713,12 @@ def headline(res, sfx):
 
 
 def preamble(res, sfx, rows):
-    first = next((r for r in (load(p) for p in sorted(glob.glob(os.path.join(res, f"*{sfx}.json")))) if r and "machine" in r), {})
+    first = next((r for r in (load(p) for p in sorted(glob.glob(os.path.join(res,
+                                                                             f"*{sfx}.json")))) if r and "machine" in r), {})
     m, d = first.get("machine", {}), first.get("device", {})
     suite = get(load(os.path.join(res, f"suite_timing{sfx}.json")), "total_seconds")
-    L = ["# fwvr benchmark report", "", "Each section below is written by `bench/summarize.py` from the JSON of one study "
+    L = ["# fwvr benchmark report", "",
+         "Each section below is written by `bench/summarize.py` from the JSON of one study "
          "of `fwvr-bench` in this directory (between `<!-- name:begin -->` and `<!-- name:end -->` markers).", ""]
     if m:
         L += [f"**Machine**: {m.get('cpu_model', '?')}, {m.get('logical_cores', '?')} logical cores (shared with other jobs), "
@@ -676,7 +727,8 @@ def preamble(res, sfx, rows):
               "runs; compare numbers within one section.", ""]
     L += ["**Regenerate**: `bench/run_bench.sh` (full suite" + (f", {suite / 60:.0f} min in the last run" if suite else "")
           + "; `--quick` is the ≤ 3 min CI smoke test). Peers: `scripts/install-peers.sh`.", ""]
-    return "\n".join(L + (["## Where we stand", ""] + table(["measured", "result", "from"], rows) if rows else []) + [""])
+    return "\n".join(L + (["## Where we stand", ""] + table(["measured", "result", "from"],
+                                                            rows) if rows else []) + [""])
 
 
 def splice(text, name, body):
@@ -699,7 +751,8 @@ def main(argv):
     body = text[first.start():] if first else ""
     for name, stem, make in SECTIONS:
         if stem == "interp_*":
-            files = sorted(p for p in glob.glob(os.path.join(res, "interp_*.json")) if p.endswith("_quick.json") == quick)
+            files = sorted(p for p in glob.glob(os.path.join(res,
+                                                             "interp_*.json")) if p.endswith("_quick.json") == quick)
             data = {os.path.basename(p)[:-5].replace("_quick", ""): load(p) for p in files}
             data = {k: v for k, v in data.items() if v}
         else:
@@ -713,7 +766,8 @@ def main(argv):
     if readme and rows and os.path.exists(readme):
         block = ("Headline numbers of the last full `bench/run_bench.sh` run (written by `bench/summarize.py` from the JSON "
                  "in `bench/results/`; the whole story, charts and the peers in "
-                 "[`bench/results/REPORT.md`](bench/results/REPORT.md)):\n\n" + "\n".join(table(["measured", "result", "from"], rows)))
+                 "[`bench/results/REPORT.md`](bench/results/REPORT.md)):\n\n" + "\n".join(table(["measured", "result",
+                                                                                                 "from"], rows)))
         r = open(readme).read()
         new = "<!-- bench-headline:begin -->\n" + block + "<!-- bench-headline:end -->"
         if "<!-- bench-headline:begin -->" in r:
