@@ -28,7 +28,8 @@ struct SliceStage::Impl {
         extractor(state, spectrum) {}
   ~Impl() {
     if (mapped) clEnqueueUnmapMemObject(state.queue.get(), spectrum.buffer.get(), mapped, 0, nullptr, nullptr);
-    if (mapped_scales) clEnqueueUnmapMemObject(state.queue.get(), spectrum.scales.get(), mapped_scales, 0, nullptr, nullptr);
+    if (mapped_scales)
+      clEnqueueUnmapMemObject(state.queue.get(), spectrum.scales.get(), mapped_scales, 0, nullptr, nullptr);
     clFinish(state.queue.get());
   }
 
@@ -63,7 +64,9 @@ SliceStage& SliceStage::operator=(SliceStage&&) noexcept = default;
 
 const SpectrumGeometry& SliceStage::geometry() const { return impl_->spectrum.geometry; }
 const PreprocessTimes& SliceStage::preprocess_times() const { return impl_->spectrum.times; }
-int SliceStage::taps() const { return impl_->spectrum.kernel.width * impl_->spectrum.kernel.width * impl_->spectrum.kernel.width; }
+int SliceStage::taps() const {
+  return impl_->spectrum.kernel.width * impl_->spectrum.kernel.width * impl_->spectrum.kernel.width;
+}
 int SliceStage::slice_size(const ImageGeometry& image) const { return impl_->grid(image).size; }
 
 double SliceStage::run_device(const View& view, const ImageGeometry& image) {
@@ -92,11 +95,11 @@ double SliceStage::run_reference(const View& view, const ImageGeometry& image) {
   s.reference.resize(std::size_t(grid.size / 2 + 1) * std::size_t(grid.size));
   auto t0 = std::chrono::steady_clock::now();
   if (g.precision == Precision::int16)
-    detail::extract_slice_host(static_cast<const std::int16_t*>(s.mapped), static_cast<const float*>(s.mapped_scales), g,
-                               s.spectrum.kernel, tables, grid.size, s.reference.data());
+    detail::extract_slice_host(static_cast<const std::int16_t*>(s.mapped), static_cast<const float*>(s.mapped_scales),
+                               g, s.spectrum.kernel, tables, grid.size, s.reference.data());
   else
-    detail::extract_slice_host(static_cast<const std::complex<float>*>(s.mapped), g, s.spectrum.kernel, tables, grid.size,
-                               s.reference.data());
+    detail::extract_slice_host(static_cast<const std::complex<float>*>(s.mapped), g, s.spectrum.kernel, tables,
+                               grid.size, s.reference.data());
   return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
 }
 
@@ -124,7 +127,8 @@ SpectrumSamples SliceStage::spectrum_samples(const View& view, const ImageGeomet
       if (!in_band) continue;
       const auto& pc = t.col_phase[std::size_t(m + M / 2)];
       const auto& pr = t.row_phase[std::size_t(ns + M / 2)];
-      const std::complex<double> phase = std::complex<double>(pc.s[0], pc.s[1]) * std::complex<double>(pr.s[0], pr.s[1]);
+      const std::complex<double> phase =
+          std::complex<double>(pc.s[0], pc.s[1]) * std::complex<double>(pr.s[0], pr.s[1]);
       out.values.emplace_back(std::complex<double>(slice[std::size_t(n) * std::size_t(mh) + std::size_t(m)]) / phase);
       out.omega.push_back(w);
     }
