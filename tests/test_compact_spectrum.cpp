@@ -173,7 +173,7 @@ TEST_CASE("an impossible memory plan fails before allocating, naming sizes and a
       FAIL("constructed a plan over the limit");
     } catch (const Error& e) {
       INFO(e.what());
-      CHECK(std::string(e.what()).find("--precision int16 would fit") != std::string::npos);
+      CHECK(std::string(e.what()).find("SpectrumOptions::precision int16 would fit") != std::string::npos);
     }
     EnvGuard tiny("1");
     try {

@@ -42,13 +42,13 @@ TEST_CASE("raw failure modes", "[io][raw][errors]") {
   write_bytes(p, std::string(24, '\0'));
   fwvr::RawOptions o;
   std::string m = error_of([&] { fwvr::load_volume_file(p, o); }, ErrorKind::Usage);
-  CHECK_THAT(m, Contains(p) && Contains("--dims"));
+  CHECK_THAT(m, Contains(p) && Contains("RawOptions::dims"));
   o.dims = std::array<std::size_t, 3>{2, 3, 2};
   m = error_of([&] { fwvr::load_volume_file(p, o); }, ErrorKind::Usage);
-  CHECK_THAT(m, Contains("--type"));
+  CHECK_THAT(m, Contains("RawOptions::type"));
   o.type = "float16";
   m = error_of([&] { fwvr::load_volume_file(p, o); }, ErrorKind::Usage);
-  CHECK_THAT(m, Contains("--type") && Contains("'float16'"));
+  CHECK_THAT(m, Contains("RawOptions::type") && Contains("'float16'"));
   o.type = "int16";
   o.dims = std::array<std::size_t, 3>{0, 3, 2};
   m = error_of([&] { fwvr::load_volume_file(p, o); }, ErrorKind::Usage);
@@ -86,5 +86,5 @@ TEST_CASE("load_volume_file: unknown extensions and misplaced raw options are us
   fwvr::RawOptions o;
   o.type = "float";
   m = error_of([&] { fwvr::load_volume_file(dir.file("v.nrrd"), o); }, ErrorKind::Usage);
-  CHECK_THAT(m, Contains("--dims") && Contains("header"));
+  CHECK_THAT(m, Contains("RawOptions") && Contains("header"));
 }

@@ -217,7 +217,7 @@ cl::Mem create_buffer(DeviceState& state, cl_mem_flags flags, std::size_t bytes,
   if (bytes > state.info.max_allocation)
     fail(ErrorKind::Device, std::string("device buffer for ") + purpose + " needs " + std::to_string(bytes >> 20) +
                                 " MiB, more than the device's max allocation of " +
-                                std::to_string(state.info.max_allocation >> 20) + " MiB (try a smaller --pad or --size)");
+                                std::to_string(state.info.max_allocation >> 20) + " MiB (try a smaller SpectrumOptions::pad or ImageGeometry::size)");
   cl_int err = CL_SUCCESS;
   cl::Mem mem(clCreateBuffer(state.context.get(), flags, bytes, host, &err));
   if (err != CL_SUCCESS) cl::throw_cl_error("clCreateBuffer", err, std::string(purpose) + ", " + std::to_string(bytes) + " bytes");

@@ -8,7 +8,7 @@ namespace fwvr::cli {
 namespace {
 
 // Longer names first where one is a prefix of another (SpectrumOptions::precision/pad).
-constexpr std::array<std::pair<std::string_view, std::string_view>, 20> kApiToFlag{{
+constexpr std::array<std::pair<std::string_view, std::string_view>, 22> kApiToFlag{{
     {"SpectrumOptions::precision/pad", "--precision/--pad"},
     {"SpectrumOptions::precision", "--precision"},
     {"SpectrumOptions::pad", "--pad"},
@@ -29,6 +29,8 @@ constexpr std::array<std::pair<std::string_view, std::string_view>, 20> kApiToFl
     {"StreamServerOptions::max_clients", "--max-clients"},
     {"RawOptions::dims", "--dims"},
     {"RawOptions::spacing", "--spacing"},
+    {"RawOptions::type", "--type"},
+    {"WaveletOptions::wavelet", "--wavelet"},
 }};
 
 }  // namespace

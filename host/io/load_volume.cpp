@@ -17,7 +17,7 @@ Volume load_volume_file(const std::string& path, const RawOptions& raw) {
   // .raw, .raw.gz, or any other file described by --dims and --type.
   if (ext == ".raw" || io::has_suffix_ci(path, ".raw.gz") || raw_options) return read_raw(path, raw);
   io::usage_error(path, "unknown volume format " + io::quote(ext.empty() ? path : ext) +
-                            " (expected .nrrd, .nhdr, .mhd, .mha, .npy, or .raw[.gz] with --dims and --type)");
+                            " (expected .nrrd, .nhdr, .mhd, .mha, .npy, or .raw[.gz] with RawOptions::dims and RawOptions::type)");
 }
 
 }  // namespace fwvr

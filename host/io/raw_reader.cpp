@@ -10,11 +10,11 @@
 namespace fwvr {
 
 Volume read_raw(const std::string& path, const RawOptions& raw) {
-  if (!raw.dims) io::usage_error(path, "a headerless raw volume needs --dims X,Y,Z");
+  if (!raw.dims) io::usage_error(path, "a headerless raw volume needs RawOptions::dims X,Y,Z");
   if (!raw.type)
-    io::usage_error(path, "a headerless raw volume needs --type uint8|int8|uint16|int16|uint32|int32|float|double");
+    io::usage_error(path, "a headerless raw volume needs RawOptions::type uint8|int8|uint16|int16|uint32|int32|float|double");
   const auto type = io::type_from_name(*raw.type);
-  if (!type) io::usage_error(path, "unknown --type " + io::quote(*raw.type));
+  if (!type) io::usage_error(path, "unknown RawOptions::type " + io::quote(*raw.type));
   const auto& d = *raw.dims;
   for (std::size_t a = 0; a < 3; ++a)
     if (d[a] == 0) io::usage_error(path, "RawOptions::dims " + std::to_string(d[0]) + "," + std::to_string(d[1]) + "," +

@@ -208,12 +208,12 @@ ViewStack ViewStack::load(FwvrRenderer& renderer, const Volume& volume, const st
     if (h.spacing[a] != want.spacing[a]) bad("spacing", "differs from the volume's");
     if (h.padded[a] != want.padded[a]) bad("padded", "= " + std::to_string(h.padded[a]) + " differs from this spectrum's " + std::to_string(want.padded[a]) + " (SpectrumOptions::pad)");
   }
-  if (h.fingerprint != want.fingerprint) bad("fingerprint", "differs: the stack was made from another volume (or other --values)");
-  if (h.pad != want.pad) bad("pad", "= " + std::to_string(h.pad) + " differs from --pad " + std::to_string(want.pad));
-  if (h.interp != want.interp) bad("interp", "= " + h.interp + " differs from --interp " + want.interp);
+  if (h.fingerprint != want.fingerprint) bad("fingerprint", "differs: the stack was made from another volume (or other value mapping)");
+  if (h.pad != want.pad) bad("pad", "= " + std::to_string(h.pad) + " differs from SpectrumOptions::pad " + std::to_string(want.pad));
+  if (h.interp != want.interp) bad("interp", "= " + h.interp + " differs from SpectrumOptions::interp " + want.interp);
   if (h.deapodize != want.deapodize || h.prefilter != want.prefilter) bad("deapodize", "differs from the renderer's setting");
-  if (h.wavelet != want.wavelet) bad("wavelet", "= " + h.wavelet + " differs from --wavelet " + want.wavelet);
-  if (h.levels != want.levels) bad("levels", "= " + std::to_string(h.levels) + " differs from --levels " + std::to_string(want.levels));
+  if (h.wavelet != want.wavelet) bad("wavelet", "= " + h.wavelet + " differs from WaveletOptions::wavelet " + want.wavelet);
+  if (h.levels != want.levels) bad("levels", "= " + std::to_string(h.levels) + " differs from WaveletOptions::levels " + std::to_string(want.levels));
   ImageGeometry g{h.width, h.height, h.pixel};
   if (renderer.slice_size(g) != h.slice_size)
     bad("slice_size", "= " + std::to_string(h.slice_size) + " differs from the renderer's " + std::to_string(renderer.slice_size(g)) + " for this geometry");
