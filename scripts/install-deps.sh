@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# Installs every Debian package fwvr needs to build, test and benchmark.
+# Installs every Debian package fwvr needs to build, test and benchmark
+# (oclgrind: the OpenCL simulator scripts/check-oclgrind.sh checks the kernels on).
 # Idempotent: only missing packages are fetched; safe to run repeatedly.
 set -euo pipefail
 packages=(
@@ -7,6 +8,7 @@ packages=(
   ocl-icd-opencl-dev opencl-headers opencl-clhpp-headers pocl-opencl-icd clinfo
   libclfft-dev libfftw3-dev catch2 zlib1g-dev libpng-dev
   nlohmann-json3-dev libcli11-dev
+  oclgrind
   python3-numpy python3-pywt python3-matplotlib python3-scipy
 )
 missing=()
