@@ -234,7 +234,7 @@ if [ -z "$port" ]; then
 else
   run_case "client" "np_approx np_details" "$fwvr" client "127.0.0.1:$port" "${view[@]}" --quiet -o client
   run_case "client-native-int16" "np_approx np_details fwr_level" "$fwvr" client "127.0.0.1:$port" "${view[@]}" --native --int16 --quiet -o client-n
-  run_case "client-interactive" "" "$fwvr" client "127.0.0.1:$port" --theta 40 --phi 20 --interactive --quiet -o client-i
+  run_case "client-interactive" "np_approx" "$fwvr" client "127.0.0.1:$port" --theta 40 --phi 20 --interactive --quiet -o client-i
 fi
 kill -TERM "$serve_pid" 2>/dev/null
 wait "$serve_pid" 2>/dev/null
