@@ -1,13 +1,11 @@
 // Fourier-domain 2-D wavelet transform (paper eqs. 7–12), complex float2 arrays,
-// row-major [row][col], unnormalised DFT order. See host/wavelet/fourier_wavelet.hpp.
+// row-major [row][col], unnormalised DFT order. See host/pipeline/wavelet.hpp.
 //
 // Filter tables are computed in double on the host (exact responses, no truncation) and
 // uploaded as float: one float4 per bin holding two complex responses. Separable 2-D
 // filters are products of a row-table and a column-table entry, formed here, so the
 // tables stay O(rows + cols).
 // Work items: dimension 0 = column, dimension 1 = row, one output bin each.
-
-inline float2 cmul(float2 a, float2 b) { return (float2)(a.x * b.x - a.y * b.y, a.x * b.y + a.y * b.x); }
 
 // FWD, one level (eq. 11 with the fold of eq. 7): level j (rows × cols) → level j+1.
 // row_f[k], col_f[l] = (conj H̃(k/N), conj G̃(k/N)) of the level-j grid.

@@ -71,8 +71,6 @@ typedef short2 spec_t;
 typedef float2 spec_t;
 #endif
 
-inline float2 cmul(float2 a, float2 b) { return (float2)(a.x * b.x - a.y * b.y, a.x * b.y + a.y * b.x); }
-
 // Interpolated spectrum at one point; (ix, fx) ... are integer bin and fraction per axis.
 inline float2 sample_point(__global const spec_t* restrict spec, __global const float* restrict scales, int4 nblk,
                            int4 ext, int4 origin, int4 nyq, int ix, float fx, int iy, float fy, int iz, float fz) {

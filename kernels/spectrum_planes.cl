@@ -19,8 +19,3 @@ __kernel void expand_hermitian(__global const float2* restrict half_plane, int M
   full[n * M + m] = v;
 }
 
-// out = in · s (a real scale), e.g. for native-resolution images.
-__kernel void scale_plane(__global float2* restrict data, float s, int count) {
-  int i = get_global_id(0);
-  if (i < count) data[i] *= s;
-}

@@ -11,8 +11,6 @@
 //   row_shift = (H−1)/M0).
 // out: n × n complex.
 
-inline float2 cmul(float2 a, float2 b) { return (float2)(a.x * b.x - a.y * b.y, a.x * b.y + a.y * b.x); }
-
 __kernel void view_interp(__global const float2* restrict stack, int n, int count, int16 node, float16 weight, int16 flags,
                           float col_shift, float row_shift, __global float2* restrict out) {
   const int l = get_global_id(0), k = get_global_id(1);

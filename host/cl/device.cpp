@@ -181,14 +181,17 @@ cl_program DeviceState::program(const std::string& file, const std::string& opti
   auto key = std::make_pair(file, options);
   auto it = programs_.find(key);
   if (it != programs_.end()) return it->second.get();
-  std::string_view text;
-  for (auto& [name, src] : embedded_kernel_sources())
+  std::string_view common, text;
+  for (auto& [name, src] : embedded_kernel_sources()) {
     if (name == file) text = src;
+    if (name == "common.cl") common = src;
+  }
   if (text.empty()) fail(ErrorKind::Other, "internal: no embedded kernel source named " + file);
-  const char* ptr = text.data();
-  std::size_t len = text.size();
+  // kernels/common.cl first: the helpers every stage shares.
+  const char* ptrs[2] = {common.data(), text.data()};
+  const std::size_t lens[2] = {common.size(), text.size()};
   cl_int err = CL_SUCCESS;
-  cl::Program prog(clCreateProgramWithSource(context.get(), 1, &ptr, &len, &err));
+  cl::Program prog(clCreateProgramWithSource(context.get(), 2, ptrs, lens, &err));
   cl::check(err, "clCreateProgramWithSource");
   std::string opts = "-cl-std=CL1.2 " + options;
   err = clBuildProgram(prog.get(), 1, &device, opts.c_str(), nullptr, nullptr);

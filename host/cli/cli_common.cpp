@@ -160,15 +160,16 @@ nlohmann::json to_json(const DeviceInfo& i) {
           {"driver", i.driver}, {"global_memory_bytes", i.global_memory}, {"max_allocation_bytes", i.max_allocation},
           {"compute_units", i.compute_units}};
 }
-nlohmann::json to_json(const FrameTimes& t) {
-  return {{"tables_ms", t.tables_ms}, {"slice_ms", t.slice_ms}, {"ifft_ms", t.ifft_ms}, {"crop_ms", t.crop_ms}, {"total_ms", t.total_ms}};
+namespace {
+nlohmann::json stages_json(const StageTimes& stages) {
+  nlohmann::json j = nlohmann::json::object();
+  for (const auto& [name, ms] : stages) j[name] = ms;
+  return j;
 }
-nlohmann::json to_json(const PreprocessTimes& t) {
-  return {{"weight_pad_ms", t.weight_pad_ms}, {"fft3d_ms", t.fft3d_ms}, {"halo_ms", t.halo_ms}, {"upload_ms", t.upload_ms}, {"total_ms", t.total_ms}};
-}
-nlohmann::json to_json(const WaveletTimes& t) {
-  return {{"slice_ms", t.slice_ms}, {"expand_ms", t.expand_ms}, {"fwd_ms", t.fwd_ms}, {"fwr_ms", t.fwr_ms}, {"ifft_ms", t.ifft_ms}, {"total_ms", t.total_ms}};
-}
+}  // namespace
+nlohmann::json to_json(const FrameTimes& t) { return stages_json(stage_times(t)); }
+nlohmann::json to_json(const PreprocessTimes& t) { return stages_json(stage_times(t)); }
+nlohmann::json to_json(const WaveletTimes& t) { return stages_json(stage_times(t)); }
 nlohmann::json to_json(const SpectrumGeometry& g) {
   return {{"dims", g.dims}, {"padded", g.padded}, {"spacing", g.spacing}, {"stored", g.stored}, {"halo", g.halo},
           {"es_beta", g.es_beta}, {"device_bytes", g.device_bytes()}, {"precision", precision_name(g.precision)},

@@ -34,7 +34,6 @@ ViewStack ViewStack::build(FwvrRenderer& renderer, const Volume& volume, const I
   info.layout();
   impl->allocate();
   const int total = info.nodes;
-  const int M = info.levels;
   auto& q = impl->state().queue;
   auto& fw = *impl->fwvr;
   int done = 0;

@@ -30,6 +30,7 @@ struct FWVR_API WaveletTimes {
   double ifft_ms = 0;    // inverse 2-D FFT + crop of the image just returned
   double total_ms = 0;   // wall time of the call
 };
+FWVR_API StageTimes stage_times(const WaveletTimes& t);
 
 class FwvrRenderer;
 namespace detail {

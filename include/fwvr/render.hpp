@@ -7,6 +7,8 @@
 #include <cstddef>
 #include <memory>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "fwvr/cl_types.hpp"
 #include "fwvr/device.hpp"
@@ -107,17 +109,23 @@ FWVR_API SpectrumGeometry plan_spectrum(const Volume& volume, const SpectrumOpti
 FWVR_API MemoryPlan plan_memory(const Volume& volume, const SpectrumOptions& options, const ImageGeometry& image,
                        const DeviceInfo& device);
 
-// Preprocessing is done without a padded 3-D array (spectrum.cpp): weight_pad_ms is the
+// Preprocessing is done without a padded 3-D array (host/pipeline/): weight_pad_ms is the
 // plane stage (weights, zero padding and the 2-D FFT of every z-plane of the box),
 // fft3d_ms the column stage (z FFTs of every stored column, phases, halo, int16
-// quantisation); halo_ms stays 0 (the halo is part of the column stage).
+// quantisation), upload_ms the unmap and the scales' upload.
 struct FWVR_API PreprocessTimes {
-  double weight_pad_ms = 0, fft3d_ms = 0, halo_ms = 0, upload_ms = 0, total_ms = 0;
+  double weight_pad_ms = 0, fft3d_ms = 0, upload_ms = 0, total_ms = 0;
 };
 
 struct FWVR_API FrameTimes {
   double tables_ms = 0, slice_ms = 0, ifft_ms = 0, crop_ms = 0, total_ms = 0;
 };
+
+// Each timing struct's stages by their JSON names ("weight_pad_ms", ...), in pipeline order
+// and ending with "total_ms": the one list every report (CLI --json, benchmarks) uses.
+using StageTimes = std::vector<std::pair<std::string, double>>;
+FWVR_API StageTimes stage_times(const PreprocessTimes& t);
+FWVR_API StageTimes stage_times(const FrameTimes& t);
 
 struct FWVR_API RenderPlanInfo {
   int fft_size = 0;  // M: the slice grid is (M/2+1) × M half-plane, image period M·Δ
