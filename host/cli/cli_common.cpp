@@ -7,6 +7,8 @@
 
 #include "fwvr/error.hpp"
 #include "fwvr/phantom.hpp"
+#include "validation/host_memory.hpp"
+#include "validation/numeric_limits.hpp"
 
 namespace fwvr::cli {
 namespace {
@@ -41,38 +43,79 @@ void VolumeOptions::add(CLI::App& app) {
   app.add_option("--values", values, "value mapping before the transform: auto (HU→μ when min < -500), none, hu, window:LO,HI")->capture_default_str();
 }
 
-LoadedVolume load_volume(const VolumeOptions& o) {
+namespace {
+RawOptions raw_options(const VolumeOptions& o) {
+  RawOptions raw;
+  if (!o.dims.empty()) {
+    auto p = split(o.dims, ',');
+    if (p.size() != 3) fail(ErrorKind::Usage, "--dims '" + o.dims + "': expected X,Y,Z");
+    std::array<std::size_t, 3> d{};
+    for (int a = 0; a < 3; ++a) {
+      double v = parse_number(p[a], "--dims");
+      if (v < 1 || v != std::floor(v) || v > 1e6) fail(ErrorKind::Usage, "--dims '" + o.dims + "': each size must be an integer in 1..1000000");
+      d[a] = static_cast<std::size_t>(v);
+    }
+    raw.dims = d;
+  }
+  if (!o.type.empty()) raw.type = o.type;
+  if (!o.spacing.empty()) {
+    auto p = split(o.spacing, ',');
+    if (p.size() != 3) fail(ErrorKind::Usage, "--spacing '" + o.spacing + "': expected SX,SY,SZ");
+    std::array<double, 3> s{};
+    for (int a = 0; a < 3; ++a) s[a] = parse_number(p[a], "--spacing");
+    validation::check_spacing(s, "--spacing '" + o.spacing + "'", ErrorKind::Usage);
+    raw.spacing = s;
+  }
+  raw.big_endian = o.endian == "big";
+  return raw;
+}
+}  // namespace
+
+Volume probe_volume(const VolumeOptions& o) {
+  Volume header;
+  Phantom phantom;
+  if (parse_phantom_spec(o.spec, phantom, header)) return header;
+  const RawOptions raw = raw_options(o);
+  header = read_volume_header(o.spec, raw);
+  if (raw.spacing) header.spacing = *raw.spacing;
+  validation::check_spacing(header.spacing, o.spec + ": header spacing", ErrorKind::Data);
+  validation::check_default_image(header.dims, header.spacing, o.spec + ": header spacing", ErrorKind::Data);
+  return header;
+}
+
+void check_plan(const Volume& header, const PlanRequest& request) {
+  const RenderSettings& settings = *request.settings;
+  const ImageGeometry image = settings.geometry(default_image_geometry(header.dims, header.spacing));
+  validation::check_image(image, validation::diagonal(header.dims, header.spacing), "--pixel", "--size", ErrorKind::Usage);
+  if (!request.device) return;
+  SpectrumOptions options = settings.spectrum();
+  if (options.crop) {
+    // The crop box needs the voxels; until they are read only the volume itself is known.
+    const validation::HostMemory host = validation::available_host_memory();
+    const double need = 4.0 * double(header.count());
+    if (need > double(host.available))
+      fail(ErrorKind::Data, header.source + ": memory plan: the volume needs " + std::to_string(std::size_t(need) >> 20) +
+                                " MiB as float32, more than the " + std::to_string(host.available >> 20) + " MiB available (" +
+                                host.limited_by + ")");
+    return;
+  }
+  const MemoryPlan plan = plan_memory(header, options, image, *request.device);
+  if (!plan.problem.empty()) fail(plan.problem_kind, header.source + ": memory plan: " + plan.problem);
+}
+
+LoadedVolume load_volume(const VolumeOptions& o, const PlanRequest* plan) {
   auto t0 = std::chrono::steady_clock::now();
   LoadedVolume out;
   ValueMapping mapping = parse_value_mapping(o.values);
   Phantom phantom;
   if (!parse_phantom_spec(o.spec, phantom, out.volume)) {
-    RawOptions raw;
-    if (!o.dims.empty()) {
-      auto p = split(o.dims, ',');
-      if (p.size() != 3) fail(ErrorKind::Usage, "--dims '" + o.dims + "': expected X,Y,Z");
-      std::array<std::size_t, 3> d{};
-      for (int a = 0; a < 3; ++a) {
-        double v = parse_number(p[a], "--dims");
-        if (v < 1 || v != std::floor(v) || v > 1e6) fail(ErrorKind::Usage, "--dims '" + o.dims + "': each size must be an integer in 1..1000000");
-        d[a] = static_cast<std::size_t>(v);
-      }
-      raw.dims = d;
-    }
-    if (!o.type.empty()) raw.type = o.type;
-    if (!o.spacing.empty()) {
-      auto p = split(o.spacing, ',');
-      if (p.size() != 3) fail(ErrorKind::Usage, "--spacing '" + o.spacing + "': expected SX,SY,SZ");
-      std::array<double, 3> s{};
-      for (int a = 0; a < 3; ++a) {
-        s[a] = parse_number(p[a], "--spacing");
-        if (!(s[a] > 0)) fail(ErrorKind::Usage, "--spacing '" + o.spacing + "': spacings must be positive");
-      }
-      raw.spacing = s;
-    }
-    raw.big_endian = o.endian == "big";
+    const Volume header = probe_volume(o);
+    if (plan) check_plan(header, *plan);
+    const RawOptions raw = raw_options(o);
     out.volume = load_volume_file(o.spec, raw);
-    if (raw.spacing) out.volume.spacing = *raw.spacing;
+    out.volume.spacing = header.spacing;
+  } else if (plan) {
+    check_plan(out.volume, *plan);
   }
   ValueMap applied = apply_value_mapping(out.volume, mapping);
   switch (applied) {
@@ -80,6 +123,7 @@ LoadedVolume load_volume(const VolumeOptions& o) {
     case ValueMap::window: out.value_map = "window"; break;
     default: out.value_map = "none";
   }
+  validation::check_volume_values(out.volume);
   out.load_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   return out;
 }
@@ -141,18 +185,30 @@ SpectrumOptions RenderSettings::spectrum() const {
 }
 
 ImageGeometry RenderSettings::geometry(const ImageGeometry& fallback) const {
-  if (pixel && (!(*pixel > 0) || !std::isfinite(*pixel))) fail(ErrorKind::Usage, "--pixel " + std::to_string(*pixel) + ": must be positive");
+  if (pixel && (!(*pixel > 0) || !std::isfinite(*pixel)))
+    fail(ErrorKind::Usage, "--pixel " + validation::number(*pixel) + ": must be a positive finite number");
   int width = 0, height = 0;
   if (!size.empty()) {
-    auto p = split(size, 'x');
-    if (p.empty() || p.size() > 2) fail(ErrorKind::Usage, "--size '" + size + "': expected W or WxH");
-    double w = parse_number(p[0], "--size"), h = p.size() == 2 ? parse_number(p[1], "--size") : w;
+    // "W" or "WxH", both sides present: "64x" and "x64" are refused, not read as 64x64.
+    const auto x = size.find('x');
+    const std::string ws = size.substr(0, x), hs = x == std::string::npos ? ws : size.substr(x + 1);
+    if (ws.empty() || hs.empty() || hs.find('x') != std::string::npos)
+      fail(ErrorKind::Usage, "--size '" + size + "': expected W or WxH");
+    double w = parse_number(ws, "--size"), h = parse_number(hs, "--size");
     if (w < 1 || h < 1 || w > 16384 || h > 16384 || w != std::floor(w) || h != std::floor(h))
       fail(ErrorKind::Usage, "--size '" + size + "': each side must be an integer in 1..16384");
     width = static_cast<int>(w);
     height = static_cast<int>(h);
   }
-  return fallback.resized(pixel.value_or(0.0), width, height);
+  ImageGeometry g = fallback;
+  // A new pixel alone keeps the field of view; its side is checked before it becomes an int.
+  if (pixel && width == 0) {
+    const double side = std::ceil(double(fallback.width) * fallback.pixel / *pixel - 1e-9);
+    if (!(side <= validation::kMaxImageSide))
+      fail(ErrorKind::Usage, "--pixel " + validation::number(*pixel) + ": the field of view would be " + validation::number(side) +
+                                 " pixels per side (limit " + std::to_string(validation::kMaxImageSide) + "); give a larger --pixel or --size");
+  }
+  return g.resized(pixel.value_or(0.0), width, height);
 }
 
 nlohmann::json to_json(const DeviceInfo& i) {

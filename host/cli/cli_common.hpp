@@ -27,7 +27,22 @@ struct LoadedVolume {
   std::string value_map;  // the mapping applied
   double load_ms = 0;
 };
-LoadedVolume load_volume(const VolumeOptions& options);
+struct RenderSettings;
+// What a load is for: the settings and device the memory plan is checked against.
+struct PlanRequest {
+  const RenderSettings* settings = nullptr;
+  const DeviceInfo* device = nullptr;
+};
+// The header alone (no voxels) with spacing validated and --spacing applied: dims,
+// spacing, source and stored type. Phantoms are generated (they are small by construction).
+Volume probe_volume(const VolumeOptions& options);
+// Checks a probed header against a render request before any voxel is read: the image
+// geometry (--size, --pixel) and, with --crop off, the whole memory plan against the
+// device and the host's available memory. Error naming the file or the option.
+void check_plan(const Volume& header, const PlanRequest& request);
+// probe_volume, check_plan (when `plan` is given), then the voxels, the value mapping and
+// the float32-range check of the values.
+LoadedVolume load_volume(const VolumeOptions& options, const PlanRequest* plan = nullptr);
 
 struct RenderSettings {
   std::string method = "fvr";

@@ -19,21 +19,33 @@ void add_info_command(CLI::App& root, Action& run) {
   auto vol = std::make_shared<VolumeOptions>();
   auto settings = std::make_shared<RenderSettings>();
   auto json = std::make_shared<bool>(false);
+  auto stats = std::make_shared<bool>(false);
   vol->add(*cmd);
+  cmd->add_flag("--stats", *stats, "also read the voxels and print their value range (otherwise only the header is read)");
   cmd->add_option("--interp", settings->interp, "kernel the plan is for")->capture_default_str();
   cmd->add_option("--pad", settings->pad, "zero-padding fraction")->capture_default_str();
   settings->add_spectrum(*cmd);
   cmd->add_option("--size", settings->size, "image size W or WxH the plan is for (default: the volume's diagonal)");
   cmd->add_option("--device", settings->device, "OpenCL device whose limits the plan is checked against");
   cmd->add_flag("--json", *json, "print one JSON object");
-  cmd->callback([&run, vol, settings, json] {
-    run = [vol, settings, json] {
-      auto loaded = load_volume(*vol);
-      const Volume& v = loaded.volume;
-      auto [lo, hi] = std::minmax_element(v.voxels.begin(), v.voxels.end());
+  cmd->callback([&run, vol, settings, json, stats] {
+    run = [vol, settings, json, stats] {
+      // The header alone unless --stats (or --crop auto, whose box needs the voxels): info
+      // on a volume too large to load still answers, from the header.
       SpectrumOptions options = settings->spectrum();
+      LoadedVolume loaded;
+      if (*stats || options.crop) loaded = load_volume(*vol);
+      else loaded.volume = probe_volume(*vol), loaded.value_map = "(not read; --stats)";
+      const Volume& v = loaded.volume;
+      nlohmann::json lo = nullptr, hi = nullptr;
+      if (!v.voxels.empty()) {
+        auto [a, b] = std::minmax_element(v.voxels.begin(), v.voxels.end());
+        lo = *a;
+        hi = *b;
+      }
       auto geometry = detail::plan_spectrum(v, options);
       ImageGeometry image = settings->geometry(default_image_geometry(v.dims, v.spacing));
+      check_plan(v, {settings.get(), nullptr});  // the image geometry: --size/--pixel within limits
       Device device = Device::open(settings->device);
       MemoryPlan plan = plan_memory(v, options, image, device.info());
       nlohmann::json mp = {{"voxels", plan.voxels},
@@ -60,7 +72,7 @@ void add_info_command(CLI::App& root, Action& run) {
                            {"problem", plan.problem}};
       nlohmann::json out = {
           {"source", v.source}, {"dims", v.dims}, {"type", v.stored_type}, {"spacing", v.spacing},
-          {"value_map", loaded.value_map}, {"min", *lo}, {"max", *hi},
+          {"value_map", loaded.value_map}, {"min", lo}, {"max", hi},
           {"memory_plan", mp}, {"spectrum", to_json(geometry)}};
       if (*json) {
         std::cout << out.dump(2) << "\n";
@@ -69,7 +81,7 @@ void add_info_command(CLI::App& root, Action& run) {
       std::cout << "source      " << v.source << "\n"
                 << "dims        " << v.dims[0] << " x " << v.dims[1] << " x " << v.dims[2] << " (" << v.stored_type << ")\n"
                 << "spacing     " << v.spacing[0] << ", " << v.spacing[1] << ", " << v.spacing[2] << "\n"
-                << "values      " << *lo << " .. " << *hi << " (after value map '" << loaded.value_map << "')\n";
+                << "values      " << (v.voxels.empty() ? std::string("not read (use --stats)") : lo.dump() + " .. " + hi.dump() + " (after value map '" + loaded.value_map + "')") << "\n";
       if (options.crop)
         std::cout << "crop box    " << geometry.box[0] << " x " << geometry.box[1] << " x " << geometry.box[2] << " at voxel ("
                   << geometry.box_offset[0] << ", " << geometry.box_offset[1] << ", " << geometry.box_offset[2] << ")\n";
@@ -85,7 +97,7 @@ void add_info_command(CLI::App& root, Action& run) {
                 << "  totals      device " << mib(plan.device_total) << ", host peak " << mib(plan.host_peak) << " (preprocessing), "
                 << mib(plan.host_render) << " (rendering)" << (plan.unified ? ", device memory is host memory" : "") << "\n"
                 << "  limits      device global " << mib(plan.device_global) << ", max allocation " << mib(plan.device_max_allocation)
-                << ", host RAM " << mib(plan.host_ram) << (plan.limited_by_env ? " (FWVR_MEMORY_LIMIT_MB)" : "") << "\n"
+                << ", host available " << mib(plan.host_ram) << (plan.limited_by_env ? " (FWVR_MEMORY_LIMIT_MB)" : "") << "\n"
                 << "  verdict     " << (plan.problem.empty() ? "fits" : "does not fit: " + plan.problem) << "\n";
       return 0;
     };

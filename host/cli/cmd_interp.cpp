@@ -80,8 +80,9 @@ int run_precompute(const PrecomputeCommand& c) {
   if (std::filesystem::path(c.output).extension() != ".fwvs") fail(ErrorKind::Usage, "-o " + c.output + ": the stack file must end in .fwvs");
   SpectrumOptions spectrum = c.settings.spectrum();
   WaveletOptions wavelet = c.settings.wavelet_options();
-  auto loaded = load_volume(c.volume);
   Device device = Device::open(c.settings.device);
+  const PlanRequest plan{&c.settings, &device.info()};
+  auto loaded = load_volume(c.volume, &plan);
   FwvrRenderer renderer(device, loaded.volume, spectrum, wavelet, parse_fft_backend(c.settings.fft));
   ImageGeometry geometry;
   InterpSettings s = c.interp;
@@ -162,8 +163,9 @@ int run_orbit(const OrbitCommand& c) {
   SpectrumOptions spectrum = c.settings.spectrum();
   WaveletOptions wavelet = c.settings.wavelet_options();
   ViewScheme scheme = parse_view_scheme(c.interp.scheme);
-  auto loaded = load_volume(c.volume);
   Device device = Device::open(c.settings.device);
+  const PlanRequest plan{&c.settings, &device.info()};
+  auto loaded = load_volume(c.volume, &plan);
   FwvrRenderer renderer(device, loaded.volume, spectrum, wavelet, parse_fft_backend(c.settings.fft));
   ImageGeometry geometry;
   ViewStack stack = obtain_stack(c.interp, c.settings, renderer, loaded.volume, geometry, true);

@@ -47,8 +47,9 @@ int run_progressive(const ProgressiveCommand& c) {
   SpectrumOptions spectrum = c.settings.spectrum();
   WaveletOptions wavelet = c.settings.wavelet_options();
   FftBackend fft = parse_fft_backend(c.settings.fft);
-  auto loaded = load_volume(c.volume);
   Device device = Device::open(c.settings.device);
+  const PlanRequest plan{&c.settings, &device.info()};
+  auto loaded = load_volume(c.volume, &plan);
   FwvrRenderer renderer(device, loaded.volume, spectrum, wavelet, fft);
   ImageGeometry geometry = c.settings.geometry(renderer.default_geometry());
   auto parent = std::filesystem::path(c.prefix).parent_path();

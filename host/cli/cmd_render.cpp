@@ -132,8 +132,11 @@ int run_render(const RenderCommand& c) {
   const bool raycast = c.settings.method == "raycast";
   WaveletOptions wavelet_options = c.settings.wavelet_options();
 
-  auto loaded = load_volume(c.volume);
   Device device = Device::open(c.settings.device);
+  // The plan is checked from the header before any voxel is read (the ray caster keeps no
+  // spectrum: only its image geometry is checked).
+  const PlanRequest plan{&c.settings, raycast ? nullptr : &device.info()};
+  auto loaded = load_volume(c.volume, &plan);
   if (raycast) return run_raycast(c, views, loaded, device);
   if (c.settings.method == "interp") {
     if (many) std::filesystem::create_directories(c.output);

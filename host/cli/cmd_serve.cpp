@@ -44,8 +44,11 @@ int run_serve(const ServeCommand& c) {
   SpectrumOptions spectrum = c.settings.spectrum();
   WaveletOptions wavelet = c.settings.wavelet_options();
   FftBackend fft = parse_fft_backend(c.settings.fft);
-  auto loaded = load_volume(c.volume);
+  if (c.max_image_side < 1 || c.max_image_side > 16384)
+    fail(ErrorKind::Usage, "--max-image " + std::to_string(c.max_image_side) + ": must be 1..16384 (pixels per side)");
   Device device = Device::open(c.settings.device);
+  const PlanRequest plan{&c.settings, &device.info()};
+  auto loaded = load_volume(c.volume, &plan);
   FwvrRenderer renderer(device, loaded.volume, spectrum, wavelet, fft);
   std::optional<ViewStack> stack;
   if (!c.stack.empty()) stack.emplace(ViewStack::load(renderer, loaded.volume, c.stack));

@@ -56,30 +56,96 @@ std::string quote(std::string_view value) {
   return out;
 }
 
-std::string read_file(const std::string& path) {
+std::uint64_t regular_file_size(const std::string& path) {
   namespace fs = std::filesystem;
   std::error_code ec;
   const auto status = fs::status(path, ec);
   if (ec || !fs::exists(status)) data_error(path, "cannot open: no such file");
-  if (!fs::is_regular_file(status)) data_error(path, "cannot open: not a regular file");
-  std::unique_ptr<std::FILE, int (*)(std::FILE*)> fp(std::fopen(path.c_str(), "rb"), &std::fclose);
-  if (!fp) data_error(path, std::string("cannot open: ") + std::strerror(errno));
-  std::string data;
+  if (fs::is_directory(status)) data_error(path, "cannot open: is a directory, not a file");
+  if (!fs::is_regular_file(status)) data_error(path, "cannot open: not a regular file (a device, FIFO or socket)");
   const auto size = fs::file_size(path, ec);
-  if (!ec && size > 0) data.reserve(static_cast<std::size_t>(size));
-  char buf[1 << 16];
-  for (;;) {
-    const std::size_t got = std::fread(buf, 1, sizeof buf, fp.get());
-    data.append(buf, got);
-    if (got < sizeof buf) break;
-  }
-  if (std::ferror(fp.get())) data_error(path, std::string("read error: ") + std::strerror(errno));
-  return data;
+  if (ec) data_error(path, "cannot open: " + ec.message());
+  return size;
 }
 
-std::string read_data_file(const std::string& data_path, const std::string& header_path, const std::string& field) {
+namespace {
+std::string read_bytes(const std::string& path, std::uint64_t size) {
+  std::unique_ptr<std::FILE, int (*)(std::FILE*)> fp(std::fopen(path.c_str(), "rb"), &std::fclose);
+  if (!fp) data_error(path, std::string("cannot open: ") + std::strerror(errno));
+  std::string data(static_cast<std::size_t>(size), '\0');
+  std::size_t got = 0;
+  while (got < data.size()) {
+    const std::size_t n = std::fread(data.data() + got, 1, std::min<std::size_t>(data.size() - got, std::size_t(1) << 24), fp.get());
+    if (n == 0) break;
+    got += n;
+  }
+  if (std::ferror(fp.get())) data_error(path, std::string("read error: ") + std::strerror(errno));
+  data.resize(got);  // the file shrank meanwhile: the caller's size checks see it
+  return data;
+}
+}  // namespace
+
+std::string read_file(const std::string& path, std::uint64_t max_bytes) {
+  const std::uint64_t size = regular_file_size(path);
+  if (size > max_bytes)
+    data_error(path, "file is " + std::to_string(size) + " bytes, more than the " + std::to_string(max_bytes) +
+                         " its header or format allows");
+  return read_bytes(path, size);
+}
+
+std::string read_prefix(const std::string& path, std::size_t max_bytes) {
+  const std::uint64_t size = regular_file_size(path);
+  return read_bytes(path, std::min<std::uint64_t>(size, max_bytes));
+}
+
+std::vector<std::string> read_lines(const std::string& path, std::size_t max_lines, std::size_t max_line_bytes) {
+  // Bounded up front: no file longer than every line at its maximum is read at all.
+  const std::uint64_t limit = std::uint64_t(max_lines) * (max_line_bytes + 2);
+  const std::string text = read_file(path, limit);
+  std::vector<std::string> lines;
+  std::size_t pos = 0;
+  while (pos < text.size()) {
+    std::size_t nl = text.find('\n', pos);
+    if (nl == std::string::npos) nl = text.size();
+    if (lines.size() == max_lines)
+      data_error(path, "more than " + std::to_string(max_lines) + " lines (the limit for this file)");
+    if (nl - pos > max_line_bytes)
+      data_error(path, "line " + std::to_string(lines.size() + 1) + " is longer than " + std::to_string(max_line_bytes) + " bytes");
+    std::string line = text.substr(pos, nl - pos);
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    if (line.find('\0') != std::string::npos)
+      data_error(path, "line " + std::to_string(lines.size() + 1) + " holds a NUL byte: not a text file");
+    lines.push_back(std::move(line));
+    pos = nl + 1;
+  }
+  return lines;
+}
+
+std::string printable_line(std::string_view text, std::size_t max_chars) {
+  std::string out;
+  for (char ch : text) {
+    if (out.size() == max_chars) {
+      out += "...";
+      break;
+    }
+    const auto c = static_cast<unsigned char>(ch);
+    out += (c >= 0x20 && c < 0x7f) ? ch : '?';
+  }
+  return out;
+}
+
+std::string read_data_file(const std::string& data_path, const std::string& header_path, const std::string& field,
+                           std::uint64_t max_bytes) {
   try {
-    return read_file(data_path);
+    return read_file(data_path, max_bytes);
+  } catch (const Error& e) {
+    throw Error(e.kind(), std::string(e.what()) + " (named by '" + field + "' in " + header_path + ")");
+  }
+}
+
+std::uint64_t data_file_size(const std::string& data_path, const std::string& header_path, const std::string& field) {
+  try {
+    return regular_file_size(data_path);
   } catch (const Error& e) {
     throw Error(e.kind(), std::string(e.what()) + " (named by '" + field + "' in " + header_path + ")");
   }

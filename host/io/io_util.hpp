@@ -18,12 +18,41 @@ namespace fwvr::io {
 // A value quoted for a one-line message: non-printable bytes escaped, long values cut.
 std::string quote(std::string_view value);
 
-// Reads a whole regular file; Error(Data) naming the path if it cannot.
-std::string read_file(const std::string& path);
+// Largest file read_file accepts unless told otherwise: the largest volume the readers
+// take (kMaxVoxels doubles) plus room for a header. Callers that know what a header
+// promises pass a tighter bound.
+inline constexpr std::uint64_t kMaxReadBytes = (std::uint64_t(1) << 34) + (std::uint64_t(1) << 20);
+
+// The size of a regular file, checked before anything is read: Error(Data) naming the path
+// for a missing file, a directory, a FIFO, a device (/dev/zero) or a socket, so no reader
+// ever blocks on a pipe or reads an endless stream.
+std::uint64_t regular_file_size(const std::string& path);
+
+// Reads a whole regular file of at most max_bytes (checked from its size before reading:
+// Error(Data) naming the path and both sizes); reads no more than the size it saw, so a
+// file that grows meanwhile cannot make it read without end.
+std::string read_file(const std::string& path, std::uint64_t max_bytes = kMaxReadBytes);
+
+// The first min(size, max_bytes) bytes of a regular file (headers are parsed from this).
+std::string read_prefix(const std::string& path, std::size_t max_bytes);
+
+// Lines of a small text file (views, paths): at most max_lines lines of at most
+// max_line_bytes each, else Error(Data) naming the file and the line.
+std::vector<std::string> read_lines(const std::string& path, std::size_t max_lines, std::size_t max_line_bytes);
+
+// Text from another party (a server's error message) made safe for one line of a
+// terminal: control bytes, escapes and non-ASCII bytes become '?', at most max_chars kept.
+std::string printable_line(std::string_view text, std::size_t max_chars = 200);
 
 // Reads a detached data file named by `field` of the header at `header_path`; failures to
 // open it say which header named it.
-std::string read_data_file(const std::string& data_path, const std::string& header_path, const std::string& field);
+std::string read_data_file(const std::string& data_path, const std::string& header_path, const std::string& field,
+                           std::uint64_t max_bytes = kMaxReadBytes);
+// regular_file_size of such a data file, with the same naming.
+std::uint64_t data_file_size(const std::string& data_path, const std::string& header_path, const std::string& field);
+
+// Headers are parsed from at most this many leading bytes of a file.
+inline constexpr std::size_t kMaxHeaderBytes = std::size_t(1) << 20;
 
 // zlib's CRC-32 of `size` bytes, continuing `crc` (0 to start), for any size (zlib itself
 // takes 32-bit lengths): the checksum of the stack files and of the stream's messages.

@@ -5,19 +5,43 @@
 
 namespace fwvr {
 
-Volume load_volume_file(const std::string& path, const RawOptions& raw) {
+namespace {
+enum class Format { Nrrd, Meta, Npy, Raw };
+
+Format volume_format(const std::string& path, const RawOptions& raw) {
   const std::string ext = io::extension_lower(path);
   const bool header_format = ext == ".nrrd" || ext == ".nhdr" || ext == ".mhd" || ext == ".mha" || ext == ".npy";
   const bool raw_options = raw.dims || raw.type || raw.spacing || raw.big_endian || raw.header_bytes != 0;
   if (header_format && raw_options)
     io::usage_error(path, "--dims/--type/--spacing/--endian apply only to headerless raw files; this file has a header");
-  if (ext == ".nrrd" || ext == ".nhdr") return read_nrrd(path);
-  if (ext == ".mhd" || ext == ".mha") return read_metaimage(path);
-  if (ext == ".npy") return read_npy_volume(path);
+  if (ext == ".nrrd" || ext == ".nhdr") return Format::Nrrd;
+  if (ext == ".mhd" || ext == ".mha") return Format::Meta;
+  if (ext == ".npy") return Format::Npy;
   // .raw, .raw.gz, or any other file described by --dims and --type.
-  if (ext == ".raw" || io::has_suffix_ci(path, ".raw.gz") || raw_options) return read_raw(path, raw);
+  if (ext == ".raw" || io::has_suffix_ci(path, ".raw.gz") || raw_options) return Format::Raw;
   io::usage_error(path, "unknown volume format " + io::quote(ext.empty() ? path : ext) +
                             " (expected .nrrd, .nhdr, .mhd, .mha, .npy, or .raw[.gz] with --dims and --type)");
+}
+}  // namespace
+
+Volume load_volume_file(const std::string& path, const RawOptions& raw) {
+  switch (volume_format(path, raw)) {
+    case Format::Nrrd: return read_nrrd(path);
+    case Format::Meta: return read_metaimage(path);
+    case Format::Npy: return read_npy_volume(path);
+    case Format::Raw: break;
+  }
+  return read_raw(path, raw);
+}
+
+Volume read_volume_header(const std::string& path, const RawOptions& raw) {
+  switch (volume_format(path, raw)) {
+    case Format::Nrrd: return read_nrrd_header(path);
+    case Format::Meta: return read_metaimage_header(path);
+    case Format::Npy: return read_npy_header(path);
+    case Format::Raw: break;
+  }
+  return read_raw_header(path, raw);
 }
 
 }  // namespace fwvr

@@ -1,5 +1,6 @@
 // MetaImage reader: .mhd (detached ElementDataFile, or LOCAL) and .mha (attached).
 #include <cmath>
+#include <optional>
 #include <utility>
 #include <vector>
 
@@ -21,6 +22,7 @@ struct MetaHeader {
   io::VoxelType type = io::VoxelType::Float;
   io::Encoding encoding = io::Encoding::Raw;
   std::int64_t header_size = 0;
+  std::optional<std::uint64_t> compressed_size;  // CompressedDataSize, when given
 };
 
 bool parse_bool(const std::string& path, const std::string& key, std::string_view v) {
@@ -139,6 +141,7 @@ MetaHeader parse_meta(std::string_view text, const std::string& path) {
   if (const std::string_view* v = get("compresseddatasize")) {
     std::size_t n = 0;
     if (!io::parse_size(*v, n)) data_error(path, "field 'CompressedDataSize': bad value " + quote(*v));
+    h.compressed_size = n;
   }
   if (compressed && !binary) data_error(path, "field 'CompressedData' is True but 'BinaryData' is False");
   h.encoding = compressed ? io::Encoding::Compressed : binary ? io::Encoding::Raw : io::Encoding::Ascii;
@@ -169,29 +172,66 @@ MetaHeader parse_meta(std::string_view text, const std::string& path) {
 
 HeaderInfo parse_metaimage_header(const std::string& text) { return parse_meta(text, "<metaimage header>").info; }
 
-Volume read_metaimage(const std::string& path) {
-  const std::string text = io::read_file(path);
-  const MetaHeader h = parse_meta(text, path);
+namespace {
+
+// The header and the payload it promises, sizes checked before any of the payload is read.
+struct MetaProbe {
+  MetaHeader h;
   io::PayloadSpec spec;
+  std::uint64_t read_bound = 0;
+};
+
+MetaProbe probe_metaimage(const std::string& path) {
+  MetaProbe p;
+  const std::uint64_t file_size = io::regular_file_size(path);
+  const std::string text = io::read_prefix(path, io::kMaxHeaderBytes);
+  p.h = parse_meta(text, path);
+  const MetaHeader& h = p.h;
+  auto& spec = p.spec;
   spec.encoding = h.encoding;
   spec.type = h.type;
   spec.big_endian = h.info.big_endian;
   spec.dims = h.info.dims;
   spec.byte_skip = h.header_size;
-
-  Volume vol;
+  std::uint64_t available = 0;
   if (h.info.data_file.empty()) {
     spec.path = path;
-    vol.voxels = io::decode_payload(std::string_view(text).substr(h.info.data_offset), spec);
+    available = file_size - h.info.data_offset;
   } else {
     spec.path = io::resolve_relative(path, h.info.data_file);
-    const std::string data = io::read_data_file(spec.path, path, "ElementDataFile");
-    vol.voxels = io::decode_payload(data, spec);
+    available = io::data_file_size(spec.path, path, "ElementDataFile");
   }
+  // A CompressedDataSize that disagrees with the bytes present means a damaged or forged file.
+  if (h.compressed_size && h.encoding == io::Encoding::Compressed && *h.compressed_size != available)
+    data_error(path, "field 'CompressedDataSize' = " + std::to_string(*h.compressed_size) + ", but " + spec.path + " holds " +
+                         std::to_string(available) + " compressed bytes");
+  p.read_bound = io::check_payload_size(available, spec) + (h.info.data_file.empty() ? h.info.data_offset : 0);
+  return p;
+}
+
+Volume header_volume(const std::string& path, const MetaHeader& h) {
+  Volume vol;
   vol.dims = h.info.dims;
   vol.spacing = h.info.spacing;
   vol.source = path;
   vol.stored_type = h.info.type;
+  return vol;
+}
+
+}  // namespace
+
+Volume read_metaimage_header(const std::string& path) { return header_volume(path, probe_metaimage(path).h); }
+
+Volume read_metaimage(const std::string& path) {
+  const MetaProbe p = probe_metaimage(path);
+  Volume vol = header_volume(path, p.h);
+  if (p.h.info.data_file.empty()) {
+    const std::string text = io::read_file(path, p.read_bound);
+    vol.voxels = io::decode_payload(std::string_view(text).substr(p.h.info.data_offset), p.spec);
+  } else {
+    const std::string data = io::read_data_file(p.spec.path, path, "ElementDataFile", p.read_bound);
+    vol.voxels = io::decode_payload(data, p.spec);
+  }
   return vol;
 }
 

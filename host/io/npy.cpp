@@ -217,12 +217,38 @@ HeaderInfo parse_npy_header(const std::string& bytes) {
   return info;
 }
 
-Volume read_npy_volume(const std::string& path) {
-  const std::string bytes = io::read_file(path);
-  const io::NpyHeader h = io::parse_npy(bytes, path);
+namespace {
+// The header, with the file's size checked against the shape before the data is read.
+io::NpyHeader probe_npy_volume(const std::string& path, Volume& vol) {
+  const std::uint64_t file_size = io::regular_file_size(path);
+  const io::NpyHeader h = io::parse_npy(io::read_prefix(path, io::kMaxHeaderBytes), path);
   if (h.shape.size() != 3)
     io::data_error(path, "field 'shape' has " + std::to_string(h.shape.size()) +
                              " dimensions, a volume needs 3 (nz, ny, nx)");
+  vol.dims = {h.shape[2], h.shape[1], h.shape[0]};
+  const std::size_t esize = io::type_size(h.type);
+  const std::uint64_t want = std::uint64_t(io::checked_voxel_count(path, "field 'shape'", vol.dims, esize)) * esize;
+  const std::uint64_t avail = file_size - h.data_offset;
+  if (avail != want)
+    io::data_error(path, std::string(avail < want ? "truncated" : "too much data") + ": expected " + std::to_string(want) +
+                             " bytes, the file holds " + std::to_string(avail));
+  vol.source = path;
+  vol.stored_type = io::type_name(h.type);
+  return h;
+}
+}  // namespace
+
+Volume read_npy_header(const std::string& path) {
+  Volume vol;
+  probe_npy_volume(path, vol);
+  return vol;
+}
+
+Volume read_npy_volume(const std::string& path) {
+  Volume probe;
+  const io::NpyHeader ph = probe_npy_volume(path, probe);
+  const std::string bytes = io::read_file(path, ph.data_offset + std::uint64_t(probe.count()) * io::type_size(ph.type));
+  const io::NpyHeader h = io::parse_npy(bytes, path);
   Volume vol;
   // C order: shape (nz, ny, nx), x fastest. Fortran order: shape (nz, ny, nx) with z fastest,
   // transposed below so the volume is always x fastest.

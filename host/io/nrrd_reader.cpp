@@ -75,7 +75,11 @@ std::array<double, 3> parse_spacings(const std::string& path, std::string_view v
     if (std::isnan(d)) continue;  // NRRD: NaN means "unknown"; use 1
     if (!std::isfinite(d) || d == 0)
       data_error(path, field + ": value " + quote(toks[a]) + " must be finite and non-zero");
-    s[a] = std::fabs(d);
+    // A negative spacing means a flipped axis; this reader has no orientation to flip, and
+    // silently taking |d| would mirror the images.
+    if (d < 0)
+      data_error(path, field + ": value " + quote(toks[a]) + " is negative (a flipped axis is not supported; give 'space directions' or a positive spacing)");
+    s[a] = d;
   }
   return s;
 }
@@ -233,31 +237,67 @@ NrrdHeader parse_nrrd(std::string_view text, const std::string& path) {
 
 HeaderInfo parse_nrrd_header(const std::string& text) { return parse_nrrd(text, "<nrrd header>").info; }
 
-Volume read_nrrd(const std::string& path) {
-  const std::string text = io::read_file(path);
-  const NrrdHeader h = parse_nrrd(text, path);
+namespace {
+
+// The header and the payload it promises, with the payload's size checked before any of it
+// is read.
+struct NrrdProbe {
+  NrrdHeader h;
   io::PayloadSpec spec;
+  std::uint64_t read_bound = 0;  // bytes of the file holding the payload that may be read
+};
+
+NrrdProbe probe_nrrd(const std::string& path) {
+  NrrdProbe p;
+  const std::uint64_t file_size = io::regular_file_size(path);
+  const std::string text = io::read_prefix(path, io::kMaxHeaderBytes);
+  p.h = parse_nrrd(text, path);
+  const NrrdHeader& h = p.h;
+  auto& spec = p.spec;
   spec.encoding = h.encoding;
   spec.type = h.type;
   spec.big_endian = h.info.big_endian;
   spec.dims = h.info.dims;
   spec.line_skip = h.line_skip;
   spec.byte_skip = h.byte_skip;
-
-  Volume vol;
   if (h.info.data_file.empty()) {
-    if (!h.terminated) data_error(path, "no data: the header has no 'data file' field and no blank line before attached data");
+    if (!h.terminated) {
+      if (file_size > text.size())
+        data_error(path, "header longer than " + std::to_string(io::kMaxHeaderBytes) + " bytes without the blank line that ends it");
+      data_error(path, "no data: the header has no 'data file' field and no blank line before attached data");
+    }
     spec.path = path;
-    vol.voxels = io::decode_payload(std::string_view(text).substr(h.info.data_offset), spec);
+    p.read_bound = h.info.data_offset + io::check_payload_size(file_size - h.info.data_offset, spec);
   } else {
     spec.path = io::resolve_relative(path, h.info.data_file);
-    const std::string data = io::read_data_file(spec.path, path, "data file");
-    vol.voxels = io::decode_payload(data, spec);
+    p.read_bound = io::check_payload_size(io::data_file_size(spec.path, path, "data file"), spec);
   }
+  return p;
+}
+
+Volume header_volume(const std::string& path, const NrrdHeader& h) {
+  Volume vol;
   vol.dims = h.info.dims;
   vol.spacing = h.info.spacing;
   vol.source = path;
   vol.stored_type = h.info.type;
+  return vol;
+}
+
+}  // namespace
+
+Volume read_nrrd_header(const std::string& path) { return header_volume(path, probe_nrrd(path).h); }
+
+Volume read_nrrd(const std::string& path) {
+  const NrrdProbe p = probe_nrrd(path);
+  Volume vol = header_volume(path, p.h);
+  if (p.h.info.data_file.empty()) {
+    const std::string text = io::read_file(path, p.read_bound);
+    vol.voxels = io::decode_payload(std::string_view(text).substr(p.h.info.data_offset), p.spec);
+  } else {
+    const std::string data = io::read_data_file(p.spec.path, path, "data file", p.read_bound);
+    vol.voxels = io::decode_payload(data, p.spec);
+  }
   return vol;
 }
 

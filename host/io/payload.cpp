@@ -36,6 +36,38 @@ std::vector<float> decode_ascii(std::string_view text, std::size_t count, const 
 
 }  // namespace
 
+std::uint64_t check_payload_size(std::uint64_t available, const PayloadSpec& spec) {
+  const std::uint64_t count = checked_voxel_count(spec.path, "sizes", spec.dims, type_size(spec.type));
+  const std::uint64_t nbytes = count * type_size(spec.type);
+  const std::uint64_t skip = spec.byte_skip > 0 ? std::uint64_t(spec.byte_skip) : 0;
+  // Slack for what a header cannot size exactly: skipped lines, deflate's worst-case
+  // expansion and gzip member headers, ASCII number spelling.
+  constexpr std::uint64_t kLineSlack = 1 << 16, kSlack = 1 << 20;
+  const std::uint64_t lines = std::uint64_t(spec.line_skip) * kLineSlack;
+  std::uint64_t most = 0;
+  switch (spec.encoding) {
+    case Encoding::Raw:
+      if (available < nbytes + skip)
+        data_error(spec.path, "truncated: expected " + std::to_string(nbytes + skip) + " bytes, the file holds " + std::to_string(available));
+      // byte skip -1 (data ends the file) or skipped lines: a bounded prefix before the data.
+      most = nbytes + skip + (spec.line_skip || spec.byte_skip == -1 ? lines + kSlack : 0);
+      if (available > most)
+        data_error(spec.path, "too much data: expected " + std::to_string(nbytes + skip) + " bytes, the file holds " +
+                                  std::to_string(available) + " (" + std::to_string(available - nbytes - skip) + " extra)");
+      return most;
+    case Encoding::Compressed:
+      most = nbytes + skip + (nbytes + skip) / 256 + kSlack + lines;
+      break;
+    case Encoding::Ascii:
+      most = count * 64 + skip + kSlack + lines;  // 64 bytes per value: more than any float needs
+      break;
+  }
+  if (available > most)
+    data_error(spec.path, "too much data: " + std::to_string(available) + " bytes for " + std::to_string(count) +
+                              " voxels, more than the " + std::to_string(most) + " that encoding can take");
+  return most;
+}
+
 std::vector<float> decode_payload(std::string_view bytes, const PayloadSpec& spec) {
   const std::size_t esize = type_size(spec.type);
   const std::size_t count = checked_voxel_count(spec.path, "sizes", spec.dims, esize);

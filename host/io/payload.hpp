@@ -29,4 +29,10 @@ struct PayloadSpec {
 // oversized data both throw Error(Data) naming spec.path and both sizes.
 std::vector<float> decode_payload(std::string_view bytes, const PayloadSpec& spec);
 
+// Checks, before anything is read, that `available` bytes (the data file, or what follows
+// an attached header) can hold what the header promises: exactly, for raw data without a
+// line skip; within a bound for compressed, ASCII or line-skipped data. Error(Data) naming
+// spec.path and both sizes. Returns the most bytes the payload may take (the read bound).
+std::uint64_t check_payload_size(std::uint64_t available, const PayloadSpec& spec);
+
 }  // namespace fwvr::io

@@ -9,7 +9,9 @@
 
 namespace fwvr {
 
-Volume read_raw(const std::string& path, const RawOptions& raw) {
+namespace {
+// The options checked and the file's size compared with them before any byte is read.
+io::PayloadSpec probe_raw(const std::string& path, const RawOptions& raw, Volume& vol, std::uint64_t& read_bound) {
   if (!raw.dims) io::usage_error(path, "a headerless raw volume needs --dims X,Y,Z");
   if (!raw.type)
     io::usage_error(path, "a headerless raw volume needs --type uint8|int8|uint16|int16|uint32|int32|float|double");
@@ -40,13 +42,28 @@ Volume read_raw(const std::string& path, const RawOptions& raw) {
   spec.dims = d;
   spec.byte_skip = static_cast<std::int64_t>(raw.header_bytes);
 
-  Volume vol;
-  const std::string data = io::read_file(path);
-  vol.voxels = io::decode_payload(data, spec);
+  read_bound = io::check_payload_size(io::regular_file_size(path), spec);
   vol.dims = d;
   vol.spacing = spacing;
   vol.source = path;
   vol.stored_type = io::type_name(*type);
+  return spec;
+}
+}  // namespace
+
+Volume read_raw_header(const std::string& path, const RawOptions& raw) {
+  Volume vol;
+  std::uint64_t bound = 0;
+  probe_raw(path, raw, vol, bound);
+  return vol;
+}
+
+Volume read_raw(const std::string& path, const RawOptions& raw) {
+  Volume vol;
+  std::uint64_t bound = 0;
+  const io::PayloadSpec spec = probe_raw(path, raw, vol, bound);
+  const std::string data = io::read_file(path, bound);
+  vol.voxels = io::decode_payload(data, spec);
   return vol;
 }
 

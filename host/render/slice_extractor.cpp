@@ -7,6 +7,7 @@
 
 #include "device/cl_error.hpp"
 #include "fwvr/error.hpp"
+#include "validation/numeric_limits.hpp"
 
 namespace fwvr::detail {
 namespace {
@@ -24,6 +25,8 @@ int slice_grid_size(const SpectrumGeometry& spectrum, const ImageGeometry& image
     double e = double(spectrum.dims[a]) * spectrum.spacing[a];
     diag2 += e * e;
   }
+  // Checked before the cast: a tiny pixel would overflow it and loop in fast_size_multiple.
+  validation::check_image(image, std::sqrt(diag2), "image pixel", "image size", ErrorKind::Usage);
   auto need = static_cast<std::size_t>(std::ceil(std::sqrt(diag2) / image.pixel - 1e-9));
   need = std::max({need, std::size_t(image.width), std::size_t(image.height), std::size_t(8)});
   return static_cast<int>(fast_size_multiple(need, std::size_t(multiple)));

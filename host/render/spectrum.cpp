@@ -18,6 +18,8 @@
 #include "fwvr/error.hpp"
 #include "render/fftw_util.hpp"
 #include "render/slice_extractor.hpp"
+#include "validation/host_memory.hpp"
+#include "validation/numeric_limits.hpp"
 
 namespace fwvr {
 
@@ -120,6 +122,8 @@ SpectrumGeometry plan_spectrum_box(const Volume& volume, std::array<std::size_t,
     fail(ErrorKind::Usage, "--pad " + std::to_string(options.pad) + ": must be between 0 and 4");
   for (int a = 0; a < 3; ++a)
     if (volume.dims[a] < 2) fail(ErrorKind::Data, volume.source + ": dimension " + std::to_string(volume.dims[a]) + " along axis " + "xyz"[a] + " is too small (need >= 2)");
+  validation::check_spacing(volume.spacing, volume.source + ": Volume::spacing", ErrorKind::Data);
+  validation::check_default_image(volume.dims, volume.spacing, volume.source + ": Volume::spacing", ErrorKind::Data);
   SpectrumGeometry g;
   g.dims = volume.dims;
   g.spacing = volume.spacing;
@@ -195,8 +199,7 @@ MemoryPlan plan_memory(const SpectrumGeometry& g, std::size_t volume_voxels, con
 
   p.device_global = device.global_memory;
   p.device_max_allocation = device.max_allocation;
-  long pages = sysconf(_SC_PHYS_PAGES), page = sysconf(_SC_PAGE_SIZE);
-  p.host_ram = pages > 0 && page > 0 ? std::size_t(pages) * std::size_t(page) : std::size_t(-1);
+  p.host_ram = validation::available_host_memory().available;  // available now, not total RAM
   if (const char* env = std::getenv("FWVR_MEMORY_LIMIT_MB"); env && *env) {
     char* end = nullptr;
     double mb = std::strtod(env, &end);
@@ -305,6 +308,7 @@ DeviceSpectrum build_device_spectrum(DeviceState& device, const Volume& volume, 
   }
   if (volume.voxels.size() != volume.count())
     fail(ErrorKind::Data, volume.source + ": " + std::to_string(volume.voxels.size()) + " voxels for dims of " + std::to_string(volume.count()));
+  validation::check_volume_values(volume);
   double oversampling = 1e9;
   for (int a = 0; a < 3; ++a) oversampling = std::min(oversampling, double(g.padded[a]) / double(g.box[a]));
   out.kernel = make_interp_kernel(options.interp, oversampling);

@@ -45,12 +45,22 @@ inline constexpr std::size_t kMaxVoxels = std::size_t(1) << 31;  // 2 Gi voxels 
 // Every byte count must match the header exactly (truncated and oversized data are errors).
 Volume load_volume_file(const std::string& path, const RawOptions& raw = {});
 
+// The header of a volume file without its voxels (dims, spacing, stored_type, source; voxels
+// empty), for planning memory before a load. Checks everything load_volume_file checks
+// before reading data: the file (and a detached data file) is a regular file whose size
+// matches what the header promises. Same dispatch and errors as load_volume_file.
+Volume read_volume_header(const std::string& path, const RawOptions& raw = {});
+
 // Individual parsers, exposed for tests and fuzzing. `path` is used for messages and to
 // resolve detached data files relative to the header's directory.
 Volume read_nrrd(const std::string& path);
 Volume read_metaimage(const std::string& path);
 Volume read_npy_volume(const std::string& path);
 Volume read_raw(const std::string& path, const RawOptions& raw);
+Volume read_nrrd_header(const std::string& path);
+Volume read_metaimage_header(const std::string& path);
+Volume read_npy_header(const std::string& path);
+Volume read_raw_header(const std::string& path, const RawOptions& raw);
 
 // Header-only parsing from memory (no data read): used by the fuzz tests. Throws Error(Data).
 struct HeaderInfo {
