@@ -23,6 +23,7 @@
 #include "io/atomic_file.hpp"
 #include "io/io_util.hpp"
 #include "render/fwvr_impl.hpp"
+#include "validation/stack_header_check.hpp"
 
 static_assert(std::endian::native == std::endian::little, "the .fwvs reader/writer assumes a little-endian host");
 
@@ -617,9 +618,10 @@ void ViewStack::save(const std::string& path) const {
 }
 
 ViewStack ViewStack::load(FwvrRenderer& renderer, const Volume& volume, const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) fail(ErrorKind::Data, path + ": cannot open stack file");
-  std::string file((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  // The header from a bounded prefix of a regular file; the payload only once the header's
+  // fields are checked and the file's size matches them.
+  const std::uint64_t file_size = io::regular_file_size(path);
+  std::string file = io::read_prefix(path, 4096);
   if (file.size() < 8 || std::memcmp(file.data(), kMagic, 8) != 0)
     fail(ErrorKind::Data, path + ": not a view-interpolation stack (field 'magic': expected FWVSTACK)");
   Reader r{file, 8, path};
@@ -651,6 +653,8 @@ ViewStack ViewStack::load(FwvrRenderer& renderer, const Volume& volume, const st
   h.payload_bytes = r.get<std::uint64_t>("payload_bytes");
   auto crc_stored = r.get<std::uint32_t>("crc32");
   if (header_size != r.pos) fail(ErrorKind::Data, path + ": field 'header_bytes' = " + std::to_string(header_size) + ", expected " + std::to_string(r.pos));
+  validation::check_stack_header(path, {h.dims, h.spacing, h.padded, h.pad, h.levels, h.ntheta, h.nphi, h.pole_refine, h.hemisphere,
+                                        h.slice_size, h.coef_size, h.width, h.height, h.pixel});
   auto bad = [&](const std::string& field, const std::string& detail) {
     fail(ErrorKind::Data, path + ": field '" + field + "' " + detail);
   };
@@ -668,13 +672,16 @@ ViewStack ViewStack::load(FwvrRenderer& renderer, const Volume& volume, const st
   shape.layout();
   const std::uint64_t expect_payload = std::uint64_t(shape.nodes) * std::uint64_t(h.coef_size) * std::uint64_t(h.coef_size) * 8u;
   if (h.payload_bytes != expect_payload) bad("payload_bytes", "= " + std::to_string(h.payload_bytes) + ", the grid needs " + std::to_string(expect_payload));
-  if (file.size() != r.pos + h.payload_bytes)
-    fail(ErrorKind::Data, path + ": truncated or padded stack file: " + std::to_string(file.size()) + " bytes, header says " +
+  if (file_size != r.pos + h.payload_bytes)
+    fail(ErrorKind::Data, path + ": truncated or padded stack file: " + std::to_string(file_size) + " bytes, header says " +
                               std::to_string(r.pos + h.payload_bytes));
+  file = io::read_file(path, file_size);
+  if (file.size() != file_size) fail(ErrorKind::Data, path + ": stack file changed while it was read");
   std::string header = file.substr(0, r.pos);
   std::memset(header.data() + header.size() - 4, 0, 4);
   std::uint32_t crc = crc_of(header, file.data() + r.pos, h.payload_bytes);
   if (crc != crc_stored) fail(ErrorKind::Data, path + ": checksum mismatch (field 'crc32'): the file is corrupt or was altered");
+  validation::check_stack_payload(path, file.data() + r.pos, h.payload_bytes);
 
   // Same volume and settings as the renderer?
   Header want = header_for(renderer, volume_fingerprint(volume));
@@ -711,7 +718,9 @@ ViewStack ViewStack::load(FwvrRenderer& renderer, const Volume& volume, const st
   impl->allocate();
   cl::check(clEnqueueWriteBuffer(impl->state().queue.get(), impl->stack.get(), CL_TRUE, 0, info.bytes, file.data() + r.pos, 0, nullptr, nullptr),
             "clEnqueueWriteBuffer(stack)");
-  return ViewStack(std::move(impl));
+  ViewStack stack(std::move(impl));
+  validation::spot_check_stack(path, stack, renderer);
+  return stack;
 }
 
 std::vector<std::complex<float>> ViewStack::coefficients(const View& view, ViewScheme scheme) {
