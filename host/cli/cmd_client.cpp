@@ -11,6 +11,8 @@
 
 #include "cli/cli_common.hpp"
 #include "cli/commands.hpp"
+#include "cli/run_outputs.hpp"
+#include "validation/numeric_limits.hpp"
 #include "fwvr/error.hpp"
 #include "fwvr/stream.hpp"
 #include "io/atomic_file.hpp"
@@ -31,9 +33,8 @@ struct ClientCommand {
 
 int run_client(const ClientCommand& c) {
   auto [host, port] = net::parse_host_port(c.address);
-  if (!std::isfinite(c.theta) || c.theta < 0 || c.theta > 180)
-    fail(ErrorKind::Usage, "--theta " + std::to_string(c.theta) + ": must be within [0, 180] degrees");
-  if (!std::isfinite(c.phi)) fail(ErrorKind::Usage, "--phi: must be a finite angle");
+  validation::check_range(c.theta, 0, 180, "--theta", ErrorKind::Usage);
+  validation::check_range(c.phi, -1e6, 1e6, "--phi", ErrorKind::Usage);
   if (c.prefix.empty()) fail(ErrorKind::Usage, "-o PREFIX: empty");
   if (!(c.timeout_s > 0)) fail(ErrorKind::Usage, "--timeout " + std::to_string(c.timeout_s) + ": must be positive");
   if (!(c.pixel >= 0) || !std::isfinite(c.pixel)) fail(ErrorKind::Usage, "--pixel " + std::to_string(c.pixel) + ": must be positive");
@@ -52,8 +53,9 @@ int run_client(const ClientCommand& c) {
   }
   FftBackend fft = parse_fft_backend(c.fft);
   Device device = Device::open(c.device);
+  RunOutputs outputs;  // removed again unless the run succeeds (README: exit status)
   auto parent = std::filesystem::path(c.prefix).parent_path();
-  if (!parent.empty()) std::filesystem::create_directories(parent);
+  if (!parent.empty()) outputs.make_dirs(parent);
 
   StreamClient client(host, port, c.timeout_s);
   nlohmann::json levels = nlohmann::json::array();
@@ -61,7 +63,9 @@ int run_client(const ClientCommand& c) {
   auto on_level = [&](const StreamLevel& l) {
     const std::string base = c.prefix + "_level" + std::to_string(l.level);
     write_npy(base + ".npy", l.image);
+    outputs.wrote(base + ".npy");
     write_png(base + ".png", l.image);
+    outputs.wrote(base + ".png");
     levels.push_back({{"level", l.level}, {"ms_since_request", l.ms_since_request}, {"reconstruct_ms", l.reconstruct_ms},
                       {"bytes_so_far", l.bytes_so_far}, {"chunk_bytes", l.chunk_bytes}, {"width", l.image.width},
                       {"height", l.image.height}, {"outputs", {base + ".npy", base + ".png"}}});
@@ -88,9 +92,11 @@ int run_client(const ClientCommand& c) {
       {"total_ms", total_ms}};
   if (!c.record.empty()) {
     stream::write_recording(c.record, client.last_messages());
+    outputs.wrote(c.record);
     log["recording"] = c.record;
   }
   io::write_file_atomic(c.prefix + "_log.json", {log.dump(2) + "\n"});
+  outputs.keep();
   if (!c.quiet) std::cout << "done: " << levels.size() << " levels, " << total_bytes << " bytes in " << total_ms << " ms" << std::endl;
   return 0;
 }

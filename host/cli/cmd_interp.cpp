@@ -17,6 +17,9 @@
 #include "cli/commands.hpp"
 #include "fwvr/error.hpp"
 #include "fwvr/interp.hpp"
+#include "io/atomic_file.hpp"
+#include "io/io_util.hpp"
+#include "validation/numeric_limits.hpp"
 
 namespace fwvr::cli {
 namespace {
@@ -111,23 +114,46 @@ struct OrbitCommand {
   bool json = false;
 };
 
+// Bounds of an orbit: frames in a path (file or sweep) and bytes of frames held at once
+// (replay_orbit returns them all; the contact sheet shows at most kSheetFrames of them).
+constexpr std::size_t kMaxPathFrames = 10000, kMaxLineBytes = 4096, kSheetFrames = 64;
+constexpr double kMaxFrameBytes = 2.0 * 1024 * 1024 * 1024;
+
 std::vector<View> read_path(const std::string& file) {
-  std::ifstream in(file);
-  if (!in) fail(ErrorKind::Data, file + ": cannot open path file");
   std::vector<View> path;
-  std::string line;
   int number = 0;
-  while (std::getline(in, line)) {
+  for (std::string line : io::read_lines(file, kMaxPathFrames, kMaxLineBytes)) {
     ++number;
     if (auto h = line.find('#'); h != std::string::npos) line.resize(h);
-    std::istringstream ss(line);
-    double t, p;
-    if (!(ss >> t)) continue;
-    if (!(ss >> p) || !std::isfinite(t) || !std::isfinite(p) || t < 0 || t > 180)
-      fail(ErrorKind::Data, file + ":" + std::to_string(number) + ": expected 'theta phi' in degrees, theta in [0, 180]");
+    const auto tokens = io::split_ws(line);
+    if (tokens.empty()) continue;
+    const std::string where = file + ":" + std::to_string(number) + ": ";
+    double t = 0, p = 0;
+    if (tokens.size() != 2 || !io::parse_double(tokens[0], t) || !io::parse_double(tokens[1], p))
+      fail(ErrorKind::Data, where + "expected 'theta phi' in degrees");
+    validation::check_range(t, 0, 180, where + "theta", ErrorKind::Data);
+    validation::check_range(p, -1e6, 1e6, where + "phi", ErrorKind::Data);
     path.push_back(View::degrees(t, std::fmod(std::fmod(p, 360.0) + 360.0, 360.0)));
   }
   if (path.empty()) fail(ErrorKind::Data, file + ": no views in path file");
+  return path;
+}
+
+// The default path: a φ sweep, its frame count checked before a single View is made.
+std::vector<View> sweep_path(double theta, double from, double to, double step) {
+  validation::check_range(theta, 0, 180, "--theta", ErrorKind::Usage);
+  validation::check_range(from, -1e6, 1e6, "--phi-from", ErrorKind::Usage);
+  validation::check_range(to, from, 1e6, "--phi-to", ErrorKind::Usage);
+  if (!std::isfinite(step) || !(step > 0)) fail(ErrorKind::Usage, "--phi-step " + validation::number(step) + ": must be a positive finite angle");
+  const double frames = std::floor((to - from) / step + 1e-9) + 1;
+  if (!(frames <= double(kMaxPathFrames)))
+    fail(ErrorKind::Usage, "--phi-step " + validation::number(step) + ": the sweep " + validation::number(from) + ".." + validation::number(to) +
+                               " would have " + validation::number(frames) + " frames (limit " + std::to_string(kMaxPathFrames) + ")");
+  std::vector<View> path;
+  for (std::size_t i = 0; i < std::size_t(frames); ++i) {
+    const double p = from + double(i) * step;
+    path.push_back(View::degrees(theta, std::fmod(std::fmod(p, 360.0) + 360.0, 360.0)));
+  }
   return path;
 }
 
@@ -152,14 +178,7 @@ Image contact_sheet(const std::vector<OrbitFrame>& frames, int per_row) {
 }
 
 int run_orbit(const OrbitCommand& c) {
-  std::vector<View> path;
-  if (!c.path_file.empty()) path = read_path(c.path_file);
-  else {
-    if (!(c.phi_step > 0) || !std::isfinite(c.phi_from) || !std::isfinite(c.phi_to) || c.theta < 0 || c.theta > 180)
-      fail(ErrorKind::Usage, "orbit: --phi-step must be positive and --theta within [0, 180]");
-    for (double p = c.phi_from; p <= c.phi_to + 1e-9; p += c.phi_step)
-      path.push_back(View::degrees(c.theta, std::fmod(std::fmod(p, 360.0) + 360.0, 360.0)));
-  }
+  std::vector<View> path = c.path_file.empty() ? sweep_path(c.theta, c.phi_from, c.phi_to, c.phi_step) : read_path(c.path_file);
   SpectrumOptions spectrum = c.settings.spectrum();
   WaveletOptions wavelet = c.settings.wavelet_options();
   ViewScheme scheme = parse_view_scheme(c.interp.scheme);
@@ -169,8 +188,15 @@ int run_orbit(const OrbitCommand& c) {
   FwvrRenderer renderer(device, loaded.volume, spectrum, wavelet, parse_fft_backend(c.settings.fft));
   ImageGeometry geometry;
   ViewStack stack = obtain_stack(c.interp, c.settings, renderer, loaded.volume, geometry, true);
+  // replay_orbit holds every frame until it returns: bounded before the replay starts.
+  const double held = double(path.size() + std::size_t(renderer.levels()) + 1) * 4.0 * double(geometry.width) * double(geometry.height);
+  if (held > kMaxFrameBytes)
+    fail(ErrorKind::Usage, "orbit: " + std::to_string(path.size()) + " frames of " + std::to_string(geometry.width) + "x" +
+                               std::to_string(geometry.height) + " would hold " + std::to_string(std::size_t(held) >> 20) +
+                               " MiB (limit 2048 MiB); use fewer frames (--phi-step, --path) or a smaller --size");
   namespace fs = std::filesystem;
-  fs::create_directories(c.output);
+  RunOutputs outputs;  // removed again unless the run succeeds (README: exit status)
+  outputs.make_dirs(c.output);
   // One grey window for every frame: that of the first interpolated frame.
   double lo = 0, hi = 0;
   nlohmann::json frames = nlohmann::json::array();
@@ -185,7 +211,9 @@ int run_orbit(const OrbitCommand& c) {
     std::snprintf(name, sizeof name, "frame_%04d", index);
     std::string base = (fs::path(c.output) / name).string();
     write_png(base + ".png", f.image, lo, hi);
+    outputs.wrote(base + ".png");
     write_npy(base + ".npy", f.image);
+    outputs.wrote(base + ".npy");
     constexpr double kDeg = 180.0 / 3.14159265358979323846;
     frames.push_back({{"index", index}, {"theta_deg", f.view.theta * kDeg}, {"phi_deg", f.view.phi * kDeg},
                       {"kind", f.moving ? "interpolated" : "refinement"}, {"level", f.level}, {"ms", f.ms},
@@ -194,13 +222,19 @@ int run_orbit(const OrbitCommand& c) {
   };
   auto all = replay_orbit(stack, renderer, path, c.settings.native, scheme, on_frame);
   std::string sheet = (fs::path(c.output) / "contact_sheet.png").string();
-  write_png(sheet, contact_sheet(all, 8), lo, hi);
+  // At most kSheetFrames cells, evenly spaced over the frames, so the sheet stays small.
+  std::vector<OrbitFrame> shown;
+  const std::size_t stride = (all.size() + kSheetFrames - 1) / kSheetFrames;
+  for (std::size_t i = 0; i < all.size(); i += stride) shown.push_back(all[i]);
+  write_png(sheet, contact_sheet(shown, 8), lo, hi);
+  outputs.wrote(sheet);
   nlohmann::json report = {{"command", "orbit"}, {"view_interp", view_scheme_name(scheme)}, {"native", c.settings.native},
                            {"stack", stack_json(stack)}, {"device", to_json(device.info())},
                            {"preprocess", to_json(renderer.fvr().preprocess_times())}, {"contact_sheet", sheet}, {"frames", frames}};
-  std::ofstream out(fs::path(c.output) / "timings.json");
-  out << report.dump(2) << "\n";
-  if (!out) fail(ErrorKind::Other, (fs::path(c.output) / "timings.json").string() + ": cannot write");
+  const std::string timings = (fs::path(c.output) / "timings.json").string();
+  io::write_file_atomic(timings, {report.dump(2) + "\n"});
+  outputs.wrote(timings);
+  outputs.keep();
   if (c.json) std::cout << report.dump(2) << "\n";
   else {
     std::vector<double> moving;
@@ -219,7 +253,7 @@ void InterpSettings::add(CLI::App& app) { add_stack_options(app, *this, true); }
 
 int run_interp_render(const RenderSettings& settings, const InterpSettings& interp, const LoadedVolume& loaded, Device& device,
                       const std::vector<std::pair<double, double>>& views, const std::vector<std::string>& outputs, bool json,
-                      const std::string& timings_path) {
+                      const std::string& timings_path, RunOutputs& run_outputs) {
   SpectrumOptions spectrum = settings.spectrum();
   WaveletOptions wavelet = settings.wavelet_options();
   ViewScheme scheme = parse_view_scheme(interp.scheme);
@@ -234,6 +268,7 @@ int run_interp_render(const RenderSettings& settings, const InterpSettings& inte
     InterpTimes t;
     Image image = stack.render(View::degrees(views[i].first, views[i].second), settings.native, scheme, &t);
     write_image(outputs[i], image);
+    run_outputs.wrote(outputs[i]);
     frames.push_back({{"theta_deg", views[i].first}, {"phi_deg", views[i].second}, {"interp_ms", t.interp_ms}, {"fwr_ms", t.fwr_ms},
                       {"ifft_ms", t.ifft_ms}, {"total_ms", t.total_ms}, {"output", outputs[i]}});
   }
@@ -244,10 +279,10 @@ int run_interp_render(const RenderSettings& settings, const InterpSettings& inte
                            {"stack", stack_json(stack)}, {"device", to_json(device.info())},
                            {"preprocess", to_json(renderer.fvr().preprocess_times())}, {"frames", frames}};
   if (!timings_path.empty()) {
-    std::ofstream out(timings_path);
-    out << report.dump(2) << "\n";
-    if (!out) fail(ErrorKind::Other, timings_path + ": cannot write");
+    io::write_file_atomic(timings_path, {report.dump(2) + "\n"});
+    run_outputs.wrote(timings_path);
   }
+  run_outputs.keep();
   if (json) std::cout << report.dump(2) << "\n";
   return 0;
 }

@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "cli/cli_common.hpp"
+#include "cli/run_outputs.hpp"
 
 namespace fwvr::cli {
 
@@ -22,6 +23,6 @@ struct InterpSettings {
 // (when non-empty) the report to timings_path.
 int run_interp_render(const RenderSettings& settings, const InterpSettings& interp, const LoadedVolume& loaded, Device& device,
                       const std::vector<std::pair<double, double>>& views, const std::vector<std::string>& outputs, bool json,
-                      const std::string& timings_path);
+                      const std::string& timings_path, RunOutputs& run_outputs);
 
 }  // namespace fwvr::cli

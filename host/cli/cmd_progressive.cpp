@@ -7,6 +7,8 @@
 
 #include "cli/cli_common.hpp"
 #include "cli/commands.hpp"
+#include "cli/run_outputs.hpp"
+#include "validation/numeric_limits.hpp"
 #include "fwvr/error.hpp"
 #include "fwvr/metrics.hpp"
 
@@ -40,9 +42,8 @@ Image montage(const std::vector<Image>& levels) {
 }
 
 int run_progressive(const ProgressiveCommand& c) {
-  if (!std::isfinite(c.theta) || c.theta < 0 || c.theta > 180)
-    fail(ErrorKind::Usage, "--theta " + std::to_string(c.theta) + ": must be within [0, 180] degrees");
-  if (!std::isfinite(c.phi)) fail(ErrorKind::Usage, "--phi: must be a finite angle");
+  validation::check_range(c.theta, 0, 180, "--theta", ErrorKind::Usage);
+  validation::check_range(c.phi, -1e6, 1e6, "--phi", ErrorKind::Usage);
   if (c.prefix.empty()) fail(ErrorKind::Usage, "-o PREFIX: empty");
   SpectrumOptions spectrum = c.settings.spectrum();
   WaveletOptions wavelet = c.settings.wavelet_options();
@@ -52,8 +53,9 @@ int run_progressive(const ProgressiveCommand& c) {
   auto loaded = load_volume(c.volume, &plan);
   FwvrRenderer renderer(device, loaded.volume, spectrum, wavelet, fft);
   ImageGeometry geometry = c.settings.geometry(renderer.default_geometry());
+  RunOutputs outputs;  // removed again unless the run succeeds (README: exit status)
   auto parent = std::filesystem::path(c.prefix).parent_path();
-  if (!parent.empty()) std::filesystem::create_directories(parent);
+  if (!parent.empty()) outputs.make_dirs(parent);
 
   WaveletTimes start = renderer.start(View::degrees(c.theta, c.phi), geometry);
   const int M = renderer.levels();
@@ -72,7 +74,9 @@ int run_progressive(const ProgressiveCommand& c) {
     int level = M - i;
     std::string base = c.prefix + "_L" + std::to_string(level);
     write_png(base + ".png", images[i], *lo, *hi);
+    outputs.wrote(base + ".png");
     write_npy(base + ".npy", images[i]);
+    outputs.wrote(base + ".npy");
     cumulative += steps[i].total_ms;
     nlohmann::json entry = to_json(steps[i]);
     entry["level"] = level;
@@ -88,6 +92,8 @@ int run_progressive(const ProgressiveCommand& c) {
                 << (c.settings.native ? "" : std::to_string(rel_l2(images[i], finest))) << "\n";
   }
   write_png(c.prefix + "_montage.png", montage(images), *lo, *hi);
+  outputs.wrote(c.prefix + "_montage.png");
+  outputs.keep();
   nlohmann::json report = {
       {"command", "progressive"},
       {"volume", {{"source", loaded.volume.source}, {"dims", loaded.volume.dims}, {"spacing", loaded.volume.spacing}}},

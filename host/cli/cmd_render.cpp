@@ -9,6 +9,10 @@
 #include "cli/cli_common.hpp"
 #include "cli/cmd_interp.hpp"
 #include "cli/commands.hpp"
+#include "cli/run_outputs.hpp"
+#include "io/atomic_file.hpp"
+#include "io/io_util.hpp"
+#include "validation/numeric_limits.hpp"
 #include "fwvr/error.hpp"
 #include "fwvr/raycast.hpp"
 
@@ -26,19 +30,19 @@ struct RenderCommand {
 };
 
 void check_angles(double theta, double phi, const std::string& where) {
-  if (!std::isfinite(theta) || theta < 0 || theta > 180)
-    fail(where.empty() ? ErrorKind::Usage : ErrorKind::Data, where + "--theta " + std::to_string(theta) + ": must be within [0, 180] degrees");
-  if (!std::isfinite(phi) || std::fabs(phi) > 1e6)
-    fail(where.empty() ? ErrorKind::Usage : ErrorKind::Data, where + "--phi " + std::to_string(phi) + ": must be a finite angle in degrees");
+  const ErrorKind kind = where.empty() ? ErrorKind::Usage : ErrorKind::Data;
+  validation::check_range(theta, 0, 180, where + (where.empty() ? "--theta" : "theta"), kind);
+  validation::check_range(phi, -1e6, 1e6, where + (where.empty() ? "--phi" : "phi"), kind);
 }
 
+// A views file: bounded like every line-oriented input (at most kMaxViews lines of
+// kMaxLineBytes), so /dev/zero or a huge file is refused before it is read.
+constexpr std::size_t kMaxViews = 100000, kMaxLineBytes = 4096;
+
 std::vector<std::pair<double, double>> read_views(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) fail(ErrorKind::Data, path + ": cannot open views file");
   std::vector<std::pair<double, double>> views;
-  std::string line;
   int number = 0;
-  while (std::getline(in, line)) {
+  for (std::string line : io::read_lines(path, kMaxViews, kMaxLineBytes)) {
     ++number;
     auto hash = line.find('#');
     if (hash != std::string::npos) line.resize(hash);
@@ -48,14 +52,8 @@ std::vector<std::pair<double, double>> read_views(const std::string& path) {
     std::string where = path + ":" + std::to_string(number) + ": ";
     if (!(ss >> b) || (ss >> extra)) fail(ErrorKind::Data, where + "expected two angles 'theta phi' in degrees");
     double t = 0, p = 0;
-    try {
-      std::size_t ua = 0, ub = 0;
-      t = std::stod(a, &ua);
-      p = std::stod(b, &ub);
-      if (ua != a.size() || ub != b.size()) throw std::invalid_argument(line);
-    } catch (const std::exception&) {
-      fail(ErrorKind::Data, where + "'" + line + "' is not two numbers");
-    }
+    if (!io::parse_double(a, t) || !io::parse_double(b, p))
+      fail(ErrorKind::Data, where + io::quote(line) + " is not two numbers");
     check_angles(t, p, where);
     views.emplace_back(t, p);
   }
@@ -70,23 +68,23 @@ std::string output_path(const RenderCommand& c, std::size_t index, bool many) {
   return (std::filesystem::path(c.output) / name).string();
 }
 
-void write_report(const RenderCommand& c, bool many, const nlohmann::json& report) {
+void write_report(const RenderCommand& c, bool many, const nlohmann::json& report, RunOutputs& outputs) {
   if (many) {
-    auto path = std::filesystem::path(c.output) / "timings.json";
-    std::ofstream out(path);
-    out << report.dump(2) << "\n";
-    if (!out) fail(ErrorKind::Other, path.string() + ": cannot write");
+    auto path = (std::filesystem::path(c.output) / "timings.json").string();
+    io::write_file_atomic(path, {report.dump(2) + "\n"});
+    outputs.wrote(path);
   }
   if (c.json) std::cout << report.dump(2) << "\n";
 }
 
 // --method raycast: the spatial-domain reference, same outputs and report layout.
-int run_raycast(const RenderCommand& c, const std::vector<std::pair<double, double>>& views, const LoadedVolume& loaded, Device& device) {
+int run_raycast(const RenderCommand& c, const std::vector<std::pair<double, double>>& views, const LoadedVolume& loaded, Device& device,
+                RunOutputs& outputs) {
   RaycastOptions options{c.settings.step, c.settings.cubic};
   RayCaster caster(device, loaded.volume, options);
   ImageGeometry geometry = c.settings.geometry(default_image_geometry(loaded.volume.dims, loaded.volume.spacing));
   const bool many = !c.views_file.empty();
-  if (many) std::filesystem::create_directories(c.output);
+  if (many) outputs.make_dirs(c.output);
   nlohmann::json frames = nlohmann::json::array();
   for (std::size_t i = 0; i < views.size(); ++i) {
     auto t0 = std::chrono::steady_clock::now();
@@ -95,6 +93,7 @@ int run_raycast(const RenderCommand& c, const std::vector<std::pair<double, doub
     double total = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
     std::string path = output_path(c, i, many);
     write_image(path, image);
+    outputs.wrote(path);
     frames.push_back({{"theta_deg", views[i].first}, {"phi_deg", views[i].second}, {"raycast_ms", kernel_ms}, {"total_ms", total}, {"output", path}});
   }
   nlohmann::json report = {
@@ -106,7 +105,8 @@ int run_raycast(const RenderCommand& c, const std::vector<std::pair<double, doub
       {"device", to_json(device.info())},
       {"preprocess", {{"upload_ms", caster.upload_ms()}}},
       {"frames", frames}};
-  write_report(c, many, report);
+  write_report(c, many, report, outputs);
+  outputs.keep();
   return 0;
 }
 
@@ -137,13 +137,14 @@ int run_render(const RenderCommand& c) {
   // spectrum: only its image geometry is checked).
   const PlanRequest plan{&c.settings, raycast ? nullptr : &device.info()};
   auto loaded = load_volume(c.volume, &plan);
-  if (raycast) return run_raycast(c, views, loaded, device);
+  RunOutputs outputs;  // removed again unless the run succeeds (README: exit status)
+  if (raycast) return run_raycast(c, views, loaded, device, outputs);
   if (c.settings.method == "interp") {
-    if (many) std::filesystem::create_directories(c.output);
-    std::vector<std::string> outputs;
-    for (std::size_t i = 0; i < views.size(); ++i) outputs.push_back(output_path(c, i, many));
-    return run_interp_render(c.settings, c.interp, loaded, device, views, outputs, c.json,
-                             many ? (std::filesystem::path(c.output) / "timings.json").string() : std::string());
+    if (many) outputs.make_dirs(c.output);
+    std::vector<std::string> paths;
+    for (std::size_t i = 0; i < views.size(); ++i) paths.push_back(output_path(c, i, many));
+    return run_interp_render(c.settings, c.interp, loaded, device, views, paths, c.json,
+                             many ? (std::filesystem::path(c.output) / "timings.json").string() : std::string(), outputs);
   }
   std::unique_ptr<FvrRenderer> fvr_owner;
   std::unique_ptr<FwvrRenderer> fwvr;
@@ -156,7 +157,7 @@ int run_render(const RenderCommand& c) {
 
   nlohmann::json frames = nlohmann::json::array();
   std::filesystem::path dir(c.output);
-  if (many) std::filesystem::create_directories(dir);
+  if (many) outputs.make_dirs(dir);
   for (std::size_t i = 0; i < views.size(); ++i) {
     View view = View::degrees(views[i].first, views[i].second);
     Image image;
@@ -172,6 +173,7 @@ int run_render(const RenderCommand& c) {
     }
     std::string path = output_path(c, i, many);
     write_image(path, image);
+    outputs.wrote(path);
     f["theta_deg"] = views[i].first;
     f["phi_deg"] = views[i].second;
     f["output"] = path;
@@ -194,7 +196,8 @@ int run_render(const RenderCommand& c) {
       {"spectrum", to_json(renderer.spectrum())},
       {"preprocess", to_json(renderer.preprocess_times())},
       {"frames", frames}};
-  write_report(c, many, report);
+  write_report(c, many, report, outputs);
+  outputs.keep();
   return 0;
 }
 

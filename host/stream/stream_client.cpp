@@ -5,6 +5,7 @@
 
 #include "fwvr/error.hpp"
 #include "fwvr/stream.hpp"
+#include "io/io_util.hpp"
 #include "net/client.hpp"
 
 namespace fwvr {
@@ -45,8 +46,23 @@ StreamHeader StreamClient::receive(Device& device, const std::function<void(cons
   std::optional<StreamReconstructor> rec;
   Bytes m;
   for (;;) {
-    if (!s.client.receive(m, timeout_s))
+    bool got = false;
+    try {
+      got = s.client.receive(m, timeout_s);
+    } catch (const Error& e) {
+      // The connection ending once the answer has begun is a truncated stream: bad data
+      // (exit 3, as the README promises), not an unreachable server.
+      if (e.kind() != ErrorKind::Other || s.client.bytes_received() == 0) throw;
+      fail(ErrorKind::Data, "stream from " + s.where + " truncated after " + std::to_string(s.client.bytes_received()) + " bytes" +
+                                (header ? " (" + std::to_string(s.messages.size() - 1) + " of " + std::to_string(header->chunk_count) + " chunks)" : "") +
+                                ": " + e.what());
+    }
+    if (!got) {
+      if (s.client.bytes_received() > 0 && header)
+        fail(ErrorKind::Data, "stream from " + s.where + " truncated: no frame for " + std::to_string(timeout_s) + " s after " +
+                                  std::to_string(s.messages.size() - 1) + " of " + std::to_string(header->chunk_count) + " chunks");
       fail(ErrorKind::Other, "stream client: no frame from " + s.where + " for " + std::to_string(timeout_s) + " s");
+    }
     const auto arrived = std::chrono::steady_clock::now();
     s.consumed += m.size() + 4;
     switch (message_type(m)) {
@@ -87,7 +103,8 @@ StreamHeader StreamClient::receive(Device& device, const std::function<void(cons
       case MessageType::error: {
         ErrorMessage e = decode_error(m);
         if (e.id != s.last_id && e.id != 0) continue;
-        fail(ErrorKind::Data, "server " + s.where + " refused request " + std::to_string(e.id) + ": " + e.text);
+        // The server's text is another party's bytes: one printable line, bounded.
+        fail(ErrorKind::Data, "server " + s.where + " refused request " + std::to_string(e.id) + ": " + io::printable_line(e.text));
       }
       default:
         fail(ErrorKind::Data, "stream: a message from " + s.where + " with an unknown magic (" + std::to_string(m.size()) + " bytes)");
