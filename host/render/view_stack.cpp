@@ -23,6 +23,7 @@
 #include "io/atomic_file.hpp"
 #include "io/io_util.hpp"
 #include "render/fwvr_impl.hpp"
+#include "validation/numeric_limits.hpp"
 #include "validation/stack_header_check.hpp"
 
 static_assert(std::endian::native == std::endian::little, "the .fwvs reader/writer assumes a little-endian host");
@@ -46,6 +47,8 @@ int grid_count(double range_deg, double step_deg, const char* option) {
   if (!(step_deg > 0) || !std::isfinite(step_deg) || step_deg > range_deg)
     fail(ErrorKind::Usage, std::string(option) + " " + std::to_string(step_deg) + ": must be in (0, " + std::to_string(int(range_deg)) + "]");
   double n = range_deg / step_deg;
+  // Bounded before the int conversion (and as the stack reader bounds Nθ, Nφ).
+  if (!(n <= 100000)) fail(ErrorKind::Usage, std::string(option) + " " + validation::number(step_deg) + ": more than 100000 steps in " + std::to_string(int(range_deg)) + " degrees");
   if (std::fabs(n - std::round(n)) > 1e-6)
     fail(ErrorKind::Usage, std::string(option) + " " + std::to_string(step_deg) + ": must divide " + std::to_string(int(range_deg)) + " degrees");
   return int(std::round(n));
