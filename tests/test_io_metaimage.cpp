@@ -62,7 +62,7 @@ TEST_CASE("MetaImage: .mha with LOCAL zlib/gzip data, detached compressed data",
   write_bytes(dir.file("b.mha"), mhd("MET_SHORT", "LOCAL", "CompressedData = True\n") + iotest::gzip_stored(bytes));
   write_bytes(dir.file("c.mha"), mhd("MET_SHORT", "LOCAL") + bytes);
   write_bytes(dir.file("data.zraw"), iotest::zlib_stored(bytes));
-  write_bytes(dir.file("d.mhd"), mhd("MET_SHORT", "data.zraw", "CompressedData = True\nCompressedDataSize = 31\n"));
+  write_bytes(dir.file("d.mhd"), mhd("MET_SHORT", "data.zraw", "CompressedData = True\nCompressedDataSize = 35\n"));  // the stream's true size: a lying one is refused (issue 18)
   write_bytes(dir.file("e.mhd"), mhd("MET_SHORT", "LOCAL", "ElementNumberOfChannels = 1\n") + bytes);
   write_bytes(dir.file("hs.raw"), "HEADER" + bytes);
   write_bytes(dir.file("f.mhd"), mhd("MET_SHORT", "hs.raw", "HeaderSize = 6\n"));

@@ -83,10 +83,13 @@ TEST_CASE("NRRD: every voxel type, type synonyms, both byte orders", "[io][nrrd]
 
 TEST_CASE("NRRD header fields: spacings, space directions, comments, key/values", "[io][nrrd]") {
   const fwvr::HeaderInfo a = fwvr::parse_nrrd_header(
-      "NRRD0005\n# comment\ncontent: test\ntype: ushort\ndimension: 3\nsizes: 4 5 6\nspacings: 0.5 nan -2\n"
+      "NRRD0005\n# comment\ncontent: test\ntype: ushort\ndimension: 3\nsizes: 4 5 6\nspacings: 0.5 nan 2\n"
       "endian: big\nencoding: gz\nmy key:=a: b\n\n");
   CHECK(a.dims == std::array<std::size_t, 3>{4, 5, 6});
   CHECK(a.spacing == std::array<double, 3>{0.5, 1.0, 2.0});
+  // A negative spacing (a flipped axis) is refused rather than silently made positive (issue 18).
+  CHECK_THROWS_WITH(fwvr::parse_nrrd_header("NRRD0005\ntype: ushort\ndimension: 3\nsizes: 4 5 6\nspacings: 0.5 nan -2\nendian: big\nencoding: raw\n\n"),
+                    Catch::Contains("'-2' is negative"));
   CHECK(a.type == "uint16");
   CHECK(a.big_endian);
   CHECK(a.encoding == "gzip");

@@ -1,3 +1,4 @@
+#include <algorithm>
 #include <chrono>
 #include <filesystem>
 #include <memory>
@@ -80,6 +81,13 @@ void write_report(const RenderCommand& c, bool many, const nlohmann::json& repor
 // --method raycast: the spatial-domain reference, same outputs and report layout.
 int run_raycast(const RenderCommand& c, const std::vector<std::pair<double, double>>& views, const LoadedVolume& loaded, Device& device,
                 RunOutputs& outputs) {
+  // At most 1000 samples per voxel and at least one per diagonal: the kernel's sample
+  // count stays a small int (a step of 1e-30 used to wrap it and return zeros with exit 0).
+  if (c.settings.step != 0) {
+    const auto& v = loaded.volume;
+    validation::check_range(c.settings.step, 1e-3 * std::min({v.spacing[0], v.spacing[1], v.spacing[2]}),
+                            validation::diagonal(v.dims, v.spacing), "--step", ErrorKind::Usage);
+  }
   RaycastOptions options{c.settings.step, c.settings.cubic};
   RayCaster caster(device, loaded.volume, options);
   ImageGeometry geometry = c.settings.geometry(default_image_geometry(loaded.volume.dims, loaded.volume.spacing));

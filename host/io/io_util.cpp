@@ -61,7 +61,7 @@ std::uint64_t regular_file_size(const std::string& path) {
   std::error_code ec;
   const auto status = fs::status(path, ec);
   if (ec || !fs::exists(status)) data_error(path, "cannot open: no such file");
-  if (fs::is_directory(status)) data_error(path, "cannot open: is a directory, not a file");
+  if (fs::is_directory(status)) data_error(path, "cannot open: not a regular file (a directory)");
   if (!fs::is_regular_file(status)) data_error(path, "cannot open: not a regular file (a device, FIFO or socket)");
   const auto size = fs::file_size(path, ec);
   if (ec) data_error(path, "cannot open: " + ec.message());

@@ -230,8 +230,8 @@ io::NpyHeader probe_npy_volume(const std::string& path, Volume& vol) {
   const std::uint64_t want = std::uint64_t(io::checked_voxel_count(path, "field 'shape'", vol.dims, esize)) * esize;
   const std::uint64_t avail = file_size - h.data_offset;
   if (avail != want)
-    io::data_error(path, std::string(avail < want ? "truncated" : "too much data") + ": expected " + std::to_string(want) +
-                             " bytes, the file holds " + std::to_string(avail));
+    io::data_error(path, std::string(avail < want ? "truncated" : "too much data") + ": expected " + std::to_string(want) + " bytes, got " +
+                             std::to_string(avail) + (avail > want ? " (" + std::to_string(avail - want) + " extra)" : std::string()));
   vol.source = path;
   vol.stored_type = io::type_name(h.type);
   return h;

@@ -48,11 +48,11 @@ std::uint64_t check_payload_size(std::uint64_t available, const PayloadSpec& spe
   switch (spec.encoding) {
     case Encoding::Raw:
       if (available < nbytes + skip)
-        data_error(spec.path, "truncated: expected " + std::to_string(nbytes + skip) + " bytes, the file holds " + std::to_string(available));
+        data_error(spec.path, "truncated: expected " + std::to_string(nbytes + skip) + " bytes, got " + std::to_string(available));
       // byte skip -1 (data ends the file) or skipped lines: a bounded prefix before the data.
       most = nbytes + skip + (spec.line_skip || spec.byte_skip == -1 ? lines + kSlack : 0);
       if (available > most)
-        data_error(spec.path, "too much data: expected " + std::to_string(nbytes + skip) + " bytes, the file holds " +
+        data_error(spec.path, "too much data: expected " + std::to_string(nbytes + skip) + " bytes, got " +
                                   std::to_string(available) + " (" + std::to_string(available - nbytes - skip) + " extra)");
       return most;
     case Encoding::Compressed:

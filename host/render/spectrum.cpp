@@ -123,7 +123,6 @@ SpectrumGeometry plan_spectrum_box(const Volume& volume, std::array<std::size_t,
   for (int a = 0; a < 3; ++a)
     if (volume.dims[a] < 2) fail(ErrorKind::Data, volume.source + ": dimension " + std::to_string(volume.dims[a]) + " along axis " + "xyz"[a] + " is too small (need >= 2)");
   validation::check_spacing(volume.spacing, volume.source + ": Volume::spacing", ErrorKind::Data);
-  validation::check_default_image(volume.dims, volume.spacing, volume.source + ": Volume::spacing", ErrorKind::Data);
   SpectrumGeometry g;
   g.dims = volume.dims;
   g.spacing = volume.spacing;

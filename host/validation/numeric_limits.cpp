@@ -41,7 +41,7 @@ void check_default_image(const std::array<std::size_t, 3>& dims, const std::arra
     fail(kind, what + ": spacings " + number(spacing[0]) + " " + number(spacing[1]) + " " + number(spacing[2]) + " over " +
                    std::to_string(dims[0]) + "x" + std::to_string(dims[1]) + "x" + std::to_string(dims[2]) +
                    " voxels give a default image of " + number(side) + " pixels per side (limit " + std::to_string(kMaxImageSide) +
-                   "): the spacings are too uneven");
+                   "; spacings too uneven or too many voxels)");
 }
 
 void check_image(const ImageGeometry& image, double diag, const std::string& pixel_name, const std::string& size_name,
