@@ -11,6 +11,7 @@
 #include <cstdlib>
 #include <cstring>
 #include <iomanip>
+#include <limits>
 #include <sstream>
 #include <vector>
 
@@ -183,9 +184,11 @@ MemoryPlan plan_memory(const SpectrumGeometry& g, std::size_t volume_voxels, con
   p.spectrum_float32 = to_bytes(8.0 * bins);
   p.spectrum_int16 = to_bytes(4.0 * bins + scales_i16);
   p.spectrum_device = g.precision == Precision::int16 ? p.spectrum_int16 : p.spectrum_float32;
-  SliceGrid grid{slice_grid_size(g, image, 4), image};
-  double m = grid.size;
-  p.slice_size = grid.size;
+  // A grid beyond the slice-grid limit is sized in double, so the plan can still name it.
+  const double need = std::ceil(validation::diagonal(g.dims, g.spacing) / image.pixel - 1e-9);
+  const bool too_fine = !(need <= validation::kMaxSliceGrid);
+  double m = too_fine ? need : slice_grid_size(g, image, 4);
+  p.slice_size = too_fine ? std::numeric_limits<int>::max() : int(m);
   p.slice_device = to_bytes(8.0 * (std::floor(m / 2) + 1) * m);
   p.ifft_host = to_bytes(8.0 * (std::floor(m / 2) + 1) * m + 4.0 * m * m);
   p.image_host = to_bytes(4.0 * double(image.width) * double(image.height));
