@@ -8,7 +8,7 @@ namespace fwvr::cli {
 namespace {
 
 // Longer names first where one is a prefix of another (SpectrumOptions::precision/pad).
-constexpr std::array<std::pair<std::string_view, std::string_view>, 22> kApiToFlag{{
+constexpr std::array<std::pair<std::string_view, std::string_view>, 23> kApiToFlag{{
     {"SpectrumOptions::precision/pad", "--precision/--pad"},
     {"SpectrumOptions::precision", "--precision"},
     {"SpectrumOptions::pad", "--pad"},
@@ -31,6 +31,7 @@ constexpr std::array<std::pair<std::string_view, std::string_view>, 22> kApiToFl
     {"RawOptions::spacing", "--spacing"},
     {"RawOptions::type", "--type"},
     {"WaveletOptions::wavelet", "--wavelet"},
+    {"ValueMapping", "--values"},
 }};
 
 }  // namespace

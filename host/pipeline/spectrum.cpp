@@ -5,6 +5,7 @@
 #include "cl/cl_error.hpp"
 #include "fwvr/error.hpp"
 #include "pipeline/spectrum.hpp"
+#include "fwvr/validation.hpp"
 
 namespace fwvr::detail {
 
@@ -32,6 +33,7 @@ DeviceSpectrum build_device_spectrum(DeviceState& device, const Volume& volume, 
   }
   if (volume.voxels.size() != volume.count())
     fail(ErrorKind::Data, volume.source + ": " + std::to_string(volume.voxels.size()) + " voxels for dims of " + std::to_string(volume.count()));
+  validation::check_volume_values(volume);
   double oversampling = 1e9;
   for (int a = 0; a < 3; ++a) oversampling = std::min(oversampling, double(g.padded[a]) / double(g.box[a]));
   out.kernel = make_interp_kernel(options.interp, oversampling);

@@ -1,7 +1,6 @@
 #include "pipeline/spectrum.hpp"
 
 #include <omp.h>
-#include <unistd.h>
 
 #include <algorithm>
 #include <chrono>
@@ -11,6 +10,7 @@
 #include <cstdlib>
 #include <cstring>
 #include <iomanip>
+#include <limits>
 #include <sstream>
 #include <vector>
 
@@ -18,6 +18,7 @@
 #include "fwvr/error.hpp"
 #include "pipeline/fftw_util.hpp"
 #include "pipeline/slice.hpp"
+#include "fwvr/validation.hpp"
 
 namespace fwvr {
 
@@ -102,6 +103,7 @@ SpectrumGeometry plan_spectrum_box(const Volume& volume, std::array<std::size_t,
     fail(ErrorKind::Usage, "SpectrumOptions::pad " + std::to_string(options.pad) + ": must be between 0 and 4");
   for (int a = 0; a < 3; ++a)
     if (volume.dims[a] < 2) fail(ErrorKind::Data, volume.source + ": dimension " + std::to_string(volume.dims[a]) + " along axis " + "xyz"[a] + " is too small (need >= 2)");
+  validation::check_spacing(volume.spacing, volume.source + ": Volume::spacing", ErrorKind::Data);
   SpectrumGeometry g;
   g.dims = volume.dims;
   g.spacing = volume.spacing;
@@ -153,9 +155,11 @@ MemoryPlan plan_memory(const SpectrumGeometry& g, std::size_t volume_voxels, con
   p.spectrum_float32 = to_bytes(8.0 * bins);
   p.spectrum_int16 = to_bytes(4.0 * bins + scales_i16);
   p.spectrum_device = g.precision == Precision::int16 ? p.spectrum_int16 : p.spectrum_float32;
-  SliceGrid grid{slice_grid_size(g, image, 4), image};
-  double m = grid.size;
-  p.slice_size = grid.size;
+  // A grid beyond the slice-grid limit is sized in double, so the plan can still name it.
+  const double need = std::ceil(validation::diagonal(g.dims, g.spacing) / image.pixel - 1e-9);
+  const bool too_fine = !(need <= validation::kMaxSliceGrid);
+  double m = too_fine ? need : slice_grid_size(g, image, 4);
+  p.slice_size = too_fine ? std::numeric_limits<int>::max() : int(m);
   p.slice_device = to_bytes(8.0 * (std::floor(m / 2) + 1) * m);
   p.ifft_host = to_bytes(8.0 * (std::floor(m / 2) + 1) * m + 4.0 * m * m);
   p.image_host = to_bytes(4.0 * double(image.width) * double(image.height));
@@ -168,8 +172,7 @@ MemoryPlan plan_memory(const SpectrumGeometry& g, std::size_t volume_voxels, con
 
   p.device_global = device.global_memory;
   p.device_max_allocation = device.max_allocation;
-  long pages = sysconf(_SC_PHYS_PAGES), page = sysconf(_SC_PAGE_SIZE);
-  p.host_ram = pages > 0 && page > 0 ? std::size_t(pages) * std::size_t(page) : std::size_t(-1);
+  p.host_ram = validation::available_host_memory().available;  // available now, not total RAM
   if (const char* env = std::getenv("FWVR_MEMORY_LIMIT_MB"); env && *env) {
     char* end = nullptr;
     double mb = std::strtod(env, &end);

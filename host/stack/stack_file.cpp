@@ -4,8 +4,6 @@
 // The CRC32 (zlib) covers the header (CRC field zeroed) and the payload. A checksum only
 // catches accidents; every field is also checked for meaning against the renderer.
 #include <cstring>
-#include <fstream>
-#include <iterator>
 
 #include "cl/cl_error.hpp"
 #include "fwvr/error.hpp"
@@ -13,6 +11,8 @@
 #include "io/byte_codec.hpp"
 #include "io/io_util.hpp"
 #include "stack/stack_impl.hpp"
+#include "fwvr/validation.hpp"
+#include "validation/stack_header_check.hpp"
 
 namespace fwvr {
 
@@ -141,9 +141,10 @@ void ViewStack::save(const std::string& path) const {
 }
 
 ViewStack ViewStack::load(FwvrRenderer& renderer, const Volume& volume, const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) fail(ErrorKind::Data, path + ": cannot open stack file");
-  std::string file((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  // The header from a bounded prefix of a regular file; the payload only once the header's
+  // fields are checked and the file's size matches them.
+  const std::uint64_t file_size = io::regular_file_size(path);
+  std::string file = io::read_prefix(path, 4096);
   if (file.size() < 8 || std::memcmp(file.data(), detail::kMagic, 8) != 0)
     fail(ErrorKind::Data, path + ": not a view-interpolation stack (field 'magic': expected FWVSTACK)");
   io::ByteReader r(reinterpret_cast<const std::uint8_t*>(file.data()), file.size(), path);
@@ -176,6 +177,8 @@ ViewStack ViewStack::load(FwvrRenderer& renderer, const Volume& volume, const st
   h.payload_bytes = r.get<std::uint64_t>("payload_bytes");
   auto crc_stored = r.get<std::uint32_t>("crc32");
   if (header_size != r.pos()) fail(ErrorKind::Data, path + ": field 'header_bytes' = " + std::to_string(header_size) + ", expected " + std::to_string(r.pos()));
+  validation::check_stack_header(path, {h.dims, h.spacing, h.padded, h.pad, h.levels, h.ntheta, h.nphi, h.pole_refine, h.hemisphere,
+                                        h.slice_size, h.coef_size, h.width, h.height, h.pixel});
   auto bad = [&](const std::string& field, const std::string& detail) {
     fail(ErrorKind::Data, path + ": field '" + field + "' " + detail);
   };
@@ -193,13 +196,17 @@ ViewStack ViewStack::load(FwvrRenderer& renderer, const Volume& volume, const st
   shape.layout();
   const std::uint64_t expect_payload = std::uint64_t(shape.nodes) * std::uint64_t(h.coef_size) * std::uint64_t(h.coef_size) * 8u;
   if (h.payload_bytes != expect_payload) bad("payload_bytes", "= " + std::to_string(h.payload_bytes) + ", the grid needs " + std::to_string(expect_payload));
-  if (file.size() != r.pos() + h.payload_bytes)
-    fail(ErrorKind::Data, path + ": truncated or padded stack file: " + std::to_string(file.size()) + " bytes, header says " +
+  if (file_size != r.pos() + h.payload_bytes)
+    fail(ErrorKind::Data, path + ": truncated or padded stack file: " + std::to_string(file_size) + " bytes, header says " +
                               std::to_string(r.pos() + h.payload_bytes));
-  std::string header = file.substr(0, r.pos());
+  const std::size_t header_end = r.pos();
+  file = io::read_file(path, file_size);  // the reader's view of the prefix ends here
+  if (file.size() != file_size) fail(ErrorKind::Data, path + ": stack file changed while it was read");
+  std::string header = file.substr(0, header_end);
   std::memset(header.data() + header.size() - 4, 0, 4);
-  std::uint32_t crc = detail::crc_of(header, file.data() + r.pos(), h.payload_bytes);
+  std::uint32_t crc = detail::crc_of(header, file.data() + header_end, h.payload_bytes);
   if (crc != crc_stored) fail(ErrorKind::Data, path + ": checksum mismatch (field 'crc32'): the file is corrupt or was altered");
+  validation::check_stack_payload(path, file.data() + header_end, h.payload_bytes);
 
   // Same volume and settings as the renderer?
   Header want = detail::header_for(renderer, volume_fingerprint(volume));
@@ -234,9 +241,11 @@ ViewStack ViewStack::load(FwvrRenderer& renderer, const Volume& volume, const st
   info.geometry = g;
   impl->fingerprint = h.fingerprint;
   impl->allocate();
-  cl::check(clEnqueueWriteBuffer(impl->state().queue.get(), impl->stack.get(), CL_TRUE, 0, info.bytes, file.data() + r.pos(), 0, nullptr, nullptr),
+  cl::check(clEnqueueWriteBuffer(impl->state().queue.get(), impl->stack.get(), CL_TRUE, 0, info.bytes, file.data() + header_end, 0, nullptr, nullptr),
             "clEnqueueWriteBuffer(stack)");
-  return ViewStack(std::move(impl));
+  ViewStack stack(std::move(impl));
+  validation::spot_check_stack(path, stack, renderer);
+  return stack;
 }
 
 }  // namespace fwvr

@@ -46,12 +46,22 @@ inline constexpr std::size_t kMaxVoxels = std::size_t(1) << 31;  // 2 Gi voxels 
 // Every byte count must match the header exactly (truncated and oversized data are errors).
 FWVR_API Volume load_volume_file(const std::string& path, const RawOptions& raw = {});
 
+// The header of a volume file without its voxels (dims, spacing, stored_type, source; voxels
+// empty), for planning memory before a load. Checks everything load_volume_file checks
+// before reading data: the file (and a detached data file) is a regular file whose size
+// matches what the header promises. Same dispatch and errors as load_volume_file.
+FWVR_API Volume read_volume_header(const std::string& path, const RawOptions& raw = {});
+
 // Individual parsers, exposed for tests and fuzzing. `path` is used for messages and to
 // resolve detached data files relative to the header's directory.
 FWVR_API Volume read_nrrd(const std::string& path);
 FWVR_API Volume read_metaimage(const std::string& path);
 FWVR_API Volume read_npy_volume(const std::string& path);
 FWVR_API Volume read_raw(const std::string& path, const RawOptions& raw);
+FWVR_API Volume read_nrrd_header(const std::string& path);
+FWVR_API Volume read_metaimage_header(const std::string& path);
+FWVR_API Volume read_npy_header(const std::string& path);
+FWVR_API Volume read_raw_header(const std::string& path, const RawOptions& raw);
 
 // Header-only parsing from memory (no data read): used by the fuzz tests. Throws Error(Data).
 struct FWVR_API HeaderInfo {
@@ -77,6 +87,13 @@ FWVR_API Image read_npy_image(const std::string& path);                   // flo
 
 // Writing a volume (tests, demos): NRRD with raw or gzip encoding, float32 little-endian.
 FWVR_API void write_nrrd(const std::string& path, const Volume& volume, bool gzip = false);
+// A views file: one 'theta phi' pair in degrees per line, '#' starts a comment, blank lines
+// skipped. Bounded like every line-oriented input (at most `max_views` lines of 4096 bytes,
+// a regular file), θ within [0, 180] and φ within ±1e6; Error(Data) naming "file:line".
+struct FWVR_API ViewAngles {
+  double theta_deg = 0, phi_deg = 0;
+};
+FWVR_API std::vector<ViewAngles> read_views_file(const std::string& path, std::size_t max_views = 100000);
 // `text` to `path` atomically (a temporary file renamed over it): never a partial file.
 FWVR_API void write_text_file(const std::string& path, const std::string& text);
 
