@@ -27,6 +27,17 @@ void validate_view(const View& v) {
   if (!std::isfinite(v.phi)) fail(ErrorKind::Usage, "View::phi: must be a finite angle");
 }
 
+void require_finite(const Image& image, const char* method, const View& view) {
+  std::size_t bad = 0;
+  for (float v : image.pixels) bad += !std::isfinite(v);
+  if (bad == 0) return;
+  constexpr double kDeg = 180.0 / 3.14159265358979323846;
+  fail(ErrorKind::Data, std::string(method) + " image of view theta " + std::to_string(view.theta * kDeg) + ", phi " +
+                            std::to_string(view.phi * kDeg) + " degrees has " + std::to_string(bad) + " of " +
+                            std::to_string(image.pixels.size()) +
+                            " pixels NaN or Inf: the volume's values overflow float32 (rescale them)");
+}
+
 FvrImpl::FvrImpl(Device& device, const Volume& volume, const SpectrumOptions& options, FftBackend fft)
     : device_(device), state_(detail::state_of(device)), options_(options),
       spectrum_(build_device_spectrum(state_, volume, options)), extractor_(state_, spectrum_),
@@ -53,6 +64,7 @@ Image FvrImpl::render(const View& view, const ImageGeometry& geometry, FrameTime
   t.tables_ms = std::chrono::duration<double, std::milli>(Clock::now() - t1).count() - t.slice_ms;
   Image image(geometry.width, geometry.height);
   res.fft->execute(res.slice.get(), std::size_t(g.size / 2 + 1), image, t);
+  require_finite(image, "FVR", view);
   t.total_ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
   if (times) *times = t;
   return image;

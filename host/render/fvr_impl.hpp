@@ -15,6 +15,9 @@ namespace fwvr::detail {
 
 void validate_geometry(const ImageGeometry& g);
 void validate_view(const View& v);
+// Error(Data) when an image holds NaN or Inf (e.g. a spectrum that overflowed), naming the
+// method and the view, so no non-finite image is ever returned or written.
+void require_finite(const Image& image, const char* method, const View& view);
 
 class FvrImpl {
  public:

@@ -86,6 +86,7 @@ WaveletTimes FwvrImpl::start(const View& view, const ImageGeometry& geometry) {
   t.fwd_ms = p.transform->analyze(p.c0.get(), p.pyramid);
   current_ = &p;
   geometry_ = geometry;
+  view_ = view;
   has_view_ = true;
   accumulated_level_ = -1;
   t.total_ms = ms_since(t0);
@@ -120,6 +121,7 @@ Image FwvrImpl::image(int level, bool native, WaveletTimes* times) {
     fvr.resources(p.size).fft->execute(plane, std::size_t(p.size), out, ft);
   }
   t.ifft_ms = ft.ifft_ms + ft.crop_ms;
+  require_finite(out, "FWVR", view_);
   t.total_ms = ms_since(t0);
   if (times) *times = t;
   return out;

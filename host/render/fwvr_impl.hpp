@@ -61,6 +61,7 @@ class FwvrImpl {
   std::map<int, Plan> plans_;
   Plan* current_ = nullptr;
   ImageGeometry geometry_;
+  View view_;
   bool has_view_ = false;       // the current plan's pyramid is start()'s view
   int accumulated_level_ = -1;  // level of the image held in Plan::accum, -1: none
 };

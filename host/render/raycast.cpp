@@ -58,6 +58,7 @@ class RaycastImpl {
     cl::check(clEnqueueReadBuffer(state_.queue.get(), img, CL_TRUE, 0, image.pixels.size() * sizeof(float), image.pixels.data(), 0, nullptr, nullptr),
               "clEnqueueReadBuffer(ray-cast image)");
     if (kernel_ms) *kernel_ms = event_ms(done.get());
+    require_finite(image, "ray-cast", view);
     return image;
   }
 

@@ -56,6 +56,7 @@ Image ViewStack::render(const View& view, const ImageGeometry& geometry, bool na
     t.fwr_ms = w.fwr_ms;
     t.ifft_ms = w.ifft_ms;
   }
+  detail::require_finite(out, "interpolated", view);
   if (beyond && !native)
     for (int r = 0; r < out.height; ++r) std::reverse(out.pixels.begin() + std::ptrdiff_t(r) * out.width, out.pixels.begin() + std::ptrdiff_t(r + 1) * out.width);
   t.total_ms = ms_since(t0);
