@@ -9,9 +9,8 @@
 
 // FWD, one level (eq. 11 with the fold of eq. 7): level j (rows × cols) → level j+1.
 // row_f[k], col_f[l] = (conj H̃(k/N), conj G̃(k/N)) of the level-j grid.
-__kernel void fwd_level(__global const float2* in, const int rows, const int cols,
-                        __global const float4* row_f, __global const float4* col_f,
-                        __global float2* approx, __global float2* d1, __global float2* d2,
+__kernel void fwd_level(__global const float2* in, const int rows, const int cols, __global const float4* row_f,
+                        __global const float4* col_f, __global float2* approx, __global float2* d1, __global float2* d2,
                         __global float2* d3) {
   const int l = (int)get_global_id(0);
   const int k = (int)get_global_id(1);
@@ -40,10 +39,9 @@ __kernel void fwd_level(__global const float2* in, const int rows, const int col
 
 // FWR, one level (eq. 12 with the tiling of eq. 9): level j+1 → level j (rows × cols).
 // row_f[k], col_f[l] = (H(k/N), G(k/N)) of the level-j grid.
-__kernel void fwr_level(__global const float2* c_next, __global const float2* d1,
-                        __global const float2* d2, __global const float2* d3, const int rows,
-                        const int cols, __global const float4* row_f, __global const float4* col_f,
-                        __global float2* out) {
+__kernel void fwr_level(__global const float2* c_next, __global const float2* d1, __global const float2* d2,
+                        __global const float2* d3, const int rows, const int cols, __global const float4* row_f,
+                        __global const float4* col_f, __global float2* out) {
   const int l = (int)get_global_id(0);
   const int k = (int)get_global_id(1);
   if (l >= cols || k >= rows) return;
@@ -57,8 +55,7 @@ __kernel void fwr_level(__global const float2* c_next, __global const float2* d1
 
 // FWR with all-zero details (Algorithm 2, step 3), without reading any detail buffer.
 __kernel void fwr_level_approx(__global const float2* c_next, const int rows, const int cols,
-                               __global const float4* row_f, __global const float4* col_f,
-                               __global float2* out) {
+                               __global const float4* row_f, __global const float4* col_f, __global float2* out) {
   const int l = (int)get_global_id(0);
   const int k = (int)get_global_id(1);
   if (l >= cols || k >= rows) return;
@@ -69,9 +66,9 @@ __kernel void fwr_level_approx(__global const float2* c_next, const int rows, co
 
 // Non-pyramidal reconstruction, approximation: out = L_M(ν_r) L_M(ν_c) · tile(C^M), with
 // L_M(ν) = Π_{i<M} H(2^i ν) tabulated on the level-0 grid (row_f, col_f). Overwrites out.
-__kernel void np_approx(__global const float2* c_top, const int top_rows, const int top_cols,
-                        const int rows, const int cols, __global const float2* row_f,
-                        __global const float2* col_f, __global float2* out) {
+__kernel void np_approx(__global const float2* c_top, const int top_rows, const int top_cols, const int rows,
+                        const int cols, __global const float2* row_f, __global const float2* col_f,
+                        __global float2* out) {
   const int l = (int)get_global_id(0);
   const int k = (int)get_global_id(1);
   if (l >= cols || k >= rows) return;
@@ -82,10 +79,9 @@ __kernel void np_approx(__global const float2* c_top, const int top_rows, const 
 // Non-pyramidal reconstruction, details of level j: out += Σ_τ F_τ · tile(D^{j,τ}), with
 // per-axis tables (L_j(ν), B_j(ν)), B_j(ν) = L_{j−1}(ν) G(2^{j−1} ν), on the level-0 grid:
 // τ = 1: L_j ⊗ B_j, τ = 2: B_j ⊗ L_j, τ = 3: B_j ⊗ B_j.
-__kernel void np_details(__global const float2* d1, __global const float2* d2,
-                         __global const float2* d3, const int lev_rows, const int lev_cols,
-                         const int rows, const int cols, __global const float4* row_f,
-                         __global const float4* col_f, __global float2* out) {
+__kernel void np_details(__global const float2* d1, __global const float2* d2, __global const float2* d3,
+                         const int lev_rows, const int lev_cols, const int rows, const int cols,
+                         __global const float4* row_f, __global const float4* col_f, __global float2* out) {
   const int l = (int)get_global_id(0);
   const int k = (int)get_global_id(1);
   if (l >= cols || k >= rows) return;

@@ -12,7 +12,8 @@ inline float voxel(__global const float* restrict vol, int4 n, int i, int j, int
 #ifdef CUBIC
 inline float4 catmull_rom(float t) {
   float t2 = t * t, t3 = t2 * t;
-  return (float4)(-0.5f * t3 + t2 - 0.5f * t, 1.5f * t3 - 2.5f * t2 + 1.0f, -1.5f * t3 + 2.0f * t2 + 0.5f * t, 0.5f * t3 - 0.5f * t2);
+  return (float4)(-0.5f * t3 + t2 - 0.5f * t, 1.5f * t3 - 2.5f * t2 + 1.0f, -1.5f * t3 + 2.0f * t2 + 0.5f * t,
+                  0.5f * t3 - 0.5f * t2);
 }
 inline float sample(__global const float* restrict vol, int4 n, float3 q) {
   float3 f = floor(q);
@@ -59,7 +60,10 @@ __kernel void raycast(__global const float* restrict vol, int4 n, float4 origin,
   float qa[3] = {q0.x, q0.y, q0.z}, da[3] = {d.x, d.y, d.z}, la[3] = {lo.x, lo.y, lo.z}, ha[3] = {hi.x, hi.y, hi.z};
   for (int a = 0; a < 3; ++a) {
     if (fabs(da[a]) < 1e-12f) {
-      if (qa[a] < la[a] || qa[a] > ha[a]) { image[r * width + c] = 0.0f; return; }
+      if (qa[a] < la[a] || qa[a] > ha[a]) {
+        image[r * width + c] = 0.0f;
+        return;
+      }
     } else {
       float t1 = (la[a] - qa[a]) / da[a], t2 = (ha[a] - qa[a]) / da[a];
       tmin = fmax(tmin, fmin(t1, t2));

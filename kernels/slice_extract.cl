@@ -34,7 +34,10 @@ inline float tap_weight(float t) {
 #elif KTYPE == 3
   // Cubic B-spline.
   if (a < 1.0f) return (0.5f * a - 1.0f) * a * a + 2.0f / 3.0f;
-  if (a < 2.0f) { float b = 2.0f - a; return b * b * b / 6.0f; }
+  if (a < 2.0f) {
+    float b = 2.0f - a;
+    return b * b * b / 6.0f;
+  }
   return 0.0f;
 #elif KTYPE == 4
   // Exponential of semicircle (Barnett et al., FINUFFT), support |t| < KW/2.
@@ -47,6 +50,14 @@ inline float tap_weight(float t) {
 }
 
 // First tap index for a coordinate of integer part `i` and fraction `f` in [0, 1).
+// A fraction that reached 1 moves on to the next bin (sums of table entries, mirrored points).
+inline void carry(int* bin, float* frac) {
+  if (*frac >= 1.0f) {
+    *frac -= 1.0f;
+    *bin += 1;
+  }
+}
+
 inline int first_tap(int i, float f) {
 #if KW == 1
   return f < 0.5f ? i : i + 1;
@@ -80,12 +91,15 @@ inline float2 sample_point(__global const spec_t* restrict spec, __global const 
   float conj_sign = 1.0f;
   if ((float)ix + fx < 0.0f) {
     conj_sign = -1.0f;
-    ix = -ix - 1; fx = 1.0f - fx;
-    iy = -iy - 1; fy = 1.0f - fy;
-    iz = -iz - 1; fz = 1.0f - fz;
-    if (fx >= 1.0f) { fx -= 1.0f; ix += 1; }
-    if (fy >= 1.0f) { fy -= 1.0f; iy += 1; }
-    if (fz >= 1.0f) { fz -= 1.0f; iz += 1; }
+    ix = -ix - 1;
+    fx = 1.0f - fx;
+    iy = -iy - 1;
+    fy = 1.0f - fy;
+    iz = -iz - 1;
+    fz = 1.0f - fz;
+    carry(&ix, &fx);
+    carry(&iy, &fy);
+    carry(&iz, &fz);
   }
   int bx = first_tap(ix, fx), by = first_tap(iy, fy), bz = first_tap(iz, fz);
   float wx[KW], wy[KW], wz[KW];
@@ -104,10 +118,14 @@ inline float2 sample_point(__global const spec_t* restrict spec, __global const 
   int x1 = min(x0 + 1, nblk.x - 1), y1 = min(y0 + 1, nblk.y - 1), z1 = min(z0 + 1, nblk.z - 1);
   int xsplit = (x0 + 1) * QBX - gx, ysplit = (y0 + 1) * QBY - gy, zsplit = (z0 + 1) * QBZ - gz;
   float sc[8];
-  sc[0] = scales[x0 + nblk.x * (y0 + nblk.y * z0)]; sc[1] = scales[x1 + nblk.x * (y0 + nblk.y * z0)];
-  sc[2] = scales[x0 + nblk.x * (y1 + nblk.y * z0)]; sc[3] = scales[x1 + nblk.x * (y1 + nblk.y * z0)];
-  sc[4] = scales[x0 + nblk.x * (y0 + nblk.y * z1)]; sc[5] = scales[x1 + nblk.x * (y0 + nblk.y * z1)];
-  sc[6] = scales[x0 + nblk.x * (y1 + nblk.y * z1)]; sc[7] = scales[x1 + nblk.x * (y1 + nblk.y * z1)];
+  sc[0] = scales[x0 + nblk.x * (y0 + nblk.y * z0)];
+  sc[1] = scales[x1 + nblk.x * (y0 + nblk.y * z0)];
+  sc[2] = scales[x0 + nblk.x * (y1 + nblk.y * z0)];
+  sc[3] = scales[x1 + nblk.x * (y1 + nblk.y * z0)];
+  sc[4] = scales[x0 + nblk.x * (y0 + nblk.y * z1)];
+  sc[5] = scales[x1 + nblk.x * (y0 + nblk.y * z1)];
+  sc[6] = scales[x0 + nblk.x * (y1 + nblk.y * z1)];
+  sc[7] = scales[x1 + nblk.x * (y1 + nblk.y * z1)];
   for (int c = 0; c < KW; ++c) {
     float2 plane = (float2)(0.0f, 0.0f);
     for (int b = 0; b < KW; ++b) {
@@ -175,9 +193,9 @@ __kernel void extract_slice(__global const spec_t* restrict spec, int4 ext, int4
       float4 cf = col_frac[mm + M / 2], rf = row_frac[nn + M / 2];
       int ix = cb.x + rb.x, iy = cb.y + rb.y, iz = cb.z + rb.z;
       float fx = cf.x + rf.x, fy = cf.y + rf.y, fz = cf.z + rf.z;
-      if (fx >= 1.0f) { fx -= 1.0f; ix += 1; }
-      if (fy >= 1.0f) { fy -= 1.0f; iy += 1; }
-      if (fz >= 1.0f) { fz -= 1.0f; iz += 1; }
+      carry(&ix, &fx);
+      carry(&iy, &fy);
+      carry(&iz, &fz);
       float2 g = sample_point(spec, scales, nblk, ext, origin, nyq, ix, fx, iy, fy, iz, fz);
       total += cmul(g, cmul(col_phase[mm + M / 2], row_phase[nn + M / 2]));
     }

@@ -18,4 +18,3 @@ __kernel void expand_hermitian(__global const float2* restrict half_plane, int M
   }
   full[n * M + m] = v;
 }
-

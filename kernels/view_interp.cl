@@ -11,8 +11,8 @@
 //   row_shift = (H−1)/M0).
 // out: n × n complex.
 
-__kernel void view_interp(__global const float2* restrict stack, int n, int count, int16 node, float16 weight, int16 flags,
-                          float col_shift, float row_shift, __global float2* restrict out) {
+__kernel void view_interp(__global const float2* restrict stack, int n, int count, int16 node, float16 weight,
+                          int16 flags, float col_shift, float row_shift, __global float2* restrict out) {
   const int l = get_global_id(0), k = get_global_id(1);
   if (l >= n || k >= n) return;
   const size_t plane = (size_t)n * (size_t)n;

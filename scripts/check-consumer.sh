@@ -56,6 +56,16 @@ if ! ldd "$tmp/consumer-build/app" | grep -F "libfwvr" | grep -qF "$moved"; then
   exit 1
 fi
 
+# Hidden visibility: libfwvr.so exports the API of include/fwvr/ and nothing of its internals.
+lib=$(find "$moved" -name 'libfwvr.so.*' -type f | head -n1)
+internal=$(nm -DC --defined-only "$lib" | awk '{ $1 = ""; $2 = ""; sub(/^ +/, ""); print }' |
+           grep -E '^(typeinfo (name )?for |vtable for )?fwvr::((stream::)?detail|io|net|cl|cli)::' || true)
+if [ -n "$internal" ]; then
+  echo "$internal" | head -n 20 >&2
+  echo "check-consumer: $lib exports internal symbols (above)" >&2
+  exit 1
+fi
+echo "check-consumer: $lib exports $(nm -DC --defined-only "$lib" | grep -c ' fwvr::') fwvr symbols, none internal"
 echo "check-consumer: running the consumer"
 "$tmp/consumer-build/app"
 

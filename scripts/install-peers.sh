@@ -5,7 +5,7 @@
 #     python3 with its numpy/matplotlib (--system-site-packages), so no system Python is
 #     modified: BUILD_DIR/peers-venv/bin/python (BUILD_DIR defaults to build-bench).
 # Not part of scripts/install-deps.sh: the library, tests and CI do not need them; a peer
-# that is missing is reported as skipped by fwvr-peers. Idempotent.
+# that is missing is reported as skipped by `fwvr-bench peers`. Idempotent.
 # Usage: scripts/install-peers.sh            (as root or with sudo)
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"

@@ -18,15 +18,15 @@
 namespace abusetest {
 
 struct Limits {
-  double wall_s = 30;                          // killed after this
-  std::size_t rss_bytes = std::size_t(1) << 30;  // killed above this resident size
+  double wall_s = 30;                                 // killed after this
+  std::size_t rss_bytes = std::size_t(1) << 30;       // killed above this resident size
   std::size_t address_space = std::size_t(24) << 30;  // RLIMIT_AS (PoCL reserves a lot of virtual memory)
-  rlim_t cpu_s = 60;                           // RLIMIT_CPU
+  rlim_t cpu_s = 60;                                  // RLIMIT_CPU
 };
 
 struct Outcome {
-  int exit_code = -1;     // -1 when it did not exit normally
-  int signal = 0;         // the signal that ended it (crash, or our kill)
+  int exit_code = -1;  // -1 when it did not exit normally
+  int signal = 0;      // the signal that ended it (crash, or our kill)
   bool timed_out = false;
   bool rss_exceeded = false;
   std::size_t peak_rss = 0;
@@ -55,7 +55,8 @@ inline std::size_t rss_of(pid_t pid) {
   return 0;
 }
 
-inline Outcome run_limited(const std::vector<std::string>& args, const std::string& scratch, const Limits& limits = {}) {
+inline Outcome run_limited(const std::vector<std::string>& args, const std::string& scratch,
+                           const Limits& limits = {}) {
   const std::string out_path = scratch + "/.stdout", err_path = scratch + "/.stderr";
   std::vector<std::string> store{FWVR_CLI};
   store.insert(store.end(), args.begin(), args.end());

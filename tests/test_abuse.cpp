@@ -1,4 +1,4 @@
-// Issue 18: the CLI under hostile input. A table of cases — extreme numbers in headers and
+// The CLI under hostile input. A table of cases — extreme numbers in headers and
 // options, special files where files are expected, headers that lie about their data,
 // forged stack files with a valid CRC, a hostile stream server, multi-output commands that
 // fail part-way — each run as a child process under resource limits (abuse_support.hpp).
@@ -33,14 +33,16 @@ namespace {
 
 struct Case {
   std::string name;
-  std::vector<std::string> args;  // "@" is replaced by the scratch directory
-  int code;                        // expected exit status
-  std::vector<std::string> says;   // substrings of the one stderr line
+  std::vector<std::string> args;         // "@" is replaced by the scratch directory
+  int code;                              // expected exit status
+  std::vector<std::string> says;         // substrings of the one stderr line
   std::vector<std::string> absent = {};  // outputs (relative to @) that must not exist afterwards
 };
 
 // ---- fixture files ----
-std::string float_bytes(const std::vector<float>& v) { return std::string(reinterpret_cast<const char*>(v.data()), v.size() * 4); }
+std::string float_bytes(const std::vector<float>& v) {
+  return std::string(reinterpret_cast<const char*>(v.data()), v.size() * 4);
+}
 
 // 16³, asymmetric (so a mirrored or mislabelled view differs), values ~1.
 std::vector<float> small_volume(int n = 16) {
@@ -54,15 +56,15 @@ std::vector<float> small_volume(int n = 16) {
   return v;
 }
 
-void put(const fs::path& p, const std::string& bytes) {
-  std::ofstream(p, std::ios::binary) << bytes;
-}
+void put(const fs::path& p, const std::string& bytes) { std::ofstream(p, std::ios::binary) << bytes; }
 
 std::string nrrd_header(const std::string& fields, const std::string& sizes = "16 16 16") {
   return "NRRD0004\ntype: float\ndimension: 3\nsizes: " + sizes + "\nendian: little\nencoding: raw\n" + fields;
 }
 
-void nrrd(const fs::path& p, const std::string& fields, const std::string& payload) { put(p, nrrd_header(fields) + "\n" + payload); }
+void nrrd(const fs::path& p, const std::string& fields, const std::string& payload) {
+  put(p, nrrd_header(fields) + "\n" + payload);
+}
 
 void sparse(const fs::path& p, std::uint64_t bytes) {
   put(p, "");
@@ -71,8 +73,8 @@ void sparse(const fs::path& p, std::uint64_t bytes) {
 
 // Stack header offsets (view_stack.cpp's header_bytes order).
 constexpr std::size_t kOffDims = 16, kOffSpacing = 40, kOffPad = 96, kOffLevels = 154, kOffNtheta = 158, kOffNphi = 162,
-                      kOffPoleRefine = 166, kOffHemisphere = 170, kOffSliceSize = 174, kOffCoefSize = 178, kOffWidth = 182,
-                      kOffHeight = 186, kOffPixel = 190, kOffPayloadBytes = 202;
+                      kOffPoleRefine = 166, kOffHemisphere = 170, kOffSliceSize = 174, kOffCoefSize = 178,
+                      kOffWidth = 182, kOffHeight = 186, kOffPixel = 190, kOffPayloadBytes = 202;
 
 // A copy of `good` with `patch` applied and the CRC recomputed, as an adversary would.
 void forge(const std::string& good, const fs::path& out, const std::function<void(std::string&)>& patch) {
@@ -132,8 +134,10 @@ void check_case(const Case& c, const std::string& dir, const Limits& limits = {}
   std::vector<std::string> args;
   for (const auto& a : c.args) args.push_back(replace_at(a, dir));
   const Outcome o = abusetest::run_limited(args, dir, limits);
-  INFO("case: " << c.name << "\nstderr: " << o.err << "stdout tail: " << o.out.substr(o.out.size() > 400 ? o.out.size() - 400 : 0));
-  INFO("exit " << o.exit_code << ", signal " << o.signal << ", " << o.seconds << " s, peak RSS " << (o.peak_rss >> 20) << " MiB");
+  INFO("case: " << c.name << "\nstderr: " << o.err
+                << "stdout tail: " << o.out.substr(o.out.size() > 400 ? o.out.size() - 400 : 0));
+  INFO("exit " << o.exit_code << ", signal " << o.signal << ", " << o.seconds << " s, peak RSS " << (o.peak_rss >> 20)
+               << " MiB");
   CHECK_FALSE(o.timed_out);
   CHECK_FALSE(o.rss_exceeded);
   CHECK(o.signal == 0);
@@ -160,16 +164,23 @@ struct Fixture {
     const std::string vol = float_bytes(small_volume());
     nrrd(d / "ok.nrrd", "spacings: 1 1 1.5\n", vol);
     // Extreme spacings (held-out magnitudes beyond the issue's examples included).
-    const std::map<std::string, std::string> spacings = {
-        {"s1e308", "1e308 1 1"}, {"s1em308", "1e-308 1 1"}, {"saniso", "1e-6 1e6 1"}, {"s1e100", "1e100 1e100 1e100"},
-        {"s1em100", "1e-100 1 1"}, {"s1e300", "1 1e300 1"}, {"s1em300", "1 1 1e-300"}, {"s1e7", "1e7 1 1"},
-        {"s1em7", "1 1e-7 1"}, {"sneg", "-1 1 1"}, {"sneg2", "1 1 -0.5"}, {"sdenorm", "4.9e-324 1 1"},
-        {"sinf", "inf 1 1"}, {"s10e-10", "1e-10 1 1"}, {"suneven", "1e-3 1e3 1"}};
+    const std::map<std::string, std::string> spacings = {{"s1e308", "1e308 1 1"},   {"s1em308", "1e-308 1 1"},
+                                                         {"saniso", "1e-6 1e6 1"},  {"s1e100", "1e100 1e100 1e100"},
+                                                         {"s1em100", "1e-100 1 1"}, {"s1e300", "1 1e300 1"},
+                                                         {"s1em300", "1 1 1e-300"}, {"s1e7", "1e7 1 1"},
+                                                         {"s1em7", "1 1e-7 1"},     {"sneg", "-1 1 1"},
+                                                         {"sneg2", "1 1 -0.5"},     {"sdenorm", "4.9e-324 1 1"},
+                                                         {"sinf", "inf 1 1"},       {"s10e-10", "1e-10 1 1"},
+                                                         {"suneven", "1e-3 1e3 1"}};
     for (const auto& [name, s] : spacings) nrrd(d / (name + ".nrrd"), "spacings: " + s + "\n", vol);
     nrrd(d / "sdir.nrrd", "space: left-posterior-superior\nspace directions: (1e200,0,0) (0,1,0) (0,0,1)\n", vol);
-    put(d / "sbig.mha", "ObjectType = Image\nNDims = 3\nDimSize = 16 16 16\nElementType = MET_FLOAT\nElementSpacing = 1e200 1 1\nElementDataFile = LOCAL\n" + vol);
+    put(d / "sbig.mha",
+        "ObjectType = Image\nNDims = 3\nDimSize = 16 16 16\nElementType = MET_FLOAT\nElementSpacing = 1e200 1 "
+        "1\nElementDataFile = LOCAL\n" +
+            vol);
     // Values that overflow the float32 spectrum.
-    for (const auto& [name, value] : std::map<std::string, float>{{"v3e38", 3e38f}, {"vneg3e38", -3e38f}, {"v1e30", 1e30f}, {"v1e24", 1e24f}}) {
+    for (const auto& [name, value] :
+         std::map<std::string, float>{{"v3e38", 3e38f}, {"vneg3e38", -3e38f}, {"v1e30", 1e30f}, {"v1e24", 1e24f}}) {
       auto v = small_volume();
       v[8 + 16 * (8 + 16 * 8)] = value;
       nrrd(d / (name + ".nrrd"), "spacings: 1 1 1\n", float_bytes(v));
@@ -190,7 +201,8 @@ struct Fixture {
     put(d / "longheader.nrrd", "NRRD0004\n" + std::string(std::size_t(3) << 20, '#'));
     {
       // zlib stream of the volume, with a CompressedDataSize that is wrong either way.
-      std::string hdr = "ObjectType = Image\nNDims = 3\nDimSize = 16 16 16\nElementType = MET_FLOAT\nCompressedData = True\n";
+      std::string hdr =
+          "ObjectType = Image\nNDims = 3\nDimSize = 16 16 16\nElementType = MET_FLOAT\nCompressedData = True\n";
       put(d / "cds_big.mhd", hdr + "CompressedDataSize = 99999999\nElementDataFile = cds.zraw\n");
       put(d / "cds_small.mhd", hdr + "CompressedDataSize = 10\nElementDataFile = cds.zraw\n");
       put(d / "cds.zraw", std::string("\x78\x9c\x63\x60\x00\x00\x00\x02\x00\x01", 10) + std::string(500, 'x'));
@@ -234,9 +246,10 @@ struct Fixture {
     fs::create_directories(d / "orbit_out/frame_0002.png");
     // The good stack and its forgeries (CRC recomputed every time).
     nrrd(d / "asym.nrrd", "spacings: 1 1 1.5\n", vol);
-    const Outcome built = abusetest::run_limited({"precompute", (d / "asym.nrrd").string(), "-o", (d / "good.fwvs").string(), "--dtheta", "30",
-                                                  "--dphi", "90", "--pole-refine", "1"},
-                                                 dir);
+    const Outcome built =
+        abusetest::run_limited({"precompute", (d / "asym.nrrd").string(), "-o", (d / "good.fwvs").string(), "--dtheta",
+                                "30", "--dphi", "90", "--pole-refine", "1"},
+                               dir);
     REQUIRE(built.exit_code == 0);
     good_stack = abusetest::slurp((d / "good.fwvs").string());
     std::uint32_t header_size = 0;
@@ -287,8 +300,8 @@ std::vector<Case> cases() {
     return a;
   };
   auto interp = [](const std::string& stack) {
-    return std::vector<std::string>{"render", "@/asym.nrrd", "--method", "interp", "--stack", "@/" + stack, "--theta", "30", "--phi", "0",
-                                    "-o", "@/out.npy"};
+    return std::vector<std::string>{"render",  "@/asym.nrrd", "--method", "interp", "--stack", "@/" + stack,
+                                    "--theta", "30",          "--phi",    "0",      "-o",      "@/out.npy"};
   };
   std::vector<Case> t = {
       // 1. Extreme numbers in headers: refused from the header, naming the file and the spacing.
@@ -309,16 +322,27 @@ std::vector<Case> cases() {
       {"negative spacing z", r("sneg2.nrrd"), 3, {"sneg2.nrrd", "negative"}, {"@/out.npy"}},
       {"space directions 1e200", {"info", "@/sdir.nrrd"}, 3, {"sdir.nrrd", "space directions"}},
       {"MetaImage ElementSpacing 1e200", {"info", "@/sbig.mha"}, 3, {"sbig.mha", "spacing"}},
-      {"raw --spacing 1e-30", {"info", "@/vol.raw", "--dims", "16,16,16", "--type", "float", "--spacing", "1e-30,1,1"}, 2, {"--spacing"}},
+      {"raw --spacing 1e-30",
+       {"info", "@/vol.raw", "--dims", "16,16,16", "--type", "float", "--spacing", "1e-30,1,1"},
+       2,
+       {"--spacing"}},
       // Voxel values that overflow the spectrum.
       {"voxel 3e38", r("v3e38.nrrd"), 3, {"v3e38.nrrd", "overflow"}, {"@/out.npy"}},
-      {"voxel -3e38 (--values none)", r("vneg3e38.nrrd", {"--values", "none"}), 3, {"vneg3e38.nrrd", "overflow"}, {"@/out.npy"}},
+      {"voxel -3e38 (--values none)",
+       r("vneg3e38.nrrd", {"--values", "none"}),
+       3,
+       {"vneg3e38.nrrd", "overflow"},
+       {"@/out.npy"}},
       {"voxel 1e30", r("v1e30.nrrd"), 3, {"v1e30.nrrd", "overflow"}, {"@/out.npy"}},
       {"voxel 1e24 fwvr", r("v1e24.nrrd", {"--method", "fwvr"}), 3, {"v1e24.nrrd", "overflow"}, {"@/out.npy"}},
       {"voxel 3e38 raycast", r("v3e38.nrrd", {"--method", "raycast"}), 3, {"overflow"}, {"@/out.npy"}},
       // Extreme numbers in options.
       {"--pixel 1e-30", r("ok.nrrd", {"--pixel", "1e-30"}), 2, {"--pixel"}, {"@/out.npy"}},
-      {"--pixel 1e-30 with --size", r("ok.nrrd", {"--pixel", "1e-30", "--size", "64"}), 2, {"--pixel", "slice grid"}, {"@/out.npy"}},
+      {"--pixel 1e-30 with --size",
+       r("ok.nrrd", {"--pixel", "1e-30", "--size", "64"}),
+       2,
+       {"--pixel", "slice grid"},
+       {"@/out.npy"}},
       {"--pixel 1e-300", r("ok.nrrd", {"--pixel", "1e-300", "--size", "8x8"}), 2, {"--pixel"}, {"@/out.npy"}},
       {"--pixel nan", r("ok.nrrd", {"--pixel", "nan"}), 2, {"--pixel"}, {"@/out.npy"}},
       {"--pixel -1", r("ok.nrrd", {"--pixel", "-1"}), 2, {"--pixel"}, {"@/out.npy"}},
@@ -331,32 +355,86 @@ std::vector<Case> cases() {
       {"--size 1e300", r("ok.nrrd", {"--size", "1e300"}), 2, {"--size"}, {"@/out.npy"}},
       {"--pad nan", r("ok.nrrd", {"--pad", "nan"}), 2, {"--pad"}, {"@/out.npy"}},
       {"--pad 1e300", r("ok.nrrd", {"--pad", "1e300"}), 2, {"--pad"}, {"@/out.npy"}},
-      {"--theta nan", {"render", "@/ok.nrrd", "--theta", "nan", "--phi", "0", "-o", "@/out.npy"}, 2, {"--theta"}, {"@/out.npy"}},
-      {"--theta 1e300", {"render", "@/ok.nrrd", "--theta", "1e300", "--phi", "0", "-o", "@/out.npy"}, 2, {"--theta"}, {"@/out.npy"}},
-      {"--phi inf", {"render", "@/ok.nrrd", "--theta", "0", "--phi", "inf", "-o", "@/out.npy"}, 2, {"--phi"}, {"@/out.npy"}},
-      {"--phi 1e300", {"render", "@/ok.nrrd", "--theta", "0", "--phi", "1e300", "-o", "@/out.npy"}, 2, {"--phi"}, {"@/out.npy"}},
-      {"progressive --theta nan", {"progressive", "@/ok.nrrd", "--theta", "nan", "--phi", "0", "-o", "@/pp"}, 2, {"--theta"}, {"@/pp_L0.png"}},
+      {"--theta nan",
+       {"render", "@/ok.nrrd", "--theta", "nan", "--phi", "0", "-o", "@/out.npy"},
+       2,
+       {"--theta"},
+       {"@/out.npy"}},
+      {"--theta 1e300",
+       {"render", "@/ok.nrrd", "--theta", "1e300", "--phi", "0", "-o", "@/out.npy"},
+       2,
+       {"--theta"},
+       {"@/out.npy"}},
+      {"--phi inf",
+       {"render", "@/ok.nrrd", "--theta", "0", "--phi", "inf", "-o", "@/out.npy"},
+       2,
+       {"--phi"},
+       {"@/out.npy"}},
+      {"--phi 1e300",
+       {"render", "@/ok.nrrd", "--theta", "0", "--phi", "1e300", "-o", "@/out.npy"},
+       2,
+       {"--phi"},
+       {"@/out.npy"}},
+      {"progressive --theta nan",
+       {"progressive", "@/ok.nrrd", "--theta", "nan", "--phi", "0", "-o", "@/pp"},
+       2,
+       {"--theta"},
+       {"@/pp_L0.png"}},
       {"raycast --step 1e-30", r("ok.nrrd", {"--method", "raycast", "--step", "1e-30"}), 2, {"--step"}, {"@/out.npy"}},
       {"raycast --step 1e300", r("ok.nrrd", {"--method", "raycast", "--step", "1e300"}), 2, {"--step"}, {"@/out.npy"}},
       {"--levels 99", r("ok.nrrd", {"--method", "fwvr", "--levels", "99"}), 2, {"--levels"}, {"@/out.npy"}},
-      {"orbit --phi-step 1e-9", {"orbit", "@/asym.nrrd", "-o", "@/orb", "--phi-step", "1e-9"}, 2, {"--phi-step"}, {"@/orb"}},
-      {"orbit --phi-to 1e300", {"orbit", "@/asym.nrrd", "-o", "@/orb", "--phi-to", "1e300"}, 2, {"--phi-to"}, {"@/orb"}},
+      {"orbit --phi-step 1e-9",
+       {"orbit", "@/asym.nrrd", "-o", "@/orb", "--phi-step", "1e-9"},
+       2,
+       {"--phi-step"},
+       {"@/orb"}},
+      {"orbit --phi-to 1e300",
+       {"orbit", "@/asym.nrrd", "-o", "@/orb", "--phi-to", "1e300"},
+       2,
+       {"--phi-to"},
+       {"@/orb"}},
       {"orbit --theta nan", {"orbit", "@/asym.nrrd", "-o", "@/orb", "--theta", "nan"}, 2, {"--theta"}, {"@/orb"}},
       {"orbit --phi-step 0", {"orbit", "@/asym.nrrd", "-o", "@/orb", "--phi-step", "0"}, 2, {"--phi-step"}, {"@/orb"}},
-      {"orbit --phi-step nan", {"orbit", "@/asym.nrrd", "-o", "@/orb", "--phi-step", "nan"}, 2, {"--phi-step"}, {"@/orb"}},
-      {"orbit --phi-from -inf", {"orbit", "@/asym.nrrd", "-o", "@/orb", "--phi-from", "-inf"}, 2, {"--phi-from"}, {"@/orb"}},
-      {"orbit path with nan", {"orbit", "@/asym.nrrd", "-o", "@/orb", "--path", "@/path_nan.txt"}, 3, {"path_nan.txt:2"}, {"@/orb"}},
-      {"precompute --dtheta 1e-300", {"precompute", "@/ok.nrrd", "-o", "@/x.fwvs", "--dtheta", "1e-300"}, 2, {"--dtheta"}, {"@/x.fwvs"}},
-      {"precompute --dphi nan", {"precompute", "@/ok.nrrd", "-o", "@/x.fwvs", "--dphi", "nan"}, 2, {"--dphi"}, {"@/x.fwvs"}},
+      {"orbit --phi-step nan",
+       {"orbit", "@/asym.nrrd", "-o", "@/orb", "--phi-step", "nan"},
+       2,
+       {"--phi-step"},
+       {"@/orb"}},
+      {"orbit --phi-from -inf",
+       {"orbit", "@/asym.nrrd", "-o", "@/orb", "--phi-from", "-inf"},
+       2,
+       {"--phi-from"},
+       {"@/orb"}},
+      {"orbit path with nan",
+       {"orbit", "@/asym.nrrd", "-o", "@/orb", "--path", "@/path_nan.txt"},
+       3,
+       {"path_nan.txt:2"},
+       {"@/orb"}},
+      {"precompute --dtheta 1e-300",
+       {"precompute", "@/ok.nrrd", "-o", "@/x.fwvs", "--dtheta", "1e-300"},
+       2,
+       {"--dtheta"},
+       {"@/x.fwvs"}},
+      {"precompute --dphi nan",
+       {"precompute", "@/ok.nrrd", "-o", "@/x.fwvs", "--dphi", "nan"},
+       2,
+       {"--dphi"},
+       {"@/x.fwvs"}},
       {"serve --max-image 0", {"serve", "@/ok.nrrd", "--port", "0", "--max-image", "0"}, 2, {"--max-image"}},
       {"serve --max-image -5", {"serve", "@/ok.nrrd", "--port", "0", "--max-image", "-5"}, 2, {"--max-image"}},
       // 2. Special files and bounded reads.
-      {"volume /dev/zero", {"info", "/dev/zero", "--dims", "16,16,16", "--type", "float"}, 3, {"/dev/zero", "not a regular file"}},
+      {"volume /dev/zero",
+       {"info", "/dev/zero", "--dims", "16,16,16", "--type", "float"},
+       3,
+       {"/dev/zero", "not a regular file"}},
       {"volume symlink to /dev/zero", {"info", "@/zero.nrrd"}, 3, {"zero.nrrd", "not a regular file"}},
       {"volume FIFO", {"info", "@/fifo.nrrd"}, 3, {"fifo.nrrd", "not a regular file"}},
       {"volume directory", {"info", "@/dir.nrrd"}, 3, {"dir.nrrd", "a directory"}},
       {"volume missing", {"info", "@/missing.nrrd"}, 3, {"missing.nrrd"}},
-      {"raw 12 GiB sparse", {"info", "@/sparse12g.raw", "--dims", "16,16,16", "--type", "float"}, 3, {"sparse12g.raw", "too much data"}},
+      {"raw 12 GiB sparse",
+       {"info", "@/sparse12g.raw", "--dims", "16,16,16", "--type", "float"},
+       3,
+       {"sparse12g.raw", "too much data"}},
       {"detached data 12 GiB sparse", r("sparse.nhdr"), 3, {"sparse12g.raw", "too much data"}, {"@/out.npy"}},
       {"detached data 50x longer", r("long.nhdr"), 3, {"long.raw", "too much data"}, {"@/out.npy"}},
       {"detached data a directory", {"info", "@/dirdata.nhdr"}, 3, {"adir", "data file"}},
@@ -370,25 +448,69 @@ std::vector<Case> cases() {
       {"CompressedDataSize too small", {"info", "@/cds_small.mhd"}, 3, {"CompressedDataSize"}},
       {"stack /dev/urandom", interp("urandom.fwvs"), 3, {"urandom.fwvs", "not a regular file"}, {"@/out.npy"}},
       {"stack FIFO", interp("fifo.fwvs"), 3, {"fifo.fwvs", "not a regular file"}, {"@/out.npy"}},
-      {"stack directory (was basic_filebuf::underflow)", interp("dir.fwvs"), 3, {"dir.fwvs", "a directory"}, {"@/out.npy"}},
+      {"stack directory (was basic_filebuf::underflow)",
+       interp("dir.fwvs"),
+       3,
+       {"dir.fwvs", "a directory"},
+       {"@/out.npy"}},
       {"stack 12 GiB sparse", interp("sparse.fwvs"), 3, {"sparse.fwvs"}, {"@/out.npy"}},
       {"views /dev/zero", {"render", "@/ok.nrrd", "--views", "/dev/zero", "-o", "@/vz"}, 3, {"/dev/zero"}, {"@/vz"}},
-      {"views /dev/urandom", {"render", "@/ok.nrrd", "--views", "/dev/urandom", "-o", "@/vz"}, 3, {"/dev/urandom"}, {"@/vz"}},
+      {"views /dev/urandom",
+       {"render", "@/ok.nrrd", "--views", "/dev/urandom", "-o", "@/vz"},
+       3,
+       {"/dev/urandom"},
+       {"@/vz"}},
       {"views FIFO", {"render", "@/ok.nrrd", "--views", "@/fifo", "-o", "@/vz"}, 3, {"fifo"}, {"@/vz"}},
       {"views directory", {"render", "@/ok.nrrd", "--views", "@/adir", "-o", "@/vz"}, 3, {"adir"}, {"@/vz"}},
-      {"views 12 GiB sparse", {"render", "@/ok.nrrd", "--views", "@/sparse_views.txt", "-o", "@/vz"}, 3, {"sparse_views.txt"}, {"@/vz"}},
-      {"views too many lines", {"render", "@/ok.nrrd", "--views", "@/many_views.txt", "-o", "@/vz"}, 3, {"many_views.txt"}, {"@/vz"}},
-      {"views line too long", {"render", "@/ok.nrrd", "--views", "@/long_line.txt", "-o", "@/vz"}, 3, {"long_line.txt", "longer than"}, {"@/vz"}},
-      {"views NUL bytes", {"render", "@/ok.nrrd", "--views", "@/nul_views.txt", "-o", "@/vz"}, 3, {"nul_views.txt"}, {"@/vz"}},
-      {"views nan", {"render", "@/ok.nrrd", "--views", "@/nan_views.txt", "-o", "@/vz"}, 3, {"nan_views.txt:2"}, {"@/vz"}},
-      {"views inf", {"render", "@/ok.nrrd", "--views", "@/inf_views.txt", "-o", "@/vz"}, 3, {"inf_views.txt:1"}, {"@/vz"}},
-      {"orbit path /dev/zero", {"orbit", "@/asym.nrrd", "-o", "@/orb", "--path", "/dev/zero"}, 3, {"/dev/zero"}, {"@/orb"}},
+      {"views 12 GiB sparse",
+       {"render", "@/ok.nrrd", "--views", "@/sparse_views.txt", "-o", "@/vz"},
+       3,
+       {"sparse_views.txt"},
+       {"@/vz"}},
+      {"views too many lines",
+       {"render", "@/ok.nrrd", "--views", "@/many_views.txt", "-o", "@/vz"},
+       3,
+       {"many_views.txt"},
+       {"@/vz"}},
+      {"views line too long",
+       {"render", "@/ok.nrrd", "--views", "@/long_line.txt", "-o", "@/vz"},
+       3,
+       {"long_line.txt", "longer than"},
+       {"@/vz"}},
+      {"views NUL bytes",
+       {"render", "@/ok.nrrd", "--views", "@/nul_views.txt", "-o", "@/vz"},
+       3,
+       {"nul_views.txt"},
+       {"@/vz"}},
+      {"views nan",
+       {"render", "@/ok.nrrd", "--views", "@/nan_views.txt", "-o", "@/vz"},
+       3,
+       {"nan_views.txt:2"},
+       {"@/vz"}},
+      {"views inf",
+       {"render", "@/ok.nrrd", "--views", "@/inf_views.txt", "-o", "@/vz"},
+       3,
+       {"inf_views.txt:1"},
+       {"@/vz"}},
+      {"orbit path /dev/zero",
+       {"orbit", "@/asym.nrrd", "-o", "@/orb", "--path", "/dev/zero"},
+       3,
+       {"/dev/zero"},
+       {"@/orb"}},
       {"orbit path FIFO", {"orbit", "@/asym.nrrd", "-o", "@/orb", "--path", "@/fifo"}, 3, {"fifo"}, {"@/orb"}},
-      {"orbit path too many lines", {"orbit", "@/asym.nrrd", "-o", "@/orb", "--path", "@/many_views.txt"}, 3, {"many_views.txt"}, {"@/orb"}},
+      {"orbit path too many lines",
+       {"orbit", "@/asym.nrrd", "-o", "@/orb", "--path", "@/many_views.txt"},
+       3,
+       {"many_views.txt"},
+       {"@/orb"}},
       // 3. The memory plan from the header: refused before a voxel is read (RSS stays small).
       {"1290^3 float render", r("huge.nhdr"), 0, {"memory plan"}, {"@/out.npy"}},
       // 5. Forged stacks with a valid CRC.
-      {"stack hemisphere 1 on a full-sphere grid", interp("hemi1.fwvs"), 3, {"hemi1.fwvs", "does not match"}, {"@/out.npy"}},
+      {"stack hemisphere 1 on a full-sphere grid",
+       interp("hemi1.fwvs"),
+       3,
+       {"hemi1.fwvs", "does not match"},
+       {"@/out.npy"}},
       {"stack hemisphere 2", interp("hemi2.fwvs"), 3, {"hemi2.fwvs", "'hemisphere'"}, {"@/out.npy"}},
       {"stack width -64 (was a hang)", interp("wneg.fwvs"), 3, {"wneg.fwvs", "'width'"}, {"@/out.npy"}},
       {"stack width 0 (was a --size usage error)", interp("w0.fwvs"), 3, {"w0.fwvs", "'width'"}, {"@/out.npy"}},
@@ -412,12 +534,22 @@ std::vector<Case> cases() {
       {"stack NaN payload", interp("nan_payload.fwvs"), 3, {"nan_payload.fwvs", "payload value"}, {"@/out.npy"}},
       {"stack Inf payload", interp("inf_payload.fwvs"), 3, {"inf_payload.fwvs", "payload value"}, {"@/out.npy"}},
       // Multi-output commands failing part-way remove what the run wrote (README: exit status).
-      {"--views fails at view 1", {"render", "@/ok.nrrd", "--views", "@/good_views.txt", "-o", "@/views_out"}, 1, {"view_0001.npy"},
+      {"--views fails at view 1",
+       {"render", "@/ok.nrrd", "--views", "@/good_views.txt", "-o", "@/views_out"},
+       1,
+       {"view_0001.npy"},
        {"@/views_out/view_0000.npy", "@/views_out/view_0002.npy", "@/views_out/timings.json"}},
-      {"progressive fails at level 0", {"progressive", "@/ok.nrrd", "--theta", "30", "--phi", "0", "--levels", "2", "-o", "@/prog/p"}, 1, {"p_L0.png"},
+      {"progressive fails at level 0",
+       {"progressive", "@/ok.nrrd", "--theta", "30", "--phi", "0", "--levels", "2", "-o", "@/prog/p"},
+       1,
+       {"p_L0.png"},
        {"@/prog/p_L2.png", "@/prog/p_L2.npy", "@/prog/p_L1.png", "@/prog/p_montage.png"}},
-      {"orbit fails at frame 2", {"orbit", "@/asym.nrrd", "-o", "@/orbit_out", "--stack", "@/good.fwvs", "--phi-step", "30"}, 1, {"frame_0002.png"},
-       {"@/orbit_out/frame_0000.png", "@/orbit_out/frame_0001.npy", "@/orbit_out/timings.json", "@/orbit_out/contact_sheet.png"}},
+      {"orbit fails at frame 2",
+       {"orbit", "@/asym.nrrd", "-o", "@/orbit_out", "--stack", "@/good.fwvs", "--phi-step", "30"},
+       1,
+       {"frame_0002.png"},
+       {"@/orbit_out/frame_0000.png", "@/orbit_out/frame_0001.npy", "@/orbit_out/timings.json",
+        "@/orbit_out/contact_sheet.png"}},
   };
   return t;
 }
@@ -470,8 +602,8 @@ TEST_CASE("abuse: extreme but valid spacings and values render finite images", "
   for (const std::string& s : {"1e-6 1e-6 1e-6", "1e6 1e6 1e6", "1e-6 2e-6 1.5e-6"}) {
     nrrd(d / "edge.nrrd", "spacings: " + s + "\n", vol);
     for (const std::string& method : {"fvr", "fwvr", "raycast"}) {
-      const Outcome o = abusetest::run_limited({"render", (d / "edge.nrrd").string(), "--theta", "30", "--phi", "10", "--method", method, "-o",
-                                                (d / "edge.npy").string()},
+      const Outcome o = abusetest::run_limited({"render", (d / "edge.nrrd").string(), "--theta", "30", "--phi", "10",
+                                                "--method", method, "-o", (d / "edge.npy").string()},
                                                f.dir);
       INFO("spacings " << s << ", " << method << ": " << o.err);
       REQUIRE(o.exit_code == 0);
@@ -483,7 +615,8 @@ TEST_CASE("abuse: extreme but valid spacings and values render finite images", "
   auto v = small_volume();
   v[8 + 16 * (8 + 16 * 8)] = 1e15f;  // within the limit: 1e15 · 4096 voxels < 1e25
   nrrd(d / "loud.nrrd", "spacings: 1e6 1e6 1e6\n", float_bytes(v));
-  const Outcome o = abusetest::run_limited({"render", (d / "loud.nrrd").string(), "--theta", "30", "--phi", "10", "-o", (d / "loud.npy").string()}, f.dir);
+  const Outcome o = abusetest::run_limited(
+      {"render", (d / "loud.nrrd").string(), "--theta", "30", "--phi", "10", "-o", (d / "loud.npy").string()}, f.dir);
   REQUIRE(o.exit_code == 0);
   const fwvr::Image image = fwvr::read_npy_image((d / "loud.npy").string());
   CHECK(std::all_of(image.pixels.begin(), image.pixels.end(), [](float x) { return std::isfinite(x); }));
@@ -494,9 +627,10 @@ TEST_CASE("abuse: a hostile stream server", "[abuse][cli]") {
   using namespace fwvr::stream;
   SECTION("error text with newlines and terminal escapes is printed as one safe line") {
     std::thread server;
-    const int port = hostile_server(server, framed(encode(ErrorMessage{1, "no\nsuch\x1b[31m view\x07\r\x1b]0;pwned\x07"})));
-    const Outcome o = abusetest::run_limited({"client", "127.0.0.1:" + std::to_string(port), "--theta", "90", "--phi", "0", "-o", f.dir + "/cl/x",
-                                              "--timeout", "10"},
+    const int port =
+        hostile_server(server, framed(encode(ErrorMessage{1, "no\nsuch\x1b[31m view\x07\r\x1b]0;pwned\x07"})));
+    const Outcome o = abusetest::run_limited({"client", "127.0.0.1:" + std::to_string(port), "--theta", "90", "--phi",
+                                              "0", "-o", f.dir + "/cl/x", "--timeout", "10"},
                                              f.dir);
     server.join();
     INFO(o.err);
@@ -514,8 +648,8 @@ TEST_CASE("abuse: a hostile stream server", "[abuse][cli]") {
     std::memcpy(partial.data(), &n, 4);
     partial += "FWVH" + std::string(20, '\0');
     const int port = hostile_server(server, partial);
-    const Outcome o = abusetest::run_limited({"client", "127.0.0.1:" + std::to_string(port), "--theta", "90", "--phi", "0", "-o", f.dir + "/cl/x",
-                                              "--timeout", "10"},
+    const Outcome o = abusetest::run_limited({"client", "127.0.0.1:" + std::to_string(port), "--theta", "90", "--phi",
+                                              "0", "-o", f.dir + "/cl/x", "--timeout", "10"},
                                              f.dir);
     server.join();
     INFO(o.err);

@@ -57,8 +57,8 @@ std::string floats(const std::vector<float>& v) {
 }
 
 struct Result {
-  int code = -1;        // exit status; -1 when killed by a signal or timed out
-  int signal = 0;       // the signal that ended the process, if any
+  int code = -1;   // exit status; -1 when killed by a signal or timed out
+  int signal = 0;  // the signal that ended the process, if any
   bool timed_out = false;
   std::string out, err;
   std::string describe() const {
@@ -285,8 +285,9 @@ TEST_CASE("cli: bad input data exits 3 with one line naming the problem, no outp
 
   // Truncated detached data: the header promises 4x4x4 float (256 bytes), the file has 100.
   write_file(dir.file("trunc.raw"), std::string(100, '\1'));
-  write_file(dir.file("trunc.nhdr"),
-             "NRRD0004\ntype: float\ndimension: 3\nsizes: 4 4 4\nendian: little\nencoding: raw\ndata file: trunc.raw\n");
+  write_file(
+      dir.file("trunc.nhdr"),
+      "NRRD0004\ntype: float\ndimension: 3\nsizes: 4 4 4\nendian: little\nencoding: raw\ndata file: trunc.raw\n");
   // MetaImage whose data file is larger than DimSize × element size.
   write_file(dir.file("big.raw"), std::string(300, '\0'));
   write_file(dir.file("big.mhd"),
@@ -333,7 +334,8 @@ TEST_CASE("cli: bad input data exits 3 with one line naming the problem, no outp
       {"NaN voxels (.raw)",
        render_args(dir.file("nan.raw"), out, {"--dims", "2,2,2", "--type", "float"}),
        {"nan.raw", "NaN"}},
-      {"bad views file line", {"render", kPhantom, "--views", dir.file("views.txt"), "-o", dir.file("vdir") + "/"},
+      {"bad views file line",
+       {"render", kPhantom, "--views", dir.file("views.txt"), "-o", dir.file("vdir") + "/"},
        {"views.txt:2", "abc"}},
       {"info: truncated data", {"info", dir.file("trunc.nhdr")}, {"trunc"}},
   };

@@ -1,4 +1,4 @@
-// Issue 6: a compact spectrum. Cropping (with the box centre's phase ramp) and per-axis
+// A compact spectrum. Cropping (with the box centre's phase ramp) and per-axis
 // padding leave images unchanged; int16 storage adds little error and the OpenCL kernel
 // matches its C++ twin; the memory plan refuses impossible plans before allocating.
 //
@@ -19,9 +19,9 @@
 #include "fwvr/metrics.hpp"
 #include "fwvr/phantom.hpp"
 #include "fwvr/render.hpp"
-#include "render/fvr_impl.hpp"
 #include "pipeline/slice.hpp"
 #include "pipeline/spectrum.hpp"
+#include "render/fvr_impl.hpp"
 #include "test_support.hpp"
 
 using namespace fwvr;
@@ -126,12 +126,19 @@ TEST_CASE("int16 spectrum: small added error, kernel equals its C++ twin", "[com
   View view = View::degrees(63, 27);
   extractor.extract(view, grid, out.get());
   std::vector<std::complex<float>> dev(count), host(count);
-  cl::check(clEnqueueReadBuffer(state.queue.get(), out.get(), CL_TRUE, 0, count * sizeof(cl_float2), dev.data(), 0, nullptr, nullptr), "read");
+  cl::check(clEnqueueReadBuffer(state.queue.get(), out.get(), CL_TRUE, 0, count * sizeof(cl_float2), dev.data(), 0,
+                                nullptr, nullptr),
+            "read");
   std::vector<std::int16_t> bins(g.bins() * 2);
   std::vector<float> scales(g.scale_blocks[0] * g.scale_blocks[1] * g.scale_blocks[2]);
-  cl::check(clEnqueueReadBuffer(state.queue.get(), spec.buffer.get(), CL_TRUE, 0, bins.size() * 2, bins.data(), 0, nullptr, nullptr), "read");
-  cl::check(clEnqueueReadBuffer(state.queue.get(), spec.scales.get(), CL_TRUE, 0, scales.size() * 4, scales.data(), 0, nullptr, nullptr), "read");
-  extract_slice_host(bins.data(), scales.data(), g, spec.kernel, make_slice_tables(g, view, grid), grid.size, host.data());
+  cl::check(clEnqueueReadBuffer(state.queue.get(), spec.buffer.get(), CL_TRUE, 0, bins.size() * 2, bins.data(), 0,
+                                nullptr, nullptr),
+            "read");
+  cl::check(clEnqueueReadBuffer(state.queue.get(), spec.scales.get(), CL_TRUE, 0, scales.size() * 4, scales.data(), 0,
+                                nullptr, nullptr),
+            "read");
+  extract_slice_host(bins.data(), scales.data(), g, spec.kernel, make_slice_tables(g, view, grid), grid.size,
+                     host.data());
   double worst = 0, peak = 0;
   for (std::size_t i = 0; i < count; ++i) {
     worst = std::max(worst, double(std::abs(dev[i] - host[i])));
@@ -164,7 +171,15 @@ TEST_CASE("an impossible memory plan fails before allocating, naming sizes and a
     MemoryPlan f32 = plan_memory(vol, {}, {}, device.info());
     REQUIRE(f32.problem.empty());
     // A limit between the int16 and the float32 plan.
-    std::size_t need16 = plan_memory(vol, [] { SpectrumOptions o; o.precision = Precision::int16; return o; }(), {}, device.info()).host_peak;
+    std::size_t need16 = plan_memory(
+                             vol,
+                             [] {
+                               SpectrumOptions o;
+                               o.precision = Precision::int16;
+                               return o;
+                             }(),
+                             {}, device.info())
+                             .host_peak;
     double mb = double(need16 + f32.host_peak) / 2.0 / (1024.0 * 1024.0);
     REQUIRE(need16 < f32.host_peak);
     EnvGuard env(std::to_string(mb).c_str());
@@ -186,7 +201,9 @@ TEST_CASE("an impossible memory plan fails before allocating, naming sizes and a
     }
   }
   SECTION("the CLI exits 4 with one line") {
-    std::string cmd = std::string("FWVR_MEMORY_LIMIT_MB=0.1 ") + FWVR_CLI + " render phantom:gaussians:32 --theta 90 --phi 0 -o /tmp/fwvr_compact_never.npy 2>&1; echo \"rc=$?\"";
+    std::string cmd =
+        std::string("FWVR_MEMORY_LIMIT_MB=0.1 ") + FWVR_CLI +
+        " render phantom:gaussians:32 --theta 90 --phi 0 -o /tmp/fwvr_compact_never.npy 2>&1; echo \"rc=$?\"";
     FILE* p = popen(cmd.c_str(), "r");
     REQUIRE(p);
     std::string text;

@@ -63,7 +63,8 @@ struct AppOpenCl {
   }
   std::vector<float> read(cl_mem m, std::size_t offset, std::size_t count) const {
     std::vector<float> v(count);
-    REQUIRE(clEnqueueReadBuffer(queue, m, CL_TRUE, offset, count * sizeof(float), v.data(), 0, nullptr, nullptr) == CL_SUCCESS);
+    REQUIRE(clEnqueueReadBuffer(queue, m, CL_TRUE, offset, count * sizeof(float), v.data(), 0, nullptr, nullptr) ==
+            CL_SUCCESS);
     return v;
   }
 };
@@ -104,13 +105,14 @@ TEST_CASE("a wrapped application context renders into the application's buffers"
       const std::size_t pixels = std::size_t(g.width) * g.height, pad = 16;
       std::vector<float> sentinel(pixels + 2 * pad, -7.0f);
       cl_int err = CL_SUCCESS;
-      cl_mem out = clCreateBuffer(app.context, CL_MEM_READ_WRITE | CL_MEM_COPY_HOST_PTR, sentinel.size() * sizeof(float),
-                                  sentinel.data(), &err);
+      cl_mem out = clCreateBuffer(app.context, CL_MEM_READ_WRITE | CL_MEM_COPY_HOST_PTR,
+                                  sentinel.size() * sizeof(float), sentinel.data(), &err);
       REQUIRE(err == CL_SUCCESS);
       FrameTimes t;
       r.render_to(view, g, out, pad * sizeof(float), &t);
       auto all = app.read(out, 0, sentinel.size());
-      CHECK(rel_l2(as_image(std::vector<float>(all.begin() + pad, all.begin() + pad + std::ptrdiff_t(pixels)), g.width, g.height),
+      CHECK(rel_l2(as_image(std::vector<float>(all.begin() + pad, all.begin() + pad + std::ptrdiff_t(pixels)), g.width,
+                            g.height),
                    reference) < 1e-6);
       CHECK(all.front() == -7.0f);
       CHECK(all[pad - 1] == -7.0f);
@@ -147,8 +149,9 @@ TEST_CASE("a wrapped application context renders into the application's buffers"
     // works and, with FFTW, its context is back to its own references. clFFT keeps the
     // programs it compiled in a per-context cache until clfftTeardown (process exit),
     // which holds context references of its own.
-    if (fft == FftBackend::fftw) CHECK(app.context_refs() == refs_before);
+    // (After clFinish: PoCL drops an event's context reference when it retires the command.)
     CHECK(clFinish(app.queue) == CL_SUCCESS);
+    if (fft == FftBackend::fftw) CHECK(app.context_refs() == refs_before);
   }
 }
 

@@ -12,14 +12,35 @@
 
 namespace {
 
-const char* const kNumbers[] = {"99999999999999999999999", "-1", "-0", "nan", "NaN", "inf", "-inf", "1e308",
-                                "1e-400", "0", "18446744073709551615", "18446744073709551616", "4294967296",
-                                "2147483648", "2147483647", "65536", "-9223372036854775808", "0x10", "1.5", "", " ",
-                                "3 3", "1e999999"};
+const char* const kNumbers[] = {"99999999999999999999999",
+                                "-1",
+                                "-0",
+                                "nan",
+                                "NaN",
+                                "inf",
+                                "-inf",
+                                "1e308",
+                                "1e-400",
+                                "0",
+                                "18446744073709551615",
+                                "18446744073709551616",
+                                "4294967296",
+                                "2147483648",
+                                "2147483647",
+                                "65536",
+                                "-9223372036854775808",
+                                "0x10",
+                                "1.5",
+                                "",
+                                " ",
+                                "3 3",
+                                "1e999999"};
 const char kSpecial[] = {'\0', '\n', '\r', ':', '=', '(', ')', ',', '\'', '"', '%', ' ', '#', '{', '}', '\x93', '\xff'};
 
 std::string mutate_once(std::string s, std::mt19937& rng) {
-  auto pick = [&](std::size_t n) { return n == 0 ? std::size_t(0) : std::uniform_int_distribution<std::size_t>(0, n - 1)(rng); };
+  auto pick = [&](std::size_t n) {
+    return n == 0 ? std::size_t(0) : std::uniform_int_distribution<std::size_t>(0, n - 1)(rng);
+  };
   switch (pick(9)) {
     case 0:  // bit flip
       if (!s.empty()) s[pick(s.size())] ^= static_cast<char>(1u << pick(8));
@@ -137,8 +158,8 @@ bool sane(const fwvr::HeaderInfo& h) {
   return n >= 1 && n <= static_cast<double>(fwvr::kMaxVoxels) && !h.type.empty();
 }
 
-void fuzz_parser(const std::vector<std::string>& seeds, const std::function<fwvr::HeaderInfo(const std::string&)>& parse,
-                 unsigned seed) {
+void fuzz_parser(const std::vector<std::string>& seeds,
+                 const std::function<fwvr::HeaderInfo(const std::string&)>& parse, unsigned seed) {
   for (const auto& s : seeds) REQUIRE_NOTHROW(parse(s));  // the seeds themselves are valid
   std::mt19937 rng(seed);
   Tally t;
@@ -188,7 +209,8 @@ TEST_CASE("fuzz parse_nrrd_header", "[fuzz]") {
       "NRRD0004\ntype: signed short int\ndimension: 3\nsizes: 3 2 2\nendian: little\nencoding: gz\n"
       "byteskip: 5\ndatafile: ./data/v.raw.gz\n",
   };
-  fuzz_parser(seeds, [](const std::string& s) { return fwvr::parse_nrrd_header(s); }, 1234u);
+  fuzz_parser(
+      seeds, [](const std::string& s) { return fwvr::parse_nrrd_header(s); }, 1234u);
 }
 
 TEST_CASE("fuzz parse_metaimage_header", "[fuzz]") {
@@ -201,7 +223,8 @@ TEST_CASE("fuzz parse_metaimage_header", "[fuzz]") {
       "ElementDataFile = LOCAL\n\x78\x9c\x01\x02",
       "NDims = 3\r\nDimSize = 1 1 1\r\nBinaryData = False\r\nElementType = MET_UCHAR\r\nElementDataFile = LOCAL\r\n5\n",
   };
-  fuzz_parser(seeds, [](const std::string& s) { return fwvr::parse_metaimage_header(s); }, 5678u);
+  fuzz_parser(
+      seeds, [](const std::string& s) { return fwvr::parse_metaimage_header(s); }, 5678u);
 }
 
 TEST_CASE("fuzz parse_npy_header", "[fuzz]") {
@@ -211,7 +234,8 @@ TEST_CASE("fuzz parse_npy_header", "[fuzz]") {
       npy_seed("|u1", "(1, 1, 1)", 1) + std::string(1, '\x05'),
       npy_seed("<f8", "(7, 1, 3)", 3),
   };
-  fuzz_parser(seeds, [](const std::string& s) { return fwvr::parse_npy_header(s); }, 9012u);
+  fuzz_parser(
+      seeds, [](const std::string& s) { return fwvr::parse_npy_header(s); }, 9012u);
 }
 
 TEST_CASE("fuzz the full readers on mutated small files", "[fuzz]") {
@@ -236,13 +260,14 @@ TEST_CASE("fuzz the full readers on mutated small files", "[fuzz]") {
                    "NRRD0004\ntype: short\ndimension: 3\nsizes: 3 2 2\nendian: big\nencoding: raw\n"
                    "data file: d.raw\n",
                    "d.raw", iotest::pack(shorts, true)});
-  const std::string mha_head = "NDims = 3\nDimSize = 4 3 2\nCompressedData = True\nElementType = MET_FLOAT\nElementDataFile = LOCAL\n";
+  const std::string mha_head =
+      "NDims = 3\nDimSize = 4 3 2\nCompressedData = True\nElementType = MET_FLOAT\nElementDataFile = LOCAL\n";
   seeds.push_back({"e.mha", mha_head + iotest::real_zlib_of_floats(dir, vol.voxels), "", ""});
   seeds.push_back({"f.mhd", "NDims = 3\nDimSize = 3 2 2\nElementType = MET_SHORT\nElementDataFile = f.raw\n", "f.raw",
                    iotest::pack(shorts, false)});
   seeds.push_back({"g.npy", npy_seed("<i2", "(2, 2, 3)", 1) + iotest::pack(shorts, false), "", ""});
-  seeds.push_back({"h.raw.gz", iotest::gzip_wrap(gz_payload.substr(10, gz_payload.size() - 18),
-                                                 iotest::pack(vol.voxels, false)),
+  seeds.push_back({"h.raw.gz",
+                   iotest::gzip_wrap(gz_payload.substr(10, gz_payload.size() - 18), iotest::pack(vol.voxels, false)),
                    "", ""});
   fwvr::RawOptions raw;
   raw.dims = std::array<std::size_t, 3>{4, 3, 2};

@@ -22,7 +22,8 @@ TEST_CASE("clFFT and FFTW backends give the same image", "[fvr][fft]") {
   View view = View::degrees(37, 123);
   Image ia = a.render(view, g), ib = b.render(view, g);
   double worst = 0;
-  for (std::size_t i = 0; i < ia.pixels.size(); ++i) worst = std::max(worst, double(std::fabs(ia.pixels[i] - ib.pixels[i])));
+  for (std::size_t i = 0; i < ia.pixels.size(); ++i)
+    worst = std::max(worst, double(std::fabs(ia.pixels[i] - ib.pixels[i])));
   // Two float FFTs of size M² differ by ≈ log2(M²)·2^-24 of the spectrum's norm.
   CHECK(worst <= 1e-5 * test::max_abs(ia));
 }
@@ -34,8 +35,10 @@ TEST_CASE("kernel transforms match their closed forms", "[fvr][kernel]") {
     // Quadrature on 1/16-bin pieces with 16 Gauss nodes is exact for these polynomials
     // up to rounding (1e-15); the nearest kernel's jump sits on a piece boundary.
     CHECK(detail::make_interp_kernel(Interp::nearest, 1.2).transform(xi) == Approx(sinc(xi)).margin(1e-12));
-    CHECK(detail::make_interp_kernel(Interp::trilinear, 1.2).transform(xi) == Approx(std::pow(sinc(xi), 2)).margin(1e-12));
-    CHECK(detail::make_interp_kernel(Interp::bspline3, 1.2).transform(xi) == Approx(std::pow(sinc(xi), 4)).margin(1e-12));
+    CHECK(detail::make_interp_kernel(Interp::trilinear, 1.2).transform(xi) ==
+          Approx(std::pow(sinc(xi), 2)).margin(1e-12));
+    CHECK(detail::make_interp_kernel(Interp::bspline3, 1.2).transform(xi) ==
+          Approx(std::pow(sinc(xi), 4)).margin(1e-12));
   }
   // Keys' cubic interpolates: its taps at integer offsets are 1, 0, 0; ES is normalised to unit DC.
   auto keys = detail::make_interp_kernel(Interp::keys, 1.2);

@@ -49,7 +49,8 @@ TEST_CASE("axis-aligned views of the real CT heads equal voxel sums", "[fvr][ct]
     WARN("skipped: " << FWVR_DATA_DIR << " not present");
     return;
   }
-  for (const char* name : {"ct_head_cthead_stanford_256x256x113_uint16le.nhdr", "ct_head_invesalius_0051_256x256x108_int16le.nhdr"}) {
+  for (const char* name :
+       {"ct_head_cthead_stanford_256x256x113_uint16le.nhdr", "ct_head_invesalius_0051_256x256x108_int16le.nhdr"}) {
     const Volume& v = head(name);
     const std::size_t nx = v.dims[0], ny = v.dims[1], nz = v.dims[2];
     REQUIRE(v.spacing[0] == v.spacing[1]);

@@ -46,8 +46,14 @@ Phantom wide_gaussians(double extent, double min_sigma) {
 
 TEST_CASE("Gaussian blobs match their analytic projection at 24 random views", "[fvr][accuracy]") {
   const auto views = random_views(24, 2024);
-  struct Case { const char* name; std::array<std::size_t, 3> dims; std::array<double, 3> spacing; double min_sigma; };
-  for (Case c : {Case{"isotropic 64³", {64, 64, 64}, {1, 1, 1}, 2.0}, Case{"anisotropic 64×56×32, spacing 1:1.125:2", {64, 56, 32}, {1, 1.125, 2}, 3.4}}) {
+  struct Case {
+    const char* name;
+    std::array<std::size_t, 3> dims;
+    std::array<double, 3> spacing;
+    double min_sigma;
+  };
+  for (Case c : {Case{"isotropic 64³", {64, 64, 64}, {1, 1, 1}, 2.0},
+                 Case{"anisotropic 64×56×32, spacing 1:1.125:2", {64, 56, 32}, {1, 1.125, 2}, 3.4}}) {
     Phantom phantom = wide_gaussians(63.0, c.min_sigma);
     Volume volume = sample_phantom(phantom, c.dims, c.spacing);
     volume.source = c.name;
@@ -74,7 +80,8 @@ TEST_CASE("Gaussian blobs match their analytic projection at 24 random views", "
       o.deapodize = false;
       FvrRenderer without(test::device(), volume, o);
       double e_with = worst_rel_l2(with, phantom, views), e_without = worst_rel_l2(without, phantom, views);
-      WARN(c.name << ": bspline3 pad 0.2 worst rel L2: deapodised " << e_with << ", paper (prefilter only) " << e_without);
+      WARN(c.name << ": bspline3 pad 0.2 worst rel L2: deapodised " << e_with << ", paper (prefilter only) "
+                  << e_without);
       // Deapodisation removes the dishing, the dominant error of the paper's setting.
       CHECK(e_with < e_without);
     }
@@ -92,7 +99,8 @@ TEST_CASE("mirror identity image(π−θ, φ+π)[r][c] = image(θ, φ)[r][W−1�
     Image b = fvr.render(View{3.14159265358979323846 - v.theta, v.phi + 3.14159265358979323846}, g);
     double worst = 0;
     for (int r = 0; r < g.height; ++r)
-      for (int c = 0; c < g.width; ++c) worst = std::max(worst, double(std::fabs(a.at(r, c) - b.at(r, g.width - 1 - c))));
+      for (int c = 0; c < g.width; ++c)
+        worst = std::max(worst, double(std::fabs(a.at(r, c) - b.at(r, g.width - 1 - c))));
     // Both views sample the same spectrum points (u → −u); only float rounding of the
     // point coordinates (≈ 1e-7 bins) and of the inverse FFT differs.
     CHECK(worst <= 1e-5 * test::max_abs(a));
@@ -120,7 +128,8 @@ TEST_CASE("rotating the volume by 90° about z equals adding 90° to φ, to floa
     Image ia = fa.render(v, g);
     Image ib = fb.render(View{v.theta, v.phi + 3.14159265358979323846 / 2}, g);
     double worst = 0;
-    for (std::size_t i = 0; i < ia.pixels.size(); ++i) worst = std::max(worst, double(std::fabs(ia.pixels[i] - ib.pixels[i])));
+    for (std::size_t i = 0; i < ia.pixels.size(); ++i)
+      worst = std::max(worst, double(std::fabs(ia.pixels[i] - ib.pixels[i])));
     CHECK(worst <= 1e-5 * test::max_abs(ia));
   }
 }
@@ -139,7 +148,9 @@ TEST_CASE("dishing: a uniform slab projects flat with deapodisation; without, it
     for (std::size_t j = 8; j < 56; ++j)
       for (std::size_t i = 8; i < 56; ++i) slab.at(i, j, k) = 1.0f;
   ImageGeometry g{64, 64, 1.0};
-  struct Profile { double variation, mean; };
+  struct Profile {
+    double variation, mean;
+  };
   auto profile = [&](const SpectrumOptions& o) {
     FvrRenderer fvr(test::device(), slab, o);
     Image img = fvr.render(View::degrees(0, 0), g);

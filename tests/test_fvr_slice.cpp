@@ -93,7 +93,9 @@ std::vector<std::complex<float>> device_slice(const DeviceSpectrum& spec, const 
   SliceExtractor extractor(state, spec);
   extractor.extract(view, grid, out.get());
   std::vector<std::complex<float>> host(count);
-  cl::check(clEnqueueReadBuffer(state.queue.get(), out.get(), CL_TRUE, 0, count * sizeof(cl_float2), host.data(), 0, nullptr, nullptr), "read");
+  cl::check(clEnqueueReadBuffer(state.queue.get(), out.get(), CL_TRUE, 0, count * sizeof(cl_float2), host.data(), 0,
+                                nullptr, nullptr),
+            "read");
   return host;
 }
 
@@ -168,7 +170,8 @@ TEST_CASE("interpolating kernels reproduce the DFT samples exactly on grid point
     double worst = 0;
     for (int n = 0; n < M; ++n)
       for (int m = 0; m <= M / 2; ++m)
-        worst = std::max(worst, std::abs(cd(got[std::size_t(n) * (M / 2 + 1) + m]) - reference_bin(vol, g, View::degrees(0, 0), grid, m, n)));
+        worst = std::max(worst, std::abs(cd(got[std::size_t(n) * (M / 2 + 1) + m]) -
+                                         reference_bin(vol, g, View::degrees(0, 0), grid, m, n)));
     INFO(interp_name(interp) << ": worst |error| " << worst / (l1 * scale) << "·Σ|V|");
     CHECK(worst <= 4e-6 * l1 * scale);
   }
@@ -186,7 +189,8 @@ TEST_CASE("the C++ reference loop computes the same slice as the OpenCL kernel",
     auto& state = fwvr::detail::state_of(test::device());
     std::size_t bytes = spec.geometry.device_bytes();
     cl_int err = CL_SUCCESS;
-    void* mapped = clEnqueueMapBuffer(state.queue.get(), spec.buffer.get(), CL_TRUE, CL_MAP_READ, 0, bytes, 0, nullptr, nullptr, &err);
+    void* mapped = clEnqueueMapBuffer(state.queue.get(), spec.buffer.get(), CL_TRUE, CL_MAP_READ, 0, bytes, 0, nullptr,
+                                      nullptr, &err);
     REQUIRE(err == CL_SUCCESS);
     std::vector<std::complex<float>> host(got.size());
     extract_slice_host(static_cast<const std::complex<float>*>(mapped), spec.geometry, spec.kernel,

@@ -58,7 +58,8 @@ TEST_CASE("FWVR refinement shrinks the error against level 0 at every step on th
     WARN("skipped: " << FWVR_DATA_DIR << " not present");
     return;
   }
-  for (const char* name : {"ct_head_cthead_stanford_256x256x113_uint16le.nhdr", "ct_head_invesalius_0051_256x256x108_int16le.nhdr"}) {
+  for (const char* name :
+       {"ct_head_cthead_stanford_256x256x113_uint16le.nhdr", "ct_head_invesalius_0051_256x256x108_int16le.nhdr"}) {
     Volume v = load_volume_file(test::data_file(name));
     apply_value_mapping(v, ValueMapping{});
     FwvrRenderer fwvr(test::device(), v, {}, WaveletOptions{"bspline4", 0, false});

@@ -61,7 +61,8 @@ std::string this_machine(const iotest::TempDir& dir) {
 TEST_CASE("images are unchanged against the recorded golden cases", "[golden][cli]") {
   iotest::TempDir dir;
   const bool same_machine = slurp(kGolden + "recorded_on.txt") == this_machine(dir);
-  INFO("recorded on: " << slurp(kGolden + "recorded_on.txt") << (same_machine ? "(this machine: bytes must match)" : "(another machine: 1e-5)"));
+  INFO("recorded on: " << slurp(kGolden + "recorded_on.txt")
+                       << (same_machine ? "(this machine: bytes must match)" : "(another machine: 1e-5)"));
   std::ifstream cases(kGolden + "cases.txt");
   int checked = 0;
   for (std::string line; std::getline(cases, line);) {

@@ -1,11 +1,11 @@
 // Algorithm 3: the (θ, φ) stack, its file, the interpolation kernel and the pole.
 #include <catch2/catch.hpp>
 
+#include <sys/wait.h>
 #include <cmath>
 #include <complex>
 #include <cstdio>
 #include <filesystem>
-#include <sys/wait.h>
 #include <fstream>
 
 #include "fwvr/error.hpp"
@@ -86,7 +86,8 @@ std::vector<std::complex<float>> direct(Fixture& f, const View& view) {
   const int n = f.stack.info().coef_size;
   std::vector<std::complex<float>> out(std::size_t(n) * n);
   auto& state = impl.state();
-  REQUIRE(clEnqueueReadBuffer(state.queue.get(), c, CL_TRUE, 0, out.size() * 8, out.data(), 0, nullptr, nullptr) == CL_SUCCESS);
+  REQUIRE(clEnqueueReadBuffer(state.queue.get(), c, CL_TRUE, 0, out.size() * 8, out.data(), 0, nullptr, nullptr) ==
+          CL_SUCCESS);
   return out;
 }
 
@@ -131,14 +132,16 @@ TEST_CASE("interp: at grid nodes the interpolated coefficients equal direct FWVR
     REQUIRE(odd.stack.info().nphi == 9);
     for (auto [i, j] : {std::pair{1, 2}, {5, 4}, {6, 8}}) {
       INFO("odd grid node " << i << ", " << j);
-      CHECK(rel_diff(odd.stack.node(i, j), direct(odd, View{i * odd.stack.info().dtheta(), j * odd.stack.info().dphi()})) <= 1e-5);
+      CHECK(rel_diff(odd.stack.node(i, j),
+                     direct(odd, View{i * odd.stack.info().dtheta(), j * odd.stack.info().dphi()})) <= 1e-5);
     }
   }
   // Images at a node: Algorithm 3 = Algorithm 2 at level M, native and full size, on both
   // sides of 90°.
   for (View node : {View{2 * info.dtheta(), 5 * info.dphi()}, View{9 * info.dtheta(), 13 * info.dphi()}}) {
     f.renderer.start(node, f.geometry);
-    Image exact_full = f.renderer.image(f.renderer.levels(), false), exact_native = f.renderer.image(f.renderer.levels(), true);
+    Image exact_full = f.renderer.image(f.renderer.levels(), false),
+          exact_native = f.renderer.image(f.renderer.levels(), true);
     CHECK(rel_l2(f.stack.render(node, false), exact_full) <= 1e-5);
     CHECK(rel_l2(f.stack.render(node, true), exact_native) <= 1e-5);
   }
@@ -186,8 +189,10 @@ TEST_CASE("interp: continuous across cell edges, φ = 0/360° and θ = 90°", "[
     // θ = 90° is an interior ring of the whole-sphere stack: no jump, coefficients and
     // full-size images (the 1e-6° step changes a weight by ~1e-7).
     for (double p : {0.0, 40.0, 200.0, 47.0}) {
-      CHECK(rel_diff(f.stack.coefficients(View::degrees(90 - 1e-6, p), scheme), f.stack.coefficients(View::degrees(90 + 1e-6, p), scheme)) <= 1e-5);
-      CHECK(rel_l2(f.stack.render(View::degrees(90 - 1e-6, p), false, scheme), f.stack.render(View::degrees(90 + 1e-6, p), false, scheme)) <= 1e-5);
+      CHECK(rel_diff(f.stack.coefficients(View::degrees(90 - 1e-6, p), scheme),
+                     f.stack.coefficients(View::degrees(90 + 1e-6, p), scheme)) <= 1e-5);
+      CHECK(rel_l2(f.stack.render(View::degrees(90 - 1e-6, p), false, scheme),
+                   f.stack.render(View::degrees(90 + 1e-6, p), false, scheme)) <= 1e-5);
     }
   }
 }
@@ -207,12 +212,14 @@ TEST_CASE("interp: the paper's hemisphere stack jumps at 90° by direct FWVR's o
       Image d0 = f.renderer.image(f.renderer.levels(), false);
       f.renderer.start(View::degrees(90, std::fmod(p + 180, 360)), f.geometry);
       Image d1 = mirror(f.renderer.image(f.renderer.levels(), false));
-      INFO("phi " << p << ": rel jump across 90° " << rel_l2(above, below) << ", direct FWVR's own asymmetry " << rel_l2(d1, d0));
+      INFO("phi " << p << ": rel jump across 90° " << rel_l2(above, below) << ", direct FWVR's own asymmetry "
+                  << rel_l2(d1, d0));
       CHECK(rel_l2(above, below) <= 1.05 * rel_l2(d1, d0) + 1e-4);
       if (p == 40.0) CHECK(rel_l2(above, d1) <= 1e-5);  // a node: exact on both sides
       // Where direct FWVR is symmetric (W = 53) the hemisphere stack is continuous too.
       auto& s = symmetric_fixture(true);
-      CHECK(rel_l2(s.stack.render(View::degrees(90 - 1e-6, p), false, scheme), s.stack.render(View::degrees(90 + 1e-6, p), false, scheme)) <= 1e-5);
+      CHECK(rel_l2(s.stack.render(View::degrees(90 - 1e-6, p), false, scheme),
+                   s.stack.render(View::degrees(90 + 1e-6, p), false, scheme)) <= 1e-5);
     }
   }
 }
@@ -243,7 +250,8 @@ TEST_CASE("interp: mirrored views equal their mirror images", "[interp]") {
   auto& f = fixture();
   const auto& info = f.stack.info();
   for (auto [t, p] : views) {
-    Image a = f.stack.render(View::degrees(t, p), false), b = f.stack.render(View::degrees(180 - t, std::fmod(p + 180, 360)), false);
+    Image a = f.stack.render(View::degrees(t, p), false),
+          b = f.stack.render(View::degrees(180 - t, std::fmod(p + 180, 360)), false);
     const int i = int(std::floor(t * kDeg / info.dtheta())), j = int(std::floor(p * kDeg / info.dphi()));
     double worst = 0;
     for (int di : {0, 1})
@@ -342,7 +350,8 @@ TEST_CASE("interp: a saved and loaded stack gives identical images; bad files ar
   std::filesystem::remove(path);
 }
 
-TEST_CASE("interp: the CLI precomputes, renders from a stack and refuses bad stacks with exit code 3", "[interp][cli]") {
+TEST_CASE("interp: the CLI precomputes, renders from a stack and refuses bad stacks with exit code 3",
+          "[interp][cli]") {
   const std::string cli = FWVR_CLI;
   const std::string stack = temp_path("fwvr_test_cli.fwvs"), out = temp_path("fwvr_test_cli_interp.npy");
   auto run = [](const std::string& cmd) {
@@ -354,9 +363,11 @@ TEST_CASE("interp: the CLI precomputes, renders from a stack and refuses bad sta
   CHECK(run(cli + " render" + vol + " --method interp --stack " + stack + " --theta 100 --phi 17 -o " + out) == 0);
   Image im = read_npy_image(out);
   CHECK(im.width > 0);
-  CHECK(run(cli + " render" + vol + " --method interp --dtheta 30 --dphi 30 --native --theta 10 --phi 17 -o " + out) == 0);
+  CHECK(run(cli + " render" + vol + " --method interp --dtheta 30 --dphi 30 --native --theta 10 --phi 17 -o " + out) ==
+        0);
   // Mismatched settings, truncated file.
-  CHECK(run(cli + " render phantom:shepp-logan:32 --levels 1 --method interp --stack " + stack + " --theta 10 --phi 17 -o " + out) == 3);
+  CHECK(run(cli + " render phantom:shepp-logan:32 --levels 1 --method interp --stack " + stack +
+            " --theta 10 --phi 17 -o " + out) == 3);
   std::filesystem::resize_file(stack, std::filesystem::file_size(stack) - 8);
   CHECK(run(cli + " render" + vol + " --method interp --stack " + stack + " --theta 10 --phi 17 -o " + out) == 3);
   std::filesystem::remove(stack);
@@ -392,9 +403,10 @@ TEST_CASE("interp: near the pole the error is no worse than at the equator", "[i
       double pole0 = mean_error(f, 0, scheme), pole_mid = mean_error(f, 0.5 * dt, scheme);
       // The whole-sphere stack has a second pole, at θ = 180° (its rings mirror the first's).
       double south0 = mean_error(f, 180, scheme), south_mid = mean_error(f, 180 - 0.5 * dt, scheme);
-      WARN("K = " << refine << " " << view_scheme_name(scheme) << " (" << f.stack.info().nodes << " nodes): rel L2 vs direct FWVR, θ = 90°: "
-                  << equator << ", θ = 0: " << pole0 << ", 180°: " << south0 << "; mid-cell θ = 90° − Δθ/2: " << equator_mid
-                  << ", θ = Δθ/2: " << pole_mid << ", 180° − Δθ/2: " << south_mid);
+      WARN("K = " << refine << " " << view_scheme_name(scheme) << " (" << f.stack.info().nodes
+                  << " nodes): rel L2 vs direct FWVR, θ = 90°: " << equator << ", θ = 0: " << pole0
+                  << ", 180°: " << south0 << "; mid-cell θ = 90° − Δθ/2: " << equator_mid << ", θ = Δθ/2: " << pole_mid
+                  << ", 180° − Δθ/2: " << south_mid);
       if (refine >= 2 && scheme != ViewScheme::aligned) {
         CHECK(pole0 <= equator);
         CHECK(pole_mid <= equator_mid);
@@ -404,5 +416,3 @@ TEST_CASE("interp: near the pole the error is no worse than at the equator", "[i
     }
   }
 }
-
-

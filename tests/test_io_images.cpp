@@ -44,8 +44,8 @@ TEST_CASE("write_npy -> read_npy_image round trip, float32 shape (H, W)", "[io][
   // float64 images and a 3-D file rejected as an image.
   const std::string p3 = dir.file("vol.npy");
   const std::string dict3 = "{'descr': '<f8', 'fortran_order': False, 'shape': (2, 2, 2), }\n";
-  iotest::write_bytes(p3, std::string("\x93NUMPY\x01\x00", 8) + static_cast<char>(dict3.size()) + '\0' + dict3 +
-                              std::string(64, '\0'));
+  iotest::write_bytes(
+      p3, std::string("\x93NUMPY\x01\x00", 8) + static_cast<char>(dict3.size()) + '\0' + dict3 + std::string(64, '\0'));
   std::string m = error_of([&] { fwvr::read_npy_image(p3); }, ErrorKind::Data);
   CHECK_THAT(m, Contains(p3) && Contains("shape"));
   const std::string p2 = dir.file("d.npy");

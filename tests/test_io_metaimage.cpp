@@ -62,7 +62,9 @@ TEST_CASE("MetaImage: .mha with LOCAL zlib/gzip data, detached compressed data",
   write_bytes(dir.file("b.mha"), mhd("MET_SHORT", "LOCAL", "CompressedData = True\n") + iotest::gzip_stored(bytes));
   write_bytes(dir.file("c.mha"), mhd("MET_SHORT", "LOCAL") + bytes);
   write_bytes(dir.file("data.zraw"), iotest::zlib_stored(bytes));
-  write_bytes(dir.file("d.mhd"), mhd("MET_SHORT", "data.zraw", "CompressedData = True\nCompressedDataSize = 35\n"));  // the stream's true size: a lying one is refused (issue 18)
+  write_bytes(dir.file("d.mhd"), mhd("MET_SHORT", "data.zraw",
+                                     "CompressedData = True\nCompressedDataSize = 35\n"));  // the stream's true size: a
+                                                                                            // lying one is refused
   write_bytes(dir.file("e.mhd"), mhd("MET_SHORT", "LOCAL", "ElementNumberOfChannels = 1\n") + bytes);
   write_bytes(dir.file("hs.raw"), "HEADER" + bytes);
   write_bytes(dir.file("f.mhd"), mhd("MET_SHORT", "hs.raw", "HeaderSize = 6\n"));
@@ -76,7 +78,8 @@ TEST_CASE("MetaImage: .mha with LOCAL zlib/gzip data, detached compressed data",
   // A really compressed zlib stream (deflate with Huffman codes) of float data.
   std::vector<float> f(3 * 2 * 2);
   for (std::size_t i = 0; i < f.size(); ++i) f[i] = std::sin(static_cast<float>(i)) * 100.0f;
-  write_bytes(dir.file("g.mha"), mhd("MET_FLOAT", "LOCAL", "CompressedData = True\n") + iotest::real_zlib_of_floats(dir, f));
+  write_bytes(dir.file("g.mha"),
+              mhd("MET_FLOAT", "LOCAL", "CompressedData = True\n") + iotest::real_zlib_of_floats(dir, f));
   CHECK(fwvr::read_metaimage(dir.file("g.mha")).voxels == f);
 
   const fwvr::HeaderInfo h = fwvr::parse_metaimage_header(mhd("MET_SHORT", "LOCAL", "CompressedData = True\n"));
@@ -115,7 +118,9 @@ TEST_CASE("MetaImage failure modes", "[io][metaimage][errors]") {
   CHECK_THAT(m, Contains("CompressedData") && Contains("'Maybe'"));
   m = read_with(mhd("MET_UCHAR", "LOCAL", "ElementSpacing = 1 1 1\n") + data12);
   CHECK_THAT(m, Contains("duplicate") && Contains("ElementSpacing"));
-  m = read_with("NDims = 3\nDimSize = 3 2 2\nElementSpacing = 1 -1 1\nElementType = MET_UCHAR\nElementDataFile = LOCAL\n" + data12);
+  m = read_with(
+      "NDims = 3\nDimSize = 3 2 2\nElementSpacing = 1 -1 1\nElementType = MET_UCHAR\nElementDataFile = LOCAL\n" +
+      data12);
   CHECK_THAT(m, Contains("ElementSpacing") && Contains("'-1'"));
   m = read_with(mhd("MET_UCHAR", "LOCAL") + data12.substr(0, 5));
   CHECK_THAT(m, Contains(p + ": truncated: expected 12 bytes, got 5"));
@@ -129,7 +134,8 @@ TEST_CASE("MetaImage failure modes", "[io][metaimage][errors]") {
   CHECK_THAT(m, Contains("ElementDataFile") && Contains("multiple"));
   m = read_with("ObjectType = Mesh\n" + mhd("MET_UCHAR", "LOCAL") + data12);
   CHECK_THAT(m, Contains("duplicate"));
-  m = read_with("ObjectType = Mesh\nNDims = 3\nDimSize = 3 2 2\nElementType = MET_UCHAR\nElementDataFile = LOCAL\n" + data12);
+  m = read_with("ObjectType = Mesh\nNDims = 3\nDimSize = 3 2 2\nElementType = MET_UCHAR\nElementDataFile = LOCAL\n" +
+                data12);
   CHECK_THAT(m, Contains("ObjectType") && Contains("'Mesh'"));
   m = read_with("garbage line\n");
   CHECK_THAT(m, Contains("malformed"));

@@ -31,7 +31,8 @@ std::string npy(const std::string& descr, const std::string& shape, const std::s
 }
 
 template <typename T>
-void check_dtype(const TempDir& dir, const std::string& code, const std::string& canonical, const std::vector<T>& vals) {
+void check_dtype(const TempDir& dir, const std::string& code, const std::string& canonical,
+                 const std::vector<T>& vals) {
   for (const char* order : {"<", ">"}) {
     const bool big = order[0] == '>';
     const std::string descr = sizeof(T) == 1 ? "|" + code : order + code;

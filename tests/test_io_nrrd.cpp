@@ -87,9 +87,11 @@ TEST_CASE("NRRD header fields: spacings, space directions, comments, key/values"
       "endian: big\nencoding: gz\nmy key:=a: b\n\n");
   CHECK(a.dims == std::array<std::size_t, 3>{4, 5, 6});
   CHECK(a.spacing == std::array<double, 3>{0.5, 1.0, 2.0});
-  // A negative spacing (a flipped axis) is refused rather than silently made positive (issue 18).
-  CHECK_THROWS_WITH(fwvr::parse_nrrd_header("NRRD0005\ntype: ushort\ndimension: 3\nsizes: 4 5 6\nspacings: 0.5 nan -2\nendian: big\nencoding: raw\n\n"),
-                    Catch::Contains("'-2' is negative"));
+  // A negative spacing (a flipped axis) is refused rather than silently made positive.
+  CHECK_THROWS_WITH(
+      fwvr::parse_nrrd_header(
+          "NRRD0005\ntype: ushort\ndimension: 3\nsizes: 4 5 6\nspacings: 0.5 nan -2\nendian: big\nencoding: raw\n\n"),
+      Catch::Contains("'-2' is negative"));
   CHECK(a.type == "uint16");
   CHECK(a.big_endian);
   CHECK(a.encoding == "gzip");
@@ -112,9 +114,9 @@ TEST_CASE("NRRD: detached headers resolve the data file relative to the header",
   write_bytes(dir.file("hdr/b.nhdr"), header("int16", "3 2 2", "datafile: ./data/v.raw.gz\n", "gzip"));
   // Absolute data file and line skip / byte skip.
   write_bytes(dir.file("hdr/data/skip.raw"), "line one\nline two\nXY" + pack(vals, false));
-  write_bytes(dir.file("hdr/c.nhdr"), header("int16", "3 2 2",
-                                             "line skip: 2\nbyte skip: 2\ndata file: " +
-                                                 dir.file("hdr/data/skip.raw") + "\n"));
+  write_bytes(
+      dir.file("hdr/c.nhdr"),
+      header("int16", "3 2 2", "line skip: 2\nbyte skip: 2\ndata file: " + dir.file("hdr/data/skip.raw") + "\n"));
   write_bytes(dir.file("hdr/d.nhdr"), header("int16", "3 2 2", "byteskip: -1\ndata file: data/skip.raw\n"));
   for (const char* name : {"hdr/a.nhdr", "hdr/b.nhdr", "hdr/c.nhdr", "hdr/d.nhdr"}) {
     INFO(name);
@@ -130,8 +132,9 @@ TEST_CASE("NRRD: detached headers resolve the data file relative to the header",
   write_bytes(dir.file("hdr/data/f.raw.gz"), iotest::nrrd_payload(dir.file("gz.nrrd")));
   write_bytes(dir.file("hdr/e.nhdr"), header("float", "3 3 2", "data file: data/f.raw.gz\n", "gzip"));
   CHECK(fwvr::read_nrrd(dir.file("hdr/e.nhdr")).voxels == src.voxels);
-  write_bytes(dir.file("ascii.nrrd"), "NRRD0004\ntype: double\ndimension: 3\nsizes: 2 1 2\nencoding: ascii\n\n"
-                                      "1.5 -2\n3e2, 4\n");
+  write_bytes(dir.file("ascii.nrrd"),
+              "NRRD0004\ntype: double\ndimension: 3\nsizes: 2 1 2\nencoding: ascii\n\n"
+              "1.5 -2\n3e2, 4\n");
   CHECK(fwvr::read_nrrd(dir.file("ascii.nrrd")).voxels == std::vector<float>{1.5f, -2.f, 300.f, 4.f});
 }
 

@@ -26,7 +26,8 @@ std::pair<Bytes, std::vector<Bytes>> sample_stream(std::size_t max_size) {
 }
 
 // Feeds `stream` in pieces chosen by `next_piece`, draining after each feed as the server does.
-std::vector<Bytes> parse_in_pieces(const Bytes& stream, std::size_t max, const std::function<std::size_t()>& next_piece) {
+std::vector<Bytes> parse_in_pieces(const Bytes& stream, std::size_t max,
+                                   const std::function<std::size_t()>& next_piece) {
   net::FrameReader reader(max);
   std::vector<Bytes> out;
   Bytes frame;
@@ -61,8 +62,12 @@ TEST_CASE("FrameReader gives the same frames however the stream is split", "[net
   const std::size_t max = 70000;
   const auto [stream, frames] = sample_stream(max);
 
-  SECTION("all at once") { CHECK((parse_in_pieces(stream, max, [] { return std::size_t(1) << 30; }) == frames)); }
-  SECTION("byte by byte") { CHECK((parse_in_pieces(stream, max, [] { return std::size_t(1); }) == frames)); }
+  SECTION("all at once") {
+    CHECK((parse_in_pieces(stream, max, [] { return std::size_t(1) << 30; }) == frames));
+  }
+  SECTION("byte by byte") {
+    CHECK((parse_in_pieces(stream, max, [] { return std::size_t(1); }) == frames));
+  }
   SECTION("random splits") {
     for (std::uint32_t seed = 0; seed < 5; ++seed) {
       std::mt19937 rng(seed);

@@ -52,9 +52,9 @@ TEST_CASE("frames of 1 B to 4 MiB come back intact", "[net]") {
   net::FrameClient client("127.0.0.1", rs.port());
   std::size_t expected_bytes = 0;
   std::uint32_t seed = 10;
-  for (std::size_t size : {std::size_t(1), std::size_t(2), std::size_t(3), std::size_t(4), std::size_t(255),
-                           std::size_t(65535), std::size_t(65536), std::size_t(65537), std::size_t(1) << 20,
-                           std::size_t(4) << 20}) {
+  for (std::size_t size :
+       {std::size_t(1), std::size_t(2), std::size_t(3), std::size_t(4), std::size_t(255), std::size_t(65535),
+        std::size_t(65536), std::size_t(65537), std::size_t(1) << 20, std::size_t(4) << 20}) {
     INFO("size " << size);
     const Bytes msg = test::random_bytes(size, seed++);
     CHECK(round_trip(client, msg, 10));
@@ -148,23 +148,23 @@ struct FloodingServer {
       }
     };
     const std::size_t bound = limits.max_queued_bytes;
-    rs = std::make_unique<RunningServer>(limits, net::LinkModel{}, on_frame, [this, bound, respect_backpressure](
-                                                                                  net::FrameServer& server) {
-      server.set_idle_callback(
-          [this, &server, bound, respect_backpressure] {
-            for (auto it = streaming.begin(); it != streaming.end();) {
-              net::Connection* c = server.find(*it);
-              if (!c) {
-                it = streaming.erase(it);
-                continue;
-              }
-              if (!respect_backpressure || c->queued_bytes() < bound / 2) c->send(Bytes(256u << 10, 0x5A));
-              max_queued_seen = std::max(max_queued_seen.load(), c->queued_bytes());
-              ++it;
-            }
-          },
-          1);
-    });
+    rs = std::make_unique<RunningServer>(
+        limits, net::LinkModel{}, on_frame, [this, bound, respect_backpressure](net::FrameServer& server) {
+          server.set_idle_callback(
+              [this, &server, bound, respect_backpressure] {
+                for (auto it = streaming.begin(); it != streaming.end();) {
+                  net::Connection* c = server.find(*it);
+                  if (!c) {
+                    it = streaming.erase(it);
+                    continue;
+                  }
+                  if (!respect_backpressure || c->queued_bytes() < bound / 2) c->send(Bytes(256u << 10, 0x5A));
+                  max_queued_seen = std::max(max_queued_seen.load(), c->queued_bytes());
+                  ++it;
+                }
+              },
+              1);
+        });
   }
 };
 
@@ -360,7 +360,8 @@ TEST_CASE("a SIGTERM handler that calls stop() shuts the server down", "[net]") 
   RunningServer rs(small_limits(), {}, reverse_echo);
   net::FrameClient client("127.0.0.1", rs.port());
   REQUIRE(round_trip(client, test::text_bytes("hi")));
-  struct sigaction action {}, previous{};
+  struct sigaction action {
+  }, previous{};
   action.sa_handler = stop_on_signal;
   sigemptyset(&action.sa_mask);
   REQUIRE(sigaction(SIGTERM, &action, &previous) == 0);

@@ -51,11 +51,11 @@ class RunningServer {
  public:
   RunningServer(net::ServerLimits limits, net::LinkModel link, net::FrameServer::OnFrame on_frame,
                 std::function<void(net::FrameServer&)> setup = {}) {
-    server_ = std::make_unique<net::FrameServer>(
-        "127.0.0.1", 0, limits, link, std::move(on_frame), net::FrameServer::OnClose{}, [this](const std::string& line) {
-          std::lock_guard<std::mutex> lock(mutex_);
-          log_.push_back(line);
-        });
+    server_ = std::make_unique<net::FrameServer>("127.0.0.1", 0, limits, link, std::move(on_frame),
+                                                 net::FrameServer::OnClose{}, [this](const std::string& line) {
+                                                   std::lock_guard<std::mutex> lock(mutex_);
+                                                   log_.push_back(line);
+                                                 });
     if (setup) setup(*server_);
     done_ = finished_.get_future();
     thread_ = std::thread([this] {

@@ -1,4 +1,4 @@
-// The coefficient stream (issue 7): wire format, producer (StreamSource), recorded
+// The coefficient stream: wire format, producer (StreamSource), recorded
 // streams and the client's reconstruction (StreamReconstructor), against the local
 // FwvrRenderer images. 32³ phantom, M = 2, one slice-grid size: the whole tag is quick.
 #include <catch2/catch.hpp>
@@ -182,8 +182,8 @@ TEST_CASE("stream: int16 payloads stay within the bound stated from the scales",
     Replayed quant = replay(q);
     for (std::size_t i = 0; i < quant.images.size(); ++i) {
       const double err = l2_diff(quant.images[i], exact.images[i]);
-      INFO(f.renderer.wavelet() << " level " << quant.levels[i] << ": ‖Δ‖ " << err << " bound " << quant.bounds[i] << " rel "
-                                << rel_l2(quant.images[i], exact.images[i]));
+      INFO(f.renderer.wavelet() << " level " << quant.levels[i] << ": ‖Δ‖ " << err << " bound " << quant.bounds[i]
+                                << " rel " << rel_l2(quant.images[i], exact.images[i]));
       CHECK(err <= quant.bounds[i]);
       CHECK(quant.bounds[i] > 0);
       // 15-bit steps, one scale per row: the image is good to well under 1e-3.
@@ -263,14 +263,21 @@ TEST_CASE("stream: malformed messages throw Error(Data) naming the field, never 
   auto field_error = [&](const Bytes& m, const std::string& needle) {
     try {
       switch (message_type(m)) {
-        case MessageType::chunk: decode_chunk(m, h); break;
-        case MessageType::header: decode_header(m); break;
-        default: decode_request(m); break;
+        case MessageType::chunk:
+          decode_chunk(m, h);
+          break;
+        case MessageType::header:
+          decode_header(m);
+          break;
+        default:
+          decode_request(m);
+          break;
       }
       return std::string("accepted");
     } catch (const Error& e) {
       if (e.kind() != ErrorKind::Data) return std::string("wrong kind: ") + e.what();
-      if (std::string(e.what()).find(needle) == std::string::npos) return std::string("does not name ") + needle + ": " + e.what();
+      if (std::string(e.what()).find(needle) == std::string::npos)
+        return std::string("does not name ") + needle + ": " + e.what();
       return std::string();
     }
   };
@@ -308,19 +315,40 @@ TEST_CASE("stream: malformed messages throw Error(Data) naming the field, never 
     Bytes m = seeds[std::size_t(trial) % seeds.size()];
     const Bytes original = m;
     switch (rng() % 4) {
-      case 0: m[rng() % m.size()] ^= std::uint8_t(1u << (rng() % 8)); break;  // one bit
-      case 1: m.resize(rng() % m.size()); break;                                // truncated
-      case 2: for (int k = 0; k < 8; ++k) m[rng() % m.size()] = std::uint8_t(rng()); break;
-      default: m.insert(m.end(), rng() % 16 + 1, std::uint8_t(rng())); break;  // trailing junk
+      case 0:
+        m[rng() % m.size()] ^= std::uint8_t(1u << (rng() % 8));
+        break;  // one bit
+      case 1:
+        m.resize(rng() % m.size());
+        break;  // truncated
+      case 2:
+        for (int k = 0; k < 8; ++k) m[rng() % m.size()] = std::uint8_t(rng());
+        break;
+      default:
+        m.insert(m.end(), rng() % 16 + 1, std::uint8_t(rng()));
+        break;  // trailing junk
     }
     try {
       switch (message_type(m)) {
-        case MessageType::request: decode_request(m); break;
-        case MessageType::header: decode_header(m); break;
-        case MessageType::chunk: decode_chunk(m, h); chunks_accepted += m != original; break;
-        case MessageType::end: decode_end(m); break;
-        case MessageType::error: decode_error(m); break;
-        case MessageType::unknown: decode_request(m); break;
+        case MessageType::request:
+          decode_request(m);
+          break;
+        case MessageType::header:
+          decode_header(m);
+          break;
+        case MessageType::chunk:
+          decode_chunk(m, h);
+          chunks_accepted += m != original;
+          break;
+        case MessageType::end:
+          decode_end(m);
+          break;
+        case MessageType::error:
+          decode_error(m);
+          break;
+        case MessageType::unknown:
+          decode_request(m);
+          break;
       }
       ++accepted;
     } catch (const Error& e) {
@@ -343,11 +371,21 @@ TEST_CASE("stream: malformed messages throw Error(Data) naming the field, never 
     }
     try {
       switch (message_type(m)) {
-        case MessageType::header: decode_header(m); break;
-        case MessageType::chunk: decode_chunk(m, h); break;
-        case MessageType::end: decode_end(m); break;
-        case MessageType::error: decode_error(m); break;
-        default: decode_request(m); break;
+        case MessageType::header:
+          decode_header(m);
+          break;
+        case MessageType::chunk:
+          decode_chunk(m, h);
+          break;
+        case MessageType::end:
+          decode_end(m);
+          break;
+        case MessageType::error:
+          decode_error(m);
+          break;
+        default:
+          decode_request(m);
+          break;
       }
     } catch (const Error& e) {
       if (e.kind() != ErrorKind::Data) FAIL("not Error(Data): " << e.what());

@@ -60,7 +60,8 @@ class Process {
 
 }  // namespace
 
-TEST_CASE("stream cli: fwvr serve on port 0 + fwvr client write every level and a log; SIGTERM stops the server", "[stream][cli]") {
+TEST_CASE("stream cli: fwvr serve on port 0 + fwvr client write every level and a log; SIGTERM stops the server",
+          "[stream][cli]") {
   iotest::TempDir dir;
   Process server({"serve", "phantom:gaussians:32", "--port", "0", "--levels", "2"}, dir, "server");
   int port = 0;
@@ -68,13 +69,16 @@ TEST_CASE("stream cli: fwvr serve on port 0 + fwvr client write every level and 
   for (int i = 0; i < 3000 && port == 0; ++i) {  // up to 30 s (a cold PoCL kernel cache)
     std::smatch m;
     const std::string out = server.out();
-    if (std::regex_search(out, m, listening)) port = std::stoi(m[1]);
-    else std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    if (std::regex_search(out, m, listening))
+      port = std::stoi(m[1]);
+    else
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
   }
   INFO("server stdout:\n" << server.out() << "\nstderr:\n" << server.err());
   REQUIRE(port > 0);
   const std::string address = "127.0.0.1:" + std::to_string(port), prefix = dir.file("view");
-  Process client({"client", address, "--theta", "30", "--phi", "40", "-o", prefix, "--record", dir.file("view.fwvrec")}, dir, "client");
+  Process client({"client", address, "--theta", "30", "--phi", "40", "-o", prefix, "--record", dir.file("view.fwvrec")},
+                 dir, "client");
   const int code = client.wait(60);
   INFO("client stdout:\n" << client.out() << "\nstderr:\n" << client.err());
   REQUIRE(code == 0);
@@ -122,7 +126,8 @@ TEST_CASE("stream cli: fwvr serve on port 0 + fwvr client write every level and 
   CHECK(server.out().find("stopped") != std::string::npos);
 
   // Now nobody listens there: the client exits 1 with one line naming the address.
-  Process unreachable({"client", address, "--theta", "30", "--phi", "40", "-o", dir.file("none"), "--timeout", "2"}, dir, "unreachable");
+  Process unreachable({"client", address, "--theta", "30", "--phi", "40", "-o", dir.file("none"), "--timeout", "2"},
+                      dir, "unreachable");
   CHECK(unreachable.wait(30) == 1);
   const std::string err = unreachable.err();
   CHECK(err.find(address) != std::string::npos);

@@ -176,7 +176,8 @@ TEST_CASE("stream: bad peers lose their connection with a logged reason, good cl
   StreamClient good("127.0.0.1", server.port());
   auto fetch_ok = [&] {
     Image last;
-    good.fetch({1, v, Mode::at_rest, Element::int16}, streamtest::client_device(), [&](const StreamLevel& l) { last = l.image; });
+    good.fetch({1, v, Mode::at_rest, Element::int16}, streamtest::client_device(),
+               [&](const StreamLevel& l) { last = l.image; });
     CHECK(rel_l2(last, ref.back()) <= 1e-3);  // int16 (bound tested in test_stream.cpp)
   };
   fetch_ok();
@@ -185,8 +186,7 @@ TEST_CASE("stream: bad peers lose their connection with a logged reason, good cl
     bad.send(message);
     Bytes m;
     try {
-      while (bad.receive(m, 5)) {
-      }
+      while (bad.receive(m, 5)) {}
       FAIL("the server kept the connection open");
     } catch (const Error& e) {
       CHECK(std::string(e.what()).find("closed") != std::string::npos);
@@ -214,10 +214,13 @@ TEST_CASE("stream: the client refuses a corrupted, truncated or foreign stream w
   std::vector<Bytes> answer;
   std::mutex mutex;
   // A fake server answering every request (the client asks for id 1) with a doctored recording.
-  net::FrameServer fake("127.0.0.1", 0, {}, {}, [&](net::Connection& c, std::vector<std::uint8_t>&&) {
-    std::lock_guard lock(mutex);
-    for (const Bytes& b : answer) c.send(b);
-  }, {}, [](const std::string&) {});
+  net::FrameServer fake(
+      "127.0.0.1", 0, {}, {},
+      [&](net::Connection& c, std::vector<std::uint8_t>&&) {
+        std::lock_guard lock(mutex);
+        for (const Bytes& b : answer) c.send(b);
+      },
+      {}, [](const std::string&) {});
   std::thread t([&] { fake.run(); });
   auto refused = [&](std::vector<Bytes> doctored, const std::string& needle) {
     {
@@ -230,7 +233,8 @@ TEST_CASE("stream: the client refuses a corrupted, truncated or foreign stream w
       return std::string("accepted");
     } catch (const Error& e) {
       if (e.kind() != ErrorKind::Data) return std::string("not Error(Data): ") + e.what();
-      return std::string(e.what()).find(needle) != std::string::npos ? std::string() : std::string("no '") + needle + "': " + e.what();
+      return std::string(e.what()).find(needle) != std::string::npos ? std::string()
+                                                                     : std::string("no '") + needle + "': " + e.what();
     }
   };
   auto with = [&](std::size_t index, const std::function<void(Bytes&)>& change) {
@@ -265,7 +269,8 @@ TEST_CASE("stream: a client that stops reading and a connection flood cannot hur
   StreamClient good("127.0.0.1", server.port());
   auto fetch_ok = [&] {
     Image last;
-    good.fetch({1, v, Mode::at_rest, Element::float32}, streamtest::client_device(), [&](const StreamLevel& l) { last = l.image; });
+    good.fetch({1, v, Mode::at_rest, Element::float32}, streamtest::client_device(),
+               [&](const StreamLevel& l) { last = l.image; });
     CHECK(rel_l2(last, ref.back()) <= 1e-5);
   };
   // A peer asks for a 1200² image (≈ 4 MB of level-1 details, beyond the queue bound and

@@ -22,7 +22,8 @@ struct Fixture {
     return v;
   }
   explicit Fixture(const char* wavelet)
-      : volume(make_volume()), renderer(fwvr::test::device(), volume, {}, fwvr::WaveletOptions{wavelet, 2}),
+      : volume(make_volume()),
+        renderer(fwvr::test::device(), volume, {}, fwvr::WaveletOptions{wavelet, 2}),
         geometry(renderer.default_geometry()) {}
 };
 
@@ -43,7 +44,8 @@ inline fwvr::Device& client_device() {
 inline double l2_diff(const fwvr::Image& a, const fwvr::Image& b) {
   REQUIRE(a.pixels.size() == b.pixels.size());
   double s = 0;
-  for (std::size_t i = 0; i < a.pixels.size(); ++i) s += (double(a.pixels[i]) - b.pixels[i]) * (double(a.pixels[i]) - b.pixels[i]);
+  for (std::size_t i = 0; i < a.pixels.size(); ++i)
+    s += (double(a.pixels[i]) - b.pixels[i]) * (double(a.pixels[i]) - b.pixels[i]);
   return std::sqrt(s);
 }
 

@@ -16,7 +16,9 @@ inline Device& device() {
 }
 
 inline std::string data_file(const char* name) { return (std::filesystem::path(FWVR_DATA_DIR) / name).string(); }
-inline bool have_data() { return std::filesystem::exists(data_file("ct_head_cthead_stanford_256x256x113_uint16le.nhdr")); }
+inline bool have_data() {
+  return std::filesystem::exists(data_file("ct_head_cthead_stanford_256x256x113_uint16le.nhdr"));
+}
 
 inline double max_abs(const Image& a) {
   double m = 0;

@@ -7,8 +7,8 @@
 #include <numbers>
 
 #include "fwvr/error.hpp"
-#include "pipeline/wavelet_filters.hpp"
 #include "pipeline/wavelet.hpp"
+#include "pipeline/wavelet_filters.hpp"
 
 using fwvr::detail::WaveletFilter;
 using cplx = std::complex<double>;
@@ -68,7 +68,8 @@ TEST_CASE("every wavelet satisfies the perfect-reconstruction identities", "[wav
 }
 
 TEST_CASE("orthonormal wavelets are their own duals and power-complementary", "[wavelet]") {
-  for (const char* name : {"haar", "db2", "db4", "db10", "ortho-spline1", "ortho-spline2", "ortho-spline3", "ortho-spline4"}) {
+  for (const char* name :
+       {"haar", "db2", "db4", "db10", "ortho-spline1", "ortho-spline2", "ortho-spline3", "ortho-spline4"}) {
     CAPTURE(name);
     const auto f = WaveletFilter::make(name);
     for (double nu : test_frequencies()) {

@@ -31,9 +31,9 @@
 #include "cl/cl_error.hpp"
 #include "cl/device_state.hpp"
 #include "fwvr/error.hpp"
-#include "test_support.hpp"
-#include "pipeline/wavelet_filters.hpp"
 #include "pipeline/wavelet.hpp"
+#include "pipeline/wavelet_filters.hpp"
+#include "test_support.hpp"
 
 using fwvr::detail::FourierWavelet;
 using fwvr::detail::WaveletFilter;
@@ -327,7 +327,9 @@ TEST_CASE("device FWD equals a double-precision Fourier-side FWD and a spatial p
     CHECK(sp_err < 1e-10);  // two double computations of the same DWT
     worst_dev = std::max(worst_dev, dev_err);
     worst_spatial = std::max(worst_spatial, sp_err);
-    if (report()) std::printf("[wavelet] FWD %-14s device vs double %.2e, Fourier vs spatial %.2e\n", name.c_str(), dev_err, sp_err);
+    if (report())
+      std::printf("[wavelet] FWD %-14s device vs double %.2e, Fourier vs spatial %.2e\n", name.c_str(), dev_err,
+                  sp_err);
   }
   if (report()) std::printf("[wavelet] FWD worst: device %.2e, spatial %.2e\n", worst_dev, worst_spatial);
 }
@@ -415,8 +417,8 @@ bool run_pywt(const Array2& img, int levels, const std::vector<std::string>& nam
     fs::remove_all(dir);
     return false;
   }
-  std::string cmd = "/usr/bin/python3 -W ignore " + py_path.string() + " " + in_path.string() + " " + out_path.string() + " " +
-                    std::to_string(levels);
+  std::string cmd = "/usr/bin/python3 -W ignore " + py_path.string() + " " + in_path.string() + " " +
+                    out_path.string() + " " + std::to_string(levels);
   for (const auto& n : names) cmd += " " + n;
   const int rc = std::system(cmd.c_str());
   std::ifstream f(out_path);
@@ -438,7 +440,8 @@ TEST_CASE("FWD equals PyWavelets wavedec2 mode='periodization' exactly (no shift
   std::vector<double> ref;
   if (!run_pywt(img, cfg.levels, names, ref)) return;
   std::size_t expected = 0;
-  for (int j = cfg.levels; j >= 1; --j) expected += std::size_t(cfg.rows >> j) * (cfg.cols >> j) * (j == cfg.levels ? 4 : 3);
+  for (int j = cfg.levels; j >= 1; --j)
+    expected += std::size_t(cfg.rows >> j) * (cfg.cols >> j) * (j == cfg.levels ? 4 : 3);
   REQUIRE(ref.size() == expected * names.size());
   const Array2 c0 = dft2(img, -1);
   auto in = upload(c0);
@@ -459,7 +462,8 @@ TEST_CASE("FWD equals PyWavelets wavedec2 mode='periodization' exactly (no shift
     const int m = cfg.levels;
     double err = rel_l2(spatial(pyr.approx[m].get(), m), take(fw.rows(m), fw.cols(m)));
     for (int j = m; j >= 1; --j) {
-      const Array2 ch = take(fw.rows(j), fw.cols(j)), cv = take(fw.rows(j), fw.cols(j)), cd = take(fw.rows(j), fw.cols(j));
+      const Array2 ch = take(fw.rows(j), fw.cols(j)), cv = take(fw.rows(j), fw.cols(j)),
+                   cd = take(fw.rows(j), fw.cols(j));
       err = std::max(err, rel_l2(spatial(pyr.detail[j][0].get(), j), cv));  // τ = 1 ↔ cV
       err = std::max(err, rel_l2(spatial(pyr.detail[j][1].get(), j), ch));  // τ = 2 ↔ cH
       err = std::max(err, rel_l2(spatial(pyr.detail[j][2].get(), j), cd));  // τ = 3 ↔ cD

@@ -28,7 +28,10 @@ class Handle {
     raw_ = nullptr;
   }
   T get() const { return raw_; }
-  T* out() { reset(); return &raw_; }
+  T* out() {
+    reset();
+    return &raw_;
+  }
   explicit operator bool() const { return raw_ != nullptr; }
 
  private:

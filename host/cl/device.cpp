@@ -50,7 +50,10 @@ DeviceInfo describe(cl_platform_id p, cl_device_id d) {
   info.driver = device_string(d, CL_DRIVER_VERSION);
   auto type = device_value<cl_device_type>(d, CL_DEVICE_TYPE);
   info.is_cpu = (type & CL_DEVICE_TYPE_CPU) != 0;
-  info.type = info.is_cpu ? "CPU" : (type & CL_DEVICE_TYPE_GPU) ? "GPU" : (type & CL_DEVICE_TYPE_ACCELERATOR) ? "ACCELERATOR" : "OTHER";
+  info.type = info.is_cpu                           ? "CPU"
+              : (type & CL_DEVICE_TYPE_GPU)         ? "GPU"
+              : (type & CL_DEVICE_TYPE_ACCELERATOR) ? "ACCELERATOR"
+                                                    : "OTHER";
   info.global_memory = device_value<cl_ulong>(d, CL_DEVICE_GLOBAL_MEM_SIZE);
   info.max_allocation = device_value<cl_ulong>(d, CL_DEVICE_MAX_MEM_ALLOC_SIZE);
   info.compute_units = device_value<cl_uint>(d, CL_DEVICE_MAX_COMPUTE_UNITS);
@@ -116,11 +119,15 @@ Device Device::open(const std::string& selector_in) {
   } else if (std::all_of(selector.begin(), selector.end(), [](unsigned char c) { return std::isdigit(c); })) {
     std::size_t idx = std::stoul(selector.substr(0, 9));
     if (idx >= found.size())
-      fail(ErrorKind::Usage, origin + " '" + selector + "': no such index (" + std::to_string(found.size()) + " device(s); see 'fwvr devices')");
+      fail(ErrorKind::Usage, origin + " '" + selector + "': no such index (" + std::to_string(found.size()) +
+                                 " device(s); see 'fwvr devices')");
     pick = &found[idx];
   } else {
     for (auto& f : found)
-      if (lower(f.info.platform + " / " + f.info.name).find(lower(selector)) != std::string::npos) { pick = &f; break; }
+      if (lower(f.info.platform + " / " + f.info.name).find(lower(selector)) != std::string::npos) {
+        pick = &f;
+        break;
+      }
     if (!pick) fail(ErrorKind::Usage, origin + " '" + selector + "': no device name matches (see 'fwvr devices')");
   }
   auto state = std::make_shared<detail::DeviceState>();
@@ -152,7 +159,8 @@ Device Device::wrap(ClContext context, ClDeviceId device, ClQueue queue) {
   if (props & CL_QUEUE_OUT_OF_ORDER_EXEC_MODE_ENABLE)
     fail(ErrorKind::Usage, "Device::wrap: the queue must be in order (the library chains its commands on it)");
   cl_platform_id platform = nullptr;
-  cl::check(clGetDeviceInfo(device, CL_DEVICE_PLATFORM, sizeof platform, &platform, nullptr), "clGetDeviceInfo(CL_DEVICE_PLATFORM)");
+  cl::check(clGetDeviceInfo(device, CL_DEVICE_PLATFORM, sizeof platform, &platform, nullptr),
+            "clGetDeviceInfo(CL_DEVICE_PLATFORM)");
   auto state = std::make_shared<detail::DeviceState>();
   state->info = describe(platform, device);
   state->info.index = -1;  // not from list_devices()
@@ -220,10 +228,12 @@ cl::Mem create_buffer(DeviceState& state, cl_mem_flags flags, std::size_t bytes,
   if (bytes > state.info.max_allocation)
     fail(ErrorKind::Device, std::string("device buffer for ") + purpose + " needs " + std::to_string(bytes >> 20) +
                                 " MiB, more than the device's max allocation of " +
-                                std::to_string(state.info.max_allocation >> 20) + " MiB (try a smaller SpectrumOptions::pad or ImageGeometry::size)");
+                                std::to_string(state.info.max_allocation >> 20) +
+                                " MiB (try a smaller SpectrumOptions::pad or ImageGeometry::size)");
   cl_int err = CL_SUCCESS;
   cl::Mem mem(clCreateBuffer(state.context.get(), flags, bytes, host, &err));
-  if (err != CL_SUCCESS) cl::throw_cl_error("clCreateBuffer", err, std::string(purpose) + ", " + std::to_string(bytes) + " bytes");
+  if (err != CL_SUCCESS)
+    cl::throw_cl_error("clCreateBuffer", err, std::string(purpose) + ", " + std::to_string(bytes) + " bytes");
   return mem;
 }
 

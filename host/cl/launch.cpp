@@ -4,14 +4,16 @@
 
 namespace fwvr::detail {
 
-cl::Event enqueue_kernel(DeviceState& device, cl_kernel kernel, const char* name, Range2 global, const std::size_t* local) {
+cl::Event enqueue_kernel(DeviceState& device, cl_kernel kernel, const char* name, Range2 global,
+                         const std::size_t* local) {
   Range2 chosen{0, 0};
   if (!local) {
     chosen = table_local_size(device, kernel, name, global);
     if (chosen[0] > 0) local = chosen.data();
   }
   cl::Event done;
-  cl_int err = clEnqueueNDRangeKernel(device.queue.get(), kernel, 2, nullptr, global.data(), local, 0, nullptr, done.out());
+  cl_int err =
+      clEnqueueNDRangeKernel(device.queue.get(), kernel, 2, nullptr, global.data(), local, 0, nullptr, done.out());
   if (err != CL_SUCCESS) cl::throw_cl_error("clEnqueueNDRangeKernel", err, name);
   return done;
 }

@@ -8,13 +8,14 @@ namespace fwvr::detail {
 namespace {
 
 // view_interp on a CPU device: whole rows per work-group, as few groups as the device allows
-// but at least two (both cores). Left to itself PoCL cut the tiny n × n range into many
-// groups whose dispatch dominated the frame (interp bench, n = 54: kernel 0.26 → 0.14 ms,
-// frame 0.38 → 0.23 ms). GPUs schedule small groups well: their runtime's choice stands.
+// but at least two (both cores). Left to itself PoCL cuts the tiny n × n range into many
+// groups whose dispatch dominates the frame (the interp study halved the kernel time with
+// this). GPUs schedule small groups well: their runtime's choice stands.
 Range2 whole_rows(DeviceState& device, cl_kernel kernel, Range2 global) {
   std::size_t max_group = 0;
-  cl::check(clGetKernelWorkGroupInfo(kernel, device.device, CL_KERNEL_WORK_GROUP_SIZE, sizeof max_group, &max_group, nullptr),
-            "clGetKernelWorkGroupInfo");
+  cl::check(
+      clGetKernelWorkGroupInfo(kernel, device.device, CL_KERNEL_WORK_GROUP_SIZE, sizeof max_group, &max_group, nullptr),
+      "clGetKernelWorkGroupInfo");
   const std::size_t n = global[0];
   std::size_t rows = 0;
   for (std::size_t d = 1; d <= global[1] / 2; ++d)

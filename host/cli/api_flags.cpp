@@ -42,7 +42,8 @@ std::string in_cli_terms(std::string message) {
       message.replace(at, api.size(), flag);
   }
   const std::string_view raw = "RawOptions apply";
-  if (auto at = message.find(raw); at != std::string::npos) message.replace(at, raw.size(), "--dims/--type/--spacing/--endian apply");
+  if (auto at = message.find(raw); at != std::string::npos)
+    message.replace(at, raw.size(), "--dims/--type/--spacing/--endian apply");
   return message;
 }
 

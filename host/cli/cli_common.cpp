@@ -34,12 +34,16 @@ double parse_number(const std::string& text, const std::string& what) {
 }  // namespace
 
 void VolumeOptions::add(CLI::App& app) {
-  app.add_option("VOLUME", spec, "volume file (.nrrd .nhdr .mhd .mha .npy .raw) or phantom:shepp-logan[:N] / phantom:gaussians[:N]")->required();
+  app.add_option("VOLUME", spec,
+                 "volume file (.nrrd .nhdr .mhd .mha .npy .raw) or phantom:shepp-logan[:N] / phantom:gaussians[:N]")
+      ->required();
   app.add_option("--dims", dims, ".raw only: X,Y,Z");
   app.add_option("--type", type, ".raw only: uint8|int8|uint16|int16|uint32|int32|float|double");
   app.add_option("--spacing", spacing, "voxel spacing SX,SY,SZ (.raw; overrides nothing else)");
   app.add_option("--endian", endian, ".raw only: little|big")->check(CLI::IsMember({"little", "big"}));
-  app.add_option("--values", values, "value mapping before the transform: auto (HU→μ when min < -500), none, hu, window:LO,HI")->capture_default_str();
+  app.add_option("--values", values,
+                 "value mapping before the transform: auto (HU→μ when min < -500), none, hu, window:LO,HI")
+      ->capture_default_str();
 }
 
 namespace {
@@ -51,7 +55,8 @@ RawOptions raw_options(const VolumeOptions& o) {
     std::array<std::size_t, 3> d{};
     for (int a = 0; a < 3; ++a) {
       double v = parse_number(p[a], "--dims");
-      if (v < 1 || v != std::floor(v) || v > 1e6) fail(ErrorKind::Usage, "--dims '" + o.dims + "': each size must be an integer in 1..1000000");
+      if (v < 1 || v != std::floor(v) || v > 1e6)
+        fail(ErrorKind::Usage, "--dims '" + o.dims + "': each size must be an integer in 1..1000000");
       d[a] = static_cast<std::size_t>(v);
     }
     raw.dims = d;
@@ -85,7 +90,8 @@ Volume probe_volume(const VolumeOptions& o) {
 void check_plan(const Volume& header, const PlanRequest& request) {
   const RenderSettings& settings = *request.settings;
   const ImageGeometry image = settings.geometry(default_image_geometry(header.dims, header.spacing));
-  validation::check_image(image, validation::diagonal(header.dims, header.spacing), "--pixel", "--size", ErrorKind::Usage);
+  validation::check_image(image, validation::diagonal(header.dims, header.spacing), "--pixel", "--size",
+                          ErrorKind::Usage);
   if (!request.device) return;
   SpectrumOptions options = settings.spectrum();
   if (options.crop) {
@@ -93,9 +99,9 @@ void check_plan(const Volume& header, const PlanRequest& request) {
     const validation::HostMemory host = validation::available_host_memory();
     const double need = 4.0 * double(header.count());
     if (need > double(host.available))
-      fail(ErrorKind::Data, header.source + ": memory plan: the volume needs " + std::to_string(std::size_t(need) >> 20) +
-                                " MiB as float32, more than the " + std::to_string(host.available >> 20) + " MiB available (" +
-                                host.limited_by + ")");
+      fail(ErrorKind::Data, header.source + ": memory plan: the volume needs " +
+                                std::to_string(std::size_t(need) >> 20) + " MiB as float32, more than the " +
+                                std::to_string(host.available >> 20) + " MiB available (" + host.limited_by + ")");
     return;
   }
   const MemoryPlan plan = plan_memory(header, options, image, *request.device);
@@ -118,9 +124,14 @@ LoadedVolume load_volume(const VolumeOptions& o, const PlanRequest* plan) {
   }
   ValueMap applied = apply_value_mapping(out.volume, mapping);
   switch (applied) {
-    case ValueMap::hu_to_mu: out.value_map = "hu"; break;
-    case ValueMap::window: out.value_map = "window"; break;
-    default: out.value_map = "none";
+    case ValueMap::hu_to_mu:
+      out.value_map = "hu";
+      break;
+    case ValueMap::window:
+      out.value_map = "window";
+      break;
+    default:
+      out.value_map = "none";
   }
   validation::check_volume_values(out.volume);
   out.load_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
@@ -128,7 +139,9 @@ LoadedVolume load_volume(const VolumeOptions& o, const PlanRequest* plan) {
 }
 
 void RenderSettings::add(CLI::App& app) {
-  app.add_option("--method", method, "fvr (Algorithm 1), fwvr (Algorithm 2, see --level) raycast (spatial-domain reference) or interp (Algorithm 3, see --stack)")
+  app.add_option("--method", method,
+                 "fvr (Algorithm 1), fwvr (Algorithm 2, see --level) raycast (spatial-domain reference) or interp "
+                 "(Algorithm 3, see --stack)")
       ->check(CLI::IsMember({"fvr", "fwvr", "raycast", "interp"}))
       ->capture_default_str();
   app.add_option("--step", step, "raycast: step along the ray in world units (default: half the smallest spacing)");
@@ -143,7 +156,8 @@ void RenderSettings::add(CLI::App& app) {
 }
 
 void RenderSettings::add_common(CLI::App& app) {
-  app.add_option("--interp", interp, "spectrum interpolation: nearest, trilinear, keys, bspline3, es4, es6, es8")->capture_default_str();
+  app.add_option("--interp", interp, "spectrum interpolation: nearest, trilinear, keys, bspline3, es4, es6, es8")
+      ->capture_default_str();
   app.add_option("--pad", pad, "zero-padding fraction per axis (paper: 0.2)")->capture_default_str();
   app.add_option("--size", size, "image size W or WxH (default: the volume's diagonal over the pixel size)");
   app.add_option("--pixel", pixel, "pixel spacing Δ in world units (default: the smallest voxel spacing)");
@@ -152,7 +166,8 @@ void RenderSettings::add_common(CLI::App& app) {
 }
 
 void RenderSettings::add_spectrum(CLI::App& app) {
-  app.add_option("--precision", precision, "spectrum storage: float32, or int16 (short2 + a float scale per 8x8x8 block)")
+  app.add_option("--precision", precision,
+                 "spectrum storage: float32, or int16 (short2 + a float scale per 8x8x8 block)")
       ->check(CLI::IsMember({"float32", "int16"}))
       ->capture_default_str();
   app.add_option("--crop", crop, "auto: transform only the bounding box of non-zero voxels (images unchanged); off")
@@ -161,9 +176,11 @@ void RenderSettings::add_spectrum(CLI::App& app) {
 }
 
 void RenderSettings::add_wavelet(CLI::App& app) {
-  app.add_option("--wavelet", wavelet, "wavelet: haar, bspline1..4, ortho-spline1..4, bior2.2, bior4.4, db2..db10")->capture_default_str();
+  app.add_option("--wavelet", wavelet, "wavelet: haar, bspline1..4, ortho-spline1..4, bior2.2, bior4.4, db2..db10")
+      ->capture_default_str();
   app.add_option("--levels", levels, "decomposition depth M (default: 2 for 128³, 3 for 256³)");
-  app.add_flag("--pyramidal", pyramidal, "reconstruct level by level (eq. 12) instead of the non-pyramidal combined filters");
+  app.add_flag("--pyramidal", pyramidal,
+               "reconstruct level by level (eq. 12) instead of the non-pyramidal combined filters");
 }
 
 WaveletOptions RenderSettings::wavelet_options() const {
@@ -204,15 +221,34 @@ ImageGeometry RenderSettings::geometry(const ImageGeometry& fallback) const {
   if (pixel && width == 0) {
     const double side = std::ceil(double(fallback.width) * fallback.pixel / *pixel - 1e-9);
     if (!(side <= validation::kMaxImageSide))
-      fail(ErrorKind::Usage, "--pixel " + validation::number(*pixel) + ": the field of view would be " + validation::number(side) +
-                                 " pixels per side (limit " + std::to_string(validation::kMaxImageSide) + "); give a larger --pixel or --size");
+      fail(ErrorKind::Usage, "--pixel " + validation::number(*pixel) + ": the field of view would be " +
+                                 validation::number(side) + " pixels per side (limit " +
+                                 std::to_string(validation::kMaxImageSide) + "); give a larger --pixel or --size");
   }
   return g.resized(pixel.value_or(0.0), width, height);
 }
 
+nlohmann::json to_json(const LoadedVolume& loaded) {
+  const Volume& v = loaded.volume;
+  return {{"source", v.source},
+          {"dims", v.dims},
+          {"spacing", v.spacing},
+          {"type", v.stored_type},
+          {"value_map", loaded.value_map},
+          {"load_ms", loaded.load_ms}};
+}
+nlohmann::json to_json(const ImageGeometry& g) {
+  return {{"width", g.width}, {"height", g.height}, {"pixel", g.pixel}};
+}
 nlohmann::json to_json(const DeviceInfo& i) {
-  return {{"index", i.index}, {"platform", i.platform}, {"name", i.name}, {"type", i.type}, {"version", i.version},
-          {"driver", i.driver}, {"global_memory_bytes", i.global_memory}, {"max_allocation_bytes", i.max_allocation},
+  return {{"index", i.index},
+          {"platform", i.platform},
+          {"name", i.name},
+          {"type", i.type},
+          {"version", i.version},
+          {"driver", i.driver},
+          {"global_memory_bytes", i.global_memory},
+          {"max_allocation_bytes", i.max_allocation},
           {"compute_units", i.compute_units}};
 }
 namespace {
@@ -226,9 +262,18 @@ nlohmann::json to_json(const FrameTimes& t) { return stages_json(stage_times(t))
 nlohmann::json to_json(const PreprocessTimes& t) { return stages_json(stage_times(t)); }
 nlohmann::json to_json(const WaveletTimes& t) { return stages_json(stage_times(t)); }
 nlohmann::json to_json(const SpectrumGeometry& g) {
-  return {{"dims", g.dims}, {"padded", g.padded}, {"spacing", g.spacing}, {"stored", g.stored}, {"halo", g.halo},
-          {"es_beta", g.es_beta}, {"device_bytes", g.device_bytes()}, {"precision", precision_name(g.precision)},
-          {"box", g.box}, {"box_offset", g.box_offset}, {"box_centre", g.box_centre}, {"quant_block", g.quant_block}};
+  return {{"dims", g.dims},
+          {"padded", g.padded},
+          {"spacing", g.spacing},
+          {"stored", g.stored},
+          {"halo", g.halo},
+          {"es_beta", g.es_beta},
+          {"device_bytes", g.device_bytes()},
+          {"precision", precision_name(g.precision)},
+          {"box", g.box},
+          {"box_offset", g.box_offset},
+          {"box_centre", g.box_centre},
+          {"quant_block", g.quant_block}};
 }
 
 }  // namespace fwvr::cli

@@ -16,7 +16,7 @@
 namespace fwvr::cli {
 
 struct VolumeOptions {
-  std::string spec;           // file path or phantom:NAME[:N]
+  std::string spec;  // file path or phantom:NAME[:N]
   std::string dims, type, spacing, endian = "little";
   std::string values = "auto";
   void add(CLI::App& app);
@@ -47,19 +47,19 @@ LoadedVolume load_volume(const VolumeOptions& options, const PlanRequest* plan =
 struct RenderSettings {
   std::string method = "fvr";
   std::string wavelet = "bspline4";
-  int levels = 0;             // 0: from the data size
-  int level = 0;              // --level K for --method fwvr
-  bool native = false;        // level-K image at its own resolution
+  int levels = 0;       // 0: from the data size
+  int level = 0;        // --level K for --method fwvr
+  bool native = false;  // level-K image at its own resolution
   bool pyramidal = false;
-  double step = 0;            // --method raycast: world units per sample (0: half the smallest spacing)
-  bool cubic = false;         // --method raycast: Catmull-Rom sampling
+  double step = 0;     // --method raycast: world units per sample (0: half the smallest spacing)
+  bool cubic = false;  // --method raycast: Catmull-Rom sampling
   std::string interp = "es4";
   double pad = 0.2;
   std::string precision = "float32";  // --precision float32|int16
   std::string crop = "off";           // --crop auto|off
   bool no_deapodize = false;
   bool no_prefilter = false;
-  std::string size;           // W or WxH
+  std::string size;  // W or WxH
   std::optional<double> pixel;
   std::string fft = "auto";
   std::string device;
@@ -74,6 +74,8 @@ struct RenderSettings {
 };
 
 nlohmann::json to_json(const DeviceInfo& info);
+nlohmann::json to_json(const LoadedVolume& loaded);  // source, dims, spacing, type, value map, load ms
+nlohmann::json to_json(const ImageGeometry& geometry);
 nlohmann::json to_json(const FrameTimes& t);
 nlohmann::json to_json(const PreprocessTimes& t);
 nlohmann::json to_json(const SpectrumGeometry& g);

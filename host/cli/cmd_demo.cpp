@@ -45,8 +45,9 @@ int run_demo(const DemoCommand& c) {
     }
   }
   // Real CT heads.
-  const std::pair<const char*, const char*> heads[] = {{"cthead", "ct_head_cthead_stanford_256x256x113_uint16le.nhdr"},
-                                                       {"invesalius", "ct_head_invesalius_0051_256x256x108_int16le.nhdr"}};
+  const std::pair<const char*, const char*> heads[] = {
+      {"cthead", "ct_head_cthead_stanford_256x256x113_uint16le.nhdr"},
+      {"invesalius", "ct_head_invesalius_0051_256x256x108_int16le.nhdr"}};
   for (auto [label, head] : heads) {
     fs::path path = fs::path(c.data) / head;
     if (!fs::exists(path)) {

@@ -20,7 +20,8 @@ void add_info_command(CLI::App& root, Action& run) {
   auto json = std::make_shared<bool>(false);
   auto stats = std::make_shared<bool>(false);
   vol->add(*cmd);
-  cmd->add_flag("--stats", *stats, "also read the voxels and print their value range (otherwise only the header is read)");
+  cmd->add_flag("--stats", *stats,
+                "also read the voxels and print their value range (otherwise only the header is read)");
   cmd->add_option("--interp", settings->interp, "kernel the plan is for")->capture_default_str();
   cmd->add_option("--pad", settings->pad, "zero-padding fraction")->capture_default_str();
   settings->add_spectrum(*cmd);
@@ -33,8 +34,10 @@ void add_info_command(CLI::App& root, Action& run) {
       // on a volume too large to load still answers, from the header.
       SpectrumOptions options = settings->spectrum();
       LoadedVolume loaded;
-      if (*stats || options.crop) loaded = load_volume(*vol);
-      else loaded.volume = probe_volume(*vol), loaded.value_map = "(not read; --stats)";
+      if (*stats || options.crop)
+        loaded = load_volume(*vol);
+      else
+        loaded.volume = probe_volume(*vol), loaded.value_map = "(not read; --stats)";
       const Volume& v = loaded.volume;
       nlohmann::json lo = nullptr, hi = nullptr;
       if (!v.voxels.empty()) {
@@ -47,56 +50,74 @@ void add_info_command(CLI::App& root, Action& run) {
       check_plan(v, {settings.get(), nullptr});  // the image geometry: --size/--pixel within limits
       Device device = Device::open(settings->device);
       MemoryPlan plan = plan_memory(v, options, image, device.info());
-      nlohmann::json mp = {{"voxels", plan.voxels},
-                           {"volume_host_bytes", plan.volume_host},
-                           {"planes_host_bytes", plan.planes_host},
-                           {"work_host_bytes", plan.work_host},
-                           {"spectrum_device_bytes", plan.spectrum_device},
-                           {"spectrum_float32_bytes", plan.spectrum_float32},
-                           {"spectrum_int16_bytes", plan.spectrum_int16},
-                           {"slice_device_bytes", plan.slice_device},
-                           {"slice_size", plan.slice_size},
-                           {"ifft_host_bytes", plan.ifft_host},
-                           {"image_host_bytes", plan.image_host},
-                           {"device_total_bytes", plan.device_total},
-                           {"host_peak_bytes", plan.host_peak},
-                           {"host_render_bytes", plan.host_render},
-                           {"spectrum_bytes_per_voxel", double(plan.spectrum_device) / double(std::max<std::size_t>(plan.voxels, 1))},
-                           {"unified_memory", plan.unified},
-                           {"limits", {{"device_global_bytes", plan.device_global},
-                                       {"device_max_allocation_bytes", plan.device_max_allocation},
-                                       {"host_ram_bytes", plan.host_ram},
-                                       {"from_env", plan.limited_by_env}}},
-                           {"fits", plan.problem.empty()},
-                           {"problem", plan.problem}};
-      nlohmann::json out = {
-          {"source", v.source}, {"dims", v.dims}, {"type", v.stored_type}, {"spacing", v.spacing},
-          {"value_map", loaded.value_map}, {"min", lo}, {"max", hi},
-          {"memory_plan", mp}, {"spectrum", to_json(geometry)}};
+      nlohmann::json mp = {
+          {"voxels", plan.voxels},
+          {"volume_host_bytes", plan.volume_host},
+          {"planes_host_bytes", plan.planes_host},
+          {"work_host_bytes", plan.work_host},
+          {"spectrum_device_bytes", plan.spectrum_device},
+          {"spectrum_float32_bytes", plan.spectrum_float32},
+          {"spectrum_int16_bytes", plan.spectrum_int16},
+          {"slice_device_bytes", plan.slice_device},
+          {"slice_size", plan.slice_size},
+          {"ifft_host_bytes", plan.ifft_host},
+          {"image_host_bytes", plan.image_host},
+          {"device_total_bytes", plan.device_total},
+          {"host_peak_bytes", plan.host_peak},
+          {"host_render_bytes", plan.host_render},
+          {"spectrum_bytes_per_voxel", double(plan.spectrum_device) / double(std::max<std::size_t>(plan.voxels, 1))},
+          {"unified_memory", plan.unified},
+          {"limits",
+           {{"device_global_bytes", plan.device_global},
+            {"device_max_allocation_bytes", plan.device_max_allocation},
+            {"host_ram_bytes", plan.host_ram},
+            {"from_env", plan.limited_by_env}}},
+          {"fits", plan.problem.empty()},
+          {"problem", plan.problem}};
+      nlohmann::json out = {{"source", v.source},
+                            {"dims", v.dims},
+                            {"type", v.stored_type},
+                            {"spacing", v.spacing},
+                            {"value_map", loaded.value_map},
+                            {"min", lo},
+                            {"max", hi},
+                            {"memory_plan", mp},
+                            {"spectrum", to_json(geometry)}};
       if (*json) {
         std::cout << out.dump(2) << "\n";
         return 0;
       }
       std::cout << "source      " << v.source << "\n"
-                << "dims        " << v.dims[0] << " x " << v.dims[1] << " x " << v.dims[2] << " (" << v.stored_type << ")\n"
+                << "dims        " << v.dims[0] << " x " << v.dims[1] << " x " << v.dims[2] << " (" << v.stored_type
+                << ")\n"
                 << "spacing     " << v.spacing[0] << ", " << v.spacing[1] << ", " << v.spacing[2] << "\n"
-                << "values      " << (v.voxels.empty() ? std::string("not read (use --stats)") : lo.dump() + " .. " + hi.dump() + " (after value map '" + loaded.value_map + "')") << "\n";
+                << "values      "
+                << (v.voxels.empty() ? std::string("not read (use --stats)")
+                                     : lo.dump() + " .. " + hi.dump() + " (after value map '" + loaded.value_map + "')")
+                << "\n";
       if (options.crop)
-        std::cout << "crop box    " << geometry.box[0] << " x " << geometry.box[1] << " x " << geometry.box[2] << " at voxel ("
-                  << geometry.box_offset[0] << ", " << geometry.box_offset[1] << ", " << geometry.box_offset[2] << ")\n";
+        std::cout << "crop box    " << geometry.box[0] << " x " << geometry.box[1] << " x " << geometry.box[2]
+                  << " at voxel (" << geometry.box_offset[0] << ", " << geometry.box_offset[1] << ", "
+                  << geometry.box_offset[2] << ")\n";
       std::cout << "padded FFT  " << geometry.padded[0] << " x " << geometry.padded[1] << " x " << geometry.padded[2]
-                << " (pad " << settings->pad << ", " << settings->interp << ", " << precision_name(options.precision) << ")\n"
-                << "memory plan (image " << image.width << " x " << image.height << ", slice grid M = " << plan.slice_size << ")\n"
-                << "  spectrum    " << mib(plan.spectrum_device) << " resident (float32 " << mib(plan.spectrum_float32) << ", int16 "
-                << mib(plan.spectrum_int16) << "; " << double(plan.spectrum_device) / double(plan.voxels) << " bytes/voxel)\n"
+                << " (pad " << settings->pad << ", " << settings->interp << ", " << precision_name(options.precision)
+                << ")\n"
+                << "memory plan (image " << image.width << " x " << image.height
+                << ", slice grid M = " << plan.slice_size << ")\n"
+                << "  spectrum    " << mib(plan.spectrum_device) << " resident (float32 " << mib(plan.spectrum_float32)
+                << ", int16 " << mib(plan.spectrum_int16) << "; " << double(plan.spectrum_device) / double(plan.voxels)
+                << " bytes/voxel)\n"
                 << "  volume      " << mib(plan.volume_host) << " host (input)\n"
-                << "  3-D FFT     " << mib(plan.planes_host) << " plane spectra + " << mib(plan.work_host) << " work, host, preprocessing only\n"
-                << "  per frame   slice " << mib(plan.slice_device) << " device, inverse FFT " << mib(plan.ifft_host) << " host, image "
-                << mib(plan.image_host) << "\n"
-                << "  totals      device " << mib(plan.device_total) << ", host peak " << mib(plan.host_peak) << " (preprocessing), "
-                << mib(plan.host_render) << " (rendering)" << (plan.unified ? ", device memory is host memory" : "") << "\n"
-                << "  limits      device global " << mib(plan.device_global) << ", max allocation " << mib(plan.device_max_allocation)
-                << ", host available " << mib(plan.host_ram) << (plan.limited_by_env ? " (FWVR_MEMORY_LIMIT_MB)" : "") << "\n"
+                << "  3-D FFT     " << mib(plan.planes_host) << " plane spectra + " << mib(plan.work_host)
+                << " work, host, preprocessing only\n"
+                << "  per frame   slice " << mib(plan.slice_device) << " device, inverse FFT " << mib(plan.ifft_host)
+                << " host, image " << mib(plan.image_host) << "\n"
+                << "  totals      device " << mib(plan.device_total) << ", host peak " << mib(plan.host_peak)
+                << " (preprocessing), " << mib(plan.host_render) << " (rendering)"
+                << (plan.unified ? ", device memory is host memory" : "") << "\n"
+                << "  limits      device global " << mib(plan.device_global) << ", max allocation "
+                << mib(plan.device_max_allocation) << ", host available " << mib(plan.host_ram)
+                << (plan.limited_by_env ? " (FWVR_MEMORY_LIMIT_MB)" : "") << "\n"
                 << "  verdict     " << (plan.problem.empty() ? "fits" : "does not fit: " + plan.problem) << "\n";
       return 0;
     };

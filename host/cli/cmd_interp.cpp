@@ -26,23 +26,31 @@ void add_stack_options(CLI::App& app, InterpSettings& s, bool with_stack) {
   if (with_stack) app.add_option("--stack", s.stack, "precomputed .fwvs stack (else built from --dtheta/--dphi)");
   app.add_option("--dtheta", s.dtheta, "θ increment of the stack in degrees (divides 90)")->capture_default_str();
   app.add_option("--dphi", s.dphi, "φ increment of the stack in degrees (divides 360)")->capture_default_str();
-  app.add_option("--pole-refine", s.pole_refine, "K: ring θ holds ⌈K |cos θ|⌉·Nφ azimuths (1 = the paper's regular grid)")->capture_default_str();
-  app.add_flag("--hemisphere", s.hemisphere, "store θ ≤ 90° only and mirror beyond (the paper's half-size stack; not exact at level M)");
-  if (with_stack) app.add_option("--view-interp", s.scheme, "view interpolation: bilinear (paper), cubic (Catmull-Rom) or aligned (in-plane rotation per node; pole)")->capture_default_str();
+  app.add_option("--pole-refine", s.pole_refine,
+                 "K: ring θ holds ⌈K |cos θ|⌉·Nφ azimuths (1 = the paper's regular grid)")
+      ->capture_default_str();
+  app.add_flag("--hemisphere", s.hemisphere,
+               "store θ ≤ 90° only and mirror beyond (the paper's half-size stack; not exact at level M)");
+  if (with_stack)
+    app.add_option(
+           "--view-interp", s.scheme,
+           "view interpolation: bilinear (paper), cubic (Catmull-Rom) or aligned (in-plane rotation per node; pole)")
+        ->capture_default_str();
 }
 
 // The stack for a renderer: loaded (geometry from the file unless --size/--pixel ask for
 // another, which is refused) or built.
-ViewStack obtain_stack(const InterpSettings& s, const RenderSettings& settings, FwvrRenderer& renderer, const Volume& volume,
-                       ImageGeometry& geometry, bool progress) {
+ViewStack obtain_stack(const InterpSettings& s, const RenderSettings& settings, FwvrRenderer& renderer,
+                       const Volume& volume, ImageGeometry& geometry, bool progress) {
   if (!s.stack.empty()) {
     ViewStack stack = ViewStack::load(renderer, volume, s.stack);
     ImageGeometry sg = stack.info().geometry;
     if (!settings.size.empty() || settings.pixel) {
       ImageGeometry want = settings.geometry(sg);
       if (want.width != sg.width || want.height != sg.height || want.pixel != sg.pixel)
-        fail(ErrorKind::Usage, "--size/--pixel: the stack " + s.stack + " was built for " + std::to_string(sg.width) + "x" +
-                                   std::to_string(sg.height) + " at " + std::to_string(sg.pixel) + "; rebuild it for another geometry");
+        fail(ErrorKind::Usage, "--size/--pixel: the stack " + s.stack + " was built for " + std::to_string(sg.width) +
+                                   "x" + std::to_string(sg.height) + " at " + std::to_string(sg.pixel) +
+                                   "; rebuild it for another geometry");
     }
     geometry = sg;
     return stack;
@@ -54,17 +62,30 @@ ViewStack obtain_stack(const InterpSettings& s, const RenderSettings& settings, 
     report = [tty = isatty(STDERR_FILENO) != 0](int done, int total) {
       const int every = std::max(1, total / (tty ? 50 : 10));
       if (done != total && done % every != 0) return;
-      if (tty) std::cerr << "\rprecompute: " << done << "/" << total << " views" << (done == total ? "\n" : "") << std::flush;
-      else std::cerr << "precompute: " << done << "/" << total << " views\n";
+      if (tty)
+        std::cerr << "\rprecompute: " << done << "/" << total << " views" << (done == total ? "\n" : "") << std::flush;
+      else
+        std::cerr << "precompute: " << done << "/" << total << " views\n";
     };
   return ViewStack::build(renderer, volume, geometry, {s.dtheta, s.dphi, s.pole_refine, s.hemisphere}, report);
 }
 
 nlohmann::json stack_json(const ViewStack& stack) {
   const auto& i = stack.info();
-  return {{"ntheta", i.ntheta}, {"nphi", i.nphi}, {"dtheta_deg", i.dtheta() * 180.0 / 3.14159265358979323846}, {"hemisphere", i.hemisphere}, {"dphi_deg", 360.0 / i.nphi}, {"pole_refine", i.pole_refine}, {"nodes", i.nodes}, {"ring_nphi", i.ring_nphi},
-          {"slice_size", i.slice_size}, {"coef_size", i.coef_size}, {"levels", i.levels}, {"wavelet", i.wavelet},
-          {"bytes", i.bytes}, {"build_ms", i.build_ms},
+  return {{"ntheta", i.ntheta},
+          {"nphi", i.nphi},
+          {"dtheta_deg", i.dtheta() * 180.0 / 3.14159265358979323846},
+          {"hemisphere", i.hemisphere},
+          {"dphi_deg", 360.0 / i.nphi},
+          {"pole_refine", i.pole_refine},
+          {"nodes", i.nodes},
+          {"ring_nphi", i.ring_nphi},
+          {"slice_size", i.slice_size},
+          {"coef_size", i.coef_size},
+          {"levels", i.levels},
+          {"wavelet", i.wavelet},
+          {"bytes", i.bytes},
+          {"build_ms", i.build_ms},
           {"geometry", {{"width", i.geometry.width}, {"height", i.geometry.height}, {"pixel", i.geometry.pixel}}}};
 }
 
@@ -78,7 +99,8 @@ struct PrecomputeCommand {
 };
 
 int run_precompute(const PrecomputeCommand& c) {
-  if (std::filesystem::path(c.output).extension() != ".fwvs") fail(ErrorKind::Usage, "-o " + c.output + ": the stack file must end in .fwvs");
+  if (std::filesystem::path(c.output).extension() != ".fwvs")
+    fail(ErrorKind::Usage, "-o " + c.output + ": the stack file must end in .fwvs");
   SpectrumOptions spectrum = c.settings.spectrum();
   WaveletOptions wavelet = c.settings.wavelet_options();
   Device device = Device::open(c.settings.device);
@@ -92,12 +114,19 @@ int run_precompute(const PrecomputeCommand& c) {
   auto t0 = std::chrono::steady_clock::now();
   stack.save(c.output);
   double save_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-  nlohmann::json report = {{"command", "precompute"}, {"output", c.output}, {"stack", stack_json(stack)}, {"save_ms", save_ms},
-                           {"preprocess", to_json(renderer.fvr().preprocess_times())}, {"device", to_json(device.info())}};
-  if (c.json) std::cout << report.dump(2) << "\n";
+  nlohmann::json report = {{"command", "precompute"},
+                           {"output", c.output},
+                           {"stack", stack_json(stack)},
+                           {"save_ms", save_ms},
+                           {"preprocess", to_json(renderer.fvr().preprocess_times())},
+                           {"device", to_json(device.info())}};
+  if (c.json)
+    std::cout << report.dump(2) << "\n";
   else
-    std::cout << c.output << ": " << stack.info().nodes << " views (" << stack.info().ntheta << " rings, " << stack.info().nphi << "+ azimuths) of " << stack.info().coef_size << "² C^"
-              << stack.info().levels << " coefficients, " << double(stack.info().bytes) / 1048576.0 << " MiB, built in " << stack.info().build_ms << " ms\n";
+    std::cout << c.output << ": " << stack.info().nodes << " views (" << stack.info().ntheta << " rings, "
+              << stack.info().nphi << "+ azimuths) of " << stack.info().coef_size << "² C^" << stack.info().levels
+              << " coefficients, " << double(stack.info().bytes) / 1048576.0 << " MiB, built in "
+              << stack.info().build_ms << " ms\n";
   return 0;
 }
 
@@ -129,11 +158,13 @@ std::vector<View> sweep_path(double theta, double from, double to, double step) 
   validation::check_range(theta, 0, 180, "--theta", ErrorKind::Usage);
   validation::check_range(from, -1e6, 1e6, "--phi-from", ErrorKind::Usage);
   validation::check_range(to, from, 1e6, "--phi-to", ErrorKind::Usage);
-  if (!std::isfinite(step) || !(step > 0)) fail(ErrorKind::Usage, "--phi-step " + validation::number(step) + ": must be a positive finite angle");
+  if (!std::isfinite(step) || !(step > 0))
+    fail(ErrorKind::Usage, "--phi-step " + validation::number(step) + ": must be a positive finite angle");
   const double frames = std::floor((to - from) / step + 1e-9) + 1;
   if (!(frames <= double(kMaxPathFrames)))
-    fail(ErrorKind::Usage, "--phi-step " + validation::number(step) + ": the sweep " + validation::number(from) + ".." + validation::number(to) +
-                               " would have " + validation::number(frames) + " frames (limit " + std::to_string(kMaxPathFrames) + ")");
+    fail(ErrorKind::Usage, "--phi-step " + validation::number(step) + ": the sweep " + validation::number(from) + ".." +
+                               validation::number(to) + " would have " + validation::number(frames) +
+                               " frames (limit " + std::to_string(kMaxPathFrames) + ")");
   std::vector<View> path;
   for (std::size_t i = 0; i < std::size_t(frames); ++i) {
     const double p = from + double(i) * step;
@@ -163,7 +194,8 @@ Image contact_sheet(const std::vector<OrbitFrame>& frames, int per_row) {
 }
 
 int run_orbit(const OrbitCommand& c) {
-  std::vector<View> path = c.path_file.empty() ? sweep_path(c.theta, c.phi_from, c.phi_to, c.phi_step) : read_path(c.path_file);
+  std::vector<View> path =
+      c.path_file.empty() ? sweep_path(c.theta, c.phi_from, c.phi_to, c.phi_step) : read_path(c.path_file);
   SpectrumOptions spectrum = c.settings.spectrum();
   WaveletOptions wavelet = c.settings.wavelet_options();
   ViewScheme scheme = parse_view_scheme(c.interp.scheme);
@@ -174,10 +206,12 @@ int run_orbit(const OrbitCommand& c) {
   ImageGeometry geometry;
   ViewStack stack = obtain_stack(c.interp, c.settings, renderer, loaded.volume, geometry, true);
   // replay_orbit holds every frame until it returns: bounded before the replay starts.
-  const double held = double(path.size() + std::size_t(renderer.levels()) + 1) * 4.0 * double(geometry.width) * double(geometry.height);
+  const double held =
+      double(path.size() + std::size_t(renderer.levels()) + 1) * 4.0 * double(geometry.width) * double(geometry.height);
   if (held > kMaxFrameBytes)
-    fail(ErrorKind::Usage, "orbit: " + std::to_string(path.size()) + " frames of " + std::to_string(geometry.width) + "x" +
-                               std::to_string(geometry.height) + " would hold " + std::to_string(std::size_t(held) >> 20) +
+    fail(ErrorKind::Usage, "orbit: " + std::to_string(path.size()) + " frames of " + std::to_string(geometry.width) +
+                               "x" + std::to_string(geometry.height) + " would hold " +
+                               std::to_string(std::size_t(held) >> 20) +
                                " MiB (limit 2048 MiB); use fewer frames (--phi-step, --path) or a smaller --size");
   namespace fs = std::filesystem;
   RunOutputs outputs;  // removed again unless the run succeeds (README: exit status)
@@ -200,9 +234,15 @@ int run_orbit(const OrbitCommand& c) {
     write_npy(base + ".npy", f.image);
     outputs.wrote(base + ".npy");
     constexpr double kDeg = 180.0 / 3.14159265358979323846;
-    frames.push_back({{"index", index}, {"theta_deg", f.view.theta * kDeg}, {"phi_deg", f.view.phi * kDeg},
-                      {"kind", f.moving ? "interpolated" : "refinement"}, {"level", f.level}, {"ms", f.ms},
-                      {"width", f.image.width}, {"height", f.image.height}, {"outputs", {base + ".png", base + ".npy"}}});
+    frames.push_back({{"index", index},
+                      {"theta_deg", f.view.theta * kDeg},
+                      {"phi_deg", f.view.phi * kDeg},
+                      {"kind", f.moving ? "interpolated" : "refinement"},
+                      {"level", f.level},
+                      {"ms", f.ms},
+                      {"width", f.image.width},
+                      {"height", f.image.height},
+                      {"outputs", {base + ".png", base + ".npy"}}});
     ++index;
   };
   auto all = replay_orbit(stack, renderer, path, c.settings.native, scheme, on_frame);
@@ -213,21 +253,27 @@ int run_orbit(const OrbitCommand& c) {
   for (std::size_t i = 0; i < all.size(); i += stride) shown.push_back(all[i]);
   write_png(sheet, contact_sheet(shown, 8), lo, hi);
   outputs.wrote(sheet);
-  nlohmann::json report = {{"command", "orbit"}, {"view_interp", view_scheme_name(scheme)}, {"native", c.settings.native},
-                           {"stack", stack_json(stack)}, {"device", to_json(device.info())},
-                           {"preprocess", to_json(renderer.fvr().preprocess_times())}, {"contact_sheet", sheet}, {"frames", frames}};
+  nlohmann::json report = {{"command", "orbit"},
+                           {"view_interp", view_scheme_name(scheme)},
+                           {"native", c.settings.native},
+                           {"stack", stack_json(stack)},
+                           {"device", to_json(device.info())},
+                           {"preprocess", to_json(renderer.fvr().preprocess_times())},
+                           {"contact_sheet", sheet},
+                           {"frames", frames}};
   const std::string timings = (fs::path(c.output) / "timings.json").string();
   write_text_file(timings, report.dump(2) + "\n");
   outputs.wrote(timings);
   outputs.keep();
-  if (c.json) std::cout << report.dump(2) << "\n";
+  if (c.json)
+    std::cout << report.dump(2) << "\n";
   else {
     std::vector<double> moving;
     for (auto& f : all)
       if (f.moving) moving.push_back(f.ms);
     std::sort(moving.begin(), moving.end());
-    std::cout << c.output << ": " << all.size() << " frames (" << moving.size() << " interpolated, median " << moving[moving.size() / 2]
-              << " ms; " << all.size() - moving.size() << " refinement steps at rest)\n";
+    std::cout << c.output << ": " << all.size() << " frames (" << moving.size() << " interpolated, median "
+              << moving[moving.size() / 2] << " ms; " << all.size() - moving.size() << " refinement steps at rest)\n";
   }
   return 0;
 }
@@ -236,16 +282,18 @@ int run_orbit(const OrbitCommand& c) {
 
 void InterpSettings::add(CLI::App& app) { add_stack_options(app, *this, true); }
 
-int run_interp_render(const RenderSettings& settings, const InterpSettings& interp, const LoadedVolume& loaded, Device& device,
-                      const std::vector<std::pair<double, double>>& views, const std::vector<std::string>& outputs, bool json,
-                      const std::string& timings_path, RunOutputs& run_outputs) {
+int run_interp_render(const RenderSettings& settings, const InterpSettings& interp, const LoadedVolume& loaded,
+                      Device& device, const std::vector<std::pair<double, double>>& views,
+                      const std::vector<std::string>& outputs, bool json, const std::string& timings_path,
+                      RunOutputs& run_outputs) {
   SpectrumOptions spectrum = settings.spectrum();
   WaveletOptions wavelet = settings.wavelet_options();
   ViewScheme scheme = parse_view_scheme(interp.scheme);
   FwvrRenderer renderer(device, loaded.volume, spectrum, wavelet, parse_fft_backend(settings.fft));
   if (settings.level != 0 && settings.level != renderer.levels())
-    fail(ErrorKind::Usage, "--level " + std::to_string(settings.level) + ": --method interp renders the level-M approximation (M = " +
-                               std::to_string(renderer.levels()) + ")");
+    fail(ErrorKind::Usage,
+         "--level " + std::to_string(settings.level) +
+             ": --method interp renders the level-M approximation (M = " + std::to_string(renderer.levels()) + ")");
   ImageGeometry geometry;
   ViewStack stack = obtain_stack(interp, settings, renderer, loaded.volume, geometry, false);
   nlohmann::json frames = nlohmann::json::array();
@@ -254,15 +302,25 @@ int run_interp_render(const RenderSettings& settings, const InterpSettings& inte
     Image image = stack.render(View::degrees(views[i].first, views[i].second), settings.native, scheme, &t);
     write_image(outputs[i], image);
     run_outputs.wrote(outputs[i]);
-    frames.push_back({{"theta_deg", views[i].first}, {"phi_deg", views[i].second}, {"interp_ms", t.interp_ms}, {"fwr_ms", t.fwr_ms},
-                      {"ifft_ms", t.ifft_ms}, {"total_ms", t.total_ms}, {"output", outputs[i]}});
+    frames.push_back({{"theta_deg", views[i].first},
+                      {"phi_deg", views[i].second},
+                      {"interp_ms", t.interp_ms},
+                      {"fwr_ms", t.fwr_ms},
+                      {"ifft_ms", t.ifft_ms},
+                      {"total_ms", t.total_ms},
+                      {"output", outputs[i]}});
   }
-  nlohmann::json report = {{"command", "render"}, {"method", "interp"}, {"view_interp", view_scheme_name(scheme)},
-                           {"volume", {{"source", loaded.volume.source}, {"dims", loaded.volume.dims}, {"spacing", loaded.volume.spacing}}},
-                           {"wavelet", {{"wavelet", renderer.wavelet()}, {"levels", renderer.levels()}, {"native", settings.native}}},
-                           {"image", {{"width", geometry.width}, {"height", geometry.height}, {"pixel", geometry.pixel}}},
-                           {"stack", stack_json(stack)}, {"device", to_json(device.info())},
-                           {"preprocess", to_json(renderer.fvr().preprocess_times())}, {"frames", frames}};
+  nlohmann::json report = {
+      {"command", "render"},
+      {"method", "interp"},
+      {"view_interp", view_scheme_name(scheme)},
+      {"volume", to_json(loaded)},
+      {"wavelet", {{"wavelet", renderer.wavelet()}, {"levels", renderer.levels()}, {"native", settings.native}}},
+      {"image", to_json(geometry)},
+      {"stack", stack_json(stack)},
+      {"device", to_json(device.info())},
+      {"preprocess", to_json(renderer.fvr().preprocess_times())},
+      {"frames", frames}};
   if (!timings_path.empty()) {
     write_text_file(timings_path, report.dump(2) + "\n");
     run_outputs.wrote(timings_path);
@@ -273,7 +331,8 @@ int run_interp_render(const RenderSettings& settings, const InterpSettings& inte
 }
 
 void add_precompute_command(CLI::App& root, Action& run) {
-  auto* cmd = root.add_subcommand("precompute", "Algorithm 3 preprocessing: the (θ, φ) stack of level-M coefficients → STACK.fwvs");
+  auto* cmd = root.add_subcommand("precompute",
+                                  "Algorithm 3 preprocessing: the (θ, φ) stack of level-M coefficients → STACK.fwvs");
   auto c = std::make_shared<PrecomputeCommand>();
   c->volume.add(*cmd);
   cmd->add_option("-o,--output", c->output, "stack file (.fwvs)")->required();
@@ -285,12 +344,15 @@ void add_precompute_command(CLI::App& root, Action& run) {
 }
 
 void add_orbit_command(CLI::App& root, Action& run) {
-  auto* cmd = root.add_subcommand("orbit", "interaction replay: interpolated frames along a path, then refinement at rest");
+  auto* cmd =
+      root.add_subcommand("orbit", "interaction replay: interpolated frames along a path, then refinement at rest");
   auto c = std::make_shared<OrbitCommand>();
   c->volume.add(*cmd);
-  cmd->add_option("-o,--output", c->output, "output directory (frame_NNNN.png/.npy, contact_sheet.png, timings.json)")->required();
+  cmd->add_option("-o,--output", c->output, "output directory (frame_NNNN.png/.npy, contact_sheet.png, timings.json)")
+      ->required();
   c->interp.add(*cmd);
-  cmd->add_option("--path", c->path_file, "file of 'θ φ' lines (degrees), one per frame; the last is where the motion stops");
+  cmd->add_option("--path", c->path_file,
+                  "file of 'θ φ' lines (degrees), one per frame; the last is where the motion stops");
   cmd->add_option("--theta", c->theta, "default path: θ of the φ sweep (degrees)")->capture_default_str();
   cmd->add_option("--phi-from", c->phi_from, "default path: first φ")->capture_default_str();
   cmd->add_option("--phi-to", c->phi_to, "default path: last φ")->capture_default_str();

@@ -16,13 +16,14 @@ struct InterpSettings {
   int pole_refine = 2;            // --pole-refine K (1: the paper's regular grid)
   bool hemisphere = false;        // --hemisphere: the paper's θ ≤ 90° stack, mirrored beyond
   std::string scheme = "bilinear";
-  void add(CLI::App& app);        // --stack, --dtheta, --dphi, --view-interp
+  void add(CLI::App& app);  // --stack, --dtheta, --dphi, --view-interp
 };
 
 // Renders `views` with a loaded or freshly built stack, writing outputs[i] for view i and
 // (when non-empty) the report to timings_path.
-int run_interp_render(const RenderSettings& settings, const InterpSettings& interp, const LoadedVolume& loaded, Device& device,
-                      const std::vector<std::pair<double, double>>& views, const std::vector<std::string>& outputs, bool json,
-                      const std::string& timings_path, RunOutputs& run_outputs);
+int run_interp_render(const RenderSettings& settings, const InterpSettings& interp, const LoadedVolume& loaded,
+                      Device& device, const std::vector<std::pair<double, double>>& views,
+                      const std::vector<std::string>& outputs, bool json, const std::string& timings_path,
+                      RunOutputs& run_outputs);
 
 }  // namespace fwvr::cli

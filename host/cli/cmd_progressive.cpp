@@ -8,9 +8,9 @@
 #include "cli/cli_common.hpp"
 #include "cli/commands.hpp"
 #include "cli/run_outputs.hpp"
-#include "fwvr/validation.hpp"
 #include "fwvr/error.hpp"
 #include "fwvr/metrics.hpp"
+#include "fwvr/validation.hpp"
 
 namespace fwvr::cli {
 namespace {
@@ -96,11 +96,20 @@ int run_progressive(const ProgressiveCommand& c) {
   outputs.keep();
   nlohmann::json report = {
       {"command", "progressive"},
-      {"volume", {{"source", loaded.volume.source}, {"dims", loaded.volume.dims}, {"spacing", loaded.volume.spacing}}},
+      {"volume", to_json(loaded)},
       {"view", {{"theta_deg", c.theta}, {"phi_deg", c.phi}}},
-      {"wavelet", {{"wavelet", renderer.wavelet()}, {"levels", M}, {"native", c.settings.native}, {"pyramidal", c.settings.pyramidal}}},
-      {"settings", {{"interp", interp_name(spectrum.interp)}, {"pad", spectrum.pad}, {"deapodize", spectrum.deapodize}}},
-      {"image", {{"width", geometry.width}, {"height", geometry.height}, {"pixel", geometry.pixel}, {"slice_size", renderer.slice_size(geometry)}}},
+      {"wavelet",
+       {{"wavelet", renderer.wavelet()},
+        {"levels", M},
+        {"native", c.settings.native},
+        {"pyramidal", c.settings.pyramidal}}},
+      {"settings",
+       {{"interp", interp_name(spectrum.interp)}, {"pad", spectrum.pad}, {"deapodize", spectrum.deapodize}}},
+      {"image",
+       {{"width", geometry.width},
+        {"height", geometry.height},
+        {"pixel", geometry.pixel},
+        {"slice_size", renderer.slice_size(geometry)}}},
       {"device", to_json(device.info())},
       {"preprocess", to_json(renderer.fvr().preprocess_times())},
       {"start", to_json(start)},
@@ -113,7 +122,8 @@ int run_progressive(const ProgressiveCommand& c) {
 }  // namespace
 
 void add_progressive_command(CLI::App& root, Action& run) {
-  auto* cmd = root.add_subcommand("progressive", "FWVR progressive refinement of one view: PREFIX_L<M>.png ... PREFIX_L0.png + montage");
+  auto* cmd = root.add_subcommand(
+      "progressive", "FWVR progressive refinement of one view: PREFIX_L<M>.png ... PREFIX_L0.png + montage");
   auto c = std::make_shared<ProgressiveCommand>();
   c->volume.add(*cmd);
   cmd->add_option("--theta", c->theta, "polar angle θ in degrees, [0, 180]")->required();

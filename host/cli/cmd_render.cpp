@@ -1,9 +1,9 @@
 #include <algorithm>
 #include <chrono>
 #include <filesystem>
-#include <memory>
 #include <fstream>
 #include <iostream>
+#include <memory>
 #include <sstream>
 #include <vector>
 
@@ -11,9 +11,9 @@
 #include "cli/cmd_interp.hpp"
 #include "cli/commands.hpp"
 #include "cli/run_outputs.hpp"
-#include "fwvr/validation.hpp"
 #include "fwvr/error.hpp"
 #include "fwvr/raycast.hpp"
+#include "fwvr/validation.hpp"
 
 namespace fwvr::cli {
 namespace {
@@ -57,8 +57,8 @@ void write_report(const RenderCommand& c, bool many, const nlohmann::json& repor
 }
 
 // --method raycast: the spatial-domain reference, same outputs and report layout.
-int run_raycast(const RenderCommand& c, const std::vector<std::pair<double, double>>& views, const LoadedVolume& loaded, Device& device,
-                RunOutputs& outputs) {
+int run_raycast(const RenderCommand& c, const std::vector<std::pair<double, double>>& views, const LoadedVolume& loaded,
+                Device& device, RunOutputs& outputs) {
   // At most 1000 samples per voxel and at least one per diagonal: the kernel's sample
   // count stays a small int (a step of 1e-30 used to wrap it and return zeros with exit 0).
   if (c.settings.step != 0) {
@@ -80,14 +80,18 @@ int run_raycast(const RenderCommand& c, const std::vector<std::pair<double, doub
     std::string path = output_path(c, i, many);
     write_image(path, image);
     outputs.wrote(path);
-    frames.push_back({{"theta_deg", views[i].first}, {"phi_deg", views[i].second}, {"raycast_ms", kernel_ms}, {"total_ms", total}, {"output", path}});
+    frames.push_back({{"theta_deg", views[i].first},
+                      {"phi_deg", views[i].second},
+                      {"raycast_ms", kernel_ms},
+                      {"total_ms", total},
+                      {"output", path}});
   }
   nlohmann::json report = {
-      {"command", "render"}, {"method", "raycast"},
-      {"volume", {{"source", loaded.volume.source}, {"dims", loaded.volume.dims}, {"spacing", loaded.volume.spacing},
-                  {"type", loaded.volume.stored_type}, {"value_map", loaded.value_map}, {"load_ms", loaded.load_ms}}},
+      {"command", "render"},
+      {"method", "raycast"},
+      {"volume", to_json(loaded)},
       {"settings", {{"step", caster.step()}, {"sampling", options.cubic ? "catmull-rom" : "trilinear"}}},
-      {"image", {{"width", geometry.width}, {"height", geometry.height}, {"pixel", geometry.pixel}}},
+      {"image", to_json(geometry)},
       {"device", to_json(device.info())},
       {"preprocess", {{"upload_ms", caster.upload_ms()}}},
       {"frames", frames}};
@@ -101,7 +105,8 @@ int run_render(const RenderCommand& c) {
   if (!many && (!c.theta || !c.phi)) fail(ErrorKind::Usage, "render: --theta and --phi are required (or --views FILE)");
   if (many && (c.theta || c.phi)) fail(ErrorKind::Usage, "render: use either --views or --theta/--phi, not both");
   std::vector<std::pair<double, double>> views;
-  if (many) views = read_views(c.views_file);
+  if (many)
+    views = read_views(c.views_file);
   else {
     check_angles(*c.theta, *c.phi, "");
     views.emplace_back(*c.theta, *c.phi);
@@ -130,16 +135,20 @@ int run_render(const RenderCommand& c) {
     std::vector<std::string> paths;
     for (std::size_t i = 0; i < views.size(); ++i) paths.push_back(output_path(c, i, many));
     return run_interp_render(c.settings, c.interp, loaded, device, views, paths, c.json,
-                             many ? (std::filesystem::path(c.output) / "timings.json").string() : std::string(), outputs);
+                             many ? (std::filesystem::path(c.output) / "timings.json").string() : std::string(),
+                             outputs);
   }
   std::unique_ptr<FvrRenderer> fvr_owner;
   std::unique_ptr<FwvrRenderer> fwvr;
-  if (wavelet) fwvr = std::make_unique<FwvrRenderer>(device, loaded.volume, spectrum_options, wavelet_options, fft);
-  else fvr_owner = std::make_unique<FvrRenderer>(device, loaded.volume, spectrum_options, fft);
+  if (wavelet)
+    fwvr = std::make_unique<FwvrRenderer>(device, loaded.volume, spectrum_options, wavelet_options, fft);
+  else
+    fvr_owner = std::make_unique<FvrRenderer>(device, loaded.volume, spectrum_options, fft);
   FvrRenderer& renderer = wavelet ? fwvr->fvr() : *fvr_owner;
   ImageGeometry geometry = c.settings.geometry(renderer.default_geometry());
   if (wavelet && (c.settings.level < 0 || c.settings.level > fwvr->levels()))
-    fail(ErrorKind::Usage, "--level " + std::to_string(c.settings.level) + ": must be 0.." + std::to_string(fwvr->levels()) + " (--levels)");
+    fail(ErrorKind::Usage, "--level " + std::to_string(c.settings.level) + ": must be 0.." +
+                               std::to_string(fwvr->levels()) + " (--levels)");
 
   nlohmann::json frames = nlohmann::json::array();
   std::filesystem::path dir(c.output);
@@ -165,23 +174,30 @@ int run_render(const RenderCommand& c) {
     f["output"] = path;
     frames.push_back(f);
   }
-  nlohmann::json report = {
-      {"command", "render"},
-      {"method", c.settings.method},
-      {"volume", {{"source", loaded.volume.source}, {"dims", loaded.volume.dims}, {"spacing", loaded.volume.spacing},
-                  {"type", loaded.volume.stored_type}, {"value_map", loaded.value_map}, {"load_ms", loaded.load_ms}}},
-      {"settings", {{"interp", interp_name(spectrum_options.interp)}, {"pad", spectrum_options.pad},
-                    {"deapodize", spectrum_options.deapodize}, {"prefilter", spectrum_options.prefilter},
-                    {"fft", fft_backend_name(renderer.fft_backend())}}},
-      {"wavelet", wavelet ? nlohmann::json{{"wavelet", fwvr->wavelet()}, {"levels", fwvr->levels()}, {"level", c.settings.level},
-                                           {"native", c.settings.native}, {"pyramidal", c.settings.pyramidal}}
-                          : nlohmann::json(nullptr)},
-      {"image", {{"width", geometry.width}, {"height", geometry.height}, {"pixel", geometry.pixel},
-                 {"fft_size", renderer.plan_info(geometry).fft_size}}},
-      {"device", to_json(device.info())},
-      {"spectrum", to_json(renderer.spectrum())},
-      {"preprocess", to_json(renderer.preprocess_times())},
-      {"frames", frames}};
+  nlohmann::json report = {{"command", "render"},
+                           {"method", c.settings.method},
+                           {"volume", to_json(loaded)},
+                           {"settings",
+                            {{"interp", interp_name(spectrum_options.interp)},
+                             {"pad", spectrum_options.pad},
+                             {"deapodize", spectrum_options.deapodize},
+                             {"prefilter", spectrum_options.prefilter},
+                             {"fft", fft_backend_name(renderer.fft_backend())}}},
+                           {"wavelet", wavelet ? nlohmann::json{{"wavelet", fwvr->wavelet()},
+                                                                {"levels", fwvr->levels()},
+                                                                {"level", c.settings.level},
+                                                                {"native", c.settings.native},
+                                                                {"pyramidal", c.settings.pyramidal}}
+                                               : nlohmann::json(nullptr)},
+                           {"image",
+                            {{"width", geometry.width},
+                             {"height", geometry.height},
+                             {"pixel", geometry.pixel},
+                             {"fft_size", renderer.plan_info(geometry).fft_size}}},
+                           {"device", to_json(device.info())},
+                           {"spectrum", to_json(renderer.spectrum())},
+                           {"preprocess", to_json(renderer.preprocess_times())},
+                           {"frames", frames}};
   write_report(c, many, report, outputs);
   outputs.keep();
   return 0;
@@ -197,7 +213,8 @@ void add_render_command(CLI::App& root, Action& run) {
   c->interp.add(*cmd);
   cmd->add_option("--theta", c->theta, "polar angle θ in degrees, [0, 180]");
   cmd->add_option("--phi", c->phi, "azimuth φ in degrees");
-  cmd->add_option("--views", c->views_file, "file of 'θ φ' lines (degrees): writes OUT/view_NNNN.npy and OUT/timings.json");
+  cmd->add_option("--views", c->views_file,
+                  "file of 'θ φ' lines (degrees): writes OUT/view_NNNN.npy and OUT/timings.json");
   cmd->add_option("-o,--output", c->output, "output image (.npy .pfm .png) or, with --views, a directory")->required();
   cmd->add_flag("--json", c->json, "print settings, device and per-stage timings as one JSON object");
   cmd->callback([&run, c] { run = [c] { return run_render(*c); }; });

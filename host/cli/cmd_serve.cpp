@@ -1,4 +1,4 @@
-// fwvr serve: the server half of client–server progressive rendering (issue 7). Loads the
+// fwvr serve: the server half of client–server progressive rendering. Loads the
 // volume, builds the spectrum (and loads a stack), prints "listening on HOST:PORT" once
 // bound, logs one line per connection event on stdout, and stops cleanly (exit 0) on
 // SIGINT / SIGTERM.
@@ -38,9 +38,12 @@ extern "C" void stop_on_signal(int) {
 }
 
 int run_serve(const ServeCommand& c) {
-  if (c.port < 0 || c.port > 65535) fail(ErrorKind::Usage, "--port " + std::to_string(c.port) + ": must be 0..65535 (0 = any free port)");
-  if (!(c.bandwidth_mbit >= 0) || !(c.latency_ms >= 0)) fail(ErrorKind::Usage, "--bandwidth/--latency: must be non-negative");
-  if (c.max_clients < 1) fail(ErrorKind::Usage, "--max-clients " + std::to_string(c.max_clients) + ": must be at least 1");
+  if (c.port < 0 || c.port > 65535)
+    fail(ErrorKind::Usage, "--port " + std::to_string(c.port) + ": must be 0..65535 (0 = any free port)");
+  if (!(c.bandwidth_mbit >= 0) || !(c.latency_ms >= 0))
+    fail(ErrorKind::Usage, "--bandwidth/--latency: must be non-negative");
+  if (c.max_clients < 1)
+    fail(ErrorKind::Usage, "--max-clients " + std::to_string(c.max_clients) + ": must be at least 1");
   SpectrumOptions spectrum = c.settings.spectrum();
   WaveletOptions wavelet = c.settings.wavelet_options();
   FftBackend fft = parse_fft_backend(c.settings.fft);
@@ -73,9 +76,9 @@ int run_serve(const ServeCommand& c) {
   sigaction(SIGTERM, &sa, nullptr);
   const ImageGeometry g = o.geometry;
   std::cout << "listening on " << c.bind << ":" << server.port() << std::endl;
-  std::cout << "serving " << loaded.volume.source << ": " << renderer.wavelet() << ", M = " << renderer.levels() << ", default image "
-            << g.width << "x" << g.height << " at " << g.pixel << ", slice grid " << renderer.slice_size(g)
-            << (stack ? ", stack " + c.stack : std::string()) << std::endl;
+  std::cout << "serving " << loaded.volume.source << ": " << renderer.wavelet() << ", M = " << renderer.levels()
+            << ", default image " << g.width << "x" << g.height << " at " << g.pixel << ", slice grid "
+            << renderer.slice_size(g) << (stack ? ", stack " + c.stack : std::string()) << std::endl;
   server.run();
   g_server = nullptr;
   signal(SIGINT, SIG_DFL);
@@ -93,12 +96,18 @@ void add_serve_command(CLI::App& root, Action& run) {
   cmd->add_option("--port", c->port, "TCP port (0: any free port, printed)")->required();
   cmd->add_option("--bind", c->bind, "address to listen on")->capture_default_str();
   cmd->add_option("--stack", c->stack, "a .fwvs stack for interactive requests (C^M interpolated, Algorithm 3)");
-  cmd->add_option("--bandwidth", c->bandwidth_mbit, "link model: Mbit/s per connection (0 = unlimited)")->capture_default_str();
+  cmd->add_option("--bandwidth", c->bandwidth_mbit, "link model: Mbit/s per connection (0 = unlimited)")
+      ->capture_default_str();
   cmd->add_option("--latency", c->latency_ms, "link model: one-way latency in ms")->capture_default_str();
-  cmd->add_option("--max-clients", c->max_clients, "connections served at once (more are closed at once)")->capture_default_str();
-  cmd->add_option("--idle-timeout", c->idle_timeout_s, "close a connection silent for this many seconds")->capture_default_str();
-  cmd->add_option("--quant-block", c->quant_block, "int16 payloads: B x B coefficients per scale (0: one scale per half-plane row)")->capture_default_str();
-  cmd->add_option("--max-image", c->max_image_side, "refuse requests for images larger than this per side")->capture_default_str();
+  cmd->add_option("--max-clients", c->max_clients, "connections served at once (more are closed at once)")
+      ->capture_default_str();
+  cmd->add_option("--idle-timeout", c->idle_timeout_s, "close a connection silent for this many seconds")
+      ->capture_default_str();
+  cmd->add_option("--quant-block", c->quant_block,
+                  "int16 payloads: B x B coefficients per scale (0: one scale per half-plane row)")
+      ->capture_default_str();
+  cmd->add_option("--max-image", c->max_image_side, "refuse requests for images larger than this per side")
+      ->capture_default_str();
   c->settings.add_common(*cmd);
   c->settings.add_spectrum(*cmd);
   c->settings.add_wavelet(*cmd);

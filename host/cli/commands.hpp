@@ -14,7 +14,7 @@ void add_demo_command(CLI::App& root, Action& run);
 void add_progressive_command(CLI::App& root, Action& run);
 void add_precompute_command(CLI::App& root, Action& run);  // cmd_interp.cpp
 void add_orbit_command(CLI::App& root, Action& run);       // cmd_interp.cpp
-// Issue 7: client–server progressive rendering.
+// Client–server progressive rendering.
 void add_serve_command(CLI::App& root, Action& run);   // cmd_serve.cpp
 void add_client_command(CLI::App& root, Action& run);  // cmd_client.cpp
 

@@ -31,7 +31,9 @@ int main(int argc, char** argv) {
   } catch (const CLI::ParseError& e) {
     // Name an unknown command instead of CLI11's generic "a subcommand is required".
     if (argc > 1 && argv[1][0] != '-' && app.get_subcommands().empty()) {
-      std::cerr << "fwvr: unknown command '" << argv[1] << "' (commands: devices, info, render, precompute, progressive, orbit, demo, serve, client; see fwvr --help)\n";
+      std::cerr << "fwvr: unknown command '" << argv[1]
+                << "' (commands: devices, info, render, precompute, progressive, orbit, demo, serve, client; see fwvr "
+                   "--help)\n";
       return 2;
     }
     std::cerr << "fwvr: " << e.what() << " (see fwvr --help)\n";

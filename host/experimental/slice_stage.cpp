@@ -19,12 +19,13 @@ struct SliceStage::Impl {
   detail::SliceExtractor extractor;
   cl::Mem out;
   std::size_t out_points = 0;
-  void* mapped = nullptr;        // the spectrum, mapped for reading by the reference loop
+  void* mapped = nullptr;         // the spectrum, mapped for reading by the reference loop
   void* mapped_scales = nullptr;  // int16: the block scales
   std::vector<std::complex<float>> reference;
 
   Impl(Device& device, const Volume& volume, const SpectrumOptions& options)
-      : state(detail::state_of(device)), spectrum(detail::build_device_spectrum(state, volume, options)),
+      : state(detail::state_of(device)),
+        spectrum(detail::build_device_spectrum(state, volume, options)),
         extractor(state, spectrum) {}
   ~Impl() {
     if (mapped) clEnqueueUnmapMemObject(state.queue.get(), spectrum.buffer.get(), mapped, 0, nullptr, nullptr);

@@ -42,8 +42,8 @@ std::string le_floats(const float* p, std::size_t n) {
 
 void write_npy(const std::string& path, const Image& image) {
   check_image(path, image);
-  const std::string header = io::npy_header("<f4", {static_cast<std::size_t>(image.height),
-                                                    static_cast<std::size_t>(image.width)});
+  const std::string header =
+      io::npy_header("<f4", {static_cast<std::size_t>(image.height), static_cast<std::size_t>(image.width)});
   const std::string data = le_floats(image.pixels.data(), image.pixels.size());
   io::write_file_atomic(path, {header, data});
 }
@@ -63,7 +63,8 @@ void write_pfm(const std::string& path, const Image& image) {
 void write_png(const std::string& path, const Image& image, double lo, double hi) {
   check_image(path, image);
   if (!std::isfinite(lo) || !std::isfinite(hi))
-    fail(ErrorKind::Usage, path + ": PNG window [" + std::to_string(lo) + ", " + std::to_string(hi) + "] is not finite");
+    fail(ErrorKind::Usage,
+         path + ": PNG window [" + std::to_string(lo) + ", " + std::to_string(hi) + "] is not finite");
   if (lo == hi) {
     double mn = std::numeric_limits<double>::infinity(), mx = -mn;
     for (float v : image.pixels)
@@ -79,8 +80,10 @@ void write_png(const std::string& path, const Image& image, double lo, double hi
   for (std::size_t i = 0; i < grey.size(); ++i) {
     const double v = static_cast<double>(image.pixels[i]);
     double g = 0.0;
-    if (std::isfinite(v) && span != 0.0) g = (v - lo) / span * 255.0;
-    else if (std::isfinite(v) && span == 0.0) g = 0.0;
+    if (std::isfinite(v) && span != 0.0)
+      g = (v - lo) / span * 255.0;
+    else if (std::isfinite(v) && span == 0.0)
+      g = 0.0;
     g = std::clamp(std::round(g), 0.0, 255.0);
     grey[i] = static_cast<unsigned char>(g);
   }
@@ -112,7 +115,8 @@ void write_image(const std::string& path, const Image& image) {
   if (ext == ".npy") return write_npy(path, image);
   if (ext == ".pfm") return write_pfm(path, image);
   if (ext == ".png") return write_png(path, image);
-  io::usage_error(path, "unknown image format " + io::quote(ext.empty() ? path : ext) + " (expected .npy, .pfm or .png)");
+  io::usage_error(path,
+                  "unknown image format " + io::quote(ext.empty() ? path : ext) + " (expected .npy, .pfm or .png)");
 }
 
 }  // namespace fwvr

@@ -75,7 +75,8 @@ std::string read_bytes(const std::string& path, std::uint64_t size) {
   std::string data(static_cast<std::size_t>(size), '\0');
   std::size_t got = 0;
   while (got < data.size()) {
-    const std::size_t n = std::fread(data.data() + got, 1, std::min<std::size_t>(data.size() - got, std::size_t(1) << 24), fp.get());
+    const std::size_t n =
+        std::fread(data.data() + got, 1, std::min<std::size_t>(data.size() - got, std::size_t(1) << 24), fp.get());
     if (n == 0) break;
     got += n;
   }
@@ -110,7 +111,8 @@ std::vector<std::string> read_lines(const std::string& path, std::size_t max_lin
     if (lines.size() == max_lines)
       data_error(path, "more than " + std::to_string(max_lines) + " lines (the limit for this file)");
     if (nl - pos > max_line_bytes)
-      data_error(path, "line " + std::to_string(lines.size() + 1) + " is longer than " + std::to_string(max_line_bytes) + " bytes");
+      data_error(path, "line " + std::to_string(lines.size() + 1) + " is longer than " +
+                           std::to_string(max_line_bytes) + " bytes");
     std::string line = text.substr(pos, nl - pos);
     if (!line.empty() && line.back() == '\r') line.pop_back();
     if (line.find('\0') != std::string::npos)
@@ -165,8 +167,8 @@ std::optional<std::size_t> checked_add(std::size_t a, std::size_t b) {
 
 std::size_t checked_voxel_count(const std::string& path, const std::string& field,
                                 const std::array<std::size_t, 3>& dims, std::size_t element_size) {
-  const std::string shown = field + " " + std::to_string(dims[0]) + " " + std::to_string(dims[1]) + " " +
-                            std::to_string(dims[2]);
+  const std::string shown =
+      field + " " + std::to_string(dims[0]) + " " + std::to_string(dims[1]) + " " + std::to_string(dims[2]);
   for (std::size_t d : dims)
     if (d == 0) data_error(path, "zero dimension in " + shown);
   std::optional<std::size_t> n = checked_mul(dims[0], dims[1]);
@@ -192,8 +194,7 @@ std::string lower(std::string_view s) {
 bool iequals(std::string_view a, std::string_view b) {
   if (a.size() != b.size()) return false;
   for (std::size_t i = 0; i < a.size(); ++i)
-    if (std::tolower(static_cast<unsigned char>(a[i])) != std::tolower(static_cast<unsigned char>(b[i])))
-      return false;
+    if (std::tolower(static_cast<unsigned char>(a[i])) != std::tolower(static_cast<unsigned char>(b[i]))) return false;
   return true;
 }
 
@@ -236,9 +237,7 @@ bool parse_double(std::string_view s, double& out) {
   return res.ec == std::errc() && res.ptr == s.data() + s.size();
 }
 
-std::string extension_lower(const std::string& path) {
-  return lower(std::filesystem::path(path).extension().string());
-}
+std::string extension_lower(const std::string& path) { return lower(std::filesystem::path(path).extension().string()); }
 
 bool has_suffix_ci(std::string_view s, std::string_view suffix) {
   return s.size() >= suffix.size() && iequals(s.substr(s.size() - suffix.size()), suffix);

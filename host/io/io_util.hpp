@@ -74,7 +74,7 @@ std::vector<std::string_view> split_ws(std::string_view s);
 bool iequals(std::string_view a, std::string_view b);
 
 // Strict number parsing: the whole token must be consumed.
-bool parse_size(std::string_view s, std::size_t& out);   // non-negative decimal integer
+bool parse_size(std::string_view s, std::size_t& out);    // non-negative decimal integer
 bool parse_int64(std::string_view s, std::int64_t& out);  // optionally signed decimal integer
 bool parse_double(std::string_view s, double& out);       // decimal / exponent / nan / inf
 

@@ -19,27 +19,36 @@ Format volume_format(const std::string& path, const RawOptions& raw) {
   if (ext == ".npy") return Format::Npy;
   // .raw, .raw.gz, or any other file described by --dims and --type.
   if (ext == ".raw" || io::has_suffix_ci(path, ".raw.gz") || raw_options) return Format::Raw;
-  io::usage_error(path, "unknown volume format " + io::quote(ext.empty() ? path : ext) +
-                            " (expected .nrrd, .nhdr, .mhd, .mha, .npy, or .raw[.gz] with RawOptions::dims and RawOptions::type)");
+  io::usage_error(
+      path, "unknown volume format " + io::quote(ext.empty() ? path : ext) +
+                " (expected .nrrd, .nhdr, .mhd, .mha, .npy, or .raw[.gz] with RawOptions::dims and RawOptions::type)");
 }
 }  // namespace
 
 Volume load_volume_file(const std::string& path, const RawOptions& raw) {
   switch (volume_format(path, raw)) {
-    case Format::Nrrd: return read_nrrd(path);
-    case Format::Meta: return read_metaimage(path);
-    case Format::Npy: return read_npy_volume(path);
-    case Format::Raw: break;
+    case Format::Nrrd:
+      return read_nrrd(path);
+    case Format::Meta:
+      return read_metaimage(path);
+    case Format::Npy:
+      return read_npy_volume(path);
+    case Format::Raw:
+      break;
   }
   return read_raw(path, raw);
 }
 
 Volume read_volume_header(const std::string& path, const RawOptions& raw) {
   switch (volume_format(path, raw)) {
-    case Format::Nrrd: return read_nrrd_header(path);
-    case Format::Meta: return read_metaimage_header(path);
-    case Format::Npy: return read_npy_header(path);
-    case Format::Raw: break;
+    case Format::Nrrd:
+      return read_nrrd_header(path);
+    case Format::Meta:
+      return read_metaimage_header(path);
+    case Format::Npy:
+      return read_npy_header(path);
+    case Format::Raw:
+      break;
   }
   return read_raw_header(path, raw);
 }

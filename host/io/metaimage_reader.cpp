@@ -47,7 +47,7 @@ std::array<double, 3> parse_spacing(const std::string& path, const std::string& 
 MetaHeader parse_meta(std::string_view text, const std::string& path) {
   MetaHeader h;
   std::vector<std::pair<std::string, std::string_view>> fields;  // key lower-cased
-  std::vector<std::string> original;                            // key as written (for messages)
+  std::vector<std::string> original;                             // key as written (for messages)
   std::size_t pos = 0;
   bool have_data_file = false;
   while (pos < text.size()) {
@@ -203,35 +203,20 @@ MetaProbe probe_metaimage(const std::string& path) {
   }
   // A CompressedDataSize that disagrees with the bytes present means a damaged or forged file.
   if (h.compressed_size && h.encoding == io::Encoding::Compressed && *h.compressed_size != available)
-    data_error(path, "field 'CompressedDataSize' = " + std::to_string(*h.compressed_size) + ", but " + spec.path + " holds " +
-                         std::to_string(available) + " compressed bytes");
+    data_error(path, "field 'CompressedDataSize' = " + std::to_string(*h.compressed_size) + ", but " + spec.path +
+                         " holds " + std::to_string(available) + " compressed bytes");
   p.read_bound = io::check_payload_size(available, spec) + (h.info.data_file.empty() ? h.info.data_offset : 0);
   return p;
 }
 
-Volume header_volume(const std::string& path, const MetaHeader& h) {
-  Volume vol;
-  vol.dims = h.info.dims;
-  vol.spacing = h.info.spacing;
-  vol.source = path;
-  vol.stored_type = h.info.type;
-  return vol;
-}
-
 }  // namespace
 
-Volume read_metaimage_header(const std::string& path) { return header_volume(path, probe_metaimage(path).h); }
+Volume read_metaimage_header(const std::string& path) { return io::header_volume(path, probe_metaimage(path).h.info); }
 
 Volume read_metaimage(const std::string& path) {
   const MetaProbe p = probe_metaimage(path);
-  Volume vol = header_volume(path, p.h);
-  if (p.h.info.data_file.empty()) {
-    const std::string text = io::read_file(path, p.read_bound);
-    vol.voxels = io::decode_payload(std::string_view(text).substr(p.h.info.data_offset), p.spec);
-  } else {
-    const std::string data = io::read_data_file(p.spec.path, path, "ElementDataFile", p.read_bound);
-    vol.voxels = io::decode_payload(data, p.spec);
-  }
+  Volume vol = io::header_volume(path, p.h.info);
+  vol.voxels = io::read_header_payload(path, p.h.info, p.spec, p.read_bound, "ElementDataFile");
   return vol;
 }
 

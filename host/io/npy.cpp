@@ -206,7 +206,8 @@ HeaderInfo parse_npy_header(const std::string& bytes) {
   const std::string where = "<npy header>";
   const io::NpyHeader h = io::parse_npy(bytes, where);
   if (h.shape.size() != 3)
-    io::data_error(where, "field 'shape' has " + std::to_string(h.shape.size()) + " dimensions, expected 3 (nz, ny, nx)");
+    io::data_error(where,
+                   "field 'shape' has " + std::to_string(h.shape.size()) + " dimensions, expected 3 (nz, ny, nx)");
   HeaderInfo info;
   info.dims = {h.shape[2], h.shape[1], h.shape[0]};
   io::checked_voxel_count(where, "field 'shape'", info.dims, io::type_size(h.type));
@@ -223,15 +224,16 @@ io::NpyHeader probe_npy_volume(const std::string& path, Volume& vol) {
   const std::uint64_t file_size = io::regular_file_size(path);
   const io::NpyHeader h = io::parse_npy(io::read_prefix(path, io::kMaxHeaderBytes), path);
   if (h.shape.size() != 3)
-    io::data_error(path, "field 'shape' has " + std::to_string(h.shape.size()) +
-                             " dimensions, a volume needs 3 (nz, ny, nx)");
+    io::data_error(
+        path, "field 'shape' has " + std::to_string(h.shape.size()) + " dimensions, a volume needs 3 (nz, ny, nx)");
   vol.dims = {h.shape[2], h.shape[1], h.shape[0]};
   const std::size_t esize = io::type_size(h.type);
   const std::uint64_t want = std::uint64_t(io::checked_voxel_count(path, "field 'shape'", vol.dims, esize)) * esize;
   const std::uint64_t avail = file_size - h.data_offset;
   if (avail != want)
-    io::data_error(path, std::string(avail < want ? "truncated" : "too much data") + ": expected " + std::to_string(want) + " bytes, got " +
-                             std::to_string(avail) + (avail > want ? " (" + std::to_string(avail - want) + " extra)" : std::string()));
+    io::data_error(path, std::string(avail < want ? "truncated" : "too much data") + ": expected " +
+                             std::to_string(want) + " bytes, got " + std::to_string(avail) +
+                             (avail > want ? " (" + std::to_string(avail - want) + " extra)" : std::string()));
   vol.source = path;
   vol.stored_type = io::type_name(h.type);
   return h;
@@ -257,7 +259,8 @@ Volume read_npy_volume(const std::string& path) {
   const std::size_t count = io::checked_voxel_count(path, "field 'shape'", vol.dims, esize);
   const std::size_t avail = bytes.size() - h.data_offset;
   if (avail < count * esize)
-    io::data_error(path, "truncated: expected " + std::to_string(count * esize) + " bytes, got " + std::to_string(avail));
+    io::data_error(path,
+                   "truncated: expected " + std::to_string(count * esize) + " bytes, got " + std::to_string(avail));
   if (avail > count * esize)
     io::data_error(path, "too much data: expected " + std::to_string(count * esize) + " bytes, got " +
                              std::to_string(avail) + " (" + std::to_string(avail - count * esize) + " extra)");
@@ -282,7 +285,8 @@ Image read_npy_image(const std::string& path) {
   const std::string bytes = io::read_file(path);
   const io::NpyHeader h = io::parse_npy(bytes, path);
   if (h.shape.size() != 2)
-    io::data_error(path, "field 'shape' has " + std::to_string(h.shape.size()) + " dimensions, an image needs 2 (H, W)");
+    io::data_error(path,
+                   "field 'shape' has " + std::to_string(h.shape.size()) + " dimensions, an image needs 2 (H, W)");
   if (h.type != io::VoxelType::Float && h.type != io::VoxelType::Double)
     io::data_error(path, "field 'descr' " + io::quote(h.descr) + ": an image must be float32 or float64");
   const std::size_t H = h.shape[0], W = h.shape[1];
@@ -295,8 +299,7 @@ Image read_npy_image(const std::string& path) {
   if (avail != count * esize)
     io::data_error(path, std::string(avail < count * esize ? "truncated" : "too much data") + ": expected " +
                              std::to_string(count * esize) + " bytes, got " + std::to_string(avail));
-  if (count > static_cast<std::size_t>(INT32_MAX))
-    io::data_error(path, "field 'shape': image too large");
+  if (count > static_cast<std::size_t>(INT32_MAX)) io::data_error(path, "field 'shape': image too large");
   Image img;
   img.width = static_cast<int>(W);
   img.height = static_cast<int>(H);

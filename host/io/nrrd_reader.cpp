@@ -78,7 +78,9 @@ std::array<double, 3> parse_spacings(const std::string& path, std::string_view v
     // A negative spacing means a flipped axis; this reader has no orientation to flip, and
     // silently taking |d| would mirror the images.
     if (d < 0)
-      data_error(path, field + ": value " + quote(toks[a]) + " is negative (a flipped axis is not supported; give 'space directions' or a positive spacing)");
+      data_error(path,
+                 field + ": value " + quote(toks[a]) +
+                     " is negative (a flipped axis is not supported; give 'space directions' or a positive spacing)");
     s[a] = d;
   }
   return s;
@@ -152,8 +154,7 @@ NrrdHeader parse_nrrd(std::string_view text, const std::string& path) {
     const std::string_view v = require("dimension");
     std::size_t d = 0;
     if (!io::parse_size(v, d)) data_error(path, "field 'dimension': bad value " + quote(v));
-    if (d != 3)
-      data_error(path, "field 'dimension' is " + std::to_string(d) + ": only 3-D volumes are supported");
+    if (d != 3) data_error(path, "field 'dimension' is " + std::to_string(d) + ": only 3-D volumes are supported");
   }
   // type
   {
@@ -168,11 +169,9 @@ NrrdHeader parse_nrrd(std::string_view text, const std::string& path) {
     const std::string_view v = require("sizes");
     const auto toks = io::split_ws(v);
     if (toks.size() != 3)
-      data_error(path, "field 'sizes' " + quote(v) + " has " + std::to_string(toks.size()) +
-                           " values, dimension is 3");
+      data_error(path, "field 'sizes' " + quote(v) + " has " + std::to_string(toks.size()) + " values, dimension is 3");
     for (std::size_t a = 0; a < 3; ++a)
-      if (!io::parse_size(toks[a], h.info.dims[a]))
-        data_error(path, "field 'sizes': bad size " + quote(toks[a]));
+      if (!io::parse_size(toks[a], h.info.dims[a])) data_error(path, "field 'sizes': bad size " + quote(toks[a]));
     io::checked_voxel_count(path, "field 'sizes'", h.info.dims, io::type_size(h.type));
   }
   // encoding
@@ -263,7 +262,8 @@ NrrdProbe probe_nrrd(const std::string& path) {
   if (h.info.data_file.empty()) {
     if (!h.terminated) {
       if (file_size > text.size())
-        data_error(path, "header longer than " + std::to_string(io::kMaxHeaderBytes) + " bytes without the blank line that ends it");
+        data_error(path, "header longer than " + std::to_string(io::kMaxHeaderBytes) +
+                             " bytes without the blank line that ends it");
       data_error(path, "no data: the header has no 'data file' field and no blank line before attached data");
     }
     spec.path = path;
@@ -275,29 +275,14 @@ NrrdProbe probe_nrrd(const std::string& path) {
   return p;
 }
 
-Volume header_volume(const std::string& path, const NrrdHeader& h) {
-  Volume vol;
-  vol.dims = h.info.dims;
-  vol.spacing = h.info.spacing;
-  vol.source = path;
-  vol.stored_type = h.info.type;
-  return vol;
-}
-
 }  // namespace
 
-Volume read_nrrd_header(const std::string& path) { return header_volume(path, probe_nrrd(path).h); }
+Volume read_nrrd_header(const std::string& path) { return io::header_volume(path, probe_nrrd(path).h.info); }
 
 Volume read_nrrd(const std::string& path) {
   const NrrdProbe p = probe_nrrd(path);
-  Volume vol = header_volume(path, p.h);
-  if (p.h.info.data_file.empty()) {
-    const std::string text = io::read_file(path, p.read_bound);
-    vol.voxels = io::decode_payload(std::string_view(text).substr(p.h.info.data_offset), p.spec);
-  } else {
-    const std::string data = io::read_data_file(p.spec.path, path, "data file", p.read_bound);
-    vol.voxels = io::decode_payload(data, p.spec);
-  }
+  Volume vol = io::header_volume(path, p.h.info);
+  vol.voxels = io::read_header_payload(path, p.h.info, p.spec, p.read_bound, "data file");
   return vol;
 }
 

@@ -29,11 +29,12 @@ void write_nrrd(const std::string& path, const Volume& volume, bool gzip) {
                                "x" + std::to_string(d[2]) + " with " + std::to_string(volume.voxels.size()) +
                                " voxels");
   for (double s : volume.spacing)
-    if (!std::isfinite(s) || !(s > 0)) fail(ErrorKind::Other, path + ": cannot write a volume with spacing " + exact(s));
+    if (!std::isfinite(s) || !(s > 0))
+      fail(ErrorKind::Other, path + ": cannot write a volume with spacing " + exact(s));
   std::string header = "NRRD0004\n# written by fwvr\ntype: float\ndimension: 3\n";
   header += "sizes: " + std::to_string(d[0]) + " " + std::to_string(d[1]) + " " + std::to_string(d[2]) + "\n";
-  header += "spacings: " + exact(volume.spacing[0]) + " " + exact(volume.spacing[1]) + " " +
-            exact(volume.spacing[2]) + "\n";
+  header +=
+      "spacings: " + exact(volume.spacing[0]) + " " + exact(volume.spacing[1]) + " " + exact(volume.spacing[2]) + "\n";
   header += "endian: little\n";
   header += gzip ? "encoding: gzip\n\n" : "encoding: raw\n\n";
   std::string data(volume.voxels.size() * 4, '\0');

@@ -13,7 +13,9 @@ std::vector<float> decode_ascii(std::string_view text, std::size_t count, const 
   std::vector<float> values;
   values.reserve(std::min(count, text.size() / 2 + 1));
   std::size_t i = 0;
-  auto is_sep = [](char c) { return c == ' ' || c == '\t' || c == '\n' || c == '\r' || c == ',' || c == '\f' || c == '\v'; };
+  auto is_sep = [](char c) {
+    return c == ' ' || c == '\t' || c == '\n' || c == '\r' || c == ',' || c == '\f' || c == '\v';
+  };
   while (i < text.size()) {
     while (i < text.size() && is_sep(text[i])) ++i;
     if (i >= text.size()) break;
@@ -28,8 +30,8 @@ std::vector<float> decode_ascii(std::string_view text, std::size_t count, const 
     values.push_back(static_cast<float>(v));
   }
   if (values.size() < count)
-    data_error(spec.path, "truncated: expected " + std::to_string(count) + " ASCII values, got " +
-                              std::to_string(values.size()));
+    data_error(spec.path,
+               "truncated: expected " + std::to_string(count) + " ASCII values, got " + std::to_string(values.size()));
   check_finite_values(values, spec.path, spec.dims);
   return values;
 }
@@ -48,12 +50,14 @@ std::uint64_t check_payload_size(std::uint64_t available, const PayloadSpec& spe
   switch (spec.encoding) {
     case Encoding::Raw:
       if (available < nbytes + skip)
-        data_error(spec.path, "truncated: expected " + std::to_string(nbytes + skip) + " bytes, got " + std::to_string(available));
+        data_error(spec.path,
+                   "truncated: expected " + std::to_string(nbytes + skip) + " bytes, got " + std::to_string(available));
       // byte skip -1 (data ends the file) or skipped lines: a bounded prefix before the data.
       most = nbytes + skip + (spec.line_skip || spec.byte_skip == -1 ? lines + kSlack : 0);
       if (available > most)
         data_error(spec.path, "too much data: expected " + std::to_string(nbytes + skip) + " bytes, got " +
-                                  std::to_string(available) + " (" + std::to_string(available - nbytes - skip) + " extra)");
+                                  std::to_string(available) + " (" + std::to_string(available - nbytes - skip) +
+                                  " extra)");
       return most;
     case Encoding::Compressed:
       most = nbytes + skip + (nbytes + skip) / 256 + kSlack + lines;
@@ -96,8 +100,8 @@ std::vector<float> decode_payload(std::string_view bytes, const PayloadSpec& spe
   if (spec.encoding == Encoding::Raw) {
     if (skip_to_end) {
       if (bytes.size() < nbytes)
-        data_error(spec.path, "truncated: expected " + std::to_string(nbytes) + " bytes, got " +
-                                  std::to_string(bytes.size()));
+        data_error(spec.path,
+                   "truncated: expected " + std::to_string(nbytes) + " bytes, got " + std::to_string(bytes.size()));
       payload = bytes.substr(bytes.size() - nbytes);
     } else {
       if (skip > bytes.size())
@@ -105,8 +109,8 @@ std::vector<float> decode_payload(std::string_view bytes, const PayloadSpec& spe
                                   std::to_string(bytes.size()) + " bytes)");
       payload = bytes.substr(skip);
       if (payload.size() < nbytes)
-        data_error(spec.path, "truncated: expected " + std::to_string(nbytes) + " bytes, got " +
-                                  std::to_string(payload.size()));
+        data_error(spec.path,
+                   "truncated: expected " + std::to_string(nbytes) + " bytes, got " + std::to_string(payload.size()));
       if (payload.size() > nbytes)
         data_error(spec.path, "too much data: expected " + std::to_string(nbytes) + " bytes, got " +
                                   std::to_string(payload.size()) + " (" + std::to_string(payload.size() - nbytes) +
@@ -122,8 +126,8 @@ std::vector<float> decode_payload(std::string_view bytes, const PayloadSpec& spe
       data_error(spec.path, "truncated: expected " + std::to_string(*total) + " bytes, got " + std::to_string(got) +
                                 (inflated.complete ? "" : " (compressed stream ends early)"));
     if (got > *total)
-      data_error(spec.path, "too much data: expected " + std::to_string(*total) +
-                                " bytes, the compressed stream holds more");
+      data_error(spec.path,
+                 "too much data: expected " + std::to_string(*total) + " bytes, the compressed stream holds more");
     if (!inflated.complete)
       data_error(spec.path, "truncated compressed stream (all " + std::to_string(*total) +
                                 " bytes present but the stream does not end)");
@@ -131,6 +135,24 @@ std::vector<float> decode_payload(std::string_view bytes, const PayloadSpec& spe
   }
   return convert_voxels(reinterpret_cast<const unsigned char*>(payload.data()), count, spec.type, spec.big_endian,
                         spec.path, spec.dims);
+}
+
+Volume header_volume(const std::string& path, const HeaderInfo& info) {
+  Volume vol;
+  vol.dims = info.dims;
+  vol.spacing = info.spacing;
+  vol.source = path;
+  vol.stored_type = info.type;
+  return vol;
+}
+
+std::vector<float> read_header_payload(const std::string& path, const HeaderInfo& info, const PayloadSpec& spec,
+                                       std::uint64_t read_bound, const char* data_field) {
+  if (info.data_file.empty()) {
+    const std::string text = read_file(path, read_bound);
+    return decode_payload(std::string_view(text).substr(info.data_offset), spec);
+  }
+  return decode_payload(read_data_file(spec.path, path, data_field, read_bound), spec);
 }
 
 }  // namespace fwvr::io

@@ -8,6 +8,8 @@
 #include <string_view>
 #include <vector>
 
+#include "fwvr/io.hpp"
+#include "fwvr/volume.hpp"
 #include "io/voxel_convert.hpp"
 
 namespace fwvr::io {
@@ -34,5 +36,12 @@ std::vector<float> decode_payload(std::string_view bytes, const PayloadSpec& spe
 // line skip; within a bound for compressed, ASCII or line-skipped data. Error(Data) naming
 // spec.path and both sizes. Returns the most bytes the payload may take (the read bound).
 std::uint64_t check_payload_size(std::uint64_t available, const PayloadSpec& spec);
+
+// The header's fields as a Volume without voxels (what the memory plan needs).
+Volume header_volume(const std::string& path, const HeaderInfo& info);
+// A header's voxels: attached ones from `info.data_offset` of `path`, else the detached data
+// file `spec.path` (named by header field `data_field` in errors), read up to `read_bound`.
+std::vector<float> read_header_payload(const std::string& path, const HeaderInfo& info, const PayloadSpec& spec,
+                                       std::uint64_t read_bound, const char* data_field);
 
 }  // namespace fwvr::io

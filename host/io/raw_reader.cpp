@@ -14,18 +14,20 @@ namespace {
 io::PayloadSpec probe_raw(const std::string& path, const RawOptions& raw, Volume& vol, std::uint64_t& read_bound) {
   if (!raw.dims) io::usage_error(path, "a headerless raw volume needs RawOptions::dims X,Y,Z");
   if (!raw.type)
-    io::usage_error(path, "a headerless raw volume needs RawOptions::type uint8|int8|uint16|int16|uint32|int32|float|double");
+    io::usage_error(path,
+                    "a headerless raw volume needs RawOptions::type uint8|int8|uint16|int16|uint32|int32|float|double");
   const auto type = io::type_from_name(*raw.type);
   if (!type) io::usage_error(path, "unknown RawOptions::type " + io::quote(*raw.type));
   const auto& d = *raw.dims;
   for (std::size_t a = 0; a < 3; ++a)
-    if (d[a] == 0) io::usage_error(path, "RawOptions::dims " + std::to_string(d[0]) + "," + std::to_string(d[1]) + "," +
-                                             std::to_string(d[2]) + " has a zero dimension");
+    if (d[a] == 0)
+      io::usage_error(path, "RawOptions::dims " + std::to_string(d[0]) + "," + std::to_string(d[1]) + "," +
+                                std::to_string(d[2]) + " has a zero dimension");
   std::optional<std::size_t> n = io::checked_mul(d[0], d[1]);
   if (n) n = io::checked_mul(*n, d[2]);
   if (!n || *n > kMaxVoxels || !io::checked_mul(*n, io::type_size(*type)))
-    io::usage_error(path, "RawOptions::dims " + std::to_string(d[0]) + "," + std::to_string(d[1]) + "," + std::to_string(d[2]) +
-                              " is too large (limit " + std::to_string(kMaxVoxels) + " voxels)");
+    io::usage_error(path, "RawOptions::dims " + std::to_string(d[0]) + "," + std::to_string(d[1]) + "," +
+                              std::to_string(d[2]) + " is too large (limit " + std::to_string(kMaxVoxels) + " voxels)");
   std::array<double, 3> spacing{1, 1, 1};
   if (raw.spacing) {
     spacing = *raw.spacing;

@@ -13,31 +13,45 @@ namespace fwvr::io {
 std::size_t type_size(VoxelType t) {
   switch (t) {
     case VoxelType::UInt8:
-    case VoxelType::Int8: return 1;
+    case VoxelType::Int8:
+      return 1;
     case VoxelType::UInt16:
-    case VoxelType::Int16: return 2;
+    case VoxelType::Int16:
+      return 2;
     case VoxelType::UInt32:
     case VoxelType::Int32:
-    case VoxelType::Float: return 4;
+    case VoxelType::Float:
+      return 4;
     case VoxelType::UInt64:
     case VoxelType::Int64:
-    case VoxelType::Double: return 8;
+    case VoxelType::Double:
+      return 8;
   }
   return 1;
 }
 
 const char* type_name(VoxelType t) {
   switch (t) {
-    case VoxelType::UInt8: return "uint8";
-    case VoxelType::Int8: return "int8";
-    case VoxelType::UInt16: return "uint16";
-    case VoxelType::Int16: return "int16";
-    case VoxelType::UInt32: return "uint32";
-    case VoxelType::Int32: return "int32";
-    case VoxelType::UInt64: return "uint64";
-    case VoxelType::Int64: return "int64";
-    case VoxelType::Float: return "float";
-    case VoxelType::Double: return "double";
+    case VoxelType::UInt8:
+      return "uint8";
+    case VoxelType::Int8:
+      return "int8";
+    case VoxelType::UInt16:
+      return "uint16";
+    case VoxelType::Int16:
+      return "int16";
+    case VoxelType::UInt32:
+      return "uint32";
+    case VoxelType::Int32:
+      return "int32";
+    case VoxelType::UInt64:
+      return "uint64";
+    case VoxelType::Int64:
+      return "int64";
+    case VoxelType::Float:
+      return "float";
+    case VoxelType::Double:
+      return "double";
   }
   return "?";
 }
@@ -64,26 +78,46 @@ std::optional<VoxelType> nrrd_type(std::string_view name) {
     VoxelType type;
   };
   static const Entry table[] = {
-      {"signed char", VoxelType::Int8},       {"int8", VoxelType::Int8},
-      {"int8_t", VoxelType::Int8},            {"uchar", VoxelType::UInt8},
-      {"unsigned char", VoxelType::UInt8},    {"uint8", VoxelType::UInt8},
-      {"uint8_t", VoxelType::UInt8},          {"short", VoxelType::Int16},
-      {"short int", VoxelType::Int16},        {"signed short", VoxelType::Int16},
-      {"signed short int", VoxelType::Int16}, {"int16", VoxelType::Int16},
-      {"int16_t", VoxelType::Int16},          {"ushort", VoxelType::UInt16},
-      {"unsigned short", VoxelType::UInt16},  {"unsigned short int", VoxelType::UInt16},
-      {"uint16", VoxelType::UInt16},          {"uint16_t", VoxelType::UInt16},
-      {"int", VoxelType::Int32},              {"signed int", VoxelType::Int32},
-      {"int32", VoxelType::Int32},            {"int32_t", VoxelType::Int32},
-      {"uint", VoxelType::UInt32},            {"unsigned int", VoxelType::UInt32},
-      {"uint32", VoxelType::UInt32},          {"uint32_t", VoxelType::UInt32},
-      {"longlong", VoxelType::Int64},         {"long long", VoxelType::Int64},
-      {"long long int", VoxelType::Int64},    {"signed long long", VoxelType::Int64},
-      {"signed long long int", VoxelType::Int64}, {"int64", VoxelType::Int64},
-      {"int64_t", VoxelType::Int64},          {"ulonglong", VoxelType::UInt64},
-      {"unsigned long long", VoxelType::UInt64}, {"unsigned long long int", VoxelType::UInt64},
-      {"uint64", VoxelType::UInt64},          {"uint64_t", VoxelType::UInt64},
-      {"float", VoxelType::Float},            {"double", VoxelType::Double},
+      {"signed char", VoxelType::Int8},
+      {"int8", VoxelType::Int8},
+      {"int8_t", VoxelType::Int8},
+      {"uchar", VoxelType::UInt8},
+      {"unsigned char", VoxelType::UInt8},
+      {"uint8", VoxelType::UInt8},
+      {"uint8_t", VoxelType::UInt8},
+      {"short", VoxelType::Int16},
+      {"short int", VoxelType::Int16},
+      {"signed short", VoxelType::Int16},
+      {"signed short int", VoxelType::Int16},
+      {"int16", VoxelType::Int16},
+      {"int16_t", VoxelType::Int16},
+      {"ushort", VoxelType::UInt16},
+      {"unsigned short", VoxelType::UInt16},
+      {"unsigned short int", VoxelType::UInt16},
+      {"uint16", VoxelType::UInt16},
+      {"uint16_t", VoxelType::UInt16},
+      {"int", VoxelType::Int32},
+      {"signed int", VoxelType::Int32},
+      {"int32", VoxelType::Int32},
+      {"int32_t", VoxelType::Int32},
+      {"uint", VoxelType::UInt32},
+      {"unsigned int", VoxelType::UInt32},
+      {"uint32", VoxelType::UInt32},
+      {"uint32_t", VoxelType::UInt32},
+      {"longlong", VoxelType::Int64},
+      {"long long", VoxelType::Int64},
+      {"long long int", VoxelType::Int64},
+      {"signed long long", VoxelType::Int64},
+      {"signed long long int", VoxelType::Int64},
+      {"int64", VoxelType::Int64},
+      {"int64_t", VoxelType::Int64},
+      {"ulonglong", VoxelType::UInt64},
+      {"unsigned long long", VoxelType::UInt64},
+      {"unsigned long long int", VoxelType::UInt64},
+      {"uint64", VoxelType::UInt64},
+      {"uint64_t", VoxelType::UInt64},
+      {"float", VoxelType::Float},
+      {"double", VoxelType::Double},
   };
   for (const Entry& e : table)
     if (n == e.name) return e.type;
@@ -151,8 +185,7 @@ void convert_int(const unsigned char* data, std::size_t count, bool swap, float*
 }  // namespace
 
 std::vector<float> convert_voxels(const unsigned char* data, std::size_t count, VoxelType t, bool big_endian,
-                                  const std::string& path, const std::array<std::size_t, 3>& dims,
-                                  bool check_finite) {
+                                  const std::string& path, const std::array<std::size_t, 3>& dims, bool check_finite) {
   std::vector<float> out(count);
   const bool swap = (std::endian::native == std::endian::big) != big_endian;
   switch (t) {
@@ -162,12 +195,24 @@ std::vector<float> convert_voxels(const unsigned char* data, std::size_t count, 
     case VoxelType::Int8:
       for (std::size_t i = 0; i < count; ++i) out[i] = static_cast<float>(static_cast<std::int8_t>(data[i]));
       break;
-    case VoxelType::UInt16: convert_int<std::uint16_t, std::uint16_t>(data, count, swap, out.data()); break;
-    case VoxelType::Int16: convert_int<std::int16_t, std::uint16_t>(data, count, swap, out.data()); break;
-    case VoxelType::UInt32: convert_int<std::uint32_t, std::uint32_t>(data, count, swap, out.data()); break;
-    case VoxelType::Int32: convert_int<std::int32_t, std::uint32_t>(data, count, swap, out.data()); break;
-    case VoxelType::UInt64: convert_int<std::uint64_t, std::uint64_t>(data, count, swap, out.data()); break;
-    case VoxelType::Int64: convert_int<std::int64_t, std::uint64_t>(data, count, swap, out.data()); break;
+    case VoxelType::UInt16:
+      convert_int<std::uint16_t, std::uint16_t>(data, count, swap, out.data());
+      break;
+    case VoxelType::Int16:
+      convert_int<std::int16_t, std::uint16_t>(data, count, swap, out.data());
+      break;
+    case VoxelType::UInt32:
+      convert_int<std::uint32_t, std::uint32_t>(data, count, swap, out.data());
+      break;
+    case VoxelType::Int32:
+      convert_int<std::int32_t, std::uint32_t>(data, count, swap, out.data());
+      break;
+    case VoxelType::UInt64:
+      convert_int<std::uint64_t, std::uint64_t>(data, count, swap, out.data());
+      break;
+    case VoxelType::Int64:
+      convert_int<std::int64_t, std::uint64_t>(data, count, swap, out.data());
+      break;
     case VoxelType::Float:
       for (std::size_t i = 0; i < count; ++i) {
         const float v = std::bit_cast<float>(load<std::uint32_t>(data + 4 * i, swap));

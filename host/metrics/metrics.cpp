@@ -13,7 +13,8 @@ namespace fwvr {
 namespace {
 
 void check_same_shape(const Image& a, const Image& b, const char* what) {
-  const auto expected = static_cast<std::size_t>(std::max(a.width, 0)) * static_cast<std::size_t>(std::max(a.height, 0));
+  const auto expected =
+      static_cast<std::size_t>(std::max(a.width, 0)) * static_cast<std::size_t>(std::max(a.height, 0));
   if (a.width != b.width || a.height != b.height || a.pixels.size() != b.pixels.size() || a.pixels.size() != expected)
     fail(ErrorKind::Usage, std::string(what) + ": image sizes differ (" + std::to_string(a.width) + "x" +
                                std::to_string(a.height) + " vs reference " + std::to_string(b.width) + "x" +

@@ -20,11 +20,11 @@ class FrameClient {
   FrameClient(const FrameClient&) = delete;
   FrameClient& operator=(const FrameClient&) = delete;
 
-  void send(const std::vector<std::uint8_t>& message);                // blocking, whole frame
+  void send(const std::vector<std::uint8_t>& message);  // blocking, whole frame
   // Blocks up to timeout_s for the next complete frame; false on timeout; Error(Data) on a bad frame,
   // Error(Other) "connection closed by peer" on EOF.
   bool receive(std::vector<std::uint8_t>& message, double timeout_s);
-  std::size_t bytes_received() const;                                  // including prefixes
+  std::size_t bytes_received() const;  // including prefixes
 
  private:
   int fd_ = -1;

@@ -23,9 +23,10 @@ void append_frame(std::vector<std::uint8_t>& out, const std::uint8_t* data, std:
 class FrameReader {
  public:
   explicit FrameReader(std::size_t max_frame_bytes = kDefaultMaxFrameBytes);
-  void feed(const std::uint8_t* data, std::size_t size);   // throws fwvr::Error(Data) naming the length for L == 0 or L > max
-  bool next(std::vector<std::uint8_t>& frame);             // true and the frame's message bytes when one is complete
-  std::size_t buffered() const;                            // bytes held (bounded by max + 4)
+  void feed(const std::uint8_t* data,
+            std::size_t size);                  // throws fwvr::Error(Data) naming the length for L == 0 or L > max
+  bool next(std::vector<std::uint8_t>& frame);  // true and the frame's message bytes when one is complete
+  std::size_t buffered() const;                 // bytes held (bounded by max + 4)
 
  private:
   std::size_t max_frame_bytes_;

@@ -13,9 +13,10 @@ struct FrameLink::Impl {
   std::thread loop;
   net::FrameClient client;
   Impl(double bandwidth, double latency_ms, std::function<std::vector<std::uint8_t>()> answer)
-      : server("127.0.0.1", 0, {}, {bandwidth, latency_ms},
-               [answer = std::move(answer)](net::Connection& c, std::vector<std::uint8_t>&&) { c.send(answer()); }, {},
-               [](const std::string&) {}),
+      : server(
+            "127.0.0.1", 0, {}, {bandwidth, latency_ms},
+            [answer = std::move(answer)](net::Connection& c, std::vector<std::uint8_t>&&) { c.send(answer()); }, {},
+            [](const std::string&) {}),
         loop([this] { server.run(); }),
         client("127.0.0.1", server.port()) {}
   ~Impl() {

@@ -49,8 +49,8 @@ namespace detail {
 struct OutFrame {
   std::uint8_t prefix[kFramePrefixBytes];
   std::vector<std::uint8_t> message;
-  std::size_t sent = 0;   // bytes of prefix + message already accepted by the kernel
-  double release_s = 0;   // the link model's latency: no byte leaves before this
+  std::size_t sent = 0;  // bytes of prefix + message already accepted by the kernel
+  double release_s = 0;  // the link model's latency: no byte leaves before this
   std::size_t total() const { return kFramePrefixBytes + message.size(); }
 };
 
@@ -61,10 +61,10 @@ struct ConnectionState {
   std::string peer;
   FrameReader reader;
   std::deque<OutFrame> queue;
-  std::size_t queued = 0;         // unsent bytes over all queued frames, prefixes included
+  std::size_t queued = 0;  // unsent bytes over all queued frames, prefixes included
   TokenBucket bucket;
-  double last_activity_s = 0;     // last complete incoming frame (or accept, or a busy queue)
-  double blocked_since_s = -1;    // the kernel has refused bytes since then; < 0 when not blocked
+  double last_activity_s = 0;   // last complete incoming frame (or accept, or a busy queue)
+  double blocked_since_s = -1;  // the kernel has refused bytes since then; < 0 when not blocked
   bool want_pollout = false;
   bool closing = false;
   std::string close_reason;
@@ -173,8 +173,8 @@ void ServerImpl::read_ready(Connection& c, double now) {
     }
     if (n == 0) {
       if (s.reader.buffered() > 0) {
-        s.request_close("peer closed the connection mid-frame (truncated frame: " + std::to_string(s.reader.buffered()) +
-                        " bytes of an incomplete frame)");
+        s.request_close("peer closed the connection mid-frame (truncated frame: " +
+                        std::to_string(s.reader.buffered()) + " bytes of an incomplete frame)");
       } else {
         s.request_close("peer closed the connection");
       }
@@ -350,8 +350,7 @@ void ServerImpl::run() {
     now = monotonic_seconds();
     if (fds[0].revents) {
       std::uint8_t drain[64];
-      while (::read(wake_read.get(), drain, sizeof drain) > 0) {
-      }
+      while (::read(wake_read.get(), drain, sizeof drain) > 0) {}
     }
     // conns has not changed since fds was built, so fds[2 + i] belongs to conns[i].
     const std::size_t polled = conns.size();
@@ -405,8 +404,8 @@ void Connection::send(std::vector<std::uint8_t> message) {
   if (s.closing) return;
   if (message.empty()) fail(ErrorKind::Usage, "Connection::send: empty message (length 0 is an invalid frame)");
   if (message.size() > std::numeric_limits<std::uint32_t>::max())
-    fail(ErrorKind::Usage, "Connection::send: message of " + std::to_string(message.size()) +
-                               " bytes does not fit a u32 length prefix");
+    fail(ErrorKind::Usage,
+         "Connection::send: message of " + std::to_string(message.size()) + " bytes does not fit a u32 length prefix");
   const std::size_t frame_bytes = kFramePrefixBytes + message.size();
   const std::size_t bound = s.server->limits.max_queued_bytes;
   if (s.queued + frame_bytes > bound) {

@@ -20,15 +20,15 @@ struct LinkModel {
 };
 
 struct ServerLimits {
-  int max_clients = 16;                         // beyond: accept, then close at once with reason "too many clients"
-  std::size_t max_frame_bytes = 1u << 20;       // incoming frames (requests are small)
-  std::size_t max_queued_bytes = 256u << 20;    // per connection outgoing; send() beyond → connection closed, reason logged
-                                                // (counts unsent bytes; memory held is at most this plus the
-                                                // already-sent part of the one frame in flight)
-  double idle_timeout_s = 60;                   // no complete incoming frame for this long → closed
-                                                // (the clock is paused while outgoing bytes are queued: a busy
-                                                // download is not idle; a peer that stops reading meets the stall timeout)
-  double stall_timeout_s = 10;                  // outgoing bytes queued but none accepted by the peer for this long → closed
+  int max_clients = 16;                       // beyond: accept, then close at once with reason "too many clients"
+  std::size_t max_frame_bytes = 1u << 20;     // incoming frames (requests are small)
+  std::size_t max_queued_bytes = 256u << 20;  // per connection outgoing; send() beyond → connection closed, reason
+                                              // logged (counts unsent bytes; memory held is at most this plus the
+                                              // already-sent part of the one frame in flight)
+  double idle_timeout_s = 60;                 // no complete incoming frame for this long → closed
+                                              // (the clock is paused while outgoing bytes are queued: a busy
+                               // download is not idle; a peer that stops reading meets the stall timeout)
+  double stall_timeout_s = 10;  // outgoing bytes queued but none accepted by the peer for this long → closed
 };
 
 namespace detail {
@@ -44,13 +44,13 @@ struct ConnectionState;
 class Connection {
  public:
   std::uint64_t id() const;
-  void send(std::vector<std::uint8_t> message);   // queued as one frame (prefix added); obeys the link model
-  void clear_queue();                             // drops queued frames not yet begun (a frame partly written is finished)
+  void send(std::vector<std::uint8_t> message);  // queued as one frame (prefix added); obeys the link model
+  void clear_queue();  // drops queued frames not yet begun (a frame partly written is finished)
   std::size_t queued_bytes() const;
-  void close(const std::string& reason);          // closed after this callback returns; reason logged
+  void close(const std::string& reason);  // closed after this callback returns; reason logged
 
-  bool closing() const;                           // close() was called (by the owner or the server); sends are ignored
-  const std::string& peer() const;                // "address:port" of the remote end, for log lines
+  bool closing() const;             // close() was called (by the owner or the server); sends are ignored
+  const std::string& peer() const;  // "address:port" of the remote end, for log lines
 
   ~Connection();
   Connection(const Connection&) = delete;
@@ -66,18 +66,18 @@ class FrameServer {
  public:
   using OnFrame = std::function<void(Connection&, std::vector<std::uint8_t>&& message)>;
   using OnClose = std::function<void(std::uint64_t id, const std::string& reason)>;
-  using Log = std::function<void(const std::string& line)>;       // one line per event (connect, close + reason)
-  // Binds and listens (port 0 = ephemeral); Error(Usage) for a bad address, Error(Other) naming errno for bind failures.
-  // Without a Log, event lines go to stderr.
+  using Log = std::function<void(const std::string& line)>;  // one line per event (connect, close + reason)
+  // Binds and listens (port 0 = ephemeral); Error(Usage) for a bad address, Error(Other) naming errno for bind
+  // failures. Without a Log, event lines go to stderr.
   FrameServer(const std::string& bind_address, int port, ServerLimits limits, LinkModel link, OnFrame on_frame,
               OnClose on_close = {}, Log log = {});
   ~FrameServer();
   FrameServer(const FrameServer&) = delete;
   FrameServer& operator=(const FrameServer&) = delete;
 
-  int port() const;                 // the bound port
-  void run();                       // event loop on the calling thread until stop(); callbacks run on this thread
-  void stop();                      // thread-safe and async-signal-safe (self-pipe); run() returns after closing all connections
+  int port() const;  // the bound port
+  void run();        // event loop on the calling thread until stop(); callbacks run on this thread
+  void stop();       // thread-safe and async-signal-safe (self-pipe); run() returns after closing all connections
   // Called by run() when no fd is ready for `ms` (lets the owner do deferred work, e.g. produce the next level lazily).
   // It runs every `ms` whether or not sockets are busy (a producer refilling queues must not be starved by
   // POLLOUT); the poll timeout never exceeds `ms` while one is set.

@@ -27,14 +27,14 @@ class TokenBucket {
   // The earliest time at which allowance(want) would be non-zero.
   double ready_at(std::size_t want, double now_s);
 
-  static constexpr double kMinWrite = 1500;       // one Ethernet MTU
+  static constexpr double kMinWrite = 1500;        // one Ethernet MTU
   static constexpr double kCatchUpSeconds = 0.05;  // longest scheduling delay made up for
 
  private:
   void refill(double now_s);
 
-  double rate_;    // bytes per second
-  double burst_;   // capacity while idle
+  double rate_;      // bytes per second
+  double burst_;     // capacity while idle
   double catch_up_;  // capacity while backlogged
   double tokens_;
   double last_s_;

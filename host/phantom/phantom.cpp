@@ -24,7 +24,9 @@ Vec3 sub(const Vec3& a, const Vec3& b) { return {a[0] - b[0], a[1] - b[1], a[2] 
 Vec3 to_unit_sphere(const Ellipsoid& e, double c, double s, const Vec3& x) {
   return {(c * x[0] + s * x[1]) / e.semi_axes[0], (-s * x[0] + c * x[1]) / e.semi_axes[1], x[2] / e.semi_axes[2]};
 }
-Vec3 to_unit_sphere(const Ellipsoid& e, const Vec3& x) { return to_unit_sphere(e, std::cos(e.angle), std::sin(e.angle), x); }
+Vec3 to_unit_sphere(const Ellipsoid& e, const Vec3& x) {
+  return to_unit_sphere(e, std::cos(e.angle), std::sin(e.angle), x);
+}
 
 bool inside(const Ellipsoid& e, double c, double s, const Vec3& p) {
   const Vec3 w = to_unit_sphere(e, c, s, sub(p, e.centre));
@@ -67,7 +69,8 @@ double chord_length(const Ellipsoid& e, const Vec3& o, const Vec3& d) {
 
 void check_ellipsoid(const Ellipsoid& e) {
   for (double a : e.semi_axes)
-    if (!(a > 0.0) || !std::isfinite(a)) fail(ErrorKind::Usage, "phantom: ellipsoid semi-axes must be positive and finite");
+    if (!(a > 0.0) || !std::isfinite(a))
+      fail(ErrorKind::Usage, "phantom: ellipsoid semi-axes must be positive and finite");
 }
 
 }  // namespace
@@ -83,7 +86,8 @@ double Phantom::value(const Vec3& p) const {
 double Phantom::line_integral(const Vec3& origin, const Vec3& direction) const {
   // ∫ f(o + t·d) dt. For |d| ≠ 1 the substitution t' = |d|·t gives (1/|d|) × the unit-speed integral.
   const double len = std::sqrt(dot(direction, direction));
-  if (!(len > 0.0) || !std::isfinite(len)) fail(ErrorKind::Usage, "phantom: line integral needs a non-zero, finite direction");
+  if (!(len > 0.0) || !std::isfinite(len))
+    fail(ErrorKind::Usage, "phantom: line integral needs a non-zero, finite direction");
   const Vec3 d{direction[0] / len, direction[1] / len, direction[2] / len};
   double sum = 0.0;
   for (const Ellipsoid& e : ellipsoids) {
@@ -155,16 +159,11 @@ Phantom shepp_logan_phantom(double extent) {
     double density, a, b, c, x0, y0, z0, phi_deg, psi_deg;
   };
   static constexpr Row kTable[] = {
-      {1.0, .6900, .920, .810, 0.0, 0.0, 0.0, 0.0, 0.0},
-      {-.8, .6624, .874, .780, 0.0, -.0184, 0.0, 0.0, 0.0},
-      {-.2, .1100, .310, .220, .22, 0.0, 0.0, -18.0, 10.0},
-      {-.2, .1600, .410, .280, -.22, 0.0, 0.0, 18.0, 10.0},
-      {.1, .2100, .250, .410, 0.0, .35, -.15, 0.0, 0.0},
-      {.1, .0460, .046, .050, 0.0, .1, .25, 0.0, 0.0},
-      {.1, .0460, .046, .050, 0.0, -.1, .25, 0.0, 0.0},
-      {.1, .0460, .023, .050, -.08, -.605, 0.0, 0.0, 0.0},
-      {.1, .0230, .023, .020, 0.0, -.606, 0.0, 0.0, 0.0},
-      {.1, .0230, .046, .020, .06, -.605, 0.0, 0.0, 0.0},
+      {1.0, .6900, .920, .810, 0.0, 0.0, 0.0, 0.0, 0.0},    {-.8, .6624, .874, .780, 0.0, -.0184, 0.0, 0.0, 0.0},
+      {-.2, .1100, .310, .220, .22, 0.0, 0.0, -18.0, 10.0}, {-.2, .1600, .410, .280, -.22, 0.0, 0.0, 18.0, 10.0},
+      {.1, .2100, .250, .410, 0.0, .35, -.15, 0.0, 0.0},    {.1, .0460, .046, .050, 0.0, .1, .25, 0.0, 0.0},
+      {.1, .0460, .046, .050, 0.0, -.1, .25, 0.0, 0.0},     {.1, .0460, .023, .050, -.08, -.605, 0.0, 0.0, 0.0},
+      {.1, .0230, .023, .020, 0.0, -.606, 0.0, 0.0, 0.0},   {.1, .0230, .046, .020, .06, -.605, 0.0, 0.0, 0.0},
   };
   const double scale = extent / 2.0;
   Phantom p;
@@ -291,8 +290,8 @@ bool parse_phantom_spec(const std::string& spec, Phantom& phantom, Volume& volum
     unsigned long long value = 0;
     const auto [end, ec] = std::from_chars(size.data(), size.data() + size.size(), value);
     if (size.empty() || ec != std::errc() || end != size.data() + size.size() || value < 8 || value > 1024)
-      fail(ErrorKind::Usage, "phantom spec '" + spec + "': size '" + std::string(size) +
-                                 "' must be an integer from 8 to 1024");
+      fail(ErrorKind::Usage,
+           "phantom spec '" + spec + "': size '" + std::string(size) + "' must be an integer from 8 to 1024");
     n = static_cast<std::size_t>(value);
   }
   const auto extent = static_cast<double>(n);
@@ -301,8 +300,8 @@ bool parse_phantom_spec(const std::string& spec, Phantom& phantom, Volume& volum
   } else if (name == "gaussians") {
     phantom = gaussians_phantom(extent);
   } else {
-    fail(ErrorKind::Usage, "phantom spec '" + spec + "': unknown phantom '" + std::string(name) +
-                               "' (known: shepp-logan, gaussians)");
+    fail(ErrorKind::Usage,
+         "phantom spec '" + spec + "': unknown phantom '" + std::string(name) + "' (known: shepp-logan, gaussians)");
   }
   volume = sample_phantom(phantom, {n, n, n}, {1.0, 1.0, 1.0});
   volume.source = spec;

@@ -38,7 +38,8 @@ double column_ffts(PlaneSpectra& in, const SpectrumGeometry& g, std::array<int, 
     fftwf_plan_with_nthreads(1);  // executed by many threads at once, each on its own columns
     int n = int(pz);
     auto* c = reinterpret_cast<fftwf_complex*>(column_work[0].get());
-    plan_z.reset(fftwf_plan_many_dft(1, &n, int(sx), c, nullptr, 1, int(pz), c, nullptr, 1, int(pz), FFTW_FORWARD, FFTW_ESTIMATE));
+    plan_z.reset(fftwf_plan_many_dft(1, &n, int(sx), c, nullptr, 1, int(pz), c, nullptr, 1, int(pz), FFTW_FORWARD,
+                                     FFTW_ESTIMATE));
     fftw_use_threads();
   }
   if (!plan_z) fail(ErrorKind::Other, "FFTW could not plan the preprocessing column FFT");
@@ -80,7 +81,8 @@ double column_ffts(PlaneSpectra& in, const SpectrumGeometry& g, std::array<int, 
   const long bx_n = long(g.scale_blocks[0]), by_n = long(g.scale_blocks[1]), bz_n = long(g.scale_blocks[2]);
   scales.assign(int16 ? g.scale_blocks[0] * g.scale_blocks[1] * g.scale_blocks[2] : 1, 0.0f);
   if (int16)
-    for (int t = 0; t < threads; ++t) slab_work.push_back(fftw_alloc<std::complex<float>>(std::size_t(sx) * slab_rows * sz));
+    for (int t = 0; t < threads; ++t)
+      slab_work.push_back(fftw_alloc<std::complex<float>>(std::size_t(sx) * slab_rows * sz));
   const long slabs = (sy + slab_rows - 1) / slab_rows;
 
 #pragma omp parallel num_threads(threads)
@@ -112,12 +114,14 @@ double column_ffts(PlaneSpectra& in, const SpectrumGeometry& g, std::array<int, 
         for (long k = 0; k < nz; ++k) {
           const std::complex<float>* plane = in.planes.get() + in.plane_complex * std::size_t(k);
           const long zk = to_z[std::size_t(k)];
-          for (long x = 0; x < sx; ++x) cols[std::size_t(x) * pz + zk] = plane[col_y[std::size_t(x)] * hx + col_x[std::size_t(x)]];
+          for (long x = 0; x < sx; ++x)
+            cols[std::size_t(x) * pz + zk] = plane[col_y[std::size_t(x)] * hx + col_x[std::size_t(x)]];
         }
         fftwf_execute_dft(plan_z.get(), reinterpret_cast<fftwf_complex*>(cols), reinterpret_cast<fftwf_complex*>(cols));
         for (long z = 0; z < sz; ++z) {
-          std::complex<float>* dst = int16 ? slab + std::size_t(sx) * (std::size_t(y - y0) + std::size_t(slab_rows) * std::size_t(z))
-                                           : out_f32 + std::size_t(sx) * (std::size_t(y) + std::size_t(sy) * std::size_t(z));
+          std::complex<float>* dst =
+              int16 ? slab + std::size_t(sx) * (std::size_t(y - y0) + std::size_t(slab_rows) * std::size_t(z))
+                    : out_f32 + std::size_t(sx) * (std::size_t(y) + std::size_t(sy) * std::size_t(z));
           for (long x = 0; x < sx; ++x) {
             const int r = col_conj[std::size_t(x)];
             const std::complex<double> a = cols[std::size_t(x) * pz + iz_tab[r][std::size_t(z)]];
@@ -136,7 +140,8 @@ double column_ffts(PlaneSpectra& in, const SpectrumGeometry& g, std::array<int, 
       std::fill(block_max.begin(), block_max.end(), 0.0);
       for (long z = 0; z < sz; ++z)
         for (long yy = 0; yy < rows; ++yy) {
-          const std::complex<float>* src = slab + std::size_t(sx) * (std::size_t(yy) + std::size_t(slab_rows) * std::size_t(z));
+          const std::complex<float>* src =
+              slab + std::size_t(sx) * (std::size_t(yy) + std::size_t(slab_rows) * std::size_t(z));
           double* bm = block_max.data() + (z / qz) * bx_n;
           for (long x = 0; x < sx; ++x) {
             double m = std::max(std::fabs(double(src[x].real())), std::fabs(double(src[x].imag())));
@@ -151,7 +156,8 @@ double column_ffts(PlaneSpectra& in, const SpectrumGeometry& g, std::array<int, 
         }
       for (long z = 0; z < sz; ++z)
         for (long yy = 0; yy < rows; ++yy) {
-          const std::complex<float>* src = slab + std::size_t(sx) * (std::size_t(yy) + std::size_t(slab_rows) * std::size_t(z));
+          const std::complex<float>* src =
+              slab + std::size_t(sx) * (std::size_t(yy) + std::size_t(slab_rows) * std::size_t(z));
           std::int16_t* dst = out_i16 + 2 * std::size_t(sx) * (std::size_t(y0 + yy) + std::size_t(sy) * std::size_t(z));
           const double* bm = block_max.data() + (z / qz) * bx_n;
           for (long x = 0; x < sx; ++x) {

@@ -13,7 +13,9 @@ namespace fwvr::detail {
 std::mutex& fftw_planner_mutex();
 void fftw_use_threads();  // idempotent; uses the OpenMP thread count
 
-struct FftwFree { void operator()(void* p) const { fftwf_free(p); } };
+struct FftwFree {
+  void operator()(void* p) const { fftwf_free(p); }
+};
 template <typename T>
 using FftwBuffer = std::unique_ptr<T[], FftwFree>;
 template <typename T>
@@ -23,7 +25,11 @@ FftwBuffer<T> fftw_alloc(std::size_t count) {
   return FftwBuffer<T>(static_cast<T*>(p));
 }
 
-struct FftwPlanDeleter { void operator()(fftwf_plan p) const { if (p) fftwf_destroy_plan(p); } };
+struct FftwPlanDeleter {
+  void operator()(fftwf_plan p) const {
+    if (p) fftwf_destroy_plan(p);
+  }
+};
 using FftwPlan = std::unique_ptr<std::remove_pointer_t<fftwf_plan>, FftwPlanDeleter>;
 
 }  // namespace fwvr::detail

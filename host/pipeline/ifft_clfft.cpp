@@ -27,7 +27,10 @@ struct ClfftLibrary {
   ~ClfftLibrary() { clfftTeardown(); }
 };
 void ensure_clfft() { static ClfftLibrary library; }
-std::mutex& clfft_mutex() { static std::mutex m; return m; }
+std::mutex& clfft_mutex() {
+  static std::mutex m;
+  return m;
+}
 
 class ClfftInverse final : public InverseFft2d {
  public:
@@ -43,7 +46,8 @@ class ClfftInverse final : public InverseFft2d {
     std::size_t out_strides[2] = {1, std::size_t(size)};
     check_clfft(clfftSetPlanInStride(plan_, CLFFT_2D, in_strides), "clfftSetPlanInStride");
     check_clfft(clfftSetPlanOutStride(plan_, CLFFT_2D, out_strides), "clfftSetPlanOutStride");
-    check_clfft(clfftSetPlanDistance(plan_, std::size_t(size / 2 + 1) * size, std::size_t(size) * size), "clfftSetPlanDistance");
+    check_clfft(clfftSetPlanDistance(plan_, std::size_t(size / 2 + 1) * size, std::size_t(size) * size),
+                "clfftSetPlanDistance");
     check_clfft(clfftSetPlanScale(plan_, CLFFT_BACKWARD, 1.0f), "clfftSetPlanScale");
     cl_command_queue q = device.queue.get();
     check_clfft(clfftBakePlan(plan_, 1, &q, nullptr, nullptr), "clfftBakePlan");
@@ -66,22 +70,24 @@ class ClfftInverse final : public InverseFft2d {
     t0 = Clock::now();
     std::size_t buffer_origin[3] = {0, 0, 0}, host_origin[3] = {0, 0, 0};
     std::size_t region[3] = {sizeof(float) * image.width, std::size_t(image.height), 1};
-    cl::check(clEnqueueReadBufferRect(q, result_.get(), CL_TRUE, buffer_origin, host_origin, region, sizeof(float) * size_, 0,
-                                      sizeof(float) * image.width, 0, image.pixels.data(), 0, nullptr, nullptr),
-              "clEnqueueReadBufferRect(image)");
+    cl::check(
+        clEnqueueReadBufferRect(q, result_.get(), CL_TRUE, buffer_origin, host_origin, region, sizeof(float) * size_, 0,
+                                sizeof(float) * image.width, 0, image.pixels.data(), 0, nullptr, nullptr),
+        "clEnqueueReadBufferRect(image)");
     times.crop_ms += std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
   }
 
   // Device to device: the transform and the crop are enqueued behind each other on the
   // in-order queue, and nothing is waited for.
-  cl::Event execute_to_buffer(cl_mem slice, std::size_t row_stride, int width, int height, cl_mem out, std::size_t offset,
-                              FrameTimes&) override {
+  cl::Event execute_to_buffer(cl_mem slice, std::size_t row_stride, int width, int height, cl_mem out,
+                              std::size_t offset, FrameTimes&) override {
     enqueue_transform(slice, row_stride);
     std::size_t src_origin[3] = {0, 0, 0}, dst_origin[3] = {offset, 0, 0};
     std::size_t region[3] = {sizeof(float) * std::size_t(width), std::size_t(height), 1};
     cl::Event done;
-    cl::check(clEnqueueCopyBufferRect(device_.queue.get(), result_.get(), out, src_origin, dst_origin, region, sizeof(float) * size_, 0,
-                                      sizeof(float) * std::size_t(width), 0, 0, nullptr, done.out()),
+    cl::check(clEnqueueCopyBufferRect(device_.queue.get(), result_.get(), out, src_origin, dst_origin, region,
+                                      sizeof(float) * size_, 0, sizeof(float) * std::size_t(width), 0, 0, nullptr,
+                                      done.out()),
               "clEnqueueCopyBufferRect(image)");
     return done;
   }
@@ -96,12 +102,15 @@ class ClfftInverse final : public InverseFft2d {
     const std::size_t half = std::size_t(size_ / 2 + 1);
     if (row_stride != half) {
       // clFFT may overwrite a real transform's input: gather the half-plane into a copy.
-      if (!half_copy_) half_copy_ = create_buffer(device_, CL_MEM_READ_WRITE, half * size_ * sizeof(cl_float2), "inverse FFT input copy");
+      if (!half_copy_)
+        half_copy_ =
+            create_buffer(device_, CL_MEM_READ_WRITE, half * size_ * sizeof(cl_float2), "inverse FFT input copy");
       std::size_t src_origin[3] = {0, 0, 0}, dst_origin[3] = {0, 0, 0};
       std::size_t region[3] = {half * sizeof(cl_float2), std::size_t(size_), 1};
-      cl::check(clEnqueueCopyBufferRect(q, slice, half_copy_.get(), src_origin, dst_origin, region, row_stride * sizeof(cl_float2), 0,
-                                        half * sizeof(cl_float2), 0, 0, nullptr, nullptr),
-                "clEnqueueCopyBufferRect(inverse FFT input)");
+      cl::check(
+          clEnqueueCopyBufferRect(q, slice, half_copy_.get(), src_origin, dst_origin, region,
+                                  row_stride * sizeof(cl_float2), 0, half * sizeof(cl_float2), 0, 0, nullptr, nullptr),
+          "clEnqueueCopyBufferRect(inverse FFT input)");
       slice = half_copy_.get();
     }
     check_clfft(clfftEnqueueTransform(plan_, CLFFT_BACKWARD, 1, &q, 0, nullptr, nullptr, &slice, &out, temp_.get()),
@@ -122,8 +131,8 @@ cl::Event InverseFft2d::execute_to_buffer(cl_mem input, std::size_t row_stride, 
   Image image(width, height);
   execute(input, row_stride, image, times);
   cl::Event done;
-  cl::check(clEnqueueWriteBuffer(device_.queue.get(), out, CL_TRUE, offset, image.pixels.size() * sizeof(float), image.pixels.data(), 0,
-                                 nullptr, done.out()),
+  cl::check(clEnqueueWriteBuffer(device_.queue.get(), out, CL_TRUE, offset, image.pixels.size() * sizeof(float),
+                                 image.pixels.data(), 0, nullptr, done.out()),
             "clEnqueueWriteBuffer(image)");
   return done;
 }

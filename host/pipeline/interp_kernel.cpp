@@ -9,11 +9,19 @@
 namespace fwvr {
 
 namespace {
-struct InterpEntry { Interp interp; const char* name; int width; int type; };
-constexpr std::array<InterpEntry, 7> kInterps{{
-    {Interp::nearest, "nearest", 1, 0}, {Interp::trilinear, "trilinear", 2, 1}, {Interp::keys, "keys", 4, 2},
-    {Interp::bspline3, "bspline3", 4, 3}, {Interp::es4, "es4", 4, 4}, {Interp::es6, "es6", 6, 4},
-    {Interp::es8, "es8", 8, 4}}};
+struct InterpEntry {
+  Interp interp;
+  const char* name;
+  int width;
+  int type;
+};
+constexpr std::array<InterpEntry, 7> kInterps{{{Interp::nearest, "nearest", 1, 0},
+                                               {Interp::trilinear, "trilinear", 2, 1},
+                                               {Interp::keys, "keys", 4, 2},
+                                               {Interp::bspline3, "bspline3", 4, 3},
+                                               {Interp::es4, "es4", 4, 4},
+                                               {Interp::es6, "es6", 6, 4},
+                                               {Interp::es8, "es8", 8, 4}}};
 const InterpEntry& entry(Interp interp) {
   for (auto& e : kInterps)
     if (e.interp == interp) return e;
@@ -40,9 +48,12 @@ FftBackend parse_fft_backend(const std::string& name) {
 }
 std::string fft_backend_name(FftBackend backend) {
   switch (backend) {
-    case FftBackend::clfft: return "clfft";
-    case FftBackend::fftw: return "fftw";
-    default: return "auto";
+    case FftBackend::clfft:
+      return "clfft";
+    case FftBackend::fftw:
+      return "fftw";
+    default:
+      return "auto";
   }
 }
 
@@ -70,15 +81,20 @@ InterpKernel make_interp_kernel(Interp interp, double oversampling) {
 double InterpKernel::weight(double t) const {
   double a = std::fabs(t);
   switch (type) {
-    case 0: return a < 0.5 ? 1.0 : (a == 0.5 ? 0.5 : 0.0);
-    case 1: return a < 1.0 ? 1.0 - a : 0.0;
+    case 0:
+      return a < 0.5 ? 1.0 : (a == 0.5 ? 0.5 : 0.0);
+    case 1:
+      return a < 1.0 ? 1.0 - a : 0.0;
     case 2:
       if (a < 1.0) return (1.5 * a - 2.5) * a * a + 1.0;
       if (a < 2.0) return ((-0.5 * a + 2.5) * a - 4.0) * a + 2.0;
       return 0.0;
     case 3:
       if (a < 1.0) return (0.5 * a - 1.0) * a * a + 2.0 / 3.0;
-      if (a < 2.0) { double b = 2.0 - a; return b * b * b / 6.0; }
+      if (a < 2.0) {
+        double b = 2.0 - a;
+        return b * b * b / 6.0;
+      }
       return 0.0;
     default: {
       double z = 2.0 * a / width;

@@ -25,8 +25,8 @@ std::size_t scale_blocks(int rows, int cols, int block) {
   return std::size_t(b.nby) * std::size_t(b.nbx);
 }
 
-void quantise_int16(const std::complex<float>* values, int arrays, int rows, int cols, int block, std::vector<std::int16_t>& q,
-                    std::vector<float>& scales) {
+void quantise_int16(const std::complex<float>* values, int arrays, int rows, int cols, int block,
+                    std::vector<std::int16_t>& q, std::vector<float>& scales) {
   const Blocking b = blocking(rows, cols, block);
   const std::size_t plane = std::size_t(rows) * cols, per_array = std::size_t(b.nby) * b.nbx;
   q.assign(2 * plane * std::size_t(arrays), 0);

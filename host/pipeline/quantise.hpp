@@ -25,8 +25,8 @@ std::size_t scale_blocks(int rows, int cols, int block);
 
 // Quantises `arrays` planes of rows × cols values into q (2 int16 per value) and the
 // per-block scales (arrays × scale_blocks each).
-void quantise_int16(const std::complex<float>* values, int arrays, int rows, int cols, int block, std::vector<std::int16_t>& q,
-                    std::vector<float>& scales);
+void quantise_int16(const std::complex<float>* values, int arrays, int rows, int cols, int block,
+                    std::vector<std::int16_t>& q, std::vector<float>& scales);
 // Σ over every value of s², s being the scale of the value's block (a value's quantisation
 // error is bounded by a multiple of its scale).
 double sum_of_squared_scales(const float* scales, int arrays, int rows, int cols, int block);

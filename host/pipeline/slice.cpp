@@ -29,7 +29,8 @@ int slice_grid_size(const SpectrumGeometry& spectrum, const ImageGeometry& image
 }
 
 SliceExtractor::SliceExtractor(DeviceState& device, const DeviceSpectrum& spectrum)
-    : device_(device), spectrum_(spectrum),
+    : device_(device),
+      spectrum_(spectrum),
       kernel_(device.kernel("slice_extract.cl", spectrum.build_options(), "extract_slice")) {}
 
 void SliceExtractor::ensure_tables(int size) {
@@ -61,16 +62,27 @@ SliceTables make_slice_tables(const SpectrumGeometry& g, const View& view, const
   // A cropped box centred at c: G(ω) = e^{-2πi ω·c} G_box(ω), and ω = δω (m u + n v), so
   // the ramp splits exactly into a column factor and a row factor.
   double cu = 0, cv = 0;
-  for (int a = 0; a < 3; ++a) { cu += u[a] * g.box_centre[a]; cv += v[a] * g.box_centre[a]; }
+  for (int a = 0; a < 3; ++a) {
+    cu += u[a] * g.box_centre[a];
+    cv += v[a] * g.box_centre[a];
+  }
   std::size_t n = std::size_t(M) + 1;
   SliceTables t;
-  t.col_bin.resize(n); t.row_bin.resize(n); t.col_frac.resize(n); t.row_frac.resize(n); t.col_phase.resize(n); t.row_phase.resize(n);
+  t.col_bin.resize(n);
+  t.row_bin.resize(n);
+  t.col_frac.resize(n);
+  t.row_frac.resize(n);
+  t.col_phase.resize(n);
+  t.row_phase.resize(n);
   auto split = [](const std::array<double, 3>& k, double s, cl_int4& bin, cl_float4& frac) {
     for (int a = 0; a < 3; ++a) {
       double x = k[a] * s;
       double f = std::floor(x);
       float fr = static_cast<float>(x - f);
-      if (fr >= 1.0f) { fr = 0.0f; f += 1.0; }
+      if (fr >= 1.0f) {
+        fr = 0.0f;
+        f += 1.0;
+      }
       bin.s[a] = static_cast<cl_int>(f);
       frac.s[a] = fr;
     }
@@ -103,13 +115,23 @@ cl::Event SliceExtractor::enqueue(const View& view, const SliceGrid& grid, cl_me
   const SliceTables& t = tables_;
   std::size_t n = std::size_t(M) + 1;
   cl_command_queue q = device_.queue.get();
-  cl::check(clEnqueueWriteBuffer(q, col_bin_.get(), CL_FALSE, 0, n * sizeof(cl_int4), t.col_bin.data(), 0, nullptr, nullptr), "clEnqueueWriteBuffer(tables)");
-  cl::check(clEnqueueWriteBuffer(q, row_bin_.get(), CL_FALSE, 0, n * sizeof(cl_int4), t.row_bin.data(), 0, nullptr, nullptr), "clEnqueueWriteBuffer(tables)");
-  cl::check(clEnqueueWriteBuffer(q, col_frac_.get(), CL_FALSE, 0, n * sizeof(cl_float4), t.col_frac.data(), 0, nullptr, nullptr), "clEnqueueWriteBuffer(tables)");
-  cl::check(clEnqueueWriteBuffer(q, row_frac_.get(), CL_FALSE, 0, n * sizeof(cl_float4), t.row_frac.data(), 0, nullptr, nullptr), "clEnqueueWriteBuffer(tables)");
-  cl::check(clEnqueueWriteBuffer(q, col_phase_.get(), CL_FALSE, 0, n * sizeof(cl_float2), t.col_phase.data(), 0, nullptr, nullptr), "clEnqueueWriteBuffer(tables)");
-  cl::check(clEnqueueWriteBuffer(q, row_phase_.get(), CL_FALSE, 0, n * sizeof(cl_float2), t.row_phase.data(), 0, nullptr,
-                                 tables_written_.out()),
+  cl::check(
+      clEnqueueWriteBuffer(q, col_bin_.get(), CL_FALSE, 0, n * sizeof(cl_int4), t.col_bin.data(), 0, nullptr, nullptr),
+      "clEnqueueWriteBuffer(tables)");
+  cl::check(
+      clEnqueueWriteBuffer(q, row_bin_.get(), CL_FALSE, 0, n * sizeof(cl_int4), t.row_bin.data(), 0, nullptr, nullptr),
+      "clEnqueueWriteBuffer(tables)");
+  cl::check(clEnqueueWriteBuffer(q, col_frac_.get(), CL_FALSE, 0, n * sizeof(cl_float4), t.col_frac.data(), 0, nullptr,
+                                 nullptr),
+            "clEnqueueWriteBuffer(tables)");
+  cl::check(clEnqueueWriteBuffer(q, row_frac_.get(), CL_FALSE, 0, n * sizeof(cl_float4), t.row_frac.data(), 0, nullptr,
+                                 nullptr),
+            "clEnqueueWriteBuffer(tables)");
+  cl::check(clEnqueueWriteBuffer(q, col_phase_.get(), CL_FALSE, 0, n * sizeof(cl_float2), t.col_phase.data(), 0,
+                                 nullptr, nullptr),
+            "clEnqueueWriteBuffer(tables)");
+  cl::check(clEnqueueWriteBuffer(q, row_phase_.get(), CL_FALSE, 0, n * sizeof(cl_float2), t.row_phase.data(), 0,
+                                 nullptr, tables_written_.out()),
             "clEnqueueWriteBuffer(tables)");
 
   auto origin = spectrum_.origin();
@@ -118,7 +140,8 @@ cl::Event SliceExtractor::enqueue(const View& view, const SliceGrid& grid, cl_me
   cl_int4 half = {{cl_int(g.padded[0] / 2), cl_int(g.padded[1] / 2), cl_int(g.padded[2] / 2), 0}};
   cl_kernel k = kernel_.get();
   cl_mem spec = spectrum_.buffer.get();
-  cl_mem bufs[6] = {col_bin_.get(), col_frac_.get(), row_bin_.get(), row_frac_.get(), col_phase_.get(), row_phase_.get()};
+  cl_mem bufs[6] = {col_bin_.get(),  col_frac_.get(),  row_bin_.get(),
+                    row_frac_.get(), col_phase_.get(), row_phase_.get()};
   cl_int m_arg = M;
   cl_mem scales = spectrum_.scales.get();
   cl_int4 nblk = {{cl_int(g.scale_blocks[0]), cl_int(g.scale_blocks[1]), cl_int(g.scale_blocks[2]), 0}};

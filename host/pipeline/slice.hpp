@@ -39,8 +39,8 @@ SliceTables make_slice_tables(const SpectrumGeometry& spectrum, const View& view
 
 // The same extraction as kernels/slice_extract.cl, as a plain C++/OpenMP loop over the
 // host-visible spectrum: the roofline proxy of the benchmarks and a cross-check in tests.
-void extract_slice_host(const std::complex<float>* spectrum, const SpectrumGeometry& geometry, const InterpKernel& kernel,
-                        const SliceTables& tables, int size, std::complex<float>* out);
+void extract_slice_host(const std::complex<float>* spectrum, const SpectrumGeometry& geometry,
+                        const InterpKernel& kernel, const SliceTables& tables, int size, std::complex<float>* out);
 // The int16 storage: `spectrum` holds (re, im) int16 pairs, `scales` one float per block.
 void extract_slice_host(const std::int16_t* spectrum, const float* scales, const SpectrumGeometry& geometry,
                         const InterpKernel& kernel, const SliceTables& tables, int size, std::complex<float>* out);

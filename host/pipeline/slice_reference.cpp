@@ -12,7 +12,9 @@
 namespace fwvr::detail {
 namespace {
 
-struct Short2 { std::int16_t re, im; };
+struct Short2 {
+  std::int16_t re, im;
+};
 
 template <int KW, int KTYPE>
 inline float tap_weight(float t, float beta, float norm) {
@@ -27,7 +29,10 @@ inline float tap_weight(float t, float beta, float norm) {
     return 0.0f;
   } else if constexpr (KTYPE == 3) {
     if (a < 1.0f) return (0.5f * a - 1.0f) * a * a + 2.0f / 3.0f;
-    if (a < 2.0f) { float b = 2.0f - a; return b * b * b / 6.0f; }
+    if (a < 2.0f) {
+      float b = 2.0f - a;
+      return b * b * b / 6.0f;
+    }
     return 0.0f;
   } else {
     float z = 2.0f * a / float(KW);
@@ -38,8 +43,10 @@ inline float tap_weight(float t, float beta, float norm) {
 
 template <int KW>
 inline int first_tap(int i, float f) {
-  if constexpr (KW == 1) return f < 0.5f ? i : i + 1;
-  else return i - KW / 2 + 1;
+  if constexpr (KW == 1)
+    return f < 0.5f ? i : i + 1;
+  else
+    return i - KW / 2 + 1;
 }
 
 inline float band_weight(int i, float f, int nyq) {
@@ -49,7 +56,22 @@ inline float band_weight(int i, float f, int nyq) {
   return 1.0f;
 }
 
-struct Layout { int ext[3]; int origin[3]; int nyq[3]; int qb[3]; int nblk[3]; const float* scales; };
+struct Layout {
+  int ext[3];
+  int origin[3];
+  int nyq[3];
+  int qb[3];
+  int nblk[3];
+  const float* scales;
+};
+
+// A fraction that reached 1 moves on to the next bin (sums of table entries, mirrored points).
+inline void carry(int& bin, float& frac) {
+  if (frac >= 1.0f) {
+    frac -= 1.0f;
+    bin += 1;
+  }
+}
 
 // Storage: float32 (std::complex<float>) or int16 (pairs of int16_t, dequantised per block).
 template <int KW, int KTYPE, typename Bin>
@@ -61,12 +83,15 @@ std::complex<float> sample_point(const Bin* spec, const Layout& L, float beta, f
   float conj_sign = 1.0f;
   if (float(ix) + fx < 0.0f) {
     conj_sign = -1.0f;
-    ix = -ix - 1; fx = 1.0f - fx;
-    iy = -iy - 1; fy = 1.0f - fy;
-    iz = -iz - 1; fz = 1.0f - fz;
-    if (fx >= 1.0f) { fx -= 1.0f; ix += 1; }
-    if (fy >= 1.0f) { fy -= 1.0f; iy += 1; }
-    if (fz >= 1.0f) { fz -= 1.0f; iz += 1; }
+    ix = -ix - 1;
+    fx = 1.0f - fx;
+    iy = -iy - 1;
+    fy = 1.0f - fy;
+    iz = -iz - 1;
+    fz = 1.0f - fz;
+    carry(ix, fx);
+    carry(iy, fy);
+    carry(iz, fz);
   }
   int bx = first_tap<KW>(ix, fx), by = first_tap<KW>(iy, fy), bz = first_tap<KW>(iz, fz);
   float wx[KW], wy[KW], wz[KW];
@@ -76,7 +101,8 @@ std::complex<float> sample_point(const Bin* spec, const Layout& L, float beta, f
     wz[t] = tap_weight<KW, KTYPE>(float(iz - bz - t) + fz, beta, norm);
   }
   float ar = 0, ai = 0;
-  const Bin* base = spec + (bx + L.origin[0]) + std::ptrdiff_t(L.ext[0]) * ((by + L.origin[1]) + std::ptrdiff_t(L.ext[1]) * (bz + L.origin[2]));
+  const Bin* base = spec + (bx + L.origin[0]) +
+                    std::ptrdiff_t(L.ext[0]) * ((by + L.origin[1]) + std::ptrdiff_t(L.ext[1]) * (bz + L.origin[2]));
   int xb[KW], yb[KW], zb[KW];
   if constexpr (kInt16)
     for (int t = 0; t < KW; ++t) {
@@ -93,14 +119,20 @@ std::complex<float> sample_point(const Bin* spec, const Layout& L, float beta, f
         const float* srow = L.scales + std::ptrdiff_t(L.nblk[0]) * (yb[b] + std::ptrdiff_t(L.nblk[1]) * zb[c]);
         for (int a = 0; a < KW; ++a) {
           float w = wx[a] * srow[xb[a]];
-          lr += w * float(row[a].re); li += w * float(row[a].im);
+          lr += w * float(row[a].re);
+          li += w * float(row[a].im);
         }
       } else {
-        for (int a = 0; a < KW; ++a) { lr += wx[a] * row[a].real(); li += wx[a] * row[a].imag(); }
+        for (int a = 0; a < KW; ++a) {
+          lr += wx[a] * row[a].real();
+          li += wx[a] * row[a].imag();
+        }
       }
-      pr += wy[b] * lr; pi += wy[b] * li;
+      pr += wy[b] * lr;
+      pi += wy[b] * li;
     }
-    ar += wz[c] * pr; ai += wz[c] * pi;
+    ar += wz[c] * pr;
+    ai += wz[c] * pi;
   }
   return {band * ar, band * ai * conj_sign};
 }
@@ -123,9 +155,9 @@ void run(const Bin* spec, const Layout& L, float beta, float norm, const SliceTa
           const auto &cf = t.col_frac[mm + M / 2], &rf = t.row_frac[nn + M / 2];
           int ix = cb.s[0] + rb.s[0], iy = cb.s[1] + rb.s[1], iz = cb.s[2] + rb.s[2];
           float fx = cf.s[0] + rf.s[0], fy = cf.s[1] + rf.s[1], fz = cf.s[2] + rf.s[2];
-          if (fx >= 1.0f) { fx -= 1.0f; ix += 1; }
-          if (fy >= 1.0f) { fy -= 1.0f; iy += 1; }
-          if (fz >= 1.0f) { fz -= 1.0f; iz += 1; }
+          carry(ix, fx);
+          carry(iy, fy);
+          carry(iz, fz);
           std::complex<float> g = sample_point<KW, KTYPE, Bin>(spec, L, beta, norm, ix, fx, iy, fy, iz, fz);
           const auto &pc = t.col_phase[mm + M / 2], &pr = t.row_phase[nn + M / 2];
           std::complex<float> phase = std::complex<float>(pc.s[0], pc.s[1]) * std::complex<float>(pr.s[0], pr.s[1]);
@@ -151,13 +183,20 @@ void dispatch(const Bin* spectrum, const float* scales, const SpectrumGeometry& 
            scales};
   float beta = float(kernel.beta), norm = float(kernel.norm);
   switch (kernel.interp) {
-    case Interp::nearest: return run<1, 0>(spectrum, L, beta, norm, tables, size, out);
-    case Interp::trilinear: return run<2, 1>(spectrum, L, beta, norm, tables, size, out);
-    case Interp::keys: return run<4, 2>(spectrum, L, beta, norm, tables, size, out);
-    case Interp::bspline3: return run<4, 3>(spectrum, L, beta, norm, tables, size, out);
-    case Interp::es4: return run<4, 4>(spectrum, L, beta, norm, tables, size, out);
-    case Interp::es6: return run<6, 4>(spectrum, L, beta, norm, tables, size, out);
-    case Interp::es8: return run<8, 4>(spectrum, L, beta, norm, tables, size, out);
+    case Interp::nearest:
+      return run<1, 0>(spectrum, L, beta, norm, tables, size, out);
+    case Interp::trilinear:
+      return run<2, 1>(spectrum, L, beta, norm, tables, size, out);
+    case Interp::keys:
+      return run<4, 2>(spectrum, L, beta, norm, tables, size, out);
+    case Interp::bspline3:
+      return run<4, 3>(spectrum, L, beta, norm, tables, size, out);
+    case Interp::es4:
+      return run<4, 4>(spectrum, L, beta, norm, tables, size, out);
+    case Interp::es6:
+      return run<6, 4>(spectrum, L, beta, norm, tables, size, out);
+    case Interp::es8:
+      return run<8, 4>(spectrum, L, beta, norm, tables, size, out);
   }
   fail(ErrorKind::Other, "internal: unknown interpolation kernel");
 }
@@ -165,12 +204,13 @@ void dispatch(const Bin* spectrum, const float* scales, const SpectrumGeometry& 
 
 void extract_slice_host(const std::complex<float>* spectrum, const SpectrumGeometry& g, const InterpKernel& kernel,
                         const SliceTables& tables, int size, std::complex<float>* out) {
-  if (g.precision != Precision::float32) fail(ErrorKind::Other, "internal: float32 reference called on an int16 spectrum");
+  if (g.precision != Precision::float32)
+    fail(ErrorKind::Other, "internal: float32 reference called on an int16 spectrum");
   dispatch(spectrum, nullptr, g, kernel, tables, size, out);
 }
 
-void extract_slice_host(const std::int16_t* spectrum, const float* scales, const SpectrumGeometry& g, const InterpKernel& kernel,
-                        const SliceTables& tables, int size, std::complex<float>* out) {
+void extract_slice_host(const std::int16_t* spectrum, const float* scales, const SpectrumGeometry& g,
+                        const InterpKernel& kernel, const SliceTables& tables, int size, std::complex<float>* out) {
   if (g.precision != Precision::int16) fail(ErrorKind::Other, "internal: int16 reference called on a float32 spectrum");
   dispatch(reinterpret_cast<const Short2*>(spectrum), scales, g, kernel, tables, size, out);
 }

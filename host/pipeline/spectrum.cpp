@@ -4,16 +4,16 @@
 
 #include "cl/cl_error.hpp"
 #include "fwvr/error.hpp"
-#include "pipeline/spectrum.hpp"
 #include "fwvr/validation.hpp"
+#include "pipeline/spectrum.hpp"
 
 namespace fwvr::detail {
 
 std::string DeviceSpectrum::build_options() const {
   std::string o = kernel.build_options();
   if (geometry.precision == Precision::int16)
-    o += " -DPRECISION_INT16=1 -DQBX=" + std::to_string(geometry.quant_block[0]) + " -DQBY=" + std::to_string(geometry.quant_block[1]) +
-         " -DQBZ=" + std::to_string(geometry.quant_block[2]);
+    o += " -DPRECISION_INT16=1 -DQBX=" + std::to_string(geometry.quant_block[0]) +
+         " -DQBY=" + std::to_string(geometry.quant_block[1]) + " -DQBZ=" + std::to_string(geometry.quant_block[2]);
   return o;
 }
 
@@ -32,12 +32,12 @@ DeviceSpectrum build_device_spectrum(DeviceState& device, const Volume& volume, 
     require_fits(out.plan);
   }
   if (volume.voxels.size() != volume.count())
-    fail(ErrorKind::Data, volume.source + ": " + std::to_string(volume.voxels.size()) + " voxels for dims of " + std::to_string(volume.count()));
+    fail(ErrorKind::Data, volume.source + ": " + std::to_string(volume.voxels.size()) + " voxels for dims of " +
+                              std::to_string(volume.count()));
   validation::check_volume_values(volume);
   double oversampling = 1e9;
   for (int a = 0; a < 3; ++a) oversampling = std::min(oversampling, double(g.padded[a]) / double(g.box[a]));
   out.kernel = make_interp_kernel(options.interp, oversampling);
-
 
   PlaneSpectra planes = weight_pad_planes(volume, g, out.kernel, options);
   out.times.weight_pad_ms = planes.ms;

@@ -22,9 +22,11 @@ std::size_t fast_size_multiple(std::size_t n, std::size_t multiple);
 SpectrumGeometry plan_spectrum_box(const Volume& volume, std::array<std::size_t, 3> box_offset,
                                    std::array<std::size_t, 3> box, const SpectrumOptions& options);
 // Bounding box of |v| > threshold (whole volume if none), at least 2 voxels per axis.
-void content_box(const Volume& volume, float threshold, std::array<std::size_t, 3>& offset, std::array<std::size_t, 3>& box);
+void content_box(const Volume& volume, float threshold, std::array<std::size_t, 3>& offset,
+                 std::array<std::size_t, 3>& box);
 // The memory plan for a spectrum geometry (the library's own numbers).
-MemoryPlan plan_memory(const SpectrumGeometry& g, std::size_t volume_voxels, const ImageGeometry& image, const DeviceInfo& device);
+MemoryPlan plan_memory(const SpectrumGeometry& g, std::size_t volume_voxels, const ImageGeometry& image,
+                       const DeviceInfo& device);
 // "123 MiB" / "12.5 GiB": the memory plan's unit in messages.
 std::string mib(std::size_t bytes);
 // Throws Error(plan.problem_kind) with plan.problem when the plan does not fit.
@@ -57,9 +59,12 @@ struct DeviceSpectrum {
 // n = i - ⌊N/2⌋ the (wrapped) index in the padded array and δ = 1/2 for even N.
 struct AxisLayout {
   long n_size, p_size;
-  double delta;   // 0 or 1/2
-  double sign;    // G(k + P) = sign · G(k): -1 for even N (half-integer positions)
-  long to_array(long i) const { long n = i - n_size / 2; return n < 0 ? n + p_size : n; }
+  double delta;  // 0 or 1/2
+  double sign;   // G(k + P) = sign · G(k): -1 for even N (half-integer positions)
+  long to_array(long i) const {
+    long n = i - n_size / 2;
+    return n < 0 ? n + p_size : n;
+  }
   double position(long i) const { return static_cast<double>(i - n_size / 2) + delta; }
 };
 
@@ -68,12 +73,11 @@ inline AxisLayout axis_layout(std::size_t n, std::size_t p) {
   return {static_cast<long>(n), static_cast<long>(p), even ? 0.5 : 0.0, even ? -1.0 : 1.0};
 }
 
-
 // Output of stage 1: the 2-D spectra of the box's weighted, padded z-planes.
 struct PlaneSpectra {
   std::array<AxisLayout, 3> axes;
-  long hx = 0;                   // complex columns of the r2c output, P_x/2 + 1
-  std::size_t plane_complex = 0; // hx · P_y values per plane
+  long hx = 0;                             // complex columns of the r2c output, P_x/2 + 1
+  std::size_t plane_complex = 0;           // hx · P_y values per plane
   FftwBuffer<std::complex<float>> planes;  // [box z][P_y][hx]
   double ms = 0;
 };

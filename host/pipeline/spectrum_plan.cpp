@@ -16,9 +16,9 @@
 
 #include "cl/cl_error.hpp"
 #include "fwvr/error.hpp"
+#include "fwvr/validation.hpp"
 #include "pipeline/fftw_util.hpp"
 #include "pipeline/slice.hpp"
-#include "fwvr/validation.hpp"
 
 namespace fwvr {
 
@@ -41,19 +41,18 @@ bool smooth_2357(std::size_t n) {
 }
 
 // Byte counts in double, so absurd dimensions cannot overflow; saturated on the way out.
-std::size_t to_bytes(double b) {
-  return b >= 1.8e19 ? std::size_t(-1) : static_cast<std::size_t>(b);
-}
+std::size_t to_bytes(double b) { return b >= 1.8e19 ? std::size_t(-1) : static_cast<std::size_t>(b); }
 }  // namespace
 
 std::string mib(std::size_t b) {
   std::ostringstream s;
   double m = double(b) / (1024.0 * 1024.0);
-  if (m >= 10240) s << std::fixed << std::setprecision(1) << m / 1024.0 << " GiB";
-  else s << static_cast<long long>(std::ceil(m)) << " MiB";
+  if (m >= 10240)
+    s << std::fixed << std::setprecision(1) << m / 1024.0 << " GiB";
+  else
+    s << static_cast<long long>(std::ceil(m)) << " MiB";
   return s.str();
 }
-
 
 std::size_t fast_size_multiple(std::size_t n, std::size_t multiple) {
   std::size_t m = (n + multiple - 1) / multiple * multiple;
@@ -62,7 +61,8 @@ std::size_t fast_size_multiple(std::size_t n, std::size_t multiple) {
 }
 std::size_t fast_even_size(std::size_t n) { return fast_size_multiple(std::max<std::size_t>(n, 2), 2); }
 
-void content_box(const Volume& volume, float threshold, std::array<std::size_t, 3>& offset, std::array<std::size_t, 3>& box) {
+void content_box(const Volume& volume, float threshold, std::array<std::size_t, 3>& offset,
+                 std::array<std::size_t, 3>& box) {
   const long nx = long(volume.dims[0]), ny = long(volume.dims[1]), nz = long(volume.dims[2]);
   long lo[3] = {nx, ny, nz}, hi[3] = {-1, -1, -1};
 #pragma omp parallel
@@ -74,23 +74,40 @@ void content_box(const Volume& volume, float threshold, std::array<std::size_t, 
         const float* line = volume.voxels.data() + nx * (j + ny * k);
         long first = -1, last = -1;
         for (long i = 0; i < nx; ++i)
-          if (std::fabs(line[i]) > threshold) { first = i; break; }
+          if (std::fabs(line[i]) > threshold) {
+            first = i;
+            break;
+          }
         if (first < 0) continue;
         for (long i = nx - 1; i >= first; --i)
-          if (std::fabs(line[i]) > threshold) { last = i; break; }
-        tlo[0] = std::min(tlo[0], first); thi[0] = std::max(thi[0], last);
-        tlo[1] = std::min(tlo[1], j); thi[1] = std::max(thi[1], j);
-        tlo[2] = std::min(tlo[2], k); thi[2] = std::max(thi[2], k);
+          if (std::fabs(line[i]) > threshold) {
+            last = i;
+            break;
+          }
+        tlo[0] = std::min(tlo[0], first);
+        thi[0] = std::max(thi[0], last);
+        tlo[1] = std::min(tlo[1], j);
+        thi[1] = std::max(thi[1], j);
+        tlo[2] = std::min(tlo[2], k);
+        thi[2] = std::max(thi[2], k);
       }
 #pragma omp critical
-    for (int a = 0; a < 3; ++a) { lo[a] = std::min(lo[a], tlo[a]); hi[a] = std::max(hi[a], thi[a]); }
+    for (int a = 0; a < 3; ++a) {
+      lo[a] = std::min(lo[a], tlo[a]);
+      hi[a] = std::max(hi[a], thi[a]);
+    }
   }
   for (int a = 0; a < 3; ++a) {
     long n = long(volume.dims[a]);
-    if (hi[a] < 0) { lo[a] = 0; hi[a] = n - 1; }  // nothing above the threshold: keep it all
-    if (hi[a] - lo[a] + 1 < 2) {                  // the plan needs ≥ 2 samples per axis
-      if (lo[a] + 1 < n) hi[a] = lo[a] + 1;
-      else lo[a] = hi[a] - 1;
+    if (hi[a] < 0) {
+      lo[a] = 0;
+      hi[a] = n - 1;
+    }                             // nothing above the threshold: keep it all
+    if (hi[a] - lo[a] + 1 < 2) {  // the plan needs ≥ 2 samples per axis
+      if (lo[a] + 1 < n)
+        hi[a] = lo[a] + 1;
+      else
+        lo[a] = hi[a] - 1;
     }
     offset[a] = std::size_t(lo[a]);
     box[a] = std::size_t(hi[a] - lo[a] + 1);
@@ -102,7 +119,9 @@ SpectrumGeometry plan_spectrum_box(const Volume& volume, std::array<std::size_t,
   if (!(options.pad >= 0.0) || options.pad > 4.0)
     fail(ErrorKind::Usage, "SpectrumOptions::pad " + std::to_string(options.pad) + ": must be between 0 and 4");
   for (int a = 0; a < 3; ++a)
-    if (volume.dims[a] < 2) fail(ErrorKind::Data, volume.source + ": dimension " + std::to_string(volume.dims[a]) + " along axis " + "xyz"[a] + " is too small (need >= 2)");
+    if (volume.dims[a] < 2)
+      fail(ErrorKind::Data, volume.source + ": dimension " + std::to_string(volume.dims[a]) + " along axis " +
+                                "xyz"[a] + " is too small (need >= 2)");
   validation::check_spacing(volume.spacing, volume.source + ": Volume::spacing", ErrorKind::Data);
   SpectrumGeometry g;
   g.dims = volume.dims;
@@ -110,7 +129,8 @@ SpectrumGeometry plan_spectrum_box(const Volume& volume, std::array<std::size_t,
   g.box = box;
   g.box_offset = box_offset;
   for (int a = 0; a < 3; ++a)
-    g.box_centre[a] = (double(box_offset[a]) + (double(box[a]) - 1.0) / 2.0 - (double(volume.dims[a]) - 1.0) / 2.0) * volume.spacing[a];
+    g.box_centre[a] = (double(box_offset[a]) + (double(box[a]) - 1.0) / 2.0 - (double(volume.dims[a]) - 1.0) / 2.0) *
+                      volume.spacing[a];
   for (int a = 0; a < 3; ++a) {
     auto target = static_cast<std::size_t>(std::ceil(static_cast<double>(box[a]) * (1.0 + options.pad) - 1e-9));
     g.padded[a] = fast_even_size(std::max(target, box[a]));
@@ -120,7 +140,8 @@ SpectrumGeometry plan_spectrum_box(const Volume& volume, std::array<std::size_t,
     g.padded = {p, p, p};
   }
   double oversampling = 1e9;
-  for (int a = 0; a < 3; ++a) oversampling = std::min(oversampling, static_cast<double>(g.padded[a]) / static_cast<double>(box[a]));
+  for (int a = 0; a < 3; ++a)
+    oversampling = std::min(oversampling, static_cast<double>(g.padded[a]) / static_cast<double>(box[a]));
   auto kernel = make_interp_kernel(options.interp, oversampling);
   g.es_beta = kernel.beta;
   g.halo = kernel.width / 2 + 1;
@@ -137,21 +158,23 @@ SpectrumGeometry plan_spectrum_box(const Volume& volume, std::array<std::size_t,
   return g;
 }
 
-
-MemoryPlan plan_memory(const SpectrumGeometry& g, std::size_t volume_voxels, const ImageGeometry& image, const DeviceInfo& device) {
+MemoryPlan plan_memory(const SpectrumGeometry& g, std::size_t volume_voxels, const ImageGeometry& image,
+                       const DeviceInfo& device) {
   MemoryPlan p;
   const double px = double(g.padded[0]), py = double(g.padded[1]), pz = double(g.padded[2]);
   const double hx = std::floor(px / 2) + 1;
   const double bins = double(g.stored[0]) * double(g.stored[1]) * double(g.stored[2]);
   const double threads = omp_get_max_threads();
   auto blocks8 = [&](int a) { return std::ceil(double(g.stored[a]) / 8.0); };
-  double scales_i16 = g.precision == Precision::int16 ? double(g.scale_bytes()) : 4.0 * blocks8(0) * blocks8(1) * blocks8(2);
+  double scales_i16 =
+      g.precision == Precision::int16 ? double(g.scale_bytes()) : 4.0 * blocks8(0) * blocks8(1) * blocks8(2);
   p.voxels = volume_voxels;
   p.volume_host = to_bytes(4.0 * double(volume_voxels));
   p.planes_host = to_bytes(8.0 * double(g.box[2]) * py * hx);
   // Per thread: one padded real plane, and a slab of z columns (quant_block[1] rows × all x).
   double slab_rows = g.precision == Precision::int16 ? double(g.quant_block[1]) : 1.0;
-  p.work_host = to_bytes(threads * (8.0 * hx * py + 8.0 * double(g.stored[0]) * pz + slab_rows * 8.0 * double(g.stored[0]) * double(g.stored[2])));
+  p.work_host = to_bytes(threads * (8.0 * hx * py + 8.0 * double(g.stored[0]) * pz +
+                                    slab_rows * 8.0 * double(g.stored[0]) * double(g.stored[2])));
   p.spectrum_float32 = to_bytes(8.0 * bins);
   p.spectrum_int16 = to_bytes(4.0 * bins + scales_i16);
   p.spectrum_device = g.precision == Precision::int16 ? p.spectrum_int16 : p.spectrum_float32;
@@ -167,8 +190,10 @@ MemoryPlan plan_memory(const SpectrumGeometry& g, std::size_t volume_voxels, con
   double tables = 6.0 * 16.0 * (m + 1);
   double dev_total = double(p.spectrum_device) + double(p.slice_device) + tables;
   p.device_total = to_bytes(dev_total);
-  p.host_peak = to_bytes(double(p.volume_host) + double(p.planes_host) + double(p.work_host) + (p.unified ? double(p.spectrum_device) : 0.0));
-  p.host_render = to_bytes(double(p.volume_host) + double(p.ifft_host) + double(p.image_host) + (p.unified ? dev_total : 0.0));
+  p.host_peak = to_bytes(double(p.volume_host) + double(p.planes_host) + double(p.work_host) +
+                         (p.unified ? double(p.spectrum_device) : 0.0));
+  p.host_render =
+      to_bytes(double(p.volume_host) + double(p.ifft_host) + double(p.image_host) + (p.unified ? dev_total : 0.0));
 
   p.device_global = device.global_memory;
   p.device_max_allocation = device.max_allocation;
@@ -186,21 +211,22 @@ MemoryPlan plan_memory(const SpectrumGeometry& g, std::size_t volume_voxels, con
   }
   const std::string limit_note = p.limited_by_env ? " (FWVR_MEMORY_LIMIT_MB)" : "";
   std::ostringstream what;
-  what << g.stored[0] << "x" << g.stored[1] << "x" << g.stored[2] << " bins, " << precision_name(g.precision) << ", padded "
-       << g.padded[0] << "x" << g.padded[1] << "x" << g.padded[2];
+  what << g.stored[0] << "x" << g.stored[1] << "x" << g.stored[2] << " bins, " << precision_name(g.precision)
+       << ", padded " << g.padded[0] << "x" << g.padded[1] << "x" << g.padded[2];
   if (p.spectrum_device > p.device_max_allocation) {
     p.problem_kind = ErrorKind::Device;
-    p.problem = "the spectrum needs " + mib(p.spectrum_device) + " in one buffer (" + what.str() + "), more than the device's max allocation of " +
-                mib(p.device_max_allocation) + limit_note;
+    p.problem = "the spectrum needs " + mib(p.spectrum_device) + " in one buffer (" + what.str() +
+                "), more than the device's max allocation of " + mib(p.device_max_allocation) + limit_note;
   } else if (p.device_total > p.device_global) {
     p.problem_kind = ErrorKind::Device;
-    p.problem = "the device needs " + mib(p.device_total) + " (spectrum " + mib(p.spectrum_device) + ", slice " + mib(p.slice_device) +
-                "), more than its global memory of " + mib(p.device_global) + limit_note;
+    p.problem = "the device needs " + mib(p.device_total) + " (spectrum " + mib(p.spectrum_device) + ", slice " +
+                mib(p.slice_device) + "), more than its global memory of " + mib(p.device_global) + limit_note;
   } else if (p.host_peak > p.host_ram || p.host_render > p.host_ram) {
     p.problem_kind = ErrorKind::Data;
-    p.problem = "preprocessing needs " + mib(std::max(p.host_peak, p.host_render)) + " of host memory (volume " + mib(p.volume_host) +
-                ", plane spectra " + mib(p.planes_host) + ", work " + mib(p.work_host) +
-                (p.unified ? ", spectrum " + mib(p.spectrum_device) : std::string()) + "), more than the host's " + mib(p.host_ram) + limit_note;
+    p.problem = "preprocessing needs " + mib(std::max(p.host_peak, p.host_render)) + " of host memory (volume " +
+                mib(p.volume_host) + ", plane spectra " + mib(p.planes_host) + ", work " + mib(p.work_host) +
+                (p.unified ? ", spectrum " + mib(p.spectrum_device) : std::string()) + "), more than the host's " +
+                mib(p.host_ram) + limit_note;
   }
   return p;
 }
@@ -213,40 +239,52 @@ void require_fits(const MemoryPlan& plan) {
 
 namespace fwvr {
 
-
 SpectrumGeometry plan_spectrum(const Volume& volume, const SpectrumOptions& options) {
   std::array<std::size_t, 3> offset{0, 0, 0}, box = volume.dims;
   if (options.crop) {
     if (volume.voxels.size() != volume.count())
-      fail(ErrorKind::Data, volume.source + ": " + std::to_string(volume.voxels.size()) + " voxels for dims of " + std::to_string(volume.count()));
+      fail(ErrorKind::Data, volume.source + ": " + std::to_string(volume.voxels.size()) + " voxels for dims of " +
+                                std::to_string(volume.count()));
     detail::content_box(volume, options.crop_threshold, offset, box);
   }
   return detail::plan_spectrum_box(volume, offset, box, options);
 }
 
-MemoryPlan plan_memory(const Volume& volume, const SpectrumOptions& options, const ImageGeometry& image, const DeviceInfo& device) {
+MemoryPlan plan_memory(const Volume& volume, const SpectrumOptions& options, const ImageGeometry& image,
+                       const DeviceInfo& device) {
   SpectrumGeometry g = plan_spectrum(volume, options);
   ImageGeometry img = image.width > 0 ? image : default_image_geometry(g.dims, g.spacing);
   MemoryPlan p = detail::plan_memory(g, volume.count(), img, device);
   if (p.problem.empty()) return p;
   // Name the first cheaper setting that would fit.
-  struct Alt { const char* flags; SpectrumOptions o; };
+  struct Alt {
+    const char* flags;
+    SpectrumOptions o;
+  };
   std::vector<Alt> alts;
   SpectrumOptions a = options;
-  if (options.precision != Precision::int16) { a.precision = Precision::int16; alts.push_back({"SpectrumOptions::precision int16", a}); }
+  if (options.precision != Precision::int16) {
+    a.precision = Precision::int16;
+    alts.push_back({"SpectrumOptions::precision int16", a});
+  }
   a.precision = Precision::int16;
-  if (options.pad > 0) { SpectrumOptions b = a; b.pad = 0; alts.push_back({"SpectrumOptions::precision int16 with SpectrumOptions::pad 0", b}); }
+  if (options.pad > 0) {
+    SpectrumOptions b = a;
+    b.pad = 0;
+    alts.push_back({"SpectrumOptions::precision int16 with SpectrumOptions::pad 0", b});
+  }
   for (const auto& alt : alts) {
     SpectrumGeometry ga = detail::plan_spectrum_box(volume, g.box_offset, g.box, alt.o);
     MemoryPlan pa = detail::plan_memory(ga, volume.count(), img, device);
     if (pa.problem.empty()) {
-      p.problem += "; " + std::string(alt.flags) + " would fit (spectrum " + detail::mib(pa.spectrum_device) + ", host peak " + detail::mib(pa.host_peak) + ")";
+      p.problem += "; " + std::string(alt.flags) + " would fit (spectrum " + detail::mib(pa.spectrum_device) +
+                   ", host peak " + detail::mib(pa.host_peak) + ")";
       return p;
     }
   }
-  p.problem += std::string("; no SpectrumOptions::precision/pad setting fits") + (options.crop ? "" : " (try SpectrumOptions::crop or a smaller volume)");
+  p.problem += std::string("; no SpectrumOptions::precision/pad setting fits") +
+               (options.crop ? "" : " (try SpectrumOptions::crop or a smaller volume)");
   return p;
 }
 
 }  // namespace fwvr
-

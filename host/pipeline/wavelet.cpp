@@ -77,8 +77,8 @@ void require_size(cl_mem m, std::size_t bytes, const char* what) {
   std::size_t size = 0;
   cl::check(clGetMemObjectInfo(m, CL_MEM_SIZE, sizeof(size), &size, nullptr), "clGetMemObjectInfo");
   if (size < bytes)
-    fail(ErrorKind::Other, std::string("internal: FourierWavelet: buffer for ") + what + " holds " + std::to_string(size) +
-                               " bytes, needs " + std::to_string(bytes));
+    fail(ErrorKind::Other, std::string("internal: FourierWavelet: buffer for ") + what + " holds " +
+                               std::to_string(size) + " bytes, needs " + std::to_string(bytes));
 }
 
 }  // namespace

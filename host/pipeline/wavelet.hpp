@@ -74,8 +74,8 @@ class FourierWavelet {
   int levels() const;
 
   struct Pyramid {
-    std::vector<cl::Mem> approx;                // approx[j] = C^j, j = 0..levels (approx[0] may be empty)
-    std::vector<std::array<cl::Mem, 3>> detail; // detail[j] = D^{j,τ}, j = 1..levels (detail[0] unused)
+    std::vector<cl::Mem> approx;                 // approx[j] = C^j, j = 0..levels (approx[0] may be empty)
+    std::vector<std::array<cl::Mem, 3>> detail;  // detail[j] = D^{j,τ}, j = 1..levels (detail[0] unused)
   };
   // Buffers for C^1..C^M and D^{1..M,τ} (C^0 is the caller's input). `flags` as clCreateBuffer.
   Pyramid allocate_pyramid(cl_mem_flags flags = CL_MEM_READ_WRITE) const;

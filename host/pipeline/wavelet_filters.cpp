@@ -10,8 +10,8 @@
 #include <numbers>
 
 #include "fwvr/error.hpp"
-#include "pipeline/wavelet_filters.hpp"
 #include "pipeline/wavelet.hpp"
+#include "pipeline/wavelet_filters.hpp"
 
 namespace fwvr::detail {
 namespace {
@@ -120,11 +120,16 @@ double spline_autocorrelation(int order, double nu) {
   // Samples of the centred B-spline of degree 2n − 1 at 0, ±1, ±2, ±3 (common denominator).
   const double w = 2.0 * kPi * nu;
   switch (order) {
-    case 1: return 1.0;
-    case 2: return (2.0 + std::cos(w)) / 3.0;
-    case 3: return (33.0 + 26.0 * std::cos(w) + std::cos(2.0 * w)) / 60.0;
-    case 4: return (2416.0 + 2382.0 * std::cos(w) + 240.0 * std::cos(2.0 * w) + 2.0 * std::cos(3.0 * w)) / 5040.0;
-    default: fail(ErrorKind::Other, "internal: spline order " + std::to_string(order) + " not in 1..4");
+    case 1:
+      return 1.0;
+    case 2:
+      return (2.0 + std::cos(w)) / 3.0;
+    case 3:
+      return (33.0 + 26.0 * std::cos(w) + std::cos(2.0 * w)) / 60.0;
+    case 4:
+      return (2416.0 + 2382.0 * std::cos(w) + 240.0 * std::cos(2.0 * w) + 2.0 * std::cos(3.0 * w)) / 5040.0;
+    default:
+      fail(ErrorKind::Other, "internal: spline order " + std::to_string(order) + " not in 1..4");
   }
 }
 

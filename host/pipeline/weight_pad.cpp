@@ -30,7 +30,8 @@ PlaneSpectra weight_pad_planes(const Volume& volume, const SpectrumGeometry& g, 
   for (int a = 0; a < 3; ++a) {
     weight[a].resize(g.box[a]);
     for (long i = 0; i < axes[a].n_size; ++i)
-      weight[a][i] = kernel.pre_weight(axes[a].position(i) / double(axes[a].p_size), options.deapodize, options.prefilter);
+      weight[a][i] =
+          kernel.pre_weight(axes[a].position(i) / double(axes[a].p_size), options.deapodize, options.prefilter);
   }
   const int threads = omp_get_max_threads();
   out.plane_complex = std::size_t(out.hx) * std::size_t(py);
@@ -65,7 +66,8 @@ PlaneSpectra weight_pad_planes(const Volume& volume, const SpectrumGeometry& g, 
       }
     }
     fftwf_execute_dft_r2c(plan2d.get(), plane, reinterpret_cast<fftwf_complex*>(plane));
-    std::memcpy(static_cast<void*>(planes + plane_complex * std::size_t(k)), plane, plane_complex * sizeof(std::complex<float>));
+    std::memcpy(static_cast<void*>(planes + plane_complex * std::size_t(k)), plane,
+                plane_complex * sizeof(std::complex<float>));
   }
   if (!finite) fail(ErrorKind::Data, volume.source + ": volume contains NaN or Inf values");
   out.ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();

@@ -1,6 +1,6 @@
+#include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <algorithm>
 #include <map>
 
 #include "cl/cl_error.hpp"
@@ -15,15 +15,17 @@ using Clock = std::chrono::steady_clock;
 
 void validate_geometry(const ImageGeometry& g) {
   if (g.width < 1 || g.height < 1 || g.width > kMaxImageSide || g.height > kMaxImageSide)
-    fail(ErrorKind::Usage, "ImageGeometry::size " + std::to_string(g.width) + "x" + std::to_string(g.height) + ": each side must be 1.." +
-                               std::to_string(kMaxImageSide));
-  if (!(g.pixel > 0.0) || !std::isfinite(g.pixel)) fail(ErrorKind::Usage, "ImageGeometry::pixel " + std::to_string(g.pixel) + ": must be a positive number");
+    fail(ErrorKind::Usage, "ImageGeometry::size " + std::to_string(g.width) + "x" + std::to_string(g.height) +
+                               ": each side must be 1.." + std::to_string(kMaxImageSide));
+  if (!(g.pixel > 0.0) || !std::isfinite(g.pixel))
+    fail(ErrorKind::Usage, "ImageGeometry::pixel " + std::to_string(g.pixel) + ": must be a positive number");
 }
 
 void validate_view(const View& v) {
   constexpr double kPi = 3.14159265358979323846;
   if (!std::isfinite(v.theta) || v.theta < -1e-12 || v.theta > kPi + 1e-12)
-    fail(ErrorKind::Usage, "View::theta " + std::to_string(v.theta * 180 / kPi) + " degrees: must be within [0, 180] degrees");
+    fail(ErrorKind::Usage,
+         "View::theta " + std::to_string(v.theta * 180 / kPi) + " degrees: must be within [0, 180] degrees");
   if (!std::isfinite(v.phi)) fail(ErrorKind::Usage, "View::phi: must be a finite angle");
 }
 
@@ -39,8 +41,11 @@ void require_finite(const Image& image, const char* method, const View& view) {
 }
 
 FvrImpl::FvrImpl(Device& device, const Volume& volume, const SpectrumOptions& options, FftBackend fft)
-    : device_(device), state_(detail::state_of(device)), options_(options),
-      spectrum_(build_device_spectrum(state_, volume, options)), extractor_(state_, spectrum_),
+    : device_(device),
+      state_(detail::state_of(device)),
+      options_(options),
+      spectrum_(build_device_spectrum(state_, volume, options)),
+      extractor_(state_, spectrum_),
       backend_(resolve_fft_backend(state_, fft)) {}
 
 FvrImpl::SizeResources& FvrImpl::resources(int size) {
@@ -70,7 +75,8 @@ Image FvrImpl::render(const View& view, const ImageGeometry& geometry, FrameTime
   return image;
 }
 
-cl::Event FvrImpl::render_to(const View& view, const ImageGeometry& geometry, cl_mem out, std::size_t offset, FrameTimes& t) {
+cl::Event FvrImpl::render_to(const View& view, const ImageGeometry& geometry, cl_mem out, std::size_t offset,
+                             FrameTimes& t) {
   validate_geometry(geometry);
   validate_view(view);
   if (!out) fail(ErrorKind::Usage, "FvrRenderer::render_to: the output buffer is null");
@@ -78,21 +84,24 @@ cl::Event FvrImpl::render_to(const View& view, const ImageGeometry& geometry, cl
   cl::check(clGetMemObjectInfo(out, CL_MEM_SIZE, sizeof size, &size, nullptr), "clGetMemObjectInfo(output image)");
   const std::size_t need = std::size_t(geometry.width) * std::size_t(geometry.height) * sizeof(float);
   if (offset > size || size - offset < need)
-    fail(ErrorKind::Usage, "FvrRenderer::render_to: the output buffer holds " + std::to_string(size) + " bytes, the image needs " +
-                               std::to_string(need) + " from offset " + std::to_string(offset));
+    fail(ErrorKind::Usage, "FvrRenderer::render_to: the output buffer holds " + std::to_string(size) +
+                               " bytes, the image needs " + std::to_string(need) + " from offset " +
+                               std::to_string(offset));
   auto t0 = Clock::now();
   SliceGrid g = grid(geometry);
   auto& res = resources(g.size);
   extractor_.enqueue(view, g, res.slice.get());
-  cl::Event done = res.fft->execute_to_buffer(res.slice.get(), std::size_t(g.size / 2 + 1), geometry.width, geometry.height, out,
-                                              offset, t);
+  cl::Event done = res.fft->execute_to_buffer(res.slice.get(), std::size_t(g.size / 2 + 1), geometry.width,
+                                              geometry.height, out, offset, t);
   t.total_ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
   return done;
 }
 
 FvrImpl& impl_of(FvrRenderer& renderer) { return *renderer.impl_; }
 
-ImageGeometry FvrImpl::default_geometry() const { return default_image_geometry(spectrum_.geometry.dims, spectrum_.geometry.spacing); }
+ImageGeometry FvrImpl::default_geometry() const {
+  return default_image_geometry(spectrum_.geometry.dims, spectrum_.geometry.spacing);
+}
 
 }  // namespace detail
 
@@ -113,7 +122,8 @@ FvrRenderer::FvrRenderer(FvrRenderer&&) noexcept = default;
 FvrRenderer& FvrRenderer::operator=(FvrRenderer&&) noexcept = default;
 
 ImageGeometry FvrRenderer::default_geometry() const { return impl_->default_geometry(); }
-void FvrRenderer::render_to(const View& view, const ImageGeometry& geometry, ClMem out, std::size_t offset, FrameTimes* times) {
+void FvrRenderer::render_to(const View& view, const ImageGeometry& geometry, ClMem out, std::size_t offset,
+                            FrameTimes* times) {
   FrameTimes t;
   cl::Event done = impl_->render_to(view, geometry, out, offset, t);
   cl_event e = done.get();

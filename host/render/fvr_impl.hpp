@@ -29,10 +29,13 @@ class FvrImpl {
   };
   // The inverse FFT and slice buffer for a slice grid of size M (created once per M).
   SizeResources& resources(int size);
-  SliceGrid grid(const ImageGeometry& geometry) const { return {slice_grid_size(spectrum_.geometry, geometry, grid_multiple_), geometry}; }
+  SliceGrid grid(const ImageGeometry& geometry) const {
+    return {slice_grid_size(spectrum_.geometry, geometry, grid_multiple_), geometry};
+  }
   Image render(const View& view, const ImageGeometry& geometry, FrameTimes* times);
   // The image into a device buffer; the event completes when it is there (nothing waited for).
-  cl::Event render_to(const View& view, const ImageGeometry& geometry, cl_mem out, std::size_t offset, FrameTimes& times);
+  cl::Event render_to(const View& view, const ImageGeometry& geometry, cl_mem out, std::size_t offset,
+                      FrameTimes& times);
   ImageGeometry default_geometry() const;
   // Slice grids of M a multiple of `multiple` from now on (FWVR: 2^(levels+1), so that
   // every level's native grid stays even).

@@ -12,8 +12,8 @@
 #include "cl/cl_error.hpp"
 #include "cl/launch.hpp"
 #include "fwvr/error.hpp"
-#include "render/fwvr_impl.hpp"
 #include "pipeline/wavelet_filters.hpp"
+#include "render/fwvr_impl.hpp"
 
 namespace fwvr {
 
@@ -40,7 +40,8 @@ int filter_support(const std::string& name) {
   return (name.back() - '0') + 1;
 }
 
-FwvrImpl::FwvrImpl(Device& device, const Volume& volume, const SpectrumOptions& spectrum, const WaveletOptions& wavelet, FftBackend fft)
+FwvrImpl::FwvrImpl(Device& device, const Volume& volume, const SpectrumOptions& spectrum, const WaveletOptions& wavelet,
+                   FftBackend fft)
     : fvr_(device, volume, spectrum, fft), filter_(WaveletFilter::make(wavelet.wavelet)), wavelet_(wavelet) {
   if (wavelet_.levels == 0) wavelet_.levels = default_levels(volume);
   if (wavelet_.levels < 1 || wavelet_.levels > 8)
@@ -66,16 +67,21 @@ FwvrImpl::Plan& FwvrImpl::plan(int size) {
   return plans_.emplace(size, std::move(p)).first->second;
 }
 
-WaveletTimes FwvrImpl::start(const View& view, const ImageGeometry& geometry) {
+FwvrImpl::Plan& FwvrImpl::checked_plan(const ImageGeometry& geometry, SliceGrid& grid) {
   validate_geometry(geometry);
+  grid = core().grid(geometry);
+  check_depth(grid.size, geometry);
+  return plan(grid.size);
+}
+
+WaveletTimes FwvrImpl::start(const View& view, const ImageGeometry& geometry) {
   validate_view(view);
   auto t0 = Clock::now();
   WaveletTimes t;
   auto& fvr = core();
-  SliceGrid grid = fvr.grid(geometry);
-  check_depth(grid.size, geometry);
+  SliceGrid grid;
+  Plan& p = checked_plan(geometry, grid);
   auto& res = fvr.resources(grid.size);
-  Plan& p = plan(grid.size);
   t.slice_ms = fvr.extractor_.extract(view, grid, res.slice.get());
   if (!expand_) expand_ = fvr.state_.kernel("spectrum_planes.cl", "", "expand_hermitian");
   cl_kernel k = expand_.get();
@@ -96,7 +102,8 @@ WaveletTimes FwvrImpl::start(const View& view, const ImageGeometry& geometry) {
 Image FwvrImpl::image(int level, bool native, WaveletTimes* times) {
   if (!current_ || !has_view_) fail(ErrorKind::Usage, "FwvrRenderer::image before start()");
   if (level < 0 || level > wavelet_.levels)
-    fail(ErrorKind::Usage, "FwvrRenderer::image level " + std::to_string(level) + ": must be 0..M = " + std::to_string(wavelet_.levels));
+    fail(ErrorKind::Usage,
+         "FwvrRenderer::image level " + std::to_string(level) + ": must be 0..M = " + std::to_string(wavelet_.levels));
   auto t0 = Clock::now();
   WaveletTimes t;
   Plan& p = *current_;
@@ -135,10 +142,12 @@ void FwvrImpl::check_depth(int size, const ImageGeometry& geometry) {
   int best = 0;
   for (int l = 1; l <= 8; ++l)
     if ((slice_grid_size(spectrum, geometry, std::max(4, 1 << (l + 1))) >> l) >= support) best = l;
-  fail(ErrorKind::Usage, "WaveletOptions::levels " + std::to_string(levels) + ": level " + std::to_string(levels) + " of the " +
-                             std::to_string(size) + "-bin slice grid keeps " + std::to_string(size >> levels) +
-                             " bins, fewer than the " + std::to_string(support) + " taps of " + filter_.name() +
-                             (best > 0 ? "; the largest valid level here is " + std::to_string(best) : "; no level fits this image size"));
+  fail(
+      ErrorKind::Usage,
+      "WaveletOptions::levels " + std::to_string(levels) + ": level " + std::to_string(levels) + " of the " +
+          std::to_string(size) + "-bin slice grid keeps " + std::to_string(size >> levels) + " bins, fewer than the " +
+          std::to_string(support) + " taps of " + filter_.name() +
+          (best > 0 ? "; the largest valid level here is " + std::to_string(best) : "; no level fits this image size"));
 }
 
 cl_mem FwvrImpl::reconstruct(Plan& p, int level, WaveletTimes& t) {
@@ -149,7 +158,8 @@ cl_mem FwvrImpl::reconstruct(Plan& p, int level, WaveletTimes& t) {
     int ping = 0;
     for (int j = M - 1; j >= 0; --j) {
       cl_mem to = p.scratch[ping].get();
-      std::array<cl_mem, 3> d{p.pyramid.detail[j + 1][0].get(), p.pyramid.detail[j + 1][1].get(), p.pyramid.detail[j + 1][2].get()};
+      std::array<cl_mem, 3> d{p.pyramid.detail[j + 1][0].get(), p.pyramid.detail[j + 1][1].get(),
+                              p.pyramid.detail[j + 1][2].get()};
       t.fwr_ms += p.transform->synthesize(j, from, j + 1 > level ? &d : nullptr, to);
       from = to;
       ping ^= 1;
@@ -161,7 +171,8 @@ cl_mem FwvrImpl::reconstruct(Plan& p, int level, WaveletTimes& t) {
     accumulated_level_ = M;
   }
   while (accumulated_level_ > level) {
-    std::array<cl_mem, 3> d{p.pyramid.detail[accumulated_level_][0].get(), p.pyramid.detail[accumulated_level_][1].get(),
+    std::array<cl_mem, 3> d{p.pyramid.detail[accumulated_level_][0].get(),
+                            p.pyramid.detail[accumulated_level_][1].get(),
                             p.pyramid.detail[accumulated_level_][2].get()};
     t.fwr_ms += p.transform->add_details(accumulated_level_, d, p.accum.get());
     --accumulated_level_;
@@ -169,14 +180,13 @@ cl_mem FwvrImpl::reconstruct(Plan& p, int level, WaveletTimes& t) {
   return p.accum.get();
 }
 
-Image FwvrImpl::image_from_approximation(cl_mem c_top, const ImageGeometry& geometry, bool native, WaveletTimes* times) {
-  validate_geometry(geometry);
+Image FwvrImpl::image_from_approximation(cl_mem c_top, const ImageGeometry& geometry, bool native,
+                                         WaveletTimes* times) {
   auto t0 = Clock::now();
   WaveletTimes t;
   auto& fvr = core();
-  SliceGrid grid = fvr.grid(geometry);
-  check_depth(grid.size, geometry);
-  Plan& p = plan(grid.size);
+  SliceGrid grid;
+  Plan& p = checked_plan(geometry, grid);
   const int M = wavelet_.levels;
   FrameTimes ft;
   Image out;
@@ -224,8 +234,8 @@ FwvrImpl& impl_of(FwvrRenderer& renderer) { return *renderer.impl_; }
 
 }  // namespace detail
 
-FwvrRenderer::FwvrRenderer(Device& device, const Volume& volume, const SpectrumOptions& spectrum, const WaveletOptions& wavelet,
-                           FftBackend fft)
+FwvrRenderer::FwvrRenderer(Device& device, const Volume& volume, const SpectrumOptions& spectrum,
+                           const WaveletOptions& wavelet, FftBackend fft)
     : impl_(std::make_unique<detail::FwvrImpl>(device, volume, spectrum, wavelet, fft)) {}
 FwvrRenderer::~FwvrRenderer() = default;
 FwvrRenderer::FwvrRenderer(FwvrRenderer&&) noexcept = default;
@@ -234,9 +244,12 @@ FwvrRenderer& FwvrRenderer::operator=(FwvrRenderer&&) noexcept = default;
 int FwvrRenderer::levels() const { return impl_->wavelet_.levels; }
 const std::string& FwvrRenderer::wavelet() const { return impl_->filter_.name(); }
 ImageGeometry FwvrRenderer::default_geometry() const { return impl_->fvr_.default_geometry(); }
-WaveletTimes FwvrRenderer::start(const View& view, const ImageGeometry& geometry) { return impl_->start(view, geometry); }
+WaveletTimes FwvrRenderer::start(const View& view, const ImageGeometry& geometry) {
+  return impl_->start(view, geometry);
+}
 Image FwvrRenderer::image(int level, bool native, WaveletTimes* times) { return impl_->image(level, native, times); }
-Image FwvrRenderer::render(const View& view, const ImageGeometry& geometry, int level, bool native, WaveletTimes* times) {
+Image FwvrRenderer::render(const View& view, const ImageGeometry& geometry, int level, bool native,
+                           WaveletTimes* times) {
   WaveletTimes s = impl_->start(view, geometry);
   WaveletTimes t;
   Image out = impl_->image(level, native, &t);

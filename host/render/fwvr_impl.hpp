@@ -7,8 +7,8 @@
 #include <memory>
 
 #include "fwvr/fwvr.hpp"
-#include "render/fvr_impl.hpp"
 #include "pipeline/wavelet.hpp"
+#include "render/fvr_impl.hpp"
 
 namespace fwvr::detail {
 
@@ -17,7 +17,8 @@ int filter_support(const std::string& name);
 
 class FwvrImpl {
  public:
-  FwvrImpl(Device& device, const Volume& volume, const SpectrumOptions& spectrum, const WaveletOptions& wavelet, FftBackend fft);
+  FwvrImpl(Device& device, const Volume& volume, const SpectrumOptions& spectrum, const WaveletOptions& wavelet,
+           FftBackend fft);
 
   struct Plan {
     int size = 0;
@@ -27,6 +28,8 @@ class FwvrImpl {
   };
   // Slice grid resources for size M (transform, pyramid, planes), created once.
   Plan& plan(int size);
+  // The plan for `geometry` (validated, its slice grid in `grid`, the depth checked).
+  Plan& checked_plan(const ImageGeometry& geometry, SliceGrid& grid);
   WaveletTimes start(const View& view, const ImageGeometry& geometry);
   Image image(int level, bool native, WaveletTimes* times);
   // Refuses a depth the slice grid of `size` bins cannot hold, naming the largest valid one.

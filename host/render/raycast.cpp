@@ -5,8 +5,8 @@
 #include <cmath>
 
 #include "cl/cl_error.hpp"
-#include "cl/launch.hpp"
 #include "cl/device_state.hpp"
+#include "cl/launch.hpp"
 #include "fwvr/error.hpp"
 #include "render/fvr_impl.hpp"
 
@@ -16,15 +16,20 @@ namespace detail {
 class RaycastImpl {
  public:
   RaycastImpl(Device& device, const Volume& volume, const RaycastOptions& options)
-      : device_(device), state_(detail::state_of(device)), dims_(volume.dims), spacing_(volume.spacing), options_(options) {
+      : device_(device),
+        state_(detail::state_of(device)),
+        dims_(volume.dims),
+        spacing_(volume.spacing),
+        options_(options) {
     if (volume.count() == 0) fail(ErrorKind::Data, volume.source + ": empty volume");
     if (options_.step == 0) options_.step = 0.5 * std::min({spacing_[0], spacing_[1], spacing_[2]});
-    if (!(options_.step > 0) || !std::isfinite(options_.step)) fail(ErrorKind::Usage, "RaycastOptions::step " + std::to_string(options_.step) + ": must be positive");
+    if (!(options_.step > 0) || !std::isfinite(options_.step))
+      fail(ErrorKind::Usage, "RaycastOptions::step " + std::to_string(options_.step) + ": must be positive");
     for (float v : volume.voxels)
       if (!std::isfinite(v)) fail(ErrorKind::Data, volume.source + ": volume contains NaN or Inf values");
     auto t0 = std::chrono::steady_clock::now();
-    buffer_ = create_buffer(state_, CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, volume.count() * sizeof(float), "ray-cast volume",
-                            const_cast<float*>(volume.voxels.data()));
+    buffer_ = create_buffer(state_, CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, volume.count() * sizeof(float),
+                            "ray-cast volume", const_cast<float*>(volume.voxels.data()));
     upload_ms_ = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
     kernel_ = state_.kernel("raycast.cl", options_.cubic ? "-DCUBIC" : "", "raycast");
   }
@@ -37,7 +42,8 @@ class RaycastImpl {
     const float reach = options_.cubic ? 2.0f : 1.0f;  // how far beyond the grid a sample is non-zero
     for (int a = 0; a < 3; ++a) {
       double centre = (double(dims_[a]) - 1.0) / 2.0;
-      origin.s[a] = float((-(g.width - 1) / 2.0 * g.pixel * u[a] - (g.height - 1) / 2.0 * g.pixel * v[a]) / spacing_[a] + centre);
+      origin.s[a] =
+          float((-(g.width - 1) / 2.0 * g.pixel * u[a] - (g.height - 1) / 2.0 * g.pixel * v[a]) / spacing_[a] + centre);
       du.s[a] = float(g.pixel * u[a] / spacing_[a]);
       dv.s[a] = float(g.pixel * v[a] / spacing_[a]);
       dir.s[a] = float(d[a] / spacing_[a]);
@@ -54,8 +60,10 @@ class RaycastImpl {
     cl_mem vol = buffer_.get(), img = out.get();
     set_args(k, vol, n, origin, du, dv, dir, lo, hi, step, w, h, img);
     const std::size_t local[2] = {16, 4};
-    cl::Event done = enqueue_kernel(state_, k, "raycast", {(std::size_t(g.width) + 15) / 16 * 16, (std::size_t(g.height) + 3) / 4 * 4}, local);
-    cl::check(clEnqueueReadBuffer(state_.queue.get(), img, CL_TRUE, 0, image.pixels.size() * sizeof(float), image.pixels.data(), 0, nullptr, nullptr),
+    cl::Event done = enqueue_kernel(
+        state_, k, "raycast", {(std::size_t(g.width) + 15) / 16 * 16, (std::size_t(g.height) + 3) / 4 * 4}, local);
+    cl::check(clEnqueueReadBuffer(state_.queue.get(), img, CL_TRUE, 0, image.pixels.size() * sizeof(float),
+                                  image.pixels.data(), 0, nullptr, nullptr),
               "clEnqueueReadBuffer(ray-cast image)");
     if (kernel_ms) *kernel_ms = event_ms(done.get());
     require_finite(image, "ray-cast", view);
@@ -79,7 +87,9 @@ RayCaster::RayCaster(Device& device, const Volume& volume, const RaycastOptions&
 RayCaster::~RayCaster() = default;
 RayCaster::RayCaster(RayCaster&&) noexcept = default;
 RayCaster& RayCaster::operator=(RayCaster&&) noexcept = default;
-Image RayCaster::render(const View& view, const ImageGeometry& geometry, double* kernel_ms) { return impl_->render(view, geometry, kernel_ms); }
+Image RayCaster::render(const View& view, const ImageGeometry& geometry, double* kernel_ms) {
+  return impl_->render(view, geometry, kernel_ms);
+}
 double RayCaster::step() const { return impl_->options_.step; }
 double RayCaster::upload_ms() const { return impl_->upload_ms_; }
 

@@ -5,15 +5,21 @@
 namespace fwvr {
 
 StageTimes stage_times(const PreprocessTimes& t) {
-  return {{"weight_pad_ms", t.weight_pad_ms}, {"fft3d_ms", t.fft3d_ms}, {"upload_ms", t.upload_ms}, {"total_ms", t.total_ms}};
+  return {{"weight_pad_ms", t.weight_pad_ms},
+          {"fft3d_ms", t.fft3d_ms},
+          {"upload_ms", t.upload_ms},
+          {"total_ms", t.total_ms}};
 }
 StageTimes stage_times(const FrameTimes& t) {
-  return {{"tables_ms", t.tables_ms}, {"slice_ms", t.slice_ms}, {"ifft_ms", t.ifft_ms}, {"crop_ms", t.crop_ms},
+  return {{"tables_ms", t.tables_ms},
+          {"slice_ms", t.slice_ms},
+          {"ifft_ms", t.ifft_ms},
+          {"crop_ms", t.crop_ms},
           {"total_ms", t.total_ms}};
 }
 StageTimes stage_times(const WaveletTimes& t) {
-  return {{"slice_ms", t.slice_ms}, {"expand_ms", t.expand_ms}, {"fwd_ms", t.fwd_ms}, {"fwr_ms", t.fwr_ms},
-          {"ifft_ms", t.ifft_ms}, {"total_ms", t.total_ms}};
+  return {{"slice_ms", t.slice_ms}, {"expand_ms", t.expand_ms}, {"fwd_ms", t.fwd_ms},
+          {"fwr_ms", t.fwr_ms},     {"ifft_ms", t.ifft_ms},     {"total_ms", t.total_ms}};
 }
 
 }  // namespace fwvr

@@ -9,7 +9,9 @@ namespace fwvr::detail {
 double ViewStackImpl::inplane_angle(const View& n, const View& t) {
   Vec3 dn = n.direction(), dt = t.direction(), un = n.u(), ut = t.u(), vt = t.v();
   auto dot = [](const Vec3& a, const Vec3& b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; };
-  auto cross = [](const Vec3& a, const Vec3& b) { return Vec3{a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]}; };
+  auto cross = [](const Vec3& a, const Vec3& b) {
+    return Vec3{a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
+  };
   Vec3 k = cross(dn, dt);
   double c = dot(dn, dt), s2 = dot(k, k);
   Vec3 u = un;
@@ -31,8 +33,11 @@ void ViewStackImpl::add_rotated(const Image& in, double psi, double cx, double c
       const int ia = int(fa), ib = int(fb);
       const double ta = a - fa, tb = b - fb;
       double v = 0;
-      auto px = [&](int rr, int cc) { return (rr < 0 || cc < 0 || rr >= in.height || cc >= in.width) ? 0.0 : double(in.at(rr, cc)); };
-      v = (1 - tb) * ((1 - ta) * px(ib, ia) + ta * px(ib, ia + 1)) + tb * ((1 - ta) * px(ib + 1, ia) + ta * px(ib + 1, ia + 1));
+      auto px = [&](int rr, int cc) {
+        return (rr < 0 || cc < 0 || rr >= in.height || cc >= in.width) ? 0.0 : double(in.at(rr, cc));
+      };
+      v = (1 - tb) * ((1 - ta) * px(ib, ia) + ta * px(ib, ia + 1)) +
+          tb * ((1 - ta) * px(ib + 1, ia) + ta * px(ib + 1, ia + 1));
       acc.at(r, col) += float(w * v);
     }
 }

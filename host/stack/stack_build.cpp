@@ -11,8 +11,8 @@ namespace fwvr {
 
 using detail::kPi;
 
-ViewStack ViewStack::build(FwvrRenderer& renderer, const Volume& volume, const ImageGeometry& geometry, const StackOptions& options,
-                           const Progress& progress) {
+ViewStack ViewStack::build(FwvrRenderer& renderer, const Volume& volume, const ImageGeometry& geometry,
+                           const StackOptions& options, const Progress& progress) {
   const auto t0 = std::chrono::steady_clock::now();
   auto impl = std::make_unique<detail::ViewStackImpl>();
   impl->renderer = &renderer;
@@ -20,9 +20,12 @@ ViewStack ViewStack::build(FwvrRenderer& renderer, const Volume& volume, const I
   detail::validate_geometry(geometry);
   auto& info = impl->info;
   info.hemisphere = options.hemisphere;
-  info.ntheta = detail::grid_count(90.0, options.dtheta_deg, "StackOptions::dtheta_deg") * (info.hemisphere ? 1 : 2) + 1;
+  info.ntheta =
+      detail::grid_count(90.0, options.dtheta_deg, "StackOptions::dtheta_deg") * (info.hemisphere ? 1 : 2) + 1;
   info.nphi = detail::grid_count(360.0, options.dphi_deg, "StackOptions::dphi_deg");
-  if (info.nphi < 4) fail(ErrorKind::Usage, "StackOptions::dphi_deg " + std::to_string(options.dphi_deg) + ": at most 90 degrees (4 azimuths)");
+  if (info.nphi < 4)
+    fail(ErrorKind::Usage,
+         "StackOptions::dphi_deg " + std::to_string(options.dphi_deg) + ": at most 90 degrees (4 azimuths)");
   info.levels = renderer.levels();
   info.wavelet = renderer.wavelet();
   info.geometry = geometry;
@@ -30,7 +33,8 @@ ViewStack ViewStack::build(FwvrRenderer& renderer, const Volume& volume, const I
   info.coef_size = info.slice_size >> info.levels;
   impl->fingerprint = volume_fingerprint(volume);
   info.pole_refine = options.pole_refine;
-  if (info.pole_refine < 1 || info.pole_refine > 64) fail(ErrorKind::Usage, "StackOptions::pole_refine " + std::to_string(info.pole_refine) + ": must be 1..64");
+  if (info.pole_refine < 1 || info.pole_refine > 64)
+    fail(ErrorKind::Usage, "StackOptions::pole_refine " + std::to_string(info.pole_refine) + ": must be 1..64");
   info.layout();
   impl->allocate();
   const int total = info.nodes;
@@ -54,11 +58,14 @@ ViewStack ViewStack::build(FwvrRenderer& renderer, const Volume& volume, const I
   for (int i = 0; i < direct_rings; ++i) {
     const int np = info.ring_nphi[std::size_t(i)];
     const int partner = info.ntheta - 1 - i;
-    const bool mirror_ring = !info.hemisphere && partner != i && np % 2 == 0 && info.ring_nphi[std::size_t(partner)] == np;
+    const bool mirror_ring =
+        !info.hemisphere && partner != i && np % 2 == 0 && info.ring_nphi[std::size_t(partner)] == np;
     for (int j = 0; j < np; ++j) {
       store(i, j, fw.approximation(View{i * info.dtheta(), j * 2 * kPi / np}, geometry));
       if (!mirror_ring) continue;
-      if (!flipped) flipped = create_buffer(impl->state(), CL_MEM_READ_WRITE, std::size_t(n0) * n0 * sizeof(cl_float2), "mirrored slice");
+      if (!flipped)
+        flipped =
+            create_buffer(impl->state(), CL_MEM_READ_WRITE, std::size_t(n0) * n0 * sizeof(cl_float2), "mirrored slice");
       impl->mirror_columns(fw.level0_plane(), n0, flipped.get());
       store(partner, (j + np / 2) % np, fw.approximation_of_plane(flipped.get()));
     }

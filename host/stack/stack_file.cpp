@@ -7,11 +7,11 @@
 
 #include "cl/cl_error.hpp"
 #include "fwvr/error.hpp"
+#include "fwvr/validation.hpp"
 #include "io/atomic_file.hpp"
 #include "io/byte_codec.hpp"
 #include "io/io_util.hpp"
 #include "stack/stack_impl.hpp"
-#include "fwvr/validation.hpp"
 #include "validation/stack_header_check.hpp"
 
 namespace fwvr {
@@ -133,7 +133,8 @@ void ViewStack::save(const std::string& path) const {
   h.payload_bytes = im.info.bytes;
   std::string header = detail::header_bytes(h);
   std::string payload(im.info.bytes, '\0');
-  cl::check(clEnqueueReadBuffer(im.state().queue.get(), im.stack.get(), CL_TRUE, 0, im.info.bytes, payload.data(), 0, nullptr, nullptr),
+  cl::check(clEnqueueReadBuffer(im.state().queue.get(), im.stack.get(), CL_TRUE, 0, im.info.bytes, payload.data(), 0,
+                                nullptr, nullptr),
             "clEnqueueReadBuffer(stack)");
   std::uint32_t crc = detail::crc_of(header, payload.data(), payload.size());
   std::memcpy(header.data() + header.size() - 4, &crc, 4);
@@ -151,7 +152,8 @@ ViewStack ViewStack::load(FwvrRenderer& renderer, const Volume& volume, const st
   r.skip_to(8);
   auto version = r.get<std::uint32_t>("version");
   if (version != detail::kVersion)
-    fail(ErrorKind::Data, path + ": field 'version' = " + std::to_string(version) + ", this build reads version " + std::to_string(detail::kVersion));
+    fail(ErrorKind::Data, path + ": field 'version' = " + std::to_string(version) + ", this build reads version " +
+                              std::to_string(detail::kVersion));
   auto header_size = r.get<std::uint32_t>("header_bytes");
   Header h;
   for (auto& d : h.dims) d = r.get<std::uint64_t>("dims");
@@ -176,54 +178,74 @@ ViewStack ViewStack::load(FwvrRenderer& renderer, const Volume& volume, const st
   h.element_type = r.get<std::uint32_t>("element_type");
   h.payload_bytes = r.get<std::uint64_t>("payload_bytes");
   auto crc_stored = r.get<std::uint32_t>("crc32");
-  if (header_size != r.pos()) fail(ErrorKind::Data, path + ": field 'header_bytes' = " + std::to_string(header_size) + ", expected " + std::to_string(r.pos()));
-  validation::check_stack_header(path, {h.dims, h.spacing, h.padded, h.pad, h.levels, h.ntheta, h.nphi, h.pole_refine, h.hemisphere,
-                                        h.slice_size, h.coef_size, h.width, h.height, h.pixel});
+  if (header_size != r.pos())
+    fail(ErrorKind::Data,
+         path + ": field 'header_bytes' = " + std::to_string(header_size) + ", expected " + std::to_string(r.pos()));
+  validation::check_stack_header(path, {h.dims, h.spacing, h.padded, h.pad, h.levels, h.ntheta, h.nphi, h.pole_refine,
+                                        h.hemisphere, h.slice_size, h.coef_size, h.width, h.height, h.pixel});
   auto bad = [&](const std::string& field, const std::string& detail) {
     fail(ErrorKind::Data, path + ": field '" + field + "' " + detail);
   };
-  if (h.element_type != detail::kComplexFloat32) bad("element_type", "= " + std::to_string(h.element_type) + ", expected 1 (complex float32)");
+  if (h.element_type != detail::kComplexFloat32)
+    bad("element_type", "= " + std::to_string(h.element_type) + ", expected 1 (complex float32)");
   if (h.pole_refine < 1 || h.pole_refine > 64) bad("pole_refine", "= " + std::to_string(h.pole_refine) + " is invalid");
-  if (h.hemisphere != 0 && h.hemisphere != 1) bad("hemisphere", "= " + std::to_string(h.hemisphere) + ", expected 0 or 1");
-  if (h.ntheta < 2 || h.ntheta > 100000 || h.nphi < 4 || h.nphi > 100000) bad("grid", "Nθ × Nφ = " + std::to_string(h.ntheta) + " × " + std::to_string(h.nphi) + " is invalid");
+  if (h.hemisphere != 0 && h.hemisphere != 1)
+    bad("hemisphere", "= " + std::to_string(h.hemisphere) + ", expected 0 or 1");
+  if (h.ntheta < 2 || h.ntheta > 100000 || h.nphi < 4 || h.nphi > 100000)
+    bad("grid", "Nθ × Nφ = " + std::to_string(h.ntheta) + " × " + std::to_string(h.nphi) + " is invalid");
   if (h.coef_size < 1 || h.levels < 1 || h.levels > 8 || h.slice_size != (h.coef_size << h.levels))
-    bad("coef_size", "= " + std::to_string(h.coef_size) + " does not match slice_size " + std::to_string(h.slice_size) + " at levels " + std::to_string(h.levels));
+    bad("coef_size", "= " + std::to_string(h.coef_size) + " does not match slice_size " + std::to_string(h.slice_size) +
+                         " at levels " + std::to_string(h.levels));
   StackInfo shape;
   shape.ntheta = h.ntheta;
   shape.nphi = h.nphi;
   shape.pole_refine = h.pole_refine;
   shape.hemisphere = h.hemisphere != 0;
   shape.layout();
-  const std::uint64_t expect_payload = std::uint64_t(shape.nodes) * std::uint64_t(h.coef_size) * std::uint64_t(h.coef_size) * 8u;
-  if (h.payload_bytes != expect_payload) bad("payload_bytes", "= " + std::to_string(h.payload_bytes) + ", the grid needs " + std::to_string(expect_payload));
+  const std::uint64_t expect_payload =
+      std::uint64_t(shape.nodes) * std::uint64_t(h.coef_size) * std::uint64_t(h.coef_size) * 8u;
+  if (h.payload_bytes != expect_payload)
+    bad("payload_bytes", "= " + std::to_string(h.payload_bytes) + ", the grid needs " + std::to_string(expect_payload));
   if (file_size != r.pos() + h.payload_bytes)
-    fail(ErrorKind::Data, path + ": truncated or padded stack file: " + std::to_string(file_size) + " bytes, header says " +
-                              std::to_string(r.pos() + h.payload_bytes));
+    fail(ErrorKind::Data, path + ": truncated or padded stack file: " + std::to_string(file_size) +
+                              " bytes, header says " + std::to_string(r.pos() + h.payload_bytes));
   const std::size_t header_end = r.pos();
   file = io::read_file(path, file_size);  // the reader's view of the prefix ends here
   if (file.size() != file_size) fail(ErrorKind::Data, path + ": stack file changed while it was read");
   std::string header = file.substr(0, header_end);
   std::memset(header.data() + header.size() - 4, 0, 4);
   std::uint32_t crc = detail::crc_of(header, file.data() + header_end, h.payload_bytes);
-  if (crc != crc_stored) fail(ErrorKind::Data, path + ": checksum mismatch (field 'crc32'): the file is corrupt or was altered");
+  if (crc != crc_stored)
+    fail(ErrorKind::Data, path + ": checksum mismatch (field 'crc32'): the file is corrupt or was altered");
   validation::check_stack_payload(path, file.data() + header_end, h.payload_bytes);
 
   // Same volume and settings as the renderer?
   Header want = detail::header_for(renderer, volume_fingerprint(volume));
   for (int a = 0; a < 3; ++a) {
-    if (h.dims[a] != want.dims[a]) bad("dims", "= " + std::to_string(h.dims[0]) + "x" + std::to_string(h.dims[1]) + "x" + std::to_string(h.dims[2]) + " differs from the volume's");
+    if (h.dims[a] != want.dims[a])
+      bad("dims", "= " + std::to_string(h.dims[0]) + "x" + std::to_string(h.dims[1]) + "x" + std::to_string(h.dims[2]) +
+                      " differs from the volume's");
     if (h.spacing[a] != want.spacing[a]) bad("spacing", "differs from the volume's");
-    if (h.padded[a] != want.padded[a]) bad("padded", "= " + std::to_string(h.padded[a]) + " differs from this spectrum's " + std::to_string(want.padded[a]) + " (SpectrumOptions::pad)");
+    if (h.padded[a] != want.padded[a])
+      bad("padded", "= " + std::to_string(h.padded[a]) + " differs from this spectrum's " +
+                        std::to_string(want.padded[a]) + " (SpectrumOptions::pad)");
   }
-  if (h.fingerprint != want.fingerprint) bad("fingerprint", "differs: the stack was made from another volume (or other value mapping)");
-  if (h.pad != want.pad) bad("pad", "= " + std::to_string(h.pad) + " differs from SpectrumOptions::pad " + std::to_string(want.pad));
+  if (h.fingerprint != want.fingerprint)
+    bad("fingerprint", "differs: the stack was made from another volume (or other value mapping)");
+  if (h.pad != want.pad)
+    bad("pad", "= " + std::to_string(h.pad) + " differs from SpectrumOptions::pad " + std::to_string(want.pad));
   if (h.interp != want.interp) bad("interp", "= " + h.interp + " differs from SpectrumOptions::interp " + want.interp);
-  if (h.deapodize != want.deapodize || h.prefilter != want.prefilter) bad("deapodize", "differs from the renderer's setting");
-  if (h.wavelet != want.wavelet) bad("wavelet", "= " + h.wavelet + " differs from WaveletOptions::wavelet " + want.wavelet);
-  if (h.levels != want.levels) bad("levels", "= " + std::to_string(h.levels) + " differs from WaveletOptions::levels " + std::to_string(want.levels));
+  if (h.deapodize != want.deapodize || h.prefilter != want.prefilter)
+    bad("deapodize", "differs from the renderer's setting");
+  if (h.wavelet != want.wavelet)
+    bad("wavelet", "= " + h.wavelet + " differs from WaveletOptions::wavelet " + want.wavelet);
+  if (h.levels != want.levels)
+    bad("levels",
+        "= " + std::to_string(h.levels) + " differs from WaveletOptions::levels " + std::to_string(want.levels));
   ImageGeometry g{h.width, h.height, h.pixel};
   if (renderer.slice_size(g) != h.slice_size)
-    bad("slice_size", "= " + std::to_string(h.slice_size) + " differs from the renderer's " + std::to_string(renderer.slice_size(g)) + " for this geometry");
+    bad("slice_size", "= " + std::to_string(h.slice_size) + " differs from the renderer's " +
+                          std::to_string(renderer.slice_size(g)) + " for this geometry");
 
   auto impl = std::make_unique<ViewStackImpl>();
   impl->renderer = &renderer;
@@ -241,7 +263,8 @@ ViewStack ViewStack::load(FwvrRenderer& renderer, const Volume& volume, const st
   info.geometry = g;
   impl->fingerprint = h.fingerprint;
   impl->allocate();
-  cl::check(clEnqueueWriteBuffer(impl->state().queue.get(), impl->stack.get(), CL_TRUE, 0, info.bytes, file.data() + header_end, 0, nullptr, nullptr),
+  cl::check(clEnqueueWriteBuffer(impl->state().queue.get(), impl->stack.get(), CL_TRUE, 0, info.bytes,
+                                 file.data() + header_end, 0, nullptr, nullptr),
             "clEnqueueWriteBuffer(stack)");
   ViewStack stack(std::move(impl));
   validation::spot_check_stack(path, stack, renderer);

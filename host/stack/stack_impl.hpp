@@ -98,7 +98,9 @@ struct ViewStackImpl {
 
   Weights stored_weights(const View& view, ViewScheme scheme) const;
 
-  double interpolate(const View& view, ViewScheme scheme, bool mirror_coefficients) { return run(weights(view, scheme, mirror_coefficients)); }
+  double interpolate(const View& view, ViewScheme scheme, bool mirror_coefficients) {
+    return run(weights(view, scheme, mirror_coefficients));
+  }
 
   // Interpolates the weighted nodes into `out`; the kernel's device milliseconds.
   double run(const Weights& w);

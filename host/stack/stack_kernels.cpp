@@ -42,11 +42,12 @@ void ViewStackImpl::mirror_columns(cl_mem src, int n, cl_mem dst) {
       const int m = l < n / 2 ? l : l - n;
       // The Nyquist column is its own mirror: the real part keeps the image real.
       const double angle = -2 * kPi * m * shift;
-      phase[std::size_t(l)] = m == -n / 2 ? cl_float2{{float(std::cos(angle)), 0.0f}} : cl_float2{{float(std::cos(angle)), float(std::sin(angle))}};
+      phase[std::size_t(l)] = m == -n / 2 ? cl_float2{{float(std::cos(angle)), 0.0f}}
+                                          : cl_float2{{float(std::cos(angle)), float(std::sin(angle))}};
     }
     mirror_phase = create_buffer(state(), CL_MEM_READ_ONLY, phase.size() * sizeof(cl_float2), "mirror phase");
-    cl::check(clEnqueueWriteBuffer(state().queue.get(), mirror_phase.get(), CL_TRUE, 0, phase.size() * sizeof(cl_float2), phase.data(), 0,
-                                   nullptr, nullptr),
+    cl::check(clEnqueueWriteBuffer(state().queue.get(), mirror_phase.get(), CL_TRUE, 0,
+                                   phase.size() * sizeof(cl_float2), phase.data(), 0, nullptr, nullptr),
               "clEnqueueWriteBuffer(mirror phase)");
   }
   cl_kernel k = mirror_kernel.get();
@@ -58,8 +59,9 @@ void ViewStackImpl::mirror_columns(cl_mem src, int n, cl_mem dst) {
 
 std::vector<std::complex<float>> ViewStackImpl::read(cl_mem buffer, std::size_t offset) {
   std::vector<std::complex<float>> v(std::size_t(info.coef_size) * info.coef_size);
-  cl::check(clEnqueueReadBuffer(state().queue.get(), buffer, CL_TRUE, offset, plane_bytes(), v.data(), 0, nullptr, nullptr),
-            "clEnqueueReadBuffer(stack)");
+  cl::check(
+      clEnqueueReadBuffer(state().queue.get(), buffer, CL_TRUE, offset, plane_bytes(), v.data(), 0, nullptr, nullptr),
+      "clEnqueueReadBuffer(stack)");
   return v;
 }
 

@@ -26,7 +26,8 @@ std::vector<std::complex<float>> ViewStack::coefficients(const View& view, ViewS
 
 std::vector<std::complex<float>> ViewStack::node(int i, int j) const {
   const auto& info = impl_->info;
-  if (i < 0 || i >= info.ntheta || j < 0 || j >= info.ring_nphi[std::size_t(i)]) fail(ErrorKind::Usage, "stack node index out of range");
+  if (i < 0 || i >= info.ntheta || j < 0 || j >= info.ring_nphi[std::size_t(i)])
+    fail(ErrorKind::Usage, "stack node index out of range");
   return impl_->read(impl_->stack.get(), std::size_t(info.ring_offset[std::size_t(i)] + j) * impl_->plane_bytes());
 }
 
@@ -34,12 +35,14 @@ Image ViewStack::render(const View& view, bool native, ViewScheme scheme, Interp
   return render(view, impl_->info.geometry, native, scheme, times);
 }
 
-Image ViewStack::render(const View& view, const ImageGeometry& geometry, bool native, ViewScheme scheme, InterpTimes* times) {
+Image ViewStack::render(const View& view, const ImageGeometry& geometry, bool native, ViewScheme scheme,
+                        InterpTimes* times) {
   const auto& g = impl_->info.geometry;
   if (geometry.width != g.width || geometry.height != g.height || geometry.pixel != g.pixel)
-    fail(ErrorKind::Usage, "interp: the image geometry " + std::to_string(geometry.width) + "x" + std::to_string(geometry.height) +
-                               " at " + std::to_string(geometry.pixel) + " differs from the stack's " + std::to_string(g.width) + "x" +
-                               std::to_string(g.height) + " at " + std::to_string(g.pixel) + " (rebuild the stack for it)");
+    fail(ErrorKind::Usage, "interp: the image geometry " + std::to_string(geometry.width) + "x" +
+                               std::to_string(geometry.height) + " at " + std::to_string(geometry.pixel) +
+                               " differs from the stack's " + std::to_string(g.width) + "x" + std::to_string(g.height) +
+                               " at " + std::to_string(g.pixel) + " (rebuild the stack for it)");
   const auto t0 = std::chrono::steady_clock::now();
   InterpTimes t;
   bool beyond = false;
@@ -58,14 +61,17 @@ Image ViewStack::render(const View& view, const ImageGeometry& geometry, bool na
   }
   detail::require_finite(out, "interpolated", view);
   if (beyond && !native)
-    for (int r = 0; r < out.height; ++r) std::reverse(out.pixels.begin() + std::ptrdiff_t(r) * out.width, out.pixels.begin() + std::ptrdiff_t(r + 1) * out.width);
+    for (int r = 0; r < out.height; ++r)
+      std::reverse(out.pixels.begin() + std::ptrdiff_t(r) * out.width,
+                   out.pixels.begin() + std::ptrdiff_t(r + 1) * out.width);
   t.total_ms = ms_since(t0);
   if (times) *times = t;
   return out;
 }
 
-std::vector<OrbitFrame> replay_orbit(ViewStack& stack, FwvrRenderer& renderer, const std::vector<View>& path, bool native,
-                                     ViewScheme scheme, const std::function<void(const OrbitFrame&)>& on_frame) {
+std::vector<OrbitFrame> replay_orbit(ViewStack& stack, FwvrRenderer& renderer, const std::vector<View>& path,
+                                     bool native, ViewScheme scheme,
+                                     const std::function<void(const OrbitFrame&)>& on_frame) {
   if (path.empty()) fail(ErrorKind::Usage, "orbit: empty path");
   std::vector<OrbitFrame> frames;
   const int M = stack.info().levels;

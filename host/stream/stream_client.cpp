@@ -20,7 +20,8 @@ struct StreamClient::Impl {
   std::chrono::steady_clock::time_point sent_at;
   std::size_t consumed = 0;  // frame bytes (prefix included) taken from the socket since the request
   std::vector<Bytes> messages;
-  Impl(const std::string& host, int port, double timeout) : client(host, port, timeout), where(host + ":" + std::to_string(port)) {}
+  Impl(const std::string& host, int port, double timeout)
+      : client(host, port, timeout), where(host + ":" + std::to_string(port)) {}
 };
 
 StreamClient::StreamClient(const std::string& host, int port, double connect_timeout_s)
@@ -37,8 +38,8 @@ void StreamClient::send(const Request& request) {
   impl_->consumed = 0;
 }
 
-StreamHeader StreamClient::receive(Device& device, const std::function<void(const StreamLevel&)>& on_level, double timeout_s, bool native,
-                                   FftBackend fft) {
+StreamHeader StreamClient::receive(Device& device, const std::function<void(const StreamLevel&)>& on_level,
+                                   double timeout_s, bool native, FftBackend fft) {
   auto& s = *impl_;
   if (!s.sent) fail(ErrorKind::Usage, "stream client: receive() before send()");
   s.messages.clear();
@@ -53,14 +54,18 @@ StreamHeader StreamClient::receive(Device& device, const std::function<void(cons
       // The connection ending once the answer has begun is a truncated stream: bad data
       // (exit 3, as the README promises), not an unreachable server.
       if (e.kind() != ErrorKind::Other || s.client.bytes_received() == 0) throw;
-      fail(ErrorKind::Data, "stream from " + s.where + " truncated after " + std::to_string(s.client.bytes_received()) + " bytes" +
-                                (header ? " (" + std::to_string(s.messages.size() - 1) + " of " + std::to_string(header->chunk_count) + " chunks)" : "") +
+      fail(ErrorKind::Data, "stream from " + s.where + " truncated after " + std::to_string(s.client.bytes_received()) +
+                                " bytes" +
+                                (header ? " (" + std::to_string(s.messages.size() - 1) + " of " +
+                                              std::to_string(header->chunk_count) + " chunks)"
+                                        : "") +
                                 ": " + e.what());
     }
     if (!got) {
       if (s.client.bytes_received() > 0 && header)
-        fail(ErrorKind::Data, "stream from " + s.where + " truncated: no frame for " + std::to_string(timeout_s) + " s after " +
-                                  std::to_string(s.messages.size() - 1) + " of " + std::to_string(header->chunk_count) + " chunks");
+        fail(ErrorKind::Data, "stream from " + s.where + " truncated: no frame for " + std::to_string(timeout_s) +
+                                  " s after " + std::to_string(s.messages.size() - 1) + " of " +
+                                  std::to_string(header->chunk_count) + " chunks");
       fail(ErrorKind::Other, "stream client: no frame from " + s.where + " for " + std::to_string(timeout_s) + " s");
     }
     const auto arrived = std::chrono::steady_clock::now();
@@ -96,24 +101,28 @@ StreamHeader StreamClient::receive(Device& device, const std::function<void(cons
         if (!header || e.id != header->id) continue;
         s.messages.push_back(m);
         if (!rec->complete() || e.chunk_count != header->chunk_count)
-          fail(ErrorKind::Data, "stream end: field 'chunk_count' = " + std::to_string(e.chunk_count) + ", the header announced " +
-                                    std::to_string(header->chunk_count) + (rec->complete() ? "" : " and fewer arrived"));
+          fail(ErrorKind::Data, "stream end: field 'chunk_count' = " + std::to_string(e.chunk_count) +
+                                    ", the header announced " + std::to_string(header->chunk_count) +
+                                    (rec->complete() ? "" : " and fewer arrived"));
         return *header;
       }
       case MessageType::error: {
         ErrorMessage e = decode_error(m);
         if (e.id != s.last_id && e.id != 0) continue;
         // The server's text is another party's bytes: one printable line, bounded.
-        fail(ErrorKind::Data, "server " + s.where + " refused request " + std::to_string(e.id) + ": " + io::printable_line(e.text));
+        fail(ErrorKind::Data,
+             "server " + s.where + " refused request " + std::to_string(e.id) + ": " + io::printable_line(e.text));
       }
       default:
-        fail(ErrorKind::Data, "stream: a message from " + s.where + " with an unknown magic (" + std::to_string(m.size()) + " bytes)");
+        fail(ErrorKind::Data,
+             "stream: a message from " + s.where + " with an unknown magic (" + std::to_string(m.size()) + " bytes)");
     }
   }
 }
 
-StreamHeader StreamClient::fetch(const Request& request, Device& device, const std::function<void(const StreamLevel&)>& on_level,
-                                 double timeout_s, bool native, FftBackend fft) {
+StreamHeader StreamClient::fetch(const Request& request, Device& device,
+                                 const std::function<void(const StreamLevel&)>& on_level, double timeout_s, bool native,
+                                 FftBackend fft) {
   send(request);
   return receive(device, on_level, timeout_s, native, fft);
 }

@@ -10,9 +10,9 @@
 #include "fwvr/error.hpp"
 #include "fwvr/stream.hpp"
 #include "pipeline/ifft.hpp"
-#include "stream/hermitian.hpp"
 #include "pipeline/quantise.hpp"
 #include "pipeline/wavelet.hpp"
+#include "stream/hermitian.hpp"
 
 namespace fwvr {
 
@@ -81,28 +81,35 @@ struct StreamReconstructor::Impl {
 
   cl::Mem upload(const std::complex<float>* half, int n, const char* purpose) {
     auto full = stream::detail::full_plane(half, n);
-    return fwvr::detail::create_buffer(state, flags | CL_MEM_COPY_HOST_PTR, full.size() * sizeof(cl_float2), purpose, full.data());
+    return fwvr::detail::create_buffer(state, flags | CL_MEM_COPY_HOST_PTR, full.size() * sizeof(cl_float2), purpose,
+                                       full.data());
   }
 
   void add_bound(const Chunk& c) {
     if (c.element != Element::int16) return;
     // Per bin |Δre|, |Δim| ≤ 0.504 s, so |Δ|² ≤ 2 (0.504 s)²; a half-plane bin stands for
     // at most 2 bins of the full array.
-    const double sum_s2 = stream::detail::sum_of_squared_scales(c.scales.data(), c.arrays, c.size, c.columns(), c.quant_block);
+    const double sum_s2 =
+        stream::detail::sum_of_squared_scales(c.scales.data(), c.arrays, c.size, c.columns(), c.quant_block);
     sum_sq_bound += 2.0 * 2.0 * kInt16StepBound * kInt16StepBound * sum_s2 / (double(c.size) * c.size);
   }
 
   void add(const Chunk& c) {
     const int M = header.levels;
-    auto bad = [&](const std::string& what) { fail(ErrorKind::Data, "stream chunk " + std::to_string(chunks + 1) + ": " + what); };
-    if (c.id != header.id) bad("request id " + std::to_string(c.id) + " differs from the header's " + std::to_string(header.id));
-    if (chunks >= header.chunk_count) bad("more chunks than the " + std::to_string(header.chunk_count) + " the header announced");
+    auto bad = [&](const std::string& what) {
+      fail(ErrorKind::Data, "stream chunk " + std::to_string(chunks + 1) + ": " + what);
+    };
+    if (c.id != header.id)
+      bad("request id " + std::to_string(c.id) + " differs from the header's " + std::to_string(header.id));
+    if (chunks >= header.chunk_count)
+      bad("more chunks than the " + std::to_string(header.chunk_count) + " the header announced");
     // Order: C^M, then D^M, D^{M−1}, …, D^1.
     const bool want_approx = chunks == 0;
     const int want_level = want_approx ? M : M - (chunks - 1);
     if ((c.kind == ChunkKind::approximation) != want_approx || c.level != want_level)
-      bad(std::string("out of order: got ") + (c.kind == ChunkKind::approximation ? "the approximation" : "details") + " of level " +
-          std::to_string(c.level) + ", expected " + (want_approx ? "the approximation" : "details") + " of level " + std::to_string(want_level));
+      bad(std::string("out of order: got ") + (c.kind == ChunkKind::approximation ? "the approximation" : "details") +
+          " of level " + std::to_string(c.level) + ", expected " + (want_approx ? "the approximation" : "details") +
+          " of level " + std::to_string(want_level));
     if (c.size != header.slice_size >> c.level || c.values.size() != std::size_t(c.arrays) * c.size * c.columns())
       bad("size does not match the header");
     const std::size_t plane = std::size_t(c.size) * c.columns();
@@ -112,7 +119,8 @@ struct StreamReconstructor::Impl {
       level = M;
     } else {
       std::array<cl::Mem, 3> d;
-      for (int t = 0; t < 3; ++t) d[std::size_t(t)] = upload(c.values.data() + plane * std::size_t(t), c.size, "stream details");
+      for (int t = 0; t < 3; ++t)
+        d[std::size_t(t)] = upload(c.values.data() + plane * std::size_t(t), c.size, "stream details");
       std::array<cl_mem, 3> raw{d[0].get(), d[1].get(), d[2].get()};
       transform->add_details(c.level, raw, accum.get());
       details[c.level] = std::move(d);
@@ -139,7 +147,8 @@ struct StreamReconstructor::Impl {
     cl_mem from = top.get();
     for (int j = M - 1; j >= level; --j) {
       const int n = header.slice_size >> j;
-      cl::Mem to = fwvr::detail::create_buffer(state, flags, std::size_t(n) * n * sizeof(cl_float2), "stream native level");
+      cl::Mem to =
+          fwvr::detail::create_buffer(state, flags, std::size_t(n) * n * sizeof(cl_float2), "stream native level");
       auto& d = details.at(j + 1);
       std::array<cl_mem, 3> raw{d[0].get(), d[1].get(), d[2].get()};
       transform->synthesize(j, from, &raw, to.get());

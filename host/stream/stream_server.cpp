@@ -19,11 +19,14 @@ struct StreamServer::Impl {
   std::map<std::uint64_t, StreamSource::Job> jobs;
   std::unique_ptr<net::FrameServer> server;
 
-  Impl(FwvrRenderer& renderer, ViewStack* stack, const StreamServerOptions& o) : options(o), source(renderer, stack, o.quant_block, o.geometry) {
+  Impl(FwvrRenderer& renderer, ViewStack* stack, const StreamServerOptions& o)
+      : options(o), source(renderer, stack, o.quant_block, o.geometry) {
     if (!(o.bandwidth_mbit >= 0) || !(o.latency_ms >= 0))
       fail(ErrorKind::Usage, "stream server: bandwidth and latency must be non-negative");
     source.set_max_image_side(o.max_image_side);
-    if (o.max_clients < 1) fail(ErrorKind::Usage, "StreamServerOptions::max_clients " + std::to_string(o.max_clients) + ": must be at least 1");
+    if (o.max_clients < 1)
+      fail(ErrorKind::Usage,
+           "StreamServerOptions::max_clients " + std::to_string(o.max_clients) + ": must be at least 1");
     net::ServerLimits limits;
     limits.max_clients = o.max_clients;
     limits.max_frame_bytes = 4096;  // requests are 46 bytes
@@ -32,8 +35,10 @@ struct StreamServer::Impl {
     limits.stall_timeout_s = o.stall_timeout_s;
     net::LinkModel link{o.bandwidth_mbit * 1e6, o.latency_ms};
     server = std::make_unique<net::FrameServer>(
-        o.bind, o.port, limits, link, [this](net::Connection& c, std::vector<std::uint8_t>&& m) { on_frame(c, std::move(m)); },
-        [this](std::uint64_t id, const std::string&) { jobs.erase(id); }, [this](const std::string& line) { log(line); });
+        o.bind, o.port, limits, link,
+        [this](net::Connection& c, std::vector<std::uint8_t>&& m) { on_frame(c, std::move(m)); },
+        [this](std::uint64_t id, const std::string&) { jobs.erase(id); },
+        [this](const std::string& line) { log(line); });
     server->set_idle_callback([this] { on_idle(); }, 2);
   }
 
@@ -58,15 +63,16 @@ struct StreamServer::Impl {
     c.clear_queue();
     if (auto old = jobs.find(c.id()); old != jobs.end()) {
       const auto& h = old->second.header();
-      log("connection " + std::to_string(c.id()) + ": request " + std::to_string(h.id) + " cancelled by request " + std::to_string(q.id) +
-          " after " + std::to_string(std::max(0, old->second.produced() - 1)) + " of " + std::to_string(h.chunk_count) + " chunks");
+      log("connection " + std::to_string(c.id()) + ": request " + std::to_string(h.id) + " cancelled by request " +
+          std::to_string(q.id) + " after " + std::to_string(std::max(0, old->second.produced() - 1)) + " of " +
+          std::to_string(h.chunk_count) + " chunks");
       jobs.erase(old);
     }
     try {
       StreamSource::Job job = source.begin(q);
-      log("connection " + std::to_string(c.id()) + " (" + c.peer() + "): request " + std::to_string(q.id) + " " + mode_name(q.mode) + " " +
-          element_name(q.element) + " theta " + std::to_string(q.view.theta) + " phi " + std::to_string(q.view.phi) + " rad, " +
-          source_name(job.header().source));
+      log("connection " + std::to_string(c.id()) + " (" + c.peer() + "): request " + std::to_string(q.id) + " " +
+          mode_name(q.mode) + " " + element_name(q.element) + " theta " + std::to_string(q.view.theta) + " phi " +
+          std::to_string(q.view.phi) + " rad, " + source_name(job.header().source));
       jobs.emplace(c.id(), std::move(job));
     } catch (const std::exception& e) {
       // A request this volume cannot answer (view, geometry, device memory): say so, keep

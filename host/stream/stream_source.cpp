@@ -24,7 +24,8 @@ struct PendingChunk {
 
 std::vector<std::complex<float>> read_plane(fwvr::detail::DeviceState& state, cl_mem buffer, int n) {
   std::vector<std::complex<float>> v(std::size_t(n) * n);
-  cl::check(clEnqueueReadBuffer(state.queue.get(), buffer, CL_TRUE, 0, v.size() * sizeof(v[0]), v.data(), 0, nullptr, nullptr),
+  cl::check(clEnqueueReadBuffer(state.queue.get(), buffer, CL_TRUE, 0, v.size() * sizeof(v[0]), v.data(), 0, nullptr,
+                                nullptr),
             "clEnqueueReadBuffer(stream coefficients)");
   return v;
 }
@@ -57,8 +58,8 @@ bool StreamSource::Job::next(Bytes& message) {
     message = encode(s.header);
   } else if (i <= s.header.chunk_count) {
     PendingChunk& c = s.chunks[std::size_t(i - 1)];
-    message = encode_chunk(s.header.id, c.kind, c.level, s.header.slice_size >> c.level, s.header.element, s.header.quant_block,
-                           c.half.data());
+    message = encode_chunk(s.header.id, c.kind, c.level, s.header.slice_size >> c.level, s.header.element,
+                           s.header.quant_block, c.half.data());
     std::vector<std::complex<float>>().swap(c.half);  // sent: its host copy is no longer needed
   } else {
     message = encode(End{s.header.id, s.header.chunk_count});
@@ -75,8 +76,10 @@ struct StreamSource::Impl {
 };
 
 StreamSource::StreamSource(FwvrRenderer& renderer, ViewStack* stack, int quant_block, const ImageGeometry& geometry)
-    : impl_(std::make_unique<Impl>(Impl{&renderer, stack, quant_block, geometry.width > 0 ? geometry : renderer.default_geometry()})) {
-  if (quant_block < 0 || quant_block > 4096) fail(ErrorKind::Usage, "stream: quantisation block " + std::to_string(quant_block) + " outside 0..4096");
+    : impl_(std::make_unique<Impl>(
+          Impl{&renderer, stack, quant_block, geometry.width > 0 ? geometry : renderer.default_geometry()})) {
+  if (quant_block < 0 || quant_block > 4096)
+    fail(ErrorKind::Usage, "stream: quantisation block " + std::to_string(quant_block) + " outside 0..4096");
   fwvr::detail::validate_geometry(impl_->geometry);
 }
 StreamSource::~StreamSource() = default;
@@ -94,8 +97,9 @@ StreamSource::Job StreamSource::begin(const Request& q) {
   fwvr::detail::validate_view(q.view);
   fwvr::detail::validate_geometry(g);
   if (g.width > impl_->max_side || g.height > impl_->max_side)
-    fail(ErrorKind::Usage, "stream: image " + std::to_string(g.width) + "x" + std::to_string(g.height) + " exceeds this server's limit of " +
-                               std::to_string(impl_->max_side) + " pixels per side");
+    fail(ErrorKind::Usage, "stream: image " + std::to_string(g.width) + "x" + std::to_string(g.height) +
+                               " exceeds this server's limit of " + std::to_string(impl_->max_side) +
+                               " pixels per side");
 
   Job job;
   job.s_ = std::make_unique<Job::State>();
@@ -111,7 +115,8 @@ StreamSource::Job StreamSource::begin(const Request& q) {
   h.chunk_count = q.mode == Mode::interactive ? 1 : h.levels + 1;
   h.wavelet = r.wavelet();
   if (h.slice_size > kMaxSliceSize)
-    fail(ErrorKind::Usage, "stream: the " + std::to_string(h.slice_size) + "-bin slice grid exceeds the wire format's " + std::to_string(kMaxSliceSize));
+    fail(ErrorKind::Usage, "stream: the " + std::to_string(h.slice_size) +
+                               "-bin slice grid exceeds the wire format's " + std::to_string(kMaxSliceSize));
   const int M = h.levels, N = h.slice_size;
   auto& chunks = job.s_->chunks;
   PendingChunk top{ChunkKind::approximation, M, {}};

@@ -8,8 +8,8 @@
 #include "fwvr/error.hpp"
 #include "fwvr/stream.hpp"
 #include "io/atomic_file.hpp"
-#include "net/frame.hpp"
 #include "io/byte_codec.hpp"
+#include "net/frame.hpp"
 #include "pipeline/quantise.hpp"
 
 namespace fwvr::stream {
@@ -43,14 +43,20 @@ Element get_element(ByteReader& r) {
 }
 double get_angle(ByteReader& r, const char* field) {
   auto v = r.get<double>(field);
-  if (!std::isfinite(v) || std::fabs(v) > 1e3) r.bad(field, "= " + std::to_string(v) + " is not a finite angle in radians");
+  if (!std::isfinite(v) || std::fabs(v) > 1e3)
+    r.bad(field, "= " + std::to_string(v) + " is not a finite angle in radians");
   return v;
 }
 void check_geometry(ByteReader& r, int width, int height, double pixel, bool allow_default) {
   const int lo = allow_default ? 0 : 1;
-  if (width < lo || width > kMaxImageSide) r.bad("width", "= " + std::to_string(width) + " outside " + std::to_string(lo) + ".." + std::to_string(kMaxImageSide));
-  if (height < lo || height > kMaxImageSide) r.bad("height", "= " + std::to_string(height) + " outside " + std::to_string(lo) + ".." + std::to_string(kMaxImageSide));
-  if ((width == 0) != (height == 0)) r.bad("height", "= " + std::to_string(height) + ": width and height are both 0 (default) or both set");
+  if (width < lo || width > kMaxImageSide)
+    r.bad("width",
+          "= " + std::to_string(width) + " outside " + std::to_string(lo) + ".." + std::to_string(kMaxImageSide));
+  if (height < lo || height > kMaxImageSide)
+    r.bad("height",
+          "= " + std::to_string(height) + " outside " + std::to_string(lo) + ".." + std::to_string(kMaxImageSide));
+  if ((width == 0) != (height == 0))
+    r.bad("height", "= " + std::to_string(height) + ": width and height are both 0 (default) or both set");
   if (!std::isfinite(pixel) || pixel < 0 || (!allow_default && pixel == 0) || pixel > 1e6)
     r.bad("pixel", "= " + std::to_string(pixel) + " is not a positive pixel spacing");
 }
@@ -95,7 +101,8 @@ Request decode_request(const Bytes& m) {
   q.view.phi = get_angle(r, "phi");
   q.mode = get_mode(r);
   q.element = get_element(r);
-  if (auto reserved = r.get<std::uint16_t>("reserved"); reserved != 0) r.bad("reserved", "= " + std::to_string(reserved) + ", expected 0");
+  if (auto reserved = r.get<std::uint16_t>("reserved"); reserved != 0)
+    r.bad("reserved", "= " + std::to_string(reserved) + ", expected 0");
   q.width = r.get<std::int32_t>("width");
   q.height = r.get<std::int32_t>("height");
   q.pixel = r.get<double>("pixel");
@@ -139,7 +146,8 @@ StreamHeader decode_header(const Bytes& m) {
   if (source > 1) r.bad("source", "= " + std::to_string(source) + ", expected 0 (direct) or 1 (stack)");
   h.source = Source(source);
   h.levels = r.get<std::uint8_t>("levels");
-  if (h.levels < 1 || h.levels > kMaxLevels) r.bad("levels", "= " + std::to_string(h.levels) + " outside 1.." + std::to_string(kMaxLevels));
+  if (h.levels < 1 || h.levels > kMaxLevels)
+    r.bad("levels", "= " + std::to_string(h.levels) + " outside 1.." + std::to_string(kMaxLevels));
   h.geometry.width = r.get<std::int32_t>("width");
   h.geometry.height = r.get<std::int32_t>("height");
   h.geometry.pixel = r.get<double>("pixel");
@@ -147,19 +155,20 @@ StreamHeader decode_header(const Bytes& m) {
   h.slice_size = r.get<std::int32_t>("slice_size");
   const int multiple = 1 << (h.levels + 1);
   if (h.slice_size < multiple || h.slice_size > kMaxSliceSize || h.slice_size % multiple != 0)
-    r.bad("slice_size", "= " + std::to_string(h.slice_size) + ": must be a multiple of 2^(levels+1) = " + std::to_string(multiple) +
-                            " up to " + std::to_string(kMaxSliceSize));
+    r.bad("slice_size", "= " + std::to_string(h.slice_size) + ": must be a multiple of 2^(levels+1) = " +
+                            std::to_string(multiple) + " up to " + std::to_string(kMaxSliceSize));
   if (h.slice_size < h.geometry.width || h.slice_size < h.geometry.height)
-    r.bad("slice_size", "= " + std::to_string(h.slice_size) + " is smaller than the image " + std::to_string(h.geometry.width) + "x" +
-                            std::to_string(h.geometry.height));
+    r.bad("slice_size", "= " + std::to_string(h.slice_size) + " is smaller than the image " +
+                            std::to_string(h.geometry.width) + "x" + std::to_string(h.geometry.height));
   h.quant_block = r.get<std::uint16_t>("quant_block");
-  if (h.element == Element::float32 && h.quant_block != 0) r.bad("quant_block", "= " + std::to_string(h.quant_block) + ", expected 0 for float32");
+  if (h.element == Element::float32 && h.quant_block != 0)
+    r.bad("quant_block", "= " + std::to_string(h.quant_block) + ", expected 0 for float32");
   if (h.quant_block > 4096) r.bad("quant_block", "= " + std::to_string(h.quant_block) + " outside 0..4096");
   h.chunk_count = r.get<std::uint16_t>("chunk_count");
   const int expected = h.mode == Mode::interactive ? 1 : h.levels + 1;
   if (h.chunk_count != expected)
-    r.bad("chunk_count", "= " + std::to_string(h.chunk_count) + ", a " + mode_name(h.mode) + " stream of " + std::to_string(h.levels) +
-                             " levels has " + std::to_string(expected));
+    r.bad("chunk_count", "= " + std::to_string(h.chunk_count) + ", a " + mode_name(h.mode) + " stream of " +
+                             std::to_string(h.levels) + " levels has " + std::to_string(expected));
   h.wavelet = r.get_text(kWaveletField, "wavelet");
   if (h.wavelet.empty()) r.bad("wavelet", "is empty");
   r.expect_end();
@@ -204,44 +213,55 @@ Chunk decode_chunk(const Bytes& m, const StreamHeader& h) {
   r.expect_trailing_crc();
   Chunk c;
   c.id = r.get<std::uint32_t>("request_id");
-  if (c.id != h.id) r.bad("request_id", "= " + std::to_string(c.id) + ", the stream's header is for request " + std::to_string(h.id));
+  if (c.id != h.id)
+    r.bad("request_id", "= " + std::to_string(c.id) + ", the stream's header is for request " + std::to_string(h.id));
   auto kind = r.get<std::uint8_t>("kind");
   if (kind > 1) r.bad("kind", "= " + std::to_string(kind) + ", expected 0 (approximation) or 1 (details)");
   c.kind = ChunkKind(kind);
   c.level = r.get<std::uint8_t>("level");
-  if (c.level < 1 || c.level > h.levels) r.bad("level", "= " + std::to_string(c.level) + " outside 1.." + std::to_string(h.levels));
+  if (c.level < 1 || c.level > h.levels)
+    r.bad("level", "= " + std::to_string(c.level) + " outside 1.." + std::to_string(h.levels));
   if (c.kind == ChunkKind::approximation && c.level != h.levels)
     r.bad("level", "= " + std::to_string(c.level) + ": the approximation is of level M = " + std::to_string(h.levels));
   c.element = get_element(r);
-  if (c.element != h.element) r.bad("element", "= " + element_name(c.element) + ", the header announced " + element_name(h.element));
+  if (c.element != h.element)
+    r.bad("element", "= " + element_name(c.element) + ", the header announced " + element_name(h.element));
   c.arrays = r.get<std::uint8_t>("arrays");
   const int arrays = c.kind == ChunkKind::approximation ? 1 : 3;
   if (c.arrays != arrays) r.bad("arrays", "= " + std::to_string(c.arrays) + ", expected " + std::to_string(arrays));
   auto size = r.get<std::uint32_t>("size");
   const int expect_size = h.slice_size >> c.level;
   if (size != std::uint32_t(expect_size))
-    r.bad("size", "= " + std::to_string(size) + ", level " + std::to_string(c.level) + " of a " + std::to_string(h.slice_size) +
-                      "-bin slice has " + std::to_string(expect_size));
+    r.bad("size", "= " + std::to_string(size) + ", level " + std::to_string(c.level) + " of a " +
+                      std::to_string(h.slice_size) + "-bin slice has " + std::to_string(expect_size));
   c.size = expect_size;
   auto cols = r.get<std::uint32_t>("columns");
-  if (cols != std::uint32_t(c.columns())) r.bad("columns", "= " + std::to_string(cols) + ", expected " + std::to_string(c.columns()));
+  if (cols != std::uint32_t(c.columns()))
+    r.bad("columns", "= " + std::to_string(cols) + ", expected " + std::to_string(c.columns()));
   c.quant_block = r.get<std::uint16_t>("quant_block");
   const int expect_block = c.element == Element::int16 ? h.quant_block : 0;
-  if (c.quant_block != expect_block) r.bad("quant_block", "= " + std::to_string(c.quant_block) + ", the header announced " + std::to_string(expect_block));
-  if (auto reserved = r.get<std::uint16_t>("reserved"); reserved != 0) r.bad("reserved", "= " + std::to_string(reserved) + ", expected 0");
+  if (c.quant_block != expect_block)
+    r.bad("quant_block",
+          "= " + std::to_string(c.quant_block) + ", the header announced " + std::to_string(expect_block));
+  if (auto reserved = r.get<std::uint16_t>("reserved"); reserved != 0)
+    r.bad("reserved", "= " + std::to_string(reserved) + ", expected 0");
   const std::size_t expect_count = std::size_t(arrays) * std::size_t(c.size) * std::size_t(c.columns());
   auto count = r.get<std::uint32_t>("count");
-  if (count != expect_count) r.bad("count", "= " + std::to_string(count) + ", expected " + std::to_string(expect_count));
+  if (count != expect_count)
+    r.bad("count", "= " + std::to_string(count) + ", expected " + std::to_string(expect_count));
   const std::size_t expect_scales =
       c.element == Element::int16 ? std::size_t(arrays) * detail::scale_blocks(c.size, c.columns(), c.quant_block) : 0;
   auto scale_count = r.get<std::uint32_t>("scale_count");
-  if (scale_count != expect_scales) r.bad("scale_count", "= " + std::to_string(scale_count) + ", expected " + std::to_string(expect_scales));
+  if (scale_count != expect_scales)
+    r.bad("scale_count", "= " + std::to_string(scale_count) + ", expected " + std::to_string(expect_scales));
   const std::size_t value_bytes = expect_count * (c.element == Element::int16 ? 4 : 8);
   if (r.remaining() != expect_scales * 4 + value_bytes)
-    r.bad("payload", "holds " + std::to_string(r.remaining()) + " bytes, the counts need " + std::to_string(expect_scales * 4 + value_bytes));
+    r.bad("payload", "holds " + std::to_string(r.remaining()) + " bytes, the counts need " +
+                         std::to_string(expect_scales * 4 + value_bytes));
   c.scales.resize(expect_scales);
   const std::uint8_t* scale_bytes = r.take(expect_scales * 4, "scales");
-  if (expect_scales > 0) std::memcpy(c.scales.data(), scale_bytes, expect_scales * 4);  // float32 chunks have none (data() may be null)
+  if (expect_scales > 0)
+    std::memcpy(c.scales.data(), scale_bytes, expect_scales * 4);  // float32 chunks have none (data() may be null)
   for (float s : c.scales)
     if (!std::isfinite(s) || s < 0) r.bad("scales", "holds " + std::to_string(s) + ", not a finite non-negative scale");
   c.values.resize(expect_count);
@@ -273,7 +293,8 @@ End decode_end(const Bytes& m) {
   End e;
   e.id = r.get<std::uint32_t>("request_id");
   auto n = r.get<std::uint32_t>("chunk_count");
-  if (n > std::uint32_t(kMaxLevels + 1)) r.bad("chunk_count", "= " + std::to_string(n) + " exceeds " + std::to_string(kMaxLevels + 1));
+  if (n > std::uint32_t(kMaxLevels + 1))
+    r.bad("chunk_count", "= " + std::to_string(n) + " exceeds " + std::to_string(kMaxLevels + 1));
   e.chunk_count = int(n);
   r.expect_end();
   return e;
@@ -324,7 +345,9 @@ std::vector<Bytes> read_recording(const std::string& path) {
   } catch (const Error& e) {
     fail(ErrorKind::Data, path + ": " + e.what());
   }
-  if (reader.buffered() != 0) fail(ErrorKind::Data, path + ": recorded stream ends inside a frame (" + std::to_string(reader.buffered()) + " bytes left)");
+  if (reader.buffered() != 0)
+    fail(ErrorKind::Data,
+         path + ": recorded stream ends inside a frame (" + std::to_string(reader.buffered()) + " bytes left)");
   return messages;
 }
 

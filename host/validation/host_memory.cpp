@@ -28,8 +28,9 @@ bool parse_bytes(const std::string& text, std::size_t& out) {
 
 }  // namespace
 
-HostMemory available_host_memory_from(const std::string& meminfo, const std::string& cg2_max, const std::string& cg2_current,
-                                      const std::string& cg1_limit, const std::string& cg1_usage) {
+HostMemory available_host_memory_from(const std::string& meminfo, const std::string& cg2_max,
+                                      const std::string& cg2_current, const std::string& cg1_limit,
+                                      const std::string& cg1_usage) {
   HostMemory m;
   std::istringstream lines(meminfo);
   std::string key;
@@ -70,8 +71,9 @@ HostMemory available_host_memory() {
     if (const auto at = line.find(":memory:"); at != std::string::npos) dir1 += line.substr(at + 8);
   }
   auto read = [](const std::string& p) { return slurp(p.c_str()); };
-  HostMemory m = available_host_memory_from(read("/proc/meminfo"), read(dir2 + "/memory.max"), read(dir2 + "/memory.current"),
-                                            read(dir1 + "/memory.limit_in_bytes"), read(dir1 + "/memory.usage_in_bytes"));
+  HostMemory m =
+      available_host_memory_from(read("/proc/meminfo"), read(dir2 + "/memory.max"), read(dir2 + "/memory.current"),
+                                 read(dir1 + "/memory.limit_in_bytes"), read(dir1 + "/memory.usage_in_bytes"));
   return m;
 }
 

@@ -33,28 +33,29 @@ double diagonal(const std::array<std::size_t, 3>& dims, const std::array<double,
   return std::sqrt(d2);
 }
 
-void check_default_image(const std::array<std::size_t, 3>& dims, const std::array<double, 3>& spacing, const std::string& what,
-                         ErrorKind kind) {
+void check_default_image(const std::array<std::size_t, 3>& dims, const std::array<double, 3>& spacing,
+                         const std::string& what, ErrorKind kind) {
   const double pixel = std::min({spacing[0], spacing[1], spacing[2]});
   const double side = std::ceil(diagonal(dims, spacing) / pixel - 1e-9);
   if (!(side <= kMaxImageSide))
-    fail(kind, what + ": spacings " + number(spacing[0]) + " " + number(spacing[1]) + " " + number(spacing[2]) + " over " +
-                   std::to_string(dims[0]) + "x" + std::to_string(dims[1]) + "x" + std::to_string(dims[2]) +
-                   " voxels give a default image of " + number(side) + " pixels per side (limit " + std::to_string(kMaxImageSide) +
-                   "; spacings too uneven or too many voxels)");
+    fail(kind, what + ": spacings " + number(spacing[0]) + " " + number(spacing[1]) + " " + number(spacing[2]) +
+                   " over " + std::to_string(dims[0]) + "x" + std::to_string(dims[1]) + "x" + std::to_string(dims[2]) +
+                   " voxels give a default image of " + number(side) + " pixels per side (limit " +
+                   std::to_string(kMaxImageSide) + "; spacings too uneven or too many voxels)");
 }
 
 void check_image(const ImageGeometry& image, double diag, const std::string& pixel_name, const std::string& size_name,
                  ErrorKind kind) {
   if (image.width < 1 || image.height < 1 || image.width > kMaxImageSide || image.height > kMaxImageSide)
-    fail(kind, size_name + " " + std::to_string(image.width) + "x" + std::to_string(image.height) + ": each side must be 1.." +
-                   std::to_string(kMaxImageSide));
+    fail(kind, size_name + " " + std::to_string(image.width) + "x" + std::to_string(image.height) +
+                   ": each side must be 1.." + std::to_string(kMaxImageSide));
   if (!std::isfinite(image.pixel) || !(image.pixel > 0))
     fail(kind, pixel_name + " " + number(image.pixel) + ": must be a positive finite number");
   const double need = std::ceil(diag / image.pixel - 1e-9);
   if (!(need <= kMaxSliceGrid))
-    fail(kind, pixel_name + " " + number(image.pixel) + ": the volume's diagonal (" + number(diag) + ") spans " + number(need) +
-                   " pixels, more than the slice grid limit of " + std::to_string(kMaxSliceGrid) + "; use a larger pixel");
+    fail(kind, pixel_name + " " + number(image.pixel) + ": the volume's diagonal (" + number(diag) + ") spans " +
+                   number(need) + " pixels, more than the slice grid limit of " + std::to_string(kMaxSliceGrid) +
+                   "; use a larger pixel");
 }
 
 void check_volume_values(const Volume& volume) {
@@ -62,8 +63,9 @@ void check_volume_values(const Volume& volume) {
   for (float v : volume.voxels) peak = std::max(peak, std::fabs(v));
   const double total = double(peak) * double(volume.count());
   if (!(total <= kMaxValueSum))
-    fail(ErrorKind::Data, volume.source + ": voxel magnitude up to " + number(double(peak)) + " over " + std::to_string(volume.count()) +
-                              " voxels would overflow the float32 spectrum (limit " + number(kMaxValueSum) +
+    fail(ErrorKind::Data, volume.source + ": voxel magnitude up to " + number(double(peak)) + " over " +
+                              std::to_string(volume.count()) + " voxels would overflow the float32 spectrum (limit " +
+                              number(kMaxValueSum) +
                               " for max|v| x voxels); rescale the data, e.g. ValueMapping window:LO,HI");
 }
 

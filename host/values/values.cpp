@@ -23,8 +23,7 @@ bool parse_double(std::string_view s, double& out) {
 }
 
 void check_window(double lo, double hi, const std::string& what) {
-  if (!(hi > lo))
-    fail(ErrorKind::Usage, "value mapping '" + what + "': window HI must be greater than LO");
+  if (!(hi > lo)) fail(ErrorKind::Usage, "value mapping '" + what + "': window HI must be greater than LO");
 }
 
 }  // namespace
@@ -74,7 +73,8 @@ ValueMap apply_value_mapping(Volume& volume, const ValueMapping& mapping) {
     case ValueMap::window: {
       const double lo = mapping.window_lo;
       const double hi = mapping.window_hi;
-      if (!std::isfinite(lo) || !std::isfinite(hi)) fail(ErrorKind::Usage, "value mapping: window bounds must be finite");
+      if (!std::isfinite(lo) || !std::isfinite(hi))
+        fail(ErrorKind::Usage, "value mapping: window bounds must be finite");
       check_window(lo, hi, "window:" + std::to_string(lo) + "," + std::to_string(hi));
       const double inv = 1.0 / (hi - lo);
       for (float& x : volume.voxels) x = static_cast<float>((std::clamp(static_cast<double>(x), lo, hi) - lo) * inv);

@@ -12,11 +12,11 @@
 namespace fwvr {
 
 struct FWVR_API DeviceInfo {
-  int index = 0;              // position in the flat list over all platforms
+  int index = 0;  // position in the flat list over all platforms
   std::string platform;
   std::string name;
-  std::string type;           // CPU, GPU, ACCELERATOR, ...
-  std::string version;        // OpenCL version string of the device
+  std::string type;     // CPU, GPU, ACCELERATOR, ...
+  std::string version;  // OpenCL version string of the device
   std::string driver;
   std::size_t global_memory = 0;
   std::size_t max_allocation = 0;

@@ -8,15 +8,16 @@
 #include <memory>
 #include <string>
 
-#include "fwvr/render.hpp"
 #include "fwvr/export.hpp"
+#include "fwvr/render.hpp"
 
 namespace fwvr {
 
 struct FWVR_API WaveletOptions {
-  std::string wavelet = "bspline4";  // DESIGN.md names: haar, bspline1..4, ortho-spline1..4, bior2.2, bior4.4, db2..db10
-  int levels = 0;                    // M; 0 = from the data size as the paper does (2 for 128³, 3 for 256³)
-  bool pyramidal = false;            // reconstruct level by level (eq. 12) instead of the non-pyramidal combined filters
+  std::string wavelet =
+      "bspline4";          // DESIGN.md names: haar, bspline1..4, ortho-spline1..4, bior2.2, bior4.4, db2..db10
+  int levels = 0;          // M; 0 = from the data size as the paper does (2 for 128³, 3 for 256³)
+  bool pyramidal = false;  // reconstruct level by level (eq. 12) instead of the non-pyramidal combined filters
 };
 
 // M the paper would pick for a volume: log2(largest dimension) − 5, at least 1.
@@ -40,8 +41,8 @@ FwvrImpl& impl_of(FwvrRenderer& renderer);  // the library's own access (hidden 
 
 class FWVR_API FwvrRenderer {
  public:
-  FwvrRenderer(Device& device, const Volume& volume, const SpectrumOptions& spectrum = {}, const WaveletOptions& wavelet = {},
-               FftBackend fft = FftBackend::automatic);
+  FwvrRenderer(Device& device, const Volume& volume, const SpectrumOptions& spectrum = {},
+               const WaveletOptions& wavelet = {}, FftBackend fft = FftBackend::automatic);
   ~FwvrRenderer();
   FwvrRenderer(FwvrRenderer&&) noexcept;
   FwvrRenderer& operator=(FwvrRenderer&&) noexcept;
@@ -60,7 +61,8 @@ class FWVR_API FwvrRenderer {
   // pixel (2^K r, 2^K c)), values scaled so that they are line integrals and pixel sum × area is kept.
   Image image(int level, bool native = false, WaveletTimes* times = nullptr);
   // start() + image(): one call.
-  Image render(const View& view, const ImageGeometry& geometry, int level, bool native = false, WaveletTimes* times = nullptr);
+  Image render(const View& view, const ImageGeometry& geometry, int level, bool native = false,
+               WaveletTimes* times = nullptr);
 
   FvrRenderer& fvr();  // the underlying FVR plan (same spectrum), e.g. to compare level 0 with FVR
   int slice_size(const ImageGeometry& geometry) const;  // M of the slice grid (a multiple of 2^(levels+1))

@@ -8,8 +8,8 @@
 // identity: the identity is exact for line integrals (level 0) but not for direct FWVR at
 // level M, whose level-M sample grid is not mapped onto itself by c → W−1−c in general;
 // mirroring then differs from direct FWVR by that asymmetry (6–15 % relative L2 at level
-// 2–3 on the test phantom unless 2^M divides W − 1; tests/test_interp.cpp). The nodes beyond π/2 cost no slice extraction: each is the FWD of its mirror
-// partner's level-0 slice, flipped in the Fourier domain (exact at level 0).
+// 2–3 on the test phantom unless 2^M divides W − 1; tests/test_interp.cpp). The nodes beyond π/2 cost no slice
+// extraction: each is the FWD of its mirror partner's level-0 slice, flipped in the Fourier domain (exact at level 0).
 // `StackOptions::hemisphere` keeps the paper's half-size layout for comparison.
 //   fwvr::FwvrRenderer fwvr(device, volume, {}, {"bspline4", 3});
 //   auto stack = fwvr::ViewStack::build(fwvr, volume, fwvr.default_geometry(), {10, 10});
@@ -22,8 +22,8 @@
 #include <string>
 #include <vector>
 
-#include "fwvr/fwvr.hpp"
 #include "fwvr/export.hpp"
+#include "fwvr/fwvr.hpp"
 
 namespace fwvr {
 
@@ -34,7 +34,8 @@ enum class ViewScheme {
   aligned,   // the bilinear nodes, each reconstructed and rotated in plane onto the view's frame before
              // blending: removes the in-plane rotation cos θ·Δφ between azimuth neighbours (the pole)
 };
-FWVR_API ViewScheme parse_view_scheme(const std::string& name);  // "bilinear" | "cubic" | "aligned"; Error(Usage) otherwise
+FWVR_API ViewScheme
+parse_view_scheme(const std::string& name);  // "bilinear" | "cubic" | "aligned"; Error(Usage) otherwise
 FWVR_API std::string view_scheme_name(ViewScheme scheme);
 
 struct FWVR_API StackOptions {
@@ -50,14 +51,14 @@ struct FWVR_API StackOptions {
 };
 
 struct FWVR_API StackInfo {
-  int ntheta = 0, nphi = 0;   // rings, and the azimuths of the regular grid (ring i has ring_nphi[i])
+  int ntheta = 0, nphi = 0;  // rings, and the azimuths of the regular grid (ring i has ring_nphi[i])
   int pole_refine = 1;
-  bool hemisphere = false;    // rings cover θ ∈ [0, π/2] (mirrored beyond) instead of [0, π]
+  bool hemisphere = false;                  // rings cover θ ∈ [0, π/2] (mirrored beyond) instead of [0, π]
   std::vector<int> ring_nphi, ring_offset;  // per ring: azimuth count, first node index
   int nodes = 0;
-  void layout();  // ring_nphi, ring_offset, nodes from ntheta, nphi, pole_refine, hemisphere
-  int slice_size = 0;   // level-0 slice grid M
-  int coef_size = 0;    // bins per side of C^M: M / 2^levels
+  void layout();       // ring_nphi, ring_offset, nodes from ntheta, nphi, pole_refine, hemisphere
+  int slice_size = 0;  // level-0 slice grid M
+  int coef_size = 0;   // bins per side of C^M: M / 2^levels
   int levels = 0;
   std::string wavelet;
   ImageGeometry geometry;  // the image geometry the stack was built for (fixed)
@@ -78,7 +79,9 @@ struct FWVR_API InterpTimes {
 // records it so a stack is never applied to another volume.
 FWVR_API std::uint64_t volume_fingerprint(const Volume& volume);
 
-namespace detail { struct ViewStackImpl; }
+namespace detail {
+struct ViewStackImpl;
+}
 
 class FWVR_API ViewStack {
  public:
@@ -124,13 +127,13 @@ struct FWVR_API OrbitFrame {
   bool moving = true;  // true: interpolated from the stack; false: a refinement step at rest
   int level = 0;       // level of the image (M for interpolated frames)
   Image image;
-  double ms = 0;       // wall time of this frame
+  double ms = 0;  // wall time of this frame
 };
 // Replays `path`: one interpolated frame per view; then, at the last view (the stop),
 // start() + image(M), image(M−1), …, image(0) of the exact renderer (levels − 0 + 1 frames;
 // the first carries the start() time).
-FWVR_API std::vector<OrbitFrame> replay_orbit(ViewStack& stack, FwvrRenderer& renderer, const std::vector<View>& path, bool native,
-                                     ViewScheme scheme = ViewScheme::bilinear,
-                                     const std::function<void(const OrbitFrame&)>& on_frame = {});
+FWVR_API std::vector<OrbitFrame> replay_orbit(ViewStack& stack, FwvrRenderer& renderer, const std::vector<View>& path,
+                                              bool native, ViewScheme scheme = ViewScheme::bilinear,
+                                              const std::function<void(const OrbitFrame&)>& on_frame = {});
 
 }  // namespace fwvr

@@ -6,19 +6,19 @@
 #include <optional>
 #include <string>
 
+#include "fwvr/export.hpp"
 #include "fwvr/image.hpp"
 #include "fwvr/volume.hpp"
-#include "fwvr/export.hpp"
 
 namespace fwvr {
 
 // Options a headerless .raw file needs (and that may override nothing else).
 struct FWVR_API RawOptions {
-  std::optional<std::array<std::size_t, 3>> dims;   // --dims X,Y,Z
-  std::optional<std::string> type;                  // --type uint8|int8|uint16|int16|uint32|int32|float|double
-  std::optional<std::array<double, 3>> spacing;     // --spacing SX,SY,SZ
-  bool big_endian = false;                          // --endian big
-  std::size_t header_bytes = 0;                     // bytes to skip at the start
+  std::optional<std::array<std::size_t, 3>> dims;  // --dims X,Y,Z
+  std::optional<std::string> type;                 // --type uint8|int8|uint16|int16|uint32|int32|float|double
+  std::optional<std::array<double, 3>> spacing;    // --spacing SX,SY,SZ
+  bool big_endian = false;                         // --endian big
+  std::size_t header_bytes = 0;                    // bytes to skip at the start
 };
 
 // Largest volume the readers accept (voxels); protects against absurd headers.
@@ -69,8 +69,8 @@ struct FWVR_API HeaderInfo {
   std::array<double, 3> spacing{1, 1, 1};
   std::string type;
   bool big_endian = false;
-  std::string encoding;   // raw | gzip | zlib
-  std::string data_file;  // empty: attached
+  std::string encoding;         // raw | gzip | zlib
+  std::string data_file;        // empty: attached
   std::size_t data_offset = 0;  // byte offset of attached data after the header
 };
 FWVR_API HeaderInfo parse_nrrd_header(const std::string& text);
@@ -83,7 +83,7 @@ FWVR_API void write_pfm(const std::string& path, const Image& image);  // grey P
 // PNG windowed for display: [lo, hi] → [0, 255]; lo == hi means min/max of the image.
 FWVR_API void write_png(const std::string& path, const Image& image, double lo = 0.0, double hi = 0.0);
 FWVR_API void write_image(const std::string& path, const Image& image);  // by extension: .npy .pfm .png
-FWVR_API Image read_npy_image(const std::string& path);                   // float32/float64 2-D .npy (tests)
+FWVR_API Image read_npy_image(const std::string& path);                  // float32/float64 2-D .npy (tests)
 
 // Writing a volume (tests, demos): NRRD with raw or gzip encoding, float32 little-endian.
 FWVR_API void write_nrrd(const std::string& path, const Volume& volume, bool gzip = false);

@@ -5,21 +5,21 @@
 #include <string>
 #include <vector>
 
+#include "fwvr/export.hpp"
 #include "fwvr/image.hpp"
 #include "fwvr/view.hpp"
 #include "fwvr/volume.hpp"
-#include "fwvr/export.hpp"
 
 namespace fwvr {
 
-struct FWVR_API Ellipsoid {   // value `density` inside ((R^T(p-c))/a)² ≤ 1, R rotation about z by `angle`
+struct FWVR_API Ellipsoid {  // value `density` inside ((R^T(p-c))/a)² ≤ 1, R rotation about z by `angle`
   Vec3 centre;
   Vec3 semi_axes;
   double angle = 0;  // radians, rotation about z
   double density = 1;
 };
 
-struct FWVR_API Gaussian {    // amplitude · exp(-|p-c|²/(2σ²)) (isotropic in world units)
+struct FWVR_API Gaussian {  // amplitude · exp(-|p-c|²/(2σ²)) (isotropic in world units)
   Vec3 centre;
   double sigma = 1;
   double amplitude = 1;
@@ -30,7 +30,7 @@ struct FWVR_API Phantom {
   std::vector<Ellipsoid> ellipsoids;  // summed
   std::vector<Gaussian> gaussians;    // summed
 
-  double value(const Vec3& p) const;                                  // f(p)
+  double value(const Vec3& p) const;                                      // f(p)
   double line_integral(const Vec3& origin, const Vec3& direction) const;  // ∫ f(o + t d) dt (exact; /|d| if |d| ≠ 1)
   Image project(const View& view, const ImageGeometry& geometry) const;   // exact image (DESIGN.md pixel rays)
 };

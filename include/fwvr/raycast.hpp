@@ -5,10 +5,10 @@
 #include <memory>
 
 #include "fwvr/device.hpp"
+#include "fwvr/export.hpp"
 #include "fwvr/image.hpp"
 #include "fwvr/view.hpp"
 #include "fwvr/volume.hpp"
-#include "fwvr/export.hpp"
 
 namespace fwvr {
 
@@ -17,7 +17,9 @@ struct FWVR_API RaycastOptions {
   bool cubic = false;  // Catmull–Rom instead of trilinear sampling
 };
 
-namespace detail { class RaycastImpl; }
+namespace detail {
+class RaycastImpl;
+}
 
 class FWVR_API RayCaster {
  public:

@@ -12,8 +12,8 @@
 
 #include "fwvr/cl_types.hpp"
 #include "fwvr/device.hpp"
-#include "fwvr/export.hpp"
 #include "fwvr/error.hpp"
+#include "fwvr/export.hpp"
 #include "fwvr/image.hpp"
 #include "fwvr/view.hpp"
 #include "fwvr/volume.hpp"
@@ -30,7 +30,8 @@ enum class FftBackend { automatic, clfft, fftw };
 
 // DESIGN.md's default image: Δ = the smallest spacing, W = H = ⌈|(Nx sx, Ny sy, Nz sz)| / Δ⌉,
 // so no view is clipped.
-FWVR_API ImageGeometry default_image_geometry(const std::array<std::size_t, 3>& dims, const std::array<double, 3>& spacing);
+FWVR_API ImageGeometry default_image_geometry(const std::array<std::size_t, 3>& dims,
+                                              const std::array<double, 3>& spacing);
 FWVR_API FftBackend parse_fft_backend(const std::string& name);
 FWVR_API std::string fft_backend_name(FftBackend backend);
 
@@ -41,13 +42,13 @@ FWVR_API Precision parse_precision(const std::string& name);  // "float32" | "in
 FWVR_API std::string precision_name(Precision precision);
 
 struct FWVR_API SpectrumOptions {
-  double pad = 0.2;           // zero-padding fraction per axis (paper: 0.2)
+  double pad = 0.2;  // zero-padding fraction per axis (paper: 0.2)
   Interp interp = Interp::es4;
-  bool deapodize = true;      // divide the volume by the kernel's per-axis transform
-  bool prefilter = true;      // B-spline only: interpolating (prefiltered) spline; no effect once deapodised
+  bool deapodize = true;  // divide the volume by the kernel's per-axis transform
+  bool prefilter = true;  // B-spline only: interpolating (prefiltered) spline; no effect once deapodised
   Precision precision = Precision::float32;
   // int16 scale blocks in stored bins per axis (x, y, z); 0 = the whole axis, so {0, 0, 1}
-  // is one scale per z-plane. 8×8×8 measured best (bench/compact_bench.cpp).
+  // is one scale per z-plane. 8×8×8 measured best (the compact study, bench/).
   std::array<int, 3> quant_block{8, 8, 8};
   // Crop to the bounding box of voxels with |value| > crop_threshold before the 3-D FFT,
   // keeping the world origin (the box centre's phase ramp is applied per view). With the
@@ -58,15 +59,15 @@ struct FWVR_API SpectrumOptions {
 };
 
 struct FWVR_API SpectrumGeometry {
-  std::array<std::size_t, 3> dims{};     // volume N per axis (images and slice grids follow it)
-  std::array<std::size_t, 3> box{};      // the part transformed (= dims unless cropped)
+  std::array<std::size_t, 3> dims{};        // volume N per axis (images and slice grids follow it)
+  std::array<std::size_t, 3> box{};         // the part transformed (= dims unless cropped)
   std::array<std::size_t, 3> box_offset{};  // first voxel of the box
-  std::array<double, 3> box_centre{};    // world position of the box centre (0 unless cropped)
-  std::array<std::size_t, 3> padded{};   // padded FFT size P per axis (even, 2·3·5·7-smooth)
+  std::array<double, 3> box_centre{};       // world position of the box centre (0 unless cropped)
+  std::array<std::size_t, 3> padded{};      // padded FFT size P per axis (even, 2·3·5·7-smooth)
   std::array<double, 3> spacing{};
-  std::array<std::size_t, 3> stored{};   // stored half-spectrum with halo (x, y, z)
+  std::array<std::size_t, 3> stored{};  // stored half-spectrum with halo (x, y, z)
   int halo = 0;
-  double es_beta = 0;                    // β of the ES kernel, from the oversampling
+  double es_beta = 0;  // β of the ES kernel, from the oversampling
   Precision precision = Precision::float32;
   std::array<std::size_t, 3> quant_block{1, 1, 1};   // int16: stored bins per scale block
   std::array<std::size_t, 3> scale_blocks{0, 0, 0};  // int16: blocks per axis
@@ -81,22 +82,22 @@ struct FWVR_API SpectrumGeometry {
 // buffers live in host memory, so the host figures include them.
 struct FWVR_API MemoryPlan {
   std::size_t voxels = 0;
-  std::size_t volume_host = 0;         // the caller's float volume (input)
-  std::size_t planes_host = 0;         // 2-D spectra of the box's planes (preprocessing only)
-  std::size_t work_host = 0;           // per-thread FFT planes and columns (preprocessing only)
-  std::size_t spectrum_device = 0;     // the resident spectrum (+ scales) at the chosen precision
-  std::size_t spectrum_float32 = 0;    // ... with float32
-  std::size_t spectrum_int16 = 0;      // ... with int16 (short2 + scales)
-  std::size_t slice_device = 0;        // (M/2+1)·M float2 for the image asked for
-  std::size_t ifft_host = 0;           // FFTW scratch half-plane + M² result
-  std::size_t image_host = 0;          // W·H float
-  int slice_size = 0;                  // M
-  bool unified = false;                // CPU device: device buffers are host memory
-  std::size_t device_total = 0;        // spectrum + slice
-  std::size_t host_peak = 0;           // during preprocessing (volume + planes + work [+ spectrum])
-  std::size_t host_render = 0;         // while rendering (volume + ifft + image [+ device_total])
+  std::size_t volume_host = 0;       // the caller's float volume (input)
+  std::size_t planes_host = 0;       // 2-D spectra of the box's planes (preprocessing only)
+  std::size_t work_host = 0;         // per-thread FFT planes and columns (preprocessing only)
+  std::size_t spectrum_device = 0;   // the resident spectrum (+ scales) at the chosen precision
+  std::size_t spectrum_float32 = 0;  // ... with float32
+  std::size_t spectrum_int16 = 0;    // ... with int16 (short2 + scales)
+  std::size_t slice_device = 0;      // (M/2+1)·M float2 for the image asked for
+  std::size_t ifft_host = 0;         // FFTW scratch half-plane + M² result
+  std::size_t image_host = 0;        // W·H float
+  int slice_size = 0;                // M
+  bool unified = false;              // CPU device: device buffers are host memory
+  std::size_t device_total = 0;      // spectrum + slice
+  std::size_t host_peak = 0;         // during preprocessing (volume + planes + work [+ spectrum])
+  std::size_t host_render = 0;       // while rendering (volume + ifft + image [+ device_total])
   std::size_t device_global = 0, device_max_allocation = 0, host_ram = 0;  // the limits checked
-  bool limited_by_env = false;         // FWVR_MEMORY_LIMIT_MB capped the limits (testing)
+  bool limited_by_env = false;  // FWVR_MEMORY_LIMIT_MB capped the limits (testing)
   // Empty when the plan fits, else one line naming the sizes and an option that would fit.
   std::string problem;
   ErrorKind problem_kind = ErrorKind::Other;  // Device (device memory) or Data (host memory)
@@ -107,7 +108,7 @@ FWVR_API SpectrumGeometry plan_spectrum(const Volume& volume, const SpectrumOpti
 // The plan for `volume` rendered at `image` on `device` (dims only unless cropping,
 // which scans the voxels for the bounding box).
 FWVR_API MemoryPlan plan_memory(const Volume& volume, const SpectrumOptions& options, const ImageGeometry& image,
-                       const DeviceInfo& device);
+                                const DeviceInfo& device);
 
 // Preprocessing is done without a padded 3-D array (host/pipeline/): weight_pad_ms is the
 // plane stage (weights, zero padding and the 2-D FFT of every z-plane of the box),
@@ -128,7 +129,7 @@ FWVR_API StageTimes stage_times(const PreprocessTimes& t);
 FWVR_API StageTimes stage_times(const FrameTimes& t);
 
 struct FWVR_API RenderPlanInfo {
-  int fft_size = 0;  // M: the slice grid is (M/2+1) × M half-plane, image period M·Δ
+  int fft_size = 0;           // M: the slice grid is (M/2+1) × M half-plane, image period M·Δ
   double frequency_step = 0;  // δω in cycles per world unit
 };
 

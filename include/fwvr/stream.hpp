@@ -6,7 +6,8 @@
 //
 //   // server                                            // client
 //   fwvr::StreamServer server(renderer, nullptr, {});    fwvr::StreamClient client("127.0.0.1", port);
-//   server.run();  // until stop()                      client.fetch(request, device, [](const fwvr::StreamLevel& l) { ... });
+//   server.run();  // until stop()                      client.fetch(request, device, [](const fwvr::StreamLevel& l) {
+//   ... });
 //
 // ============================ Wire format, version 1 ============================
 // Every message is one frame (net/frame.hpp: u32 little-endian length L, then L bytes),
@@ -74,11 +75,11 @@
 #include <vector>
 
 #include "fwvr/device.hpp"
+#include "fwvr/export.hpp"
 #include "fwvr/fwvr.hpp"
 #include "fwvr/image.hpp"
 #include "fwvr/render.hpp"
 #include "fwvr/view.hpp"
-#include "fwvr/export.hpp"
 
 namespace fwvr {
 
@@ -134,8 +135,8 @@ struct FWVR_API Chunk {
   ChunkKind kind = ChunkKind::approximation;
   int level = 0;
   Element element = Element::float32;
-  int size = 0;     // n: bins per side of each full array
-  int arrays = 1;   // 1 (C^M) or 3 (D^{j,τ})
+  int size = 0;    // n: bins per side of each full array
+  int arrays = 1;  // 1 (C^M) or 3 (D^{j,τ})
   int quant_block = 0;
   std::vector<std::complex<float>> values;  // arrays × n × (n/2+1) half-planes, dequantised
   std::vector<float> scales;                // int16: the block scales as sent
@@ -162,7 +163,7 @@ FWVR_API Bytes encode(const ErrorMessage& e);
 // `values`: arrays × n × (n/2+1) complex half-planes (float). int16 quantises them in
 // blocks of quant_block² (0: per row). Error(Usage) for inconsistent arguments.
 FWVR_API Bytes encode_chunk(std::uint32_t id, ChunkKind kind, int level, int size, Element element, int quant_block,
-                   const std::complex<float>* values);
+                            const std::complex<float>* values);
 
 // Each throws Error(Data) naming the message and field on anything malformed.
 FWVR_API Request decode_request(const Bytes& message);
@@ -185,8 +186,8 @@ FWVR_API std::vector<Bytes> read_recording(const std::string& path);  // Error(D
 class FWVR_API StreamSource {
  public:
   // `geometry`: the image a request with size 0 gets (width 0: the renderer's default).
-  explicit StreamSource(FwvrRenderer& renderer, ViewStack* stack = nullptr, int quant_block = stream::kDefaultQuantBlock,
-                        const ImageGeometry& geometry = {});
+  explicit StreamSource(FwvrRenderer& renderer, ViewStack* stack = nullptr,
+                        int quant_block = stream::kDefaultQuantBlock, const ImageGeometry& geometry = {});
   ~StreamSource();
   StreamSource(StreamSource&&) noexcept;
   StreamSource& operator=(StreamSource&&) noexcept;
@@ -257,10 +258,10 @@ class FWVR_API StreamReconstructor {
 struct FWVR_API StreamLevel {
   int level = 0;
   Image image;
-  double ms_since_request = 0;    // when its chunk had arrived (before reconstruction)
-  double reconstruct_ms = 0;      // FWR + inverse FFT on the client
-  std::size_t bytes_so_far = 0;   // frame bytes (prefixes included) since the request, up to this level's chunk
-  std::size_t chunk_bytes = 0;    // this level's chunk message
+  double ms_since_request = 0;   // when its chunk had arrived (before reconstruction)
+  double reconstruct_ms = 0;     // FWR + inverse FFT on the client
+  std::size_t bytes_so_far = 0;  // frame bytes (prefixes included) since the request, up to this level's chunk
+  std::size_t chunk_bytes = 0;   // this level's chunk message
 };
 
 // "host:port" → (host, port); Error(Usage) naming the text otherwise.
@@ -280,11 +281,12 @@ class FWVR_API StreamClient {
   // each level as it arrives and calls on_level; returns the header. Error(Data) for a bad
   // stream or an Error message from the server, Error(Other) on a timeout (no frame for
   // timeout_s) or a closed connection.
-  stream::StreamHeader receive(Device& device, const std::function<void(const StreamLevel&)>& on_level, double timeout_s = 30,
-                               bool native = false, FftBackend fft = FftBackend::automatic);
+  stream::StreamHeader receive(Device& device, const std::function<void(const StreamLevel&)>& on_level,
+                               double timeout_s = 30, bool native = false, FftBackend fft = FftBackend::automatic);
   // send() + receive().
-  stream::StreamHeader fetch(const stream::Request& request, Device& device, const std::function<void(const StreamLevel&)>& on_level,
-                             double timeout_s = 30, bool native = false, FftBackend fft = FftBackend::automatic);
+  stream::StreamHeader fetch(const stream::Request& request, Device& device,
+                             const std::function<void(const StreamLevel&)>& on_level, double timeout_s = 30,
+                             bool native = false, FftBackend fft = FftBackend::automatic);
   std::size_t bytes_received() const;
   // The raw messages of the last receive() (header … End), e.g. to record the stream.
   const std::vector<stream::Bytes>& last_messages() const;
@@ -296,8 +298,8 @@ class FWVR_API StreamClient {
 
 struct FWVR_API StreamServerOptions {
   std::string bind = "127.0.0.1";
-  int port = 0;                       // 0 = ephemeral
-  double bandwidth_mbit = 0;          // link model per connection (0 = unlimited)
+  int port = 0;               // 0 = ephemeral
+  double bandwidth_mbit = 0;  // link model per connection (0 = unlimited)
   double latency_ms = 0;
   int max_clients = 16;
   double idle_timeout_s = 60;
@@ -310,10 +312,10 @@ struct FWVR_API StreamServerOptions {
   // 10 Mbit/s.
   std::size_t low_watermark_bytes = 1u << 20;
   int quant_block = stream::kDefaultQuantBlock;  // int16 payloads: B × B bins per scale (0: per row)
-  ImageGeometry geometry;                         // the default image (width 0: the renderer's)
-  int max_image_side = 2048;                      // larger requested images are refused (their D^1
-                                                  // chunk must fit the client's 64 MB frame limit)
-  std::function<void(const std::string&)> log;  // one line per event; default: stderr
+  ImageGeometry geometry;                        // the default image (width 0: the renderer's)
+  int max_image_side = 2048;                     // larger requested images are refused (their D^1
+                                                 // chunk must fit the client's 64 MB frame limit)
+  std::function<void(const std::string&)> log;   // one line per event; default: stderr
 };
 
 // The serving loop: a FrameServer answering requests with StreamSource jobs, one job per

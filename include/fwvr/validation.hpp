@@ -36,14 +36,14 @@ FWVR_API double diagonal(const std::array<std::size_t, 3>& dims, const std::arra
 
 // The default image (pixel = smallest spacing, side = diagonal / pixel) within
 // kMaxImageSide: spacings too uneven for their dims are refused with `what` named.
-FWVR_API void check_default_image(const std::array<std::size_t, 3>& dims, const std::array<double, 3>& spacing, const std::string& what,
-                         ErrorKind kind);
+FWVR_API void check_default_image(const std::array<std::size_t, 3>& dims, const std::array<double, 3>& spacing,
+                                  const std::string& what, ErrorKind kind);
 
 // A requested image: sides 1..kMaxImageSide, pixel finite > 0, and the slice grid the
 // volume's diagonal needs at that pixel (diagonal / pixel) within kMaxSliceGrid.
 // pixel_name / size_name name the source of each (CLI flags, or API parameters).
-FWVR_API void check_image(const ImageGeometry& image, double diagonal, const std::string& pixel_name, const std::string& size_name,
-                 ErrorKind kind);
+FWVR_API void check_image(const ImageGeometry& image, double diagonal, const std::string& pixel_name,
+                          const std::string& size_name, ErrorKind kind);
 
 // Voxel values whose spectrum stays finite in float32: max|v| × count <= kMaxValueSum.
 // Refused with a line naming the source, the maximum and what to do (--values window).
@@ -55,14 +55,12 @@ FWVR_API double check_range(double value, double lo, double hi, const std::strin
 // A number formatted for a message (shortest round-trip form: 1e-30, not 0.000000).
 FWVR_API std::string number(double value);
 
-
 // How much host memory this process may still use: the smaller of the kernel's estimate of
 // available memory (MemAvailable in /proc/meminfo, which counts reclaimable cache) and the
 // room left under the cgroup's limit (v2 memory.max − memory.current, or v1
 // memory.limit_in_bytes − memory.usage_in_bytes). Total RAM is the wrong bound: in a
 // container or on a busy machine the OOM killer acts long before it is reached.
 // The same computation from given file contents (tests): empty strings mean "absent".
-
 
 struct FWVR_API HostMemory {
   std::size_t available = std::size_t(-1);  // bytes; size_t(-1) when nothing could be read
@@ -72,7 +70,8 @@ struct FWVR_API HostMemory {
 FWVR_API HostMemory available_host_memory();
 
 // The same computation from given file contents (tests): empty strings mean "absent".
-FWVR_API HostMemory available_host_memory_from(const std::string& meminfo, const std::string& cg2_max, const std::string& cg2_current,
-                                      const std::string& cg1_limit, const std::string& cg1_usage);
+FWVR_API HostMemory available_host_memory_from(const std::string& meminfo, const std::string& cg2_max,
+                                               const std::string& cg2_current, const std::string& cg1_limit,
+                                               const std::string& cg1_usage);
 
 }  // namespace fwvr::validation

@@ -4,8 +4,8 @@
 // units and mapped to attenuation μ = max(0, (HU+1000)/1000); anything else is used as is.
 #include <string>
 
-#include "fwvr/volume.hpp"
 #include "fwvr/export.hpp"
+#include "fwvr/volume.hpp"
 
 namespace fwvr {
 

@@ -47,7 +47,9 @@ struct FWVR_API ImageGeometry {
       // In double and clamped: a tiny pixel asks for more than kMaxImageSide (refused by name
       // later), never for an int overflow.
       const double side = std::ceil(width * pixel / new_pixel - 1e-9);
-      g.width = g.height = side >= 1 && side <= kMaxImageSide ? int(side) : side > kMaxImageSide ? kMaxImageSide + 1 : 1;
+      g.width = g.height = side >= 1 && side <= kMaxImageSide ? int(side)
+                           : side > kMaxImageSide             ? kMaxImageSide + 1
+                                                              : 1;
     }
     if (new_width > 0) {
       g.width = new_width;

@@ -6,7 +6,8 @@
 // Hermitian-consistent (as the Fourier slice is). Prints, per size, the maximum error of clFFT
 // and of FFTW relative to the image's maximum (both against the known image times M^2), and
 // clFFT against FFTW, and a hash (FNV-1a) of clFFT's output bits, so two runs (say, with
-// and without a patched kernel) can be compared bit for bit. Exit status 1 if any clFFT error exceeds --tol (default 1e-4).
+// and without a patched kernel) can be compared bit for bit. Exit status 1 if any clFFT error exceeds --tol (default
+// 1e-4).
 //
 // Build:  c++ -O2 -std=c++17 scripts/oclgrind/clfft_vs_fftw.cpp -o clfft_vs_fftw \
 //           -lclFFT -lfftw3f -lOpenCL
@@ -27,13 +28,13 @@
 #include <string>
 #include <vector>
 
-#define CHECK(x)                                                              \
-  do {                                                                        \
-    int s_ = (x);                                                             \
-    if (s_ != 0) {                                                            \
-      std::fprintf(stderr, "%s failed: %d (line %d)\n", #x, s_, __LINE__);    \
-      std::exit(2);                                                           \
-    }                                                                         \
+#define CHECK(x)                                                           \
+  do {                                                                     \
+    int s_ = (x);                                                          \
+    if (s_ != 0) {                                                         \
+      std::fprintf(stderr, "%s failed: %d (line %d)\n", #x, s_, __LINE__); \
+      std::exit(2);                                                        \
+    }                                                                      \
   } while (0)
 
 int main(int argc, char** argv) {
@@ -43,10 +44,14 @@ int main(int argc, char** argv) {
   std::vector<int> sizes;
   for (int i = 1; i < argc; ++i) {
     std::string a = argv[i];
-    if (a == "--platform" && i + 1 < argc) want = argv[++i];
-    else if (a == "--tol" && i + 1 < argc) tol = std::atof(argv[++i]);
-    else if (a == "--repeat" && i + 1 < argc) repeat = std::atoi(argv[++i]);
-    else sizes.push_back(std::atoi(a.c_str()));
+    if (a == "--platform" && i + 1 < argc)
+      want = argv[++i];
+    else if (a == "--tol" && i + 1 < argc)
+      tol = std::atof(argv[++i]);
+    else if (a == "--repeat" && i + 1 < argc)
+      repeat = std::atoi(argv[++i]);
+    else
+      sizes.push_back(std::atoi(a.c_str()));
   }
   if (sizes.empty()) sizes = {28, 32, 48, 64};
 
@@ -58,9 +63,15 @@ int main(int argc, char** argv) {
   char pname[256] = {0};
   for (auto p : platforms) {
     CHECK(clGetPlatformInfo(p, CL_PLATFORM_NAME, sizeof pname, pname, nullptr));
-    if (want.empty() || std::strstr(pname, want.c_str())) { platform = p; break; }
+    if (want.empty() || std::strstr(pname, want.c_str())) {
+      platform = p;
+      break;
+    }
   }
-  if (!platform) { std::fprintf(stderr, "no platform matches '%s'\n", want.c_str()); return 2; }
+  if (!platform) {
+    std::fprintf(stderr, "no platform matches '%s'\n", want.c_str());
+    return 2;
+  }
   cl_device_id device;
   CHECK(clGetDeviceIDs(platform, CL_DEVICE_TYPE_ALL, 1, &device, nullptr));
   char dname[256] = {0};
@@ -74,7 +85,8 @@ int main(int argc, char** argv) {
   CHECK(clfftInitSetupData(&setup));
   CHECK(clfftSetup(&setup));
   std::printf("platform: %s / %s\n", pname, dname);
-  std::printf("%6s %14s %14s %14s %10s %18s\n", "M", "clfft_vs_true", "fftw_vs_true", "clfft_vs_fftw", "verdict", "clfft_bits_fnv1a");
+  std::printf("%6s %14s %14s %14s %10s %18s\n", "M", "clfft_vs_true", "fftw_vs_true", "clfft_vs_fftw", "verdict",
+              "clfft_bits_fnv1a");
 
   bool ok = true;
   for (int M : sizes) {
@@ -90,7 +102,8 @@ int main(int argc, char** argv) {
     std::vector<std::complex<float>> spectrum(half * M);
     {
       std::vector<float> tmp(image);
-      fftwf_plan p = fftwf_plan_dft_r2c_2d(M, M, tmp.data(), reinterpret_cast<fftwf_complex*>(spectrum.data()), FFTW_ESTIMATE);
+      fftwf_plan p =
+          fftwf_plan_dft_r2c_2d(M, M, tmp.data(), reinterpret_cast<fftwf_complex*>(spectrum.data()), FFTW_ESTIMATE);
       fftwf_execute(p);
       fftwf_destroy_plan(p);
     }
@@ -98,7 +111,8 @@ int main(int argc, char** argv) {
     std::vector<float> ref(std::size_t(M) * M);
     {
       std::vector<std::complex<float>> tmp(spectrum);
-      fftwf_plan p = fftwf_plan_dft_c2r_2d(M, M, reinterpret_cast<fftwf_complex*>(tmp.data()), ref.data(), FFTW_ESTIMATE);
+      fftwf_plan p =
+          fftwf_plan_dft_c2r_2d(M, M, reinterpret_cast<fftwf_complex*>(tmp.data()), ref.data(), FFTW_ESTIMATE);
       fftwf_execute(p);
       fftwf_destroy_plan(p);
     }
@@ -131,7 +145,8 @@ int main(int argc, char** argv) {
     std::vector<float> got(std::size_t(M) * M);
     for (int r = 0; r < repeat; ++r) {
       // clFFT may overwrite a real transform's input: upload it afresh every time.
-      CHECK(clEnqueueWriteBuffer(q, in, CL_TRUE, 0, half * M * sizeof(cl_float2), spectrum.data(), 0, nullptr, nullptr));
+      CHECK(
+          clEnqueueWriteBuffer(q, in, CL_TRUE, 0, half * M * sizeof(cl_float2), spectrum.data(), 0, nullptr, nullptr));
       CHECK(clfftEnqueueTransform(plan, CLFFT_BACKWARD, 1, &q, 0, nullptr, nullptr, &in, &out, tmp));
       CHECK(clEnqueueReadBuffer(q, out, CL_TRUE, 0, got.size() * sizeof(float), got.data(), 0, nullptr, nullptr));
       const double scale = double(M) * M * peak;
@@ -148,7 +163,8 @@ int main(int argc, char** argv) {
     unsigned long long hash = 1469598103934665603ull;
     const unsigned char* bytes = reinterpret_cast<const unsigned char*>(got.data());
     for (std::size_t i = 0; i < got.size() * sizeof(float); ++i) hash = (hash ^ bytes[i]) * 1099511628211ull;
-    std::printf("%6d %14.3e %14.3e %14.3e %10s %18llx\n", M, worst_cl, worst_fftw, worst_cf, pass ? "ok" : "WRONG", hash);
+    std::printf("%6d %14.3e %14.3e %14.3e %10s %18llx\n", M, worst_cl, worst_fftw, worst_cf, pass ? "ok" : "WRONG",
+                hash);
     std::fflush(stdout);
     if (tmp) clReleaseMemObject(tmp);
     clReleaseMemObject(in);

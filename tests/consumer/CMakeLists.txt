@@ -7,6 +7,9 @@ project(fwvr_consumer LANGUAGES CXX)
 # Deliberately no CMAKE_CXX_STANDARD: the public headers must compile with the
 # compiler's default standard (C++17 for GCC 12) or say what they need via the target.
 find_package(fwvr 0.1 REQUIRED)
+# The application runs OpenCL itself (its own context and queue, handed to Device::wrap).
+find_package(OpenCL REQUIRED)
 
 add_executable(app main.cpp)
-target_link_libraries(app PRIVATE fwvr::fwvr)
+target_compile_definitions(app PRIVATE CL_TARGET_OPENCL_VERSION=120 CL_USE_DEPRECATED_OPENCL_1_2_APIS)
+target_link_libraries(app PRIVATE fwvr::fwvr OpenCL::OpenCL)
