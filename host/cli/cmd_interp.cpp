@@ -141,10 +141,9 @@ struct OrbitCommand {
   bool json = false;
 };
 
-// Bounds of an orbit: frames in a path (file or sweep) and bytes of frames held at once
-// (replay_orbit returns them all; the contact sheet shows at most kSheetFrames of them).
+// Bounds of an orbit: frames in a path (file or sweep). Frames are streamed to disk as they
+// come; only the contact sheet's cells (at most kSheetFrames) are held.
 constexpr std::size_t kMaxPathFrames = 10000, kSheetFrames = 64;
-constexpr double kMaxFrameBytes = 2.0 * 1024 * 1024 * 1024;
 
 std::vector<View> read_path(const std::string& file) {
   std::vector<View> path;
@@ -205,14 +204,6 @@ int run_orbit(const OrbitCommand& c) {
   FwvrRenderer renderer(device, loaded.volume, spectrum, wavelet, parse_fft_backend(c.settings.fft));
   ImageGeometry geometry;
   ViewStack stack = obtain_stack(c.interp, c.settings, renderer, loaded.volume, geometry, true);
-  // replay_orbit holds every frame until it returns: bounded before the replay starts.
-  const double held =
-      double(path.size() + std::size_t(renderer.levels()) + 1) * 4.0 * double(geometry.width) * double(geometry.height);
-  if (held > kMaxFrameBytes)
-    fail(ErrorKind::Usage, "orbit: " + std::to_string(path.size()) + " frames of " + std::to_string(geometry.width) +
-                               "x" + std::to_string(geometry.height) + " would hold " +
-                               std::to_string(std::size_t(held) >> 20) +
-                               " MiB (limit 2048 MiB); use fewer frames (--phi-step, --path) or a smaller --size");
   namespace fs = std::filesystem;
   RunOutputs outputs;  // removed again unless the run succeeds (README: exit status)
   outputs.make_dirs(c.output);
@@ -220,7 +211,11 @@ int run_orbit(const OrbitCommand& c) {
   double lo = 0, hi = 0;
   nlohmann::json frames = nlohmann::json::array();
   int index = 0;
+  const std::size_t total = path.size() + std::size_t(renderer.levels()) + 1;
+  const std::size_t stride = (total + kSheetFrames - 1) / kSheetFrames;
+  std::vector<OrbitFrame> shown;  // at most kSheetFrames cells, evenly spaced over the frames
   auto on_frame = [&](const OrbitFrame& f) {
+    if (std::size_t(index) % stride == 0) shown.push_back(f);
     if (index == 0) {
       auto [a, b] = std::minmax_element(f.image.pixels.begin(), f.image.pixels.end());
       lo = *a;
@@ -245,12 +240,8 @@ int run_orbit(const OrbitCommand& c) {
                       {"outputs", {base + ".png", base + ".npy"}}});
     ++index;
   };
-  auto all = replay_orbit(stack, renderer, path, c.settings.native, scheme, on_frame);
+  auto all = replay_orbit(stack, renderer, path, c.settings.native, scheme, on_frame, /*keep_images=*/false);
   std::string sheet = (fs::path(c.output) / "contact_sheet.png").string();
-  // At most kSheetFrames cells, evenly spaced over the frames, so the sheet stays small.
-  std::vector<OrbitFrame> shown;
-  const std::size_t stride = (all.size() + kSheetFrames - 1) / kSheetFrames;
-  for (std::size_t i = 0; i < all.size(); i += stride) shown.push_back(all[i]);
   write_png(sheet, contact_sheet(shown, 8), lo, hi);
   outputs.wrote(sheet);
   nlohmann::json report = {{"command", "orbit"},

@@ -71,7 +71,7 @@ Image ViewStack::render(const View& view, const ImageGeometry& geometry, bool na
 
 std::vector<OrbitFrame> replay_orbit(ViewStack& stack, FwvrRenderer& renderer, const std::vector<View>& path,
                                      bool native, ViewScheme scheme,
-                                     const std::function<void(const OrbitFrame&)>& on_frame) {
+                                     const std::function<void(const OrbitFrame&)>& on_frame, bool keep_images) {
   if (path.empty()) fail(ErrorKind::Usage, "orbit: empty path");
   std::vector<OrbitFrame> frames;
   const int M = stack.info().levels;
@@ -84,6 +84,7 @@ std::vector<OrbitFrame> replay_orbit(ViewStack& stack, FwvrRenderer& renderer, c
     f.image = stack.render(v, native, scheme, &t);
     f.ms = t.total_ms;
     if (on_frame) on_frame(f);
+    if (!keep_images) f.image = Image();
     frames.push_back(std::move(f));
   }
   // At rest: the exact Algorithm 2 image, refined level by level.
@@ -100,6 +101,7 @@ std::vector<OrbitFrame> replay_orbit(ViewStack& stack, FwvrRenderer& renderer, c
     f.image = renderer.image(level, native);
     f.ms = ms_since(t1) + (level == M ? start_ms : 0.0);
     if (on_frame) on_frame(f);
+    if (!keep_images) f.image = Image();
     frames.push_back(std::move(f));
   }
   return frames;

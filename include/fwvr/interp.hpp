@@ -132,8 +132,11 @@ struct FWVR_API OrbitFrame {
 // Replays `path`: one interpolated frame per view; then, at the last view (the stop),
 // start() + image(M), image(M−1), …, image(0) of the exact renderer (levels − 0 + 1 frames;
 // the first carries the start() time).
+// keep_images = false streams: each frame's image lives only during its on_frame call, and
+// the returned frames carry views, levels and times (memory independent of the path length).
 FWVR_API std::vector<OrbitFrame> replay_orbit(ViewStack& stack, FwvrRenderer& renderer, const std::vector<View>& path,
                                               bool native, ViewScheme scheme = ViewScheme::bilinear,
-                                              const std::function<void(const OrbitFrame&)>& on_frame = {});
+                                              const std::function<void(const OrbitFrame&)>& on_frame = {},
+                                              bool keep_images = true);
 
 }  // namespace fwvr
