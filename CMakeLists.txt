@@ -92,6 +92,8 @@ set_target_properties(fwvr PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION 0)
 target_include_directories(fwvr PUBLIC $<BUILD_INTERFACE:${CMAKE_SOURCE_DIR}/include>
                                        $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(fwvr PRIVATE ${FWVR_LINK_LIBS})
+target_link_options(fwvr PRIVATE "LINKER:--version-script=${CMAKE_SOURCE_DIR}/cmake/fwvr.map")
+set_property(TARGET fwvr APPEND PROPERTY LINK_DEPENDS ${CMAKE_SOURCE_DIR}/cmake/fwvr.map)
 
 add_library(fwvr_internal STATIC $<TARGET_OBJECTS:fwvr_core> $<TARGET_OBJECTS:fwvr_stream>)
 target_include_directories(fwvr_internal PUBLIC ${CMAKE_SOURCE_DIR}/include ${CMAKE_SOURCE_DIR}/host)
