@@ -207,6 +207,12 @@ json to_json(const Stats& s) {
   return {{"median", s.median}, {"min", s.min}, {"p90", s.p90}, {"max", s.max}, {"n", s.count}};
 }
 
+json stats_json(const NamedSamples& samples) {
+  json j = json::object();
+  for (const auto& [name, sample] : samples) j[name] = stats_json(sample);
+  return j;
+}
+
 std::vector<View> spiral_views(int n) {
   constexpr double kPi = 3.14159265358979323846;
   const double golden = kPi * (3.0 - std::sqrt(5.0));
@@ -296,6 +302,12 @@ const Volume* Context::cthead_half() { return cthead() ? &*half_ : nullptr; }
 
 std::string Context::cthead_missing() const {
   return "CThead not found under " + opt.data + " (use --data DIR; see shared/data/README.md)";
+}
+
+bool Context::lacks_cthead(json& r) {
+  if (cthead()) return false;
+  r["skipped"].push_back({{"volume", "cthead"}, {"reason", cthead_missing()}});
+  return true;
 }
 
 Volume Context::phantom(const std::string& spec, Phantom* projector) {

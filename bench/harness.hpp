@@ -7,6 +7,7 @@
 // bench/plots.py and the REPORT.md sections from bench/summarize.py, both reading that JSON.
 #include <array>
 #include <chrono>
+#include <map>
 #include <optional>
 #include <string>
 #include <vector>
@@ -40,6 +41,9 @@ struct Stats {
 Stats stats_of(std::vector<double> sample);
 json to_json(const Stats& s);
 inline json stats_json(const std::vector<double>& sample) { return to_json(stats_of(sample)); }
+// Named samples (a stage's name -> its ms per run), each reported as its Stats.
+using NamedSamples = std::map<std::string, std::vector<double>>;
+json stats_json(const NamedSamples& samples);
 
 // n views spread over the whole sphere (Fibonacci spiral): axis-aligned and oblique slices alike.
 std::vector<View> spiral_views(int n);
@@ -85,6 +89,16 @@ ViewSweep sweep(const std::vector<View>& views, Render&& render, const std::vect
   return s;
 }
 
+// How images agree with their references, view by view: relative L2 and the DESIGN.md grey metrics.
+struct ErrorSeries {
+  std::vector<double> rel_l2, grey_rms, grey_linf, within5;
+  void add(const Image& img, const Image& ref) {
+    const GreyStats g = grey_stats(img, ref);
+    rel_l2.push_back(fwvr::rel_l2(img, ref)), grey_rms.push_back(g.grey_rms), grey_linf.push_back(g.grey_linf);
+    within5.push_back(g.within5);
+  }
+};
+
 struct Options {
   std::string study, device, data, out_dir, python = "python3", self, command;
   bool quick = false, all_devices = false;
@@ -104,6 +118,8 @@ class Context {
   const Volume* cthead();
   const Volume* cthead_half();  // 2x2x2 block means: 128x128x56, spacing doubled
   std::string cthead_missing() const;
+  // Without the CThead: records it in r["skipped"] and says so (the study then returns r as it is).
+  bool lacks_cthead(json& r);
   double load_ms = 0, downsample_ms = 0;
   // A phantom spec of the CLI ("phantom:gaussians:64"), its volume and exact projector.
   static Volume phantom(const std::string& spec, Phantom* projector = nullptr);
@@ -114,6 +130,15 @@ class Context {
  private:
   std::optional<Volume> full_, half_;
   bool tried_ = false;
+};
+
+// The accuracy studies' case: the Gaussian-blob phantom 64^3, its exact projector and default image.
+struct PhantomCase {
+  static constexpr const char* kSpec = "phantom:gaussians:64";
+  Phantom projector;
+  Volume volume = Context::phantom(kSpec, &projector);
+  ImageGeometry geom = default_image_geometry(volume.dims, volume.spacing);
+  std::vector<Image> exact(const std::vector<View>& views) const { return projections(projector, views, geom); }
 };
 
 }  // namespace fwvr::bench

@@ -76,20 +76,16 @@ json cthead_errors(Context& ctx, const Volume& vol) {
     SpectrumOptions o;
     o.precision = Precision::int16, o.quant_block = s.block;
     FvrRenderer r(ctx.device, vol, o, FftBackend::fftw);
-    std::vector<double> err, linf, rms;
-    for (std::size_t i = 0; i < views.size(); ++i) {
-      Image img = r.render(views[i], geo);
-      GreyStats g = grey_stats(img, f32[i]);
-      err.push_back(rel_l2(img, f32[i])), linf.push_back(g.grey_linf), rms.push_back(g.grey_rms);
-    }
+    ErrorSeries e;
+    for (std::size_t i = 0; i < views.size(); ++i) e.add(r.render(views[i], geo), f32[i]);
     double mean = 0;
-    for (double e : err) mean += e / double(err.size());
+    for (double x : e.rel_l2) mean += x / double(e.rel_l2.size());
     out["int16"].push_back({{"scheme", s.name},
                             {"block", s.block},
-                            {"max_rel_l2", stats_of(err).max},
+                            {"max_rel_l2", stats_of(e.rel_l2).max},
                             {"mean_rel_l2", mean},
-                            {"max_grey_linf", stats_of(linf).max},
-                            {"max_grey_rms", stats_of(rms).max},
+                            {"max_grey_linf", stats_of(e.grey_linf).max},
+                            {"max_grey_rms", stats_of(e.grey_rms).max},
                             {"spectrum_bytes", r.spectrum().device_bytes()}});
   }
   SpectrumOptions crop, cubic;

@@ -13,41 +13,29 @@ namespace {
 // The paper's zero padding, deapodised (the library default).
 SpectrumOptions options_for(Interp interp) { return spectrum_options(interp_name(interp)); }
 
-// Named per-stage samples, turned into Stats in one go.
-struct StageSamples {
-  std::vector<std::pair<std::string, std::vector<double>>> stages;
-  void add(const std::string& stage, double ms) {
-    for (auto& [name, v] : stages)
-      if (name == stage) return v.push_back(ms);
-    stages.push_back({stage, {ms}});
-  }
-  void add(const PreprocessTimes& t) {  // halo_ms is not a stage: the halo is part of the column stage
-    add("weight_pad_ms", t.weight_pad_ms), add("fft3d_ms", t.fft3d_ms), add("upload_ms", t.upload_ms);
-    add("total_ms", t.total_ms);
-  }
-  std::size_t count() const { return stages.empty() ? 0 : stages.back().second.size(); }
-  json to_json() const {
-    json j = json::object();
-    for (const auto& [name, v] : stages) j[name] = stats_json(v);
-    return j;
-  }
-};
+// halo_ms is not a stage: the halo is part of the column stage.
+void add(NamedSamples& prep, const PreprocessTimes& t) {
+  for (auto [stage, ms] : {std::pair{"weight_pad_ms", t.weight_pad_ms}, {"fft3d_ms", t.fft3d_ms},
+                           {"upload_ms", t.upload_ms}, {"total_ms", t.total_ms}})
+    prep[stage].push_back(ms);
+}
 
 // Frames through the public API: preprocessing once, one warm-up frame, then the views.
 json measure_frames(Device& device, const Volume& volume, Interp interp, FftBackend fft, const std::vector<View>& views,
-                    StageSamples& prep) {
+                    NamedSamples& prep) {
   FvrRenderer renderer(device, volume, options_for(interp), fft);
-  prep.add(renderer.preprocess_times());
+  add(prep, renderer.preprocess_times());
   ImageGeometry geom = renderer.default_geometry();
   auto tw = Clock::now();
   renderer.render(kWarmupView, geom);
   double warmup_ms = ms_since(tw);
-  StageSamples frame;
+  NamedSamples frame;
   for (const View& v : views) {
     FrameTimes t;
     renderer.render(v, geom, &t);
-    frame.add("tables_ms", t.tables_ms), frame.add("slice_ms", t.slice_ms), frame.add("ifft_ms", t.ifft_ms);
-    frame.add("crop_ms", t.crop_ms), frame.add("total_ms", t.total_ms);
+    for (auto [stage, ms] : {std::pair{"tables_ms", t.tables_ms}, {"slice_ms", t.slice_ms}, {"ifft_ms", t.ifft_ms},
+                             {"crop_ms", t.crop_ms}, {"total_ms", t.total_ms}})
+      frame[stage].push_back(ms);
   }
   const auto& sg = renderer.spectrum();
   return {{"interp", interp_name(interp)}, {"fft", fft_backend_name(renderer.fft_backend())},
@@ -56,7 +44,7 @@ json measure_frames(Device& device, const Volume& volume, Interp interp, FftBack
                      {"fft_size", renderer.plan_info(geom).fft_size}}},
           {"spectrum", {{"box", sg.box}, {"padded", sg.padded}, {"stored", sg.stored}, {"halo", sg.halo},
                         {"device_mib", double(sg.device_bytes()) / (1024.0 * 1024.0)}}},
-          {"frame", frame.to_json()}};
+          {"frame", stats_json(frame)}};
 }
 
 // max|a-b| / max|b|: relative to the slice's peak (per-bin relative errors are meaningless
@@ -74,9 +62,9 @@ double max_rel_diff(const std::vector<std::complex<float>>& a, const std::vector
 // whichever side wakes its threads last), then the best of `repeats` (another job
 // preempting a thread is noise about the machine, not the code); the order alternates.
 json compare_slice(Device& device, const Volume& volume, Interp interp, const ImageGeometry& geom,
-                   const std::vector<View>& views, int repeats, StageSamples& prep) {
+                   const std::vector<View>& views, int repeats, NamedSamples& prep) {
   experimental::SliceStage stage(device, volume, options_for(interp));
-  prep.add(stage.preprocess_times());
+  add(prep, stage.preprocess_times());
   stage.run_device(kWarmupView, geom);
   stage.run_reference(kWarmupView, geom);
   std::vector<double> cl_ms, cl_wall_ms, host_ms, ratios;
@@ -122,20 +110,20 @@ json bench_volume(Context& ctx, const std::string& name, const Volume& volume) {
   for (const auto& k : kernels) {
     const Interp interp = parse_interp(k);
     std::cerr << "  " << name << " " << k << ": frames, slice OpenCL vs C++\n";
-    StageSamples prep;
+    NamedSamples prep;
     json cfg = measure_frames(ctx.device, volume, interp, FftBackend::fftw, views, prep);
     ImageGeometry geom{cfg["image"]["width"], cfg["image"]["height"], cfg["image"]["pixel"]};
     compares.push_back(compare_slice(ctx.device, volume, interp, geom, views, 3, prep));
-    while (prep.count() < (ctx.quick() ? 2u : 3u))  // the median of preprocessing rests on 3 builds
-      prep.add(experimental::SliceStage(ctx.device, volume, options_for(interp)).preprocess_times());
+    while (prep["total_ms"].size() < (ctx.quick() ? 2u : 3u))  // the median of preprocessing rests on 3 builds
+      add(prep, experimental::SliceStage(ctx.device, volume, options_for(interp)).preprocess_times());
     std::vector<json> per_fft{cfg};
     // clFFT bakes plans for seconds when PoCL's cache is cold: full mode only.
     if (interp == Interp::bspline3 && !ctx.quick()) {
-      StageSamples unused;
+      NamedSamples unused;
       per_fft.push_back(measure_frames(ctx.device, volume, interp, FftBackend::clfft, views, unused));
     }
     for (auto& c : per_fft) {
-      c["preprocess"] = prep.to_json();
+      c["preprocess"] = stats_json(prep);
       configs.push_back(c);
     }
   }
@@ -158,10 +146,10 @@ json all_devices(Context& ctx, const std::vector<std::pair<std::string, const Vo
       Device device = Device::open(std::to_string(info.index));
       for (const auto& [name, vol] : volumes)
         for (const char* k : {"bspline3", "es4"}) {
-          StageSamples prep;
+          NamedSamples prep;
           json f = measure_frames(device, *vol, parse_interp(k), FftBackend::automatic, views, prep);
           d["frames"].push_back({{"volume", name}, {"interp", k}, {"fft", f["fft"]}, {"frame", f["frame"]["total_ms"]},
-                                 {"preprocess_ms", prep.to_json()["total_ms"]["median"]}});
+                                 {"preprocess_ms", stats_of(prep["total_ms"]).median}});
         }
     } catch (const std::exception& e) {
       d["error"] = e.what();
@@ -176,10 +164,7 @@ json all_devices(Context& ctx, const std::vector<std::pair<std::string, const Vo
 json study_fvr(Context& ctx) {
   json r = {{"settings", {{"pad", 0.2}, {"deapodize", SpectrumOptions{}.deapodize}, {"warmup_frames", 1}}},
             {"skipped", json::array()}, {"volumes", json::array()}};
-  if (!ctx.cthead()) {
-    r["skipped"].push_back({{"volume", "cthead"}, {"reason", ctx.cthead_missing()}});
-    return r;
-  }
+  if (ctx.lacks_cthead(r)) return r;
   std::vector<std::pair<std::string, const Volume*>> volumes;
   if (!ctx.quick()) volumes.push_back({"cthead-256x256x113", ctx.cthead()});
   volumes.push_back({"cthead-128x128x56", ctx.cthead_half()});

@@ -29,11 +29,11 @@ json measure(json c, Make&& make) {
 }  // namespace
 
 json study_pareto(Context& ctx) {
-  Phantom ph;
-  const Volume vol = Context::phantom("phantom:gaussians:64", &ph);
-  const ImageGeometry geom = default_image_geometry(vol.dims, vol.spacing);
+  const PhantomCase ph;
+  const Volume& vol = ph.volume;
+  const ImageGeometry& geom = ph.geom;
   const auto views = spiral_views(ctx.views(24, 3));
-  const std::vector<Image> exact = projections(ph, views, geom);
+  const std::vector<Image> exact = ph.exact(views);
   std::vector<std::string> kernels = {"nearest", "trilinear", "keys", "bspline3", "es4", "es6", "es8"};
   std::vector<double> pads = {0.0, 0.1, 0.2, 0.5, 1.0}, steps = {1.0, 0.5, 0.25};
   if (ctx.quick()) kernels = {"bspline3", "es4"}, pads = {0.2, 0.5}, steps = {0.5};

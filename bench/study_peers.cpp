@@ -96,41 +96,34 @@ std::string plastimatch_command(const std::string& mha, const std::string& prefi
   return c.str();
 }
 
-// How image a agrees with ref: rel L2 (whole, middle half), grey metrics, least-squares scale.
-json agreement(const Image& a, const Image& ref) {
-  GreyStats g = grey_stats(a, ref);
-  double num = 0, den = 0, ab = 0, bb = 0;
-  for (int r = ref.height / 4; r < ref.height * 3 / 4; ++r)
-    for (int c = ref.width / 4; c < ref.width * 3 / 4; ++c)
-      num += std::pow(a.at(r, c) - ref.at(r, c), 2), den += double(ref.at(r, c)) * ref.at(r, c);
-  for (std::size_t i = 0; i < a.pixels.size(); ++i)
-    ab += double(a.pixels[i]) * ref.pixels[i], bb += double(ref.pixels[i]) * ref.pixels[i];
-  return {{"rel_l2", rel_l2(a, ref)}, {"rel_l2_center", den > 0 ? std::sqrt(num / den) : 0.0},
-          {"grey_linf", g.grey_linf}, {"grey_rms", g.grey_rms},
-          {"within5", g.within5},     {"scale_fit", bb > 0 ? ab / bb : 0.0}};
-}
-
-// Worst over the views (largest errors, smallest within-5), median scale.
+// How images agree with their references, worst over the views (largest errors, smallest
+// within-5): rel L2 of the whole image and of its middle half, grey metrics, and the median
+// least-squares scale image / reference.
 json worst_of(const std::vector<Image>& images, const std::vector<Image>& refs) {
-  json w = {{"rel_l2", 0.0}, {"rel_l2_center", 0.0}, {"grey_linf", 0.0}, {"grey_rms", 0.0}, {"within5", 1.0}};
-  std::vector<double> scales;
+  ErrorSeries e;
+  std::vector<double> centre, scales;
   for (std::size_t i = 0; i < images.size(); ++i) {
-    json a = agreement(images[i], refs[i]);
-    for (const char* k : {"rel_l2", "rel_l2_center", "grey_linf", "grey_rms"})
-      w[k] = std::max(w[k].get<double>(), a[k].get<double>());
-    w["within5"] = std::min(w["within5"].get<double>(), a["within5"].get<double>());
-    scales.push_back(a["scale_fit"]);
+    const Image &a = images[i], &ref = refs[i];
+    e.add(a, ref);
+    double num = 0, den = 0, ab = 0, bb = 0;
+    for (int r = ref.height / 4; r < ref.height * 3 / 4; ++r)
+      for (int c = ref.width / 4; c < ref.width * 3 / 4; ++c)
+        num += std::pow(a.at(r, c) - ref.at(r, c), 2), den += double(ref.at(r, c)) * ref.at(r, c);
+    for (std::size_t k = 0; k < a.pixels.size(); ++k)
+      ab += double(a.pixels[k]) * ref.pixels[k], bb += double(ref.pixels[k]) * ref.pixels[k];
+    centre.push_back(den > 0 ? std::sqrt(num / den) : 0.0), scales.push_back(bb > 0 ? ab / bb : 0.0);
   }
-  w["scale_fit_median"] = stats_of(scales).median;
-  return w;
+  return {{"rel_l2", stats_of(e.rel_l2).max},       {"rel_l2_center", stats_of(centre).max},
+          {"grey_linf", stats_of(e.grey_linf).max}, {"grey_rms", stats_of(e.grey_rms).max},
+          {"within5", stats_of(e.within5).min},     {"scale_fit_median", stats_of(scales).median}};
 }
 
 json phantom_part(Context& ctx) {
-  Phantom ph;
-  const Volume vol = Context::phantom("phantom:gaussians:64", &ph);
+  const PhantomCase ph;
+  const Volume& vol = ph.volume;
+  const ImageGeometry& geom = ph.geom;
   const auto views = spiral_views(ctx.quick() ? 3 : 12);
-  const ImageGeometry geom = default_image_geometry(vol.dims, vol.spacing);
-  const std::vector<Image> exact = projections(ph, views, geom);
+  const std::vector<Image> exact = ph.exact(views);
   json p = {{"phantom", "gaussians_phantom(64), seed 1, 64^3, spacing 1"}, {"views", views.size()},
             {"fvr", json::array()}, {"raycast", json::array()}};
   for (const auto* s : {&kDefault, &kPaper}) {

@@ -95,11 +95,9 @@ json study_ghosts(Context& ctx) {
   const std::vector<double> pads = ctx.quick() ? std::vector<double>{0.0, 0.2} : std::vector<double>{0.0, 0.2, 1.0};
   json j = {{"views", json::array()}, {"pads", pads}, {"margin_voxels", 1.0}};
   for (const View& v : views) j["views"].push_back(view_json(v));
-  Phantom ph;
-  const Volume vol = Context::phantom("phantom:gaussians:64", &ph);
-  const auto exact = projections(ph, views, default_image_geometry(vol.dims, vol.spacing));
-  j["phantom"] = ghosts_on(ctx, vol, views, exact, "analytic projection", pads);
-  j["phantom"]["volume"] = "phantom:gaussians:64";
+  const PhantomCase ph;
+  j["phantom"] = ghosts_on(ctx, ph.volume, views, ph.exact(views), "analytic projection", pads);
+  j["phantom"]["volume"] = PhantomCase::kSpec;
   if (ctx.quick() || !ctx.cthead()) {
     j["cthead"] = {
         {"skipped", ctx.quick() ? "quick mode: the CThead part runs in the full mode only" : ctx.cthead_missing()}};
@@ -188,29 +186,27 @@ json study_dishing(Context& ctx) {
 }
 
 json study_depth(Context& ctx) {
-  Phantom ph;
-  const Volume vol = Context::phantom("phantom:gaussians:64", &ph);
-  const ImageGeometry g = default_image_geometry(vol.dims, vol.spacing);
+  const PhantomCase ph;
+  const ImageGeometry& g = ph.geom;
   std::vector<View> views = {View::degrees(90, 30), View::degrees(45, 30), View::degrees(20, 200)};
   if (ctx.quick()) views.resize(1);
-  json j = {{"volume", "phantom:gaussians:64"}, {"wavelet", "bspline4"}, {"image", {g.width, g.height}},
-            {"default_levels", default_levels(vol)}, {"views", json::array()}, {"runs", json::array()}};
+  const std::vector<Image> exact = ph.exact(views);
+  json j = {{"volume", PhantomCase::kSpec}, {"wavelet", "bspline4"}, {"image", {g.width, g.height}},
+            {"default_levels", default_levels(ph.volume)}, {"views", json::array()}, {"runs", json::array()}};
   for (const View& v : views) j["views"].push_back(view_json(v));
   for (int m = 1; m <= (ctx.quick() ? 6 : 9); ++m) {
     json run = {{"levels", m}};
     try {
-      FwvrRenderer fw(ctx.device, vol, {}, WaveletOptions{"bspline4", m});
-      std::vector<double> coarse, fine, w5;
-      for (const View& v : views) {
-        const Image exact = ph.project(v, g);
-        fw.start(v, g);
-        const Image c = fw.image(m, false);  // from C^M alone, full size
-        coarse.push_back(rel_l2(c, exact)), fine.push_back(rel_l2(fw.image(0, false), exact));
-        w5.push_back(grey_stats(c, exact).within5);
+      FwvrRenderer fw(ctx.device, ph.volume, {}, WaveletOptions{"bspline4", m});
+      ErrorSeries coarse, fine;  // coarse: the level-M image from C^M alone, full size
+      for (std::size_t i = 0; i < views.size(); ++i) {
+        fw.start(views[i], g);
+        coarse.add(fw.image(m, false), exact[i]), fine.add(fw.image(0, false), exact[i]);
       }
       run.update({{"allowed", true}, {"slice_size", fw.slice_size(g)}, {"coef_bins", fw.slice_size(g) >> m},
-                  {"rel_l2_level_M_max", stats_of(coarse).max}, {"rel_l2_level_0_max", stats_of(fine).max},
-                  {"within5_level_M_worst", stats_of(w5).min}});
+                  {"rel_l2_level_M_max", stats_of(coarse.rel_l2).max},
+                  {"rel_l2_level_0_max", stats_of(fine.rel_l2).max},
+                  {"within5_level_M_worst", stats_of(coarse.within5).min}});
     } catch (const Error& e) {
       run.update({{"allowed", false}, {"refusal", e.what()}, {"refusal_kind", int(e.kind())}});
     }
@@ -221,18 +217,16 @@ json study_depth(Context& ctx) {
 
 json errors_over(ViewStack& stack, const std::vector<View>& views, const std::vector<Image>& refs) {
   json per = json::array();
-  std::vector<double> w5, rms, rel;
+  ErrorSeries e;
   for (std::size_t i = 0; i < views.size(); ++i) {
-    const Image img = stack.render(views[i], false);
-    GreyStats gs = grey_stats(img, refs[i]);
-    w5.push_back(gs.within5), rms.push_back(gs.grey_rms), rel.push_back(rel_l2(img, refs[i]));
-    per.push_back({{"view", view_json(views[i])}, {"within5", gs.within5}, {"grey_rms", gs.grey_rms},
-                   {"grey_linf", gs.grey_linf}, {"rel_l2", rel.back()}});
+    e.add(stack.render(views[i], false), refs[i]);
+    per.push_back({{"view", view_json(views[i])}, {"within5", e.within5[i]}, {"grey_rms", e.grey_rms[i]},
+                   {"grey_linf", e.grey_linf[i]}, {"rel_l2", e.rel_l2[i]}});
   }
-  const auto worst = std::min_element(w5.begin(), w5.end()) - w5.begin();
-  return {{"within5_worst", w5[std::size_t(worst)]}, {"worst_view", view_json(views[std::size_t(worst)])},
-          {"grey_rms_max", stats_of(rms).max},       {"grey_rms_median", stats_of(rms).median},
-          {"rel_l2_max", stats_of(rel).max},         {"per_view", per}};
+  const auto worst = std::size_t(std::min_element(e.within5.begin(), e.within5.end()) - e.within5.begin());
+  return {{"within5_worst", e.within5[worst]},       {"worst_view", view_json(views[worst])},
+          {"grey_rms_max", stats_of(e.grey_rms).max}, {"grey_rms_median", stats_of(e.grey_rms).median},
+          {"rel_l2_max", stats_of(e.rel_l2).max},     {"per_view", per}};
 }
 
 // Grid and pole: bilinear view interpolation against direct FWVR at level M (full size).

@@ -141,10 +141,7 @@ json study_stream(Context& ctx) {
   const int repeats = ctx.quick() ? 1 : 3;
   json r = {{"link", {{"bandwidth_mbit", kBandwidthMbit}, {"latency_ms", kLatencyMs}}}, {"repeats", repeats},
             {"skipped", json::array()}, {"volumes", json::array()}};
-  if (!ctx.cthead()) {
-    r["skipped"].push_back({{"volume", "cthead"}, {"reason", ctx.cthead_missing()}});
-    return r;
-  }
+  if (ctx.lacks_cthead(r)) return r;
   Device client_device = Device::open(ctx.opt.device);  // the client has its own OpenCL context
   const bool q = ctx.quick();
   json v = bench_volume(ctx, client_device, q ? *ctx.cthead_half() : *ctx.cthead(), q ? 2 : 3, repeats);

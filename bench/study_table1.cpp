@@ -4,7 +4,6 @@
 // with the non-pyramidal (default) and the pyramidal reconstruction, plus the native level-M
 // preview; then the error of each level against level 0 for M = 1..5 at the paper's worst view.
 #include <iostream>
-#include <map>
 
 #include "fwvr/error.hpp"
 #include "fwvr/fwvr.hpp"
@@ -40,7 +39,7 @@ Sequence run_sequence(FwvrRenderer& r, const View& view, const ImageGeometry& ge
 // start_wall, start_over, L{K}_fwr/_ifft/_wall/_over, native_*; cumulative: cum_sum_* (device +
 // host FFT) and cum_wall_* to the FWD and to each level in refinement order M ... 0.
 struct SchemeSamples {
-  std::map<std::string, std::vector<double>> s;
+  NamedSamples s;
   void add(const Sequence& q) {
     auto& t = q.start;
     s["slice"].push_back(t.slice_ms), s["expand"].push_back(t.expand_ms), s["fwd"].push_back(t.fwd_ms);
@@ -63,11 +62,7 @@ struct SchemeSamples {
     s["cum_sum_native"].push_back(t.slice_ms + t.expand_ms + t.fwd_ms + q.native.ifft_ms);
     s["cum_wall_native"].push_back(t.total_ms + q.native.total_ms);
   }
-  json medians() const {
-    json j = json::object();
-    for (const auto& [k, v] : s) j[k] = stats_json(v);
-    return j;
-  }
+  json medians() const { return stats_json(s); }
 };
 
 // The measured views: the paper's Fig. 3 orbit (theta 90), its worst view and a few oblique ones.
@@ -169,10 +164,7 @@ json study_table1(Context& ctx) {
   json r = {{"settings", {{"wavelet", kWavelet}, {"pad", so.pad}, {"interp", interp_name(so.interp)}, {"fft", "fftw"},
                           {"geometry", "default (full size)"}, {"warmup_view_deg", view_json(kWarmupView)}}},
             {"skipped", json::array()}, {"volumes", json::array()}};
-  if (!ctx.cthead()) {
-    r["skipped"].push_back({{"volume", "cthead"}, {"reason", ctx.cthead_missing()}});
-    return r;
-  }
+  if (ctx.lacks_cthead(r)) return r;
   r["volumes"].push_back(bench_volume(ctx, "cthead-128x128x56", "small", 2, *ctx.cthead_half()));
   if (ctx.quick()) {
     r["errors"] = error_table(ctx, *ctx.cthead_half(), "cthead-128x128x56", 3);

@@ -211,87 +211,168 @@ def scaling_series(runs):
     return out
 
 
+# ---------------------------------------------------------------- column specs
+
+def cell(x, path, form=str):
+    """An item's cell: the value at its /-separated path (or path(x)), through form (str, fmt, g3, pct, ...)."""
+    return form(path(x) if callable(path) else get(x, *path.split("/")))
+
+
+def ctable(cols, items, lead=1):
+    """A table from column specs (header, path[, form]) and one row per item; an item with an "error" keeps
+    its first `lead` cells and names the failure in the next."""
+    rows = []
+    for x in items:
+        if isinstance(x, dict) and "error" in x:
+            failed = [f"failed: {x['error']}"] + [""] * (len(cols) - lead - 1)
+            rows.append([cell(x, *c[1:]) for c in cols[:lead]] + failed)
+        else:
+            rows.append([cell(x, *c[1:]) for c in cols])
+    return table([c[0] for c in cols], rows)
+
+
+# Cell formats beside fmt, g3, pct and mib.
+F1, F3, F4, G5 = (lambda v: fmt(v, 1)), (lambda v: fmt(v, 3)), (lambda v: fmt(v, 4)), (lambda v: fmt(v, 5, True))
+BOLD = lambda v: f"**{fmt(v)}**"  # noqa: E731
+XS = lambda v: "x".join(map(str, v))  # noqa: E731
+
+
+def slice_rates(c):
+    """GB/s and GFLOP/s of the slice kernel and the C++ loop: taps x 8 B gathered, 4 flops per tap."""
+    return [fmt(rate(per * c["taps"] * c["points"], med(c[k]), 1)[0], 1) for per in (8, 4)
+            for k in ("opencl_kernel_ms", "cpp_ms")]
+
+
+FVR_COLS = [("kernel", "interp"), ("taps", "taps"), ("FFT", "fft"), ("tables", "frame/tables_ms/median", fmt),
+            ("slice", "frame/slice_ms/median", fmt), ("ifft", "frame/ifft_ms/median", fmt),
+            ("crop", "frame/crop_ms/median", fmt), ("**frame**", "frame/total_ms/median", BOLD),
+            ("frame p90", "frame/total_ms/p90", fmt), ("planes (weight_pad)", "preprocess/weight_pad_ms/median", fmt),
+            ("columns (fft3d)", "preprocess/fft3d_ms/median", fmt), ("upload", "preprocess/upload_ms/median", fmt),
+            ("**prep**", "preprocess/total_ms/median", BOLD)]
+SLICE_COLS = [("kernel", "interp"), ("taps", "taps"), ("OpenCL ms", "opencl_kernel_ms/median", fmt),
+              ("C++ ms", "cpp_ms/median", fmt), ("**OpenCL / C++**", "ratio_opencl_over_cpp", BOLD),
+              ("per-view ratio (median, p90)", lambda c: f"{fmt(med(c['ratio_per_view']))}, "
+                                                         f"{fmt(c['ratio_per_view']['p90'])}"),
+              ("min OpenCL / min C++ (ms)", lambda c: f"{fmt(c['ratio_of_min'])} ({fmt(c['opencl_kernel_ms']['min'])}"
+                                                      f" / {fmt(c['cpp_ms']['min'])})"),
+              ("max rel diff", "max_rel_diff", F3),
+              *[(h, lambda c, i=i: slice_rates(c)[i])
+                for i, h in enumerate(("OpenCL GB/s", "C++ GB/s", "OpenCL GFLOP/s", "C++ GFLOP/s"))]]
+ROOFLINE_HEAD = ["stage", "model", "bandwidth", "of triad", "compute", "of fp32 / reference"]
+DEVICE_COLS = [("#", "index"), ("device", "name"), ("platform", "platform"), ("type", "type"), ("volume", "volume"),
+               ("kernel", "interp"), ("FFT", "fft"), ("frame ms (median)", "frame/median", fmt),
+               ("frame p90", "frame/p90", fmt), ("preprocessing ms", "preprocess_ms", fmt)]
+LEVEL_ERROR_HEAD = ["M", "slice grid", "coarsest bins", "level K", "rel L2", "grey RMS", "grey L∞", "within 5 grey",
+                    "level 0 vs FVR"]
+INT16_COLS = [("scale per", "scheme"), ("max rel L2", "max_rel_l2", g3), ("mean rel L2", "mean_rel_l2", g3),
+              ("max grey L∞", "max_grey_linf", g3), ("max grey RMS", "max_grey_rms", g3),
+              ("spectrum", lambda s: f"{fmt(s['spectrum_bytes'] / 2 ** 20, 4, True)} MiB")]
+BIG_COLS = [("precision", "precision"), ("preprocess", lambda b: f"{g3(b['preprocess_ms'] / 1000)} s"),
+            ("peak RSS", lambda b: f"{g3(b['time_v_max_rss_bytes'] / 1e9)} GB"),
+            ("resident after preprocessing", lambda b: f"{g3(b['rss_after_preprocess_bytes'] / 1e9)} GB = "
+                                                       f"{g3(b['resident_bytes_per_voxel'])} B/voxel"),
+            ("of which runtime", lambda b: f"{g3(b['rss_runtime_baseline_bytes'] / 1e6)} MB"),
+            ("resident above runtime", lambda b: f"{g3(b['resident_above_runtime_bytes_per_voxel'])} B/voxel"),
+            ("plan: spectrum", lambda b: f"{g3(b['plan']['spectrum_bytes_per_voxel'])} B/voxel"),
+            ("FVR frame median (min–p90)", lambda b: f"{g3(med(b['frame_ms']))} ms ({g3(b['frame_ms']['min'])}–"
+                                                     f"{g3(b['frame_ms']['p90'])})"),
+            ("slice kernel median", lambda b: f"{g3(med(b['slice_ms']))} ms")]
+PARETO_COLS = [("configuration", lambda c: c["label"] + "".join(f" **({k})**" for k in ("paper", "default")
+                                                                 if c.get(k))),
+               ("median ms", "ms_median", fmt), ("p90 ms", "frame_ms/p90", fmt), ("worst rel L2", "rel_l2_worst", F4),
+               ("median rel L2", "rel_l2_median", F4), ("front", "front", lambda f: "**yes**" if f else "")]
+SERIES_COLS = [("series", "label"), ("fitted exponent, all N", "exponent", g3), ("cost model", "model"),
+               ("model's exponent over these N", "model_exponent", g3),
+               (f"exponent N >= {LARGE_N}", "exponent_large", g3),
+               (f"model's exponent N >= {LARGE_N}", "model_exponent_large", g3),
+               ("log residual RMS (all N)", "log_residual_rms", lambda v: fmt(v, 2, True)),
+               ("values (N: value)", lambda s: ", ".join(f"{n}: {mib(y) if s['kind'] == 'memory' else g3(y) + ' ms'}"
+                                                        for n, y in zip(s["n"], s["y"])))]
+GHOST_COLS = [("volume", "volume"), ("configuration", "config"), ("pad", "pad"), ("padded size", "padded", XS),
+              ("ghost energy, worst view", "ghost_fraction_max", pct), ("median view", "ghost_fraction_median", pct),
+              ("brightest ghost / image peak", "ghost_peak_max", pct),
+              ("worst rel L2 (vs reference)", "rel_l2_max", g3)]
+DISHING_COLS = [("kernel", "interp"), ("deapodised", "deapodize", lambda d: "yes" if d else "no"),
+                ("centre / exact", "centre_ratio", G5), ("edge / exact (0.6–0.75 R)", "edge_ratio", G5),
+                ("dishing 1 - edge/centre", "dishing", pct), ("max deviation, |s| <= 0.75 R", "max_deviation", pct),
+                ("axis-aligned view: centre / exact", "aligned/centre_ratio", G5),
+                ("axis-aligned: max deviation", "aligned/max_deviation", pct)]
+DEPTH_HEAD = ["M", "allowed", "slice grid", "C^M bins per side", "level-M rel L2 (worst view)",
+              "level-M within-5 (worst)", "level-0 rel L2", "refusal"]
+GRID_COLS = [("increment", "delta_deg", lambda d: f"{d:g} deg"), ("nodes", "nodes"),
+             ("build", "build_s", lambda s: f"{g3(s)} s"), ("worst-view within-5", "within5_worst", pct),
+             ("worst view (theta, phi)", "worst_view", lambda v: f"({g3(v[0])}, {g3(v[1])})"),
+             ("max grey RMS", "grey_rms_max", g3), ("median grey RMS", "grey_rms_median", g3),
+             ("max rel L2", "rel_l2_max", g3)]
+POLE_COLS = [("pole refinement", "pole_refine", lambda k: f"{k} ({'paper' if k == 1 else 'library default'})"),
+             ("nodes", "nodes"), ("pole views: worst within-5", "pole/within5_worst", pct),
+             ("pole: max grey RMS", "pole/grey_rms_max", g3),
+             ("equator (45, 85 deg): worst within-5", "equator/within5_worst", pct),
+             ("equator: max grey RMS", "equator/grey_rms_max", g3)]
+AGREE_COLS = [("image vs plastimatch", "name"), ("rel L2", "rel_l2", fmt), ("rel L2 centre", "rel_l2_center", fmt),
+              ("grey Linf", "grey_linf", fmt), ("grey RMS", "grey_rms", fmt), ("within 5", "within5", pct),
+              ("scale", "scale_fit_median", F4)]
+LEVEL_COLS = [("payload", "payload"), ("level", "level"), ("chunk bytes", "chunk_bytes"),
+              ("bytes so far", "bytes_so_far"), ("arrived ms", "arrived_ms", F1), ("image ready ms", "shown_ms", F1)]
+BLOCKING_COLS = [("scales", "scheme"), ("bytes", "total_bytes"), ("rel L2", "rel_l2_vs_float32", g3),
+                 ("grey L∞", "grey_linf", F3), ("‖Δ‖₂", "l2_error", g3), ("a-priori bound ‖Δ‖₂", "bound_l2", g3)]
+
+
 # ---------------------------------------------------------------- sections
 
 def sec_fvr(r, res):
     L = section("FVR stage timings (issue 2)", r)
-    L += [f"Settings: pad {get(r, 'settings', 'pad')}, deapodised (library default), one untimed warm-up frame per "
-          "configuration; figures are medians of steady_clock or profiling-event times. Targets (full CThead, "
-          "bspline3, "
-          "FFTW): frame <= 20 ms, preprocessing <= 1500 ms, OpenCL slice / C++ loop <= 1.5x.", ""]
+    L += [f"Pad {get(r, 'settings', 'pad')}, deapodised (the default), one untimed warm-up frame per configuration; "
+          "medians of steady_clock or profiling-event times. Targets (full CThead, bspline3, FFTW): frame <= 20 ms, "
+          "preprocessing <= 1500 ms, OpenCL slice / C++ loop <= 1.5x.", ""]
     L += [f"- Skipped {s['volume']}: {s['reason']}." for s in r.get("skipped", [])]
     for v in r.get("volumes", []):
         c0, main = v["configs"][0], [c for c in v["configs"] if c["interp"] == "bspline3" and c["fft"] == "fftw"]
-        L += [f"### {v['name']}", "", f"Volume {v['dims']}, spacing {v['spacing']}; load (read + decode) "
-              f"{fmt(med(v['load_ms']))} ms. Image {c0['image']['width']}x{c0['image']['height']}, slice grid M = "
-              f"{c0['image']['fft_size']} ((M/2+1) x M points), {v['views']} views on a sphere spiral.", ""]
+        L += [f"### {v['name']}", "", f"Volume {v['dims']}, spacing {v['spacing']}; load {fmt(med(v['load_ms']))} ms. "
+              f"Image {c0['image']['width']}x{c0['image']['height']}, slice grid M = {c0['image']['fft_size']}, "
+              f"{v['views']} spiral views.", ""]
         for c in main:
             fr, pr = med(c["frame"]["total_ms"]), med(c["preprocess"]["total_ms"])
             L += [f"- Frame (bspline3, FFTW): {fmt(fr)} ms, target <= 20 ms: {verdict(fr <= 20)}; "
                   f"preprocessing {fmt(pr)} ms, target <= 1500 ms: {verdict(pr <= 1500)}."]
-        for c in v["slice_compare"]:
-            if c["interp"] == "bspline3":
-                q = c["ratio_opencl_over_cpp"]
-                L += [f"- OpenCL slice kernel / C++ loop: {fmt(q)}x (ratio of medians; best of all views "
-                      f"{fmt(c['ratio_of_min'])}x), target <= 1.5x: {verdict(q <= 1.5)}.", ""]
-        L += table(["kernel", "taps", "FFT", "tables", "slice", "ifft", "crop", "**frame**", "frame p90",
-                    "planes (weight_pad)", "columns (fft3d)", "upload", "**prep**"],
-                   [[c["interp"], c["taps"], c["fft"], *[fmt(med(c["frame"][s + "_ms"])) for s in
-                                                         ("tables", "slice", "ifft", "crop")],
-                     f"**{fmt(med(c['frame']['total_ms']))}**", fmt(c["frame"]["total_ms"]["p90"]),
-                     *[fmt(med(c["preprocess"][s + "_ms"])) for s in ("weight_pad", "fft3d", "upload")],
-                     f"**{fmt(med(c['preprocess']['total_ms']))}**"] for c in v["configs"]])
-        L += ["Slice extraction side by side, same spectrum, same views (OpenCL: profiling-event time; C++: the "
-              "library's reference loop via `fwvr/experimental/slice_stage.hpp`; per view one untimed run and the best "
-              "of 3, the order alternating; max rel diff = max|a-b| / max|b|):", ""]
-        keys, rows = ("opencl_kernel_ms", "cpp_ms"), []
-        for c in v["slice_compare"]:
-            rates = [fmt(rate(per * c["taps"] * c["points"], med(c[k]), 1)[0], 1) for per in (8, 4) for k in keys]
-            rows.append([c["interp"], c["taps"], fmt(med(c["opencl_kernel_ms"])), fmt(med(c["cpp_ms"])),
-                         f"**{fmt(c['ratio_opencl_over_cpp'])}**",
-                         f"{fmt(med(c['ratio_per_view']))}, {fmt(c['ratio_per_view']['p90'])}",
-                         f"{fmt(c['ratio_of_min'])} ({fmt(c['opencl_kernel_ms']['min'])} / {fmt(c['cpp_ms']['min'])})",
-                         fmt(c["max_rel_diff"], 3), *rates])
-        L += table(["kernel", "taps", "OpenCL ms", "C++ ms", "**OpenCL / C++**", "per-view ratio (median, p90)",
-                    "min OpenCL / min C++ (ms)", "max rel diff", "OpenCL GB/s", "C++ GB/s", "OpenCL GFLOP/s",
-                    "C++ GFLOP/s"], rows)
+        for c in (c for c in v["slice_compare"] if c["interp"] == "bspline3"):
+            q = c["ratio_opencl_over_cpp"]
+            L += [f"- OpenCL slice kernel / C++ loop: {fmt(q)}x (ratio of medians; best of all views "
+                  f"{fmt(c['ratio_of_min'])}x), target <= 1.5x: {verdict(q <= 1.5)}.", ""]
+        L += ctable(FVR_COLS, v["configs"])
+        L += ["Slice extraction, same spectrum and views (OpenCL: profiling-event time; C++: the reference loop of "
+              "`fwvr/experimental/slice_stage.hpp`; best of 3 per view; max rel diff = max|a-b| / max|b|):", ""]
+        L += ctable(SLICE_COLS, v["slice_compare"])
         for c in main:
-            L += [f"Roofline distance per stage (bspline3, FFTW; limits of the reference machine: triad "
-                  f"{LIMITS['triad_gbs']:g} GB/s, {LIMITS['fp32_gflops']:g} GFLOP/s fp32 on 2 cores):", ""]
-            L += table(["stage", "model", "bandwidth", "of triad", "compute", "of fp32 / reference"],
-                       roofline(c, v["dims"]))
+            L += [f"Roofline distance per stage (bspline3, FFTW; triad {LIMITS['triad_gbs']:g} GB/s, "
+                  f"{LIMITS['fp32_gflops']:g} GFLOP/s fp32 on 2 cores):", ""]
+            L += table(ROOFLINE_HEAD, roofline(c, v["dims"]))
     devs = r.get("all_devices")
     if devs:
         L += ["### Every OpenCL device (`--all-devices`)", "",
               f"{len(devs)} device(s); per-frame medians over the same views, FFT backend chosen per device:", ""]
-        ident = lambda d: [d["index"], d["name"], d["platform"], d["type"]]
-        L += table(["#", "device", "platform", "type", "volume", "kernel", "FFT", "frame ms (median)", "frame p90",
-                    "preprocessing ms"],
-                   [ident(d) + [f"failed: {d['error']}", "", "", "", "", ""] for d in devs if "error" in d] +
-                   [ident(d) + [f["volume"], f["interp"], f["fft"], fmt(med(f["frame"])), fmt(f["frame"]["p90"]),
-                                fmt(f["preprocess_ms"])] for d in devs for f in d.get("frames", [])])
+        # One row a device and volume x kernel; a device that failed keeps its identity and the error.
+        L += ctable(DEVICE_COLS, [d for d in devs if "error" in d] +
+                    [{**d, **f} for d in devs for f in d.get("frames", [])], lead=4)
     return L
 
 
 def sec_table1(r, res):
     L = section("FWVR Table I (issue 3)", r)
     s = r.get("settings", {})
-    L += [f"Settings: wavelet {s.get('wavelet')}, M = 3 for the CThead and 2 for its 2x2x2 reduction; spectrum "
-          f"defaults "
-          f"(pad {s.get('pad')}, {s.get('interp')}); full-size images; per view start(), image(M) ... image(0), then "
-          "image(M, native), the least-wall of 3 sequences kept; the two schemes alternate. Targets (full CThead, "
-          "non-pyramidal): full FWVR <= 30 ms, each refinement step <= 5 ms.", ""]
+    L += [f"Wavelet {s.get('wavelet')}, M = 3 (CThead) and 2 (its 2x2x2 reduction), pad {s.get('pad')}, "
+          f"{s.get('interp')}, full-size images; per view start(), image(M) ... image(0), image(M, native), the "
+          "least-wall of 3 sequences kept. Targets (full CThead, non-pyramidal): full FWVR <= 30 ms, each refinement "
+          "step <= 5 ms.", ""]
     vols = {v["paper_column"]: v for v in r.get("volumes", [])}
     big, sm = vols.get("large"), vols.get("small")
     for name in ("non_pyramidal", "pyramidal") if big else ():
         m, M = big["schemes"][name]["medians"], big["levels"]
-        full = med(m["cum_wall_L0"])
-        steps = [med(m[f"L{k}_wall"]) for k in range(M - 1, -1, -1)]
-        L += [f"- {name.replace('_', '-')}: full FWVR {fmt(full)} ms (target 30: {verdict(full <= 30)}); "
-              f"refinement steps {', '.join(fmt(x) for x in steps)} ms (target 5 each: "
-              f"{verdict(max(steps) <= 5)}); device + FFT work alone {fmt(med(m['cum_sum_L0']))} ms; "
-              f"quietest view {fmt(m['cum_wall_L0']['min'])} ms; median over all runs "
-              f"{fmt(med(big['schemes'][name]['medians_all_runs']['cum_wall_L0']))} ms."]
+        full, steps = med(m["cum_wall_L0"]), [med(m[f"L{k}_wall"]) for k in range(M - 1, -1, -1)]
+        L += [f"- {name.replace('_', '-')}: full FWVR {fmt(full)} ms (target 30: {verdict(full <= 30)}); refinement "
+              f"steps {', '.join(fmt(x) for x in steps)} ms (target 5 each: {verdict(max(steps) <= 5)}); device + FFT "
+              f"work alone {fmt(med(m['cum_sum_L0']))} ms; quietest view {fmt(m['cum_wall_L0']['min'])} ms; median "
+              f"over all runs {fmt(med(big['schemes'][name]['medians_all_runs']['cum_wall_L0']))} ms."]
 
     def cells(v, key):
         for scheme in ("non_pyramidal", "pyramidal"):
@@ -299,16 +380,13 @@ def sec_table1(r, res):
             yield "—" if "cum_sum_" + key not in m else (
                 fmt(med(m["cum_sum_" + key])) + (f" / {fmt(med(m['cum_wall_' + key]))}" if key != "slice" else ""))
     L += ["", "### Table I next to the paper", "",
-          "Cumulative time until each stage's result is available; paper: seconds "
-          "on a Pentium III 500 MHz; ours: ms, `stage sum / wall` (stage sum: profiling times + host inverse FFT), "
-          "medians "
-          "over views. The paper's 1.44 s for level 1 is below its level 2 although cumulative (quoted as "
-          "printed).", ""]
+          "Cumulative time to each stage's result; paper: s on a Pentium III 500 MHz; ours: ms, `stage sum / wall` "
+          "(profiling times + host inverse FFT), medians over views. The paper's level 1 (1.44 s) is quoted as "
+          "printed.", ""]
     rows = [["FWVR with view interpolation (Alg. 3)", 0.04, "see the interp section", "", 0.18,
              "see the interp section", ""]]
-    for label, key, a, b in PAPER_TABLE1 + [("Native level-M preview (slice + FWD + image(M, native))", "native",
-                                             None, None)]:
-        rows.append([label, fmt(a), *cells(sm, key), fmt(b), *cells(big, key)])
+    native = ("Native level-M preview (slice + FWD + image(M, native))", "native", None, None)
+    rows += [[label, fmt(a), *cells(sm, key), fmt(b), *cells(big, key)] for label, key, a, b in PAPER_TABLE1 + [native]]
     L += table(["Table I row", "paper 128^3 (s)", f"ours {get(sm, 'name')} non-pyr (ms)", "pyr (ms)", "paper 256^3 (s)",
                 f"ours {get(big, 'name')} non-pyr (ms)", "pyr (ms)"], rows)
     for v in r.get("volumes", []):
@@ -317,21 +395,18 @@ def sec_table1(r, res):
         wall = lambda m, k: f"**{fmt(mm(m, k))}** ({fmt(m[k]['p90'])})"
         both = lambda f: [x for m in (a, b) for x in f(m)]  # the same four cells for each scheme
         L += [f"### {v['name']} (M = {M})", "",
-              f"Volume {v['dims']}, image {v['image']['width']}x{v['image']['height']}, "
-              f"slice grid {v['slice_grid']}, {v['views']} views x {v['repeats']} sequences; preprocessing "
-              f"{fmt(v['preprocess']['total_ms'])} ms once. kernel: OpenCL profiling time; FFT: host inverse FFT + "
-              f"crop; "
-              "rest: wall - kernel - FFT (latency, uploads and scheduler slices lost to other jobs); wall p90 in "
-              "brackets:", ""]
+              f"Volume {v['dims']}, image {v['image']['width']}x{v['image']['height']}, slice grid {v['slice_grid']}, "
+              f"{v['views']} views x {v['repeats']} sequences; preprocessing {fmt(v['preprocess']['total_ms'])} ms "
+              "once. kernel: OpenCL profiling time; FFT: host inverse FFT + crop; rest: wall - kernel - FFT; wall p90 "
+              "in brackets:", ""]
         rows = [[n, *both(lambda m: (fmt(mm(m, k)), "", "", ""))] for n, k in
                 (("slice extraction", "slice"), ("expand half → full plane", "expand"), (f"FWD ({M} levels)", "fwd"))]
         k3 = lambda m: mm(m, "slice") + mm(m, "expand") + mm(m, "fwd")
         rows.append(["start() = slice + expand + FWD",
                      *both(lambda m: (fmt(k3(m)), "", fmt(mm(m, "start_wall") - k3(m)), wall(m, "start_wall")))])
-        for k in range(M, -1, -1):
-            rows.append([f"image({k}): {'first picture' if k == M else 'refinement'}",
-                         *both(lambda m: (fmt(mm(m, f"L{k}_fwr")), fmt(mm(m, f"L{k}_ifft")), fmt(mm(m, f"L{k}_over")),
-                                          wall(m, f"L{k}_wall")))])
+        rows += [[f"image({k}): {'first picture' if k == M else 'refinement'}",
+                  *both(lambda m: (fmt(mm(m, f"L{k}_fwr")), fmt(mm(m, f"L{k}_ifft")), fmt(mm(m, f"L{k}_over")),
+                                   wall(m, f"L{k}_wall")))] for k in range(M, -1, -1)]
         f = v["fvr_reference"]["medians"]
         rows.append(["reference: FVR frame (tables + slice kernel, half-plane C2R)",
                      f"{fmt(med(f['tables']))} + {fmt(med(f['slice']))}", fmt(med(f["ifft"])), "",
@@ -343,66 +418,42 @@ def sec_table1(r, res):
     e = r.get("errors")
     if e:
         L += [f"### Error of each level against level 0 ({e['volume']}, theta {e['theta_deg']}, phi {e['phi_deg']}, "
-              f"{e['wavelet']}, full-size images)", "", "Grey values as DESIGN.md (level 0's range → 0..255); level "
-                                                        "0 against "
-              "the FVR image of the same spectrum should be ~1e-7 (perfect reconstruction).", ""]
-        rows = []
-        for x in e["rows"]:
-            for i, l in enumerate(x["per_level"]):
-                lead = [x["levels"], x["slice_grid"], x["coarsest_bins"]] if i == 0 else ["", "", ""]
-                rows.append(lead + [l["level"], fmt(l["rel_l2"], 4), fmt(l["grey_rms"]), fmt(l["grey_linf"], 1),
-                                    pct(l["within5"]), fmt(x["level0_vs_fvr_rel_l2"]) if i == 0 else ""])
-        L += table(["M", "slice grid", "coarsest bins", "level K", "rel L2", "grey RMS", "grey L∞", "within 5 grey",
-                    "level 0 vs FVR"], rows)
-        L += [f"M = {s['levels']} skipped: {s['reason']}" for s in e.get("skipped", [])]
+              f"{e['wavelet']}, full-size images)", "",
+              "Grey values as DESIGN.md; level 0 against FVR of the same spectrum should be ~1e-7.", ""]
+        rows = [([x["levels"], x["slice_grid"], x["coarsest_bins"]] if i == 0 else ["", "", ""]) +
+                [l["level"], fmt(l["rel_l2"], 4), fmt(l["grey_rms"]), fmt(l["grey_linf"], 1), pct(l["within5"]),
+                 fmt(x["level0_vs_fvr_rel_l2"]) if i == 0 else ""]
+                for x in e["rows"] for i, l in enumerate(x["per_level"])]
+        L += table(LEVEL_ERROR_HEAD, rows) + [f"M = {s['levels']} skipped: {s['reason']}" for s in e.get("skipped", [])]
     if big:
         m = big["schemes"]["non_pyramidal"]["medians"]
         fwr = lambda m: fmt(sum(med(m[f"L{k}_fwr"]) for k in range(4)))
         L += [f"Reading: the {big['name']} shows its level-3 picture after {fmt(med(m['cum_wall_L3']))} ms and the "
-              f"exact "
-              f"image after {fmt(med(m['cum_wall_L0']))} ms (wall, medians), against 1.45 s and 2.14 s on the paper's "
-              f"Pentium III: {fmt(2140 / med(m['cum_wall_L0']), 0)}x faster end to end. The pyramidal scheme spends "
+              f"exact image after {fmt(med(m['cum_wall_L0']))} ms, against 1.45 s and 2.14 s on the paper's Pentium "
+              f"III: {fmt(2140 / med(m['cum_wall_L0']), 0)}x faster. The pyramidal scheme spends "
               f"{fwr(big['schemes']['pyramidal']['medians'])} ms of FWR kernel time over the sequence against "
-              f"{fwr(m)} ms: its coarse levels run on small grids, whereas every non-pyramidal step is a pass over the "
-              "full-resolution plane."]
+              f"{fwr(m)} ms non-pyramidal."]
     return L
 
 
 def sec_compact(r, res):
-    ct, big = r.get("cthead", {}), r.get("big", [])
+    ct, ok = r.get("cthead", {}), [b for b in r.get("big", []) if "error" not in b]
     L = section("Compact spectrum: int16 storage, memory per voxel, 512³ (issue 6)", r)
+    mb = lambda key: fmt(ct[key] / 2 ** 20, 4, True)
     if "int16" in ct:
-        L += [f"**int16 spectrum on the CThead** ({'×'.join(map(str, ct['dims']))}, es4, pad 0.2; "
-              f"{len(ct['views'])} views; "
-              f"error of int16 against float32 images; the interpolation error es4 vs es8 is "
-              f"{g3(ct['interp_es4_vs_es8_max_rel_l2'])} for scale):", ""]
-        L += table(["scale per", "max rel L2", "mean rel L2", "max grey L∞", "max grey RMS", "spectrum"],
-                   [[s["scheme"], *[g3(s[k]) for k in ("max_rel_l2", "mean_rel_l2", "max_grey_linf", "max_grey_rms")],
-                     f"{fmt(s['spectrum_bytes'] / 2 ** 20, 4, True)} MiB"] for s in ct["int16"]])
-        L += [f"float32 spectrum {fmt(ct['float32_spectrum_bytes'] / 2 ** 20, 4, True)} MiB; per-axis padding "
-              f"{ct['padded_per_axis']} vs cubic padding "
-              f"{fmt(ct['spectrum_bytes_cubic_padding'] / 2 ** 20, 4, True)} MiB; "
-              f"`--crop auto` box {ct['crop_box']}.", ""] + image(res, "compact_int16", "int16 error next to the "
-                                                                                        "kernel's")
+        L += [f"**int16 spectrum on the CThead** ({'×'.join(map(str, ct['dims']))}, es4, pad 0.2, "
+              f"{len(ct['views'])} views; int16 against float32 images; es4 vs es8 for scale: "
+              f"{g3(ct['interp_es4_vs_es8_max_rel_l2'])}):", ""] + ctable(INT16_COLS, ct["int16"])
+        L += [f"float32 spectrum {mb('float32_spectrum_bytes')} MiB; per-axis padding {ct['padded_per_axis']} vs "
+              f"cubic padding {mb('spectrum_bytes_cubic_padding')} MiB; `--crop auto` box {ct['crop_box']}.", ""]
+        L += image(res, "compact_int16", "int16 error next to the kernel's")
     elif ct:
         L += [f"CThead part skipped: {ct.get('skipped')}.", ""]
-    ok = [b for b in big if "error" not in b]
     if ok:
-        L += [f"**{ok[0]['n']}³ Gaussian phantom** (each precision in a fresh child process; peak RSS from "
-              f"`/usr/bin/time`; "
-              "resident = VmRSS after preprocessing with the caller's volume released; runtime = the same pipeline "
-              "on a "
-              f"32³ volume first; frame = median over spiral views, {ok[0]['image'][0]}² image, M = "
-              f"{ok[0]['slice_size']}):", ""]
-        L += table(["precision", "preprocess", "peak RSS", "resident after preprocessing", "of which runtime",
-                    "resident above runtime", "plan: spectrum", "FVR frame median (min–p90)", "slice kernel median"],
-                   [[b["precision"], f"{g3(b['preprocess_ms'] / 1000)} s", f"{g3(b['time_v_max_rss_bytes'] / 1e9)} GB",
-                     f"{g3(b['rss_after_preprocess_bytes'] / 1e9)} GB = {g3(b['resident_bytes_per_voxel'])} B/voxel",
-                     f"{g3(b['rss_runtime_baseline_bytes'] / 1e6)} MB",
-                     f"{g3(b['resident_above_runtime_bytes_per_voxel'])} B/voxel",
-                     f"{g3(b['plan']['spectrum_bytes_per_voxel'])} B/voxel",
-                     f"{g3(med(b['frame_ms']))} ms ({g3(b['frame_ms']['min'])}–{g3(b['frame_ms']['p90'])})",
-                     f"{g3(med(b['slice_ms']))} ms"] for b in ok])
+        L += [f"**{ok[0]['n']}³ Gaussian phantom** (a fresh child process per precision; peak RSS from "
+              "`/usr/bin/time`; resident = VmRSS after preprocessing, the volume released; runtime = the same pipeline "
+              f"on 32³; frame = median over spiral views, {ok[0]['image'][0]}² image, M = {ok[0]['slice_size']}):", ""]
+        L += ctable(BIG_COLS, ok)
     return L
 
 
@@ -413,29 +464,24 @@ INTERP_STACKS = {"d10": "10°", "d5": "5°", "d10x5": "Δθ 10°, Δφ 5°", "d1
 def sec_interp(runs_by_file, res):
     L = ["## View interpolation (Algorithm 3): Figs. 3–5, the poles, memory and speed (issue 4)", ""]
     L += header(next(iter(runs_by_file.values())), " (and the other interp_*.json)")
-    L += ["Errors are DESIGN.md grey values of the full-size level-M image against direct FWVR at level M; stacks hold "
-          "the whole sphere with K = 2 pole rings unless marked (hemisphere: the paper's mirrored layout; K = 1: its "
-          "regular grid). Paper: 93 % (10°) and 98 % (5°) within 5 grey values at the worst view, L2 < 1 grey "
-          "value.", ""]
+    L += ["DESIGN.md grey values of the full-size level-M image against direct FWVR at level M; whole-sphere stacks "
+          "with K = 2 pole rings unless marked. Paper: 93 % (10°) and 98 % (5°) within 5 grey values at the worst "
+          "view, L2 < 1 grey value.", ""]
     rows, speed = [], []
-    for d in runs_by_file.values():
-        if "runs" not in d:
-            continue
+    for d in (d for d in runs_by_file.values() if "runs" in d):
         data = f"CThead M{d['levels']}" if d["dataset"] == "cthead" else f"128³ M{d['levels']}"
         for x in d["runs"]:
             p, t = x["phi_sweep_theta90"], x["theta_sweep_phi45"]
             what = [f"{data}, {INTERP_STACKS.get(x['stack'], x['stack'])}", x["scheme"]]
             rows.append(what + [f"{fmt(x['stack_bytes'] / 2 ** 20, 1)} MiB", f"{fmt(x['build_ms'] / 1000, 1)} s",
                                 f"{pct(p['worst_within5'], 4)} / {fmt(p['max_grey_linf'], 1)} / "
-                                f"{fmt(p['max_grey_rms'])}",
-                                f"{pct(t['worst_within5'], 4)} ({fmt(t['worst_view_deg'][0], 0)}°) / "
-                                f"{fmt(t['max_grey_rms'])}"])
+                                f"{fmt(p['max_grey_rms'])}", f"{pct(t['worst_within5'], 4)} "
+                                f"({fmt(t['worst_view_deg'][0], 0)}°) / {fmt(t['max_grey_rms'])}"])
             if "frame_native_ms_median" in x:
                 speed.append(what + [f"{fmt(d['direct_native_ms_median'])} / {fmt(d['direct_full_ms_median'])}",
                                      f"{fmt(x['frame_native_ms_median'])} / {fmt(x['frame_full_ms_median'])}",
                                      f"{fmt(x['speedup_native'], 1)}x / {fmt(x['speedup_full'], 1)}x"])
-    L += table(["data, Δ", "scheme", "memory", "build",
-                "φ sweep (θ = 90°): worst-view within 5 / max L∞ / max RMS",
+    L += table(["data, Δ", "scheme", "memory", "build", "φ sweep (θ = 90°): worst-view within 5 / max L∞ / max RMS",
                 "θ sweep (φ = 45°): worst-view within 5 (at θ) / max RMS"], rows)
     L += ["**Speed** (medians; direct = `start` + `image(M)`):", ""]
     L += table(["data, Δ", "scheme", "direct FWVR frame, native / full (ms)", "interpolated: native / full (ms)",
@@ -449,28 +495,20 @@ def sec_pareto(r, res):
     cfgs, front = r.get("configs", []), pareto_front(r.get("configs", []))
     L = section("Accuracy-speed Pareto chart (issue 5)", r, ", chart `pareto.png` by `bench/plots.py`")
     L += image(res, "pareto", "Pareto chart: median ms per frame vs worst rel L2")
-    L += [f"Reading the chart: x is the median wall time per frame over {get(r, 'settings', 'views')} spiral views, "
-          f"y the "
-          "worst relative L2 error against the analytic projection (lower left is better). The Pareto front, fastest "
-          "first: " + "; ".join(f"{c['label']} ({fmt(c['ms_median'])} ms, "
-                                f"{fmt(c['rel_l2_worst'], 4)})" for c in front) + "."]
+    L += [f"x: median wall time per frame over {get(r, 'settings', 'views')} spiral views; y: worst relative L2 error "
+          "against the analytic projection. The Pareto front, fastest first: " +
+          "; ".join(f"{c['label']} ({fmt(c['ms_median'])} ms, {fmt(c['rel_l2_worst'], 4)})" for c in front) + "."]
     for key in ("paper", "default"):
         c = next((c for c in cfgs if c.get(key) and "error" not in c), None)
         if c:
             better = [f for f in front if f["ms_median"] <= c["ms_median"] and f["rel_l2_worst"] < c["rel_l2_worst"]]
             tail = "; it is on the front." if c in front else (
-                f"; in no more time {better[0]['label']} reaches "
-                f"{fmt(better[0]['rel_l2_worst'], 4)}." if better else ".")
+                f"; in no more time {better[0]['label']} reaches {fmt(better[0]['rel_l2_worst'], 4)}."
+                if better else ".")
             L += [f"The {key} setting ({c['label']}) takes {fmt(c['ms_median'])} ms with worst error "
                   f"{fmt(c['rel_l2_worst'], 4)}" + tail]
     L += ["Timings on a shared CPU jitter 1.5-2x; errors are exact.", ""]
-    marks = lambda c: "".join(f" **({k})**" for k in ("paper", "default") if c.get(k))
-    L += table(["configuration", "median ms", "p90 ms", "worst rel L2", "median rel L2", "front"],
-               [[c["label"] + marks(c), *((f"failed: {c['error']}", "", "", "", "") if "error" in c else
-                                          (fmt(c["ms_median"]), fmt(c["frame_ms"]["p90"]), fmt(c["rel_l2_worst"], 4),
-                                           fmt(c["rel_l2_median"], 4), "**yes**" if c in front else ""))]
-                for c in cfgs])
-    return L
+    return L + ctable(PARETO_COLS, [dict(c, front=c in front) for c in cfgs])
 
 
 def sec_scaling(r, res):
@@ -479,19 +517,11 @@ def sec_scaling(r, res):
     L += image(res, "scaling", "Scaling: time per frame, preprocessing and memory vs N")
     ex = lambda k, s="": g3(ser[k]["exponent" + s])
     L += [f"Reading: per frame, FVR grows like N^{ex('fvr_frame')} (N >= {LARGE_N}: N^{ex('fvr_frame', '_large')}) "
-          f"where "
-          f"N^2 log N has {ex('fvr_frame') and g3(ser['fvr_frame']['model_exponent'])}, the ray caster like "
-          f"N^{ex('raycast_frame')} (model 3); only view interpolation at native level M escapes the growth "
-          f"(N^{ex('interp_native_frame')}). Preprocessing grows like N^{ex('fvr_preprocess')} (N^3 log N). A 2x "
-          f"jitter of "
-          "one point moves a fitted exponent by up to log 2 / log(N_max / N_min).", ""]
-    value = lambda s, y: mib(y) if s["kind"] == "memory" else f"{g3(y)} ms"
-    L += table(["series", "fitted exponent, all N", "cost model", "model's exponent over these N",
-                f"exponent N >= {LARGE_N}", f"model's exponent N >= {LARGE_N}", "log residual RMS (all N)",
-                "values (N: value)"],
-               [[s["label"], g3(s["exponent"]), s["model"], g3(s["model_exponent"]), g3(s["exponent_large"]),
-                 g3(s["model_exponent_large"]), fmt(s["log_residual_rms"], 2, True),
-                 ", ".join(f"{n}: {value(s, y)}" for n, y in zip(s["n"], s["y"]))] for s in ser.values()])
+          f"where N^2 log N has {ex('fvr_frame') and g3(ser['fvr_frame']['model_exponent'])}, the ray caster like "
+          f"N^{ex('raycast_frame')} (model 3); view interpolation at native level M grows like "
+          f"N^{ex('interp_native_frame')}. Preprocessing: N^{ex('fvr_preprocess')} (N^3 log N). A 2x jitter of one "
+          "point moves an exponent by up to log 2 / log(N_max / N_min).", ""]
+    L += ctable(SERIES_COLS, ser.values())
     find = lambda g, n: next((x for x in runs if x.get("group") == g and x["n"] == n and "error" not in x), None)
     ms = lambda x, k: f"{g3(get(x, k, 'ms_median'))} ms"
     rows, mem = [], []
@@ -511,58 +541,34 @@ def sec_scaling(r, res):
     L += table(["N", "image", "M", "slice", "spectrum (plan)", "preprocess", "FVR frame", "FWVR L0 full",
                 "FWVR LM native", "stack nodes / build", "interp native", "interp full", "ray caster", "FVR rel L2",
                 "ray rel L2"], rows)
-    L += table(["N", "preprocessing peak RSS", "resident after preprocessing", "after FWVR frames", "peak with stack",
-                "MemoryPlan host_peak", "MemoryPlan host_render", "ray caster peak"], mem)
-    return L
+    return L + table(["N", "preprocessing peak RSS", "resident after preprocessing", "after FWVR frames",
+                      "peak with stack", "MemoryPlan host_peak", "MemoryPlan host_render", "ray caster peak"], mem)
 
 
 def sec_stability(r, res):
     L = section("Stability: where the methods fail (issue 5)", r, ", charts `stability_*.png` by `bench/plots.py`")
     gh, di, de = r.get("ghosts", {}), r.get("dishing", {}), r.get("depth", {})
     gr, po = get(r, "interp", "grid") or {}, get(r, "interp", "pole") or {}
-    L += ["### No zero padding: aliasing ghosts", ""] + image(res, "stability_ghosts", "energy outside the shadow "
-                                                                                       "vs padding")
-    L += table(["volume", "configuration", "pad", "padded size", "ghost energy, worst view", "median view",
-                "brightest ghost / image peak", "worst rel L2 (vs reference)"],
-               [[name, x["config"], x["pad"], *([f"failed: {x['error']}", "", "", "", ""] if "error" in x else
-                                                ["x".join(map(str, x["padded"])), pct(x["ghost_fraction_max"]),
-                                                 pct(x["ghost_fraction_median"]), pct(x["ghost_peak_max"]),
-                                                 g3(x["rel_l2_max"])])]
-                for part, name in (("phantom", "Gaussians 64^3"), ("cthead", "CThead"))
-                for x in get(gh, part, "runs") or []])
+    L += ["### No zero padding: aliasing ghosts", ""] + image(res, "stability_ghosts", "energy outside the shadow vs "
+                                                                                       "padding")
+    L += ctable(GHOST_COLS, [dict(x, volume=name) for part, name in (("phantom", "Gaussians 64^3"),
+                                                                     ("cthead", "CThead"))
+                             for x in get(gh, part, "runs") or []], lead=3)
     if "skipped" in gh.get("cthead", {}):
         L += [f"CThead part skipped: {gh['cthead']['skipped']}.", ""]
     L += ["### No deapodisation: dishing", ""] + image(res, "stability_dishing", "ball profile over exact")
-    L += table(["kernel", "deapodised", "centre / exact", "edge / exact (0.6–0.75 R)", "dishing 1 - edge/centre",
-                "max deviation, |s| <= 0.75 R", "axis-aligned view: centre / exact", "axis-aligned: max deviation"],
-               [[x["interp"], "yes" if x["deapodize"] else "no", fmt(x["centre_ratio"], 5, True),
-                 fmt(x["edge_ratio"], 5, True), pct(x["dishing"]), pct(x["max_deviation"]),
-                 fmt(x["aligned"]["centre_ratio"], 5, True), pct(x["aligned"]["max_deviation"])]
-                for x in di.get("runs", [])])
+    L += ctable(DISHING_COLS, di.get("runs", []))
     L += ["### M too deep", ""] + image(res, "stability_depth", "error of the level-M image vs M")
-    L += table(["M", "allowed", "slice grid", "C^M bins per side", "level-M rel L2 (worst view)",
-                "level-M within-5 (worst)", "level-0 rel L2", "refusal"],
-               [[x["levels"], "yes", x["slice_size"], x["coef_bins"], g3(x["rel_l2_level_M_max"]),
-                 pct(x["within5_level_M_worst"]), g3(x["rel_l2_level_0_max"]), ""] if x["allowed"] else
-                [x["levels"], "**no**", "", "", "", "", "", f"exit {x['refusal_kind']}: {x['refusal']}"]
-                for x in de.get("runs", [])])
-    L += ["### Coarse angle grids (view interpolation, "
-          "bilinear)", ""] + image(res, "stability_grid", "error vs increment")
+    L += table(DEPTH_HEAD, [[x["levels"], "yes", x["slice_size"], x["coef_bins"], g3(x["rel_l2_level_M_max"]),
+                             pct(x["within5_level_M_worst"]), g3(x["rel_l2_level_0_max"]), ""] if x["allowed"] else
+                            [x["levels"], "**no**", "", "", "", "", "", f"exit {x['refusal_kind']}: {x['refusal']}"]
+                            for x in de.get("runs", [])])
+    L += ["### Coarse angle grids (view interpolation, bilinear)", ""] + image(res, "stability_grid", "error vs "
+                                                                                                      "increment")
     L += [f"On {gr.get('volume')} (M = {gr.get('levels')}, {gr.get('views')}, reference {gr.get('reference')}); paper, "
-          "Fig. 4: 98 % at 5°, 93 % at 10°.", ""]
-    L += table(["increment", "nodes", "build", "worst-view within-5", "worst view (theta, phi)", "max grey RMS",
-                "median grey RMS", "max rel L2"],
-               [[f"{x['delta_deg']:g} deg", f"failed: {x['error']}", "", "", "", "", "", ""] if "error" in x else
-                [f"{x['delta_deg']:g} deg", x["nodes"], f"{g3(x['build_s'])} s", pct(x["within5_worst"]),
-                 f"({g3(x['worst_view'][0])}, {g3(x['worst_view'][1])})", g3(x["grey_rms_max"]),
-                 g3(x["grey_rms_median"]), g3(x["rel_l2_max"])] for x in gr.get("runs", [])])
+          "Fig. 4: 98 % at 5°, 93 % at 10°.", ""] + ctable(GRID_COLS, gr.get("runs", []))
     L += ["### Near the pole (theta < delta theta)", ""] + image(res, "stability_pole", "pole refinement 1 vs 2")
-    L += table(["pole refinement", "nodes", "pole views: worst within-5", "pole: max grey RMS",
-                "equator (45, 85 deg): worst within-5", "equator: max grey RMS"],
-               [[f"{x['pole_refine']} ({'paper' if x['pole_refine'] == 1 else 'library default'})", x["nodes"],
-                 pct(x["pole"]["within5_worst"]), g3(x["pole"]["grey_rms_max"]), pct(x["equator"]["within5_worst"]),
-                 g3(x["equator"]["grey_rms_max"])] for x in po.get("runs", [])])
-    return L
+    return L + ctable(POLE_COLS, po.get("runs", []))
 
 
 def sec_peers(r, res):
@@ -588,9 +594,8 @@ def sec_peers(r, res):
                  ["plastimatch, whole process", fmt(med(pl["gross_ms"])), f"{fmt(pl['ratio_gross_over_fvr'], 1)}x",
                   "", ""]]
     L += table(["", "median ms per view", "/ FVR frame", "target", "verdict"], rows)
-    L += [f"Accuracy that chose the ray caster (Gaussian-blob phantom 64^3, {ph.get('views')} views, worst rel L2 "
-          f"against "
-          "the analytic projection):", ""]
+    L += [f"Accuracy that chose the ray caster (Gaussian blobs 64^3, {ph.get('views')} views, worst rel L2 against the "
+          "analytic projection):", ""]
     match = lambda m: (f"{m['sampling']} step {fmt(m['step_voxels'])} voxel ({fmt(m['rel_l2_worst'])}"
                        f"{'' if m['as_accurate'] else '; none as accurate'})")
     L += table(["method", "worst rel L2", "median rel L2", "median ms", "cheapest ray caster at <= that error"],
@@ -599,27 +604,21 @@ def sec_peers(r, res):
                [[f"ray caster {c['sampling']} step {fmt(c['step_voxels'])} voxel", fmt(c["rel_l2_worst"]),
                  fmt(c["rel_l2_median"]), fmt(med(c["ms"])), ""] for c in ph.get("raycast", [])])
     if "skipped" not in pl:
-        agree = lambda a: [fmt(a["rel_l2"]), fmt(a["rel_l2_center"]), fmt(a["grey_linf"]), fmt(a["grey_rms"]),
-                           pct(a["within5"]), fmt(a["scale_fit_median"], 4)]
-        L += ["plastimatch against FVR on the CThead (worst over the views; plastimatch's output x 10 for cm → mm; "
-              "centre = "
-              "the middle half; scale = least-squares factor image / plastimatch):", ""]
-        L += table(["image vs plastimatch", "rel L2", "rel L2 centre", "grey Linf", "grey RMS", "within 5", "scale"],
-                   [[n, *agree(pl[k])] for n, k in (("FVR default (es4, pad 0.2)", "fvr_vs_plastimatch"),
-                                                    ("FVR es8, pad 1.0", "es8_vs_plastimatch"),
-                                                    ("ray caster (setting above)", "raycast_vs_plastimatch"))])
-        L += [f"Geometry: a cone beam with SAD 100 m (near-parallel), the same pixel grid; plastimatch integrates "
-              f"voxels as "
+        L += ["plastimatch against FVR on the CThead (worst over the views; plastimatch x 10 for cm → mm; centre = the "
+              "middle half; scale = least-squares factor image / plastimatch):", ""]
+        L += ctable(AGREE_COLS, [dict(pl[k], name=n) for n, k in (
+            ("FVR default (es4, pad 0.2)", "fvr_vs_plastimatch"), ("FVR es8, pad 1.0", "es8_vs_plastimatch"),
+            ("ray caster (setting above)", "raycast_vs_plastimatch"))])
+        L += [f"Geometry: cone beam, SAD 100 m (near-parallel), the same pixel grid; plastimatch integrates voxels as "
               f"boxes (Siddon), FVR the band-limited interpolant. Command per view: `{pl['command_template']}`.", ""]
     L += ["**FINUFFT** (type-2 3-D NUFFT of the same volume at the same slice points):", ""]
     if "skipped" in fn:
         L += [f"Skipped: {fn['skipped']}."]
     else:
-        L += [f"Volume {fn['volume']['name']}, {fn['views']} view(s), {fn['points_per_view']} points per slice; "
-              f"error = "
-              f"||G - G_ref|| / ||G_ref||, G_ref from FINUFFT double at eps 1e-12 (checked against a direct sum at "
+        L += [f"Volume {fn['volume']['name']}, {fn['views']} view(s), {fn['points_per_view']} points per slice; error "
+              f"||G - G_ref|| / ||G_ref||, G_ref = FINUFFT double at eps 1e-12 (against a direct sum at "
               f"{fn['reference_check']['points']} points: {fmt(fn['reference_check']['rel_diff'])}); FINUFFT "
-              f"{fn['finufft_version']}, {fn['nthreads']} threads; our time is the slice kernel's profiling time.", ""]
+              f"{fn['finufft_version']}, {fn['nthreads']} threads; ours: the slice kernel's profiling time.", ""]
         L += table(["method", "tolerance / setting", "precision", "ms per slice", "ms per slice batched", "rel error"],
                    [["FINUFFT", f"eps {fmt(e['eps'])}", e["precision"], fmt(e["ms_single"]), fmt(e["ms_batched"]),
                      fmt(e["rel_err"])] for e in fn["runs"]] +
@@ -631,34 +630,26 @@ def sec_peers(r, res):
 
 def sec_stream(r, res):
     L = section("Client–server progressive streaming (issue 7)", r)
-    L += [f"Server (`StreamServer`) and client (`StreamClient`, its own OpenCL context) over loopback TCP throttled to "
-          f"{get(r, 'link', 'bandwidth_mbit')} Mbit/s and {get(r, 'link', 'latency_ms')} ms one-way latency; times "
-          f"from the "
-          f"request to the image on the client, medians of {r.get('repeats')} runs.", ""]
+    L += [f"`StreamServer` and `StreamClient` (its own OpenCL context) over loopback TCP throttled to "
+          f"{get(r, 'link', 'bandwidth_mbit')} Mbit/s and {get(r, 'link', 'latency_ms')} ms one-way latency; from "
+          f"request to image on the client, medians of {r.get('repeats')} runs.", ""]
     L += [f"Skipped {s['volume']}: {s['reason']}." for s in r.get("skipped", [])]
     encodings = ("float32", "int16")
     for v in r.get("volumes", []):
-        u = v["uncompressed_image"]
+        u, f32 = v["uncompressed_image"], v["float32"]
         L += [f"### {v['name']} (M = {v['levels']}, {v['wavelet']}, image {v['width']}x{v['height']}, slice grid "
               f"{v['slice_size']}, view θ {fmt(v['view_deg'][0], 0)}° φ {fmt(v['view_deg'][1], 0)}°)", ""]
-        L += table(["payload", "level", "chunk bytes", "bytes so far", "arrived ms", "image ready ms"],
-                   [[e, l["level"], l["chunk_bytes"], l["bytes_so_far"], fmt(l["arrived_ms"], 1), fmt(l["shown_ms"], 1)]
-                    for e in encodings for l in v[e]["levels"]])
+        L += ctable(LEVEL_COLS, [dict(l, payload=e) for e in encodings for l in v[e]["levels"]])
         L += table(["what", "bytes", "first image ms", "full resolution ms"],
                    [[f"coefficient stream, {e}", v[e]["total_bytes"], fmt(v[e]["first_image_ms"], 1),
                      fmt(v[e]["full_resolution_ms"], 1)] for e in encodings] +
                    [["final image, W×H float32", u["bytes"], fmt(u["ms"], 1), fmt(u["ms"], 1)]])
         L += [f"Link time alone for the uncompressed image: {fmt(u['link_only_ms'], 1)} ms; server work per at-rest "
-              f"answer: "
-              f"{fmt(v['server_answer_ms'], 1)} ms; local full render {fmt(v['local_render_ms'], 1)} ms; final "
-              f"streamed image "
-              f"vs local: float32 rel L2 {fmt(v['float32']['rel_l2_final_vs_local'])}, int16 "
+              f"answer {fmt(v['server_answer_ms'], 1)} ms; local full render {fmt(v['local_render_ms'], 1)} ms; final "
+              f"streamed image vs local: float32 rel L2 {fmt(f32['rel_l2_final_vs_local'])}, int16 "
               f"{fmt(v['int16']['rel_l2_final_vs_local'])}. The first image is ready "
-              f"{fmt(u['ms'] / v['float32']['first_image_ms'], 1)}× sooner than the uncompressed final image.", ""]
-        L += table(["scales", "bytes", "rel L2", "grey L∞", "‖Δ‖₂", "a-priori bound ‖Δ‖₂"],
-                   [[b["scheme"], b["total_bytes"], g3(b["rel_l2_vs_float32"]), fmt(b["grey_linf"], 3),
-                     g3(b["l2_error"]),
-                     g3(b["bound_l2"])] for b in v["int16_blocking"]])
+              f"{fmt(u['ms'] / f32['first_image_ms'], 1)}× sooner than the uncompressed final image.", ""]
+        L += ctable(BLOCKING_COLS, v["int16_blocking"])
     return L
 
 
