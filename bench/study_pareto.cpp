@@ -30,8 +30,6 @@ json measure(json c, Make&& make) {
 
 json study_pareto(Context& ctx) {
   const PhantomCase ph;
-  const Volume& vol = ph.volume;
-  const ImageGeometry& geom = ph.geom;
   const auto views = spiral_views(ctx.views(24, 3));
   const std::vector<Image> exact = ph.exact(views);
   std::vector<std::string> kernels = {"nearest", "trilinear", "keys", "bspline3", "es4", "es6", "es8"};
@@ -48,10 +46,10 @@ json study_pareto(Context& ctx) {
                   {"label", label}, {"paper", k == "bspline3" && pad == 0.2 && !deap},
                   {"default", parse_interp(k) == def.interp && pad == def.pad && deap == def.deapodize}};
         configs.push_back(measure(c, [&](json& out) {
-          FvrRenderer r(ctx.device, vol, spectrum_options(k, pad, deap));
+          FvrRenderer r(ctx.device, ph.volume, spectrum_options(k, pad, deap));
           out.update({{"fft", fft_backend_name(r.fft_backend())}, {"padded", r.spectrum().padded},
-                    {"preprocess_ms", r.preprocess_times().total_ms}, {"fft_size", r.plan_info(geom).fft_size}});
-          return sweep(views, [&](const View& v) { return r.render(v, geom); }, &exact);
+                    {"preprocess_ms", r.preprocess_times().total_ms}, {"fft_size", r.plan_info(ph.geom).fft_size}});
+          return sweep(views, [&](const View& v) { return r.render(v, ph.geom); }, &exact);
         }));
       }
   for (bool cubic : {false, true})
@@ -63,15 +61,15 @@ json study_pareto(Context& ctx) {
       configs.push_back(measure(c, [&](json&) {
         RaycastOptions ro;
         ro.cubic = cubic, ro.step = step;
-        RayCaster rc(ctx.device, vol, ro);
-        return sweep(views, [&](const View& v) { return rc.render(v, geom); }, &exact);
+        RayCaster rc(ctx.device, ph.volume, ro);
+        return sweep(views, [&](const View& v) { return rc.render(v, ph.geom); }, &exact);
       }));
     }
   return {{"settings",
            {{"phantom", "gaussians_phantom(64.0), seed 1"},
-            {"volume_dims", vol.dims},
+            {"volume_dims", ph.volume.dims},
             {"views", views.size()},
-            {"image", {{"width", geom.width}, {"height", geom.height}, {"pixel", geom.pixel}}},
+            {"image", {{"width", ph.geom.width}, {"height", ph.geom.height}, {"pixel", ph.geom.pixel}}},
             {"frame_time", "wall time of one render call (FVR and ray caster alike)"}}},
           {"configs", configs}};
 }

@@ -120,15 +120,13 @@ json worst_of(const std::vector<Image>& images, const std::vector<Image>& refs) 
 
 json phantom_part(Context& ctx) {
   const PhantomCase ph;
-  const Volume& vol = ph.volume;
-  const ImageGeometry& geom = ph.geom;
   const auto views = spiral_views(ctx.quick() ? 3 : 12);
   const std::vector<Image> exact = ph.exact(views);
   json p = {{"phantom", "gaussians_phantom(64), seed 1, 64^3, spacing 1"}, {"views", views.size()},
             {"fvr", json::array()}, {"raycast", json::array()}};
   for (const auto* s : {&kDefault, &kPaper}) {
-    FvrRenderer r(ctx.device, vol, s->options());
-    ViewSweep w = sweep(views, [&](const View& v) { return r.render(v, geom); }, &exact);
+    FvrRenderer r(ctx.device, ph.volume, s->options());
+    ViewSweep w = sweep(views, [&](const View& v) { return r.render(v, ph.geom); }, &exact);
     p["fvr"].push_back({{"label", s->label}, {"interp", s->interp}, {"pad", s->pad}, {"deapodize", s->deapodize},
                         {"ms", w.timing()}, {"rel_l2_worst", w.worst()}, {"rel_l2_median", w.median_error()}});
   }
@@ -139,8 +137,8 @@ json phantom_part(Context& ctx) {
   for (auto [cubic, step] : casts) {
     RaycastOptions ro;
     ro.cubic = cubic, ro.step = step;
-    RayCaster rc(ctx.device, vol, ro);
-    ViewSweep w = sweep(views, [&](const View& v) { return rc.render(v, geom); }, &exact);
+    RayCaster rc(ctx.device, ph.volume, ro);
+    ViewSweep w = sweep(views, [&](const View& v) { return rc.render(v, ph.geom); }, &exact);
     p["raycast"].push_back({{"sampling", cubic ? "cubic" : "trilinear"}, {"step_voxels", step}, {"ms", w.timing()},
                             {"rel_l2_worst", w.worst()}, {"rel_l2_median", w.median_error()}});
   }
