@@ -495,8 +495,8 @@ def sec_pareto(r, res):
     cfgs, front = r.get("configs", []), pareto_front(r.get("configs", []))
     L = section("Accuracy-speed Pareto chart (issue 5)", r, ", chart `pareto.png` by `bench/plots.py`")
     L += image(res, "pareto", "Pareto chart: median ms per frame vs worst rel L2")
-    L += [f"x: median wall time per frame over {get(r, 'settings', 'views')} spiral views; y: worst relative L2 error "
-          "against the analytic projection. The Pareto front, fastest first: " +
+    L += [f"Reading the chart: x is the median wall time per frame over {get(r, 'settings', 'views')} spiral views, "
+          "y the worst relative L2 error against the analytic projection. The Pareto front, fastest first: " +
           "; ".join(f"{c['label']} ({fmt(c['ms_median'])} ms, {fmt(c['rel_l2_worst'], 4)})" for c in front) + "."]
     for key in ("paper", "default"):
         c = next((c for c in cfgs if c.get(key) and "error" not in c), None)
@@ -549,8 +549,7 @@ def sec_stability(r, res):
     L = section("Stability: where the methods fail (issue 5)", r, ", charts `stability_*.png` by `bench/plots.py`")
     gh, di, de = r.get("ghosts", {}), r.get("dishing", {}), r.get("depth", {})
     gr, po = get(r, "interp", "grid") or {}, get(r, "interp", "pole") or {}
-    L += ["### No zero padding: aliasing ghosts", ""] + image(res, "stability_ghosts", "energy outside the shadow vs "
-                                                                                       "padding")
+    L += ["### No zero padding: aliasing ghosts", ""] + image(res, "stability_ghosts", "ghost energy vs padding")
     L += ctable(GHOST_COLS, [dict(x, volume=name) for part, name in (("phantom", "Gaussians 64^3"),
                                                                      ("cthead", "CThead"))
                              for x in get(gh, part, "runs") or []], lead=3)
@@ -563,8 +562,7 @@ def sec_stability(r, res):
                              pct(x["within5_level_M_worst"]), g3(x["rel_l2_level_0_max"]), ""] if x["allowed"] else
                             [x["levels"], "**no**", "", "", "", "", "", f"exit {x['refusal_kind']}: {x['refusal']}"]
                             for x in de.get("runs", [])])
-    L += ["### Coarse angle grids (view interpolation, bilinear)", ""] + image(res, "stability_grid", "error vs "
-                                                                                                      "increment")
+    L += ["### Coarse angle grids (view interpolation, bilinear)", ""] + image(res, "stability_grid", "error vs Δ")
     L += [f"On {gr.get('volume')} (M = {gr.get('levels')}, {gr.get('views')}, reference {gr.get('reference')}); paper, "
           "Fig. 4: 98 % at 5°, 93 % at 10°.", ""] + ctable(GRID_COLS, gr.get("runs", []))
     L += ["### Near the pole (theta < delta theta)", ""] + image(res, "stability_pole", "pole refinement 1 vs 2")
@@ -711,8 +709,8 @@ def headline(res, sfx):
     runs = [x for x in fn.get("runs", []) if x["precision"] == "double" and x["eps"] == 1e-6]
     ours = [x for x in fn.get("ours_errors", []) if x["interp"] == "es8" and x["pad"] == 1.0]
     if runs and ours:
-        prow.append(("slice values: FINUFFT eps 1e-6 vs our es8 pad 1.0 (ms per slice, error; FVR pays its 3-D FFT "
-                     "once)",
+        prow.append(("slice values: FINUFFT eps 1e-6 vs our es8 pad 1.0 "
+                     "(ms per slice, error; FVR pays its 3-D FFT once)",
                      f"{ms(runs[0]['ms_single'])}, {e(runs[0]['rel_err'])} vs {ms(ours[0]['slice_ms'])}, "
                      f"{e(ours[0]['rel_err'])}"))
     elif "skipped" in fn:
@@ -730,15 +728,13 @@ def preamble(res, sfx, rows):
          "Each section below is written by `bench/summarize.py` from the JSON of one study "
          "of `fwvr-bench` in this directory (between `<!-- name:begin -->` and `<!-- name:end -->` markers).", ""]
     if m:
-        L += [f"**Machine**: {m.get('cpu_model', '?')}, {m.get('logical_cores', '?')} logical cores (shared with "
-              f"other jobs), "
+        L += [f"**Machine**: {m.get('cpu_model', '?')}, {m.get('logical_cores', '?')} logical cores (shared), "
               f"{m.get('ram_gib', '?')} GiB RAM, {m.get('kernel', '?')}. **OpenCL device**: {d.get('name', '?')} "
-              f"({d.get('platform', '?')}, {d.get('version', '?')}). Timings on these shared machines jitter 1.5–2× "
-              f"between "
-              "runs; compare numbers within one section.", ""]
-    L += ["**Regenerate**: `bench/run_bench.sh` (full suite" + (f", {suite / 60:.0f} min in the last "
-                                                                f"run" if suite else "")
-          + "; `--quick` is the ≤ 3 min CI smoke test). Peers: `scripts/install-peers.sh`.", ""]
+              f"({d.get('platform', '?')}, {d.get('version', '?')}). Timings jitter 1.5–2× between runs; compare "
+              "numbers within one section.", ""]
+    last = f", {suite / 60:.0f} min in the last run" if suite else ""
+    L += [f"**Regenerate**: `bench/run_bench.sh` (full suite{last}; `--quick` is the ≤ 3 min CI smoke test). Peers: "
+          "`scripts/install-peers.sh`.", ""]
     stand = ["## Where we stand", ""] + table(["measured", "result", "from"], rows) if rows else []
     return "\n".join(L + stand + [""])
 
