@@ -228,6 +228,17 @@ ImageGeometry RenderSettings::geometry(const ImageGeometry& fallback) const {
   return g.resized(pixel.value_or(0.0), width, height);
 }
 
+FwvrSession::FwvrSession(const VolumeOptions& volume, const RenderSettings& settings)
+    : spectrum(settings.spectrum()),
+      wavelet(settings.wavelet_options()),
+      fft(parse_fft_backend(settings.fft)),
+      device(Device::open(settings.device)),
+      loaded([&] {
+        const PlanRequest plan{&settings, &device.info()};
+        return load_volume(volume, &plan);
+      }()),
+      renderer(device, loaded.volume, spectrum, wavelet, fft) {}
+
 nlohmann::json to_json(const LoadedVolume& loaded) {
   const Volume& v = loaded.volume;
   return {{"source", v.source},

@@ -44,6 +44,19 @@ void check_plan(const Volume& header, const PlanRequest& request);
 // the float32-range check of the values.
 LoadedVolume load_volume(const VolumeOptions& options, const PlanRequest* plan = nullptr);
 
+// What precompute, orbit, progressive and serve start from: the options parsed first (a bad
+// flag is reported before anything is opened), the device opened, the volume loaded once its
+// memory plan fits that device, and the FWVR renderer built over it.
+struct FwvrSession {
+  FwvrSession(const VolumeOptions& volume, const RenderSettings& settings);
+  SpectrumOptions spectrum;
+  WaveletOptions wavelet;
+  FftBackend fft;
+  Device device;
+  LoadedVolume loaded;
+  FwvrRenderer renderer;
+};
+
 struct RenderSettings {
   std::string method = "fvr";
   std::string wavelet = "bspline4";

@@ -101,12 +101,8 @@ struct PrecomputeCommand {
 int run_precompute(const PrecomputeCommand& c) {
   if (std::filesystem::path(c.output).extension() != ".fwvs")
     fail(ErrorKind::Usage, "-o " + c.output + ": the stack file must end in .fwvs");
-  SpectrumOptions spectrum = c.settings.spectrum();
-  WaveletOptions wavelet = c.settings.wavelet_options();
-  Device device = Device::open(c.settings.device);
-  const PlanRequest plan{&c.settings, &device.info()};
-  auto loaded = load_volume(c.volume, &plan);
-  FwvrRenderer renderer(device, loaded.volume, spectrum, wavelet, parse_fft_backend(c.settings.fft));
+  FwvrSession session(c.volume, c.settings);
+  auto& [spectrum, wavelet, fft, device, loaded, renderer] = session;
   ImageGeometry geometry;
   InterpSettings s = c.interp;
   s.stack.clear();
@@ -195,13 +191,9 @@ Image contact_sheet(const std::vector<OrbitFrame>& frames, int per_row) {
 int run_orbit(const OrbitCommand& c) {
   std::vector<View> path =
       c.path_file.empty() ? sweep_path(c.theta, c.phi_from, c.phi_to, c.phi_step) : read_path(c.path_file);
-  SpectrumOptions spectrum = c.settings.spectrum();
-  WaveletOptions wavelet = c.settings.wavelet_options();
   ViewScheme scheme = parse_view_scheme(c.interp.scheme);
-  Device device = Device::open(c.settings.device);
-  const PlanRequest plan{&c.settings, &device.info()};
-  auto loaded = load_volume(c.volume, &plan);
-  FwvrRenderer renderer(device, loaded.volume, spectrum, wavelet, parse_fft_backend(c.settings.fft));
+  FwvrSession session(c.volume, c.settings);
+  auto& [spectrum, wavelet, fft, device, loaded, renderer] = session;
   ImageGeometry geometry;
   ViewStack stack = obtain_stack(c.interp, c.settings, renderer, loaded.volume, geometry, true);
   namespace fs = std::filesystem;

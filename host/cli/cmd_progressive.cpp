@@ -45,13 +45,8 @@ int run_progressive(const ProgressiveCommand& c) {
   validation::check_range(c.theta, 0, 180, "--theta", ErrorKind::Usage);
   validation::check_range(c.phi, -1e6, 1e6, "--phi", ErrorKind::Usage);
   if (c.prefix.empty()) fail(ErrorKind::Usage, "-o PREFIX: empty");
-  SpectrumOptions spectrum = c.settings.spectrum();
-  WaveletOptions wavelet = c.settings.wavelet_options();
-  FftBackend fft = parse_fft_backend(c.settings.fft);
-  Device device = Device::open(c.settings.device);
-  const PlanRequest plan{&c.settings, &device.info()};
-  auto loaded = load_volume(c.volume, &plan);
-  FwvrRenderer renderer(device, loaded.volume, spectrum, wavelet, fft);
+  FwvrSession session(c.volume, c.settings);
+  auto& [spectrum, wavelet, fft, device, loaded, renderer] = session;
   ImageGeometry geometry = c.settings.geometry(renderer.default_geometry());
   RunOutputs outputs;  // removed again unless the run succeeds (README: exit status)
   auto parent = std::filesystem::path(c.prefix).parent_path();

@@ -44,15 +44,11 @@ int run_serve(const ServeCommand& c) {
     fail(ErrorKind::Usage, "--bandwidth/--latency: must be non-negative");
   if (c.max_clients < 1)
     fail(ErrorKind::Usage, "--max-clients " + std::to_string(c.max_clients) + ": must be at least 1");
-  SpectrumOptions spectrum = c.settings.spectrum();
-  WaveletOptions wavelet = c.settings.wavelet_options();
-  FftBackend fft = parse_fft_backend(c.settings.fft);
-  if (c.max_image_side < 1 || c.max_image_side > 16384)
-    fail(ErrorKind::Usage, "--max-image " + std::to_string(c.max_image_side) + ": must be 1..16384 (pixels per side)");
-  Device device = Device::open(c.settings.device);
-  const PlanRequest plan{&c.settings, &device.info()};
-  auto loaded = load_volume(c.volume, &plan);
-  FwvrRenderer renderer(device, loaded.volume, spectrum, wavelet, fft);
+  if (c.max_image_side < 1 || c.max_image_side > kMaxImageSide)
+    fail(ErrorKind::Usage, "--max-image " + std::to_string(c.max_image_side) + ": must be 1.." +
+                               std::to_string(kMaxImageSide) + " (pixels per side)");
+  FwvrSession session(c.volume, c.settings);
+  auto& [spectrum, wavelet, fft, device, loaded, renderer] = session;
   std::optional<ViewStack> stack;
   if (!c.stack.empty()) stack.emplace(ViewStack::load(renderer, loaded.volume, c.stack));
 
