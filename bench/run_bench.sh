@@ -1,20 +1,15 @@
 #!/usr/bin/env bash
-# The benchmark suite, end to end: builds fwvr-bench (if needed), runs every study, draws the
-# charts (bench/plots.py) and writes REPORT.md (bench/summarize.py) from the JSON.
-#   bench/run_bench.sh            full suite (budget <= 30 min on the 2-core VM); the time of each
-#                                 study goes to suite_timing.json, the README's headline numbers
-#                                 are refreshed when the results go to bench/results
-#   bench/run_bench.sh --quick    CI smoke (budget <= 3 min): every study in its quick mode
-#                                 (*_quick.json, *_quick.png, REPORT_quick.md; REPORT.md untouched)
-# Other arguments: --device SEL and --data DIR go to every study.
-# Environment:
-#   BUILD_DIR    build directory (default build-bench; configured Release if new)
-#   JOBS         make parallelism (default 2: the machine's 2 cores are shared)
-#   BENCH        comma-separated subset of: fvr table1 pareto peers compact interp scaling stability stream
-#   RESULTS_DIR  where the JSON, charts and report go (default bench/results; a scratch directory
-#                keeps noisy runs away from the published numbers)
-# Peers (plastimatch, FINUFFT) come from scripts/install-peers.sh; missing ones are reported as
-# skipped, never faked. The FINUFFT venv is BUILD_DIR/peers-venv (FWVR_PEERS_PYTHON overrides).
+# The benchmark suite: builds fwvr-bench if needed, runs every study, draws the charts (bench/plots.py)
+# and writes REPORT.md (bench/summarize.py) from the JSON.
+#   bench/run_bench.sh          full suite (<= 30 min on the 2-core VM; study times in suite_timing.json;
+#                               refreshes the README's headline numbers when the results go to bench/results)
+#   bench/run_bench.sh --quick  CI smoke (<= 3 min): *_quick.json, *_quick.png, REPORT_quick.md
+# --device SEL and --data DIR go to every study. Environment: BUILD_DIR (default build-bench, configured
+# Release if new), JOBS (make parallelism, default 2), BENCH (comma-separated subset of: fvr table1 pareto
+# peers compact interp scaling stability stream), RESULTS_DIR (default bench/results; a scratch directory
+# keeps noisy runs away from the published numbers). Peers (plastimatch, FINUFFT) come from
+# scripts/install-peers.sh, missing ones are reported as skipped; the FINUFFT venv is BUILD_DIR/peers-venv
+# (FWVR_PEERS_PYTHON overrides).
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 build="${BUILD_DIR:-$root/build-bench}"
@@ -26,7 +21,7 @@ while [[ $# -gt 0 ]]; do
     --quick) quick=true ;;
     --device | --data) common+=("$1" "${2:?$1 needs a value}"); shift ;;
     --device=* | --data=*) common+=("$1") ;;
-    -h | --help) sed -n '2,19p' "${BASH_SOURCE[0]}"; exit 0 ;;
+    -h | --help) sed -n '2,12p' "${BASH_SOURCE[0]}"; exit 0 ;;
     *) echo "run_bench.sh: unknown argument '$1' (see --help)" >&2; exit 2 ;;
   esac
   shift

@@ -1,14 +1,8 @@
 #!/usr/bin/env python3
-"""Writes bench/results/REPORT.md from the JSON the studies of fwvr-bench leave there.
+"""Writes REPORT.md (and README's bench-headline block) from the JSON of fwvr-bench's studies.
 
-usage: summarize.py [RESULTS_DIR] [README] [--quick]
-
-Every section (between <!-- NAME:begin --> and <!-- NAME:end -->) and the preamble come from the
-JSON of the same directory; a study whose JSON is missing keeps its old section. README's block
-between <!-- bench-headline:begin --> and <!-- bench-headline:end --> gets the headline numbers.
---quick reads the *_quick.json of a smoke run and writes REPORT_quick.md (REPORT.md untouched).
-The derived numbers (roofline, Pareto front, growth exponents) are computed here, from the raw
-measurements, and are shared with bench/plots.py.
+usage: summarize.py [RESULTS_DIR] [README] [--quick]   (--quick: the *_quick.json, REPORT_quick.md)
+Each section sits between <!-- NAME:begin/end --> markers; one whose JSON is missing keeps its old text.
 """
 import glob
 import json
@@ -52,28 +46,13 @@ def fmt(v, p=2, g=False):
     return f"{v:.1e}" if 0 < abs(v) < 1e-3 else f"{v:.{p}f}"
 
 
-def g3(v):
-    return fmt(v, 3, True)
-
-
-def pct(v, p=3):
-    return fmt(100 * v, p, g=True) + " %"
-
-
-def mib(v):
-    return f"{g3(v / 2 ** 20)} MiB"
-
-
-def med(stats):
-    return get(stats, "median")
-
-
-def verdict(ok):
-    return f"**{'met' if ok else 'not met'}**"
-
-
-def row(*cells):
-    return "| " + " | ".join(str(c) for c in cells) + " |"
+# Cell formats and small helpers (one expression each).
+g3 = lambda v: fmt(v, 3, True)  # noqa: E731
+pct = lambda v, p=3: fmt(100 * v, p, g=True) + " %"  # noqa: E731
+mib = lambda v: f"{g3(v / 2 ** 20)} MiB"  # noqa: E731
+med = lambda stats: get(stats, "median")  # noqa: E731
+verdict = lambda ok: f"**{'met' if ok else 'not met'}**"  # noqa: E731
+row = lambda *cells: "| " + " | ".join(str(c) for c in cells) + " |"  # noqa: E731
 
 
 def table(head, rows):
@@ -104,13 +83,9 @@ def image(res, stem, alt):
 
 # ---------------------------------------------------------------- derived numbers
 
-def fft_flops(n):
-    return 5 * n * math.log2(n) if n > 1 else 0.0
-
-
-def rate(amount, ms, limit):
-    r = amount / (ms * 1e-3) * 1e-9 if ms else 0.0
-    return r, (r / limit if limit else 0.0)
+fft_flops = lambda n: 5 * n * math.log2(n) if n > 1 else 0.0  # noqa: E731
+giga = lambda amount, ms: amount / (ms * 1e-3) * 1e-9 if ms else 0.0  # noqa: E731
+rate = lambda amount, ms, limit: (giga(amount, ms), giga(amount, ms) / limit if limit else 0.0)  # noqa: E731
 
 
 def roofline(c, dims):
@@ -322,9 +297,8 @@ BLOCKING_COLS = [("scales", "scheme"), ("bytes", "total_bytes"), ("rel L2", "rel
 
 def sec_fvr(r, res):
     L = section("FVR stage timings (issue 2)", r)
-    L += [f"Pad {get(r, 'settings', 'pad')}, deapodised (the default), one untimed warm-up frame per configuration; "
-          "medians of steady_clock or profiling-event times. Targets (full CThead, bspline3, FFTW): frame <= 20 ms, "
-          "preprocessing <= 1500 ms, OpenCL slice / C++ loop <= 1.5x.", ""]
+    L += [f"Pad {get(r, 'settings', 'pad')}, deapodised, one warm-up frame, medians. Targets (full CThead, bspline3, "
+          "FFTW): frame <= 20 ms, preprocessing <= 1500 ms, OpenCL slice / C++ loop <= 1.5x.", ""]
     L += [f"- Skipped {s['volume']}: {s['reason']}." for s in r.get("skipped", [])]
     for v in r.get("volumes", []):
         c0, main = v["configs"][0], [c for c in v["configs"] if c["interp"] == "bspline3" and c["fft"] == "fftw"]
@@ -340,30 +314,44 @@ def sec_fvr(r, res):
             L += [f"- OpenCL slice kernel / C++ loop: {fmt(q)}x (ratio of medians; best of all views "
                   f"{fmt(c['ratio_of_min'])}x), target <= 1.5x: {verdict(q <= 1.5)}.", ""]
         L += ctable(FVR_COLS, v["configs"])
-        L += ["Slice extraction, same spectrum and views (OpenCL: profiling-event time; C++: the reference loop of "
-              "`fwvr/experimental/slice_stage.hpp`; best of 3 per view; max rel diff = max|a-b| / max|b|):", ""]
+        L += ["Slice extraction: OpenCL kernel vs the C++ loop of `fwvr/experimental/slice_stage.hpp`:", ""]
         L += ctable(SLICE_COLS, v["slice_compare"])
         for c in main:
             L += [f"Roofline distance per stage (bspline3, FFTW; triad {LIMITS['triad_gbs']:g} GB/s, "
-                  f"{LIMITS['fp32_gflops']:g} GFLOP/s fp32 on 2 cores):", ""]
-            L += table(ROOFLINE_HEAD, roofline(c, v["dims"]))
+                  f"{LIMITS['fp32_gflops']:g} GFLOP/s fp32):", ""] + table(ROOFLINE_HEAD, roofline(c, v["dims"]))
     devs = r.get("all_devices")
-    if devs:
-        L += ["### Every OpenCL device (`--all-devices`)", "",
-              f"{len(devs)} device(s); per-frame medians over the same views, FFT backend chosen per device:", ""]
-        # One row a device and volume x kernel; a device that failed keeps its identity and the error.
+    if devs:  # a row a device and volume x kernel; a device that failed keeps its identity and the error
+        L += ["### Every OpenCL device (`--all-devices`)", "", f"{len(devs)} device(s), FFT backend per device:", ""]
         L += ctable(DEVICE_COLS, [d for d in devs if "error" in d] +
                     [{**d, **f} for d in devs for f in d.get("frames", [])], lead=4)
     return L
 
 
+def table1_rows(v):
+    """The per-step rows of one volume: kernel, FFT, rest and wall (p90) for both schemes."""
+    M, f = v["levels"], v["fvr_reference"]["medians"]
+    m = lambda s, k: med(v["schemes"][s]["medians"].get(k))  # noqa: E731
+    wall = lambda s, k: f"**{fmt(m(s, k))}** ({fmt(v['schemes'][s]['medians'][k]['p90'])})"  # noqa: E731
+    both = lambda f: [x for s in ("non_pyramidal", "pyramidal") for x in f(s)]  # noqa: E731
+    k3 = lambda s: m(s, "slice") + m(s, "expand") + m(s, "fwd")  # noqa: E731
+    rows = [[n, *both(lambda s: (fmt(m(s, k)), "", "", ""))] for n, k in
+            (("slice extraction", "slice"), ("expand half → full plane", "expand"), (f"FWD ({M} levels)", "fwd"))]
+    rows.append(["start() = slice + expand + FWD",
+                 *both(lambda s: (fmt(k3(s)), "", fmt(m(s, "start_wall") - k3(s)), wall(s, "start_wall")))])
+    rows += [[f"image({k}): {'first picture' if k == M else 'refinement'}", *both(lambda s: (
+        fmt(m(s, f"L{k}_fwr")), fmt(m(s, f"L{k}_ifft")), fmt(m(s, f"L{k}_over")), wall(s, f"L{k}_wall")))]
+             for k in range(M, -1, -1)]
+    rows.append(["reference: FVR frame (tables + slice kernel, half-plane C2R)", f"{fmt(med(f['tables']))} + "
+                 f"{fmt(med(f['slice']))}", fmt(med(f["ifft"])), "", f"**{fmt(med(f['wall']))}**", "", "", "", ""])
+    return rows + [[f"image({M}, native): preview at 2^-{M}", *both(lambda s: (
+        "0", fmt(m(s, "native_ifft")), fmt(m(s, "native_over")), wall(s, "native_wall")))]]
+
+
 def sec_table1(r, res):
     L = section("FWVR Table I (issue 3)", r)
     s = r.get("settings", {})
-    L += [f"Wavelet {s.get('wavelet')}, M = 3 (CThead) and 2 (its 2x2x2 reduction), pad {s.get('pad')}, "
-          f"{s.get('interp')}, full-size images; per view start(), image(M) ... image(0), image(M, native), the "
-          "least-wall of 3 sequences kept. Targets (full CThead, non-pyramidal): full FWVR <= 30 ms, each refinement "
-          "step <= 5 ms.", ""]
+    L += [f"Wavelet {s.get('wavelet')}, pad {s.get('pad')}, {s.get('interp')}, full-size images, best of 3 sequences "
+          "(DESIGN.md). Targets (full CThead, non-pyramidal): full FWVR <= 30 ms, each refinement step <= 5 ms.", ""]
     vols = {v["paper_column"]: v for v in r.get("volumes", [])}
     big, sm = vols.get("large"), vols.get("small")
     for name in ("non_pyramidal", "pyramidal") if big else ():
@@ -374,15 +362,12 @@ def sec_table1(r, res):
               f"work alone {fmt(med(m['cum_sum_L0']))} ms; quietest view {fmt(m['cum_wall_L0']['min'])} ms; median "
               f"over all runs {fmt(med(big['schemes'][name]['medians_all_runs']['cum_wall_L0']))} ms."]
 
-    def cells(v, key):
-        for scheme in ("non_pyramidal", "pyramidal"):
-            m = get(v, "schemes", scheme, "medians") or {}
+    def cells(v, key):  # ours: `stage sum / wall` of both schemes
+        for m in (get(v, "schemes", s, "medians") or {} for s in ("non_pyramidal", "pyramidal")):
             yield "—" if "cum_sum_" + key not in m else (
                 fmt(med(m["cum_sum_" + key])) + (f" / {fmt(med(m['cum_wall_' + key]))}" if key != "slice" else ""))
-    L += ["", "### Table I next to the paper", "",
-          "Cumulative time to each stage's result; paper: s on a Pentium III 500 MHz; ours: ms, `stage sum / wall` "
-          "(profiling times + host inverse FFT), medians over views. The paper's level 1 (1.44 s) is quoted as "
-          "printed.", ""]
+    L += ["", "### Table I next to the paper", "", "Cumulative time to each stage; paper: s on a Pentium III 500 MHz "
+          "(level 1 as printed); ours: ms, `stage sum / wall`, medians over views.", ""]
     rows = [["FWVR with view interpolation (Alg. 3)", 0.04, "see the interp section", "", 0.18,
              "see the interp section", ""]]
     native = ("Native level-M preview (slice + FWD + image(M, native))", "native", None, None)
@@ -390,36 +375,15 @@ def sec_table1(r, res):
     L += table(["Table I row", "paper 128^3 (s)", f"ours {get(sm, 'name')} non-pyr (ms)", "pyr (ms)", "paper 256^3 (s)",
                 f"ours {get(big, 'name')} non-pyr (ms)", "pyr (ms)"], rows)
     for v in r.get("volumes", []):
-        M, a, b = v["levels"], v["schemes"]["non_pyramidal"]["medians"], v["schemes"]["pyramidal"]["medians"]
-        mm = lambda m, k: med(m.get(k)) if k in m else None
-        wall = lambda m, k: f"**{fmt(mm(m, k))}** ({fmt(m[k]['p90'])})"
-        both = lambda f: [x for m in (a, b) for x in f(m)]  # the same four cells for each scheme
-        L += [f"### {v['name']} (M = {M})", "",
-              f"Volume {v['dims']}, image {v['image']['width']}x{v['image']['height']}, slice grid {v['slice_grid']}, "
-              f"{v['views']} views x {v['repeats']} sequences; preprocessing {fmt(v['preprocess']['total_ms'])} ms "
-              "once. kernel: OpenCL profiling time; FFT: host inverse FFT + crop; rest: wall - kernel - FFT; wall p90 "
-              "in brackets:", ""]
-        rows = [[n, *both(lambda m: (fmt(mm(m, k)), "", "", ""))] for n, k in
-                (("slice extraction", "slice"), ("expand half → full plane", "expand"), (f"FWD ({M} levels)", "fwd"))]
-        k3 = lambda m: mm(m, "slice") + mm(m, "expand") + mm(m, "fwd")
-        rows.append(["start() = slice + expand + FWD",
-                     *both(lambda m: (fmt(k3(m)), "", fmt(mm(m, "start_wall") - k3(m)), wall(m, "start_wall")))])
-        rows += [[f"image({k}): {'first picture' if k == M else 'refinement'}",
-                  *both(lambda m: (fmt(mm(m, f"L{k}_fwr")), fmt(mm(m, f"L{k}_ifft")), fmt(mm(m, f"L{k}_over")),
-                                   wall(m, f"L{k}_wall")))] for k in range(M, -1, -1)]
-        f = v["fvr_reference"]["medians"]
-        rows.append(["reference: FVR frame (tables + slice kernel, half-plane C2R)",
-                     f"{fmt(med(f['tables']))} + {fmt(med(f['slice']))}", fmt(med(f["ifft"])), "",
-                     f"**{fmt(med(f['wall']))}**", "", "", "", ""])
-        rows.append([f"image({M}, native): preview at 2^-{M}",
-                     *both(lambda m: ("0", fmt(mm(m, "native_ifft")), fmt(mm(m, "native_over")),
-                                      wall(m, "native_wall")))])
-        L += table(["step", "non-pyr kernel", "FFT", "rest", "**wall**", "pyr kernel", "FFT", "rest", "**wall**"], rows)
+        L += [f"### {v['name']} (M = {v['levels']})", "", f"Volume {v['dims']}, image {v['image']['width']}x"
+              f"{v['image']['height']}, slice grid {v['slice_grid']}, {v['views']} views x {v['repeats']} sequences; "
+              f"preprocessing {fmt(v['preprocess']['total_ms'])} ms once; rest = wall - kernel - FFT, p90 in brackets:",
+              ""] + table(["step", "non-pyr kernel", "FFT", "rest", "**wall**", "pyr kernel", "FFT", "rest",
+                           "**wall**"], table1_rows(v))
     e = r.get("errors")
     if e:
         L += [f"### Error of each level against level 0 ({e['volume']}, theta {e['theta_deg']}, phi {e['phi_deg']}, "
-              f"{e['wavelet']}, full-size images)", "",
-              "Grey values as DESIGN.md; level 0 against FVR of the same spectrum should be ~1e-7.", ""]
+              f"{e['wavelet']}, full-size images)", "", "Level 0 against FVR of the same spectrum should be ~1e-7.", ""]
         rows = [([x["levels"], x["slice_grid"], x["coarsest_bins"]] if i == 0 else ["", "", ""]) +
                 [l["level"], fmt(l["rel_l2"], 4), fmt(l["grey_rms"]), fmt(l["grey_linf"], 1), pct(l["within5"]),
                  fmt(x["level0_vs_fvr_rel_l2"]) if i == 0 else ""]
@@ -427,7 +391,7 @@ def sec_table1(r, res):
         L += table(LEVEL_ERROR_HEAD, rows) + [f"M = {s['levels']} skipped: {s['reason']}" for s in e.get("skipped", [])]
     if big:
         m = big["schemes"]["non_pyramidal"]["medians"]
-        fwr = lambda m: fmt(sum(med(m[f"L{k}_fwr"]) for k in range(4)))
+        fwr = lambda m: fmt(sum(med(m[f"L{k}_fwr"]) for k in range(4)))  # noqa: E731
         L += [f"Reading: the {big['name']} shows its level-3 picture after {fmt(med(m['cum_wall_L3']))} ms and the "
               f"exact image after {fmt(med(m['cum_wall_L0']))} ms, against 1.45 s and 2.14 s on the paper's Pentium "
               f"III: {fmt(2140 / med(m['cum_wall_L0']), 0)}x faster. The pyramidal scheme spends "
@@ -439,21 +403,19 @@ def sec_table1(r, res):
 def sec_compact(r, res):
     ct, ok = r.get("cthead", {}), [b for b in r.get("big", []) if "error" not in b]
     L = section("Compact spectrum: int16 storage, memory per voxel, 512³ (issue 6)", r)
-    mb = lambda key: fmt(ct[key] / 2 ** 20, 4, True)
+    mb = lambda key: fmt(ct[key] / 2 ** 20, 4, True)  # noqa: E731
     if "int16" in ct:
         L += [f"**int16 spectrum on the CThead** ({'×'.join(map(str, ct['dims']))}, es4, pad 0.2, "
-              f"{len(ct['views'])} views; int16 against float32 images; es4 vs es8 for scale: "
-              f"{g3(ct['interp_es4_vs_es8_max_rel_l2'])}):", ""] + ctable(INT16_COLS, ct["int16"])
-        L += [f"float32 spectrum {mb('float32_spectrum_bytes')} MiB; per-axis padding {ct['padded_per_axis']} vs "
-              f"cubic padding {mb('spectrum_bytes_cubic_padding')} MiB; `--crop auto` box {ct['crop_box']}.", ""]
+              f"{len(ct['views'])} views; es4 vs es8 for scale: {g3(ct['interp_es4_vs_es8_max_rel_l2'])}):", ""]
+        L += ctable(INT16_COLS, ct["int16"]) + [
+            f"float32 spectrum {mb('float32_spectrum_bytes')} MiB; per-axis padding {ct['padded_per_axis']} vs "
+            f"cubic padding {mb('spectrum_bytes_cubic_padding')} MiB; `--crop auto` box {ct['crop_box']}.", ""]
         L += image(res, "compact_int16", "int16 error next to the kernel's")
     elif ct:
         L += [f"CThead part skipped: {ct.get('skipped')}.", ""]
     if ok:
-        L += [f"**{ok[0]['n']}³ Gaussian phantom** (a fresh child process per precision; peak RSS from "
-              "`/usr/bin/time`; resident = VmRSS after preprocessing, the volume released; runtime = the same pipeline "
-              f"on 32³; frame = median over spiral views, {ok[0]['image'][0]}² image, M = {ok[0]['slice_size']}):", ""]
-        L += ctable(BIG_COLS, ok)
+        L += [f"**{ok[0]['n']}³ Gaussian phantom** (a child process per precision; runtime = the pipeline on 32³; "
+              f"{ok[0]['image'][0]}² image, M = {ok[0]['slice_size']}):", ""] + ctable(BIG_COLS, ok)
     return L
 
 
@@ -464,9 +426,8 @@ INTERP_STACKS = {"d10": "10°", "d5": "5°", "d10x5": "Δθ 10°, Δφ 5°", "d1
 def sec_interp(runs_by_file, res):
     L = ["## View interpolation (Algorithm 3): Figs. 3–5, the poles, memory and speed (issue 4)", ""]
     L += header(next(iter(runs_by_file.values())), " (and the other interp_*.json)")
-    L += ["DESIGN.md grey values of the full-size level-M image against direct FWVR at level M; whole-sphere stacks "
-          "with K = 2 pole rings unless marked. Paper: 93 % (10°) and 98 % (5°) within 5 grey values at the worst "
-          "view, L2 < 1 grey value.", ""]
+    L += ["Level-M image against direct FWVR at level M; paper: 93 % (10°) and 98 % (5°) within 5 grey values at "
+          "the worst view, L2 < 1 grey value.", ""]
     rows, speed = [], []
     for d in (d for d in runs_by_file.values() if "runs" in d):
         data = f"CThead M{d['levels']}" if d["dataset"] == "cthead" else f"128³ M{d['levels']}"
@@ -495,47 +456,42 @@ def sec_pareto(r, res):
     cfgs, front = r.get("configs", []), pareto_front(r.get("configs", []))
     L = section("Accuracy-speed Pareto chart (issue 5)", r, ", chart `pareto.png` by `bench/plots.py`")
     L += image(res, "pareto", "Pareto chart: median ms per frame vs worst rel L2")
-    L += [f"Reading the chart: x is the median wall time per frame over {get(r, 'settings', 'views')} spiral views, "
-          "y the worst relative L2 error against the analytic projection. The Pareto front, fastest first: " +
+    L += [f"Reading: median ms per frame over {get(r, 'settings', 'views')} spiral views against the worst rel L2 "
+          "error; the Pareto front, fastest first: " +
           "; ".join(f"{c['label']} ({fmt(c['ms_median'])} ms, {fmt(c['rel_l2_worst'], 4)})" for c in front) + "."]
     for key in ("paper", "default"):
         c = next((c for c in cfgs if c.get(key) and "error" not in c), None)
         if c:
             better = [f for f in front if f["ms_median"] <= c["ms_median"] and f["rel_l2_worst"] < c["rel_l2_worst"]]
-            tail = "; it is on the front." if c in front else (
-                f"; in no more time {better[0]['label']} reaches {fmt(better[0]['rel_l2_worst'], 4)}."
-                if better else ".")
+            tail = "; it is on the front." if c in front else ".".join(
+                f"; in no more time {f['label']} reaches {fmt(f['rel_l2_worst'], 4)}" for f in better[:1]) + "."
             L += [f"The {key} setting ({c['label']}) takes {fmt(c['ms_median'])} ms with worst error "
                   f"{fmt(c['rel_l2_worst'], 4)}" + tail]
-    L += ["Timings on a shared CPU jitter 1.5-2x; errors are exact.", ""]
-    return L + ctable(PARETO_COLS, [dict(c, front=c in front) for c in cfgs])
+    return L + [""] + ctable(PARETO_COLS, [dict(c, front=c in front) for c in cfgs])
 
 
 def sec_scaling(r, res):
     ser, runs = scaling_series(r.get("runs", [])), r.get("runs", [])
     L = section("Scaling with the volume size N (issue 5)", r, ", chart `scaling.png` by `bench/plots.py`")
     L += image(res, "scaling", "Scaling: time per frame, preprocessing and memory vs N")
-    ex = lambda k, s="": g3(ser[k]["exponent" + s])
+    ex = lambda k, s="": g3(ser[k]["exponent" + s])  # noqa: E731
     L += [f"Reading: per frame, FVR grows like N^{ex('fvr_frame')} (N >= {LARGE_N}: N^{ex('fvr_frame', '_large')}) "
           f"where N^2 log N has {ex('fvr_frame') and g3(ser['fvr_frame']['model_exponent'])}, the ray caster like "
           f"N^{ex('raycast_frame')} (model 3); view interpolation at native level M grows like "
-          f"N^{ex('interp_native_frame')}. Preprocessing: N^{ex('fvr_preprocess')} (N^3 log N). A 2x jitter of one "
-          "point moves an exponent by up to log 2 / log(N_max / N_min).", ""]
+          f"N^{ex('interp_native_frame')}. Preprocessing: N^{ex('fvr_preprocess')} (N^3 log N).", ""]
     L += ctable(SERIES_COLS, ser.values())
-    find = lambda g, n: next((x for x in runs if x.get("group") == g and x["n"] == n and "error" not in x), None)
-    ms = lambda x, k: f"{g3(get(x, k, 'ms_median'))} ms"
+    find = lambda g, n: next((x for x in runs if (x.get("group"), x["n"]) == (g, n) and "error" not in x), None)  # noqa
+    ms = lambda x, k: f"{g3(get(x, k, 'ms_median'))} ms"  # noqa: E731
+    rss = ("peak_preprocess_bytes", "resident_after_preprocess_bytes", "resident_render_bytes", "peak_total_bytes")
     rows, mem = [], []
-    for n in get(r, "settings", "sizes") or []:
-        a, b = find("spectral", n), find("raycast", n)
-        cast = f"{ms(b, 'raycast')} ({b['raycast']['views']} views)" if b else "failed"
+    for n, a, b in ((n, find("spectral", n), find("raycast", n)) for n in get(r, "settings", "sizes") or []):
         spectral = ["failed"] + [""] * 10 if not a else [
-            f"{a['image'][0] if 'image' in a else ''}", a["levels"], a["slice_size"], mib(a["plan"]["spectrum_device"]),
+            a["image"][0] if "image" in a else "", a["levels"], a["slice_size"], mib(a["plan"]["spectrum_device"]),
             f"{g3(a['preprocess_ms'])} ms", ms(a, "fvr"), ms(a, "fwvr_full_l0"), ms(a, "fwvr_native_lM"),
             f"{a['stack']['nodes']} / {g3(a['stack']['build_ms'] / 1000)} s", ms(a, "interp_native"),
             ms(a, "interp_full")]
-        rows.append([f"{n}^3", *spectral, cast, g3(get(a, "fvr", "rel_l2_first_view")),
-                     g3(get(b, "raycast", "rel_l2_first_view"))])
-        rss = ("peak_preprocess_bytes", "resident_after_preprocess_bytes", "resident_render_bytes", "peak_total_bytes")
+        rows.append([f"{n}^3", *spectral, f"{ms(b, 'raycast')} ({b['raycast']['views']} views)" if b else "failed",
+                     g3(get(a, "fvr", "rel_l2_first_view")), g3(get(b, "raycast", "rel_l2_first_view"))])
         memory = [mib(a[k]) for k in rss] + [mib(a["plan"][k]) for k in ("host_peak", "host_render")] if a else [""] * 6
         mem.append([f"{n}^3", *memory, mib(b["peak_total_bytes"]) if b else ""])
     L += table(["N", "image", "M", "slice", "spectrum (plan)", "preprocess", "FVR frame", "FWVR L0 full",
@@ -550,9 +506,8 @@ def sec_stability(r, res):
     gh, di, de = r.get("ghosts", {}), r.get("dishing", {}), r.get("depth", {})
     gr, po = get(r, "interp", "grid") or {}, get(r, "interp", "pole") or {}
     L += ["### No zero padding: aliasing ghosts", ""] + image(res, "stability_ghosts", "ghost energy vs padding")
-    L += ctable(GHOST_COLS, [dict(x, volume=name) for part, name in (("phantom", "Gaussians 64^3"),
-                                                                     ("cthead", "CThead"))
-                             for x in get(gh, part, "runs") or []], lead=3)
+    parts = (("phantom", "Gaussians 64^3"), ("cthead", "CThead"))
+    L += ctable(GHOST_COLS, [dict(x, volume=name) for part, name in parts for x in get(gh, part, "runs") or []], lead=3)
     if "skipped" in gh.get("cthead", {}):
         L += [f"CThead part skipped: {gh['cthead']['skipped']}.", ""]
     L += ["### No deapodisation: dishing", ""] + image(res, "stability_dishing", "ball profile over exact")
@@ -569,6 +524,22 @@ def sec_stability(r, res):
     return L + ctable(POLE_COLS, po.get("runs", []))
 
 
+def peer_rows(ct, pl):
+    """The acceptance table's rows: FVR, the ray caster and plastimatch, each against the FVR frame."""
+    rc = ct["ratio_raycast_over_fvr"]
+    rows = [[f"FVR, {ct['fvr']['setting']}", fmt(med(ct["fvr"]["frame_wall_ms"])), 1, "", ""],
+            [f"ray caster, {ct['raycast']['sampling']}, step {fmt(ct['raycast']['step'])} world units"
+             + ("" if ct["raycast"]["as_accurate_on_phantom"] else " (less accurate than FVR even so)"),
+             fmt(med(ct["raycast"]["frame_wall_ms"])), f"{fmt(rc, 1)}x", ">= 5x", verdict(rc >= 5)]]
+    if "skipped" in pl:
+        return rows + [["plastimatch exact DRR", f"skipped: {pl['skipped']}", "", ">= 10x", "not measured"]]
+    q = pl["ratio_net_over_fvr"]
+    return rows + [[f"plastimatch exact DRR, minus start-up ({fmt(med(pl['startup_ms']))} ms on a 4^3 volume)",
+                    fmt(pl["net_ms_median"]), f"{fmt(q, 1)}x", ">= 10x", verdict(q >= 10)],
+                   ["plastimatch, whole process", fmt(med(pl["gross_ms"])), f"{fmt(pl['ratio_gross_over_fvr'], 1)}x",
+                    "", ""]]
+
+
 def sec_peers(r, res):
     ph, ct, fn = r.get("phantom", {}), r.get("cthead", {}), r.get("finufft", {})
     pl = ct.get("plastimatch", {})
@@ -576,25 +547,11 @@ def sec_peers(r, res):
     L += image(res, "peers", "FINUFFT and our slice kernels; one CThead image per method")
     if "skipped" in ct:
         return L + [f"CThead parts skipped: {ct['skipped']}."]
-    f_ms, rc = med(ct["fvr"]["frame_wall_ms"]), ct["ratio_raycast_over_fvr"]
     L += [f"**Acceptance, measured in this run** (CThead {ct['dims']}, {ct['views']} spiral views, image "
-          f"{ct['image'][0]}x{ct['image'][1]}; frame = wall time of one `render` call, median over the views):", ""]
-    rows = [[f"FVR, {ct['fvr']['setting']}", fmt(f_ms), 1, "", ""],
-            [f"ray caster, {ct['raycast']['sampling']}, step {fmt(ct['raycast']['step'])} world units"
-             + ("" if ct["raycast"]["as_accurate_on_phantom"] else " (less accurate than FVR even so)"),
-             fmt(med(ct["raycast"]["frame_wall_ms"])), f"{fmt(rc, 1)}x", ">= 5x", verdict(rc >= 5)]]
-    if "skipped" in pl:
-        rows.append(["plastimatch exact DRR", f"skipped: {pl['skipped']}", "", ">= 10x", "not measured"])
-    else:
-        q = pl["ratio_net_over_fvr"]
-        rows += [[f"plastimatch exact DRR, minus start-up ({fmt(med(pl['startup_ms']))} ms on a 4^3 volume)",
-                  fmt(pl["net_ms_median"]), f"{fmt(q, 1)}x", ">= 10x", verdict(q >= 10)],
-                 ["plastimatch, whole process", fmt(med(pl["gross_ms"])), f"{fmt(pl['ratio_gross_over_fvr'], 1)}x",
-                  "", ""]]
-    L += table(["", "median ms per view", "/ FVR frame", "target", "verdict"], rows)
-    L += [f"Accuracy that chose the ray caster (Gaussian blobs 64^3, {ph.get('views')} views, worst rel L2 against the "
-          "analytic projection):", ""]
-    match = lambda m: (f"{m['sampling']} step {fmt(m['step_voxels'])} voxel ({fmt(m['rel_l2_worst'])}"
+          f"{ct['image'][0]}x{ct['image'][1]}; wall time of one `render` call, median over the views):", ""]
+    L += table(["", "median ms per view", "/ FVR frame", "target", "verdict"], peer_rows(ct, pl))
+    L += [f"Accuracy that chose the ray caster (Gaussian blobs 64^3, {ph.get('views')} views, worst rel L2):", ""]
+    match = lambda m: (f"{m['sampling']} step {fmt(m['step_voxels'])} voxel ({fmt(m['rel_l2_worst'])}"  # noqa: E731
                        f"{'' if m['as_accurate'] else '; none as accurate'})")
     L += table(["method", "worst rel L2", "median rel L2", "median ms", "cheapest ray caster at <= that error"],
                [[f"FVR {f['label']}", fmt(f["rel_l2_worst"]), fmt(f["rel_l2_median"]), fmt(med(f["ms"])),
@@ -602,35 +559,32 @@ def sec_peers(r, res):
                [[f"ray caster {c['sampling']} step {fmt(c['step_voxels'])} voxel", fmt(c["rel_l2_worst"]),
                  fmt(c["rel_l2_median"]), fmt(med(c["ms"])), ""] for c in ph.get("raycast", [])])
     if "skipped" not in pl:
-        L += ["plastimatch against FVR on the CThead (worst over the views; plastimatch x 10 for cm → mm; centre = the "
-              "middle half; scale = least-squares factor image / plastimatch):", ""]
+        L += ["plastimatch against FVR on the CThead (worst view; plastimatch x 10 for cm → mm; centre = the middle "
+              "half; scale = least-squares image / plastimatch):", ""]
         L += ctable(AGREE_COLS, [dict(pl[k], name=n) for n, k in (
             ("FVR default (es4, pad 0.2)", "fvr_vs_plastimatch"), ("FVR es8, pad 1.0", "es8_vs_plastimatch"),
             ("ray caster (setting above)", "raycast_vs_plastimatch"))])
-        L += [f"Geometry: cone beam, SAD 100 m (near-parallel), the same pixel grid; plastimatch integrates voxels as "
-              f"boxes (Siddon), FVR the band-limited interpolant. Command per view: `{pl['command_template']}`.", ""]
+        L += [f"Near-parallel cone beam (SAD 100 m), Siddon boxes vs the band-limited interpolant; per view: "
+              f"`{pl['command_template']}`.", ""]
     L += ["**FINUFFT** (type-2 3-D NUFFT of the same volume at the same slice points):", ""]
     if "skipped" in fn:
-        L += [f"Skipped: {fn['skipped']}."]
-    else:
-        L += [f"Volume {fn['volume']['name']}, {fn['views']} view(s), {fn['points_per_view']} points per slice; error "
-              f"||G - G_ref|| / ||G_ref||, G_ref = FINUFFT double at eps 1e-12 (against a direct sum at "
-              f"{fn['reference_check']['points']} points: {fmt(fn['reference_check']['rel_diff'])}); FINUFFT "
-              f"{fn['finufft_version']}, {fn['nthreads']} threads; ours: the slice kernel's profiling time.", ""]
-        L += table(["method", "tolerance / setting", "precision", "ms per slice", "ms per slice batched", "rel error"],
-                   [["FINUFFT", f"eps {fmt(e['eps'])}", e["precision"], fmt(e["ms_single"]), fmt(e["ms_batched"]),
-                     fmt(e["rel_err"])] for e in fn["runs"]] +
-                   [["fwvr slice kernel", f"{e['interp']}, pad {fmt(e['pad'], 1)} (preprocessing "
-                     f"{fmt(e['preprocess_ms'])} ms once)", "float32", fmt(e["slice_ms"]), "", fmt(e["rel_err"])]
-                    for e in fn["ours_errors"]])
+        return L + [f"Skipped: {fn['skipped']}."] + [f"- Skipped: {s}" for s in r.get("skipped", [])]
+    L += [f"Volume {fn['volume']['name']}, {fn['views']} view(s), {fn['points_per_view']} points per slice; reference "
+          f"FINUFFT double at eps 1e-12 (vs a direct sum at {fn['reference_check']['points']} points: "
+          f"{fmt(fn['reference_check']['rel_diff'])}); FINUFFT {fn['finufft_version']}, {fn['nthreads']} threads.", ""]
+    L += table(["method", "tolerance / setting", "precision", "ms per slice", "ms per slice batched", "rel error"],
+               [["FINUFFT", f"eps {fmt(e['eps'])}", e["precision"], fmt(e["ms_single"]), fmt(e["ms_batched"]),
+                 fmt(e["rel_err"])] for e in fn["runs"]] +
+               [["fwvr slice kernel", f"{e['interp']}, pad {fmt(e['pad'], 1)} (preprocessing "
+                 f"{fmt(e['preprocess_ms'])} ms once)", "float32", fmt(e["slice_ms"]), "", fmt(e["rel_err"])]
+                for e in fn["ours_errors"]])
     return L + [f"- Skipped: {s}" for s in r.get("skipped", [])]
 
 
 def sec_stream(r, res):
     L = section("Client–server progressive streaming (issue 7)", r)
-    L += [f"`StreamServer` and `StreamClient` (its own OpenCL context) over loopback TCP throttled to "
-          f"{get(r, 'link', 'bandwidth_mbit')} Mbit/s and {get(r, 'link', 'latency_ms')} ms one-way latency; from "
-          f"request to image on the client, medians of {r.get('repeats')} runs.", ""]
+    L += [f"Loopback TCP throttled to {get(r, 'link', 'bandwidth_mbit')} Mbit/s, {get(r, 'link', 'latency_ms')} ms "
+          f"one-way; request to image on the client, medians of {r.get('repeats')} runs.", ""]
     L += [f"Skipped {s['volume']}: {s['reason']}." for s in r.get("skipped", [])]
     encodings = ("float32", "int16")
     for v in r.get("volumes", []):
@@ -659,63 +613,61 @@ SECTIONS = [("fvr-stages", "fvr_stages", sec_fvr), ("fwvr-table1", "fwvr_table1"
 
 # ---------------------------------------------------------------- the headline numbers
 
-def ms(v):
-    return f"{v:.1f} ms" if v >= 10 else f"{v:.2f} ms"
+ms = lambda v: f"{v:.1f} ms" if v >= 10 else f"{v:.2f} ms"  # noqa: E731
 
 
 def headline(res, sfx):
     """The headline rows (measured, result, from), each from a JSON file of the run; a missing file drops its rows."""
-    J = lambda stem: load(os.path.join(res, stem + sfx + ".json")) or {}
+    J = lambda stem: load(os.path.join(res, stem + sfx + ".json")) or {}  # noqa: E731
     rows, e = [], lambda v: fmt(v, 2, True)
+    add = lambda src, *items: rows.extend(x + (src,) for x in items)  # noqa: E731
     for v in J("fvr_stages").get("volumes", [])[:1]:
         frame = {c["interp"]: med(c["frame"]["total_ms"]) for c in v["configs"] if c["fft"] == "fftw"}
-        prep = next(med(c["preprocess"]["total_ms"]) for c in v["configs"])
         ratio = next((c["ratio_opencl_over_cpp"] for c in v["slice_compare"] if c["interp"] == "bspline3"), math.nan)
-        rows += [(f"FVR frame, {v['name']}: " + " / ".join(frame), " / ".join(ms(x) for x in frame.values())),
+        prep = med(v["configs"][0]["preprocess"]["total_ms"])
+        items = [(f"FVR frame, {v['name']}: " + " / ".join(frame), " / ".join(map(ms, frame.values()))),
                  (f"preprocessing (pad, deapodise, 3-D FFT, upload), {v['name']}", f"{prep / 1000:.2f} s"),
-                 ("OpenCL slice kernel / the same loop in C++, bspline3", f"{ratio:.2f}×")][:3 if frame else 0]
-        rows = [x + ("fvr_stages.json",) for x in rows]
+                 ("OpenCL slice kernel / the same loop in C++, bspline3", f"{ratio:.2f}×")]
+        add("fvr_stages.json", *items[:3 * bool(frame)])
     for v in J("fwvr_table1").get("volumes", [])[-1:]:
         m = v["schemes"]["non_pyramidal"]["medians"]
-        rows += [(f"FWVR {v['name']}: level-M image / all levels (paper, Pentium III, 256³: 1.45 s / 2.14 s)",
-                  f"{ms(med(m['cum_wall_L' + str(v['levels'])]))} / {ms(med(m['cum_wall_L0']))}", "fwvr_table1.json"),
-                 ("FWVR refinement step (slowest level; paper ≈ 0.2–0.5 s)",
-                  ms(max(med(m[f"L{i}_wall"]) for i in range(v["levels"]))), "fwvr_table1.json")]
+        add("fwvr_table1.json", (f"FWVR {v['name']}: level-M image / all levels (paper, Pentium III, 256³: 1.45 s / "
+                                 f"2.14 s)", f"{ms(med(m['cum_wall_L' + str(v['levels'])]))} / "
+                                 f"{ms(med(m['cum_wall_L0']))}"),
+            ("FWVR refinement step (slowest level; paper ≈ 0.2–0.5 s)",
+             ms(max(med(m[f"L{i}_wall"]) for i in range(v["levels"])))))
     it = J("interp_cthead_M3") or J("interp_cthead128_M2")
-    if it.get("runs") and "frame_native_ms_median" in it["runs"][0]:
-        x = it["runs"][0]
-        rows.append((f"view interpolation frame, native level M / full size (direct FWVR: "
-                     f"{ms(it['direct_native_ms_median'])} / {ms(it['direct_full_ms_median'])}; paper: 0.18 s)",
-                     f"{ms(x['frame_native_ms_median'])} / {ms(x['frame_full_ms_median'])}", "interp_*.json"))
+    for x in (x for x in it.get("runs", [])[:1] if "frame_native_ms_median" in x):
+        add("interp_*.json", (f"view interpolation frame, native level M / full size (direct FWVR: "
+                              f"{ms(it['direct_native_ms_median'])} / {ms(it['direct_full_ms_median'])}; "
+                              "paper: 0.18 s)",
+                              f"{ms(x['frame_native_ms_median'])} / {ms(x['frame_full_ms_median'])}"))
     ser = scaling_series(J("scaling").get("runs", []))
     if ser["fvr_frame"]["exponent"] and ser["raycast_frame"]["exponent"]:
-        rows.append(("growth of the frame time with N: FVR / ray caster (models N² log N / N³)",
-                     f"N^{ser['fvr_frame']['exponent']:.2f} / "
-                     f"N^{ser['raycast_frame']['exponent']:.2f}", "scaling.json"))
+        add("scaling.json", ("growth of the frame time with N: FVR / ray caster (models N² log N / N³)",
+                             f"N^{ser['fvr_frame']['exponent']:.2f} / N^{ser['raycast_frame']['exponent']:.2f}"))
     worst = {k: c["rel_l2_worst"] for c in J("pareto").get("configs", []) for k in ("paper", "default") if c.get(k)}
     if len(worst) == 2:
-        rows.append(("worst rel. L2 on the Gaussian phantom: paper setting / default (es4, deapodised)",
-                     f"{e(worst['paper'])} / {e(worst['default'])}", "pareto.json"))
-    peers = J("peers")
-    ct, fn = peers.get("cthead", {}), peers.get("finufft", {})
-    pl, prow = ct.get("plastimatch", {}), []
+        add("pareto.json", ("worst rel. L2 on the Gaussian phantom: paper setting / default (es4, deapodised)",
+                            f"{e(worst['paper'])} / {e(worst['default'])}"))
+    ct, fn = J("peers").get("cthead", {}), J("peers").get("finufft", {})
+    pl = ct.get("plastimatch", {})
     if "fvr" in ct:
-        prow.append((f"FVR frame ({ms(med(ct['fvr']['frame_wall_ms']))}) vs the ray caster at equal phantom accuracy "
-                     f"({ct['raycast']['sampling']}, step {ct['raycast']['step']:g})",
-                     f"{ct['ratio_raycast_over_fvr']:.0f}× faster"))
-        prow.append(("FVR frame vs plastimatch exact DRR (net of start-up / whole process); image agreement (rel. L2)",
-                     f"skipped: {pl['skipped']}" if "skipped" in pl else f"{pl['ratio_net_over_fvr']:.0f}× / "
-                     f"{pl['ratio_gross_over_fvr']:.0f}× faster; {e(pl['es8_vs_plastimatch']['rel_l2'])}"))
+        add("peers.json", (f"FVR frame ({ms(med(ct['fvr']['frame_wall_ms']))}) vs the ray caster at equal phantom "
+                           f"accuracy ({ct['raycast']['sampling']}, step {ct['raycast']['step']:g})",
+                           f"{ct['ratio_raycast_over_fvr']:.0f}× faster"),
+            ("FVR frame vs plastimatch exact DRR (net of start-up / whole process); image agreement (rel. L2)",
+             f"skipped: {pl['skipped']}" if "skipped" in pl else f"{pl['ratio_net_over_fvr']:.0f}× / "
+             f"{pl['ratio_gross_over_fvr']:.0f}× faster; {e(pl['es8_vs_plastimatch']['rel_l2'])}"))
     runs = [x for x in fn.get("runs", []) if x["precision"] == "double" and x["eps"] == 1e-6]
     ours = [x for x in fn.get("ours_errors", []) if x["interp"] == "es8" and x["pad"] == 1.0]
     if runs and ours:
-        prow.append(("slice values: FINUFFT eps 1e-6 vs our es8 pad 1.0 "
-                     "(ms per slice, error; FVR pays its 3-D FFT once)",
-                     f"{ms(runs[0]['ms_single'])}, {e(runs[0]['rel_err'])} vs {ms(ours[0]['slice_ms'])}, "
-                     f"{e(ours[0]['rel_err'])}"))
+        add("peers.json", ("slice values: FINUFFT eps 1e-6 vs our es8 pad 1.0 (ms per slice, error; FVR pays its 3-D "
+                           "FFT once)", f"{ms(runs[0]['ms_single'])}, {e(runs[0]['rel_err'])} vs "
+                           f"{ms(ours[0]['slice_ms'])}, {e(ours[0]['rel_err'])}"))
     elif "skipped" in fn:
-        prow.append(("slice values: FINUFFT", f"skipped: {fn['skipped']}"))
-    return [row(a, b, f"`{c}`") for a, b, c in rows + [x + ("peers.json",) for x in prow]]
+        add("peers.json", ("slice values: FINUFFT", f"skipped: {fn['skipped']}"))
+    return [row(a, b, f"`{c}`") for a, b, c in rows]
 
 
 def preamble(res, sfx, rows):
