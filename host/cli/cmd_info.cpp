@@ -1,6 +1,7 @@
 #include <algorithm>
 #include <iostream>
 
+#include "cli/api_flags.hpp"
 #include "cli/cli_common.hpp"
 #include "cli/commands.hpp"
 
@@ -73,7 +74,7 @@ void add_info_command(CLI::App& root, Action& run) {
             {"host_ram_bytes", plan.host_ram},
             {"from_env", plan.limited_by_env}}},
           {"fits", plan.problem.empty()},
-          {"problem", plan.problem}};
+          {"problem", in_cli_terms(plan.problem)}};
       nlohmann::json out = {{"source", v.source},
                             {"dims", v.dims},
                             {"type", v.stored_type},
@@ -118,7 +119,8 @@ void add_info_command(CLI::App& root, Action& run) {
                 << "  limits      device global " << mib(plan.device_global) << ", max allocation "
                 << mib(plan.device_max_allocation) << ", host available " << mib(plan.host_ram)
                 << (plan.limited_by_env ? " (FWVR_MEMORY_LIMIT_MB)" : "") << "\n"
-                << "  verdict     " << (plan.problem.empty() ? "fits" : "does not fit: " + plan.problem) << "\n";
+                << "  verdict     " << (plan.problem.empty() ? "fits" : "does not fit: " + in_cli_terms(plan.problem))
+                << "\n";
       return 0;
     };
   });
