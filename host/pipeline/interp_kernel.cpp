@@ -40,23 +40,6 @@ Interp parse_interp(const std::string& name) {
 std::string interp_name(Interp interp) { return entry(interp).name; }
 int interp_width(Interp interp) { return entry(interp).width; }
 
-FftBackend parse_fft_backend(const std::string& name) {
-  if (name == "auto") return FftBackend::automatic;
-  if (name == "clfft") return FftBackend::clfft;
-  if (name == "fftw") return FftBackend::fftw;
-  fail(ErrorKind::Usage, "FftBackend '" + name + "': unknown backend (known: auto, clfft, fftw)");
-}
-std::string fft_backend_name(FftBackend backend) {
-  switch (backend) {
-    case FftBackend::clfft:
-      return "clfft";
-    case FftBackend::fftw:
-      return "fftw";
-    default:
-      return "auto";
-  }
-}
-
 namespace detail {
 
 double es_beta_for(int width, double oversampling) {

@@ -20,17 +20,6 @@
 #include "pipeline/fftw_util.hpp"
 #include "pipeline/slice.hpp"
 
-namespace fwvr {
-
-Precision parse_precision(const std::string& name) {
-  if (name == "float32" || name == "float") return Precision::float32;
-  if (name == "int16") return Precision::int16;
-  fail(ErrorKind::Usage, "SpectrumOptions::precision '" + name + "': expected float32 or int16");
-}
-std::string precision_name(Precision p) { return p == Precision::int16 ? "int16" : "float32"; }
-
-}  // namespace fwvr
-
 namespace fwvr::detail {
 namespace {
 
