@@ -33,7 +33,8 @@ asan=${2:-build-asan}
 case $build in /*) ;; *) build=$root/$build ;; esac
 case $asan in /*) ;; *) asan=$root/$asan ;; esac
 jobs=${JOBS:-2}
-cpu_tags="[io],[fuzz],[phantom],[metrics],[values]"
+# ~[stream]: the stream decoders' fuzz test renders its messages first, so it opens OpenCL.
+cpu_tags="[io]~[stream],[fuzz]~[stream],[phantom]~[stream],[metrics]~[stream],[values]~[stream]"
 status=0
 
 tmp=$(mktemp -d "${TMPDIR:-/tmp}/fwvr-memcheck.XXXXXX")

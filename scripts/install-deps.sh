@@ -8,7 +8,7 @@ packages=(
   ocl-icd-opencl-dev opencl-headers opencl-clhpp-headers pocl-opencl-icd clinfo
   libclfft-dev libfftw3-dev catch2 zlib1g-dev libpng-dev
   nlohmann-json3-dev libcli11-dev
-  oclgrind
+  oclgrind valgrind
   python3-numpy python3-pywt python3-matplotlib python3-scipy
 )
 missing=()

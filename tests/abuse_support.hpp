@@ -17,6 +17,15 @@
 
 namespace abusetest {
 
+// An AddressSanitizer build (of the tests and so of the CLI they spawn) reserves terabytes of
+// shadow address space: RLIMIT_AS would kill it at start-up. There the RSS watchdog alone
+// bounds memory.
+#if defined(__SANITIZE_ADDRESS__)
+inline constexpr bool kAddressSpaceLimit = false;
+#else
+inline constexpr bool kAddressSpaceLimit = true;
+#endif
+
 struct Limits {
   double wall_s = 30;                                 // killed after this
   std::size_t rss_bytes = std::size_t(1) << 30;       // killed above this resident size
@@ -68,7 +77,7 @@ inline Outcome run_limited(const std::vector<std::string>& args, const std::stri
   if (pid == 0) {
     // Child: limits, redirections, exec. Only async-signal-safe calls from here on.
     rlimit as{limits.address_space, limits.address_space}, cpu{limits.cpu_s, limits.cpu_s}, core{0, 0};
-    setrlimit(RLIMIT_AS, &as);
+    if (kAddressSpaceLimit) setrlimit(RLIMIT_AS, &as);
     setrlimit(RLIMIT_CPU, &cpu);
     setrlimit(RLIMIT_CORE, &core);
     const int in = open("/dev/null", O_RDONLY);
