@@ -237,8 +237,20 @@ std::vector<Image> projections(const Phantom& ph, const std::vector<View>& views
 
 json view_json(const View& v) { return {v.theta * kDeg, v.phi * kDeg}; }
 
+json views_json(const std::vector<View>& views) {
+  json j = json::array();
+  for (const View& v : views) j.push_back(view_json(v));
+  return j;
+}
+
 json volume_json(const Volume& v) {
   return {{"source", v.source}, {"dims", v.dims}, {"spacing", v.spacing}, {"stored_type", v.stored_type}};
+}
+
+json geometry_json(const ImageGeometry& g) { return {{"width", g.width}, {"height", g.height}, {"pixel", g.pixel}}; }
+
+json grey_json(const GreyStats& g) {
+  return {{"grey_rms", g.grey_rms}, {"grey_linf", g.grey_linf}, {"within5", g.within5}};
 }
 
 std::array<double, 3> load_average() {
@@ -271,12 +283,8 @@ ProcessRun run_process(const std::string& command, const std::string& log) {
 void write_text_file(const std::string& path, const std::string& text) {
   std::filesystem::path p(path);
   if (p.has_parent_path()) std::filesystem::create_directories(p.parent_path());
-  {
-    std::ofstream out(path + ".tmp", std::ios::binary);
-    out << text;
-    if (!out) fail(ErrorKind::Other, path + ".tmp: cannot write");
-  }
-  std::filesystem::rename(path + ".tmp", p);
+  if (!(std::ofstream(path + ".tmp", std::ios::binary) << text)) fail(ErrorKind::Other, path + ".tmp: cannot write");
+  std::filesystem::rename(path + ".tmp", p);  // whole or not at all: a reader never sees half a file
 }
 
 const Volume* Context::cthead() {

@@ -48,7 +48,10 @@ json stats_json(const NamedSamples& samples);
 // n views spread over the whole sphere (Fibonacci spiral): axis-aligned and oblique slices alike.
 std::vector<View> spiral_views(int n);
 json view_json(const View& v);  // [theta, phi] in degrees
+json views_json(const std::vector<View>& views);
 json volume_json(const Volume& v);
+json geometry_json(const ImageGeometry& g);  // {width, height, pixel}
+json grey_json(const GreyStats& g);          // {grey_rms, grey_linf, within5}
 // A study's spectrum: kernel, zero padding, deapodisation; the rest at the library defaults.
 SpectrumOptions spectrum_options(const std::string& interp, double pad = 0.2, bool deapodize = true);
 // The exact projections of a phantom at the views.
@@ -87,6 +90,18 @@ ViewSweep sweep(const std::vector<View>& views, Render&& render, const std::vect
     if (keep_images) s.images.push_back(std::move(img));
   }
   return s;
+}
+// The sweep of a renderer of the public API (FvrRenderer, RayCaster) at one image geometry.
+template <class Renderer>
+ViewSweep sweep_of(Renderer& r, const std::vector<View>& views, const ImageGeometry& g,
+                   const std::vector<Image>* exact = nullptr, bool keep_images = false, bool warm_up = true) {
+  return sweep(views, [&](const View& v) { return r.render(v, g); }, exact, keep_images, warm_up);
+}
+// Side by side: a then b on even steps, b then a on odd ones, so load drift hits both alike.
+template <class A, class B>
+void in_turn(std::size_t step, A&& a, B&& b) {
+  if (step % 2 == 0) a(), b();
+  else b(), a();
 }
 
 // How images agree with their references, view by view: relative L2 and the DESIGN.md grey metrics.

@@ -37,24 +37,15 @@ json big_run(Context& ctx, const std::string& precision, int n, int views) {
     return img;
   });
   slice.erase(slice.begin());  // the warm-up frame
-  return {{"n", n},
-          {"precision", precision},
-          {"voxels", voxels},
-          {"preprocess_ms", pre_ms},
-          {"rss_after_preprocess_bytes", rss_after},
-          {"rss_runtime_baseline_bytes", rss_baseline},
-          {"peak_rss_bytes", proc_status_bytes("VmHWM:")},
-          {"resident_bytes_per_voxel", double(rss_after) / double(voxels)},
-          {"resident_above_runtime_bytes_per_voxel",
-           double(rss_after - std::min(rss_after, rss_baseline)) / double(voxels)},
-          {"plan",
-           {{"spectrum_bytes", plan.spectrum_device},
-            {"host_peak_bytes", plan.host_peak},
-            {"spectrum_bytes_per_voxel", double(plan.spectrum_device) / double(voxels)}}},
-          {"image", {geo.width, geo.height}},
-          {"slice_size", fvr.plan_info(geo).fft_size},
-          {"frame_ms", s.timing()},
-          {"slice_ms", stats_json(slice)}};
+  const double nv = double(voxels);
+  return {{"n", n}, {"precision", precision}, {"voxels", voxels}, {"preprocess_ms", pre_ms},
+          {"rss_after_preprocess_bytes", rss_after}, {"rss_runtime_baseline_bytes", rss_baseline},
+          {"peak_rss_bytes", proc_status_bytes("VmHWM:")}, {"resident_bytes_per_voxel", double(rss_after) / nv},
+          {"resident_above_runtime_bytes_per_voxel", double(rss_after - std::min(rss_after, rss_baseline)) / nv},
+          {"plan", {{"spectrum_bytes", plan.spectrum_device}, {"host_peak_bytes", plan.host_peak},
+                    {"spectrum_bytes_per_voxel", double(plan.spectrum_device) / nv}}},
+          {"image", {geo.width, geo.height}}, {"slice_size", fvr.plan_info(geo).fft_size},
+          {"frame_ms", s.timing()}, {"slice_ms", stats_json(slice)}};
 }
 
 json cthead_errors(Context& ctx, const Volume& vol) {
@@ -62,29 +53,23 @@ json cthead_errors(Context& ctx, const Volume& vol) {
                              View::degrees(63, 27), View::degrees(120, 200), View::degrees(15, 300)};
   FvrRenderer ref(ctx.device, vol, {}, FftBackend::fftw);
   const ImageGeometry geo = ref.default_geometry();
-  const std::vector<Image> f32 = sweep(views, [&](const View& v) { return ref.render(v, geo); }, nullptr, true).images;
+  const std::vector<Image> f32 = sweep_of(ref, views, geo, nullptr, true).images;
   json out = {{"dims", vol.dims}, {"views", json::array()}, {"float32_spectrum_bytes", ref.spectrum().device_bytes()},
               {"int16", json::array()}};
   for (const View& v : views) out["views"].push_back(view_json(v));
-  struct Scheme {
-    const char* name;
-    std::array<int, 3> block;
-  };
-  for (Scheme s :
-       {Scheme{"block 4x4x4", {4, 4, 4}}, Scheme{"block 8x8x8", {8, 8, 8}}, Scheme{"block 16x16x16", {16, 16, 16}},
-        Scheme{"per z-plane", {0, 0, 1}}, Scheme{"global", {0, 0, 0}}}) {
+  using Block = std::array<int, 3>;
+  for (auto [name, block] : {std::pair{"block 4x4x4", Block{4, 4, 4}}, {"block 8x8x8", Block{8, 8, 8}},
+                             {"block 16x16x16", Block{16, 16, 16}}, {"per z-plane", Block{0, 0, 1}},
+                             {"global", Block{0, 0, 0}}}) {
     SpectrumOptions o;
-    o.precision = Precision::int16, o.quant_block = s.block;
+    o.precision = Precision::int16, o.quant_block = block;
     FvrRenderer r(ctx.device, vol, o, FftBackend::fftw);
     ErrorSeries e;
     for (std::size_t i = 0; i < views.size(); ++i) e.add(r.render(views[i], geo), f32[i]);
     double mean = 0;
     for (double x : e.rel_l2) mean += x / double(e.rel_l2.size());
-    out["int16"].push_back({{"scheme", s.name},
-                            {"block", s.block},
-                            {"max_rel_l2", stats_of(e.rel_l2).max},
-                            {"mean_rel_l2", mean},
-                            {"max_grey_linf", stats_of(e.grey_linf).max},
+    out["int16"].push_back({{"scheme", name}, {"block", block}, {"max_rel_l2", stats_of(e.rel_l2).max},
+                            {"mean_rel_l2", mean}, {"max_grey_linf", stats_of(e.grey_linf).max},
                             {"max_grey_rms", stats_of(e.grey_rms).max},
                             {"spectrum_bytes", r.spectrum().device_bytes()}});
   }

@@ -38,10 +38,11 @@ json measure_frames(Device& device, const Volume& volume, Interp interp, FftBack
       frame[stage].push_back(ms);
   }
   const auto& sg = renderer.spectrum();
+  json image = geometry_json(geom);
+  image["fft_size"] = renderer.plan_info(geom).fft_size;
   return {{"interp", interp_name(interp)}, {"fft", fft_backend_name(renderer.fft_backend())},
           {"taps", interp_width(interp) * interp_width(interp) * interp_width(interp)}, {"warmup_frame_ms", warmup_ms},
-          {"image", {{"width", geom.width}, {"height", geom.height}, {"pixel", geom.pixel},
-                     {"fft_size", renderer.plan_info(geom).fft_size}}},
+          {"image", image},
           {"spectrum", {{"box", sg.box}, {"padded", sg.padded}, {"stored", sg.stored}, {"halo", sg.halo},
                         {"device_mib", double(sg.device_bytes()) / (1024.0 * 1024.0)}}},
           {"frame", stats_json(frame)}};
@@ -72,22 +73,19 @@ json compare_slice(Device& device, const Volume& volume, Interp interp, const Im
   for (std::size_t i = 0; i < views.size(); ++i) {
     auto run_cl = [&] {
       stage.run_device(views[i], geom);
-      double best = 1e300, best_wall = 1e300;
+      cl_ms.push_back(1e300), cl_wall_ms.push_back(1e300);
       for (int r = 0; r < repeats; ++r) {
         auto t0 = Clock::now();
-        best = std::min(best, stage.run_device(views[i], geom));
-        best_wall = std::min(best_wall, ms_since(t0));
+        cl_ms.back() = std::min(cl_ms.back(), stage.run_device(views[i], geom));
+        cl_wall_ms.back() = std::min(cl_wall_ms.back(), ms_since(t0));
       }
-      cl_ms.push_back(best), cl_wall_ms.push_back(best_wall);
     };
     auto run_cpp = [&] {
       stage.run_reference(views[i], geom);
-      double best = 1e300;
-      for (int r = 0; r < repeats; ++r) best = std::min(best, stage.run_reference(views[i], geom));
-      host_ms.push_back(best);
+      host_ms.push_back(1e300);
+      for (int r = 0; r < repeats; ++r) host_ms.back() = std::min(host_ms.back(), stage.run_reference(views[i], geom));
     };
-    if (i % 2 == 0) run_cl(), run_cpp();
-    else run_cpp(), run_cl();
+    in_turn(i, run_cl, run_cpp);
     ratios.push_back(cl_ms.back() / host_ms.back());
     worst = std::max(worst, max_rel_diff(stage.device_slice(), stage.reference_slice()));
   }

@@ -50,20 +50,15 @@ json run_dataset(Context& ctx, const std::string& name, const Volume& volume, in
   std::vector<std::vector<Image>> exact;
   std::vector<double> direct_full_ms;
   for (const auto& [sweep_name, views] : sweeps) {
-    ViewSweep s = sweep(views, [&](const View& v) {
-      fwvr.start(v, g);
-      return fwvr.image(M, false);
-    }, nullptr, true);
+    ViewSweep s = sweep(views, [&](const View& v) { return fwvr.render(v, g, M, false); }, nullptr, true);
     exact.push_back(std::move(s.images));
     direct_full_ms.insert(direct_full_ms.end(), s.ms.begin(), s.ms.end());
   }
   std::vector<View> off_sweep;  // views off the sweeps, for the native frame times
   for (int r = 0; r < 100; ++r) off_sweep.push_back(View::degrees(90 - 0.7 * r, 3.3 * r));
   const std::vector<View> direct_views(off_sweep.begin(), off_sweep.begin() + 20);
-  const double direct_native = stats_of(sweep(direct_views, [&](const View& v) {
-    fwvr.start(v, g);
-    return fwvr.image(M, true);
-  }).ms).median;
+  const double direct_native =
+      stats_of(sweep(direct_views, [&](const View& v) { return fwvr.render(v, g, M, true); }).ms).median;
   json runs = json::array();
   for (const StackConfig& c : configs) {
     ViewStack stack = ViewStack::build(fwvr, volume, g, {c.dtheta, c.dphi, c.refine, c.hemisphere});
@@ -94,17 +89,11 @@ json run_dataset(Context& ctx, const std::string& name, const Volume& volume, in
         const std::string npy =
             diff_dir + "/" + name + "_" + c.label + "_" + view_scheme_name(scheme) + "_" + sweep_name + ".npy";
         write_npy(npy, grey_difference(worst_image, exact[k][worst]));
-        run[sweep_name] = {{"grey_linf", linf},
-                           {"grey_rms", rms},
-                           {"within5", w5},
-                           {"max_grey_linf", stats_of(linf).max},
-                           {"max_grey_rms", stats_of(rms).max},
-                           {"worst_view_deg", view_json(views[worst])},
-                           {"worst_within5", worst_stats.within5},
-                           {"worst_grey_linf", worst_stats.grey_linf},
-                           {"worst_grey_rms", worst_stats.grey_rms},
-                           {"worst_cumulative", worst_stats.cumulative},
-                           {"worst_difference_npy", npy}};
+        run[sweep_name] = {{"grey_linf", linf}, {"grey_rms", rms}, {"within5", w5},
+                           {"max_grey_linf", stats_of(linf).max}, {"max_grey_rms", stats_of(rms).max},
+                           {"worst_view_deg", view_json(views[worst])}, {"worst_within5", worst_stats.within5},
+                           {"worst_grey_linf", worst_stats.grey_linf}, {"worst_grey_rms", worst_stats.grey_rms},
+                           {"worst_cumulative", worst_stats.cumulative}, {"worst_difference_npy", npy}};
       }
       run["frame_full_ms_median"] = stats_of(full_ms).median;
       if (c.timed) {
@@ -121,20 +110,12 @@ json run_dataset(Context& ctx, const std::string& name, const Volume& volume, in
       runs.push_back(run);
     }
   }
-  return {
-      {"dataset", name},
-      {"dims", volume.dims},
-      {"spacing", volume.spacing},
-      {"levels", M},
-      {"downsampling", name == "cthead128" ? "2x2x2 block means of the CThead: 128x128x56, spacing 2:2:4 mm" : "none"},
-      {"image", {{"width", g.width}, {"height", g.height}, {"pixel", g.pixel}}},
-      {"slice_size", fwvr.slice_size(g)},
-      {"coef_size", fwvr.slice_size(g) >> M},
-      {"preprocess_ms", preprocess_ms},
-      {"direct_full_ms_median", stats_of(direct_full_ms).median},
-      {"direct_native_ms_median", direct_native},
-      {"step_deg", step},
-      {"runs", runs}};
+  const char* halved = "2x2x2 block means of the CThead: 128x128x56, spacing 2:2:4 mm";
+  return {{"dataset", name}, {"dims", volume.dims}, {"spacing", volume.spacing}, {"levels", M},
+          {"downsampling", name == "cthead128" ? halved : "none"},
+          {"image", geometry_json(g)}, {"slice_size", fwvr.slice_size(g)}, {"coef_size", fwvr.slice_size(g) >> M},
+          {"preprocess_ms", preprocess_ms}, {"direct_full_ms_median", stats_of(direct_full_ms).median},
+          {"direct_native_ms_median", direct_native}, {"step_deg", step}, {"runs", runs}};
 }
 
 }  // namespace

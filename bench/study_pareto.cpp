@@ -49,7 +49,7 @@ json study_pareto(Context& ctx) {
           FvrRenderer r(ctx.device, ph.volume, spectrum_options(k, pad, deap));
           out.update({{"fft", fft_backend_name(r.fft_backend())}, {"padded", r.spectrum().padded},
                     {"preprocess_ms", r.preprocess_times().total_ms}, {"fft_size", r.plan_info(ph.geom).fft_size}});
-          return sweep(views, [&](const View& v) { return r.render(v, ph.geom); }, &exact);
+          return sweep_of(r, views, ph.geom, &exact);
         }));
       }
   for (bool cubic : {false, true})
@@ -59,18 +59,13 @@ json study_pareto(Context& ctx) {
       json c = {{"method", "raycast"}, {"interp", cubic ? "cubic" : "trilinear"}, {"step", step}, {"label", label},
                 {"paper", false}, {"default", false}};
       configs.push_back(measure(c, [&](json&) {
-        RaycastOptions ro;
-        ro.cubic = cubic, ro.step = step;
-        RayCaster rc(ctx.device, ph.volume, ro);
-        return sweep(views, [&](const View& v) { return rc.render(v, ph.geom); }, &exact);
+        RayCaster rc(ctx.device, ph.volume, RaycastOptions{step, cubic});
+        return sweep_of(rc, views, ph.geom, &exact);
       }));
     }
-  return {{"settings",
-           {{"phantom", "gaussians_phantom(64.0), seed 1"},
-            {"volume_dims", ph.volume.dims},
-            {"views", views.size()},
-            {"image", {{"width", ph.geom.width}, {"height", ph.geom.height}, {"pixel", ph.geom.pixel}}},
-            {"frame_time", "wall time of one render call (FVR and ray caster alike)"}}},
+  return {{"settings", {{"phantom", "gaussians_phantom(64.0), seed 1"}, {"volume_dims", ph.volume.dims},
+                        {"views", views.size()}, {"image", geometry_json(ph.geom)},
+                        {"frame_time", "wall time of one render call (FVR and ray caster alike)"}}},
           {"configs", configs}};
 }
 

@@ -126,7 +126,7 @@ json phantom_part(Context& ctx) {
             {"fvr", json::array()}, {"raycast", json::array()}};
   for (const auto* s : {&kDefault, &kPaper}) {
     FvrRenderer r(ctx.device, ph.volume, s->options());
-    ViewSweep w = sweep(views, [&](const View& v) { return r.render(v, ph.geom); }, &exact);
+    ViewSweep w = sweep_of(r, views, ph.geom, &exact);
     p["fvr"].push_back({{"label", s->label}, {"interp", s->interp}, {"pad", s->pad}, {"deapodize", s->deapodize},
                         {"ms", w.timing()}, {"rel_l2_worst", w.worst()}, {"rel_l2_median", w.median_error()}});
   }
@@ -135,10 +135,8 @@ json phantom_part(Context& ctx) {
                   : std::vector<std::pair<bool, double>>{{false, 1.0}, {false, 0.5}, {false, 0.25},
                                                          {true, 2.0},  {true, 1.0},  {true, 0.5}};
   for (auto [cubic, step] : casts) {
-    RaycastOptions ro;
-    ro.cubic = cubic, ro.step = step;
-    RayCaster rc(ctx.device, ph.volume, ro);
-    ViewSweep w = sweep(views, [&](const View& v) { return rc.render(v, ph.geom); }, &exact);
+    RayCaster rc(ctx.device, ph.volume, RaycastOptions{step, cubic});
+    ViewSweep w = sweep_of(rc, views, ph.geom, &exact);
     p["raycast"].push_back({{"sampling", cubic ? "cubic" : "trilinear"}, {"step_voxels", step}, {"ms", w.timing()},
                             {"rel_l2_worst", w.worst()}, {"rel_l2_median", w.median_error()}});
   }
@@ -163,15 +161,13 @@ json cthead_part(Context& ctx, const Volume& vol, const json& phantom, const std
   const auto views = spiral_views(ctx.views(5, 2));
   const ImageGeometry geom = default_image_geometry(vol.dims, vol.spacing);
   json c = {{"volume", vol.source}, {"dims", vol.dims}, {"spacing", vol.spacing}, {"views", views.size()},
-            {"image", {geom.width, geom.height}}, {"pixel", geom.pixel}, {"view_list_deg", json::array()}};
-  for (const auto& v : views) c["view_list_deg"].push_back(view_json(v));
+            {"image", {geom.width, geom.height}}, {"pixel", geom.pixel}, {"view_list_deg", views_json(views)}};
   // The default renderer stays alive: its frames are timed again between the peers' runs of
   // each view, so load from other jobs hits both sides alike.
   FvrRenderer fvr(ctx.device, vol, kDefault.options());
   std::vector<double> fvr_ms;
   auto time_fvr = [&](const View& v) {
-    ViewSweep s = sweep(
-        std::vector<View>(3, v), [&](const View& w) { return fvr.render(w, geom); }, nullptr, true, false);
+    ViewSweep s = sweep_of(fvr, std::vector<View>(3, v), geom, nullptr, true, false);
     fvr_ms.insert(fvr_ms.end(), s.ms.begin(), s.ms.end());
     return s.images.back();
   };
@@ -185,12 +181,10 @@ json cthead_part(Context& ctx, const Volume& vol, const json& phantom, const std
   // The ray caster the phantom chose for the default FVR, its step scaled from voxels to the
   // CThead's smallest spacing.
   const json& match = phantom["fvr"][0]["raycast_match"];
-  RaycastOptions ro;
-  ro.cubic = match["sampling"] == "cubic";
-  ro.step = match["step_voxels"].get<double>() * *std::min_element(vol.spacing.begin(), vol.spacing.end());
-  RayCaster rc(ctx.device, vol, ro);
-  ViewSweep cast = sweep(views, [&](const View& v) { return rc.render(v, geom); }, nullptr, true);
-  c["raycast"] = {{"sampling", match["sampling"]}, {"step", ro.step}, {"as_accurate_on_phantom", match["as_accurate"]},
+  const double step = match["step_voxels"].get<double>() * *std::min_element(vol.spacing.begin(), vol.spacing.end());
+  RayCaster rc(ctx.device, vol, RaycastOptions{step, match["sampling"] == "cubic"});
+  ViewSweep cast = sweep_of(rc, views, geom, nullptr, true);
+  c["raycast"] = {{"sampling", match["sampling"]}, {"step", step}, {"as_accurate_on_phantom", match["as_accurate"]},
                   {"frame_wall_ms", cast.timing()}};
   c["fvr_vs_es8"] = worst_of(fvr_img, ref_img);
   c["raycast_vs_es8"] = worst_of(cast.images, ref_img);
@@ -224,23 +218,18 @@ json cthead_part(Context& ctx, const Volume& vol, const json& phantom, const std
     if (!pl.contains("skipped")) {
       Stats g = stats_of(gross), s = stats_of(startup);
       const double f = stats_of(fvr_ms).median;
-      pl.update({{"version", "Debian plastimatch (exact Siddon, -A cpu)"},
-                 {"gross_ms", to_json(g)},
-                 {"startup_ms", to_json(s)},
-                 {"net_ms_median", g.median - s.median},
-                 {"ratio_net_over_fvr", (g.median - s.median) / f},
-                 {"ratio_gross_over_fvr", g.median / f},
-                 {"fvr_vs_plastimatch", worst_of(fvr_img, drr)},
-                 {"es8_vs_plastimatch", worst_of(ref_img, drr)},
+      pl.update({{"version", "Debian plastimatch (exact Siddon, -A cpu)"}, {"gross_ms", to_json(g)},
+                 {"startup_ms", to_json(s)}, {"net_ms_median", g.median - s.median},
+                 {"ratio_net_over_fvr", (g.median - s.median) / f}, {"ratio_gross_over_fvr", g.median / f},
+                 {"fvr_vs_plastimatch", worst_of(fvr_img, drr)}, {"es8_vs_plastimatch", worst_of(ref_img, drr)},
                  {"raycast_vs_plastimatch", worst_of(cast.images, drr)}});
     }
   }
   c["plastimatch"] = pl;
-  c["fvr"] = {
-      {"setting", kDefault.label},
-      {"preprocess_ms", fvr.preprocess_times().total_ms},
-      {"frame_wall_ms", stats_json(fvr_ms)},
-      {"timing", "3 renders per view before the ray caster and 3 more between the plastimatch runs of each view"}};
+  c["fvr"] = {{"setting", kDefault.label}, {"preprocess_ms", fvr.preprocess_times().total_ms},
+              {"frame_wall_ms", stats_json(fvr_ms)},
+              {"timing", "3 renders per view before the ray caster and 3 more between the plastimatch runs"
+                         " of each view"}};
   c["ratio_raycast_over_fvr"] = stats_of(cast.ms).median / stats_of(fvr_ms).median;
   return c;
 }

@@ -31,8 +31,8 @@ struct Baseline {
 // check that larger N did not break accuracy; not for images that are not comparable).
 template <class Render>
 json frames(const std::vector<View>& views, const Phantom& ph, const ImageGeometry& g, Render&& render,
-            bool error = true) {
-  ViewSweep s = sweep(views, render, nullptr, error);
+            bool error = true, bool warm_up = true) {
+  ViewSweep s = sweep(views, render, nullptr, error, warm_up);
   json j = {{"frame_ms", s.timing()}, {"ms_median", stats_of(s.ms).median}};
   if (error) j["rel_l2_first_view"] = rel_l2(s.images[0], ph.project(views[0], g));
   return j;
@@ -44,13 +44,9 @@ json child_spectral(Context& ctx, const Volume& vol, const Phantom& ph, const st
   const ImageGeometry g = default_image_geometry(vol.dims, vol.spacing);
   const SpectrumOptions so;  // library defaults: es4, pad 0.2, deapodised
   const MemoryPlan p = plan_memory(vol, so, g, ctx.device.info());
-  json j = {{"plan",
-             {{"volume_host", p.volume_host},
-              {"spectrum_device", p.spectrum_device},
-              {"host_peak", p.host_peak},
-              {"host_render", p.host_render},
-              {"device_total", p.device_total},
-              {"slice_size", p.slice_size}}}};
+  json j = {{"plan", {{"volume_host", p.volume_host}, {"spectrum_device", p.spectrum_device},
+                      {"host_peak", p.host_peak}, {"host_render", p.host_render},
+                      {"device_total", p.device_total}, {"slice_size", p.slice_size}}}};
   Baseline base;
   auto t0 = Clock::now();
   FwvrRenderer fw(ctx.device, vol, so, WaveletOptions{});  // bspline4, M = log2 N - 5 as the paper
@@ -89,9 +85,8 @@ json child_raycast(Context& ctx, const Volume& vol, const Phantom& ph, const std
   json j = {{"preprocess_ms", ms_since(t0)}, {"upload_ms", rc.upload_ms()}, {"step", rc.step()},
             {"peak_reset", base.peak_reset}, {"peak_preprocess_bytes", base.delta("VmHWM:")}};
   rc.render(kWarmupView, ImageGeometry{16, 16, g.pixel});
-  ViewSweep s = sweep(views, [&](const View& v) { return rc.render(v, g); }, nullptr, true, false);
-  j["raycast"] = {{"frame_ms", s.timing()}, {"ms_median", stats_of(s.ms).median}, {"views", views.size()},
-                  {"rel_l2_first_view", rel_l2(s.images[0], ph.project(views[0], g))}};
+  j["raycast"] = frames(views, ph, g, [&](const View& v) { return rc.render(v, g); }, true, false);
+  j["raycast"]["views"] = views.size();
   j["peak_total_bytes"] = base.delta("VmHWM:");
   return j;
 }
@@ -119,12 +114,9 @@ json study_scaling(Context& ctx) {
       runs.push_back(j);
     }
   }
-  return {{"settings",
-           {{"sizes", sizes},
-            {"views", views},
-            {"raycast_max", sizes.back()},
-            {"phantom", "phantom:gaussians:N"},
-            {"stack", {{"dtheta_deg", kStackDeg}, {"dphi_deg", kStackDeg}}}}},
+  const json stack = {{"dtheta_deg", kStackDeg}, {"dphi_deg", kStackDeg}};
+  return {{"settings", {{"sizes", sizes}, {"views", views}, {"raycast_max", sizes.back()},
+                        {"phantom", "phantom:gaussians:N"}, {"stack", stack}}},
           {"runs", runs}};
 }
 

@@ -93,8 +93,7 @@ json study_ghosts(Context& ctx) {
                              View::degrees(20, 200), View::degrees(0, 0)};
   if (ctx.quick()) views = {View::degrees(90, 30), View::degrees(45, 30)};
   const std::vector<double> pads = ctx.quick() ? std::vector<double>{0.0, 0.2} : std::vector<double>{0.0, 0.2, 1.0};
-  json j = {{"views", json::array()}, {"pads", pads}, {"margin_voxels", 1.0}};
-  for (const View& v : views) j["views"].push_back(view_json(v));
+  json j = {{"views", views_json(views)}, {"pads", pads}, {"margin_voxels", 1.0}};
   const PhantomCase ph;
   j["phantom"] = ghosts_on(ctx, ph.volume, views, ph.exact(views), "analytic projection", pads);
   j["phantom"]["volume"] = PhantomCase::kSpec;
@@ -106,9 +105,7 @@ json study_ghosts(Context& ctx) {
   // No analytic image: the reference is FVR with es8 and 100 % padding (kernel error about 1e-8,
   // ghosts pushed a whole volume away).
   FvrRenderer ref(ctx.device, *ctx.cthead(), spectrum_options("es8", 1.0));
-  const auto refs = sweep(
-                        views, [&](const View& v) { return ref.render(v, ref.default_geometry()); }, nullptr, true)
-                        .images;
+  const auto refs = sweep_of(ref, views, ref.default_geometry(), nullptr, true).images;
   j["cthead"] = ghosts_on(ctx, *ctx.cthead(), views, refs, "FVR es8, pad 1.0, deapodised", pads);
   j["cthead"]["volume"] = ctx.cthead()->source;
   return j;
@@ -192,8 +189,7 @@ json study_depth(Context& ctx) {
   if (ctx.quick()) views.resize(1);
   const std::vector<Image> exact = ph.exact(views);
   json j = {{"volume", PhantomCase::kSpec}, {"wavelet", "bspline4"}, {"image", {g.width, g.height}},
-            {"default_levels", default_levels(ph.volume)}, {"views", json::array()}, {"runs", json::array()}};
-  for (const View& v : views) j["views"].push_back(view_json(v));
+            {"default_levels", default_levels(ph.volume)}, {"views", views_json(views)}, {"runs", json::array()}};
   for (int m = 1; m <= (ctx.quick() ? 6 : 9); ++m) {
     json run = {{"levels", m}};
     try {
@@ -224,9 +220,9 @@ json errors_over(ViewStack& stack, const std::vector<View>& views, const std::ve
                    {"grey_linf", e.grey_linf[i]}, {"rel_l2", e.rel_l2[i]}});
   }
   const auto worst = std::size_t(std::min_element(e.within5.begin(), e.within5.end()) - e.within5.begin());
-  return {{"within5_worst", e.within5[worst]},       {"worst_view", view_json(views[worst])},
+  return {{"within5_worst", e.within5[worst]}, {"worst_view", view_json(views[worst])},
           {"grey_rms_max", stats_of(e.grey_rms).max}, {"grey_rms_median", stats_of(e.grey_rms).median},
-          {"rel_l2_max", stats_of(e.rel_l2).max},     {"per_view", per}};
+          {"rel_l2_max", stats_of(e.rel_l2).max}, {"per_view", per}};
 }
 
 // Grid and pole: bilinear view interpolation against direct FWVR at level M (full size).
@@ -254,19 +250,14 @@ json study_interp(Context& ctx) {
     for (double t : {45.0, 85.0}) equator.push_back(View::degrees(t, p));
   }
   auto refs_of = [&](const std::vector<View>& vs) {
-    return sweep(vs, [&](const View& v) {
-      fw.start(v, g);
-      return fw.image(M, false);
-    }, nullptr, true, false).images;
+    return sweep(vs, [&](const View& v) { return fw.render(v, g, M, false); }, nullptr, true, false).images;
   };
   const auto spiral_ref = refs_of(spiral), pole_ref = refs_of(pole), equator_ref = refs_of(equator);
   json grid = {{"volume", name}, {"levels", M}, {"image", {g.width, g.height}}, {"scheme", "bilinear"},
                {"views", "Fibonacci spiral, " + std::to_string(spiral.size()) + " views"},
                {"reference", "direct FWVR, level M, full size"}, {"runs", json::array()}};
-  json pole_j = {{"volume", name},       {"levels", M},
-                 {"dtheta_deg", 10.0},   {"pole_thetas_deg", pole_thetas},
-                 {"phis_deg", phis},     {"equator_thetas_deg", {45.0, 85.0}},
-                 {"runs", json::array()}};
+  json pole_j = {{"volume", name}, {"levels", M}, {"dtheta_deg", 10.0}, {"pole_thetas_deg", pole_thetas},
+                 {"phis_deg", phis}, {"equator_thetas_deg", {45.0, 85.0}}, {"runs", json::array()}};
   auto pole_run = [&](ViewStack& stack, int refine) {
     return json{{"pole_refine", refine}, {"nodes", stack.info().nodes}, {"pole", errors_over(stack, pole, pole_ref)},
                 {"equator", errors_over(stack, equator, equator_ref)}};

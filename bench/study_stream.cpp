@@ -18,18 +18,6 @@ namespace {
 using namespace fwvr::stream;
 constexpr double kBandwidthMbit = 10, kLatencyMs = 20;
 
-// A server thread for the duration of a measurement.
-template <typename Server>
-struct Running {
-  Server& server;
-  std::thread thread;
-  explicit Running(Server& s) : server(s), thread([&s] { s.run(); }) {}
-  ~Running() {
-    server.stop();
-    thread.join();
-  }
-};
-
 std::size_t wire_bytes(const std::vector<Bytes>& messages) {
   std::size_t n = 0;
   for (const auto& m : messages) n += m.size() + 4;  // + the length prefix
@@ -40,12 +28,9 @@ std::size_t wire_bytes(const std::vector<Bytes>& messages) {
 json stream_once(StreamClient& client, Device& device, const Request& request, Image& last) {
   json levels = json::array();
   StreamHeader h = client.fetch(request, device, [&](const StreamLevel& l) {
-    levels.push_back({{"level", l.level},
-                      {"arrived_ms", l.ms_since_request},
-                      {"shown_ms", l.ms_since_request + l.reconstruct_ms},
-                      {"reconstruct_ms", l.reconstruct_ms},
-                      {"bytes_so_far", l.bytes_so_far},
-                      {"chunk_bytes", l.chunk_bytes}});
+    levels.push_back({{"level", l.level}, {"arrived_ms", l.ms_since_request},
+                      {"shown_ms", l.ms_since_request + l.reconstruct_ms}, {"reconstruct_ms", l.reconstruct_ms},
+                      {"bytes_so_far", l.bytes_so_far}, {"chunk_bytes", l.chunk_bytes}});
     last = l.image;
   });
   return {{"levels", levels}, {"total_bytes", wire_bytes(client.last_messages())}, {"slice_size", h.slice_size}};
@@ -70,8 +55,9 @@ json bench_volume(Context& ctx, Device& client_device, const Volume& volume, int
   FwvrRenderer renderer(ctx.device, volume, {}, {"bspline4", levels});
   const ImageGeometry g = renderer.default_geometry();
   const View view = View::degrees(90, 166);
-  json r = {{"levels", levels}, {"wavelet", renderer.wavelet()}, {"width", g.width}, {"height", g.height},
-            {"pixel", g.pixel}, {"slice_size", renderer.slice_size(g)}, {"view_deg", view_json(view)}};
+  json r = geometry_json(g);
+  r.update({{"levels", levels}, {"wavelet", renderer.wavelet()}, {"slice_size", renderer.slice_size(g)},
+            {"view_deg", view_json(view)}});
   auto t0 = Clock::now();
   renderer.start(view, g);
   const Image exact = renderer.image(0);
@@ -92,19 +78,20 @@ json bench_volume(Context& ctx, Device& client_device, const Volume& volume, int
     for (std::size_t i = 1; i + 1 < messages.size(); ++i) rec.add(decode_chunk(messages[i], h));
     const Image img = rec.image();
     r["int16_blocking"].push_back(
-        {{"quant_block", block},
-         {"total_bytes", wire_bytes(messages)},
+        {{"quant_block", block}, {"total_bytes", wire_bytes(messages)},
          {"scheme", block == 0 ? "per row" : std::to_string(block) + "x" + std::to_string(block)},
-         {"rel_l2_vs_float32", rel_l2(img, exact)},
-         {"grey_linf", grey_stats(img, exact).grey_linf},
-         {"bound_l2", rec.int16_error_bound()},
-         {"l2_error", rel_l2(img, exact) * std::sqrt(norm)}});
+         {"rel_l2_vs_float32", rel_l2(img, exact)}, {"grey_linf", grey_stats(img, exact).grey_linf},
+         {"bound_l2", rec.int16_error_bound()}, {"l2_error", rel_l2(img, exact) * std::sqrt(norm)}});
   }
   StreamServerOptions so;
   so.bandwidth_mbit = kBandwidthMbit, so.latency_ms = kLatencyMs, so.log = [](const std::string&) {};
   {
     StreamServer server(renderer, nullptr, so);
-    Running<StreamServer> running(server);
+    std::jthread thread([&server] { server.run(); });
+    struct Stop {  // destroyed before the thread joins, also on an exception
+      StreamServer& server;
+      ~Stop() { server.stop(); }
+    } stop{server};
     StreamClient client("127.0.0.1", server.port());
     std::uint32_t id = 10;
     for (Element e : {Element::float32, Element::int16}) {

@@ -101,8 +101,7 @@ json bench_volume(Context& ctx, const std::string& name, const char* column, int
       best_s.add(*best);
       raw.push_back({{"view_deg", view_json(views[i])}, {"sequence_wall_ms", walls}});
     };
-    if (i % 2 == 0) one(np, best_np, all_np, raw_np), one(py, best_py, all_py, raw_py);
-    else one(py, best_py, all_py, raw_py), one(np, best_np, all_np, raw_np);
+    in_turn(i, [&] { one(np, best_np, all_np, raw_np); }, [&] { one(py, best_py, all_py, raw_py); });
     // Reference: the plain FVR frame of the same spectrum, grid and view, at the same moment.
     FrameTimes best_f;
     double best_wall = 1e300;
@@ -117,7 +116,7 @@ json bench_volume(Context& ctx, const std::string& name, const char* column, int
   }
   json v = volume_json(volume);
   v.update({{"name", name}, {"paper_column", column}, {"levels", levels}, {"views", views.size()}, {"repeats", repeats},
-            {"image", {{"width", geom.width}, {"height", geom.height}, {"pixel", geom.pixel}}},
+            {"image", geometry_json(geom)},
             {"slice_grid", np.slice_size(geom)}, {"preprocess", {{"total_ms", np.fvr().preprocess_times().total_ms}}},
             {"loadavg_during", {la0, load_average()}}, {"fvr_reference", {{"medians", fvr.medians()}}},
             {"schemes", {{"non_pyramidal", {{"medians", best_np.medians()}, {"medians_all_runs", all_np.medians()},
@@ -141,15 +140,13 @@ json error_table(Context& ctx, const Volume& volume, const std::string& name, in
       for (int k = M; k >= 0; --k) img[std::size_t(k)] = r.image(k);
       json rows = json::array();
       for (int k = M; k >= 1; --k) {
-        GreyStats g = grey_stats(img[std::size_t(k)], img[0]);
-        rows.push_back({{"level", k}, {"rel_l2", rel_l2(img[std::size_t(k)], img[0])}, {"grey_rms", g.grey_rms},
-                        {"grey_linf", g.grey_linf}, {"within5", g.within5}});
+        json row = grey_json(grey_stats(img[std::size_t(k)], img[0]));
+        row.update({{"level", k}, {"rel_l2", rel_l2(img[std::size_t(k)], img[0])}});
+        rows.push_back(row);
       }
-      out["rows"].push_back({{"levels", M},
-                             {"slice_grid", r.slice_size(geom)},
-                             {"coarsest_bins", r.slice_size(geom) >> M},
-                             {"level0_vs_fvr_rel_l2", rel_l2(img[0], r.fvr().render(view, geom))},
-                             {"per_level", rows}});
+      const int grid = r.slice_size(geom);
+      out["rows"].push_back({{"levels", M}, {"slice_grid", grid}, {"coarsest_bins", grid >> M}, {"per_level", rows},
+                             {"level0_vs_fvr_rel_l2", rel_l2(img[0], r.fvr().render(view, geom))}});
     } catch (const Error& e) {
       out["skipped"].push_back({{"levels", M}, {"reason", e.what()}});
     }
