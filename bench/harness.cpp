@@ -7,29 +7,16 @@
 #include <unistd.h>
 
 #include <algorithm>
-#include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <ctime>
-#include <filesystem>
-#include <fstream>
-#include <iostream>
-#include <sstream>
-
-#include "fwvr/error.hpp"
-#include "fwvr/io.hpp"
 
 namespace fwvr::bench {
 
-json study_fvr(Context&);
-json study_table1(Context&);
-json study_pareto(Context&);
-json study_peers(Context&);
-json study_compact(Context&);
-json study_interp(Context&);
-json study_scaling(Context&);
-json study_stability(Context&);
-json study_stream(Context&);
+// One function per study_*.cpp.
+json study_fvr(Context&), study_table1(Context&), study_pareto(Context&), study_peers(Context&),
+    study_compact(Context&), study_interp(Context&), study_scaling(Context&), study_stability(Context&),
+    study_stream(Context&);
 
 namespace {
 
@@ -48,8 +35,7 @@ const Study kStudies[] = {
     {"compact", "compact", 6, study_compact, "int16 spectrum error, memory per voxel, 512^3 timings"},
     {"interp", nullptr, 4, study_interp, "view interpolation (Algorithm 3): Figs. 3-5 and speed"},
     {"scaling", "scaling", 5, study_scaling, "preprocessing, frame time and memory vs N"},
-    {"stability", "stability", 5, study_stability,
-     "where the methods fail: padding, deapodisation, depth, grids, pole"},
+    {"stability", "stability", 5, study_stability, "where the methods fail: padding, deapodisation, depth, grid, pole"},
     {"stream", "stream", 7, study_stream, "progressive streaming over a throttled link vs the final image"},
 };
 
@@ -106,10 +92,7 @@ json result_header(const Study& s, const Options& o, const DeviceInfo& d) {
 
 Volume downsample2(const Volume& v) {
   Volume d;
-  for (int a = 0; a < 3; ++a) {
-    d.dims[a] = v.dims[a] / 2;
-    d.spacing[a] = v.spacing[a] * 2.0;
-  }
+  for (int a = 0; a < 3; ++a) d.dims[a] = v.dims[a] / 2, d.spacing[a] = v.spacing[a] * 2.0;
   d.source = v.source + " (2x2x2 block mean)";
   d.voxels.assign(d.count(), 0.0f);
 #pragma omp parallel for schedule(static)
@@ -153,9 +136,7 @@ int run(int argc, char** argv) {
   for (const auto& s : kStudies)
     if (o.study == s.name) study = &s;
   if (!study) fail(ErrorKind::Usage, "unknown study '" + o.study + "' (see --help)");
-  char exe[4096];
-  ssize_t len = readlink("/proc/self/exe", exe, sizeof exe - 1);
-  o.self = len > 0 ? std::string(exe, std::size_t(len)) : argv[0];
+  o.self = std::filesystem::read_symlink("/proc/self/exe").string();  // children rerun this very binary
   o.command = std::filesystem::path(argv[0]).filename().string();
   for (int i = 1; i < argc; ++i) o.command += std::string(" ") + argv[i];
 
@@ -166,11 +147,12 @@ int run(int argc, char** argv) {
     std::cout << study->run(ctx).dump() << "\n";
     return 0;
   }
-  std::cerr << "fwvr-bench " << study->name << ": device " << device.info().name << " (" << device.info().platform
-            << ")\n";
-  const json header = result_header(*study, o, device.info());  // before the study: the load at its start
+  const DeviceInfo& d = device.info();
+  std::cerr << "fwvr-bench " << study->name << ": device " << d.name << " (" << d.platform << ")\n";
+  const json header = result_header(*study, o, d);  // before the study: the load at its start
   json r = study->run(ctx);
   json outputs = study->stem ? json{{study->stem, r}} : r;
+  std::filesystem::create_directories(o.out_dir);
   for (auto& [stem, result] : outputs.items()) {
     json full = header;
     full["json_out"] = o.out_dir + "/" + stem + (o.quick ? "_quick" : "") + ".json";
@@ -196,10 +178,7 @@ Stats stats_of(std::vector<double> sample) {
     std::size_t hi = std::min(lo + 1, sample.size() - 1);
     return sample[lo] + (pos - double(lo)) * (sample[hi] - sample[lo]);
   };
-  s.median = at(0.5);
-  s.p90 = at(0.9);
-  s.min = sample.front();
-  s.max = sample.back();
+  s.median = at(0.5), s.p90 = at(0.9), s.min = sample.front(), s.max = sample.back();
   return s;
 }
 
@@ -272,19 +251,9 @@ std::string shell_quote(const std::string& s) {
 }
 
 ProcessRun run_process(const std::string& command, const std::string& log) {
-  ProcessRun r;
   auto t0 = Clock::now();
-  int rc = std::system((command + " >>" + shell_quote(log) + " 2>&1").c_str());
-  r.wall_ms = ms_since(t0);
-  r.status = rc == -1 ? -1 : (WIFEXITED(rc) ? WEXITSTATUS(rc) : 128 + WTERMSIG(rc));
-  return r;
-}
-
-void write_text_file(const std::string& path, const std::string& text) {
-  std::filesystem::path p(path);
-  if (p.has_parent_path()) std::filesystem::create_directories(p.parent_path());
-  if (!(std::ofstream(path + ".tmp", std::ios::binary) << text)) fail(ErrorKind::Other, path + ".tmp: cannot write");
-  std::filesystem::rename(path + ".tmp", p);  // whole or not at all: a reader never sees half a file
+  const int rc = std::system((command + " >>" + shell_quote(log) + " 2>&1").c_str());
+  return {rc == -1 ? -1 : (WIFEXITED(rc) ? WEXITSTATUS(rc) : 128 + WTERMSIG(rc)), ms_since(t0)};
 }
 
 const Volume* Context::cthead() {
@@ -326,7 +295,8 @@ Volume Context::phantom(const std::string& spec, Phantom* projector) {
   return v;
 }
 
-json Context::child(const std::string& args, bool time_rss) const {
+json Context::child(const std::string& what, int n, int views, bool time_rss) const {
+  const std::string args = what + " --n " + std::to_string(n) + " --views " + std::to_string(views);
   std::string cmd = shell_quote(opt.self) + " " + opt.study + " --child " + args;
   if (!opt.device.empty()) cmd += " --device " + shell_quote(opt.device);
   if (time_rss) cmd = "/usr/bin/time -f 'TIME_MAXRSS_KB=%M' " + cmd + " 2>&1";
@@ -350,11 +320,9 @@ json Context::child(const std::string& args, bool time_rss) const {
 int main(int argc, char** argv) {
   try {
     return fwvr::bench::run(argc, argv);
-  } catch (const fwvr::Error& e) {
-    std::cerr << "fwvr-bench: " << e.what() << "\n";
-    return e.exit_code();
   } catch (const std::exception& e) {
     std::cerr << "fwvr-bench: " << e.what() << "\n";
-    return 1;
+    const auto* error = dynamic_cast<const fwvr::Error*>(&e);  // usage and data errors have their own codes
+    return error ? error->exit_code() : 1;
   }
 }

@@ -5,20 +5,33 @@
 // shared measurement loops; it returns JSON, which the runner stamps with the machine,
 // build and load facts and writes to RESULTS/<stem>[_quick].json. Charts come from
 // bench/plots.py and the REPORT.md sections from bench/summarize.py, both reading that JSON.
+// It includes the whole public API and the standard headers the studies share, so a study
+// includes only harness.hpp (and fwvr/experimental/ headers it uses).
 #include <array>
 #include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
 #include <map>
 #include <optional>
+#include <sstream>
 #include <string>
 #include <vector>
 
 #include <nlohmann/json.hpp>
 
 #include "fwvr/device.hpp"
+#include "fwvr/error.hpp"
+#include "fwvr/fwvr.hpp"
 #include "fwvr/image.hpp"
+#include "fwvr/interp.hpp"
+#include "fwvr/io.hpp"
 #include "fwvr/metrics.hpp"
 #include "fwvr/phantom.hpp"
+#include "fwvr/raycast.hpp"
 #include "fwvr/render.hpp"
+#include "fwvr/stream.hpp"
 #include "fwvr/view.hpp"
 #include "fwvr/volume.hpp"
 
@@ -66,7 +79,6 @@ struct ProcessRun {
   double wall_ms = 0;
 };
 ProcessRun run_process(const std::string& command, const std::string& log);
-void write_text_file(const std::string& path, const std::string& text);
 
 // What one sweep of views measured: wall ms per view (after one untimed warm-up frame) and,
 // given reference images, the relative L2 error per view.
@@ -138,9 +150,9 @@ class Context {
   double load_ms = 0, downsample_ms = 0;
   // A phantom spec of the CLI ("phantom:gaussians:64"), its volume and exact projector.
   static Volume phantom(const std::string& spec, Phantom* projector = nullptr);
-  // Reruns this program as `STUDY --child ARGS` and returns the JSON line it printed;
+  // Reruns this program as `STUDY --child WHAT --n N --views V` and returns the JSON line it printed;
   // with `time_rss`, the peak RSS /usr/bin/time measured goes into "time_v_max_rss_bytes".
-  json child(const std::string& args, bool time_rss = false) const;
+  json child(const std::string& what, int n, int views, bool time_rss = false) const;
 
  private:
   std::optional<Volume> full_, half_;

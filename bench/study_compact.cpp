@@ -2,9 +2,6 @@
 // the CThead for several scale-block shapes, next to the interpolation error (es4 vs es8); the
 // crop and per-axis padding sizes; and resident bytes per voxel, peak RSS and timings of a 512^3
 // phantom, float32 and int16, each in a fresh child process (so their peaks do not mix).
-#include <iostream>
-
-#include "fwvr/render.hpp"
 #include "harness.hpp"
 
 namespace fwvr::bench {
@@ -95,9 +92,7 @@ json study_compact(Context& ctx) {
   if (const Volume* ct = ctx.quick() ? ctx.cthead_half() : ctx.cthead()) r["cthead"] = cthead_errors(ctx, *ct);
   else r["cthead"] = {{"skipped", ctx.cthead_missing()}};
   r["big"] = json::array();
-  for (const char* p : {"float32", "int16"})
-    r["big"].push_back(
-        ctx.child(std::string(p) + " --n " + std::to_string(n) + " --views " + std::to_string(views), true));
+  for (const char* p : {"float32", "int16"}) r["big"].push_back(ctx.child(p, n, views, true));
   return r;
 }
 

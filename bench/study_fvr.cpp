@@ -1,10 +1,7 @@
 // fvr (issue 2): per-stage timings of Fourier volume rendering on the CThead and its 2x
 // reduction, for every interpolation kernel and both inverse-FFT backends, and the device
 // slice kernel side by side with the library's C++ reference loop on the same spectrum.
-#include <iostream>
-
 #include "fwvr/experimental/slice_stage.hpp"
-#include "fwvr/render.hpp"
 #include "harness.hpp"
 
 namespace fwvr::bench {

@@ -4,12 +4,6 @@
 // φ = 45° through the poles): grey L∞, RMS and within-5 per view; at the worst view the
 // cumulative histogram and the difference image (.npy in $TMPDIR/fwvr-interp-diff); and the
 // frame times (native, full size) beside direct FWVR's.
-#include <filesystem>
-#include <iostream>
-
-#include "fwvr/fwvr.hpp"
-#include "fwvr/interp.hpp"
-#include "fwvr/io.hpp"
 #include "harness.hpp"
 
 namespace fwvr::bench {

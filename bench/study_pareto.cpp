@@ -2,10 +2,6 @@
 // kernel x zero padding x deapodisation on/off and the ray caster (trilinear/cubic, three
 // steps): median frame time over a spiral of views and the worst and median relative L2 error
 // against the analytic projection. The Pareto front is marked by bench/summarize.py.
-#include <iostream>
-
-#include "fwvr/raycast.hpp"
-#include "fwvr/render.hpp"
 #include "harness.hpp"
 
 namespace fwvr::bench {

@@ -9,15 +9,7 @@
 // A peer that is not installed is reported as skipped, never faked.
 #include <unistd.h>
 
-#include <cmath>
-#include <filesystem>
-#include <fstream>
-#include <iostream>
-#include <sstream>
-
 #include "fwvr/experimental/slice_stage.hpp"
-#include "fwvr/raycast.hpp"
-#include "fwvr/render.hpp"
 #include "harness.hpp"
 
 namespace fwvr::bench {

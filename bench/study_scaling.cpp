@@ -5,12 +5,6 @@
 // freed heap of another: RSS values are deltas from the child's VmRSS after sampling the phantom
 // and opening the device, peaks from VmHWM reset through /proc/self/clear_refs. The growth
 // exponents are fitted by bench/summarize.py (scaling_series) from these runs.
-#include <fstream>
-#include <iostream>
-
-#include "fwvr/fwvr.hpp"
-#include "fwvr/interp.hpp"
-#include "fwvr/raycast.hpp"
 #include "harness.hpp"
 
 namespace fwvr::bench {
@@ -109,7 +103,7 @@ json study_scaling(Context& ctx) {
     std::cerr << "  N = " << n << "\n";
     const int ray_views = n <= 128 ? std::min(views, 3) : n <= 256 ? std::min(views, 2) : 1;
     for (auto [group, v] : {std::pair{"spectral", views}, {"raycast", ray_views}}) {
-      json j = ctx.child(std::string(group) + " --n " + std::to_string(n) + " --views " + std::to_string(v));
+      json j = ctx.child(group, n, v);
       j.update({{"n", n}, {"group", group}});
       runs.push_back(j);
     }

@@ -6,12 +6,6 @@
 //   depth    M too deep: the library's refusal, and the error of the deepest allowed level;
 //   grid     coarse angle grids: bilinear view interpolation error vs Δ;
 //   pole     views with θ < Δθ: pole refinement 1 (the paper's regular grid) vs 2.
-#include <cmath>
-#include <iostream>
-
-#include "fwvr/error.hpp"
-#include "fwvr/fwvr.hpp"
-#include "fwvr/interp.hpp"
 #include "harness.hpp"
 
 namespace fwvr::bench {
@@ -29,13 +23,9 @@ std::vector<char> shadow_mask(const Volume& vol, const View& view, const ImageGe
       for (int a = 0; a < 3 && hit; ++a) {
         const double h = (double(vol.dims[a]) / 2.0 + 1.0) * vol.spacing[a];
         const double s = g.column_offset(c) * u[a] + g.row_offset(r) * v[a];
-        if (std::fabs(d[a]) < 1e-12) {
-          hit = std::fabs(s) <= h;
-        } else {
-          tmin = std::max(tmin, std::min((-h - s) / d[a], (h - s) / d[a]));
-          tmax = std::min(tmax, std::max((-h - s) / d[a], (h - s) / d[a]));
-          hit = tmin <= tmax;
-        }
+        const double t0 = (-h - s) / d[a], t1 = (h - s) / d[a];  // the ray's entry and exit of the slab
+        if (std::fabs(d[a]) < 1e-12) hit = std::fabs(s) <= h;
+        else tmin = std::max(tmin, std::min(t0, t1)), tmax = std::min(tmax, std::max(t0, t1)), hit = tmin <= tmax;
       }
       mask[std::size_t(r) * std::size_t(g.width) + std::size_t(c)] = hit;
     }
@@ -149,22 +139,20 @@ json study_dishing(Context& ctx) {
   // plane, where an interpolating kernel returns the samples unchanged along that axis, so the
   // deapodisation over-corrects there.
   const View oblique = View::degrees(55, 30), aligned = View::degrees(0, 0);
-  struct Profile {
+  auto profile_of = [&](const Image& img) {
     json ratio = json::array();
     double centre = 0, edge = 0, worst = 0;
-  };
-  auto profile_of = [&](const Image& img) {
-    Profile p;
     int nc = 0, ne = 0;
     for (int c = 0; c < g.width; ++c) {
       const double s = std::fabs(pos[std::size_t(c)]), q = img.at(row, c) / exact[std::size_t(c)];
-      p.ratio.push_back(s <= radius ? json(q) : json(nullptr));
-      if (s <= 0.75 * radius) p.worst = std::max(p.worst, std::fabs(q - 1.0));
-      if (s <= 2.0) p.centre += q, ++nc;
-      if (s >= 0.6 * radius && s <= 0.75 * radius) p.edge += q, ++ne;
+      ratio.push_back(s <= radius ? json(q) : json(nullptr));
+      if (s <= 0.75 * radius) worst = std::max(worst, std::fabs(q - 1.0));
+      if (s <= 2.0) centre += q, ++nc;
+      if (s >= 0.6 * radius && s <= 0.75 * radius) edge += q, ++ne;
     }
-    p.centre /= nc, p.edge /= ne;
-    return p;
+    centre /= nc, edge /= ne;
+    return json{{"ratio", ratio}, {"centre_ratio", centre}, {"edge_ratio", edge}, {"dishing", 1.0 - edge / centre},
+                {"max_deviation", worst}};
   };
   json j = {{"volume", vol.source}, {"n", n}, {"radius", radius}, {"view", view_json(oblique)},
             {"aligned_view", view_json(aligned)}, {"pad", 0.2}, {"row", row}, {"position", pos}, {"exact", exact},
@@ -173,11 +161,10 @@ json study_dishing(Context& ctx) {
                                    : std::vector<const char*>{"trilinear", "keys", "bspline3", "es4"})
     for (bool deap : {true, false}) {
       FvrRenderer r(ctx.device, vol, spectrum_options(k, 0.2, deap));
-      Profile p = profile_of(r.render(oblique, g)), q = profile_of(r.render(aligned, g));
-      j["runs"].push_back({{"interp", k}, {"deapodize", deap}, {"ratio", p.ratio}, {"centre_ratio", p.centre},
-                           {"edge_ratio", p.edge}, {"dishing", 1.0 - p.edge / p.centre}, {"max_deviation", p.worst},
-                           {"aligned", {{"centre_ratio", q.centre}, {"edge_ratio", q.edge},
-                                        {"dishing", 1.0 - q.edge / q.centre}, {"max_deviation", q.worst}}}});
+      json run = profile_of(r.render(oblique, g)), on_axis = profile_of(r.render(aligned, g));
+      on_axis.erase("ratio");
+      run.update({{"interp", k}, {"deapodize", deap}, {"aligned", on_axis}});
+      j["runs"].push_back(run);
     }
   return j;
 }
@@ -227,15 +214,11 @@ json errors_over(ViewStack& stack, const std::vector<View>& views, const std::ve
 
 // Grid and pole: bilinear view interpolation against direct FWVR at level M (full size).
 json study_interp(Context& ctx) {
-  Volume vol;
-  std::string name;
-  if (!ctx.quick() && ctx.cthead()) {
-    vol = *ctx.cthead_half(), name = "CThead 2x2x2 block mean (128x128x56, spacing 2:2:4)";
-  } else {
-    const int n = ctx.quick() ? 64 : 128;
-    vol = Context::phantom("phantom:shepp-logan:" + std::to_string(n));
-    name = "phantom:shepp-logan:" + std::to_string(n) + (ctx.quick() ? " (quick mode)" : " (CThead not found)");
-  }
+  const bool head = !ctx.quick() && ctx.cthead();
+  const std::string spec = "phantom:shepp-logan:" + std::to_string(ctx.quick() ? 64 : 128);
+  const Volume vol = head ? *ctx.cthead_half() : Context::phantom(spec);
+  const std::string name = head ? "CThead 2x2x2 block mean (128x128x56, spacing 2:2:4)"
+                                : spec + (ctx.quick() ? " (quick mode)" : " (CThead not found)");
   FwvrRenderer fw(ctx.device, vol, {}, WaveletOptions{"bspline4", 0});
   const int M = fw.levels();
   const ImageGeometry g = fw.default_geometry();
@@ -263,15 +246,12 @@ json study_interp(Context& ctx) {
                 {"equator", errors_over(stack, equator, equator_ref)}};
   };
   {
-    StackOptions so;
-    so.dtheta_deg = so.dphi_deg = 10.0, so.pole_refine = 1;
-    ViewStack stack = ViewStack::build(fw, vol, g, so);
+    ViewStack stack = ViewStack::build(fw, vol, g, StackOptions{10.0, 10.0, 1});
     pole_j["runs"].push_back(pole_run(stack, 1));
   }
   // Increments must divide 90° (ViewStack refuses others): 22.5° stands in for 20°.
   for (double delta : ctx.quick() ? std::vector<double>{10, 30} : std::vector<double>{5, 10, 15, 22.5, 30}) {
-    StackOptions so;
-    so.dtheta_deg = so.dphi_deg = delta;
+    const StackOptions so{delta, delta};
     auto t0 = Clock::now();
     try {
       ViewStack stack = ViewStack::build(fw, vol, g, so);

@@ -3,14 +3,10 @@
 // bytes per level, for float32 and int16 coefficients, against sending the final image
 // uncompressed (W x H float32 through the same link); and the int16 scale blocking.
 #include <cstring>
-#include <iostream>
 #include <thread>
 
-#include "fwvr/error.hpp"
-#include "fwvr/fwvr.hpp"
-#include "fwvr/stream.hpp"
-#include "harness.hpp"
 #include "fwvr/experimental/frame_link.hpp"
+#include "harness.hpp"
 
 namespace fwvr::bench {
 namespace {

@@ -81,7 +81,8 @@ json bench_volume(Context& ctx, const std::string& name, const char* column, int
   const ImageGeometry geom = np.default_geometry();
   run_sequence(np, kWarmupView, geom), run_sequence(py, kWarmupView, geom);
   const int repeats = 3;
-  SchemeSamples best_np, best_py, all_np, all_py, fvr;
+  SchemeSamples best_np, best_py, all_np, all_py;
+  NamedSamples fvr;
   json raw_np = json::array(), raw_py = json::array();
   const auto views = view_list(ctx.quick());
   auto la0 = load_average();
@@ -111,18 +112,19 @@ json bench_volume(Context& ctx, const std::string& name, const char* column, int
       np.fvr().render(views[i], geom, &f);
       if (double w = ms_since(t0); w < best_wall) best_wall = w, best_f = f;
     }
-    fvr.s["slice"].push_back(best_f.slice_ms), fvr.s["tables"].push_back(best_f.tables_ms);
-    fvr.s["ifft"].push_back(best_f.ifft_ms + best_f.crop_ms), fvr.s["wall"].push_back(best_wall);
+    fvr["slice"].push_back(best_f.slice_ms), fvr["tables"].push_back(best_f.tables_ms);
+    fvr["ifft"].push_back(best_f.ifft_ms + best_f.crop_ms), fvr["wall"].push_back(best_wall);
   }
+  auto scheme = [](const SchemeSamples& best, const SchemeSamples& all, const json& raw) {
+    return json{{"medians", best.medians()}, {"medians_all_runs", all.medians()}, {"per_view", raw}};
+  };
   json v = volume_json(volume);
   v.update({{"name", name}, {"paper_column", column}, {"levels", levels}, {"views", views.size()}, {"repeats", repeats},
-            {"image", geometry_json(geom)},
-            {"slice_grid", np.slice_size(geom)}, {"preprocess", {{"total_ms", np.fvr().preprocess_times().total_ms}}},
-            {"loadavg_during", {la0, load_average()}}, {"fvr_reference", {{"medians", fvr.medians()}}},
-            {"schemes", {{"non_pyramidal", {{"medians", best_np.medians()}, {"medians_all_runs", all_np.medians()},
-                                            {"per_view", raw_np}}},
-                         {"pyramidal", {{"medians", best_py.medians()}, {"medians_all_runs", all_py.medians()},
-                                        {"per_view", raw_py}}}}}});
+            {"image", geometry_json(geom)}, {"slice_grid", np.slice_size(geom)},
+            {"preprocess", {{"total_ms", np.fvr().preprocess_times().total_ms}}},
+            {"loadavg_during", {la0, load_average()}}, {"fvr_reference", {{"medians", stats_json(fvr)}}},
+            {"schemes", {{"non_pyramidal", scheme(best_np, all_np, raw_np)},
+                         {"pyramidal", scheme(best_py, all_py, raw_py)}}}});
   return v;
 }
 
@@ -163,12 +165,9 @@ json study_table1(Context& ctx) {
             {"skipped", json::array()}, {"volumes", json::array()}};
   if (ctx.lacks_cthead(r)) return r;
   r["volumes"].push_back(bench_volume(ctx, "cthead-128x128x56", "small", 2, *ctx.cthead_half()));
-  if (ctx.quick()) {
-    r["errors"] = error_table(ctx, *ctx.cthead_half(), "cthead-128x128x56", 3);
-  } else {
-    r["volumes"].push_back(bench_volume(ctx, "cthead-256x256x113", "large", 3, *ctx.cthead()));
-    r["errors"] = error_table(ctx, *ctx.cthead(), "cthead-256x256x113", 5);
-  }
+  if (!ctx.quick()) r["volumes"].push_back(bench_volume(ctx, "cthead-256x256x113", "large", 3, *ctx.cthead()));
+  r["errors"] = ctx.quick() ? error_table(ctx, *ctx.cthead_half(), "cthead-128x128x56", 3)
+                            : error_table(ctx, *ctx.cthead(), "cthead-256x256x113", 5);
   return r;
 }
 
