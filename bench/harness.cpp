@@ -6,7 +6,6 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
-#include <algorithm>
 #include <cstdio>
 #include <cstring>
 #include <ctime>
@@ -206,12 +205,6 @@ SpectrumOptions spectrum_options(const std::string& interp, double pad, bool dea
   SpectrumOptions s;
   s.interp = parse_interp(interp), s.pad = pad, s.deapodize = deapodize;
   return s;
-}
-
-std::vector<Image> projections(const Phantom& ph, const std::vector<View>& views, const ImageGeometry& g) {
-  std::vector<Image> out;
-  for (const View& v : views) out.push_back(ph.project(v, g));
-  return out;
 }
 
 json view_json(const View& v) { return {v.theta * kDeg, v.phi * kDeg}; }

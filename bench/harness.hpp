@@ -1,12 +1,11 @@
 #pragma once
-// The benchmark harness: one program, `fwvr-bench STUDY [options]`, in the CLBlast sense.
-// A study (one table row in harness.cpp) gets a Context: the parsed common options, the
-// device, the cases it measures on (the CThead and its 2x reduction, phantoms) and the
-// shared measurement loops; it returns JSON, which the runner stamps with the machine,
-// build and load facts and writes to RESULTS/<stem>[_quick].json. Charts come from
-// bench/plots.py and the REPORT.md sections from bench/summarize.py, both reading that JSON.
-// It includes the whole public API and the standard headers the studies share, so a study
-// includes only harness.hpp (and fwvr/experimental/ headers it uses).
+// The benchmark harness: one program, `fwvr-bench STUDY [options]`, in the CLBlast sense. A study (one table row in
+// harness.cpp) gets a Context: the parsed common options, the device, the cases it measures on (the CThead and its 2x
+// reduction, phantoms) and the shared measurement loops; it returns JSON, which the runner stamps with the machine,
+// build and load facts and writes to RESULTS/<stem>[_quick].json. Charts come from bench/plots.py and the REPORT.md
+// sections from bench/summarize.py, both reading that JSON. It includes the whole public API and the standard headers
+// the studies share, so a study includes only harness.hpp (and fwvr/experimental/ headers it uses).
+#include <algorithm>
 #include <array>
 #include <chrono>
 #include <cmath>
@@ -57,6 +56,10 @@ inline json stats_json(const std::vector<double>& sample) { return to_json(stats
 // Named samples (a stage's name -> its ms per run), each reported as its Stats.
 using NamedSamples = std::map<std::string, std::vector<double>>;
 json stats_json(const NamedSamples& samples);
+// One run's stages (the library's stage_times() of a timing struct) added to their samples.
+inline void add(NamedSamples& samples, const StageTimes& run) {
+  for (const auto& [stage, ms] : run) samples[stage].push_back(ms);
+}
 
 // n views spread over the whole sphere (Fibonacci spiral): axis-aligned and oblique slices alike.
 std::vector<View> spiral_views(int n);
@@ -67,8 +70,6 @@ json geometry_json(const ImageGeometry& g);  // {width, height, pixel}
 json grey_json(const GreyStats& g);          // {grey_rms, grey_linf, within5}
 // A study's spectrum: kernel, zero padding, deapodisation; the rest at the library defaults.
 SpectrumOptions spectrum_options(const std::string& interp, double pad = 0.2, bool deapodize = true);
-// The exact projections of a phantom at the views.
-std::vector<Image> projections(const Phantom& ph, const std::vector<View>& views, const ImageGeometry& g);
 // VmRSS:, VmHWM:, ... of this process from /proc/self/status, in bytes (0 if unavailable).
 std::size_t proc_status_bytes(const char* key);
 std::array<double, 3> load_average();
@@ -124,6 +125,8 @@ struct ErrorSeries {
     rel_l2.push_back(fwvr::rel_l2(img, ref)), grey_rms.push_back(g.grey_rms), grey_linf.push_back(g.grey_linf);
     within5.push_back(g.within5);
   }
+  // The view of least within-5 (the first of them).
+  std::size_t worst() const { return std::size_t(std::min_element(within5.begin(), within5.end()) - within5.begin()); }
 };
 
 struct Options {
@@ -165,7 +168,11 @@ struct PhantomCase {
   Phantom projector;
   Volume volume = Context::phantom(kSpec, &projector);
   ImageGeometry geom = default_image_geometry(volume.dims, volume.spacing);
-  std::vector<Image> exact(const std::vector<View>& views) const { return projections(projector, views, geom); }
+  std::vector<Image> exact(const std::vector<View>& views) const {
+    std::vector<Image> out;
+    for (const View& v : views) out.push_back(projector.project(v, geom));
+    return out;
+  }
 };
 
 }  // namespace fwvr::bench

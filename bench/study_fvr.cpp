@@ -10,18 +10,11 @@ namespace {
 // The paper's zero padding, deapodised (the library default).
 SpectrumOptions options_for(Interp interp) { return spectrum_options(interp_name(interp)); }
 
-// halo_ms is not a stage: the halo is part of the column stage.
-void add(NamedSamples& prep, const PreprocessTimes& t) {
-  for (auto [stage, ms] : {std::pair{"weight_pad_ms", t.weight_pad_ms}, {"fft3d_ms", t.fft3d_ms},
-                           {"upload_ms", t.upload_ms}, {"total_ms", t.total_ms}})
-    prep[stage].push_back(ms);
-}
-
 // Frames through the public API: preprocessing once, one warm-up frame, then the views.
 json measure_frames(Device& device, const Volume& volume, Interp interp, FftBackend fft, const std::vector<View>& views,
                     NamedSamples& prep) {
   FvrRenderer renderer(device, volume, options_for(interp), fft);
-  add(prep, renderer.preprocess_times());
+  add(prep, stage_times(renderer.preprocess_times()));
   ImageGeometry geom = renderer.default_geometry();
   auto tw = Clock::now();
   renderer.render(kWarmupView, geom);
@@ -30,16 +23,13 @@ json measure_frames(Device& device, const Volume& volume, Interp interp, FftBack
   for (const View& v : views) {
     FrameTimes t;
     renderer.render(v, geom, &t);
-    for (auto [stage, ms] : {std::pair{"tables_ms", t.tables_ms}, {"slice_ms", t.slice_ms}, {"ifft_ms", t.ifft_ms},
-                             {"crop_ms", t.crop_ms}, {"total_ms", t.total_ms}})
-      frame[stage].push_back(ms);
+    add(frame, stage_times(t));
   }
   const auto& sg = renderer.spectrum();
   json image = geometry_json(geom);
   image["fft_size"] = renderer.plan_info(geom).fft_size;
-  return {{"interp", interp_name(interp)}, {"fft", fft_backend_name(renderer.fft_backend())},
+  return {{"interp", interp_name(interp)}, {"fft", fft_backend_name(renderer.fft_backend())}, {"image", image},
           {"taps", interp_width(interp) * interp_width(interp) * interp_width(interp)}, {"warmup_frame_ms", warmup_ms},
-          {"image", image},
           {"spectrum", {{"box", sg.box}, {"padded", sg.padded}, {"stored", sg.stored}, {"halo", sg.halo},
                         {"device_mib", double(sg.device_bytes()) / (1024.0 * 1024.0)}}},
           {"frame", stats_json(frame)}};
@@ -54,15 +44,14 @@ double max_rel_diff(const std::vector<std::complex<float>>& a, const std::vector
   return peak > 0 ? diff / peak : diff;
 }
 
-// The device kernel against the C++ loop, interleaved view by view so that load drift hits
-// both alike. Per view and path: one untimed run (threads awake, caches hot, as frames run
-// back to back in a render loop; on 2 shared cores a cold start costs a scheduler slice to
-// whichever side wakes its threads last), then the best of `repeats` (another job
+// The device kernel against the C++ loop, interleaved view by view so that load drift hits both alike. Per view and
+// path: one untimed run (threads awake, caches hot, as frames run back to back in a render loop; on 2 shared cores a
+// cold start costs a scheduler slice to whichever side wakes its threads last), then the best of `repeats` (another job
 // preempting a thread is noise about the machine, not the code); the order alternates.
 json compare_slice(Device& device, const Volume& volume, Interp interp, const ImageGeometry& geom,
                    const std::vector<View>& views, int repeats, NamedSamples& prep) {
   experimental::SliceStage stage(device, volume, options_for(interp));
-  add(prep, stage.preprocess_times());
+  add(prep, stage_times(stage.preprocess_times()));
   stage.run_device(kWarmupView, geom);
   stage.run_reference(kWarmupView, geom);
   std::vector<double> cl_ms, cl_wall_ms, host_ms, ratios;
@@ -110,7 +99,7 @@ json bench_volume(Context& ctx, const std::string& name, const Volume& volume) {
     ImageGeometry geom{cfg["image"]["width"], cfg["image"]["height"], cfg["image"]["pixel"]};
     compares.push_back(compare_slice(ctx.device, volume, interp, geom, views, 3, prep));
     while (prep["total_ms"].size() < (ctx.quick() ? 2u : 3u))  // the median of preprocessing rests on 3 builds
-      add(prep, experimental::SliceStage(ctx.device, volume, options_for(interp)).preprocess_times());
+      add(prep, stage_times(experimental::SliceStage(ctx.device, volume, options_for(interp)).preprocess_times()));
     std::vector<json> per_fft{cfg};
     // clFFT bakes plans for seconds when PoCL's cache is cold: full mode only.
     if (interp == Interp::bspline3 && !ctx.quick()) {

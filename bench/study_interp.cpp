@@ -1,9 +1,8 @@
-// interp (issue 4): Algorithm 3 (view interpolation) against direct FWVR, the paper's Figs. 3-5,
-// on the CThead at M = 3 and its 2x reduction at M = 2. For each stack (Δθ, Δφ, pole refinement
-// K, whole sphere or the paper's hemisphere) and scheme, over two sweeps (θ = 90° around φ, and
-// φ = 45° through the poles): grey L∞, RMS and within-5 per view; at the worst view the
-// cumulative histogram and the difference image (.npy in $TMPDIR/fwvr-interp-diff); and the
-// frame times (native, full size) beside direct FWVR's.
+// interp (issue 4): Algorithm 3 (view interpolation) against direct FWVR, the paper's Figs. 3-5, on the CThead at M = 3
+// and its 2x reduction at M = 2. For each stack (Δθ, Δφ, pole refinement K, whole sphere or the paper's hemisphere) and
+// scheme, over two sweeps (θ = 90° around φ, and φ = 45° through the poles): grey L∞, RMS and within-5 per view; at the
+// worst view the cumulative histogram and the difference image (.npy in $TMPDIR/fwvr-interp-diff); and the frame times
+// (native, full size) beside direct FWVR's.
 #include "harness.hpp"
 
 namespace fwvr::bench {
@@ -64,27 +63,20 @@ json run_dataset(Context& ctx, const std::string& name, const Volume& volume, in
       std::vector<double> full_ms;
       for (std::size_t k = 0; k < sweeps.size(); ++k) {
         const auto& [sweep_name, views] = sweeps[k];
-        std::vector<double> linf, rms, w5;
-        std::size_t worst = 0;
-        GreyStats worst_stats;
-        Image worst_image;
+        ErrorSeries e;
         for (std::size_t i = 0; i < views.size(); ++i) {
           InterpTimes t;
-          Image im = stack.render(views[i], false, scheme, &t);
+          e.add(stack.render(views[i], false, scheme, &t), exact[k][i]);
           full_ms.push_back(t.total_ms);
-          GreyStats gs = grey_stats(im, exact[k][i]);
-          linf.push_back(gs.grey_linf), rms.push_back(gs.grey_rms), w5.push_back(gs.within5);
-          if (i == 0 || gs.within5 < worst_stats.within5) {
-            worst = i;
-            worst_stats = gs;
-            worst_image = std::move(im);
-          }
         }
+        const std::size_t worst = e.worst();
+        const Image worst_image = stack.render(views[worst], false, scheme);  // untimed: the same image again
+        const GreyStats worst_stats = grey_stats(worst_image, exact[k][worst]);  // and its cumulative histogram
         const std::string npy =
             diff_dir + "/" + name + "_" + c.label + "_" + view_scheme_name(scheme) + "_" + sweep_name + ".npy";
         write_npy(npy, grey_difference(worst_image, exact[k][worst]));
-        run[sweep_name] = {{"grey_linf", linf}, {"grey_rms", rms}, {"within5", w5},
-                           {"max_grey_linf", stats_of(linf).max}, {"max_grey_rms", stats_of(rms).max},
+        run[sweep_name] = {{"grey_linf", e.grey_linf}, {"grey_rms", e.grey_rms}, {"within5", e.within5},
+                           {"max_grey_linf", stats_of(e.grey_linf).max}, {"max_grey_rms", stats_of(e.grey_rms).max},
                            {"worst_view_deg", view_json(views[worst])}, {"worst_within5", worst_stats.within5},
                            {"worst_grey_linf", worst_stats.grey_linf}, {"worst_grey_rms", worst_stats.grey_rms},
                            {"worst_cumulative", worst_stats.cumulative}, {"worst_difference_npy", npy}};
@@ -117,9 +109,8 @@ json run_dataset(Context& ctx, const std::string& name, const Volume& volume, in
 json study_interp(Context& ctx) {
   if (!ctx.cthead()) return {{"interp_cthead_M3", {{"skipped", ctx.cthead_missing()}}}};
   const ViewScheme bl = ViewScheme::bilinear, cr = ViewScheme::cubic;
-  // d10 / d5: the default whole-sphere stacks (K = 2); d10-hemisphere: the paper's layout
-  // (mirrored beyond 90°); d10-K1: the paper's regular grid at the pole; d10x5: what finer
-  // azimuths alone buy on the φ sweep, against memory.
+  // d10 / d5: the default whole-sphere stacks (K = 2); d10-hemisphere: the paper's layout (mirrored beyond 90°);
+  // d10-K1: the paper's regular grid at the pole; d10x5: what finer azimuths alone buy on the φ sweep, against memory.
   if (ctx.quick())  // 7° view steps: off the 10° nodes
     return {{"interp_cthead128_M2", run_dataset(ctx, "cthead128", *ctx.cthead_half(), 2,
                                                 {{"d10", 10, 10, 2, false, {bl}, true}}, 7.0)}};

@@ -8,6 +8,7 @@
 //     slice kernels, against their time and error.
 // A peer that is not installed is reported as skipped, never faked.
 #include <unistd.h>
+#include <bit>
 
 #include "fwvr/experimental/slice_stage.hpp"
 #include "harness.hpp"
@@ -62,11 +63,8 @@ Image read_pfm(const std::string& path) {
   if (magic != "Pf" || w <= 0 || h <= 0) throw std::runtime_error(path + ": not a grey PFM");
   Image img(w, h);
   f.read(reinterpret_cast<char*>(img.pixels.data()), std::streamsize(img.pixels.size() * sizeof(float)));
-  if (scale > 0)
-    for (float& p : img.pixels) {
-      auto* b = reinterpret_cast<unsigned char*>(&p);
-      std::swap(b[0], b[3]), std::swap(b[1], b[2]);
-    }
+  if (scale > 0)  // big-endian
+    for (float& p : img.pixels) p = std::bit_cast<float>(__builtin_bswap32(std::bit_cast<std::uint32_t>(p)));
   return img;
 }
 
@@ -74,9 +72,7 @@ Image read_pfm(const std::string& path) {
 // isocentre, `-P none` (output Σ value × cm), `-i exact` (Siddon).
 std::string plastimatch_command(const std::string& mha, const std::string& prefix, const View& view,
                                 const ImageGeometry& g) {
-  auto vec = [](const Vec3& a) {
-    return std::to_string(a[0]) + " " + std::to_string(a[1]) + " " + std::to_string(a[2]);
-  };
+  auto vec = [](Vec3 a) { return std::to_string(a[0]) + " " + std::to_string(a[1]) + " " + std::to_string(a[2]); };
   const Vec3 d = view.direction(), v = view.v();
   const double mag = kSid / kSad;
   std::ostringstream c;
@@ -88,9 +84,8 @@ std::string plastimatch_command(const std::string& mha, const std::string& prefi
   return c.str();
 }
 
-// How images agree with their references, worst over the views (largest errors, smallest
-// within-5): rel L2 of the whole image and of its middle half, grey metrics, and the median
-// least-squares scale image / reference.
+// How images agree with their references, worst over the views (largest errors, smallest within-5): rel L2 of the whole
+// image and of its middle half, grey metrics, and the median least-squares scale image / reference.
 json worst_of(const std::vector<Image>& images, const std::vector<Image>& refs) {
   ErrorSeries e;
   std::vector<double> centre, scales;
@@ -122,10 +117,9 @@ json phantom_part(Context& ctx) {
     p["fvr"].push_back({{"label", s->label}, {"interp", s->interp}, {"pad", s->pad}, {"deapodize", s->deapodize},
                         {"ms", w.timing()}, {"rel_l2_worst", w.worst()}, {"rel_l2_median", w.median_error()}});
   }
-  const std::vector<std::pair<bool, double>> casts =
-      ctx.quick() ? std::vector<std::pair<bool, double>>{{false, 0.5}, {true, 1.0}}
-                  : std::vector<std::pair<bool, double>>{{false, 1.0}, {false, 0.5}, {false, 0.25},
-                                                         {true, 2.0},  {true, 1.0},  {true, 0.5}};
+  std::vector<std::pair<bool, double>> casts = {{false, 1.0}, {false, 0.5}, {false, 0.25}, {true, 2.0}, {true, 1.0},
+                                                {true, 0.5}};  // (cubic, step in voxels)
+  if (ctx.quick()) casts = {{false, 0.5}, {true, 1.0}};
   for (auto [cubic, step] : casts) {
     RayCaster rc(ctx.device, ph.volume, RaycastOptions{step, cubic});
     ViewSweep w = sweep_of(rc, views, ph.geom, &exact);
@@ -166,12 +160,8 @@ json cthead_part(Context& ctx, const Volume& vol, const json& phantom, const std
   fvr.render(kWarmupView, geom);
   std::vector<Image> fvr_img, ref_img;
   for (const auto& v : views) fvr_img.push_back(time_fvr(v));
-  {
-    FvrRenderer r(ctx.device, vol, kAccurate.options());
-    for (const auto& v : views) ref_img.push_back(r.render(v, geom));
-  }
-  // The ray caster the phantom chose for the default FVR, its step scaled from voxels to the
-  // CThead's smallest spacing.
+  for (FvrRenderer r(ctx.device, vol, kAccurate.options()); const auto& v : views) ref_img.push_back(r.render(v, geom));
+  // The ray caster the phantom chose for the default FVR, its step scaled from voxels to the CThead's smallest spacing.
   const json& match = phantom["fvr"][0]["raycast_match"];
   const double step = match["step_voxels"].get<double>() * *std::min_element(vol.spacing.begin(), vol.spacing.end());
   RayCaster rc(ctx.device, vol, RaycastOptions{step, match["sampling"] == "cubic"});

@@ -1,9 +1,8 @@
-// scaling (issue 5): how preprocessing, frame time and memory grow with the volume size N for
-// every method (FVR, FWVR at level 0 full size and native level M, view interpolation native and
-// full size, the ray caster) on the Gaussian-blob phantom N^3, N = 64 ... 512. Every (N, method
-// group) runs in a fresh child process, so the peak RSS of one measurement is not hidden by the
-// freed heap of another: RSS values are deltas from the child's VmRSS after sampling the phantom
-// and opening the device, peaks from VmHWM reset through /proc/self/clear_refs. The growth
+// scaling (issue 5): how preprocessing, frame time and memory grow with the volume size N for every method (FVR, FWVR
+// at level 0 full size and native level M, view interpolation native and full size, the ray caster) on the
+// Gaussian-blob phantom N^3, N = 64 ... 512. Every (N, method group) runs in a fresh child process, so the peak RSS of
+// one measurement is not hidden by the freed heap of another: RSS values are deltas from the child's VmRSS after
+// sampling the phantom and opening the device, peaks from VmHWM reset through /proc/self/clear_refs. The growth
 // exponents are fitted by bench/summarize.py (scaling_series) from these runs.
 #include "harness.hpp"
 
@@ -50,16 +49,13 @@ json child_spectral(Context& ctx, const Volume& vol, const Phantom& ph, const st
             {"preprocess", {{"planes_ms", pt.weight_pad_ms}, {"columns_ms", pt.fft3d_ms}, {"upload_ms", pt.upload_ms}}},
             {"peak_preprocess_bytes", base.delta("VmHWM:")}, {"resident_after_preprocess_bytes", base.delta("VmRSS:")},
             {"padded", fw.fvr().spectrum().padded}, {"levels", M}, {"slice_size", fw.slice_size(g)}});
-  // The native level-M image is centred on level-0 pixel (2^M r, 2^M c), not on its own grid
-  // centre: no error for it.
+  // The native level-M image is centred on level-0 pixel (2^M r, 2^M c), not on its own grid centre: no error for it.
   j["fvr"] = frames(views, ph, g, [&](const View& v) { return fw.fvr().render(v, g); });
   j["fwvr_full_l0"] = frames(views, ph, g, [&](const View& v) { return fw.render(v, g, 0, false); });
   j["fwvr_native_lM"] = frames(views, ph, g, [&](const View& v) { return fw.render(v, g, M, true); }, false);
   j.update({{"peak_render_bytes", base.delta("VmHWM:")}, {"resident_render_bytes", base.delta("VmRSS:")}});
-  StackOptions sto;
-  sto.dtheta_deg = sto.dphi_deg = kStackDeg;
   t0 = Clock::now();
-  ViewStack stack = ViewStack::build(fw, vol, g, sto);
+  ViewStack stack = ViewStack::build(fw, vol, g, StackOptions{kStackDeg, kStackDeg});
   j["stack"] = {{"build_ms", ms_since(t0)}, {"nodes", stack.info().nodes}, {"bytes", stack.info().bytes},
                 {"coef_size", stack.info().coef_size}};
   // Full size on a 30° grid is far from the exact image by construction (the stability study's subject).

@@ -135,9 +135,8 @@ json study_dishing(Context& ctx) {
     pos.push_back(g.column_offset(c));
     exact.push_back(ball_projection(std::hypot(g.column_offset(c), g.row_offset(row)), radius));
   }
-  // Oblique: every axis of the spectrum is interpolated. Axis-aligned: the slice lies on a grid
-  // plane, where an interpolating kernel returns the samples unchanged along that axis, so the
-  // deapodisation over-corrects there.
+  // Oblique: every axis of the spectrum is interpolated. Axis-aligned: the slice lies on a grid plane, where an
+  // interpolating kernel returns the samples unchanged along that axis, so the deapodisation over-corrects there.
   const View oblique = View::degrees(55, 30), aligned = View::degrees(0, 0);
   auto profile_of = [&](const Image& img) {
     json ratio = json::array();
@@ -206,7 +205,7 @@ json errors_over(ViewStack& stack, const std::vector<View>& views, const std::ve
     per.push_back({{"view", view_json(views[i])}, {"within5", e.within5[i]}, {"grey_rms", e.grey_rms[i]},
                    {"grey_linf", e.grey_linf[i]}, {"rel_l2", e.rel_l2[i]}});
   }
-  const auto worst = std::size_t(std::min_element(e.within5.begin(), e.within5.end()) - e.within5.begin());
+  const std::size_t worst = e.worst();
   return {{"within5_worst", e.within5[worst]}, {"worst_view", view_json(views[worst])},
           {"grey_rms_max", stats_of(e.grey_rms).max}, {"grey_rms_median", stats_of(e.grey_rms).median},
           {"rel_l2_max", stats_of(e.rel_l2).max}, {"per_view", per}};

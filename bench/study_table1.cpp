@@ -1,8 +1,7 @@
-// table1 (issue 3): the paper's Table I for Algorithm 2 (FWVR). Per view, on the CThead (M = 3)
-// and its 2x reduction (M = 2): the slice extraction (+ half-to-full expansion), the
-// Fourier-wavelet decomposition, then each level K = M..0 of the progressive refinement,
-// with the non-pyramidal (default) and the pyramidal reconstruction, plus the native level-M
-// preview; then the error of each level against level 0 for M = 1..5 at the paper's worst view.
+// table1 (issue 3): the paper's Table I for Algorithm 2 (FWVR). Per view, on the CThead (M = 3) and its 2x reduction (M
+// = 2): the slice extraction (+ half-to-full expansion), the Fourier-wavelet decomposition, then each level K = M..0 of
+// the progressive refinement, with the non-pyramidal (default) and the pyramidal reconstruction, plus the native
+// level-M preview; then the error of each level against level 0 for M = 1..5 at the paper's worst view.
 #include <iostream>
 
 #include "fwvr/error.hpp"
