@@ -168,7 +168,7 @@ int run(int argc, char** argv) {
 
 Stats stats_of(std::vector<double> sample) {
   Stats s;
-  s.count = sample.size();
+  s.n = sample.size();
   if (sample.empty()) return s;
   std::sort(sample.begin(), sample.end());
   auto at = [&](double q) {  // linear interpolation between order statistics
@@ -179,10 +179,6 @@ Stats stats_of(std::vector<double> sample) {
   };
   s.median = at(0.5), s.p90 = at(0.9), s.min = sample.front(), s.max = sample.back();
   return s;
-}
-
-json to_json(const Stats& s) {
-  return {{"median", s.median}, {"min", s.min}, {"p90", s.p90}, {"max", s.max}, {"n", s.count}};
 }
 
 json stats_json(const NamedSamples& samples) {
@@ -217,12 +213,6 @@ json views_json(const std::vector<View>& views) {
 
 json volume_json(const Volume& v) {
   return {{"source", v.source}, {"dims", v.dims}, {"spacing", v.spacing}, {"stored_type", v.stored_type}};
-}
-
-json geometry_json(const ImageGeometry& g) { return {{"width", g.width}, {"height", g.height}, {"pixel", g.pixel}}; }
-
-json grey_json(const GreyStats& g) {
-  return {{"grey_rms", g.grey_rms}, {"grey_linf", g.grey_linf}, {"within5", g.within5}};
 }
 
 std::array<double, 3> load_average() {

@@ -34,6 +34,12 @@
 #include "fwvr/view.hpp"
 #include "fwvr/volume.hpp"
 
+// JSON of the library's structs that results report as they are (json(g) of an ImageGeometry: width, height, pixel).
+namespace fwvr {
+NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(ImageGeometry, width, height, pixel)
+NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(GreyStats, grey_rms, grey_linf, within5)  // not the cumulative histogram
+}  // namespace fwvr
+
 namespace fwvr::bench {
 
 using nlohmann::json;
@@ -48,11 +54,11 @@ inline const View kWarmupView = View::degrees(37.0, 11.0);
 // Order statistics of a sample: shared machines jitter 1.5-2x, so results lead with the median.
 struct Stats {
   double median = 0, min = 0, p90 = 0, max = 0;
-  std::size_t count = 0;
+  std::size_t n = 0;
 };
+NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(Stats, median, min, p90, max, n)
 Stats stats_of(std::vector<double> sample);
-json to_json(const Stats& s);
-inline json stats_json(const std::vector<double>& sample) { return to_json(stats_of(sample)); }
+inline json stats_json(const std::vector<double>& sample) { return stats_of(sample); }
 // Named samples (a stage's name -> its ms per run), each reported as its Stats.
 using NamedSamples = std::map<std::string, std::vector<double>>;
 json stats_json(const NamedSamples& samples);
@@ -66,8 +72,6 @@ std::vector<View> spiral_views(int n);
 json view_json(const View& v);  // [theta, phi] in degrees
 json views_json(const std::vector<View>& views);
 json volume_json(const Volume& v);
-json geometry_json(const ImageGeometry& g);  // {width, height, pixel}
-json grey_json(const GreyStats& g);          // {grey_rms, grey_linf, within5}
 // A study's spectrum: kernel, zero padding, deapodisation; the rest at the library defaults.
 SpectrumOptions spectrum_options(const std::string& interp, double pad = 0.2, bool deapodize = true);
 // VmRSS:, VmHWM:, ... of this process from /proc/self/status, in bytes (0 if unavailable).

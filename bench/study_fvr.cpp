@@ -26,7 +26,7 @@ json measure_frames(Device& device, const Volume& volume, Interp interp, FftBack
     add(frame, stage_times(t));
   }
   const auto& sg = renderer.spectrum();
-  json image = geometry_json(geom);
+  json image = geom;
   image["fft_size"] = renderer.plan_info(geom).fft_size;
   return {{"interp", interp_name(interp)}, {"fft", fft_backend_name(renderer.fft_backend())}, {"image", image},
           {"taps", interp_width(interp) * interp_width(interp) * interp_width(interp)}, {"warmup_frame_ms", warmup_ms},
@@ -78,8 +78,8 @@ json compare_slice(Device& device, const Volume& volume, Interp interp, const Im
   Stats c = stats_of(cl_ms), h = stats_of(host_ms);
   const int M = stage.slice_size(geom);
   return {{"interp", interp_name(interp)}, {"taps", stage.taps()}, {"fft_size", M},
-          {"points", std::size_t(M / 2 + 1) * std::size_t(M)}, {"opencl_kernel_ms", to_json(c)},
-          {"opencl_wall_ms", stats_json(cl_wall_ms)}, {"cpp_ms", to_json(h)},
+          {"points", std::size_t(M / 2 + 1) * std::size_t(M)}, {"opencl_kernel_ms", json(c)},
+          {"opencl_wall_ms", stats_json(cl_wall_ms)}, {"cpp_ms", json(h)},
           {"ratio_opencl_over_cpp", h.median > 0 ? c.median / h.median : 0.0},
           {"ratio_of_min", h.min > 0 ? c.min / h.min : 0.0},  // best of all views: each path unpreempted
           {"ratio_per_view", stats_json(ratios)},             // back-to-back pairs: slow load drifts cancel

@@ -99,7 +99,7 @@ json run_dataset(Context& ctx, const std::string& name, const Volume& volume, in
   const char* halved = "2x2x2 block means of the CThead: 128x128x56, spacing 2:2:4 mm";
   return {{"dataset", name}, {"dims", volume.dims}, {"spacing", volume.spacing}, {"levels", M},
           {"downsampling", name == "cthead128" ? halved : "none"},
-          {"image", geometry_json(g)}, {"slice_size", fwvr.slice_size(g)}, {"coef_size", fwvr.slice_size(g) >> M},
+          {"image", g}, {"slice_size", fwvr.slice_size(g)}, {"coef_size", fwvr.slice_size(g) >> M},
           {"preprocess_ms", preprocess_ms}, {"direct_full_ms_median", stats_of(direct_full_ms).median},
           {"direct_native_ms_median", direct_native}, {"step_deg", step}, {"runs", runs}};
 }

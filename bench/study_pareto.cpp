@@ -60,7 +60,7 @@ json study_pareto(Context& ctx) {
       }));
     }
   return {{"settings", {{"phantom", "gaussians_phantom(64.0), seed 1"}, {"volume_dims", ph.volume.dims},
-                        {"views", views.size()}, {"image", geometry_json(ph.geom)},
+                        {"views", views.size()}, {"image", ph.geom},
                         {"frame_time", "wall time of one render call (FVR and ray caster alike)"}}},
           {"configs", configs}};
 }

@@ -33,10 +33,7 @@ constexpr double kSad = 100000.0, kSid = 100200.0;
 
 template <class T>
 void write_raw(const std::string& path, const std::vector<T>& data, const std::string& header = "") {
-  std::ofstream f(path, std::ios::binary);
-  f << header;
-  f.write(reinterpret_cast<const char*>(data.data()), std::streamsize(data.size() * sizeof(T)));
-  if (!f) throw std::runtime_error("cannot write " + path);
+  write_text_file(path, header + std::string(reinterpret_cast<const char*>(data.data()), data.size() * sizeof(T)));
 }
 
 // MetaImage with the Offset that puts the volume's centre at the world origin (DESIGN.md).
@@ -200,8 +197,8 @@ json cthead_part(Context& ctx, const Volume& vol, const json& phantom, const std
     if (!pl.contains("skipped")) {
       Stats g = stats_of(gross), s = stats_of(startup);
       const double f = stats_of(fvr_ms).median;
-      pl.update({{"version", "Debian plastimatch (exact Siddon, -A cpu)"}, {"gross_ms", to_json(g)},
-                 {"startup_ms", to_json(s)}, {"net_ms_median", g.median - s.median},
+      pl.update({{"version", "Debian plastimatch (exact Siddon, -A cpu)"}, {"gross_ms", json(g)},
+                 {"startup_ms", json(s)}, {"net_ms_median", g.median - s.median},
                  {"ratio_net_over_fvr", (g.median - s.median) / f}, {"ratio_gross_over_fvr", g.median / f},
                  {"fvr_vs_plastimatch", worst_of(fvr_img, drr)}, {"es8_vs_plastimatch", worst_of(ref_img, drr)},
                  {"raycast_vs_plastimatch", worst_of(cast.images, drr)}});

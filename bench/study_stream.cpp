@@ -51,12 +51,11 @@ json bench_volume(Context& ctx, Device& client_device, const Volume& volume, int
   FwvrRenderer renderer(ctx.device, volume, {}, {"bspline4", levels});
   const ImageGeometry g = renderer.default_geometry();
   const View view = View::degrees(90, 166);
-  json r = geometry_json(g);
+  json r = g;
   r.update({{"levels", levels}, {"wavelet", renderer.wavelet()}, {"slice_size", renderer.slice_size(g)},
             {"view_deg", view_json(view)}});
   auto t0 = Clock::now();
-  renderer.start(view, g);
-  const Image exact = renderer.image(0);
+  const Image exact = renderer.render(view, g, 0);
   r["local_render_ms"] = ms_since(t0);
   StreamSource probe(renderer);
   t0 = Clock::now();

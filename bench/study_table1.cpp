@@ -119,7 +119,7 @@ json bench_volume(Context& ctx, const std::string& name, const char* column, int
   };
   json v = volume_json(volume);
   v.update({{"name", name}, {"paper_column", column}, {"levels", levels}, {"views", views.size()}, {"repeats", repeats},
-            {"image", geometry_json(geom)}, {"slice_grid", np.slice_size(geom)},
+            {"image", geom}, {"slice_grid", np.slice_size(geom)},
             {"preprocess", {{"total_ms", np.fvr().preprocess_times().total_ms}}},
             {"loadavg_during", {la0, load_average()}}, {"fvr_reference", {{"medians", stats_json(fvr)}}},
             {"schemes", {{"non_pyramidal", scheme(best_np, all_np, raw_np)},
@@ -141,7 +141,7 @@ json error_table(Context& ctx, const Volume& volume, const std::string& name, in
       for (int k = M; k >= 0; --k) img[std::size_t(k)] = r.image(k);
       json rows = json::array();
       for (int k = M; k >= 1; --k) {
-        json row = grey_json(grey_stats(img[std::size_t(k)], img[0]));
+        json row = grey_stats(img[std::size_t(k)], img[0]);
         row.update({{"level", k}, {"rel_l2", rel_l2(img[std::size_t(k)], img[0])}});
         rows.push_back(row);
       }
