@@ -131,10 +131,8 @@ int run(int argc, char** argv) {
   } catch (const CLI::ParseError& e) {
     return app.exit(e) == 0 ? 0 : 2;
   }
-  const Study* study = nullptr;
-  for (const auto& s : kStudies)
-    if (o.study == s.name) study = &s;
-  if (!study) fail(ErrorKind::Usage, "unknown study '" + o.study + "' (see --help)");
+  auto study = std::find_if(std::begin(kStudies), std::end(kStudies), [&](auto& s) { return o.study == s.name; });
+  if (study == std::end(kStudies)) fail(ErrorKind::Usage, "unknown study '" + o.study + "' (see --help)");
   o.self = std::filesystem::read_symlink("/proc/self/exe").string();  // children rerun this very binary
   o.command = std::filesystem::path(argv[0]).filename().string();
   for (int i = 1; i < argc; ++i) o.command += std::string(" ") + argv[i];
@@ -203,18 +201,6 @@ SpectrumOptions spectrum_options(const std::string& interp, double pad, bool dea
   return s;
 }
 
-json view_json(const View& v) { return {v.theta * kDeg, v.phi * kDeg}; }
-
-json views_json(const std::vector<View>& views) {
-  json j = json::array();
-  for (const View& v : views) j.push_back(view_json(v));
-  return j;
-}
-
-json volume_json(const Volume& v) {
-  return {{"source", v.source}, {"dims", v.dims}, {"spacing", v.spacing}, {"stored_type", v.stored_type}};
-}
-
 std::array<double, 3> load_average() {
   std::array<double, 3> l{0, 0, 0};
   std::ifstream("/proc/loadavg") >> l[0] >> l[1] >> l[2];
@@ -240,22 +226,20 @@ ProcessRun run_process(const std::string& command, const std::string& log) {
 }
 
 const Volume* Context::cthead() {
-  if (!tried_) {
-    tried_ = true;
-    std::filesystem::path p(opt.data);
-    if (!std::filesystem::is_regular_file(p)) p /= "ct_head_cthead_stanford_256x256x113_uint16le.nhdr";
-    if (std::filesystem::is_regular_file(p)) {
-      auto t0 = Clock::now();
-      full_ = load_volume_file(p.string());
-      load_ms = ms_since(t0);
-      t0 = Clock::now();
-      half_ = downsample2(*full_);
-      downsample_ms = ms_since(t0);
-    } else {
-      std::cerr << "fwvr-bench: " << cthead_missing() << ": its parts are skipped\n";
-    }
+  if (std::exchange(tried_, true)) return full_ ? &*full_ : nullptr;
+  std::filesystem::path p(opt.data);
+  if (!std::filesystem::is_regular_file(p)) p /= "ct_head_cthead_stanford_256x256x113_uint16le.nhdr";
+  if (!std::filesystem::is_regular_file(p)) {
+    std::cerr << "fwvr-bench: " << cthead_missing() << ": its parts are skipped\n";
+    return nullptr;
   }
-  return full_ ? &*full_ : nullptr;
+  auto t0 = Clock::now();
+  full_ = load_volume_file(p.string());
+  load_ms = ms_since(t0);
+  t0 = Clock::now();
+  half_ = downsample2(*full_);
+  downsample_ms = ms_since(t0);
+  return &*full_;
 }
 
 const Volume* Context::cthead_half() { return cthead() ? &*half_ : nullptr; }

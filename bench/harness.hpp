@@ -37,7 +37,12 @@
 // JSON of the library's structs that results report as they are (json(g) of an ImageGeometry: width, height, pixel).
 namespace fwvr {
 NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(ImageGeometry, width, height, pixel)
-NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(GreyStats, grey_rms, grey_linf, within5)  // not the cumulative histogram
+NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(GreyStats, grey_rms, grey_linf, within5)   // not the cumulative histogram
+NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(Volume, source, dims, spacing, stored_type)  // not the voxels
+inline void to_json(nlohmann::json& j, const View& v) {  // [theta, phi] in degrees
+  constexpr double kDeg = 180.0 / 3.14159265358979323846;
+  j = {v.theta * kDeg, v.phi * kDeg};
+}
 }  // namespace fwvr
 
 namespace fwvr::bench {
@@ -47,7 +52,6 @@ using Clock = std::chrono::steady_clock;
 inline double ms_since(Clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
 }
-constexpr double kDeg = 180.0 / 3.14159265358979323846;
 // Outside every measured set of views: the untimed first frame compiles the kernels and bakes the FFT plans.
 inline const View kWarmupView = View::degrees(37.0, 11.0);
 
@@ -69,9 +73,6 @@ inline void add(NamedSamples& samples, const StageTimes& run) {
 
 // n views spread over the whole sphere (Fibonacci spiral): axis-aligned and oblique slices alike.
 std::vector<View> spiral_views(int n);
-json view_json(const View& v);  // [theta, phi] in degrees
-json views_json(const std::vector<View>& views);
-json volume_json(const Volume& v);
 // A study's spectrum: kernel, zero padding, deapodisation; the rest at the library defaults.
 SpectrumOptions spectrum_options(const std::string& interp, double pad = 0.2, bool deapodize = true);
 // VmRSS:, VmHWM:, ... of this process from /proc/self/status, in bytes (0 if unavailable).

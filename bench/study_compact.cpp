@@ -51,9 +51,8 @@ json cthead_errors(Context& ctx, const Volume& vol) {
   FvrRenderer ref(ctx.device, vol, {}, FftBackend::fftw);
   const ImageGeometry geo = ref.default_geometry();
   const std::vector<Image> f32 = sweep_of(ref, views, geo, nullptr, true).images;
-  json out = {{"dims", vol.dims}, {"views", json::array()}, {"float32_spectrum_bytes", ref.spectrum().device_bytes()},
+  json out = {{"dims", vol.dims}, {"views", views}, {"float32_spectrum_bytes", ref.spectrum().device_bytes()},
               {"int16", json::array()}};
-  for (const View& v : views) out["views"].push_back(view_json(v));
   using Block = std::array<int, 3>;
   for (auto [name, block] : {std::pair{"block 4x4x4", Block{4, 4, 4}}, {"block 8x8x8", Block{8, 8, 8}},
                              {"block 16x16x16", Block{16, 16, 16}}, {"per z-plane", Block{0, 0, 1}},

@@ -100,18 +100,16 @@ json bench_volume(Context& ctx, const std::string& name, const Volume& volume) {
     compares.push_back(compare_slice(ctx.device, volume, interp, geom, views, 3, prep));
     while (prep["total_ms"].size() < (ctx.quick() ? 2u : 3u))  // the median of preprocessing rests on 3 builds
       add(prep, stage_times(experimental::SliceStage(ctx.device, volume, options_for(interp)).preprocess_times()));
-    std::vector<json> per_fft{cfg};
+    cfg["preprocess"] = stats_json(prep);
+    configs.push_back(cfg);
     // clFFT bakes plans for seconds when PoCL's cache is cold: full mode only.
     if (interp == Interp::bspline3 && !ctx.quick()) {
-      NamedSamples unused;
-      per_fft.push_back(measure_frames(ctx.device, volume, interp, FftBackend::clfft, views, unused));
-    }
-    for (auto& c : per_fft) {
-      c["preprocess"] = stats_json(prep);
-      configs.push_back(c);
+      NamedSamples unused;  // the same spectrum: its preprocessing is the row above's
+      configs.push_back(measure_frames(ctx.device, volume, interp, FftBackend::clfft, views, unused));
+      configs.back()["preprocess"] = cfg["preprocess"];
     }
   }
-  json v = volume_json(volume);
+  json v = volume;
   v.update({{"name", name}, {"views", views.size()}, {"configs", configs}, {"slice_compare", compares},
             {"load_ms", {{"median", ctx.load_ms}}}});
   if (&volume == ctx.cthead_half()) v["downsample_ms"] = ctx.downsample_ms;

@@ -77,7 +77,7 @@ json run_dataset(Context& ctx, const std::string& name, const Volume& volume, in
         write_npy(npy, grey_difference(worst_image, exact[k][worst]));
         run[sweep_name] = {{"grey_linf", e.grey_linf}, {"grey_rms", e.grey_rms}, {"within5", e.within5},
                            {"max_grey_linf", stats_of(e.grey_linf).max}, {"max_grey_rms", stats_of(e.grey_rms).max},
-                           {"worst_view_deg", view_json(views[worst])}, {"worst_within5", worst_stats.within5},
+                           {"worst_view_deg", views[worst]}, {"worst_within5", worst_stats.within5},
                            {"worst_grey_linf", worst_stats.grey_linf}, {"worst_grey_rms", worst_stats.grey_rms},
                            {"worst_cumulative", worst_stats.cumulative}, {"worst_difference_npy", npy}};
       }

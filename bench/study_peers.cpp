@@ -144,7 +144,7 @@ json cthead_part(Context& ctx, const Volume& vol, const json& phantom, const std
   const auto views = spiral_views(ctx.views(5, 2));
   const ImageGeometry geom = default_image_geometry(vol.dims, vol.spacing);
   json c = {{"volume", vol.source}, {"dims", vol.dims}, {"spacing", vol.spacing}, {"views", views.size()},
-            {"image", {geom.width, geom.height}}, {"pixel", geom.pixel}, {"view_list_deg", views_json(views)}};
+            {"image", {geom.width, geom.height}}, {"pixel", geom.pixel}, {"view_list_deg", views}};
   // The default renderer stays alive: its frames are timed again between the peers' runs of
   // each view, so load from other jobs hits both sides alike.
   FvrRenderer fvr(ctx.device, vol, kDefault.options());
@@ -240,7 +240,7 @@ json finufft_part(Context& ctx, const Volume& vol, const std::string& work) {
       entry["files"].push_back(f);
       if (man["views"].size() <= i) {
         write_raw(dir + "/omega_view" + std::to_string(i) + ".f64", s.omega);
-        man["views"].push_back({{"view_deg", view_json(views[i])}, {"omega", "omega_view" + std::to_string(i) + ".f64"},
+        man["views"].push_back({{"view_deg", views[i]}, {"omega", "omega_view" + std::to_string(i) + ".f64"},
                                 {"points", s.values.size()}, {"M", stage.slice_size(geom)}});
       }
     }

@@ -83,7 +83,7 @@ json study_ghosts(Context& ctx) {
                              View::degrees(20, 200), View::degrees(0, 0)};
   if (ctx.quick()) views = {View::degrees(90, 30), View::degrees(45, 30)};
   const std::vector<double> pads = ctx.quick() ? std::vector<double>{0.0, 0.2} : std::vector<double>{0.0, 0.2, 1.0};
-  json j = {{"views", views_json(views)}, {"pads", pads}, {"margin_voxels", 1.0}};
+  json j = {{"views", views}, {"pads", pads}, {"margin_voxels", 1.0}};
   const PhantomCase ph;
   j["phantom"] = ghosts_on(ctx, ph.volume, views, ph.exact(views), "analytic projection", pads);
   j["phantom"]["volume"] = PhantomCase::kSpec;
@@ -153,8 +153,8 @@ json study_dishing(Context& ctx) {
     return json{{"ratio", ratio}, {"centre_ratio", centre}, {"edge_ratio", edge}, {"dishing", 1.0 - edge / centre},
                 {"max_deviation", worst}};
   };
-  json j = {{"volume", vol.source}, {"n", n}, {"radius", radius}, {"view", view_json(oblique)},
-            {"aligned_view", view_json(aligned)}, {"pad", 0.2}, {"row", row}, {"position", pos}, {"exact", exact},
+  json j = {{"volume", vol.source}, {"n", n}, {"radius", radius}, {"view", oblique},
+            {"aligned_view", aligned}, {"pad", 0.2}, {"row", row}, {"position", pos}, {"exact", exact},
             {"runs", json::array()}};
   for (const char* k : ctx.quick() ? std::vector<const char*>{"trilinear", "bspline3"}
                                    : std::vector<const char*>{"trilinear", "keys", "bspline3", "es4"})
@@ -175,7 +175,7 @@ json study_depth(Context& ctx) {
   if (ctx.quick()) views.resize(1);
   const std::vector<Image> exact = ph.exact(views);
   json j = {{"volume", PhantomCase::kSpec}, {"wavelet", "bspline4"}, {"image", {g.width, g.height}},
-            {"default_levels", default_levels(ph.volume)}, {"views", views_json(views)}, {"runs", json::array()}};
+            {"default_levels", default_levels(ph.volume)}, {"views", views}, {"runs", json::array()}};
   for (int m = 1; m <= (ctx.quick() ? 6 : 9); ++m) {
     json run = {{"levels", m}};
     try {
@@ -202,11 +202,11 @@ json errors_over(ViewStack& stack, const std::vector<View>& views, const std::ve
   ErrorSeries e;
   for (std::size_t i = 0; i < views.size(); ++i) {
     e.add(stack.render(views[i], false), refs[i]);
-    per.push_back({{"view", view_json(views[i])}, {"within5", e.within5[i]}, {"grey_rms", e.grey_rms[i]},
+    per.push_back({{"view", views[i]}, {"within5", e.within5[i]}, {"grey_rms", e.grey_rms[i]},
                    {"grey_linf", e.grey_linf[i]}, {"rel_l2", e.rel_l2[i]}});
   }
   const std::size_t worst = e.worst();
-  return {{"within5_worst", e.within5[worst]}, {"worst_view", view_json(views[worst])},
+  return {{"within5_worst", e.within5[worst]}, {"worst_view", views[worst]},
           {"grey_rms_max", stats_of(e.grey_rms).max}, {"grey_rms_median", stats_of(e.grey_rms).median},
           {"rel_l2_max", stats_of(e.rel_l2).max}, {"per_view", per}};
 }

@@ -53,7 +53,7 @@ json bench_volume(Context& ctx, Device& client_device, const Volume& volume, int
   const View view = View::degrees(90, 166);
   json r = g;
   r.update({{"levels", levels}, {"wavelet", renderer.wavelet()}, {"slice_size", renderer.slice_size(g)},
-            {"view_deg", view_json(view)}});
+            {"view_deg", view}});
   auto t0 = Clock::now();
   const Image exact = renderer.render(view, g, 0);
   r["local_render_ms"] = ms_since(t0);

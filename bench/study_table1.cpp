@@ -99,7 +99,7 @@ json bench_volume(Context& ctx, const std::string& name, const char* column, int
         if (!best || q.wall() < best->wall()) best = q;
       }
       best_s.add(*best);
-      raw.push_back({{"view_deg", view_json(views[i])}, {"sequence_wall_ms", walls}});
+      raw.push_back({{"view_deg", views[i]}, {"sequence_wall_ms", walls}});
     };
     in_turn(i, [&] { one(np, best_np, all_np, raw_np); }, [&] { one(py, best_py, all_py, raw_py); });
     // Reference: the plain FVR frame of the same spectrum, grid and view, at the same moment.
@@ -117,7 +117,7 @@ json bench_volume(Context& ctx, const std::string& name, const char* column, int
   auto scheme = [](const SchemeSamples& best, const SchemeSamples& all, const json& raw) {
     return json{{"medians", best.medians()}, {"medians_all_runs", all.medians()}, {"per_view", raw}};
   };
-  json v = volume_json(volume);
+  json v = volume;
   v.update({{"name", name}, {"paper_column", column}, {"levels", levels}, {"views", views.size()}, {"repeats", repeats},
             {"image", geom}, {"slice_grid", np.slice_size(geom)},
             {"preprocess", {{"total_ms", np.fvr().preprocess_times().total_ms}}},
@@ -160,7 +160,7 @@ json error_table(Context& ctx, const Volume& volume, const std::string& name, in
 json study_table1(Context& ctx) {
   SpectrumOptions so;
   json r = {{"settings", {{"wavelet", kWavelet}, {"pad", so.pad}, {"interp", interp_name(so.interp)}, {"fft", "fftw"},
-                          {"geometry", "default (full size)"}, {"warmup_view_deg", view_json(kWarmupView)}}},
+                          {"geometry", "default (full size)"}, {"warmup_view_deg", kWarmupView}}},
             {"skipped", json::array()}, {"volumes", json::array()}};
   if (ctx.lacks_cthead(r)) return r;
   r["volumes"].push_back(bench_volume(ctx, "cthead-128x128x56", "small", 2, *ctx.cthead_half()));
