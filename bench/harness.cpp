@@ -80,13 +80,12 @@ json result_header(const Study& s, const Options& o, const DeviceInfo& d) {
   time_t t = std::time(nullptr);
   char when[32];
   std::strftime(when, sizeof when, "%Y-%m-%dT%H:%M:%SZ", std::gmtime(&t));
+  json device = d;
+  device["global_memory_mib"] = double(d.global_memory) / (1024.0 * 1024.0);
   return {{"benchmark", s.stem ? s.stem : s.name}, {"issue", s.issue}, {"generated", when}, {"command", o.command},
-          {"mode", o.quick ? "quick" : "full"}, {"machine", machine_facts()},
+          {"mode", o.quick ? "quick" : "full"}, {"machine", machine_facts()}, {"device", device},
           {"build", {{"type", FWVR_BENCH_BUILD_TYPE}, {"library_march_native", FWVR_LIB_NATIVE != 0},
-                     {"revision", trim(capture("git -C '" FWVR_SOURCE_DIR "' rev-parse --short HEAD 2>/dev/null"))}}},
-          {"device", {{"name", d.name}, {"platform", d.platform}, {"version", d.version}, {"driver", d.driver},
-                      {"type", d.type}, {"compute_units", d.compute_units},
-                      {"global_memory_mib", double(d.global_memory) / (1024.0 * 1024.0)}}}};
+                     {"revision", trim(capture("git -C '" FWVR_SOURCE_DIR "' rev-parse --short HEAD 2>/dev/null"))}}}};
 }
 
 Volume downsample2(const Volume& v) {

@@ -39,6 +39,9 @@ namespace fwvr {
 NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(ImageGeometry, width, height, pixel)
 NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(GreyStats, grey_rms, grey_linf, within5)   // not the cumulative histogram
 NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(Volume, source, dims, spacing, stored_type)  // not the voxels
+NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(DeviceInfo, name, platform, version, driver, type, compute_units)
+NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(MemoryPlan, volume_host, spectrum_device, host_peak, host_render, device_total,
+                                   slice_size)  // the parts the scaling study reports
 inline void to_json(nlohmann::json& j, const View& v) {  // [theta, phi] in degrees
   constexpr double kDeg = 180.0 / 3.14159265358979323846;
   j = {v.theta * kDeg, v.phi * kDeg};

@@ -36,10 +36,7 @@ json frames(const std::vector<View>& views, const Phantom& ph, const ImageGeomet
 json child_spectral(Context& ctx, const Volume& vol, const Phantom& ph, const std::vector<View>& views) {
   const ImageGeometry g = default_image_geometry(vol.dims, vol.spacing);
   const SpectrumOptions so;  // library defaults: es4, pad 0.2, deapodised
-  const MemoryPlan p = plan_memory(vol, so, g, ctx.device.info());
-  json j = {{"plan", {{"volume_host", p.volume_host}, {"spectrum_device", p.spectrum_device},
-                      {"host_peak", p.host_peak}, {"host_render", p.host_render},
-                      {"device_total", p.device_total}, {"slice_size", p.slice_size}}}};
+  json j = {{"plan", plan_memory(vol, so, g, ctx.device.info())}};
   Baseline base;
   auto t0 = Clock::now();
   FwvrRenderer fw(ctx.device, vol, so, WaveletOptions{});  // bspline4, M = log2 N - 5 as the paper
