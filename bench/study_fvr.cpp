@@ -1,10 +1,7 @@
 // fvr (issue 2): per-stage timings of Fourier volume rendering on the CThead and its 2x
 // reduction, for every interpolation kernel and both inverse-FFT backends, and the device
 // slice kernel side by side with the library's C++ reference loop on the same spectrum.
-#include <iostream>
-
 #include "fwvr/experimental/slice_stage.hpp"
-#include "fwvr/render.hpp"
 #include "harness.hpp"
 
 namespace fwvr::bench {
@@ -13,18 +10,11 @@ namespace {
 // The paper's zero padding, deapodised (the library default).
 SpectrumOptions options_for(Interp interp) { return spectrum_options(interp_name(interp)); }
 
-// halo_ms is not a stage: the halo is part of the column stage.
-void add(NamedSamples& prep, const PreprocessTimes& t) {
-  for (auto [stage, ms] : {std::pair{"weight_pad_ms", t.weight_pad_ms}, {"fft3d_ms", t.fft3d_ms},
-                           {"upload_ms", t.upload_ms}, {"total_ms", t.total_ms}})
-    prep[stage].push_back(ms);
-}
-
 // Frames through the public API: preprocessing once, one warm-up frame, then the views.
 json measure_frames(Device& device, const Volume& volume, Interp interp, FftBackend fft, const std::vector<View>& views,
                     NamedSamples& prep) {
   FvrRenderer renderer(device, volume, options_for(interp), fft);
-  add(prep, renderer.preprocess_times());
+  add(prep, stage_times(renderer.preprocess_times()));
   ImageGeometry geom = renderer.default_geometry();
   auto tw = Clock::now();
   renderer.render(kWarmupView, geom);
@@ -33,15 +23,13 @@ json measure_frames(Device& device, const Volume& volume, Interp interp, FftBack
   for (const View& v : views) {
     FrameTimes t;
     renderer.render(v, geom, &t);
-    for (auto [stage, ms] : {std::pair{"tables_ms", t.tables_ms}, {"slice_ms", t.slice_ms}, {"ifft_ms", t.ifft_ms},
-                             {"crop_ms", t.crop_ms}, {"total_ms", t.total_ms}})
-      frame[stage].push_back(ms);
+    add(frame, stage_times(t));
   }
   const auto& sg = renderer.spectrum();
-  return {{"interp", interp_name(interp)}, {"fft", fft_backend_name(renderer.fft_backend())},
+  json image = geom;
+  image["fft_size"] = renderer.plan_info(geom).fft_size;
+  return {{"interp", interp_name(interp)}, {"fft", fft_backend_name(renderer.fft_backend())}, {"image", image},
           {"taps", interp_width(interp) * interp_width(interp) * interp_width(interp)}, {"warmup_frame_ms", warmup_ms},
-          {"image", {{"width", geom.width}, {"height", geom.height}, {"pixel", geom.pixel},
-                     {"fft_size", renderer.plan_info(geom).fft_size}}},
           {"spectrum", {{"box", sg.box}, {"padded", sg.padded}, {"stored", sg.stored}, {"halo", sg.halo},
                         {"device_mib", double(sg.device_bytes()) / (1024.0 * 1024.0)}}},
           {"frame", stats_json(frame)}};
@@ -56,15 +44,14 @@ double max_rel_diff(const std::vector<std::complex<float>>& a, const std::vector
   return peak > 0 ? diff / peak : diff;
 }
 
-// The device kernel against the C++ loop, interleaved view by view so that load drift hits
-// both alike. Per view and path: one untimed run (threads awake, caches hot, as frames run
-// back to back in a render loop; on 2 shared cores a cold start costs a scheduler slice to
-// whichever side wakes its threads last), then the best of `repeats` (another job
+// The device kernel against the C++ loop, interleaved view by view so that load drift hits both alike. Per view and
+// path: one untimed run (threads awake, caches hot, as frames run back to back in a render loop; on 2 shared cores a
+// cold start costs a scheduler slice to whichever side wakes its threads last), then the best of `repeats` (another job
 // preempting a thread is noise about the machine, not the code); the order alternates.
 json compare_slice(Device& device, const Volume& volume, Interp interp, const ImageGeometry& geom,
                    const std::vector<View>& views, int repeats, NamedSamples& prep) {
   experimental::SliceStage stage(device, volume, options_for(interp));
-  add(prep, stage.preprocess_times());
+  add(prep, stage_times(stage.preprocess_times()));
   stage.run_device(kWarmupView, geom);
   stage.run_reference(kWarmupView, geom);
   std::vector<double> cl_ms, cl_wall_ms, host_ms, ratios;
@@ -72,30 +59,27 @@ json compare_slice(Device& device, const Volume& volume, Interp interp, const Im
   for (std::size_t i = 0; i < views.size(); ++i) {
     auto run_cl = [&] {
       stage.run_device(views[i], geom);
-      double best = 1e300, best_wall = 1e300;
+      cl_ms.push_back(1e300), cl_wall_ms.push_back(1e300);
       for (int r = 0; r < repeats; ++r) {
         auto t0 = Clock::now();
-        best = std::min(best, stage.run_device(views[i], geom));
-        best_wall = std::min(best_wall, ms_since(t0));
+        cl_ms.back() = std::min(cl_ms.back(), stage.run_device(views[i], geom));
+        cl_wall_ms.back() = std::min(cl_wall_ms.back(), ms_since(t0));
       }
-      cl_ms.push_back(best), cl_wall_ms.push_back(best_wall);
     };
     auto run_cpp = [&] {
       stage.run_reference(views[i], geom);
-      double best = 1e300;
-      for (int r = 0; r < repeats; ++r) best = std::min(best, stage.run_reference(views[i], geom));
-      host_ms.push_back(best);
+      host_ms.push_back(1e300);
+      for (int r = 0; r < repeats; ++r) host_ms.back() = std::min(host_ms.back(), stage.run_reference(views[i], geom));
     };
-    if (i % 2 == 0) run_cl(), run_cpp();
-    else run_cpp(), run_cl();
+    in_turn(i, run_cl, run_cpp);
     ratios.push_back(cl_ms.back() / host_ms.back());
     worst = std::max(worst, max_rel_diff(stage.device_slice(), stage.reference_slice()));
   }
   Stats c = stats_of(cl_ms), h = stats_of(host_ms);
   const int M = stage.slice_size(geom);
   return {{"interp", interp_name(interp)}, {"taps", stage.taps()}, {"fft_size", M},
-          {"points", std::size_t(M / 2 + 1) * std::size_t(M)}, {"opencl_kernel_ms", to_json(c)},
-          {"opencl_wall_ms", stats_json(cl_wall_ms)}, {"cpp_ms", to_json(h)},
+          {"points", std::size_t(M / 2 + 1) * std::size_t(M)}, {"opencl_kernel_ms", json(c)},
+          {"opencl_wall_ms", stats_json(cl_wall_ms)}, {"cpp_ms", json(h)},
           {"ratio_opencl_over_cpp", h.median > 0 ? c.median / h.median : 0.0},
           {"ratio_of_min", h.min > 0 ? c.min / h.min : 0.0},  // best of all views: each path unpreempted
           {"ratio_per_view", stats_json(ratios)},             // back-to-back pairs: slow load drifts cancel
@@ -115,19 +99,17 @@ json bench_volume(Context& ctx, const std::string& name, const Volume& volume) {
     ImageGeometry geom{cfg["image"]["width"], cfg["image"]["height"], cfg["image"]["pixel"]};
     compares.push_back(compare_slice(ctx.device, volume, interp, geom, views, 3, prep));
     while (prep["total_ms"].size() < (ctx.quick() ? 2u : 3u))  // the median of preprocessing rests on 3 builds
-      add(prep, experimental::SliceStage(ctx.device, volume, options_for(interp)).preprocess_times());
-    std::vector<json> per_fft{cfg};
+      add(prep, stage_times(experimental::SliceStage(ctx.device, volume, options_for(interp)).preprocess_times()));
+    cfg["preprocess"] = stats_json(prep);
+    configs.push_back(cfg);
     // clFFT bakes plans for seconds when PoCL's cache is cold: full mode only.
     if (interp == Interp::bspline3 && !ctx.quick()) {
-      NamedSamples unused;
-      per_fft.push_back(measure_frames(ctx.device, volume, interp, FftBackend::clfft, views, unused));
-    }
-    for (auto& c : per_fft) {
-      c["preprocess"] = stats_json(prep);
-      configs.push_back(c);
+      NamedSamples unused;  // the same spectrum: its preprocessing is the row above's
+      configs.push_back(measure_frames(ctx.device, volume, interp, FftBackend::clfft, views, unused));
+      configs.back()["preprocess"] = cfg["preprocess"];
     }
   }
-  json v = volume_json(volume);
+  json v = volume;
   v.update({{"name", name}, {"views", views.size()}, {"configs", configs}, {"slice_compare", compares},
             {"load_ms", {{"median", ctx.load_ms}}}});
   if (&volume == ctx.cthead_half()) v["downsample_ms"] = ctx.downsample_ms;

@@ -2,10 +2,6 @@
 // kernel x zero padding x deapodisation on/off and the ray caster (trilinear/cubic, three
 // steps): median frame time over a spiral of views and the worst and median relative L2 error
 // against the analytic projection. The Pareto front is marked by bench/summarize.py.
-#include <iostream>
-
-#include "fwvr/raycast.hpp"
-#include "fwvr/render.hpp"
 #include "harness.hpp"
 
 namespace fwvr::bench {
@@ -49,7 +45,7 @@ json study_pareto(Context& ctx) {
           FvrRenderer r(ctx.device, ph.volume, spectrum_options(k, pad, deap));
           out.update({{"fft", fft_backend_name(r.fft_backend())}, {"padded", r.spectrum().padded},
                     {"preprocess_ms", r.preprocess_times().total_ms}, {"fft_size", r.plan_info(ph.geom).fft_size}});
-          return sweep(views, [&](const View& v) { return r.render(v, ph.geom); }, &exact);
+          return sweep_of(r, views, ph.geom, &exact);
         }));
       }
   for (bool cubic : {false, true})
@@ -59,18 +55,13 @@ json study_pareto(Context& ctx) {
       json c = {{"method", "raycast"}, {"interp", cubic ? "cubic" : "trilinear"}, {"step", step}, {"label", label},
                 {"paper", false}, {"default", false}};
       configs.push_back(measure(c, [&](json&) {
-        RaycastOptions ro;
-        ro.cubic = cubic, ro.step = step;
-        RayCaster rc(ctx.device, ph.volume, ro);
-        return sweep(views, [&](const View& v) { return rc.render(v, ph.geom); }, &exact);
+        RayCaster rc(ctx.device, ph.volume, RaycastOptions{step, cubic});
+        return sweep_of(rc, views, ph.geom, &exact);
       }));
     }
-  return {{"settings",
-           {{"phantom", "gaussians_phantom(64.0), seed 1"},
-            {"volume_dims", ph.volume.dims},
-            {"views", views.size()},
-            {"image", {{"width", ph.geom.width}, {"height", ph.geom.height}, {"pixel", ph.geom.pixel}}},
-            {"frame_time", "wall time of one render call (FVR and ray caster alike)"}}},
+  return {{"settings", {{"phantom", "gaussians_phantom(64.0), seed 1"}, {"volume_dims", ph.volume.dims},
+                        {"views", views.size()}, {"image", ph.geom},
+                        {"frame_time", "wall time of one render call (FVR and ray caster alike)"}}},
           {"configs", configs}};
 }
 

@@ -8,16 +8,9 @@
 //     slice kernels, against their time and error.
 // A peer that is not installed is reported as skipped, never faked.
 #include <unistd.h>
-
-#include <cmath>
-#include <filesystem>
-#include <fstream>
-#include <iostream>
-#include <sstream>
+#include <bit>
 
 #include "fwvr/experimental/slice_stage.hpp"
-#include "fwvr/raycast.hpp"
-#include "fwvr/render.hpp"
 #include "harness.hpp"
 
 namespace fwvr::bench {
@@ -40,10 +33,7 @@ constexpr double kSad = 100000.0, kSid = 100200.0;
 
 template <class T>
 void write_raw(const std::string& path, const std::vector<T>& data, const std::string& header = "") {
-  std::ofstream f(path, std::ios::binary);
-  f << header;
-  f.write(reinterpret_cast<const char*>(data.data()), std::streamsize(data.size() * sizeof(T)));
-  if (!f) throw std::runtime_error("cannot write " + path);
+  write_text_file(path, header + std::string(reinterpret_cast<const char*>(data.data()), data.size() * sizeof(T)));
 }
 
 // MetaImage with the Offset that puts the volume's centre at the world origin (DESIGN.md).
@@ -70,11 +60,8 @@ Image read_pfm(const std::string& path) {
   if (magic != "Pf" || w <= 0 || h <= 0) throw std::runtime_error(path + ": not a grey PFM");
   Image img(w, h);
   f.read(reinterpret_cast<char*>(img.pixels.data()), std::streamsize(img.pixels.size() * sizeof(float)));
-  if (scale > 0)
-    for (float& p : img.pixels) {
-      auto* b = reinterpret_cast<unsigned char*>(&p);
-      std::swap(b[0], b[3]), std::swap(b[1], b[2]);
-    }
+  if (scale > 0)  // big-endian
+    for (float& p : img.pixels) p = std::bit_cast<float>(__builtin_bswap32(std::bit_cast<std::uint32_t>(p)));
   return img;
 }
 
@@ -82,9 +69,7 @@ Image read_pfm(const std::string& path) {
 // isocentre, `-P none` (output Σ value × cm), `-i exact` (Siddon).
 std::string plastimatch_command(const std::string& mha, const std::string& prefix, const View& view,
                                 const ImageGeometry& g) {
-  auto vec = [](const Vec3& a) {
-    return std::to_string(a[0]) + " " + std::to_string(a[1]) + " " + std::to_string(a[2]);
-  };
+  auto vec = [](Vec3 a) { return std::to_string(a[0]) + " " + std::to_string(a[1]) + " " + std::to_string(a[2]); };
   const Vec3 d = view.direction(), v = view.v();
   const double mag = kSid / kSad;
   std::ostringstream c;
@@ -96,9 +81,8 @@ std::string plastimatch_command(const std::string& mha, const std::string& prefi
   return c.str();
 }
 
-// How images agree with their references, worst over the views (largest errors, smallest
-// within-5): rel L2 of the whole image and of its middle half, grey metrics, and the median
-// least-squares scale image / reference.
+// How images agree with their references, worst over the views (largest errors, smallest within-5): rel L2 of the whole
+// image and of its middle half, grey metrics, and the median least-squares scale image / reference.
 json worst_of(const std::vector<Image>& images, const std::vector<Image>& refs) {
   ErrorSeries e;
   std::vector<double> centre, scales;
@@ -126,19 +110,16 @@ json phantom_part(Context& ctx) {
             {"fvr", json::array()}, {"raycast", json::array()}};
   for (const auto* s : {&kDefault, &kPaper}) {
     FvrRenderer r(ctx.device, ph.volume, s->options());
-    ViewSweep w = sweep(views, [&](const View& v) { return r.render(v, ph.geom); }, &exact);
+    ViewSweep w = sweep_of(r, views, ph.geom, &exact);
     p["fvr"].push_back({{"label", s->label}, {"interp", s->interp}, {"pad", s->pad}, {"deapodize", s->deapodize},
                         {"ms", w.timing()}, {"rel_l2_worst", w.worst()}, {"rel_l2_median", w.median_error()}});
   }
-  const std::vector<std::pair<bool, double>> casts =
-      ctx.quick() ? std::vector<std::pair<bool, double>>{{false, 0.5}, {true, 1.0}}
-                  : std::vector<std::pair<bool, double>>{{false, 1.0}, {false, 0.5}, {false, 0.25},
-                                                         {true, 2.0},  {true, 1.0},  {true, 0.5}};
+  std::vector<std::pair<bool, double>> casts = {{false, 1.0}, {false, 0.5}, {false, 0.25}, {true, 2.0}, {true, 1.0},
+                                                {true, 0.5}};  // (cubic, step in voxels)
+  if (ctx.quick()) casts = {{false, 0.5}, {true, 1.0}};
   for (auto [cubic, step] : casts) {
-    RaycastOptions ro;
-    ro.cubic = cubic, ro.step = step;
-    RayCaster rc(ctx.device, ph.volume, ro);
-    ViewSweep w = sweep(views, [&](const View& v) { return rc.render(v, ph.geom); }, &exact);
+    RayCaster rc(ctx.device, ph.volume, RaycastOptions{step, cubic});
+    ViewSweep w = sweep_of(rc, views, ph.geom, &exact);
     p["raycast"].push_back({{"sampling", cubic ? "cubic" : "trilinear"}, {"step_voxels", step}, {"ms", w.timing()},
                             {"rel_l2_worst", w.worst()}, {"rel_l2_median", w.median_error()}});
   }
@@ -163,34 +144,26 @@ json cthead_part(Context& ctx, const Volume& vol, const json& phantom, const std
   const auto views = spiral_views(ctx.views(5, 2));
   const ImageGeometry geom = default_image_geometry(vol.dims, vol.spacing);
   json c = {{"volume", vol.source}, {"dims", vol.dims}, {"spacing", vol.spacing}, {"views", views.size()},
-            {"image", {geom.width, geom.height}}, {"pixel", geom.pixel}, {"view_list_deg", json::array()}};
-  for (const auto& v : views) c["view_list_deg"].push_back(view_json(v));
+            {"image", {geom.width, geom.height}}, {"pixel", geom.pixel}, {"view_list_deg", views}};
   // The default renderer stays alive: its frames are timed again between the peers' runs of
   // each view, so load from other jobs hits both sides alike.
   FvrRenderer fvr(ctx.device, vol, kDefault.options());
   std::vector<double> fvr_ms;
   auto time_fvr = [&](const View& v) {
-    ViewSweep s = sweep(
-        std::vector<View>(3, v), [&](const View& w) { return fvr.render(w, geom); }, nullptr, true, false);
+    ViewSweep s = sweep_of(fvr, std::vector<View>(3, v), geom, nullptr, true, false);
     fvr_ms.insert(fvr_ms.end(), s.ms.begin(), s.ms.end());
     return s.images.back();
   };
   fvr.render(kWarmupView, geom);
   std::vector<Image> fvr_img, ref_img;
   for (const auto& v : views) fvr_img.push_back(time_fvr(v));
-  {
-    FvrRenderer r(ctx.device, vol, kAccurate.options());
-    for (const auto& v : views) ref_img.push_back(r.render(v, geom));
-  }
-  // The ray caster the phantom chose for the default FVR, its step scaled from voxels to the
-  // CThead's smallest spacing.
+  for (FvrRenderer r(ctx.device, vol, kAccurate.options()); const auto& v : views) ref_img.push_back(r.render(v, geom));
+  // The ray caster the phantom chose for the default FVR, its step scaled from voxels to the CThead's smallest spacing.
   const json& match = phantom["fvr"][0]["raycast_match"];
-  RaycastOptions ro;
-  ro.cubic = match["sampling"] == "cubic";
-  ro.step = match["step_voxels"].get<double>() * *std::min_element(vol.spacing.begin(), vol.spacing.end());
-  RayCaster rc(ctx.device, vol, ro);
-  ViewSweep cast = sweep(views, [&](const View& v) { return rc.render(v, geom); }, nullptr, true);
-  c["raycast"] = {{"sampling", match["sampling"]}, {"step", ro.step}, {"as_accurate_on_phantom", match["as_accurate"]},
+  const double step = match["step_voxels"].get<double>() * *std::min_element(vol.spacing.begin(), vol.spacing.end());
+  RayCaster rc(ctx.device, vol, RaycastOptions{step, match["sampling"] == "cubic"});
+  ViewSweep cast = sweep_of(rc, views, geom, nullptr, true);
+  c["raycast"] = {{"sampling", match["sampling"]}, {"step", step}, {"as_accurate_on_phantom", match["as_accurate"]},
                   {"frame_wall_ms", cast.timing()}};
   c["fvr_vs_es8"] = worst_of(fvr_img, ref_img);
   c["raycast_vs_es8"] = worst_of(cast.images, ref_img);
@@ -224,23 +197,18 @@ json cthead_part(Context& ctx, const Volume& vol, const json& phantom, const std
     if (!pl.contains("skipped")) {
       Stats g = stats_of(gross), s = stats_of(startup);
       const double f = stats_of(fvr_ms).median;
-      pl.update({{"version", "Debian plastimatch (exact Siddon, -A cpu)"},
-                 {"gross_ms", to_json(g)},
-                 {"startup_ms", to_json(s)},
-                 {"net_ms_median", g.median - s.median},
-                 {"ratio_net_over_fvr", (g.median - s.median) / f},
-                 {"ratio_gross_over_fvr", g.median / f},
-                 {"fvr_vs_plastimatch", worst_of(fvr_img, drr)},
-                 {"es8_vs_plastimatch", worst_of(ref_img, drr)},
+      pl.update({{"version", "Debian plastimatch (exact Siddon, -A cpu)"}, {"gross_ms", json(g)},
+                 {"startup_ms", json(s)}, {"net_ms_median", g.median - s.median},
+                 {"ratio_net_over_fvr", (g.median - s.median) / f}, {"ratio_gross_over_fvr", g.median / f},
+                 {"fvr_vs_plastimatch", worst_of(fvr_img, drr)}, {"es8_vs_plastimatch", worst_of(ref_img, drr)},
                  {"raycast_vs_plastimatch", worst_of(cast.images, drr)}});
     }
   }
   c["plastimatch"] = pl;
-  c["fvr"] = {
-      {"setting", kDefault.label},
-      {"preprocess_ms", fvr.preprocess_times().total_ms},
-      {"frame_wall_ms", stats_json(fvr_ms)},
-      {"timing", "3 renders per view before the ray caster and 3 more between the plastimatch runs of each view"}};
+  c["fvr"] = {{"setting", kDefault.label}, {"preprocess_ms", fvr.preprocess_times().total_ms},
+              {"frame_wall_ms", stats_json(fvr_ms)},
+              {"timing", "3 renders per view before the ray caster and 3 more between the plastimatch runs"
+                         " of each view"}};
   c["ratio_raycast_over_fvr"] = stats_of(cast.ms).median / stats_of(fvr_ms).median;
   return c;
 }
@@ -272,7 +240,7 @@ json finufft_part(Context& ctx, const Volume& vol, const std::string& work) {
       entry["files"].push_back(f);
       if (man["views"].size() <= i) {
         write_raw(dir + "/omega_view" + std::to_string(i) + ".f64", s.omega);
-        man["views"].push_back({{"view_deg", view_json(views[i])}, {"omega", "omega_view" + std::to_string(i) + ".f64"},
+        man["views"].push_back({{"view_deg", views[i]}, {"omega", "omega_view" + std::to_string(i) + ".f64"},
                                 {"points", s.values.size()}, {"M", stage.slice_size(geom)}});
       }
     }

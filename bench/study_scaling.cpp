@@ -1,16 +1,9 @@
-// scaling (issue 5): how preprocessing, frame time and memory grow with the volume size N for
-// every method (FVR, FWVR at level 0 full size and native level M, view interpolation native and
-// full size, the ray caster) on the Gaussian-blob phantom N^3, N = 64 ... 512. Every (N, method
-// group) runs in a fresh child process, so the peak RSS of one measurement is not hidden by the
-// freed heap of another: RSS values are deltas from the child's VmRSS after sampling the phantom
-// and opening the device, peaks from VmHWM reset through /proc/self/clear_refs. The growth
+// scaling (issue 5): how preprocessing, frame time and memory grow with the volume size N for every method (FVR, FWVR
+// at level 0 full size and native level M, view interpolation native and full size, the ray caster) on the
+// Gaussian-blob phantom N^3, N = 64 ... 512. Every (N, method group) runs in a fresh child process, so the peak RSS of
+// one measurement is not hidden by the freed heap of another: RSS values are deltas from the child's VmRSS after
+// sampling the phantom and opening the device, peaks from VmHWM reset through /proc/self/clear_refs. The growth
 // exponents are fitted by bench/summarize.py (scaling_series) from these runs.
-#include <fstream>
-#include <iostream>
-
-#include "fwvr/fwvr.hpp"
-#include "fwvr/interp.hpp"
-#include "fwvr/raycast.hpp"
 #include "harness.hpp"
 
 namespace fwvr::bench {
@@ -31,8 +24,8 @@ struct Baseline {
 // check that larger N did not break accuracy; not for images that are not comparable).
 template <class Render>
 json frames(const std::vector<View>& views, const Phantom& ph, const ImageGeometry& g, Render&& render,
-            bool error = true) {
-  ViewSweep s = sweep(views, render, nullptr, error);
+            bool error = true, bool warm_up = true) {
+  ViewSweep s = sweep(views, render, nullptr, error, warm_up);
   json j = {{"frame_ms", s.timing()}, {"ms_median", stats_of(s.ms).median}};
   if (error) j["rel_l2_first_view"] = rel_l2(s.images[0], ph.project(views[0], g));
   return j;
@@ -43,14 +36,7 @@ json frames(const std::vector<View>& views, const Phantom& ph, const ImageGeomet
 json child_spectral(Context& ctx, const Volume& vol, const Phantom& ph, const std::vector<View>& views) {
   const ImageGeometry g = default_image_geometry(vol.dims, vol.spacing);
   const SpectrumOptions so;  // library defaults: es4, pad 0.2, deapodised
-  const MemoryPlan p = plan_memory(vol, so, g, ctx.device.info());
-  json j = {{"plan",
-             {{"volume_host", p.volume_host},
-              {"spectrum_device", p.spectrum_device},
-              {"host_peak", p.host_peak},
-              {"host_render", p.host_render},
-              {"device_total", p.device_total},
-              {"slice_size", p.slice_size}}}};
+  json j = {{"plan", plan_memory(vol, so, g, ctx.device.info())}};
   Baseline base;
   auto t0 = Clock::now();
   FwvrRenderer fw(ctx.device, vol, so, WaveletOptions{});  // bspline4, M = log2 N - 5 as the paper
@@ -60,16 +46,13 @@ json child_spectral(Context& ctx, const Volume& vol, const Phantom& ph, const st
             {"preprocess", {{"planes_ms", pt.weight_pad_ms}, {"columns_ms", pt.fft3d_ms}, {"upload_ms", pt.upload_ms}}},
             {"peak_preprocess_bytes", base.delta("VmHWM:")}, {"resident_after_preprocess_bytes", base.delta("VmRSS:")},
             {"padded", fw.fvr().spectrum().padded}, {"levels", M}, {"slice_size", fw.slice_size(g)}});
-  // The native level-M image is centred on level-0 pixel (2^M r, 2^M c), not on its own grid
-  // centre: no error for it.
+  // The native level-M image is centred on level-0 pixel (2^M r, 2^M c), not on its own grid centre: no error for it.
   j["fvr"] = frames(views, ph, g, [&](const View& v) { return fw.fvr().render(v, g); });
   j["fwvr_full_l0"] = frames(views, ph, g, [&](const View& v) { return fw.render(v, g, 0, false); });
   j["fwvr_native_lM"] = frames(views, ph, g, [&](const View& v) { return fw.render(v, g, M, true); }, false);
   j.update({{"peak_render_bytes", base.delta("VmHWM:")}, {"resident_render_bytes", base.delta("VmRSS:")}});
-  StackOptions sto;
-  sto.dtheta_deg = sto.dphi_deg = kStackDeg;
   t0 = Clock::now();
-  ViewStack stack = ViewStack::build(fw, vol, g, sto);
+  ViewStack stack = ViewStack::build(fw, vol, g, StackOptions{kStackDeg, kStackDeg});
   j["stack"] = {{"build_ms", ms_since(t0)}, {"nodes", stack.info().nodes}, {"bytes", stack.info().bytes},
                 {"coef_size", stack.info().coef_size}};
   // Full size on a 30° grid is far from the exact image by construction (the stability study's subject).
@@ -89,9 +72,8 @@ json child_raycast(Context& ctx, const Volume& vol, const Phantom& ph, const std
   json j = {{"preprocess_ms", ms_since(t0)}, {"upload_ms", rc.upload_ms()}, {"step", rc.step()},
             {"peak_reset", base.peak_reset}, {"peak_preprocess_bytes", base.delta("VmHWM:")}};
   rc.render(kWarmupView, ImageGeometry{16, 16, g.pixel});
-  ViewSweep s = sweep(views, [&](const View& v) { return rc.render(v, g); }, nullptr, true, false);
-  j["raycast"] = {{"frame_ms", s.timing()}, {"ms_median", stats_of(s.ms).median}, {"views", views.size()},
-                  {"rel_l2_first_view", rel_l2(s.images[0], ph.project(views[0], g))}};
+  j["raycast"] = frames(views, ph, g, [&](const View& v) { return rc.render(v, g); }, true, false);
+  j["raycast"]["views"] = views.size();
   j["peak_total_bytes"] = base.delta("VmHWM:");
   return j;
 }
@@ -114,17 +96,14 @@ json study_scaling(Context& ctx) {
     std::cerr << "  N = " << n << "\n";
     const int ray_views = n <= 128 ? std::min(views, 3) : n <= 256 ? std::min(views, 2) : 1;
     for (auto [group, v] : {std::pair{"spectral", views}, {"raycast", ray_views}}) {
-      json j = ctx.child(std::string(group) + " --n " + std::to_string(n) + " --views " + std::to_string(v));
+      json j = ctx.child(group, n, v);
       j.update({{"n", n}, {"group", group}});
       runs.push_back(j);
     }
   }
-  return {{"settings",
-           {{"sizes", sizes},
-            {"views", views},
-            {"raycast_max", sizes.back()},
-            {"phantom", "phantom:gaussians:N"},
-            {"stack", {{"dtheta_deg", kStackDeg}, {"dphi_deg", kStackDeg}}}}},
+  const json stack = {{"dtheta_deg", kStackDeg}, {"dphi_deg", kStackDeg}};
+  return {{"settings", {{"sizes", sizes}, {"views", views}, {"raycast_max", sizes.back()},
+                        {"phantom", "phantom:gaussians:N"}, {"stack", stack}}},
           {"runs", runs}};
 }
 

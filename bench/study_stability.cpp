@@ -6,12 +6,6 @@
 //   depth    M too deep: the library's refusal, and the error of the deepest allowed level;
 //   grid     coarse angle grids: bilinear view interpolation error vs Δ;
 //   pole     views with θ < Δθ: pole refinement 1 (the paper's regular grid) vs 2.
-#include <cmath>
-#include <iostream>
-
-#include "fwvr/error.hpp"
-#include "fwvr/fwvr.hpp"
-#include "fwvr/interp.hpp"
 #include "harness.hpp"
 
 namespace fwvr::bench {
@@ -29,13 +23,9 @@ std::vector<char> shadow_mask(const Volume& vol, const View& view, const ImageGe
       for (int a = 0; a < 3 && hit; ++a) {
         const double h = (double(vol.dims[a]) / 2.0 + 1.0) * vol.spacing[a];
         const double s = g.column_offset(c) * u[a] + g.row_offset(r) * v[a];
-        if (std::fabs(d[a]) < 1e-12) {
-          hit = std::fabs(s) <= h;
-        } else {
-          tmin = std::max(tmin, std::min((-h - s) / d[a], (h - s) / d[a]));
-          tmax = std::min(tmax, std::max((-h - s) / d[a], (h - s) / d[a]));
-          hit = tmin <= tmax;
-        }
+        const double t0 = (-h - s) / d[a], t1 = (h - s) / d[a];  // the ray's entry and exit of the slab
+        if (std::fabs(d[a]) < 1e-12) hit = std::fabs(s) <= h;
+        else tmin = std::max(tmin, std::min(t0, t1)), tmax = std::min(tmax, std::max(t0, t1)), hit = tmin <= tmax;
       }
       mask[std::size_t(r) * std::size_t(g.width) + std::size_t(c)] = hit;
     }
@@ -93,8 +83,7 @@ json study_ghosts(Context& ctx) {
                              View::degrees(20, 200), View::degrees(0, 0)};
   if (ctx.quick()) views = {View::degrees(90, 30), View::degrees(45, 30)};
   const std::vector<double> pads = ctx.quick() ? std::vector<double>{0.0, 0.2} : std::vector<double>{0.0, 0.2, 1.0};
-  json j = {{"views", json::array()}, {"pads", pads}, {"margin_voxels", 1.0}};
-  for (const View& v : views) j["views"].push_back(view_json(v));
+  json j = {{"views", views}, {"pads", pads}, {"margin_voxels", 1.0}};
   const PhantomCase ph;
   j["phantom"] = ghosts_on(ctx, ph.volume, views, ph.exact(views), "analytic projection", pads);
   j["phantom"]["volume"] = PhantomCase::kSpec;
@@ -106,9 +95,7 @@ json study_ghosts(Context& ctx) {
   // No analytic image: the reference is FVR with es8 and 100 % padding (kernel error about 1e-8,
   // ghosts pushed a whole volume away).
   FvrRenderer ref(ctx.device, *ctx.cthead(), spectrum_options("es8", 1.0));
-  const auto refs = sweep(
-                        views, [&](const View& v) { return ref.render(v, ref.default_geometry()); }, nullptr, true)
-                        .images;
+  const auto refs = sweep_of(ref, views, ref.default_geometry(), nullptr, true).images;
   j["cthead"] = ghosts_on(ctx, *ctx.cthead(), views, refs, "FVR es8, pad 1.0, deapodised", pads);
   j["cthead"]["volume"] = ctx.cthead()->source;
   return j;
@@ -148,39 +135,35 @@ json study_dishing(Context& ctx) {
     pos.push_back(g.column_offset(c));
     exact.push_back(ball_projection(std::hypot(g.column_offset(c), g.row_offset(row)), radius));
   }
-  // Oblique: every axis of the spectrum is interpolated. Axis-aligned: the slice lies on a grid
-  // plane, where an interpolating kernel returns the samples unchanged along that axis, so the
-  // deapodisation over-corrects there.
+  // Oblique: every axis of the spectrum is interpolated. Axis-aligned: the slice lies on a grid plane, where an
+  // interpolating kernel returns the samples unchanged along that axis, so the deapodisation over-corrects there.
   const View oblique = View::degrees(55, 30), aligned = View::degrees(0, 0);
-  struct Profile {
+  auto profile_of = [&](const Image& img) {
     json ratio = json::array();
     double centre = 0, edge = 0, worst = 0;
-  };
-  auto profile_of = [&](const Image& img) {
-    Profile p;
     int nc = 0, ne = 0;
     for (int c = 0; c < g.width; ++c) {
       const double s = std::fabs(pos[std::size_t(c)]), q = img.at(row, c) / exact[std::size_t(c)];
-      p.ratio.push_back(s <= radius ? json(q) : json(nullptr));
-      if (s <= 0.75 * radius) p.worst = std::max(p.worst, std::fabs(q - 1.0));
-      if (s <= 2.0) p.centre += q, ++nc;
-      if (s >= 0.6 * radius && s <= 0.75 * radius) p.edge += q, ++ne;
+      ratio.push_back(s <= radius ? json(q) : json(nullptr));
+      if (s <= 0.75 * radius) worst = std::max(worst, std::fabs(q - 1.0));
+      if (s <= 2.0) centre += q, ++nc;
+      if (s >= 0.6 * radius && s <= 0.75 * radius) edge += q, ++ne;
     }
-    p.centre /= nc, p.edge /= ne;
-    return p;
+    centre /= nc, edge /= ne;
+    return json{{"ratio", ratio}, {"centre_ratio", centre}, {"edge_ratio", edge}, {"dishing", 1.0 - edge / centre},
+                {"max_deviation", worst}};
   };
-  json j = {{"volume", vol.source}, {"n", n}, {"radius", radius}, {"view", view_json(oblique)},
-            {"aligned_view", view_json(aligned)}, {"pad", 0.2}, {"row", row}, {"position", pos}, {"exact", exact},
+  json j = {{"volume", vol.source}, {"n", n}, {"radius", radius}, {"view", oblique},
+            {"aligned_view", aligned}, {"pad", 0.2}, {"row", row}, {"position", pos}, {"exact", exact},
             {"runs", json::array()}};
   for (const char* k : ctx.quick() ? std::vector<const char*>{"trilinear", "bspline3"}
                                    : std::vector<const char*>{"trilinear", "keys", "bspline3", "es4"})
     for (bool deap : {true, false}) {
       FvrRenderer r(ctx.device, vol, spectrum_options(k, 0.2, deap));
-      Profile p = profile_of(r.render(oblique, g)), q = profile_of(r.render(aligned, g));
-      j["runs"].push_back({{"interp", k}, {"deapodize", deap}, {"ratio", p.ratio}, {"centre_ratio", p.centre},
-                           {"edge_ratio", p.edge}, {"dishing", 1.0 - p.edge / p.centre}, {"max_deviation", p.worst},
-                           {"aligned", {{"centre_ratio", q.centre}, {"edge_ratio", q.edge},
-                                        {"dishing", 1.0 - q.edge / q.centre}, {"max_deviation", q.worst}}}});
+      json run = profile_of(r.render(oblique, g)), on_axis = profile_of(r.render(aligned, g));
+      on_axis.erase("ratio");
+      run.update({{"interp", k}, {"deapodize", deap}, {"aligned", on_axis}});
+      j["runs"].push_back(run);
     }
   return j;
 }
@@ -192,8 +175,7 @@ json study_depth(Context& ctx) {
   if (ctx.quick()) views.resize(1);
   const std::vector<Image> exact = ph.exact(views);
   json j = {{"volume", PhantomCase::kSpec}, {"wavelet", "bspline4"}, {"image", {g.width, g.height}},
-            {"default_levels", default_levels(ph.volume)}, {"views", json::array()}, {"runs", json::array()}};
-  for (const View& v : views) j["views"].push_back(view_json(v));
+            {"default_levels", default_levels(ph.volume)}, {"views", views}, {"runs", json::array()}};
   for (int m = 1; m <= (ctx.quick() ? 6 : 9); ++m) {
     json run = {{"levels", m}};
     try {
@@ -220,26 +202,22 @@ json errors_over(ViewStack& stack, const std::vector<View>& views, const std::ve
   ErrorSeries e;
   for (std::size_t i = 0; i < views.size(); ++i) {
     e.add(stack.render(views[i], false), refs[i]);
-    per.push_back({{"view", view_json(views[i])}, {"within5", e.within5[i]}, {"grey_rms", e.grey_rms[i]},
+    per.push_back({{"view", views[i]}, {"within5", e.within5[i]}, {"grey_rms", e.grey_rms[i]},
                    {"grey_linf", e.grey_linf[i]}, {"rel_l2", e.rel_l2[i]}});
   }
-  const auto worst = std::size_t(std::min_element(e.within5.begin(), e.within5.end()) - e.within5.begin());
-  return {{"within5_worst", e.within5[worst]},       {"worst_view", view_json(views[worst])},
+  const std::size_t worst = e.worst();
+  return {{"within5_worst", e.within5[worst]}, {"worst_view", views[worst]},
           {"grey_rms_max", stats_of(e.grey_rms).max}, {"grey_rms_median", stats_of(e.grey_rms).median},
-          {"rel_l2_max", stats_of(e.rel_l2).max},     {"per_view", per}};
+          {"rel_l2_max", stats_of(e.rel_l2).max}, {"per_view", per}};
 }
 
 // Grid and pole: bilinear view interpolation against direct FWVR at level M (full size).
 json study_interp(Context& ctx) {
-  Volume vol;
-  std::string name;
-  if (!ctx.quick() && ctx.cthead()) {
-    vol = *ctx.cthead_half(), name = "CThead 2x2x2 block mean (128x128x56, spacing 2:2:4)";
-  } else {
-    const int n = ctx.quick() ? 64 : 128;
-    vol = Context::phantom("phantom:shepp-logan:" + std::to_string(n));
-    name = "phantom:shepp-logan:" + std::to_string(n) + (ctx.quick() ? " (quick mode)" : " (CThead not found)");
-  }
+  const bool head = !ctx.quick() && ctx.cthead();
+  const std::string spec = "phantom:shepp-logan:" + std::to_string(ctx.quick() ? 64 : 128);
+  const Volume vol = head ? *ctx.cthead_half() : Context::phantom(spec);
+  const std::string name = head ? "CThead 2x2x2 block mean (128x128x56, spacing 2:2:4)"
+                                : spec + (ctx.quick() ? " (quick mode)" : " (CThead not found)");
   FwvrRenderer fw(ctx.device, vol, {}, WaveletOptions{"bspline4", 0});
   const int M = fw.levels();
   const ImageGeometry g = fw.default_geometry();
@@ -254,33 +232,25 @@ json study_interp(Context& ctx) {
     for (double t : {45.0, 85.0}) equator.push_back(View::degrees(t, p));
   }
   auto refs_of = [&](const std::vector<View>& vs) {
-    return sweep(vs, [&](const View& v) {
-      fw.start(v, g);
-      return fw.image(M, false);
-    }, nullptr, true, false).images;
+    return sweep(vs, [&](const View& v) { return fw.render(v, g, M, false); }, nullptr, true, false).images;
   };
   const auto spiral_ref = refs_of(spiral), pole_ref = refs_of(pole), equator_ref = refs_of(equator);
   json grid = {{"volume", name}, {"levels", M}, {"image", {g.width, g.height}}, {"scheme", "bilinear"},
                {"views", "Fibonacci spiral, " + std::to_string(spiral.size()) + " views"},
                {"reference", "direct FWVR, level M, full size"}, {"runs", json::array()}};
-  json pole_j = {{"volume", name},       {"levels", M},
-                 {"dtheta_deg", 10.0},   {"pole_thetas_deg", pole_thetas},
-                 {"phis_deg", phis},     {"equator_thetas_deg", {45.0, 85.0}},
-                 {"runs", json::array()}};
+  json pole_j = {{"volume", name}, {"levels", M}, {"dtheta_deg", 10.0}, {"pole_thetas_deg", pole_thetas},
+                 {"phis_deg", phis}, {"equator_thetas_deg", {45.0, 85.0}}, {"runs", json::array()}};
   auto pole_run = [&](ViewStack& stack, int refine) {
     return json{{"pole_refine", refine}, {"nodes", stack.info().nodes}, {"pole", errors_over(stack, pole, pole_ref)},
                 {"equator", errors_over(stack, equator, equator_ref)}};
   };
   {
-    StackOptions so;
-    so.dtheta_deg = so.dphi_deg = 10.0, so.pole_refine = 1;
-    ViewStack stack = ViewStack::build(fw, vol, g, so);
+    ViewStack stack = ViewStack::build(fw, vol, g, StackOptions{10.0, 10.0, 1});
     pole_j["runs"].push_back(pole_run(stack, 1));
   }
   // Increments must divide 90° (ViewStack refuses others): 22.5° stands in for 20°.
   for (double delta : ctx.quick() ? std::vector<double>{10, 30} : std::vector<double>{5, 10, 15, 22.5, 30}) {
-    StackOptions so;
-    so.dtheta_deg = so.dphi_deg = delta;
+    const StackOptions so{delta, delta};
     auto t0 = Clock::now();
     try {
       ViewStack stack = ViewStack::build(fw, vol, g, so);

@@ -1,8 +1,7 @@
-// table1 (issue 3): the paper's Table I for Algorithm 2 (FWVR). Per view, on the CThead (M = 3)
-// and its 2x reduction (M = 2): the slice extraction (+ half-to-full expansion), the
-// Fourier-wavelet decomposition, then each level K = M..0 of the progressive refinement,
-// with the non-pyramidal (default) and the pyramidal reconstruction, plus the native level-M
-// preview; then the error of each level against level 0 for M = 1..5 at the paper's worst view.
+// table1 (issue 3): the paper's Table I for Algorithm 2 (FWVR). Per view, on the CThead (M = 3) and its 2x reduction (M
+// = 2): the slice extraction (+ half-to-full expansion), the Fourier-wavelet decomposition, then each level K = M..0 of
+// the progressive refinement, with the non-pyramidal (default) and the pyramidal reconstruction, plus the native
+// level-M preview; then the error of each level against level 0 for M = 1..5 at the paper's worst view.
 #include <iostream>
 
 #include "fwvr/error.hpp"
@@ -81,7 +80,8 @@ json bench_volume(Context& ctx, const std::string& name, const char* column, int
   const ImageGeometry geom = np.default_geometry();
   run_sequence(np, kWarmupView, geom), run_sequence(py, kWarmupView, geom);
   const int repeats = 3;
-  SchemeSamples best_np, best_py, all_np, all_py, fvr;
+  SchemeSamples best_np, best_py, all_np, all_py;
+  NamedSamples fvr;
   json raw_np = json::array(), raw_py = json::array();
   const auto views = view_list(ctx.quick());
   auto la0 = load_average();
@@ -99,10 +99,9 @@ json bench_volume(Context& ctx, const std::string& name, const char* column, int
         if (!best || q.wall() < best->wall()) best = q;
       }
       best_s.add(*best);
-      raw.push_back({{"view_deg", view_json(views[i])}, {"sequence_wall_ms", walls}});
+      raw.push_back({{"view_deg", views[i]}, {"sequence_wall_ms", walls}});
     };
-    if (i % 2 == 0) one(np, best_np, all_np, raw_np), one(py, best_py, all_py, raw_py);
-    else one(py, best_py, all_py, raw_py), one(np, best_np, all_np, raw_np);
+    in_turn(i, [&] { one(np, best_np, all_np, raw_np); }, [&] { one(py, best_py, all_py, raw_py); });
     // Reference: the plain FVR frame of the same spectrum, grid and view, at the same moment.
     FrameTimes best_f;
     double best_wall = 1e300;
@@ -112,18 +111,19 @@ json bench_volume(Context& ctx, const std::string& name, const char* column, int
       np.fvr().render(views[i], geom, &f);
       if (double w = ms_since(t0); w < best_wall) best_wall = w, best_f = f;
     }
-    fvr.s["slice"].push_back(best_f.slice_ms), fvr.s["tables"].push_back(best_f.tables_ms);
-    fvr.s["ifft"].push_back(best_f.ifft_ms + best_f.crop_ms), fvr.s["wall"].push_back(best_wall);
+    fvr["slice"].push_back(best_f.slice_ms), fvr["tables"].push_back(best_f.tables_ms);
+    fvr["ifft"].push_back(best_f.ifft_ms + best_f.crop_ms), fvr["wall"].push_back(best_wall);
   }
-  json v = volume_json(volume);
+  auto scheme = [](const SchemeSamples& best, const SchemeSamples& all, const json& raw) {
+    return json{{"medians", best.medians()}, {"medians_all_runs", all.medians()}, {"per_view", raw}};
+  };
+  json v = volume;
   v.update({{"name", name}, {"paper_column", column}, {"levels", levels}, {"views", views.size()}, {"repeats", repeats},
-            {"image", {{"width", geom.width}, {"height", geom.height}, {"pixel", geom.pixel}}},
-            {"slice_grid", np.slice_size(geom)}, {"preprocess", {{"total_ms", np.fvr().preprocess_times().total_ms}}},
-            {"loadavg_during", {la0, load_average()}}, {"fvr_reference", {{"medians", fvr.medians()}}},
-            {"schemes", {{"non_pyramidal", {{"medians", best_np.medians()}, {"medians_all_runs", all_np.medians()},
-                                            {"per_view", raw_np}}},
-                         {"pyramidal", {{"medians", best_py.medians()}, {"medians_all_runs", all_py.medians()},
-                                        {"per_view", raw_py}}}}}});
+            {"image", geom}, {"slice_grid", np.slice_size(geom)},
+            {"preprocess", {{"total_ms", np.fvr().preprocess_times().total_ms}}},
+            {"loadavg_during", {la0, load_average()}}, {"fvr_reference", {{"medians", stats_json(fvr)}}},
+            {"schemes", {{"non_pyramidal", scheme(best_np, all_np, raw_np)},
+                         {"pyramidal", scheme(best_py, all_py, raw_py)}}}});
   return v;
 }
 
@@ -141,15 +141,13 @@ json error_table(Context& ctx, const Volume& volume, const std::string& name, in
       for (int k = M; k >= 0; --k) img[std::size_t(k)] = r.image(k);
       json rows = json::array();
       for (int k = M; k >= 1; --k) {
-        GreyStats g = grey_stats(img[std::size_t(k)], img[0]);
-        rows.push_back({{"level", k}, {"rel_l2", rel_l2(img[std::size_t(k)], img[0])}, {"grey_rms", g.grey_rms},
-                        {"grey_linf", g.grey_linf}, {"within5", g.within5}});
+        json row = grey_stats(img[std::size_t(k)], img[0]);
+        row.update({{"level", k}, {"rel_l2", rel_l2(img[std::size_t(k)], img[0])}});
+        rows.push_back(row);
       }
-      out["rows"].push_back({{"levels", M},
-                             {"slice_grid", r.slice_size(geom)},
-                             {"coarsest_bins", r.slice_size(geom) >> M},
-                             {"level0_vs_fvr_rel_l2", rel_l2(img[0], r.fvr().render(view, geom))},
-                             {"per_level", rows}});
+      const int grid = r.slice_size(geom);
+      out["rows"].push_back({{"levels", M}, {"slice_grid", grid}, {"coarsest_bins", grid >> M}, {"per_level", rows},
+                             {"level0_vs_fvr_rel_l2", rel_l2(img[0], r.fvr().render(view, geom))}});
     } catch (const Error& e) {
       out["skipped"].push_back({{"levels", M}, {"reason", e.what()}});
     }
@@ -162,16 +160,13 @@ json error_table(Context& ctx, const Volume& volume, const std::string& name, in
 json study_table1(Context& ctx) {
   SpectrumOptions so;
   json r = {{"settings", {{"wavelet", kWavelet}, {"pad", so.pad}, {"interp", interp_name(so.interp)}, {"fft", "fftw"},
-                          {"geometry", "default (full size)"}, {"warmup_view_deg", view_json(kWarmupView)}}},
+                          {"geometry", "default (full size)"}, {"warmup_view_deg", kWarmupView}}},
             {"skipped", json::array()}, {"volumes", json::array()}};
   if (ctx.lacks_cthead(r)) return r;
   r["volumes"].push_back(bench_volume(ctx, "cthead-128x128x56", "small", 2, *ctx.cthead_half()));
-  if (ctx.quick()) {
-    r["errors"] = error_table(ctx, *ctx.cthead_half(), "cthead-128x128x56", 3);
-  } else {
-    r["volumes"].push_back(bench_volume(ctx, "cthead-256x256x113", "large", 3, *ctx.cthead()));
-    r["errors"] = error_table(ctx, *ctx.cthead(), "cthead-256x256x113", 5);
-  }
+  if (!ctx.quick()) r["volumes"].push_back(bench_volume(ctx, "cthead-256x256x113", "large", 3, *ctx.cthead()));
+  r["errors"] = ctx.quick() ? error_table(ctx, *ctx.cthead_half(), "cthead-128x128x56", 3)
+                            : error_table(ctx, *ctx.cthead(), "cthead-256x256x113", 5);
   return r;
 }
 
