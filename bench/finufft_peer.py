@@ -71,26 +71,18 @@ def main():
     idx = rng.choice(len(omegas[0]), size=16 if quick else 48, replace=False)
     pos = [(np.arange(n) - (n - 1) / 2) * s for n, s in zip(dims, spacing)]  # x, y, z
     v64 = vol.astype(np.float64)
-    direct = []
-    for j in idx:
-        w = omegas[0][j]
-        ex, ey, ez = (np.exp(-2j * np.pi * w[a] * pos[a]) for a in range(3))
-        direct.append(ez @ ((v64 @ ex) @ ey))
-    direct = np.array(direct)
+    e = [np.exp(-2j * np.pi * np.outer(omegas[0][idx, a], pos[a])) for a in range(3)]  # (points, n_a), x y z
+    direct = np.array([e[2][k] @ ((v64 @ e[0][k]) @ e[1][k]) for k in range(len(idx))])
     ref_check = {"points": int(len(idx)), "rel_diff": rel_err(refs[0][idx], direct)}
 
     all_om = np.concatenate(omegas)
     all_ref = np.concatenate(refs)
     runs = []
-    precisions = [("single", [e for e in EPS_LIST if e >= 1e-5]), ("double", EPS_LIST)]
-    if quick:
-        precisions = [("single", [1e-3]), ("double", [1e-6])]
+    precisions = ([("single", [1e-3]), ("double", [1e-6])] if quick else
+                  [("single", [e for e in EPS_LIST if e >= 1e-5]), ("double", EPS_LIST)])
     for dtype, eps_list in precisions:
         for eps in eps_list:
-            singles = []
-            for om in omegas:
-                _, s, _ = evaluate(om, eps, dtype)
-                singles.append(s)
+            singles = [evaluate(om, eps, dtype)[1] for om in omegas]
             g_all, s_all, plan_s = evaluate(all_om, eps, dtype)
             runs.append({"eps": eps, "precision": dtype, "ms_single": 1000 * float(np.median(singles)),
                          "ms_batched": 1000 * s_all / len(omegas), "plan_ms": 1000 * plan_s,
