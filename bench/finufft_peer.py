@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""FINUFFT as a peer of FVR's slice extraction (issue 5), called by fwvr-peers.
+"""FINUFFT as a peer of FVR's slice extraction, called by `fwvr-bench peers`.
 
 Usage: finufft_peer.py MANIFEST.json OUT.json [--quick]
 

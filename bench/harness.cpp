@@ -1,10 +1,10 @@
 #include "harness.hpp"
 
-#include <CLI/CLI.hpp>
 #include <omp.h>
 #include <sys/utsname.h>
 #include <sys/wait.h>
 #include <unistd.h>
+#include <CLI/CLI.hpp>
 
 #include <cstdio>
 #include <cstring>
@@ -82,10 +82,17 @@ json result_header(const Study& s, const Options& o, const DeviceInfo& d) {
   std::strftime(when, sizeof when, "%Y-%m-%dT%H:%M:%SZ", std::gmtime(&t));
   json device = d;
   device["global_memory_mib"] = double(d.global_memory) / (1024.0 * 1024.0);
-  return {{"benchmark", s.stem ? s.stem : s.name}, {"issue", s.issue}, {"generated", when}, {"command", o.command},
-          {"mode", o.quick ? "quick" : "full"}, {"machine", machine_facts()}, {"device", device},
-          {"build", {{"type", FWVR_BENCH_BUILD_TYPE}, {"library_march_native", FWVR_LIB_NATIVE != 0},
-                     {"revision", trim(capture("git -C '" FWVR_SOURCE_DIR "' rev-parse --short HEAD 2>/dev/null"))}}}};
+  return {{"benchmark", s.stem ? s.stem : s.name},
+          {"issue", s.issue},
+          {"generated", when},
+          {"command", o.command},
+          {"mode", o.quick ? "quick" : "full"},
+          {"machine", machine_facts()},
+          {"device", device},
+          {"build",
+           {{"type", FWVR_BENCH_BUILD_TYPE},
+            {"library_march_native", FWVR_LIB_NATIVE != 0},
+            {"revision", trim(capture("git -C '" FWVR_SOURCE_DIR "' rev-parse --short HEAD 2>/dev/null"))}}}};
 }
 
 Volume downsample2(const Volume& v) {

@@ -37,11 +37,11 @@
 // JSON of the library's structs that results report as they are (json(g) of an ImageGeometry: width, height, pixel).
 namespace fwvr {
 NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(ImageGeometry, width, height, pixel)
-NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(GreyStats, grey_rms, grey_linf, within5)   // not the cumulative histogram
+NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(GreyStats, grey_rms, grey_linf, within5)     // not the cumulative histogram
 NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(Volume, source, dims, spacing, stored_type)  // not the voxels
 NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(DeviceInfo, name, platform, version, driver, type, compute_units)
 NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(MemoryPlan, volume_host, spectrum_device, host_peak, host_render, device_total,
-                                   slice_size)  // the parts the scaling study reports
+                                   slice_size)           // the parts the scaling study reports
 inline void to_json(nlohmann::json& j, const View& v) {  // [theta, phi] in degrees
   constexpr double kDeg = 180.0 / 3.14159265358979323846;
   j = {v.theta * kDeg, v.phi * kDeg};
@@ -116,13 +116,16 @@ ViewSweep sweep(const std::vector<View>& views, Render&& render, const std::vect
 template <class Renderer>
 ViewSweep sweep_of(Renderer& r, const std::vector<View>& views, const ImageGeometry& g,
                    const std::vector<Image>* exact = nullptr, bool keep_images = false, bool warm_up = true) {
-  return sweep(views, [&](const View& v) { return r.render(v, g); }, exact, keep_images, warm_up);
+  return sweep(
+      views, [&](const View& v) { return r.render(v, g); }, exact, keep_images, warm_up);
 }
 // Side by side: a then b on even steps, b then a on odd ones, so load drift hits both alike.
 template <class A, class B>
 void in_turn(std::size_t step, A&& a, B&& b) {
-  if (step % 2 == 0) a(), b();
-  else b(), a();
+  if (step % 2 == 0)
+    a(), b();
+  else
+    b(), a();
 }
 
 // How images agree with their references, view by view: relative L2 and the DESIGN.md grey metrics.

@@ -1,4 +1,4 @@
-// compact (issue 6): what a compact spectrum costs and saves. The int16 error against float32 on
+// compact: what a compact spectrum costs and saves. The int16 error against float32 on
 // the CThead for several scale-block shapes, next to the interpolation error (es4 vs es8); the
 // crop and per-axis padding sizes; and resident bytes per voxel, peak RSS and timings of a 512^3
 // phantom, float32 and int16, each in a fresh child process (so their peaks do not mix).
@@ -35,27 +35,41 @@ json big_run(Context& ctx, const std::string& precision, int n, int views) {
   });
   slice.erase(slice.begin());  // the warm-up frame
   const double nv = double(voxels);
-  return {{"n", n}, {"precision", precision}, {"voxels", voxels}, {"preprocess_ms", pre_ms},
-          {"rss_after_preprocess_bytes", rss_after}, {"rss_runtime_baseline_bytes", rss_baseline},
-          {"peak_rss_bytes", proc_status_bytes("VmHWM:")}, {"resident_bytes_per_voxel", double(rss_after) / nv},
+  return {{"n", n},
+          {"precision", precision},
+          {"voxels", voxels},
+          {"preprocess_ms", pre_ms},
+          {"rss_after_preprocess_bytes", rss_after},
+          {"rss_runtime_baseline_bytes", rss_baseline},
+          {"peak_rss_bytes", proc_status_bytes("VmHWM:")},
+          {"resident_bytes_per_voxel", double(rss_after) / nv},
           {"resident_above_runtime_bytes_per_voxel", double(rss_after - std::min(rss_after, rss_baseline)) / nv},
-          {"plan", {{"spectrum_bytes", plan.spectrum_device}, {"host_peak_bytes", plan.host_peak},
-                    {"spectrum_bytes_per_voxel", double(plan.spectrum_device) / nv}}},
-          {"image", {geo.width, geo.height}}, {"slice_size", fvr.plan_info(geo).fft_size},
-          {"frame_ms", s.timing()}, {"slice_ms", stats_json(slice)}};
+          {"plan",
+           {{"spectrum_bytes", plan.spectrum_device},
+            {"host_peak_bytes", plan.host_peak},
+            {"spectrum_bytes_per_voxel", double(plan.spectrum_device) / nv}}},
+          {"image", {geo.width, geo.height}},
+          {"slice_size", fvr.plan_info(geo).fft_size},
+          {"frame_ms", s.timing()},
+          {"slice_ms", stats_json(slice)}};
 }
 
 json cthead_errors(Context& ctx, const Volume& vol) {
-  std::vector<View> views = {View::degrees(90, 0), View::degrees(90, 90), View::degrees(0, 0), View::degrees(45, 30),
-                             View::degrees(63, 27), View::degrees(120, 200), View::degrees(15, 300)};
+  std::vector<View> views = {View::degrees(90, 0),  View::degrees(90, 90), View::degrees(0, 0),
+                             View::degrees(45, 30), View::degrees(63, 27), View::degrees(120, 200),
+                             View::degrees(15, 300)};
   FvrRenderer ref(ctx.device, vol, {}, FftBackend::fftw);
   const ImageGeometry geo = ref.default_geometry();
   const std::vector<Image> f32 = sweep_of(ref, views, geo, nullptr, true).images;
-  json out = {{"dims", vol.dims}, {"views", views}, {"float32_spectrum_bytes", ref.spectrum().device_bytes()},
+  json out = {{"dims", vol.dims},
+              {"views", views},
+              {"float32_spectrum_bytes", ref.spectrum().device_bytes()},
               {"int16", json::array()}};
   using Block = std::array<int, 3>;
-  for (auto [name, block] : {std::pair{"block 4x4x4", Block{4, 4, 4}}, {"block 8x8x8", Block{8, 8, 8}},
-                             {"block 16x16x16", Block{16, 16, 16}}, {"per z-plane", Block{0, 0, 1}},
+  for (auto [name, block] : {std::pair{"block 4x4x4", Block{4, 4, 4}},
+                             {"block 8x8x8", Block{8, 8, 8}},
+                             {"block 16x16x16", Block{16, 16, 16}},
+                             {"per z-plane", Block{0, 0, 1}},
                              {"global", Block{0, 0, 0}}}) {
     SpectrumOptions o;
     o.precision = Precision::int16, o.quant_block = block;
@@ -64,8 +78,11 @@ json cthead_errors(Context& ctx, const Volume& vol) {
     for (std::size_t i = 0; i < views.size(); ++i) e.add(r.render(views[i], geo), f32[i]);
     double mean = 0;
     for (double x : e.rel_l2) mean += x / double(e.rel_l2.size());
-    out["int16"].push_back({{"scheme", name}, {"block", block}, {"max_rel_l2", stats_of(e.rel_l2).max},
-                            {"mean_rel_l2", mean}, {"max_grey_linf", stats_of(e.grey_linf).max},
+    out["int16"].push_back({{"scheme", name},
+                            {"block", block},
+                            {"max_rel_l2", stats_of(e.rel_l2).max},
+                            {"mean_rel_l2", mean},
+                            {"max_grey_linf", stats_of(e.grey_linf).max},
                             {"max_grey_rms", stats_of(e.grey_rms).max},
                             {"spectrum_bytes", r.spectrum().device_bytes()}});
   }
@@ -88,8 +105,10 @@ json study_compact(Context& ctx) {
   const int n = ctx.opt.n > 0 ? ctx.opt.n : ctx.quick() ? 64 : 512, views = ctx.views(9, 3);
   if (!ctx.opt.child.empty()) return big_run(ctx, ctx.opt.child, n, views);
   json r;
-  if (const Volume* ct = ctx.quick() ? ctx.cthead_half() : ctx.cthead()) r["cthead"] = cthead_errors(ctx, *ct);
-  else r["cthead"] = {{"skipped", ctx.cthead_missing()}};
+  if (const Volume* ct = ctx.quick() ? ctx.cthead_half() : ctx.cthead())
+    r["cthead"] = cthead_errors(ctx, *ct);
+  else
+    r["cthead"] = {{"skipped", ctx.cthead_missing()}};
   r["big"] = json::array();
   for (const char* p : {"float32", "int16"}) r["big"].push_back(ctx.child(p, n, views, true));
   return r;

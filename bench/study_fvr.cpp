@@ -1,4 +1,4 @@
-// fvr (issue 2): per-stage timings of Fourier volume rendering on the CThead and its 2x
+// fvr: per-stage timings of Fourier volume rendering on the CThead and its 2x
 // reduction, for every interpolation kernel and both inverse-FFT backends, and the device
 // slice kernel side by side with the library's C++ reference loop on the same spectrum.
 #include "fwvr/experimental/slice_stage.hpp"
@@ -28,10 +28,17 @@ json measure_frames(Device& device, const Volume& volume, Interp interp, FftBack
   const auto& sg = renderer.spectrum();
   json image = geom;
   image["fft_size"] = renderer.plan_info(geom).fft_size;
-  return {{"interp", interp_name(interp)}, {"fft", fft_backend_name(renderer.fft_backend())}, {"image", image},
-          {"taps", interp_width(interp) * interp_width(interp) * interp_width(interp)}, {"warmup_frame_ms", warmup_ms},
-          {"spectrum", {{"box", sg.box}, {"padded", sg.padded}, {"stored", sg.stored}, {"halo", sg.halo},
-                        {"device_mib", double(sg.device_bytes()) / (1024.0 * 1024.0)}}},
+  return {{"interp", interp_name(interp)},
+          {"fft", fft_backend_name(renderer.fft_backend())},
+          {"image", image},
+          {"taps", interp_width(interp) * interp_width(interp) * interp_width(interp)},
+          {"warmup_frame_ms", warmup_ms},
+          {"spectrum",
+           {{"box", sg.box},
+            {"padded", sg.padded},
+            {"stored", sg.stored},
+            {"halo", sg.halo},
+            {"device_mib", double(sg.device_bytes()) / (1024.0 * 1024.0)}}},
           {"frame", stats_json(frame)}};
 }
 
@@ -77,19 +84,25 @@ json compare_slice(Device& device, const Volume& volume, Interp interp, const Im
   }
   Stats c = stats_of(cl_ms), h = stats_of(host_ms);
   const int M = stage.slice_size(geom);
-  return {{"interp", interp_name(interp)}, {"taps", stage.taps()}, {"fft_size", M},
-          {"points", std::size_t(M / 2 + 1) * std::size_t(M)}, {"opencl_kernel_ms", json(c)},
-          {"opencl_wall_ms", stats_json(cl_wall_ms)}, {"cpp_ms", json(h)},
+  return {{"interp", interp_name(interp)},
+          {"taps", stage.taps()},
+          {"fft_size", M},
+          {"points", std::size_t(M / 2 + 1) * std::size_t(M)},
+          {"opencl_kernel_ms", json(c)},
+          {"opencl_wall_ms", stats_json(cl_wall_ms)},
+          {"cpp_ms", json(h)},
           {"ratio_opencl_over_cpp", h.median > 0 ? c.median / h.median : 0.0},
           {"ratio_of_min", h.min > 0 ? c.min / h.min : 0.0},  // best of all views: each path unpreempted
           {"ratio_per_view", stats_json(ratios)},             // back-to-back pairs: slow load drifts cancel
-          {"max_rel_diff", worst}, {"repeats", repeats}};
+          {"max_rel_diff", worst},
+          {"repeats", repeats}};
 }
 
 json bench_volume(Context& ctx, const std::string& name, const Volume& volume) {
   const auto views = spiral_views(ctx.views(30, 5));
-  const std::vector<std::string> kernels = ctx.quick() ? std::vector<std::string>{"bspline3", "es4"}
-      : std::vector<std::string>{"bspline3", "nearest", "trilinear", "keys", "es4", "es6", "es8"};
+  const std::vector<std::string> kernels =
+      ctx.quick() ? std::vector<std::string>{"bspline3", "es4"}
+                  : std::vector<std::string>{"bspline3", "nearest", "trilinear", "keys", "es4", "es6", "es8"};
   json configs = json::array(), compares = json::array();
   for (const auto& k : kernels) {
     const Interp interp = parse_interp(k);
@@ -110,7 +123,10 @@ json bench_volume(Context& ctx, const std::string& name, const Volume& volume) {
     }
   }
   json v = volume;
-  v.update({{"name", name}, {"views", views.size()}, {"configs", configs}, {"slice_compare", compares},
+  v.update({{"name", name},
+            {"views", views.size()},
+            {"configs", configs},
+            {"slice_compare", compares},
             {"load_ms", {{"median", ctx.load_ms}}}});
   if (&volume == ctx.cthead_half()) v["downsample_ms"] = ctx.downsample_ms;
   return v;
@@ -122,7 +138,10 @@ json all_devices(Context& ctx, const std::vector<std::pair<std::string, const Vo
   json rows = json::array();
   const auto views = spiral_views(ctx.views(30, 5));
   for (const DeviceInfo& info : list_devices()) {
-    json d = {{"index", info.index}, {"name", info.name}, {"platform", info.platform}, {"type", info.type},
+    json d = {{"index", info.index},
+              {"name", info.name},
+              {"platform", info.platform},
+              {"type", info.type},
               {"frames", json::array()}};
     try {
       Device device = Device::open(std::to_string(info.index));
@@ -130,7 +149,10 @@ json all_devices(Context& ctx, const std::vector<std::pair<std::string, const Vo
         for (const char* k : {"bspline3", "es4"}) {
           NamedSamples prep;
           json f = measure_frames(device, *vol, parse_interp(k), FftBackend::automatic, views, prep);
-          d["frames"].push_back({{"volume", name}, {"interp", k}, {"fft", f["fft"]}, {"frame", f["frame"]["total_ms"]},
+          d["frames"].push_back({{"volume", name},
+                                 {"interp", k},
+                                 {"fft", f["fft"]},
+                                 {"frame", f["frame"]["total_ms"]},
                                  {"preprocess_ms", stats_of(prep["total_ms"]).median}});
         }
     } catch (const std::exception& e) {
@@ -145,7 +167,8 @@ json all_devices(Context& ctx, const std::vector<std::pair<std::string, const Vo
 
 json study_fvr(Context& ctx) {
   json r = {{"settings", {{"pad", 0.2}, {"deapodize", SpectrumOptions{}.deapodize}, {"warmup_frames", 1}}},
-            {"skipped", json::array()}, {"volumes", json::array()}};
+            {"skipped", json::array()},
+            {"volumes", json::array()}};
   if (ctx.lacks_cthead(r)) return r;
   std::vector<std::pair<std::string, const Volume*>> volumes;
   if (!ctx.quick()) volumes.push_back({"cthead-256x256x113", ctx.cthead()});

@@ -1,4 +1,4 @@
-// interp (issue 4): Algorithm 3 (view interpolation) against direct FWVR, the paper's Figs. 3-5, on the CThead at M = 3
+// interp: Algorithm 3 (view interpolation) against direct FWVR, the paper's Figs. 3-5, on the CThead at M = 3
 // and its 2x reduction at M = 2. For each stack (Δθ, Δφ, pole refinement K, whole sphere or the paper's hemisphere) and
 // scheme, over two sweeps (θ = 90° around φ, and φ = 45° through the poles): grey L∞, RMS and within-5 per view; at the
 // worst view the cumulative histogram and the difference image (.npy in $TMPDIR/fwvr-interp-diff); and the frame times
@@ -43,7 +43,8 @@ json run_dataset(Context& ctx, const std::string& name, const Volume& volume, in
   std::vector<std::vector<Image>> exact;
   std::vector<double> direct_full_ms;
   for (const auto& [sweep_name, views] : sweeps) {
-    ViewSweep s = sweep(views, [&](const View& v) { return fwvr.render(v, g, M, false); }, nullptr, true);
+    ViewSweep s = sweep(
+        views, [&](const View& v) { return fwvr.render(v, g, M, false); }, nullptr, true);
     exact.push_back(std::move(s.images));
     direct_full_ms.insert(direct_full_ms.end(), s.ms.begin(), s.ms.end());
   }
@@ -57,9 +58,15 @@ json run_dataset(Context& ctx, const std::string& name, const Volume& volume, in
     ViewStack stack = ViewStack::build(fwvr, volume, g, {c.dtheta, c.dphi, c.refine, c.hemisphere});
     std::cerr << "  " << name << " stack " << c.label << ": " << stack.info().nodes << " nodes\n";
     for (ViewScheme scheme : c.schemes) {
-      json run = {{"stack", c.label}, {"dtheta_deg", c.dtheta}, {"dphi_deg", c.dphi}, {"pole_refine", c.refine},
-                  {"hemisphere", c.hemisphere}, {"scheme", view_scheme_name(scheme)}, {"nodes", stack.info().nodes},
-                  {"stack_bytes", stack.info().bytes}, {"build_ms", stack.info().build_ms}};
+      json run = {{"stack", c.label},
+                  {"dtheta_deg", c.dtheta},
+                  {"dphi_deg", c.dphi},
+                  {"pole_refine", c.refine},
+                  {"hemisphere", c.hemisphere},
+                  {"scheme", view_scheme_name(scheme)},
+                  {"nodes", stack.info().nodes},
+                  {"stack_bytes", stack.info().bytes},
+                  {"build_ms", stack.info().build_ms}};
       std::vector<double> full_ms;
       for (std::size_t k = 0; k < sweeps.size(); ++k) {
         const auto& [sweep_name, views] = sweeps[k];
@@ -70,16 +77,22 @@ json run_dataset(Context& ctx, const std::string& name, const Volume& volume, in
           full_ms.push_back(t.total_ms);
         }
         const std::size_t worst = e.worst();
-        const Image worst_image = stack.render(views[worst], false, scheme);  // untimed: the same image again
+        const Image worst_image = stack.render(views[worst], false, scheme);     // untimed: the same image again
         const GreyStats worst_stats = grey_stats(worst_image, exact[k][worst]);  // and its cumulative histogram
         const std::string npy =
             diff_dir + "/" + name + "_" + c.label + "_" + view_scheme_name(scheme) + "_" + sweep_name + ".npy";
         write_npy(npy, grey_difference(worst_image, exact[k][worst]));
-        run[sweep_name] = {{"grey_linf", e.grey_linf}, {"grey_rms", e.grey_rms}, {"within5", e.within5},
-                           {"max_grey_linf", stats_of(e.grey_linf).max}, {"max_grey_rms", stats_of(e.grey_rms).max},
-                           {"worst_view_deg", views[worst]}, {"worst_within5", worst_stats.within5},
-                           {"worst_grey_linf", worst_stats.grey_linf}, {"worst_grey_rms", worst_stats.grey_rms},
-                           {"worst_cumulative", worst_stats.cumulative}, {"worst_difference_npy", npy}};
+        run[sweep_name] = {{"grey_linf", e.grey_linf},
+                           {"grey_rms", e.grey_rms},
+                           {"within5", e.within5},
+                           {"max_grey_linf", stats_of(e.grey_linf).max},
+                           {"max_grey_rms", stats_of(e.grey_rms).max},
+                           {"worst_view_deg", views[worst]},
+                           {"worst_within5", worst_stats.within5},
+                           {"worst_grey_linf", worst_stats.grey_linf},
+                           {"worst_grey_rms", worst_stats.grey_rms},
+                           {"worst_cumulative", worst_stats.cumulative},
+                           {"worst_difference_npy", npy}};
       }
       run["frame_full_ms_median"] = stats_of(full_ms).median;
       if (c.timed) {
@@ -97,11 +110,19 @@ json run_dataset(Context& ctx, const std::string& name, const Volume& volume, in
     }
   }
   const char* halved = "2x2x2 block means of the CThead: 128x128x56, spacing 2:2:4 mm";
-  return {{"dataset", name}, {"dims", volume.dims}, {"spacing", volume.spacing}, {"levels", M},
+  return {{"dataset", name},
+          {"dims", volume.dims},
+          {"spacing", volume.spacing},
+          {"levels", M},
           {"downsampling", name == "cthead128" ? halved : "none"},
-          {"image", g}, {"slice_size", fwvr.slice_size(g)}, {"coef_size", fwvr.slice_size(g) >> M},
-          {"preprocess_ms", preprocess_ms}, {"direct_full_ms_median", stats_of(direct_full_ms).median},
-          {"direct_native_ms_median", direct_native}, {"step_deg", step}, {"runs", runs}};
+          {"image", g},
+          {"slice_size", fwvr.slice_size(g)},
+          {"coef_size", fwvr.slice_size(g) >> M},
+          {"preprocess_ms", preprocess_ms},
+          {"direct_full_ms_median", stats_of(direct_full_ms).median},
+          {"direct_native_ms_median", direct_native},
+          {"step_deg", step},
+          {"runs", runs}};
 }
 
 }  // namespace
@@ -112,17 +133,18 @@ json study_interp(Context& ctx) {
   // d10 / d5: the default whole-sphere stacks (K = 2); d10-hemisphere: the paper's layout (mirrored beyond 90°);
   // d10-K1: the paper's regular grid at the pole; d10x5: what finer azimuths alone buy on the φ sweep, against memory.
   if (ctx.quick())  // 7° view steps: off the 10° nodes
-    return {{"interp_cthead128_M2", run_dataset(ctx, "cthead128", *ctx.cthead_half(), 2,
-                                                {{"d10", 10, 10, 2, false, {bl}, true}}, 7.0)}};
+    return {{"interp_cthead128_M2",
+             run_dataset(ctx, "cthead128", *ctx.cthead_half(), 2, {{"d10", 10, 10, 2, false, {bl}, true}}, 7.0)}};
   return {{"interp_cthead_M3", run_dataset(ctx, "cthead", *ctx.cthead(), 3,
                                            {{"d10", 10, 10, 2, false, {bl, cr}, true},
                                             {"d10-hemisphere", 10, 10, 2, true, {bl}, false},
                                             {"d10-K1", 10, 10, 1, false, {bl, cr}, false},
                                             {"d10x5", 10, 5, 2, false, {bl, cr}, false},
-                                            {"d5", 5, 5, 2, false, {bl, cr}, true}}, 1.0)},
-          {"interp_cthead128_M2", run_dataset(ctx, "cthead128", *ctx.cthead_half(), 2,
-                                              {{"d10", 10, 10, 2, false, {bl, cr}, true},
-                                               {"d5", 5, 5, 2, false, {bl, cr}, true}}, 1.0)}};
+                                            {"d5", 5, 5, 2, false, {bl, cr}, true}},
+                                           1.0)},
+          {"interp_cthead128_M2",
+           run_dataset(ctx, "cthead128", *ctx.cthead_half(), 2,
+                       {{"d10", 10, 10, 2, false, {bl, cr}, true}, {"d5", 5, 5, 2, false, {bl, cr}, true}}, 1.0)}};
 }
 
 }  // namespace fwvr::bench

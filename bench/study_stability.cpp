@@ -1,4 +1,4 @@
-// stability (issue 5): where the methods fail, each failure with the number that shows it:
+// stability: where the methods fail, each failure with the number that shows it:
 //   ghosts   no zero padding: replicas of the volume alias into the image; the fraction of
 //            image energy outside the volume's shadow, pad 0 / 0.2 / 1.0 (phantom and CThead);
 //   dishing  no deapodisation: the kernel's transform multiplies the image; a uniform ball's
@@ -24,8 +24,10 @@ std::vector<char> shadow_mask(const Volume& vol, const View& view, const ImageGe
         const double h = (double(vol.dims[a]) / 2.0 + 1.0) * vol.spacing[a];
         const double s = g.column_offset(c) * u[a] + g.row_offset(r) * v[a];
         const double t0 = (-h - s) / d[a], t1 = (h - s) / d[a];  // the ray's entry and exit of the slab
-        if (std::fabs(d[a]) < 1e-12) hit = std::fabs(s) <= h;
-        else tmin = std::max(tmin, std::min(t0, t1)), tmax = std::min(tmax, std::max(t0, t1)), hit = tmin <= tmax;
+        if (std::fabs(d[a]) < 1e-12)
+          hit = std::fabs(s) <= h;
+        else
+          tmin = std::max(tmin, std::min(t0, t1)), tmax = std::min(tmax, std::max(t0, t1)), hit = tmin <= tmax;
       }
       mask[std::size_t(r) * std::size_t(g.width) + std::size_t(c)] = hit;
     }
@@ -48,15 +50,18 @@ json ghosts_on(Context& ctx, const Volume& vol, const std::vector<View>& views, 
                const std::string& ref_name, const std::vector<double>& pads) {
   const ImageGeometry g = default_image_geometry(vol.dims, vol.spacing);
   std::vector<std::vector<char>> masks;
-  json out = {{"image", {g.width, g.height}}, {"reference", ref_name}, {"runs", json::array()},
-              {"reference_ghost_fraction", json::array()}, {"reference_ghost_peak", json::array()}};
+  json out = {{"image", {g.width, g.height}},
+              {"reference", ref_name},
+              {"runs", json::array()},
+              {"reference_ghost_fraction", json::array()},
+              {"reference_ghost_peak", json::array()}};
   for (std::size_t i = 0; i < views.size(); ++i) {
     masks.push_back(shadow_mask(vol, views[i], g));
     auto [frac, peak] = ghost(refs[i], masks[i]);
     out["reference_ghost_fraction"].push_back(frac), out["reference_ghost_peak"].push_back(peak);
   }
-  for (auto [interp, deap, label] : {std::tuple{"es4", true, "es4 deapodised (default)"},
-                                     {"bspline3", false, "bspline3 no deapodisation (paper)"}})
+  for (auto [interp, deap, label] :
+       {std::tuple{"es4", true, "es4 deapodised (default)"}, {"bspline3", false, "bspline3 no deapodisation (paper)"}})
     for (double pad : pads) {
       json run = {{"config", label}, {"interp", interp}, {"deapodize", deap}, {"pad", pad}};
       try {
@@ -67,9 +72,14 @@ json ghosts_on(Context& ctx, const Volume& vol, const std::vector<View>& views, 
           auto [f, p] = ghost(img, masks[i]);
           frac.push_back(f), peak.push_back(p), err.push_back(rel_l2(img, refs[i]));
         }
-        run.update({{"padded", r.spectrum().padded}, {"ghost_fraction", frac}, {"ghost_peak", peak}, {"rel_l2", err},
-                    {"ghost_fraction_max", stats_of(frac).max}, {"ghost_fraction_median", stats_of(frac).median},
-                    {"ghost_peak_max", stats_of(peak).max}, {"rel_l2_max", stats_of(err).max}});
+        run.update({{"padded", r.spectrum().padded},
+                    {"ghost_fraction", frac},
+                    {"ghost_peak", peak},
+                    {"rel_l2", err},
+                    {"ghost_fraction_max", stats_of(frac).max},
+                    {"ghost_fraction_median", stats_of(frac).median},
+                    {"ghost_peak_max", stats_of(peak).max},
+                    {"rel_l2_max", stats_of(err).max}});
       } catch (const Error& e) {
         run["error"] = e.what();
       }
@@ -79,8 +89,8 @@ json ghosts_on(Context& ctx, const Volume& vol, const std::vector<View>& views, 
 }
 
 json study_ghosts(Context& ctx) {
-  std::vector<View> views = {View::degrees(90, 0), View::degrees(90, 30), View::degrees(45, 30), View::degrees(60, 120),
-                             View::degrees(20, 200), View::degrees(0, 0)};
+  std::vector<View> views = {View::degrees(90, 0),   View::degrees(90, 30),  View::degrees(45, 30),
+                             View::degrees(60, 120), View::degrees(20, 200), View::degrees(0, 0)};
   if (ctx.quick()) views = {View::degrees(90, 30), View::degrees(45, 30)};
   const std::vector<double> pads = ctx.quick() ? std::vector<double>{0.0, 0.2} : std::vector<double>{0.0, 0.2, 1.0};
   json j = {{"views", views}, {"pads", pads}, {"margin_voxels", 1.0}};
@@ -150,12 +160,14 @@ json study_dishing(Context& ctx) {
       if (s >= 0.6 * radius && s <= 0.75 * radius) edge += q, ++ne;
     }
     centre /= nc, edge /= ne;
-    return json{{"ratio", ratio}, {"centre_ratio", centre}, {"edge_ratio", edge}, {"dishing", 1.0 - edge / centre},
+    return json{{"ratio", ratio},
+                {"centre_ratio", centre},
+                {"edge_ratio", edge},
+                {"dishing", 1.0 - edge / centre},
                 {"max_deviation", worst}};
   };
-  json j = {{"volume", vol.source}, {"n", n}, {"radius", radius}, {"view", oblique},
-            {"aligned_view", aligned}, {"pad", 0.2}, {"row", row}, {"position", pos}, {"exact", exact},
-            {"runs", json::array()}};
+  json j = {{"volume", vol.source}, {"n", n},     {"radius", radius}, {"view", oblique}, {"aligned_view", aligned},
+            {"pad", 0.2},           {"row", row}, {"position", pos},  {"exact", exact},  {"runs", json::array()}};
   for (const char* k : ctx.quick() ? std::vector<const char*>{"trilinear", "bspline3"}
                                    : std::vector<const char*>{"trilinear", "keys", "bspline3", "es4"})
     for (bool deap : {true, false}) {
@@ -174,8 +186,12 @@ json study_depth(Context& ctx) {
   std::vector<View> views = {View::degrees(90, 30), View::degrees(45, 30), View::degrees(20, 200)};
   if (ctx.quick()) views.resize(1);
   const std::vector<Image> exact = ph.exact(views);
-  json j = {{"volume", PhantomCase::kSpec}, {"wavelet", "bspline4"}, {"image", {g.width, g.height}},
-            {"default_levels", default_levels(ph.volume)}, {"views", views}, {"runs", json::array()}};
+  json j = {{"volume", PhantomCase::kSpec},
+            {"wavelet", "bspline4"},
+            {"image", {g.width, g.height}},
+            {"default_levels", default_levels(ph.volume)},
+            {"views", views},
+            {"runs", json::array()}};
   for (int m = 1; m <= (ctx.quick() ? 6 : 9); ++m) {
     json run = {{"levels", m}};
     try {
@@ -185,7 +201,9 @@ json study_depth(Context& ctx) {
         fw.start(views[i], g);
         coarse.add(fw.image(m, false), exact[i]), fine.add(fw.image(0, false), exact[i]);
       }
-      run.update({{"allowed", true}, {"slice_size", fw.slice_size(g)}, {"coef_bins", fw.slice_size(g) >> m},
+      run.update({{"allowed", true},
+                  {"slice_size", fw.slice_size(g)},
+                  {"coef_bins", fw.slice_size(g) >> m},
                   {"rel_l2_level_M_max", stats_of(coarse.rel_l2).max},
                   {"rel_l2_level_0_max", stats_of(fine.rel_l2).max},
                   {"within5_level_M_worst", stats_of(coarse.within5).min}});
@@ -202,13 +220,16 @@ json errors_over(ViewStack& stack, const std::vector<View>& views, const std::ve
   ErrorSeries e;
   for (std::size_t i = 0; i < views.size(); ++i) {
     e.add(stack.render(views[i], false), refs[i]);
-    per.push_back({{"view", views[i]}, {"within5", e.within5[i]}, {"grey_rms", e.grey_rms[i]},
-                   {"grey_linf", e.grey_linf[i]}, {"rel_l2", e.rel_l2[i]}});
+    per.push_back({{"view", views[i]},
+                   {"within5", e.within5[i]},
+                   {"grey_rms", e.grey_rms[i]},
+                   {"grey_linf", e.grey_linf[i]},
+                   {"rel_l2", e.rel_l2[i]}});
   }
   const std::size_t worst = e.worst();
-  return {{"within5_worst", e.within5[worst]}, {"worst_view", views[worst]},
+  return {{"within5_worst", e.within5[worst]},        {"worst_view", views[worst]},
           {"grey_rms_max", stats_of(e.grey_rms).max}, {"grey_rms_median", stats_of(e.grey_rms).median},
-          {"rel_l2_max", stats_of(e.rel_l2).max}, {"per_view", per}};
+          {"rel_l2_max", stats_of(e.rel_l2).max},     {"per_view", per}};
 }
 
 // Grid and pole: bilinear view interpolation against direct FWVR at level M (full size).
@@ -232,16 +253,26 @@ json study_interp(Context& ctx) {
     for (double t : {45.0, 85.0}) equator.push_back(View::degrees(t, p));
   }
   auto refs_of = [&](const std::vector<View>& vs) {
-    return sweep(vs, [&](const View& v) { return fw.render(v, g, M, false); }, nullptr, true, false).images;
+    return sweep(
+               vs, [&](const View& v) { return fw.render(v, g, M, false); }, nullptr, true, false)
+        .images;
   };
   const auto spiral_ref = refs_of(spiral), pole_ref = refs_of(pole), equator_ref = refs_of(equator);
-  json grid = {{"volume", name}, {"levels", M}, {"image", {g.width, g.height}}, {"scheme", "bilinear"},
+  json grid = {{"volume", name},
+               {"levels", M},
+               {"image", {g.width, g.height}},
+               {"scheme", "bilinear"},
                {"views", "Fibonacci spiral, " + std::to_string(spiral.size()) + " views"},
-               {"reference", "direct FWVR, level M, full size"}, {"runs", json::array()}};
-  json pole_j = {{"volume", name}, {"levels", M}, {"dtheta_deg", 10.0}, {"pole_thetas_deg", pole_thetas},
-                 {"phis_deg", phis}, {"equator_thetas_deg", {45.0, 85.0}}, {"runs", json::array()}};
+               {"reference", "direct FWVR, level M, full size"},
+               {"runs", json::array()}};
+  json pole_j = {{"volume", name},       {"levels", M},
+                 {"dtheta_deg", 10.0},   {"pole_thetas_deg", pole_thetas},
+                 {"phis_deg", phis},     {"equator_thetas_deg", {45.0, 85.0}},
+                 {"runs", json::array()}};
   auto pole_run = [&](ViewStack& stack, int refine) {
-    return json{{"pole_refine", refine}, {"nodes", stack.info().nodes}, {"pole", errors_over(stack, pole, pole_ref)},
+    return json{{"pole_refine", refine},
+                {"nodes", stack.info().nodes},
+                {"pole", errors_over(stack, pole, pole_ref)},
                 {"equator", errors_over(stack, equator, equator_ref)}};
   };
   {
@@ -270,8 +301,10 @@ json study_interp(Context& ctx) {
 json study_stability(Context& ctx) {
   json r;
   using Part = json (*)(Context&);
-  for (auto [part, run] : {std::pair<const char*, Part>{"ghosts", study_ghosts}, {"dishing", study_dishing},
-                           {"depth", study_depth}, {"interp", study_interp}}) {
+  for (auto [part, run] : {std::pair<const char*, Part>{"ghosts", study_ghosts},
+                           {"dishing", study_dishing},
+                           {"depth", study_depth},
+                           {"interp", study_interp}}) {
     std::cerr << "  " << part << "\n";
     r[part] = run(ctx);
   }
