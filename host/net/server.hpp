@@ -27,7 +27,7 @@ struct ServerLimits {
                                               // already-sent part of the one frame in flight)
   double idle_timeout_s = 60;                 // no complete incoming frame for this long → closed
                                               // (the clock is paused while outgoing bytes are queued: a busy
-                               // download is not idle; a peer that stops reading meets the stall timeout)
+  // download is not idle; a peer that stops reading meets the stall timeout)
   double stall_timeout_s = 10;  // outgoing bytes queued but none accepted by the peer for this long → closed
 };
 
