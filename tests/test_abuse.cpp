@@ -71,7 +71,7 @@ void sparse(const fs::path& p, std::uint64_t bytes) {
   fs::resize_file(p, bytes);
 }
 
-// Stack header offsets (view_stack.cpp's header_bytes order).
+// Stack header offsets (the field order of header_bytes in host/stack/stack_file.cpp).
 constexpr std::size_t kOffDims = 16, kOffSpacing = 40, kOffPad = 96, kOffLevels = 154, kOffNtheta = 158, kOffNphi = 162,
                       kOffPoleRefine = 166, kOffHemisphere = 170, kOffSliceSize = 174, kOffCoefSize = 178,
                       kOffWidth = 182, kOffHeight = 186, kOffPixel = 190, kOffPayloadBytes = 202;

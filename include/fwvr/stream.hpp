@@ -40,7 +40,7 @@
 //   | f32 scales[scale_count]   (int16 only: per array, row-major blocks of B × B bins of
 //                                the n × c half-plane, edge blocks smaller; 0 for float32)
 //   | payload: count × (f32 re, f32 im)  or  count × (i16 re, i16 im)
-//     (array-major, then row-major n × c, DFT order as host/wavelet/fourier_wavelet.hpp)
+//     (array-major, then row-major n × c, DFT order as host/pipeline/wavelet.hpp)
 //   | u32 crc32 (zlib, of all bytes before it)
 // End (after the last chunk):   "FWVE" | u16 version | u32 request_id | u32 chunk_count
 // Error (instead of a stream):  "FWVX" | u16 version | u32 request_id | u16 length | length bytes UTF-8 (≤ 1024)
