@@ -58,12 +58,11 @@ json machine_facts() {
   auto first = [](const char* file, const char* key) { return proc_fields(file, key).at(0); };
   utsname u{};
   uname(&u);
-  return {{"cpu_model", first("/proc/cpuinfo", "model name")},
-          {"logical_cores", proc_fields("/proc/cpuinfo", "processor").size()},
-          {"omp_max_threads", omp_get_max_threads()},
-          {"kernel", std::string(u.sysname) + " " + u.release + " " + u.machine},
-          {"ram_gib", std::round(std::stod(first("/proc/meminfo", "MemTotal")) / (1024.0 * 1024.0) * 10.0) / 10.0},
-          {"loadavg_start", load_average()}};
+  const double ram_gib = std::round(std::stod(first("/proc/meminfo", "MemTotal")) / (1024.0 * 1024.0) * 10.0) / 10.0;
+  json m = {{"cpu_model", first("/proc/cpuinfo", "model name")}, {"omp_max_threads", omp_get_max_threads()}};
+  m.update({{"logical_cores", proc_fields("/proc/cpuinfo", "processor").size()}, {"loadavg_start", load_average()}});
+  m.update({{"kernel", std::string(u.sysname) + " " + u.release + " " + u.machine}, {"ram_gib", ram_gib}});
+  return m;
 }
 
 std::string capture(const std::string& command) {
@@ -82,17 +81,11 @@ json result_header(const Study& s, const Options& o, const DeviceInfo& d) {
   std::strftime(when, sizeof when, "%Y-%m-%dT%H:%M:%SZ", std::gmtime(&t));
   json device = d;
   device["global_memory_mib"] = double(d.global_memory) / (1024.0 * 1024.0);
-  return {{"benchmark", s.stem ? s.stem : s.name},
-          {"issue", s.issue},
-          {"generated", when},
-          {"command", o.command},
-          {"mode", o.quick ? "quick" : "full"},
-          {"machine", machine_facts()},
-          {"device", device},
-          {"build",
-           {{"type", FWVR_BENCH_BUILD_TYPE},
-            {"library_march_native", FWVR_LIB_NATIVE != 0},
-            {"revision", trim(capture("git -C '" FWVR_SOURCE_DIR "' rev-parse --short HEAD 2>/dev/null"))}}}};
+  json h = {{"benchmark", s.stem ? s.stem : s.name}, {"issue", s.issue}, {"generated", when}, {"command", o.command}};
+  h.update({{"mode", o.quick ? "quick" : "full"}, {"machine", machine_facts()}, {"device", device}});
+  h["build"] = {{"type", FWVR_BENCH_BUILD_TYPE}, {"library_march_native", FWVR_LIB_NATIVE != 0}};
+  h["build"]["revision"] = trim(capture("git -C '" FWVR_SOURCE_DIR "' rev-parse --short HEAD 2>/dev/null"));
+  return h;
 }
 
 Volume downsample2(const Volume& v) {

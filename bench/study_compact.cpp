@@ -35,23 +35,15 @@ json big_run(Context& ctx, const std::string& precision, int n, int views) {
   });
   slice.erase(slice.begin());  // the warm-up frame
   const double nv = double(voxels);
-  return {{"n", n},
-          {"precision", precision},
-          {"voxels", voxels},
-          {"preprocess_ms", pre_ms},
-          {"rss_after_preprocess_bytes", rss_after},
-          {"rss_runtime_baseline_bytes", rss_baseline},
-          {"peak_rss_bytes", proc_status_bytes("VmHWM:")},
-          {"resident_bytes_per_voxel", double(rss_after) / nv},
-          {"resident_above_runtime_bytes_per_voxel", double(rss_after - std::min(rss_after, rss_baseline)) / nv},
-          {"plan",
-           {{"spectrum_bytes", plan.spectrum_device},
-            {"host_peak_bytes", plan.host_peak},
-            {"spectrum_bytes_per_voxel", double(plan.spectrum_device) / nv}}},
-          {"image", {geo.width, geo.height}},
-          {"slice_size", fvr.plan_info(geo).fft_size},
-          {"frame_ms", s.timing()},
-          {"slice_ms", stats_json(slice)}};
+  json j = {{"n", n}, {"precision", precision}, {"voxels", voxels}, {"preprocess_ms", pre_ms}};
+  j.update({{"rss_after_preprocess_bytes", rss_after}, {"rss_runtime_baseline_bytes", rss_baseline}});
+  j.update({{"peak_rss_bytes", proc_status_bytes("VmHWM:")}, {"resident_bytes_per_voxel", double(rss_after) / nv}});
+  j["resident_above_runtime_bytes_per_voxel"] = double(rss_after - std::min(rss_after, rss_baseline)) / nv;
+  j["plan"] = {{"spectrum_bytes", plan.spectrum_device}, {"host_peak_bytes", plan.host_peak}};
+  j["plan"]["spectrum_bytes_per_voxel"] = double(plan.spectrum_device) / nv;
+  j.update({{"image", {geo.width, geo.height}}, {"slice_size", fvr.plan_info(geo).fft_size}});
+  j.update({{"frame_ms", s.timing()}, {"slice_ms", stats_json(slice)}});
+  return j;
 }
 
 json cthead_errors(Context& ctx, const Volume& vol) {
@@ -61,10 +53,8 @@ json cthead_errors(Context& ctx, const Volume& vol) {
   FvrRenderer ref(ctx.device, vol, {}, FftBackend::fftw);
   const ImageGeometry geo = ref.default_geometry();
   const std::vector<Image> f32 = sweep_of(ref, views, geo, nullptr, true).images;
-  json out = {{"dims", vol.dims},
-              {"views", views},
-              {"float32_spectrum_bytes", ref.spectrum().device_bytes()},
-              {"int16", json::array()}};
+  json out = {{"dims", vol.dims}, {"views", views}, {"int16", json::array()}};
+  out["float32_spectrum_bytes"] = ref.spectrum().device_bytes();
   using Block = std::array<int, 3>;
   for (auto [name, block] : {std::pair{"block 4x4x4", Block{4, 4, 4}},
                              {"block 8x8x8", Block{8, 8, 8}},
@@ -78,24 +68,20 @@ json cthead_errors(Context& ctx, const Volume& vol) {
     for (std::size_t i = 0; i < views.size(); ++i) e.add(r.render(views[i], geo), f32[i]);
     double mean = 0;
     for (double x : e.rel_l2) mean += x / double(e.rel_l2.size());
-    out["int16"].push_back({{"scheme", name},
-                            {"block", block},
-                            {"max_rel_l2", stats_of(e.rel_l2).max},
-                            {"mean_rel_l2", mean},
-                            {"max_grey_linf", stats_of(e.grey_linf).max},
-                            {"max_grey_rms", stats_of(e.grey_rms).max},
-                            {"spectrum_bytes", r.spectrum().device_bytes()}});
+    json q = {{"scheme", name}, {"block", block}, {"max_rel_l2", stats_of(e.rel_l2).max}, {"mean_rel_l2", mean}};
+    q.update({{"max_grey_linf", stats_of(e.grey_linf).max}, {"max_grey_rms", stats_of(e.grey_rms).max}});
+    q["spectrum_bytes"] = r.spectrum().device_bytes();
+    out["int16"].push_back(q);
   }
   SpectrumOptions crop, cubic;
   crop.crop = true, cubic.cubic_padding = true;
   FvrRenderer r8(ctx.device, vol, spectrum_options("es8"), FftBackend::fftw);
   double worst = 0;  // the interpolation error for scale: es4 (the default) against es8 (about exact)
   for (std::size_t i = 0; i < views.size(); ++i) worst = std::max(worst, rel_l2(f32[i], r8.render(views[i], geo)));
-  out.update({{"interp_es4_vs_es8_max_rel_l2", worst},
-              {"crop_box", FvrRenderer(ctx.device, vol, crop, FftBackend::fftw).spectrum().box},
-              {"padded_per_axis", ref.spectrum().padded},
-              {"spectrum_bytes_per_axis_padding", ref.spectrum().device_bytes()},
-              {"spectrum_bytes_cubic_padding", plan_memory(vol, cubic, geo, ctx.device.info()).spectrum_float32}});
+  out.update({{"interp_es4_vs_es8_max_rel_l2", worst}, {"padded_per_axis", ref.spectrum().padded}});
+  out["crop_box"] = FvrRenderer(ctx.device, vol, crop, FftBackend::fftw).spectrum().box;
+  out["spectrum_bytes_per_axis_padding"] = ref.spectrum().device_bytes();
+  out["spectrum_bytes_cubic_padding"] = plan_memory(vol, cubic, geo, ctx.device.info()).spectrum_float32;
   return out;
 }
 

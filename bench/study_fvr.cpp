@@ -28,18 +28,12 @@ json measure_frames(Device& device, const Volume& volume, Interp interp, FftBack
   const auto& sg = renderer.spectrum();
   json image = geom;
   image["fft_size"] = renderer.plan_info(geom).fft_size;
-  return {{"interp", interp_name(interp)},
-          {"fft", fft_backend_name(renderer.fft_backend())},
-          {"image", image},
-          {"taps", interp_width(interp) * interp_width(interp) * interp_width(interp)},
-          {"warmup_frame_ms", warmup_ms},
-          {"spectrum",
-           {{"box", sg.box},
-            {"padded", sg.padded},
-            {"stored", sg.stored},
-            {"halo", sg.halo},
-            {"device_mib", double(sg.device_bytes()) / (1024.0 * 1024.0)}}},
-          {"frame", stats_json(frame)}};
+  const int w = interp_width(interp);
+  json j = {{"interp", interp_name(interp)}, {"fft", fft_backend_name(renderer.fft_backend())}, {"image", image}};
+  j.update({{"taps", w * w * w}, {"warmup_frame_ms", warmup_ms}, {"frame", stats_json(frame)}});
+  j["spectrum"] = {{"box", sg.box}, {"padded", sg.padded}, {"stored", sg.stored}, {"halo", sg.halo}};
+  j["spectrum"]["device_mib"] = double(sg.device_bytes()) / (1024.0 * 1024.0);
+  return j;
 }
 
 // max|a-b| / max|b|: relative to the slice's peak (per-bin relative errors are meaningless
@@ -84,18 +78,13 @@ json compare_slice(Device& device, const Volume& volume, Interp interp, const Im
   }
   Stats c = stats_of(cl_ms), h = stats_of(host_ms);
   const int M = stage.slice_size(geom);
-  return {{"interp", interp_name(interp)},
-          {"taps", stage.taps()},
-          {"fft_size", M},
-          {"points", std::size_t(M / 2 + 1) * std::size_t(M)},
-          {"opencl_kernel_ms", json(c)},
-          {"opencl_wall_ms", stats_json(cl_wall_ms)},
-          {"cpp_ms", json(h)},
-          {"ratio_opencl_over_cpp", h.median > 0 ? c.median / h.median : 0.0},
-          {"ratio_of_min", h.min > 0 ? c.min / h.min : 0.0},  // best of all views: each path unpreempted
-          {"ratio_per_view", stats_json(ratios)},             // back-to-back pairs: slow load drifts cancel
-          {"max_rel_diff", worst},
-          {"repeats", repeats}};
+  json j = {{"interp", interp_name(interp)}, {"taps", stage.taps()}, {"fft_size", M}, {"repeats", repeats}};
+  j.update({{"points", std::size_t(M / 2 + 1) * std::size_t(M)}, {"max_rel_diff", worst}});
+  j.update({{"opencl_kernel_ms", c}, {"opencl_wall_ms", stats_json(cl_wall_ms)}, {"cpp_ms", h}});
+  j["ratio_opencl_over_cpp"] = h.median > 0 ? c.median / h.median : 0.0;
+  j["ratio_of_min"] = h.min > 0 ? c.min / h.min : 0.0;  // best of all views: each path unpreempted
+  j["ratio_per_view"] = stats_json(ratios);             // back-to-back pairs: slow load drifts cancel
+  return j;
 }
 
 json bench_volume(Context& ctx, const std::string& name, const Volume& volume) {
@@ -123,11 +112,8 @@ json bench_volume(Context& ctx, const std::string& name, const Volume& volume) {
     }
   }
   json v = volume;
-  v.update({{"name", name},
-            {"views", views.size()},
-            {"configs", configs},
-            {"slice_compare", compares},
-            {"load_ms", {{"median", ctx.load_ms}}}});
+  v.update({{"name", name}, {"views", views.size()}, {"configs", configs}, {"slice_compare", compares}});
+  v["load_ms"] = {{"median", ctx.load_ms}};
   if (&volume == ctx.cthead_half()) v["downsample_ms"] = ctx.downsample_ms;
   return v;
 }
@@ -138,22 +124,17 @@ json all_devices(Context& ctx, const std::vector<std::pair<std::string, const Vo
   json rows = json::array();
   const auto views = spiral_views(ctx.views(30, 5));
   for (const DeviceInfo& info : list_devices()) {
-    json d = {{"index", info.index},
-              {"name", info.name},
-              {"platform", info.platform},
-              {"type", info.type},
-              {"frames", json::array()}};
+    json d = {{"index", info.index}, {"name", info.name}, {"platform", info.platform}, {"type", info.type}};
+    d["frames"] = json::array();
     try {
       Device device = Device::open(std::to_string(info.index));
       for (const auto& [name, vol] : volumes)
         for (const char* k : {"bspline3", "es4"}) {
           NamedSamples prep;
           json f = measure_frames(device, *vol, parse_interp(k), FftBackend::automatic, views, prep);
-          d["frames"].push_back({{"volume", name},
-                                 {"interp", k},
-                                 {"fft", f["fft"]},
-                                 {"frame", f["frame"]["total_ms"]},
-                                 {"preprocess_ms", stats_of(prep["total_ms"]).median}});
+          json row = {{"volume", name}, {"interp", k}, {"fft", f["fft"]}, {"frame", f["frame"]["total_ms"]}};
+          row["preprocess_ms"] = stats_of(prep["total_ms"]).median;
+          d["frames"].push_back(row);
         }
     } catch (const std::exception& e) {
       d["error"] = e.what();
@@ -166,9 +147,8 @@ json all_devices(Context& ctx, const std::vector<std::pair<std::string, const Vo
 }  // namespace
 
 json study_fvr(Context& ctx) {
-  json r = {{"settings", {{"pad", 0.2}, {"deapodize", SpectrumOptions{}.deapodize}, {"warmup_frames", 1}}},
-            {"skipped", json::array()},
-            {"volumes", json::array()}};
+  json r = {{"skipped", json::array()}, {"volumes", json::array()}};
+  r["settings"] = {{"pad", 0.2}, {"deapodize", SpectrumOptions{}.deapodize}, {"warmup_frames", 1}};
   if (ctx.lacks_cthead(r)) return r;
   std::vector<std::pair<std::string, const Volume*>> volumes;
   if (!ctx.quick()) volumes.push_back({"cthead-256x256x113", ctx.cthead()});

@@ -58,15 +58,9 @@ json run_dataset(Context& ctx, const std::string& name, const Volume& volume, in
     ViewStack stack = ViewStack::build(fwvr, volume, g, {c.dtheta, c.dphi, c.refine, c.hemisphere});
     std::cerr << "  " << name << " stack " << c.label << ": " << stack.info().nodes << " nodes\n";
     for (ViewScheme scheme : c.schemes) {
-      json run = {{"stack", c.label},
-                  {"dtheta_deg", c.dtheta},
-                  {"dphi_deg", c.dphi},
-                  {"pole_refine", c.refine},
-                  {"hemisphere", c.hemisphere},
-                  {"scheme", view_scheme_name(scheme)},
-                  {"nodes", stack.info().nodes},
-                  {"stack_bytes", stack.info().bytes},
-                  {"build_ms", stack.info().build_ms}};
+      json run = {{"stack", c.label}, {"dtheta_deg", c.dtheta}, {"dphi_deg", c.dphi}, {"pole_refine", c.refine}};
+      run.update({{"hemisphere", c.hemisphere}, {"scheme", view_scheme_name(scheme)}, {"nodes", stack.info().nodes}});
+      run.update({{"stack_bytes", stack.info().bytes}, {"build_ms", stack.info().build_ms}});
       std::vector<double> full_ms;
       for (std::size_t k = 0; k < sweeps.size(); ++k) {
         const auto& [sweep_name, views] = sweeps[k];
@@ -82,17 +76,15 @@ json run_dataset(Context& ctx, const std::string& name, const Volume& volume, in
         const std::string npy =
             diff_dir + "/" + name + "_" + c.label + "_" + view_scheme_name(scheme) + "_" + sweep_name + ".npy";
         write_npy(npy, grey_difference(worst_image, exact[k][worst]));
-        run[sweep_name] = {{"grey_linf", e.grey_linf},
-                           {"grey_rms", e.grey_rms},
-                           {"within5", e.within5},
-                           {"max_grey_linf", stats_of(e.grey_linf).max},
-                           {"max_grey_rms", stats_of(e.grey_rms).max},
-                           {"worst_view_deg", views[worst]},
-                           {"worst_within5", worst_stats.within5},
-                           {"worst_grey_linf", worst_stats.grey_linf},
-                           {"worst_grey_rms", worst_stats.grey_rms},
-                           {"worst_cumulative", worst_stats.cumulative},
-                           {"worst_difference_npy", npy}};
+        json& r = run[sweep_name];
+        r = {{"grey_linf", e.grey_linf},
+             {"grey_rms", e.grey_rms},
+             {"within5", e.within5},
+             {"worst_view_deg", views[worst]}};
+        r.update({{"max_grey_linf", stats_of(e.grey_linf).max}, {"max_grey_rms", stats_of(e.grey_rms).max}});
+        r.update({{"worst_within5", worst_stats.within5}, {"worst_grey_linf", worst_stats.grey_linf}});
+        r.update({{"worst_grey_rms", worst_stats.grey_rms}, {"worst_cumulative", worst_stats.cumulative}});
+        r["worst_difference_npy"] = npy;
       }
       run["frame_full_ms_median"] = stats_of(full_ms).median;
       if (c.timed) {
@@ -102,27 +94,20 @@ json run_dataset(Context& ctx, const std::string& name, const Volume& volume, in
           stack.render(v, true, scheme, &t);
           native_ms.push_back(t.total_ms);
         }
-        run.update({{"frame_native_ms_median", stats_of(native_ms).median},
-                    {"speedup_native", direct_native / stats_of(native_ms).median},
-                    {"speedup_full", stats_of(direct_full_ms).median / stats_of(full_ms).median}});
+        const double native = stats_of(native_ms).median;
+        run.update({{"frame_native_ms_median", native}, {"speedup_native", direct_native / native}});
+        run["speedup_full"] = stats_of(direct_full_ms).median / stats_of(full_ms).median;
       }
       runs.push_back(run);
     }
   }
   const char* halved = "2x2x2 block means of the CThead: 128x128x56, spacing 2:2:4 mm";
-  return {{"dataset", name},
-          {"dims", volume.dims},
-          {"spacing", volume.spacing},
-          {"levels", M},
-          {"downsampling", name == "cthead128" ? halved : "none"},
-          {"image", g},
-          {"slice_size", fwvr.slice_size(g)},
-          {"coef_size", fwvr.slice_size(g) >> M},
-          {"preprocess_ms", preprocess_ms},
-          {"direct_full_ms_median", stats_of(direct_full_ms).median},
-          {"direct_native_ms_median", direct_native},
-          {"step_deg", step},
-          {"runs", runs}};
+  json d = {{"dataset", name}, {"dims", volume.dims}, {"spacing", volume.spacing}, {"levels", M}, {"image", g}};
+  d.update({{"downsampling", name == "cthead128" ? halved : "none"}, {"slice_size", fwvr.slice_size(g)}});
+  d.update({{"coef_size", fwvr.slice_size(g) >> M}, {"preprocess_ms", preprocess_ms}, {"step_deg", step}});
+  d.update({{"direct_full_ms_median", stats_of(direct_full_ms).median}, {"direct_native_ms_median", direct_native}});
+  d["runs"] = runs;
+  return d;
 }
 
 }  // namespace

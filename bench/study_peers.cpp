@@ -97,29 +97,29 @@ json worst_of(const std::vector<Image>& images, const std::vector<Image>& refs) 
       ab += double(a.pixels[k]) * ref.pixels[k], bb += double(ref.pixels[k]) * ref.pixels[k];
     centre.push_back(den > 0 ? std::sqrt(num / den) : 0.0), scales.push_back(bb > 0 ? ab / bb : 0.0);
   }
-  return {{"rel_l2", stats_of(e.rel_l2).max},       {"rel_l2_center", stats_of(centre).max},
-          {"grey_linf", stats_of(e.grey_linf).max}, {"grey_rms", stats_of(e.grey_rms).max},
-          {"within5", stats_of(e.within5).min},     {"scale_fit_median", stats_of(scales).median}};
+  json w = {{"rel_l2", stats_of(e.rel_l2).max}, {"rel_l2_center", stats_of(centre).max}};
+  w.update({{"grey_linf", stats_of(e.grey_linf).max}, {"grey_rms", stats_of(e.grey_rms).max}});
+  w.update({{"within5", stats_of(e.within5).min}, {"scale_fit_median", stats_of(scales).median}});
+  return w;
+}
+
+// A sweep's frame times and its worst and median error.
+json summary(const ViewSweep& w) {
+  return {{"ms", w.timing()}, {"rel_l2_worst", w.worst()}, {"rel_l2_median", w.median_error()}};
 }
 
 json phantom_part(Context& ctx) {
   const PhantomCase ph;
   const auto views = spiral_views(ctx.quick() ? 3 : 12);
   const std::vector<Image> exact = ph.exact(views);
-  json p = {{"phantom", "gaussians_phantom(64), seed 1, 64^3, spacing 1"},
-            {"views", views.size()},
-            {"fvr", json::array()},
-            {"raycast", json::array()}};
+  json p = {{"phantom", "gaussians_phantom(64), seed 1, 64^3, spacing 1"}, {"views", views.size()}};
+  p.update({{"fvr", json::array()}, {"raycast", json::array()}});
   for (const auto* s : {&kDefault, &kPaper}) {
     FvrRenderer r(ctx.device, ph.volume, s->options());
     ViewSweep w = sweep_of(r, views, ph.geom, &exact);
-    p["fvr"].push_back({{"label", s->label},
-                        {"interp", s->interp},
-                        {"pad", s->pad},
-                        {"deapodize", s->deapodize},
-                        {"ms", w.timing()},
-                        {"rel_l2_worst", w.worst()},
-                        {"rel_l2_median", w.median_error()}});
+    json f = {{"label", s->label}, {"interp", s->interp}, {"pad", s->pad}, {"deapodize", s->deapodize}};
+    f.update(summary(w));
+    p["fvr"].push_back(f);
   }
   std::vector<std::pair<bool, double>> casts = {{false, 1.0}, {false, 0.5}, {false, 0.25},
                                                 {true, 2.0},  {true, 1.0},  {true, 0.5}};  // (cubic, step in voxels)
@@ -127,11 +127,9 @@ json phantom_part(Context& ctx) {
   for (auto [cubic, step] : casts) {
     RayCaster rc(ctx.device, ph.volume, RaycastOptions{step, cubic});
     ViewSweep w = sweep_of(rc, views, ph.geom, &exact);
-    p["raycast"].push_back({{"sampling", cubic ? "cubic" : "trilinear"},
-                            {"step_voxels", step},
-                            {"ms", w.timing()},
-                            {"rel_l2_worst", w.worst()},
-                            {"rel_l2_median", w.median_error()}});
+    json c = {{"sampling", cubic ? "cubic" : "trilinear"}, {"step_voxels", step}};
+    c.update(summary(w));
+    p["raycast"].push_back(c);
   }
   // The cheapest ray caster at no larger worst error; if none is that accurate, the most
   // accurate one, flagged (the speed ratio is then a lower bound).
@@ -153,13 +151,8 @@ json phantom_part(Context& ctx) {
 json cthead_part(Context& ctx, const Volume& vol, const json& phantom, const std::string& work) {
   const auto views = spiral_views(ctx.views(5, 2));
   const ImageGeometry geom = default_image_geometry(vol.dims, vol.spacing);
-  json c = {{"volume", vol.source},
-            {"dims", vol.dims},
-            {"spacing", vol.spacing},
-            {"views", views.size()},
-            {"image", {geom.width, geom.height}},
-            {"pixel", geom.pixel},
-            {"view_list_deg", views}};
+  json c = {{"volume", vol.source}, {"dims", vol.dims}, {"spacing", vol.spacing}, {"views", views.size()}};
+  c.update({{"image", {geom.width, geom.height}}, {"pixel", geom.pixel}, {"view_list_deg", views}});
   // The default renderer stays alive: its frames are timed again between the peers' runs of
   // each view, so load from other jobs hits both sides alike.
   FvrRenderer fvr(ctx.device, vol, kDefault.options());
@@ -178,10 +171,8 @@ json cthead_part(Context& ctx, const Volume& vol, const json& phantom, const std
   const double step = match["step_voxels"].get<double>() * *std::min_element(vol.spacing.begin(), vol.spacing.end());
   RayCaster rc(ctx.device, vol, RaycastOptions{step, match["sampling"] == "cubic"});
   ViewSweep cast = sweep_of(rc, views, geom, nullptr, true);
-  c["raycast"] = {{"sampling", match["sampling"]},
-                  {"step", step},
-                  {"as_accurate_on_phantom", match["as_accurate"]},
-                  {"frame_wall_ms", cast.timing()}};
+  c["raycast"] = {{"sampling", match["sampling"]}, {"step", step}, {"as_accurate_on_phantom", match["as_accurate"]}};
+  c["raycast"]["frame_wall_ms"] = cast.timing();
   c["fvr_vs_es8"] = worst_of(fvr_img, ref_img);
   c["raycast_vs_es8"] = worst_of(cast.images, ref_img);
 
@@ -214,24 +205,17 @@ json cthead_part(Context& ctx, const Volume& vol, const json& phantom, const std
     if (!pl.contains("skipped")) {
       Stats g = stats_of(gross), s = stats_of(startup);
       const double f = stats_of(fvr_ms).median;
-      pl.update({{"version", "Debian plastimatch (exact Siddon, -A cpu)"},
-                 {"gross_ms", json(g)},
-                 {"startup_ms", json(s)},
-                 {"net_ms_median", g.median - s.median},
-                 {"ratio_net_over_fvr", (g.median - s.median) / f},
-                 {"ratio_gross_over_fvr", g.median / f},
-                 {"fvr_vs_plastimatch", worst_of(fvr_img, drr)},
-                 {"es8_vs_plastimatch", worst_of(ref_img, drr)},
-                 {"raycast_vs_plastimatch", worst_of(cast.images, drr)}});
+      pl.update({{"version", "Debian plastimatch (exact Siddon, -A cpu)"}, {"gross_ms", g}, {"startup_ms", s}});
+      pl.update({{"net_ms_median", g.median - s.median}, {"ratio_net_over_fvr", (g.median - s.median) / f}});
+      pl.update({{"ratio_gross_over_fvr", g.median / f}, {"fvr_vs_plastimatch", worst_of(fvr_img, drr)}});
+      pl.update(
+          {{"es8_vs_plastimatch", worst_of(ref_img, drr)}, {"raycast_vs_plastimatch", worst_of(cast.images, drr)}});
     }
   }
   c["plastimatch"] = pl;
-  c["fvr"] = {{"setting", kDefault.label},
-              {"preprocess_ms", fvr.preprocess_times().total_ms},
-              {"frame_wall_ms", stats_json(fvr_ms)},
-              {"timing",
-               "3 renders per view before the ray caster and 3 more between the plastimatch runs"
-               " of each view"}};
+  c["fvr"] = {{"setting", kDefault.label}, {"preprocess_ms", fvr.preprocess_times().total_ms}};
+  c["fvr"]["frame_wall_ms"] = stats_json(fvr_ms);
+  c["fvr"]["timing"] = "3 renders per view before the ray caster and 3 more between the plastimatch runs of each view";
   c["ratio_raycast_over_fvr"] = stats_of(cast.ms).median / stats_of(fvr_ms).median;
   return c;
 }
@@ -246,11 +230,8 @@ json finufft_part(Context& ctx, const Volume& vol, const std::string& work) {
   const std::string dir = work + "/finufft";
   fs::create_directories(dir);
   write_raw(dir + "/volume.f32", vol.voxels);
-  json man = {{"volume", "volume.f32"},
-              {"spacing", vol.spacing},
-              {"dims", vol.dims},
-              {"views", json::array()},
-              {"ours", json::array()}};
+  json man = {{"volume", "volume.f32"}, {"spacing", vol.spacing}, {"dims", vol.dims}};
+  man.update({{"views", json::array()}, {"ours", json::array()}});
   std::vector<std::pair<std::string, double>> ks = {{"es4", 0.2}, {"es8", 0.2}};
   if (!ctx.quick()) ks = {{"bspline3", 0.2}, {"es4", 0.2}, {"es6", 0.2}, {"es8", 0.2}, {"es4", 1.0}, {"es8", 1.0}};
   for (const auto& [interp, pad] : ks) {
@@ -266,10 +247,9 @@ json finufft_part(Context& ctx, const Volume& vol, const std::string& work) {
       entry["files"].push_back(f);
       if (man["views"].size() <= i) {
         write_raw(dir + "/omega_view" + std::to_string(i) + ".f64", s.omega);
-        man["views"].push_back({{"view_deg", views[i]},
-                                {"omega", "omega_view" + std::to_string(i) + ".f64"},
-                                {"points", s.values.size()},
-                                {"M", stage.slice_size(geom)}});
+        json v = {{"view_deg", views[i]}, {"omega", "omega_view" + std::to_string(i) + ".f64"}};
+        v.update({{"points", s.values.size()}, {"M", stage.slice_size(geom)}});
+        man["views"].push_back(v);
       }
     }
     entry.update({{"slice_ms", stats_json(ms)}, {"preprocess_ms", stage.preprocess_times().total_ms}});
@@ -283,9 +263,8 @@ json finufft_part(Context& ctx, const Volume& vol, const std::string& work) {
   auto run = run_process(cmd, dir + "/finufft.log");
   if (run.status != 0) return {{"skipped", "bench/finufft_peer.py failed (exit " + std::to_string(run.status) + ")"}};
   json f = json::parse(std::ifstream(dir + "/result.json"));
-  f.update({{"volume", {{"dims", vol.dims}, {"spacing", vol.spacing}, {"name", "cthead-128x128x56"}}},
-            {"ours", man["ours"]},
-            {"script_wall_s", run.wall_ms / 1000.0}});
+  f["volume"] = {{"dims", vol.dims}, {"spacing", vol.spacing}, {"name", "cthead-128x128x56"}};
+  f.update({{"ours", man["ours"]}, {"script_wall_s", run.wall_ms / 1000.0}});
   return f;
 }
 

@@ -42,15 +42,11 @@ json child_spectral(Context& ctx, const Volume& vol, const Phantom& ph, const st
   FwvrRenderer fw(ctx.device, vol, so, WaveletOptions{});  // bspline4, M = log2 N - 5 as the paper
   const auto& pt = fw.fvr().preprocess_times();
   const int M = fw.levels();
-  j.update({{"preprocess_ms", ms_since(t0)},
-            {"peak_reset", base.peak_reset},
-            {"rss_baseline_bytes", base.rss},
-            {"preprocess", {{"planes_ms", pt.weight_pad_ms}, {"columns_ms", pt.fft3d_ms}, {"upload_ms", pt.upload_ms}}},
-            {"peak_preprocess_bytes", base.delta("VmHWM:")},
-            {"resident_after_preprocess_bytes", base.delta("VmRSS:")},
-            {"padded", fw.fvr().spectrum().padded},
-            {"levels", M},
-            {"slice_size", fw.slice_size(g)}});
+  j.update({{"preprocess_ms", ms_since(t0)}, {"peak_reset", base.peak_reset}, {"rss_baseline_bytes", base.rss}});
+  j["preprocess"] = {{"planes_ms", pt.weight_pad_ms}, {"columns_ms", pt.fft3d_ms}, {"upload_ms", pt.upload_ms}};
+  j.update(
+      {{"peak_preprocess_bytes", base.delta("VmHWM:")}, {"resident_after_preprocess_bytes", base.delta("VmRSS:")}});
+  j.update({{"padded", fw.fvr().spectrum().padded}, {"levels", M}, {"slice_size", fw.slice_size(g)}});
   // The native level-M image is centred on level-0 pixel (2^M r, 2^M c), not on its own grid centre: no error for it.
   j["fvr"] = frames(views, ph, g, [&](const View& v) { return fw.fvr().render(v, g); });
   j["fwvr_full_l0"] = frames(views, ph, g, [&](const View& v) { return fw.render(v, g, 0, false); });
@@ -59,10 +55,8 @@ json child_spectral(Context& ctx, const Volume& vol, const Phantom& ph, const st
   j.update({{"peak_render_bytes", base.delta("VmHWM:")}, {"resident_render_bytes", base.delta("VmRSS:")}});
   t0 = Clock::now();
   ViewStack stack = ViewStack::build(fw, vol, g, StackOptions{kStackDeg, kStackDeg});
-  j["stack"] = {{"build_ms", ms_since(t0)},
-                {"nodes", stack.info().nodes},
-                {"bytes", stack.info().bytes},
-                {"coef_size", stack.info().coef_size}};
+  j["stack"] = {{"build_ms", ms_since(t0)}, {"nodes", stack.info().nodes}, {"bytes", stack.info().bytes}};
+  j["stack"]["coef_size"] = stack.info().coef_size;
   // Full size on a 30° grid is far from the exact image by construction (the stability study's subject).
   j["interp_native"] = frames(
       views, ph, g, [&](const View& v) { return stack.render(v, true); }, false);
@@ -79,11 +73,8 @@ json child_raycast(Context& ctx, const Volume& vol, const Phantom& ph, const std
   Baseline base;
   auto t0 = Clock::now();
   RayCaster rc(ctx.device, vol);
-  json j = {{"preprocess_ms", ms_since(t0)},
-            {"upload_ms", rc.upload_ms()},
-            {"step", rc.step()},
-            {"peak_reset", base.peak_reset},
-            {"peak_preprocess_bytes", base.delta("VmHWM:")}};
+  json j = {{"preprocess_ms", ms_since(t0)}, {"upload_ms", rc.upload_ms()}, {"step", rc.step()}};
+  j.update({{"peak_reset", base.peak_reset}, {"peak_preprocess_bytes", base.delta("VmHWM:")}});
   rc.render(kWarmupView, ImageGeometry{16, 16, g.pixel});
   j["raycast"] = frames(
       views, ph, g, [&](const View& v) { return rc.render(v, g); }, true, false);
@@ -116,13 +107,9 @@ json study_scaling(Context& ctx) {
     }
   }
   const json stack = {{"dtheta_deg", kStackDeg}, {"dphi_deg", kStackDeg}};
-  return {{"settings",
-           {{"sizes", sizes},
-            {"views", views},
-            {"raycast_max", sizes.back()},
-            {"phantom", "phantom:gaussians:N"},
-            {"stack", stack}}},
-          {"runs", runs}};
+  json settings = {{"sizes", sizes}, {"views", views}, {"raycast_max", sizes.back()}, {"stack", stack}};
+  settings["phantom"] = "phantom:gaussians:N";
+  return {{"settings", settings}, {"runs", runs}};
 }
 
 }  // namespace fwvr::bench

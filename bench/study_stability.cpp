@@ -50,11 +50,8 @@ json ghosts_on(Context& ctx, const Volume& vol, const std::vector<View>& views, 
                const std::string& ref_name, const std::vector<double>& pads) {
   const ImageGeometry g = default_image_geometry(vol.dims, vol.spacing);
   std::vector<std::vector<char>> masks;
-  json out = {{"image", {g.width, g.height}},
-              {"reference", ref_name},
-              {"runs", json::array()},
-              {"reference_ghost_fraction", json::array()},
-              {"reference_ghost_peak", json::array()}};
+  json out = {{"image", {g.width, g.height}}, {"reference", ref_name}, {"runs", json::array()}};
+  out.update({{"reference_ghost_fraction", json::array()}, {"reference_ghost_peak", json::array()}});
   for (std::size_t i = 0; i < views.size(); ++i) {
     masks.push_back(shadow_mask(vol, views[i], g));
     auto [frac, peak] = ghost(refs[i], masks[i]);
@@ -72,14 +69,9 @@ json ghosts_on(Context& ctx, const Volume& vol, const std::vector<View>& views, 
           auto [f, p] = ghost(img, masks[i]);
           frac.push_back(f), peak.push_back(p), err.push_back(rel_l2(img, refs[i]));
         }
-        run.update({{"padded", r.spectrum().padded},
-                    {"ghost_fraction", frac},
-                    {"ghost_peak", peak},
-                    {"rel_l2", err},
-                    {"ghost_fraction_max", stats_of(frac).max},
-                    {"ghost_fraction_median", stats_of(frac).median},
-                    {"ghost_peak_max", stats_of(peak).max},
-                    {"rel_l2_max", stats_of(err).max}});
+        run.update({{"padded", r.spectrum().padded}, {"ghost_fraction", frac}, {"ghost_peak", peak}, {"rel_l2", err}});
+        run.update({{"ghost_fraction_max", stats_of(frac).max}, {"ghost_fraction_median", stats_of(frac).median}});
+        run.update({{"ghost_peak_max", stats_of(peak).max}, {"rel_l2_max", stats_of(err).max}});
       } catch (const Error& e) {
         run["error"] = e.what();
       }
@@ -160,11 +152,9 @@ json study_dishing(Context& ctx) {
       if (s >= 0.6 * radius && s <= 0.75 * radius) edge += q, ++ne;
     }
     centre /= nc, edge /= ne;
-    return json{{"ratio", ratio},
-                {"centre_ratio", centre},
-                {"edge_ratio", edge},
-                {"dishing", 1.0 - edge / centre},
-                {"max_deviation", worst}};
+    json p = {{"ratio", ratio}, {"centre_ratio", centre}, {"edge_ratio", edge}, {"dishing", 1.0 - edge / centre}};
+    p["max_deviation"] = worst;
+    return p;
   };
   json j = {{"volume", vol.source}, {"n", n},     {"radius", radius}, {"view", oblique}, {"aligned_view", aligned},
             {"pad", 0.2},           {"row", row}, {"position", pos},  {"exact", exact},  {"runs", json::array()}};
@@ -186,12 +176,8 @@ json study_depth(Context& ctx) {
   std::vector<View> views = {View::degrees(90, 30), View::degrees(45, 30), View::degrees(20, 200)};
   if (ctx.quick()) views.resize(1);
   const std::vector<Image> exact = ph.exact(views);
-  json j = {{"volume", PhantomCase::kSpec},
-            {"wavelet", "bspline4"},
-            {"image", {g.width, g.height}},
-            {"default_levels", default_levels(ph.volume)},
-            {"views", views},
-            {"runs", json::array()}};
+  json j = {{"volume", PhantomCase::kSpec}, {"wavelet", "bspline4"}, {"image", {g.width, g.height}}, {"views", views}};
+  j.update({{"default_levels", default_levels(ph.volume)}, {"runs", json::array()}});
   for (int m = 1; m <= (ctx.quick() ? 6 : 9); ++m) {
     json run = {{"levels", m}};
     try {
@@ -201,12 +187,10 @@ json study_depth(Context& ctx) {
         fw.start(views[i], g);
         coarse.add(fw.image(m, false), exact[i]), fine.add(fw.image(0, false), exact[i]);
       }
-      run.update({{"allowed", true},
-                  {"slice_size", fw.slice_size(g)},
-                  {"coef_bins", fw.slice_size(g) >> m},
-                  {"rel_l2_level_M_max", stats_of(coarse.rel_l2).max},
-                  {"rel_l2_level_0_max", stats_of(fine.rel_l2).max},
-                  {"within5_level_M_worst", stats_of(coarse.within5).min}});
+      run.update({{"allowed", true}, {"slice_size", fw.slice_size(g)}, {"coef_bins", fw.slice_size(g) >> m}});
+      run.update(
+          {{"rel_l2_level_M_max", stats_of(coarse.rel_l2).max}, {"rel_l2_level_0_max", stats_of(fine.rel_l2).max}});
+      run["within5_level_M_worst"] = stats_of(coarse.within5).min;
     } catch (const Error& e) {
       run.update({{"allowed", false}, {"refusal", e.what()}, {"refusal_kind", int(e.kind())}});
     }
@@ -220,11 +204,10 @@ json errors_over(ViewStack& stack, const std::vector<View>& views, const std::ve
   ErrorSeries e;
   for (std::size_t i = 0; i < views.size(); ++i) {
     e.add(stack.render(views[i], false), refs[i]);
-    per.push_back({{"view", views[i]},
-                   {"within5", e.within5[i]},
-                   {"grey_rms", e.grey_rms[i]},
-                   {"grey_linf", e.grey_linf[i]},
-                   {"rel_l2", e.rel_l2[i]}});
+    json v = {
+        {"view", views[i]}, {"within5", e.within5[i]}, {"grey_rms", e.grey_rms[i]}, {"grey_linf", e.grey_linf[i]}};
+    v["rel_l2"] = e.rel_l2[i];
+    per.push_back(v);
   }
   const std::size_t worst = e.worst();
   return {{"within5_worst", e.within5[worst]},        {"worst_view", views[worst]},
@@ -258,22 +241,15 @@ json study_interp(Context& ctx) {
         .images;
   };
   const auto spiral_ref = refs_of(spiral), pole_ref = refs_of(pole), equator_ref = refs_of(equator);
-  json grid = {{"volume", name},
-               {"levels", M},
-               {"image", {g.width, g.height}},
-               {"scheme", "bilinear"},
-               {"views", "Fibonacci spiral, " + std::to_string(spiral.size()) + " views"},
-               {"reference", "direct FWVR, level M, full size"},
-               {"runs", json::array()}};
-  json pole_j = {{"volume", name},       {"levels", M},
-                 {"dtheta_deg", 10.0},   {"pole_thetas_deg", pole_thetas},
-                 {"phis_deg", phis},     {"equator_thetas_deg", {45.0, 85.0}},
-                 {"runs", json::array()}};
+  json grid = {{"volume", name}, {"levels", M}, {"image", {g.width, g.height}}, {"scheme", "bilinear"}};
+  grid["views"] = "Fibonacci spiral, " + std::to_string(spiral.size()) + " views";
+  grid.update({{"reference", "direct FWVR, level M, full size"}, {"runs", json::array()}});
+  json pole_j = {{"volume", name}, {"levels", M}, {"dtheta_deg", 10.0}, {"pole_thetas_deg", pole_thetas}};
+  pole_j.update({{"phis_deg", phis}, {"equator_thetas_deg", {45.0, 85.0}}, {"runs", json::array()}});
   auto pole_run = [&](ViewStack& stack, int refine) {
-    return json{{"pole_refine", refine},
-                {"nodes", stack.info().nodes},
-                {"pole", errors_over(stack, pole, pole_ref)},
-                {"equator", errors_over(stack, equator, equator_ref)}};
+    json run = {{"pole_refine", refine}, {"nodes", stack.info().nodes}, {"pole", errors_over(stack, pole, pole_ref)}};
+    run["equator"] = errors_over(stack, equator, equator_ref);
+    return run;
   };
   {
     ViewStack stack = ViewStack::build(fw, vol, g, StackOptions{10.0, 10.0, 1});

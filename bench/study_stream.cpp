@@ -24,12 +24,10 @@ std::size_t wire_bytes(const std::vector<Bytes>& messages) {
 json stream_once(StreamClient& client, Device& device, const Request& request, Image& last) {
   json levels = json::array();
   StreamHeader h = client.fetch(request, device, [&](const StreamLevel& l) {
-    levels.push_back({{"level", l.level},
-                      {"arrived_ms", l.ms_since_request},
-                      {"shown_ms", l.ms_since_request + l.reconstruct_ms},
-                      {"reconstruct_ms", l.reconstruct_ms},
-                      {"bytes_so_far", l.bytes_so_far},
-                      {"chunk_bytes", l.chunk_bytes}});
+    json lv = {{"level", l.level}, {"arrived_ms", l.ms_since_request}, {"reconstruct_ms", l.reconstruct_ms}};
+    lv.update({{"shown_ms", l.ms_since_request + l.reconstruct_ms}, {"bytes_so_far", l.bytes_so_far}});
+    lv["chunk_bytes"] = l.chunk_bytes;
+    levels.push_back(lv);
     last = l.image;
   });
   return {{"levels", levels}, {"total_bytes", wire_bytes(client.last_messages())}, {"slice_size", h.slice_size}};
@@ -45,9 +43,8 @@ json summarise(const std::vector<json>& runs) {
       out["levels"][i][key] = stats_of(v).median;
       out["levels"][i][std::string(key) + "_min"] = stats_of(v).min;
     }
-  out.update({{"repeats", runs.size()},
-              {"first_image_ms", out["levels"].front()["shown_ms"]},
-              {"full_resolution_ms", out["levels"].back()["shown_ms"]}});
+  out.update({{"repeats", runs.size()}, {"first_image_ms", out["levels"].front()["shown_ms"]}});
+  out["full_resolution_ms"] = out["levels"].back()["shown_ms"];
   return out;
 }
 
@@ -56,10 +53,8 @@ json bench_volume(Context& ctx, Device& client_device, const Volume& volume, int
   const ImageGeometry g = renderer.default_geometry();
   const View view = View::degrees(90, 166);
   json r = g;
-  r.update({{"levels", levels},
-            {"wavelet", renderer.wavelet()},
-            {"slice_size", renderer.slice_size(g)},
-            {"view_deg", view}});
+  r.update({{"levels", levels}, {"wavelet", renderer.wavelet()}, {"slice_size", renderer.slice_size(g)}});
+  r["view_deg"] = view;
   auto t0 = Clock::now();
   const Image exact = renderer.render(view, g, 0);
   r["local_render_ms"] = ms_since(t0);
@@ -78,14 +73,11 @@ json bench_volume(Context& ctx, Device& client_device, const Volume& volume, int
     StreamReconstructor rec(client_device, h);
     for (std::size_t i = 1; i + 1 < messages.size(); ++i) rec.add(decode_chunk(messages[i], h));
     const Image img = rec.image();
-    r["int16_blocking"].push_back(
-        {{"quant_block", block},
-         {"total_bytes", wire_bytes(messages)},
-         {"scheme", block == 0 ? "per row" : std::to_string(block) + "x" + std::to_string(block)},
-         {"rel_l2_vs_float32", rel_l2(img, exact)},
-         {"grey_linf", grey_stats(img, exact).grey_linf},
-         {"bound_l2", rec.int16_error_bound()},
-         {"l2_error", rel_l2(img, exact) * std::sqrt(norm)}});
+    json b = {{"quant_block", block}, {"total_bytes", wire_bytes(messages)}, {"bound_l2", rec.int16_error_bound()}};
+    b["scheme"] = block == 0 ? "per row" : std::to_string(block) + "x" + std::to_string(block);
+    b.update({{"rel_l2_vs_float32", rel_l2(img, exact)}, {"grey_linf", grey_stats(img, exact).grey_linf}});
+    b["l2_error"] = rel_l2(img, exact) * std::sqrt(norm);
+    r["int16_blocking"].push_back(b);
   }
   StreamServerOptions so;
   so.bandwidth_mbit = kBandwidthMbit, so.latency_ms = kLatencyMs, so.log = [](const std::string&) {};
@@ -121,10 +113,9 @@ json bench_volume(Context& ctx, Device& client_device, const Volume& volume, int
     bytes = link.round_trip(60);
     times.push_back(ms_since(t1));
   }
-  r["uncompressed_image"] = {{"bytes", bytes},
-                             {"ms", stats_of(times).median},
-                             {"ms_min", stats_of(times).min},
-                             {"link_only_ms", kLatencyMs + double(bytes) * 8.0 / (kBandwidthMbit * 1e6) * 1e3}};
+  json& u = r["uncompressed_image"];
+  u = {{"bytes", bytes}, {"ms", stats_of(times).median}, {"ms_min", stats_of(times).min}};
+  u["link_only_ms"] = kLatencyMs + double(bytes) * 8.0 / (kBandwidthMbit * 1e6) * 1e3;
   return r;
 }
 
@@ -132,10 +123,8 @@ json bench_volume(Context& ctx, Device& client_device, const Volume& volume, int
 
 json study_stream(Context& ctx) {
   const int repeats = ctx.quick() ? 1 : 3;
-  json r = {{"link", {{"bandwidth_mbit", kBandwidthMbit}, {"latency_ms", kLatencyMs}}},
-            {"repeats", repeats},
-            {"skipped", json::array()},
-            {"volumes", json::array()}};
+  json r = {{"repeats", repeats}, {"skipped", json::array()}, {"volumes", json::array()}};
+  r["link"] = {{"bandwidth_mbit", kBandwidthMbit}, {"latency_ms", kLatencyMs}};
   if (ctx.lacks_cthead(r)) return r;
   Device client_device = Device::open(ctx.opt.device);  // the client has its own OpenCL context
   const bool q = ctx.quick();

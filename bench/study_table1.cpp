@@ -119,26 +119,20 @@ json bench_volume(Context& ctx, const std::string& name, const char* column, int
     return json{{"medians", best.medians()}, {"medians_all_runs", all.medians()}, {"per_view", raw}};
   };
   json v = volume;
-  v.update({{"name", name},
-            {"paper_column", column},
-            {"levels", levels},
-            {"views", views.size()},
-            {"repeats", repeats},
-            {"image", geom},
-            {"slice_grid", np.slice_size(geom)},
-            {"preprocess", {{"total_ms", np.fvr().preprocess_times().total_ms}}},
-            {"loadavg_during", {la0, load_average()}},
-            {"fvr_reference", {{"medians", stats_json(fvr)}}},
-            {"schemes",
-             {{"non_pyramidal", scheme(best_np, all_np, raw_np)}, {"pyramidal", scheme(best_py, all_py, raw_py)}}}});
+  v.update({{"name", name}, {"paper_column", column}, {"levels", levels}, {"views", views.size()}});
+  v.update({{"repeats", repeats}, {"image", geom}, {"slice_grid", np.slice_size(geom)}});
+  v["preprocess"] = {{"total_ms", np.fvr().preprocess_times().total_ms}};
+  v["loadavg_during"] = {la0, load_average()};
+  v["fvr_reference"] = {{"medians", stats_json(fvr)}};
+  v["schemes"] = {{"non_pyramidal", scheme(best_np, all_np, raw_np)}, {"pyramidal", scheme(best_py, all_py, raw_py)}};
   return v;
 }
 
 // The error of each level against level 0 (and level 0 against FVR) for M = 1..max_levels.
 json error_table(Context& ctx, const Volume& volume, const std::string& name, int max_levels) {
   const View view = View::degrees(90, 166);
-  json out = {{"volume", name},      {"theta_deg", 90},       {"phi_deg", 166},
-              {"wavelet", kWavelet}, {"rows", json::array()}, {"skipped", json::array()}};
+  json out = {{"volume", name}, {"theta_deg", 90}, {"phi_deg", 166}, {"wavelet", kWavelet}};
+  out.update({{"rows", json::array()}, {"skipped", json::array()}});
   for (int M = 1; M <= max_levels; ++M) {
     try {
       FwvrRenderer r(ctx.device, volume, {}, WaveletOptions{kWavelet, M, false}, FftBackend::fftw);
@@ -153,11 +147,9 @@ json error_table(Context& ctx, const Volume& volume, const std::string& name, in
         rows.push_back(row);
       }
       const int grid = r.slice_size(geom);
-      out["rows"].push_back({{"levels", M},
-                             {"slice_grid", grid},
-                             {"coarsest_bins", grid >> M},
-                             {"per_level", rows},
-                             {"level0_vs_fvr_rel_l2", rel_l2(img[0], r.fvr().render(view, geom))}});
+      json row = {{"levels", M}, {"slice_grid", grid}, {"coarsest_bins", grid >> M}, {"per_level", rows}};
+      row["level0_vs_fvr_rel_l2"] = rel_l2(img[0], r.fvr().render(view, geom));
+      out["rows"].push_back(row);
     } catch (const Error& e) {
       out["skipped"].push_back({{"levels", M}, {"reason", e.what()}});
     }
@@ -169,15 +161,9 @@ json error_table(Context& ctx, const Volume& volume, const std::string& name, in
 
 json study_table1(Context& ctx) {
   SpectrumOptions so;
-  json r = {{"settings",
-             {{"wavelet", kWavelet},
-              {"pad", so.pad},
-              {"interp", interp_name(so.interp)},
-              {"fft", "fftw"},
-              {"geometry", "default (full size)"},
-              {"warmup_view_deg", kWarmupView}}},
-            {"skipped", json::array()},
-            {"volumes", json::array()}};
+  json r = {{"skipped", json::array()}, {"volumes", json::array()}};
+  r["settings"] = {{"wavelet", kWavelet}, {"pad", so.pad}, {"interp", interp_name(so.interp)}, {"fft", "fftw"}};
+  r["settings"].update({{"geometry", "default (full size)"}, {"warmup_view_deg", kWarmupView}});
   if (ctx.lacks_cthead(r)) return r;
   r["volumes"].push_back(bench_volume(ctx, "cthead-128x128x56", "small", 2, *ctx.cthead_half()));
   if (!ctx.quick()) r["volumes"].push_back(bench_volume(ctx, "cthead-256x256x113", "large", 3, *ctx.cthead()));
