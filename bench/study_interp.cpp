@@ -80,11 +80,11 @@ json run_dataset(Context& ctx, const std::string& name, const Volume& volume, in
         r = {{"grey_linf", e.grey_linf},
              {"grey_rms", e.grey_rms},
              {"within5", e.within5},
-             {"worst_view_deg", views[worst]}};
-        r.update({{"max_grey_linf", stats_of(e.grey_linf).max}, {"max_grey_rms", stats_of(e.grey_rms).max}});
-        r.update({{"worst_within5", worst_stats.within5}, {"worst_grey_linf", worst_stats.grey_linf}});
-        r.update({{"worst_grey_rms", worst_stats.grey_rms}, {"worst_cumulative", worst_stats.cumulative}});
-        r["worst_difference_npy"] = npy;
+             {"worst_difference_npy", npy}};
+        r.update({{"worst_view_deg", views[worst]}, {"max_grey_linf", stats_of(e.grey_linf).max}});
+        r.update({{"max_grey_rms", stats_of(e.grey_rms).max}, {"worst_within5", worst_stats.within5}});
+        r.update({{"worst_grey_linf", worst_stats.grey_linf}, {"worst_grey_rms", worst_stats.grey_rms}});
+        r["worst_cumulative"] = worst_stats.cumulative;
       }
       run["frame_full_ms_median"] = stats_of(full_ms).median;
       if (c.timed) {
@@ -120,16 +120,12 @@ json study_interp(Context& ctx) {
   if (ctx.quick())  // 7° view steps: off the 10° nodes
     return {{"interp_cthead128_M2",
              run_dataset(ctx, "cthead128", *ctx.cthead_half(), 2, {{"d10", 10, 10, 2, false, {bl}, true}}, 7.0)}};
-  return {{"interp_cthead_M3", run_dataset(ctx, "cthead", *ctx.cthead(), 3,
-                                           {{"d10", 10, 10, 2, false, {bl, cr}, true},
-                                            {"d10-hemisphere", 10, 10, 2, true, {bl}, false},
-                                            {"d10-K1", 10, 10, 1, false, {bl, cr}, false},
-                                            {"d10x5", 10, 5, 2, false, {bl, cr}, false},
-                                            {"d5", 5, 5, 2, false, {bl, cr}, true}},
-                                           1.0)},
-          {"interp_cthead128_M2",
-           run_dataset(ctx, "cthead128", *ctx.cthead_half(), 2,
-                       {{"d10", 10, 10, 2, false, {bl, cr}, true}, {"d5", 5, 5, 2, false, {bl, cr}, true}}, 1.0)}};
+  const StackConfig d10{"d10", 10, 10, 2, false, {bl, cr}, true}, d5{"d5", 5, 5, 2, false, {bl, cr}, true};
+  const StackConfig hemisphere{"d10-hemisphere", 10, 10, 2, true, {bl}, false};
+  const StackConfig k1{"d10-K1", 10, 10, 1, false, {bl, cr}, false}, d10x5{"d10x5", 10, 5, 2, false, {bl, cr}, false};
+  json r = {{"interp_cthead_M3", run_dataset(ctx, "cthead", *ctx.cthead(), 3, {d10, hemisphere, k1, d10x5, d5}, 1.0)}};
+  r["interp_cthead128_M2"] = run_dataset(ctx, "cthead128", *ctx.cthead_half(), 2, {d10, d5}, 1.0);
+  return r;
 }
 
 }  // namespace fwvr::bench

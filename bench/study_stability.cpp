@@ -90,8 +90,8 @@ json study_ghosts(Context& ctx) {
   j["phantom"] = ghosts_on(ctx, ph.volume, views, ph.exact(views), "analytic projection", pads);
   j["phantom"]["volume"] = PhantomCase::kSpec;
   if (ctx.quick() || !ctx.cthead()) {
-    j["cthead"] = {
-        {"skipped", ctx.quick() ? "quick mode: the CThead part runs in the full mode only" : ctx.cthead_missing()}};
+    j["cthead"]["skipped"] =
+        ctx.quick() ? "quick mode: the CThead part runs in the full mode only" : ctx.cthead_missing();
     return j;
   }
   // No analytic image: the reference is FVR with es8 and 100 % padding (kernel error about 1e-8,
@@ -204,9 +204,8 @@ json errors_over(ViewStack& stack, const std::vector<View>& views, const std::ve
   ErrorSeries e;
   for (std::size_t i = 0; i < views.size(); ++i) {
     e.add(stack.render(views[i], false), refs[i]);
-    json v = {
-        {"view", views[i]}, {"within5", e.within5[i]}, {"grey_rms", e.grey_rms[i]}, {"grey_linf", e.grey_linf[i]}};
-    v["rel_l2"] = e.rel_l2[i];
+    json v = {{"view", views[i]}, {"within5", e.within5[i]}, {"grey_rms", e.grey_rms[i]}};
+    v.update({{"grey_linf", e.grey_linf[i]}, {"rel_l2", e.rel_l2[i]}});
     per.push_back(v);
   }
   const std::size_t worst = e.worst();

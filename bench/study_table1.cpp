@@ -2,10 +2,6 @@
 // = 2): the slice extraction (+ half-to-full expansion), the Fourier-wavelet decomposition, then each level K = M..0 of
 // the progressive refinement, with the non-pyramidal (default) and the pyramidal reconstruction, plus the native
 // level-M preview; then the error of each level against level 0 for M = 1..5 at the paper's worst view.
-#include <iostream>
-
-#include "fwvr/error.hpp"
-#include "fwvr/fwvr.hpp"
 #include "harness.hpp"
 
 namespace fwvr::bench {
