@@ -8,8 +8,9 @@ namespace fwvr::cli {
 namespace {
 
 // Longer names first where one is a prefix of another (SpectrumOptions::precision/pad).
-constexpr std::array<std::pair<std::string_view, std::string_view>, 23> kApiToFlag{{
+constexpr std::array<std::pair<std::string_view, std::string_view>, 24> kApiToFlag{{
     {"SpectrumOptions::precision/pad", "--precision/--pad"},
+    {"RawOptions apply", "--dims/--type/--spacing/--endian apply"},
     {"SpectrumOptions::precision", "--precision"},
     {"SpectrumOptions::pad", "--pad"},
     {"SpectrumOptions::interp", "--interp"},
@@ -41,9 +42,6 @@ std::string in_cli_terms(std::string message) {
     for (std::size_t at = message.find(api); at != std::string::npos; at = message.find(api, at + flag.size()))
       message.replace(at, api.size(), flag);
   }
-  const std::string_view raw = "RawOptions apply";
-  if (auto at = message.find(raw); at != std::string::npos)
-    message.replace(at, raw.size(), "--dims/--type/--spacing/--endian apply");
   return message;
 }
 

@@ -211,8 +211,9 @@ ImageGeometry RenderSettings::geometry(const ImageGeometry& fallback) const {
     if (ws.empty() || hs.empty() || hs.find('x') != std::string::npos)
       fail(ErrorKind::Usage, "--size '" + size + "': expected W or WxH");
     double w = parse_number(ws, "--size"), h = parse_number(hs, "--size");
-    if (w < 1 || h < 1 || w > 16384 || h > 16384 || w != std::floor(w) || h != std::floor(h))
-      fail(ErrorKind::Usage, "--size '" + size + "': each side must be an integer in 1..16384");
+    if (w < 1 || h < 1 || w > kMaxImageSide || h > kMaxImageSide || w != std::floor(w) || h != std::floor(h))
+      fail(ErrorKind::Usage,
+           "--size '" + size + "': each side must be an integer in 1.." + std::to_string(kMaxImageSide));
     width = static_cast<int>(w);
     height = static_cast<int>(h);
   }

@@ -16,14 +16,10 @@ constexpr double kPi = 3.14159265358979323846;
 }  // namespace
 
 int slice_grid_size(const SpectrumGeometry& spectrum, const ImageGeometry& image, int multiple) {
-  double diag2 = 0;
-  for (int a = 0; a < 3; ++a) {
-    double e = double(spectrum.dims[a]) * spectrum.spacing[a];
-    diag2 += e * e;
-  }
+  const double diagonal = validation::diagonal(spectrum.dims, spectrum.spacing);
   // Checked before the cast: a tiny pixel would overflow it and loop in fast_size_multiple.
-  validation::check_image(image, std::sqrt(diag2), "image pixel", "image size", ErrorKind::Usage);
-  auto need = static_cast<std::size_t>(std::ceil(std::sqrt(diag2) / image.pixel - 1e-9));
+  validation::check_image(image, diagonal, "ImageGeometry::pixel", "ImageGeometry::size", ErrorKind::Usage);
+  auto need = static_cast<std::size_t>(std::ceil(diagonal / image.pixel - 1e-9));
   need = std::max({need, std::size_t(image.width), std::size_t(image.height), std::size_t(8)});
   return static_cast<int>(fast_size_multiple(need, std::size_t(multiple)));
 }

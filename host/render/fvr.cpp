@@ -6,6 +6,7 @@
 #include "cl/cl_error.hpp"
 #include "fwvr/error.hpp"
 #include "fwvr/render.hpp"
+#include "fwvr/validation.hpp"
 #include "render/fvr_impl.hpp"
 
 namespace fwvr {
@@ -14,11 +15,7 @@ namespace detail {
 using Clock = std::chrono::steady_clock;
 
 void validate_geometry(const ImageGeometry& g) {
-  if (g.width < 1 || g.height < 1 || g.width > kMaxImageSide || g.height > kMaxImageSide)
-    fail(ErrorKind::Usage, "ImageGeometry::size " + std::to_string(g.width) + "x" + std::to_string(g.height) +
-                               ": each side must be 1.." + std::to_string(kMaxImageSide));
-  if (!(g.pixel > 0.0) || !std::isfinite(g.pixel))
-    fail(ErrorKind::Usage, "ImageGeometry::pixel " + std::to_string(g.pixel) + ": must be a positive number");
+  validation::check_image_geometry(g, "ImageGeometry::pixel", "ImageGeometry::size", ErrorKind::Usage);
 }
 
 void validate_view(const View& v) {
@@ -107,10 +104,8 @@ ImageGeometry FvrImpl::default_geometry() const {
 
 ImageGeometry default_image_geometry(const std::array<std::size_t, 3>& dims, const std::array<double, 3>& spacing) {
   double pixel = std::min({spacing[0], spacing[1], spacing[2]});
-  double diag2 = 0;
-  for (int a = 0; a < 3; ++a) diag2 += std::pow(double(dims[a]) * spacing[a], 2);
   // Clamped to the largest image any renderer accepts, so no default is refused (or overflows).
-  const double side = std::ceil(std::sqrt(diag2) / pixel - 1e-9);
+  const double side = std::ceil(validation::diagonal(dims, spacing) / pixel - 1e-9);
   const int s = side >= 1 && side <= kMaxImageSide ? int(side) : side > kMaxImageSide ? kMaxImageSide : 1;
   return {s, s, pixel};
 }

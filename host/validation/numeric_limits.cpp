@@ -44,13 +44,18 @@ void check_default_image(const std::array<std::size_t, 3>& dims, const std::arra
                    std::to_string(kMaxImageSide) + "; spacings too uneven or too many voxels)");
 }
 
-void check_image(const ImageGeometry& image, double diag, const std::string& pixel_name, const std::string& size_name,
-                 ErrorKind kind) {
+void check_image_geometry(const ImageGeometry& image, const std::string& pixel_name, const std::string& size_name,
+                          ErrorKind kind) {
   if (image.width < 1 || image.height < 1 || image.width > kMaxImageSide || image.height > kMaxImageSide)
     fail(kind, size_name + " " + std::to_string(image.width) + "x" + std::to_string(image.height) +
                    ": each side must be 1.." + std::to_string(kMaxImageSide));
   if (!std::isfinite(image.pixel) || !(image.pixel > 0))
     fail(kind, pixel_name + " " + number(image.pixel) + ": must be a positive finite number");
+}
+
+void check_image(const ImageGeometry& image, double diag, const std::string& pixel_name, const std::string& size_name,
+                 ErrorKind kind) {
+  check_image_geometry(image, pixel_name, size_name, kind);
   const double need = std::ceil(diag / image.pixel - 1e-9);
   if (!(need <= kMaxSliceGrid))
     fail(kind, pixel_name + " " + number(image.pixel) + ": the volume's diagonal (" + number(diag) + ") spans " +

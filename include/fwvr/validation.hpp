@@ -39,6 +39,9 @@ FWVR_API double diagonal(const std::array<std::size_t, 3>& dims, const std::arra
 FWVR_API void check_default_image(const std::array<std::size_t, 3>& dims, const std::array<double, 3>& spacing,
                                   const std::string& what, ErrorKind kind);
 
+// An image geometry on its own: sides 1..kMaxImageSide and a positive finite pixel.
+FWVR_API void check_image_geometry(const ImageGeometry& image, const std::string& pixel_name,
+                                   const std::string& size_name, ErrorKind kind);
 // A requested image: sides 1..kMaxImageSide, pixel finite > 0, and the slice grid the
 // volume's diagonal needs at that pixel (diagonal / pixel) within kMaxSliceGrid.
 // pixel_name / size_name name the source of each (CLI flags, or API parameters).
