@@ -11,6 +11,7 @@ else()
 endif()
 target_compile_definitions(fwvr_bench PRIVATE FWVR_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
   FWVR_DATA_DIR="${CMAKE_SOURCE_DIR}/../shared/data" FWVR_LIB_NATIVE=${FWVR_BENCH_NATIVE}
-  FWVR_BENCH_BUILD_TYPE="${CMAKE_BUILD_TYPE}")
+  FWVR_BENCH_BUILD_TYPE="${CMAKE_BUILD_TYPE}" FWVR_CLI="$<TARGET_FILE:fwvr_cli>")
+add_dependencies(fwvr_bench fwvr_cli)  # the peers study times whole `fwvr render` processes
 target_compile_options(fwvr_bench PRIVATE ${FWVR_WARNINGS})
 target_link_libraries(fwvr_bench PRIVATE fwvr OpenMP::OpenMP_CXX nlohmann_json::nlohmann_json CLI11::CLI11)

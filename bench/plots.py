@@ -3,7 +3,7 @@
 
 usage: plots.py [RESULTS_DIR] [--quick]   (--quick: the *_quick.json, charts *_quick.png)
 A chart is drawn when its JSON exists: pareto.png (ms per frame vs worst rel L2, the Pareto front), peers.png
-(FINUFFT vs our slice kernels; one CThead image per method), scaling.png (time and memory vs N, power fits),
+(FINUFFT vs our slice kernels; whole-process time against the number of views), scaling.png (time and memory vs N, power fits),
 stability_{ghosts,dishing,depth,grid,pole}.png, compact_int16.png (int16 error per scale-block scheme), and
 interp_*_fig3_{phi,theta}, *_fig4_{phi,theta}, *_fig5, *_budget and interp_memory.png (the paper's Figs. 3-5).
 Most charts are specs for chart(): per panel, axis settings and Axes method calls. Exits 3 without matplotlib.
@@ -123,25 +123,24 @@ def peers(r, path):
                           zorder=3))
         a += [call("set_title", f"Slice values vs FINUFFT reference: {fn['volume']['name']}, {fn['points_per_view']} "
                    "points per slice", fontsize=9), call("legend", fontsize=7)]
-    if "skipped" in ct:
-        b.append(skipped("CThead", ct["skipped"]))
-    else:
-        names = ["FVR frame\n(es4, pad 0.2)",
-                 f"ray caster\n({ct['raycast']['sampling']}, step {ct['raycast']['step']:g})"]
-        vals, pl = [ct["fvr"]["frame_wall_ms"]["median"], ct["raycast"]["frame_wall_ms"]["median"]], ct["plastimatch"]
-        if "skipped" in pl:
-            b.append(skipped("plastimatch", pl["skipped"], 0.15, fontsize=8))
-        else:
-            names += ["plastimatch\nexact DRR (net)", "plastimatch\nwhole process"]
-            vals += [pl["net_ms_median"], pl["gross_ms"]["median"]]
-        b += [call("bar", range(len(vals)), vals, color=["tab:green", "tab:gray", "tab:red", "salmon"][:len(vals)]),
-              call("set_xticks", range(len(vals)), names, fontsize=8), call("grid", True, axis="y", which="both",
-                                                                            alpha=0.3)]
-        b += [call("annotate", f"{v:.1f} ms" + (f"\n({v / vals[0]:.0f}x)" if v != vals[0] else ""), (i, v),
-                   ha="center", va="bottom", fontsize=8) for i, v in enumerate(vals)]
-        bset = dict(yscale="log", ylim=(min(vals) / 2, max(vals) * 3), ylabel="median time per view [ms]",
-                    title=f"One X-ray image of the CThead {'x'.join(map(str, ct['dims']))}, median of {ct['views']} "
-                    "views")
+    p = r.get("processes", {"skipped": "not measured by this run"})
+    if "skipped" in p or "skipped" in p["fwvr"]:
+        b.append(skipped("Whole processes", p.get("skipped") or p["fwvr"]["skipped"]))
+    else:  # measured medians, and the line T(1) + (N - 1) x per extra view through them
+        for key, name, col in (("fwvr", "fwvr (FVR)", "tab:green"), ("raycast", "fwvr ray caster", "tab:gray"),
+                               ("plastimatch", "plastimatch exact DRR", "tab:red")):
+            t = p[key]
+            if "skipped" not in t:
+                ns = [int(n) for n in t["total_ms"]]
+                b += [call("plot", ns, [t["total_ms"][str(n)]["median"] / 1000 for n in ns], "o", color=col,
+                           label=f"{name}: {t['one_view_ms'] / 1000:.2f} s + {t['per_extra_view_ms']:.1f} ms per "
+                           "extra view"),
+                      call("plot", p["counts"], [(t["one_view_ms"] + (n - 1) * t["per_extra_view_ms"]) / 1000
+                                                 for n in p["counts"]], "--", color=col, lw=0.9)]
+        b += [GRID, call("legend", fontsize=7), call("set_xticks", p["counts"], [str(n) for n in p["counts"]])]
+        bset = dict(xscale="log", yscale="log", xlabel="views rendered by one process (N)",
+                    ylabel="total wall time of the process [s]", title=f"Whole processes, CThead at "
+                    f"{p['image']['width']}², {p['rounds']} rounds, medians; dashed: T(1) + (N − 1) x per extra view")
     axes = dict(xscale="log", yscale="log", xlabel="time per slice [ms]",
                 ylabel="relative L2 error of the slice values")
     chart(path, subtitle(r), [(axes, a), (bset, b)], (14, 6), None, 9, gridspec_kw={"width_ratios": [3, 2]})

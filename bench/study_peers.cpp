@@ -9,6 +9,7 @@
 // A peer that is not installed is reported as skipped, never faked.
 #include <unistd.h>
 #include <bit>
+#include <functional>
 
 #include "fwvr/experimental/slice_stage.hpp"
 #include "harness.hpp"
@@ -30,6 +31,8 @@ const FvrSetting kAccurate{"es8, pad 1.0", "es8", 1.0, true};
 // plastimatch's near-parallel geometry: source 100 m away, detector 200 mm behind the
 // isocentre; rays at the image corner move <= 0.35 mm over the head's depth (cone residual).
 constexpr double kSad = 100000.0, kSid = 100200.0;
+constexpr const char* kNoPlastimatch = "plastimatch not found on PATH (scripts/install-peers.sh installs Debian's)";
+bool has_plastimatch() { return std::system("command -v plastimatch >/dev/null 2>&1") == 0; }
 
 template <class T>
 void write_raw(const std::string& path, const std::vector<T>& data, const std::string& header = "") {
@@ -65,20 +68,23 @@ Image read_pfm(const std::string& path) {
   return img;
 }
 
-// plastimatch's DRR of a view: detector normal along d, top row toward -v, pixel Δ at the
-// isocentre, `-P none` (output Σ value × cm), `-i exact` (Siddon).
+// plastimatch's exact (Siddon) DRR at image geometry g, `-P none` (output Σ value × cm), written as PFM.
+std::string plastimatch_base(const ImageGeometry& g) {
+  std::ostringstream c;
+  c.precision(12);
+  c << "plastimatch drr -A cpu -i exact -P none --sad " << kSad << " --sid " << kSid << " -z \""
+    << g.height * g.pixel * kSid / kSad << " " << g.width * g.pixel * kSid / kSad << "\" -r \"" << g.height << " "
+    << g.width << "\" -t pfm";
+  return c.str();
+}
+
+// One view: detector normal along d, top row toward -v, pixel Δ at the isocentre.
 std::string plastimatch_command(const std::string& mha, const std::string& prefix, const View& view,
                                 const ImageGeometry& g) {
   auto vec = [](Vec3 a) { return std::to_string(a[0]) + " " + std::to_string(a[1]) + " " + std::to_string(a[2]); };
   const Vec3 d = view.direction(), v = view.v();
-  const double mag = kSid / kSad;
-  std::ostringstream c;
-  c.precision(12);
-  c << "plastimatch drr -A cpu -i exact -P none --sad " << kSad << " --sid " << kSid << " -z \""
-    << g.height * g.pixel * mag << " " << g.width * g.pixel * mag << "\" -r \"" << g.height << " " << g.width
-    << "\" --nrm \"" << vec(d) << "\" --vup \"" << vec({-v[0], -v[1], -v[2]}) << "\" -t pfm -O " << shell_quote(prefix)
-    << " -I " << shell_quote(mha);
-  return c.str();
+  return plastimatch_base(g) + " --nrm \"" + vec(d) + "\" --vup \"" + vec({-v[0], -v[1], -v[2]}) + "\" -O " +
+         shell_quote(prefix) + " -I " + shell_quote(mha);
 }
 
 // How images agree with their references, worst over the views (largest errors, smallest within-5): rel L2 of the whole
@@ -176,40 +182,32 @@ json cthead_part(Context& ctx, const Volume& vol, const json& phantom, const std
   c["fvr_vs_es8"] = worst_of(fvr_img, ref_img);
   c["raycast_vs_es8"] = worst_of(cast.images, ref_img);
 
-  // plastimatch, one process per view, minus the start-up of the same command on a 4^3 volume.
+  // plastimatch's images of the same views, for agreement: a process per view (its --nrm and --vup are per process).
   json pl = {{"command_template", ""}};
-  if (std::system("command -v plastimatch >/dev/null 2>&1") != 0) {
-    pl["skipped"] = "plastimatch not found on PATH (scripts/install-peers.sh installs Debian's plastimatch)";
+  if (!has_plastimatch()) {
+    pl["skipped"] = kNoPlastimatch;
   } else {
-    const std::string mha = work + "/cthead.mha", tiny_mha = work + "/tiny.mha", log = work + "/plastimatch.log";
+    const std::string mha = work + "/cthead.mha", log = work + "/plastimatch.log";
     write_mha(mha, vol);
-    Volume tiny;
-    tiny.dims = {4, 4, 4}, tiny.spacing = vol.spacing, tiny.voxels.assign(64, 0.0f);
-    write_mha(tiny_mha, tiny);
     pl["command_template"] = plastimatch_command(mha, work + "/drr_0_", views[0], geom);
-    std::vector<double> gross, startup;
+    std::vector<double> per_process;
     std::vector<Image> drr;
     for (std::size_t i = 0; i < views.size() && !pl.contains("skipped"); ++i) {
       const std::string prefix = work + "/drr_" + std::to_string(i) + "_";
-      auto st = run_process(plastimatch_command(tiny_mha, work + "/tiny_", views[i], geom), log);
       auto run = run_process(plastimatch_command(mha, prefix, views[i], geom), log);
-      if (run.status != 0 || st.status != 0) {
+      if (run.status != 0) {
         pl["skipped"] = "plastimatch failed (exit " + std::to_string(run.status) + "), see " + log;
         break;
       }
-      gross.push_back(run.wall_ms), startup.push_back(st.wall_ms);
+      per_process.push_back(run.wall_ms);
       time_fvr(views[i]);
       drr.push_back(read_pfm(prefix + "0000.pfm"));
       for (float& p : drr.back().pixels) p *= 10.0f;  // Σ value × cm → Σ value × mm (world units)
     }
     if (!pl.contains("skipped")) {
-      Stats g = stats_of(gross), s = stats_of(startup);
-      const double f = stats_of(fvr_ms).median;
-      pl.update({{"version", "Debian plastimatch (exact Siddon, -A cpu)"}, {"gross_ms", g}, {"startup_ms", s}});
-      pl.update({{"net_ms_median", g.median - s.median}, {"ratio_net_over_fvr", (g.median - s.median) / f}});
-      pl.update({{"ratio_gross_over_fvr", g.median / f}, {"fvr_vs_plastimatch", worst_of(fvr_img, drr)}});
-      pl.update(
-          {{"es8_vs_plastimatch", worst_of(ref_img, drr)}, {"raycast_vs_plastimatch", worst_of(cast.images, drr)}});
+      pl.update({{"version", "Debian plastimatch (exact Siddon, -A cpu)"}, {"gross_ms", stats_of(per_process)}});
+      pl.update({{"fvr_vs_plastimatch", worst_of(fvr_img, drr)}, {"es8_vs_plastimatch", worst_of(ref_img, drr)}});
+      pl["raycast_vs_plastimatch"] = worst_of(cast.images, drr);
     }
   }
   c["plastimatch"] = pl;
@@ -218,6 +216,80 @@ json cthead_part(Context& ctx, const Volume& vol, const json& phantom, const std
   c["fvr"]["timing"] = "3 renders per view before the ray caster and 3 more between the plastimatch runs of each view";
   c["ratio_raycast_over_fvr"] = stats_of(cast.ms).median / stats_of(fvr_ms).median;
   return c;
+}
+
+// Whole processes as users run them: plastimatch renders an orbit of N views in one process (`-a N`), the fwvr CLI N
+// views from a file (`--views`), by FVR (its default) and by its ray caster. Both orbits are plastimatch's gantry
+// circle, θ = 90° and φ = 360° k / N. Every (N, tool) runs once per round, the tools in a rotating order so that load
+// drift hits all alike; per extra view = (median T(N) - median T(1)) / (N - 1), N the largest count a tool ran.
+json process_part(Context& ctx, const Volume& vol, const std::string& work) {
+  const std::vector<int> counts = ctx.quick() ? std::vector<int>{1, 4} : std::vector<int>{1, 10, 100, 1000};
+  const int rounds = ctx.quick() ? 2 : 3, raycast_max = ctx.quick() ? 4 : 100;  // the ray caster: ~0.3 s a view
+  const ImageGeometry g{512, 512, 1.0};
+  const std::string mha = work + "/cthead_full.mha", out = work + "/views", log = work + "/processes.log";
+  write_mha(mha, vol);
+  auto orbit = [&](int n) {
+    std::string text, file = work + "/orbit_" + std::to_string(n) + ".txt";
+    for (int k = 0; k < n; ++k) text += "90 " + std::to_string(360.0 * k / n) + "\n";
+    write_text_file(file, text);
+    return shell_quote(file);
+  };
+  const std::string cli = shell_quote(FWVR_CLI) + " render " + shell_quote(mha) + " -o " + shell_quote(out + "/");
+  auto command = [&](const std::string& tool, int n) {
+    if (tool == "plastimatch")
+      return plastimatch_base(g) + " -y 0 -N " + std::to_string(360.0 / n) + " -a " + std::to_string(n) + " -O " +
+             shell_quote(out + "/drr") + " -I " + shell_quote(mha);
+    return cli + " --size 512x512" + (tool == "raycast" ? " --method raycast" : "") + " --views " + orbit(n);
+  };
+  json r = {{"volume", vol.source}, {"image", g}, {"counts", counts}, {"rounds", rounds}};
+  r["orbit"] = "theta 90, phi 360 k / N";
+  r["settings"] =
+      "fwvr defaults (FVR: es4, pad 0.2, deapodised; ray caster: trilinear, step half the smallest "
+      "spacing); plastimatch -A cpu -i exact -P none, near-parallel (SAD 100 m)";
+  std::vector<std::string> tools = {"fwvr", "raycast", "plastimatch"};
+  if (!has_plastimatch()) tools.pop_back(), r["plastimatch"] = {{"skipped", kNoPlastimatch}};
+  std::map<std::string, std::map<int, std::vector<double>>> ms;
+  std::vector<double> frames;  // fwvr's own per-frame times (timings.json) of its largest runs
+  std::size_t step = 0;
+  for (int round = 0; round < rounds; ++round)
+    for (int n : counts)
+      for (std::size_t t = 0, shift = step++; t < tools.size(); ++t) {
+        const std::string& tool = tools[(t + shift) % tools.size()];
+        if ((tool == "raycast" && n > raycast_max) || r.contains(tool)) continue;  // r[tool] holds a failure
+        fs::remove_all(out), fs::create_directories(out);
+        const ProcessRun run = run_process(command(tool, n), log);
+        if (run.status != 0) {
+          r[tool] = {{"skipped", "exit " + std::to_string(run.status) + " of " + command(tool, n) + ", see " + log}};
+          continue;
+        }
+        ms[tool][n].push_back(run.wall_ms);
+        std::ifstream timings(out + "/timings.json");
+        if (tool == "fwvr" && n == counts.back() && timings)
+          for (const json& f : json::parse(timings).value("frames", json::array()))
+            if (f.contains("total_ms")) frames.push_back(f["total_ms"]);
+      }
+  fs::remove_all(out);
+  for (const auto& [tool, per_n] : ms) {
+    if (r.contains(tool)) continue;
+    const int n = per_n.rbegin()->first;
+    const double one = stats_of(per_n.at(1)).median, many = stats_of(per_n.at(n)).median;
+    json j = {{"command", command(tool, n)}, {"total_ms", json::object()}};
+    for (const auto& [count, sample] : per_n) j["total_ms"][std::to_string(count)] = stats_of(sample);
+    j.update({{"one_view_ms", one}, {"per_extra_view_ms", (many - one) / (n - 1)}, {"per_view_from", n}});
+    r[tool] = j;
+  }
+  json& f = r["fwvr"];
+  auto ratio = [&](const std::string& peer, const char* key) {
+    return r[peer][key].get<double>() / f[key].get<double>();
+  };
+  if (!f.contains("skipped") && !frames.empty())
+    f.update({{"frame_ms", stats_of(frames)},
+              {"per_extra_view_over_frame", f["per_extra_view_ms"].get<double>() / stats_of(frames).median}});
+  for (const char* peer : {"plastimatch", "raycast"})
+    if (!f.contains("skipped") && !r[peer].contains("skipped"))
+      r["ratio_" + std::string(peer) + "_over_fwvr"] = {{"per_extra_view", ratio(peer, "per_extra_view_ms")},
+                                                        {"one_view", ratio(peer, "one_view_ms")}};
+  return r;
 }
 
 // Our slice values G(ω) at the slice points of each view, per kernel x pad, with the kernel's
@@ -278,7 +350,7 @@ json study_peers(Context& ctx) {
   r["phantom"] = phantom_part(ctx);
   if (!ctx.cthead()) {
     r["cthead"] = {{"skipped", ctx.cthead_missing()}, {"plastimatch", {{"skipped", ctx.cthead_missing()}}}};
-    r["finufft"] = {{"skipped", ctx.cthead_missing()}};
+    r["finufft"] = r["processes"] = {{"skipped", ctx.cthead_missing()}};
   } else {
     std::cerr << "  CThead speed and plastimatch\n";
     r["cthead"] = cthead_part(ctx, ctx.quick() ? *ctx.cthead_half() : *ctx.cthead(), r["phantom"], work);
@@ -286,8 +358,10 @@ json study_peers(Context& ctx) {
     // 1 GB and an FFT per evaluation; the points and kernels are of the same kind.
     std::cerr << "  FINUFFT\n";
     r["finufft"] = finufft_part(ctx, *ctx.cthead_half(), work);
+    std::cerr << "  whole processes: fwvr, its ray caster, plastimatch\n";
+    r["processes"] = process_part(ctx, *ctx.cthead(), work);
   }
-  for (const char* part : {"cthead", "finufft"})
+  for (const char* part : {"cthead", "finufft", "processes"})
     if (r[part].contains("skipped"))
       r["skipped"].push_back(std::string(part) + ": " + r[part]["skipped"].get<std::string>());
   if (!r["cthead"].contains("skipped") && r["cthead"]["plastimatch"].contains("skipped"))

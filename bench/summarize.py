@@ -524,32 +524,67 @@ def sec_stability(r, res):
     return L + ctable(POLE_COLS, po.get("runs", []))
 
 
-def peer_rows(ct, pl):
-    """The acceptance table's rows: FVR, the ray caster and plastimatch, each against the FVR frame."""
+PROCESS_TOOLS = [("fwvr", "fwvr render --views (FVR)"), ("raycast", "fwvr render --method raycast --views"),
+                 ("plastimatch", "plastimatch drr -a N (exact Siddon)")]
+
+
+def process_rows(p):
+    """Whole processes: total time per N, one view, per extra view, and each against fwvr."""
+    f, rows = p["fwvr"], []
+    for key, name in PROCESS_TOOLS:
+        t = p[key]
+        if "skipped" in t:
+            rows.append([name, f"skipped: {t['skipped']}"] + [""] * (len(p["counts"]) + 3))
+            continue
+        total = [fmt(med(t["total_ms"][str(n)]) / 1000) if str(n) in t["total_ms"] else "—" for n in p["counts"]]
+        q = [t["per_extra_view_ms"] / f["per_extra_view_ms"], t["one_view_ms"] / f["one_view_ms"]]
+        rows.append([name, *total, f"**{fmt(t['per_extra_view_ms'])}** (N = {t['per_view_from']})",
+                     f"{fmt(q[0], 1)}x", f"{fmt(q[1])}x"])
+    return rows
+
+
+def sec_processes(p):
+    """Whole processes as users run them, with issue 12's targets."""
+    if "skipped" in p or "skipped" in p["fwvr"]:
+        return [f"Whole processes skipped: {p.get('skipped') or p['fwvr']['skipped']}.", ""]
+    f, pl = p["fwvr"], p["plastimatch"]
+    L = [f"**Whole processes, as users run them** (the CThead as one float32 .mha, "
+         f"{p['image']['width']}x{p['image']['height']} at {p['image']['pixel']:g} mm, orbit {p['orbit']}; "
+         f"{p['rounds']} rounds, tools in turn, medians; {p['settings']}). Per extra view = (T(N) − T(1)) / (N − 1):",
+         ""]
+    L += table(["tool", *[f"N = {n} (s)" for n in p["counts"]], "per extra view (ms)", "/ fwvr per extra view",
+                "one view / fwvr"], process_rows(p))
+    L += [f"fwvr's own frame (its timings.json, N = {f['per_view_from']}): median {fmt(med(f.get('frame_ms')))} ms; "
+          f"per extra view / frame = {fmt(f.get('per_extra_view_over_frame'))}x (issue 12 target <= 1.1x: "
+          f"{verdict((f.get('per_extra_view_over_frame') or 99) <= 1.1)})."]
+    if "skipped" not in pl:
+        q = p["ratio_plastimatch_over_fwvr"]
+        L += [f"Against plastimatch: per extra view {fmt(q['per_extra_view'], 1)}x faster (target >= 10x: "
+              f"{verdict(q['per_extra_view'] >= 10)}); one view {fmt(1 / q['one_view'])}x plastimatch's time "
+              f"(target <= 0.5x: {verdict(1 / q['one_view'] <= 0.5)})."]
+    return L + [""]
+
+
+def peer_rows(ct):
+    """In-process frames: FVR and the ray caster at equal phantom accuracy."""
     rc = ct["ratio_raycast_over_fvr"]
-    rows = [[f"FVR, {ct['fvr']['setting']}", fmt(med(ct["fvr"]["frame_wall_ms"])), 1, "", ""],
+    return [[f"FVR, {ct['fvr']['setting']}", fmt(med(ct["fvr"]["frame_wall_ms"])), 1, "", ""],
             [f"ray caster, {ct['raycast']['sampling']}, step {fmt(ct['raycast']['step'])} world units"
              + ("" if ct["raycast"]["as_accurate_on_phantom"] else " (less accurate than FVR even so)"),
              fmt(med(ct["raycast"]["frame_wall_ms"])), f"{fmt(rc, 1)}x", ">= 5x", verdict(rc >= 5)]]
-    if "skipped" in pl:
-        return rows + [["plastimatch exact DRR", f"skipped: {pl['skipped']}", "", ">= 10x", "not measured"]]
-    q = pl["ratio_net_over_fvr"]
-    return rows + [[f"plastimatch exact DRR, minus start-up ({fmt(med(pl['startup_ms']))} ms on a 4^3 volume)",
-                    fmt(pl["net_ms_median"]), f"{fmt(q, 1)}x", ">= 10x", verdict(q >= 10)],
-                   ["plastimatch, whole process", fmt(med(pl["gross_ms"])), f"{fmt(pl['ratio_gross_over_fvr'], 1)}x",
-                    "", ""]]
 
 
 def sec_peers(r, res):
     ph, ct, fn = r.get("phantom", {}), r.get("cthead", {}), r.get("finufft", {})
     pl = ct.get("plastimatch", {})
-    L = section("Peers: plastimatch DRR, the library's ray caster, FINUFFT (issue 5)", r, ", chart `peers.png`")
-    L += image(res, "peers", "FINUFFT and our slice kernels; one CThead image per method")
+    L = section("Peers: plastimatch DRR, the library's ray caster, FINUFFT (issues 5, 12)", r, ", chart `peers.png`")
+    L += image(res, "peers", "FINUFFT and our slice kernels; total time against the number of views")
+    L += sec_processes(r.get("processes", {"skipped": "not measured by this run"}))
     if "skipped" in ct:
         return L + [f"CThead parts skipped: {ct['skipped']}."]
-    L += [f"**Acceptance, measured in this run** (CThead {ct['dims']}, {ct['views']} spiral views, image "
+    L += [f"**In-process frames** (CThead {ct['dims']}, {ct['views']} spiral views, image "
           f"{ct['image'][0]}x{ct['image'][1]}; wall time of one `render` call, median over the views):", ""]
-    L += table(["", "median ms per view", "/ FVR frame", "target", "verdict"], peer_rows(ct, pl))
+    L += table(["", "median ms per view", "/ FVR frame", "target", "verdict"], peer_rows(ct))
     L += [f"Accuracy that chose the ray caster (Gaussian blobs 64^3, {ph.get('views')} views, worst rel L2):", ""]
     match = lambda m: (f"{m['sampling']} step {fmt(m['step_voxels'])} voxel ({fmt(m['rel_l2_worst'])}"  # noqa: E731
                        f"{'' if m['as_accurate'] else '; none as accurate'})")
@@ -564,8 +599,9 @@ def sec_peers(r, res):
         L += ctable(AGREE_COLS, [dict(pl[k], name=n) for n, k in (
             ("FVR default (es4, pad 0.2)", "fvr_vs_plastimatch"), ("FVR es8, pad 1.0", "es8_vs_plastimatch"),
             ("ray caster (setting above)", "raycast_vs_plastimatch"))])
-        L += [f"Near-parallel cone beam (SAD 100 m), Siddon boxes vs the band-limited interpolant; per view: "
-              f"`{pl['command_template']}`.", ""]
+        L += [f"Near-parallel cone beam (SAD 100 m), Siddon boxes vs the band-limited interpolant; one plastimatch "
+              f"process per view ({fmt(med(pl['gross_ms']))} ms each, volume load included: the images, not a speed "
+              f"measure): `{pl['command_template']}`.", ""]
     L += ["**FINUFFT** (type-2 3-D NUFFT of the same volume at the same slice points):", ""]
     if "skipped" in fn:
         return L + [f"Skipped: {fn['skipped']}."] + [f"- Skipped: {s}" for s in r.get("skipped", [])]
@@ -651,14 +687,23 @@ def headline(res, sfx):
         add("pareto.json", ("worst rel. L2 on the Gaussian phantom: paper setting / default (es4, deapodised)",
                             f"{e(worst['paper'])} / {e(worst['default'])}"))
     ct, fn = J("peers").get("cthead", {}), J("peers").get("finufft", {})
-    pl = ct.get("plastimatch", {})
+    pl_img = ct.get("plastimatch", {})
     if "fvr" in ct:
         add("peers.json", (f"FVR frame ({ms(med(ct['fvr']['frame_wall_ms']))}) vs the ray caster at equal phantom "
-                           f"accuracy ({ct['raycast']['sampling']}, step {ct['raycast']['step']:g})",
-                           f"{ct['ratio_raycast_over_fvr']:.0f}× faster"),
-            ("FVR frame vs plastimatch exact DRR (net of start-up / whole process); image agreement (rel. L2)",
-             f"skipped: {pl['skipped']}" if "skipped" in pl else f"{pl['ratio_net_over_fvr']:.0f}× / "
-             f"{pl['ratio_gross_over_fvr']:.0f}× faster; {e(pl['es8_vs_plastimatch']['rel_l2'])}"))
+                           f"accuracy ({ct['raycast']['sampling']}, step {ct['raycast']['step']:g}), in process",
+                           f"{ct['ratio_raycast_over_fvr']:.0f}× faster"))
+    p = J("peers").get("processes", {})
+    q = p.get("ratio_plastimatch_over_fwvr")
+    if q:
+        f, pl = p["fwvr"], p["plastimatch"]
+        add("peers.json", (f"whole processes, CThead {p['image']['width']}², per extra view (N = {f['per_view_from']}):"
+                           " fwvr / plastimatch exact DRR", f"{ms(f['per_extra_view_ms'])} / "
+                           f"{ms(pl['per_extra_view_ms'])}: {q['per_extra_view']:.1f}× faster"),
+            ("one view, whole process: fwvr / plastimatch", f"{f['one_view_ms'] / 1000:.2f} s / "
+             f"{pl['one_view_ms'] / 1000:.2f} s: {1 / q['one_view']:.2f}× the time"))
+    if "es8_vs_plastimatch" in pl_img:
+        add("peers.json", ("image agreement with plastimatch (rel. L2, FVR es8 pad 1.0)",
+                           e(pl_img["es8_vs_plastimatch"]["rel_l2"])))
     runs = [x for x in fn.get("runs", []) if x["precision"] == "double" and x["eps"] == 1e-6]
     ours = [x for x in fn.get("ours_errors", []) if x["interp"] == "es8" and x["pad"] == 1.0]
     if runs and ours:
