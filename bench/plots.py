@@ -24,7 +24,7 @@ except ImportError:
     sys.exit(3)
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from summarize import interp_files, load, pareto_front, parse_args, scaling_series  # noqa: E402
+from summarize import STACK_NAMES, interp_files, load, pareto_front, parse_args, scaling_series  # noqa: E402
 
 KERNELS = {"nearest": ("s", "tab:gray"), "trilinear": ("^", "tab:olive"), "keys": ("D", "tab:purple"),
            "bspline3": ("o", "tab:blue"), "es4": ("P", "tab:green"), "es6": ("X", "tab:orange"),
@@ -261,14 +261,12 @@ def compact(r, path):
                      label="grey L∞ (worst view)"), ticks])], (12, 5), dict(fontsize=8))
 
 
-INTERP_NAMES = {"d10": "Δ = 10°", "d5": "Δ = 5°", "d10x5": "Δθ = 10°, Δφ = 5°",
-                "d10-hemisphere": "Δ = 10°, hemisphere", "d10-K1": "Δ = 10°, regular grid (K = 1)"}
 INTERP_COLOURS = {"d10": "tab:blue", "d5": "tab:orange", "d10x5": "tab:green", "d10-hemisphere": "tab:red",
                   "d10-K1": "tab:purple"}
 
 
 def interp(d, prefix, sfx):
-    label = lambda x: f"{INTERP_NAMES.get(x['stack'], x['stack'])}, {x['scheme']}"  # noqa: E731
+    label = lambda x: f"{STACK_NAMES.get(x['stack'], x['stack'])}, {x['scheme']}"  # noqa: E731
     style = lambda x: dict(color=INTERP_COLOURS.get(x["stack"], "k"), ls="-" if x["scheme"] == "bilinear" else "--",
                            lw=0.9)  # noqa: E731
     title = lambda what: (f"{what}\nCThead {'×'.join(map(str, d['dims']))}, M = {d['levels']}, image "
@@ -297,7 +295,7 @@ def interp(d, prefix, sfx):
                 calls.append(call("plot", [5], [{"d10": 93, "d5": 98}[stack]], "kv", label="paper (bilinear)"))
             panels.append((dict(xlim=(0, 30), ylim=(85, 100.3), xlabel="|interpolated − direct| (grey values)",
                                 ylabel="% of pixels within",
-                                title=f"{INTERP_NAMES[stack]}: cumulative histogram at the worst view"),
+                                title=f"{STACK_NAMES[stack]}: cumulative histogram at the worst view"),
                            calls + [call("axvline", 5, color="grey", ls=":")]))
         chart(f"{prefix}_fig4_{name}{sfx}.png", title(f"Fig. 4, {xl}"), panels, (12, 4.2),
               dict(fontsize=7, loc="lower right"), 9, 0.9, 100)

@@ -60,7 +60,8 @@ def table(head, rows):
     return [row(*head), "|" + "---|" * len(head)] + [r if isinstance(r, str) else row(*r) for r in rows] + [""]
 
 
-def header(r, what):
+def header(r, what=""):
+    """A section's provenance: when, by which command and revision, on which machine and device, under what load."""
     b, m = r.get("build", {}), r.get("machine", {})
     return [f"Generated {r.get('generated')} by `{r.get('command')}` (revision {b.get('revision')}, {b.get('type')}, "
             f"{r.get('mode')} mode, {fmt(r.get('wall_s', 0), 1)} s) on {m.get('cpu_model')} "
@@ -419,8 +420,8 @@ def sec_compact(r, res):
     return L
 
 
-INTERP_STACKS = {"d10": "10°", "d5": "5°", "d10x5": "Δθ 10°, Δφ 5°", "d10-hemisphere": "10°, hemisphere",
-                 "d10-K1": "10°, K = 1"}
+STACK_NAMES = {"d10": "Δ = 10°", "d5": "Δ = 5°", "d10x5": "Δθ = 10°, Δφ = 5°", "d10-hemisphere": "Δ = 10°, hemisphere",
+               "d10-K1": "Δ = 10°, regular grid (K = 1)"}  # the view-interpolation stacks, in the REPORT and charts
 
 
 def sec_interp(runs_by_file, res):
@@ -433,7 +434,7 @@ def sec_interp(runs_by_file, res):
         data = f"CThead M{d['levels']}" if d["dataset"] == "cthead" else f"128³ M{d['levels']}"
         for x in d["runs"]:
             p, t = x["phi_sweep_theta90"], x["theta_sweep_phi45"]
-            what = [f"{data}, {INTERP_STACKS.get(x['stack'], x['stack'])}", x["scheme"]]
+            what = [f"{data}, {STACK_NAMES.get(x['stack'], x['stack'])}", x["scheme"]]
             rows.append(what + [f"{fmt(x['stack_bytes'] / 2 ** 20, 1)} MiB", f"{fmt(x['build_ms'] / 1000, 1)} s",
                                 f"{pct(p['worst_within5'], 4)} / {fmt(p['max_grey_linf'], 1)} / "
                                 f"{fmt(p['max_grey_rms'])}", f"{pct(t['worst_within5'], 4)} "
@@ -693,14 +694,16 @@ def headline(res, sfx):
                            f"accuracy ({ct['raycast']['sampling']}, step {ct['raycast']['step']:g}), in process",
                            f"{ct['ratio_raycast_over_fvr']:.0f}× faster"))
     p = J("peers").get("processes", {})
-    q = p.get("ratio_plastimatch_over_fwvr")
-    if q:
-        f, pl = p["fwvr"], p["plastimatch"]
-        add("peers.json", (f"whole processes, CThead {p['image']['width']}², per extra view (N = {f['per_view_from']}):"
-                           " fwvr / plastimatch exact DRR", f"{ms(f['per_extra_view_ms'])} / "
-                           f"{ms(pl['per_extra_view_ms'])}: {q['per_extra_view']:.1f}× faster"),
-            ("one view, whole process: fwvr / plastimatch", f"{f['one_view_ms'] / 1000:.2f} s / "
-             f"{pl['one_view_ms'] / 1000:.2f} s: {1 / q['one_view']:.2f}× the time"))
+    if "ratio_plastimatch_over_fwvr" in p:  # fwvr (its own frame) / plastimatch / the ray caster
+        t = [p[k] for k in ("fwvr", "plastimatch", "raycast")]
+        q, own = p["ratio_plastimatch_over_fwvr"], f" ({ms(med(t[0]['frame_ms']))})" if "frame_ms" in t[0] else ""
+        add("peers.json", (f"whole processes, CThead {p['image']['width']}², per extra view: fwvr (its in-process frame)"
+                           " / plastimatch exact DRR / fwvr ray caster", ms(t[0]["per_extra_view_ms"]) + own + " / " +
+                           " / ".join(ms(x["per_extra_view_ms"]) for x in t[1:] if "per_extra_view_ms" in x) +
+                           f": plastimatch / fwvr {q['per_extra_view']:.1f}×"),
+            ("one view, whole process: fwvr / plastimatch / ray caster", " / ".join(
+                f"{x['one_view_ms'] / 1000:.2f} s" for x in t if "one_view_ms" in x) +
+             f": fwvr {1 / q['one_view']:.2f}× plastimatch's time"))
     if "es8_vs_plastimatch" in pl_img:
         add("peers.json", ("image agreement with plastimatch (rel. L2, FVR es8 pad 1.0)",
                            e(pl_img["es8_vs_plastimatch"]["rel_l2"])))
@@ -778,16 +781,10 @@ def main(argv):
     write(report, preamble(res, sfx, rows) + body.lstrip())
     print(f"summarize.py: wrote {report}")
     if readme and rows and os.path.exists(readme):
-        new = ("<!-- bench-headline:begin -->\nHeadline numbers of the last full `bench/run_bench.sh` run (written by "
-               "`bench/summarize.py` from the JSON in `bench/results/`; the whole story, charts and the peers in "
-               "[`bench/results/REPORT.md`](bench/results/REPORT.md)):\n\n" +
-               "\n".join(table(["measured", "result", "from"], rows)) + "<!-- bench-headline:end -->")
-        r = open(readme).read()
-        if "<!-- bench-headline:begin -->" in r:
-            r = re.sub(r"<!-- bench-headline:begin -->.*?<!-- bench-headline:end -->", lambda _: new, r, flags=re.S)
-        else:
-            r = r.replace("## Results\n", "## Results\n\n" + new + "\n", 1)
-        write(readme, r)
+        write(readme, splice(open(readme).read(), "bench-headline", "Headline numbers of the last full "
+                             "`bench/run_bench.sh` run (written by `bench/summarize.py` from the JSON in `bench/results/`;"
+                             " the whole story, charts and the peers in [`bench/results/REPORT.md`](bench/results/REPORT"
+                             ".md)):\n\n" + "\n".join(table(["measured", "result", "from"], rows))))
     return 0
 
 
