@@ -159,28 +159,27 @@ json cthead_part(Context& ctx, const Volume& vol, const json& phantom, const std
   const ImageGeometry geom = default_image_geometry(vol.dims, vol.spacing);
   json c = {{"volume", vol.source}, {"dims", vol.dims}, {"spacing", vol.spacing}, {"views", views.size()}};
   c.update({{"image", {geom.width, geom.height}}, {"pixel", geom.pixel}, {"view_list_deg", views}});
-  // The default renderer stays alive: its frames are timed again between the peers' runs of
-  // each view, so load from other jobs hits both sides alike.
-  FvrRenderer fvr(ctx.device, vol, kDefault.options());
-  std::vector<double> fvr_ms;
-  auto time_fvr = [&](const View& v) {
-    ViewSweep s = sweep_of(fvr, std::vector<View>(3, v), geom, nullptr, true, false);
-    fvr_ms.insert(fvr_ms.end(), s.ms.begin(), s.ms.end());
-    return s.images.back();
-  };
-  fvr.render(kWarmupView, geom);
-  std::vector<Image> fvr_img, ref_img;
-  for (const auto& v : views) fvr_img.push_back(time_fvr(v));
-  for (FvrRenderer r(ctx.device, vol, kAccurate.options()); const auto& v : views) ref_img.push_back(r.render(v, geom));
-  // The ray caster the phantom chose for the default FVR, its step scaled from voxels to the CThead's smallest spacing.
+  // FVR (3 frames a view) and the ray caster the phantom chose for the default FVR (its step scaled from voxels to the
+  // CThead's smallest spacing) in turn, view by view, so that load from other jobs hits both alike.
   const json& match = phantom["fvr"][0]["raycast_match"];
   const double step = match["step_voxels"].get<double>() * *std::min_element(vol.spacing.begin(), vol.spacing.end());
+  FvrRenderer fvr(ctx.device, vol, kDefault.options());
   RayCaster rc(ctx.device, vol, RaycastOptions{step, match["sampling"] == "cubic"});
-  ViewSweep cast = sweep_of(rc, views, geom, nullptr, true);
+  fvr.render(kWarmupView, geom), rc.render(kWarmupView, geom);
+  std::vector<double> fvr_ms, cast_ms;
+  std::vector<Image> fvr_img, cast_img, ref_img;
+  auto time = [&](auto& r, int n, const View& v, std::vector<double>& ms, std::vector<Image>& images) {
+    ViewSweep s = sweep_of(r, std::vector<View>(n, v), geom, nullptr, true, false);
+    ms.insert(ms.end(), s.ms.begin(), s.ms.end()), images.push_back(s.images.back());
+  };
+  for (std::size_t i = 0; i < views.size(); ++i)
+    in_turn(
+        i, [&] { time(fvr, 3, views[i], fvr_ms, fvr_img); }, [&] { time(rc, 1, views[i], cast_ms, cast_img); });
+  for (FvrRenderer r(ctx.device, vol, kAccurate.options()); const auto& v : views) ref_img.push_back(r.render(v, geom));
   c["raycast"] = {{"sampling", match["sampling"]}, {"step", step}, {"as_accurate_on_phantom", match["as_accurate"]}};
-  c["raycast"]["frame_wall_ms"] = cast.timing();
+  c["raycast"]["frame_wall_ms"] = stats_json(cast_ms);
   c["fvr_vs_es8"] = worst_of(fvr_img, ref_img);
-  c["raycast_vs_es8"] = worst_of(cast.images, ref_img);
+  c["raycast_vs_es8"] = worst_of(cast_img, ref_img);
 
   // plastimatch's images of the same views, for agreement: a process per view (its --nrm and --vup are per process).
   json pl = {{"command_template", ""}};
@@ -200,21 +199,20 @@ json cthead_part(Context& ctx, const Volume& vol, const json& phantom, const std
         break;
       }
       per_process.push_back(run.wall_ms);
-      time_fvr(views[i]);
       drr.push_back(read_pfm(prefix + "0000.pfm"));
       for (float& p : drr.back().pixels) p *= 10.0f;  // Σ value × cm → Σ value × mm (world units)
     }
     if (!pl.contains("skipped")) {
       pl.update({{"version", "Debian plastimatch (exact Siddon, -A cpu)"}, {"gross_ms", stats_of(per_process)}});
       pl.update({{"fvr_vs_plastimatch", worst_of(fvr_img, drr)}, {"es8_vs_plastimatch", worst_of(ref_img, drr)}});
-      pl["raycast_vs_plastimatch"] = worst_of(cast.images, drr);
+      pl["raycast_vs_plastimatch"] = worst_of(cast_img, drr);
     }
   }
   c["plastimatch"] = pl;
   c["fvr"] = {{"setting", kDefault.label}, {"preprocess_ms", fvr.preprocess_times().total_ms}};
   c["fvr"]["frame_wall_ms"] = stats_json(fvr_ms);
-  c["fvr"]["timing"] = "3 renders per view before the ray caster and 3 more between the plastimatch runs of each view";
-  c["ratio_raycast_over_fvr"] = stats_of(cast.ms).median / stats_of(fvr_ms).median;
+  c["fvr"]["timing"] = "3 renders a view, in turn with one of the ray caster";
+  c["ratio_raycast_over_fvr"] = stats_of(cast_ms).median / stats_of(fvr_ms).median;
   return c;
 }
 
@@ -234,7 +232,8 @@ json process_part(Context& ctx, const Volume& vol, const std::string& work) {
     write_text_file(file, text);
     return shell_quote(file);
   };
-  const std::string cli = shell_quote(FWVR_CLI) + " render " + shell_quote(mha) + " -o " + shell_quote(out + "/");
+  std::string cli = shell_quote(FWVR_CLI) + " render " + shell_quote(mha) + " -o " + shell_quote(out + "/");
+  if (!ctx.opt.device.empty()) cli += " --device " + shell_quote(ctx.opt.device);  // the device of the other parts
   auto command = [&](const std::string& tool, int n) {
     if (tool == "plastimatch")
       return plastimatch_base(g) + " -y 0 -N " + std::to_string(360.0 / n) + " -a " + std::to_string(n) + " -O " +
