@@ -77,11 +77,9 @@ json run_dataset(Context& ctx, const std::string& name, const Volume& volume, in
             diff_dir + "/" + name + "_" + c.label + "_" + view_scheme_name(scheme) + "_" + sweep_name + ".npy";
         write_npy(npy, grey_difference(worst_image, exact[k][worst]));
         json& r = run[sweep_name];
-        r = {{"grey_linf", e.grey_linf},
-             {"grey_rms", e.grey_rms},
-             {"within5", e.within5},
-             {"worst_difference_npy", npy}};
-        r.update({{"worst_view_deg", views[worst]}, {"max_grey_linf", stats_of(e.grey_linf).max}});
+        r = {{"grey_linf", e.grey_linf}, {"grey_rms", e.grey_rms}, {"within5", e.within5}};
+        r.update({{"worst_difference_npy", npy}, {"worst_view_deg", views[worst]}});
+        r["max_grey_linf"] = stats_of(e.grey_linf).max;
         r.update({{"max_grey_rms", stats_of(e.grey_rms).max}, {"worst_within5", worst_stats.within5}});
         r.update({{"worst_grey_linf", worst_stats.grey_linf}, {"worst_grey_rms", worst_stats.grey_rms}});
         r["worst_cumulative"] = worst_stats.cumulative;

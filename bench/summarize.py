@@ -98,9 +98,7 @@ def roofline(c, dims):
     ref2 = L["fftw_c2c_640sq_ms"] * fft_flops(M * M) / fft_flops(640 ** 2)
     fft3 = fft_flops(P[0] * P[1] * P[2]) / 2
     ref3 = L["fftw_r2c_320cube_ms"] * fft3 / (fft_flops(320 ** 3) / 2)
-    # Plane stage: per z-plane of the box, a (Px+2) x Py real plane zeroed, the box's weighted
-    # voxels written, its 2-D r2c FFT, (Px/2+1) x Py complex kept. Column stage: per stored
-    # column, a Pz-point z-FFT of the box's nz planes, phases, halo, stored bins written.
+    # The plane and column stages' models are the text of their rows below.
     plane_bytes = box[2] * (4 * (P[0] + 2) * P[1] + 8 * box[0] * box[1] + 8 * hx * P[1])
     plane_flops = box[2] * fft_flops(P[0] * P[1]) / 2
     col_bytes = 8 * hx * P[1] * box[2] + 8 * S[0] * S[1] * S[2]
