@@ -127,6 +127,7 @@ def peers(r, path):
     if "skipped" in p or "skipped" in p["fwvr"]:
         b.append(skipped("Whole processes", p.get("skipped") or p["fwvr"]["skipped"]))
     else:  # measured medians, and the line T(1) + (N - 1) x per extra view through them
+        ns_line = np.geomspace(1, max(p["counts"]), 60)
         for key, name, col in (("fwvr", "fwvr (FVR)", "tab:green"), ("raycast", "fwvr ray caster", "tab:gray"),
                                ("plastimatch", "plastimatch exact DRR", "tab:red")):
             t = p[key]
@@ -135,12 +136,12 @@ def peers(r, path):
                 b += [call("plot", ns, [t["total_ms"][str(n)]["median"] / 1000 for n in ns], "o", color=col,
                            label=f"{name}: {t['one_view_ms'] / 1000:.2f} s + {t['per_extra_view_ms']:.1f} ms per "
                            "extra view"),
-                      call("plot", p["counts"], [(t["one_view_ms"] + (n - 1) * t["per_extra_view_ms"]) / 1000
-                                                 for n in p["counts"]], "--", color=col, lw=0.9)]
+                      call("plot", ns_line, (t["one_view_ms"] + (ns_line - 1) * t["per_extra_view_ms"]) / 1000, "--",
+                           color=col, lw=0.9)]
         b += [GRID, call("legend", fontsize=7), call("set_xticks", p["counts"], [str(n) for n in p["counts"]])]
         bset = dict(xscale="log", yscale="log", xlabel="views rendered by one process (N)",
-                    ylabel="total wall time of the process [s]", title=f"Whole processes, CThead at "
-                    f"{p['image']['width']}², {p['rounds']} rounds, medians; dashed: T(1) + (N − 1) x per extra view")
+                    ylabel="total wall time of the process [s]", title=f"Whole processes, CThead at {p['image']['width']}²"
+                    f", {p['rounds']} rounds, medians\ndashed: T(1) + (N − 1) x per extra view")
     axes = dict(xscale="log", yscale="log", xlabel="time per slice [ms]",
                 ylabel="relative L2 error of the slice values")
     chart(path, subtitle(r), [(axes, a), (bset, b)], (14, 6), None, 9, gridspec_kw={"width_ratios": [3, 2]})
