@@ -3,7 +3,8 @@
 
 usage: plots.py [RESULTS_DIR] [--quick]   (--quick: the *_quick.json, charts *_quick.png)
 A chart is drawn when its JSON exists: pareto.png (ms per frame vs worst rel L2, the Pareto front), peers.png
-(FINUFFT vs our slice kernels; whole-process time against the number of views), scaling.png (time and memory vs N, power fits),
+(FINUFFT vs our slice kernels; whole-process time against the number of views), scaling.png (time and memory vs N,
+power fits),
 stability_{ghosts,dishing,depth,grid,pole}.png, compact_int16.png (int16 error per scale-block scheme), and
 interp_*_fig3_{phi,theta}, *_fig4_{phi,theta}, *_fig5, *_budget and interp_memory.png (the paper's Figs. 3-5).
 Most charts are specs for chart(): per panel, axis settings and Axes method calls. Exits 3 without matplotlib.
@@ -140,8 +141,8 @@ def peers(r, path):
                            color=col, lw=0.9)]
         b += [GRID, call("legend", fontsize=7), call("set_xticks", p["counts"], [str(n) for n in p["counts"]])]
         bset = dict(xscale="log", yscale="log", xlabel="views rendered by one process (N)",
-                    ylabel="total wall time of the process [s]", title=f"Whole processes, CThead at {p['image']['width']}²"
-                    f", {p['rounds']} rounds, medians\ndashed: T(1) + (N − 1) x per extra view")
+                    ylabel="total wall time of the process [s]", title=f"Whole processes, CThead at "
+                    f"{p['image']['width']}², {p['rounds']} rounds, medians\ndashed: T(1) + (N − 1) x per extra view")
     axes = dict(xscale="log", yscale="log", xlabel="time per slice [ms]",
                 ylabel="relative L2 error of the slice values")
     chart(path, subtitle(r), [(axes, a), (bset, b)], (14, 6), None, 9, gridspec_kw={"width_ratios": [3, 2]})

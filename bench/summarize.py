@@ -693,15 +693,15 @@ def headline(res, sfx):
                            f"{ct['ratio_raycast_over_fvr']:.0f}× faster"))
     p = J("peers").get("processes", {})
     if "ratio_plastimatch_over_fwvr" in p:  # fwvr (its own frame) / plastimatch / the ray caster
-        t = [p[k] for k in ("fwvr", "plastimatch", "raycast")]
-        q, own = p["ratio_plastimatch_over_fwvr"], f" ({ms(med(t[0]['frame_ms']))})" if "frame_ms" in t[0] else ""
-        add("peers.json", (f"whole processes, CThead {p['image']['width']}², per extra view: fwvr (its in-process frame)"
-                           " / plastimatch exact DRR / fwvr ray caster", ms(t[0]["per_extra_view_ms"]) + own + " / " +
-                           " / ".join(ms(x["per_extra_view_ms"]) for x in t[1:] if "per_extra_view_ms" in x) +
-                           f": plastimatch / fwvr {q['per_extra_view']:.1f}×"),
-            ("one view, whole process: fwvr / plastimatch / ray caster", " / ".join(
-                f"{x['one_view_ms'] / 1000:.2f} s" for x in t if "one_view_ms" in x) +
-             f": fwvr {1 / q['one_view']:.2f}× plastimatch's time"))
+        t, q = [p[k] for k in ("fwvr", "plastimatch", "raycast")], p["ratio_plastimatch_over_fwvr"]
+        per = [ms(x["per_extra_view_ms"]) for x in t if "per_extra_view_ms" in x]
+        per[0] += f" ({ms(med(t[0]['frame_ms']))})" if "frame_ms" in t[0] else ""
+        one = [f"{x['one_view_ms'] / 1000:.2f} s" for x in t if "one_view_ms" in x]
+        add("peers.json", (f"whole processes, CThead {p['image']['width']}², per extra view: fwvr (its in-process "
+                           "frame) / plastimatch exact DRR / fwvr ray caster",
+                           " / ".join(per) + f": plastimatch / fwvr {q['per_extra_view']:.1f}×"),
+            ("one view, whole process: fwvr / plastimatch / ray caster",
+             " / ".join(one) + f": fwvr {1 / q['one_view']:.2f}× plastimatch's time"))
     if "es8_vs_plastimatch" in pl_img:
         add("peers.json", ("image agreement with plastimatch (rel. L2, FVR es8 pad 1.0)",
                            e(pl_img["es8_vs_plastimatch"]["rel_l2"])))
@@ -779,10 +779,11 @@ def main(argv):
     write(report, preamble(res, sfx, rows) + body.lstrip())
     print(f"summarize.py: wrote {report}")
     if readme and rows and os.path.exists(readme):
-        write(readme, splice(open(readme).read(), "bench-headline", "Headline numbers of the last full "
-                             "`bench/run_bench.sh` run (written by `bench/summarize.py` from the JSON in `bench/results/`;"
-                             " the whole story, charts and the peers in [`bench/results/REPORT.md`](bench/results/REPORT"
-                             ".md)):\n\n" + "\n".join(table(["measured", "result", "from"], rows))))
+        intro = ("Headline numbers of the last full `bench/run_bench.sh` run (written by `bench/summarize.py` from "
+                 "the JSON in `bench/results/`; the whole story, charts and the peers in "
+                 "[`bench/results/REPORT.md`](bench/results/REPORT.md)):\n\n")
+        table_md = "\n".join(table(["measured", "result", "from"], rows))
+        write(readme, splice(open(readme).read(), "bench-headline", intro + table_md))
     return 0
 
 
