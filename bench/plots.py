@@ -13,6 +13,7 @@ import math
 import os
 import sys
 import textwrap
+from statistics import median
 
 try:
     import matplotlib
@@ -25,7 +26,8 @@ except ImportError:
     sys.exit(3)
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from summarize import STACK_NAMES, interp_files, load, pareto_front, parse_args, scaling_series  # noqa: E402
+from summarize import (STACK_NAMES, SWEEPS, grid_runs, interp_files, load, pareto_front, parse_args,  # noqa: E402
+                       pole_runs, scaling_series)
 
 KERNELS = {"nearest": ("s", "tab:gray"), "trilinear": ("^", "tab:olive"), "keys": ("D", "tab:purple"),
            "bspline3": ("o", "tab:blue"), "es4": ("P", "tab:green"), "es6": ("X", "tab:orange"),
@@ -216,31 +218,42 @@ def stability(r, out, sfx):
                  ylabel="relative L2 error against the analytic projection"), calls)], (9, 5.5),
           dict(fontsize=8, loc="center right"))
 
-    g = r["interp"]["grid"]
-    runs = [x for x in g["runs"] if "error" not in x]
-    deltas = [x["delta_deg"] for x in runs]
+
+def grid_pole(interp, out, sfx):
+    """stability_grid and stability_pole from the interp study's stacks: error vs Δ, and pole refinement 1 vs 2."""
+    path = lambda part: os.path.join(out, f"stability_{part}{sfx}.png")  # noqa: E731
+    grid, first = grid_runs(interp), next(iter(interp.values()))
+    a, b = [], []
+    for data in dict.fromkeys(x["data"] for x in grid):
+        runs = [x for x in grid if x["data"] == data]
+        deltas = [x["dtheta_deg"] for x in runs]
+        a += [call("plot", deltas, [100 * x[k]["worst_within5"] for x in runs], m, label=f"{data}, {what}, worst view")
+              for k, m, what in (("phi_sweep_theta90", "o-", "φ sweep"), ("theta_sweep_phi45", "s--", "θ sweep"))]
+        b += [call("plot", deltas, [max(x[k]["max_grey_rms"] for k in SWEEPS) for x in runs], "o-",
+                   label=f"{data}: worst view"),
+              call("plot", deltas, [median(x[SWEEPS[0]]["grey_rms"] + x[SWEEPS[1]]["grey_rms"]) for x in runs], "s--",
+                   label=f"{data}: median view")]
+    deltas = sorted({x["dtheta_deg"] for x in grid})
     ticks = [call("set_xticks", deltas, [f"{v:g}" for v in deltas]),
              call("tick_params", axis="x", which="minor", labelbottom=False)]
     xlabel = "stack increment, delta theta = delta phi (deg)"
-    chart(path("grid"), f"Coarse angle grids, level M = {g['levels']}, {g['views']}\n{g['volume']}; {subtitle(r)}", [
+    chart(path("grid"), f"Coarse angle grids (bilinear, K = 2; the interp study's stacks)\n{subtitle(first)}", [
         (dict(xlabel=xlabel, ylabel="pixels within 5 grey values of direct FWVR (%)"),
-         [call("plot", deltas, [100 * x["within5_worst"] for x in runs], "o-", label="this library, worst view"),
-          call("plot", [5, 10], [98, 93], "*", color="crimson", ms=14, label="paper Fig. 4 (worst view)")] + ticks),
-        (dict(xscale="log", yscale="log", xlabel=xlabel, ylabel="grey RMS difference from direct FWVR"),
-         [call("plot", deltas, [x["grey_rms_max"] for x in runs], "o-", label="worst view"),
-          call("plot", deltas, [x["grey_rms_median"] for x in runs], "s--", label="median view")] + ticks)],
+         a + [call("plot", [5, 10], [98, 93], "*", color="crimson", ms=14, label="paper Fig. 4 (worst view)")] + ticks),
+        (dict(xscale="log", yscale="log", xlabel=xlabel, ylabel="grey RMS difference from direct FWVR"), b + ticks)],
         legend=dict(fontsize=8))
 
-    p, calls = r["interp"]["pole"], []
-    for x, (m, col) in zip(p["runs"], (("o", "tab:red"), ("s", "tab:blue"))):
-        per = x["pole"]["per_view"]
-        calls += [call("plot", [v["view"][0] for v in per], [v["grey_rms"] for v in per], m, color=col, alpha=0.7,
-                       label=f"pole refinement {x['pole_refine']} ({x['nodes']} nodes): views with theta < 10 deg"),
-                  call("axhline", x["equator"]["grey_rms_max"], color=col, ls=":",
-                       label=f"refinement {x['pole_refine']}: worst equator view")]
-    chart(path("pole"), f"Near the pole: {p['dtheta_deg']:g} deg grid, level M = {p['levels']}\n{p['volume']}; "
-          f"{subtitle(r)}", [(dict(yscale="log", xlabel="view polar angle theta (deg)",
-                                   ylabel="grey RMS difference from direct FWVR"), calls)], (10, 5.5), dict(fontsize=8))
+    calls, colours = [], plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    for i, x in enumerate(pole_runs(interp)):
+        col, p = colours[i % len(colours)], x["pole"]
+        calls += [call("plot", p["from_pole_deg"], p["grey_rms_per_view"], "os"[x["pole_refine"] - 1], color=col,
+                       alpha=0.7, label=f"{x['data']}, pole refinement {x['pole_refine']} ({x['nodes']} nodes): "
+                       "views within 10 deg of a pole"),
+                  call("axhline", x["phi_sweep_theta90"]["max_grey_rms"], color=col, ls=":",
+                       label=f"{x['data']}, refinement {x['pole_refine']}: worst equator view")]
+    chart(path("pole"), f"Near the pole: 10 deg grid, theta sweep at phi = 45 deg\n{subtitle(first)}",
+          [(dict(yscale="log", xlabel="angle from the nearest pole (deg)",
+                 ylabel="grey RMS difference from direct FWVR"), calls)], (10, 5.5), dict(fontsize=8))
 
 
 def compact(r, path):
@@ -277,7 +290,8 @@ def interp(d, prefix, sfx):
     for key, sel, xl, name in (("phi_sweep_theta90", [x for x in runs if x["stack"] in ("d10", "d5", "d10x5")],
                                 "φ, θ = 90°", "phi"),
                                ("theta_sweep_phi45",
-                                [x for x in runs if x["scheme"] == "bilinear" or x["stack"] in ("d10", "d5")],
+                                [x for x in runs if x["stack"] in INTERP_COLOURS and
+                                 (x["scheme"] == "bilinear" or x["stack"] in ("d10", "d5"))],
                                 "θ, φ = 45° (through both poles)", "theta")):
         sweep = lambda k: [call("plot", np.arange(len(x[key][k])) * d["step_deg"], x[key][k], label=label(x),
                                 **style(x)) for x in sel] + [call("grid", alpha=0.3)]  # noqa: E731
@@ -367,6 +381,7 @@ def main(argv):
         interp(d, os.path.join(res, stem), sfx)
     if data:
         interp_memory(list(data.values()), out("interp_memory"))
+        grid_pole(data, res, sfx)
     return 0
 
 

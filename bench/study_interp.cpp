@@ -114,15 +114,20 @@ json study_interp(Context& ctx) {
   if (!ctx.cthead()) return {{"interp_cthead_M3", {{"skipped", ctx.cthead_missing()}}}};
   const ViewScheme bl = ViewScheme::bilinear, cr = ViewScheme::cubic;
   // d10 / d5: the default whole-sphere stacks (K = 2); d10-hemisphere: the paper's layout (mirrored beyond 90°);
-  // d10-K1: the paper's regular grid at the pole; d10x5: what finer azimuths alone buy on the φ sweep, against memory.
+  // d10-K1: the paper's regular grid at the pole; d10x5: what finer azimuths alone buy on the φ sweep, against memory;
+  // d15..d30: coarser grids, for the error against the increment (increments must divide 90°: 22.5° stands in for 20°).
+  const StackConfig k1{"d10-K1", 10, 10, 1, false, {bl, cr}, false}, d10x5{"d10x5", 10, 5, 2, false, {bl, cr}, false};
+  const StackConfig d15{"d15", 15, 15, 2, false, {bl}, false}, d30{"d30", 30, 30, 2, false, {bl}, false};
+  const StackConfig d22{"d22.5", 22.5, 22.5, 2, false, {bl}, false};
   if (ctx.quick())  // 7° view steps: off the 10° nodes
-    return {{"interp_cthead128_M2",
-             run_dataset(ctx, "cthead128", *ctx.cthead_half(), 2, {{"d10", 10, 10, 2, false, {bl}, true}}, 7.0)}};
+    return {
+        {"interp_cthead128_M2",
+         run_dataset(ctx, "cthead128", *ctx.cthead_half(), 2,
+                     {{"d10", 10, 10, 2, false, {bl}, true}, {"d10-K1", 10, 10, 1, false, {bl}, false}, d30}, 7.0)}};
   const StackConfig d10{"d10", 10, 10, 2, false, {bl, cr}, true}, d5{"d5", 5, 5, 2, false, {bl, cr}, true};
   const StackConfig hemisphere{"d10-hemisphere", 10, 10, 2, true, {bl}, false};
-  const StackConfig k1{"d10-K1", 10, 10, 1, false, {bl, cr}, false}, d10x5{"d10x5", 10, 5, 2, false, {bl, cr}, false};
   json r = {{"interp_cthead_M3", run_dataset(ctx, "cthead", *ctx.cthead(), 3, {d10, hemisphere, k1, d10x5, d5}, 1.0)}};
-  r["interp_cthead128_M2"] = run_dataset(ctx, "cthead128", *ctx.cthead_half(), 2, {d10, d5}, 1.0);
+  r["interp_cthead128_M2"] = run_dataset(ctx, "cthead128", *ctx.cthead_half(), 2, {d10, d5, d15, d22, d30}, 1.0);
   return r;
 }
 

@@ -1,10 +1,8 @@
 // peers: FVR against its peers, measured side by side in one run.
-//  1. Accuracy on the Gaussian-blob phantom: FVR at the library default and the paper's
-//     setting, the ray caster at several steps; for each FVR setting the cheapest ray caster
-//     whose worst error is no larger.
-//  2. Speed on the CThead, same views: the FVR frame, that ray caster and plastimatch's exact
-//     (Siddon) DRR in near-parallel geometry, and how their images agree.
-//  3. FINUFFT (bench/finufft_peer.py): a type-2 3-D NUFFT at the same slice points as our
+//  1. Speed on the CThead, same views: the FVR frame, the ray caster at its library defaults and plastimatch's exact
+//     (Siddon) DRR in near-parallel geometry, and how their images agree. (Accuracy on the Gaussian-blob phantom,
+//     and which ray caster step matches FVR's error there, is the pareto study's sweep.)
+//  2. FINUFFT (bench/finufft_peer.py): a type-2 3-D NUFFT at the same slice points as our
 //     slice kernels, against their time and error.
 // A peer that is not installed is reported as skipped, never faked.
 #include <unistd.h>
@@ -26,7 +24,6 @@ struct FvrSetting {
   SpectrumOptions options() const { return spectrum_options(interp, pad, deapodize); }
 };
 const FvrSetting kDefault{"default (es4, pad 0.2, deapodised)", "es4", 0.2, true};
-const FvrSetting kPaper{"paper (bspline3, pad 0.2, no deapodisation)", "bspline3", 0.2, false};
 const FvrSetting kAccurate{"es8, pad 1.0", "es8", 1.0, true};
 // plastimatch's near-parallel geometry: source 100 m away, detector 200 mm behind the
 // isocentre; rays at the image corner move <= 0.35 mm over the head's depth (cone residual).
@@ -109,62 +106,16 @@ json worst_of(const std::vector<Image>& images, const std::vector<Image>& refs) 
   return w;
 }
 
-// A sweep's frame times and its worst and median error.
-json summary(const ViewSweep& w) {
-  return {{"ms", w.timing()}, {"rel_l2_worst", w.worst()}, {"rel_l2_median", w.median_error()}};
-}
-
-json phantom_part(Context& ctx) {
-  const PhantomCase ph;
-  const auto views = spiral_views(ctx.quick() ? 3 : 12);
-  const std::vector<Image> exact = ph.exact(views);
-  json p = {{"phantom", "gaussians_phantom(64), seed 1, 64^3, spacing 1"}, {"views", views.size()}};
-  p.update({{"fvr", json::array()}, {"raycast", json::array()}});
-  for (const auto* s : {&kDefault, &kPaper}) {
-    FvrRenderer r(ctx.device, ph.volume, s->options());
-    ViewSweep w = sweep_of(r, views, ph.geom, &exact);
-    json f = {{"label", s->label}, {"interp", s->interp}, {"pad", s->pad}, {"deapodize", s->deapodize}};
-    f.update(summary(w));
-    p["fvr"].push_back(f);
-  }
-  std::vector<std::pair<bool, double>> casts = {{false, 1.0}, {false, 0.5}, {false, 0.25},
-                                                {true, 2.0},  {true, 1.0},  {true, 0.5}};  // (cubic, step in voxels)
-  if (ctx.quick()) casts = {{false, 0.5}, {true, 1.0}};
-  for (auto [cubic, step] : casts) {
-    RayCaster rc(ctx.device, ph.volume, RaycastOptions{step, cubic});
-    ViewSweep w = sweep_of(rc, views, ph.geom, &exact);
-    json c = {{"sampling", cubic ? "cubic" : "trilinear"}, {"step_voxels", step}};
-    c.update(summary(w));
-    p["raycast"].push_back(c);
-  }
-  // The cheapest ray caster at no larger worst error; if none is that accurate, the most
-  // accurate one, flagged (the speed ratio is then a lower bound).
-  auto err = [](const json& c) { return c["rel_l2_worst"].get<double>(); };
-  for (auto& f : p["fvr"]) {
-    const json* best = nullptr;
-    for (const auto& c : p["raycast"])
-      if (err(c) <= err(f) && (!best || c["ms"]["median"].get<double>() < (*best)["ms"]["median"].get<double>()))
-        best = &c;
-    const bool as_accurate = best != nullptr;
-    for (const auto& c : p["raycast"])
-      if (!as_accurate && (!best || err(c) < err(*best))) best = &c;
-    f["raycast_match"] = *best;
-    f["raycast_match"]["as_accurate"] = as_accurate;
-  }
-  return p;
-}
-
-json cthead_part(Context& ctx, const Volume& vol, const json& phantom, const std::string& work) {
+json cthead_part(Context& ctx, const Volume& vol, const std::string& work) {
   const auto views = spiral_views(ctx.views(5, 2));
   const ImageGeometry geom = default_image_geometry(vol.dims, vol.spacing);
   json c = {{"volume", vol.source}, {"dims", vol.dims}, {"spacing", vol.spacing}, {"views", views.size()}};
   c.update({{"image", {geom.width, geom.height}}, {"pixel", geom.pixel}, {"view_list_deg", views}});
-  // FVR (3 frames a view) and the ray caster the phantom chose for the default FVR (its step scaled from voxels to the
-  // CThead's smallest spacing) in turn, view by view, so that load from other jobs hits both alike.
-  const json& match = phantom["fvr"][0]["raycast_match"];
-  const double step = match["step_voxels"].get<double>() * *std::min_element(vol.spacing.begin(), vol.spacing.end());
+  // FVR (3 frames a view) and the ray caster at its defaults (trilinear, half the smallest spacing, as the CLI runs
+  // it) in turn, view by view, so that load from other jobs hits both alike.
+  const double step = 0.5 * *std::min_element(vol.spacing.begin(), vol.spacing.end());
   FvrRenderer fvr(ctx.device, vol, kDefault.options());
-  RayCaster rc(ctx.device, vol, RaycastOptions{step, match["sampling"] == "cubic"});
+  RayCaster rc(ctx.device, vol, RaycastOptions{});
   fvr.render(kWarmupView, geom), rc.render(kWarmupView, geom);
   std::vector<double> fvr_ms, cast_ms;
   std::vector<Image> fvr_img, cast_img, ref_img;
@@ -176,7 +127,7 @@ json cthead_part(Context& ctx, const Volume& vol, const json& phantom, const std
     in_turn(
         i, [&] { time(fvr, 3, views[i], fvr_ms, fvr_img); }, [&] { time(rc, 1, views[i], cast_ms, cast_img); });
   for (FvrRenderer r(ctx.device, vol, kAccurate.options()); const auto& v : views) ref_img.push_back(r.render(v, geom));
-  c["raycast"] = {{"sampling", match["sampling"]}, {"step", step}, {"as_accurate_on_phantom", match["as_accurate"]}};
+  c["raycast"] = {{"sampling", "trilinear"}, {"step", step}, {"setting", "library default"}};
   c["raycast"]["frame_wall_ms"] = stats_json(cast_ms);
   c["fvr_vs_es8"] = worst_of(fvr_img, ref_img);
   c["raycast_vs_es8"] = worst_of(cast_img, ref_img);
@@ -345,14 +296,12 @@ json study_peers(Context& ctx) {
   const std::string work = (fs::temp_directory_path() / ("fwvr-peers-" + std::to_string(::getpid()))).string();
   fs::create_directories(work);
   json r = {{"skipped", json::array()}};
-  std::cerr << "  phantom accuracy\n";
-  r["phantom"] = phantom_part(ctx);
   if (!ctx.cthead()) {
     r["cthead"] = {{"skipped", ctx.cthead_missing()}, {"plastimatch", {{"skipped", ctx.cthead_missing()}}}};
     r["finufft"] = r["processes"] = {{"skipped", ctx.cthead_missing()}};
   } else {
     std::cerr << "  CThead speed and plastimatch\n";
-    r["cthead"] = cthead_part(ctx, ctx.quick() ? *ctx.cthead_half() : *ctx.cthead(), r["phantom"], work);
+    r["cthead"] = cthead_part(ctx, ctx.quick() ? *ctx.cthead_half() : *ctx.cthead(), work);
     // FINUFFT on the 128^3-class head: its 2x oversampled complex128 grid of the full head is
     // 1 GB and an FFT per evaluation; the points and kernels are of the same kind.
     std::cerr << "  FINUFFT\n";

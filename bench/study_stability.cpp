@@ -3,9 +3,9 @@
 //            image energy outside the volume's shadow, pad 0 / 0.2 / 1.0 (phantom and CThead);
 //   dishing  no deapodisation: the kernel's transform multiplies the image; a uniform ball's
 //            projection profile over the exact one;
-//   depth    M too deep: the library's refusal, and the error of the deepest allowed level;
-//   grid     coarse angle grids: bilinear view interpolation error vs Δ;
-//   pole     views with θ < Δθ: pole refinement 1 (the paper's regular grid) vs 2.
+//   depth    M too deep: the library's refusal, and the error of the deepest allowed level.
+// Coarse angle grids and views near the pole are measured by the interp study (its stacks of Δ = 5°..30° and
+// pole refinement K = 1 vs 2); the REPORT's stability section shows them from its JSON.
 #include "harness.hpp"
 
 namespace fwvr::bench {
@@ -199,87 +199,13 @@ json study_depth(Context& ctx) {
   return j;
 }
 
-json errors_over(ViewStack& stack, const std::vector<View>& views, const std::vector<Image>& refs) {
-  json per = json::array();
-  ErrorSeries e;
-  for (std::size_t i = 0; i < views.size(); ++i) {
-    e.add(stack.render(views[i], false), refs[i]);
-    json v = {{"view", views[i]}, {"within5", e.within5[i]}, {"grey_rms", e.grey_rms[i]}};
-    v.update({{"grey_linf", e.grey_linf[i]}, {"rel_l2", e.rel_l2[i]}});
-    per.push_back(v);
-  }
-  const std::size_t worst = e.worst();
-  return {{"within5_worst", e.within5[worst]},        {"worst_view", views[worst]},
-          {"grey_rms_max", stats_of(e.grey_rms).max}, {"grey_rms_median", stats_of(e.grey_rms).median},
-          {"rel_l2_max", stats_of(e.rel_l2).max},     {"per_view", per}};
-}
-
-// Grid and pole: bilinear view interpolation against direct FWVR at level M (full size).
-json study_interp(Context& ctx) {
-  const bool head = !ctx.quick() && ctx.cthead();
-  const std::string spec = "phantom:shepp-logan:" + std::to_string(ctx.quick() ? 64 : 128);
-  const Volume vol = head ? *ctx.cthead_half() : Context::phantom(spec);
-  const std::string name = head ? "CThead 2x2x2 block mean (128x128x56, spacing 2:2:4)"
-                                : spec + (ctx.quick() ? " (quick mode)" : " (CThead not found)");
-  FwvrRenderer fw(ctx.device, vol, {}, WaveletOptions{"bspline4", 0});
-  const int M = fw.levels();
-  const ImageGeometry g = fw.default_geometry();
-  // Test views: the spiral, the pole cap θ < 10° (mid-cell in φ) and the equator band as control.
-  const std::vector<View> spiral = spiral_views(ctx.quick() ? 8 : 24);
-  const std::vector<double> pole_thetas = ctx.quick() ? std::vector<double>{3, 7} : std::vector<double>{1, 3, 5, 7, 9};
-  const std::vector<double> phis =
-      ctx.quick() ? std::vector<double>{15, 195} : std::vector<double>{15, 75, 135, 195, 255, 315};
-  std::vector<View> pole, equator;
-  for (double p : phis) {
-    for (double t : pole_thetas) pole.push_back(View::degrees(t, p));
-    for (double t : {45.0, 85.0}) equator.push_back(View::degrees(t, p));
-  }
-  auto refs_of = [&](const std::vector<View>& vs) {
-    return sweep(
-               vs, [&](const View& v) { return fw.render(v, g, M, false); }, nullptr, true, false)
-        .images;
-  };
-  const auto spiral_ref = refs_of(spiral), pole_ref = refs_of(pole), equator_ref = refs_of(equator);
-  json grid = {{"volume", name}, {"levels", M}, {"image", {g.width, g.height}}, {"scheme", "bilinear"}};
-  grid["views"] = "Fibonacci spiral, " + std::to_string(spiral.size()) + " views";
-  grid.update({{"reference", "direct FWVR, level M, full size"}, {"runs", json::array()}});
-  json pole_j = {{"volume", name}, {"levels", M}, {"dtheta_deg", 10.0}, {"pole_thetas_deg", pole_thetas}};
-  pole_j.update({{"phis_deg", phis}, {"equator_thetas_deg", {45.0, 85.0}}, {"runs", json::array()}});
-  auto pole_run = [&](ViewStack& stack, int refine) {
-    json run = {{"pole_refine", refine}, {"nodes", stack.info().nodes}, {"pole", errors_over(stack, pole, pole_ref)}};
-    run["equator"] = errors_over(stack, equator, equator_ref);
-    return run;
-  };
-  {
-    ViewStack stack = ViewStack::build(fw, vol, g, StackOptions{10.0, 10.0, 1});
-    pole_j["runs"].push_back(pole_run(stack, 1));
-  }
-  // Increments must divide 90° (ViewStack refuses others): 22.5° stands in for 20°.
-  for (double delta : ctx.quick() ? std::vector<double>{10, 30} : std::vector<double>{5, 10, 15, 22.5, 30}) {
-    const StackOptions so{delta, delta};
-    auto t0 = Clock::now();
-    try {
-      ViewStack stack = ViewStack::build(fw, vol, g, so);
-      json run = errors_over(stack, spiral, spiral_ref);
-      run.update({{"delta_deg", delta}, {"nodes", stack.info().nodes}, {"build_s", ms_since(t0) / 1000.0}});
-      grid["runs"].push_back(run);
-      if (delta == 10.0) pole_j["runs"].push_back(pole_run(stack, so.pole_refine));  // the default refinement
-    } catch (const Error& e) {
-      grid["runs"].push_back({{"delta_deg", delta}, {"error", e.what()}});
-    }
-  }
-  return {{"grid", grid}, {"pole", pole_j}};
-}
-
 }  // namespace
 
 json study_stability(Context& ctx) {
   json r;
   using Part = json (*)(Context&);
-  for (auto [part, run] : {std::pair<const char*, Part>{"ghosts", study_ghosts},
-                           {"dishing", study_dishing},
-                           {"depth", study_depth},
-                           {"interp", study_interp}}) {
+  for (auto [part, run] :
+       {std::pair<const char*, Part>{"ghosts", study_ghosts}, {"dishing", study_dishing}, {"depth", study_depth}}) {
     std::cerr << "  " << part << "\n";
     r[part] = run(ctx);
   }

@@ -10,6 +10,7 @@ import math
 import os
 import re
 import sys
+from statistics import median
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 # Limits of the project's 2-core machine (shared/notes/measured-facts.md): roofline references.
@@ -273,16 +274,20 @@ DISHING_COLS = [("kernel", "interp"), ("deapodised", "deapodize", lambda d: "yes
                 ("axis-aligned: max deviation", "aligned/max_deviation", pct)]
 DEPTH_HEAD = ["M", "allowed", "slice grid", "C^M bins per side", "level-M rel L2 (worst view)",
               "level-M within-5 (worst)", "level-0 rel L2", "refusal"]
-GRID_COLS = [("increment", "delta_deg", lambda d: f"{d:g} deg"), ("nodes", "nodes"),
-             ("build", "build_s", lambda s: f"{g3(s)} s"), ("worst-view within-5", "within5_worst", pct),
-             ("worst view (theta, phi)", "worst_view", lambda v: f"({g3(v[0])}, {g3(v[1])})"),
-             ("max grey RMS", "grey_rms_max", g3), ("median grey RMS", "grey_rms_median", g3),
-             ("max rel L2", "rel_l2_max", g3)]
-POLE_COLS = [("pole refinement", "pole_refine", lambda k: f"{k} ({'paper' if k == 1 else 'library default'})"),
-             ("nodes", "nodes"), ("pole views: worst within-5", "pole/within5_worst", pct),
-             ("pole: max grey RMS", "pole/grey_rms_max", g3),
-             ("equator (45, 85 deg): worst within-5", "equator/within5_worst", pct),
-             ("equator: max grey RMS", "equator/grey_rms_max", g3)]
+GRID_INCREMENTS = (5, 10, 15, 22.5, 30)  # the interp study's whole-sphere stacks d5..d30 (K = 2)
+GRID_COLS = [("data", "data"), ("increment", "dtheta_deg", lambda d: f"{d:g} deg"), ("nodes", "nodes"),
+             ("build", "build_ms", lambda t: f"{g3(t / 1000)} s"),
+             ("φ sweep: worst-view within-5", "phi_sweep_theta90/worst_within5", pct),
+             ("θ sweep: worst-view within-5", "theta_sweep_phi45/worst_within5", pct),
+             ("max grey RMS (both sweeps)", lambda x: g3(max(x[k]["max_grey_rms"] for k in SWEEPS))),
+             ("median grey RMS", lambda x: g3(median(x["phi_sweep_theta90"]["grey_rms"] +
+                                                     x["theta_sweep_phi45"]["grey_rms"])))]
+POLE_COLS = [("data", "data"), ("pole refinement", "pole_refine",
+                                lambda k: f"{k} ({'paper' if k == 1 else 'library default'})"),
+             ("nodes", "nodes"), ("pole views: worst within-5", "pole/within5", pct),
+             ("pole: max grey RMS", "pole/grey_rms", g3), ("equator (φ sweep): worst within-5",
+                                                          "phi_sweep_theta90/worst_within5", pct),
+             ("equator: max grey RMS", "phi_sweep_theta90/max_grey_rms", g3)]
 AGREE_COLS = [("image vs plastimatch", "name"), ("rel L2", "rel_l2", fmt), ("rel L2 centre", "rel_l2_center", fmt),
               ("grey Linf", "grey_linf", fmt), ("grey RMS", "grey_rms", fmt), ("within 5", "within5", pct),
               ("scale", "scale_fit_median", F4)]
@@ -418,8 +423,9 @@ def sec_compact(r, res):
     return L
 
 
+# The view-interpolation stacks, in the REPORT and charts.
 STACK_NAMES = {"d10": "Δ = 10°", "d5": "Δ = 5°", "d10x5": "Δθ = 10°, Δφ = 5°", "d10-hemisphere": "Δ = 10°, hemisphere",
-               "d10-K1": "Δ = 10°, regular grid (K = 1)"}  # the view-interpolation stacks, in the REPORT and charts
+               "d10-K1": "Δ = 10°, regular grid (K = 1)", "d15": "Δ = 15°", "d22.5": "Δ = 22.5°", "d30": "Δ = 30°"}
 
 
 def sec_interp(runs_by_file, res):
@@ -500,10 +506,34 @@ def sec_scaling(r, res):
                       "peak with stack", "MemoryPlan host_peak", "MemoryPlan host_render", "ray caster peak"], mem)
 
 
+SWEEPS = ("phi_sweep_theta90", "theta_sweep_phi45")  # the interp study's two view sweeps
+
+
+def grid_runs(interp):
+    """The bilinear whole-sphere stacks with Δθ = Δφ and K = 2 of each interp dataset, by increment."""
+    runs = [dict(x, data=f"{d['dataset']} M{d['levels']}") for d in interp.values() for x in d["runs"]
+            if x["scheme"] == "bilinear" and x["dtheta_deg"] == x["dphi_deg"] and x["pole_refine"] == 2
+            and not x["hemisphere"]]
+    return sorted(runs, key=lambda x: (x["data"], x["dtheta_deg"]))
+
+
+def pole_runs(interp):
+    """The bilinear 10° stacks (K = 1 and 2) with their errors at the θ sweep's views within 10° of a pole."""
+    runs = []
+    for d in interp.values():
+        for x in (x for x in d["runs"] if x["scheme"] == "bilinear" and x["stack"] in ("d10", "d10-K1")):
+            t, step = x["theta_sweep_phi45"], d["step_deg"]
+            near = [i for i in range(len(t["grey_rms"])) if min(i * step, 180 - i * step) < 10]
+            pole = {"from_pole_deg": [min(i * step, 180 - i * step) for i in near],
+                    "grey_rms_per_view": [t["grey_rms"][i] for i in near],
+                    "within5": min(t["within5"][i] for i in near), "grey_rms": max(t["grey_rms"][i] for i in near)}
+            runs.append(dict(x, data=f"{d['dataset']} M{d['levels']}", pole=pole))
+    return sorted(runs, key=lambda x: (x["data"], x["pole_refine"]))
+
+
 def sec_stability(r, res):
     L = section("Stability: where the methods fail (issue 5)", r, ", charts `stability_*.png` by `bench/plots.py`")
     gh, di, de = r.get("ghosts", {}), r.get("dishing", {}), r.get("depth", {})
-    gr, po = get(r, "interp", "grid") or {}, get(r, "interp", "pole") or {}
     L += ["### No zero padding: aliasing ghosts", ""] + image(res, "stability_ghosts", "ghost energy vs padding")
     parts = (("phantom", "Gaussians 64^3"), ("cthead", "CThead"))
     L += ctable(GHOST_COLS, [dict(x, volume=name) for part, name in parts for x in get(gh, part, "runs") or []], lead=3)
@@ -516,11 +546,17 @@ def sec_stability(r, res):
                              pct(x["within5_level_M_worst"]), g3(x["rel_l2_level_0_max"]), ""] if x["allowed"] else
                             [x["levels"], "**no**", "", "", "", "", "", f"exit {x['refusal_kind']}: {x['refusal']}"]
                             for x in de.get("runs", [])])
+    interp = interp_files(res, SFX)
+    grid = grid_runs(interp)
+    missing = [f"{v:g}°" for v in GRID_INCREMENTS if v not in {x["dtheta_deg"] for x in grid}]
     L += ["### Coarse angle grids (view interpolation, bilinear)", ""] + image(res, "stability_grid", "error vs Δ")
-    L += [f"On {gr.get('volume')} (M = {gr.get('levels')}, {gr.get('views')}, reference {gr.get('reference')}); paper, "
-          "Fig. 4: 98 % at 5°, 93 % at 10°.", ""] + ctable(GRID_COLS, gr.get("runs", []))
+    L += ["From the interp study's stacks (its JSON; both sweeps, reference direct FWVR at level M, full size); "
+          "paper, Fig. 4: 98 % at 5°, 93 % at 10°." + (f" Δ = {', '.join(missing)}: not measured by this run."
+                                                      if missing else ""), ""] + ctable(GRID_COLS, grid)
     L += ["### Near the pole (theta < delta theta)", ""] + image(res, "stability_pole", "pole refinement 1 vs 2")
-    return L + ctable(POLE_COLS, po.get("runs", []))
+    L += ["The 10° stacks at the θ sweep's views (φ = 45°) within 10° of either pole, against the equator "
+          "(θ = 90°, φ sweep).", ""]
+    return L + ctable(POLE_COLS, pole_runs(interp))
 
 
 PROCESS_TOOLS = [("fwvr", "fwvr render --views (FVR)"), ("raycast", "fwvr render --method raycast --views"),
@@ -565,16 +601,37 @@ def sec_processes(p):
 
 
 def peer_rows(ct):
-    """In-process frames: FVR and the ray caster at equal phantom accuracy."""
+    """In-process frames: FVR and the ray caster."""
     rc = ct["ratio_raycast_over_fvr"]
     return [[f"FVR, {ct['fvr']['setting']}", fmt(med(ct["fvr"]["frame_wall_ms"])), 1, "", ""],
-            [f"ray caster, {ct['raycast']['sampling']}, step {fmt(ct['raycast']['step'])} world units"
-             + ("" if ct["raycast"]["as_accurate_on_phantom"] else " (less accurate than FVR even so)"),
+            [f"ray caster, {ct['raycast']['sampling']}, step {fmt(ct['raycast']['step'])} world units",
              fmt(med(ct["raycast"]["frame_wall_ms"])), f"{fmt(rc, 1)}x", ">= 5x", verdict(rc >= 5)]]
 
 
+def raycast_match(pareto):
+    """For the paper and default FVR settings of the pareto sweep, the cheapest ray caster at no larger worst error;
+    when none is that accurate, the most accurate one, flagged (its speed ratio is then a lower bound)."""
+    cfgs = [c for c in pareto.get("configs", []) if "error" not in c]
+    casts = [c for c in cfgs if c["method"] == "raycast"]
+    rows = []
+    for c in (c for c in cfgs if c.get("paper") or c.get("default")):
+        same = [x for x in casts if x["rel_l2_worst"] <= c["rel_l2_worst"]]
+        m = min(same, key=lambda x: x["ms_median"]) if same else min(casts, key=lambda x: x["rel_l2_worst"])
+        rows.append([f"FVR {c['label']} ({'paper' if c.get('paper') else 'default'})", F4(c["rel_l2_worst"]),
+                     F4(c["rel_l2_median"]), fmt(c["ms_median"]),
+                     f"{m['label']} ({fmt(m['rel_l2_worst'])}{'' if same else '; none as accurate'}, "
+                     f"{fmt(m['ms_median'] / c['ms_median'], 1)}x FVR's time)"])
+    if not rows:
+        return ["Ray caster at FVR's accuracy: not measured by this run (pareto JSON missing).", ""]
+    return [f"Ray caster at FVR's accuracy, from the pareto sweep (Gaussian blobs 64^3, "
+            f"{get(pareto, 'settings', 'views')} views, worst rel L2):", ""] + table(
+        ["method", "worst rel L2", "median rel L2", "median ms", "cheapest ray caster at <= that error"],
+        rows + [[c["label"], F4(c["rel_l2_worst"]), F4(c["rel_l2_median"]), fmt(c["ms_median"]), ""]
+                for c in casts])
+
+
 def sec_peers(r, res):
-    ph, ct, fn = r.get("phantom", {}), r.get("cthead", {}), r.get("finufft", {})
+    ct, fn = r.get("cthead", {}), r.get("finufft", {})
     pl = ct.get("plastimatch", {})
     L = section("Peers: plastimatch DRR, the library's ray caster, FINUFFT (issues 5, 12)", r, ", chart `peers.png`")
     L += image(res, "peers", "FINUFFT and our slice kernels; total time against the number of views")
@@ -584,20 +641,13 @@ def sec_peers(r, res):
     L += [f"**In-process frames** (CThead {ct['dims']}, {ct['views']} spiral views, image "
           f"{ct['image'][0]}x{ct['image'][1]}; wall time of one `render` call, median over the views):", ""]
     L += table(["", "median ms per view", "/ FVR frame", "target", "verdict"], peer_rows(ct))
-    L += [f"Accuracy that chose the ray caster (Gaussian blobs 64^3, {ph.get('views')} views, worst rel L2):", ""]
-    match = lambda m: (f"{m['sampling']} step {fmt(m['step_voxels'])} voxel ({fmt(m['rel_l2_worst'])}"  # noqa: E731
-                       f"{'' if m['as_accurate'] else '; none as accurate'})")
-    L += table(["method", "worst rel L2", "median rel L2", "median ms", "cheapest ray caster at <= that error"],
-               [[f"FVR {f['label']}", fmt(f["rel_l2_worst"]), fmt(f["rel_l2_median"]), fmt(med(f["ms"])),
-                 match(f["raycast_match"])] for f in ph.get("fvr", [])] +
-               [[f"ray caster {c['sampling']} step {fmt(c['step_voxels'])} voxel", fmt(c["rel_l2_worst"]),
-                 fmt(c["rel_l2_median"]), fmt(med(c["ms"])), ""] for c in ph.get("raycast", [])])
+    L += raycast_match(load(os.path.join(res, f"pareto{SFX}.json")) or {})
     if "skipped" not in pl:
         L += ["plastimatch against FVR on the CThead (worst view; plastimatch x 10 for cm → mm; centre = the middle "
               "half; scale = least-squares image / plastimatch):", ""]
         L += ctable(AGREE_COLS, [dict(pl[k], name=n) for n, k in (
             ("FVR default (es4, pad 0.2)", "fvr_vs_plastimatch"), ("FVR es8, pad 1.0", "es8_vs_plastimatch"),
-            ("ray caster (setting above)", "raycast_vs_plastimatch"))])
+            ("ray caster (as timed above)", "raycast_vs_plastimatch"))])
         L += [f"Near-parallel cone beam (SAD 100 m), Siddon boxes vs the band-limited interpolant; one plastimatch "
               f"process per view ({fmt(med(pl['gross_ms']))} ms each, volume load included: the images, not a speed "
               f"measure): `{pl['command_template']}`.", ""]
@@ -688,8 +738,8 @@ def headline(res, sfx):
     ct, fn = J("peers").get("cthead", {}), J("peers").get("finufft", {})
     pl_img = ct.get("plastimatch", {})
     if "fvr" in ct:
-        add("peers.json", (f"FVR frame ({ms(med(ct['fvr']['frame_wall_ms']))}) vs the ray caster at equal phantom "
-                           f"accuracy ({ct['raycast']['sampling']}, step {ct['raycast']['step']:g}), in process",
+        add("peers.json", (f"FVR frame ({ms(med(ct['fvr']['frame_wall_ms']))}) vs the ray caster "
+                           f"({ct['raycast']['sampling']}, step {ct['raycast']['step']:g}), in process",
                            f"{ct['ratio_raycast_over_fvr']:.0f}× faster"))
     p = J("peers").get("processes", {})
     if "ratio_plastimatch_over_fwvr" in p:  # fwvr (its own frame) / plastimatch / the ray caster
