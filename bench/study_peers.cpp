@@ -1,9 +1,10 @@
 // peers: FVR against its peers, measured side by side in one run.
-//  1. Speed on the CThead, same views: the FVR frame, the ray caster at its library defaults and plastimatch's exact
-//     (Siddon) DRR in near-parallel geometry, and how their images agree. (Accuracy on the Gaussian-blob phantom,
-//     and which ray caster step matches FVR's error there, is the pareto study's sweep.)
+//  1. In-process frames on the CThead, same views: FVR and the ray caster at its library defaults. (Accuracy on the
+//     Gaussian-blob phantom, and which ray caster step matches FVR's error there, is the pareto study's sweep.)
 //  2. FINUFFT (bench/finufft_peer.py): a type-2 3-D NUFFT at the same slice points as our
 //     slice kernels, against their time and error.
+//  3. Whole processes: fwvr (FVR and its ray caster) and plastimatch's exact (Siddon) DRR in near-parallel geometry
+//     against the number of views, and how their images of one orbit agree.
 // A peer that is not installed is reported as skipped, never faked.
 #include <unistd.h>
 #include <bit>
@@ -49,8 +50,8 @@ void write_mha(const std::string& path, const Volume& v) {
 }
 
 // A grey PFM as plastimatch writes it: top row first (checked: only the unflipped image
-// matches FVR), big-endian when the scale is positive.
-Image read_pfm(const std::string& path) {
+// matches FVR), big-endian when the scale is positive; Σ value × cm → Σ value × mm (world units).
+Image read_plastimatch(const std::string& path) {
   std::ifstream f(path, std::ios::binary);
   std::string magic;
   int w = 0, h = 0;
@@ -62,6 +63,7 @@ Image read_pfm(const std::string& path) {
   f.read(reinterpret_cast<char*>(img.pixels.data()), std::streamsize(img.pixels.size() * sizeof(float)));
   if (scale > 0)  // big-endian
     for (float& p : img.pixels) p = std::bit_cast<float>(__builtin_bswap32(std::bit_cast<std::uint32_t>(p)));
+  for (float& p : img.pixels) p *= 10.0f;
   return img;
 }
 
@@ -73,15 +75,6 @@ std::string plastimatch_base(const ImageGeometry& g) {
     << g.height * g.pixel * kSid / kSad << " " << g.width * g.pixel * kSid / kSad << "\" -r \"" << g.height << " "
     << g.width << "\" -t pfm";
   return c.str();
-}
-
-// One view: detector normal along d, top row toward -v, pixel Δ at the isocentre.
-std::string plastimatch_command(const std::string& mha, const std::string& prefix, const View& view,
-                                const ImageGeometry& g) {
-  auto vec = [](Vec3 a) { return std::to_string(a[0]) + " " + std::to_string(a[1]) + " " + std::to_string(a[2]); };
-  const Vec3 d = view.direction(), v = view.v();
-  return plastimatch_base(g) + " --nrm \"" + vec(d) + "\" --vup \"" + vec({-v[0], -v[1], -v[2]}) + "\" -O " +
-         shell_quote(prefix) + " -I " + shell_quote(mha);
 }
 
 // How images agree with their references, worst over the views (largest errors, smallest within-5): rel L2 of the whole
@@ -106,7 +99,7 @@ json worst_of(const std::vector<Image>& images, const std::vector<Image>& refs) 
   return w;
 }
 
-json cthead_part(Context& ctx, const Volume& vol, const std::string& work) {
+json cthead_part(Context& ctx, const Volume& vol) {
   const auto views = spiral_views(ctx.views(5, 2));
   const ImageGeometry geom = default_image_geometry(vol.dims, vol.spacing);
   json c = {{"volume", vol.source}, {"dims", vol.dims}, {"spacing", vol.spacing}, {"views", views.size()}};
@@ -118,48 +111,15 @@ json cthead_part(Context& ctx, const Volume& vol, const std::string& work) {
   RayCaster rc(ctx.device, vol, RaycastOptions{});
   fvr.render(kWarmupView, geom), rc.render(kWarmupView, geom);
   std::vector<double> fvr_ms, cast_ms;
-  std::vector<Image> fvr_img, cast_img, ref_img;
-  auto time = [&](auto& r, int n, const View& v, std::vector<double>& ms, std::vector<Image>& images) {
-    ViewSweep s = sweep_of(r, std::vector<View>(n, v), geom, nullptr, true, false);
-    ms.insert(ms.end(), s.ms.begin(), s.ms.end()), images.push_back(s.images.back());
+  auto time = [&](auto& r, int n, const View& v, std::vector<double>& ms) {
+    ViewSweep s = sweep_of(r, std::vector<View>(n, v), geom, nullptr, false, false);
+    ms.insert(ms.end(), s.ms.begin(), s.ms.end());
   };
   for (std::size_t i = 0; i < views.size(); ++i)
     in_turn(
-        i, [&] { time(fvr, 3, views[i], fvr_ms, fvr_img); }, [&] { time(rc, 1, views[i], cast_ms, cast_img); });
-  for (FvrRenderer r(ctx.device, vol, kAccurate.options()); const auto& v : views) ref_img.push_back(r.render(v, geom));
+        i, [&] { time(fvr, 3, views[i], fvr_ms); }, [&] { time(rc, 1, views[i], cast_ms); });
   c["raycast"] = {{"sampling", "trilinear"}, {"step", step}, {"setting", "library default"}};
   c["raycast"]["frame_wall_ms"] = stats_json(cast_ms);
-  c["fvr_vs_es8"] = worst_of(fvr_img, ref_img);
-  c["raycast_vs_es8"] = worst_of(cast_img, ref_img);
-
-  // plastimatch's images of the same views, for agreement: a process per view (its --nrm and --vup are per process).
-  json pl = {{"command_template", ""}};
-  if (!has_plastimatch()) {
-    pl["skipped"] = kNoPlastimatch;
-  } else {
-    const std::string mha = work + "/cthead.mha", log = work + "/plastimatch.log";
-    write_mha(mha, vol);
-    pl["command_template"] = plastimatch_command(mha, work + "/drr_0_", views[0], geom);
-    std::vector<double> per_process;
-    std::vector<Image> drr;
-    for (std::size_t i = 0; i < views.size() && !pl.contains("skipped"); ++i) {
-      const std::string prefix = work + "/drr_" + std::to_string(i) + "_";
-      auto run = run_process(plastimatch_command(mha, prefix, views[i], geom), log);
-      if (run.status != 0) {
-        pl["skipped"] = "plastimatch failed (exit " + std::to_string(run.status) + "), see " + log;
-        break;
-      }
-      per_process.push_back(run.wall_ms);
-      drr.push_back(read_pfm(prefix + "0000.pfm"));
-      for (float& p : drr.back().pixels) p *= 10.0f;  // Σ value × cm → Σ value × mm (world units)
-    }
-    if (!pl.contains("skipped")) {
-      pl.update({{"version", "Debian plastimatch (exact Siddon, -A cpu)"}, {"gross_ms", stats_of(per_process)}});
-      pl.update({{"fvr_vs_plastimatch", worst_of(fvr_img, drr)}, {"es8_vs_plastimatch", worst_of(ref_img, drr)}});
-      pl["raycast_vs_plastimatch"] = worst_of(cast_img, drr);
-    }
-  }
-  c["plastimatch"] = pl;
   c["fvr"] = {{"setting", kDefault.label}, {"preprocess_ms", fvr.preprocess_times().total_ms}};
   c["fvr"]["frame_wall_ms"] = stats_json(fvr_ms);
   c["fvr"]["timing"] = "3 renders a view, in turn with one of the ray caster";
@@ -171,8 +131,10 @@ json cthead_part(Context& ctx, const Volume& vol, const std::string& work) {
 // views from a file (`--views`), by FVR (its default) and by its ray caster. Both orbits are plastimatch's gantry
 // circle, θ = 90° and φ = 360° k / N. Every (N, tool) runs once per round, the tools in a rotating order so that load
 // drift hits all alike; per extra view = (median T(N) - median T(1)) / (N - 1), N the largest count a tool ran.
+// The images of the last round's orbit of counts[1] views give the agreement with plastimatch.
 json process_part(Context& ctx, const Volume& vol, const std::string& work) {
   const std::vector<int> counts = ctx.quick() ? std::vector<int>{1, 4} : std::vector<int>{1, 10, 100, 1000};
+  const int agree_n = counts[1];
   const int rounds = ctx.quick() ? 2 : 3, raycast_max = ctx.quick() ? 4 : 100;  // the ray caster: ~0.3 s a view
   const ImageGeometry g{512, 512, 1.0};
   const std::string mha = work + "/cthead_full.mha", out = work + "/views", log = work + "/processes.log";
@@ -199,7 +161,8 @@ json process_part(Context& ctx, const Volume& vol, const std::string& work) {
   std::vector<std::string> tools = {"fwvr", "raycast", "plastimatch"};
   if (!has_plastimatch()) tools.pop_back(), r["plastimatch"] = {{"skipped", kNoPlastimatch}};
   std::map<std::string, std::map<int, std::vector<double>>> ms;
-  std::vector<double> frames;  // fwvr's own per-frame times (timings.json) of its largest runs
+  std::vector<double> frames;                        // fwvr's own per-frame times (timings.json) of its largest runs
+  std::map<std::string, std::vector<Image>> images;  // per tool, of the agreement orbit
   std::size_t step = 0;
   for (int round = 0; round < rounds; ++round)
     for (int n : counts)
@@ -213,6 +176,14 @@ json process_part(Context& ctx, const Volume& vol, const std::string& work) {
           continue;
         }
         ms[tool][n].push_back(run.wall_ms);
+        // plastimatch's gantry turns the other way: its image j is at phi = -360 j / N, so view k is its (N - k) % N
+        // (checked on the CThead: rel L2 0.03 so paired, 0.35-0.7 against the other views of the orbit).
+        for (int k = 0; round == rounds - 1 && n == agree_n && k < n; ++k) {
+          char name[32];
+          const bool pl = tool == "plastimatch";
+          std::snprintf(name, sizeof name, pl ? "/drr%04d.pfm" : "/view_%04d.npy", pl ? (n - k) % n : k);
+          images[tool].push_back(pl ? read_plastimatch(out + name) : read_npy_image(out + name));
+        }
         std::ifstream timings(out + "/timings.json");
         if (tool == "fwvr" && n == counts.back() && timings)
           for (const json& f : json::parse(timings).value("frames", json::array()))
@@ -227,6 +198,15 @@ json process_part(Context& ctx, const Volume& vol, const std::string& work) {
     for (const auto& [count, sample] : per_n) j["total_ms"][std::to_string(count)] = stats_of(sample);
     j.update({{"one_view_ms", one}, {"per_extra_view_ms", (many - one) / (n - 1)}, {"per_view_from", n}});
     r[tool] = j;
+  }
+  if (images.size() == 3) {  // all three tools ran: the reference FVR es8 renders the same orbit in process
+    std::vector<Image> ref;
+    FvrRenderer es8(ctx.device, vol, kAccurate.options());
+    for (int k = 0; k < agree_n; ++k) ref.push_back(es8.render(View::degrees(90, 360.0 * k / agree_n), g));
+    const std::vector<Image>& drr = images["plastimatch"];
+    r["agreement"] = {{"views", agree_n}, {"fvr_vs_plastimatch", worst_of(images["fwvr"], drr)}};
+    r["agreement"].update(
+        {{"es8_vs_plastimatch", worst_of(ref, drr)}, {"raycast_vs_plastimatch", worst_of(images["raycast"], drr)}});
   }
   json& f = r["fwvr"];
   auto ratio = [&](const std::string& peer, const char* key) {
@@ -297,11 +277,10 @@ json study_peers(Context& ctx) {
   fs::create_directories(work);
   json r = {{"skipped", json::array()}};
   if (!ctx.cthead()) {
-    r["cthead"] = {{"skipped", ctx.cthead_missing()}, {"plastimatch", {{"skipped", ctx.cthead_missing()}}}};
-    r["finufft"] = r["processes"] = {{"skipped", ctx.cthead_missing()}};
+    r["cthead"] = r["finufft"] = r["processes"] = {{"skipped", ctx.cthead_missing()}};
   } else {
-    std::cerr << "  CThead speed and plastimatch\n";
-    r["cthead"] = cthead_part(ctx, ctx.quick() ? *ctx.cthead_half() : *ctx.cthead(), work);
+    std::cerr << "  CThead in-process frames\n";
+    r["cthead"] = cthead_part(ctx, ctx.quick() ? *ctx.cthead_half() : *ctx.cthead());
     // FINUFFT on the 128^3-class head: its 2x oversampled complex128 grid of the full head is
     // 1 GB and an FFT per evaluation; the points and kernels are of the same kind.
     std::cerr << "  FINUFFT\n";
@@ -312,8 +291,8 @@ json study_peers(Context& ctx) {
   for (const char* part : {"cthead", "finufft", "processes"})
     if (r[part].contains("skipped"))
       r["skipped"].push_back(std::string(part) + ": " + r[part]["skipped"].get<std::string>());
-  if (!r["cthead"].contains("skipped") && r["cthead"]["plastimatch"].contains("skipped"))
-    r["skipped"].push_back("plastimatch: " + r["cthead"]["plastimatch"]["skipped"].get<std::string>());
+  if (r["processes"].contains("plastimatch") && r["processes"]["plastimatch"].contains("skipped"))
+    r["skipped"].push_back("plastimatch: " + r["processes"]["plastimatch"]["skipped"].get<std::string>());
   std::error_code ec;
   fs::remove_all(work, ec);
   return r;

@@ -597,7 +597,17 @@ def sec_processes(p):
         L += [f"Against plastimatch: per extra view {fmt(q['per_extra_view'], 1)}x faster (target >= 10x: "
               f"{verdict(q['per_extra_view'] >= 10)}); one view {fmt(1 / q['one_view'])}x plastimatch's time "
               f"(target <= 0.5x: {verdict(1 / q['one_view'] <= 0.5)})."]
-    return L + [""]
+    L += [""]
+    a = p.get("agreement")
+    if "skipped" in pl or not a:
+        return L + ([] if "skipped" in pl else ["Image agreement with plastimatch: not measured by this run.", ""])
+    L += [f"Image agreement with plastimatch on the orbit of N = {a['views']} (its last round's images; worst view; "
+          "plastimatch x 10 for cm → mm; centre = the middle half; scale = least-squares image / plastimatch). "
+          "Near-parallel cone beam (SAD 100 m), Siddon boxes vs the band-limited interpolant:", ""]
+    names = (("fwvr render (FVR default: es4, pad 0.2)", "fvr_vs_plastimatch"),
+             ("FVR es8, pad 1.0 (in process)", "es8_vs_plastimatch"),
+             ("fwvr render --method raycast (defaults)", "raycast_vs_plastimatch"))
+    return L + ctable(AGREE_COLS, [dict(a[k], name=n) for n, k in names])
 
 
 def peer_rows(ct):
@@ -632,7 +642,6 @@ def raycast_match(pareto):
 
 def sec_peers(r, res):
     ct, fn = r.get("cthead", {}), r.get("finufft", {})
-    pl = ct.get("plastimatch", {})
     L = section("Peers: plastimatch DRR, the library's ray caster, FINUFFT (issues 5, 12)", r, ", chart `peers.png`")
     L += image(res, "peers", "FINUFFT and our slice kernels; total time against the number of views")
     L += sec_processes(r.get("processes", {"skipped": "not measured by this run"}))
@@ -642,15 +651,6 @@ def sec_peers(r, res):
           f"{ct['image'][0]}x{ct['image'][1]}; wall time of one `render` call, median over the views):", ""]
     L += table(["", "median ms per view", "/ FVR frame", "target", "verdict"], peer_rows(ct))
     L += raycast_match(load(os.path.join(res, f"pareto{SFX}.json")) or {})
-    if "skipped" not in pl:
-        L += ["plastimatch against FVR on the CThead (worst view; plastimatch x 10 for cm → mm; centre = the middle "
-              "half; scale = least-squares image / plastimatch):", ""]
-        L += ctable(AGREE_COLS, [dict(pl[k], name=n) for n, k in (
-            ("FVR default (es4, pad 0.2)", "fvr_vs_plastimatch"), ("FVR es8, pad 1.0", "es8_vs_plastimatch"),
-            ("ray caster (as timed above)", "raycast_vs_plastimatch"))])
-        L += [f"Near-parallel cone beam (SAD 100 m), Siddon boxes vs the band-limited interpolant; one plastimatch "
-              f"process per view ({fmt(med(pl['gross_ms']))} ms each, volume load included: the images, not a speed "
-              f"measure): `{pl['command_template']}`.", ""]
     L += ["**FINUFFT** (type-2 3-D NUFFT of the same volume at the same slice points):", ""]
     if "skipped" in fn:
         return L + [f"Skipped: {fn['skipped']}."] + [f"- Skipped: {s}" for s in r.get("skipped", [])]
@@ -736,7 +736,7 @@ def headline(res, sfx):
         add("pareto.json", ("worst rel. L2 on the Gaussian phantom: paper setting / default (es4, deapodised)",
                             f"{e(worst['paper'])} / {e(worst['default'])}"))
     ct, fn = J("peers").get("cthead", {}), J("peers").get("finufft", {})
-    pl_img = ct.get("plastimatch", {})
+    pl_img = J("peers").get("processes", {}).get("agreement", {})
     if "fvr" in ct:
         add("peers.json", (f"FVR frame ({ms(med(ct['fvr']['frame_wall_ms']))}) vs the ray caster "
                            f"({ct['raycast']['sampling']}, step {ct['raycast']['step']:g}), in process",
