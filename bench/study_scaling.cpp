@@ -57,7 +57,7 @@ json child_spectral(Context& ctx, const Volume& vol, const Phantom& ph, const st
   ViewStack stack = ViewStack::build(fw, vol, g, StackOptions{kStackDeg, kStackDeg});
   j["stack"] = {{"build_ms", ms_since(t0)}, {"nodes", stack.info().nodes}, {"bytes", stack.info().bytes}};
   j["stack"]["coef_size"] = stack.info().coef_size;
-  // Full size on a 30° grid is far from the exact image by construction (the stability study's subject).
+  // Full size on a 30° grid is far from the exact image by construction (the interp study's subject).
   j["interp_native"] = frames(
       views, ph, g, [&](const View& v) { return stack.render(v, true); }, false);
   j["interp_full"] = frames(

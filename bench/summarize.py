@@ -581,7 +581,8 @@ def process_rows(p):
 def sec_processes(p):
     """Whole processes as users run them, with issue 12's targets."""
     if "skipped" in p or "skipped" in p["fwvr"]:
-        return [f"Whole processes skipped: {p.get('skipped') or p['fwvr']['skipped']}.", ""]
+        return [f"Whole processes skipped: {p.get('skipped') or p['fwvr']['skipped']}; so is the image agreement "
+                "with plastimatch, which compares their images.", ""]
     f, pl = p["fwvr"], p["plastimatch"]
     L = [f"**Whole processes, as users run them** (the CThead as one float32 .mha, "
          f"{p['image']['width']}x{p['image']['height']} at {p['image']['pixel']:g} mm, orbit {p['orbit']}; "
