@@ -4,9 +4,9 @@
 usage: plots.py [RESULTS_DIR] [--quick]   (--quick: the *_quick.json, charts *_quick.png)
 A chart is drawn when its JSON exists: pareto.png (ms per frame vs worst rel L2, the Pareto front), peers.png
 (FINUFFT vs our slice kernels; whole-process time against the number of views), scaling.png (time and memory vs N,
-power fits),
-stability_{ghosts,dishing,depth,grid,pole}.png, compact_int16.png (int16 error per scale-block scheme), and
-interp_*_fig3_{phi,theta}, *_fig4_{phi,theta}, *_fig5, *_budget and interp_memory.png (the paper's Figs. 3-5).
+power fits), stability_{ghosts,dishing,depth}.png, stability_{grid,pole}.png (from the interp JSON), compact_int16.png
+(int16 error per scale-block scheme), and interp_*_fig3_{phi,theta}, *_fig4_{phi,theta}, *_fig5, *_budget and
+interp_memory.png (the paper's Figs. 3-5).
 Most charts are specs for chart(): per panel, axis settings and Axes method calls. Exits 3 without matplotlib.
 """
 import math

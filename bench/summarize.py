@@ -634,11 +634,10 @@ def raycast_match(pareto):
                      f"{fmt(m['ms_median'] / c['ms_median'], 1)}x FVR's time)"])
     if not rows:
         return ["Ray caster at FVR's accuracy: not measured by this run (pareto JSON missing).", ""]
+    head = ["method", "worst rel L2", "median rel L2", "median ms", "cheapest ray caster at <= that error"]
     return [f"Ray caster at FVR's accuracy, from the pareto sweep (Gaussian blobs 64^3, "
-            f"{get(pareto, 'settings', 'views')} views, worst rel L2):", ""] + table(
-        ["method", "worst rel L2", "median rel L2", "median ms", "cheapest ray caster at <= that error"],
-        rows + [[c["label"], F4(c["rel_l2_worst"]), F4(c["rel_l2_median"]), fmt(c["ms_median"]), ""]
-                for c in casts])
+            f"{get(pareto, 'settings', 'views')} views, worst rel L2; every ray caster step in its table):",
+            ""] + table(head, rows)
 
 
 def sec_peers(r, res):
