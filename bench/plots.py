@@ -37,8 +37,7 @@ GRID = ("grid", (True,), {"which": "both", "alpha": 0.3})
 
 def subtitle(r):
     m, d = r.get("machine", {}), r.get("device", {})
-    name = d.get("name", "") if isinstance(d, dict) else d  # older programs wrote the device's name alone
-    return f"{m.get('cpu_model', '')}, {m.get('logical_cores', '?')} cores; OpenCL device {name}"
+    return f"{m.get('cpu_model', '')}, {m.get('logical_cores', '?')} cores; OpenCL device {d.get('name', '')}"
 
 
 def call(method, *args, **kw):

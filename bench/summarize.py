@@ -490,8 +490,8 @@ def sec_scaling(r, res):
     rss = ("peak_preprocess_bytes", "resident_after_preprocess_bytes", "resident_render_bytes", "peak_total_bytes")
     rows, mem = [], []
     for n, a, b in ((n, find("spectral", n), find("raycast", n)) for n in get(r, "settings", "sizes") or []):
-        spectral = ["failed"] + [""] * 10 if not a else [
-            a["image"][0] if "image" in a else "", a["levels"], a["slice_size"], mib(a["plan"]["spectrum_device"]),
+        spectral = ["failed"] + [""] * 9 if not a else [
+            a["levels"], a["slice_size"], mib(a["plan"]["spectrum_device"]),
             f"{g3(a['preprocess_ms'])} ms", ms(a, "fvr"), ms(a, "fwvr_full_l0"), ms(a, "fwvr_native_lM"),
             f"{a['stack']['nodes']} / {g3(a['stack']['build_ms'] / 1000)} s", ms(a, "interp_native"),
             ms(a, "interp_full")]
@@ -499,7 +499,7 @@ def sec_scaling(r, res):
                      g3(get(a, "fvr", "rel_l2_first_view")), g3(get(b, "raycast", "rel_l2_first_view"))])
         memory = [mib(a[k]) for k in rss] + [mib(a["plan"][k]) for k in ("host_peak", "host_render")] if a else [""] * 6
         mem.append([f"{n}^3", *memory, mib(b["peak_total_bytes"]) if b else ""])
-    L += table(["N", "image", "M", "slice", "spectrum (plan)", "preprocess", "FVR frame", "FWVR L0 full",
+    L += table(["N", "M", "slice", "spectrum (plan)", "preprocess", "FVR frame", "FWVR L0 full",
                 "FWVR LM native", "stack nodes / build", "interp native", "interp full", "ray caster", "FVR rel L2",
                 "ray rel L2"], rows)
     return L + table(["N", "preprocessing peak RSS", "resident after preprocessing", "after FWVR frames",
@@ -767,9 +767,9 @@ def headline(res, sfx):
 
 
 def preamble(res, sfx, rows):
-    # The first study's JSON that records a device (files of older programs held only its name).
+    # The machine and device from the first study's JSON (suite_timing has neither).
     first = next((r for r in (load(p) for p in sorted(glob.glob(os.path.join(res, f"*{sfx}.json"))))
-                  if r and "machine" in r and isinstance(r.get("device"), dict)), {})
+                  if r and "machine" in r), {})
     m, d = first.get("machine", {}), first.get("device", {})
     suite = get(load(os.path.join(res, f"suite_timing{sfx}.json")), "total_seconds")
     L = ["# fwvr benchmark report", "",
