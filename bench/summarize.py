@@ -110,7 +110,9 @@ def roofline(c, dims):
         bw, fl = rate(nbytes, t, L["triad_gbs"]), flops is not None and rate(flops, t, L["fp32_gflops"])
         return [f"{fmt(bw[0], 1)} GB/s", pct(bw[1])] + ([f"{fmt(fl[0], 1)} GFLOP/s", pct(fl[1])] if fl else ["", ""])
     return [
-        ["slice", "taps x 8 B gathered, 4 flops per tap"] + cells(c["taps"] * 8 * points, sl, 4 * c["taps"] * points),
+        ["slice", "taps x 8 B gathered, 4 flops per tap (cache traffic; memory serves 0.4-0.7 new 64 B lines per "
+         "point, 512^3 phantom: the gather is bound by miss latency, not bandwidth)"]
+        + cells(c["taps"] * 8 * points, sl, 4 * c["taps"] * points),
         ["ifft", "5 N log2 N, N = M^2", "", "", f"{fmt(rate(fft_flops(M * M), ifft, 1)[0], 1)} GFLOP/s",
          f"{pct(ref2 / ifft)} of FFTW 640^2 C2C scaled ({fmt(ref2, 3)} ms; a C2R needs about half)"],
         ["crop", "2 x W x H x 4 B"] + cells(8 * W * H, med(f["crop_ms"])),

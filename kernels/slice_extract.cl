@@ -19,6 +19,9 @@
 #ifndef KW
 #error "KW must be defined"
 #endif
+#ifndef POINTS_PER_ITEM
+#error "POINTS_PER_ITEM must be defined"
+#endif
 
 inline float tap_weight(float t) {
   float a = fabs(t);
@@ -82,15 +85,49 @@ typedef short2 spec_t;
 typedef float2 spec_t;
 #endif
 
-// Interpolated spectrum at one point; (ix, fx) ... are integer bin and fraction per axis.
-inline float2 sample_point(__global const spec_t* restrict spec, __global const float* restrict scales, int4 nblk,
-                           int4 ext, int4 origin, int4 nyq, int ix, float fx, int iy, float fy, int iz, float fz) {
+#ifndef PRECISION_INT16
+// One row of KW float32 bins as (re, im, re, im, ...) vectors: KW = 6 is an 8-wide head
+// and a 4-wide tail (no vector type has 12 lanes, and a 16-wide load would read past the row).
+#if KW == 1
+typedef float2 row_t;
+#define load_row(p) vload2(0, p)
+#define store_row(v, out) vstore2(v, 0, out)
+#elif KW == 2
+typedef float4 row_t;
+#define load_row(p) vload4(0, p)
+#define store_row(v, out) vstore4(v, 0, out)
+#elif KW == 4 || KW == 6
+typedef float8 row_t;
+#define load_row(p) vload8(0, p)
+#define store_row(v, out) vstore8(v, 0, out)
+#elif KW == 8
+typedef float16 row_t;
+#define load_row(p) vload16(0, p)
+#define store_row(v, out) vstore16(v, 0, out)
+#else
+#error "KW must be 1, 2, 4, 6 or 8"
+#endif
+#if KW == 6
+#define ROW_TAIL
+typedef float4 tail_t;
+#define load_tail(p) vload4(0, (p) + 8)
+#define store_tail(v, out) vstore4(v, 0, (out) + 8)
+#endif
+#endif
+
+// A point's first tap (stored-array coordinates) and its weights; (ix, fx) ... are integer bin
+// and fraction per axis. Returns the band weight: 0 beyond the volume's band, where the first
+// tap is (0, 0, 0) (valid bins, so a caller may load from them unconditionally) and the
+// weights are not set.
+inline float prepare_point(int4 origin, int4 nyq, int ix, float fx, int iy, float fy, int iz, float fz, int4* tap0,
+                           float* wx, float* wy, float* wz, float* conj_sign) {
+  *tap0 = (int4)(0, 0, 0, 0);
   float band = band_weight(ix, fx, nyq.x) * band_weight(iy, fy, nyq.y) * band_weight(iz, fz, nyq.z);
-  if (band == 0.0f) return (float2)(0.0f, 0.0f);
+  if (band == 0.0f) return 0.0f;
   // Hermitian symmetry: only kx >= 0 is stored; G(-k) = conj(G(k)).
-  float conj_sign = 1.0f;
+  *conj_sign = 1.0f;
   if ((float)ix + fx < 0.0f) {
-    conj_sign = -1.0f;
+    *conj_sign = -1.0f;
     ix = -ix - 1;
     fx = 1.0f - fx;
     iy = -iy - 1;
@@ -102,18 +139,40 @@ inline float2 sample_point(__global const spec_t* restrict spec, __global const 
     carry(&iz, &fz);
   }
   int bx = first_tap(ix, fx), by = first_tap(iy, fy), bz = first_tap(iz, fz);
-  float wx[KW], wy[KW], wz[KW];
   for (int t = 0; t < KW; ++t) {
     wx[t] = tap_weight((float)(ix - bx - t) + fx);
     wy[t] = tap_weight((float)(iy - by - t) + fy);
     wz[t] = tap_weight((float)(iz - bz - t) + fz);
   }
+  *tap0 = (int4)(bx + origin.x, by + origin.y, bz + origin.z, 0);
+  return band;
+}
+
+inline int tap_index(int4 tap0, int4 ext) { return tap0.x + ext.x * (tap0.y + ext.y * tap0.z); }
+
+#ifndef PRECISION_INT16
+// The x weights applied to the (re, im) lanes of a point's weighted row sum.
+inline float2 apply_x_weights(float* lanes, const float* wx) {
   float2 acc = (float2)(0.0f, 0.0f);
-  int base = (bx + origin.x) + ext.x * ((by + origin.y) + ext.y * (bz + origin.z));
-#if defined(PRECISION_INT16) && QBX >= KW && QBY >= KW && QBZ >= KW
+  for (int a = 0; a < KW; ++a) acc += wx[a] * (float2)(lanes[2 * a], lanes[2 * a + 1]);
+  return acc;
+}
+#endif
+
+// Interpolated spectrum at one point.
+inline float2 sample_point(__global const spec_t* restrict spec, __global const float* restrict scales, int4 nblk,
+                           int4 ext, int4 origin, int4 nyq, int ix, float fx, int iy, float fy, int iz, float fz) {
+  int4 tap0;
+  float wx[KW], wy[KW], wz[KW], conj_sign;
+  float band = prepare_point(origin, nyq, ix, fx, iy, fy, iz, fz, &tap0, wx, wy, wz, &conj_sign);
+  if (band == 0.0f) return (float2)(0.0f, 0.0f);
+  int base = tap_index(tap0, ext);
+#ifdef PRECISION_INT16
+  int gx = tap0.x, gy = tap0.y, gz = tap0.z;
+  float2 acc = (float2)(0.0f, 0.0f);
+#if QBX >= KW && QBY >= KW && QBZ >= KW
   // Blocks at least as wide as the kernel: a point's taps touch at most 2 blocks per axis,
   // so its 8 candidate scales are loaded once and each row picks its two (x split).
-  int gx = bx + origin.x, gy = by + origin.y, gz = bz + origin.z;
   int x0 = gx / QBX, y0 = gy / QBY, z0 = gz / QBZ;
   int x1 = min(x0 + 1, nblk.x - 1), y1 = min(y0 + 1, nblk.y - 1), z1 = min(z0 + 1, nblk.z - 1);
   int xsplit = (x0 + 1) * QBX - gx, ysplit = (y0 + 1) * QBY - gy, zsplit = (z0 + 1) * QBZ - gz;
@@ -139,47 +198,68 @@ inline float2 sample_point(__global const spec_t* restrict spec, __global const 
     acc += wz[c] * plane;
   }
 #else
-#ifdef PRECISION_INT16
   int xb[KW], yb[KW], zb[KW];
   for (int t = 0; t < KW; ++t) {
-    xb[t] = (bx + origin.x + t) / QBX;
-    yb[t] = (by + origin.y + t) / QBY;
-    zb[t] = (bz + origin.z + t) / QBZ;
+    xb[t] = (gx + t) / QBX;
+    yb[t] = (gy + t) / QBY;
+    zb[t] = (gz + t) / QBZ;
   }
-#endif
   for (int c = 0; c < KW; ++c) {
     float2 plane = (float2)(0.0f, 0.0f);
     for (int b = 0; b < KW; ++b) {
       __global const spec_t* row = spec + base + ext.x * (b + ext.y * c);
       float2 line = (float2)(0.0f, 0.0f);
-#ifdef PRECISION_INT16
       __global const float* srow = scales + nblk.x * (yb[b] + nblk.y * zb[c]);
       for (int a = 0; a < KW; ++a) line += (wx[a] * srow[xb[a]]) * convert_float2(row[a]);
-#else
-      for (int a = 0; a < KW; ++a) line += wx[a] * row[a];
-#endif
       plane += wy[b] * line;
     }
     acc += wz[c] * plane;
   }
 #endif
+#else
+  // float32: the separable sum in the order z, y, then x. A row of KW bins (re, im
+  // interleaved) is one vector load and one multiply-add per (y, z) tap; the x weights are
+  // applied once, to the KW (re, im) pairs of the weighted row sum.
+  __global const float* corner = (__global const float*)(spec + base);
+  const int row_step = 2 * ext.x, plane_step = 2 * ext.x * ext.y;
+  row_t acc_row = (row_t)(0.0f);
+#ifdef ROW_TAIL
+  tail_t acc_tail = (tail_t)(0.0f);
+#endif
+  for (int c = 0; c < KW; ++c) {
+    row_t plane = (row_t)(0.0f);
+#ifdef ROW_TAIL
+    tail_t plane_tail = (tail_t)(0.0f);
+#endif
+    for (int b = 0; b < KW; ++b) {
+      __global const float* row = corner + (b * row_step + c * plane_step);
+      plane += wy[b] * load_row(row);
+#ifdef ROW_TAIL
+      plane_tail += wy[b] * load_tail(row);
+#endif
+    }
+    acc_row += wz[c] * plane;
+#ifdef ROW_TAIL
+    acc_tail += wz[c] * plane_tail;
+#endif
+  }
+  float lanes[2 * KW];
+  store_row(acc_row, lanes);
+#ifdef ROW_TAIL
+  store_tail(acc_tail, lanes);
+#endif
+  float2 acc = apply_x_weights(lanes, wx);
+#endif
   acc.y *= conj_sign;
   return band * acc;
 }
 
-// One work-item per bin (m, n) of the (M/2+1) × M half-plane that a complex-to-real
-// inverse FFT consumes. Tables are indexed by signed frequency + M/2 (length M+1):
-//   col_bin/col_frac, row_bin/row_frac: continuous spectrum bin of m·u-step, n·v-step
-//   col_phase, row_phase: centring phase (and the overall scale, folded into col_phase)
-__kernel void extract_slice(__global const spec_t* restrict spec, int4 ext, int4 origin, int4 nyq, int M,
-                            __global const int4* restrict col_bin, __global const float4* restrict col_frac,
-                            __global const int4* restrict row_bin, __global const float4* restrict row_frac,
-                            __global const float2* restrict col_phase, __global const float2* restrict row_phase,
-                            __global float2* restrict out, __global const float* restrict scales, int4 nblk) {
-  int m = get_global_id(0);
-  int n = get_global_id(1);
-  int mh = M / 2 + 1;
-  if (m >= mh || n >= M) return;
+// Slice point (m, n) with the Nyquist sums, one point at a time.
+inline float2 slice_value(__global const spec_t* restrict spec, int4 ext, int4 origin, int4 nyq, int M,
+                          __global const int4* restrict col_bin, __global const float4* restrict col_frac,
+                          __global const int4* restrict row_bin, __global const float4* restrict row_frac,
+                          __global const float2* restrict col_phase, __global const float2* restrict row_phase,
+                          __global const float* restrict scales, int4 nblk, int m, int n) {
   int ns = n < M / 2 ? n : n - M;
   // On the image grid's Nyquist row/column one bin stands for both +M/2 and -M/2.
   int m_count = (m == M / 2) ? 2 : 1;
@@ -200,5 +280,109 @@ __kernel void extract_slice(__global const spec_t* restrict spec, int4 ext, int4
       total += cmul(g, cmul(col_phase[mm + M / 2], row_phase[nn + M / 2]));
     }
   }
-  out[n * mh + m] = total;
+  return total;
+}
+
+// One work-item per POINTS_PER_ITEM consecutive rows n of one column m of the (M/2+1) × M
+// half-plane that a complex-to-real inverse FFT consumes. Tables are indexed by signed
+// frequency + M/2 (length M+1):
+//   col_bin/col_frac, row_bin/row_frac: continuous spectrum bin of m·u-step, n·v-step
+//   col_phase, row_phase: centring phase (and the overall scale, folded into col_phase)
+// The gather is latency-bound (about one new cache line per point, fetched from memory):
+// a work-item interleaves the loads of its points, so their misses overlap instead of
+// queueing one behind the other. The Nyquist row and column (sums of 2 or 4 points) and the
+// int16 storage take the one-point path; both paths sum in the same order.
+__kernel void extract_slice(__global const spec_t* restrict spec, int4 ext, int4 origin, int4 nyq, int M,
+                            __global const int4* restrict col_bin, __global const float4* restrict col_frac,
+                            __global const int4* restrict row_bin, __global const float4* restrict row_frac,
+                            __global const float2* restrict col_phase, __global const float2* restrict row_phase,
+                            __global float2* restrict out, __global const float* restrict scales, int4 nblk) {
+  int m = get_global_id(0);
+  int n0 = get_global_id(1) * POINTS_PER_ITEM;
+  int mh = M / 2 + 1;
+  if (m >= mh || n0 >= M) return;
+#ifndef PRECISION_INT16
+  bool nyquist = m == M / 2 || (n0 <= M / 2 && M / 2 < n0 + POINTS_PER_ITEM);
+  if (!nyquist && n0 + POINTS_PER_ITEM <= M) {
+    int4 cb = col_bin[m + M / 2];
+    float4 cf = col_frac[m + M / 2];
+    float2 cph = col_phase[m + M / 2];
+    int base[POINTS_PER_ITEM];
+    int4 tap0;
+    float wx[POINTS_PER_ITEM][KW], wy[POINTS_PER_ITEM][KW], wz[POINTS_PER_ITEM][KW];
+    float band[POINTS_PER_ITEM], conj_sign[POINTS_PER_ITEM];
+    for (int p = 0; p < POINTS_PER_ITEM; ++p) {
+      int n = n0 + p, ns = n < M / 2 ? n : n - M;
+      int4 rb = row_bin[ns + M / 2];
+      float4 rf = row_frac[ns + M / 2];
+      int ix = cb.x + rb.x, iy = cb.y + rb.y, iz = cb.z + rb.z;
+      float fx = cf.x + rf.x, fy = cf.y + rf.y, fz = cf.z + rf.z;
+      carry(&ix, &fx);
+      carry(&iy, &fy);
+      carry(&iz, &fz);
+      band[p] = prepare_point(origin, nyq, ix, fx, iy, fy, iz, fz, &tap0, wx[p], wy[p], wz[p], &conj_sign[p]);
+      base[p] = tap_index(tap0, ext);
+      if (band[p] == 0.0f)
+        for (int t = 0; t < KW; ++t) wy[p][t] = wz[p][t] = 0.0f;
+    }
+    const int row_step = 2 * ext.x, plane_step = 2 * ext.x * ext.y;
+    row_t acc_row[POINTS_PER_ITEM];
+#ifdef ROW_TAIL
+    tail_t acc_tail[POINTS_PER_ITEM];
+#endif
+    for (int p = 0; p < POINTS_PER_ITEM; ++p) {
+      acc_row[p] = (row_t)(0.0f);
+#ifdef ROW_TAIL
+      acc_tail[p] = (tail_t)(0.0f);
+#endif
+    }
+    for (int c = 0; c < KW; ++c) {
+      row_t plane[POINTS_PER_ITEM];
+#ifdef ROW_TAIL
+      tail_t plane_tail[POINTS_PER_ITEM];
+#endif
+      for (int p = 0; p < POINTS_PER_ITEM; ++p) {
+        plane[p] = (row_t)(0.0f);
+#ifdef ROW_TAIL
+        plane_tail[p] = (tail_t)(0.0f);
+#endif
+      }
+      for (int b = 0; b < KW; ++b)
+        for (int p = 0; p < POINTS_PER_ITEM; ++p) {
+          __global const float* row = (__global const float*)(spec + base[p]) + (b * row_step + c * plane_step);
+          plane[p] += wy[p][b] * load_row(row);
+#ifdef ROW_TAIL
+          plane_tail[p] += wy[p][b] * load_tail(row);
+#endif
+        }
+      for (int p = 0; p < POINTS_PER_ITEM; ++p) {
+        acc_row[p] += wz[p][c] * plane[p];
+#ifdef ROW_TAIL
+        acc_tail[p] += wz[p][c] * plane_tail[p];
+#endif
+      }
+    }
+    for (int p = 0; p < POINTS_PER_ITEM; ++p) {
+      int n = n0 + p, ns = n < M / 2 ? n : n - M;
+      float2 g = (float2)(0.0f, 0.0f);
+      if (band[p] != 0.0f) {
+        float lanes[2 * KW];
+        store_row(acc_row[p], lanes);
+#ifdef ROW_TAIL
+        store_tail(acc_tail[p], lanes);
+#endif
+        g = apply_x_weights(lanes, wx[p]);
+        g.y *= conj_sign[p];
+        g = band[p] * g;
+      }
+      float2 total = (float2)(0.0f, 0.0f);
+      total += cmul(g, cmul(cph, row_phase[ns + M / 2]));
+      out[n * mh + m] = total;
+    }
+    return;
+  }
+#endif
+  for (int p = 0; p < POINTS_PER_ITEM && n0 + p < M; ++p)
+    out[(n0 + p) * mh + m] = slice_value(spec, ext, origin, nyq, M, col_bin, col_frac, row_bin, row_frac, col_phase,
+                                         row_phase, scales, nblk, m, n0 + p);
 }

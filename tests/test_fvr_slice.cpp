@@ -179,7 +179,8 @@ TEST_CASE("interpolating kernels reproduce the DFT samples exactly on grid point
 
 TEST_CASE("the C++ reference loop computes the same slice as the OpenCL kernel", "[fvr][slice]") {
   Volume vol = random_volume({16, 14, 12}, {1.0, 1.1, 1.5}, 11);
-  for (Interp interp : {Interp::nearest, Interp::bspline3, Interp::es6}) {
+  // Every row width of the kernel's vector loads: 1, 2, 4, 6 (8 + 4 lanes) and 8 taps.
+  for (Interp interp : {Interp::nearest, Interp::trilinear, Interp::bspline3, Interp::es6, Interp::es8}) {
     SpectrumOptions options;
     options.interp = interp;
     DeviceSpectrum spec = build_device_spectrum(fwvr::detail::state_of(test::device()), vol, options);
@@ -202,7 +203,8 @@ TEST_CASE("the C++ reference loop computes the same slice as the OpenCL kernel",
       worst = std::max(worst, double(std::abs(host[i] - got[i])));
       peak = std::max(peak, double(std::abs(got[i])));
     }
-    // Same float operations in the same order; compilers may contract to FMA differently.
+    // Same float operations in the same order (the strips and the one-point Nyquist path
+    // alike); compilers may contract to FMA differently.
     CHECK(worst <= 1e-5 * peak);
   }
 }

@@ -27,7 +27,9 @@ int slice_grid_size(const SpectrumGeometry& spectrum, const ImageGeometry& image
 SliceExtractor::SliceExtractor(DeviceState& device, const DeviceSpectrum& spectrum)
     : device_(device),
       spectrum_(spectrum),
-      kernel_(device.kernel("slice_extract.cl", spectrum.build_options(), "extract_slice")) {}
+      kernel_(device.kernel("slice_extract.cl",
+                            spectrum.build_options() + " -DPOINTS_PER_ITEM=" + std::to_string(kSlicePointsPerItem),
+                            "extract_slice")) {}
 
 void SliceExtractor::ensure_tables(int size) {
   if (size == table_size_) return;
@@ -142,11 +144,13 @@ cl::Event SliceExtractor::enqueue(const View& view, const SliceGrid& grid, cl_me
   cl_mem scales = spectrum_.scales.get();
   cl_int4 nblk = {{cl_int(g.scale_blocks[0]), cl_int(g.scale_blocks[1]), cl_int(g.scale_blocks[2]), 0}};
   set_args(k, spec, ext, org, half, m_arg, bufs[0], bufs[1], bufs[2], bufs[3], bufs[4], bufs[5], out, scales, nblk);
-  // An explicit 32×1 work-group (a warp on NVIDIA) over a padded range: M/2+1 is odd, and
-  // left to itself a runtime may pick a work-group that divides it (7 or 31 for M = 432).
-  // On PoCL both choices measured the same (bench, single-threaded A/B).
-  const std::size_t local[2] = {32, 1};
-  return enqueue_kernel(device_, k, "extract_slice", {(std::size_t(M / 2 + 1) + 31) / 32 * 32, std::size_t(M)}, local);
+  // One work-item per strip of kSlicePointsPerItem rows of a column; the range is padded to
+  // the launch table's work-group (the kernel skips the padding).
+  const Range2 range{std::size_t(M / 2 + 1), (std::size_t(M) + kSlicePointsPerItem - 1) / kSlicePointsPerItem};
+  const Range2 local = table_local_size(device_, k, "extract_slice", range);
+  if (local[0] == 0) return enqueue_kernel(device_, k, "extract_slice", range);
+  const Range2 padded{(range[0] + local[0] - 1) / local[0] * local[0], (range[1] + local[1] - 1) / local[1] * local[1]};
+  return enqueue_kernel(device_, k, "extract_slice", padded, local.data());
 }
 
 double SliceExtractor::extract(const View& view, const SliceGrid& grid, cl_mem out) {

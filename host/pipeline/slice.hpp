@@ -45,6 +45,11 @@ void extract_slice_host(const std::complex<float>* spectrum, const SpectrumGeome
 void extract_slice_host(const std::int16_t* spectrum, const float* scales, const SpectrumGeometry& geometry,
                         const InterpKernel& kernel, const SliceTables& tables, int size, std::complex<float>* out);
 
+// Rows of the slice grid one work-item of kernels/slice_extract.cl computes (of one column),
+// their gathers interleaved so that their cache misses overlap (4 measured 10-15 % faster
+// than 1 on PoCL at 512³; 8 no better than 4).
+constexpr int kSlicePointsPerItem = 4;
+
 class SliceExtractor {
  public:
   SliceExtractor(DeviceState& device, const DeviceSpectrum& spectrum);
