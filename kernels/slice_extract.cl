@@ -9,6 +9,7 @@
 //   PRECISION_INT16   the spectrum is short2 per bin, dequantised by one float scale per
 //                     block of QBX × QBY × QBZ stored bins (scales[bz][by][bx], nblk blocks
 //                     per axis); without it the spectrum is float2 and `scales` is unused
+//   POINTS_PER_ITEM   slice rows one work-item computes (host: kSlicePointsPerItem)
 //
 // The spectrum is stored with a halo (ghost planes filled by periodicity and conjugate
 // symmetry), so no tap needs wrap-around arithmetic or a branch.
