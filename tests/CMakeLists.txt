@@ -12,4 +12,5 @@ target_compile_definitions(fwvr_tests PRIVATE CL_TARGET_OPENCL_VERSION=120 CL_US
 # libfwvr.so does not export: they link the same objects as a static archive.
 target_link_libraries(fwvr_tests PRIVATE fwvr_internal Catch2::Catch2 OpenCL::OpenCL nlohmann_json::nlohmann_json)
 add_dependencies(fwvr_tests fwvr_cli)
-catch_discover_tests(fwvr_tests PROPERTIES TIMEOUT 600)
+# Estimated FFTW plans: the same bits on every run (golden images) and no measuring per size.
+catch_discover_tests(fwvr_tests PROPERTIES TIMEOUT 600 ENVIRONMENT FWVR_FFTW_PLANNER=estimate)

@@ -10,6 +10,8 @@
 #include "cli/cli_common.hpp"
 #include "cli/cmd_interp.hpp"
 #include "cli/commands.hpp"
+#include "cli/process_phases.hpp"
+#include "cli/render_views.hpp"
 #include "cli/run_outputs.hpp"
 #include "fwvr/error.hpp"
 #include "fwvr/raycast.hpp"
@@ -124,10 +126,12 @@ int run_render(const RenderCommand& c) {
   WaveletOptions wavelet_options = c.settings.wavelet_options();
 
   Device device = Device::open(c.settings.device);
+  process_phases().mark("device_open");
   // The plan is checked from the header before any voxel is read (the ray caster keeps no
   // spectrum: only its image geometry is checked).
   const PlanRequest plan{&c.settings, raycast ? nullptr : &device.info()};
   auto loaded = load_volume(c.volume, &plan);
+  process_phases().mark("volume_load");
   RunOutputs outputs;  // removed again unless the run succeeds (README: exit status)
   if (raycast) return run_raycast(c, views, loaded, device, outputs);
   if (c.settings.method == "interp") {
@@ -145,15 +149,22 @@ int run_render(const RenderCommand& c) {
   else
     fvr_owner = std::make_unique<FvrRenderer>(device, loaded.volume, spectrum_options, fft);
   FvrRenderer& renderer = wavelet ? fwvr->fvr() : *fvr_owner;
+  process_phases().mark("preprocess");
   ImageGeometry geometry = c.settings.geometry(renderer.default_geometry());
   if (wavelet && (c.settings.level < 0 || c.settings.level > fwvr->levels()))
     fail(ErrorKind::Usage, "--level " + std::to_string(c.settings.level) + ": must be 0.." +
                                std::to_string(fwvr->levels()) + " (--levels)");
 
   nlohmann::json frames = nlohmann::json::array();
+  nlohmann::json batch = nullptr;
   std::filesystem::path dir(c.output);
   if (many) outputs.make_dirs(dir);
-  for (std::size_t i = 0; i < views.size(); ++i) {
+  if (many && !wavelet) {
+    std::vector<std::string> paths;
+    for (std::size_t i = 0; i < views.size(); ++i) paths.push_back(output_path(c, i, many));
+    frames = render_views_pipelined(renderer, views, geometry, paths, outputs, batch);
+  }
+  for (std::size_t i = 0; i < views.size() && (wavelet || !many); ++i) {
     View view = View::degrees(views[i].first, views[i].second);
     Image image;
     nlohmann::json f;
@@ -198,6 +209,12 @@ int run_render(const RenderCommand& c) {
                            {"spectrum", to_json(renderer.spectrum())},
                            {"preprocess", to_json(renderer.preprocess_times())},
                            {"frames", frames}};
+  if (!batch.is_null()) report["batch"] = batch;
+  process_phases().mark("frames_and_output");
+  const SetupTimes setup = renderer.setup_times();
+  process_phases().detail("programs", setup.programs_ms);
+  process_phases().detail("fft_plans", setup.fft_plans_ms);
+  report["process"] = process_phases().to_json();
   write_report(c, many, report, outputs);
   outputs.keep();
   return 0;

@@ -7,9 +7,11 @@
 
 #include "cli/api_flags.hpp"
 #include "cli/commands.hpp"
+#include "cli/process_phases.hpp"
 #include "fwvr/error.hpp"
 
 int main(int argc, char** argv) {
+  fwvr::cli::process_phases();  // starts the clock of --json's "process" section
   CLI::App app{"fwvr: Fourier (and Fourier-wavelet) X-ray volume rendering on OpenCL"};
   app.require_subcommand(1);
   fwvr::cli::Action run;
@@ -39,6 +41,7 @@ int main(int argc, char** argv) {
     std::cerr << "fwvr: " << e.what() << " (see fwvr --help)\n";
     return 2;
   }
+  fwvr::cli::process_phases().mark("options");
   try {
     return run ? run() : 2;
   } catch (const fwvr::Error& e) {

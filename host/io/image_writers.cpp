@@ -42,10 +42,22 @@ std::string le_floats(const float* p, std::size_t n) {
 
 void write_npy(const std::string& path, const Image& image) {
   check_image(path, image);
+  write_npy(path, ImageRef{image.pixels.data(), image.width, image.height});
+}
+
+void write_npy(const std::string& path, const ImageRef& image) {
+  if (!image.pixels || image.width <= 0 || image.height <= 0)
+    fail(ErrorKind::Other, path + ": cannot write an image of " + std::to_string(image.width) + " x " +
+                               std::to_string(image.height) + " pixels");
+  const auto n = static_cast<std::size_t>(image.width) * static_cast<std::size_t>(image.height);
   const std::string header =
       io::npy_header("<f4", {static_cast<std::size_t>(image.height), static_cast<std::size_t>(image.width)});
-  const std::string data = le_floats(image.pixels.data(), image.pixels.size());
-  io::write_file_atomic(path, {header, data});
+  if constexpr (std::endian::native == std::endian::little) {
+    io::write_file_atomic(path, {header, std::string_view(reinterpret_cast<const char*>(image.pixels), n * 4)});
+  } else {
+    const std::string data = le_floats(image.pixels, n);
+    io::write_file_atomic(path, {header, data});
+  }
 }
 
 void write_pfm(const std::string& path, const Image& image) {

@@ -14,13 +14,14 @@
 #include <mutex>
 
 #include "fwvr/error.hpp"
+#include "pipeline/fftw_wisdom.hpp"
 #include "pipeline/quantise.hpp"
 #include "pipeline/spectrum.hpp"
 
 namespace fwvr::detail {
 
 double column_ffts(PlaneSpectra& in, const SpectrumGeometry& g, std::array<int, 3> origin, void* mapped,
-                   std::vector<float>& scales) {
+                   std::vector<float>& scales, double* plan_ms) {
   constexpr double kPi = 3.14159265358979323846;
   const auto t0 = std::chrono::steady_clock::now();
   const auto& axes = in.axes;
@@ -38,8 +39,14 @@ double column_ffts(PlaneSpectra& in, const SpectrumGeometry& g, std::array<int, 
     fftwf_plan_with_nthreads(1);  // executed by many threads at once, each on its own columns
     int n = int(pz);
     auto* c = reinterpret_cast<fftwf_complex*>(column_work[0].get());
-    plan_z.reset(fftwf_plan_many_dft(1, &n, int(sx), c, nullptr, 1, int(pz), c, nullptr, 1, int(pz), FFTW_FORWARD,
-                                     FFTW_ESTIMATE));
+    const std::string key = "dft1d-" + std::to_string(pz) + "-many" + std::to_string(sx) + "-inplace-t1";
+    plan_z.reset(plan_with_wisdom(
+        key, 0,
+        [&](unsigned flags) {
+          return fftwf_plan_many_dft(1, &n, int(sx), c, nullptr, 1, int(pz), c, nullptr, 1, int(pz), FFTW_FORWARD,
+                                     flags);
+        },
+        plan_ms));
     fftw_use_threads();
   }
   if (!plan_z) fail(ErrorKind::Other, "FFTW could not plan the preprocessing column FFT");

@@ -26,6 +26,12 @@ class InverseFft2d {
   // when it is there. Default (host backends): execute(), then one write of the image.
   virtual cl::Event execute_to_buffer(cl_mem input, std::size_t row_stride, int width, int height, cl_mem out,
                                       std::size_t offset, FrameTimes& times);
+  // Host backends (FFTW) only: the transform of a half-plane the caller has mapped at
+  // `input` (M rows of M/2+1 values, destroyed), its top-left W × H written to `out` (W
+  // floats per row). It touches no queue, so a host thread may run it while the device
+  // extracts the next slice (render_many). One caller at a time.
+  virtual bool runs_on_host() const { return false; }
+  virtual void execute_mapped(void* input, float* out, int width, int height, FrameTimes& times);
   // Flags the slice buffer should be created with (host-visible memory for FFTW).
   virtual cl_mem_flags slice_flags() const = 0;
   virtual FftBackend backend() const = 0;

@@ -137,6 +137,10 @@ cl::Event InverseFft2d::execute_to_buffer(cl_mem input, std::size_t row_stride, 
   return done;
 }
 
+void InverseFft2d::execute_mapped(void*, float*, int, int, FrameTimes&) {
+  fail(ErrorKind::Other, "internal: execute_mapped on a device FFT backend");
+}
+
 FftBackend resolve_fft_backend(const DeviceState& device, FftBackend requested) {
   if (requested != FftBackend::automatic) return requested;
   return device.info.is_cpu ? FftBackend::fftw : FftBackend::clfft;

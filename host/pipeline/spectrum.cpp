@@ -41,6 +41,7 @@ DeviceSpectrum build_device_spectrum(DeviceState& device, const Volume& volume, 
 
   PlaneSpectra planes = weight_pad_planes(volume, g, out.kernel, options);
   out.times.weight_pad_ms = planes.ms;
+  out.fft_plan_ms = planes.plan_ms;
 
   const std::size_t stored_bytes = g.spectrum_bytes();
   out.buffer = create_buffer(device, CL_MEM_READ_ONLY | CL_MEM_ALLOC_HOST_PTR, stored_bytes, "spectrum");
@@ -49,7 +50,7 @@ DeviceSpectrum build_device_spectrum(DeviceState& device, const Volume& volume, 
                                     stored_bytes, 0, nullptr, nullptr, &err);
   cl::check(err, "clEnqueueMapBuffer(spectrum)");
   std::vector<float> scales;
-  out.times.fft3d_ms = column_ffts(planes, g, out.origin(), mapped, scales);
+  out.times.fft3d_ms = column_ffts(planes, g, out.origin(), mapped, scales, &out.fft_plan_ms);
 
   auto t0 = std::chrono::steady_clock::now();
   cl::Event unmap_done;

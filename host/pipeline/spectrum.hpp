@@ -39,6 +39,7 @@ struct DeviceSpectrum {
   cl::Mem scales;  // int16: float per scale block [z][y][x]; float32: one unused float
   MemoryPlan plan;
   PreprocessTimes times;
+  double fft_plan_ms = 0;  // FFTW planning inside the preprocessing stages
   // slice_extract.cl options: kernel + precision (+ scale block sizes).
   std::string build_options() const;
   // Offsets of bin (0,0,0) inside the stored array, per axis.
@@ -80,6 +81,7 @@ struct PlaneSpectra {
   std::size_t plane_complex = 0;           // hx · P_y values per plane
   FftwBuffer<std::complex<float>> planes;  // [box z][P_y][hx]
   double ms = 0;
+  double plan_ms = 0;  // of which FFTW planning
 };
 PlaneSpectra weight_pad_planes(const Volume& volume, const SpectrumGeometry& g, const InterpKernel& kernel,
                                const SpectrumOptions& options);
@@ -87,7 +89,7 @@ PlaneSpectra weight_pad_planes(const Volume& volume, const SpectrumGeometry& g, 
 // Stage 2: writes the stored half-spectrum (float2 or short2) to `mapped` and, for int16,
 // the per-block scales. Consumes (frees) the planes. Returns its milliseconds.
 double column_ffts(PlaneSpectra& planes, const SpectrumGeometry& g, std::array<int, 3> origin, void* mapped,
-                   std::vector<float>& scales);
+                   std::vector<float>& scales, double* plan_ms = nullptr);
 
 // Pads (volume centre at the world origin), applies the kernel's separable pre-weight,
 // runs the 3-D real-to-complex FFT (FFTW, host), turns it into the spectrum of the

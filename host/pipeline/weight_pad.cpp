@@ -1,14 +1,17 @@
 // Stage 1 of preprocessing: the kernel's separable pre-weight (deapodisation, or the
 // B-spline prefilter), zero padding, and the 2-D real-to-complex FFT of every z-plane of
-// the box. Each thread owns one padded real plane; the plane spectra are kept for stage 2.
+// the box, each in its own slot of the plane spectra kept for stage 2.
 #include <omp.h>
 
+#include <bit>
 #include <chrono>
 #include <cmath>
+#include <cstdint>
 #include <cstring>
 #include <mutex>
 
 #include "fwvr/error.hpp"
+#include "pipeline/fftw_wisdom.hpp"
 #include "pipeline/spectrum.hpp"
 
 namespace fwvr::detail {
@@ -35,40 +38,70 @@ PlaneSpectra weight_pad_planes(const Volume& volume, const SpectrumGeometry& g, 
   }
   const int threads = omp_get_max_threads();
   out.plane_complex = std::size_t(out.hx) * std::size_t(py);
+  // Each plane is padded, weighted and transformed in place in its own slot of the output
+  // (a slot of hx·P_y complex values is exactly the padded real plane of the in-place r2c),
+  // so every byte is written once and no plane is copied.
   out.planes = fftw_alloc<std::complex<float>>(out.plane_complex * std::size_t(nz));
-  std::vector<FftwBuffer<float>> plane_work;
-  for (int t = 0; t < threads; ++t) plane_work.push_back(fftw_alloc<float>(std::size_t(row) * py));
+  std::complex<float>* planes = out.planes.get();
+  const std::size_t plane_complex = out.plane_complex;
   FftwPlan plan2d;
   {
     std::lock_guard lock(fftw_planner_mutex());
     fftw_use_threads();
     fftwf_plan_with_nthreads(1);  // executed by many threads at once, each on its own plane
-    float* w = plane_work[0].get();
-    plan2d.reset(fftwf_plan_dft_r2c_2d(int(py), int(px), w, reinterpret_cast<fftwf_complex*>(w), FFTW_ESTIMATE));
+    // Planned on a scratch plane (FFTW_MEASURE writes its arrays) of the slots' alignment.
+    FftwBuffer<float> scratch = fftw_alloc<float>(std::size_t(row) * py);
+    float* w = scratch.get();
+    const std::string key = "r2c2d-" + std::to_string(py) + "x" + std::to_string(px) + "-inplace-t1";
+    plan2d.reset(plan_with_wisdom(
+        key, 0,
+        [&](unsigned flags) {
+          return fftwf_plan_dft_r2c_2d(int(py), int(px), w, reinterpret_cast<fftwf_complex*>(w), flags);
+        },
+        &out.plan_ms));
     fftw_use_threads();
+    if (plan2d && fftwf_alignment_of(w) != fftwf_alignment_of(reinterpret_cast<float*>(planes + plane_complex)))
+      fail(ErrorKind::Other, "internal: preprocessing plane slots lose the FFT's alignment");
   }
   if (!plan2d) fail(ErrorKind::Other, "FFTW could not plan the preprocessing plane FFT");
-  bool finite = true;
-  std::complex<float>* planes = out.planes.get();
-  const std::size_t plane_complex = out.plane_complex;
-#pragma omp parallel for schedule(dynamic, 1) reduction(&& : finite) num_threads(threads)
+  // Voxel i of a row goes to x index i - nx/2, wrapped: two contiguous runs.
+  const long lo = nx / 2;  // i in [lo, nx) → [0, nx - lo); i in [0, lo) → [px - lo, px)
+  const double* wx = weight[0].data();
+  // NaN and ±Inf are the floats whose exponent bits are all set: an integer test that
+  // vectorises with the weighting, unlike std::isfinite in a short-circuit.
+  constexpr std::uint32_t kExponent = 0x7f800000u;
+  std::uint32_t nonfinite = 0;
+#pragma omp parallel for schedule(dynamic, 1) reduction(| : nonfinite) num_threads(threads)
   for (long k = 0; k < nz; ++k) {
-    float* plane = plane_work[std::size_t(omp_get_thread_num())].get();
-    std::memset(plane, 0, sizeof(float) * std::size_t(row) * py);
-    for (long j = 0; j < ny; ++j) {
-      float* line = plane + axes[1].to_array(j) * row;
-      double wyz = weight[1][j] * weight[2][k];
-      const float* src = volume.voxels.data() + ox + vx * ((oy + j) + vy * (oz + k));
-      for (long i = 0; i < nx; ++i) {
-        float v = src[i];
-        finite = finite && std::isfinite(v);
-        line[axes[0].to_array(i)] = static_cast<float>(v * weight[0][i] * wyz);
+    float* plane = reinterpret_cast<float*>(planes + plane_complex * std::size_t(k));
+    std::uint32_t bad = 0;
+    for (long y = 0; y < py; ++y) {
+      // Padded row y holds volume row j (y = j - ny/2, wrapped), or zeros.
+      const long j = y < ny - ny / 2 ? y + ny / 2 : y >= py - ny / 2 ? y - (py - ny / 2) : -1;
+      float* line = plane + y * row;
+      if (j < 0) {
+        std::memset(line, 0, sizeof(float) * std::size_t(row));
+        continue;
       }
+      const double wyz = weight[1][j] * weight[2][k];
+      const float* src = volume.voxels.data() + ox + vx * ((oy + j) + vy * (oz + k));
+      for (long i = lo; i < nx; ++i) {
+        const float v = src[i];
+        bad |= std::uint32_t((std::bit_cast<std::uint32_t>(v) & kExponent) == kExponent);
+        line[i - lo] = static_cast<float>(v * wx[i] * wyz);
+      }
+      std::memset(line + (nx - lo), 0, sizeof(float) * std::size_t(px - nx));
+      for (long i = 0; i < lo; ++i) {
+        const float v = src[i];
+        bad |= std::uint32_t((std::bit_cast<std::uint32_t>(v) & kExponent) == kExponent);
+        line[px - lo + i] = static_cast<float>(v * wx[i] * wyz);
+      }
+      std::memset(line + px, 0, sizeof(float) * std::size_t(row - px));
     }
+    nonfinite |= bad;
     fftwf_execute_dft_r2c(plan2d.get(), plane, reinterpret_cast<fftwf_complex*>(plane));
-    std::memcpy(static_cast<void*>(planes + plane_complex * std::size_t(k)), plane,
-                plane_complex * sizeof(std::complex<float>));
   }
+  const bool finite = nonfinite == 0;
   if (!finite) fail(ErrorKind::Data, volume.source + ": volume contains NaN or Inf values");
   out.ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   return out;

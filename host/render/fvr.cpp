@@ -27,13 +27,17 @@ void validate_view(const View& v) {
 }
 
 void require_finite(const Image& image, const char* method, const View& view) {
+  require_finite(image.pixels.data(), image.pixels.size(), method, view);
+}
+
+void require_finite(const float* pixels, std::size_t count, const char* method, const View& view) {
   std::size_t bad = 0;
-  for (float v : image.pixels) bad += !std::isfinite(v);
+  for (std::size_t i = 0; i < count; ++i) bad += !std::isfinite(pixels[i]);
   if (bad == 0) return;
   constexpr double kDeg = 180.0 / 3.14159265358979323846;
   fail(ErrorKind::Data, std::string(method) + " image of view theta " + std::to_string(view.theta * kDeg) + ", phi " +
                             std::to_string(view.phi * kDeg) + " degrees has " + std::to_string(bad) + " of " +
-                            std::to_string(image.pixels.size()) +
+                            std::to_string(count) +
                             " pixels NaN or Inf: the volume's values overflow float32 (rescale them)");
 }
 
@@ -42,6 +46,11 @@ FvrImpl::FvrImpl(Device& device, const Volume& volume, const SpectrumOptions& op
       state_(detail::state_of(device)),
       options_(options),
       spectrum_(build_device_spectrum(state_, volume, options)),
+      programs_ms_([this] {
+        const auto t0 = Clock::now();
+        state_.program("slice_extract.cl", spectrum_.build_options());  // cached for the extractor
+        return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+      }()),
       extractor_(state_, spectrum_),
       backend_(resolve_fft_backend(state_, fft)) {}
 
@@ -49,7 +58,9 @@ FvrImpl::SizeResources& FvrImpl::resources(int size) {
   auto it = sizes_.find(size);
   if (it != sizes_.end()) return it->second;
   SizeResources r;
+  const auto t0 = Clock::now();
   r.fft = make_inverse_fft(state_, backend_, size);
+  inverse_plan_ms_ += std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
   r.slice = create_buffer(state_, r.fft->slice_flags(), std::size_t(size / 2 + 1) * size * sizeof(cl_float2), "slice");
   return sizes_.emplace(size, std::move(r)).first->second;
 }
@@ -139,6 +150,9 @@ Image FvrRenderer::render(const View& view, const ImageGeometry& geometry, Frame
 }
 const SpectrumGeometry& FvrRenderer::spectrum() const { return impl_->spectrum_.geometry; }
 const PreprocessTimes& FvrRenderer::preprocess_times() const { return impl_->spectrum_.times; }
+SetupTimes FvrRenderer::setup_times() const {
+  return {impl_->programs_ms_, impl_->spectrum_.fft_plan_ms + impl_->inverse_plan_ms_};
+}
 const SpectrumOptions& FvrRenderer::options() const { return impl_->options_; }
 FftBackend FvrRenderer::fft_backend() const { return impl_->backend_; }
 RenderPlanInfo FvrRenderer::plan_info(const ImageGeometry& geometry) const {

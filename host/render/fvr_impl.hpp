@@ -18,6 +18,7 @@ void validate_view(const View& v);
 // Error(Data) when an image holds NaN or Inf (e.g. a spectrum that overflowed), naming the
 // method and the view, so no non-finite image is ever returned or written.
 void require_finite(const Image& image, const char* method, const View& view);
+void require_finite(const float* pixels, std::size_t count, const char* method, const View& view);
 
 class FvrImpl {
  public:
@@ -45,10 +46,12 @@ class FvrImpl {
   DeviceState& state_;
   SpectrumOptions options_;
   DeviceSpectrum spectrum_;
+  double programs_ms_;  // before extractor_: its program is built (and timed) first
   SliceExtractor extractor_;
   FftBackend backend_;
   int grid_multiple_ = 4;  // M is a multiple of this (require_grid_multiple)
   std::map<int, SizeResources> sizes_;
+  double inverse_plan_ms_ = 0;
 };
 
 }  // namespace fwvr::detail

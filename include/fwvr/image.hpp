@@ -21,4 +21,11 @@ struct FWVR_API Image {
   }
 };
 
+// Pixels held elsewhere (a batch's buffer, a caller's array): W·H floats, row-major, valid
+// as long as their owner says.
+struct FWVR_API ImageRef {
+  const float* pixels = nullptr;
+  int width = 0, height = 0;
+};
+
 }  // namespace fwvr

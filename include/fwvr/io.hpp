@@ -79,6 +79,8 @@ FWVR_API HeaderInfo parse_npy_header(const std::string& bytes);
 
 // Image output. Writes to a temporary file and renames, so a failure leaves no partial file.
 FWVR_API void write_npy(const std::string& path, const Image& image);  // float32, shape (H, W)
+FWVR_API void write_npy(const std::string& path,
+                        const ImageRef& image);                        // the same without a copy on little-endian hosts
 FWVR_API void write_pfm(const std::string& path, const Image& image);  // grey PFM (bottom row first, per the format)
 // PNG windowed for display: [lo, hi] → [0, 255]; lo == hi means min/max of the image.
 FWVR_API void write_png(const std::string& path, const Image& image, double lo = 0.0, double hi = 0.0);

@@ -5,6 +5,7 @@
 //   fwvr::Image img = fvr.render(fwvr::View::degrees(90, 0), fvr.default_geometry());
 #include <array>
 #include <cstddef>
+#include <functional>
 #include <memory>
 #include <string>
 #include <utility>
@@ -122,6 +123,13 @@ struct FWVR_API FrameTimes {
   double tables_ms = 0, slice_ms = 0, ifft_ms = 0, crop_ms = 0, total_ms = 0;
 };
 
+// One-off costs of a plan besides the per-voxel work: building its OpenCL programs (from
+// PoCL's kernel cache when warm) and FFTW's plans (preprocessing and inverse FFTs so far;
+// measured plans come from the wisdom cache after the first run of a size).
+struct FWVR_API SetupTimes {
+  double programs_ms = 0, fft_plans_ms = 0;
+};
+
 // Each timing struct's stages by their JSON names ("weight_pad_ms", ...), in pipeline order
 // and ending with "total_ms": the one list every report (CLI --json, benchmarks) uses.
 using StageTimes = std::vector<std::pair<std::string, double>>;
@@ -132,6 +140,10 @@ struct FWVR_API RenderPlanInfo {
   int fft_size = 0;           // M: the slice grid is (M/2+1) × M half-plane, image period M·Δ
   double frequency_step = 0;  // δω in cycles per world unit
 };
+
+// Receives view `index` of a batch. render_many calls it once per view, in view order, one
+// call at a time, on a host thread of its own; what it throws stops the batch.
+using ViewSink = std::function<void(std::size_t index, const ImageRef& image, const FrameTimes& times)>;
 
 class FvrRenderer;
 namespace detail {
@@ -163,8 +175,22 @@ class FWVR_API FvrRenderer {
   // (tables; FFTW's transform) still run inside the call.
   ClEvent render_async(const View& view, const ImageGeometry& geometry, ClMem out, std::size_t offset = 0);
 
+  // Many views, pipelined: the device extracts view i+1's slice while a host thread runs
+  // view i's inverse FFT, crop and the sink, with two slice and two image buffers made
+  // once per call (none per view). Images equal render()'s for the same view and geometry.
+  // Views and geometry are checked before anything runs; a failure (a sink's included)
+  // stops the batch and is rethrown as Error naming the view, once the device is idle.
+  // FrameTimes per view: the stages as in render(); total_ms is their sum (the views overlap).
+  void render_many(const std::vector<View>& views, const ImageGeometry& geometry, const ViewSink& sink);
+  // The same into caller memory: `out` holds views.size() × H × W floats, view i from
+  // out + i·W·H (an (N, H, W) C-order array), written in place before `sink` (optional)
+  // sees view i.
+  void render_many(const std::vector<View>& views, const ImageGeometry& geometry, float* out,
+                   const ViewSink& sink = {});
+
   const SpectrumGeometry& spectrum() const;
   const PreprocessTimes& preprocess_times() const;
+  SetupTimes setup_times() const;
   const SpectrumOptions& options() const;
   FftBackend fft_backend() const;  // the backend in use (automatic resolved)
   RenderPlanInfo plan_info(const ImageGeometry& geometry) const;
