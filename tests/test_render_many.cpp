@@ -25,7 +25,7 @@ Volume phantom_volume(const char* spec) {
 // Views over the sphere, poles and the equator included, more than the two slots so that
 // both buffers are reused.
 std::vector<View> some_views() {
-  return {View::degrees(90, 0),  View::degrees(37, 123), View::degrees(0, 0),    View::degrees(180, 45),
+  return {View::degrees(90, 0),   View::degrees(37, 123), View::degrees(0, 0),   View::degrees(180, 45),
           View::degrees(61, 300), View::degrees(90, 90),  View::degrees(12.5, 7)};
 }
 

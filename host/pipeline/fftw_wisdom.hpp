@@ -17,7 +17,7 @@
 namespace fwvr::detail {
 
 enum class FftwPlanner { estimate, measure };
-FftwPlanner fftw_planner();  // from FWVR_FFTW_PLANNER (read once)
+FftwPlanner fftw_planner();                  // from FWVR_FFTW_PLANNER (read once)
 void set_fftw_planner(FftwPlanner planner);  // tests: overrides the environment
 
 // The cache directory ("" when neither XDG_CACHE_HOME nor HOME is set).

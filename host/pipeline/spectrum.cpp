@@ -17,7 +17,8 @@ std::string DeviceSpectrum::build_options() const {
   return o;
 }
 
-DeviceSpectrum build_device_spectrum(DeviceState& device, const Volume& volume, const SpectrumOptions& options) {
+DeviceSpectrum build_device_spectrum(DeviceState& device, const Volume& volume, const SpectrumOptions& options,
+                                     const std::function<void(const DeviceSpectrum&)>& planned) {
   const auto t_start = std::chrono::steady_clock::now();
   auto ms_since = [](std::chrono::steady_clock::time_point t0) {
     return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
@@ -38,6 +39,7 @@ DeviceSpectrum build_device_spectrum(DeviceState& device, const Volume& volume, 
   double oversampling = 1e9;
   for (int a = 0; a < 3; ++a) oversampling = std::min(oversampling, double(g.padded[a]) / double(g.box[a]));
   out.kernel = make_interp_kernel(options.interp, oversampling);
+  if (planned) planned(out);
 
   PlaneSpectra planes = weight_pad_planes(volume, g, out.kernel, options);
   out.times.weight_pad_ms = planes.ms;

@@ -2,6 +2,7 @@
 // The padded, deapodised, Hermitian half-spectrum of a volume, resident on the device.
 #include <array>
 #include <complex>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -94,6 +95,9 @@ double column_ffts(PlaneSpectra& planes, const SpectrumGeometry& g, std::array<i
 // Pads (volume centre at the world origin), applies the kernel's separable pre-weight,
 // runs the 3-D real-to-complex FFT (FFTW, host), turns it into the spectrum of the
 // centred volume, G(k) = Σ V e^{-2πi k·p/(P s)}, adds the halo and uploads it.
-DeviceSpectrum build_device_spectrum(DeviceState& device, const Volume& volume, const SpectrumOptions& options);
+// `planned` (optional) is called once the layout and kernel are known and before the
+// per-voxel work, e.g. to build the slice program meanwhile.
+DeviceSpectrum build_device_spectrum(DeviceState& device, const Volume& volume, const SpectrumOptions& options,
+                                     const std::function<void(const DeviceSpectrum&)>& planned = {});
 
 }  // namespace fwvr::detail

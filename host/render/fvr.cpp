@@ -45,12 +45,16 @@ FvrImpl::FvrImpl(Device& device, const Volume& volume, const SpectrumOptions& op
     : device_(device),
       state_(detail::state_of(device)),
       options_(options),
-      spectrum_(build_device_spectrum(state_, volume, options)),
-      programs_ms_([this] {
-        const auto t0 = Clock::now();
-        state_.program("slice_extract.cl", spectrum_.build_options());  // cached for the extractor
-        return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
-      }()),
+      spectrum_(build_device_spectrum(
+          state_, volume, options,
+          [this](const DeviceSpectrum& planned) {
+            program_build_ = std::async(std::launch::async, [this, build = planned.build_options()] {
+              const auto t0 = Clock::now();
+              state_.program("slice_extract.cl", build);
+              return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+            });
+          })),
+      programs_ms_(program_build_.get()),
       extractor_(state_, spectrum_),
       backend_(resolve_fft_backend(state_, fft)) {}
 

@@ -3,6 +3,7 @@
 // slice extraction, same inverse-FFT resources).
 #include <algorithm>
 #include <chrono>
+#include <future>
 #include <map>
 #include <memory>
 
@@ -45,8 +46,11 @@ class FvrImpl {
   Device device_;
   DeviceState& state_;
   SpectrumOptions options_;
+  // The slice program, built on a thread of its own while the spectrum is preprocessed
+  // (declared before spectrum_, which starts it; programs_ms_ waits for it).
+  std::future<double> program_build_;
   DeviceSpectrum spectrum_;
-  double programs_ms_;  // before extractor_: its program is built (and timed) first
+  double programs_ms_;  // that build's own time; before extractor_, which takes its kernel from the cache
   SliceExtractor extractor_;
   FftBackend backend_;
   int grid_multiple_ = 4;  // M is a multiple of this (require_grid_multiple)

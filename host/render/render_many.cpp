@@ -85,7 +85,7 @@ class Pipeline {
   detail::InverseFft2d* fft_ = nullptr;
   bool host_fft_ = false;
   std::array<cl_mem, 2> slices_{};
-  cl::Mem extra_slice_;             // the second slice buffer (the first is the renderer's own)
+  cl::Mem extra_slice_;                   // the second slice buffer (the first is the renderer's own)
   std::array<cl::Mem, 2> device_images_;  // device FFT: the cropped images on the device
   std::array<std::vector<float>, 2> host_images_;
   cl::Queue host_queue_;  // FFTW: the worker's maps, so they never wait behind the next kernel

@@ -64,8 +64,21 @@ void check_image(const ImageGeometry& image, double diag, const std::string& pix
 }
 
 void check_volume_values(const Volume& volume) {
+  // max |v| with NaN skipped (as std::max(peak, |v|) does), in 16 independent lanes so the
+  // compiler vectorises it.
+  constexpr std::size_t kLanes = 16;
+  float lane[kLanes] = {};
+  const float* v = volume.voxels.data();
+  const std::size_t n = volume.voxels.size();
+  std::size_t i = 0;
+  for (; i + kLanes <= n; i += kLanes)
+    for (std::size_t k = 0; k < kLanes; ++k) {
+      const float a = std::fabs(v[i + k]);
+      lane[k] = a > lane[k] ? a : lane[k];
+    }
   float peak = 0;
-  for (float v : volume.voxels) peak = std::max(peak, std::fabs(v));
+  for (; i < n; ++i) peak = std::max(peak, std::fabs(v[i]));
+  for (float l : lane) peak = std::max(peak, l);
   const double total = double(peak) * double(volume.count());
   if (!(total <= kMaxValueSum))
     fail(ErrorKind::Data, volume.source + ": voxel magnitude up to " + number(double(peak)) + " over " +

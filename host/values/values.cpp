@@ -26,6 +26,21 @@ void check_window(double lo, double hi, const std::string& what) {
   if (!(hi > lo)) fail(ErrorKind::Usage, "value mapping '" + what + "': window HI must be greater than LO");
 }
 
+// std::min_element's value (NaN skipped unless it comes first), in 16 independent lanes so
+// the compiler vectorises it: a pass over the volume at memory speed.
+float volume_min(const float* v, std::size_t n) {
+  constexpr std::size_t kLanes = 16;
+  float lane[kLanes];
+  for (float& l : lane) l = v[0];
+  std::size_t i = 0;
+  for (; i + kLanes <= n; i += kLanes)
+    for (std::size_t k = 0; k < kLanes; ++k) lane[k] = v[i + k] < lane[k] ? v[i + k] : lane[k];
+  float lo = v[0];
+  for (; i < n; ++i) lo = v[i] < lo ? v[i] : lo;
+  for (float l : lane) lo = l < lo ? l : lo;
+  return lo;
+}
+
 }  // namespace
 
 ValueMapping parse_value_mapping(const std::string& text) {
@@ -59,8 +74,7 @@ ValueMap apply_value_mapping(Volume& volume, const ValueMapping& mapping) {
   if (map == ValueMap::automatic) {
     map = ValueMap::none;
     if (!volume.voxels.empty()) {
-      const float lo = *std::min_element(volume.voxels.begin(), volume.voxels.end());
-      if (lo < -500.0f) map = ValueMap::hu_to_mu;
+      if (volume_min(volume.voxels.data(), volume.voxels.size()) < -500.0f) map = ValueMap::hu_to_mu;
     }
   }
   switch (map) {
