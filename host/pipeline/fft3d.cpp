@@ -23,6 +23,7 @@ namespace fwvr::detail {
 double column_ffts(PlaneSpectra& in, const SpectrumGeometry& g, std::array<int, 3> origin, void* mapped,
                    std::vector<float>& scales, double* plan_ms) {
   constexpr double kPi = 3.14159265358979323846;
+  constexpr long kPrefetchPlanes = 4;
   const auto t0 = std::chrono::steady_clock::now();
   const auto& axes = in.axes;
   const long px = axes[0].p_size, py = axes[1].p_size, pz = axes[2].p_size;
@@ -121,6 +122,14 @@ double column_ffts(PlaneSpectra& in, const SpectrumGeometry& g, std::array<int, 
         for (long k = 0; k < nz; ++k) {
           const std::complex<float>* plane = in.planes.get() + in.plane_complex * std::size_t(k);
           const long zk = to_z[std::size_t(k)];
+          // The gather reads short runs from planes ~0.4 MB apart, which the hardware
+          // prefetcher does not anticipate: ask for the runs of a few planes ahead (one
+          // request per cache line of 8 values).
+          if (k + kPrefetchPlanes < nz) {
+            const std::complex<float>* ahead = plane + in.plane_complex * std::size_t(kPrefetchPlanes);
+            for (long x = 0; x < sx; x += 8)
+              __builtin_prefetch(ahead + col_y[std::size_t(x)] * hx + col_x[std::size_t(x)]);
+          }
           for (long x = 0; x < sx; ++x)
             cols[std::size_t(x) * pz + zk] = plane[col_y[std::size_t(x)] * hx + col_x[std::size_t(x)]];
         }
