@@ -266,6 +266,31 @@ TEST_CASE("cli: render --views FILE -o DIR/ writes view_NNNN.npy in order and ti
   }
 }
 
+TEST_CASE("cli: render --views (pipelined) writes the bytes a single render writes; --json has batch and process",
+          "[cli][batch]") {
+  TempDir dir;
+  const std::string views = dir.file("views.txt");
+  write_file(views, "90 0\n30 40\n");
+  Result many = run_cli({"render", kPhantom, "--views", views, "-o", dir.file("out") + "/", "--json"});
+  INFO(many.describe());
+  REQUIRE(many.code == 0);
+  const std::string single = dir.file("single.npy");
+  Result one = run_cli({"render", kPhantom, "--theta", "30", "--phi", "40", "-o", single});
+  REQUIRE(one.code == 0);
+  // The same kernels and the same FFT plan: the same bytes.
+  CHECK(read_file(dir.file("out/view_0001.npy")) == read_file(single));
+  nlohmann::json j;
+  REQUIRE_NOTHROW(j = nlohmann::json::parse(many.out));
+  CHECK(j["batch"]["views"] == 2);
+  CHECK(j["batch"]["pipelined"] == true);
+  for (const char* phase : {"options", "device_open", "volume_load", "preprocess", "frames_and_output"}) {
+    INFO(phase);
+    CHECK(j["process"]["phases_ms"][phase].get<double>() >= 0);
+  }
+  CHECK(j["process"]["detail_ms"].contains("programs"));
+  CHECK(j["process"]["since_main_ms"].get<double>() > 0);
+}
+
 // ---------------------------------------------------------------------------------------
 // Bad input data or file: exit 3.
 
