@@ -1,8 +1,10 @@
 #include "fwvr/validation.hpp"
 
 #include <algorithm>
+#include <bit>
 #include <charconv>
 #include <cmath>
+#include <cstdint>
 
 namespace fwvr::validation {
 
@@ -64,21 +66,18 @@ void check_image(const ImageGeometry& image, double diag, const std::string& pix
 }
 
 void check_volume_values(const Volume& volume) {
-  // max |v| with NaN skipped (as std::max(peak, |v|) does), in 16 independent lanes so the
-  // compiler vectorises it.
-  constexpr std::size_t kLanes = 16;
-  float lane[kLanes] = {};
-  const float* v = volume.voxels.data();
+  // max |v| with NaN skipped (as std::max(peak, |v|) does), on the bits: for non-negative
+  // floats the integer order is the float order, and NaNs (above the infinity's bits)
+  // count as 0. An exact, order-free reduction that vectorises at memory speed.
+  const auto* bits = reinterpret_cast<const std::uint32_t*>(volume.voxels.data());
   const std::size_t n = volume.voxels.size();
-  std::size_t i = 0;
-  for (; i + kLanes <= n; i += kLanes)
-    for (std::size_t k = 0; k < kLanes; ++k) {
-      const float a = std::fabs(v[i + k]);
-      lane[k] = a > lane[k] ? a : lane[k];
-    }
-  float peak = 0;
-  for (; i < n; ++i) peak = std::max(peak, std::fabs(v[i]));
-  for (float l : lane) peak = std::max(peak, l);
+  std::uint32_t top = 0;
+#pragma omp simd reduction(max : top)
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::uint32_t a = bits[i] & 0x7fffffffu;
+    top = std::max(top, a > 0x7f800000u ? 0u : a);
+  }
+  const float peak = std::bit_cast<float>(top);
   const double total = double(peak) * double(volume.count());
   if (!(total <= kMaxValueSum))
     fail(ErrorKind::Data, volume.source + ": voxel magnitude up to " + number(double(peak)) + " over " +

@@ -26,18 +26,13 @@ void check_window(double lo, double hi, const std::string& what) {
   if (!(hi > lo)) fail(ErrorKind::Usage, "value mapping '" + what + "': window HI must be greater than LO");
 }
 
-// std::min_element's value (NaN skipped unless it comes first), in 16 independent lanes so
-// the compiler vectorises it: a pass over the volume at memory speed.
+// std::min_element's value: NaN if the first value is NaN, else the least of the others
+// with NaNs skipped; an order-free reduction that vectorises at memory speed.
 float volume_min(const float* v, std::size_t n) {
-  constexpr std::size_t kLanes = 16;
-  float lane[kLanes];
-  for (float& l : lane) l = v[0];
-  std::size_t i = 0;
-  for (; i + kLanes <= n; i += kLanes)
-    for (std::size_t k = 0; k < kLanes; ++k) lane[k] = v[i + k] < lane[k] ? v[i + k] : lane[k];
+  if (std::isnan(v[0])) return v[0];
   float lo = v[0];
-  for (; i < n; ++i) lo = v[i] < lo ? v[i] : lo;
-  for (float l : lane) lo = l < lo ? l : lo;
+#pragma omp simd reduction(min : lo)
+  for (std::size_t i = 0; i < n; ++i) lo = v[i] < lo ? v[i] : lo;  // a NaN compares false: skipped
   return lo;
 }
 
