@@ -42,7 +42,8 @@ void advise_huge_pages(void* start, std::size_t bytes) {
 
 }  // namespace
 
-DeviceSpectrum build_device_spectrum(DeviceState& device, const Volume& volume, const SpectrumOptions& options) {
+DeviceSpectrum build_device_spectrum(DeviceState& device, const Volume& volume, const SpectrumOptions& options,
+                                     const std::function<void(const DeviceSpectrum&)>& planned) {
   const auto t_start = std::chrono::steady_clock::now();
   auto ms_since = [](std::chrono::steady_clock::time_point t0) {
     return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
@@ -63,9 +64,11 @@ DeviceSpectrum build_device_spectrum(DeviceState& device, const Volume& volume, 
   double oversampling = 1e9;
   for (int a = 0; a < 3; ++a) oversampling = std::min(oversampling, double(g.padded[a]) / double(g.box[a]));
   out.kernel = make_interp_kernel(options.interp, oversampling);
+  if (planned) planned(out);
 
   PlaneSpectra planes = weight_pad_planes(volume, g, out.kernel, options);
   out.times.weight_pad_ms = planes.ms;
+  out.fft_plan_ms = planes.plan_ms;
 
   const std::size_t stored_bytes = g.spectrum_bytes();
   out.buffer = create_buffer(device, CL_MEM_READ_ONLY | CL_MEM_ALLOC_HOST_PTR, stored_bytes, "spectrum");
@@ -75,7 +78,7 @@ DeviceSpectrum build_device_spectrum(DeviceState& device, const Volume& volume, 
   cl::check(err, "clEnqueueMapBuffer(spectrum)");
   if (device.info.is_cpu) advise_huge_pages(mapped, stored_bytes);
   std::vector<float> scales;
-  out.times.fft3d_ms = column_ffts(planes, g, out.origin(), mapped, scales);
+  out.times.fft3d_ms = column_ffts(planes, g, out.origin(), mapped, scales, &out.fft_plan_ms);
 
   auto t0 = std::chrono::steady_clock::now();
   cl::Event unmap_done;

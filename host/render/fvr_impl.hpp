@@ -3,6 +3,7 @@
 // slice extraction, same inverse-FFT resources).
 #include <algorithm>
 #include <chrono>
+#include <future>
 #include <map>
 #include <memory>
 
@@ -18,6 +19,7 @@ void validate_view(const View& v);
 // Error(Data) when an image holds NaN or Inf (e.g. a spectrum that overflowed), naming the
 // method and the view, so no non-finite image is ever returned or written.
 void require_finite(const Image& image, const char* method, const View& view);
+void require_finite(const float* pixels, std::size_t count, const char* method, const View& view);
 
 class FvrImpl {
  public:
@@ -44,11 +46,16 @@ class FvrImpl {
   Device device_;
   DeviceState& state_;
   SpectrumOptions options_;
+  // The slice program, built on a thread of its own while the spectrum is preprocessed
+  // (declared before spectrum_, which starts it; programs_ms_ waits for it).
+  std::future<double> program_build_;
   DeviceSpectrum spectrum_;
+  double programs_ms_;  // that build's own time; before extractor_, which takes its kernel from the cache
   SliceExtractor extractor_;
   FftBackend backend_;
   int grid_multiple_ = 4;  // M is a multiple of this (require_grid_multiple)
   std::map<int, SizeResources> sizes_;
+  double inverse_plan_ms_ = 0;
 };
 
 }  // namespace fwvr::detail

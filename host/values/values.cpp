@@ -26,6 +26,16 @@ void check_window(double lo, double hi, const std::string& what) {
   if (!(hi > lo)) fail(ErrorKind::Usage, "value mapping '" + what + "': window HI must be greater than LO");
 }
 
+// std::min_element's value: NaN if the first value is NaN, else the least of the others
+// with NaNs skipped; an order-free reduction that vectorises at memory speed.
+float volume_min(const float* v, std::size_t n) {
+  if (std::isnan(v[0])) return v[0];
+  float lo = v[0];
+#pragma omp simd reduction(min : lo)
+  for (std::size_t i = 0; i < n; ++i) lo = v[i] < lo ? v[i] : lo;  // a NaN compares false: skipped
+  return lo;
+}
+
 }  // namespace
 
 ValueMapping parse_value_mapping(const std::string& text) {
@@ -59,8 +69,7 @@ ValueMap apply_value_mapping(Volume& volume, const ValueMapping& mapping) {
   if (map == ValueMap::automatic) {
     map = ValueMap::none;
     if (!volume.voxels.empty()) {
-      const float lo = *std::min_element(volume.voxels.begin(), volume.voxels.end());
-      if (lo < -500.0f) map = ValueMap::hu_to_mu;
+      if (volume_min(volume.voxels.data(), volume.voxels.size()) < -500.0f) map = ValueMap::hu_to_mu;
     }
   }
   switch (map) {
