@@ -27,9 +27,11 @@ int slice_grid_size(const SpectrumGeometry& spectrum, const ImageGeometry& image
 SliceExtractor::SliceExtractor(DeviceState& device, const DeviceSpectrum& spectrum)
     : device_(device),
       spectrum_(spectrum),
-      kernel_(device.kernel("slice_extract.cl",
-                            spectrum.build_options() + " -DPOINTS_PER_ITEM=" + std::to_string(kSlicePointsPerItem),
-                            "extract_slice")) {}
+      kernel_(device.kernel("slice_extract.cl", build_options(spectrum), "extract_slice")) {}
+
+std::string SliceExtractor::build_options(const DeviceSpectrum& spectrum) {
+  return spectrum.build_options() + " -DPOINTS_PER_ITEM=" + std::to_string(kSlicePointsPerItem);
+}
 
 void SliceExtractor::ensure_tables(int size) {
   if (size == table_size_) return;

@@ -6,6 +6,7 @@
 
 #include <complex>
 #include <cstdint>
+#include <string>
 #include <vector>
 
 #include "cl/cl_handles.hpp"
@@ -53,6 +54,9 @@ constexpr int kSlicePointsPerItem = 4;
 class SliceExtractor {
  public:
   SliceExtractor(DeviceState& device, const DeviceSpectrum& spectrum);
+  // The program's build options for `spectrum`: one place, so a program built ahead of the
+  // extractor (FvrImpl builds it during preprocessing) is the one the extractor finds cached.
+  static std::string build_options(const DeviceSpectrum& spectrum);
   // Fills `out` ((M/2+1)·M float2). Returns the kernel time in ms (profiling event).
   double extract(const View& view, const SliceGrid& grid, cl_mem out);
   // The same without waiting: the kernel's event (tables are written before it, in order).

@@ -48,7 +48,7 @@ FvrImpl::FvrImpl(Device& device, const Volume& volume, const SpectrumOptions& op
       spectrum_(build_device_spectrum(
           state_, volume, options,
           [this](const DeviceSpectrum& planned) {
-            program_build_ = std::async(std::launch::async, [this, build = planned.build_options()] {
+            program_build_ = std::async(std::launch::async, [this, build = SliceExtractor::build_options(planned)] {
               const auto t0 = Clock::now();
               state_.program("slice_extract.cl", build);
               return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
