@@ -77,7 +77,10 @@ TEST_CASE("axis-aligned views of the real CT heads equal voxel sums", "[fvr][ct]
     }
     SECTION(std::string(name) + ": θ = 90°, φ = 0 equals sx·Σ_x V, band-limited along z") {
       const double dz = v.spacing[2], delta = v.spacing[1];
-      const int height = int(std::ceil(nz * dz / delta)) | 1;  // odd: row (H−1)/2 is z = 0
+      // Odd (row (H−1)/2 is z = 0), and every row inside the box's extent nz·dz: beyond it
+      // the image is 0 by construction (no ray meets the volume) while the band-limited
+      // interpolant below would still ring.
+      const int height = 2 * int(std::floor(nz * dz / (2 * delta) + 1e-9)) + 1;
       ImageGeometry g{int(ny), height, delta};
       Image img = fvr.render(View::degrees(90, 0), g);
       // x-sums S[k][j], then the band-limited interpolation along z on the slice grid:

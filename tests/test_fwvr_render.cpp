@@ -28,9 +28,13 @@ TEST_CASE("FWVR level 0 equals FVR and the image integral is the same at every l
   REQUIRE(parse_phantom_spec("phantom:shepp-logan:48", phantom, volume));
   for (const char* wavelet : {"bspline4", "haar", "db4", "bior4.4", "ortho-spline2"}) {
     for (bool pyramidal : {false, true}) {
-      FwvrRenderer fwvr(test::device(), volume, {}, WaveletOptions{wavelet, 2, pyramidal});
       // The whole period of the inverse FFT (W = H = M): a coarse level blurs the image
-      // beyond any smaller crop, and only the full period keeps the integral exactly.
+      // beyond any smaller crop, and only the full period keeps the integral exactly. That
+      // is a property of the spectrum's DC bin, so the images keep what lies outside the
+      // volume's shadow (the mask would clear the leakage there).
+      SpectrumOptions unmasked;
+      unmasked.mask_shadow = false;
+      FwvrRenderer fwvr(test::device(), volume, unmasked, WaveletOptions{wavelet, 2, pyramidal});
       auto g = fwvr.default_geometry();
       g.width = g.height = fwvr.slice_size(g);
       REQUIRE(fwvr.slice_size(g) == g.width);

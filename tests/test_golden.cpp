@@ -89,5 +89,5 @@ TEST_CASE("images are unchanged against the recorded golden cases", "[golden][cl
     }
     ++checked;
   }
-  CHECK(checked == 18);
+  CHECK(checked == 20);
 }

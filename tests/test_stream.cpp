@@ -87,11 +87,13 @@ TEST_CASE("stream: every message round-trips through encode and decode", "[strea
   h.chunk_count = 3;
   h.source = Source::direct;
   h.wavelet = "bspline4";
+  h.box = {40.0, 36.0, 66.0};
   Bytes hb = encode(h);
-  CHECK(hb.size() == 90);
+  CHECK(hb.size() == 114);
   StreamHeader h2 = decode_header(hb);
   CHECK((h2.id == 9 && h2.levels == 2 && h2.slice_size == 72 && h2.quant_block == 8 && h2.chunk_count == 3));
   CHECK((h2.geometry.width == 60 && h2.geometry.height == 50 && h2.geometry.pixel == 1.25 && h2.wavelet == "bspline4"));
+  CHECK(h2.box == h.box);
 
   CHECK(decode_end(encode(End{9, 3})).chunk_count == 3);
   CHECK(decode_error(encode(ErrorMessage{9, "no such view"})).text == "no such view");

@@ -63,7 +63,9 @@ class Process {
 TEST_CASE("stream cli: fwvr serve on port 0 + fwvr client write every level and a log; SIGTERM stops the server",
           "[stream][cli]") {
   iotest::TempDir dir;
-  Process server({"serve", "phantom:gaussians:32", "--port", "0", "--levels", "2"}, dir, "server");
+  // The library's default kernel and padding, as the fixture below (the CLI would plan them).
+  Process server({"serve", "phantom:gaussians:32", "--port", "0", "--levels", "2", "--interp", "es4", "--pad", "0.2"},
+                 dir, "server");
   int port = 0;
   const std::regex listening("listening on 127\\.0\\.0\\.1:([0-9]+)");
   for (int i = 0; i < 3000 && port == 0; ++i) {  // up to 30 s (a cold PoCL kernel cache)
@@ -84,7 +86,7 @@ TEST_CASE("stream cli: fwvr serve on port 0 + fwvr client write every level and 
   REQUIRE(code == 0);
 
   // Every level's image, equal to the library's local FWVR image of that level.
-  auto& f = streamtest::fixture();  // the same volume, wavelet and M as the server's defaults
+  auto& f = streamtest::fixture();  // the same volume, wavelet, M and kernel as the server's
   f.renderer.start(fwvr::View::degrees(30, 40), f.geometry);
   for (int level = 2; level >= 0; --level) {
     const std::string base = prefix + "_level" + std::to_string(level);

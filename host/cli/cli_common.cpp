@@ -5,6 +5,7 @@
 #include <sstream>
 #include <vector>
 
+#include "cli/api_flags.hpp"
 #include "fwvr/error.hpp"
 #include "fwvr/phantom.hpp"
 #include "fwvr/validation.hpp"
@@ -94,6 +95,7 @@ void check_plan(const Volume& header, const PlanRequest& request) {
                           ErrorKind::Usage);
   if (!request.device) return;
   SpectrumOptions options = settings.spectrum();
+  if (options.plan_pad) options.pad = 0;  // the least the planner may choose; it checks its choice
   if (options.crop) {
     // The crop box needs the voxels; until they are read only the volume itself is known.
     const validation::HostMemory host = validation::available_host_memory();
@@ -156,9 +158,14 @@ void RenderSettings::add(CLI::App& app) {
 }
 
 void RenderSettings::add_common(CLI::App& app) {
-  app.add_option("--interp", interp, "spectrum interpolation: nearest, trilinear, keys, bspline3, es4, es6, es8")
+  app.add_option("--tol", tol,
+                 "target relative L2 error of the image: the planner picks kernel, padding per axis and ES beta "
+                 "(--interp/--pad, when given, override it)")
       ->capture_default_str();
-  app.add_option("--pad", pad, "zero-padding fraction per axis (paper: 0.2)")->capture_default_str();
+  app.add_option("--interp", interp,
+                 "spectrum interpolation: nearest, trilinear, keys, bspline3, es4, es6, es8 (default: planned "
+                 "for --tol)");
+  app.add_option("--pad", pad, "zero-padding fraction per axis (paper: 0.2; default: planned for --tol)");
   app.add_option("--size", size, "image size W or WxH (default: the volume's diagonal over the pixel size)");
   app.add_option("--pixel", pixel, "pixel spacing Δ in world units (default: the smallest voxel spacing)");
   app.add_option("--fft", fft, "inverse FFT backend: auto, clfft, fftw")->capture_default_str();
@@ -190,9 +197,16 @@ WaveletOptions RenderSettings::wavelet_options() const {
 
 SpectrumOptions RenderSettings::spectrum() const {
   SpectrumOptions s;
-  if (!(pad >= 0.0) || pad > 4.0) fail(ErrorKind::Usage, "--pad " + std::to_string(pad) + ": must be between 0 and 4");
-  s.pad = pad;
-  s.interp = parse_interp(interp);
+  if (pad && (!(*pad >= 0.0) || *pad > 4.0))
+    fail(ErrorKind::Usage, "--pad " + std::to_string(*pad) + ": must be between 0 and 4");
+  const double eps = tol.value_or(1e-3);
+  if (!(eps > 0.0 && eps < 1.0)) fail(ErrorKind::Usage, "--tol " + validation::number(eps) + ": must be > 0 and < 1");
+  s.pad = pad.value_or(s.pad);
+  s.plan_pad = !pad;
+  if (!interp.empty()) s.interp = parse_interp(interp);
+  s.plan_interp = interp.empty();
+  s.tolerance = eps;
+  s.expected_views = std::max(1.0, views_hint);
   s.deapodize = !no_deapodize;
   s.prefilter = !no_prefilter;
   s.precision = parse_precision(precision);
@@ -238,7 +252,48 @@ FwvrSession::FwvrSession(const VolumeOptions& volume, const RenderSettings& sett
         const PlanRequest plan{&settings, &device.info()};
         return load_volume(volume, &plan);
       }()),
-      renderer(device, loaded.volume, spectrum, wavelet, fft) {}
+      renderer(
+          device, loaded.volume,
+          [&] {
+            plan_accuracy_for(loaded.volume, spectrum, ImageGeometry{}, device.info(), settings.tol.has_value());
+            return spectrum;  // as planned for --tol
+          }(),
+          wavelet, fft) {}
+
+AccuracyPlan plan_accuracy_for(const Volume& volume, SpectrumOptions& options, const ImageGeometry& image,
+                               const DeviceInfo& device, bool tolerance_given) {
+  AccuracyPlan plan = plan_accuracy(volume, options, image, device);
+  if (!plan.problem.empty() && !tolerance_given && !options.plan_interp && options.plan_pad) {
+    // A kernel chosen by hand that cannot reach the default tolerance keeps the default
+    // padding: the user asked for that kernel, not for an accuracy.
+    SpectrumOptions fixed = options;
+    fixed.plan_pad = false;
+    plan = plan_accuracy(volume, fixed, image, device);
+  }
+  if (!plan.problem.empty()) fail(plan.problem_kind, volume.source + ": " + in_cli_terms(plan.problem));
+  options = plan.options;
+  return plan;
+}
+
+nlohmann::json to_json(const AccuracyPlan& p) {
+  return {{"tolerance", p.tolerance},
+          {"planned", {{"interp", p.planned_interp}, {"pad", p.planned_pad}}},
+          {"interp", interp_name(p.options.interp)},
+          {"deapodize", p.options.deapodize},
+          {"pad_axes", p.options.pad_axes},
+          {"padded", p.padded},
+          {"oversampling", p.oversampling},
+          {"es_beta", p.es_beta},
+          {"predicted_error", p.predicted_error},
+          {"kernel_error", p.kernel_error},
+          {"axis_error", p.axis_error},
+          {"rounding_error", p.rounding_error},
+          {"meets", p.meets},
+          {"views", p.views},
+          {"predicted_frame_ms", p.frame_ms},
+          {"predicted_preprocess_ms", p.preprocess_ms},
+          {"slice_size", p.slice_size}};
+}
 
 nlohmann::json to_json(const LoadedVolume& loaded) {
   const Volume& v = loaded.volume;

@@ -6,6 +6,7 @@
 #include <optional>
 #include <string>
 
+#include "fwvr/accuracy.hpp"
 #include "fwvr/device.hpp"
 #include "fwvr/fwvr.hpp"
 #include "fwvr/io.hpp"
@@ -66,8 +67,13 @@ struct RenderSettings {
   bool pyramidal = false;
   double step = 0;     // --method raycast: world units per sample (0: half the smallest spacing)
   bool cubic = false;  // --method raycast: Catmull-Rom sampling
-  std::string interp = "es4";
-  double pad = 0.2;
+  // Unset unless given: the accuracy planner then chooses the kernel / the padding for --tol.
+  std::string interp;
+  std::optional<double> pad;
+  // --tol: target relative L2 error (1e-3 unless given). Only a given one is refused when it
+  // cannot be met; with a given --interp the default falls back to --pad 0.2.
+  std::optional<double> tol;
+  double views_hint = 1;              // expected views per preprocessing (the command sets it)
   std::string precision = "float32";  // --precision float32|int16
   std::string crop = "off";           // --crop auto|off
   bool no_deapodize = false;
@@ -80,11 +86,18 @@ struct RenderSettings {
   // --interp, --pad, --size, --pixel, --fft, --device: shared by every command that renders.
   void add_common(CLI::App& app);
   void add_spectrum(CLI::App& app);  // --precision, --crop (also used by fwvr info)
+  // The options as given: plan_interp / plan_pad where --interp / --pad are not.
   SpectrumOptions spectrum() const;
   WaveletOptions wavelet_options() const;
   void add_wavelet(CLI::App& app);  // --wavelet, --levels, --pyramidal
   ImageGeometry geometry(const ImageGeometry& fallback) const;
 };
+
+// The accuracy plan for the loaded volume (fwvr::plan_accuracy); a tolerance that cannot be
+// met is refused here, before the spectrum is allocated. `options` becomes the plan's.
+AccuracyPlan plan_accuracy_for(const Volume& volume, SpectrumOptions& options, const ImageGeometry& image,
+                               const DeviceInfo& device, bool tolerance_given = true);
+nlohmann::json to_json(const AccuracyPlan& plan);
 
 nlohmann::json to_json(const DeviceInfo& info);
 nlohmann::json to_json(const LoadedVolume& loaded);  // source, dims, spacing, type, value map, load ms

@@ -5,6 +5,7 @@
 
 #include "cli/cli_common.hpp"
 #include "cli/commands.hpp"
+#include "fwvr/error.hpp"
 #include "fwvr/metrics.hpp"
 #include "fwvr/phantom.hpp"
 
@@ -15,11 +16,26 @@ struct DemoCommand {
   std::string output = "demo-out";
   std::string data = "../shared/data";
   std::string device;
+  double tol = 1e-3;
 };
+
+// The options the planner chooses for `volume` at --tol over the demo's views, printed.
+SpectrumOptions planned(const DemoCommand& c, const Volume& volume, const Device& device, std::size_t views) {
+  SpectrumOptions o;
+  o.tolerance = c.tol;
+  o.plan_interp = o.plan_pad = true;
+  o.expected_views = double(views);
+  AccuracyPlan plan = plan_accuracy_for(volume, o, ImageGeometry{}, device.info());
+  std::cout << volume.source << ": --tol " << c.tol << " plans " << interp_name(o.interp) << ", padded "
+            << plan.padded[0] << "x" << plan.padded[1] << "x" << plan.padded[2] << ", predicted rel. L2 "
+            << plan.predicted_error << "\n";
+  return o;
+}
 
 int run_demo(const DemoCommand& c) {
   namespace fs = std::filesystem;
   fs::create_directories(c.output);
+  if (!(c.tol > 0 && c.tol < 1)) fail(ErrorKind::Usage, "--tol " + std::to_string(c.tol) + ": must be > 0 and < 1");
   Device device = Device::open(c.device);
   std::cout << "device: " << device.info().platform << " / " << device.info().name << "\n";
   const std::pair<double, double> views[] = {{90, 0}, {90, 90}, {0, 0}, {60, 30}};
@@ -31,7 +47,7 @@ int run_demo(const DemoCommand& c) {
     Phantom phantom;
     Volume volume;
     parse_phantom_spec(spec, phantom, volume);
-    FvrRenderer fvr(device, volume, {});
+    FvrRenderer fvr(device, volume, planned(c, volume, device, std::size(views)));
     auto geometry = fvr.default_geometry();
     for (auto [t, p] : views) {
       FrameTimes times;
@@ -57,7 +73,7 @@ int run_demo(const DemoCommand& c) {
     VolumeOptions vo;
     vo.spec = path.string();
     auto loaded = load_volume(vo);
-    FvrRenderer head_fvr(device, loaded.volume, {});
+    FvrRenderer head_fvr(device, loaded.volume, planned(c, loaded.volume, device, std::size(views)));
     auto g = head_fvr.default_geometry();
     std::cout << head << ": preprocessing " << head_fvr.preprocess_times().total_ms << " ms\n";
     for (auto [t, p] : views) {
@@ -81,6 +97,8 @@ void add_demo_command(CLI::App& root, Action& run) {
   cmd->add_option("-o,--output", c->output, "output directory")->capture_default_str();
   cmd->add_option("--data", c->data, "directory with the CT heads")->capture_default_str();
   cmd->add_option("--device", c->device, "OpenCL device: index or name substring");
+  cmd->add_option("--tol", c->tol, "target relative L2 error (the planner picks kernel and padding)")
+      ->capture_default_str();
   cmd->callback([&run, c] { run = [c] { return run_demo(*c); }; });
 }
 

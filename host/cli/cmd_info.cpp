@@ -4,6 +4,8 @@
 #include "cli/api_flags.hpp"
 #include "cli/cli_common.hpp"
 #include "cli/commands.hpp"
+#include "fwvr/error.hpp"
+#include "fwvr/validation.hpp"
 
 namespace fwvr::cli {
 
@@ -23,19 +25,28 @@ void add_info_command(CLI::App& root, Action& run) {
   vol->add(*cmd);
   cmd->add_flag("--stats", *stats,
                 "also read the voxels and print their value range (otherwise only the header is read)");
-  cmd->add_option("--interp", settings->interp, "kernel the plan is for")->capture_default_str();
-  cmd->add_option("--pad", settings->pad, "zero-padding fraction")->capture_default_str();
+  auto tol = std::make_shared<std::optional<double>>();
+  cmd->add_option("--tol", *tol,
+                  "plan for this relative L2 error (reads the voxels): kernel, padding per axis, predicted error "
+                  "and times");
+  cmd->add_option("--views", settings->views_hint, "views expected per preprocessing (the plan amortises it)");
+  cmd->add_option("--interp", settings->interp, "kernel the plan is for (default es4, or planned with --tol)");
+  cmd->add_option("--pad", settings->pad, "zero-padding fraction (default 0.2, or planned with --tol)");
   settings->add_spectrum(*cmd);
   cmd->add_option("--size", settings->size, "image size W or WxH the plan is for (default: the volume's diagonal)");
   cmd->add_option("--device", settings->device, "OpenCL device whose limits the plan is checked against");
   cmd->add_flag("--json", *json, "print one JSON object");
-  cmd->callback([&run, vol, settings, json, stats] {
-    run = [vol, settings, json, stats] {
-      // The header alone unless --stats (or --crop auto, whose box needs the voxels): info
-      // on a volume too large to load still answers, from the header.
+  cmd->callback([&run, vol, settings, json, stats, tol] {
+    run = [vol, settings, json, stats, tol] {
+      // The header alone unless --stats, --tol (the plan weighs the voxels) or --crop auto
+      // (whose box needs them): info on a volume too large to load still answers.
+      if (*tol) settings->tol = *tol;
+      if (!(settings->views_hint >= 1))
+        fail(ErrorKind::Usage, "--views " + validation::number(settings->views_hint) + ": must be >= 1");
       SpectrumOptions options = settings->spectrum();
+      if (!*tol) options.plan_interp = options.plan_pad = false;  // the given (or default) setting
       LoadedVolume loaded;
-      if (*stats || options.crop)
+      if (*stats || options.crop || *tol)
         loaded = load_volume(*vol);
       else
         loaded.volume = probe_volume(*vol), loaded.value_map = "(not read; --stats)";
@@ -50,6 +61,12 @@ void add_info_command(CLI::App& root, Action& run) {
       ImageGeometry image = settings->geometry(default_image_geometry(v.dims, v.spacing));
       check_plan(v, {settings.get(), nullptr});  // the image geometry: --size/--pixel within limits
       Device device = Device::open(settings->device);
+      nlohmann::json accuracy = nullptr;
+      if (*tol) {
+        AccuracyPlan a = plan_accuracy_for(v, options, image, device.info());
+        accuracy = to_json(a);
+        geometry = plan_spectrum(v, options);
+      }
       MemoryPlan plan = plan_memory(v, options, image, device.info());
       nlohmann::json mp = {
           {"voxels", plan.voxels},
@@ -83,6 +100,7 @@ void add_info_command(CLI::App& root, Action& run) {
                             {"min", lo},
                             {"max", hi},
                             {"memory_plan", mp},
+                            {"accuracy_plan", accuracy},
                             {"spectrum", to_json(geometry)}};
       if (*json) {
         std::cout << out.dump(2) << "\n";
@@ -100,9 +118,26 @@ void add_info_command(CLI::App& root, Action& run) {
         std::cout << "crop box    " << geometry.box[0] << " x " << geometry.box[1] << " x " << geometry.box[2]
                   << " at voxel (" << geometry.box_offset[0] << ", " << geometry.box_offset[1] << ", "
                   << geometry.box_offset[2] << ")\n";
+      if (*tol) {
+        const auto& a = accuracy;
+        std::cout << "accuracy    --tol " << a["tolerance"].get<double>() << ": " << a["interp"].get<std::string>()
+                  << (a["interp"].get<std::string>().rfind("es", 0) == 0
+                          ? " (beta " + validation::number(a["es_beta"].get<double>()) + ")"
+                          : std::string())
+                  << ", oversampling " << a["oversampling"][0].get<double>() << " / "
+                  << a["oversampling"][1].get<double>() << " / " << a["oversampling"][2].get<double>()
+                  << (a["planned"]["interp"].get<bool>() || a["planned"]["pad"].get<bool>() ? " (planned)" : " (given)")
+                  << "\n"
+                  << "  predicted rel. L2 " << a["predicted_error"].get<double>() << " (kernel "
+                  << a["kernel_error"].get<double>() << ", rounding " << a["rounding_error"].get<double>() << ")"
+                  << (a["meets"].get<bool>() ? "" : ": above the tolerance") << "\n"
+                  << "  predicted times   frame " << a["predicted_frame_ms"].get<double>() << " ms, preprocessing "
+                  << a["predicted_preprocess_ms"].get<double>() << " ms (over " << a["views"].get<double>()
+                  << " views)\n";
+      }
       std::cout << "padded FFT  " << geometry.padded[0] << " x " << geometry.padded[1] << " x " << geometry.padded[2]
-                << " (pad " << settings->pad << ", " << settings->interp << ", " << precision_name(options.precision)
-                << ")\n"
+                << " (pad " << options.pad << ", " << interp_name(options.interp) << ", "
+                << precision_name(options.precision) << ")\n"
                 << "memory plan (image " << image.width << " x " << image.height
                 << ", slice grid M = " << plan.slice_size << ")\n"
                 << "  spectrum    " << mib(plan.spectrum_device) << " resident (float32 " << mib(plan.spectrum_float32)

@@ -272,6 +272,8 @@ int run_interp_render(const RenderSettings& settings, const InterpSettings& inte
   SpectrumOptions spectrum = settings.spectrum();
   WaveletOptions wavelet = settings.wavelet_options();
   ViewScheme scheme = parse_view_scheme(interp.scheme);
+  const AccuracyPlan accuracy =
+      plan_accuracy_for(loaded.volume, spectrum, ImageGeometry{}, device.info(), settings.tol.has_value());
   FwvrRenderer renderer(device, loaded.volume, spectrum, wavelet, parse_fft_backend(settings.fft));
   if (settings.level != 0 && settings.level != renderer.levels())
     fail(ErrorKind::Usage,
@@ -302,6 +304,7 @@ int run_interp_render(const RenderSettings& settings, const InterpSettings& inte
       {"image", to_json(geometry)},
       {"stack", stack_json(stack)},
       {"device", to_json(device.info())},
+      {"accuracy_plan", to_json(accuracy)},
       {"preprocess", to_json(renderer.fvr().preprocess_times())},
       {"frames", frames}};
   if (!timings_path.empty()) {

@@ -116,7 +116,9 @@ int run_render(const RenderCommand& c) {
     if (ext != ".npy" && ext != ".pfm" && ext != ".png")
       fail(ErrorKind::Usage, "-o " + c.output + ": unknown image extension (use .npy, .pfm or .png)");
   }
-  SpectrumOptions spectrum_options = c.settings.spectrum();
+  RenderSettings settings = c.settings;
+  settings.views_hint = double(views.size());
+  SpectrumOptions spectrum_options = settings.spectrum();
   FftBackend fft = parse_fft_backend(c.settings.fft);
 
   const bool wavelet = c.settings.method == "fwvr";
@@ -138,6 +140,10 @@ int run_render(const RenderCommand& c) {
                              many ? (std::filesystem::path(c.output) / "timings.json").string() : std::string(),
                              outputs);
   }
+  const AccuracyPlan accuracy =
+      plan_accuracy_for(loaded.volume, spectrum_options,
+                        c.settings.geometry(default_image_geometry(loaded.volume.dims, loaded.volume.spacing)),
+                        device.info(), c.settings.tol.has_value());
   std::unique_ptr<FvrRenderer> fvr_owner;
   std::unique_ptr<FwvrRenderer> fwvr;
   if (wavelet)
@@ -180,6 +186,8 @@ int run_render(const RenderCommand& c) {
                            {"settings",
                             {{"interp", interp_name(spectrum_options.interp)},
                              {"pad", spectrum_options.pad},
+                             {"pad_axes", spectrum_options.pad_axes},
+                             {"es_beta", renderer.spectrum().es_beta},
                              {"deapodize", spectrum_options.deapodize},
                              {"prefilter", spectrum_options.prefilter},
                              {"fft", fft_backend_name(renderer.fft_backend())}}},
@@ -196,6 +204,7 @@ int run_render(const RenderCommand& c) {
                              {"fft_size", renderer.plan_info(geometry).fft_size}}},
                            {"device", to_json(device.info())},
                            {"spectrum", to_json(renderer.spectrum())},
+                           {"accuracy_plan", to_json(accuracy)},
                            {"preprocess", to_json(renderer.preprocess_times())},
                            {"frames", frames}};
   write_report(c, many, report, outputs);

@@ -51,11 +51,11 @@ double es_beta_for(int width, double oversampling) {
   return 2.3 * width;
 }
 
-InterpKernel make_interp_kernel(Interp interp, double oversampling) {
+InterpKernel make_interp_kernel(Interp interp, double oversampling, double beta) {
   const auto& e = entry(interp);
   InterpKernel k{interp, e.width, e.type, 0.0};
   if (e.type == 4) {
-    k.beta = es_beta_for(e.width, oversampling);
+    k.beta = beta > 0 ? beta : es_beta_for(e.width, oversampling);
     k.norm = 1.0 / k.transform(0.0);  // unit DC gain, so the kernel works without deapodisation too
   }
   return k;

@@ -30,6 +30,7 @@ struct InterpKernel {
 
 // β for the exponential of semicircle of width w at oversampling σ = P/N.
 double es_beta_for(int width, double oversampling);
-InterpKernel make_interp_kernel(Interp interp, double oversampling);
+// `beta` > 0 overrides es_beta_for (ES kernels only).
+InterpKernel make_interp_kernel(Interp interp, double oversampling, double beta = 0);
 
 }  // namespace fwvr::detail

@@ -37,7 +37,7 @@ DeviceSpectrum build_device_spectrum(DeviceState& device, const Volume& volume, 
   validation::check_volume_values(volume);
   double oversampling = 1e9;
   for (int a = 0; a < 3; ++a) oversampling = std::min(oversampling, double(g.padded[a]) / double(g.box[a]));
-  out.kernel = make_interp_kernel(options.interp, oversampling);
+  out.kernel = make_interp_kernel(options.interp, oversampling, options.es_beta);
 
   PlaneSpectra planes = weight_pad_planes(volume, g, out.kernel, options);
   out.times.weight_pad_ms = planes.ms;

@@ -107,6 +107,11 @@ SpectrumGeometry plan_spectrum_box(const Volume& volume, std::array<std::size_t,
                                    std::array<std::size_t, 3> box, const SpectrumOptions& options) {
   if (!(options.pad >= 0.0) || options.pad > 4.0)
     fail(ErrorKind::Usage, "SpectrumOptions::pad " + std::to_string(options.pad) + ": must be between 0 and 4");
+  for (double p : options.pad_axes)
+    if (!(p <= 4.0))  // negative entries mean `pad`; NaN is refused here too
+      fail(ErrorKind::Usage, "SpectrumOptions::pad_axes " + std::to_string(p) + ": must be at most 4");
+  if (!(options.es_beta >= 0.0) || options.es_beta > 100.0)
+    fail(ErrorKind::Usage, "SpectrumOptions::es_beta " + std::to_string(options.es_beta) + ": must be in [0, 100]");
   for (int a = 0; a < 3; ++a)
     if (volume.dims[a] < 2)
       fail(ErrorKind::Data, volume.source + ": dimension " + std::to_string(volume.dims[a]) + " along axis " +
@@ -121,7 +126,8 @@ SpectrumGeometry plan_spectrum_box(const Volume& volume, std::array<std::size_t,
     g.box_centre[a] = (double(box_offset[a]) + (double(box[a]) - 1.0) / 2.0 - (double(volume.dims[a]) - 1.0) / 2.0) *
                       volume.spacing[a];
   for (int a = 0; a < 3; ++a) {
-    auto target = static_cast<std::size_t>(std::ceil(static_cast<double>(box[a]) * (1.0 + options.pad) - 1e-9));
+    const double pad = options.pad_axes[a] >= 0 ? options.pad_axes[a] : options.pad;
+    auto target = static_cast<std::size_t>(std::ceil(static_cast<double>(box[a]) * (1.0 + pad) - 1e-9));
     g.padded[a] = fast_even_size(std::max(target, box[a]));
   }
   if (options.cubic_padding) {
@@ -131,7 +137,7 @@ SpectrumGeometry plan_spectrum_box(const Volume& volume, std::array<std::size_t,
   double oversampling = 1e9;
   for (int a = 0; a < 3; ++a)
     oversampling = std::min(oversampling, static_cast<double>(g.padded[a]) / static_cast<double>(box[a]));
-  auto kernel = make_interp_kernel(options.interp, oversampling);
+  auto kernel = make_interp_kernel(options.interp, oversampling, options.es_beta);
   g.es_beta = kernel.beta;
   g.halo = kernel.width / 2 + 1;
   g.stored = {g.padded[0] / 2 + 1 + 2 * g.halo, g.padded[1] + 1 + 2 * g.halo, g.padded[2] + 1 + 2 * g.halo};
@@ -260,6 +266,7 @@ MemoryPlan plan_memory(const Volume& volume, const SpectrumOptions& options, con
   if (options.pad > 0) {
     SpectrumOptions b = a;
     b.pad = 0;
+    b.pad_axes = {-1.0, -1.0, -1.0};
     alts.push_back({"SpectrumOptions::precision int16 with SpectrumOptions::pad 0", b});
   }
   for (const auto& alt : alts) {

@@ -4,10 +4,13 @@
 #include <map>
 
 #include "cl/cl_error.hpp"
+#include "cl/launch.hpp"
+#include "fwvr/accuracy.hpp"
 #include "fwvr/error.hpp"
 #include "fwvr/render.hpp"
 #include "fwvr/validation.hpp"
 #include "render/fvr_impl.hpp"
+#include "render/shadow_mask.hpp"
 
 namespace fwvr {
 namespace detail {
@@ -67,6 +70,8 @@ Image FvrImpl::render(const View& view, const ImageGeometry& geometry, FrameTime
   Image image(geometry.width, geometry.height);
   res.fft->execute(res.slice.get(), std::size_t(g.size / 2 + 1), image, t);
   require_finite(image, "FVR", view);
+  if (options_.mask_shadow)
+    zero_outside_shadow(image, geometry, view, spectrum_.geometry.dims, spectrum_.geometry.spacing);
   t.total_ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
   if (times) *times = t;
   return image;
@@ -90,8 +95,30 @@ cl::Event FvrImpl::render_to(const View& view, const ImageGeometry& geometry, cl
   extractor_.enqueue(view, g, res.slice.get());
   cl::Event done = res.fft->execute_to_buffer(res.slice.get(), std::size_t(g.size / 2 + 1), geometry.width,
                                               geometry.height, out, offset, t);
+  if (options_.mask_shadow) done = mask_on_device(view, geometry, out, offset);
   t.total_ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
   return done;
+}
+
+cl::Event FvrImpl::mask_on_device(const View& view, const ImageGeometry& geometry, cl_mem out, std::size_t offset) {
+  if (offset % sizeof(float) != 0)
+    fail(ErrorKind::Usage, "FvrRenderer::render_to: offset " + std::to_string(offset) + " is not a multiple of 4");
+  if (!mask_kernel_) mask_kernel_ = state_.kernel("shadow_mask.cl", "", "zero_outside_shadow");
+  const auto& sg = spectrum_.geometry;
+  const std::array<double, 3> box{double(sg.dims[0]) * sg.spacing[0], double(sg.dims[1]) * sg.spacing[1],
+                                  double(sg.dims[2]) * sg.spacing[2]};
+  const ShadowPolygon p = box_shadow(view, box);
+  cl_float8 px{}, py{};
+  for (int i = 0; i < p.vertices; ++i) {
+    px.s[i] = float(p.xy[std::size_t(2 * i)]);
+    py.s[i] = float(p.xy[std::size_t(2 * i + 1)]);
+  }
+  const cl_uint first = cl_uint(offset / sizeof(float));
+  const cl_int w = geometry.width, h = geometry.height, n = p.vertices;
+  const cl_float pixel = float(geometry.pixel), slack = float(shadow_slack(box));
+  cl_kernel k = mask_kernel_.get();
+  set_args(k, out, first, w, h, pixel, px, py, n, slack);
+  return enqueue_kernel(state_, k, "zero_outside_shadow", {std::size_t(w), std::size_t(h)});
 }
 
 FvrImpl& impl_of(FvrRenderer& renderer) { return *renderer.impl_; }
@@ -111,7 +138,8 @@ ImageGeometry default_image_geometry(const std::array<std::size_t, 3>& dims, con
 }
 
 FvrRenderer::FvrRenderer(Device& device, const Volume& volume, const SpectrumOptions& options, FftBackend fft)
-    : impl_(std::make_unique<detail::FvrImpl>(device, volume, options, fft)) {}
+    : impl_(std::make_unique<detail::FvrImpl>(device, volume, resolve_spectrum_options(volume, options, device.info()),
+                                              fft)) {}
 FvrRenderer::~FvrRenderer() = default;
 FvrRenderer::FvrRenderer(FvrRenderer&&) noexcept = default;
 FvrRenderer& FvrRenderer::operator=(FvrRenderer&&) noexcept = default;

@@ -37,6 +37,8 @@ class FvrImpl {
   cl::Event render_to(const View& view, const ImageGeometry& geometry, cl_mem out, std::size_t offset,
                       FrameTimes& times);
   ImageGeometry default_geometry() const;
+  // Zeroes the pixels of `out` outside the volume's shadow (render_to's images).
+  cl::Event mask_on_device(const View& view, const ImageGeometry& geometry, cl_mem out, std::size_t offset);
   // Slice grids of M a multiple of `multiple` from now on (FWVR: 2^(levels+1), so that
   // every level's native grid stays even).
   void require_grid_multiple(int multiple) { grid_multiple_ = std::max(grid_multiple_, multiple); }
@@ -49,6 +51,7 @@ class FvrImpl {
   FftBackend backend_;
   int grid_multiple_ = 4;  // M is a multiple of this (require_grid_multiple)
   std::map<int, SizeResources> sizes_;
+  cl::Kernel mask_kernel_;  // shadow_mask.cl, built on first use
 };
 
 }  // namespace fwvr::detail

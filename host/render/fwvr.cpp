@@ -11,9 +11,11 @@
 
 #include "cl/cl_error.hpp"
 #include "cl/launch.hpp"
+#include "fwvr/accuracy.hpp"
 #include "fwvr/error.hpp"
 #include "pipeline/wavelet_filters.hpp"
 #include "render/fwvr_impl.hpp"
+#include "render/shadow_mask.hpp"
 
 namespace fwvr {
 
@@ -122,10 +124,15 @@ Image FwvrImpl::image(int level, bool native, WaveletTimes* times) {
     // each FWD level halves the DC bin and the bin count per side.
     const float s = float(scale);
     for (float& v : out.pixels) v *= s;
+    // Level 0's native grid is the full-size one: masked like it (coarser grids are not).
+    if (level == 0 && fvr.options_.mask_shadow)
+      zero_outside_shadow(out, geometry_, view_, fvr.spectrum_.geometry.dims, fvr.spectrum_.geometry.spacing);
   } else {
     cl_mem plane = reconstruct(p, level, t);
     out = Image(geometry_.width, geometry_.height);
     fvr.resources(p.size).fft->execute(plane, std::size_t(p.size), out, ft);
+    if (fvr.options_.mask_shadow)
+      zero_outside_shadow(out, geometry_, view_, fvr.spectrum_.geometry.dims, fvr.spectrum_.geometry.spacing);
   }
   t.ifft_ms = ft.ifft_ms + ft.crop_ms;
   require_finite(out, "FWVR", view_);
@@ -236,7 +243,8 @@ FwvrImpl& impl_of(FwvrRenderer& renderer) { return *renderer.impl_; }
 
 FwvrRenderer::FwvrRenderer(Device& device, const Volume& volume, const SpectrumOptions& spectrum,
                            const WaveletOptions& wavelet, FftBackend fft)
-    : impl_(std::make_unique<detail::FwvrImpl>(device, volume, spectrum, wavelet, fft)) {}
+    : impl_(std::make_unique<detail::FwvrImpl>(
+          device, volume, resolve_spectrum_options(volume, spectrum, device.info()), wavelet, fft)) {}
 FwvrRenderer::~FwvrRenderer() = default;
 FwvrRenderer::FwvrRenderer(FwvrRenderer&&) noexcept = default;
 FwvrRenderer& FwvrRenderer::operator=(FwvrRenderer&&) noexcept = default;

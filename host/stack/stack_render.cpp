@@ -4,6 +4,7 @@
 #include <chrono>
 
 #include "fwvr/error.hpp"
+#include "render/shadow_mask.hpp"
 #include "stack/stack_impl.hpp"
 
 namespace fwvr {
@@ -64,6 +65,10 @@ Image ViewStack::render(const View& view, const ImageGeometry& geometry, bool na
     for (int r = 0; r < out.height; ++r)
       std::reverse(out.pixels.begin() + std::ptrdiff_t(r) * out.width,
                    out.pixels.begin() + std::ptrdiff_t(r + 1) * out.width);
+  if (!native && impl_->renderer->fvr().options().mask_shadow) {
+    const SpectrumGeometry& sg = impl_->renderer->fvr().spectrum();
+    detail::zero_outside_shadow(out, g, view, sg.dims, sg.spacing);
+  }
   t.total_ms = ms_since(t0);
   if (times) *times = t;
   return out;

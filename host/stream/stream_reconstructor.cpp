@@ -12,6 +12,7 @@
 #include "pipeline/ifft.hpp"
 #include "pipeline/quantise.hpp"
 #include "pipeline/wavelet.hpp"
+#include "render/shadow_mask.hpp"
 #include "stream/hermitian.hpp"
 
 namespace fwvr {
@@ -137,6 +138,7 @@ struct StreamReconstructor::Impl {
     if (!native || level == 0) {
       Image out(g.width, g.height);
       inverse_fft(header.slice_size).execute(accum.get(), std::size_t(header.slice_size), out, ft);
+      fwvr::detail::zero_outside_box(out, g, header.view, header.box);
       return out;
     }
     // Native: C^K by pyramidal synthesis from C^M and the details received (perfect

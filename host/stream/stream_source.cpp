@@ -114,6 +114,8 @@ StreamSource::Job StreamSource::begin(const Request& q) {
   h.quant_block = q.element == Element::int16 ? impl_->quant_block : 0;
   h.chunk_count = q.mode == Mode::interactive ? 1 : h.levels + 1;
   h.wavelet = r.wavelet();
+  const SpectrumGeometry& sg = r.fvr().spectrum();
+  for (int a = 0; a < 3; ++a) h.box[std::size_t(a)] = double(sg.dims[std::size_t(a)]) * sg.spacing[std::size_t(a)];
   if (h.slice_size > kMaxSliceSize)
     fail(ErrorKind::Usage, "stream: the " + std::to_string(h.slice_size) +
                                "-bin slice grid exceeds the wire format's " + std::to_string(kMaxSliceSize));

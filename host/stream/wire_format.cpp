@@ -112,7 +112,7 @@ Request decode_request(const Bytes& m) {
 }
 
 Bytes encode(const StreamHeader& h) {
-  ByteWriter w(96);
+  ByteWriter w(120);
   start(w, kHeaderMagic);
   w.put(h.id);
   w.put(h.view.theta);
@@ -127,6 +127,7 @@ Bytes encode(const StreamHeader& h) {
   w.put(std::int32_t(h.slice_size));
   w.put(std::uint16_t(h.quant_block));
   w.put(std::uint16_t(h.chunk_count));
+  for (double b : h.box) w.put(b);
   w.put_text(h.wavelet, kWaveletField);
   w.put_crc();
   return std::move(w.bytes());
@@ -169,6 +170,10 @@ StreamHeader decode_header(const Bytes& m) {
   if (h.chunk_count != expected)
     r.bad("chunk_count", "= " + std::to_string(h.chunk_count) + ", a " + mode_name(h.mode) + " stream of " +
                              std::to_string(h.levels) + " levels has " + std::to_string(expected));
+  for (double& b : h.box) {
+    b = r.get<double>("box");
+    if (!(b > 0 && b <= 1e12)) r.bad("box", "= " + std::to_string(b) + ": must be a positive world extent");
+  }
   h.wavelet = r.get_text(kWaveletField, "wavelet");
   if (h.wavelet.empty()) r.bad("wavelet", "is empty");
   r.expect_end();

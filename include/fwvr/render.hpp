@@ -56,6 +56,20 @@ struct FWVR_API SpectrumOptions {
   bool crop = false;
   float crop_threshold = 0.0f;
   bool cubic_padding = false;  // pad every axis to the largest padded size (for comparisons)
+  // Per-axis padding fractions (x, y, z); an entry < 0 takes `pad`. The accuracy planner
+  // (fwvr/accuracy.hpp) sets them, since the error it bounds is per axis.
+  std::array<double, 3> pad_axes{-1.0, -1.0, -1.0};
+  double es_beta = 0;  // ES kernels: shape β; 0 takes 2.3·width
+  // Accuracy on demand: the target relative L2 error of the image. With plan_interp and/or
+  // plan_pad set, the renderers (and plan_accuracy) choose the kernel and/or the padding
+  // (and β) as the cheapest setting predicted to meet it; else the setting above is used.
+  double tolerance = 1e-3;
+  bool plan_interp = false;
+  bool plan_pad = false;
+  double expected_views = 1;  // planner hint: views rendered per preprocessing (amortises it)
+  // Full-size images are exactly 0 where the ray misses the volume's box (its full extent
+  // N·s per axis): the spectral model's leakage there (wrapped copies, ringing) is cleared.
+  bool mask_shadow = true;
 };
 
 struct FWVR_API SpectrumGeometry {
@@ -67,7 +81,7 @@ struct FWVR_API SpectrumGeometry {
   std::array<double, 3> spacing{};
   std::array<std::size_t, 3> stored{};  // stored half-spectrum with halo (x, y, z)
   int halo = 0;
-  double es_beta = 0;  // β of the ES kernel, from the oversampling
+  double es_beta = 0;  // β of the ES kernel (SpectrumOptions::es_beta, or 2.3·width)
   Precision precision = Precision::float32;
   std::array<std::size_t, 3> quant_block{1, 1, 1};   // int16: stored bins per scale block
   std::array<std::size_t, 3> scale_blocks{0, 0, 0};  // int16: blocks per axis

@@ -21,13 +21,15 @@
 //   | u8 element (1 float32, 2 int16) | u16 reserved (0)
 //   | i32 width | i32 height | f64 pixel      (0, 0, 0 = the server's default geometry;
 //                                              width 0 with pixel > 0: keep the field of view)
-// StreamHeader (server → client, first message of a stream), 90 bytes:
+// StreamHeader (server → client, first message of a stream), 114 bytes:
 //   "FWVC" | u16 version | u32 request_id | f64 theta | f64 phi | u8 mode | u8 element
 //   | u8 source (0 direct FWVR, 1 interpolated from the stack) | u8 levels M (1..8)
 //   | i32 width | i32 height | f64 pixel     (the image geometry served)
 //   | i32 slice_size N (level-0 bins per side, a multiple of 2^(M+1))
 //   | u16 quant_block B (int16: B × B bins per scale; 0 = one scale per row; float32: 0)
 //   | u16 chunk_count (chunks that follow: 1 interactive, M + 1 at rest)
+//   | f64 box[3] (the volume's world extent N·s per axis: full-size images are 0 outside
+//     the shadow of this box, as the server's own renders are)
 //   | char[32] wavelet (DESIGN.md name, NUL-padded) | u32 crc32 (zlib, of all bytes before it)
 // Chunk (server → client, chunk_count of them, C^M first, then D^M, D^{M−1}, …, D^1):
 //   "FWVK" | u16 version | u32 request_id | u8 kind (0 approximation C^M, 1 details D^{j,1..3})
@@ -127,6 +129,7 @@ struct FWVR_API StreamHeader {
   int slice_size = 0;
   int quant_block = 0;
   int chunk_count = 0;
+  std::array<double, 3> box{};  // world extent N·s of the volume per axis
   std::string wavelet;
 };
 

@@ -1,0 +1,119 @@
+#include "pipeline/accuracy_model.hpp"
+
+#include <omp.h>
+
+#include <cmath>
+#include <map>
+#include <mutex>
+#include <utility>
+
+#include "pipeline/spectrum.hpp"
+
+namespace fwvr::detail {
+
+MassProfile mass_profile(const Volume& volume, const std::array<std::size_t, 3>& offset,
+                         const std::array<std::size_t, 3>& box) {
+  MassProfile m;
+  for (int a = 0; a < 3; ++a) m[a].assign(box[a], 0.0);
+  const long nx = long(box[0]), ny = long(box[1]), nz = long(box[2]);
+  const long vx = long(volume.dims[0]), vy = long(volume.dims[1]);
+#pragma omp parallel
+  {
+    std::vector<double> mx(box[0], 0.0), my(box[1], 0.0);
+#pragma omp for schedule(static)
+    for (long k = 0; k < nz; ++k) {
+      double plane = 0;
+      for (long j = 0; j < ny; ++j) {
+        const float* line = volume.voxels.data() + long(offset[0]) + vx * (long(offset[1]) + j + vy * (long(offset[2]) + k));
+        double row = 0;
+        for (long i = 0; i < nx; ++i) {
+          double v = std::fabs(double(line[i]));
+          mx[std::size_t(i)] += v;
+          row += v;
+        }
+        my[std::size_t(j)] += row;
+        plane += row;
+      }
+      m[2][std::size_t(k)] = plane;
+    }
+#pragma omp critical
+    for (int a = 0; a < 2; ++a)
+      for (std::size_t i = 0; i < box[a]; ++i) m[a][i] += (a == 0 ? mx : my)[i];
+  }
+  return m;
+}
+
+TransformTable::TransformTable(const InterpKernel& kernel) {
+  const int n = int(kMax * kPerUnit) + 4;
+  values_.resize(std::size_t(n));
+  for (int i = 0; i < n; ++i) values_[std::size_t(i)] = kernel.transform(double(i - 1) / kPerUnit);
+}
+
+double TransformTable::operator()(double xi) const {
+  double x = std::fabs(xi) * kPerUnit + 1.0;  // index into values_ (one point below 0)
+  if (x >= double(values_.size() - 2)) return 0.0;  // beyond the copies the model counts
+  const std::size_t i = std::size_t(x);
+  const double t = x - double(i);
+  // Catmull–Rom through values_[i-1 .. i+2]; values_[0] is φ̂(-1/256) = φ̂(1/256).
+  const double a = i == 0 ? values_[2] : values_[i - 1], b = values_[i], c = values_[i + 1], d = values_[i + 2];
+  return b + 0.5 * t * (c - a + t * (2.0 * a - 5.0 * b + 4.0 * c - d + t * (3.0 * (b - c) + d - a)));
+}
+
+const TransformTable& transform_table(const InterpKernel& kernel) {
+  static std::mutex mutex;
+  static std::map<std::pair<int, double>, TransformTable> tables;
+  std::lock_guard lock(mutex);
+  auto key = std::make_pair(int(kernel.interp), kernel.beta);
+  auto it = tables.find(key);
+  if (it == tables.end()) it = tables.emplace(key, TransformTable(kernel)).first;
+  return it->second;
+}
+
+AxisError axis_error(const InterpKernel& kernel, const std::vector<double>& mass, std::size_t n, std::size_t p,
+                     bool deapodize, bool prefilter) {
+  const TransformTable& phi = transform_table(kernel);
+  const AxisLayout axis = axis_layout(n, p);
+  double total = 0, copies = 0, apod = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    const double m = mass[i];
+    if (m == 0) continue;
+    const double xi = axis.position(long(i)) / double(p);
+    const double centre = phi(xi);
+    const double w = deapodize ? 1.0 / centre : kernel.pre_weight(xi, false, prefilter);
+    double signed_sum = 0, squares = 0;
+    for (int k = 1; k <= 8; ++k)
+      for (double t : {phi(xi + k), phi(xi - k)}) {
+        signed_sum += t;
+        squares += t * t;
+      }
+    const double c = std::fabs(w) * std::max(std::fabs(signed_sum), std::sqrt(squares));
+    const double s = deapodize ? 0.0 : w * centre - 1.0;
+    total += m;
+    copies += m * c * c;
+    apod += m * s * s;
+  }
+  if (total == 0) return {};
+  return {std::sqrt(copies / total), std::sqrt(apod / total)};
+}
+
+double combine_axes(const std::array<AxisError, 3>& axes) {
+  double apod = 0, copies = 0;
+  for (const auto& a : axes) {
+    apod += a.apodisation;
+    copies += a.copies * a.copies;
+  }
+  return apod + std::sqrt(copies);
+}
+
+double rounding_error(Precision precision, const std::array<std::size_t, 3>& padded, int slice_size) {
+  const double u = std::ldexp(1.0, -24);
+  const double points3 = double(padded[0]) * double(padded[1]) * double(padded[2]);
+  const double points2 = double(slice_size) * double(slice_size);
+  double e = 2.0 * u * std::sqrt(std::log2(points3) + std::log2(std::max(points2, 2.0)));
+  // int16: re and im rounded to half an LSB of the block's scale, and a block's largest bin
+  // (which sets the scale) exceeds its typical one: two LSBs of the scale.
+  if (precision == Precision::int16) e += 2.0 / 32767.0;
+  return e;
+}
+
+}  // namespace fwvr::detail

@@ -1,0 +1,248 @@
+// fwvr::plan_accuracy: the cheapest (kernel, padding per axis, β) predicted to meet a
+// tolerance, by exhaustive search over a small grid (the model is a few table look-ups
+// per plane, so the whole search costs milliseconds), and the memory plan of the choice.
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <sstream>
+#include <vector>
+
+#include "fwvr/accuracy.hpp"
+#include "fwvr/error.hpp"
+#include "fwvr/validation.hpp"
+#include "pipeline/accuracy_model.hpp"
+#include "pipeline/slice.hpp"
+#include "pipeline/spectrum.hpp"
+
+namespace fwvr {
+namespace {
+
+// The planner's choices. Nearest neighbour is left out (its copies stay above 1e-2 at any
+// padding the grid allows); β/w around FINUFFT's 2.3 (σ = 2) and below it for small σ.
+constexpr Interp kKernels[] = {Interp::trilinear, Interp::keys, Interp::bspline3,
+                               Interp::es4,       Interp::es6,  Interp::es8};
+constexpr double kPads[] = {0.0, 0.05, 0.1, 0.15, 0.2, 0.25, 0.3, 0.4, 0.5, 0.6, 0.75, 1.0, 1.25, 1.5, 2.0};
+constexpr double kBetaPerWidth[] = {1.9, 2.1, 2.3, 2.5};
+
+std::size_t padded_size(std::size_t n, double pad) {
+  auto target = static_cast<std::size_t>(std::ceil(double(n) * (1.0 + pad) - 1e-9));
+  return detail::fast_even_size(std::max(target, n));
+}
+
+// Work-count cost model. Per-operation costs are those of the 2-core CPU device the
+// project is measured on (bench/results: the slice kernel's gather ≈ 0.25 ns per tap plus
+// ≈ 1 ns per ES exponential, FFTW ≈ 0.3 ns per n·log₂n point, preprocessing ≈ 0.5 ns per
+// point·log₂ of its FFTs including weights, phases and the mapped copy). They rank settings;
+// the absolute figures are estimates for other devices.
+double frame_ms(int width, bool es, int m) {
+  const double points = (std::floor(m / 2.0) + 1.0) * m;
+  const double per_point = 5.0 + 0.25 * width * width * width + (es ? 3.0 * width : 0.0);
+  const double fft = 0.3 * double(m) * m * std::log2(double(m) * m);
+  return (points * per_point + fft) * 1e-6;
+}
+double preprocess_ms(const std::array<std::size_t, 3>& box, const std::array<std::size_t, 3>& p) {
+  const double planes = double(box[2]) * double(p[0]) * double(p[1]) * std::log2(double(p[0]) * double(p[1]));
+  const double columns = (double(p[0]) / 2 + 1) * double(p[1]) * double(p[2]) * std::log2(double(p[2]));
+  return 0.5 * (planes + columns) * 1e-6;
+}
+
+struct Setting {
+  Interp interp;
+  double beta;  // 0 for the polynomial kernels
+  std::array<int, 3> pad;  // indices into the pad list per axis
+  double error, cost;
+};
+
+std::string number(double v) {
+  std::ostringstream s;
+  s.precision(2);
+  s << v;
+  return s.str();
+}
+
+}  // namespace
+
+AccuracyPlan plan_accuracy(const Volume& volume, const SpectrumOptions& options, const ImageGeometry& image,
+                           const DeviceInfo& device) {
+  if (!(options.tolerance > 0.0 && options.tolerance < 1.0))
+    fail(ErrorKind::Usage,
+         "SpectrumOptions::tolerance " + validation::number(options.tolerance) + ": must be > 0 and < 1");
+  if (!(options.expected_views >= 1.0))
+    fail(ErrorKind::Usage,
+         "SpectrumOptions::expected_views " + validation::number(options.expected_views) + ": must be >= 1");
+  const SpectrumGeometry given = plan_spectrum(volume, options);  // validates the rest; crop box
+  const ImageGeometry img = image.width > 0 ? image : default_image_geometry(given.dims, given.spacing);
+  const int m = detail::slice_grid_size(given, img, 4);
+  if (volume.voxels.size() != volume.count())
+    fail(ErrorKind::Data, volume.source + ": " + std::to_string(volume.voxels.size()) + " voxels for dims of " +
+                              std::to_string(volume.count()));
+  const detail::MassProfile mass = detail::mass_profile(volume, given.box_offset, given.box);
+
+  // The lists to search: the given value where it is fixed.
+  std::vector<Interp> kernels;
+  if (options.plan_interp)
+    kernels.assign(std::begin(kKernels), std::end(kKernels));
+  else
+    kernels.push_back(options.interp);
+  std::vector<std::array<double, 3>> pad_values;  // per pad index, per axis
+  if (options.plan_pad) {
+    for (double p : kPads) pad_values.push_back({p, p, p});
+  } else {
+    std::array<double, 3> v{};
+    for (int a = 0; a < 3; ++a) v[a] = options.pad_axes[a] >= 0 ? options.pad_axes[a] : options.pad;
+    pad_values.push_back(v);
+  }
+  const std::size_t npad = pad_values.size();
+  const double views = options.expected_views;
+  const double rounding_base = detail::rounding_error(options.precision, given.padded, m);
+
+  std::vector<Setting> settings;
+  // Per kernel (and β): each axis's error for each pad, then every combination of pads.
+  struct KernelCase {
+    Interp interp;
+    double beta;
+    std::vector<std::array<detail::AxisError, 3>> axis;  // [pad index][axis]
+  };
+  std::vector<KernelCase> cases;
+  for (Interp k : kernels) {
+    const bool es = k == Interp::es4 || k == Interp::es6 || k == Interp::es8;
+    std::vector<double> betas;
+    if (es && options.plan_interp && options.es_beta == 0)
+      for (double b : kBetaPerWidth) betas.push_back(std::round(b * interp_width(k) * 1000) / 1000);
+    else
+      betas.push_back(es ? (options.es_beta > 0 ? options.es_beta : detail::es_beta_for(interp_width(k), 1.0)) : 0.0);
+    for (double beta : betas) {
+      KernelCase c{k, beta, {}};
+      const detail::InterpKernel kernel = detail::make_interp_kernel(k, 1.0, beta);
+      for (std::size_t pi = 0; pi < npad; ++pi) {
+        std::array<detail::AxisError, 3> e{};
+        for (int a = 0; a < 3; ++a)
+          e[a] = detail::axis_error(kernel, mass[a], given.box[a], padded_size(given.box[a], pad_values[pi][a]),
+                                    options.deapodize, options.prefilter);
+        c.axis.push_back(e);
+      }
+      cases.push_back(std::move(c));
+    }
+  }
+  for (std::size_t ci = 0; ci < cases.size(); ++ci) {
+    const auto& c = cases[ci];
+    const int width = interp_width(c.interp);
+    const double frame = frame_ms(width, c.beta > 0, m);
+    for (std::size_t i = 0; i < npad; ++i)
+      for (std::size_t j = 0; j < npad; ++j)
+        for (std::size_t k = 0; k < npad; ++k) {
+          if (!options.plan_pad && (i | j | k) != 0) continue;
+          std::array<std::size_t, 3> p{padded_size(given.box[0], pad_values[i][0]),
+                                       padded_size(given.box[1], pad_values[j][1]),
+                                       padded_size(given.box[2], pad_values[k][2])};
+          const double err = detail::combine_axes({c.axis[i][0], c.axis[j][1], c.axis[k][2]});
+          settings.push_back({c.interp, c.beta, {int(i), int(j), int(k)}, err + rounding_base,
+                              frame + preprocess_ms(given.box, p) / views});
+        }
+  }
+  // The resolved options and geometry of a setting.
+  auto options_of = [&](const Setting& s) {
+    SpectrumOptions o = options;
+    o.interp = s.interp;
+    o.es_beta = s.beta;
+    for (int a = 0; a < 3; ++a) o.pad_axes[a] = pad_values[std::size_t(s.pad[a])][a];
+    o.pad = std::max({o.pad_axes[0], o.pad_axes[1], o.pad_axes[2]});
+    o.plan_interp = o.plan_pad = false;
+    return o;
+  };
+  auto memory_of = [&](const SpectrumOptions& o, SpectrumGeometry& g) {
+    g = detail::plan_spectrum_box(volume, given.box_offset, given.box, o);
+    return detail::plan_memory(g, volume.count(), img, device);
+  };
+  auto fill = [&](AccuracyPlan& plan, const Setting& s, const SpectrumOptions& o, const SpectrumGeometry& g,
+                  const MemoryPlan& mem) {
+    plan.options = o;
+    plan.box = g.box;
+    plan.padded = g.padded;
+    for (int a = 0; a < 3; ++a) plan.oversampling[a] = double(g.padded[a]) / double(g.box[a]);
+    plan.es_beta = s.beta;
+    plan.rounding_error = detail::rounding_error(o.precision, g.padded, m);
+    const auto& c = *std::find_if(cases.begin(), cases.end(),
+                                  [&](const KernelCase& k) { return k.interp == s.interp && k.beta == s.beta; });
+    std::array<detail::AxisError, 3> axes{};
+    for (int a = 0; a < 3; ++a) {
+      axes[a] = c.axis[std::size_t(s.pad[a])][a];
+      plan.axis_error[a] = axes[a].apodisation + axes[a].copies;
+    }
+    plan.kernel_error = detail::combine_axes(axes);
+    plan.predicted_error = plan.kernel_error + plan.rounding_error;
+    plan.meets = plan.predicted_error <= options.tolerance;
+    plan.frame_ms = frame_ms(interp_width(s.interp), s.beta > 0, m);
+    plan.preprocess_ms = preprocess_ms(g.box, g.padded);
+    plan.cost_ms = plan.frame_ms + plan.preprocess_ms / views;
+    plan.memory = mem;
+  };
+
+  AccuracyPlan plan;
+  plan.tolerance = options.tolerance;
+  plan.planned_interp = options.plan_interp;
+  plan.planned_pad = options.plan_pad;
+  plan.views = views;
+  plan.slice_size = m;
+  // Cheapest first among those predicted to meet the tolerance; the first that fits is taken.
+  std::vector<std::size_t> order(settings.size());
+  for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
+  std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
+    return settings[a].cost != settings[b].cost ? settings[a].cost < settings[b].cost
+                                                : settings[a].error < settings[b].error;
+  });
+  for (std::size_t i : order) {
+    const Setting& s = settings[i];
+    if (s.error > options.tolerance) continue;
+    SpectrumOptions o = options_of(s);
+    SpectrumGeometry g;
+    MemoryPlan mem = memory_of(o, g);
+    if (!mem.problem.empty()) continue;
+    fill(plan, s, o, g, mem);
+    plan.best_error = plan.predicted_error;
+    return plan;
+  }
+  // Not met: the most accurate setting that fits names the best reachable error.
+  std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
+    return settings[a].error != settings[b].error ? settings[a].error < settings[b].error
+                                                  : settings[a].cost < settings[b].cost;
+  });
+  for (std::size_t i : order) {
+    const Setting& s = settings[i];
+    SpectrumOptions o = options_of(s);
+    SpectrumGeometry g;
+    MemoryPlan mem = memory_of(o, g);
+    if (!mem.problem.empty()) continue;
+    fill(plan, s, o, g, mem);
+    plan.best_error = plan.predicted_error;
+    if (options.plan_interp || options.plan_pad) {
+      std::ostringstream line;
+      line << "SpectrumOptions::tolerance " << number(options.tolerance) << " cannot be met: the best reachable "
+           << "predicted error is " << number(plan.best_error) << " (" << interp_name(s.interp) << ", padded "
+           << g.padded[0] << "x" << g.padded[1] << "x" << g.padded[2] << ", " << precision_name(o.precision)
+           << (plan.rounding_error > plan.kernel_error ? ", limited by rounding" : "") << ")";
+      plan.problem = line.str();
+      plan.problem_kind = ErrorKind::Data;
+    }
+    return plan;
+  }
+  // Nothing fits at all: report the memory plan's own problem for the cheapest setting.
+  const Setting& s = settings[order.front()];
+  SpectrumOptions o = options_of(s);
+  SpectrumGeometry g;
+  fill(plan, s, o, g, memory_of(o, g));
+  plan.memory = plan_memory(volume, o, img, device);
+  plan.problem = "memory plan: " + plan.memory.problem;
+  plan.problem_kind = plan.memory.problem_kind;
+  return plan;
+}
+
+SpectrumOptions resolve_spectrum_options(const Volume& volume, const SpectrumOptions& options,
+                                         const DeviceInfo& device) {
+  if (!options.plan_interp && !options.plan_pad) return options;
+  AccuracyPlan plan = plan_accuracy(volume, options, ImageGeometry{}, device);
+  if (!plan.problem.empty()) fail(plan.problem_kind, plan.problem);
+  return plan.options;
+}
+
+}  // namespace fwvr

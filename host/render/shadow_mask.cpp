@@ -1,0 +1,95 @@
+#include "render/shadow_mask.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <vector>
+
+namespace fwvr::detail {
+namespace {
+
+struct Point {
+  double x, y;
+};
+double cross(const Point& o, const Point& a, const Point& b) {
+  return (a.x - o.x) * (b.y - o.y) - (a.y - o.y) * (b.x - o.x);
+}
+// Andrew's monotone chain: the hull counter-clockwise, collinear points dropped.
+std::vector<Point> convex_hull(std::vector<Point> p) {
+  std::sort(p.begin(), p.end(), [](const Point& a, const Point& b) { return a.x < b.x || (a.x == b.x && a.y < b.y); });
+  std::vector<Point> h(2 * p.size());
+  std::size_t k = 0;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    while (k >= 2 && cross(h[k - 2], h[k - 1], p[i]) <= 0) --k;
+    h[k++] = p[i];
+  }
+  for (std::size_t i = p.size() - 1, t = k + 1; i > 0; --i) {
+    while (k >= t && cross(h[k - 2], h[k - 1], p[i - 1]) <= 0) --k;
+    h[k++] = p[i - 1];
+  }
+  h.resize(k > 1 ? k - 1 : k);
+  return h;
+}
+
+std::vector<Point> shadow_hull(const View& view, const std::array<double, 3>& box, double& extent) {
+  const Vec3 u = view.u(), v = view.v();
+  std::vector<Point> corners;
+  extent = 0;
+  for (int i = 0; i < 8; ++i) {
+    Vec3 c{};
+    for (int a = 0; a < 3; ++a) {
+      c[a] = ((i >> a) & 1 ? 0.5 : -0.5) * box[a];
+      extent = std::max(extent, std::fabs(c[a]));
+    }
+    corners.push_back({c[0] * u[0] + c[1] * u[1] + c[2] * u[2], c[0] * v[0] + c[1] * v[1] + c[2] * v[2]});
+  }
+  return convex_hull(corners);
+}
+
+}  // namespace
+
+ShadowPolygon box_shadow(const View& view, const std::array<double, 3>& extent) {
+  double e = 0;
+  const std::vector<Point> hull = shadow_hull(view, extent, e);
+  ShadowPolygon p;
+  p.vertices = int(std::min<std::size_t>(hull.size(), 6));  // a box's shadow has at most 6
+  for (int i = 0; i < p.vertices; ++i) {
+    p.xy[std::size_t(2 * i)] = hull[std::size_t(i)].x;
+    p.xy[std::size_t(2 * i + 1)] = hull[std::size_t(i)].y;
+  }
+  return p;
+}
+
+void zero_outside_shadow(Image& image, const ImageGeometry& geometry, const View& view,
+                         const std::array<std::size_t, 3>& dims, const std::array<double, 3>& spacing) {
+  zero_outside_box(image, geometry, view,
+                   {double(dims[0]) * spacing[0], double(dims[1]) * spacing[1], double(dims[2]) * spacing[2]});
+}
+
+void zero_outside_box(Image& image, const ImageGeometry& geometry, const View& view,
+                      const std::array<double, 3>& box) {
+  const ShadowPolygon p = box_shadow(view, box);
+  const double slack = shadow_slack(box);
+  for (int r = 0; r < image.height; ++r) {
+    const double y = geometry.row_offset(r);
+    float* row = image.pixels.data() + std::size_t(r) * std::size_t(image.width);
+    for (int c = 0; c < image.width; ++c) {
+      const double x = geometry.column_offset(c);
+      bool inside = true;
+      for (int i = 0; i < p.vertices; ++i) {
+        const int j = i + 1 == p.vertices ? 0 : i + 1;
+        const double ax = p.xy[std::size_t(2 * i)], ay = p.xy[std::size_t(2 * i + 1)];
+        const double ex = p.xy[std::size_t(2 * j)] - ax, ey = p.xy[std::size_t(2 * j + 1)] - ay;
+        if (ex * (y - ay) - ey * (x - ax) < -slack * std::sqrt(ex * ex + ey * ey)) inside = false;
+      }
+      if (!inside) row[c] = 0.0f;
+    }
+  }
+}
+
+double shadow_slack(const std::array<double, 3>& box) {
+  // A ray grazing a face is kept: 1e-5 of the box absorbs the rounding of the projected
+  // corners, in float on the device as in double here.
+  return 1e-5 * std::max({box[0], box[1], box[2]});
+}
+
+}  // namespace fwvr::detail
