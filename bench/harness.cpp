@@ -15,7 +15,7 @@ namespace fwvr::bench {
 // One function per study_*.cpp.
 json study_fvr(Context&), study_table1(Context&), study_pareto(Context&), study_peers(Context&),
     study_compact(Context&), study_interp(Context&), study_scaling(Context&), study_stability(Context&),
-    study_stream(Context&);
+    study_stream(Context&), study_tolerance(Context&);
 
 namespace {
 
@@ -36,6 +36,7 @@ const Study kStudies[] = {
     {"scaling", "scaling", 5, study_scaling, "preprocessing, frame time and memory vs N"},
     {"stability", "stability", 5, study_stability, "where the methods fail: padding, deapodisation, depth, grid, pole"},
     {"stream", "stream", 7, study_stream, "progressive streaming over a throttled link vs the final image"},
+    {"tolerance", "tolerance", 11, study_tolerance, "the --tol planner vs a brute-force sweep of kernel and pad"},
 };
 
 std::string trim(const std::string& s) {

@@ -353,10 +353,28 @@ def interp_memory(data, path):
           (12, 4.2), None, 9, 0.93, 100)
 
 
+def tolerance(r, path):
+    err, cost = [GRID, call("plot", [1e-6, 1e-1], [1e-6, 1e-1], "k--", label="measured = eps")], [GRID]
+    for i, v in enumerate(r["volumes"]):
+        ps = [p for p in v["plans"] if "plan" in p]
+        col = f"C{i}"
+        err.append(call("plot", [p["tolerance"] for p in ps], [p["plan"]["error"] for p in ps], "o-", color=col,
+                        label=v["volume"]))
+        ps = [p for p in ps if "cost_ratio" in p]
+        cost.append(call("plot", [p["tolerance"] for p in ps], [p["cost_ratio"] for p in ps], "o-", color=col,
+                         label=v["volume"]))
+    cost.append(call("axhline", 1.3, color="crimson", ls="--", label="target 1.3"))
+    log = dict(xscale="log", xlabel="tolerance eps")
+    chart(path, f"--tol planner: achieved error and cost vs the sweep's cheapest setting meeting eps\n{subtitle(r)}",
+          [(dict(log, yscale="log", ylabel="worst measured rel L2 of the plan"), err),
+           (dict(log, ylabel="plan cost / sweep optimum"), cost)], legend=dict(fontsize=8))
+
+
 def main(argv):
     res, _, sfx = parse_args(argv)
     out = lambda stem: os.path.join(res, f"{stem}{sfx}.png")  # noqa: E731
-    for stem, draw in (("pareto", pareto), ("peers", peers), ("scaling", scaling), ("compact", compact)):
+    for stem, draw in (("pareto", pareto), ("peers", peers), ("scaling", scaling), ("compact", compact),
+                       ("tolerance", tolerance)):
         r = load(os.path.join(res, f"{stem}{sfx}.json"))
         if r:
             draw(r, out("compact_int16" if stem == "compact" else stem))

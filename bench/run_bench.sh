@@ -27,7 +27,7 @@ while [[ $# -gt 0 ]]; do
   shift
 done
 # In the order they run: cheap and central ones first.
-suite=(fvr table1 pareto peers compact interp scaling stability stream)
+suite=(fvr table1 pareto peers compact interp scaling stability stream tolerance)
 wanted() { [[ -z "${BENCH:-}" || ",$BENCH," == *",$1,"* ]]; }
 
 if [[ ! -f "$build/CMakeCache.txt" ]]; then

@@ -9,6 +9,7 @@ import json
 import math
 import os
 import re
+import statistics
 import sys
 
 HERE = os.path.dirname(os.path.abspath(__file__))
@@ -605,10 +606,30 @@ def sec_stream(r, res):
     return L
 
 
+def sec_tolerance(r, res):
+    L = section("Accuracy on demand: the --tol planner vs a brute-force sweep (issue 11)", r,
+                ", charts `tolerance.png` by `bench/plots.py`") + image(res, "tolerance", "achieved error and cost vs eps")
+    rows, ratios = [], []
+    for v in r.get("volumes", []):
+        for p in v["plans"]:
+            pl, opt = p.get("plan", {}), p.get("sweep_optimum", {})
+            ratios += [p["cost_ratio"]] if "cost_ratio" in p else []
+            rows.append([v["volume"], fmt(p["tolerance"], g=True), fmt(p["predicted_error"], g=True),
+                         f"{pl.get('interp', '-')} {'/'.join(fmt(x) for x in pl.get('pad_axes', []))}",
+                         fmt(pl.get("error", 0), g=True), f"{opt.get('interp', '-')} {fmt(opt.get('pad', 0))}",
+                         fmt(opt.get("error", 0), g=True), fmt(p.get("cost_ratio", 0))])
+    L += [f"Reading: per volume and eps, the plan (kernel, pad per axis) with its predicted and measured worst rel L2 "
+          f"over {get(r, 'settings', 'views')} spiral views, and the sweep's cheapest (kernel, pad) that meets eps; "
+          f"cost = median frame + preprocessing / {fmt(get(r, 'settings', 'expected_views'), 0)} views. Median cost "
+          f"ratio plan / optimum: {fmt(statistics.median(ratios)) if ratios else '-'} (target <= 1.3).", ""]
+    return L + table(["volume", "eps", "predicted", "plan", "measured", "sweep optimum", "its error", "cost ratio"],
+                     rows)
+
+
 SECTIONS = [("fvr-stages", "fvr_stages", sec_fvr), ("fwvr-table1", "fwvr_table1", sec_table1),
             ("compact", "compact", sec_compact), ("interp", "interp_*", sec_interp), ("pareto", "pareto", sec_pareto),
             ("scaling", "scaling", sec_scaling), ("stability", "stability", sec_stability),
-            ("peers", "peers", sec_peers), ("stream", "stream", sec_stream)]
+            ("peers", "peers", sec_peers), ("stream", "stream", sec_stream), ("tolerance", "tolerance", sec_tolerance)]
 
 
 # ---------------------------------------------------------------- the headline numbers

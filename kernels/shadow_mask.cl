@@ -1,8 +1,8 @@
 // Clears the pixels whose ray misses the volume's box: those outside the convex polygon
 // (counter-clockwise, n ≤ 6 vertices in image-plane world units) its corners project to.
 // One work-item per pixel of the W × H image that starts at float `offset` of `image`.
-__kernel void zero_outside_shadow(__global float* image, uint offset, int width, int height, float pixel,
-                                  float8 px, float8 py, int n, float slack) {
+__kernel void zero_outside_shadow(__global float* image, uint offset, int width, int height, float pixel, float8 px,
+                                  float8 py, int n, float slack) {
   const int c = get_global_id(0), r = get_global_id(1);
   if (c >= width || r >= height) return;
   const float x = ((float)c - 0.5f * (float)(width - 1)) * pixel;

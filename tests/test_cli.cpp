@@ -368,6 +368,10 @@ TEST_CASE("cli: bad usage exits 2 with one line naming the option or value, no o
       {"unknown --interp", render_args(vol, out, {"--interp", "sinc99"}), {"sinc99"}},
       {"unknown output extension", render_args(vol, dir.file("out.tiff")), {"out.tiff"}},
       {"unknown phantom", render_args("phantom:no-such-phantom", out), {"no-such-phantom"}},
+      {"--tol 0", render_args(vol, out, {"--tol", "0"}), {"--tol"}},
+      {"--tol -1e-3", render_args(vol, out, {"--tol", "-1e-3"}), {"--tol"}},
+      {"--tol 1", render_args(vol, out, {"--tol", "1"}), {"--tol"}},
+      {"--tol nan", render_args(vol, out, {"--tol", "nan"}), {"--tol"}},
   };
   const auto before = dir.listing();
   for (const auto& c : cases) {

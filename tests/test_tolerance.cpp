@@ -79,8 +79,7 @@ Volume half_head(const char* file, std::size_t fz) {
 
 std::vector<Case> cases() {
   std::vector<Case> out;
-  auto analytic = [&](std::string name, std::array<std::size_t, 3> dims, std::array<double, 3> spacing,
-                      unsigned seed) {
+  auto analytic = [&](std::string name, std::array<std::size_t, 3> dims, std::array<double, 3> spacing, unsigned seed) {
     double extent = 1e9, coarse = 0;
     for (int a = 0; a < 3; ++a) {
       extent = std::min(extent, double(dims[a]) * spacing[a]);

@@ -24,7 +24,8 @@ MassProfile mass_profile(const Volume& volume, const std::array<std::size_t, 3>&
     for (long k = 0; k < nz; ++k) {
       double plane = 0;
       for (long j = 0; j < ny; ++j) {
-        const float* line = volume.voxels.data() + long(offset[0]) + vx * (long(offset[1]) + j + vy * (long(offset[2]) + k));
+        const float* line =
+            volume.voxels.data() + long(offset[0]) + vx * (long(offset[1]) + j + vy * (long(offset[2]) + k));
         double row = 0;
         for (long i = 0; i < nx; ++i) {
           double v = std::fabs(double(line[i]));
@@ -50,7 +51,7 @@ TransformTable::TransformTable(const InterpKernel& kernel) {
 }
 
 double TransformTable::operator()(double xi) const {
-  double x = std::fabs(xi) * kPerUnit + 1.0;  // index into values_ (one point below 0)
+  double x = std::fabs(xi) * kPerUnit + 1.0;        // index into values_ (one point below 0)
   if (x >= double(values_.size() - 2)) return 0.0;  // beyond the copies the model counts
   const std::size_t i = std::size_t(x);
   const double t = x - double(i);

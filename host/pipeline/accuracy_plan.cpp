@@ -48,7 +48,7 @@ double preprocess_ms(const std::array<std::size_t, 3>& box, const std::array<std
 
 struct Setting {
   Interp interp;
-  double beta;  // 0 for the polynomial kernels
+  double beta;             // 0 for the polynomial kernels
   std::array<int, 3> pad;  // indices into the pad list per axis
   double error, cost;
 };
@@ -136,7 +136,10 @@ AccuracyPlan plan_accuracy(const Volume& volume, const SpectrumOptions& options,
                                        padded_size(given.box[1], pad_values[j][1]),
                                        padded_size(given.box[2], pad_values[k][2])};
           const double err = detail::combine_axes({c.axis[i][0], c.axis[j][1], c.axis[k][2]});
-          settings.push_back({c.interp, c.beta, {int(i), int(j), int(k)}, err + rounding_base,
+          settings.push_back({c.interp,
+                              c.beta,
+                              {int(i), int(j), int(k)},
+                              err + rounding_base,
                               frame + preprocess_ms(given.box, p) / views});
         }
   }

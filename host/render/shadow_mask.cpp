@@ -65,8 +65,7 @@ void zero_outside_shadow(Image& image, const ImageGeometry& geometry, const View
                    {double(dims[0]) * spacing[0], double(dims[1]) * spacing[1], double(dims[2]) * spacing[2]});
 }
 
-void zero_outside_box(Image& image, const ImageGeometry& geometry, const View& view,
-                      const std::array<double, 3>& box) {
+void zero_outside_box(Image& image, const ImageGeometry& geometry, const View& view, const std::array<double, 3>& box) {
   const ShadowPolygon p = box_shadow(view, box);
   const double slack = shadow_slack(box);
   for (int r = 0; r < image.height; ++r) {
