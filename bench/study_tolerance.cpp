@@ -16,8 +16,10 @@ Run measure(Context& c, const Volume& v, const SpectrumOptions& o, const std::ve
   FvrRenderer f(c.device, v, o);
   const ViewSweep s = sweep_of(f, views, default_image_geometry(v.dims, v.spacing), &refs);
   const double frame = stats_of(s.ms).median, pre = f.preprocess_times().total_ms;
-  Run r{{{"interp", interp_name(o.interp)}, {"pad_axes", o.pad_axes}, {"pad", o.pad}, {"es_beta", f.spectrum().es_beta}},
-        s.worst(), frame + pre / amortise};
+  Run r{
+      {{"interp", interp_name(o.interp)}, {"pad_axes", o.pad_axes}, {"pad", o.pad}, {"es_beta", f.spectrum().es_beta}},
+      s.worst(),
+      frame + pre / amortise};
   r.j.update({{"error", r.error}, {"frame_ms", frame}, {"preprocess_ms", pre}, {"cost_ms", r.cost}});
   return r;
 }

@@ -165,6 +165,13 @@ run_case "fvr-int16-trilinear" "extract_slice" "$fwvr" render "$vol" --size 16 -
 # Odd dimensions (odd-length axes lay the spectrum out differently), a non-square image, content crop.
 run_case "fvr-odd-15-16x12" "extract_slice" "$fwvr" render phantom:shepp-logan:15 --size 16x12 --theta 100 --phi 200 -o fvr-odd.npy
 run_case "fvr-crop-views" "extract_slice" bash -c "printf '0 0\n90 45\n180 300\n' > views.txt && '$fwvr' render '$vol' --size 16 --crop auto --views views.txt -o fvr-views"
+# render_to's shadow mask runs on the device; no CLI command renders into a device buffer,
+# so the test that checks it runs here (tests/fwvr_tests, built with the CLI by default).
+# Oclgrind 21.10 aborts at the test binary's exit (exit 134, "corrupted double-linked list",
+# as in clfftTeardown below) after the results are out: the case passes on Catch's verdict.
+run_case "render-to-mask" "extract_slice zero_outside_shadow" bash -c \
+  '"$1" "[shadow]" > shadow.log 2>&1; cat shadow.log; grep -q "^All tests passed" shadow.log' _ \
+  "$root/$build/tests/fwvr_tests"
 
 # FWVR (Algorithm 2): the non-pyramidal and pyramidal reconstructions, full size and native.
 run_case "fwvr-L0" "extract_slice expand_hermitian fwd_level np_approx np_details" \
