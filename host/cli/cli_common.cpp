@@ -252,13 +252,9 @@ FwvrSession::FwvrSession(const VolumeOptions& volume, const RenderSettings& sett
         const PlanRequest plan{&settings, &device.info()};
         return load_volume(volume, &plan);
       }()),
-      renderer(
-          device, loaded.volume,
-          [&] {
-            plan_accuracy_for(loaded.volume, spectrum, ImageGeometry{}, device.info(), settings.tol.has_value());
-            return spectrum;  // as planned for --tol
-          }(),
-          wavelet, fft) {}
+      // The plan for --tol: `spectrum` becomes its options.
+      accuracy(plan_accuracy_for(loaded.volume, spectrum, ImageGeometry{}, device.info(), settings.tol.has_value())),
+      renderer(device, loaded.volume, spectrum, wavelet, fft) {}
 
 AccuracyPlan plan_accuracy_for(const Volume& volume, SpectrumOptions& options, const ImageGeometry& image,
                                const DeviceInfo& device, bool tolerance_given) {

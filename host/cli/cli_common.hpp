@@ -55,6 +55,7 @@ struct FwvrSession {
   FftBackend fft;
   Device device;
   LoadedVolume loaded;
+  AccuracyPlan accuracy;  // the plan for --tol (spectrum holds its options)
   FwvrRenderer renderer;
 };
 

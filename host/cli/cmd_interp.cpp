@@ -102,7 +102,7 @@ int run_precompute(const PrecomputeCommand& c) {
   if (std::filesystem::path(c.output).extension() != ".fwvs")
     fail(ErrorKind::Usage, "-o " + c.output + ": the stack file must end in .fwvs");
   FwvrSession session(c.volume, c.settings);
-  auto& [spectrum, wavelet, fft, device, loaded, renderer] = session;
+  auto& [spectrum, wavelet, fft, device, loaded, accuracy, renderer] = session;
   ImageGeometry geometry;
   InterpSettings s = c.interp;
   s.stack.clear();
@@ -114,6 +114,7 @@ int run_precompute(const PrecomputeCommand& c) {
                            {"output", c.output},
                            {"stack", stack_json(stack)},
                            {"save_ms", save_ms},
+                           {"accuracy_plan", to_json(accuracy)},
                            {"preprocess", to_json(renderer.fvr().preprocess_times())},
                            {"device", to_json(device.info())}};
   if (c.json)
@@ -193,7 +194,7 @@ int run_orbit(const OrbitCommand& c) {
       c.path_file.empty() ? sweep_path(c.theta, c.phi_from, c.phi_to, c.phi_step) : read_path(c.path_file);
   ViewScheme scheme = parse_view_scheme(c.interp.scheme);
   FwvrSession session(c.volume, c.settings);
-  auto& [spectrum, wavelet, fft, device, loaded, renderer] = session;
+  auto& [spectrum, wavelet, fft, device, loaded, accuracy, renderer] = session;
   ImageGeometry geometry;
   ViewStack stack = obtain_stack(c.interp, c.settings, renderer, loaded.volume, geometry, true);
   namespace fs = std::filesystem;
@@ -241,6 +242,7 @@ int run_orbit(const OrbitCommand& c) {
                            {"native", c.settings.native},
                            {"stack", stack_json(stack)},
                            {"device", to_json(device.info())},
+                           {"accuracy_plan", to_json(accuracy)},
                            {"preprocess", to_json(renderer.fvr().preprocess_times())},
                            {"contact_sheet", sheet},
                            {"frames", frames}};

@@ -46,7 +46,7 @@ int run_progressive(const ProgressiveCommand& c) {
   validation::check_range(c.phi, -1e6, 1e6, "--phi", ErrorKind::Usage);
   if (c.prefix.empty()) fail(ErrorKind::Usage, "-o PREFIX: empty");
   FwvrSession session(c.volume, c.settings);
-  auto& [spectrum, wavelet, fft, device, loaded, renderer] = session;
+  auto& [spectrum, wavelet, fft, device, loaded, accuracy, renderer] = session;
   ImageGeometry geometry = c.settings.geometry(renderer.default_geometry());
   RunOutputs outputs;  // removed again unless the run succeeds (README: exit status)
   auto parent = std::filesystem::path(c.prefix).parent_path();
@@ -106,6 +106,7 @@ int run_progressive(const ProgressiveCommand& c) {
         {"pixel", geometry.pixel},
         {"slice_size", renderer.slice_size(geometry)}}},
       {"device", to_json(device.info())},
+      {"accuracy_plan", to_json(accuracy)},
       {"preprocess", to_json(renderer.fvr().preprocess_times())},
       {"start", to_json(start)},
       {"levels", levels},

@@ -48,7 +48,7 @@ int run_serve(const ServeCommand& c) {
     fail(ErrorKind::Usage, "--max-image " + std::to_string(c.max_image_side) + ": must be 1.." +
                                std::to_string(kMaxImageSide) + " (pixels per side)");
   FwvrSession session(c.volume, c.settings);
-  auto& [spectrum, wavelet, fft, device, loaded, renderer] = session;
+  auto& [spectrum, wavelet, fft, device, loaded, accuracy, renderer] = session;
   std::optional<ViewStack> stack;
   if (!c.stack.empty()) stack.emplace(ViewStack::load(renderer, loaded.volume, c.stack));
 
