@@ -223,7 +223,8 @@ AccuracyPlan plan_accuracy(const Volume& volume, const SpectrumOptions& options,
       line << "SpectrumOptions::tolerance " << number(options.tolerance) << " cannot be met: the best reachable "
            << "predicted error is " << number(plan.best_error) << " (" << interp_name(s.interp) << ", padded "
            << g.padded[0] << "x" << g.padded[1] << "x" << g.padded[2] << ", " << precision_name(o.precision)
-           << (plan.rounding_error > plan.kernel_error ? ", limited by rounding" : "") << ")";
+           << (plan.rounding_error > plan.kernel_error ? ", limited by rounding" : "")
+           << (s.error > settings[order.front()].error ? ", limited by memory" : "") << ")";
       plan.problem = line.str();
       plan.problem_kind = ErrorKind::Data;
     }
