@@ -17,10 +17,12 @@
 namespace fwvr {
 namespace {
 
-// The planner's choices. Nearest neighbour is left out (its copies stay above 1e-2 at any
-// padding the grid allows); β/w around FINUFFT's 2.3 (σ = 2) and below it for small σ.
-constexpr Interp kKernels[] = {Interp::trilinear, Interp::keys, Interp::bspline3,
-                               Interp::es4,       Interp::es6,  Interp::es8};
+// The planner's choices. Nearest neighbour and trilinear are left out: their transforms
+// (sinc, sinc²) are positive with slow tails, so copies along different axes add in phase
+// where the model adds them in squares (measured on white noise: trilinear 1.2× above its
+// prediction), and they stay above 1e-2 at any padding the grid allows anyway. β/w around
+// FINUFFT's 2.3 (σ = 2) and below it for small σ.
+constexpr Interp kKernels[] = {Interp::keys, Interp::bspline3, Interp::es4, Interp::es6, Interp::es8};
 constexpr double kPads[] = {0.0, 0.05, 0.1, 0.15, 0.2, 0.25, 0.3, 0.4, 0.5, 0.6, 0.75, 1.0, 1.25, 1.5, 2.0};
 constexpr double kBetaPerWidth[] = {1.9, 2.1, 2.3, 2.5};
 
