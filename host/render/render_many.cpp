@@ -18,6 +18,7 @@
 #include "fwvr/render.hpp"
 #include "fwvr/validation.hpp"
 #include "render/fvr_impl.hpp"
+#include "render/shadow_mask.hpp"
 
 namespace fwvr {
 namespace {
@@ -63,7 +64,7 @@ class Pipeline {
  private:
   void produce();  // the caller thread: tables and kernels, slot by slot
   void consume();  // the worker: inverse FFT, crop, finite check, sink
-  void finish_view(std::size_t i, FrameTimes t, const float* image);
+  void finish_view(std::size_t i, FrameTimes t, float* image);
   float* image_of(std::size_t i, int b) {
     return out_ ? out_ + i * std::size_t(geometry_.width) * std::size_t(geometry_.height) : host_images_[b].data();
   }
@@ -221,10 +222,16 @@ void Pipeline::consume() {
   }
 }
 
-void Pipeline::finish_view(std::size_t i, FrameTimes t, const float* image) {
-  t.total_ms = t.tables_ms + t.slice_ms + t.ifft_ms + t.crop_ms;
+void Pipeline::finish_view(std::size_t i, FrameTimes t, float* image) {
   const std::size_t n = std::size_t(geometry_.width) * std::size_t(geometry_.height);
   detail::require_finite(image, n, "FVR", views_[i]);
+  if (fvr_.options_.mask_shadow) {  // as FvrImpl::render does, so the two paths give the same images
+    const auto t0 = Clock::now();
+    const SpectrumGeometry& sg = fvr_.spectrum_.geometry;
+    detail::zero_outside_shadow(image, geometry_, views_[i], sg.dims, sg.spacing);
+    t.crop_ms += ms_since(t0);
+  }
+  t.total_ms = t.tables_ms + t.slice_ms + t.ifft_ms + t.crop_ms;
   if (sink_) sink_(i, ImageRef{image, geometry_.width, geometry_.height}, t);
 }
 

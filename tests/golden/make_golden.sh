@@ -3,6 +3,9 @@
 # when a change is meant to alter images, and say so in the commit message.
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")"
+# The test suite plans FFTW with FFTW_ESTIMATE (tests/CMakeLists.txt): measured plans may
+# pick other codelets and round differently.
+export FWVR_FFTW_PLANNER=estimate
 cli=$(realpath "${1:-../../build/fwvr}")
 grep -v '^#' cases.txt | while IFS='|' read -r name args; do
   name=$(echo "$name" | xargs)
