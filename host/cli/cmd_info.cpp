@@ -10,6 +10,17 @@
 namespace fwvr::cli {
 
 namespace {
+
+// The padding per axis when the plan (or the user) set one per axis, else the one value.
+std::string pad_text(const SpectrumOptions& o) {
+  std::ostringstream t;
+  t << o.pad;
+  if (o.pad_axes[0] >= 0 && !(o.pad_axes[0] == o.pad_axes[1] && o.pad_axes[1] == o.pad_axes[2])) {
+    t.str("");
+    t << o.pad_axes[0] << " / " << o.pad_axes[1] << " / " << o.pad_axes[2];
+  }
+  return t.str();
+}
 std::string mib(std::size_t b) {
   if (b == std::size_t(-1)) return "unlimited";
   return std::to_string((b + (1u << 20) - 1) >> 20) + " MiB";
@@ -118,6 +129,9 @@ void add_info_command(CLI::App& root, Action& run) {
         std::cout << "crop box    " << geometry.box[0] << " x " << geometry.box[1] << " x " << geometry.box[2]
                   << " at voxel (" << geometry.box_offset[0] << ", " << geometry.box_offset[1] << ", "
                   << geometry.box_offset[2] << ")\n";
+      if (!*tol)  // render plans by default; the plan weighs the voxels, which info reads only when asked
+        std::cout << "accuracy    not planned (header only): render plans kernel and padding for --tol "
+                  << SpectrumOptions{}.tolerance << "; `fwvr info VOLUME --tol EPS` shows that plan\n";
       if (*tol) {
         const auto& a = accuracy;
         std::cout << "accuracy    --tol " << a["tolerance"].get<double>() << ": " << a["interp"].get<std::string>()
@@ -136,7 +150,7 @@ void add_info_command(CLI::App& root, Action& run) {
                   << " views)\n";
       }
       std::cout << "padded FFT  " << geometry.padded[0] << " x " << geometry.padded[1] << " x " << geometry.padded[2]
-                << " (pad " << options.pad << ", " << interp_name(options.interp) << ", "
+                << " (pad " << pad_text(options) << ", " << interp_name(options.interp) << ", "
                 << precision_name(options.precision) << ")\n"
                 << "memory plan (image " << image.width << " x " << image.height
                 << ", slice grid M = " << plan.slice_size << ")\n"

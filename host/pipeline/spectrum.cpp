@@ -1,8 +1,5 @@
 // The preprocessing pipeline strung together: plan → stage 1 (weight_pad.cpp) → map the
 // device buffer → stage 2 (fft3d.cpp) → unmap and upload the scales.
-#ifdef __linux__
-#include <sys/mman.h>
-#endif
 #include <chrono>
 #include <cstdint>
 
@@ -20,27 +17,6 @@ std::string DeviceSpectrum::build_options() const {
          " -DQBY=" + std::to_string(geometry.quant_block[1]) + " -DQBZ=" + std::to_string(geometry.quant_block[2]);
   return o;
 }
-
-namespace {
-
-// On a CPU device the mapped spectrum is the memory the slice kernel gathers from. Asked
-// before its first write, Linux backs it with 2 MiB pages: a slice touches a few thousand 4 KiB
-// pages (each point 16 rows of taps on as many pages), and their TLB misses cost about a tenth
-// of the kernel's time (bench, 512³ phantom). Advice only: a kernel without transparent huge
-// pages ignores it and nothing changes.
-void advise_huge_pages(void* start, std::size_t bytes) {
-#ifdef __linux__
-  constexpr std::uintptr_t kHuge = std::uintptr_t(2) << 20;
-  const auto begin = (reinterpret_cast<std::uintptr_t>(start) + kHuge - 1) & ~(kHuge - 1);
-  const auto end = (reinterpret_cast<std::uintptr_t>(start) + bytes) & ~(kHuge - 1);
-  if (end > begin) madvise(reinterpret_cast<void*>(begin), end - begin, MADV_HUGEPAGE);
-#else
-  (void)start;
-  (void)bytes;
-#endif
-}
-
-}  // namespace
 
 DeviceSpectrum build_device_spectrum(DeviceState& device, const Volume& volume, const SpectrumOptions& options,
                                      const std::function<void(const DeviceSpectrum&)>& planned) {
@@ -76,7 +52,6 @@ DeviceSpectrum build_device_spectrum(DeviceState& device, const Volume& volume, 
   void* mapped = clEnqueueMapBuffer(device.queue.get(), out.buffer.get(), CL_TRUE, CL_MAP_WRITE_INVALIDATE_REGION, 0,
                                     stored_bytes, 0, nullptr, nullptr, &err);
   cl::check(err, "clEnqueueMapBuffer(spectrum)");
-  if (device.info.is_cpu) advise_huge_pages(mapped, stored_bytes);
   std::vector<float> scales;
   out.times.fft3d_ms = column_ffts(planes, g, out.origin(), mapped, scales, &out.fft_plan_ms);
 
