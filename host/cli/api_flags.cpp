@@ -8,7 +8,7 @@ namespace fwvr::cli {
 namespace {
 
 // Longer names first where one is a prefix of another (SpectrumOptions::precision/pad).
-constexpr std::array<std::pair<std::string_view, std::string_view>, 27> kApiToFlag{{
+constexpr std::array<std::pair<std::string_view, std::string_view>, 28> kApiToFlag{{
     {"SpectrumOptions::precision/pad", "--precision/--pad"},
     {"SpectrumOptions::pad_axes", "--pad"},
     {"SpectrumOptions::tolerance", "--tol"},
@@ -18,6 +18,7 @@ constexpr std::array<std::pair<std::string_view, std::string_view>, 27> kApiToFl
     {"SpectrumOptions::pad", "--pad"},
     {"SpectrumOptions::interp", "--interp"},
     {"SpectrumOptions::crop", "--crop auto"},
+    {"SpectrumOptions::taper_planes", "--taper"},
     {"FftBackend", "--fft"},
     {"ImageGeometry::size", "--size"},
     {"ImageGeometry::pixel", "--pixel"},

@@ -170,6 +170,7 @@ void RenderSettings::add_common(CLI::App& app) {
   app.add_option("--pixel", pixel, "pixel spacing Δ in world units (default: the smallest voxel spacing)");
   app.add_option("--fft", fft, "inverse FFT backend: auto, clfft, fftw")->capture_default_str();
   app.add_option("--device", device, "OpenCL device: index or name substring (env FWVR_DEVICE)");
+  add_taper(app);
 }
 
 void RenderSettings::add_spectrum(CLI::App& app) {
@@ -179,6 +180,13 @@ void RenderSettings::add_spectrum(CLI::App& app) {
       ->capture_default_str();
   app.add_option("--crop", crop, "auto: transform only the bounding box of non-zero voxels (images unchanged); off")
       ->check(CLI::IsMember({"auto", "off"}))
+      ->capture_default_str();
+}
+
+void RenderSettings::add_taper(CLI::App& app) {
+  app.add_option("--taper", taper,
+                 "continue faces that end in non-zero voxels over N planes with a raised cosine, against the "
+                 "ringing of a volume cut by its box (rays crossing the taper gain its integral; 0 = off)")
       ->capture_default_str();
 }
 
@@ -211,6 +219,7 @@ SpectrumOptions RenderSettings::spectrum() const {
   s.prefilter = !no_prefilter;
   s.precision = parse_precision(precision);
   s.crop = crop == "auto";
+  s.taper_planes = taper;
   return s;
 }
 

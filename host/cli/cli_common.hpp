@@ -77,6 +77,7 @@ struct RenderSettings {
   double views_hint = 1;              // expected views per preprocessing (the command sets it)
   std::string precision = "float32";  // --precision float32|int16
   std::string crop = "off";           // --crop auto|off
+  int taper = 0;                      // --taper N: raised-cosine planes beyond cut faces
   bool no_deapodize = false;
   bool no_prefilter = false;
   std::string size;  // W or WxH
@@ -84,9 +85,10 @@ struct RenderSettings {
   std::string fft = "auto";
   std::string device;
   void add(CLI::App& app);
-  // --interp, --pad, --size, --pixel, --fft, --device: shared by every command that renders.
+  // --tol, --interp, --pad, --size, --pixel, --fft, --device, --taper: shared by every command that renders.
   void add_common(CLI::App& app);
   void add_spectrum(CLI::App& app);  // --precision, --crop (also used by fwvr info)
+  void add_taper(CLI::App& app);     // --taper (in add_common; fwvr info adds it alone)
   // The options as given: plan_interp / plan_pad where --interp / --pad are not.
   SpectrumOptions spectrum() const;
   WaveletOptions wavelet_options() const;

@@ -33,6 +33,7 @@ void add_info_command(CLI::App& root, Action& run) {
   cmd->add_option("--interp", settings->interp, "kernel the plan is for (default es4, or planned with --tol)");
   cmd->add_option("--pad", settings->pad, "zero-padding fraction (default 0.2, or planned with --tol)");
   settings->add_spectrum(*cmd);
+  settings->add_taper(*cmd);
   cmd->add_option("--size", settings->size, "image size W or WxH the plan is for (default: the volume's diagonal)");
   cmd->add_option("--device", settings->device, "OpenCL device whose limits the plan is checked against");
   cmd->add_flag("--json", *json, "print one JSON object");
@@ -46,7 +47,7 @@ void add_info_command(CLI::App& root, Action& run) {
       SpectrumOptions options = settings->spectrum();
       if (!*tol) options.plan_interp = options.plan_pad = false;  // the given (or default) setting
       LoadedVolume loaded;
-      if (*stats || options.crop || *tol)
+      if (*stats || options.crop || options.taper_planes != 0 || *tol)
         loaded = load_volume(*vol);
       else
         loaded.volume = probe_volume(*vol), loaded.value_map = "(not read; --stats)";

@@ -13,6 +13,7 @@
 #include "pipeline/accuracy_model.hpp"
 #include "pipeline/slice.hpp"
 #include "pipeline/spectrum.hpp"
+#include "pipeline/taper.hpp"
 
 namespace fwvr {
 namespace {
@@ -72,6 +73,19 @@ AccuracyPlan plan_accuracy(const Volume& volume, const SpectrumOptions& options,
   if (!(options.expected_views >= 1.0))
     fail(ErrorKind::Usage,
          "SpectrumOptions::expected_views " + validation::number(options.expected_views) + ": must be >= 1");
+  if (options.taper_planes != 0) {
+    // The plan of the spectrum that is built: the tapered volume's box and band-edge mass,
+    // for the original volume's image.
+    const detail::TaperedVolume t = detail::taper_cut_faces(volume, options.taper_planes);
+    if (t.any()) {
+      SpectrumOptions o = options;
+      o.taper_planes = 0;
+      AccuracyPlan plan = plan_accuracy(
+          t.volume, o, image.width > 0 ? image : default_image_geometry(volume.dims, volume.spacing), device);
+      plan.options.taper_planes = options.taper_planes;
+      return plan;
+    }
+  }
   const SpectrumGeometry given = plan_spectrum(volume, options);  // validates the rest; crop box
   const ImageGeometry img = image.width > 0 ? image : default_image_geometry(given.dims, given.spacing);
   const int m = detail::slice_grid_size(given, img, 4);

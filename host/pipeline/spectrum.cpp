@@ -10,6 +10,7 @@
 #include "fwvr/error.hpp"
 #include "fwvr/validation.hpp"
 #include "pipeline/spectrum.hpp"
+#include "pipeline/taper.hpp"
 
 namespace fwvr::detail {
 
@@ -49,9 +50,18 @@ DeviceSpectrum build_device_spectrum(DeviceState& device, const Volume& volume, 
     return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   };
   DeviceSpectrum out;
-  out.geometry = plan_spectrum(volume, options);
+  // With a taper the spectrum is the tapered copy's (its box holds the taper planes), placed
+  // in the original volume's frame; the copy lives for the preprocessing only.
+  detail::TaperedVolume tapered;
+  if (options.taper_planes != 0) tapered = taper_cut_faces(volume, options.taper_planes);
+  const Volume& source = tapered.any() ? tapered.volume : volume;
+  SpectrumOptions untapered = options;
+  untapered.taper_planes = 0;
+  out.geometry = plan_spectrum(source, untapered);
+  if (tapered.any()) to_original_frame(out.geometry, volume, tapered);
   const auto& g = out.geometry;
-  out.plan = plan_memory(g, volume.count(), default_image_geometry(g.dims, g.spacing), device.info);
+  out.plan =
+      plan_memory(g, volume.count() + tapered.volume.count(), default_image_geometry(g.dims, g.spacing), device.info);
   if (!out.plan.problem.empty()) {
     // Re-plan through the public entry point to name an option that fits.
     out.plan = fwvr::plan_memory(volume, options, default_image_geometry(g.dims, g.spacing), device.info);
@@ -66,7 +76,7 @@ DeviceSpectrum build_device_spectrum(DeviceState& device, const Volume& volume, 
   out.kernel = make_interp_kernel(options.interp, oversampling, options.es_beta);
   if (planned) planned(out);
 
-  PlaneSpectra planes = weight_pad_planes(volume, g, out.kernel, options);
+  PlaneSpectra planes = weight_pad_planes(source, g, out.kernel, options);
   out.times.weight_pad_ms = planes.ms;
   out.fft_plan_ms = planes.plan_ms;
 

@@ -19,6 +19,7 @@
 #include "fwvr/validation.hpp"
 #include "pipeline/fftw_util.hpp"
 #include "pipeline/slice.hpp"
+#include "pipeline/taper.hpp"
 
 namespace fwvr::detail {
 namespace {
@@ -235,6 +236,16 @@ void require_fits(const MemoryPlan& plan) {
 namespace fwvr {
 
 SpectrumGeometry plan_spectrum(const Volume& volume, const SpectrumOptions& options) {
+  if (options.taper_planes != 0) {
+    const detail::TaperedVolume t = detail::taper_cut_faces(volume, options.taper_planes);
+    if (t.any()) {
+      SpectrumOptions o = options;
+      o.taper_planes = 0;
+      SpectrumGeometry g = plan_spectrum(t.volume, o);
+      detail::to_original_frame(g, volume, t);
+      return g;
+    }
+  }
   std::array<std::size_t, 3> offset{0, 0, 0}, box = volume.dims;
   if (options.crop) {
     if (volume.voxels.size() != volume.count())

@@ -26,7 +26,7 @@ PlaneSpectra weight_pad_planes(const Volume& volume, const SpectrumGeometry& g, 
   out.hx = px / 2 + 1;
   const long row = 2 * out.hx;  // floats per padded real row (in-place r2c)
   const long nx = axes[0].n_size, ny = axes[1].n_size, nz = axes[2].n_size;
-  const long vx = long(g.dims[0]), vy = long(g.dims[1]);
+  const long vx = long(volume.dims[0]), vy = long(volume.dims[1]);  // g.dims may be a tapered volume's original
   const long ox = long(g.box_offset[0]), oy = long(g.box_offset[1]), oz = long(g.box_offset[2]);
 
   std::array<std::vector<double>, 3> weight;

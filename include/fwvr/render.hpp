@@ -71,6 +71,14 @@ struct FWVR_API SpectrumOptions {
   // Full-size images are exactly 0 where the ray misses the volume's box (its full extent
   // N·s per axis): the spectral model's leakage there (wrapped copies, ringing) is cleared.
   bool mask_shadow = true;
+  // Taper of cut faces: a face whose boundary plane holds a non-zero voxel (a volume cut by
+  // its own box, e.g. a head scan ending in the neck) is continued outwards over this many
+  // planes with a raised cosine, w_m = (1 + cos(π m/(N+1)))/2, before padding, so the jump to
+  // 0 that rings in the band-limited model becomes smooth. 0 (default): off, images unchanged.
+  // Rays that cross the added planes gain their integral (a ray along the axis through a
+  // boundary voxel b: b·s·N/2); the shadow mask stays the volume's box, so rays that cross
+  // only added planes stay 0. At most 64.
+  int taper_planes = 0;
 };
 
 struct FWVR_API SpectrumGeometry {
