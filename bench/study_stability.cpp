@@ -199,6 +199,40 @@ json study_depth(Context& ctx) {
   return j;
 }
 
+// taper: the CThead, cut by its box, with taper_planes 0 / N (es4, pad 0.2): min/peak inside the shadow per view; at
+// θ = 0 rel L2 vs the exact Σ_z V·s_z, and vs it plus the taper's gain N/2·s_z·(V_first + V_last).
+json study_taper(Context& ctx) {
+  if (!ctx.cthead()) return {{"skipped", ctx.cthead_missing()}};
+  const Volume& v = *ctx.cthead();
+  const int n = 8;
+  const std::vector<View> views = {View::degrees(100, 90), View::degrees(90, 0)};  // quick or not: the cost is the FFT
+  const ImageGeometry axis{int(v.dims[1]), int(v.dims[0]), v.spacing[0]}, g = default_image_geometry(v.dims, v.spacing);
+  Image exact(axis.width, axis.height), tapered = exact;
+  for (std::size_t i = 0, z = 0; i < v.count(); z = ++i / (v.dims[0] * v.dims[1])) {
+    const std::size_t p = i % v.dims[0] * v.dims[1] + i / v.dims[0] % v.dims[1];  // pixel (x, y) of voxel (x, y, z)
+    exact.pixels[p] += float(v.voxels[i] * v.spacing[2]);
+    tapered.pixels[p] += float(v.voxels[i] * v.spacing[2] * (z == 0 || z + 1 == v.dims[2] ? 1 + n / 2.0 : 1));
+  }
+  json j = {{"volume", v.source}, {"views", views}, {"taper", n}, {"runs", json::array()}};
+  for (int planes : {0, n}) {
+    SpectrumOptions o = spectrum_options("es4", 0.2);
+    o.taper_planes = planes;
+    FvrRenderer r(ctx.device, v, o);
+    json run = {{"taper_planes", planes}, {"min_over_peak", json::array()}};
+    for (const View& view : views) {
+      const Image img = r.render(view, g);
+      const auto mask = shadow_mask(v, view, g);
+      double lo = 0, peak = *std::max_element(img.pixels.begin(), img.pixels.end());
+      for (std::size_t i = 0; i < img.pixels.size(); ++i) lo = mask[i] ? std::min(lo, double(img.pixels[i])) : lo;
+      run["min_over_peak"].push_back(lo / peak);
+    }
+    const Image a = r.render(View::degrees(0, 0), axis);
+    run.update({{"rel_l2_axis_exact", rel_l2(a, exact)}, {"rel_l2_axis_tapered_sum", rel_l2(a, tapered)}});
+    j["runs"].push_back(run);
+  }
+  return j;
+}
+
 }  // namespace
 
 json study_stability(Context& ctx) {
@@ -209,6 +243,7 @@ json study_stability(Context& ctx) {
     std::cerr << "  " << part << "\n";
     r[part] = run(ctx);
   }
+  r["taper"] = study_taper(ctx);
   return r;
 }
 
