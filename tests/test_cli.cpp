@@ -397,6 +397,8 @@ TEST_CASE("cli: bad usage exits 2 with one line naming the option or value, no o
       {"--tol -1e-3", render_args(vol, out, {"--tol", "-1e-3"}), {"--tol"}},
       {"--tol 1", render_args(vol, out, {"--tol", "1"}), {"--tol"}},
       {"--tol nan", render_args(vol, out, {"--tol", "nan"}), {"--tol"}},
+      {"--taper -1", render_args(vol, out, {"--taper", "-1"}), {"--taper", "-1"}},
+      {"--taper 65", render_args(vol, out, {"--taper", "65"}), {"--taper", "65"}},
   };
   const auto before = dir.listing();
   for (const auto& c : cases) {
