@@ -201,6 +201,7 @@ int run_render(const RenderCommand& c) {
                              {"es_beta", renderer.spectrum().es_beta},
                              {"deapodize", spectrum_options.deapodize},
                              {"prefilter", spectrum_options.prefilter},
+                             {"taper_planes", spectrum_options.taper_planes},
                              {"fft", fft_backend_name(renderer.fft_backend())}}},
                            {"wavelet", wavelet ? nlohmann::json{{"wavelet", fwvr->wavelet()},
                                                                 {"levels", fwvr->levels()},
