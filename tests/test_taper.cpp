@@ -23,22 +23,41 @@ double bump(std::size_t i, std::size_t n) {
 }
 
 // Odd sizes: voxel centres fall on the pixel centres of odd images at Δ = s. Smooth and 0
-// on the x and y faces, constant along z (`cut`): only the two z faces are cut; else a
-// bump along z too, and no face is cut.
-Volume slab(bool cut) {
+// on the x and y faces; along z constant (both z faces cut), rising from 0 (only the last
+// z face cut), or a bump (no face cut).
+enum class Cut { none, last, both };
+Volume slab(Cut cut) {
   Volume v;
   v.dims = {23, 23, 21};
   v.source = "slab";
   v.voxels.resize(v.count());
-  for (std::size_t k = 0; k < v.dims[2]; ++k)
+  for (std::size_t k = 0; k < v.dims[2]; ++k) {
+    const double rise = std::sin(kPi / 2 * double(k) / double(v.dims[2] - 1));
+    const double z = cut == Cut::both ? 1.0 : cut == Cut::last ? rise * rise : bump(k, v.dims[2]);
     for (std::size_t j = 0; j < v.dims[1]; ++j)
-      for (std::size_t i = 0; i < v.dims[0]; ++i)
-        v.at(i, j, k) = float(bump(i, v.dims[0]) * bump(j, v.dims[1]) * (cut ? 1.0 : bump(k, v.dims[2])));
+      for (std::size_t i = 0; i < v.dims[0]; ++i) v.at(i, j, k) = float(bump(i, v.dims[0]) * bump(j, v.dims[1]) * z);
+  }
   return v;
 }
-Volume cut_slab() { return slab(true); }
+Volume cut_slab() { return slab(Cut::both); }
 
 // Smallest pixel of `img` (0 if none is negative) strictly inside |u| < half_u, |v| < half_v.
+// θ = 90°, φ = 0 on rows through every voxel centre along -z and `extra` rows beyond each
+// face: the voxel sums along x, 0 beyond the box.
+Image lateral_sums(const Volume& v, const ImageGeometry& g) {
+  Image ref(g.width, g.height);
+  for (int r = 0; r < g.height; ++r) {
+    const long k = long(v.dims[2] - 1) / 2 - long(r - (g.height - 1) / 2);  // z = -row offset
+    if (k < 0 || k >= long(v.dims[2])) continue;
+    for (std::size_t c = 0; c < v.dims[1]; ++c) {
+      double s = 0;
+      for (std::size_t i = 0; i < v.dims[0]; ++i) s += v.at(i, c, std::size_t(k));
+      ref.at(r, int(c)) = float(s);
+    }
+  }
+  return ref;
+}
+
 double min_inside(const Image& img, const ImageGeometry& g, double half_u, double half_v) {
   double m = 0;
   for (int r = 0; r < g.height; ++r)
@@ -71,7 +90,7 @@ TEST_CASE("the taper continues only cut faces, with weights (1 + cos(pi m/(N+1))
 }
 
 TEST_CASE("a volume with no cut face renders bit-identically with the taper on", "[taper]") {
-  const Volume v = slab(false);
+  const Volume v = slab(Cut::none);
   CHECK_FALSE(detail::taper_cut_faces(v, 8).any());
   SpectrumOptions off, on;
   on.taper_planes = 8;
@@ -80,8 +99,7 @@ TEST_CASE("a volume with no cut face renders bit-identically with the taper on",
   CHECK(a.render(view, a.default_geometry()).pixels == b.render(view, a.default_geometry()).pixels);
 }
 
-TEST_CASE("the taper adds b·s·N/2 along the cut axis, keeps rays that miss it and damps the ringing",
-          "[taper]") {
+TEST_CASE("the taper adds b·s·N/2 along the cut axis, keeps rays that miss it and damps the ringing", "[taper]") {
   const Volume v = cut_slab();
   const int n = 8;
   const std::size_t nx = v.dims[0], ny = v.dims[1], nz = v.dims[2];
@@ -110,16 +128,7 @@ TEST_CASE("the taper adds b·s·N/2 along the cut axis, keeps rays that miss it 
   SECTION("theta = 90: rays perpendicular to z never cross the taper; its planes' rays stay 0") {
     // Rows step along -z through every voxel centre and N + 2 rows beyond each face.
     const ImageGeometry g{int(ny), int(nz) + 2 * (n + 2), 1.0};
-    Image ref(g.width, g.height);
-    for (int r = 0; r < g.height; ++r) {
-      const long k = long(nz - 1) / 2 - long(r - (g.height - 1) / 2);  // z = -row offset
-      if (k < 0 || k >= long(nz)) continue;
-      for (std::size_t c = 0; c < ny; ++c) {
-        double s = 0;
-        for (std::size_t i = 0; i < nx; ++i) s += v.at(i, c, std::size_t(k));
-        ref.at(r, int(c)) = float(s);
-      }
-    }
+    const Image ref = lateral_sums(v, g);
     const Image img = b.render(View::degrees(90, 0), g);
     CHECK(rel_l2(img, ref) <= tol);
     CHECK(rel_l2(a.render(View::degrees(90, 0), g), ref) <= tol);
@@ -149,5 +158,27 @@ TEST_CASE("the taper adds b·s·N/2 along the cut axis, keeps rays that miss it 
       CHECK(lo_off <= -1e-5 * peak);
       CHECK(std::fabs(lo_on) <= std::fabs(lo_off) / 10);
     }
+  }
+}
+
+TEST_CASE("a taper of one face keeps the volume in place, cropped or not", "[taper]") {
+  // Only the last z plane is cut: the tapered box grows on one side, and its centre moves
+  // by N·s/2, which the spectrum's phase ramp must undo (else every lateral row shifts).
+  const Volume v = slab(Cut::last);
+  const int n = 8;
+  const detail::TaperedVolume t = detail::taper_cut_faces(v, n);
+  REQUIRE(t.lo == std::array<std::size_t, 3>{0, 0, 0});
+  REQUIRE(t.hi == std::array<std::size_t, 3>{0, 0, std::size_t(n)});
+  const ImageGeometry g{int(v.dims[1]), int(v.dims[2]) + 2 * (n + 2), 1.0};
+  const Image ref = lateral_sums(v, g);
+  for (bool crop : {false, true}) {
+    SpectrumOptions o;  // es8 at pad 1.0: the 1e-5 of the axis-view tests above
+    o.interp = Interp::es8;
+    o.pad = 1.0;
+    o.taper_planes = n;
+    o.crop = crop;  // drops the zero x and y faces: a second offset of the box centre
+    FvrRenderer r(test::device(), v, o, FftBackend::fftw);
+    INFO("crop " << crop);
+    CHECK(rel_l2(r.render(View::degrees(90, 0), g), ref) <= 1e-5);
   }
 }
