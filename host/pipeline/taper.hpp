@@ -20,9 +20,9 @@
 namespace fwvr::detail {
 
 struct TaperedVolume {
-  Volume volume;                      // the original voxels at index offset `lo`, plus the taper planes
-  std::array<std::size_t, 3> lo{};    // planes added before the first plane, per axis
-  std::array<std::size_t, 3> hi{};    // ... after the last plane
+  Volume volume;                    // the original voxels at index offset `lo`, plus the taper planes
+  std::array<std::size_t, 3> lo{};  // planes added before the first plane, per axis
+  std::array<std::size_t, 3> hi{};  // ... after the last plane
   bool any() const { return lo[0] + lo[1] + lo[2] + hi[0] + hi[1] + hi[2] > 0; }
 };
 
