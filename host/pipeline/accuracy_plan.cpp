@@ -73,7 +73,7 @@ AccuracyPlan plan_accuracy(const Volume& volume, const SpectrumOptions& options,
   if (!(options.expected_views >= 1.0))
     fail(ErrorKind::Usage,
          "SpectrumOptions::expected_views " + validation::number(options.expected_views) + ": must be >= 1");
-  if (options.taper_planes != 0) {
+  if (options.taper_planes != 0 && !volume.voxels.empty()) {  // (without voxels: refused below)
     // The plan of the spectrum that is built: the tapered volume's box and band-edge mass,
     // for the original volume's image.
     const detail::TaperedVolume t = detail::taper_cut_faces(volume, options.taper_planes);
