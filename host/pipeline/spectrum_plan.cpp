@@ -260,7 +260,11 @@ MemoryPlan plan_memory(const Volume& volume, const SpectrumOptions& options, con
                        const DeviceInfo& device) {
   SpectrumGeometry g = plan_spectrum(volume, options);
   ImageGeometry img = image.width > 0 ? image : default_image_geometry(g.dims, g.spacing);
-  MemoryPlan p = detail::plan_memory(g, volume.count(), img, device);
+  // A taper holds its copy of the volume during preprocessing, as build_device_spectrum counts it.
+  const std::size_t voxels =
+      volume.count() +
+      (options.taper_planes != 0 ? detail::taper_faces(volume, options.taper_planes).volume.count() : 0);
+  MemoryPlan p = detail::plan_memory(g, voxels, img, device);
   if (p.problem.empty()) return p;
   // Name the first cheaper setting that would fit.
   struct Alt {
@@ -282,7 +286,7 @@ MemoryPlan plan_memory(const Volume& volume, const SpectrumOptions& options, con
   }
   for (const auto& alt : alts) {
     SpectrumGeometry ga = detail::plan_spectrum_box(volume, g.box_offset, g.box, alt.o);
-    MemoryPlan pa = detail::plan_memory(ga, volume.count(), img, device);
+    MemoryPlan pa = detail::plan_memory(ga, voxels, img, device);
     if (pa.problem.empty()) {
       p.problem += "; " + std::string(alt.flags) + " would fit (spectrum " + detail::mib(pa.spectrum_device) +
                    ", host peak " + detail::mib(pa.host_peak) + ")";

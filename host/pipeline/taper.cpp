@@ -23,44 +23,41 @@ bool plane_nonzero(const Volume& v, int axis, std::size_t index) {
 
 }  // namespace
 
-TaperedVolume taper_cut_faces(const Volume& volume, int planes) {
+TaperedVolume taper_faces(const Volume& volume, int planes) {
   if (planes < 0 || planes > kMaxTaperPlanes)
     fail(ErrorKind::Usage,
          "SpectrumOptions::taper_planes " + std::to_string(planes) + ": must be 0.." + std::to_string(kMaxTaperPlanes));
   TaperedVolume t;
   if (planes == 0) return t;
-  if (volume.voxels.empty()) {
-    // A header read without its voxels (plans before loading): every face may be cut, so the
-    // plan takes them all, the most the taper can add; the dims alone are filled in.
-    for (int a = 0; a < 3; ++a) {
-      t.lo[a] = t.hi[a] = std::size_t(planes);
-      t.volume.dims[a] = volume.dims[a] + 2 * std::size_t(planes);
-    }
-    t.volume.spacing = volume.spacing;
-    t.volume.source = volume.source;
-    t.volume.stored_type = volume.stored_type;
-    return t;
-  }
-  if (volume.voxels.size() != volume.count())
+  const bool header_only = volume.voxels.empty();
+  if (!header_only && volume.voxels.size() != volume.count())
     fail(ErrorKind::Data, volume.source + ": " + std::to_string(volume.voxels.size()) + " voxels for dims of " +
                               std::to_string(volume.count()));
   for (int a = 0; a < 3; ++a) {
-    if (volume.dims[a] == 0) return t;
-    t.lo[a] = plane_nonzero(volume, a, 0) ? std::size_t(planes) : 0;
-    t.hi[a] = plane_nonzero(volume, a, volume.dims[a] - 1) ? std::size_t(planes) : 0;
+    if (volume.dims[a] == 0) return TaperedVolume{};
+    // A header read without its voxels (plans before loading): every face may be cut, so the
+    // plan takes them all, the most the taper can add.
+    t.lo[a] = header_only || plane_nonzero(volume, a, 0) ? std::size_t(planes) : 0;
+    t.hi[a] = header_only || plane_nonzero(volume, a, volume.dims[a] - 1) ? std::size_t(planes) : 0;
   }
   if (!t.any()) return t;
+  for (int a = 0; a < 3; ++a) t.volume.dims[a] = volume.dims[a] + t.lo[a] + t.hi[a];
+  t.volume.spacing = volume.spacing;
+  t.volume.source = volume.source;
+  t.volume.stored_type = volume.stored_type;
+  return t;
+}
+
+TaperedVolume taper_cut_faces(const Volume& volume, int planes) {
+  TaperedVolume t = taper_faces(volume, planes);
+  if (!t.any() || volume.voxels.empty()) return t;
   Volume& out = t.volume;
-  out.spacing = volume.spacing;
-  out.source = volume.source;
-  out.stored_type = volume.stored_type;
   // Per axis and output index: the source index (clamped to the volume) and the taper weight.
   std::array<std::vector<std::size_t>, 3> src;
   std::array<std::vector<float>, 3> weight;
   const double period = double(planes + 1);
   for (int a = 0; a < 3; ++a) {
     const long n = long(volume.dims[a]), lo = long(t.lo[a]);
-    out.dims[a] = volume.dims[a] + t.lo[a] + t.hi[a];
     for (long o = 0; o < long(out.dims[a]); ++o) {
       const long i = o - lo;
       const long m = i < 0 ? -i : i >= n ? i - (n - 1) : 0;  // planes beyond the face

@@ -34,6 +34,8 @@ inline constexpr int kMaxTaperPlanes = 64;
 // probed for a plan) gets them on every face, with dims only. Error(Usage) for planes outside
 // 0..kMaxTaperPlanes, Error(Data) for a voxel count that does not match the dims.
 TaperedVolume taper_cut_faces(const Volume& volume, int planes);
+// The same without the voxels: which faces, and the tapered dims (what a plan needs).
+TaperedVolume taper_faces(const Volume& volume, int planes);
 
 // A geometry planned on `tapered.volume`, moved to the frame of `original`: the image and
 // slice grids follow the original dims (so the shadow mask is the original box), and the box
