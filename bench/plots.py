@@ -4,7 +4,7 @@
 usage: plots.py [RESULTS_DIR] [--quick]   (--quick: the *_quick.json, charts *_quick.png)
 A chart is drawn when its JSON exists: pareto.png (ms per frame vs worst rel L2, the Pareto front), peers.png
 (FINUFFT vs our slice kernels; whole-process time against the number of views), scaling.png (time and memory vs N,
-power fits), stability_{ghosts,dishing,depth}.png, stability_{grid,pole}.png (from the interp JSON), compact_int16.png
+power fits), stability_{ghosts,dishing,depth,taper}.png, stability_{grid,pole}.png (from the interp JSON), compact_int16.png
 (int16 error per scale-block scheme), and interp_*_fig3_{phi,theta}, *_fig4_{phi,theta}, *_fig5, *_budget and
 interp_memory.png (the paper's Figs. 3-5).
 Most charts are specs for chart(): per panel, axis settings and Axes method calls. Exits 3 without matplotlib.
@@ -218,6 +218,22 @@ def stability(r, out, sfx):
           dict(fontsize=8, loc="center right"))
 
 
+def taper(r, out, sfx):
+    t = r.get("taper", {})
+    if "runs" not in t:
+        return
+    n = [x["taper_planes"] for x in t["runs"]]
+    views = [call("plot", n, [max(-x["min_over_peak"][i], 1e-9) for x in t["runs"]], "o-",
+                  label=f"theta {v[0]:g}, phi {v[1]:g} (1e-9: none negative)") for i, v in enumerate(t["views"])]
+    axis = [call("plot", n, [x[k] for x in t["runs"]], "s-", label=label)
+            for k, label in (("rel_l2_axis_exact", "vs the voxel sum"),
+                             ("rel_l2_axis_tapered_sum", "vs the voxel sum + the taper's gain N/2 s (V_first + V_last)"))]
+    chart(os.path.join(out, f"stability_taper{sfx}.png"), f"Truncation: the CThead cut by its box\n{subtitle(r)}",
+          [(dict(yscale="log", xlabel="taper planes N", ylabel="-min / peak inside the shadow"), views),
+           (dict(yscale="log", xlabel="taper planes N", ylabel="rel L2 of the theta = 0 image"), axis)],
+          legend=dict(fontsize=8))
+
+
 def grid_pole(interp, out, sfx):
     """stability_grid and stability_pole from the interp study's stacks: error vs Δ, and pole refinement 1 vs 2."""
     path = lambda part: os.path.join(out, f"stability_{part}{sfx}.png")  # noqa: E731
@@ -393,6 +409,7 @@ def main(argv):
     r = load(os.path.join(res, f"stability{sfx}.json"))
     if r:
         stability(r, res, sfx)
+        taper(r, res, sfx)
     data = {stem: d for stem, d in interp_files(res, sfx).items() if "runs" in d}
     for stem, d in data.items():
         interp(d, os.path.join(res, stem), sfx)

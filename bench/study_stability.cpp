@@ -199,22 +199,21 @@ json study_depth(Context& ctx) {
   return j;
 }
 
-// taper: the CThead, cut by its box, with taper_planes 0 / N (es4, pad 0.2): min/peak inside the shadow per view; at
-// θ = 0 rel L2 vs the exact Σ_z V·s_z, and vs it plus the taper's gain N/2·s_z·(V_first + V_last).
+// taper: the CThead, cut by its box, with taper_planes N = 0, 2, ... (es4, pad 0.2): min/peak inside the shadow per
+// view; at θ = 0 rel L2 vs the exact Σ_z V·s_z, and vs it plus the taper's gain N/2·s_z·(V_first + V_last).
 json study_taper(Context& ctx) {
   if (!ctx.cthead()) return {{"skipped", ctx.cthead_missing()}};
   const Volume& v = *ctx.cthead();
-  const int n = 8;
   const std::vector<View> views = {View::degrees(100, 90), View::degrees(90, 0)};  // quick or not: the cost is the FFT
   const ImageGeometry axis{int(v.dims[1]), int(v.dims[0]), v.spacing[0]}, g = default_image_geometry(v.dims, v.spacing);
-  Image exact(axis.width, axis.height), tapered = exact;
+  Image exact(axis.width, axis.height), ends = exact;  // Σ_z V·s_z, and over the first and last plane only
   for (std::size_t i = 0, z = 0; i < v.count(); z = ++i / (v.dims[0] * v.dims[1])) {
     const std::size_t p = i % v.dims[0] * v.dims[1] + i / v.dims[0] % v.dims[1];  // pixel (x, y) of voxel (x, y, z)
     exact.pixels[p] += float(v.voxels[i] * v.spacing[2]);
-    tapered.pixels[p] += float(v.voxels[i] * v.spacing[2] * (z == 0 || z + 1 == v.dims[2] ? 1 + n / 2.0 : 1));
+    if (z == 0 || z + 1 == v.dims[2]) ends.pixels[p] += float(v.voxels[i] * v.spacing[2]);
   }
-  json j = {{"volume", v.source}, {"views", views}, {"taper", n}, {"runs", json::array()}};
-  for (int planes : {0, n}) {
+  json j = {{"volume", v.source}, {"views", views}, {"runs", json::array()}};
+  for (int planes : ctx.quick() ? std::vector<int>{0, 8} : std::vector<int>{0, 2, 4, 8, 16}) {
     SpectrumOptions o = spectrum_options("es4", 0.2);
     o.taper_planes = planes;
     FvrRenderer r(ctx.device, v, o);
@@ -227,6 +226,8 @@ json study_taper(Context& ctx) {
       run["min_over_peak"].push_back(lo / peak);
     }
     const Image a = r.render(View::degrees(0, 0), axis);
+    Image tapered = exact;
+    for (std::size_t p = 0; p < tapered.pixels.size(); ++p) tapered.pixels[p] += float(planes / 2.0) * ends.pixels[p];
     run.update({{"rel_l2_axis_exact", rel_l2(a, exact)}, {"rel_l2_axis_tapered_sum", rel_l2(a, tapered)}});
     j["runs"].push_back(run);
   }
