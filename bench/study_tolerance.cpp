@@ -13,6 +13,9 @@ struct Run {
 };
 Run measure(Context& c, const Volume& v, const SpectrumOptions& o, const std::vector<View>& views,
             const std::vector<Image>& refs, double amortise) {
+  // The cost of a setting in steady state: the first renderer of a new padded size measures its FFTW plans
+  // (seconds, once per size and machine, then read from the wisdom cache), which is no property of the setting.
+  FvrRenderer(c.device, v, o);
   FvrRenderer f(c.device, v, o);
   const ViewSweep s = sweep_of(f, views, default_image_geometry(v.dims, v.spacing), &refs);
   const double frame = stats_of(s.ms).median, pre = f.preprocess_times().total_ms;

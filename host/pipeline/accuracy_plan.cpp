@@ -33,13 +33,15 @@ std::size_t padded_size(std::size_t n, double pad) {
 }
 
 // Work-count cost model. Per-operation costs are those of the 2-core CPU device the
-// project is measured on (bench/results: the slice kernel's gather ≈ 0.25 ns per tap plus
-// ≈ 1 ns per ES exponential, FFTW ≈ 0.3 ns per n·log₂n point, preprocessing ≈ 0.5 ns per
-// point·log₂ of its FFTs including weights, phases and the mapped copy). They rank settings;
-// the absolute figures are estimates for other devices.
+// project is measured on: the slice kernel per slice point by kernel width (CThead, M = 432,
+// 20 views, medians of `fwvr render --views` at pad 0.2: its rows of taps are vector loads, so
+// a row of 6 costs as much as a row of 8, and the gather misses, not the taps' arithmetic, set
+// the cost), FFTW ≈ 0.3 ns per n·log₂n point, preprocessing ≈ 0.5 ns per point·log₂ of its
+// FFTs including weights, phases and the mapped copy. They rank settings; the absolute
+// figures are estimates for other devices.
 double frame_ms(int width, bool es, int m) {
   const double points = (std::floor(m / 2.0) + 1.0) * m;
-  const double per_point = 5.0 + 0.25 * width * width * width + (es ? 3.0 * width : 0.0);
+  const double per_point = width <= 4 ? (es ? 130.0 : 110.0) : 230.0;
   const double fft = 0.3 * double(m) * m * std::log2(double(m) * m);
   return (points * per_point + fft) * 1e-6;
 }
