@@ -52,12 +52,10 @@ TransformTable::TransformTable(const InterpKernel& kernel) {
   // point, and cos(2π t ξ) advanced along the table by a rotation per node (re-seeded every 64
   // points, so rounding stays near 1e-15 of φ̂(0)). Point by point, the 14 tables of a search
   // took over a second of every planned process.
-  static const double x16[8] = {0.0950125098376374, 0.2816035507792589, 0.4580167776572274, 0.6178762444026438,
-                                0.7554044083550030, 0.8656312023878318, 0.9445750230732326, 0.9894009349916499};
-  static const double w16[8] = {0.1894506104550685, 0.1826034150449236, 0.1691565193950025, 0.1495959888165767,
-                                0.1246289712555339, 0.0951585116824928, 0.0622535239386479, 0.0271524594117541};
+  const auto& x16 = kGaussLegendre16X;
+  const auto& w16 = kGaussLegendre16W;
   const double half = kernel.width / 2.0;
-  const int pieces = static_cast<int>(std::lround(2.0 * half * 16.0));
+  const int pieces = static_cast<int>(std::lround(2.0 * half * kTransformPiecesPerBin));
   const double h = 2.0 * half / pieces, two_pi = 2.0 * 3.14159265358979323846;
   std::vector<double> t, c, cs, sn;  // per node: position, weight, the rotation's cos and sin
   for (int p = 0; p < pieces; ++p)

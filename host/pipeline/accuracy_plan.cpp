@@ -212,35 +212,36 @@ AccuracyPlan plan_accuracy(const Volume& volume, const SpectrumOptions& options,
     return settings[a].cost != settings[b].cost ? settings[a].cost < settings[b].cost
                                                 : settings[a].error < settings[b].error;
   });
-  for (std::size_t i : order) {
-    const Setting& s = settings[i];
-    if (s.error > options.tolerance) continue;
-    SpectrumOptions o = options_of(s);
-    SpectrumGeometry g;
-    MemoryPlan mem = memory_of(o, g);
-    if (!mem.problem.empty()) continue;
-    fill(plan, s, o, g, mem);
-    plan.best_error = plan.predicted_error;
-    return plan;
-  }
+  // Fills the plan from the first setting in `order` whose memory plan fits (and that meets the
+  // tolerance when `must_meet`); null when none does.
+  auto first_that_fits = [&](bool must_meet) -> const Setting* {
+    for (std::size_t i : order) {
+      const Setting& s = settings[i];
+      if (must_meet && s.error > options.tolerance) continue;
+      SpectrumOptions o = options_of(s);
+      SpectrumGeometry g;
+      MemoryPlan mem = memory_of(o, g);
+      if (!mem.problem.empty()) continue;
+      fill(plan, s, o, g, mem);
+      plan.best_error = plan.predicted_error;
+      return &s;
+    }
+    return nullptr;
+  };
+  if (first_that_fits(true)) return plan;
   // Not met: the most accurate setting that fits names the best reachable error.
   std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
     return settings[a].error != settings[b].error ? settings[a].error < settings[b].error
                                                   : settings[a].cost < settings[b].cost;
   });
-  for (std::size_t i : order) {
-    const Setting& s = settings[i];
-    SpectrumOptions o = options_of(s);
-    SpectrumGeometry g;
-    MemoryPlan mem = memory_of(o, g);
-    if (!mem.problem.empty()) continue;
-    fill(plan, s, o, g, mem);
-    plan.best_error = plan.predicted_error;
+  if (const Setting* best = first_that_fits(false)) {
+    const Setting& s = *best;
+    const std::array<std::size_t, 3>& padded = plan.padded;
     if (options.plan_interp || options.plan_pad) {
       std::ostringstream line;
       line << "SpectrumOptions::tolerance " << number(options.tolerance) << " cannot be met: the best reachable "
            << "predicted error is " << number(plan.best_error) << " (" << interp_name(s.interp) << ", padded "
-           << g.padded[0] << "x" << g.padded[1] << "x" << g.padded[2] << ", " << precision_name(o.precision)
+           << padded[0] << "x" << padded[1] << "x" << padded[2] << ", " << precision_name(plan.options.precision)
            << (plan.rounding_error > plan.kernel_error ? ", limited by rounding" : "")
            << (s.error > settings[order.front()].error ? ", limited by memory" : "") << ")";
       plan.problem = line.str();

@@ -88,15 +88,12 @@ double InterpKernel::weight(double t) const {
 }
 
 double InterpKernel::transform(double xi) const {
-  // 16-point Gauss–Legendre nodes/weights on [-1, 1].
-  static const double x16[8] = {0.0950125098376374, 0.2816035507792589, 0.4580167776572274, 0.6178762444026438,
-                                0.7554044083550030, 0.8656312023878318, 0.9445750230732326, 0.9894009349916499};
-  static const double w16[8] = {0.1894506104550685, 0.1826034150449236, 0.1691565193950025, 0.1495959888165767,
-                                0.1246289712555339, 0.0951585116824928, 0.0622535239386479, 0.0271524594117541};
+  const auto& x16 = kGaussLegendre16X;
+  const auto& w16 = kGaussLegendre16W;
   double half = width / 2.0;
   // Pieces of 1/16 bin: breakpoints of every kernel (integers, half-integers) are piece
   // ends, and the ES kernel's square-root edge is resolved finely enough.
-  int pieces = static_cast<int>(std::lround(2.0 * half * 16.0));
+  int pieces = static_cast<int>(std::lround(2.0 * half * kTransformPiecesPerBin));
   double h = 2.0 * half / pieces;
   double sum = 0.0;
   for (int p = 0; p < pieces; ++p) {

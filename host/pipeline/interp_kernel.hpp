@@ -28,6 +28,17 @@ struct InterpKernel {
   std::string build_options() const;
 };
 
+// The quadrature of InterpKernel::transform: 16-point Gauss–Legendre (positive nodes and their
+// weights on [-1, 1]) on pieces of 1/kTransformPiecesPerBin bin, shared with the accuracy
+// model's tables so both integrate the same way.
+inline constexpr double kGaussLegendre16X[8] = {0.0950125098376374, 0.2816035507792589, 0.4580167776572274,
+                                                0.6178762444026438, 0.7554044083550030, 0.8656312023878318,
+                                                0.9445750230732326, 0.9894009349916499};
+inline constexpr double kGaussLegendre16W[8] = {0.1894506104550685, 0.1826034150449236, 0.1691565193950025,
+                                                0.1495959888165767, 0.1246289712555339, 0.0951585116824928,
+                                                0.0622535239386479, 0.0271524594117541};
+inline constexpr int kTransformPiecesPerBin = 16;
+
 // β for the exponential of semicircle of width w at oversampling σ = P/N.
 double es_beta_for(int width, double oversampling);
 // `beta` > 0 overrides es_beta_for (ES kernels only).
