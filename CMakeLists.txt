@@ -13,6 +13,14 @@ option(FWVR_BUILD_TESTS "Build the Catch2 test suite" ON)
 option(FWVR_BUILD_BENCH "Build the benchmark programs" ON)
 option(FWVR_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(FWVR_NATIVE "Compile host code with -march=native" OFF)
+option(FWVR_BUILD_PYTHON "Build the Python module fwvr._fwvr (pyproject.toml sets it; needs nanobind)" OFF)
+# Scale-out over MPI (fwvr/mpi.hpp, the fwvr_mpi library; `mpirun -np K fwvr render/precompute`):
+# on when an MPI is found, unless set. Without it the library, CLI and tests are unchanged.
+find_package(MPI COMPONENTS CXX QUIET)
+option(FWVR_MPI "Build the MPI layer (fwvr_mpi) and link it into the CLI" ${MPI_CXX_FOUND})
+if(FWVR_MPI)
+  find_package(MPI REQUIRED COMPONENTS CXX)
+endif()
 
 # ccache, when installed, makes rebuilds across build trees and worktrees cheap.
 find_program(FWVR_CCACHE ccache)
@@ -33,6 +41,21 @@ find_package(CLI11 REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(FFTW3F REQUIRED IMPORTED_TARGET fftw3f)
 find_library(FFTW3F_THREADS_LIB fftw3f_threads REQUIRED)
+# DICOM input through GDCM (Debian libgdcm-dev). AUTO: used when found, else DICOM input is
+# refused at run time with one line saying so; ON (CI): required.
+set(FWVR_DICOM AUTO CACHE STRING "DICOM input via GDCM: AUTO, ON or OFF")
+if(FWVR_DICOM STREQUAL "ON")
+  find_package(GDCM REQUIRED)
+elseif(FWVR_DICOM STREQUAL "AUTO")
+  find_package(GDCM QUIET)
+endif()
+if(GDCM_FOUND AND TARGET gdcmMSFF)
+  message(STATUS "fwvr: DICOM input via GDCM ${GDCM_VERSION}")
+  set(FWVR_GDCM_LIBS gdcmMSFF)
+else()
+  message(STATUS "fwvr: GDCM not found (install libgdcm-dev): DICOM input disabled")
+  set(FWVR_GDCM_LIBS "")
+endif()
 
 set(FWVR_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion)
 if(FWVR_SANITIZE)
@@ -61,7 +84,7 @@ add_custom_command(
 #   libfwvr_internal  a static archive of the same objects for the test suite, whose stage
 #                     tests call the internal stage interfaces directly.
 file(GLOB_RECURSE FWVR_CORE_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/host/*.cpp)
-list(FILTER FWVR_CORE_SOURCES EXCLUDE REGEX "/host/(cli|stream|net)/")
+list(FILTER FWVR_CORE_SOURCES EXCLUDE REGEX "/host/(cli|stream|net|mpi)/")
 file(GLOB FWVR_STREAM_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/host/stream/*.cpp ${CMAKE_SOURCE_DIR}/host/net/*.cpp)
 
 function(fwvr_library_objects target)
@@ -76,7 +99,10 @@ function(fwvr_library_objects target)
     target_compile_options(${target} PRIVATE -march=native)
   endif()
   target_link_libraries(${target} PRIVATE OpenCL::OpenCL clFFT PkgConfig::FFTW3F ZLIB::ZLIB PNG::PNG OpenMP::OpenMP_CXX
-                        nlohmann_json::nlohmann_json)
+                        nlohmann_json::nlohmann_json ${FWVR_GDCM_LIBS})
+  if(FWVR_GDCM_LIBS)
+    target_compile_definitions(${target} PRIVATE FWVR_HAVE_GDCM)
+  endif()
 endfunction()
 
 add_library(fwvr_core OBJECT ${FWVR_CORE_SOURCES} ${FWVR_EMBEDDED})
@@ -85,7 +111,8 @@ add_library(fwvr_stream OBJECT ${FWVR_STREAM_SOURCES})
 fwvr_library_objects(fwvr_stream)
 target_link_libraries(fwvr_stream PUBLIC fwvr_core)
 
-set(FWVR_LINK_LIBS OpenCL::OpenCL clFFT PkgConfig::FFTW3F ${FFTW3F_THREADS_LIB} ZLIB::ZLIB PNG::PNG OpenMP::OpenMP_CXX)
+set(FWVR_LINK_LIBS OpenCL::OpenCL clFFT PkgConfig::FFTW3F ${FFTW3F_THREADS_LIB} ZLIB::ZLIB PNG::PNG OpenMP::OpenMP_CXX
+    ${FWVR_GDCM_LIBS})
 add_library(fwvr SHARED $<TARGET_OBJECTS:fwvr_core> $<TARGET_OBJECTS:fwvr_stream>)
 add_library(fwvr::fwvr ALIAS fwvr)
 set_target_properties(fwvr PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION 0)
@@ -99,15 +126,41 @@ add_library(fwvr_internal STATIC $<TARGET_OBJECTS:fwvr_core> $<TARGET_OBJECTS:fw
 target_include_directories(fwvr_internal PUBLIC ${CMAKE_SOURCE_DIR}/include ${CMAKE_SOURCE_DIR}/host)
 target_link_libraries(fwvr_internal PUBLIC ${FWVR_LINK_LIBS})
 
+# --- the MPI layer: a static library on libfwvr's public API; MPI stays out of libfwvr ---
+if(FWVR_MPI)
+  file(GLOB FWVR_MPI_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/host/mpi/*.cpp)
+  add_library(fwvr_mpi STATIC ${FWVR_MPI_SOURCES})
+  set_target_properties(fwvr_mpi PROPERTIES POSITION_INDEPENDENT_CODE ON)
+  target_include_directories(fwvr_mpi PRIVATE ${CMAKE_SOURCE_DIR}/host)
+  target_compile_options(fwvr_mpi PRIVATE ${FWVR_WARNINGS})
+  target_link_libraries(fwvr_mpi PUBLIC fwvr MPI::MPI_CXX)
+endif()
+
 # --- the CLI ---
+# fwvr view's page (host/cli/viewer.html) embedded as a string, as the kernels are.
+set(FWVR_VIEWER_PAGE ${CMAKE_BINARY_DIR}/generated/viewer_page.cpp)
+add_custom_command(
+  OUTPUT ${FWVR_VIEWER_PAGE}
+  COMMAND ${CMAKE_COMMAND} -DOUT=${FWVR_VIEWER_PAGE} -DSOURCE=${CMAKE_SOURCE_DIR}/host/cli/viewer.html
+          -P ${CMAKE_SOURCE_DIR}/cmake/EmbedPage.cmake
+  DEPENDS ${CMAKE_SOURCE_DIR}/host/cli/viewer.html ${CMAKE_SOURCE_DIR}/cmake/EmbedPage.cmake
+  COMMENT "Embedding the viewer page"
+  VERBATIM)
+# fwvr view's HTTP + WebSocket transport: Boost.Beast (header-only, Debian's libboost-dev).
+find_package(Boost 1.74 REQUIRED)
+find_package(Threads REQUIRED)
 file(GLOB FWVR_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/host/cli/*.cpp)
-add_executable(fwvr_cli ${FWVR_CLI_SOURCES})
+add_executable(fwvr_cli ${FWVR_CLI_SOURCES} ${FWVR_VIEWER_PAGE})
 # $ORIGIN-relative RPATH: the installed CLI finds libfwvr wherever the prefix is moved.
 set_target_properties(fwvr_cli PROPERTIES OUTPUT_NAME fwvr INSTALL_RPATH "\$ORIGIN/../${CMAKE_INSTALL_LIBDIR}")
 target_include_directories(fwvr_cli PRIVATE ${CMAKE_SOURCE_DIR}/host)  # cli/ headers; it links only the exported API
 target_compile_definitions(fwvr_cli PRIVATE CL_TARGET_OPENCL_VERSION=120 CL_USE_DEPRECATED_OPENCL_1_2_APIS)
 target_compile_options(fwvr_cli PRIVATE ${FWVR_WARNINGS})
-target_link_libraries(fwvr_cli PRIVATE fwvr CLI11::CLI11 nlohmann_json::nlohmann_json)
+target_link_libraries(fwvr_cli PRIVATE fwvr CLI11::CLI11 nlohmann_json::nlohmann_json Boost::headers Threads::Threads)
+if(FWVR_MPI)
+  target_compile_definitions(fwvr_cli PRIVATE FWVR_MPI=1)
+  target_link_libraries(fwvr_cli PRIVATE fwvr_mpi)
+endif()
 
 # --- install: a relocatable CMake package fwvr::fwvr ---
 install(TARGETS fwvr EXPORT fwvrTargets
@@ -115,7 +168,8 @@ install(TARGETS fwvr EXPORT fwvrTargets
         ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
         RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(TARGETS fwvr_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
-install(DIRECTORY include/fwvr DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+# fwvr/mpi.hpp belongs to fwvr_mpi, which is built for the CLI and not installed (yet).
+install(DIRECTORY include/fwvr DESTINATION ${CMAKE_INSTALL_INCLUDEDIR} PATTERN "mpi.hpp" EXCLUDE)
 install(EXPORT fwvrTargets NAMESPACE fwvr:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/fwvr)
 configure_package_config_file(cmake/fwvrConfig.cmake.in ${CMAKE_BINARY_DIR}/fwvrConfig.cmake
                               INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/fwvr)
@@ -126,6 +180,9 @@ install(FILES ${CMAKE_BINARY_DIR}/fwvrConfig.cmake ${CMAKE_BINARY_DIR}/fwvrConfi
 if(FWVR_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
+endif()
+if(FWVR_BUILD_PYTHON)
+  add_subdirectory(python)
 endif()
 if(FWVR_BUILD_BENCH AND EXISTS ${CMAKE_SOURCE_DIR}/bench/CMakeLists.txt)
   add_subdirectory(bench)

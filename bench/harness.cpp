@@ -13,7 +13,7 @@
 namespace fwvr::bench {
 
 // One function per study_*.cpp.
-json study_fvr(Context&), study_table1(Context&), study_pareto(Context&), study_peers(Context&),
+json study_fvr(Context&), study_table1(Context&), study_peers(Context&),
     study_compact(Context&), study_interp(Context&), study_scaling(Context&), study_stability(Context&),
     study_stream(Context&), study_tolerance(Context&);
 
@@ -29,14 +29,13 @@ struct Study {
 const Study kStudies[] = {
     {"fvr", "fvr_stages", 2, study_fvr, "FVR per-stage timings, OpenCL slice kernel vs the C++ loop, roofline"},
     {"table1", "fwvr_table1", 3, study_table1, "the paper's Table I for FWVR (Algorithm 2), errors vs M"},
-    {"pareto", "pareto", 5, study_pareto, "accuracy-speed Pareto front of kernels, padding, deapodisation, ray caster"},
     {"peers", "peers", 5, study_peers, "FVR against plastimatch's DRR, the ray caster and FINUFFT"},
     {"compact", "compact", 6, study_compact, "int16 spectrum error, memory per voxel, 512^3 timings"},
     {"interp", nullptr, 4, study_interp, "view interpolation (Algorithm 3): Figs. 3-5 and speed"},
     {"scaling", "scaling", 5, study_scaling, "preprocessing, frame time and memory vs N"},
     {"stability", "stability", 5, study_stability, "where the methods fail: padding, deapodisation, depth, grid, pole"},
     {"stream", "stream", 7, study_stream, "progressive streaming over a throttled link vs the final image"},
-    {"tolerance", "tolerance", 11, study_tolerance, "the --tol planner vs a brute-force sweep of kernel and pad"},
+    {"tolerance", "tolerance", 11, study_tolerance, "the --tol planner vs a brute-force sweep of kernel and pad; the accuracy-speed Pareto chart"},
 };
 
 std::string trim(const std::string& s) {
@@ -235,6 +234,9 @@ const Volume* Context::cthead() {
   }
   auto t0 = Clock::now();
   full_ = load_volume_file(p.string());
+  // The studies compare renderers in the stored index frame (the view stack's frame too), as
+  // before the header gave the CThead's z flip: its transform is dropped here.
+  full_->has_transform = false;
   load_ms = ms_since(t0);
   t0 = Clock::now();
   half_ = downsample2(*full_);

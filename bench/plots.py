@@ -26,7 +26,7 @@ except ImportError:
     sys.exit(3)
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from summarize import (STACK_NAMES, SWEEPS, grid_runs, interp_files, load, pareto_front, parse_args,  # noqa: E402
+from summarize import (STACK_NAMES, SWEEPS, grid_runs, interp_files, load, pareto_front, pareto_of, parse_args,  # noqa: E402
                        pole_runs, scaling_series)
 
 KERNELS = {"nearest": ("s", "tab:gray"), "trilinear": ("^", "tab:olive"), "keys": ("D", "tab:purple"),
@@ -69,7 +69,7 @@ def skipped(what, reason, y=0.5, width=40, **kw):
 
 
 def pareto(r, path):
-    cfgs = [c for c in r["configs"] if "error" not in c]
+    cfgs = [c for c in pareto_of(r) if "ms_median" in c]
     pads, front, calls = sorted({c["pad"] for c in cfgs if c["method"] == "fvr"}), pareto_front(cfgs), [GRID]
     for c in cfgs:
         m, col = KERNELS.get(c["interp"], ("o", "tab:cyan"))
@@ -105,7 +105,7 @@ def pareto(r, path):
 
 
 def peers(r, path):
-    fn, ct = r["finufft"], r["cthead"]
+    fn = r["finufft"]
     a, b, bset = [GRID], [], {}
     if "skipped" in fn:
         a.append(skipped("FINUFFT", fn["skipped"], width=50))
@@ -401,11 +401,11 @@ def tolerance(r, path):
 def main(argv):
     res, _, sfx = parse_args(argv)
     out = lambda stem: os.path.join(res, f"{stem}{sfx}.png")  # noqa: E731
-    for stem, draw in (("pareto", pareto), ("peers", peers), ("scaling", scaling), ("compact", compact),
-                       ("tolerance", tolerance)):
+    for stem, draw, png in (("tolerance", pareto, "pareto"), ("peers", peers, "peers"), ("scaling", scaling, "scaling"),
+                            ("compact", compact, "compact_int16"), ("tolerance", tolerance, "tolerance")):
         r = load(os.path.join(res, f"{stem}{sfx}.json"))
         if r:
-            draw(r, out("compact_int16" if stem == "compact" else stem))
+            draw(r, out(png))
     r = load(os.path.join(res, f"stability{sfx}.json"))
     if r:
         stability(r, res, sfx)

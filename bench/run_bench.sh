@@ -5,7 +5,7 @@
 #                               refreshes the README's headline numbers when the results go to bench/results)
 #   bench/run_bench.sh --quick  CI smoke (<= 3 min): *_quick.json, *_quick.png, REPORT_quick.md
 # --device SEL and --data DIR go to every study. Environment: BUILD_DIR (default build-bench, configured
-# Release if new), JOBS (make parallelism, default 2), BENCH (comma-separated subset of: fvr table1 pareto
+# Release if new), JOBS (make parallelism, default 2), BENCH (comma-separated subset of: fvr table1
 # peers compact interp scaling stability stream), RESULTS_DIR (default bench/results; a scratch directory
 # keeps noisy runs away from the published numbers). Peers (plastimatch, FINUFFT) come from
 # scripts/install-peers.sh, missing ones are reported as skipped; the FINUFFT venv is BUILD_DIR/peers-venv
@@ -27,7 +27,7 @@ while [[ $# -gt 0 ]]; do
   shift
 done
 # In the order they run: cheap and central ones first.
-suite=(fvr table1 pareto peers compact interp scaling stability stream tolerance)
+suite=(fvr table1 peers compact interp scaling stability stream tolerance)
 wanted() { [[ -z "${BENCH:-}" || ",$BENCH," == *",$1,"* ]]; }
 
 if [[ ! -f "$build/CMakeCache.txt" ]]; then

@@ -1,9 +1,7 @@
 // peers: FVR against its peers, measured side by side in one run.
-//  1. In-process frames on the CThead, same views: FVR and the ray caster at its library defaults. (Accuracy on the
-//     Gaussian-blob phantom, and which ray caster step matches FVR's error there, is the pareto study's sweep.)
-//  2. FINUFFT (bench/finufft_peer.py): a type-2 3-D NUFFT at the same slice points as our
+//  1. FINUFFT (bench/finufft_peer.py): a type-2 3-D NUFFT at the same slice points as our
 //     slice kernels, against their time and error.
-//  3. Whole processes: fwvr (FVR and its ray caster) and plastimatch's exact (Siddon) DRR in near-parallel geometry
+//  2. Whole processes: fwvr (FVR and its ray caster) and plastimatch's exact (Siddon) DRR in near-parallel geometry
 //     against the number of views, and how their images of one orbit agree.
 // A peer that is not installed is reported as skipped, never faked.
 #include <unistd.h>
@@ -97,34 +95,6 @@ json worst_of(const std::vector<Image>& images, const std::vector<Image>& refs) 
   w.update({{"grey_linf", stats_of(e.grey_linf).max}, {"grey_rms", stats_of(e.grey_rms).max}});
   w.update({{"within5", stats_of(e.within5).min}, {"scale_fit_median", stats_of(scales).median}});
   return w;
-}
-
-json cthead_part(Context& ctx, const Volume& vol) {
-  const auto views = spiral_views(ctx.views(5, 2));
-  const ImageGeometry geom = default_image_geometry(vol.dims, vol.spacing);
-  json c = {{"volume", vol.source}, {"dims", vol.dims}, {"spacing", vol.spacing}, {"views", views.size()}};
-  c.update({{"image", {geom.width, geom.height}}, {"pixel", geom.pixel}, {"view_list_deg", views}});
-  // FVR (3 frames a view) and the ray caster at its defaults (trilinear, half the smallest spacing, as the CLI runs
-  // it) in turn, view by view, so that load from other jobs hits both alike.
-  const double step = 0.5 * *std::min_element(vol.spacing.begin(), vol.spacing.end());
-  FvrRenderer fvr(ctx.device, vol, kDefault.options());
-  RayCaster rc(ctx.device, vol, RaycastOptions{});
-  fvr.render(kWarmupView, geom), rc.render(kWarmupView, geom);
-  std::vector<double> fvr_ms, cast_ms;
-  auto time = [&](auto& r, int n, const View& v, std::vector<double>& ms) {
-    ViewSweep s = sweep_of(r, std::vector<View>(n, v), geom, nullptr, false, false);
-    ms.insert(ms.end(), s.ms.begin(), s.ms.end());
-  };
-  for (std::size_t i = 0; i < views.size(); ++i)
-    in_turn(
-        i, [&] { time(fvr, 3, views[i], fvr_ms); }, [&] { time(rc, 1, views[i], cast_ms); });
-  c["raycast"] = {{"sampling", "trilinear"}, {"step", step}, {"setting", "library default"}};
-  c["raycast"]["frame_wall_ms"] = stats_json(cast_ms);
-  c["fvr"] = {{"setting", kDefault.label}, {"preprocess_ms", fvr.preprocess_times().total_ms}};
-  c["fvr"]["frame_wall_ms"] = stats_json(fvr_ms);
-  c["fvr"]["timing"] = "3 renders a view, in turn with one of the ray caster";
-  c["ratio_raycast_over_fvr"] = stats_of(cast_ms).median / stats_of(fvr_ms).median;
-  return c;
 }
 
 // Whole processes as users run them: plastimatch renders an orbit of N views in one process (`-a N`), the fwvr CLI N
@@ -277,10 +247,8 @@ json study_peers(Context& ctx) {
   fs::create_directories(work);
   json r = {{"skipped", json::array()}};
   if (!ctx.cthead()) {
-    r["cthead"] = r["finufft"] = r["processes"] = {{"skipped", ctx.cthead_missing()}};
+    r["finufft"] = r["processes"] = {{"skipped", ctx.cthead_missing()}};
   } else {
-    std::cerr << "  CThead in-process frames\n";
-    r["cthead"] = cthead_part(ctx, ctx.quick() ? *ctx.cthead_half() : *ctx.cthead());
     // FINUFFT on the 128^3-class head: its 2x oversampled complex128 grid of the full head is
     // 1 GB and an FFT per evaluation; the points and kernels are of the same kind.
     std::cerr << "  FINUFFT\n";
@@ -288,7 +256,7 @@ json study_peers(Context& ctx) {
     std::cerr << "  whole processes: fwvr, its ray caster, plastimatch\n";
     r["processes"] = process_part(ctx, *ctx.cthead(), work);
   }
-  for (const char* part : {"cthead", "finufft", "processes"})
+  for (const char* part : {"finufft", "processes"})
     if (r[part].contains("skipped"))
       r["skipped"].push_back(std::string(part) + ": " + r[part]["skipped"].get<std::string>());
   if (r["processes"].contains("plastimatch") && r["processes"]["plastimatch"].contains("skipped"))

@@ -1,6 +1,8 @@
 // tolerance: the accuracy planner (--tol) against a brute-force sweep over (kernel, pad) on each
 // volume: the sweep's cheapest setting that meets each ε (measured error, measured cost = median
 // frame + preprocessing / views), the plan's setting, its measured error and cost, and their ratio.
+// On the Gaussian-blob phantom (exact line integrals) the sweep is also the accuracy-speed chart: every kernel x pad
+// x deapodisation on/off and the ray caster (trilinear/cubic, three steps); bench/summarize.py marks its Pareto front.
 #include "fwvr/accuracy.hpp"
 #include "harness.hpp"
 
@@ -11,31 +13,56 @@ struct Run {
   json j;
   double error = 0, cost = 0;
 };
+// One setting's frame times and errors over the views (or the error that stopped it), as a sweep entry.
+template <class Renderer>
+Run measure(Renderer& r, json j, const ImageGeometry& g, const std::vector<View>& views, const std::vector<Image>& refs,
+            double preprocess_ms, double amortise) {
+  const ViewSweep s = sweep_of(r, views, g, &refs);
+  Run run{std::move(j), s.worst(), stats_of(s.ms).median + preprocess_ms / amortise};
+  run.j.update({{"error", run.error}, {"rel_l2_worst", run.error}, {"rel_l2_median", s.median_error()}});
+  run.j.update({{"frame_ms", s.timing()}, {"ms_median", stats_of(s.ms).median}, {"preprocess_ms", preprocess_ms}});
+  run.j["cost_ms"] = run.cost;
+  return run;
+}
 Run measure(Context& c, const Volume& v, const SpectrumOptions& o, const std::vector<View>& views,
             const std::vector<Image>& refs, double amortise) {
   // The cost of a setting in steady state: the first renderer of a new padded size measures its FFTW plans
   // (seconds, once per size and machine, then read from the wisdom cache), which is no property of the setting.
   FvrRenderer(c.device, v, o);
   FvrRenderer f(c.device, v, o);
-  const ViewSweep s = sweep_of(f, views, default_image_geometry(v.dims, v.spacing), &refs);
-  const double frame = stats_of(s.ms).median, pre = f.preprocess_times().total_ms;
-  Run r{
-      {{"interp", interp_name(o.interp)}, {"pad_axes", o.pad_axes}, {"pad", o.pad}, {"es_beta", f.spectrum().es_beta}},
-      s.worst(),
-      frame + pre / amortise};
-  r.j.update({{"error", r.error}, {"frame_ms", frame}, {"preprocess_ms", pre}, {"cost_ms", r.cost}});
-  return r;
+  char label[96];
+  std::snprintf(label, sizeof label, "%s pad %.2g %s", interp_name(o.interp).c_str(), o.pad,
+                o.deapodize ? "deap" : "no-deap");
+  json j = {{"method", "fvr"}, {"interp", interp_name(o.interp)}, {"pad_axes", o.pad_axes}, {"pad", o.pad}};
+  j.update({{"es_beta", f.spectrum().es_beta}, {"deapodize", o.deapodize}, {"label", label}});
+  j.update({{"paper", o.interp == Interp::bspline3 && o.pad == 0.2 && !o.deapodize}});
+  j["default"] = o.interp == SpectrumOptions{}.interp && o.pad == SpectrumOptions{}.pad && o.deapodize;
+  return measure(f, j, default_image_geometry(v.dims, v.spacing), views, refs, f.preprocess_times().total_ms, amortise);
+}
+// The ray caster at its two samplings and three steps (world units) on the same views.
+void raycast_sweep(Context& c, const Volume& v, const std::vector<View>& views, const std::vector<Image>& refs,
+                   json& out) {
+  for (bool cubic : {false, true})
+    for (double step : c.quick() ? std::vector<double>{0.5} : std::vector<double>{1.0, 0.5, 0.25}) {
+      char label[96];
+      std::snprintf(label, sizeof label, "raycast %s step %.2f", cubic ? "cubic" : "trilinear", step);
+      json j = {{"method", "raycast"}, {"interp", cubic ? "cubic" : "trilinear"}, {"step", step}, {"label", label}};
+      j.update({{"paper", false}, {"default", false}});
+      RayCaster rc(c.device, v, RaycastOptions{step, cubic});
+      out.push_back(measure(rc, j, default_image_geometry(v.dims, v.spacing), views, refs, 0, 1).j);
+    }
 }
 
 }  // namespace
 
 json study_tolerance(Context& c) {
-  const std::vector<View> views = spiral_views(c.views(6, 3));
+  const std::vector<View> views = spiral_views(c.views(12, 3));
   const double amortise = 100;  // views per preprocessing, as an interactive session
   const std::vector<double> eps_list{1e-2, 1e-3, 1e-4, 1e-5};
-  std::vector<std::string> kernels{"bspline3", "es4", "es6", "es8"};
+  std::vector<std::string> kernels{"bspline3", "es4", "es6", "es8"}, all{"nearest", "trilinear", "keys"};
   std::vector<double> pads{0.0, 0.1, 0.2, 0.3, 0.5, 0.75, 1.0};
-  if (c.quick()) kernels = {"es4", "es8"}, pads = {0.1, 0.3, 1.0};
+  if (c.quick()) kernels = {"es4", "es8"}, all = {"bspline3"}, pads = {0.1, 0.3, 1.0};
+  all.insert(all.end(), kernels.begin(), kernels.end());
   json r = {{"settings", {{"views", views.size()}, {"expected_views", amortise}, {"tolerances", eps_list}}}};
   r["volumes"] = json::array();
   struct Case {
@@ -53,7 +80,7 @@ json study_tolerance(Context& c) {
   Volume noise;
   noise.dims = {48, 44, 40};
   noise.voxels.resize(noise.count());
-  for (std::size_t i = 0; i < noise.voxels.size(); ++i) noise.voxels[i] = float((i * 2654435761u % 65536) / 65536.0);
+  for (std::size_t i = 0; i < noise.voxels.size(); ++i) noise.voxels[i] = float(double(i * 2654435761u % 65536) / 65536.0);
   cases.push_back({"white-noise-48x44x40", noise, {}, false});
   if (const Volume* ct = c.cthead_half()) cases.push_back({"cthead-128x128x56", *ct, {}, false});
   for (auto& k : cases) {
@@ -62,10 +89,16 @@ json study_tolerance(Context& c) {
     FvrRenderer ref(c.device, k.v, spectrum_options("es8", 1.5));
     for (const View& w : views) refs.push_back(k.analytic ? k.p.project(w, g) : ref.render(w, g));
     json vol = {{"volume", k.name}, {"sweep", json::array()}, {"plans", json::array()}};
-    std::vector<Run> sweep;
+    std::vector<Run> sweep;  // the planner's candidates (deapodised), then the phantom's chart-only settings
     for (const auto& kernel : kernels)
       for (double pad : pads) sweep.push_back(measure(c, k.v, spectrum_options(kernel, pad), views, refs, amortise));
     for (const Run& s : sweep) vol["sweep"].push_back(s.j);
+    for (const auto& kernel : all)
+      for (double pad : pads)
+        for (bool deap : {true, false})
+          if (k.analytic && (!deap || std::find(kernels.begin(), kernels.end(), kernel) == kernels.end()))
+            vol["sweep"].push_back(measure(c, k.v, spectrum_options(kernel, pad, deap), views, refs, amortise).j);
+    if (k.analytic) raycast_sweep(c, k.v, views, refs, vol["sweep"]);
     for (double eps : eps_list) {
       SpectrumOptions o;
       o.tolerance = eps, o.plan_interp = o.plan_pad = true, o.expected_views = amortise;

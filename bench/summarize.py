@@ -126,9 +126,14 @@ def roofline(c, dims):
     ]
 
 
+def pareto_of(tol):
+    """The tolerance study's sweep on its analytic phantom (its first volume): the accuracy-speed chart's settings."""
+    return next((v["sweep"] for v in tol.get("volumes", []) if v["volume"].startswith("gaussians")), [])
+
+
 def pareto_front(cfgs):
     """The configurations no other one beats in both median time and worst error, fastest first."""
-    ok = [c for c in cfgs if "error" not in c]
+    ok = [c for c in cfgs if "ms_median" in c]
     key = lambda c: (c["ms_median"], c["rel_l2_worst"])
     front = [a for a in ok if not any(b is not a and all(x <= y for x, y in zip(key(b), key(a))) and key(b) != key(a)
                                       for b in ok)]
@@ -461,21 +466,24 @@ def sec_interp(runs_by_file, res):
 
 
 def sec_pareto(r, res):
-    cfgs, front = r.get("configs", []), pareto_front(r.get("configs", []))
+    cfgs = pareto_of(r)
+    front = pareto_front(cfgs)
     L = section("Accuracy-speed Pareto chart (issue 5)", r, ", chart `pareto.png` by `bench/plots.py`")
+    L += ["Gaussian blobs 64^3 against their exact projections: the tolerance study's sweep on that phantom.", ""]
     L += image(res, "pareto", "Pareto chart: median ms per frame vs worst rel L2")
     L += [f"Reading: median ms per frame over {get(r, 'settings', 'views')} spiral views against the worst rel L2 "
           "error; the Pareto front, fastest first: " +
           "; ".join(f"{c['label']} ({fmt(c['ms_median'])} ms, {fmt(c['rel_l2_worst'], 4)})" for c in front) + "."]
     for key in ("paper", "default"):
-        c = next((c for c in cfgs if c.get(key) and "error" not in c), None)
+        c = next((c for c in cfgs if c.get(key) and "ms_median" in c), None)
         if c:
             better = [f for f in front if f["ms_median"] <= c["ms_median"] and f["rel_l2_worst"] < c["rel_l2_worst"]]
             tail = "; it is on the front." if c in front else ".".join(
                 f"; in no more time {f['label']} reaches {fmt(f['rel_l2_worst'], 4)}" for f in better[:1]) + "."
             L += [f"The {key} setting ({c['label']}) takes {fmt(c['ms_median'])} ms with worst error "
                   f"{fmt(c['rel_l2_worst'], 4)}" + tail]
-    return L + [""] + ctable(PARETO_COLS, [dict(c, front=c in front) for c in cfgs])
+    return L + [""] + ctable(PARETO_COLS, [dict({k: v for k, v in c.items() if k != "error"}, front=c in front)
+                                           for c in cfgs])
 
 
 def sec_scaling(r, res):
@@ -620,18 +628,10 @@ def sec_processes(p):
     return L + ctable(AGREE_COLS, [dict(a[k], name=n) for n, k in names])
 
 
-def peer_rows(ct):
-    """In-process frames: FVR and the ray caster."""
-    rc = ct["ratio_raycast_over_fvr"]
-    return [[f"FVR, {ct['fvr']['setting']}", fmt(med(ct["fvr"]["frame_wall_ms"])), 1, "", ""],
-            [f"ray caster, {ct['raycast']['sampling']}, step {fmt(ct['raycast']['step'])} world units",
-             fmt(med(ct["raycast"]["frame_wall_ms"])), f"{fmt(rc, 1)}x", ">= 5x", verdict(rc >= 5)]]
-
-
-def raycast_match(pareto):
+def raycast_match(tol):
     """For the paper and default FVR settings of the pareto sweep, the cheapest ray caster at no larger worst error;
     when none is that accurate, the most accurate one, flagged (its speed ratio is then a lower bound)."""
-    cfgs = [c for c in pareto.get("configs", []) if "error" not in c]
+    cfgs = [c for c in pareto_of(tol) if "ms_median" in c]
     casts = [c for c in cfgs if c["method"] == "raycast"]
     rows = []
     for c in (c for c in cfgs if c.get("paper") or c.get("default")):
@@ -642,24 +642,19 @@ def raycast_match(pareto):
                      f"{m['label']} ({fmt(m['rel_l2_worst'])}{'' if same else '; none as accurate'}, "
                      f"{fmt(m['ms_median'] / c['ms_median'], 1)}x FVR's time)"])
     if not rows:
-        return ["Ray caster at FVR's accuracy: not measured by this run (pareto JSON missing).", ""]
+        return ["Ray caster at FVR's accuracy: not measured by this run (tolerance JSON missing).", ""]
     head = ["method", "worst rel L2", "median rel L2", "median ms", "cheapest ray caster at <= that error"]
     return [f"Ray caster at FVR's accuracy, from the pareto sweep (Gaussian blobs 64^3, "
-            f"{get(pareto, 'settings', 'views')} views, worst rel L2; every ray caster step in its table):",
+            f"{get(tol, 'settings', 'views')} views, worst rel L2; every ray caster step in its table):",
             ""] + table(head, rows)
 
 
 def sec_peers(r, res):
-    ct, fn = r.get("cthead", {}), r.get("finufft", {})
+    fn = r.get("finufft", {})
     L = section("Peers: plastimatch DRR, the library's ray caster, FINUFFT (issues 5, 12)", r, ", chart `peers.png`")
     L += image(res, "peers", "FINUFFT and our slice kernels; total time against the number of views")
     L += sec_processes(r.get("processes", {"skipped": "not measured by this run"}))
-    if "skipped" in ct:
-        return L + [f"CThead parts skipped: {ct['skipped']}."]
-    L += [f"**In-process frames** (CThead {ct['dims']}, {ct['views']} spiral views, image "
-          f"{ct['image'][0]}x{ct['image'][1]}; wall time of one `render` call, median over the views):", ""]
-    L += table(["", "median ms per view", "/ FVR frame", "target", "verdict"], peer_rows(ct))
-    L += raycast_match(load(os.path.join(res, f"pareto{SFX}.json")) or {})
+    L += raycast_match(load(os.path.join(res, f"tolerance{SFX}.json")) or {})
     L += ["**FINUFFT** (type-2 3-D NUFFT of the same volume at the same slice points):", ""]
     if "skipped" in fn:
         return L + [f"Skipped: {fn['skipped']}."] + [f"- Skipped: {s}" for s in r.get("skipped", [])]
@@ -720,7 +715,7 @@ def sec_tolerance(r, res):
 
 
 SECTIONS = [("fvr-stages", "fvr_stages", sec_fvr), ("fwvr-table1", "fwvr_table1", sec_table1),
-            ("compact", "compact", sec_compact), ("interp", "interp_*", sec_interp), ("pareto", "pareto", sec_pareto),
+            ("compact", "compact", sec_compact), ("interp", "interp_*", sec_interp), ("pareto", "tolerance", sec_pareto),
             ("scaling", "scaling", sec_scaling), ("stability", "stability", sec_stability),
             ("peers", "peers", sec_peers), ("stream", "stream", sec_stream), ("tolerance", "tolerance", sec_tolerance)]
 
@@ -760,16 +755,12 @@ def headline(res, sfx):
     if ser["fvr_frame"]["exponent"] and ser["raycast_frame"]["exponent"]:
         add("scaling.json", ("growth of the frame time with N: FVR / ray caster (models N² log N / N³)",
                              f"N^{ser['fvr_frame']['exponent']:.2f} / N^{ser['raycast_frame']['exponent']:.2f}"))
-    worst = {k: c["rel_l2_worst"] for c in J("pareto").get("configs", []) for k in ("paper", "default") if c.get(k)}
+    worst = {k: c["rel_l2_worst"] for c in pareto_of(J("tolerance")) for k in ("paper", "default") if c.get(k)}
     if len(worst) == 2:
-        add("pareto.json", ("worst rel. L2 on the Gaussian phantom: paper setting / default (es4, deapodised)",
+        add("tolerance.json", ("worst rel. L2 on the Gaussian phantom: paper setting / default (es4, deapodised)",
                             f"{e(worst['paper'])} / {e(worst['default'])}"))
-    ct, fn = J("peers").get("cthead", {}), J("peers").get("finufft", {})
+    fn = J("peers").get("finufft", {})
     pl_img = J("peers").get("processes", {}).get("agreement", {})
-    if "fvr" in ct:
-        add("peers.json", (f"FVR frame ({ms(med(ct['fvr']['frame_wall_ms']))}) vs the ray caster "
-                           f"({ct['raycast']['sampling']}, step {ct['raycast']['step']:g}), in process",
-                           f"{ct['ratio_raycast_over_fvr']:.0f}× faster"))
     p = J("peers").get("processes", {})
     if "ratio_plastimatch_over_fwvr" in p:  # fwvr (its own frame) / plastimatch / the ray caster
         t, q = [p[k] for k in ("fwvr", "plastimatch", "raycast")], p["ratio_plastimatch_over_fwvr"]

@@ -1,15 +1,22 @@
 #!/usr/bin/env bash
 # Installs every Debian package fwvr needs to build, test and benchmark
-# (oclgrind: the OpenCL simulator scripts/check-oclgrind.sh checks the kernels on).
+# (oclgrind: the OpenCL simulator scripts/check-oclgrind.sh checks the kernels on; libboost-dev:
+# Boost.Beast, the HTTP/WebSocket server of `fwvr view`; chromium, chromium-driver and python3-selenium:
+# the viewer's browser test, tests/browser/test_viewer.py; OpenMPI: the optional MPI layer, built when
+# found, `mpirun -np K fwvr render --views / precompute`; python3-venv, python3-dev: the Python
+# package, built in a venv by scripts/run-python-tests.sh).
 # Idempotent: only missing packages are fetched; safe to run repeatedly.
 set -euo pipefail
 packages=(
   build-essential cmake pkg-config
   ocl-icd-opencl-dev opencl-headers opencl-clhpp-headers pocl-opencl-icd clinfo
   libclfft-dev libfftw3-dev catch2 zlib1g-dev libpng-dev
-  nlohmann-json3-dev libcli11-dev
+  nlohmann-json3-dev libcli11-dev libgdcm-dev
+  libopenmpi-dev openmpi-bin
   oclgrind valgrind
-  python3-numpy python3-pywt python3-matplotlib python3-scipy
+  python3-numpy python3-pywt python3-matplotlib python3-scipy python3-pydicom
+  python3-venv python3-dev
+  libboost-dev chromium chromium-driver python3-selenium
 )
 missing=()
 for p in "${packages[@]}"; do

@@ -27,6 +27,9 @@ const Volume& head(const std::string& name) {
   auto it = cache.find(name);
   if (it != cache.end()) return it->second;
   Volume v = load_volume_file(test::data_file(name.c_str()));
+  // The references below are voxel sums in the index frame; the CThead's header flips z
+  // (slices top-down), which test_geometry.cpp covers. Here the volume is taken as stored.
+  v.has_transform = false;
   apply_value_mapping(v, ValueMapping{});  // the CLI's default: HU → μ for the InVesalius head
   return cache.emplace(name, std::move(v)).first->second;
 }

@@ -97,10 +97,13 @@ TEST_CASE("NRRD header fields: spacings, space directions, comments, key/values"
   CHECK(a.encoding == "gzip");
   const fwvr::HeaderInfo b = fwvr::parse_nrrd_header(
       "NRRD0004\r\ntype: float\r\ndimension: 3\r\nsizes: 2 2 2\r\nspace: left-posterior-superior\r\n"
-      "space directions: (0,0.6,0.8) (3, 0, 4) (0,0,-1.5)\r\nendian: little\r\nencoding: raw\r\n\r\n");
+      "space directions: (0,0.6,0.8) (5, 0, 0) (0,-1.2,0.9)\r\nendian: little\r\nencoding: raw\r\n\r\n");
   CHECK(b.spacing[0] == Approx(1.0));
   CHECK(b.spacing[1] == Approx(5.0));
   CHECK(b.spacing[2] == Approx(1.5));
+  // (The vectors must be orthogonal since headers keep the transform: sheared grids are refused.)
+  CHECK(b.has_transform);
+  CHECK(b.direction[1] == Approx(1.0));  // row 0, column 1: axis y points along world x
   CHECK(b.data_offset > 0);
 }
 

@@ -1,11 +1,14 @@
 #include "cli/cli_common.hpp"
 
+#include <cctype>
 #include <chrono>
 #include <cmath>
+#include <filesystem>
 #include <sstream>
 #include <vector>
 
 #include "cli/api_flags.hpp"
+#include "fwvr/dicom.hpp"
 #include "fwvr/error.hpp"
 #include "fwvr/phantom.hpp"
 #include "fwvr/validation.hpp"
@@ -35,21 +38,97 @@ double parse_number(const std::string& text, const std::string& what) {
 }  // namespace
 
 void VolumeOptions::add(CLI::App& app) {
-  app.add_option("VOLUME", spec,
-                 "volume file (.nrrd .nhdr .mhd .mha .npy .raw) or phantom:shepp-logan[:N] / phantom:gaussians[:N]")
-      ->required();
+  app.add_option("VOLUME", inputs,
+                 "volume file (.nrrd .nhdr .mhd .mha .npy .raw), a DICOM directory or DICOM files, or "
+                 "phantom:shepp-logan[:N] / phantom:gaussians[:N]")
+      ->required()
+      ->each([this](const std::string& s) {
+        if (spec.empty()) spec = s;
+      });
   app.add_option("--dims", dims, ".raw only: X,Y,Z");
   app.add_option("--type", type, ".raw only: uint8|int8|uint16|int16|uint32|int32|float|double");
   app.add_option("--spacing", spacing, "voxel spacing SX,SY,SZ (.raw; overrides nothing else)");
   app.add_option("--endian", endian, ".raw only: little|big")->check(CLI::IsMember({"little", "big"}));
+  app.add_option("--origin", origin, ".npy/.raw: world position X,Y,Z of voxel (0,0,0) (LPS)");
+  app.add_option("--direction", direction,
+                 ".npy/.raw: direction matrix, 9 numbers row-major (columns = the x, y, z axis directions)");
+  app.add_option("--series", series, "DICOM: the SeriesInstanceUID to load (fwvr info DIR lists them)");
   app.add_option("--values", values,
                  "value mapping before the transform: auto (HU→μ when min < -500), none, hu, window:LO,HI")
       ->capture_default_str();
 }
 
+Vec3 parse_vec3(const std::string& text, const std::string& flag) {
+  auto p = split(text, ',');
+  if (p.size() != 3) fail(ErrorKind::Usage, flag + " '" + text + "': expected X,Y,Z");
+  Vec3 v{};
+  for (int a = 0; a < 3; ++a) v[std::size_t(a)] = parse_number(p[std::size_t(a)], flag);
+  for (double x : v)
+    if (std::fabs(x) > 1e9) fail(ErrorKind::Usage, flag + " '" + text + "': components must be within 1e9");
+  return v;
+}
+
+void ViewFlags::add(CLI::App& app) {
+  app.add_option("--theta", theta, "polar angle θ in degrees, [0, 180] (world coordinates)");
+  app.add_option("--phi", phi, "azimuth φ in degrees");
+  app.add_option("--view", name, "named patient view AP|PA|LL|RL|SI|IS (README: Geometry), instead of --theta/--phi");
+  app.add_option("--isocenter", isocenter, "world point X,Y,Z the view rotates about (default: the volume's centre)");
+}
+
+void ViewFlags::resolve() {
+  if (name.empty()) return;
+  if (theta || phi) fail(ErrorKind::Usage, "--view " + name + ": give either --view or --theta/--phi, not both");
+  const std::optional<View> v = named_view(name);
+  if (!v) fail(ErrorKind::Usage, "--view '" + name + "': unknown (AP, PA, LL, RL, SI or IS)");
+  constexpr double kDeg = 180.0 / 3.14159265358979323846;
+  theta = v->theta * kDeg;
+  phi = v->phi * kDeg;
+}
+
+std::optional<Vec3> ViewFlags::iso() const {
+  if (isocenter.empty()) return std::nullopt;
+  return parse_vec3(isocenter, "--isocenter");
+}
+
 namespace {
+bool has_own_geometry(const std::string& spec) {
+  const std::string ext = std::filesystem::path(spec).extension().string();
+  auto lower = ext;
+  for (char& ch : lower) ch = char(std::tolower(static_cast<unsigned char>(ch)));
+  return lower == ".nrrd" || lower == ".nhdr" || lower == ".mhd" || lower == ".mha" || is_dicom_input(spec);
+}
+
+// --spacing / --origin / --direction on a format without a transform of its own (.npy, .raw).
+void apply_geometry_flags(const VolumeOptions& o, Volume& header) {
+  if (o.origin.empty() && o.direction.empty()) return;
+  if (has_own_geometry(o.spec))
+    fail(ErrorKind::Usage, "--origin/--direction apply only to .npy and .raw volumes; " + o.spec + " has its own");
+  header.has_transform = true;
+  header.direction = kIdentity3;
+  if (!o.direction.empty()) {
+    auto p = split(o.direction, ',');
+    if (p.size() != 9) fail(ErrorKind::Usage, "--direction '" + o.direction + "': expected 9 numbers, row-major");
+    Mat3 m{};
+    for (std::size_t i = 0; i < 9; ++i) m[i] = parse_number(p[i], "--direction");
+    for (int a = 0; a < 3; ++a)  // unit, orthogonal columns (a rotation, a reflection allowed)
+      for (int b = 0; b < 3; ++b) {
+        double dot = 0;
+        for (int r = 0; r < 3; ++r) dot += m[std::size_t(3 * r + a)] * m[std::size_t(3 * r + b)];
+        if (std::fabs(dot - (a == b ? 1.0 : 0.0)) > 1e-4)
+          fail(ErrorKind::Usage, "--direction '" + o.direction + "': columns must be orthonormal (column " +
+                                     std::to_string(a) + " . column " + std::to_string(b) + " = " +
+                                     std::to_string(dot) + ")");
+      }
+    header.direction = m;
+  }
+  header.origin = {0, 0, 0};
+  const Vec3 c = header.world_centre();  // without --origin the volume's centre stays at the world origin
+  header.origin = o.origin.empty() ? Vec3{-c[0], -c[1], -c[2]} : parse_vec3(o.origin, "--origin");
+}
+
 RawOptions raw_options(const VolumeOptions& o) {
   RawOptions raw;
+  raw.series = o.series;
   if (!o.dims.empty()) {
     auto p = split(o.dims, ',');
     if (p.size() != 3) fail(ErrorKind::Usage, "--dims '" + o.dims + "': expected X,Y,Z");
@@ -63,7 +142,9 @@ RawOptions raw_options(const VolumeOptions& o) {
     raw.dims = d;
   }
   if (!o.type.empty()) raw.type = o.type;
-  if (!o.spacing.empty()) {
+  // .npy takes --spacing too (applied after the read, like --origin / --direction).
+  const bool npy = std::filesystem::path(o.spec).extension() == ".npy";
+  if (!o.spacing.empty() && !npy) {
     auto p = split(o.spacing, ',');
     if (p.size() != 3) fail(ErrorKind::Usage, "--spacing '" + o.spacing + "': expected SX,SY,SZ");
     std::array<double, 3> s{};
@@ -80,9 +161,21 @@ Volume probe_volume(const VolumeOptions& o) {
   Volume header;
   Phantom phantom;
   if (parse_phantom_spec(o.spec, phantom, header)) return header;
+  if (o.inputs.size() > 1) {  // the files of one DICOM series
+    header = read_dicom_series(o.inputs, o.series, true);
+    validation::check_default_image(header.dims, header.spacing, o.spec + ": header spacing", ErrorKind::Data);
+    return header;
+  }
   const RawOptions raw = raw_options(o);
   header = read_volume_header(o.spec, raw);
   if (raw.spacing) header.spacing = *raw.spacing;
+  if (!o.spacing.empty() && std::filesystem::path(o.spec).extension() == ".npy") {
+    auto p = split(o.spacing, ',');
+    if (p.size() != 3) fail(ErrorKind::Usage, "--spacing '" + o.spacing + "': expected SX,SY,SZ");
+    for (int a = 0; a < 3; ++a) header.spacing[std::size_t(a)] = parse_number(p[std::size_t(a)], "--spacing");
+    validation::check_spacing(header.spacing, "--spacing '" + o.spacing + "'", ErrorKind::Usage);
+  }
+  apply_geometry_flags(o, header);
   validation::check_spacing(header.spacing, o.spec + ": header spacing", ErrorKind::Data);
   validation::check_default_image(header.dims, header.spacing, o.spec + ": header spacing", ErrorKind::Data);
   return header;
@@ -110,6 +203,48 @@ void check_plan(const Volume& header, const PlanRequest& request) {
   if (!plan.problem.empty()) fail(plan.problem_kind, header.source + ": memory plan: " + plan.problem);
 }
 
+namespace {
+// `v` re-stored so that its direction matrix is the identity, when D is a signed permutation
+// (every entry 0 or ±1): new index axis r runs along world axis r. Else `v` unchanged (the
+// stack commands then refuse it by name).
+Volume axis_aligned(Volume v) {
+  const Mat3 d = v.world_direction();
+  if (d == kIdentity3) return v;
+  std::array<int, 3> src{-1, -1, -1}, sign{};
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 3; ++c) {
+      const double e = d[std::size_t(3 * r + c)];
+      if (std::fabs(std::fabs(e) - 1) < 1e-9)
+        src[std::size_t(r)] = c, sign[std::size_t(r)] = e > 0 ? 1 : -1;
+      else if (std::fabs(e) > 1e-9)
+        return v;
+    }
+  Volume out = v;
+  for (int r = 0; r < 3; ++r) {
+    out.dims[std::size_t(r)] = v.dims[std::size_t(src[std::size_t(r)])];
+    out.spacing[std::size_t(r)] = v.spacing[std::size_t(src[std::size_t(r)])];
+  }
+  std::array<double, 3> first{};  // old index of new voxel (0, 0, 0)
+  for (int r = 0; r < 3; ++r)
+    first[std::size_t(src[std::size_t(r)])] =
+        sign[std::size_t(r)] > 0 ? 0.0 : double(v.dims[std::size_t(src[std::size_t(r)])]) - 1;
+  out.origin = v.world_position(first[0], first[1], first[2]);
+  out.direction = kIdentity3;
+  out.has_transform = true;
+  std::array<std::size_t, 3> n{}, old{};
+  for (n[2] = 0; n[2] < out.dims[2]; ++n[2])
+    for (n[1] = 0; n[1] < out.dims[1]; ++n[1])
+      for (n[0] = 0; n[0] < out.dims[0]; ++n[0]) {
+        for (int r = 0; r < 3; ++r) {
+          const std::size_t c = std::size_t(src[std::size_t(r)]);
+          old[c] = sign[std::size_t(r)] > 0 ? n[std::size_t(r)] : v.dims[c] - 1 - n[std::size_t(r)];
+        }
+        out.at(n[0], n[1], n[2]) = v.at(old[0], old[1], old[2]);
+      }
+  return out;
+}
+}  // namespace
+
 LoadedVolume load_volume(const VolumeOptions& o, const PlanRequest* plan) {
   auto t0 = std::chrono::steady_clock::now();
   LoadedVolume out;
@@ -119,11 +254,15 @@ LoadedVolume load_volume(const VolumeOptions& o, const PlanRequest* plan) {
     const Volume header = probe_volume(o);
     if (plan) check_plan(header, *plan);
     const RawOptions raw = raw_options(o);
-    out.volume = load_volume_file(o.spec, raw);
+    out.volume = o.inputs.size() > 1 ? read_dicom_series(o.inputs, o.series) : load_volume_file(o.spec, raw);
     out.volume.spacing = header.spacing;
+    out.volume.has_transform = header.has_transform;
+    out.volume.origin = header.origin;
+    out.volume.direction = header.direction;
   } else if (plan) {
     check_plan(out.volume, *plan);
   }
+  if (o.axis_align) out.volume = axis_aligned(std::move(out.volume));
   ValueMap applied = apply_value_mapping(out.volume, mapping);
   switch (applied) {
     case ValueMap::hu_to_mu:
@@ -306,6 +445,9 @@ nlohmann::json to_json(const LoadedVolume& loaded) {
           {"dims", v.dims},
           {"spacing", v.spacing},
           {"type", v.stored_type},
+          {"has_transform", v.has_transform},
+          {"origin", v.world_origin()},
+          {"direction", v.world_direction()},
           {"value_map", loaded.value_map},
           {"load_ms", loaded.load_ms}};
 }

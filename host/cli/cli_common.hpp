@@ -5,6 +5,7 @@
 
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "fwvr/accuracy.hpp"
 #include "fwvr/device.hpp"
@@ -17,10 +18,29 @@
 namespace fwvr::cli {
 
 struct VolumeOptions {
-  std::string spec;  // file path or phantom:NAME[:N]
+  std::string spec;                 // file path or phantom:NAME[:N] (the first of `inputs`)
+  std::vector<std::string> inputs;  // every VOLUME argument: several are the files of one DICOM series
   std::string dims, type, spacing, endian = "little";
+  std::string origin, direction;  // .npy / .raw: the index-to-world transform (README "Geometry")
+  std::string series;             // DICOM: SeriesInstanceUID
+  // The view-stack commands: a direction matrix that only permutes and flips axes is taken
+  // out by reordering the voxels (exact, no interpolation), so index axes = world axes.
+  bool axis_align = false;
   std::string values = "auto";
   void add(CLI::App& app);
+};
+
+// "X,Y,Z" → three finite numbers (Error(Usage) naming `flag`).
+Vec3 parse_vec3(const std::string& text, const std::string& flag);
+// --view NAME / --theta / --phi / --isocenter of one view (degrees); `name` wins when set.
+struct ViewFlags {
+  std::optional<double> theta, phi;
+  std::string name;       // --view AP|PA|LL|RL|SI|IS
+  std::string isocenter;  // --isocenter X,Y,Z (world)
+  void add(CLI::App& app);
+  // Resolves --view into theta/phi (Error(Usage) when both are given or the name is unknown).
+  void resolve();
+  std::optional<Vec3> iso() const;
 };
 
 struct LoadedVolume {

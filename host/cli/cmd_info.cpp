@@ -4,6 +4,7 @@
 #include "cli/api_flags.hpp"
 #include "cli/cli_common.hpp"
 #include "cli/commands.hpp"
+#include "fwvr/dicom.hpp"
 #include "fwvr/error.hpp"
 #include "fwvr/validation.hpp"
 
@@ -20,6 +21,21 @@ std::string pad_text(const SpectrumOptions& o) {
     t << o.pad_axes[0] << " / " << o.pad_axes[1] << " / " << o.pad_axes[2];
   }
   return t.str();
+}
+// The index-to-world transform (README "Geometry"): p = o + D·diag(s)·(i, j, k), LPS.
+void print_transform(const Volume& v) {
+  const Mat3 d = v.world_direction();
+  const auto o = v.world_origin(), c = v.world_centre();
+  auto vec = [](double a, double b, double e) {
+    std::ostringstream t;
+    t << "(" << a << ", " << b << ", " << e << ")";
+    return t.str();
+  };
+  std::cout << "origin      " << vec(o[0], o[1], o[2])
+            << (v.has_transform ? "" : " (no transform in the file: centred)") << "\n"
+            << "direction   x " << vec(d[0], d[3], d[6]) << "  y " << vec(d[1], d[4], d[7]) << "  z "
+            << vec(d[2], d[5], d[8]) << " (world LPS)\n"
+            << "centre      " << vec(c[0], c[1], c[2]) << " (the default isocentre)\n";
 }
 std::string mib(std::size_t b) {
   if (b == std::size_t(-1)) return "unlimited";
@@ -57,6 +73,30 @@ void add_info_command(CLI::App& root, Action& run) {
         fail(ErrorKind::Usage, "--views " + validation::number(settings->views_hint) + ": must be >= 1");
       SpectrumOptions options = settings->spectrum();
       if (!*tol) options.plan_interp = options.plan_pad = false;  // the given (or default) setting
+      // A DICOM directory: its series first (several and none chosen: only the list).
+      nlohmann::json series = nullptr;
+      if (is_dicom_input(vol->spec) || vol->inputs.size() > 1) {
+        series = nlohmann::json::array();
+        const auto all = list_dicom_series(vol->inputs);
+        for (const auto& si : all) {
+          series.push_back({{"uid", si.uid},
+                            {"description", si.description},
+                            {"modality", si.modality},
+                            {"slices", si.slices},
+                            {"size", {si.columns, si.rows}}});
+          if (!*json)
+            std::cout << "series      " << si.uid << "  " << si.modality << "  " << si.slices << " slices of "
+                      << si.columns << " x " << si.rows << (si.description.empty() ? "" : "  " + si.description)
+                      << "\n";
+        }
+        if (all.size() > 1 && vol->series.empty()) {
+          if (*json)
+            std::cout << nlohmann::json{{"source", vol->spec}, {"series", series}}.dump(2) << "\n";
+          else
+            std::cout << "(several series: choose one with --series UID)\n";
+          return 0;
+        }
+      }
       LoadedVolume loaded;
       if (*stats || options.crop || options.taper_planes != 0 || *tol)
         loaded = load_volume(*vol);
@@ -108,6 +148,11 @@ void add_info_command(CLI::App& root, Action& run) {
                             {"dims", v.dims},
                             {"type", v.stored_type},
                             {"spacing", v.spacing},
+                            {"has_transform", v.has_transform},
+                            {"origin", v.world_origin()},
+                            {"direction", v.world_direction()},
+                            {"world_centre", v.world_centre()},
+                            {"dicom_series", series},
                             {"value_map", loaded.value_map},
                             {"min", lo},
                             {"max", hi},
@@ -121,8 +166,9 @@ void add_info_command(CLI::App& root, Action& run) {
       std::cout << "source      " << v.source << "\n"
                 << "dims        " << v.dims[0] << " x " << v.dims[1] << " x " << v.dims[2] << " (" << v.stored_type
                 << ")\n"
-                << "spacing     " << v.spacing[0] << ", " << v.spacing[1] << ", " << v.spacing[2] << "\n"
-                << "values      "
+                << "spacing     " << v.spacing[0] << ", " << v.spacing[1] << ", " << v.spacing[2] << "\n";
+      print_transform(v);
+      std::cout << "values      "
                 << (v.voxels.empty() ? std::string("not read (use --stats)")
                                      : lo.dump() + " .. " + hi.dump() + " (after value map '" + loaded.value_map + "')")
                 << "\n";

@@ -10,9 +10,11 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <optional>
 #include <sstream>
 
 #include "cli/cli_common.hpp"
+#include "cli/cluster.hpp"
 #include "cli/cmd_interp.hpp"
 #include "cli/commands.hpp"
 #include "fwvr/error.hpp"
@@ -42,6 +44,14 @@ void add_stack_options(CLI::App& app, InterpSettings& s, bool with_stack) {
 // another, which is refused) or built.
 ViewStack obtain_stack(const InterpSettings& s, const RenderSettings& settings, FwvrRenderer& renderer,
                        const Volume& volume, ImageGeometry& geometry, bool progress) {
+  // The stack lies on a (θ, φ) grid of the index axes; the commands re-store a volume whose
+  // axes are permuted or flipped (VolumeOptions::axis_align); an oblique one would need an
+  // in-plane resampling of every interpolated image, so it is refused.
+  if (volume.world_direction() != kIdentity3)
+    fail(ErrorKind::Usage, volume.source +
+                               ": the view stack (precompute, orbit, --method interp) needs a volume whose "
+                               "axes run along the world axes (one that only permutes or flips them is re-stored); "
+                               "render this oblique one with --method fvr or fwvr");
   if (!s.stack.empty()) {
     ViewStack stack = ViewStack::load(renderer, volume, s.stack);
     ImageGeometry sg = stack.info().geometry;
@@ -67,7 +77,9 @@ ViewStack obtain_stack(const InterpSettings& s, const RenderSettings& settings, 
       else
         std::cerr << "precompute: " << done << "/" << total << " views\n";
     };
-  return ViewStack::build(renderer, volume, geometry, {s.dtheta, s.dphi, s.pole_refine, s.hemisphere}, report);
+  // In an MPI job the ranks share the nodes and rank 0 holds the whole stack (cluster.hpp).
+  return cluster::build_stack(renderer, volume, geometry, {s.dtheta, s.dphi, s.pole_refine, s.hemisphere},
+                              cluster::primary() ? report : ViewStack::Progress());
 }
 
 nlohmann::json stack_json(const ViewStack& stack) {
@@ -99,17 +111,31 @@ struct PrecomputeCommand {
 };
 
 int run_precompute(const PrecomputeCommand& c) {
-  if (std::filesystem::path(c.output).extension() != ".fwvs")
-    fail(ErrorKind::Usage, "-o " + c.output + ": the stack file must end in .fwvs");
-  FwvrSession session(c.volume, c.settings);
-  auto& [spectrum, wavelet, fft, device, loaded, accuracy, renderer] = session;
+  std::optional<FwvrSession> holder;
+  cluster::step([&] {  // each rank: device, volume, preprocessing (agreed in an MPI job)
+    if (std::filesystem::path(c.output).extension() != ".fwvs")
+      fail(ErrorKind::Usage, "-o " + c.output + ": the stack file must end in .fwvs");
+    VolumeOptions aligned = c.volume;  // the stack's index axes must be the world axes
+    aligned.axis_align = true;
+    holder.emplace(aligned, c.settings);
+  });
+  auto& [spectrum, wavelet, fft, device, loaded, accuracy, renderer] = *holder;
   ImageGeometry geometry;
   InterpSettings s = c.interp;
   s.stack.clear();
   ViewStack stack = obtain_stack(s, c.settings, renderer, loaded.volume, geometry, true);
-  auto t0 = std::chrono::steady_clock::now();
-  stack.save(c.output);
-  double save_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  const int built = int(stack.built_nodes().size());
+  const double build_ms = stack.info().build_ms;
+  // Rank 0 writes the file; every rank's share of the nodes and its build time go in the report.
+  const auto parts = cluster::gather(nlohmann::json{{"nodes", built}, {"build_ms", build_ms}}.dump());
+  double save_ms = 0;
+  cluster::step([&] {
+    if (!cluster::primary()) return;
+    auto t0 = std::chrono::steady_clock::now();
+    stack.save(c.output);
+    save_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  });
+  if (!cluster::primary()) return 0;
   nlohmann::json report = {{"command", "precompute"},
                            {"output", c.output},
                            {"stack", stack_json(stack)},
@@ -117,13 +143,18 @@ int run_precompute(const PrecomputeCommand& c) {
                            {"accuracy_plan", to_json(accuracy)},
                            {"preprocess", to_json(renderer.fvr().preprocess_times())},
                            {"device", to_json(device.info())}};
+  if (parts.size() > 1) {
+    nlohmann::json ranks = nlohmann::json::array();
+    for (const auto& p : parts) ranks.push_back(nlohmann::json::parse(p));
+    report["ranks"] = ranks;
+  }
   if (c.json)
     std::cout << report.dump(2) << "\n";
   else
     std::cout << c.output << ": " << stack.info().nodes << " views (" << stack.info().ntheta << " rings, "
               << stack.info().nphi << "+ azimuths) of " << stack.info().coef_size << "² C^" << stack.info().levels
               << " coefficients, " << double(stack.info().bytes) / 1048576.0 << " MiB, built in "
-              << stack.info().build_ms << " ms\n";
+              << stack.info().build_ms << " ms" << (parts.size() > 1 ? " (rank 0's share)" : "") << "\n";
   return 0;
 }
 
@@ -193,7 +224,9 @@ int run_orbit(const OrbitCommand& c) {
   std::vector<View> path =
       c.path_file.empty() ? sweep_path(c.theta, c.phi_from, c.phi_to, c.phi_step) : read_path(c.path_file);
   ViewScheme scheme = parse_view_scheme(c.interp.scheme);
-  FwvrSession session(c.volume, c.settings);
+  VolumeOptions aligned = c.volume;  // the stack's index axes must be the world axes
+  aligned.axis_align = true;
+  FwvrSession session(aligned, c.settings);
   auto& [spectrum, wavelet, fft, device, loaded, accuracy, renderer] = session;
   ImageGeometry geometry;
   ViewStack stack = obtain_stack(c.interp, c.settings, renderer, loaded.volume, geometry, true);
@@ -266,6 +299,11 @@ int run_orbit(const OrbitCommand& c) {
 }  // namespace
 
 void InterpSettings::add(CLI::App& app) { add_stack_options(app, *this, true); }
+
+ViewStack load_or_build_stack(const InterpSettings& interp, const RenderSettings& settings, FwvrRenderer& renderer,
+                              const Volume& volume, ImageGeometry& geometry) {
+  return obtain_stack(interp, settings, renderer, volume, geometry, true);
+}
 
 int run_interp_render(const RenderSettings& settings, const InterpSettings& interp, const LoadedVolume& loaded,
                       Device& device, const std::vector<std::pair<double, double>>& views,

@@ -7,6 +7,7 @@
 
 #include "cli/cli_common.hpp"
 #include "cli/run_outputs.hpp"
+#include "fwvr/interp.hpp"
 
 namespace fwvr::cli {
 
@@ -18,6 +19,11 @@ struct InterpSettings {
   std::string scheme = "bilinear";
   void add(CLI::App& app);  // --stack, --dtheta, --dphi, --view-interp
 };
+
+// The stack of --stack (its geometry: --size/--pixel must match it) or one built from
+// --dtheta/--dphi for settings.geometry(); `geometry` becomes the stack's. Progress on stderr.
+ViewStack load_or_build_stack(const InterpSettings& interp, const RenderSettings& settings, FwvrRenderer& renderer,
+                              const Volume& volume, ImageGeometry& geometry);
 
 // Renders `views` with a loaded or freshly built stack, writing outputs[i] for view i and
 // (when non-empty) the report to timings_path.

@@ -18,6 +18,7 @@ namespace {
 struct ProgressiveCommand {
   VolumeOptions volume;
   RenderSettings settings;
+  ViewFlags view;  // --theta/--phi or --view, --isocenter
   double theta = 90, phi = 0;
   std::string prefix;
   bool json = false;
@@ -41,7 +42,14 @@ Image montage(const std::vector<Image>& levels) {
   return out;
 }
 
-int run_progressive(const ProgressiveCommand& c) {
+int run_progressive(const ProgressiveCommand& command) {
+  ProgressiveCommand c = command;
+  c.view.resolve();
+  if (!c.view.theta || !c.view.phi)
+    fail(ErrorKind::Usage, "progressive: --theta and --phi (or --view NAME) are required");
+  c.theta = *c.view.theta;
+  c.phi = *c.view.phi;
+  const std::optional<Vec3> iso = c.view.iso();
   validation::check_range(c.theta, 0, 180, "--theta", ErrorKind::Usage);
   validation::check_range(c.phi, -1e6, 1e6, "--phi", ErrorKind::Usage);
   if (c.prefix.empty()) fail(ErrorKind::Usage, "-o PREFIX: empty");
@@ -52,7 +60,9 @@ int run_progressive(const ProgressiveCommand& c) {
   auto parent = std::filesystem::path(c.prefix).parent_path();
   if (!parent.empty()) outputs.make_dirs(parent);
 
-  WaveletTimes start = renderer.start(View::degrees(c.theta, c.phi), geometry);
+  View view = View::degrees(c.theta, c.phi);
+  view.isocenter = iso;
+  WaveletTimes start = renderer.start(view, geometry);
   const int M = renderer.levels();
   std::vector<Image> images;
   std::vector<WaveletTimes> steps;
@@ -122,8 +132,7 @@ void add_progressive_command(CLI::App& root, Action& run) {
       "progressive", "FWVR progressive refinement of one view: PREFIX_L<M>.png ... PREFIX_L0.png + montage");
   auto c = std::make_shared<ProgressiveCommand>();
   c->volume.add(*cmd);
-  cmd->add_option("--theta", c->theta, "polar angle θ in degrees, [0, 180]")->required();
-  cmd->add_option("--phi", c->phi, "azimuth φ in degrees")->required();
+  c->view.add(*cmd);
   cmd->add_option("-o,--output", c->prefix, "output prefix")->required();
   c->settings.add_common(*cmd);
   cmd->add_flag("--no-deapod", c->settings.no_deapodize, "no deapodisation");

@@ -4,10 +4,12 @@
 #include <fstream>
 #include <iostream>
 #include <memory>
+#include <optional>
 #include <sstream>
 #include <vector>
 
 #include "cli/cli_common.hpp"
+#include "cli/cluster.hpp"
 #include "cli/cmd_interp.hpp"
 #include "cli/commands.hpp"
 #include "cli/process_phases.hpp"
@@ -24,7 +26,7 @@ struct RenderCommand {
   VolumeOptions volume;
   RenderSettings settings;
   InterpSettings interp;  // --method interp
-  std::optional<double> theta, phi;
+  ViewFlags view;         // --theta/--phi or --view, --isocenter
   std::string views_file;
   std::string output;
   bool json = false;
@@ -77,7 +79,9 @@ int run_raycast(const RenderCommand& c, const std::vector<std::pair<double, doub
   for (std::size_t i = 0; i < views.size(); ++i) {
     auto t0 = std::chrono::steady_clock::now();
     double kernel_ms = 0;
-    Image image = caster.render(View::degrees(views[i].first, views[i].second), geometry, &kernel_ms);
+    View view = View::degrees(views[i].first, views[i].second);
+    view.isocenter = c.view.iso();
+    Image image = caster.render(view, geometry, &kernel_ms);
     double total = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
     std::string path = output_path(c, i, many);
     write_image(path, image);
@@ -102,132 +106,204 @@ int run_raycast(const RenderCommand& c, const std::vector<std::pair<double, doub
   return 0;
 }
 
-int run_render(const RenderCommand& c) {
+// The single-process report, or in an MPI job rank 0's, with every rank's figures: the
+// frames (contiguous shares, so rank order is view order) and per rank its share,
+// preprocessing, batch and process phases.
+nlohmann::json merge_ranks(nlohmann::json report, const std::vector<std::string>& parts) {
+  if (parts.size() < 2) return report;
+  nlohmann::json frames = nlohmann::json::array(), ranks = nlohmann::json::array();
+  for (std::size_t r = 0; r < parts.size(); ++r) {
+    nlohmann::json part = nlohmann::json::parse(parts[r]);
+    for (auto& f : part["frames"]) frames.push_back(std::move(f));
+    part.erase("frames");
+    part["rank"] = r;
+    ranks.push_back(std::move(part));
+  }
+  report["frames"] = std::move(frames);
+  report["ranks"] = std::move(ranks);
+  return report;
+}
+
+int run_render(const RenderCommand& command) {
+  RenderCommand c = command;
   const bool many = !c.views_file.empty();
-  if (!many && (!c.theta || !c.phi)) fail(ErrorKind::Usage, "render: --theta and --phi are required (or --views FILE)");
-  if (many && (c.theta || c.phi)) fail(ErrorKind::Usage, "render: use either --views or --theta/--phi, not both");
+  const bool wavelet = c.settings.method == "fwvr";
+  const bool raycast = c.settings.method == "raycast";
   std::vector<std::pair<double, double>> views;
-  if (many)
-    views = read_views(c.views_file);
-  else {
-    check_angles(*c.theta, *c.phi, "");
-    views.emplace_back(*c.theta, *c.phi);
-  }
-  if (!many) {
-    auto ext = std::filesystem::path(c.output).extension().string();
-    if (ext != ".npy" && ext != ".pfm" && ext != ".png")
-      fail(ErrorKind::Usage, "-o " + c.output + ": unknown image extension (use .npy, .pfm or .png)");
-  }
+  std::optional<Device> device_holder;
+  std::optional<LoadedVolume> loaded_holder;
+  // Step 1 (each rank): options, views, device, volume. In an MPI job each step ends with the
+  // ranks' agreement, so a bad input on one rank ends every rank with its error.
+  std::optional<Vec3> iso;
+  cluster::step([&] {
+    if (many && (c.view.theta || c.view.phi || !c.view.name.empty()))
+      fail(ErrorKind::Usage, "render: use either --views or --theta/--phi (--view), not both");
+    c.view.resolve();
+    if (!many && (!c.view.theta || !c.view.phi))
+      fail(ErrorKind::Usage, "render: --theta and --phi (or --view NAME, or --views FILE) are required");
+    iso = c.view.iso();  // checked before anything is opened
+    if (cluster::size() > 1 && (!many || (c.settings.method != "fvr" && !wavelet)))
+      fail(ErrorKind::Usage, "render: under mpirun with " + std::to_string(cluster::size()) +
+                                 " ranks use --views FILE and --method fvr or fwvr (the ranks split the views)");
+    if (many)
+      views = read_views(c.views_file);
+    else {
+      check_angles(*c.view.theta, *c.view.phi, "");
+      views.emplace_back(*c.view.theta, *c.view.phi);
+    }
+    if (!many) {
+      auto ext = std::filesystem::path(c.output).extension().string();
+      if (ext != ".npy" && ext != ".pfm" && ext != ".png")
+        fail(ErrorKind::Usage, "-o " + c.output + ": unknown image extension (use .npy, .pfm or .png)");
+    }
+    device_holder.emplace(Device::open(c.settings.device));
+    process_phases().mark("device_open");
+    // The plan is checked from the header before any voxel is read (the ray caster keeps no
+    // spectrum: only its image geometry is checked).
+    const PlanRequest plan{&c.settings, raycast ? nullptr : &device_holder->info()};
+    VolumeOptions volume = c.volume;
+    volume.axis_align = c.settings.method == "interp";  // the view stack's index axes = the world axes
+    loaded_holder.emplace(load_volume(volume, &plan));
+    process_phases().mark("volume_load");
+  });
+  Device& device = *device_holder;
+  LoadedVolume& loaded = *loaded_holder;
   RenderSettings settings = c.settings;
   settings.views_hint = double(views.size());
   SpectrumOptions spectrum_options = settings.spectrum();
   FftBackend fft = parse_fft_backend(c.settings.fft);
-
-  const bool wavelet = c.settings.method == "fwvr";
-  const bool raycast = c.settings.method == "raycast";
   WaveletOptions wavelet_options = c.settings.wavelet_options();
 
-  Device device = Device::open(c.settings.device);
-  process_phases().mark("device_open");
-  // The plan is checked from the header before any voxel is read (the ray caster keeps no
-  // spectrum: only its image geometry is checked).
-  const PlanRequest plan{&c.settings, raycast ? nullptr : &device.info()};
-  auto loaded = load_volume(c.volume, &plan);
-  process_phases().mark("volume_load");
   RunOutputs outputs;  // removed again unless the run succeeds (README: exit status)
   if (raycast) return run_raycast(c, views, loaded, device, outputs);
   if (c.settings.method == "interp") {
     if (many) outputs.make_dirs(c.output);
     std::vector<std::string> paths;
     for (std::size_t i = 0; i < views.size(); ++i) paths.push_back(output_path(c, i, many));
+    if (iso)
+      fail(ErrorKind::Usage,
+           "--method interp: the view stack is rendered about the volume's centre; "
+           "--isocenter needs --method fvr or fwvr");
     return run_interp_render(c.settings, c.interp, loaded, device, views, paths, c.json,
                              many ? (std::filesystem::path(c.output) / "timings.json").string() : std::string(),
                              outputs);
   }
-  const AccuracyPlan accuracy =
-      plan_accuracy_for(loaded.volume, spectrum_options,
-                        c.settings.geometry(default_image_geometry(loaded.volume.dims, loaded.volume.spacing)),
-                        device.info(), c.settings.tol.has_value());
-  std::unique_ptr<FvrRenderer> fvr_owner;
-  std::unique_ptr<FwvrRenderer> fwvr;
-  if (wavelet)
-    fwvr = std::make_unique<FwvrRenderer>(device, loaded.volume, spectrum_options, wavelet_options, fft);
-  else
-    fvr_owner = std::make_unique<FvrRenderer>(device, loaded.volume, spectrum_options, fft);
-  FvrRenderer& renderer = wavelet ? fwvr->fvr() : *fvr_owner;
-  process_phases().mark("preprocess");
-  ImageGeometry geometry = c.settings.geometry(renderer.default_geometry());
-  if (wavelet && (c.settings.level < 0 || c.settings.level > fwvr->levels()))
-    fail(ErrorKind::Usage, "--level " + std::to_string(c.settings.level) + ": must be 0.." +
-                               std::to_string(fwvr->levels()) + " (--levels)");
+  try {
+    std::optional<AccuracyPlan> accuracy_holder;
+    std::unique_ptr<FvrRenderer> fvr_owner;
+    std::unique_ptr<FwvrRenderer> fwvr;
+    // Step 2 (each rank): the plan and the preprocessing, once per rank; rank 0 makes the
+    // output directory, so it exists for every rank once the step is agreed.
+    cluster::step([&] {
+      accuracy_holder.emplace(
+          plan_accuracy_for(loaded.volume, spectrum_options,
+                            c.settings.geometry(default_image_geometry(loaded.volume.dims, loaded.volume.spacing)),
+                            device.info(), c.settings.tol.has_value()));
+      if (wavelet)
+        fwvr = std::make_unique<FwvrRenderer>(device, loaded.volume, spectrum_options, wavelet_options, fft);
+      else
+        fvr_owner = std::make_unique<FvrRenderer>(device, loaded.volume, spectrum_options, fft);
+      process_phases().mark("preprocess");
+      if (wavelet && (c.settings.level < 0 || c.settings.level > fwvr->levels()))
+        fail(ErrorKind::Usage, "--level " + std::to_string(c.settings.level) + ": must be 0.." +
+                                   std::to_string(fwvr->levels()) + " (--levels)");
+      if (many && cluster::primary()) outputs.make_dirs(c.output);
+    });
+    const AccuracyPlan& accuracy = *accuracy_holder;
+    FvrRenderer& renderer = wavelet ? fwvr->fvr() : *fvr_owner;
+    ImageGeometry geometry = c.settings.geometry(renderer.default_geometry());
 
-  nlohmann::json frames = nlohmann::json::array();
-  nlohmann::json batch = nullptr;
-  std::filesystem::path dir(c.output);
-  if (many) outputs.make_dirs(dir);
-  if (many && !wavelet) {
-    std::vector<std::string> paths;
-    for (std::size_t i = 0; i < views.size(); ++i) paths.push_back(output_path(c, i, many));
-    frames = render_views_pipelined(renderer, views, geometry, paths, outputs, batch);
-  }
-  for (std::size_t i = 0; i < views.size() && (wavelet || !many); ++i) {
-    View view = View::degrees(views[i].first, views[i].second);
-    Image image;
-    nlohmann::json f;
-    if (wavelet) {
-      WaveletTimes times;
-      image = fwvr->render(view, geometry, c.settings.level, c.settings.native, &times);
-      f = to_json(times);
-    } else {
-      FrameTimes times;
-      image = renderer.render(view, geometry, &times);
-      f = to_json(times);
-    }
-    std::string path = output_path(c, i, many);
-    write_image(path, image);
-    outputs.wrote(path);
-    f["theta_deg"] = views[i].first;
-    f["phi_deg"] = views[i].second;
-    f["output"] = path;
-    frames.push_back(f);
-  }
-  nlohmann::json report = {{"command", "render"},
-                           {"method", c.settings.method},
-                           {"volume", to_json(loaded)},
-                           {"settings",
-                            {{"interp", interp_name(spectrum_options.interp)},
-                             {"pad", spectrum_options.pad},
-                             {"pad_axes", spectrum_options.pad_axes},
-                             {"es_beta", renderer.spectrum().es_beta},
-                             {"deapodize", spectrum_options.deapodize},
-                             {"prefilter", spectrum_options.prefilter},
-                             {"taper_planes", spectrum_options.taper_planes},
-                             {"fft", fft_backend_name(renderer.fft_backend())}}},
-                           {"wavelet", wavelet ? nlohmann::json{{"wavelet", fwvr->wavelet()},
-                                                                {"levels", fwvr->levels()},
-                                                                {"level", c.settings.level},
-                                                                {"native", c.settings.native},
-                                                                {"pyramidal", c.settings.pyramidal}}
-                                               : nlohmann::json(nullptr)},
-                           {"image",
-                            {{"width", geometry.width},
-                             {"height", geometry.height},
-                             {"pixel", geometry.pixel},
-                             {"fft_size", renderer.plan_info(geometry).fft_size}}},
-                           {"device", to_json(device.info())},
-                           {"spectrum", to_json(renderer.spectrum())},
-                           {"accuracy_plan", to_json(accuracy)},
-                           {"preprocess", to_json(renderer.preprocess_times())},
+    // Step 3: this rank's share of the views (all of them in one process).
+    const cluster::Range share = cluster::share(views.size());
+    nlohmann::json frames = nlohmann::json::array();
+    nlohmann::json batch = nullptr;
+    cluster::step([&] {
+      if (many && !wavelet) {
+        std::vector<std::pair<double, double>> mine(views.begin() + std::ptrdiff_t(share.begin),
+                                                    views.begin() + std::ptrdiff_t(share.end));
+        std::vector<std::string> paths;
+        for (std::size_t i = share.begin; i < share.end; ++i) paths.push_back(output_path(c, i, many));
+        try {
+          frames = render_views_pipelined(renderer, mine, geometry, paths, outputs, batch, iso);
+        } catch (const Error& e) {
+          throw cluster::in_job_terms(e, share.begin);  // "view I" of the job, not of the share
+        }
+      }
+      for (std::size_t i = share.begin; i < share.end && (wavelet || !many); ++i) {
+        View view = View::degrees(views[i].first, views[i].second);
+        view.isocenter = iso;
+        Image image;
+        nlohmann::json f;
+        if (wavelet) {
+          WaveletTimes times;
+          image = fwvr->render(view, geometry, c.settings.level, c.settings.native, &times);
+          f = to_json(times);
+        } else {
+          FrameTimes times;
+          image = renderer.render(view, geometry, &times);
+          f = to_json(times);
+        }
+        std::string path = output_path(c, i, many);
+        write_image(path, image);
+        outputs.wrote(path);
+        f["theta_deg"] = views[i].first;
+        f["phi_deg"] = views[i].second;
+        f["output"] = path;
+        frames.push_back(f);
+      }
+    });
+    nlohmann::json report = {{"command", "render"},
+                             {"method", c.settings.method},
+                             {"volume", to_json(loaded)},
+                             {"settings",
+                              {{"interp", interp_name(spectrum_options.interp)},
+                               {"pad", spectrum_options.pad},
+                               {"pad_axes", spectrum_options.pad_axes},
+                               {"es_beta", renderer.spectrum().es_beta},
+                               {"deapodize", spectrum_options.deapodize},
+                               {"prefilter", spectrum_options.prefilter},
+                               {"taper_planes", spectrum_options.taper_planes},
+                               {"fft", fft_backend_name(renderer.fft_backend())}}},
+                             {"wavelet", wavelet ? nlohmann::json{{"wavelet", fwvr->wavelet()},
+                                                                  {"levels", fwvr->levels()},
+                                                                  {"level", c.settings.level},
+                                                                  {"native", c.settings.native},
+                                                                  {"pyramidal", c.settings.pyramidal}}
+                                                 : nlohmann::json(nullptr)},
+                             {"image",
+                              {{"width", geometry.width},
+                               {"height", geometry.height},
+                               {"pixel", geometry.pixel},
+                               {"fft_size", renderer.plan_info(geometry).fft_size}}},
+                             {"device", to_json(device.info())},
+                             {"spectrum", to_json(renderer.spectrum())},
+                             {"accuracy_plan", to_json(accuracy)},
+                             {"preprocess", to_json(renderer.preprocess_times())},
+                             {"frames", frames}};
+    if (!batch.is_null()) report["batch"] = batch;
+    process_phases().mark("frames_and_output");
+    const SetupTimes setup = renderer.setup_times();
+    process_phases().detail("programs", setup.programs_ms);
+    process_phases().detail("fft_plans", setup.fft_plans_ms);
+    report["process"] = process_phases().to_json();
+    // Step 4: rank 0 writes timings.json with every rank's figures.
+    // The gather itself is not in comm_ms: it is the collective that carries the figures.
+    nlohmann::json part = {{"views", {share.begin, share.end}},
+                           {"mpi", {{"comm_ms", cluster::comm_ms()}, {"comm_bytes", cluster::comm_bytes()}}},
+                           {"preprocess", report["preprocess"]},
+                           {"batch", batch},
+                           {"process", report["process"]},
                            {"frames", frames}};
-  if (!batch.is_null()) report["batch"] = batch;
-  process_phases().mark("frames_and_output");
-  const SetupTimes setup = renderer.setup_times();
-  process_phases().detail("programs", setup.programs_ms);
-  process_phases().detail("fft_plans", setup.fft_plans_ms);
-  report["process"] = process_phases().to_json();
-  write_report(c, many, report, outputs);
-  outputs.keep();
-  return 0;
+    const std::vector<std::string> parts = cluster::gather(part.dump());
+    cluster::step([&] {
+      if (cluster::primary()) write_report(c, many, merge_ranks(report, parts), outputs);
+    });
+    outputs.keep();
+    return 0;
+  } catch (const cluster::Agreed&) {
+    cluster::discard_outputs(outputs);
+    throw;
+  }
 }
 
 }  // namespace
@@ -238,8 +314,7 @@ void add_render_command(CLI::App& root, Action& run) {
   c->volume.add(*cmd);
   c->settings.add(*cmd);
   c->interp.add(*cmd);
-  cmd->add_option("--theta", c->theta, "polar angle θ in degrees, [0, 180]");
-  cmd->add_option("--phi", c->phi, "azimuth φ in degrees");
+  c->view.add(*cmd);
   cmd->add_option("--views", c->views_file,
                   "file of 'θ φ' lines (degrees): writes OUT/view_NNNN.npy and OUT/timings.json");
   cmd->add_option("-o,--output", c->output, "output image (.npy .pfm .png) or, with --views, a directory")->required();

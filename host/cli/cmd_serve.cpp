@@ -47,7 +47,9 @@ int run_serve(const ServeCommand& c) {
   if (c.max_image_side < 1 || c.max_image_side > kMaxImageSide)
     fail(ErrorKind::Usage, "--max-image " + std::to_string(c.max_image_side) + ": must be 1.." +
                                std::to_string(kMaxImageSide) + " (pixels per side)");
-  FwvrSession session(c.volume, c.settings);
+  VolumeOptions volume = c.volume;  // a stack's index axes must be the world axes (as precompute made it)
+  volume.axis_align = !c.stack.empty();
+  FwvrSession session(volume, c.settings);
   auto& [spectrum, wavelet, fft, device, loaded, accuracy, renderer] = session;
   std::optional<ViewStack> stack;
   if (!c.stack.empty()) stack.emplace(ViewStack::load(renderer, loaded.volume, c.stack));

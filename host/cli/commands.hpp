@@ -17,5 +17,6 @@ void add_orbit_command(CLI::App& root, Action& run);       // cmd_interp.cpp
 // Client–server progressive rendering.
 void add_serve_command(CLI::App& root, Action& run);   // cmd_serve.cpp
 void add_client_command(CLI::App& root, Action& run);  // cmd_client.cpp
+void add_view_command(CLI::App& root, Action& run);    // cmd_view.cpp: the browser viewer
 
 }  // namespace fwvr::cli

@@ -6,12 +6,15 @@
 #include <new>
 
 #include "cli/api_flags.hpp"
+#include "cli/cluster.hpp"
 #include "cli/commands.hpp"
 #include "cli/process_phases.hpp"
 #include "fwvr/error.hpp"
 
 int main(int argc, char** argv) {
-  fwvr::cli::process_phases();  // starts the clock of --json's "process" section
+  namespace cluster = fwvr::cli::cluster;
+  cluster::Session mpi(argc, argv);  // MPI_Init under mpirun (MPI builds), MPI_Finalize on return
+  fwvr::cli::process_phases();       // starts the clock of --json's "process" section
   CLI::App app{"fwvr: Fourier (and Fourier-wavelet) X-ray volume rendering on OpenCL"};
   app.require_subcommand(1);
   fwvr::cli::Action run;
@@ -24,6 +27,7 @@ int main(int argc, char** argv) {
   fwvr::cli::add_demo_command(app, run);
   fwvr::cli::add_serve_command(app, run);
   fwvr::cli::add_client_command(app, run);
+  fwvr::cli::add_view_command(app, run);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
@@ -32,6 +36,7 @@ int main(int argc, char** argv) {
     return app.exit(e);
   } catch (const CLI::ParseError& e) {
     // Name an unknown command instead of CLI11's generic "a subcommand is required".
+    if (!cluster::primary()) return 2;  // an MPI job's ranks all fail to parse: rank 0 says why
     if (argc > 1 && argv[1][0] != '-' && app.get_subcommands().empty()) {
       std::cerr << "fwvr: unknown command '" << argv[1]
                 << "' (commands: devices, info, render, precompute, progressive, orbit, demo, serve, client; see fwvr "
@@ -42,16 +47,32 @@ int main(int argc, char** argv) {
     return 2;
   }
   fwvr::cli::process_phases().mark("options");
+  if (cluster::size() > 1) {
+    const auto commands = app.get_subcommands();
+    const std::string name = commands.empty() ? "" : commands.front()->get_name();
+    if (name != "render" && name != "precompute") {
+      if (cluster::primary())
+        std::cerr << "fwvr: " << name << ": not for mpirun with " << cluster::size()
+                  << " ranks (only render --views and precompute split their work)\n";
+      return 2;
+    }
+  }
+  // In an MPI job a rank's own failure is printed by that rank (prefixed), one all ranks
+  // agreed on by rank 0 alone, so the job ends with one line.
+  const std::string who = cluster::size() > 1 ? "fwvr: rank " + std::to_string(cluster::rank()) + ": " : "fwvr: ";
   try {
     return run ? run() : 2;
+  } catch (const cluster::Agreed& e) {
+    if (cluster::primary()) std::cerr << "fwvr: " << fwvr::cli::in_cli_terms(e.what()) << "\n";
+    return e.exit_code();
   } catch (const fwvr::Error& e) {
-    std::cerr << "fwvr: " << fwvr::cli::in_cli_terms(e.what()) << "\n";
+    std::cerr << who << fwvr::cli::in_cli_terms(e.what()) << "\n";
     return e.exit_code();
   } catch (const std::bad_alloc&) {
-    std::cerr << "fwvr: out of host memory (try a smaller --pad, --size or volume)\n";
+    std::cerr << who << "out of host memory (try a smaller --pad, --size or volume)\n";
     return 1;
   } catch (const std::exception& e) {
-    std::cerr << "fwvr: " << e.what() << "\n";
+    std::cerr << who << e.what() << "\n";
     return 1;
   }
 }

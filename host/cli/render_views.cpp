@@ -10,10 +10,14 @@ namespace fwvr::cli {
 
 nlohmann::json render_views_pipelined(FvrRenderer& renderer, const std::vector<std::pair<double, double>>& angles,
                                       const ImageGeometry& geometry, const std::vector<std::string>& paths,
-                                      RunOutputs& outputs, nlohmann::json& batch) {
+                                      RunOutputs& outputs, nlohmann::json& batch,
+                                      const std::optional<Vec3>& isocenter) {
   std::vector<View> views;
   views.reserve(angles.size());
-  for (const auto& [theta, phi] : angles) views.push_back(View::degrees(theta, phi));
+  for (const auto& [theta, phi] : angles) {
+    views.push_back(View::degrees(theta, phi));
+    views.back().isocenter = isocenter;
+  }
   nlohmann::json frames = nlohmann::json::array();
   double write_ms = 0;
   const auto t0 = std::chrono::steady_clock::now();

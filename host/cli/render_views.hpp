@@ -1,4 +1,5 @@
 #pragma once
+#include <optional>
 // render --views with --method fvr: the views through FvrRenderer::render_many, each one
 // written atomically (npy) by the batch's sink as soon as it is done.
 #include <nlohmann/json.hpp>
@@ -16,6 +17,7 @@ namespace fwvr::cli {
 // (stage times, angles, output) and fills `batch` with the whole batch's wall time.
 nlohmann::json render_views_pipelined(FvrRenderer& renderer, const std::vector<std::pair<double, double>>& angles,
                                       const ImageGeometry& geometry, const std::vector<std::string>& paths,
-                                      RunOutputs& outputs, nlohmann::json& batch);
+                                      RunOutputs& outputs, nlohmann::json& batch,
+                                      const std::optional<Vec3>& isocenter = std::nullopt);
 
 }  // namespace fwvr::cli

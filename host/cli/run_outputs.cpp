@@ -18,8 +18,11 @@ void RunOutputs::make_dirs(const std::filesystem::path& dir) {
 
 void RunOutputs::wrote(const std::string& path) { files_.emplace_back(path); }
 
-RunOutputs::~RunOutputs() {
+RunOutputs::~RunOutputs() { discard(); }
+
+void RunOutputs::discard() {
   if (kept_) return;
+  kept_ = true;
   std::error_code ec;
   for (const auto& f : files_) std::filesystem::remove(f, ec);
   for (const auto& d : dirs_) std::filesystem::remove(d, ec);  // fails harmlessly if not empty

@@ -24,6 +24,9 @@ class RunOutputs {
   void wrote(const std::string& path);
   // Success: leave everything in place.
   void keep() { kept_ = true; }
+  // Failure, now rather than at destruction (the ranks of an MPI job remove their own files
+  // before rank 0 removes the directory): what the destructor would remove, then keep().
+  void discard();
 
  private:
   std::vector<std::filesystem::path> files_, dirs_;

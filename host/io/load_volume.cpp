@@ -1,4 +1,5 @@
 // load_volume_file: dispatch on the file extension.
+#include "fwvr/dicom.hpp"
 #include "fwvr/error.hpp"
 #include "fwvr/io.hpp"
 #include "io/io_util.hpp"
@@ -26,6 +27,9 @@ Format volume_format(const std::string& path, const RawOptions& raw) {
 }  // namespace
 
 Volume load_volume_file(const std::string& path, const RawOptions& raw) {
+  // A directory is a DICOM series, unless raw options say a raw file was meant (then the
+  // raw reader refuses it as not a regular file).
+  if (is_dicom_input(path) && !raw.dims && !raw.type) return read_dicom_series({path}, raw.series);
   switch (volume_format(path, raw)) {
     case Format::Nrrd:
       return read_nrrd(path);
@@ -40,6 +44,7 @@ Volume load_volume_file(const std::string& path, const RawOptions& raw) {
 }
 
 Volume read_volume_header(const std::string& path, const RawOptions& raw) {
+  if (is_dicom_input(path) && !raw.dims && !raw.type) return read_dicom_series({path}, raw.series, true);
   switch (volume_format(path, raw)) {
     case Format::Nrrd:
       return read_nrrd_header(path);

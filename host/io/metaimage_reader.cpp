@@ -6,6 +6,7 @@
 
 #include "fwvr/error.hpp"
 #include "fwvr/io.hpp"
+#include "io/geometry_util.hpp"
 #include "io/io_util.hpp"
 #include "io/payload.hpp"
 #include "io/voxel_convert.hpp"
@@ -42,6 +43,51 @@ std::array<double, 3> parse_spacing(const std::string& path, const std::string& 
       data_error(path, "field '" + key + "': bad spacing " + quote(toks[a]) + " (must be finite and > 0)");
   }
   return s;
+}
+
+std::vector<double> parse_numbers(const std::string& path, const std::string& key, std::string_view v,
+                                  std::size_t count) {
+  const auto toks = io::split_ws(v);
+  if (toks.size() != count)
+    data_error(path, "field '" + key + "' " + quote(v) + " has " + std::to_string(toks.size()) + " values, expected " +
+                         std::to_string(count));
+  std::vector<double> out(count);
+  for (std::size_t a = 0; a < count; ++a)
+    if (!io::parse_double(toks[a], out[a]) || !std::isfinite(out[a]))
+      data_error(path, "field '" + key + "': bad number " + quote(toks[a]));
+  return out;
+}
+
+// TransformMatrix (9 numbers: the x, y, z axis directions one after another, as ITK writes
+// them), Offset/Origin/Position, both in LPS world as ITK reads them.
+template <class Get>
+void parse_meta_transform(const std::string& path, HeaderInfo& info, const Get& get) {
+  const std::string_view* m = get("transformmatrix");
+  if (!m) m = get("rotation");
+  const std::string_view* o = get("offset");
+  if (!o) o = get("origin");
+  if (!o) o = get("position");
+  if (!m && !o) return;
+  info.has_transform = true;
+  if (m) {
+    const auto t = parse_numbers(path, "TransformMatrix", *m, 9);
+    std::array<std::array<double, 3>, 3> cols{};
+    for (std::size_t c = 0; c < 3; ++c)
+      for (std::size_t r = 0; r < 3; ++r) cols[c][r] = t[3 * c + r];
+    std::array<double, 3> len{};
+    info.direction = io::checked_direction(io::unit_columns(cols, len, path, "field 'TransformMatrix'"), path,
+                                           "field 'TransformMatrix'");
+  }
+  if (o) {
+    const auto t = parse_numbers(path, "Offset", *o, 3);
+    info.origin = {t[0], t[1], t[2]};
+  } else {
+    info.origin = io::centred_origin(info.direction, info.spacing, info.dims);
+  }
+  // AnatomicalOrientation is not applied: ITK writes it as a description of TransformMatrix (the
+  // letters of each index axis' direction, e.g. "RAI" for the identity, "PIL" for a permutation)
+  // and its MetaImageIO reads the direction from TransformMatrix alone; flipping by it as well
+  // would flip a reflected volume twice.
 }
 
 MetaHeader parse_meta(std::string_view text, const std::string& path) {
@@ -125,6 +171,8 @@ MetaHeader parse_meta(std::string_view text, const std::string& path) {
     h.info.spacing = parse_spacing(path, "ElementSpacing", *v);
   else if (const std::string_view* s = get("elementsize"))
     h.info.spacing = parse_spacing(path, "ElementSize", *s);
+
+  parse_meta_transform(path, h.info, get);
 
   bool msb = false;
   const std::pair<const char*, const char*> msb_keys[] = {{"binarydatabyteordermsb", "BinaryDataByteOrderMSB"},

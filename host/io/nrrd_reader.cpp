@@ -5,6 +5,7 @@
 
 #include "fwvr/error.hpp"
 #include "fwvr/io.hpp"
+#include "io/geometry_util.hpp"
 #include "io/io_util.hpp"
 #include "io/payload.hpp"
 #include "io/voxel_convert.hpp"
@@ -25,8 +26,9 @@ struct NrrdHeader {
   bool terminated = false;  // a blank line ended the header (attached data follows)
 };
 
-std::array<double, 3> parse_space_directions(const std::string& path, std::string_view v) {
-  std::array<double, 3> spacing{1, 1, 1};
+// One "(a,b,c)" vector per axis; their lengths are the spacings, their directions D's columns.
+std::array<std::array<double, 3>, 3> parse_space_directions(const std::string& path, std::string_view v) {
+  std::array<std::array<double, 3>, 3> vectors{};
   std::size_t axis = 0;
   std::size_t i = 0;
   const std::string field = "field 'space directions' " + quote(v);
@@ -40,7 +42,6 @@ std::array<double, 3> parse_space_directions(const std::string& path, std::strin
     const std::size_t close = v.find(')', i);
     if (close == std::string_view::npos) data_error(path, field + ": missing ')'");
     std::string_view inner = v.substr(i + 1, close - i - 1);
-    double sum = 0;
     std::size_t ncomp = 0;
     for (;;) {
       const std::size_t comma = inner.find(',');
@@ -48,20 +49,57 @@ std::array<double, 3> parse_space_directions(const std::string& path, std::strin
       double c = 0;
       if (!io::parse_double(tok, c) || !std::isfinite(c))
         data_error(path, field + ": bad component " + quote(tok) + " in vector " + std::to_string(axis));
-      sum += c * c;
-      ++ncomp;
+      if (ncomp == 3)
+        data_error(path,
+                   field + ": vector " + std::to_string(axis) + " has more than 3 components (space dimension 3)");
+      vectors[axis][ncomp++] = c;
       if (comma == std::string_view::npos) break;
       inner.remove_prefix(comma + 1);
     }
-    const double norm = std::sqrt(sum);
-    if (!(norm > 0) || !std::isfinite(norm))
-      data_error(path, field + ": vector " + std::to_string(axis) + " has zero or non-finite length");
-    (void)ncomp;
-    spacing[axis++] = norm;
+    if (ncomp != 3)
+      data_error(path, field + ": vector " + std::to_string(axis) + " has " + std::to_string(ncomp) +
+                           " components (space dimension 3)");
+    ++axis;
     i = close + 1;
   }
   if (axis != 3) data_error(path, field + " has " + std::to_string(axis) + " vectors, dimension is 3");
-  return spacing;
+  return vectors;
+}
+
+std::array<double, 3> parse_space_origin(const std::string& path, std::string_view v) {
+  const std::string field = "field 'space origin' " + quote(v);
+  std::string_view t = io::trim(v);
+  if (t.size() < 2 || t.front() != '(' || t.back() != ')') data_error(path, field + ": expected (x,y,z)");
+  t = t.substr(1, t.size() - 2);
+  std::array<double, 3> o{};
+  std::size_t n = 0;
+  for (;;) {
+    const std::size_t comma = t.find(',');
+    const std::string_view tok = io::trim(t.substr(0, comma));
+    double c = 0;
+    if (n == 3 || !io::parse_double(tok, c) || !std::isfinite(c))
+      data_error(path, field + ": expected 3 finite components");
+    o[n++] = c;
+    if (comma == std::string_view::npos) break;
+    t.remove_prefix(comma + 1);
+  }
+  if (n != 3) data_error(path, field + ": expected 3 components");
+  return o;
+}
+
+// The NRRD "space" → which world axes to negate to reach LPS.
+void space_to_lps(const std::string& path, std::string_view space, bool& flip_x, bool& flip_y) {
+  const std::string s = io::lower(space);
+  flip_x = flip_y = false;
+  if (s == "right-anterior-superior" || s == "ras") {
+    flip_x = flip_y = true;
+  } else if (s == "left-anterior-superior" || s == "las") {
+    flip_y = true;
+  } else if (s != "left-posterior-superior" && s != "lps" && s != "scanner-xyz" && s != "3d-right-handed") {
+    data_error(path, "field 'space' " + quote(space) +
+                         ": unsupported (supported: right-anterior-superior, left-anterior-superior, "
+                         "left-posterior-superior, scanner-xyz, 3D-right-handed)");
+  }
 }
 
 std::array<double, 3> parse_spacings(const std::string& path, std::string_view v) {
@@ -206,10 +244,21 @@ NrrdHeader parse_nrrd(std::string_view text, const std::string& path) {
     data_error(path, std::string("missing field 'endian' (required for type ") + io::type_name(h.type) + ")");
   }
   // spacing
-  if (const std::string_view* v = get("space directions"))
-    h.info.spacing = parse_space_directions(path, *v);
-  else if (const std::string_view* s = get("spacings"))
+  if (const std::string_view* v = get("space directions")) {
+    h.info.direction =
+        io::unit_columns(parse_space_directions(path, *v), h.info.spacing, path, "field 'space directions'");
+    h.info.has_transform = true;
+    if (const std::string_view* o = get("space origin")) {
+      h.info.origin = parse_space_origin(path, *o);
+    } else {  // no origin: the volume's centre at the world origin, as without a transform
+      h.info.origin = io::centred_origin(h.info.direction, h.info.spacing, h.info.dims);
+    }
+    bool fx = false, fy = false;
+    if (const std::string_view* sp = get("space")) space_to_lps(path, *sp, fx, fy);
+    io::flip_world_axes(h.info.origin, h.info.direction, fx, fy);
+  } else if (const std::string_view* s = get("spacings")) {
     h.info.spacing = parse_spacings(path, *s);
+  }
   // skips
   if (const std::string_view* v = get("line skip")) {
     if (!io::parse_size(*v, h.line_skip)) data_error(path, "field 'line skip': bad value " + quote(*v));

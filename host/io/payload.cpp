@@ -143,6 +143,9 @@ Volume header_volume(const std::string& path, const HeaderInfo& info) {
   vol.spacing = info.spacing;
   vol.source = path;
   vol.stored_type = info.type;
+  vol.has_transform = info.has_transform;
+  vol.origin = info.origin;
+  vol.direction = info.direction;
   return vol;
 }
 

@@ -117,6 +117,7 @@ Image Phantom::project(const View& view, const ImageGeometry& geometry) const {
   const Vec3 d = view.direction();
   const Vec3 u = view.u();
   const Vec3 v = view.v();
+  const Vec3 o = view.isocenter ? *view.isocenter : Vec3{0, 0, 0};  // the phantom lives in world coordinates
   const int height = geometry.height;
   const int width = geometry.width;
 #pragma omp parallel for schedule(dynamic, 4)
@@ -124,7 +125,7 @@ Image Phantom::project(const View& view, const ImageGeometry& geometry) const {
     const double ro = geometry.row_offset(r);
     for (int c = 0; c < width; ++c) {
       const double co = geometry.column_offset(c);
-      const Vec3 s{co * u[0] + ro * v[0], co * u[1] + ro * v[1], co * u[2] + ro * v[2]};
+      const Vec3 s{o[0] + co * u[0] + ro * v[0], o[1] + co * u[1] + ro * v[1], o[2] + co * u[2] + ro * v[2]};
       image.at(r, c) = static_cast<float>(line_integral(s, d));
     }
   }

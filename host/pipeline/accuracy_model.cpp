@@ -24,8 +24,7 @@ MassProfile mass_profile(const Volume& volume, const std::array<std::size_t, 3>&
     for (long k = 0; k < nz; ++k) {
       double plane = 0;
       for (long j = 0; j < ny; ++j) {
-        const float* line =
-            volume.voxels.data() + long(offset[0]) + vx * (long(offset[1]) + j + vy * (long(offset[2]) + k));
+        const float* line = volume.data() + long(offset[0]) + vx * (long(offset[1]) + j + vy * (long(offset[2]) + k));
         double row = 0;
         for (long i = 0; i < nx; ++i) {
           double v = std::fabs(double(line[i]));

@@ -75,7 +75,7 @@ AccuracyPlan plan_accuracy(const Volume& volume, const SpectrumOptions& options,
   if (!(options.expected_views >= 1.0))
     fail(ErrorKind::Usage,
          "SpectrumOptions::expected_views " + validation::number(options.expected_views) + ": must be >= 1");
-  if (options.taper_planes != 0 && !volume.voxels.empty()) {  // (without voxels: refused below)
+  if (options.taper_planes != 0 && volume.size() != 0) {  // (without voxels: refused below)
     // The plan of the spectrum that is built: the tapered volume's box and band-edge mass,
     // for the original volume's image.
     const detail::TaperedVolume t = detail::taper_cut_faces(volume, options.taper_planes);
@@ -91,8 +91,8 @@ AccuracyPlan plan_accuracy(const Volume& volume, const SpectrumOptions& options,
   const SpectrumGeometry given = plan_spectrum(volume, options);  // validates the rest; crop box
   const ImageGeometry img = image.width > 0 ? image : default_image_geometry(given.dims, given.spacing);
   const int m = detail::slice_grid_size(given, img, 4);
-  if (volume.voxels.size() != volume.count())
-    fail(ErrorKind::Data, volume.source + ": " + std::to_string(volume.voxels.size()) + " voxels for dims of " +
+  if (volume.size() != volume.count())
+    fail(ErrorKind::Data, volume.source + ": " + std::to_string(volume.size()) + " voxels for dims of " +
                               std::to_string(volume.count()));
   const detail::MassProfile mass = detail::mass_profile(volume, given.box_offset, given.box);
 
@@ -111,6 +111,10 @@ AccuracyPlan plan_accuracy(const Volume& volume, const SpectrumOptions& options,
     pad_values.push_back(v);
   }
   const std::size_t npad = pad_values.size();
+  // Padded sizes per pad index and axis, once: the search below visits npad^3 combinations per kernel.
+  std::vector<std::array<std::size_t, 3>> padded_of(npad);
+  for (std::size_t pi = 0; pi < npad; ++pi)
+    for (int a = 0; a < 3; ++a) padded_of[pi][a] = padded_size(given.box[a], pad_values[pi][a]);
   const double views = options.expected_views;
   const double rounding_base = detail::rounding_error(options.precision, given.padded, m);
 
@@ -135,8 +139,8 @@ AccuracyPlan plan_accuracy(const Volume& volume, const SpectrumOptions& options,
       for (std::size_t pi = 0; pi < npad; ++pi) {
         std::array<detail::AxisError, 3> e{};
         for (int a = 0; a < 3; ++a)
-          e[a] = detail::axis_error(kernel, mass[a], given.box[a], padded_size(given.box[a], pad_values[pi][a]),
-                                    options.deapodize, options.prefilter);
+          e[a] = detail::axis_error(kernel, mass[a], given.box[a], padded_of[pi][a], options.deapodize,
+                                    options.prefilter);
         c.axis.push_back(e);
       }
       cases.push_back(std::move(c));
@@ -150,9 +154,7 @@ AccuracyPlan plan_accuracy(const Volume& volume, const SpectrumOptions& options,
       for (std::size_t j = 0; j < npad; ++j)
         for (std::size_t k = 0; k < npad; ++k) {
           if (!options.plan_pad && (i | j | k) != 0) continue;
-          std::array<std::size_t, 3> p{padded_size(given.box[0], pad_values[i][0]),
-                                       padded_size(given.box[1], pad_values[j][1]),
-                                       padded_size(given.box[2], pad_values[k][2])};
+          const std::array<std::size_t, 3> p{padded_of[i][0], padded_of[j][1], padded_of[k][2]};
           const double err = detail::combine_axes({c.axis[i][0], c.axis[j][1], c.axis[k][2]});
           settings.push_back({c.interp,
                               c.beta,

@@ -45,9 +45,12 @@ void SliceExtractor::ensure_tables(int size) {
   table_size_ = size;
 }
 
-SliceTables make_slice_tables(const SpectrumGeometry& g, const View& view, const SliceGrid& grid) {
+SliceTables make_slice_tables(const SpectrumGeometry& g, const View& world_view, const SliceGrid& grid) {
   const int M = grid.size;
   const double dw = grid.step();
+  // The view in the volume's centred index frame: D folded into u, v; the isocentre's offset e.
+  const View view = index_view(world_view, g.direction, g.world_centre);
+  const Vec3 e = view.centre();
   // Spectrum bins per unit step along u and v: ω_a · P_a · s_a.
   Vec3 u = view.u(), v = view.v();
   std::array<double, 3> bins_u, bins_v;
@@ -60,11 +63,12 @@ SliceTables make_slice_tables(const SpectrumGeometry& g, const View& view, const
   const double scale = dw * dw * g.spacing[0] * g.spacing[1] * g.spacing[2];
   const double cw = (grid.image.width - 1) / 2.0, ch = (grid.image.height - 1) / 2.0;
   // A cropped box centred at c: G(ω) = e^{-2πi ω·c} G_box(ω), and ω = δω (m u + n v), so
-  // the ramp splits exactly into a column factor and a row factor.
+  // the ramp splits exactly into a column factor and a row factor. An image centred on the
+  // isocentre offset e is the projection shifted by e's in-plane part: the same ramp, at c − e.
   double cu = 0, cv = 0;
   for (int a = 0; a < 3; ++a) {
-    cu += u[a] * g.box_centre[a];
-    cv += v[a] * g.box_centre[a];
+    cu += u[a] * (g.box_centre[a] - e[a]);
+    cv += v[a] * (g.box_centre[a] - e[a]);
   }
   std::size_t n = std::size_t(M) + 1;
   SliceTables t;

@@ -43,8 +43,8 @@ DeviceSpectrum build_device_spectrum(DeviceState& device, const Volume& volume, 
     out.plan = fwvr::plan_memory(volume, options, default_image_geometry(g.dims, g.spacing), device.info);
     require_fits(out.plan);
   }
-  if (volume.voxels.size() != volume.count())
-    fail(ErrorKind::Data, volume.source + ": " + std::to_string(volume.voxels.size()) + " voxels for dims of " +
+  if (volume.size() != volume.count())
+    fail(ErrorKind::Data, volume.source + ": " + std::to_string(volume.size()) + " voxels for dims of " +
                               std::to_string(volume.count()));
   validation::check_volume_values(volume);
   double oversampling = 1e9;

@@ -61,7 +61,7 @@ void content_box(const Volume& volume, float threshold, std::array<std::size_t, 
 #pragma omp for schedule(static)
     for (long k = 0; k < nz; ++k)
       for (long j = 0; j < ny; ++j) {
-        const float* line = volume.voxels.data() + nx * (j + ny * k);
+        const float* line = volume.data() + nx * (j + ny * k);
         long first = -1, last = -1;
         for (long i = 0; i < nx; ++i)
           if (std::fabs(line[i]) > threshold) {
@@ -121,6 +121,8 @@ SpectrumGeometry plan_spectrum_box(const Volume& volume, std::array<std::size_t,
   SpectrumGeometry g;
   g.dims = volume.dims;
   g.spacing = volume.spacing;
+  g.direction = volume.world_direction();
+  g.world_centre = volume.world_centre();
   g.box = box;
   g.box_offset = box_offset;
   for (int a = 0; a < 3; ++a)
@@ -248,8 +250,8 @@ SpectrumGeometry plan_spectrum(const Volume& volume, const SpectrumOptions& opti
   }
   std::array<std::size_t, 3> offset{0, 0, 0}, box = volume.dims;
   if (options.crop) {
-    if (volume.voxels.size() != volume.count())
-      fail(ErrorKind::Data, volume.source + ": " + std::to_string(volume.voxels.size()) + " voxels for dims of " +
+    if (volume.size() != volume.count())
+      fail(ErrorKind::Data, volume.source + ": " + std::to_string(volume.size()) + " voxels for dims of " +
                                 std::to_string(volume.count()));
     detail::content_box(volume, options.crop_threshold, offset, box);
   }

@@ -29,9 +29,9 @@ TaperedVolume taper_faces(const Volume& volume, int planes) {
          "SpectrumOptions::taper_planes " + std::to_string(planes) + ": must be 0.." + std::to_string(kMaxTaperPlanes));
   TaperedVolume t;
   if (planes == 0) return t;
-  const bool header_only = volume.voxels.empty();
-  if (!header_only && volume.voxels.size() != volume.count())
-    fail(ErrorKind::Data, volume.source + ": " + std::to_string(volume.voxels.size()) + " voxels for dims of " +
+  const bool header_only = volume.size() == 0;
+  if (!header_only && volume.size() != volume.count())
+    fail(ErrorKind::Data, volume.source + ": " + std::to_string(volume.size()) + " voxels for dims of " +
                               std::to_string(volume.count()));
   for (int a = 0; a < 3; ++a) {
     if (volume.dims[a] == 0) return TaperedVolume{};
@@ -50,7 +50,7 @@ TaperedVolume taper_faces(const Volume& volume, int planes) {
 
 TaperedVolume taper_cut_faces(const Volume& volume, int planes) {
   TaperedVolume t = taper_faces(volume, planes);
-  if (!t.any() || volume.voxels.empty()) return t;
+  if (!t.any() || volume.size() == 0) return t;
   Volume& out = t.volume;
   // Per axis and output index: the source index (clamped to the volume) and the taper weight.
   std::array<std::vector<std::size_t>, 3> src;
@@ -73,7 +73,7 @@ TaperedVolume taper_cut_faces(const Volume& volume, int planes) {
   for (long k = 0; k < long(oz); ++k)
     for (std::size_t j = 0; j < oy; ++j) {
       const float wyz = weight[1][j] * weight[2][std::size_t(k)];
-      const float* row = volume.voxels.data() + volume.dims[0] * (src[1][j] + volume.dims[1] * src[2][std::size_t(k)]);
+      const float* row = volume.data() + volume.dims[0] * (src[1][j] + volume.dims[1] * src[2][std::size_t(k)]);
       float* dst = out.voxels.data() + ox * (j + oy * std::size_t(k));
       for (std::size_t i = 0; i < ox; ++i) dst[i] = row[sx[i]] * (wx[i] * wyz);
     }
@@ -84,6 +84,8 @@ void to_original_frame(SpectrumGeometry& g, const Volume& original, const Tapere
   // Original voxel i is tapered voxel i + lo; the tapered centre sits (lo - hi)·s/2 further
   // along the axis than the original centre, which is the world origin.
   g.dims = original.dims;
+  g.direction = original.world_direction();
+  g.world_centre = original.world_centre();
   for (int a = 0; a < 3; ++a)
     g.box_centre[a] += (double(tapered.hi[a]) - double(tapered.lo[a])) * 0.5 * original.spacing[a];
 }

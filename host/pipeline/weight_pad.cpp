@@ -84,7 +84,7 @@ PlaneSpectra weight_pad_planes(const Volume& volume, const SpectrumGeometry& g, 
         continue;
       }
       const double wyz = weight[1][j] * weight[2][k];
-      const float* src = volume.voxels.data() + ox + vx * ((oy + j) + vy * (oz + k));
+      const float* src = volume.data() + ox + vx * ((oy + j) + vy * (oz + k));
       for (long i = lo; i < nx; ++i) {
         const float v = src[i];
         bad |= std::uint32_t((std::bit_cast<std::uint32_t>(v) & kExponent) == kExponent);

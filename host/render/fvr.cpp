@@ -27,6 +27,19 @@ void validate_view(const View& v) {
     fail(ErrorKind::Usage,
          "View::theta " + std::to_string(v.theta * 180 / kPi) + " degrees: must be within [0, 180] degrees");
   if (!std::isfinite(v.phi)) fail(ErrorKind::Usage, "View::phi: must be a finite angle");
+  if (v.isocenter)
+    for (double x : *v.isocenter)
+      if (!std::isfinite(x) || std::fabs(x) > 1e9) fail(ErrorKind::Usage, "View::isocenter: must be finite");
+  if (v.basis) {
+    // Orthonormal within float rounding, else the slice is not a central slice of the spectrum.
+    const Vec3 a[3] = {v.basis->d, v.basis->u, v.basis->v};
+    for (int i = 0; i < 3; ++i)
+      for (int j = 0; j < 3; ++j) {
+        const double dot = a[i][0] * a[j][0] + a[i][1] * a[j][1] + a[i][2] * a[j][2];
+        if (!(std::fabs(dot - (i == j ? 1.0 : 0.0)) <= 1e-6))
+          fail(ErrorKind::Usage, "View::basis: d, u, v must be orthonormal");
+      }
+  }
 }
 
 void require_finite(const Image& image, const char* method, const View& view) {
@@ -72,9 +85,14 @@ FvrImpl::SizeResources& FvrImpl::resources(int size) {
   return sizes_.emplace(size, std::move(r)).first->second;
 }
 
-Image FvrImpl::render(const View& view, const ImageGeometry& geometry, FrameTimes* times) {
+View FvrImpl::index_frame(const View& world) const {
+  return index_view(world, spectrum_.geometry.direction, spectrum_.geometry.world_centre);
+}
+
+Image FvrImpl::render(const View& world, const ImageGeometry& geometry, FrameTimes* times) {
   validate_geometry(geometry);
-  validate_view(view);
+  validate_view(world);
+  const View view = index_frame(world);
   auto t0 = Clock::now();
   FrameTimes t;
   SliceGrid g = grid(geometry);
@@ -92,10 +110,11 @@ Image FvrImpl::render(const View& view, const ImageGeometry& geometry, FrameTime
   return image;
 }
 
-cl::Event FvrImpl::render_to(const View& view, const ImageGeometry& geometry, cl_mem out, std::size_t offset,
+cl::Event FvrImpl::render_to(const View& world, const ImageGeometry& geometry, cl_mem out, std::size_t offset,
                              FrameTimes& t) {
   validate_geometry(geometry);
-  validate_view(view);
+  validate_view(world);
+  const View view = index_frame(world);
   if (!out) fail(ErrorKind::Usage, "FvrRenderer::render_to: the output buffer is null");
   std::size_t size = 0;
   cl::check(clGetMemObjectInfo(out, CL_MEM_SIZE, sizeof size, &size, nullptr), "clGetMemObjectInfo(output image)");

@@ -34,6 +34,8 @@ class FvrImpl {
   SliceGrid grid(const ImageGeometry& geometry) const {
     return {slice_grid_size(spectrum_.geometry, geometry, grid_multiple_), geometry};
   }
+  // A world view in the volume's centred index frame (the spectrum's geometry).
+  View index_frame(const View& world) const;
   Image render(const View& view, const ImageGeometry& geometry, FrameTimes* times);
   // The image into a device buffer; the event completes when it is there (nothing waited for).
   cl::Event render_to(const View& view, const ImageGeometry& geometry, cl_mem out, std::size_t offset,

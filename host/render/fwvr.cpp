@@ -76,11 +76,12 @@ FwvrImpl::Plan& FwvrImpl::checked_plan(const ImageGeometry& geometry, SliceGrid&
   return plan(grid.size);
 }
 
-WaveletTimes FwvrImpl::start(const View& view, const ImageGeometry& geometry) {
-  validate_view(view);
+WaveletTimes FwvrImpl::start(const View& world, const ImageGeometry& geometry) {
+  validate_view(world);
   auto t0 = Clock::now();
   WaveletTimes t;
   auto& fvr = core();
+  const View view = fvr.index_frame(world);  // what view_ keeps: the shadow mask's frame too
   SliceGrid grid;
   Plan& p = checked_plan(geometry, grid);
   auto& res = fvr.resources(grid.size);

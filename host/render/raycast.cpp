@@ -20,16 +20,20 @@ class RaycastImpl {
         state_(detail::state_of(device)),
         dims_(volume.dims),
         spacing_(volume.spacing),
+        direction_(volume.world_direction()),
+        origin_(volume.world_origin()),
+        centre_(volume.world_centre()),
         options_(options) {
     if (volume.count() == 0) fail(ErrorKind::Data, volume.source + ": empty volume");
     if (options_.step == 0) options_.step = 0.5 * std::min({spacing_[0], spacing_[1], spacing_[2]});
     if (!(options_.step > 0) || !std::isfinite(options_.step))
       fail(ErrorKind::Usage, "RaycastOptions::step " + std::to_string(options_.step) + ": must be positive");
-    for (float v : volume.voxels)
-      if (!std::isfinite(v)) fail(ErrorKind::Data, volume.source + ": volume contains NaN or Inf values");
+    for (std::size_t i = 0; i < volume.size(); ++i)
+      if (const float v = volume.data()[i]; !std::isfinite(v))
+        fail(ErrorKind::Data, volume.source + ": volume contains NaN or Inf values");
     auto t0 = std::chrono::steady_clock::now();
     buffer_ = create_buffer(state_, CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, volume.count() * sizeof(float),
-                            "ray-cast volume", const_cast<float*>(volume.voxels.data()));
+                            "ray-cast volume", const_cast<float*>(volume.data()));
     upload_ms_ = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
     kernel_ = state_.kernel("raycast.cl", options_.cubic ? "-DCUBIC" : "", "raycast");
   }
@@ -37,16 +41,24 @@ class RaycastImpl {
   Image render(const View& view, const ImageGeometry& g, double* kernel_ms) {
     validate_geometry(g);
     validate_view(view);
-    Vec3 u = view.u(), v = view.v(), d = view.direction();
+    // Straight from the world transform (not through index_view, so this stays an independent
+    // reference): pixel (0, 0)'s ray starts at world iso − ((W-1)/2·u + (H-1)/2·v)·Δ, and a
+    // world point p is voxel index diag(1/s)·Dᵀ·(p − o).
+    const Vec3 wu = view.u(), wv = view.v(), wd = view.direction();
+    const Vec3 iso = view.isocenter ? *view.isocenter : centre_;
+    Vec3 start{};
+    for (int a = 0; a < 3; ++a)
+      start[a] = iso[a] - (g.width - 1) / 2.0 * g.pixel * wu[a] - (g.height - 1) / 2.0 * g.pixel * wv[a] - origin_[a];
+    auto to_index = [&](const Vec3& w, int a) {
+      return (direction_[a] * w[0] + direction_[3 + a] * w[1] + direction_[6 + a] * w[2]) / spacing_[a];
+    };
     cl_float4 origin, du, dv, dir, lo, hi;
     const float reach = options_.cubic ? 2.0f : 1.0f;  // how far beyond the grid a sample is non-zero
     for (int a = 0; a < 3; ++a) {
-      double centre = (double(dims_[a]) - 1.0) / 2.0;
-      origin.s[a] =
-          float((-(g.width - 1) / 2.0 * g.pixel * u[a] - (g.height - 1) / 2.0 * g.pixel * v[a]) / spacing_[a] + centre);
-      du.s[a] = float(g.pixel * u[a] / spacing_[a]);
-      dv.s[a] = float(g.pixel * v[a] / spacing_[a]);
-      dir.s[a] = float(d[a] / spacing_[a]);
+      origin.s[a] = float(to_index(start, a));
+      du.s[a] = float(g.pixel * to_index(wu, a));
+      dv.s[a] = float(g.pixel * to_index(wv, a));
+      dir.s[a] = float(to_index(wd, a));
       lo.s[a] = -reach;
       hi.s[a] = float(dims_[a] - 1) + reach;
     }
@@ -74,6 +86,8 @@ class RaycastImpl {
   DeviceState& state_;
   std::array<std::size_t, 3> dims_;
   std::array<double, 3> spacing_;
+  Mat3 direction_;
+  Vec3 origin_, centre_;
   RaycastOptions options_;
   cl::Mem buffer_;
   cl::Kernel kernel_;

@@ -228,7 +228,7 @@ void Pipeline::finish_view(std::size_t i, FrameTimes t, float* image) {
   if (fvr_.options_.mask_shadow) {  // as FvrImpl::render does, so the two paths give the same images
     const auto t0 = Clock::now();
     const SpectrumGeometry& sg = fvr_.spectrum_.geometry;
-    detail::zero_outside_shadow(image, geometry_, views_[i], sg.dims, sg.spacing);
+    detail::zero_outside_shadow(image, geometry_, fvr_.index_frame(views_[i]), sg.dims, sg.spacing);
     t.crop_ms += ms_since(t0);
   }
   t.total_ms = t.tables_ms + t.slice_ms + t.ifft_ms + t.crop_ms;

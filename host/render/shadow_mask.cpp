@@ -31,14 +31,16 @@ std::vector<Point> convex_hull(std::vector<Point> p) {
 }
 
 std::vector<Point> shadow_hull(const View& view, const std::array<double, 3>& box, double& extent) {
-  const Vec3 u = view.u(), v = view.v();
+  // `view` in the box's centred frame (an index-frame view: its isocentre is the image centre).
+  const Vec3 u = view.u(), v = view.v(), e = view.centre();
   std::vector<Point> corners;
   extent = 0;
   for (int i = 0; i < 8; ++i) {
     Vec3 c{};
     for (int a = 0; a < 3; ++a) {
       c[a] = ((i >> a) & 1 ? 0.5 : -0.5) * box[a];
-      extent = std::max(extent, std::fabs(c[a]));
+      extent = std::max(extent, std::fabs(c[a] - e[a]));
+      c[a] -= e[a];
     }
     corners.push_back({c[0] * u[0] + c[1] * u[1] + c[2] * u[2], c[0] * v[0] + c[1] * v[1] + c[2] * v[2]});
   }

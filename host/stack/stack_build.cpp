@@ -11,6 +11,16 @@ namespace fwvr {
 
 using detail::kPi;
 
+namespace {
+// The stack's grid lies in the volume's index frame (θ, φ of the index axes), whatever the
+// volume's direction matrix: callers map world views onto it (fwvr::index_view).
+View index_frame_view(double theta, double phi) {
+  View v{theta, phi};
+  v.index_frame = true;
+  return v;
+}
+}  // namespace
+
 ViewStack ViewStack::build(FwvrRenderer& renderer, const Volume& volume, const ImageGeometry& geometry,
                            const StackOptions& options, const Progress& progress) {
   const auto t0 = std::chrono::steady_clock::now();
@@ -37,7 +47,32 @@ ViewStack ViewStack::build(FwvrRenderer& renderer, const Volume& volume, const I
     fail(ErrorKind::Usage, "StackOptions::pole_refine " + std::to_string(info.pole_refine) + ": must be 1..64");
   info.layout();
   impl->allocate();
-  const int total = info.nodes;
+  if (options.share_count < 1 || options.share_index < 0 || options.share_index >= options.share_count)
+    fail(ErrorKind::Usage, "StackOptions::share_index " + std::to_string(options.share_index) + " of " +
+                               std::to_string(options.share_count) + ": must be 0..share_count-1");
+  // The work in loop order: a unit is one direct node (with its mirror partner where the
+  // azimuths pair up, since the partner is made from the direct node's level-0 slice) or
+  // one directly rendered node of an unpaired mirror ring. A share takes every
+  // share_count-th unit; every unit costs about the same (one slice + one or two FWDs).
+  struct Unit {
+    int ring, j;
+    bool mirror;  // also store the mirror partner of (ring, j)
+  };
+  std::vector<Unit> units;
+  const int direct_rings = info.hemisphere ? info.ntheta : (info.ntheta + 1) / 2;
+  for (int i = 0; i < direct_rings; ++i) {
+    const int np = info.ring_nphi[std::size_t(i)];
+    const int partner = info.ntheta - 1 - i;
+    const bool mirror_ring =
+        !info.hemisphere && partner != i && np % 2 == 0 && info.ring_nphi[std::size_t(partner)] == np;
+    for (int j = 0; j < np; ++j) units.push_back({i, j, mirror_ring});
+    // An odd azimuth count has no partner at φ + π: the mirror ring is rendered directly.
+    if (!info.hemisphere && partner != i && !mirror_ring)
+      for (int j = 0; j < np; ++j) units.push_back({partner, j, false});
+  }
+  int total = 0;
+  for (std::size_t u = std::size_t(options.share_index); u < units.size(); u += std::size_t(options.share_count))
+    total += units[u].mirror ? 2 : 1;
   auto& q = impl->state().queue;
   auto& fw = *impl->fwvr;
   int done = 0;
@@ -45,6 +80,7 @@ ViewStack ViewStack::build(FwvrRenderer& renderer, const Volume& volume, const I
     std::size_t offset = std::size_t(info.ring_offset[std::size_t(i)] + j) * impl->plane_bytes();
     cl::check(clEnqueueCopyBuffer(q.get(), src, impl->stack.get(), 0, offset, impl->plane_bytes(), 0, nullptr, nullptr),
               "clEnqueueCopyBuffer(stack)");
+    impl->built.emplace_back(i, j);
     if (progress) progress(++done, total);
   };
   // Mirror nodes: view (π−θ, φ+π) has u reversed and the same v, so its level-0 slice is
@@ -53,27 +89,16 @@ ViewStack ViewStack::build(FwvrRenderer& renderer, const Volume& volume, const I
   // coefficients, asymmetry of the level-M grid included, without a slice extraction.
   const int n0 = info.slice_size;
   cl::Mem flipped;
-  // Full sphere: rings 0..Nθ/2 (θ ≤ π/2) directly, each with its mirror ring Nθ−1−i.
-  const int direct_rings = info.hemisphere ? info.ntheta : (info.ntheta + 1) / 2;
-  for (int i = 0; i < direct_rings; ++i) {
+  for (std::size_t u = std::size_t(options.share_index); u < units.size(); u += std::size_t(options.share_count)) {
+    const auto [i, j, mirror] = units[u];
     const int np = info.ring_nphi[std::size_t(i)];
-    const int partner = info.ntheta - 1 - i;
-    const bool mirror_ring =
-        !info.hemisphere && partner != i && np % 2 == 0 && info.ring_nphi[std::size_t(partner)] == np;
-    for (int j = 0; j < np; ++j) {
-      store(i, j, fw.approximation(View{i * info.dtheta(), j * 2 * kPi / np}, geometry));
-      if (!mirror_ring) continue;
-      if (!flipped)
-        flipped =
-            create_buffer(impl->state(), CL_MEM_READ_WRITE, std::size_t(n0) * n0 * sizeof(cl_float2), "mirrored slice");
-      impl->mirror_columns(fw.level0_plane(), n0, flipped.get());
-      store(partner, (j + np / 2) % np, fw.approximation_of_plane(flipped.get()));
-    }
-    // An odd azimuth count has no partner at φ + π: the mirror ring is rendered directly.
-    if (!info.hemisphere && partner != i && !mirror_ring)
-      for (int j = 0; j < np; ++j) {
-        store(partner, j, fw.approximation(View{partner * info.dtheta(), j * 2 * kPi / np}, geometry));
-      }
+    store(i, j, fw.approximation(index_frame_view(i * info.dtheta(), j * 2 * kPi / np), geometry));
+    if (!mirror) continue;
+    if (!flipped)
+      flipped =
+          create_buffer(impl->state(), CL_MEM_READ_WRITE, std::size_t(n0) * n0 * sizeof(cl_float2), "mirrored slice");
+    impl->mirror_columns(fw.level0_plane(), n0, flipped.get());
+    store(info.ntheta - 1 - i, (j + np / 2) % np, fw.approximation_of_plane(flipped.get()));
   }
   cl::check(clFinish(q.get()), "clFinish(stack)");
   info.build_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();

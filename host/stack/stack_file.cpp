@@ -109,9 +109,9 @@ std::uint64_t volume_fingerprint(const Volume& v) {
   mix(v.dims.data(), sizeof v.dims);
   mix(v.spacing.data(), sizeof v.spacing);
   // Word-wise FNV-1a over the voxels (bytes would cost ~30 ms for a 256³ volume).
-  for (float f : v.voxels) {
+  for (std::size_t i = 0; i < v.size(); ++i) {
     std::uint32_t w;
-    std::memcpy(&w, &f, 4);
+    std::memcpy(&w, v.data() + i, 4);
     h ^= w;
     h *= 1099511628211ull;
   }

@@ -35,6 +35,7 @@ struct ViewStackImpl {
   StackInfo info;
   std::uint64_t fingerprint = 0;
   cl::Mem stack, out;
+  std::vector<std::pair<int, int>> built;  // nodes (i, j) build() computed, in order
   cl::Kernel kernel, mirror_kernel;
 
   DeviceState& state() { return fwvr->state(); }

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 
+#include "cl/cl_error.hpp"
 #include "fwvr/error.hpp"
 #include "render/shadow_mask.hpp"
 #include "stack/stack_impl.hpp"
@@ -30,6 +31,21 @@ std::vector<std::complex<float>> ViewStack::node(int i, int j) const {
   if (i < 0 || i >= info.ntheta || j < 0 || j >= info.ring_nphi[std::size_t(i)])
     fail(ErrorKind::Usage, "stack node index out of range");
   return impl_->read(impl_->stack.get(), std::size_t(info.ring_offset[std::size_t(i)] + j) * impl_->plane_bytes());
+}
+
+const std::vector<std::pair<int, int>>& ViewStack::built_nodes() const { return impl_->built; }
+
+void ViewStack::set_node(int i, int j, const std::vector<std::complex<float>>& coefficients) {
+  const auto& info = impl_->info;
+  if (i < 0 || i >= info.ntheta || j < 0 || j >= info.ring_nphi[std::size_t(i)])
+    fail(ErrorKind::Usage, "stack node index out of range");
+  if (coefficients.size() * sizeof(cl_float2) != impl_->plane_bytes())
+    fail(ErrorKind::Usage, "ViewStack::set_node: " + std::to_string(coefficients.size()) + " coefficients, expected " +
+                               std::to_string(info.coef_size) + "²");
+  const std::size_t offset = std::size_t(info.ring_offset[std::size_t(i)] + j) * impl_->plane_bytes();
+  cl::check(clEnqueueWriteBuffer(impl_->state().queue.get(), impl_->stack.get(), CL_TRUE, offset, impl_->plane_bytes(),
+                                 coefficients.data(), 0, nullptr, nullptr),
+            "clEnqueueWriteBuffer(stack node)");
 }
 
 Image ViewStack::render(const View& view, bool native, ViewScheme scheme, InterpTimes* times) {
@@ -67,7 +83,9 @@ Image ViewStack::render(const View& view, const ImageGeometry& geometry, bool na
                    out.pixels.begin() + std::ptrdiff_t(r + 1) * out.width);
   if (!native && impl_->renderer->fvr().options().mask_shadow) {
     const SpectrumGeometry& sg = impl_->renderer->fvr().spectrum();
-    detail::zero_outside_shadow(out, g, view, sg.dims, sg.spacing);
+    View in_index = view;  // the stack's views are index-frame views
+    in_index.index_frame = true;
+    detail::zero_outside_shadow(out, g, in_index, sg.dims, sg.spacing);
   }
   t.total_ms = ms_since(t0);
   if (times) *times = t;

@@ -69,8 +69,8 @@ void check_volume_values(const Volume& volume) {
   // max |v| with NaN skipped (as std::max(peak, |v|) does), on the bits: for non-negative
   // floats the integer order is the float order, and NaNs (above the infinity's bits)
   // count as 0. An exact, order-free reduction that vectorises at memory speed.
-  const auto* bits = reinterpret_cast<const std::uint32_t*>(volume.voxels.data());
-  const std::size_t n = volume.voxels.size();
+  const auto* bits = reinterpret_cast<const std::uint32_t*>(volume.data());
+  const std::size_t n = volume.size();
   std::uint32_t top = 0;
 #pragma omp simd reduction(max : top)
   for (std::size_t i = 0; i < n; ++i) {

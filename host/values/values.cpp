@@ -68,9 +68,14 @@ ValueMap apply_value_mapping(Volume& volume, const ValueMapping& mapping) {
   ValueMap map = mapping.map;
   if (map == ValueMap::automatic) {
     map = ValueMap::none;
-    if (!volume.voxels.empty()) {
-      if (volume_min(volume.voxels.data(), volume.voxels.size()) < -500.0f) map = ValueMap::hu_to_mu;
+    if (volume.size() != 0) {
+      if (volume_min(volume.data(), volume.size()) < -500.0f) map = ValueMap::hu_to_mu;
     }
+  }
+  // A mapping that changes values writes a copy, never the caller's external buffer.
+  if (map != ValueMap::none && volume.external) {
+    volume.voxels.assign(volume.external, volume.external + volume.count());
+    volume.external = nullptr;
   }
   switch (map) {
     case ValueMap::automatic:

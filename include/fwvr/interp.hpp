@@ -20,6 +20,7 @@
 #include <functional>
 #include <memory>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "fwvr/export.hpp"
@@ -48,6 +49,12 @@ struct FWVR_API StackOptions {
   // true: the paper's layout, θ ∈ [0, π/2] only (Nθ = 90/Δθ + 1, about half the memory),
   // views beyond π/2 mirrored through DESIGN.md's identity (not exact at level M, see above).
   bool hemisphere = false;
+  // Part of a build shared out over several processes (fwvr/mpi.hpp): this build computes
+  // every share_count-th work unit from share_index (a unit is one node, with its mirror
+  // partner where one is made from it) and leaves the other nodes unset. Each node's
+  // coefficients are those of the whole build, so the parts assemble (set_node) into the
+  // same stack bit for bit. 0 of 1: the whole stack.
+  int share_index = 0, share_count = 1;
 };
 
 struct FWVR_API StackInfo {
@@ -109,6 +116,12 @@ class FWVR_API ViewStack {
   std::vector<std::complex<float>> coefficients(const View& view, ViewScheme scheme = ViewScheme::bilinear);
   // The stored coefficients of node (i, j), j < ring_nphi[i] (φ = 2πj / ring_nphi[i]).
   std::vector<std::complex<float>> node(int i, int j) const;
+  // The nodes (i, j) build() computed, in build order: all of them unless
+  // StackOptions::share_count > 1 (empty after load()).
+  const std::vector<std::pair<int, int>>& built_nodes() const;
+  // Overwrites node (i, j) with `coefficients` ((coef_size)² values, as node() returns):
+  // assembles a stack built in shares.
+  void set_node(int i, int j, const std::vector<std::complex<float>>& coefficients);
   // Algorithm 3's image of a view: native level-M resolution or full size (the stack's
   // geometry). `geometry`, when given, must equal the stack's (Error(Usage) otherwise).
   Image render(const View& view, bool native, ViewScheme scheme = ViewScheme::bilinear, InterpTimes* times = nullptr);

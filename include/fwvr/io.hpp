@@ -19,12 +19,14 @@ struct FWVR_API RawOptions {
   std::optional<std::array<double, 3>> spacing;    // --spacing SX,SY,SZ
   bool big_endian = false;                         // --endian big
   std::size_t header_bytes = 0;                    // bytes to skip at the start
+  std::string series;                              // DICOM directory: --series UID (empty: the only one)
 };
 
 // Largest volume the readers accept (voxels); protects against absurd headers.
 inline constexpr std::size_t kMaxVoxels = std::size_t(1) << 31;  // 2 Gi voxels (8 GiB as float)
 
-// Loads .nrrd/.nhdr, .mhd/.mha, .npy or .raw (needs RawOptions). Values converted to float.
+// Loads .nrrd/.nhdr, .mhd/.mha, .npy or .raw (needs RawOptions), or a directory holding a
+// DICOM CT series (fwvr/dicom.hpp; RawOptions::series picks one). Values converted to float.
 // Rejects NaN/Inf voxels, zero or absurd dimensions, truncated or oversized data.
 // Dispatch is by extension (case-insensitive): .nrrd/.nhdr, .mhd/.mha, .npy; .raw or .raw.gz
 // (gzip by extension), or any other file when RawOptions gives dims/type. RawOptions set for a
@@ -34,11 +36,17 @@ inline constexpr std::size_t kMaxVoxels = std::size_t(1) << 31;  // 2 Gi voxels 
 //  - NRRD: NRRD0001..0005, dimension 3 only; types uint8..int64/uint64, float, double with all
 //    NRRD synonyms; encodings raw, gzip/gz, ascii/text/txt; endian little/big (required for
 //    multi-byte binary types); spacing from "space directions" (vector norms) or "spacings"
-//    (NaN = unknown = 1); "data file"/"datafile" relative to the header's directory (one file);
+//    (NaN = unknown = 1); the transform from "space directions" (unit columns; orthogonal
+//    only) and "space origin" (absent: the volume's centre at the world origin), converted
+//    to LPS from "space" RAS / LAS (LPS and scanner-xyz / 3D-right-handed taken as they are);
+//    "data file"/"datafile" relative to the header's directory (one file);
 //    "line skip" (before decompression) and "byte skip" (after it; -1 = data ends a raw file).
 //  - MetaImage: NDims 3, MET_UCHAR/CHAR/USHORT/SHORT/UINT/INT/LONG_LONG/ULONG_LONG/FLOAT/DOUBLE,
 //    ElementNumberOfChannels 1, CompressedData (zlib or gzip stream), BinaryData False (ASCII),
 //    BinaryDataByteOrderMSB/ElementByteOrderMSB, ElementSpacing (else ElementSize), HeaderSize,
+//    the transform from TransformMatrix (9 numbers: the x, y, z axis directions in turn, as ITK
+//    writes them) and Offset/Origin, converted to LPS from AnatomicalOrientation (the code
+//    names where each axis points *from*, ITK-style: RAI = LPS; absent: LPS),
 //    ElementDataFile LOCAL or one file relative to the header.
 //  - .npy: versions 1.0/2.0/3.0, 3-D, dtypes [<>|=]{u1,i1,u2,i2,u4,i4,u8,i8,f4,f8}; shape
 //    (nz, ny, nx) -> dims (nx, ny, nz); fortran_order True is transposed to x-fastest.
@@ -72,6 +80,10 @@ struct FWVR_API HeaderInfo {
   std::string encoding;         // raw | gzip | zlib
   std::string data_file;        // empty: attached
   std::size_t data_offset = 0;  // byte offset of attached data after the header
+  // The index-to-world transform (Volume::origin/direction), LPS, when the header gives one.
+  bool has_transform = false;
+  std::array<double, 3> origin{0, 0, 0};
+  Mat3 direction = kIdentity3;
 };
 FWVR_API HeaderInfo parse_nrrd_header(const std::string& text);
 FWVR_API HeaderInfo parse_metaimage_header(const std::string& text);

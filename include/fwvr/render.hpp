@@ -88,6 +88,10 @@ struct FWVR_API SpectrumGeometry {
   std::array<double, 3> box_centre{};       // world position of the box centre (0 unless cropped)
   std::array<std::size_t, 3> padded{};      // padded FFT size P per axis (even, 2·3·5·7-smooth)
   std::array<double, 3> spacing{};
+  // The volume's index-to-world rotation and world centre: world views are folded into the
+  // index frame with them (fwvr::index_view), so the spectrum itself never changes.
+  Mat3 direction = kIdentity3;
+  std::array<double, 3> world_centre{};
   std::array<std::size_t, 3> stored{};  // stored half-spectrum with halo (x, y, z)
   int halo = 0;
   double es_beta = 0;  // β of the ES kernel (SpectrumOptions::es_beta, or 2.3·width)

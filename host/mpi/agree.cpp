@@ -1,0 +1,131 @@
+// The static share, the status agreement closing each step and the bounded waits.
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <new>
+#include <string>
+#include <thread>
+
+#include "fwvr/error.hpp"
+#include "fwvr/mpi.hpp"
+#include "mpi/wait.hpp"
+
+namespace fwvr::mpi {
+
+Range share(std::size_t n, int rank, int size) {
+  const auto k = std::size_t(size), r = std::size_t(rank);
+  return {n * r / k, n * (r + 1) / k};
+}
+
+double timeout_seconds() {
+  const char* env = std::getenv("FWVR_MPI_TIMEOUT");
+  if (!env) return 300;
+  char* end = nullptr;
+  const double s = std::strtod(env, &end);
+  return end != env && s > 0 ? s : 300;
+}
+
+namespace detail {
+
+void abort_job(MPI_Comm comm, const char* what, const char* why) {
+  int rank = -1;
+  MPI_Comm_rank(comm, &rank);
+  std::fprintf(stderr, "fwvr: rank %d: %s: %s; aborting the job\n", rank, what, why);
+  std::fflush(stderr);
+  MPI_Abort(comm, 1);
+  std::abort();  // MPI_Abort does not return
+}
+
+void wait(MPI_Comm comm, MPI_Request& request, const char* what) {
+  using clock = std::chrono::steady_clock;
+  const double limit = timeout_seconds();
+  const auto deadline = clock::now() + std::chrono::duration<double>(limit);
+  for (long spin = 0;; ++spin) {
+    int done = 0;
+    if (MPI_Test(&request, &done, MPI_STATUS_IGNORE) != MPI_SUCCESS) abort_job(comm, what, "MPI error");
+    if (done) return;
+    if (clock::now() > deadline) {
+      const std::string why = "no answer from the other ranks within " + std::to_string(int(limit)) +
+                              " s (FWVR_MPI_TIMEOUT): a rank died or hangs";
+      abort_job(comm, what, why.c_str());
+    }
+    // Spin briefly (a step's ranks usually arrive together), then poll every millisecond so a
+    // rank waiting for slower ones leaves the cores to them.
+    if (spin < 2000)
+      std::this_thread::yield();
+    else
+      std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  }
+}
+
+}  // namespace detail
+
+void agree(MPI_Comm comm, std::exception_ptr local) {
+  int rank = 0, size = 1;
+  MPI_Comm_rank(comm, &rank);
+  MPI_Comm_size(comm, &size);
+  int mine = local ? rank : size, first = size;
+  MPI_Request request;
+  MPI_Iallreduce(&mine, &first, 1, MPI_INT, MPI_MIN, comm, &request);
+  detail::wait(comm, request, "status agreement");
+  if (first == size) return;
+  // The lowest failing rank's error, to every rank: kind, length, message.
+  int head[2] = {int(ErrorKind::Other), 0};
+  std::string message;
+  if (rank == first) {
+    try {
+      std::rethrow_exception(local);
+    } catch (const Error& e) {
+      head[0] = int(e.kind());
+      message = e.what();
+    } catch (const std::bad_alloc&) {
+      message = "out of host memory (try a smaller --pad, --size or volume, or more ranks)";
+    } catch (const std::exception& e) {
+      message = e.what();
+    } catch (...) {
+      message = "unknown error";
+    }
+    head[1] = int(message.size());
+  }
+  MPI_Ibcast(head, 2, MPI_INT, first, comm, &request);
+  detail::wait(comm, request, "error broadcast");
+  message.resize(std::size_t(head[1]));
+  MPI_Ibcast(message.data(), head[1], MPI_CHAR, first, comm, &request);
+  detail::wait(comm, request, "error broadcast");
+  throw Error(ErrorKind(head[0]), size > 1 ? "rank " + std::to_string(first) + ": " + message : message);
+}
+
+void barrier(MPI_Comm comm) {
+  MPI_Request request;
+  MPI_Ibarrier(comm, &request);
+  detail::wait(comm, request, "barrier");
+}
+
+std::vector<std::string> gather_strings(MPI_Comm comm, const std::string& mine, int root) {
+  int rank = 0, size = 1;
+  MPI_Comm_rank(comm, &rank);
+  MPI_Comm_size(comm, &size);
+  int length = int(mine.size());
+  std::vector<int> lengths(rank == root ? std::size_t(size) : 0), offsets(lengths.size());
+  MPI_Request request;
+  MPI_Igather(&length, 1, MPI_INT, lengths.data(), 1, MPI_INT, root, comm, &request);
+  detail::wait(comm, request, "gather");
+  std::string all;
+  if (rank == root) {
+    std::size_t total = 0;
+    for (int r = 0; r < size; ++r) {
+      offsets[std::size_t(r)] = int(total);
+      total += std::size_t(lengths[std::size_t(r)]);
+    }
+    all.resize(total);
+  }
+  MPI_Igatherv(mine.data(), length, MPI_CHAR, all.data(), lengths.data(), offsets.data(), MPI_CHAR, root, comm,
+               &request);
+  detail::wait(comm, request, "gather");
+  std::vector<std::string> out;
+  for (std::size_t r = 0; r < lengths.size(); ++r)
+    out.push_back(all.substr(std::size_t(offsets[r]), std::size_t(lengths[r])));
+  return out;
+}
+
+}  // namespace fwvr::mpi

@@ -1,0 +1,29 @@
+#!/usr/bin/env bash
+# The Python package's tests: a venv build/py-venv from Debian's python3 (python3-venv), the
+# build requirements from PyPI, the package built from this checkout by pip (scikit-build-core,
+# incremental build tree build-py/), then pytest python/tests. scripts/run-tests.sh calls it.
+# Skips (one line, exit 0) only when the venv cannot be made or PyPI cannot be reached.
+set -euo pipefail
+cd "$(dirname "${BASH_SOURCE[0]}")/.."
+venv=build/py-venv
+py=/usr/bin/python3
+[ -x "$py" ] || py=python3
+pipq=(--disable-pip-version-check -q)
+if [ ! -x "$venv/bin/python" ]; then
+  mkdir -p build
+  if ! "$py" -m venv "$venv"; then
+    echo "python tests: SKIPPED (cannot create the venv $venv: install python3-venv)"
+    exit 0
+  fi
+fi
+if ! "$venv/bin/pip" install "${pipq[@]}" "scikit-build-core>=0.10" "nanobind>=2.0" numpy pytest tqdm; then
+  echo "python tests: SKIPPED (cannot install the build requirements from PyPI: no network?)"
+  exit 0
+fi
+# Optional: the SimpleITK round-trip test skips without it.
+"$venv/bin/pip" install "${pipq[@]}" SimpleITK || echo "python tests: SimpleITK not installed (its test skips)"
+start=$SECONDS
+# --no-build-isolation: the requirements above, so build-py/ stays valid between runs.
+"$venv/bin/pip" install "${pipq[@]}" --no-build-isolation .
+echo "python tests: package built and installed in $((SECONDS - start)) s"
+FWVR_FFTW_PLANNER=estimate "$venv/bin/python" -m pytest -q -p no:cacheprovider python/tests
