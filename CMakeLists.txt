@@ -59,7 +59,9 @@ endif()
 
 set(FWVR_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion)
 if(FWVR_SANITIZE)
-  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -g)
+  # -O1 -g1 (after the build type's flags, so they win): what ASan recommends, line tables for the
+  # reports, and about a third less compile time than -O2 -g on the 2-core CI machine.
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -O1 -g1)
   add_link_options(-fsanitize=address,undefined)
 endif()
 

@@ -5,10 +5,12 @@
 # the viewer's browser test, tests/browser/test_viewer.py; OpenMPI: the optional MPI layer, built when
 # found, `mpirun -np K fwvr render --views / precompute`; python3-venv, python3-dev: the Python
 # package, built in a venv by scripts/run-python-tests.sh).
+# ccache: the Python package's build tree (build-py/) compiles the same objects as build/, so with
+# CCACHE_BASEDIR set to the checkout they come from the cache instead of a second full compile.
 # Idempotent: only missing packages are fetched; safe to run repeatedly.
 set -euo pipefail
 packages=(
-  build-essential cmake pkg-config
+  build-essential cmake pkg-config ccache
   ocl-icd-opencl-dev opencl-headers opencl-clhpp-headers pocl-opencl-icd clinfo
   libclfft-dev libfftw3-dev catch2 zlib1g-dev libpng-dev
   nlohmann-json3-dev libcli11-dev libgdcm-dev

@@ -5,6 +5,12 @@
 # Skips (one line, exit 0) only when the venv cannot be made or PyPI cannot be reached.
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
+# build-py/ compiles the objects build/ already compiled: with the base directory set, ccache sees
+# the same relative paths and serves them (a cold CI machine: ~5 min of compiling saved).
+export CCACHE_BASEDIR=${CCACHE_BASEDIR:-$(pwd)}
+# ... and the same compiler path (ccache hashes it): CMake's default c++, not the x86_64-linux-gnu-g++
+# that Python's sysconfig would hand scikit-build-core.
+export CC=${CC:-cc} CXX=${CXX:-c++}
 venv=build/py-venv
 py=/usr/bin/python3
 [ -x "$py" ] || py=python3
@@ -26,4 +32,5 @@ start=$SECONDS
 # --no-build-isolation: the requirements above, so build-py/ stays valid between runs.
 "$venv/bin/pip" install "${pipq[@]}" --no-build-isolation .
 echo "python tests: package built and installed in $((SECONDS - start)) s"
+command -v ccache > /dev/null && ccache --show-stats 2>/dev/null | grep -iE "hit|miss" | head -n 4 || true
 FWVR_FFTW_PLANNER=estimate "$venv/bin/python" -m pytest -q -p no:cacheprovider python/tests
