@@ -1,12 +1,7 @@
 #!/usr/bin/env python3
-"""Draws every chart of bench/results from the JSON the studies of fwvr-bench leave there.
+"""Draws the charts of bench/results from the JSON that fwvr-bench's studies leave there (one per JSON found).
 
 usage: plots.py [RESULTS_DIR] [--quick]   (--quick: the *_quick.json, charts *_quick.png)
-A chart is drawn when its JSON exists: pareto.png (ms per frame vs worst rel L2, the Pareto front), peers.png
-(FINUFFT vs our slice kernels; whole-process time against the number of views), scaling.png (time and memory vs N,
-power fits), stability_{ghosts,dishing,depth,taper}.png, stability_{grid,pole}.png (from the interp JSON), compact_int16.png
-(int16 error per scale-block scheme), and interp_*_fig3_{phi,theta}, *_fig4_{phi,theta}, *_fig5, *_budget and
-interp_memory.png (the paper's Figs. 3-5).
 Most charts are specs for chart(): per panel, axis settings and Axes method calls. Exits 3 without matplotlib.
 """
 import math
@@ -68,7 +63,7 @@ def skipped(what, reason, y=0.5, width=40, **kw):
                 **kw)
 
 
-def pareto(r, path):
+def pareto(r, out):
     cfgs = [c for c in pareto_of(r) if "ms_median" in c]
     pads, front, calls = sorted({c["pad"] for c in cfgs if c["method"] == "fvr"}), pareto_front(cfgs), [GRID]
     for c in cfgs:
@@ -100,11 +95,11 @@ def pareto(r, path):
                 Line2D([], [], ls="none", label="filled: deapodised; larger: more pad / finer step")]
     axes = dict(xscale="log", yscale="log", xlabel="median time per frame (ms)",
                 ylabel="worst relative L2 error over the views")
-    chart(path, f"FVR accuracy vs speed, Gaussian blobs 64^3, {r['settings']['views']} views\n{subtitle(r)}",
+    chart(out("pareto"), f"FVR accuracy vs speed, Gaussian blobs 64^3, {r['settings']['views']} views\n{subtitle(r)}",
           [(axes, calls)], (10, 7), dict(handles=handles, fontsize=7.5, ncol=2), 9, dpi=120)
 
 
-def peers(r, path):
+def peers(r, out):
     fn = r["finufft"]
     a, b, bset = [GRID], [], {}
     if "skipped" in fn:
@@ -146,10 +141,10 @@ def peers(r, path):
                     f"{p['image']['width']}², {p['rounds']} rounds, medians\ndashed: T(1) + (N − 1) x per extra view")
     axes = dict(xscale="log", yscale="log", xlabel="time per slice [ms]",
                 ylabel="relative L2 error of the slice values")
-    chart(path, subtitle(r), [(axes, a), (bset, b)], (14, 6), None, 9, gridspec_kw={"width_ratios": [3, 2]})
+    chart(out("peers"), subtitle(r), [(axes, a), (bset, b)], (14, 6), None, 9, gridspec_kw={"width_ratios": [3, 2]})
 
 
-def scaling(r, path):
+def scaling(r, out):
     colours, sizes = plt.rcParams["axes.prop_cycle"].by_key()["color"], r["settings"]["sizes"]
     series, panels = scaling_series(r["runs"]), []
     for kind, ylabel in (("frame", "time per frame (ms)"), ("preprocess", "preprocessing time (ms)"),
@@ -165,13 +160,12 @@ def scaling(r, path):
             calls.append(call("plot", s["n"], [y * scale for y in s["y"]], "o", color=col, label=label))
         panels.append((dict(yscale="log", xlabel="volume size N (N^3 voxels)", ylabel=ylabel),
                        calls + [call("set_xticks", sizes, [str(n) for n in sizes])]))
-    chart(path, f"Scaling on the Gaussian-blob phantom N^3 ({r['mode']} run): lines = least-squares power fits; "
+    chart(out("scaling"), f"Scaling on the Gaussian-blob phantom N^3 ({r['mode']} run): lines = least-squares power fits; "
           f"legend: fitted exponent (cost model's over the same N)\n{subtitle(r)}", panels, (18, 6.5),
           dict(fontsize=7, loc="upper left"), top=0.93)
 
 
-def stability(r, out, sfx):
-    path = lambda part: os.path.join(out, f"stability_{part}{sfx}.png")  # noqa: E731
+def stability(r, out):
     g = r["ghosts"]
     run = lambda k, c, p: next((x for x in g[k]["runs"] if (x["config"], x["pad"]) == (c, p) and "error" not in x),
                                None)  # noqa: E731
@@ -179,7 +173,7 @@ def stability(r, out, sfx):
               for k, name in (("phantom", "Gaussians 64^3"), ("cthead", "CThead")) if "runs" in g.get(k, {})
               for c in dict.fromkeys(x["config"] for x in g[k]["runs"])]
     w, pads = 0.8 / max(1, len(series)), range(len(g["pads"]))
-    chart(path("ghosts"), f"Aliasing ghosts without zero padding ({len(g['views'])} views)\n{subtitle(r)}", [
+    chart(out("stability_ghosts"), f"Aliasing ghosts without zero padding ({len(g['views'])} views)\n{subtitle(r)}", [
         (dict(yscale="log", ylabel=ylabel, xlabel="zero-padding fraction per axis"),
          [call("bar", [j + (i - (len(series) - 1) / 2) * w for j in pads],
                [scale * x[key] if x else math.nan for x in runs], w, label=label) for i, (label, runs) in
@@ -196,7 +190,7 @@ def stability(r, out, sfx):
              for x in d["runs"]]
     calls += [call("axhline", 1.0, color="k", lw=0.8), call("axvspan", 0.6, 0.75, color="0.9", zorder=0),
               call("axvspan", -0.75, -0.6, color="0.9", zorder=0, label="edge window (0.6-0.75 R)")]
-    chart(path("dishing"), f"Dishing: uniform ball {d['n']}^3, view {d['view']}, pad {d['pad']:g}\n{subtitle(r)}",
+    chart(out("stability_dishing"), f"Dishing: uniform ball {d['n']}^3, view {d['view']}, pad {d['pad']:g}\n{subtitle(r)}",
           [(dict(xlim=(-1, 1), xlabel="position across the shadow, s / R",
                  ylabel="FVR projection / exact projection"), calls)], (10, 6), dict(fontsize=8, loc="lower center"))
 
@@ -212,13 +206,13 @@ def stability(r, out, sfx):
                        label=f"refused by the library (exit {bad[0]['refusal_kind']})"),
                   call("text", 0.02, 0.97, "first refusal: " + textwrap.fill(bad[0]["refusal"], 60), transform="axes",
                        fontsize=7.5, color="crimson", va="top")]
-    chart(path("depth"), f"M too deep: {d['volume']}, {d['wavelet']}, {len(d['views'])} views\n{subtitle(r)}",
+    chart(out("stability_depth"), f"M too deep: {d['volume']}, {d['wavelet']}, {len(d['views'])} views\n{subtitle(r)}",
           [(dict(yscale="log", xlabel="decomposition depth M",
                  ylabel="relative L2 error against the analytic projection"), calls)], (9, 5.5),
           dict(fontsize=8, loc="center right"))
 
 
-def taper(r, out, sfx):
+def taper(r, out):
     t = r.get("taper", {})
     if "runs" not in t:
         return
@@ -228,15 +222,14 @@ def taper(r, out, sfx):
     axis = [call("plot", n, [x[k] for x in t["runs"]], "s-", label=label)
             for k, label in (("rel_l2_axis_exact", "vs the voxel sum"),
                              ("rel_l2_axis_tapered_sum", "vs the voxel sum + the taper's gain N/2 s (V_first + V_last)"))]
-    chart(os.path.join(out, f"stability_taper{sfx}.png"), f"Truncation: the CThead cut by its box\n{subtitle(r)}",
+    chart(out("stability_taper"), f"Truncation: the CThead cut by its box\n{subtitle(r)}",
           [(dict(yscale="log", xlabel="taper planes N", ylabel="-min / peak inside the shadow"), views),
            (dict(yscale="log", xlabel="taper planes N", ylabel="rel L2 of the theta = 0 image"), axis)],
           legend=dict(fontsize=8))
 
 
-def grid_pole(interp, out, sfx):
+def grid_pole(interp, out):
     """stability_grid and stability_pole from the interp study's stacks: error vs Δ, and pole refinement 1 vs 2."""
-    path = lambda part: os.path.join(out, f"stability_{part}{sfx}.png")  # noqa: E731
     grid, first = grid_runs(interp), next(iter(interp.values()))
     a, b = [], []
     for data in dict.fromkeys(x["data"] for x in grid):
@@ -252,7 +245,7 @@ def grid_pole(interp, out, sfx):
     ticks = [call("set_xticks", deltas, [f"{v:g}" for v in deltas]),
              call("tick_params", axis="x", which="minor", labelbottom=False)]
     xlabel = "stack increment, delta theta = delta phi (deg)"
-    chart(path("grid"), f"Coarse angle grids (bilinear, K = 2; the interp study's stacks)\n{subtitle(first)}", [
+    chart(out("stability_grid"), f"Coarse angle grids (bilinear, K = 2; the interp study's stacks)\n{subtitle(first)}", [
         (dict(xlabel=xlabel, ylabel="pixels within 5 grey values of direct FWVR (%)"),
          a + [call("plot", [5, 10], [98, 93], "*", color="crimson", ms=14, label="paper Fig. 4 (worst view)")] + ticks),
         (dict(xscale="log", yscale="log", xlabel=xlabel, ylabel="grey RMS difference from direct FWVR"), b + ticks)],
@@ -266,18 +259,18 @@ def grid_pole(interp, out, sfx):
                        "views within 10 deg of a pole"),
                   call("axhline", x["phi_sweep_theta90"]["max_grey_rms"], color=col, ls=":",
                        label=f"{x['data']}, refinement {x['pole_refine']}: worst equator view")]
-    chart(path("pole"), f"Near the pole: 10 deg grid, theta sweep at phi = 45 deg\n{subtitle(first)}",
+    chart(out("stability_pole"), f"Near the pole: 10 deg grid, theta sweep at phi = 45 deg\n{subtitle(first)}",
           [(dict(yscale="log", xlabel="angle from the nearest pole (deg)",
                  ylabel="grey RMS difference from direct FWVR"), calls)], (10, 5.5), dict(fontsize=8))
 
 
-def compact(r, path):
+def compact(r, out):
     ct = r.get("cthead", {})
     if "int16" not in ct:
         return
     names, s = [s["scheme"] for s in ct["int16"]], ct["int16"]
     ticks = call("tick_params", axis="x", rotation=20)
-    chart(path, f"int16 spectrum error on the CThead {'×'.join(map(str, ct['dims']))} ({len(ct['views'])} views)\n"
+    chart(out("compact_int16"), f"int16 spectrum error on the CThead {'×'.join(map(str, ct['dims']))} ({len(ct['views'])} views)\n"
           f"{subtitle(r)}", [
               (dict(yscale="log", ylabel="relative L2 error of the image", xlabel="int16 scale shared by"),
                [call("bar", names, [x["max_rel_l2"] for x in s], label="int16 vs float32 (worst view)"),
@@ -295,7 +288,7 @@ INTERP_COLOURS = {"d10": "tab:blue", "d5": "tab:orange", "d10x5": "tab:green", "
                   "d10-K1": "tab:purple"}
 
 
-def interp(d, prefix, sfx):
+def interp(d, out):
     label = lambda x: f"{STACK_NAMES.get(x['stack'], x['stack'])}, {x['scheme']}"  # noqa: E731
     style = lambda x: dict(color=INTERP_COLOURS.get(x["stack"], "k"), ls="-" if x["scheme"] == "bilinear" else "--",
                            lw=0.9)  # noqa: E731
@@ -310,7 +303,7 @@ def interp(d, prefix, sfx):
                                 "θ, φ = 45° (through both poles)", "theta")):
         sweep = lambda k: [call("plot", np.arange(len(x[key][k])) * d["step_deg"], x[key][k], label=label(x),
                                 **style(x)) for x in sel] + [call("grid", alpha=0.3)]  # noqa: E731
-        chart(f"{prefix}_fig3_{name}{sfx}.png", title("interpolated vs direct FWVR"), [  # Fig. 3: errors over the sweep
+        chart(out(f"fig3_{name}"), title("interpolated vs direct FWVR"), [  # Fig. 3: errors over the sweep
             (dict(xlabel=f"{xl} (degrees)", ylabel="L∞ (grey values)"), sweep("grey_linf")),
             (dict(xlabel=f"{xl} (degrees)", ylabel="L2 = RMS (grey values)"), sweep("grey_rms") + [
                 call("axhline", 1.0, color="grey", ls=":", label="paper: L2 < 1 grey value")])],
@@ -328,7 +321,7 @@ def interp(d, prefix, sfx):
                                 ylabel="% of pixels within",
                                 title=f"{STACK_NAMES[stack]}: cumulative histogram at the worst view"),
                            calls + [call("axvline", 5, color="grey", ls=":")]))
-        chart(f"{prefix}_fig4_{name}{sfx}.png", title(f"Fig. 4, {xl}"), panels, (12, 4.2),
+        chart(out(f"fig4_{name}"), title(f"Fig. 4, {xl}"), panels, (12, 4.2),
               dict(fontsize=7, loc="lower right"), 9, 0.9, 100)
     panels = sorted([x for x in runs if x["stack"] in ("d10", "d5")
                      and os.path.exists(x["phi_sweep_theta90"]["worst_difference_npy"])],
@@ -343,7 +336,7 @@ def interp(d, prefix, sfx):
         bar = fig.colorbar(im, ax=list(axes[0]), shrink=0.85)
         bar.set_label("interpolated − direct (grey values, ±20)", fontsize=7)
         fig.suptitle(title("Fig. 5, worst view of the φ sweep"), fontsize=8)
-        fig.savefig(f"{prefix}_fig5{sfx}.png", dpi=90)  # no tight layout: the colour bar spans the panels
+        fig.savefig(out("fig5"), dpi=90)  # no tight layout: the colour bar spans the panels
         plt.close(fig)
     calls = []  # where the error lives: radial spectrum of the worst-view difference
     for x in [x for x in runs if x["scheme"] == "bilinear" and x["stack"] in ("d10", "d5", "d10x5")]:
@@ -361,12 +354,12 @@ def interp(d, prefix, sfx):
     calls += [call("axvline", d["coef_size"] / 2, color="k", ls="--", label="band edge of C^M"),
               call("set_title", title("error budget at the worst view of the φ sweep (dotted: radius · Δφ = 1 bin)"),
                    fontsize=8)]
-    chart(f"{prefix}_budget{sfx}.png", "", [(dict(xlabel="radius of the difference's spectrum (slice bins)",
+    chart(out("budget"), "", [(dict(xlabel="radius of the difference's spectrum (slice bins)",
                                                   ylabel="% of the difference's energy within"), calls)],
           (7.5, 4.2), dict(fontsize=7, loc="lower right"), top=1, dpi=100)
 
 
-def interp_memory(data, path):
+def interp_memory(data, out):
     panels = []
     for key, what in (("phi_sweep_theta90", "θ = 90°, φ sweep"), ("theta_sweep_phi45", "φ = 45°, θ sweep")):
         calls = [call("axhline", 98, color="grey", ls=":"), call("axhline", 99.5, color="grey", ls=":")]
@@ -377,11 +370,11 @@ def interp_memory(data, path):
                       call("annotate", f"{x['stack']} {x['scheme'][:2]} M{d['levels']}", xy, fontsize=6)]
         panels.append((dict(xscale="log", xlabel="stack memory (MiB)", ylabel="worst-view % within 5 grey values",
                             title=f"{what}: open = Catmull–Rom; o M = 3, □ M = 2"), calls))
-    chart(path, f"View interpolation: accuracy against stack memory ({data[0]['device']['name']})", panels,
+    chart(out("interp_memory"), f"View interpolation: accuracy against stack memory ({data[0]['device']['name']})", panels,
           (12, 4.2), None, 9, 0.93, 100)
 
 
-def tolerance(r, path):
+def tolerance(r, out):
     err, cost = [GRID, call("plot", [1e-6, 1e-1], [1e-6, 1e-1], "k--", label="measured = eps")], [GRID]
     for i, v in enumerate(r["volumes"]):
         ps = [p for p in v["plans"] if "plan" in p]
@@ -393,7 +386,7 @@ def tolerance(r, path):
                          label=v["volume"]))
     cost.append(call("axhline", 1.3, color="crimson", ls="--", label="target 1.3"))
     log = dict(xscale="log", xlabel="tolerance eps")
-    chart(path, f"--tol planner: achieved error and cost vs the sweep's cheapest setting meeting eps\n{subtitle(r)}",
+    chart(out("tolerance"), f"--tol planner: achieved error and cost vs the sweep's cheapest setting meeting eps\n{subtitle(r)}",
           [(dict(log, yscale="log", ylabel="worst measured rel L2 of the plan"), err),
            (dict(log, ylabel="plan cost / sweep optimum"), cost)], legend=dict(fontsize=8))
 
@@ -401,21 +394,17 @@ def tolerance(r, path):
 def main(argv):
     res, _, sfx = parse_args(argv)
     out = lambda stem: os.path.join(res, f"{stem}{sfx}.png")  # noqa: E731
-    for stem, draw, png in (("tolerance", pareto, "pareto"), ("peers", peers, "peers"), ("scaling", scaling, "scaling"),
-                            ("compact", compact, "compact_int16"), ("tolerance", tolerance, "tolerance")):
+    for stem, draw in (("tolerance", pareto), ("peers", peers), ("scaling", scaling), ("compact", compact),
+                       ("tolerance", tolerance), ("stability", stability), ("stability", taper)):
         r = load(os.path.join(res, f"{stem}{sfx}.json"))
         if r:
-            draw(r, out(png))
-    r = load(os.path.join(res, f"stability{sfx}.json"))
-    if r:
-        stability(r, res, sfx)
-        taper(r, res, sfx)
+            draw(r, out)
     data = {stem: d for stem, d in interp_files(res, sfx).items() if "runs" in d}
     for stem, d in data.items():
-        interp(d, os.path.join(res, stem), sfx)
+        interp(d, lambda what: out(f"{stem}_{what}"))
     if data:
-        interp_memory(list(data.values()), out("interp_memory"))
-        grid_pole(data, res, sfx)
+        interp_memory(list(data.values()), out)
+        grid_pole(data, out)
     return 0
 
 

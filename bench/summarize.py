@@ -58,23 +58,17 @@ row = lambda *cells: "| " + " | ".join(str(c) for c in cells) + " |"  # noqa: E7
 
 
 def table(head, rows):
-    """One Markdown table; a row is a list of cells or a ready row() string."""
     return [row(*head), "|" + "---|" * len(head)] + [r if isinstance(r, str) else row(*r) for r in rows] + [""]
 
 
-def header(r, what=""):
-    """A section's provenance: when, by which command and revision, on which machine and device, under what load."""
+def section(title, r, what=""):
+    """The title and the run's provenance: when, by which command and revision, on which machine, under what load."""
     b, m = r.get("build", {}), r.get("machine", {})
-    return [f"Generated {r.get('generated')} by `{r.get('command')}` (revision {b.get('revision')}, {b.get('type')}, "
+    return [f"## {title}", "", f"Generated {r.get('generated')} by `{r.get('command')}` (revision {b.get('revision')}, {b.get('type')}, "
             f"{r.get('mode')} mode, {fmt(r.get('wall_s', 0), 1)} s) on {m.get('cpu_model')} "
             f"({m.get('logical_cores')} logical cores, load average {fmt(get(m, 'loadavg_start', 0))} "
             f"at start, {fmt(get(m, 'loadavg_end', 0))} at end), OpenCL device {get(r, 'device', 'name')}; "
             f"raw numbers in `{os.path.basename(r.get('json_out', ''))}`{what}.", ""]
-
-
-def section(title, r, what=""):
-    return [f"## {title}", ""] + header(r, what)
-
 
 SFX = ""  # "_quick" for a smoke run's files
 
@@ -83,8 +77,6 @@ def image(res, stem, alt):
     name = f"{stem}{SFX}.png"
     return [f"![{alt}]({name})" if os.path.exists(os.path.join(res, name)) else "(No chart: run bench/plots.py.)", ""]
 
-
-# ---------------------------------------------------------------- derived numbers
 
 fft_flops = lambda n: 5 * n * math.log2(n) if n > 1 else 0.0  # noqa: E731
 giga = lambda amount, ms: amount / (ms * 1e-3) * 1e-9 if ms else 0.0  # noqa: E731
@@ -194,8 +186,6 @@ def scaling_series(runs):
     return out
 
 
-# ---------------------------------------------------------------- column specs
-
 def cell(x, path, form=str):
     """An item's cell: the value at its /-separated path (or path(x)), through form (str, fmt, g3, pct, ...)."""
     return form(path(x) if callable(path) else get(x, *path.split("/")))
@@ -220,8 +210,7 @@ BOLD = lambda v: f"**{fmt(v)}**"  # noqa: E731
 XS = lambda v: "x".join(map(str, v))  # noqa: E731
 
 
-def slice_rates(c):
-    """GB/s and GFLOP/s of the slice kernel and the C++ loop: taps x 8 B gathered, 4 flops per tap."""
+def slice_rates(c):  # GB/s and GFLOP/s of the OpenCL kernel and the C++ loop: taps x 8 B gathered, 4 flops per tap
     return [fmt(rate(per * c["taps"] * c["points"], med(c[k]), 1)[0], 1) for per in (8, 4)
             for k in ("opencl_kernel_ms", "cpp_ms")]
 
@@ -304,8 +293,6 @@ LEVEL_COLS = [("payload", "payload"), ("level", "level"), ("chunk bytes", "chunk
 BLOCKING_COLS = [("scales", "scheme"), ("bytes", "total_bytes"), ("rel L2", "rel_l2_vs_float32", g3),
                  ("grey L∞", "grey_linf", F3), ("‖Δ‖₂", "l2_error", g3), ("a-priori bound ‖Δ‖₂", "bound_l2", g3)]
 
-
-# ---------------------------------------------------------------- sections
 
 def sec_fvr(r, res):
     L = section("FVR stage timings (issue 2)", r)
@@ -437,8 +424,8 @@ STACK_NAMES = {"d10": "Δ = 10°", "d5": "Δ = 5°", "d10x5": "Δθ = 10°, Δφ
 
 
 def sec_interp(runs_by_file, res):
-    L = ["## View interpolation (Algorithm 3): Figs. 3–5, the poles, memory and speed (issue 4)", ""]
-    L += header(next(iter(runs_by_file.values())), " (and the other interp_*.json)")
+    L = section("View interpolation (Algorithm 3): Figs. 3–5, the poles, memory and speed (issue 4)",
+                next(iter(runs_by_file.values())), " (and the other interp_*.json)")
     L += ["Level-M image against direct FWVR at level M; paper: 93 % (10°) and 98 % (5°) within 5 grey values at "
           "the worst view, L2 < 1 grey value.", ""]
     rows, speed = [], []
@@ -581,7 +568,6 @@ PROCESS_TOOLS = [("fwvr", "fwvr render --views (FVR)"), ("raycast", "fwvr render
 
 
 def process_rows(p):
-    """Whole processes: total time per N, one view, per extra view, and each against fwvr."""
     f, rows = p["fwvr"], []
     for key, name in PROCESS_TOOLS:
         t = p[key]
@@ -596,7 +582,6 @@ def process_rows(p):
 
 
 def sec_processes(p):
-    """Whole processes as users run them, with issue 12's targets."""
     if "skipped" in p or "skipped" in p["fwvr"]:
         return [f"Whole processes skipped: {p.get('skipped') or p['fwvr']['skipped']}; so is the image agreement "
                 "with plastimatch, which compares their images.", ""]
@@ -720,8 +705,6 @@ SECTIONS = [("fvr-stages", "fvr_stages", sec_fvr), ("fwvr-table1", "fwvr_table1"
             ("peers", "peers", sec_peers), ("stream", "stream", sec_stream), ("tolerance", "tolerance", sec_tolerance)]
 
 
-# ---------------------------------------------------------------- the headline numbers
-
 ms = lambda v: f"{v:.1f} ms" if v >= 10 else f"{v:.2f} ms"  # noqa: E731
 
 
@@ -759,9 +742,7 @@ def headline(res, sfx):
     if len(worst) == 2:
         add("tolerance.json", ("worst rel. L2 on the Gaussian phantom: paper setting / default (es4, deapodised)",
                             f"{e(worst['paper'])} / {e(worst['default'])}"))
-    fn = J("peers").get("finufft", {})
-    pl_img = J("peers").get("processes", {}).get("agreement", {})
-    p = J("peers").get("processes", {})
+    fn, p = J("peers").get("finufft", {}), J("peers").get("processes", {})
     if "ratio_plastimatch_over_fwvr" in p:  # fwvr (its own frame) / plastimatch / the ray caster
         t, q = [p[k] for k in ("fwvr", "plastimatch", "raycast")], p["ratio_plastimatch_over_fwvr"]
         per = [ms(x["per_extra_view_ms"]) for x in t if "per_extra_view_ms" in x]
@@ -772,9 +753,9 @@ def headline(res, sfx):
                            " / ".join(per) + f": plastimatch / fwvr {q['per_extra_view']:.1f}×"),
             ("one view, whole process: fwvr / plastimatch / ray caster",
              " / ".join(one) + f": fwvr {1 / q['one_view']:.2f}× plastimatch's time"))
-    if "es8_vs_plastimatch" in pl_img:
+    if "es8_vs_plastimatch" in p.get("agreement", {}):
         add("peers.json", ("image agreement with plastimatch (rel. L2, FVR es8 pad 1.0)",
-                           e(pl_img["es8_vs_plastimatch"]["rel_l2"])))
+                           e(p["agreement"]["es8_vs_plastimatch"]["rel_l2"])))
     runs = [x for x in fn.get("runs", []) if x["precision"] == "double" and x["eps"] == 1e-6]
     ours = [x for x in fn.get("ours_errors", []) if x["interp"] == "es8" and x["pad"] == 1.0]
     if runs and ours:
@@ -827,7 +808,6 @@ def parse_args(argv):
 
 
 def interp_files(res, sfx):
-    """The interp_<dataset>_M<levels> results of the run, by stem (without the suffix)."""
     files = sorted(p for p in glob.glob(os.path.join(res, "interp_*.json")) if p.endswith("_quick.json") == bool(sfx))
     data = {os.path.basename(p)[:-len(sfx + ".json")]: load(p) for p in files}
     return {k: v for k, v in data.items() if v}
