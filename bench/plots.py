@@ -28,6 +28,8 @@ KERNELS = {"nearest": ("s", "tab:gray"), "trilinear": ("^", "tab:olive"), "keys"
            "bspline3": ("o", "tab:blue"), "es4": ("P", "tab:green"), "es6": ("X", "tab:orange"),
            "es8": ("*", "tab:red")}
 GRID = ("grid", (True,), {"which": "both", "alpha": 0.3})
+COLOURS = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+OUT = None  # a chart's stem -> its path (RESULTS_DIR, the run's suffix); set by main
 
 
 def subtitle(r):
@@ -40,9 +42,9 @@ def call(method, *args, **kw):
     return method, args, kw
 
 
-def chart(path, title, panels, size=(13, 5.5), legend=None, tsize=10, top=0.92, dpi=110, **sub):
-    """Draws panels side by side, each (ax.set keywords, [call(...)]): the settings first, then the calls, then
-    a legend of `legend`'s keywords (None: none) on each; the title names the data and the device."""
+def chart(name, title, panels, size=(13, 5.5), legend=None, tsize=10, top=0.92, dpi=110, **sub):
+    """Draws the chart `name` (its stem): panels side by side, each (ax.set keywords, [call(...)]): the settings
+    first, then the calls, then a legend of `legend`'s keywords (None: none) on each."""
     fig, axes = plt.subplots(1, len(panels), figsize=size, dpi=dpi, squeeze=False, **sub)
     for ax, (settings, calls) in zip(axes[0], panels):
         ax.set(**settings)
@@ -53,9 +55,9 @@ def chart(path, title, panels, size=(13, 5.5), legend=None, tsize=10, top=0.92, 
     if title:
         fig.suptitle(title, fontsize=tsize)
     fig.tight_layout(rect=(0, 0, 1, top))
-    fig.savefig(path)
+    fig.savefig(OUT(name))
     plt.close(fig)
-    print(f"plots.py: wrote {path}")
+    print(f"plots.py: wrote {OUT(name)}")
 
 
 def skipped(what, reason, y=0.5, width=40, **kw):
@@ -63,7 +65,7 @@ def skipped(what, reason, y=0.5, width=40, **kw):
                 **kw)
 
 
-def pareto(r, out):
+def pareto(r):
     cfgs = [c for c in pareto_of(r) if "ms_median" in c]
     pads, front, calls = sorted({c["pad"] for c in cfgs if c["method"] == "fvr"}), pareto_front(cfgs), [GRID]
     for c in cfgs:
@@ -95,11 +97,11 @@ def pareto(r, out):
                 Line2D([], [], ls="none", label="filled: deapodised; larger: more pad / finer step")]
     axes = dict(xscale="log", yscale="log", xlabel="median time per frame (ms)",
                 ylabel="worst relative L2 error over the views")
-    chart(out("pareto"), f"FVR accuracy vs speed, Gaussian blobs 64^3, {r['settings']['views']} views\n{subtitle(r)}",
+    chart("pareto", f"FVR accuracy vs speed, Gaussian blobs 64^3, {r['settings']['views']} views\n{subtitle(r)}",
           [(axes, calls)], (10, 7), dict(handles=handles, fontsize=7.5, ncol=2), 9, dpi=120)
 
 
-def peers(r, out):
+def peers(r):
     fn = r["finufft"]
     a, b, bset = [GRID], [], {}
     if "skipped" in fn:
@@ -141,31 +143,30 @@ def peers(r, out):
                     f"{p['image']['width']}², {p['rounds']} rounds, medians\ndashed: T(1) + (N − 1) x per extra view")
     axes = dict(xscale="log", yscale="log", xlabel="time per slice [ms]",
                 ylabel="relative L2 error of the slice values")
-    chart(out("peers"), subtitle(r), [(axes, a), (bset, b)], (14, 6), None, 9, gridspec_kw={"width_ratios": [3, 2]})
+    chart("peers", subtitle(r), [(axes, a), (bset, b)], (14, 6), None, 9, gridspec_kw={"width_ratios": [3, 2]})
 
 
-def scaling(r, out):
-    colours, sizes = plt.rcParams["axes.prop_cycle"].by_key()["color"], r["settings"]["sizes"]
-    series, panels = scaling_series(r["runs"]), []
+def scaling(r):
+    sizes, series, panels = r["settings"]["sizes"], scaling_series(r["runs"]), []
     for kind, ylabel in (("frame", "time per frame (ms)"), ("preprocess", "preprocessing time (ms)"),
                          ("memory", "memory (MiB)")):
         calls, scale = [call("set_xscale", "log", base=2), GRID], 1 / 2 ** 20 if kind == "memory" else 1.0
         for i, s in enumerate(v for v in series.values() if v["kind"] == kind and v["n"]):
-            col, label = colours[i % len(colours)], s["label"]
+            col, label = COLOURS[i % len(COLOURS)], s["label"]
             if s["exponent"] is not None:
                 label += f": N^{s['exponent']:.2f} (model {s['model_exponent']:.2f})"
                 xs = np.geomspace(min(s["n"]), max(s["n"]), 41)
-                calls.append(call("plot", xs, np.exp(s["log_coefficient"]) * xs ** s["exponent"] * scale, color=col,
-                                  lw=1.1))
+                fit = np.exp(s["log_coefficient"]) * xs ** s["exponent"] * scale
+                calls.append(call("plot", xs, fit, color=col, lw=1.1))
             calls.append(call("plot", s["n"], [y * scale for y in s["y"]], "o", color=col, label=label))
         panels.append((dict(yscale="log", xlabel="volume size N (N^3 voxels)", ylabel=ylabel),
                        calls + [call("set_xticks", sizes, [str(n) for n in sizes])]))
-    chart(out("scaling"), f"Scaling on the Gaussian-blob phantom N^3 ({r['mode']} run): lines = least-squares power fits; "
-          f"legend: fitted exponent (cost model's over the same N)\n{subtitle(r)}", panels, (18, 6.5),
+    chart("scaling", f"Scaling on the Gaussian-blob phantom N^3 ({r['mode']} run): lines = least-squares power "
+          f"fits; legend: fitted exponent (cost model's over the same N)\n{subtitle(r)}", panels, (18, 6.5),
           dict(fontsize=7, loc="upper left"), top=0.93)
 
 
-def stability(r, out):
+def stability(r):
     g = r["ghosts"]
     run = lambda k, c, p: next((x for x in g[k]["runs"] if (x["config"], x["pad"]) == (c, p) and "error" not in x),
                                None)  # noqa: E731
@@ -173,7 +174,7 @@ def stability(r, out):
               for k, name in (("phantom", "Gaussians 64^3"), ("cthead", "CThead")) if "runs" in g.get(k, {})
               for c in dict.fromkeys(x["config"] for x in g[k]["runs"])]
     w, pads = 0.8 / max(1, len(series)), range(len(g["pads"]))
-    chart(out("stability_ghosts"), f"Aliasing ghosts without zero padding ({len(g['views'])} views)\n{subtitle(r)}", [
+    chart("stability_ghosts", f"Aliasing ghosts without zero padding ({len(g['views'])} views)\n{subtitle(r)}", [
         (dict(yscale="log", ylabel=ylabel, xlabel="zero-padding fraction per axis"),
          [call("bar", [j + (i - (len(series) - 1) / 2) * w for j in pads],
                [scale * x[key] if x else math.nan for x in runs], w, label=label) for i, (label, runs) in
@@ -186,13 +187,13 @@ def stability(r, out):
     calls = [call("plot", [p / d["radius"] for p in d["position"]], [math.nan if y is None else y for y in x["ratio"]],
                   color=KERNELS.get(x["interp"], ("", "tab:gray"))[1], ls="-" if x["deapodize"] else "--",
                   label=f"{x['interp']} {'' if x['deapodize'] else 'not '}deapodised "
-                  f"(dishing {100 * x['dishing']:.2g} %)")
-             for x in d["runs"]]
+                  f"(dishing {100 * x['dishing']:.2g} %)") for x in d["runs"]]
     calls += [call("axhline", 1.0, color="k", lw=0.8), call("axvspan", 0.6, 0.75, color="0.9", zorder=0),
               call("axvspan", -0.75, -0.6, color="0.9", zorder=0, label="edge window (0.6-0.75 R)")]
-    chart(out("stability_dishing"), f"Dishing: uniform ball {d['n']}^3, view {d['view']}, pad {d['pad']:g}\n{subtitle(r)}",
-          [(dict(xlim=(-1, 1), xlabel="position across the shadow, s / R",
-                 ylabel="FVR projection / exact projection"), calls)], (10, 6), dict(fontsize=8, loc="lower center"))
+    chart("stability_dishing", f"Dishing: uniform ball {d['n']}^3, view {d['view']}, pad {d['pad']:g}\n"
+          f"{subtitle(r)}", [(dict(xlim=(-1, 1), xlabel="position across the shadow, s / R",
+                                   ylabel="FVR projection / exact projection"), calls)], (10, 6),
+          dict(fontsize=8, loc="lower center"))
 
     d = r["depth"]
     ok, bad = [x for x in d["runs"] if x["allowed"]], [x for x in d["runs"] if not x["allowed"]]
@@ -206,13 +207,13 @@ def stability(r, out):
                        label=f"refused by the library (exit {bad[0]['refusal_kind']})"),
                   call("text", 0.02, 0.97, "first refusal: " + textwrap.fill(bad[0]["refusal"], 60), transform="axes",
                        fontsize=7.5, color="crimson", va="top")]
-    chart(out("stability_depth"), f"M too deep: {d['volume']}, {d['wavelet']}, {len(d['views'])} views\n{subtitle(r)}",
+    chart("stability_depth", f"M too deep: {d['volume']}, {d['wavelet']}, {len(d['views'])} views\n{subtitle(r)}",
           [(dict(yscale="log", xlabel="decomposition depth M",
                  ylabel="relative L2 error against the analytic projection"), calls)], (9, 5.5),
           dict(fontsize=8, loc="center right"))
 
 
-def taper(r, out):
+def taper(r):
     t = r.get("taper", {})
     if "runs" not in t:
         return
@@ -222,13 +223,13 @@ def taper(r, out):
     axis = [call("plot", n, [x[k] for x in t["runs"]], "s-", label=label)
             for k, label in (("rel_l2_axis_exact", "vs the voxel sum"),
                              ("rel_l2_axis_tapered_sum", "vs the voxel sum + the taper's gain N/2 s (V_first + V_last)"))]
-    chart(out("stability_taper"), f"Truncation: the CThead cut by its box\n{subtitle(r)}",
+    chart("stability_taper", f"Truncation: the CThead cut by its box\n{subtitle(r)}",
           [(dict(yscale="log", xlabel="taper planes N", ylabel="-min / peak inside the shadow"), views),
            (dict(yscale="log", xlabel="taper planes N", ylabel="rel L2 of the theta = 0 image"), axis)],
           legend=dict(fontsize=8))
 
 
-def grid_pole(interp, out):
+def grid_pole(interp):
     """stability_grid and stability_pole from the interp study's stacks: error vs Δ, and pole refinement 1 vs 2."""
     grid, first = grid_runs(interp), next(iter(interp.values()))
     a, b = [], []
@@ -245,7 +246,7 @@ def grid_pole(interp, out):
     ticks = [call("set_xticks", deltas, [f"{v:g}" for v in deltas]),
              call("tick_params", axis="x", which="minor", labelbottom=False)]
     xlabel = "stack increment, delta theta = delta phi (deg)"
-    chart(out("stability_grid"), f"Coarse angle grids (bilinear, K = 2; the interp study's stacks)\n{subtitle(first)}", [
+    chart("stability_grid", f"Coarse angle grids (bilinear, K = 2; the interp study's stacks)\n{subtitle(first)}", [
         (dict(xlabel=xlabel, ylabel="pixels within 5 grey values of direct FWVR (%)"),
          a + [call("plot", [5, 10], [98, 93], "*", color="crimson", ms=14, label="paper Fig. 4 (worst view)")] + ticks),
         (dict(xscale="log", yscale="log", xlabel=xlabel, ylabel="grey RMS difference from direct FWVR"), b + ticks)],
@@ -259,19 +260,19 @@ def grid_pole(interp, out):
                        "views within 10 deg of a pole"),
                   call("axhline", x["phi_sweep_theta90"]["max_grey_rms"], color=col, ls=":",
                        label=f"{x['data']}, refinement {x['pole_refine']}: worst equator view")]
-    chart(out("stability_pole"), f"Near the pole: 10 deg grid, theta sweep at phi = 45 deg\n{subtitle(first)}",
+    chart("stability_pole", f"Near the pole: 10 deg grid, theta sweep at phi = 45 deg\n{subtitle(first)}",
           [(dict(yscale="log", xlabel="angle from the nearest pole (deg)",
                  ylabel="grey RMS difference from direct FWVR"), calls)], (10, 5.5), dict(fontsize=8))
 
 
-def compact(r, out):
+def compact(r):
     ct = r.get("cthead", {})
     if "int16" not in ct:
         return
     names, s = [s["scheme"] for s in ct["int16"]], ct["int16"]
     ticks = call("tick_params", axis="x", rotation=20)
-    chart(out("compact_int16"), f"int16 spectrum error on the CThead {'×'.join(map(str, ct['dims']))} ({len(ct['views'])} views)\n"
-          f"{subtitle(r)}", [
+    chart("compact_int16", f"int16 spectrum error on the CThead {'×'.join(map(str, ct['dims']))} "
+          f"({len(ct['views'])} views)\n{subtitle(r)}", [
               (dict(yscale="log", ylabel="relative L2 error of the image", xlabel="int16 scale shared by"),
                [call("bar", names, [x["max_rel_l2"] for x in s], label="int16 vs float32 (worst view)"),
                 call("axhline", ct["interp_es4_vs_es8_max_rel_l2"], color="tab:red", ls="--",
@@ -288,7 +289,7 @@ INTERP_COLOURS = {"d10": "tab:blue", "d5": "tab:orange", "d10x5": "tab:green", "
                   "d10-K1": "tab:purple"}
 
 
-def interp(d, out):
+def interp(d, stem):
     label = lambda x: f"{STACK_NAMES.get(x['stack'], x['stack'])}, {x['scheme']}"  # noqa: E731
     style = lambda x: dict(color=INTERP_COLOURS.get(x["stack"], "k"), ls="-" if x["scheme"] == "bilinear" else "--",
                            lw=0.9)  # noqa: E731
@@ -303,7 +304,7 @@ def interp(d, out):
                                 "θ, φ = 45° (through both poles)", "theta")):
         sweep = lambda k: [call("plot", np.arange(len(x[key][k])) * d["step_deg"], x[key][k], label=label(x),
                                 **style(x)) for x in sel] + [call("grid", alpha=0.3)]  # noqa: E731
-        chart(out(f"fig3_{name}"), title("interpolated vs direct FWVR"), [  # Fig. 3: errors over the sweep
+        chart(f"{stem}_fig3_{name}", title("interpolated vs direct FWVR"), [  # Fig. 3: errors over the sweep
             (dict(xlabel=f"{xl} (degrees)", ylabel="L∞ (grey values)"), sweep("grey_linf")),
             (dict(xlabel=f"{xl} (degrees)", ylabel="L2 = RMS (grey values)"), sweep("grey_rms") + [
                 call("axhline", 1.0, color="grey", ls=":", label="paper: L2 < 1 grey value")])],
@@ -321,7 +322,7 @@ def interp(d, out):
                                 ylabel="% of pixels within",
                                 title=f"{STACK_NAMES[stack]}: cumulative histogram at the worst view"),
                            calls + [call("axvline", 5, color="grey", ls=":")]))
-        chart(out(f"fig4_{name}"), title(f"Fig. 4, {xl}"), panels, (12, 4.2),
+        chart(f"{stem}_fig4_{name}", title(f"Fig. 4, {xl}"), panels, (12, 4.2),
               dict(fontsize=7, loc="lower right"), 9, 0.9, 100)
     panels = sorted([x for x in runs if x["stack"] in ("d10", "d5")
                      and os.path.exists(x["phi_sweep_theta90"]["worst_difference_npy"])],
@@ -336,7 +337,7 @@ def interp(d, out):
         bar = fig.colorbar(im, ax=list(axes[0]), shrink=0.85)
         bar.set_label("interpolated − direct (grey values, ±20)", fontsize=7)
         fig.suptitle(title("Fig. 5, worst view of the φ sweep"), fontsize=8)
-        fig.savefig(out("fig5"), dpi=90)  # no tight layout: the colour bar spans the panels
+        fig.savefig(OUT(f"{stem}_fig5"), dpi=90)  # no tight layout: the colour bar spans the panels
         plt.close(fig)
     calls = []  # where the error lives: radial spectrum of the worst-view difference
     for x in [x for x in runs if x["scheme"] == "bilinear" and x["stack"] in ("d10", "d5", "d10x5")]:
@@ -354,12 +355,12 @@ def interp(d, out):
     calls += [call("axvline", d["coef_size"] / 2, color="k", ls="--", label="band edge of C^M"),
               call("set_title", title("error budget at the worst view of the φ sweep (dotted: radius · Δφ = 1 bin)"),
                    fontsize=8)]
-    chart(out("budget"), "", [(dict(xlabel="radius of the difference's spectrum (slice bins)",
+    chart(f"{stem}_budget", "", [(dict(xlabel="radius of the difference's spectrum (slice bins)",
                                                   ylabel="% of the difference's energy within"), calls)],
           (7.5, 4.2), dict(fontsize=7, loc="lower right"), top=1, dpi=100)
 
 
-def interp_memory(data, out):
+def interp_memory(data):
     panels = []
     for key, what in (("phi_sweep_theta90", "θ = 90°, φ sweep"), ("theta_sweep_phi45", "φ = 45°, θ sweep")):
         calls = [call("axhline", 98, color="grey", ls=":"), call("axhline", 99.5, color="grey", ls=":")]
@@ -370,11 +371,11 @@ def interp_memory(data, out):
                       call("annotate", f"{x['stack']} {x['scheme'][:2]} M{d['levels']}", xy, fontsize=6)]
         panels.append((dict(xscale="log", xlabel="stack memory (MiB)", ylabel="worst-view % within 5 grey values",
                             title=f"{what}: open = Catmull–Rom; o M = 3, □ M = 2"), calls))
-    chart(out("interp_memory"), f"View interpolation: accuracy against stack memory ({data[0]['device']['name']})", panels,
+    chart("interp_memory", f"View interpolation: accuracy against stack memory ({data[0]['device']['name']})", panels,
           (12, 4.2), None, 9, 0.93, 100)
 
 
-def tolerance(r, out):
+def tolerance(r):
     err, cost = [GRID, call("plot", [1e-6, 1e-1], [1e-6, 1e-1], "k--", label="measured = eps")], [GRID]
     for i, v in enumerate(r["volumes"]):
         ps = [p for p in v["plans"] if "plan" in p]
@@ -386,25 +387,27 @@ def tolerance(r, out):
                          label=v["volume"]))
     cost.append(call("axhline", 1.3, color="crimson", ls="--", label="target 1.3"))
     log = dict(xscale="log", xlabel="tolerance eps")
-    chart(out("tolerance"), f"--tol planner: achieved error and cost vs the sweep's cheapest setting meeting eps\n{subtitle(r)}",
+    chart("tolerance", f"--tol planner: achieved error and cost vs the sweep's cheapest setting meeting eps\n"
+          f"{subtitle(r)}",
           [(dict(log, yscale="log", ylabel="worst measured rel L2 of the plan"), err),
            (dict(log, ylabel="plan cost / sweep optimum"), cost)], legend=dict(fontsize=8))
 
 
 def main(argv):
+    global OUT
     res, _, sfx = parse_args(argv)
-    out = lambda stem: os.path.join(res, f"{stem}{sfx}.png")  # noqa: E731
+    OUT = lambda stem: os.path.join(res, f"{stem}{sfx}.png")  # noqa: E731
     for stem, draw in (("tolerance", pareto), ("peers", peers), ("scaling", scaling), ("compact", compact),
                        ("tolerance", tolerance), ("stability", stability), ("stability", taper)):
         r = load(os.path.join(res, f"{stem}{sfx}.json"))
         if r:
-            draw(r, out)
+            draw(r)
     data = {stem: d for stem, d in interp_files(res, sfx).items() if "runs" in d}
     for stem, d in data.items():
-        interp(d, lambda what: out(f"{stem}_{what}"))
+        interp(d, stem)
     if data:
-        interp_memory(list(data.values()), out)
-        grid_pole(data, out)
+        interp_memory(list(data.values()))
+        grid_pole(data)
     return 0
 
 

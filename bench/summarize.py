@@ -64,10 +64,11 @@ def table(head, rows):
 def section(title, r, what=""):
     """The title and the run's provenance: when, by which command and revision, on which machine, under what load."""
     b, m = r.get("build", {}), r.get("machine", {})
-    return [f"## {title}", "", f"Generated {r.get('generated')} by `{r.get('command')}` (revision {b.get('revision')}, {b.get('type')}, "
-            f"{r.get('mode')} mode, {fmt(r.get('wall_s', 0), 1)} s) on {m.get('cpu_model')} "
-            f"({m.get('logical_cores')} logical cores, load average {fmt(get(m, 'loadavg_start', 0))} "
-            f"at start, {fmt(get(m, 'loadavg_end', 0))} at end), OpenCL device {get(r, 'device', 'name')}; "
+    return [f"## {title}", "", f"Generated {r.get('generated')} by `{r.get('command')}` (revision "
+            f"{b.get('revision')}, {b.get('type')}, {r.get('mode')} mode, {fmt(r.get('wall_s', 0), 1)} s) on "
+            f"{m.get('cpu_model')} ({m.get('logical_cores')} logical cores, load average "
+            f"{fmt(get(m, 'loadavg_start', 0))} at start, {fmt(get(m, 'loadavg_end', 0))} at end), OpenCL device "
+            f"{get(r, 'device', 'name')}; "
             f"raw numbers in `{os.path.basename(r.get('json_out', ''))}`{what}.", ""]
 
 SFX = ""  # "_quick" for a smoke run's files
@@ -215,11 +216,11 @@ def slice_rates(c):  # GB/s and GFLOP/s of the OpenCL kernel and the C++ loop: t
             for k in ("opencl_kernel_ms", "cpp_ms")]
 
 
-FVR_COLS = [("kernel", "interp"), ("taps", "taps"), ("FFT", "fft"), ("tables", "frame/tables_ms/median", fmt),
-            ("slice", "frame/slice_ms/median", fmt), ("ifft", "frame/ifft_ms/median", fmt),
-            ("crop", "frame/crop_ms/median", fmt), ("**frame**", "frame/total_ms/median", BOLD),
-            ("frame p90", "frame/total_ms/p90", fmt), ("planes (weight_pad)", "preprocess/weight_pad_ms/median", fmt),
-            ("columns (fft3d)", "preprocess/fft3d_ms/median", fmt), ("upload", "preprocess/upload_ms/median", fmt),
+FVR_COLS = [("kernel", "interp"), ("taps", "taps"), ("FFT", "fft"),
+            *[(k, f"frame/{k}_ms/median", fmt) for k in ("tables", "slice", "ifft", "crop")],
+            ("**frame**", "frame/total_ms/median", BOLD), ("frame p90", "frame/total_ms/p90", fmt),
+            *[(h, f"preprocess/{k}_ms/median", fmt) for h, k in (("planes (weight_pad)", "weight_pad"),
+                                                                  ("columns (fft3d)", "fft3d"), ("upload", "upload"))],
             ("**prep**", "preprocess/total_ms/median", BOLD)]
 SLICE_COLS = [("kernel", "interp"), ("taps", "taps"), ("OpenCL ms", "opencl_kernel_ms/median", fmt),
               ("C++ ms", "cpp_ms/median", fmt), ("**OpenCL / C++**", "ratio_opencl_over_cpp", BOLD),
@@ -255,8 +256,8 @@ PARETO_COLS = [("configuration", lambda c: c["label"] + "".join(f" **({k})**" fo
                ("median rel L2", "rel_l2_median", F4), ("front", "front", lambda f: "**yes**" if f else "")]
 SERIES_COLS = [("series", "label"), ("fitted exponent, all N", "exponent", g3), ("cost model", "model"),
                ("model's exponent over these N", "model_exponent", g3),
-               (f"exponent N >= {LARGE_N}", "exponent_large", g3),
-               (f"model's exponent N >= {LARGE_N}", "model_exponent_large", g3),
+               *[(f"{h} N >= {LARGE_N}", f"{k}_large", g3) for h, k in (("exponent", "exponent"),
+                                                                         ("model's exponent", "model_exponent"))],
                ("log residual RMS (all N)", "log_residual_rms", lambda v: fmt(v, 2, True)),
                ("values (N: value)", lambda s: ", ".join(f"{n}: {mib(y) if s['kind'] == 'memory' else g3(y) + ' ms'}"
                                                         for n, y in zip(s["n"], s["y"])))]
@@ -271,19 +272,18 @@ DISHING_COLS = [("kernel", "interp"), ("deapodised", "deapodize", lambda d: "yes
                 ("axis-aligned: max deviation", "aligned/max_deviation", pct)]
 DEPTH_HEAD = ["M", "allowed", "slice grid", "C^M bins per side", "level-M rel L2 (worst view)",
               "level-M within-5 (worst)", "level-0 rel L2", "refusal"]
+SWEEPS = ("phi_sweep_theta90", "theta_sweep_phi45")  # the interp study's two view sweeps
 GRID_INCREMENTS = (5, 10, 15, 22.5, 30)  # the interp study's whole-sphere stacks d5..d30 (K = 2)
 GRID_COLS = [("data", "data"), ("increment", "dtheta_deg", lambda d: f"{d:g} deg"), ("nodes", "nodes"),
              ("build", "build_ms", lambda t: f"{g3(t / 1000)} s"),
-             ("φ sweep: worst-view within-5", "phi_sweep_theta90/worst_within5", pct),
-             ("θ sweep: worst-view within-5", "theta_sweep_phi45/worst_within5", pct),
+             *[(f"{a} sweep: worst-view within-5", f"{k}/worst_within5", pct) for a, k in zip("φθ", SWEEPS)],
              ("max grey RMS (both sweeps)", lambda x: g3(max(x[k]["max_grey_rms"] for k in SWEEPS))),
-             ("median grey RMS", lambda x: g3(median(x["phi_sweep_theta90"]["grey_rms"] +
-                                                     x["theta_sweep_phi45"]["grey_rms"])))]
-POLE_COLS = [("data", "data"), ("pole refinement", "pole_refine",
-                                lambda k: f"{k} ({'paper' if k == 1 else 'library default'})"),
+             ("median grey RMS", lambda x: g3(median(x[SWEEPS[0]]["grey_rms"] + x[SWEEPS[1]]["grey_rms"])))]
+POLE_COLS = [("data", "data"),
+             ("pole refinement", "pole_refine", lambda k: f"{k} ({'paper' if k == 1 else 'library default'})"),
              ("nodes", "nodes"), ("pole views: worst within-5", "pole/within5", pct),
-             ("pole: max grey RMS", "pole/grey_rms", g3), ("equator (φ sweep): worst within-5",
-                                                          "phi_sweep_theta90/worst_within5", pct),
+             ("pole: max grey RMS", "pole/grey_rms", g3),
+             ("equator (φ sweep): worst within-5", "phi_sweep_theta90/worst_within5", pct),
              ("equator: max grey RMS", "phi_sweep_theta90/max_grey_rms", g3)]
 AGREE_COLS = [("image vs plastimatch", "name"), ("rel L2", "rel_l2", fmt), ("rel L2 centre", "rel_l2_center", fmt),
               ("grey Linf", "grey_linf", fmt), ("grey RMS", "grey_rms", fmt), ("within 5", "within5", pct),
@@ -502,9 +502,6 @@ def sec_scaling(r, res):
                 "ray rel L2"], rows)
     return L + table(["N", "preprocessing peak RSS", "resident after preprocessing", "after FWVR frames",
                       "peak with stack", "MemoryPlan host_peak", "MemoryPlan host_render", "ray caster peak"], mem)
-
-
-SWEEPS = ("phi_sweep_theta90", "theta_sweep_phi45")  # the interp study's two view sweeps
 
 
 def grid_runs(interp):
