@@ -91,9 +91,9 @@ def pareto(r):
               if c.get(key)]
     handles = [Line2D([], [], marker=mk, color=col, ls="none", label=k) for k, (mk, col) in KERNELS.items()
                if any(c["interp"] == k for c in cfgs)]
-    handles += [Line2D([], [], marker="v", color="k", mfc="none", ls="none", label="ray caster trilinear"),
-                Line2D([], [], marker="h", color="k", mfc="none", ls="none", label="ray caster cubic"),
-                Line2D([], [], color="crimson", ls="--", label="Pareto front"),
+    handles += [Line2D([], [], marker=mk, color="k", mfc="none", ls="none", label=f"ray caster {k}")
+                for mk, k in (("v", "trilinear"), ("h", "cubic"))]
+    handles += [Line2D([], [], color="crimson", ls="--", label="Pareto front"),
                 Line2D([], [], ls="none", label="filled: deapodised; larger: more pad / finer step")]
     axes = dict(xscale="log", yscale="log", xlabel="median time per frame (ms)",
                 ylabel="worst relative L2 error over the views")
@@ -269,20 +269,19 @@ def compact(r):
     ct = r.get("cthead", {})
     if "int16" not in ct:
         return
-    names, s = [s["scheme"] for s in ct["int16"]], ct["int16"]
-    ticks = call("tick_params", axis="x", rotation=20)
+    s, ticks, xl = ct["int16"], call("tick_params", axis="x", rotation=20), dict(xlabel="int16 scale shared by")
+    bars = lambda k, **kw: call("bar", [x["scheme"] for x in s], [x[k] for x in s], **kw)  # noqa: E731
     chart("compact_int16", f"int16 spectrum error on the CThead {'×'.join(map(str, ct['dims']))} "
           f"({len(ct['views'])} views)\n{subtitle(r)}", [
-              (dict(yscale="log", ylabel="relative L2 error of the image", xlabel="int16 scale shared by"),
-               [call("bar", names, [x["max_rel_l2"] for x in s], label="int16 vs float32 (worst view)"),
+              (dict(xl, yscale="log", ylabel="relative L2 error of the image"),
+               [bars("max_rel_l2", label="int16 vs float32 (worst view)"),
                 call("axhline", ct["interp_es4_vs_es8_max_rel_l2"], color="tab:red", ls="--",
                      label="es4 vs es8 slice kernel"),
                 call("axhline", 1e-4, color="gray", ls=":", label="issue 6 target 1e-4"), ticks]),
-              (dict(yscale="log", ylabel="grey values (0–255 over the float32 image's range)",
-                    xlabel="int16 scale shared by"),
-               [call("bar", names, [x["max_grey_rms"] for x in s], color="tab:green", label="grey RMS (worst view)"),
-                call("bar", names, [x["max_grey_linf"] for x in s], color="none", edgecolor="black",
-                     label="grey L∞ (worst view)"), ticks])], (12, 5), dict(fontsize=8))
+              (dict(xl, yscale="log", ylabel="grey values (0–255 over the float32 image's range)"),
+               [bars("max_grey_rms", color="tab:green", label="grey RMS (worst view)"),
+                bars("max_grey_linf", color="none", edgecolor="black", label="grey L∞ (worst view)"), ticks])],
+          (12, 5), dict(fontsize=8))
 
 
 INTERP_COLOURS = {"d10": "tab:blue", "d5": "tab:orange", "d10x5": "tab:green", "d10-hemisphere": "tab:red",

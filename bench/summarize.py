@@ -187,14 +187,11 @@ def scaling_series(runs):
     return out
 
 
-def cell(x, path, form=str):
-    """An item's cell: the value at its /-separated path (or path(x)), through form (str, fmt, g3, pct, ...)."""
-    return form(path(x) if callable(path) else get(x, *path.split("/")))
-
-
 def ctable(cols, items, lead=1):
-    """A table from column specs (header, path[, form]) and one row per item; an item with an "error" keeps
-    its first `lead` cells and names the failure in the next."""
+    """A table from column specs (header, path[, form]) and one row per item: a cell is the value at the /-separated
+    path (or path(item)) through form (str, fmt, g3, pct, ...); an item with an "error" keeps its first `lead`
+    cells and names the failure in the next."""
+    cell = lambda x, path, form=str: form(path(x) if callable(path) else get(x, *path.split("/")))  # noqa: E731
     rows = []
     for x in items:
         if isinstance(x, dict) and "error" in x:
@@ -564,10 +561,12 @@ PROCESS_TOOLS = [("fwvr", "fwvr render --views (FVR)"), ("raycast", "fwvr render
                  ("plastimatch", "plastimatch drr -a N (exact Siddon)")]
 
 
-def process_rows(p):
-    f, rows = p["fwvr"], []
-    for key, name in PROCESS_TOOLS:
-        t = p[key]
+def sec_processes(p):
+    if "skipped" in p or "skipped" in p["fwvr"]:
+        return [f"Whole processes skipped: {p.get('skipped') or p['fwvr']['skipped']}; so is the image agreement "
+                "with plastimatch, which compares their images.", ""]
+    f, pl, rows = p["fwvr"], p["plastimatch"], []
+    for name, t in ((name, p[key]) for key, name in PROCESS_TOOLS):  # total time per N, one view, per extra view
         if "skipped" in t:
             rows.append([name, f"skipped: {t['skipped']}"] + [""] * (len(p["counts"]) + 3))
             continue
@@ -575,20 +574,12 @@ def process_rows(p):
         q = [t["per_extra_view_ms"] / f["per_extra_view_ms"], t["one_view_ms"] / f["one_view_ms"]]
         rows.append([name, *total, f"**{fmt(t['per_extra_view_ms'])}** (N = {t['per_view_from']})",
                      f"{fmt(q[0], 1)}x", f"{fmt(q[1])}x"])
-    return rows
-
-
-def sec_processes(p):
-    if "skipped" in p or "skipped" in p["fwvr"]:
-        return [f"Whole processes skipped: {p.get('skipped') or p['fwvr']['skipped']}; so is the image agreement "
-                "with plastimatch, which compares their images.", ""]
-    f, pl = p["fwvr"], p["plastimatch"]
     L = [f"**Whole processes, as users run them** (the CThead as one float32 .mha, "
          f"{p['image']['width']}x{p['image']['height']} at {p['image']['pixel']:g} mm, orbit {p['orbit']}; "
          f"{p['rounds']} rounds, tools in turn, medians; {p['settings']}). Per extra view = (T(N) − T(1)) / (N − 1):",
          ""]
     L += table(["tool", *[f"N = {n} (s)" for n in p["counts"]], "per extra view (ms)", "/ fwvr per extra view",
-                "one view / fwvr"], process_rows(p))
+                "one view / fwvr"], rows)
     L += [f"fwvr's own frame (its timings.json, N = {f['per_view_from']}): median {fmt(med(f.get('frame_ms')))} ms; "
           f"per extra view / frame = {fmt(f.get('per_extra_view_over_frame'))}x (issue 12 target <= 1.1x: "
           f"{verdict((f.get('per_extra_view_over_frame') or 99) <= 1.1)})."]
