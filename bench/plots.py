@@ -190,10 +190,9 @@ def stability(r):
                   f"(dishing {100 * x['dishing']:.2g} %)") for x in d["runs"]]
     calls += [call("axhline", 1.0, color="k", lw=0.8), call("axvspan", 0.6, 0.75, color="0.9", zorder=0),
               call("axvspan", -0.75, -0.6, color="0.9", zorder=0, label="edge window (0.6-0.75 R)")]
-    chart("stability_dishing", f"Dishing: uniform ball {d['n']}^3, view {d['view']}, pad {d['pad']:g}\n"
-          f"{subtitle(r)}", [(dict(xlim=(-1, 1), xlabel="position across the shadow, s / R",
-                                   ylabel="FVR projection / exact projection"), calls)], (10, 6),
-          dict(fontsize=8, loc="lower center"))
+    chart("stability_dishing", f"Dishing: uniform ball {d['n']}^3, view {d['view']}, pad {d['pad']:g}\n{subtitle(r)}",
+          [(dict(xlim=(-1, 1), xlabel="position across the shadow, s / R", ylabel="FVR projection / exact projection"),
+            calls)], (10, 6), dict(fontsize=8, loc="lower center"))
 
     d = r["depth"]
     ok, bad = [x for x in d["runs"] if x["allowed"]], [x for x in d["runs"] if not x["allowed"]]
@@ -297,9 +296,8 @@ def interp(d, stem):
     runs = d["runs"]
     for key, sel, xl, name in (("phi_sweep_theta90", [x for x in runs if x["stack"] in ("d10", "d5", "d10x5")],
                                 "φ, θ = 90°", "phi"),
-                               ("theta_sweep_phi45",
-                                [x for x in runs if x["stack"] in INTERP_COLOURS and
-                                 (x["scheme"] == "bilinear" or x["stack"] in ("d10", "d5"))],
+                               ("theta_sweep_phi45", [x for x in runs if x["stack"] in INTERP_COLOURS and
+                                                      (x["scheme"] == "bilinear" or x["stack"] in ("d10", "d5"))],
                                 "θ, φ = 45° (through both poles)", "theta")):
         sweep = lambda k: [call("plot", np.arange(len(x[key][k])) * d["step_deg"], x[key][k], label=label(x),
                                 **style(x)) for x in sel] + [call("grid", alpha=0.3)]  # noqa: E731
@@ -355,7 +353,7 @@ def interp(d, stem):
               call("set_title", title("error budget at the worst view of the φ sweep (dotted: radius · Δφ = 1 bin)"),
                    fontsize=8)]
     chart(f"{stem}_budget", "", [(dict(xlabel="radius of the difference's spectrum (slice bins)",
-                                                  ylabel="% of the difference's energy within"), calls)],
+                                       ylabel="% of the difference's energy within"), calls)],
           (7.5, 4.2), dict(fontsize=7, loc="lower right"), top=1, dpi=100)
 
 

@@ -486,17 +486,16 @@ def sec_scaling(r, res):
     rows, mem = [], []
     for n, a, b in ((n, find("spectral", n), find("raycast", n)) for n in get(r, "settings", "sizes") or []):
         spectral = ["failed"] + [""] * 9 if not a else [
-            a["levels"], a["slice_size"], mib(a["plan"]["spectrum_device"]),
-            f"{g3(a['preprocess_ms'])} ms", ms(a, "fvr"), ms(a, "fwvr_full_l0"), ms(a, "fwvr_native_lM"),
+            a["levels"], a["slice_size"], mib(a["plan"]["spectrum_device"]), f"{g3(a['preprocess_ms'])} ms",
+            *[ms(a, k) for k in ("fvr", "fwvr_full_l0", "fwvr_native_lM")],
             f"{a['stack']['nodes']} / {g3(a['stack']['build_ms'] / 1000)} s", ms(a, "interp_native"),
             ms(a, "interp_full")]
         rows.append([f"{n}^3", *spectral, f"{ms(b, 'raycast')} ({b['raycast']['views']} views)" if b else "failed",
                      g3(get(a, "fvr", "rel_l2_first_view")), g3(get(b, "raycast", "rel_l2_first_view"))])
         memory = [mib(a[k]) for k in rss] + [mib(a["plan"][k]) for k in ("host_peak", "host_render")] if a else [""] * 6
         mem.append([f"{n}^3", *memory, mib(b["peak_total_bytes"]) if b else ""])
-    L += table(["N", "M", "slice", "spectrum (plan)", "preprocess", "FVR frame", "FWVR L0 full",
-                "FWVR LM native", "stack nodes / build", "interp native", "interp full", "ray caster", "FVR rel L2",
-                "ray rel L2"], rows)
+    L += table(["N", "M", "slice", "spectrum (plan)", "preprocess", "FVR frame", "FWVR L0 full", "FWVR LM native",
+                "stack nodes / build", "interp native", "interp full", "ray caster", "FVR rel L2", "ray rel L2"], rows)
     return L + table(["N", "preprocessing peak RSS", "resident after preprocessing", "after FWVR frames",
                       "peak with stack", "MemoryPlan host_peak", "MemoryPlan host_render", "ray caster peak"], mem)
 
