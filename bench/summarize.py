@@ -450,8 +450,7 @@ def sec_interp(runs_by_file, res):
 
 
 def sec_pareto(r, res):
-    cfgs = pareto_of(r)
-    front = pareto_front(cfgs)
+    cfgs, front = pareto_of(r), pareto_front(pareto_of(r))
     L = section("Accuracy-speed Pareto chart (issue 5)", r, ", chart `pareto.png` by `bench/plots.py`")
     L += ["Gaussian blobs 64^3 against their exact projections: the tolerance study's sweep on that phantom.", ""]
     L += image(res, "pareto", "Pareto chart: median ms per frame vs worst rel L2")
@@ -538,7 +537,7 @@ def sec_stability(r, res):
                             [x["levels"], "**no**", "", "", "", "", "", f"exit {x['refusal_kind']}: {x['refusal']}"]
                             for x in de.get("runs", [])])
     ta, head = r.get("taper", {}), ["θ=0 rel L2 vs voxel sum", "vs sum + N/2·s_z·(V_first + V_last)"]
-    L += [f"### Truncation: the CThead cut by its box, `--taper N` (es4, pad 0.2)", ""]
+    L += ["### Truncation: the CThead cut by its box, `--taper N` (es4, pad 0.2)", ""]
     L += image(res, "stability_taper", "undershoot and axis-view error against the taper width")
     L += table(["taper"] + [f"min/peak in shadow θ={v[0]:g} φ={v[1]:g}" for v in ta.get("views", [])] + head, [
         [x["taper_planes"], *map(g3, x["min_over_peak"] + [x["rel_l2_axis_exact"], x["rel_l2_axis_tapered_sum"]])]
