@@ -376,11 +376,10 @@ def tolerance(r):
     err, cost = [GRID, call("plot", [1e-6, 1e-1], [1e-6, 1e-1], "k--", label="measured = eps")], [GRID]
     for i, v in enumerate(r["volumes"]):
         ps = [p for p in v["plans"] if "plan" in p]
-        col = f"C{i}"
-        err.append(call("plot", [p["tolerance"] for p in ps], [p["plan"]["error"] for p in ps], "o-", color=col,
+        err.append(call("plot", [p["tolerance"] for p in ps], [p["plan"]["error"] for p in ps], "o-", color=f"C{i}",
                         label=v["volume"]))
         ps = [p for p in ps if "cost_ratio" in p]
-        cost.append(call("plot", [p["tolerance"] for p in ps], [p["cost_ratio"] for p in ps], "o-", color=col,
+        cost.append(call("plot", [p["tolerance"] for p in ps], [p["cost_ratio"] for p in ps], "o-", color=f"C{i}",
                          label=v["volume"]))
     cost.append(call("axhline", 1.3, color="crimson", ls="--", label="target 1.3"))
     log = dict(xscale="log", xlabel="tolerance eps")
