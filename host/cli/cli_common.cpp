@@ -126,6 +126,18 @@ void apply_geometry_flags(const VolumeOptions& o, Volume& header) {
   header.origin = o.origin.empty() ? Vec3{-c[0], -c[1], -c[2]} : parse_vec3(o.origin, "--origin");
 }
 
+bool is_npy(const std::string& spec) { return std::filesystem::path(spec).extension() == ".npy"; }
+
+// --spacing SX,SY,SZ: three positive finite numbers (Error(Usage)).
+std::array<double, 3> spacing_flag(const std::string& text) {
+  auto p = split(text, ',');
+  if (p.size() != 3) fail(ErrorKind::Usage, "--spacing '" + text + "': expected SX,SY,SZ");
+  std::array<double, 3> s{};
+  for (int a = 0; a < 3; ++a) s[std::size_t(a)] = parse_number(p[std::size_t(a)], "--spacing");
+  validation::check_spacing(s, "--spacing '" + text + "'", ErrorKind::Usage);
+  return s;
+}
+
 RawOptions raw_options(const VolumeOptions& o) {
   RawOptions raw;
   raw.series = o.series;
@@ -142,16 +154,8 @@ RawOptions raw_options(const VolumeOptions& o) {
     raw.dims = d;
   }
   if (!o.type.empty()) raw.type = o.type;
-  // .npy takes --spacing too (applied after the read, like --origin / --direction).
-  const bool npy = std::filesystem::path(o.spec).extension() == ".npy";
-  if (!o.spacing.empty() && !npy) {
-    auto p = split(o.spacing, ',');
-    if (p.size() != 3) fail(ErrorKind::Usage, "--spacing '" + o.spacing + "': expected SX,SY,SZ");
-    std::array<double, 3> s{};
-    for (int a = 0; a < 3; ++a) s[a] = parse_number(p[a], "--spacing");
-    validation::check_spacing(s, "--spacing '" + o.spacing + "'", ErrorKind::Usage);
-    raw.spacing = s;
-  }
+  // .npy takes --spacing too, applied after the read (probe_volume), like --origin / --direction.
+  if (!o.spacing.empty() && !is_npy(o.spec)) raw.spacing = spacing_flag(o.spacing);
   raw.big_endian = o.endian == "big";
   return raw;
 }
@@ -169,12 +173,7 @@ Volume probe_volume(const VolumeOptions& o) {
   const RawOptions raw = raw_options(o);
   header = read_volume_header(o.spec, raw);
   if (raw.spacing) header.spacing = *raw.spacing;
-  if (!o.spacing.empty() && std::filesystem::path(o.spec).extension() == ".npy") {
-    auto p = split(o.spacing, ',');
-    if (p.size() != 3) fail(ErrorKind::Usage, "--spacing '" + o.spacing + "': expected SX,SY,SZ");
-    for (int a = 0; a < 3; ++a) header.spacing[std::size_t(a)] = parse_number(p[std::size_t(a)], "--spacing");
-    validation::check_spacing(header.spacing, "--spacing '" + o.spacing + "'", ErrorKind::Usage);
-  }
+  if (!o.spacing.empty() && is_npy(o.spec)) header.spacing = spacing_flag(o.spacing);
   apply_geometry_flags(o, header);
   validation::check_spacing(header.spacing, o.spec + ": header spacing", ErrorKind::Data);
   validation::check_default_image(header.dims, header.spacing, o.spec + ": header spacing", ErrorKind::Data);
