@@ -30,19 +30,6 @@ Mat3 unit_columns(const std::array<std::array<double, 3>, 3>& columns, std::arra
   return d;
 }
 
-Mat3 checked_direction(const Mat3& m, const std::string& path, const std::string& what) {
-  std::array<std::array<double, 3>, 3> cols{};
-  for (int c = 0; c < 3; ++c)
-    for (int r = 0; r < 3; ++r) cols[std::size_t(c)][std::size_t(r)] = m[std::size_t(3 * r + c)];
-  std::array<double, 3> len{};
-  const Mat3 d = unit_columns(cols, len, path, what);
-  for (int c = 0; c < 3; ++c)
-    if (std::fabs(len[std::size_t(c)] - 1) > 1e-4)
-      data_error(path, what + ": column " + std::to_string(c) + " has length " + std::to_string(len[std::size_t(c)]) +
-                           " (must be a unit vector)");
-  return d;
-}
-
 void flip_world_axes(std::array<double, 3>& origin, Mat3& direction, bool flip_x, bool flip_y, bool flip_z) {
   const bool flip[3] = {flip_x, flip_y, flip_z};
   for (int r = 0; r < 3; ++r) {

@@ -1,6 +1,6 @@
 #pragma once
-// Shared by the readers that carry an index-to-world transform (NRRD, MetaImage, DICOM, the
-// CLI's --direction): unit columns, the orthogonality check, LPS conversion.
+// Shared by the readers that carry an index-to-world transform (NRRD, MetaImage, DICOM): unit
+// columns, the orthogonality check, LPS conversion.
 #include <array>
 #include <string>
 
@@ -13,8 +13,6 @@ namespace fwvr::io {
 // orthogonal within 1e-4 (a sheared grid: its slices are not central slices of one spectrum).
 Mat3 unit_columns(const std::array<std::array<double, 3>, 3>& columns, std::array<double, 3>& lengths,
                   const std::string& path, const std::string& what);
-// A direction matrix given row-major (the --direction flag): the same checks.
-Mat3 checked_direction(const Mat3& m, const std::string& path, const std::string& what);
 // Multiplies world x, y and/or z by -1 (e.g. RAS → LPS: x and y).
 void flip_world_axes(std::array<double, 3>& origin, Mat3& direction, bool flip_x, bool flip_y, bool flip_z = false);
 // Origin that puts the volume's centre at the world origin (a transform without an origin).

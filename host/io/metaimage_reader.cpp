@@ -75,8 +75,7 @@ void parse_meta_transform(const std::string& path, HeaderInfo& info, const Get& 
     for (std::size_t c = 0; c < 3; ++c)
       for (std::size_t r = 0; r < 3; ++r) cols[c][r] = t[3 * c + r];
     std::array<double, 3> len{};
-    info.direction = io::checked_direction(io::unit_columns(cols, len, path, "field 'TransformMatrix'"), path,
-                                           "field 'TransformMatrix'");
+    info.direction = io::unit_columns(cols, len, path, "field 'TransformMatrix'");
   }
   if (o) {
     const auto t = parse_numbers(path, "Offset", *o, 3);
