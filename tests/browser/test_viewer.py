@@ -71,6 +71,20 @@ def ws_frame(payload, opcode=1, masked=True):
     return head + key + bytes(b ^ key[i % 4] for i, b in enumerate(payload))
 
 
+def split_frame(buf):
+    """(opcode, payload, rest) of the first whole unmasked server frame in buf, or None if incomplete."""
+    if len(buf) < 2:
+        return None
+    op, n, at = buf[0] & 15, buf[1] & 127, 2
+    if n == 126:
+        n, at = int.from_bytes(buf[2:4], "big"), 4
+    elif n == 127:
+        n, at = int.from_bytes(buf[2:10], "big"), 10
+    if len(buf) < at + n:
+        return None
+    return op, buf[at:at + n], buf[at + n:]
+
+
 def close_code(s):
     """Reads server frames until a close frame (returns its code) or EOF (None)."""
     buf = b""
@@ -80,17 +94,10 @@ def close_code(s):
             if not chunk:
                 return None
             buf += chunk
-            while len(buf) >= 2:
-                op, n, at = buf[0] & 15, buf[1] & 127, 2
-                if n == 126:
-                    n, at = int.from_bytes(buf[2:4], "big"), 4
-                elif n == 127:
-                    n, at = int.from_bytes(buf[2:10], "big"), 10
-                if len(buf) < at + n:
-                    break
+            while (frame := split_frame(buf)) is not None:
+                op, body, buf = frame
                 if op == 8:
-                    return int.from_bytes(buf[at:at + 2], "big") if n >= 2 else 0
-                buf = buf[at + n:]
+                    return int.from_bytes(body[:2], "big") if len(body) >= 2 else 0
     except (ConnectionResetError, socket.timeout):
         return None
 
@@ -102,15 +109,8 @@ def read_frames(s, until):
         chunk = s.recv(1 << 20)
         assert chunk, "connection closed after %s" % out
         buf += chunk
-        while len(buf) >= 2:
-            op, n, at = buf[0] & 15, buf[1] & 127, 2
-            if n == 126:
-                n, at = int.from_bytes(buf[2:4], "big"), 4
-            elif n == 127:
-                n, at = int.from_bytes(buf[2:10], "big"), 10
-            if len(buf) < at + n:
-                break
-            body, buf = buf[at:at + n], buf[at + n:]
+        while (frame := split_frame(buf)) is not None:
+            op, body, buf = frame
             if op == 2:
                 out.append((int.from_bytes(body[4:8], "little"), body[8], body[9]))
                 if until(out[-1]):
