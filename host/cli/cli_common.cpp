@@ -405,14 +405,8 @@ FwvrSession::FwvrSession(const VolumeOptions& volume, const RenderSettings& sett
 
 AccuracyPlan plan_accuracy_for(const Volume& volume, SpectrumOptions& options, const ImageGeometry& image,
                                const DeviceInfo& device, bool tolerance_given) {
-  AccuracyPlan plan = plan_accuracy(volume, options, image, device);
-  if (!plan.problem.empty() && !tolerance_given && !options.plan_interp && options.plan_pad) {
-    // A kernel chosen by hand that cannot reach the default tolerance keeps the default
-    // padding: the user asked for that kernel, not for an accuracy.
-    SpectrumOptions fixed = options;
-    fixed.plan_pad = false;
-    plan = plan_accuracy(volume, fixed, image, device);
-  }
+  const AccuracyPlan plan = tolerance_given ? plan_accuracy(volume, options, image, device)
+                                            : plan_accuracy_default_tolerance(volume, options, image, device);
   if (!plan.problem.empty()) fail(plan.problem_kind, volume.source + ": " + in_cli_terms(plan.problem));
   options = plan.options;
   return plan;

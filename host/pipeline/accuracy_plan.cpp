@@ -262,6 +262,17 @@ AccuracyPlan plan_accuracy(const Volume& volume, const SpectrumOptions& options,
   return plan;
 }
 
+AccuracyPlan plan_accuracy_default_tolerance(const Volume& volume, const SpectrumOptions& options,
+                                             const ImageGeometry& image, const DeviceInfo& device) {
+  AccuracyPlan plan = plan_accuracy(volume, options, image, device);
+  if (!plan.problem.empty() && !options.plan_interp && options.plan_pad) {
+    SpectrumOptions fixed = options;
+    fixed.plan_pad = false;
+    plan = plan_accuracy(volume, fixed, image, device);
+  }
+  return plan;
+}
+
 SpectrumOptions resolve_spectrum_options(const Volume& volume, const SpectrumOptions& options,
                                          const DeviceInfo& device) {
   if (!options.plan_interp && !options.plan_pad) return options;

@@ -60,6 +60,13 @@ struct FWVR_API AccuracyPlan {
 FWVR_API AccuracyPlan plan_accuracy(const Volume& volume, const SpectrumOptions& options, const ImageGeometry& image,
                                     const DeviceInfo& device);
 
+// plan_accuracy for a caller whose tolerance is its default rather than asked for (the CLI
+// without --tol, Python without tol=): a kernel fixed by hand (plan_interp false, plan_pad true)
+// whose plan cannot reach that tolerance keeps the default padding instead of failing; the
+// caller asked for that kernel, not for an accuracy. Otherwise the same as plan_accuracy.
+FWVR_API AccuracyPlan plan_accuracy_default_tolerance(const Volume& volume, const SpectrumOptions& options,
+                                                      const ImageGeometry& image, const DeviceInfo& device);
+
 // plan_accuracy's options when options ask for planning (throws Error with the plan's
 // problem when the tolerance cannot be met), else options unchanged: what the renderers'
 // constructors use.

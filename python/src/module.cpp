@@ -139,12 +139,8 @@ SpectrumOptions planned_options(const Volume& volume, const PlanArgs& a, const D
   s.precision = parse_precision(a.precision);
   s.crop = a.crop;
   s.taper_planes = a.taper;
-  AccuracyPlan p = plan_accuracy(volume, s, ImageGeometry{}, device);
-  if (!p.problem.empty() && !a.tol && !s.plan_interp && s.plan_pad) {
-    // A kernel chosen by hand that cannot reach the default tolerance keeps the default padding.
-    s.plan_pad = false;
-    p = plan_accuracy(volume, s, ImageGeometry{}, device);
-  }
+  const AccuracyPlan p = a.tol ? plan_accuracy(volume, s, ImageGeometry{}, device)
+                               : plan_accuracy_default_tolerance(volume, s, ImageGeometry{}, device);
   if (!p.problem.empty()) fail(p.problem_kind, volume.source + ": " + p.problem);
   plan["tolerance"] = p.tolerance;
   plan["planned_interp"] = p.planned_interp;
