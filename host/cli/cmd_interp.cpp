@@ -364,6 +364,7 @@ void add_precompute_command(CLI::App& root, Action& run) {
   cmd->add_option("-o,--output", c->output, "stack file (.fwvs)")->required();
   add_stack_options(*cmd, c->interp, false);
   c->settings.add_wavelet(*cmd);
+  c->settings.views_hint = kInteractiveViews;  // the stack family plans alike (fwvr/accuracy.hpp)
   c->settings.add_common(*cmd);
   cmd->add_flag("--json", c->json, "print the stack's size and build time as JSON");
   cmd->callback([&run, c] { run = [c] { return run_precompute(*c); }; });
@@ -385,6 +386,7 @@ void add_orbit_command(CLI::App& root, Action& run) {
   cmd->add_option("--phi-step", c->phi_step, "default path: φ step per frame")->capture_default_str();
   c->settings.add_wavelet(*cmd);
   cmd->add_flag("--native", c->settings.native, "frames at their level's own resolution");
+  c->settings.views_hint = kInteractiveViews;  // the stack family plans alike (fwvr/accuracy.hpp)
   c->settings.add_common(*cmd);
   cmd->add_flag("--json", c->json, "print the report as JSON too");
   cmd->callback([&run, c] { run = [c] { return run_orbit(*c); }; });

@@ -28,6 +28,7 @@ struct RenderCommand {
   InterpSettings interp;  // --method interp
   ViewFlags view;         // --theta/--phi or --view, --isocenter
   std::string views_file;
+  std::optional<double> plan_views;  // --plan-views N: the plan's views instead of the count rendered
   std::string output;
   bool json = false;
 };
@@ -126,6 +127,8 @@ nlohmann::json merge_ranks(nlohmann::json report, const std::vector<std::string>
 
 int run_render(const RenderCommand& command) {
   RenderCommand c = command;
+  if (c.plan_views && !(*c.plan_views >= 1))
+    fail(ErrorKind::Usage, "--plan-views " + validation::number(*c.plan_views) + ": must be >= 1");
   const bool many = !c.views_file.empty();
   const bool wavelet = c.settings.method == "fwvr";
   const bool raycast = c.settings.method == "raycast";
@@ -169,7 +172,9 @@ int run_render(const RenderCommand& command) {
   Device& device = *device_holder;
   LoadedVolume& loaded = *loaded_holder;
   RenderSettings settings = c.settings;
-  settings.views_hint = double(views.size());
+  // A stack loads only into the spectrum it was built with: --method interp plans as precompute does.
+  settings.views_hint =
+      c.plan_views.value_or(c.settings.method == "interp" ? kInteractiveViews : double(views.size()));
   SpectrumOptions spectrum_options = settings.spectrum();
   FftBackend fft = parse_fft_backend(c.settings.fft);
   WaveletOptions wavelet_options = c.settings.wavelet_options();
@@ -184,7 +189,7 @@ int run_render(const RenderCommand& command) {
       fail(ErrorKind::Usage,
            "--method interp: the view stack is rendered about the volume's centre; "
            "--isocenter needs --method fvr or fwvr");
-    return run_interp_render(c.settings, c.interp, loaded, device, views, paths, c.json,
+    return run_interp_render(settings, c.interp, loaded, device, views, paths, c.json,
                              many ? (std::filesystem::path(c.output) / "timings.json").string() : std::string(),
                              outputs);
   }
@@ -317,6 +322,9 @@ void add_render_command(CLI::App& root, Action& run) {
   c->view.add(*cmd);
   cmd->add_option("--views", c->views_file,
                   "file of 'θ φ' lines (degrees): writes OUT/view_NNNN.npy and OUT/timings.json");
+  cmd->add_option("--plan-views", c->plan_views,
+                  "plan the spectrum (--tol) as for N views, e.g. 100 to match fwvr view, serve or a stack "
+                  "(default: the views rendered; 100 with --method interp)");
   cmd->add_option("-o,--output", c->output, "output image (.npy .pfm .png) or, with --views, a directory")->required();
   cmd->add_flag("--json", c->json, "print settings, device and per-stage timings as one JSON object");
   cmd->callback([&run, c] { run = [c] { return run_render(*c); }; });

@@ -106,6 +106,7 @@ void add_serve_command(CLI::App& root, Action& run) {
       ->capture_default_str();
   cmd->add_option("--max-image", c->max_image_side, "refuse requests for images larger than this per side")
       ->capture_default_str();
+  c->settings.views_hint = kInteractiveViews;  // the stack family plans alike (fwvr/accuracy.hpp)
   c->settings.add_common(*cmd);
   c->settings.add_spectrum(*cmd);
   c->settings.add_wavelet(*cmd);

@@ -53,6 +53,15 @@ struct FWVR_API AccuracyPlan {
   ErrorKind problem_kind = ErrorKind::Other;
 };
 
+// SpectrumOptions::expected_views for interactive work and view stacks (the CLI's view,
+// serve, precompute, orbit and --method interp; Python's Progressive): a session turning a
+// volume asks for hundreds of views and a stack renders hundreds of nodes, so the frame, not
+// the one-off preprocessing, should set the plan (CThead at 1e-3: es4 with more padding, slice
+// 11 ms, instead of es8 with little, 30 ms, as planned for one view). One value for the whole
+// family, because a stack only loads into a renderer with the spectrum settings it was built
+// with: precompute and view must plan alike.
+inline constexpr double kInteractiveViews = 100;
+
 // The plan for `volume` (its voxels are read once for the mass profile) rendered at
 // `image` (width 0: the default geometry) on `device`. options.tolerance must be in (0, 1)
 // (else Error(Usage)). Without plan_interp/plan_pad the given setting is kept and only its

@@ -6,6 +6,7 @@
 #include <mutex>
 
 #include "common.hpp"
+#include "fwvr/accuracy.hpp"
 #include "fwvr/error.hpp"
 #include "fwvr/fwvr.hpp"
 #include "fwvr/interp.hpp"
@@ -67,7 +68,9 @@ void bind_progressive(nb::module_& m) {
             if (levels < 0 || levels > 8) fail(ErrorKind::Usage, "levels " + std::to_string(levels) + ": must be 0..8");
             auto dev = device_or_default(device);
             nb::dict plan;
-            const SpectrumOptions options = planned_options(v.volume, PlanArgs{tol, interp, pad}, dev->info(), plan);
+            // Planned as the CLI's precompute and view plan, so their stacks load here and back.
+            const SpectrumOptions options =
+                planned_options(v.volume, PlanArgs{tol, interp, pad, kInteractiveViews}, dev->info(), plan);
             const FftBackend backend = parse_fft_backend(fft);
             std::unique_ptr<FwvrRenderer> r;
             {

@@ -115,7 +115,8 @@ def test_progressive_levels_reach_the_fvr_image(shepp32):
     assert p.levels == 2
     levels = list(p.refine(60, 20))
     assert [k for k, _ in levels] == [2, 1, 0]
-    exact = fwvr.Renderer(shepp32).render(60, 20)
+    # views=100: the spectrum planned as a Progressive plans it (fwvr::kInteractiveViews).
+    exact = fwvr.Renderer(shepp32, views=100).render(60, 20)
     errors = [rel_l2(img, exact) for _, img in levels]
     # Level 0 is the FVR image (measured 1.6e-7: float rounding of another slice grid size).
     assert errors[-1] <= 1e-5 and errors[0] > errors[1] > errors[-1]

@@ -211,7 +211,9 @@ def run_browser(drv):
 
     with tempfile.TemporaryDirectory() as tmp:
         ref_path = os.path.join(tmp, "ref.npy")
-        subprocess.run([CLI, "render", VOLUME, *SETTINGS, "--method", "fwvr", "--level", "0", "--theta", repr(theta),
+        # --plan-views 100: the spectrum planned as fwvr view plans it (fwvr::kInteractiveViews).
+        subprocess.run([CLI, "render", VOLUME, *SETTINGS, "--plan-views", "100", "--method", "fwvr", "--level", "0",
+                        "--theta", repr(theta),
                         "--phi", repr(phi), "-o", ref_path], check=True, stdout=subprocess.DEVNULL)
         ref = np.load(ref_path).astype(np.float64)
     img = np.array(drv.execute_script("return Array.from(window.fwvr.S.img.data)")).reshape(ref.shape)
@@ -249,7 +251,9 @@ def run_browser(drv):
     assert pixel < drv.execute_script("return window.fwvr.S.hello.pixel")
     with tempfile.TemporaryDirectory() as tmp:
         zpath = os.path.join(tmp, "zoom.npy")
-        subprocess.run([CLI, "render", VOLUME, *SETTINGS, "--method", "fwvr", "--level", "0", "--theta", repr(theta),
+        # --plan-views 100: the spectrum planned as fwvr view plans it (fwvr::kInteractiveViews).
+        subprocess.run([CLI, "render", VOLUME, *SETTINGS, "--plan-views", "100", "--method", "fwvr", "--level", "0",
+                        "--theta", repr(theta),
                         "--phi", repr(phi), "--pixel", repr(pixel), "--size", "%dx%d" % (ref.shape[1], ref.shape[0]),
                         "-o", zpath], check=True, stdout=subprocess.DEVNULL)
         zref = np.load(zpath).astype(np.float64)
