@@ -126,8 +126,9 @@ json process_part(Context& ctx, const Volume& vol, const std::string& work) {
   json r = {{"volume", vol.source}, {"image", g}, {"counts", counts}, {"rounds", rounds}};
   r["orbit"] = "theta 90, phi 360 k / N";
   r["settings"] =
-      "fwvr defaults (FVR: es4, pad 0.2, deapodised; ray caster: trilinear, step half the smallest "
-      "spacing); plastimatch -A cpu -i exact -P none, near-parallel (SAD 100 m)";
+      "fwvr defaults (FVR: kernel and padding planned for --tol 1e-3 and the N views of the run, see "
+      "fwvr_plans; ray caster: trilinear, step half the smallest spacing); plastimatch -A cpu -i exact -P none, "
+      "near-parallel (SAD 100 m)";
   std::vector<std::string> tools = {"fwvr", "raycast", "plastimatch"};
   if (!has_plastimatch()) tools.pop_back(), r["plastimatch"] = {{"skipped", kNoPlastimatch}};
   std::map<std::string, std::map<int, std::vector<double>>> ms;
@@ -155,8 +156,14 @@ json process_part(Context& ctx, const Volume& vol, const std::string& work) {
           images[tool].push_back(pl ? read_plastimatch(out + name) : read_npy_image(out + name));
         }
         std::ifstream timings(out + "/timings.json");
-        if (tool == "fwvr" && n == counts.back() && timings)
-          for (const json& f : json::parse(timings).value("frames", json::array()))
+        if (tool != "fwvr" || !timings) continue;
+        const json written = json::parse(timings);
+        if (written.contains("accuracy_plan")) {  // what the planner chose for N views
+          const json& a = written["accuracy_plan"];
+          r["fwvr_plans"][std::to_string(n)] = {{"interp", a["interp"]}, {"pad_axes", a["pad_axes"]}};
+        }
+        if (n == counts.back())
+          for (const json& f : written.value("frames", json::array()))
             if (f.contains("total_ms")) frames.push_back(f["total_ms"]);
       }
   fs::remove_all(out);

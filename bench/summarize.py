@@ -578,6 +578,10 @@ def sec_processes(p):
          ""]
     L += table(["tool", *[f"N = {n} (s)" for n in p["counts"]], "per extra view (ms)", "/ fwvr per extra view",
                 "one view / fwvr"], rows)
+    if p.get("fwvr_plans"):  # the --tol plan weighs preprocessing against the frame over N views
+        L += ["fwvr's plan per N: " + "; ".join(
+            f"N = {n}: {v['interp']}, pad {'/'.join(f'{x:g}' for x in v['pad_axes'])}"
+            for n, v in sorted(p["fwvr_plans"].items(), key=lambda kv: int(kv[0]))) + ".", ""]
     L += [f"fwvr's own frame (its timings.json, N = {f['per_view_from']}): median {fmt(med(f.get('frame_ms')))} ms; "
           f"per extra view / frame = {fmt(f.get('per_extra_view_over_frame'))}x (issue 12 target <= 1.1x: "
           f"{verdict((f.get('per_extra_view_over_frame') or 99) <= 1.1)})."]
@@ -593,7 +597,7 @@ def sec_processes(p):
     L += [f"Image agreement with plastimatch on the orbit of N = {a['views']} (its last round's images; worst view; "
           "plastimatch x 10 for cm → mm; centre = the middle half; scale = least-squares image / plastimatch). "
           "Near-parallel cone beam (SAD 100 m), Siddon boxes vs the band-limited interpolant:", ""]
-    names = (("fwvr render (FVR default: es4, pad 0.2)", "fvr_vs_plastimatch"),
+    names = ((f"fwvr render (FVR default, planned for N = {a['views']})", "fvr_vs_plastimatch"),
              ("FVR es8, pad 1.0 (in process)", "es8_vs_plastimatch"),
              ("fwvr render --method raycast (defaults)", "raycast_vs_plastimatch"))
     return L + ctable(AGREE_COLS, [dict(a[k], name=n) for n, k in names])

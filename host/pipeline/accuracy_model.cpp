@@ -96,12 +96,17 @@ double TransformTable::operator()(double xi) const {
 
 const TransformTable& transform_table(const InterpKernel& kernel) {
   static std::mutex mutex;
-  static std::map<std::pair<int, double>, TransformTable> tables;
+  static std::map<std::pair<int, double>, TransformTable> tables;  // node-based: references stay valid
+  const auto key = std::make_pair(int(kernel.interp), kernel.beta);
+  {
+    std::lock_guard lock(mutex);
+    if (auto it = tables.find(key); it != tables.end()) return it->second;
+  }
+  // Built outside the lock, so the planner's cases make their tables in parallel; a table
+  // two threads built at once is deterministic, and the first one stored is kept.
+  TransformTable made(kernel);
   std::lock_guard lock(mutex);
-  auto key = std::make_pair(int(kernel.interp), kernel.beta);
-  auto it = tables.find(key);
-  if (it == tables.end()) it = tables.emplace(key, TransformTable(kernel)).first;
-  return it->second;
+  return tables.emplace(key, std::move(made)).first->second;
 }
 
 AxisError axis_error(const InterpKernel& kernel, const std::vector<double>& mass, std::size_t n, std::size_t p,

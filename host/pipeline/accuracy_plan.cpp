@@ -133,17 +133,20 @@ AccuracyPlan plan_accuracy(const Volume& volume, const SpectrumOptions& options,
       for (double b : kBetaPerWidth) betas.push_back(std::round(b * interp_width(k) * 1000) / 1000);
     else
       betas.push_back(es ? (options.es_beta > 0 ? options.es_beta : detail::es_beta_for(interp_width(k), 1.0)) : 0.0);
-    for (double beta : betas) {
-      KernelCase c{k, beta, {}};
-      const detail::InterpKernel kernel = detail::make_interp_kernel(k, 1.0, beta);
-      for (std::size_t pi = 0; pi < npad; ++pi) {
-        std::array<detail::AxisError, 3> e{};
-        for (int a = 0; a < 3; ++a)
-          e[a] = detail::axis_error(kernel, mass[a], given.box[a], padded_of[pi][a], options.deapodize,
-                                    options.prefilter);
-        c.axis.push_back(e);
-      }
-      cases.push_back(std::move(c));
+    for (double beta : betas) cases.push_back({k, beta, {}});
+  }
+  // Each case's axis errors (its kernel transform's table first: most of a planned process's
+  // planning time, one table per case) are independent: the cases run in parallel, in place.
+#pragma omp parallel for schedule(dynamic)
+  for (std::size_t ci = 0; ci < cases.size(); ++ci) {
+    KernelCase& c = cases[ci];
+    const detail::InterpKernel kernel = detail::make_interp_kernel(c.interp, 1.0, c.beta);
+    for (std::size_t pi = 0; pi < npad; ++pi) {
+      std::array<detail::AxisError, 3> e{};
+      for (int a = 0; a < 3; ++a)
+        e[a] = detail::axis_error(kernel, mass[a], given.box[a], padded_of[pi][a], options.deapodize,
+                                  options.prefilter);
+      c.axis.push_back(e);
     }
   }
   for (std::size_t ci = 0; ci < cases.size(); ++ci) {
