@@ -336,6 +336,14 @@ void RenderSettings::add_wavelet(CLI::App& app) {
                "reconstruct level by level (eq. 12) instead of the non-pyramidal combined filters");
 }
 
+void RenderSettings::add_session(CLI::App& app) {
+  views_hint = kInteractiveViews;  // the stack family plans alike (fwvr/accuracy.hpp)
+  add_common(app);
+  add_spectrum(app);
+  add_wavelet(app);
+  app.add_flag("--no-deapod", no_deapodize, "no deapodisation");
+}
+
 WaveletOptions RenderSettings::wavelet_options() const {
   if (levels < 0 || levels > 8) fail(ErrorKind::Usage, "--levels " + std::to_string(levels) + ": must be 1..8");
   return {wavelet, levels, pyramidal};

@@ -113,6 +113,9 @@ struct RenderSettings {
   SpectrumOptions spectrum() const;
   WaveletOptions wavelet_options() const;
   void add_wavelet(CLI::App& app);  // --wavelet, --levels, --pyramidal
+  // fwvr view and serve, one FWVR session answering many views: add_common, add_spectrum,
+  // add_wavelet and --no-deapod, planned for kInteractiveViews as the stack family is.
+  void add_session(CLI::App& app);
   ImageGeometry geometry(const ImageGeometry& fallback) const;
 };
 

@@ -106,11 +106,7 @@ void add_serve_command(CLI::App& root, Action& run) {
       ->capture_default_str();
   cmd->add_option("--max-image", c->max_image_side, "refuse requests for images larger than this per side")
       ->capture_default_str();
-  c->settings.views_hint = kInteractiveViews;  // the stack family plans alike (fwvr/accuracy.hpp)
-  c->settings.add_common(*cmd);
-  c->settings.add_spectrum(*cmd);
-  c->settings.add_wavelet(*cmd);
-  cmd->add_flag("--no-deapod", c->settings.no_deapodize, "no deapodisation");
+  c->settings.add_session(*cmd);
   cmd->callback([&run, c] { run = [c] { return run_serve(*c); }; });
 }
 

@@ -112,11 +112,7 @@ void add_view_command(CLI::App& root, Action& run) {
   cmd->add_option("--max-clients", c->max_clients, "connections served at once")->capture_default_str();
   cmd->add_option("--latency", c->latency_ms, "link model: ms each frame waits before it is sent (one in flight)")
       ->capture_default_str();
-  c->settings.views_hint = kInteractiveViews;  // the stack family plans alike (fwvr/accuracy.hpp)
-  c->settings.add_common(*cmd);
-  c->settings.add_spectrum(*cmd);
-  c->settings.add_wavelet(*cmd);
-  cmd->add_flag("--no-deapod", c->settings.no_deapodize, "no deapodisation");
+  c->settings.add_session(*cmd);
   cmd->callback([&run, c] { run = [c] { return run_view(*c); }; });
 }
 

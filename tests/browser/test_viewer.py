@@ -188,6 +188,15 @@ def main():
     print("browser test passed in %.1f s" % (time.time() - t0))
 
 
+def reference_render(theta, phi, path, *extra):
+    """`fwvr render` of level 0 at (theta, phi) with the viewer's settings, as float64. --plan-views 100:
+    the spectrum planned as fwvr view plans it (fwvr::kInteractiveViews)."""
+    subprocess.run([CLI, "render", VOLUME, *SETTINGS, "--plan-views", "100", "--method", "fwvr", "--level", "0",
+                    "--theta", repr(theta), "--phi", repr(phi), *extra, "-o", path],
+                   check=True, stdout=subprocess.DEVNULL)
+    return np.load(path).astype(np.float64)
+
+
 def run_browser(drv):
     M = wait_for(drv, "window.fwvr.S.hello && window.fwvr.S.hello.levels")
     wait_for(drv, "window.fwvr.log.some(f => f.kind === 1 && f.level === 0)")  # the first view, refined
@@ -211,11 +220,7 @@ def run_browser(drv):
 
     with tempfile.TemporaryDirectory() as tmp:
         ref_path = os.path.join(tmp, "ref.npy")
-        # --plan-views 100: the spectrum planned as fwvr view plans it (fwvr::kInteractiveViews).
-        subprocess.run([CLI, "render", VOLUME, *SETTINGS, "--plan-views", "100", "--method", "fwvr", "--level", "0",
-                        "--theta", repr(theta),
-                        "--phi", repr(phi), "-o", ref_path], check=True, stdout=subprocess.DEVNULL)
-        ref = np.load(ref_path).astype(np.float64)
+        ref = reference_render(theta, phi, ref_path)
     img = np.array(drv.execute_script("return Array.from(window.fwvr.S.img.data)")).reshape(ref.shape)
     peak = np.abs(ref).max()
     print("level 0 float image vs fwvr render: max |diff| / peak = %.2e" % (np.abs(img - ref).max() / peak))
@@ -251,12 +256,8 @@ def run_browser(drv):
     assert pixel < drv.execute_script("return window.fwvr.S.hello.pixel")
     with tempfile.TemporaryDirectory() as tmp:
         zpath = os.path.join(tmp, "zoom.npy")
-        # --plan-views 100: the spectrum planned as fwvr view plans it (fwvr::kInteractiveViews).
-        subprocess.run([CLI, "render", VOLUME, *SETTINGS, "--plan-views", "100", "--method", "fwvr", "--level", "0",
-                        "--theta", repr(theta),
-                        "--phi", repr(phi), "--pixel", repr(pixel), "--size", "%dx%d" % (ref.shape[1], ref.shape[0]),
-                        "-o", zpath], check=True, stdout=subprocess.DEVNULL)
-        zref = np.load(zpath).astype(np.float64)
+        zref = reference_render(theta, phi, zpath, "--pixel", repr(pixel),
+                                "--size", "%dx%d" % (ref.shape[1], ref.shape[0]))
     zimg = np.array(drv.execute_script("return Array.from(window.fwvr.S.img.data)")).reshape(zref.shape)
     print("zoom to pixel %.4g: max |diff| / peak = %.2e" % (pixel, np.abs(zimg - zref).max() / np.abs(zref).max()))
     assert np.abs(zimg - zref).max() <= 1e-5 * np.abs(zref).max()
