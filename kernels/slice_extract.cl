@@ -10,6 +10,8 @@
 //                     block of QBX × QBY × QBZ stored bins (scales[bz][by][bx], nblk blocks
 //                     per axis); without it the spectrum is float2 and `scales` is unused
 //   POINTS_PER_ITEM   slice rows one work-item computes (host: kSlicePointsPerItem)
+//   OWN_ROWS          the spectrum is one part's slab of stored rows (fwvr/partition.hpp):
+//                     points whose first tap row is outside [origin.w, nyq.w) give 0
 //
 // The spectrum is stored with a halo (ghost planes filled by periodicity and conjugate
 // symmetry), so no tap needs wrap-around arithmetic or a branch.
@@ -146,6 +148,14 @@ inline float prepare_point(int4 origin, int4 nyq, int ix, float fx, int iy, floa
     wz[t] = tap_weight((float)(iz - bz - t) + fz);
   }
   *tap0 = (int4)(bx + origin.x, by + origin.y, bz + origin.z, 0);
+#ifdef OWN_ROWS
+  // A partitioned spectrum: this part computes only the points whose first tap row it owns,
+  // [origin.w, nyq.w); the others are the other parts' and come out 0 here.
+  if (tap0->y < origin.w || tap0->y >= nyq.w) {
+    *tap0 = (int4)(0, 0, 0, 0);
+    return 0.0f;
+  }
+#endif
   return band;
 }
 

@@ -17,6 +17,7 @@ std::size_t g_comm_bytes = 0;
 }
 #ifdef FWVR_MPI
 bool g_mpi = false;
+std::shared_ptr<fwvr::mpi::PartitionStats> g_split_stats;
 #endif
 }  // namespace
 
@@ -77,6 +78,18 @@ std::vector<std::string> gather(const std::string& mine) {
   return all;
 }
 
+std::shared_ptr<const SpectrumPartition> spectrum_partition() {
+  if (!g_mpi || g_size < 2) return nullptr;
+  g_split_stats = std::make_shared<fwvr::mpi::PartitionStats>();
+  return fwvr::mpi::spectrum_partition(MPI_COMM_WORLD, g_split_stats);
+}
+
+SplitStats split_stats() {
+  if (!g_split_stats) return {};
+  const auto& s = *g_split_stats;
+  return {s.exchange_ms, s.reduce_ms, s.exchange_bytes, s.reduce_bytes, s.frames};
+}
+
 ViewStack build_stack(FwvrRenderer& renderer, const Volume& volume, const ImageGeometry& geometry,
                       const StackOptions& options, const ViewStack::Progress& progress) {
   if (!g_mpi) return ViewStack::build(renderer, volume, geometry, options, progress);
@@ -94,6 +107,8 @@ void discard_outputs(RunOutputs& outputs) { outputs.discard(); }
 Range share(std::size_t n) { return {0, n}; }
 Error in_job_terms(const Error& e, std::size_t) { return e; }
 std::vector<std::string> gather(const std::string& mine) { return {mine}; }
+std::shared_ptr<const SpectrumPartition> spectrum_partition() { return nullptr; }
+SplitStats split_stats() { return {}; }
 ViewStack build_stack(FwvrRenderer& renderer, const Volume& volume, const ImageGeometry& geometry,
                       const StackOptions& options, const ViewStack::Progress& progress) {
   return ViewStack::build(renderer, volume, geometry, options, progress);

@@ -4,6 +4,7 @@
 // without mpirun, it is one rank of one and every call is the plain single-process one.
 #include <cstddef>
 #include <functional>
+#include <memory>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -11,6 +12,7 @@
 #include "cli/run_outputs.hpp"
 #include "fwvr/error.hpp"
 #include "fwvr/interp.hpp"
+#include "fwvr/partition.hpp"
 
 namespace fwvr::cli::cluster {
 
@@ -56,6 +58,15 @@ std::vector<std::string> gather(const std::string& mine);
 // ranks included) and the bytes it sent in them.
 double comm_ms();
 std::size_t comm_bytes();
+
+// --split spectrum: the job's spectrum partition (rank r holds part r; null without a job of
+// more than one rank), and what its collectives cost this rank so far.
+std::shared_ptr<const SpectrumPartition> spectrum_partition();
+struct SplitStats {
+  double exchange_ms = 0, reduce_ms = 0;
+  std::size_t exchange_bytes = 0, reduce_bytes = 0, frames = 0;
+};
+SplitStats split_stats();
 
 // ViewStack::build over the job (fwvr::mpi::build_stack): the whole stack on rank 0.
 ViewStack build_stack(FwvrRenderer& renderer, const Volume& volume, const ImageGeometry& geometry,

@@ -14,6 +14,7 @@
 #include "cli/commands.hpp"
 #include "cli/process_phases.hpp"
 #include "cli/render_views.hpp"
+#include "cli/resident_memory.hpp"
 #include "cli/run_outputs.hpp"
 #include "fwvr/error.hpp"
 #include "fwvr/raycast.hpp"
@@ -29,6 +30,7 @@ struct RenderCommand {
   ViewFlags view;         // --theta/--phi or --view, --isocenter
   std::string views_file;
   std::optional<double> plan_views;  // --plan-views N: the plan's views instead of the count rendered
+  std::string split = "views";       // under mpirun: the ranks split the views, or the spectrum
   std::string output;
   bool json = false;
 };
@@ -110,17 +112,21 @@ int run_raycast(const RenderCommand& c, const std::vector<std::pair<double, doub
 // The single-process report, or in an MPI job rank 0's, with every rank's figures: the
 // frames (contiguous shares, so rank order is view order) and per rank its share,
 // preprocessing, batch and process phases.
-nlohmann::json merge_ranks(nlohmann::json report, const std::vector<std::string>& parts) {
+// With --split spectrum every rank took part in every frame: the frames are rank 0's (which
+// made the images), and each rank keeps its own (its slice share and its reduction time).
+nlohmann::json merge_ranks(nlohmann::json report, const std::vector<std::string>& parts, bool split_spectrum) {
   if (parts.size() < 2) return report;
   nlohmann::json frames = nlohmann::json::array(), ranks = nlohmann::json::array();
   for (std::size_t r = 0; r < parts.size(); ++r) {
     nlohmann::json part = nlohmann::json::parse(parts[r]);
-    for (auto& f : part["frames"]) frames.push_back(std::move(f));
-    part.erase("frames");
+    if (!split_spectrum) {
+      for (auto& f : part["frames"]) frames.push_back(std::move(f));
+      part.erase("frames");
+    }
     part["rank"] = r;
     ranks.push_back(std::move(part));
   }
-  report["frames"] = std::move(frames);
+  if (!split_spectrum) report["frames"] = std::move(frames);
   report["ranks"] = std::move(ranks);
   return report;
 }
@@ -145,9 +151,14 @@ int run_render(const RenderCommand& command) {
     if (!many && (!c.view.theta || !c.view.phi))
       fail(ErrorKind::Usage, "render: --theta and --phi (or --view NAME, or --views FILE) are required");
     iso = c.view.iso();  // checked before anything is opened
-    if (cluster::size() > 1 && (!many || (c.settings.method != "fvr" && !wavelet)))
+    if (c.split != "views" && c.split != "spectrum")
+      fail(ErrorKind::Usage, "--split " + c.split + ": must be views or spectrum");
+    if (c.split == "spectrum" && c.settings.method != "fvr" && !wavelet)
+      fail(ErrorKind::Usage, "--split spectrum: needs --method fvr or fwvr (the ranks split the spectrum)");
+    if (cluster::size() > 1 && c.split == "views" && (!many || (c.settings.method != "fvr" && !wavelet)))
       fail(ErrorKind::Usage, "render: under mpirun with " + std::to_string(cluster::size()) +
-                                 " ranks use --views FILE and --method fvr or fwvr (the ranks split the views)");
+                                 " ranks use --views FILE and --method fvr or fwvr (the ranks split the views), "
+                                 "or --split spectrum");
     if (many)
       views = read_views(c.views_file);
     else {
@@ -193,6 +204,10 @@ int run_render(const RenderCommand& command) {
                              many ? (std::filesystem::path(c.output) / "timings.json").string() : std::string(),
                              outputs);
   }
+  // --split spectrum: each rank holds a slab of the spectrum and takes part in every frame.
+  const bool split_spectrum = c.split == "spectrum";
+  if (split_spectrum) spectrum_options.partition = cluster::spectrum_partition();
+  std::size_t rss_after_preprocess = 0;
   try {
     std::optional<AccuracyPlan> accuracy_holder;
     std::unique_ptr<FvrRenderer> fvr_owner;
@@ -209,6 +224,9 @@ int run_render(const RenderCommand& command) {
       else
         fvr_owner = std::make_unique<FvrRenderer>(device, loaded.volume, spectrum_options, fft);
       process_phases().mark("preprocess");
+      // The slab is all a rank of the split needs from now on: the volume goes.
+      if (split_spectrum) std::vector<float>().swap(loaded.volume.voxels);
+      rss_after_preprocess = proc_status_bytes("VmRSS");
       if (wavelet && (c.settings.level < 0 || c.settings.level > fwvr->levels()))
         fail(ErrorKind::Usage, "--level " + std::to_string(c.settings.level) + ": must be 0.." +
                                    std::to_string(fwvr->levels()) + " (--levels)");
@@ -219,11 +237,11 @@ int run_render(const RenderCommand& command) {
     ImageGeometry geometry = c.settings.geometry(renderer.default_geometry());
 
     // Step 3: this rank's share of the views (all of them in one process).
-    const cluster::Range share = cluster::share(views.size());
+    const cluster::Range share = split_spectrum ? cluster::Range{0, views.size()} : cluster::share(views.size());
     nlohmann::json frames = nlohmann::json::array();
     nlohmann::json batch = nullptr;
     cluster::step([&] {
-      if (many && !wavelet) {
+      if (many && !wavelet && !split_spectrum) {
         std::vector<std::pair<double, double>> mine(views.begin() + std::ptrdiff_t(share.begin),
                                                     views.begin() + std::ptrdiff_t(share.end));
         std::vector<std::string> paths;
@@ -234,11 +252,12 @@ int run_render(const RenderCommand& command) {
           throw cluster::in_job_terms(e, share.begin);  // "view I" of the job, not of the share
         }
       }
-      for (std::size_t i = share.begin; i < share.end && (wavelet || !many); ++i) {
+      for (std::size_t i = share.begin; i < share.end && (wavelet || !many || split_spectrum); ++i) {
         View view = View::degrees(views[i].first, views[i].second);
         view.isocenter = iso;
         Image image;
         nlohmann::json f;
+        const cluster::SplitStats before = cluster::split_stats();
         if (wavelet) {
           WaveletTimes times;
           image = fwvr->render(view, geometry, c.settings.level, c.settings.native, &times);
@@ -249,8 +268,15 @@ int run_render(const RenderCommand& command) {
           f = to_json(times);
         }
         std::string path = output_path(c, i, many);
-        write_image(path, image);
-        outputs.wrote(path);
+        if (split_spectrum && spectrum_options.partition) {
+          const cluster::SplitStats after = cluster::split_stats();
+          f["reduce_ms"] = after.reduce_ms - before.reduce_ms;
+          f["reduce_bytes"] = after.reduce_bytes - before.reduce_bytes;
+        }
+        if (cluster::primary()) {  // --split spectrum: rank 0 alone has the image
+          write_image(path, image);
+          outputs.wrote(path);
+        }
         f["theta_deg"] = views[i].first;
         f["phi_deg"] = views[i].second;
         f["output"] = path;
@@ -293,7 +319,18 @@ int run_render(const RenderCommand& command) {
     report["process"] = process_phases().to_json();
     // Step 4: rank 0 writes timings.json with every rank's figures.
     // The gather itself is not in comm_ms: it is the collective that carries the figures.
+    const cluster::SplitStats split = cluster::split_stats();
+    report["memory"] = {{"peak_rss_bytes", proc_status_bytes("VmHWM")},
+                        {"rss_after_preprocess_bytes", rss_after_preprocess}};
+    report["split"] = split_spectrum ? "spectrum" : "views";
     nlohmann::json part = {{"views", {share.begin, share.end}},
+                           {"memory", report["memory"]},
+                           {"spectrum_split",
+                            {{"exchange_ms", split.exchange_ms},
+                             {"exchange_bytes", split.exchange_bytes},
+                             {"reduce_ms", split.reduce_ms},
+                             {"reduce_bytes", split.reduce_bytes},
+                             {"frames", split.frames}}},
                            {"mpi", {{"comm_ms", cluster::comm_ms()}, {"comm_bytes", cluster::comm_bytes()}}},
                            {"preprocess", report["preprocess"]},
                            {"batch", batch},
@@ -301,7 +338,7 @@ int run_render(const RenderCommand& command) {
                            {"frames", frames}};
     const std::vector<std::string> parts = cluster::gather(part.dump());
     cluster::step([&] {
-      if (cluster::primary()) write_report(c, many, merge_ranks(report, parts), outputs);
+      if (cluster::primary()) write_report(c, many, merge_ranks(report, parts, split_spectrum), outputs);
     });
     outputs.keep();
     return 0;
@@ -325,6 +362,10 @@ void add_render_command(CLI::App& root, Action& run) {
   cmd->add_option("--plan-views", c->plan_views,
                   "plan the spectrum (--tol) as for N views, e.g. 100 to match fwvr view, serve or a stack "
                   "(default: the views rendered; 100 with --method interp)");
+  cmd->add_option("--split", c->split,
+                  "under mpirun: 'views' (default; each rank renders its share of --views) or 'spectrum' "
+                  "(each rank holds a slab of the spectrum, every rank takes part in every view, rank 0 "
+                  "writes the images)");
   cmd->add_option("-o,--output", c->output, "output image (.npy .pfm .png) or, with --views, a directory")->required();
   cmd->add_flag("--json", c->json, "print settings, device and per-stage timings as one JSON object");
   cmd->callback([&run, c] { run = [c] { return run_render(*c); }; });

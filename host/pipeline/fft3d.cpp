@@ -20,15 +20,59 @@
 
 namespace fwvr::detail {
 
+namespace {
+// Canonical index c in [-P/2, P/2) of k on axis a, accumulating the (anti)periodic sign.
+long canon(const std::array<AxisLayout, 3>& axes, long k, int a, double& sign) {
+  long p = axes[a].p_size;
+  long j = static_cast<long>(std::floor((double(k) + double(p / 2)) / double(p)));
+  if (j % 2 != 0) sign *= axes[a].sign;
+  return k - j * p;
+}
+}  // namespace
+
+void column_sources(const std::array<AxisLayout, 3>& axes, std::array<int, 3> origin, long sx, long y,
+                    const std::array<std::vector<std::complex<double>>, 3>& phase, ColumnSource* out) {
+  const long px = axes[0].p_size, py = axes[1].p_size;
+  const long ky = y - origin[1];
+  for (long x = 0; x < sx; ++x) {
+    double sign = 1.0;
+    long cx = canon(axes, x - origin[0], 0, sign);
+    const bool conj = cx < 0;
+    if (conj) cx = -cx;
+    const long cy = canon(axes, conj ? -ky : ky, 1, sign);
+    ColumnSource& c = out[x];
+    c.cx = cx;
+    c.cy = cy < 0 ? cy + py : cy;
+    c.conj = conj;
+    if (!phase[0].empty()) c.phase = sign * phase[0][std::size_t(cx + px / 2)] * phase[1][std::size_t(cy + py / 2)];
+  }
+}
+
+std::vector<std::int64_t> plane_offsets_needed(const std::array<AxisLayout, 3>& axes, std::array<int, 3> origin,
+                                               long sx, long hx, SpectrumRows rows) {
+  const std::array<std::vector<std::complex<double>>, 3> no_phase;
+  std::vector<ColumnSource> src(static_cast<std::size_t>(sx));
+  std::vector<std::int64_t> out;
+  out.reserve(std::size_t(sx) * (rows.held_end - rows.begin));
+  for (long y = long(rows.begin); y < long(rows.held_end); ++y) {
+    column_sources(axes, origin, sx, y, no_phase, src.data());
+    for (const ColumnSource& c : src) out.push_back(std::int64_t(c.cy) * hx + c.cx);
+  }
+  std::sort(out.begin(), out.end());
+  out.erase(std::unique(out.begin(), out.end()), out.end());
+  return out;
+}
+
 double column_ffts(PlaneSpectra& in, const SpectrumGeometry& g, std::array<int, 3> origin, void* mapped,
-                   std::vector<float>& scales, double* plan_ms) {
+                   std::vector<float>& scales, double* plan_ms, SpectrumRows rows) {
+  if (rows.held_end == 0) rows = {0, g.stored[1], g.stored[1]};
   constexpr double kPi = 3.14159265358979323846;
   constexpr long kPrefetchPlanes = 4;
   const auto t0 = std::chrono::steady_clock::now();
   const auto& axes = in.axes;
-  const long px = axes[0].p_size, py = axes[1].p_size, pz = axes[2].p_size;
+  const long pz = axes[2].p_size;
   const long hx = in.hx, nz = axes[2].n_size;
-  const long sx = long(g.stored[0]), sy = long(g.stored[1]), sz = long(g.stored[2]);
+  const long sx = long(g.stored[0]), sz = long(g.stored[2]);
   const int threads = omp_get_max_threads();
   const int slab_rows = g.precision == Precision::int16 ? int(g.quant_block[1]) : 1;
   std::vector<FftwBuffer<std::complex<float>>> column_work, slab_work;
@@ -58,13 +102,6 @@ double column_ffts(PlaneSpectra& in, const SpectrumGeometry& g, std::array<int, 
     for (long c = -p / 2; c <= p / 2; ++c)
       phase[a][c + p / 2] = std::polar(1.0, -2.0 * kPi * double(c) * axes[a].delta / double(p));
   }
-  // Canonical index c in [-P/2, P/2) of k, accumulating the (anti)periodic sign.
-  auto canon = [&](long k, int a, double& sign) {
-    long p = axes[a].p_size;
-    long j = static_cast<long>(std::floor((double(k) + double(p / 2)) / double(p)));
-    if (j % 2 != 0) sign *= axes[a].sign;
-    return k - j * p;
-  };
   // Per stored z, for kz = z - origin and for -kz: the z-FFT index and sign·phase.
   std::vector<long> iz_tab[2];
   std::vector<std::complex<double>> pz_tab[2];
@@ -74,7 +111,7 @@ double column_ffts(PlaneSpectra& in, const SpectrumGeometry& g, std::array<int, 
     for (long z = 0; z < sz; ++z) {
       long kz = r == 0 ? z - origin[2] : -(z - origin[2]);
       double sign = 1.0;
-      long cz = canon(kz, 2, sign);
+      long cz = canon(axes, kz, 2, sign);
       iz_tab[r][std::size_t(z)] = cz < 0 ? cz + pz : cz;
       pz_tab[r][std::size_t(z)] = sign * phase[2][cz + pz / 2];
     }
@@ -86,37 +123,41 @@ double column_ffts(PlaneSpectra& in, const SpectrumGeometry& g, std::array<int, 
   auto* out_i16 = static_cast<std::int16_t*>(mapped);
   const bool int16 = g.precision == Precision::int16;
   const long qx = long(g.quant_block[0]), qz = long(g.quant_block[2]);
-  const long bx_n = long(g.scale_blocks[0]), by_n = long(g.scale_blocks[1]), bz_n = long(g.scale_blocks[2]);
-  scales.assign(int16 ? g.scale_blocks[0] * g.scale_blocks[1] * g.scale_blocks[2] : 1, 0.0f);
+  // The rows written: all, or a partition's slab (its first row a multiple of the block's rows).
+  const long row0 = long(rows.begin), row_end = long(rows.held_end), held = row_end - row0;
+  const long bx_n = long(g.scale_blocks[0]), bz_n = long(g.scale_blocks[2]);
+  const long by_n = int16 ? (held + long(g.quant_block[1]) - 1) / long(g.quant_block[1]) : 0;
+  if (int16 && row0 % long(g.quant_block[1]) != 0)
+    fail(ErrorKind::Other, "internal: a spectrum slab starts inside an int16 scale block");
+  scales.assign(int16 ? std::size_t(bx_n * by_n * bz_n) : 1, 0.0f);
   if (int16)
     for (int t = 0; t < threads; ++t)
       slab_work.push_back(fftw_alloc<std::complex<float>>(std::size_t(sx) * slab_rows * sz));
-  const long slabs = (sy + slab_rows - 1) / slab_rows;
+  const long slabs = (held + slab_rows - 1) / slab_rows;
+  const bool compact = !in.index.empty();
 
 #pragma omp parallel num_threads(threads)
   {
     const int tid = omp_get_thread_num();
     std::complex<float>* cols = column_work[std::size_t(tid)].get();
     std::complex<float>* slab = int16 ? slab_work[std::size_t(tid)].get() : nullptr;
-    std::vector<long> col_x(static_cast<std::size_t>(sx)), col_y(static_cast<std::size_t>(sx));
+    std::vector<ColumnSource> source(static_cast<std::size_t>(sx));
+    std::vector<std::int64_t> col_off(static_cast<std::size_t>(sx));  // the value's offset in a plane
     std::vector<int> col_conj(static_cast<std::size_t>(sx));
     std::vector<std::complex<double>> col_phase(static_cast<std::size_t>(sx));
     std::vector<double> block_max(int16 ? std::size_t(bx_n * bz_n) : 0);
 #pragma omp for schedule(dynamic, 1)
     for (long s = 0; s < slabs; ++s) {
-      const long y0 = s * slab_rows, y1 = std::min(sy, y0 + slab_rows);
+      const long y0 = row0 + s * slab_rows, y1 = std::min(row_end, y0 + slab_rows);
       for (long y = y0; y < y1; ++y) {
-        const long ky = y - origin[1];
+        column_sources(axes, origin, sx, y, phase, source.data());
         for (long x = 0; x < sx; ++x) {
-          double sign = 1.0;
-          long cx = canon(x - origin[0], 0, sign);
-          bool conj = cx < 0;
-          if (conj) cx = -cx;
-          long cy = canon(conj ? -ky : ky, 1, sign);
-          col_x[std::size_t(x)] = cx;
-          col_y[std::size_t(x)] = cy < 0 ? cy + py : cy;
-          col_conj[std::size_t(x)] = conj;
-          col_phase[std::size_t(x)] = sign * phase[0][cx + px / 2] * phase[1][cy + py / 2];
+          const ColumnSource& c = source[std::size_t(x)];
+          std::int64_t off = std::int64_t(c.cy) * hx + c.cx;
+          if (compact) off = std::lower_bound(in.index.begin(), in.index.end(), off) - in.index.begin();
+          col_off[std::size_t(x)] = off;
+          col_conj[std::size_t(x)] = c.conj;
+          col_phase[std::size_t(x)] = c.phase;
         }
         std::memset(static_cast<void*>(cols), 0, sizeof(std::complex<float>) * std::size_t(sx) * pz);
         for (long k = 0; k < nz; ++k) {
@@ -128,16 +169,16 @@ double column_ffts(PlaneSpectra& in, const SpectrumGeometry& g, std::array<int, 
           if (k + kPrefetchPlanes < nz) {
             const std::complex<float>* ahead = plane + in.plane_complex * std::size_t(kPrefetchPlanes);
             for (long x = 0; x < sx; x += 8)
-              __builtin_prefetch(ahead + col_y[std::size_t(x)] * hx + col_x[std::size_t(x)]);
+              __builtin_prefetch(ahead + col_off[std::size_t(x)]);
           }
           for (long x = 0; x < sx; ++x)
-            cols[std::size_t(x) * pz + zk] = plane[col_y[std::size_t(x)] * hx + col_x[std::size_t(x)]];
+            cols[std::size_t(x) * pz + zk] = plane[col_off[std::size_t(x)]];
         }
         fftwf_execute_dft(plan_z.get(), reinterpret_cast<fftwf_complex*>(cols), reinterpret_cast<fftwf_complex*>(cols));
         for (long z = 0; z < sz; ++z) {
           std::complex<float>* dst =
               int16 ? slab + std::size_t(sx) * (std::size_t(y - y0) + std::size_t(slab_rows) * std::size_t(z))
-                    : out_f32 + std::size_t(sx) * (std::size_t(y) + std::size_t(sy) * std::size_t(z));
+                    : out_f32 + std::size_t(sx) * (std::size_t(y - row0) + std::size_t(held) * std::size_t(z));
           for (long x = 0; x < sx; ++x) {
             const int r = col_conj[std::size_t(x)];
             const std::complex<double> a = cols[std::size_t(x) * pz + iz_tab[r][std::size_t(z)]];
@@ -152,10 +193,10 @@ double column_ffts(PlaneSpectra& in, const SpectrumGeometry& g, std::array<int, 
       }
       if (!int16) continue;
       // Quantise the slab's blocks: scale = max(|re|, |im|) / 32767 per block.
-      const long rows = y1 - y0, by = y0 / long(g.quant_block[1]);
+      const long slab_held = y1 - y0, by = (y0 - row0) / long(g.quant_block[1]);
       std::fill(block_max.begin(), block_max.end(), 0.0);
       for (long z = 0; z < sz; ++z)
-        for (long yy = 0; yy < rows; ++yy) {
+        for (long yy = 0; yy < slab_held; ++yy) {
           const std::complex<float>* src =
               slab + std::size_t(sx) * (std::size_t(yy) + std::size_t(slab_rows) * std::size_t(z));
           double* bm = block_max.data() + (z / qz) * bx_n;
@@ -171,10 +212,11 @@ double column_ffts(PlaneSpectra& in, const SpectrumGeometry& g, std::array<int, 
           scales[std::size_t(bx + bx_n * (by + by_n * bz))] = int16_scale(m);
         }
       for (long z = 0; z < sz; ++z)
-        for (long yy = 0; yy < rows; ++yy) {
+        for (long yy = 0; yy < slab_held; ++yy) {
           const std::complex<float>* src =
               slab + std::size_t(sx) * (std::size_t(yy) + std::size_t(slab_rows) * std::size_t(z));
-          std::int16_t* dst = out_i16 + 2 * std::size_t(sx) * (std::size_t(y0 + yy) + std::size_t(sy) * std::size_t(z));
+          std::int16_t* dst =
+              out_i16 + 2 * std::size_t(sx) * (std::size_t(y0 - row0 + yy) + std::size_t(held) * std::size_t(z));
           const double* bm = block_max.data() + (z / qz) * bx_n;
           for (long x = 0; x < sx; ++x) {
             const double inv = int16_inverse(int16_scale(bm[x / qx]));

@@ -1,5 +1,6 @@
 // The preprocessing pipeline strung together: plan → stage 1 (weight_pad.cpp) → map the
 // device buffer → stage 2 (fft3d.cpp) → unmap and upload the scales.
+#include <algorithm>
 #include <chrono>
 #include <cstdint>
 
@@ -16,6 +17,7 @@ std::string DeviceSpectrum::build_options() const {
   if (geometry.precision == Precision::int16)
     o += " -DPRECISION_INT16=1 -DQBX=" + std::to_string(geometry.quant_block[0]) +
          " -DQBY=" + std::to_string(geometry.quant_block[1]) + " -DQBZ=" + std::to_string(geometry.quant_block[2]);
+  if (partitioned()) o += " -DOWN_ROWS=1";
   return o;
 }
 
@@ -36,8 +38,20 @@ DeviceSpectrum build_device_spectrum(DeviceState& device, const Volume& volume, 
   out.geometry = plan_spectrum(source, untapered);
   if (tapered.any()) to_original_frame(out.geometry, volume, tapered);
   const auto& g = out.geometry;
+  double oversampling = 1e9;
+  for (int a = 0; a < 3; ++a) oversampling = std::min(oversampling, double(g.padded[a]) / double(g.box[a]));
+  out.kernel = make_interp_kernel(options.interp, oversampling, options.es_beta);
+  const SpectrumPartition* partition = options.partition.get();
+  out.rows = {0, g.stored[1], g.stored[1]};
+  if (partition && partition->parts > 1)
+    out.rows = spectrum_rows(g.stored[1], out.kernel.width,
+                             g.precision == Precision::int16 ? g.quant_block[1] : 1, partition->part, partition->parts);
+  // A slab's plan: the rows held here (and their scale blocks).
+  SpectrumGeometry held = g;
+  held.stored[1] = out.held_rows();
+  if (g.precision == Precision::int16) held.scale_blocks[1] = (held.stored[1] + g.quant_block[1] - 1) / g.quant_block[1];
   out.plan =
-      plan_memory(g, volume.count() + tapered.volume.count(), default_image_geometry(g.dims, g.spacing), device.info);
+      plan_memory(held, volume.count() + tapered.volume.count(), default_image_geometry(g.dims, g.spacing), device.info);
   if (!out.plan.problem.empty()) {
     // Re-plan through the public entry point to name an option that fits.
     out.plan = fwvr::plan_memory(volume, options, default_image_geometry(g.dims, g.spacing), device.info);
@@ -47,23 +61,27 @@ DeviceSpectrum build_device_spectrum(DeviceState& device, const Volume& volume, 
     fail(ErrorKind::Data, volume.source + ": " + std::to_string(volume.size()) + " voxels for dims of " +
                               std::to_string(volume.count()));
   validation::check_volume_values(volume);
-  double oversampling = 1e9;
-  for (int a = 0; a < 3; ++a) oversampling = std::min(oversampling, double(g.padded[a]) / double(g.box[a]));
-  out.kernel = make_interp_kernel(options.interp, oversampling, options.es_beta);
   if (planned) planned(out);
 
-  PlaneSpectra planes = weight_pad_planes(source, g, out.kernel, options);
+  PlaneSpectra planes;
+  if (out.partitioned()) {
+    PartitionedSpectrum share =
+        exchange_planes(source, g, out.origin(), out.kernel, options, *partition, out.rows);
+    planes = std::move(share.planes);
+  } else {
+    planes = weight_pad_planes(source, g, out.kernel, options);
+  }
   out.times.weight_pad_ms = planes.ms;
   out.fft_plan_ms = planes.plan_ms;
 
-  const std::size_t stored_bytes = g.spectrum_bytes();
+  const std::size_t stored_bytes = held.spectrum_bytes();
   out.buffer = create_buffer(device, CL_MEM_READ_ONLY | CL_MEM_ALLOC_HOST_PTR, stored_bytes, "spectrum");
   cl_int err = CL_SUCCESS;
   void* mapped = clEnqueueMapBuffer(device.queue.get(), out.buffer.get(), CL_TRUE, CL_MAP_WRITE_INVALIDATE_REGION, 0,
                                     stored_bytes, 0, nullptr, nullptr, &err);
   cl::check(err, "clEnqueueMapBuffer(spectrum)");
   std::vector<float> scales;
-  out.times.fft3d_ms = column_ffts(planes, g, out.origin(), mapped, scales, &out.fft_plan_ms);
+  out.times.fft3d_ms = column_ffts(planes, g, out.origin(), mapped, scales, &out.fft_plan_ms, out.rows);
 
   auto t0 = std::chrono::steady_clock::now();
   cl::Event unmap_done;

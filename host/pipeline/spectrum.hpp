@@ -2,6 +2,7 @@
 // The padded, deapodised, Hermitian half-spectrum of a volume, resident on the device.
 #include <array>
 #include <complex>
+#include <cstdint>
 #include <functional>
 #include <string>
 #include <vector>
@@ -41,6 +42,12 @@ struct DeviceSpectrum {
   MemoryPlan plan;
   PreprocessTimes times;
   double fft_plan_ms = 0;  // FFTW planning inside the preprocessing stages
+  // The stored y rows held here: all of them, or a partition's slab (fwvr/partition.hpp);
+  // `buffer` holds rows [rows.begin, rows.held_end) and the slice counts only points whose
+  // first tap row is in [rows.begin, rows.end).
+  SpectrumRows rows;
+  bool partitioned() const { return rows.begin != 0 || rows.held_end != geometry.stored[1]; }
+  std::size_t held_rows() const { return rows.held_end - rows.begin; }
   // slice_extract.cl options: kernel + precision (+ scale block sizes).
   std::string build_options() const;
   // Offsets of bin (0,0,0) inside the stored array, per axis.
@@ -80,17 +87,49 @@ struct PlaneSpectra {
   std::array<AxisLayout, 3> axes;
   long hx = 0;                             // complex columns of the r2c output, P_x/2 + 1
   std::size_t plane_complex = 0;           // hx · P_y values per plane
-  FftwBuffer<std::complex<float>> planes;  // [box z][P_y][hx]
+  FftwBuffer<std::complex<float>> planes;  // [box z][P_y][hx], or [box z][index.size()]
+  // Compact planes (a partition's share): each plane holds only the values at these offsets
+  // (cy·hx + cx in a whole plane), ascending. Empty: whole planes.
+  std::vector<std::int64_t> index;
   double ms = 0;
   double plan_ms = 0;  // of which FFTW planning
 };
+// Box z-planes [z_begin, z_end) only (a partition's share; z_end < 0: to the last).
 PlaneSpectra weight_pad_planes(const Volume& volume, const SpectrumGeometry& g, const InterpKernel& kernel,
-                               const SpectrumOptions& options);
+                               const SpectrumOptions& options, long z_begin = 0, long z_end = -1);
 
 // Stage 2: writes the stored half-spectrum (float2 or short2) to `mapped` and, for int16,
-// the per-block scales. Consumes (frees) the planes. Returns its milliseconds.
+// the per-block scales. Consumes (frees) the planes. Returns its milliseconds. `rows`: the
+// stored y rows written, [rows.begin, rows.held_end) (default: all; `mapped` and the scales
+// then start at row rows.begin, which is a multiple of the int16 block's rows).
 double column_ffts(PlaneSpectra& planes, const SpectrumGeometry& g, std::array<int, 3> origin, void* mapped,
-                   std::vector<float>& scales, double* plan_ms = nullptr);
+                   std::vector<float>& scales, double* plan_ms = nullptr, SpectrumRows rows = {});
+
+// Where stored column (x, y) comes from in the plane spectra: the canonical (cx, cy), whether
+// it is conjugated, and sign·phase of the x, y centring (the z phase is per stored z).
+struct ColumnSource {
+  long cx = 0, cy = 0;  // cy in [0, P_y)
+  bool conj = false;
+  std::complex<double> phase;
+};
+// The sources of every x of stored row y (`phase` tables as column_ffts builds them).
+void column_sources(const std::array<AxisLayout, 3>& axes, std::array<int, 3> origin, long sx, long y,
+                    const std::array<std::vector<std::complex<double>>, 3>& phase, ColumnSource* out);
+// The offsets cy·hx + cx a slab of stored rows [rows.begin, rows.held_end) reads from every
+// plane spectrum, ascending and unique.
+std::vector<std::int64_t> plane_offsets_needed(const std::array<AxisLayout, 3>& axes, std::array<int, 3> origin,
+                                               long sx, long hx, SpectrumRows rows);
+
+// A partition's preprocessing: this part's z-planes through stage 1, the all-to-all that
+// gives every part the plane values its rows need (compact planes), then stage 2 on its rows.
+struct PartitionedSpectrum {
+  PlaneSpectra planes;  // compact, every box z-plane
+  double exchange_ms = 0;
+  std::size_t exchange_bytes = 0;  // sent by this part
+};
+PartitionedSpectrum exchange_planes(const Volume& volume, const SpectrumGeometry& g, std::array<int, 3> origin,
+                                    const InterpKernel& kernel, const SpectrumOptions& options,
+                                    const SpectrumPartition& partition, SpectrumRows rows_of_part);
 
 // Pads (volume centre at the world origin), applies the kernel's separable pre-weight,
 // runs the 3-D real-to-complex FFT (FFTW, host), turns it into the spectrum of the

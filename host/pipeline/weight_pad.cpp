@@ -3,6 +3,7 @@
 // the box, each in its own slot of the plane spectra kept for stage 2.
 #include <omp.h>
 
+#include <algorithm>
 #include <bit>
 #include <chrono>
 #include <cmath>
@@ -17,7 +18,7 @@
 namespace fwvr::detail {
 
 PlaneSpectra weight_pad_planes(const Volume& volume, const SpectrumGeometry& g, const InterpKernel& kernel,
-                               const SpectrumOptions& options) {
+                               const SpectrumOptions& options, long z_begin, long z_end) {
   const auto t0 = std::chrono::steady_clock::now();
   PlaneSpectra out;
   auto& axes = out.axes;
@@ -28,6 +29,8 @@ PlaneSpectra weight_pad_planes(const Volume& volume, const SpectrumGeometry& g, 
   const long nx = axes[0].n_size, ny = axes[1].n_size, nz = axes[2].n_size;
   const long vx = long(volume.dims[0]), vy = long(volume.dims[1]);  // g.dims may be a tapered volume's original
   const long ox = long(g.box_offset[0]), oy = long(g.box_offset[1]), oz = long(g.box_offset[2]);
+  if (z_end < 0) z_end = nz;
+  const long planes_here = z_end - z_begin;
 
   std::array<std::vector<double>, 3> weight;
   for (int a = 0; a < 3; ++a) {
@@ -41,7 +44,7 @@ PlaneSpectra weight_pad_planes(const Volume& volume, const SpectrumGeometry& g, 
   // Each plane is padded, weighted and transformed in place in its own slot of the output
   // (a slot of hx·P_y complex values is exactly the padded real plane of the in-place r2c),
   // so every byte is written once and no plane is copied.
-  out.planes = fftw_alloc<std::complex<float>>(out.plane_complex * std::size_t(nz));
+  out.planes = fftw_alloc<std::complex<float>>(out.plane_complex * std::size_t(std::max(planes_here, 1L)));
   std::complex<float>* planes = out.planes.get();
   const std::size_t plane_complex = out.plane_complex;
   FftwPlan plan2d;
@@ -72,8 +75,9 @@ PlaneSpectra weight_pad_planes(const Volume& volume, const SpectrumGeometry& g, 
   constexpr std::uint32_t kExponent = 0x7f800000u;
   std::uint32_t nonfinite = 0;
 #pragma omp parallel for schedule(dynamic, 1) reduction(| : nonfinite) num_threads(threads)
-  for (long k = 0; k < nz; ++k) {
-    float* plane = reinterpret_cast<float*>(planes + plane_complex * std::size_t(k));
+  for (long slot = 0; slot < planes_here; ++slot) {
+    const long k = z_begin + slot;
+    float* plane = reinterpret_cast<float*>(planes + plane_complex * std::size_t(slot));
     std::uint32_t bad = 0;
     for (long y = 0; y < py; ++y) {
       // Padded row y holds volume row j (y = j - ny/2, wrapped), or zeros.

@@ -100,6 +100,11 @@ Image FvrImpl::render(const View& world, const ImageGeometry& geometry, FrameTim
   auto t1 = Clock::now();
   t.slice_ms = extractor_.extract(view, g, res.slice.get());
   t.tables_ms = std::chrono::duration<double, std::milli>(Clock::now() - t1).count() - t.slice_ms;
+  if (!combine_slice(res.slice.get(), g.size)) {
+    t.total_ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+    if (times) *times = t;
+    return Image();
+  }
   Image image(geometry.width, geometry.height);
   res.fft->execute(res.slice.get(), std::size_t(g.size / 2 + 1), image, t);
   require_finite(image, "FVR", view);
@@ -110,8 +115,32 @@ Image FvrImpl::render(const View& world, const ImageGeometry& geometry, FrameTim
   return image;
 }
 
+bool FvrImpl::combine_slice(cl_mem slice, int size) {
+  if (!partitioned()) return true;
+  const SpectrumPartition& partition = *options_.partition;
+  if (!partition.sum_to_root) fail(ErrorKind::Usage, "SpectrumPartition::sum_to_root is not set");
+  const std::size_t n = std::size_t(size / 2 + 1) * std::size_t(size);
+  partial_slice_.resize(n);
+  cl_command_queue q = state_.queue.get();
+  cl::check(clEnqueueReadBuffer(q, slice, CL_TRUE, 0, n * sizeof(cl_float2), partial_slice_.data(), 0, nullptr, nullptr),
+            "clEnqueueReadBuffer(partial slice)");
+  partition.sum_to_root(partial_slice_.data(), n);
+  if (partition.part != 0) return false;
+  cl::check(clEnqueueWriteBuffer(q, slice, CL_TRUE, 0, n * sizeof(cl_float2), partial_slice_.data(), 0, nullptr, nullptr),
+            "clEnqueueWriteBuffer(summed slice)");
+  return true;
+}
+
+void FvrImpl::refuse_partitioned(const char* call) const {
+  if (partitioned())
+    fail(ErrorKind::Usage, std::string(call) +
+                               ": the spectrum is partitioned (SpectrumOptions::partition): use render(), whose "
+                               "call every part makes");
+}
+
 cl::Event FvrImpl::render_to(const View& world, const ImageGeometry& geometry, cl_mem out, std::size_t offset,
                              FrameTimes& t) {
+  refuse_partitioned("FvrRenderer::render_to");
   validate_geometry(geometry);
   validate_view(world);
   const View view = index_frame(world);

@@ -3,9 +3,11 @@
 // slice extraction, same inverse-FFT resources).
 #include <algorithm>
 #include <chrono>
+#include <complex>
 #include <future>
 #include <map>
 #include <memory>
+#include <vector>
 
 #include "fwvr/render.hpp"
 #include "pipeline/ifft.hpp"
@@ -46,6 +48,14 @@ class FvrImpl {
   // Slice grids of M a multiple of `multiple` from now on (FWVR: 2^(levels+1), so that
   // every level's native grid stays even).
   void require_grid_multiple(int multiple) { grid_multiple_ = std::max(grid_multiple_, multiple); }
+  // A partitioned spectrum (fwvr/partition.hpp): this part's slice points only.
+  bool partitioned() const { return spectrum_.partitioned(); }
+  bool partition_root() const { return !partitioned() || options_.partition->part == 0; }
+  // The parts' partial slices of grid size M summed into part 0's `slice` (collective; a no-op
+  // without a partition). Returns whether this part goes on with the frame (part 0).
+  bool combine_slice(cl_mem slice, int size);
+  // Error(Usage) naming `call` when the spectrum is partitioned (the call's images would be partial).
+  void refuse_partitioned(const char* call) const;
 
   Device device_;
   DeviceState& state_;
@@ -61,6 +71,7 @@ class FvrImpl {
   std::map<int, SizeResources> sizes_;
   double inverse_plan_ms_ = 0;
   cl::Kernel mask_kernel_;  // shadow_mask.cl, built on first use
+  std::vector<std::complex<float>> partial_slice_;  // combine_slice's host copy
 };
 
 }  // namespace fwvr::detail

@@ -86,6 +86,15 @@ WaveletTimes FwvrImpl::start(const View& world, const ImageGeometry& geometry) {
   Plan& p = checked_plan(geometry, grid);
   auto& res = fvr.resources(grid.size);
   t.slice_ms = fvr.extractor_.extract(view, grid, res.slice.get());
+  if (!fvr.combine_slice(res.slice.get(), grid.size)) {
+    // Another part's frame: it keeps no pyramid, and its image() calls return empty images.
+    current_ = &p;
+    geometry_ = geometry;
+    view_ = view;
+    has_view_ = true;
+    t.total_ms = ms_since(t0);
+    return t;
+  }
   if (!expand_) expand_ = fvr.state_.kernel("spectrum_planes.cl", "", "expand_hermitian");
   cl_kernel k = expand_.get();
   cl_mem half = res.slice.get(), full = p.c0.get();
@@ -111,6 +120,7 @@ Image FwvrImpl::image(int level, bool native, WaveletTimes* times) {
   WaveletTimes t;
   Plan& p = *current_;
   auto& fvr = core();
+  if (!fvr.partition_root()) return Image();
   FrameTimes ft;
   Image out;
   if (native) {
@@ -216,6 +226,7 @@ Image FwvrImpl::image_from_approximation(cl_mem c_top, const ImageGeometry& geom
 }
 
 cl_mem FwvrImpl::approximation(const View& view, const ImageGeometry& geometry) {
+  core().refuse_partitioned("view stacks (FwvrImpl::approximation)");
   start(view, geometry);
   return current_->pyramid.approx[std::size_t(wavelet_.levels)].get();
 }

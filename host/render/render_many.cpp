@@ -243,6 +243,7 @@ void FvrRenderer::render_many(const std::vector<View>& views, const ImageGeometr
 
 void FvrRenderer::render_many(const std::vector<View>& views, const ImageGeometry& geometry, float* out,
                               const ViewSink& sink) {
+  impl_->refuse_partitioned("FvrRenderer::render_many");
   detail::validate_geometry(geometry);
   for (std::size_t i = 0; i < views.size(); ++i) {
     try {

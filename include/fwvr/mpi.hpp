@@ -15,10 +15,12 @@
 
 #include <cstddef>
 #include <exception>
+#include <memory>
 #include <string>
 #include <vector>
 
 #include "fwvr/interp.hpp"
+#include "fwvr/partition.hpp"
 #include "fwvr/render.hpp"
 
 namespace fwvr::mpi {
@@ -64,6 +66,22 @@ std::string renumber_view(const std::string& message, std::size_t offset);
 // counts this rank's nodes.
 ViewStack build_stack(MPI_Comm comm, FwvrRenderer& renderer, const Volume& volume, const ImageGeometry& geometry,
                       StackOptions options = {}, const ViewStack::Progress& progress = {});
+
+// The spectrum split (--split spectrum): a SpectrumPartition over `comm`'s ranks, rank r
+// holding part r (fwvr/partition.hpp). Preprocessing's exchange is one MPI_Alltoallv, each
+// frame's sum one MPI_Reduce to rank 0, both under the bounded wait below; `stats` (optional)
+// counts their time and the bytes this rank sent. Put it in SpectrumOptions::partition and
+// make every renderer call on every rank:
+//   options.partition = fwvr::mpi::spectrum_partition(MPI_COMM_WORLD, stats);
+//   fwvr::FvrRenderer fvr(device, volume, options);       // each rank: its slab only
+//   fwvr::Image img = fvr.render(view, geometry);          // rank 0: the image; others: 0 × 0
+struct PartitionStats {
+  double exchange_ms = 0, reduce_ms = 0;      // in the all-to-all / the reductions, waiting included
+  std::size_t exchange_bytes = 0, reduce_bytes = 0;  // sent by this rank (to other ranks)
+  std::size_t frames = 0;                     // reductions made
+};
+std::shared_ptr<const SpectrumPartition> spectrum_partition(MPI_Comm comm,
+                                                            std::shared_ptr<PartitionStats> stats = {});
 
 // `mine` from every rank to `root`, in rank order (empty elsewhere): reports, timings.
 std::vector<std::string> gather_strings(MPI_Comm comm, const std::string& mine, int root = 0);

@@ -16,6 +16,7 @@
 #include "fwvr/error.hpp"
 #include "fwvr/export.hpp"
 #include "fwvr/image.hpp"
+#include "fwvr/partition.hpp"
 #include "fwvr/view.hpp"
 #include "fwvr/volume.hpp"
 
@@ -79,6 +80,8 @@ struct FWVR_API SpectrumOptions {
   // boundary voxel b: b·s·N/2); the shadow mask stays the volume's box, so rays that cross
   // only added planes stay 0. At most 64.
   int taper_planes = 0;
+  // A spectrum split over processes (fwvr/partition.hpp): null, the whole spectrum here.
+  std::shared_ptr<const SpectrumPartition> partition;
 };
 
 struct FWVR_API SpectrumGeometry {

@@ -1,0 +1,107 @@
+// A partition's preprocessing (fwvr/partition.hpp): stage 1 on this part's z-planes, one
+// all-to-all that hands every part the plane values its stored rows read (the transpose of a
+// slab-decomposed 3-D FFT, carrying only what stage 2 needs), then stage 2 on its rows. Every
+// part derives every other part's rows and needs from the geometry alone, so the exchange
+// needs no negotiation.
+#include <omp.h>
+
+#include <algorithm>
+#include <chrono>
+
+#include "fwvr/error.hpp"
+#include "fwvr/partition.hpp"
+#include "pipeline/spectrum.hpp"
+
+namespace fwvr {
+
+SpectrumRows spectrum_rows(std::size_t stored_rows, int kernel_width, std::size_t align, int part, int parts) {
+  if (parts < 1 || part < 0 || part >= parts)
+    fail(ErrorKind::Usage, "spectrum partition: part " + std::to_string(part) + " of " + std::to_string(parts));
+  align = std::max<std::size_t>(align, 1);
+  const std::size_t blocks = (stored_rows + align - 1) / align;
+  if (blocks < std::size_t(parts))
+    fail(ErrorKind::Usage, "spectrum split over " + std::to_string(parts) + " parts: the spectrum has only " +
+                               std::to_string(blocks) + " row blocks (use fewer ranks)");
+  const auto k = std::size_t(parts), r = std::size_t(part);
+  SpectrumRows rows;
+  rows.begin = blocks * r / k * align;
+  rows.end = std::min(stored_rows, blocks * (r + 1) / k * align);
+  // An owned point's taps reach kernel_width - 1 rows past its first; int16 holds whole blocks.
+  std::size_t held = rows.end + std::size_t(std::max(kernel_width, 1) - 1);
+  held = (held + align - 1) / align * align;
+  rows.held_end = std::min(stored_rows, held);
+  return rows;
+}
+
+namespace detail {
+
+PartitionedSpectrum exchange_planes(const Volume& volume, const SpectrumGeometry& g, std::array<int, 3> origin,
+                                    const InterpKernel& kernel, const SpectrumOptions& options,
+                                    const SpectrumPartition& partition, SpectrumRows rows_of_part) {
+  if (!partition.all_to_all) fail(ErrorKind::Usage, "SpectrumPartition::all_to_all is not set");
+  const int parts = partition.parts, me = partition.part;
+  std::array<AxisLayout, 3> axes;
+  for (int a = 0; a < 3; ++a) axes[a] = axis_layout(g.box[a], g.padded[a]);
+  const long sx = long(g.stored[0]), hx = axes[0].p_size / 2 + 1, nz = axes[2].n_size;
+  const std::size_t align = g.precision == Precision::int16 ? g.quant_block[1] : 1;
+  // Every part's z-planes (stage 1) and the plane offsets its rows read (stage 2).
+  std::vector<std::vector<std::int64_t>> needs(static_cast<std::size_t>(parts));
+  std::vector<long> z_begin(std::size_t(parts) + 1);
+  for (int q = 0; q < parts; ++q) {
+    const SpectrumRows rows =
+        q == me ? rows_of_part : spectrum_rows(g.stored[1], kernel.width, align, q, parts);
+    needs[std::size_t(q)] = plane_offsets_needed(axes, origin, sx, hx, rows);
+    z_begin[std::size_t(q)] = long(std::size_t(nz) * std::size_t(q) / std::size_t(parts));
+  }
+  z_begin[std::size_t(parts)] = nz;
+  const long zb = z_begin[std::size_t(me)], ze = z_begin[std::size_t(me) + 1];
+
+  PlaneSpectra mine = weight_pad_planes(volume, g, kernel, options, zb, ze);
+  const auto t0 = std::chrono::steady_clock::now();
+  const long planes_here = ze - zb;
+  const auto n_parts = static_cast<std::size_t>(parts);
+  std::vector<std::size_t> send_counts(n_parts), recv_counts(n_parts), send_at(n_parts);
+  std::size_t send_total = 0;
+  for (int q = 0; q < parts; ++q) {
+    send_at[std::size_t(q)] = send_total;
+    send_counts[std::size_t(q)] = std::size_t(planes_here) * needs[std::size_t(q)].size();
+    send_total += send_counts[std::size_t(q)];
+    const long planes_of_q = z_begin[std::size_t(q) + 1] - z_begin[std::size_t(q)];
+    recv_counts[std::size_t(q)] = std::size_t(planes_of_q) * needs[std::size_t(me)].size();
+  }
+  FftwBuffer<std::complex<float>> send = fftw_alloc<std::complex<float>>(std::max<std::size_t>(send_total, 1));
+  {
+    std::complex<float>* out = send.get();
+    const std::complex<float>* planes = mine.planes.get();
+    const std::size_t plane_complex = mine.plane_complex;
+    const long pairs = long(parts) * planes_here;
+#pragma omp parallel for schedule(dynamic, 1)
+    for (long pk = 0; pk < pairs; ++pk) {
+      const long q = pk / std::max(planes_here, 1L), slot = pk % std::max(planes_here, 1L);
+      const auto& need = needs[std::size_t(q)];
+      const std::complex<float>* plane = planes + plane_complex * std::size_t(slot);
+      std::complex<float>* dst = out + send_at[std::size_t(q)] + need.size() * std::size_t(slot);
+      for (std::size_t j = 0; j < need.size(); ++j) dst[j] = plane[need[j]];
+    }
+  }
+  mine.planes.reset();
+  PartitionedSpectrum result;
+  PlaneSpectra& planes = result.planes;
+  planes.axes = axes;
+  planes.hx = hx;
+  planes.index = std::move(needs[std::size_t(me)]);
+  planes.plane_complex = planes.index.size();
+  planes.planes = fftw_alloc<std::complex<float>>(std::max<std::size_t>(planes.plane_complex * std::size_t(nz), 1));
+  // Part q's block holds its z-planes in order, so the blocks in part order are the box's
+  // planes in order: the receive buffer is the compact plane spectra as they are.
+  partition.all_to_all(send.get(), send_counts, planes.planes.get(), recv_counts);
+  send.reset();
+  planes.ms = mine.ms;
+  planes.plan_ms = mine.plan_ms;
+  result.exchange_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  result.exchange_bytes = (send_total - send_counts[std::size_t(me)]) * sizeof(std::complex<float>);
+  return result;
+}
+
+}  // namespace detail
+}  // namespace fwvr

@@ -1,0 +1,46 @@
+#pragma once
+// A spectrum split over processes (MPI's `--split spectrum`, fwvr/mpi.hpp's
+// spectrum_partition): each part holds a slab of the stored half-spectrum's y rows, builds it
+// from its own share of the volume's z-planes, and contributes the slice points whose kernel
+// support starts in its slab; the parts' slices sum to the whole slice on part 0, which does
+// the rest (FVR's inverse FFT, FWVR's transform and levels). The core library knows no
+// transport: the two collective steps come in as callbacks, which every part calls at the same
+// point of the same call sequence (each renderer call is collective over the parts).
+//
+// Set SpectrumOptions::partition to render with one. Parts other than 0 return empty images
+// (0 × 0) from render(), FwvrRenderer::render() and image(); render_to, render_async and
+// render_many refuse a partitioned spectrum (their images would be partial).
+#include <complex>
+#include <cstddef>
+#include <functional>
+#include <vector>
+
+#include "fwvr/export.hpp"
+
+namespace fwvr {
+
+struct FWVR_API SpectrumPartition {
+  int part = 0;   // this process, 0 .. parts-1
+  int parts = 1;  // how many hold a slab
+  // Preprocessing's one exchange, an all-to-all: `send` holds send_counts[p] values for part
+  // p, one block after another in part order; on return `recv` holds recv_counts[q] values
+  // from part q, in part order (both arrays allocated by the caller).
+  std::function<void(const std::complex<float>* send, const std::vector<std::size_t>& send_counts,
+                     std::complex<float>* recv, const std::vector<std::size_t>& recv_counts)>
+      all_to_all;
+  // Per frame: the sum of every part's `slice` (n values) into part 0's `slice`; on the
+  // other parts `slice` is input only.
+  std::function<void(std::complex<float>* slice, std::size_t n)> sum_to_root;
+};
+
+// The stored y rows of each part: [begin, end) owned (a slice point belongs to the part that
+// owns its first kernel tap's row), and [begin, held_end) held (owned plus the kernel's
+// width - 1 rows beyond, so an owned point's taps are all local). Rows are split evenly, at
+// multiples of `align` (the int16 scale block's rows, else 1).
+struct FWVR_API SpectrumRows {
+  std::size_t begin = 0, end = 0, held_end = 0;
+};
+FWVR_API SpectrumRows spectrum_rows(std::size_t stored_rows, int kernel_width, std::size_t align, int part,
+                                    int parts);
+
+}  // namespace fwvr
