@@ -36,7 +36,7 @@ if(FWVR_MPI)
     set_tests_properties(mpi_api_np${k} PROPERTIES TIMEOUT 120 ENVIRONMENT
                          "FWVR_FFTW_PLANNER=estimate;OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1")
   endforeach()
-  foreach(case batch stack badfile killed hang)
+  foreach(case batch spectrum stack badfile killed hang)
     add_test(NAME mpi_${case} COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/mpi/mpi_check.sh $<TARGET_FILE:fwvr_cli> ${case})
     set_tests_properties(mpi_${case} PROPERTIES TIMEOUT 300 ENVIRONMENT FWVR_FFTW_PLANNER=estimate)
   endforeach()

@@ -273,7 +273,7 @@ int run_render(const RenderCommand& command) {
           f["reduce_ms"] = after.reduce_ms - before.reduce_ms;
           f["reduce_bytes"] = after.reduce_bytes - before.reduce_bytes;
         }
-        if (cluster::primary()) {  // --split spectrum: rank 0 alone has the image
+        if (!split_spectrum || cluster::primary()) {  // --split spectrum: rank 0 alone has the image
           write_image(path, image);
           outputs.wrote(path);
         }

@@ -3,14 +3,19 @@
 # phantom, whose FFT sizes the suite already uses:
 #   batch   render --views under mpirun -np 1, 2, 3 (FVR; FWVR levels 0 and 1 at -np 2 and 3): each view's
 #           .npy is byte-identical to the single process's (cmp), timings.json has every rank
+#   spectrum render --split spectrum under -np 1, 2, 3 (FVR at each K; FWVR levels 0 and 1, int16
+#           and es8 at one K each): each view's .npy is byte-identical to the single process's
+#           (every point is computed by exactly one rank, so the sums add zeros), rank 0 alone
+#           writes, timings.json has every rank's exchange and reduction and rank 0's frames
 #   stack   precompute under -np 2, 3: the .fwvs file is byte-identical
 #   badfile a missing volume file on rank 1 of 2 (rank 0 renders the phantom): exit 3 within 30 s, one line naming rank and file,
 #           no output left; the same for a memory plan refused on rank 1 only, and for an
 #           output file rank 1 cannot write (the line names the view's index in the job)
 #   killed  rank 1 of 2 SIGKILLed mid-batch: non-zero exit within 30 s of the signal, the
-#           launcher names the rank (OpenMPI ends the job when a rank dies)
+#           launcher names the rank (OpenMPI ends the job when a rank dies); views split, then
+#           spectrum split (rank 1 dies between two slice reductions)
 #   hang    rank 1 of 2 stopped (SIGSTOP) mid-batch: FWVR_MPI_TIMEOUT=5 ends the job with
-#           rank 0's line within 30 s of the signal
+#           rank 0's line within 30 s of the signal; both splits
 # Usage: mpi_check.sh FWVR_CLI CASE
 set -euo pipefail
 cli=$1
@@ -72,6 +77,32 @@ case $case_name in
       rm -rf "$tmp/ref"
     done
     ;;
+  spectrum)
+    for run in "fvr:1 2 3" "fwvr --level 0:2" "fwvr --level 1:3" "fvr --precision int16:2" "fvr --interp es8:3"; do
+      method=${run%%:*}
+      # shellcheck disable=SC2086
+      quiet "$cli" render $vol --views "$tmp/views.txt" --method $method -o "$tmp/ref"
+      for k in ${run#*:}; do
+        # shellcheck disable=SC2086
+        quiet run_mpi "$k" "$cli" render $vol --views "$tmp/views.txt" --method $method --split spectrum -o "$tmp/k$k"
+        same_views "$tmp/ref" "$tmp/k$k"
+        if [ "$k" -gt 1 ]; then
+          python3 - "$tmp/k$k/timings.json" "$k" <<'PY' || fail "-np $k: timings.json is not a spectrum split's"
+import json, sys
+t, k = json.load(open(sys.argv[1])), int(sys.argv[2])
+assert t["split"] == "spectrum" and len(t["frames"]) == 5 and len(t["ranks"]) == k
+for r in t["ranks"]:
+    s = r["spectrum_split"]
+    assert s["frames"] == 5 and s["exchange_bytes"] > 0, s
+    assert (s["reduce_bytes"] > 0) == (r["rank"] != 0), s
+PY
+        fi
+        rm -rf "$tmp/k$k"
+      done
+      echo "spectrum --method $method: -np ${run#*:} byte-identical to one process"
+      rm -rf "$tmp/ref"
+    done
+    ;;
   stack)
     # 45°/90° with the default pole refinement: 5 rings, mirrored and directly rendered nodes.
     quiet "$cli" precompute $vol --dtheta 45 --dphi 90 -o "$tmp/ref.fwvs"
@@ -118,15 +149,19 @@ case $case_name in
     # The watchdog's limit only for the hang: a killed rank must end the job by itself.
     limit=300
     [ "$case_name" = hang ] && limit=5
-    FWVR_MPI_TIMEOUT=$limit bounded mpirun --oversubscribe -np 2 bash -c \
-      'if [ "$OMPI_COMM_WORLD_RANK" = 1 ]; then (until [ -e '"$tmp"'/out/view_0160.npy ]; do sleep 0.05; done;
-       date +%s > '"$tmp"'/failed_at; kill -'"$signal"' $$) & fi; exec '"$cli"' render '"$vol"' --views '"$tmp"'/many.txt -o '"$tmp"'/out'
-    if [ "$case_name" = hang ]; then
-      grep -q '^fwvr: rank 0: .*no answer from the other ranks' "$tmp/err.txt" || fail "rank 0 did not report the hang"
-    else
-      grep -qi 'signal 9\|killed' "$tmp/err.txt" || fail "nothing names the killed rank"
-    fi
-    echo "$case_name: exit $rc ${elapsed} s after the signal"
+    # Views split: rank 1 renders views 150..299; spectrum split: rank 0 writes every view.
+    for split in "views 0160" "spectrum 0010"; do
+      rm -rf "$tmp/out" "$tmp/failed_at"
+      FWVR_MPI_TIMEOUT=$limit bounded mpirun --oversubscribe -np 2 bash -c \
+        'if [ "$OMPI_COMM_WORLD_RANK" = 1 ]; then (until [ -e '"$tmp"'/out/view_'"${split#* }"'.npy ]; do sleep 0.05; done;
+         date +%s > '"$tmp"'/failed_at; kill -'"$signal"' $$) & fi; exec '"$cli"' render '"$vol"' --views '"$tmp"'/many.txt --split '"${split% *}"' -o '"$tmp"'/out'
+      if [ "$case_name" = hang ]; then
+        grep -q '^fwvr: rank 0: .*no answer from the other ranks' "$tmp/err.txt" || fail "rank 0 did not report the hang"
+      else
+        grep -qi 'signal 9\|killed' "$tmp/err.txt" || fail "nothing names the killed rank"
+      fi
+      echo "$case_name, --split ${split% *}: exit $rc ${elapsed} s after the signal"
+    done
     ;;
   *) fail "unknown case" ;;
 esac
