@@ -336,6 +336,15 @@ __kernel void extract_slice(__global const spec_t* restrict spec, int4 ext, int4
       if (band[p] == 0.0f)
         for (int t = 0; t < KW; ++t) wy[p][t] = wz[p][t] = 0.0f;
     }
+    // No point of the strip is in the band (the grid's corners beyond the volume's band) or,
+    // in a partitioned spectrum, this part's: its values are exactly 0 and its KW² row
+    // loads of (cached) bin 0 would cost as much arithmetic as real points.
+    bool any = false;
+    for (int p = 0; p < POINTS_PER_ITEM; ++p) any = any || band[p] != 0.0f;
+    if (!any) {
+      for (int p = 0; p < POINTS_PER_ITEM; ++p) out[(n0 + p) * mh + m] = (float2)(0.0f, 0.0f);
+      return;
+    }
     const int row_step = 2 * ext.x, plane_step = 2 * ext.x * ext.y;
     row_t acc_row[POINTS_PER_ITEM];
 #ifdef ROW_TAIL

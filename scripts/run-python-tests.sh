@@ -28,6 +28,11 @@ if ! "$venv/bin/pip" install "${pipq[@]}" "scikit-build-core>=0.10" "nanobind>=2
 fi
 # Optional: the SimpleITK round-trip test skips without it.
 "$venv/bin/pip" install "${pipq[@]}" SimpleITK || echo "python tests: SimpleITK not installed (its test skips)"
+# Optional: fwvr.mpi's test needs mpi4py, built from source against the system's MPI (a PyPI
+# wheel would bring an MPI of its own, not the mpirun on PATH); it skips without them.
+if command -v mpicc > /dev/null && ! "$venv/bin/python" -c "import mpi4py" 2> /dev/null; then
+  "$venv/bin/pip" install "${pipq[@]}" --no-binary mpi4py mpi4py || echo "python tests: mpi4py not installed (its test skips)"
+fi
 start=$SECONDS
 # --no-build-isolation: the requirements above, so build-py/ stays valid between runs.
 "$venv/bin/pip" install "${pipq[@]}" --no-build-isolation .

@@ -39,8 +39,9 @@ void abort_job(MPI_Comm comm, const char* what, const char* why) {
 void wait(MPI_Comm comm, MPI_Request& request, const char* what) {
   using clock = std::chrono::steady_clock;
   const double limit = timeout_seconds();
-  const auto deadline = clock::now() + std::chrono::duration<double>(limit);
-  for (long spin = 0;; ++spin) {
+  const auto start = clock::now();
+  const auto deadline = start + std::chrono::duration<double>(limit);
+  for (;;) {
     int done = 0;
     if (MPI_Test(&request, &done, MPI_STATUS_IGNORE) != MPI_SUCCESS) abort_job(comm, what, "MPI error");
     if (done) return;
@@ -49,9 +50,12 @@ void wait(MPI_Comm comm, MPI_Request& request, const char* what) {
                               " s (FWVR_MPI_TIMEOUT): a rank died or hangs";
       abort_job(comm, what, why.c_str());
     }
-    // Spin briefly (a step's ranks usually arrive together), then poll every millisecond so a
-    // rank waiting for slower ones leaves the cores to them.
-    if (spin < 2000)
+    // A nonblocking collective advances only inside MPI_Test: a large one (a slice reduction,
+    // the spectrum exchange) takes many rounds, each waiting for a test on every rank, so
+    // the first 200 ms are polled without sleeping (with a 1 ms sleep per test a 3 MB
+    // reduction of two ranks took 0.47 s instead of a few ms). Beyond that a rank is waiting
+    // for slower ones: it polls every millisecond and leaves the cores to them.
+    if (clock::now() - start < std::chrono::milliseconds(200))
       std::this_thread::yield();
     else
       std::this_thread::sleep_for(std::chrono::milliseconds(1));

@@ -65,9 +65,7 @@ DeviceSpectrum build_device_spectrum(DeviceState& device, const Volume& volume, 
 
   PlaneSpectra planes;
   if (out.partitioned()) {
-    PartitionedSpectrum share =
-        exchange_planes(source, g, out.origin(), out.kernel, options, *partition, out.rows);
-    planes = std::move(share.planes);
+    planes = exchange_planes(source, g, out.origin(), out.kernel, options, *partition, out.rows);
   } else {
     planes = weight_pad_planes(source, g, out.kernel, options);
   }

@@ -120,16 +120,12 @@ void column_sources(const std::array<AxisLayout, 3>& axes, std::array<int, 3> or
 std::vector<std::int64_t> plane_offsets_needed(const std::array<AxisLayout, 3>& axes, std::array<int, 3> origin,
                                                long sx, long hx, SpectrumRows rows);
 
-// A partition's preprocessing: this part's z-planes through stage 1, the all-to-all that
-// gives every part the plane values its rows need (compact planes), then stage 2 on its rows.
-struct PartitionedSpectrum {
-  PlaneSpectra planes;  // compact, every box z-plane
-  double exchange_ms = 0;
-  std::size_t exchange_bytes = 0;  // sent by this part
-};
-PartitionedSpectrum exchange_planes(const Volume& volume, const SpectrumGeometry& g, std::array<int, 3> origin,
+// A partition's stage 1: this part's z-planes through weight_pad_planes, then the all-to-all
+// that gives every part the plane values its rows read: compact planes of every box z-plane,
+// ready for stage 2 on its rows (the transport's own figures time the exchange).
+PlaneSpectra exchange_planes(const Volume& volume, const SpectrumGeometry& g, std::array<int, 3> origin,
                                     const InterpKernel& kernel, const SpectrumOptions& options,
-                                    const SpectrumPartition& partition, SpectrumRows rows_of_part);
+                             const SpectrumPartition& partition, SpectrumRows rows_of_part);
 
 // Pads (volume centre at the world origin), applies the kernel's separable pre-weight,
 // runs the 3-D real-to-complex FFT (FFTW, host), turns it into the spectrum of the

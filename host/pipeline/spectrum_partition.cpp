@@ -6,7 +6,6 @@
 #include <omp.h>
 
 #include <algorithm>
-#include <chrono>
 
 #include "fwvr/error.hpp"
 #include "fwvr/partition.hpp"
@@ -35,9 +34,9 @@ SpectrumRows spectrum_rows(std::size_t stored_rows, int kernel_width, std::size_
 
 namespace detail {
 
-PartitionedSpectrum exchange_planes(const Volume& volume, const SpectrumGeometry& g, std::array<int, 3> origin,
-                                    const InterpKernel& kernel, const SpectrumOptions& options,
-                                    const SpectrumPartition& partition, SpectrumRows rows_of_part) {
+PlaneSpectra exchange_planes(const Volume& volume, const SpectrumGeometry& g, std::array<int, 3> origin,
+                             const InterpKernel& kernel, const SpectrumOptions& options,
+                             const SpectrumPartition& partition, SpectrumRows rows_of_part) {
   if (!partition.all_to_all) fail(ErrorKind::Usage, "SpectrumPartition::all_to_all is not set");
   const int parts = partition.parts, me = partition.part;
   std::array<AxisLayout, 3> axes;
@@ -57,7 +56,6 @@ PartitionedSpectrum exchange_planes(const Volume& volume, const SpectrumGeometry
   const long zb = z_begin[std::size_t(me)], ze = z_begin[std::size_t(me) + 1];
 
   PlaneSpectra mine = weight_pad_planes(volume, g, kernel, options, zb, ze);
-  const auto t0 = std::chrono::steady_clock::now();
   const long planes_here = ze - zb;
   const auto n_parts = static_cast<std::size_t>(parts);
   std::vector<std::size_t> send_counts(n_parts), recv_counts(n_parts), send_at(n_parts);
@@ -85,8 +83,7 @@ PartitionedSpectrum exchange_planes(const Volume& volume, const SpectrumGeometry
     }
   }
   mine.planes.reset();
-  PartitionedSpectrum result;
-  PlaneSpectra& planes = result.planes;
+  PlaneSpectra planes;
   planes.axes = axes;
   planes.hx = hx;
   planes.index = std::move(needs[std::size_t(me)]);
@@ -98,9 +95,7 @@ PartitionedSpectrum exchange_planes(const Volume& volume, const SpectrumGeometry
   send.reset();
   planes.ms = mine.ms;
   planes.plan_ms = mine.plan_ms;
-  result.exchange_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-  result.exchange_bytes = (send_total - send_counts[std::size_t(me)]) * sizeof(std::complex<float>);
-  return result;
+  return planes;
 }
 
 }  // namespace detail
