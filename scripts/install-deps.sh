@@ -3,7 +3,7 @@
 # (oclgrind: the OpenCL simulator scripts/check-oclgrind.sh checks the kernels on; libboost-dev:
 # Boost.Beast, the HTTP/WebSocket server of `fwvr view`; chromium, chromium-driver and python3-selenium:
 # the viewer's browser test, tests/browser/test_viewer.py; OpenMPI: the optional MPI layer, built when
-# found, `mpirun -np K fwvr render --views / precompute`; python3-venv, python3-dev: the Python
+# found, `mpirun -np K fwvr render --views / precompute`, and python3-mpi4py for fwvr.mpi's test; python3-venv, python3-dev: the Python
 # package, built in a venv by scripts/run-python-tests.sh).
 # ccache: the Python package's build tree (build-py/) compiles the same objects as build/, so with
 # CCACHE_BASEDIR set to the checkout they come from the cache instead of a second full compile.
@@ -14,7 +14,7 @@ packages=(
   ocl-icd-opencl-dev opencl-headers opencl-clhpp-headers pocl-opencl-icd clinfo
   libclfft-dev libfftw3-dev catch2 zlib1g-dev libpng-dev
   nlohmann-json3-dev libcli11-dev libgdcm-dev
-  libopenmpi-dev openmpi-bin
+  libopenmpi-dev openmpi-bin python3-mpi4py
   oclgrind valgrind
   python3-numpy python3-pywt python3-matplotlib python3-scipy python3-pydicom
   python3-venv python3-dev

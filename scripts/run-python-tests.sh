@@ -28,10 +28,17 @@ if ! "$venv/bin/pip" install "${pipq[@]}" "scikit-build-core>=0.10" "nanobind>=2
 fi
 # Optional: the SimpleITK round-trip test skips without it.
 "$venv/bin/pip" install "${pipq[@]}" SimpleITK || echo "python tests: SimpleITK not installed (its test skips)"
-# Optional: fwvr.mpi's test needs mpi4py, built from source against the system's MPI (a PyPI
-# wheel would bring an MPI of its own, not the mpirun on PATH); it skips without them.
-if command -v mpicc > /dev/null && ! "$venv/bin/python" -c "import mpi4py" 2> /dev/null; then
-  "$venv/bin/pip" install "${pipq[@]}" --no-binary mpi4py mpi4py || echo "python tests: mpi4py not installed (its test skips)"
+# Optional: fwvr.mpi's test needs mpi4py built against the system's MPI (the mpirun on PATH):
+# Debian's python3-mpi4py, made visible to the venv alone (a .pth naming a directory that holds
+# only it, not the rest of dist-packages). A PyPI wheel would bring an MPI of its own, and a
+# source build costs minutes. The test skips without it.
+debian_mpi4py=/usr/lib/python3/dist-packages/mpi4py
+if [ -d "$debian_mpi4py" ] && ! "$venv/bin/python" -c "import mpi4py" 2> /dev/null; then
+  mkdir -p "$venv/debian-mpi4py"
+  ln -sfn "$debian_mpi4py" "$venv/debian-mpi4py/mpi4py"
+  site=$("$venv/bin/python" -c "import sysconfig; print(sysconfig.get_paths()['purelib'])")
+  echo "$(cd "$venv/debian-mpi4py" && pwd)" > "$site/debian-mpi4py.pth"
+  "$venv/bin/python" -c "import mpi4py.MPI" 2> /dev/null || echo "python tests: Debian's mpi4py does not load (its test skips)"
 fi
 start=$SECONDS
 # --no-build-isolation: the requirements above, so build-py/ stays valid between runs.

@@ -174,7 +174,9 @@ int run_render(const RenderCommand& command) {
     process_phases().mark("device_open");
     // The plan is checked from the header before any voxel is read (the ray caster keeps no
     // spectrum: only its image geometry is checked).
-    const PlanRequest plan{&c.settings, raycast ? nullptr : &device_holder->info()};
+    // A spectrum split plans each rank's slab in preprocessing, not the whole spectrum here.
+    const bool slab_plan = c.split == "spectrum" && cluster::size() > 1;
+    const PlanRequest plan{&c.settings, raycast || slab_plan ? nullptr : &device_holder->info()};
     VolumeOptions volume = c.volume;
     volume.axis_align = c.settings.method == "interp";  // the view stack's index axes = the world axes
     loaded_holder.emplace(load_volume(volume, &plan));
@@ -219,6 +221,25 @@ int run_render(const RenderCommand& command) {
           plan_accuracy_for(loaded.volume, spectrum_options,
                             c.settings.geometry(default_image_geometry(loaded.volume.dims, loaded.volume.spacing)),
                             device.info(), c.settings.tol.has_value()));
+    });
+    // The slabs of a spectrum split only fit together if every rank planned the same spectrum
+    // (a node with less memory may plan another), so that is agreed before any is built.
+    if (spectrum_options.partition) {
+      const SpectrumOptions& o = spectrum_options;
+      std::ostringstream plan;
+      plan << interp_name(o.interp) << ' ' << o.pad_axes[0] << ' ' << o.pad_axes[1] << ' ' << o.pad_axes[2] << ' '
+           << o.pad << ' ' << o.es_beta << ' ' << precision_name(o.precision) << ' ' << o.quant_block[0] << ' '
+           << o.quant_block[1] << ' ' << o.quant_block[2] << ' ' << o.crop << ' ' << o.taper_planes;
+      const std::vector<std::string> plans = cluster::gather(plan.str());
+      cluster::step([&] {
+        for (std::size_t r = 1; r < plans.size(); ++r)
+          if (plans[r] != plans[0])
+            fail(ErrorKind::Usage, "--split spectrum: rank " + std::to_string(r) + " planned the spectrum as '" +
+                                       plans[r] + "', rank 0 as '" + plans[0] +
+                                       "' (their memory differs?): give --interp and --pad");
+      });
+    }
+    cluster::step([&] {
       if (wavelet)
         fwvr = std::make_unique<FwvrRenderer>(device, loaded.volume, spectrum_options, wavelet_options, fft);
       else

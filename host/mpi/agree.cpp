@@ -68,11 +68,21 @@ void agree(MPI_Comm comm, std::exception_ptr local) {
   int rank = 0, size = 1;
   MPI_Comm_rank(comm, &rank);
   MPI_Comm_size(comm, &size);
-  int mine = local ? rank : size, first = size;
+  // The lowest failing rank, preferring a rank's own failure to a spectrum-split part's report
+  // that another part failed (PartitionPeerFailed): 2·size = none failed.
+  bool secondary = false;
+  if (local) try {
+      std::rethrow_exception(local);
+    } catch (const PartitionPeerFailed&) {
+      secondary = true;
+    } catch (...) {
+    }
+  int mine = !local ? 2 * size : secondary ? size + rank : rank, first = 2 * size;
   MPI_Request request;
   MPI_Iallreduce(&mine, &first, 1, MPI_INT, MPI_MIN, comm, &request);
   detail::wait(comm, request, "status agreement");
-  if (first == size) return;
+  if (first == 2 * size) return;
+  first %= size;
   // The lowest failing rank's error, to every rank: kind, length, message.
   int head[2] = {int(ErrorKind::Other), 0};
   std::string message;

@@ -3,6 +3,7 @@
 #include <chrono>
 #include <climits>
 #include <complex>
+#include <exception>
 
 #include "fwvr/error.hpp"
 #include "fwvr/mpi.hpp"
@@ -40,11 +41,27 @@ std::shared_ptr<const SpectrumPartition> spectrum_partition(MPI_Comm comm, std::
   if (!stats) stats = std::make_shared<PartitionStats>();
   const int me = partition->part;
   partition->all_to_all = [comm, stats, me](const std::complex<float>* send, const std::vector<std::size_t>& send_counts,
-                                           std::complex<float>* recv, const std::vector<std::size_t>& recv_counts) {
+                                           std::complex<float>* recv, const std::vector<std::size_t>& recv_counts,
+                                           bool failed) {
     const auto t0 = std::chrono::steady_clock::now();
     std::vector<int> send_at, recv_at;
-    const std::vector<int> sc = to_int_counts(send_counts, send_at), rc = to_int_counts(recv_counts, recv_at);
+    std::vector<int> sc, rc;
+    std::exception_ptr too_large;
+    try {
+      sc = to_int_counts(send_counts, send_at);
+      rc = to_int_counts(recv_counts, recv_at);
+    } catch (...) {
+      too_large = std::current_exception();
+    }
+    // Whether any rank failed before the exchange: then nothing moves and every rank fails
+    // (this one with its own error, if it has one).
+    int local = failed || too_large ? 1 : 0, any = 0;
     MPI_Request request;
+    if (MPI_Iallreduce(&local, &any, 1, MPI_INT, MPI_MAX, comm, &request) != MPI_SUCCESS)
+      detail::abort_job(comm, "spectrum exchange", "MPI_Iallreduce failed");
+    detail::wait(comm, request, "spectrum exchange");
+    if (too_large) std::rethrow_exception(too_large);
+    if (any) return false;
     if (MPI_Ialltoallv(send, sc.data(), send_at.data(), MPI_C_FLOAT_COMPLEX, recv, rc.data(), recv_at.data(),
                        MPI_C_FLOAT_COMPLEX, comm, &request) != MPI_SUCCESS)
       detail::abort_job(comm, "spectrum exchange", "MPI_Ialltoallv failed");
@@ -52,6 +69,7 @@ std::shared_ptr<const SpectrumPartition> spectrum_partition(MPI_Comm comm, std::
     stats->exchange_ms += ms_since(t0);
     for (std::size_t q = 0; q < send_counts.size(); ++q)
       if (int(q) != me) stats->exchange_bytes += send_counts[q] * sizeof(std::complex<float>);
+    return true;
   };
   partition->sum_to_root = [comm, stats, me](std::complex<float>* slice, std::size_t n) {
     const auto t0 = std::chrono::steady_clock::now();

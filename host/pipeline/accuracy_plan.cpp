@@ -178,7 +178,7 @@ AccuracyPlan plan_accuracy(const Volume& volume, const SpectrumOptions& options,
   };
   auto memory_of = [&](const SpectrumOptions& o, SpectrumGeometry& g) {
     g = detail::plan_spectrum_box(volume, given.box_offset, given.box, o);
-    return detail::plan_memory(g, volume.count(), img, device);
+    return detail::plan_memory(g, volume.count(), img, device, o.partition.get(), interp_width(o.interp));
   };
   auto fill = [&](AccuracyPlan& plan, const Setting& s, const SpectrumOptions& o, const SpectrumGeometry& g,
                   const MemoryPlan& mem) {

@@ -46,12 +46,16 @@ DeviceSpectrum build_device_spectrum(DeviceState& device, const Volume& volume, 
   if (partition && partition->parts > 1)
     out.rows = spectrum_rows(g.stored[1], out.kernel.width,
                              g.precision == Precision::int16 ? g.quant_block[1] : 1, partition->part, partition->parts);
-  // A slab's plan: the rows held here (and their scale blocks).
+  // A slab's layout: the rows held here (and their scale blocks).
   SpectrumGeometry held = g;
   held.stored[1] = out.held_rows();
   if (g.precision == Precision::int16) held.scale_blocks[1] = (held.stored[1] + g.quant_block[1] - 1) / g.quant_block[1];
-  out.plan =
-      plan_memory(held, volume.count() + tapered.volume.count(), default_image_geometry(g.dims, g.spacing), device.info);
+  // A part that fails here (its node's memory, say) still joins the exchange, so that every
+  // part fails at once instead of waiting for it (exchange_planes).
+  std::exception_ptr failed;
+  try {
+  out.plan = plan_memory(g, volume.count() + tapered.volume.count(), default_image_geometry(g.dims, g.spacing),
+                         device.info, partition, out.kernel.width);
   if (!out.plan.problem.empty()) {
     // Re-plan through the public entry point to name an option that fits.
     out.plan = fwvr::plan_memory(volume, options, default_image_geometry(g.dims, g.spacing), device.info);
@@ -61,11 +65,15 @@ DeviceSpectrum build_device_spectrum(DeviceState& device, const Volume& volume, 
     fail(ErrorKind::Data, volume.source + ": " + std::to_string(volume.size()) + " voxels for dims of " +
                               std::to_string(volume.count()));
   validation::check_volume_values(volume);
-  if (planned) planned(out);
+  } catch (...) {
+    if (!out.partitioned()) throw;
+    failed = std::current_exception();
+  }
+  if (planned && !failed) planned(out);
 
   PlaneSpectra planes;
   if (out.partitioned()) {
-    planes = exchange_planes(source, g, out.origin(), out.kernel, options, *partition, out.rows);
+    planes = exchange_planes(source, g, out.origin(), out.kernel, options, *partition, out.rows, failed);
   } else {
     planes = weight_pad_planes(source, g, out.kernel, options);
   }

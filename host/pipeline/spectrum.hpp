@@ -2,6 +2,7 @@
 // The padded, deapodised, Hermitian half-spectrum of a volume, resident on the device.
 #include <array>
 #include <complex>
+#include <exception>
 #include <cstdint>
 #include <functional>
 #include <string>
@@ -26,9 +27,11 @@ SpectrumGeometry plan_spectrum_box(const Volume& volume, std::array<std::size_t,
 // Bounding box of |v| > threshold (whole volume if none), at least 2 voxels per axis.
 void content_box(const Volume& volume, float threshold, std::array<std::size_t, 3>& offset,
                  std::array<std::size_t, 3>& box);
-// The memory plan for a spectrum geometry (the library's own numbers).
+// The memory plan for a spectrum geometry (the library's own numbers). With a partition of
+// more than one part: this part's, for its held rows of a kernel `kernel_width` wide, and its
+// share of the plane spectra (its own planes and their send buffer: 2/K of them).
 MemoryPlan plan_memory(const SpectrumGeometry& g, std::size_t volume_voxels, const ImageGeometry& image,
-                       const DeviceInfo& device);
+                       const DeviceInfo& device, const SpectrumPartition* partition = nullptr, int kernel_width = 1);
 // "123 MiB" / "12.5 GiB": the memory plan's unit in messages.
 std::string mib(std::size_t bytes);
 // Throws Error(plan.problem_kind) with plan.problem when the plan does not fit.
@@ -122,10 +125,13 @@ std::vector<std::int64_t> plane_offsets_needed(const std::array<AxisLayout, 3>& 
 
 // A partition's stage 1: this part's z-planes through weight_pad_planes, then the all-to-all
 // that gives every part the plane values its rows read: compact planes of every box z-plane,
-// ready for stage 2 on its rows (the transport's own figures time the exchange).
+// ready for stage 2 on its rows (the transport's own figures time the exchange). `failed`:
+// what this part threw before (memory plan, values); it still joins the exchange, so every
+// part fails together: this one with its error, the others with PartitionPeerFailed.
 PlaneSpectra exchange_planes(const Volume& volume, const SpectrumGeometry& g, std::array<int, 3> origin,
-                                    const InterpKernel& kernel, const SpectrumOptions& options,
-                             const SpectrumPartition& partition, SpectrumRows rows_of_part);
+                             const InterpKernel& kernel, const SpectrumOptions& options,
+                             const SpectrumPartition& partition, SpectrumRows rows_of_part,
+                             std::exception_ptr failed = nullptr);
 
 // Pads (volume centre at the world origin), applies the kernel's separable pre-weight,
 // runs the 3-D real-to-complex FFT (FFTW, host), turns it into the spectrum of the

@@ -36,7 +36,8 @@ namespace detail {
 
 PlaneSpectra exchange_planes(const Volume& volume, const SpectrumGeometry& g, std::array<int, 3> origin,
                              const InterpKernel& kernel, const SpectrumOptions& options,
-                             const SpectrumPartition& partition, SpectrumRows rows_of_part) {
+                             const SpectrumPartition& partition, SpectrumRows rows_of_part,
+                             std::exception_ptr failed) {
   if (!partition.all_to_all) fail(ErrorKind::Usage, "SpectrumPartition::all_to_all is not set");
   const int parts = partition.parts, me = partition.part;
   std::array<AxisLayout, 3> axes;
@@ -55,20 +56,23 @@ PlaneSpectra exchange_planes(const Volume& volume, const SpectrumGeometry& g, st
   z_begin[std::size_t(parts)] = nz;
   const long zb = z_begin[std::size_t(me)], ze = z_begin[std::size_t(me) + 1];
 
-  PlaneSpectra mine = weight_pad_planes(volume, g, kernel, options, zb, ze);
   const long planes_here = ze - zb;
   const auto n_parts = static_cast<std::size_t>(parts);
   std::vector<std::size_t> send_counts(n_parts), recv_counts(n_parts), send_at(n_parts);
-  std::size_t send_total = 0;
-  for (int q = 0; q < parts; ++q) {
-    send_at[std::size_t(q)] = send_total;
-    send_counts[std::size_t(q)] = std::size_t(planes_here) * needs[std::size_t(q)].size();
-    send_total += send_counts[std::size_t(q)];
-    const long planes_of_q = z_begin[std::size_t(q) + 1] - z_begin[std::size_t(q)];
-    recv_counts[std::size_t(q)] = std::size_t(planes_of_q) * needs[std::size_t(me)].size();
-  }
-  FftwBuffer<std::complex<float>> send = fftw_alloc<std::complex<float>>(std::max<std::size_t>(send_total, 1));
-  {
+  FftwBuffer<std::complex<float>> send;
+  double stage1_ms = 0, stage1_plan_ms = 0;
+  try {
+    if (failed) std::rethrow_exception(failed);
+    PlaneSpectra mine = weight_pad_planes(volume, g, kernel, options, zb, ze);
+    std::size_t send_total = 0;
+    for (int q = 0; q < parts; ++q) {
+      send_at[std::size_t(q)] = send_total;
+      send_counts[std::size_t(q)] = std::size_t(planes_here) * needs[std::size_t(q)].size();
+      send_total += send_counts[std::size_t(q)];
+      const long planes_of_q = z_begin[std::size_t(q) + 1] - z_begin[std::size_t(q)];
+      recv_counts[std::size_t(q)] = std::size_t(planes_of_q) * needs[std::size_t(me)].size();
+    }
+    send = fftw_alloc<std::complex<float>>(std::max<std::size_t>(send_total, 1));
     std::complex<float>* out = send.get();
     const std::complex<float>* planes = mine.planes.get();
     const std::size_t plane_complex = mine.plane_complex;
@@ -81,20 +85,34 @@ PlaneSpectra exchange_planes(const Volume& volume, const SpectrumGeometry& g, st
       std::complex<float>* dst = out + send_at[std::size_t(q)] + need.size() * std::size_t(slot);
       for (std::size_t j = 0; j < need.size(); ++j) dst[j] = plane[need[j]];
     }
+    stage1_ms = mine.ms;
+    stage1_plan_ms = mine.plan_ms;
+  } catch (...) {
+    failed = std::current_exception();
   }
-  mine.planes.reset();
   PlaneSpectra planes;
   planes.axes = axes;
   planes.hx = hx;
   planes.index = std::move(needs[std::size_t(me)]);
   planes.plane_complex = planes.index.size();
-  planes.planes = fftw_alloc<std::complex<float>>(std::max<std::size_t>(planes.plane_complex * std::size_t(nz), 1));
+  if (!failed) try {
+      planes.planes =
+          fftw_alloc<std::complex<float>>(std::max<std::size_t>(planes.plane_complex * std::size_t(nz), 1));
+    } catch (...) {
+      failed = std::current_exception();
+    }
+  if (failed) {
+    std::fill(send_counts.begin(), send_counts.end(), 0);
+    std::fill(recv_counts.begin(), recv_counts.end(), 0);
+  }
   // Part q's block holds its z-planes in order, so the blocks in part order are the box's
   // planes in order: the receive buffer is the compact plane spectra as they are.
-  partition.all_to_all(send.get(), send_counts, planes.planes.get(), recv_counts);
+  const bool moved = partition.all_to_all(send.get(), send_counts, planes.planes.get(), recv_counts, bool(failed));
+  if (failed) std::rethrow_exception(failed);
+  if (!moved) throw PartitionPeerFailed();
   send.reset();
-  planes.ms = mine.ms;
-  planes.plan_ms = mine.plan_ms;
+  planes.ms = stage1_ms;
+  planes.plan_ms = stage1_plan_ms;
   return planes;
 }
 

@@ -156,8 +156,17 @@ SpectrumGeometry plan_spectrum_box(const Volume& volume, std::array<std::size_t,
   return g;
 }
 
-MemoryPlan plan_memory(const SpectrumGeometry& g, std::size_t volume_voxels, const ImageGeometry& image,
-                       const DeviceInfo& device) {
+MemoryPlan plan_memory(const SpectrumGeometry& whole, std::size_t volume_voxels, const ImageGeometry& image,
+                       const DeviceInfo& device, const SpectrumPartition* partition, int kernel_width) {
+  SpectrumGeometry g = whole;
+  double plane_share = 1.0;
+  if (partition && partition->parts > 1) {
+    const std::size_t align = g.precision == Precision::int16 ? g.quant_block[1] : 1;
+    const SpectrumRows rows = spectrum_rows(g.stored[1], kernel_width, align, partition->part, partition->parts);
+    g.stored[1] = rows.held_end - rows.begin;
+    if (g.precision == Precision::int16) g.scale_blocks[1] = (g.stored[1] + align - 1) / align;
+    plane_share = std::min(1.0, 2.0 / partition->parts);
+  }
   MemoryPlan p;
   const double px = double(g.padded[0]), py = double(g.padded[1]), pz = double(g.padded[2]);
   const double hx = std::floor(px / 2) + 1;
@@ -168,7 +177,7 @@ MemoryPlan plan_memory(const SpectrumGeometry& g, std::size_t volume_voxels, con
       g.precision == Precision::int16 ? double(g.scale_bytes()) : 4.0 * blocks8(0) * blocks8(1) * blocks8(2);
   p.voxels = volume_voxels;
   p.volume_host = to_bytes(4.0 * double(volume_voxels));
-  p.planes_host = to_bytes(8.0 * double(g.box[2]) * py * hx);
+  p.planes_host = to_bytes(plane_share * 8.0 * double(g.box[2]) * py * hx);
   // Per thread: one padded real plane, and a slab of z columns (quant_block[1] rows × all x).
   double slab_rows = g.precision == Precision::int16 ? double(g.quant_block[1]) : 1.0;
   p.work_host = to_bytes(threads * (8.0 * hx * py + 8.0 * double(g.stored[0]) * pz +
@@ -266,7 +275,7 @@ MemoryPlan plan_memory(const Volume& volume, const SpectrumOptions& options, con
   const std::size_t voxels =
       volume.count() +
       (options.taper_planes != 0 ? detail::taper_faces(volume, options.taper_planes).volume.count() : 0);
-  MemoryPlan p = detail::plan_memory(g, voxels, img, device);
+  MemoryPlan p = detail::plan_memory(g, voxels, img, device, options.partition.get(), interp_width(options.interp));
   if (p.problem.empty()) return p;
   // Name the first cheaper setting that would fit.
   struct Alt {
@@ -288,7 +297,7 @@ MemoryPlan plan_memory(const Volume& volume, const SpectrumOptions& options, con
   }
   for (const auto& alt : alts) {
     SpectrumGeometry ga = detail::plan_spectrum_box(volume, g.box_offset, g.box, alt.o);
-    MemoryPlan pa = detail::plan_memory(ga, voxels, img, device);
+    MemoryPlan pa = detail::plan_memory(ga, voxels, img, device, alt.o.partition.get(), interp_width(alt.o.interp));
     if (pa.problem.empty()) {
       p.problem += "; " + std::string(alt.flags) + " would fit (spectrum " + detail::mib(pa.spectrum_device) +
                    ", host peak " + detail::mib(pa.host_peak) + ")";

@@ -15,6 +15,7 @@
 #include <functional>
 #include <vector>
 
+#include "fwvr/error.hpp"
 #include "fwvr/export.hpp"
 
 namespace fwvr {
@@ -24,13 +25,23 @@ struct FWVR_API SpectrumPartition {
   int parts = 1;  // how many hold a slab
   // Preprocessing's one exchange, an all-to-all: `send` holds send_counts[p] values for part
   // p, one block after another in part order; on return `recv` holds recv_counts[q] values
-  // from part q, in part order (both arrays allocated by the caller).
-  std::function<void(const std::complex<float>* send, const std::vector<std::size_t>& send_counts,
-                     std::complex<float>* recv, const std::vector<std::size_t>& recv_counts)>
+  // from part q, in part order (both arrays allocated by the caller). Every part calls it,
+  // also one that `failed` before it (then with empty buffers): the parts first learn
+  // whether any failed, and only if none did the values move. Returns whether they moved.
+  std::function<bool(const std::complex<float>* send, const std::vector<std::size_t>& send_counts,
+                     std::complex<float>* recv, const std::vector<std::size_t>& recv_counts, bool failed)>
       all_to_all;
   // Per frame: the sum of every part's `slice` (n values) into part 0's `slice`; on the
   // other parts `slice` is input only.
   std::function<void(std::complex<float>* slice, std::size_t n)> sum_to_root;
+};
+
+// What a healthy part throws when another part failed before the exchange (the other part
+// throws its own error): a transport's status agreement reports the failing part's error in
+// preference to this one.
+class FWVR_API PartitionPeerFailed : public Error {
+ public:
+  PartitionPeerFailed() : Error(ErrorKind::Other, "another part of the spectrum split failed in preprocessing") {}
 };
 
 // The stored y rows of each part: [begin, end) owned (a slice point belongs to the part that

@@ -9,8 +9,9 @@
 #           writes, timings.json has every rank's exchange and reduction and rank 0's frames
 #   stack   precompute under -np 2, 3: the .fwvs file is byte-identical
 #   badfile a missing volume file on rank 1 of 2 (rank 0 renders the phantom): exit 3 within 30 s, one line naming rank and file,
-#           no output left; the same for a memory plan refused on rank 1 only, and for an
-#           output file rank 1 cannot write (the line names the view's index in the job)
+#           no output left; the same for a memory plan refused on rank 1 only (views split,
+#           and spectrum split: in its preprocessing), and for an output file rank 1 cannot
+#           write (the line names the view's index in the job)
 #   killed  rank 1 of 2 SIGKILLed mid-batch: non-zero exit within 30 s of the signal, the
 #           launcher names the rank (OpenMPI ends the job when a rank dies); views split, then
 #           spectrum split (rank 1 dies between two slice reductions)
@@ -130,6 +131,16 @@ PY
     grep -q '^fwvr: rank 1: .*FWVR_MEMORY_LIMIT_MB' "$tmp/err.txt" || fail "the line does not name rank 1's memory limit"
     [ ! -e "$tmp/out" ] || fail "a partial output directory was left"
     echo "memory limit on rank 1: exit $rc after ${elapsed} s"
+    # The same with --split spectrum, where each rank plans its own slab in preprocessing:
+    # rank 1 still joins the exchange, so rank 0 does not wait for it.
+    rm -f "$tmp/failed_at"
+    # shellcheck disable=SC2016
+    bounded mpirun --oversubscribe -np 2 bash -c \
+      '[ "$OMPI_COMM_WORLD_RANK" = 1 ] && export FWVR_MEMORY_LIMIT_MB=1; exec '"$cli"' render '"$vol"' --views '"$tmp"'/views.txt --split spectrum -o '"$tmp"'/out'
+    [ "$(grep -c '^fwvr:' "$tmp/err.txt")" -eq 1 ] || fail "expected one fwvr: line on stderr"
+    grep -q '^fwvr: rank 1: .*FWVR_MEMORY_LIMIT_MB' "$tmp/err.txt" || fail "the line does not name rank 1's memory limit"
+    [ ! -e "$tmp/out" ] || fail "a partial output directory was left"
+    echo "memory limit on rank 1, --split spectrum: exit $rc after ${elapsed} s"
     # An output rank 1 cannot write (view 4 is a directory in an existing output directory):
     # the line names the view by its index in the job, every rank's views are removed again.
     mkdir -p "$tmp/out/view_0004.npy"
