@@ -1,0 +1,180 @@
+// The spectrum split (fwvr/partition.hpp) without MPI: K threads, each a part with its own
+// device and renderer, joined by an in-memory transport (std::barrier). Checks what the MPI
+// tests check, in the suite that runs under ASan, UBSan and valgrind: part 0's FVR and FWVR
+// images equal one process's bit for bit (every slice point is computed by one part with the
+// single process's arithmetic; the others add exact zeros), the other parts return 0×0
+// images, and a part that fails before the exchange makes every part fail with it.
+#include <catch2/catch.hpp>
+
+#include <barrier>
+#include <complex>
+#include <cstring>
+#include <exception>
+#include <limits>
+#include <memory>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "fwvr/fwvr.hpp"
+#include "fwvr/phantom.hpp"
+#include "fwvr/render.hpp"
+#include "test_support.hpp"
+
+using namespace fwvr;
+
+namespace {
+
+// Parts exchange through each other's buffers between two barriers: the first publishes every
+// part's pointers, the second keeps them alive until every part has copied what it reads.
+class InMemoryTransport {
+ public:
+  explicit InMemoryTransport(int parts)
+      : parts_(parts), sync_(parts), send_(std::size_t(parts)), counts_(std::size_t(parts)),
+        failed_(std::size_t(parts)), slices_(std::size_t(parts)) {}
+
+  std::shared_ptr<const SpectrumPartition> part(int p) {
+    auto partition = std::make_shared<SpectrumPartition>();
+    partition->part = p;
+    partition->parts = parts_;
+    partition->all_to_all = [this, p](const std::complex<float>* send, const std::vector<std::size_t>& send_counts,
+                                      std::complex<float>* recv, const std::vector<std::size_t>& recv_counts,
+                                      bool failed) {
+      send_[std::size_t(p)] = send;
+      counts_[std::size_t(p)] = send_counts;
+      failed_[std::size_t(p)] = failed;
+      sync_.arrive_and_wait();
+      bool any = false;
+      for (int q = 0; q < parts_; ++q) any = any || failed_[std::size_t(q)];
+      if (!any) {
+        std::size_t at = 0;
+        for (int q = 0; q < parts_; ++q) {
+          // Part q's block for part p: after its blocks for parts 0 .. p-1.
+          std::size_t from = 0;
+          for (int r = 0; r < p; ++r) from += counts_[std::size_t(q)][std::size_t(r)];
+          const std::size_t n = counts_[std::size_t(q)][std::size_t(p)];
+          if (n != recv_counts[std::size_t(q)]) mismatch_ = true;
+          else std::memcpy(static_cast<void*>(recv + at), send_[std::size_t(q)] + from, n * sizeof(std::complex<float>));
+          at += recv_counts[std::size_t(q)];
+        }
+      }
+      sync_.arrive_and_wait();
+      return !any;
+    };
+    partition->sum_to_root = [this, p](std::complex<float>* slice, std::size_t n) {
+      slices_[std::size_t(p)] = slice;
+      sync_.arrive_and_wait();
+      if (p == 0)
+        for (int q = 1; q < parts_; ++q)
+          for (std::size_t i = 0; i < n; ++i) slice[i] += slices_[std::size_t(q)][i];
+      sync_.arrive_and_wait();
+    };
+    return partition;
+  }
+  bool mismatch() const { return mismatch_; }
+
+ private:
+  int parts_;
+  std::barrier<> sync_;
+  std::vector<const std::complex<float>*> send_;
+  std::vector<std::vector<std::size_t>> counts_;
+  std::vector<char> failed_;
+  std::vector<std::complex<float>*> slices_;
+  bool mismatch_ = false;
+};
+
+Volume phantom_volume(const char* spec) {
+  Phantom phantom;
+  Volume volume;
+  REQUIRE(parse_phantom_spec(spec, phantom, volume));
+  return volume;
+}
+
+const std::vector<View>& split_views() {
+  static const std::vector<View> views{View::degrees(90, 0), View::degrees(37, 123), View::degrees(0, 0),
+                                       View::degrees(61, 300)};
+  return views;
+}
+
+// Per part: its FVR images and FWVR level images (views × levels), or its error.
+struct PartResult {
+  std::vector<Image> fvr, fwvr;
+  std::string error;
+  bool peer_failed = false;
+};
+
+PartResult run_part(const Volume& volume, SpectrumOptions options, std::shared_ptr<const SpectrumPartition> partition,
+                    int levels) {
+  PartResult out;
+  try {
+    Device device = Device::open();
+    options.partition = std::move(partition);
+    FvrRenderer fvr(device, volume, options, FftBackend::fftw);
+    const ImageGeometry g = fvr.default_geometry();
+    for (const View& v : split_views()) out.fvr.push_back(fvr.render(v, g));
+    WaveletOptions w;
+    w.levels = levels;
+    FwvrRenderer fwvr(device, volume, options, w, FftBackend::fftw);
+    for (const View& v : split_views()) {
+      fwvr.start(v, g);
+      for (int level = levels; level >= 0; --level) out.fwvr.push_back(fwvr.image(level, false));
+    }
+  } catch (const PartitionPeerFailed& e) {
+    out.peer_failed = true;
+    out.error = e.what();
+  } catch (const std::exception& e) {
+    out.error = e.what();
+  }
+  return out;
+}
+
+bool same_bits(const Image& a, const Image& b) {
+  return a.width == b.width && a.height == b.height &&
+         std::memcmp(a.pixels.data(), b.pixels.data(), a.pixels.size() * sizeof(float)) == 0;
+}
+
+}  // namespace
+
+TEST_CASE("a spectrum split over 1-3 in-memory parts renders one process's images bit for bit", "[partition]") {
+  const Volume volume = phantom_volume("phantom:shepp-logan:32");
+  const int levels = 1;
+  for (const char* precision : {"float32", "int16"}) {
+    SpectrumOptions options;
+    options.precision = parse_precision(precision);
+    PartResult whole = run_part(volume, options, nullptr, levels);
+    REQUIRE(whole.error.empty());
+    for (int parts : {2, 3}) {
+      INFO(precision << ", " << parts << " parts");
+      InMemoryTransport transport(parts);
+      std::vector<PartResult> results(static_cast<std::size_t>(parts));
+      std::vector<std::thread> threads;
+      for (int p = 0; p < parts; ++p)
+        threads.emplace_back([&, p] { results[std::size_t(p)] = run_part(volume, options, transport.part(p), levels); });
+      for (auto& t : threads) t.join();
+      CHECK_FALSE(transport.mismatch());
+      for (int p = 0; p < parts; ++p) REQUIRE(results[std::size_t(p)].error.empty());
+      REQUIRE(results[0].fvr.size() == whole.fvr.size());
+      REQUIRE(results[0].fwvr.size() == whole.fwvr.size());
+      for (std::size_t i = 0; i < whole.fvr.size(); ++i) CHECK(same_bits(results[0].fvr[i], whole.fvr[i]));
+      for (std::size_t i = 0; i < whole.fwvr.size(); ++i) CHECK(same_bits(results[0].fwvr[i], whole.fwvr[i]));
+      for (int p = 1; p < parts; ++p) {
+        for (const Image& im : results[std::size_t(p)].fvr) CHECK((im.width == 0 && im.height == 0));
+        for (const Image& im : results[std::size_t(p)].fwvr) CHECK((im.width == 0 && im.height == 0));
+      }
+    }
+  }
+}
+
+TEST_CASE("a part that fails before the exchange fails every part, at once", "[partition]") {
+  const Volume volume = phantom_volume("phantom:shepp-logan:32");
+  Volume bad = volume;
+  bad.voxels[bad.voxels.size() / 2] = std::numeric_limits<float>::quiet_NaN();  // only part 1's copy
+  InMemoryTransport transport(2);
+  PartResult results[2];
+  std::thread other([&] { results[1] = run_part(bad, {}, transport.part(1), 1); });
+  results[0] = run_part(volume, {}, transport.part(0), 1);
+  other.join();
+  CHECK(results[0].peer_failed);
+  CHECK_FALSE(results[1].peer_failed);
+  CHECK(results[1].error.find("NaN") != std::string::npos);
+}
