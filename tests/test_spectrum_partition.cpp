@@ -103,11 +103,19 @@ struct PartResult {
   bool peer_failed = false;
 };
 
-PartResult run_part(const Volume& volume, SpectrumOptions options, std::shared_ptr<const SpectrumPartition> partition,
-                    int levels) {
+// Each part's own device (context and queue, as a rank has), opened before the parts' threads
+// start: Device::open in several threads at once can fail (seen with PoCL's first start), and a
+// part that failed before the first collective would leave the others waiting.
+std::vector<Device> open_devices(int n) {
+  std::vector<Device> devices;
+  for (int i = 0; i < n; ++i) devices.push_back(Device::open());
+  return devices;
+}
+
+PartResult run_part(Device& device, const Volume& volume, SpectrumOptions options,
+                    std::shared_ptr<const SpectrumPartition> partition, int levels) {
   PartResult out;
   try {
-    Device device = Device::open();
     options.partition = std::move(partition);
     FvrRenderer fvr(device, volume, options, FftBackend::fftw);
     const ImageGeometry g = fvr.default_geometry();
@@ -141,15 +149,18 @@ TEST_CASE("a spectrum split over 1-3 in-memory parts renders one process's image
   for (const char* precision : {"float32", "int16"}) {
     SpectrumOptions options;
     options.precision = parse_precision(precision);
-    PartResult whole = run_part(volume, options, nullptr, levels);
+    PartResult whole = run_part(test::device(), volume, options, nullptr, levels);
     REQUIRE(whole.error.empty());
     for (int parts : {2, 3}) {
       INFO(precision << ", " << parts << " parts");
+      std::vector<Device> devices = open_devices(parts);
       InMemoryTransport transport(parts);
       std::vector<PartResult> results(static_cast<std::size_t>(parts));
       std::vector<std::thread> threads;
       for (int p = 0; p < parts; ++p)
-        threads.emplace_back([&, p] { results[std::size_t(p)] = run_part(volume, options, transport.part(p), levels); });
+        threads.emplace_back([&, p] {
+          results[std::size_t(p)] = run_part(devices[std::size_t(p)], volume, options, transport.part(p), levels);
+        });
       for (auto& t : threads) t.join();
       CHECK_FALSE(transport.mismatch());
       for (int p = 0; p < parts; ++p) REQUIRE(results[std::size_t(p)].error.empty());
@@ -169,10 +180,11 @@ TEST_CASE("a part that fails before the exchange fails every part, at once", "[p
   const Volume volume = phantom_volume("phantom:shepp-logan:32");
   Volume bad = volume;
   bad.voxels[bad.voxels.size() / 2] = std::numeric_limits<float>::quiet_NaN();  // only part 1's copy
+  std::vector<Device> devices = open_devices(2);
   InMemoryTransport transport(2);
   PartResult results[2];
-  std::thread other([&] { results[1] = run_part(bad, {}, transport.part(1), 1); });
-  results[0] = run_part(volume, {}, transport.part(0), 1);
+  std::thread other([&] { results[1] = run_part(devices[1], bad, {}, transport.part(1), 1); });
+  results[0] = run_part(devices[0], volume, {}, transport.part(0), 1);
   other.join();
   CHECK(results[0].peer_failed);
   CHECK_FALSE(results[1].peer_failed);
