@@ -104,8 +104,8 @@ struct PartResult {
 };
 
 // Each part's own device (context and queue, as a rank has), opened before the parts' threads
-// start: Device::open in several threads at once can fail (seen with PoCL's first start), and a
-// part that failed before the first collective would leave the others waiting.
+// start: a part that failed before its first collective would leave the others waiting, so
+// whatever can fail per part alone is done first (test_device_open.cpp covers opening at once).
 std::vector<Device> open_devices(int n) {
   std::vector<Device> devices;
   for (int i = 0; i < n; ++i) devices.push_back(Device::open());

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cctype>
 #include <cstdlib>
+#include <mutex>
 #include <string_view>
 #include <vector>
 
@@ -67,6 +68,11 @@ struct Found {
 };
 
 std::vector<Found> enumerate() {
+  // The ICD loader (ocl-icd) loads its vendors on the first clGetPlatformIDs; two threads
+  // doing that at once made one of them see no platform ("no OpenCL device found"), so the
+  // enumeration is one thread at a time.
+  static std::mutex enumerating;
+  std::lock_guard lock(enumerating);
   cl_uint np = 0;
   cl_int err = clGetPlatformIDs(0, nullptr, &np);
   if (err == -1001 || np == 0) return {};  // no ICD installed: an empty list, not an error
