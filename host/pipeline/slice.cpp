@@ -143,7 +143,8 @@ cl::Event SliceExtractor::enqueue(const View& view, const SliceGrid& grid, cl_me
   // rows it owns go in the w lanes (OWN_ROWS).
   const auto& rows = spectrum_.rows;
   const cl_int row0 = cl_int(rows.begin);
-  cl_int4 ext = {{cl_int(g.stored[0]), cl_int(spectrum_.held_rows()), cl_int(g.stored[2]), 0}};
+  const SpectrumGeometry held = held_geometry(g, rows);
+  cl_int4 ext = {{cl_int(held.stored[0]), cl_int(held.stored[1]), cl_int(held.stored[2]), 0}};
   cl_int4 org = {{origin[0], origin[1] - row0, origin[2], 0}};
   cl_int4 half = {{cl_int(g.padded[0] / 2), cl_int(g.padded[1] / 2), cl_int(g.padded[2] / 2),
                    cl_int(rows.end) - row0}};
@@ -153,9 +154,7 @@ cl::Event SliceExtractor::enqueue(const View& view, const SliceGrid& grid, cl_me
                     row_frac_.get(), col_phase_.get(), row_phase_.get()};
   cl_int m_arg = M;
   cl_mem scales = spectrum_.scales.get();
-  const cl_int held_blocks = cl_int((spectrum_.held_rows() + g.quant_block[1] - 1) / g.quant_block[1]);
-  cl_int4 nblk = {{cl_int(g.scale_blocks[0]), spectrum_.partitioned() ? held_blocks : cl_int(g.scale_blocks[1]),
-                   cl_int(g.scale_blocks[2]), 0}};
+  cl_int4 nblk = {{cl_int(held.scale_blocks[0]), cl_int(held.scale_blocks[1]), cl_int(held.scale_blocks[2]), 0}};
   set_args(k, spec, ext, org, half, m_arg, bufs[0], bufs[1], bufs[2], bufs[3], bufs[4], bufs[5], out, scales, nblk);
   // One work-item per strip of kSlicePointsPerItem rows of a column; the range is padded to
   // the launch table's work-group (the kernel skips the padding).

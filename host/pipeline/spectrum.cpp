@@ -42,14 +42,8 @@ DeviceSpectrum build_device_spectrum(DeviceState& device, const Volume& volume, 
   for (int a = 0; a < 3; ++a) oversampling = std::min(oversampling, double(g.padded[a]) / double(g.box[a]));
   out.kernel = make_interp_kernel(options.interp, oversampling, options.es_beta);
   const SpectrumPartition* partition = options.partition.get();
-  out.rows = {0, g.stored[1], g.stored[1]};
-  if (partition && partition->parts > 1)
-    out.rows = spectrum_rows(g.stored[1], out.kernel.width,
-                             g.precision == Precision::int16 ? g.quant_block[1] : 1, partition->part, partition->parts);
-  // A slab's layout: the rows held here (and their scale blocks).
-  SpectrumGeometry held = g;
-  held.stored[1] = out.held_rows();
-  if (g.precision == Precision::int16) held.scale_blocks[1] = (held.stored[1] + g.quant_block[1] - 1) / g.quant_block[1];
+  out.rows = partition_rows(g, out.kernel.width, partition ? partition->part : 0, partition ? partition->parts : 1);
+  const SpectrumGeometry held = held_geometry(g, out.rows);  // the slab's layout
   // A part that fails here (its node's memory, say) still joins the exchange, so that every
   // part fails at once instead of waiting for it (exchange_planes).
   std::exception_ptr failed;
@@ -73,7 +67,7 @@ DeviceSpectrum build_device_spectrum(DeviceState& device, const Volume& volume, 
 
   PlaneSpectra planes;
   if (out.partitioned()) {
-    planes = exchange_planes(source, g, out.origin(), out.kernel, options, *partition, out.rows, failed);
+    planes = exchange_planes(source, g, out.origin(), out.kernel, options, *partition, failed);
   } else {
     planes = weight_pad_planes(source, g, out.kernel, options);
   }

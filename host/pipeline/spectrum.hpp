@@ -27,6 +27,12 @@ SpectrumGeometry plan_spectrum_box(const Volume& volume, std::array<std::size_t,
 // Bounding box of |v| > threshold (whole volume if none), at least 2 voxels per axis.
 void content_box(const Volume& volume, float threshold, std::array<std::size_t, 3>& offset,
                  std::array<std::size_t, 3>& box);
+// The stored y rows part `part` of `parts` holds (fwvr::spectrum_rows at the int16 block's
+// rows); every row for a single part.
+SpectrumRows partition_rows(const SpectrumGeometry& g, int kernel_width, int part, int parts);
+// `g` as held in `rows`: stored[1] the held rows and, int16, their scale blocks (g itself for
+// all rows).
+SpectrumGeometry held_geometry(const SpectrumGeometry& g, SpectrumRows rows);
 // The memory plan for a spectrum geometry (the library's own numbers). With a partition of
 // more than one part: this part's, for its held rows of a kernel `kernel_width` wide, and its
 // share of the plane spectra (its own planes and their send buffer: 2/K of them).
@@ -50,7 +56,6 @@ struct DeviceSpectrum {
   // first tap row is in [rows.begin, rows.end).
   SpectrumRows rows;
   bool partitioned() const { return rows.begin != 0 || rows.held_end != geometry.stored[1]; }
-  std::size_t held_rows() const { return rows.held_end - rows.begin; }
   // slice_extract.cl options: kernel + precision (+ scale block sizes).
   std::string build_options() const;
   // Offsets of bin (0,0,0) inside the stored array, per axis.
@@ -130,8 +135,7 @@ std::vector<std::int64_t> plane_offsets_needed(const std::array<AxisLayout, 3>& 
 // part fails together: this one with its error, the others with PartitionPeerFailed.
 PlaneSpectra exchange_planes(const Volume& volume, const SpectrumGeometry& g, std::array<int, 3> origin,
                              const InterpKernel& kernel, const SpectrumOptions& options,
-                             const SpectrumPartition& partition, SpectrumRows rows_of_part,
-                             std::exception_ptr failed = nullptr);
+                             const SpectrumPartition& partition, std::exception_ptr failed = nullptr);
 
 // Pads (volume centre at the world origin), applies the kernel's separable pre-weight,
 // runs the 3-D real-to-complex FFT (FFTW, host), turns it into the spectrum of the

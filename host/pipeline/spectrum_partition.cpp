@@ -34,23 +34,32 @@ SpectrumRows spectrum_rows(std::size_t stored_rows, int kernel_width, std::size_
 
 namespace detail {
 
+SpectrumRows partition_rows(const SpectrumGeometry& g, int kernel_width, int part, int parts) {
+  if (parts <= 1) return {0, g.stored[1], g.stored[1]};
+  return spectrum_rows(g.stored[1], kernel_width, g.precision == Precision::int16 ? g.quant_block[1] : 1, part,
+                       parts);
+}
+
+SpectrumGeometry held_geometry(const SpectrumGeometry& g, SpectrumRows rows) {
+  SpectrumGeometry held = g;
+  held.stored[1] = rows.held_end - rows.begin;
+  if (g.precision == Precision::int16) held.scale_blocks[1] = (held.stored[1] + g.quant_block[1] - 1) / g.quant_block[1];
+  return held;
+}
+
 PlaneSpectra exchange_planes(const Volume& volume, const SpectrumGeometry& g, std::array<int, 3> origin,
                              const InterpKernel& kernel, const SpectrumOptions& options,
-                             const SpectrumPartition& partition, SpectrumRows rows_of_part,
-                             std::exception_ptr failed) {
+                             const SpectrumPartition& partition, std::exception_ptr failed) {
   if (!partition.all_to_all) fail(ErrorKind::Usage, "SpectrumPartition::all_to_all is not set");
   const int parts = partition.parts, me = partition.part;
   std::array<AxisLayout, 3> axes;
   for (int a = 0; a < 3; ++a) axes[a] = axis_layout(g.box[a], g.padded[a]);
   const long sx = long(g.stored[0]), hx = axes[0].p_size / 2 + 1, nz = axes[2].n_size;
-  const std::size_t align = g.precision == Precision::int16 ? g.quant_block[1] : 1;
   // Every part's z-planes (stage 1) and the plane offsets its rows read (stage 2).
   std::vector<std::vector<std::int64_t>> needs(static_cast<std::size_t>(parts));
   std::vector<long> z_begin(std::size_t(parts) + 1);
   for (int q = 0; q < parts; ++q) {
-    const SpectrumRows rows =
-        q == me ? rows_of_part : spectrum_rows(g.stored[1], kernel.width, align, q, parts);
-    needs[std::size_t(q)] = plane_offsets_needed(axes, origin, sx, hx, rows);
+    needs[std::size_t(q)] = plane_offsets_needed(axes, origin, sx, hx, partition_rows(g, kernel.width, q, parts));
     z_begin[std::size_t(q)] = long(std::size_t(nz) * std::size_t(q) / std::size_t(parts));
   }
   z_begin[std::size_t(parts)] = nz;

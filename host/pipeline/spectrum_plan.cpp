@@ -158,15 +158,10 @@ SpectrumGeometry plan_spectrum_box(const Volume& volume, std::array<std::size_t,
 
 MemoryPlan plan_memory(const SpectrumGeometry& whole, std::size_t volume_voxels, const ImageGeometry& image,
                        const DeviceInfo& device, const SpectrumPartition* partition, int kernel_width) {
-  SpectrumGeometry g = whole;
-  double plane_share = 1.0;
-  if (partition && partition->parts > 1) {
-    const std::size_t align = g.precision == Precision::int16 ? g.quant_block[1] : 1;
-    const SpectrumRows rows = spectrum_rows(g.stored[1], kernel_width, align, partition->part, partition->parts);
-    g.stored[1] = rows.held_end - rows.begin;
-    if (g.precision == Precision::int16) g.scale_blocks[1] = (g.stored[1] + align - 1) / align;
-    plane_share = std::min(1.0, 2.0 / partition->parts);
-  }
+  const bool split = partition && partition->parts > 1;
+  const SpectrumGeometry g =
+      split ? held_geometry(whole, partition_rows(whole, kernel_width, partition->part, partition->parts)) : whole;
+  const double plane_share = split ? std::min(1.0, 2.0 / partition->parts) : 1.0;
   MemoryPlan p;
   const double px = double(g.padded[0]), py = double(g.padded[1]), pz = double(g.padded[2]);
   const double hx = std::floor(px / 2) + 1;
