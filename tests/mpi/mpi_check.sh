@@ -122,25 +122,19 @@ PY
     grep -q '^fwvr: rank 1: .*missing.npy' "$tmp/err.txt" || fail "the line does not name rank 1 and the file"
     [ ! -e "$tmp/out" ] || fail "a partial output directory was left"
     echo "badfile: exit 3 after ${elapsed} s"
-    # The memory plan refused on rank 1 alone (its limit as if its node had 1 MiB free).
-    rm -f "$tmp/failed_at"
-    # shellcheck disable=SC2016
-    bounded mpirun --oversubscribe -np 2 bash -c \
-      '[ "$OMPI_COMM_WORLD_RANK" = 1 ] && export FWVR_MEMORY_LIMIT_MB=1; exec '"$cli"' render '"$vol"' --views '"$tmp"'/views.txt -o '"$tmp"'/out'
-    [ "$(grep -c '^fwvr:' "$tmp/err.txt")" -eq 1 ] || fail "expected one fwvr: line on stderr"
-    grep -q '^fwvr: rank 1: .*FWVR_MEMORY_LIMIT_MB' "$tmp/err.txt" || fail "the line does not name rank 1's memory limit"
-    [ ! -e "$tmp/out" ] || fail "a partial output directory was left"
-    echo "memory limit on rank 1: exit $rc after ${elapsed} s"
-    # The same with --split spectrum, where each rank plans its own slab in preprocessing:
-    # rank 1 still joins the exchange, so rank 0 does not wait for it.
-    rm -f "$tmp/failed_at"
-    # shellcheck disable=SC2016
-    bounded mpirun --oversubscribe -np 2 bash -c \
-      '[ "$OMPI_COMM_WORLD_RANK" = 1 ] && export FWVR_MEMORY_LIMIT_MB=1; exec '"$cli"' render '"$vol"' --views '"$tmp"'/views.txt --split spectrum -o '"$tmp"'/out'
-    [ "$(grep -c '^fwvr:' "$tmp/err.txt")" -eq 1 ] || fail "expected one fwvr: line on stderr"
-    grep -q '^fwvr: rank 1: .*FWVR_MEMORY_LIMIT_MB' "$tmp/err.txt" || fail "the line does not name rank 1's memory limit"
-    [ ! -e "$tmp/out" ] || fail "a partial output directory was left"
-    echo "memory limit on rank 1, --split spectrum: exit $rc after ${elapsed} s"
+    # The memory plan refused on rank 1 alone (its limit as if its node had 1 MiB free). With
+    # --split spectrum each rank plans its own slab in preprocessing, and rank 1 still joins the
+    # exchange, so rank 0 does not wait for it.
+    for split in views spectrum; do
+      rm -f "$tmp/failed_at"
+      # shellcheck disable=SC2016
+      bounded mpirun --oversubscribe -np 2 bash -c \
+        '[ "$OMPI_COMM_WORLD_RANK" = 1 ] && export FWVR_MEMORY_LIMIT_MB=1; exec '"$cli"' render '"$vol"' --views '"$tmp"'/views.txt --split '"$split"' -o '"$tmp"'/out'
+      [ "$(grep -c '^fwvr:' "$tmp/err.txt")" -eq 1 ] || fail "expected one fwvr: line on stderr"
+      grep -q '^fwvr: rank 1: .*FWVR_MEMORY_LIMIT_MB' "$tmp/err.txt" || fail "the line does not name rank 1's memory limit"
+      [ ! -e "$tmp/out" ] || fail "a partial output directory was left"
+      echo "memory limit on rank 1, --split $split: exit $rc after ${elapsed} s"
+    done
     # An output rank 1 cannot write (view 4 is a directory in an existing output directory):
     # the line names the view by its index in the job, every rank's views are removed again.
     mkdir -p "$tmp/out/view_0004.npy"
