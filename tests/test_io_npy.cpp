@@ -9,26 +9,9 @@ using iotest::error_of;
 using iotest::pack;
 using iotest::TempDir;
 using iotest::write_bytes;
+using iotest::npy;
 
 namespace {
-
-std::string npy(const std::string& descr, const std::string& shape, const std::string& payload, int version = 1,
-                const std::string& fortran = "False") {
-  std::string dict = "{'descr': '" + descr + "', 'fortran_order': " + fortran + ", 'shape': " + shape + ", }";
-  const std::size_t pre = version == 1 ? 10 : 12;
-  while ((pre + dict.size() + 1) % 64 != 0) dict += ' ';
-  dict += '\n';
-  std::string out("\x93NUMPY", 6);
-  out += static_cast<char>(version);
-  out += '\0';
-  if (version == 1) {
-    out += static_cast<char>(dict.size() & 0xff);
-    out += static_cast<char>(dict.size() >> 8);
-  } else {
-    iotest::put_le32(out, static_cast<std::uint32_t>(dict.size()));
-  }
-  return out + dict + payload;
-}
 
 template <typename T>
 void check_dtype(const TempDir& dir, const std::string& code, const std::string& canonical,

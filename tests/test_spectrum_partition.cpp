@@ -6,6 +6,8 @@
 // images, and a part that fails before the exchange makes every part fail with it.
 #include <catch2/catch.hpp>
 
+#include <algorithm>
+#include <atomic>
 #include <barrier>
 #include <complex>
 #include <cstring>
@@ -16,6 +18,7 @@
 #include <thread>
 #include <vector>
 
+#include "fwvr/accuracy.hpp"
 #include "fwvr/fwvr.hpp"
 #include "fwvr/phantom.hpp"
 #include "fwvr/render.hpp"
@@ -31,7 +34,7 @@ class InMemoryTransport {
  public:
   explicit InMemoryTransport(int parts)
       : parts_(parts), sync_(parts), send_(std::size_t(parts)), counts_(std::size_t(parts)),
-        failed_(std::size_t(parts)), slices_(std::size_t(parts)) {}
+        failed_(std::size_t(parts)), slices_(std::size_t(parts)), reduced_(std::size_t(parts)) {}
 
   std::shared_ptr<const SpectrumPartition> part(int p) {
     auto partition = std::make_shared<SpectrumPartition>();
@@ -69,9 +72,32 @@ class InMemoryTransport {
           for (std::size_t i = 0; i < n; ++i) slice[i] += slices_[std::size_t(q)][i];
       sync_.arrive_and_wait();
     };
+    partition->all_reduce = [this, p](double* values, std::size_t n, SpectrumPartition::Reduce op) {
+      reduced_[std::size_t(p)] = values;
+      sync_.arrive_and_wait();
+      std::vector<double> result(values, values + n);
+      for (int q = 0; q < parts_; ++q)
+        for (std::size_t i = 0; i < n; ++i) {
+          const double v = reduced_[std::size_t(q)][i];
+          if (q == 0) result[i] = v;
+          else if (op == SpectrumPartition::Reduce::sum) result[i] += v;
+          else if (op == SpectrumPartition::Reduce::min) result[i] = std::min(result[i], v);
+          else result[i] = std::max(result[i], v);
+        }
+      sync_.arrive_and_wait();  // every part has read every part's values
+      std::copy(result.begin(), result.end(), values);
+      ++reductions_;
+    };
+    return partition;
+  }
+  // Marks every part's partition as holding only its z-planes.
+  std::shared_ptr<const SpectrumPartition> slab_part(int p) {
+    auto partition = std::make_shared<SpectrumPartition>(*part(p));
+    partition->slab_input = true;
     return partition;
   }
   bool mismatch() const { return mismatch_; }
+  int reductions() const { return reductions_; }
 
  private:
   int parts_;
@@ -80,7 +106,9 @@ class InMemoryTransport {
   std::vector<std::vector<std::size_t>> counts_;
   std::vector<char> failed_;
   std::vector<std::complex<float>*> slices_;
+  std::vector<double*> reduced_;
   bool mismatch_ = false;
+  std::atomic<int> reductions_{0};
 };
 
 Volume phantom_volume(const char* spec) {
@@ -189,4 +217,70 @@ TEST_CASE("a part that fails before the exchange fails every part, at once", "[p
   CHECK(results[0].peer_failed);
   CHECK_FALSE(results[1].peer_failed);
   CHECK(results[1].error.find("NaN") != std::string::npos);
+}
+
+TEST_CASE("slab inputs: parts holding only their z-planes render one process's images bit for bit", "[partition]") {
+  // A phantom whose content leaves margins on every axis, so the crop box is smaller than the
+  // volume and lies across the parts' planes; the tolerance planner's mass profile and the
+  // crop box are then the parts' combined scans.
+  Phantom phantom = gaussians_phantom(40.0);
+  const std::array<std::size_t, 3> dims{36, 30, 40};
+  const Volume whole = sample_phantom(phantom, dims, {1.0, 1.0, 1.0});
+  SpectrumOptions options;
+  options.crop = true;
+  options.crop_threshold = 1e-3f;
+  options.tolerance = 1e-3;
+  options.plan_interp = options.plan_pad = true;
+  const AccuracyPlan plan_whole = plan_accuracy(whole, options, ImageGeometry{}, test::device().info());
+  REQUIRE(plan_whole.box[2] < dims[2]);  // the crop box cuts across the parts' planes
+  PartResult reference = run_part(test::device(), whole, options, nullptr, 1);
+  REQUIRE(reference.error.empty());
+  for (int parts : {2, 3}) {
+    INFO(parts << " parts");
+    std::vector<Device> devices = open_devices(parts);
+    InMemoryTransport transport(parts);
+    std::vector<Volume> slabs;
+    for (int p = 0; p < parts; ++p) {
+      const VolumePlanes planes = volume_planes(dims[2], p, parts);
+      slabs.push_back(sample_phantom(phantom, dims, {1.0, 1.0, 1.0}, planes.begin, planes.end));
+      REQUIRE(slabs.back().voxels.size() == dims[0] * dims[1] * planes.count());
+    }
+    std::vector<PartResult> results(static_cast<std::size_t>(parts));
+    std::vector<AccuracyPlan> plans(static_cast<std::size_t>(parts));
+    std::vector<std::thread> threads;
+    for (int p = 0; p < parts; ++p)
+      threads.emplace_back([&, p] {
+        SpectrumOptions o = options;
+        o.partition = transport.slab_part(p);
+        plans[std::size_t(p)] = plan_accuracy(slabs[std::size_t(p)], o, ImageGeometry{}, devices[std::size_t(p)].info());
+        results[std::size_t(p)] = run_part(devices[std::size_t(p)], slabs[std::size_t(p)], options,
+                                           transport.slab_part(p), 1);
+      });
+    for (auto& t : threads) t.join();
+    CHECK(transport.reductions() > 0);  // the scans were combined
+    for (int p = 0; p < parts; ++p) {
+      REQUIRE(results[std::size_t(p)].error.empty());
+      // Every part planned what one process plans from the whole volume.
+      CHECK(plans[std::size_t(p)].box == plan_whole.box);
+      CHECK(plans[std::size_t(p)].padded == plan_whole.padded);
+      CHECK(plans[std::size_t(p)].options.interp == plan_whole.options.interp);
+      CHECK(plans[std::size_t(p)].predicted_error == Approx(plan_whole.predicted_error).epsilon(1e-12));
+    }
+    for (std::size_t i = 0; i < reference.fvr.size(); ++i) CHECK(same_bits(results[0].fvr[i], reference.fvr[i]));
+    for (std::size_t i = 0; i < reference.fwvr.size(); ++i) CHECK(same_bits(results[0].fwvr[i], reference.fwvr[i]));
+  }
+}
+
+TEST_CASE("slab inputs refuse what needs the whole volume, by name", "[partition]") {
+  InMemoryTransport transport(2);
+  Phantom phantom = gaussians_phantom(16.0);
+  const Volume slab = sample_phantom(phantom, {16, 16, 16}, {1.0, 1.0, 1.0}, 0, 8);
+  SpectrumOptions options;
+  options.partition = transport.slab_part(0);
+  options.taper_planes = 4;
+  CHECK_THROWS_WITH(plan_spectrum(slab, options), Catch::Contains("taper") && Catch::Contains("slab"));
+  options.taper_planes = 0;
+  options.crop = true;
+  const Volume wrong = sample_phantom(phantom, {16, 16, 16}, {1.0, 1.0, 1.0}, 0, 7);  // part 0 holds 0..8
+  CHECK_THROWS_WITH(plan_spectrum(wrong, options), Catch::Contains("z-planes 0..8"));
 }

@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <filesystem>
+#include <limits>
 #include <sstream>
 #include <vector>
 
@@ -244,38 +245,84 @@ Volume axis_aligned(Volume v) {
 }
 }  // namespace
 
-LoadedVolume load_volume(const VolumeOptions& o, const PlanRequest* plan) {
+namespace {
+std::string value_map_name(ValueMap applied) {
+  switch (applied) {
+    case ValueMap::hu_to_mu:
+      return "hu";
+    case ValueMap::window:
+      return "window";
+    default:
+      return "none";
+  }
+}
+
+// Planes [b, e) of a whole volume, the rest released.
+void keep_planes(Volume& v, VolumePlanes planes) {
+  const std::size_t plane = v.dims[0] * v.dims[1];
+  std::vector<float>(v.voxels.begin() + std::ptrdiff_t(planes.begin * plane),
+                     v.voxels.begin() + std::ptrdiff_t(planes.end * plane))
+      .swap(v.voxels);
+}
+}  // namespace
+
+LoadedVolume load_volume(const VolumeOptions& o, const PlanRequest* plan, const SlabRequest* slab) {
   auto t0 = std::chrono::steady_clock::now();
   LoadedVolume out;
   ValueMapping mapping = parse_value_mapping(o.values);
   Phantom phantom;
-  if (!parse_phantom_spec(o.spec, phantom, out.volume)) {
+  if (slab && o.axis_align) fail(ErrorKind::Usage, "internal: a slab-wise read of an axis-aligned volume");
+  if (!parse_phantom_spec(o.spec, phantom, out.volume, !slab)) {
     const Volume header = probe_volume(o);
     if (plan) check_plan(header, *plan);
     const RawOptions raw = raw_options(o);
-    out.volume = o.inputs.size() > 1 ? read_dicom_series(o.inputs, o.series) : load_volume_file(o.spec, raw);
+    if (slab) {
+      const VolumePlanes planes = volume_planes(header.dims[2], slab->part, slab->parts);
+      if (o.inputs.size() > 1) {  // a series of files: read whole, its planes kept
+        out.volume = read_dicom_series(o.inputs, o.series);
+        keep_planes(out.volume, planes);
+      } else {
+        out.volume = read_volume_planes(o.spec, raw, planes.begin, planes.end);
+      }
+    } else {
+      out.volume = o.inputs.size() > 1 ? read_dicom_series(o.inputs, o.series) : load_volume_file(o.spec, raw);
+    }
     out.volume.spacing = header.spacing;
     out.volume.has_transform = header.has_transform;
     out.volume.origin = header.origin;
     out.volume.direction = header.direction;
-  } else if (plan) {
-    check_plan(out.volume, *plan);
+  } else {
+    if (plan) check_plan(out.volume, *plan);
+    if (slab) {
+      const VolumePlanes planes = volume_planes(out.volume.dims[2], slab->part, slab->parts);
+      Volume sampled = sample_phantom(phantom, out.volume.dims, out.volume.spacing, planes.begin, planes.end);
+      out.volume.voxels = std::move(sampled.voxels);
+    }
   }
   if (o.axis_align) out.volume = axis_aligned(std::move(out.volume));
-  ValueMap applied = apply_value_mapping(out.volume, mapping);
-  switch (applied) {
-    case ValueMap::hu_to_mu:
-      out.value_map = "hu";
-      break;
-    case ValueMap::window:
-      out.value_map = "window";
-      break;
-    default:
-      out.value_map = "none";
+  if (slab && mapping.map == ValueMap::automatic) {
+    double lo = std::numeric_limits<double>::infinity();
+    for (float v : out.volume.voxels) lo = std::min(lo, double(v));  // the readers refused NaN
+    out.mapping_pending = true;
+    out.slab_min = lo;
+  } else {
+    out.value_map = value_map_name(apply_value_mapping(out.volume, mapping));
+    validation::check_volume_values(out.volume);
   }
-  validation::check_volume_values(out.volume);
   out.load_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   return out;
+}
+
+void finish_value_mapping(LoadedVolume& loaded, double volume_min) {
+  if (!loaded.mapping_pending) return;
+  auto t0 = std::chrono::steady_clock::now();
+  // What ValueMap::automatic decides on the whole volume (values.hpp), made on its minimum.
+  ValueMapping decided;
+  decided.map = volume_min < -500.0 ? ValueMap::hu_to_mu : ValueMap::none;
+  loaded.value_map = value_map_name(apply_value_mapping(loaded.volume, decided));
+  validation::check_volume_values(loaded.volume);
+  loaded.mapping_pending = false;
+  loaded.load_ms += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
 }
 
 void RenderSettings::add(CLI::App& app) {

@@ -47,6 +47,14 @@ struct LoadedVolume {
   Volume volume;
   std::string value_map;  // the mapping applied
   double load_ms = 0;
+  // A slab's automatic value mapping waits for the whole volume's minimum
+  // (finish_value_mapping): whether it waits, and this slab's least value (+inf if empty).
+  bool mapping_pending = false;
+  double slab_min = 0;
+};
+// A spectrum split's slab-wise read (SpectrumPartition::slab_input): this rank's z-planes.
+struct SlabRequest {
+  int part = 0, parts = 1;
 };
 struct RenderSettings;
 // What a load is for: the settings and device the memory plan is checked against.
@@ -63,7 +71,14 @@ Volume probe_volume(const VolumeOptions& options);
 void check_plan(const Volume& header, const PlanRequest& request);
 // probe_volume, check_plan (when `plan` is given), then the voxels, the value mapping and
 // the float32-range check of the values.
-LoadedVolume load_volume(const VolumeOptions& options, const PlanRequest* plan = nullptr);
+// With `slab`, only the part's volume_planes are read (the volume's header otherwise whole); an
+// automatic value mapping is then left pending (mapping_pending), since it depends on the
+// whole volume's minimum.
+LoadedVolume load_volume(const VolumeOptions& options, const PlanRequest* plan = nullptr,
+                         const SlabRequest* slab = nullptr);
+// A pending automatic mapping applied, decided on `volume_min` (the least value over every
+// slab), and the values checked: what load_volume does for a whole volume.
+void finish_value_mapping(LoadedVolume& loaded, double volume_min);
 
 // What precompute, orbit, progressive and serve start from: the options parsed first (a bad
 // flag is reported before anything is opened), the device opened, the volume loaded once its

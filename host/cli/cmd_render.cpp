@@ -141,6 +141,7 @@ int run_render(const RenderCommand& command) {
   std::vector<std::pair<double, double>> views;
   std::optional<Device> device_holder;
   std::optional<LoadedVolume> loaded_holder;
+  std::optional<SlabRequest> slab;
   // Step 1 (each rank): options, views, device, volume. In an MPI job each step ends with the
   // ranks' agreement, so a bad input on one rank ends every rank with its error.
   std::optional<Vec3> iso;
@@ -179,9 +180,27 @@ int run_render(const RenderCommand& command) {
     const PlanRequest plan{&c.settings, raycast || slab_plan ? nullptr : &device_holder->info()};
     VolumeOptions volume = c.volume;
     volume.axis_align = c.settings.method == "interp";  // the view stack's index axes = the world axes
-    loaded_holder.emplace(load_volume(volume, &plan));
+    // A spectrum split reads each rank's z-planes only, unless a taper needs the boundary
+    // planes of every face on each rank.
+    if (slab_plan && c.settings.taper == 0) slab.emplace(SlabRequest{cluster::rank(), cluster::size()});
+    loaded_holder.emplace(load_volume(volume, &plan, slab ? &*slab : nullptr));
     process_phases().mark("volume_load");
   });
+  // --split spectrum: each rank holds a slab of the spectrum and takes part in every frame;
+  // with a slab-wise read, the voxel scans that need every plane combine over the ranks.
+  std::shared_ptr<const SpectrumPartition> partition;
+  if (c.split == "spectrum") partition = cluster::spectrum_partition();
+  if (partition && slab) {
+    auto slabs = std::make_shared<SpectrumPartition>(*partition);
+    slabs->slab_input = true;
+    partition = std::move(slabs);
+  }
+  if (loaded_holder->mapping_pending) {
+    // The automatic value mapping decides on the whole volume's minimum: every slab's.
+    double lo = loaded_holder->slab_min;
+    partition->all_reduce(&lo, 1, SpectrumPartition::Reduce::min);
+    cluster::step([&] { finish_value_mapping(*loaded_holder, lo); });
+  }
   Device& device = *device_holder;
   LoadedVolume& loaded = *loaded_holder;
   RenderSettings settings = c.settings;
@@ -206,9 +225,8 @@ int run_render(const RenderCommand& command) {
                              many ? (std::filesystem::path(c.output) / "timings.json").string() : std::string(),
                              outputs);
   }
-  // --split spectrum: each rank holds a slab of the spectrum and takes part in every frame.
   const bool split_spectrum = c.split == "spectrum";
-  if (split_spectrum) spectrum_options.partition = cluster::spectrum_partition();
+  if (split_spectrum) spectrum_options.partition = partition;
   std::size_t rss_after_preprocess = 0;
   try {
     std::optional<AccuracyPlan> accuracy_holder;

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <climits>
+#include <functional>
 
 #include "fwvr/error.hpp"
 #include "io/io_util.hpp"
@@ -23,41 +24,38 @@ bool is_gzip_magic(const unsigned char* p, std::size_t n) { return n >= 2 && p[0
 
 }  // namespace
 
-Inflated inflate_stream(std::string_view compressed, std::size_t limit, const std::string& path) {
-  Inflated result;
+namespace {
+
+// The inflate loop: the output in pieces of at most kChunk bytes to `sink`, until the stream
+// ends or `cap` bytes came out (enough to know it is oversized). Returns whether the stream
+// ended properly; corrupt data or trailing garbage throws Error(Data) naming `path`.
+bool inflate_pieces(std::string_view compressed, std::size_t cap, const std::string& path,
+                    const std::function<void(const char*, std::size_t)>& sink) {
   z_stream zs{};
   // 15 + 32: zlib or gzip header, detected automatically.
   if (inflateInit2(&zs, 15 + 32) != Z_OK) fail(ErrorKind::Other, path + ": cannot initialise zlib");
   InflateGuard guard{&zs};
-
   const auto* in = reinterpret_cast<const unsigned char*>(compressed.data());
-  std::size_t in_left = compressed.size();
-  const std::size_t cap = limit == SIZE_MAX ? limit : limit + 1;
-  // Grow the output as data arrives (never trust the header's size for the allocation).
-  result.bytes.reserve(std::min(cap, std::max<std::size_t>(kChunk, compressed.size() * 4)));
-  if (in_left == 0) {
-    result.complete = false;
-    return result;
-  }
-
+  std::size_t in_left = compressed.size(), produced = 0;
+  if (in_left == 0) return false;
+  std::string piece(std::min(kChunk, std::max<std::size_t>(cap, 1)), '\0');
   for (;;) {
-    if (result.bytes.size() >= cap) return result;  // enough to know it is oversized
-    const std::size_t want = std::min(kChunk, cap - result.bytes.size());
-    const std::size_t old = result.bytes.size();
-    result.bytes.resize(old + want);
+    if (produced >= cap) return true;  // enough to know it is oversized
+    const std::size_t want = std::min(piece.size(), cap - produced);
     const uInt in_now = static_cast<uInt>(std::min<std::size_t>(in_left, UINT_MAX));
     zs.next_in = const_cast<Bytef*>(in);
     zs.avail_in = in_now;
-    zs.next_out = reinterpret_cast<Bytef*>(result.bytes.data() + old);
+    zs.next_out = reinterpret_cast<Bytef*>(piece.data());
     zs.avail_out = static_cast<uInt>(want);
     const int rc = inflate(&zs, Z_NO_FLUSH);
-    const std::size_t consumed = in_now - zs.avail_in;
+    const std::size_t consumed = in_now - zs.avail_in, out = want - zs.avail_out;
     in += consumed;
     in_left -= consumed;
-    result.bytes.resize(old + (want - zs.avail_out));
+    if (out > 0) sink(piece.data(), out);
+    produced += out;
     if (rc == Z_STREAM_END) {
       // Another gzip member may follow (as `cat a.gz b.gz` makes); anything else is garbage.
-      if (in_left == 0) return result;
+      if (in_left == 0) return true;
       if (is_gzip_magic(in, in_left)) {
         if (inflateReset(&zs) != Z_OK) fail(ErrorKind::Other, path + ": zlib reset failed");
         continue;
@@ -70,13 +68,36 @@ Inflated inflate_stream(std::string_view compressed, std::size_t limit, const st
       data_error(path, "corrupt gzip/zlib data (" + msg + ") at compressed byte " +
                            std::to_string(compressed.size() - in_left));
     }
-    const bool progress = consumed > 0 || zs.avail_out < want;
-    if (in_left == 0 && (rc == Z_BUF_ERROR || zs.avail_out > 0)) {
-      result.complete = false;  // input ran out before the end of the stream
-      return result;
-    }
+    const bool progress = consumed > 0 || out > 0;
+    if (in_left == 0 && (rc == Z_BUF_ERROR || zs.avail_out > 0)) return false;  // input ran out first
     if (!progress) data_error(path, "corrupt gzip/zlib data (inflate makes no progress)");
   }
+}
+
+}  // namespace
+
+Inflated inflate_stream(std::string_view compressed, std::size_t limit, const std::string& path) {
+  Inflated result;
+  const std::size_t cap = limit == SIZE_MAX ? limit : limit + 1;
+  // Grow the output as data arrives (never trust the header's size for the allocation).
+  result.bytes.reserve(std::min(cap, std::max<std::size_t>(kChunk, compressed.size() * 4)));
+  result.complete =
+      inflate_pieces(compressed, cap, path, [&](const char* p, std::size_t n) { result.bytes.append(p, n); });
+  return result;
+}
+
+InflatedRange inflate_range(std::string_view compressed, std::size_t limit, std::size_t keep_from,
+                            std::size_t keep_bytes, const std::string& path) {
+  InflatedRange result;
+  const std::size_t cap = limit == SIZE_MAX ? limit : limit + 1;
+  const std::size_t keep_to = keep_from + keep_bytes;
+  result.kept.reserve(std::min(keep_bytes, cap));
+  result.complete = inflate_pieces(compressed, cap, path, [&](const char* p, std::size_t n) {
+    const std::size_t at = result.total, lo = std::max(at, keep_from), hi = std::min(at + n, keep_to);
+    if (lo < hi) result.kept.append(p + (lo - at), hi - lo);
+    result.total += n;
+  });
+  return result;
 }
 
 std::string deflate_stream(std::string_view data, bool gzip, int level) {

@@ -69,9 +69,11 @@ std::uint64_t regular_file_size(const std::string& path) {
 }
 
 namespace {
-std::string read_bytes(const std::string& path, std::uint64_t size) {
+std::string read_bytes(const std::string& path, std::uint64_t size, std::uint64_t offset = 0) {
   std::unique_ptr<std::FILE, int (*)(std::FILE*)> fp(std::fopen(path.c_str(), "rb"), &std::fclose);
   if (!fp) data_error(path, std::string("cannot open: ") + std::strerror(errno));
+  if (offset > std::uint64_t(std::numeric_limits<off_t>::max()) || fseeko(fp.get(), off_t(offset), SEEK_SET) != 0)
+    data_error(path, "cannot seek to byte " + std::to_string(offset) + ": " + std::strerror(errno));
   std::string data(static_cast<std::size_t>(size), '\0');
   std::size_t got = 0;
   while (got < data.size()) {
@@ -92,6 +94,18 @@ std::string read_file(const std::string& path, std::uint64_t max_bytes) {
     data_error(path, "file is " + std::to_string(size) + " bytes, more than the " + std::to_string(max_bytes) +
                          " its header or format allows");
   return read_bytes(path, size);
+}
+
+std::string read_range(const std::string& path, std::uint64_t offset, std::uint64_t length) {
+  const std::uint64_t size = regular_file_size(path);
+  if (offset > size || length > size - offset)
+    data_error(path, "truncated: bytes " + std::to_string(offset) + ".." + std::to_string(offset + length) +
+                         " wanted, the file has " + std::to_string(size));
+  std::string data = read_bytes(path, length, offset);
+  if (data.size() != length)
+    data_error(path, "truncated: the file shrank while bytes " + std::to_string(offset) + ".." +
+                         std::to_string(offset + length) + " were read");
+  return data;
 }
 
 std::string read_prefix(const std::string& path, std::size_t max_bytes) {

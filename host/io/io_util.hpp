@@ -33,6 +33,10 @@ std::uint64_t regular_file_size(const std::string& path);
 // file that grows meanwhile cannot make it read without end.
 std::string read_file(const std::string& path, std::uint64_t max_bytes = kMaxReadBytes);
 
+// Bytes [offset, offset + length) of a regular file: Error(Data) naming the path when the
+// file does not hold them (what a reader of some of a volume's planes reads).
+std::string read_range(const std::string& path, std::uint64_t offset, std::uint64_t length);
+
 // The first min(size, max_bytes) bytes of a regular file (headers are parsed from this).
 std::string read_prefix(const std::string& path, std::size_t max_bytes);
 

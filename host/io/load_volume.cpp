@@ -3,6 +3,7 @@
 #include "fwvr/error.hpp"
 #include "fwvr/io.hpp"
 #include "io/io_util.hpp"
+#include "io/plane_readers.hpp"
 
 namespace fwvr {
 
@@ -41,6 +42,31 @@ Volume load_volume_file(const std::string& path, const RawOptions& raw) {
       break;
   }
   return read_raw(path, raw);
+}
+
+Volume read_volume_planes(const std::string& path, const RawOptions& raw, std::size_t z_begin, std::size_t z_end) {
+  if (is_dicom_input(path) && !raw.dims && !raw.type) {
+    Volume whole = read_dicom_series({path}, raw.series);
+    const std::size_t plane = whole.dims[0] * whole.dims[1];
+    if (z_begin > z_end || z_end > whole.dims[2])
+      io::usage_error(path, "planes " + std::to_string(z_begin) + ".." + std::to_string(z_end) + " of a volume of " +
+                                std::to_string(whole.dims[2]));
+    std::vector<float>(whole.voxels.begin() + std::ptrdiff_t(z_begin * plane),
+                       whole.voxels.begin() + std::ptrdiff_t(z_end * plane))
+        .swap(whole.voxels);
+    return whole;
+  }
+  switch (volume_format(path, raw)) {
+    case Format::Nrrd:
+      return read_nrrd_planes(path, z_begin, z_end);
+    case Format::Meta:
+      return read_metaimage_planes(path, z_begin, z_end);
+    case Format::Npy:
+      return read_npy_planes(path, z_begin, z_end);
+    case Format::Raw:
+      break;
+  }
+  return read_raw_planes(path, raw, z_begin, z_end);
 }
 
 Volume read_volume_header(const std::string& path, const RawOptions& raw) {

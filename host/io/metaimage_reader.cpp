@@ -6,6 +6,7 @@
 
 #include "fwvr/error.hpp"
 #include "fwvr/io.hpp"
+#include "io/plane_readers.hpp"
 #include "io/geometry_util.hpp"
 #include "io/io_util.hpp"
 #include "io/payload.hpp"
@@ -259,6 +260,14 @@ MetaProbe probe_metaimage(const std::string& path) {
 }  // namespace
 
 Volume read_metaimage_header(const std::string& path) { return io::header_volume(path, probe_metaimage(path).h.info); }
+
+Volume read_metaimage_planes(const std::string& path, std::size_t z_begin, std::size_t z_end) {
+  const MetaProbe p = probe_metaimage(path);
+  Volume vol = io::header_volume(path, p.h.info);
+  vol.voxels =
+      io::read_header_payload_planes(path, p.h.info, p.spec, p.read_bound, "ElementDataFile", z_begin, z_end);
+  return vol;
+}
 
 Volume read_metaimage(const std::string& path) {
   const MetaProbe p = probe_metaimage(path);

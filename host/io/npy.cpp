@@ -7,6 +7,7 @@
 #include "fwvr/error.hpp"
 #include "fwvr/io.hpp"
 #include "io/io_util.hpp"
+#include "io/plane_readers.hpp"
 
 namespace fwvr {
 namespace io {
@@ -243,6 +244,26 @@ io::NpyHeader probe_npy_volume(const std::string& path, Volume& vol) {
 Volume read_npy_header(const std::string& path) {
   Volume vol;
   probe_npy_volume(path, vol);
+  return vol;
+}
+
+Volume read_npy_planes(const std::string& path, std::size_t z_begin, std::size_t z_end) {
+  Volume vol;
+  const io::NpyHeader h = probe_npy_volume(path, vol);  // the file's size checked against the shape
+  const std::size_t plane = vol.dims[0] * vol.dims[1];
+  if (z_begin > z_end || z_end > vol.dims[2])
+    io::usage_error(path, "planes " + std::to_string(z_begin) + ".." + std::to_string(z_end) + " of a volume of " +
+                              std::to_string(vol.dims[2]));
+  if (h.fortran_order) {  // z fastest on disk: no plane is contiguous, so read whole
+    Volume whole = read_npy_volume(path);
+    vol.voxels.assign(whole.voxels.begin() + std::ptrdiff_t(z_begin * plane),
+                      whole.voxels.begin() + std::ptrdiff_t(z_end * plane));
+    return vol;
+  }
+  const std::size_t esize = io::type_size(h.type);
+  const std::string bytes = io::read_range(path, h.data_offset + z_begin * plane * esize, (z_end - z_begin) * plane * esize);
+  vol.voxels = io::convert_voxels(reinterpret_cast<const unsigned char*>(bytes.data()), (z_end - z_begin) * plane,
+                                  h.type, h.big_endian, path, vol.dims, true, z_begin * plane);
   return vol;
 }
 

@@ -5,6 +5,7 @@
 
 #include "fwvr/error.hpp"
 #include "fwvr/io.hpp"
+#include "io/plane_readers.hpp"
 #include "io/geometry_util.hpp"
 #include "io/io_util.hpp"
 #include "io/payload.hpp"
@@ -327,6 +328,13 @@ NrrdProbe probe_nrrd(const std::string& path) {
 }  // namespace
 
 Volume read_nrrd_header(const std::string& path) { return io::header_volume(path, probe_nrrd(path).h.info); }
+
+Volume read_nrrd_planes(const std::string& path, std::size_t z_begin, std::size_t z_end) {
+  const NrrdProbe p = probe_nrrd(path);
+  Volume vol = io::header_volume(path, p.h.info);
+  vol.voxels = io::read_header_payload_planes(path, p.h.info, p.spec, p.read_bound, "data file", z_begin, z_end);
+  return vol;
+}
 
 Volume read_nrrd(const std::string& path) {
   const NrrdProbe p = probe_nrrd(path);

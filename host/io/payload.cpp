@@ -158,4 +158,71 @@ std::vector<float> read_header_payload(const std::string& path, const HeaderInfo
   return decode_payload(read_data_file(spec.path, path, data_field, read_bound), spec);
 }
 
+std::vector<float> read_header_payload_planes(const std::string& path, const HeaderInfo& info, const PayloadSpec& spec,
+                                              std::uint64_t read_bound, const char* data_field, std::size_t z_begin,
+                                              std::size_t z_end) {
+  const std::size_t esize = type_size(spec.type);
+  const std::size_t count = checked_voxel_count(spec.path, "sizes", spec.dims, esize);
+  const std::size_t nbytes = count * esize, plane = spec.dims[0] * spec.dims[1];
+  if (z_begin > z_end || z_end > spec.dims[2])
+    usage_error(spec.path, "planes " + std::to_string(z_begin) + ".." + std::to_string(z_end) + " of a volume of " +
+                               std::to_string(spec.dims[2]));
+  const std::size_t keep_from = z_begin * plane * esize, keep_bytes = (z_end - z_begin) * plane * esize;
+  const bool attached = info.data_file.empty();
+  std::string kept;
+  if (spec.encoding == Encoding::Raw && spec.line_skip == 0 && spec.byte_skip >= -1) {
+    // Raw data sits at a known place: read the planes' bytes only (sizes checked as
+    // decode_payload checks them).
+    const std::uint64_t size = attached ? regular_file_size(path) : data_file_size(spec.path, path, data_field);
+    std::uint64_t start = attached ? info.data_offset : 0;
+    if (start > size) data_error(spec.path, "truncated: the data starts past the end of the file");
+    if (spec.byte_skip == -1) {
+      if (size - start < nbytes)
+        data_error(spec.path, "truncated: expected " + std::to_string(nbytes) + " bytes, got " +
+                                  std::to_string(size - start));
+      start = size - nbytes;
+    } else {
+      const auto skip = std::uint64_t(spec.byte_skip);
+      if (skip > size - start)
+        data_error(spec.path, "truncated: byte skip " + std::to_string(skip) + " passes the end of the file (" +
+                                  std::to_string(size - start) + " bytes)");
+      start += skip;
+      if (size - start < nbytes)
+        data_error(spec.path, "truncated: expected " + std::to_string(nbytes) + " bytes, got " +
+                                  std::to_string(size - start));
+      if (size - start > nbytes)
+        data_error(spec.path, "too much data: expected " + std::to_string(nbytes) + " bytes, got " +
+                                  std::to_string(size - start) + " (" + std::to_string(size - start - nbytes) +
+                                  " extra)");
+    }
+    kept = read_range(attached ? path : spec.path, start + keep_from, keep_bytes);
+  } else if (spec.encoding == Encoding::Compressed && spec.line_skip == 0 && spec.byte_skip >= 0) {
+    // Compressed: the whole stream is inflated (so its size and integrity are checked as a
+    // whole read checks them), in pieces, keeping only the planes' bytes.
+    const std::string file = attached ? read_file(path, read_bound) : read_data_file(spec.path, path, data_field, read_bound);
+    const std::string_view compressed =
+        attached ? std::string_view(file).substr(std::min<std::size_t>(info.data_offset, file.size())) : file;
+    const auto skip = std::size_t(spec.byte_skip);
+    const auto total = checked_add(nbytes, skip);
+    if (!total) data_error(spec.path, "byte skip " + std::to_string(skip) + " too large");
+    InflatedRange r = inflate_range(compressed, *total, skip + keep_from, keep_bytes, spec.path);
+    if (r.total < *total)
+      data_error(spec.path, "truncated: expected " + std::to_string(*total) + " bytes, got " + std::to_string(r.total) +
+                                (r.complete ? "" : " (compressed stream ends early)"));
+    if (r.total > *total)
+      data_error(spec.path,
+                 "too much data: expected " + std::to_string(*total) + " bytes, the compressed stream holds more");
+    if (!r.complete)
+      data_error(spec.path, "truncated compressed stream (all " + std::to_string(*total) +
+                                " bytes present but the stream does not end)");
+    kept = std::move(r.kept);
+  } else {
+    // ASCII or line-skipped data: decoded whole, the planes copied out.
+    std::vector<float> all = read_header_payload(path, info, spec, read_bound, data_field);
+    return std::vector<float>(all.begin() + std::ptrdiff_t(z_begin * plane), all.begin() + std::ptrdiff_t(z_end * plane));
+  }
+  return convert_voxels(reinterpret_cast<const unsigned char*>(kept.data()), (z_end - z_begin) * plane, spec.type,
+                        spec.big_endian, spec.path, spec.dims, true, z_begin * plane);
+}
+
 }  // namespace fwvr::io

@@ -44,4 +44,13 @@ Volume header_volume(const std::string& path, const HeaderInfo& info);
 std::vector<float> read_header_payload(const std::string& path, const HeaderInfo& info, const PayloadSpec& spec,
                                        std::uint64_t read_bound, const char* data_field);
 
+// The same voxels' z-planes [z_begin, z_end) only (what decode_payload gives for them),
+// without holding the rest: raw data is read from its place in the file; compressed data is
+// inflated in pieces and only the planes' bytes kept (the whole stream still inflated, so
+// its size and integrity are checked as a whole read checks them); ASCII or line-skipped
+// data is decoded whole and the planes copied out.
+std::vector<float> read_header_payload_planes(const std::string& path, const HeaderInfo& info, const PayloadSpec& spec,
+                                              std::uint64_t read_bound, const char* data_field, std::size_t z_begin,
+                                              std::size_t z_end);
+
 }  // namespace fwvr::io

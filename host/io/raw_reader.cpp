@@ -3,6 +3,7 @@
 
 #include "fwvr/error.hpp"
 #include "fwvr/io.hpp"
+#include "io/plane_readers.hpp"
 #include "io/io_util.hpp"
 #include "io/payload.hpp"
 #include "io/voxel_convert.hpp"
@@ -57,6 +58,15 @@ Volume read_raw_header(const std::string& path, const RawOptions& raw) {
   Volume vol;
   std::uint64_t bound = 0;
   probe_raw(path, raw, vol, bound);
+  return vol;
+}
+
+Volume read_raw_planes(const std::string& path, const RawOptions& raw, std::size_t z_begin, std::size_t z_end) {
+  Volume vol;
+  std::uint64_t bound = 0;
+  const io::PayloadSpec spec = probe_raw(path, raw, vol, bound);
+  const HeaderInfo attached;  // the payload is the file itself, from byte 0
+  vol.voxels = io::read_header_payload_planes(path, attached, spec, bound, "", z_begin, z_end);
   return vol;
 }
 

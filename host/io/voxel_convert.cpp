@@ -185,7 +185,8 @@ void convert_int(const unsigned char* data, std::size_t count, bool swap, float*
 }  // namespace
 
 std::vector<float> convert_voxels(const unsigned char* data, std::size_t count, VoxelType t, bool big_endian,
-                                  const std::string& path, const std::array<std::size_t, 3>& dims, bool check_finite) {
+                                  const std::string& path, const std::array<std::size_t, 3>& dims, bool check_finite,
+                                  std::size_t first_index) {
   std::vector<float> out(count);
   const bool swap = (std::endian::native == std::endian::big) != big_endian;
   switch (t) {
@@ -216,7 +217,7 @@ std::vector<float> convert_voxels(const unsigned char* data, std::size_t count, 
     case VoxelType::Float:
       for (std::size_t i = 0; i < count; ++i) {
         const float v = std::bit_cast<float>(load<std::uint32_t>(data + 4 * i, swap));
-        if (check_finite && !std::isfinite(v)) bad_voxel(path, dims, i, static_cast<double>(v));
+        if (check_finite && !std::isfinite(v)) bad_voxel(path, dims, first_index + i, static_cast<double>(v));
         out[i] = v;
       }
       break;
@@ -224,7 +225,7 @@ std::vector<float> convert_voxels(const unsigned char* data, std::size_t count, 
       for (std::size_t i = 0; i < count; ++i) {
         const double v = std::bit_cast<double>(load<std::uint64_t>(data + 8 * i, swap));
         if (check_finite && !(std::fabs(v) <= static_cast<double>(std::numeric_limits<float>::max())))
-          bad_voxel(path, dims, i, v);
+          bad_voxel(path, dims, first_index + i, v);
         out[i] = static_cast<float>(v);
       }
       break;

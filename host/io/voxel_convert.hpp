@@ -22,10 +22,11 @@ std::optional<VoxelType> metaimage_type(std::string_view name);
 
 // Converts `count` elements of type `t` (stored big- or little-endian) at `data` to float.
 // With check_finite, a NaN/Inf element (or a value outside float's range) throws
-// Error(Data) naming `path` and the first bad voxel's index (and x, y, z from `dims`).
+// Error(Data) naming `path` and the first bad voxel's index (and x, y, z from `dims`);
+// `first_index`: the index of data's first element in the volume (a reader of some planes).
 std::vector<float> convert_voxels(const unsigned char* data, std::size_t count, VoxelType t, bool big_endian,
                                   const std::string& path, const std::array<std::size_t, 3>& dims,
-                                  bool check_finite = true);
+                                  bool check_finite = true, std::size_t first_index = 0);
 
 // Throws Error(Data) naming the first non-finite value (used after ASCII parsing).
 void check_finite_values(const std::vector<float>& values, const std::string& path,

@@ -1,4 +1,4 @@
-// The spectrum split's transport: SpectrumPartition's two collectives on MPI, each a
+// The spectrum split's transport: SpectrumPartition's collectives on MPI, each a
 // nonblocking call completed under the job's bounded wait (wait.hpp).
 #include <chrono>
 #include <climits>
@@ -84,6 +84,17 @@ std::shared_ptr<const SpectrumPartition> spectrum_partition(MPI_Comm comm, std::
     stats->reduce_ms += ms_since(t0);
     if (me != 0) stats->reduce_bytes += n * sizeof(std::complex<float>);
     ++stats->frames;
+  };
+  partition->all_reduce = [comm](double* values, std::size_t n, SpectrumPartition::Reduce op) {
+    if (n > std::size_t(INT_MAX)) fail(ErrorKind::Data, "spectrum split: a reduction of " + std::to_string(n) +
+                                                           " values exceeds MPI's int counts");
+    const MPI_Op mpi_op = op == SpectrumPartition::Reduce::sum   ? MPI_SUM
+                          : op == SpectrumPartition::Reduce::min ? MPI_MIN
+                                                                 : MPI_MAX;
+    MPI_Request request;
+    if (MPI_Iallreduce(MPI_IN_PLACE, values, int(n), MPI_DOUBLE, mpi_op, comm, &request) != MPI_SUCCESS)
+      detail::abort_job(comm, "slab scan", "MPI_Iallreduce failed");
+    detail::wait(comm, request, "slab scan");
   };
   return partition;
 }

@@ -213,16 +213,20 @@ Phantom gaussians_phantom(double extent, unsigned seed) {
   return p;
 }
 
-Volume sample_phantom(const Phantom& phantom, std::array<std::size_t, 3> dims, std::array<double, 3> spacing) {
+Volume sample_phantom(const Phantom& phantom, std::array<std::size_t, 3> dims, std::array<double, 3> spacing,
+                      std::size_t z_begin, std::size_t z_end) {
   for (int a = 0; a < 3; ++a) {
     if (dims[a] == 0) fail(ErrorKind::Usage, "phantom: volume dimensions must be positive");
     if (!(spacing[a] > 0.0) || !std::isfinite(spacing[a]))
       fail(ErrorKind::Usage, "phantom: voxel spacing must be positive, got " + std::to_string(spacing[a]));
   }
+  z_end = std::min(z_end, dims[2]);
+  if (z_begin > z_end) fail(ErrorKind::Usage, "phantom: planes " + std::to_string(z_begin) + ".." +
+                                                  std::to_string(z_end) + " of " + std::to_string(dims[2]));
   Volume vol;
   vol.dims = dims;
   vol.spacing = spacing;
-  vol.voxels.assign(vol.count(), 0.0f);
+  vol.voxels.assign(dims[0] * dims[1] * (z_end - z_begin), 0.0f);
   vol.source = phantom.name.empty() ? std::string("phantom") : "phantom:" + phantom.name;
   vol.stored_type = "float";
   // Point sampling at voxel centres with the same ellipsoid point test as Phantom::value
@@ -245,7 +249,7 @@ Volume sample_phantom(const Phantom& phantom, std::array<std::size_t, 3> dims, s
     }
   }
   const auto ny = static_cast<std::int64_t>(dims[1]);
-  const auto nz = static_cast<std::int64_t>(dims[2]);
+  const auto nz = static_cast<std::int64_t>(z_end - z_begin);
   const std::int64_t rows = ny * nz;
 #pragma omp parallel
   {
@@ -253,7 +257,7 @@ Volume sample_phantom(const Phantom& phantom, std::array<std::size_t, 3> dims, s
 #pragma omp for schedule(dynamic, 4)
     for (std::int64_t jk = 0; jk < rows; ++jk) {
       const auto j = static_cast<std::size_t>(jk % ny);
-      const auto k = static_cast<std::size_t>(jk / ny);
+      const auto k = z_begin + static_cast<std::size_t>(jk / ny);
       const double y = vol.world(1, static_cast<double>(j));
       const double z = vol.world(2, static_cast<double>(k));
       std::fill(acc.begin(), acc.end(), 0.0);
@@ -272,13 +276,14 @@ Volume sample_phantom(const Phantom& phantom, std::array<std::size_t, 3> dims, s
         const double* ex = &gx[n * nx];
         for (std::size_t i = 0; i < nx; ++i) acc[i] += eyz * ex[i];
       }
-      for (std::size_t i = 0; i < nx; ++i) vol.at(i, j, k) = static_cast<float>(acc[i]);
+      float* row = vol.voxels.data() + nx * (j + dims[1] * (k - z_begin));
+      for (std::size_t i = 0; i < nx; ++i) row[i] = static_cast<float>(acc[i]);
     }
   }
   return vol;
 }
 
-bool parse_phantom_spec(const std::string& spec, Phantom& phantom, Volume& volume) {
+bool parse_phantom_spec(const std::string& spec, Phantom& phantom, Volume& volume, bool sample) {
   constexpr std::string_view kPrefix = "phantom:";
   const std::string_view text(spec);
   if (text.substr(0, kPrefix.size()) != kPrefix) return false;
@@ -304,7 +309,7 @@ bool parse_phantom_spec(const std::string& spec, Phantom& phantom, Volume& volum
     fail(ErrorKind::Usage,
          "phantom spec '" + spec + "': unknown phantom '" + std::string(name) + "' (known: shepp-logan, gaussians)");
   }
-  volume = sample_phantom(phantom, {n, n, n}, {1.0, 1.0, 1.0});
+  volume = sample_phantom(phantom, {n, n, n}, {1.0, 1.0, 1.0}, 0, sample ? n : 0);
   volume.source = spec;
   volume.stored_type = "float";
   return true;

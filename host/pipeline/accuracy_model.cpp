@@ -2,29 +2,37 @@
 
 #include <omp.h>
 
+#include <algorithm>
 #include <cmath>
 #include <map>
 #include <mutex>
 #include <utility>
 
+#include "fwvr/partition.hpp"
 #include "pipeline/spectrum.hpp"
 
 namespace fwvr::detail {
 
 MassProfile mass_profile(const Volume& volume, const std::array<std::size_t, 3>& offset,
-                         const std::array<std::size_t, 3>& box) {
+                         const std::array<std::size_t, 3>& box, const SpectrumPartition* partition) {
   MassProfile m;
   for (int a = 0; a < 3; ++a) m[a].assign(box[a], 0.0);
   const long nx = long(box[0]), ny = long(box[1]), nz = long(box[2]);
-  const long vx = long(volume.dims[0]), vy = long(volume.dims[1]);
+  const long vx = long(volume.dims[0]), vy = long(volume.dims[1]), oz = long(offset[2]);
+  // The box planes held here: all, or those of a slab input's planes.
+  const bool slab = partition && partition->slab_input;
+  const VolumePlanes held = slab ? volume_planes(volume.dims[2], partition->part, partition->parts)
+                                 : VolumePlanes{0, volume.dims[2]};
+  const long k_begin = std::clamp(long(held.begin) - oz, 0L, nz), k_end = std::clamp(long(held.end) - oz, 0L, nz);
 #pragma omp parallel
   {
     std::vector<double> mx(box[0], 0.0), my(box[1], 0.0);
 #pragma omp for schedule(static)
-    for (long k = 0; k < nz; ++k) {
+    for (long k = k_begin; k < k_end; ++k) {
       double plane = 0;
       for (long j = 0; j < ny; ++j) {
-        const float* line = volume.data() + long(offset[0]) + vx * (long(offset[1]) + j + vy * (long(offset[2]) + k));
+        const float* line =
+            volume.data() + long(offset[0]) + vx * (long(offset[1]) + j + vy * (oz + k - long(held.begin)));
         double row = 0;
         for (long i = 0; i < nx; ++i) {
           double v = std::fabs(double(line[i]));
@@ -39,6 +47,14 @@ MassProfile mass_profile(const Volume& volume, const std::array<std::size_t, 3>&
 #pragma omp critical
     for (int a = 0; a < 2; ++a)
       for (std::size_t i = 0; i < box[a]; ++i) m[a][i] += (a == 0 ? mx : my)[i];
+  }
+  if (slab) {
+    std::vector<double> all;
+    for (const auto& axis : m) all.insert(all.end(), axis.begin(), axis.end());
+    partition->all_reduce(all.data(), all.size(), SpectrumPartition::Reduce::sum);
+    std::size_t at = 0;
+    for (auto& axis : m)
+      for (double& v : axis) v = all[at++];
   }
   return m;
 }

@@ -29,10 +29,12 @@
 
 namespace fwvr::detail {
 
-// Σ|V| over each plane of the box, per axis (x planes, y planes, z planes), in one pass.
+// Σ|V| over each plane of the box, per axis (x planes, y planes, z planes), in one pass. With
+// a slab-input partition each part sums its planes and the sums are added over the parts
+// (collective): every part gets the whole volume's profile.
 using MassProfile = std::array<std::vector<double>, 3>;
 MassProfile mass_profile(const Volume& volume, const std::array<std::size_t, 3>& offset,
-                         const std::array<std::size_t, 3>& box);
+                         const std::array<std::size_t, 3>& box, const SpectrumPartition* partition = nullptr);
 
 // φ̂ of a kernel tabulated on ξ ∈ [0, 9] cycles per bin (an even function), interpolated
 // with Catmull–Rom pieces: the model needs it at N·17 points for hundreds of settings.

@@ -75,6 +75,8 @@ AccuracyPlan plan_accuracy(const Volume& volume, const SpectrumOptions& options,
   if (!(options.expected_views >= 1.0))
     fail(ErrorKind::Usage,
          "SpectrumOptions::expected_views " + validation::number(options.expected_views) + ": must be >= 1");
+  if (options.taper_planes != 0 && options.partition && options.partition->slab_input)
+    detail::held_planes(volume, options);  // refuses a taper of a slab
   if (options.taper_planes != 0 && volume.size() != 0) {  // (without voxels: refused below)
     // The plan of the spectrum that is built: the tapered volume's box and band-edge mass,
     // for the original volume's image.
@@ -91,10 +93,8 @@ AccuracyPlan plan_accuracy(const Volume& volume, const SpectrumOptions& options,
   const SpectrumGeometry given = plan_spectrum(volume, options);  // validates the rest; crop box
   const ImageGeometry img = image.width > 0 ? image : default_image_geometry(given.dims, given.spacing);
   const int m = detail::slice_grid_size(given, img, 4);
-  if (volume.size() != volume.count())
-    fail(ErrorKind::Data, volume.source + ": " + std::to_string(volume.size()) + " voxels for dims of " +
-                              std::to_string(volume.count()));
-  const detail::MassProfile mass = detail::mass_profile(volume, given.box_offset, given.box);
+  const VolumePlanes held = detail::held_planes(volume, options);
+  const detail::MassProfile mass = detail::mass_profile(volume, given.box_offset, given.box, options.partition.get());
 
   // The lists to search: the given value where it is fixed.
   std::vector<Interp> kernels;
@@ -178,7 +178,8 @@ AccuracyPlan plan_accuracy(const Volume& volume, const SpectrumOptions& options,
   };
   auto memory_of = [&](const SpectrumOptions& o, SpectrumGeometry& g) {
     g = detail::plan_spectrum_box(volume, given.box_offset, given.box, o);
-    return detail::plan_memory(g, volume.count(), img, device, o.partition.get(), interp_width(o.interp));
+    return detail::plan_memory(g, volume.dims[0] * volume.dims[1] * held.count(), img, device, o.partition.get(),
+                               interp_width(o.interp));
   };
   auto fill = [&](AccuracyPlan& plan, const Setting& s, const SpectrumOptions& o, const SpectrumGeometry& g,
                   const MemoryPlan& mem) {

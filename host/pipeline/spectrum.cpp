@@ -28,6 +28,13 @@ DeviceSpectrum build_device_spectrum(DeviceState& device, const Volume& volume, 
     return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   };
   DeviceSpectrum out;
+  const SpectrumPartition* partition = options.partition.get();
+  const bool slab = partition && partition->slab_input;
+  if (slab && options.taper_planes != 0) held_planes(volume, options);  // refuses a taper of a slab
+  // The planes the voxels hold: all of them, or a slab input's (their count checked below,
+  // after the memory plan has named any absurd size).
+  const VolumePlanes held_z =
+      slab ? volume_planes(volume.dims[2], partition->part, partition->parts) : VolumePlanes{0, volume.dims[2]};
   // With a taper the spectrum is the tapered copy's (its box holds the taper planes), placed
   // in the original volume's frame; the copy lives for the preprocessing only.
   detail::TaperedVolume tapered;
@@ -41,23 +48,20 @@ DeviceSpectrum build_device_spectrum(DeviceState& device, const Volume& volume, 
   double oversampling = 1e9;
   for (int a = 0; a < 3; ++a) oversampling = std::min(oversampling, double(g.padded[a]) / double(g.box[a]));
   out.kernel = make_interp_kernel(options.interp, oversampling, options.es_beta);
-  const SpectrumPartition* partition = options.partition.get();
   out.rows = partition_rows(g, out.kernel.width, partition ? partition->part : 0, partition ? partition->parts : 1);
   const SpectrumGeometry held = held_geometry(g, out.rows);  // the slab's layout
   // A part that fails here (its node's memory, say) still joins the exchange, so that every
   // part fails at once instead of waiting for it (exchange_planes).
   std::exception_ptr failed;
   try {
-  out.plan = plan_memory(g, volume.count() + tapered.volume.count(), default_image_geometry(g.dims, g.spacing),
-                         device.info, partition, out.kernel.width);
+  out.plan = plan_memory(g, volume.dims[0] * volume.dims[1] * held_z.count() + tapered.volume.count(),
+                         default_image_geometry(g.dims, g.spacing), device.info, partition, out.kernel.width);
   if (!out.plan.problem.empty()) {
     // Re-plan through the public entry point to name an option that fits.
     out.plan = fwvr::plan_memory(volume, options, default_image_geometry(g.dims, g.spacing), device.info);
     require_fits(out.plan);
   }
-  if (volume.size() != volume.count())
-    fail(ErrorKind::Data, volume.source + ": " + std::to_string(volume.size()) + " voxels for dims of " +
-                              std::to_string(volume.count()));
+  held_planes(volume, options);
   validation::check_volume_values(volume);
   } catch (...) {
     if (!out.partitioned()) throw;

@@ -24,9 +24,14 @@ std::size_t fast_size_multiple(std::size_t n, std::size_t multiple);
 // fwvr::plan_spectrum for a given box (no voxel scan): what plan_memory uses for absurd sizes.
 SpectrumGeometry plan_spectrum_box(const Volume& volume, std::array<std::size_t, 3> box_offset,
                                    std::array<std::size_t, 3> box, const SpectrumOptions& options);
-// Bounding box of |v| > threshold (whole volume if none), at least 2 voxels per axis.
+// Bounding box of |v| > threshold (whole volume if none), at least 2 voxels per axis. With a
+// slab-input partition each part scans its planes and the parts' boxes are joined (collective).
 void content_box(const Volume& volume, float threshold, std::array<std::size_t, 3>& offset,
-                 std::array<std::size_t, 3>& box);
+                 std::array<std::size_t, 3>& box, const SpectrumPartition* partition = nullptr);
+// The z-planes `volume.voxels` hold: every plane, or under a slab-input partition this part's
+// volume_planes. Error(Data) when the voxel count does not match them, Error(Usage) for a
+// slab input with a taper.
+VolumePlanes held_planes(const Volume& volume, const SpectrumOptions& options);
 // The stored y rows part `part` of `parts` holds (fwvr::spectrum_rows at the int16 block's
 // rows); every row for a single part.
 SpectrumRows partition_rows(const SpectrumGeometry& g, int kernel_width, int part, int parts);

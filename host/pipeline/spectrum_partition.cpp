@@ -32,7 +32,33 @@ SpectrumRows spectrum_rows(std::size_t stored_rows, int kernel_width, std::size_
   return rows;
 }
 
+VolumePlanes volume_planes(std::size_t depth, int part, int parts) {
+  if (parts < 1 || part < 0 || part >= parts)
+    fail(ErrorKind::Usage, "spectrum partition: part " + std::to_string(part) + " of " + std::to_string(parts));
+  const auto k = std::size_t(parts), r = std::size_t(part);
+  return {depth * r / k, depth * (r + 1) / k};
+}
+
 namespace detail {
+
+VolumePlanes held_planes(const Volume& volume, const SpectrumOptions& options) {
+  const SpectrumPartition* partition = options.partition.get();
+  const bool slab = partition && partition->slab_input;
+  if (slab && options.taper_planes != 0)
+    fail(ErrorKind::Usage, "SpectrumOptions::taper_planes with a slab-input spectrum partition: a taper needs the "
+                           "whole volume on every part (read it whole, without SpectrumPartition::slab_input)");
+  if (slab && !partition->all_reduce) fail(ErrorKind::Usage, "SpectrumPartition::all_reduce is not set");
+  const VolumePlanes planes = slab ? volume_planes(volume.dims[2], partition->part, partition->parts)
+                                   : VolumePlanes{0, volume.dims[2]};
+  const std::size_t expected = volume.dims[0] * volume.dims[1] * planes.count();
+  if (volume.size() != expected)
+    fail(ErrorKind::Data, volume.source + ": " + std::to_string(volume.size()) + " voxels for dims of " +
+                              std::to_string(volume.count()) +
+                              (slab ? " (its z-planes " + std::to_string(planes.begin) + ".." +
+                                          std::to_string(planes.end) + ": " + std::to_string(expected) + ")"
+                                    : std::string()));
+  return planes;
+}
 
 SpectrumRows partition_rows(const SpectrumGeometry& g, int kernel_width, int part, int parts) {
   if (parts <= 1) return {0, g.stored[1], g.stored[1]};
@@ -57,10 +83,13 @@ PlaneSpectra exchange_planes(const Volume& volume, const SpectrumGeometry& g, st
   const long sx = long(g.stored[0]), hx = axes[0].p_size / 2 + 1, nz = axes[2].n_size;
   // Every part's z-planes (stage 1) and the plane offsets its rows read (stage 2).
   std::vector<std::vector<std::int64_t>> needs(static_cast<std::size_t>(parts));
+  // Part q transforms the box planes that lie in its volume planes (with a slab input, the
+  // planes it holds), so the parts' shares follow the box's planes in order.
   std::vector<long> z_begin(std::size_t(parts) + 1);
+  const long oz = long(g.box_offset[2]);
   for (int q = 0; q < parts; ++q) {
     needs[std::size_t(q)] = plane_offsets_needed(axes, origin, sx, hx, partition_rows(g, kernel.width, q, parts));
-    z_begin[std::size_t(q)] = long(std::size_t(nz) * std::size_t(q) / std::size_t(parts));
+    z_begin[std::size_t(q)] = std::clamp(long(volume_planes(volume.dims[2], q, parts).begin) - oz, 0L, nz);
   }
   z_begin[std::size_t(parts)] = nz;
   const long zb = z_begin[std::size_t(me)], ze = z_begin[std::size_t(me) + 1];

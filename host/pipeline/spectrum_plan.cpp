@@ -52,29 +52,35 @@ std::size_t fast_size_multiple(std::size_t n, std::size_t multiple) {
 std::size_t fast_even_size(std::size_t n) { return fast_size_multiple(std::max<std::size_t>(n, 2), 2); }
 
 void content_box(const Volume& volume, float threshold, std::array<std::size_t, 3>& offset,
-                 std::array<std::size_t, 3>& box) {
+                 std::array<std::size_t, 3>& box, const SpectrumPartition* partition) {
   const long nx = long(volume.dims[0]), ny = long(volume.dims[1]), nz = long(volume.dims[2]);
+  // The planes held: all, or a slab input's (whose boxes are joined below).
+  const bool slab = partition && partition->slab_input;
+  const VolumePlanes planes = slab ? volume_planes(volume.dims[2], partition->part, partition->parts)
+                                   : VolumePlanes{0, volume.dims[2]};
+  const long first = long(planes.begin), held = long(planes.count());
   long lo[3] = {nx, ny, nz}, hi[3] = {-1, -1, -1};
 #pragma omp parallel
   {
     long tlo[3] = {nx, ny, nz}, thi[3] = {-1, -1, -1};
 #pragma omp for schedule(static)
-    for (long k = 0; k < nz; ++k)
+    for (long kh = 0; kh < held; ++kh)
       for (long j = 0; j < ny; ++j) {
-        const float* line = volume.data() + nx * (j + ny * k);
-        long first = -1, last = -1;
+        const long k = first + kh;
+        const float* line = volume.data() + nx * (j + ny * kh);
+        long first_x = -1, last = -1;
         for (long i = 0; i < nx; ++i)
           if (std::fabs(line[i]) > threshold) {
-            first = i;
+            first_x = i;
             break;
           }
-        if (first < 0) continue;
-        for (long i = nx - 1; i >= first; --i)
+        if (first_x < 0) continue;
+        for (long i = nx - 1; i >= first_x; --i)
           if (std::fabs(line[i]) > threshold) {
             last = i;
             break;
           }
-        tlo[0] = std::min(tlo[0], first);
+        tlo[0] = std::min(tlo[0], first_x);
         thi[0] = std::max(thi[0], last);
         tlo[1] = std::min(tlo[1], j);
         thi[1] = std::max(thi[1], j);
@@ -86,6 +92,13 @@ void content_box(const Volume& volume, float threshold, std::array<std::size_t, 
       lo[a] = std::min(lo[a], tlo[a]);
       hi[a] = std::max(hi[a], thi[a]);
     }
+  }
+  if (slab) {  // indices below 2^53: exact as doubles
+    double l[3], h[3];
+    for (int a = 0; a < 3; ++a) l[a] = double(lo[a]), h[a] = double(hi[a]);
+    partition->all_reduce(l, 3, SpectrumPartition::Reduce::min);
+    partition->all_reduce(h, 3, SpectrumPartition::Reduce::max);
+    for (int a = 0; a < 3; ++a) lo[a] = long(l[a]), hi[a] = long(h[a]);
   }
   for (int a = 0; a < 3; ++a) {
     long n = long(volume.dims[a]);
@@ -242,6 +255,8 @@ void require_fits(const MemoryPlan& plan) {
 namespace fwvr {
 
 SpectrumGeometry plan_spectrum(const Volume& volume, const SpectrumOptions& options) {
+  if (options.taper_planes != 0 && options.partition && options.partition->slab_input)
+    detail::held_planes(volume, options);  // refuses a taper of a slab
   if (options.taper_planes != 0) {
     const detail::TaperedVolume t = detail::taper_cut_faces(volume, options.taper_planes);
     if (t.any()) {
@@ -254,10 +269,8 @@ SpectrumGeometry plan_spectrum(const Volume& volume, const SpectrumOptions& opti
   }
   std::array<std::size_t, 3> offset{0, 0, 0}, box = volume.dims;
   if (options.crop) {
-    if (volume.size() != volume.count())
-      fail(ErrorKind::Data, volume.source + ": " + std::to_string(volume.size()) + " voxels for dims of " +
-                                std::to_string(volume.count()));
-    detail::content_box(volume, options.crop_threshold, offset, box);
+    detail::held_planes(volume, options);  // the voxels are there (a slab input's, or all)
+    detail::content_box(volume, options.crop_threshold, offset, box, options.partition.get());
   }
   return detail::plan_spectrum_box(volume, offset, box, options);
 }
@@ -267,8 +280,13 @@ MemoryPlan plan_memory(const Volume& volume, const SpectrumOptions& options, con
   SpectrumGeometry g = plan_spectrum(volume, options);
   ImageGeometry img = image.width > 0 ? image : default_image_geometry(g.dims, g.spacing);
   // A taper holds its copy of the volume during preprocessing, as build_device_spectrum counts it.
+  const SpectrumPartition* partition = options.partition.get();
+  const std::size_t held_voxels =
+      partition && partition->slab_input
+          ? volume.dims[0] * volume.dims[1] * volume_planes(volume.dims[2], partition->part, partition->parts).count()
+          : volume.count();
   const std::size_t voxels =
-      volume.count() +
+      held_voxels +
       (options.taper_planes != 0 ? detail::taper_faces(volume, options.taper_planes).volume.count() : 0);
   MemoryPlan p = detail::plan_memory(g, voxels, img, device, options.partition.get(), interp_width(options.interp));
   if (p.problem.empty()) return p;

@@ -31,6 +31,12 @@ PlaneSpectra weight_pad_planes(const Volume& volume, const SpectrumGeometry& g, 
   const long ox = long(g.box_offset[0]), oy = long(g.box_offset[1]), oz = long(g.box_offset[2]);
   if (z_end < 0) z_end = nz;
   const long planes_here = z_end - z_begin;
+  // A slab input holds only its planes: plane oz + k sits at oz + k - held.begin.
+  const VolumePlanes held = held_planes(volume, options);
+  const long first = long(held.begin);
+  if (planes_here > 0 && (oz + z_begin < first || oz + z_end > long(held.end)))
+    fail(ErrorKind::Other, "internal: preprocessing planes " + std::to_string(oz + z_begin) + ".." +
+                               std::to_string(oz + z_end) + " outside the planes held");
 
   std::array<std::vector<double>, 3> weight;
   for (int a = 0; a < 3; ++a) {
@@ -88,7 +94,7 @@ PlaneSpectra weight_pad_planes(const Volume& volume, const SpectrumGeometry& g, 
         continue;
       }
       const double wyz = weight[1][j] * weight[2][k];
-      const float* src = volume.data() + ox + vx * ((oy + j) + vy * (oz + k));
+      const float* src = volume.data() + ox + vx * ((oy + j) + vy * (oz + k - first));
       for (long i = lo; i < nx; ++i) {
         const float v = src[i];
         bad |= std::uint32_t((std::bit_cast<std::uint32_t>(v) & kExponent) == kExponent);

@@ -60,6 +60,17 @@ FWVR_API Volume load_volume_file(const std::string& path, const RawOptions& raw 
 // matches what the header promises. Same dispatch and errors as load_volume_file.
 FWVR_API Volume read_volume_header(const std::string& path, const RawOptions& raw = {});
 
+// The z-planes [z_begin, z_end) of a volume file (a spectrum split's slab,
+// SpectrumPartition::slab_input): dims, spacing and geometry are the whole volume's, `voxels`
+// holds those planes only, and no more of the file is held at once than they take (plus a
+// compressed file's bytes): raw data is read from its place, gzip/zlib data inflated in
+// pieces (all of it, so its size and integrity are checked as load_volume_file checks them).
+// ASCII NRRD, line-skipped data, Fortran-order .npy and DICOM series are read whole and the
+// planes copied out. Same dispatch and errors as load_volume_file; Error(Usage) for planes
+// outside 0..dims[2].
+FWVR_API Volume read_volume_planes(const std::string& path, const RawOptions& raw, std::size_t z_begin,
+                                   std::size_t z_end);
+
 // Individual parsers, exposed for tests and fuzzing. `path` is used for messages and to
 // resolve detached data files relative to the header's directory.
 FWVR_API Volume read_nrrd(const std::string& path);

@@ -34,6 +34,18 @@ struct FWVR_API SpectrumPartition {
   // Per frame: the sum of every part's `slice` (n values) into part 0's `slice`; on the
   // other parts `slice` is input only.
   std::function<void(std::complex<float>* slice, std::size_t n)> sum_to_root;
+
+  // Slab-wise input (optional): with `slab_input`, the Volume given to the renderer and to
+  // plan_accuracy / plan_spectrum holds in `voxels` only this part's z-planes,
+  // volume_planes(dims[2], part, parts), in order (dims stay the whole volume's), so no part
+  // ever holds the whole volume. The scans that need every plane (the crop box, the tolerance
+  // model's mass profile) then combine the parts' partial results through `all_reduce`, which
+  // every part calls at the same point. Not with a taper (its faces need the boundary planes
+  // of every axis on one part).
+  bool slab_input = false;
+  enum class Reduce { sum, min, max };
+  // Element-wise reduction of `values` (n of them) over every part, the result on every part.
+  std::function<void(double* values, std::size_t n, Reduce op)> all_reduce;
 };
 
 // What a healthy part throws when another part failed before the exchange (the other part
@@ -53,5 +65,13 @@ struct FWVR_API SpectrumRows {
 };
 FWVR_API SpectrumRows spectrum_rows(std::size_t stored_rows, int kernel_width, std::size_t align, int part,
                                     int parts);
+
+// The volume z-planes [begin, end) part `part` of `parts` reads (an even split of `depth`
+// planes): its share of preprocessing's plane stage and, with slab_input, all it holds.
+struct FWVR_API VolumePlanes {
+  std::size_t begin = 0, end = 0;
+  std::size_t count() const { return end - begin; }
+};
+FWVR_API VolumePlanes volume_planes(std::size_t depth, int part, int parts);
 
 }  // namespace fwvr

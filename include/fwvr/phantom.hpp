@@ -2,6 +2,7 @@
 // Built-in phantoms with exact X-ray projections (world units, DESIGN.md conventions).
 // A phantom is a continuous function described by primitives in world coordinates;
 // sampling it at voxel centres gives a Volume, and its line integrals are analytic.
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -46,11 +47,16 @@ FWVR_API Phantom gaussians_phantom(double extent, unsigned seed = 1);
 
 // Samples a phantom at voxel centres of an Nx×Ny×Nz grid with the given spacing (point
 // sampling, no anti-aliasing). Throws Error(Usage) for zero dims or non-positive spacing.
-FWVR_API Volume sample_phantom(const Phantom& phantom, std::array<std::size_t, 3> dims, std::array<double, 3> spacing);
+// `z_begin`, `z_end`: only those z-planes are sampled and held in `voxels` (a spectrum
+// split's slab, SpectrumPartition::slab_input; dims stay the whole grid's); the default is
+// every plane.
+FWVR_API Volume sample_phantom(const Phantom& phantom, std::array<std::size_t, 3> dims, std::array<double, 3> spacing,
+                               std::size_t z_begin = 0, std::size_t z_end = SIZE_MAX);
 
 // "phantom:NAME[:N]" (NAME: shepp-logan, gaussians) → true and fills phantom/volume with
 // extent N, spacing 1, N³ voxels (N default 64, 8 ≤ N ≤ 1024); other strings → false.
 // Unknown names or bad N throw Error(Usage).
-FWVR_API bool parse_phantom_spec(const std::string& spec, Phantom& phantom, Volume& volume);
+// With `sample` false the volume is its header only (dims, spacing, source; no voxels).
+FWVR_API bool parse_phantom_spec(const std::string& spec, Phantom& phantom, Volume& volume, bool sample = true);
 
 }  // namespace fwvr
