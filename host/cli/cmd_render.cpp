@@ -241,8 +241,9 @@ int run_render(const RenderCommand& command) {
                             device.info(), c.settings.tol.has_value()));
     });
     // The slabs of a spectrum split only fit together if every rank planned the same spectrum
-    // (a node with less memory may plan another), so that is agreed before any is built.
-    if (spectrum_options.partition) {
+    // (a node with less memory may plan another), and the views split's images equal one
+    // process's only then: so that is agreed before any is built.
+    if (cluster::size() > 1) {
       const SpectrumOptions& o = spectrum_options;
       std::ostringstream plan;
       plan << interp_name(o.interp) << ' ' << o.pad_axes[0] << ' ' << o.pad_axes[1] << ' ' << o.pad_axes[2] << ' '
@@ -252,7 +253,7 @@ int run_render(const RenderCommand& command) {
       cluster::step([&] {
         for (std::size_t r = 1; r < plans.size(); ++r)
           if (plans[r] != plans[0])
-            fail(ErrorKind::Usage, "--split spectrum: rank " + std::to_string(r) + " planned the spectrum as '" +
+            fail(ErrorKind::Usage, "--split " + c.split + ": rank " + std::to_string(r) + " planned the spectrum as '" +
                                        plans[r] + "', rank 0 as '" + plans[0] +
                                        "' (their memory differs?): give --interp and --pad");
       });
