@@ -180,20 +180,7 @@ void fuzz_parser(const std::vector<std::string>& seeds,
 }
 
 std::string npy_seed(const std::string& descr, const std::string& shape, int version) {
-  std::string dict = "{'descr': '" + descr + "', 'fortran_order': False, 'shape': " + shape + ", }";
-  const std::size_t pre = version == 1 ? 10 : 12;
-  while ((pre + dict.size() + 1) % 64 != 0) dict += ' ';
-  dict += '\n';
-  std::string out("\x93NUMPY", 6);
-  out += static_cast<char>(version);
-  out += '\0';
-  if (version == 1) {
-    out += static_cast<char>(dict.size() & 0xff);
-    out += static_cast<char>(dict.size() >> 8);
-  } else {
-    iotest::put_le32(out, static_cast<std::uint32_t>(dict.size()));
-  }
-  return out + dict;
+  return iotest::npy(descr, shape, "", version);
 }
 
 }  // namespace
@@ -281,7 +268,7 @@ TEST_CASE("fuzz the full readers on mutated small files", "[fuzz]") {
 
   std::mt19937 rng(424242u);
   Tally t;
-  std::size_t wrong_size = 0;
+  std::size_t wrong_size = 0, slab_differs = 0;
   const int kIterations = 800 * fuzz_scale();
   for (int i = 0; i < kIterations; ++i) {
     const Seed& s = seeds[static_cast<std::size_t>(i) % seeds.size()];
@@ -297,10 +284,23 @@ TEST_CASE("fuzz the full readers on mutated small files", "[fuzz]") {
     run_one(t, contents, [&] {
       const fwvr::Volume v = fwvr::load_volume_file(path, opts);
       if (v.voxels.size() != v.count() || v.count() == 0) ++wrong_size;
+      // A file the whole read accepts gives its upper planes to the slab reader, unchanged.
+      const std::size_t half = v.dims[2] / 2, plane = v.dims[0] * v.dims[1];
+      try {
+        const fwvr::Volume upper = fwvr::read_volume_planes(path, opts, half, v.dims[2]);
+        if (upper.voxels.size() != (v.dims[2] - half) * plane ||
+            !std::equal(upper.voxels.begin(), upper.voxels.end(), v.voxels.begin() + std::ptrdiff_t(half * plane)))
+          ++slab_differs;
+      } catch (const fwvr::Error&) {
+        ++slab_differs;  // refused what the whole read accepted
+      }
     });
+    // The slab reader alone, on every mutant: a clean error or a volume, never a crash.
+    run_one(t, contents, [&] { fwvr::read_volume_planes(path, opts, 0, 1); });
   }
   INFO(t.first_bad);
   CHECK(t.bad == 0);
   CHECK(wrong_size == 0);
+  CHECK(slab_differs == 0);
   CHECK(t.error > 0);
 }
