@@ -302,6 +302,30 @@ TEST_CASE("DICOM series made from the CThead load with the NRRD's voxels and ima
   }
 }
 
+TEST_CASE("a DICOM series read slab-wise gives the whole read's planes", "[geometry][dicom][planes]") {
+  const std::string dir = dicom_dir();
+  if (dir.empty()) {
+    WARN("skipped: needs GDCM, ../shared/data and /usr/bin/python3 with pydicom");
+    return;
+  }
+  for (const char* series : {"/plain", "/negx", "/hu"}) {
+    const Volume whole = read_dicom_series({dir + series});
+    const std::size_t plane = whole.dims[0] * whole.dims[1];
+    for (auto [b, e] : std::vector<std::pair<std::size_t, std::size_t>>{{0, 21}, {21, 43}, {43, 64}, {10, 10}}) {
+      INFO(series << " planes " << b << ".." << e);
+      const Volume part = read_volume_planes(dir + series, {}, b, e);  // a directory: the series
+      CHECK(part.dims == whole.dims);
+      CHECK(part.origin == whole.origin);
+      CHECK(part.direction == whole.direction);
+      REQUIRE(part.voxels.size() == (e - b) * plane);
+      CHECK(std::equal(part.voxels.begin(), part.voxels.end(), whole.voxels.begin() + std::ptrdiff_t(b * plane)));
+    }
+  }
+  CHECK_THROWS_WITH(read_dicom_planes({dir + "/plain"}, "", 60, 65), Catch::Contains("planes 60..65"));
+  // A bad series is refused from its headers whichever planes are asked for.
+  CHECK_THROWS_WITH(read_dicom_planes({dir + "/gap"}, "", 0, 1), Catch::Contains("non-uniform slice spacing"));
+}
+
 TEST_CASE("bad DICOM series are refused with one line", "[geometry][dicom][cli]") {
   const std::string dir = dicom_dir();
   if (dir.empty()) {

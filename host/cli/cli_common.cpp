@@ -257,13 +257,6 @@ std::string value_map_name(ValueMap applied) {
   }
 }
 
-// Planes [b, e) of a whole volume, the rest released.
-void keep_planes(Volume& v, VolumePlanes planes) {
-  const std::size_t plane = v.dims[0] * v.dims[1];
-  std::vector<float>(v.voxels.begin() + std::ptrdiff_t(planes.begin * plane),
-                     v.voxels.begin() + std::ptrdiff_t(planes.end * plane))
-      .swap(v.voxels);
-}
 }  // namespace
 
 LoadedVolume load_volume(const VolumeOptions& o, const PlanRequest* plan, const SlabRequest* slab) {
@@ -278,12 +271,8 @@ LoadedVolume load_volume(const VolumeOptions& o, const PlanRequest* plan, const 
     const RawOptions raw = raw_options(o);
     if (slab) {
       const VolumePlanes planes = volume_planes(header.dims[2], slab->part, slab->parts);
-      if (o.inputs.size() > 1) {  // a series of files: read whole, its planes kept
-        out.volume = read_dicom_series(o.inputs, o.series);
-        keep_planes(out.volume, planes);
-      } else {
-        out.volume = read_volume_planes(o.spec, raw, planes.begin, planes.end);
-      }
+      out.volume = o.inputs.size() > 1 ? read_dicom_planes(o.inputs, o.series, planes.begin, planes.end)
+                                       : read_volume_planes(o.spec, raw, planes.begin, planes.end);
     } else {
       out.volume = o.inputs.size() > 1 ? read_dicom_series(o.inputs, o.series) : load_volume_file(o.spec, raw);
     }

@@ -15,6 +15,7 @@
 #include "fwvr/io.hpp"
 #include "io/geometry_util.hpp"
 #include "io/io_util.hpp"
+#include "io/plane_readers.hpp"
 
 #ifdef FWVR_HAVE_GDCM
 #include <gdcmImage.h>
@@ -37,6 +38,9 @@ std::vector<DicomSeriesInfo> list_dicom_series(const std::vector<std::string>& p
 }
 Volume read_dicom_series(const std::vector<std::string>& paths, const std::string&, bool) {
   io::data_error(paths.empty() ? "" : paths[0], "DICOM input needs GDCM: install libgdcm-dev and rebuild fwvr");
+}
+Volume read_dicom_planes(const std::vector<std::string>& paths, const std::string& series, std::size_t, std::size_t) {
+  return read_dicom_series(paths, series, false);
 }
 
 #else
@@ -255,11 +259,12 @@ void rescale(const char* raw, std::size_t n, double slope, double intercept, flo
   }
 }
 
-void read_pixels(const std::vector<Slice>& slices, Volume& vol) {
+// The pixels of slices [z_begin, z_end) (sorted order) into vol.voxels, those planes only.
+void read_pixels(const std::vector<Slice>& slices, Volume& vol, std::size_t z_begin, std::size_t z_end) {
   const std::size_t plane = vol.dims[0] * vol.dims[1];
-  vol.voxels.assign(plane * vol.dims[2], 0.0f);
+  vol.voxels.assign(plane * (z_end - z_begin), 0.0f);
   std::vector<char> buffer;
-  for (std::size_t k = 0; k < slices.size(); ++k) {
+  for (std::size_t k = z_begin; k < z_end; ++k) {
     const std::string& f = slices[k].file;
     gdcm::ImageReader reader;
     reader.SetFileName(f.c_str());
@@ -273,7 +278,7 @@ void read_pixels(const std::vector<Slice>& slices, Volume& vol) {
       io::data_error(f, "pixel data size differs from Rows/Columns");
     buffer.resize(image.GetBufferLength());
     if (!image.GetBuffer(buffer.data())) io::data_error(f, "GDCM could not decode the pixel data");
-    float* out = vol.voxels.data() + k * plane;
+    float* out = vol.voxels.data() + (k - z_begin) * plane;
     const double slope = image.GetSlope(), icpt = image.GetIntercept();
     const bool sign = pf.GetPixelRepresentation() == 1;
     const std::size_t bits = pf.GetBitsAllocated();
@@ -290,7 +295,7 @@ void read_pixels(const std::vector<Slice>& slices, Volume& vol) {
     } else {
       io::data_error(f, "BitsAllocated " + std::to_string(bits) + " is not supported (8, 16 or 32)");
     }
-    if (k == 0) vol.stored_type = std::string(sign ? "int" : "uint") + std::to_string(bits);
+    if (k == z_begin) vol.stored_type = std::string(sign ? "int" : "uint") + std::to_string(bits);
   }
 }
 
@@ -304,7 +309,9 @@ std::vector<DicomSeriesInfo> list_dicom_series(const std::vector<std::string>& p
   return group(s);
 }
 
-Volume read_dicom_series(const std::vector<std::string>& paths, const std::string& series_uid, bool header_only) {
+namespace {
+// The chosen series' geometry, its slices sorted (the header fields of `vol` filled).
+std::vector<Slice> chosen_series(const std::vector<std::string>& paths, const std::string& series_uid, Volume& vol) {
   Scan s;
   scan(paths, s);
   const std::vector<DicomSeriesInfo> all = group(s);
@@ -319,10 +326,27 @@ Volume read_dicom_series(const std::vector<std::string>& paths, const std::strin
       if (i.uid == series_uid) chosen = &i;
     if (!chosen) fail(ErrorKind::Usage, s.where + ": no series " + series_uid + " (found: " + series_list(all) + ")");
   }
-  Volume vol;
-  const std::vector<Slice> slices = series_geometry(s, *chosen, vol);
+  std::vector<Slice> slices = series_geometry(s, *chosen, vol);
   vol.stored_type = "dicom";  // the pixels' own type once they are read
-  if (!header_only) read_pixels(slices, vol);
+  return slices;
+}
+}  // namespace
+
+Volume read_dicom_series(const std::vector<std::string>& paths, const std::string& series_uid, bool header_only) {
+  Volume vol;
+  const std::vector<Slice> slices = chosen_series(paths, series_uid, vol);
+  if (!header_only) read_pixels(slices, vol, 0, slices.size());
+  return vol;
+}
+
+Volume read_dicom_planes(const std::vector<std::string>& paths, const std::string& series_uid, std::size_t z_begin,
+                         std::size_t z_end) {
+  Volume vol;
+  const std::vector<Slice> slices = chosen_series(paths, series_uid, vol);  // every file's header
+  if (z_begin > z_end || z_end > slices.size())
+    io::usage_error(vol.source, "planes " + std::to_string(z_begin) + ".." + std::to_string(z_end) +
+                                    " of a series of " + std::to_string(slices.size()) + " slices");
+  read_pixels(slices, vol, z_begin, z_end);  // only these slices' files are decoded
   return vol;
 }
 

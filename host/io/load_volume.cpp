@@ -45,17 +45,7 @@ Volume load_volume_file(const std::string& path, const RawOptions& raw) {
 }
 
 Volume read_volume_planes(const std::string& path, const RawOptions& raw, std::size_t z_begin, std::size_t z_end) {
-  if (is_dicom_input(path) && !raw.dims && !raw.type) {
-    Volume whole = read_dicom_series({path}, raw.series);
-    const std::size_t plane = whole.dims[0] * whole.dims[1];
-    if (z_begin > z_end || z_end > whole.dims[2])
-      io::usage_error(path, "planes " + std::to_string(z_begin) + ".." + std::to_string(z_end) + " of a volume of " +
-                                std::to_string(whole.dims[2]));
-    std::vector<float>(whole.voxels.begin() + std::ptrdiff_t(z_begin * plane),
-                       whole.voxels.begin() + std::ptrdiff_t(z_end * plane))
-        .swap(whole.voxels);
-    return whole;
-  }
+  if (is_dicom_input(path) && !raw.dims && !raw.type) return read_dicom_planes({path}, raw.series, z_begin, z_end);
   switch (volume_format(path, raw)) {
     case Format::Nrrd:
       return read_nrrd_planes(path, z_begin, z_end);

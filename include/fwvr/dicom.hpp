@@ -37,5 +37,10 @@ FWVR_API std::vector<DicomSeriesInfo> list_dicom_series(const std::vector<std::s
 // them). `header_only`: dims, spacing, transform and stored type without the pixels.
 FWVR_API Volume read_dicom_series(const std::vector<std::string>& paths, const std::string& series_uid = "",
                                   bool header_only = false);
+// The same series' slices [z_begin, z_end) of the sorted order only (a spectrum split's slab,
+// fwvr::read_volume_planes): every file's header is scanned, as the geometry checks need, but
+// only those slices are decoded; dims and geometry are the whole series'.
+FWVR_API Volume read_dicom_planes(const std::vector<std::string>& paths, const std::string& series_uid,
+                                  std::size_t z_begin, std::size_t z_end);
 
 }  // namespace fwvr

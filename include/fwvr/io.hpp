@@ -65,8 +65,9 @@ FWVR_API Volume read_volume_header(const std::string& path, const RawOptions& ra
 // holds those planes only, and no more of the file is held at once than they take (plus a
 // compressed file's bytes): raw data is read from its place, gzip/zlib data inflated in
 // pieces (all of it, so its size and integrity are checked as load_volume_file checks them).
-// ASCII NRRD, line-skipped data, Fortran-order .npy and DICOM series are read whole and the
-// planes copied out. Same dispatch and errors as load_volume_file; Error(Usage) for planes
+// A DICOM series directory has every file's header scanned and only the planes' slices
+// decoded. ASCII NRRD, line-skipped data and Fortran-order .npy are read whole and the planes
+// copied out. Same dispatch and errors as load_volume_file; Error(Usage) for planes
 // outside 0..dims[2].
 FWVR_API Volume read_volume_planes(const std::string& path, const RawOptions& raw, std::size_t z_begin,
                                    std::size_t z_end);
