@@ -86,7 +86,7 @@ add_custom_command(
 #   libfwvr_internal  a static archive of the same objects for the test suite, whose stage
 #                     tests call the internal stage interfaces directly.
 file(GLOB_RECURSE FWVR_CORE_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/host/*.cpp)
-list(FILTER FWVR_CORE_SOURCES EXCLUDE REGEX "/host/(cli|stream|net|mpi)/")
+list(FILTER FWVR_CORE_SOURCES EXCLUDE REGEX "/host/(cli|stream|net|mpi|dicom)/")
 file(GLOB FWVR_STREAM_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/host/stream/*.cpp ${CMAKE_SOURCE_DIR}/host/net/*.cpp)
 
 function(fwvr_library_objects target)
@@ -101,9 +101,10 @@ function(fwvr_library_objects target)
     target_compile_options(${target} PRIVATE -march=native)
   endif()
   target_link_libraries(${target} PRIVATE OpenCL::OpenCL clFFT PkgConfig::FFTW3F ZLIB::ZLIB PNG::PNG OpenMP::OpenMP_CXX
-                        nlohmann_json::nlohmann_json ${FWVR_GDCM_LIBS})
+                        nlohmann_json::nlohmann_json)
   if(FWVR_GDCM_LIBS)
-    target_compile_definitions(${target} PRIVATE FWVR_HAVE_GDCM)
+    # GDCM is linked into the DICOM plugin only (below); the library loads it on demand.
+    target_compile_definitions(${target} PRIVATE FWVR_HAVE_GDCM FWVR_BUILD_PLUGIN_DIR="${CMAKE_BINARY_DIR}")
   endif()
 endfunction()
 
@@ -114,7 +115,22 @@ fwvr_library_objects(fwvr_stream)
 target_link_libraries(fwvr_stream PUBLIC fwvr_core)
 
 set(FWVR_LINK_LIBS OpenCL::OpenCL clFFT PkgConfig::FFTW3F ${FFTW3F_THREADS_LIB} ZLIB::ZLIB PNG::PNG OpenMP::OpenMP_CXX
-    ${FWVR_GDCM_LIBS})
+    ${CMAKE_DL_LIBS})
+
+# libfwvr_dicom.so: the GDCM reader, dlopen()ed by the library on the first DICOM read (GDCM's
+# libraries and dictionaries cost every process ~20 ms at start-up otherwise). It sits beside
+# libfwvr.so in the build tree, the install and the Python wheel. Its few I/O helpers are its
+# own hidden copies; fwvr::Error is header-only, so its exceptions are the library's.
+if(FWVR_GDCM_LIBS)
+  add_library(fwvr_dicom MODULE ${CMAKE_SOURCE_DIR}/host/dicom/gdcm_series.cpp ${CMAKE_SOURCE_DIR}/host/io/io_util.cpp
+                                ${CMAKE_SOURCE_DIR}/host/io/geometry_util.cpp)
+  set_target_properties(fwvr_dicom PROPERTIES POSITION_INDEPENDENT_CODE ON CXX_VISIBILITY_PRESET hidden
+                        VISIBILITY_INLINES_HIDDEN ON LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
+  target_include_directories(fwvr_dicom PRIVATE ${CMAKE_SOURCE_DIR}/include ${CMAKE_SOURCE_DIR}/host)
+  target_compile_options(fwvr_dicom PRIVATE ${FWVR_WARNINGS})
+  target_link_libraries(fwvr_dicom PRIVATE ${FWVR_GDCM_LIBS} ZLIB::ZLIB)
+  install(TARGETS fwvr_dicom LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
+endif()
 add_library(fwvr SHARED $<TARGET_OBJECTS:fwvr_core> $<TARGET_OBJECTS:fwvr_stream>)
 add_library(fwvr::fwvr ALIAS fwvr)
 set_target_properties(fwvr PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION 0)
@@ -125,6 +141,10 @@ target_link_options(fwvr PRIVATE "LINKER:--version-script=${CMAKE_SOURCE_DIR}/cm
 set_property(TARGET fwvr APPEND PROPERTY LINK_DEPENDS ${CMAKE_SOURCE_DIR}/cmake/fwvr.map)
 
 add_library(fwvr_internal STATIC $<TARGET_OBJECTS:fwvr_core> $<TARGET_OBJECTS:fwvr_stream>)
+if(TARGET fwvr_dicom)
+  add_dependencies(fwvr fwvr_dicom)  # whatever uses the library can read DICOM once it is built
+  add_dependencies(fwvr_internal fwvr_dicom)
+endif()
 target_include_directories(fwvr_internal PUBLIC ${CMAKE_SOURCE_DIR}/include ${CMAKE_SOURCE_DIR}/host)
 target_link_libraries(fwvr_internal PUBLIC ${FWVR_LINK_LIBS})
 

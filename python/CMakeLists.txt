@@ -17,6 +17,9 @@ set_target_properties(fwvr_cli PROPERTIES INSTALL_RPATH "\$ORIGIN/..")
 
 install(TARGETS _fwvr LIBRARY DESTINATION fwvr COMPONENT python)
 install(TARGETS fwvr LIBRARY DESTINATION fwvr COMPONENT python NAMELINK_SKIP)
+if(TARGET fwvr_dicom)  # found beside libfwvr.so.0 (host/io/dicom_reader.cpp)
+  install(TARGETS fwvr_dicom LIBRARY DESTINATION fwvr COMPONENT python)
+endif()
 install(TARGETS fwvr_cli RUNTIME DESTINATION fwvr/bin COMPONENT python)
 
 # Stubs from the built module (signatures and docstrings as help() shows them).
