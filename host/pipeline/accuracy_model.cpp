@@ -4,11 +4,16 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
+#include <cstring>
 #include <map>
 #include <mutex>
+#include <sstream>
 #include <utility>
 
 #include "fwvr/partition.hpp"
+#include "io/io_util.hpp"
+#include "pipeline/cache_file.hpp"
 #include "pipeline/spectrum.hpp"
 
 namespace fwvr::detail {
@@ -110,6 +115,51 @@ double TransformTable::operator()(double xi) const {
   return b + 0.5 * t * (c - a + t * (2.0 * a - 5.0 * b + 4.0 * c - d + t * (3.0 * (b - c) + d - a)));
 }
 
+namespace {
+// Cache file: magic, value count, the values (native doubles), CRC-32 of the values.
+constexpr char kTableMagic[8] = {'F', 'W', 'V', 'R', 'T', 'T', '1', '\0'};
+// Bump when the quadrature or the tabulation changes: old files then go unused.
+constexpr int kTableLayout = 1;
+constexpr std::size_t kMaxTableBytes = 1 << 20;
+}  // namespace
+
+std::string TransformTable::serialise() const {
+  const std::uint64_t n = values_.size();
+  std::string out(kTableMagic, sizeof kTableMagic);
+  out.append(reinterpret_cast<const char*>(&n), sizeof n);
+  out.append(reinterpret_cast<const char*>(values_.data()), n * sizeof(double));
+  const std::uint32_t crc = io::crc32_update(0, values_.data(), n * sizeof(double));
+  out.append(reinterpret_cast<const char*>(&crc), sizeof crc);
+  return out;
+}
+
+std::optional<TransformTable> TransformTable::deserialise(const std::string& bytes) {
+  const std::size_t head = sizeof kTableMagic + sizeof(std::uint64_t);
+  const std::size_t expected = std::size_t(kMax * kPerUnit) + 4;
+  if (bytes.size() != head + expected * sizeof(double) + sizeof(std::uint32_t) ||
+      bytes.compare(0, sizeof kTableMagic, std::string(kTableMagic, sizeof kTableMagic)) != 0)
+    return std::nullopt;
+  std::uint64_t n = 0;
+  std::memcpy(&n, bytes.data() + sizeof kTableMagic, sizeof n);
+  if (n != expected) return std::nullopt;
+  TransformTable t;
+  t.values_.resize(expected);
+  std::memcpy(t.values_.data(), bytes.data() + head, expected * sizeof(double));
+  std::uint32_t crc = 0;
+  std::memcpy(&crc, bytes.data() + head + expected * sizeof(double), sizeof crc);
+  if (crc != io::crc32_update(0, t.values_.data(), expected * sizeof(double))) return std::nullopt;
+  for (double v : t.values_)
+    if (!std::isfinite(v)) return std::nullopt;
+  return t;
+}
+
+std::string transform_table_file(const InterpKernel& kernel) {
+  std::ostringstream name;
+  name << "transform-" << interp_name(kernel.interp) << "-" << std::hexfloat << kernel.beta << "-w" << kernel.width
+       << "-v" << kTableLayout << ".table";
+  return cache_file_name(name.str());
+}
+
 const TransformTable& transform_table(const InterpKernel& kernel) {
   static std::mutex mutex;
   static std::map<std::pair<int, double>, TransformTable> tables;  // node-based: references stay valid
@@ -118,9 +168,14 @@ const TransformTable& transform_table(const InterpKernel& kernel) {
     std::lock_guard lock(mutex);
     if (auto it = tables.find(key); it != tables.end()) return it->second;
   }
-  // Built outside the lock, so the planner's cases make their tables in parallel; a table
-  // two threads built at once is deterministic, and the first one stored is kept.
-  TransformTable made(kernel);
+  // Read or built outside the lock, so the planner's cases make their tables in parallel; a
+  // table two threads made at once is deterministic, and the first one stored is kept.
+  const std::string dir = cache_dir();
+  const std::string path = dir.empty() ? std::string() : dir + "/" + transform_table_file(kernel);
+  std::optional<TransformTable> cached;
+  if (!path.empty()) cached = TransformTable::deserialise(read_cache_file(path, kMaxTableBytes));
+  TransformTable made = cached ? std::move(*cached) : TransformTable(kernel);
+  if (!cached && !path.empty()) write_cache_file(dir, path, made.serialise());
   std::lock_guard lock(mutex);
   return tables.emplace(key, std::move(made)).first->second;
 }

@@ -21,6 +21,8 @@
 // add linearly.
 #include <array>
 #include <cstddef>
+#include <optional>
+#include <string>
 #include <vector>
 
 #include "fwvr/render.hpp"
@@ -42,14 +44,22 @@ class TransformTable {
  public:
   explicit TransformTable(const InterpKernel& kernel);
   double operator()(double xi) const;
+  // The table as a cache file holds it (values and a CRC), and back: nullopt for bytes that
+  // are not a whole, intact table of this layout.
+  std::string serialise() const;
+  static std::optional<TransformTable> deserialise(const std::string& bytes);
 
  private:
+  TransformTable() = default;
   static constexpr int kPerUnit = 256;
   static constexpr double kMax = 9.0;
   std::vector<double> values_;
 };
-// The table of a kernel and β, made once per process.
+// The table of a kernel and β, made once per process, and kept across processes in the cache
+// directory (cache_file.hpp): its quadrature costs tens of ms of every planned process.
 const TransformTable& transform_table(const InterpKernel& kernel);
+// The cache file name of a kernel's table (its kind, β and the table layout's version).
+std::string transform_table_file(const InterpKernel& kernel);
 
 struct AxisError {
   double copies = 0;       // the displaced copies (aliasing)

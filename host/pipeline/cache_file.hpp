@@ -1,0 +1,20 @@
+#pragma once
+// Files that fwvr keeps between processes ($XDG_CACHE_HOME/fwvr, default ~/.cache/fwvr):
+// measured FFTW plans (fftw_wisdom.cpp) and the accuracy model's kernel-transform tables
+// (accuracy_model.cpp). Best effort throughout: a missing, unreadable or unwritable cache
+// never fails anything, it only costs the work the file would have saved.
+#include <cstddef>
+#include <string>
+
+namespace fwvr::detail {
+
+// The cache directory ("" when neither XDG_CACHE_HOME nor HOME is set).
+std::string cache_dir();
+// `s` with every character but [A-Za-z0-9.-] replaced by '_' (a file name from a key).
+std::string cache_file_name(const std::string& s);
+// A regular file of at most max_bytes, whole ("" when absent, larger or unreadable).
+std::string read_cache_file(const std::string& path, std::size_t max_bytes);
+// Written to a temporary file renamed over `path`, so a reader never sees half a file.
+void write_cache_file(const std::string& dir, const std::string& path, const std::string& bytes);
+
+}  // namespace fwvr::detail
