@@ -316,9 +316,7 @@ Volume read_planes(const std::vector<std::string>& paths, const std::string& ser
                    std::size_t z_end) {
   Volume vol;
   const std::vector<Slice> slices = chosen_series(paths, series_uid, vol);  // every file's header
-  if (z_begin > z_end || z_end > slices.size())
-    io::usage_error(vol.source, "planes " + std::to_string(z_begin) + ".." + std::to_string(z_end) +
-                                    " of a series of " + std::to_string(slices.size()) + " slices");
+  io::check_plane_range(vol.source, z_begin, z_end, slices.size());
   read_pixels(slices, vol, z_begin, z_end);  // only these slices' files are decoded
   return vol;
 }

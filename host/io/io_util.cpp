@@ -23,6 +23,12 @@ namespace fwvr::io {
 void data_error(const std::string& path, const std::string& what) { fail(ErrorKind::Data, path + ": " + what); }
 void usage_error(const std::string& path, const std::string& what) { fail(ErrorKind::Usage, path + ": " + what); }
 
+void check_plane_range(const std::string& path, std::size_t z_begin, std::size_t z_end, std::size_t depth) {
+  if (z_begin > z_end || z_end > depth)
+    usage_error(path, "planes " + std::to_string(z_begin) + ".." + std::to_string(z_end) + " of a volume of " +
+                          std::to_string(depth));
+}
+
 std::uint32_t crc32_update(std::uint32_t crc, const void* data, std::size_t size) {
   const auto* bytes = static_cast<const Bytef*>(data);
   uLong c = crc;

@@ -14,6 +14,9 @@ namespace fwvr::io {
 [[noreturn]] void data_error(const std::string& path, const std::string& what);
 // Throws Error(Usage, "<path>: <what>").
 [[noreturn]] void usage_error(const std::string& path, const std::string& what);
+// Error(Usage) naming `path` unless z-planes [z_begin, z_end) lie within `depth` planes (the
+// readers of a slab).
+void check_plane_range(const std::string& path, std::size_t z_begin, std::size_t z_end, std::size_t depth);
 
 // A value quoted for a one-line message: non-printable bytes escaped, long values cut.
 std::string quote(std::string_view value);

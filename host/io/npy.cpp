@@ -251,9 +251,7 @@ Volume read_npy_planes(const std::string& path, std::size_t z_begin, std::size_t
   Volume vol;
   const io::NpyHeader h = probe_npy_volume(path, vol);  // the file's size checked against the shape
   const std::size_t plane = vol.dims[0] * vol.dims[1];
-  if (z_begin > z_end || z_end > vol.dims[2])
-    io::usage_error(path, "planes " + std::to_string(z_begin) + ".." + std::to_string(z_end) + " of a volume of " +
-                              std::to_string(vol.dims[2]));
+  io::check_plane_range(path, z_begin, z_end, vol.dims[2]);
   if (h.fortran_order) {  // z fastest on disk: no plane is contiguous, so read whole
     Volume whole = read_npy_volume(path);
     vol.voxels.assign(whole.voxels.begin() + std::ptrdiff_t(z_begin * plane),

@@ -36,6 +36,51 @@ std::vector<float> decode_ascii(std::string_view text, std::size_t count, const 
   return values;
 }
 
+// Where raw data of `nbytes` starts in the `available` bytes after any header: after the
+// byte skip, or (byte skip -1) at the end. Truncated or oversized data is Error(Data).
+std::uint64_t raw_payload_start(std::uint64_t available, std::size_t nbytes, const PayloadSpec& spec) {
+  if (spec.byte_skip == -1) {
+    if (available < nbytes)
+      data_error(spec.path,
+                 "truncated: expected " + std::to_string(nbytes) + " bytes, got " + std::to_string(available));
+    return available - nbytes;
+  }
+  const auto skip = std::uint64_t(spec.byte_skip);
+  if (skip > available)
+    data_error(spec.path, "truncated: byte skip " + std::to_string(skip) + " passes the end of the file (" +
+                              std::to_string(available) + " bytes)");
+  const std::uint64_t got = available - skip;
+  if (got < nbytes)
+    data_error(spec.path, "truncated: expected " + std::to_string(nbytes) + " bytes, got " + std::to_string(got));
+  if (got > nbytes)
+    data_error(spec.path, "too much data: expected " + std::to_string(nbytes) + " bytes, got " + std::to_string(got) +
+                              " (" + std::to_string(got - nbytes) + " extra)");
+  return skip;
+}
+
+// The bytes a compressed stream must inflate to: the payload and its byte skip.
+std::size_t inflated_size(std::size_t nbytes, const PayloadSpec& spec) {
+  if (spec.byte_skip == -1) data_error(spec.path, "byte skip -1 needs raw encoding");
+  const auto skip = static_cast<std::size_t>(spec.byte_skip);
+  const auto total = checked_add(nbytes, skip);
+  if (!total) data_error(spec.path, "byte skip " + std::to_string(skip) + " too large");
+  return *total;
+}
+
+// A stream that inflated to `got` bytes (at most total + 1 counted) must give exactly `total`
+// and end properly.
+void check_inflated(std::size_t got, std::size_t total, bool complete, const PayloadSpec& spec) {
+  if (got < total)
+    data_error(spec.path, "truncated: expected " + std::to_string(total) + " bytes, got " + std::to_string(got) +
+                              (complete ? "" : " (compressed stream ends early)"));
+  if (got > total)
+    data_error(spec.path,
+               "too much data: expected " + std::to_string(total) + " bytes, the compressed stream holds more");
+  if (!complete)
+    data_error(spec.path, "truncated compressed stream (all " + std::to_string(total) +
+                              " bytes present but the stream does not end)");
+}
+
 }  // namespace
 
 std::uint64_t check_payload_size(std::uint64_t available, const PayloadSpec& spec) {
@@ -98,39 +143,11 @@ std::vector<float> decode_payload(std::string_view bytes, const PayloadSpec& spe
   std::string_view payload;
   Inflated inflated;
   if (spec.encoding == Encoding::Raw) {
-    if (skip_to_end) {
-      if (bytes.size() < nbytes)
-        data_error(spec.path,
-                   "truncated: expected " + std::to_string(nbytes) + " bytes, got " + std::to_string(bytes.size()));
-      payload = bytes.substr(bytes.size() - nbytes);
-    } else {
-      if (skip > bytes.size())
-        data_error(spec.path, "truncated: byte skip " + std::to_string(skip) + " passes the end of the file (" +
-                                  std::to_string(bytes.size()) + " bytes)");
-      payload = bytes.substr(skip);
-      if (payload.size() < nbytes)
-        data_error(spec.path,
-                   "truncated: expected " + std::to_string(nbytes) + " bytes, got " + std::to_string(payload.size()));
-      if (payload.size() > nbytes)
-        data_error(spec.path, "too much data: expected " + std::to_string(nbytes) + " bytes, got " +
-                                  std::to_string(payload.size()) + " (" + std::to_string(payload.size() - nbytes) +
-                                  " extra)");
-    }
+    payload = bytes.substr(raw_payload_start(bytes.size(), nbytes, spec), nbytes);
   } else {
-    if (skip_to_end) data_error(spec.path, "byte skip -1 needs raw encoding");
-    const auto total = checked_add(nbytes, skip);
-    if (!total) data_error(spec.path, "byte skip " + std::to_string(skip) + " too large");
-    inflated = inflate_stream(bytes, *total, spec.path);
-    const std::size_t got = inflated.bytes.size();
-    if (got < *total)
-      data_error(spec.path, "truncated: expected " + std::to_string(*total) + " bytes, got " + std::to_string(got) +
-                                (inflated.complete ? "" : " (compressed stream ends early)"));
-    if (got > *total)
-      data_error(spec.path,
-                 "too much data: expected " + std::to_string(*total) + " bytes, the compressed stream holds more");
-    if (!inflated.complete)
-      data_error(spec.path, "truncated compressed stream (all " + std::to_string(*total) +
-                                " bytes present but the stream does not end)");
+    const std::size_t total = inflated_size(nbytes, spec);
+    inflated = inflate_stream(bytes, total, spec.path);
+    check_inflated(inflated.bytes.size(), total, inflated.complete, spec);
     payload = std::string_view(inflated.bytes).substr(skip);
   }
   return convert_voxels(reinterpret_cast<const unsigned char*>(payload.data()), count, spec.type, spec.big_endian,
@@ -164,9 +181,7 @@ std::vector<float> read_header_payload_planes(const std::string& path, const Hea
   const std::size_t esize = type_size(spec.type);
   const std::size_t count = checked_voxel_count(spec.path, "sizes", spec.dims, esize);
   const std::size_t nbytes = count * esize, plane = spec.dims[0] * spec.dims[1];
-  if (z_begin > z_end || z_end > spec.dims[2])
-    usage_error(spec.path, "planes " + std::to_string(z_begin) + ".." + std::to_string(z_end) + " of a volume of " +
-                               std::to_string(spec.dims[2]));
+  check_plane_range(spec.path, z_begin, z_end, spec.dims[2]);
   const std::size_t keep_from = z_begin * plane * esize, keep_bytes = (z_end - z_begin) * plane * esize;
   const bool attached = info.data_file.empty();
   std::string kept;
@@ -174,27 +189,9 @@ std::vector<float> read_header_payload_planes(const std::string& path, const Hea
     // Raw data sits at a known place: read the planes' bytes only (sizes checked as
     // decode_payload checks them).
     const std::uint64_t size = attached ? regular_file_size(path) : data_file_size(spec.path, path, data_field);
-    std::uint64_t start = attached ? info.data_offset : 0;
-    if (start > size) data_error(spec.path, "truncated: the data starts past the end of the file");
-    if (spec.byte_skip == -1) {
-      if (size - start < nbytes)
-        data_error(spec.path, "truncated: expected " + std::to_string(nbytes) + " bytes, got " +
-                                  std::to_string(size - start));
-      start = size - nbytes;
-    } else {
-      const auto skip = std::uint64_t(spec.byte_skip);
-      if (skip > size - start)
-        data_error(spec.path, "truncated: byte skip " + std::to_string(skip) + " passes the end of the file (" +
-                                  std::to_string(size - start) + " bytes)");
-      start += skip;
-      if (size - start < nbytes)
-        data_error(spec.path, "truncated: expected " + std::to_string(nbytes) + " bytes, got " +
-                                  std::to_string(size - start));
-      if (size - start > nbytes)
-        data_error(spec.path, "too much data: expected " + std::to_string(nbytes) + " bytes, got " +
-                                  std::to_string(size - start) + " (" + std::to_string(size - start - nbytes) +
-                                  " extra)");
-    }
+    const std::uint64_t header = attached ? info.data_offset : 0;
+    if (header > size) data_error(spec.path, "truncated: the data starts past the end of the file");
+    const std::uint64_t start = header + raw_payload_start(size - header, nbytes, spec);
     kept = read_range(attached ? path : spec.path, start + keep_from, keep_bytes);
   } else if (spec.encoding == Encoding::Compressed && spec.line_skip == 0 && spec.byte_skip >= 0) {
     // Compressed: the whole stream is inflated (so its size and integrity are checked as a
@@ -202,19 +199,9 @@ std::vector<float> read_header_payload_planes(const std::string& path, const Hea
     const std::string file = attached ? read_file(path, read_bound) : read_data_file(spec.path, path, data_field, read_bound);
     const std::string_view compressed =
         attached ? std::string_view(file).substr(std::min<std::size_t>(info.data_offset, file.size())) : file;
-    const auto skip = std::size_t(spec.byte_skip);
-    const auto total = checked_add(nbytes, skip);
-    if (!total) data_error(spec.path, "byte skip " + std::to_string(skip) + " too large");
-    InflatedRange r = inflate_range(compressed, *total, skip + keep_from, keep_bytes, spec.path);
-    if (r.total < *total)
-      data_error(spec.path, "truncated: expected " + std::to_string(*total) + " bytes, got " + std::to_string(r.total) +
-                                (r.complete ? "" : " (compressed stream ends early)"));
-    if (r.total > *total)
-      data_error(spec.path,
-                 "too much data: expected " + std::to_string(*total) + " bytes, the compressed stream holds more");
-    if (!r.complete)
-      data_error(spec.path, "truncated compressed stream (all " + std::to_string(*total) +
-                                " bytes present but the stream does not end)");
+    const std::size_t total = inflated_size(nbytes, spec);
+    InflatedRange r = inflate_range(compressed, total, std::size_t(spec.byte_skip) + keep_from, keep_bytes, spec.path);
+    check_inflated(r.total, total, r.complete, spec);
     kept = std::move(r.kept);
   } else {
     // ASCII or line-skipped data: decoded whole, the planes copied out.
