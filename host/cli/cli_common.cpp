@@ -256,7 +256,6 @@ std::string value_map_name(ValueMap applied) {
       return "none";
   }
 }
-
 }  // namespace
 
 LoadedVolume load_volume(const VolumeOptions& o, const PlanRequest* plan, const SlabRequest* slab) {
@@ -305,9 +304,8 @@ LoadedVolume load_volume(const VolumeOptions& o, const PlanRequest* plan, const 
 void finish_value_mapping(LoadedVolume& loaded, double volume_min) {
   if (!loaded.mapping_pending) return;
   auto t0 = std::chrono::steady_clock::now();
-  // What ValueMap::automatic decides on the whole volume (values.hpp), made on its minimum.
   ValueMapping decided;
-  decided.map = volume_min < -500.0 ? ValueMap::hu_to_mu : ValueMap::none;
+  decided.map = automatic_value_map(volume_min);
   loaded.value_map = value_map_name(apply_value_mapping(loaded.volume, decided));
   validation::check_volume_values(loaded.volume);
   loaded.mapping_pending = false;

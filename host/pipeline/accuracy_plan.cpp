@@ -75,8 +75,7 @@ AccuracyPlan plan_accuracy(const Volume& volume, const SpectrumOptions& options,
   if (!(options.expected_views >= 1.0))
     fail(ErrorKind::Usage,
          "SpectrumOptions::expected_views " + validation::number(options.expected_views) + ": must be >= 1");
-  if (options.taper_planes != 0 && options.partition && options.partition->slab_input)
-    detail::held_planes(volume, options);  // refuses a taper of a slab
+  detail::refuse_slab_taper(options);
   if (options.taper_planes != 0 && volume.size() != 0) {  // (without voxels: refused below)
     // The plan of the spectrum that is built: the tapered volume's box and band-edge mass,
     // for the original volume's image.

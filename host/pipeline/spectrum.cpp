@@ -29,12 +29,10 @@ DeviceSpectrum build_device_spectrum(DeviceState& device, const Volume& volume, 
   };
   DeviceSpectrum out;
   const SpectrumPartition* partition = options.partition.get();
-  const bool slab = partition && partition->slab_input;
-  if (slab && options.taper_planes != 0) held_planes(volume, options);  // refuses a taper of a slab
-  // The planes the voxels hold: all of them, or a slab input's (their count checked below,
-  // after the memory plan has named any absurd size).
-  const VolumePlanes held_z =
-      slab ? volume_planes(volume.dims[2], partition->part, partition->parts) : VolumePlanes{0, volume.dims[2]};
+  refuse_slab_taper(options);
+  // The planes the voxels hold (their count checked below, after the memory plan has named
+  // any absurd size).
+  const VolumePlanes held_z = slab_planes(volume.dims[2], partition);
   // With a taper the spectrum is the tapered copy's (its box holds the taper planes), placed
   // in the original volume's frame; the copy lives for the preprocessing only.
   detail::TaperedVolume tapered;

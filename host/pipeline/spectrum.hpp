@@ -28,9 +28,13 @@ SpectrumGeometry plan_spectrum_box(const Volume& volume, std::array<std::size_t,
 // slab-input partition each part scans its planes and the parts' boxes are joined (collective).
 void content_box(const Volume& volume, float threshold, std::array<std::size_t, 3>& offset,
                  std::array<std::size_t, 3>& box, const SpectrumPartition* partition = nullptr);
-// The z-planes `volume.voxels` hold: every plane, or under a slab-input partition this part's
-// volume_planes. Error(Data) when the voxel count does not match them, Error(Usage) for a
-// slab input with a taper.
+// The z-planes of a volume `depth` planes deep that its voxels hold: all of them, or under a
+// slab-input partition this part's volume_planes.
+VolumePlanes slab_planes(std::size_t depth, const SpectrumPartition* partition);
+// Error(Usage) for a taper of a slab input (its faces need every boundary plane on one part).
+void refuse_slab_taper(const SpectrumOptions& options);
+// slab_planes of `volume`, checked: Error(Data) when the voxel count does not match them, and
+// refuse_slab_taper.
 VolumePlanes held_planes(const Volume& volume, const SpectrumOptions& options);
 // The stored y rows part `part` of `parts` holds (fwvr::spectrum_rows at the int16 block's
 // rows); every row for a single part.

@@ -41,15 +41,23 @@ VolumePlanes volume_planes(std::size_t depth, int part, int parts) {
 
 namespace detail {
 
+VolumePlanes slab_planes(std::size_t depth, const SpectrumPartition* partition) {
+  if (partition && partition->slab_input) return volume_planes(depth, partition->part, partition->parts);
+  return {0, depth};
+}
+
+void refuse_slab_taper(const SpectrumOptions& options) {
+  if (options.taper_planes != 0 && options.partition && options.partition->slab_input)
+    fail(ErrorKind::Usage, "SpectrumOptions::taper_planes with a slab-input spectrum partition: a taper needs the "
+                           "whole volume on every part (read it whole, without SpectrumPartition::slab_input)");
+}
+
 VolumePlanes held_planes(const Volume& volume, const SpectrumOptions& options) {
   const SpectrumPartition* partition = options.partition.get();
   const bool slab = partition && partition->slab_input;
-  if (slab && options.taper_planes != 0)
-    fail(ErrorKind::Usage, "SpectrumOptions::taper_planes with a slab-input spectrum partition: a taper needs the "
-                           "whole volume on every part (read it whole, without SpectrumPartition::slab_input)");
+  refuse_slab_taper(options);
   if (slab && !partition->all_reduce) fail(ErrorKind::Usage, "SpectrumPartition::all_reduce is not set");
-  const VolumePlanes planes = slab ? volume_planes(volume.dims[2], partition->part, partition->parts)
-                                   : VolumePlanes{0, volume.dims[2]};
+  const VolumePlanes planes = slab_planes(volume.dims[2], partition);
   const std::size_t expected = volume.dims[0] * volume.dims[1] * planes.count();
   if (volume.size() != expected)
     fail(ErrorKind::Data, volume.source + ": " + std::to_string(volume.size()) + " voxels for dims of " +

@@ -56,8 +56,7 @@ void content_box(const Volume& volume, float threshold, std::array<std::size_t, 
   const long nx = long(volume.dims[0]), ny = long(volume.dims[1]), nz = long(volume.dims[2]);
   // The planes held: all, or a slab input's (whose boxes are joined below).
   const bool slab = partition && partition->slab_input;
-  const VolumePlanes planes = slab ? volume_planes(volume.dims[2], partition->part, partition->parts)
-                                   : VolumePlanes{0, volume.dims[2]};
+  const VolumePlanes planes = slab_planes(volume.dims[2], partition);
   const long first = long(planes.begin), held = long(planes.count());
   long lo[3] = {nx, ny, nz}, hi[3] = {-1, -1, -1};
 #pragma omp parallel
@@ -255,8 +254,7 @@ void require_fits(const MemoryPlan& plan) {
 namespace fwvr {
 
 SpectrumGeometry plan_spectrum(const Volume& volume, const SpectrumOptions& options) {
-  if (options.taper_planes != 0 && options.partition && options.partition->slab_input)
-    detail::held_planes(volume, options);  // refuses a taper of a slab
+  detail::refuse_slab_taper(options);
   if (options.taper_planes != 0) {
     const detail::TaperedVolume t = detail::taper_cut_faces(volume, options.taper_planes);
     if (t.any()) {
@@ -280,13 +278,8 @@ MemoryPlan plan_memory(const Volume& volume, const SpectrumOptions& options, con
   SpectrumGeometry g = plan_spectrum(volume, options);
   ImageGeometry img = image.width > 0 ? image : default_image_geometry(g.dims, g.spacing);
   // A taper holds its copy of the volume during preprocessing, as build_device_spectrum counts it.
-  const SpectrumPartition* partition = options.partition.get();
-  const std::size_t held_voxels =
-      partition && partition->slab_input
-          ? volume.dims[0] * volume.dims[1] * volume_planes(volume.dims[2], partition->part, partition->parts).count()
-          : volume.count();
   const std::size_t voxels =
-      held_voxels +
+      volume.dims[0] * volume.dims[1] * detail::slab_planes(volume.dims[2], options.partition.get()).count() +
       (options.taper_planes != 0 ? detail::taper_faces(volume, options.taper_planes).volume.count() : 0);
   MemoryPlan p = detail::plan_memory(g, voxels, img, device, options.partition.get(), interp_width(options.interp));
   if (p.problem.empty()) return p;

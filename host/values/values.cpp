@@ -38,6 +38,10 @@ float volume_min(const float* v, std::size_t n) {
 
 }  // namespace
 
+ValueMap automatic_value_map(double volume_min) {
+  return volume_min < -500.0 ? ValueMap::hu_to_mu : ValueMap::none;
+}
+
 ValueMapping parse_value_mapping(const std::string& text) {
   ValueMapping m;
   if (text == "auto") {
@@ -66,12 +70,8 @@ ValueMapping parse_value_mapping(const std::string& text) {
 
 ValueMap apply_value_mapping(Volume& volume, const ValueMapping& mapping) {
   ValueMap map = mapping.map;
-  if (map == ValueMap::automatic) {
-    map = ValueMap::none;
-    if (volume.size() != 0) {
-      if (volume_min(volume.data(), volume.size()) < -500.0f) map = ValueMap::hu_to_mu;
-    }
-  }
+  if (map == ValueMap::automatic)
+    map = volume.size() != 0 ? automatic_value_map(volume_min(volume.data(), volume.size())) : ValueMap::none;
   // A mapping that changes values writes a copy, never the caller's external buffer.
   if (map != ValueMap::none && volume.external) {
     volume.voxels.assign(volume.external, volume.external + volume.count());

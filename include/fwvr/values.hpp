@@ -20,5 +20,8 @@ struct FWVR_API ValueMapping {
 FWVR_API ValueMapping parse_value_mapping(const std::string& text);  // "auto", "none", "hu", "window:LO,HI"
 // Returns the mapping actually applied (automatic resolved to none or hu_to_mu).
 FWVR_API ValueMap apply_value_mapping(Volume& volume, const ValueMapping& mapping);
+// What ValueMap::automatic resolves to for data whose least value is `volume_min` (a volume
+// read in slabs decides on the minimum over every slab).
+FWVR_API ValueMap automatic_value_map(double volume_min);
 
 }  // namespace fwvr
