@@ -48,3 +48,22 @@ TEST_CASE("kernel transforms match their closed forms", "[fvr][kernel]") {
   for (Interp es : {Interp::es4, Interp::es6, Interp::es8})
     CHECK(detail::make_interp_kernel(es, 1.2).transform(0) == Approx(1.0).epsilon(1e-12));
 }
+
+TEST_CASE("the grid quadrature equals the point quadrature", "[fvr][kernel]") {
+  // The same nodes summed in another order, cos advanced by rotations re-seeded every 64
+  // points: each rotation step rounds at ~1e-16, so 64 steps stay below 1e-13 of φ̂(0) = 1.
+  for (Interp interp : {Interp::nearest, Interp::trilinear, Interp::keys, Interp::bspline3, Interp::es4, Interp::es6,
+                        Interp::es8}) {
+    const auto k = detail::make_interp_kernel(interp, 1.2);
+    const double xi0 = -0.4375, step = 1.0 / 296.0;  // a padded axis's first position and spacing
+    const std::vector<double> grid = k.transform_grid(xi0, step, 300);
+    double worst = 0;
+    for (std::size_t i = 0; i < grid.size(); ++i)
+      worst = std::max(worst, std::fabs(grid[i] - k.transform(xi0 + double(i) * step)));
+    INFO(interp_name(interp));
+    CHECK(worst <= 1e-13 * std::fabs(k.transform(0)));
+    const std::vector<double> w = k.pre_weights(xi0, step, 300, true, false);
+    for (std::size_t i : {0u, 63u, 64u, 150u, 299u})
+      CHECK(w[i] == Approx(1.0 / k.transform(xi0 + double(i) * step)).epsilon(1e-12));
+  }
+}

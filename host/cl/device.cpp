@@ -9,6 +9,7 @@
 
 #include "cl/cl_error.hpp"
 #include "cl/device_state.hpp"
+#include "cl/program_cache.hpp"
 #include "fwvr/error.hpp"
 
 namespace fwvr::detail {
@@ -192,8 +193,8 @@ namespace detail {
 
 cl_program DeviceState::program(const std::string& file, const std::string& options) {
   std::lock_guard lock(mutex_);
-  auto key = std::make_pair(file, options);
-  auto it = programs_.find(key);
+  const auto key_of = std::make_pair(file, options);
+  auto it = programs_.find(key_of);
   if (it != programs_.end()) return it->second.get();
   std::string_view common, text;
   for (auto& [name, src] : embedded_kernel_sources()) {
@@ -202,12 +203,22 @@ cl_program DeviceState::program(const std::string& file, const std::string& opti
   }
   if (text.empty()) fail(ErrorKind::Other, "internal: no embedded kernel source named " + file);
   // kernels/common.cl first: the helpers every stage shares.
+  std::string opts = "-cl-std=CL1.2 " + options;
+  const std::string source = std::string(common) + std::string(text);
+  const std::string key = program_cache_key(platform, device, opts, source);
+  const std::string cached = program_cache_path(file, key);
+  cl::Program prog(load_program_binary(context.get(), device, cached, key, opts));
+  if (prog) {
+    ++from_cache_;
+    cl_program raw = prog.get();
+    programs_.emplace(key_of, std::move(prog));
+    return raw;
+  }
   const char* ptrs[2] = {common.data(), text.data()};
   const std::size_t lens[2] = {common.size(), text.size()};
   cl_int err = CL_SUCCESS;
-  cl::Program prog(clCreateProgramWithSource(context.get(), 2, ptrs, lens, &err));
+  prog = cl::Program(clCreateProgramWithSource(context.get(), 2, ptrs, lens, &err));
   cl::check(err, "clCreateProgramWithSource");
-  std::string opts = "-cl-std=CL1.2 " + options;
   err = clBuildProgram(prog.get(), 1, &device, opts.c_str(), nullptr, nullptr);
   if (err != CL_SUCCESS) {
     std::size_t n = 0;
@@ -217,8 +228,9 @@ cl_program DeviceState::program(const std::string& file, const std::string& opti
     std::replace(log.begin(), log.end(), '\n', ' ');
     cl::throw_cl_error("clBuildProgram", err, file + " [" + opts + "]: " + log);
   }
+  store_program_binary(prog.get(), cached, key);
   cl_program raw = prog.get();
-  programs_.emplace(key, std::move(prog));
+  programs_.emplace(key_of, std::move(prog));
   return raw;
 }
 

@@ -25,6 +25,8 @@ struct DeviceState {
   // failure throws Error(Device) carrying the compiler log.
   cl_program program(const std::string& file, const std::string& options);
   cl::Kernel kernel(const std::string& file, const std::string& options, const char* name);
+  // Programs this device took from the binary cache (cl/program_cache.hpp) instead of source.
+  std::size_t programs_from_cache() const { return from_cache_; }
 
   // Work-groups the launch table chose, by (kernel name, global range): launch_table.cpp.
   std::mutex launch_mutex;
@@ -33,6 +35,7 @@ struct DeviceState {
  private:
   std::mutex mutex_;
   std::map<std::pair<std::string, std::string>, cl::Program> programs_;
+  std::size_t from_cache_ = 0;
 };
 
 // Device buffer of `bytes`; flags as for clCreateBuffer. Names the purpose on failure.

@@ -65,43 +65,8 @@ MassProfile mass_profile(const Volume& volume, const std::array<std::size_t, 3>&
 
 TransformTable::TransformTable(const InterpKernel& kernel) {
   const int n = int(kMax * kPerUnit) + 4;
-  values_.resize(std::size_t(n));
-  // kernel.transform(ξ) at every table point, with its quadrature (16-point Gauss–Legendre on
-  // pieces of 1/16 bin) but the tap weight evaluated once per node instead of once per node and
-  // point, and cos(2π t ξ) advanced along the table by a rotation per node (re-seeded every 64
-  // points, so rounding stays near 1e-15 of φ̂(0)). Point by point, the 14 tables of a search
-  // took over a second of every planned process.
-  const auto& x16 = kGaussLegendre16X;
-  const auto& w16 = kGaussLegendre16W;
-  const double half = kernel.width / 2.0;
-  const int pieces = static_cast<int>(std::lround(2.0 * half * kTransformPiecesPerBin));
-  const double h = 2.0 * half / pieces, two_pi = 2.0 * 3.14159265358979323846;
-  std::vector<double> t, c, cs, sn;  // per node: position, weight, the rotation's cos and sin
-  for (int p = 0; p < pieces; ++p)
-    for (int q = 0; q < 8; ++q)
-      for (int side : {-1, 1}) {
-        // The tap weight is even and the nodes symmetric about 0: the nodes t > 0, counted twice.
-        const double tn = -half + (p + 0.5) * h + side * x16[q] * h / 2.0, cn = w16[q] * kernel.weight(tn) * h;
-        if (tn <= 0.0 || cn == 0.0) continue;
-        t.push_back(tn), c.push_back(cn);
-        cs.push_back(std::cos(two_pi * tn / kPerUnit)), sn.push_back(std::sin(two_pi * tn / kPerUnit));
-      }
-  const std::size_t nodes = t.size();
-  std::vector<double> re(nodes), im(nodes);
-  for (int i = 0; i < n; ++i) {
-    if (i % 64 == 0)
-      for (std::size_t j = 0; j < nodes; ++j) {
-        const double a = two_pi * t[j] * double(i - 1) / kPerUnit;
-        re[j] = std::cos(a), im[j] = std::sin(a);
-      }
-    double sum = 0;
-    for (std::size_t j = 0; j < nodes; ++j) {  // vectorises across the nodes
-      sum += c[j] * re[j];
-      const double r = re[j] * cs[j] - im[j] * sn[j];
-      im[j] = re[j] * sn[j] + im[j] * cs[j], re[j] = r;
-    }
-    values_[std::size_t(i)] = sum;
-  }
+  // kernel.transform(ξ) at every table point ξ = (i − 1)/kPerUnit, by the grid quadrature.
+  values_ = kernel.transform_grid(-1.0 / kPerUnit, 1.0 / kPerUnit, std::size_t(n));
 }
 
 double TransformTable::operator()(double xi) const {

@@ -107,6 +107,54 @@ double InterpKernel::transform(double xi) const {
   return sum * h / 2.0;
 }
 
+std::vector<double> InterpKernel::transform_grid(double xi0, double step, std::size_t n) const {
+  const auto& x16 = kGaussLegendre16X;
+  const auto& w16 = kGaussLegendre16W;
+  const double half = width / 2.0;
+  const int pieces = static_cast<int>(std::lround(2.0 * half * kTransformPiecesPerBin));
+  const double h = 2.0 * half / pieces, two_pi = 2.0 * kPi;
+  std::vector<double> t, c, cs, sn;  // per node: position, weight, the rotation's cos and sin
+  for (int p = 0; p < pieces; ++p)
+    for (int q = 0; q < 8; ++q)
+      for (int side : {-1, 1}) {
+        // The tap weight is even and the nodes symmetric about 0: the nodes t > 0, counted twice.
+        const double tn = -half + (p + 0.5) * h + side * x16[q] * h / 2.0, cn = w16[q] * weight(tn) * h;
+        if (tn <= 0.0 || cn == 0.0) continue;
+        t.push_back(tn), c.push_back(cn);
+        cs.push_back(std::cos(two_pi * tn * step)), sn.push_back(std::sin(two_pi * tn * step));
+      }
+  const std::size_t nodes = t.size();
+  std::vector<double> re(nodes), im(nodes), out(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    if (i % 64 == 0)
+      for (std::size_t j = 0; j < nodes; ++j) {
+        const double a = two_pi * t[j] * (xi0 + double(i) * step);
+        re[j] = std::cos(a), im[j] = std::sin(a);
+      }
+    double sum = 0;
+    for (std::size_t j = 0; j < nodes; ++j) {  // vectorises across the nodes
+      sum += c[j] * re[j];
+      const double r = re[j] * cs[j] - im[j] * sn[j];
+      im[j] = re[j] * sn[j] + im[j] * cs[j], re[j] = r;
+    }
+    out[i] = sum;
+  }
+  return out;
+}
+
+std::vector<double> InterpKernel::pre_weights(double xi0, double step, std::size_t n, bool deapodize,
+                                              bool prefilter) const {
+  std::vector<double> w;
+  if (deapodize) {
+    w = transform_grid(xi0, step, n);
+    for (double& v : w) v = 1.0 / v;
+  } else {
+    w.resize(n);
+    for (std::size_t i = 0; i < n; ++i) w[i] = pre_weight(xi0 + double(i) * step, false, prefilter);
+  }
+  return w;
+}
+
 double InterpKernel::pre_weight(double xi, bool deapodize, bool prefilter) const {
   if (deapodize) return 1.0 / transform(xi);
   if (prefilter && type == 3) return 1.0 / (2.0 / 3.0 + std::cos(2.0 * kPi * xi) / 3.0);

@@ -2,7 +2,9 @@
 // Host-side description of the spectrum interpolation kernels: the same tap function
 // the OpenCL kernel evaluates (kernels/slice_extract.cl), its continuous Fourier
 // transform for deapodisation, and the build options that select it on the device.
+#include <cstddef>
 #include <string>
+#include <vector>
 
 #include "fwvr/render.hpp"
 
@@ -22,9 +24,16 @@ struct InterpKernel {
   // quadrature on short pieces, which is exact for the piecewise polynomials and
   // converges fast for the exponential of semicircle.
   double transform(double xi) const;
+  // transform() at the n points xi0 + i·step, by the same quadrature: the tap weight is
+  // evaluated once per node, not once per node and point, and cos(2π t ξ) is advanced by a
+  // rotation per node (re-seeded every 64 points, so rounding stays near 1e-15 of φ̂(0)).
+  // Point by point, the deapodisation weights of a 256³ box took ~80 ms of every process.
+  std::vector<double> transform_grid(double xi0, double step, std::size_t n) const;
   // Spatial pre-weight for padded-array position x/P: 1/transform if deapodising,
   // the B-spline prefilter 1/(2/3 + cos(2πξ)/3) if only prefiltering, else 1.
   double pre_weight(double xi, bool deapodize, bool prefilter) const;
+  // pre_weight at xi0 + i·step for i < n (the deapodisation through transform_grid).
+  std::vector<double> pre_weights(double xi0, double step, std::size_t n, bool deapodize, bool prefilter) const;
   std::string build_options() const;
 };
 

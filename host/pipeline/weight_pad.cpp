@@ -40,10 +40,9 @@ PlaneSpectra weight_pad_planes(const Volume& volume, const SpectrumGeometry& g, 
 
   std::array<std::vector<double>, 3> weight;
   for (int a = 0; a < 3; ++a) {
-    weight[a].resize(g.box[a]);
-    for (long i = 0; i < axes[a].n_size; ++i)
-      weight[a][i] =
-          kernel.pre_weight(axes[a].position(i) / double(axes[a].p_size), options.deapodize, options.prefilter);
+    const double p = double(axes[a].p_size);
+    weight[a] = kernel.pre_weights(axes[a].position(0) / p, 1.0 / p, std::size_t(axes[a].n_size), options.deapodize,
+                                   options.prefilter);
   }
   const int threads = omp_get_max_threads();
   out.plane_complex = std::size_t(out.hx) * std::size_t(py);
