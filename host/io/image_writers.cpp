@@ -105,14 +105,14 @@ void write_png(const std::string& path, const Image& image, double lo, double hi
   png.width = static_cast<png_uint_32>(image.width);
   png.height = static_cast<png_uint_32>(image.height);
   png.format = PNG_FORMAT_GRAY;
-  png_alloc_size_t size = 0;
-  if (!png_image_write_to_memory(&png, nullptr, &size, 0, grey.data(), 0, nullptr) || size == 0) {
-    const std::string msg = png.message;
-    png_image_free(&png);
-    fail(ErrorKind::Other, path + ": PNG encoding failed: " + msg);
-  }
+  // libpng's speed-over-size setting: a 512² CThead view encodes in 3.5 ms instead of 15.9 ms,
+  // as 37 KB instead of 22 KB (the .npy is the exact output; the PNG is for looking at). One
+  // encoding into a buffer of the largest size it can take, not one to learn the size and a
+  // second to write.
+  png.flags = PNG_IMAGE_FLAG_FAST;
+  png_alloc_size_t size = PNG_IMAGE_PNG_SIZE_MAX(png);
   std::string bytes(size, '\0');
-  if (!png_image_write_to_memory(&png, bytes.data(), &size, 0, grey.data(), 0, nullptr)) {
+  if (!png_image_write_to_memory(&png, bytes.data(), &size, 0, grey.data(), 0, nullptr) || size == 0) {
     const std::string msg = png.message;
     png_image_free(&png);
     fail(ErrorKind::Other, path + ": PNG encoding failed: " + msg);

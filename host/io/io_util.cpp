@@ -75,22 +75,38 @@ std::uint64_t regular_file_size(const std::string& path) {
 }
 
 namespace {
-std::string read_bytes(const std::string& path, std::uint64_t size, std::uint64_t offset = 0) {
+// Up to `size` bytes from `offset` into `out`: the count read (less when the file is shorter).
+std::size_t read_bytes_into(const std::string& path, std::uint64_t size, std::uint64_t offset, char* out) {
   std::unique_ptr<std::FILE, int (*)(std::FILE*)> fp(std::fopen(path.c_str(), "rb"), &std::fclose);
   if (!fp) data_error(path, std::string("cannot open: ") + std::strerror(errno));
+  std::setvbuf(fp.get(), nullptr, _IONBF, 0);  // large reads go straight from the page cache to `out`
   if (offset > std::uint64_t(std::numeric_limits<off_t>::max()) || fseeko(fp.get(), off_t(offset), SEEK_SET) != 0)
     data_error(path, "cannot seek to byte " + std::to_string(offset) + ": " + std::strerror(errno));
-  std::string data(static_cast<std::size_t>(size), '\0');
   std::size_t got = 0;
-  while (got < data.size()) {
-    const std::size_t n =
-        std::fread(data.data() + got, 1, std::min<std::size_t>(data.size() - got, std::size_t(1) << 24), fp.get());
+  while (got < size) {
+    const std::size_t n = std::fread(out + got, 1, std::min<std::size_t>(size - got, std::size_t(1) << 24), fp.get());
     if (n == 0) break;
     got += n;
   }
   if (std::ferror(fp.get())) data_error(path, std::string("read error: ") + std::strerror(errno));
-  data.resize(got);  // the file shrank meanwhile: the caller's size checks see it
+  return got;
+}
+
+std::string read_bytes(const std::string& path, std::uint64_t size, std::uint64_t offset = 0) {
+  std::string data(static_cast<std::size_t>(size), '\0');
+  data.resize(read_bytes_into(path, size, offset, data.data()));  // the file shrank meanwhile: the caller's size checks see it
   return data;
+}
+
+void check_range(const std::string& path, std::uint64_t size, std::uint64_t offset, std::uint64_t length) {
+  if (offset > size || length > size - offset)
+    data_error(path, "truncated: bytes " + std::to_string(offset) + ".." + std::to_string(offset + length) +
+                         " wanted, the file has " + std::to_string(size));
+}
+
+[[noreturn]] void shrank(const std::string& path, std::uint64_t offset, std::uint64_t length) {
+  data_error(path, "truncated: the file shrank while bytes " + std::to_string(offset) + ".." +
+                       std::to_string(offset + length) + " were read");
 }
 }  // namespace
 
@@ -103,15 +119,15 @@ std::string read_file(const std::string& path, std::uint64_t max_bytes) {
 }
 
 std::string read_range(const std::string& path, std::uint64_t offset, std::uint64_t length) {
-  const std::uint64_t size = regular_file_size(path);
-  if (offset > size || length > size - offset)
-    data_error(path, "truncated: bytes " + std::to_string(offset) + ".." + std::to_string(offset + length) +
-                         " wanted, the file has " + std::to_string(size));
+  check_range(path, regular_file_size(path), offset, length);
   std::string data = read_bytes(path, length, offset);
-  if (data.size() != length)
-    data_error(path, "truncated: the file shrank while bytes " + std::to_string(offset) + ".." +
-                         std::to_string(offset + length) + " were read");
+  if (data.size() != length) shrank(path, offset, length);
   return data;
+}
+
+void read_range_into(const std::string& path, std::uint64_t offset, std::uint64_t length, void* out) {
+  check_range(path, regular_file_size(path), offset, length);
+  if (read_bytes_into(path, length, offset, static_cast<char*>(out)) != length) shrank(path, offset, length);
 }
 
 std::string read_prefix(const std::string& path, std::size_t max_bytes) {

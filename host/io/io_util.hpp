@@ -39,6 +39,9 @@ std::string read_file(const std::string& path, std::uint64_t max_bytes = kMaxRea
 // Bytes [offset, offset + length) of a regular file: Error(Data) naming the path when the
 // file does not hold them (what a reader of some of a volume's planes reads).
 std::string read_range(const std::string& path, std::uint64_t offset, std::uint64_t length);
+// The same bytes read straight into `out` (length bytes of it), with the same errors: a raw
+// float volume is read into its voxels without a byte buffer between.
+void read_range_into(const std::string& path, std::uint64_t offset, std::uint64_t length, void* out);
 
 // The first min(size, max_bytes) bytes of a regular file (headers are parsed from this).
 std::string read_prefix(const std::string& path, std::size_t max_bytes);

@@ -1,6 +1,7 @@
 #include "io/payload.hpp"
 
 #include <algorithm>
+#include <bit>
 
 #include "io/decompress.hpp"
 #include "io/io_util.hpp"
@@ -168,6 +169,10 @@ Volume header_volume(const std::string& path, const HeaderInfo& info) {
 
 std::vector<float> read_header_payload(const std::string& path, const HeaderInfo& info, const PayloadSpec& spec,
                                        std::uint64_t read_bound, const char* data_field) {
+  // Raw data at a known place is read as all the planes are: only the payload's bytes, not
+  // the whole file first (same size checks, same errors).
+  if (spec.encoding == Encoding::Raw && spec.line_skip == 0 && spec.byte_skip >= -1 && spec.dims[2] > 0)
+    return read_header_payload_planes(path, info, spec, read_bound, data_field, 0, spec.dims[2]);
   if (info.data_file.empty()) {
     const std::string text = read_file(path, read_bound);
     return decode_payload(std::string_view(text).substr(info.data_offset), spec);
@@ -192,6 +197,13 @@ std::vector<float> read_header_payload_planes(const std::string& path, const Hea
     const std::uint64_t header = attached ? info.data_offset : 0;
     if (header > size) data_error(spec.path, "truncated: the data starts past the end of the file");
     const std::uint64_t start = header + raw_payload_start(size - header, nbytes, spec);
+    if (spec.type == VoxelType::Float && (std::endian::native == std::endian::big) == spec.big_endian) {
+      // float32 in this machine's order: read into the voxels, no buffer or conversion between.
+      std::vector<float> voxels((z_end - z_begin) * plane);
+      read_range_into(attached ? path : spec.path, start + keep_from, keep_bytes, voxels.data());
+      check_finite_floats(voxels.data(), voxels.size(), spec.path, spec.dims, z_begin * plane);
+      return voxels;
+    }
     kept = read_range(attached ? path : spec.path, start + keep_from, keep_bytes);
   } else if (spec.encoding == Encoding::Compressed && spec.line_skip == 0 && spec.byte_skip >= 0) {
     // Compressed: the whole stream is inflated (so its size and integrity are checked as a

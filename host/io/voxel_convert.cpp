@@ -233,6 +233,23 @@ std::vector<float> convert_voxels(const unsigned char* data, std::size_t count, 
   return out;
 }
 
+void check_finite_floats(const float* values, std::size_t count, const std::string& path,
+                         const std::array<std::size_t, 3>& dims, std::size_t first_index) {
+  // NaN and ±Inf have every exponent bit set: an integer test over blocks that vectorises,
+  // and only a block that fails is searched for its first bad voxel.
+  constexpr std::uint32_t kExponent = 0x7f800000u;
+  constexpr std::size_t kBlock = 4096;
+  for (std::size_t b = 0; b < count; b += kBlock) {
+    const std::size_t e = std::min(count, b + kBlock);
+    std::uint32_t bad = 0;
+    for (std::size_t i = b; i < e; ++i)
+      bad |= std::uint32_t((std::bit_cast<std::uint32_t>(values[i]) & kExponent) == kExponent);
+    if (bad)
+      for (std::size_t i = b; i < e; ++i)
+        if (!std::isfinite(values[i])) bad_voxel(path, dims, first_index + i, static_cast<double>(values[i]));
+  }
+}
+
 void check_finite_values(const std::vector<float>& values, const std::string& path,
                          const std::array<std::size_t, 3>& dims) {
   for (std::size_t i = 0; i < values.size(); ++i)

@@ -28,6 +28,10 @@ std::vector<float> convert_voxels(const unsigned char* data, std::size_t count, 
                                   const std::string& path, const std::array<std::size_t, 3>& dims,
                                   bool check_finite = true, std::size_t first_index = 0);
 
+// Throws Error(Data) naming the first non-finite value of `count` floats, the first of which
+// is voxel `first_index` (a raw float volume read in place).
+void check_finite_floats(const float* values, std::size_t count, const std::string& path,
+                         const std::array<std::size_t, 3>& dims, std::size_t first_index = 0);
 // Throws Error(Data) naming the first non-finite value (used after ASCII parsing).
 void check_finite_values(const std::vector<float>& values, const std::string& path,
                          const std::array<std::size_t, 3>& dims);

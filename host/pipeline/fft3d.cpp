@@ -84,11 +84,14 @@ double column_ffts(PlaneSpectra& in, const SpectrumGeometry& g, std::array<int, 
     fftwf_plan_with_nthreads(1);  // executed by many threads at once, each on its own columns
     int n = int(pz);
     auto* c = reinterpret_cast<fftwf_complex*>(column_work[0].get());
-    const std::string key = "dft1d-" + std::to_string(pz) + "-many" + std::to_string(sx) + "-inplace-t1";
+    // The sx columns of a row side by side (z-major, column x at stride sx): FFTW then runs
+    // its SIMD across the columns, and the gather before and the phase loop after both walk
+    // x contiguously, so they vectorise too.
+    const std::string key = "dft1d-" + std::to_string(pz) + "-many" + std::to_string(sx) + "-interleaved-inplace-t1";
     plan_z.reset(plan_with_wisdom(
         key, 0,
         [&](unsigned flags) {
-          return fftwf_plan_many_dft(1, &n, int(sx), c, nullptr, 1, int(pz), c, nullptr, 1, int(pz), FFTW_FORWARD,
+          return fftwf_plan_many_dft(1, &n, int(sx), c, nullptr, int(sx), 1, c, nullptr, int(sx), 1, FFTW_FORWARD,
                                      flags);
         },
         plan_ms));
@@ -143,8 +146,13 @@ double column_ffts(PlaneSpectra& in, const SpectrumGeometry& g, std::array<int, 
     std::complex<float>* slab = int16 ? slab_work[std::size_t(tid)].get() : nullptr;
     std::vector<ColumnSource> source(static_cast<std::size_t>(sx));
     std::vector<std::int64_t> col_off(static_cast<std::size_t>(sx));  // the value's offset in a plane
-    std::vector<int> col_conj(static_cast<std::size_t>(sx));
-    std::vector<std::complex<double>> col_phase(static_cast<std::size_t>(sx));
+    std::vector<unsigned char> col_conj(static_cast<std::size_t>(sx));
+    std::vector<double> phase_re(static_cast<std::size_t>(sx)), phase_im(static_cast<std::size_t>(sx));
+    struct ConjRun {
+      long begin, end;
+      bool conj;
+    };
+    std::vector<ConjRun> runs;  // the row's x in runs of one conjugation
     std::vector<double> block_max(int16 ? std::size_t(bx_n * bz_n) : 0);
 #pragma omp for schedule(dynamic, 1)
     for (long s = 0; s < slabs; ++s) {
@@ -157,8 +165,14 @@ double column_ffts(PlaneSpectra& in, const SpectrumGeometry& g, std::array<int, 
           if (compact) off = std::lower_bound(in.index.begin(), in.index.end(), off) - in.index.begin();
           col_off[std::size_t(x)] = off;
           col_conj[std::size_t(x)] = c.conj;
-          col_phase[std::size_t(x)] = c.phase;
+          phase_re[std::size_t(x)] = c.phase.real(), phase_im[std::size_t(x)] = c.phase.imag();
         }
+        runs.clear();
+        for (long x = 0; x < sx; ++x)
+          if (runs.empty() || runs.back().conj != col_conj[std::size_t(x)])
+            runs.push_back({x, x + 1, col_conj[std::size_t(x)] != 0});
+          else
+            runs.back().end = x + 1;
         std::memset(static_cast<void*>(cols), 0, sizeof(std::complex<float>) * std::size_t(sx) * pz);
         for (long k = 0; k < nz; ++k) {
           const std::complex<float>* plane = in.planes.get() + in.plane_complex * std::size_t(k);
@@ -171,23 +185,33 @@ double column_ffts(PlaneSpectra& in, const SpectrumGeometry& g, std::array<int, 
             for (long x = 0; x < sx; x += 8)
               __builtin_prefetch(ahead + col_off[std::size_t(x)]);
           }
-          for (long x = 0; x < sx; ++x)
-            cols[std::size_t(x) * pz + zk] = plane[col_off[std::size_t(x)]];
+          std::complex<float>* row_z = cols + std::size_t(zk) * std::size_t(sx);
+          for (long x = 0; x < sx; ++x) row_z[x] = plane[col_off[std::size_t(x)]];
         }
         fftwf_execute_dft(plan_z.get(), reinterpret_cast<fftwf_complex*>(cols), reinterpret_cast<fftwf_complex*>(cols));
         for (long z = 0; z < sz; ++z) {
           std::complex<float>* dst =
               int16 ? slab + std::size_t(sx) * (std::size_t(y - y0) + std::size_t(slab_rows) * std::size_t(z))
                     : out_f32 + std::size_t(sx) * (std::size_t(y - row0) + std::size_t(held) * std::size_t(z));
-          for (long x = 0; x < sx; ++x) {
-            const int r = col_conj[std::size_t(x)];
-            const std::complex<double> a = cols[std::size_t(x) * pz + iz_tab[r][std::size_t(z)]];
-            const std::complex<double> p = col_phase[std::size_t(x)];
-            const std::complex<double> q = pz_tab[r][std::size_t(z)];
-            // Written out: std::complex's operator* checks for NaN/Inf (__muldc3) and is 5× slower.
-            const double fr = p.real() * q.real() - p.imag() * q.imag(), fi = p.real() * q.imag() + p.imag() * q.real();
-            const double vr = a.real() * fr - a.imag() * fi, vi = a.real() * fi + a.imag() * fr;
-            dst[x] = {static_cast<float>(vr), static_cast<float>(r ? -vi : vi)};
+          // Column x's value at stored z is FFT bin iz_tab[r][z] (r: the conjugated columns
+          // read the bin of -kz), times its phase and sign; written out in double as before.
+          const float* a0 = reinterpret_cast<const float*>(cols + std::size_t(iz_tab[0][std::size_t(z)]) * sx);
+          const float* a1 = reinterpret_cast<const float*>(cols + std::size_t(iz_tab[1][std::size_t(z)]) * sx);
+          const std::complex<double> q0 = pz_tab[0][std::size_t(z)], q1 = pz_tab[1][std::size_t(z)];
+          float* out = reinterpret_cast<float*>(dst);
+          const double *pre = phase_re.data(), *pim = phase_im.data();
+          for (const ConjRun& run : runs) {
+            // One source row, phase and sign per run, so the loop is branch-free and vectorises.
+            const float* a = run.conj ? a1 : a0;
+            const double qr = run.conj ? q1.real() : q0.real(), qi = run.conj ? q1.imag() : q0.imag();
+            const double sign = run.conj ? -1.0 : 1.0;  // exact: the conjugate's imaginary part
+            for (long x = run.begin; x < run.end; ++x) {
+              // Written out: std::complex's operator* checks for NaN/Inf (__muldc3) and is 5× slower.
+              const double fr = pre[x] * qr - pim[x] * qi, fi = pre[x] * qi + pim[x] * qr;
+              const double ar = a[2 * x], ai = a[2 * x + 1];
+              out[2 * x] = static_cast<float>(ar * fr - ai * fi);
+              out[2 * x + 1] = static_cast<float>(sign * (ar * fi + ai * fr));
+            }
           }
         }
       }
