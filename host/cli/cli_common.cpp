@@ -264,9 +264,16 @@ LoadedVolume load_volume(const VolumeOptions& o, const PlanRequest* plan, const 
   ValueMapping mapping = parse_value_mapping(o.values);
   Phantom phantom;
   if (slab && o.axis_align) fail(ErrorKind::Usage, "internal: a slab-wise read of an axis-aligned volume");
+  // The plan with its device: waited for here when it is still opening.
+  auto with_device = [&] {
+    PlanRequest r = *plan;
+    if (!r.device && r.await_device) r.device = r.await_device();
+    return r;
+  };
   if (!parse_phantom_spec(o.spec, phantom, out.volume, !slab)) {
     const Volume header = probe_volume(o);
-    if (plan) check_plan(header, *plan);
+    const bool deferred = plan && !plan->device && plan->await_device && 4.0 * double(header.count()) <= kDeferredPlanBytes;
+    if (plan && !deferred) check_plan(header, with_device());
     const RawOptions raw = raw_options(o);
     if (slab) {
       const VolumePlanes planes = volume_planes(header.dims[2], slab->part, slab->parts);
@@ -279,8 +286,9 @@ LoadedVolume load_volume(const VolumeOptions& o, const PlanRequest* plan, const 
     out.volume.has_transform = header.has_transform;
     out.volume.origin = header.origin;
     out.volume.direction = header.direction;
+    if (deferred) check_plan(header, with_device());
   } else {
-    if (plan) check_plan(out.volume, *plan);
+    if (plan) check_plan(out.volume, with_device());
     if (slab) {
       const VolumePlanes planes = volume_planes(out.volume.dims[2], slab->part, slab->parts);
       Volume sampled = sample_phantom(phantom, out.volume.dims, out.volume.spacing, planes.begin, planes.end);
@@ -438,7 +446,7 @@ FwvrSession::FwvrSession(const VolumeOptions& volume, const RenderSettings& sett
       fft(parse_fft_backend(settings.fft)),
       device(Device::open(settings.device)),
       loaded([&] {
-        const PlanRequest plan{&settings, &device.info()};
+        const PlanRequest plan{&settings, &device.info(), {}};
         return load_volume(volume, &plan);
       }()),
       // The plan for --tol: `spectrum` becomes its options.

@@ -1,5 +1,6 @@
 #pragma once
 // Options shared by the fwvr subcommands and the helpers that turn them into library calls.
+#include <functional>
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
@@ -61,7 +62,13 @@ struct RenderSettings;
 struct PlanRequest {
   const RenderSettings* settings = nullptr;
   const DeviceInfo* device = nullptr;
+  // Instead of `device`: the device still opening (render opens it while the volume loads).
+  // load_volume waits for it before reading the voxels, unless the volume is at most
+  // kDeferredPlanBytes as float32: then reading first costs little, and the plan is checked
+  // once the voxels are read and the device is open.
+  std::function<const DeviceInfo*()> await_device;
 };
+inline constexpr double kDeferredPlanBytes = 256.0 * (1 << 20);
 // The header alone (no voxels) with spacing validated and --spacing applied: dims,
 // spacing, source and stored type. Phantoms are generated (they are small by construction).
 Volume probe_volume(const VolumeOptions& options);

@@ -111,7 +111,7 @@ void add_info_command(CLI::App& root, Action& run) {
       }
       auto geometry = plan_spectrum(v, options);
       ImageGeometry image = settings->geometry(default_image_geometry(v.dims, v.spacing));
-      check_plan(v, {settings.get(), nullptr});  // the image geometry: --size/--pixel within limits
+      check_plan(v, {settings.get(), nullptr, {}});  // the image geometry: --size/--pixel within limits
       Device device = Device::open(settings->device);
       nlohmann::json accuracy = nullptr;
       if (*tol) {
