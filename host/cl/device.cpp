@@ -205,7 +205,7 @@ cl_program DeviceState::program(const std::string& file, const std::string& opti
   // kernels/common.cl first: the helpers every stage shares.
   std::string opts = "-cl-std=CL1.2 " + options;
   const std::string source = std::string(common) + std::string(text);
-  const std::string key = program_cache_key(platform, device, opts, source);
+  const std::string key = program_cache_key(info, opts, source);
   const std::string cached = program_cache_path(file, key);
   cl::Program prog(load_program_binary(context.get(), device, cached, key, opts));
   if (prog) {

@@ -16,22 +16,6 @@ namespace {
 constexpr char kMagic[4] = {'F', 'W', 'P', 'B'};
 constexpr std::size_t kMaxFileBytes = std::size_t(64) << 20;
 
-std::string platform_text(cl_platform_id p, cl_platform_info what) {
-  std::size_t n = 0;
-  if (clGetPlatformInfo(p, what, 0, nullptr, &n) != CL_SUCCESS) return {};
-  std::string s(n, '\0');
-  if (clGetPlatformInfo(p, what, n, s.data(), nullptr) != CL_SUCCESS) return {};
-  return s.c_str();
-}
-
-std::string device_text(cl_device_id d, cl_device_info what) {
-  std::size_t n = 0;
-  if (clGetDeviceInfo(d, what, 0, nullptr, &n) != CL_SUCCESS) return {};
-  std::string s(n, '\0');
-  if (clGetDeviceInfo(d, what, n, s.data(), nullptr) != CL_SUCCESS) return {};
-  return s.c_str();
-}
-
 std::uint64_t fnv1a(const std::string& s) {
   std::uint64_t h = 1469598103934665603ull;
   for (unsigned char c : s) h = (h ^ c) * 1099511628211ull;
@@ -39,14 +23,9 @@ std::uint64_t fnv1a(const std::string& s) {
 }
 }  // namespace
 
-std::string program_cache_key(cl_platform_id platform, cl_device_id device, const std::string& options,
-                              const std::string& source) {
+std::string program_cache_key(const DeviceInfo& device, const std::string& options, const std::string& source) {
   std::ostringstream key;
-  key << platform_text(platform, CL_PLATFORM_NAME) << '\n'
-      << platform_text(platform, CL_PLATFORM_VERSION) << '\n'
-      << device_text(device, CL_DEVICE_NAME) << '\n'
-      << device_text(device, CL_DEVICE_VERSION) << '\n'
-      << device_text(device, CL_DRIVER_VERSION) << '\n'
+  key << device.platform << '\n' << device.name << '\n' << device.version << '\n' << device.driver << '\n'
       << options << '\n'
       << source;
   return key.str();

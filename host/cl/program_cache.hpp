@@ -9,12 +9,14 @@
 
 #include <string>
 
+#include "fwvr/device.hpp"
+
 namespace fwvr::detail {
 
-// What a binary is valid for: the platform, device and driver, the build options and the
-// sources themselves (so an edited kernel or another driver version never reuses a file).
-std::string program_cache_key(cl_platform_id platform, cl_device_id device, const std::string& options,
-                              const std::string& source);
+// What a binary is valid for: the platform, device (its OpenCL version string names PoCL's
+// target CPU) and driver, the build options and the sources themselves (so an edited kernel
+// or another driver version never reuses a file).
+std::string program_cache_key(const DeviceInfo& device, const std::string& options, const std::string& source);
 // The cache file for a key ("" when there is no cache directory).
 std::string program_cache_path(const std::string& file, const std::string& key);
 // The program built from the file at `path` if it holds `key` and the driver accepts its
