@@ -41,6 +41,13 @@ find_package(CLI11 REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(FFTW3F REQUIRED IMPORTED_TARGET fftw3f)
 find_library(FFTW3F_THREADS_LIB fftw3f_threads REQUIRED)
+# libdeflate (Debian libdeflate-dev): whole gzip/zlib payloads of a known size inflate ~2x
+# faster than with zlib; zlib stays for everything else (pieces, oversized or damaged streams).
+pkg_check_modules(LIBDEFLATE IMPORTED_TARGET libdeflate)
+set(FWVR_DEFLATE_LIBS "")
+if(LIBDEFLATE_FOUND)
+  set(FWVR_DEFLATE_LIBS PkgConfig::LIBDEFLATE)
+endif()
 # DICOM input through GDCM (Debian libgdcm-dev). AUTO: used when found, else DICOM input is
 # refused at run time with one line saying so; ON (CI): required.
 set(FWVR_DICOM AUTO CACHE STRING "DICOM input via GDCM: AUTO, ON or OFF")
@@ -101,7 +108,10 @@ function(fwvr_library_objects target)
     target_compile_options(${target} PRIVATE -march=native)
   endif()
   target_link_libraries(${target} PRIVATE OpenCL::OpenCL clFFT PkgConfig::FFTW3F ZLIB::ZLIB PNG::PNG OpenMP::OpenMP_CXX
-                        nlohmann_json::nlohmann_json)
+                        nlohmann_json::nlohmann_json ${FWVR_DEFLATE_LIBS})
+  if(LIBDEFLATE_FOUND)
+    target_compile_definitions(${target} PRIVATE FWVR_HAVE_LIBDEFLATE)
+  endif()
   if(FWVR_GDCM_LIBS)
     # GDCM is linked into the DICOM plugin only (below); the library loads it on demand.
     target_compile_definitions(${target} PRIVATE FWVR_HAVE_GDCM FWVR_BUILD_PLUGIN_DIR="${CMAKE_BINARY_DIR}")
@@ -115,7 +125,7 @@ fwvr_library_objects(fwvr_stream)
 target_link_libraries(fwvr_stream PUBLIC fwvr_core)
 
 set(FWVR_LINK_LIBS OpenCL::OpenCL clFFT PkgConfig::FFTW3F ${FFTW3F_THREADS_LIB} ZLIB::ZLIB PNG::PNG OpenMP::OpenMP_CXX
-    ${CMAKE_DL_LIBS})
+    ${FWVR_DEFLATE_LIBS} ${CMAKE_DL_LIBS})
 
 # libfwvr_dicom.so: the GDCM reader, dlopen()ed by the library on the first DICOM read (GDCM's
 # libraries and dictionaries cost every process ~20 ms at start-up otherwise). It sits beside

@@ -248,3 +248,32 @@ TEST_CASE("parse_nrrd_header works on memory and throws only fwvr::Error", "[io]
   CHECK(h.data_file == "x.raw");
   CHECK(h.dims == std::array<std::size_t, 3>{1, 2, 3});
 }
+
+TEST_CASE("NRRD compressed payloads: one gzip member, two members, zlib; a wrong size is named", "[io][nrrd]") {
+  // Streams made by hand (stored deflate blocks), so neither zlib nor libdeflate wrote them.
+  // The whole-payload inflate (libdeflate where built with it) takes one intact stream of the
+  // header's size; two members, a short or a long stream go to zlib's loop, which must give
+  // the same voxels or name the fault.
+  TempDir dir;
+  const std::vector<float> values = {0.5f, -1.f, 2.f, 3.25f, -4.f, 5.f, 6.5f, -7.f, 8.f, 9.f, 10.f, -11.f};
+  const std::string data = pack(values, false);
+  const std::string head = header("float", "3 2 2", "\n", "gzip");
+  auto read_with = [&](const std::string& name, const std::string& payload) {
+    write_bytes(dir.file(name), head + payload);
+    return fwvr::read_nrrd(dir.file(name));
+  };
+  for (const auto& [name, payload] :
+       std::vector<std::pair<std::string, std::string>>{
+           {"one.nrrd", iotest::gzip_stored(data)},
+           {"two.nrrd", iotest::gzip_stored(data.substr(0, 20)) + iotest::gzip_stored(data.substr(20))},
+           {"zlib.nrrd", iotest::zlib_stored(data)}}) {
+    INFO(name);
+    const fwvr::Volume v = read_with(name, payload);
+    REQUIRE(v.voxels.size() == values.size());
+    for (std::size_t i = 0; i < values.size(); ++i) CHECK(v.voxels[i] == values[i]);
+  }
+  const std::string shorter = error_of([&] { read_with("short.nrrd", iotest::gzip_stored(data.substr(0, 44))); }, ErrorKind::Data);
+  CHECK_THAT(shorter, Contains("short.nrrd") && Contains("truncated"));
+  const std::string longer = error_of([&] { read_with("long.nrrd", iotest::gzip_stored(data + "abcd")); }, ErrorKind::Data);
+  CHECK_THAT(longer, Contains("long.nrrd") && Contains("too much data"));
+}

@@ -1,10 +1,15 @@
 #include "io/decompress.hpp"
 
 #include <zlib.h>
+#ifdef FWVR_HAVE_LIBDEFLATE
+#include <libdeflate.h>
+#endif
 
 #include <algorithm>
 #include <climits>
 #include <functional>
+#include <memory>
+#include <optional>
 
 #include "fwvr/error.hpp"
 #include "io/io_util.hpp"
@@ -76,8 +81,40 @@ bool inflate_pieces(std::string_view compressed, std::size_t cap, const std::str
 
 }  // namespace
 
+#ifdef FWVR_HAVE_LIBDEFLATE
+namespace {
+// The whole stream inflated by libdeflate into exactly `size` bytes, if it is one intact gzip
+// member or zlib stream of exactly that size with nothing after it; nullopt otherwise (a
+// damaged, short, long or multi-member stream), so zlib's loop takes it and names the fault.
+std::optional<std::string> inflate_whole(std::string_view compressed, std::size_t size) {
+  if (compressed.size() < 2 || size == 0) return std::nullopt;
+  std::unique_ptr<libdeflate_decompressor, void (*)(libdeflate_decompressor*)> d(libdeflate_alloc_decompressor(),
+                                                                                   &libdeflate_free_decompressor);
+  if (!d) return std::nullopt;
+  std::string out(size, '\0');
+  std::size_t in_used = 0, out_made = 0;
+  const bool gzip = is_gzip_magic(reinterpret_cast<const unsigned char*>(compressed.data()), compressed.size());
+  const libdeflate_result rc =
+      gzip ? libdeflate_gzip_decompress_ex(d.get(), compressed.data(), compressed.size(), out.data(), size, &in_used,
+                                           &out_made)
+           : libdeflate_zlib_decompress_ex(d.get(), compressed.data(), compressed.size(), out.data(), size, &in_used,
+                                           &out_made);
+  if (rc != LIBDEFLATE_SUCCESS || out_made != size || in_used != compressed.size()) return std::nullopt;
+  return out;
+}
+}  // namespace
+#endif
+
 Inflated inflate_stream(std::string_view compressed, std::size_t limit, const std::string& path) {
   Inflated result;
+#ifdef FWVR_HAVE_LIBDEFLATE
+  // The size is known (the header's): libdeflate inflates the usual, intact case in one call.
+  if (limit != SIZE_MAX)
+    if (std::optional<std::string> whole = inflate_whole(compressed, limit)) {
+      result.bytes = std::move(*whole);
+      return result;
+    }
+#endif
   const std::size_t cap = limit == SIZE_MAX ? limit : limit + 1;
   // Grow the output as data arrives (never trust the header's size for the allocation).
   result.bytes.reserve(std::min(cap, std::max<std::size_t>(kChunk, compressed.size() * 4)));
