@@ -210,7 +210,9 @@ elif ! cc -shared -fPIC -O2 scripts/oclgrind/cl_source_shim.c -o "$work/cl_sourc
   printf 'SKIP  %-22s        could not build scripts/oclgrind/cl_source_shim.c\n' "control-oob"
 else
   t0=$SECONDS
-  (cd "$work" && OCLGRIND_LOG="$work/control.oclgrind.log" LD_PRELOAD="$work/cl_source_shim.so" SHIM_FROM="$inject_from" \
+  # An empty cache directory: a program binary kept from an earlier run (cl/program_cache.hpp)
+  # would be built without clCreateProgramWithSource, where the shim injects the fault.
+  (cd "$work" && XDG_CACHE_HOME="$work/control-cache" OCLGRIND_LOG="$work/control.oclgrind.log" LD_PRELOAD="$work/cl_source_shim.so" SHIM_FROM="$inject_from" \
     SHIM_TO="$inject_to" timeout "$case_timeout" "$fwvr" render "$vol" --size 16 --method raycast "${view[@]}" -o control.npy) \
     > "$work/control.out" 2>&1
   caught=0
