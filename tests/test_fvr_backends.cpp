@@ -52,8 +52,8 @@ TEST_CASE("kernel transforms match their closed forms", "[fvr][kernel]") {
 TEST_CASE("the grid quadrature equals the point quadrature", "[fvr][kernel]") {
   // The same nodes summed in another order, cos advanced by rotations re-seeded every 64
   // points: each rotation step rounds at ~1e-16, so 64 steps stay below 1e-13 of φ̂(0) = 1.
-  for (Interp interp : {Interp::nearest, Interp::trilinear, Interp::keys, Interp::bspline3, Interp::es4, Interp::es6,
-                        Interp::es8}) {
+  for (Interp interp :
+       {Interp::nearest, Interp::trilinear, Interp::keys, Interp::bspline3, Interp::es4, Interp::es6, Interp::es8}) {
     const auto k = detail::make_interp_kernel(interp, 1.2);
     const double xi0 = -0.4375, step = 1.0 / 296.0;  // a padded axis's first position and spacing
     const std::vector<double> grid = k.transform_grid(xi0, step, 300);

@@ -262,8 +262,7 @@ TEST_CASE("NRRD compressed payloads: one gzip member, two members, zlib; a wrong
     write_bytes(dir.file(name), head + payload);
     return fwvr::read_nrrd(dir.file(name));
   };
-  for (const auto& [name, payload] :
-       std::vector<std::pair<std::string, std::string>>{
+  for (const auto& [name, payload] : std::vector<std::pair<std::string, std::string>>{
            {"one.nrrd", iotest::gzip_stored(data)},
            {"two.nrrd", iotest::gzip_stored(data.substr(0, 20)) + iotest::gzip_stored(data.substr(20))},
            {"zlib.nrrd", iotest::zlib_stored(data)}}) {
@@ -272,8 +271,10 @@ TEST_CASE("NRRD compressed payloads: one gzip member, two members, zlib; a wrong
     REQUIRE(v.voxels.size() == values.size());
     for (std::size_t i = 0; i < values.size(); ++i) CHECK(v.voxels[i] == values[i]);
   }
-  const std::string shorter = error_of([&] { read_with("short.nrrd", iotest::gzip_stored(data.substr(0, 44))); }, ErrorKind::Data);
+  const std::string shorter =
+      error_of([&] { read_with("short.nrrd", iotest::gzip_stored(data.substr(0, 44))); }, ErrorKind::Data);
   CHECK_THAT(shorter, Contains("short.nrrd") && Contains("truncated"));
-  const std::string longer = error_of([&] { read_with("long.nrrd", iotest::gzip_stored(data + "abcd")); }, ErrorKind::Data);
+  const std::string longer =
+      error_of([&] { read_with("long.nrrd", iotest::gzip_stored(data + "abcd")); }, ErrorKind::Data);
   CHECK_THAT(longer, Contains("long.nrrd") && Contains("too much data"));
 }

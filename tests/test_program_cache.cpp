@@ -8,8 +8,8 @@
 
 #include <complex>
 #include <cstdint>
-#include <cstring>
 #include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
@@ -69,8 +69,8 @@ std::vector<std::complex<float>> expand_on_new_device(const std::string& options
   detail::DeviceState& s = detail::state_of(device);
   cl::Kernel k = s.kernel("spectrum_planes.cl", options, "expand_hermitian");
   cl_int err = CL_SUCCESS;
-  cl::Mem in(clCreateBuffer(s.context.get(), CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR,
-                            half.size() * sizeof half[0], const_cast<std::complex<float>*>(half.data()), &err));
+  cl::Mem in(clCreateBuffer(s.context.get(), CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, half.size() * sizeof half[0],
+                            const_cast<std::complex<float>*>(half.data()), &err));
   REQUIRE(err == CL_SUCCESS);
   std::vector<std::complex<float>> full(std::size_t(m) * m);
   cl::Mem out(clCreateBuffer(s.context.get(), CL_MEM_WRITE_ONLY, full.size() * sizeof full[0], nullptr, &err));

@@ -25,7 +25,10 @@ std::uint64_t fnv1a(const std::string& s) {
 
 std::string program_cache_key(const DeviceInfo& device, const std::string& options, const std::string& source) {
   std::ostringstream key;
-  key << device.platform << '\n' << device.name << '\n' << device.version << '\n' << device.driver << '\n'
+  key << device.platform << '\n'
+      << device.name << '\n'
+      << device.version << '\n'
+      << device.driver << '\n'
       << options << '\n'
       << source;
   return key.str();
@@ -39,8 +42,8 @@ std::string program_cache_path(const std::string& file, const std::string& key) 
   return dir + "/" + cache_file_name(name.str());
 }
 
-cl_program load_program_binary(cl_context context, cl_device_id device, const std::string& path,
-                               const std::string& key, const std::string& options) {
+cl_program load_program_binary(cl_context context, cl_device_id device, const std::string& path, const std::string& key,
+                               const std::string& options) {
   if (path.empty()) return nullptr;
   const std::string text = read_cache_file(path, kMaxFileBytes);
   if (text.empty()) return nullptr;

@@ -21,8 +21,8 @@ std::string program_cache_key(const DeviceInfo& device, const std::string& optio
 std::string program_cache_path(const std::string& file, const std::string& key);
 // The program built from the file at `path` if it holds `key` and the driver accepts its
 // binary; nullptr otherwise.
-cl_program load_program_binary(cl_context context, cl_device_id device, const std::string& path,
-                               const std::string& key, const std::string& options);
+cl_program load_program_binary(cl_context context, cl_device_id device, const std::string& path, const std::string& key,
+                               const std::string& options);
 // Writes a built program's binary for `key` to `path`.
 void store_program_binary(cl_program program, const std::string& path, const std::string& key);
 

@@ -272,7 +272,8 @@ LoadedVolume load_volume(const VolumeOptions& o, const PlanRequest* plan, const 
   };
   if (!parse_phantom_spec(o.spec, phantom, out.volume, !slab)) {
     const Volume header = probe_volume(o);
-    const bool deferred = plan && !plan->device && plan->await_device && 4.0 * double(header.count()) <= kDeferredPlanBytes;
+    const bool deferred =
+        plan && !plan->device && plan->await_device && 4.0 * double(header.count()) <= kDeferredPlanBytes;
     if (plan && !deferred) check_plan(header, with_device());
     const RawOptions raw = raw_options(o);
     if (slab) {

@@ -1,7 +1,7 @@
 #pragma once
 // Options shared by the fwvr subcommands and the helpers that turn them into library calls.
-#include <functional>
 #include <CLI/CLI.hpp>
+#include <functional>
 #include <nlohmann/json.hpp>
 
 #include <optional>

@@ -223,8 +223,7 @@ int run_render(const RenderCommand& command) {
   LoadedVolume& loaded = *loaded_holder;
   RenderSettings settings = c.settings;
   // A stack loads only into the spectrum it was built with: --method interp plans as precompute does.
-  settings.views_hint =
-      c.plan_views.value_or(c.settings.method == "interp" ? kInteractiveViews : double(views.size()));
+  settings.views_hint = c.plan_views.value_or(c.settings.method == "interp" ? kInteractiveViews : double(views.size()));
   SpectrumOptions spectrum_options = settings.spectrum();
   FftBackend fft = parse_fft_backend(c.settings.fft);
   WaveletOptions wavelet_options = c.settings.wavelet_options();

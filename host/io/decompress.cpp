@@ -89,16 +89,15 @@ namespace {
 std::optional<std::string> inflate_whole(std::string_view compressed, std::size_t size) {
   if (compressed.size() < 2 || size == 0) return std::nullopt;
   std::unique_ptr<libdeflate_decompressor, void (*)(libdeflate_decompressor*)> d(libdeflate_alloc_decompressor(),
-                                                                                   &libdeflate_free_decompressor);
+                                                                                 &libdeflate_free_decompressor);
   if (!d) return std::nullopt;
   std::string out(size, '\0');
   std::size_t in_used = 0, out_made = 0;
   const bool gzip = is_gzip_magic(reinterpret_cast<const unsigned char*>(compressed.data()), compressed.size());
-  const libdeflate_result rc =
-      gzip ? libdeflate_gzip_decompress_ex(d.get(), compressed.data(), compressed.size(), out.data(), size, &in_used,
-                                           &out_made)
-           : libdeflate_zlib_decompress_ex(d.get(), compressed.data(), compressed.size(), out.data(), size, &in_used,
-                                           &out_made);
+  const libdeflate_result rc = gzip ? libdeflate_gzip_decompress_ex(d.get(), compressed.data(), compressed.size(),
+                                                                    out.data(), size, &in_used, &out_made)
+                                    : libdeflate_zlib_decompress_ex(d.get(), compressed.data(), compressed.size(),
+                                                                    out.data(), size, &in_used, &out_made);
   if (rc != LIBDEFLATE_SUCCESS || out_made != size || in_used != compressed.size()) return std::nullopt;
   return out;
 }

@@ -208,7 +208,8 @@ std::vector<float> read_header_payload_planes(const std::string& path, const Hea
   } else if (spec.encoding == Encoding::Compressed && spec.line_skip == 0 && spec.byte_skip >= 0) {
     // Compressed: the whole stream is inflated (so its size and integrity are checked as a
     // whole read checks them), in pieces, keeping only the planes' bytes.
-    const std::string file = attached ? read_file(path, read_bound) : read_data_file(spec.path, path, data_field, read_bound);
+    const std::string file =
+        attached ? read_file(path, read_bound) : read_data_file(spec.path, path, data_field, read_bound);
     const std::string_view compressed =
         attached ? std::string_view(file).substr(std::min<std::size_t>(info.data_offset, file.size())) : file;
     const std::size_t total = inflated_size(nbytes, spec);
@@ -218,7 +219,8 @@ std::vector<float> read_header_payload_planes(const std::string& path, const Hea
   } else {
     // ASCII or line-skipped data: decoded whole, the planes copied out.
     std::vector<float> all = read_header_payload(path, info, spec, read_bound, data_field);
-    return std::vector<float>(all.begin() + std::ptrdiff_t(z_begin * plane), all.begin() + std::ptrdiff_t(z_end * plane));
+    return std::vector<float>(all.begin() + std::ptrdiff_t(z_begin * plane),
+                              all.begin() + std::ptrdiff_t(z_end * plane));
   }
   return convert_voxels(reinterpret_cast<const unsigned char*>(kept.data()), (z_end - z_begin) * plane, spec.type,
                         spec.big_endian, spec.path, spec.dims, true, z_begin * plane);

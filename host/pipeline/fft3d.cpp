@@ -182,8 +182,7 @@ double column_ffts(PlaneSpectra& in, const SpectrumGeometry& g, std::array<int, 
           // request per cache line of 8 values).
           if (k + kPrefetchPlanes < nz) {
             const std::complex<float>* ahead = plane + in.plane_complex * std::size_t(kPrefetchPlanes);
-            for (long x = 0; x < sx; x += 8)
-              __builtin_prefetch(ahead + col_off[std::size_t(x)]);
+            for (long x = 0; x < sx; x += 8) __builtin_prefetch(ahead + col_off[std::size_t(x)]);
           }
           std::complex<float>* row_z = cols + std::size_t(zk) * std::size_t(sx);
           for (long x = 0; x < sx; ++x) row_z[x] = plane[col_off[std::size_t(x)]];
