@@ -172,37 +172,39 @@ int run_render(const RenderCommand& command) {
       if (ext != ".npy" && ext != ".pfm" && ext != ".png")
         fail(ErrorKind::Usage, "-o " + c.output + ": unknown image extension (use .npy, .pfm or .png)");
     }
-    // The device opens (PoCL: ~40 ms, mostly loading its compiler's libraries) on a thread
-    // while the volume loads; the plan checks the header against it before any voxel is read,
-    // or, for a small volume, after (PlanRequest::await_device). The ray caster keeps no
-    // spectrum (only its image geometry is checked), and a spectrum split plans each rank's
-    // slab in preprocessing, not the whole spectrum here.
-    const auto t_open = std::chrono::steady_clock::now();
-    double open_ms = 0;
-    std::future<Device> opening = std::async(std::launch::async, [&] {
-      Device d = Device::open(c.settings.device);
-      open_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t_open).count();
-      return d;
-    });
-    // (A std::async future waits for its thread when it goes, so an error below that leaves
-    // this scope first still finds the thread done before `c` or open_ms go.)
-    auto await_device = [&]() -> const DeviceInfo* {
-      if (!device_holder) device_holder.emplace(opening.get());
-      return &device_holder->info();
-    };
+    // The volume loads on a thread while this one opens the device (PoCL: ~40 ms, mostly
+    // loading its compiler's libraries). Not the other way round: LLVM, started inside PoCL,
+    // puts its own signal stack on the thread it starts on, which a thread that then exits
+    // must not have (ASan's thread teardown fails on it). The plan checks the header against
+    // the device before any voxel is read, or, for a small volume, after
+    // (PlanRequest::await_device). The ray caster keeps no spectrum (only its image geometry
+    // is checked), and a spectrum split plans each rank's slab in preprocessing, not here.
+    std::promise<const DeviceInfo*> device_ready;
+    std::shared_future<const DeviceInfo*> device_info = device_ready.get_future().share();
     const bool slab_plan = c.split == "spectrum" && cluster::size() > 1;
     PlanRequest plan{&c.settings, nullptr, {}};
-    if (!raycast && !slab_plan) plan.await_device = await_device;
+    if (!raycast && !slab_plan) plan.await_device = [device_info] { return device_info.get(); };
     VolumeOptions volume = c.volume;
     volume.axis_align = c.settings.method == "interp";  // the view stack's index axes = the world axes
     // A spectrum split reads each rank's z-planes only, unless a taper needs the boundary
     // planes of every face on each rank.
     if (slab_plan && c.settings.taper == 0) slab.emplace(SlabRequest{cluster::rank(), cluster::size()});
-    loaded_holder.emplace(load_volume(volume, &plan, slab ? &*slab : nullptr));
-    process_phases().mark("volume_load");
-    await_device();
-    process_phases().mark("device_open");  // what the load did not hide (its own time: detail_ms)
-    process_phases().detail("device_open", open_ms);
+    // Declared after all it uses: a std::async future waits for its thread when it goes, so an
+    // error that leaves this scope first still finds the thread done.
+    std::future<LoadedVolume> loading = std::async(std::launch::async, [&] {
+      return load_volume(volume, &plan, slab ? &*slab : nullptr);
+    });
+    try {
+      device_holder.emplace(Device::open(c.settings.device));
+      device_ready.set_value(&device_holder->info());
+    } catch (...) {
+      device_ready.set_exception(std::current_exception());  // a load waiting for it ends
+      loading.wait();
+      throw;  // the device's error, as when the device opened before the load
+    }
+    process_phases().mark("device_open");
+    loaded_holder.emplace(loading.get());
+    process_phases().mark("volume_load");  // what the device open did not hide (its own time: "volume")
   });
   // --split spectrum: each rank holds a slab of the spectrum and takes part in every frame;
   // with a slab-wise read, the voxel scans that need every plane combine over the ranks.
