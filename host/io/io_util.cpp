@@ -94,8 +94,8 @@ std::size_t read_bytes_into(const std::string& path, std::uint64_t size, std::ui
 
 std::string read_bytes(const std::string& path, std::uint64_t size, std::uint64_t offset = 0) {
   std::string data(static_cast<std::size_t>(size), '\0');
-  data.resize(
-      read_bytes_into(path, size, offset, data.data()));  // the file shrank meanwhile: the caller's size checks see it
+  // Fewer bytes when the file shrank meanwhile: the caller's size checks see it.
+  data.resize(read_bytes_into(path, size, offset, data.data()));
   return data;
 }
 

@@ -252,8 +252,7 @@ void check_finite_floats(const float* values, std::size_t count, const std::stri
 
 void check_finite_values(const std::vector<float>& values, const std::string& path,
                          const std::array<std::size_t, 3>& dims) {
-  for (std::size_t i = 0; i < values.size(); ++i)
-    if (!std::isfinite(values[i])) bad_voxel(path, dims, i, static_cast<double>(values[i]));
+  check_finite_floats(values.data(), values.size(), path, dims);
 }
 
 }  // namespace fwvr::io

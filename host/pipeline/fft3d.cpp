@@ -146,7 +146,6 @@ double column_ffts(PlaneSpectra& in, const SpectrumGeometry& g, std::array<int, 
     std::complex<float>* slab = int16 ? slab_work[std::size_t(tid)].get() : nullptr;
     std::vector<ColumnSource> source(static_cast<std::size_t>(sx));
     std::vector<std::int64_t> col_off(static_cast<std::size_t>(sx));  // the value's offset in a plane
-    std::vector<unsigned char> col_conj(static_cast<std::size_t>(sx));
     std::vector<double> phase_re(static_cast<std::size_t>(sx)), phase_im(static_cast<std::size_t>(sx));
     struct ConjRun {
       long begin, end;
@@ -159,20 +158,18 @@ double column_ffts(PlaneSpectra& in, const SpectrumGeometry& g, std::array<int, 
       const long y0 = row0 + s * slab_rows, y1 = std::min(row_end, y0 + slab_rows);
       for (long y = y0; y < y1; ++y) {
         column_sources(axes, origin, sx, y, phase, source.data());
+        runs.clear();
         for (long x = 0; x < sx; ++x) {
           const ColumnSource& c = source[std::size_t(x)];
           std::int64_t off = std::int64_t(c.cy) * hx + c.cx;
           if (compact) off = std::lower_bound(in.index.begin(), in.index.end(), off) - in.index.begin();
           col_off[std::size_t(x)] = off;
-          col_conj[std::size_t(x)] = c.conj;
           phase_re[std::size_t(x)] = c.phase.real(), phase_im[std::size_t(x)] = c.phase.imag();
-        }
-        runs.clear();
-        for (long x = 0; x < sx; ++x)
-          if (runs.empty() || runs.back().conj != col_conj[std::size_t(x)])
-            runs.push_back({x, x + 1, col_conj[std::size_t(x)] != 0});
+          if (runs.empty() || runs.back().conj != c.conj)
+            runs.push_back({x, x + 1, c.conj});
           else
             runs.back().end = x + 1;
+        }
         std::memset(static_cast<void*>(cols), 0, sizeof(std::complex<float>) * std::size_t(sx) * pz);
         for (long k = 0; k < nz; ++k) {
           const std::complex<float>* plane = in.planes.get() + in.plane_complex * std::size_t(k);
