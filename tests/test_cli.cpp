@@ -200,6 +200,20 @@ TEST_CASE("cli: render writes .npy of shape (H, W) with the line integrals; --js
   CHECK(dir.listing() == std::set<std::string>{"X.npy"});
 }
 
+TEST_CASE("cli: render of a few views builds only the bins they read, with the whole spectrum's images", "[cli]") {
+  TempDir dir;
+  const std::string known = dir.file("known.npy"), whole = dir.file("whole.npy");
+  Result a = run_cli(render_args(kPhantom, known, {"--json", "--size", "40x36", "--isocenter", "2,-1,3"}));
+  INFO(a.describe());
+  REQUIRE(a.code == 0);
+  Result b = run_cli(render_args(kPhantom, whole, {"--json", "--size", "40x36", "--isocenter", "2,-1,3", "--whole-spectrum"}));
+  INFO(b.describe());
+  REQUIRE(b.code == 0);
+  CHECK(nlohmann::json::parse(a.out)["bins_built"].get<double>() < 0.5);
+  CHECK(nlohmann::json::parse(b.out)["bins_built"].get<double>() == 1.0);
+  CHECK(fwvr::read_npy_image(known).pixels == fwvr::read_npy_image(whole).pixels);
+}
+
 TEST_CASE("cli: render writes .png and .pfm", "[cli]") {
   TempDir dir;
   const std::string png = dir.file("X.png"), pfm = dir.file("X.pfm");

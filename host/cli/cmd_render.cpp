@@ -32,6 +32,7 @@ struct RenderCommand {
   std::string views_file;
   std::optional<double> plan_views;  // --plan-views N: the plan's views instead of the count rendered
   std::string split = "views";       // under mpirun: the ranks split the views, or the spectrum
+  bool whole_spectrum = false;       // --whole-spectrum: every bin, even for a few known views
   std::string output;
   bool json = false;
 };
@@ -191,9 +192,8 @@ int run_render(const RenderCommand& command) {
     if (slab_plan && c.settings.taper == 0) slab.emplace(SlabRequest{cluster::rank(), cluster::size()});
     // Declared after all it uses: a std::async future waits for its thread when it goes, so an
     // error that leaves this scope first still finds the thread done.
-    std::future<LoadedVolume> loading = std::async(std::launch::async, [&] {
-      return load_volume(volume, &plan, slab ? &*slab : nullptr);
-    });
+    std::future<LoadedVolume> loading =
+        std::async(std::launch::async, [&] { return load_volume(volume, &plan, slab ? &*slab : nullptr); });
     try {
       device_holder.emplace(Device::open(c.settings.device));
       device_ready.set_value(&device_holder->info());
@@ -246,6 +246,19 @@ int run_render(const RenderCommand& command) {
   }
   const bool split_spectrum = c.split == "spectrum";
   if (split_spectrum) spectrum_options.partition = partition;
+  // A few views, all known now: the spectrum is built only where their slices read it
+  // (SpectrumOptions::known_views; one view reads a few percent of it). Beyond a few views the
+  // bins read approach half of them, where the library builds them all anyway.
+  constexpr std::size_t kKnownViewsAtMost = 8;
+  if (!wavelet && !c.whole_spectrum && cluster::size() == 1 && views.size() <= kKnownViewsAtMost) {
+    for (const auto& [theta, phi] : views) {
+      View view = View::degrees(theta, phi);
+      view.isocenter = iso;
+      spectrum_options.known_views.push_back(view);
+    }
+    spectrum_options.known_geometry =
+        c.settings.geometry(default_image_geometry(loaded.volume.dims, loaded.volume.spacing));
+  }
   std::size_t rss_after_preprocess = 0;
   try {
     std::optional<AccuracyPlan> accuracy_holder;
@@ -367,6 +380,7 @@ int run_render(const RenderCommand& command) {
                                {"fft_size", renderer.plan_info(geometry).fft_size}}},
                              {"device", to_json(device.info())},
                              {"spectrum", to_json(renderer.spectrum())},
+                             {"bins_built", renderer.bins_built()},
                              {"accuracy_plan", to_json(accuracy)},
                              {"preprocess", to_json(renderer.preprocess_times())},
                              {"frames", frames}};
@@ -426,6 +440,9 @@ void add_render_command(CLI::App& root, Action& run) {
                   "(each rank holds a slab of the spectrum, every rank takes part in every view, rank 0 "
                   "writes the images)");
   cmd->add_option("-o,--output", c->output, "output image (.npy .pfm .png) or, with --views, a directory")->required();
+  cmd->add_flag("--whole-spectrum", c->whole_spectrum,
+                "fvr: build every bin of the spectrum (default for up to 8 views: only the bins their slices "
+                "read; the images are the same)");
   cmd->add_flag("--json", c->json, "print settings, device and per-stage timings as one JSON object");
   cmd->callback([&run, c] { run = [c] { return run_render(*c); }; });
 }

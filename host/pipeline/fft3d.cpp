@@ -17,6 +17,7 @@
 #include "pipeline/fftw_wisdom.hpp"
 #include "pipeline/quantise.hpp"
 #include "pipeline/spectrum.hpp"
+#include "pipeline/spectrum_reads.hpp"
 
 namespace fwvr::detail {
 
@@ -64,8 +65,10 @@ std::vector<std::int64_t> plane_offsets_needed(const std::array<AxisLayout, 3>& 
 }
 
 double column_ffts(PlaneSpectra& in, const SpectrumGeometry& g, std::array<int, 3> origin, void* mapped,
-                   std::vector<float>& scales, double* plan_ms, SpectrumRows rows) {
+                   std::vector<float>& scales, double* plan_ms, SpectrumRows rows, const SpectrumReads* reads) {
   if (rows.held_end == 0) rows = {0, g.stored[1], g.stored[1]};
+  if (reads && (g.precision != Precision::float32 || rows.begin != 0 || rows.held_end != g.stored[1]))
+    fail(ErrorKind::Other, "internal: a spectrum of known views' bins must be float32 and whole");
   constexpr double kPi = 3.14159265358979323846;
   constexpr long kPrefetchPlanes = 4;
   const auto t0 = std::chrono::steady_clock::now();
@@ -150,6 +153,7 @@ double column_ffts(PlaneSpectra& in, const SpectrumGeometry& g, std::array<int, 
     struct ConjRun {
       long begin, end;
       bool conj;
+      bool read;  // false: columns no known view reads (SpectrumReads), not written
     };
     std::vector<ConjRun> runs;  // the row's x in runs of one conjugation
     std::vector<double> block_max(int16 ? std::size_t(bx_n * bz_n) : 0);
@@ -157,16 +161,36 @@ double column_ffts(PlaneSpectra& in, const SpectrumGeometry& g, std::array<int, 
     for (long s = 0; s < slabs; ++s) {
       const long y0 = row0 + s * slab_rows, y1 = std::min(row_end, y0 + slab_rows);
       for (long y = y0; y < y1; ++y) {
+        // The stored z written: all, or the hull of the row's read intervals.
+        long z_begin = 0, z_end = sz;
+        if (reads) {
+          z_begin = sz, z_end = 0;
+          for (long x = 0; x < sx; ++x)
+            if (reads->read(x, y)) {
+              z_begin = std::min<long>(z_begin, reads->z_lo[std::size_t(y * sx + x)]);
+              z_end = std::max<long>(z_end, reads->z_hi[std::size_t(y * sx + x)]);
+            }
+          if (z_end <= z_begin) continue;  // no column of the row is read
+        }
         column_sources(axes, origin, sx, y, phase, source.data());
         runs.clear();
         for (long x = 0; x < sx; ++x) {
           const ColumnSource& c = source[std::size_t(x)];
+          const bool read = !reads || reads->read(x, y);
           std::int64_t off = std::int64_t(c.cy) * hx + c.cx;
-          if (compact) off = std::lower_bound(in.index.begin(), in.index.end(), off) - in.index.begin();
+          if (compact) {
+            const auto it = std::lower_bound(in.index.begin(), in.index.end(), off);
+            if (it != in.index.end() && *it == off)
+              off = it - in.index.begin();
+            else if (read)
+              fail(ErrorKind::Other, "internal: a column read lacks its plane values");
+            else
+              off = 0;  // gathered and transformed with the row, never written
+          }
           col_off[std::size_t(x)] = off;
           phase_re[std::size_t(x)] = c.phase.real(), phase_im[std::size_t(x)] = c.phase.imag();
-          if (runs.empty() || runs.back().conj != c.conj)
-            runs.push_back({x, x + 1, c.conj});
+          if (runs.empty() || runs.back().conj != c.conj || runs.back().read != read)
+            runs.push_back({x, x + 1, c.conj, read});
           else
             runs.back().end = x + 1;
         }
@@ -185,7 +209,7 @@ double column_ffts(PlaneSpectra& in, const SpectrumGeometry& g, std::array<int, 
           for (long x = 0; x < sx; ++x) row_z[x] = plane[col_off[std::size_t(x)]];
         }
         fftwf_execute_dft(plan_z.get(), reinterpret_cast<fftwf_complex*>(cols), reinterpret_cast<fftwf_complex*>(cols));
-        for (long z = 0; z < sz; ++z) {
+        for (long z = z_begin; z < z_end; ++z) {
           std::complex<float>* dst =
               int16 ? slab + std::size_t(sx) * (std::size_t(y - y0) + std::size_t(slab_rows) * std::size_t(z))
                     : out_f32 + std::size_t(sx) * (std::size_t(y - row0) + std::size_t(held) * std::size_t(z));
@@ -197,6 +221,7 @@ double column_ffts(PlaneSpectra& in, const SpectrumGeometry& g, std::array<int, 
           float* out = reinterpret_cast<float*>(dst);
           const double *pre = phase_re.data(), *pim = phase_im.data();
           for (const ConjRun& run : runs) {
+            if (!run.read) continue;
             // One source row, phase and sign per run, so the loop is branch-free and vectorises.
             const float* a = run.conj ? a1 : a0;
             const double qr = run.conj ? q1.real() : q0.real(), qi = run.conj ? q1.imag() : q0.imag();

@@ -1,4 +1,5 @@
 #include "pipeline/slice.hpp"
+#include "pipeline/spectrum_reads.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -117,6 +118,11 @@ cl::Event SliceExtractor::enqueue(const View& view, const SliceGrid& grid, cl_me
   }
   tables_ = make_slice_tables(g, view, grid);
   const SliceTables& t = tables_;
+  if (!spectrum_.served.empty() &&
+      std::find(spectrum_.served.begin(), spectrum_.served.end(), slice_bins_key(t)) == spectrum_.served.end())
+    fail(ErrorKind::Usage,
+         "this view or image geometry is not among SpectrumOptions::known_views at known_geometry, the only ones "
+         "the renderer's spectrum was built for");
   std::size_t n = std::size_t(M) + 1;
   cl_command_queue q = device_.queue.get();
   cl::check(
@@ -146,8 +152,7 @@ cl::Event SliceExtractor::enqueue(const View& view, const SliceGrid& grid, cl_me
   const SpectrumGeometry held = held_geometry(g, rows);
   cl_int4 ext = {{cl_int(held.stored[0]), cl_int(held.stored[1]), cl_int(held.stored[2]), 0}};
   cl_int4 org = {{origin[0], origin[1] - row0, origin[2], 0}};
-  cl_int4 half = {{cl_int(g.padded[0] / 2), cl_int(g.padded[1] / 2), cl_int(g.padded[2] / 2),
-                   cl_int(rows.end) - row0}};
+  cl_int4 half = {{cl_int(g.padded[0] / 2), cl_int(g.padded[1] / 2), cl_int(g.padded[2] / 2), cl_int(rows.end) - row0}};
   cl_kernel k = kernel_.get();
   cl_mem spec = spectrum_.buffer.get();
   cl_mem bufs[6] = {col_bin_.get(),  col_frac_.get(),  row_bin_.get(),

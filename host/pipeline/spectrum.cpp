@@ -3,14 +3,25 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdint>
+#include <cstdlib>
+#include <limits>
+#include <optional>
 
 #include "cl/cl_error.hpp"
 #include "fwvr/error.hpp"
 #include "fwvr/validation.hpp"
 #include "pipeline/spectrum.hpp"
+#include "pipeline/spectrum_reads.hpp"
 #include "pipeline/taper.hpp"
 
 namespace fwvr::detail {
+
+namespace {
+// Known views' bins are computed alone while they are under this fraction of the stored bins
+// (beyond it the whole spectrum costs little more), and their plane values kept compact while
+// under this fraction of the whole planes.
+constexpr double kMaxReadFraction = 0.5;
+}  // namespace
 
 std::string DeviceSpectrum::build_options() const {
   std::string o = kernel.build_options();
@@ -52,26 +63,52 @@ DeviceSpectrum build_device_spectrum(DeviceState& device, const Volume& volume, 
   // part fails at once instead of waiting for it (exchange_planes).
   std::exception_ptr failed;
   try {
-  out.plan = plan_memory(g, volume.dims[0] * volume.dims[1] * held_z.count() + tapered.volume.count(),
-                         default_image_geometry(g.dims, g.spacing), device.info, partition, out.kernel.width);
-  if (!out.plan.problem.empty()) {
-    // Re-plan through the public entry point to name an option that fits.
-    out.plan = fwvr::plan_memory(volume, options, default_image_geometry(g.dims, g.spacing), device.info);
-    require_fits(out.plan);
-  }
-  held_planes(volume, options);
-  validation::check_volume_values(volume);
+    out.plan = plan_memory(g, volume.dims[0] * volume.dims[1] * held_z.count() + tapered.volume.count(),
+                           default_image_geometry(g.dims, g.spacing), device.info, partition, out.kernel.width);
+    if (!out.plan.problem.empty()) {
+      // Re-plan through the public entry point to name an option that fits.
+      out.plan = fwvr::plan_memory(volume, options, default_image_geometry(g.dims, g.spacing), device.info);
+      require_fits(out.plan);
+    }
+    held_planes(volume, options);
+    validation::check_volume_values(volume);
   } catch (...) {
     if (!out.partitioned()) throw;
     failed = std::current_exception();
   }
   if (planned && !failed) planned(out);
 
+  // Known views: the bins their slices read, when that is under half of them (float32 and
+  // whole only: int16 block scales and a partition's slabs take whole blocks and rows).
+  std::optional<SpectrumReads> reads;
+  std::vector<std::int64_t> keep;
+  if (!options.known_views.empty()) {
+    const SliceGrid grid{slice_grid_size(g, options.known_geometry, 4), options.known_geometry};
+    std::vector<SliceTables> tables;
+    for (const View& v : options.known_views) {
+      tables.push_back(make_slice_tables(g, v, grid));
+      out.served.push_back(slice_bins_key(tables.back()));
+    }
+    if (g.precision == Precision::float32 && !out.partitioned()) {
+      SpectrumReads r = spectrum_reads(g, out.origin(), out.kernel.width, tables, grid.size);
+      if (r.fraction() < kMaxReadFraction) {
+        out.built_fraction = r.fraction();
+        std::array<AxisLayout, 3> axes;
+        for (int a = 0; a < 3; ++a) axes[a] = axis_layout(g.box[a], g.padded[a]);
+        const long hx = long(g.padded[0] / 2 + 1);
+        keep = plane_offsets_read(axes, out.origin(), hx, r);
+        // Compact planes pay while they hold well under the whole planes.
+        if (double(keep.size()) > kMaxReadFraction * double(hx) * double(g.padded[1])) keep.clear();
+        reads = std::move(r);
+      }
+    }
+  }
+
   PlaneSpectra planes;
   if (out.partitioned()) {
     planes = exchange_planes(source, g, out.origin(), out.kernel, options, *partition, failed);
   } else {
-    planes = weight_pad_planes(source, g, out.kernel, options);
+    planes = weight_pad_planes(source, g, out.kernel, options, 0, -1, keep.empty() ? nullptr : &keep);
   }
   out.times.weight_pad_ms = planes.ms;
   out.fft_plan_ms = planes.plan_ms;
@@ -82,8 +119,15 @@ DeviceSpectrum build_device_spectrum(DeviceState& device, const Volume& volume, 
   void* mapped = clEnqueueMapBuffer(device.queue.get(), out.buffer.get(), CL_TRUE, CL_MAP_WRITE_INVALIDATE_REGION, 0,
                                     stored_bytes, 0, nullptr, nullptr, &err);
   cl::check(err, "clEnqueueMapBuffer(spectrum)");
+  // Tests: the bins left unbuilt read as NaN, so an image that used one cannot pass as finite
+  // (a fresh allocation would read as zeros, which could hide a bin missed).
+  if (reads && std::getenv("FWVR_TEST_POISON_UNBUILT_BINS")) {
+    auto* f = static_cast<float*>(mapped);
+    std::fill(f, f + stored_bytes / sizeof(float), std::numeric_limits<float>::quiet_NaN());
+  }
   std::vector<float> scales;
-  out.times.fft3d_ms = column_ffts(planes, g, out.origin(), mapped, scales, &out.fft_plan_ms, out.rows);
+  out.times.fft3d_ms =
+      column_ffts(planes, g, out.origin(), mapped, scales, &out.fft_plan_ms, out.rows, reads ? &*reads : nullptr);
 
   auto t0 = std::chrono::steady_clock::now();
   cl::Event unmap_done;

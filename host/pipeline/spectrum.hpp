@@ -64,6 +64,10 @@ struct DeviceSpectrum {
   // `buffer` holds rows [rows.begin, rows.held_end) and the slice counts only points whose
   // first tap row is in [rows.begin, rows.end).
   SpectrumRows rows;
+  // SpectrumOptions::known_views: their slice_bins_key()s, the only views served (empty: any
+  // view), and the fraction of the stored bins computed for them (1: all).
+  std::vector<std::string> served;
+  double built_fraction = 1.0;
   bool partitioned() const { return rows.begin != 0 || rows.held_end != geometry.stored[1]; }
   // slice_extract.cl options: kernel + precision (+ scale block sizes).
   std::string build_options() const;
@@ -111,16 +115,22 @@ struct PlaneSpectra {
   double ms = 0;
   double plan_ms = 0;  // of which FFTW planning
 };
-// Box z-planes [z_begin, z_end) only (a partition's share; z_end < 0: to the last).
+// Box z-planes [z_begin, z_end) only (a partition's share; z_end < 0: to the last). `keep`
+// (ascending offsets cy·hx + cx): compact planes holding only those values (index = keep).
 PlaneSpectra weight_pad_planes(const Volume& volume, const SpectrumGeometry& g, const InterpKernel& kernel,
-                               const SpectrumOptions& options, long z_begin = 0, long z_end = -1);
+                               const SpectrumOptions& options, long z_begin = 0, long z_end = -1,
+                               const std::vector<std::int64_t>* keep = nullptr);
 
 // Stage 2: writes the stored half-spectrum (float2 or short2) to `mapped` and, for int16,
 // the per-block scales. Consumes (frees) the planes. Returns its milliseconds. `rows`: the
 // stored y rows written, [rows.begin, rows.held_end) (default: all; `mapped` and the scales
 // then start at row rows.begin, which is a multiple of the int16 block's rows).
+// `reads` (optional, float32 and all rows only): only the columns it marks are transformed,
+// and only their stored z in its intervals are written; the rest of `mapped` is left as it is.
+struct SpectrumReads;
 double column_ffts(PlaneSpectra& planes, const SpectrumGeometry& g, std::array<int, 3> origin, void* mapped,
-                   std::vector<float>& scales, double* plan_ms = nullptr, SpectrumRows rows = {});
+                   std::vector<float>& scales, double* plan_ms = nullptr, SpectrumRows rows = {},
+                   const SpectrumReads* reads = nullptr);
 
 // Where stored column (x, y) comes from in the plane spectra: the canonical (cx, cy), whether
 // it is conjugated, and sign·phase of the x, y centring (the z phase is per stored z).

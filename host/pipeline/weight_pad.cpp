@@ -18,7 +18,8 @@
 namespace fwvr::detail {
 
 PlaneSpectra weight_pad_planes(const Volume& volume, const SpectrumGeometry& g, const InterpKernel& kernel,
-                               const SpectrumOptions& options, long z_begin, long z_end) {
+                               const SpectrumOptions& options, long z_begin, long z_end,
+                               const std::vector<std::int64_t>* keep) {
   const auto t0 = std::chrono::steady_clock::now();
   PlaneSpectra out;
   auto& axes = out.axes;
@@ -45,13 +46,21 @@ PlaneSpectra weight_pad_planes(const Volume& volume, const SpectrumGeometry& g, 
                                    options.prefilter);
   }
   const int threads = omp_get_max_threads();
-  out.plane_complex = std::size_t(out.hx) * std::size_t(py);
+  const std::size_t whole_plane = std::size_t(out.hx) * std::size_t(py);
+  out.plane_complex = keep ? keep->size() : whole_plane;
+  if (keep) out.index = *keep;
   // Each plane is padded, weighted and transformed in place in its own slot of the output
   // (a slot of hx·P_y complex values is exactly the padded real plane of the in-place r2c),
-  // so every byte is written once and no plane is copied.
+  // so every byte is written once and no plane is copied. Compact planes (`keep`) are
+  // transformed in a per-thread plane that stays in cache, and only the kept values leave it:
+  // the whole planes' memory is never touched (on this VM a fresh page costs ~1.5 µs).
   out.planes = fftw_alloc<std::complex<float>>(out.plane_complex * std::size_t(std::max(planes_here, 1L)));
   std::complex<float>* planes = out.planes.get();
   const std::size_t plane_complex = out.plane_complex;
+  std::vector<FftwBuffer<std::complex<float>>> thread_plane;
+  if (keep)
+    for (int t = 0; t < omp_get_max_threads(); ++t)
+      thread_plane.push_back(fftw_alloc<std::complex<float>>(whole_plane));
   FftwPlan plan2d;
   {
     std::lock_guard lock(fftw_planner_mutex());
@@ -68,7 +77,8 @@ PlaneSpectra weight_pad_planes(const Volume& volume, const SpectrumGeometry& g, 
         },
         &out.plan_ms));
     fftw_use_threads();
-    if (plan2d && fftwf_alignment_of(w) != fftwf_alignment_of(reinterpret_cast<float*>(planes + plane_complex)))
+    if (plan2d && !keep &&
+        fftwf_alignment_of(w) != fftwf_alignment_of(reinterpret_cast<float*>(planes + plane_complex)))
       fail(ErrorKind::Other, "internal: preprocessing plane slots lose the FFT's alignment");
   }
   if (!plan2d) fail(ErrorKind::Other, "FFTW could not plan the preprocessing plane FFT");
@@ -82,7 +92,8 @@ PlaneSpectra weight_pad_planes(const Volume& volume, const SpectrumGeometry& g, 
 #pragma omp parallel for schedule(dynamic, 1) reduction(| : nonfinite) num_threads(threads)
   for (long slot = 0; slot < planes_here; ++slot) {
     const long k = z_begin + slot;
-    float* plane = reinterpret_cast<float*>(planes + plane_complex * std::size_t(slot));
+    float* plane = keep ? reinterpret_cast<float*>(thread_plane[std::size_t(omp_get_thread_num())].get())
+                        : reinterpret_cast<float*>(planes + plane_complex * std::size_t(slot));
     std::uint32_t bad = 0;
     for (long y = 0; y < py; ++y) {
       // Padded row y holds volume row j (y = j - ny/2, wrapped), or zeros.
@@ -109,6 +120,11 @@ PlaneSpectra weight_pad_planes(const Volume& volume, const SpectrumGeometry& g, 
     }
     nonfinite |= bad;
     fftwf_execute_dft_r2c(plan2d.get(), plane, reinterpret_cast<fftwf_complex*>(plane));
+    if (keep) {
+      const auto* whole = reinterpret_cast<const std::complex<float>*>(plane);
+      std::complex<float>* dst = planes + plane_complex * std::size_t(slot);
+      for (std::size_t i = 0; i < plane_complex; ++i) dst[i] = whole[(*keep)[i]];
+    }
   }
   const bool finite = nonfinite == 0;
   if (!finite) fail(ErrorKind::Data, volume.source + ": volume contains NaN or Inf values");

@@ -57,12 +57,24 @@ void require_finite(const float* pixels, std::size_t count, const char* method, 
                             " pixels NaN or Inf: the volume's values overflow float32 (rescale them)");
 }
 
+namespace {
+const SpectrumOptions& checked_known_views(const SpectrumOptions& options) {
+  if (options.known_views.empty()) return options;
+  if (options.known_geometry.width == 0 && options.known_geometry.height == 0 && options.known_geometry.pixel == 0)
+    fail(ErrorKind::Usage, "SpectrumOptions::known_geometry must be set with known_views");
+  validation::check_image_geometry(options.known_geometry, "SpectrumOptions::known_geometry.pixel",
+                                   "SpectrumOptions::known_geometry size", ErrorKind::Usage);
+  for (const View& v : options.known_views) validate_view(v);
+  return options;
+}
+}  // namespace
+
 FvrImpl::FvrImpl(Device& device, const Volume& volume, const SpectrumOptions& options, FftBackend fft)
     : device_(device),
       state_(detail::state_of(device)),
       options_(options),
       spectrum_(build_device_spectrum(
-          state_, volume, options,
+          state_, volume, checked_known_views(options),
           [this](const DeviceSpectrum& planned) {
             program_build_ = std::async(std::launch::async, [this, build = SliceExtractor::build_options(planned)] {
               const auto t0 = Clock::now();
@@ -122,12 +134,14 @@ bool FvrImpl::combine_slice(cl_mem slice, int size) {
   const std::size_t n = std::size_t(size / 2 + 1) * std::size_t(size);
   partial_slice_.resize(n);
   cl_command_queue q = state_.queue.get();
-  cl::check(clEnqueueReadBuffer(q, slice, CL_TRUE, 0, n * sizeof(cl_float2), partial_slice_.data(), 0, nullptr, nullptr),
-            "clEnqueueReadBuffer(partial slice)");
+  cl::check(
+      clEnqueueReadBuffer(q, slice, CL_TRUE, 0, n * sizeof(cl_float2), partial_slice_.data(), 0, nullptr, nullptr),
+      "clEnqueueReadBuffer(partial slice)");
   partition.sum_to_root(partial_slice_.data(), n);
   if (partition.part != 0) return false;
-  cl::check(clEnqueueWriteBuffer(q, slice, CL_TRUE, 0, n * sizeof(cl_float2), partial_slice_.data(), 0, nullptr, nullptr),
-            "clEnqueueWriteBuffer(summed slice)");
+  cl::check(
+      clEnqueueWriteBuffer(q, slice, CL_TRUE, 0, n * sizeof(cl_float2), partial_slice_.data(), 0, nullptr, nullptr),
+      "clEnqueueWriteBuffer(summed slice)");
   return true;
 }
 
@@ -230,6 +244,7 @@ Image FvrRenderer::render(const View& view, const ImageGeometry& geometry, Frame
 }
 const SpectrumGeometry& FvrRenderer::spectrum() const { return impl_->spectrum_.geometry; }
 const PreprocessTimes& FvrRenderer::preprocess_times() const { return impl_->spectrum_.times; }
+double FvrRenderer::bins_built() const { return impl_->spectrum_.built_fraction; }
 SetupTimes FvrRenderer::setup_times() const {
   return {impl_->programs_ms_, impl_->spectrum_.fft_plan_ms + impl_->inverse_plan_ms_};
 }

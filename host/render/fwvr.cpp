@@ -42,9 +42,22 @@ int filter_support(const std::string& name) {
   return (name.back() - '0') + 1;
 }
 
+namespace {
+// The wavelet levels' slices are other grids than the image's: a spectrum of known views'
+// bins cannot serve them.
+const SpectrumOptions& without_known_views(const SpectrumOptions& options) {
+  if (!options.known_views.empty())
+    fail(ErrorKind::Usage,
+         "SpectrumOptions::known_views: FvrRenderer only (FWVR's level slices read the whole spectrum)");
+  return options;
+}
+}  // namespace
+
 FwvrImpl::FwvrImpl(Device& device, const Volume& volume, const SpectrumOptions& spectrum, const WaveletOptions& wavelet,
                    FftBackend fft)
-    : fvr_(device, volume, spectrum, fft), filter_(WaveletFilter::make(wavelet.wavelet)), wavelet_(wavelet) {
+    : fvr_(device, volume, without_known_views(spectrum), fft),
+      filter_(WaveletFilter::make(wavelet.wavelet)),
+      wavelet_(wavelet) {
   if (wavelet_.levels == 0) wavelet_.levels = default_levels(volume);
   if (wavelet_.levels < 1 || wavelet_.levels > 8)
     fail(ErrorKind::Usage, "WaveletOptions::levels " + std::to_string(wavelet_.levels) + ": must be 1..8");

@@ -82,6 +82,16 @@ struct FWVR_API SpectrumOptions {
   int taper_planes = 0;
   // A spectrum split over processes (fwvr/partition.hpp): null, the whole spectrum here.
   std::shared_ptr<const SpectrumPartition> partition;
+  // Views known before the spectrum is built (FINUFFT's "set points" before "execute"): when
+  // set, the renderer serves these views at `known_geometry` only (render() of any other view
+  // or geometry is Error(Usage)), and the preprocessing computes only the spectrum bins their
+  // slices read, whenever that is under half of them: a view's plane is a few bins thick, so
+  // one view needs a few percent of the bins, the plane FFTs of only the columns they come
+  // from, and none of the rest's memory. Images are those of the whole spectrum (the same
+  // FFTs; the bins read are the same numbers). float32 and an unpartitioned spectrum only;
+  // otherwise the whole spectrum is built (the views are still the only ones served).
+  std::vector<View> known_views;
+  ImageGeometry known_geometry{};
 };
 
 struct FWVR_API SpectrumGeometry {
@@ -219,6 +229,9 @@ class FWVR_API FvrRenderer {
 
   const SpectrumGeometry& spectrum() const;
   const PreprocessTimes& preprocess_times() const;
+  // The fraction of the stored spectrum's bins computed: 1, or less for known views
+  // (SpectrumOptions::known_views).
+  double bins_built() const;
   SetupTimes setup_times() const;
   const SpectrumOptions& options() const;
   FftBackend fft_backend() const;  // the backend in use (automatic resolved)

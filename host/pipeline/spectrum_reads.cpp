@@ -1,0 +1,169 @@
+// spectrum_reads: the stored bins that known views' slices read (see the header).
+#include "pipeline/spectrum_reads.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+
+namespace fwvr::detail {
+namespace {
+
+// The kernel's decisions in float (slice_extract.cl) are widened by these: a point within
+// kEdgeSlack bins of the band edge counts as inside, and within kFoldSlack of kx = 0 as on
+// both sides of the Hermitian fold.
+constexpr float kEdgeSlack = 1e-3f;
+constexpr float kFoldSlack = 1e-3f;
+
+inline void carry(int& bin, float& frac) {
+  if (frac >= 1.0f) {
+    frac -= 1.0f;
+    bin += 1;
+  }
+}
+
+inline bool maybe_in_band(int i, float f, int nyq) {
+  return std::fabs(float(i) + f) - float(nyq) <= 1e-4f + kEdgeSlack;
+}
+
+struct Marker {
+  const SpectrumGeometry& g;
+  std::array<int, 3> origin;
+  int width;
+  // The z interval read by the stencils whose first (widened) tap column is (x, y).
+  std::vector<std::int32_t>& lo;
+  std::vector<std::int32_t>& hi;
+
+  // First tap as the kernel's first_tap, widened by one bin per side (and nearest
+  // neighbour's either-side choice): [first - 1, first + width + 1).
+  void span(int i, int& a, int& b) const {
+    const int first = width == 1 ? i : i - width / 2 + 1;
+    a = first - 1;
+    b = first + width + 1 + (width == 1 ? 1 : 0);
+  }
+  void mark(int ix, int iy, int iz) {
+    int x0, x1, y0, y1, z0, z1;
+    span(ix, x0, x1);
+    span(iy, y0, y1);
+    span(iz, z0, z1);
+    x0 += origin[0], y0 += origin[1], z0 += origin[2];
+    z1 += origin[2];
+    const long sx = long(g.stored[0]), sy = long(g.stored[1]), sz = long(g.stored[2]);
+    x0 = int(std::clamp<long>(x0, 0, sx - 1));
+    y0 = int(std::clamp<long>(y0, 0, sy - 1));
+    z0 = int(std::clamp<long>(z0, 0, sz));
+    z1 = int(std::clamp<long>(z1, 0, sz));
+    (void)x1, (void)y1;
+    const std::size_t c = std::size_t(y0) * std::size_t(sx) + std::size_t(x0);
+    lo[c] = std::min(lo[c], z0);
+    hi[c] = std::max(hi[c], z1);
+  }
+  // A point of the slice (integer bins and fractions after the table sums' carry).
+  void point(int ix, float fx, int iy, float fy, int iz, float fz, const std::array<int, 3>& nyq) {
+    if (!maybe_in_band(ix, fx, nyq[0]) || !maybe_in_band(iy, fy, nyq[1]) || !maybe_in_band(iz, fz, nyq[2])) return;
+    const float kx = float(ix) + fx;
+    if (kx >= -kFoldSlack) mark(ix, iy, iz);
+    if (kx < kFoldSlack) {
+      // The kernel's fold: G(-k) = conj(G(k)).
+      int jx = -ix - 1, jy = -iy - 1, jz = -iz - 1;
+      float gx = 1.0f - fx, gy = 1.0f - fy, gz = 1.0f - fz;
+      carry(jx, gx);
+      carry(jy, gy);
+      carry(jz, gz);
+      mark(jx, jy, jz);
+    }
+  }
+};
+
+// hull[i] ∪= hull[i - k] for k = 1 .. reach-1 along one axis (stride apart), lo/hi in place.
+void dilate(std::vector<std::int32_t>& lo, std::vector<std::int32_t>& hi, long n, long stride, long count,
+            long outer_stride, long outer, int reach) {
+  std::vector<std::int32_t> l(static_cast<std::size_t>(n)), h(static_cast<std::size_t>(n));
+  for (long o = 0; o < outer; ++o)
+    for (long c = 0; c < count; ++c) {
+      const std::size_t base = std::size_t(o * outer_stride + c);
+      for (long i = 0; i < n; ++i) {
+        l[std::size_t(i)] = lo[base + std::size_t(i * stride)];
+        h[std::size_t(i)] = hi[base + std::size_t(i * stride)];
+      }
+      for (long i = 0; i < n; ++i) {
+        std::int32_t a = l[std::size_t(i)], b = h[std::size_t(i)];
+        for (long k = 1; k < reach && k <= i; ++k) {
+          a = std::min(a, l[std::size_t(i - k)]);
+          b = std::max(b, h[std::size_t(i - k)]);
+        }
+        lo[base + std::size_t(i * stride)] = a;
+        hi[base + std::size_t(i * stride)] = b;
+      }
+    }
+}
+
+}  // namespace
+
+SpectrumReads spectrum_reads(const SpectrumGeometry& g, std::array<int, 3> origin, int width,
+                             const std::vector<SliceTables>& tables, int M) {
+  SpectrumReads r;
+  r.sx = long(g.stored[0]), r.sy = long(g.stored[1]), r.sz = long(g.stored[2]);
+  const std::size_t columns = std::size_t(r.sx) * std::size_t(r.sy);
+  r.z_lo.assign(columns, std::int32_t(r.sz));
+  r.z_hi.assign(columns, 0);
+  Marker mark{g, origin, width, r.z_lo, r.z_hi};
+  const std::array<int, 3> nyq{int(g.padded[0] / 2), int(g.padded[1] / 2), int(g.padded[2] / 2)};
+  // Columns m = 0 .. M/2 of the half-plane, and -M/2 (the Nyquist column's mirrored sum);
+  // rows n of every signed frequency -M/2 .. M/2 (M/2: the Nyquist row's mirrored sum).
+  std::vector<int> cols;
+  for (int m = 0; m <= M / 2; ++m) cols.push_back(m);
+  cols.push_back(-M / 2);
+  for (const SliceTables& t : tables)
+    for (int sc : cols) {
+      const cl_int4 cb = t.col_bin[std::size_t(sc + M / 2)];
+      const cl_float4 cf = t.col_frac[std::size_t(sc + M / 2)];
+      for (int sr = -M / 2; sr <= M / 2; ++sr) {
+        const cl_int4 rb = t.row_bin[std::size_t(sr + M / 2)];
+        const cl_float4 rf = t.row_frac[std::size_t(sr + M / 2)];
+        int ix = cb.s[0] + rb.s[0], iy = cb.s[1] + rb.s[1], iz = cb.s[2] + rb.s[2];
+        float fx = cf.s[0] + rf.s[0], fy = cf.s[1] + rf.s[1], fz = cf.s[2] + rf.s[2];
+        carry(ix, fx);
+        carry(iy, fy);
+        carry(iz, fz);
+        mark.point(ix, fx, iy, fy, iz, fz, nyq);
+      }
+    }
+  // The strip's out-of-band points load the rows at stored (0, 0, 0) with weight 0: the box
+  // [0, width]³, marked at column (0, 0) for the dilation below to spread.
+  r.z_lo[0] = 0;
+  r.z_hi[0] = std::max(r.z_hi[0], std::int32_t(std::min<long>(width + 1, r.sz)));
+  // A stencil marked at its first column reads `reach` columns from there along x and y.
+  const int reach = width + 2 + (width == 1 ? 1 : 0);
+  dilate(r.z_lo, r.z_hi, r.sx, 1, 1, r.sx, r.sy, reach);  // along x, per row
+  dilate(r.z_lo, r.z_hi, r.sy, r.sx, r.sx, 0, 1, reach);  // along y, per column
+  for (std::size_t c = 0; c < columns; ++c)
+    if (r.z_hi[c] > r.z_lo[c]) r.bins += std::size_t(r.z_hi[c] - r.z_lo[c]);
+  return r;
+}
+
+std::vector<std::int64_t> plane_offsets_read(const std::array<AxisLayout, 3>& axes, std::array<int, 3> origin, long hx,
+                                             const SpectrumReads& reads) {
+  const std::array<std::vector<std::complex<double>>, 3> no_phase;
+  std::vector<ColumnSource> src(static_cast<std::size_t>(reads.sx));
+  std::vector<std::int64_t> out;
+  for (long y = 0; y < reads.sy; ++y) {
+    column_sources(axes, origin, reads.sx, y, no_phase, src.data());
+    for (long x = 0; x < reads.sx; ++x)
+      if (reads.read(x, y)) out.push_back(std::int64_t(src[std::size_t(x)].cy) * hx + src[std::size_t(x)].cx);
+  }
+  std::sort(out.begin(), out.end());
+  out.erase(std::unique(out.begin(), out.end()), out.end());
+  return out;
+}
+
+std::string slice_bins_key(const SliceTables& t) {
+  std::string key;
+  auto add = [&key](const auto& v) { key.append(reinterpret_cast<const char*>(v.data()), v.size() * sizeof(v[0])); };
+  add(t.col_bin);
+  add(t.col_frac);
+  add(t.row_bin);
+  add(t.row_frac);
+  return key;
+}
+
+}  // namespace fwvr::detail
