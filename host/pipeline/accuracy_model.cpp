@@ -144,31 +144,49 @@ const TransformTable& transform_table(const InterpKernel& kernel) {
   return tables.emplace(key, std::move(made)).first->second;
 }
 
-AxisError axis_error(const InterpKernel& kernel, const std::vector<double>& mass, std::size_t n, std::size_t p,
-                     bool deapodize, bool prefilter) {
+AxisFactors axis_factors(const InterpKernel& kernel, std::size_t n, std::size_t p, bool deapodize, bool prefilter) {
   const TransformTable& phi = transform_table(kernel);
   const AxisLayout axis = axis_layout(n, p);
-  double total = 0, copies = 0, apod = 0;
-  for (std::size_t i = 0; i < n; ++i) {
-    const double m = mass[i];
-    if (m == 0) continue;
+  AxisFactors f;
+  f.copies.resize(n);
+  f.apod.resize(n);
+  // Positions i and n-1-i are ±x exactly, and φ̂ and the pre-weight are even: each pair's
+  // factors are computed once, the pair (φ̂(ξ+k), φ̂(ξ-k)) summed first so that the sum is
+  // the mirror's to the bit.
+  for (std::size_t i = 0; i < (n + 1) / 2; ++i) {
     const double xi = axis.position(long(i)) / double(p);
     const double centre = phi(xi);
     const double w = deapodize ? 1.0 / centre : kernel.pre_weight(xi, false, prefilter);
     double signed_sum = 0, squares = 0;
-    for (int k = 1; k <= 8; ++k)
-      for (double t : {phi(xi + k), phi(xi - k)}) {
-        signed_sum += t;
-        squares += t * t;
-      }
+    for (int k = 1; k <= 8; ++k) {
+      const double a = phi(xi + k), b = phi(xi - k);
+      signed_sum += a + b;
+      squares += a * a + b * b;
+    }
     const double c = std::fabs(w) * std::max(std::fabs(signed_sum), std::sqrt(squares));
+    f.copies[i] = f.copies[n - 1 - i] = c * c;
     const double s = deapodize ? 0.0 : w * centre - 1.0;
+    f.apod[i] = f.apod[n - 1 - i] = s * s;
+  }
+  return f;
+}
+
+AxisError axis_error(const AxisFactors& f, const std::vector<double>& mass) {
+  double total = 0, copies = 0, apod = 0;
+  for (std::size_t i = 0; i < mass.size(); ++i) {
+    const double m = mass[i];
+    if (m == 0) continue;
     total += m;
-    copies += m * c * c;
-    apod += m * s * s;
+    copies += m * f.copies[i];
+    apod += m * f.apod[i];
   }
   if (total == 0) return {};
   return {std::sqrt(copies / total), std::sqrt(apod / total)};
+}
+
+AxisError axis_error(const InterpKernel& kernel, const std::vector<double>& mass, std::size_t n, std::size_t p,
+                     bool deapodize, bool prefilter) {
+  return axis_error(axis_factors(kernel, n, p, deapodize, prefilter), mass);
 }
 
 double combine_axes(const std::array<AxisError, 3>& axes) {

@@ -68,6 +68,13 @@ struct AxisError {
 // The model's two factors for one axis of N planes padded to P.
 AxisError axis_error(const InterpKernel& kernel, const std::vector<double>& mass, std::size_t n, std::size_t p,
                      bool deapodize, bool prefilter);
+// The same in two steps: the per-plane factors of a layout (copies² and apodisation² at each
+// plane's position), which axes of equal N and P share, then their mass-weighted rms.
+struct AxisFactors {
+  std::vector<double> copies, apod;
+};
+AxisFactors axis_factors(const InterpKernel& kernel, std::size_t n, std::size_t p, bool deapodize, bool prefilter);
+AxisError axis_error(const AxisFactors& factors, const std::vector<double>& mass);
 // Σ apodisation + √Σ copies².
 double combine_axes(const std::array<AxisError, 3>& axes);
 

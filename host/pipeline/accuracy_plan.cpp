@@ -142,9 +142,17 @@ AccuracyPlan plan_accuracy(const Volume& volume, const SpectrumOptions& options,
     const detail::InterpKernel kernel = detail::make_interp_kernel(c.interp, 1.0, c.beta);
     for (std::size_t pi = 0; pi < npad; ++pi) {
       std::array<detail::AxisError, 3> e{};
-      for (int a = 0; a < 3; ++a)
-        e[a] = detail::axis_error(kernel, mass[a], given.box[a], padded_of[pi][a], options.deapodize,
-                                  options.prefilter);
+      detail::AxisFactors factors[3];
+      for (int a = 0; a < 3; ++a) {
+        // Axes of one layout (a square box's x and y) share its factors.
+        int same = -1;
+        for (int b = 0; b < a && same < 0; ++b)
+          if (given.box[b] == given.box[a] && padded_of[pi][b] == padded_of[pi][a]) same = b;  // computed there
+        if (same < 0)
+          factors[a] =
+              detail::axis_factors(kernel, given.box[a], padded_of[pi][a], options.deapodize, options.prefilter);
+        e[a] = detail::axis_error(same < 0 ? factors[a] : factors[same], mass[a]);
+      }
       c.axis.push_back(e);
     }
   }
@@ -211,12 +219,24 @@ AccuracyPlan plan_accuracy(const Volume& volume, const SpectrumOptions& options,
   plan.views = views;
   plan.slice_size = m;
   // Cheapest first among those predicted to meet the tolerance; the first that fits is taken.
-  std::vector<std::size_t> order(settings.size());
-  for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
-  std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
-    return settings[a].cost != settings[b].cost ? settings[a].cost < settings[b].cost
-                                                : settings[a].error < settings[b].error;
-  });
+  // (Ties, e.g. two pad fractions of one padded size, go to the first listed.)
+  auto cheaper = [&](std::size_t a, std::size_t b) {
+    if (settings[a].cost != settings[b].cost) return settings[a].cost < settings[b].cost;
+    if (settings[a].error != settings[b].error) return settings[a].error < settings[b].error;
+    return a < b;
+  };
+  std::vector<std::size_t> order;
+  // Usually the cheapest that meets the tolerance fits: found by one scan, not a sort of the
+  // tens of thousands of settings.
+  std::size_t cheapest = settings.size();
+  for (std::size_t i = 0; i < settings.size(); ++i)
+    if (settings[i].error <= options.tolerance && (cheapest == settings.size() || cheaper(i, cheapest))) cheapest = i;
+  if (cheapest != settings.size()) order.push_back(cheapest);
+  auto sort_all = [&] {
+    order.resize(settings.size());
+    for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
+    std::sort(order.begin(), order.end(), cheaper);
+  };
   // Fills the plan from the first setting in `order` whose memory plan fits (and that meets the
   // tolerance when `must_meet`); null when none does.
   auto first_that_fits = [&](bool must_meet) -> const Setting* {
@@ -234,10 +254,13 @@ AccuracyPlan plan_accuracy(const Volume& volume, const SpectrumOptions& options,
     return nullptr;
   };
   if (first_that_fits(true)) return plan;
+  sort_all();
+  if (first_that_fits(true)) return plan;
   // Not met: the most accurate setting that fits names the best reachable error.
   std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
-    return settings[a].error != settings[b].error ? settings[a].error < settings[b].error
-                                                  : settings[a].cost < settings[b].cost;
+    if (settings[a].error != settings[b].error) return settings[a].error < settings[b].error;
+    if (settings[a].cost != settings[b].cost) return settings[a].cost < settings[b].cost;
+    return a < b;
   });
   if (const Setting* best = first_that_fits(false)) {
     const Setting& s = *best;
