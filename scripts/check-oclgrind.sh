@@ -155,10 +155,16 @@ vol=phantom:gaussians:16
 view=(--theta 30 --phi 20)
 echo "check-oclgrind: cases (volume $vol unless named; data races, API checks and bounds checks on)"
 
-# FVR (Algorithm 1): every spectrum interpolation kernel; float32 and int16 storage.
+# FVR (Algorithm 1): every spectrum interpolation kernel; float32 and int16 storage. A render of
+# a few views builds only the box of bins they read (SpectrumOptions::known_views), so these
+# cases check that no tap leaves that box; the whole-spectrum cases check the full layout.
 for k in nearest trilinear keys bspline3 es4 es6 es8; do
   run_case "fvr-$k" "extract_slice" "$fwvr" render "$vol" --size 16 --interp "$k" "${view[@]}" -o "fvr-$k.npy"
 done
+for k in nearest es6; do
+  run_case "fvr-$k-whole" "extract_slice" "$fwvr" render "$vol" --size 16 --interp "$k" --whole-spectrum "${view[@]}" -o "fvr-$k-whole.npy"
+done
+run_case "fvr-known-axis-views" "extract_slice" bash -c "printf '90 0\n90 90\n0 0\n' > axis.txt && '$fwvr' render '$vol' --size 20x12 --pixel 0.7 --views axis.txt -o fvr-axis"
 run_case "fvr-bspline3-noprefilt" "extract_slice" "$fwvr" render "$vol" --size 16 --interp bspline3 --no-prefilter "${view[@]}" -o fvr-bnp.npy
 run_case "fvr-int16" "extract_slice" "$fwvr" render "$vol" --size 16 --precision int16 "${view[@]}" -o fvr-int16.npy
 run_case "fvr-int16-trilinear" "extract_slice" "$fwvr" render "$vol" --size 16 --precision int16 --interp trilinear "${view[@]}" -o fvr-int16-tri.npy

@@ -140,6 +140,10 @@ double column_ffts(PlaneSpectra& in, const SpectrumGeometry& g, std::array<int, 
     for (int t = 0; t < threads; ++t)
       slab_work.push_back(fftw_alloc<std::complex<float>>(std::size_t(sx) * slab_rows * sz));
   const long slabs = (held + slab_rows - 1) / slab_rows;
+  // The float32 output's box: the rows held, or the box of bins known views read.
+  const long box_x0 = reads ? reads->box_begin[0] : 0, box_nx = reads ? reads->box_size(0) : sx;
+  const long box_y0 = reads ? reads->box_begin[1] : row0, box_ny = reads ? reads->box_size(1) : held;
+  const long box_z0 = reads ? reads->box_begin[2] : 0;
   const bool compact = !in.index.empty();
 
 #pragma omp parallel num_threads(threads)
@@ -156,6 +160,7 @@ double column_ffts(PlaneSpectra& in, const SpectrumGeometry& g, std::array<int, 
       bool read;  // false: columns no known view reads (SpectrumReads), not written
     };
     std::vector<ConjRun> runs;  // the row's x in runs of one conjugation
+    std::vector<long> read_x;   // the row's columns read (SpectrumReads), when few
     std::vector<double> block_max(int16 ? std::size_t(bx_n * bz_n) : 0);
 #pragma omp for schedule(dynamic, 1)
     for (long s = 0; s < slabs; ++s) {
@@ -174,6 +179,7 @@ double column_ffts(PlaneSpectra& in, const SpectrumGeometry& g, std::array<int, 
         }
         column_sources(axes, origin, sx, y, phase, source.data());
         runs.clear();
+        read_x.clear();
         for (long x = 0; x < sx; ++x) {
           const ColumnSource& c = source[std::size_t(x)];
           const bool read = !reads || reads->read(x, y);
@@ -188,12 +194,16 @@ double column_ffts(PlaneSpectra& in, const SpectrumGeometry& g, std::array<int, 
               off = 0;  // gathered and transformed with the row, never written
           }
           col_off[std::size_t(x)] = off;
+          if (read) read_x.push_back(x);
           phase_re[std::size_t(x)] = c.phase.real(), phase_im[std::size_t(x)] = c.phase.imag();
           if (runs.empty() || runs.back().conj != c.conj || runs.back().read != read)
             runs.push_back({x, x + 1, c.conj, read});
           else
             runs.back().end = x + 1;
         }
+        // A row of few columns read (a view whose plane holds the z axis) gathers only those;
+        // the others stay 0 through the row's FFT and are not written.
+        const bool few_read = reads && read_x.size() * 4 <= std::size_t(sx);
         std::memset(static_cast<void*>(cols), 0, sizeof(std::complex<float>) * std::size_t(sx) * pz);
         for (long k = 0; k < nz; ++k) {
           const std::complex<float>* plane = in.planes.get() + in.plane_complex * std::size_t(k);
@@ -206,13 +216,18 @@ double column_ffts(PlaneSpectra& in, const SpectrumGeometry& g, std::array<int, 
             for (long x = 0; x < sx; x += 8) __builtin_prefetch(ahead + col_off[std::size_t(x)]);
           }
           std::complex<float>* row_z = cols + std::size_t(zk) * std::size_t(sx);
-          for (long x = 0; x < sx; ++x) row_z[x] = plane[col_off[std::size_t(x)]];
+          if (few_read) {
+            for (long x : read_x) row_z[x] = plane[col_off[std::size_t(x)]];
+          } else {
+            for (long x = 0; x < sx; ++x) row_z[x] = plane[col_off[std::size_t(x)]];
+          }
         }
         fftwf_execute_dft(plan_z.get(), reinterpret_cast<fftwf_complex*>(cols), reinterpret_cast<fftwf_complex*>(cols));
         for (long z = z_begin; z < z_end; ++z) {
           std::complex<float>* dst =
               int16 ? slab + std::size_t(sx) * (std::size_t(y - y0) + std::size_t(slab_rows) * std::size_t(z))
-                    : out_f32 + std::size_t(sx) * (std::size_t(y - row0) + std::size_t(held) * std::size_t(z));
+                    : out_f32 + std::size_t(box_nx) *
+                                    (std::size_t(y - box_y0) + std::size_t(box_ny) * std::size_t(z - box_z0));
           // Column x's value at stored z is FFT bin iz_tab[r][z] (r: the conjugated columns
           // read the bin of -kz), times its phase and sign; written out in double as before.
           const float* a0 = reinterpret_cast<const float*>(cols + std::size_t(iz_tab[0][std::size_t(z)]) * sx);
@@ -230,8 +245,8 @@ double column_ffts(PlaneSpectra& in, const SpectrumGeometry& g, std::array<int, 
               // Written out: std::complex's operator* checks for NaN/Inf (__muldc3) and is 5× slower.
               const double fr = pre[x] * qr - pim[x] * qi, fi = pre[x] * qi + pim[x] * qr;
               const double ar = a[2 * x], ai = a[2 * x + 1];
-              out[2 * x] = static_cast<float>(ar * fr - ai * fi);
-              out[2 * x + 1] = static_cast<float>(sign * (ar * fi + ai * fr));
+              out[2 * (x - box_x0)] = static_cast<float>(ar * fr - ai * fi);
+              out[2 * (x - box_x0) + 1] = static_cast<float>(sign * (ar * fi + ai * fr));
             }
           }
         }

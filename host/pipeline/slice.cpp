@@ -152,6 +152,13 @@ cl::Event SliceExtractor::enqueue(const View& view, const SliceGrid& grid, cl_me
   const SpectrumGeometry held = held_geometry(g, rows);
   cl_int4 ext = {{cl_int(held.stored[0]), cl_int(held.stored[1]), cl_int(held.stored[2]), 0}};
   cl_int4 org = {{origin[0], origin[1] - row0, origin[2], 0}};
+  if (spectrum_.box_size[0] != 0) {
+    // Known views' box of bins: coordinates are the box's.
+    const auto& b0 = spectrum_.box_begin;
+    const auto& bn = spectrum_.box_size;
+    ext = {{cl_int(bn[0]), cl_int(bn[1]), cl_int(bn[2]), 0}};
+    org = {{origin[0] - cl_int(b0[0]), origin[1] - cl_int(b0[1]), origin[2] - cl_int(b0[2]), 0}};
+  }
   cl_int4 half = {{cl_int(g.padded[0] / 2), cl_int(g.padded[1] / 2), cl_int(g.padded[2] / 2), cl_int(rows.end) - row0}};
   cl_kernel k = kernel_.get();
   cl_mem spec = spectrum_.buffer.get();

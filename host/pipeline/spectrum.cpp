@@ -113,7 +113,14 @@ DeviceSpectrum build_device_spectrum(DeviceState& device, const Volume& volume, 
   out.times.weight_pad_ms = planes.ms;
   out.fft_plan_ms = planes.plan_ms;
 
-  const std::size_t stored_bytes = held.spectrum_bytes();
+  std::size_t stored_bytes = held.spectrum_bytes();
+  if (reads) {
+    stored_bytes = std::max<std::size_t>(reads->box_bins(), 1) * held.bytes_per_bin();
+    for (std::size_t a = 0; a < 3; ++a) {
+      out.box_begin[a] = std::size_t(reads->box_begin[a]);
+      out.box_size[a] = std::size_t(reads->box_size(int(a)));
+    }
+  }
   out.buffer = create_buffer(device, CL_MEM_READ_ONLY | CL_MEM_ALLOC_HOST_PTR, stored_bytes, "spectrum");
   cl_int err = CL_SUCCESS;
   void* mapped = clEnqueueMapBuffer(device.queue.get(), out.buffer.get(), CL_TRUE, CL_MAP_WRITE_INVALIDATE_REGION, 0,

@@ -68,6 +68,9 @@ struct DeviceSpectrum {
   // view), and the fraction of the stored bins computed for them (1: all).
   std::vector<std::string> served;
   double built_fraction = 1.0;
+  // With known views `buffer` holds only the box of stored bins they read: from box_begin
+  // (stored coordinates), box_size bins per axis. Else the rows held (box_size 0).
+  std::array<std::size_t, 3> box_begin{}, box_size{};
   bool partitioned() const { return rows.begin != 0 || rows.held_end != geometry.stored[1]; }
   // slice_extract.cl options: kernel + precision (+ scale block sizes).
   std::string build_options() const;
@@ -126,7 +129,8 @@ PlaneSpectra weight_pad_planes(const Volume& volume, const SpectrumGeometry& g, 
 // stored y rows written, [rows.begin, rows.held_end) (default: all; `mapped` and the scales
 // then start at row rows.begin, which is a multiple of the int16 block's rows).
 // `reads` (optional, float32 and all rows only): only the columns it marks are transformed,
-// and only their stored z in its intervals are written; the rest of `mapped` is left as it is.
+// and only their stored z in its intervals are written, into `mapped` as the box of its
+// box_begin .. box_end; the rest of the box is left as it is.
 struct SpectrumReads;
 double column_ffts(PlaneSpectra& planes, const SpectrumGeometry& g, std::array<int, 3> origin, void* mapped,
                    std::vector<float>& scales, double* plan_ms = nullptr, SpectrumRows rows = {},

@@ -128,14 +128,36 @@ SpectrumReads spectrum_reads(const SpectrumGeometry& g, std::array<int, 3> origi
         mark.point(ix, fx, iy, fy, iz, fz, nyq);
       }
     }
-  // The strip's out-of-band points load the rows at stored (0, 0, 0) with weight 0: the box
-  // [0, width]³, marked at column (0, 0) for the dilation below to spread.
-  r.z_lo[0] = 0;
-  r.z_hi[0] = std::max(r.z_hi[0], std::int32_t(std::min<long>(width + 1, r.sz)));
   // A stencil marked at its first column reads `reach` columns from there along x and y.
   const int reach = width + 2 + (width == 1 ? 1 : 0);
   dilate(r.z_lo, r.z_hi, r.sx, 1, 1, r.sx, r.sy, reach);  // along x, per row
   dilate(r.z_lo, r.z_hi, r.sy, r.sx, r.sx, 0, 1, reach);  // along y, per column
+  r.box_begin = {r.sx, r.sy, r.sz};
+  r.box_end = {0, 0, 0};
+  for (long y = 0; y < r.sy; ++y)
+    for (long x = 0; x < r.sx; ++x)
+      if (r.read(x, y)) {
+        const std::size_t c = std::size_t(y * r.sx + x);
+        r.box_begin = {std::min(r.box_begin[0], x), std::min(r.box_begin[1], y),
+                       std::min<long>(r.box_begin[2], r.z_lo[c])};
+        r.box_end = {std::max(r.box_end[0], x + 1), std::max(r.box_end[1], y + 1),
+                     std::max<long>(r.box_end[2], r.z_hi[c])};
+      }
+  if (r.box_end[0] == 0) r.box_begin = r.box_end = {0, 0, 0};  // nothing read (no point in band)
+  // The strip's out-of-band points load the rows at the box's corner with weight 0: its first
+  // width + 1 bins per axis (the box is at least that wide, clamped to the array).
+  const long extent[3] = {r.sx, r.sy, r.sz};
+  for (std::size_t a = 0; a < 3; ++a)
+    r.box_end[a] = std::min(extent[a], std::max(r.box_end[a], r.box_begin[a] + width + 1));
+  const long corner_x = std::min(r.box_end[0], r.box_begin[0] + width + 1);
+  const long corner_y = std::min(r.box_end[1], r.box_begin[1] + width + 1);
+  const long corner_z = std::min(r.box_end[2], r.box_begin[2] + width + 1);
+  for (long y = r.box_begin[1]; y < corner_y; ++y)
+    for (long x = r.box_begin[0]; x < corner_x; ++x) {
+      const std::size_t c = std::size_t(y * r.sx + x);
+      r.z_lo[c] = std::min(r.z_lo[c], std::int32_t(r.box_begin[2]));
+      r.z_hi[c] = std::max(r.z_hi[c], std::int32_t(corner_z));
+    }
   for (std::size_t c = 0; c < columns; ++c)
     if (r.z_hi[c] > r.z_lo[c]) r.bins += std::size_t(r.z_hi[c] - r.z_lo[c]);
   return r;

@@ -3,6 +3,7 @@
 // that preprocessing computes only those: per stored column (x, y), the interval of stored z
 // that any of the views' slice stencils touches. A slice plane is a few bins thick, so one
 // view reads a few percent of the bins.
+#include <array>
 #include <cstddef>
 #include <cstdint>
 #include <string>
@@ -18,6 +19,12 @@ struct SpectrumReads {
   std::vector<std::int32_t> z_lo;  // per column y·sx + x: first stored z read
   std::vector<std::int32_t> z_hi;  // ... one past the last (z_hi <= z_lo: none)
   std::size_t bins = 0;            // Σ (z_hi - z_lo): the bins computed
+  // The box of stored bins read, [begin, end) per axis: all the device buffer holds.
+  std::array<long, 3> box_begin{}, box_end{};
+  long box_size(int a) const { return box_end[std::size_t(a)] - box_begin[std::size_t(a)]; }
+  std::size_t box_bins() const {
+    return std::size_t(box_size(0)) * std::size_t(box_size(1)) * std::size_t(box_size(2));
+  }
   bool read(long x, long y) const { return z_hi[std::size_t(y * sx + x)] > z_lo[std::size_t(y * sx + x)]; }
   double fraction() const { return double(bins) / (double(sx) * double(sy) * double(sz)); }
 };
@@ -28,7 +35,8 @@ struct SpectrumReads {
 // widens every decision the kernel takes in float by a margin, so the result is a superset:
 // each point's stencil by one bin per side (a fraction that carries), both sides of the
 // Hermitian fold near kx = 0, points within 1e-3 bins of the band edge. The corner box the
-// kernel's strip loads for out-of-band points (weights 0, but 0·NaN is NaN) is always read.
+// kernel's strip loads for out-of-band points (weights 0, but 0·NaN is NaN), the box's corner
+// [0, width]³ in the box's coordinates, is always read.
 SpectrumReads spectrum_reads(const SpectrumGeometry& g, std::array<int, 3> origin, int width,
                              const std::vector<SliceTables>& tables, int M);
 
