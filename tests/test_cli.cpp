@@ -30,6 +30,7 @@
 #include "fwvr/metrics.hpp"
 #include "fwvr/phantom.hpp"
 #include "test_cli_support.hpp"
+#include "test_support.hpp"
 #include "test_io_helpers.hpp"
 
 namespace clitest {
@@ -211,7 +212,12 @@ TEST_CASE("cli: render of a few views builds only the bins they read, with the w
   REQUIRE(b.code == 0);
   CHECK(nlohmann::json::parse(a.out)["bins_built"].get<double>() < 0.5);
   CHECK(nlohmann::json::parse(b.out)["bins_built"].get<double>() == 1.0);
-  CHECK(fwvr::read_npy_image(known).pixels == fwvr::read_npy_image(whole).pixels);
+  // The same bins (a split plane FFT rounds differently: within 1e-6 of the peak, see test_known_views.cpp).
+  const fwvr::Image k = fwvr::read_npy_image(known), w = fwvr::read_npy_image(whole);
+  REQUIRE(k.pixels.size() == w.pixels.size());
+  double d = 0;
+  for (std::size_t i = 0; i < k.pixels.size(); ++i) d = std::max(d, double(std::fabs(k.pixels[i] - w.pixels[i])));
+  CHECK(d <= 1e-6 * fwvr::test::max_abs(w));
 }
 
 TEST_CASE("cli: render writes .png and .pfm", "[cli]") {

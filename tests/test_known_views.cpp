@@ -1,9 +1,14 @@
 // SpectrumOptions::known_views: a spectrum built only where the known views' slices read it
-// gives those views' images bit for bit as the whole spectrum does (the same FFTs and the
-// same arithmetic on the bins read), with the bins left unbuilt poisoned with NaN so that a
-// bin missed cannot pass unseen; any other view or geometry is refused.
+// gives those views' images as the whole spectrum does, with the bins left unbuilt poisoned
+// with NaN so that a bin missed cannot pass unseen; any other view or geometry is refused.
+// The bins read are the same sums except where the plane FFT is split into row and column
+// FFTs (few columns kept): float32 FFTs of ~300 points in another order differ by a few ulp of
+// the largest bin (u·log2 n ≈ 5e-7 relative at most), so images agree within 1e-6 of their
+// peak (the issue's bound for outputs that are not bit-identical); otherwise to the bit.
 #include <catch2/catch.hpp>
 
+#include <algorithm>
+#include <cmath>
 #include <cstdlib>
 #include <string>
 #include <vector>
@@ -29,6 +34,14 @@ Volume phantom_volume(const char* spec) {
 std::vector<View> some_views() {
   return {View::degrees(90, 0),   View::degrees(90, 90),  View::degrees(0, 0),    View::degrees(180, 45),
           View::degrees(37, 123), View::degrees(61, 300), View::degrees(12.5, 7), View::degrees(90, 33)};
+}
+
+// max |a - b| over max |b|.
+double peak_relative(const Image& a, const Image& b) {
+  REQUIRE(a.pixels.size() == b.pixels.size());
+  double d = 0;
+  for (std::size_t i = 0; i < a.pixels.size(); ++i) d = std::max(d, double(std::fabs(a.pixels[i] - b.pixels[i])));
+  return d / test::max_abs(b);
 }
 
 struct Poison {
@@ -67,7 +80,7 @@ TEST_CASE("known views: each kernel gives the whole spectrum's images from a few
       CHECK(fvr.bins_built() < 0.5);
       const Image expected = reference.render(view, g);
       const Image got = fvr.render(view, g);  // NaN anywhere a missing bin was read: Error(Data)
-      CHECK(got.pixels == expected.pixels);
+      CHECK(peak_relative(got, expected) <= 1e-6);
     }
   }
 }
@@ -93,10 +106,10 @@ TEST_CASE("known views: several views, an isocentre, a cropped box; other views 
   known.known_geometry = g;
   FvrRenderer fvr(test::device(), volume, known, FftBackend::fftw);
   CHECK(fvr.bins_built() < 1.0);
-  for (const View& v : views) CHECK(fvr.render(v, g).pixels == reference.render(v, g).pixels);
+  for (const View& v : views) CHECK(peak_relative(fvr.render(v, g), reference.render(v, g)) <= 1e-6);
   // The isocentre moves the phases only, not the bins read: the same plane about another point.
   View moved = View::degrees(70, 20);
-  CHECK(fvr.render(moved, g).pixels == reference.render(moved, g).pixels);
+  CHECK(peak_relative(fvr.render(moved, g), reference.render(moved, g)) <= 1e-6);
   // The batch takes the same check.
   std::size_t seen = 0;
   fvr.render_many(views, g, [&](std::size_t, const ImageRef&, const FrameTimes&) { ++seen; });

@@ -61,8 +61,58 @@ PlaneSpectra weight_pad_planes(const Volume& volume, const SpectrumGeometry& g, 
   if (keep)
     for (int t = 0; t < omp_get_max_threads(); ++t)
       thread_plane.push_back(fftw_alloc<std::complex<float>>(whole_plane));
-  FftwPlan plan2d;
-  {
+  // Compact planes whose values lie in few columns cx (a view plane holding the y and z axes)
+  // need the y FFTs of those columns only: the 2-D FFT is split into the x FFTs of the rows
+  // that hold voxels and the y FFTs of the kept columns. (The other way round, few rows cy,
+  // gains as much only after an r2c along y; not done.) The split sums in another order than
+  // FFTW's 2-D plan: the values agree to float rounding, not to the bit.
+  std::vector<long> kept_cx;
+  if (keep) {
+    std::vector<char> used(std::size_t(out.hx), 0);
+    for (std::int64_t off : *keep) used[std::size_t(off % out.hx)] = 1;
+    for (long cx = 0; cx < out.hx; ++cx)
+      if (used[std::size_t(cx)]) kept_cx.push_back(cx);
+  }
+  const bool split = keep && kept_cx.size() * 4 <= std::size_t(out.hx);
+  const long rows_low = ny - ny / 2, rows_high = ny / 2;  // voxel rows at [0, rows_low), [py - rows_high, py)
+  FftwPlan plan2d, plan_rows_low, plan_rows_high, plan_column;
+  if (split) {
+    std::lock_guard lock(fftw_planner_mutex());
+    fftw_use_threads();
+    fftwf_plan_with_nthreads(1);
+    // Planned on thread 0's plane at the offsets used, so every thread's plane (same
+    // allocator, same offsets) has the planned alignment.
+    float* w = reinterpret_cast<float*>(thread_plane[0].get());
+    int n = int(px);
+    auto rows_plan = [&](long first_row, long count, FftwPlan& plan) {
+      if (count == 0) return;
+      float* in = w + first_row * row;
+      const std::string key = "r2c1d-" + std::to_string(px) + "-rows" + std::to_string(count) + "-stride" +
+                              std::to_string(row) + "-at" + std::to_string(fftwf_alignment_of(in)) + "-inplace-t1";
+      plan.reset(plan_with_wisdom(
+          key, 0,
+          [&](unsigned flags) {
+            return fftwf_plan_many_dft_r2c(1, &n, int(count), in, nullptr, 1, int(row),
+                                           reinterpret_cast<fftwf_complex*>(in), nullptr, 1, int(out.hx), flags);
+          },
+          &out.plan_ms));
+      if (!plan) fail(ErrorKind::Other, "FFTW could not plan the preprocessing row FFTs");
+    };
+    rows_plan(0, rows_low, plan_rows_low);
+    rows_plan(py - rows_high, rows_high, plan_rows_high);
+    int m = int(py);
+    auto* c = reinterpret_cast<fftwf_complex*>(w);
+    const std::string key = "dft1d-" + std::to_string(py) + "-stride" + std::to_string(out.hx) + "-unaligned-t1";
+    plan_column.reset(plan_with_wisdom(
+        key, FFTW_UNALIGNED,
+        [&](unsigned flags) {
+          return fftwf_plan_many_dft(1, &m, 1, c, nullptr, int(out.hx), 1, c, nullptr, int(out.hx), 1, FFTW_FORWARD,
+                                     flags);
+        },
+        &out.plan_ms));
+    if (!plan_column) fail(ErrorKind::Other, "FFTW could not plan the preprocessing column FFT");
+    fftw_use_threads();
+  } else {
     std::lock_guard lock(fftw_planner_mutex());
     fftw_use_threads();
     fftwf_plan_with_nthreads(1);  // executed by many threads at once, each on its own plane
@@ -81,7 +131,7 @@ PlaneSpectra weight_pad_planes(const Volume& volume, const SpectrumGeometry& g, 
         fftwf_alignment_of(w) != fftwf_alignment_of(reinterpret_cast<float*>(planes + plane_complex)))
       fail(ErrorKind::Other, "internal: preprocessing plane slots lose the FFT's alignment");
   }
-  if (!plan2d) fail(ErrorKind::Other, "FFTW could not plan the preprocessing plane FFT");
+  if (!plan2d && !split) fail(ErrorKind::Other, "FFTW could not plan the preprocessing plane FFT");
   // Voxel i of a row goes to x index i - nx/2, wrapped: two contiguous runs.
   const long lo = nx / 2;  // i in [lo, nx) → [0, nx - lo); i in [0, lo) → [px - lo, px)
   const double* wx = weight[0].data();
@@ -119,7 +169,18 @@ PlaneSpectra weight_pad_planes(const Volume& volume, const SpectrumGeometry& g, 
       std::memset(line + px, 0, sizeof(float) * std::size_t(row - px));
     }
     nonfinite |= bad;
-    fftwf_execute_dft_r2c(plan2d.get(), plane, reinterpret_cast<fftwf_complex*>(plane));
+    if (split) {
+      // The rows between the two runs are zeros, and stay so through the x FFTs.
+      if (plan_rows_low) fftwf_execute_dft_r2c(plan_rows_low.get(), plane, reinterpret_cast<fftwf_complex*>(plane));
+      if (plan_rows_high) {
+        float* high = plane + (py - rows_high) * row;
+        fftwf_execute_dft_r2c(plan_rows_high.get(), high, reinterpret_cast<fftwf_complex*>(high));
+      }
+      auto* c = reinterpret_cast<fftwf_complex*>(plane);
+      for (long cx : kept_cx) fftwf_execute_dft(plan_column.get(), c + cx, c + cx);
+    } else {
+      fftwf_execute_dft_r2c(plan2d.get(), plane, reinterpret_cast<fftwf_complex*>(plane));
+    }
     if (keep) {
       const auto* whole = reinterpret_cast<const std::complex<float>*>(plane);
       std::complex<float>* dst = planes + plane_complex * std::size_t(slot);
