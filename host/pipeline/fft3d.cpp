@@ -101,6 +101,25 @@ double column_ffts(PlaneSpectra& in, const SpectrumGeometry& g, std::array<int, 
     fftw_use_threads();
   }
   if (!plan_z) fail(ErrorKind::Other, "FFTW could not plan the preprocessing column FFT");
+  // Known views: a row of few columns read transforms those alone, one column at a time in
+  // the same z-major rows (any x, so unaligned).
+  FftwPlan plan_one;
+  if (reads) {
+    std::lock_guard lock(fftw_planner_mutex());
+    fftw_use_threads();
+    fftwf_plan_with_nthreads(1);
+    int n = int(pz);
+    auto* c = reinterpret_cast<fftwf_complex*>(column_work[0].get());
+    const std::string key = "dft1d-" + std::to_string(pz) + "-stride" + std::to_string(sx) + "-unaligned-t1";
+    plan_one.reset(plan_with_wisdom(
+        key, FFTW_UNALIGNED,
+        [&](unsigned flags) {
+          return fftwf_plan_many_dft(1, &n, 1, c, nullptr, int(sx), 1, c, nullptr, int(sx), 1, FFTW_FORWARD, flags);
+        },
+        plan_ms));
+    fftw_use_threads();
+    if (!plan_one) fail(ErrorKind::Other, "FFTW could not plan the preprocessing column FFT");
+  }
   std::array<std::vector<std::complex<double>>, 3> phase;  // e^{-2πi c δ / P} for canonical c + P/2
   for (int a = 0; a < 3; ++a) {
     long p = axes[a].p_size;
@@ -204,7 +223,12 @@ double column_ffts(PlaneSpectra& in, const SpectrumGeometry& g, std::array<int, 
         // A row of few columns read (a view whose plane holds the z axis) gathers only those;
         // the others stay 0 through the row's FFT and are not written.
         const bool few_read = reads && read_x.size() * 4 <= std::size_t(sx);
-        std::memset(static_cast<void*>(cols), 0, sizeof(std::complex<float>) * std::size_t(sx) * pz);
+        if (few_read) {
+          for (long z = 0; z < pz; ++z)
+            for (long x : read_x) cols[std::size_t(z) * std::size_t(sx) + std::size_t(x)] = 0.0f;
+        } else {
+          std::memset(static_cast<void*>(cols), 0, sizeof(std::complex<float>) * std::size_t(sx) * pz);
+        }
         for (long k = 0; k < nz; ++k) {
           const std::complex<float>* plane = in.planes.get() + in.plane_complex * std::size_t(k);
           const long zk = to_z[std::size_t(k)];
@@ -222,7 +246,13 @@ double column_ffts(PlaneSpectra& in, const SpectrumGeometry& g, std::array<int, 
             for (long x = 0; x < sx; ++x) row_z[x] = plane[col_off[std::size_t(x)]];
           }
         }
-        fftwf_execute_dft(plan_z.get(), reinterpret_cast<fftwf_complex*>(cols), reinterpret_cast<fftwf_complex*>(cols));
+        if (few_read) {
+          auto* c = reinterpret_cast<fftwf_complex*>(cols);
+          for (long x : read_x) fftwf_execute_dft(plan_one.get(), c + x, c + x);
+        } else {
+          fftwf_execute_dft(plan_z.get(), reinterpret_cast<fftwf_complex*>(cols),
+                            reinterpret_cast<fftwf_complex*>(cols));
+        }
         for (long z = z_begin; z < z_end; ++z) {
           std::complex<float>* dst =
               int16 ? slab + std::size_t(sx) * (std::size_t(y - y0) + std::size_t(slab_rows) * std::size_t(z))
