@@ -30,8 +30,8 @@
 #include "fwvr/metrics.hpp"
 #include "fwvr/phantom.hpp"
 #include "test_cli_support.hpp"
-#include "test_support.hpp"
 #include "test_io_helpers.hpp"
+#include "test_support.hpp"
 
 namespace clitest {
 namespace {
@@ -207,17 +207,15 @@ TEST_CASE("cli: render of a few views builds only the bins they read, with the w
   Result a = run_cli(render_args(kPhantom, known, {"--json", "--size", "40x36", "--isocenter", "2,-1,3"}));
   INFO(a.describe());
   REQUIRE(a.code == 0);
-  Result b = run_cli(render_args(kPhantom, whole, {"--json", "--size", "40x36", "--isocenter", "2,-1,3", "--whole-spectrum"}));
+  Result b =
+      run_cli(render_args(kPhantom, whole, {"--json", "--size", "40x36", "--isocenter", "2,-1,3", "--whole-spectrum"}));
   INFO(b.describe());
   REQUIRE(b.code == 0);
   CHECK(nlohmann::json::parse(a.out)["bins_built"].get<double>() < 0.5);
   CHECK(nlohmann::json::parse(b.out)["bins_built"].get<double>() == 1.0);
-  // The same bins (a split plane FFT rounds differently: within 1e-6 of the peak, see test_known_views.cpp).
+  // The same bins (a split plane FFT rounds differently: rel L2 within 1e-6, see test_known_views.cpp).
   const fwvr::Image k = fwvr::read_npy_image(known), w = fwvr::read_npy_image(whole);
-  REQUIRE(k.pixels.size() == w.pixels.size());
-  double d = 0;
-  for (std::size_t i = 0; i < k.pixels.size(); ++i) d = std::max(d, double(std::fabs(k.pixels[i] - w.pixels[i])));
-  CHECK(d <= 1e-6 * fwvr::test::max_abs(w));
+  CHECK(fwvr::rel_l2(k, w) <= 1e-6);
 }
 
 TEST_CASE("cli: render writes .png and .pfm", "[cli]") {

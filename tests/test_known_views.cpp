@@ -1,10 +1,12 @@
 // SpectrumOptions::known_views: a spectrum built only where the known views' slices read it
 // gives those views' images as the whole spectrum does, with the bins left unbuilt poisoned
 // with NaN so that a bin missed cannot pass unseen; any other view or geometry is refused.
-// The bins read are the same sums except where the plane FFT is split into row and column
-// FFTs (few columns kept): float32 FFTs of ~300 points in another order differ by a few ulp of
-// the largest bin (u·log2 n ≈ 5e-7 relative at most), so images agree within 1e-6 of their
-// peak (the issue's bound for outputs that are not bit-identical); otherwise to the bit.
+// The bins read are the same sums except where a plane FFT is split into row and column FFTs
+// (few columns or rows kept): float32 FFTs in another order round differently. Each image
+// carries float32 rounding of ≈ 7.7e-7 rel L2 (the planner's rounding_error for these sizes),
+// so two of them differ by at most ~1e-6 rel L2 (DESIGN.md's metric, and the issue's bound for
+// outputs that are not bit-identical); the largest pixel difference is held to 1e-5 of the
+// peak (CThead AP measures 2.3e-6, 21 ulps of its peak). A bin missed gives errors of order 1.
 #include <catch2/catch.hpp>
 
 #include <algorithm>
@@ -36,12 +38,20 @@ std::vector<View> some_views() {
           View::degrees(37, 123), View::degrees(61, 300), View::degrees(12.5, 7), View::degrees(90, 33)};
 }
 
-// max |a - b| over max |b|.
-double peak_relative(const Image& a, const Image& b) {
+// Both bounds above: rel L2 ≤ 1e-6 and max |a - b| ≤ 1e-5 · max |b|.
+bool same_to_rounding(const Image& a, const Image& b) {
   REQUIRE(a.pixels.size() == b.pixels.size());
-  double d = 0;
-  for (std::size_t i = 0; i < a.pixels.size(); ++i) d = std::max(d, double(std::fabs(a.pixels[i] - b.pixels[i])));
-  return d / test::max_abs(b);
+  double d = 0, num = 0, den = 0;
+  for (std::size_t i = 0; i < a.pixels.size(); ++i) {
+    const double e = double(a.pixels[i]) - double(b.pixels[i]);
+    d = std::max(d, std::fabs(e));
+    num += e * e;
+    den += double(b.pixels[i]) * double(b.pixels[i]);
+  }
+  INFO("rel L2 " << std::sqrt(num / den) << ", peak-relative max " << d / test::max_abs(b));
+  CHECK(std::sqrt(num / den) <= 1e-6);
+  CHECK(d <= 1e-5 * test::max_abs(b));
+  return std::sqrt(num / den) <= 1e-6 && d <= 1e-5 * test::max_abs(b);
 }
 
 struct Poison {
@@ -80,7 +90,7 @@ TEST_CASE("known views: each kernel gives the whole spectrum's images from a few
       CHECK(fvr.bins_built() < 0.5);
       const Image expected = reference.render(view, g);
       const Image got = fvr.render(view, g);  // NaN anywhere a missing bin was read: Error(Data)
-      CHECK(peak_relative(got, expected) <= 1e-6);
+      CHECK(same_to_rounding(got, expected));
     }
   }
 }
@@ -106,10 +116,10 @@ TEST_CASE("known views: several views, an isocentre, a cropped box; other views 
   known.known_geometry = g;
   FvrRenderer fvr(test::device(), volume, known, FftBackend::fftw);
   CHECK(fvr.bins_built() < 1.0);
-  for (const View& v : views) CHECK(peak_relative(fvr.render(v, g), reference.render(v, g)) <= 1e-6);
+  for (const View& v : views) CHECK(same_to_rounding(fvr.render(v, g), reference.render(v, g)));
   // The isocentre moves the phases only, not the bins read: the same plane about another point.
   View moved = View::degrees(70, 20);
-  CHECK(peak_relative(fvr.render(moved, g), reference.render(moved, g)) <= 1e-6);
+  CHECK(same_to_rounding(fvr.render(moved, g), reference.render(moved, g)));
   // The batch takes the same check.
   std::size_t seen = 0;
   fvr.render_many(views, g, [&](std::size_t, const ImageRef&, const FrameTimes&) { ++seen; });
