@@ -25,13 +25,6 @@ using namespace fwvr;
 
 namespace {
 
-Volume phantom_volume(const char* spec) {
-  Phantom phantom;
-  Volume volume;
-  REQUIRE(parse_phantom_spec(spec, phantom, volume));
-  return volume;
-}
-
 // Axis views (a plane holding whole z columns, or whole rows), the poles, oblique views.
 std::vector<View> some_views() {
   return {View::degrees(90, 0),   View::degrees(90, 90),  View::degrees(0, 0),    View::degrees(180, 45),
@@ -65,7 +58,7 @@ TEST_CASE("known views: each kernel gives the whole spectrum's images from a few
           "[fvr][known_views]") {
   Poison poison;
   // Anisotropic, odd and even sizes: every axis layout (δ = 0 and 1/2) and a z padding of its own.
-  Volume volume = phantom_volume("phantom:shepp-logan:32");
+  Volume volume = test::phantom_volume("phantom:shepp-logan:32");
   volume.spacing = {1.0, 1.25, 0.8};
   SpectrumOptions whole;
   whole.pad = 0.25;
@@ -98,7 +91,7 @@ TEST_CASE("known views: each kernel gives the whole spectrum's images from a few
 TEST_CASE("known views: several views, an isocentre, a cropped box; other views and geometries are refused",
           "[fvr][known_views]") {
   Poison poison;
-  Volume volume = phantom_volume("phantom:gaussians:32");
+  Volume volume = test::phantom_volume("phantom:gaussians:32");
   // Zero the faces so that crop has a box to find.
   for (std::size_t z = 0; z < volume.dims[2]; ++z)
     for (std::size_t y = 0; y < volume.dims[1]; ++y)
@@ -143,7 +136,7 @@ TEST_CASE("known views: several views, an isocentre, a cropped box; other views 
 TEST_CASE("known views: int16 builds the whole spectrum, FWVR and an unset geometry are refused",
           "[fvr][known_views]") {
   Poison poison;
-  const Volume volume = phantom_volume("phantom:shepp-logan:32");
+  const Volume volume = test::phantom_volume("phantom:shepp-logan:32");
   SpectrumOptions o;
   o.precision = Precision::int16;
   FvrRenderer reference(test::device(), volume, o, FftBackend::fftw);

@@ -15,13 +15,6 @@ using namespace fwvr;
 
 namespace {
 
-Volume phantom_volume(const char* spec) {
-  Phantom phantom;
-  Volume volume;
-  REQUIRE(parse_phantom_spec(spec, phantom, volume));
-  return volume;
-}
-
 // Views over the sphere, poles and the equator included, more than the two slots so that
 // both buffers are reused.
 std::vector<View> some_views() {
@@ -32,7 +25,7 @@ std::vector<View> some_views() {
 }  // namespace
 
 TEST_CASE("render_many gives render()'s images, in order, for both FFT backends", "[fvr][batch]") {
-  const Volume volume = phantom_volume("phantom:shepp-logan:32");
+  const Volume volume = test::phantom_volume("phantom:shepp-logan:32");
   for (FftBackend backend : {FftBackend::fftw, FftBackend::clfft}) {
     INFO("backend " << fft_backend_name(backend));
     FvrRenderer fvr(test::device(), volume, {}, backend);
@@ -78,7 +71,7 @@ TEST_CASE("render_many gives render()'s images, in order, for both FFT backends"
 }
 
 TEST_CASE("render_many stops at a failing view and names it", "[fvr][batch]") {
-  const Volume volume = phantom_volume("phantom:gaussians:24");
+  const Volume volume = test::phantom_volume("phantom:gaussians:24");
   FvrRenderer fvr(test::device(), volume, {}, FftBackend::fftw);
   const ImageGeometry g = fvr.default_geometry();
   auto views = some_views();

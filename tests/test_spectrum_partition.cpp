@@ -33,8 +33,13 @@ namespace {
 class InMemoryTransport {
  public:
   explicit InMemoryTransport(int parts)
-      : parts_(parts), sync_(parts), send_(std::size_t(parts)), counts_(std::size_t(parts)),
-        failed_(std::size_t(parts)), slices_(std::size_t(parts)), reduced_(std::size_t(parts)) {}
+      : parts_(parts),
+        sync_(parts),
+        send_(std::size_t(parts)),
+        counts_(std::size_t(parts)),
+        failed_(std::size_t(parts)),
+        slices_(std::size_t(parts)),
+        reduced_(std::size_t(parts)) {}
 
   std::shared_ptr<const SpectrumPartition> part(int p) {
     auto partition = std::make_shared<SpectrumPartition>();
@@ -56,8 +61,10 @@ class InMemoryTransport {
           std::size_t from = 0;
           for (int r = 0; r < p; ++r) from += counts_[std::size_t(q)][std::size_t(r)];
           const std::size_t n = counts_[std::size_t(q)][std::size_t(p)];
-          if (n != recv_counts[std::size_t(q)]) mismatch_ = true;
-          else std::memcpy(static_cast<void*>(recv + at), send_[std::size_t(q)] + from, n * sizeof(std::complex<float>));
+          if (n != recv_counts[std::size_t(q)])
+            mismatch_ = true;
+          else
+            std::memcpy(static_cast<void*>(recv + at), send_[std::size_t(q)] + from, n * sizeof(std::complex<float>));
           at += recv_counts[std::size_t(q)];
         }
       }
@@ -79,10 +86,14 @@ class InMemoryTransport {
       for (int q = 0; q < parts_; ++q)
         for (std::size_t i = 0; i < n; ++i) {
           const double v = reduced_[std::size_t(q)][i];
-          if (q == 0) result[i] = v;
-          else if (op == SpectrumPartition::Reduce::sum) result[i] += v;
-          else if (op == SpectrumPartition::Reduce::min) result[i] = std::min(result[i], v);
-          else result[i] = std::max(result[i], v);
+          if (q == 0)
+            result[i] = v;
+          else if (op == SpectrumPartition::Reduce::sum)
+            result[i] += v;
+          else if (op == SpectrumPartition::Reduce::min)
+            result[i] = std::min(result[i], v);
+          else
+            result[i] = std::max(result[i], v);
         }
       sync_.arrive_and_wait();  // every part has read every part's values
       std::copy(result.begin(), result.end(), values);
@@ -110,13 +121,6 @@ class InMemoryTransport {
   bool mismatch_ = false;
   std::atomic<int> reductions_{0};
 };
-
-Volume phantom_volume(const char* spec) {
-  Phantom phantom;
-  Volume volume;
-  REQUIRE(parse_phantom_spec(spec, phantom, volume));
-  return volume;
-}
 
 const std::vector<View>& split_views() {
   static const std::vector<View> views{View::degrees(90, 0), View::degrees(37, 123), View::degrees(0, 0),
@@ -172,7 +176,7 @@ bool same_bits(const Image& a, const Image& b) {
 }  // namespace
 
 TEST_CASE("a spectrum split over 1-3 in-memory parts renders one process's images bit for bit", "[partition]") {
-  const Volume volume = phantom_volume("phantom:shepp-logan:32");
+  const Volume volume = test::phantom_volume("phantom:shepp-logan:32");
   const int levels = 1;
   for (const char* precision : {"float32", "int16"}) {
     SpectrumOptions options;
@@ -205,7 +209,7 @@ TEST_CASE("a spectrum split over 1-3 in-memory parts renders one process's image
 }
 
 TEST_CASE("a part that fails before the exchange fails every part, at once", "[partition]") {
-  const Volume volume = phantom_volume("phantom:shepp-logan:32");
+  const Volume volume = test::phantom_volume("phantom:shepp-logan:32");
   Volume bad = volume;
   bad.voxels[bad.voxels.size() / 2] = std::numeric_limits<float>::quiet_NaN();  // only part 1's copy
   std::vector<Device> devices = open_devices(2);
@@ -252,9 +256,10 @@ TEST_CASE("slab inputs: parts holding only their z-planes render one process's i
       threads.emplace_back([&, p] {
         SpectrumOptions o = options;
         o.partition = transport.slab_part(p);
-        plans[std::size_t(p)] = plan_accuracy(slabs[std::size_t(p)], o, ImageGeometry{}, devices[std::size_t(p)].info());
-        results[std::size_t(p)] = run_part(devices[std::size_t(p)], slabs[std::size_t(p)], options,
-                                           transport.slab_part(p), 1);
+        plans[std::size_t(p)] =
+            plan_accuracy(slabs[std::size_t(p)], o, ImageGeometry{}, devices[std::size_t(p)].info());
+        results[std::size_t(p)] =
+            run_part(devices[std::size_t(p)], slabs[std::size_t(p)], options, transport.slab_part(p), 1);
       });
     for (auto& t : threads) t.join();
     CHECK(transport.reductions() > 0);  // the scans were combined

@@ -3,10 +3,13 @@
 // context and compiling kernels is the slow part on PoCL), and small helpers.
 #include <cmath>
 #include <filesystem>
+#include <stdexcept>
 #include <string>
 
 #include "fwvr/device.hpp"
 #include "fwvr/image.hpp"
+#include "fwvr/phantom.hpp"
+#include "fwvr/volume.hpp"
 
 namespace fwvr::test {
 
@@ -18,6 +21,14 @@ inline Device& device() {
 inline std::string data_file(const char* name) { return (std::filesystem::path(FWVR_DATA_DIR) / name).string(); }
 inline bool have_data() {
   return std::filesystem::exists(data_file("ct_head_cthead_stanford_256x256x113_uint16le.nhdr"));
+}
+
+// A built-in phantom's voxels ("phantom:shepp-logan:32"); throws on a spec that is not one.
+inline Volume phantom_volume(const char* spec) {
+  Phantom phantom;
+  Volume volume;
+  if (!parse_phantom_spec(spec, phantom, volume)) throw std::invalid_argument(std::string("not a phantom: ") + spec);
+  return volume;
 }
 
 inline double max_abs(const Image& a) {
