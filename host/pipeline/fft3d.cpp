@@ -220,8 +220,8 @@ double column_ffts(PlaneSpectra& in, const SpectrumGeometry& g, std::array<int, 
           else
             runs.back().end = x + 1;
         }
-        // A row of few columns read (a view whose plane holds the z axis) gathers only those;
-        // the others stay 0 through the row's FFT and are not written.
+        // A row of few columns read (a view whose plane holds the z axis) zeroes, gathers and
+        // transforms only those; the others hold what an earlier row left, and are not written.
         const bool few_read = reads && read_x.size() * 4 <= std::size_t(sx);
         if (few_read) {
           for (long z = 0; z < pz; ++z)
