@@ -83,8 +83,10 @@ struct FWVR_API SpectrumOptions {
   // A spectrum split over processes (fwvr/partition.hpp): null, the whole spectrum here.
   std::shared_ptr<const SpectrumPartition> partition;
   // Views known before the spectrum is built (FINUFFT's "set points" before "execute"): when
-  // set, the renderer serves these views at `known_geometry` only (render() of any other view
-  // or geometry is Error(Usage)), and the preprocessing computes only the spectrum bins their
+  // set, the renderer serves these views at `known_geometry` only (render() of another view
+  // plane, or of a geometry of another slice grid, i.e. another pixel or a size beyond the
+  // grid, is Error(Usage); the isocentre and a smaller size change only the phases and the
+  // crop, and are served), and the preprocessing computes only the spectrum bins their
   // slices read, whenever that is under half of them: a view's plane is a few bins thick, so
   // one view needs a few percent of the bins, the plane FFTs of only the columns they come
   // from, and none of the rest's memory. Images are those of the whole spectrum (the same

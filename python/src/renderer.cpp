@@ -63,7 +63,7 @@ std::vector<View> views_of(const nb::handle& views) {
   const long ndim = nb::cast<long>(a.attr("ndim"));
   const nb::tuple shape = nb::cast<nb::tuple>(a.attr("shape"));
   if (ndim != 2 || nb::cast<long>(shape[1]) != 2)
-    fail(ErrorKind::Usage, "render_many: views must be (theta, phi) pairs in degrees, shape (N, 2)");
+    fail(ErrorKind::Usage, "views must be (theta, phi) pairs in degrees, shape (N, 2)");
   a = np.attr("ascontiguousarray")(a);
   auto pairs = nb::cast<nb::ndarray<const double, nb::ndim<2>, nb::c_contig>>(a);
   std::vector<View> out;
@@ -98,6 +98,11 @@ void bind_renderer(nb::module_& m) {
       "          planner picks the cheapest kernel / padding predicted to meet it (see .plan).\n"
       "  interp  nearest|trilinear|keys|bspline3|es4|es6|es8; pad: zero-padding fraction per axis (0..4).\n"
       "  views   views expected per preprocessing (the plan amortises preprocessing over them).\n"
+      "  known_views  (theta, phi) pairs in degrees (or an (N, 2) array) rendered at known_size /\n"
+      "          known_pixel (the render() defaults otherwise): the spectrum is built only where their\n"
+      "          slices read it (one view: a few percent of it) and render() accepts only those view\n"
+      "          planes (any isocenter) on that slice grid (same pixel, a size within it); images equal the\n"
+      "          whole spectrum's to float rounding (rel L2 <= 1e-6).\n"
       "Images are line integrals in world units (DESIGN.md): view (theta, phi) in DEGREES, ray direction\n"
       "d = (sin t cos p, sin t sin p, cos t), image columns along u = (-sin p, cos p, 0), rows along\n"
       "v = u x d; pixel (r, c) is the ray through ((c-(W-1)/2)u + (r-(H-1)/2)v)·pixel. Outside the\n"
@@ -108,11 +113,17 @@ void bind_renderer(nb::module_& m) {
           "__init__",
           [](PyRenderer* self, const PyVolume& volume, std::optional<double> tol, std::optional<std::string> interp,
              std::optional<double> pad, const PyDevice* device, double views, const std::string& fft, int taper,
-             bool crop, const std::string& precision) {
+             bool crop, const std::string& precision, const nb::object& known_views, const nb::object& known_size,
+             const nb::object& known_pixel) {
             auto dev = device_or_default(device);
             nb::dict plan;
-            const SpectrumOptions options = planned_options(
+            SpectrumOptions options = planned_options(
                 volume.volume, PlanArgs{tol, interp, pad, views, taper, crop, precision}, dev->info(), plan);
+            if (!known_views.is_none()) {
+              options.known_views = views_of(known_views);
+              options.known_geometry = image_geometry(default_image_geometry(volume.volume.dims, volume.volume.spacing),
+                                                      known_size, known_pixel);
+            }
             const FftBackend backend = parse_fft_backend(fft);
             std::unique_ptr<FvrRenderer> r;
             {
@@ -123,6 +134,7 @@ void bind_renderer(nb::module_& m) {
             const SpectrumGeometry& g = r->spectrum();
             plan["spectrum_padded"] = nb::make_tuple(g.padded[0], g.padded[1], g.padded[2]);
             plan["spectrum_bytes"] = g.device_bytes();
+            plan["bins_built"] = r->bins_built();
             new (self) PyRenderer;
             self->device = std::move(dev);
             self->renderer = std::move(r);
@@ -130,7 +142,8 @@ void bind_renderer(nb::module_& m) {
           },
           nb::arg("volume"), nb::kw_only(), nb::arg("tol") = nb::none(), nb::arg("interp") = nb::none(),
           nb::arg("pad") = nb::none(), nb::arg("device").none() = nb::none(), nb::arg("views") = 1.0,
-          nb::arg("fft") = "auto", nb::arg("taper") = 0, nb::arg("crop") = false, nb::arg("precision") = "float32")
+          nb::arg("fft") = "auto", nb::arg("taper") = 0, nb::arg("crop") = false, nb::arg("precision") = "float32",
+          nb::arg("known_views") = nb::none(), nb::arg("known_size") = nb::none(), nb::arg("known_pixel") = nb::none())
       .def(
           "render",
           [](PyRenderer& r, const nb::object& theta, const nb::object& phi, const nb::object& size,

@@ -71,6 +71,23 @@ def test_bad_inputs_raise_the_right_class(shepp32):
     assert issubclass(fwvr.UsageError, ValueError) and issubclass(fwvr.DeviceError, fwvr.Error)
 
 
+def test_known_views_build_part_of_the_spectrum_and_serve_only_them(shepp32):
+    whole = fwvr.Renderer(shepp32, interp="es4", pad=0.25)
+    known = fwvr.Renderer(shepp32, interp="es4", pad=0.25, known_views=[(90, 0), (35, 120)], known_size=(40, 30))
+    assert known.plan["bins_built"] < 0.5 and whole.plan["bins_built"] == 1.0
+    for t, p in [(90, 0), (35, 120)]:
+        # The same bins; a split plane FFT rounds differently (C++ test_known_views: rel L2 <= 1e-6).
+        assert rel_l2(known.render(t, p, size=(40, 30)), whole.render(t, p, size=(40, 30))) <= 1e-6
+    got = known.render(90, 0, size=(40, 30), isocenter=(2.0, -1.0, 0.5))  # the isocentre moves phases only
+    assert rel_l2(got, whole.render(90, 0, size=(40, 30), isocenter=(2.0, -1.0, 0.5))) <= 1e-6
+    with pytest.raises(fwvr.UsageError, match="known_views"):
+        known.render(90, 1, size=(40, 30))
+    with pytest.raises(fwvr.UsageError, match="known_views"):
+        known.render(90, 0, size=(40, 30), pixel=0.8)  # another slice grid
+    # A size within the same slice grid (M = 56 here, set by the diagonal) reads the same bins.
+    assert rel_l2(known.render(90, 0), whole.render(90, 0)) <= 1e-6
+
+
 def test_render_many_in_place_equals_render(shepp32):
     r = fwvr.Renderer(shepp32, views=3)
     views = np.array([[0, 0], [45, 30], [170, 200]], np.float64)
