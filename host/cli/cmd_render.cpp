@@ -250,14 +250,15 @@ int run_render(const RenderCommand& command) {
   // (SpectrumOptions::known_views; one view reads a few percent of it). Beyond a few views the
   // bins read approach half of them, where the library builds them all anyway.
   constexpr std::size_t kKnownViewsAtMost = 8;
+  const ImageGeometry requested =
+      c.settings.geometry(default_image_geometry(loaded.volume.dims, loaded.volume.spacing));
   if (!wavelet && !c.whole_spectrum && cluster::size() == 1 && views.size() <= kKnownViewsAtMost) {
     for (const auto& [theta, phi] : views) {
       View view = View::degrees(theta, phi);
       view.isocenter = iso;
       spectrum_options.known_views.push_back(view);
     }
-    spectrum_options.known_geometry =
-        c.settings.geometry(default_image_geometry(loaded.volume.dims, loaded.volume.spacing));
+    spectrum_options.known_geometry = requested;
   }
   std::size_t rss_after_preprocess = 0;
   try {
@@ -268,9 +269,7 @@ int run_render(const RenderCommand& command) {
     // output directory, so it exists for every rank once the step is agreed.
     cluster::step([&] {
       accuracy_holder.emplace(
-          plan_accuracy_for(loaded.volume, spectrum_options,
-                            c.settings.geometry(default_image_geometry(loaded.volume.dims, loaded.volume.spacing)),
-                            device.info(), c.settings.tol.has_value()));
+          plan_accuracy_for(loaded.volume, spectrum_options, requested, device.info(), c.settings.tol.has_value()));
     });
     // The slabs of a spectrum split only fit together if every rank planned the same spectrum
     // (a node with less memory may plan another), and the views split's images equal one

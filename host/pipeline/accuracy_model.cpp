@@ -184,11 +184,6 @@ AxisError axis_error(const AxisFactors& f, const std::vector<double>& mass) {
   return {std::sqrt(copies / total), std::sqrt(apod / total)};
 }
 
-AxisError axis_error(const InterpKernel& kernel, const std::vector<double>& mass, std::size_t n, std::size_t p,
-                     bool deapodize, bool prefilter) {
-  return axis_error(axis_factors(kernel, n, p, deapodize, prefilter), mass);
-}
-
 double combine_axes(const std::array<AxisError, 3>& axes) {
   double apod = 0, copies = 0;
   for (const auto& a : axes) {

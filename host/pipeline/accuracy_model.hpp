@@ -65,11 +65,9 @@ struct AxisError {
   double copies = 0;       // the displaced copies (aliasing)
   double apodisation = 0;  // the box's own scaling error (0 when deapodised)
 };
-// The model's two factors for one axis of N planes padded to P.
-AxisError axis_error(const InterpKernel& kernel, const std::vector<double>& mass, std::size_t n, std::size_t p,
-                     bool deapodize, bool prefilter);
-// The same in two steps: the per-plane factors of a layout (copies² and apodisation² at each
-// plane's position), which axes of equal N and P share, then their mass-weighted rms.
+// The model's two factors for one axis of N planes padded to P, in two steps: the per-plane
+// factors of a layout (copies² and apodisation² at each plane's position), which axes of equal
+// N and P share, then their mass-weighted rms.
 struct AxisFactors {
   std::vector<double> copies, apod;
 };

@@ -50,14 +50,16 @@ void column_sources(const std::array<AxisLayout, 3>& axes, std::array<int, 3> or
 }
 
 std::vector<std::int64_t> plane_offsets_needed(const std::array<AxisLayout, 3>& axes, std::array<int, 3> origin,
-                                               long sx, long hx, SpectrumRows rows) {
+                                               long sx, long hx, SpectrumRows rows, const SpectrumReads* reads) {
   const std::array<std::vector<std::complex<double>>, 3> no_phase;
   std::vector<ColumnSource> src(static_cast<std::size_t>(sx));
   std::vector<std::int64_t> out;
-  out.reserve(std::size_t(sx) * (rows.held_end - rows.begin));
+  if (!reads) out.reserve(std::size_t(sx) * (rows.held_end - rows.begin));
   for (long y = long(rows.begin); y < long(rows.held_end); ++y) {
     column_sources(axes, origin, sx, y, no_phase, src.data());
-    for (const ColumnSource& c : src) out.push_back(std::int64_t(c.cy) * hx + c.cx);
+    for (long x = 0; x < sx; ++x)
+      if (!reads || reads->read(x, y))
+        out.push_back(std::int64_t(src[std::size_t(x)].cy) * hx + src[std::size_t(x)].cx);
   }
   std::sort(out.begin(), out.end());
   out.erase(std::unique(out.begin(), out.end()), out.end());
@@ -80,7 +82,7 @@ double column_ffts(PlaneSpectra& in, const SpectrumGeometry& g, std::array<int, 
   const int slab_rows = g.precision == Precision::int16 ? int(g.quant_block[1]) : 1;
   std::vector<FftwBuffer<std::complex<float>>> column_work, slab_work;
   for (int t = 0; t < threads; ++t) column_work.push_back(fftw_alloc<std::complex<float>>(std::size_t(sx) * pz));
-  FftwPlan plan_z;
+  FftwPlan plan_z, plan_one;
   {
     std::lock_guard lock(fftw_planner_mutex());
     fftw_use_threads();
@@ -98,28 +100,20 @@ double column_ffts(PlaneSpectra& in, const SpectrumGeometry& g, std::array<int, 
                                      flags);
         },
         plan_ms));
+    // Known views: a row of few columns read transforms those alone, one column at a time in
+    // the same z-major rows (any x, so unaligned).
+    if (reads) {
+      const std::string one = "dft1d-" + std::to_string(pz) + "-stride" + std::to_string(sx) + "-unaligned-t1";
+      plan_one.reset(plan_with_wisdom(
+          one, FFTW_UNALIGNED,
+          [&](unsigned flags) {
+            return fftwf_plan_many_dft(1, &n, 1, c, nullptr, int(sx), 1, c, nullptr, int(sx), 1, FFTW_FORWARD, flags);
+          },
+          plan_ms));
+    }
     fftw_use_threads();
   }
-  if (!plan_z) fail(ErrorKind::Other, "FFTW could not plan the preprocessing column FFT");
-  // Known views: a row of few columns read transforms those alone, one column at a time in
-  // the same z-major rows (any x, so unaligned).
-  FftwPlan plan_one;
-  if (reads) {
-    std::lock_guard lock(fftw_planner_mutex());
-    fftw_use_threads();
-    fftwf_plan_with_nthreads(1);
-    int n = int(pz);
-    auto* c = reinterpret_cast<fftwf_complex*>(column_work[0].get());
-    const std::string key = "dft1d-" + std::to_string(pz) + "-stride" + std::to_string(sx) + "-unaligned-t1";
-    plan_one.reset(plan_with_wisdom(
-        key, FFTW_UNALIGNED,
-        [&](unsigned flags) {
-          return fftwf_plan_many_dft(1, &n, 1, c, nullptr, int(sx), 1, c, nullptr, int(sx), 1, FFTW_FORWARD, flags);
-        },
-        plan_ms));
-    fftw_use_threads();
-    if (!plan_one) fail(ErrorKind::Other, "FFTW could not plan the preprocessing column FFT");
-  }
+  if (!plan_z || (reads && !plan_one)) fail(ErrorKind::Other, "FFTW could not plan the preprocessing column FFT");
   std::array<std::vector<std::complex<double>>, 3> phase;  // e^{-2πi c δ / P} for canonical c + P/2
   for (int a = 0; a < 3; ++a) {
     long p = axes[a].p_size;

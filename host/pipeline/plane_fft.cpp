@@ -62,8 +62,10 @@ float* PlaneFft::scratch(int thread) const {
 }
 
 void PlaneFft::plan_whole(double* plan_ms) {
-  // Planned on a scratch plane (FFTW_MEASURE writes its arrays) of the allocator's alignment.
-  FftwBuffer<float> scratch = fftw_alloc<float>(std::size_t(row_) * std::size_t(py_));
+  // Planned on a scratch plane (FFTW_MEASURE writes its arrays) of the allocator's alignment:
+  // thread 0's, or one made for it when the planes are transformed in their own slots.
+  FftwBuffer<float> scratch;
+  if (plane_.empty()) scratch = fftw_alloc<float>(std::size_t(row_) * std::size_t(py_));
   float* w = plane_.empty() ? scratch.get() : reinterpret_cast<float*>(plane_[0].get());
   alignment_ = fftwf_alignment_of(w);
   const std::string key = "r2c2d-" + std::to_string(py_) + "x" + std::to_string(px_) + "-inplace-t1";

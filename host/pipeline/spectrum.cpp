@@ -96,7 +96,7 @@ DeviceSpectrum build_device_spectrum(DeviceState& device, const Volume& volume, 
         std::array<AxisLayout, 3> axes;
         for (int a = 0; a < 3; ++a) axes[a] = axis_layout(g.box[a], g.padded[a]);
         const long hx = long(g.padded[0] / 2 + 1);
-        keep = plane_offsets_read(axes, out.origin(), hx, r);
+        keep = plane_offsets_needed(axes, out.origin(), r.sx, hx, {0, g.stored[1], g.stored[1]}, &r);
         // Compact planes pay while they hold well under the whole planes.
         if (double(keep.size()) > kMaxReadFraction * double(hx) * double(g.padded[1])) keep.clear();
         reads = std::move(r);

@@ -2,8 +2,8 @@
 // The padded, deapodised, Hermitian half-spectrum of a volume, resident on the device.
 #include <array>
 #include <complex>
-#include <exception>
 #include <cstdint>
+#include <exception>
 #include <functional>
 #include <string>
 #include <vector>
@@ -147,9 +147,10 @@ struct ColumnSource {
 void column_sources(const std::array<AxisLayout, 3>& axes, std::array<int, 3> origin, long sx, long y,
                     const std::array<std::vector<std::complex<double>>, 3>& phase, ColumnSource* out);
 // The offsets cy·hx + cx a slab of stored rows [rows.begin, rows.held_end) reads from every
-// plane spectrum, ascending and unique.
+// plane spectrum, ascending and unique; with `reads`, those of the columns it marks only.
 std::vector<std::int64_t> plane_offsets_needed(const std::array<AxisLayout, 3>& axes, std::array<int, 3> origin,
-                                               long sx, long hx, SpectrumRows rows);
+                                               long sx, long hx, SpectrumRows rows,
+                                               const SpectrumReads* reads = nullptr);
 
 // A partition's stage 1: this part's z-planes through weight_pad_planes, then the all-to-all
 // that gives every part the plane values its rows read: compact planes of every box z-plane,

@@ -3,7 +3,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstring>
 
 namespace fwvr::detail {
 namespace {
@@ -33,26 +32,17 @@ struct Marker {
   std::vector<std::int32_t>& lo;
   std::vector<std::int32_t>& hi;
 
-  // First tap as the kernel's first_tap, widened by one bin per side (and nearest
-  // neighbour's either-side choice): [first - 1, first + width + 1).
-  void span(int i, int& a, int& b) const {
-    const int first = width == 1 ? i : i - width / 2 + 1;
-    a = first - 1;
-    b = first + width + 1 + (width == 1 ? 1 : 0);
-  }
+  // The bins a stencil reads from its first tap on, per axis: the kernel's width, widened by
+  // one bin per side (and nearest neighbour's either-side choice).
+  int reach() const { return width + 2 + (width == 1 ? 1 : 0); }
+  // The widened first tap: one bin before the kernel's first_tap.
+  int first(int i) const { return (width == 1 ? i : i - width / 2 + 1) - 1; }
   void mark(int ix, int iy, int iz) {
-    int x0, x1, y0, y1, z0, z1;
-    span(ix, x0, x1);
-    span(iy, y0, y1);
-    span(iz, z0, z1);
-    x0 += origin[0], y0 += origin[1], z0 += origin[2];
-    z1 += origin[2];
     const long sx = long(g.stored[0]), sy = long(g.stored[1]), sz = long(g.stored[2]);
-    x0 = int(std::clamp<long>(x0, 0, sx - 1));
-    y0 = int(std::clamp<long>(y0, 0, sy - 1));
-    z0 = int(std::clamp<long>(z0, 0, sz));
-    z1 = int(std::clamp<long>(z1, 0, sz));
-    (void)x1, (void)y1;
+    const int x0 = int(std::clamp<long>(first(ix) + origin[0], 0, sx - 1));
+    const int y0 = int(std::clamp<long>(first(iy) + origin[1], 0, sy - 1));
+    const int z0 = int(std::clamp<long>(first(iz) + origin[2], 0, sz));
+    const int z1 = int(std::clamp<long>(first(iz) + origin[2] + reach(), 0, sz));
     const std::size_t c = std::size_t(y0) * std::size_t(sx) + std::size_t(x0);
     lo[c] = std::min(lo[c], z0);
     hi[c] = std::max(hi[c], z1);
@@ -128,10 +118,9 @@ SpectrumReads spectrum_reads(const SpectrumGeometry& g, std::array<int, 3> origi
         mark.point(ix, fx, iy, fy, iz, fz, nyq);
       }
     }
-  // A stencil marked at its first column reads `reach` columns from there along x and y.
-  const int reach = width + 2 + (width == 1 ? 1 : 0);
-  dilate(r.z_lo, r.z_hi, r.sx, 1, 1, r.sx, r.sy, reach);  // along x, per row
-  dilate(r.z_lo, r.z_hi, r.sy, r.sx, r.sx, 0, 1, reach);  // along y, per column
+  // A stencil marked at its first column reads reach() columns from there along x and y.
+  dilate(r.z_lo, r.z_hi, r.sx, 1, 1, r.sx, r.sy, mark.reach());  // along x, per row
+  dilate(r.z_lo, r.z_hi, r.sy, r.sx, r.sx, 0, 1, mark.reach());  // along y, per column
   r.box_begin = {r.sx, r.sy, r.sz};
   r.box_end = {0, 0, 0};
   for (long y = 0; y < r.sy; ++y)
@@ -161,21 +150,6 @@ SpectrumReads spectrum_reads(const SpectrumGeometry& g, std::array<int, 3> origi
   for (std::size_t c = 0; c < columns; ++c)
     if (r.z_hi[c] > r.z_lo[c]) r.bins += std::size_t(r.z_hi[c] - r.z_lo[c]);
   return r;
-}
-
-std::vector<std::int64_t> plane_offsets_read(const std::array<AxisLayout, 3>& axes, std::array<int, 3> origin, long hx,
-                                             const SpectrumReads& reads) {
-  const std::array<std::vector<std::complex<double>>, 3> no_phase;
-  std::vector<ColumnSource> src(static_cast<std::size_t>(reads.sx));
-  std::vector<std::int64_t> out;
-  for (long y = 0; y < reads.sy; ++y) {
-    column_sources(axes, origin, reads.sx, y, no_phase, src.data());
-    for (long x = 0; x < reads.sx; ++x)
-      if (reads.read(x, y)) out.push_back(std::int64_t(src[std::size_t(x)].cy) * hx + src[std::size_t(x)].cx);
-  }
-  std::sort(out.begin(), out.end());
-  out.erase(std::unique(out.begin(), out.end()), out.end());
-  return out;
 }
 
 std::string slice_bins_key(const SliceTables& t) {

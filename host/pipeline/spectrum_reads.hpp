@@ -40,10 +40,6 @@ struct SpectrumReads {
 SpectrumReads spectrum_reads(const SpectrumGeometry& g, std::array<int, 3> origin, int width,
                              const std::vector<SliceTables>& tables, int M);
 
-// The plane-spectrum offsets cy·hx + cx that the read columns come from, ascending, unique.
-std::vector<std::int64_t> plane_offsets_read(const std::array<AxisLayout, 3>& axes, std::array<int, 3> origin, long hx,
-                                             const SpectrumReads& reads);
-
 // The part of a view's tables that decides which bins it reads (bins and fractions, not the
 // phases, which follow the isocentre): equal keys read the same bins.
 std::string slice_bins_key(const SliceTables& tables);
