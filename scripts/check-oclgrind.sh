@@ -128,6 +128,16 @@ run_case() {
   local log="$work/$name.oclgrind.log" out="$work/$name.out" t0=$SECONDS rc
   (cd "$work" && OCLGRIND_LOG="$log" timeout "$case_timeout" "$@") > "$out" 2>&1
   rc=$?
+  # Oclgrind 21.10's runtime now and then segfaults inside clFlush/clFinish (asyncQueueRelease)
+  # while a pipelined batch (render --views) runs: ~1 in 20-40 runs of a --views case, with the
+  # whole spectrum as with known views. One retry, reported; a crash that recurs still fails.
+  local retried=""
+  if [ $rc -eq 139 ]; then
+    retried=" (retried: Oclgrind's runtime segfaulted once)"
+    rm -f "$log"
+    (cd "$work" && OCLGRIND_LOG="$log" timeout "$case_timeout" "$@") > "$out" 2>&1
+    rc=$?
+  fi
   local dt=$((SECONDS - t0))
   grep -o "Instructions executed for kernel '[a-z_0-9]*'" "$out" | sed "s/.*'\(.*\)'/\1/" | sort -u > "$work/$name.kernels"
   cat "$work/$name.kernels" >> "$ran_kernels"
@@ -146,7 +156,7 @@ run_case() {
     printf 'FAIL  %-22s %3ds  kernel(s) not run on Oclgrind: %s\n' "$name" "$dt" "$missing"
     fails=$((fails + 1))
   else
-    printf 'PASS  %-22s %3ds  clean: %s\n' "$name" "$dt" "$ran"
+    printf 'PASS  %-22s %3ds  clean: %s%s\n' "$name" "$dt" "$ran" "$retried"
     passes=$((passes + 1))
   fi
 }
