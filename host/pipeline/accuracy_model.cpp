@@ -37,10 +37,14 @@ MassProfile mass_profile(const Volume& volume, const std::array<std::size_t, 3>&
       for (long j = 0; j < ny; ++j) {
         const float* line =
             volume.data() + long(offset[0]) + vx * (long(offset[1]) + j + vy * (oz + k - long(held.begin)));
+        // The row's sum in a few partial sums (the simd reduction), so the loop vectorises: the
+        // profile feeds an error estimate, where the order of a double sum does not show.
         double row = 0;
+        double* column = mx.data();
+#pragma omp simd reduction(+ : row)
         for (long i = 0; i < nx; ++i) {
-          double v = std::fabs(double(line[i]));
-          mx[std::size_t(i)] += v;
+          const double v = std::fabs(double(line[i]));
+          column[i] += v;
           row += v;
         }
         my[std::size_t(j)] += row;

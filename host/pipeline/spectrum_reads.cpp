@@ -65,26 +65,31 @@ struct Marker {
 };
 
 // hull[i] ∪= hull[i - k] for k = 1 .. reach-1 along one axis (stride apart), lo/hi in place.
+// The lines along the axis are independent: the threads take them in turn.
 void dilate(std::vector<std::int32_t>& lo, std::vector<std::int32_t>& hi, long n, long stride, long count,
             long outer_stride, long outer, int reach) {
-  std::vector<std::int32_t> l(static_cast<std::size_t>(n)), h(static_cast<std::size_t>(n));
-  for (long o = 0; o < outer; ++o)
-    for (long c = 0; c < count; ++c) {
-      const std::size_t base = std::size_t(o * outer_stride + c);
-      for (long i = 0; i < n; ++i) {
-        l[std::size_t(i)] = lo[base + std::size_t(i * stride)];
-        h[std::size_t(i)] = hi[base + std::size_t(i * stride)];
-      }
-      for (long i = 0; i < n; ++i) {
-        std::int32_t a = l[std::size_t(i)], b = h[std::size_t(i)];
-        for (long k = 1; k < reach && k <= i; ++k) {
-          a = std::min(a, l[std::size_t(i - k)]);
-          b = std::max(b, h[std::size_t(i - k)]);
+#pragma omp parallel
+  {
+    std::vector<std::int32_t> l(static_cast<std::size_t>(n)), h(static_cast<std::size_t>(n));
+#pragma omp for collapse(2) schedule(static)
+    for (long o = 0; o < outer; ++o)
+      for (long c = 0; c < count; ++c) {
+        const std::size_t base = std::size_t(o * outer_stride + c);
+        for (long i = 0; i < n; ++i) {
+          l[std::size_t(i)] = lo[base + std::size_t(i * stride)];
+          h[std::size_t(i)] = hi[base + std::size_t(i * stride)];
         }
-        lo[base + std::size_t(i * stride)] = a;
-        hi[base + std::size_t(i * stride)] = b;
+        for (long i = 0; i < n; ++i) {
+          std::int32_t a = l[std::size_t(i)], b = h[std::size_t(i)];
+          for (long k = 1; k < reach && k <= i; ++k) {
+            a = std::min(a, l[std::size_t(i - k)]);
+            b = std::max(b, h[std::size_t(i - k)]);
+          }
+          lo[base + std::size_t(i * stride)] = a;
+          hi[base + std::size_t(i * stride)] = b;
+        }
       }
-    }
+  }
 }
 
 }  // namespace
@@ -96,15 +101,23 @@ SpectrumReads spectrum_reads(const SpectrumGeometry& g, std::array<int, 3> origi
   const std::size_t columns = std::size_t(r.sx) * std::size_t(r.sy);
   r.z_lo.assign(columns, std::int32_t(r.sz));
   r.z_hi.assign(columns, 0);
-  Marker mark{g, origin, width, r.z_lo, r.z_hi};
   const std::array<int, 3> nyq{int(g.padded[0] / 2), int(g.padded[1] / 2), int(g.padded[2] / 2)};
   // Columns m = 0 .. M/2 of the half-plane, and -M/2 (the Nyquist column's mirrored sum);
   // rows n of every signed frequency -M/2 .. M/2 (M/2: the Nyquist row's mirrored sum).
   std::vector<int> cols;
   for (int m = 0; m <= M / 2; ++m) cols.push_back(m);
   cols.push_back(-M / 2);
-  for (const SliceTables& t : tables)
-    for (int sc : cols) {
+  const long tasks = long(tables.size() * cols.size());
+  // Each thread marks its share of the (view, column) pairs in its own intervals; they are
+  // joined after (a union of intervals: min of lo, max of hi, in any order).
+#pragma omp parallel
+  {
+    std::vector<std::int32_t> lo(columns, std::int32_t(r.sz)), hi(columns, 0);
+    Marker mark{g, origin, width, lo, hi};
+#pragma omp for schedule(dynamic, 16)
+    for (long task = 0; task < tasks; ++task) {
+      const SliceTables& t = tables[std::size_t(task) / cols.size()];
+      const int sc = cols[std::size_t(task) % cols.size()];
       const cl_int4 cb = t.col_bin[std::size_t(sc + M / 2)];
       const cl_float4 cf = t.col_frac[std::size_t(sc + M / 2)];
       for (int sr = -M / 2; sr <= M / 2; ++sr) {
@@ -118,9 +131,16 @@ SpectrumReads spectrum_reads(const SpectrumGeometry& g, std::array<int, 3> origi
         mark.point(ix, fx, iy, fy, iz, fz, nyq);
       }
     }
+#pragma omp critical
+    for (std::size_t c = 0; c < columns; ++c) {
+      r.z_lo[c] = std::min(r.z_lo[c], lo[c]);
+      r.z_hi[c] = std::max(r.z_hi[c], hi[c]);
+    }
+  }
+  const int reach = Marker{g, origin, width, r.z_lo, r.z_hi}.reach();
   // A stencil marked at its first column reads reach() columns from there along x and y.
-  dilate(r.z_lo, r.z_hi, r.sx, 1, 1, r.sx, r.sy, mark.reach());  // along x, per row
-  dilate(r.z_lo, r.z_hi, r.sy, r.sx, r.sx, 0, 1, mark.reach());  // along y, per column
+  dilate(r.z_lo, r.z_hi, r.sx, 1, 1, r.sx, r.sy, reach);  // along x, per row
+  dilate(r.z_lo, r.z_hi, r.sy, r.sx, r.sx, 0, 1, reach);  // along y, per column
   r.box_begin = {r.sx, r.sy, r.sz};
   r.box_end = {0, 0, 0};
   for (long y = 0; y < r.sy; ++y)

@@ -68,14 +68,16 @@ void check_image(const ImageGeometry& image, double diag, const std::string& pix
 void check_volume_values(const Volume& volume) {
   // max |v| with NaN skipped (as std::max(peak, |v|) does), on the bits: for non-negative
   // floats the integer order is the float order, and NaNs (above the infinity's bits)
-  // count as 0. An exact, order-free reduction that vectorises at memory speed.
-  const auto* bits = reinterpret_cast<const std::uint32_t*>(volume.data());
+  // count as 0. An exact, order-free reduction that vectorises at memory speed. Signed: with
+  // the sign bit cleared the order is the same, and SSE2 (the portable build's baseline) has
+  // a signed 32-bit compare but no unsigned one.
+  const auto* bits = reinterpret_cast<const std::int32_t*>(volume.data());
   const std::size_t n = volume.size();
-  std::uint32_t top = 0;
+  std::int32_t top = 0;
 #pragma omp simd reduction(max : top)
   for (std::size_t i = 0; i < n; ++i) {
-    const std::uint32_t a = bits[i] & 0x7fffffffu;
-    top = std::max(top, a > 0x7f800000u ? 0u : a);
+    const std::int32_t a = bits[i] & 0x7fffffff;
+    top = std::max(top, a > 0x7f800000 ? 0 : a);
   }
   const float peak = std::bit_cast<float>(top);
   const double total = double(peak) * double(volume.count());
