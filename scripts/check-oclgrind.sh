@@ -174,6 +174,14 @@ done
 for k in nearest es6; do
   run_case "fvr-$k-whole" "extract_slice" "$fwvr" render "$vol" --size 16 --interp "$k" --whole-spectrum "${view[@]}" -o "fvr-$k-whole.npy"
 done
+# A plane that holds the z axis (θ = 90°) takes the line path (slice_line_sums, ..._weights,
+# slice_from_lines): every kernel width on a non-square image finer than the voxels (band edges,
+# the Nyquist row and column), known views' box and the whole spectrum.
+lines="slice_line_sums slice_line_weights slice_from_lines"
+for k in nearest trilinear keys bspline3 es4 es6 es8; do
+  run_case "fvr-lines-$k" "$lines" "$fwvr" render "$vol" --size 20x12 --pixel 0.7 --interp "$k" --theta 90 --phi 30 -o "fvr-lines-$k.npy"
+done
+run_case "fvr-lines-whole" "$lines" "$fwvr" render "$vol" --size 20x12 --pixel 0.7 --interp es6 --whole-spectrum --theta 90 --phi 200 -o fvr-lines-whole.npy
 run_case "fvr-known-axis-views" "extract_slice" bash -c "printf '90 0\n90 90\n0 0\n' > axis.txt && '$fwvr' render '$vol' --size 20x12 --pixel 0.7 --views axis.txt -o fvr-axis"
 run_case "fvr-bspline3-noprefilt" "extract_slice" "$fwvr" render "$vol" --size 16 --interp bspline3 --no-prefilter "${view[@]}" -o fvr-bnp.npy
 run_case "fvr-int16" "extract_slice" "$fwvr" render "$vol" --size 16 --precision int16 "${view[@]}" -o fvr-int16.npy
@@ -298,8 +306,9 @@ clfft_case() {
   local other; other=$(grep -v -P '^fft_back\trace-rw\t1\t' <<< "$reports" | grep -c . || true)
   local flagged; flagged=$(grep -c -P '^fft_back\trace-rw\t1\t' <<< "$reports" || true)
   # Oclgrind 21.10 aborts at exit when clFFT's teardown (a static destructor) calls
-  # clReleaseKernel after Oclgrind's thread-local state is gone: exit 134 after the image is written.
-  if [ $rc -eq 134 ] && grep -q "free(): corrupted" "$out" && [ -s "$work/clfft.npy" ]; then
+  # clReleaseKernel after Oclgrind's thread-local state is gone: exit 134 after the image is written,
+  # glibc naming the heap damage it finds ("free(): corrupted ...", "corrupted double-linked list").
+  if [ $rc -eq 134 ] && grep -q "corrupted" "$out" && [ -s "$work/clfft.npy" ]; then
     note=", Oclgrind aborted at exit in clfftTeardown (known, Oclgrind)"
   elif [ $rc -ne 0 ]; then
     printf 'FAIL  %-22s %3ds  exit %d: %s\n' "$name" $((SECONDS - t0)) "$rc" "$(grep -v "^ \|^Instructions\|^$" "$out" | tail -n 1)"

@@ -86,12 +86,17 @@ cd reference_bin(const Volume& vol, const SpectrumGeometry& g, const View& view,
   return total;
 }
 
-std::vector<std::complex<float>> device_slice(const DeviceSpectrum& spec, const View& view, const SliceGrid& grid) {
+// `lines`: allow the line path of a plane that holds the z axis (false: extract_slice only);
+// `used_lines` (optional) receives whether the view took it.
+std::vector<std::complex<float>> device_slice(const DeviceSpectrum& spec, const View& view, const SliceGrid& grid,
+                                              bool lines = true, bool* used_lines = nullptr) {
   auto& state = fwvr::detail::state_of(test::device());
   std::size_t count = std::size_t(grid.size / 2 + 1) * grid.size;
   auto out = create_buffer(state, CL_MEM_READ_WRITE, count * sizeof(cl_float2), "test slice");
   SliceExtractor extractor(state, spec);
+  extractor.allow_lines(lines);
   extractor.extract(view, grid, out.get());
+  if (used_lines) *used_lines = extractor.last_used_lines();
   std::vector<std::complex<float>> host(count);
   cl::check(clEnqueueReadBuffer(state.queue.get(), out.get(), CL_TRUE, 0, count * sizeof(cl_float2), host.data(), 0,
                                 nullptr, nullptr),
@@ -146,6 +151,63 @@ TEST_CASE("slice values equal a brute-force DTFT within the kernel's aliasing bo
       CHECK(worst <= bound);
     }
   }
+}
+
+TEST_CASE(
+    "a plane holding the z axis takes the line path: the DTFT within the aliasing bound, the general path's values",
+    "[fvr][slice]") {
+  // θ = 90° (a CT orbit about z): columns move in x, y only and rows along z only, so the
+  // stencil separates (slice_line_sums / slice_from_lines). Odd and even sizes, anisotropic
+  // spacing, a grid finer than the voxels (band edges, the Nyquist row and column, folded
+  // columns at negative kx), every kernel width. The two paths sum the same products in
+  // another order, so they differ by float rounding only: each is within ~1e-7 of exact
+  // (the planner's rounding_error at this size), hence ≤ 1e-6 relative L2 between them.
+  Volume vol = random_volume({12, 11, 10}, {1.0, 1.3, 0.8}, 5);
+  const double l1 = sum_abs(vol);
+  for (Interp interp :
+       {Interp::nearest, Interp::trilinear, Interp::keys, Interp::bspline3, Interp::es4, Interp::es6, Interp::es8}) {
+    SpectrumOptions options;
+    options.interp = interp;
+    options.pad = 0.3;
+    DeviceSpectrum spec = build_device_spectrum(fwvr::detail::state_of(test::device()), vol, options);
+    const auto& g = spec.geometry;
+    SliceGrid grid{40, ImageGeometry{30, 26, 0.6}};
+    const double scale = grid.step() * grid.step() * g.spacing[0] * g.spacing[1] * g.spacing[2];
+    for (double phi : {0.0, 37.0, 90.0, 151.0, 270.0}) {
+      const View view = View::degrees(90.0, phi);
+      bool lines = false, general_lines = true;
+      auto got = device_slice(spec, view, grid, true, &lines);
+      auto general = device_slice(spec, view, grid, false, &general_lines);
+      REQUIRE(lines);
+      REQUIRE_FALSE(general_lines);
+      double diff = 0, norm = 0;
+      for (std::size_t i = 0; i < got.size(); ++i) {
+        diff += std::norm(cd(got[i]) - cd(general[i]));
+        norm += std::norm(cd(general[i]));
+      }
+      INFO(interp_name(interp) << " phi " << phi << ": rel L2 to the general path " << std::sqrt(diff / norm));
+      CHECK(std::sqrt(diff / norm) <= 1e-6);
+      if (interp == Interp::nearest) continue;  // its aliasing bound is the general test's concern
+      double ex = alias_leak(spec.kernel, g.dims[0], g.padded[0]);
+      double ey = alias_leak(spec.kernel, g.dims[1], g.padded[1]);
+      double ez = alias_leak(spec.kernel, g.dims[2], g.padded[2]);
+      const double bound = (((1 + ex) * (1 + ey) * (1 + ez) - 1) + 4e-6) * l1 * scale;
+      double worst = 0;
+      for (int n = 0; n < grid.size; n += 3)
+        for (int m = 0; m <= grid.size / 2; ++m) {
+          cd ref = reference_bin(vol, g, view, grid, m, n);
+          double points = (m == grid.size / 2 ? 2 : 1) * (n == grid.size / 2 ? 2 : 1);
+          worst = std::max(worst, std::abs(cd(got[std::size_t(n) * (grid.size / 2 + 1) + m]) - ref) / points);
+        }
+      CHECK(worst <= bound);
+    }
+  }
+  // A plane that does not hold z exactly stays on the general path.
+  SpectrumOptions options;
+  DeviceSpectrum spec = build_device_spectrum(fwvr::detail::state_of(test::device()), vol, options);
+  bool lines = true;
+  device_slice(spec, View::degrees(89.9, 10.0), SliceGrid{40, ImageGeometry{30, 26, 0.6}}, true, &lines);
+  CHECK_FALSE(lines);
 }
 
 TEST_CASE("interpolating kernels reproduce the DFT samples exactly on grid points", "[fvr][slice]") {

@@ -28,7 +28,33 @@ int slice_grid_size(const SpectrumGeometry& spectrum, const ImageGeometry& image
 SliceExtractor::SliceExtractor(DeviceState& device, const DeviceSpectrum& spectrum)
     : device_(device),
       spectrum_(spectrum),
-      kernel_(device.kernel("slice_extract.cl", build_options(spectrum), "extract_slice")) {}
+      kernel_(device.kernel("slice_extract.cl", build_options(spectrum), "extract_slice")) {
+  if (spectrum.geometry.precision == Precision::float32) {
+    line_sums_ = device.kernel("slice_extract.cl", build_options(spectrum), "slice_line_sums");
+    line_weights_ = device.kernel("slice_extract.cl", build_options(spectrum), "slice_line_weights");
+    from_lines_ = device.kernel("slice_extract.cl", build_options(spectrum), "slice_from_lines");
+  }
+}
+
+bool SliceExtractor::separable(const SliceTables& t) const {
+  for (std::size_t i = 0; i < t.col_bin.size(); ++i)
+    if (t.col_bin[i].s[2] != 0 || t.col_frac[i].s[2] != 0.0f || t.row_bin[i].s[0] != 0 || t.row_frac[i].s[0] != 0.0f ||
+        t.row_bin[i].s[1] != 0 || t.row_frac[i].s[1] != 0.0f)
+      return false;
+  return true;
+}
+
+double SliceExtractor::slice_ms(const cl::Event& last, const cl::Event& first) {
+  if (!first) return event_ms(last.get());
+  // The in-order queue ran the line path's kernels back to back: from the first one's start
+  // to the last one's end (the gaps between them included).
+  cl_ulong start = 0, end = 0;
+  if (clGetEventProfilingInfo(first.get(), CL_PROFILING_COMMAND_START, sizeof start, &start, nullptr) != CL_SUCCESS ||
+      clGetEventProfilingInfo(last.get(), CL_PROFILING_COMMAND_END, sizeof end, &end, nullptr) != CL_SUCCESS ||
+      end < start)
+    return event_ms(first.get()) + event_ms(last.get());
+  return double(end - start) * 1e-6;
+}
 
 std::string SliceExtractor::build_options(const DeviceSpectrum& spectrum) {
   return spectrum.build_options() + " -DPOINTS_PER_ITEM=" + std::to_string(kSlicePointsPerItem);
@@ -54,6 +80,14 @@ SliceTables make_slice_tables(const SpectrumGeometry& g, const View& world_view,
   const Vec3 e = view.centre();
   // Spectrum bins per unit step along u and v: ω_a · P_a · s_a.
   Vec3 u = view.u(), v = view.v();
+  // A component below 1e-12 of its unit vector is the angles' rounding (cos 90° = 6e-17), not
+  // geometry: it is zeroed, so that a plane holding an axis holds it exactly (the line path of
+  // SliceExtractor) and every view of a CT orbit reads the same bins. It moves a point by at
+  // most 1e-12 · M bins.
+  for (int a = 0; a < 3; ++a) {
+    if (std::fabs(u[a]) < 1e-12) u[a] = 0.0;
+    if (std::fabs(v[a]) < 1e-12) v[a] = 0.0;
+  }
   std::array<double, 3> bins_u, bins_v;
   for (int a = 0; a < 3; ++a) {
     double scale = dw * double(g.padded[a]) * g.spacing[a];
@@ -106,7 +140,8 @@ SliceTables make_slice_tables(const SpectrumGeometry& g, const View& world_view,
   return t;
 }
 
-cl::Event SliceExtractor::enqueue(const View& view, const SliceGrid& grid, cl_mem out) {
+cl::Event SliceExtractor::enqueue(const View& view, const SliceGrid& grid, cl_mem out, cl::Event* first) {
+  if (first) *first = cl::Event();
   const int M = grid.size;
   ensure_tables(M);
   const auto& g = spectrum_.geometry;
@@ -165,6 +200,35 @@ cl::Event SliceExtractor::enqueue(const View& view, const SliceGrid& grid, cl_me
   cl_mem bufs[6] = {col_bin_.get(),  col_frac_.get(),  row_bin_.get(),
                     row_frac_.get(), col_phase_.get(), row_phase_.get()};
   cl_int m_arg = M;
+  last_lines_ = allow_lines_ && line_sums_ && separable(t);
+  if (last_lines_) {
+    // Lines of the M/2 + 1 columns and the -M/2 one, each the (box's) stored z long.
+    const std::size_t line_count = std::size_t(M / 2 + 2);
+    const std::size_t bytes = line_count * std::size_t(ext.s[2]) * sizeof(cl_float2);
+    if (bytes > lines_bytes_) {
+      lines_ = create_buffer(device_, CL_MEM_READ_WRITE, bytes, "slice lines");
+      lines_bytes_ = bytes;
+    }
+    if (line_tables_size_ != M) {
+      const int kw = spectrum_.kernel.width;
+      line_info_ = create_buffer(device_, CL_MEM_READ_WRITE, line_count * sizeof(cl_float2), "slice lines");
+      z_first_ = create_buffer(device_, CL_MEM_READ_WRITE, n * sizeof(cl_int2), "slice lines");
+      z_band_ = create_buffer(device_, CL_MEM_READ_WRITE, n * sizeof(cl_float), "slice lines");
+      z_weights_ = create_buffer(device_, CL_MEM_READ_WRITE, 2 * n * std::size_t(kw) * sizeof(cl_float), "slice lines");
+      line_tables_size_ = M;
+    }
+    cl_mem lines = lines_.get(), info = line_info_.get();
+    constexpr std::size_t kLineChunk = 16;  // LINE_CHUNK in slice_extract.cl
+    set_args(line_sums_.get(), spec, ext, org, half, m_arg, bufs[0], bufs[1], lines, info);
+    cl::Event sums = enqueue_kernel(device_, line_sums_.get(), "slice_line_sums",
+                                    {line_count, (std::size_t(ext.s[2]) + kLineChunk - 1) / kLineChunk});
+    if (first) *first = std::move(sums);
+    set_args(line_weights_.get(), org, half, m_arg, bufs[2], bufs[3], z_first_.get(), z_band_.get(), z_weights_.get());
+    enqueue_kernel(device_, line_weights_.get(), "slice_line_weights", {n, 1});
+    set_args(from_lines_.get(), lines, ext, m_arg, info, z_first_.get(), z_band_.get(), z_weights_.get(), bufs[4],
+             bufs[5], out);
+    return enqueue_kernel(device_, from_lines_.get(), "slice_from_lines", {std::size_t(M / 2 + 1), std::size_t(M)});
+  }
   cl_mem scales = spectrum_.scales.get();
   cl_int4 nblk = {{cl_int(held.scale_blocks[0]), cl_int(held.scale_blocks[1]), cl_int(held.scale_blocks[2]), 0}};
   set_args(k, spec, ext, org, half, m_arg, bufs[0], bufs[1], bufs[2], bufs[3], bufs[4], bufs[5], out, scales, nblk);
@@ -178,7 +242,10 @@ cl::Event SliceExtractor::enqueue(const View& view, const SliceGrid& grid, cl_me
 }
 
 double SliceExtractor::extract(const View& view, const SliceGrid& grid, cl_mem out) {
-  return wait_ms(enqueue(view, grid, out), "extract_slice");
+  cl::Event first;
+  cl::Event last = enqueue(view, grid, out, &first);
+  wait_ms(last, last_lines_ ? "slice_from_lines" : "extract_slice");
+  return slice_ms(last, first);
 }
 
 }  // namespace fwvr::detail

@@ -57,18 +57,33 @@ class SliceExtractor {
   // The program's build options for `spectrum`: one place, so a program built ahead of the
   // extractor (FvrImpl builds it during preprocessing) is the one the extractor finds cached.
   static std::string build_options(const DeviceSpectrum& spectrum);
-  // Fills `out` ((M/2+1)·M float2). Returns the kernel time in ms (profiling event).
+  // Fills `out` ((M/2+1)·M float2). Returns the kernels' time in ms (profiling events).
   double extract(const View& view, const SliceGrid& grid, cl_mem out);
-  // The same without waiting: the kernel's event (tables are written before it, in order).
-  cl::Event enqueue(const View& view, const SliceGrid& grid, cl_mem out);
+  // The same without waiting: the last kernel's event (tables are written before it, in
+  // order). A view whose plane holds the z axis runs two kernels (line sums, then the points:
+  // slice_extract.cl); `first`, when given, receives the first one's event (else empty), and
+  // slice_ms(last, first) is their time.
+  cl::Event enqueue(const View& view, const SliceGrid& grid, cl_mem out, cl::Event* first = nullptr);
+  static double slice_ms(const cl::Event& last, const cl::Event& first);
+  // Tests: false sends every view through extract_slice (the general path), to compare.
+  void allow_lines(bool allow) { allow_lines_ = allow; }
+  // Whether the last view enqueued took the line path.
+  bool last_used_lines() const { return last_lines_; }
 
  private:
   void ensure_tables(int size);
+  // The plane holds the z axis exactly: columns without z, rows with z only (slice_extract.cl).
+  bool separable(const SliceTables& t) const;
   DeviceState& device_;
   const DeviceSpectrum& spectrum_;
   cl::Kernel kernel_;
+  cl::Kernel line_sums_, line_weights_, from_lines_;  // float32 spectra only
+  bool allow_lines_ = true, last_lines_ = false;
   int table_size_ = 0;
   cl::Mem col_bin_, col_frac_, row_bin_, row_frac_, col_phase_, row_phase_;
+  cl::Mem lines_, line_info_, z_first_, z_band_, z_weights_;
+  std::size_t lines_bytes_ = 0;
+  int line_tables_size_ = 0;
   SliceTables tables_;        // the host side of the last table writes
   cl::Event tables_written_;  // the last of them
 };

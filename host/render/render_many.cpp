@@ -49,6 +49,7 @@ struct Slot {
   std::size_t index = 0;
   cl::Event slice_done;  // the extraction kernel (FFTW) or the image's read-back (device FFT)
   cl::Event kernel;      // the extraction kernel, for its time
+  cl::Event first;       // the line path's first kernel (SliceExtractor::enqueue), else empty
   FrameTimes times;
   bool queued = false;  // the caller thread filled it; the worker has not released it yet
 };
@@ -150,7 +151,7 @@ void Pipeline::produce() {
       auto t0 = Clock::now();
       // The device FFT shares one slice buffer: the in-order queue runs each transform
       // before the next view's extraction overwrites it.
-      slot.kernel = fvr_.extractor_.enqueue(views_[i], grid_, slices_[b]);
+      slot.kernel = fvr_.extractor_.enqueue(views_[i], grid_, slices_[b], &slot.first);
       if (host_fft_) {
         cl::check(clRetainEvent(slot.kernel.get()), "clRetainEvent(slice)");
         slot.slice_done = cl::Event(slot.kernel.get());
@@ -201,7 +202,7 @@ void Pipeline::consume() {
       } else {
         cl::check(clWaitForEvents(1, &done), "clWaitForEvents(render_many image)");
       }
-      slot.times.slice_ms = detail::event_ms(slot.kernel.get());
+      slot.times.slice_ms = detail::SliceExtractor::slice_ms(slot.kernel, slot.first);
       const FrameTimes times = slot.times;
       if (host_fft_) {
         // The slice buffer is free: the device may start view i+2 while this one is written.
