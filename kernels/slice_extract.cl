@@ -408,73 +408,82 @@ __kernel void extract_slice(__global const spec_t* restrict spec, int4 ext, int4
 }
 
 #ifndef PRECISION_INT16
-// A plane that holds the z axis (every view with θ = 90°: the CT gantry's orbit about the
-// patient's axis, the lateral and frontal views): its columns m move in x and y only, its
-// rows n along z only. The stencil then separates: a point's x, y taps depend on m alone, its
-// z taps on n alone. Three kernels replace extract_slice:
-//   slice_line_sums    each column's KW × KW (x, y) stencil summed at every stored z: a line
+// A plane that holds the z or the y axis, its rows moving along that axis only and its columns
+// not at all: every view with θ = 90° (the CT gantry's orbit about the patient's axis, the
+// lateral and frontal views: rows along z, columns in x-y) and the axial views SI, IS (rows
+// along y, columns along x). The stencil then separates: a point's taps on the line axis L
+// (z or y) depend on its row n alone, its taps on x and the other axis Q on its column m alone.
+// Three kernels replace extract_slice:
+//   slice_line_sums    each column's KW × KW (x, Q) stencil summed at every stored L: a line
 //                      per column, and the column's band weight and fold sign;
-//   slice_line_weights each row's z taps: first tap and weights, unfolded and folded;
+//   slice_line_weights each row's L taps: first tap, band and weights, unfolded and folded;
 //   slice_from_lines   each point: KW taps of its column's line.
-// That is KW² row loads per (column, stored z) plus KW per point, instead of KW² row loads
-// and all three axes' weights per point (the slice grid has about twice the stored z per
+// That is KW² row loads per (column, stored L) plus KW per point, instead of KW² row loads
+// and all three axes' weights per point (the slice grid has about twice the stored L per
 // column). The host (slice.cpp) takes this path only when the tables hold exact zeros where
 // the plane has none, so every decision (band, fold, first tap) is the one extract_slice
-// makes on the same floats; only the order of the sums differs (z last).
+// makes on the same floats; only the order of the sums differs (L last).
 //
-// Lines: (M/2 + 1) columns m = 0 .. M/2 and one more for m = -M/2 (the Nyquist column's
-// mirror), each ext.z stored z long; LINE_CHUNK stored z per work-item.
+// line_axis: 1 (y) or 2 (z). Lines: (M/2 + 1) columns m = 0 .. M/2 and one more for m = -M/2
+// (the Nyquist column's mirror), each `len` = the stored extent along L; LINE_CHUNK per work-item.
 #define LINE_CHUNK 16
+inline int axis_of(int4 v, int a) { return a == 1 ? v.y : v.z; }
+inline float axis_off(float4 v, int a) { return a == 1 ? v.y : v.z; }
+
 __kernel void slice_line_sums(__global const float2* restrict spec, int4 ext, int4 origin, int4 nyq, int M,
                               __global const int4* restrict col_bin, __global const float4* restrict col_frac,
-                              __global float2* restrict lines, __global float2* restrict line_info) {
+                              __global float2* restrict lines, __global float2* restrict line_info, int line_axis) {
+  const int q = 3 - line_axis;  // the stencil's axis besides x
+  const int len = axis_of(ext, line_axis);
   int j = (int)get_global_id(0);
   int s0 = (int)get_global_id(1) * LINE_CHUNK;
   int mh = M / 2 + 1;
-  if (j > mh || s0 >= ext.z) return;
+  if (j > mh || s0 >= len) return;
   int m = j < mh ? j : -M / 2;
-  int s1 = min(s0 + LINE_CHUNK, ext.z);
-  __global float2* line = lines + j * ext.z;
+  int s1 = min(s0 + LINE_CHUNK, len);
+  __global float2* line = lines + j * len;
   int4 cb = col_bin[m + M / 2];
   float4 cf = col_frac[m + M / 2];
-  int ix = cb.x, iy = cb.y;
-  float fx = cf.x, fy = cf.y;
-  float band = band_weight(ix, fx, nyq.x) * band_weight(iy, fy, nyq.y);
+  int ix = cb.x, iq = axis_of(cb, q);
+  float fx = cf.x, fq = axis_off(cf, q);
+  float band = band_weight(ix, fx, nyq.x) * band_weight(iq, fq, axis_of(nyq, q));
   bool fold = (float)ix + fx < 0.0f;
-  if (fold) {  // the Hermitian fold, as prepare_point (z mirrors per row: slice_line_weights)
+  if (fold) {  // the Hermitian fold, as prepare_point (L mirrors per row: slice_line_weights)
     ix = -ix - 1;
     fx = 1.0f - fx;
-    iy = -iy - 1;
-    fy = 1.0f - fy;
+    iq = -iq - 1;
+    fq = 1.0f - fq;
     carry(&ix, &fx);
-    carry(&iy, &fy);
+    carry(&iq, &fq);
   }
-  int bx = first_tap(ix, fx), by = first_tap(iy, fy);
+  int bx = first_tap(ix, fx), bq = first_tap(iq, fq);
 #ifdef OWN_ROWS
-  // A partitioned spectrum: the column's points are this part's when their first tap row is
-  // (prepare_point's test: the row is the column's here).
-  if (by + origin.y < origin.w || by + origin.y >= nyq.w) band = 0.0f;
+  // A partitioned spectrum (by stored rows y): with lines along z the column's points are
+  // this part's when their first tap row is (prepare_point's test); along y, per row
+  // (slice_line_weights).
+  if (q == 1 && (bq + origin.y < origin.w || bq + origin.y >= nyq.w)) band = 0.0f;
 #endif
   if (s0 == 0) line_info[j] = (float2)(band, fold ? -1.0f : 1.0f);
-  // Out of the band in x or y (or another part's): slice_from_lines reads nothing of the line.
+  // Out of the band in x or Q (or another part's): slice_from_lines reads nothing of the line.
   if (band == 0.0f) return;
-  float wx[KW], wy[KW];
+  float wx[KW], wq[KW];
   for (int t = 0; t < KW; ++t) {
     wx[t] = tap_weight((float)(ix - bx - t) + fx);
-    wy[t] = tap_weight((float)(iy - by - t) + fy);
+    wq[t] = tap_weight((float)(iq - bq - t) + fq);
   }
-  __global const float* corner = (__global const float*)(spec + (bx + origin.x) + ext.x * (by + origin.y));
   const int row_step = 2 * ext.x, plane_step = 2 * ext.x * ext.y;
+  const int q_step = q == 1 ? row_step : plane_step, s_step = line_axis == 1 ? row_step : plane_step;
+  __global const float* corner = (__global const float*)spec + 2 * (bx + origin.x) + q_step * (bq + axis_of(origin, q));
   for (int s = s0; s < s1; ++s) {
     row_t plane = (row_t)(0.0f);
 #ifdef ROW_TAIL
     tail_t plane_tail = (tail_t)(0.0f);
 #endif
     for (int b = 0; b < KW; ++b) {
-      __global const float* row = corner + (b * row_step + s * plane_step);
-      plane += wy[b] * load_row(row);
+      __global const float* row = corner + (b * q_step + s * s_step);
+      plane += wq[b] * load_row(row);
 #ifdef ROW_TAIL
-      plane_tail += wy[b] * load_tail(row);
+      plane_tail += wq[b] * load_tail(row);
 #endif
     }
     float lanes[2 * KW];
@@ -486,38 +495,47 @@ __kernel void slice_line_sums(__global const float2* restrict spec, int4 ext, in
   }
 }
 
-// Row i = n + M/2 (n = -M/2 .. M/2): its z band weight, its first z tap in the line (stored
-// z) unfolded and folded, and the KW weights of each: z_weights[(v·(M+1) + i)·KW + c].
+// Row i = n + M/2 (n = -M/2 .. M/2), unfolded (v = 0) and folded (v = 1): its band weight on L
+// (line_band[v·(M+1) + i]), its first tap in the line (stored L; line_first[i].x / .y) and its
+// KW weights (line_weights[(v·(M+1) + i)·KW + c]).
 __kernel void slice_line_weights(int4 origin, int4 nyq, int M, __global const int4* restrict row_bin,
-                                 __global const float4* restrict row_frac, __global int2* restrict z_first,
-                                 __global float* restrict z_band, __global float* restrict z_weights) {
+                                 __global const float4* restrict row_frac, __global int2* restrict line_first,
+                                 __global float* restrict line_band, __global float* restrict line_weights,
+                                 int line_axis) {
   int i = (int)get_global_id(0);
   if (i > M) return;
-  // The point's z is the column's (exactly 0 here) plus the row's, as in extract_slice.
-  int iz = 0 + row_bin[i].z;
-  float fz = 0.0f + row_frac[i].z;
-  carry(&iz, &fz);
-  z_band[i] = band_weight(iz, fz, nyq.z);
+  // The point's coordinate on L is the column's (exactly 0 here) plus the row's, as in extract_slice.
+  int il = 0 + axis_of(row_bin[i], line_axis);
+  float fl = 0.0f + axis_off(row_frac[i], line_axis);
+  carry(&il, &fl);
+  const float band = band_weight(il, fl, axis_of(nyq, line_axis));
+  const int org = axis_of(origin, line_axis);
   int first[2];
   for (int v = 0; v < 2; ++v) {
-    int jz = iz;
-    float gz = fz;
+    int jl = il;
+    float gl = fl;
     if (v == 1) {
-      jz = -iz - 1;
-      gz = 1.0f - fz;
-      carry(&jz, &gz);
+      jl = -il - 1;
+      gl = 1.0f - fl;
+      carry(&jl, &gl);
     }
-    int bz = first_tap(jz, gz);
-    first[v] = bz + origin.z;
-    for (int c = 0; c < KW; ++c) z_weights[(v * (M + 1) + i) * KW + c] = tap_weight((float)(jz - bz - c) + gz);
+    int bl = first_tap(jl, gl);
+    first[v] = bl + org;
+    float b = band;
+#ifdef OWN_ROWS
+    // Lines along y: the point is this part's when its first tap row is (prepare_point's test).
+    if (line_axis == 1 && (first[v] < origin.w || first[v] >= nyq.w)) b = 0.0f;
+#endif
+    line_band[v * (M + 1) + i] = b;
+    for (int c = 0; c < KW; ++c) line_weights[(v * (M + 1) + i) * KW + c] = tap_weight((float)(jl - bl - c) + gl);
   }
-  z_first[i] = (int2)(first[0], first[1]);
+  line_first[i] = (int2)(first[0], first[1]);
 }
 
-// Slice point (m, n) from the lines, with the Nyquist sums of slice_value.
-__kernel void slice_from_lines(__global const float2* restrict lines, int4 ext, int M,
-                               __global const float2* restrict line_info, __global const int2* restrict z_first,
-                               __global const float* restrict z_band, __global const float* restrict z_weights,
+// Slice point (m, n) from the lines (each `len` long), with the Nyquist sums of slice_value.
+__kernel void slice_from_lines(__global const float2* restrict lines, int len, int M,
+                               __global const float2* restrict line_info, __global const int2* restrict line_first,
+                               __global const float* restrict line_band, __global const float* restrict line_weights,
                                __global const float2* restrict col_phase, __global const float2* restrict row_phase,
                                __global float2* restrict out) {
   int m = (int)get_global_id(0), n = (int)get_global_id(1);
@@ -531,16 +549,16 @@ __kernel void slice_from_lines(__global const float2* restrict lines, int4 ext, 
     int mm = vm == 0 ? m : -m;
     int j = mm >= 0 ? mm : mh;  // -M/2: the extra line
     float2 info = line_info[j];
-    __global const float2* line = lines + j * ext.z;
+    __global const float2* line = lines + j * len;
     int v = info.y < 0.0f ? 1 : 0;
     for (int vn = 0; vn < n_count; ++vn) {
       int i = (vn == 0 ? ns : -ns) + M / 2;
-      float band = info.x * z_band[i];
+      float band = info.x * line_band[v * (M + 1) + i];
       float2 g = (float2)(0.0f, 0.0f);
       if (band != 0.0f) {
-        int2 first = z_first[i];
+        int2 first = line_first[i];
         __global const float2* taps = line + (v ? first.y : first.x);
-        __global const float* w = z_weights + (v * (M + 1) + i) * KW;
+        __global const float* w = line_weights + (v * (M + 1) + i) * KW;
         float2 acc = (float2)(0.0f, 0.0f);
         for (int c = 0; c < KW; ++c) acc += w[c] * taps[c];
         acc.y *= info.y;

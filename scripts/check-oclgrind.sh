@@ -174,14 +174,18 @@ done
 for k in nearest es6; do
   run_case "fvr-$k-whole" "extract_slice" "$fwvr" render "$vol" --size 16 --interp "$k" --whole-spectrum "${view[@]}" -o "fvr-$k-whole.npy"
 done
-# A plane that holds the z axis (θ = 90°) takes the line path (slice_line_sums, ..._weights,
-# slice_from_lines): every kernel width on a non-square image finer than the voxels (band edges,
-# the Nyquist row and column), known views' box and the whole spectrum.
+# A plane that holds the z axis (θ = 90°) or the y axis (SI, IS) takes the line path
+# (slice_line_sums, ..._weights, slice_from_lines): every kernel width on a non-square image
+# finer than the voxels (band edges, the Nyquist row and column), known views' box and the
+# whole spectrum.
 lines="slice_line_sums slice_line_weights slice_from_lines"
 for k in nearest trilinear keys bspline3 es4 es6 es8; do
   run_case "fvr-lines-$k" "$lines" "$fwvr" render "$vol" --size 20x12 --pixel 0.7 --interp "$k" --theta 90 --phi 30 -o "fvr-lines-$k.npy"
 done
 run_case "fvr-lines-whole" "$lines" "$fwvr" render "$vol" --size 20x12 --pixel 0.7 --interp es6 --whole-spectrum --theta 90 --phi 200 -o fvr-lines-whole.npy
+# Lines along y: the axial views (SI: columns along x, rows along y).
+run_case "fvr-lines-y-es8" "$lines" "$fwvr" render "$vol" --size 20x12 --pixel 0.7 --interp es8 --view SI -o fvr-lines-si.npy
+run_case "fvr-lines-y-whole" "$lines" "$fwvr" render "$vol" --size 20x12 --pixel 0.7 --interp keys --whole-spectrum --view IS -o fvr-lines-is.npy
 run_case "fvr-known-axis-views" "extract_slice" bash -c "printf '90 0\n90 90\n0 0\n' > axis.txt && '$fwvr' render '$vol' --size 20x12 --pixel 0.7 --views axis.txt -o fvr-axis"
 run_case "fvr-bspline3-noprefilt" "extract_slice" "$fwvr" render "$vol" --size 16 --interp bspline3 --no-prefilter "${view[@]}" -o fvr-bnp.npy
 run_case "fvr-int16" "extract_slice" "$fwvr" render "$vol" --size 16 --precision int16 "${view[@]}" -o fvr-int16.npy

@@ -154,10 +154,12 @@ TEST_CASE("slice values equal a brute-force DTFT within the kernel's aliasing bo
 }
 
 TEST_CASE(
-    "a plane holding the z axis takes the line path: the DTFT within the aliasing bound, the general path's values",
+    "a plane holding the z or y axis takes the line path: the DTFT within the aliasing bound, the general "
+    "path's values",
     "[fvr][slice]") {
-  // θ = 90° (a CT orbit about z): columns move in x, y only and rows along z only, so the
-  // stencil separates (slice_line_sums / slice_from_lines). Odd and even sizes, anisotropic
+  // θ = 90° (a CT orbit about z): columns move in x, y only and rows along z only; SI and IS:
+  // columns along x, rows along y. The stencil separates (slice_line_sums, slice_line_weights,
+  // slice_from_lines), with lines along z or y. Odd and even sizes, anisotropic
   // spacing, a grid finer than the voxels (band edges, the Nyquist row and column, folded
   // columns at negative kx), every kernel width. The two paths sum the same products in
   // another order, so they differ by float rounding only: each is within ~1e-7 of exact
@@ -173,8 +175,9 @@ TEST_CASE(
     const auto& g = spec.geometry;
     SliceGrid grid{40, ImageGeometry{30, 26, 0.6}};
     const double scale = grid.step() * grid.step() * g.spacing[0] * g.spacing[1] * g.spacing[2];
-    for (double phi : {0.0, 37.0, 90.0, 151.0, 270.0}) {
-      const View view = View::degrees(90.0, phi);
+    for (const auto& [theta, phi] : std::vector<std::pair<double, double>>{
+             {90, 0}, {90, 37}, {90, 90}, {90, 151}, {90, 270}, {180, 270}, {0, 90}, {180, 90}}) {
+      const View view = View::degrees(theta, phi);
       bool lines = false, general_lines = true;
       auto got = device_slice(spec, view, grid, true, &lines);
       auto general = device_slice(spec, view, grid, false, &general_lines);
@@ -185,7 +188,8 @@ TEST_CASE(
         diff += std::norm(cd(got[i]) - cd(general[i]));
         norm += std::norm(cd(general[i]));
       }
-      INFO(interp_name(interp) << " phi " << phi << ": rel L2 to the general path " << std::sqrt(diff / norm));
+      INFO(interp_name(interp) << " theta " << theta << " phi " << phi << ": rel L2 to the general path "
+                               << std::sqrt(diff / norm));
       CHECK(std::sqrt(diff / norm) <= 1e-6);
       if (interp == Interp::nearest) continue;  // its aliasing bound is the general test's concern
       double ex = alias_leak(spec.kernel, g.dims[0], g.padded[0]);
@@ -202,12 +206,16 @@ TEST_CASE(
       CHECK(worst <= bound);
     }
   }
-  // A plane that does not hold z exactly stays on the general path.
+  // A plane that holds no axis exactly, or whose rows move along two axes (θ = 30, φ = 0), or
+  // whose columns move along the axis its rows move along (θ = 0, φ = 0: rows along x, columns
+  // along y; no line along x is built), stays on the general path.
   SpectrumOptions options;
   DeviceSpectrum spec = build_device_spectrum(fwvr::detail::state_of(test::device()), vol, options);
-  bool lines = true;
-  device_slice(spec, View::degrees(89.9, 10.0), SliceGrid{40, ImageGeometry{30, 26, 0.6}}, true, &lines);
-  CHECK_FALSE(lines);
+  for (const View& view : {View::degrees(89.9, 10.0), View::degrees(0, 0), View::degrees(30, 0)}) {
+    bool lines = true;
+    device_slice(spec, view, SliceGrid{40, ImageGeometry{30, 26, 0.6}}, true, &lines);
+    CHECK_FALSE(lines);
+  }
 }
 
 TEST_CASE("interpolating kernels reproduce the DFT samples exactly on grid points", "[fvr][slice]") {

@@ -60,8 +60,8 @@ class SliceExtractor {
   // Fills `out` ((M/2+1)·M float2). Returns the kernels' time in ms (profiling events).
   double extract(const View& view, const SliceGrid& grid, cl_mem out);
   // The same without waiting: the last kernel's event (tables are written before it, in
-  // order). A view whose plane holds the z axis runs two kernels (line sums, then the points:
-  // slice_extract.cl); `first`, when given, receives the first one's event (else empty), and
+  // order). A view whose plane holds the z or y axis takes the line path, three kernels
+  // (slice_extract.cl); `first`, when given, receives the first one's event (else empty), and
   // slice_ms(last, first) is their time.
   cl::Event enqueue(const View& view, const SliceGrid& grid, cl_mem out, cl::Event* first = nullptr);
   static double slice_ms(const cl::Event& last, const cl::Event& first);
@@ -72,8 +72,9 @@ class SliceExtractor {
 
  private:
   void ensure_tables(int size);
-  // The plane holds the z axis exactly: columns without z, rows with z only (slice_extract.cl).
-  bool separable(const SliceTables& t) const;
+  // The axis (2: z, 1: y) the plane holds exactly, its columns without it and its rows along it
+  // only (slice_extract.cl's line path); 0 for none.
+  int line_axis(const SliceTables& t) const;
   DeviceState& device_;
   const DeviceSpectrum& spectrum_;
   cl::Kernel kernel_;
@@ -81,7 +82,7 @@ class SliceExtractor {
   bool allow_lines_ = true, last_lines_ = false;
   int table_size_ = 0;
   cl::Mem col_bin_, col_frac_, row_bin_, row_frac_, col_phase_, row_phase_;
-  cl::Mem lines_, line_info_, z_first_, z_band_, z_weights_;
+  cl::Mem lines_, line_info_, line_first_, line_band_, line_weights_buf_;
   std::size_t lines_bytes_ = 0;
   int line_tables_size_ = 0;
   SliceTables tables_;        // the host side of the last table writes
