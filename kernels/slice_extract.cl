@@ -64,6 +64,13 @@ inline void carry(int* bin, float* frac) {
   }
 }
 
+// The Hermitian fold of one axis: bin and fraction of -(i + f), carried.
+inline void mirror(int* bin, float* frac) {
+  *bin = -*bin - 1;
+  *frac = 1.0f - *frac;
+  carry(bin, frac);
+}
+
 inline int first_tap(int i, float f) {
 #if KW == 1
   return f < 0.5f ? i : i + 1;
@@ -131,15 +138,9 @@ inline float prepare_point(int4 origin, int4 nyq, int ix, float fx, int iy, floa
   *conj_sign = 1.0f;
   if ((float)ix + fx < 0.0f) {
     *conj_sign = -1.0f;
-    ix = -ix - 1;
-    fx = 1.0f - fx;
-    iy = -iy - 1;
-    fy = 1.0f - fy;
-    iz = -iz - 1;
-    fz = 1.0f - fz;
-    carry(&ix, &fx);
-    carry(&iy, &fy);
-    carry(&iz, &fz);
+    mirror(&ix, &fx);
+    mirror(&iy, &fy);
+    mirror(&iz, &fz);
   }
   int bx = first_tap(ix, fx), by = first_tap(iy, fy), bz = first_tap(iz, fz);
   for (int t = 0; t < KW; ++t) {
@@ -167,6 +168,45 @@ inline float2 apply_x_weights(float* lanes, const float* wx) {
   float2 acc = (float2)(0.0f, 0.0f);
   for (int a = 0; a < KW; ++a) acc += wx[a] * (float2)(lanes[2 * a], lanes[2 * a + 1]);
   return acc;
+}
+#endif
+
+#ifndef PRECISION_INT16
+// Σ_b w[b] · (row b of KW x-taps, `step` floats apart from the one before), the taps as the
+// lanes of one vector (and KW = 6's tail).
+typedef struct {
+  row_t head;
+#ifdef ROW_TAIL
+  tail_t tail;
+#endif
+} rows_t;
+inline rows_t zero_rows(void) {
+  rows_t r;
+  r.head = (row_t)(0.0f);
+#ifdef ROW_TAIL
+  r.tail = (tail_t)(0.0f);
+#endif
+  return r;
+}
+inline rows_t weighted_rows(__global const float* first, int step, const float* w) {
+  rows_t r = zero_rows();
+  for (int b = 0; b < KW; ++b) {
+    __global const float* row = first + b * step;
+    r.head += w[b] * load_row(row);
+#ifdef ROW_TAIL
+    r.tail += w[b] * load_tail(row);
+#endif
+  }
+  return r;
+}
+// The x weights applied to a weighted row sum.
+inline float2 x_weighted(rows_t r, const float* wx) {
+  float lanes[2 * KW];
+  store_row(r.head, lanes);
+#ifdef ROW_TAIL
+  store_tail(r.tail, lanes);
+#endif
+  return apply_x_weights(lanes, wx);
 }
 #endif
 
@@ -233,33 +273,15 @@ inline float2 sample_point(__global const spec_t* restrict spec, __global const 
   // applied once, to the KW (re, im) pairs of the weighted row sum.
   __global const float* corner = (__global const float*)(spec + base);
   const int row_step = 2 * ext.x, plane_step = 2 * ext.x * ext.y;
-  row_t acc_row = (row_t)(0.0f);
-#ifdef ROW_TAIL
-  tail_t acc_tail = (tail_t)(0.0f);
-#endif
+  rows_t acc_rows = zero_rows();
   for (int c = 0; c < KW; ++c) {
-    row_t plane = (row_t)(0.0f);
+    rows_t plane = weighted_rows(corner + c * plane_step, row_step, wy);
+    acc_rows.head += wz[c] * plane.head;
 #ifdef ROW_TAIL
-    tail_t plane_tail = (tail_t)(0.0f);
-#endif
-    for (int b = 0; b < KW; ++b) {
-      __global const float* row = corner + (b * row_step + c * plane_step);
-      plane += wy[b] * load_row(row);
-#ifdef ROW_TAIL
-      plane_tail += wy[b] * load_tail(row);
-#endif
-    }
-    acc_row += wz[c] * plane;
-#ifdef ROW_TAIL
-    acc_tail += wz[c] * plane_tail;
+    acc_rows.tail += wz[c] * plane.tail;
 #endif
   }
-  float lanes[2 * KW];
-  store_row(acc_row, lanes);
-#ifdef ROW_TAIL
-  store_tail(acc_tail, lanes);
-#endif
-  float2 acc = apply_x_weights(lanes, wx);
+  float2 acc = x_weighted(acc_rows, wx);
 #endif
   acc.y *= conj_sign;
   return band * acc;
@@ -449,12 +471,8 @@ __kernel void slice_line_sums(__global const float2* restrict spec, int4 ext, in
   float band = band_weight(ix, fx, nyq.x) * band_weight(iq, fq, axis_of(nyq, q));
   bool fold = (float)ix + fx < 0.0f;
   if (fold) {  // the Hermitian fold, as prepare_point (L mirrors per row: slice_line_weights)
-    ix = -ix - 1;
-    fx = 1.0f - fx;
-    iq = -iq - 1;
-    fq = 1.0f - fq;
-    carry(&ix, &fx);
-    carry(&iq, &fq);
+    mirror(&ix, &fx);
+    mirror(&iq, &fq);
   }
   int bx = first_tap(ix, fx), bq = first_tap(iq, fq);
 #ifdef OWN_ROWS
@@ -474,25 +492,7 @@ __kernel void slice_line_sums(__global const float2* restrict spec, int4 ext, in
   const int row_step = 2 * ext.x, plane_step = 2 * ext.x * ext.y;
   const int q_step = q == 1 ? row_step : plane_step, s_step = line_axis == 1 ? row_step : plane_step;
   __global const float* corner = (__global const float*)spec + 2 * (bx + origin.x) + q_step * (bq + axis_of(origin, q));
-  for (int s = s0; s < s1; ++s) {
-    row_t plane = (row_t)(0.0f);
-#ifdef ROW_TAIL
-    tail_t plane_tail = (tail_t)(0.0f);
-#endif
-    for (int b = 0; b < KW; ++b) {
-      __global const float* row = corner + (b * q_step + s * s_step);
-      plane += wq[b] * load_row(row);
-#ifdef ROW_TAIL
-      plane_tail += wq[b] * load_tail(row);
-#endif
-    }
-    float lanes[2 * KW];
-    store_row(plane, lanes);
-#ifdef ROW_TAIL
-    store_tail(plane_tail, lanes);
-#endif
-    line[s] = apply_x_weights(lanes, wx);
-  }
+  for (int s = s0; s < s1; ++s) line[s] = x_weighted(weighted_rows(corner + s * s_step, q_step, wq), wx);
 }
 
 // Row i = n + M/2 (n = -M/2 .. M/2), unfolded (v = 0) and folded (v = 1): its band weight on L
@@ -514,11 +514,7 @@ __kernel void slice_line_weights(int4 origin, int4 nyq, int M, __global const in
   for (int v = 0; v < 2; ++v) {
     int jl = il;
     float gl = fl;
-    if (v == 1) {
-      jl = -il - 1;
-      gl = 1.0f - fl;
-      carry(&jl, &gl);
-    }
+    if (v == 1) mirror(&jl, &gl);
     int bl = first_tap(jl, gl);
     first[v] = bl + org;
     float b = band;
