@@ -446,26 +446,33 @@ __kernel void extract_slice(__global const spec_t* restrict spec, int4 ext, int4
 // the plane has none, so every decision (band, fold, first tap) is the one extract_slice
 // makes on the same floats; only the order of the sums differs (L last).
 //
+// Transposed (`transposed` = 1): the roles of columns and rows swap, for a plane whose columns
+// move along y only and whose rows move in x-z (θ any at φ = 0 or 180°, e.g. a lateral view
+// tilted cranio-caudally): lines per row along y, the stencil in (x, z) from the row, the y taps
+// from the column. The host then passes the row tables where the column tables go and back.
+//
 // line_axis: 1 (y) or 2 (z). Lines: (M/2 + 1) columns m = 0 .. M/2 and one more for m = -M/2
-// (the Nyquist column's mirror), each `len` = the stored extent along L; LINE_CHUNK per work-item.
+// (the Nyquist column's mirror), or transposed M + 1 rows n = -M/2 .. M/2 (line n + M/2); each
+// `len` = the stored extent along L; LINE_CHUNK per work-item.
 #define LINE_CHUNK 16
 inline int axis_of(int4 v, int a) { return a == 1 ? v.y : v.z; }
 inline float axis_off(float4 v, int a) { return a == 1 ? v.y : v.z; }
 
 __kernel void slice_line_sums(__global const float2* restrict spec, int4 ext, int4 origin, int4 nyq, int M,
                               __global const int4* restrict col_bin, __global const float4* restrict col_frac,
-                              __global float2* restrict lines, __global float2* restrict line_info, int line_axis) {
+                              __global float2* restrict lines, __global float2* restrict line_info, int line_axis,
+                              int transposed) {
   const int q = 3 - line_axis;  // the stencil's axis besides x
   const int len = axis_of(ext, line_axis);
   int j = (int)get_global_id(0);
   int s0 = (int)get_global_id(1) * LINE_CHUNK;
   int mh = M / 2 + 1;
-  if (j > mh || s0 >= len) return;
-  int m = j < mh ? j : -M / 2;
+  if (j >= (transposed ? M + 1 : mh + 1) || s0 >= len) return;
+  const int t = transposed ? j : (j < mh ? j : -M / 2) + M / 2;  // its table entry
   int s1 = min(s0 + LINE_CHUNK, len);
   __global float2* line = lines + j * len;
-  int4 cb = col_bin[m + M / 2];
-  float4 cf = col_frac[m + M / 2];
+  int4 cb = col_bin[t];
+  float4 cf = col_frac[t];
   int ix = cb.x, iq = axis_of(cb, q);
   float fx = cf.x, fq = axis_off(cf, q);
   float band = band_weight(ix, fx, nyq.x) * band_weight(iq, fq, axis_of(nyq, q));
@@ -495,7 +502,7 @@ __kernel void slice_line_sums(__global const float2* restrict spec, int4 ext, in
   for (int s = s0; s < s1; ++s) line[s] = x_weighted(weighted_rows(corner + s * s_step, q_step, wq), wx);
 }
 
-// Row i = n + M/2 (n = -M/2 .. M/2), unfolded (v = 0) and folded (v = 1): its band weight on L
+// Row i = n + M/2 (n = -M/2 .. M/2; transposed: column m), unfolded (v = 0) and folded (v = 1): its band weight on L
 // (line_band[v·(M+1) + i]), its first tap in the line (stored L; line_first[i].x / .y) and its
 // KW weights (line_weights[(v·(M+1) + i)·KW + c]).
 __kernel void slice_line_weights(int4 origin, int4 nyq, int M, __global const int4* restrict row_bin,
@@ -504,7 +511,8 @@ __kernel void slice_line_weights(int4 origin, int4 nyq, int M, __global const in
                                  int line_axis) {
   int i = (int)get_global_id(0);
   if (i > M) return;
-  // The point's coordinate on L is the column's (exactly 0 here) plus the row's, as in extract_slice.
+  // The point's coordinate on L is the column's (exactly 0 here) plus the row's, as in extract_slice
+  // (transposed: the row's 0 plus the column's, the host passing the column tables here).
   int il = 0 + axis_of(row_bin[i], line_axis);
   float fl = 0.0f + axis_off(row_frac[i], line_axis);
   carry(&il, &fl);
@@ -533,7 +541,7 @@ __kernel void slice_from_lines(__global const float2* restrict lines, int len, i
                                __global const float2* restrict line_info, __global const int2* restrict line_first,
                                __global const float* restrict line_band, __global const float* restrict line_weights,
                                __global const float2* restrict col_phase, __global const float2* restrict row_phase,
-                               __global float2* restrict out) {
+                               __global float2* restrict out, int transposed) {
   int m = (int)get_global_id(0), n = (int)get_global_id(1);
   int mh = M / 2 + 1;
   if (m >= mh || n >= M) return;
@@ -543,12 +551,14 @@ __kernel void slice_from_lines(__global const float2* restrict lines, int len, i
   float2 total = (float2)(0.0f, 0.0f);
   for (int vm = 0; vm < m_count; ++vm) {
     int mm = vm == 0 ? m : -m;
-    int j = mm >= 0 ? mm : mh;  // -M/2: the extra line
-    float2 info = line_info[j];
-    __global const float2* line = lines + j * len;
-    int v = info.y < 0.0f ? 1 : 0;
     for (int vn = 0; vn < n_count; ++vn) {
-      int i = (vn == 0 ? ns : -ns) + M / 2;
+      int nn = vn == 0 ? ns : -ns;
+      // The line (of the column; transposed, of the row) and the other index's taps.
+      int j = transposed ? nn + M / 2 : (mm >= 0 ? mm : mh);  // -M/2: the extra line
+      int i = transposed ? mm + M / 2 : nn + M / 2;
+      float2 info = line_info[j];
+      __global const float2* line = lines + j * len;
+      int v = info.y < 0.0f ? 1 : 0;
       float band = info.x * line_band[v * (M + 1) + i];
       float2 g = (float2)(0.0f, 0.0f);
       if (band != 0.0f) {
@@ -560,7 +570,7 @@ __kernel void slice_from_lines(__global const float2* restrict lines, int len, i
         acc.y *= info.y;
         g = band * acc;
       }
-      total += cmul(g, cmul(col_phase[mm + M / 2], row_phase[i]));
+      total += cmul(g, cmul(col_phase[mm + M / 2], row_phase[nn + M / 2]));
     }
   }
   out[n * mh + m] = total;

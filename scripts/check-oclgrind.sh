@@ -186,7 +186,9 @@ run_case "fvr-lines-whole" "$lines" "$fwvr" render "$vol" --size 20x12 --pixel 0
 # Lines along y: the axial views (SI: columns along x, rows along y).
 run_case "fvr-lines-y-es8" "$lines" "$fwvr" render "$vol" --size 20x12 --pixel 0.7 --interp es8 --view SI -o fvr-lines-si.npy
 run_case "fvr-lines-y-whole" "$lines" "$fwvr" render "$vol" --size 20x12 --pixel 0.7 --interp keys --whole-spectrum --view IS -o fvr-lines-is.npy
-run_case "fvr-known-axis-views" "extract_slice" bash -c "printf '90 0\n90 90\n0 0\n' > axis.txt && '$fwvr' render '$vol' --size 20x12 --pixel 0.7 --views axis.txt -o fvr-axis"
+# Transposed lines (per row, along y): a lateral view tilted about y (θ = 30, φ = 0).
+run_case "fvr-lines-rows" "$lines" "$fwvr" render "$vol" --size 20x12 --pixel 0.7 --interp es6 --theta 30 --phi 0 -o fvr-lines-rows.npy
+run_case "fvr-known-axis-views" "$lines" bash -c "printf '90 0\n90 90\n0 0\n' > axis.txt && '$fwvr' render '$vol' --size 20x12 --pixel 0.7 --views axis.txt -o fvr-axis"
 run_case "fvr-bspline3-noprefilt" "extract_slice" "$fwvr" render "$vol" --size 16 --interp bspline3 --no-prefilter "${view[@]}" -o fvr-bnp.npy
 run_case "fvr-int16" "extract_slice" "$fwvr" render "$vol" --size 16 --precision int16 "${view[@]}" -o fvr-int16.npy
 run_case "fvr-int16-trilinear" "extract_slice" "$fwvr" render "$vol" --size 16 --precision int16 --interp trilinear "${view[@]}" -o fvr-int16-tri.npy

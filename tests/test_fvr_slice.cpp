@@ -158,8 +158,9 @@ TEST_CASE(
     "path's values",
     "[fvr][slice]") {
   // θ = 90° (a CT orbit about z): columns move in x, y only and rows along z only; SI and IS:
-  // columns along x, rows along y. The stencil separates (slice_line_sums, slice_line_weights,
-  // slice_from_lines), with lines along z or y. Odd and even sizes, anisotropic
+  // columns along x, rows along y; φ = 0 or 180° (transposed): columns along y, rows in x-z. The
+  // stencil separates (slice_line_sums, slice_line_weights, slice_from_lines), with lines along
+  // z or y, per column or per row. Odd and even sizes, anisotropic
   // spacing, a grid finer than the voxels (band edges, the Nyquist row and column, folded
   // columns at negative kx), every kernel width. The two paths sum the same products in
   // another order, so they differ by float rounding only: each is within ~1e-7 of exact
@@ -175,8 +176,17 @@ TEST_CASE(
     const auto& g = spec.geometry;
     SliceGrid grid{40, ImageGeometry{30, 26, 0.6}};
     const double scale = grid.step() * grid.step() * g.spacing[0] * g.spacing[1] * g.spacing[2];
-    for (const auto& [theta, phi] : std::vector<std::pair<double, double>>{
-             {90, 0}, {90, 37}, {90, 90}, {90, 151}, {90, 270}, {180, 270}, {0, 90}, {180, 90}}) {
+    for (const auto& [theta, phi] : std::vector<std::pair<double, double>>{{90, 0},
+                                                                           {90, 37},
+                                                                           {90, 90},
+                                                                           {90, 151},
+                                                                           {90, 270},
+                                                                           {180, 270},
+                                                                           {0, 90},
+                                                                           {180, 90},
+                                                                           {0, 0},
+                                                                           {30, 0},
+                                                                           {120, 180}}) {
       const View view = View::degrees(theta, phi);
       bool lines = false, general_lines = true;
       auto got = device_slice(spec, view, grid, true, &lines);
@@ -206,12 +216,11 @@ TEST_CASE(
       CHECK(worst <= bound);
     }
   }
-  // A plane that holds no axis exactly, or whose rows move along two axes (θ = 30, φ = 0), or
-  // whose columns move along the axis its rows move along (θ = 0, φ = 0: rows along x, columns
-  // along y; no line along x is built), stays on the general path.
+  // A plane that holds no axis exactly, or whose columns move along x while its rows move in
+  // y-z (θ = 30, φ = 90: lines along x are not built), stays on the general path.
   SpectrumOptions options;
   DeviceSpectrum spec = build_device_spectrum(fwvr::detail::state_of(test::device()), vol, options);
-  for (const View& view : {View::degrees(89.9, 10.0), View::degrees(0, 0), View::degrees(30, 0)}) {
+  for (const View& view : {View::degrees(89.9, 10.0), View::degrees(30, 90), View::degrees(45, 45)}) {
     bool lines = true;
     device_slice(spec, view, SliceGrid{40, ImageGeometry{30, 26, 0.6}}, true, &lines);
     CHECK_FALSE(lines);

@@ -123,10 +123,10 @@ class InMemoryTransport {
 };
 
 const std::vector<View>& split_views() {
-  // θ = 90 and SI (180, 270) take the line path (lines along z: a part owns columns; along y:
-  // rows), the others extract_slice.
-  static const std::vector<View> views{View::degrees(90, 0), View::degrees(37, 123), View::degrees(0, 0),
-                                       View::degrees(61, 300), View::degrees(180, 270)};
+  // θ = 90, SI (180, 270) and φ = 0 (transposed: lines per row along y) take the line path (a
+  // part owns columns of lines along z, points of lines along y), the others extract_slice.
+  static const std::vector<View> views{View::degrees(90, 0),   View::degrees(37, 123),  View::degrees(0, 0),
+                                       View::degrees(61, 300), View::degrees(180, 270), View::degrees(30, 0)};
   return views;
 }
 

@@ -36,17 +36,23 @@ SliceExtractor::SliceExtractor(DeviceState& device, const DeviceSpectrum& spectr
   }
 }
 
-int SliceExtractor::line_axis(const SliceTables& t) const {
-  // Lines along a (z, then y): the columns have no a component and the rows nothing else.
-  for (int a = 2; a >= 1; --a) {
-    const int other = 3 - a;
-    bool ok = true;
-    for (std::size_t i = 0; i < t.col_bin.size() && ok; ++i)
-      ok = t.col_bin[i].s[a] == 0 && t.col_frac[i].s[a] == 0.0f && t.row_bin[i].s[0] == 0 &&
-           t.row_frac[i].s[0] == 0.0f && t.row_bin[i].s[other] == 0 && t.row_frac[i].s[other] == 0.0f;
-    if (ok) return a;
-  }
-  return 0;
+SliceExtractor::LinePlan SliceExtractor::line_plan(const SliceTables& t) {
+  // Exact zeros: `moving` tables move along `axis` only, `fixed` ones not along it at all.
+  auto only = [](const std::vector<cl_int4>& bin, const std::vector<cl_float4>& frac, int axis) {
+    for (std::size_t i = 0; i < bin.size(); ++i)
+      for (int a = 0; a < 3; ++a)
+        if (a != axis && (bin[i].s[a] != 0 || frac[i].s[a] != 0.0f)) return false;
+    return true;
+  };
+  auto without = [](const std::vector<cl_int4>& bin, const std::vector<cl_float4>& frac, int axis) {
+    for (std::size_t i = 0; i < bin.size(); ++i)
+      if (bin[i].s[axis] != 0 || frac[i].s[axis] != 0.0f) return false;
+    return true;
+  };
+  for (int a = 2; a >= 1; --a)
+    if (only(t.row_bin, t.row_frac, a) && without(t.col_bin, t.col_frac, a)) return {a, false};
+  if (only(t.col_bin, t.col_frac, 1) && without(t.row_bin, t.row_frac, 1)) return {1, true};
+  return {};
 }
 
 double SliceExtractor::slice_ms(const cl::Event& last, const cl::Event& first) {
@@ -205,12 +211,14 @@ cl::Event SliceExtractor::enqueue(const View& view, const SliceGrid& grid, cl_me
   cl_mem bufs[6] = {col_bin_.get(),  col_frac_.get(),  row_bin_.get(),
                     row_frac_.get(), col_phase_.get(), row_phase_.get()};
   cl_int m_arg = M;
-  const cl_int axis = allow_lines_ && line_sums_ ? cl_int(line_axis(t)) : 0;
+  const LinePlan plan = allow_lines_ && line_sums_ ? line_plan(t) : LinePlan{};
+  const cl_int axis = plan.axis, transposed = plan.transposed ? 1 : 0;
   last_lines_ = axis != 0;
   if (last_lines_) {
-    // Lines of the M/2 + 1 columns and the -M/2 one, each the (box's) stored extent along the axis.
+    // Lines of the M/2 + 1 columns and the -M/2 one (transposed: of the M + 1 rows), each the
+    // (box's) stored extent along the axis.
     const cl_int len = ext.s[axis];
-    const std::size_t line_count = std::size_t(M / 2 + 2);
+    const std::size_t line_count = transposed ? std::size_t(M) + 1 : std::size_t(M / 2 + 2);
     const std::size_t bytes = line_count * std::size_t(len) * sizeof(cl_float2);
     if (bytes > lines_bytes_) {
       lines_ = create_buffer(device_, CL_MEM_READ_WRITE, bytes, "slice lines");
@@ -218,7 +226,7 @@ cl::Event SliceExtractor::enqueue(const View& view, const SliceGrid& grid, cl_me
     }
     if (line_tables_size_ != M) {
       const int kw = spectrum_.kernel.width;
-      line_info_ = create_buffer(device_, CL_MEM_READ_WRITE, line_count * sizeof(cl_float2), "slice lines");
+      line_info_ = create_buffer(device_, CL_MEM_READ_WRITE, n * sizeof(cl_float2), "slice lines");  // either way
       line_first_ = create_buffer(device_, CL_MEM_READ_WRITE, n * sizeof(cl_int2), "slice lines");
       line_band_ = create_buffer(device_, CL_MEM_READ_WRITE, 2 * n * sizeof(cl_float), "slice lines");
       line_weights_buf_ =
@@ -227,15 +235,18 @@ cl::Event SliceExtractor::enqueue(const View& view, const SliceGrid& grid, cl_me
     }
     cl_mem lines = lines_.get(), info = line_info_.get();
     constexpr std::size_t kLineChunk = 16;  // LINE_CHUNK in slice_extract.cl
-    set_args(line_sums_.get(), spec, ext, org, half, m_arg, bufs[0], bufs[1], lines, info, axis);
+    // The lines' own tables (the columns', transposed the rows') and the other index's.
+    cl_mem line_bin = bufs[transposed ? 2 : 0], line_frac = bufs[transposed ? 3 : 1];
+    cl_mem tap_bin = bufs[transposed ? 0 : 2], tap_frac = bufs[transposed ? 1 : 3];
+    set_args(line_sums_.get(), spec, ext, org, half, m_arg, line_bin, line_frac, lines, info, axis, transposed);
     cl::Event sums = enqueue_kernel(device_, line_sums_.get(), "slice_line_sums",
                                     {line_count, (std::size_t(len) + kLineChunk - 1) / kLineChunk});
     if (first) *first = std::move(sums);
-    set_args(line_weights_.get(), org, half, m_arg, bufs[2], bufs[3], line_first_.get(), line_band_.get(),
+    set_args(line_weights_.get(), org, half, m_arg, tap_bin, tap_frac, line_first_.get(), line_band_.get(),
              line_weights_buf_.get(), axis);
     enqueue_kernel(device_, line_weights_.get(), "slice_line_weights", {n, 1});
     set_args(from_lines_.get(), lines, len, m_arg, info, line_first_.get(), line_band_.get(), line_weights_buf_.get(),
-             bufs[4], bufs[5], out);
+             bufs[4], bufs[5], out, transposed);
     return enqueue_kernel(device_, from_lines_.get(), "slice_from_lines", {std::size_t(M / 2 + 1), std::size_t(M)});
   }
   cl_mem scales = spectrum_.scales.get();

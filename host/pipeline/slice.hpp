@@ -72,9 +72,14 @@ class SliceExtractor {
 
  private:
   void ensure_tables(int size);
-  // The axis (2: z, 1: y) the plane holds exactly, its columns without it and its rows along it
-  // only (slice_extract.cl's line path); 0 for none.
-  int line_axis(const SliceTables& t) const;
+  // The line path a plane takes (slice_extract.cl): its axis (2: z, 1: y; 0: none), the rows
+  // moving along it only and the columns without it, or transposed (columns along y only, rows
+  // without y).
+  struct LinePlan {
+    int axis = 0;
+    bool transposed = false;
+  };
+  static LinePlan line_plan(const SliceTables& t);
   DeviceState& device_;
   const DeviceSpectrum& spectrum_;
   cl::Kernel kernel_;
