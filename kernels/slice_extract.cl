@@ -287,16 +287,20 @@ inline float2 sample_point(__global const spec_t* restrict spec, __global const 
   return band * acc;
 }
 
+// Row n of the half-plane grid as a signed frequency (-M/2 .. M/2 - 1).
+inline int signed_row(int n, int M) { return n < M / 2 ? n : n - M; }
+// On the image grid's Nyquist row/column one bin stands for both +M/2 and -M/2: the points
+// that grid index k (a column m, or a signed row) sums.
+inline int grid_copies(int k, int M) { return k == M / 2 || k == -M / 2 ? 2 : 1; }
+
 // Slice point (m, n) with the Nyquist sums, one point at a time.
 inline float2 slice_value(__global const spec_t* restrict spec, int4 ext, int4 origin, int4 nyq, int M,
                           __global const int4* restrict col_bin, __global const float4* restrict col_frac,
                           __global const int4* restrict row_bin, __global const float4* restrict row_frac,
                           __global const float2* restrict col_phase, __global const float2* restrict row_phase,
                           __global const float* restrict scales, int4 nblk, int m, int n) {
-  int ns = n < M / 2 ? n : n - M;
-  // On the image grid's Nyquist row/column one bin stands for both +M/2 and -M/2.
-  int m_count = (m == M / 2) ? 2 : 1;
-  int n_count = (n == M / 2) ? 2 : 1;
+  int ns = signed_row(n, M);
+  int m_count = grid_copies(m, M), n_count = grid_copies(ns, M);
   float2 total = (float2)(0.0f, 0.0f);
   for (int vm = 0; vm < m_count; ++vm) {
     int mm = vm == 0 ? m : -m;
@@ -345,7 +349,7 @@ __kernel void extract_slice(__global const spec_t* restrict spec, int4 ext, int4
     float wx[POINTS_PER_ITEM][KW], wy[POINTS_PER_ITEM][KW], wz[POINTS_PER_ITEM][KW];
     float band[POINTS_PER_ITEM], conj_sign[POINTS_PER_ITEM];
     for (int p = 0; p < POINTS_PER_ITEM; ++p) {
-      int n = n0 + p, ns = n < M / 2 ? n : n - M;
+      int n = n0 + p, ns = signed_row(n, M);
       int4 rb = row_bin[ns + M / 2];
       float4 rf = row_frac[ns + M / 2];
       int ix = cb.x + rb.x, iy = cb.y + rb.y, iz = cb.z + rb.z;
@@ -405,7 +409,7 @@ __kernel void extract_slice(__global const spec_t* restrict spec, int4 ext, int4
       }
     }
     for (int p = 0; p < POINTS_PER_ITEM; ++p) {
-      int n = n0 + p, ns = n < M / 2 ? n : n - M;
+      int n = n0 + p, ns = signed_row(n, M);
       float2 g = (float2)(0.0f, 0.0f);
       if (band[p] != 0.0f) {
         float lanes[2 * KW];
@@ -545,9 +549,8 @@ __kernel void slice_from_lines(__global const float2* restrict lines, int len, i
   int m = (int)get_global_id(0), n = (int)get_global_id(1);
   int mh = M / 2 + 1;
   if (m >= mh || n >= M) return;
-  int ns = n < M / 2 ? n : n - M;
-  int m_count = (m == M / 2) ? 2 : 1;
-  int n_count = (n == M / 2) ? 2 : 1;
+  int ns = signed_row(n, M);
+  int m_count = grid_copies(m, M), n_count = grid_copies(ns, M);
   float2 total = (float2)(0.0f, 0.0f);
   for (int vm = 0; vm < m_count; ++vm) {
     int mm = vm == 0 ? m : -m;

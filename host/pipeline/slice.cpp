@@ -30,14 +30,15 @@ SliceExtractor::SliceExtractor(DeviceState& device, const DeviceSpectrum& spectr
       spectrum_(spectrum),
       kernel_(device.kernel("slice_extract.cl", build_options(spectrum), "extract_slice")) {
   if (spectrum.geometry.precision == Precision::float32) {
-    line_sums_ = device.kernel("slice_extract.cl", build_options(spectrum), "slice_line_sums");
-    line_weights_ = device.kernel("slice_extract.cl", build_options(spectrum), "slice_line_weights");
-    from_lines_ = device.kernel("slice_extract.cl", build_options(spectrum), "slice_from_lines");
+    const std::string options = build_options(spectrum);
+    line_sums_ = device.kernel("slice_extract.cl", options, "slice_line_sums");
+    line_weights_ = device.kernel("slice_extract.cl", options, "slice_line_weights");
+    from_lines_ = device.kernel("slice_extract.cl", options, "slice_from_lines");
   }
 }
 
 SliceExtractor::LinePlan SliceExtractor::line_plan(const SliceTables& t) {
-  // Exact zeros: `moving` tables move along `axis` only, `fixed` ones not along it at all.
+  // Exact zeros: only(·, a) tables move along axis a alone, without(·, a) ones not along it.
   auto only = [](const std::vector<cl_int4>& bin, const std::vector<cl_float4>& frac, int axis) {
     for (std::size_t i = 0; i < bin.size(); ++i)
       for (int a = 0; a < 3; ++a)
@@ -80,6 +81,14 @@ void SliceExtractor::ensure_tables(int size) {
   row_frac_ = create_buffer(device_, CL_MEM_READ_ONLY, n * sizeof(cl_float4), "slice tables");
   col_phase_ = create_buffer(device_, CL_MEM_READ_ONLY, n * sizeof(cl_float2), "slice tables");
   row_phase_ = create_buffer(device_, CL_MEM_READ_ONLY, n * sizeof(cl_float2), "slice tables");
+  if (line_sums_) {
+    // The line path's per-line (at most M + 1 lines) and per-index tables, unfolded and folded.
+    const std::size_t kw = std::size_t(spectrum_.kernel.width);
+    line_info_ = create_buffer(device_, CL_MEM_READ_WRITE, n * sizeof(cl_float2), "slice lines");
+    line_first_ = create_buffer(device_, CL_MEM_READ_WRITE, n * sizeof(cl_int2), "slice lines");
+    line_band_ = create_buffer(device_, CL_MEM_READ_WRITE, 2 * n * sizeof(cl_float), "slice lines");
+    line_weights_buf_ = create_buffer(device_, CL_MEM_READ_WRITE, 2 * n * kw * sizeof(cl_float), "slice lines");
+  }
   table_size_ = size;
 }
 
@@ -223,15 +232,6 @@ cl::Event SliceExtractor::enqueue(const View& view, const SliceGrid& grid, cl_me
     if (bytes > lines_bytes_) {
       lines_ = create_buffer(device_, CL_MEM_READ_WRITE, bytes, "slice lines");
       lines_bytes_ = bytes;
-    }
-    if (line_tables_size_ != M) {
-      const int kw = spectrum_.kernel.width;
-      line_info_ = create_buffer(device_, CL_MEM_READ_WRITE, n * sizeof(cl_float2), "slice lines");  // either way
-      line_first_ = create_buffer(device_, CL_MEM_READ_WRITE, n * sizeof(cl_int2), "slice lines");
-      line_band_ = create_buffer(device_, CL_MEM_READ_WRITE, 2 * n * sizeof(cl_float), "slice lines");
-      line_weights_buf_ =
-          create_buffer(device_, CL_MEM_READ_WRITE, 2 * n * std::size_t(kw) * sizeof(cl_float), "slice lines");
-      line_tables_size_ = M;
     }
     cl_mem lines = lines_.get(), info = line_info_.get();
     constexpr std::size_t kLineChunk = 16;  // LINE_CHUNK in slice_extract.cl

@@ -89,7 +89,6 @@ class SliceExtractor {
   cl::Mem col_bin_, col_frac_, row_bin_, row_frac_, col_phase_, row_phase_;
   cl::Mem lines_, line_info_, line_first_, line_band_, line_weights_buf_;
   std::size_t lines_bytes_ = 0;
-  int line_tables_size_ = 0;
   SliceTables tables_;        // the host side of the last table writes
   cl::Event tables_written_;  // the last of them
 };

@@ -24,6 +24,10 @@ inline bool maybe_in_band(int i, float f, int nyq) {
   return std::fabs(float(i) + f) - float(nyq) <= 1e-4f + kEdgeSlack;
 }
 
+// The bins a stencil reads from its (widened) first tap on, per axis: the kernel's width,
+// widened by one bin per side (and nearest neighbour's either-side choice).
+int stencil_reach(int width) { return width + 2 + (width == 1 ? 1 : 0); }
+
 struct Marker {
   const SpectrumGeometry& g;
   std::array<int, 3> origin;
@@ -32,9 +36,6 @@ struct Marker {
   std::vector<std::int32_t>& lo;
   std::vector<std::int32_t>& hi;
 
-  // The bins a stencil reads from its first tap on, per axis: the kernel's width, widened by
-  // one bin per side (and nearest neighbour's either-side choice).
-  int reach() const { return width + 2 + (width == 1 ? 1 : 0); }
   // The widened first tap: one bin before the kernel's first_tap.
   int first(int i) const { return (width == 1 ? i : i - width / 2 + 1) - 1; }
   void mark(int ix, int iy, int iz) {
@@ -42,7 +43,7 @@ struct Marker {
     const int x0 = int(std::clamp<long>(first(ix) + origin[0], 0, sx - 1));
     const int y0 = int(std::clamp<long>(first(iy) + origin[1], 0, sy - 1));
     const int z0 = int(std::clamp<long>(first(iz) + origin[2], 0, sz));
-    const int z1 = int(std::clamp<long>(first(iz) + origin[2] + reach(), 0, sz));
+    const int z1 = int(std::clamp<long>(first(iz) + origin[2] + stencil_reach(width), 0, sz));
     const std::size_t c = std::size_t(y0) * std::size_t(sx) + std::size_t(x0);
     lo[c] = std::min(lo[c], z0);
     hi[c] = std::max(hi[c], z1);
@@ -137,8 +138,8 @@ SpectrumReads spectrum_reads(const SpectrumGeometry& g, std::array<int, 3> origi
       r.z_hi[c] = std::max(r.z_hi[c], hi[c]);
     }
   }
-  const int reach = Marker{g, origin, width, r.z_lo, r.z_hi}.reach();
-  // A stencil marked at its first column reads reach() columns from there along x and y.
+  const int reach = stencil_reach(width);
+  // A stencil marked at its first column reads `reach` columns from there along x and y.
   dilate(r.z_lo, r.z_hi, r.sx, 1, 1, r.sx, r.sy, reach);  // along x, per row
   dilate(r.z_lo, r.z_hi, r.sy, r.sx, r.sx, 0, 1, reach);  // along y, per column
   r.box_begin = {r.sx, r.sy, r.sz};
