@@ -65,6 +65,12 @@ else()
 endif()
 
 set(FWVR_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion)
+# CI builds the project's own targets (library layers, plugin, MPI layer, CLI, benchmarks,
+# Python module) with -Werror, so a new warning fails the submission instead of piling up.
+option(FWVR_WERROR "Treat warnings as errors in the project's own targets" OFF)
+if(FWVR_WERROR)
+  list(APPEND FWVR_WARNINGS -Werror)
+endif()
 if(FWVR_SANITIZE)
   # -O1 -g1 (after the build type's flags, so they win): what ASan recommends, line tables for the
   # reports, and about a third less compile time than -O2 -g on the 2-core CI machine.
@@ -85,23 +91,24 @@ add_custom_command(
   COMMENT "Embedding OpenCL kernels"
   VERBATIM)
 
-# --- the library ---
-# host/ minus the CLI is the core (pipeline stages, renderers, stack, I/O); host/stream and
-# host/net are the streaming layer, its own target on top of the core. Both are compiled
-# once, with hidden visibility, into
+# --- the library: one target per layer of host/ (docs/architecture.md draws the DAG) ---
+# Each layer is an OBJECT library that sees, on its include path, only its own folder and the
+# folders of the layers below it: build/layer-views/<layer>/ holds a link per allowed folder, and
+# host/ itself is on no layer's path, so `#include "render/..."` from host/cl fails to compile.
+# The public headers (include/fwvr, the API every layer implements a part of) are below them all.
+# All layers are compiled once, with hidden visibility, into
 #   libfwvr.so        the installed library: only the FWVR_API declarations are exported;
 #   libfwvr_internal  a static archive of the same objects for the test suite, whose stage
 #                     tests call the internal stage interfaces directly.
-file(GLOB_RECURSE FWVR_CORE_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/host/*.cpp)
-list(FILTER FWVR_CORE_SOURCES EXCLUDE REGEX "/host/(cli|stream|net|mpi|dicom)/")
-file(GLOB FWVR_STREAM_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/host/stream/*.cpp ${CMAKE_SOURCE_DIR}/host/net/*.cpp)
+set(FWVR_LAYER_VIEWS ${CMAKE_BINARY_DIR}/layer-views)
+set(FWVR_LAYERS "")
 
-function(fwvr_library_objects target)
+function(fwvr_library_objects target view)
   set_target_properties(${target} PROPERTIES POSITION_INDEPENDENT_CODE ON CXX_VISIBILITY_PRESET hidden
                         VISIBILITY_INLINES_HIDDEN ON)
   target_include_directories(${target}
     PUBLIC $<BUILD_INTERFACE:${CMAKE_SOURCE_DIR}/include> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
-    PRIVATE ${CMAKE_SOURCE_DIR}/host)
+    PRIVATE ${view})
   target_compile_definitions(${target} PRIVATE CL_TARGET_OPENCL_VERSION=120 CL_USE_DEPRECATED_OPENCL_1_2_APIS)
   target_compile_options(${target} PRIVATE ${FWVR_WARNINGS})
   if(FWVR_NATIVE)
@@ -118,30 +125,71 @@ function(fwvr_library_objects target)
   endif()
 endfunction()
 
-add_library(fwvr_core OBJECT ${FWVR_CORE_SOURCES} ${FWVR_EMBEDDED})
-fwvr_library_objects(fwvr_core)
-add_library(fwvr_stream OBJECT ${FWVR_STREAM_SOURCES})
-fwvr_library_objects(fwvr_stream)
-target_link_libraries(fwvr_stream PUBLIC fwvr_core)
+# The include view of a layer: links to its own folder and to every folder it may include.
+function(fwvr_layer_view out_var layer)
+  set(view ${FWVR_LAYER_VIEWS}/${layer})
+  file(REMOVE_RECURSE ${view})
+  file(MAKE_DIRECTORY ${view})
+  foreach(folder ${layer} ${ARGN})
+    file(CREATE_LINK ${CMAKE_SOURCE_DIR}/host/${folder} ${view}/${folder} SYMBOLIC)
+  endforeach()
+  set(${out_var} ${view} PARENT_SCOPE)
+endfunction()
 
+# fwvr_layer(NAME [BELOW folder...] [SOURCES extra...]): fwvr_<NAME> from host/<NAME>/*.cpp,
+# allowed to include host/<folder>/ for each folder BELOW it (list the whole closure).
+function(fwvr_layer name)
+  cmake_parse_arguments(L "" "" "BELOW;SOURCES" ${ARGN})
+  file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/host/${name}/*.cpp)
+  fwvr_layer_view(view ${name} ${L_BELOW})
+  add_library(fwvr_${name} OBJECT ${sources} ${L_SOURCES})
+  fwvr_library_objects(fwvr_${name} ${view})
+  set(FWVR_LAYERS ${FWVR_LAYERS} fwvr_${name} PARENT_SCOPE)
+endfunction()
+
+# Bottom to top. Each BELOW lists the layer's whole closure, so a new edge is one visible word.
+fwvr_layer(base)                                               # bounded reads, messages, CRC, codecs, cache files
+fwvr_layer(values)                                             # value mapping of CT numbers
+fwvr_layer(metrics)                                            # image metrics
+fwvr_layer(phantom)                                            # analytic phantoms
+fwvr_layer(validation BELOW base)                              # argument and memory checks
+fwvr_layer(cl BELOW base SOURCES ${FWVR_EMBEDDED})             # devices, programs, launches
+fwvr_layer(pipeline BELOW cl base validation)                  # spectrum, slice, inverse FFT, wavelets
+fwvr_layer(render BELOW pipeline cl base validation)           # FVR, FWVR, ray caster, batches
+# io sees dicom/ for the plugin's interface (dicom_plugin.hpp); the plugin itself is below.
+fwvr_layer(io BELOW dicom base)                                # volume and image files
+fwvr_layer(stack BELOW render pipeline io cl base validation)  # view-interpolation stacks
+fwvr_layer(experimental BELOW pipeline cl base validation)     # stage-level API
+fwvr_layer(net BELOW base)                                     # framed sockets
+fwvr_layer(stream BELOW net render pipeline io cl base validation)  # progressive streaming
+
+# The base layer once more as an archive, for the programs that carry their own hidden copy of
+# what they use of it (the DICOM plugin, the CLI's parsers).
+add_library(fwvr_base_archive STATIC $<TARGET_OBJECTS:fwvr_base>)
+target_link_libraries(fwvr_base_archive PUBLIC ZLIB::ZLIB)
 set(FWVR_LINK_LIBS OpenCL::OpenCL clFFT PkgConfig::FFTW3F ${FFTW3F_THREADS_LIB} ZLIB::ZLIB PNG::PNG OpenMP::OpenMP_CXX
     ${FWVR_DEFLATE_LIBS} ${CMAKE_DL_LIBS})
 
 # libfwvr_dicom.so: the GDCM reader, dlopen()ed by the library on the first DICOM read (GDCM's
 # libraries and dictionaries cost every process ~20 ms at start-up otherwise). It sits beside
-# libfwvr.so in the build tree, the install and the Python wheel. Its few I/O helpers are its
-# own hidden copies; fwvr::Error is header-only, so its exceptions are the library's.
+# libfwvr.so in the build tree, the install and the Python wheel. It links the base layer's
+# objects (bounded reads, messages, geometry) as its own hidden copies; fwvr::Error is
+# header-only, so its exceptions are the library's.
 if(FWVR_GDCM_LIBS)
-  add_library(fwvr_dicom MODULE ${CMAKE_SOURCE_DIR}/host/dicom/gdcm_series.cpp ${CMAKE_SOURCE_DIR}/host/io/io_util.cpp
-                                ${CMAKE_SOURCE_DIR}/host/io/geometry_util.cpp)
+  add_library(fwvr_dicom MODULE ${CMAKE_SOURCE_DIR}/host/dicom/gdcm_series.cpp)
   set_target_properties(fwvr_dicom PROPERTIES POSITION_INDEPENDENT_CODE ON CXX_VISIBILITY_PRESET hidden
                         VISIBILITY_INLINES_HIDDEN ON LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
-  target_include_directories(fwvr_dicom PRIVATE ${CMAKE_SOURCE_DIR}/include ${CMAKE_SOURCE_DIR}/host)
+  fwvr_layer_view(FWVR_DICOM_VIEW dicom base)
+  target_include_directories(fwvr_dicom PRIVATE ${CMAKE_SOURCE_DIR}/include ${FWVR_DICOM_VIEW})
   target_compile_options(fwvr_dicom PRIVATE ${FWVR_WARNINGS})
-  target_link_libraries(fwvr_dicom PRIVATE ${FWVR_GDCM_LIBS} ZLIB::ZLIB)
+  target_link_libraries(fwvr_dicom PRIVATE fwvr_base_archive ${FWVR_GDCM_LIBS})
   install(TARGETS fwvr_dicom LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
 endif()
-add_library(fwvr SHARED $<TARGET_OBJECTS:fwvr_core> $<TARGET_OBJECTS:fwvr_stream>)
+set(FWVR_LAYER_OBJECTS "")
+foreach(layer ${FWVR_LAYERS})
+  list(APPEND FWVR_LAYER_OBJECTS $<TARGET_OBJECTS:${layer}>)
+endforeach()
+add_library(fwvr SHARED ${FWVR_LAYER_OBJECTS})
 add_library(fwvr::fwvr ALIAS fwvr)
 set_target_properties(fwvr PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION 0)
 target_include_directories(fwvr PUBLIC $<BUILD_INTERFACE:${CMAKE_SOURCE_DIR}/include>
@@ -150,7 +198,7 @@ target_link_libraries(fwvr PRIVATE ${FWVR_LINK_LIBS})
 target_link_options(fwvr PRIVATE "LINKER:--version-script=${CMAKE_SOURCE_DIR}/cmake/fwvr.map")
 set_property(TARGET fwvr APPEND PROPERTY LINK_DEPENDS ${CMAKE_SOURCE_DIR}/cmake/fwvr.map)
 
-add_library(fwvr_internal STATIC $<TARGET_OBJECTS:fwvr_core> $<TARGET_OBJECTS:fwvr_stream>)
+add_library(fwvr_internal STATIC ${FWVR_LAYER_OBJECTS})
 if(TARGET fwvr_dicom)
   add_dependencies(fwvr fwvr_dicom)  # whatever uses the library can read DICOM once it is built
   add_dependencies(fwvr_internal fwvr_dicom)
@@ -163,7 +211,8 @@ if(FWVR_MPI)
   file(GLOB FWVR_MPI_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/host/mpi/*.cpp)
   add_library(fwvr_mpi STATIC ${FWVR_MPI_SOURCES})
   set_target_properties(fwvr_mpi PROPERTIES POSITION_INDEPENDENT_CODE ON)
-  target_include_directories(fwvr_mpi PRIVATE ${CMAKE_SOURCE_DIR}/host)
+  fwvr_layer_view(FWVR_MPI_VIEW mpi)  # the MPI layer is built on the public API alone
+  target_include_directories(fwvr_mpi PRIVATE ${FWVR_MPI_VIEW})
   target_compile_options(fwvr_mpi PRIVATE ${FWVR_WARNINGS})
   target_link_libraries(fwvr_mpi PUBLIC fwvr MPI::MPI_CXX)
 endif()
@@ -185,10 +234,12 @@ file(GLOB FWVR_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/host/cli/*.cpp)
 add_executable(fwvr_cli ${FWVR_CLI_SOURCES} ${FWVR_VIEWER_PAGE})
 # $ORIGIN-relative RPATH: the installed CLI finds libfwvr wherever the prefix is moved.
 set_target_properties(fwvr_cli PROPERTIES OUTPUT_NAME fwvr INSTALL_RPATH "\$ORIGIN/../${CMAKE_INSTALL_LIBDIR}")
-target_include_directories(fwvr_cli PRIVATE ${CMAKE_SOURCE_DIR}/host)  # cli/ headers; it links only the exported API
+# The CLI links the exported API, plus the base layer's parsers as its own hidden copies.
+fwvr_layer_view(FWVR_CLI_VIEW cli base)
+target_include_directories(fwvr_cli PRIVATE ${FWVR_CLI_VIEW})
 target_compile_definitions(fwvr_cli PRIVATE CL_TARGET_OPENCL_VERSION=120 CL_USE_DEPRECATED_OPENCL_1_2_APIS)
 target_compile_options(fwvr_cli PRIVATE ${FWVR_WARNINGS})
-target_link_libraries(fwvr_cli PRIVATE fwvr CLI11::CLI11 nlohmann_json::nlohmann_json Boost::headers Threads::Threads)
+target_link_libraries(fwvr_cli PRIVATE fwvr fwvr_base_archive CLI11::CLI11 nlohmann_json::nlohmann_json Boost::headers Threads::Threads)
 if(FWVR_MPI)
   target_compile_definitions(fwvr_cli PRIVATE FWVR_MPI=1)
   target_link_libraries(fwvr_cli PRIVATE fwvr_mpi)

@@ -5,12 +5,13 @@
 # the viewer's browser test, tests/browser/test_viewer.py; OpenMPI: the optional MPI layer, built when
 # found, `mpirun -np K fwvr render --views / precompute`, and python3-mpi4py for fwvr.mpi's test; python3-venv, python3-dev: the Python
 # package, built in a venv by scripts/run-python-tests.sh).
+# clang-format: the format check of .ci/run (scripts/format.sh --check).
 # ccache: the Python package's build tree (build-py/) compiles the same objects as build/, so with
 # CCACHE_BASEDIR set to the checkout they come from the cache instead of a second full compile.
 # Idempotent: only missing packages are fetched; safe to run repeatedly.
 set -euo pipefail
 packages=(
-  build-essential cmake pkg-config ccache
+  build-essential cmake pkg-config ccache clang-format
   ocl-icd-opencl-dev opencl-headers opencl-clhpp-headers pocl-opencl-icd clinfo
   libclfft-dev libfftw3-dev catch2 zlib1g-dev libdeflate-dev libpng-dev
   nlohmann-json3-dev libcli11-dev libgdcm-dev

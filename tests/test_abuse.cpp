@@ -23,7 +23,8 @@
 #include "abuse_support.hpp"
 #include "fwvr/io.hpp"
 #include "fwvr/stream.hpp"
-#include "io/io_util.hpp"
+#include "base/bounded_read.hpp"
+#include "base/crc32.hpp"
 
 namespace fs = std::filesystem;
 using abusetest::Limits;
@@ -84,7 +85,7 @@ void forge(const std::string& good, const fs::path& out, const std::function<voi
   std::memcpy(&header_size, s.data() + 12, 4);
   std::uint32_t zero = 0;
   std::memcpy(s.data() + header_size - 4, &zero, 4);
-  std::uint32_t crc = fwvr::io::crc32_update(0, s.data(), s.size());
+  std::uint32_t crc = fwvr::base::crc32_update(0, s.data(), s.size());
   std::memcpy(s.data() + header_size - 4, &crc, 4);
   put(out, s);
 }

@@ -20,7 +20,7 @@
 #include "cl/cl_handles.hpp"
 #include "cl/device_state.hpp"
 #include "fwvr/device.hpp"
-#include "io/io_util.hpp"
+#include "base/crc32.hpp"
 #include "test_io_helpers.hpp"
 
 using namespace fwvr;
@@ -144,7 +144,7 @@ TEST_CASE("kernel programs are rebuilt from their cached binaries; damaged or fo
     const std::size_t at = foreign.find("FWVR_PROGRAM_CACHE_TEST");
     REQUIRE(at != std::string::npos);
     foreign[at] = 'X';
-    const std::uint32_t crc = io::crc32_update(0, foreign.data(), foreign.size() - 4);
+    const std::uint32_t crc = base::crc32_update(0, foreign.data(), foreign.size() - 4);
     std::memcpy(foreign.data() + foreign.size() - 4, &crc, 4);
     std::ofstream(files[0], std::ios::binary | std::ios::trunc) << foreign;
     CHECK(expand_on_new_device(options, half, m, &from_cache) == expected);

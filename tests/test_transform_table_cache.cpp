@@ -9,11 +9,13 @@
 #include <string>
 
 #include "pipeline/accuracy_model.hpp"
-#include "pipeline/cache_file.hpp"
+#include "base/cache_file.hpp"
 #include "test_io_helpers.hpp"
 
 using namespace fwvr;
 using namespace fwvr::detail;
+using fwvr::base::cache_dir;
+using fwvr::base::read_cache_file;
 
 namespace {
 bool same_table(const TransformTable& a, const TransformTable& b) {

@@ -7,8 +7,9 @@
 #include <vector>
 
 #include "fwvr/error.hpp"
-#include "io/byte_codec.hpp"
-#include "pipeline/cache_file.hpp"
+#include "base/byte_codec.hpp"
+#include "base/cache_file.hpp"
+#include "base/messages.hpp"
 
 namespace fwvr::detail {
 
@@ -35,22 +36,22 @@ std::string program_cache_key(const DeviceInfo& device, const std::string& optio
 }
 
 std::string program_cache_path(const std::string& file, const std::string& key) {
-  const std::string dir = cache_dir();
+  const std::string dir = base::cache_dir();
   if (dir.empty()) return {};
   std::ostringstream name;
   name << "program-" << file << "-" << std::hex << std::setw(16) << std::setfill('0') << fnv1a(key) << ".bin";
-  return dir + "/" + cache_file_name(name.str());
+  return dir + "/" + base::cache_file_name(name.str());
 }
 
 cl_program load_program_binary(cl_context context, cl_device_id device, const std::string& path, const std::string& key,
                                const std::string& options) {
   if (path.empty()) return nullptr;
-  const std::string text = read_cache_file(path, kMaxFileBytes);
+  const std::string text = base::read_cache_file(path, kMaxFileBytes);
   if (text.empty()) return nullptr;
   const unsigned char* binary = nullptr;
   std::size_t binary_size = 0;
   try {
-    io::ByteReader in(reinterpret_cast<const std::uint8_t*>(text.data()), text.size(), path);
+    base::ByteReader in(reinterpret_cast<const std::uint8_t*>(text.data()), text.size(), path);
     in.expect_start(kMagic);
     in.expect_trailing_crc();
     const auto key_size = in.get<std::uint64_t>("key size");
@@ -85,7 +86,7 @@ void store_program_binary(cl_program program, const std::string& path, const std
   std::vector<unsigned char> binary(size);
   unsigned char* at = binary.data();
   if (clGetProgramInfo(program, CL_PROGRAM_BINARIES, sizeof at, &at, nullptr) != CL_SUCCESS) return;
-  io::ByteWriter out(size + key.size() + 64);
+  base::ByteWriter out(size + key.size() + 64);
   out.put_raw(kMagic, sizeof kMagic);
   out.put(std::uint16_t{1});
   out.put(std::uint64_t(key.size()));
@@ -94,7 +95,7 @@ void store_program_binary(cl_program program, const std::string& path, const std
   out.put_raw(binary.data(), size);
   out.put_crc();
   const std::vector<std::uint8_t>& bytes = out.bytes();
-  write_cache_file(std::filesystem::path(path).parent_path().string(), path,
+  base::write_cache_file(std::filesystem::path(path).parent_path().string(), path,
                    std::string(reinterpret_cast<const char*>(bytes.data()), bytes.size()));
 }
 

@@ -8,6 +8,7 @@
 #include <sstream>
 #include <vector>
 
+#include "base/text.hpp"
 #include "cli/api_flags.hpp"
 #include "fwvr/dicom.hpp"
 #include "fwvr/error.hpp"
@@ -17,23 +18,14 @@
 namespace fwvr::cli {
 namespace {
 
-std::vector<std::string> split(const std::string& s, char sep) {
-  std::vector<std::string> parts;
-  std::stringstream ss(s);
-  std::string item;
-  while (std::getline(ss, item, sep)) parts.push_back(item);
-  return parts;
-}
+using base::split;
 
+// A finite number, surrounding blanks allowed ("1, 2, 3"), else one usage line naming the flag.
 double parse_number(const std::string& text, const std::string& what) {
-  try {
-    std::size_t used = 0;
-    double v = std::stod(text, &used);
-    if (used != text.size() || !std::isfinite(v)) throw std::invalid_argument(text);
-    return v;
-  } catch (const std::exception&) {
+  double v = 0;
+  if (!base::parse_double(base::trim(text), v) || !std::isfinite(v))
     fail(ErrorKind::Usage, what + " '" + text + "': not a number");
-  }
+  return v;
 }
 
 }  // namespace

@@ -19,8 +19,10 @@
 #include "dicom/dicom_plugin.hpp"
 #include "fwvr/error.hpp"
 #include "fwvr/io.hpp"
-#include "io/geometry_util.hpp"
-#include "io/io_util.hpp"
+#include "base/bounded_read.hpp"
+#include "base/geometry_util.hpp"
+#include "base/messages.hpp"
+#include "base/checked_math.hpp"
 
 namespace fwvr {
 namespace {
@@ -73,15 +75,15 @@ void scan(const std::vector<std::string>& paths, Scan& s) {
       std::sort(in_dir.begin(), in_dir.end());
       s.files.insert(s.files.end(), in_dir.begin(), in_dir.end());
     } else {
-      io::regular_file_size(p);  // a regular file, else one clear Error(Data)
+      base::regular_file_size(p);  // a regular file, else one clear Error(Data)
       s.files.push_back(p);
     }
   }
-  if (s.files.empty()) io::data_error(s.where, "a directory without files (a directory is read as a DICOM series)");
+  if (s.files.empty()) base::data_error(s.where, "a directory without files (a directory is read as a DICOM series)");
   for (const gdcm::Tag& t : {kSeriesUid, kDescription, kModality, kPosition, kOrientation, kRows, kColumns,
                              kPixelSpacing, kFrames, kSamples, kPhotometric})
     s.scanner.AddTag(t);
-  if (!s.scanner.Scan(s.files)) io::data_error(s.where, "GDCM could not scan the files");
+  if (!s.scanner.Scan(s.files)) base::data_error(s.where, "GDCM could not scan the files");
 }
 
 std::vector<DicomSeriesInfo> group(const Scan& s) {
@@ -104,7 +106,7 @@ std::vector<DicomSeriesInfo> group(const Scan& s) {
     info.files.push_back(f);
   }
   if (order.empty())
-    io::data_error(s.where, "no DICOM image with a SeriesInstanceUID found (a directory is read as a DICOM series)");
+    base::data_error(s.where, "no DICOM image with a SeriesInstanceUID found (a directory is read as a DICOM series)");
   std::vector<DicomSeriesInfo> out;
   for (const auto& uid : order) {
     out.push_back(by_uid[uid]);
@@ -144,7 +146,7 @@ std::vector<Slice> series_geometry(const Scan& s, const DicomSeriesInfo& info, V
   const std::string& where = s.where;
   const std::string series = "series " + info.uid;
   if (info.modality != "CT")
-    io::data_error(where, series + ": modality '" + info.modality + "' is not supported (CT only)");
+    base::data_error(where, series + ": modality '" + info.modality + "' is not supported (CT only)");
   std::vector<double> iop;
   std::vector<double> spacing;
   std::vector<Slice> slices;
@@ -152,33 +154,33 @@ std::vector<Slice> series_geometry(const Scan& s, const DicomSeriesInfo& info, V
     auto get = [&](const gdcm::Tag& t) { return trimmed(s.scanner.GetValue(f.c_str(), t)); };
     const std::string frames = get(kFrames);
     if (!frames.empty() && std::atol(frames.c_str()) > 1)
-      io::data_error(f, "multi-frame image (" + frames + " frames) is not supported (single-frame CT slices only)");
+      base::data_error(f, "multi-frame image (" + frames + " frames) is not supported (single-frame CT slices only)");
     const std::string samples = get(kSamples), photometric = get(kPhotometric);
     if ((!samples.empty() && samples != "1") || (photometric != "MONOCHROME2" && photometric != "MONOCHROME1"))
-      io::data_error(f, "photometric interpretation '" + photometric + "' is not greyscale");
+      base::data_error(f, "photometric interpretation '" + photometric + "' is not greyscale");
     const std::size_t cols = std::size_t(std::atol(get(kColumns).c_str())),
                       rows = std::size_t(std::atol(get(kRows).c_str()));
     if (cols != info.columns || rows != info.rows)
-      io::data_error(f, series + " mixes image sizes: " + std::to_string(cols) + "x" + std::to_string(rows) + " and " +
+      base::data_error(f, series + " mixes image sizes: " + std::to_string(cols) + "x" + std::to_string(rows) + " and " +
                             std::to_string(info.columns) + "x" + std::to_string(info.rows));
     const std::vector<double> o = numbers(get(kOrientation)), p = numbers(get(kPosition)),
                               ps = numbers(get(kPixelSpacing));
-    if (o.size() != 6) io::data_error(f, "missing or bad ImageOrientationPatient (0020,0037)");
-    if (p.size() != 3) io::data_error(f, "missing or bad ImagePositionPatient (0020,0032)");
-    if (ps.size() != 2 || !(ps[0] > 0) || !(ps[1] > 0)) io::data_error(f, "missing or bad PixelSpacing (0028,0030)");
+    if (o.size() != 6) base::data_error(f, "missing or bad ImageOrientationPatient (0020,0037)");
+    if (p.size() != 3) base::data_error(f, "missing or bad ImagePositionPatient (0020,0032)");
+    if (ps.size() != 2 || !(ps[0] > 0) || !(ps[1] > 0)) base::data_error(f, "missing or bad PixelSpacing (0028,0030)");
     if (iop.empty()) {
       iop = o;
       spacing = ps;
     }
     for (int i = 0; i < 6; ++i)
       if (std::fabs(o[std::size_t(i)] - iop[std::size_t(i)]) > 1e-4)
-        io::data_error(f, series + " mixes image orientations (ImageOrientationPatient differs between slices)");
+        base::data_error(f, series + " mixes image orientations (ImageOrientationPatient differs between slices)");
     if (std::fabs(ps[0] - spacing[0]) > 1e-4 * spacing[0] || std::fabs(ps[1] - spacing[1]) > 1e-4 * spacing[1])
-      io::data_error(f, series + " mixes pixel spacings");
+      base::data_error(f, series + " mixes pixel spacings");
     slices.push_back({f, {p[0], p[1], p[2]}, 0});
   }
   if (info.columns < 2 || info.rows < 2 || slices.size() < 2)
-    io::data_error(where, series + ": " + std::to_string(slices.size()) + " slices of " + std::to_string(info.columns) +
+    base::data_error(where, series + ": " + std::to_string(slices.size()) + " slices of " + std::to_string(info.columns) +
                               "x" + std::to_string(info.rows) + " (need at least 2x2x2)");
   std::array<std::array<double, 3>, 3> axes{};
   axes[0] = {iop[0], iop[1], iop[2]};
@@ -187,7 +189,7 @@ std::vector<Slice> series_geometry(const Scan& s, const DicomSeriesInfo& info, V
              axes[0][0] * axes[1][1] - axes[0][1] * axes[1][0]};
   std::array<double, 3> len{};
   // A sheared IOP (row and column directions not orthogonal) is one form of gantry tilt.
-  const Mat3 d = io::unit_columns(axes, len, where, series + ": ImageOrientationPatient (gantry tilt?)");
+  const Mat3 d = base::unit_columns(axes, len, where, series + ": ImageOrientationPatient (gantry tilt?)");
   const std::array<double, 3> n{d[2], d[5], d[8]};
   for (Slice& sl : slices) sl.along = dot(sl.position, n);
   std::sort(slices.begin(), slices.end(), [](const Slice& a, const Slice& b) { return a.along < b.along; });
@@ -196,17 +198,17 @@ std::vector<Slice> series_geometry(const Scan& s, const DicomSeriesInfo& info, V
   std::vector<double> sorted = gaps;
   std::nth_element(sorted.begin(), sorted.begin() + std::ptrdiff_t(sorted.size() / 2), sorted.end());
   const double gap = sorted[sorted.size() / 2];
-  if (!(gap > 1e-6)) io::data_error(where, series + ": duplicate slice positions (median gap " + mm(gap) + ")");
+  if (!(gap > 1e-6)) base::data_error(where, series + ": duplicate slice positions (median gap " + mm(gap) + ")");
   for (std::size_t i = 0; i < gaps.size(); ++i) {
     const Slice &a = slices[i], &b = slices[i + 1];
     const std::string between = " between " + name(a.file) + " and " + name(b.file);
     if (std::fabs(gaps[i] - gap) <= 0.01 * gap) continue;
-    if (gaps[i] < 1e-6 * gap) io::data_error(b.file, series + ": duplicate slice position" + between);
+    if (gaps[i] < 1e-6 * gap) base::data_error(b.file, series + ": duplicate slice position" + between);
     const double ratio = gaps[i] / gap;
     if (ratio > 1.5 && std::fabs(ratio - std::round(ratio)) < 0.01 * std::round(ratio))
-      io::data_error(where, series + ": missing slices: gap " + mm(gaps[i]) + between + " is " +
+      base::data_error(where, series + ": missing slices: gap " + mm(gaps[i]) + between + " is " +
                                 std::to_string(int(std::round(ratio))) + " times the slice spacing " + mm(gap));
-    io::data_error(where, series + ": non-uniform slice spacing: gap " + mm(gaps[i]) + between + " differs from " +
+    base::data_error(where, series + ": non-uniform slice spacing: gap " + mm(gaps[i]) + between + " differs from " +
                               mm(gap) + " by more than 1%");
   }
   // Gantry tilt: consecutive positions step off the normal.
@@ -216,7 +218,7 @@ std::vector<Slice> series_geometry(const Scan& s, const DicomSeriesInfo& info, V
       step[std::size_t(r)] = slices[i].position[std::size_t(r)] - slices[0].position[std::size_t(r)];
     const double off = std::sqrt(std::max(0.0, dot(step, step) - std::pow(dot(step, n), 2)));
     if (off > 1e-3 * std::max(1.0, std::fabs(dot(step, n))))
-      io::data_error(where, series + ": gantry tilt: slice positions step " + mm(off) + " off the slice normal at " +
+      base::data_error(where, series + ": gantry tilt: slice positions step " + mm(off) + " off the slice normal at " +
                                 name(slices[i].file) + " (tilted series are not supported)");
   }
   vol.dims = {info.columns, info.rows, slices.size()};
@@ -247,21 +249,21 @@ void read_pixels(const std::vector<Slice>& slices, Volume& vol, std::size_t z_be
     const std::string& f = slices[k].file;
     gdcm::ImageReader reader;
     reader.SetFileName(f.c_str());
-    if (!reader.Read()) io::data_error(f, "GDCM cannot read this image (unsupported transfer syntax or corrupt)");
+    if (!reader.Read()) base::data_error(f, "GDCM cannot read this image (unsupported transfer syntax or corrupt)");
     const gdcm::Image& image = reader.GetImage();
     if (image.GetNumberOfDimensions() == 3 && image.GetDimension(2) > 1)
-      io::data_error(f, "multi-frame image is not supported (single-frame CT slices only)");
+      base::data_error(f, "multi-frame image is not supported (single-frame CT slices only)");
     const gdcm::PixelFormat pf = image.GetPixelFormat();
-    if (pf.GetSamplesPerPixel() != 1) io::data_error(f, "not a greyscale image");
+    if (pf.GetSamplesPerPixel() != 1) base::data_error(f, "not a greyscale image");
     if (image.GetDimension(0) != vol.dims[0] || image.GetDimension(1) != vol.dims[1])
-      io::data_error(f, "pixel data size differs from Rows/Columns");
+      base::data_error(f, "pixel data size differs from Rows/Columns");
     buffer.resize(image.GetBufferLength());
-    if (!image.GetBuffer(buffer.data())) io::data_error(f, "GDCM could not decode the pixel data");
+    if (!image.GetBuffer(buffer.data())) base::data_error(f, "GDCM could not decode the pixel data");
     float* out = vol.voxels.data() + (k - z_begin) * plane;
     const double slope = image.GetSlope(), icpt = image.GetIntercept();
     const bool sign = pf.GetPixelRepresentation() == 1;
     const std::size_t bits = pf.GetBitsAllocated();
-    if (buffer.size() < plane * (bits / 8)) io::data_error(f, "pixel data is shorter than Rows x Columns");
+    if (buffer.size() < plane * (bits / 8)) base::data_error(f, "pixel data is shorter than Rows x Columns");
     if (bits == 8) {
       sign ? rescale<std::int8_t>(buffer.data(), plane, slope, icpt, out)
            : rescale<std::uint8_t>(buffer.data(), plane, slope, icpt, out);
@@ -272,7 +274,7 @@ void read_pixels(const std::vector<Slice>& slices, Volume& vol, std::size_t z_be
       sign ? rescale<std::int32_t>(buffer.data(), plane, slope, icpt, out)
            : rescale<std::uint32_t>(buffer.data(), plane, slope, icpt, out);
     } else {
-      io::data_error(f, "BitsAllocated " + std::to_string(bits) + " is not supported (8, 16 or 32)");
+      base::data_error(f, "BitsAllocated " + std::to_string(bits) + " is not supported (8, 16 or 32)");
     }
     if (k == z_begin) vol.stored_type = std::string(sign ? "int" : "uint") + std::to_string(bits);
   }
@@ -316,7 +318,7 @@ Volume read_planes(const std::vector<std::string>& paths, const std::string& ser
                    std::size_t z_end) {
   Volume vol;
   const std::vector<Slice> slices = chosen_series(paths, series_uid, vol);  // every file's header
-  io::check_plane_range(vol.source, z_begin, z_end, slices.size());
+  base::check_plane_range(vol.source, z_begin, z_end, slices.size());
   read_pixels(slices, vol, z_begin, z_end);  // only these slices' files are decoded
   return vol;
 }

@@ -12,9 +12,12 @@
 #include <optional>
 
 #include "fwvr/error.hpp"
-#include "io/io_util.hpp"
+#include "base/bounded_read.hpp"
+#include "base/messages.hpp"
 
 namespace fwvr::io {
+
+using namespace base;  // the readers' bounded reads, messages and parsers
 
 namespace {
 

@@ -7,7 +7,7 @@
 #include <vector>
 
 #include "fwvr/error.hpp"
-#include "io/io_util.hpp"
+#include "base/messages.hpp"
 
 #ifdef FWVR_HAVE_GDCM
 #include <dlfcn.h>
@@ -16,6 +16,8 @@
 #include <mutex>
 
 #include "dicom/dicom_plugin.hpp"
+
+using namespace fwvr::base;  // the readers' bounded reads, messages and parsers
 #endif
 
 namespace fwvr {
@@ -29,10 +31,10 @@ bool is_dicom_input(const std::string& path) {
 
 bool dicom_supported() { return false; }
 std::vector<DicomSeriesInfo> list_dicom_series(const std::vector<std::string>& paths) {
-  io::data_error(paths.empty() ? "" : paths[0], "DICOM input needs GDCM: install libgdcm-dev and rebuild fwvr");
+  base::data_error(paths.empty() ? "" : paths[0], "DICOM input needs GDCM: install libgdcm-dev and rebuild fwvr");
 }
 Volume read_dicom_series(const std::vector<std::string>& paths, const std::string&, bool) {
-  io::data_error(paths.empty() ? "" : paths[0], "DICOM input needs GDCM: install libgdcm-dev and rebuild fwvr");
+  base::data_error(paths.empty() ? "" : paths[0], "DICOM input needs GDCM: install libgdcm-dev and rebuild fwvr");
 }
 Volume read_dicom_planes(const std::vector<std::string>& paths, const std::string& series, std::size_t, std::size_t) {
   return read_dicom_series(paths, series, false);

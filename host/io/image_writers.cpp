@@ -12,8 +12,12 @@
 #include "fwvr/error.hpp"
 #include "fwvr/io.hpp"
 #include "io/atomic_file.hpp"
-#include "io/io_util.hpp"
+#include "base/bounded_read.hpp"
+#include "base/messages.hpp"
+#include "base/text.hpp"
 #include "io/npy.hpp"
+
+using namespace fwvr::base;  // the readers' bounded reads, messages and parsers
 
 namespace fwvr {
 
@@ -123,12 +127,12 @@ void write_png(const std::string& path, const Image& image, double lo, double hi
 }
 
 void write_image(const std::string& path, const Image& image) {
-  const std::string ext = io::extension_lower(path);
+  const std::string ext = base::extension_lower(path);
   if (ext == ".npy") return write_npy(path, image);
   if (ext == ".pfm") return write_pfm(path, image);
   if (ext == ".png") return write_png(path, image);
-  io::usage_error(path,
-                  "unknown image format " + io::quote(ext.empty() ? path : ext) + " (expected .npy, .pfm or .png)");
+  base::usage_error(path,
+                  "unknown image format " + base::quote(ext.empty() ? path : ext) + " (expected .npy, .pfm or .png)");
 }
 
 }  // namespace fwvr

@@ -2,8 +2,11 @@
 #include "fwvr/dicom.hpp"
 #include "fwvr/error.hpp"
 #include "fwvr/io.hpp"
-#include "io/io_util.hpp"
+#include "base/messages.hpp"
+#include "base/text.hpp"
 #include "io/plane_readers.hpp"
+
+using namespace fwvr::base;  // the readers' bounded reads, messages and parsers
 
 namespace fwvr {
 
@@ -11,18 +14,18 @@ namespace {
 enum class Format { Nrrd, Meta, Npy, Raw };
 
 Format volume_format(const std::string& path, const RawOptions& raw) {
-  const std::string ext = io::extension_lower(path);
+  const std::string ext = base::extension_lower(path);
   const bool header_format = ext == ".nrrd" || ext == ".nhdr" || ext == ".mhd" || ext == ".mha" || ext == ".npy";
   const bool raw_options = raw.dims || raw.type || raw.spacing || raw.big_endian || raw.header_bytes != 0;
   if (header_format && raw_options)
-    io::usage_error(path, "RawOptions apply only to headerless raw files; this file has a header");
+    base::usage_error(path, "RawOptions apply only to headerless raw files; this file has a header");
   if (ext == ".nrrd" || ext == ".nhdr") return Format::Nrrd;
   if (ext == ".mhd" || ext == ".mha") return Format::Meta;
   if (ext == ".npy") return Format::Npy;
   // .raw, .raw.gz, or any other file described by --dims and --type.
-  if (ext == ".raw" || io::has_suffix_ci(path, ".raw.gz") || raw_options) return Format::Raw;
-  io::usage_error(
-      path, "unknown volume format " + io::quote(ext.empty() ? path : ext) +
+  if (ext == ".raw" || base::has_suffix_ci(path, ".raw.gz") || raw_options) return Format::Raw;
+  base::usage_error(
+      path, "unknown volume format " + base::quote(ext.empty() ? path : ext) +
                 " (expected .nrrd, .nhdr, .mhd, .mha, .npy, or .raw[.gz] with RawOptions::dims and RawOptions::type)");
 }
 }  // namespace

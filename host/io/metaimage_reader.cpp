@@ -7,17 +7,22 @@
 #include "fwvr/error.hpp"
 #include "fwvr/io.hpp"
 #include "io/plane_readers.hpp"
-#include "io/geometry_util.hpp"
-#include "io/io_util.hpp"
+#include "base/bounded_read.hpp"
+#include "base/checked_math.hpp"
+#include "base/geometry_util.hpp"
+#include "base/messages.hpp"
+#include "base/text.hpp"
 #include "io/payload.hpp"
 #include "io/voxel_convert.hpp"
+
+using namespace fwvr::base;  // the readers' bounded reads, messages and parsers
 
 namespace fwvr {
 
 namespace {
 
-using io::data_error;
-using io::quote;
+using base::data_error;
+using base::quote;
 
 struct MetaHeader {
   HeaderInfo info;
@@ -28,19 +33,19 @@ struct MetaHeader {
 };
 
 bool parse_bool(const std::string& path, const std::string& key, std::string_view v) {
-  const std::string b = io::lower(v);
+  const std::string b = base::lower(v);
   if (b == "true" || b == "1" || b == "yes") return true;
   if (b == "false" || b == "0" || b == "no") return false;
   data_error(path, "field '" + key + "': bad boolean " + quote(v) + " (expected True or False)");
 }
 
 std::array<double, 3> parse_spacing(const std::string& path, const std::string& key, std::string_view v) {
-  const auto toks = io::split_ws(v);
+  const auto toks = base::split_ws(v);
   if (toks.size() != 3)
     data_error(path, "field '" + key + "' " + quote(v) + " has " + std::to_string(toks.size()) + " values, NDims is 3");
   std::array<double, 3> s{1, 1, 1};
   for (std::size_t a = 0; a < 3; ++a) {
-    if (!io::parse_double(toks[a], s[a]) || !std::isfinite(s[a]) || !(s[a] > 0))
+    if (!base::parse_double(toks[a], s[a]) || !std::isfinite(s[a]) || !(s[a] > 0))
       data_error(path, "field '" + key + "': bad spacing " + quote(toks[a]) + " (must be finite and > 0)");
   }
   return s;
@@ -48,13 +53,13 @@ std::array<double, 3> parse_spacing(const std::string& path, const std::string& 
 
 std::vector<double> parse_numbers(const std::string& path, const std::string& key, std::string_view v,
                                   std::size_t count) {
-  const auto toks = io::split_ws(v);
+  const auto toks = base::split_ws(v);
   if (toks.size() != count)
     data_error(path, "field '" + key + "' " + quote(v) + " has " + std::to_string(toks.size()) + " values, expected " +
                          std::to_string(count));
   std::vector<double> out(count);
   for (std::size_t a = 0; a < count; ++a)
-    if (!io::parse_double(toks[a], out[a]) || !std::isfinite(out[a]))
+    if (!base::parse_double(toks[a], out[a]) || !std::isfinite(out[a]))
       data_error(path, "field '" + key + "': bad number " + quote(toks[a]));
   return out;
 }
@@ -76,13 +81,13 @@ void parse_meta_transform(const std::string& path, HeaderInfo& info, const Get& 
     for (std::size_t c = 0; c < 3; ++c)
       for (std::size_t r = 0; r < 3; ++r) cols[c][r] = t[3 * c + r];
     std::array<double, 3> len{};
-    info.direction = io::unit_columns(cols, len, path, "field 'TransformMatrix'");
+    info.direction = base::unit_columns(cols, len, path, "field 'TransformMatrix'");
   }
   if (o) {
     const auto t = parse_numbers(path, "Offset", *o, 3);
     info.origin = {t[0], t[1], t[2]};
   } else {
-    info.origin = io::centred_origin(info.direction, info.spacing, info.dims);
+    info.origin = base::centred_origin(info.direction, info.spacing, info.dims);
   }
   // AnatomicalOrientation is not applied: ITK writes it as a description of TransformMatrix (the
   // letters of each index axis' direction, e.g. "RAI" for the identity, "PIL" for a permutation)
@@ -102,13 +107,13 @@ MetaHeader parse_meta(std::string_view text, const std::string& path) {
     std::string_view line = text.substr(pos, end - pos);
     pos = nl == std::string_view::npos ? text.size() : nl + 1;
     if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
-    if (io::trim(line).empty()) continue;
+    if (base::trim(line).empty()) continue;
     const std::size_t eq = line.find('=');
     if (eq == std::string_view::npos)
       data_error(path, "malformed header line " + quote(line) + " (expected 'Key = Value')");
-    const std::string_view key = io::trim(line.substr(0, eq));
-    const std::string_view value = io::trim(line.substr(eq + 1));
-    std::string lk = io::lower(key);
+    const std::string_view key = base::trim(line.substr(0, eq));
+    const std::string_view value = base::trim(line.substr(eq + 1));
+    std::string lk = base::lower(key);
     if (lk.empty()) data_error(path, "malformed header line " + quote(line) + " (empty key)");
     for (const auto& f : fields)
       if (f.first == lk) data_error(path, "duplicate field " + quote(key));
@@ -134,18 +139,18 @@ MetaHeader parse_meta(std::string_view text, const std::string& path) {
   };
 
   if (const std::string_view* v = get("objecttype"))
-    if (!io::iequals(*v, "Image")) data_error(path, "field 'ObjectType' is " + quote(*v) + ", expected Image");
+    if (!base::iequals(*v, "Image")) data_error(path, "field 'ObjectType' is " + quote(*v) + ", expected Image");
   {
     const std::string_view v = require("ndims", "NDims");
     std::size_t n = 0;
-    if (!io::parse_size(v, n)) data_error(path, "field 'NDims': bad value " + quote(v));
+    if (!base::parse_size(v, n)) data_error(path, "field 'NDims': bad value " + quote(v));
     if (n != 3) data_error(path, "field 'NDims' is " + std::to_string(n) + ": only 3-D volumes are supported");
   }
   {
     const std::string_view v = require("elementtype", "ElementType");
     const auto t = io::metaimage_type(v);
     if (!t) {
-      if (io::has_suffix_ci(v, "_ARRAY"))
+      if (base::has_suffix_ci(v, "_ARRAY"))
         data_error(path, "field 'ElementType': multi-component type " + quote(v) + " is not supported");
       data_error(path, "field 'ElementType': unknown or unsupported type " + quote(v));
     }
@@ -154,16 +159,16 @@ MetaHeader parse_meta(std::string_view text, const std::string& path) {
   }
   {
     const std::string_view v = require("dimsize", "DimSize");
-    const auto toks = io::split_ws(v);
+    const auto toks = base::split_ws(v);
     if (toks.size() != 3)
       data_error(path, "field 'DimSize' " + quote(v) + " has " + std::to_string(toks.size()) + " values, NDims is 3");
     for (std::size_t a = 0; a < 3; ++a)
-      if (!io::parse_size(toks[a], h.info.dims[a])) data_error(path, "field 'DimSize': bad size " + quote(toks[a]));
-    io::checked_voxel_count(path, "field 'DimSize'", h.info.dims, io::type_size(h.type));
+      if (!base::parse_size(toks[a], h.info.dims[a])) data_error(path, "field 'DimSize': bad size " + quote(toks[a]));
+    base::checked_voxel_count(path, "field 'DimSize'", h.info.dims, io::type_size(h.type));
   }
   if (const std::string_view* v = get("elementnumberofchannels")) {
     std::size_t c = 0;
-    if (!io::parse_size(*v, c)) data_error(path, "field 'ElementNumberOfChannels': bad value " + quote(*v));
+    if (!base::parse_size(*v, c)) data_error(path, "field 'ElementNumberOfChannels': bad value " + quote(*v));
     if (c != 1)
       data_error(path, "field 'ElementNumberOfChannels' is " + std::to_string(c) + ": only 1 channel is supported");
   }
@@ -188,7 +193,7 @@ MetaHeader parse_meta(std::string_view text, const std::string& path) {
   if (const std::string_view* v = get("binarydata")) binary = parse_bool(path, "BinaryData", *v);
   if (const std::string_view* v = get("compresseddatasize")) {
     std::size_t n = 0;
-    if (!io::parse_size(*v, n)) data_error(path, "field 'CompressedDataSize': bad value " + quote(*v));
+    if (!base::parse_size(*v, n)) data_error(path, "field 'CompressedDataSize': bad value " + quote(*v));
     h.compressed_size = n;
   }
   if (compressed && !binary) data_error(path, "field 'CompressedData' is True but 'BinaryData' is False");
@@ -196,19 +201,19 @@ MetaHeader parse_meta(std::string_view text, const std::string& path) {
   h.info.encoding = compressed ? "zlib" : binary ? "raw" : "ascii";
 
   if (const std::string_view* v = get("headersize")) {
-    if (!io::parse_int64(*v, h.header_size) || h.header_size < -1)
+    if (!base::parse_int64(*v, h.header_size) || h.header_size < -1)
       data_error(path, "field 'HeaderSize': bad value " + quote(*v));
     if (h.header_size == -1 && h.encoding != io::Encoding::Raw)
       data_error(path, "field 'HeaderSize' is -1, which needs uncompressed binary data");
   }
 
   const std::string_view df = *get("elementdatafile");
-  const auto toks = io::split_ws(df);
+  const auto toks = base::split_ws(df);
   if (toks.empty()) data_error(path, "field 'ElementDataFile' is empty");
-  if (io::iequals(df, "LOCAL")) {
+  if (base::iequals(df, "LOCAL")) {
     h.info.data_file.clear();
   } else {
-    if (io::iequals(toks[0], "LIST") || (toks.size() >= 4 && toks[0].find('%') != std::string_view::npos))
+    if (base::iequals(toks[0], "LIST") || (toks.size() >= 4 && toks[0].find('%') != std::string_view::npos))
       data_error(path, "field 'ElementDataFile' " + quote(df) + ": multiple data files are not supported");
     h.info.data_file = std::string(df);
     h.info.data_offset = 0;
@@ -231,8 +236,8 @@ struct MetaProbe {
 
 MetaProbe probe_metaimage(const std::string& path) {
   MetaProbe p;
-  const std::uint64_t file_size = io::regular_file_size(path);
-  const std::string text = io::read_prefix(path, io::kMaxHeaderBytes);
+  const std::uint64_t file_size = base::regular_file_size(path);
+  const std::string text = base::read_prefix(path, base::kMaxHeaderBytes);
   p.h = parse_meta(text, path);
   const MetaHeader& h = p.h;
   auto& spec = p.spec;
@@ -246,8 +251,8 @@ MetaProbe probe_metaimage(const std::string& path) {
     spec.path = path;
     available = file_size - h.info.data_offset;
   } else {
-    spec.path = io::resolve_relative(path, h.info.data_file);
-    available = io::data_file_size(spec.path, path, "ElementDataFile");
+    spec.path = base::resolve_relative(path, h.info.data_file);
+    available = base::data_file_size(spec.path, path, "ElementDataFile");
   }
   // A CompressedDataSize that disagrees with the bytes present means a damaged or forged file.
   if (h.compressed_size && h.encoding == io::Encoding::Compressed && *h.compressed_size != available)

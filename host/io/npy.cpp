@@ -6,8 +6,13 @@
 
 #include "fwvr/error.hpp"
 #include "fwvr/io.hpp"
-#include "io/io_util.hpp"
+#include "base/bounded_read.hpp"
+#include "base/checked_math.hpp"
+#include "base/messages.hpp"
+#include "base/text.hpp"
 #include "io/plane_readers.hpp"
+
+using namespace fwvr::base;  // the readers' bounded reads, messages and parsers
 
 namespace fwvr {
 namespace io {
@@ -207,11 +212,11 @@ HeaderInfo parse_npy_header(const std::string& bytes) {
   const std::string where = "<npy header>";
   const io::NpyHeader h = io::parse_npy(bytes, where);
   if (h.shape.size() != 3)
-    io::data_error(where,
+    base::data_error(where,
                    "field 'shape' has " + std::to_string(h.shape.size()) + " dimensions, expected 3 (nz, ny, nx)");
   HeaderInfo info;
   info.dims = {h.shape[2], h.shape[1], h.shape[0]};
-  io::checked_voxel_count(where, "field 'shape'", info.dims, io::type_size(h.type));
+  base::checked_voxel_count(where, "field 'shape'", info.dims, io::type_size(h.type));
   info.type = io::type_name(h.type);
   info.big_endian = h.big_endian;
   info.encoding = "raw";
@@ -222,17 +227,17 @@ HeaderInfo parse_npy_header(const std::string& bytes) {
 namespace {
 // The header, with the file's size checked against the shape before the data is read.
 io::NpyHeader probe_npy_volume(const std::string& path, Volume& vol) {
-  const std::uint64_t file_size = io::regular_file_size(path);
-  const io::NpyHeader h = io::parse_npy(io::read_prefix(path, io::kMaxHeaderBytes), path);
+  const std::uint64_t file_size = base::regular_file_size(path);
+  const io::NpyHeader h = io::parse_npy(base::read_prefix(path, base::kMaxHeaderBytes), path);
   if (h.shape.size() != 3)
-    io::data_error(
+    base::data_error(
         path, "field 'shape' has " + std::to_string(h.shape.size()) + " dimensions, a volume needs 3 (nz, ny, nx)");
   vol.dims = {h.shape[2], h.shape[1], h.shape[0]};
   const std::size_t esize = io::type_size(h.type);
-  const std::uint64_t want = std::uint64_t(io::checked_voxel_count(path, "field 'shape'", vol.dims, esize)) * esize;
+  const std::uint64_t want = std::uint64_t(base::checked_voxel_count(path, "field 'shape'", vol.dims, esize)) * esize;
   const std::uint64_t avail = file_size - h.data_offset;
   if (avail != want)
-    io::data_error(path, std::string(avail < want ? "truncated" : "too much data") + ": expected " +
+    base::data_error(path, std::string(avail < want ? "truncated" : "too much data") + ": expected " +
                              std::to_string(want) + " bytes, got " + std::to_string(avail) +
                              (avail > want ? " (" + std::to_string(avail - want) + " extra)" : std::string()));
   vol.source = path;
@@ -251,7 +256,7 @@ Volume read_npy_planes(const std::string& path, std::size_t z_begin, std::size_t
   Volume vol;
   const io::NpyHeader h = probe_npy_volume(path, vol);  // the file's size checked against the shape
   const std::size_t plane = vol.dims[0] * vol.dims[1];
-  io::check_plane_range(path, z_begin, z_end, vol.dims[2]);
+  base::check_plane_range(path, z_begin, z_end, vol.dims[2]);
   if (h.fortran_order) {  // z fastest on disk: no plane is contiguous, so read whole
     Volume whole = read_npy_volume(path);
     vol.voxels.assign(whole.voxels.begin() + std::ptrdiff_t(z_begin * plane),
@@ -259,7 +264,7 @@ Volume read_npy_planes(const std::string& path, std::size_t z_begin, std::size_t
     return vol;
   }
   const std::size_t esize = io::type_size(h.type);
-  const std::string bytes = io::read_range(path, h.data_offset + z_begin * plane * esize, (z_end - z_begin) * plane * esize);
+  const std::string bytes = base::read_range(path, h.data_offset + z_begin * plane * esize, (z_end - z_begin) * plane * esize);
   vol.voxels = io::convert_voxels(reinterpret_cast<const unsigned char*>(bytes.data()), (z_end - z_begin) * plane,
                                   h.type, h.big_endian, path, vol.dims, true, z_begin * plane);
   return vol;
@@ -268,20 +273,20 @@ Volume read_npy_planes(const std::string& path, std::size_t z_begin, std::size_t
 Volume read_npy_volume(const std::string& path) {
   Volume probe;
   const io::NpyHeader ph = probe_npy_volume(path, probe);
-  const std::string bytes = io::read_file(path, ph.data_offset + std::uint64_t(probe.count()) * io::type_size(ph.type));
+  const std::string bytes = base::read_file(path, ph.data_offset + std::uint64_t(probe.count()) * io::type_size(ph.type));
   const io::NpyHeader h = io::parse_npy(bytes, path);
   Volume vol;
   // C order: shape (nz, ny, nx), x fastest. Fortran order: shape (nz, ny, nx) with z fastest,
   // transposed below so the volume is always x fastest.
   vol.dims = {h.shape[2], h.shape[1], h.shape[0]};
   const std::size_t esize = io::type_size(h.type);
-  const std::size_t count = io::checked_voxel_count(path, "field 'shape'", vol.dims, esize);
+  const std::size_t count = base::checked_voxel_count(path, "field 'shape'", vol.dims, esize);
   const std::size_t avail = bytes.size() - h.data_offset;
   if (avail < count * esize)
-    io::data_error(path,
+    base::data_error(path,
                    "truncated: expected " + std::to_string(count * esize) + " bytes, got " + std::to_string(avail));
   if (avail > count * esize)
-    io::data_error(path, "too much data: expected " + std::to_string(count * esize) + " bytes, got " +
+    base::data_error(path, "too much data: expected " + std::to_string(count * esize) + " bytes, got " +
                              std::to_string(avail) + " (" + std::to_string(avail - count * esize) + " extra)");
   const auto* data = reinterpret_cast<const unsigned char*>(bytes.data() + h.data_offset);
   if (!h.fortran_order) {
@@ -301,24 +306,24 @@ Volume read_npy_volume(const std::string& path) {
 }
 
 Image read_npy_image(const std::string& path) {
-  const std::string bytes = io::read_file(path);
+  const std::string bytes = base::read_file(path);
   const io::NpyHeader h = io::parse_npy(bytes, path);
   if (h.shape.size() != 2)
-    io::data_error(path,
+    base::data_error(path,
                    "field 'shape' has " + std::to_string(h.shape.size()) + " dimensions, an image needs 2 (H, W)");
   if (h.type != io::VoxelType::Float && h.type != io::VoxelType::Double)
-    io::data_error(path, "field 'descr' " + io::quote(h.descr) + ": an image must be float32 or float64");
+    base::data_error(path, "field 'descr' " + base::quote(h.descr) + ": an image must be float32 or float64");
   const std::size_t H = h.shape[0], W = h.shape[1];
   constexpr std::size_t kMaxSide = 1u << 30;
   if (H == 0 || W == 0 || H > kMaxSide || W > kMaxSide)
-    io::data_error(path, "field 'shape': bad image size " + std::to_string(H) + " x " + std::to_string(W));
-  const std::size_t count = io::checked_voxel_count(path, "field 'shape'", {W, H, 1}, io::type_size(h.type));
+    base::data_error(path, "field 'shape': bad image size " + std::to_string(H) + " x " + std::to_string(W));
+  const std::size_t count = base::checked_voxel_count(path, "field 'shape'", {W, H, 1}, io::type_size(h.type));
   const std::size_t esize = io::type_size(h.type);
   const std::size_t avail = bytes.size() - h.data_offset;
   if (avail != count * esize)
-    io::data_error(path, std::string(avail < count * esize ? "truncated" : "too much data") + ": expected " +
+    base::data_error(path, std::string(avail < count * esize ? "truncated" : "too much data") + ": expected " +
                              std::to_string(count * esize) + " bytes, got " + std::to_string(avail));
-  if (count > static_cast<std::size_t>(INT32_MAX)) io::data_error(path, "field 'shape': image too large");
+  if (count > static_cast<std::size_t>(INT32_MAX)) base::data_error(path, "field 'shape': image too large");
   Image img;
   img.width = static_cast<int>(W);
   img.height = static_cast<int>(H);

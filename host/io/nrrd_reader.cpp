@@ -6,17 +6,22 @@
 #include "fwvr/error.hpp"
 #include "fwvr/io.hpp"
 #include "io/plane_readers.hpp"
-#include "io/geometry_util.hpp"
-#include "io/io_util.hpp"
+#include "base/bounded_read.hpp"
+#include "base/checked_math.hpp"
+#include "base/geometry_util.hpp"
+#include "base/messages.hpp"
+#include "base/text.hpp"
 #include "io/payload.hpp"
 #include "io/voxel_convert.hpp"
+
+using namespace fwvr::base;  // the readers' bounded reads, messages and parsers
 
 namespace fwvr {
 
 namespace {
 
-using io::data_error;
-using io::quote;
+using base::data_error;
+using base::quote;
 
 struct NrrdHeader {
   HeaderInfo info;
@@ -46,9 +51,9 @@ std::array<std::array<double, 3>, 3> parse_space_directions(const std::string& p
     std::size_t ncomp = 0;
     for (;;) {
       const std::size_t comma = inner.find(',');
-      const std::string_view tok = io::trim(inner.substr(0, comma));
+      const std::string_view tok = base::trim(inner.substr(0, comma));
       double c = 0;
-      if (!io::parse_double(tok, c) || !std::isfinite(c))
+      if (!base::parse_double(tok, c) || !std::isfinite(c))
         data_error(path, field + ": bad component " + quote(tok) + " in vector " + std::to_string(axis));
       if (ncomp == 3)
         data_error(path,
@@ -69,16 +74,16 @@ std::array<std::array<double, 3>, 3> parse_space_directions(const std::string& p
 
 std::array<double, 3> parse_space_origin(const std::string& path, std::string_view v) {
   const std::string field = "field 'space origin' " + quote(v);
-  std::string_view t = io::trim(v);
+  std::string_view t = base::trim(v);
   if (t.size() < 2 || t.front() != '(' || t.back() != ')') data_error(path, field + ": expected (x,y,z)");
   t = t.substr(1, t.size() - 2);
   std::array<double, 3> o{};
   std::size_t n = 0;
   for (;;) {
     const std::size_t comma = t.find(',');
-    const std::string_view tok = io::trim(t.substr(0, comma));
+    const std::string_view tok = base::trim(t.substr(0, comma));
     double c = 0;
-    if (n == 3 || !io::parse_double(tok, c) || !std::isfinite(c))
+    if (n == 3 || !base::parse_double(tok, c) || !std::isfinite(c))
       data_error(path, field + ": expected 3 finite components");
     o[n++] = c;
     if (comma == std::string_view::npos) break;
@@ -90,7 +95,7 @@ std::array<double, 3> parse_space_origin(const std::string& path, std::string_vi
 
 // The NRRD "space" → which world axes to negate to reach LPS.
 void space_to_lps(const std::string& path, std::string_view space, bool& flip_x, bool& flip_y) {
-  const std::string s = io::lower(space);
+  const std::string s = base::lower(space);
   flip_x = flip_y = false;
   if (s == "right-anterior-superior" || s == "ras") {
     flip_x = flip_y = true;
@@ -104,13 +109,13 @@ void space_to_lps(const std::string& path, std::string_view space, bool& flip_x,
 }
 
 std::array<double, 3> parse_spacings(const std::string& path, std::string_view v) {
-  const auto toks = io::split_ws(v);
+  const auto toks = base::split_ws(v);
   const std::string field = "field 'spacings' " + quote(v);
   if (toks.size() != 3) data_error(path, field + " has " + std::to_string(toks.size()) + " values, dimension is 3");
   std::array<double, 3> s{1, 1, 1};
   for (std::size_t a = 0; a < 3; ++a) {
     double d = 0;
-    if (!io::parse_double(toks[a], d)) data_error(path, field + ": bad value " + quote(toks[a]));
+    if (!base::parse_double(toks[a], d)) data_error(path, field + ": bad value " + quote(toks[a]));
     if (std::isnan(d)) continue;  // NRRD: NaN means "unknown"; use 1
     if (!std::isfinite(d) || d == 0)
       data_error(path, field + ": value " + quote(toks[a]) + " must be finite and non-zero");
@@ -141,7 +146,7 @@ NrrdHeader parse_nrrd(std::string_view text, const std::string& path) {
   std::string_view line;
   if (!next_line(line)) data_error(path, "empty file: not a NRRD header");
   {
-    const std::string_view magic = io::trim(line);
+    const std::string_view magic = base::trim(line);
     if (magic.size() != 8 || magic.substr(0, 7) != "NRRD000" || magic[7] < '1' || magic[7] > '5')
       data_error(path, "not a NRRD file: first line " + quote(magic) + ", expected NRRD0001..NRRD0005");
   }
@@ -159,10 +164,10 @@ NrrdHeader parse_nrrd(std::string_view text, const std::string& path) {
     std::string name;
     std::string_view value;
     if (colon != std::string_view::npos) {
-      name = io::lower(io::trim(line.substr(0, colon)));
-      value = io::trim(line.substr(colon + 2));
+      name = base::lower(base::trim(line.substr(0, colon)));
+      value = base::trim(line.substr(colon + 2));
     } else if (!line.empty() && line.back() == ':') {
-      name = io::lower(io::trim(line.substr(0, line.size() - 1)));
+      name = base::lower(base::trim(line.substr(0, line.size() - 1)));
     } else {
       data_error(path, "malformed header line " + quote(line) + " (expected 'field: value')");
     }
@@ -192,7 +197,7 @@ NrrdHeader parse_nrrd(std::string_view text, const std::string& path) {
   {
     const std::string_view v = require("dimension");
     std::size_t d = 0;
-    if (!io::parse_size(v, d)) data_error(path, "field 'dimension': bad value " + quote(v));
+    if (!base::parse_size(v, d)) data_error(path, "field 'dimension': bad value " + quote(v));
     if (d != 3) data_error(path, "field 'dimension' is " + std::to_string(d) + ": only 3-D volumes are supported");
   }
   // type
@@ -206,17 +211,17 @@ NrrdHeader parse_nrrd(std::string_view text, const std::string& path) {
   // sizes
   {
     const std::string_view v = require("sizes");
-    const auto toks = io::split_ws(v);
+    const auto toks = base::split_ws(v);
     if (toks.size() != 3)
       data_error(path, "field 'sizes' " + quote(v) + " has " + std::to_string(toks.size()) + " values, dimension is 3");
     for (std::size_t a = 0; a < 3; ++a)
-      if (!io::parse_size(toks[a], h.info.dims[a])) data_error(path, "field 'sizes': bad size " + quote(toks[a]));
-    io::checked_voxel_count(path, "field 'sizes'", h.info.dims, io::type_size(h.type));
+      if (!base::parse_size(toks[a], h.info.dims[a])) data_error(path, "field 'sizes': bad size " + quote(toks[a]));
+    base::checked_voxel_count(path, "field 'sizes'", h.info.dims, io::type_size(h.type));
   }
   // encoding
   {
     const std::string_view v = require("encoding");
-    const std::string e = io::lower(v);
+    const std::string e = base::lower(v);
     if (e == "raw") {
       h.encoding = io::Encoding::Raw;
       h.info.encoding = "raw";
@@ -234,7 +239,7 @@ NrrdHeader parse_nrrd(std::string_view text, const std::string& path) {
   }
   // endian
   if (const std::string_view* v = get("endian")) {
-    const std::string e = io::lower(*v);
+    const std::string e = base::lower(*v);
     if (e == "little")
       h.info.big_endian = false;
     else if (e == "big")
@@ -247,32 +252,32 @@ NrrdHeader parse_nrrd(std::string_view text, const std::string& path) {
   // spacing
   if (const std::string_view* v = get("space directions")) {
     h.info.direction =
-        io::unit_columns(parse_space_directions(path, *v), h.info.spacing, path, "field 'space directions'");
+        base::unit_columns(parse_space_directions(path, *v), h.info.spacing, path, "field 'space directions'");
     h.info.has_transform = true;
     if (const std::string_view* o = get("space origin")) {
       h.info.origin = parse_space_origin(path, *o);
     } else {  // no origin: the volume's centre at the world origin, as without a transform
-      h.info.origin = io::centred_origin(h.info.direction, h.info.spacing, h.info.dims);
+      h.info.origin = base::centred_origin(h.info.direction, h.info.spacing, h.info.dims);
     }
     bool fx = false, fy = false;
     if (const std::string_view* sp = get("space")) space_to_lps(path, *sp, fx, fy);
-    io::flip_world_axes(h.info.origin, h.info.direction, fx, fy);
+    base::flip_world_axes(h.info.origin, h.info.direction, fx, fy);
   } else if (const std::string_view* s = get("spacings")) {
     h.info.spacing = parse_spacings(path, *s);
   }
   // skips
   if (const std::string_view* v = get("line skip")) {
-    if (!io::parse_size(*v, h.line_skip)) data_error(path, "field 'line skip': bad value " + quote(*v));
+    if (!base::parse_size(*v, h.line_skip)) data_error(path, "field 'line skip': bad value " + quote(*v));
   }
   if (const std::string_view* v = get("byte skip")) {
-    if (!io::parse_int64(*v, h.byte_skip) || h.byte_skip < -1)
+    if (!base::parse_int64(*v, h.byte_skip) || h.byte_skip < -1)
       data_error(path, "field 'byte skip': bad value " + quote(*v));
     if (h.byte_skip == -1 && h.encoding != io::Encoding::Raw)
       data_error(path, "field 'byte skip' is -1, which needs encoding raw");
   }
   // data file
   if (const std::string_view* v = get("data file")) {
-    const auto toks = io::split_ws(*v);
+    const auto toks = base::split_ws(*v);
     if (toks.empty()) data_error(path, "field 'data file' is empty");
     if (toks[0] == "LIST" || (toks.size() >= 4 && toks[0].find('%') != std::string_view::npos))
       data_error(path, "field 'data file' " + quote(*v) + ": multiple data files are not supported");
@@ -298,8 +303,8 @@ struct NrrdProbe {
 
 NrrdProbe probe_nrrd(const std::string& path) {
   NrrdProbe p;
-  const std::uint64_t file_size = io::regular_file_size(path);
-  const std::string text = io::read_prefix(path, io::kMaxHeaderBytes);
+  const std::uint64_t file_size = base::regular_file_size(path);
+  const std::string text = base::read_prefix(path, base::kMaxHeaderBytes);
   p.h = parse_nrrd(text, path);
   const NrrdHeader& h = p.h;
   auto& spec = p.spec;
@@ -312,15 +317,15 @@ NrrdProbe probe_nrrd(const std::string& path) {
   if (h.info.data_file.empty()) {
     if (!h.terminated) {
       if (file_size > text.size())
-        data_error(path, "header longer than " + std::to_string(io::kMaxHeaderBytes) +
+        data_error(path, "header longer than " + std::to_string(base::kMaxHeaderBytes) +
                              " bytes without the blank line that ends it");
       data_error(path, "no data: the header has no 'data file' field and no blank line before attached data");
     }
     spec.path = path;
     p.read_bound = h.info.data_offset + io::check_payload_size(file_size - h.info.data_offset, spec);
   } else {
-    spec.path = io::resolve_relative(path, h.info.data_file);
-    p.read_bound = io::check_payload_size(io::data_file_size(spec.path, path, "data file"), spec);
+    spec.path = base::resolve_relative(path, h.info.data_file);
+    p.read_bound = io::check_payload_size(base::data_file_size(spec.path, path, "data file"), spec);
   }
   return p;
 }

@@ -4,9 +4,14 @@
 #include <bit>
 
 #include "io/decompress.hpp"
-#include "io/io_util.hpp"
+#include "base/bounded_read.hpp"
+#include "base/checked_math.hpp"
+#include "base/messages.hpp"
+#include "base/text.hpp"
 
 namespace fwvr::io {
+
+using namespace base;  // the readers' bounded reads, messages and parsers
 
 namespace {
 

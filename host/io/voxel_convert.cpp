@@ -6,9 +6,13 @@
 #include <cstring>
 #include <limits>
 
-#include "io/io_util.hpp"
+#include "base/bounded_read.hpp"
+#include "base/messages.hpp"
+#include "base/text.hpp"
 
 namespace fwvr::io {
+
+using namespace base;  // the readers' bounded reads, messages and parsers
 
 std::size_t type_size(VoxelType t) {
   switch (t) {

@@ -12,8 +12,8 @@
 #include <utility>
 
 #include "fwvr/partition.hpp"
-#include "io/io_util.hpp"
-#include "pipeline/cache_file.hpp"
+#include "base/cache_file.hpp"
+#include "base/crc32.hpp"
 #include "pipeline/spectrum.hpp"
 
 namespace fwvr::detail {
@@ -96,7 +96,7 @@ std::string TransformTable::serialise() const {
   std::string out(kTableMagic, sizeof kTableMagic);
   out.append(reinterpret_cast<const char*>(&n), sizeof n);
   out.append(reinterpret_cast<const char*>(values_.data()), n * sizeof(double));
-  const std::uint32_t crc = io::crc32_update(0, values_.data(), n * sizeof(double));
+  const std::uint32_t crc = base::crc32_update(0, values_.data(), n * sizeof(double));
   out.append(reinterpret_cast<const char*>(&crc), sizeof crc);
   return out;
 }
@@ -115,7 +115,7 @@ std::optional<TransformTable> TransformTable::deserialise(const std::string& byt
   std::memcpy(t.values_.data(), bytes.data() + head, expected * sizeof(double));
   std::uint32_t crc = 0;
   std::memcpy(&crc, bytes.data() + head + expected * sizeof(double), sizeof crc);
-  if (crc != io::crc32_update(0, t.values_.data(), expected * sizeof(double))) return std::nullopt;
+  if (crc != base::crc32_update(0, t.values_.data(), expected * sizeof(double))) return std::nullopt;
   for (double v : t.values_)
     if (!std::isfinite(v)) return std::nullopt;
   return t;
@@ -125,7 +125,7 @@ std::string transform_table_file(const InterpKernel& kernel) {
   std::ostringstream name;
   name << "transform-" << interp_name(kernel.interp) << "-" << std::hexfloat << kernel.beta << "-w" << kernel.width
        << "-v" << kTableLayout << ".table";
-  return cache_file_name(name.str());
+  return base::cache_file_name(name.str());
 }
 
 const TransformTable& transform_table(const InterpKernel& kernel) {
@@ -138,12 +138,12 @@ const TransformTable& transform_table(const InterpKernel& kernel) {
   }
   // Read or built outside the lock, so the planner's cases make their tables in parallel; a
   // table two threads made at once is deterministic, and the first one stored is kept.
-  const std::string dir = cache_dir();
+  const std::string dir = base::cache_dir();
   const std::string path = dir.empty() ? std::string() : dir + "/" + transform_table_file(kernel);
   std::optional<TransformTable> cached;
-  if (!path.empty()) cached = TransformTable::deserialise(read_cache_file(path, kMaxTableBytes));
+  if (!path.empty()) cached = TransformTable::deserialise(base::read_cache_file(path, kMaxTableBytes));
   TransformTable made = cached ? std::move(*cached) : TransformTable(kernel);
-  if (!cached && !path.empty()) write_cache_file(dir, path, made.serialise());
+  if (!cached && !path.empty()) base::write_cache_file(dir, path, made.serialise());
   std::lock_guard lock(mutex);
   return tables.emplace(key, std::move(made)).first->second;
 }

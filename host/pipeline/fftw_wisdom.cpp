@@ -6,7 +6,7 @@
 #include <cstring>
 #include <memory>
 
-#include "pipeline/cache_file.hpp"
+#include "base/cache_file.hpp"
 
 namespace fwvr::detail {
 namespace {
@@ -35,7 +35,7 @@ FftwPlanner fftw_planner() {
 
 void set_fftw_planner(FftwPlanner planner) { g_planner.store(int(planner)); }
 
-std::string fftw_wisdom_dir() { return cache_dir(); }
+std::string fftw_wisdom_dir() { return base::cache_dir(); }
 
 fftwf_plan plan_with_wisdom(const std::string& key, unsigned extra_flags,
                             const std::function<fftwf_plan(unsigned flags)>& make, double* ms) {
@@ -47,10 +47,10 @@ fftwf_plan plan_with_wisdom(const std::string& key, unsigned extra_flags,
   if (fftw_planner() == FftwPlanner::estimate) return done(make(FFTW_ESTIMATE | extra_flags));
   const std::string dir = fftw_wisdom_dir();
   const std::string path =
-      dir.empty() ? std::string() : dir + "/" + cache_file_name(std::string(fftwf_version) + "-" + key) + ".wisdom";
+      dir.empty() ? std::string() : dir + "/" + base::cache_file_name(std::string(fftwf_version) + "-" + key) + ".wisdom";
   if (!path.empty()) {
     // Corrupt wisdom is refused by FFTW as a whole (nothing imported), so it costs a re-measure.
-    const std::string text = read_cache_file(path, kMaxWisdomBytes);
+    const std::string text = base::read_cache_file(path, kMaxWisdomBytes);
     if (!text.empty()) fftwf_import_wisdom_from_string(text.c_str());
   }
   if (fftwf_plan p = make(FFTW_MEASURE | FFTW_WISDOM_ONLY | extra_flags)) return done(p);
@@ -60,7 +60,7 @@ fftwf_plan plan_with_wisdom(const std::string& key, unsigned extra_flags,
   if (!p) return done(make(FFTW_ESTIMATE | extra_flags));
   if (!path.empty()) {
     std::unique_ptr<char, FreeString> text(fftwf_export_wisdom_to_string());
-    if (text) write_cache_file(dir, path, text.get());
+    if (text) base::write_cache_file(dir, path, text.get());
   }
   return done(p);
 }

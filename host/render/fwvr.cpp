@@ -274,9 +274,9 @@ FwvrRenderer::~FwvrRenderer() = default;
 FwvrRenderer::FwvrRenderer(FwvrRenderer&&) noexcept = default;
 FwvrRenderer& FwvrRenderer::operator=(FwvrRenderer&&) noexcept = default;
 
-int FwvrRenderer::levels() const { return impl_->wavelet_.levels; }
-const std::string& FwvrRenderer::wavelet() const { return impl_->filter_.name(); }
-ImageGeometry FwvrRenderer::default_geometry() const { return impl_->fvr_.default_geometry(); }
+int FwvrRenderer::levels() const { return impl_->levels(); }
+const std::string& FwvrRenderer::wavelet() const { return impl_->filter().name(); }
+ImageGeometry FwvrRenderer::default_geometry() const { return impl_->fvr().default_geometry(); }
 WaveletTimes FwvrRenderer::start(const View& view, const ImageGeometry& geometry) {
   return impl_->start(view, geometry);
 }
@@ -295,7 +295,7 @@ Image FwvrRenderer::render(const View& view, const ImageGeometry& geometry, int 
   }
   return out;
 }
-FvrRenderer& FwvrRenderer::fvr() { return impl_->fvr_; }
+FvrRenderer& FwvrRenderer::fvr() { return impl_->fvr(); }
 int FwvrRenderer::slice_size(const ImageGeometry& geometry) const { return impl_->core().grid(geometry).size; }
 
 }  // namespace fwvr

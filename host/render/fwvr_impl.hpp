@@ -56,7 +56,11 @@ class FwvrImpl {
   cl_mem_flags plane_flags(int size) { return core().resources(size).fft->slice_flags(); }
   FvrImpl& core() { return impl_of(fvr_); }
   const FvrImpl& core() const { return impl_of(const_cast<FvrRenderer&>(fvr_)); }
+  FvrRenderer& fvr() { return fvr_; }
+  int levels() const { return wavelet_.levels; }
+  const WaveletFilter& filter() const { return filter_; }
 
+ private:
   FvrRenderer fvr_;
   WaveletFilter filter_;
   WaveletOptions wavelet_;

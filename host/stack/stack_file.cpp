@@ -9,8 +9,9 @@
 #include "fwvr/error.hpp"
 #include "fwvr/validation.hpp"
 #include "io/atomic_file.hpp"
-#include "io/byte_codec.hpp"
-#include "io/io_util.hpp"
+#include "base/bounded_read.hpp"
+#include "base/byte_codec.hpp"
+#include "base/crc32.hpp"
 #include "stack/stack_impl.hpp"
 #include "validation/stack_header_check.hpp"
 
@@ -43,7 +44,7 @@ struct Header {
 };
 
 std::string header_bytes(const Header& h) {
-  io::ByteWriter w(256);
+  base::ByteWriter w(256);
   w.put_raw(kMagic, 8);
   w.put(kVersion);
   w.put(std::uint32_t(0));  // header size, patched below
@@ -69,7 +70,7 @@ std::string header_bytes(const Header& h) {
 }
 
 std::uint32_t crc_of(const std::string& header, const char* payload, std::size_t bytes) {
-  return io::crc32_update(io::crc32_update(0, header.data(), header.size()), payload, bytes);
+  return base::crc32_update(base::crc32_update(0, header.data(), header.size()), payload, bytes);
 }
 
 Header header_for(FwvrRenderer& r, std::uint64_t fingerprint) {
@@ -144,11 +145,11 @@ void ViewStack::save(const std::string& path) const {
 ViewStack ViewStack::load(FwvrRenderer& renderer, const Volume& volume, const std::string& path) {
   // The header from a bounded prefix of a regular file; the payload only once the header's
   // fields are checked and the file's size matches them.
-  const std::uint64_t file_size = io::regular_file_size(path);
-  std::string file = io::read_prefix(path, 4096);
+  const std::uint64_t file_size = base::regular_file_size(path);
+  std::string file = base::read_prefix(path, 4096);
   if (file.size() < 8 || std::memcmp(file.data(), detail::kMagic, 8) != 0)
     fail(ErrorKind::Data, path + ": not a view-interpolation stack (field 'magic': expected FWVSTACK)");
-  io::ByteReader r(reinterpret_cast<const std::uint8_t*>(file.data()), file.size(), path);
+  base::ByteReader r(reinterpret_cast<const std::uint8_t*>(file.data()), file.size(), path);
   r.skip_to(8);
   auto version = r.get<std::uint32_t>("version");
   if (version != detail::kVersion)
@@ -210,7 +211,7 @@ ViewStack ViewStack::load(FwvrRenderer& renderer, const Volume& volume, const st
     fail(ErrorKind::Data, path + ": truncated or padded stack file: " + std::to_string(file_size) +
                               " bytes, header says " + std::to_string(r.pos() + h.payload_bytes));
   const std::size_t header_end = r.pos();
-  file = io::read_file(path, file_size);  // the reader's view of the prefix ends here
+  file = base::read_file(path, file_size);  // the reader's view of the prefix ends here
   if (file.size() != file_size) fail(ErrorKind::Data, path + ": stack file changed while it was read");
   std::string header = file.substr(0, header_end);
   std::memset(header.data() + header.size() - 4, 0, 4);

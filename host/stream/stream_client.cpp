@@ -5,7 +5,7 @@
 
 #include "fwvr/error.hpp"
 #include "fwvr/stream.hpp"
-#include "io/io_util.hpp"
+#include "base/messages.hpp"
 #include "net/client.hpp"
 
 namespace fwvr {
@@ -111,7 +111,7 @@ StreamHeader StreamClient::receive(Device& device, const std::function<void(cons
         if (e.id != s.last_id && e.id != 0) continue;
         // The server's text is another party's bytes: one printable line, bounded.
         fail(ErrorKind::Data,
-             "server " + s.where + " refused request " + std::to_string(e.id) + ": " + io::printable_line(e.text));
+             "server " + s.where + " refused request " + std::to_string(e.id) + ": " + base::printable_line(e.text));
       }
       default:
         fail(ErrorKind::Data,

@@ -8,7 +8,9 @@
 #include "fwvr/error.hpp"
 #include "fwvr/stream.hpp"
 #include "io/atomic_file.hpp"
-#include "io/byte_codec.hpp"
+#include "base/bounded_read.hpp"
+#include "base/byte_codec.hpp"
+#include "base/messages.hpp"
 #include "net/frame.hpp"
 #include "pipeline/quantise.hpp"
 
@@ -16,8 +18,8 @@ namespace fwvr::stream {
 
 namespace {
 
-using io::ByteReader;
-using io::ByteWriter;
+using base::ByteReader;
+using base::ByteWriter;
 
 constexpr char kRequestMagic[4] = {'F', 'W', 'V', 'Q'};
 constexpr char kHeaderMagic[4] = {'F', 'W', 'V', 'C'};

@@ -6,7 +6,7 @@
 
 #include "fwvr/volume.hpp"
 
-namespace fwvr::io {
+namespace fwvr::base {
 
 // `columns[c]` (one vector per index axis, any length > 0) → a direction matrix with unit
 // columns and their lengths in `lengths`. Error(Data) naming `what` when they are not
@@ -21,4 +21,4 @@ std::array<double, 3> centred_origin(const Mat3& direction, const std::array<dou
 // "(1, 0, 0)"-style text of a vector, and a matrix's columns, for messages and `fwvr info`.
 std::string vector_text(const std::array<double, 3>& v);
 
-}  // namespace fwvr::io
+}  // namespace fwvr::base

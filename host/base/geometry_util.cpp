@@ -1,11 +1,11 @@
-#include "io/geometry_util.hpp"
+#include "base/geometry_util.hpp"
 
 #include <cmath>
 #include <sstream>
 
-#include "io/io_util.hpp"
+#include "base/messages.hpp"
 
-namespace fwvr::io {
+namespace fwvr::base {
 
 Mat3 unit_columns(const std::array<std::array<double, 3>, 3>& columns, std::array<double, 3>& lengths,
                   const std::string& path, const std::string& what) {
@@ -56,4 +56,4 @@ std::string vector_text(const std::array<double, 3>& v) {
   return o.str();
 }
 
-}  // namespace fwvr::io
+}  // namespace fwvr::base

@@ -10,11 +10,12 @@
 #include <vector>
 
 #include "fwvr/error.hpp"
-#include "io/io_util.hpp"
+#include "base/crc32.hpp"
+#include "base/messages.hpp"
 
 static_assert(std::endian::native == std::endian::little, "the byte codec copies fields as little-endian");
 
-namespace fwvr::io {
+namespace fwvr::base {
 
 class ByteWriter {
  public:
@@ -33,7 +34,7 @@ class ByteWriter {
   void put_text(const std::string& text, std::size_t width) {  // NUL-padded, truncated to width
     for (std::size_t i = 0; i < width; ++i) bytes_.push_back(i < text.size() ? std::uint8_t(text[i]) : 0);
   }
-  void put_crc() { put(io::crc32_update(0, bytes_.data(), bytes_.size())); }  // CRC of everything so far
+  void put_crc() { put(crc32_update(0, bytes_.data(), bytes_.size())); }  // CRC of everything so far
   std::vector<std::uint8_t>& bytes() { return bytes_; }
 
  private:
@@ -92,7 +93,7 @@ class ByteReader {
     if (size_ < pos_ + 4) bad("crc32", "missing: the message is truncated (" + std::to_string(size_) + " bytes)");
     std::uint32_t stored;
     std::memcpy(&stored, data_ + size_ - 4, 4);
-    if (io::crc32_update(0, data_, size_ - 4) != stored)
+    if (crc32_update(0, data_, size_ - 4) != stored)
       bad("crc32", "mismatch over " + std::to_string(size_) + " bytes: the message is truncated or corrupt");
     end_ = size_ - 4;
   }
@@ -111,4 +112,4 @@ class ByteReader {
   std::size_t end_;
 };
 
-}  // namespace fwvr::io
+}  // namespace fwvr::base

@@ -1,4 +1,3 @@
-#include "pipeline/cache_file.hpp"
 
 #include <unistd.h>
 
@@ -10,7 +9,7 @@
 #include <fstream>
 #include <sstream>
 
-namespace fwvr::detail {
+namespace fwvr::base {
 
 std::string cache_dir() {
   const char* xdg = std::getenv("XDG_CACHE_HOME");
@@ -48,4 +47,4 @@ void write_cache_file(const std::string& dir, const std::string& path, const std
   if (std::fclose(fp) != 0 || !ok || std::rename(tmp.c_str(), path.c_str()) != 0) std::remove(tmp.c_str());
 }
 
-}  // namespace fwvr::detail
+}  // namespace fwvr::base

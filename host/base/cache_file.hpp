@@ -6,7 +6,7 @@
 #include <cstddef>
 #include <string>
 
-namespace fwvr::detail {
+namespace fwvr::base {
 
 // The cache directory ("" when neither XDG_CACHE_HOME nor HOME is set).
 std::string cache_dir();
@@ -17,4 +17,4 @@ std::string read_cache_file(const std::string& path, std::size_t max_bytes);
 // Written to a temporary file renamed over `path`, so a reader never sees half a file.
 void write_cache_file(const std::string& dir, const std::string& path, const std::string& bytes);
 
-}  // namespace fwvr::detail
+}  // namespace fwvr::base
