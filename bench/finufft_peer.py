@@ -6,7 +6,7 @@ Usage: finufft_peer.py MANIFEST.json OUT.json [--quick]
 The manifest (written by bench/study_peers.cpp) names the volume V[z][y][x] (raw float32), its
 spacing, the slice points of each view as frequencies omega (raw float64, cycles per world unit,
 x y z) and our kernels' estimates (raw complex64) of G(omega) = sum V exp(-2 pi i omega . p), with p the voxel's
-world position (volume centre at the origin, DESIGN.md).
+world position (volume centre at the origin, docs/contract.md).
 
 FINUFFT's type 2 computes c_j = sum_k f_k exp(-i k . x_j) for integer modes
 k in [-N/2, (N-1)/2]. Voxel index i sits at p = (i - (N-1)/2) s = (k + delta) s with

@@ -128,7 +128,7 @@ void in_turn(std::size_t step, A&& a, B&& b) {
     b(), a();
 }
 
-// How images agree with their references, view by view: relative L2 and the DESIGN.md grey metrics.
+// How images agree with their references, view by view: relative L2 and the docs/contract.md grey metrics.
 struct ErrorSeries {
   std::vector<double> rel_l2, grey_rms, grey_linf, within5;
   void add(const Image& img, const Image& ref) {

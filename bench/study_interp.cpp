@@ -17,7 +17,7 @@ struct StackConfig {
   bool timed;  // measure native frame times too
 };
 
-// a − b in DESIGN.md grey values (min(b) → 0, max(b) → 255), for the difference images.
+// a − b in docs/contract.md grey values (min(b) → 0, max(b) → 255), for the difference images.
 Image grey_difference(const Image& a, const Image& b) {
   auto [lo, hi] = std::minmax_element(b.pixels.begin(), b.pixels.end());
   const double scale = *hi > *lo ? 255.0 / (*hi - *lo) : 1.0;

@@ -35,7 +35,7 @@ void write_raw(const std::string& path, const std::vector<T>& data, const std::s
   write_text_file(path, header + std::string(reinterpret_cast<const char*>(data.data()), data.size() * sizeof(T)));
 }
 
-// MetaImage with the Offset that puts the volume's centre at the world origin (DESIGN.md).
+// MetaImage with the Offset that puts the volume's centre at the world origin (docs/contract.md).
 void write_mha(const std::string& path, const Volume& v) {
   std::ostringstream h;
   h.precision(17);

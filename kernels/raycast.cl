@@ -2,7 +2,7 @@
 // beat. One work-item per pixel marches its ray through the volume's bounding box
 // (clipped analytically, slab method) with a fixed step, sampling trilinearly (or with
 // Catmull–Rom cubics when CUBIC is defined), and sums value × step: the line integral in
-// world units, with the conventions of DESIGN.md.
+// world units, with the conventions of docs/contract.md.
 
 inline float voxel(__global const float* restrict vol, int4 n, int i, int j, int k) {
   if (i < 0 || j < 0 || k < 0 || i >= n.x || j >= n.y || k >= n.z) return 0.0f;

@@ -4,7 +4,7 @@
 // stack: nodes × n × n complex (float2), node-major, each row-major [k][l] in DFT order.
 // node[q], weight[q], q < count: which nodes and their weights (the host finds the cell).
 // flags[q]: bit 0 = mirror columns (l → −l), bit 1 = mirror rows (k → −k). A mirrored
-//   node stands for the view whose u (bit 0) or v (bit 1) is reversed (DESIGN.md's
+//   node stands for the view whose u (bit 0) or v (bit 1) is reversed (docs/contract.md's
 //   identity image(π−θ, φ+π)[r][c] = image(θ, φ)[r][W−1−c]): the image reflected about
 //   its centre, i.e. the index flip plus the centring phase exp(−2πi·m·(W−1)/M0)
 //   (m the signed frequency, M0 the level-0 slice size; col_shift = (W−1)/M0,

@@ -2,7 +2,7 @@
 // options, special files where files are expected, headers that lie about their data,
 // forged stack files with a valid CRC, a hostile stream server, multi-output commands that
 // fail part-way — each run as a child process under resource limits (abuse_support.hpp).
-// Each case asserts the contract of DESIGN.md: the expected exit code, exactly one line
+// Each case asserts the contract of docs/contract.md: the expected exit code, exactly one line
 // on stderr naming the problem, no output left behind, no crash, hang or memory blow-up.
 #include <catch2/catch.hpp>
 
@@ -554,7 +554,7 @@ std::vector<Case> cases() {
       {"stack payload_bytes 2^40", interp("payload_lie.fwvs"), 3, {"payload_lie.fwvs", "payload_bytes"}, {"@/out.npy"}},
       {"stack NaN payload", interp("nan_payload.fwvs"), 3, {"nan_payload.fwvs", "payload value"}, {"@/out.npy"}},
       {"stack Inf payload", interp("inf_payload.fwvs"), 3, {"inf_payload.fwvs", "payload value"}, {"@/out.npy"}},
-      // Multi-output commands failing part-way remove what the run wrote (README: exit status).
+      // Multi-output commands failing part-way remove what the run wrote (docs/cli.md: several output files).
       {"--views fails at view 1",
        {"render", "@/ok.nrrd", "--views", "@/good_views.txt", "-o", "@/views_out"},
        1,

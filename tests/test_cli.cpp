@@ -1,4 +1,4 @@
-// End-to-end tests of the fwvr command-line tool (DESIGN.md "Command-line contract"):
+// End-to-end tests of the fwvr command-line tool (docs/contract.md "Command-line contract"):
 // the binary FWVR_CLI runs as a subprocess with stdout and stderr captured to files.
 // Success paths: devices, render to .npy/.png/.pfm, --views FILE -o DIR/, --json.
 // Failure paths: the exit code (2 usage, 3 data), exactly one line on stderr that names

@@ -45,7 +45,7 @@ double sum_abs(const Volume& v) {
   return s;
 }
 
-// G(ω) = Σ V e^{-2πi ω·p}, ω in cycles per world unit, p the DESIGN.md voxel positions.
+// G(ω) = Σ V e^{-2πi ω·p}, ω in cycles per world unit, p the docs/contract.md voxel positions.
 cd dtft(const Volume& v, const std::array<double, 3>& w) {
   std::vector<cd> ex(v.dims[0]), ey(v.dims[1]), ez(v.dims[2]);
   for (std::size_t i = 0; i < v.dims[0]; ++i) ex[i] = std::polar(1.0, -2 * kPi * w[0] * v.world(0, double(i)));

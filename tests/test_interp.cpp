@@ -148,7 +148,7 @@ TEST_CASE("interp: at grid nodes the interpolated coefficients equal direct FWVR
 }
 
 TEST_CASE("interp: direct FWVR at level M is mirror symmetric only when 2^M divides W - 1", "[interp]") {
-  // Why the stack holds the whole sphere: DESIGN.md's identity image(π−θ, φ+π) =
+  // Why the stack holds the whole sphere: docs/contract.md's identity image(π−θ, φ+π) =
   // mirror(image(θ, φ)) holds for line integrals (level 0) but at level M only when the
   // reflection c → W−1−c maps the level-M sample grid (multiples of 2^M) onto itself.
   auto& f = fixture();

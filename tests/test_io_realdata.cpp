@@ -1,4 +1,4 @@
-// The two real CT heads in ../shared/data (detached NRRD headers, gzip data), as README.md states.
+// The two real CT heads in ../shared/data (detached NRRD headers, gzip data), as docs/data.md states.
 #include <catch2/catch.hpp>
 
 #include <algorithm>

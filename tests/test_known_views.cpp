@@ -4,7 +4,7 @@
 // The bins read are the same sums except where a plane FFT is split into row and column FFTs
 // (few columns or rows kept): float32 FFTs in another order round differently. Each image
 // carries float32 rounding of ≈ 7.7e-7 rel L2 (the planner's rounding_error for these sizes),
-// so two of them differ by at most ~1e-6 rel L2 (DESIGN.md's metric, and the bound for
+// so two of them differ by at most ~1e-6 rel L2 (docs/contract.md's metric, and the bound for
 // outputs that are not bit-identical); the largest pixel difference is held to 1e-5 of the
 // peak (CThead AP measures 2.3e-6, 21 ulps of its peak). A bin missed gives errors of order 1.
 #include <catch2/catch.hpp>

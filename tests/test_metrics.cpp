@@ -1,4 +1,4 @@
-// Tests of the DESIGN.md image metrics on small hand-computed images.
+// Tests of the docs/contract.md image metrics on small hand-computed images.
 #include <catch2/catch.hpp>
 
 #include <cmath>

@@ -1,5 +1,5 @@
 // Tests of the analytic phantoms: exact line integrals against numerical quadrature of the
-// point values, exact projections against voxel sums, and the DESIGN.md view conventions.
+// point values, exact projections against voxel sums, and the docs/contract.md view conventions.
 #include <catch2/catch.hpp>
 
 #include <algorithm>

@@ -72,7 +72,7 @@ Vec3 parse_vec3(const std::string& text, const std::string& flag) {
 void ViewFlags::add(CLI::App& app) {
   app.add_option("--theta", theta, "polar angle θ in degrees, [0, 180] (world coordinates)");
   app.add_option("--phi", phi, "azimuth φ in degrees");
-  app.add_option("--view", name, "named patient view AP|PA|LL|RL|SI|IS (README: Geometry), instead of --theta/--phi");
+  app.add_option("--view", name, "named patient view AP|PA|LL|RL|SI|IS (docs/geometry.md), instead of --theta/--phi");
   app.add_option("--isocenter", isocenter, "world point X,Y,Z the view rotates about (default: the volume's centre)");
 }
 

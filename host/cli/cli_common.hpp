@@ -22,7 +22,7 @@ struct VolumeOptions {
   std::string spec;                 // file path or phantom:NAME[:N] (the first of `inputs`)
   std::vector<std::string> inputs;  // every VOLUME argument: several are the files of one DICOM series
   std::string dims, type, spacing, endian = "little";
-  std::string origin, direction;  // .npy / .raw: the index-to-world transform (README "Geometry")
+  std::string origin, direction;  // .npy / .raw: the index-to-world transform (docs/geometry.md)
   std::string series;             // DICOM: SeriesInstanceUID
   // The view-stack commands: a direction matrix that only permutes and flips axes is taken
   // out by reordering the voxels (exact, no interpolation), so index axes = world axes.

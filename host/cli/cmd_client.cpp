@@ -2,7 +2,7 @@
 // reconstructs every level on its own OpenCL device as the coefficients arrive, writes
 // PREFIX_level{K}.npy/.png as each level lands and PREFIX_log.json at the end.
 // Exit codes: 1 when the server cannot be reached or goes silent (no OpenCL or data
-// fault: "anything else" in DESIGN.md), 3 for a malformed stream or a refused request.
+// fault: "anything else" in docs/contract.md), 3 for a malformed stream or a refused request.
 #include <chrono>
 #include <cmath>
 #include <filesystem>
@@ -52,7 +52,7 @@ int run_client(const ClientCommand& c) {
   }
   FftBackend fft = parse_fft_backend(c.fft);
   Device device = Device::open(c.device);
-  RunOutputs outputs;  // removed again unless the run succeeds (README: exit status)
+  RunOutputs outputs;  // removed again unless the run succeeds (docs/cli.md: several output files)
   auto parent = std::filesystem::path(c.prefix).parent_path();
   if (!parent.empty()) outputs.make_dirs(parent);
 

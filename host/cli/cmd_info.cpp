@@ -22,7 +22,7 @@ std::string pad_text(const SpectrumOptions& o) {
   }
   return t.str();
 }
-// The index-to-world transform (README "Geometry"): p = o + D·diag(s)·(i, j, k), LPS.
+// The index-to-world transform (docs/geometry.md): p = o + D·diag(s)·(i, j, k), LPS.
 void print_transform(const Volume& v) {
   const Mat3 d = v.world_direction();
   const auto o = v.world_origin(), c = v.world_centre();

@@ -231,7 +231,7 @@ int run_orbit(const OrbitCommand& c) {
   ImageGeometry geometry;
   ViewStack stack = obtain_stack(c.interp, c.settings, renderer, loaded.volume, geometry, true);
   namespace fs = std::filesystem;
-  RunOutputs outputs;  // removed again unless the run succeeds (README: exit status)
+  RunOutputs outputs;  // removed again unless the run succeeds (docs/cli.md: several output files)
   outputs.make_dirs(c.output);
   // One grey window for every frame: that of the first interpolated frame.
   double lo = 0, hi = 0;

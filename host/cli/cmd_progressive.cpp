@@ -56,7 +56,7 @@ int run_progressive(const ProgressiveCommand& command) {
   FwvrSession session(c.volume, c.settings);
   auto& [spectrum, wavelet, fft, device, loaded, accuracy, renderer] = session;
   ImageGeometry geometry = c.settings.geometry(renderer.default_geometry());
-  RunOutputs outputs;  // removed again unless the run succeeds (README: exit status)
+  RunOutputs outputs;  // removed again unless the run succeeds (docs/cli.md: several output files)
   auto parent = std::filesystem::path(c.prefix).parent_path();
   if (!parent.empty()) outputs.make_dirs(parent);
 

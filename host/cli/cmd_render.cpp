@@ -230,7 +230,7 @@ int run_render(const RenderCommand& command) {
   FftBackend fft = parse_fft_backend(c.settings.fft);
   WaveletOptions wavelet_options = c.settings.wavelet_options();
 
-  RunOutputs outputs;  // removed again unless the run succeeds (README: exit status)
+  RunOutputs outputs;  // removed again unless the run succeeds (docs/cli.md: several output files)
   if (raycast) return run_raycast(c, views, loaded, device, outputs);
   if (c.settings.method == "interp") {
     if (many) outputs.make_dirs(c.output);

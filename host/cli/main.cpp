@@ -1,5 +1,5 @@
 // fwvr: the command-line front end. Every failure ends as one line on stderr and the
-// exit code of DESIGN.md (2 usage, 3 data, 4 device, 1 other).
+// exit code of docs/contract.md (2 usage, 3 data, 4 device, 1 other).
 #include <CLI/CLI.hpp>
 
 #include <iostream>

@@ -1,4 +1,4 @@
-// Image comparison metrics of DESIGN.md ("Metrics").
+// Image comparison metrics of docs/contract.md ("Metrics").
 #include "fwvr/metrics.hpp"
 
 #include <algorithm>

@@ -1,4 +1,4 @@
-// WaveletFilter: exact frequency responses of every named wavelet (DESIGN.md, Wavelets).
+// WaveletFilter: exact frequency responses of every named wavelet (docs/contract.md, Wavelets).
 //
 // Conventions (see fourier_wavelet.hpp): ν in cycles per sample, H(ν) = Σ_n h_n e^{−2πinν},
 // H(0) = √2, analysis by correlation with the dual taps, so perfect reconstruction reads

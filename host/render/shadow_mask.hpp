@@ -12,7 +12,7 @@
 
 namespace fwvr::detail {
 
-// Sets to 0 every pixel of `image` (on `geometry`'s grid, DESIGN.md pixel rays) whose ray
+// Sets to 0 every pixel of `image` (on `geometry`'s grid, docs/contract.md pixel rays) whose ray
 // misses the box [-N s/2, N s/2] per axis, i.e. lies outside the convex polygon its eight
 // corners project to.
 void zero_outside_shadow(Image& image, const ImageGeometry& geometry, const View& view,

@@ -1,4 +1,4 @@
-// World views → index-frame views (DESIGN.md "Conventions/View"), and the named patient views.
+// World views → index-frame views (docs/contract.md "Conventions/View"), and the named patient views.
 #include <cmath>
 #include <map>
 

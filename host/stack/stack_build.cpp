@@ -1,6 +1,6 @@
 // The stack's precomputation (Algorithm 3, preprocessing): the level-M coefficients of
 // every node, rendered directly for θ ≤ π/2 and, on the whole sphere, mirrored onto the
-// partner ring through DESIGN.md's identity where the azimuths pair up.
+// partner ring through docs/contract.md's identity where the azimuths pair up.
 #include <chrono>
 
 #include "cl/cl_error.hpp"
@@ -85,7 +85,7 @@ ViewStack ViewStack::build(FwvrRenderer& renderer, const Volume& volume, const I
   };
   // Mirror nodes: view (π−θ, φ+π) has u reversed and the same v, so its level-0 slice is
   // this one's with the columns flipped (plus the centring phase, view_interp.cl's flag 1):
-  // DESIGN.md's identity, exact at level 0. Its FWD then gives the direct level-M
+  // docs/contract.md's identity, exact at level 0. Its FWD then gives the direct level-M
   // coefficients, asymmetry of the level-M grid included, without a slice extraction.
   const int n0 = info.slice_size;
   cl::Mem flipped;

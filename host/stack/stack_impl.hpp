@@ -90,7 +90,7 @@ struct ViewStackImpl {
   }
 
   // The view in the stored θ range (φ in [0, 2π)), and whether the image is mirrored:
-  // hemisphere stacks hold θ ≤ π/2 only and reach beyond through DESIGN.md's identity.
+  // hemisphere stacks hold θ ≤ π/2 only and reach beyond through docs/contract.md's identity.
   View stored(const View& view, bool& mirror) const;
 
   // Weights for a view; for hemisphere stacks beyond π/2 `mirror_coefficients` flips every

@@ -52,7 +52,7 @@ StreamHeader StreamClient::receive(Device& device, const std::function<void(cons
       got = s.client.receive(m, timeout_s);
     } catch (const Error& e) {
       // The connection ending once the answer has begun is a truncated stream: bad data
-      // (exit 3, as the README promises), not an unreachable server.
+      // (exit 3, as docs/cli.md promises), not an unreachable server.
       if (e.kind() != ErrorKind::Other || s.client.bytes_received() == 0) throw;
       fail(ErrorKind::Data, "stream from " + s.where + " truncated after " + std::to_string(s.client.bytes_received()) +
                                 " bytes" +

@@ -1,6 +1,6 @@
 #pragma once
 // One exception type for the whole library. Its kind maps one-to-one onto the
-// CLI exit codes of DESIGN.md, so callers never have to parse messages.
+// CLI exit codes of docs/contract.md, so callers never have to parse messages.
 #include <stdexcept>
 #include <string>
 #include "fwvr/export.hpp"

@@ -15,7 +15,7 @@ namespace fwvr {
 
 struct FWVR_API WaveletOptions {
   std::string wavelet =
-      "bspline4";          // DESIGN.md names: haar, bspline1..4, ortho-spline1..4, bior2.2, bior4.4, db2..db10
+      "bspline4";          // docs/contract.md names: haar, bspline1..4, ortho-spline1..4, bior2.2, bior4.4, db2..db10
   int levels = 0;          // M; 0 = from the data size as the paper does (2 for 128³, 3 for 256³)
   bool pyramidal = false;  // reconstruct level by level (eq. 12) instead of the non-pyramidal combined filters
 };

@@ -4,7 +4,7 @@
 //   θi = iπ/(Nθ−1), i = 0..Nθ−1 (θ ∈ [0, π]),  φj = 2πj/Nφ, j = 0..Nφ−1,
 // held in one device buffer; a view is rendered by interpolating the stack in (θ, φ),
 // then the partial reconstruction and inverse FFT of Algorithm 2.
-// Why the whole sphere and not the paper's hemisphere θ ≤ π/2 plus DESIGN.md's mirror
+// Why the whole sphere and not the paper's hemisphere θ ≤ π/2 plus docs/contract.md's mirror
 // identity: the identity is exact for line integrals (level 0) but not for direct FWVR at
 // level M, whose level-M sample grid is not mapped onto itself by c → W−1−c in general;
 // mirroring then differs from direct FWVR by that asymmetry (6–15 % relative L2 at level
@@ -47,7 +47,7 @@ struct FWVR_API StackOptions {
   // 1 = the paper's regular grid; 2 (default) makes the pole no worse than the equator (tests).
   int pole_refine = 2;
   // true: the paper's layout, θ ∈ [0, π/2] only (Nθ = 90/Δθ + 1, about half the memory),
-  // views beyond π/2 mirrored through DESIGN.md's identity (not exact at level M, see above).
+  // views beyond π/2 mirrored through docs/contract.md's identity (not exact at level M, see above).
   bool hemisphere = false;
   // Part of a build shared out over several processes (fwvr/mpi.hpp): this build computes
   // every share_count-th work unit from share_index (a unit is one node, with its mirror

@@ -1,5 +1,5 @@
 #pragma once
-// Image comparison metrics of DESIGN.md. `a` is the image under test, `b` the reference.
+// Image comparison metrics of docs/contract.md. `a` is the image under test, `b` the reference.
 #include <vector>
 
 #include "fwvr/export.hpp"

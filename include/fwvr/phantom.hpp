@@ -1,5 +1,5 @@
 #pragma once
-// Built-in phantoms with exact X-ray projections (world units, DESIGN.md conventions).
+// Built-in phantoms with exact X-ray projections (world units, docs/contract.md conventions).
 // A phantom is a continuous function described by primitives in world coordinates;
 // sampling it at voxel centres gives a Volume, and its line integrals are analytic.
 #include <cstdint>
@@ -33,7 +33,7 @@ struct FWVR_API Phantom {
 
   double value(const Vec3& p) const;                                      // f(p)
   double line_integral(const Vec3& origin, const Vec3& direction) const;  // ∫ f(o + t d) dt (exact; /|d| if |d| ≠ 1)
-  Image project(const View& view, const ImageGeometry& geometry) const;   // exact image (DESIGN.md pixel rays)
+  Image project(const View& view, const ImageGeometry& geometry) const;   // exact image (docs/contract.md pixel rays)
 };
 
 // 3-D Shepp–Logan head: the 10-ellipsoid "Modified Shepp-Logan" table (Toft's contrast:

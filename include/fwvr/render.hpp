@@ -30,7 +30,7 @@ FWVR_API int interp_width(Interp interp);
 
 enum class FftBackend { automatic, clfft, fftw };
 
-// DESIGN.md's default image: Δ = the smallest spacing, W = H = ⌈|(Nx sx, Ny sy, Nz sz)| / Δ⌉,
+// docs/contract.md's default image: Δ = the smallest spacing, W = H = ⌈|(Nx sx, Ny sy, Nz sz)| / Δ⌉,
 // so no view is clipped.
 FWVR_API ImageGeometry default_image_geometry(const std::array<std::size_t, 3>& dims,
                                               const std::array<double, 3>& spacing);

@@ -16,7 +16,7 @@
 // its type and a u16 version (= 1).
 //
 // Request (client → server), 46 bytes:
-//   "FWVQ" | u16 version | u32 request_id | f64 theta | f64 phi (radians, DESIGN.md view)
+//   "FWVQ" | u16 version | u32 request_id | f64 theta | f64 phi (radians, docs/contract.md view)
 //   | u8 mode (0 interactive: approximation only, 1 at rest: all levels)
 //   | u8 element (1 float32, 2 int16) | u16 reserved (0)
 //   | i32 width | i32 height | f64 pixel      (0, 0, 0 = the server's default geometry;
@@ -30,7 +30,7 @@
 //   | u16 chunk_count (chunks that follow: 1 interactive, M + 1 at rest)
 //   | f64 box[3] (the volume's world extent N·s per axis: full-size images are 0 outside
 //     the shadow of this box, as the server's own renders are)
-//   | char[32] wavelet (DESIGN.md name, NUL-padded) | u32 crc32 (zlib, of all bytes before it)
+//   | char[32] wavelet (docs/contract.md name, NUL-padded) | u32 crc32 (zlib, of all bytes before it)
 // Chunk (server → client, chunk_count of them, C^M first, then D^M, D^{M−1}, …, D^1):
 //   "FWVK" | u16 version | u32 request_id | u8 kind (0 approximation C^M, 1 details D^{j,1..3})
 //   | u8 level j | u8 element | u8 arrays (1 for C^M, 3 for D^{j,τ}, τ = 1, 2, 3)

@@ -1,5 +1,5 @@
 #pragma once
-// View directions and image geometry, exactly as DESIGN.md fixes them.
+// View directions and image geometry, exactly as docs/contract.md fixes them.
 //   d = (sinθ cosφ, sinθ sinφ, cosθ)   ray direction
 //   u = (-sinφ, cosφ, 0)               image columns (x-y plane, as in the paper)
 //   v = u × d = (cosθ cosφ, cosθ sinφ, -sinθ)   image rows
@@ -62,7 +62,7 @@ struct FWVR_API View {
 // An index-frame view is returned unchanged.
 FWVR_API View index_view(const View& world, const Mat3& direction, const Vec3& world_centre);
 FWVR_API View index_view(const View& world, const Volume& volume);
-// The named patient views (DESIGN.md; README "Geometry"): AP, PA, LL, RL, SI, IS, as θ, φ.
+// The named patient views (docs/contract.md; docs/geometry.md): AP, PA, LL, RL, SI, IS, as θ, φ.
 // Empty for any other name.
 FWVR_API std::optional<View> named_view(const std::string& name);
 

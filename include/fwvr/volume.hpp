@@ -1,6 +1,6 @@
 #pragma once
 // A scalar volume on a regular grid, stored V[z][y][x] (x fastest), with its index-to-world
-// transform (DESIGN.md "Conventions/Volume"): voxel (i, j, k) sits at
+// transform (docs/contract.md "Conventions/Volume"): voxel (i, j, k) sits at
 //   p = o + D·diag(sx, sy, sz)·(i, j, k),   world in LPS as in ITK and DICOM,
 // D's columns the unit directions of the x, y, z index axes. A volume whose file gave no
 // transform (`has_transform == false`: .npy, .raw, phantoms) is the centred identity:

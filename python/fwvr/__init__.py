@@ -2,7 +2,7 @@
 
 The same C++ library as the `fwvr` command (libfwvr), not a second implementation.
 
-Conventions (DESIGN.md):
+Conventions (docs/contract.md):
   * Volumes are arrays indexed [z][y][x] (C order, as SimpleITK.GetArrayFromImage); spacing is
     (sx, sy, sz) in world units per voxel, x first (as SimpleITK.GetSpacing). origin (world LPS
     position of voxel [0][0][0]) and direction (3x3, columns = index axes x, y, z) as SimpleITK's

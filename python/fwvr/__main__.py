@@ -1,6 +1,6 @@
 """python -m fwvr ARGS...: the `fwvr` command itself (devices, info, render, precompute, progressive,
 orbit, serve, view, ...), the binary packaged with this module (built without MPI), so every command,
-option, message and exit code (DESIGN.md: 2 usage, 3 data, 4 device, 1 other) is the CLI's, not a
+option, message and exit code (docs/contract.md: 2 usage, 3 data, 4 device, 1 other) is the CLI's, not a
 Python re-implementation."""
 import os
 import sys

@@ -103,7 +103,7 @@ void bind_renderer(nb::module_& m) {
       "          slices read it (one view: a few percent of it) and render() accepts only those view\n"
       "          planes (any isocenter) on that slice grid (same pixel, a size within it); images equal the\n"
       "          whole spectrum's to float rounding (rel L2 <= 1e-6).\n"
-      "Images are line integrals in world units (DESIGN.md): view (theta, phi) in DEGREES, ray direction\n"
+      "Images are line integrals in world units (docs/contract.md): view (theta, phi) in DEGREES, ray direction\n"
       "d = (sin t cos p, sin t sin p, cos t), image columns along u = (-sin p, cos p, 0), rows along\n"
       "v = u x d; pixel (r, c) is the ray through ((c-(W-1)/2)u + (r-(H-1)/2)v)·pixel. Outside the\n"
       "volume's shadow pixels are 0. d, u, v are WORLD (LPS) directions: the volume's direction matrix\n"
@@ -162,7 +162,7 @@ void bind_renderer(nb::module_& m) {
           nb::arg("pixel") = nb::none(), nb::kw_only(), nb::arg("view") = nb::none(), nb::arg("isocenter") = nb::none(),
           "The image of view (theta, phi) in degrees, world (LPS) directions: float32 (H, W), line integrals in\n"
           "world units. view: a named patient view instead of theta/phi, 'AP', 'PA', 'LL', 'RL', 'SI' or 'IS'\n"
-          "(the CLI's --view; README \"Geometry\"). isocenter: (x, y, z) world point the image centre's ray\n"
+          "(the CLI's --view; docs/geometry.md). isocenter: (x, y, z) world point the image centre's ray\n"
           "passes through (default: the volume's world centre).\n"
           "size: W or (W, H) pixels; pixel: world units per pixel. Default: W = H = ceil(|volume diagonal| / "
           "pixel),\npixel = the smallest spacing (no view clipped); a pixel alone keeps that field of view.")
@@ -240,7 +240,7 @@ void bind_renderer(nb::module_& m) {
       },
       nb::arg("name"),
       "(theta, phi) in degrees of a named patient view, 'AP', 'PA', 'LL', 'RL', 'SI' or 'IS' (world LPS;\n"
-      "README \"Geometry\"), for render_many's view lists.");
+      "docs/geometry.md), for render_many's view lists.");
 }
 
 }  // namespace fwvr::py

@@ -152,7 +152,7 @@ void bind_volume(nb::module_& m) {
       "A scalar volume on a regular grid: voxels indexed [z][y][x] (x fastest, C order, as\n"
       "SimpleITK.GetArrayFromImage gives them), spacing (sx, sy, sz) in world units per voxel (x, y, z\n"
       "order, as SimpleITK.GetSpacing). Without origin/direction the volume's centre is the world origin:\n"
-      "voxel [k][j][i] sits at ((i-(Nx-1)/2)·sx, (j-(Ny-1)/2)·sy, (k-(Nz-1)/2)·sz) (DESIGN.md), world LPS.\n\n"
+      "voxel [k][j][i] sits at ((i-(Nx-1)/2)·sx, (j-(Ny-1)/2)·sy, (k-(Nz-1)/2)·sz) (docs/contract.md), world LPS.\n\n"
       "Volume(array, spacing=1.0, values='none', origin=None, direction=None):\n"
       "  array   3-D array [z][y][x]. A C-contiguous native float32 array is used in place, NOT copied:\n"
       "          keep it unchanged while renderers are built from it (they keep no reference after).\n"
@@ -273,7 +273,7 @@ void bind_volume(nb::module_& m) {
       },
       nb::arg("spec"), nb::arg("theta"), nb::arg("phi"), nb::arg("width"), nb::arg("height"), nb::arg("pixel"),
       "The exact (analytic) line-integral image of a phantom spec, float32 (H, W): the reference the\n"
-      "renderers are tested against. Angles in degrees, pixel in world units (DESIGN.md pixel rays).");
+      "renderers are tested against. Angles in degrees, pixel in world units (docs/contract.md pixel rays).");
 }
 
 }  // namespace fwvr::py

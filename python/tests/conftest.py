@@ -17,7 +17,7 @@ INVESALIUS = DATA / "ct_head_invesalius_0051_256x256x108_int16le.nhdr"
 
 
 def rel_l2(a, b):
-    """DESIGN.md's metric: ||a - b|| / ||b||, in float64."""
+    """docs/contract.md's metric: ||a - b|| / ||b||, in float64."""
     a, b = np.asarray(a, np.float64), np.asarray(b, np.float64)
     return float(np.linalg.norm(a - b) / np.linalg.norm(b))
 

@@ -41,6 +41,6 @@ def test_python_m_fwvr_is_the_cli(tmp_path):
     import sys
     res = subprocess.run([sys.executable, "-m", "fwvr", "render", "phantom:shepp-logan:8", "--theta", "200",
                           "--phi", "0", "-o", str(tmp_path / "x.npy")], capture_output=True, text=True)
-    assert res.returncode == 2, res  # DESIGN.md: bad usage
+    assert res.returncode == 2, res  # docs/contract.md: bad usage
     assert "theta" in res.stderr and len(res.stderr.strip().splitlines()) == 1
     assert not (tmp_path / "x.npy").exists()

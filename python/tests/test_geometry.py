@@ -122,7 +122,7 @@ def test_simpleitk_round_trip_keeps_origin_and_direction(tmp_path):
 def test_named_views_are_their_theta_phi(shepp32):
     r = fwvr.Renderer(shepp32)
     table = {"AP": (90, 90), "PA": (90, 270), "LL": (90, 0), "RL": (90, 180), "SI": (180, 270), "IS": (0, 90)}
-    for name, (theta, phi) in table.items():  # README "Geometry"
+    for name, (theta, phi) in table.items():  # docs/geometry.md
         assert np.allclose(fwvr.named_view(name), (theta, phi))
     ap = r.render(view="AP")
     assert np.array_equal(ap, r.render(90, 90))

@@ -24,7 +24,7 @@ def _head(path, hu):
         pytest.skip(f"{path} not present")
     raw = fwvr.load(str(path), values="none")
     v = raw.array.astype(np.float64)
-    if hu:  # README: --values auto takes data with min < -500 as HU -> mu = max(0, (HU+1000)/1000)
+    if hu:  # docs/cli.md: --values auto takes data with min < -500 as HU -> mu = max(0, (HU+1000)/1000)
         assert v.min() < -500
         v = np.maximum(0.0, (v + 1000.0) / 1000.0)
     return fwvr.load(str(path)), v
