@@ -114,8 +114,10 @@ int run(int argc, char** argv) {
   app.add_option("study", o.study, "which study to run")->required();
   app.add_flag("--quick", o.quick, "CI smoke: small cases, few views (writes *_quick.json)");
   app.add_option("--device", o.device, "OpenCL device: index or name substring (default: FWVR_DEVICE, else 0)");
-  o.data = FWVR_DATA_DIR;
-  app.add_option("--data", o.data, "directory holding the CThead .nhdr (default ../shared/data)");
+  const char* env_data = std::getenv("FWVR_DATA_DIR");  // the demo's and the tests' variable (docs/data.md)
+  o.data = env_data && *env_data ? env_data : FWVR_DATA_DIR;
+  app.add_option("--data", o.data,
+                 "directory holding the CThead .nhdr (default $FWVR_DATA_DIR, else ../shared/data)");
   const char* env_out = std::getenv("RESULTS_DIR");
   o.out_dir = env_out && *env_out ? env_out : FWVR_SOURCE_DIR "/bench/results";
   app.add_option("--out", o.out_dir, "results directory (default $RESULTS_DIR, else bench/results)");
@@ -247,7 +249,7 @@ const Volume* Context::cthead() {
 const Volume* Context::cthead_half() { return cthead() ? &*half_ : nullptr; }
 
 std::string Context::cthead_missing() const {
-  return "CThead not found under " + opt.data + " (use --data DIR; see shared/data/README.md)";
+  return "CThead not found under " + opt.data + " (use --data DIR or FWVR_DATA_DIR; docs/data.md says where to get it)";
 }
 
 bool Context::lacks_cthead(json& r) {

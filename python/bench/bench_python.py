@@ -4,10 +4,13 @@
   * render_many(): views per second of the Python call against the library's batch alone (the C++
     render_many timed inside the binding), both into the same (N, H, W) array.
     python python/bench/bench_python.py [VOLUME] [--reps 15] [--views 32]
-Prints one REPORT line. Load from other processes inflates both sides alike; rerun when noisy."""
+Prints one summary line (--json FILE: the numbers too). Load from other processes inflates both sides
+alike; rerun when noisy."""
 import argparse
+import json
 import os
 import statistics
+import sys
 import time
 
 os.environ.setdefault("FWVR_FFTW_PLANNER", "estimate")
@@ -15,7 +18,9 @@ import numpy as np  # noqa: E402
 
 import fwvr  # noqa: E402
 
-DATA = os.path.join(os.path.dirname(os.path.abspath(__file__)), "../../../shared/data")
+# The CT heads: $FWVR_DATA_DIR, else ../shared/data beside the checkout (docs/data.md).
+DATA = os.environ.get("FWVR_DATA_DIR") or os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "..",
+                                                       "shared", "data")
 DEFAULT = os.path.normpath(os.path.join(DATA, "ct_head_cthead_stanford_256x256x113_uint16le.nhdr"))
 
 
@@ -25,6 +30,7 @@ def main() -> None:
     ap.add_argument("--reps", type=int, default=15)
     ap.add_argument("--views", type=int, default=32)
     ap.add_argument("--size", type=int, default=512)
+    ap.add_argument("--json", help="also write the numbers to this file (bench/run_bench.sh: python_bench.json)")
     args = ap.parse_args()
 
     vol = fwvr.load(args.volume)
@@ -55,6 +61,16 @@ def main() -> None:
           f"({100 * o_med / f_med:.2f} % of the frame); render_many {args.views} views: Python {py_med:.1f} "
           f"views/s vs C++ batch {cpp_med:.1f} views/s ({100 * py_med / cpp_med:.1f} %); medians of {args.reps} / "
           f"{len(py_rate)} runs")
+    if args.json:
+        sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "bench"))
+        from provenance import stamp
+
+        result = {**stamp(), "device": str(r.device), "volume": vol.source, "shape": list(vol.shape),
+                  "plan": r.plan["interp"], "size": size, "reps": args.reps, "views": args.views,
+                  "frame_ms": f_med, "overhead_ms": o_med, "overhead_us": o_med * 1e3,
+                  "python_views_per_s": py_med, "cpp_views_per_s": cpp_med}
+        with open(args.json, "w") as f:
+            json.dump(result, f, indent=1)
 
 
 if __name__ == "__main__":
