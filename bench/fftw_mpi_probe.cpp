@@ -1,5 +1,5 @@
 // FFTW-MPI's slab-decomposed 3-D r2c on a P³ real array, timed per rank: the alternative
-// the spectrum split's preprocessing was weighed against (bench/results/mpi_scaling.md).
+// the spectrum split's preprocessing was weighed against (docs/mpi-scaling.md).
 // Not built by CMake (an optional library): bench/fftw_mpi_probe.sh compiles and runs it.
 //   mpirun -np K fftw_mpi_probe P [estimate|measure]
 // Prints one JSON line from rank 0: P, K, plan and execute ms (max over ranks), the local

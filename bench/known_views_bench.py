@@ -3,7 +3,7 @@
 default (only the spectrum bins the view reads: SpectrumOptions::known_views) and with
 --whole-spectrum (every bin), interleaved round by round with plastimatch's exact DRR of one
 view, so that each ratio is between medians of the same run. The images of the two fwvr runs
-are compared (rel L2, DESIGN.md) as the run goes.
+are compared (rel L2, docs/contract.md) as the run goes. bench/run_bench.sh runs it on the CThead.
 
 Usage: bench/known_views_bench.py VOLUME.mha [--fwvr PATH] [--rounds R] [--views LL,AP,SI,60:30]
                                   [--out FILE.json]
@@ -11,7 +11,6 @@ Usage: bench/known_views_bench.py VOLUME.mha [--fwvr PATH] [--rounds R] [--views
 import argparse
 import json
 import os
-import platform
 import shutil
 import statistics
 import subprocess
@@ -22,6 +21,7 @@ import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from process_bench import PLASTIMATCH, run  # noqa: E402
+from provenance import stamp  # noqa: E402
 
 
 def view_args(v):
@@ -67,14 +67,12 @@ def main():
     device = subprocess.run([a.fwvr, "devices"], capture_output=True, text=True).stdout.strip().splitlines()
     med = {v: {k: statistics.median(t) for k, t in ms[v].items()} for v in views}
     pl = statistics.median(ms["plastimatch"]) if ms["plastimatch"] else None
-    cpu = next((l.split(":", 1)[1].strip() for l in open("/proc/cpuinfo") if l.startswith("model name")),
-               platform.processor())
-    result = {"machine": f"{cpu}, {os.cpu_count()} cores", "device": device[0] if device else "?",
+    result = {**stamp(), "device": device[0] if device else "?",
               "volume": a.volume, "rounds": a.rounds, "ms": ms, "median_ms": med, "plastimatch_median_ms": pl,
               "agreement": agreement}
     with open(a.out, "w") as f:
         json.dump(result, f, indent=1)
-    print(result["machine"] + "; " + result["device"])
+    print(f"{result['cpu']}, {result['cores']} cores; {result['device']}")
     for v in views:
         m = med[v]
         ratio = f"   known / plastimatch {m['known'] / pl:.2f}x" if pl else ""

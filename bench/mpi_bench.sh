@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# MPI scale-out (issue 16): `mpirun -np K fwvr render VOLUME --views --split S` for K = 1..KMAX
+# MPI scale-out: `mpirun -np K fwvr render VOLUME --views --split S` for K = 1..KMAX
 # and S in SPLITS, on this machine (2 cores: K > 2 is oversubscribed, ranks share cores, so
 # wall times there measure contention, not scaling). Per rank: peak RSS (/usr/bin/time), the
 # resident set after preprocessing (the volume freed in the spectrum split), preprocessing,
@@ -27,16 +27,16 @@ for split in $splits; do
     rm -rf "$tmp/k$k"
   done
 done
-python3 - "$tmp" "${KMAX:-4}" "$out" "$vol" "$splits" "$args" <<'PY'
+python3 - "$tmp" "${KMAX:-4}" "$out" "$vol" "$splits" "$args" "$root" <<'PY'
 import json, os, platform, subprocess, sys
 tmp, kmax, out, vol, splits, args = sys.argv[1], int(sys.argv[2]), sys.argv[3], sys.argv[4], sys.argv[5].split(), sys.argv[6]
+sys.path.insert(0, os.path.join(sys.argv[7], "bench"))
+from provenance import stamp
 def median(xs):
     xs = sorted(xs)
     return xs[len(xs) // 2] if xs else 0.0
 cpu = next((l.split(":", 1)[1].strip() for l in open("/proc/cpuinfo") if l.startswith("model name")), platform.machine())
-result = {"volume": vol, "flags": args, "cpu": cpu, "cores": os.cpu_count(),
-          "load_average": list(os.getloadavg()),
-          "revision": subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True).stdout.strip()}
+result = {**stamp(sys.argv[7]), "volume": vol, "flags": args, "cpu": cpu}
 for split in splits:
     rows = []
     for k in range(1, kmax + 1):

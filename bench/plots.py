@@ -276,7 +276,7 @@ def compact(r):
                [bars("max_rel_l2", label="int16 vs float32 (worst view)"),
                 call("axhline", ct["interp_es4_vs_es8_max_rel_l2"], color="tab:red", ls="--",
                      label="es4 vs es8 slice kernel"),
-                call("axhline", 1e-4, color="gray", ls=":", label="issue 6 target 1e-4"), ticks]),
+                call("axhline", 1e-4, color="gray", ls=":", label="target 1e-4"), ticks]),
               (dict(xl, yscale="log", ylabel="grey values (0–255 over the float32 image's range)"),
                [bars("max_grey_rms", color="tab:green", label="grey RMS (worst view)"),
                 bars("max_grey_linf", color="none", edgecolor="black", label="grey L∞ (worst view)"), ticks])],

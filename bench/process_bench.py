@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Whole-process cost as users pay it (issue 12), in a few minutes instead of the peers study's
+"""Whole-process cost as users pay it, in a few minutes instead of the peers study's
 quarter hour: one view, and the cost per extra view, of `fwvr render` against plastimatch's
 exact DRR, every command a fresh process, the tools interleaved round by round so that the
 host's drift hits all alike. Any number of fwvr builds can be measured side by side (a
@@ -20,13 +20,15 @@ Usage: bench/process_bench.py VOLUME.mha [--fwvr NAME=PATH ...] [--rounds R] [--
 import argparse
 import json
 import os
-import platform
 import shutil
 import statistics
 import subprocess
 import sys
 import tempfile
 import time
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from provenance import stamp  # noqa: E402
 
 # plastimatch's near-parallel geometry, as bench/study_peers.cpp runs it.
 PLASTIMATCH = ["plastimatch", "drr", "-A", "cpu", "-i", "exact", "-P", "none", "--sad", "100000", "--sid", "100200",
@@ -96,13 +98,8 @@ def main():
 
     med = {t: {str(k): statistics.median(v) for k, v in d.items()} for t, d in times.items()}
     per_view = {t: (m[str(a.views)] - m["1"]) / (a.views - 1) for t, m in med.items()}
-    cpu = next((l.split(":", 1)[1].strip() for l in open("/proc/cpuinfo") if l.startswith("model name")),
-               platform.machine())
     device = subprocess.run([next(iter(builds.values())), "devices"], capture_output=True, text=True).stdout.strip()
-    result = {"volume": a.volume, "cpu": cpu, "cores": os.cpu_count(), "device": device.splitlines()[0] if device else "",
-              "load_average": list(os.getloadavg()), "date": time.strftime("%Y-%m-%dT%H:%MZ", time.gmtime()),
-              "revision": subprocess.run(["git", "-C", root, "rev-parse", "--short", "HEAD"], capture_output=True,
-                                         text=True).stdout.strip(),
+    result = {"volume": a.volume, **stamp(root), "device": device.splitlines()[0] if device else "",
               "builds": builds, "rounds": a.rounds, "views": a.views, "ms": times, "median_ms": med,
               "per_extra_view_ms": per_view, "in_process": frames}
     if have_plastimatch:
@@ -116,7 +113,7 @@ def main():
     os.makedirs(os.path.dirname(os.path.abspath(a.out)), exist_ok=True)
     with open(a.out, "w") as f:
         json.dump(result, f, indent=1)
-    print(f"{cpu}, {os.cpu_count()} cores; {result['device']}")
+    print(f"{result['cpu']}, {result['cores']} cores; {result['device']}")
     for t in tools:
         extra = f", in-process {frames[t]['ms_per_view']:.1f} ms/view" if t in frames else ""
         print(f"{t:12s} one view {med[t]['one']:7.0f} ms   T(1) {med[t]['1']:7.0f}   T({a.views}) "

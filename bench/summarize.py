@@ -1,8 +1,11 @@
 #!/usr/bin/env python3
-"""Writes REPORT.md (and README's bench-headline block) from the JSON of fwvr-bench's studies.
+"""Writes all of REPORT.md, and the README's bench-headline block, from the JSON of one bench/run_bench.sh run.
 
 usage: summarize.py [RESULTS_DIR] [README] [--quick]   (--quick: the *_quick.json, REPORT_quick.md)
-Each section sits between <!-- NAME:begin/end --> markers; one whose JSON is missing keeps its old text.
+The run (machine, CPU, OpenCL device, revision, date) is named once, at the top, from suite_timing.json. Every
+section comes from one JSON file of the directory; a file that is missing gives a section saying so, and a file
+whose revision or CPU is not the run's is named as such in its section and at the top. Nothing is kept from an
+earlier REPORT.md.
 """
 import glob
 import json
@@ -61,15 +64,50 @@ def table(head, rows):
     return [row(*head), "|" + "---|" * len(head)] + [r if isinstance(r, str) else row(*r) for r in rows] + [""]
 
 
+RUN = {}  # the run this report is of: revision, date, cpu, cores, ram_gib, kernel, device (main sets it)
+FOREIGN = []  # (file, revision, cpu, date) of the files that are not from that run
+
+
+def identity(r):
+    """(revision, CPU model, date) of one result file, whichever program wrote it."""
+    b, m = r.get("build") or {}, r.get("machine")
+    cpu = (m.get("cpu_model") if isinstance(m, dict) else m) or r.get("cpu")
+    return b.get("revision") or r.get("revision"), cpu, r.get("generated") or r.get("date")
+
+
+def same_revision(a, b):
+    a, b = (a or "").replace("-dirty", ""), (b or "").replace("-dirty", "")
+    return bool(a and b) and (a.startswith(b) or b.startswith(a))
+
+
+def provenance(r, name, what=""):
+    """One line: which program wrote the file; and, when it is not from the report's run, a warning naming its own."""
+    rev, cpu, date = identity(r)
+    L = [f"From `{name}`" + (f", written by `{r['command']}`" if r.get("command") else "") +
+         (f" in {fmt(r['wall_s'], 1)} s" if r.get("wall_s") else "") + what + "."]
+    ok_rev = same_revision(rev, RUN.get("revision"))
+    ok_cpu = bool(cpu) and bool(RUN.get("cpu")) and (cpu in RUN["cpu"] or RUN["cpu"] in cpu)
+    if RUN.get("revision") and not (ok_rev and ok_cpu):
+        if name not in [f[0] for f in FOREIGN]:
+            FOREIGN.append((name, rev, cpu, date))
+        L += [f"**Not from this run**: revision {rev or 'unknown'}, {cpu or 'CPU unknown'}, {date or 'date unknown'}; "
+              "`bench/run_bench.sh` replaces it."]
+    return [" ".join(L), ""]
+
+
 def section(title, r, what=""):
-    """The title and the run's provenance: when, by which command and revision, on which machine, under what load."""
-    b, m = r.get("build", {}), r.get("machine", {})
-    return [f"## {title}", "", f"Generated {r.get('generated')} by `{r.get('command')}` (revision "
-            f"{b.get('revision')}, {b.get('type')}, {r.get('mode')} mode, {fmt(r.get('wall_s', 0), 1)} s) on "
-            f"{m.get('cpu_model')} ({m.get('logical_cores')} logical cores, load average "
-            f"{fmt(get(m, 'loadavg_start', 0))} at start, {fmt(get(m, 'loadavg_end', 0))} at end), OpenCL device "
-            f"{get(r, 'device', 'name')}; "
-            f"raw numbers in `{os.path.basename(r.get('json_out', ''))}`{what}.", ""]
+    """The title and where the numbers come from (the machine is the run's, named at the top)."""
+    m = r.get("machine") or {}
+    la = lambda k: fmt(get(m, k, 0) or 0)  # noqa: E731
+    load = (f" Load average {la('loadavg_start')} at start, {la('loadavg_end')} at end."
+            if isinstance(m, dict) and "loadavg_start" in m else "")
+    prov = provenance(r, os.path.basename(r.get("json_out", "")) or "?", what)
+    return [f"## {title}", "", prov[0] + load, ""]
+
+
+def missing(title, name, how):
+    return [f"## {title}", "", f"Not measured in this run: `{name}` is missing ({how}).", ""]
+
 
 SFX = ""  # "_quick" for a smoke run's files
 
@@ -292,7 +330,7 @@ BLOCKING_COLS = [("scales", "scheme"), ("bytes", "total_bytes"), ("rel L2", "rel
 
 
 def sec_fvr(r, res):
-    L = section("FVR stage timings (issue 2)", r)
+    L = section("FVR stage timings", r)
     L += [f"Pad {get(r, 'settings', 'pad')}, deapodised, one warm-up frame, medians. Targets (full CThead, bspline3, "
           "FFTW): frame <= 20 ms, preprocessing <= 1500 ms, OpenCL slice / C++ loop <= 1.5x.", ""]
     L += [f"- Skipped {s['volume']}: {s['reason']}." for s in r.get("skipped", [])]
@@ -344,10 +382,11 @@ def table1_rows(v):
 
 
 def sec_table1(r, res):
-    L = section("FWVR Table I (issue 3)", r)
+    L = section("FWVR Table I", r)
     s = r.get("settings", {})
     L += [f"Wavelet {s.get('wavelet')}, pad {s.get('pad')}, {s.get('interp')}, full-size images, best of 3 sequences "
-          "(DESIGN.md). Targets (full CThead, non-pyramidal): full FWVR <= 30 ms, each refinement step <= 5 ms.", ""]
+          "(docs/contract.md). Targets (full CThead, non-pyramidal): full FWVR <= 30 ms, each refinement step "
+          "<= 5 ms.", ""]
     vols = {v["paper_column"]: v for v in r.get("volumes", [])}
     big, sm = vols.get("large"), vols.get("small")
     for name in ("non_pyramidal", "pyramidal") if big else ():
@@ -398,7 +437,7 @@ def sec_table1(r, res):
 
 def sec_compact(r, res):
     ct, ok = r.get("cthead", {}), [b for b in r.get("big", []) if "error" not in b]
-    L = section("Compact spectrum: int16 storage, memory per voxel, 512³ (issue 6)", r)
+    L = section("Compact spectrum: int16 storage, memory per voxel, 512³", r)
     mb = lambda key: fmt(ct[key] / 2 ** 20, 4, True)  # noqa: E731
     if "int16" in ct:
         L += [f"**int16 spectrum on the CThead** ({'×'.join(map(str, ct['dims']))}, es4, pad 0.2, "
@@ -421,7 +460,7 @@ STACK_NAMES = {"d10": "Δ = 10°", "d5": "Δ = 5°", "d10x5": "Δθ = 10°, Δφ
 
 
 def sec_interp(runs_by_file, res):
-    L = section("View interpolation (Algorithm 3): Figs. 3–5, the poles, memory and speed (issue 4)",
+    L = section("View interpolation (Algorithm 3): Figs. 3–5, the poles, memory and speed",
                 next(iter(runs_by_file.values())), " (and the other interp_*.json)")
     L += ["Level-M image against direct FWVR at level M; paper: 93 % (10°) and 98 % (5°) within 5 grey values at "
           "the worst view, L2 < 1 grey value.", ""]
@@ -451,7 +490,7 @@ def sec_interp(runs_by_file, res):
 
 def sec_pareto(r, res):
     cfgs, front = pareto_of(r), pareto_front(pareto_of(r))
-    L = section("Accuracy-speed Pareto chart (issue 5)", r, ", chart `pareto.png` by `bench/plots.py`")
+    L = section("Accuracy-speed Pareto chart", r, ", chart `pareto.png` by `bench/plots.py`")
     L += ["Gaussian blobs 64^3 against their exact projections: the tolerance study's sweep on that phantom.", ""]
     L += image(res, "pareto", "Pareto chart: median ms per frame vs worst rel L2")
     L += [f"Reading: median ms per frame over {get(r, 'settings', 'views')} spiral views against the worst rel L2 "
@@ -471,7 +510,7 @@ def sec_pareto(r, res):
 
 def sec_scaling(r, res):
     ser, runs = scaling_series(r.get("runs", [])), r.get("runs", [])
-    L = section("Scaling with the volume size N (issue 5)", r, ", chart `scaling.png` by `bench/plots.py`")
+    L = section("Scaling with the volume size N", r, ", chart `scaling.png` by `bench/plots.py`")
     L += image(res, "scaling", "Scaling: time per frame, preprocessing and memory vs N")
     ex = lambda k, s="": g3(ser[k]["exponent" + s])  # noqa: E731
     L += [f"Reading: per frame, FVR grows like N^{ex('fvr_frame')} (N >= {LARGE_N}: N^{ex('fvr_frame', '_large')}) "
@@ -522,7 +561,7 @@ def pole_runs(interp):
 
 
 def sec_stability(r, res):
-    L = section("Stability: where the methods fail (issue 5)", r, ", charts `stability_*.png` by `bench/plots.py`")
+    L = section("Stability: where the methods fail", r, ", charts `stability_*.png` by `bench/plots.py`")
     gh, di, de = r.get("ghosts", {}), r.get("dishing", {}), r.get("depth", {})
     L += ["### No zero padding: aliasing ghosts", ""] + image(res, "stability_ghosts", "ghost energy vs padding")
     parts = (("phantom", "Gaussians 64^3"), ("cthead", "CThead"))
@@ -583,7 +622,7 @@ def sec_processes(p):
             f"N = {n}: {v['interp']}, pad {'/'.join(f'{x:g}' for x in v['pad_axes'])}"
             for n, v in sorted(p["fwvr_plans"].items(), key=lambda kv: int(kv[0]))) + ".", ""]
     L += [f"fwvr's own frame (its timings.json, N = {f['per_view_from']}): median {fmt(med(f.get('frame_ms')))} ms; "
-          f"per extra view / frame = {fmt(f.get('per_extra_view_over_frame'))}x (issue 12 target <= 1.1x: "
+          f"per extra view / frame = {fmt(f.get('per_extra_view_over_frame'))}x (target <= 1.1x: "
           f"{verdict((f.get('per_extra_view_over_frame') or 99) <= 1.1)})."]
     if "skipped" not in pl:
         q = p["ratio_plastimatch_over_fwvr"]
@@ -626,7 +665,7 @@ def raycast_match(tol):
 
 def sec_peers(r, res):
     fn = r.get("finufft", {})
-    L = section("Peers: plastimatch DRR, the library's ray caster, FINUFFT (issues 5, 12)", r, ", chart `peers.png`")
+    L = section("Peers: plastimatch DRR, the library's ray caster, FINUFFT", r, ", chart `peers.png`")
     L += image(res, "peers", "FINUFFT and our slice kernels; total time against the number of views")
     L += sec_processes(r.get("processes", {"skipped": "not measured by this run"}))
     L += raycast_match(load(os.path.join(res, f"tolerance{SFX}.json")) or {})
@@ -646,7 +685,7 @@ def sec_peers(r, res):
 
 
 def sec_stream(r, res):
-    L = section("Client–server progressive streaming (issue 7)", r)
+    L = section("Client–server progressive streaming", r)
     L += [f"Loopback TCP throttled to {get(r, 'link', 'bandwidth_mbit')} Mbit/s, {get(r, 'link', 'latency_ms')} ms "
           f"one-way; request to image on the client, medians of {r.get('repeats')} runs.", ""]
     L += [f"Skipped {s['volume']}: {s['reason']}." for s in r.get("skipped", [])]
@@ -670,7 +709,7 @@ def sec_stream(r, res):
 
 
 def sec_tolerance(r, res):
-    L = section("Accuracy on demand: the --tol planner vs a brute-force sweep (issue 11)", r,
+    L = section("Accuracy on demand: the --tol planner vs a brute-force sweep", r,
                 ", charts `tolerance.png` by `bench/plots.py`") + image(res, "tolerance", "achieved error and cost vs eps")
     rows, ratios = [], []
     for v in r.get("volumes", []):
@@ -689,10 +728,156 @@ def sec_tolerance(r, res):
                      rows)
 
 
-SECTIONS = [("fvr-stages", "fvr_stages", sec_fvr), ("fwvr-table1", "fwvr_table1", sec_table1),
-            ("compact", "compact", sec_compact), ("interp", "interp_*", sec_interp), ("pareto", "tolerance", sec_pareto),
-            ("scaling", "scaling", sec_scaling), ("stability", "stability", sec_stability),
-            ("peers", "peers", sec_peers), ("stream", "stream", sec_stream), ("tolerance", "tolerance", sec_tolerance)]
+def script_section(title, r, name, how):
+    """A section of a result written by a script beside fwvr-bench (process_bench.py, ...): provenance, or why not."""
+    L = [f"## {title}", ""] + provenance(r, name, f", written by {how}")
+    return L + ([f"Skipped: {r['skipped']}.", ""] if r.get("skipped") else [])
+
+
+def sec_process(p, res):
+    L = script_section("Whole processes against plastimatch, side by side", p, "process_bench.json",
+                       "`bench/process_bench.py`")
+    if "median_ms" not in p:
+        return L
+    n = p["views"]
+    L += [f"Every command a fresh process, the tools interleaved in a rotating order, {p['rounds']} rounds, medians "
+          f"(the CThead as one float32 `.mha`, 512×512 images). One view: `fwvr render VOL --view LL`; T(1) and "
+          f"T({n}): `fwvr render --views` of an orbit θ = 90°, φ = 360° k / N, against `plastimatch drr -a N` (exact Siddon, "
+          f"near-parallel); per extra view = (T({n}) − T(1)) / {n - 1}; in process = the `--json` batch's ms per "
+          "view. Targets: one view ≤ 0.5× plastimatch's time, per extra view ≥ 10× faster, whole process per extra "
+          "view ≤ 1.1× the in-process frame.", ""]
+    rows = []
+    for tool, m in p["median_ms"].items():
+        ip, q = get(p, "in_process", tool) or {}, get(p, "ratios", tool) or {}
+        rows.append([f"`{tool}`" if tool != "plastimatch" else "plastimatch", fmt(m["one"], 0), fmt(m["1"], 0),
+                     fmt(m[str(n)], 0), f"**{fmt(p['per_extra_view_ms'][tool], 1)}**",
+                     fmt(ip.get("ms_per_view"), 1), fmt(q.get("one_view_vs_plastimatch")) + "x" if q else "—",
+                     fmt(q.get("plastimatch_per_view_over_fwvr"), 1) + "x" if q else "—",
+                     fmt(q.get("per_extra_view_over_frame")) + "x" if q else "—"])
+    L += table(["tool", "one view (ms)", "T(1) (ms)", f"T({n}) (ms)", "per extra view (ms)", "in process (ms/view)",
+                "one view / plastimatch", "plastimatch per view / fwvr's", "per extra view / in process"], rows)
+    for tool, q in (p.get("ratios") or {}).items():
+        L += [f"`{tool}`: one view {fmt(q['one_view_vs_plastimatch'])}x plastimatch's time "
+              f"({verdict(q['one_view_vs_plastimatch'] <= 0.5)}); per extra view "
+              f"{fmt(q['plastimatch_per_view_over_fwvr'], 1)}x faster "
+              f"({verdict(q['plastimatch_per_view_over_fwvr'] >= 10)}); whole process {fmt(q['per_extra_view_over_frame'])}x its in-process frame "
+              f"({verdict(q['per_extra_view_over_frame'] <= 1.1)})."]
+    phases = {t: v["process_phases_ms"] for t, v in (p.get("in_process") or {}).items() if "process_phases_ms" in v}
+    if phases:
+        keys = list(next(iter(phases.values())))
+        L += ["", f"Where the {n}-view process spends its time (`--json` `process.phases_ms`, one run):", ""]
+        L += table(["tool", *keys], [[f"`{t}`", *[fmt(v.get(k), 0) for k in keys]] for t, v in phases.items()])
+    return L + [""]
+
+
+def sec_known_views(k, res):
+    L = script_section("One view by view: the bins a view reads, against the whole spectrum", k, "known_views.json",
+                       "`bench/known_views_bench.py`")
+    if "median_ms" not in k:
+        return L
+    pl = k.get("plastimatch_median_ms")
+    L += [f"One view per process (`fwvr render VOL --view V --size 512x512`), by default building only the spectrum "
+          f"bins the view reads, and with `--whole-spectrum`; interleaved with plastimatch's one view, {k['rounds']} "
+          "rounds, medians. rel L2: the two fwvr images against each other.", ""]
+    rows = [[v, fmt(m["known"], 0), fmt(m["whole"], 0), fmt(pl, 0) if pl else "—",
+             f"{fmt(m['known'] / pl)}x" if pl else "—", fmt(get(k, "agreement", v, "rel_l2"))]
+            for v, m in k["median_ms"].items()]
+    return L + table(["view", "known bins (ms)", "--whole-spectrum (ms)", "plastimatch (ms)", "known / plastimatch",
+                      "rel L2 known vs whole"], rows)
+
+
+def sec_python(r, res):
+    L = script_section("Python binding overhead", r, "python_bench.json", "`python/bench/bench_python.py`")
+    if "frame_ms" not in r:
+        return L
+    L += [f"{r['volume']} at {r['size']}×{r['size']}, plan {r['plan']}: `render()`'s wall time in Python minus the "
+          f"library's own frame time, medians of {r['reps']}; `render_many()` of {r['views']} views into one "
+          "(N, H, W) array against the C++ batch timed inside the binding.", ""]
+    return L + table(["C++ frame", "Python overhead per render", "of the frame", "render_many, Python",
+                      "C++ batch", "Python / C++"],
+                     [[f"{fmt(r['frame_ms'])} ms", f"{fmt(r['overhead_us'], 0)} µs",
+                       pct(r['overhead_ms'] / r['frame_ms']),
+                       f"{fmt(r['python_views_per_s'], 1)} views/s", f"{fmt(r['cpp_views_per_s'], 1)} views/s",
+                       pct(r['python_views_per_s'] / r['cpp_views_per_s'])]])
+
+
+def sec_viewer(v, res):
+    runs = v if isinstance(v, list) else [v]
+    L = script_section("Browser viewer: pointer to pixels", runs[-1], "view_bench.json", "`bench/view_bench.py`")
+    runs = [x for x in runs if "latency_ms" in x]
+    if not runs:
+        return L
+    x0 = runs[-1]
+    L += [f"`fwvr view {os.path.basename(x0['volume'])} {' '.join(x0.get('args', []))}` in headless Chromium on "
+          "loopback. Latency: a pointermove's timestamp to after the `putImageData` of the frame showing its angles; "
+          "four drags (60 moves 16 ms apart twice, 240 moves 1 ms apart twice); release to the first refined level "
+          f"(C^{x0['first_refined_level']}) and to level 0. Moving frames {XS(x0['frame_size'])}. Targets: ≥ 30 fps "
+          "while dragging, ≤ 50 ms to the first refined level.", ""]
+    rows = [[x.get("run", "this run"), f"{fmt(x['latency_ms']['median'], 1)} / {fmt(x['latency_ms']['p95'], 1)}",
+             " / ".join(fmt(f, 0) for f in x["fps"]), fmt(x["moving_server_ms_median"]),
+             " / ".join(fmt(t, 0) for t in x["first_level_ms"]), " / ".join(fmt(t, 0) for t in x["level0_ms"]),
+             f"{fmt(x['startup_s'], 1)} s"] for x in runs]
+    L += table(["run", "latency median / p95 (ms)", "fps per drag", "server ms per moving frame",
+                "release → first refined level (ms)", "→ level 0 (ms)", "start-up"], rows)
+    fps_ok = all(f >= 29.5 for x in runs for f in x["fps"])
+    first = [t for x in runs for t in x["first_level_ms"]]
+    return L + [f"fps ≥ 30 in every drag: {verdict(fps_ok)}; first refined level ≤ 50 ms in "
+                f"{sum(t <= 50 for t in first)} of {len(first)} releases: {verdict(all(t <= 50 for t in first))}.",
+                ""]
+
+
+def span(values, form=lambda v: fmt(v, 0)):
+    lo, hi = min(values), max(values)
+    return form(lo) if form(lo) == form(hi) else f"{form(lo)}–{form(hi)}"
+
+
+def sec_mpi(m, res):
+    L = script_section("MPI scale-out", m, "mpi_scaling.json", "`bench/mpi_bench.sh`")
+    splits = [k for k in ("views", "spectrum") if m.get(k)]
+    if not splits:
+        return L
+    L += [f"`mpirun --oversubscribe -np K fwvr render {m['volume']} --views V --split S` ({m.get('cores')} cores: "
+          "K above it oversubscribes, so wall times there measure contention, not scaling). Per rank: peak RSS, "
+          "the resident set after preprocessing, preprocessing, the median frame; the spectrum split's reduction "
+          "per frame and its one exchange. The model to 2048³ / 4096³ on 8–64 nodes: "
+          "[docs/mpi-scaling.md](../../docs/mpi-scaling.md).", ""]
+    rows = []
+    for split in splits:
+        for k in m[split]:
+            pr = k["per_rank"]
+            frame = (span([r["median_frame_ms"] for r in pr]) if split == "spectrum" else
+                     span([r.get("ms_per_view", 0) for r in pr]) + " per view")
+            rows.append([f"{split}, {k['ranks']}", span([r["peak_rss_mib"] for r in pr]),
+                         span([r["rss_after_preprocess_mib"] for r in pr]),
+                         span([r["preprocess_ms"] / 1000 for r in pr], lambda v: fmt(v, 1)), frame,
+                         span([r["median_reduce_ms"] for r in pr]) if split == "spectrum" else "—",
+                         mib(k["bytes_per_frame"]),
+                         f"{span([r['exchange_bytes'] / 2 ** 20 for r in pr])} MiB in "
+                         f"{span([r['exchange_ms'] / 1000 for r in pr], lambda v: fmt(v, 2))} s"
+                         if split == "spectrum" and k["ranks"] > 1 else "—"])
+    return L + table(["split, K", "peak RSS per rank (MiB)", "resident after preprocessing (MiB)",
+                      "preprocessing (s)", "frame (ms)", "reduce per frame (ms)", "bytes per frame",
+                      "exchange per rank"], rows)
+
+
+SECTIONS = [  # title (for a missing file), file stem, writer, what makes the file
+    ("FVR stage timings", "fvr_stages", sec_fvr, "fwvr-bench fvr --all-devices"),
+    ("FWVR Table I", "fwvr_table1", sec_table1, "fwvr-bench table1"),
+    ("Compact spectrum: int16 storage, memory per voxel, 512³", "compact", sec_compact, "fwvr-bench compact"),
+    ("View interpolation (Algorithm 3)", "interp_*", sec_interp, "fwvr-bench interp"),
+    ("Accuracy-speed Pareto chart", "tolerance", sec_pareto, "fwvr-bench tolerance"),
+    ("Scaling with the volume size N", "scaling", sec_scaling, "fwvr-bench scaling"),
+    ("Stability: where the methods fail", "stability", sec_stability, "fwvr-bench stability"),
+    ("Peers: plastimatch DRR, the library's ray caster, FINUFFT", "peers", sec_peers, "fwvr-bench peers"),
+    ("Whole processes against plastimatch, side by side", "process_bench", sec_process, "bench/process_bench.py"),
+    ("One view by view", "known_views", sec_known_views, "bench/known_views_bench.py"),
+    ("Client–server progressive streaming", "stream", sec_stream, "fwvr-bench stream"),
+    ("Accuracy on demand: the --tol planner vs a brute-force sweep", "tolerance", sec_tolerance,
+     "fwvr-bench tolerance"),
+    ("Python binding overhead", "python_bench", sec_python, "python/bench/bench_python.py"),
+    ("Browser viewer: pointer to pixels", "view_bench", sec_viewer, "bench/view_bench.py"),
+    ("MPI scale-out", "mpi_scaling", sec_mpi, "bench/mpi_bench.sh"),
+]
 
 
 ms = lambda v: f"{v:.1f} ms" if v >= 10 else f"{v:.2f} ms"  # noqa: E731
@@ -754,28 +939,74 @@ def headline(res, sfx):
                            f"{ms(ours[0]['slice_ms'])}, {e(ours[0]['rel_err'])}"))
     elif "skipped" in fn:
         add("peers.json", ("slice values: FINUFFT", f"skipped: {fn['skipped']}"))
-    return [row(a, b, f"`{c}`") for a, b, c in rows]
+    pb = J("process_bench")
+    if pb.get("ratios"):  # the last build measured (run_bench.sh measures one)
+        tool = list(pb["ratios"])[-1]
+        m, q, n = pb["median_ms"], pb["ratios"][tool], pb["views"]
+        add("process_bench.json",
+            (f"whole processes side by side, CThead 512², {n}-view orbit: per extra view fwvr / plastimatch",
+             f"{ms(pb['per_extra_view_ms'][tool])} / {ms(pb['per_extra_view_ms']['plastimatch'])}: "
+             f"{q['plastimatch_per_view_over_fwvr']:.1f}× faster"),
+            ("one view (LL), whole process: fwvr / plastimatch",
+             f"{m[tool]['one']:.0f} ms / {m['plastimatch']['one']:.0f} ms: {q['one_view_vs_plastimatch']:.2f}× "
+             "plastimatch's time"))
+    kv = J("known_views")
+    if kv.get("median_ms") and kv.get("plastimatch_median_ms"):
+        add("known_views.json", ("one view, only the bins it reads: " + " / ".join(kv["median_ms"]) +
+                                 ", time / plastimatch's", " / ".join(f"{v['known'] / kv['plastimatch_median_ms']:.2f}×"
+                                                                     for v in kv["median_ms"].values())))
+    vb = J("view_bench")
+    vb = vb[-1] if isinstance(vb, list) and vb else vb
+    if isinstance(vb, dict) and "latency_ms" in vb:
+        add("view_bench.json", ("browser viewer: pointer to pixels (median) / release to the first refined level",
+                                f"{vb['latency_ms']['median']:.0f} ms / "
+                                f"{min(vb['first_level_ms']):.0f}–{max(vb['first_level_ms']):.0f} ms"))
+    py = J("python_bench")
+    if "overhead_us" in py:
+        add("python_bench.json", ("Python binding: overhead per render / render_many against the C++ batch",
+                                  f"{py['overhead_us']:.0f} µs ({100 * py['overhead_ms'] / py['frame_ms']:.2f} % of "
+                                  f"the frame) / {100 * py['python_views_per_s'] / py['cpp_views_per_s']:.0f} %"))
+    foreign = [f[0] for f in FOREIGN]
+    mark = lambda c: (" (**not from this run**)"  # noqa: E731
+                      if any(re.fullmatch(c.replace("*", ".*"), f) for f in foreign) else "")
+    return [row(a, b, f"`{c}`{mark(c)}") for a, b, c in rows]
 
 
-def preamble(res, sfx, rows):
-    # The machine and device from the first study's JSON (suite_timing has neither).
-    first = next((r for r in (load(p) for p in sorted(glob.glob(os.path.join(res, f"*{sfx}.json"))))
-                  if r and "machine" in r), {})
-    m, d = first.get("machine", {}), first.get("device", {})
-    suite = get(load(os.path.join(res, f"suite_timing{sfx}.json")), "total_seconds")
+def run_identity(res, sfx):
+    """The run the report is of, from suite_timing.json (bench/run_bench.sh writes it); where that file predates
+    the fields, from the FVR study's JSON (the suite's first study)."""
+    t = load(os.path.join(res, f"suite_timing{sfx}.json")) or {}
+    r = t if "revision" in t else load(os.path.join(res, f"fvr_stages{sfx}.json")) or {}
+    m, d, b = r.get("machine") or {}, r.get("device") or {}, r.get("build") or {}
+    return {"revision": r.get("revision") or b.get("revision"), "date": r.get("date") or r.get("generated"),
+            "cpu": m.get("cpu_model"), "cores": m.get("logical_cores"), "ram_gib": m.get("ram_gib"),
+            "kernel": m.get("kernel"), "device": d.get("name"), "platform": d.get("platform"),
+            "device_version": d.get("version"), "seconds": t.get("total_seconds"), "exit": t.get("exit"),
+            "programs": t.get("programs", [])}
+
+
+def run_line(run):
+    return (f"revision {run.get('revision') or '?'}, {run.get('date') or '?'}, on {run.get('cpu') or '?'} "
+            f"({run.get('cores') or '?'} logical cores, {run.get('ram_gib') or '?'} GiB RAM, "
+            f"{run.get('kernel') or '?'}), OpenCL device {run.get('device') or '?'}")
+
+
+def preamble(run, rows):
     L = ["# fwvr benchmark report", "",
-         "Each section below is written by `bench/summarize.py` from the JSON of one study "
-         "of `fwvr-bench` in this directory (between `<!-- name:begin -->` and `<!-- name:end -->` markers).", ""]
-    if m:
-        L += [f"**Machine**: {m.get('cpu_model', '?')}, {m.get('logical_cores', '?')} logical cores (shared), "
-              f"{m.get('ram_gib', '?')} GiB RAM, {m.get('kernel', '?')}. **OpenCL device**: {d.get('name', '?')} "
-              f"({d.get('platform', '?')}, {d.get('version', '?')}). Timings jitter 1.5–2× between runs; compare "
-              "numbers within one section.", ""]
-    last = f", {suite / 60:.0f} min in the last run" if suite else ""
-    L += [f"**Regenerate**: `bench/run_bench.sh` (full suite{last}; `--quick` is the ≤ 3 min CI smoke test). Peers: "
-          "`scripts/install-peers.sh`.", ""]
-    stand = ["## Where we stand", ""] + table(["measured", "result", "from"], rows) if rows else []
-    return "\n".join(L + stand + [""])
+         f"**One run of `bench/run_bench.sh`**: {run_line(run)} ({run.get('platform') or '?'}, "
+         f"{run.get('device_version') or '?'}).", "",
+         "Every section below is written by `bench/summarize.py` from that run's JSON in this directory; charts by "
+         "`bench/plots.py`. Timings on a shared machine jitter between runs; compare numbers within one section.", ""]
+    if run.get("seconds"):
+        failed = [x["program"] for x in run["programs"] if x.get("exit")]
+        L += [f"The run took {run['seconds'] / 60:.0f} min"
+              + (f"; these programs failed: {', '.join(failed)}" if failed else "") + ".", ""]
+    if FOREIGN:
+        L += ["**Files not from this run** (each marked in its section): " + "; ".join(
+            f"`{n}` (revision {r or '?'}, {c or '?'}, {d or '?'})" for n, r, c, d in FOREIGN) + ".", ""]
+    L += ["Regenerate: `bench/run_bench.sh` (peers: `scripts/install-peers.sh`; the CT head: `--data DIR` or "
+          "`FWVR_DATA_DIR`, see [docs/data.md](../../docs/data.md)).", ""]
+    return L + (["## Headline", ""] + table(["measured", "result", "from"], rows) if rows else [])
 
 
 def splice(text, name, body):
@@ -804,24 +1035,23 @@ def interp_files(res, sfx):
 
 
 def main(argv):
-    global SFX
+    global SFX, RUN
     res, rest, sfx = parse_args(argv)
     SFX, readme = sfx, rest[0] if rest else None
-    report = os.path.join(res, f"REPORT{sfx}.md")
-    text = open(report).read() if os.path.exists(report) else ""
-    rows = headline(res, sfx)
-    first = re.search(r"^<!-- [\w-]+:begin -->$", text, flags=re.M)
-    body = text[first.start():] if first else ""
-    for name, stem, make in SECTIONS:
+    RUN = run_identity(res, sfx)
+    FOREIGN.clear()
+    body = []
+    for title, stem, make, how in SECTIONS:
         data = interp_files(res, sfx) if stem == "interp_*" else load(os.path.join(res, stem + sfx + ".json"))
-        if data:
-            body = splice(body, name, "\n".join(make(data, res)) + "\n")
-    write(report, preamble(res, sfx, rows) + body.lstrip())
-    print(f"summarize.py: wrote {report}")
+        body += make(data, res) if data else missing(title, stem + sfx + ".json", how)
+    rows = headline(res, sfx)
+    report = os.path.join(res, f"REPORT{sfx}.md")
+    write(report, "\n".join(preamble(RUN, rows) + body).rstrip() + "\n")
+    print(f"summarize.py: wrote {report}" + (f" ({len(FOREIGN)} files not from the run)" if FOREIGN else ""))
     if readme and rows and os.path.exists(readme):
-        intro = ("Headline numbers of the last full `bench/run_bench.sh` run (written by `bench/summarize.py` from "
-                 "the JSON in `bench/results/`; the whole story, charts and the peers in "
-                 "[`bench/results/REPORT.md`](bench/results/REPORT.md)):\n\n")
+        intro = (f"One run of `bench/run_bench.sh`: {run_line(RUN)}. Written by `bench/summarize.py`; every "
+                 "number, chart and peer in [`bench/results/REPORT.md`](bench/results/REPORT.md)"
+                 + (f" (which names {len(FOREIGN)} result files not from this run)" if FOREIGN else "") + ".\n\n")
         table_md = "\n".join(table(["measured", "result", "from"], rows))
         write(readme, splice(open(readme).read(), "bench-headline", intro + table_md))
     return 0

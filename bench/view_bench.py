@@ -12,6 +12,8 @@ import sys
 import time
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "tests", "browser"))
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from provenance import stamp  # noqa: E402
 from viewer_support import drag, open_browser, start_viewer, wait_for  # noqa: E402
 
 
@@ -52,7 +54,7 @@ def main():
                          "refine_server_ms": [f["serverMs"] for f in refine],
                          "refine_kib": [f["bytes"] / 1024 for f in refine]})
         lat = [x for r in runs[:2] for x in r["latency_ms"]]
-        out = {"volume": args[0], "args": args[1:], "startup_s": startup, "load": os.getloadavg(),
+        out = {**stamp(), "volume": args[0], "args": args[1:], "startup_s": startup, "load": os.getloadavg(),
                "latency_ms": {"median": statistics.median(lat), "p95": pct(lat, 0.95), "n": len(lat)},
                "frame_size": runs[0]["size"], "first_refined_level": runs[0]["first_level"],
                "moving_server_ms_median": statistics.median(x for r in runs for x in r["server_ms"]),
@@ -61,7 +63,7 @@ def main():
             out[k] = [round(r[k], 1) for r in runs]
         out["latency_fast_ms"] = {"median": statistics.median(x for r in runs[2:] for x in r["latency_ms"])}
         print(json.dumps(out, indent=1))
-        if os.environ.get("FWVR_VIEW_SCREENSHOT"):  # the README's picture: the last view at rest
+        if os.environ.get("FWVR_VIEW_SCREENSHOT"):  # docs/images/viewer.png: the last view at rest
             drv.save_screenshot(os.environ["FWVR_VIEW_SCREENSHOT"])
     finally:
         drv.quit()
