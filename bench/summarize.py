@@ -731,7 +731,8 @@ def sec_tolerance(r, res):
 def script_section(title, r, name, how):
     """A section of a result written by a script beside fwvr-bench (process_bench.py, ...): provenance, or why not."""
     L = [f"## {title}", ""] + provenance(r, name, f", written by {how}")
-    return L + ([f"Skipped: {r['skipped']}.", ""] if r.get("skipped") else [])
+    partly = any(k in r for k in ("median_ms", "latency_ms", "frame_ms", "spectrum"))  # measured, one part skipped
+    return L + ([f"{'Partly skipped' if partly else 'Skipped'}: {r['skipped']}.", ""] if r.get("skipped") else [])
 
 
 def sec_process(p, res):
