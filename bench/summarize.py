@@ -791,7 +791,7 @@ def sec_python(r, res):
     L = script_section("Python binding overhead", r, "python_bench.json", "`python/bench/bench_python.py`")
     if "frame_ms" not in r:
         return L
-    L += [f"{r['volume']} at {r['size']}×{r['size']}, plan {r['plan']}: `render()`'s wall time in Python minus the "
+    L += [f"{os.path.basename(r['volume'])} at {r['size']}×{r['size']}, plan {r['plan']}: `render()`'s wall time in Python minus the "
           f"library's own frame time, medians of {r['reps']}; `render_many()` of {r['views']} views into one "
           "(N, H, W) array against the C++ batch timed inside the binding.", ""]
     return L + table(["C++ frame", "Python overhead per render", "of the frame", "render_many, Python",
