@@ -35,8 +35,15 @@ if grep -rnF -e "$tmp/prefix" -e "$root" -e "$build" "$cfgdir"; then
   exit 1
 fi
 
+# The README's C++ example (the fenced block after "C++ ("), compiled as a user would copy it.
+awk '/^C\+\+ \(/ { want = 1 } want && /^```cpp/ { inside = 1; next } inside && /^```/ { exit } inside { print }' \
+  "$root/README.md" > "$tmp/readme_example.cpp"
+grep -q '#include <fwvr/fwvr.hpp>' "$tmp/readme_example.cpp" \
+  || { echo "check-consumer: no C++ example with #include <fwvr/fwvr.hpp> found in README.md" >&2; exit 1; }
+
 echo "check-consumer: configuring tests/consumer against the moved prefix"
 cmake -S "$root/tests/consumer" -B "$tmp/consumer-build" -DCMAKE_BUILD_TYPE=Release \
+      -DFWVR_README_EXAMPLE="$tmp/readme_example.cpp" \
       -DCMAKE_PREFIX_PATH="$moved" -DCMAKE_FIND_USE_PACKAGE_REGISTRY=OFF \
       -DCMAKE_FIND_USE_SYSTEM_PACKAGE_REGISTRY=OFF > "$tmp/configure.log" \
   || { cat "$tmp/configure.log" >&2; echo "check-consumer: configuring the consumer failed" >&2; exit 1; }
@@ -59,13 +66,15 @@ fi
 # Hidden visibility: libfwvr.so exports the API of include/fwvr/ and nothing of its internals.
 lib=$(find "$moved" -name 'libfwvr.so.*' -type f | head -n1)
 internal=$(nm -DC --defined-only "$lib" | awk '{ $1 = ""; $2 = ""; sub(/^ +/, ""); print }' |
-           grep -E '^(typeinfo (name )?for |vtable for )?fwvr::((stream::)?detail|io|net|cl|cli)::' || true)
+           grep -E '^(typeinfo (name )?for |vtable for )?fwvr::((stream::)?detail|base|io|net|cl|cli)::' || true)
 if [ -n "$internal" ]; then
   echo "$internal" | head -n 20 >&2
   echo "check-consumer: $lib exports internal symbols (above)" >&2
   exit 1
 fi
 echo "check-consumer: $lib exports $(nm -DC --defined-only "$lib" | grep -c ' fwvr::') fwvr symbols, none internal"
+[ -x "$tmp/consumer-build/readme_example" ] || { echo "check-consumer: the README's C++ example did not build" >&2; exit 1; }
+echo "check-consumer: the README's C++ example builds with <fwvr/fwvr.hpp> alone"
 echo "check-consumer: running the consumer"
 "$tmp/consumer-build/app"
 

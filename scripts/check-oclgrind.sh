@@ -169,10 +169,10 @@ echo "check-oclgrind: cases (volume $vol unless named; data races, API checks an
 # a few views builds only the box of bins they read (SpectrumOptions::known_views), so these
 # cases check that no tap leaves that box; the whole-spectrum cases check the full layout.
 for k in nearest trilinear keys bspline3 es4 es6 es8; do
-  run_case "fvr-$k" "extract_slice" "$fwvr" render "$vol" --size 16 --interp "$k" "${view[@]}" -o "fvr-$k.npy"
+  run_case "fvr-$k" "extract_slice" "$fwvr" render "$vol" --size 16 --kernel "$k" "${view[@]}" -o "fvr-$k.npy"
 done
 for k in nearest es6; do
-  run_case "fvr-$k-whole" "extract_slice" "$fwvr" render "$vol" --size 16 --interp "$k" --whole-spectrum "${view[@]}" -o "fvr-$k-whole.npy"
+  run_case "fvr-$k-whole" "extract_slice" "$fwvr" render "$vol" --size 16 --kernel "$k" --whole-spectrum "${view[@]}" -o "fvr-$k-whole.npy"
 done
 # A plane that holds the z axis (θ = 90°) or the y axis (SI, IS) takes the line path
 # (slice_line_sums, ..._weights, slice_from_lines): every kernel width on a non-square image
@@ -180,18 +180,18 @@ done
 # whole spectrum.
 lines="slice_line_sums slice_line_weights slice_from_lines"
 for k in nearest trilinear keys bspline3 es4 es6 es8; do
-  run_case "fvr-lines-$k" "$lines" "$fwvr" render "$vol" --size 20x12 --pixel 0.7 --interp "$k" --theta 90 --phi 30 -o "fvr-lines-$k.npy"
+  run_case "fvr-lines-$k" "$lines" "$fwvr" render "$vol" --size 20x12 --pixel 0.7 --kernel "$k" --theta 90 --phi 30 -o "fvr-lines-$k.npy"
 done
-run_case "fvr-lines-whole" "$lines" "$fwvr" render "$vol" --size 20x12 --pixel 0.7 --interp es6 --whole-spectrum --theta 90 --phi 200 -o fvr-lines-whole.npy
+run_case "fvr-lines-whole" "$lines" "$fwvr" render "$vol" --size 20x12 --pixel 0.7 --kernel es6 --whole-spectrum --theta 90 --phi 200 -o fvr-lines-whole.npy
 # Lines along y: the axial views (SI: columns along x, rows along y).
-run_case "fvr-lines-y-es8" "$lines" "$fwvr" render "$vol" --size 20x12 --pixel 0.7 --interp es8 --view SI -o fvr-lines-si.npy
-run_case "fvr-lines-y-whole" "$lines" "$fwvr" render "$vol" --size 20x12 --pixel 0.7 --interp keys --whole-spectrum --view IS -o fvr-lines-is.npy
+run_case "fvr-lines-y-es8" "$lines" "$fwvr" render "$vol" --size 20x12 --pixel 0.7 --kernel es8 --view SI -o fvr-lines-si.npy
+run_case "fvr-lines-y-whole" "$lines" "$fwvr" render "$vol" --size 20x12 --pixel 0.7 --kernel keys --whole-spectrum --view IS -o fvr-lines-is.npy
 # Transposed lines (per row, along y): a lateral view tilted about y (θ = 30, φ = 0).
-run_case "fvr-lines-rows" "$lines" "$fwvr" render "$vol" --size 20x12 --pixel 0.7 --interp es6 --theta 30 --phi 0 -o fvr-lines-rows.npy
+run_case "fvr-lines-rows" "$lines" "$fwvr" render "$vol" --size 20x12 --pixel 0.7 --kernel es6 --theta 30 --phi 0 -o fvr-lines-rows.npy
 run_case "fvr-known-axis-views" "$lines" bash -c "printf '90 0\n90 90\n0 0\n' > axis.txt && '$fwvr' render '$vol' --size 20x12 --pixel 0.7 --views axis.txt -o fvr-axis"
-run_case "fvr-bspline3-noprefilt" "extract_slice" "$fwvr" render "$vol" --size 16 --interp bspline3 --no-prefilter "${view[@]}" -o fvr-bnp.npy
+run_case "fvr-bspline3-noprefilt" "extract_slice" "$fwvr" render "$vol" --size 16 --kernel bspline3 --no-prefilter "${view[@]}" -o fvr-bnp.npy
 run_case "fvr-int16" "extract_slice" "$fwvr" render "$vol" --size 16 --precision int16 "${view[@]}" -o fvr-int16.npy
-run_case "fvr-int16-trilinear" "extract_slice" "$fwvr" render "$vol" --size 16 --precision int16 --interp trilinear "${view[@]}" -o fvr-int16-tri.npy
+run_case "fvr-int16-trilinear" "extract_slice" "$fwvr" render "$vol" --size 16 --precision int16 --kernel trilinear "${view[@]}" -o fvr-int16-tri.npy
 # Odd dimensions (odd-length axes lay the spectrum out differently), a non-square image, content crop.
 run_case "fvr-odd-15-16x12" "extract_slice" "$fwvr" render phantom:shepp-logan:15 --size 16x12 --theta 100 --phi 200 -o fvr-odd.npy
 run_case "fvr-crop-views" "extract_slice" bash -c "printf '0 0\n90 45\n180 300\n' > views.txt && '$fwvr' render '$vol' --size 16 --crop auto --views views.txt -o fvr-views"

@@ -21,10 +21,10 @@
 #include <thread>
 
 #include "abuse_support.hpp"
-#include "fwvr/io.hpp"
-#include "fwvr/stream.hpp"
 #include "base/bounded_read.hpp"
 #include "base/crc32.hpp"
+#include "fwvr/io.hpp"
+#include "fwvr/stream.hpp"
 
 namespace fs = std::filesystem;
 using abusetest::Limits;

@@ -218,6 +218,29 @@ TEST_CASE("cli: render of a few views builds only the bins they read, with the w
   CHECK(fwvr::rel_l2(k, w) <= 1e-6);
 }
 
+TEST_CASE("cli: --interp is --kernel's deprecated spelling: the same image and one warning line", "[cli]") {
+  TempDir dir;
+  const std::string a = dir.file("kernel.npy"), b = dir.file("interp.npy");
+  Result k = run_cli(render_args(kPhantom, a, {"--kernel", "keys", "--pad", "0.3"}));
+  INFO(k.describe());
+  REQUIRE(k.code == 0);
+  CHECK(k.err.empty());
+  Result i = run_cli(render_args(kPhantom, b, {"--interp", "keys", "--pad", "0.3"}));
+  INFO(i.describe());
+  REQUIRE(i.code == 0);
+  CHECK(i.err == "fwvr: warning: --interp is deprecated; use --kernel\n");
+  const fwvr::Image ik = fwvr::read_npy_image(a), ii = fwvr::read_npy_image(b);
+  CHECK(ik.pixels == ii.pixels);
+  // Both at once is a usage error (exit 2), like any two flags that exclude each other.
+  Result both = run_cli(render_args(kPhantom, dir.file("both.npy"), {"--kernel", "keys", "--interp", "es4"}));
+  CHECK(both.code == 2);
+  CHECK(!fs::exists(dir.file("both.npy")));
+  // --help names --kernel only.
+  Result help = run_cli({"render", "--help"});
+  CHECK(help.out.find("--kernel") != std::string::npos);
+  CHECK(help.out.find("--interp") == std::string::npos);
+}
+
 TEST_CASE("cli: render writes .png and .pfm", "[cli]") {
   TempDir dir;
   const std::string png = dir.file("X.png"), pfm = dir.file("X.pfm");
@@ -408,7 +431,7 @@ TEST_CASE("cli: bad usage exits 2 with one line naming the option or value, no o
       {"non-numeric --theta", {"render", vol, "--theta", "abc", "--phi", "0", "-o", out}, {"theta", "abc"}},
       {"--theta 200", {"render", vol, "--theta", "200", "--phi", "0", "-o", out}, {"--theta", "200"}},
       {"unknown --device", render_args(vol, out, {"--device", "no-such-device-xyz"}), {"no-such-device-xyz"}},
-      {"unknown --interp", render_args(vol, out, {"--interp", "sinc99"}), {"sinc99"}},
+      {"unknown --kernel", render_args(vol, out, {"--kernel", "sinc99"}), {"sinc99"}},
       {"unknown output extension", render_args(vol, dir.file("out.tiff")), {"out.tiff"}},
       {"unknown phantom", render_args("phantom:no-such-phantom", out), {"no-such-phantom"}},
       {"--tol 0", render_args(vol, out, {"--tol", "0"}), {"--tol"}},

@@ -101,8 +101,7 @@ TEST_CASE("demo: a volume file in FWVR_DATA_DIR is rendered as the CT head besid
   CHECK(r.out.find("docs/data.md") == std::string::npos);  // a head was found: no hint
 }
 
-TEST_CASE("demo: a data directory without a CT head renders the phantoms and says where to get one",
-          "[cli][demo]") {
+TEST_CASE("demo: a data directory without a CT head renders the phantoms and says where to get one", "[cli][demo]") {
   TempDir dir;
   fs::create_directory(dir.file("empty"));
   const std::string out = dir.file("out");
@@ -111,8 +110,9 @@ TEST_CASE("demo: a data directory without a CT head renders the phantoms and say
   REQUIRE(r.code == 0);
   const auto names = pngs(out);
   CHECK(names.size() == 8);  // two phantoms at four views
-  CHECK(std::all_of(names.begin(), names.end(),
-                    [](const std::string& n) { return n.rfind("gaussians_", 0) == 0 || n.rfind("shepp-logan_", 0) == 0; }));
+  CHECK(std::all_of(names.begin(), names.end(), [](const std::string& n) {
+    return n.rfind("gaussians_", 0) == 0 || n.rfind("shepp-logan_", 0) == 0;
+  }));
   CHECK(r.out.find("no CT head in " + dir.file("empty")) != std::string::npos);
   CHECK(r.out.find("docs/data.md") != std::string::npos);
   CHECK(r.out.find("FWVR_DATA_DIR") != std::string::npos);

@@ -17,10 +17,10 @@
 #include <string>
 #include <vector>
 
+#include "base/crc32.hpp"
 #include "cl/cl_handles.hpp"
 #include "cl/device_state.hpp"
 #include "fwvr/device.hpp"
-#include "base/crc32.hpp"
 #include "test_io_helpers.hpp"
 
 using namespace fwvr;

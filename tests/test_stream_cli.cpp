@@ -16,7 +16,7 @@
 #include <regex>
 #include <thread>
 
-#include "fwvr/fwvr.hpp"
+#include "fwvr/fourier_wavelet.hpp"
 #include "fwvr/io.hpp"
 #include "fwvr/metrics.hpp"
 #include "fwvr/stream.hpp"
@@ -64,7 +64,7 @@ TEST_CASE("stream cli: fwvr serve on port 0 + fwvr client write every level and 
           "[stream][cli]") {
   iotest::TempDir dir;
   // The library's default kernel and padding, as the fixture below (the CLI would plan them).
-  Process server({"serve", "phantom:gaussians:32", "--port", "0", "--levels", "2", "--interp", "es4", "--pad", "0.2"},
+  Process server({"serve", "phantom:gaussians:32", "--port", "0", "--levels", "2", "--kernel", "es4", "--pad", "0.2"},
                  dir, "server");
   int port = 0;
   const std::regex listening("listening on 127\\.0\\.0\\.1:([0-9]+)");

@@ -110,7 +110,6 @@ std::vector<std::string> read_lines(const std::string& path, std::size_t max_lin
   return lines;
 }
 
-
 std::string read_data_file(const std::string& data_path, const std::string& header_path, const std::string& field,
                            std::uint64_t max_bytes) {
   try {

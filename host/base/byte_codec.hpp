@@ -9,9 +9,9 @@
 #include <utility>
 #include <vector>
 
-#include "fwvr/error.hpp"
 #include "base/crc32.hpp"
 #include "base/messages.hpp"
+#include "fwvr/error.hpp"
 
 static_assert(std::endian::native == std::endian::little, "the byte codec copies fields as little-endian");
 

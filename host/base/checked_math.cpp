@@ -1,7 +1,5 @@
 #include "base/checked_math.hpp"
 
-
-
 #include "base/messages.hpp"
 #include "fwvr/io.hpp"
 

@@ -6,10 +6,10 @@
 #include <sstream>
 #include <vector>
 
-#include "fwvr/error.hpp"
 #include "base/byte_codec.hpp"
 #include "base/cache_file.hpp"
 #include "base/messages.hpp"
+#include "fwvr/error.hpp"
 
 namespace fwvr::detail {
 
@@ -96,7 +96,7 @@ void store_program_binary(cl_program program, const std::string& path, const std
   out.put_crc();
   const std::vector<std::uint8_t>& bytes = out.bytes();
   base::write_cache_file(std::filesystem::path(path).parent_path().string(), path,
-                   std::string(reinterpret_cast<const char*>(bytes.data()), bytes.size()));
+                         std::string(reinterpret_cast<const char*>(bytes.data()), bytes.size()));
 }
 
 }  // namespace fwvr::detail

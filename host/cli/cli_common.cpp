@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <filesystem>
+#include <iostream>
 #include <limits>
 #include <sstream>
 #include <vector>
@@ -330,14 +331,22 @@ void RenderSettings::add(CLI::App& app) {
   app.add_flag("--no-prefilter", no_prefilter, "bspline3 without deapodisation: skip the interpolating prefilter");
 }
 
+void RenderSettings::add_kernel(CLI::App& app, const std::string& help) {
+  CLI::Option* kernel_flag = app.add_option("--kernel", kernel, help);
+  // The flag's name until the view interpolation (--method interp) made "interp" mean two things:
+  // still accepted, hidden from --help, with one line saying what to write instead.
+  app.add_option("--interp", kernel, "deprecated spelling of --kernel")
+      ->group("")
+      ->excludes(kernel_flag)
+      ->each([](const std::string&) { std::cerr << "fwvr: warning: --interp is deprecated; use --kernel\n"; });
+}
+
 void RenderSettings::add_common(CLI::App& app) {
   app.add_option("--tol", tol,
                  "target relative L2 error of the image: the planner picks kernel, padding per axis and ES beta "
-                 "(--interp/--pad, when given, override it)")
+                 "(--kernel/--pad, when given, override it)")
       ->capture_default_str();
-  app.add_option("--interp", interp,
-                 "spectrum interpolation: nearest, trilinear, keys, bspline3, es4, es6, es8 (default: planned "
-                 "for --tol)");
+  add_kernel(app, "spectrum kernel: nearest, trilinear, keys, bspline3, es4, es6, es8 (default: planned for --tol)");
   app.add_option("--pad", pad, "zero-padding fraction per axis (paper: 0.2; default: planned for --tol)");
   app.add_option("--size", size, "image size W or WxH (default: the volume's diagonal over the pixel size)");
   app.add_option("--pixel", pixel, "pixel spacing Δ in world units (default: the smallest voxel spacing)");
@@ -392,8 +401,8 @@ SpectrumOptions RenderSettings::spectrum() const {
   if (!(eps > 0.0 && eps < 1.0)) fail(ErrorKind::Usage, "--tol " + validation::number(eps) + ": must be > 0 and < 1");
   s.pad = pad.value_or(s.pad);
   s.plan_pad = !pad;
-  if (!interp.empty()) s.interp = parse_interp(interp);
-  s.plan_interp = interp.empty();
+  if (!kernel.empty()) s.kernel = parse_spectrum_kernel(kernel);
+  s.plan_kernel = kernel.empty();
   s.tolerance = eps;
   s.expected_views = std::max(1.0, views_hint);
   s.deapodize = !no_deapodize;
@@ -457,8 +466,8 @@ AccuracyPlan plan_accuracy_for(const Volume& volume, SpectrumOptions& options, c
 
 nlohmann::json to_json(const AccuracyPlan& p) {
   return {{"tolerance", p.tolerance},
-          {"planned", {{"interp", p.planned_interp}, {"pad", p.planned_pad}}},
-          {"interp", interp_name(p.options.interp)},
+          {"planned", {{"interp", p.planned_kernel}, {"pad", p.planned_pad}}},
+          {"interp", spectrum_kernel_name(p.options.kernel)},
           {"deapodize", p.options.deapodize},
           {"pad_axes", p.options.pad_axes},
           {"padded", p.padded},

@@ -10,7 +10,7 @@
 
 #include "fwvr/accuracy.hpp"
 #include "fwvr/device.hpp"
-#include "fwvr/fwvr.hpp"
+#include "fwvr/fourier_wavelet.hpp"
 #include "fwvr/io.hpp"
 #include "fwvr/render.hpp"
 #include "fwvr/values.hpp"
@@ -111,10 +111,10 @@ struct RenderSettings {
   double step = 0;     // --method raycast: world units per sample (0: half the smallest spacing)
   bool cubic = false;  // --method raycast: Catmull-Rom sampling
   // Unset unless given: the accuracy planner then chooses the kernel / the padding for --tol.
-  std::string interp;
+  std::string kernel;
   std::optional<double> pad;
   // --tol: target relative L2 error (1e-3 unless given). Only a given one is refused when it
-  // cannot be met; with a given --interp the default falls back to --pad 0.2.
+  // cannot be met; with a given --kernel the default falls back to --pad 0.2.
   std::optional<double> tol;
   double views_hint = 1;              // expected views per preprocessing (the command sets it)
   std::string precision = "float32";  // --precision float32|int16
@@ -127,11 +127,13 @@ struct RenderSettings {
   std::string fft = "auto";
   std::string device;
   void add(CLI::App& app);
-  // --tol, --interp, --pad, --size, --pixel, --fft, --device, --taper: shared by every command that renders.
+  // --tol, --kernel, --pad, --size, --pixel, --fft, --device, --taper: shared by every command that renders.
+  // --kernel, and --interp as its deprecated alias (one warning line when used).
+  void add_kernel(CLI::App& app, const std::string& help);
   void add_common(CLI::App& app);
   void add_spectrum(CLI::App& app);  // --precision, --crop (also used by fwvr info)
   void add_taper(CLI::App& app);     // --taper (in add_common; fwvr info adds it alone)
-  // The options as given: plan_interp / plan_pad where --interp / --pad are not.
+  // The options as given: plan_kernel / plan_pad where --kernel / --pad are not.
   SpectrumOptions spectrum() const;
   WaveletOptions wavelet_options() const;
   void add_wavelet(CLI::App& app);  // --wavelet, --levels, --pyramidal

@@ -16,17 +16,16 @@
 #include <map>
 #include <sstream>
 
+#include "base/bounded_read.hpp"
+#include "base/checked_math.hpp"
+#include "base/geometry_util.hpp"
+#include "base/messages.hpp"
 #include "dicom/dicom_plugin.hpp"
 #include "fwvr/error.hpp"
 #include "fwvr/io.hpp"
-#include "base/bounded_read.hpp"
-#include "base/geometry_util.hpp"
-#include "base/messages.hpp"
-#include "base/checked_math.hpp"
 
 namespace fwvr {
 namespace {
-
 
 const gdcm::Tag kSeriesUid(0x0020, 0x000e), kDescription(0x0008, 0x103e), kModality(0x0008, 0x0060),
     kPosition(0x0020, 0x0032), kOrientation(0x0020, 0x0037), kRows(0x0028, 0x0010), kColumns(0x0028, 0x0011),
@@ -161,8 +160,8 @@ std::vector<Slice> series_geometry(const Scan& s, const DicomSeriesInfo& info, V
     const std::size_t cols = std::size_t(std::atol(get(kColumns).c_str())),
                       rows = std::size_t(std::atol(get(kRows).c_str()));
     if (cols != info.columns || rows != info.rows)
-      base::data_error(f, series + " mixes image sizes: " + std::to_string(cols) + "x" + std::to_string(rows) + " and " +
-                            std::to_string(info.columns) + "x" + std::to_string(info.rows));
+      base::data_error(f, series + " mixes image sizes: " + std::to_string(cols) + "x" + std::to_string(rows) +
+                              " and " + std::to_string(info.columns) + "x" + std::to_string(info.rows));
     const std::vector<double> o = numbers(get(kOrientation)), p = numbers(get(kPosition)),
                               ps = numbers(get(kPixelSpacing));
     if (o.size() != 6) base::data_error(f, "missing or bad ImageOrientationPatient (0020,0037)");
@@ -180,8 +179,9 @@ std::vector<Slice> series_geometry(const Scan& s, const DicomSeriesInfo& info, V
     slices.push_back({f, {p[0], p[1], p[2]}, 0});
   }
   if (info.columns < 2 || info.rows < 2 || slices.size() < 2)
-    base::data_error(where, series + ": " + std::to_string(slices.size()) + " slices of " + std::to_string(info.columns) +
-                              "x" + std::to_string(info.rows) + " (need at least 2x2x2)");
+    base::data_error(where, series + ": " + std::to_string(slices.size()) + " slices of " +
+                                std::to_string(info.columns) + "x" + std::to_string(info.rows) +
+                                " (need at least 2x2x2)");
   std::array<std::array<double, 3>, 3> axes{};
   axes[0] = {iop[0], iop[1], iop[2]};
   axes[1] = {iop[3], iop[4], iop[5]};
@@ -207,9 +207,9 @@ std::vector<Slice> series_geometry(const Scan& s, const DicomSeriesInfo& info, V
     const double ratio = gaps[i] / gap;
     if (ratio > 1.5 && std::fabs(ratio - std::round(ratio)) < 0.01 * std::round(ratio))
       base::data_error(where, series + ": missing slices: gap " + mm(gaps[i]) + between + " is " +
-                                std::to_string(int(std::round(ratio))) + " times the slice spacing " + mm(gap));
+                                  std::to_string(int(std::round(ratio))) + " times the slice spacing " + mm(gap));
     base::data_error(where, series + ": non-uniform slice spacing: gap " + mm(gaps[i]) + between + " differs from " +
-                              mm(gap) + " by more than 1%");
+                                mm(gap) + " by more than 1%");
   }
   // Gantry tilt: consecutive positions step off the normal.
   for (std::size_t i = 1; i < slices.size(); ++i) {
@@ -219,7 +219,7 @@ std::vector<Slice> series_geometry(const Scan& s, const DicomSeriesInfo& info, V
     const double off = std::sqrt(std::max(0.0, dot(step, step) - std::pow(dot(step, n), 2)));
     if (off > 1e-3 * std::max(1.0, std::fabs(dot(step, n))))
       base::data_error(where, series + ": gantry tilt: slice positions step " + mm(off) + " off the slice normal at " +
-                                name(slices[i].file) + " (tilted series are not supported)");
+                                  name(slices[i].file) + " (tilted series are not supported)");
   }
   vol.dims = {info.columns, info.rows, slices.size()};
   // PixelSpacing is (between rows, between columns) = (along y, along x).

@@ -11,9 +11,9 @@
 #include <memory>
 #include <optional>
 
-#include "fwvr/error.hpp"
 #include "base/bounded_read.hpp"
 #include "base/messages.hpp"
+#include "fwvr/error.hpp"
 
 namespace fwvr::io {
 

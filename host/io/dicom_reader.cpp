@@ -6,8 +6,8 @@
 #include <string>
 #include <vector>
 
-#include "fwvr/error.hpp"
 #include "base/messages.hpp"
+#include "fwvr/error.hpp"
 
 #ifdef FWVR_HAVE_GDCM
 #include <dlfcn.h>

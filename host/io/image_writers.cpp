@@ -9,12 +9,12 @@
 #include <limits>
 #include <vector>
 
-#include "fwvr/error.hpp"
-#include "fwvr/io.hpp"
-#include "io/atomic_file.hpp"
 #include "base/bounded_read.hpp"
 #include "base/messages.hpp"
 #include "base/text.hpp"
+#include "fwvr/error.hpp"
+#include "fwvr/io.hpp"
+#include "io/atomic_file.hpp"
 #include "io/npy.hpp"
 
 using namespace fwvr::base;  // the readers' bounded reads, messages and parsers
@@ -132,7 +132,7 @@ void write_image(const std::string& path, const Image& image) {
   if (ext == ".pfm") return write_pfm(path, image);
   if (ext == ".png") return write_png(path, image);
   base::usage_error(path,
-                  "unknown image format " + base::quote(ext.empty() ? path : ext) + " (expected .npy, .pfm or .png)");
+                    "unknown image format " + base::quote(ext.empty() ? path : ext) + " (expected .npy, .pfm or .png)");
 }
 
 }  // namespace fwvr

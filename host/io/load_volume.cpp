@@ -1,9 +1,9 @@
 // load_volume_file: dispatch on the file extension.
+#include "base/messages.hpp"
+#include "base/text.hpp"
 #include "fwvr/dicom.hpp"
 #include "fwvr/error.hpp"
 #include "fwvr/io.hpp"
-#include "base/messages.hpp"
-#include "base/text.hpp"
 #include "io/plane_readers.hpp"
 
 using namespace fwvr::base;  // the readers' bounded reads, messages and parsers

@@ -4,15 +4,15 @@
 #include <utility>
 #include <vector>
 
-#include "fwvr/error.hpp"
-#include "fwvr/io.hpp"
-#include "io/plane_readers.hpp"
 #include "base/bounded_read.hpp"
 #include "base/checked_math.hpp"
 #include "base/geometry_util.hpp"
 #include "base/messages.hpp"
 #include "base/text.hpp"
+#include "fwvr/error.hpp"
+#include "fwvr/io.hpp"
 #include "io/payload.hpp"
+#include "io/plane_readers.hpp"
 #include "io/voxel_convert.hpp"
 
 using namespace fwvr::base;  // the readers' bounded reads, messages and parsers
@@ -269,8 +269,7 @@ Volume read_metaimage_header(const std::string& path) { return io::header_volume
 Volume read_metaimage_planes(const std::string& path, std::size_t z_begin, std::size_t z_end) {
   const MetaProbe p = probe_metaimage(path);
   Volume vol = io::header_volume(path, p.h.info);
-  vol.voxels =
-      io::read_header_payload_planes(path, p.h.info, p.spec, p.read_bound, "ElementDataFile", z_begin, z_end);
+  vol.voxels = io::read_header_payload_planes(path, p.h.info, p.spec, p.read_bound, "ElementDataFile", z_begin, z_end);
   return vol;
 }
 

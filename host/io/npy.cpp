@@ -4,12 +4,12 @@
 #include <cstdint>
 #include <cstring>
 
-#include "fwvr/error.hpp"
-#include "fwvr/io.hpp"
 #include "base/bounded_read.hpp"
 #include "base/checked_math.hpp"
 #include "base/messages.hpp"
 #include "base/text.hpp"
+#include "fwvr/error.hpp"
+#include "fwvr/io.hpp"
 #include "io/plane_readers.hpp"
 
 using namespace fwvr::base;  // the readers' bounded reads, messages and parsers
@@ -213,7 +213,7 @@ HeaderInfo parse_npy_header(const std::string& bytes) {
   const io::NpyHeader h = io::parse_npy(bytes, where);
   if (h.shape.size() != 3)
     base::data_error(where,
-                   "field 'shape' has " + std::to_string(h.shape.size()) + " dimensions, expected 3 (nz, ny, nx)");
+                     "field 'shape' has " + std::to_string(h.shape.size()) + " dimensions, expected 3 (nz, ny, nx)");
   HeaderInfo info;
   info.dims = {h.shape[2], h.shape[1], h.shape[0]};
   base::checked_voxel_count(where, "field 'shape'", info.dims, io::type_size(h.type));
@@ -238,8 +238,8 @@ io::NpyHeader probe_npy_volume(const std::string& path, Volume& vol) {
   const std::uint64_t avail = file_size - h.data_offset;
   if (avail != want)
     base::data_error(path, std::string(avail < want ? "truncated" : "too much data") + ": expected " +
-                             std::to_string(want) + " bytes, got " + std::to_string(avail) +
-                             (avail > want ? " (" + std::to_string(avail - want) + " extra)" : std::string()));
+                               std::to_string(want) + " bytes, got " + std::to_string(avail) +
+                               (avail > want ? " (" + std::to_string(avail - want) + " extra)" : std::string()));
   vol.source = path;
   vol.stored_type = io::type_name(h.type);
   return h;
@@ -264,7 +264,8 @@ Volume read_npy_planes(const std::string& path, std::size_t z_begin, std::size_t
     return vol;
   }
   const std::size_t esize = io::type_size(h.type);
-  const std::string bytes = base::read_range(path, h.data_offset + z_begin * plane * esize, (z_end - z_begin) * plane * esize);
+  const std::string bytes =
+      base::read_range(path, h.data_offset + z_begin * plane * esize, (z_end - z_begin) * plane * esize);
   vol.voxels = io::convert_voxels(reinterpret_cast<const unsigned char*>(bytes.data()), (z_end - z_begin) * plane,
                                   h.type, h.big_endian, path, vol.dims, true, z_begin * plane);
   return vol;
@@ -273,7 +274,8 @@ Volume read_npy_planes(const std::string& path, std::size_t z_begin, std::size_t
 Volume read_npy_volume(const std::string& path) {
   Volume probe;
   const io::NpyHeader ph = probe_npy_volume(path, probe);
-  const std::string bytes = base::read_file(path, ph.data_offset + std::uint64_t(probe.count()) * io::type_size(ph.type));
+  const std::string bytes =
+      base::read_file(path, ph.data_offset + std::uint64_t(probe.count()) * io::type_size(ph.type));
   const io::NpyHeader h = io::parse_npy(bytes, path);
   Volume vol;
   // C order: shape (nz, ny, nx), x fastest. Fortran order: shape (nz, ny, nx) with z fastest,
@@ -284,10 +286,10 @@ Volume read_npy_volume(const std::string& path) {
   const std::size_t avail = bytes.size() - h.data_offset;
   if (avail < count * esize)
     base::data_error(path,
-                   "truncated: expected " + std::to_string(count * esize) + " bytes, got " + std::to_string(avail));
+                     "truncated: expected " + std::to_string(count * esize) + " bytes, got " + std::to_string(avail));
   if (avail > count * esize)
     base::data_error(path, "too much data: expected " + std::to_string(count * esize) + " bytes, got " +
-                             std::to_string(avail) + " (" + std::to_string(avail - count * esize) + " extra)");
+                               std::to_string(avail) + " (" + std::to_string(avail - count * esize) + " extra)");
   const auto* data = reinterpret_cast<const unsigned char*>(bytes.data() + h.data_offset);
   if (!h.fortran_order) {
     vol.voxels = io::convert_voxels(data, count, h.type, h.big_endian, path, vol.dims);
@@ -310,7 +312,7 @@ Image read_npy_image(const std::string& path) {
   const io::NpyHeader h = io::parse_npy(bytes, path);
   if (h.shape.size() != 2)
     base::data_error(path,
-                   "field 'shape' has " + std::to_string(h.shape.size()) + " dimensions, an image needs 2 (H, W)");
+                     "field 'shape' has " + std::to_string(h.shape.size()) + " dimensions, an image needs 2 (H, W)");
   if (h.type != io::VoxelType::Float && h.type != io::VoxelType::Double)
     base::data_error(path, "field 'descr' " + base::quote(h.descr) + ": an image must be float32 or float64");
   const std::size_t H = h.shape[0], W = h.shape[1];
@@ -322,7 +324,7 @@ Image read_npy_image(const std::string& path) {
   const std::size_t avail = bytes.size() - h.data_offset;
   if (avail != count * esize)
     base::data_error(path, std::string(avail < count * esize ? "truncated" : "too much data") + ": expected " +
-                             std::to_string(count * esize) + " bytes, got " + std::to_string(avail));
+                               std::to_string(count * esize) + " bytes, got " + std::to_string(avail));
   if (count > static_cast<std::size_t>(INT32_MAX)) base::data_error(path, "field 'shape': image too large");
   Image img;
   img.width = static_cast<int>(W);

@@ -3,15 +3,15 @@
 #include <utility>
 #include <vector>
 
-#include "fwvr/error.hpp"
-#include "fwvr/io.hpp"
-#include "io/plane_readers.hpp"
 #include "base/bounded_read.hpp"
 #include "base/checked_math.hpp"
 #include "base/geometry_util.hpp"
 #include "base/messages.hpp"
 #include "base/text.hpp"
+#include "fwvr/error.hpp"
+#include "fwvr/io.hpp"
 #include "io/payload.hpp"
+#include "io/plane_readers.hpp"
 #include "io/voxel_convert.hpp"
 
 using namespace fwvr::base;  // the readers' bounded reads, messages and parsers

@@ -3,11 +3,11 @@
 #include <algorithm>
 #include <bit>
 
-#include "io/decompress.hpp"
 #include "base/bounded_read.hpp"
 #include "base/checked_math.hpp"
 #include "base/messages.hpp"
 #include "base/text.hpp"
+#include "io/decompress.hpp"
 
 namespace fwvr::io {
 

@@ -1,14 +1,14 @@
 // Headerless .raw (or .raw.gz) volumes described by RawOptions (dims, type, spacing, endian).
 #include <cmath>
 
-#include "fwvr/error.hpp"
-#include "fwvr/io.hpp"
-#include "io/plane_readers.hpp"
 #include "base/bounded_read.hpp"
 #include "base/checked_math.hpp"
 #include "base/messages.hpp"
 #include "base/text.hpp"
+#include "fwvr/error.hpp"
+#include "fwvr/io.hpp"
 #include "io/payload.hpp"
+#include "io/plane_readers.hpp"
 #include "io/voxel_convert.hpp"
 
 using namespace fwvr::base;  // the readers' bounded reads, messages and parsers
@@ -20,20 +20,21 @@ namespace {
 io::PayloadSpec probe_raw(const std::string& path, const RawOptions& raw, Volume& vol, std::uint64_t& read_bound) {
   if (!raw.dims) base::usage_error(path, "a headerless raw volume needs RawOptions::dims X,Y,Z");
   if (!raw.type)
-    base::usage_error(path,
-                    "a headerless raw volume needs RawOptions::type uint8|int8|uint16|int16|uint32|int32|float|double");
+    base::usage_error(
+        path, "a headerless raw volume needs RawOptions::type uint8|int8|uint16|int16|uint32|int32|float|double");
   const auto type = io::type_from_name(*raw.type);
   if (!type) base::usage_error(path, "unknown RawOptions::type " + base::quote(*raw.type));
   const auto& d = *raw.dims;
   for (std::size_t a = 0; a < 3; ++a)
     if (d[a] == 0)
       base::usage_error(path, "RawOptions::dims " + std::to_string(d[0]) + "," + std::to_string(d[1]) + "," +
-                                std::to_string(d[2]) + " has a zero dimension");
+                                  std::to_string(d[2]) + " has a zero dimension");
   std::optional<std::size_t> n = base::checked_mul(d[0], d[1]);
   if (n) n = base::checked_mul(*n, d[2]);
   if (!n || *n > kMaxVoxels || !base::checked_mul(*n, io::type_size(*type)))
     base::usage_error(path, "RawOptions::dims " + std::to_string(d[0]) + "," + std::to_string(d[1]) + "," +
-                              std::to_string(d[2]) + " is too large (limit " + std::to_string(kMaxVoxels) + " voxels)");
+                                std::to_string(d[2]) + " is too large (limit " + std::to_string(kMaxVoxels) +
+                                " voxels)");
   std::array<double, 3> spacing{1, 1, 1};
   if (raw.spacing) {
     spacing = *raw.spacing;

@@ -1,12 +1,12 @@
 #include <string>
 #include <vector>
 
-#include "fwvr/error.hpp"
-#include "fwvr/io.hpp"
-#include "fwvr/validation.hpp"
 #include "base/bounded_read.hpp"
 #include "base/messages.hpp"
 #include "base/text.hpp"
+#include "fwvr/error.hpp"
+#include "fwvr/io.hpp"
+#include "fwvr/validation.hpp"
 
 using namespace fwvr::base;  // the readers' bounded reads, messages and parsers
 

@@ -46,8 +46,9 @@ fftwf_plan plan_with_wisdom(const std::string& key, unsigned extra_flags,
   };
   if (fftw_planner() == FftwPlanner::estimate) return done(make(FFTW_ESTIMATE | extra_flags));
   const std::string dir = fftw_wisdom_dir();
-  const std::string path =
-      dir.empty() ? std::string() : dir + "/" + base::cache_file_name(std::string(fftwf_version) + "-" + key) + ".wisdom";
+  const std::string path = dir.empty()
+                               ? std::string()
+                               : dir + "/" + base::cache_file_name(std::string(fftwf_version) + "-" + key) + ".wisdom";
   if (!path.empty()) {
     // Corrupt wisdom is refused by FFTW as a whole (nothing imported), so it costs a re-measure.
     const std::string text = base::read_cache_file(path, kMaxWisdomBytes);

@@ -3,9 +3,9 @@
 #include <chrono>
 #include <optional>
 
+#include "base/messages.hpp"
 #include "fwvr/error.hpp"
 #include "fwvr/stream.hpp"
-#include "base/messages.hpp"
 #include "net/client.hpp"
 
 namespace fwvr {

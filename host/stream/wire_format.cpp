@@ -5,12 +5,12 @@
 #include <fstream>
 #include <iterator>
 
-#include "fwvr/error.hpp"
-#include "fwvr/stream.hpp"
-#include "io/atomic_file.hpp"
 #include "base/bounded_read.hpp"
 #include "base/byte_codec.hpp"
 #include "base/messages.hpp"
+#include "fwvr/error.hpp"
+#include "fwvr/stream.hpp"
+#include "io/atomic_file.hpp"
 #include "net/frame.hpp"
 #include "pipeline/quantise.hpp"
 

@@ -49,7 +49,7 @@ __all__ = ["devices", "Device", "load", "Volume", "Renderer", "Progressive", "St
 class Progressive(_Progressive):
     """Fourier-wavelet volume rendering (Algorithm 2): one view refined level by level.
 
-    Progressive(volume, *, wavelet='bspline4', levels=0, pyramidal=False, tol=None, interp=None,
+    Progressive(volume, *, wavelet='bspline4', levels=0, pyramidal=False, tol=None, kernel=None,
                 pad=None, device=None, fft='auto')
     levels=0 picks M from the volume size (log2(largest dim) - 5). refine() yields the images from
     the coarsest level M down to 0 (= the FVR image), each reusing the previous level's work.

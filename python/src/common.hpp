@@ -41,13 +41,17 @@ ImageGeometry image_geometry(const ImageGeometry& fallback, const nb::object& si
 // CLI's render plans them (fwvr::plan_accuracy); the plan is returned in `plan_dict`.
 struct PlanArgs {
   std::optional<double> tol;
-  std::optional<std::string> interp;
+  std::optional<std::string> kernel;
   std::optional<double> pad;
   double views = 1;
   int taper = 0;
   bool crop = false;
   std::string precision = "float32";
 };
+// The spectrum kernel from `kernel=`, or from its old spelling `interp=` with a DeprecationWarning
+// (TypeError when both are given).
+std::optional<std::string> kernel_argument(const std::optional<std::string>& kernel,
+                                           const std::optional<std::string>& interp);
 SpectrumOptions planned_options(const Volume& volume, const PlanArgs& args, const DeviceInfo& device,
                                 nb::dict& plan_dict);
 

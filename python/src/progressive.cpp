@@ -8,7 +8,7 @@
 #include "common.hpp"
 #include "fwvr/accuracy.hpp"
 #include "fwvr/error.hpp"
-#include "fwvr/fwvr.hpp"
+#include "fwvr/fourier_wavelet.hpp"
 #include "fwvr/interp.hpp"
 
 namespace fwvr::py {
@@ -62,15 +62,15 @@ void bind_progressive(nb::module_& m) {
       .def(
           "__init__",
           [](PyProgressive* self, nb::object volume, const std::string& wavelet, int levels, bool pyramidal,
-             std::optional<double> tol, std::optional<std::string> interp, std::optional<double> pad,
-             const PyDevice* device, const std::string& fft) {
+             std::optional<double> tol, std::optional<std::string> kernel, std::optional<double> pad,
+             const PyDevice* device, const std::string& fft, std::optional<std::string> interp) {
             const PyVolume& v = nb::cast<const PyVolume&>(volume);
             if (levels < 0 || levels > 8) fail(ErrorKind::Usage, "levels " + std::to_string(levels) + ": must be 0..8");
             auto dev = device_or_default(device);
             nb::dict plan;
             // Planned as the CLI's precompute and view plan, so their stacks load here and back.
-            const SpectrumOptions options =
-                planned_options(v.volume, PlanArgs{tol, interp, pad, kInteractiveViews}, dev->info(), plan);
+            const SpectrumOptions options = planned_options(
+                v.volume, PlanArgs{tol, kernel_argument(kernel, interp), pad, kInteractiveViews}, dev->info(), plan);
             const FftBackend backend = parse_fft_backend(fft);
             std::unique_ptr<FwvrRenderer> r;
             {
@@ -85,8 +85,9 @@ void bind_progressive(nb::module_& m) {
             self->plan = plan;
           },
           nb::arg("volume"), nb::kw_only(), nb::arg("wavelet") = "bspline4", nb::arg("levels") = 0,
-          nb::arg("pyramidal") = false, nb::arg("tol") = nb::none(), nb::arg("interp") = nb::none(),
-          nb::arg("pad") = nb::none(), nb::arg("device").none() = nb::none(), nb::arg("fft") = "auto")
+          nb::arg("pyramidal") = false, nb::arg("tol") = nb::none(), nb::arg("kernel") = nb::none(),
+          nb::arg("pad") = nb::none(), nb::arg("device").none() = nb::none(), nb::arg("fft") = "auto",
+          nb::arg("interp") = nb::none())
       .def_prop_ro(
           "levels", [](PyProgressive& p) { return p.renderer->levels(); },
           "M: the coarsest level (images exist for M, M-1, ..., 0; level 0 is the FVR image).")

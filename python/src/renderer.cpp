@@ -92,11 +92,12 @@ void bind_renderer(nb::module_& m) {
       m, "Renderer",
       "Fourier volume rendering (Algorithm 1), a plan in the FFTW sense: built once per volume (padding,\n"
       "deapodisation, 3-D FFT, upload), then any number of views.\n\n"
-      "Renderer(volume, tol=None, interp=None, pad=None, device=None, views=1, fft='auto', taper=0,\n"
+      "Renderer(volume, tol=None, kernel=None, pad=None, device=None, views=1, fft='auto', taper=0,\n"
       "         crop=False, precision='float32') plans as the CLI's render does:\n"
-      "  tol     target relative L2 error of the images (default 1e-3); with interp and/or pad None the\n"
+      "  tol     target relative L2 error of the images (default 1e-3); with kernel and/or pad None the\n"
       "          planner picks the cheapest kernel / padding predicted to meet it (see .plan).\n"
-      "  interp  nearest|trilinear|keys|bspline3|es4|es6|es8; pad: zero-padding fraction per axis (0..4).\n"
+      "  kernel  the spectrum kernel: nearest|trilinear|keys|bspline3|es4|es6|es8 (interp= is its\n"
+      "          deprecated spelling); pad: zero-padding fraction per axis (0..4).\n"
       "  views   views expected per preprocessing (the plan amortises preprocessing over them).\n"
       "  known_views  (theta, phi) pairs in degrees (or an (N, 2) array) rendered at known_size /\n"
       "          known_pixel (the render() defaults otherwise): the spectrum is built only where their\n"
@@ -111,14 +112,15 @@ void bind_renderer(nb::module_& m) {
       "volume's world centre). Errors: UsageError, DataError, DeviceError.")
       .def(
           "__init__",
-          [](PyRenderer* self, const PyVolume& volume, std::optional<double> tol, std::optional<std::string> interp,
+          [](PyRenderer* self, const PyVolume& volume, std::optional<double> tol, std::optional<std::string> kernel,
              std::optional<double> pad, const PyDevice* device, double views, const std::string& fft, int taper,
              bool crop, const std::string& precision, const nb::object& known_views, const nb::object& known_size,
-             const nb::object& known_pixel) {
+             const nb::object& known_pixel, std::optional<std::string> interp) {
             auto dev = device_or_default(device);
             nb::dict plan;
             SpectrumOptions options = planned_options(
-                volume.volume, PlanArgs{tol, interp, pad, views, taper, crop, precision}, dev->info(), plan);
+                volume.volume, PlanArgs{tol, kernel_argument(kernel, interp), pad, views, taper, crop, precision},
+                dev->info(), plan);
             if (!known_views.is_none()) {
               options.known_views = views_of(known_views);
               options.known_geometry = image_geometry(default_image_geometry(volume.volume.dims, volume.volume.spacing),
@@ -140,10 +142,11 @@ void bind_renderer(nb::module_& m) {
             self->renderer = std::move(r);
             self->plan = plan;
           },
-          nb::arg("volume"), nb::kw_only(), nb::arg("tol") = nb::none(), nb::arg("interp") = nb::none(),
+          nb::arg("volume"), nb::kw_only(), nb::arg("tol") = nb::none(), nb::arg("kernel") = nb::none(),
           nb::arg("pad") = nb::none(), nb::arg("device").none() = nb::none(), nb::arg("views") = 1.0,
           nb::arg("fft") = "auto", nb::arg("taper") = 0, nb::arg("crop") = false, nb::arg("precision") = "float32",
-          nb::arg("known_views") = nb::none(), nb::arg("known_size") = nb::none(), nb::arg("known_pixel") = nb::none())
+          nb::arg("known_views") = nb::none(), nb::arg("known_size") = nb::none(), nb::arg("known_pixel") = nb::none(),
+          nb::arg("interp") = nb::none())
       .def(
           "render",
           [](PyRenderer& r, const nb::object& theta, const nb::object& phi, const nb::object& size,

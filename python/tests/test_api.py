@@ -67,13 +67,23 @@ def test_bad_inputs_raise_the_right_class(shepp32):
     with pytest.raises(fwvr.UsageError, match="tol"):
         fwvr.Renderer(shepp32, tol=2.0)
     with pytest.raises(fwvr.UsageError):
-        fwvr.Renderer(shepp32, interp="cubic-ish")
+        fwvr.Renderer(shepp32, kernel="cubic-ish")
     assert issubclass(fwvr.UsageError, ValueError) and issubclass(fwvr.DeviceError, fwvr.Error)
 
 
+def test_interp_is_the_deprecated_spelling_of_kernel(shepp32):
+    new = fwvr.Renderer(shepp32, kernel="keys", pad=0.25)
+    with pytest.warns(DeprecationWarning, match="kernel="):
+        old = fwvr.Renderer(shepp32, interp="keys", pad=0.25)
+    assert old.plan["interp"] == new.plan["interp"] == "keys"
+    assert np.array_equal(old.render(30, 40), new.render(30, 40))
+    with pytest.raises(TypeError, match="kernel="):
+        fwvr.Renderer(shepp32, kernel="keys", interp="keys")
+
+
 def test_known_views_build_part_of_the_spectrum_and_serve_only_them(shepp32):
-    whole = fwvr.Renderer(shepp32, interp="es4", pad=0.25)
-    known = fwvr.Renderer(shepp32, interp="es4", pad=0.25, known_views=[(90, 0), (35, 120)], known_size=(40, 30))
+    whole = fwvr.Renderer(shepp32, kernel="es4", pad=0.25)
+    known = fwvr.Renderer(shepp32, kernel="es4", pad=0.25, known_views=[(90, 0), (35, 120)], known_size=(40, 30))
     assert known.plan["bins_built"] < 0.5 and whole.plan["bins_built"] == 1.0
     for t, p in [(90, 0), (35, 120)]:
         # The same bins; a split plane FFT rounds differently (C++ test_known_views: rel L2 <= 1e-6).

@@ -78,7 +78,7 @@ def test_permuted_flipped_direction_renders_as_the_restored_volume():
     vb = fwvr.Volume(b, spacing=spacing_b, origin=origin_b)
     assert np.allclose(va.origin + D @ ((np.array(a.shape[::-1]) - 1) / 2 * SPACING),
                        vb.origin + (np.array(b.shape[::-1]) - 1) / 2 * spacing_b)  # same world centre
-    kw = dict(interp="es6", pad=0.5)
+    kw = dict(kernel="es6", pad=0.5)
     ia = fwvr.Renderer(va, **kw).render(37, 23, size=40, pixel=1.0)
     ib = fwvr.Renderer(vb, **kw).render(37, 23, size=40, pixel=1.0)
     assert rel_l2(ia, ib) <= 1e-5

@@ -13,3 +13,10 @@ find_package(OpenCL REQUIRED)
 add_executable(app main.cpp)
 target_compile_definitions(app PRIVATE CL_TARGET_OPENCL_VERSION=120 CL_USE_DEPRECATED_OPENCL_1_2_APIS)
 target_link_libraries(app PRIVATE fwvr::fwvr OpenCL::OpenCL)
+
+# The README's C++ example, extracted by scripts/check-consumer.sh: it must build against the
+# installed package with its one include, <fwvr/fwvr.hpp>. Built, not run (it reads head.nhdr).
+if(FWVR_README_EXAMPLE)
+  add_executable(readme_example ${FWVR_README_EXAMPLE})
+  target_link_libraries(readme_example PRIVATE fwvr::fwvr)
+endif()

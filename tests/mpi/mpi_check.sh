@@ -79,7 +79,7 @@ case $case_name in
     done
     ;;
   spectrum)
-    for run in "fvr:1 2 3" "fwvr --level 0:2" "fwvr --level 1:3" "fvr --precision int16:2" "fvr --interp es8:3"; do
+    for run in "fvr:1 2 3" "fwvr --level 0:2" "fwvr --level 1:3" "fvr --precision int16:2" "fvr --kernel es8:3"; do
       method=${run%%:*}
       # shellcheck disable=SC2086
       quiet "$cli" render $vol --views "$tmp/views.txt" --method $method -o "$tmp/ref"
