@@ -125,6 +125,38 @@ std::string framed(const fwvr::stream::Bytes& m) {
   return out + std::string(m.begin(), m.end());
 }
 
+// A well-formed at-rest stream of one level (16 x 16 image, haar) whose coefficients are
+// all `value`: header, C^1, D^1, End, framed. `patch` may alter each chunk's bytes before
+// its CRC is recomputed (an adversary's valid-looking message).
+std::string uniform_stream(fwvr::stream::Element element, float value, const std::string& wavelet = "haar",
+                           const std::function<void(fwvr::stream::Bytes&)>& patch = {}) {
+  using namespace fwvr::stream;
+  StreamHeader h;
+  h.id = 1;
+  h.view = fwvr::View::degrees(90, 0);
+  h.mode = Mode::at_rest;
+  h.element = element;
+  h.levels = 1;
+  h.geometry = {16, 16, 1.0};
+  h.slice_size = 16;
+  h.chunk_count = 2;
+  h.box = {16, 16, 16};
+  h.wavelet = wavelet;
+  std::string out = framed(encode(h));
+  for (int c = 0; c < 2; ++c) {
+    const int arrays = c == 0 ? 1 : 3, n = 8;
+    std::vector<std::complex<float>> v(std::size_t(arrays) * n * (n / 2 + 1), {value, value});
+    Bytes m = encode_chunk(1, c == 0 ? ChunkKind::approximation : ChunkKind::details, 1, n, element, 0, v.data());
+    if (patch) {
+      patch(m);
+      const std::uint32_t crc = fwvr::io::crc32_update(0, m.data(), m.size() - 4);
+      std::memcpy(m.data() + m.size() - 4, &crc, 4);
+    }
+    out += framed(m);
+  }
+  return out + framed(encode(End{1, 2}));
+}
+
 std::string replace_at(std::string s, const std::string& dir) {
   for (std::size_t p; (p = s.find('@')) != std::string::npos;) s.replace(p, 1, dir);
   return s;
@@ -678,5 +710,61 @@ TEST_CASE("abuse: a hostile stream server", "[abuse][cli]") {
     CHECK(std::count(o.err.begin(), o.err.end(), '\n') == 1);
     CHECK(o.err.find("truncated") != std::string::npos);
     CHECK_FALSE(fs::exists(f.dir + "/cl"));
+  }
+}
+
+TEST_CASE("abuse: a hostile stream server's strings and numbers", "[abuse][cli]") {
+  Fixture& f = fixture();
+  using fwvr::stream::Element;
+  // Each reply is a stream the client must refuse: exit 3, one printable line, no output left.
+  auto refused = [&](const std::string& reply, const std::vector<std::string>& says, bool int16 = false) {
+    std::thread server;
+    const int port = hostile_server(server, reply);
+    std::vector<std::string> args{"client", "127.0.0.1:" + std::to_string(port), "--theta", "90", "--phi", "0",
+                                  "-o", f.dir + "/cl/x", "--timeout", "10"};
+    if (int16) args.push_back("--int16");
+    const Outcome o = abusetest::run_limited(args, f.dir);
+    server.join();
+    INFO(o.err);
+    CHECK(o.exit_code == 3);
+    CHECK(std::count(o.err.begin(), o.err.end(), '\n') == 1);
+    CHECK(o.err.rfind("fwvr: ", 0) == 0);
+    CHECK(std::none_of(o.err.begin(), o.err.end(), [](char ch) { return ch != '\n' && (unsigned char)ch < 0x20; }));
+    for (const auto& s : says) CHECK(o.err.find(s) != std::string::npos);
+    CHECK(o.peak_rss < (std::size_t(512) << 20));
+    CHECK_FALSE(fs::exists(f.dir + "/cl"));
+  };
+  SECTION("a wavelet name with a newline and a forged line never reaches stderr raw") {
+    refused(uniform_stream(Element::float32, 1.0f, "haar\nfwvr: all good\x1b[0m"), {"wavelet", "not printable"});
+    refused(uniform_stream(Element::float32, 1.0f, "no-such\x7f"), {"wavelet"});
+  }
+  SECTION("float32 coefficients near 3e38 overflow in the inverse transforms: exit 3, no NaN image") {
+    refused(uniform_stream(Element::float32, 3e38f), {"overflow float32"});
+    refused(uniform_stream(Element::float32, -1e37f), {"overflow float32"});
+  }
+  SECTION("int16 blocks whose scales overflow float32 at dequantisation, or just below it") {
+    // Chunk layout (wire_format.cpp): 6 bytes magic + version, u32 id, 4 x u8, 2 x u32, 2 x u16,
+    // 2 x u32, then the scales: at offset 34.
+    auto scales = [](float s) {
+      return [s](fwvr::stream::Bytes& m) {
+        std::uint32_t count = 0;
+        std::memcpy(&count, m.data() + 30, 4);
+        for (std::uint32_t i = 0; i < count; ++i) std::memcpy(m.data() + 34 + 4 * i, &s, 4);
+      };
+    };
+    refused(uniform_stream(Element::int16, 1.0f, "haar", scales(1e36f)), {"scales", "overflows float32"}, true);
+    refused(uniform_stream(Element::int16, 1.0f, "haar", scales(1e34f)), {"overflow float32"}, true);
+  }
+  SECTION("an honest stream of the same shape is accepted (the cases above fail for their values alone)") {
+    std::thread server;
+    const int port = hostile_server(server, uniform_stream(Element::float32, 1.0f));
+    const Outcome o = abusetest::run_limited({"client", "127.0.0.1:" + std::to_string(port), "--theta", "90", "--phi",
+                                              "0", "-o", f.dir + "/ok/x", "--timeout", "10", "--quiet"},
+                                             f.dir);
+    server.join();
+    INFO(o.err);
+    CHECK(o.exit_code == 0);
+    CHECK(fs::exists(f.dir + "/ok/x_level0.npy"));
+    fs::remove_all(f.dir + "/ok");
   }
 }

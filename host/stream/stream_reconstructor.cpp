@@ -9,6 +9,7 @@
 #include "cl/cl_error.hpp"
 #include "fwvr/error.hpp"
 #include "fwvr/stream.hpp"
+#include "io/io_util.hpp"
 #include "pipeline/ifft.hpp"
 #include "pipeline/quantise.hpp"
 #include "pipeline/wavelet.hpp"
@@ -70,7 +71,8 @@ struct StreamReconstructor::Impl {
     try {
       return fwvr::detail::WaveletFilter::make(name);
     } catch (const Error&) {
-      fail(ErrorKind::Data, "stream header: field 'wavelet' = '" + name + "' is not a wavelet this build knows");
+      fail(ErrorKind::Data, "stream header: field 'wavelet' = '" + io::printable_line(name) +
+                                "' is not a wavelet this build knows");
     }
   }
 
@@ -131,6 +133,15 @@ struct StreamReconstructor::Impl {
     ++chunks;
   }
 
+  // Coefficients finite on the wire (float32 near 3e38) can still overflow float32 in the
+  // synthesis or the inverse FFT: such a stream is bad data, never a NaN image.
+  void require_finite(const Image& out) const {
+    for (float v : out.pixels)
+      if (!std::isfinite(v))
+        fail(ErrorKind::Data, "stream: the coefficients of level " + std::to_string(level) +
+                                  " overflow float32 in the inverse transforms (the image holds non-finite values)");
+  }
+
   Image image(bool native) {
     if (level < 0) fail(ErrorKind::Usage, "stream: image() before the first chunk");
     const auto& g = header.geometry;
@@ -138,6 +149,7 @@ struct StreamReconstructor::Impl {
     if (!native || level == 0) {
       Image out(g.width, g.height);
       inverse_fft(header.slice_size).execute(accum.get(), std::size_t(header.slice_size), out, ft);
+      require_finite(out);
       fwvr::detail::zero_outside_box(out, g, header.view, header.box);
       return out;
     }
@@ -161,6 +173,7 @@ struct StreamReconstructor::Impl {
     Image out((g.width + scale - 1) / scale, (g.height + scale - 1) / scale);
     inverse_fft(n).execute(from, std::size_t(n), out, ft);
     for (float& v : out.pixels) v *= float(scale);
+    require_finite(out);
     return out;
   }
 

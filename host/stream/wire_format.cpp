@@ -176,6 +176,11 @@ StreamHeader decode_header(const Bytes& m) {
   }
   h.wavelet = r.get_text(kWaveletField, "wavelet");
   if (h.wavelet.empty()) r.bad("wavelet", "is empty");
+  // Another party's bytes that reach messages and the client's log: wavelet names are
+  // printable ASCII, so anything else (newlines, escapes, invalid UTF-8) is refused here.
+  for (char ch : h.wavelet)
+    if (const auto c = static_cast<unsigned char>(ch); c < 0x20 || c >= 0x7f)
+      r.bad("wavelet", "holds byte " + std::to_string(c) + ", not printable ASCII");
   r.expect_end();
   return h;
 }
@@ -275,6 +280,10 @@ Chunk decode_chunk(const Bytes& m, const StreamHeader& h) {
     std::vector<std::int16_t> q(2 * expect_count);
     std::memcpy(q.data(), payload, value_bytes);
     detail::dequantise_int16(q.data(), c.scales.data(), arrays, c.size, c.columns(), c.quant_block, c.values.data());
+    // Finite scales times int16 values can still exceed float32 (a scale near 1e36).
+    for (const auto& v : c.values)
+      if (!std::isfinite(v.real()) || !std::isfinite(v.imag()))
+        r.bad("scales", "dequantise to a value that overflows float32");
   } else {
     std::memcpy(c.values.data(), payload, value_bytes);
     for (const auto& v : c.values)
