@@ -534,4 +534,15 @@ nlohmann::json to_json(const SpectrumGeometry& g) {
           {"quant_block", g.quant_block}};
 }
 
+void add_plan_cache_option(CLI::App& cmd, double& mib) {
+  cmd.add_option("--plan-cache", mib,
+                 "MiB the per-zoom-level plans may hold (least recently used evicted; the current one is kept)")
+      ->capture_default_str();
+}
+
+void check_plan_cache(double mib) {
+  if (!(mib >= 0 && mib <= 1048576))
+    fail(ErrorKind::Usage, "--plan-cache " + validation::number(mib) + ": must be 0..1048576 MiB");
+}
+
 }  // namespace fwvr::cli

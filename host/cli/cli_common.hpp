@@ -155,4 +155,9 @@ nlohmann::json to_json(const PreprocessTimes& t);
 nlohmann::json to_json(const SpectrumGeometry& g);
 nlohmann::json to_json(const WaveletTimes& t);
 
+// --plan-cache MIB (fwvr serve, fwvr view): the bytes the renderer's per-image-geometry caches
+// may hold (FwvrRenderer::set_cache_budget); Error(Usage) unless 0..1048576.
+void add_plan_cache_option(CLI::App& cmd, double& mib);
+void check_plan_cache(double mib);
+
 }  // namespace fwvr::cli

@@ -29,6 +29,7 @@ struct ServeCommand {
   double idle_timeout_s = 60;
   int quant_block = stream::kDefaultQuantBlock;
   int max_image_side = 2048;
+  double plan_cache_mib = 256;  // FwvrRenderer::set_cache_budget
 };
 
 // The server the signal handler stops (FrameServer::stop is async-signal-safe).
@@ -47,10 +48,12 @@ int run_serve(const ServeCommand& c) {
   if (c.max_image_side < 1 || c.max_image_side > kMaxImageSide)
     fail(ErrorKind::Usage, "--max-image " + std::to_string(c.max_image_side) + ": must be 1.." +
                                std::to_string(kMaxImageSide) + " (pixels per side)");
+  check_plan_cache(c.plan_cache_mib);
   VolumeOptions volume = c.volume;  // a stack's index axes must be the world axes (as precompute made it)
   volume.axis_align = !c.stack.empty();
   FwvrSession session(volume, c.settings);
   auto& [spectrum, wavelet, fft, device, loaded, accuracy, renderer] = session;
+  renderer.set_cache_budget(std::size_t(c.plan_cache_mib * 1024 * 1024));
   std::optional<ViewStack> stack;
   if (!c.stack.empty()) stack.emplace(ViewStack::load(renderer, loaded.volume, c.stack));
 
@@ -106,6 +109,7 @@ void add_serve_command(CLI::App& root, Action& run) {
       ->capture_default_str();
   cmd->add_option("--max-image", c->max_image_side, "refuse requests for images larger than this per side")
       ->capture_default_str();
+  add_plan_cache_option(*cmd, c->plan_cache_mib);
   c->settings.add_session(*cmd);
   cmd->callback([&run, c] { run = [c] { return run_serve(*c); }; });
 }

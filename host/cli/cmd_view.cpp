@@ -28,8 +28,10 @@ struct ViewCommand {
   InterpSettings interp;
   int port = 8765;
   std::string bind = "127.0.0.1";
+  std::vector<std::string> allow_hosts;  // Host names besides the loopback ones and the bind address
   bool no_stack = false;
   int max_clients = 16;
+  double plan_cache_mib = 256;  // FwvrRenderer::set_cache_budget
   double latency_ms = 0;  // a browser holds a few idle HTTP connections besides its WebSocket
 };
 
@@ -61,12 +63,15 @@ int run_view(ViewCommand& c) {
   if (c.max_clients < 1)
     fail(ErrorKind::Usage, "--max-clients " + std::to_string(c.max_clients) + ": must be at least 1");
   parse_view_scheme(c.interp.scheme);  // a bad --view-interp before anything is loaded
+  check_plan_cache(c.plan_cache_mib);
+  for (const auto& name : c.allow_hosts) host_with_port(name, 0);  // and a bad --allow-host
   // Interpolated frames come from a stack on a (θ, φ) grid in index space and refined frames
   // from the world view: with the volume re-stored along the world axes (an exact voxel
   // reorder; oblique directions are refused) both are in one frame, and θ, φ are world angles.
   VolumeOptions aligned = c.volume;
   aligned.axis_align = true;
   FwvrSession session(aligned, c.settings);
+  session.renderer.set_cache_budget(std::size_t(c.plan_cache_mib * 1024 * 1024));
   ImageGeometry g = c.settings.geometry(session.renderer.default_geometry());
   std::optional<ViewStack> stack;
   if (!c.no_stack) stack.emplace(load_or_build_stack(c.interp, c.settings, session.renderer, session.loaded.volume, g));
@@ -84,16 +89,19 @@ int run_view(ViewCommand& c) {
   o.bind = c.bind;
   o.port = c.port;
   o.page = std::string(viewer_page());
+  o.allowed_hosts = c.allow_hosts;
   o.max_clients = c.max_clients;
   o.latency_ms = c.latency_ms;
   o.log = [](const std::string& line) { std::cout << line << std::endl; };
   ViewHttpServer server(o, [&shared](std::uint64_t id) { return std::make_unique<ViewerHandler>(shared, id); });
   const bool v6 = c.bind.find(':') != std::string::npos;
+  // A wildcard bind is not a name a browser may use (its Host is refused): show a loopback one.
+  const std::string shown = c.bind == "0.0.0.0" ? "127.0.0.1" : c.bind == "::" ? "::1" : c.bind;
   std::cout << "serving " << session.loaded.volume.source << ": " << session.renderer.wavelet()
             << ", M = " << session.renderer.levels() << ", image " << g.width << "x" << g.height << " at " << g.pixel
             << (stack ? ", stack of " + std::to_string(stack->info().nodes) + " views" : std::string(", no stack"))
             << std::endl;
-  std::cout << "open http://" << (v6 ? "[" + c.bind + "]" : c.bind) << ":" << server.port() << "/" << std::endl;
+  std::cout << "open http://" << (v6 ? "[" + shown + "]" : shown) << ":" << server.port() << "/" << std::endl;
   server.run();
   std::cout << "stopped" << std::endl;
   return 0;
@@ -107,11 +115,15 @@ void add_view_command(CLI::App& root, Action& run) {
   c->volume.add(*cmd);
   cmd->add_option("--port", c->port, "TCP port (0: any free port, printed)")->capture_default_str();
   cmd->add_option("--bind", c->bind, "address to listen on (loopback by default)")->capture_default_str();
+  cmd->add_option("--allow-host", c->allow_hosts,
+                  "also accept this Host name (NAME or NAME:PORT; repeatable); loopback names always are")
+      ->allow_extra_args(false);
   c->interp.add(*cmd);
   cmd->add_flag("--no-stack", c->no_stack, "no stack: moving frames are direct FWVR at level M");
   cmd->add_option("--max-clients", c->max_clients, "connections served at once")->capture_default_str();
   cmd->add_option("--latency", c->latency_ms, "link model: ms each frame waits before it is sent (one in flight)")
       ->capture_default_str();
+  add_plan_cache_option(*cmd, c->plan_cache_mib);
   c->settings.add_session(*cmd);
   cmd->callback([&run, c] { run = [c] { return run_view(*c); }; });
 }

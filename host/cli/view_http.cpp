@@ -13,6 +13,8 @@
 #include <boost/beast/http.hpp>
 #include <boost/beast/websocket.hpp>
 
+#include <algorithm>
+#include <cctype>
 #include <chrono>
 #include <csignal>
 #include <iostream>
@@ -34,8 +36,7 @@ struct ViewHttpServer::Impl {
   int open = 0;
   std::uint64_t next_id = 1;
   int port = 0;
-  bool any_host = false;  // bound to a wildcard address: the Host names are not known
-  std::vector<std::string> hosts;
+  std::vector<std::string> hosts;  // "name:port", lower case: the Host headers served
   asio::io_context ioc{1};
   tcp::acceptor acceptor{ioc};
   asio::signal_set signals{ioc, SIGINT, SIGTERM};
@@ -47,11 +48,12 @@ struct ViewHttpServer::Impl {
       std::cerr << line << std::endl;
   }
   bool host_ok(const std::string& host) const {
-    if (host.empty()) return false;
-    if (any_host) return true;
-    for (const auto& h : hosts)
-      if (h == host) return true;
-    return false;
+    const std::string h = lower(host);
+    return std::find(hosts.begin(), hosts.end(), h) != hosts.end();
+  }
+  static std::string lower(std::string s) {
+    for (char& c : s) c = char(std::tolower(static_cast<unsigned char>(c)));
+    return s;
   }
   void accept();
 };
@@ -281,6 +283,29 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
 
 }  // namespace
 
+std::string host_with_port(const std::string& name, int port) {
+  auto bad = [&](const std::string& why) { fail(ErrorKind::Usage, "--allow-host '" + name + "': " + why); };
+  if (name.empty()) bad("empty");
+  for (char ch : name)
+    if (const auto c = static_cast<unsigned char>(ch); c <= 0x20 || c >= 0x7f || c == '/' || c == '@')
+      bad("not a host name (expected NAME or NAME:PORT)");
+  const std::string p = ":" + std::to_string(port);
+  if (name.front() == '[') {  // [v6] or [v6]:port
+    const auto close = name.find(']');
+    if (close == std::string::npos) bad("unclosed '['");
+    return close + 1 == name.size() ? name + p : name;
+  }
+  const auto colons = std::count(name.begin(), name.end(), ':');
+  if (colons > 1) return "[" + name + "]" + p;  // a bare IPv6 address
+  if (colons == 1) {
+    const std::string port_text = name.substr(name.find(':') + 1);
+    if (port_text.empty() || port_text.find_first_not_of("0123456789") != std::string::npos || port_text.size() > 5)
+      bad("the port after ':' must be a number");
+    return name;
+  }
+  return name + p;
+}
+
 void ViewHttpServer::Impl::accept() {
   acceptor.async_accept([this](beast::error_code ec, tcp::socket socket) {
     if (ec) {
@@ -323,10 +348,15 @@ ViewHttpServer::ViewHttpServer(const ViewHttpOptions& options, Factory factory) 
   I.port = I.acceptor.local_endpoint().port();
   const auto addr = ep.address();
   const std::string p = ":" + std::to_string(I.port);
-  I.any_host = addr.is_unspecified();
-  const std::string shown = addr.is_v6() ? "[" + addr.to_string() + "]" : addr.to_string();
-  I.hosts = {shown + p, I.o.bind + p};
-  if (addr.is_loopback()) I.hosts.insert(I.hosts.end(), {"localhost" + p, "127.0.0.1" + p, "[::1]" + p});
+  // The names a browser may use for this server. A wildcard bind (0.0.0.0, ::) names no host
+  // by itself: any other name must be allowed explicitly, or a rebinding DNS name would pass.
+  I.hosts = {"localhost" + p, "127.0.0.1" + p, "[::1]" + p};
+  if (!addr.is_unspecified()) {
+    I.hosts.push_back((addr.is_v6() ? "[" + addr.to_string() + "]" : addr.to_string()) + p);
+    I.hosts.push_back(I.o.bind + p);
+  }
+  for (const std::string& name : I.o.allowed_hosts) I.hosts.push_back(host_with_port(name, I.port));
+  for (auto& h : I.hosts) h = Impl::lower(h);
 }
 
 ViewHttpServer::~ViewHttpServer() = default;

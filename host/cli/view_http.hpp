@@ -8,7 +8,9 @@
 // merges requests: latest wins), so a slow client drops frames instead of queueing them.
 // Only GET / (and /index.html) is served, from memory; WebSocket upgrades are accepted at /ws
 // only when Origin is this server's own (http:// + the Host header, and the Host is one of
-// this server's names); a text message over max_message bytes, a binary message or a
+// this server's names: the loopback names, a non-wildcard bind address and allowed_hosts,
+// each with the port, whatever the bind address, so a wildcard bind still resists DNS
+// rebinding); a text message over max_message bytes, a binary message or a
 // malformed frame closes that connection only.
 #include <cstdint>
 #include <functional>
@@ -36,6 +38,9 @@ struct ViewHttpOptions {
   std::string bind = "127.0.0.1";
   int port = 0;
   std::string page;                // the HTML served at /
+  // Host names besides the loopback ones and the bind address ("viewer.lan", or with a port:
+  // "viewer.lan:8080"); matched case-insensitively against the Host header, port included.
+  std::vector<std::string> allowed_hosts;
   std::size_t max_message = 4096;  // bytes per incoming WebSocket message
   int max_clients = 8;             // open connections (HTTP and WebSocket)
   double idle_timeout_s = 600;     // a WebSocket with no traffic (pings answered count) is closed
@@ -44,6 +49,10 @@ struct ViewHttpOptions {
   double latency_ms = 0;
   std::function<void(const std::string&)> log;  // one line per event
 };
+
+// "NAME:PORT" for an --allow-host NAME (PORT added unless given; a bare IPv6 address is
+// bracketed); Error(Usage) naming it when it is not a host name.
+std::string host_with_port(const std::string& name, int port);
 
 class ViewHttpServer {
  public:

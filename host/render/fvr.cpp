@@ -86,15 +86,43 @@ FvrImpl::FvrImpl(Device& device, const Volume& volume, const SpectrumOptions& op
       extractor_(state_, spectrum_),
       backend_(resolve_fft_backend(state_, fft)) {}
 
+std::size_t FvrImpl::resource_bytes(int size) {
+  const std::size_t n = std::size_t(size), half = n / 2 + 1;
+  // The slice (half-plane complex), and the inverse FFT's own input copy and real result.
+  return 2 * half * n * sizeof(cl_float2) + n * n * sizeof(float);
+}
+
+void FvrImpl::check_grid_memory(int size, std::size_t bytes, std::size_t largest, const std::string& what) const {
+  const std::size_t cap = env_memory_limit();
+  const std::string note = cap != std::size_t(-1) ? " (FWVR_MEMORY_LIMIT_MB)" : "";
+  const std::string grid = "the " + std::to_string(size) + "-bin slice grid's " + what;
+  const std::size_t max_alloc = std::min<std::size_t>(state_.info.max_allocation, cap);
+  const std::size_t global = std::min<std::size_t>(state_.info.global_memory, cap);
+  if (largest > max_alloc)
+    fail(ErrorKind::Device, "memory plan: " + grid + " need " + mib(largest) +
+                                " in one buffer, more than the device's max allocation of " + mib(max_alloc) + note);
+  if (bytes > global)
+    fail(ErrorKind::Device,
+         "memory plan: " + grid + " need " + mib(bytes) + ", more than the device's " + mib(global) + note);
+  if (state_.info.is_cpu || backend_ == FftBackend::fftw) {
+    const std::size_t host = std::min(validation::available_host_memory().available, cap);
+    if (bytes > host)
+      fail(ErrorKind::Data, "memory plan: " + grid + " need " + mib(bytes) + " of host memory, more than the " +
+                                mib(host) + " available" + note);
+  }
+}
+
 FvrImpl::SizeResources& FvrImpl::resources(int size) {
-  auto it = sizes_.find(size);
-  if (it != sizes_.end()) return it->second;
+  if (SizeResources* found = sizes_.find(size)) return *found;
+  const std::size_t bytes = resource_bytes(size);
+  if (sizes_.make_room(bytes) > 0) release_freed_memory();
+  check_grid_memory(size, bytes, std::size_t(size) * std::size_t(size) * sizeof(float), "inverse FFT and slice");
   SizeResources r;
   const auto t0 = Clock::now();
   r.fft = make_inverse_fft(state_, backend_, size);
   inverse_plan_ms_ += std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
   r.slice = create_buffer(state_, r.fft->slice_flags(), std::size_t(size / 2 + 1) * size * sizeof(cl_float2), "slice");
-  return sizes_.emplace(size, std::move(r)).first->second;
+  return sizes_.insert(size, std::move(r), bytes);
 }
 
 View FvrImpl::index_frame(const View& world) const {

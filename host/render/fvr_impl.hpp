@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "fwvr/render.hpp"
+#include "render/budgeted_lru.hpp"
 #include "pipeline/ifft.hpp"
 #include "pipeline/slice.hpp"
 #include "pipeline/spectrum.hpp"
@@ -31,8 +32,18 @@ class FvrImpl {
     std::unique_ptr<InverseFft2d> fft;
     cl::Mem slice;
   };
-  // The inverse FFT and slice buffer for a slice grid of size M (created once per M).
+  // The inverse FFT and slice buffer for a slice grid of size M: created on first use, kept
+  // in an LRU cache of kDefaultSizeCacheBytes (a long-lived process sees many zoom levels).
+  // The reference stays valid until the next resources() call for another size.
   SizeResources& resources(int size);
+  static constexpr std::size_t kDefaultSizeCacheBytes = std::size_t(64) << 20;
+  // The host bytes one size's resources cost (slice half-plane, the FFT's planes).
+  static std::size_t resource_bytes(int size);
+  // The memory plan of a per-geometry allocation, checked before it is made: Error(Device)
+  // when `largest` exceeds the device's max allocation or `bytes` its global memory,
+  // Error(Data) when `bytes` exceed the host memory available now (CPU devices and host
+  // FFTs hold them in host memory), each naming `what` and the slice grid.
+  void check_grid_memory(int size, std::size_t bytes, std::size_t largest, const std::string& what) const;
   SliceGrid grid(const ImageGeometry& geometry) const {
     return {slice_grid_size(spectrum_.geometry, geometry, grid_multiple_), geometry};
   }
@@ -68,7 +79,7 @@ class FvrImpl {
   SliceExtractor extractor_;
   FftBackend backend_;
   int grid_multiple_ = 4;  // M is a multiple of this (require_grid_multiple)
-  std::map<int, SizeResources> sizes_;
+  BudgetedLru<SizeResources> sizes_{kDefaultSizeCacheBytes};
   double inverse_plan_ms_ = 0;
   cl::Kernel mask_kernel_;  // shadow_mask.cl, built on first use
   std::vector<std::complex<float>> partial_slice_;  // combine_slice's host copy

@@ -65,9 +65,24 @@ FwvrImpl::FwvrImpl(Device& device, const Volume& volume, const SpectrumOptions& 
   core().require_grid_multiple(1 << (wavelet_.levels + 1));
 }
 
+std::size_t FwvrImpl::plan_bytes(int size, int levels) {
+  const std::size_t n = std::size_t(size), plane = n * n * sizeof(cl_float2);
+  std::size_t pyramid = 0;
+  for (int j = 1; j <= levels; ++j) pyramid += 4 * (plane >> (2 * j));  // C^j and D^{j,τ}, τ = 1..3
+  return 4 * plane + pyramid;
+}
+
+void FwvrImpl::set_cache_budget(std::size_t bytes) {
+  core().sizes_.set_budget(bytes / 4);
+  plans_.set_budget(bytes - bytes / 4);
+}
+
 FwvrImpl::Plan& FwvrImpl::plan(int size) {
-  auto it = plans_.find(size);
-  if (it != plans_.end()) return it->second;
+  if (Plan* found = plans_.find(size)) return *found;
+  const std::size_t bytes = plan_bytes(size, wavelet_.levels);
+  // The current view's plan stays: image() and the stack's frames still use it.
+  if (plans_.make_room(bytes, [this](const Plan& p) { return &p == current_; }) > 0) release_freed_memory();
+  core().check_grid_memory(size, bytes, std::size_t(size) * size * sizeof(cl_float2), "FWVR planes");
   auto& state = core().state_;
   // Host-visible when the inverse FFT runs on the host (FFTW), so it can read the planes.
   cl_mem_flags flags = plane_flags(size);
@@ -75,11 +90,11 @@ FwvrImpl::Plan& FwvrImpl::plan(int size) {
   p.size = size;
   p.transform = std::make_unique<FourierWavelet>(state, filter_, size, size, wavelet_.levels);
   p.pyramid = p.transform->allocate_pyramid(flags);
-  std::size_t bytes = std::size_t(size) * size * sizeof(cl_float2);
-  p.c0 = create_buffer(state, flags, bytes, "FWVR level-0 plane");
-  p.accum = create_buffer(state, flags, bytes, "FWVR reconstruction");
-  for (auto& s : p.scratch) s = create_buffer(state, flags, bytes, "FWVR reconstruction scratch");
-  return plans_.emplace(size, std::move(p)).first->second;
+  const std::size_t plane = std::size_t(size) * size * sizeof(cl_float2);
+  p.c0 = create_buffer(state, flags, plane, "FWVR level-0 plane");
+  p.accum = create_buffer(state, flags, plane, "FWVR reconstruction");
+  for (auto& s : p.scratch) s = create_buffer(state, flags, plane, "FWVR reconstruction scratch");
+  return plans_.insert(size, std::move(p), bytes);
 }
 
 FwvrImpl::Plan& FwvrImpl::checked_plan(const ImageGeometry& geometry, SliceGrid& grid) {
@@ -297,5 +312,9 @@ Image FwvrRenderer::render(const View& view, const ImageGeometry& geometry, int 
 }
 FvrRenderer& FwvrRenderer::fvr() { return impl_->fvr_; }
 int FwvrRenderer::slice_size(const ImageGeometry& geometry) const { return impl_->core().grid(geometry).size; }
+void FwvrRenderer::set_cache_budget(std::size_t bytes) { impl_->set_cache_budget(bytes); }
+std::size_t FwvrRenderer::cache_bytes() const {
+  return impl_->plans_.bytes() + impl_->core().sizes_.bytes();
+}
 
 }  // namespace fwvr

@@ -26,8 +26,14 @@ class FwvrImpl {
     FourierWavelet::Pyramid pyramid;
     cl::Mem c0, accum, scratch[2];
   };
-  // Slice grid resources for size M (transform, pyramid, planes), created once.
+  // Slice grid resources for size M (transform, pyramid, planes): created on first use, kept
+  // in an LRU cache of kDefaultPlanCacheBytes; the current view's plan is never evicted.
   Plan& plan(int size);
+  static constexpr std::size_t kDefaultPlanCacheBytes = std::size_t(192) << 20;
+  // The bytes one plan costs: its four level-0 planes and the pyramid of `levels`.
+  static std::size_t plan_bytes(int size, int levels);
+  // Both per-geometry caches together (FvrImpl's a quarter, the plans the rest).
+  void set_cache_budget(std::size_t bytes);
   // The plan for `geometry` (validated, its slice grid in `grid`, the depth checked).
   Plan& checked_plan(const ImageGeometry& geometry, SliceGrid& grid);
   WaveletTimes start(const View& view, const ImageGeometry& geometry);
@@ -61,7 +67,7 @@ class FwvrImpl {
   WaveletFilter filter_;
   WaveletOptions wavelet_;
   cl::Kernel expand_;
-  std::map<int, Plan> plans_;
+  BudgetedLru<Plan> plans_{kDefaultPlanCacheBytes};
   Plan* current_ = nullptr;
   ImageGeometry geometry_;
   View view_;

@@ -1,6 +1,9 @@
 // The serving loop: requests arrive as frames, each connection holds at most one job
 // (a new request clears what is still queued for the old one), and chunks are encoded
 // only while the connection's queue is short, so a cancelled view costs little work.
+// Requests are merged per connection, latest wins: a frame only records the request, and
+// the loop's idle callback begins the latest one of each connection in turn, so a burst of
+// thousands in one write costs one render and cannot hold up the other connections.
 #include <algorithm>
 #include <iostream>
 #include <map>
@@ -17,6 +20,11 @@ struct StreamServer::Impl {
   StreamServerOptions options;
   StreamSource source;
   std::map<std::uint64_t, StreamSource::Job> jobs;
+  struct Pending {
+    Request request;
+    std::size_t superseded = 0;  // earlier requests of this connection it replaced before they began
+  };
+  std::map<std::uint64_t, Pending> pending;  // the latest request not begun, per connection
   std::unique_ptr<net::FrameServer> server;
 
   Impl(FwvrRenderer& renderer, ViewStack* stack, const StreamServerOptions& o)
@@ -37,7 +45,10 @@ struct StreamServer::Impl {
     server = std::make_unique<net::FrameServer>(
         o.bind, o.port, limits, link,
         [this](net::Connection& c, std::vector<std::uint8_t>&& m) { on_frame(c, std::move(m)); },
-        [this](std::uint64_t id, const std::string&) { jobs.erase(id); },
+        [this](std::uint64_t id, const std::string&) {
+          jobs.erase(id);
+          pending.erase(id);
+        },
         [this](const std::string& line) { log(line); });
     server->set_idle_callback([this] { on_idle(); }, 2);
   }
@@ -56,6 +67,7 @@ struct StreamServer::Impl {
     } catch (const Error& e) {
       // A peer that speaks something else: its connection only.
       jobs.erase(c.id());
+      pending.erase(c.id());
       c.close(std::string("bad request: ") + e.what());
       return;
     }
@@ -68,11 +80,20 @@ struct StreamServer::Impl {
           std::to_string(h.chunk_count) + " chunks");
       jobs.erase(old);
     }
+    // Latest wins: a request not yet begun is dropped for this one (begun in on_idle).
+    auto [it, fresh] = pending.try_emplace(c.id(), Pending{q, 0});
+    if (!fresh) it->second = Pending{q, it->second.superseded + 1};
+  }
+
+  // Begins a connection's latest request: the device work, then the first messages.
+  void begin(net::Connection& c, const Pending& p) {
+    const Request& q = p.request;
     try {
       StreamSource::Job job = source.begin(q);
       log("connection " + std::to_string(c.id()) + " (" + c.peer() + "): request " + std::to_string(q.id) + " " +
           mode_name(q.mode) + " " + element_name(q.element) + " theta " + std::to_string(q.view.theta) + " phi " +
-          std::to_string(q.view.phi) + " rad, " + source_name(job.header().source));
+          std::to_string(q.view.phi) + " rad, " + source_name(job.header().source) +
+          (p.superseded > 0 ? " (" + std::to_string(p.superseded) + " earlier requests merged: latest wins)" : ""));
       jobs.emplace(c.id(), std::move(job));
     } catch (const std::exception& e) {
       // A request this volume cannot answer (view, geometry, device memory): say so, keep
@@ -105,6 +126,17 @@ struct StreamServer::Impl {
   }
 
   void on_idle() {
+    // One request begun per connection and call, in connection order: each render is one
+    // connection's turn, and the others' streams are pumped between turns.
+    std::vector<std::uint64_t> starting;
+    for (auto& [id, p] : pending) starting.push_back(id);
+    for (auto id : starting) {
+      auto it = pending.find(id);
+      if (it == pending.end()) continue;
+      const Pending p = std::move(it->second);
+      pending.erase(it);
+      if (net::Connection* c = server->find(id)) begin(*c, p);
+    }
     std::vector<std::uint64_t> ids;
     for (auto& [id, job] : jobs) ids.push_back(id);
     for (auto id : ids) {

@@ -66,6 +66,12 @@ class FWVR_API FwvrRenderer {
 
   FvrRenderer& fvr();  // the underlying FVR plan (same spectrum), e.g. to compare level 0 with FVR
   int slice_size(const ImageGeometry& geometry) const;  // M of the slice grid (a multiple of 2^(levels+1))
+  // The renderer keeps its per-slice-grid resources (FWVR planes, inverse FFT, slice buffer)
+  // for reuse, least recently used first out beyond this many bytes (default 256 MiB); the
+  // current view's are always kept. A long-lived process that sees many image geometries
+  // (zoom levels) stays within it.
+  void set_cache_budget(std::size_t bytes);
+  std::size_t cache_bytes() const;  // what the caches hold now, by the same count
 
  private:
   friend detail::FwvrImpl& detail::impl_of(FwvrRenderer& renderer);
