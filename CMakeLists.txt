@@ -120,9 +120,12 @@ endfunction()
 
 add_library(fwvr_core OBJECT ${FWVR_CORE_SOURCES} ${FWVR_EMBEDDED})
 fwvr_library_objects(fwvr_core)
+# One network stack: `fwvr serve` / `fwvr client` (host/net/) on Boost.Asio and `fwvr view` on
+# Boost.Beast over the same Asio (header-only, Debian's libboost-dev).
+find_package(Boost 1.74 REQUIRED)
 add_library(fwvr_stream OBJECT ${FWVR_STREAM_SOURCES})
 fwvr_library_objects(fwvr_stream)
-target_link_libraries(fwvr_stream PUBLIC fwvr_core)
+target_link_libraries(fwvr_stream PUBLIC fwvr_core PRIVATE Boost::headers)
 
 set(FWVR_LINK_LIBS OpenCL::OpenCL clFFT PkgConfig::FFTW3F ${FFTW3F_THREADS_LIB} ZLIB::ZLIB PNG::PNG OpenMP::OpenMP_CXX
     ${FWVR_DEFLATE_LIBS} ${CMAKE_DL_LIBS})
@@ -178,8 +181,7 @@ add_custom_command(
   DEPENDS ${CMAKE_SOURCE_DIR}/host/cli/viewer.html ${CMAKE_SOURCE_DIR}/cmake/EmbedPage.cmake
   COMMENT "Embedding the viewer page"
   VERBATIM)
-# fwvr view's HTTP + WebSocket transport: Boost.Beast (header-only, Debian's libboost-dev).
-find_package(Boost 1.74 REQUIRED)
+# fwvr view's HTTP + WebSocket transport: Boost.Beast (Boost found above).
 find_package(Threads REQUIRED)
 file(GLOB FWVR_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/host/cli/*.cpp)
 add_executable(fwvr_cli ${FWVR_CLI_SOURCES} ${FWVR_VIEWER_PAGE})

@@ -1,124 +1,116 @@
 #include "net/client.hpp"
 
-#include <fcntl.h>
-#include <netdb.h>
-#include <poll.h>
-#include <sys/socket.h>
-#include <unistd.h>
+// <utility> first: Boost 1.74's asio uses std::exchange without including it (GCC 12, C++20).
+#include <utility>
+
+#include <boost/asio/connect.hpp>
+#include <boost/asio/io_context.hpp>
+#include <boost/asio/ip/tcp.hpp>
+#include <boost/asio/write.hpp>
 
 #include <algorithm>
 #include <cerrno>
+#include <chrono>
 #include <cmath>
-#include <memory>
 
 #include "fwvr/error.hpp"
 #include "net/socket_util.hpp"
 
 namespace fwvr::net {
+
+namespace asio = boost::asio;
+using tcp = asio::ip::tcp;
+using error_code = boost::system::error_code;
+
 namespace {
 
-int poll_ms(double seconds) {
-  if (!(seconds > 0)) return 0;
-  return static_cast<int>(std::min(std::ceil(seconds * 1e3), 2e9));
+std::string error_text(const error_code& ec) {
+  if (ec.category() == boost::system::system_category()) return errno_text(ec.value());
+  return ec.message();
 }
 
-// Non-blocking connect bounded by the remaining time; returns the connected fd or -1 with `err` set.
-int connect_with_timeout(const addrinfo* ai, double deadline, int& err) {
-  UniqueFd fd(::socket(ai->ai_family, ai->ai_socktype, ai->ai_protocol));
-  if (!fd) {
-    err = errno;
-    return -1;
-  }
-  const int flags = ::fcntl(fd.get(), F_GETFL, 0);
-  ::fcntl(fd.get(), F_SETFL, flags | O_NONBLOCK);
-  if (::connect(fd.get(), ai->ai_addr, ai->ai_addrlen) < 0) {
-    if (errno != EINPROGRESS) {
-      err = errno;
-      return -1;
-    }
-    for (;;) {
-      pollfd p{fd.get(), POLLOUT, 0};
-      const int ready = ::poll(&p, 1, poll_ms(deadline - monotonic_seconds()));
-      if (ready < 0 && errno == EINTR) continue;
-      if (ready <= 0) {
-        err = ready == 0 ? ETIMEDOUT : errno;
-        return -1;
-      }
-      break;
-    }
-    int so_error = 0;
-    socklen_t len = sizeof so_error;
-    ::getsockopt(fd.get(), SOL_SOCKET, SO_ERROR, &so_error, &len);
-    if (so_error != 0) {
-      err = so_error;
-      return -1;
-    }
-  }
-  ::fcntl(fd.get(), F_SETFL, flags);  // back to blocking: send() is whole-frame and blocking by contract
-  return fd.release();
+std::chrono::steady_clock::duration seconds(double s) {
+  return std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+      std::chrono::duration<double>(std::clamp(s, 0.0, 1e7)));
 }
 
 }  // namespace
 
+// Blocking calls with deadlines: each starts one asynchronous operation and runs the
+// context until it completes or the time is up (then it is cancelled and drained).
+struct FrameClient::Impl {
+  asio::io_context ioc{1};
+  tcp::socket socket{ioc};
+
+  // Runs until `done` or the deadline; false on the deadline (the operation is cancelled).
+  bool run_until(const bool& done, std::chrono::steady_clock::time_point deadline) {
+    ioc.restart();
+    while (!done && ioc.run_one_until(deadline) > 0) {
+    }
+    if (done) return true;
+    error_code ignored;
+    socket.cancel(ignored);
+    ioc.restart();
+    ioc.run();  // the cancelled handler
+    return false;
+  }
+};
+
 FrameClient::FrameClient(const std::string& host, int port, double connect_timeout_s, std::size_t max_frame_bytes)
-    : where_(host + ":" + std::to_string(port)), reader_(max_frame_bytes) {
+    : impl_(std::make_unique<Impl>()), where_(host + ":" + std::to_string(port)), reader_(max_frame_bytes) {
   if (port < 1 || port > 65535) fail(ErrorKind::Usage, "invalid port in " + where_ + " (expected 1..65535)");
-  addrinfo hints{};
-  hints.ai_family = AF_UNSPEC;
-  hints.ai_socktype = SOCK_STREAM;
-  hints.ai_flags = AI_NUMERICSERV;
-  addrinfo* found = nullptr;
-  const std::string port_text = std::to_string(port);
-  if (const int rc = ::getaddrinfo(host.c_str(), port_text.c_str(), &hints, &found); rc != 0)
-    fail(ErrorKind::Other, "cannot resolve " + where_ + ": " + ::gai_strerror(rc));
-  std::unique_ptr<addrinfo, decltype(&::freeaddrinfo)> guard(found, &::freeaddrinfo);
-  const double deadline = monotonic_seconds() + connect_timeout_s;
-  int err = 0;
-  for (const addrinfo* ai = found; ai && fd_ < 0; ai = ai->ai_next) fd_ = connect_with_timeout(ai, deadline, err);
-  if (fd_ < 0) fail(ErrorKind::Other, "cannot connect to " + where_ + ": " + errno_text(err));
-  suppress_sigpipe(fd_);
-  set_nodelay(fd_);
+  error_code ec;
+  tcp::resolver resolver(impl_->ioc);
+  const auto found = resolver.resolve(host, std::to_string(port), tcp::resolver::numeric_service, ec);
+  if (ec) fail(ErrorKind::Other, "cannot resolve " + where_ + ": " + ec.message());
+  const auto deadline = std::chrono::steady_clock::now() + seconds(connect_timeout_s);
+  bool done = false;
+  error_code result;
+  asio::async_connect(impl_->socket, found, [&](const error_code& e, const tcp::endpoint&) {
+    result = e;
+    done = true;
+  });
+  impl_->run_until(done, deadline);
+  if (result == asio::error::operation_aborted) result = error_code(ETIMEDOUT, boost::system::system_category());
+  if (result) {
+    error_code ignored;
+    impl_->socket.close(ignored);
+    fail(ErrorKind::Other, "cannot connect to " + where_ + ": " + error_text(result));
+  }
+  impl_->socket.set_option(tcp::no_delay(true), ec);  // small requests must not wait for a delayed ACK
 }
 
-FrameClient::~FrameClient() {
-  if (fd_ >= 0) ::close(fd_);
-}
+FrameClient::~FrameClient() = default;
 
 void FrameClient::send(const std::vector<std::uint8_t>& message) {
   std::vector<std::uint8_t> frame;
   frame.reserve(kFramePrefixBytes + message.size());
   append_frame(frame, message.data(), message.size());
-  std::size_t sent = 0;
-  while (sent < frame.size()) {
-    const ssize_t n = ::send(fd_, frame.data() + sent, frame.size() - sent, MSG_NOSIGNAL);
-    if (n < 0) {
-      if (errno == EINTR) continue;
-      fail(ErrorKind::Other, "send to " + where_ + " failed: " + errno_text(errno));
-    }
-    sent += static_cast<std::size_t>(n);
-  }
+  error_code ec;
+  asio::write(impl_->socket, asio::buffer(frame), ec);  // whole frame, blocking, MSG_NOSIGNAL
+  if (ec) fail(ErrorKind::Other, "send to " + where_ + " failed: " + error_text(ec));
 }
 
 bool FrameClient::receive(std::vector<std::uint8_t>& message, double timeout_s) {
-  const double deadline = monotonic_seconds() + timeout_s;
+  const auto deadline = std::chrono::steady_clock::now() + seconds(timeout_s);
   std::uint8_t buf[64u << 10];
   for (;;) {
     if (reader_.next(message)) return true;
-    pollfd p{fd_, POLLIN, 0};
-    const int ready = ::poll(&p, 1, poll_ms(deadline - monotonic_seconds()));
-    if (ready < 0) {
-      if (errno == EINTR) continue;
-      fail(ErrorKind::Other, "poll on " + where_ + " failed: " + errno_text(errno));
-    }
-    if (ready == 0) return false;
-    const ssize_t n = ::recv(fd_, buf, sizeof buf, MSG_DONTWAIT);
-    if (n < 0) {
-      if (errno == EINTR || errno == EAGAIN || errno == EWOULDBLOCK) continue;
-      fail(ErrorKind::Other, "receive from " + where_ + " failed: " + errno_text(errno));
-    }
-    if (n == 0) fail(ErrorKind::Other, "connection closed by peer (" + where_ + ")");
-    bytes_received_ += static_cast<std::size_t>(n);
-    reader_.feed(buf, static_cast<std::size_t>(n));  // Error(Data) for a bad length, as documented
+    bool done = false;
+    error_code ec;
+    std::size_t n = 0;
+    impl_->socket.async_read_some(asio::buffer(buf), [&](const error_code& e, std::size_t got) {
+      ec = e;
+      n = got;
+      done = true;
+    });
+    const bool in_time = impl_->run_until(done, deadline);
+    if (ec == asio::error::operation_aborted) return false;  // the deadline passed with nothing read
+    if (ec == asio::error::eof) fail(ErrorKind::Other, "connection closed by peer (" + where_ + ")");
+    if (ec) fail(ErrorKind::Other, "receive from " + where_ + " failed: " + error_text(ec));
+    bytes_received_ += n;
+    reader_.feed(buf, n);  // Error(Data) for a bad length, as documented
+    if (!in_time) return reader_.next(message);  // bytes that arrived just as the deadline passed
   }
 }
 

@@ -1,8 +1,9 @@
 #pragma once
 // A blocking client of the frame server: one TCP connection, whole-frame sends, and
-// receives with a timeout (poll-based) parsed by FrameReader.
+// receives with a timeout (Boost.Asio operations run to a deadline) parsed by FrameReader.
 #include <cstddef>
 #include <cstdint>
+#include <memory>
 #include <string>
 #include <utility>
 #include <vector>
@@ -27,7 +28,8 @@ class FrameClient {
   std::size_t bytes_received() const;  // including prefixes
 
  private:
-  int fd_ = -1;
+  struct Impl;  // the Asio context and socket (client.cpp)
+  std::unique_ptr<Impl> impl_;
   std::string where_;  // "host:port", for messages
   FrameReader reader_;
   std::size_t bytes_received_ = 0;

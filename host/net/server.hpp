@@ -1,6 +1,7 @@
 #pragma once
-// A single-threaded, poll()-based server of length-prefixed frames (net/frame.hpp).
-// Every socket is non-blocking; each connection has a bounded incoming frame size, a
+// A single-threaded server of length-prefixed frames (net/frame.hpp) on Boost.Asio (the
+// library under fwvr view's Boost.Beast, so both servers share one network stack). Each
+// connection has a bounded incoming frame size, a
 // bounded outgoing queue, idle and stall timeouts, and an optional link model that
 // throttles what it sends to a given bandwidth and latency so slow links can be measured
 // on loopback. A misbehaving peer gets its own connection closed with a logged reason;
@@ -58,8 +59,8 @@ class Connection {
 
  private:
   friend struct detail::ServerImpl;
-  explicit Connection(std::unique_ptr<detail::ConnectionState> state);
-  std::unique_ptr<detail::ConnectionState> s_;
+  explicit Connection(std::shared_ptr<detail::ConnectionState> state);
+  std::shared_ptr<detail::ConnectionState> s_;  // shared with the I/O handlers in flight
 };
 
 class FrameServer {
@@ -78,10 +79,12 @@ class FrameServer {
   int port() const;  // the bound port
   void run();        // event loop on the calling thread until stop(); callbacks run on this thread
   void stop();       // thread-safe and async-signal-safe (self-pipe); run() returns after closing all connections
-  // Called by run() when no fd is ready for `ms` (lets the owner do deferred work, e.g. produce the next level lazily).
-  // It runs every `ms` whether or not sockets are busy (a producer refilling queues must not be starved by
-  // POLLOUT); the poll timeout never exceeds `ms` while one is set.
+  // Called by run() every `ms` (lets the owner do deferred work, e.g. produce the next level lazily), whether or
+  // not sockets are busy: a producer refilling queues must not be starved by the writes it feeds.
   void set_idle_callback(std::function<void()> cb, int ms = 5);
+  // Runs `fn` on the loop thread once the current callback has returned and the frames already
+  // read with it have been delivered (e.g. to act on the latest of a burst of requests). Loop thread only.
+  void defer(std::function<void()> fn);
   std::size_t connections() const;  // open connections; safe to call from any thread
 
   // The open connection with this id, or nullptr once it is closing or closed. Loop thread only.

@@ -3,7 +3,6 @@
 #include <arpa/inet.h>
 #include <fcntl.h>
 #include <netinet/in.h>
-#include <netinet/tcp.h>
 #include <sys/socket.h>
 #include <unistd.h>
 
@@ -28,19 +27,6 @@ void make_nonblocking(int fd, const char* what) {
     fail(ErrorKind::Other, std::string("cannot make ") + what + " non-blocking: " + errno_text(errno));
   const int fd_flags = ::fcntl(fd, F_GETFD, 0);
   if (fd_flags >= 0) ::fcntl(fd, F_SETFD, fd_flags | FD_CLOEXEC);
-}
-
-void suppress_sigpipe([[maybe_unused]] int fd) {
-#ifdef SO_NOSIGPIPE
-  const int one = 1;
-  ::setsockopt(fd, SOL_SOCKET, SO_NOSIGPIPE, &one, sizeof one);
-#endif
-  // Elsewhere every send passes MSG_NOSIGNAL.
-}
-
-void set_nodelay(int fd) {
-  const int one = 1;
-  ::setsockopt(fd, IPPROTO_TCP, TCP_NODELAY, &one, sizeof one);
 }
 
 std::string address_text(const sockaddr* addr) {

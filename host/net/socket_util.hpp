@@ -1,5 +1,5 @@
 #pragma once
-// Small POSIX socket helpers shared by the server and the client.
+// Small POSIX helpers shared by the server and the client (the sockets themselves are Asio's).
 #include <string>
 
 struct sockaddr;
@@ -37,10 +37,6 @@ class UniqueFd {
 std::string errno_text(int err);
 // Sets O_NONBLOCK (and FD_CLOEXEC); throws Error(Other) naming what on failure.
 void make_nonblocking(int fd, const char* what);
-// Keeps writes from raising SIGPIPE on platforms that offer a socket option for it.
-void suppress_sigpipe(int fd);
-// Disables Nagle so small request frames are not held back behind a 40 ms delayed ACK.
-void set_nodelay(int fd);
 // "address:port" of a socket address (IPv4 or IPv6).
 std::string address_text(const sockaddr* addr);
 // Seconds on a monotonic clock.

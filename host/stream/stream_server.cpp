@@ -2,8 +2,9 @@
 // (a new request clears what is still queued for the old one), and chunks are encoded
 // only while the connection's queue is short, so a cancelled view costs little work.
 // Requests are merged per connection, latest wins: a frame only records the request, and
-// the loop's idle callback begins the latest one of each connection in turn, so a burst of
-// thousands in one write costs one render and cannot hold up the other connections.
+// a deferred callback (after the frames read together have been delivered) begins the
+// latest one of each connection in turn, so a burst of thousands in one write costs a few
+// renders and cannot hold up the other connections.
 #include <algorithm>
 #include <iostream>
 #include <map>
@@ -25,6 +26,7 @@ struct StreamServer::Impl {
     std::size_t superseded = 0;  // earlier requests of this connection it replaced before they began
   };
   std::map<std::uint64_t, Pending> pending;  // the latest request not begun, per connection
+  bool begin_scheduled = false;
   std::unique_ptr<net::FrameServer> server;
 
   Impl(FwvrRenderer& renderer, ViewStack* stack, const StreamServerOptions& o)
@@ -80,9 +82,16 @@ struct StreamServer::Impl {
           std::to_string(h.chunk_count) + " chunks");
       jobs.erase(old);
     }
-    // Latest wins: a request not yet begun is dropped for this one (begun in on_idle).
+    // Latest wins: a request not yet begun is dropped for this one (begun in begin_pending).
     auto [it, fresh] = pending.try_emplace(c.id(), Pending{q, 0});
     if (!fresh) it->second = Pending{q, it->second.superseded + 1};
+    if (!begin_scheduled) {
+      begin_scheduled = true;
+      server->defer([this] {
+        begin_scheduled = false;
+        begin_pending();
+      });
+    }
   }
 
   // Begins a connection's latest request: the device work, then the first messages.
@@ -125,9 +134,9 @@ struct StreamServer::Impl {
     if (it->second.done()) jobs.erase(it);
   }
 
-  void on_idle() {
-    // One request begun per connection and call, in connection order: each render is one
-    // connection's turn, and the others' streams are pumped between turns.
+  // One request begun per connection and call, in connection order: each render is one
+  // connection's turn.
+  void begin_pending() {
     std::vector<std::uint64_t> starting;
     for (auto& [id, p] : pending) starting.push_back(id);
     for (auto id : starting) {
@@ -137,6 +146,10 @@ struct StreamServer::Impl {
       pending.erase(it);
       if (net::Connection* c = server->find(id)) begin(*c, p);
     }
+  }
+
+  void on_idle() {
+    begin_pending();  // any a deferred call left (none, normally)
     std::vector<std::uint64_t> ids;
     for (auto& [id, job] : jobs) ids.push_back(id);
     for (auto id : ids) {
