@@ -208,6 +208,7 @@ void ServerImpl::on_accept(const error_code& ec, tcp::socket socket) {
   }
   // Small request frames must not wait behind a 40 ms delayed ACK.
   socket.set_option(tcp::no_delay(true), e2);
+  set_cloexec(socket.native_handle());
   const double now = monotonic_seconds();
   auto state = std::make_shared<ConnectionState>(std::move(socket), limits.max_frame_bytes,
                                                  link.bandwidth_bits_per_s / 8.0, now);
@@ -429,6 +430,7 @@ void ServerImpl::shut_down() {
 }
 
 void ServerImpl::run() {
+  if (stop_requested.load()) return shut_down();  // stopped before (or again): nothing to serve
   stopping = false;
   ioc.restart();
   accept();
@@ -542,6 +544,7 @@ FrameServer::FrameServer(const std::string& bind_address, int port, ServerLimits
   if (!I.acceptor.is_open())
     fail(ErrorKind::Other, "cannot bind " + bind_address + ":" + port_text + ": " + error_text(last));
   I.port = I.acceptor.local_endpoint().port();
+  set_cloexec(I.acceptor.native_handle());
 
   int pipe_fds[2];
   if (::pipe(pipe_fds) < 0) fail(ErrorKind::Other, "cannot create the server's wake pipe: " + errno_text(errno));

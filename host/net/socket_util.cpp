@@ -29,6 +29,11 @@ void make_nonblocking(int fd, const char* what) {
   if (fd_flags >= 0) ::fcntl(fd, F_SETFD, fd_flags | FD_CLOEXEC);
 }
 
+void set_cloexec(int fd) {
+  const int flags = ::fcntl(fd, F_GETFD, 0);
+  if (flags >= 0) ::fcntl(fd, F_SETFD, flags | FD_CLOEXEC);
+}
+
 std::string address_text(const sockaddr* addr) {
   char host[INET6_ADDRSTRLEN] = "?";
   int port = 0;

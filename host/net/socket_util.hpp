@@ -37,6 +37,8 @@ class UniqueFd {
 std::string errno_text(int err);
 // Sets O_NONBLOCK (and FD_CLOEXEC); throws Error(Other) naming what on failure.
 void make_nonblocking(int fd, const char* what);
+// Sets FD_CLOEXEC (Asio's sockets are left without it), so no child process inherits a connection.
+void set_cloexec(int fd);
 // "address:port" of a socket address (IPv4 or IPv6).
 std::string address_text(const sockaddr* addr);
 // Seconds on a monotonic clock.
