@@ -96,3 +96,58 @@ TEST_CASE("view soak: 200 distinct zoom levels keep the resident size within 300
   view.signal(SIGTERM);
   CHECK(view.wait(30) == 0);
 }
+
+TEST_CASE("view: a zoom level whose slice grid exceeds the memory plan is refused; the viewer goes on",
+          "[view][cli]") {
+  iotest::TempDir dir;
+  // 64³ starts within 100 MiB; 16x zoom asks for a 1792-bin grid whose planes need ~135 MiB.
+  setenv("FWVR_MEMORY_LIMIT_MB", "100", 1);
+  servertest::ServerProcess view({"view", "phantom:gaussians:64", "--no-stack", "--levels", "2", "--port", "0"}, dir,
+                                 "view");
+  unsetenv("FWVR_MEMORY_LIMIT_MB");
+  const int port = view.port("open http://127\\.0\\.0\\.1:([0-9]+)/");
+  INFO("view stdout:\n" << view.out() << "\nstderr:\n" << view.err());
+  REQUIRE(port > 0);
+  asio::io_context ioc;
+  auto connect = [&](websocket::stream<tcp::socket>& ws, double& pixel) {
+    tcp::resolver resolver(ioc);
+    asio::connect(ws.next_layer(), resolver.resolve("127.0.0.1", std::to_string(port)));
+    const std::string host = "127.0.0.1:" + std::to_string(port);
+    ws.set_option(websocket::stream_base::decorator(
+        [host](websocket::request_type& r) { r.set(beast::http::field::origin, "http://" + host); }));
+    ws.handshake(host, "/ws");
+    beast::flat_buffer in;
+    ws.read(in);
+    pixel = nlohmann::json::parse(beast::buffers_to_string(in.data())).at("pixel").get<double>();
+  };
+  auto request = [](websocket::stream<tcp::socket>& ws, double pixel) {
+    const nlohmann::json q = {{"id", 7}, {"theta", 60}, {"phi", 10}, {"moving", true}, {"pixel", pixel}};
+    ws.text(true);
+    ws.write(asio::buffer(q.dump()));
+  };
+  double pixel = 0;
+  {
+    websocket::stream<tcp::socket> ws(ioc);
+    connect(ws, pixel);
+    request(ws, pixel / 16);
+    beast::flat_buffer in;
+    beast::error_code ec;
+    ws.read(in, ec);
+    CHECK(ec == websocket::error::closed);
+    const std::string reason(ws.reason().reason.data(), ws.reason().reason.size());
+    INFO("close reason: " << reason);
+    CHECK(reason.find("memory plan") != std::string::npos);
+  }
+  CHECK(view.rss() < std::size_t(400) << 20);  // refused before allocating, not after
+  CHECK(view.out().find("slice grid's FWVR planes need") != std::string::npos);
+  // A new page at the default zoom is served.
+  websocket::stream<tcp::socket> ws(ioc);
+  connect(ws, pixel);
+  request(ws, 0);
+  beast::flat_buffer in;
+  ws.read(in);
+  CHECK(frame_id(in) == 7);
+  ws.close(websocket::close_code::normal);
+  view.signal(SIGTERM);
+  CHECK(view.wait(30) == 0);
+}
