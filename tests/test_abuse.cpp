@@ -720,8 +720,11 @@ TEST_CASE("abuse: a hostile stream server's strings and numbers", "[abuse][cli]"
   auto refused = [&](const std::string& reply, const std::vector<std::string>& says, bool int16 = false) {
     std::thread server;
     const int port = hostile_server(server, reply);
-    std::vector<std::string> args{"client", "127.0.0.1:" + std::to_string(port), "--theta", "90", "--phi", "0",
-                                  "-o", f.dir + "/cl/x", "--timeout", "10"};
+    std::vector<std::string> args{"client",    "127.0.0.1:" + std::to_string(port),
+                                  "--theta",   "90",
+                                  "--phi",     "0",
+                                  "-o",        f.dir + "/cl/x",
+                                  "--timeout", "10"};
     if (int16) args.push_back("--int16");
     const Outcome o = abusetest::run_limited(args, f.dir);
     server.join();

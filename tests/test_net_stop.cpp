@@ -10,8 +10,9 @@
 using namespace std::chrono_literals;
 
 TEST_CASE("stop() before run() makes run() return at once, on every later call too", "[net]") {
-  fwvr::net::FrameServer server("127.0.0.1", 0, {}, {}, [](fwvr::net::Connection&, std::vector<std::uint8_t>&&) {},
-                                {}, [](const std::string&) {});
+  fwvr::net::FrameServer server(
+      "127.0.0.1", 0, {}, {}, [](fwvr::net::Connection&, std::vector<std::uint8_t>&&) {}, {},
+      [](const std::string&) {});
   server.stop();
   for (int call = 0; call < 2; ++call) {
     INFO("run() call " << call + 1);

@@ -145,8 +145,7 @@ TEST_CASE("serve: a request whose slice grid exceeds the memory plan is refused 
   // The cap applies to the memory plan of everything, the spectrum of a 32³ phantom included:
   // 200 MiB holds that, not a 16000-bin grid's planes (11 GiB).
   setenv("FWVR_MEMORY_LIMIT_MB", "200", 1);
-  servertest::ServerProcess server({"serve", "phantom:gaussians:32", "--port", "0", "--levels", "2", "--interp",
-                                    "es4"},
+  servertest::ServerProcess server({"serve", "phantom:gaussians:32", "--port", "0", "--levels", "2", "--interp", "es4"},
                                    dir, "serve");
   unsetenv("FWVR_MEMORY_LIMIT_MB");
   const int port = serve_port(server);
@@ -154,8 +153,8 @@ TEST_CASE("serve: a request whose slice grid exceeds the memory plan is refused 
   REQUIRE(port > 0);
   net::FrameClient client("127.0.0.1", port);
   const double diagonal = 32 * std::sqrt(3.0);
-  const Answer big = fetch(client, {1, View::degrees(60, 10), Mode::interactive, Element::float32, 64, 64,
-                                    diagonal / 16000});
+  const Answer big =
+      fetch(client, {1, View::degrees(60, 10), Mode::interactive, Element::float32, 64, 64, diagonal / 16000});
   INFO(big.error);
   CHECK(big.error.find("memory plan") != std::string::npos);
   CHECK(big.error.find("-bin slice grid's FWVR planes need") != std::string::npos);
@@ -167,8 +166,8 @@ TEST_CASE("serve: a request whose slice grid exceeds the memory plan is refused 
 
 TEST_CASE("serve: 5000 requests in one write are merged, and another client is served meanwhile", "[stream][cli]") {
   iotest::TempDir dir;
-  servertest::ServerProcess server(
-      {"serve", "phantom:gaussians:32", "--port", "0", "--levels", "2", "--interp", "es4"}, dir, "serve");
+  servertest::ServerProcess server({"serve", "phantom:gaussians:32", "--port", "0", "--levels", "2", "--interp", "es4"},
+                                   dir, "serve");
   const int port = serve_port(server);
   INFO("server stdout:\n" << server.out() << "\nstderr:\n" << server.err());
   REQUIRE(port > 0);

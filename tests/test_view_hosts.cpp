@@ -81,8 +81,8 @@ TEST_CASE("view: Host and Origin are checked against the configured names on a w
     CHECK(status_of(http_exchange(port, page_request("other.test" + p))) == "HTTP/1.1 421 Misdirected Request");
   }
   SECTION("loopback names and --allow-host names are served; Origin must still be the page's own") {
-    for (const std::string& host :
-         {"127.0.0.1" + p, "localhost" + p, "[::1]" + p, "viewer.test" + p, "VIEWER.test" + p, std::string("other.test:81")}) {
+    for (const std::string& host : {"127.0.0.1" + p, "localhost" + p, "[::1]" + p, "viewer.test" + p, "VIEWER.test" + p,
+                                    std::string("other.test:81")}) {
       INFO("Host " << host);
       CHECK(status_of(http_exchange(port, page_request(host))) == "HTTP/1.1 200 OK");
     }

@@ -32,7 +32,7 @@ struct ViewCommand {
   bool no_stack = false;
   int max_clients = 16;
   double plan_cache_mib = 256;  // FwvrRenderer::set_cache_budget
-  double latency_ms = 0;  // a browser holds a few idle HTTP connections besides its WebSocket
+  double latency_ms = 0;        // a browser holds a few idle HTTP connections besides its WebSocket
 };
 
 std::string hello_json(const FwvrSession& session, const ViewStack* stack, const ImageGeometry& g,

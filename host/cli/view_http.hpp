@@ -37,7 +37,7 @@ class ViewHandler {
 struct ViewHttpOptions {
   std::string bind = "127.0.0.1";
   int port = 0;
-  std::string page;                // the HTML served at /
+  std::string page;  // the HTML served at /
   // Host names besides the loopback ones and the bind address ("viewer.lan", or with a port:
   // "viewer.lan:8080"); matched case-insensitively against the Host header, port included.
   std::vector<std::string> allowed_hosts;

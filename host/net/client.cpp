@@ -45,8 +45,7 @@ struct FrameClient::Impl {
   // Runs until `done` or the deadline; false on the deadline (the operation is cancelled).
   bool run_until(const bool& done, std::chrono::steady_clock::time_point deadline) {
     ioc.restart();
-    while (!done && ioc.run_one_until(deadline) > 0) {
-    }
+    while (!done && ioc.run_one_until(deadline) > 0) {}
     if (done) return true;
     error_code ignored;
     socket.cancel(ignored);
@@ -109,7 +108,7 @@ bool FrameClient::receive(std::vector<std::uint8_t>& message, double timeout_s) 
     if (ec == asio::error::eof) fail(ErrorKind::Other, "connection closed by peer (" + where_ + ")");
     if (ec) fail(ErrorKind::Other, "receive from " + where_ + " failed: " + error_text(ec));
     bytes_received_ += n;
-    reader_.feed(buf, n);  // Error(Data) for a bad length, as documented
+    reader_.feed(buf, n);                        // Error(Data) for a bad length, as documented
     if (!in_time) return reader_.next(message);  // bytes that arrived just as the deadline passed
   }
 }

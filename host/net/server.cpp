@@ -60,8 +60,8 @@ std::string endpoint_text(const tcp::endpoint& ep) {
 
 asio::steady_timer::time_point at_seconds(double s) {
   const double now = monotonic_seconds();
-  return asio::steady_timer::clock_type::now() +
-         std::chrono::duration_cast<asio::steady_timer::duration>(std::chrono::duration<double>(std::max(0.0, s - now)));
+  return asio::steady_timer::clock_type::now() + std::chrono::duration_cast<asio::steady_timer::duration>(
+                                                     std::chrono::duration<double>(std::max(0.0, s - now)));
 }
 
 }  // namespace
@@ -383,8 +383,8 @@ void ServerImpl::sweep_closed() {
 }
 
 void ServerImpl::schedule_sweep_timer() {
-  sweep_timer.expires_after(std::chrono::duration_cast<asio::steady_timer::duration>(
-      std::chrono::duration<double>(kSweepPeriodS)));
+  sweep_timer.expires_after(
+      std::chrono::duration_cast<asio::steady_timer::duration>(std::chrono::duration<double>(kSweepPeriodS)));
   sweep_timer.async_wait([this](const error_code& ec) {
     if (ec || stopping) return;
     const double now = monotonic_seconds();
@@ -395,8 +395,8 @@ void ServerImpl::schedule_sweep_timer() {
 
 void ServerImpl::schedule_idle() {
   if (!idle_cb) return;
-  idle_timer.expires_after(std::chrono::duration_cast<asio::steady_timer::duration>(
-      std::chrono::duration<double>(idle_period_s)));
+  idle_timer.expires_after(
+      std::chrono::duration_cast<asio::steady_timer::duration>(std::chrono::duration<double>(idle_period_s)));
   idle_timer.async_wait([this](const error_code& ec) {
     if (ec || stopping) return;
     // Busy sockets do not hold it back: owners use it to refill queues (lazy production).
@@ -522,8 +522,8 @@ FrameServer::FrameServer(const std::string& bind_address, int port, ServerLimits
   const std::string port_text = std::to_string(port);
   error_code ec;
   tcp::resolver resolver(I.ioc);
-  const auto found = resolver.resolve(bind_address, port_text,
-                                      tcp::resolver::passive | tcp::resolver::numeric_service, ec);
+  const auto found =
+      resolver.resolve(bind_address, port_text, tcp::resolver::passive | tcp::resolver::numeric_service, ec);
   if (ec || found.empty())
     fail(ErrorKind::Usage, "invalid bind address '" + bind_address + "': " + (ec ? ec.message() : "no address"));
   error_code last;

@@ -10,10 +10,10 @@
 #include <vector>
 
 #include "fwvr/render.hpp"
-#include "render/budgeted_lru.hpp"
 #include "pipeline/ifft.hpp"
 #include "pipeline/slice.hpp"
 #include "pipeline/spectrum.hpp"
+#include "render/budgeted_lru.hpp"
 
 namespace fwvr::detail {
 
@@ -81,7 +81,7 @@ class FvrImpl {
   int grid_multiple_ = 4;  // M is a multiple of this (require_grid_multiple)
   BudgetedLru<SizeResources> sizes_{kDefaultSizeCacheBytes};
   double inverse_plan_ms_ = 0;
-  cl::Kernel mask_kernel_;  // shadow_mask.cl, built on first use
+  cl::Kernel mask_kernel_;                          // shadow_mask.cl, built on first use
   std::vector<std::complex<float>> partial_slice_;  // combine_slice's host copy
 };
 

@@ -71,8 +71,8 @@ struct StreamReconstructor::Impl {
     try {
       return fwvr::detail::WaveletFilter::make(name);
     } catch (const Error&) {
-      fail(ErrorKind::Data, "stream header: field 'wavelet' = '" + io::printable_line(name) +
-                                "' is not a wavelet this build knows");
+      fail(ErrorKind::Data,
+           "stream header: field 'wavelet' = '" + io::printable_line(name) + "' is not a wavelet this build knows");
     }
   }
 
