@@ -160,8 +160,13 @@ fwvr_layer(render BELOW pipeline cl base validation)           # FVR, FWVR, ray 
 fwvr_layer(io BELOW dicom base)                                # volume and image files
 fwvr_layer(stack BELOW render pipeline io cl base validation)  # view-interpolation stacks
 fwvr_layer(experimental BELOW pipeline cl base validation)     # stage-level API
-fwvr_layer(net BELOW base)                                     # framed sockets
+# One network stack: `fwvr serve` / `fwvr client` (host/net/) on Boost.Asio and `fwvr view` on
+# Boost.Beast over the same Asio (header-only, Debian's libboost-dev).
+find_package(Boost 1.74 REQUIRED)
+fwvr_layer(net BELOW base)                                     # framed sockets on Boost.Asio
+target_link_libraries(fwvr_net PRIVATE Boost::headers)
 fwvr_layer(stream BELOW net render pipeline io cl base validation)  # progressive streaming
+target_link_libraries(fwvr_stream PRIVATE Boost::headers)
 
 # The base layer once more as an archive, for the programs that carry their own hidden copy of
 # what they use of it (the DICOM plugin, the CLI's parsers).
@@ -227,8 +232,7 @@ add_custom_command(
   DEPENDS ${CMAKE_SOURCE_DIR}/host/cli/viewer.html ${CMAKE_SOURCE_DIR}/cmake/EmbedPage.cmake
   COMMENT "Embedding the viewer page"
   VERBATIM)
-# fwvr view's HTTP + WebSocket transport: Boost.Beast (header-only, Debian's libboost-dev).
-find_package(Boost 1.74 REQUIRED)
+# fwvr view's HTTP + WebSocket transport: Boost.Beast (Boost found above).
 find_package(Threads REQUIRED)
 file(GLOB FWVR_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/host/cli/*.cpp)
 add_executable(fwvr_cli ${FWVR_CLI_SOURCES} ${FWVR_VIEWER_PAGE})
