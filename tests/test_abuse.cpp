@@ -150,7 +150,7 @@ std::string uniform_stream(fwvr::stream::Element element, float value, const std
     Bytes m = encode_chunk(1, c == 0 ? ChunkKind::approximation : ChunkKind::details, 1, n, element, 0, v.data());
     if (patch) {
       patch(m);
-      const std::uint32_t crc = fwvr::io::crc32_update(0, m.data(), m.size() - 4);
+      const std::uint32_t crc = fwvr::base::crc32_update(0, m.data(), m.size() - 4);
       std::memcpy(m.data() + m.size() - 4, &crc, 4);
     }
     out += framed(m);

@@ -9,7 +9,7 @@
 #include "cl/cl_error.hpp"
 #include "fwvr/error.hpp"
 #include "fwvr/stream.hpp"
-#include "io/io_util.hpp"
+#include "base/messages.hpp"
 #include "pipeline/ifft.hpp"
 #include "pipeline/quantise.hpp"
 #include "pipeline/wavelet.hpp"
@@ -72,7 +72,7 @@ struct StreamReconstructor::Impl {
       return fwvr::detail::WaveletFilter::make(name);
     } catch (const Error&) {
       fail(ErrorKind::Data,
-           "stream header: field 'wavelet' = '" + io::printable_line(name) + "' is not a wavelet this build knows");
+           "stream header: field 'wavelet' = '" + base::printable_line(name) + "' is not a wavelet this build knows");
     }
   }
 
