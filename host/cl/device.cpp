@@ -191,20 +191,32 @@ DeviceState& state_of(const Device& device) { return *device.state_; }
 
 namespace detail {
 
+namespace {
+// A program built from several kernel files (after common.cl, in this order); any other file
+// is a program of its own.
+std::vector<std::string_view> program_parts(std::string_view file) {
+  if (file == "slice_extract.cl") return {"slice_shared.cl", "slice_extract.cl", "slice_lines.cl"};
+  return {file};
+}
+
+std::string_view embedded_kernel_source(std::string_view file) {
+  for (auto& [name, src] : embedded_kernel_sources())
+    if (name == file) return src;
+  fail(ErrorKind::Other, "internal: no embedded kernel source named " + std::string(file));
+}
+}  // namespace
+
 cl_program DeviceState::program(const std::string& file, const std::string& options) {
   std::lock_guard lock(mutex_);
   const auto key_of = std::make_pair(file, options);
   auto it = programs_.find(key_of);
   if (it != programs_.end()) return it->second.get();
-  std::string_view common, text;
-  for (auto& [name, src] : embedded_kernel_sources()) {
-    if (name == file) text = src;
-    if (name == "common.cl") common = src;
-  }
-  if (text.empty()) fail(ErrorKind::Other, "internal: no embedded kernel source named " + file);
-  // kernels/common.cl first: the helpers every stage shares.
+  // kernels/common.cl first (the helpers every stage shares), then the program's parts in order.
+  std::vector<std::string_view> parts{embedded_kernel_source("common.cl")};
+  for (std::string_view name : program_parts(file)) parts.push_back(embedded_kernel_source(name));
   std::string opts = "-cl-std=CL1.2 " + options;
-  const std::string source = std::string(common) + std::string(text);
+  std::string source;
+  for (std::string_view part : parts) source += part;
   const std::string key = program_cache_key(info, opts, source);
   const std::string cached = program_cache_path(file, key);
   cl::Program prog(load_program_binary(context.get(), device, cached, key, opts));
@@ -214,10 +226,11 @@ cl_program DeviceState::program(const std::string& file, const std::string& opti
     programs_.emplace(key_of, std::move(prog));
     return raw;
   }
-  const char* ptrs[2] = {common.data(), text.data()};
-  const std::size_t lens[2] = {common.size(), text.size()};
+  std::vector<const char*> ptrs;
+  std::vector<std::size_t> lens;
+  for (std::string_view part : parts) ptrs.push_back(part.data()), lens.push_back(part.size());
   cl_int err = CL_SUCCESS;
-  prog = cl::Program(clCreateProgramWithSource(context.get(), 2, ptrs, lens, &err));
+  prog = cl::Program(clCreateProgramWithSource(context.get(), cl_uint(parts.size()), ptrs.data(), lens.data(), &err));
   cl::check(err, "clCreateProgramWithSource");
   err = clBuildProgram(prog.get(), 1, &device, opts.c_str(), nullptr, nullptr);
   if (err != CL_SUCCESS) {

@@ -75,7 +75,7 @@ AccuracyPlan plan_accuracy(const Volume& volume, const SpectrumOptions& options,
   if (!(options.expected_views >= 1.0))
     fail(ErrorKind::Usage,
          "SpectrumOptions::expected_views " + validation::number(options.expected_views) + ": must be >= 1");
-  detail::refuse_slab_taper(options);
+  detail::refuse_slab_taper(detail::storage_options(options), detail::scope_options(options));
   if (options.taper_planes != 0 && volume.size() != 0) {  // (without voxels: refused below)
     // The plan of the spectrum that is built: the tapered volume's box and band-edge mass,
     // for the original volume's image.
@@ -92,7 +92,7 @@ AccuracyPlan plan_accuracy(const Volume& volume, const SpectrumOptions& options,
   const SpectrumGeometry given = plan_spectrum(volume, options);  // validates the rest; crop box
   const ImageGeometry img = image.width > 0 ? image : default_image_geometry(given.dims, given.spacing);
   const int m = detail::slice_grid_size(given, img, 4);
-  const VolumePlanes held = detail::held_planes(volume, options);
+  const VolumePlanes held = detail::held_planes(volume, detail::storage_options(options), detail::scope_options(options));
   const detail::MassProfile mass = detail::mass_profile(volume, given.box_offset, given.box, options.partition.get());
 
   // The lists to search: the given value where it is fixed.
@@ -184,7 +184,8 @@ AccuracyPlan plan_accuracy(const Volume& volume, const SpectrumOptions& options,
     return o;
   };
   auto memory_of = [&](const SpectrumOptions& o, SpectrumGeometry& g) {
-    g = detail::plan_spectrum_box(volume, given.box_offset, given.box, o);
+    g = detail::plan_spectrum_box(volume, given.box_offset, given.box, detail::storage_options(o),
+                                  detail::kernel_options(o));
     return detail::plan_memory(g, volume.dims[0] * volume.dims[1] * held.count(), img, device, o.partition.get(),
                                interp_width(o.interp));
   };

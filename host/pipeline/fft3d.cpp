@@ -17,7 +17,6 @@
 #include "pipeline/fftw_wisdom.hpp"
 #include "pipeline/quantise.hpp"
 #include "pipeline/spectrum.hpp"
-#include "pipeline/spectrum_reads.hpp"
 
 namespace fwvr::detail {
 
@@ -49,28 +48,14 @@ void column_sources(const std::array<AxisLayout, 3>& axes, std::array<int, 3> or
   }
 }
 
-std::vector<std::int64_t> plane_offsets_needed(const std::array<AxisLayout, 3>& axes, std::array<int, 3> origin,
-                                               long sx, long hx, SpectrumRows rows, const SpectrumReads* reads) {
-  const std::array<std::vector<std::complex<double>>, 3> no_phase;
-  std::vector<ColumnSource> src(static_cast<std::size_t>(sx));
-  std::vector<std::int64_t> out;
-  if (!reads) out.reserve(std::size_t(sx) * (rows.held_end - rows.begin));
-  for (long y = long(rows.begin); y < long(rows.held_end); ++y) {
-    column_sources(axes, origin, sx, y, no_phase, src.data());
-    for (long x = 0; x < sx; ++x)
-      if (!reads || reads->read(x, y))
-        out.push_back(std::int64_t(src[std::size_t(x)].cy) * hx + src[std::size_t(x)].cx);
-  }
-  std::sort(out.begin(), out.end());
-  out.erase(std::unique(out.begin(), out.end()), out.end());
-  return out;
-}
-
-double column_ffts(PlaneSpectra& in, const SpectrumGeometry& g, std::array<int, 3> origin, void* mapped,
-                   std::vector<float>& scales, double* plan_ms, SpectrumRows rows, const SpectrumReads* reads) {
-  if (rows.held_end == 0) rows = {0, g.stored[1], g.stored[1]};
-  if (reads && (g.precision != Precision::float32 || rows.begin != 0 || rows.held_end != g.stored[1]))
-    fail(ErrorKind::Other, "internal: a spectrum of known views' bins must be float32 and whole");
+double column_ffts(PlaneSpectra& in, const SpectrumGeometry& g, const BinFootprint& footprint, void* mapped,
+                   std::vector<float>& scales, double& plan_ms) {
+  const BinFootprint& fp = footprint;
+  const bool int16 = g.precision == Precision::int16;
+  // int16 quantises whole scale blocks: every column of whole rows over all z.
+  if (int16 && (fp.limits_columns() || fp.box_size(0) != long(g.stored[0]) || fp.box_size(2) != long(g.stored[2])))
+    fail(ErrorKind::Other, "internal: an int16 spectrum's footprint must hold whole rows");
+  const std::array<int, 3> origin = stored_origin(g);
   constexpr double kPi = 3.14159265358979323846;
   constexpr long kPrefetchPlanes = 4;
   const auto t0 = std::chrono::steady_clock::now();
@@ -99,21 +84,21 @@ double column_ffts(PlaneSpectra& in, const SpectrumGeometry& g, std::array<int, 
           return fftwf_plan_many_dft(1, &n, int(sx), c, nullptr, int(sx), 1, c, nullptr, int(sx), 1, FFTW_FORWARD,
                                      flags);
         },
-        plan_ms));
-    // Known views: a row of few columns read transforms those alone, one column at a time in
-    // the same z-major rows (any x, so unaligned).
-    if (reads) {
+        &plan_ms));
+    // A footprint of some columns (known views): a row of few columns read transforms those
+    // alone, one column at a time in the same z-major rows (any x, so unaligned).
+    if (fp.limits_columns()) {
       const std::string one = "dft1d-" + std::to_string(pz) + "-stride" + std::to_string(sx) + "-unaligned-t1";
       plan_one.reset(plan_with_wisdom(
           one, FFTW_UNALIGNED,
           [&](unsigned flags) {
             return fftwf_plan_many_dft(1, &n, 1, c, nullptr, int(sx), 1, c, nullptr, int(sx), 1, FFTW_FORWARD, flags);
           },
-          plan_ms));
+          &plan_ms));
     }
     fftw_use_threads();
   }
-  if (!plan_z || (reads && !plan_one)) fail(ErrorKind::Other, "FFTW could not plan the preprocessing column FFT");
+  if (!plan_z || (fp.limits_columns() && !plan_one)) fail(ErrorKind::Other, "FFTW could not plan the preprocessing column FFT");
   std::array<std::vector<std::complex<double>>, 3> phase;  // e^{-2πi c δ / P} for canonical c + P/2
   for (int a = 0; a < 3; ++a) {
     long p = axes[a].p_size;
@@ -140,10 +125,9 @@ double column_ffts(PlaneSpectra& in, const SpectrumGeometry& g, std::array<int, 
 
   auto* out_f32 = static_cast<std::complex<float>*>(mapped);
   auto* out_i16 = static_cast<std::int16_t*>(mapped);
-  const bool int16 = g.precision == Precision::int16;
   const long qx = long(g.quant_block[0]), qz = long(g.quant_block[2]);
-  // The rows written: all, or a partition's slab (its first row a multiple of the block's rows).
-  const long row0 = long(rows.begin), row_end = long(rows.held_end), held = row_end - row0;
+  // The rows written: the box's (a partition's slab starts at a multiple of the block's rows).
+  const long row0 = fp.box_begin[1], row_end = fp.box_end[1], held = row_end - row0;
   const long bx_n = long(g.scale_blocks[0]), bz_n = long(g.scale_blocks[2]);
   const long by_n = int16 ? (held + long(g.quant_block[1]) - 1) / long(g.quant_block[1]) : 0;
   if (int16 && row0 % long(g.quant_block[1]) != 0)
@@ -153,10 +137,10 @@ double column_ffts(PlaneSpectra& in, const SpectrumGeometry& g, std::array<int, 
     for (int t = 0; t < threads; ++t)
       slab_work.push_back(fftw_alloc<std::complex<float>>(std::size_t(sx) * slab_rows * sz));
   const long slabs = (held + slab_rows - 1) / slab_rows;
-  // The float32 output's box: the rows held, or the box of bins known views read.
-  const long box_x0 = reads ? reads->box_begin[0] : 0, box_nx = reads ? reads->box_size(0) : sx;
-  const long box_y0 = reads ? reads->box_begin[1] : row0, box_ny = reads ? reads->box_size(1) : held;
-  const long box_z0 = reads ? reads->box_begin[2] : 0;
+  // The float32 output's layout: the footprint's box.
+  const long box_x0 = fp.box_begin[0], box_nx = fp.box_size(0);
+  const long box_y0 = fp.box_begin[1], box_ny = fp.box_size(1);
+  const long box_z0 = fp.box_begin[2];
   const bool compact = !in.index.empty();
 
 #pragma omp parallel num_threads(threads)
@@ -170,32 +154,24 @@ double column_ffts(PlaneSpectra& in, const SpectrumGeometry& g, std::array<int, 
     struct ConjRun {
       long begin, end;
       bool conj;
-      bool read;  // false: columns no known view reads (SpectrumReads), not written
+      bool read;  // false: columns outside the footprint, not written
     };
     std::vector<ConjRun> runs;  // the row's x in runs of one conjugation
-    std::vector<long> read_x;   // the row's columns read (SpectrumReads), when few
+    std::vector<long> read_x;   // the row's columns in the footprint
     std::vector<double> block_max(int16 ? std::size_t(bx_n * bz_n) : 0);
 #pragma omp for schedule(dynamic, 1)
     for (long s = 0; s < slabs; ++s) {
       const long y0 = row0 + s * slab_rows, y1 = std::min(row_end, y0 + slab_rows);
       for (long y = y0; y < y1; ++y) {
-        // The stored z written: all, or the hull of the row's read intervals.
-        long z_begin = 0, z_end = sz;
-        if (reads) {
-          z_begin = sz, z_end = 0;
-          for (long x = 0; x < sx; ++x)
-            if (reads->read(x, y)) {
-              z_begin = std::min<long>(z_begin, reads->z_lo[std::size_t(y * sx + x)]);
-              z_end = std::max<long>(z_end, reads->z_hi[std::size_t(y * sx + x)]);
-            }
-          if (z_end <= z_begin) continue;  // no column of the row is read
-        }
+        // The stored z written: the hull of the row's z in the footprint.
+        const auto [z_begin, z_end] = fp.row_z_range(y);
+        if (z_end <= z_begin) continue;  // no column of the row is in the footprint
         column_sources(axes, origin, sx, y, phase, source.data());
         runs.clear();
         read_x.clear();
         for (long x = 0; x < sx; ++x) {
           const ColumnSource& c = source[std::size_t(x)];
-          const bool read = !reads || reads->read(x, y);
+          const bool read = fp.read(x, y);
           std::int64_t off = std::int64_t(c.cy) * hx + c.cx;
           if (compact) {
             const auto it = std::lower_bound(in.index.begin(), in.index.end(), off);
@@ -216,7 +192,7 @@ double column_ffts(PlaneSpectra& in, const SpectrumGeometry& g, std::array<int, 
         }
         // A row of few columns read (a view whose plane holds the z axis) zeroes, gathers and
         // transforms only those; the others hold what an earlier row left, and are not written.
-        const bool few_read = reads && read_x.size() * 4 <= std::size_t(sx);
+        const bool few_read = fp.limits_columns() && read_x.size() * 4 <= std::size_t(sx);
         if (few_read) {
           for (long z = 0; z < pz; ++z)
             for (long x : read_x) cols[std::size_t(z) * std::size_t(sx) + std::size_t(x)] = 0.0f;

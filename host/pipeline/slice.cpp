@@ -199,22 +199,16 @@ cl::Event SliceExtractor::enqueue(const View& view, const SliceGrid& grid, cl_me
                                  nullptr, tables_written_.out()),
             "clEnqueueWriteBuffer(tables)");
 
-  auto origin = spectrum_.origin();
-  // A partition's slab starts at stored row rows.begin: coordinates are the slab's, and the
-  // rows it owns go in the w lanes (OWN_ROWS).
-  const auto& rows = spectrum_.rows;
-  const cl_int row0 = cl_int(rows.begin);
-  const SpectrumGeometry held = held_geometry(g, rows);
+  // The buffer holds the footprint's box: coordinates are the box's, and so are the rows it
+  // owns (a partition's slab; else all rows, which no tap leaves).
+  const auto origin = spectrum_.origin();
+  const BinFootprint& fp = spectrum_.footprint;
+  const SpectrumGeometry held = held_geometry(g, fp);
+  const auto& b0 = fp.box_begin;
   cl_int4 ext = {{cl_int(held.stored[0]), cl_int(held.stored[1]), cl_int(held.stored[2]), 0}};
-  cl_int4 org = {{origin[0], origin[1] - row0, origin[2], 0}};
-  if (spectrum_.box_size[0] != 0) {
-    // Known views' box of bins: coordinates are the box's.
-    const auto& b0 = spectrum_.box_begin;
-    const auto& bn = spectrum_.box_size;
-    ext = {{cl_int(bn[0]), cl_int(bn[1]), cl_int(bn[2]), 0}};
-    org = {{origin[0] - cl_int(b0[0]), origin[1] - cl_int(b0[1]), origin[2] - cl_int(b0[2]), 0}};
-  }
-  cl_int4 half = {{cl_int(g.padded[0] / 2), cl_int(g.padded[1] / 2), cl_int(g.padded[2] / 2), cl_int(rows.end) - row0}};
+  cl_int4 org = {{origin[0] - cl_int(b0[0]), origin[1] - cl_int(b0[1]), origin[2] - cl_int(b0[2]), 0}};
+  cl_int4 half = {{cl_int(g.padded[0] / 2), cl_int(g.padded[1] / 2), cl_int(g.padded[2] / 2), 0}};
+  cl_int2 own_rows = {{cl_int(fp.own_begin - b0[1]), cl_int(fp.own_end - b0[1])}};
   cl_kernel k = kernel_.get();
   cl_mem spec = spectrum_.buffer.get();
   cl_mem bufs[6] = {col_bin_.get(),  col_frac_.get(),  row_bin_.get(),
@@ -238,11 +232,12 @@ cl::Event SliceExtractor::enqueue(const View& view, const SliceGrid& grid, cl_me
     // The lines' own tables (the columns', transposed the rows') and the other index's.
     cl_mem line_bin = bufs[transposed ? 2 : 0], line_frac = bufs[transposed ? 3 : 1];
     cl_mem tap_bin = bufs[transposed ? 0 : 2], tap_frac = bufs[transposed ? 1 : 3];
-    set_args(line_sums_.get(), spec, ext, org, half, m_arg, line_bin, line_frac, lines, info, axis, transposed);
+    set_args(line_sums_.get(), spec, ext, org, half, own_rows, m_arg, line_bin, line_frac, lines, info, axis,
+             transposed);
     cl::Event sums = enqueue_kernel(device_, line_sums_.get(), "slice_line_sums",
                                     {line_count, (std::size_t(len) + kLineChunk - 1) / kLineChunk});
     if (first) *first = std::move(sums);
-    set_args(line_weights_.get(), org, half, m_arg, tap_bin, tap_frac, line_first_.get(), line_band_.get(),
+    set_args(line_weights_.get(), org, half, own_rows, m_arg, tap_bin, tap_frac, line_first_.get(), line_band_.get(),
              line_weights_buf_.get(), axis);
     enqueue_kernel(device_, line_weights_.get(), "slice_line_weights", {n, 1});
     set_args(from_lines_.get(), lines, len, m_arg, info, line_first_.get(), line_band_.get(), line_weights_buf_.get(),
@@ -251,7 +246,8 @@ cl::Event SliceExtractor::enqueue(const View& view, const SliceGrid& grid, cl_me
   }
   cl_mem scales = spectrum_.scales.get();
   cl_int4 nblk = {{cl_int(held.scale_blocks[0]), cl_int(held.scale_blocks[1]), cl_int(held.scale_blocks[2]), 0}};
-  set_args(k, spec, ext, org, half, m_arg, bufs[0], bufs[1], bufs[2], bufs[3], bufs[4], bufs[5], out, scales, nblk);
+  set_args(k, spec, ext, org, half, own_rows, m_arg, bufs[0], bufs[1], bufs[2], bufs[3], bufs[4], bufs[5], out, scales,
+           nblk);
   // One work-item per strip of kSlicePointsPerItem rows of a column; the range is padded to
   // the launch table's work-group (the kernel skips the padding).
   const Range2 range{std::size_t(M / 2 + 1), (std::size_t(M) + kSlicePointsPerItem - 1) / kSlicePointsPerItem};

@@ -5,7 +5,6 @@
 #include <cstdint>
 #include <cstdlib>
 #include <limits>
-#include <optional>
 
 #include "cl/cl_error.hpp"
 #include "fwvr/error.hpp"
@@ -28,7 +27,6 @@ std::string DeviceSpectrum::build_options() const {
   if (geometry.precision == Precision::int16)
     o += " -DPRECISION_INT16=1 -DQBX=" + std::to_string(geometry.quant_block[0]) +
          " -DQBY=" + std::to_string(geometry.quant_block[1]) + " -DQBZ=" + std::to_string(geometry.quant_block[2]);
-  if (partitioned()) o += " -DOWN_ROWS=1";
   return o;
 }
 
@@ -39,15 +37,18 @@ DeviceSpectrum build_device_spectrum(DeviceState& device, const Volume& volume, 
     return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   };
   DeviceSpectrum out;
-  const SpectrumPartition* partition = options.partition.get();
-  refuse_slab_taper(options);
+  const KernelOptions kernel_opts = kernel_options(options);
+  const StorageOptions storage = storage_options(options);
+  const ScopeOptions scope = scope_options(options);
+  const SpectrumPartition* partition = scope.partition;
+  refuse_slab_taper(storage, scope);
   // The planes the voxels hold (their count checked below, after the memory plan has named
   // any absurd size).
   const VolumePlanes held_z = slab_planes(volume.dims[2], partition);
   // With a taper the spectrum is the tapered copy's (its box holds the taper planes), placed
   // in the original volume's frame; the copy lives for the preprocessing only.
   detail::TaperedVolume tapered;
-  if (options.taper_planes != 0) tapered = taper_cut_faces(volume, options.taper_planes);
+  if (storage.taper_planes != 0) tapered = taper_cut_faces(volume, storage.taper_planes);
   const Volume& source = tapered.any() ? tapered.volume : volume;
   SpectrumOptions untapered = options;
   untapered.taper_planes = 0;
@@ -56,9 +57,11 @@ DeviceSpectrum build_device_spectrum(DeviceState& device, const Volume& volume, 
   const auto& g = out.geometry;
   double oversampling = 1e9;
   for (int a = 0; a < 3; ++a) oversampling = std::min(oversampling, double(g.padded[a]) / double(g.box[a]));
-  out.kernel = make_interp_kernel(options.interp, oversampling, options.es_beta);
-  out.rows = partition_rows(g, out.kernel.width, partition ? partition->part : 0, partition ? partition->parts : 1);
-  const SpectrumGeometry held = held_geometry(g, out.rows);  // the slab's layout
+  out.kernel = make_interp_kernel(kernel_opts.interp, oversampling, kernel_opts.es_beta);
+  // The bins held: a partition's part, else all (the known views' below, once the memory plan
+  // and the values are checked).
+  out.footprint =
+      partition_footprint(g, out.kernel.width, partition ? partition->part : 0, partition ? partition->parts : 1);
   // A part that fails here (its node's memory, say) still joins the exchange, so that every
   // part fails at once instead of waiting for it (exchange_planes).
   std::exception_ptr failed;
@@ -70,7 +73,7 @@ DeviceSpectrum build_device_spectrum(DeviceState& device, const Volume& volume, 
       out.plan = fwvr::plan_memory(volume, options, default_image_geometry(g.dims, g.spacing), device.info);
       require_fits(out.plan);
     }
-    held_planes(volume, options);
+    held_planes(volume, storage, scope);
     validation::check_volume_values(volume);
   } catch (...) {
     if (!out.partitioned()) throw;
@@ -79,48 +82,38 @@ DeviceSpectrum build_device_spectrum(DeviceState& device, const Volume& volume, 
   if (planned && !failed) planned(out);
 
   // Known views: the bins their slices read, when that is under half of them (float32 and
-  // whole only: int16 block scales and a partition's slabs take whole blocks and rows).
-  std::optional<SpectrumReads> reads;
-  std::vector<std::int64_t> keep;
-  if (!options.known_views.empty()) {
-    const SliceGrid grid{slice_grid_size(g, options.known_geometry, 4), options.known_geometry};
+  // whole only: int16 block scales and a partition's slabs take whole blocks and rows), and
+  // the plane values those come from, when compact planes pay.
+  PlaneShare share{slab_planes(source.dims[2], partition), 0, long(g.box[2]), {}};
+  if (scope.known()) {
+    const SliceGrid grid{slice_grid_size(g, scope.known_geometry, 4), scope.known_geometry};
     std::vector<SliceTables> tables;
-    for (const View& v : options.known_views) {
+    for (const View& v : *scope.known_views) {
       tables.push_back(make_slice_tables(g, v, grid));
       out.served.push_back(slice_bins_key(tables.back()));
     }
     if (g.precision == Precision::float32 && !out.partitioned()) {
-      SpectrumReads r = spectrum_reads(g, out.origin(), out.kernel.width, tables, grid.size);
-      if (r.fraction() < kMaxReadFraction) {
-        out.built_fraction = r.fraction();
-        std::array<AxisLayout, 3> axes;
-        for (int a = 0; a < 3; ++a) axes[a] = axis_layout(g.box[a], g.padded[a]);
-        const long hx = long(g.padded[0] / 2 + 1);
-        keep = plane_offsets_needed(axes, out.origin(), r.sx, hx, {0, g.stored[1], g.stored[1]}, &r);
+      BinFootprint known = known_views_footprint(g, out.kernel.width, tables, grid.size);
+      if (known.fraction() < kMaxReadFraction) {
+        out.built_fraction = known.fraction();
+        out.footprint = std::move(known);
+        share.keep = plane_values(g, out.footprint);
         // Compact planes pay while they hold well under the whole planes.
-        if (double(keep.size()) > kMaxReadFraction * double(hx) * double(g.padded[1])) keep.clear();
-        reads = std::move(r);
+        const double whole_plane = double(g.padded[0] / 2 + 1) * double(g.padded[1]);
+        if (double(share.keep.size()) > kMaxReadFraction * whole_plane) share.keep.clear();
       }
     }
   }
 
-  PlaneSpectra planes;
-  if (out.partitioned()) {
-    planes = exchange_planes(source, g, out.origin(), out.kernel, options, *partition, failed);
-  } else {
-    planes = weight_pad_planes(source, g, out.kernel, options, 0, -1, keep.empty() ? nullptr : &keep);
-  }
+  PlaneSpectra planes = out.partitioned()
+                            ? exchange_planes(source, share.held, g, out.kernel, kernel_opts, *partition, failed)
+                            : weight_pad_planes(source, g, out.kernel, kernel_opts, share);
   out.times.weight_pad_ms = planes.ms;
   out.fft_plan_ms = planes.plan_ms;
 
-  std::size_t stored_bytes = held.spectrum_bytes();
-  if (reads) {
-    stored_bytes = std::max<std::size_t>(reads->box_bins(), 1) * held.bytes_per_bin();
-    for (std::size_t a = 0; a < 3; ++a) {
-      out.box_begin[a] = std::size_t(reads->box_begin[a]);
-      out.box_size[a] = std::size_t(reads->box_size(int(a)));
-    }
-  }
+  const SpectrumGeometry held = held_geometry(g, out.footprint);  // the buffer's layout
+  const std::size_t stored_bytes = std::max<std::size_t>(held.bins(), 1) * held.bytes_per_bin();
+  const bool some_bins = out.footprint.limits_columns();
   out.buffer = create_buffer(device, CL_MEM_READ_ONLY | CL_MEM_ALLOC_HOST_PTR, stored_bytes, "spectrum");
   cl_int err = CL_SUCCESS;
   void* mapped = clEnqueueMapBuffer(device.queue.get(), out.buffer.get(), CL_TRUE, CL_MAP_WRITE_INVALIDATE_REGION, 0,
@@ -128,13 +121,12 @@ DeviceSpectrum build_device_spectrum(DeviceState& device, const Volume& volume, 
   cl::check(err, "clEnqueueMapBuffer(spectrum)");
   // Tests: the bins left unbuilt read as NaN, so an image that used one cannot pass as finite
   // (a fresh allocation would read as zeros, which could hide a bin missed).
-  if (reads && std::getenv("FWVR_TEST_POISON_UNBUILT_BINS")) {
+  if (some_bins && std::getenv("FWVR_TEST_POISON_UNBUILT_BINS")) {
     auto* f = static_cast<float*>(mapped);
     std::fill(f, f + stored_bytes / sizeof(float), std::numeric_limits<float>::quiet_NaN());
   }
   std::vector<float> scales;
-  out.times.fft3d_ms =
-      column_ffts(planes, g, out.origin(), mapped, scales, &out.fft_plan_ms, out.rows, reads ? &*reads : nullptr);
+  out.times.fft3d_ms = column_ffts(planes, g, out.footprint, mapped, scales, out.fft_plan_ms);
 
   auto t0 = std::chrono::steady_clock::now();
   cl::Event unmap_done;

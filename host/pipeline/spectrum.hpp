@@ -11,8 +11,10 @@
 #include "cl/cl_handles.hpp"
 #include "cl/device_state.hpp"
 #include "fwvr/render.hpp"
+#include "pipeline/bin_footprint.hpp"
 #include "pipeline/fftw_util.hpp"
 #include "pipeline/interp_kernel.hpp"
+#include "pipeline/spectrum_options.hpp"
 
 namespace fwvr::detail {
 
@@ -23,7 +25,8 @@ std::size_t fast_size_multiple(std::size_t n, std::size_t multiple);
 
 // fwvr::plan_spectrum for a given box (no voxel scan): what plan_memory uses for absurd sizes.
 SpectrumGeometry plan_spectrum_box(const Volume& volume, std::array<std::size_t, 3> box_offset,
-                                   std::array<std::size_t, 3> box, const SpectrumOptions& options);
+                                   std::array<std::size_t, 3> box, const StorageOptions& storage,
+                                   const KernelOptions& kernel);
 // Bounding box of |v| > threshold (whole volume if none), at least 2 voxels per axis. With a
 // slab-input partition each part scans its planes and the parts' boxes are joined (collective).
 void content_box(const Volume& volume, float threshold, std::array<std::size_t, 3>& offset,
@@ -32,16 +35,10 @@ void content_box(const Volume& volume, float threshold, std::array<std::size_t, 
 // slab-input partition this part's volume_planes.
 VolumePlanes slab_planes(std::size_t depth, const SpectrumPartition* partition);
 // Error(Usage) for a taper of a slab input (its faces need every boundary plane on one part).
-void refuse_slab_taper(const SpectrumOptions& options);
+void refuse_slab_taper(const StorageOptions& storage, const ScopeOptions& scope);
 // slab_planes of `volume`, checked: Error(Data) when the voxel count does not match them, and
 // refuse_slab_taper.
-VolumePlanes held_planes(const Volume& volume, const SpectrumOptions& options);
-// The stored y rows part `part` of `parts` holds (fwvr::spectrum_rows at the int16 block's
-// rows); every row for a single part.
-SpectrumRows partition_rows(const SpectrumGeometry& g, int kernel_width, int part, int parts);
-// `g` as held in `rows`: stored[1] the held rows and, int16, their scale blocks (g itself for
-// all rows).
-SpectrumGeometry held_geometry(const SpectrumGeometry& g, SpectrumRows rows);
+VolumePlanes held_planes(const Volume& volume, const StorageOptions& storage, const ScopeOptions& scope);
 // The memory plan for a spectrum geometry (the library's own numbers). With a partition of
 // more than one part: this part's, for its held rows of a kernel `kernel_width` wide, and its
 // share of the plane spectra (its own planes and their send buffer: 2/K of them).
@@ -60,25 +57,19 @@ struct DeviceSpectrum {
   MemoryPlan plan;
   PreprocessTimes times;
   double fft_plan_ms = 0;  // FFTW planning inside the preprocessing stages
-  // The stored y rows held here: all of them, or a partition's slab (fwvr/partition.hpp);
-  // `buffer` holds rows [rows.begin, rows.held_end) and the slice counts only points whose
-  // first tap row is in [rows.begin, rows.end).
-  SpectrumRows rows;
+  // The bins held here: `buffer` holds the footprint's box, the slice counts only the points
+  // whose first tap row it owns (all, or a partition's slab: fwvr/partition.hpp), and with
+  // known views only the bins their slices read were computed.
+  BinFootprint footprint;
   // SpectrumOptions::known_views: their slice_bins_key()s, the only views served (empty: any
   // view), and the fraction of the stored bins computed for them (1: all).
   std::vector<std::string> served;
   double built_fraction = 1.0;
-  // With known views `buffer` holds only the box of stored bins they read: from box_begin
-  // (stored coordinates), box_size bins per axis. Else the rows held (box_size 0).
-  std::array<std::size_t, 3> box_begin{}, box_size{};
-  bool partitioned() const { return rows.begin != 0 || rows.held_end != geometry.stored[1]; }
+  bool partitioned() const { return footprint.partial_rows(); }
   // slice_extract.cl options: kernel + precision (+ scale block sizes).
   std::string build_options() const;
   // Offsets of bin (0,0,0) inside the stored array, per axis.
-  std::array<int, 3> origin() const {
-    return {geometry.halo, static_cast<int>(geometry.padded[1] / 2) + geometry.halo,
-            static_cast<int>(geometry.padded[2] / 2) + geometry.halo};
-  }
+  std::array<int, 3> origin() const { return stored_origin(geometry); }
 };
 
 // The preprocessing pipeline, stage by stage (spectrum.cpp strings them together):
@@ -118,23 +109,25 @@ struct PlaneSpectra {
   double ms = 0;
   double plan_ms = 0;  // of which FFTW planning
 };
-// Box z-planes [z_begin, z_end) only (a partition's share; z_end < 0: to the last). `keep`
-// (ascending offsets cy·hx + cx): compact planes holding only those values (index = keep).
+// Which planes stage 1 transforms and what it keeps of them: box z-planes [z_begin, z_end)
+// (a partition's share; the whole box: 0 .. box[2]) of a volume holding the z-planes `held`
+// (slab_planes); `keep` (ascending offsets cy·hx + cx, plane_values): compact planes holding
+// only those values (index = keep), empty: whole planes.
+struct PlaneShare {
+  VolumePlanes held;
+  long z_begin = 0, z_end = 0;
+  std::vector<std::int64_t> keep;
+};
 PlaneSpectra weight_pad_planes(const Volume& volume, const SpectrumGeometry& g, const InterpKernel& kernel,
-                               const SpectrumOptions& options, long z_begin = 0, long z_end = -1,
-                               const std::vector<std::int64_t>* keep = nullptr);
+                               const KernelOptions& options, const PlaneShare& share);
 
-// Stage 2: writes the stored half-spectrum (float2 or short2) to `mapped` and, for int16,
-// the per-block scales. Consumes (frees) the planes. Returns its milliseconds. `rows`: the
-// stored y rows written, [rows.begin, rows.held_end) (default: all; `mapped` and the scales
-// then start at row rows.begin, which is a multiple of the int16 block's rows).
-// `reads` (optional, float32 and all rows only): only the columns it marks are transformed,
-// and only their stored z in its intervals are written, into `mapped` as the box of its
-// box_begin .. box_end; the rest of the box is left as it is.
-struct SpectrumReads;
-double column_ffts(PlaneSpectra& planes, const SpectrumGeometry& g, std::array<int, 3> origin, void* mapped,
-                   std::vector<float>& scales, double* plan_ms = nullptr, SpectrumRows rows = {},
-                   const SpectrumReads* reads = nullptr);
+// Stage 2: writes the stored half-spectrum (float2 or short2) of the footprint's computed
+// columns and z into `mapped`, laid out as the footprint's box (the rest of the box is left
+// as it is), and, for int16, the per-block scales of the box (whole blocks: the box's first
+// row is a multiple of the block's rows). Consumes (frees) the planes. Returns its
+// milliseconds; FFTW's planning time adds to plan_ms.
+double column_ffts(PlaneSpectra& planes, const SpectrumGeometry& g, const BinFootprint& footprint, void* mapped,
+                   std::vector<float>& scales, double& plan_ms);
 
 // Where stored column (x, y) comes from in the plane spectra: the canonical (cx, cy), whether
 // it is conjugated, and sign·phase of the x, y centring (the z phase is per stored z).
@@ -146,20 +139,17 @@ struct ColumnSource {
 // The sources of every x of stored row y (`phase` tables as column_ffts builds them).
 void column_sources(const std::array<AxisLayout, 3>& axes, std::array<int, 3> origin, long sx, long y,
                     const std::array<std::vector<std::complex<double>>, 3>& phase, ColumnSource* out);
-// The offsets cy·hx + cx a slab of stored rows [rows.begin, rows.held_end) reads from every
-// plane spectrum, ascending and unique; with `reads`, those of the columns it marks only.
-std::vector<std::int64_t> plane_offsets_needed(const std::array<AxisLayout, 3>& axes, std::array<int, 3> origin,
-                                               long sx, long hx, SpectrumRows rows,
-                                               const SpectrumReads* reads = nullptr);
 
 // A partition's stage 1: this part's z-planes through weight_pad_planes, then the all-to-all
-// that gives every part the plane values its rows read: compact planes of every box z-plane,
-// ready for stage 2 on its rows (the transport's own figures time the exchange). `failed`:
-// what this part threw before (memory plan, values); it still joins the exchange, so every
-// part fails together: this one with its error, the others with PartitionPeerFailed.
-PlaneSpectra exchange_planes(const Volume& volume, const SpectrumGeometry& g, std::array<int, 3> origin,
-                             const InterpKernel& kernel, const SpectrumOptions& options,
-                             const SpectrumPartition& partition, std::exception_ptr failed = nullptr);
+// that gives every part the plane values its footprint reads (partition_footprint,
+// plane_values): compact planes of every box z-plane, ready for stage 2 on its rows (the
+// transport's own figures time the exchange). `held`: the z-planes `volume` holds
+// (slab_planes). `failed`: what this part threw before (memory plan, values); it still joins
+// the exchange, so every part fails together: this one with its error, the others with
+// PartitionPeerFailed.
+PlaneSpectra exchange_planes(const Volume& volume, VolumePlanes held, const SpectrumGeometry& g,
+                             const InterpKernel& kernel, const KernelOptions& options,
+                             const SpectrumPartition& partition, std::exception_ptr failed);
 
 // Pads (volume centre at the world origin), applies the kernel's separable pre-weight,
 // runs the 3-D real-to-complex FFT (FFTW, host), turns it into the spectrum of the

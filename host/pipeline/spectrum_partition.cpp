@@ -46,16 +46,16 @@ VolumePlanes slab_planes(std::size_t depth, const SpectrumPartition* partition) 
   return {0, depth};
 }
 
-void refuse_slab_taper(const SpectrumOptions& options) {
-  if (options.taper_planes != 0 && options.partition && options.partition->slab_input)
+void refuse_slab_taper(const StorageOptions& storage, const ScopeOptions& scope) {
+  if (storage.taper_planes != 0 && scope.partition && scope.partition->slab_input)
     fail(ErrorKind::Usage, "SpectrumOptions::taper_planes with a slab-input spectrum partition: a taper needs the "
                            "whole volume on every part (read it whole, without SpectrumPartition::slab_input)");
 }
 
-VolumePlanes held_planes(const Volume& volume, const SpectrumOptions& options) {
-  const SpectrumPartition* partition = options.partition.get();
+VolumePlanes held_planes(const Volume& volume, const StorageOptions& storage, const ScopeOptions& scope) {
+  const SpectrumPartition* partition = scope.partition;
   const bool slab = partition && partition->slab_input;
-  refuse_slab_taper(options);
+  refuse_slab_taper(storage, scope);
   if (slab && !partition->all_reduce) fail(ErrorKind::Usage, "SpectrumPartition::all_reduce is not set");
   const VolumePlanes planes = slab_planes(volume.dims[2], partition);
   const std::size_t expected = volume.dims[0] * volume.dims[1] * planes.count();
@@ -68,35 +68,22 @@ VolumePlanes held_planes(const Volume& volume, const SpectrumOptions& options) {
   return planes;
 }
 
-SpectrumRows partition_rows(const SpectrumGeometry& g, int kernel_width, int part, int parts) {
-  if (parts <= 1) return {0, g.stored[1], g.stored[1]};
-  return spectrum_rows(g.stored[1], kernel_width, g.precision == Precision::int16 ? g.quant_block[1] : 1, part,
-                       parts);
-}
-
-SpectrumGeometry held_geometry(const SpectrumGeometry& g, SpectrumRows rows) {
-  SpectrumGeometry held = g;
-  held.stored[1] = rows.held_end - rows.begin;
-  if (g.precision == Precision::int16) held.scale_blocks[1] = (held.stored[1] + g.quant_block[1] - 1) / g.quant_block[1];
-  return held;
-}
-
-PlaneSpectra exchange_planes(const Volume& volume, const SpectrumGeometry& g, std::array<int, 3> origin,
-                             const InterpKernel& kernel, const SpectrumOptions& options,
+PlaneSpectra exchange_planes(const Volume& volume, VolumePlanes held, const SpectrumGeometry& g,
+                             const InterpKernel& kernel, const KernelOptions& options,
                              const SpectrumPartition& partition, std::exception_ptr failed) {
   if (!partition.all_to_all) fail(ErrorKind::Usage, "SpectrumPartition::all_to_all is not set");
   const int parts = partition.parts, me = partition.part;
   std::array<AxisLayout, 3> axes;
   for (int a = 0; a < 3; ++a) axes[a] = axis_layout(g.box[a], g.padded[a]);
-  const long sx = long(g.stored[0]), hx = axes[0].p_size / 2 + 1, nz = axes[2].n_size;
-  // Every part's z-planes (stage 1) and the plane offsets its rows read (stage 2).
+  const long hx = axes[0].p_size / 2 + 1, nz = axes[2].n_size;
+  // Every part's z-planes (stage 1) and the plane values its footprint reads (stage 2).
   std::vector<std::vector<std::int64_t>> needs(static_cast<std::size_t>(parts));
   // Part q transforms the box planes that lie in its volume planes (with a slab input, the
   // planes it holds), so the parts' shares follow the box's planes in order.
   std::vector<long> z_begin(std::size_t(parts) + 1);
   const long oz = long(g.box_offset[2]);
   for (int q = 0; q < parts; ++q) {
-    needs[std::size_t(q)] = plane_offsets_needed(axes, origin, sx, hx, partition_rows(g, kernel.width, q, parts));
+    needs[std::size_t(q)] = plane_values(g, partition_footprint(g, kernel.width, q, parts));
     z_begin[std::size_t(q)] = std::clamp(long(volume_planes(volume.dims[2], q, parts).begin) - oz, 0L, nz);
   }
   z_begin[std::size_t(parts)] = nz;
@@ -109,7 +96,7 @@ PlaneSpectra exchange_planes(const Volume& volume, const SpectrumGeometry& g, st
   double stage1_ms = 0, stage1_plan_ms = 0;
   try {
     if (failed) std::rethrow_exception(failed);
-    PlaneSpectra mine = weight_pad_planes(volume, g, kernel, options, zb, ze);
+    PlaneSpectra mine = weight_pad_planes(volume, g, kernel, options, PlaneShare{held, zb, ze, {}});
     std::size_t send_total = 0;
     for (int q = 0; q < parts; ++q) {
       send_at[std::size_t(q)] = send_total;

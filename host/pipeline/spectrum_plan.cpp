@@ -117,14 +117,16 @@ void content_box(const Volume& volume, float threshold, std::array<std::size_t, 
 }
 
 SpectrumGeometry plan_spectrum_box(const Volume& volume, std::array<std::size_t, 3> box_offset,
-                                   std::array<std::size_t, 3> box, const SpectrumOptions& options) {
-  if (!(options.pad >= 0.0) || options.pad > 4.0)
-    fail(ErrorKind::Usage, "SpectrumOptions::pad " + std::to_string(options.pad) + ": must be between 0 and 4");
-  for (double p : options.pad_axes)
+                                   std::array<std::size_t, 3> box, const StorageOptions& storage,
+                                   const KernelOptions& kernel_opts) {
+  if (!(storage.pad >= 0.0) || storage.pad > 4.0)
+    fail(ErrorKind::Usage, "SpectrumOptions::pad " + std::to_string(storage.pad) + ": must be between 0 and 4");
+  for (double p : storage.pad_axes)
     if (!(p <= 4.0))  // negative entries mean `pad`; NaN is refused here too
       fail(ErrorKind::Usage, "SpectrumOptions::pad_axes " + std::to_string(p) + ": must be at most 4");
-  if (!(options.es_beta >= 0.0) || options.es_beta > 100.0)
-    fail(ErrorKind::Usage, "SpectrumOptions::es_beta " + std::to_string(options.es_beta) + ": must be in [0, 100]");
+  if (!(kernel_opts.es_beta >= 0.0) || kernel_opts.es_beta > 100.0)
+    fail(ErrorKind::Usage,
+         "SpectrumOptions::es_beta " + std::to_string(kernel_opts.es_beta) + ": must be in [0, 100]");
   for (int a = 0; a < 3; ++a)
     if (volume.dims[a] < 2)
       fail(ErrorKind::Data, volume.source + ": dimension " + std::to_string(volume.dims[a]) + " along axis " +
@@ -141,25 +143,25 @@ SpectrumGeometry plan_spectrum_box(const Volume& volume, std::array<std::size_t,
     g.box_centre[a] = (double(box_offset[a]) + (double(box[a]) - 1.0) / 2.0 - (double(volume.dims[a]) - 1.0) / 2.0) *
                       volume.spacing[a];
   for (int a = 0; a < 3; ++a) {
-    const double pad = options.pad_axes[a] >= 0 ? options.pad_axes[a] : options.pad;
+    const double pad = storage.pad_axes[a] >= 0 ? storage.pad_axes[a] : storage.pad;
     auto target = static_cast<std::size_t>(std::ceil(static_cast<double>(box[a]) * (1.0 + pad) - 1e-9));
     g.padded[a] = fast_even_size(std::max(target, box[a]));
   }
-  if (options.cubic_padding) {
+  if (storage.cubic_padding) {
     std::size_t p = std::max({g.padded[0], g.padded[1], g.padded[2]});
     g.padded = {p, p, p};
   }
   double oversampling = 1e9;
   for (int a = 0; a < 3; ++a)
     oversampling = std::min(oversampling, static_cast<double>(g.padded[a]) / static_cast<double>(box[a]));
-  auto kernel = make_interp_kernel(options.interp, oversampling, options.es_beta);
+  auto kernel = make_interp_kernel(kernel_opts.interp, oversampling, kernel_opts.es_beta);
   g.es_beta = kernel.beta;
   g.halo = kernel.width / 2 + 1;
   g.stored = {g.padded[0] / 2 + 1 + 2 * g.halo, g.padded[1] + 1 + 2 * g.halo, g.padded[2] + 1 + 2 * g.halo};
-  g.precision = options.precision;
+  g.precision = storage.precision;
   if (g.precision == Precision::int16) {
     for (int a = 0; a < 3; ++a) {
-      int q = options.quant_block[a];
+      int q = storage.quant_block[a];
       if (q < 0) fail(ErrorKind::Usage, "quantisation block " + std::to_string(q) + ": must be >= 0");
       g.quant_block[a] = q == 0 ? g.stored[a] : std::min<std::size_t>(std::size_t(q), g.stored[a]);
       g.scale_blocks[a] = (g.stored[a] + g.quant_block[a] - 1) / g.quant_block[a];
@@ -172,7 +174,7 @@ MemoryPlan plan_memory(const SpectrumGeometry& whole, std::size_t volume_voxels,
                        const DeviceInfo& device, const SpectrumPartition* partition, int kernel_width) {
   const bool split = partition && partition->parts > 1;
   const SpectrumGeometry g =
-      split ? held_geometry(whole, partition_rows(whole, kernel_width, partition->part, partition->parts)) : whole;
+      split ? held_geometry(whole, partition_footprint(whole, kernel_width, partition->part, partition->parts)) : whole;
   const double plane_share = split ? std::min(1.0, 2.0 / partition->parts) : 1.0;
   MemoryPlan p;
   const double px = double(g.padded[0]), py = double(g.padded[1]), pz = double(g.padded[2]);
@@ -254,7 +256,9 @@ void require_fits(const MemoryPlan& plan) {
 namespace fwvr {
 
 SpectrumGeometry plan_spectrum(const Volume& volume, const SpectrumOptions& options) {
-  detail::refuse_slab_taper(options);
+  const detail::StorageOptions storage = detail::storage_options(options);
+  const detail::ScopeOptions scope = detail::scope_options(options);
+  detail::refuse_slab_taper(storage, scope);
   if (options.taper_planes != 0) {
     const detail::TaperedVolume t = detail::taper_cut_faces(volume, options.taper_planes);
     if (t.any()) {
@@ -267,10 +271,10 @@ SpectrumGeometry plan_spectrum(const Volume& volume, const SpectrumOptions& opti
   }
   std::array<std::size_t, 3> offset{0, 0, 0}, box = volume.dims;
   if (options.crop) {
-    detail::held_planes(volume, options);  // the voxels are there (a slab input's, or all)
+    detail::held_planes(volume, storage, scope);  // the voxels are there (a slab input's, or all)
     detail::content_box(volume, options.crop_threshold, offset, box, options.partition.get());
   }
-  return detail::plan_spectrum_box(volume, offset, box, options);
+  return detail::plan_spectrum_box(volume, offset, box, storage, detail::kernel_options(options));
 }
 
 MemoryPlan plan_memory(const Volume& volume, const SpectrumOptions& options, const ImageGeometry& image,
@@ -302,7 +306,8 @@ MemoryPlan plan_memory(const Volume& volume, const SpectrumOptions& options, con
     alts.push_back({"SpectrumOptions::precision int16 with SpectrumOptions::pad 0", b});
   }
   for (const auto& alt : alts) {
-    SpectrumGeometry ga = detail::plan_spectrum_box(volume, g.box_offset, g.box, alt.o);
+    SpectrumGeometry ga = detail::plan_spectrum_box(volume, g.box_offset, g.box, detail::storage_options(alt.o),
+                                                    detail::kernel_options(alt.o));
     MemoryPlan pa = detail::plan_memory(ga, voxels, img, device, alt.o.partition.get(), interp_width(alt.o.interp));
     if (pa.problem.empty()) {
       p.problem += "; " + std::string(alt.flags) + " would fit (spectrum " + detail::mib(pa.spectrum_device) +

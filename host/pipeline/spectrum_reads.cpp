@@ -1,4 +1,4 @@
-// spectrum_reads: the stored bins that known views' slices read (see the header).
+// known_views_footprint: the stored bins that known views' slices read (see the header).
 #include "pipeline/spectrum_reads.hpp"
 
 #include <algorithm>
@@ -95,12 +95,15 @@ void dilate(std::vector<std::int32_t>& lo, std::vector<std::int32_t>& hi, long n
 
 }  // namespace
 
-SpectrumReads spectrum_reads(const SpectrumGeometry& g, std::array<int, 3> origin, int width,
-                             const std::vector<SliceTables>& tables, int M) {
-  SpectrumReads r;
-  r.sx = long(g.stored[0]), r.sy = long(g.stored[1]), r.sz = long(g.stored[2]);
-  const std::size_t columns = std::size_t(r.sx) * std::size_t(r.sy);
-  r.z_lo.assign(columns, std::int32_t(r.sz));
+BinFootprint known_views_footprint(const SpectrumGeometry& g, int width, const std::vector<SliceTables>& tables,
+                                   int M) {
+  const std::array<int, 3> origin = stored_origin(g);
+  BinFootprint r;
+  r.stored = {long(g.stored[0]), long(g.stored[1]), long(g.stored[2])};
+  r.own_begin = 0, r.own_end = r.stored[1];
+  const long sx = r.stored[0], sy = r.stored[1], sz = r.stored[2];
+  const std::size_t columns = std::size_t(sx) * std::size_t(sy);
+  r.z_lo.assign(columns, std::int32_t(sz));
   r.z_hi.assign(columns, 0);
   const std::array<int, 3> nyq{int(g.padded[0] / 2), int(g.padded[1] / 2), int(g.padded[2] / 2)};
   // Columns m = 0 .. M/2 of the half-plane, and -M/2 (the Nyquist column's mirrored sum);
@@ -113,7 +116,7 @@ SpectrumReads spectrum_reads(const SpectrumGeometry& g, std::array<int, 3> origi
   // joined after (a union of intervals: min of lo, max of hi, in any order).
 #pragma omp parallel
   {
-    std::vector<std::int32_t> lo(columns, std::int32_t(r.sz)), hi(columns, 0);
+    std::vector<std::int32_t> lo(columns, std::int32_t(sz)), hi(columns, 0);
     Marker mark{g, origin, width, lo, hi};
 #pragma omp for schedule(dynamic, 16)
     for (long task = 0; task < tasks; ++task) {
@@ -140,14 +143,14 @@ SpectrumReads spectrum_reads(const SpectrumGeometry& g, std::array<int, 3> origi
   }
   const int reach = stencil_reach(width);
   // A stencil marked at its first column reads `reach` columns from there along x and y.
-  dilate(r.z_lo, r.z_hi, r.sx, 1, 1, r.sx, r.sy, reach);  // along x, per row
-  dilate(r.z_lo, r.z_hi, r.sy, r.sx, r.sx, 0, 1, reach);  // along y, per column
-  r.box_begin = {r.sx, r.sy, r.sz};
+  dilate(r.z_lo, r.z_hi, sx, 1, 1, sx, sy, reach);  // along x, per row
+  dilate(r.z_lo, r.z_hi, sy, sx, sx, 0, 1, reach);  // along y, per column
+  r.box_begin = {sx, sy, sz};
   r.box_end = {0, 0, 0};
-  for (long y = 0; y < r.sy; ++y)
-    for (long x = 0; x < r.sx; ++x)
+  for (long y = 0; y < sy; ++y)
+    for (long x = 0; x < sx; ++x)
       if (r.read(x, y)) {
-        const std::size_t c = std::size_t(y * r.sx + x);
+        const std::size_t c = std::size_t(y * sx + x);
         r.box_begin = {std::min(r.box_begin[0], x), std::min(r.box_begin[1], y),
                        std::min<long>(r.box_begin[2], r.z_lo[c])};
         r.box_end = {std::max(r.box_end[0], x + 1), std::max(r.box_end[1], y + 1),
@@ -156,7 +159,7 @@ SpectrumReads spectrum_reads(const SpectrumGeometry& g, std::array<int, 3> origi
   if (r.box_end[0] == 0) r.box_begin = r.box_end = {0, 0, 0};  // nothing read (no point in band)
   // The strip's out-of-band points load the rows at the box's corner with weight 0: its first
   // width + 1 bins per axis (the box is at least that wide, clamped to the array).
-  const long extent[3] = {r.sx, r.sy, r.sz};
+  const long extent[3] = {sx, sy, sz};
   for (std::size_t a = 0; a < 3; ++a)
     r.box_end[a] = std::min(extent[a], std::max(r.box_end[a], r.box_begin[a] + width + 1));
   const long corner_x = std::min(r.box_end[0], r.box_begin[0] + width + 1);
@@ -164,7 +167,7 @@ SpectrumReads spectrum_reads(const SpectrumGeometry& g, std::array<int, 3> origi
   const long corner_z = std::min(r.box_end[2], r.box_begin[2] + width + 1);
   for (long y = r.box_begin[1]; y < corner_y; ++y)
     for (long x = r.box_begin[0]; x < corner_x; ++x) {
-      const std::size_t c = std::size_t(y * r.sx + x);
+      const std::size_t c = std::size_t(y * sx + x);
       r.z_lo[c] = std::min(r.z_lo[c], std::int32_t(r.box_begin[2]));
       r.z_hi[c] = std::max(r.z_hi[c], std::int32_t(corner_z));
     }

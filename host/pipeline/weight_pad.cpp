@@ -17,8 +17,7 @@
 namespace fwvr::detail {
 
 PlaneSpectra weight_pad_planes(const Volume& volume, const SpectrumGeometry& g, const InterpKernel& kernel,
-                               const SpectrumOptions& options, long z_begin, long z_end,
-                               const std::vector<std::int64_t>* keep) {
+                               const KernelOptions& options, const PlaneShare& share) {
   const auto t0 = std::chrono::steady_clock::now();
   PlaneSpectra out;
   auto& axes = out.axes;
@@ -29,11 +28,13 @@ PlaneSpectra weight_pad_planes(const Volume& volume, const SpectrumGeometry& g, 
   const long nx = axes[0].n_size, ny = axes[1].n_size, nz = axes[2].n_size;
   const long vx = long(volume.dims[0]), vy = long(volume.dims[1]);  // g.dims may be a tapered volume's original
   const long ox = long(g.box_offset[0]), oy = long(g.box_offset[1]), oz = long(g.box_offset[2]);
-  if (z_end < 0) z_end = nz;
+  const long z_begin = share.z_begin, z_end = share.z_end;
   const long planes_here = z_end - z_begin;
   // A slab input holds only its planes: plane oz + k sits at oz + k - held.begin.
-  const VolumePlanes held = held_planes(volume, options);
+  const VolumePlanes held = share.held;
   const long first = long(held.begin);
+  if (volume.size() != volume.dims[0] * volume.dims[1] * held.count() || z_begin < 0 || z_end > nz)
+    fail(ErrorKind::Other, "internal: preprocessing planes that the volume does not hold");
   if (planes_here > 0 && (oz + z_begin < first || oz + z_end > long(held.end)))
     fail(ErrorKind::Other, "internal: preprocessing planes " + std::to_string(oz + z_begin) + ".." +
                                std::to_string(oz + z_end) + " outside the planes held");
@@ -46,6 +47,7 @@ PlaneSpectra weight_pad_planes(const Volume& volume, const SpectrumGeometry& g, 
   }
   const int threads = omp_get_max_threads();
   const std::size_t whole_plane = std::size_t(out.hx) * std::size_t(py);
+  const std::vector<std::int64_t>* keep = share.keep.empty() ? nullptr : &share.keep;
   out.plane_complex = keep ? keep->size() : whole_plane;
   if (keep) out.index = *keep;
   // Each plane is padded, weighted and transformed in place in its own slot of the output

@@ -44,24 +44,11 @@ FWVR_API Precision parse_precision(const std::string& name);  // "float32" | "in
 FWVR_API std::string precision_name(Precision precision);
 
 struct FWVR_API SpectrumOptions {
-  double pad = 0.2;  // zero-padding fraction per axis (paper: 0.2)
+  // --- Kernel and accuracy: the spectrum kernel, its pre-weight, the accuracy planner ---
   Interp interp = Interp::es4;
+  double es_beta = 0;     // ES kernels: shape β; 0 takes 2.3·width
   bool deapodize = true;  // divide the volume by the kernel's per-axis transform
   bool prefilter = true;  // B-spline only: interpolating (prefiltered) spline; no effect once deapodised
-  Precision precision = Precision::float32;
-  // int16 scale blocks in stored bins per axis (x, y, z); 0 = the whole axis, so {0, 0, 1}
-  // is one scale per z-plane. 8×8×8 measured best (the compact study, bench/).
-  std::array<int, 3> quant_block{8, 8, 8};
-  // Crop to the bounding box of voxels with |value| > crop_threshold before the 3-D FFT,
-  // keeping the world origin (the box centre's phase ramp is applied per view). With the
-  // threshold 0 only exact zeros are dropped, so images do not change.
-  bool crop = false;
-  float crop_threshold = 0.0f;
-  bool cubic_padding = false;  // pad every axis to the largest padded size (for comparisons)
-  // Per-axis padding fractions (x, y, z); an entry < 0 takes `pad`. The accuracy planner
-  // (fwvr/accuracy.hpp) sets them, since the error it bounds is per axis.
-  std::array<double, 3> pad_axes{-1.0, -1.0, -1.0};
-  double es_beta = 0;  // ES kernels: shape β; 0 takes 2.3·width
   // Accuracy on demand: the target relative L2 error of the image. With plan_interp and/or
   // plan_pad set, the renderers (and plan_accuracy) choose the kernel and/or the padding
   // (and β) as the cheapest setting predicted to meet it; else the setting above is used.
@@ -72,6 +59,8 @@ struct FWVR_API SpectrumOptions {
   // Full-size images are exactly 0 where the ray misses the volume's box (its full extent
   // N·s per axis): the spectral model's leakage there (wrapped copies, ringing) is cleared.
   bool mask_shadow = true;
+
+  // --- Storage: how the volume becomes the stored spectrum (taper, crop, padding, precision) ---
   // Taper of cut faces: a face whose boundary plane holds a non-zero voxel (a volume cut by
   // its own box, e.g. a head scan ending in the neck) is continued outwards over this many
   // planes with a raised cosine, w_m = (1 + cos(π m/(N+1)))/2, before padding, so the jump to
@@ -80,6 +69,22 @@ struct FWVR_API SpectrumOptions {
   // boundary voxel b: b·s·N/2); the shadow mask stays the volume's box, so rays that cross
   // only added planes stay 0. At most 64.
   int taper_planes = 0;
+  // Crop to the bounding box of voxels with |value| > crop_threshold before the 3-D FFT,
+  // keeping the world origin (the box centre's phase ramp is applied per view). With the
+  // threshold 0 only exact zeros are dropped, so images do not change.
+  bool crop = false;
+  float crop_threshold = 0.0f;
+  double pad = 0.2;  // zero-padding fraction per axis (paper: 0.2)
+  // Per-axis padding fractions (x, y, z); an entry < 0 takes `pad`. The accuracy planner
+  // (fwvr/accuracy.hpp) sets them, since the error it bounds is per axis.
+  std::array<double, 3> pad_axes{-1.0, -1.0, -1.0};
+  bool cubic_padding = false;  // pad every axis to the largest padded size (for comparisons)
+  Precision precision = Precision::float32;
+  // int16 scale blocks in stored bins per axis (x, y, z); 0 = the whole axis, so {0, 0, 1}
+  // is one scale per z-plane. 8×8×8 measured best (the compact study, bench/).
+  std::array<int, 3> quant_block{8, 8, 8};
+
+  // --- Scope: which bins are built, and where ---
   // A spectrum split over processes (fwvr/partition.hpp): null, the whole spectrum here.
   std::shared_ptr<const SpectrumPartition> partition;
   // Views known before the spectrum is built (FINUFFT's "set points" before "execute"): when

@@ -1,0 +1,158 @@
+// Slice extraction's shared helpers: the first part of the program "slice_extract.cl", which
+// DeviceState::program builds from slice_shared.cl, slice_extract.cl (the general path) and
+// slice_lines.cl (the line path), in that order, after common.cl.
+//
+// Build options select the interpolation kernel at compile time, so the tap loops
+// have constant trip counts the compiler can unroll:
+//   KW     taps per axis (1, 2, 4, 6, 8)
+//   KTYPE  0 nearest, 1 linear, 2 Keys cubic (a = -0.5), 3 cubic B-spline, 4 exponential of semicircle
+//   ES_BETA, ES_NORM  shape and DC normalisation of the exponential of semicircle
+//   PRECISION_INT16   the spectrum is short2 per bin, dequantised by one float scale per
+//                     block of QBX × QBY × QBZ stored bins (scales[bz][by][bx], nblk blocks
+//                     per axis); without it the spectrum is float2 and `scales` is unused
+//   POINTS_PER_ITEM   slice rows one work-item computes (host: kSlicePointsPerItem)
+// Which stored rows the spectrum owns (a partition's slab, fwvr/partition.hpp) is a kernel
+// argument, `own_rows`: points whose first tap row (buffer coordinates) lies outside
+// [own_rows.x, own_rows.y) are another part's and give 0 here.
+//
+// The spectrum is stored with a halo (ghost planes filled by periodicity and conjugate
+// symmetry), so no tap needs wrap-around arithmetic or a branch.
+// Point coordinates come from per-column and per-row tables computed in double on the
+// host and stored as (integer bin, fractional part): a float coordinate near bin 200
+// would carry 1e-5 bins of rounding error, which is 3e-5 relative at the volume's edge.
+
+inline float tap_weight(float t) {
+  float a = fabs(t);
+#if KTYPE == 0
+  return 1.0f;
+#elif KTYPE == 1
+  return 1.0f - a;
+#elif KTYPE == 2
+  // Keys (1981) cubic convolution, a = -0.5.
+  if (a < 1.0f) return (1.5f * a - 2.5f) * a * a + 1.0f;
+  if (a < 2.0f) return ((-0.5f * a + 2.5f) * a - 4.0f) * a + 2.0f;
+  return 0.0f;
+#elif KTYPE == 3
+  // Cubic B-spline.
+  if (a < 1.0f) return (0.5f * a - 1.0f) * a * a + 2.0f / 3.0f;
+  if (a < 2.0f) {
+    float b = 2.0f - a;
+    return b * b * b / 6.0f;
+  }
+  return 0.0f;
+#elif KTYPE == 4
+  // Exponential of semicircle (Barnett et al., FINUFFT), support |t| < KW/2.
+  float z = 2.0f * a / (float)KW;
+  if (z >= 1.0f) return 0.0f;
+  return ES_NORM * exp(ES_BETA * (sqrt(1.0f - z * z) - 1.0f));
+#else
+#error "unknown KTYPE"
+#endif
+}
+
+// First tap index for a coordinate of integer part `i` and fraction `f` in [0, 1).
+// A fraction that reached 1 moves on to the next bin (sums of table entries, mirrored points).
+inline void carry(int* bin, float* frac) {
+  if (*frac >= 1.0f) {
+    *frac -= 1.0f;
+    *bin += 1;
+  }
+}
+
+// The Hermitian fold of one axis: bin and fraction of -(i + f), carried.
+inline void mirror(int* bin, float* frac) {
+  *bin = -*bin - 1;
+  *frac = 1.0f - *frac;
+  carry(bin, frac);
+}
+
+// Nearest neighbour takes the nearer bin; the wider kernels centre their KW taps.
+inline int first_tap(int i, float f) {
+  if (KW == 1) return f < 0.5f ? i : i + 1;
+  return i - KW / 2 + 1;
+}
+
+// Band weight of one axis: 1 inside the padded DFT's band, 1/2 on its edge (the edge
+// bin stands for both +B and -B), 0 beyond (the volume is band-limited).
+inline float band_weight(int i, float f, int nyq) {
+  float k = fabs((float)i + f);
+  float d = k - (float)nyq;
+  if (d > 1e-4f) return 0.0f;
+  if (d > -1e-4f) return 0.5f;
+  return 1.0f;
+}
+
+// Row n of the half-plane grid as a signed frequency (-M/2 .. M/2 - 1).
+inline int signed_row(int n, int M) { return n < M / 2 ? n : n - M; }
+// On the image grid's Nyquist row/column one bin stands for both +M/2 and -M/2: the points
+// that grid index k (a column m, or a signed row) sums.
+inline int grid_copies(int k, int M) { return k == M / 2 || k == -M / 2 ? 2 : 1; }
+
+// One row of KW float32 bins (re, im interleaved) as vectors: `head` one vector load of up to
+// 16 lanes; KW = 6 adds a 4-wide `tail` (no vector type has 12 lanes, and a 16-wide load would
+// read past the row). For the other widths the tail is never loaded nor stored, so the
+// compiler drops its arithmetic.
+#if KW == 1
+typedef float2 head_t;
+#define load_head(p) vload2(0, p)
+#define store_head(v, out) vstore2(v, 0, out)
+#elif KW == 2
+typedef float4 head_t;
+#define load_head(p) vload4(0, p)
+#define store_head(v, out) vstore4(v, 0, out)
+#elif KW == 4 || KW == 6
+typedef float8 head_t;
+#define load_head(p) vload8(0, p)
+#define store_head(v, out) vstore8(v, 0, out)
+#elif KW == 8
+typedef float16 head_t;
+#define load_head(p) vload16(0, p)
+#define store_head(v, out) vstore16(v, 0, out)
+#else
+#error "KW must be 1, 2, 4, 6 or 8"
+#endif
+typedef struct {
+  head_t head;
+  float4 tail;  // KW = 6: lanes 8 .. 11
+} row_t;
+inline row_t zero_row(void) {
+  row_t r;
+  r.head = (head_t)(0.0f);
+  r.tail = (float4)(0.0f);
+  return r;
+}
+inline row_t load_row(__global const float* p) {
+  row_t r;
+  r.head = load_head(p);
+  r.tail = KW == 6 ? vload4(0, p + 8) : (float4)(0.0f);
+  return r;
+}
+// acc + w · r, lane by lane (one multiply-add per lane, as `acc += w * r`).
+inline row_t add_weighted(row_t acc, float w, row_t r) {
+  acc.head += w * r.head;
+  acc.tail += w * r.tail;
+  return acc;
+}
+inline void store_row(row_t r, float* lanes) {
+  store_head(r.head, lanes);
+  if (KW == 6) vstore4(r.tail, 0, lanes + 8);
+}
+
+// The x weights applied to the (re, im) lanes of a point's weighted row sum.
+inline float2 apply_x_weights(float* lanes, const float* wx) {
+  float2 acc = (float2)(0.0f, 0.0f);
+  for (int a = 0; a < KW; ++a) acc += wx[a] * (float2)(lanes[2 * a], lanes[2 * a + 1]);
+  return acc;
+}
+// Σ_b w[b] · (row b of KW x-taps, `step` floats apart from the one before).
+inline row_t weighted_rows(__global const float* first, int step, const float* w) {
+  row_t r = zero_row();
+  for (int b = 0; b < KW; ++b) r = add_weighted(r, w[b], load_row(first + b * step));
+  return r;
+}
+// The x weights applied to a weighted row sum.
+inline float2 x_weighted(row_t r, const float* wx) {
+  float lanes[2 * KW];
+  store_row(r, lanes);
+  return apply_x_weights(lanes, wx);
+}
