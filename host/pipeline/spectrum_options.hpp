@@ -11,7 +11,7 @@ namespace fwvr::detail {
 
 // The spectrum kernel and its pre-weight (deapodisation, the B-spline prefilter).
 struct KernelOptions {
-  Interp interp = Interp::es4;
+  SpectrumKernel interp = SpectrumKernel::es4;
   double es_beta = 0;
   bool deapodize = true;
   bool prefilter = true;
@@ -31,14 +31,14 @@ struct StorageOptions {
 
 // Which bins are built, and where: a partition's part, or the known views' bins.
 struct ScopeOptions {
-  const SpectrumPartition* partition = nullptr;  // null: the whole spectrum here
+  const SpectrumPartition* partition = nullptr;    // null: the whole spectrum here
   const std::vector<View>* known_views = nullptr;  // null or empty: any view
   ImageGeometry known_geometry{};
   bool known() const { return known_views && !known_views->empty(); }
 };
 
 inline KernelOptions kernel_options(const SpectrumOptions& o) {
-  return {o.interp, o.es_beta, o.deapodize, o.prefilter};
+  return {o.kernel, o.es_beta, o.deapodize, o.prefilter};
 }
 inline StorageOptions storage_options(const SpectrumOptions& o) {
   return {o.taper_planes, o.crop, o.crop_threshold, o.pad, o.pad_axes, o.cubic_padding, o.precision, o.quant_block};
