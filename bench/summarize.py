@@ -25,10 +25,23 @@ PAPER_TABLE1 = [  # the paper's Table I (s, Pentium III 500 MHz): label, key, 12
     ("Level 1 approximation", "L1", 0.37, 1.44), ("Full reconstruction", "L0", 0.42, 2.14)]
 
 
+# Stage names of results written before the stages were renamed (weight_pad -> plane_stage,
+# fft3d -> column_fft), read under the current names.
+OLD_KEYS = {"weight_pad_ms": "plane_stage_ms", "fft3d_ms": "column_fft_ms"}
+
+
+def current_keys(obj):
+    if isinstance(obj, dict):
+        return {OLD_KEYS.get(k, k): current_keys(v) for k, v in obj.items()}
+    if isinstance(obj, list):
+        return [current_keys(v) for v in obj]
+    return obj
+
+
 def load(path):
     try:
         with open(path) as f:
-            return json.load(f)
+            return current_keys(json.load(f))
     except (OSError, ValueError):
         return None
 
@@ -148,9 +161,9 @@ def roofline(c, dims):
         ["ifft", "5 N log2 N, N = M^2", "", "", f"{fmt(rate(fft_flops(M * M), ifft, 1)[0], 1)} GFLOP/s",
          f"{pct(ref2 / ifft)} of FFTW 640^2 C2C scaled ({fmt(ref2, 3)} ms; a C2R needs about half)"],
         ["crop", "2 x W x H x 4 B"] + cells(8 * W * H, med(f["crop_ms"])),
-        ["weight_pad (planes)", "per z-plane of the box: (Px+2) x Py zeroed, weighted voxels written, 2-D r2c FFT, "
+        ["plane stage", "per z-plane of the box: (Px+2) x Py zeroed, weighted voxels written, 2-D r2c FFT, "
          "(Px/2+1) x Py kept"] + cells(plane_bytes, wp, plane_flops),
-        ["fft3d (columns)", "per stored column: Pz-point z-FFT of the kept planes, phases, halo, stored bins written"]
+        ["column stage", "per stored column: Pz-point z-FFT of the kept planes, phases, halo, stored bins written"]
         + cells(col_bytes, f3, col_flops),
         ["both stages", "FFTW 320^3 R2C scaled by N log N", "", "", "",
          f"{pct(ref3 / med(p['total_ms']))} of the FFTW reference ({fmt(ref3, 1)} ms)"],
@@ -254,8 +267,8 @@ def slice_rates(c):  # GB/s and GFLOP/s of the OpenCL kernel and the C++ loop: t
 FVR_COLS = [("kernel", "interp"), ("taps", "taps"), ("FFT", "fft"),
             *[(k, f"frame/{k}_ms/median", fmt) for k in ("tables", "slice", "ifft", "crop")],
             ("**frame**", "frame/total_ms/median", BOLD), ("frame p90", "frame/total_ms/p90", fmt),
-            *[(h, f"preprocess/{k}_ms/median", fmt) for h, k in (("planes (weight_pad)", "weight_pad"),
-                                                                  ("columns (fft3d)", "fft3d"), ("upload", "upload"))],
+            *[(h, f"preprocess/{k}_ms/median", fmt) for h, k in (("planes (plane_stage)", "plane_stage"),
+                                                                  ("columns (column_fft)", "column_fft"), ("upload", "upload"))],
             ("**prep**", "preprocess/total_ms/median", BOLD)]
 SLICE_COLS = [("kernel", "interp"), ("taps", "taps"), ("OpenCL ms", "opencl_kernel_ms/median", fmt),
               ("C++ ms", "cpp_ms/median", fmt), ("**OpenCL / C++**", "ratio_opencl_over_cpp", BOLD),
