@@ -44,6 +44,9 @@ VolumePlanes held_planes(const Volume& volume, const StorageOptions& storage, co
 // share of the plane spectra (its own planes and their send buffer: 2/K of them).
 MemoryPlan plan_memory(const SpectrumGeometry& g, std::size_t volume_voxels, const ImageGeometry& image,
                        const DeviceInfo& device, const SpectrumPartition* partition = nullptr, int kernel_width = 1);
+// FWVR_MEMORY_LIMIT_MB in bytes (a cap on every memory the plan compares with, for tests and
+// shared machines); size_t(-1) when unset.
+std::size_t env_memory_limit();
 // "123 MiB" / "12.5 GiB": the memory plan's unit in messages.
 std::string mib(std::size_t bytes);
 // Throws Error(plan.problem_kind) with plan.problem when the plan does not fit.

@@ -11,7 +11,7 @@ namespace fwvr::detail {
 
 // The spectrum kernel and its pre-weight (deapodisation, the B-spline prefilter).
 struct KernelOptions {
-  SpectrumKernel interp = SpectrumKernel::es4;
+  SpectrumKernel kernel = SpectrumKernel::es4;
   double es_beta = 0;
   bool deapodize = true;
   bool prefilter = true;

@@ -169,6 +169,15 @@ SpectrumGeometry plan_spectrum_box(const Volume& volume, std::array<std::size_t,
   return g;
 }
 
+std::size_t env_memory_limit() {
+  const char* env = std::getenv("FWVR_MEMORY_LIMIT_MB");
+  if (!env || !*env) return std::size_t(-1);
+  char* end = nullptr;
+  const double mb = std::strtod(env, &end);
+  if (end == env || !(mb >= 0)) return std::size_t(-1);
+  return to_bytes(mb * 1024.0 * 1024.0);
+}
+
 MemoryPlan plan_memory(const SpectrumGeometry& whole, std::size_t volume_voxels, const ImageGeometry& image,
                        const DeviceInfo& device, const SpectrumPartition* partition, int kernel_width) {
   const bool split = partition && partition->parts > 1;
@@ -213,16 +222,11 @@ MemoryPlan plan_memory(const SpectrumGeometry& whole, std::size_t volume_voxels,
   p.device_global = device.global_memory;
   p.device_max_allocation = device.max_allocation;
   p.host_ram = validation::available_host_memory().available;  // available now, not total RAM
-  if (const char* env = std::getenv("FWVR_MEMORY_LIMIT_MB"); env && *env) {
-    char* end = nullptr;
-    double mb = std::strtod(env, &end);
-    if (end != env && mb >= 0) {
-      std::size_t cap = to_bytes(mb * 1024.0 * 1024.0);
-      p.device_global = std::min(p.device_global, cap);
-      p.device_max_allocation = std::min(p.device_max_allocation, cap);
-      p.host_ram = std::min(p.host_ram, cap);
-      p.limited_by_env = true;
-    }
+  if (const std::size_t cap = env_memory_limit(); cap != std::size_t(-1)) {
+    p.device_global = std::min(p.device_global, cap);
+    p.device_max_allocation = std::min(p.device_max_allocation, cap);
+    p.host_ram = std::min(p.host_ram, cap);
+    p.limited_by_env = true;
   }
   const std::string limit_note = p.limited_by_env ? " (FWVR_MEMORY_LIMIT_MB)" : "";
   std::ostringstream what;

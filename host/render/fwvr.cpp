@@ -277,6 +277,8 @@ const FourierWavelet::Pyramid& FwvrImpl::pyramid() const {
   return current_->pyramid;
 }
 
+std::size_t FwvrImpl::cache_bytes() const { return plans_.bytes() + core().sizes_.bytes(); }
+
 FwvrImpl& impl_of(FwvrRenderer& renderer) { return *renderer.impl_; }
 
 }  // namespace detail
@@ -313,6 +315,6 @@ Image FwvrRenderer::render(const View& view, const ImageGeometry& geometry, int 
 FvrRenderer& FwvrRenderer::fvr() { return impl_->fvr(); }
 int FwvrRenderer::slice_size(const ImageGeometry& geometry) const { return impl_->core().grid(geometry).size; }
 void FwvrRenderer::set_cache_budget(std::size_t bytes) { impl_->set_cache_budget(bytes); }
-std::size_t FwvrRenderer::cache_bytes() const { return impl_->plans_.bytes() + impl_->core().sizes_.bytes(); }
+std::size_t FwvrRenderer::cache_bytes() const { return impl_->cache_bytes(); }
 
 }  // namespace fwvr

@@ -34,6 +34,7 @@ class FwvrImpl {
   static std::size_t plan_bytes(int size, int levels);
   // Both per-geometry caches together (FvrImpl's a quarter, the plans the rest).
   void set_cache_budget(std::size_t bytes);
+  std::size_t cache_bytes() const;  // the plans' bytes and the FVR core's per-size resources
   // The plan for `geometry` (validated, its slice grid in `grid`, the depth checked).
   Plan& checked_plan(const ImageGeometry& geometry, SliceGrid& grid);
   WaveletTimes start(const View& view, const ImageGeometry& geometry);
