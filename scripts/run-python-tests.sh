@@ -2,7 +2,10 @@
 # The Python package's tests: a venv build/py-venv from Debian's python3 (python3-venv), the
 # build requirements from PyPI, the package built from this checkout by pip (scikit-build-core,
 # incremental build tree build-py/), then pytest python/tests. scripts/run-tests.sh calls it.
-# Skips (one line, exit 0) only when the venv cannot be made or PyPI cannot be reached.
+# A missing dependency (the venv cannot be made, PyPI cannot be reached) skips the tests with
+# one "SKIPPED" line and exit 0 on a developer machine, and fails (exit 1) under CI=true,
+# where a skip would let a green run leave the Python package untested. pytest lists the
+# reason of every test it skips (-rs).
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 # build-py/ compiles the objects build/ already compiled: with the base directory set, ccache sees
@@ -15,16 +18,23 @@ venv=build/py-venv
 py=/usr/bin/python3
 [ -x "$py" ] || py=python3
 pipq=(--disable-pip-version-check -q)
+# One line naming what is missing; exit 0 (skipped) unless CI=true.
+missing_dependency() {
+  if [ "${CI:-}" = true ]; then
+    echo "python tests: FAILED, a dependency is missing under CI=true: $1" >&2
+    exit 1
+  fi
+  echo "python tests: SKIPPED ($1)"
+  exit 0
+}
 if [ ! -x "$venv/bin/python" ]; then
   mkdir -p build
   if ! "$py" -m venv "$venv"; then
-    echo "python tests: SKIPPED (cannot create the venv $venv: install python3-venv)"
-    exit 0
+    missing_dependency "cannot create the venv $venv: install python3-venv"
   fi
 fi
 if ! "$venv/bin/pip" install "${pipq[@]}" "scikit-build-core>=0.10" "nanobind>=2.0" numpy pytest tqdm; then
-  echo "python tests: SKIPPED (cannot install the build requirements from PyPI: no network?)"
-  exit 0
+  missing_dependency "cannot install the build requirements from PyPI: no network?"
 fi
 # Optional: the SimpleITK round-trip test skips without it.
 "$venv/bin/pip" install "${pipq[@]}" SimpleITK || echo "python tests: SimpleITK not installed (its test skips)"
@@ -45,4 +55,4 @@ start=$SECONDS
 "$venv/bin/pip" install "${pipq[@]}" --no-build-isolation .
 echo "python tests: package built and installed in $((SECONDS - start)) s"
 command -v ccache > /dev/null && ccache --show-stats 2>/dev/null | grep -iE "hit|miss" | head -n 4 || true
-FWVR_FFTW_PLANNER=estimate "$venv/bin/python" -m pytest -q -p no:cacheprovider python/tests
+FWVR_FFTW_PLANNER=estimate "$venv/bin/python" -m pytest -q -rs -p no:cacheprovider python/tests

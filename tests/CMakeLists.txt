@@ -10,10 +10,21 @@ target_compile_definitions(fwvr_tests PRIVATE
 target_compile_definitions(fwvr_tests PRIVATE CL_TARGET_OPENCL_VERSION=120 CL_USE_DEPRECATED_OPENCL_1_2_APIS)
 # The stage tests call host/'s internal interfaces (device buffers, slice tables), which
 # libfwvr.so does not export: they link the same objects as a static archive.
-target_link_libraries(fwvr_tests PRIVATE fwvr_internal Catch2::Catch2 OpenCL::OpenCL nlohmann_json::nlohmann_json)
+# OpenMP: the brute-force references (test_tolerance.cpp's model image) share the cores;
+# libpng: the CLI tests read back the PNGs the commands write.
+target_link_libraries(fwvr_tests PRIVATE fwvr_internal Catch2::Catch2 OpenCL::OpenCL nlohmann_json::nlohmann_json
+                      OpenMP::OpenMP_CXX PNG::PNG)
 add_dependencies(fwvr_tests fwvr_cli)
-# Estimated FFTW plans: the same bits on every run (golden images) and no measuring per size.
-catch_discover_tests(fwvr_tests PROPERTIES TIMEOUT 600 ENVIRONMENT FWVR_FFTW_PLANNER=estimate)
+# One CTest test per test case, each run as `fwvr_tests "<name>"`:
+# - a test case lacking its data or a dependency exits 77 under CTest (tests/test_support.hpp's
+#   skip_test, told by FWVR_TEST_SKIP_CODE): reported as skipped, never as passed;
+# - --warn NoTests: a name that matches no test case (Catch splits names at ';' when they are
+#   discovered) fails instead of passing with "No tests ran";
+# - estimated FFTW plans (the same bits on every run: golden images; no measuring per size) come
+#   from tests/main.cpp, which sets FWVR_FFTW_PLANNER=estimate for the process and the CLI runs it
+#   starts. (catch_discover_tests splits a list-valued ENVIRONMENT, so it holds one variable.)
+catch_discover_tests(fwvr_tests EXTRA_ARGS --warn NoTests
+                     PROPERTIES TIMEOUT 600 SKIP_RETURN_CODE 77 ENVIRONMENT FWVR_TEST_SKIP_CODE=77)
 # fwvr view in headless Chromium (tests/browser/test_viewer.py); exit 77 = skipped when Chromium,
 # chromedriver or Selenium is missing. The screenshot goes to build/test-artifacts/viewer.png.
 # Debian's /usr/bin/python3 (its numpy and selenium packages), as bench/run_bench.sh uses it.

@@ -9,14 +9,14 @@
 #include <vector>
 
 #include "fwvr/device.hpp"
+#include "test_support.hpp"
 
 TEST_CASE("Device::open succeeds in every one of several threads started at once", "[device]") {
 #if defined(__SANITIZE_ADDRESS__)
   // PoCL started on a thread other than the main one trips AddressSanitizer's own CHECK
   // ("unable to unmap", sanitizer_posix.cpp) when that thread ends: the check runs in the
   // Release suite only.
-  WARN("skipped under AddressSanitizer (PoCL started off the main thread trips its unmap CHECK)");
-  return;
+  FWVR_SKIP("under AddressSanitizer (PoCL started off the main thread trips its unmap CHECK)");
 #endif
   constexpr int kThreads = 2;
   std::vector<std::string> errors(kThreads);

@@ -48,10 +48,7 @@ double rel_l2_rows(const Image& a, const Image& b, int first, int step) {
 }  // namespace
 
 TEST_CASE("axis-aligned views of the real CT heads equal voxel sums", "[fvr][ct]") {
-  if (!test::have_data()) {
-    WARN("skipped: " << FWVR_DATA_DIR << " not present");
-    return;
-  }
+  if (!test::have_data()) FWVR_SKIP(test::no_data_reason());
   for (const char* name :
        {"ct_head_cthead_stanford_256x256x113_uint16le.nhdr", "ct_head_invesalius_0051_256x256x108_int16le.nhdr"}) {
     const Volume& v = head(name);

@@ -134,7 +134,7 @@ TEST_CASE("rotating the volume by 90° about z equals adding 90° to φ, to floa
   }
 }
 
-TEST_CASE("dishing: a uniform slab projects flat with deapodisation; without, it dips", "[fvr][dishing]") {
+TEST_CASE("dishing: a uniform slab projects flat with deapodisation, without, it dips", "[fvr][dishing]") {
   // 64³ volume holding a 48×48×24 slab of value 1 (inset 8 voxels in x and y). At θ = 0
   // with pixels on voxel centres every ray through the slab crosses 24 voxels of length
   // 1: the exact image is 24 everywhere in the slab's 48×48 shadow (the band-limited

@@ -58,10 +58,7 @@ TEST_CASE("FWVR level 0 equals FVR and the image integral is the same at every l
 }
 
 TEST_CASE("FWVR refinement shrinks the error against level 0 at every step on the CT heads", "[fwvr][ct]") {
-  if (!test::have_data()) {
-    WARN("skipped: " << FWVR_DATA_DIR << " not present");
-    return;
-  }
+  if (!test::have_data()) FWVR_SKIP(test::no_data_reason());
   for (const char* name :
        {"ct_head_cthead_stanford_256x256x113_uint16le.nhdr", "ct_head_invesalius_0051_256x256x108_int16le.nhdr"}) {
     Volume v = load_volume_file(test::data_file(name));

@@ -88,19 +88,31 @@ Run run_cli(const std::vector<std::string>& args) {
   return r;
 }
 
-// The generated series (once per test run), or empty when a prerequisite is missing.
-std::string dicom_dir() {
+// The generated series (once per test process), or empty with `missing` naming the
+// prerequisite that is not there (the test then skips: test_support.hpp).
+std::string dicom_dir(std::string& missing) {
   static iotest::TempDir dir;
   static int state = 0;  // 0 not tried, 1 ok, 2 unavailable
+  static std::string why;
   if (state == 0) {
     state = 2;
     const std::string raw = test::data_file("ct_head_cthead_stanford_256x256x113_uint16le.raw.gz");
-    if (dicom_supported() && test::have_data() && std::filesystem::exists("/usr/bin/python3")) {
+    if (!dicom_supported())
+      why = "this build has no DICOM input (configure with -DFWVR_DICOM=ON and GDCM)";
+    else if (!test::have_data())
+      why = test::no_data_reason();
+    else if (std::system("/usr/bin/python3 -c 'import pydicom' > /dev/null 2>&1") != 0)
+      why = "/usr/bin/python3 with pydicom is not installed (apt-get install python3-pydicom)";
+    else {
       const std::string cmd = std::string("/usr/bin/python3 ") + FWVR_SOURCE_DIR + "/tests/make_dicom_series.py '" +
                               raw + "' '" + dir.path().string() + "'";
-      if (std::system(cmd.c_str()) == 0) state = 1;
+      if (std::system(cmd.c_str()) == 0)
+        state = 1;
+      else
+        FAIL("tests/make_dicom_series.py failed on " << raw);  // the prerequisites are there: a defect
     }
   }
+  missing = why;
   return state == 1 ? dir.path().string() : std::string();
 }
 
@@ -168,12 +180,14 @@ TEST_CASE("NRRD and MetaImage headers give the transform in LPS", "[geometry][io
   const Volume& b = blob_volume();
   CHECK_FALSE(b.has_transform);
   check_vec(b.world_centre(), {0, 0, 0});
-  if (test::have_data()) {  // the CThead's slices run top-down: z = (0, 0, -2)
-    const Volume h = read_volume_header(test::data_file("ct_head_cthead_stanford_256x256x113_uint16le.nhdr"));
-    check_vec(column(h.direction, 2), {0, 0, -1});
-    check_vec(h.origin, {-127.5, -127.5, 112});
-    check_vec(h.world_centre(), {0, 0, 0});
-  }
+}
+
+TEST_CASE("the CThead's NRRD header gives its slices top-down", "[geometry][io][realdata]") {
+  if (!test::have_data()) FWVR_SKIP(test::no_data_reason());
+  const Volume h = read_volume_header(test::data_file("ct_head_cthead_stanford_256x256x113_uint16le.nhdr"));
+  check_vec(column(h.direction, 2), {0, 0, -1});  // z = (0, 0, -2)
+  check_vec(h.origin, {-127.5, -127.5, 112});
+  check_vec(h.world_centre(), {0, 0, 0});
 }
 
 TEST_CASE("a volume stored flipped or permuted with matching directions renders the same image", "[geometry][fvr]") {
@@ -251,11 +265,9 @@ TEST_CASE("an origin shift with a fixed isocentre shifts the image by the projec
 }
 
 TEST_CASE("DICOM series made from the CThead load with the NRRD's voxels and images", "[geometry][dicom]") {
-  const std::string dir = dicom_dir();
-  if (dir.empty()) {
-    WARN("skipped: needs GDCM, ../shared/data and /usr/bin/python3 with pydicom");
-    return;
-  }
+  std::string missing;
+  const std::string dir = dicom_dir(missing);
+  if (dir.empty()) FWVR_SKIP(missing);
   const Volume full = load_volume_file(test::data_file("ct_head_cthead_stanford_256x256x113_uint16le.nhdr"));
   // The script's subsample: voxel (i, j, k) = CThead (4i, 4j, 24 + k), same directions.
   Volume sub;
@@ -303,11 +315,9 @@ TEST_CASE("DICOM series made from the CThead load with the NRRD's voxels and ima
 }
 
 TEST_CASE("a DICOM series read slab-wise gives the whole read's planes", "[geometry][dicom][planes]") {
-  const std::string dir = dicom_dir();
-  if (dir.empty()) {
-    WARN("skipped: needs GDCM, ../shared/data and /usr/bin/python3 with pydicom");
-    return;
-  }
+  std::string missing;
+  const std::string dir = dicom_dir(missing);
+  if (dir.empty()) FWVR_SKIP(missing);
   for (const char* series : {"/plain", "/negx", "/hu"}) {
     const Volume whole = read_dicom_series({dir + series});
     const std::size_t plane = whole.dims[0] * whole.dims[1];
@@ -327,11 +337,9 @@ TEST_CASE("a DICOM series read slab-wise gives the whole read's planes", "[geome
 }
 
 TEST_CASE("bad DICOM series are refused with one line", "[geometry][dicom][cli]") {
-  const std::string dir = dicom_dir();
-  if (dir.empty()) {
-    WARN("skipped: needs GDCM, ../shared/data and /usr/bin/python3 with pydicom");
-    return;
-  }
+  std::string missing;
+  const std::string dir = dicom_dir(missing);
+  if (dir.empty()) FWVR_SKIP(missing);
   iotest::TempDir out;
   struct Bad {
     const char* series;
@@ -368,11 +376,9 @@ TEST_CASE("bad DICOM series are refused with one line", "[geometry][dicom][cli]"
 }
 
 TEST_CASE("the view stack takes a flipped volume by re-storing it along the world axes", "[geometry][dicom][cli]") {
-  const std::string dir = dicom_dir();
-  if (dir.empty()) {
-    WARN("skipped: needs GDCM, ../shared/data and /usr/bin/python3 with pydicom");
-    return;
-  }
+  std::string missing;
+  const std::string dir = dicom_dir(missing);
+  if (dir.empty()) FWVR_SKIP(missing);
   // negx (x and z flipped against the world) re-stored is plain voxel for voxel: the same images.
   iotest::TempDir out;
   for (const char* s : {"plain", "negx"}) {

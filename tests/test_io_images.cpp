@@ -97,7 +97,7 @@ TEST_CASE("write_png: 8-bit grey, windowed", "[io][image]") {
   CHECK(iotest::fs::exists(dir.file("flat.png")));
 }
 
-TEST_CASE("write_image dispatches by extension; failures leave no file", "[io][image][errors]") {
+TEST_CASE("write_image dispatches by extension, failures leave no file", "[io][image][errors]") {
   TempDir dir;
   const fwvr::Image img = test_image();
   for (const char* name : {"a.npy", "a.pfm", "a.png", "UPPER.NPY"}) {

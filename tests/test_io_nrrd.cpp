@@ -249,7 +249,7 @@ TEST_CASE("parse_nrrd_header works on memory and throws only fwvr::Error", "[io]
   CHECK(h.dims == std::array<std::size_t, 3>{1, 2, 3});
 }
 
-TEST_CASE("NRRD compressed payloads: one gzip member, two members, zlib; a wrong size is named", "[io][nrrd]") {
+TEST_CASE("NRRD compressed payloads: one gzip member, two members, zlib, a wrong size is named", "[io][nrrd]") {
   // Streams made by hand (stored deflate blocks), so neither zlib nor libdeflate wrote them.
   // The whole-payload inflate (libdeflate where built with it) takes one intact stream of the
   // header's size; two members, a short or a long stream go to zlib's loop, which must give

@@ -5,10 +5,7 @@
 #include <filesystem>
 
 #include "fwvr/io.hpp"
-
-#ifndef FWVR_DATA_DIR
-#define FWVR_DATA_DIR "../shared/data"
-#endif
+#include "test_support.hpp"
 
 namespace {
 
@@ -29,11 +26,8 @@ Stats stats(const fwvr::Volume& v) {
 }  // namespace
 
 TEST_CASE("real data: both CT heads load with the stated dims, spacing and values", "[io][realdata]") {
-  const std::filesystem::path dir(FWVR_DATA_DIR);
-  if (!std::filesystem::is_directory(dir)) {
-    WARN("real data directory " << dir << " is absent: skipped");
-    return;
-  }
+  const std::filesystem::path dir(fwvr::test::data_dir());
+  if (!fwvr::test::have_data()) FWVR_SKIP(fwvr::test::no_data_reason());
   {
     const std::string p = (dir / "ct_head_cthead_stanford_256x256x113_uint16le.nhdr").string();
     const fwvr::Volume v = fwvr::load_volume_file(p);

@@ -88,7 +88,7 @@ TEST_CASE("known views: each kernel gives the whole spectrum's images from a few
   }
 }
 
-TEST_CASE("known views: several views, an isocentre, a cropped box; other views and geometries are refused",
+TEST_CASE("known views: several views, an isocentre, a cropped box, other views and geometries are refused",
           "[fvr][known_views]") {
   Poison poison;
   Volume volume = test::phantom_volume("phantom:gaussians:32");

@@ -89,7 +89,7 @@ std::vector<std::complex<float>> expand_on_new_device(const std::string& options
 }
 }  // namespace
 
-TEST_CASE("kernel programs are rebuilt from their cached binaries; damaged or foreign files are refused",
+TEST_CASE("kernel programs are rebuilt from their cached binaries, damaged or foreign files are refused",
           "[device][cache]") {
   // PoCL fixes its own cache directory ($XDG_CACHE_HOME/pocl) when it starts: start it first,
   // so it keeps the usual one and not this test's, which is removed after each section.

@@ -60,10 +60,7 @@ TEST_CASE("ray casting Gaussian blobs approaches their analytic projection", "[r
 }
 
 TEST_CASE("FVR and the ray caster agree on a real CT head at oblique views", "[raycast][ct]") {
-  if (!test::have_data()) {
-    WARN("skipped: " << FWVR_DATA_DIR << " not present");
-    return;
-  }
+  if (!test::have_data()) FWVR_SKIP(test::no_data_reason());
   Volume v = load_volume_file(test::data_file("ct_head_invesalius_0051_256x256x108_int16le.nhdr"));
   apply_value_mapping(v, ValueMapping{});
   FvrRenderer fvr(test::device(), v, SpectrumOptions{});

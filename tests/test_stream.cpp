@@ -223,7 +223,7 @@ TEST_CASE("stream: interactive requests send C^M only, from the stack when one i
   CHECK((g.header.geometry.width == 40 && g.images[0].width == 40));
 }
 
-TEST_CASE("stream: bad requests are refused with Error(Usage); bad chunk order with Error(Data)", "[stream]") {
+TEST_CASE("stream: bad requests are refused with Error(Usage), bad chunk order with Error(Data)", "[stream]") {
   auto& f = fixture();
   StreamSource source(f.renderer);
   CHECK_THROWS_AS(source.begin({1, View{4.0, 0.0}, Mode::at_rest, Element::float32}), Error);  // θ > π

@@ -25,7 +25,7 @@ bool same_table(const TransformTable& a, const TransformTable& b) {
 }
 }  // namespace
 
-TEST_CASE("a kernel-transform table survives its cache file bit for bit; damaged files are refused",
+TEST_CASE("a kernel-transform table survives its cache file bit for bit, damaged files are refused",
           "[tolerance][cache]") {
   const InterpKernel kernel = make_interp_kernel(Interp::es6, 1.25, 0);
   const TransformTable built(kernel);
