@@ -4,11 +4,14 @@
 
 #include <cmath>
 #include <complex>
+#include <cstdio>
+#include <cstdlib>
 #include <numbers>
 
 #include "fwvr/error.hpp"
 #include "pipeline/wavelet.hpp"
 #include "pipeline/wavelet_filters.hpp"
+#include "spline_wavelet_taps.hpp"
 
 using fwvr::detail::WaveletFilter;
 using cplx = std::complex<double>;
@@ -118,6 +121,65 @@ TEST_CASE("the cubic B-spline lowpass is centred and equals the two-scale filter
     const double w = 2 * std::numbers::pi * nu;
     const double expect = std::sqrt(2.0) / 16.0 * (6 + 8 * std::cos(w) + 2 * std::cos(2 * w));
     CHECK(std::abs(f.at(nu).h - cplx(expect, 0)) < 1e-14);
+  }
+}
+
+TEST_CASE("spline wavelet filters equal their taps built in the spatial domain, coefficient by coefficient",
+          "[wavelet]") {
+  // tests/spline_wavelet_taps.hpp builds h, g, h̃, g̃ of bspline2..4 from the B-spline
+  // two-scale relation, the B-spline autocorrelation and the poles of its inverse, in long
+  // double; WaveletFilter::at()'s taps are the length-N inverse DFT of its responses, whose
+  // periodisation error is |λ_max|^{N/2} ≈ 0.54^512 (nothing). The double DFT sum of N terms
+  // of responses ≤ 30 (the duals divide by A(2ν) ≥ 0.054) rounds to ≲ 30·√N·1e-16 ≈ 1e-13.
+  // A swapped or rescaled dual moves taps by O(0.1).
+  struct Literature {
+    int order;
+    std::vector<long double> poles;  // Unser, Aldroubi & Eden (1991); Thévenaz, Blu & Unser (2000), Table I
+  };
+  for (const Literature& lit :
+       {Literature{2, {std::sqrt(3.0L) - 2.0L}},
+        Literature{3, {-0.4305753470999737918514348L, -0.04309628820326465382271238L}},
+        Literature{4, {-0.5352804307964381655424038L, -0.1225546151923266905152723L, -0.009148694809608276928593022L}}}) {
+    const std::string name = "bspline" + std::to_string(lit.order);
+    CAPTURE(name);
+    const auto ref = fwvr::test::semi_orthogonal_spline_taps(lit.order);
+    REQUIRE(ref.poles.size() == lit.poles.size());
+    for (std::size_t i = 0; i < lit.poles.size(); ++i) CHECK(std::abs(ref.poles[i] - lit.poles[i]) < 1e-16L);  // long double bisection: ~1e-18
+    const auto f = WaveletFilter::make(name);
+    constexpr int N = 1024;
+    std::vector<fwvr::detail::WaveletResponse> r(N);
+    for (int k = 0; k < N; ++k) r[std::size_t(k)] = f.at(double(k) / N);
+    auto tap = [&](int m, cplx fwvr::detail::WaveletResponse::*which) {
+      cplx sum = 0;
+      for (int k = 0; k < N; ++k) sum += r[std::size_t(k)].*which * std::polar(1.0, 2 * std::numbers::pi * k * m / N);
+      return sum / double(N);
+    };
+    auto value = [](const fwvr::test::Taps& t, int m) {
+      const auto it = t.find(m);
+      return it == t.end() ? 0.0L : it->second;
+    };
+    double worst = 0;
+    for (int m = -60; m <= 60; ++m) {
+      const std::pair<cplx fwvr::detail::WaveletResponse::*, const fwvr::test::Taps*> filters[] = {
+          {&fwvr::detail::WaveletResponse::h, &ref.h},
+          {&fwvr::detail::WaveletResponse::g, &ref.g},
+          {&fwvr::detail::WaveletResponse::ht, &ref.ht},
+          {&fwvr::detail::WaveletResponse::gt, &ref.gt}};
+      for (const auto& [which, taps] : filters) {
+        const cplx got = tap(m, which);
+        const double err = std::abs(got - cplx(double(value(*taps, m)), 0));
+        if (err > 1e-13) {
+          INFO("tap " << m << ": library " << got << ", spatial construction " << double(value(*taps, m)));
+          CHECK(err <= 1e-13);
+        }
+        worst = std::max(worst, err);
+      }
+    }
+    CHECK(worst <= 1e-13);
+    if (std::getenv("FWVR_WAVELET_REPORT")) std::printf("[wavelet] %s taps: worst |library - spatial| %.2e\n", name.c_str(), worst);
+    // The construction is not vacuous: the duals are IIR and differ from the primals.
+    CHECK(std::abs(value(ref.ht, 5)) > 1e-4L);
+    CHECK(std::abs(value(ref.ht, 0) - value(ref.h, 0)) > 1e-2L);
   }
 }
 

@@ -1,6 +1,8 @@
 // Device Fourier-wavelet transform (FourierWavelet) against independent references:
 //   1. perfect reconstruction FWR(FWD(C⁰)) = C⁰ for every wavelet, levels 1–5;
-//   2. a spatial-domain periodic DWT in double precision (plain loops), DFT'd;
+//   2. a spatial-domain periodic DWT in double precision (plain loops), DFT'd; the spline
+//      families' dual taps built in the spatial domain (spline_wavelet_taps.hpp), not from
+//      WaveletFilter::at();
 //   3. PyWavelets wavedec2(mode='periodization') for the FIR families;
 //   4. non-pyramidal reconstruction = pyramidal reconstruction;
 //   5. a double-precision Fourier-side FWD (eqs. 7, 11) for the float device result.
@@ -33,6 +35,7 @@
 #include "fwvr/error.hpp"
 #include "pipeline/wavelet.hpp"
 #include "pipeline/wavelet_filters.hpp"
+#include "spline_wavelet_taps.hpp"
 #include "test_support.hpp"
 
 using fwvr::detail::FourierWavelet;
@@ -179,9 +182,13 @@ Level fourier_fwd(const WaveletFilter& f, const Array2& x) {
 // Spatial periodic DWT of one real line, in double. FIR families: PyWavelets' own
 // periodization formula, out[o] = Σ_j dec[j] x[(F/2 + 2o − j) mod N] (convolution with
 // the decomposition taps). Spline families (IIR): correlation with the dual filter's
-// taps periodised to the line's period N, t[m] = Σ_r h̃[m + rN], obtained exactly as the
-// length-N inverse DFT of the exact response: out[o] = Σ_n t[(n − 2o) mod N] x[n]. Both
-// are plain spatial loops, independent of the kernels' fold/tile/filter arithmetic.
+// taps periodised to the line's period N, t[m] = Σ_r h̃[m + rN], with h̃ built in the
+// spatial domain (tests/spline_wavelet_taps.hpp: B-spline two-scale relation,
+// autocorrelation and the poles of its inverse), not from WaveletFilter::at():
+// out[o] = Σ_n t[(n − 2o) mod N] x[n]. Both are plain spatial loops, independent of the
+// kernels' fold/tile/filter arithmetic and of the library's responses. The orthonormal
+// splines (Battle–Lemarié, H·√(A(ν)/A(2ν))) have no such construction here: their taps
+// come from the responses, checked by the identities in test_wavelet_filters.cpp.
 struct LineFilter {
   std::vector<double> taps;  // FIR: dec taps; spline: periodised dual taps (length N)
   bool fir = false;
@@ -195,6 +202,12 @@ LineFilter line_filter(const WaveletFilter& f, int n, bool high) {
     return lf;
   }
   lf.taps.assign(n, 0.0);
+  const std::string semi = "bspline";
+  if (f.name().rfind(semi, 0) == 0) {
+    const auto ref = fwvr::test::semi_orthogonal_spline_taps(std::stoi(f.name().substr(semi.size())));
+    for (const auto& [k, x] : high ? ref.gt : ref.ht) lf.taps[std::size_t(((k % n) + n) % n)] += double(x);
+    return lf;
+  }
   for (int m = 0; m < n; ++m) {
     cplx s = 0;
     for (int k = 0; k < n; ++k) {
@@ -413,7 +426,6 @@ bool run_pywt(const Array2& img, int levels, const std::vector<std::string>& nam
          "np.savetxt(sys.argv[2], np.concatenate(out), fmt='%.17g')\n";
   }
   if (std::system("/usr/bin/python3 -c 'import pywt' > /dev/null 2>&1") != 0) {
-    WARN("skipping the PyWavelets comparison: /usr/bin/python3 with pywt is not available");
     fs::remove_all(dir);
     return false;
   }
@@ -438,7 +450,8 @@ TEST_CASE("FWD equals PyWavelets wavedec2 mode='periodization' exactly (no shift
   const Config cfg{32, 48, 3};
   const Array2 img = random_image(cfg.rows, cfg.cols, 5);
   std::vector<double> ref;
-  if (!run_pywt(img, cfg.levels, names, ref)) return;
+  if (!run_pywt(img, cfg.levels, names, ref))
+    FWVR_SKIP("/usr/bin/python3 with pywt is not installed (apt-get install python3-pywt)");
   std::size_t expected = 0;
   for (int j = cfg.levels; j >= 1; --j)
     expected += std::size_t(cfg.rows >> j) * (cfg.cols >> j) * (j == cfg.levels ? 4 : 3);
