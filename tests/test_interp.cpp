@@ -147,6 +147,77 @@ TEST_CASE("interp: at grid nodes the interpolated coefficients equal direct FWVR
   }
 }
 
+TEST_CASE("interp: off the nodes the coefficients and images are the hand-computed blends of the nodes",
+          "[interp]") {
+  // θ = 50°, φ = 47° on the 15° × 20° grid (18 azimuths on every ring): the cell of rings
+  // 3, 4 (45°, 60°) and azimuths 2, 3 (40°, 60°), at a = 1/3 in θ and b = 0.35 in φ.
+  // Bilinear (the paper's formula): (1−a)(1−b)·C(3,2) + (1−a)b·C(3,3) + a(1−b)·C(4,2) + ab·C(4,3).
+  // Cubic: Catmull-Rom weights w(t) = ½(−t³+2t²−t, 3t³−5t²+2, −3t³+4t²+t, t³−t²) on rings 2..5
+  // and azimuths 1..4. The blends are summed here in double from the stored nodes; the
+  // device sums the same ≤ 16 float terms, so they agree to float rounding (≤ 1e-6
+  // relative; 1e-5 as elsewhere in this file). The nearest node is ≥ 5° away and differs
+  // by percents.
+  auto& f = fixture();
+  const auto& info = f.stack.info();
+  REQUIRE(info.dtheta() == Approx(15 * kDeg));
+  REQUIRE(info.dphi() == Approx(20 * kDeg));
+  for (int n : info.ring_nphi) REQUIRE(n == 18);
+  const View view = View::degrees(50, 47);
+  const double a = 1.0 / 3.0, b = 0.35;
+  auto catmull_rom = [](double t) {
+    return std::array<double, 4>{0.5 * (-t * t * t + 2 * t * t - t), 0.5 * (3 * t * t * t - 5 * t * t + 2),
+                                 0.5 * (-3 * t * t * t + 4 * t * t + t), 0.5 * (t * t * t - t * t)};
+  };
+  struct Term {
+    int i, j;
+    double w;
+  };
+  const std::vector<Term> bilinear{{3, 2, (1 - a) * (1 - b)}, {3, 3, (1 - a) * b}, {4, 2, a * (1 - b)}, {4, 3, a * b}};
+  std::vector<Term> cubic;
+  for (int p = 0; p < 4; ++p)
+    for (int q = 0; q < 4; ++q) cubic.push_back({2 + p, 1 + q, catmull_rom(a)[std::size_t(p)] * catmull_rom(b)[std::size_t(q)]});
+  for (const auto& [scheme, terms] : {std::pair{ViewScheme::bilinear, bilinear}, std::pair{ViewScheme::cubic, cubic}}) {
+    INFO(view_scheme_name(scheme));
+    std::vector<std::complex<double>> blend(std::size_t(info.coef_size) * info.coef_size);
+    for (const Term& t : terms) {
+      const auto node = f.stack.node(t.i, t.j);
+      for (std::size_t k = 0; k < blend.size(); ++k) blend[k] += t.w * std::complex<double>(node[k]);
+    }
+    std::vector<std::complex<float>> expected(blend.begin(), blend.end());
+    const auto got = f.stack.coefficients(view, scheme);
+    CHECK(rel_diff(got, expected) <= 1e-5);
+    // The nearest node is far from it: the check can tell a blend from a node.
+    CHECK(rel_diff(f.stack.node(3, 2), expected) >= 1e-2);
+    // Images are linear in the coefficients: the same blend of the nodes' own images. Full
+    // size, each image is also cleared outside its own view's shadow of the volume's box
+    // (exact zeros): there the blend is compared where none of them was cleared.
+    for (bool native : {true, false}) {
+      const Image got = f.stack.render(view, native, scheme);
+      std::vector<double> sum(got.pixels.size(), 0.0);
+      std::vector<char> cleared(got.pixels.size(), 0);
+      for (const Term& t : terms) {
+        const Image node = f.stack.render(View{t.i * info.dtheta(), t.j * info.dphi()}, native, scheme);
+        REQUIRE(node.pixels.size() == sum.size());
+        for (std::size_t k = 0; k < sum.size(); ++k) {
+          sum[k] += t.w * node.pixels[k];
+          cleared[k] |= node.pixels[k] == 0.0f;
+        }
+      }
+      double num = 0, den = 0;
+      std::size_t compared = 0;
+      for (std::size_t k = 0; k < sum.size(); ++k) {
+        if (!native && (cleared[k] || got.pixels[k] == 0.0f)) continue;
+        num += (got.pixels[k] - sum[k]) * (got.pixels[k] - sum[k]);
+        den += sum[k] * sum[k];
+        ++compared;
+      }
+      INFO((native ? "native" : "full size") << " image, " << compared << " of " << sum.size() << " pixels");
+      CHECK(compared >= sum.size() / 4);  // the 16 cubic nodes span 45° of θ: a smaller common shadow
+      CHECK(std::sqrt(num / den) <= 1e-5);
+    }
+  }
+}
+
 TEST_CASE("interp: direct FWVR at level M is mirror symmetric only when 2^M divides W - 1", "[interp]") {
   // Why the stack holds the whole sphere: DESIGN.md's identity image(π−θ, φ+π) =
   // mirror(image(θ, φ)) holds for line integrals (level 0) but at level M only when the
@@ -287,7 +358,7 @@ TEST_CASE("interp: beyond 90° the whole-sphere stack matches direct FWVR as wel
   CHECK(sphere_above < half_above);
 }
 
-TEST_CASE("interp: a saved and loaded stack gives identical images; bad files are refused", "[interp]") {
+TEST_CASE("interp: a saved and loaded stack gives identical images, bad files are refused", "[interp]") {
   auto& f = fixture();
   const std::string path = temp_path("fwvr_test_interp.fwvs");
   f.stack.save(path);
