@@ -75,12 +75,18 @@ TEST_CASE("render_many stops at a failing view and names it", "[fvr][batch]") {
   FvrRenderer fvr(test::device(), volume, {}, FftBackend::fftw);
   const ImageGeometry g = fvr.default_geometry();
   auto views = some_views();
+  // Images rendered before any failure: what the renderer must still give afterwards.
+  std::vector<Image> before;
+  for (const View& v : views) before.push_back(fvr.render(v, g));
+  REQUIRE(test::max_abs(before[1]) > 0);
 
   SECTION("a sink that throws: no later view reaches it, the error names the view") {
     std::vector<std::size_t> seen;
     try {
-      fvr.render_many(views, g, [&](std::size_t i, const ImageRef&, const FrameTimes&) {
+      fvr.render_many(views, g, [&](std::size_t i, const ImageRef& image, const FrameTimes&) {
         seen.push_back(i);
+        // The views before the failing one are the images render() gave.
+        CHECK(std::equal(before[i].pixels.begin(), before[i].pixels.end(), image.pixels));
         if (i == 3) throw Error(ErrorKind::Other, "disk full");
       });
       FAIL("no error");
@@ -90,8 +96,19 @@ TEST_CASE("render_many stops at a failing view and names it", "[fvr][batch]") {
       CHECK(std::string(e.what()).find("disk full") != std::string::npos);
     }
     CHECK(seen == std::vector<std::size_t>{0, 1, 2, 3});
-    // The renderer is intact afterwards.
-    CHECK(fvr.render(views[1], g).pixels == fvr.render(views[1], g).pixels);
+    // The renderer is intact afterwards: the same bits as before the failure, one view at a
+    // time and in a batch (the same kernels, plan and inputs, so equality is exact).
+    for (std::size_t i : {std::size_t(1), std::size_t(5)}) {
+      INFO("view " << i << " after the failure");
+      CHECK(fvr.render(views[i], g).pixels == before[i].pixels);
+    }
+    std::size_t again = 0;
+    fvr.render_many(views, g, [&](std::size_t i, const ImageRef& image, const FrameTimes&) {
+      INFO("batch view " << i << " after the failure");
+      CHECK(std::equal(before[i].pixels.begin(), before[i].pixels.end(), image.pixels));
+      ++again;
+    });
+    CHECK(again == views.size());
   }
   SECTION("an invalid view is refused before anything is rendered") {
     views[4].theta = 4.0;  // radians, beyond π
