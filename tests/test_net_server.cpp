@@ -1,5 +1,12 @@
 // FrameServer + FrameClient over loopback: echo integrity, concurrency, bad peers,
 // slow readers, floods, the link model's timing, clear_queue, and shutdown.
+//
+// No wall clock decides a result: a timing check is a lower bound that follows from the
+// mechanism (the link model holds bytes back; a timeout cannot fire early), and every wait
+// is a generous hang detector (≥ 5 s) that a loaded 2-core machine or ASan cannot reach.
+// Timeouts under test are long against the test's own cadence (an idle timeout of 2 s
+// against requests 10 ms apart), so a stalled scheduler cannot fake a verdict. How fast the
+// link model tracks its rate is measured by bench, not asserted here. Ports: always 0.
 #include <catch2/catch.hpp>
 
 #include <atomic>
@@ -31,7 +38,7 @@ Bytes reversed(Bytes b) {
 }
 
 // One round trip through a reverse-echo server; false on timeout or a wrong reply.
-bool round_trip(net::FrameClient& client, const Bytes& msg, double timeout_s = 5) {
+bool round_trip(net::FrameClient& client, const Bytes& msg, double timeout_s = test::kHangTimeout_s) {
   client.send(msg);
   Bytes got;
   return client.receive(got, timeout_s) && got == reversed(msg);
@@ -57,7 +64,7 @@ TEST_CASE("frames of 1 B to 4 MiB come back intact", "[net]") {
         std::size_t(65536), std::size_t(65537), std::size_t(1) << 20, std::size_t(4) << 20}) {
     INFO("size " << size);
     const Bytes msg = test::random_bytes(size, seed++);
-    CHECK(round_trip(client, msg, 10));
+    CHECK(round_trip(client, msg));
     expected_bytes += 4 + size;
   }
   CHECK(client.bytes_received() == expected_bytes);  // prefixes included, nothing extra
@@ -170,7 +177,7 @@ struct FloodingServer {
 
 }  // namespace
 
-TEST_CASE("a client that stops reading is closed by the queue bound; memory stays bounded", "[net]") {
+TEST_CASE("a client that stops reading is closed by the queue bound, memory stays bounded", "[net]") {
   net::ServerLimits limits = small_limits();
   limits.max_queued_bytes = 1u << 20;
   limits.stall_timeout_s = 30;  // out of the way: this case is about the bound
@@ -182,7 +189,7 @@ TEST_CASE("a client that stops reading is closed by the queue bound; memory stay
   for (char ch : std::string("flood")) request.push_back(std::uint8_t(ch));
   REQUIRE(sink.write(request));
   INFO(rs.log_text());
-  CHECK(rs.wait_log("send queue full", 1, 10));
+  CHECK(rs.wait_log("send queue full"));
   CHECK(fs.max_queued_seen.load() <= limits.max_queued_bytes);
   CHECK(fs.max_queued_seen.load() > 0);
   CHECK(round_trip(good, test::text_bytes("still served")));
@@ -202,29 +209,40 @@ TEST_CASE("a client that stops reading is closed by the stall timeout", "[net]")
   // Meanwhile the good client is served without interruption.
   for (int i = 0; i < 10; ++i) CHECK(round_trip(good, test::random_bytes(100, std::uint32_t(i))));
   INFO(rs.log_text());
-  CHECK(rs.wait_log("stalled: the peer accepted no bytes", 1, 10));
+  CHECK(rs.wait_log("stalled: the peer accepted no bytes"));
   CHECK(rs.count_log("send queue full") == 0);  // the producer respected the bound
   CHECK(fs.max_queued_seen.load() <= limits.max_queued_bytes);
   CHECK(round_trip(good, test::text_bytes("still served")));
 }
 
-TEST_CASE("an idle connection is closed by the idle timeout; an active one is not", "[net]") {
+TEST_CASE("an idle connection is closed by the idle timeout, an active one is not", "[net]") {
+  // The active client sends a request every ~10 ms until the silent one has been closed,
+  // which takes at least the 2 s timeout: it could be closed itself only by a gap of 2 s
+  // between its requests, i.e. a stall of the whole test process that long.
   net::ServerLimits limits = small_limits();
-  limits.idle_timeout_s = 0.3;
+  limits.idle_timeout_s = 2;
   RunningServer rs(limits, {}, reverse_echo);
   net::FrameClient active("127.0.0.1", rs.port());
   RawPeer silent(rs.port());
-  // Active: a request every 0.1 s for 0.6 s, twice the timeout.
-  for (int i = 0; i < 6; ++i) {
-    CHECK(round_trip(active, test::text_bytes("ping")));
-    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  const auto t0 = std::chrono::steady_clock::now();
+  bool closed = false;
+  int pings = 0;
+  while (!closed && test::seconds_since(t0) < 60) {  // hang detection only
+    REQUIRE(round_trip(active, test::text_bytes("ping")));
+    ++pings;
+    closed = rs.count_log("idle: no complete request") > 0;
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
   }
-  CHECK(silent.wait_closed(2));
   INFO(rs.log_text());
+  REQUIRE(closed);
+  CHECK(test::seconds_since(t0) >= limits.idle_timeout_s);  // a timeout cannot fire early
+  CHECK(silent.wait_closed(30));
+  CHECK(round_trip(active, test::text_bytes("still here")));
   CHECK(rs.count_log("idle: no complete request") == 1);
+  CHECK(pings > 1);
 }
 
-TEST_CASE("a connection flood beyond max_clients closes the extras; existing clients are fine", "[net]") {
+TEST_CASE("a connection flood beyond max_clients closes the extras, existing clients are fine", "[net]") {
   net::ServerLimits limits = small_limits();
   limits.max_clients = 3;
   RunningServer rs(limits, {}, reverse_echo);
@@ -243,6 +261,10 @@ TEST_CASE("a connection flood beyond max_clients closes the extras; existing cli
 }
 
 TEST_CASE("the link model delays by the latency and throttles to the bandwidth", "[net]") {
+  // Lower bounds only: they follow from the mechanism (no byte leaves before the latency,
+  // and the bucket lets at most its burst run ahead of the rate), so load cannot break
+  // them. How closely the link tracks the rate from above is a benchmark's question; here
+  // an upper bound would measure the machine. The elapsed time is reported.
   SECTION("1 MB at 10 Mbit/s with 20 ms latency") {
     const net::LinkModel link{10e6, 20};
     constexpr std::size_t kFrames = 4, kFrameBytes = 250000;
@@ -254,44 +276,40 @@ TEST_CASE("the link model delays by the latency and throttles to the bandwidth",
     client.send(test::text_bytes("get"));
     for (std::size_t i = 0; i < kFrames; ++i) {
       Bytes got;
-      REQUIRE(client.receive(got, 5));
+      REQUIRE(client.receive(got, 30));
       CHECK((got == test::random_bytes(kFrameBytes, std::uint32_t(i))));  // parenthesised: no 250 kB expansion
     }
     const double elapsed = test::seconds_since(t0);
     const double bytes = double(kFrames * (kFrameBytes + 4));
     const double rate = link.bandwidth_bits_per_s / 8;
-    const double expected = link.latency_ms * 1e-3 + bytes / rate;  // 0.820 s
-    // Lower bound is physical: no byte leaves before the latency, and the bucket lets
-    // at most its burst (1500 B + 1 ms of traffic) run ahead of the rate.
-    const double burst = 1500 + rate * 1e-3;
+    const double burst = 1500 + rate * 1e-3;  // the bucket: 1500 B + 1 ms of traffic
     const double lower = link.latency_ms * 1e-3 + (bytes - burst) / rate;
-    // Upper bound +25 %, not the model's 10 % target: two shared cores running builds
-    // can delay the server thread's wake-ups by tens of milliseconds at a time.
-    INFO("elapsed " << elapsed << " s, model " << expected << " s");
+    WARN("1 MB at 10 Mbit/s + 20 ms: " << elapsed << " s (model " << link.latency_ms * 1e-3 + bytes / rate
+                                       << " s, lower bound " << lower << " s)");
     CHECK(elapsed >= lower - 1e-3);
-    CHECK(elapsed <= expected * 1.25);
   }
   SECTION("latency alone delays a small reply by at least the latency") {
     RunningServer rs(small_limits(), net::LinkModel{0, 150}, reverse_echo);
     net::FrameClient client("127.0.0.1", rs.port());
     const auto t0 = std::chrono::steady_clock::now();
-    CHECK(round_trip(client, test::text_bytes("x")));
+    CHECK(round_trip(client, test::text_bytes("x"), 30));
     const double elapsed = test::seconds_since(t0);
     INFO("elapsed " << elapsed);
     CHECK(elapsed >= 0.150);
-    CHECK(elapsed <= 0.150 + 0.25);  // scheduling slack on a loaded machine
   }
 }
 
 TEST_CASE("clear_queue drops frames not yet begun and finishes the one in flight", "[net]") {
-  constexpr int kFrames = 20;
-  constexpr std::size_t kFrameBytes = 10000;  // 8 ms each at 10 Mbit/s: the whole burst takes 0.16 s
+  // 80 ms each at 1 Mbit/s: the burst takes 3.2 s, and the cancel follows frame 1's first
+  // bytes, so it beats the burst's end unless the test process stalls for ~3 s.
+  constexpr int kFrames = 40;
+  constexpr std::size_t kFrameBytes = 10000;
   auto frame_of = [](int seq) {
     Bytes b = test::random_bytes(kFrameBytes, std::uint32_t(100 + seq));
     b[0] = std::uint8_t(seq);
     return b;
   };
-  RunningServer rs(small_limits(), net::LinkModel{10e6, 0}, [&](net::Connection& c, Bytes&& m) {
+  RunningServer rs(small_limits(), net::LinkModel{1e6, 0}, [&](net::Connection& c, Bytes&& m) {
     if (m == test::text_bytes("burst")) {
       for (int i = 0; i < kFrames; ++i) c.send(frame_of(i));
     } else {
@@ -302,7 +320,7 @@ TEST_CASE("clear_queue drops frames not yet begun and finishes the one in flight
   net::FrameClient client("127.0.0.1", rs.port());
   client.send(test::text_bytes("burst"));
   Bytes got;
-  REQUIRE(client.receive(got, 5));
+  REQUIRE(client.receive(got, 30));
   REQUIRE((got == frame_of(0)));
   // Wait until frame 1's first bytes have arrived (bytes_received() counts partial frames),
   // so it has certainly begun and must be finished; the 18 after it wait on the 10 Mbit/s link.
@@ -316,7 +334,7 @@ TEST_CASE("clear_queue drops frames not yet begun and finishes the one in flight
   }
   client.send(test::text_bytes("cancel"));
   for (;;) {
-    REQUIRE(client.receive(got, 5));
+    REQUIRE(client.receive(got, 30));
     if (got == test::text_bytes("done")) break;
     CHECK((got == frame_of(received)));  // in order and intact: a begun frame was finished, not cut
     ++received;
@@ -326,22 +344,20 @@ TEST_CASE("clear_queue drops frames not yet begun and finishes the one in flight
   CHECK(received < kFrames);
 }
 
-TEST_CASE("stop() from another thread returns run() promptly with all connections closed", "[net]") {
+TEST_CASE("stop() from another thread returns run() with all connections closed", "[net]") {
   RunningServer rs(small_limits(), {}, reverse_echo);
   std::vector<std::unique_ptr<net::FrameClient>> clients;
   for (int i = 0; i < 3; ++i) {
     clients.push_back(std::make_unique<net::FrameClient>("127.0.0.1", rs.port()));
     REQUIRE(round_trip(*clients.back(), test::text_bytes("hi")));
   }
-  const auto t0 = std::chrono::steady_clock::now();
-  REQUIRE(rs.stop_and_join(2));
-  CHECK(test::seconds_since(t0) < 1.0);
+  REQUIRE(rs.stop_and_join(30));  // hang detection: stop() must end run(), however loaded the machine
   CHECK(rs.server().connections() == 0);
   CHECK(rs.count_log("closed: server stopping") == 3);
   for (auto& c : clients) {
     Bytes got;
     try {
-      c->receive(got, 2);
+      c->receive(got, 30);
       FAIL("no EOF after stop");
     } catch (const Error& e) {
       CHECK_THAT(e.what(), Catch::Contains("connection closed by peer"));
@@ -367,14 +383,14 @@ TEST_CASE("a SIGTERM handler that calls stop() shuts the server down", "[net]") 
   REQUIRE(sigaction(SIGTERM, &action, &previous) == 0);
   g_signal_target = &rs.server();
   std::raise(SIGTERM);
-  const bool returned = rs.wait_returned(2);
+  const bool returned = rs.wait_returned(30);  // hang detection
   g_signal_target = nullptr;
   sigaction(SIGTERM, &previous, nullptr);
   CHECK(returned);
   CHECK(rs.count_log("closed: server stopping") == 1);
 }
 
-TEST_CASE("handlers may close their connection; a throwing handler closes only its own", "[net]") {
+TEST_CASE("handlers may close their connection, a throwing handler closes only its own", "[net]") {
   RunningServer rs(small_limits(), {}, [](net::Connection& c, Bytes&& m) {
     if (m == test::text_bytes("bye")) {
       c.send(test::text_bytes("farewell"));  // queued, then dropped with the connection
@@ -421,10 +437,12 @@ TEST_CASE("construction errors name what is wrong", "[net]") {
   CHECK(k3 == ErrorKind::Other);
   CHECK_THAT(m3, Catch::Contains("127.0.0.1:" + std::to_string(taken.port())) && Catch::Contains("errno"));
 
-  // A port that was just bound and released: nothing listens there now, so connect is refused.
-  int free_port = 0;
-  { free_port = net::FrameServer("127.0.0.1", 0, {}, {}, handler).port(); }
-  auto [k4, m4] = kind_and_message([&] { net::FrameClient c("127.0.0.1", free_port, 2); });
+  // A port held bound but not listening: connect is refused, and no other process can take
+  // the port meanwhile (a port bound and released could be reused by anyone before connect).
+  test::BoundPort held;
+  REQUIRE(held.port() > 0);
+  const int free_port = held.port();
+  auto [k4, m4] = kind_and_message([&] { net::FrameClient c("127.0.0.1", free_port, 30); });
   CHECK(k4 == ErrorKind::Other);
   CHECK_THAT(m4, Catch::Contains("127.0.0.1:" + std::to_string(free_port)) && Catch::Contains("errno"));
 }

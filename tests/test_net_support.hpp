@@ -36,9 +36,13 @@ inline double seconds_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
+// Hang detection: every wait below gives up after this long by default, far beyond what any
+// step takes on a loaded machine (a wait that ends early is the normal case, not a verdict).
+constexpr double kHangTimeout_s = 30;
+
 // Polls `pred` every 5 ms until it holds or `timeout_s` passes.
 template <class Pred>
-bool eventually(Pred pred, double timeout_s = 5) {
+bool eventually(Pred pred, double timeout_s = kHangTimeout_s) {
   const auto t0 = std::chrono::steady_clock::now();
   while (!pred()) {
     if (seconds_since(t0) > timeout_s) return false;
@@ -73,7 +77,7 @@ class RunningServer {
   int port() const { return server_->port(); }
 
   // Stops the server; true when run() returned within `timeout_s` (rethrows what it threw).
-  bool stop_and_join(double timeout_s = 5) {
+  bool stop_and_join(double timeout_s = kHangTimeout_s) {
     if (!thread_.joinable()) return true;
     server_->stop();
     return wait_returned(timeout_s);
@@ -98,7 +102,7 @@ class RunningServer {
       if (line.find(needle) != std::string::npos) ++n;
     return n;
   }
-  bool wait_log(const std::string& needle, std::size_t count = 1, double timeout_s = 5) const {
+  bool wait_log(const std::string& needle, std::size_t count = 1, double timeout_s = kHangTimeout_s) const {
     return eventually([&] { return count_log(needle) >= count; }, timeout_s);
   }
   std::string log_text() const {
@@ -144,7 +148,7 @@ class RawPeer {
     return true;
   }
   // Reads and discards until the server closes (EOF or reset); false on timeout.
-  bool wait_closed(double timeout_s = 5) {
+  bool wait_closed(double timeout_s = kHangTimeout_s) {
     const auto t0 = std::chrono::steady_clock::now();
     std::uint8_t buf[4096];
     while (seconds_since(t0) < timeout_s) {
@@ -163,6 +167,34 @@ class RawPeer {
  private:
   int fd_ = -1;
   bool connected_ = false;
+};
+
+// A loopback TCP port bound (port 0: the kernel picks it) and never listened on, held for the
+// object's lifetime: connecting to it is refused, and no other socket can bind it meanwhile,
+// so "nobody listens there" holds without the race of a port bound and released.
+class BoundPort {
+ public:
+  BoundPort() {
+    fd_ = ::socket(AF_INET, SOCK_STREAM, 0);
+    sockaddr_in addr{};
+    addr.sin_family = AF_INET;
+    addr.sin_port = 0;
+    addr.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+    socklen_t len = sizeof addr;
+    if (fd_ >= 0 && ::bind(fd_, reinterpret_cast<sockaddr*>(&addr), sizeof addr) == 0 &&
+        ::getsockname(fd_, reinterpret_cast<sockaddr*>(&addr), &len) == 0)
+      port_ = ntohs(addr.sin_port);
+  }
+  ~BoundPort() {
+    if (fd_ >= 0) ::close(fd_);
+  }
+  BoundPort(const BoundPort&) = delete;
+  BoundPort& operator=(const BoundPort&) = delete;
+  int port() const { return port_; }
+
+ private:
+  int fd_ = -1;
+  int port_ = 0;
 };
 
 // The 4-byte little-endian prefix for a frame of `length` bytes (written by hand here,

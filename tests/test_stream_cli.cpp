@@ -22,6 +22,7 @@
 #include "fwvr/stream.hpp"
 #include "test_cli_support.hpp"
 #include "test_io_helpers.hpp"
+#include "test_net_support.hpp"
 #include "test_stream_support.hpp"
 
 namespace {
@@ -58,24 +59,28 @@ class Process {
   bool exited_ = false;
 };
 
+// The port a `serve --port 0` process prints ("listening on 127.0.0.1:PORT"), 0 if none came
+// within 120 s (hang detection: a cold PoCL kernel cache on a loaded machine is slow).
+int listening_port(const Process& server) {
+  const std::regex listening("listening on 127\\.0\\.0\\.1:([0-9]+)");
+  for (int i = 0; i < 12000; ++i) {
+    std::smatch m;
+    const std::string out = server.out();
+    if (std::regex_search(out, m, listening)) return std::stoi(m[1]);
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  return 0;
+}
+
 }  // namespace
 
-TEST_CASE("stream cli: fwvr serve on port 0 + fwvr client write every level and a log; SIGTERM stops the server",
+TEST_CASE("stream cli: fwvr serve on port 0 + fwvr client write every level and a log, SIGTERM stops the server",
           "[stream][cli]") {
   iotest::TempDir dir;
   // The library's default kernel and padding, as the fixture below (the CLI would plan them).
   Process server({"serve", "phantom:gaussians:32", "--port", "0", "--levels", "2", "--interp", "es4", "--pad", "0.2"},
                  dir, "server");
-  int port = 0;
-  const std::regex listening("listening on 127\\.0\\.0\\.1:([0-9]+)");
-  for (int i = 0; i < 3000 && port == 0; ++i) {  // up to 30 s (a cold PoCL kernel cache)
-    std::smatch m;
-    const std::string out = server.out();
-    if (std::regex_search(out, m, listening))
-      port = std::stoi(m[1]);
-    else
-      std::this_thread::sleep_for(std::chrono::milliseconds(10));
-  }
+  const int port = listening_port(server);
   INFO("server stdout:\n" << server.out() << "\nstderr:\n" << server.err());
   REQUIRE(port > 0);
   const std::string address = "127.0.0.1:" + std::to_string(port), prefix = dir.file("view");
@@ -124,18 +129,57 @@ TEST_CASE("stream cli: fwvr serve on port 0 + fwvr client write every level and 
   // The server logged the connection, and stops with exit 0 on SIGTERM.
   CHECK(server.out().find("request 1") != std::string::npos);
   server.signal(SIGTERM);
-  CHECK(server.wait(10) == 0);
+  CHECK(server.wait(60) == 0);
   CHECK(server.out().find("stopped") != std::string::npos);
 
-  // Now nobody listens there: the client exits 1 with one line naming the address.
-  Process unreachable({"client", address, "--theta", "30", "--phi", "40", "-o", dir.file("none"), "--timeout", "2"},
-                      dir, "unreachable");
-  CHECK(unreachable.wait(30) == 1);
+  // A port held bound and never listened on (not the server's, which anyone could take once
+  // it is released): the client exits 1 with one line naming the address.
+  fwvr::test::BoundPort nobody;
+  REQUIRE(nobody.port() > 0);
+  const std::string unreachable_address = "127.0.0.1:" + std::to_string(nobody.port());
+  Process unreachable(
+      {"client", unreachable_address, "--theta", "30", "--phi", "40", "-o", dir.file("none"), "--timeout", "30"}, dir,
+      "unreachable");
+  CHECK(unreachable.wait(60) == 1);
   const std::string err = unreachable.err();
-  CHECK(err.find(address) != std::string::npos);
+  CHECK(err.find(unreachable_address) != std::string::npos);
   CHECK(std::count(err.begin(), err.end(), '\n') == 1);
   Process usage({"client", "localhost", "--theta", "30", "--phi", "40", "-o", dir.file("none")}, dir, "usage");
   CHECK(usage.wait(30) == 2);
   CHECK(usage.err().find("localhost") != std::string::npos);
   CHECK_FALSE(std::filesystem::exists(dir.file("none_log.json")));
+}
+
+TEST_CASE("stream cli: serve --max-image refuses larger images with one line and serves those within it",
+          "[stream][cli]") {
+  iotest::TempDir dir;
+  Process server({"serve", "phantom:gaussians:32", "--port", "0", "--levels", "2", "--interp", "es4", "--pad", "0.2",
+                  "--max-image", "40"},
+                 dir, "server");
+  const int port = listening_port(server);
+  INFO("server stdout:\n" << server.out() << "\nstderr:\n" << server.err());
+  REQUIRE(port > 0);
+  const std::string address = "127.0.0.1:" + std::to_string(port);
+  Process big({"client", address, "--theta", "30", "--phi", "40", "--size", "41x40", "-o", dir.file("big")}, dir,
+              "big");
+  CHECK(big.wait(120) == 3);  // the server's refusal is bad input data for the client
+  const std::string err = big.err();
+  INFO("client stderr: " << err);
+  CHECK(std::count(err.begin(), err.end(), '\n') == 1);
+  CHECK(err.find("41x40 exceeds this server's limit of 40 pixels per side") != std::string::npos);
+  CHECK_FALSE(std::filesystem::exists(dir.file("big_level0.npy")));
+  // At the limit: served, and the image is the library's at that size.
+  Process fits({"client", address, "--theta", "30", "--phi", "40", "--size", "40", "-o", dir.file("fits")}, dir,
+               "fits");
+  REQUIRE(fits.wait(120) == 0);
+  const fwvr::Image got = fwvr::read_npy_image(dir.file("fits_level0.npy"));
+  CHECK(got.width == 40);
+  CHECK(got.height == 40);
+  auto& f = streamtest::fixture();  // the same volume, wavelet, M and kernel as the server's
+  fwvr::ImageGeometry g = f.geometry;
+  g.width = g.height = 40;
+  f.renderer.start(fwvr::View::degrees(30, 40), g);
+  CHECK(fwvr::rel_l2(got, f.renderer.image(0)) <= 1e-5);
+  server.signal(SIGTERM);
+  CHECK(server.wait(60) == 0);
 }

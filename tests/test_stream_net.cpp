@@ -54,9 +54,9 @@ class ServerThread {
     for (auto& l : lines_) all += l + "\n";
     return all;
   }
-  // Waits (up to 5 s) until the log holds `text`.
+  // Waits until the log holds `text`; gives up after 30 s (hang detection, not a deadline).
   bool wait_for_log(const std::string& text) {
-    for (int i = 0; i < 500; ++i) {
+    for (int i = 0; i < 3000; ++i) {
       if (log().find(text) != std::string::npos) return true;
       std::this_thread::sleep_for(std::chrono::milliseconds(10));
     }
@@ -135,14 +135,14 @@ TEST_CASE("stream: a new request cancels what is still queued for the old view",
   net::FrameClient raw("127.0.0.1", server.port());
   raw.send(encode(Request{1, a, Mode::at_rest, Element::float32}));
   Bytes m;
-  REQUIRE(raw.receive(m, 10));
+  REQUIRE(raw.receive(m, 30));
   REQUIRE(message_type(m) == MessageType::header);
   const int chunks_a = decode_header(m).chunk_count;
   raw.send(encode(Request{2, b, Mode::at_rest, Element::float32}));
   std::vector<Bytes> answer_b;
   int old_chunks = 0;
   for (;;) {
-    REQUIRE(raw.receive(m, 10));
+    REQUIRE(raw.receive(m, 30));
     if (id_of(m) == 1) {
       old_chunks += message_type(m) == MessageType::chunk;
       CHECK(message_type(m) != MessageType::end);  // the old stream never completes
@@ -186,7 +186,7 @@ TEST_CASE("stream: bad peers lose their connection with a logged reason, good cl
     bad.send(message);
     Bytes m;
     try {
-      while (bad.receive(m, 5)) {}
+      while (bad.receive(m, 30)) {}
       FAIL("the server kept the connection open");
     } catch (const Error& e) {
       CHECK(std::string(e.what()).find("closed") != std::string::npos);
@@ -264,7 +264,9 @@ TEST_CASE("stream: a client that stops reading and a connection flood cannot hur
   StreamServerOptions o;
   o.max_clients = 3;
   o.max_queued_bytes = 2u << 20;  // bytes queued per connection, at most
-  o.stall_timeout_s = 1;
+  // The queue bound, not the stall timeout, must close the peer that never reads: a stall
+  // timeout short enough to race it would make the verdict depend on how fast levels render.
+  o.stall_timeout_s = 120;
   ServerThread server(f.renderer, o);
   StreamClient good("127.0.0.1", server.port());
   auto fetch_ok = [&] {

@@ -197,9 +197,36 @@ def reference_render(theta, phi, path, *extra):
     return np.load(path).astype(np.float64)
 
 
+def check_merging(drv, M):
+    """Pointer moves while a moving request is in flight are merged, never queued. 20 moves
+    dispatched in one script (one JavaScript task: no frame can arrive in between) from rest:
+    the first sends a request, the second waits as the pending one, the other 18 are merged
+    into it, whatever the scheduling; the release then sends the rest request at once."""
+    got = drv.execute_script("""
+        const S = window.fwvr.S, canvas = document.getElementById("view");
+        if (S.moveInFlight) return null;
+        const r = canvas.getBoundingClientRect(), x = r.left + r.width / 2, y = r.top + r.height / 2;
+        const before = { dropped: S.dropped, id: S.id };
+        S.dragging = true; S.lastX = x; S.lastY = y;
+        for (let i = 1; i <= 20; i++)
+          canvas.dispatchEvent(new PointerEvent("pointermove", { clientX: x + 2 * i, clientY: y + i, bubbles: true }));
+        const during = { dropped: S.dropped - before.dropped, sent: S.id - before.id, pending: S.movePending !== null };
+        canvas.dispatchEvent(new PointerEvent("pointerup", { clientX: x + 40, clientY: y + 20, bubbles: true }));
+        return { during, sent_after_release: S.id - before.id, rest: S.restId };""")
+    assert got is not None, "a moving request was still in flight at rest"
+    print("burst of 20 pointer moves in one task: %s" % got)
+    assert got["during"] == {"dropped": 18, "sent": 1, "pending": True}, got
+    assert got["sent_after_release"] == 2, got
+    rest = got["rest"]
+    wait_for(drv, "window.fwvr.log.some(f => f.id === %d && f.kind === 1 && f.level === 0)" % rest)
+    levels = [f["level"] for f in drv.execute_script("return window.fwvr.log") if f["id"] == rest]
+    assert levels == list(range(M, -1, -1)), levels
+
+
 def run_browser(drv):
     M = wait_for(drv, "window.fwvr.S.hello && window.fwvr.S.hello.levels")
     wait_for(drv, "window.fwvr.log.some(f => f.kind === 1 && f.level === 0)")  # the first view, refined
+    check_merging(drv, M)
     drv.execute_script("window.fwvr.log.length = 0")
     drag(drv, steps=40, dx=3, dy=2)
     rest = wait_for(drv, "window.fwvr.S.dragging === false && window.fwvr.S.restId")
@@ -212,7 +239,9 @@ def run_browser(drv):
     dropped = drv.execute_script("return window.fwvr.S.dropped")
     print("drag behind a 100 ms link: 40 pointer moves, %d frames, %d moves merged into later ones" %
           (len(moving), dropped))
-    assert len(moving) >= 3 and dropped >= 1 and len(moving) < 40, log
+    # How many moves the drag merged depends on how the browser and the server were scheduled:
+    # only that it drew interpolated frames is asserted here; merging is checked below.
+    assert len(moving) >= 1, log
     assert all(f["source"] == 1 and f["level"] == M for f in moving), moving  # Algorithm 3, C^M
     assert levels == list(range(M, -1, -1)), levels
     theta, phi = drv.execute_script("return [window.fwvr.S.theta, window.fwvr.S.phi]")
