@@ -40,11 +40,6 @@ namespace fs = std::filesystem;
 
 using iotest::TempDir;
 
-std::string read_file(const std::string& path) {
-  std::ifstream f(path, std::ios::binary);
-  return std::string(std::istreambuf_iterator<char>(f), std::istreambuf_iterator<char>());
-}
-
 void write_file(const std::string& path, const std::string& bytes) {
   std::ofstream f(path, std::ios::binary);
   f.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
@@ -55,47 +50,6 @@ std::string floats(const std::vector<float>& v) {
   std::string out(v.size() * sizeof(float), '\0');
   std::memcpy(out.data(), v.data(), out.size());  // little-endian host (x86-64, aarch64)
   return out;
-}
-
-struct Result {
-  int code = -1;   // exit status; -1 when killed by a signal or timed out
-  int signal = 0;  // the signal that ended the process, if any
-  bool timed_out = false;
-  std::string out, err;
-  std::string describe() const {
-    std::string s = "exit " + std::to_string(code);
-    if (signal) s += " (signal " + std::to_string(signal) + ")";
-    if (timed_out) s += " (timed out)";
-    return s + "\n--- stdout ---\n" + out + "--- stderr ---\n" + err;
-  }
-};
-
-// Runs FWVR_CLI with args (no shell), stdin from /dev/null, stdout/stderr to files.
-Result run_cli(const std::vector<std::string>& args, double timeout_s = 60) {
-  TempDir capture;
-  const std::string out_path = capture.file("stdout"), err_path = capture.file("stderr");
-  const pid_t pid = clitest::spawn_cli(args, out_path, err_path);
-
-  Result r;
-  int status = 0;
-  const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
-  for (;;) {
-    const pid_t w = waitpid(pid, &status, WNOHANG);
-    if (w == pid) break;
-    REQUIRE(w == 0);
-    if (std::chrono::steady_clock::now() > deadline) {
-      kill(pid, SIGKILL);
-      waitpid(pid, &status, 0);
-      r.timed_out = true;
-      break;
-    }
-    std::this_thread::sleep_for(std::chrono::milliseconds(5));
-  }
-  if (!r.timed_out && WIFEXITED(status)) r.code = WEXITSTATUS(status);
-  if (WIFSIGNALED(status)) r.signal = WTERMSIG(status);
-  r.out = read_file(out_path);
-  r.err = read_file(err_path);
-  return r;
 }
 
 // The CLI failed with `code`, printed exactly one non-empty line on stderr that contains
@@ -160,7 +114,7 @@ TEST_CASE("cli: devices lists at least one OpenCL device", "[cli]") {
   CHECK(devices[0].contains("name"));
 }
 
-TEST_CASE("cli: render writes .npy of shape (H, W) with the line integrals; --json prints one object", "[cli]") {
+TEST_CASE("cli: render writes .npy of shape (H, W) with the line integrals, --json prints one object", "[cli]") {
   TempDir dir;
   const std::string npy = dir.file("X.npy");
   Result r = run_cli(render_args(kPhantom, npy, {"--json"}));
@@ -284,7 +238,7 @@ TEST_CASE("cli: render --views FILE -o DIR/ writes view_NNNN.npy in order and ti
   }
 }
 
-TEST_CASE("cli: render --views (pipelined) writes the bytes a single render writes; --json has batch and process",
+TEST_CASE("cli: render --views (pipelined) writes the bytes a single render writes, --json has batch and process",
           "[cli][batch]") {
   TempDir dir;
   const std::string views = dir.file("views.txt");
