@@ -5,7 +5,8 @@
 # A missing dependency (the venv cannot be made, PyPI cannot be reached) skips the tests with
 # one "SKIPPED" line and exit 0 on a developer machine, and fails (exit 1) under CI=true,
 # where a skip would let a green run leave the Python package untested. pytest lists the
-# reason of every test it skips (-rs).
+# reason of every test it skips (-rs); under CI=true a skipped test fails the run too
+# (build/pytest-junit.xml, scripts/check-junit-skips.py).
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 # build-py/ compiles the objects build/ already compiled: with the base directory set, ccache sees
@@ -55,4 +56,9 @@ start=$SECONDS
 "$venv/bin/pip" install "${pipq[@]}" --no-build-isolation .
 echo "python tests: package built and installed in $((SECONDS - start)) s"
 command -v ccache > /dev/null && ccache --show-stats 2>/dev/null | grep -iE "hit|miss" | head -n 4 || true
-FWVR_FFTW_PLANNER=estimate "$venv/bin/python" -m pytest -q -rs -p no:cacheprovider python/tests
+FWVR_FFTW_PLANNER=estimate "$venv/bin/python" -m pytest -q -rs -p no:cacheprovider --junitxml=build/pytest-junit.xml \
+  python/tests
+# Under CI=true every Python test is expected to run (data, SimpleITK, mpi4py installed).
+skip_check=()
+[ "${CI:-}" = true ] && skip_check=(--fail)
+"$py" scripts/check-junit-skips.py build/pytest-junit.xml "${skip_check[@]}"

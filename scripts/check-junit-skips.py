@@ -1,10 +1,10 @@
 #!/usr/bin/python3
-"""Lists the tests a CTest run did not run (skipped: exit 77 under SKIP_RETURN_CODE, or a
-missing requirement), from the JUnit file `ctest --output-junit FILE` wrote.
+"""Lists the tests a run skipped, from its JUnit file: `ctest --output-junit FILE` (exit 77
+under SKIP_RETURN_CODE, or a missing requirement) or `pytest --junitxml FILE`.
 
-Usage: check-ctest-skips.py JUNIT.xml [--fail]
-Prints one line per test not run ("SKIPPED <name>: <ctest's reason>") and a summary; with
---fail, exits 1 when there is any (CI: every registered test is expected to run there)."""
+Usage: check-junit-skips.py JUNIT.xml [--fail]
+Prints one line per test not run ("SKIPPED <name>: <reason>") and a summary; with --fail,
+exits 1 when there is any (CI: every test is expected to run there)."""
 import sys
 import xml.etree.ElementTree as ET
 
@@ -17,7 +17,7 @@ def main():
     try:
         root = ET.parse(args[0]).getroot()
     except (OSError, ET.ParseError) as e:
-        print("check-ctest-skips: cannot read %s: %s" % (args[0], e), file=sys.stderr)
+        print("check-junit-skips: cannot read %s: %s" % (args[0], e), file=sys.stderr)
         return 2
     cases = root.iter("testcase")
     total, skipped = 0, []
@@ -30,10 +30,13 @@ def main():
             # The test's own reason: its "SKIPPED: <reason>" line (tests/test_support.hpp).
             out = case.findtext("system-out") or ""
             reasons = [line[len("SKIPPED: "):] for line in out.splitlines() if line.startswith("SKIPPED: ")]
-            skipped.append((case.get("name", "?"), reasons[0] if reasons else why))
+            name = case.get("name", "?")
+            if case.get("classname") not in (None, "", name):  # pytest: module.function
+                name = case.get("classname") + "::" + name
+            skipped.append((name, reasons[0] if reasons else why))
     for name, why in skipped:
         print("SKIPPED %s: %s" % (name, why))
-    print("ctest: %d of %d tests not run (skipped)" % (len(skipped), total))
+    print("%s: %d of %d tests not run (skipped)" % (args[0], len(skipped), total))
     return 1 if skipped and "--fail" in sys.argv[1:] else 0
 
 
