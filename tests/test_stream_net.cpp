@@ -129,7 +129,9 @@ TEST_CASE("stream: a new request cancels what is still queued for the old view",
   const View a = View::degrees(60, 20), b = View::degrees(100, 200);
   auto ref_b = reference(f, b);
   StreamServerOptions o;
-  o.bandwidth_mbit = 1;       // ≈ 14 kB of coefficients take ≈ 0.1 s: the old stream is still queued
+  // ≈ 14 kB of coefficients take ≈ 1.1 s: the old stream is still queued when request 2 follows
+  // its header, unless this thread stalls for a second (at 1 Mbit/s, 0.1 s decided it).
+  o.bandwidth_mbit = 0.1;
   o.low_watermark_bytes = 1;  // and mostly not even encoded yet: the cancel saves that work
   ServerThread server(f.renderer, o);
   net::FrameClient raw("127.0.0.1", server.port());
