@@ -129,7 +129,7 @@ TEST_CASE("cli: progressive writes every level, each the library's FWVR image of
     CHECK(png.width == g.width);
     CHECK(png.height == g.height);
   }
-  CHECK(previous <= 1e-6);  // level 0 is level 0
+  CHECK(previous <= 1e-6);                                                   // level 0 is level 0
   CHECK(fwvr::rel_l2(level0, exact_projection(kPhantom, view, g)) <= 2e-3);  // es4 at pad 0.2: ~1e-3
   const GreyPng montage = read_grey_png(prefix + "_montage.png");
   CHECK(montage.width >= 3 * g.width);  // the three levels side by side
@@ -152,8 +152,8 @@ TEST_CASE("cli: info --tol prints the planner's kernel, padding and predicted er
   CHECK(predicted == Approx(plan.predicted_error).epsilon(1e-5));  // printed to 6 digits
   CHECK(predicted <= 1e-4);
   CHECK(number_after(r.out, "rounding ") == Approx(plan.rounding_error).epsilon(1e-5));
-  const std::string padded = std::to_string(plan.padded[0]) + " x " + std::to_string(plan.padded[1]) + " x " +
-                             std::to_string(plan.padded[2]);
+  const std::string padded =
+      std::to_string(plan.padded[0]) + " x " + std::to_string(plan.padded[1]) + " x " + std::to_string(plan.padded[2]);
   CHECK(r.out.find("padded FFT  " + padded + " (") != std::string::npos);
   // A looser tolerance plans a cheaper setting whose prediction is still within it.
   const Result loose = run_cli({"info", kPhantom, "--tol", "1e-2"});
@@ -193,8 +193,8 @@ TEST_CASE("cli: --no-prefilter renders the plain B-spline, the prefilter is what
   std::vector<fwvr::Image> got;
   for (bool prefilter : {true, false}) {
     const std::string out = dir.file(prefilter ? "pre.npy" : "plain.npy");
-    std::vector<std::string> args{"render", kPhantom, "--theta",    "30",    "--phi", "40",
-                                  "--interp", "bspline3", "--pad", "0.2", "--no-deapod", "-o", out};
+    std::vector<std::string> args{"render",   kPhantom, "--theta", "30",          "--phi", "40", "--interp",
+                                  "bspline3", "--pad",  "0.2",     "--no-deapod", "-o",    out};
     if (!prefilter) args.push_back("--no-prefilter");
     const Result r = run_cli(args);
     INFO(r.describe());
@@ -215,8 +215,7 @@ TEST_CASE("cli: --no-prefilter renders the plain B-spline, the prefilter is what
   CHECK(plain > 2 * pre);  // without the prefilter the spline smooths (blurs) the spectrum
 }
 
-TEST_CASE("cli: --endian big reads the same voxels as little, --origin moves the world, not the image",
-          "[cli][io]") {
+TEST_CASE("cli: --endian big reads the same voxels as little, --origin moves the world, not the image", "[cli][io]") {
   TempDir dir;
   const RawVolume raw;
   iotest::write_bytes(dir.file("le.raw"), raw.bytes(false));
@@ -351,15 +350,18 @@ TEST_CASE("cli: orbit writes interpolated frames, then refinement at rest, timin
 }
 
 TEST_CASE("cli: demo renders the phantoms at its four views within --tol of their exact projections", "[cli]") {
-  // Without the heads (--data elsewhere) the demo renders the two 128³ phantoms. Its PNGs are
-  // the library's images of the planned setting windowed as write_png does (±1 grey level:
-  // float rounding can flip a rounding), and its printed errors are those of the images.
+  // Without the heads (--data an empty directory) the demo renders the two 128³ phantoms. Its
+  // PNGs are the library's images of the planned setting windowed as write_png does (±1 grey
+  // level: float rounding can flip a rounding), and its printed errors are those of the images.
   TempDir dir;
-  const std::string out = dir.file("demo");
-  const Result r = run_cli({"demo", "-o", out, "--data", dir.file("no-data"), "--tol", "1e-2"});
+  const std::string out = dir.file("demo"), no_heads = dir.file("no-heads");
+  fs::create_directories(no_heads);
+  const Result r = run_cli({"demo", "-o", out, "--data", no_heads, "--tol", "1e-2"});
   INFO(r.describe());
   REQUIRE(r.code == 0);
-  CHECK(r.out.find("ct_head_cthead_stanford_256x256x113_uint16le.nhdr: not present, skipped") != std::string::npos);
+  std::size_t pngs = 0;
+  for (const auto& e : fs::directory_iterator(out)) pngs += e.path().extension() == ".png";
+  CHECK(pngs == 8);  // 2 phantoms × 4 views, no head
   const std::pair<double, double> views[] = {{90, 0}, {90, 90}, {0, 0}, {60, 30}};
   for (const char* name : {"gaussians", "shepp-logan"}) {
     const std::string spec = std::string("phantom:") + name + ":128";
@@ -398,7 +400,8 @@ TEST_CASE("cli: demo renders the phantoms at its four views within --tol of thei
       fwvr::write_png(mine, image);
       const GreyPng ref = read_grey_png(mine);
       int worst = 0;
-      for (std::size_t k = 0; k < png.pixels.size(); ++k) worst = std::max(worst, std::abs(int(png.pixels[k]) - ref.pixels[k]));
+      for (std::size_t k = 0; k < png.pixels.size(); ++k)
+        worst = std::max(worst, std::abs(int(png.pixels[k]) - ref.pixels[k]));
       CHECK(worst <= 1);
     }
   }

@@ -107,9 +107,8 @@ cd slice_bin(const SpectrumGeometry& g, const View& view, const SliceGrid& grid,
 
 // The slice bin (m, n) of the exact band-limited spectrum (the volume's DTFT).
 cd reference_bin(const Volume& vol, const SpectrumGeometry& g, const View& view, const SliceGrid& grid, int m, int n) {
-  return slice_bin(g, view, grid, m, n, [&](const std::array<double, 3>&, const std::array<double, 3>& w) {
-    return dtft(vol, w);
-  });
+  return slice_bin(g, view, grid, m, n,
+                   [&](const std::array<double, 3>&, const std::array<double, 3>& w) { return dtft(vol, w); });
 }
 
 // The interpolation kernels' tap functions φ(t) and transforms φ̂(ξ) = ∫ φ(t) e^{-2πi t ξ} dt,
@@ -157,8 +156,8 @@ struct TapFunction {
     double sum = 0;
     for (int i = 0; i <= n; ++i) {
       const double th = -kPi / 2 + i * h;
-      const double f = std::exp(beta * (std::cos(th) - 1)) * std::cos(2 * kPi * half * std::sin(th) * xi) *
-                       half * std::cos(th);
+      const double f =
+          std::exp(beta * (std::cos(th) - 1)) * std::cos(2 * kPi * half * std::sin(th) * xi) * half * std::cos(th);
       sum += f * (i == 0 || i == n ? 1 : (i % 2 ? 4 : 2));
     }
     return sum * h / 3;
@@ -170,7 +169,7 @@ struct TapFunction {
     double sum = 0;
     for (int i = 0; i <= n; ++i) {
       const double t = i * h;
-      sum += (*this)(t) * std::cos(2 * kPi * t * xi) * (i == 0 || i == n ? 1 : (i % 2 ? 4 : 2));
+      sum += (*this)(t)*std::cos(2 * kPi * t * xi) * (i == 0 || i == n ? 1 : (i % 2 ? 4 : 2));
     }
     return 2 * sum * h / 3;
   }
@@ -189,7 +188,9 @@ struct TapFunction {
     }
   }
   // The taps of a point at κ bins: the nearest bin (ties up), or the w bins around it.
-  int first_tap(double kappa) const { return width == 1 ? int(std::floor(kappa + 0.5)) : int(std::floor(kappa)) - width / 2 + 1; }
+  int first_tap(double kappa) const {
+    return width == 1 ? int(std::floor(kappa + 0.5)) : int(std::floor(kappa)) - width / 2 + 1;
+  }
   // Distance of κ from the nearest point where the tap set changes (a half-integer for the
   // box, an integer else). There the box jumps, and so does the exponential of semicircle
   // (by e^{-β} at its edge); the hat, Keys and the B-spline are continuous across it.

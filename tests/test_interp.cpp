@@ -147,8 +147,7 @@ TEST_CASE("interp: at grid nodes the interpolated coefficients equal direct FWVR
   }
 }
 
-TEST_CASE("interp: off the nodes the coefficients and images are the hand-computed blends of the nodes",
-          "[interp]") {
+TEST_CASE("interp: off the nodes the coefficients and images are the hand-computed blends of the nodes", "[interp]") {
   // θ = 50°, φ = 47° on the 15° × 20° grid (18 azimuths on every ring): the cell of rings
   // 3, 4 (45°, 60°) and azimuths 2, 3 (40°, 60°), at a = 1/3 in θ and b = 0.35 in φ.
   // Bilinear (the paper's formula): (1−a)(1−b)·C(3,2) + (1−a)b·C(3,3) + a(1−b)·C(4,2) + ab·C(4,3).
@@ -175,7 +174,8 @@ TEST_CASE("interp: off the nodes the coefficients and images are the hand-comput
   const std::vector<Term> bilinear{{3, 2, (1 - a) * (1 - b)}, {3, 3, (1 - a) * b}, {4, 2, a * (1 - b)}, {4, 3, a * b}};
   std::vector<Term> cubic;
   for (int p = 0; p < 4; ++p)
-    for (int q = 0; q < 4; ++q) cubic.push_back({2 + p, 1 + q, catmull_rom(a)[std::size_t(p)] * catmull_rom(b)[std::size_t(q)]});
+    for (int q = 0; q < 4; ++q)
+      cubic.push_back({2 + p, 1 + q, catmull_rom(a)[std::size_t(p)] * catmull_rom(b)[std::size_t(q)]});
   for (const auto& [scheme, terms] : {std::pair{ViewScheme::bilinear, bilinear}, std::pair{ViewScheme::cubic, cubic}}) {
     INFO(view_scheme_name(scheme));
     std::vector<std::complex<double>> blend(std::size_t(info.coef_size) * info.coef_size);

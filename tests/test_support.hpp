@@ -73,9 +73,9 @@ inline double max_abs(const Image& a) {
 }  // namespace fwvr::test
 
 // Skips the enclosing test case (see skip_test): use in the TEST_CASE body itself.
-#define FWVR_SKIP(reason)                   \
-  do {                                      \
-    ::fwvr::test::skip_test(reason);        \
-    WARN("SKIPPED: " << (reason));          \
-    return;                                 \
+#define FWVR_SKIP(reason)            \
+  do {                               \
+    ::fwvr::test::skip_test(reason); \
+    WARN("SKIPPED: " << (reason));   \
+    return;                          \
   } while (false)

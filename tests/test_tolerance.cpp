@@ -121,9 +121,13 @@ std::vector<Case> cases() {
 std::vector<Case> head_cases() {
   std::vector<Case> out;
   out.push_back(Case{"CThead, 4x4x2 averaged (64x64x56)",
-                     averaged_head("ct_head_cthead_stanford_256x256x113_uint16le.nhdr", 4, 2), false, {}});
+                     averaged_head("ct_head_cthead_stanford_256x256x113_uint16le.nhdr", 4, 2),
+                     false,
+                     {}});
   out.push_back(Case{"InVesalius head, 4x4x3 averaged (64x64x36)",
-                     averaged_head("ct_head_invesalius_0051_256x256x108_int16le.nhdr", 4, 3), false, {}});
+                     averaged_head("ct_head_invesalius_0051_256x256x108_int16le.nhdr", 4, 3),
+                     false,
+                     {}});
   return out;
 }
 
@@ -218,7 +222,8 @@ ModelImage model_image(const Volume& vol, const View& view, const ImageGeometry&
     if (band != 0) {
       std::vector<double> cx(nx), sx(nx);
       std::vector<std::complex<double>> ey(ny), ez(nz);
-      for (int i = 0; i < nx; ++i) cx[i] = std::cos(2 * kPi * w[0] * pos[0][i]), sx[i] = -std::sin(2 * kPi * w[0] * pos[0][i]);
+      for (int i = 0; i < nx; ++i)
+        cx[i] = std::cos(2 * kPi * w[0] * pos[0][i]), sx[i] = -std::sin(2 * kPi * w[0] * pos[0][i]);
       for (int j = 0; j < ny; ++j) ey[j] = std::polar(1.0, -2 * kPi * w[1] * pos[1][j]);
       for (int k = 0; k < nz; ++k) ez[k] = std::polar(1.0, -2 * kPi * w[2] * pos[2][k]);
       for (int k = 0; k < nz; ++k) {

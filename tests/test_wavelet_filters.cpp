@@ -139,12 +139,14 @@ TEST_CASE("spline wavelet filters equal their taps built in the spatial domain, 
   for (const Literature& lit :
        {Literature{2, {std::sqrt(3.0L) - 2.0L}},
         Literature{3, {-0.4305753470999737918514348L, -0.04309628820326465382271238L}},
-        Literature{4, {-0.5352804307964381655424038L, -0.1225546151923266905152723L, -0.009148694809608276928593022L}}}) {
+        Literature{4,
+                   {-0.5352804307964381655424038L, -0.1225546151923266905152723L, -0.009148694809608276928593022L}}}) {
     const std::string name = "bspline" + std::to_string(lit.order);
     CAPTURE(name);
     const auto ref = fwvr::test::semi_orthogonal_spline_taps(lit.order);
     REQUIRE(ref.poles.size() == lit.poles.size());
-    for (std::size_t i = 0; i < lit.poles.size(); ++i) CHECK(std::abs(ref.poles[i] - lit.poles[i]) < 1e-16L);  // long double bisection: ~1e-18
+    for (std::size_t i = 0; i < lit.poles.size(); ++i)
+      CHECK(std::abs(ref.poles[i] - lit.poles[i]) < 1e-16L);  // long double bisection: ~1e-18
     const auto f = WaveletFilter::make(name);
     constexpr int N = 1024;
     std::vector<fwvr::detail::WaveletResponse> r(N);
@@ -176,7 +178,8 @@ TEST_CASE("spline wavelet filters equal their taps built in the spatial domain, 
       }
     }
     CHECK(worst <= 1e-13);
-    if (std::getenv("FWVR_WAVELET_REPORT")) std::printf("[wavelet] %s taps: worst |library - spatial| %.2e\n", name.c_str(), worst);
+    if (std::getenv("FWVR_WAVELET_REPORT"))
+      std::printf("[wavelet] %s taps: worst |library - spatial| %.2e\n", name.c_str(), worst);
     // The construction is not vacuous: the duals are IIR and differ from the primals.
     CHECK(std::abs(value(ref.ht, 5)) > 1e-4L);
     CHECK(std::abs(value(ref.ht, 0) - value(ref.h, 0)) > 1e-2L);
