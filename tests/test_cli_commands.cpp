@@ -215,7 +215,8 @@ TEST_CASE("cli: --no-prefilter renders the plain B-spline, the prefilter is what
   CHECK(plain > 2 * pre);  // without the prefilter the spline smooths (blurs) the spectrum
 }
 
-TEST_CASE("cli: --endian big reads the same voxels as little, --origin moves the world, not the image", "[cli][io]") {
+// Tagged [cli], not [io]: scripts/check-memory.sh runs [io] under valgrind, CPU-only tests.
+TEST_CASE("cli: --endian big reads the same voxels as little, --origin moves the world, not the image", "[cli]") {
   TempDir dir;
   const RawVolume raw;
   iotest::write_bytes(dir.file("le.raw"), raw.bytes(false));
