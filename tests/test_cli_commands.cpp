@@ -17,7 +17,7 @@
 #include <vector>
 
 #include "fwvr/accuracy.hpp"
-#include "fwvr/fwvr.hpp"
+#include "fwvr/fourier_wavelet.hpp"
 #include "fwvr/interp.hpp"
 #include "fwvr/io.hpp"
 #include "fwvr/metrics.hpp"
@@ -105,7 +105,7 @@ TEST_CASE("cli: progressive writes every level, each the library's FWVR image of
   const auto report = nlohmann::json::parse(r.out);
   REQUIRE(report["levels"].size() == 3);
   fwvr::SpectrumOptions o;
-  o.interp = fwvr::Interp::es4;
+  o.kernel = fwvr::SpectrumKernel::es4;
   o.pad = 0.2;
   const fwvr::Volume volume = fwvr::test::phantom_volume(kPhantom);
   fwvr::FwvrRenderer fwvr(fwvr::test::device(), volume, o, fwvr::WaveletOptions{"bspline4", 2});
@@ -142,11 +142,11 @@ TEST_CASE("cli: info --tol prints the planner's kernel, padding and predicted er
   const fwvr::Volume volume = fwvr::test::phantom_volume(kPhantom);
   fwvr::SpectrumOptions o;
   o.tolerance = 1e-4;
-  o.plan_interp = o.plan_pad = true;
+  o.plan_kernel = o.plan_pad = true;
   const fwvr::AccuracyPlan plan = fwvr::plan_accuracy(
       volume, o, fwvr::default_image_geometry(volume.dims, volume.spacing), fwvr::test::device().info());
   REQUIRE(plan.meets);
-  const std::string kernel = fwvr::interp_name(plan.options.interp);
+  const std::string kernel = fwvr::spectrum_kernel_name(plan.options.kernel);
   CHECK(r.out.find("--tol 0.0001: " + kernel + " ") != std::string::npos);
   const double predicted = number_after(r.out, "predicted rel. L2 ");
   CHECK(predicted == Approx(plan.predicted_error).epsilon(1e-5));  // printed to 6 digits
@@ -201,7 +201,7 @@ TEST_CASE("cli: --no-prefilter renders the plain B-spline, the prefilter is what
     REQUIRE(r.code == 0);
     got.push_back(fwvr::read_npy_image(out));
     fwvr::SpectrumOptions o;
-    o.interp = fwvr::Interp::bspline3;
+    o.kernel = fwvr::SpectrumKernel::bspline3;
     o.pad = 0.2;
     o.deapodize = false;
     o.prefilter = prefilter;
@@ -233,7 +233,7 @@ TEST_CASE("cli: --endian big reads the same voxels as little, --origin moves the
   CHECK(iotest::read_bytes(dir.file("le.npy")) == iotest::read_bytes(dir.file("be.npy")));
   // Both are the library's image of the voxels decoded here.
   fwvr::SpectrumOptions o;
-  o.interp = fwvr::Interp::es4;
+  o.kernel = fwvr::SpectrumKernel::es4;
   o.pad = 0.2;
   const fwvr::Volume volume = raw.volume();
   fwvr::FvrRenderer fvr(fwvr::test::device(), volume, o);
@@ -313,7 +313,7 @@ TEST_CASE("cli: orbit writes interpolated frames, then refinement at rest, timin
   // direct level-2 images (bilinear, images linear in the coefficients), and the last frame
   // the level-0 image: FVR itself.
   fwvr::SpectrumOptions o;
-  o.interp = fwvr::Interp::es4;
+  o.kernel = fwvr::SpectrumKernel::es4;
   o.pad = 0.2;
   const fwvr::Volume volume = fwvr::test::phantom_volume(kPhantom);
   fwvr::FwvrRenderer fwvr(fwvr::test::device(), volume, o, fwvr::WaveletOptions{"bspline4", 2});
@@ -371,10 +371,10 @@ TEST_CASE("cli: demo renders the phantoms at its four views within --tol of thei
     REQUIRE(fwvr::parse_phantom_spec(spec, phantom, volume));
     fwvr::SpectrumOptions o;
     o.tolerance = 1e-2;
-    o.plan_interp = o.plan_pad = true;
+    o.plan_kernel = o.plan_pad = true;
     o.expected_views = 4;
     const fwvr::AccuracyPlan plan = fwvr::plan_accuracy(volume, o, {}, fwvr::test::device().info());
-    CHECK(r.out.find(spec + ": --tol 0.01 plans " + fwvr::interp_name(plan.options.interp) + ", padded " +
+    CHECK(r.out.find(spec + ": --tol 0.01 plans " + fwvr::spectrum_kernel_name(plan.options.kernel) + ", padded " +
                      std::to_string(plan.padded[0]) + "x" + std::to_string(plan.padded[1]) + "x" +
                      std::to_string(plan.padded[2])) != std::string::npos);
     fwvr::FvrRenderer fvr(fwvr::test::device(), volume, o);

@@ -112,33 +112,35 @@ cd reference_bin(const Volume& vol, const SpectrumGeometry& g, const View& view,
 }
 
 // The interpolation kernels' tap functions φ(t) and transforms φ̂(ξ) = ∫ φ(t) e^{-2πi t ξ} dt,
-// written out independently of host/pipeline/interp_kernel.cpp.
+// written out independently of host/pipeline/kernel_function.cpp.
 double sinc(double x) { return x == 0 ? 1.0 : std::sin(kPi * x) / (kPi * x); }
 
 struct TapFunction {
-  Interp interp;
+  SpectrumKernel interp;
   int width = 1;
   double beta = 0, norm = 1;  // exponential of semicircle: e^{β(√(1−(2t/w)²) − 1)}, scaled to unit DC gain
 
-  explicit TapFunction(Interp k) : interp(k), width(interp_width(k)) {
+  explicit TapFunction(SpectrumKernel k) : interp(k), width(spectrum_kernel_width(k)) {
     if (is_es()) {
       beta = 2.3 * width;  // DESIGN.md / SpectrumOptions::es_beta's default
       norm = 1.0 / es_transform(0.0);
     }
   }
-  bool is_es() const { return interp == Interp::es4 || interp == Interp::es6 || interp == Interp::es8; }
+  bool is_es() const {
+    return interp == SpectrumKernel::es4 || interp == SpectrumKernel::es6 || interp == SpectrumKernel::es8;
+  }
   double operator()(double t) const {
     const double a = std::fabs(t);
     switch (interp) {
-      case Interp::nearest:
+      case SpectrumKernel::nearest:
         return 1.0;  // the one tap is the nearest bin
-      case Interp::trilinear:
+      case SpectrumKernel::trilinear:
         return a < 1 ? 1 - a : 0;
-      case Interp::keys:  // Keys (1981), a = −1/2
+      case SpectrumKernel::keys:  // Keys (1981), a = −1/2
         if (a < 1) return 1.5 * a * a * a - 2.5 * a * a + 1;
         if (a < 2) return -0.5 * a * a * a + 2.5 * a * a - 4 * a + 2;
         return 0;
-      case Interp::bspline3:  // the cubic B-spline: four boxes convolved
+      case SpectrumKernel::bspline3:  // the cubic B-spline: four boxes convolved
         if (a < 1) return 2.0 / 3.0 - a * a + a * a * a / 2;
         if (a < 2) return (2 - a) * (2 - a) * (2 - a) / 6;
         return 0;
@@ -175,13 +177,13 @@ struct TapFunction {
   }
   double transform(double xi) const {
     switch (interp) {
-      case Interp::nearest:
+      case SpectrumKernel::nearest:
         return sinc(xi);
-      case Interp::trilinear:
+      case SpectrumKernel::trilinear:
         return std::pow(sinc(xi), 2);
-      case Interp::keys:
+      case SpectrumKernel::keys:
         return keys_transform(xi);
-      case Interp::bspline3:
+      case SpectrumKernel::bspline3:
         return std::pow(sinc(xi), 4);
       default:
         return norm * es_transform(xi);
@@ -222,7 +224,7 @@ WeightedGrid weighted_grid(const Volume& vol, const SpectrumGeometry& g, const T
       double w = 1;
       if (options.deapodize)
         w = 1 / phi.transform(xi);
-      else if (options.prefilter && phi.interp == Interp::bspline3)
+      else if (options.prefilter && phi.kernel == SpectrumKernel::bspline3)
         w = 1 / (2.0 / 3.0 + std::cos(2 * kPi * xi) / 3.0);  // 1 / Σ_k β3(k) e^{-2πi k ξ}: the prefilter
       weight[a].push_back(w);
     }
@@ -317,7 +319,7 @@ struct SliceCheck {
 SliceCheck check_against_kernel_sum(const std::vector<std::complex<float>>& got, const Volume& vol,
                                     const DeviceSpectrum& spec, const SpectrumOptions& options, const View& view,
                                     const SliceGrid& grid) {
-  const TapFunction phi(options.interp);
+  const TapFunction phi(options.kernel);
   REQUIRE(spec.kernel.width == phi.width);
   if (phi.is_es()) REQUIRE(spec.kernel.beta == Approx(phi.beta).epsilon(1e-12));
   const WeightedGrid wg = weighted_grid(vol, spec.geometry, phi, options);
@@ -370,17 +372,18 @@ TEST_CASE("slice values equal the kernel-weighted spectrum summed exactly, for e
   Volume vol = random_volume({12, 11, 10}, {1.0, 1.3, 0.8}, 7);
   View view = View::degrees(63.0, 27.0);
   std::vector<SpectrumOptions> settings;
-  for (Interp interp :
-       {Interp::nearest, Interp::trilinear, Interp::keys, Interp::bspline3, Interp::es4, Interp::es6, Interp::es8})
+  for (SpectrumKernel interp :
+       {SpectrumKernel::nearest, SpectrumKernel::trilinear, SpectrumKernel::keys, SpectrumKernel::bspline3,
+        SpectrumKernel::es4, SpectrumKernel::es6, SpectrumKernel::es8})
     for (double pad : {0.2, 1.0}) {
       SpectrumOptions options;
-      options.interp = interp;
+      options.kernel = interp;
       options.pad = pad;
       settings.push_back(options);
     }
-  for (Interp interp : {Interp::trilinear, Interp::bspline3}) {
+  for (SpectrumKernel interp : {SpectrumKernel::trilinear, SpectrumKernel::bspline3}) {
     SpectrumOptions options;
-    options.interp = interp;
+    options.kernel = interp;
     options.pad = 0.3;
     options.deapodize = false;
     settings.push_back(options);
@@ -390,9 +393,9 @@ TEST_CASE("slice values equal the kernel-weighted spectrum summed exactly, for e
     SliceGrid grid{40, ImageGeometry{30, 26, 0.6}};
     auto got = device_slice(spec, view, grid);
     const SliceCheck check = check_against_kernel_sum(got, vol, spec, options, view, grid);
-    INFO(interp_name(options.interp) << " pad " << options.pad << (options.deapodize ? "" : " (no deapodisation)")
-                                     << ": worst |error| / (c·u·B) " << check.worst << " over " << check.points
-                                     << " bins, " << check.ambiguous << " left out at a tap jump");
+    INFO(spectrum_kernel_name(options.kernel)
+         << " pad " << options.pad << (options.deapodize ? "" : " (no deapodisation)") << ": worst |error| / (c·u·B) "
+         << check.worst << " over " << check.points << " bins, " << check.ambiguous << " left out at a tap jump");
     CHECK(check.worst <= 1.0);
     CHECK(check.ambiguous <= check.points / 100);
   }
@@ -411,10 +414,11 @@ TEST_CASE(
   // another order, so they differ by float rounding only: each is within ~1e-7 of exact
   // (the planner's rounding_error at this size), hence ≤ 1e-6 relative L2 between them.
   Volume vol = random_volume({12, 11, 10}, {1.0, 1.3, 0.8}, 5);
-  for (Interp interp :
-       {Interp::nearest, Interp::trilinear, Interp::keys, Interp::bspline3, Interp::es4, Interp::es6, Interp::es8}) {
+  for (SpectrumKernel interp :
+       {SpectrumKernel::nearest, SpectrumKernel::trilinear, SpectrumKernel::keys, SpectrumKernel::bspline3,
+        SpectrumKernel::es4, SpectrumKernel::es6, SpectrumKernel::es8}) {
     SpectrumOptions options;
-    options.interp = interp;
+    options.kernel = interp;
     options.pad = 0.3;
     DeviceSpectrum spec = build_device_spectrum(fwvr::detail::state_of(test::device()), vol, options);
     SliceGrid grid{40, ImageGeometry{30, 26, 0.6}};
@@ -440,8 +444,8 @@ TEST_CASE(
         diff += std::norm(cd(got[i]) - cd(general[i]));
         norm += std::norm(cd(general[i]));
       }
-      INFO(interp_name(interp) << " theta " << theta << " phi " << phi << ": rel L2 to the general path "
-                               << std::sqrt(diff / norm));
+      INFO(spectrum_kernel_name(interp) << " theta " << theta << " phi " << phi << ": rel L2 to the general path "
+                                        << std::sqrt(diff / norm));
       CHECK(std::sqrt(diff / norm) <= 1e-6);
       const SliceCheck check = check_against_kernel_sum(got, vol, spec, options, view, grid);
       INFO("worst |error| / (c·u·B) " << check.worst << " over " << check.points << " bins");
@@ -466,9 +470,10 @@ TEST_CASE("interpolating kernels reproduce the DFT samples exactly on grid point
   // (no deapodisation: the spectrum is then the plain DFT). Only float rounding remains.
   Volume vol = random_volume({12, 16, 9}, {4.0 / 3.0, 1.0, 1.1}, 3);
   const double l1 = sum_abs(vol);
-  for (Interp interp : {Interp::nearest, Interp::trilinear, Interp::keys, Interp::bspline3}) {
+  for (SpectrumKernel interp :
+       {SpectrumKernel::nearest, SpectrumKernel::trilinear, SpectrumKernel::keys, SpectrumKernel::bspline3}) {
     SpectrumOptions options;
-    options.interp = interp;
+    options.kernel = interp;
     options.pad = 0.0;
     options.deapodize = false;
     options.prefilter = true;
@@ -484,7 +489,7 @@ TEST_CASE("interpolating kernels reproduce the DFT samples exactly on grid point
       for (int m = 0; m <= M / 2; ++m)
         worst = std::max(worst, std::abs(cd(got[std::size_t(n) * (M / 2 + 1) + m]) -
                                          reference_bin(vol, g, View::degrees(0, 0), grid, m, n)));
-    INFO(interp_name(interp) << ": worst |error| " << worst / (l1 * scale) << "·Σ|V|");
+    INFO(spectrum_kernel_name(interp) << ": worst |error| " << worst / (l1 * scale) << "·Σ|V|");
     CHECK(worst <= 4e-6 * l1 * scale);
   }
 }
@@ -492,9 +497,10 @@ TEST_CASE("interpolating kernels reproduce the DFT samples exactly on grid point
 TEST_CASE("the C++ reference loop computes the same slice as the OpenCL kernel", "[fvr][slice]") {
   Volume vol = random_volume({16, 14, 12}, {1.0, 1.1, 1.5}, 11);
   // Every row width of the kernel's vector loads: 1, 2, 4, 6 (8 + 4 lanes) and 8 taps.
-  for (Interp interp : {Interp::nearest, Interp::trilinear, Interp::bspline3, Interp::es6, Interp::es8}) {
+  for (SpectrumKernel interp : {SpectrumKernel::nearest, SpectrumKernel::trilinear, SpectrumKernel::bspline3,
+                                SpectrumKernel::es6, SpectrumKernel::es8}) {
     SpectrumOptions options;
-    options.interp = interp;
+    options.kernel = interp;
     DeviceSpectrum spec = build_device_spectrum(fwvr::detail::state_of(test::device()), vol, options);
     View view = View::degrees(71, 212);
     SliceGrid grid{slice_grid_size(spec.geometry, ImageGeometry{30, 30, 1.0}), ImageGeometry{30, 30, 1.0}};
