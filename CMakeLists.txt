@@ -132,7 +132,8 @@ set(FWVR_LINK_LIBS OpenCL::OpenCL clFFT PkgConfig::FFTW3F ${FFTW3F_THREADS_LIB} 
 # libfwvr.so in the build tree, the install and the Python wheel. Its few I/O helpers are its
 # own hidden copies; fwvr::Error is header-only, so its exceptions are the library's.
 if(FWVR_GDCM_LIBS)
-  add_library(fwvr_dicom MODULE ${CMAKE_SOURCE_DIR}/host/dicom/gdcm_series.cpp ${CMAKE_SOURCE_DIR}/host/io/io_util.cpp
+  add_library(fwvr_dicom MODULE ${CMAKE_SOURCE_DIR}/host/dicom/gdcm_series.cpp
+                                ${CMAKE_SOURCE_DIR}/host/dicom/dicom_structure.cpp ${CMAKE_SOURCE_DIR}/host/io/io_util.cpp
                                 ${CMAKE_SOURCE_DIR}/host/io/geometry_util.cpp)
   set_target_properties(fwvr_dicom PROPERTIES POSITION_INDEPENDENT_CODE ON CXX_VISIBILITY_PRESET hidden
                         VISIBILITY_INLINES_HIDDEN ON LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})

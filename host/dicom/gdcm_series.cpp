@@ -4,19 +4,26 @@
 // tags of every file once, gdcm::ImageReader decodes each slice's pixels (any transfer syntax
 // GDCM decodes). The geometry checks are ours: GDCM sorts nothing and refuses nothing here.
 // The entry points (dicom_plugin.hpp) throw fwvr::Error like the rest of the library.
+// GDCM sees a file only after check_structure (dicom_structure.hpp) has found its element
+// lengths within the file and its pixel module consistent with its pixel data: GDCM
+// allocates what a length claims and asserts (aborting the process) on what it cannot
+// decode. Its own diagnostics (gdcm::Trace) go to stderr only with FWVR_DICOM_VERBOSE=1.
 #include <gdcmImage.h>
 #include <gdcmImageReader.h>
 #include <gdcmScanner.h>
+#include <gdcmTrace.h>
 
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <map>
 #include <sstream>
 
 #include "dicom/dicom_plugin.hpp"
+#include "dicom/dicom_structure.hpp"
 #include "fwvr/error.hpp"
 #include "fwvr/io.hpp"
 #include "io/geometry_util.hpp"
@@ -25,6 +32,17 @@
 namespace fwvr {
 namespace {
 
+// GDCM prints warnings ("use file at own risk") and errors to stderr itself; fwvr's own
+// message is the one line a failure prints. FWVR_DICOM_VERBOSE=1 lets GDCM's through.
+void quiet_gdcm() {
+  static const bool verbose = [] {
+    const char* env = std::getenv("FWVR_DICOM_VERBOSE");
+    return env && *env && std::string(env) != "0";
+  }();
+  gdcm::Trace::SetDebug(false);
+  gdcm::Trace::SetWarning(verbose);
+  gdcm::Trace::SetError(verbose);
+}
 
 const gdcm::Tag kSeriesUid(0x0020, 0x000e), kDescription(0x0008, 0x103e), kModality(0x0008, 0x0060),
     kPosition(0x0020, 0x0032), kOrientation(0x0020, 0x0037), kRows(0x0028, 0x0010), kColumns(0x0028, 0x0011),
@@ -57,11 +75,28 @@ std::string name(const std::string& path) { return std::filesystem::path(path).f
 
 struct Scan {
   gdcm::Scanner scanner;
-  std::vector<std::string> files;
-  std::string where;  // for messages
+  std::vector<std::string> files;  // DICOM images whose structure was checked
+  std::string where;               // for messages
 };
 
+// GDCM throws its own exceptions (and std ones) on what it cannot read: Error(Data).
+template <class F>
+auto guarded(const std::string& file, const char* what, F&& f) {
+  try {
+    return f();
+  } catch (const Error&) {
+    throw;
+  } catch (const std::bad_alloc&) {
+    throw;
+  } catch (const std::exception& e) {
+    io::data_error(file, std::string(what) + ": " + io::quote(e.what()));
+  } catch (...) {
+    io::data_error(file, std::string(what) + " (GDCM failed)");
+  }
+}
+
 void scan(const std::vector<std::string>& paths, Scan& s) {
+  quiet_gdcm();
   if (paths.empty()) fail(ErrorKind::Usage, "DICOM: no input given");
   s.where = paths.size() == 1 ? paths[0] : paths[0] + " (and " + std::to_string(paths.size() - 1) + " more)";
   for (const std::string& p : paths) {
@@ -78,10 +113,17 @@ void scan(const std::vector<std::string>& paths, Scan& s) {
     }
   }
   if (s.files.empty()) io::data_error(s.where, "a directory without files (a directory is read as a DICOM series)");
+  // Only images whose structure fits their file reach GDCM; other files are not DICOM
+  // images and are skipped (as GDCM's scanner skipped them before).
+  std::vector<std::string> images;
+  for (const std::string& f : s.files)
+    if (dicom::check_structure(f).kind == dicom::Structure::Kind::Image) images.push_back(f);
+  s.files = std::move(images);
   for (const gdcm::Tag& t : {kSeriesUid, kDescription, kModality, kPosition, kOrientation, kRows, kColumns,
                              kPixelSpacing, kFrames, kSamples, kPhotometric})
     s.scanner.AddTag(t);
-  if (!s.scanner.Scan(s.files)) io::data_error(s.where, "GDCM could not scan the files");
+  if (!guarded(s.where, "GDCM could not scan the files", [&] { return s.scanner.Scan(s.files); }))
+    io::data_error(s.where, "GDCM could not scan the files");
 }
 
 std::vector<DicomSeriesInfo> group(const Scan& s) {
@@ -245,9 +287,15 @@ void read_pixels(const std::vector<Slice>& slices, Volume& vol, std::size_t z_be
   std::vector<char> buffer;
   for (std::size_t k = z_begin; k < z_end; ++k) {
     const std::string& f = slices[k].file;
+    // Checked again here: the file may have changed since the scan.
+    const dicom::Structure structure = dicom::check_structure(f);
+    if (structure.kind != dicom::Structure::Kind::Image) io::data_error(f, "no longer a DICOM image");
+    if (structure.columns != vol.dims[0] || structure.rows != vol.dims[1])
+      io::data_error(f, "Rows/Columns changed since the series was scanned");
     gdcm::ImageReader reader;
     reader.SetFileName(f.c_str());
-    if (!reader.Read()) io::data_error(f, "GDCM cannot read this image (unsupported transfer syntax or corrupt)");
+    if (!guarded(f, "GDCM cannot read this image", [&] { return reader.Read(); }))
+      io::data_error(f, "GDCM cannot read this image (unsupported transfer syntax or corrupt)");
     const gdcm::Image& image = reader.GetImage();
     if (image.GetNumberOfDimensions() == 3 && image.GetDimension(2) > 1)
       io::data_error(f, "multi-frame image is not supported (single-frame CT slices only)");
@@ -255,8 +303,13 @@ void read_pixels(const std::vector<Slice>& slices, Volume& vol, std::size_t z_be
     if (pf.GetSamplesPerPixel() != 1) io::data_error(f, "not a greyscale image");
     if (image.GetDimension(0) != vol.dims[0] || image.GetDimension(1) != vol.dims[1])
       io::data_error(f, "pixel data size differs from Rows/Columns");
-    buffer.resize(image.GetBufferLength());
-    if (!image.GetBuffer(buffer.data())) io::data_error(f, "GDCM could not decode the pixel data");
+    const std::size_t length = image.GetBufferLength();
+    if (length != plane * (structure.bits_allocated / 8))
+      io::data_error(f, "GDCM's pixel buffer (" + std::to_string(length) + " bytes) differs from the pixel module's " +
+                            std::to_string(plane * (structure.bits_allocated / 8)));
+    buffer.resize(length);
+    if (!guarded(f, "GDCM could not decode the pixel data", [&] { return image.GetBuffer(buffer.data()); }))
+      io::data_error(f, "GDCM could not decode the pixel data");
     float* out = vol.voxels.data() + (k - z_begin) * plane;
     const double slope = image.GetSlope(), icpt = image.GetIntercept();
     const bool sign = pf.GetPixelRepresentation() == 1;
