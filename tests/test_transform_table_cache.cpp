@@ -30,17 +30,48 @@ TEST_CASE("a kernel-transform table survives its cache file bit for bit; damaged
   const InterpKernel kernel = make_interp_kernel(Interp::es6, 1.25, 0);
   const TransformTable built(kernel);
   const std::string bytes = built.serialise();
-  const auto back = TransformTable::deserialise(bytes);
+  const auto back = TransformTable::deserialise(bytes, kernel);
   REQUIRE(back);
   CHECK(same_table(*back, built));
   std::string flipped = bytes;
   flipped[bytes.size() / 2] ^= 0x10;  // a value's bit: the CRC no longer matches
-  CHECK_FALSE(TransformTable::deserialise(flipped));
-  CHECK_FALSE(TransformTable::deserialise(bytes.substr(0, bytes.size() - 1)));
-  CHECK_FALSE(TransformTable::deserialise(""));
+  CHECK_FALSE(TransformTable::deserialise(flipped, kernel));
+  CHECK_FALSE(TransformTable::deserialise(bytes.substr(0, bytes.size() - 1), kernel));
+  CHECK_FALSE(TransformTable::deserialise("", kernel));
   std::string foreign = bytes;
   foreign[6] = '9';  // another layout's magic
-  CHECK_FALSE(TransformTable::deserialise(foreign));
+  CHECK_FALSE(TransformTable::deserialise(foreign, kernel));
+  // An intact table (valid magic and CRC) of another kernel, width or β is not this one's.
+  for (const InterpKernel& other : {make_interp_kernel(Interp::es4, 1.25, 0), make_interp_kernel(Interp::es6, 1.25, 12.0),
+                                    make_interp_kernel(Interp::keys, 1.25, 0)}) {
+    INFO(interp_name(other.interp) << " beta " << other.beta);
+    const std::string theirs = TransformTable(other).serialise();
+    REQUIRE(TransformTable::deserialise(theirs, other));
+    CHECK_FALSE(TransformTable::deserialise(theirs, kernel));
+  }
+}
+
+TEST_CASE("a valid table of another kernel under this kernel's file name is rebuilt, not used", "[tolerance][cache]") {
+  iotest::TempDir dir;
+  const char* old = std::getenv("XDG_CACHE_HOME");
+  const std::string saved = old ? old : "";
+  ::setenv("XDG_CACHE_HOME", dir.path().string().c_str(), 1);
+  // βs no other test plans, so this process has made neither table yet.
+  const InterpKernel kernel = make_interp_kernel(Interp::es8, 1.5, 11.0625);
+  const InterpKernel other = make_interp_kernel(Interp::es8, 1.5, 5.0625);
+  const std::string path = cache_dir() + "/" + transform_table_file(kernel);
+  write_cache_file(cache_dir(), path, TransformTable(other).serialise());  // swapped in, magic and CRC valid
+  const TransformTable& table = transform_table(kernel);
+  if (old)
+    ::setenv("XDG_CACHE_HOME", saved.c_str(), 1);
+  else
+    ::unsetenv("XDG_CACHE_HOME");
+  CHECK(same_table(table, TransformTable(kernel)));
+  CHECK_FALSE(same_table(table, TransformTable(other)));
+  // ... and the file now holds this kernel's table.
+  const auto rewritten = TransformTable::deserialise(read_cache_file(path, 1 << 20), kernel);
+  REQUIRE(rewritten);
+  CHECK(same_table(*rewritten, table));
 }
 
 TEST_CASE("transform_table writes its cache file and the file holds the same table", "[tolerance][cache]") {
@@ -57,7 +88,7 @@ TEST_CASE("transform_table writes its cache file and the file holds the same tab
   else
     ::unsetenv("XDG_CACHE_HOME");
   REQUIRE(std::filesystem::exists(path));
-  const auto cached = TransformTable::deserialise(read_cache_file(path, 1 << 20));
+  const auto cached = TransformTable::deserialise(read_cache_file(path, 1 << 20), kernel);
   REQUIRE(cached);
   CHECK(same_table(*cached, table));
   CHECK(same_table(*cached, TransformTable(kernel)));

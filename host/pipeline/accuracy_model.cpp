@@ -9,6 +9,7 @@
 #include <map>
 #include <mutex>
 #include <sstream>
+#include <tuple>
 #include <utility>
 
 #include "fwvr/partition.hpp"
@@ -67,7 +68,8 @@ MassProfile mass_profile(const Volume& volume, const std::array<std::size_t, 3>&
   return m;
 }
 
-TransformTable::TransformTable(const InterpKernel& kernel) {
+TransformTable::TransformTable(const InterpKernel& kernel)
+    : interp_(std::int32_t(kernel.interp)), width_(std::int32_t(kernel.width)), beta_(kernel.beta) {
   const int n = int(kMax * kPerUnit) + 4;
   // kernel.transform(ξ) at every table point ξ = (i − 1)/kPerUnit, by the grid quadrature.
   values_ = kernel.transform_grid(-1.0 / kPerUnit, 1.0 / kPerUnit, std::size_t(n));
@@ -84,38 +86,52 @@ double TransformTable::operator()(double xi) const {
 }
 
 namespace {
-// Cache file: magic, value count, the values (native doubles), CRC-32 of the values.
-constexpr char kTableMagic[8] = {'F', 'W', 'V', 'R', 'T', 'T', '1', '\0'};
+// Cache file: magic, the header (what the table is of), the values (native doubles), and a
+// CRC-32 of header and values. The file name says the same (transform_table_file), but a
+// name is no proof: the header is checked against the kernel asking.
+constexpr char kTableMagic[8] = {'F', 'W', 'V', 'R', 'T', 'T', '2', '\0'};
 // Bump when the quadrature or the tabulation changes: old files then go unused.
-constexpr int kTableLayout = 1;
+constexpr std::int32_t kTableLayout = 2;
 constexpr std::size_t kMaxTableBytes = 1 << 20;
+
+struct TableHeader {
+  std::int32_t layout, interp, width, pad;
+  double beta, start, step;
+  std::uint64_t count;
+};
+static_assert(sizeof(TableHeader) == 48, "the header is written as it is laid out in memory");
 }  // namespace
 
 std::string TransformTable::serialise() const {
-  const std::uint64_t n = values_.size();
-  std::string out(kTableMagic, sizeof kTableMagic);
-  out.append(reinterpret_cast<const char*>(&n), sizeof n);
-  out.append(reinterpret_cast<const char*>(values_.data()), n * sizeof(double));
-  const std::uint32_t crc = io::crc32_update(0, values_.data(), n * sizeof(double));
-  out.append(reinterpret_cast<const char*>(&crc), sizeof crc);
-  return out;
+  const TableHeader h{kTableLayout, interp_, width_, 0, beta_, -1.0 / kPerUnit, 1.0 / kPerUnit, values_.size()};
+  std::string body(reinterpret_cast<const char*>(&h), sizeof h);
+  body.append(reinterpret_cast<const char*>(values_.data()), values_.size() * sizeof(double));
+  const std::uint32_t crc = io::crc32_update(0, body.data(), body.size());
+  return std::string(kTableMagic, sizeof kTableMagic) + body + std::string(reinterpret_cast<const char*>(&crc), 4);
 }
 
-std::optional<TransformTable> TransformTable::deserialise(const std::string& bytes) {
-  const std::size_t head = sizeof kTableMagic + sizeof(std::uint64_t);
+std::optional<TransformTable> TransformTable::deserialise(const std::string& bytes, const InterpKernel& kernel) {
   const std::size_t expected = std::size_t(kMax * kPerUnit) + 4;
-  if (bytes.size() != head + expected * sizeof(double) + sizeof(std::uint32_t) ||
+  const std::size_t body = sizeof(TableHeader) + expected * sizeof(double);
+  if (bytes.size() != sizeof kTableMagic + body + sizeof(std::uint32_t) ||
       bytes.compare(0, sizeof kTableMagic, std::string(kTableMagic, sizeof kTableMagic)) != 0)
     return std::nullopt;
-  std::uint64_t n = 0;
-  std::memcpy(&n, bytes.data() + sizeof kTableMagic, sizeof n);
-  if (n != expected) return std::nullopt;
-  TransformTable t;
-  t.values_.resize(expected);
-  std::memcpy(t.values_.data(), bytes.data() + head, expected * sizeof(double));
   std::uint32_t crc = 0;
-  std::memcpy(&crc, bytes.data() + head + expected * sizeof(double), sizeof crc);
-  if (crc != io::crc32_update(0, t.values_.data(), expected * sizeof(double))) return std::nullopt;
+  std::memcpy(&crc, bytes.data() + sizeof kTableMagic + body, sizeof crc);
+  if (crc != io::crc32_update(0, bytes.data() + sizeof kTableMagic, body)) return std::nullopt;
+  TableHeader h{};
+  std::memcpy(&h, bytes.data() + sizeof kTableMagic, sizeof h);
+  // Exactly this kernel (β compared bit for bit, as the file name writes it) on this grid.
+  if (h.layout != kTableLayout || h.interp != std::int32_t(kernel.interp) || h.width != std::int32_t(kernel.width) ||
+      std::memcmp(&h.beta, &kernel.beta, sizeof(double)) != 0 || h.start != -1.0 / kPerUnit ||
+      h.step != 1.0 / kPerUnit || h.count != expected)
+    return std::nullopt;
+  TransformTable t;
+  t.interp_ = h.interp;
+  t.width_ = h.width;
+  t.beta_ = h.beta;
+  t.values_.resize(expected);
+  std::memcpy(t.values_.data(), bytes.data() + sizeof kTableMagic + sizeof h, expected * sizeof(double));
   for (double v : t.values_)
     if (!std::isfinite(v)) return std::nullopt;
   return t;
@@ -130,8 +146,8 @@ std::string transform_table_file(const InterpKernel& kernel) {
 
 const TransformTable& transform_table(const InterpKernel& kernel) {
   static std::mutex mutex;
-  static std::map<std::pair<int, double>, TransformTable> tables;  // node-based: references stay valid
-  const auto key = std::make_pair(int(kernel.interp), kernel.beta);
+  static std::map<std::tuple<int, int, double>, TransformTable> tables;  // node-based: references stay valid
+  const auto key = std::make_tuple(int(kernel.interp), int(kernel.width), kernel.beta);
   {
     std::lock_guard lock(mutex);
     if (auto it = tables.find(key); it != tables.end()) return it->second;
@@ -141,7 +157,7 @@ const TransformTable& transform_table(const InterpKernel& kernel) {
   const std::string dir = cache_dir();
   const std::string path = dir.empty() ? std::string() : dir + "/" + transform_table_file(kernel);
   std::optional<TransformTable> cached;
-  if (!path.empty()) cached = TransformTable::deserialise(read_cache_file(path, kMaxTableBytes));
+  if (!path.empty()) cached = TransformTable::deserialise(read_cache_file(path, kMaxTableBytes), kernel);
   TransformTable made = cached ? std::move(*cached) : TransformTable(kernel);
   if (!cached && !path.empty()) write_cache_file(dir, path, made.serialise());
   std::lock_guard lock(mutex);

@@ -44,15 +44,19 @@ class TransformTable {
  public:
   explicit TransformTable(const InterpKernel& kernel);
   double operator()(double xi) const;
-  // The table as a cache file holds it (values and a CRC), and back: nullopt for bytes that
-  // are not a whole, intact table of this layout.
+  // The table as a cache file holds it: a header naming what it is the table of (kernel,
+  // width, β, the grid's start, step and count, the layout), the values and a CRC over both;
+  // and back: nullopt for bytes that are not a whole, intact table of `kernel` on this grid
+  // (a valid table of another kernel, renamed to this one's file, is refused too).
   std::string serialise() const;
-  static std::optional<TransformTable> deserialise(const std::string& bytes);
+  static std::optional<TransformTable> deserialise(const std::string& bytes, const InterpKernel& kernel);
 
  private:
   TransformTable() = default;
   static constexpr int kPerUnit = 256;
   static constexpr double kMax = 9.0;
+  std::int32_t interp_ = -1, width_ = 0;
+  double beta_ = 0;
   std::vector<double> values_;
 };
 // The table of a kernel and β, made once per process, and kept across processes in the cache
