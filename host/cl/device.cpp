@@ -10,6 +10,7 @@
 #include "cl/cl_error.hpp"
 #include "cl/device_state.hpp"
 #include "cl/program_cache.hpp"
+#include "pipeline/cache_file.hpp"
 #include "fwvr/error.hpp"
 
 namespace fwvr::detail {
@@ -74,6 +75,7 @@ std::vector<Found> enumerate() {
   // enumeration is one thread at a time.
   static std::mutex enumerating;
   std::lock_guard lock(enumerating);
+  detail::prepare_opencl_cache();  // PoCL reads POCL_CACHE_DIR when the platform starts
   cl_uint np = 0;
   cl_int err = clGetPlatformIDs(0, nullptr, &np);
   if (err == -1001 || np == 0) return {};  // no ICD installed: an empty list, not an error
