@@ -10,6 +10,7 @@
 
 #include <chrono>
 #include <fstream>
+#include <functional>
 #include <sstream>
 #include <string>
 #include <thread>
@@ -38,6 +39,7 @@ struct Outcome {
   int signal = 0;      // the signal that ended it (crash, or our kill)
   bool timed_out = false;
   bool rss_exceeded = false;
+  bool signalled = false;  // run_limited's trigger fired and sent its signal
   std::size_t peak_rss = 0;
   double seconds = 0;
   std::string out, err;
@@ -64,8 +66,11 @@ inline std::size_t rss_of(pid_t pid) {
   return 0;
 }
 
+// With a trigger: polled while the child runs; the first time it returns true the child is
+// sent `trigger_signal` (an interrupt in the middle of a run, as a user's Ctrl-C).
 inline Outcome run_limited(const std::vector<std::string>& args, const std::string& scratch,
-                           const Limits& limits = {}) {
+                           const Limits& limits = {}, const std::function<bool()>& trigger = {},
+                           int trigger_signal = 0) {
   const std::string out_path = scratch + "/.stdout", err_path = scratch + "/.stderr";
   std::vector<std::string> store{FWVR_CLI};
   store.insert(store.end(), args.begin(), args.end());
@@ -95,6 +100,10 @@ inline Outcome run_limited(const std::vector<std::string>& args, const std::stri
     const pid_t r = waitpid(pid, &status, WNOHANG);
     if (r == pid) break;
     o.peak_rss = std::max(o.peak_rss, rss_of(pid));
+    if (trigger && !o.signalled && trigger()) {
+      kill(pid, trigger_signal);
+      o.signalled = true;
+    }
     const double t = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     if (!o.timed_out && !o.rss_exceeded && (t > limits.wall_s || o.peak_rss > limits.rss_bytes)) {
       (t > limits.wall_s ? o.timed_out : o.rss_exceeded) = true;

@@ -10,6 +10,8 @@
 #include <netinet/in.h>
 #include <sys/socket.h>
 #include <sys/stat.h>
+#include <sys/sysmacros.h>
+#include <sys/un.h>
 
 #include <cmath>
 #include <cstring>
@@ -18,9 +20,12 @@
 #include <functional>
 #include <limits>
 #include <map>
+#include <optional>
 #include <thread>
 
 #include "abuse_support.hpp"
+#include "dicom_bytes.hpp"
+#include "fwvr/dicom.hpp"
 #include "fwvr/io.hpp"
 #include "fwvr/stream.hpp"
 #include "io/io_util.hpp"
@@ -244,6 +249,40 @@ struct Fixture {
     fs::create_directories(d / "views_out/view_0001.npy");
     fs::create_directories(d / "prog/p_L0.png");
     fs::create_directories(d / "orbit_out/frame_0002.png");
+    // Outputs that exist and are not regular files (private nodes, never /dev's).
+    for (const std::string& ext : {".npy", ".fwvs", ".fwvrec"}) {
+      ::mkfifo((d / ("out_fifo" + ext)).c_str(), 0644);
+      ::mknod((d / ("out_chr" + ext)).c_str(), S_IFCHR | 0644, makedev(1, 3));  // /dev/null's numbers
+      ::mknod((d / ("out_blk" + ext)).c_str(), S_IFBLK | 0644, makedev(7, 0));  // a loop device's
+      fs::create_directories(d / ("out_dir" + ext));
+      const int fd = ::socket(AF_UNIX, SOCK_STREAM, 0);
+      sockaddr_un a{};
+      a.sun_family = AF_UNIX;
+      std::snprintf(a.sun_path, sizeof a.sun_path, "%s", (d / ("out_sock" + ext)).c_str());
+      ::bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof a);
+      ::close(fd);  // the socket file stays
+    }
+    ::mkfifo((d / "fifo_dir").c_str(), 0644);
+    // DICOM series (dicom_bytes.hpp) with one forged slice each.
+    if (fwvr::dicom_supported()) {
+      using dicomtest::File;
+      using dicomtest::Slice;
+      auto series = [&](const std::string& name, const dicomtest::SliceEdit& edit, const dicomtest::FilePatch& patch) {
+        fs::create_directories(d / name);
+        dicomtest::write_series((d / name).string(), 3, edit, patch);
+      };
+      const std::uint32_t kPrivate = dicomtest::tag(0x0009, 0x1001), kPixels = dicomtest::tag(0x7FE0, 0x0010);
+      series("dcm_ok", {}, {});
+      series("dcm_bits12", [](int k, Slice& sl) { if (k == 1) sl.bits_allocated = 12, sl.bits_stored = 12, sl.high_bit = 11; }, {});
+      series("dcm_bits32", [](int k, Slice& sl) { if (k == 1) sl.bits_allocated = 32; }, {});
+      series("dcm_bits64", [](int k, Slice& sl) { if (k == 1) sl.bits_allocated = 64; }, {});
+      series("dcm_cut300", {}, [](int k, File& f) { if (k == 1) f.bytes.resize(300); });
+      series("dcm_cut60", {}, [=](int k, File& f) { if (k == 1) f.bytes.resize(f.header_at.at(kPixels) + 12 + 76); });
+      series("dcm_private_huge", [=](int k, Slice& sl) { if (k == 1) sl.extra.push_back({kPrivate, "OB", "abcd"}); },
+             [=](int k, File& f) { if (k == 1) f.set_length(kPrivate, 0xFFFFFFF0u); });
+      series("dcm_private_undefined", [=](int k, Slice& sl) { if (k == 1) sl.extra.push_back({kPrivate, "OB", "abcd"}); },
+             [=](int k, File& f) { if (k == 1) f.set_length(kPrivate, 0xFFFFFFFFu); });
+    }
     // The good stack and its forgeries (CRC recomputed every time).
     nrrd(d / "asym.nrrd", "spacings: 1 1 1.5\n", vol);
     const Outcome built =
@@ -298,6 +337,9 @@ std::vector<Case> cases() {
     std::vector<std::string> a = {"render", "@/" + vol, "--theta", "30", "--phi", "10", "-o", "@/out.npy"};
     a.insert(a.end(), extra.begin(), extra.end());
     return a;
+  };
+  auto to = [](const std::string& out) {
+    return std::vector<std::string>{"render", "@/ok.nrrd", "--theta", "30", "--phi", "10", "-o", out};
   };
   auto interp = [](const std::string& stack) {
     return std::vector<std::string>{"render",  "@/asym.nrrd", "--method", "interp", "--stack", "@/" + stack,
@@ -557,21 +599,62 @@ std::vector<Case> cases() {
       // Multi-output commands failing part-way remove what the run wrote (README: exit status).
       {"--views fails at view 1",
        {"render", "@/ok.nrrd", "--views", "@/good_views.txt", "-o", "@/views_out"},
-       1,
+       2,  // a directory where an output file goes: refused (exit 2) when the run reaches it
        {"view_0001.npy"},
        {"@/views_out/view_0000.npy", "@/views_out/view_0002.npy", "@/views_out/timings.json"}},
       {"progressive fails at level 0",
        {"progressive", "@/ok.nrrd", "--theta", "30", "--phi", "0", "--levels", "2", "-o", "@/prog/p"},
-       1,
+       2,  // a directory where an output file goes: refused (exit 2) when the run reaches it
        {"p_L0.png"},
        {"@/prog/p_L2.png", "@/prog/p_L2.npy", "@/prog/p_L1.png", "@/prog/p_montage.png"}},
       {"orbit fails at frame 2",
        {"orbit", "@/asym.nrrd", "-o", "@/orbit_out", "--stack", "@/good.fwvs", "--phi-step", "30"},
-       1,
+       2,  // a directory where an output file goes: refused (exit 2) when the run reaches it
        {"frame_0002.png"},
        {"@/orbit_out/frame_0000.png", "@/orbit_out/frame_0001.npy", "@/orbit_out/timings.json",
         "@/orbit_out/contact_sheet.png"}},
+      // 6. Outputs over what is not a regular file: refused (exit 2), the node left as it was.
+      {"render -o over a FIFO", to("@/out_fifo.npy"), 2, {"out_fifo.npy", "a FIFO", "not a regular file"}},
+      {"render -o over a socket", to("@/out_sock.npy"), 2, {"out_sock.npy", "a socket"}},
+      {"render -o over a directory", to("@/out_dir.npy"), 2, {"out_dir.npy", "a directory"}},
+      {"render --views -o over a FIFO",
+       {"render", "@/ok.nrrd", "--views", "@/good_views.txt", "-o", "@/fifo_dir"},
+       2,
+       {"fifo_dir", "not a directory"}},
+      {"precompute -o over a FIFO",
+       {"precompute", "@/ok.nrrd", "-o", "@/out_fifo.fwvs", "--dtheta", "30", "--dphi", "90"},
+       2,
+       {"out_fifo.fwvs", "a FIFO"}},
   };
+  // Device nodes need CAP_MKNOD (root, as the runs): without it those cases go.
+  if (fs::is_character_file(fixture().dir + "/out_chr.npy")) {
+    t.push_back({"render -o over a character device", to("@/out_chr.npy"), 2,
+                 {"out_chr.npy", "a character device"}});
+    t.push_back({"precompute -o over a character device",
+                 {"precompute", "@/ok.nrrd", "-o", "@/out_chr.fwvs", "--dtheta", "30", "--dphi", "90"},
+                 2,
+                 {"out_chr.fwvs", "a character device"}});
+  }
+  if (fs::is_block_file(fixture().dir + "/out_blk.npy"))
+    t.push_back({"render -o over a block device", to("@/out_blk.npy"), 2,
+                 {"out_blk.npy", "a block device"}});
+  if (fwvr::dicom_supported()) {
+    // 7. Malformed DICOM: refused before GDCM reads it (no abort, no allocation of what a
+    // length claims), naming the file and the field.
+    const std::vector<std::tuple<std::string, std::string, std::vector<std::string>>> dicom = {
+        {"BitsAllocated 12", "dcm_bits12", {"slice001.dcm", "BitsAllocated (0028,0100) 12"}},
+        {"BitsAllocated 32 over 16-bit data", "dcm_bits32", {"slice001.dcm", "PixelData (7FE0,0010) holds 128 bytes"}},
+        {"BitsAllocated 64", "dcm_bits64", {"slice001.dcm", "BitsAllocated (0028,0100) 64"}},
+        {"slice cut to 300 bytes", "dcm_cut300", {"slice001.dcm", "truncated"}},
+        {"slice cut to 60 % of its pixels", "dcm_cut60", {"slice001.dcm", "(7FE0,0010)", "claims 128 bytes"}},
+        {"private element of 0xFFFFFFF0 bytes", "dcm_private_huge", {"slice001.dcm", "(0009,1001)", "4294967280"}},
+        {"private OB of undefined length", "dcm_private_undefined", {"slice001.dcm", "(0009,1001)", "undefined length"}},
+    };
+    for (const auto& [name, dir, says] : dicom) {
+      t.push_back({"DICOM info: " + name, {"info", "@/" + dir}, 3, says});
+      t.push_back({"DICOM render: " + name, r(dir), 3, says, {"@/out.npy"}});
+    }
+  }
   return t;
 }
 
@@ -679,4 +762,120 @@ TEST_CASE("abuse: a hostile stream server", "[abuse][cli]") {
     CHECK(o.err.find("truncated") != std::string::npos);
     CHECK_FALSE(fs::exists(f.dir + "/cl"));
   }
+}
+
+TEST_CASE("abuse: outputs never replace what is not a regular file; a symlink is replaced", "[abuse][cli]") {
+  Fixture& f = fixture();
+  const fs::path d(f.dir);
+  // The nodes the refused cases of the table aimed at are still what they were.
+  for (const std::string& ext : {".npy", ".fwvs"}) {
+    CHECK(fs::is_fifo(d / ("out_fifo" + ext)));
+    CHECK((fs::is_character_file(d / ("out_chr" + ext)) || !fs::exists(d / ("out_chr" + ext))));
+    CHECK((fs::is_block_file(d / ("out_blk" + ext)) || !fs::exists(d / ("out_blk" + ext))));
+    CHECK(fs::is_socket(d / ("out_sock" + ext)));
+    CHECK(fs::is_directory(d / ("out_dir" + ext)));
+    CHECK(fs::is_empty(d / ("out_dir" + ext)));
+  }
+  CHECK(fs::is_fifo(d / "fifo_dir"));
+  // A symlink to a FIFO is refused like the FIFO.
+  fs::create_symlink(d / "out_fifo.npy", d / "link_fifo.npy");
+  check_case({"render -o over a symlink to a FIFO", {"render", "@/ok.nrrd", "--theta", "30", "--phi", "10", "-o",
+                                                     "@/link_fifo.npy"}, 2, {"link_fifo.npy", "a FIFO"}},
+             f.dir);
+  CHECK(fs::is_symlink(d / "link_fifo.npy"));
+  // A symlink to a regular file: the link is replaced by the new file, the file it named is
+  // left as it was (README: outputs).
+  put(d / "target.npy", "old contents");
+  fs::create_symlink(d / "target.npy", d / "link.npy");
+  const Outcome o = abusetest::run_limited(
+      {"render", f.dir + "/ok.nrrd", "--theta", "30", "--phi", "10", "-o", f.dir + "/link.npy"}, f.dir);
+  INFO(o.err);
+  CHECK(o.exit_code == 0);
+  CHECK_FALSE(fs::is_symlink(d / "link.npy"));
+  CHECK(fs::is_regular_file(d / "link.npy"));
+  CHECK(abusetest::slurp(f.dir + "/target.npy") == "old contents");
+  CHECK(fwvr::read_npy_image(f.dir + "/link.npy").width > 0);
+}
+
+namespace {
+std::size_t entries(const fs::path& dir) {
+  std::error_code ec;
+  std::size_t n = 0;
+  for (auto it = fs::directory_iterator(dir, ec); !ec && it != fs::directory_iterator(); it.increment(ec)) ++n;
+  return n;
+}
+}  // namespace
+
+TEST_CASE("abuse: SIGINT and SIGTERM end multi-output commands with nothing left", "[abuse][cli]") {
+  Fixture& f = fixture();
+  const fs::path d(f.dir);
+  {
+    std::string many;
+    for (int i = 0; i < 20000; ++i) many += std::to_string(i % 180) + " " + std::to_string((7 * i) % 360) + "\n";
+    put(d / "sig_views.txt", many);
+  }
+  Limits limits;
+  limits.wall_s = 120;
+  for (const int sig : {SIGINT, SIGTERM}) {
+    // render --views: interrupted once it has written a few views.
+    const fs::path out = d / ("sig_views_" + std::to_string(sig));
+    const Outcome o = abusetest::run_limited(
+        {"render", f.dir + "/ok.nrrd", "--views", f.dir + "/sig_views.txt", "-o", out.string()}, f.dir, limits,
+        [&] { return entries(out) >= 5; }, sig);
+    INFO("signal " << sig << ": exit " << o.exit_code << ", stderr: " << o.err);
+    REQUIRE(o.signalled);  // the run was still going when it had written 5 views
+    CHECK(o.exit_code == 128 + sig);
+    CHECK(std::count(o.err.begin(), o.err.end(), '\n') == 1);
+    CHECK(o.err.find(sig == SIGINT ? "interrupted by SIGINT" : "interrupted by SIGTERM") != std::string::npos);
+    CHECK_FALSE(fs::exists(out));  // the files, then the directory this run created
+  }
+  {
+    // precompute: interrupted while it builds the stack (one output, a temporary file at most).
+    const auto t0 = std::chrono::steady_clock::now();
+    const Outcome o = abusetest::run_limited(
+        {"precompute", f.dir + "/asym.nrrd", "-o", f.dir + "/sig.fwvs", "--dtheta", "1", "--dphi", "1"}, f.dir, limits,
+        [&] { return std::chrono::steady_clock::now() - t0 > std::chrono::milliseconds(1500); }, SIGTERM);
+    INFO("precompute: exit " << o.exit_code << ", stderr: " << o.err);
+    REQUIRE(o.signalled);
+    CHECK(o.exit_code == 143);
+    CHECK(std::count(o.err.begin(), o.err.end(), '\n') == 1);
+    CHECK_FALSE(fs::exists(d / "sig.fwvs"));
+  }
+  for (const auto& e : fs::recursive_directory_iterator(f.dir))
+    CHECK(e.path().filename().string().find(".tmp-") == std::string::npos);
+}
+
+TEST_CASE("abuse: an unwritable cache falls back to a private temporary cache for fwvr and PoCL", "[abuse][cli]") {
+  Fixture& f = fixture();
+  const fs::path d(f.dir);
+  put(d / "not_a_dir", "a file where the cache directory goes: no directory can be made below it (even as root)");
+  fs::create_directories(d / "tmp");
+  // The environment of the child (run_limited passes this process's environment on).
+  struct Env {
+    std::string name;
+    std::optional<std::string> saved;
+    Env(const std::string& n, const char* value) : name(n) {
+      if (const char* old = std::getenv(n.c_str())) saved = old;
+      value ? ::setenv(n.c_str(), value, 1) : ::unsetenv(n.c_str());
+    }
+    ~Env() { saved ? ::setenv(name.c_str(), saved->c_str(), 1) : ::unsetenv(name.c_str()); }
+  };
+  Outcome o;
+  {
+    const Env xdg("XDG_CACHE_HOME", (d / "not_a_dir").c_str()), pocl("POCL_CACHE_DIR", nullptr),
+        tmp("TMPDIR", (d / "tmp").c_str());
+    Limits limits;
+    limits.wall_s = 300;  // PoCL compiles every kernel afresh into the empty private cache
+    limits.cpu_s = 600;
+    o = abusetest::run_limited(
+        {"render", f.dir + "/ok.nrrd", "--theta", "30", "--phi", "10", "-o", f.dir + "/cache_out.npy"}, f.dir, limits);
+  }
+  INFO("exit " << o.exit_code << ", stderr: " << o.err);
+  CHECK(o.exit_code == 0);  // not "no OpenCL device found" (exit 4)
+  CHECK(std::count(o.err.begin(), o.err.end(), '\n') == 1);
+  CHECK(o.err.rfind("fwvr: warning: cache directory ", 0) == 0);
+  CHECK(o.err.find("not_a_dir") != std::string::npos);
+  CHECK(o.err.find("private temporary cache") != std::string::npos);
+  CHECK(fwvr::read_npy_image(f.dir + "/cache_out.npy").width > 0);
+  CHECK(fs::is_empty(d / "tmp"));  // the private cache went with the process
 }

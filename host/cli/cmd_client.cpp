@@ -51,6 +51,8 @@ int run_client(const ClientCommand& c) {
     request.height = g.height;
   }
   FftBackend fft = parse_fft_backend(c.fft);
+  if (!c.record.empty()) check_output_file(c.record);  // refused before connecting
+  check_output_file(c.prefix + "_log.json");
   Device device = Device::open(c.device);
   RunOutputs outputs;  // removed again unless the run succeeds (README: exit status)
   auto parent = std::filesystem::path(c.prefix).parent_path();
@@ -61,10 +63,8 @@ int run_client(const ClientCommand& c) {
   const auto t0 = std::chrono::steady_clock::now();
   auto on_level = [&](const StreamLevel& l) {
     const std::string base = c.prefix + "_level" + std::to_string(l.level);
-    write_npy(base + ".npy", l.image);
-    outputs.wrote(base + ".npy");
-    write_png(base + ".png", l.image);
-    outputs.wrote(base + ".png");
+    outputs.write(base + ".npy", [&] { write_npy(base + ".npy", l.image); });
+    outputs.write(base + ".png", [&] { write_png(base + ".png", l.image); });
     levels.push_back({{"level", l.level},
                       {"ms_since_request", l.ms_since_request},
                       {"reconstruct_ms", l.reconstruct_ms},
@@ -108,11 +108,10 @@ int run_client(const ClientCommand& c) {
                         {"total_bytes", total_bytes},
                         {"total_ms", total_ms}};
   if (!c.record.empty()) {
-    stream::write_recording(c.record, client.last_messages());
-    outputs.wrote(c.record);
+    outputs.write(c.record, [&] { stream::write_recording(c.record, client.last_messages()); });
     log["recording"] = c.record;
   }
-  write_text_file(c.prefix + "_log.json", log.dump(2) + "\n");
+  outputs.write(c.prefix + "_log.json", [&] { write_text_file(c.prefix + "_log.json", log.dump(2) + "\n"); });
   outputs.keep();
   if (!c.quiet)
     std::cout << "done: " << levels.size() << " levels, " << total_bytes << " bytes in " << total_ms << " ms"

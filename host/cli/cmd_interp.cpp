@@ -115,6 +115,7 @@ int run_precompute(const PrecomputeCommand& c) {
   cluster::step([&] {  // each rank: device, volume, preprocessing (agreed in an MPI job)
     if (std::filesystem::path(c.output).extension() != ".fwvs")
       fail(ErrorKind::Usage, "-o " + c.output + ": the stack file must end in .fwvs");
+    check_output_file(c.output);  // a FIFO or device there is refused before the build
     VolumeOptions aligned = c.volume;  // the stack's index axes must be the world axes
     aligned.axis_align = true;
     holder.emplace(aligned, c.settings);
@@ -129,13 +130,15 @@ int run_precompute(const PrecomputeCommand& c) {
   // Rank 0 writes the file; every rank's share of the nodes and its build time go in the report.
   const auto parts = cluster::gather(nlohmann::json{{"nodes", built}, {"build_ms", build_ms}}.dump());
   double save_ms = 0;
+  RunOutputs outputs;  // removed again unless the run succeeds, or when interrupted
   cluster::step([&] {
     if (!cluster::primary()) return;
     auto t0 = std::chrono::steady_clock::now();
-    stack.save(c.output);
+    outputs.write(c.output, [&] { stack.save(c.output); });
     save_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   });
   if (!cluster::primary()) return 0;
+  outputs.keep();
   nlohmann::json report = {{"command", "precompute"},
                            {"output", c.output},
                            {"stack", stack_json(stack)},
@@ -250,10 +253,8 @@ int run_orbit(const OrbitCommand& c) {
     char name[64];
     std::snprintf(name, sizeof name, "frame_%04d", index);
     std::string base = (fs::path(c.output) / name).string();
-    write_png(base + ".png", f.image, lo, hi);
-    outputs.wrote(base + ".png");
-    write_npy(base + ".npy", f.image);
-    outputs.wrote(base + ".npy");
+    outputs.write(base + ".png", [&] { write_png(base + ".png", f.image, lo, hi); });
+    outputs.write(base + ".npy", [&] { write_npy(base + ".npy", f.image); });
     constexpr double kDeg = 180.0 / 3.14159265358979323846;
     frames.push_back({{"index", index},
                       {"theta_deg", f.view.theta * kDeg},
@@ -268,8 +269,7 @@ int run_orbit(const OrbitCommand& c) {
   };
   auto all = replay_orbit(stack, renderer, path, c.settings.native, scheme, on_frame, /*keep_images=*/false);
   std::string sheet = (fs::path(c.output) / "contact_sheet.png").string();
-  write_png(sheet, contact_sheet(shown, 8), lo, hi);
-  outputs.wrote(sheet);
+  outputs.write(sheet, [&] { write_png(sheet, contact_sheet(shown, 8), lo, hi); });
   nlohmann::json report = {{"command", "orbit"},
                            {"view_interp", view_scheme_name(scheme)},
                            {"native", c.settings.native},
@@ -280,8 +280,7 @@ int run_orbit(const OrbitCommand& c) {
                            {"contact_sheet", sheet},
                            {"frames", frames}};
   const std::string timings = (fs::path(c.output) / "timings.json").string();
-  write_text_file(timings, report.dump(2) + "\n");
-  outputs.wrote(timings);
+  outputs.write(timings, [&] { write_text_file(timings, report.dump(2) + "\n"); });
   outputs.keep();
   if (c.json)
     std::cout << report.dump(2) << "\n";
@@ -325,8 +324,7 @@ int run_interp_render(const RenderSettings& settings, const InterpSettings& inte
   for (std::size_t i = 0; i < views.size(); ++i) {
     InterpTimes t;
     Image image = stack.render(View::degrees(views[i].first, views[i].second), settings.native, scheme, &t);
-    write_image(outputs[i], image);
-    run_outputs.wrote(outputs[i]);
+    run_outputs.write(outputs[i], [&] { write_image(outputs[i], image); });
     frames.push_back({{"theta_deg", views[i].first},
                       {"phi_deg", views[i].second},
                       {"interp_ms", t.interp_ms},
@@ -348,8 +346,7 @@ int run_interp_render(const RenderSettings& settings, const InterpSettings& inte
       {"preprocess", to_json(renderer.fvr().preprocess_times())},
       {"frames", frames}};
   if (!timings_path.empty()) {
-    write_text_file(timings_path, report.dump(2) + "\n");
-    run_outputs.wrote(timings_path);
+    run_outputs.write(timings_path, [&] { write_text_file(timings_path, report.dump(2) + "\n"); });
   }
   run_outputs.keep();
   if (json) std::cout << report.dump(2) << "\n";

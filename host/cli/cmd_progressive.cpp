@@ -78,10 +78,8 @@ int run_progressive(const ProgressiveCommand& command) {
   for (int i = 0; i <= M; ++i) {
     int level = M - i;
     std::string base = c.prefix + "_L" + std::to_string(level);
-    write_png(base + ".png", images[i], *lo, *hi);
-    outputs.wrote(base + ".png");
-    write_npy(base + ".npy", images[i]);
-    outputs.wrote(base + ".npy");
+    outputs.write(base + ".png", [&] { write_png(base + ".png", images[i], *lo, *hi); });
+    outputs.write(base + ".npy", [&] { write_npy(base + ".npy", images[i]); });
     cumulative += steps[i].total_ms;
     nlohmann::json entry = to_json(steps[i]);
     entry["level"] = level;
@@ -96,8 +94,7 @@ int run_progressive(const ProgressiveCommand& command) {
                 << " ms (cumulative " << cumulative << " ms)" << (c.settings.native ? "" : ", rel L2 vs level 0 ")
                 << (c.settings.native ? "" : std::to_string(rel_l2(images[i], finest))) << "\n";
   }
-  write_png(c.prefix + "_montage.png", montage(images), *lo, *hi);
-  outputs.wrote(c.prefix + "_montage.png");
+  outputs.write(c.prefix + "_montage.png", [&] { write_png(c.prefix + "_montage.png", montage(images), *lo, *hi); });
   outputs.keep();
   nlohmann::json report = {
       {"command", "progressive"},

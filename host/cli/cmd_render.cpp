@@ -59,8 +59,7 @@ std::string output_path(const RenderCommand& c, std::size_t index, bool many) {
 void write_report(const RenderCommand& c, bool many, const nlohmann::json& report, RunOutputs& outputs) {
   if (many) {
     auto path = (std::filesystem::path(c.output) / "timings.json").string();
-    write_text_file(path, report.dump(2) + "\n");
-    outputs.wrote(path);
+    outputs.write(path, [&] { write_text_file(path, report.dump(2) + "\n"); });
   }
   if (c.json) std::cout << report.dump(2) << "\n";
 }
@@ -89,8 +88,7 @@ int run_raycast(const RenderCommand& c, const std::vector<std::pair<double, doub
     Image image = caster.render(view, geometry, &kernel_ms);
     double total = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
     std::string path = output_path(c, i, many);
-    write_image(path, image);
-    outputs.wrote(path);
+    outputs.write(path, [&] { write_image(path, image); });
     frames.push_back({{"theta_deg", views[i].first},
                       {"phi_deg", views[i].second},
                       {"raycast_ms", kernel_ms},
@@ -154,6 +152,10 @@ int run_render(const RenderCommand& command) {
     if (!many && (!c.view.theta || !c.view.phi))
       fail(ErrorKind::Usage, "render: --theta and --phi (or --view NAME, or --views FILE) are required");
     iso = c.view.iso();  // checked before anything is opened
+    // An output over a FIFO, a device or a directory is refused before any work (exit 2).
+    if (!many) check_output_file(c.output);
+    if (many && std::filesystem::exists(c.output) && !std::filesystem::is_directory(c.output))
+      fail(ErrorKind::Usage, c.output + ": output directory exists and is not a directory; refusing to replace it");
     if (c.split != "views" && c.split != "spectrum")
       fail(ErrorKind::Usage, "--split " + c.split + ": must be views or spectrum");
     if (c.split == "spectrum" && c.settings.method != "fvr" && !wavelet)
@@ -345,8 +347,7 @@ int run_render(const RenderCommand& command) {
           f["reduce_bytes"] = after.reduce_bytes - before.reduce_bytes;
         }
         if (!split_spectrum || cluster::primary()) {  // --split spectrum: rank 0 alone has the image
-          write_image(path, image);
-          outputs.wrote(path);
+          outputs.write(path, [&] { write_image(path, image); });
         }
         f["theta_deg"] = views[i].first;
         f["phi_deg"] = views[i].second;

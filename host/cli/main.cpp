@@ -8,6 +8,7 @@
 #include "cli/api_flags.hpp"
 #include "cli/cluster.hpp"
 #include "cli/commands.hpp"
+#include "cli/interrupts.hpp"
 #include "cli/process_phases.hpp"
 #include "fwvr/error.hpp"
 
@@ -56,6 +57,14 @@ int main(int argc, char** argv) {
                   << " ranks (only render --views and precompute split their work)\n";
       return 2;
     }
+  }
+  {
+    // The commands that write outputs keep the all-or-nothing rule on SIGINT / SIGTERM too;
+    // serve and view handle the signals themselves (a clean stop, exit 0).
+    const auto commands = app.get_subcommands();
+    const std::string name = commands.empty() ? "" : commands.front()->get_name();
+    if (name == "render" || name == "precompute" || name == "progressive" || name == "orbit" || name == "client")
+      fwvr::cli::handle_interrupts();
   }
   // In an MPI job a rank's own failure is printed by that rank (prefixed), one all ranks
   // agreed on by rank 0 alone, so the job ends with one line.

@@ -28,8 +28,7 @@ nlohmann::json render_views_pipelined(FvrRenderer& renderer, const std::vector<s
     // caller's RunOutputs then removes every file written so far.
     renderer.render_many(views, geometry, [&](std::size_t i, const ImageRef& image, const FrameTimes& times) {
       const auto w0 = std::chrono::steady_clock::now();
-      write_npy(paths[i], image);
-      outputs.wrote(paths[i]);
+      outputs.write(paths[i], [&] { write_npy(paths[i], image); });
       write_ms += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - w0).count();
       nlohmann::json f = to_json(times);
       f["theta_deg"] = angles[i].first;

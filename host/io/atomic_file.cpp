@@ -2,6 +2,8 @@
 
 #include "fwvr/io.hpp"
 
+#include <fcntl.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <atomic>
@@ -14,11 +16,43 @@
 
 namespace fwvr::io {
 
+namespace {
+const char* kind_of(mode_t mode) {
+  if (S_ISDIR(mode)) return "a directory";
+  if (S_ISCHR(mode)) return "a character device";
+  if (S_ISBLK(mode)) return "a block device";
+  if (S_ISFIFO(mode)) return "a FIFO";
+  if (S_ISSOCK(mode)) return "a socket";
+  return "not a regular file";
+}
+}  // namespace
+
+void check_output_path(const std::string& path) {
+  // stat follows a symlink: a link to a device or FIFO is refused like the node itself. A
+  // link to a regular file passes, and the rename below then replaces the link (not the
+  // file it named) with the new file; a dangling link is replaced the same way.
+  struct stat st{};
+  if (::stat(path.c_str(), &st) != 0) return;  // nothing there (or unreachable: the create says why)
+  if (!S_ISREG(st.st_mode))
+    fail(ErrorKind::Usage, path + ": output exists and is " + kind_of(st.st_mode) +
+                               ", not a regular file; refusing to replace it");
+}
+
 void write_file_atomic(const std::string& path, std::initializer_list<std::string_view> parts) {
   static std::atomic<unsigned> counter{0};
+  check_output_path(path);
   const std::string tmp = path + ".tmp-" + std::to_string(::getpid()) + "-" + std::to_string(counter++);
-  std::FILE* fp = std::fopen(tmp.c_str(), "wb");
-  if (!fp) fail(ErrorKind::Other, path + ": cannot create output file: " + std::strerror(errno));
+  // O_EXCL: the temporary name is never an existing file, FIFO or link someone placed there.
+  const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0666);
+  std::FILE* fp = fd < 0 ? nullptr : ::fdopen(fd, "wb");
+  if (!fp) {
+    const int err = errno;
+    if (fd >= 0) {
+      ::close(fd);
+      ::unlink(tmp.c_str());
+    }
+    fail(ErrorKind::Other, path + ": cannot create output file: " + std::strerror(err));
+  }
   bool ok = true;
   int err = 0;
   for (std::string_view p : parts) {
@@ -36,6 +70,14 @@ void write_file_atomic(const std::string& path, std::initializer_list<std::strin
     ok = false;
     err = errno;
   }
+  if (ok) {
+    try {
+      check_output_path(path);  // what appeared there meanwhile is not replaced either
+    } catch (const Error&) {
+      ::unlink(tmp.c_str());
+      throw;
+    }
+  }
   if (ok && std::rename(tmp.c_str(), path.c_str()) != 0) {
     ok = false;
     err = errno;
@@ -51,4 +93,5 @@ void write_file_atomic(const std::string& path, std::initializer_list<std::strin
 
 namespace fwvr {
 void write_text_file(const std::string& path, const std::string& text) { io::write_file_atomic(path, {text}); }
+void check_output_file(const std::string& path) { io::check_output_path(path); }
 }  // namespace fwvr

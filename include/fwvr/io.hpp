@@ -122,5 +122,10 @@ struct FWVR_API ViewAngles {
 FWVR_API std::vector<ViewAngles> read_views_file(const std::string& path, std::size_t max_views = 100000);
 // `text` to `path` atomically (a temporary file renamed over it): never a partial file.
 FWVR_API void write_text_file(const std::string& path, const std::string& text);
+// Error(Usage) naming `path` when it exists and is not a regular file (a directory, a device,
+// a FIFO, a socket, or a symlink to one): no output replaces those. Every writer checks this;
+// commands call it before their work too, so a refused output costs no rendering. A symlink
+// to a regular file passes: writing replaces the link itself with the new file.
+FWVR_API void check_output_file(const std::string& path);
 
 }  // namespace fwvr
