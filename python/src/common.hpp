@@ -4,10 +4,15 @@
 #include <nanobind/nanobind.h>
 #include <nanobind/ndarray.h>
 
+#include <atomic>
 #include <memory>
+#include <mutex>
 #include <optional>
 #include <string>
+#include <thread>
 #include <vector>
+
+#include "fwvr/error.hpp"
 
 #include "fwvr/device.hpp"
 #include "fwvr/render.hpp"
@@ -16,6 +21,37 @@
 namespace fwvr::py {
 namespace nb = nanobind;
 using namespace nb::literals;
+
+// The lock of an object Python calls into (a renderer, a Progressive and its stacks): one
+// call at a time, and a call from the thread already inside one (a progress callback that
+// calls the same object) is refused with UsageError instead of waiting for itself forever.
+class ObjectLock {
+ public:
+  class Hold {
+   public:
+    Hold(ObjectLock& l, const char* what) : l_(l) {
+      if (l.owner_.load() == std::this_thread::get_id())
+        fail(ErrorKind::Usage, std::string(what) +
+                                   ": called from inside one of its own calls (a callback): re-entering it would "
+                                   "deadlock; call it after that call returns");
+      l.mutex_.lock();
+      l.owner_.store(std::this_thread::get_id());
+    }
+    ~Hold() {
+      l_.owner_.store(std::thread::id());
+      l_.mutex_.unlock();
+    }
+    Hold(const Hold&) = delete;
+    Hold& operator=(const Hold&) = delete;
+
+   private:
+    ObjectLock& l_;
+  };
+
+ private:
+  std::mutex mutex_;
+  std::atomic<std::thread::id> owner_{};
+};
 
 // A Volume as Python sees it: the library's Volume, and the NumPy array whose buffer it
 // reads (Volume::external) when it was made from one without a copy.
@@ -29,6 +65,11 @@ struct PyVolume {
 struct PyDevice {
   std::shared_ptr<Device> device;
 };
+
+// A Python number (int, float, NumPy scalar, anything with __float__ but str and bytes) as a
+// double; else TypeError naming `what` and the type given (nanobind's own cast failure is
+// RuntimeError: std::bad_cast).
+double number(const nb::handle& value, const std::string& what);
 
 // device=None → one process-wide default (FWVR_DEVICE, else device 0), opened on first use.
 std::shared_ptr<Device> device_or_default(const PyDevice* device);

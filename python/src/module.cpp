@@ -46,6 +46,10 @@ void bind_errors(nb::module_& m) {
                        : e.kind() == ErrorKind::Device ? g_device
                                                        : g_error;
       PyErr_SetString(type, e.what());
+    } catch (const std::bad_cast&) {
+      // A cast nanobind could not make (an argument of the wrong type that no check named):
+      // TypeError, as Python itself raises for one.
+      PyErr_SetString(PyExc_TypeError, "fwvr: an argument has the wrong type");
     }
   });
 }
@@ -84,6 +88,19 @@ long integer(const nb::handle& value) {
 
 }  // namespace
 
+double number(const nb::handle& value, const std::string& what) {
+  PyObject* o = value.ptr();
+  const std::string given = Py_TYPE(o)->tp_name;
+  if (PyUnicode_Check(o) || PyBytes_Check(o) || !PyNumber_Check(o))
+    throw nb::type_error((what + ": expected a number, got " + given).c_str());
+  const double v = PyFloat_AsDouble(o);
+  if (v == -1.0 && PyErr_Occurred()) {
+    PyErr_Clear();
+    throw nb::type_error((what + ": expected a number, got " + given).c_str());
+  }
+  return v;
+}
+
 std::shared_ptr<Device> device_or_default(const PyDevice* device) {
   if (device) return device->device;
   static std::mutex mutex;
@@ -112,7 +129,7 @@ ImageGeometry image_geometry(const ImageGeometry& fallback, const nb::object& si
     height = int(h);
   }
   if (!pixel.is_none()) {
-    delta = nb::cast<double>(pixel);
+    delta = number(pixel, "pixel");
     if (!(delta > 0) || !std::isfinite(delta))
       fail(ErrorKind::Usage, "pixel " + std::to_string(delta) + ": must be a positive finite number");
     if (width == 0 && !(std::ceil(fallback.width * fallback.pixel / delta - 1e-9) <= kMaxImageSide))

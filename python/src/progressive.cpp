@@ -21,7 +21,7 @@ struct PyProgressive {
   nb::dict plan;
   ImageGeometry started{};
   bool has_view = false;
-  std::mutex mutex;
+  ObjectLock mutex;
 };
 
 struct PyStack {
@@ -97,7 +97,7 @@ void bind_progressive(nb::module_& m) {
           [](PyProgressive& p, double theta, double phi, const nb::object& size, const nb::object& pixel) {
             const ImageGeometry g = image_geometry(p.renderer->default_geometry(), size, pixel);
             nb::gil_scoped_release release;
-            std::lock_guard lock(p.mutex);
+            ObjectLock::Hold lock(p.mutex, "Progressive");
             p.renderer->start(View::degrees(theta, phi), g);
             p.started = g;
             p.has_view = true;
@@ -110,7 +110,7 @@ void bind_progressive(nb::module_& m) {
             Image image;
             {
               nb::gil_scoped_release release;
-              std::lock_guard lock(p.mutex);
+              ObjectLock::Hold lock(p.mutex, "Progressive");
               if (!p.has_view) fail(ErrorKind::Usage, "Progressive.image: call start() (or refine()) first");
               image = p.renderer->image(level, native);
             }
@@ -147,7 +147,7 @@ void bind_progressive(nb::module_& m) {
             std::unique_ptr<ViewStack> s;
             {
               nb::gil_scoped_release release;
-              std::lock_guard lock(p.mutex);
+              ObjectLock::Hold lock(p.mutex, "Progressive");
               p.has_view = false;
               s = std::make_unique<ViewStack>(ViewStack::build(*p.renderer, volume, g, o, report));
             }
@@ -166,7 +166,7 @@ void bind_progressive(nb::module_& m) {
             std::unique_ptr<ViewStack> s;
             {
               nb::gil_scoped_release release;
-              std::lock_guard lock(p.mutex);
+              ObjectLock::Hold lock(p.mutex, "Progressive");
               p.has_view = false;
               s = std::make_unique<ViewStack>(ViewStack::load(*p.renderer, volume, path));
             }
@@ -190,7 +190,7 @@ void bind_progressive(nb::module_& m) {
             Image image;
             {
               nb::gil_scoped_release release;
-              std::lock_guard lock(p.mutex);
+              ObjectLock::Hold lock(p.mutex, "Progressive");
               p.has_view = false;
               image = s.stack->render(View::degrees(theta, phi), native, vs);
             }

@@ -4,6 +4,7 @@
 #include <nanobind/stl/optional.h>
 #include <nanobind/stl/string.h>
 
+#include <algorithm>
 #include <chrono>
 #include <mutex>
 
@@ -22,7 +23,7 @@ struct PyRenderer {
   FrameTimes last{};
   double batch_ms = 0;
   std::size_t batch_views = 0;
-  std::mutex mutex;  // one call at a time per renderer (its slice buffers are its own)
+  ObjectLock mutex;  // one call at a time per renderer (its slice buffers are its own)
 };
 
 View view_of(double theta, double phi) { return View::degrees(theta, phi); }
@@ -33,7 +34,8 @@ std::optional<Vec3> isocenter_of(const nb::object& iso) {
   if (!nb::hasattr(iso, "__len__") || nb::len(iso) != 3)
     fail(ErrorKind::Usage, "isocenter must be three numbers (x, y, z), world LPS");
   Vec3 c{};
-  for (int a = 0; a < 3; ++a) c[a] = nb::cast<double>(iso[a]);
+  if (nb::isinstance<nb::str>(iso)) throw nb::type_error("isocenter: expected three numbers (x, y, z), got str");
+  for (int a = 0; a < 3; ++a) c[a] = number(iso[a], "isocenter");
   return c;  // finiteness: the library's validate_view refuses the rest by name
 }
 
@@ -50,7 +52,7 @@ View world_view(const nb::object& theta, const nb::object& phi, const std::optio
     v = *named;
   } else {
     if (theta.is_none() || phi.is_none()) fail(ErrorKind::Usage, "render: give theta and phi (degrees), or view");
-    v = view_of(nb::cast<double>(theta), nb::cast<double>(phi));
+    v = view_of(number(theta, "theta"), number(phi, "phi"));
   }
   v.isocenter = isocenter_of(iso);
   return v;
@@ -153,7 +155,7 @@ void bind_renderer(nb::module_& m) {
             Image image;
             {
               nb::gil_scoped_release release;
-              std::lock_guard lock(r.mutex);
+              ObjectLock::Hold lock(r.mutex, "Renderer");
               image = r.renderer->render(view, g, &r.last);
             }
             return image_array(std::move(image.pixels), std::size_t(g.height), std::size_t(g.width));
@@ -193,16 +195,36 @@ void bind_renderer(nb::module_& m) {
                                          "), the views need (" + std::to_string(n) + ", " + std::to_string(h) + ", " +
                                          std::to_string(w) + ")");
             dst = batch.data();
-            {
-              nb::gil_scoped_release release;
-              std::lock_guard lock(r.mutex);
-              const auto t0 = std::chrono::steady_clock::now();
-              if (n > 0)
-                r.renderer->render_many(list, g, dst,
+            // The batch in runs of views on this (the main) thread, with Python's signal check
+            // between runs: Ctrl-C raises KeyboardInterrupt within about kRunMs instead of when
+            // the whole batch ends (the batch's sink runs on a worker thread, where
+            // PyErr_CheckSignals sees no signal). A run's images are the whole batch's: each
+            // view is rendered on its own.
+            constexpr double kRunMs = 100;
+            std::size_t done = 0, run = 4;
+            double total_ms = 0;
+            while (done < n) {
+              const std::size_t take = std::min(run, n - done);
+              const std::vector<View> part(list.begin() + std::ptrdiff_t(done),
+                                           list.begin() + std::ptrdiff_t(done + take));
+              double ms = 0;
+              {
+                nb::gil_scoped_release release;
+                ObjectLock::Hold lock(r.mutex, "Renderer");
+                const auto t0 = std::chrono::steady_clock::now();
+                r.renderer->render_many(part, g, dst + done * h * w,
                                         [&r](std::size_t, const ImageRef&, const FrameTimes& t) { r.last = t; });
-              r.batch_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-              r.batch_views = n;
+                ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+              }
+              done += take;
+              total_ms += ms;
+              if (PyErr_CheckSignals() != 0) throw nb::python_error();
+              // The next run sized to take about kRunMs at this run's pace (at most 4x longer).
+              const double per_view = ms / double(take);
+              run = std::clamp<std::size_t>(std::size_t(kRunMs / std::max(per_view, 1e-3)), 1, 4 * take);
             }
+            r.batch_ms = total_ms;
+            r.batch_views = n;
             return result;
           },
           nb::arg("views"), nb::arg("size") = nb::none(), nb::arg("pixel") = nb::none(), nb::arg("out") = nb::none(),

@@ -23,12 +23,14 @@ using Voxels = nb::ndarray<const float, nb::ndim<3>, nb::c_contig, nb::device::c
 std::array<double, 3> spacing_of(const nb::object& spacing) {
   std::array<double, 3> s{1, 1, 1};
   if (spacing.is_none()) return s;
+  if (nb::isinstance<nb::str>(spacing) || nb::isinstance<nb::bytes>(spacing))
+    throw nb::type_error("Volume: spacing: expected a number or three numbers (sx, sy, sz), got a string");
   if (nb::isinstance<nb::float_>(spacing) || nb::isinstance<nb::int_>(spacing)) {
-    s.fill(nb::cast<double>(spacing));
+    s.fill(number(spacing, "Volume: spacing"));
   } else {
     if (!nb::hasattr(spacing, "__len__") || nb::len(spacing) != 3)
       fail(ErrorKind::Usage, "Volume: spacing must be a number or three numbers (sx, sy, sz)");
-    for (int a = 0; a < 3; ++a) s[a] = nb::cast<double>(spacing[a]);
+    for (int a = 0; a < 3; ++a) s[a] = number(spacing[a], "Volume: spacing");
   }
   for (int a = 0; a < 3; ++a)
     if (!(s[a] > 0) || !std::isfinite(s[a]))
@@ -40,10 +42,12 @@ std::array<double, 3> spacing_of(const nb::object& spacing) {
 // origin: None or (x, y, z), world LPS, finite (the position of voxel [0][0][0]).
 std::optional<std::array<double, 3>> origin_of(const nb::object& origin) {
   if (origin.is_none()) return std::nullopt;
+  if (nb::isinstance<nb::str>(origin) || nb::isinstance<nb::bytes>(origin))
+    throw nb::type_error("Volume: origin: expected three numbers (x, y, z), got a string");
   if (!nb::hasattr(origin, "__len__") || nb::len(origin) != 3)
     fail(ErrorKind::Usage, "Volume: origin must be three numbers (x, y, z), world LPS");
   std::array<double, 3> o{};
-  for (int a = 0; a < 3; ++a) o[a] = nb::cast<double>(origin[a]);
+  for (int a = 0; a < 3; ++a) o[a] = number(origin[a], "Volume: origin");
   for (double x : o)
     if (!std::isfinite(x) || std::fabs(x) > 1e9)
       fail(ErrorKind::Usage, "Volume: origin must be finite (each component within 1e9)");
