@@ -24,6 +24,7 @@
 #include <thread>
 
 #include "abuse_support.hpp"
+#include "test_cli_support.hpp"
 #include "dicom_bytes.hpp"
 #include "fwvr/dicom.hpp"
 #include "fwvr/io.hpp"
@@ -840,6 +841,36 @@ TEST_CASE("abuse: SIGINT and SIGTERM end multi-output commands with nothing left
     CHECK(o.exit_code == 143);
     CHECK(std::count(o.err.begin(), o.err.end(), '\n') == 1);
     CHECK_FALSE(fs::exists(d / "sig.fwvs"));
+  }
+  {
+    // client: interrupted after it wrote the first level, while the slow link brings the next.
+    const std::string log = f.dir + "/sig_server.out", errs = f.dir + "/sig_server.err";
+    const pid_t server = clitest::spawn_cli({"serve", "phantom:gaussians:32", "--port", "0", "--levels", "2",
+                                             "--bandwidth", "0.02"},
+                                            log, errs);
+    int port = 0;
+    for (int i = 0; i < 6000 && port == 0; ++i) {  // up to 60 s (a cold kernel cache)
+      const std::string out = abusetest::slurp(log);
+      const auto at = out.find("listening on 127.0.0.1:");
+      if (at != std::string::npos && out.find('\n', at) != std::string::npos)
+        port = std::atoi(out.c_str() + at + std::strlen("listening on 127.0.0.1:"));
+      else
+        std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
+    REQUIRE(port > 0);
+    const std::string prefix = f.dir + "/sig_client/view";
+    const Outcome o = abusetest::run_limited(
+        {"client", "127.0.0.1:" + std::to_string(port), "--theta", "30", "--phi", "40", "-o", prefix, "--record",
+         f.dir + "/sig_client/view.fwvrec", "--timeout", "60"},
+        f.dir, limits, [&] { return fs::exists(prefix + "_level2.npy"); }, SIGTERM);
+    kill(server, SIGTERM);
+    waitpid(server, nullptr, 0);
+    INFO("client: exit " << o.exit_code << ", stderr: " << o.err);
+    REQUIRE(o.signalled);
+    CHECK(o.exit_code == 143);
+    CHECK(std::count(o.err.begin(), o.err.end(), '\n') == 1);
+    CHECK(o.err.find("removed the 2 output files") != std::string::npos);  // level 2's .npy and .png
+    CHECK_FALSE(fs::exists(f.dir + "/sig_client"));
   }
   for (const auto& e : fs::recursive_directory_iterator(f.dir))
     CHECK(e.path().filename().string().find(".tmp-") == std::string::npos);

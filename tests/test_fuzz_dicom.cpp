@@ -210,8 +210,12 @@ TEST_CASE("fuzz the DICOM reader on mutated series", "[dicom][fuzz]") {
   const auto t0 = std::chrono::steady_clock::now();
   const double budget_s = 60.0 * fuzz_scale();  // the time box: a slow machine runs fewer
   std::size_t ran = 0, volumes = 0, errors = 0;
+  bool boxed = false;  // the time box ended the run (valgrind runs the [fuzz] tests, ~50x slower)
   for (int i = 0; i < iterations; ++i) {
-    if (std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() > budget_s) break;
+    if (std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() > budget_s) {
+      boxed = true;
+      break;
+    }
     const std::size_t k = pick(seeds.size());
     File f = seeds[k];
     for (std::size_t m = 0, n = 1 + pick(3); m < n; ++m) {
@@ -273,7 +277,7 @@ TEST_CASE("fuzz the DICOM reader on mutated series", "[dicom][fuzz]") {
     ++ran;
   }
   INFO(ran << " mutants, " << volumes << " reads gave a volume, " << errors << " an error");
-  CHECK(ran >= 100);
+  CHECK((ran == std::size_t(iterations) || (boxed && ran >= 20)));
   CHECK(errors > 0);   // the mutations reach the error paths
   CHECK(volumes > 0);  // ... and many stay readable
 }
