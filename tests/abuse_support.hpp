@@ -68,9 +68,8 @@ inline std::size_t rss_of(pid_t pid) {
 
 // With a trigger: polled while the child runs; the first time it returns true the child is
 // sent `trigger_signal` (an interrupt in the middle of a run, as a user's Ctrl-C).
-inline Outcome run_limited(const std::vector<std::string>& args, const std::string& scratch,
-                           const Limits& limits = {}, const std::function<bool()>& trigger = {},
-                           int trigger_signal = 0) {
+inline Outcome run_limited(const std::vector<std::string>& args, const std::string& scratch, const Limits& limits = {},
+                           const std::function<bool()>& trigger = {}, int trigger_signal = 0) {
   const std::string out_path = scratch + "/.stdout", err_path = scratch + "/.stderr";
   std::vector<std::string> store{FWVR_CLI};
   store.insert(store.end(), args.begin(), args.end());

@@ -24,12 +24,12 @@
 #include <thread>
 
 #include "abuse_support.hpp"
-#include "test_cli_support.hpp"
 #include "dicom_bytes.hpp"
 #include "fwvr/dicom.hpp"
 #include "fwvr/io.hpp"
 #include "fwvr/stream.hpp"
 #include "io/io_util.hpp"
+#include "test_cli_support.hpp"
 
 namespace fs = std::filesystem;
 using abusetest::Limits;
@@ -274,15 +274,48 @@ struct Fixture {
       };
       const std::uint32_t kPrivate = dicomtest::tag(0x0009, 0x1001), kPixels = dicomtest::tag(0x7FE0, 0x0010);
       series("dcm_ok", {}, {});
-      series("dcm_bits12", [](int k, Slice& sl) { if (k == 1) sl.bits_allocated = 12, sl.bits_stored = 12, sl.high_bit = 11; }, {});
-      series("dcm_bits32", [](int k, Slice& sl) { if (k == 1) sl.bits_allocated = 32; }, {});
-      series("dcm_bits64", [](int k, Slice& sl) { if (k == 1) sl.bits_allocated = 64; }, {});
-      series("dcm_cut300", {}, [](int k, File& f) { if (k == 1) f.bytes.resize(300); });
-      series("dcm_cut60", {}, [=](int k, File& f) { if (k == 1) f.bytes.resize(f.header_at.at(kPixels) + 12 + 76); });
-      series("dcm_private_huge", [=](int k, Slice& sl) { if (k == 1) sl.extra.push_back({kPrivate, "OB", "abcd"}); },
-             [=](int k, File& f) { if (k == 1) f.set_length(kPrivate, 0xFFFFFFF0u); });
-      series("dcm_private_undefined", [=](int k, Slice& sl) { if (k == 1) sl.extra.push_back({kPrivate, "OB", "abcd"}); },
-             [=](int k, File& f) { if (k == 1) f.set_length(kPrivate, 0xFFFFFFFFu); });
+      // Valid for fwvr but not quite for GDCM, which warns (several lines) on reading it.
+      series("dcm_no_group_length", {}, [](int, File& f) {
+        const std::size_t at = f.header_at.at(dicomtest::tag(0x0002, 0x0000));
+        f.bytes.erase(at, 12);  // (0002,0000) UL, its 4-byte value
+      });
+      series("dcm_bits12",
+             [](int k, Slice& sl) {
+               if (k == 1) sl.bits_allocated = 12, sl.bits_stored = 12, sl.high_bit = 11;
+             },
+             {});
+      series("dcm_bits32",
+             [](int k, Slice& sl) {
+               if (k == 1) sl.bits_allocated = 32;
+             },
+             {});
+      series("dcm_bits64",
+             [](int k, Slice& sl) {
+               if (k == 1) sl.bits_allocated = 64;
+             },
+             {});
+      series("dcm_cut300", {}, [](int k, File& f) {
+        if (k == 1) f.bytes.resize(300);
+      });
+      series("dcm_cut60", {}, [=](int k, File& f) {
+        if (k == 1) f.bytes.resize(f.header_at.at(kPixels) + 12 + 76);
+      });
+      series(
+          "dcm_private_huge",
+          [=](int k, Slice& sl) {
+            if (k == 1) sl.extra.push_back({kPrivate, "OB", "abcd"});
+          },
+          [=](int k, File& f) {
+            if (k == 1) f.set_length(kPrivate, 0xFFFFFFF0u);
+          });
+      series(
+          "dcm_private_undefined",
+          [=](int k, Slice& sl) {
+            if (k == 1) sl.extra.push_back({kPrivate, "OB", "abcd"});
+          },
+          [=](int k, File& f) {
+            if (k == 1) f.set_length(kPrivate, 0xFFFFFFFFu);
+          });
     }
     // The good stack and its forgeries (CRC recomputed every time).
     nrrd(d / "asym.nrrd", "spacings: 1 1 1.5\n", vol);
@@ -629,16 +662,14 @@ std::vector<Case> cases() {
   };
   // Device nodes need CAP_MKNOD (root, as the issue's runs): without it those cases go.
   if (fs::is_character_file(fixture().dir + "/out_chr.npy")) {
-    t.push_back({"render -o over a character device", to("@/out_chr.npy"), 2,
-                 {"out_chr.npy", "a character device"}});
+    t.push_back({"render -o over a character device", to("@/out_chr.npy"), 2, {"out_chr.npy", "a character device"}});
     t.push_back({"precompute -o over a character device",
                  {"precompute", "@/ok.nrrd", "-o", "@/out_chr.fwvs", "--dtheta", "30", "--dphi", "90"},
                  2,
                  {"out_chr.fwvs", "a character device"}});
   }
   if (fs::is_block_file(fixture().dir + "/out_blk.npy"))
-    t.push_back({"render -o over a block device", to("@/out_blk.npy"), 2,
-                 {"out_blk.npy", "a block device"}});
+    t.push_back({"render -o over a block device", to("@/out_blk.npy"), 2, {"out_blk.npy", "a block device"}});
   if (fwvr::dicom_supported()) {
     // 7. Malformed DICOM: refused before GDCM reads it (no abort, no allocation of what a
     // length claims), naming the file and the field.
@@ -649,7 +680,9 @@ std::vector<Case> cases() {
         {"slice cut to 300 bytes", "dcm_cut300", {"slice001.dcm", "truncated"}},
         {"slice cut to 60 % of its pixels", "dcm_cut60", {"slice001.dcm", "(7FE0,0010)", "claims 128 bytes"}},
         {"private element of 0xFFFFFFF0 bytes", "dcm_private_huge", {"slice001.dcm", "(0009,1001)", "4294967280"}},
-        {"private OB of undefined length", "dcm_private_undefined", {"slice001.dcm", "(0009,1001)", "undefined length"}},
+        {"private OB of undefined length",
+         "dcm_private_undefined",
+         {"slice001.dcm", "(0009,1001)", "undefined length"}},
     };
     for (const auto& [name, dir, says] : dicom) {
       t.push_back({"DICOM info: " + name, {"info", "@/" + dir}, 3, says});
@@ -780,8 +813,10 @@ TEST_CASE("abuse: outputs never replace what is not a regular file; a symlink is
   CHECK(fs::is_fifo(d / "fifo_dir"));
   // A symlink to a FIFO is refused like the FIFO.
   fs::create_symlink(d / "out_fifo.npy", d / "link_fifo.npy");
-  check_case({"render -o over a symlink to a FIFO", {"render", "@/ok.nrrd", "--theta", "30", "--phi", "10", "-o",
-                                                     "@/link_fifo.npy"}, 2, {"link_fifo.npy", "a FIFO"}},
+  check_case({"render -o over a symlink to a FIFO",
+              {"render", "@/ok.nrrd", "--theta", "30", "--phi", "10", "-o", "@/link_fifo.npy"},
+              2,
+              {"link_fifo.npy", "a FIFO"}},
              f.dir);
   CHECK(fs::is_symlink(d / "link_fifo.npy"));
   // A symlink to a regular file: the link is replaced by the new file, the file it named is
@@ -845,9 +880,8 @@ TEST_CASE("abuse: SIGINT and SIGTERM end multi-output commands with nothing left
   {
     // client: interrupted after it wrote the first level, while the slow link brings the next.
     const std::string log = f.dir + "/sig_server.out", errs = f.dir + "/sig_server.err";
-    const pid_t server = clitest::spawn_cli({"serve", "phantom:gaussians:32", "--port", "0", "--levels", "2",
-                                             "--bandwidth", "0.02"},
-                                            log, errs);
+    const pid_t server = clitest::spawn_cli(
+        {"serve", "phantom:gaussians:32", "--port", "0", "--levels", "2", "--bandwidth", "0.02"}, log, errs);
     int port = 0;
     for (int i = 0; i < 6000 && port == 0; ++i) {  // up to 60 s (a cold kernel cache)
       const std::string out = abusetest::slurp(log);
@@ -909,4 +943,25 @@ TEST_CASE("abuse: an unwritable cache falls back to a private temporary cache fo
   CHECK(o.err.find("private temporary cache") != std::string::npos);
   CHECK(fwvr::read_npy_image(f.dir + "/cache_out.npy").width > 0);
   CHECK(fs::is_empty(d / "tmp"));  // the private cache went with the process
+}
+
+TEST_CASE("abuse: GDCM's own diagnostics stay off stderr unless FWVR_DICOM_VERBOSE=1", "[abuse][cli][dicom]") {
+  if (!fwvr::dicom_supported()) {
+    WARN("skipped: built without GDCM");
+    return;
+  }
+  Fixture& f = fixture();
+  for (const std::string& dir : {"dcm_ok", "dcm_no_group_length"}) {
+    const Outcome o = abusetest::run_limited(
+        {"render", f.dir + "/" + dir, "--theta", "30", "--phi", "10", "-o", f.dir + "/gdcm_quiet.npy"}, f.dir);
+    INFO(dir << ": exit " << o.exit_code << ", stderr: " << o.err);
+    CHECK(o.exit_code == 0);
+    CHECK(o.err.empty());
+  }
+  ::setenv("FWVR_DICOM_VERBOSE", "1", 1);
+  const Outcome o = abusetest::run_limited({"info", f.dir + "/dcm_no_group_length"}, f.dir);
+  ::unsetenv("FWVR_DICOM_VERBOSE");
+  INFO("verbose: exit " << o.exit_code << ", stderr: " << o.err);
+  CHECK(o.exit_code == 0);
+  CHECK(o.err.find("Warning") != std::string::npos);  // GDCM's, let through when asked for
 }

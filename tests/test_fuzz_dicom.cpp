@@ -50,7 +50,9 @@ struct Forgery {
   std::vector<std::string> says;
 };
 
-dicomtest::Element private_element(const std::string& vr, std::size_t bytes) { return {kPrivate, vr, std::string(bytes, 'x')}; }
+dicomtest::Element private_element(const std::string& vr, std::size_t bytes) {
+  return {kPrivate, vr, std::string(bytes, 'x')};
+}
 
 // A sequence nested `depth` levels deep (undefined lengths throughout), in private tags.
 std::string nested(int depth) {
@@ -91,8 +93,8 @@ std::vector<Forgery> forgeries() {
       if (k == 1) s.extra.push_back(e);
     };
   };
-  const std::uint32_t kBitsAllocated = tag(0x0028, 0x0100), kRows = tag(0x0028, 0x0010),
-                      kColumns = tag(0x0028, 0x0011), kPixels = tag(0x7FE0, 0x0010);
+  const std::uint32_t kBitsAllocated = tag(0x0028, 0x0100), kRows = tag(0x0028, 0x0010), kColumns = tag(0x0028, 0x0011),
+                      kPixels = tag(0x7FE0, 0x0010);
   return {
       {"BitsAllocated 12 over 16-bit data", bits(12, 12, 11), {}, {"BitsAllocated (0028,0100) 12"}},
       {"BitsAllocated 32 over 16-bit data", bits(32, 16, 15), {}, {"PixelData (7FE0,0010) holds 128 bytes", "256"}},
@@ -106,22 +108,37 @@ std::vector<Forgery> forgeries() {
       {"Columns 65535", {}, us(kColumns, 65535), {"PixelData", "65535 columns"}},
       {"Rows of 4 bytes", {}, length(kRows, 4), {"(0028,0010)"}},
       {"slice cut to 300 bytes", {}, cut(300), {"truncated"}},
-      {"slice cut inside its pixel data (60 %)", {},
-       [=](int k, File& f) { if (k == 1) f.bytes.resize(f.header_at.at(kPixels) + 12 + 128 * 6 / 10); },
+      {"slice cut inside its pixel data (60 %)",
+       {},
+       [=](int k, File& f) {
+         if (k == 1) f.bytes.resize(f.header_at.at(kPixels) + 12 + 128 * 6 / 10);
+       },
        {"(7FE0,0010)", "claims 128 bytes, but only 76 remain"}},
-      {"slice cut inside an element header", {}, [=](int k, File& f) { if (k == 1) f.bytes.resize(f.header_at.at(kRows) + 5); },
+      {"slice cut inside an element header",
+       {},
+       [=](int k, File& f) {
+         if (k == 1) f.bytes.resize(f.header_at.at(kRows) + 5);
+       },
        {"runs past the end of the file"}},
       {"private element claiming 0xFFFFFFF0 bytes",
        with(private_element("OB", 4)),
        length(kPrivate, 0xFFFFFFF0u),
        {"(0009,1001)", "claims 4294967280 bytes"}},
-      {"private OB of undefined length", with(private_element("OB", 4)), length(kPrivate, 0xFFFFFFFFu),
+      {"private OB of undefined length",
+       with(private_element("OB", 4)),
+       length(kPrivate, 0xFFFFFFFFu),
        {"(0009,1001)", "undefined length"}},
-      {"private UN of undefined length holding no items", with(private_element("UN", 16)), length(kPrivate, 0xFFFFFFFFu),
+      {"private UN of undefined length holding no items",
+       with(private_element("UN", 16)),
+       length(kPrivate, 0xFFFFFFFFu),
        {"(0009,1001)", "where an item belongs"}},
       {"Modality claiming 65535 bytes", {}, length(tag(0x0008, 0x0060), 0xFFFF), {"(0008,0060)", "claims 65535"}},
-      {"pixel data of undefined length", {}, length(kPixels, 0xFFFFFFFFu), {"encapsulated pixel data", "where a fragment belongs"}},
-      {"sequences nested 40 deep", with({kPrivate, "SQ", ""}),
+      {"pixel data of undefined length",
+       {},
+       length(kPixels, 0xFFFFFFFFu),
+       {"encapsulated pixel data", "where a fragment belongs"}},
+      {"sequences nested 40 deep",
+       with({kPrivate, "SQ", ""}),
        [](int k, File& f) {
          if (k != 1) return;
          const std::size_t at = f.header_at.at(kPrivate);
@@ -132,9 +149,14 @@ std::vector<Forgery> forgeries() {
          f.bytes.insert(at, seq);
        },
        {"nests deeper than 16"}},
-      {"VR bytes overwritten", {}, [=](int k, File& f) { if (k == 1) f.bytes.replace(f.header_at.at(kRows) + 4, 2, "\x01\x02"); },
+      {"VR bytes overwritten",
+       {},
+       [=](int k, File& f) {
+         if (k == 1) f.bytes.replace(f.header_at.at(kRows) + 4, 2, "\x01\x02");
+       },
        {"(0028,0010)", "no value representation"}},
-      {"deflated transfer syntax", {},
+      {"deflated transfer syntax",
+       {},
        [](int k, File& f) {
          if (k != 1) return;
          // "1.2.840.10008.1.2.1" -> "1.2.840.10008.1.2.1.99" changes the length: rebuild.
@@ -143,7 +165,8 @@ std::vector<Forgery> forgeries() {
          f.set16(at + 6, 22);
        },
        {"deflated"}},
-      {"JPEG transfer syntax over uncompressed pixels", {},
+      {"JPEG transfer syntax over uncompressed pixels",
+       {},
        [](int k, File& f) {
          if (k != 1) return;
          const std::size_t at = f.header_at.at(tag(0x0002, 0x0010));
@@ -202,9 +225,11 @@ TEST_CASE("fuzz the DICOM reader on mutated series", "[dicom][fuzz]") {
   const std::vector<File> seeds = dicomtest::write_series(d, 3);
   REQUIRE(read_outcome(d, false).empty());
   std::mt19937 rng(20261225u);
-  auto pick = [&](std::size_t n) { return n == 0 ? std::size_t(0) : std::uniform_int_distribution<std::size_t>(0, n - 1)(rng); };
-  const std::uint32_t lengths[] = {0, 1, 2, 3, 7, 0xFF, 0x100, 0xFFFF, 0x10000, 0x7FFFFFFF, 0xFFFFFFF0u, 0xFFFFFFFEu,
-                                   0xFFFFFFFFu};
+  auto pick = [&](std::size_t n) {
+    return n == 0 ? std::size_t(0) : std::uniform_int_distribution<std::size_t>(0, n - 1)(rng);
+  };
+  const std::uint32_t lengths[] = {0,      1,       2,          3,           7,           0xFF,       0x100,
+                                   0xFFFF, 0x10000, 0x7FFFFFFF, 0xFFFFFFF0u, 0xFFFFFFFEu, 0xFFFFFFFFu};
   const std::uint16_t shorts[] = {0, 1, 7, 8, 12, 15, 16, 17, 31, 32, 64, 0x7FFF, 0xFFFF};
   const int iterations = 500 * fuzz_scale();
   const auto t0 = std::chrono::steady_clock::now();
@@ -224,14 +249,13 @@ TEST_CASE("fuzz the DICOM reader on mutated series", "[dicom][fuzz]") {
         if (at + 12 <= f.bytes.size()) heads.push_back(at);
       switch (pick(7)) {
         case 0:  // a length field replaced
-          {
-            const auto it = std::next(f.header_at.begin(), std::ptrdiff_t(pick(f.header_at.size())));
-            if (it->second + 12 <= f.bytes.size()) f.set_length(it->first, lengths[pick(std::size(lengths))]);
-          }
-          break;
+        {
+          const auto it = std::next(f.header_at.begin(), std::ptrdiff_t(pick(f.header_at.size())));
+          if (it->second + 12 <= f.bytes.size()) f.set_length(it->first, lengths[pick(std::size(lengths))]);
+        } break;
         case 1: {  // a US value of the pixel module replaced
-          const std::uint32_t t = tag(0x0028, std::uint16_t(std::vector<int>{0x0002, 0x0010, 0x0011, 0x0100, 0x0101,
-                                                                              0x0102, 0x0103}[pick(7)]));
+          const std::uint32_t t = tag(
+              0x0028, std::uint16_t(std::vector<int>{0x0002, 0x0010, 0x0011, 0x0100, 0x0101, 0x0102, 0x0103}[pick(7)]));
           if (f.header_at.at(t) + 10 <= f.bytes.size()) f.set16(f.header_at.at(t) + 8, shorts[pick(std::size(shorts))]);
           break;
         }

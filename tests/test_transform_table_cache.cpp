@@ -42,8 +42,9 @@ TEST_CASE("a kernel-transform table survives its cache file bit for bit; damaged
   foreign[6] = '9';  // another layout's magic
   CHECK_FALSE(TransformTable::deserialise(foreign, kernel));
   // An intact table (valid magic and CRC) of another kernel, width or β is not this one's.
-  for (const InterpKernel& other : {make_interp_kernel(Interp::es4, 1.25, 0), make_interp_kernel(Interp::es6, 1.25, 12.0),
-                                    make_interp_kernel(Interp::keys, 1.25, 0)}) {
+  for (const InterpKernel& other :
+       {make_interp_kernel(Interp::es4, 1.25, 0), make_interp_kernel(Interp::es6, 1.25, 12.0),
+        make_interp_kernel(Interp::keys, 1.25, 0)}) {
     INFO(interp_name(other.interp) << " beta " << other.beta);
     const std::string theirs = TransformTable(other).serialise();
     REQUIRE(TransformTable::deserialise(theirs, other));

@@ -10,8 +10,8 @@
 #include "cl/cl_error.hpp"
 #include "cl/device_state.hpp"
 #include "cl/program_cache.hpp"
-#include "pipeline/cache_file.hpp"
 #include "fwvr/error.hpp"
+#include "pipeline/cache_file.hpp"
 
 namespace fwvr::detail {
 const std::vector<std::pair<std::string_view, std::string_view>>& embedded_kernel_sources();

@@ -115,7 +115,7 @@ int run_precompute(const PrecomputeCommand& c) {
   cluster::step([&] {  // each rank: device, volume, preprocessing (agreed in an MPI job)
     if (std::filesystem::path(c.output).extension() != ".fwvs")
       fail(ErrorKind::Usage, "-o " + c.output + ": the stack file must end in .fwvs");
-    check_output_file(c.output);  // a FIFO or device there is refused before the build
+    check_output_file(c.output);       // a FIFO or device there is refused before the build
     VolumeOptions aligned = c.volume;  // the stack's index axes must be the world axes
     aligned.axis_align = true;
     holder.emplace(aligned, c.settings);

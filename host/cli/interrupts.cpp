@@ -19,8 +19,7 @@ void handle_interrupts() {
   pthread_sigmask(SIG_BLOCK, &set, nullptr);
   std::thread([set] {
     int sig = 0;
-    while (sigwait(&set, &sig) != 0) {
-    }
+    while (sigwait(&set, &sig) != 0) {}
     const std::size_t removed = RunOutputs::discard_all_and_hold();
     std::string line = std::string("fwvr: interrupted by ") + (sig == SIGINT ? "SIGINT" : "SIGTERM");
     line += removed ? ": removed the " + std::to_string(removed) + " output files this run wrote\n"

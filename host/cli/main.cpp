@@ -60,10 +60,14 @@ int main(int argc, char** argv) {
   }
   {
     // The commands that write outputs keep the all-or-nothing rule on SIGINT / SIGTERM too;
-    // serve and view handle the signals themselves (a clean stop, exit 0).
+    // serve and view handle the signals themselves (a clean stop, exit 0). Not in an MPI job:
+    // MPI_Init started threads that take the signals before the mask is set, and mpirun
+    // ends the ranks itself when one fails (a rank's interrupt handler then held rank 0 up
+    // until mpirun's kill, 39 s).
     const auto commands = app.get_subcommands();
     const std::string name = commands.empty() ? "" : commands.front()->get_name();
-    if (name == "render" || name == "precompute" || name == "progressive" || name == "orbit" || name == "client")
+    if (cluster::size() == 1 &&
+        (name == "render" || name == "precompute" || name == "progressive" || name == "orbit" || name == "client"))
       fwvr::cli::handle_interrupts();
   }
   // In an MPI job a rank's own failure is printed by that rank (prefixed), one all ranks

@@ -39,7 +39,7 @@ class Bytes {
   explicit Bytes(const std::string& path) : path_(path) {
     fd_ = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
     if (fd_ < 0) io::data_error(path, std::string("cannot open: ") + std::strerror(errno));
-    struct stat st{};
+    struct stat st {};
     if (::fstat(fd_, &st) != 0 || !S_ISREG(st.st_mode)) {
       ::close(fd_);
       io::data_error(path, "cannot open: not a regular file");
@@ -92,9 +92,9 @@ bool long_vr(const char* vr) {
 bool upper(unsigned char c) { return c >= 'A' && c <= 'Z'; }
 // The value representations of PS3.5 (2023): GDCM asserts on any other in a file.
 bool known_vr(const char* vr) {
-  static constexpr std::string_view kAll[] = {"AE", "AS", "AT", "CS", "DA", "DS", "DT", "FD", "FL", "IS", "LO",
-                                              "LT", "OB", "OD", "OF", "OL", "OV", "OW", "PN", "SH", "SL", "SQ",
-                                              "SS", "ST", "SV", "TM", "UC", "UI", "UL", "UN", "UR", "US", "UT", "UV"};
+  static constexpr std::string_view kAll[] = {"AE", "AS", "AT", "CS", "DA", "DS", "DT", "FD", "FL", "IS", "LO", "LT",
+                                              "OB", "OD", "OF", "OL", "OV", "OW", "PN", "SH", "SL", "SQ", "SS", "ST",
+                                              "SV", "TM", "UC", "UI", "UL", "UN", "UR", "US", "UT", "UV"};
   return std::find(std::begin(kAll), std::end(kAll), std::string_view(vr, 2)) != std::end(kAll);
 }
 
@@ -181,10 +181,9 @@ class Walker {
   }
   std::uint32_t u32(std::uint64_t at) {
     const unsigned char* p = bytes_.at(at, 4);
-    return little_ ? std::uint32_t(p[0]) | std::uint32_t(p[1]) << 8 | std::uint32_t(p[2]) << 16 |
-                         std::uint32_t(p[3]) << 24
-                   : std::uint32_t(p[3]) | std::uint32_t(p[2]) << 8 | std::uint32_t(p[1]) << 16 |
-                         std::uint32_t(p[0]) << 24;
+    return little_
+               ? std::uint32_t(p[0]) | std::uint32_t(p[1]) << 8 | std::uint32_t(p[2]) << 16 | std::uint32_t(p[3]) << 24
+               : std::uint32_t(p[3]) | std::uint32_t(p[2]) << 8 | std::uint32_t(p[1]) << 16 | std::uint32_t(p[0]) << 24;
   }
 
   // An element's header; with item_only, a tag and a 4-byte length whatever the tag (where
@@ -277,19 +276,37 @@ class Walker {
   }
 
   unsigned us(const Header& h, const char* name) {
-    if (h.length != 2) fail_at(h, std::string("(") + name + ") holds " + std::to_string(h.length) + " bytes, not one 2-byte value");
+    if (h.length != 2)
+      fail_at(h, std::string("(") + name + ") holds " + std::to_string(h.length) + " bytes, not one 2-byte value");
     return u16(h.value);
   }
 
   void value(const Header& h) {
     switch (h.tag) {
-      case kRows: out_.rows = us(h, "Rows"); break;
-      case kColumns: out_.columns = us(h, "Columns"); break;
-      case kSamples: out_.samples = us(h, "SamplesPerPixel"); break;
-      case kBitsAllocated: out_.bits_allocated = us(h, "BitsAllocated"); break;
-      case kBitsStored: out_.bits_stored = us(h, "BitsStored"); has_stored_ = true; break;
-      case kHighBit: out_.high_bit = us(h, "HighBit"); has_high_ = true; break;
-      case kPixelRepresentation: out_.pixel_representation = us(h, "PixelRepresentation"); has_repr_ = true; break;
+      case kRows:
+        out_.rows = us(h, "Rows");
+        break;
+      case kColumns:
+        out_.columns = us(h, "Columns");
+        break;
+      case kSamples:
+        out_.samples = us(h, "SamplesPerPixel");
+        break;
+      case kBitsAllocated:
+        out_.bits_allocated = us(h, "BitsAllocated");
+        break;
+      case kBitsStored:
+        out_.bits_stored = us(h, "BitsStored");
+        has_stored_ = true;
+        break;
+      case kHighBit:
+        out_.high_bit = us(h, "HighBit");
+        has_high_ = true;
+        break;
+      case kPixelRepresentation:
+        out_.pixel_representation = us(h, "PixelRepresentation");
+        has_repr_ = true;
+        break;
       case kFrames: {
         const std::string s = text(h, 16);
         std::size_t n = 0;
@@ -298,8 +315,11 @@ class Walker {
         if (!s.empty()) out_.frames = n;
         break;
       }
-      case kPixelData: out_.pixel_bytes = h.length; break;
-      default: break;
+      case kPixelData:
+        out_.pixel_bytes = h.length;
+        break;
+      default:
+        break;
     }
     if (h.tag == kPixelData) has_pixels_ = true;
   }

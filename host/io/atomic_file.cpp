@@ -31,11 +31,11 @@ void check_output_path(const std::string& path) {
   // stat follows a symlink: a link to a device or FIFO is refused like the node itself. A
   // link to a regular file passes, and the rename below then replaces the link (not the
   // file it named) with the new file; a dangling link is replaced the same way.
-  struct stat st{};
+  struct stat st {};
   if (::stat(path.c_str(), &st) != 0) return;  // nothing there (or unreachable: the create says why)
   if (!S_ISREG(st.st_mode))
-    fail(ErrorKind::Usage, path + ": output exists and is " + kind_of(st.st_mode) +
-                               ", not a regular file; refusing to replace it");
+    fail(ErrorKind::Usage,
+         path + ": output exists and is " + kind_of(st.st_mode) + ", not a regular file; refusing to replace it");
 }
 
 void write_file_atomic(const std::string& path, std::initializer_list<std::string_view> parts) {
