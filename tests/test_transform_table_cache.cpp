@@ -27,7 +27,7 @@ bool same_table(const TransformTable& a, const TransformTable& b) {
 
 TEST_CASE("a kernel-transform table survives its cache file bit for bit; damaged files are refused",
           "[tolerance][cache]") {
-  const InterpKernel kernel = make_interp_kernel(Interp::es6, 1.25, 0);
+  const KernelFunction kernel = make_kernel_function(SpectrumKernel::es6, 1.25, 0);
   const TransformTable built(kernel);
   const std::string bytes = built.serialise();
   const auto back = TransformTable::deserialise(bytes, kernel);
@@ -42,10 +42,10 @@ TEST_CASE("a kernel-transform table survives its cache file bit for bit; damaged
   foreign[6] = '9';  // another layout's magic
   CHECK_FALSE(TransformTable::deserialise(foreign, kernel));
   // An intact table (valid magic and CRC) of another kernel, width or β is not this one's.
-  for (const InterpKernel& other :
-       {make_interp_kernel(Interp::es4, 1.25, 0), make_interp_kernel(Interp::es6, 1.25, 12.0),
-        make_interp_kernel(Interp::keys, 1.25, 0)}) {
-    INFO(interp_name(other.interp) << " beta " << other.beta);
+  for (const KernelFunction& other :
+       {make_kernel_function(SpectrumKernel::es4, 1.25, 0), make_kernel_function(SpectrumKernel::es6, 1.25, 12.0),
+        make_kernel_function(SpectrumKernel::keys, 1.25, 0)}) {
+    INFO(spectrum_kernel_name(other.kernel) << " beta " << other.beta);
     const std::string theirs = TransformTable(other).serialise();
     REQUIRE(TransformTable::deserialise(theirs, other));
     CHECK_FALSE(TransformTable::deserialise(theirs, kernel));
@@ -58,8 +58,8 @@ TEST_CASE("a valid table of another kernel under this kernel's file name is rebu
   const std::string saved = old ? old : "";
   ::setenv("XDG_CACHE_HOME", dir.path().string().c_str(), 1);
   // βs no other test plans, so this process has made neither table yet.
-  const InterpKernel kernel = make_interp_kernel(Interp::es8, 1.5, 11.0625);
-  const InterpKernel other = make_interp_kernel(Interp::es8, 1.5, 5.0625);
+  const KernelFunction kernel = make_kernel_function(SpectrumKernel::es8, 1.5, 11.0625);
+  const KernelFunction other = make_kernel_function(SpectrumKernel::es8, 1.5, 5.0625);
   const std::string path = cache_dir() + "/" + transform_table_file(kernel);
   write_cache_file(cache_dir(), path, TransformTable(other).serialise());  // swapped in, magic and CRC valid
   const TransformTable& table = transform_table(kernel);
@@ -81,7 +81,7 @@ TEST_CASE("transform_table writes its cache file and the file holds the same tab
   const std::string saved = old ? old : "";
   ::setenv("XDG_CACHE_HOME", dir.path().string().c_str(), 1);
   // A β no other test plans, so this process has not made its table yet.
-  const InterpKernel kernel = make_interp_kernel(Interp::es4, 1.5, 7.3125);
+  const KernelFunction kernel = make_kernel_function(SpectrumKernel::es4, 1.5, 7.3125);
   const TransformTable& table = transform_table(kernel);
   const std::string path = cache_dir() + "/" + transform_table_file(kernel);
   if (old)

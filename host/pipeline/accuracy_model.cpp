@@ -68,8 +68,8 @@ MassProfile mass_profile(const Volume& volume, const std::array<std::size_t, 3>&
   return m;
 }
 
-TransformTable::TransformTable(const InterpKernel& kernel)
-    : interp_(std::int32_t(kernel.interp)), width_(std::int32_t(kernel.width)), beta_(kernel.beta) {
+TransformTable::TransformTable(const KernelFunction& kernel)
+    : interp_(std::int32_t(kernel.kernel)), width_(std::int32_t(kernel.width)), beta_(kernel.beta) {
   const int n = int(kMax * kPerUnit) + 4;
   // kernel.transform(ξ) at every table point ξ = (i − 1)/kPerUnit, by the grid quadrature.
   values_ = kernel.transform_grid(-1.0 / kPerUnit, 1.0 / kPerUnit, std::size_t(n));
@@ -110,7 +110,7 @@ std::string TransformTable::serialise() const {
   return std::string(kTableMagic, sizeof kTableMagic) + body + std::string(reinterpret_cast<const char*>(&crc), 4);
 }
 
-std::optional<TransformTable> TransformTable::deserialise(const std::string& bytes, const InterpKernel& kernel) {
+std::optional<TransformTable> TransformTable::deserialise(const std::string& bytes, const KernelFunction& kernel) {
   const std::size_t expected = std::size_t(kMax * kPerUnit) + 4;
   const std::size_t body = sizeof(TableHeader) + expected * sizeof(double);
   if (bytes.size() != sizeof kTableMagic + body + sizeof(std::uint32_t) ||
@@ -122,12 +122,12 @@ std::optional<TransformTable> TransformTable::deserialise(const std::string& byt
   TableHeader h{};
   std::memcpy(&h, bytes.data() + sizeof kTableMagic, sizeof h);
   // Exactly this kernel (β compared bit for bit, as the file name writes it) on this grid.
-  if (h.layout != kTableLayout || h.interp != std::int32_t(kernel.interp) || h.width != std::int32_t(kernel.width) ||
+  if (h.layout != kTableLayout || h.kernel != std::int32_t(kernel.kernel) || h.width != std::int32_t(kernel.width) ||
       std::memcmp(&h.beta, &kernel.beta, sizeof(double)) != 0 || h.start != -1.0 / kPerUnit ||
       h.step != 1.0 / kPerUnit || h.count != expected)
     return std::nullopt;
   TransformTable t;
-  t.interp_ = h.interp;
+  t.interp_ = h.kernel;
   t.width_ = h.width;
   t.beta_ = h.beta;
   t.values_.resize(expected);
@@ -137,17 +137,17 @@ std::optional<TransformTable> TransformTable::deserialise(const std::string& byt
   return t;
 }
 
-std::string transform_table_file(const InterpKernel& kernel) {
+std::string transform_table_file(const KernelFunction& kernel) {
   std::ostringstream name;
-  name << "transform-" << interp_name(kernel.interp) << "-" << std::hexfloat << kernel.beta << "-w" << kernel.width
-       << "-v" << kTableLayout << ".table";
+  name << "transform-" << spectrum_kernel_name(kernel.kernel) << "-" << std::hexfloat << kernel.beta << "-w"
+       << kernel.width << "-v" << kTableLayout << ".table";
   return cache_file_name(name.str());
 }
 
-const TransformTable& transform_table(const InterpKernel& kernel) {
+const TransformTable& transform_table(const KernelFunction& kernel) {
   static std::mutex mutex;
   static std::map<std::tuple<int, int, double>, TransformTable> tables;  // node-based: references stay valid
-  const auto key = std::make_tuple(int(kernel.interp), int(kernel.width), kernel.beta);
+  const auto key = std::make_tuple(int(kernel.kernel), int(kernel.width), kernel.beta);
   {
     std::lock_guard lock(mutex);
     if (auto it = tables.find(key); it != tables.end()) return it->second;
@@ -164,7 +164,7 @@ const TransformTable& transform_table(const InterpKernel& kernel) {
   return tables.emplace(key, std::move(made)).first->second;
 }
 
-AxisFactors axis_factors(const InterpKernel& kernel, std::size_t n, std::size_t p, bool deapodize, bool prefilter) {
+AxisFactors axis_factors(const KernelFunction& kernel, std::size_t n, std::size_t p, bool deapodize, bool prefilter) {
   const TransformTable& phi = transform_table(kernel);
   const AxisLayout axis = axis_layout(n, p);
   AxisFactors f;

@@ -1,5 +1,5 @@
-// The preprocessing pipeline strung together: plan → stage 1 (weight_pad.cpp) → map the
-// device buffer → stage 2 (fft3d.cpp) → unmap and upload the scales.
+// The preprocessing pipeline strung together: plan → stage 1 (plane_stage.cpp) → map the
+// device buffer → stage 2 (column_fft.cpp) → unmap and upload the scales.
 #include <algorithm>
 #include <chrono>
 #include <cstdint>
@@ -56,7 +56,7 @@ DeviceSpectrum build_device_spectrum(DeviceState& device, const Volume& volume, 
   const auto& g = out.geometry;
   double oversampling = 1e9;
   for (int a = 0; a < 3; ++a) oversampling = std::min(oversampling, double(g.padded[a]) / double(g.box[a]));
-  out.kernel = make_interp_kernel(options.interp, oversampling, options.es_beta);
+  out.kernel = make_kernel_function(options.kernel, oversampling, options.es_beta);
   out.rows = partition_rows(g, out.kernel.width, partition ? partition->part : 0, partition ? partition->parts : 1);
   const SpectrumGeometry held = held_geometry(g, out.rows);  // the slab's layout
   // A part that fails here (its node's memory, say) still joins the exchange, so that every
@@ -110,7 +110,7 @@ DeviceSpectrum build_device_spectrum(DeviceState& device, const Volume& volume, 
   } else {
     planes = weight_pad_planes(source, g, out.kernel, options, 0, -1, keep.empty() ? nullptr : &keep);
   }
-  out.times.weight_pad_ms = planes.ms;
+  out.times.plane_stage_ms = planes.ms;
   out.fft_plan_ms = planes.plan_ms;
 
   std::size_t stored_bytes = held.spectrum_bytes();
@@ -133,7 +133,7 @@ DeviceSpectrum build_device_spectrum(DeviceState& device, const Volume& volume, 
     std::fill(f, f + stored_bytes / sizeof(float), std::numeric_limits<float>::quiet_NaN());
   }
   std::vector<float> scales;
-  out.times.fft3d_ms =
+  out.times.column_fft_ms =
       column_ffts(planes, g, out.origin(), mapped, scales, &out.fft_plan_ms, out.rows, reads ? &*reads : nullptr);
 
   auto t0 = std::chrono::steady_clock::now();

@@ -12,7 +12,7 @@
 #include "cl/device_state.hpp"
 #include "fwvr/render.hpp"
 #include "pipeline/fftw_util.hpp"
-#include "pipeline/interp_kernel.hpp"
+#include "pipeline/kernel_function.hpp"
 
 namespace fwvr::detail {
 
@@ -54,7 +54,7 @@ void require_fits(const MemoryPlan& plan);
 
 struct DeviceSpectrum {
   SpectrumGeometry geometry;
-  InterpKernel kernel;
+  KernelFunction kernel;
   cl::Mem buffer;  // float2 or short2 [stored z][stored y][stored x]
   cl::Mem scales;  // int16: float per scale block [z][y][x]; float32: one unused float
   MemoryPlan plan;
@@ -82,9 +82,9 @@ struct DeviceSpectrum {
 };
 
 // The preprocessing pipeline, stage by stage (spectrum.cpp strings them together):
-//  1. weight_pad.cpp — per z-plane of the box: the kernel's separable pre-weight
+//  1. plane_stage.cpp — per z-plane of the box: the kernel's separable pre-weight
 //     (deapodisation), zero padding and the 2-D real-to-complex FFT (x, y);
-//  2. fft3d.cpp — per slab of stored rows: the z FFT of every stored column, the
+//  2. column_fft.cpp — per slab of stored rows: the z FFT of every stored column, the
 //     centring phases, the halo and (int16) the block quantisation, straight into the
 //     mapped device buffer.
 // No padded 3-D array is ever held: peak = volume + the box's plane spectra + spectrum.
@@ -120,7 +120,7 @@ struct PlaneSpectra {
 };
 // Box z-planes [z_begin, z_end) only (a partition's share; z_end < 0: to the last). `keep`
 // (ascending offsets cy·hx + cx): compact planes holding only those values (index = keep).
-PlaneSpectra weight_pad_planes(const Volume& volume, const SpectrumGeometry& g, const InterpKernel& kernel,
+PlaneSpectra weight_pad_planes(const Volume& volume, const SpectrumGeometry& g, const KernelFunction& kernel,
                                const SpectrumOptions& options, long z_begin = 0, long z_end = -1,
                                const std::vector<std::int64_t>* keep = nullptr);
 
@@ -158,7 +158,7 @@ std::vector<std::int64_t> plane_offsets_needed(const std::array<AxisLayout, 3>& 
 // what this part threw before (memory plan, values); it still joins the exchange, so every
 // part fails together: this one with its error, the others with PartitionPeerFailed.
 PlaneSpectra exchange_planes(const Volume& volume, const SpectrumGeometry& g, std::array<int, 3> origin,
-                             const InterpKernel& kernel, const SpectrumOptions& options,
+                             const KernelFunction& kernel, const SpectrumOptions& options,
                              const SpectrumPartition& partition, std::exception_ptr failed = nullptr);
 
 // Pads (volume centre at the world origin), applies the kernel's separable pre-weight,

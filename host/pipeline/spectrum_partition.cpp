@@ -48,8 +48,9 @@ VolumePlanes slab_planes(std::size_t depth, const SpectrumPartition* partition) 
 
 void refuse_slab_taper(const SpectrumOptions& options) {
   if (options.taper_planes != 0 && options.partition && options.partition->slab_input)
-    fail(ErrorKind::Usage, "SpectrumOptions::taper_planes with a slab-input spectrum partition: a taper needs the "
-                           "whole volume on every part (read it whole, without SpectrumPartition::slab_input)");
+    fail(ErrorKind::Usage,
+         "SpectrumOptions::taper_planes with a slab-input spectrum partition: a taper needs the "
+         "whole volume on every part (read it whole, without SpectrumPartition::slab_input)");
 }
 
 VolumePlanes held_planes(const Volume& volume, const SpectrumOptions& options) {
@@ -70,19 +71,19 @@ VolumePlanes held_planes(const Volume& volume, const SpectrumOptions& options) {
 
 SpectrumRows partition_rows(const SpectrumGeometry& g, int kernel_width, int part, int parts) {
   if (parts <= 1) return {0, g.stored[1], g.stored[1]};
-  return spectrum_rows(g.stored[1], kernel_width, g.precision == Precision::int16 ? g.quant_block[1] : 1, part,
-                       parts);
+  return spectrum_rows(g.stored[1], kernel_width, g.precision == Precision::int16 ? g.quant_block[1] : 1, part, parts);
 }
 
 SpectrumGeometry held_geometry(const SpectrumGeometry& g, SpectrumRows rows) {
   SpectrumGeometry held = g;
   held.stored[1] = rows.held_end - rows.begin;
-  if (g.precision == Precision::int16) held.scale_blocks[1] = (held.stored[1] + g.quant_block[1] - 1) / g.quant_block[1];
+  if (g.precision == Precision::int16)
+    held.scale_blocks[1] = (held.stored[1] + g.quant_block[1] - 1) / g.quant_block[1];
   return held;
 }
 
 PlaneSpectra exchange_planes(const Volume& volume, const SpectrumGeometry& g, std::array<int, 3> origin,
-                             const InterpKernel& kernel, const SpectrumOptions& options,
+                             const KernelFunction& kernel, const SpectrumOptions& options,
                              const SpectrumPartition& partition, std::exception_ptr failed) {
   if (!partition.all_to_all) fail(ErrorKind::Usage, "SpectrumPartition::all_to_all is not set");
   const int parts = partition.parts, me = partition.part;
@@ -142,8 +143,7 @@ PlaneSpectra exchange_planes(const Volume& volume, const SpectrumGeometry& g, st
   planes.index = std::move(needs[std::size_t(me)]);
   planes.plane_complex = planes.index.size();
   if (!failed) try {
-      planes.planes =
-          fftw_alloc<std::complex<float>>(std::max<std::size_t>(planes.plane_complex * std::size_t(nz), 1));
+      planes.planes = fftw_alloc<std::complex<float>>(std::max<std::size_t>(planes.plane_complex * std::size_t(nz), 1));
     } catch (...) {
       failed = std::current_exception();
     }

@@ -16,7 +16,7 @@
 
 namespace fwvr::detail {
 
-PlaneSpectra weight_pad_planes(const Volume& volume, const SpectrumGeometry& g, const InterpKernel& kernel,
+PlaneSpectra weight_pad_planes(const Volume& volume, const SpectrumGeometry& g, const KernelFunction& kernel,
                                const SpectrumOptions& options, long z_begin, long z_end,
                                const std::vector<std::int64_t>* keep) {
   const auto t0 = std::chrono::steady_clock::now();
