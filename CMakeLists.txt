@@ -181,7 +181,8 @@ set(FWVR_LINK_LIBS OpenCL::OpenCL clFFT PkgConfig::FFTW3F ${FFTW3F_THREADS_LIB} 
 # objects (bounded reads, messages, geometry) as its own hidden copies; fwvr::Error is
 # header-only, so its exceptions are the library's.
 if(FWVR_GDCM_LIBS)
-  add_library(fwvr_dicom MODULE ${CMAKE_SOURCE_DIR}/host/dicom/gdcm_series.cpp)
+  add_library(fwvr_dicom MODULE ${CMAKE_SOURCE_DIR}/host/dicom/gdcm_series.cpp
+                                ${CMAKE_SOURCE_DIR}/host/dicom/dicom_structure.cpp)
   set_target_properties(fwvr_dicom PROPERTIES POSITION_INDEPENDENT_CODE ON CXX_VISIBILITY_PRESET hidden
                         VISIBILITY_INLINES_HIDDEN ON LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
   fwvr_layer_view(FWVR_DICOM_VIEW dicom base)

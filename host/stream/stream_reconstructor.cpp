@@ -6,10 +6,10 @@
 #include <cmath>
 #include <map>
 
+#include "base/messages.hpp"
 #include "cl/cl_error.hpp"
 #include "fwvr/error.hpp"
 #include "fwvr/stream.hpp"
-#include "base/messages.hpp"
 #include "pipeline/ifft.hpp"
 #include "pipeline/quantise.hpp"
 #include "pipeline/wavelet.hpp"
