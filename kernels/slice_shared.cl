@@ -88,43 +88,26 @@ inline int signed_row(int n, int M) { return n < M / 2 ? n : n - M; }
 // that grid index k (a column m, or a signed row) sums.
 inline int grid_copies(int k, int M) { return k == M / 2 || k == -M / 2 ? 2 : 1; }
 
-// One row of KW float32 bins (re, im interleaved) as vectors: `head` one vector load of up to
-// 16 lanes; KW = 6 adds a 4-wide `tail` (no vector type has 12 lanes, and a 16-wide load would
-// read past the row). For the other widths the tail is never loaded nor stored, so the
-// compiler drops its arithmetic.
-#if KW == 1
-typedef float2 head_t;
-#define load_head(p) vload2(0, p)
-#define store_head(v, out) vstore2(v, 0, out)
-#elif KW == 2
-typedef float4 head_t;
-#define load_head(p) vload4(0, p)
-#define store_head(v, out) vstore4(v, 0, out)
-#elif KW == 4 || KW == 6
-typedef float8 head_t;
-#define load_head(p) vload8(0, p)
-#define store_head(v, out) vstore8(v, 0, out)
-#elif KW == 8
-typedef float16 head_t;
-#define load_head(p) vload16(0, p)
-#define store_head(v, out) vstore16(v, 0, out)
-#else
-#error "KW must be 1, 2, 4, 6 or 8"
-#endif
+// One row of KW float32 bins (re, im interleaved) as vectors: one vector of 2·KW lanes, or for
+// KW = 6 an 8-wide head and a 4-wide tail (no vector type has 12 lanes, and a 16-wide load
+// would read past the row). The operations are written once per layout, so a row holds its
+// lanes and nothing else (a spare tail lane group made the private strip arrays of KW = 8
+// twice as large, and the slice slower).
+#if KW == 6
 typedef struct {
-  head_t head;
-  float4 tail;  // KW = 6: lanes 8 .. 11
+  float8 head;
+  float4 tail;
 } row_t;
 inline row_t zero_row(void) {
   row_t r;
-  r.head = (head_t)(0.0f);
+  r.head = (float8)(0.0f);
   r.tail = (float4)(0.0f);
   return r;
 }
 inline row_t load_row(__global const float* p) {
   row_t r;
-  r.head = load_head(p);
-  r.tail = KW == 6 ? vload4(0, p + 8) : (float4)(0.0f);
+  r.head = vload8(0, p);
+  r.tail = vload4(0, p + 8);
   return r;
 }
 // acc + w · r, lane by lane (one multiply-add per lane, as `acc += w * r`).
@@ -134,9 +117,35 @@ inline row_t add_weighted(row_t acc, float w, row_t r) {
   return acc;
 }
 inline void store_row(row_t r, float* lanes) {
-  store_head(r.head, lanes);
-  if (KW == 6) vstore4(r.tail, 0, lanes + 8);
+  vstore8(r.head, 0, lanes);
+  vstore4(r.tail, 0, lanes + 8);
 }
+#else
+#if KW == 1
+typedef float2 row_t;
+#define vload_row vload2
+#define vstore_row vstore2
+#elif KW == 2
+typedef float4 row_t;
+#define vload_row vload4
+#define vstore_row vstore4
+#elif KW == 4
+typedef float8 row_t;
+#define vload_row vload8
+#define vstore_row vstore8
+#elif KW == 8
+typedef float16 row_t;
+#define vload_row vload16
+#define vstore_row vstore16
+#else
+#error "KW must be 1, 2, 4, 6 or 8"
+#endif
+inline row_t zero_row(void) { return (row_t)(0.0f); }
+inline row_t load_row(__global const float* p) { return vload_row(0, p); }
+// acc + w · r, lane by lane (one multiply-add per lane, as `acc += w * r`).
+inline row_t add_weighted(row_t acc, float w, row_t r) { return acc + w * r; }
+inline void store_row(row_t r, float* lanes) { vstore_row(r, 0, lanes); }
+#endif
 
 // The x weights applied to the (re, im) lanes of a point's weighted row sum.
 inline float2 apply_x_weights(float* lanes, const float* wx) {
