@@ -51,8 +51,7 @@ std::vector<std::int64_t> plane_values(const SpectrumGeometry& g, const BinFootp
   const std::array<std::vector<std::complex<double>>, 3> no_phase;
   std::vector<ColumnSource> src(static_cast<std::size_t>(sx));
   std::vector<std::int64_t> out;
-  if (!footprint.limits_columns())
-    out.reserve(std::size_t(footprint.box_size(0)) * std::size_t(footprint.box_size(1)));
+  if (!footprint.limits_columns()) out.reserve(std::size_t(footprint.box_size(0)) * std::size_t(footprint.box_size(1)));
   for (long y = footprint.box_begin[1]; y < footprint.box_end[1]; ++y) {
     column_sources(axes, origin, sx, y, no_phase, src.data());
     for (long x = footprint.box_begin[0]; x < footprint.box_end[0]; ++x)

@@ -98,7 +98,8 @@ double column_ffts(PlaneSpectra& in, const SpectrumGeometry& g, const BinFootpri
     }
     fftw_use_threads();
   }
-  if (!plan_z || (fp.limits_columns() && !plan_one)) fail(ErrorKind::Other, "FFTW could not plan the preprocessing column FFT");
+  if (!plan_z || (fp.limits_columns() && !plan_one))
+    fail(ErrorKind::Other, "FFTW could not plan the preprocessing column FFT");
   std::array<std::vector<std::complex<double>>, 3> phase;  // e^{-2πi c δ / P} for canonical c + P/2
   for (int a = 0; a < 3; ++a) {
     long p = axes[a].p_size;

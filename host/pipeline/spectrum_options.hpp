@@ -31,7 +31,7 @@ struct StorageOptions {
 
 // Which bins are built, and where: a partition's part, or the known views' bins.
 struct ScopeOptions {
-  const SpectrumPartition* partition = nullptr;  // null: the whole spectrum here
+  const SpectrumPartition* partition = nullptr;    // null: the whole spectrum here
   const std::vector<View>* known_views = nullptr;  // null or empty: any view
   ImageGeometry known_geometry{};
   bool known() const { return known_views && !known_views->empty(); }

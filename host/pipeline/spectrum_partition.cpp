@@ -48,8 +48,9 @@ VolumePlanes slab_planes(std::size_t depth, const SpectrumPartition* partition) 
 
 void refuse_slab_taper(const StorageOptions& storage, const ScopeOptions& scope) {
   if (storage.taper_planes != 0 && scope.partition && scope.partition->slab_input)
-    fail(ErrorKind::Usage, "SpectrumOptions::taper_planes with a slab-input spectrum partition: a taper needs the "
-                           "whole volume on every part (read it whole, without SpectrumPartition::slab_input)");
+    fail(ErrorKind::Usage,
+         "SpectrumOptions::taper_planes with a slab-input spectrum partition: a taper needs the "
+         "whole volume on every part (read it whole, without SpectrumPartition::slab_input)");
 }
 
 VolumePlanes held_planes(const Volume& volume, const StorageOptions& storage, const ScopeOptions& scope) {
@@ -129,8 +130,7 @@ PlaneSpectra exchange_planes(const Volume& volume, VolumePlanes held, const Spec
   planes.index = std::move(needs[std::size_t(me)]);
   planes.plane_complex = planes.index.size();
   if (!failed) try {
-      planes.planes =
-          fftw_alloc<std::complex<float>>(std::max<std::size_t>(planes.plane_complex * std::size_t(nz), 1));
+      planes.planes = fftw_alloc<std::complex<float>>(std::max<std::size_t>(planes.plane_complex * std::size_t(nz), 1));
     } catch (...) {
       failed = std::current_exception();
     }

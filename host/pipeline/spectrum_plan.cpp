@@ -125,8 +125,7 @@ SpectrumGeometry plan_spectrum_box(const Volume& volume, std::array<std::size_t,
     if (!(p <= 4.0))  // negative entries mean `pad`; NaN is refused here too
       fail(ErrorKind::Usage, "SpectrumOptions::pad_axes " + std::to_string(p) + ": must be at most 4");
   if (!(kernel_opts.es_beta >= 0.0) || kernel_opts.es_beta > 100.0)
-    fail(ErrorKind::Usage,
-         "SpectrumOptions::es_beta " + std::to_string(kernel_opts.es_beta) + ": must be in [0, 100]");
+    fail(ErrorKind::Usage, "SpectrumOptions::es_beta " + std::to_string(kernel_opts.es_beta) + ": must be in [0, 100]");
   for (int a = 0; a < 3; ++a)
     if (volume.dims[a] < 2)
       fail(ErrorKind::Data, volume.source + ": dimension " + std::to_string(volume.dims[a]) + " along axis " +
