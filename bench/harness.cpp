@@ -13,9 +13,9 @@
 namespace fwvr::bench {
 
 // One function per study_*.cpp.
-json study_fvr(Context&), study_table1(Context&), study_peers(Context&),
-    study_compact(Context&), study_interp(Context&), study_scaling(Context&), study_stability(Context&),
-    study_stream(Context&), study_tolerance(Context&);
+json study_fvr(Context&), study_table1(Context&), study_peers(Context&), study_compact(Context&),
+    study_interp(Context&), study_scaling(Context&), study_stability(Context&), study_stream(Context&),
+    study_tolerance(Context&);
 
 namespace {
 
@@ -35,7 +35,8 @@ const Study kStudies[] = {
     {"scaling", "scaling", 5, study_scaling, "preprocessing, frame time and memory vs N"},
     {"stability", "stability", 5, study_stability, "where the methods fail: padding, deapodisation, depth, grid, pole"},
     {"stream", "stream", 7, study_stream, "progressive streaming over a throttled link vs the final image"},
-    {"tolerance", "tolerance", 11, study_tolerance, "the --tol planner vs a brute-force sweep of kernel and pad; the accuracy-speed Pareto chart"},
+    {"tolerance", "tolerance", 11, study_tolerance,
+     "the --tol planner vs a brute-force sweep of kernel and pad; the accuracy-speed Pareto chart"},
 };
 
 std::string trim(const std::string& s) {
@@ -196,7 +197,7 @@ std::vector<View> spiral_views(int n) {
 
 SpectrumOptions spectrum_options(const std::string& interp, double pad, bool deapodize) {
   SpectrumOptions s;
-  s.interp = parse_interp(interp), s.pad = pad, s.deapodize = deapodize;
+  s.kernel = parse_spectrum_kernel(interp), s.pad = pad, s.deapodize = deapodize;
   return s;
 }
 

@@ -22,7 +22,7 @@
 
 #include "fwvr/device.hpp"
 #include "fwvr/error.hpp"
-#include "fwvr/fwvr.hpp"
+#include "fwvr/fourier_wavelet.hpp"
 #include "fwvr/image.hpp"
 #include "fwvr/interp.hpp"
 #include "fwvr/io.hpp"

@@ -8,11 +8,11 @@ namespace fwvr::bench {
 namespace {
 
 // The paper's zero padding, deapodised (the library default).
-SpectrumOptions options_for(Interp interp) { return spectrum_options(interp_name(interp)); }
+SpectrumOptions options_for(SpectrumKernel interp) { return spectrum_options(spectrum_kernel_name(interp)); }
 
 // Frames through the public API: preprocessing once, one warm-up frame, then the views.
-json measure_frames(Device& device, const Volume& volume, Interp interp, FftBackend fft, const std::vector<View>& views,
-                    NamedSamples& prep) {
+json measure_frames(Device& device, const Volume& volume, SpectrumKernel interp, FftBackend fft,
+                    const std::vector<View>& views, NamedSamples& prep) {
   FvrRenderer renderer(device, volume, options_for(interp), fft);
   add(prep, stage_times(renderer.preprocess_times()));
   ImageGeometry geom = renderer.default_geometry();
@@ -28,8 +28,9 @@ json measure_frames(Device& device, const Volume& volume, Interp interp, FftBack
   const auto& sg = renderer.spectrum();
   json image = geom;
   image["fft_size"] = renderer.plan_info(geom).fft_size;
-  const int w = interp_width(interp);
-  json j = {{"interp", interp_name(interp)}, {"fft", fft_backend_name(renderer.fft_backend())}, {"image", image}};
+  const int w = spectrum_kernel_width(interp);
+  json j = {
+      {"interp", spectrum_kernel_name(interp)}, {"fft", fft_backend_name(renderer.fft_backend())}, {"image", image}};
   j.update({{"taps", w * w * w}, {"warmup_frame_ms", warmup_ms}, {"frame", stats_json(frame)}});
   j["spectrum"] = {{"box", sg.box}, {"padded", sg.padded}, {"stored", sg.stored}, {"halo", sg.halo}};
   j["spectrum"]["device_mib"] = double(sg.device_bytes()) / (1024.0 * 1024.0);
@@ -49,7 +50,7 @@ double max_rel_diff(const std::vector<std::complex<float>>& a, const std::vector
 // path: one untimed run (threads awake, caches hot, as frames run back to back in a render loop; on 2 shared cores a
 // cold start costs a scheduler slice to whichever side wakes its threads last), then the best of `repeats` (another job
 // preempting a thread is noise about the machine, not the code); the order alternates.
-json compare_slice(Device& device, const Volume& volume, Interp interp, const ImageGeometry& geom,
+json compare_slice(Device& device, const Volume& volume, SpectrumKernel interp, const ImageGeometry& geom,
                    const std::vector<View>& views, int repeats, NamedSamples& prep) {
   experimental::SliceStage stage(device, volume, options_for(interp));
   add(prep, stage_times(stage.preprocess_times()));
@@ -78,7 +79,7 @@ json compare_slice(Device& device, const Volume& volume, Interp interp, const Im
   }
   Stats c = stats_of(cl_ms), h = stats_of(host_ms);
   const int M = stage.slice_size(geom);
-  json j = {{"interp", interp_name(interp)}, {"taps", stage.taps()}, {"fft_size", M}, {"repeats", repeats}};
+  json j = {{"interp", spectrum_kernel_name(interp)}, {"taps", stage.taps()}, {"fft_size", M}, {"repeats", repeats}};
   j.update({{"points", std::size_t(M / 2 + 1) * std::size_t(M)}, {"max_rel_diff", worst}});
   j.update({{"opencl_kernel_ms", c}, {"opencl_wall_ms", stats_json(cl_wall_ms)}, {"cpp_ms", h}});
   j["ratio_opencl_over_cpp"] = h.median > 0 ? c.median / h.median : 0.0;
@@ -94,7 +95,7 @@ json bench_volume(Context& ctx, const std::string& name, const Volume& volume) {
                   : std::vector<std::string>{"bspline3", "nearest", "trilinear", "keys", "es4", "es6", "es8"};
   json configs = json::array(), compares = json::array();
   for (const auto& k : kernels) {
-    const Interp interp = parse_interp(k);
+    const SpectrumKernel interp = parse_spectrum_kernel(k);
     std::cerr << "  " << name << " " << k << ": frames, slice OpenCL vs C++\n";
     NamedSamples prep;
     json cfg = measure_frames(ctx.device, volume, interp, FftBackend::fftw, views, prep);
@@ -105,7 +106,7 @@ json bench_volume(Context& ctx, const std::string& name, const Volume& volume) {
     cfg["preprocess"] = stats_json(prep);
     configs.push_back(cfg);
     // clFFT bakes plans for seconds when PoCL's cache is cold: full mode only.
-    if (interp == Interp::bspline3 && !ctx.quick()) {
+    if (interp == SpectrumKernel::bspline3 && !ctx.quick()) {
       NamedSamples unused;  // the same spectrum: its preprocessing is the row above's
       configs.push_back(measure_frames(ctx.device, volume, interp, FftBackend::clfft, views, unused));
       configs.back()["preprocess"] = cfg["preprocess"];
@@ -131,7 +132,7 @@ json all_devices(Context& ctx, const std::vector<std::pair<std::string, const Vo
       for (const auto& [name, vol] : volumes)
         for (const char* k : {"bspline3", "es4"}) {
           NamedSamples prep;
-          json f = measure_frames(device, *vol, parse_interp(k), FftBackend::automatic, views, prep);
+          json f = measure_frames(device, *vol, parse_spectrum_kernel(k), FftBackend::automatic, views, prep);
           json row = {{"volume", name}, {"interp", k}, {"fft", f["fft"]}, {"frame", f["frame"]["total_ms"]}};
           row["preprocess_ms"] = stats_of(prep["total_ms"]).median;
           d["frames"].push_back(row);

@@ -17,10 +17,10 @@ namespace {
 namespace fs = std::filesystem;
 
 struct FvrSetting {
-  std::string label, interp;
+  std::string label, kernel;
   double pad;
   bool deapodize;
-  SpectrumOptions options() const { return spectrum_options(interp, pad, deapodize); }
+  SpectrumOptions options() const { return spectrum_options(kernel, pad, deapodize); }
 };
 const FvrSetting kDefault{"default (es4, pad 0.2, deapodised)", "es4", 0.2, true};
 const FvrSetting kAccurate{"es8, pad 1.0", "es8", 1.0, true};

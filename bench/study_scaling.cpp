@@ -43,7 +43,7 @@ json child_spectral(Context& ctx, const Volume& vol, const Phantom& ph, const st
   const auto& pt = fw.fvr().preprocess_times();
   const int M = fw.levels();
   j.update({{"preprocess_ms", ms_since(t0)}, {"peak_reset", base.peak_reset}, {"rss_baseline_bytes", base.rss}});
-  j["preprocess"] = {{"planes_ms", pt.weight_pad_ms}, {"columns_ms", pt.fft3d_ms}, {"upload_ms", pt.upload_ms}};
+  j["preprocess"] = {{"planes_ms", pt.plane_stage_ms}, {"columns_ms", pt.column_fft_ms}, {"upload_ms", pt.upload_ms}};
   j.update(
       {{"peak_preprocess_bytes", base.delta("VmHWM:")}, {"resident_after_preprocess_bytes", base.delta("VmRSS:")}});
   j.update({{"padded", fw.fvr().spectrum().padded}, {"levels", M}, {"slice_size", fw.slice_size(g)}});

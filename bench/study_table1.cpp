@@ -158,7 +158,8 @@ json error_table(Context& ctx, const Volume& volume, const std::string& name, in
 json study_table1(Context& ctx) {
   SpectrumOptions so;
   json r = {{"skipped", json::array()}, {"volumes", json::array()}};
-  r["settings"] = {{"wavelet", kWavelet}, {"pad", so.pad}, {"interp", interp_name(so.interp)}, {"fft", "fftw"}};
+  r["settings"] = {
+      {"wavelet", kWavelet}, {"pad", so.pad}, {"interp", spectrum_kernel_name(so.kernel)}, {"fft", "fftw"}};
   r["settings"].update({{"geometry", "default (full size)"}, {"warmup_view_deg", kWarmupView}});
   if (ctx.lacks_cthead(r)) return r;
   r["volumes"].push_back(bench_volume(ctx, "cthead-128x128x56", "small", 2, *ctx.cthead_half()));

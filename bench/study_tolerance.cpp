@@ -31,12 +31,12 @@ Run measure(Context& c, const Volume& v, const SpectrumOptions& o, const std::ve
   FvrRenderer(c.device, v, o);
   FvrRenderer f(c.device, v, o);
   char label[96];
-  std::snprintf(label, sizeof label, "%s pad %.2g %s", interp_name(o.interp).c_str(), o.pad,
+  std::snprintf(label, sizeof label, "%s pad %.2g %s", spectrum_kernel_name(o.kernel).c_str(), o.pad,
                 o.deapodize ? "deap" : "no-deap");
-  json j = {{"method", "fvr"}, {"interp", interp_name(o.interp)}, {"pad_axes", o.pad_axes}, {"pad", o.pad}};
+  json j = {{"method", "fvr"}, {"interp", spectrum_kernel_name(o.kernel)}, {"pad_axes", o.pad_axes}, {"pad", o.pad}};
   j.update({{"es_beta", f.spectrum().es_beta}, {"deapodize", o.deapodize}, {"label", label}});
-  j.update({{"paper", o.interp == Interp::bspline3 && o.pad == 0.2 && !o.deapodize}});
-  j["default"] = o.interp == SpectrumOptions{}.interp && o.pad == SpectrumOptions{}.pad && o.deapodize;
+  j.update({{"paper", o.kernel == SpectrumKernel::bspline3 && o.pad == 0.2 && !o.deapodize}});
+  j["default"] = o.kernel == SpectrumOptions{}.kernel && o.pad == SpectrumOptions{}.pad && o.deapodize;
   return measure(f, j, default_image_geometry(v.dims, v.spacing), views, refs, f.preprocess_times().total_ms, amortise);
 }
 // The ray caster at its two samplings and three steps (world units) on the same views.
@@ -80,7 +80,8 @@ json study_tolerance(Context& c) {
   Volume noise;
   noise.dims = {48, 44, 40};
   noise.voxels.resize(noise.count());
-  for (std::size_t i = 0; i < noise.voxels.size(); ++i) noise.voxels[i] = float(double(i * 2654435761u % 65536) / 65536.0);
+  for (std::size_t i = 0; i < noise.voxels.size(); ++i)
+    noise.voxels[i] = float(double(i * 2654435761u % 65536) / 65536.0);
   cases.push_back({"white-noise-48x44x40", noise, {}, false});
   if (const Volume* ct = c.cthead_half()) cases.push_back({"cthead-128x128x56", *ct, {}, false});
   for (auto& k : cases) {
@@ -101,7 +102,7 @@ json study_tolerance(Context& c) {
     if (k.analytic) raycast_sweep(c, k.v, views, refs, vol["sweep"]);
     for (double eps : eps_list) {
       SpectrumOptions o;
-      o.tolerance = eps, o.plan_interp = o.plan_pad = true, o.expected_views = amortise;
+      o.tolerance = eps, o.plan_kernel = o.plan_pad = true, o.expected_views = amortise;
       const AccuracyPlan plan = plan_accuracy(k.v, o, g, c.device.info());
       json row = {{"tolerance", eps}, {"predicted_error", plan.predicted_error}, {"problem", plan.problem}};
       const Run* best = nullptr;

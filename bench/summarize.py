@@ -98,7 +98,7 @@ def roofline(c, dims):
     plane_flops = box[2] * fft_flops(P[0] * P[1]) / 2
     col_bytes = 8 * hx * P[1] * box[2] + 8 * S[0] * S[1] * S[2]
     col_flops = hx * P[1] * fft_flops(P[2])
-    sl, ifft, wp, f3 = med(f["slice_ms"]), med(f["ifft_ms"]), med(p["weight_pad_ms"]), med(p["fft3d_ms"])
+    sl, ifft, wp, f3 = med(f["slice_ms"]), med(f["ifft_ms"]), med(p["plane_stage_ms"]), med(p["column_fft_ms"])
 
     def cells(nbytes, t, flops=None):
         bw, fl = rate(nbytes, t, L["triad_gbs"]), flops is not None and rate(flops, t, L["fp32_gflops"])

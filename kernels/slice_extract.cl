@@ -247,8 +247,8 @@ inline float2 slice_value(__global const spec_t* restrict spec, int4 ext, int4 o
 // The gather is latency-bound (about one new cache line per point, fetched from memory):
 // a float32 strip interleaves the loads of its points (extract_strip). The Nyquist row and
 // column (sums of 2 or 4 points) and the int16 storage take the one-point path.
-__kernel void extract_slice(__global const spec_t* restrict spec, int4 ext, int4 origin, int4 nyq, int2 own_rows,
-                            int M, __global const int4* restrict col_bin, __global const float4* restrict col_frac,
+__kernel void extract_slice(__global const spec_t* restrict spec, int4 ext, int4 origin, int4 nyq, int2 own_rows, int M,
+                            __global const int4* restrict col_bin, __global const float4* restrict col_frac,
                             __global const int4* restrict row_bin, __global const float4* restrict row_frac,
                             __global const float2* restrict col_phase, __global const float2* restrict row_phase,
                             __global float2* restrict out, __global const float* restrict scales, int4 nblk) {

@@ -20,11 +20,11 @@ using namespace fwvr::detail;
 
 namespace {
 
-SpectrumGeometry geometry_of(Precision precision, Interp interp) {
+SpectrumGeometry geometry_of(Precision precision, SpectrumKernel interp) {
   const Volume v = sample_phantom(shepp_logan_phantom(20.0), {21, 18, 16}, {1.0, 1.2, 0.9});
   SpectrumOptions o;
   o.precision = precision;
-  o.interp = interp;
+  o.kernel = interp;
   o.quant_block = {8, 5, 8};  // rows of 5: the parts' slabs start at multiples of 5
   return plan_spectrum(v, o);
 }
@@ -36,7 +36,7 @@ bool includes(const std::vector<std::int64_t>& big, const std::vector<std::int64
 }  // namespace
 
 TEST_CASE("the whole footprint is every stored bin, its layout the stored array", "[footprint]") {
-  const SpectrumGeometry g = geometry_of(Precision::float32, Interp::es4);
+  const SpectrumGeometry g = geometry_of(Precision::float32, SpectrumKernel::es4);
   const BinFootprint f = whole_footprint(g);
   CHECK_FALSE(f.partial_rows());
   CHECK_FALSE(f.limits_columns());
@@ -54,13 +54,13 @@ TEST_CASE("the whole footprint is every stored bin, its layout the stored array"
 
 TEST_CASE("a partition's parts own every stored row once and hold their taps' rows", "[footprint][partition]") {
   for (Precision precision : {Precision::float32, Precision::int16}) {
-    for (Interp interp : {Interp::nearest, Interp::es4, Interp::es8}) {
+    for (SpectrumKernel interp : {SpectrumKernel::nearest, SpectrumKernel::es4, SpectrumKernel::es8}) {
       const SpectrumGeometry g = geometry_of(precision, interp);
-      const int width = interp_width(interp);
+      const int width = spectrum_kernel_width(interp);
       const long sy = long(g.stored[1]);
       const long align = precision == Precision::int16 ? long(g.quant_block[1]) : 1;
       for (int parts = 2; parts <= 4; ++parts) {
-        CAPTURE(precision_name(precision), interp_name(interp), parts);
+        CAPTURE(precision_name(precision), spectrum_kernel_name(interp), parts);
         std::vector<std::int64_t> values_of_parts;
         long next = 0;
         for (int part = 0; part < parts; ++part) {
@@ -99,7 +99,7 @@ TEST_CASE("a partition's parts own every stored row once and hold their taps' ro
 
 TEST_CASE("a known view's footprint: its columns and z lie in its box, its plane values among the whole's",
           "[footprint][known_views]") {
-  const SpectrumGeometry g = geometry_of(Precision::float32, Interp::es4);
+  const SpectrumGeometry g = geometry_of(Precision::float32, SpectrumKernel::es4);
   const ImageGeometry image{24, 20, 1.0};
   const SliceGrid grid{slice_grid_size(g, image, 4), image};
   const std::vector<SliceTables> tables{make_slice_tables(g, View::degrees(90, 0), grid),

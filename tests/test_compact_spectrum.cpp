@@ -58,7 +58,7 @@ TEST_CASE("cropping to the content box keeps images unchanged (phase ramp of the
   // Odd and even box sizes, an off-centre box, anisotropic spacing.
   Volume vol = boxed_volume({40, 36, 30}, {5, 14, 3}, {30, 33, 18}, {1.0, 1.25, 1.5}, 3);
   SpectrumOptions full;
-  full.interp = Interp::es8;
+  full.kernel = SpectrumKernel::es8;
   full.pad = 1.0;  // content reaches the box faces: 2× oversampling keeps es8's alias leak ≈ 1e-9
   SpectrumOptions crop = full;
   crop.crop = true;
@@ -82,7 +82,7 @@ TEST_CASE("per-axis padding and cubic padding give the same images", "[compact]"
   Device& device = test::device();
   Volume vol = boxed_volume({36, 28, 16}, {2, 3, 1}, {34, 26, 15}, {1.0, 1.2, 2.0}, 5);
   SpectrumOptions axis;
-  axis.interp = Interp::es8;
+  axis.kernel = SpectrumKernel::es8;
   axis.pad = 1.0;
   SpectrumOptions cubic = axis;
   cubic.cubic_padding = true;

@@ -62,7 +62,7 @@ TEST_CASE("axis-aligned views of the real CT heads equal voxel sums", "[fvr][ct]
     // a 3-D FFT of ~6·10⁷ points adds ≈ 1e-6; 1e-5 leaves a margin for both. (At 50 %
     // padding the leak reaches 1.4e-5 on the InVesalius head: padding, not the sums, limits.)
     SpectrumOptions o;
-    o.interp = Interp::es8;
+    o.kernel = SpectrumKernel::es8;
     o.pad = 1.0;
     FvrRenderer fvr(test::device(), v, o);
     const double tol = 1e-5;

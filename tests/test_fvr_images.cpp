@@ -65,7 +65,7 @@ TEST_CASE("Gaussian blobs match their analytic projection at 24 random views", "
     }
     SECTION(std::string("most accurate setting (es8, pad 1.0): rel L2 <= 1e-5, ") + c.name) {
       SpectrumOptions o;
-      o.interp = Interp::es8;
+      o.kernel = SpectrumKernel::es8;
       o.pad = 1.0;
       FvrRenderer fvr(test::device(), volume, o);
       double worst = worst_rel_l2(fvr, phantom, views);
@@ -74,7 +74,7 @@ TEST_CASE("Gaussian blobs match their analytic projection at 24 random views", "
     }
     SECTION(std::string("the paper's setting (bspline3, pad 0.2), with and without deapodisation, ") + c.name) {
       SpectrumOptions o;
-      o.interp = Interp::bspline3;
+      o.kernel = SpectrumKernel::bspline3;
       o.pad = 0.2;
       FvrRenderer with(test::device(), volume, o);
       o.deapodize = false;
@@ -164,16 +164,19 @@ TEST_CASE("dishing: a uniform slab projects flat with deapodisation; without, it
     mean /= 48.0 * 48.0;
     return Profile{(hi - lo) / mean, mean};
   };
-  for (Interp interp : {Interp::es4, Interp::bspline3, Interp::keys, Interp::es8}) {
+  for (SpectrumKernel interp :
+       {SpectrumKernel::es4, SpectrumKernel::bspline3, SpectrumKernel::keys, SpectrumKernel::es8}) {
     SpectrumOptions o;
-    o.interp = interp;
+    o.kernel = interp;
     Profile flat = profile(o);
     o.deapodize = false;
     Profile dished = profile(o);
-    WARN(interp_name(interp) << " pad 0.2: (max−min)/mean of the slab's projection = " << flat.variation
-                             << " deapodised, " << dished.variation << " without (mean " << dished.mean << " vs 24)");
+    WARN(spectrum_kernel_name(interp) << " pad 0.2: (max−min)/mean of the slab's projection = " << flat.variation
+                                      << " deapodised, " << dished.variation << " without (mean " << dished.mean
+                                      << " vs 24)");
     CHECK(flat.variation * 5 < dished.variation);
-    if (interp == Interp::es4 || interp == Interp::es8) {  // the default kernel and the most accurate one
+    if (interp == SpectrumKernel::es4 ||
+        interp == SpectrumKernel::es8) {  // the default kernel and the most accurate one
       CHECK(flat.variation < 1e-3);
       CHECK(flat.mean == Approx(24.0).epsilon(1e-3));
     }

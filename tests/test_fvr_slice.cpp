@@ -104,7 +104,7 @@ std::vector<std::complex<float>> device_slice(const DeviceSpectrum& spec, const 
   return host;
 }
 
-double alias_leak(const InterpKernel& k, std::size_t n, std::size_t p) {
+double alias_leak(const KernelFunction& k, std::size_t n, std::size_t p) {
   double worst = 0;
   double delta = n % 2 == 0 ? 0.5 : 0.0;
   for (long i = 0; i < long(n); ++i) {
@@ -125,10 +125,11 @@ TEST_CASE("slice values equal a brute-force DTFT within the kernel's aliasing bo
   Volume vol = random_volume({12, 11, 10}, {1.0, 1.3, 0.8}, 7);
   const double l1 = sum_abs(vol);
   View view = View::degrees(63.0, 27.0);
-  for (Interp interp : {Interp::trilinear, Interp::keys, Interp::bspline3, Interp::es4, Interp::es6, Interp::es8}) {
+  for (SpectrumKernel interp : {SpectrumKernel::trilinear, SpectrumKernel::keys, SpectrumKernel::bspline3,
+                                SpectrumKernel::es4, SpectrumKernel::es6, SpectrumKernel::es8}) {
     for (double pad : {0.2, 1.0}) {
       SpectrumOptions options;
-      options.interp = interp;
+      options.kernel = interp;
       options.pad = pad;
       DeviceSpectrum spec = build_device_spectrum(fwvr::detail::state_of(test::device()), vol, options);
       const auto& g = spec.geometry;
@@ -146,8 +147,8 @@ TEST_CASE("slice values equal a brute-force DTFT within the kernel's aliasing bo
           double points = (m == grid.size / 2 ? 2 : 1) * (n == grid.size / 2 ? 2 : 1);
           worst = std::max(worst, std::abs(cd(got[std::size_t(n) * (grid.size / 2 + 1) + m]) - ref) / points);
         }
-      INFO(interp_name(interp) << " pad " << pad << ": worst |error| " << worst / (l1 * scale) << "·Σ|V|, bound "
-                               << bound / (l1 * scale));
+      INFO(spectrum_kernel_name(interp) << " pad " << pad << ": worst |error| " << worst / (l1 * scale)
+                                        << "·Σ|V|, bound " << bound / (l1 * scale));
       CHECK(worst <= bound);
     }
   }
@@ -167,10 +168,11 @@ TEST_CASE(
   // (the planner's rounding_error at this size), hence ≤ 1e-6 relative L2 between them.
   Volume vol = random_volume({12, 11, 10}, {1.0, 1.3, 0.8}, 5);
   const double l1 = sum_abs(vol);
-  for (Interp interp :
-       {Interp::nearest, Interp::trilinear, Interp::keys, Interp::bspline3, Interp::es4, Interp::es6, Interp::es8}) {
+  for (SpectrumKernel interp :
+       {SpectrumKernel::nearest, SpectrumKernel::trilinear, SpectrumKernel::keys, SpectrumKernel::bspline3,
+        SpectrumKernel::es4, SpectrumKernel::es6, SpectrumKernel::es8}) {
     SpectrumOptions options;
-    options.interp = interp;
+    options.kernel = interp;
     options.pad = 0.3;
     DeviceSpectrum spec = build_device_spectrum(fwvr::detail::state_of(test::device()), vol, options);
     const auto& g = spec.geometry;
@@ -198,10 +200,10 @@ TEST_CASE(
         diff += std::norm(cd(got[i]) - cd(general[i]));
         norm += std::norm(cd(general[i]));
       }
-      INFO(interp_name(interp) << " theta " << theta << " phi " << phi << ": rel L2 to the general path "
-                               << std::sqrt(diff / norm));
+      INFO(spectrum_kernel_name(interp) << " theta " << theta << " phi " << phi << ": rel L2 to the general path "
+                                        << std::sqrt(diff / norm));
       CHECK(std::sqrt(diff / norm) <= 1e-6);
-      if (interp == Interp::nearest) continue;  // its aliasing bound is the general test's concern
+      if (interp == SpectrumKernel::nearest) continue;  // its aliasing bound is the general test's concern
       double ex = alias_leak(spec.kernel, g.dims[0], g.padded[0]);
       double ey = alias_leak(spec.kernel, g.dims[1], g.padded[1]);
       double ez = alias_leak(spec.kernel, g.dims[2], g.padded[2]);
@@ -233,9 +235,10 @@ TEST_CASE("interpolating kernels reproduce the DFT samples exactly on grid point
   // (no deapodisation: the spectrum is then the plain DFT). Only float rounding remains.
   Volume vol = random_volume({12, 16, 9}, {4.0 / 3.0, 1.0, 1.1}, 3);
   const double l1 = sum_abs(vol);
-  for (Interp interp : {Interp::nearest, Interp::trilinear, Interp::keys, Interp::bspline3}) {
+  for (SpectrumKernel interp :
+       {SpectrumKernel::nearest, SpectrumKernel::trilinear, SpectrumKernel::keys, SpectrumKernel::bspline3}) {
     SpectrumOptions options;
-    options.interp = interp;
+    options.kernel = interp;
     options.pad = 0.0;
     options.deapodize = false;
     options.prefilter = true;
@@ -251,7 +254,7 @@ TEST_CASE("interpolating kernels reproduce the DFT samples exactly on grid point
       for (int m = 0; m <= M / 2; ++m)
         worst = std::max(worst, std::abs(cd(got[std::size_t(n) * (M / 2 + 1) + m]) -
                                          reference_bin(vol, g, View::degrees(0, 0), grid, m, n)));
-    INFO(interp_name(interp) << ": worst |error| " << worst / (l1 * scale) << "·Σ|V|");
+    INFO(spectrum_kernel_name(interp) << ": worst |error| " << worst / (l1 * scale) << "·Σ|V|");
     CHECK(worst <= 4e-6 * l1 * scale);
   }
 }
@@ -259,9 +262,10 @@ TEST_CASE("interpolating kernels reproduce the DFT samples exactly on grid point
 TEST_CASE("the C++ reference loop computes the same slice as the OpenCL kernel", "[fvr][slice]") {
   Volume vol = random_volume({16, 14, 12}, {1.0, 1.1, 1.5}, 11);
   // Every row width of the kernel's vector loads: 1, 2, 4, 6 (8 + 4 lanes) and 8 taps.
-  for (Interp interp : {Interp::nearest, Interp::trilinear, Interp::bspline3, Interp::es6, Interp::es8}) {
+  for (SpectrumKernel interp : {SpectrumKernel::nearest, SpectrumKernel::trilinear, SpectrumKernel::bspline3,
+                                SpectrumKernel::es6, SpectrumKernel::es8}) {
     SpectrumOptions options;
-    options.interp = interp;
+    options.kernel = interp;
     DeviceSpectrum spec = build_device_spectrum(fwvr::detail::state_of(test::device()), vol, options);
     View view = View::degrees(71, 212);
     SliceGrid grid{slice_grid_size(spec.geometry, ImageGeometry{30, 30, 1.0}), ImageGeometry{30, 30, 1.0}};

@@ -5,7 +5,7 @@
 #include <numeric>
 
 #include "fwvr/error.hpp"
-#include "fwvr/fwvr.hpp"
+#include "fwvr/fourier_wavelet.hpp"
 #include "fwvr/io.hpp"
 #include "fwvr/metrics.hpp"
 #include "fwvr/phantom.hpp"

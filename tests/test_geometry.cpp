@@ -12,7 +12,7 @@
 
 #include "fwvr/dicom.hpp"
 #include "fwvr/error.hpp"
-#include "fwvr/fwvr.hpp"
+#include "fwvr/fourier_wavelet.hpp"
 #include "fwvr/io.hpp"
 #include "fwvr/metrics.hpp"
 #include "fwvr/phantom.hpp"
@@ -42,7 +42,7 @@ const Volume& blob_volume() {
 
 SpectrumOptions es4() {
   SpectrumOptions o;
-  o.interp = Interp::es4;
+  o.kernel = SpectrumKernel::es4;
   o.pad = 0.2;
   return o;
 }

@@ -9,7 +9,7 @@
 #include <fstream>
 
 #include "fwvr/error.hpp"
-#include "fwvr/fwvr.hpp"
+#include "fwvr/fourier_wavelet.hpp"
 #include "fwvr/interp.hpp"
 #include "fwvr/io.hpp"
 #include "fwvr/metrics.hpp"

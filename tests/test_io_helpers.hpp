@@ -196,7 +196,7 @@ std::string error_of(F&& f, fwvr::ErrorKind kind) {
 
 // A .npy file written by hand: header dict for `descr`, `shape` (a Python tuple), then the payload.
 inline std::string npy(const std::string& descr, const std::string& shape, const std::string& payload, int version = 1,
-                const std::string& fortran = "False") {
+                       const std::string& fortran = "False") {
   std::string dict = "{'descr': '" + descr + "', 'fortran_order': " + fortran + ", 'shape': " + shape + ", }";
   const std::size_t pre = version == 1 ? 10 : 12;
   while ((pre + dict.size() + 1) % 64 != 0) dict += ' ';

@@ -6,10 +6,10 @@
 using Catch::Matchers::Contains;
 using fwvr::ErrorKind;
 using iotest::error_of;
+using iotest::npy;
 using iotest::pack;
 using iotest::TempDir;
 using iotest::write_bytes;
-using iotest::npy;
 
 namespace {
 

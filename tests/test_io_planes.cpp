@@ -80,7 +80,8 @@ TEST_CASE("read_volume_planes gives the whole read's planes for every format and
   SECTION("MetaImage attached, headerless raw with a header skip") {
     write_bytes(dir.file("m.mha"),
                 "ObjectType = Image\nNDims = 3\nDimSize = 5 3 7\nElementSpacing = 0.5 0.75 2\n"
-                "ElementType = MET_SHORT\nElementDataFile = LOCAL\n" + payload);
+                "ElementType = MET_SHORT\nElementDataFile = LOCAL\n" +
+                    payload);
     check_planes(dir.file("m.mha"));
     write_bytes(dir.file("r.raw"), std::string(16, 'h') + payload);
     fwvr::RawOptions raw;

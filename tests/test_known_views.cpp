@@ -16,7 +16,7 @@
 #include <vector>
 
 #include "fwvr/error.hpp"
-#include "fwvr/fwvr.hpp"
+#include "fwvr/fourier_wavelet.hpp"
 #include "fwvr/phantom.hpp"
 #include "fwvr/render.hpp"
 #include "test_support.hpp"
@@ -66,11 +66,12 @@ TEST_CASE("known views: each kernel gives the whole spectrum's images from a few
   // Pixels finer than the voxels and a non-square image: the grid's corners lie beyond the
   // band (the strip's out-of-band loads) and the Nyquist row and column take their sums.
   const ImageGeometry g = reference_fvr.default_geometry().resized(0.7, 61, 48);
-  for (Interp interp :
-       {Interp::nearest, Interp::trilinear, Interp::keys, Interp::bspline3, Interp::es4, Interp::es6, Interp::es8}) {
-    INFO("interp " << interp_name(interp));
+  for (SpectrumKernel interp :
+       {SpectrumKernel::nearest, SpectrumKernel::trilinear, SpectrumKernel::keys, SpectrumKernel::bspline3,
+        SpectrumKernel::es4, SpectrumKernel::es6, SpectrumKernel::es8}) {
+    INFO("interp " << spectrum_kernel_name(interp));
     SpectrumOptions full = whole;
-    full.interp = interp;
+    full.kernel = interp;
     FvrRenderer reference(test::device(), volume, full, FftBackend::fftw);
     for (const View& view : some_views()) {
       INFO("view theta " << view.theta << " phi " << view.phi);

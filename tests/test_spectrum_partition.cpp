@@ -19,7 +19,7 @@
 #include <vector>
 
 #include "fwvr/accuracy.hpp"
-#include "fwvr/fwvr.hpp"
+#include "fwvr/fourier_wavelet.hpp"
 #include "fwvr/phantom.hpp"
 #include "fwvr/render.hpp"
 #include "test_support.hpp"
@@ -236,7 +236,7 @@ TEST_CASE("slab inputs: parts holding only their z-planes render one process's i
   options.crop = true;
   options.crop_threshold = 1e-3f;
   options.tolerance = 1e-3;
-  options.plan_interp = options.plan_pad = true;
+  options.plan_kernel = options.plan_pad = true;
   const AccuracyPlan plan_whole = plan_accuracy(whole, options, ImageGeometry{}, test::device().info());
   REQUIRE(plan_whole.box[2] < dims[2]);  // the crop box cuts across the parts' planes
   PartResult reference = run_part(test::device(), whole, options, nullptr, 1);
@@ -270,7 +270,7 @@ TEST_CASE("slab inputs: parts holding only their z-planes render one process's i
       // Every part planned what one process plans from the whole volume.
       CHECK(plans[std::size_t(p)].box == plan_whole.box);
       CHECK(plans[std::size_t(p)].padded == plan_whole.padded);
-      CHECK(plans[std::size_t(p)].options.interp == plan_whole.options.interp);
+      CHECK(plans[std::size_t(p)].options.kernel == plan_whole.options.kernel);
       CHECK(plans[std::size_t(p)].predicted_error == Approx(plan_whole.predicted_error).epsilon(1e-12));
     }
     for (std::size_t i = 0; i < reference.fvr.size(); ++i) CHECK(same_bits(results[0].fvr[i], reference.fvr[i]));

@@ -9,7 +9,7 @@
 #include <random>
 
 #include "fwvr/error.hpp"
-#include "fwvr/fwvr.hpp"
+#include "fwvr/fourier_wavelet.hpp"
 #include "fwvr/interp.hpp"
 #include "fwvr/metrics.hpp"
 #include "fwvr/phantom.hpp"

@@ -16,7 +16,7 @@
 #include <regex>
 #include <thread>
 
-#include "fwvr/fwvr.hpp"
+#include "fwvr/fourier_wavelet.hpp"
 #include "fwvr/io.hpp"
 #include "fwvr/metrics.hpp"
 #include "fwvr/stream.hpp"

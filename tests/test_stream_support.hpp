@@ -5,7 +5,7 @@
 
 #include <cmath>
 
-#include "fwvr/fwvr.hpp"
+#include "fwvr/fourier_wavelet.hpp"
 #include "fwvr/phantom.hpp"
 #include "test_support.hpp"
 

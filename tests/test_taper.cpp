@@ -106,7 +106,7 @@ TEST_CASE("the taper adds b·s·N/2 along the cut axis, keeps rays that miss it 
   // es8 at pad 1.0: axis views match voxel sums to ≈ 1e-7 (test_fvr_ct's bound 1e-5 holds
   // with margin), so what is left is the taper's own effect.
   SpectrumOptions off, on;
-  off.interp = on.interp = Interp::es8;
+  off.kernel = on.kernel = SpectrumKernel::es8;
   off.pad = on.pad = 1.0;
   on.taper_planes = n;
   FvrRenderer a(test::device(), v, off, FftBackend::fftw), b(test::device(), v, on, FftBackend::fftw);
@@ -173,7 +173,7 @@ TEST_CASE("a taper of one face keeps the volume in place, cropped or not", "[tap
   const Image ref = lateral_sums(v, g);
   for (bool crop : {false, true}) {
     SpectrumOptions o;  // es8 at pad 1.0: the 1e-5 of the axis-view tests above
-    o.interp = Interp::es8;
+    o.kernel = SpectrumKernel::es8;
     o.pad = 1.0;
     o.taper_planes = n;
     o.crop = crop;  // drops the zero x and y faces: a second offset of the box centre

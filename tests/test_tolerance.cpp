@@ -179,7 +179,7 @@ TEST_CASE("renders planned for a tolerance meet it on volumes from smooth to whi
   for (Case& c : cases()) {
     const Volume& v = c.volume;
     SpectrumOptions ref_options;
-    ref_options.interp = Interp::es8;
+    ref_options.kernel = SpectrumKernel::es8;
     ref_options.pad = 1.0;
     const ImageGeometry dg = default_image_geometry(v.dims, v.spacing);
     // The sampled references, made once per volume.
@@ -197,12 +197,12 @@ TEST_CASE("renders planned for a tolerance meet it on volumes from smooth to whi
     for (double eps : tolerances) {
       SpectrumOptions o;
       o.tolerance = eps;
-      o.plan_interp = o.plan_pad = true;
+      o.plan_kernel = o.plan_pad = true;
       const AccuracyPlan plan = plan_accuracy(v, o, dg, test::device().info());
       REQUIRE(plan.problem.empty());
       REQUIRE(plan.meets);
       FvrRenderer fvr(test::device(), v, plan.options);
-      const std::string what = c.name + " (" + interp_name(plan.options.interp) + ", padded " +
+      const std::string what = c.name + " (" + spectrum_kernel_name(plan.options.kernel) + ", padded " +
                                std::to_string(plan.padded[0]) + "x" + std::to_string(plan.padded[1]) + "x" +
                                std::to_string(plan.padded[2]) + ")";
       if (c.analytic) {
@@ -231,7 +231,7 @@ TEST_CASE("a tolerance out of range is a usage error; one out of reach names the
   for (double bad : {0.0, -1e-3, 1.0, 2.0, std::nan("")}) {
     SpectrumOptions o;
     o.tolerance = bad;
-    o.plan_interp = o.plan_pad = true;
+    o.plan_kernel = o.plan_pad = true;
     try {
       plan_accuracy(v, o, {}, test::device().info());
       FAIL("tolerance " << bad << " accepted");
@@ -243,7 +243,7 @@ TEST_CASE("a tolerance out of range is a usage error; one out of reach names the
   // float32 rounding alone is ≈ 5e-7 here: 1e-7 cannot be met by any kernel or padding.
   SpectrumOptions o;
   o.tolerance = 1e-7;
-  o.plan_interp = o.plan_pad = true;
+  o.plan_kernel = o.plan_pad = true;
   const AccuracyPlan plan = plan_accuracy(v, o, {}, test::device().info());
   CHECK_FALSE(plan.meets);
   CHECK(plan.best_error > 1e-7);
@@ -251,10 +251,10 @@ TEST_CASE("a tolerance out of range is a usage error; one out of reach names the
   CHECK_THROWS_AS(FvrRenderer(test::device(), v, o), Error);
   // An explicit setting is kept, and its predicted error reported.
   SpectrumOptions given;
-  given.interp = Interp::bspline3;
+  given.kernel = SpectrumKernel::bspline3;
   given.pad = 0.2;
   const AccuracyPlan fixed = plan_accuracy(v, given, {}, test::device().info());
   CHECK(fixed.problem.empty());
-  CHECK(fixed.options.interp == Interp::bspline3);
+  CHECK(fixed.options.kernel == SpectrumKernel::bspline3);
   CHECK(fixed.predicted_error > 0);
 }

@@ -27,7 +27,7 @@ bool same_table(const TransformTable& a, const TransformTable& b) {
 
 TEST_CASE("a kernel-transform table survives its cache file bit for bit; damaged files are refused",
           "[tolerance][cache]") {
-  const InterpKernel kernel = make_interp_kernel(Interp::es6, 1.25, 0);
+  const KernelFunction kernel = make_kernel_function(SpectrumKernel::es6, 1.25, 0);
   const TransformTable built(kernel);
   const std::string bytes = built.serialise();
   const auto back = TransformTable::deserialise(bytes);
@@ -49,7 +49,7 @@ TEST_CASE("transform_table writes its cache file and the file holds the same tab
   const std::string saved = old ? old : "";
   ::setenv("XDG_CACHE_HOME", dir.path().string().c_str(), 1);
   // A β no other test plans, so this process has not made its table yet.
-  const InterpKernel kernel = make_interp_kernel(Interp::es4, 1.5, 7.3125);
+  const KernelFunction kernel = make_kernel_function(SpectrumKernel::es4, 1.5, 7.3125);
   const TransformTable& table = transform_table(kernel);
   const std::string path = cache_dir() + "/" + transform_table_file(kernel);
   if (old)

@@ -16,7 +16,7 @@ constexpr std::array<std::pair<std::string_view, std::string_view>, 28> kApiToFl
     {"RawOptions apply", "--dims/--type/--spacing/--endian apply"},
     {"SpectrumOptions::precision", "--precision"},
     {"SpectrumOptions::pad", "--pad"},
-    {"SpectrumOptions::interp", "--interp"},
+    {"SpectrumOptions::kernel", "--interp"},
     {"SpectrumOptions::crop", "--crop auto"},
     {"SpectrumOptions::taper_planes", "--taper"},
     {"FftBackend", "--fft"},

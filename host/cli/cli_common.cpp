@@ -400,8 +400,8 @@ SpectrumOptions RenderSettings::spectrum() const {
   if (!(eps > 0.0 && eps < 1.0)) fail(ErrorKind::Usage, "--tol " + validation::number(eps) + ": must be > 0 and < 1");
   s.pad = pad.value_or(s.pad);
   s.plan_pad = !pad;
-  if (!interp.empty()) s.interp = parse_interp(interp);
-  s.plan_interp = interp.empty();
+  if (!interp.empty()) s.kernel = parse_spectrum_kernel(interp);
+  s.plan_kernel = interp.empty();
   s.tolerance = eps;
   s.expected_views = std::max(1.0, views_hint);
   s.deapodize = !no_deapodize;
@@ -465,8 +465,8 @@ AccuracyPlan plan_accuracy_for(const Volume& volume, SpectrumOptions& options, c
 
 nlohmann::json to_json(const AccuracyPlan& p) {
   return {{"tolerance", p.tolerance},
-          {"planned", {{"interp", p.planned_interp}, {"pad", p.planned_pad}}},
-          {"interp", interp_name(p.options.interp)},
+          {"planned", {{"interp", p.planned_kernel}, {"pad", p.planned_pad}}},
+          {"interp", spectrum_kernel_name(p.options.kernel)},
           {"deapodize", p.options.deapodize},
           {"pad_axes", p.options.pad_axes},
           {"padded", p.padded},

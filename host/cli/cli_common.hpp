@@ -10,7 +10,7 @@
 
 #include "fwvr/accuracy.hpp"
 #include "fwvr/device.hpp"
-#include "fwvr/fwvr.hpp"
+#include "fwvr/fourier_wavelet.hpp"
 #include "fwvr/io.hpp"
 #include "fwvr/render.hpp"
 #include "fwvr/values.hpp"
@@ -111,7 +111,7 @@ struct RenderSettings {
   double step = 0;     // --method raycast: world units per sample (0: half the smallest spacing)
   bool cubic = false;  // --method raycast: Catmull-Rom sampling
   // Unset unless given: the accuracy planner then chooses the kernel / the padding for --tol.
-  std::string interp;
+  std::string kernel;
   std::optional<double> pad;
   // --tol: target relative L2 error (1e-3 unless given). Only a given one is refused when it
   // cannot be met; with a given --interp the default falls back to --pad 0.2.
@@ -131,7 +131,7 @@ struct RenderSettings {
   void add_common(CLI::App& app);
   void add_spectrum(CLI::App& app);  // --precision, --crop (also used by fwvr info)
   void add_taper(CLI::App& app);     // --taper (in add_common; fwvr info adds it alone)
-  // The options as given: plan_interp / plan_pad where --interp / --pad are not.
+  // The options as given: plan_kernel / plan_pad where --interp / --pad are not.
   SpectrumOptions spectrum() const;
   WaveletOptions wavelet_options() const;
   void add_wavelet(CLI::App& app);  // --wavelet, --levels, --pyramidal

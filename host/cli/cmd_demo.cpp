@@ -23,10 +23,10 @@ struct DemoCommand {
 SpectrumOptions planned(const DemoCommand& c, const Volume& volume, const Device& device, std::size_t views) {
   SpectrumOptions o;
   o.tolerance = c.tol;
-  o.plan_interp = o.plan_pad = true;
+  o.plan_kernel = o.plan_pad = true;
   o.expected_views = double(views);
   AccuracyPlan plan = plan_accuracy_for(volume, o, ImageGeometry{}, device.info());
-  std::cout << volume.source << ": --tol " << c.tol << " plans " << interp_name(o.interp) << ", padded "
+  std::cout << volume.source << ": --tol " << c.tol << " plans " << spectrum_kernel_name(o.kernel) << ", padded "
             << plan.padded[0] << "x" << plan.padded[1] << "x" << plan.padded[2] << ", predicted rel. L2 "
             << plan.predicted_error << "\n";
   return o;

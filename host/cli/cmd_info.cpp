@@ -57,7 +57,7 @@ void add_info_command(CLI::App& root, Action& run) {
                   "plan for this relative L2 error (reads the voxels): kernel, padding per axis, predicted error "
                   "and times");
   cmd->add_option("--views", settings->views_hint, "views expected per preprocessing (the plan amortises it)");
-  cmd->add_option("--interp", settings->interp, "kernel the plan is for (default es4, or planned with --tol)");
+  cmd->add_option("--interp", settings->kernel, "kernel the plan is for (default es4, or planned with --tol)");
   cmd->add_option("--pad", settings->pad, "zero-padding fraction (default 0.2, or planned with --tol)");
   settings->add_spectrum(*cmd);
   settings->add_taper(*cmd);
@@ -72,7 +72,7 @@ void add_info_command(CLI::App& root, Action& run) {
       if (!(settings->views_hint >= 1))
         fail(ErrorKind::Usage, "--views " + validation::number(settings->views_hint) + ": must be >= 1");
       SpectrumOptions options = settings->spectrum();
-      if (!*tol) options.plan_interp = options.plan_pad = false;  // the given (or default) setting
+      if (!*tol) options.plan_kernel = options.plan_pad = false;  // the given (or default) setting
       // A DICOM directory: its series first (several and none chosen: only the list).
       nlohmann::json series = nullptr;
       if (is_dicom_input(vol->spec) || vol->inputs.size() > 1) {
@@ -197,7 +197,7 @@ void add_info_command(CLI::App& root, Action& run) {
                   << " views)\n";
       }
       std::cout << "padded FFT  " << geometry.padded[0] << " x " << geometry.padded[1] << " x " << geometry.padded[2]
-                << " (pad " << pad_text(options) << ", " << interp_name(options.interp) << ", "
+                << " (pad " << pad_text(options) << ", " << spectrum_kernel_name(options.kernel) << ", "
                 << precision_name(options.precision) << ")\n"
                 << "memory plan (image " << image.width << " x " << image.height
                 << ", slice grid M = " << plan.slice_size << ")\n"

@@ -105,7 +105,7 @@ nlohmann::json stack_json(const ViewStack& stack) {
 struct PrecomputeCommand {
   VolumeOptions volume;
   RenderSettings settings;
-  InterpSettings interp;
+  InterpSettings view_interp;
   std::string output;
   bool json = false;
 };
@@ -121,7 +121,7 @@ int run_precompute(const PrecomputeCommand& c) {
   });
   auto& [spectrum, wavelet, fft, device, loaded, accuracy, renderer] = *holder;
   ImageGeometry geometry;
-  InterpSettings s = c.interp;
+  InterpSettings s = c.view_interp;
   s.stack.clear();
   ViewStack stack = obtain_stack(s, c.settings, renderer, loaded.volume, geometry, true);
   const int built = int(stack.built_nodes().size());
@@ -162,7 +162,7 @@ int run_precompute(const PrecomputeCommand& c) {
 struct OrbitCommand {
   VolumeOptions volume;
   RenderSettings settings;
-  InterpSettings interp;
+  InterpSettings view_interp;
   std::string output;
   std::string path_file;
   double theta = 90, phi_from = 0, phi_to = 90, phi_step = 3;
@@ -223,13 +223,13 @@ Image contact_sheet(const std::vector<OrbitFrame>& frames, int per_row) {
 int run_orbit(const OrbitCommand& c) {
   std::vector<View> path =
       c.path_file.empty() ? sweep_path(c.theta, c.phi_from, c.phi_to, c.phi_step) : read_path(c.path_file);
-  ViewScheme scheme = parse_view_scheme(c.interp.scheme);
+  ViewScheme scheme = parse_view_scheme(c.view_interp.scheme);
   VolumeOptions aligned = c.volume;  // the stack's index axes must be the world axes
   aligned.axis_align = true;
   FwvrSession session(aligned, c.settings);
   auto& [spectrum, wavelet, fft, device, loaded, accuracy, renderer] = session;
   ImageGeometry geometry;
-  ViewStack stack = obtain_stack(c.interp, c.settings, renderer, loaded.volume, geometry, true);
+  ViewStack stack = obtain_stack(c.view_interp, c.settings, renderer, loaded.volume, geometry, true);
   namespace fs = std::filesystem;
   RunOutputs outputs;  // removed again unless the run succeeds (README: exit status)
   outputs.make_dirs(c.output);
@@ -362,7 +362,7 @@ void add_precompute_command(CLI::App& root, Action& run) {
   auto c = std::make_shared<PrecomputeCommand>();
   c->volume.add(*cmd);
   cmd->add_option("-o,--output", c->output, "stack file (.fwvs)")->required();
-  add_stack_options(*cmd, c->interp, false);
+  add_stack_options(*cmd, c->view_interp, false);
   c->settings.add_wavelet(*cmd);
   c->settings.views_hint = kInteractiveViews;  // the stack family plans alike (fwvr/accuracy.hpp)
   c->settings.add_common(*cmd);
@@ -377,7 +377,7 @@ void add_orbit_command(CLI::App& root, Action& run) {
   c->volume.add(*cmd);
   cmd->add_option("-o,--output", c->output, "output directory (frame_NNNN.png/.npy, contact_sheet.png, timings.json)")
       ->required();
-  c->interp.add(*cmd);
+  c->view_interp.add(*cmd);
   cmd->add_option("--path", c->path_file,
                   "file of 'θ φ' lines (degrees), one per frame; the last is where the motion stops");
   cmd->add_option("--theta", c->theta, "default path: θ of the φ sweep (degrees)")->capture_default_str();

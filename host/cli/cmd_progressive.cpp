@@ -109,7 +109,7 @@ int run_progressive(const ProgressiveCommand& command) {
         {"native", c.settings.native},
         {"pyramidal", c.settings.pyramidal}}},
       {"settings",
-       {{"interp", interp_name(spectrum.interp)}, {"pad", spectrum.pad}, {"deapodize", spectrum.deapodize}}},
+       {{"interp", spectrum_kernel_name(spectrum.kernel)}, {"pad", spectrum.pad}, {"deapodize", spectrum.deapodize}}},
       {"image",
        {{"width", geometry.width},
         {"height", geometry.height},

@@ -27,8 +27,8 @@ namespace {
 struct RenderCommand {
   VolumeOptions volume;
   RenderSettings settings;
-  InterpSettings interp;  // --method interp
-  ViewFlags view;         // --theta/--phi or --view, --isocenter
+  InterpSettings view_interp;  // --method interp
+  ViewFlags view;              // --theta/--phi or --view, --isocenter
   std::string views_file;
   std::optional<double> plan_views;  // --plan-views N: the plan's views instead of the count rendered
   std::string split = "views";       // under mpirun: the ranks split the views, or the spectrum
@@ -240,7 +240,7 @@ int run_render(const RenderCommand& command) {
       fail(ErrorKind::Usage,
            "--method interp: the view stack is rendered about the volume's centre; "
            "--isocenter needs --method fvr or fwvr");
-    return run_interp_render(settings, c.interp, loaded, device, views, paths, c.json,
+    return run_interp_render(settings, c.view_interp, loaded, device, views, paths, c.json,
                              many ? (std::filesystem::path(c.output) / "timings.json").string() : std::string(),
                              outputs);
   }
@@ -277,8 +277,8 @@ int run_render(const RenderCommand& command) {
     if (cluster::size() > 1) {
       const SpectrumOptions& o = spectrum_options;
       std::ostringstream plan;
-      plan << interp_name(o.interp) << ' ' << o.pad_axes[0] << ' ' << o.pad_axes[1] << ' ' << o.pad_axes[2] << ' '
-           << o.pad << ' ' << o.es_beta << ' ' << precision_name(o.precision) << ' ' << o.quant_block[0] << ' '
+      plan << spectrum_kernel_name(o.kernel) << ' ' << o.pad_axes[0] << ' ' << o.pad_axes[1] << ' ' << o.pad_axes[2]
+           << ' ' << o.pad << ' ' << o.es_beta << ' ' << precision_name(o.precision) << ' ' << o.quant_block[0] << ' '
            << o.quant_block[1] << ' ' << o.quant_block[2] << ' ' << o.crop << ' ' << o.taper_planes;
       const std::vector<std::string> plans = cluster::gather(plan.str());
       cluster::step([&] {
@@ -358,7 +358,7 @@ int run_render(const RenderCommand& command) {
                              {"method", c.settings.method},
                              {"volume", to_json(loaded)},
                              {"settings",
-                              {{"interp", interp_name(spectrum_options.interp)},
+                              {{"interp", spectrum_kernel_name(spectrum_options.kernel)},
                                {"pad", spectrum_options.pad},
                                {"pad_axes", spectrum_options.pad_axes},
                                {"es_beta", renderer.spectrum().es_beta},
@@ -427,7 +427,7 @@ void add_render_command(CLI::App& root, Action& run) {
   auto c = std::make_shared<RenderCommand>();
   c->volume.add(*cmd);
   c->settings.add(*cmd);
-  c->interp.add(*cmd);
+  c->view_interp.add(*cmd);
   c->view.add(*cmd);
   cmd->add_option("--views", c->views_file,
                   "file of 'θ φ' lines (degrees): writes OUT/view_NNNN.npy and OUT/timings.json");

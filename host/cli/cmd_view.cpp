@@ -25,7 +25,7 @@ namespace {
 struct ViewCommand {
   VolumeOptions volume;
   RenderSettings settings;
-  InterpSettings interp;
+  InterpSettings view_interp;
   int port = 8765;
   std::string bind = "127.0.0.1";
   bool no_stack = false;
@@ -39,7 +39,7 @@ std::string hello_json(const FwvrSession& session, const ViewStack* stack, const
                       {"volume", session.loaded.volume.source},
                       {"levels", session.renderer.levels()},
                       {"wavelet", session.renderer.wavelet()},
-                      {"kernel", interp_name(session.spectrum.interp)},
+                      {"kernel", spectrum_kernel_name(session.spectrum.kernel)},
                       {"tolerance", session.accuracy.tolerance},
                       {"width", g.width},
                       {"height", g.height},
@@ -60,7 +60,7 @@ int run_view(ViewCommand& c) {
     fail(ErrorKind::Usage, "--latency " + std::to_string(c.latency_ms) + ": must be 0..10000 ms");
   if (c.max_clients < 1)
     fail(ErrorKind::Usage, "--max-clients " + std::to_string(c.max_clients) + ": must be at least 1");
-  parse_view_scheme(c.interp.scheme);  // a bad --view-interp before anything is loaded
+  parse_view_scheme(c.view_interp.scheme);  // a bad --view-interp before anything is loaded
   // Interpolated frames come from a stack on a (θ, φ) grid in index space and refined frames
   // from the world view: with the volume re-stored along the world axes (an exact voxel
   // reorder; oblique directions are refused) both are in one frame, and θ, φ are world angles.
@@ -69,7 +69,8 @@ int run_view(ViewCommand& c) {
   FwvrSession session(aligned, c.settings);
   ImageGeometry g = c.settings.geometry(session.renderer.default_geometry());
   std::optional<ViewStack> stack;
-  if (!c.no_stack) stack.emplace(load_or_build_stack(c.interp, c.settings, session.renderer, session.loaded.volume, g));
+  if (!c.no_stack)
+    stack.emplace(load_or_build_stack(c.view_interp, c.settings, session.renderer, session.loaded.volume, g));
 
   // The first frame of each path builds its OpenCL kernels (seconds on PoCL): pay that now, not
   // during the first drag or the first refinement.
@@ -79,7 +80,7 @@ int run_view(ViewCommand& c) {
   session.renderer.start(View::degrees(90, 0), g);
   for (int k = session.renderer.levels(); k >= 0; --k) session.renderer.image(k, k > 0);
   SharedRenderer shared{session.renderer, stack ? &*stack : nullptr, g,
-                        hello_json(session, stack ? &*stack : nullptr, g, c.interp.scheme)};
+                        hello_json(session, stack ? &*stack : nullptr, g, c.view_interp.scheme)};
   ViewHttpOptions o;
   o.bind = c.bind;
   o.port = c.port;
@@ -107,7 +108,7 @@ void add_view_command(CLI::App& root, Action& run) {
   c->volume.add(*cmd);
   cmd->add_option("--port", c->port, "TCP port (0: any free port, printed)")->capture_default_str();
   cmd->add_option("--bind", c->bind, "address to listen on (loopback by default)")->capture_default_str();
-  c->interp.add(*cmd);
+  c->view_interp.add(*cmd);
   cmd->add_flag("--no-stack", c->no_stack, "no stack: moving frames are direct FWVR at level M");
   cmd->add_option("--max-clients", c->max_clients, "connections served at once")->capture_default_str();
   cmd->add_option("--latency", c->latency_ms, "link model: ms each frame waits before it is sent (one in flight)")

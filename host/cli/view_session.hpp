@@ -17,7 +17,7 @@
 #include <vector>
 
 #include "cli/view_http.hpp"
-#include "fwvr/fwvr.hpp"
+#include "fwvr/fourier_wavelet.hpp"
 #include "fwvr/interp.hpp"
 
 namespace fwvr::cli {

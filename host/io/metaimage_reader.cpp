@@ -6,10 +6,10 @@
 
 #include "fwvr/error.hpp"
 #include "fwvr/io.hpp"
-#include "io/plane_readers.hpp"
 #include "io/geometry_util.hpp"
 #include "io/io_util.hpp"
 #include "io/payload.hpp"
+#include "io/plane_readers.hpp"
 #include "io/voxel_convert.hpp"
 
 namespace fwvr {
@@ -264,8 +264,7 @@ Volume read_metaimage_header(const std::string& path) { return io::header_volume
 Volume read_metaimage_planes(const std::string& path, std::size_t z_begin, std::size_t z_end) {
   const MetaProbe p = probe_metaimage(path);
   Volume vol = io::header_volume(path, p.h.info);
-  vol.voxels =
-      io::read_header_payload_planes(path, p.h.info, p.spec, p.read_bound, "ElementDataFile", z_begin, z_end);
+  vol.voxels = io::read_header_payload_planes(path, p.h.info, p.spec, p.read_bound, "ElementDataFile", z_begin, z_end);
   return vol;
 }
 

@@ -259,7 +259,8 @@ Volume read_npy_planes(const std::string& path, std::size_t z_begin, std::size_t
     return vol;
   }
   const std::size_t esize = io::type_size(h.type);
-  const std::string bytes = io::read_range(path, h.data_offset + z_begin * plane * esize, (z_end - z_begin) * plane * esize);
+  const std::string bytes =
+      io::read_range(path, h.data_offset + z_begin * plane * esize, (z_end - z_begin) * plane * esize);
   vol.voxels = io::convert_voxels(reinterpret_cast<const unsigned char*>(bytes.data()), (z_end - z_begin) * plane,
                                   h.type, h.big_endian, path, vol.dims, true, z_begin * plane);
   return vol;

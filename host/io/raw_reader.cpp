@@ -3,9 +3,9 @@
 
 #include "fwvr/error.hpp"
 #include "fwvr/io.hpp"
-#include "io/plane_readers.hpp"
 #include "io/io_util.hpp"
 #include "io/payload.hpp"
+#include "io/plane_readers.hpp"
 #include "io/voxel_convert.hpp"
 
 namespace fwvr {

@@ -75,8 +75,7 @@ void agree(MPI_Comm comm, std::exception_ptr local) {
       std::rethrow_exception(local);
     } catch (const PartitionPeerFailed&) {
       secondary = true;
-    } catch (...) {
-    }
+    } catch (...) {}
   int mine = !local ? 2 * size : secondary ? size + rank : rank, first = 2 * size;
   MPI_Request request;
   MPI_Iallreduce(&mine, &first, 1, MPI_INT, MPI_MIN, comm, &request);

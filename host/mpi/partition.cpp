@@ -40,9 +40,9 @@ std::shared_ptr<const SpectrumPartition> spectrum_partition(MPI_Comm comm, std::
   MPI_Comm_size(comm, &partition->parts);
   if (!stats) stats = std::make_shared<PartitionStats>();
   const int me = partition->part;
-  partition->all_to_all = [comm, stats, me](const std::complex<float>* send, const std::vector<std::size_t>& send_counts,
-                                           std::complex<float>* recv, const std::vector<std::size_t>& recv_counts,
-                                           bool failed) {
+  partition->all_to_all = [comm, stats, me](const std::complex<float>* send,
+                                            const std::vector<std::size_t>& send_counts, std::complex<float>* recv,
+                                            const std::vector<std::size_t>& recv_counts, bool failed) {
     const auto t0 = std::chrono::steady_clock::now();
     std::vector<int> send_at, recv_at;
     std::vector<int> sc, rc;
@@ -73,8 +73,8 @@ std::shared_ptr<const SpectrumPartition> spectrum_partition(MPI_Comm comm, std::
   };
   partition->sum_to_root = [comm, stats, me](std::complex<float>* slice, std::size_t n) {
     const auto t0 = std::chrono::steady_clock::now();
-    if (2 * n > std::size_t(INT_MAX)) fail(ErrorKind::Data, "spectrum split: a slice of " + std::to_string(n) +
-                                                                " values exceeds MPI's int counts");
+    if (2 * n > std::size_t(INT_MAX))
+      fail(ErrorKind::Data, "spectrum split: a slice of " + std::to_string(n) + " values exceeds MPI's int counts");
     auto* values = reinterpret_cast<float*>(slice);
     MPI_Request request;
     const int rc = me == 0 ? MPI_Ireduce(MPI_IN_PLACE, values, int(2 * n), MPI_FLOAT, MPI_SUM, 0, comm, &request)
@@ -86,8 +86,8 @@ std::shared_ptr<const SpectrumPartition> spectrum_partition(MPI_Comm comm, std::
     ++stats->frames;
   };
   partition->all_reduce = [comm](double* values, std::size_t n, SpectrumPartition::Reduce op) {
-    if (n > std::size_t(INT_MAX)) fail(ErrorKind::Data, "spectrum split: a reduction of " + std::to_string(n) +
-                                                           " values exceeds MPI's int counts");
+    if (n > std::size_t(INT_MAX))
+      fail(ErrorKind::Data, "spectrum split: a reduction of " + std::to_string(n) + " values exceeds MPI's int counts");
     const MPI_Op mpi_op = op == SpectrumPartition::Reduce::sum   ? MPI_SUM
                           : op == SpectrumPartition::Reduce::min ? MPI_MIN
                                                                  : MPI_MAX;

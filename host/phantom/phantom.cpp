@@ -221,8 +221,9 @@ Volume sample_phantom(const Phantom& phantom, std::array<std::size_t, 3> dims, s
       fail(ErrorKind::Usage, "phantom: voxel spacing must be positive, got " + std::to_string(spacing[a]));
   }
   z_end = std::min(z_end, dims[2]);
-  if (z_begin > z_end) fail(ErrorKind::Usage, "phantom: planes " + std::to_string(z_begin) + ".." +
-                                                  std::to_string(z_end) + " of " + std::to_string(dims[2]));
+  if (z_begin > z_end)
+    fail(ErrorKind::Usage, "phantom: planes " + std::to_string(z_begin) + ".." + std::to_string(z_end) + " of " +
+                               std::to_string(dims[2]));
   Volume vol;
   vol.dims = dims;
   vol.spacing = spacing;

@@ -67,7 +67,7 @@ MassProfile mass_profile(const Volume& volume, const std::array<std::size_t, 3>&
   return m;
 }
 
-TransformTable::TransformTable(const InterpKernel& kernel) {
+TransformTable::TransformTable(const KernelFunction& kernel) {
   const int n = int(kMax * kPerUnit) + 4;
   // kernel.transform(ξ) at every table point ξ = (i − 1)/kPerUnit, by the grid quadrature.
   values_ = kernel.transform_grid(-1.0 / kPerUnit, 1.0 / kPerUnit, std::size_t(n));
@@ -121,17 +121,17 @@ std::optional<TransformTable> TransformTable::deserialise(const std::string& byt
   return t;
 }
 
-std::string transform_table_file(const InterpKernel& kernel) {
+std::string transform_table_file(const KernelFunction& kernel) {
   std::ostringstream name;
-  name << "transform-" << interp_name(kernel.interp) << "-" << std::hexfloat << kernel.beta << "-w" << kernel.width
-       << "-v" << kTableLayout << ".table";
+  name << "transform-" << spectrum_kernel_name(kernel.kernel) << "-" << std::hexfloat << kernel.beta << "-w"
+       << kernel.width << "-v" << kTableLayout << ".table";
   return cache_file_name(name.str());
 }
 
-const TransformTable& transform_table(const InterpKernel& kernel) {
+const TransformTable& transform_table(const KernelFunction& kernel) {
   static std::mutex mutex;
   static std::map<std::pair<int, double>, TransformTable> tables;  // node-based: references stay valid
-  const auto key = std::make_pair(int(kernel.interp), kernel.beta);
+  const auto key = std::make_pair(int(kernel.kernel), kernel.beta);
   {
     std::lock_guard lock(mutex);
     if (auto it = tables.find(key); it != tables.end()) return it->second;
@@ -148,7 +148,7 @@ const TransformTable& transform_table(const InterpKernel& kernel) {
   return tables.emplace(key, std::move(made)).first->second;
 }
 
-AxisFactors axis_factors(const InterpKernel& kernel, std::size_t n, std::size_t p, bool deapodize, bool prefilter) {
+AxisFactors axis_factors(const KernelFunction& kernel, std::size_t n, std::size_t p, bool deapodize, bool prefilter) {
   const TransformTable& phi = transform_table(kernel);
   const AxisLayout axis = axis_layout(n, p);
   AxisFactors f;

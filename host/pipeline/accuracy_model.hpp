@@ -27,7 +27,7 @@
 
 #include "fwvr/render.hpp"
 #include "fwvr/volume.hpp"
-#include "pipeline/interp_kernel.hpp"
+#include "pipeline/kernel_function.hpp"
 
 namespace fwvr::detail {
 
@@ -42,7 +42,7 @@ MassProfile mass_profile(const Volume& volume, const std::array<std::size_t, 3>&
 // with Catmull–Rom pieces: the model needs it at N·17 points for hundreds of settings.
 class TransformTable {
  public:
-  explicit TransformTable(const InterpKernel& kernel);
+  explicit TransformTable(const KernelFunction& kernel);
   double operator()(double xi) const;
   // The table as a cache file holds it (values and a CRC), and back: nullopt for bytes that
   // are not a whole, intact table of this layout.
@@ -57,9 +57,9 @@ class TransformTable {
 };
 // The table of a kernel and β, made once per process, and kept across processes in the cache
 // directory (cache_file.hpp): its quadrature costs tens of ms of every planned process.
-const TransformTable& transform_table(const InterpKernel& kernel);
+const TransformTable& transform_table(const KernelFunction& kernel);
 // The cache file name of a kernel's table (its kind, β and the table layout's version).
-std::string transform_table_file(const InterpKernel& kernel);
+std::string transform_table_file(const KernelFunction& kernel);
 
 struct AxisError {
   double copies = 0;       // the displaced copies (aliasing)
@@ -71,7 +71,7 @@ struct AxisError {
 struct AxisFactors {
   std::vector<double> copies, apod;
 };
-AxisFactors axis_factors(const InterpKernel& kernel, std::size_t n, std::size_t p, bool deapodize, bool prefilter);
+AxisFactors axis_factors(const KernelFunction& kernel, std::size_t n, std::size_t p, bool deapodize, bool prefilter);
 AxisError axis_error(const AxisFactors& factors, const std::vector<double>& mass);
 // Σ apodisation + √Σ copies².
 double combine_axes(const std::array<AxisError, 3>& axes);

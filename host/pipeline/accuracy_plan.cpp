@@ -23,7 +23,8 @@ namespace {
 // where the model adds them in squares (measured on white noise: trilinear 1.2× above its
 // prediction), and they stay above 1e-2 at any padding the grid allows anyway. β/w around
 // FINUFFT's 2.3 (σ = 2) and below it for small σ.
-constexpr Interp kKernels[] = {Interp::keys, Interp::bspline3, Interp::es4, Interp::es6, Interp::es8};
+constexpr SpectrumKernel kKernels[] = {SpectrumKernel::keys, SpectrumKernel::bspline3, SpectrumKernel::es4,
+                                       SpectrumKernel::es6, SpectrumKernel::es8};
 constexpr double kPads[] = {0.0, 0.05, 0.1, 0.15, 0.2, 0.25, 0.3, 0.4, 0.5, 0.6, 0.75, 1.0, 1.25, 1.5, 2.0};
 constexpr double kBetaPerWidth[] = {1.9, 2.1, 2.3, 2.5};
 
@@ -52,7 +53,7 @@ double preprocess_ms(const std::array<std::size_t, 3>& box, const std::array<std
 }
 
 struct Setting {
-  Interp interp;
+  SpectrumKernel kernel;
   double beta;             // 0 for the polynomial kernels
   std::array<int, 3> pad;  // indices into the pad list per axis
   double error, cost;
@@ -97,11 +98,11 @@ AccuracyPlan plan_accuracy(const Volume& volume, const SpectrumOptions& options,
   const detail::MassProfile mass = detail::mass_profile(volume, given.box_offset, given.box, options.partition.get());
 
   // The lists to search: the given value where it is fixed.
-  std::vector<Interp> kernels;
-  if (options.plan_interp)
+  std::vector<SpectrumKernel> kernels;
+  if (options.plan_kernel)
     kernels.assign(std::begin(kKernels), std::end(kKernels));
   else
-    kernels.push_back(options.interp);
+    kernels.push_back(options.kernel);
   std::vector<std::array<double, 3>> pad_values;  // per pad index, per axis
   if (options.plan_pad) {
     for (double p : kPads) pad_values.push_back({p, p, p});
@@ -121,18 +122,19 @@ AccuracyPlan plan_accuracy(const Volume& volume, const SpectrumOptions& options,
   std::vector<Setting> settings;
   // Per kernel (and β): each axis's error for each pad, then every combination of pads.
   struct KernelCase {
-    Interp interp;
+    SpectrumKernel kernel;
     double beta;
     std::vector<std::array<detail::AxisError, 3>> axis;  // [pad index][axis]
   };
   std::vector<KernelCase> cases;
-  for (Interp k : kernels) {
-    const bool es = k == Interp::es4 || k == Interp::es6 || k == Interp::es8;
+  for (SpectrumKernel k : kernels) {
+    const bool es = k == SpectrumKernel::es4 || k == SpectrumKernel::es6 || k == SpectrumKernel::es8;
     std::vector<double> betas;
-    if (es && options.plan_interp && options.es_beta == 0)
-      for (double b : kBetaPerWidth) betas.push_back(std::round(b * interp_width(k) * 1000) / 1000);
+    if (es && options.plan_kernel && options.es_beta == 0)
+      for (double b : kBetaPerWidth) betas.push_back(std::round(b * spectrum_kernel_width(k) * 1000) / 1000);
     else
-      betas.push_back(es ? (options.es_beta > 0 ? options.es_beta : detail::es_beta_for(interp_width(k), 1.0)) : 0.0);
+      betas.push_back(es ? (options.es_beta > 0 ? options.es_beta : detail::es_beta_for(spectrum_kernel_width(k), 1.0))
+                         : 0.0);
     for (double beta : betas) cases.push_back({k, beta, {}});
   }
   // Each case's axis errors (its kernel transform's table first: most of a planned process's
@@ -140,7 +142,7 @@ AccuracyPlan plan_accuracy(const Volume& volume, const SpectrumOptions& options,
 #pragma omp parallel for schedule(dynamic)
   for (std::size_t ci = 0; ci < cases.size(); ++ci) {
     KernelCase& c = cases[ci];
-    const detail::InterpKernel kernel = detail::make_interp_kernel(c.interp, 1.0, c.beta);
+    const detail::KernelFunction kernel = detail::make_kernel_function(c.kernel, 1.0, c.beta);
     for (std::size_t pi = 0; pi < npad; ++pi) {
       std::array<detail::AxisError, 3> e{};
       detail::AxisFactors factors[3];
@@ -159,7 +161,7 @@ AccuracyPlan plan_accuracy(const Volume& volume, const SpectrumOptions& options,
   }
   for (std::size_t ci = 0; ci < cases.size(); ++ci) {
     const auto& c = cases[ci];
-    const int width = interp_width(c.interp);
+    const int width = spectrum_kernel_width(c.kernel);
     const double frame = frame_ms(width, c.beta > 0, m);
     for (std::size_t i = 0; i < npad; ++i)
       for (std::size_t j = 0; j < npad; ++j)
@@ -167,7 +169,7 @@ AccuracyPlan plan_accuracy(const Volume& volume, const SpectrumOptions& options,
           if (!options.plan_pad && (i | j | k) != 0) continue;
           const std::array<std::size_t, 3> p{padded_of[i][0], padded_of[j][1], padded_of[k][2]};
           const double err = detail::combine_axes({c.axis[i][0], c.axis[j][1], c.axis[k][2]});
-          settings.push_back({c.interp,
+          settings.push_back({c.kernel,
                               c.beta,
                               {int(i), int(j), int(k)},
                               err + rounding_base,
@@ -177,18 +179,18 @@ AccuracyPlan plan_accuracy(const Volume& volume, const SpectrumOptions& options,
   // The resolved options and geometry of a setting.
   auto options_of = [&](const Setting& s) {
     SpectrumOptions o = options;
-    o.interp = s.interp;
+    o.kernel = s.kernel;
     o.es_beta = s.beta;
     for (int a = 0; a < 3; ++a) o.pad_axes[a] = pad_values[std::size_t(s.pad[a])][a];
     o.pad = std::max({o.pad_axes[0], o.pad_axes[1], o.pad_axes[2]});
-    o.plan_interp = o.plan_pad = false;
+    o.plan_kernel = o.plan_pad = false;
     return o;
   };
   auto memory_of = [&](const SpectrumOptions& o, SpectrumGeometry& g) {
     g = detail::plan_spectrum_box(volume, given.box_offset, given.box, detail::storage_options(o),
                                   detail::kernel_options(o));
     return detail::plan_memory(g, volume.dims[0] * volume.dims[1] * held.count(), img, device, o.partition.get(),
-                               interp_width(o.interp));
+                               spectrum_kernel_width(o.kernel));
   };
   auto fill = [&](AccuracyPlan& plan, const Setting& s, const SpectrumOptions& o, const SpectrumGeometry& g,
                   const MemoryPlan& mem) {
@@ -199,7 +201,7 @@ AccuracyPlan plan_accuracy(const Volume& volume, const SpectrumOptions& options,
     plan.es_beta = s.beta;
     plan.rounding_error = detail::rounding_error(o.precision, g.padded, m);
     const auto& c = *std::find_if(cases.begin(), cases.end(),
-                                  [&](const KernelCase& k) { return k.interp == s.interp && k.beta == s.beta; });
+                                  [&](const KernelCase& k) { return k.kernel == s.kernel && k.beta == s.beta; });
     std::array<detail::AxisError, 3> axes{};
     for (int a = 0; a < 3; ++a) {
       axes[a] = c.axis[std::size_t(s.pad[a])][a];
@@ -208,7 +210,7 @@ AccuracyPlan plan_accuracy(const Volume& volume, const SpectrumOptions& options,
     plan.kernel_error = detail::combine_axes(axes);
     plan.predicted_error = plan.kernel_error + plan.rounding_error;
     plan.meets = plan.predicted_error <= options.tolerance;
-    plan.frame_ms = frame_ms(interp_width(s.interp), s.beta > 0, m);
+    plan.frame_ms = frame_ms(spectrum_kernel_width(s.kernel), s.beta > 0, m);
     plan.preprocess_ms = preprocess_ms(g.box, g.padded);
     plan.cost_ms = plan.frame_ms + plan.preprocess_ms / views;
     plan.memory = mem;
@@ -216,7 +218,7 @@ AccuracyPlan plan_accuracy(const Volume& volume, const SpectrumOptions& options,
 
   AccuracyPlan plan;
   plan.tolerance = options.tolerance;
-  plan.planned_interp = options.plan_interp;
+  plan.planned_kernel = options.plan_kernel;
   plan.planned_pad = options.plan_pad;
   plan.views = views;
   plan.slice_size = m;
@@ -267,10 +269,10 @@ AccuracyPlan plan_accuracy(const Volume& volume, const SpectrumOptions& options,
   if (const Setting* best = first_that_fits(false)) {
     const Setting& s = *best;
     const std::array<std::size_t, 3>& padded = plan.padded;
-    if (options.plan_interp || options.plan_pad) {
+    if (options.plan_kernel || options.plan_pad) {
       std::ostringstream line;
       line << "SpectrumOptions::tolerance " << number(options.tolerance) << " cannot be met: the best reachable "
-           << "predicted error is " << number(plan.best_error) << " (" << interp_name(s.interp) << ", padded "
+           << "predicted error is " << number(plan.best_error) << " (" << spectrum_kernel_name(s.kernel) << ", padded "
            << padded[0] << "x" << padded[1] << "x" << padded[2] << ", " << precision_name(plan.options.precision)
            << (plan.rounding_error > plan.kernel_error ? ", limited by rounding" : "")
            << (s.error > settings[order.front()].error ? ", limited by memory" : "") << ")";
@@ -293,7 +295,7 @@ AccuracyPlan plan_accuracy(const Volume& volume, const SpectrumOptions& options,
 AccuracyPlan plan_accuracy_default_tolerance(const Volume& volume, const SpectrumOptions& options,
                                              const ImageGeometry& image, const DeviceInfo& device) {
   AccuracyPlan plan = plan_accuracy(volume, options, image, device);
-  if (!plan.problem.empty() && !options.plan_interp && options.plan_pad) {
+  if (!plan.problem.empty() && !options.plan_kernel && options.plan_pad) {
     SpectrumOptions fixed = options;
     fixed.plan_pad = false;
     plan = plan_accuracy(volume, fixed, image, device);
@@ -303,7 +305,7 @@ AccuracyPlan plan_accuracy_default_tolerance(const Volume& volume, const Spectru
 
 SpectrumOptions resolve_spectrum_options(const Volume& volume, const SpectrumOptions& options,
                                          const DeviceInfo& device) {
-  if (!options.plan_interp && !options.plan_pad) return options;
+  if (!options.plan_kernel && !options.plan_pad) return options;
   AccuracyPlan plan = plan_accuracy(volume, options, ImageGeometry{}, device);
   if (!plan.problem.empty()) fail(plan.problem_kind, plan.problem);
   return plan.options;

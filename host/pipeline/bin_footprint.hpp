@@ -2,9 +2,9 @@
 // Which stored bins of the half-spectrum one DeviceSpectrum holds, computes and owns: the one
 // description that every stage reads, so that a new way of choosing bins is a new producer
 // instead of a new parameter of every stage.
-//   plane stage   (weight_pad.cpp, spectrum_partition.cpp): the plane values its columns come
+//   plane stage   (plane_stage.cpp, spectrum_partition.cpp): the plane values its columns come
 //                 from (plane_values);
-//   column stage  (fft3d.cpp): the columns and stored z computed, and the box of the device
+//   column stage  (column_fft.cpp): the columns and stored z computed, and the box of the device
 //                 buffer they are written to;
 //   slice         (slice.cpp, slice_extract.cl): the buffer's box and the rows owned.
 // Producers: whole_footprint (every bin), partition_footprint (one part's slab of stored rows,

@@ -28,8 +28,7 @@ std::string cache_file_name(const std::string& s) {
 
 std::string read_cache_file(const std::string& path, std::size_t max_bytes) {
   std::error_code ec;
-  if (!std::filesystem::is_regular_file(path, ec) || std::filesystem::file_size(path, ec) > max_bytes || ec)
-    return {};
+  if (!std::filesystem::is_regular_file(path, ec) || std::filesystem::file_size(path, ec) > max_bytes || ec) return {};
   std::ifstream in(path, std::ios::binary);
   std::ostringstream s;
   s << in.rdbuf();

@@ -1,5 +1,5 @@
 #pragma once
-// int16 quantisation, one rule for the resident int16 spectrum (fft3d.cpp) and the
+// int16 quantisation, one rule for the resident int16 spectrum (column_fft.cpp) and the
 // stream's int16 payload: a block's scale is s = float(max(|re|, |im|) / 32767) and a
 // value is q = clamp(round(x / s)), dequantised as q · s in float (so the quantiser
 // divides by that same float s).

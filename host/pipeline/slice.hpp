@@ -41,10 +41,10 @@ SliceTables make_slice_tables(const SpectrumGeometry& spectrum, const View& view
 // The same extraction as kernels/slice_extract.cl, as a plain C++/OpenMP loop over the
 // host-visible spectrum: the roofline proxy of the benchmarks and a cross-check in tests.
 void extract_slice_host(const std::complex<float>* spectrum, const SpectrumGeometry& geometry,
-                        const InterpKernel& kernel, const SliceTables& tables, int size, std::complex<float>* out);
+                        const KernelFunction& kernel, const SliceTables& tables, int size, std::complex<float>* out);
 // The int16 storage: `spectrum` holds (re, im) int16 pairs, `scales` one float per block.
 void extract_slice_host(const std::int16_t* spectrum, const float* scales, const SpectrumGeometry& geometry,
-                        const InterpKernel& kernel, const SliceTables& tables, int size, std::complex<float>* out);
+                        const KernelFunction& kernel, const SliceTables& tables, int size, std::complex<float>* out);
 
 // Rows of the slice grid one work-item of kernels/slice_extract.cl computes (of one column),
 // their gathers interleaved so that their cache misses overlap (4 measured 10-15 % faster

@@ -276,7 +276,7 @@ void run(const Bin* spec, const Layout& L, float beta, float norm, const SliceTa
 
 namespace {
 template <typename Bin>
-void dispatch(const Bin* spectrum, const float* scales, const SpectrumGeometry& g, const InterpKernel& kernel,
+void dispatch(const Bin* spectrum, const float* scales, const SpectrumGeometry& g, const KernelFunction& kernel,
               const SliceTables& tables, int size, std::complex<float>* out) {
   Layout L{{int(g.stored[0]), int(g.stored[1]), int(g.stored[2])},
            {g.halo, int(g.padded[1] / 2) + g.halo, int(g.padded[2] / 2) + g.halo},
@@ -285,27 +285,27 @@ void dispatch(const Bin* spectrum, const float* scales, const SpectrumGeometry& 
            {int(g.scale_blocks[0]), int(g.scale_blocks[1]), int(g.scale_blocks[2])},
            scales};
   float beta = float(kernel.beta), norm = float(kernel.norm);
-  switch (kernel.interp) {
-    case Interp::nearest:
+  switch (kernel.kernel) {
+    case SpectrumKernel::nearest:
       return run<1, 0>(spectrum, L, beta, norm, tables, size, out);
-    case Interp::trilinear:
+    case SpectrumKernel::trilinear:
       return run<2, 1>(spectrum, L, beta, norm, tables, size, out);
-    case Interp::keys:
+    case SpectrumKernel::keys:
       return run<4, 2>(spectrum, L, beta, norm, tables, size, out);
-    case Interp::bspline3:
+    case SpectrumKernel::bspline3:
       return run<4, 3>(spectrum, L, beta, norm, tables, size, out);
-    case Interp::es4:
+    case SpectrumKernel::es4:
       return run<4, 4>(spectrum, L, beta, norm, tables, size, out);
-    case Interp::es6:
+    case SpectrumKernel::es6:
       return run<6, 4>(spectrum, L, beta, norm, tables, size, out);
-    case Interp::es8:
+    case SpectrumKernel::es8:
       return run<8, 4>(spectrum, L, beta, norm, tables, size, out);
   }
   fail(ErrorKind::Other, "internal: unknown interpolation kernel");
 }
 }  // namespace
 
-void extract_slice_host(const std::complex<float>* spectrum, const SpectrumGeometry& g, const InterpKernel& kernel,
+void extract_slice_host(const std::complex<float>* spectrum, const SpectrumGeometry& g, const KernelFunction& kernel,
                         const SliceTables& tables, int size, std::complex<float>* out) {
   if (g.precision != Precision::float32)
     fail(ErrorKind::Other, "internal: float32 reference called on an int16 spectrum");
@@ -313,7 +313,7 @@ void extract_slice_host(const std::complex<float>* spectrum, const SpectrumGeome
 }
 
 void extract_slice_host(const std::int16_t* spectrum, const float* scales, const SpectrumGeometry& g,
-                        const InterpKernel& kernel, const SliceTables& tables, int size, std::complex<float>* out) {
+                        const KernelFunction& kernel, const SliceTables& tables, int size, std::complex<float>* out) {
   if (g.precision != Precision::int16) fail(ErrorKind::Other, "internal: int16 reference called on a float32 spectrum");
   dispatch(reinterpret_cast<const Short2*>(spectrum), scales, g, kernel, tables, size, out);
 }

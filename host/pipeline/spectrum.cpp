@@ -1,5 +1,5 @@
-// The preprocessing pipeline strung together: plan → stage 1 (weight_pad.cpp) → map the
-// device buffer → stage 2 (fft3d.cpp) → unmap and upload the scales.
+// The preprocessing pipeline strung together: plan → stage 1 (plane_stage.cpp) → map the
+// device buffer → stage 2 (column_fft.cpp) → unmap and upload the scales.
 #include <algorithm>
 #include <chrono>
 #include <cstdint>
@@ -57,7 +57,7 @@ DeviceSpectrum build_device_spectrum(DeviceState& device, const Volume& volume, 
   const auto& g = out.geometry;
   double oversampling = 1e9;
   for (int a = 0; a < 3; ++a) oversampling = std::min(oversampling, double(g.padded[a]) / double(g.box[a]));
-  out.kernel = make_interp_kernel(kernel_opts.interp, oversampling, kernel_opts.es_beta);
+  out.kernel = make_kernel_function(kernel_opts.kernel, oversampling, kernel_opts.es_beta);
   // The bins held: a partition's part, else all (the known views' below, once the memory plan
   // and the values are checked).
   out.footprint =
@@ -108,7 +108,7 @@ DeviceSpectrum build_device_spectrum(DeviceState& device, const Volume& volume, 
   PlaneSpectra planes = out.partitioned()
                             ? exchange_planes(source, share.held, g, out.kernel, kernel_opts, *partition, failed)
                             : weight_pad_planes(source, g, out.kernel, kernel_opts, share);
-  out.times.weight_pad_ms = planes.ms;
+  out.times.plane_stage_ms = planes.ms;
   out.fft_plan_ms = planes.plan_ms;
 
   const SpectrumGeometry held = held_geometry(g, out.footprint);  // the buffer's layout
@@ -126,7 +126,7 @@ DeviceSpectrum build_device_spectrum(DeviceState& device, const Volume& volume, 
     std::fill(f, f + stored_bytes / sizeof(float), std::numeric_limits<float>::quiet_NaN());
   }
   std::vector<float> scales;
-  out.times.fft3d_ms = column_ffts(planes, g, out.footprint, mapped, scales, out.fft_plan_ms);
+  out.times.column_fft_ms = column_ffts(planes, g, out.footprint, mapped, scales, out.fft_plan_ms);
 
   auto t0 = std::chrono::steady_clock::now();
   cl::Event unmap_done;

@@ -13,7 +13,7 @@
 #include "fwvr/render.hpp"
 #include "pipeline/bin_footprint.hpp"
 #include "pipeline/fftw_util.hpp"
-#include "pipeline/interp_kernel.hpp"
+#include "pipeline/kernel_function.hpp"
 #include "pipeline/spectrum_options.hpp"
 
 namespace fwvr::detail {
@@ -51,7 +51,7 @@ void require_fits(const MemoryPlan& plan);
 
 struct DeviceSpectrum {
   SpectrumGeometry geometry;
-  InterpKernel kernel;
+  KernelFunction kernel;
   cl::Mem buffer;  // float2 or short2 [stored z][stored y][stored x]
   cl::Mem scales;  // int16: float per scale block [z][y][x]; float32: one unused float
   MemoryPlan plan;
@@ -73,9 +73,9 @@ struct DeviceSpectrum {
 };
 
 // The preprocessing pipeline, stage by stage (spectrum.cpp strings them together):
-//  1. weight_pad.cpp — per z-plane of the box: the kernel's separable pre-weight
+//  1. plane_stage.cpp — per z-plane of the box: the kernel's separable pre-weight
 //     (deapodisation), zero padding and the 2-D real-to-complex FFT (x, y);
-//  2. fft3d.cpp — per slab of stored rows: the z FFT of every stored column, the
+//  2. column_fft.cpp — per slab of stored rows: the z FFT of every stored column, the
 //     centring phases, the halo and (int16) the block quantisation, straight into the
 //     mapped device buffer.
 // No padded 3-D array is ever held: peak = volume + the box's plane spectra + spectrum.
@@ -118,7 +118,7 @@ struct PlaneShare {
   long z_begin = 0, z_end = 0;
   std::vector<std::int64_t> keep;
 };
-PlaneSpectra weight_pad_planes(const Volume& volume, const SpectrumGeometry& g, const InterpKernel& kernel,
+PlaneSpectra weight_pad_planes(const Volume& volume, const SpectrumGeometry& g, const KernelFunction& kernel,
                                const KernelOptions& options, const PlaneShare& share);
 
 // Stage 2: writes the stored half-spectrum (float2 or short2) of the footprint's computed
@@ -148,7 +148,7 @@ void column_sources(const std::array<AxisLayout, 3>& axes, std::array<int, 3> or
 // the exchange, so every part fails together: this one with its error, the others with
 // PartitionPeerFailed.
 PlaneSpectra exchange_planes(const Volume& volume, VolumePlanes held, const SpectrumGeometry& g,
-                             const InterpKernel& kernel, const KernelOptions& options,
+                             const KernelFunction& kernel, const KernelOptions& options,
                              const SpectrumPartition& partition, std::exception_ptr failed);
 
 // Pads (volume centre at the world origin), applies the kernel's separable pre-weight,

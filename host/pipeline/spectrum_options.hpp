@@ -11,7 +11,7 @@ namespace fwvr::detail {
 
 // The spectrum kernel and its pre-weight (deapodisation, the B-spline prefilter).
 struct KernelOptions {
-  Interp interp = Interp::es4;
+  SpectrumKernel kernel = SpectrumKernel::es4;
   double es_beta = 0;
   bool deapodize = true;
   bool prefilter = true;
@@ -38,7 +38,7 @@ struct ScopeOptions {
 };
 
 inline KernelOptions kernel_options(const SpectrumOptions& o) {
-  return {o.interp, o.es_beta, o.deapodize, o.prefilter};
+  return {o.kernel, o.es_beta, o.deapodize, o.prefilter};
 }
 inline StorageOptions storage_options(const SpectrumOptions& o) {
   return {o.taper_planes, o.crop, o.crop_threshold, o.pad, o.pad_axes, o.cubic_padding, o.precision, o.quant_block};

@@ -70,7 +70,7 @@ VolumePlanes held_planes(const Volume& volume, const StorageOptions& storage, co
 }
 
 PlaneSpectra exchange_planes(const Volume& volume, VolumePlanes held, const SpectrumGeometry& g,
-                             const InterpKernel& kernel, const KernelOptions& options,
+                             const KernelFunction& kernel, const KernelOptions& options,
                              const SpectrumPartition& partition, std::exception_ptr failed) {
   if (!partition.all_to_all) fail(ErrorKind::Usage, "SpectrumPartition::all_to_all is not set");
   const int parts = partition.parts, me = partition.part;

@@ -153,7 +153,7 @@ SpectrumGeometry plan_spectrum_box(const Volume& volume, std::array<std::size_t,
   double oversampling = 1e9;
   for (int a = 0; a < 3; ++a)
     oversampling = std::min(oversampling, static_cast<double>(g.padded[a]) / static_cast<double>(box[a]));
-  auto kernel = make_interp_kernel(kernel_opts.interp, oversampling, kernel_opts.es_beta);
+  auto kernel = make_kernel_function(kernel_opts.kernel, oversampling, kernel_opts.es_beta);
   g.es_beta = kernel.beta;
   g.halo = kernel.width / 2 + 1;
   g.stored = {g.padded[0] / 2 + 1 + 2 * g.halo, g.padded[1] + 1 + 2 * g.halo, g.padded[2] + 1 + 2 * g.halo};
@@ -284,7 +284,8 @@ MemoryPlan plan_memory(const Volume& volume, const SpectrumOptions& options, con
   const std::size_t voxels =
       volume.dims[0] * volume.dims[1] * detail::slab_planes(volume.dims[2], options.partition.get()).count() +
       (options.taper_planes != 0 ? detail::taper_faces(volume, options.taper_planes).volume.count() : 0);
-  MemoryPlan p = detail::plan_memory(g, voxels, img, device, options.partition.get(), interp_width(options.interp));
+  MemoryPlan p =
+      detail::plan_memory(g, voxels, img, device, options.partition.get(), spectrum_kernel_width(options.kernel));
   if (p.problem.empty()) return p;
   // Name the first cheaper setting that would fit.
   struct Alt {
@@ -307,7 +308,8 @@ MemoryPlan plan_memory(const Volume& volume, const SpectrumOptions& options, con
   for (const auto& alt : alts) {
     SpectrumGeometry ga = detail::plan_spectrum_box(volume, g.box_offset, g.box, detail::storage_options(alt.o),
                                                     detail::kernel_options(alt.o));
-    MemoryPlan pa = detail::plan_memory(ga, voxels, img, device, alt.o.partition.get(), interp_width(alt.o.interp));
+    MemoryPlan pa =
+        detail::plan_memory(ga, voxels, img, device, alt.o.partition.get(), spectrum_kernel_width(alt.o.kernel));
     if (pa.problem.empty()) {
       p.problem += "; " + std::string(alt.flags) + " would fit (spectrum " + detail::mib(pa.spectrum_device) +
                    ", host peak " + detail::mib(pa.host_peak) + ")";

@@ -70,7 +70,7 @@ class FvrImpl {
   int grid_multiple_ = 4;  // M is a multiple of this (require_grid_multiple)
   std::map<int, SizeResources> sizes_;
   double inverse_plan_ms_ = 0;
-  cl::Kernel mask_kernel_;  // shadow_mask.cl, built on first use
+  cl::Kernel mask_kernel_;                          // shadow_mask.cl, built on first use
   std::vector<std::complex<float>> partial_slice_;  // combine_slice's host copy
 };
 

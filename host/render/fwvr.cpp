@@ -2,7 +2,7 @@
 // Fourier-wavelet decomposition, and progressive reconstruction. Full-size images use
 // the non-pyramidal scheme by default: each refinement step adds one level's details to
 // an accumulated level-0 spectrum, so stepping M → M−1 → … → 0 does each level's work once.
-#include "fwvr/fwvr.hpp"
+#include "fwvr/fourier_wavelet.hpp"
 
 #include <algorithm>
 #include <chrono>

@@ -6,7 +6,7 @@
 #include <map>
 #include <memory>
 
-#include "fwvr/fwvr.hpp"
+#include "fwvr/fourier_wavelet.hpp"
 #include "pipeline/wavelet.hpp"
 #include "render/fvr_impl.hpp"
 

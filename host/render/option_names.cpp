@@ -1,6 +1,6 @@
 // Names of the renderers' enumerated options (FFT backend, spectrum precision), parsed from
 // and printed as the words front ends use. The kernel names live with the kernel table
-// (pipeline/interp_kernel.cpp), the view schemes with the stack (stack/stack_grid.cpp).
+// (pipeline/kernel_function.cpp), the view schemes with the stack (stack/stack_grid.cpp).
 #include "fwvr/error.hpp"
 #include "fwvr/render.hpp"
 

@@ -1,12 +1,12 @@
 // The stage names of the timing structs, once for every report.
-#include "fwvr/fwvr.hpp"
+#include "fwvr/fourier_wavelet.hpp"
 #include "fwvr/render.hpp"
 
 namespace fwvr {
 
 StageTimes stage_times(const PreprocessTimes& t) {
-  return {{"weight_pad_ms", t.weight_pad_ms},
-          {"fft3d_ms", t.fft3d_ms},
+  return {{"plane_stage_ms", t.plane_stage_ms},
+          {"column_fft_ms", t.column_fft_ms},
           {"upload_ms", t.upload_ms},
           {"total_ms", t.total_ms}};
 }

@@ -30,7 +30,7 @@ struct Header {
   std::uint64_t fingerprint = 0;
   std::array<std::uint64_t, 3> padded{};
   double pad = 0;
-  std::string interp;  // 16 bytes
+  std::string kernel;  // 16 bytes
   std::uint8_t deapodize = 0, prefilter = 0;
   std::string wavelet;  // 32 bytes
   std::int32_t levels = 0;
@@ -52,7 +52,7 @@ std::string header_bytes(const Header& h) {
   w.put(h.fingerprint);
   for (auto v : h.padded) w.put(v);
   w.put(h.pad);
-  w.put_text(h.interp, 16);
+  w.put_text(h.kernel, 16);
   w.put(h.deapodize);
   w.put(h.prefilter);
   w.put_text(h.wavelet, 32);
@@ -83,7 +83,7 @@ Header header_for(FwvrRenderer& r, std::uint64_t fingerprint) {
   }
   h.fingerprint = fingerprint;
   h.pad = o.pad;
-  h.interp = interp_name(o.interp);
+  h.kernel = spectrum_kernel_name(o.kernel);
   h.deapodize = o.deapodize;
   h.prefilter = o.prefilter;
   h.wavelet = r.wavelet();
@@ -161,7 +161,7 @@ ViewStack ViewStack::load(FwvrRenderer& renderer, const Volume& volume, const st
   h.fingerprint = r.get<std::uint64_t>("fingerprint");
   for (auto& d : h.padded) d = r.get<std::uint64_t>("padded");
   h.pad = r.get<double>("pad");
-  h.interp = r.get_text(16, "interp");
+  h.kernel = r.get_text(16, "interp");
   h.deapodize = r.get<std::uint8_t>("deapodize");
   h.prefilter = r.get<std::uint8_t>("prefilter");
   h.wavelet = r.get_text(32, "wavelet");
@@ -234,7 +234,7 @@ ViewStack ViewStack::load(FwvrRenderer& renderer, const Volume& volume, const st
     bad("fingerprint", "differs: the stack was made from another volume (or other value mapping)");
   if (h.pad != want.pad)
     bad("pad", "= " + std::to_string(h.pad) + " differs from SpectrumOptions::pad " + std::to_string(want.pad));
-  if (h.interp != want.interp) bad("interp", "= " + h.interp + " differs from SpectrumOptions::interp " + want.interp);
+  if (h.kernel != want.kernel) bad("interp", "= " + h.kernel + " differs from SpectrumOptions::kernel " + want.kernel);
   if (h.deapodize != want.deapodize || h.prefilter != want.prefilter)
     bad("deapodize", "differs from the renderer's setting");
   if (h.wavelet != want.wavelet)

@@ -38,9 +38,7 @@ float volume_min(const float* v, std::size_t n) {
 
 }  // namespace
 
-ValueMap automatic_value_map(double volume_min) {
-  return volume_min < -500.0 ? ValueMap::hu_to_mu : ValueMap::none;
-}
+ValueMap automatic_value_map(double volume_min) { return volume_min < -500.0 ? ValueMap::hu_to_mu : ValueMap::none; }
 
 ValueMapping parse_value_mapping(const std::string& text) {
   ValueMapping m;

@@ -3,7 +3,7 @@
 // tolerance) at the least predicted cost, computed before anything is allocated, FFTW-style:
 //   fwvr::SpectrumOptions o;
 //   o.tolerance = 1e-5;
-//   o.plan_interp = o.plan_pad = true;
+//   o.plan_kernel = o.plan_pad = true;
 //   fwvr::AccuracyPlan plan = fwvr::plan_accuracy(volume, o, image, device.info());
 //   if (!plan.problem.empty()) ...;                       // cannot be met: plan.best_error
 //   fwvr::FvrRenderer fvr(device, volume, plan.options);  // the chosen kernel, padding, β
@@ -30,7 +30,7 @@ struct FWVR_API AccuracyPlan {
   // planning flags cleared (the rest as given).
   SpectrumOptions options;
   double tolerance = 0;
-  bool planned_interp = false, planned_pad = false;  // chosen by the planner (else given)
+  bool planned_kernel = false, planned_pad = false;  // chosen by the planner (else given)
   std::array<std::size_t, 3> box{}, padded{};
   std::array<double, 3> oversampling{};  // σ = P/N per axis
   double es_beta = 0;                    // 0 for the polynomial kernels
@@ -64,13 +64,13 @@ inline constexpr double kInteractiveViews = 100;
 
 // The plan for `volume` (its voxels are read once for the mass profile) rendered at
 // `image` (width 0: the default geometry) on `device`. options.tolerance must be in (0, 1)
-// (else Error(Usage)). Without plan_interp/plan_pad the given setting is kept and only its
+// (else Error(Usage)). Without plan_kernel/plan_pad the given setting is kept and only its
 // predicted error reported. Nothing is allocated beyond a few per-axis tables.
 FWVR_API AccuracyPlan plan_accuracy(const Volume& volume, const SpectrumOptions& options, const ImageGeometry& image,
                                     const DeviceInfo& device);
 
 // plan_accuracy for a caller whose tolerance is its default rather than asked for (the CLI
-// without --tol, Python without tol=): a kernel fixed by hand (plan_interp false, plan_pad true)
+// without --tol, Python without tol=): a kernel fixed by hand (plan_kernel false, plan_pad true)
 // whose plan cannot reach that tolerance keeps the default padding instead of failing; the
 // caller asked for that kernel, not for an accuracy. Otherwise the same as plan_accuracy.
 FWVR_API AccuracyPlan plan_accuracy_default_tolerance(const Volume& volume, const SpectrumOptions& options,

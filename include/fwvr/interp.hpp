@@ -24,7 +24,7 @@
 #include <vector>
 
 #include "fwvr/export.hpp"
-#include "fwvr/fwvr.hpp"
+#include "fwvr/fourier_wavelet.hpp"
 
 namespace fwvr {
 

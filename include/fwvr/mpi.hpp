@@ -76,12 +76,11 @@ ViewStack build_stack(MPI_Comm comm, FwvrRenderer& renderer, const Volume& volum
 //   fwvr::FvrRenderer fvr(device, volume, options);       // each rank: its slab only
 //   fwvr::Image img = fvr.render(view, geometry);          // rank 0: the image; others: 0 × 0
 struct PartitionStats {
-  double exchange_ms = 0, reduce_ms = 0;      // in the all-to-all / the reductions, waiting included
+  double exchange_ms = 0, reduce_ms = 0;             // in the all-to-all / the reductions, waiting included
   std::size_t exchange_bytes = 0, reduce_bytes = 0;  // sent by this rank (to other ranks)
-  std::size_t frames = 0;                     // reductions made
+  std::size_t frames = 0;                            // reductions made
 };
-std::shared_ptr<const SpectrumPartition> spectrum_partition(MPI_Comm comm,
-                                                            std::shared_ptr<PartitionStats> stats = {});
+std::shared_ptr<const SpectrumPartition> spectrum_partition(MPI_Comm comm, std::shared_ptr<PartitionStats> stats = {});
 
 // `mine` from every rank to `root`, in rank order (empty elsewhere): reports, timings.
 std::vector<std::string> gather_strings(MPI_Comm comm, const std::string& mine, int root = 0);

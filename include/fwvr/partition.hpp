@@ -63,8 +63,7 @@ class FWVR_API PartitionPeerFailed : public Error {
 struct FWVR_API SpectrumRows {
   std::size_t begin = 0, end = 0, held_end = 0;
 };
-FWVR_API SpectrumRows spectrum_rows(std::size_t stored_rows, int kernel_width, std::size_t align, int part,
-                                    int parts);
+FWVR_API SpectrumRows spectrum_rows(std::size_t stored_rows, int kernel_width, std::size_t align, int part, int parts);
 
 // The volume z-planes [begin, end) part `part` of `parts` reads (an even split of `depth`
 // planes): its share of preprocessing's plane stage and, with slab_input, all it holds.

@@ -23,10 +23,10 @@
 namespace fwvr {
 
 // Spectrum interpolation kernels. es4/es6/es8: exponential of semicircle of width 4/6/8.
-enum class Interp { nearest, trilinear, keys, bspline3, es4, es6, es8 };
-FWVR_API Interp parse_interp(const std::string& name);  // Error(Usage) on unknown names
-FWVR_API std::string interp_name(Interp interp);
-FWVR_API int interp_width(Interp interp);
+enum class SpectrumKernel { nearest, trilinear, keys, bspline3, es4, es6, es8 };
+FWVR_API SpectrumKernel parse_spectrum_kernel(const std::string& name);  // Error(Usage) on unknown names
+FWVR_API std::string spectrum_kernel_name(SpectrumKernel interp);
+FWVR_API int spectrum_kernel_width(SpectrumKernel interp);
 
 enum class FftBackend { automatic, clfft, fftw };
 
@@ -45,15 +45,15 @@ FWVR_API std::string precision_name(Precision precision);
 
 struct FWVR_API SpectrumOptions {
   // --- Kernel and accuracy: the spectrum kernel, its pre-weight, the accuracy planner ---
-  Interp interp = Interp::es4;
+  SpectrumKernel kernel = SpectrumKernel::es4;
   double es_beta = 0;     // ES kernels: shape β; 0 takes 2.3·width
   bool deapodize = true;  // divide the volume by the kernel's per-axis transform
   bool prefilter = true;  // B-spline only: interpolating (prefiltered) spline; no effect once deapodised
-  // Accuracy on demand: the target relative L2 error of the image. With plan_interp and/or
+  // Accuracy on demand: the target relative L2 error of the image. With plan_kernel and/or
   // plan_pad set, the renderers (and plan_accuracy) choose the kernel and/or the padding
   // (and β) as the cheapest setting predicted to meet it; else the setting above is used.
   double tolerance = 1e-3;
-  bool plan_interp = false;
+  bool plan_kernel = false;
   bool plan_pad = false;
   double expected_views = 1;  // planner hint: views rendered per preprocessing (amortises it)
   // Full-size images are exactly 0 where the ray misses the volume's box (its full extent
@@ -157,12 +157,12 @@ FWVR_API SpectrumGeometry plan_spectrum(const Volume& volume, const SpectrumOpti
 FWVR_API MemoryPlan plan_memory(const Volume& volume, const SpectrumOptions& options, const ImageGeometry& image,
                                 const DeviceInfo& device);
 
-// Preprocessing is done without a padded 3-D array (host/pipeline/): weight_pad_ms is the
+// Preprocessing is done without a padded 3-D array (host/pipeline/): plane_stage_ms is the
 // plane stage (weights, zero padding and the 2-D FFT of every z-plane of the box),
-// fft3d_ms the column stage (z FFTs of every stored column, phases, halo, int16
+// column_fft_ms the column stage (z FFTs of every stored column, phases, halo, int16
 // quantisation), upload_ms the unmap and the scales' upload.
 struct FWVR_API PreprocessTimes {
-  double weight_pad_ms = 0, fft3d_ms = 0, upload_ms = 0, total_ms = 0;
+  double plane_stage_ms = 0, column_fft_ms = 0, upload_ms = 0, total_ms = 0;
 };
 
 struct FWVR_API FrameTimes {
@@ -176,7 +176,7 @@ struct FWVR_API SetupTimes {
   double programs_ms = 0, fft_plans_ms = 0;
 };
 
-// Each timing struct's stages by their JSON names ("weight_pad_ms", ...), in pipeline order
+// Each timing struct's stages by their JSON names ("plane_stage_ms", ...), in pipeline order
 // and ending with "total_ms": the one list every report (CLI --json, benchmarks) uses.
 using StageTimes = std::vector<std::pair<std::string, double>>;
 FWVR_API StageTimes stage_times(const PreprocessTimes& t);

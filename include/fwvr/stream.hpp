@@ -78,7 +78,7 @@
 
 #include "fwvr/device.hpp"
 #include "fwvr/export.hpp"
-#include "fwvr/fwvr.hpp"
+#include "fwvr/fourier_wavelet.hpp"
 #include "fwvr/image.hpp"
 #include "fwvr/render.hpp"
 #include "fwvr/view.hpp"

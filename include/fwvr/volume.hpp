@@ -26,7 +26,7 @@ struct FWVR_API Volume {
   // The index-to-world transform, used only when has_transform (else the centred identity).
   bool has_transform = false;
   std::array<double, 3> origin{0.0, 0.0, 0.0};  // o: world position of voxel (0, 0, 0)
-  Mat3 direction = kIdentity3;                   // D: orthonormal (a reflection allowed)
+  Mat3 direction = kIdentity3;                  // D: orthonormal (a reflection allowed)
   // Voxels held elsewhere (a NumPy array's buffer, a mapped file): when set, the library reads
   // count() floats, x fastest, from here instead of `voxels`, without copying them; the owner
   // keeps them alive and unchanged while a renderer or plan is built from this Volume (renderers

@@ -41,7 +41,7 @@ ImageGeometry image_geometry(const ImageGeometry& fallback, const nb::object& si
 // CLI's render plans them (fwvr::plan_accuracy); the plan is returned in `plan_dict`.
 struct PlanArgs {
   std::optional<double> tol;
-  std::optional<std::string> interp;
+  std::optional<std::string> kernel;
   std::optional<double> pad;
   double views = 1;
   int taper = 0;

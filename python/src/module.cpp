@@ -132,8 +132,8 @@ SpectrumOptions planned_options(const Volume& volume, const PlanArgs& a, const D
   if (!(a.views >= 1)) fail(ErrorKind::Usage, "views " + std::to_string(a.views) + ": must be >= 1");
   s.pad = a.pad.value_or(s.pad);
   s.plan_pad = !a.pad;
-  if (a.interp) s.interp = parse_interp(*a.interp);
-  s.plan_interp = !a.interp;
+  if (a.kernel) s.kernel = parse_spectrum_kernel(*a.kernel);
+  s.plan_kernel = !a.kernel;
   s.tolerance = eps;
   s.expected_views = a.views;
   s.precision = parse_precision(a.precision);
@@ -143,9 +143,9 @@ SpectrumOptions planned_options(const Volume& volume, const PlanArgs& a, const D
                                : plan_accuracy_default_tolerance(volume, s, ImageGeometry{}, device);
   if (!p.problem.empty()) fail(p.problem_kind, volume.source + ": " + p.problem);
   plan["tolerance"] = p.tolerance;
-  plan["planned_interp"] = p.planned_interp;
+  plan["planned_kernel"] = p.planned_kernel;
   plan["planned_pad"] = p.planned_pad;
-  plan["interp"] = interp_name(p.options.interp);
+  plan["interp"] = spectrum_kernel_name(p.options.kernel);
   plan["pad_axes"] = nb::make_tuple(p.options.pad_axes[0], p.options.pad_axes[1], p.options.pad_axes[2]);
   plan["padded"] = nb::make_tuple(p.padded[0], p.padded[1], p.padded[2]);
   plan["oversampling"] = nb::make_tuple(p.oversampling[0], p.oversampling[1], p.oversampling[2]);

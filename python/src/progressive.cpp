@@ -8,7 +8,7 @@
 #include "common.hpp"
 #include "fwvr/accuracy.hpp"
 #include "fwvr/error.hpp"
-#include "fwvr/fwvr.hpp"
+#include "fwvr/fourier_wavelet.hpp"
 #include "fwvr/interp.hpp"
 
 namespace fwvr::py {

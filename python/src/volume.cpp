@@ -69,8 +69,8 @@ std::optional<Mat3> direction_of(const nb::object& direction) {
       for (int r = 0; r < 3; ++r) dot += m[std::size_t(3 * r + c)] * m[std::size_t(3 * r + d)];
       if (!(std::fabs(dot - (c == d ? 1.0 : 0.0)) <= 1e-6))
         fail(ErrorKind::Usage, "Volume: direction's columns must be orthonormal within 1e-6 (column " +
-                                   std::to_string(c) + " . column " + std::to_string(d) + " = " +
-                                   std::to_string(dot) + ")");
+                                   std::to_string(c) + " . column " + std::to_string(d) + " = " + std::to_string(dot) +
+                                   ")");
     }
   return m;
 }

@@ -17,7 +17,7 @@
 #include <string>
 #include <vector>
 
-#include "fwvr/fwvr.hpp"
+#include "fwvr/fourier_wavelet.hpp"
 #include "fwvr/mpi.hpp"
 #include "fwvr/phantom.hpp"
 
@@ -138,9 +138,10 @@ int main(int argc, char** argv) {
     if (e.kind() != fwvr::ErrorKind::Data || e.what() != want) return fail(std::string("agree threw: ") + e.what());
   }
   if (rank == 0)
-    std::printf("mpi_api_check: %d ranks: 7 views byte-identical; spectrum split: %d FVR/FWVR images within 1e-6; "
-                "agreement ok\n",
-                size, compared);
+    std::printf(
+        "mpi_api_check: %d ranks: 7 views byte-identical; spectrum split: %d FVR/FWVR images within 1e-6; "
+        "agreement ok\n",
+        size, compared);
   MPI_Finalize();
   return 0;
 }

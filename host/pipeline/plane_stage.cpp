@@ -16,7 +16,7 @@
 
 namespace fwvr::detail {
 
-PlaneSpectra weight_pad_planes(const Volume& volume, const SpectrumGeometry& g, const InterpKernel& kernel,
+PlaneSpectra weight_pad_planes(const Volume& volume, const SpectrumGeometry& g, const KernelFunction& kernel,
                                const KernelOptions& options, const PlaneShare& share) {
   const auto t0 = std::chrono::steady_clock::now();
   PlaneSpectra out;

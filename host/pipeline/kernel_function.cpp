@@ -1,4 +1,4 @@
-#include "pipeline/interp_kernel.hpp"
+#include "pipeline/kernel_function.hpp"
 
 #include <array>
 #include <cmath>
@@ -9,36 +9,36 @@
 namespace fwvr {
 
 namespace {
-struct InterpEntry {
-  Interp interp;
+struct KernelEntry {
+  SpectrumKernel kernel;
   const char* name;
   int width;
   int type;
 };
-constexpr std::array<InterpEntry, 7> kInterps{{{Interp::nearest, "nearest", 1, 0},
-                                               {Interp::trilinear, "trilinear", 2, 1},
-                                               {Interp::keys, "keys", 4, 2},
-                                               {Interp::bspline3, "bspline3", 4, 3},
-                                               {Interp::es4, "es4", 4, 4},
-                                               {Interp::es6, "es6", 6, 4},
-                                               {Interp::es8, "es8", 8, 4}}};
-const InterpEntry& entry(Interp interp) {
+constexpr std::array<KernelEntry, 7> kInterps{{{SpectrumKernel::nearest, "nearest", 1, 0},
+                                               {SpectrumKernel::trilinear, "trilinear", 2, 1},
+                                               {SpectrumKernel::keys, "keys", 4, 2},
+                                               {SpectrumKernel::bspline3, "bspline3", 4, 3},
+                                               {SpectrumKernel::es4, "es4", 4, 4},
+                                               {SpectrumKernel::es6, "es6", 6, 4},
+                                               {SpectrumKernel::es8, "es8", 8, 4}}};
+const KernelEntry& entry(SpectrumKernel interp) {
   for (auto& e : kInterps)
-    if (e.interp == interp) return e;
+    if (e.kernel == interp) return e;
   fail(ErrorKind::Other, "internal: unknown interpolation kernel");
 }
 constexpr double kPi = 3.14159265358979323846;
 }  // namespace
 
-Interp parse_interp(const std::string& name) {
+SpectrumKernel parse_spectrum_kernel(const std::string& name) {
   for (auto& e : kInterps)
-    if (name == e.name) return e.interp;
+    if (name == e.name) return e.kernel;
   std::string known;
   for (auto& e : kInterps) known += std::string(known.empty() ? "" : ", ") + e.name;
-  fail(ErrorKind::Usage, "SpectrumOptions::interp '" + name + "': unknown kernel (known: " + known + ")");
+  fail(ErrorKind::Usage, "SpectrumOptions::kernel '" + name + "': unknown kernel (known: " + known + ")");
 }
-std::string interp_name(Interp interp) { return entry(interp).name; }
-int interp_width(Interp interp) { return entry(interp).width; }
+std::string spectrum_kernel_name(SpectrumKernel interp) { return entry(interp).name; }
+int spectrum_kernel_width(SpectrumKernel interp) { return entry(interp).width; }
 
 namespace detail {
 
@@ -51,9 +51,9 @@ double es_beta_for(int width, double oversampling) {
   return 2.3 * width;
 }
 
-InterpKernel make_interp_kernel(Interp interp, double oversampling, double beta) {
+KernelFunction make_kernel_function(SpectrumKernel interp, double oversampling, double beta) {
   const auto& e = entry(interp);
-  InterpKernel k{interp, e.width, e.type, 0.0};
+  KernelFunction k{interp, e.width, e.type, 0.0};
   if (e.type == 4) {
     k.beta = beta > 0 ? beta : es_beta_for(e.width, oversampling);
     k.norm = 1.0 / k.transform(0.0);  // unit DC gain, so the kernel works without deapodisation too
@@ -61,7 +61,7 @@ InterpKernel make_interp_kernel(Interp interp, double oversampling, double beta)
   return k;
 }
 
-double InterpKernel::weight(double t) const {
+double KernelFunction::weight(double t) const {
   double a = std::fabs(t);
   switch (type) {
     case 0:
@@ -87,7 +87,7 @@ double InterpKernel::weight(double t) const {
   }
 }
 
-double InterpKernel::transform(double xi) const {
+double KernelFunction::transform(double xi) const {
   const auto& x16 = kGaussLegendre16X;
   const auto& w16 = kGaussLegendre16W;
   double half = width / 2.0;
@@ -107,7 +107,7 @@ double InterpKernel::transform(double xi) const {
   return sum * h / 2.0;
 }
 
-std::vector<double> InterpKernel::transform_grid(double xi0, double step, std::size_t n) const {
+std::vector<double> KernelFunction::transform_grid(double xi0, double step, std::size_t n) const {
   const auto& x16 = kGaussLegendre16X;
   const auto& w16 = kGaussLegendre16W;
   const double half = width / 2.0;
@@ -142,8 +142,8 @@ std::vector<double> InterpKernel::transform_grid(double xi0, double step, std::s
   return out;
 }
 
-std::vector<double> InterpKernel::pre_weights(double xi0, double step, std::size_t n, bool deapodize,
-                                              bool prefilter) const {
+std::vector<double> KernelFunction::pre_weights(double xi0, double step, std::size_t n, bool deapodize,
+                                                bool prefilter) const {
   std::vector<double> w;
   if (deapodize) {
     w = transform_grid(xi0, step, n);
@@ -155,13 +155,13 @@ std::vector<double> InterpKernel::pre_weights(double xi0, double step, std::size
   return w;
 }
 
-double InterpKernel::pre_weight(double xi, bool deapodize, bool prefilter) const {
+double KernelFunction::pre_weight(double xi, bool deapodize, bool prefilter) const {
   if (deapodize) return 1.0 / transform(xi);
   if (prefilter && type == 3) return 1.0 / (2.0 / 3.0 + std::cos(2.0 * kPi * xi) / 3.0);
   return 1.0;
 }
 
-std::string InterpKernel::build_options() const {
+std::string KernelFunction::build_options() const {
   std::ostringstream s;
   s.precision(12);
   s << std::fixed;

@@ -10,8 +10,8 @@
 
 namespace fwvr::detail {
 
-struct InterpKernel {
-  Interp interp;
+struct KernelFunction {
+  SpectrumKernel kernel;
   int width;        // taps per axis
   int type;         // KTYPE of slice_extract.cl
   double beta = 0;  // ES shape
@@ -37,7 +37,7 @@ struct InterpKernel {
   std::string build_options() const;
 };
 
-// The quadrature of InterpKernel::transform: 16-point Gauss–Legendre (positive nodes and their
+// The quadrature of KernelFunction::transform: 16-point Gauss–Legendre (positive nodes and their
 // weights on [-1, 1]) on pieces of 1/kTransformPiecesPerBin bin, shared with the accuracy
 // model's tables so both integrate the same way.
 inline constexpr double kGaussLegendre16X[8] = {0.0950125098376374, 0.2816035507792589, 0.4580167776572274,
@@ -51,6 +51,6 @@ inline constexpr int kTransformPiecesPerBin = 16;
 // β for the exponential of semicircle of width w at oversampling σ = P/N.
 double es_beta_for(int width, double oversampling);
 // `beta` > 0 overrides es_beta_for (ES kernels only).
-InterpKernel make_interp_kernel(Interp interp, double oversampling, double beta = 0);
+KernelFunction make_kernel_function(SpectrumKernel interp, double oversampling, double beta = 0);
 
 }  // namespace fwvr::detail
