@@ -929,7 +929,7 @@ def headline(res, sfx):
                              f"N^{ser['fvr_frame']['exponent']:.2f} / N^{ser['raycast_frame']['exponent']:.2f}"))
     worst = {k: c["rel_l2_worst"] for c in pareto_of(J("tolerance")) for k in ("paper", "default") if c.get(k)}
     if len(worst) == 2:
-        add("tolerance.json", ("worst rel. L2 on the Gaussian phantom: paper setting / default (es4, deapodised)",
+        add("tolerance.json", ("worst rel. L2 against the analytic projection, Gaussian phantom: paper setting / default (es4, deapodised)",
                             f"{e(worst['paper'])} / {e(worst['default'])}"))
     fn, p = J("peers").get("finufft", {}), J("peers").get("processes", {})
     if "ratio_plastimatch_over_fwvr" in p:  # fwvr (its own frame) / plastimatch / the ray caster

@@ -69,7 +69,7 @@ MassProfile mass_profile(const Volume& volume, const std::array<std::size_t, 3>&
 }
 
 TransformTable::TransformTable(const KernelFunction& kernel)
-    : interp_(std::int32_t(kernel.kernel)), width_(std::int32_t(kernel.width)), beta_(kernel.beta) {
+    : kernel_(std::int32_t(kernel.kernel)), width_(std::int32_t(kernel.width)), beta_(kernel.beta) {
   const int n = int(kMax * kPerUnit) + 4;
   // kernel.transform(ξ) at every table point ξ = (i − 1)/kPerUnit, by the grid quadrature.
   values_ = kernel.transform_grid(-1.0 / kPerUnit, 1.0 / kPerUnit, std::size_t(n));
@@ -95,7 +95,7 @@ constexpr std::int32_t kTableLayout = 2;
 constexpr std::size_t kMaxTableBytes = 1 << 20;
 
 struct TableHeader {
-  std::int32_t layout, interp, width, pad;
+  std::int32_t layout, kernel, width, pad;
   double beta, start, step;
   std::uint64_t count;
 };
@@ -103,7 +103,7 @@ static_assert(sizeof(TableHeader) == 48, "the header is written as it is laid ou
 }  // namespace
 
 std::string TransformTable::serialise() const {
-  const TableHeader h{kTableLayout, interp_, width_, 0, beta_, -1.0 / kPerUnit, 1.0 / kPerUnit, values_.size()};
+  const TableHeader h{kTableLayout, kernel_, width_, 0, beta_, -1.0 / kPerUnit, 1.0 / kPerUnit, values_.size()};
   std::string body(reinterpret_cast<const char*>(&h), sizeof h);
   body.append(reinterpret_cast<const char*>(values_.data()), values_.size() * sizeof(double));
   const std::uint32_t crc = base::crc32_update(0, body.data(), body.size());
@@ -127,7 +127,7 @@ std::optional<TransformTable> TransformTable::deserialise(const std::string& byt
       h.step != 1.0 / kPerUnit || h.count != expected)
     return std::nullopt;
   TransformTable t;
-  t.interp_ = h.kernel;
+  t.kernel_ = h.kernel;
   t.width_ = h.width;
   t.beta_ = h.beta;
   t.values_.resize(expected);

@@ -55,7 +55,7 @@ class TransformTable {
   TransformTable() = default;
   static constexpr int kPerUnit = 256;
   static constexpr double kMax = 9.0;
-  std::int32_t interp_ = -1, width_ = 0;
+  std::int32_t kernel_ = -1, width_ = 0;
   double beta_ = 0;
   std::vector<double> values_;
 };
