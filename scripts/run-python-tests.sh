@@ -53,6 +53,10 @@ if [ -d "$debian_mpi4py" ] && ! "$venv/bin/python" -c "import mpi4py" 2> /dev/nu
 fi
 start=$SECONDS
 # --no-build-isolation: the requirements above, so build-py/ stays valid between runs.
+# build/'s -Werror (CI) for build-py/ too: the same compile flags, so ccache serves build/'s objects.
+if grep -q '^FWVR_WERROR:BOOL=ON' build/CMakeCache.txt 2>/dev/null; then
+  export CMAKE_ARGS="${CMAKE_ARGS:-} -DFWVR_WERROR=ON"
+fi
 "$venv/bin/pip" install "${pipq[@]}" --no-build-isolation .
 echo "python tests: package built and installed in $((SECONDS - start)) s"
 command -v ccache > /dev/null && ccache --show-stats 2>/dev/null | grep -iE "hit|miss" | head -n 4 || true

@@ -116,22 +116,22 @@ cd reference_bin(const Volume& vol, const SpectrumGeometry& g, const View& view,
 double sinc(double x) { return x == 0 ? 1.0 : std::sin(kPi * x) / (kPi * x); }
 
 struct TapFunction {
-  SpectrumKernel interp;
+  SpectrumKernel kernel;
   int width = 1;
   double beta = 0, norm = 1;  // exponential of semicircle: e^{β(√(1−(2t/w)²) − 1)}, scaled to unit DC gain
 
-  explicit TapFunction(SpectrumKernel k) : interp(k), width(spectrum_kernel_width(k)) {
+  explicit TapFunction(SpectrumKernel k) : kernel(k), width(spectrum_kernel_width(k)) {
     if (is_es()) {
       beta = 2.3 * width;  // DESIGN.md / SpectrumOptions::es_beta's default
       norm = 1.0 / es_transform(0.0);
     }
   }
   bool is_es() const {
-    return interp == SpectrumKernel::es4 || interp == SpectrumKernel::es6 || interp == SpectrumKernel::es8;
+    return kernel == SpectrumKernel::es4 || kernel == SpectrumKernel::es6 || kernel == SpectrumKernel::es8;
   }
   double operator()(double t) const {
     const double a = std::fabs(t);
-    switch (interp) {
+    switch (kernel) {
       case SpectrumKernel::nearest:
         return 1.0;  // the one tap is the nearest bin
       case SpectrumKernel::trilinear:
@@ -176,7 +176,7 @@ struct TapFunction {
     return 2 * sum * h / 3;
   }
   double transform(double xi) const {
-    switch (interp) {
+    switch (kernel) {
       case SpectrumKernel::nearest:
         return sinc(xi);
       case SpectrumKernel::trilinear:

@@ -16,6 +16,7 @@ using namespace fwvr;
 using namespace fwvr::detail;
 using fwvr::base::cache_dir;
 using fwvr::base::read_cache_file;
+using fwvr::base::write_cache_file;
 
 namespace {
 bool same_table(const TransformTable& a, const TransformTable& b) {
