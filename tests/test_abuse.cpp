@@ -890,7 +890,7 @@ TEST_CASE("abuse: a hostile stream server's strings and numbers", "[abuse][cli]"
   }
 }
 
-TEST_CASE("abuse: outputs never replace what is not a regular file; a symlink is replaced", "[abuse][cli]") {
+TEST_CASE("abuse: outputs never replace what is not a regular file, a symlink is replaced", "[abuse][cli]") {
   Fixture& f = fixture();
   const fs::path d(f.dir);
   // The nodes the refused cases of the table aimed at are still what they were.

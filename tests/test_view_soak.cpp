@@ -97,7 +97,7 @@ TEST_CASE("view soak: 200 distinct zoom levels keep the resident size within 300
   CHECK(view.wait(30) == 0);
 }
 
-TEST_CASE("view: a zoom level whose slice grid exceeds the memory plan is refused; the viewer goes on", "[view][cli]") {
+TEST_CASE("view: a zoom level whose slice grid exceeds the memory plan is refused, the viewer goes on", "[view][cli]") {
   iotest::TempDir dir;
   // 64³ starts within 100 MiB; 16x zoom asks for a 1792-bin grid whose planes need ~135 MiB.
   setenv("FWVR_MEMORY_LIMIT_MB", "100", 1);
