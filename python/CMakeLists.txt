@@ -10,7 +10,10 @@ find_package(nanobind CONFIG REQUIRED)
 
 file(GLOB FWVR_PY_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
 nanobind_add_module(_fwvr NB_STATIC ${FWVR_PY_SOURCES})
-target_compile_options(_fwvr PRIVATE ${FWVR_WARNINGS})
+# nanobind's own headers warn under -Wshadow: the module keeps the warnings, not -Werror.
+set(FWVR_PY_WARNINGS ${FWVR_WARNINGS})
+list(REMOVE_ITEM FWVR_PY_WARNINGS -Werror)
+target_compile_options(_fwvr PRIVATE ${FWVR_PY_WARNINGS})
 target_link_libraries(_fwvr PRIVATE fwvr)
 set_target_properties(_fwvr PROPERTIES INSTALL_RPATH "\$ORIGIN")
 set_target_properties(fwvr_cli PROPERTIES INSTALL_RPATH "\$ORIGIN/..")
