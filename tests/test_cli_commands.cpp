@@ -99,7 +99,7 @@ TEST_CASE("cli: progressive writes every level, each the library's FWVR image of
   TempDir dir;
   const std::string prefix = dir.file("p");
   const Result r = run_cli({"progressive", kPhantom, "--theta", "30", "--phi", "40", "-o", prefix, "--levels", "2",
-                            "--interp", "es4", "--pad", "0.2", "--json"});
+                            "--kernel", "es4", "--pad", "0.2", "--json"});
   INFO(r.describe());
   REQUIRE(r.code == 0);
   const auto report = nlohmann::json::parse(r.out);
@@ -193,7 +193,7 @@ TEST_CASE("cli: --no-prefilter renders the plain B-spline, the prefilter is what
   std::vector<fwvr::Image> got;
   for (bool prefilter : {true, false}) {
     const std::string out = dir.file(prefilter ? "pre.npy" : "plain.npy");
-    std::vector<std::string> args{"render",   kPhantom, "--theta", "30",          "--phi", "40", "--interp",
+    std::vector<std::string> args{"render",   kPhantom, "--theta", "30",          "--phi", "40", "--kernel",
                                   "bspline3", "--pad",  "0.2",     "--no-deapod", "-o",    out};
     if (!prefilter) args.push_back("--no-prefilter");
     const Result r = run_cli(args);
@@ -221,7 +221,7 @@ TEST_CASE("cli: --endian big reads the same voxels as little, --origin moves the
   const RawVolume raw;
   iotest::write_bytes(dir.file("le.raw"), raw.bytes(false));
   iotest::write_bytes(dir.file("be.raw"), raw.bytes(true));
-  const std::vector<std::string> view{"--theta", "30", "--phi", "40", "--interp", "es4", "--pad", "0.2"};
+  const std::vector<std::string> view{"--theta", "30", "--phi", "40", "--kernel", "es4", "--pad", "0.2"};
   auto render = [&](const std::string& file, std::vector<std::string> more, const std::string& out) {
     const Result r = run_cli(cat(cat(cat({"render"}, raw.args(dir.file(file))), view), cat(more, {"-o", out})));
     INFO(r.describe());
@@ -288,7 +288,7 @@ TEST_CASE("cli: orbit writes interpolated frames, then refinement at rest, timin
   iotest::write_bytes(dir.file("path.txt"), "90 0\n90 30\n90 60\n");
   const std::string out = dir.file("orbit");
   const Result r = run_cli({"orbit", kPhantom, "-o", out, "--path", dir.file("path.txt"), "--dtheta", "90", "--dphi",
-                            "90", "--levels", "2", "--interp", "es4", "--pad", "0.2"});
+                            "90", "--levels", "2", "--kernel", "es4", "--pad", "0.2"});
   INFO(r.describe());
   REQUIRE(r.code == 0);
   const auto timings = nlohmann::json::parse(iotest::read_bytes(out + "/timings.json"));

@@ -24,6 +24,14 @@
 using namespace fwvr;
 using namespace fwvr::stream;
 
+// Under AddressSanitizer the CLI keeps freed blocks resident in ASan's quarantine (256 MiB by
+// default) before reusing them: the bound is the same 300 MB beyond that fixed allowance.
+#if defined(__SANITIZE_ADDRESS__)
+constexpr std::size_t kSanitizerQuarantine = std::size_t(256) << 20;
+#else
+constexpr std::size_t kSanitizerQuarantine = 0;
+#endif
+
 namespace {
 
 constexpr double kMiB = 1024.0 * 1024.0;
@@ -102,7 +110,7 @@ TEST_CASE("serve soak: 200 distinct pixel sizes keep the resident size within 30
   iotest::TempDir dir;
   // 32³: the diagonal is 55 voxels, so pixel 55/N asks for an N-bin slice grid.
   servertest::ServerProcess server(
-      {"serve", "phantom:gaussians:32", "--port", "0", "--levels", "2", "--interp", "es4", "--plan-cache", "48"}, dir,
+      {"serve", "phantom:gaussians:32", "--port", "0", "--levels", "2", "--kernel", "es4", "--plan-cache", "48"}, dir,
       "serve");
   const int port = serve_port(server);
   INFO("server stdout:\n" << server.out() << "\nstderr:\n" << server.err());
@@ -132,7 +140,7 @@ TEST_CASE("serve soak: 200 distinct pixel sizes keep the resident size within 30
   const auto distinct = std::unique(grids.begin(), grids.end()) - grids.begin();
   INFO("RSS start " << start / kMiB << " MiB, peak " << peak / kMiB << " MiB over " << distinct << " slice grids");
   CHECK(distinct >= 40);  // measured: 49
-  CHECK(peak < start + std::size_t(300) * 1000 * 1000);
+  CHECK(peak < start + std::size_t(300) * 1000 * 1000 + kSanitizerQuarantine);
   // The server is still serving.
   CHECK(fetch(client, request(500, 128)).error.empty());
   server.signal(SIGTERM);
@@ -145,7 +153,7 @@ TEST_CASE("serve: a request whose slice grid exceeds the memory plan is refused 
   // The cap applies to the memory plan of everything, the spectrum of a 32³ phantom included:
   // 200 MiB holds that, not a 16000-bin grid's planes (11 GiB).
   setenv("FWVR_MEMORY_LIMIT_MB", "200", 1);
-  servertest::ServerProcess server({"serve", "phantom:gaussians:32", "--port", "0", "--levels", "2", "--interp", "es4"},
+  servertest::ServerProcess server({"serve", "phantom:gaussians:32", "--port", "0", "--levels", "2", "--kernel", "es4"},
                                    dir, "serve");
   unsetenv("FWVR_MEMORY_LIMIT_MB");
   const int port = serve_port(server);
@@ -166,7 +174,7 @@ TEST_CASE("serve: a request whose slice grid exceeds the memory plan is refused 
 
 TEST_CASE("serve: 5000 requests in one write are merged, and another client is served meanwhile", "[stream][cli]") {
   iotest::TempDir dir;
-  servertest::ServerProcess server({"serve", "phantom:gaussians:32", "--port", "0", "--levels", "2", "--interp", "es4"},
+  servertest::ServerProcess server({"serve", "phantom:gaussians:32", "--port", "0", "--levels", "2", "--kernel", "es4"},
                                    dir, "serve");
   const int port = serve_port(server);
   INFO("server stdout:\n" << server.out() << "\nstderr:\n" << server.err());

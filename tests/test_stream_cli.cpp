@@ -153,7 +153,7 @@ TEST_CASE("stream cli: fwvr serve on port 0 + fwvr client write every level and 
 TEST_CASE("stream cli: serve --max-image refuses larger images with one line and serves those within it",
           "[stream][cli]") {
   iotest::TempDir dir;
-  Process server({"serve", "phantom:gaussians:32", "--port", "0", "--levels", "2", "--interp", "es4", "--pad", "0.2",
+  Process server({"serve", "phantom:gaussians:32", "--port", "0", "--levels", "2", "--kernel", "es4", "--pad", "0.2",
                   "--max-image", "40"},
                  dir, "server");
   const int port = listening_port(server);
