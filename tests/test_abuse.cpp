@@ -958,15 +958,21 @@ TEST_CASE("abuse: SIGINT and SIGTERM end multi-output commands with nothing left
     CHECK_FALSE(fs::exists(out));  // the files, then the directory this run created
   }
   {
-    // precompute: interrupted while it builds the stack (one output, a temporary file at most).
-    const auto t0 = std::chrono::steady_clock::now();
+    // precompute: interrupted while it builds the stack (one output, a temporary file at most),
+    // once its first progress line shows the build under way (a fixed delay raced the start-up
+    // on a loaded machine, and the progress lines on a fast one).
     const Outcome o = abusetest::run_limited(
         {"precompute", f.dir + "/asym.nrrd", "-o", f.dir + "/sig.fwvs", "--dtheta", "1", "--dphi", "1"}, f.dir, limits,
-        [&] { return std::chrono::steady_clock::now() - t0 > std::chrono::milliseconds(1500); }, SIGTERM);
+        [&] { return abusetest::slurp(f.dir + "/.stderr").find("precompute: ") != std::string::npos; }, SIGTERM);
     INFO("precompute: exit " << o.exit_code << ", stderr: " << o.err);
     REQUIRE(o.signalled);
     CHECK(o.exit_code == 143);
-    CHECK(std::count(o.err.begin(), o.err.end(), '\n') == 1);
+    // Progress lines ("precompute: N/M views"), then the one error line, which is the last.
+    std::size_t error_lines = 0;
+    for (std::size_t at = 0; (at = o.err.find("fwvr: ", at)) != std::string::npos; ++at) ++error_lines;
+    CHECK(error_lines == 1);
+    CHECK(o.err.rfind("fwvr: interrupted by SIGTERM") != std::string::npos);
+    CHECK(o.err.back() == '\n');
     CHECK_FALSE(fs::exists(d / "sig.fwvs"));
   }
   {
