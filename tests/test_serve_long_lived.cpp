@@ -24,14 +24,6 @@
 using namespace fwvr;
 using namespace fwvr::stream;
 
-// Under AddressSanitizer the CLI keeps freed blocks resident in ASan's quarantine (256 MiB by
-// default) before reusing them: the bound is the same 300 MB beyond that fixed allowance.
-#if defined(__SANITIZE_ADDRESS__)
-constexpr std::size_t kSanitizerQuarantine = std::size_t(256) << 20;
-#else
-constexpr std::size_t kSanitizerQuarantine = 0;
-#endif
-
 namespace {
 
 constexpr double kMiB = 1024.0 * 1024.0;
@@ -140,7 +132,7 @@ TEST_CASE("serve soak: 200 distinct pixel sizes keep the resident size within 30
   const auto distinct = std::unique(grids.begin(), grids.end()) - grids.begin();
   INFO("RSS start " << start / kMiB << " MiB, peak " << peak / kMiB << " MiB over " << distinct << " slice grids");
   CHECK(distinct >= 40);  // measured: 49
-  CHECK(peak < start + std::size_t(300) * 1000 * 1000 + kSanitizerQuarantine);
+  CHECK(peak < start + std::size_t(300) * 1000 * 1000 + servertest::kSanitizerQuarantine);
   // The server is still serving.
   CHECK(fetch(client, request(500, 128)).error.empty());
   server.signal(SIGTERM);

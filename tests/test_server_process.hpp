@@ -15,10 +15,19 @@
 #include <thread>
 #include <vector>
 
+#include "abuse_support.hpp"
 #include "test_cli_support.hpp"
 #include "test_io_helpers.hpp"
 
 namespace servertest {
+
+// Under AddressSanitizer the CLI keeps freed blocks resident in ASan's quarantine (256 MiB by
+// default) before reusing them: a soak's RSS bound is the same beyond that fixed allowance.
+#if defined(__SANITIZE_ADDRESS__)
+inline constexpr std::size_t kSanitizerQuarantine = std::size_t(256) << 20;
+#else
+inline constexpr std::size_t kSanitizerQuarantine = 0;
+#endif
 
 class ServerProcess {
  public:
@@ -64,20 +73,7 @@ class ServerProcess {
     if (waitpid(pid_, &status, WNOHANG) == pid_) exited_ = true;
     return exited_;
   }
-  // VmRSS in bytes (0 once it has gone).
-  std::size_t rss() const {
-    std::ifstream in("/proc/" + std::to_string(pid_) + "/status");
-    std::string key;
-    while (in >> key) {
-      if (key == "VmRSS:") {
-        std::size_t kb = 0;
-        in >> kb;
-        return kb * 1024;
-      }
-      in.ignore(1 << 16, '\n');
-    }
-    return 0;
-  }
+  std::size_t rss() const { return abusetest::rss_of(pid_); }  // VmRSS in bytes (0 once it has gone)
   void signal(int sig) { kill(pid_, sig); }
   std::string out() const { return iotest::read_bytes(out_); }
   std::string err() const { return iotest::read_bytes(err_); }

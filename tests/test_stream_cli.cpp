@@ -23,54 +23,16 @@
 #include "test_cli_support.hpp"
 #include "test_io_helpers.hpp"
 #include "test_net_support.hpp"
+#include "test_server_process.hpp"
 #include "test_stream_support.hpp"
 
 namespace {
 
-// A CLI process with stdout and stderr captured to files.
-class Process {
- public:
-  Process(const std::vector<std::string>& args, const iotest::TempDir& dir, const std::string& name)
-      : out_(dir.file(name + ".out")), err_(dir.file(name + ".err")), pid_(clitest::spawn_cli(args, out_, err_)) {}
-  ~Process() {
-    if (pid_ > 0 && !exited_) {
-      kill(pid_, SIGKILL);
-      waitpid(pid_, nullptr, 0);
-    }
-  }
-  // Exit status, or -1 on a timeout / a signal.
-  int wait(double timeout_s) {
-    const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
-    int status = 0;
-    while (waitpid(pid_, &status, WNOHANG) == 0) {
-      if (std::chrono::steady_clock::now() > deadline) return -1;
-      std::this_thread::sleep_for(std::chrono::milliseconds(5));
-    }
-    exited_ = true;
-    return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  }
-  void signal(int sig) { kill(pid_, sig); }
-  std::string out() const { return iotest::read_bytes(out_); }
-  std::string err() const { return iotest::read_bytes(err_); }
-
- private:
-  std::string out_, err_;
-  pid_t pid_ = 0;
-  bool exited_ = false;
-};
-
-// The port a `serve --port 0` process prints ("listening on 127.0.0.1:PORT"), 0 if none came
-// within 120 s (hang detection: a cold PoCL kernel cache on a loaded machine is slow).
-int listening_port(const Process& server) {
-  const std::regex listening("listening on 127\\.0\\.0\\.1:([0-9]+)");
-  for (int i = 0; i < 12000; ++i) {
-    std::smatch m;
-    const std::string out = server.out();
-    if (std::regex_search(out, m, listening)) return std::stoi(m[1]);
-    std::this_thread::sleep_for(std::chrono::milliseconds(10));
-  }
-  return 0;
-}
+// serve and client under test: output captured to files, the server's port read from its
+// "listening on 127.0.0.1:PORT" line (0 if none came within 120 s: hang detection, a cold PoCL
+// kernel cache on a loaded machine is slow).
+using Process = servertest::ServerProcess;
+const char* const kListening = "listening on 127\\.0\\.0\\.1:([0-9]+)";
 
 }  // namespace
 
@@ -80,7 +42,7 @@ TEST_CASE("stream cli: fwvr serve on port 0 + fwvr client write every level and 
   // The library's default kernel and padding, as the fixture below (the CLI would plan them).
   Process server({"serve", "phantom:gaussians:32", "--port", "0", "--levels", "2", "--kernel", "es4", "--pad", "0.2"},
                  dir, "server");
-  const int port = listening_port(server);
+  const int port = server.port(kListening);
   INFO("server stdout:\n" << server.out() << "\nstderr:\n" << server.err());
   REQUIRE(port > 0);
   const std::string address = "127.0.0.1:" + std::to_string(port), prefix = dir.file("view");
@@ -156,7 +118,7 @@ TEST_CASE("stream cli: serve --max-image refuses larger images with one line and
   Process server({"serve", "phantom:gaussians:32", "--port", "0", "--levels", "2", "--kernel", "es4", "--pad", "0.2",
                   "--max-image", "40"},
                  dir, "server");
-  const int port = listening_port(server);
+  const int port = server.port(kListening);
   INFO("server stdout:\n" << server.out() << "\nstderr:\n" << server.err());
   REQUIRE(port > 0);
   const std::string address = "127.0.0.1:" + std::to_string(port);

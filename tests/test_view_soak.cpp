@@ -20,14 +20,6 @@
 
 #include "test_server_process.hpp"
 
-// Under AddressSanitizer the CLI keeps freed blocks resident in ASan's quarantine (256 MiB by
-// default) before reusing them: the bound is the same 300 MB beyond that fixed allowance.
-#if defined(__SANITIZE_ADDRESS__)
-constexpr std::size_t kSanitizerQuarantine = std::size_t(256) << 20;
-#else
-constexpr std::size_t kSanitizerQuarantine = 0;
-#endif
-
 namespace {
 
 namespace asio = boost::asio;
@@ -99,7 +91,7 @@ TEST_CASE("view soak: 200 distinct zoom levels keep the resident size within 300
     peak = std::max(peak, view.rss());
   }
   INFO("RSS start " << start / kMiB << " MiB, peak " << peak / kMiB << " MiB");
-  CHECK(peak < start + std::size_t(300) * 1000 * 1000 + kSanitizerQuarantine);
+  CHECK(peak < start + std::size_t(300) * 1000 * 1000 + servertest::kSanitizerQuarantine);
   ws.close(websocket::close_code::normal);
   view.signal(SIGTERM);
   CHECK(view.wait(30) == 0);
