@@ -15,7 +15,7 @@ namespace fwvr::bench {
 // One function per study_*.cpp.
 json study_fvr(Context&), study_table1(Context&), study_peers(Context&), study_compact(Context&),
     study_interp(Context&), study_scaling(Context&), study_stability(Context&), study_stream(Context&),
-    study_tolerance(Context&);
+    study_tolerance(Context&), study_projector(Context&);
 
 namespace {
 
@@ -37,6 +37,7 @@ const Study kStudies[] = {
     {"stream", "stream", 7, study_stream, "progressive streaming over a throttled link vs the final image"},
     {"tolerance", "tolerance", 11, study_tolerance,
      "the --tol planner vs a brute-force sweep of kernel and pad; the accuracy-speed Pareto chart"},
+    {"projector", "projector", 30, study_projector, "the adjoint P^T against the forward P per view (Projector)"},
 };
 
 std::string trim(const std::string& s) {

@@ -41,16 +41,6 @@ inline float prepare_point(int4 origin, int4 nyq, int2 own_rows, int ix, float f
 
 inline int tap_index(int4 tap0, int4 ext) { return tap0.x + ext.x * (tap0.y + ext.y * tap0.z); }
 
-// The table sums of slice point (column table entry c, row table entry r), carried.
-inline void point_bins(int4 cb, float4 cf, int4 rb, float4 rf, int* ix, float* fx, int* iy, float* fy, int* iz,
-                       float* fz) {
-  *ix = cb.x + rb.x, *iy = cb.y + rb.y, *iz = cb.z + rb.z;
-  *fx = cf.x + rf.x, *fy = cf.y + rf.y, *fz = cf.z + rf.z;
-  carry(ix, fx);
-  carry(iy, fy);
-  carry(iz, fz);
-}
-
 // ---- Storage: the weighted sum of a point's KW³ taps (tap_sum) and the strip of
 // POINTS_PER_ITEM points (extract_strip), per precision. ----
 #ifdef PRECISION_INT16

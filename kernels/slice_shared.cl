@@ -66,6 +66,16 @@ inline void mirror(int* bin, float* frac) {
   carry(bin, frac);
 }
 
+// The table sums of slice point (column table entry c, row table entry r), carried.
+inline void point_bins(int4 cb, float4 cf, int4 rb, float4 rf, int* ix, float* fx, int* iy, float* fy, int* iz,
+                       float* fz) {
+  *ix = cb.x + rb.x, *iy = cb.y + rb.y, *iz = cb.z + rb.z;
+  *fx = cf.x + rf.x, *fy = cf.y + rf.y, *fz = cf.z + rf.z;
+  carry(ix, fx);
+  carry(iy, fy);
+  carry(iz, fz);
+}
+
 // Nearest neighbour takes the nearer bin; the wider kernels centre their KW taps.
 inline int first_tap(int i, float f) {
   if (KW == 1) return f < 0.5f ? i : i + 1;

@@ -198,6 +198,7 @@ namespace {
 // is a program of its own.
 std::vector<std::string_view> program_parts(std::string_view file) {
   if (file == "slice_extract.cl") return {"slice_shared.cl", "slice_extract.cl", "slice_lines.cl"};
+  if (file == "slice_spread.cl") return {"slice_shared.cl", "slice_spread.cl"};
   return {file};
 }
 

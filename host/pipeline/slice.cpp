@@ -92,28 +92,37 @@ void SliceExtractor::ensure_tables(int size) {
   table_size_ = size;
 }
 
-SliceTables make_slice_tables(const SpectrumGeometry& g, const View& world_view, const SliceGrid& grid) {
-  const int M = grid.size;
+SlicePlane slice_plane(const SpectrumGeometry& g, const View& world_view, const SliceGrid& grid) {
   const double dw = grid.step();
   // The view in the volume's centred index frame: D folded into u, v; the isocentre's offset e.
-  const View view = index_view(world_view, g.direction, g.world_centre);
-  const Vec3 e = view.centre();
+  SlicePlane p;
+  p.view = index_view(world_view, g.direction, g.world_centre);
   // Spectrum bins per unit step along u and v: ω_a · P_a · s_a.
-  Vec3 u = view.u(), v = view.v();
+  p.u = p.view.u(), p.v = p.view.v();
   // A component below 1e-12 of its unit vector is the angles' rounding (cos 90° = 6e-17), not
   // geometry: it is zeroed, so that a plane holding an axis holds it exactly (the line path of
   // SliceExtractor) and every view of a CT orbit reads the same bins. It moves a point by at
   // most 1e-12 · M bins.
   for (int a = 0; a < 3; ++a) {
-    if (std::fabs(u[a]) < 1e-12) u[a] = 0.0;
-    if (std::fabs(v[a]) < 1e-12) v[a] = 0.0;
+    if (std::fabs(p.u[a]) < 1e-12) p.u[a] = 0.0;
+    if (std::fabs(p.v[a]) < 1e-12) p.v[a] = 0.0;
   }
-  std::array<double, 3> bins_u, bins_v;
   for (int a = 0; a < 3; ++a) {
     double scale = dw * double(g.padded[a]) * g.spacing[a];
-    bins_u[a] = u[a] * scale;
-    bins_v[a] = v[a] * scale;
+    p.bins_u[a] = p.u[a] * scale;
+    p.bins_v[a] = p.v[a] * scale;
   }
+  return p;
+}
+
+SliceTables make_slice_tables(const SpectrumGeometry& g, const View& world_view, const SliceGrid& grid) {
+  const int M = grid.size;
+  const double dw = grid.step();
+  const SlicePlane plane = slice_plane(g, world_view, grid);
+  const View& view = plane.view;
+  const Vec3 e = view.centre();
+  const Vec3 &u = plane.u, &v = plane.v;
+  const std::array<double, 3>&bins_u = plane.bins_u, &bins_v = plane.bins_v;
   // Line integrals: ∫∫ F dω ≈ δω² Σ, and G carries no voxel volume yet.
   const double scale = dw * dw * g.spacing[0] * g.spacing[1] * g.spacing[2];
   const double cw = (grid.image.width - 1) / 2.0, ch = (grid.image.height - 1) / 2.0;

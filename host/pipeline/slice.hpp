@@ -37,6 +37,15 @@ struct SliceTables {
   std::vector<cl_float2> col_phase, row_phase;
 };
 SliceTables make_slice_tables(const SpectrumGeometry& spectrum, const View& view, const SliceGrid& grid);
+// The plane the tables sample: the index-frame view, its u and v (components of rounding
+// zeroed) and the spectrum bins per unit step of m (bins_u) and of n (bins_v). Point (m, n)
+// is m·bins_u + n·bins_v bins from the origin (the tables' sums, before their float split).
+struct SlicePlane {
+  View view;
+  Vec3 u{}, v{};
+  std::array<double, 3> bins_u{}, bins_v{};
+};
+SlicePlane slice_plane(const SpectrumGeometry& spectrum, const View& view, const SliceGrid& grid);
 
 // The same extraction as kernels/slice_extract.cl, as a plain C++/OpenMP loop over the
 // host-visible spectrum: the roofline proxy of the benchmarks and a cross-check in tests.

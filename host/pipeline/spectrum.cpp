@@ -141,4 +141,42 @@ DeviceSpectrum build_device_spectrum(DeviceState& device, const Volume& volume, 
   return out;
 }
 
+void rebuild_device_spectrum(DeviceState& device, DeviceSpectrum& spectrum, const Volume& volume,
+                             const SpectrumOptions& options) {
+  const auto t_start = std::chrono::steady_clock::now();
+  const SpectrumGeometry& g = spectrum.geometry;
+  if (g.precision != Precision::float32 || spectrum.partitioned() || spectrum.footprint.limits_columns() ||
+      options.taper_planes != 0 || options.crop)
+    fail(ErrorKind::Other, "internal: only a whole float32 spectrum without taper or crop is rebuilt in place");
+  if (volume.dims != g.dims || volume.size() != volume.count())
+    fail(ErrorKind::Usage, "the new volume's size does not match the plan's grid");
+  validation::check_volume_values(volume);
+  const PlaneShare share{slab_planes(volume.dims[2], nullptr), 0, long(g.box[2]), {}};
+  PlaneSpectra planes = weight_pad_planes(volume, g, spectrum.kernel, kernel_options(options), share);
+  spectrum.times.plane_stage_ms = planes.ms;
+  const std::size_t stored_bytes = std::max<std::size_t>(g.bins(), 1) * g.bytes_per_bin();
+  cl_int err = CL_SUCCESS;
+  void* mapped = clEnqueueMapBuffer(device.queue.get(), spectrum.buffer.get(), CL_TRUE, CL_MAP_WRITE_INVALIDATE_REGION,
+                                    0, stored_bytes, 0, nullptr, nullptr, &err);
+  cl::check(err, "clEnqueueMapBuffer(spectrum)");
+  std::vector<float> scales;
+  double plan_ms = 0;
+  try {
+    spectrum.times.column_fft_ms = column_ffts(planes, g, spectrum.footprint, mapped, scales, plan_ms);
+  } catch (...) {
+    clEnqueueUnmapMemObject(device.queue.get(), spectrum.buffer.get(), mapped, 0, nullptr, nullptr);
+    clFinish(device.queue.get());
+    throw;
+  }
+  const auto t0 = std::chrono::steady_clock::now();
+  cl::check(clEnqueueUnmapMemObject(device.queue.get(), spectrum.buffer.get(), mapped, 0, nullptr, nullptr),
+            "clEnqueueUnmapMemObject(spectrum)");
+  cl::check(clFinish(device.queue.get()), "clFinish(spectrum)");
+  auto ms_since = [](std::chrono::steady_clock::time_point t) {
+    return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t).count();
+  };
+  spectrum.times.upload_ms = ms_since(t0);
+  spectrum.times.total_ms = ms_since(t_start);
+}
+
 }  // namespace fwvr::detail

@@ -162,4 +162,10 @@ PlaneSpectra exchange_planes(const Volume& volume, VolumePlanes held, const Spec
 DeviceSpectrum build_device_spectrum(DeviceState& device, const Volume& volume, const SpectrumOptions& options,
                                      const std::function<void(const DeviceSpectrum&)>& planned = {});
 
+// The same spectrum rebuilt from another volume of the same grid into its own buffer (the
+// plan, kernel, FFT sizes and device memory reused): a whole float32 spectrum without taper
+// or crop, as the projector pair keeps (fwvr/projector.hpp).
+void rebuild_device_spectrum(DeviceState& device, DeviceSpectrum& spectrum, const Volume& volume,
+                             const SpectrumOptions& options);
+
 }  // namespace fwvr::detail

@@ -21,6 +21,7 @@
 #include "fwvr/metrics.hpp"
 #include "fwvr/partition.hpp"
 #include "fwvr/phantom.hpp"
+#include "fwvr/projector.hpp"
 #include "fwvr/raycast.hpp"
 #include "fwvr/render.hpp"
 #include "fwvr/stream.hpp"

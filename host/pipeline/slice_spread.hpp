@@ -1,0 +1,56 @@
+#pragma once
+// The transpose of one view's forward stages after the spectrum (SliceExtractor, the inverse
+// 2-D FFT, the crop and the shadow mask): an image's adjoint spread onto the stored spectrum's
+// bins (kernels/slice_spread.cl), added into an accumulator of the spectrum's layout.
+#include <CL/cl.h>
+
+#include <complex>
+#include <map>
+#include <vector>
+
+#include "cl/cl_handles.hpp"
+#include "cl/device_state.hpp"
+#include "fwvr/view.hpp"
+#include "pipeline/fftw_util.hpp"
+#include "pipeline/slice.hpp"
+#include "pipeline/spectrum.hpp"
+
+namespace fwvr::detail {
+
+// The transpose of "the top-left W × H of the c2r 2-D FFT of the half-plane": FFTW's c2r of a
+// half-plane h is out = Re Σ_(m ≤ M/2) c_m h(n, m) e^{+2πi(n·r + m·c)/M} with c_m = 2 inside
+// and 1 on the columns m = 0 and M/2 (whose imaginary parts it drops), so its transpose is
+// c_m times the r2c forward FFT of the zero-filled image. Writes (M/2+1) · M values, rows n.
+class SliceImageAdjoint {
+ public:
+  explicit SliceImageAdjoint(int size);
+  void apply(const float* image, int width, int height, std::complex<float>* out);
+
+ private:
+  int size_;
+  FftwBuffer<float> plane_;
+  FftwBuffer<fftwf_complex> half_;
+  FftwPlan plan_;
+};
+
+class SliceSpreader {
+ public:
+  // `spectrum`: a whole float32 spectrum (no partition, no known-view footprint).
+  SliceSpreader(DeviceState& device, const DeviceSpectrum& spectrum);
+  // Adds the transpose of the view's slice extraction applied to `slice_adjoint` ((M/2+1)·M
+  // values, rows n, as SliceImageAdjoint writes them) into `acc` (float2 per stored bin).
+  // `index_view`: the view in the volume's centred index frame. Returns the kernel's ms.
+  double spread(const View& index_view, const SliceGrid& grid, const std::complex<float>* slice_adjoint, cl_mem acc);
+
+ private:
+  void ensure_size(int size);
+  DeviceState& device_;
+  const DeviceSpectrum& spectrum_;
+  cl::Kernel kernel_;
+  int size_ = 0;
+  cl::Mem col_bin_, col_frac_, row_bin_, row_frac_, col_phase_, row_phase_, adj_, bad_;
+  cl::Kernel points_;
+  cl::Mem first_, value_, weights_;  // per evaluated point: first taps, adjoint value, weights
+};
+
+}  // namespace fwvr::detail

@@ -1,0 +1,201 @@
+// fwvr::Projector: FVR's forward images and their exact transpose, for one plan.
+#include "fwvr/projector.hpp"
+
+#include <chrono>
+#include <complex>
+#include <cstring>
+
+#include "cl/cl_error.hpp"
+#include "fwvr/accuracy.hpp"
+#include "fwvr/error.hpp"
+#include "pipeline/slice_spread.hpp"
+#include "pipeline/spectrum_adjoint.hpp"
+#include "render/fvr_impl.hpp"
+#include "render/shadow_mask.hpp"
+
+namespace fwvr {
+
+namespace {
+using Clock = std::chrono::steady_clock;
+double ms_since(Clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+}
+
+// What the pair transposes: the options linear in the volume and whole on this device.
+const SpectrumOptions& checked(const SpectrumOptions& o) {
+  if (o.precision != Precision::float32)
+    fail(ErrorKind::Usage, "Projector: precision int16 is not linear in the volume (its quantisation has no "
+                           "transpose); use float32");
+  if (o.crop) fail(ErrorKind::Usage, "Projector: crop finds its box from the voxels, so it is not one linear map; "
+                                     "leave it off");
+  if (o.taper_planes != 0) fail(ErrorKind::Usage, "Projector: taper_planes is not supported; leave it 0");
+  if (o.partition) fail(ErrorKind::Usage, "Projector: a partitioned spectrum is not supported");
+  if (!o.known_views.empty()) fail(ErrorKind::Usage, "Projector: known_views is not supported (give the views)");
+  return o;
+}
+
+std::vector<View> checked_views(std::vector<View> views) {
+  for (const View& v : views) detail::validate_view(v);
+  return views;
+}
+const ImageGeometry& checked_image(const ImageGeometry& image) {
+  detail::validate_geometry(image);
+  return image;
+}
+
+Volume zero_grid(const Volume& grid) {
+  Volume v;
+  v.dims = grid.dims;
+  v.spacing = grid.spacing;
+  v.has_transform = grid.has_transform;
+  v.origin = grid.origin;
+  v.direction = grid.direction;
+  v.source = grid.source.empty() ? "projector grid" : grid.source;
+  if (v.count() == 0) fail(ErrorKind::Usage, "Projector: the grid has no voxels (dims 0)");
+  v.voxels.assign(v.count(), 0.0f);
+  return v;
+}
+}  // namespace
+
+struct Projector::Impl {
+  Impl(Device& device, const Volume& grid, std::vector<View> views_in, const ImageGeometry& image_in,
+       const SpectrumOptions& options)
+      : views(checked_views(std::move(views_in))),
+        image(checked_image(image_in)),
+        volume(zero_grid(grid)),
+        renderer(device, volume, resolve_spectrum_options(volume, checked(options), device.info()),
+                 FftBackend::automatic),
+        fvr(detail::impl_of(renderer)),
+        spreader(fvr.state_, fvr.spectrum_),
+        spectrum_adjoint(fvr.spectrum_.geometry, fvr.spectrum_.kernel, detail::kernel_options(fvr.options_)) {
+    volume.voxels.clear();
+    volume.voxels.shrink_to_fit();
+    const std::size_t bins = fvr.spectrum_.geometry.bins();
+    acc = detail::create_buffer(fvr.state_, CL_MEM_READ_WRITE | CL_MEM_ALLOC_HOST_PTR, bins * sizeof(cl_float2),
+                                "adjoint accumulator");
+  }
+
+  void set_volume(const float* x) {
+    const auto t0 = Clock::now();
+    volume.external = x;
+    try {
+      detail::rebuild_device_spectrum(fvr.state_, fvr.spectrum_, volume, fvr.options_);
+    } catch (...) {
+      volume.external = nullptr;
+      throw;
+    }
+    volume.external = nullptr;
+    times.spectrum_ms = ms_since(t0);
+  }
+
+  void project(const std::vector<View>& v, float* out) {
+    const auto t0 = Clock::now();
+    renderer.render_many(v, image, out);
+    times.render_ms = ms_since(t0);
+  }
+
+  void backproject(const std::vector<View>& v, const float* images, float* x) {
+    if (!images || !x) fail(ErrorKind::Usage, "Projector: null image or volume pointer");
+    for (std::size_t i = 0; i < v.size(); ++i) detail::validate_view(v[i]);
+    const auto t0 = Clock::now();
+    times.image_ms = times.spread_ms = 0;
+    const SpectrumGeometry& sg = fvr.spectrum_.geometry;
+    const std::size_t bins = sg.bins();
+    cl_command_queue q = fvr.state_.queue.get();
+    const cl_float2 zero{{0.0f, 0.0f}};
+    cl::check(clEnqueueFillBuffer(q, acc.get(), &zero, sizeof zero, 0, bins * sizeof(cl_float2), 0, nullptr, nullptr),
+              "clEnqueueFillBuffer(adjoint accumulator)");
+    const detail::SliceGrid grid = fvr.grid(image);
+    const int M = grid.size;
+    if (!image_adjoint || image_adjoint_size != M) {
+      image_adjoint = std::make_unique<detail::SliceImageAdjoint>(M);
+      image_adjoint_size = M;
+    }
+    const std::size_t pixels = std::size_t(image.width) * std::size_t(image.height);
+    masked.resize(pixels);
+    slice.resize(std::size_t(M / 2 + 1) * std::size_t(M));
+    for (std::size_t i = 0; i < v.size(); ++i) {
+      const View index = fvr.index_frame(v[i]);
+      const auto t1 = Clock::now();
+      std::memcpy(masked.data(), images + i * pixels, pixels * sizeof(float));
+      // The mask is a 0/1 diagonal: its own transpose.
+      if (fvr.options_.mask_shadow) detail::zero_outside_shadow(masked.data(), image, index, sg.dims, sg.spacing);
+      image_adjoint->apply(masked.data(), image.width, image.height, slice.data());
+      times.image_ms += ms_since(t1);
+      times.spread_ms += spreader.spread(index, grid, slice.data(), acc.get());
+    }
+    const auto t2 = Clock::now();
+    cl_int err = CL_SUCCESS;
+    void* mapped = clEnqueueMapBuffer(q, acc.get(), CL_TRUE, CL_MAP_READ, 0, bins * sizeof(cl_float2), 0, nullptr,
+                                      nullptr, &err);
+    cl::check(err, "clEnqueueMapBuffer(adjoint accumulator)");
+    try {
+      spectrum_adjoint.apply(static_cast<const std::complex<float>*>(mapped), x);
+    } catch (...) {
+      clEnqueueUnmapMemObject(q, acc.get(), mapped, 0, nullptr, nullptr);
+      throw;
+    }
+    cl::check(clEnqueueUnmapMemObject(q, acc.get(), mapped, 0, nullptr, nullptr), "clEnqueueUnmapMemObject(acc)");
+    cl::check(clFinish(q), "clFinish(adjoint)");
+    times.volume_ms = ms_since(t2);
+    times.total_ms = ms_since(t0);
+  }
+
+  std::vector<View> views;
+  ImageGeometry image;
+  Volume volume;  // the grid: dims, spacing, transform; voxels only while a spectrum is built
+  FvrRenderer renderer;
+  detail::FvrImpl& fvr;
+  detail::SliceSpreader spreader;
+  detail::SpectrumAdjoint spectrum_adjoint;
+  cl::Mem acc;
+  std::unique_ptr<detail::SliceImageAdjoint> image_adjoint;
+  int image_adjoint_size = 0;
+  std::vector<float> masked;
+  std::vector<std::complex<float>> slice;
+  ProjectorTimes times;
+};
+
+Projector::Projector(Device& device, const Volume& grid, std::vector<View> views, const ImageGeometry& image,
+                     const SpectrumOptions& options)
+    : impl_(std::make_unique<Impl>(device, grid, std::move(views), image, options)) {}
+Projector::~Projector() = default;
+Projector::Projector(Projector&&) noexcept = default;
+Projector& Projector::operator=(Projector&&) noexcept = default;
+
+std::size_t Projector::volume_values() const { return impl_->volume.count(); }
+std::size_t Projector::image_values() const {
+  return impl_->views.size() * std::size_t(impl_->image.width) * std::size_t(impl_->image.height);
+}
+const std::vector<View>& Projector::views() const { return impl_->views; }
+const ImageGeometry& Projector::image() const { return impl_->image; }
+
+void Projector::forward(const float* volume, float* images) {
+  if (!volume || !images) fail(ErrorKind::Usage, "Projector::forward: null volume or image pointer");
+  const auto t0 = Clock::now();
+  impl_->set_volume(volume);
+  impl_->project(impl_->views, images);
+  impl_->times.image_ms = impl_->times.spread_ms = impl_->times.volume_ms = 0;
+  impl_->times.total_ms = ms_since(t0);
+}
+void Projector::adjoint(const float* images, float* volume) {
+  impl_->times.spectrum_ms = impl_->times.render_ms = 0;
+  impl_->backproject(impl_->views, images, volume);
+}
+void Projector::set_volume(const float* volume) {
+  if (!volume) fail(ErrorKind::Usage, "Projector::set_volume: null volume pointer");
+  impl_->set_volume(volume);
+}
+void Projector::project(const std::vector<View>& views, float* images) {
+  if (!images) fail(ErrorKind::Usage, "Projector::project: null image pointer");
+  impl_->project(views, images);
+}
+void Projector::backproject_many(const std::vector<View>& views, const float* images, float* volume) {
+  impl_->backproject(views, images, volume);
+}
+const SpectrumGeometry& Projector::spectrum() const { return impl_->fvr.spectrum_.geometry; }
+const SpectrumOptions& Projector::options() const { return impl_->fvr.options_; }
+SpectrumKernel Projector::kernel() const { return impl_->fvr.spectrum_.kernel.kernel; }
+const ProjectorTimes& Projector::last_times() const { return impl_->times; }
+
+}  // namespace fwvr
