@@ -59,8 +59,8 @@ __kernel void spread_points(int M, int4 nyq, __global const int4* restrict col_b
   point_bins(col_bin[mm + M / 2], col_frac[mm + M / 2], row_bin[nn + M / 2], row_frac[nn + M / 2], &ib[0], &fb[0],
              &ib[1], &fb[1], &ib[2], &fb[2]);
   const bool mirrored = (float)ib[0] + fb[0] < 0.0f;
-  const float band = band_weight(ib[0], fb[0], nyq.x) * band_weight(ib[1], fb[1], nyq.y) *
-                     band_weight(ib[2], fb[2], nyq.z);
+  const float band =
+      band_weight(ib[0], fb[0], nyq.x) * band_weight(ib[1], fb[1], nyq.y) * band_weight(ib[2], fb[2], nyq.z);
   if (band == 0.0f) {
     first[id] = (int4)(0, 0, 0, 0);
     return;
@@ -109,10 +109,10 @@ inline void add_point(int id, int axis, int a1, int a2, int k1, int k2, int ka_l
 // nn; inv: the inverse of [[bu_a1, bv_a1], [bu_a2, bv_a2]] row by row (mm = inv.x·q1 + inv.y·q2,
 // nn = inv.z·q1 + inv.w·q2 for the plane point over (q1, q2)); normal: bu × bv. `bad` is set
 // when a share fell outside a work-item's run (a bug, which the caller reports).
-__kernel void spread_slice(__global float2* restrict acc, int4 ext, int4 origin, int M,
-                           float4 bu, float4 bv, float4 inv, float4 normal, int axis,
-                           __global const int4* restrict first, __global const float2* restrict value,
-                           __global const float* restrict weights, __global int* restrict bad) {
+__kernel void spread_slice(__global float2* restrict acc, int4 ext, int4 origin, int M, float4 bu, float4 bv,
+                           float4 inv, float4 normal, int axis, __global const int4* restrict first,
+                           __global const float2* restrict value, __global const float* restrict weights,
+                           __global int* restrict bad) {
   const int a1 = axis == 0 ? 1 : 0, a2 = axis == 2 ? 1 : 2;
   const int e[3] = {ext.x, ext.y, ext.z}, o[3] = {origin.x, origin.y, origin.z};
   const float nv[3] = {normal.x, normal.y, normal.z};

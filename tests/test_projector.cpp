@@ -47,8 +47,8 @@ Volume grid(std::array<std::size_t, 3> dims, std::array<double, 3> spacing) {
 
 // Oblique views, views whose plane holds the z or the y axis (the line path), a pole.
 std::vector<View> mixed_views() {
-  return {View::degrees(37, 123), View::degrees(90, 0), View::degrees(90, 90), View::degrees(0, 0),
-          View::degrees(61, 300), View::degrees(90, 33)};
+  return {View::degrees(37, 123), View::degrees(90, 0),   View::degrees(90, 90),
+          View::degrees(0, 0),    View::degrees(61, 300), View::degrees(90, 33)};
 }
 
 struct Identity {
@@ -77,9 +77,9 @@ TEST_CASE("Projector adjoint is the transpose for every kernel, odd and even siz
           "[projector][adjoint]") {
   const Volume g = grid({12, 11, 10}, {1.0, 0.8, 1.3});
   const ImageGeometry image{23, 19, 0.9};
-  for (SpectrumKernel kernel : {SpectrumKernel::nearest, SpectrumKernel::trilinear, SpectrumKernel::keys,
-                                SpectrumKernel::bspline3, SpectrumKernel::es4, SpectrumKernel::es6,
-                                SpectrumKernel::es8}) {
+  for (SpectrumKernel kernel :
+       {SpectrumKernel::nearest, SpectrumKernel::trilinear, SpectrumKernel::keys, SpectrumKernel::bspline3,
+        SpectrumKernel::es4, SpectrumKernel::es6, SpectrumKernel::es8}) {
     INFO("kernel " << spectrum_kernel_name(kernel));
     SpectrumOptions o;
     o.kernel = kernel;
@@ -113,8 +113,7 @@ TEST_CASE("Projector adjoint is the transpose in world geometry, with isocentres
   }
 }
 
-TEST_CASE("Projector forward gives FvrRenderer's images bit for bit, a new volume rebuilt in place",
-          "[projector]") {
+TEST_CASE("Projector forward gives FvrRenderer's images bit for bit, a new volume rebuilt in place", "[projector]") {
   Volume a = test::phantom_volume("phantom:shepp-logan:24");
   Volume b = test::phantom_volume("phantom:gaussians:24");
   REQUIRE(a.dims == b.dims);

@@ -38,9 +38,7 @@ AxisFold axis_fold(long stored, long origin, const AxisLayout& axis) {
 }
 
 using Clock = std::chrono::steady_clock;
-double ms_since(Clock::time_point t0) {
-  return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
-}
+double ms_since(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
 }  // namespace
 
 SpectrumAdjoint::SpectrumAdjoint(const SpectrumGeometry& geometry, const KernelFunction& kernel,
@@ -49,8 +47,8 @@ SpectrumAdjoint::SpectrumAdjoint(const SpectrumGeometry& geometry, const KernelF
   for (int a = 0; a < 3; ++a) {
     axes_[a] = axis_layout(g_.box[a], g_.padded[a]);
     const double p = double(axes_[a].p_size);
-    weight_[a] = kernel.pre_weights(axes_[a].position(0) / p, 1.0 / p, std::size_t(axes_[a].n_size),
-                                    options.deapodize, options.prefilter);
+    weight_[a] = kernel.pre_weights(axes_[a].position(0) / p, 1.0 / p, std::size_t(axes_[a].n_size), options.deapodize,
+                                    options.prefilter);
   }
   const long px = axes_[0].p_size, py = axes_[1].p_size, pz = axes_[2].p_size;
   hx_ = px / 2 + 1;

@@ -17,17 +17,18 @@ namespace fwvr {
 
 namespace {
 using Clock = std::chrono::steady_clock;
-double ms_since(Clock::time_point t0) {
-  return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
-}
+double ms_since(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
 
 // What the pair transposes: the options linear in the volume and whole on this device.
 const SpectrumOptions& checked(const SpectrumOptions& o) {
   if (o.precision != Precision::float32)
-    fail(ErrorKind::Usage, "Projector: precision int16 is not linear in the volume (its quantisation has no "
-                           "transpose); use float32");
-  if (o.crop) fail(ErrorKind::Usage, "Projector: crop finds its box from the voxels, so it is not one linear map; "
-                                     "leave it off");
+    fail(ErrorKind::Usage,
+         "Projector: precision int16 is not linear in the volume (its quantisation has no "
+         "transpose); use float32");
+  if (o.crop)
+    fail(ErrorKind::Usage,
+         "Projector: crop finds its box from the voxels, so it is not one linear map; "
+         "leave it off");
   if (o.taper_planes != 0) fail(ErrorKind::Usage, "Projector: taper_planes is not supported; leave it 0");
   if (o.partition) fail(ErrorKind::Usage, "Projector: a partitioned spectrum is not supported");
   if (!o.known_views.empty()) fail(ErrorKind::Usage, "Projector: known_views is not supported (give the views)");
@@ -126,8 +127,8 @@ struct Projector::Impl {
     }
     const auto t2 = Clock::now();
     cl_int err = CL_SUCCESS;
-    void* mapped = clEnqueueMapBuffer(q, acc.get(), CL_TRUE, CL_MAP_READ, 0, bins * sizeof(cl_float2), 0, nullptr,
-                                      nullptr, &err);
+    void* mapped =
+        clEnqueueMapBuffer(q, acc.get(), CL_TRUE, CL_MAP_READ, 0, bins * sizeof(cl_float2), 0, nullptr, nullptr, &err);
     cl::check(err, "clEnqueueMapBuffer(adjoint accumulator)");
     try {
       spectrum_adjoint.apply(static_cast<const std::complex<float>*>(mapped), x);

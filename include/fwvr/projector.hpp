@@ -21,11 +21,11 @@
 namespace fwvr {
 
 struct FWVR_API ProjectorTimes {
-  double spectrum_ms = 0;   // forward: the spectrum rebuilt from the volume
-  double render_ms = 0;     // forward: every view's image (render_many)
-  double image_ms = 0;      // adjoint: the images' 2-D transposed FFTs (host)
-  double spread_ms = 0;     // adjoint: the slices spread onto the spectrum's bins (device kernel)
-  double volume_ms = 0;     // adjoint: the fold, the 3-D transposed FFT and the weights (host)
+  double spectrum_ms = 0;  // forward: the spectrum rebuilt from the volume
+  double render_ms = 0;    // forward: every view's image (render_many)
+  double image_ms = 0;     // adjoint: the images' 2-D transposed FFTs (host)
+  double spread_ms = 0;    // adjoint: the slices spread onto the spectrum's bins (device kernel)
+  double volume_ms = 0;    // adjoint: the fold, the 3-D transposed FFT and the weights (host)
   double total_ms = 0;
 };
 
@@ -56,8 +56,8 @@ class FWVR_API Projector {
   void adjoint(const float* images, float* volume);
 
   // The pieces, for other view sets of the same plan:
-  void set_volume(const float* volume);                                   // the spectrum of `volume`
-  void project(const std::vector<View>& views, float* images);            // images of the current spectrum
+  void set_volume(const float* volume);                         // the spectrum of `volume`
+  void project(const std::vector<View>& views, float* images);  // images of the current spectrum
   void backproject_many(const std::vector<View>& views, const float* images, float* volume);  // Pᵀ of `views`
 
   const SpectrumGeometry& spectrum() const;

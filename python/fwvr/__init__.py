@@ -42,7 +42,9 @@ from ._fwvr import (  # noqa: F401
     phantom_projection,
 )
 
-__all__ = ["devices", "Device", "load", "Volume", "Renderer", "Progressive", "Stack", "phantom_projection",
+from .projector import Projector  # noqa: E402
+
+__all__ = ["devices", "Device", "load", "Volume", "Renderer", "Progressive", "Stack", "Projector", "phantom_projection",
            "named_view", "Error", "UsageError", "DataError", "DeviceError", "cli_path"]
 
 

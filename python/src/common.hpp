@@ -105,5 +105,6 @@ nb::dict times_dict(const StageTimes& times);
 void bind_volume(nb::module_& m);
 void bind_renderer(nb::module_& m);
 void bind_progressive(nb::module_& m);
+void bind_projector(nb::module_& m);
 
 }  // namespace fwvr::py

@@ -243,4 +243,5 @@ NB_MODULE(_fwvr, m) {
   bind_volume(m);
   bind_renderer(m);
   bind_progressive(m);
+  bind_projector(m);
 }

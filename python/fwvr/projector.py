@@ -1,0 +1,132 @@
+"""fwvr.Projector: the FVR projection P of a fixed grid and views, and its exact transpose Pᵀ.
+
+    import numpy as np, fwvr
+    p = fwvr.Projector((113, 256, 256), spacing=(1, 1, 2), views=[(90, a) for a in range(0, 180, 2)],
+                       size=256, tol=1e-3)
+    y = p.forward(x)      # (N, H, W) images of the (nz, ny, nx) volume x
+    z = p.adjoint(y)      # (nz, ny, nx): Pᵀ y, the exact transpose of forward as implemented
+
+<P x, y> = <x, Pᵀ y> holds to float rounding (about 1e-7 relative) for every kernel, grid and
+view; see docs/projector.md. Arrays come in as NumPy arrays, PyTorch CPU tensors or anything
+NumPy can read (JAX CPU arrays, the buffer protocol); C-contiguous float32 input is used without
+a copy. Results are NumPy arrays, or PyTorch tensors when the input was one.
+"""
+from __future__ import annotations
+
+import numpy as _np
+
+from ._fwvr import UsageError, Volume, _Projector
+
+__all__ = ["Projector"]
+
+
+def _is_torch(a) -> bool:
+    return type(a).__module__.split(".")[0] == "torch"
+
+
+def _as_float32(a, name: str, shape: tuple):
+    """`a` as a C-contiguous float32 array of `shape` (no copy when it already is one)."""
+    if _is_torch(a):
+        if a.device.type != "cpu":
+            raise UsageError(f"{name} is on device '{a.device}': fwvr.Projector takes CPU tensors "
+                             f"(move it with .cpu())")
+        if a.is_complex() or a.dtype == __import__("torch").bool:
+            raise UsageError(f"{name} has dtype {a.dtype}: give real values (float32 is used as is)")
+        a = a.detach()
+        if a.dtype != __import__("torch").float32:
+            a = a.float()
+        a = a.contiguous().numpy()
+    else:
+        a = _np.asarray(a)
+        if a.dtype.kind not in "fiu":
+            raise UsageError(f"{name} has dtype {a.dtype}: give real values (float32 is used as is)")
+        a = _np.ascontiguousarray(a, dtype=_np.float32)
+    if tuple(a.shape) != tuple(shape):
+        raise UsageError(f"{name} has shape {tuple(a.shape)}, the projector needs {tuple(shape)}")
+    return a
+
+
+def _like(result, template):
+    if _is_torch(template):
+        import torch
+
+        return torch.from_numpy(result)
+    return result
+
+
+class Projector:
+    """P (volume → images) and its exact transpose Pᵀ for one grid, one set of views, one plan.
+
+    Projector(shape, spacing=1.0, views, *, size=None, pixel=None, tol=None, kernel=None, pad=None,
+              origin=None, direction=None, device=None, mask=True)
+      shape      (nz, ny, nx) of the volumes, as fwvr.Volume's arrays.
+      spacing    (sx, sy, sz) or one number; origin, direction: as fwvr.Volume (world LPS).
+      views      (theta, phi) pairs in degrees, an (N, 2) array (as Renderer.render_many).
+      size, pixel  the image geometry (as Renderer.render; default: no view clipped).
+      tol, kernel, pad  as fwvr.Renderer: the planner picks kernel and padding for tol (1e-3).
+      mask       zero the images outside the volume's shadow (as every renderer); its transpose
+                 is the same 0/1 mask.
+    forward(x) -> (N, H, W) float32; adjoint(y) -> (nz, ny, nx) float32; out= fills an array in place.
+    Not linear in the volume, so not offered here: int16 spectra, crop, taper.
+    """
+
+    def __init__(self, shape, spacing=1.0, views=None, *, size=None, pixel=None, tol=None, kernel=None,
+                 pad=None, origin=None, direction=None, device=None, mask: bool = True):
+        if views is None:
+            raise UsageError("Projector: views is required ((theta, phi) pairs in degrees, shape (N, 2))")
+        try:
+            dims = tuple(int(n) for n in shape)
+        except TypeError:
+            raise UsageError(f"Projector: shape must be three sizes (nz, ny, nx), got {shape!r}") from None
+        if len(dims) != 3 or min(dims) < 2:
+            raise UsageError(f"Projector: shape must be three sizes (nz, ny, nx), each >= 2, got {shape!r}")
+        grid = Volume(_np.zeros(dims, _np.float32), spacing=spacing, origin=origin, direction=direction)
+        self._p = _Projector(grid, views, size=size, pixel=pixel, tol=tol, kernel=kernel, pad=pad, device=device,
+                             mask=bool(mask))
+
+    @property
+    def shape(self) -> tuple:
+        """(nz, ny, nx) of the volumes."""
+        return self._p.shape
+
+    @property
+    def image_shape(self) -> tuple:
+        """(N, H, W) of the images."""
+        return self._p.image_shape
+
+    @property
+    def plan(self) -> dict:
+        """The plan (kernel, padding, predicted error), as Renderer.plan."""
+        return self._p.plan
+
+    @property
+    def timings(self) -> dict:
+        """The last call's milliseconds: spectrum_ms, render_ms (forward); image_ms, spread_ms,
+        volume_ms (adjoint); total_ms."""
+        return self._p.timings
+
+    def forward(self, x, out=None):
+        """P x: the (N, H, W) float32 images of the (nz, ny, nx) volume x."""
+        xa = _as_float32(x, "Projector.forward: x", self.shape)
+        res = _np.empty(self.image_shape, _np.float32) if out is None else out
+        self._p.forward(xa, _out_array(res, "Projector.forward: out", self.image_shape))
+        return res if out is not None else _like(res, x)
+
+    __call__ = forward
+
+    def adjoint(self, y, out=None):
+        """Pᵀ y: the (nz, ny, nx) float32 transpose of forward applied to the (N, H, W) images y."""
+        ya = _as_float32(y, "Projector.adjoint: y", self.image_shape)
+        res = _np.empty(self.shape, _np.float32) if out is None else out
+        self._p.adjoint(ya, _out_array(res, "Projector.adjoint: out", self.shape))
+        return res if out is not None else _like(res, y)
+
+
+def _out_array(out, name: str, shape: tuple):
+    a = out.numpy() if _is_torch(out) else out
+    if not isinstance(a, _np.ndarray) or a.dtype != _np.float32 or not a.flags.c_contiguous or \
+            not a.flags.writeable:
+        raise UsageError(f"{name} must be a writable C-contiguous float32 array of shape {tuple(shape)}")
+    if tuple(a.shape) != tuple(shape):
+        raise UsageError(f"{name} has shape {tuple(a.shape)}, the projector needs {tuple(shape)}")
+    return a

@@ -1,0 +1,129 @@
+// fwvr._Projector: the library's Projector (P and its exact transpose Pᵀ) over caller memory;
+// python/fwvr/projector.py wraps it as fwvr.Projector (shapes, frameworks, messages).
+#include <nanobind/stl/optional.h>
+#include <nanobind/stl/string.h>
+
+#include "common.hpp"
+#include "fwvr/error.hpp"
+#include "fwvr/projector.hpp"
+
+namespace fwvr::py {
+namespace {
+
+using Volume3 = nb::ndarray<const float, nb::ndim<3>, nb::c_contig, nb::device::cpu>;
+using Out3 = nb::ndarray<float, nb::ndim<3>, nb::c_contig, nb::device::cpu>;
+
+struct PyProjector {
+  std::shared_ptr<Device> device;
+  std::unique_ptr<Projector> projector;
+  nb::dict plan;
+  ObjectLock mutex;
+};
+
+// views: (N, 2) (theta, phi) in degrees, as render_many's.
+std::vector<View> projector_views(const nb::handle& views) {
+  nb::module_ np = nb::module_::import_("numpy");
+  nb::object a = np.attr("ascontiguousarray")(views, "dtype"_a = np.attr("float64"));
+  const nb::tuple shape = nb::cast<nb::tuple>(a.attr("shape"));
+  if (nb::cast<long>(a.attr("ndim")) != 2 || nb::cast<long>(shape[1]) != 2 || nb::cast<long>(shape[0]) < 1)
+    fail(ErrorKind::Usage, "Projector: views must be (theta, phi) pairs in degrees, shape (N, 2) with N >= 1");
+  auto pairs = nb::cast<nb::ndarray<const double, nb::ndim<2>, nb::c_contig>>(a);
+  std::vector<View> out;
+  for (std::size_t i = 0; i < pairs.shape(0); ++i) out.push_back(View::degrees(pairs(i, 0), pairs(i, 1)));
+  return out;
+}
+
+void check_shape(const char* what, std::size_t a, std::size_t b, std::size_t c, std::size_t ea, std::size_t eb,
+                 std::size_t ec) {
+  if (a != ea || b != eb || c != ec)
+    fail(ErrorKind::Usage, std::string(what) + " has shape (" + std::to_string(a) + ", " + std::to_string(b) + ", " +
+                               std::to_string(c) + "), the projector needs (" + std::to_string(ea) + ", " +
+                               std::to_string(eb) + ", " + std::to_string(ec) + ")");
+}
+
+}  // namespace
+
+void bind_projector(nb::module_& m) {
+  nb::class_<PyProjector>(m, "_Projector", "The library's Projector; use fwvr.Projector.")
+      .def(
+          "__init__",
+          [](PyProjector* self, const PyVolume& grid, const nb::handle& views, const nb::object& size,
+             const nb::object& pixel, std::optional<double> tol, std::optional<std::string> kernel,
+             std::optional<double> pad, const PyDevice* device, bool mask) {
+            auto dev = device_or_default(device);
+            std::vector<View> list = projector_views(views);
+            nb::dict plan;
+            SpectrumOptions options =
+                planned_options(grid.volume, PlanArgs{tol, kernel, pad, double(list.size())}, dev->info(), plan);
+            options.mask_shadow = mask;
+            const ImageGeometry g =
+                image_geometry(default_image_geometry(grid.volume.dims, grid.volume.spacing), size, pixel);
+            std::unique_ptr<Projector> p;
+            {
+              nb::gil_scoped_release release;
+              p = std::make_unique<Projector>(*dev, grid.volume, std::move(list), g, options);
+            }
+            plan["interp"] = spectrum_kernel_name(p->kernel());
+            const SpectrumGeometry& sg = p->spectrum();
+            plan["spectrum_padded"] = nb::make_tuple(sg.padded[0], sg.padded[1], sg.padded[2]);
+            plan["spectrum_bytes"] = sg.device_bytes();
+            new (self) PyProjector;
+            self->device = std::move(dev);
+            self->projector = std::move(p);
+            self->plan = plan;
+          },
+          nb::arg("grid"), nb::arg("views"), nb::kw_only(), nb::arg("size") = nb::none(),
+          nb::arg("pixel") = nb::none(), nb::arg("tol") = nb::none(), nb::arg("kernel") = nb::none(),
+          nb::arg("pad") = nb::none(), nb::arg("device").none() = nb::none(), nb::arg("mask") = true)
+      .def(
+          "forward",
+          [](PyProjector& p, const Volume3& x, Out3& out) {
+            const auto& d = p.projector->spectrum().dims;
+            check_shape("Projector.forward: x", x.shape(0), x.shape(1), x.shape(2), d[2], d[1], d[0]);
+            const ImageGeometry& ig = p.projector->image();
+            check_shape("Projector.forward: out", out.shape(0), out.shape(1), out.shape(2),
+                        p.projector->views().size(), std::size_t(ig.height), std::size_t(ig.width));
+            nb::gil_scoped_release release;
+            ObjectLock::Hold lock(p.mutex, "Projector");
+            p.projector->forward(x.data(), out.data());
+          },
+          nb::arg("x"), nb::arg("out"))
+      .def(
+          "adjoint",
+          [](PyProjector& p, const Volume3& y, Out3& out) {
+            const ImageGeometry& ig = p.projector->image();
+            check_shape("Projector.adjoint: y", y.shape(0), y.shape(1), y.shape(2), p.projector->views().size(),
+                        std::size_t(ig.height), std::size_t(ig.width));
+            const auto& d = p.projector->spectrum().dims;
+            check_shape("Projector.adjoint: out", out.shape(0), out.shape(1), out.shape(2), d[2], d[1], d[0]);
+            nb::gil_scoped_release release;
+            ObjectLock::Hold lock(p.mutex, "Projector");
+            p.projector->adjoint(y.data(), out.data());
+          },
+          nb::arg("y"), nb::arg("out"))
+      .def_prop_ro("shape",
+                   [](PyProjector& p) {
+                     const auto& d = p.projector->spectrum().dims;
+                     return nb::make_tuple(d[2], d[1], d[0]);
+                   })
+      .def_prop_ro("image_shape",
+                   [](PyProjector& p) {
+                     const ImageGeometry& ig = p.projector->image();
+                     return nb::make_tuple(p.projector->views().size(), ig.height, ig.width);
+                   })
+      .def_prop_ro("pixel", [](PyProjector& p) { return p.projector->image().pixel; })
+      .def_prop_ro("plan", [](PyProjector& p) { return p.plan.attr("copy")(); })
+      .def_prop_ro("timings", [](PyProjector& p) {
+        const ProjectorTimes& t = p.projector->last_times();
+        nb::dict d;
+        d["spectrum_ms"] = t.spectrum_ms;
+        d["render_ms"] = t.render_ms;
+        d["image_ms"] = t.image_ms;
+        d["spread_ms"] = t.spread_ms;
+        d["volume_ms"] = t.volume_ms;
+        d["total_ms"] = t.total_ms;
+        return d;
+      });
+}
+
+}  // namespace fwvr::py
