@@ -39,6 +39,17 @@ if ! "$venv/bin/pip" install "${pipq[@]}" "scikit-build-core>=0.10" "nanobind>=2
 fi
 # Optional: the SimpleITK round-trip test skips without it.
 "$venv/bin/pip" install "${pipq[@]}" SimpleITK || echo "python tests: SimpleITK not installed (its test skips)"
+# PyTorch for fwvr.torch's tests (the fwvr[torch] extra): from PyPI its CPU build still pulls the
+# CUDA libraries, ~6 GB and ~2.5 min on a fresh machine (measured: 2 min 27 s), so it is
+# installed under CI=true, where a skipped test fails the run, or when FWVR_PY_TORCH=1; a
+# developer machine without it skips the torch tests.
+if [ "${CI:-}" = true ] || [ "${FWVR_PY_TORCH:-}" = 1 ]; then
+  if ! "$venv/bin/python" -c "import torch" 2> /dev/null; then
+    torch_start=$SECONDS
+    "$venv/bin/pip" install "${pipq[@]}" torch || missing_dependency "cannot install torch from PyPI"
+    echo "python tests: torch installed in $((SECONDS - torch_start)) s"
+  fi
+fi
 # Optional: fwvr.mpi's test needs mpi4py built against the system's MPI (the mpirun on PATH):
 # Debian's python3-mpi4py, made visible to the venv alone (a .pth naming a directory that holds
 # only it, not the rest of dist-packages). A PyPI wheel would bring an MPI of its own, and a

@@ -81,3 +81,29 @@ def test_torch_tensors_in_and_out():
     assert isinstance(y, torch.Tensor) and tuple(y.shape) == (2, 12, 12)
     assert np.array_equal(y.numpy(), p.forward(x.numpy()))
     assert isinstance(p.adjoint(y), torch.Tensor)
+
+
+def test_torch_autograd_gives_the_adjoint():
+    torch = pytest.importorskip("torch")
+    import fwvr.torch as ft
+
+    p = fwvr.Projector((8, 9, 10), spacing=(1.0, 1.2, 0.9), views=VIEWS[:3], size=14)
+    rng = np.random.default_rng(4)
+    x = torch.tensor(rng.uniform(size=p.shape), dtype=torch.float32, requires_grad=True)
+    w = torch.tensor(rng.uniform(-1, 1, size=p.image_shape), dtype=torch.float32)
+    (ft.project(p, x) * w).sum().backward()
+    assert np.array_equal(x.grad.numpy(), p.adjoint(w.numpy()))
+    # A batch of two volumes, float64 in: float64 gradients, each the adjoint.
+    xb = torch.tensor(rng.uniform(size=(2,) + p.shape), dtype=torch.float64, requires_grad=True)
+    yb = ft.project(p, xb)
+    assert tuple(yb.shape) == (2,) + p.image_shape and yb.dtype == torch.float64
+    yb.sum().backward()
+    ones = np.ones(p.image_shape, np.float32)
+    assert np.allclose(xb.grad[1].numpy(), p.adjoint(ones), rtol=0, atol=1e-6)
+    # backproject's gradient is the forward.
+    y = torch.tensor(rng.uniform(size=p.image_shape), dtype=torch.float32, requires_grad=True)
+    v = torch.tensor(rng.uniform(size=p.shape), dtype=torch.float32)
+    (ft.backproject(p, y) * v).sum().backward()
+    assert np.array_equal(y.grad.numpy(), p.forward(v.numpy()))
+    with pytest.raises(fwvr.UsageError, match="shape"):
+        ft.project(p, torch.zeros(8, 9))
