@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "fwvr/error.hpp"
+#include "fwvr/io.hpp"
 #include "fwvr/projector.hpp"
 #include "fwvr/render.hpp"
 #include "test_support.hpp"
@@ -161,4 +162,110 @@ TEST_CASE("Projector refuses what is not one linear map, and bad pointers", "[pr
   CHECK_THROWS_AS(p.forward(nullptr, x.data()), Error);
   CHECK_THROWS_AS(p.adjoint(nullptr, x.data()), Error);
   CHECK_THROWS_AS(Projector(test::device(), g, {View::degrees(200, 0)}, image), Error);
+}
+
+namespace {
+
+// R(ω) by Rodrigues' formula.
+Vec3 rotate(const Vec3& w, const Vec3& x) {
+  const double angle = std::sqrt(w[0] * w[0] + w[1] * w[1] + w[2] * w[2]);
+  if (angle == 0) return x;
+  const Vec3 k{w[0] / angle, w[1] / angle, w[2] / angle};
+  const Vec3 kx{k[1] * x[2] - k[2] * x[1], k[2] * x[0] - k[0] * x[2], k[0] * x[1] - k[1] * x[0]};
+  const double kd = k[0] * x[0] + k[1] * x[1] + k[2] * x[2], c = std::cos(angle), s = std::sin(angle);
+  Vec3 r{};
+  for (int a = 0; a < 3; ++a) r[a] = x[a] * c + kx[a] * s + k[a] * kd * (1 - c);
+  return r;
+}
+
+// The view moved by the pose (ω, t): its basis rotated about the isocentre, the isocentre shifted.
+View moved(const View& v, const Vec3& iso, const Vec3& w, const Vec3& t) {
+  View out;
+  out.basis = ViewBasis{rotate(w, v.direction()), rotate(w, v.u()), rotate(w, v.v())};
+  out.isocenter = Vec3{iso[0] + t[0], iso[1] + t[1], iso[2] + t[2]};
+  return out;
+}
+
+// ⟨c, I⟩ of one view, in double.
+double response(Projector& p, const View& v, const std::vector<float>& c) {
+  std::vector<float> image(c.size());
+  p.project({v}, image.data());
+  return dot(image, c);
+}
+
+// |g − g_fd| / |g| over the six components, g_fd by central differences: step h_rot radians
+// for rotations, h_shift world units for the shifts.
+double pose_gradient_error(Projector& p, const View& view, const Vec3& iso, const std::vector<float>& c,
+                           double h_rot, double h_shift, std::array<double, 6>& g) {
+  p.pose_vjp({view}, c.data(), g.data());
+  double diff = 0, norm = 0;
+  for (int j = 0; j < 6; ++j) {
+    Vec3 w{0, 0, 0}, t{0, 0, 0};
+    const double h = j < 3 ? h_rot : h_shift;
+    (j < 3 ? w : t)[std::size_t(j % 3)] = h;
+    Vec3 wm{-w[0], -w[1], -w[2]}, tm{-t[0], -t[1], -t[2]};
+    const double fd = (response(p, moved(view, iso, w, t), c) - response(p, moved(view, iso, wm, tm), c)) / (2 * h);
+    INFO("component " << j << ": analytic " << g[std::size_t(j)] << ", central difference " << fd);
+    CHECK(std::fabs(g[std::size_t(j)] - fd) <= 2e-2 * std::max(std::fabs(fd), 1e-3 * std::fabs(g[std::size_t(j)]) + 1));
+    diff += (g[std::size_t(j)] - fd) * (g[std::size_t(j)] - fd);
+    norm += fd * fd;
+  }
+  return std::sqrt(diff / norm);
+}
+
+}  // namespace
+
+// Steps: the images are float32, so a central difference carries ~1e-7·|⟨c, I⟩| / h of rounding
+// and h²·|∂³| of truncation; h = 1e-3 rad (0.06°, a 0.02-bin move at the grid's edge) and
+// 1e-2 world units (1/100 voxel) keep both near 1e-5 of the gradient, far inside the 1e-2 bound.
+TEST_CASE("Projector pose gradients agree with central differences of the forward", "[projector][pose]") {
+  Volume vol = test::phantom_volume("phantom:gaussians:32");
+  // s_z = 1.15, not 1.2: with 1.2 and this image (M = 60) the slice row n = M·Δ/(2 s_z) = 25 of
+  // every θ = 90° view sits exactly on the z band's edge, where the band weight steps from 1 to
+  // 1/2 to 0, so the forward has only one-sided derivatives in the tilt and roll there, and a
+  // central difference picks up the step (measured at (90, 0): 18.70 against the interior's
+  // 18.19, 2.7 %; at (90, 17): 3.82 against 4.26). docs/projector.md states it.
+  vol.spacing = {1.0, 0.9, 1.15};
+  const ImageGeometry image{44, 40, 1.0};
+  // (90, 17) is an orbit view (the forward's line path).
+  const std::vector<View> views{View::degrees(63, 31), View::degrees(90, 17), View::degrees(20, 250)};
+  SpectrumOptions o;
+  o.kernel = SpectrumKernel::es6;
+  o.pad = 0.5;
+  Projector p(test::device(), vol, views, image, o);
+  p.set_volume(vol.voxels.data());
+  const Vec3 iso = vol.world_centre();
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<float> u(0.0f, 1.0f);
+  std::vector<float> c(std::size_t(image.width) * std::size_t(image.height));
+  for (float& x : c) x = u(rng);
+  for (const View& v : views) {
+    INFO("view theta " << v.theta << " phi " << v.phi);
+    std::array<double, 6> g{};
+    CHECK(pose_gradient_error(p, v, iso, c, 1e-3, 1e-2, g) <= 1e-2);
+    // A shift along the ray changes nothing.
+    const Vec3 d = v.direction();
+    CHECK(std::fabs(g[3] * d[0] + g[4] * d[1] + g[5] * d[2]) <=
+          1e-3 * std::sqrt(g[3] * g[3] + g[4] * g[4] + g[5] * g[5]));
+  }
+}
+
+TEST_CASE("Projector pose gradients on the CThead agree with central differences", "[projector][pose][realdata]") {
+  if (!test::have_data()) FWVR_SKIP(test::no_data_reason());
+  const Volume vol = load_volume_file(test::data_file("ct_head_cthead_stanford_256x256x113_uint16le.nhdr"));
+  const ImageGeometry image{160, 160, 2.0};
+  const View view = View::degrees(75, 40);
+  SpectrumOptions o;
+  o.kernel = SpectrumKernel::es6;
+  Projector p(test::device(), vol, {view}, image, o);
+  p.set_volume(vol.data());
+  // The cotangent of a similarity against a shifted copy: smooth where the image is.
+  std::vector<float> image_now(std::size_t(image.width) * std::size_t(image.height));
+  p.project({view}, image_now.data());
+  std::vector<float> c(image_now.size());
+  for (int r = 0; r < image.height; ++r)
+    for (int col = 0; col < image.width; ++col)
+      c[std::size_t(r * image.width + col)] = image_now[std::size_t(r * image.width + std::max(col - 3, 0))];
+  std::array<double, 6> g{};
+  CHECK(pose_gradient_error(p, view, vol.world_centre(), c, 1e-3, 1e-2, g) <= 1e-2);
 }

@@ -199,6 +199,7 @@ namespace {
 std::vector<std::string_view> program_parts(std::string_view file) {
   if (file == "slice_extract.cl") return {"slice_shared.cl", "slice_extract.cl", "slice_lines.cl"};
   if (file == "slice_spread.cl") return {"slice_shared.cl", "slice_spread.cl"};
+  if (file == "slice_pose.cl") return {"slice_shared.cl", "slice_pose.cl"};
   return {file};
 }
 

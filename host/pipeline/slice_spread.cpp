@@ -49,6 +49,7 @@ SliceSpreader::SliceSpreader(DeviceState& device, const DeviceSpectrum& spectrum
     fail(ErrorKind::Usage, "the adjoint needs a whole float32 spectrum (no int16, partition or known views)");
   kernel_ = device.kernel("slice_spread.cl", spectrum.kernel.build_options(), "spread_slice");
   points_ = device.kernel("slice_spread.cl", spectrum.kernel.build_options(), "spread_points");
+  pose_ = device.kernel("slice_pose.cl", spectrum.kernel.build_options(), "pose_sums");
 }
 
 void SliceSpreader::ensure_size(int size) {
@@ -67,22 +68,22 @@ void SliceSpreader::ensure_size(int size) {
   value_ = create_buffer(device_, CL_MEM_READ_WRITE, points * sizeof(cl_float2), "spread points");
   weights_ = create_buffer(device_, CL_MEM_READ_WRITE,
                            points * 3 * std::size_t(spectrum_.kernel.width) * sizeof(cl_float), "spread points");
+  pose_sums_ = create_buffer(device_, CL_MEM_READ_WRITE | CL_MEM_ALLOC_HOST_PTR, points * 8 * sizeof(cl_float),
+                             "pose sums");
   if (!bad_) bad_ = create_buffer(device_, CL_MEM_READ_WRITE, sizeof(cl_int), "spread check");
   size_ = size;
 }
 
-double SliceSpreader::spread(const View& view, const SliceGrid& grid, const std::complex<float>* slice_adjoint,
-                             cl_mem acc) {
+SliceTables SliceSpreader::upload(const View& view, const SliceGrid& grid, const std::complex<float>* slice_adjoint) {
   const int M = grid.size;
   ensure_size(M);
   const SpectrumGeometry& g = spectrum_.geometry;
-  const SliceTables t = make_slice_tables(g, view, grid);
-  const SlicePlane plane = slice_plane(g, view, grid);
+  SliceTables t = make_slice_tables(g, view, grid);
   const std::size_t n = std::size_t(M) + 1;
   cl_command_queue q = device_.queue.get();
   auto write = [&](const cl::Mem& buffer, std::size_t bytes, const void* data) {
-    cl::check(clEnqueueWriteBuffer(q, buffer.get(), CL_FALSE, 0, bytes, data, 0, nullptr, nullptr),
-              "clEnqueueWriteBuffer(spread tables)");
+    cl::check(clEnqueueWriteBuffer(q, buffer.get(), CL_TRUE, 0, bytes, data, 0, nullptr, nullptr),
+              "clEnqueueWriteBuffer(adjoint tables)");
   };
   write(col_bin_, n * sizeof(cl_int4), t.col_bin.data());
   write(row_bin_, n * sizeof(cl_int4), t.row_bin.data());
@@ -91,7 +92,17 @@ double SliceSpreader::spread(const View& view, const SliceGrid& grid, const std:
   write(col_phase_, n * sizeof(cl_float2), t.col_phase.data());
   write(row_phase_, n * sizeof(cl_float2), t.row_phase.data());
   write(adj_, std::size_t(M / 2 + 1) * std::size_t(M) * sizeof(cl_float2), slice_adjoint);
+  return t;
+}
 
+double SliceSpreader::spread(const View& view, const SliceGrid& grid, const std::complex<float>* slice_adjoint,
+                             cl_mem acc) {
+  const int M = grid.size;
+  upload(view, grid, slice_adjoint);
+  const SpectrumGeometry& g = spectrum_.geometry;
+  const SlicePlane plane = slice_plane(g, view, grid);
+  const std::size_t n = std::size_t(M) + 1;
+  cl_command_queue q = device_.queue.get();
   // The plane's linear model in bins: its normal (the column axis is the normal's largest
   // component, so each column crosses the plane once) and the inverse of the plane's
   // projection onto the two other axes.
@@ -133,6 +144,31 @@ double SliceSpreader::spread(const View& view, const SliceGrid& grid, const std:
             "clEnqueueReadBuffer(spread check)");
   if (fault) fail(ErrorKind::Other, "internal: the adjoint's spread lost a share (a bin beyond its run)");
   return ms;
+}
+
+std::array<double, 8> SliceSpreader::pose_sums(const View& view, const SliceGrid& grid,
+                                               const std::complex<float>* slice_adjoint) {
+  const int M = grid.size;
+  upload(view, grid, slice_adjoint);
+  const SpectrumGeometry& g = spectrum_.geometry;
+  const auto origin = spectrum_.origin();
+  cl_int4 ext = {{cl_int(g.stored[0]), cl_int(g.stored[1]), cl_int(g.stored[2]), 0}};
+  cl_int4 org = {{origin[0], origin[1], origin[2], 0}};
+  cl_int4 nyq = {{cl_int(g.padded[0] / 2), cl_int(g.padded[1] / 2), cl_int(g.padded[2] / 2), 0}};
+  cl_int m_arg = M;
+  cl_float dw = float(grid.step());
+  const std::size_t n = std::size_t(M) + 1, points = std::size_t(M / 2 + 2) * n;
+  set_args(pose_.get(), spectrum_.buffer.get(), ext, org, nyq, m_arg, dw, col_bin_.get(), col_frac_.get(),
+           row_bin_.get(), row_frac_.get(), col_phase_.get(), row_phase_.get(), adj_.get(), pose_sums_.get());
+  run_kernel(device_, pose_.get(), "pose_sums", {std::size_t(M / 2 + 2), n});
+  pose_host_.resize(points * 8);
+  cl::check(clEnqueueReadBuffer(device_.queue.get(), pose_sums_.get(), CL_TRUE, 0, points * 8 * sizeof(cl_float),
+                                pose_host_.data(), 0, nullptr, nullptr),
+            "clEnqueueReadBuffer(pose sums)");
+  std::array<double, 8> total{};
+  for (std::size_t p = 0; p < points; ++p)
+    for (int i = 0; i < 8; ++i) total[std::size_t(i)] += double(pose_host_[p * 8 + std::size_t(i)]);
+  return total;
 }
 
 }  // namespace fwvr::detail

@@ -5,6 +5,7 @@
 #include <CL/cl.h>
 
 #include <complex>
+#include <array>
 #include <map>
 #include <vector>
 
@@ -41,15 +42,23 @@ class SliceSpreader {
   // values, rows n, as SliceImageAdjoint writes them) into `acc` (float2 per stored bin).
   // `index_view`: the view in the volume's centred index frame. Returns the kernel's ms.
   double spread(const View& index_view, const SliceGrid& grid, const std::complex<float>* slice_adjoint, cl_mem acc);
+  // The pose sums of kernels/slice_pose.cl over the view's points, summed in double in a fixed
+  // order: Σ α·m, Σ α·n, then Σ β_a·m, Σ β_a·n for a = x, y, z.
+  std::array<double, 8> pose_sums(const View& index_view, const SliceGrid& grid,
+                                  const std::complex<float>* slice_adjoint);
 
  private:
   void ensure_size(int size);
+  // Writes the view's tables and `slice_adjoint` (in order on the queue); returns the tables.
+  SliceTables upload(const View& view, const SliceGrid& grid, const std::complex<float>* slice_adjoint);
   DeviceState& device_;
   const DeviceSpectrum& spectrum_;
   cl::Kernel kernel_;
   int size_ = 0;
   cl::Mem col_bin_, col_frac_, row_bin_, row_frac_, col_phase_, row_phase_, adj_, bad_;
-  cl::Kernel points_;
+  cl::Kernel points_, pose_;
+  cl::Mem pose_sums_;
+  std::vector<float> pose_host_;
   cl::Mem first_, value_, weights_;  // per evaluated point: first taps, adjoint value, weights
 };
 

@@ -107,21 +107,11 @@ struct Projector::Impl {
     cl::check(clEnqueueFillBuffer(q, acc.get(), &zero, sizeof zero, 0, bins * sizeof(cl_float2), 0, nullptr, nullptr),
               "clEnqueueFillBuffer(adjoint accumulator)");
     const detail::SliceGrid grid = fvr.grid(image);
-    const int M = grid.size;
-    if (!image_adjoint || image_adjoint_size != M) {
-      image_adjoint = std::make_unique<detail::SliceImageAdjoint>(M);
-      image_adjoint_size = M;
-    }
     const std::size_t pixels = std::size_t(image.width) * std::size_t(image.height);
-    masked.resize(pixels);
-    slice.resize(std::size_t(M / 2 + 1) * std::size_t(M));
     for (std::size_t i = 0; i < v.size(); ++i) {
       const View index = fvr.index_frame(v[i]);
       const auto t1 = Clock::now();
-      std::memcpy(masked.data(), images + i * pixels, pixels * sizeof(float));
-      // The mask is a 0/1 diagonal: its own transpose.
-      if (fvr.options_.mask_shadow) detail::zero_outside_shadow(masked.data(), image, index, sg.dims, sg.spacing);
-      image_adjoint->apply(masked.data(), image.width, image.height, slice.data());
+      slice_adjoint(index, images + i * pixels, grid);
       times.image_ms += ms_since(t1);
       times.spread_ms += spreader.spread(index, grid, slice.data(), acc.get());
     }
@@ -140,6 +130,67 @@ struct Projector::Impl {
     cl::check(clFinish(q), "clFinish(adjoint)");
     times.volume_ms = ms_since(t2);
     times.total_ms = ms_since(t0);
+  }
+
+  // The view's slice adjoint of the image at `image`: the mask's and crop's transposes and the
+  // c_m-weighted r2c, into `slice`.
+  void slice_adjoint(const View& index, const float* image_values, const detail::SliceGrid& grid) {
+    const SpectrumGeometry& sg = fvr.spectrum_.geometry;
+    const int M = grid.size;
+    if (!image_adjoint || image_adjoint_size != M) {
+      image_adjoint = std::make_unique<detail::SliceImageAdjoint>(M);
+      image_adjoint_size = M;
+    }
+    const std::size_t pixels = std::size_t(image.width) * std::size_t(image.height);
+    masked.resize(pixels);
+    slice.resize(std::size_t(M / 2 + 1) * std::size_t(M));
+    std::memcpy(masked.data(), image_values, pixels * sizeof(float));
+    // The mask is a 0/1 diagonal: its own transpose.
+    if (fvr.options_.mask_shadow) detail::zero_outside_shadow(masked.data(), image, index, sg.dims, sg.spacing);
+    image_adjoint->apply(masked.data(), image.width, image.height, slice.data());
+  }
+
+  void pose_vjp(const std::vector<View>& v, const float* cotangents, double* out) {
+    if (!cotangents || !out) fail(ErrorKind::Usage, "Projector::pose_vjp: null image or output pointer");
+    for (std::size_t i = 0; i < v.size(); ++i) detail::validate_view(v[i]);
+    const auto t0 = Clock::now();
+    const SpectrumGeometry& sg = fvr.spectrum_.geometry;
+    const detail::SliceGrid grid = fvr.grid(image);
+    const std::size_t pixels = std::size_t(image.width) * std::size_t(image.height);
+    const double dw = grid.step();
+    const Mat3& D = sg.direction;
+    // Dᵀx: world to index frame.
+    auto to_index = [&](const Vec3& x) {
+      Vec3 r{};
+      for (int c = 0; c < 3; ++c) r[c] = D[c] * x[0] + D[3 + c] * x[1] + D[6 + c] * x[2];
+      return r;
+    };
+    auto cross = [](const Vec3& a, const Vec3& b) {
+      return Vec3{a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
+    };
+    for (std::size_t i = 0; i < v.size(); ++i) {
+      const View index = fvr.index_frame(v[i]);
+      slice_adjoint(index, cotangents + i * pixels, grid);
+      const std::array<double, 8> s = spreader.pose_sums(index, grid, slice.data());
+      const Vec3 u = v[i].u(), w = v[i].v(), e = index.centre();
+      for (int j = 0; j < 3; ++j) {
+        Vec3 axis{0, 0, 0};
+        axis[j] = 1;
+        // ∂u'/∂ω_j, ∂v'/∂ω_j in the index frame; the phases' ∂cu, ∂cv; the positions' ∂k.
+        const Vec3 du = to_index(cross(axis, u)), dv = to_index(cross(axis, w));
+        double dcu = 0, dcv = 0, dk = 0;
+        for (int a = 0; a < 3; ++a) {
+          dcu += du[a] * (sg.box_centre[a] - e[a]);
+          dcv += dv[a] * (sg.box_centre[a] - e[a]);
+          const double bins = dw * double(sg.padded[a]) * sg.spacing[a];
+          dk += bins * (s[std::size_t(2 + 2 * a)] * du[a] + s[std::size_t(3 + 2 * a)] * dv[a]);
+        }
+        out[6 * i + std::size_t(j)] = s[0] * dcu + s[1] * dcv + dk;
+        // The isocentre: cu = u'·(c − e'), e' = Dᵀ(iso − centre), so ∂cu/∂t_j = −u_j (world).
+        out[6 * i + 3 + std::size_t(j)] = -(s[0] * u[j] + s[1] * w[j]);
+      }
+    }
+    times.pose_ms = ms_since(t0);
   }
 
   std::vector<View> views;
@@ -197,6 +248,9 @@ void Projector::backproject_many(const std::vector<View>& views, const float* im
 const SpectrumGeometry& Projector::spectrum() const { return impl_->fvr.spectrum_.geometry; }
 const SpectrumOptions& Projector::options() const { return impl_->fvr.options_; }
 SpectrumKernel Projector::kernel() const { return impl_->fvr.spectrum_.kernel.kernel; }
+void Projector::pose_vjp(const std::vector<View>& views, const float* cotangents, double* out) {
+  impl_->pose_vjp(views, cotangents, out);
+}
 const ProjectorTimes& Projector::last_times() const { return impl_->times; }
 
 }  // namespace fwvr

@@ -26,6 +26,7 @@ struct FWVR_API ProjectorTimes {
   double image_ms = 0;     // adjoint: the images' 2-D transposed FFTs (host)
   double spread_ms = 0;    // adjoint: the slices spread onto the spectrum's bins (device kernel)
   double volume_ms = 0;    // adjoint: the fold, the 3-D transposed FFT and the weights (host)
+  double pose_ms = 0;      // pose_vjp: the cotangents' 2-D FFTs and the pose sums
   double total_ms = 0;
 };
 
@@ -59,6 +60,17 @@ class FWVR_API Projector {
   void set_volume(const float* volume);                         // the spectrum of `volume`
   void project(const std::vector<View>& views, float* images);  // images of the current spectrum
   void backproject_many(const std::vector<View>& views, const float* images, float* volume);  // Pᵀ of `views`
+
+  // Pose gradients of the current spectrum's images (forward or set_volume first): for view i
+  // and cotangent image c_i (`cotangents` + i·H·W), the six numbers ∂⟨c_i, I_i⟩/∂(ω, t) into
+  // out[6i .. 6i+5]. ω (out[6i..6i+2]) is a rotation vector in radians about the world (LPS)
+  // axes, applied to the view's basis about its isocentre (d, u, v → R(ω)·d, R(ω)·u, R(ω)·v);
+  // t (out[6i+3..6i+5]) a translation of the isocentre in world units. At ω = 0, t = 0: the
+  // views as given. A shift along d changes nothing (parallel rays), so that component is 0
+  // to rounding: 5 effective degrees of freedom. Taken analytically through the spectrum: the
+  // kernel's derivative taps for the slice's position, the phase ramp for the shifts
+  // (docs/projector.md).
+  void pose_vjp(const std::vector<View>& views, const float* cotangents, double* out);
 
   const SpectrumGeometry& spectrum() const;
   const SpectrumOptions& options() const;
