@@ -195,8 +195,8 @@ double response(Projector& p, const View& v, const std::vector<float>& c) {
 
 // |g − g_fd| / |g| over the six components, g_fd by central differences: step h_rot radians
 // for rotations, h_shift world units for the shifts.
-double pose_gradient_error(Projector& p, const View& view, const Vec3& iso, const std::vector<float>& c,
-                           double h_rot, double h_shift, std::array<double, 6>& g) {
+double pose_gradient_error(Projector& p, const View& view, const Vec3& iso, const std::vector<float>& c, double h_rot,
+                           double h_shift, std::array<double, 6>& g) {
   p.pose_vjp({view}, c.data(), g.data());
   double diff = 0, norm = 0;
   for (int j = 0; j < 6; ++j) {

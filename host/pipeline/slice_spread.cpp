@@ -68,8 +68,8 @@ void SliceSpreader::ensure_size(int size) {
   value_ = create_buffer(device_, CL_MEM_READ_WRITE, points * sizeof(cl_float2), "spread points");
   weights_ = create_buffer(device_, CL_MEM_READ_WRITE,
                            points * 3 * std::size_t(spectrum_.kernel.width) * sizeof(cl_float), "spread points");
-  pose_sums_ = create_buffer(device_, CL_MEM_READ_WRITE | CL_MEM_ALLOC_HOST_PTR, points * 8 * sizeof(cl_float),
-                             "pose sums");
+  pose_sums_ =
+      create_buffer(device_, CL_MEM_READ_WRITE | CL_MEM_ALLOC_HOST_PTR, points * 8 * sizeof(cl_float), "pose sums");
   if (!bad_) bad_ = create_buffer(device_, CL_MEM_READ_WRITE, sizeof(cl_int), "spread check");
   size_ = size;
 }

@@ -4,8 +4,8 @@
 // bins (kernels/slice_spread.cl), added into an accumulator of the spectrum's layout.
 #include <CL/cl.h>
 
-#include <complex>
 #include <array>
+#include <complex>
 #include <map>
 #include <vector>
 

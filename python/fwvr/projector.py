@@ -81,8 +81,21 @@ class Projector:
         if len(dims) != 3 or min(dims) < 2:
             raise UsageError(f"Projector: shape must be three sizes (nz, ny, nx), each >= 2, got {shape!r}")
         grid = Volume(_np.zeros(dims, _np.float32), spacing=spacing, origin=origin, direction=direction)
+        self._views = _np.asarray(views, _np.float64)
+        corner = _np.array(grid.origin, _np.float64)
+        far = _np.array([(n - 1) * s for n, s in zip(dims[::-1], grid.spacing)])
+        #: The volume's world centre (the default isocentre): origin + D·diag(s)·(N − 1)/2.
+        self.world_centre = corner + _np.asarray(grid.direction) @ (far / 2)
         self._p = _Projector(grid, views, size=size, pixel=pixel, tol=tol, kernel=kernel, pad=pad, device=device,
                              mask=bool(mask))
+
+    def _view_rotations(self):
+        """The projector's (theta, phi) views as rotations, columns (v, u, d)."""
+        t, p = _np.radians(self._views[:, 0]), _np.radians(self._views[:, 1])
+        d = _np.stack([_np.sin(t) * _np.cos(p), _np.sin(t) * _np.sin(p), _np.cos(t)], axis=1)
+        u = _np.stack([-_np.sin(p), _np.cos(p), _np.zeros_like(p)], axis=1)
+        v = _np.cross(u, d)
+        return _np.stack([v, u, d], axis=2)
 
     @property
     def shape(self) -> tuple:
@@ -113,6 +126,40 @@ class Projector:
         return res if out is not None else _like(res, x)
 
     __call__ = forward
+
+    def project(self, x=None, *, rotations=None, isocenters=None):
+        """The (N, H, W) images at other poses, of volume x (None: the last forward's volume).
+
+        rotations (N, 3, 3): columns (v, u, d) = the image rows' direction, the columns' and the
+        beam, world LPS (the identity is theta = phi = 0, as Renderer.render_many's rotations=);
+        isocenters (N, 3) world points the image centres' rays pass through. None: the projector's
+        own views (and the volume's world centre)."""
+        if x is not None:
+            self._p.set_volume(_as_float32(x, "Projector.project: x", self.shape))
+        res = self._p.project(rotations, isocenters)
+        return _like(res, x) if x is not None else res
+
+    def backproject(self, y, *, rotations=None, isocenters=None):
+        """The transpose of project() at those poses: (N, H, W) images → (nz, ny, nx)."""
+        n = len(rotations) if rotations is not None else (len(isocenters) if isocenters is not None
+                                                            else self.image_shape[0])
+        ya = _as_float32(y, "Projector.backproject: y", (n,) + tuple(self.image_shape[1:]))
+        res = _np.empty(self.shape, _np.float32)
+        self._p.backproject(ya, rotations, isocenters, res)
+        return _like(res, y)
+
+    def pose_vjp(self, y, *, rotations=None, isocenters=None):
+        """Pose gradients: (N, 6) float64, row i = d<y_i, I_i>/d(w, t) for the image I_i of the last
+        forward's (or project's) volume at pose i: w (columns 0-2) a rotation vector in radians
+        about the world axes applied to the pose's basis about its isocentre, t (columns 3-5) a
+        translation of the isocentre in world units, both at w = t = 0. y: (N, H, W) cotangents
+        (e.g. dLoss/dImage). Taken analytically through the spectrum (docs/projector.md)."""
+        n = len(rotations) if rotations is not None else (len(isocenters) if isocenters is not None
+                                                            else self.image_shape[0])
+        shape = (n,) + tuple(self.image_shape[1:])
+        ya = _as_float32(y, "Projector.pose_vjp: y", shape)
+        res = self._p.pose_vjp(ya, rotations, isocenters)
+        return _like(res, y)
 
     def adjoint(self, y, out=None):
         """Pᵀ y: the (nz, ny, nx) float32 transpose of forward applied to the (N, H, W) images y."""

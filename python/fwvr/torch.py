@@ -22,7 +22,7 @@ except ImportError as _e:  # pragma: no cover - exercised only without torch
 from ._fwvr import UsageError
 from .projector import Projector
 
-__all__ = ["project", "backproject"]
+__all__ = ["project", "backproject", "project_pose", "rotvec_to_matrix"]
 
 
 def _check(t, name: str):
@@ -80,3 +80,98 @@ def backproject(projector: Projector, y: "_torch.Tensor") -> "_torch.Tensor":
     """Pᵀ y with autograd: (N, H, W) → (nz, ny, nx), or batched."""
     _check(y, "fwvr.torch.backproject: y")
     return _Backproject.apply(y, projector)
+
+
+def rotvec_to_matrix(w):
+    """exp([w]x) for rotation vectors w (..., 3), radians (Rodrigues), as float64 NumPy."""
+    import numpy as np
+
+    w = np.asarray(w, np.float64)
+    angle = np.linalg.norm(w, axis=-1, keepdims=True)
+    k = np.where(angle > 0, w / np.where(angle > 0, angle, 1), 0.0)
+    kx = np.zeros(w.shape[:-1] + (3, 3))
+    kx[..., 0, 1], kx[..., 0, 2], kx[..., 1, 2] = -k[..., 2], k[..., 1], -k[..., 0]
+    kx[..., 1, 0], kx[..., 2, 0], kx[..., 2, 1] = k[..., 2], -k[..., 1], k[..., 0]
+    a = angle[..., None]
+    return np.eye(3) + np.sin(a) * kx + (1 - np.cos(a)) * kx @ kx
+
+
+def _left_jacobian(w):
+    """J_l(w) of the rotation exponential: exp(w + δ) = exp(J_l(w) δ) exp(w) to first order."""
+    import numpy as np
+
+    w = np.asarray(w, np.float64)
+    out = np.empty(w.shape[:-1] + (3, 3))
+    for idx in np.ndindex(*w.shape[:-1]):
+        v = w[idx]
+        t = float(np.linalg.norm(v))
+        kx = np.array([[0, -v[2], v[1]], [v[2], 0, -v[0]], [-v[1], v[0], 0]])
+        if t < 1e-8:
+            out[idx] = np.eye(3) + 0.5 * kx
+        else:
+            out[idx] = np.eye(3) + (1 - np.cos(t)) / t**2 * kx + (t - np.sin(t)) / t**3 * kx @ kx
+    return out
+
+
+class _ProjectPose(_torch.autograd.Function):
+    @staticmethod
+    def forward(ctx, x, rotvec, translation, projector, rotation0, isocenter0):
+        import numpy as np
+
+        w = rotvec.detach().double().numpy()
+        rot = rotvec_to_matrix(w) @ rotation0
+        iso = isocenter0 + translation.detach().double().numpy()
+        xa = x.detach().to(_torch.float32).contiguous().numpy()
+        images = projector.project(xa, rotations=rot, isocenters=iso)
+        ctx.projector, ctx.rot, ctx.iso, ctx.w = projector, rot, iso, w
+        ctx.dtypes = (x.dtype, rotvec.dtype, translation.dtype)
+        ctx.volume = xa
+        return _torch.from_numpy(np.ascontiguousarray(images)).to(x.dtype)
+
+    @staticmethod
+    def backward(ctx, grad):
+        import numpy as np
+
+        p = ctx.projector
+        c = grad.detach().to(_torch.float32).contiguous().numpy()
+        gx = gw = gt = None
+        if ctx.needs_input_grad[1] or ctx.needs_input_grad[2]:
+            p._p.set_volume(ctx.volume)
+            g = p.pose_vjp(c, rotations=ctx.rot, isocenters=ctx.iso)  # left-perturbation gradients
+            # d/dw of exp(w)·R0 at w: the left gradient through J_l(w)ᵀ.
+            gw_np = np.einsum("nji,nj->ni", _left_jacobian(ctx.w), g[:, :3])
+            gw = _torch.from_numpy(gw_np).to(ctx.dtypes[1])
+            gt = _torch.from_numpy(np.ascontiguousarray(g[:, 3:])).to(ctx.dtypes[2])
+        if ctx.needs_input_grad[0]:
+            gx = _torch.from_numpy(p.backproject(c, rotations=ctx.rot, isocenters=ctx.iso)).to(ctx.dtypes[0])
+        return gx, gw, gt, None, None, None
+
+
+def project_pose(projector: Projector, x, rotvec, translation, rotation0=None, isocenter0=None):
+    """Images of volume x at poses (N, H, W), differentiable in x, rotvec and translation.
+
+    View i is rotation exp([rotvec_i]x) · rotation0_i (rotation0: (N, 3, 3), columns v, u, d as
+    Projector.project; default: the projector's own views) about isocenter0_i + translation_i
+    (isocenter0 (N, 3), default: the volume's world centre). rotvec, translation: (N, 3) tensors
+    in radians and world units. Gradients: the volume's through the transpose at those poses, the
+    pose's analytically through the spectrum (Projector.pose_vjp, mapped to rotvec through the
+    rotation exponential's Jacobian)."""
+    import numpy as np
+
+    _check(x, "fwvr.torch.project_pose: x")
+    _check(rotvec, "fwvr.torch.project_pose: rotvec")
+    _check(translation, "fwvr.torch.project_pose: translation")
+    n = rotvec.shape[0]
+    if tuple(rotvec.shape) != (n, 3) or tuple(translation.shape) != (n, 3):
+        raise UsageError(f"fwvr.torch.project_pose: rotvec and translation must be (N, 3), got "
+                         f"{tuple(rotvec.shape)} and {tuple(translation.shape)}")
+    if tuple(x.shape) != tuple(projector.shape):
+        raise UsageError(f"fwvr.torch.project_pose: x has shape {tuple(x.shape)}, the projector needs "
+                         f"{tuple(projector.shape)}")
+    if rotation0 is None:
+        rotation0 = projector._view_rotations()
+    rotation0 = np.asarray(rotation0, np.float64).reshape(n, 3, 3)
+    if isocenter0 is None:
+        isocenter0 = np.tile(projector.world_centre, (n, 1))
+    isocenter0 = np.asarray(isocenter0, np.float64).reshape(n, 3)
+    return _ProjectPose.apply(x, rotvec, translation, projector, rotation0, isocenter0)

@@ -2,6 +2,9 @@
 // python/fwvr/projector.py wraps it as fwvr.Projector (shapes, frameworks, messages).
 #include <nanobind/stl/optional.h>
 #include <nanobind/stl/string.h>
+#include <nanobind/stl/vector.h>
+
+#include <algorithm>
 
 #include "common.hpp"
 #include "fwvr/error.hpp"
@@ -30,6 +33,42 @@ std::vector<View> projector_views(const nb::handle& views) {
   auto pairs = nb::cast<nb::ndarray<const double, nb::ndim<2>, nb::c_contig>>(a);
   std::vector<View> out;
   for (std::size_t i = 0; i < pairs.shape(0); ++i) out.push_back(View::degrees(pairs(i, 0), pairs(i, 1)));
+  return out;
+}
+
+// Poses: rotations (N, 3, 3), columns (v, u, d) — the image rows' direction, the columns', the beam
+// (R = I is theta = phi = 0, as Renderer.render_many's rotations=) — and isocentres (N, 3) or None
+// (the volume's world centre); both None: the projector's own views.
+std::vector<View> pose_views(PyProjector& p, const nb::object& rotations, const nb::object& isocenters) {
+  if (rotations.is_none() && isocenters.is_none()) return p.projector->views();
+  nb::module_ np = nb::module_::import_("numpy");
+  std::vector<View> out;
+  if (!rotations.is_none()) {
+    nb::object a = np.attr("ascontiguousarray")(rotations, "dtype"_a = np.attr("float64"));
+    const nb::tuple shape = nb::cast<nb::tuple>(a.attr("shape"));
+    if (nb::cast<long>(a.attr("ndim")) != 3 || nb::cast<long>(shape[1]) != 3 || nb::cast<long>(shape[2]) != 3)
+      fail(ErrorKind::Usage, "Projector: rotations must have shape (N, 3, 3)");
+    auto r = nb::cast<nb::ndarray<const double, nb::ndim<3>, nb::c_contig>>(a);
+    for (std::size_t i = 0; i < r.shape(0); ++i) {
+      View v;
+      v.basis = ViewBasis{{r(i, 0, 2), r(i, 1, 2), r(i, 2, 2)},
+                          {r(i, 0, 1), r(i, 1, 1), r(i, 2, 1)},
+                          {r(i, 0, 0), r(i, 1, 0), r(i, 2, 0)}};
+      out.push_back(v);
+    }
+  } else {
+    out = p.projector->views();
+  }
+  if (!isocenters.is_none()) {
+    nb::object a = np.attr("ascontiguousarray")(isocenters, "dtype"_a = np.attr("float64"));
+    const nb::tuple shape = nb::cast<nb::tuple>(a.attr("shape"));
+    if (nb::cast<long>(a.attr("ndim")) != 2 || nb::cast<long>(shape[1]) != 3 ||
+        nb::cast<std::size_t>(shape[0]) != out.size())
+      fail(ErrorKind::Usage,
+           "Projector: isocenters must have shape (N, 3), one per view (N = " + std::to_string(out.size()) + ")");
+    auto c = nb::cast<nb::ndarray<const double, nb::ndim<2>, nb::c_contig>>(a);
+    for (std::size_t i = 0; i < out.size(); ++i) out[i].isocenter = Vec3{c(i, 0), c(i, 1), c(i, 2)};
+  }
   return out;
 }
 
@@ -72,17 +111,17 @@ void bind_projector(nb::module_& m) {
             self->projector = std::move(p);
             self->plan = plan;
           },
-          nb::arg("grid"), nb::arg("views"), nb::kw_only(), nb::arg("size") = nb::none(),
-          nb::arg("pixel") = nb::none(), nb::arg("tol") = nb::none(), nb::arg("kernel") = nb::none(),
-          nb::arg("pad") = nb::none(), nb::arg("device").none() = nb::none(), nb::arg("mask") = true)
+          nb::arg("grid"), nb::arg("views"), nb::kw_only(), nb::arg("size") = nb::none(), nb::arg("pixel") = nb::none(),
+          nb::arg("tol") = nb::none(), nb::arg("kernel") = nb::none(), nb::arg("pad") = nb::none(),
+          nb::arg("device").none() = nb::none(), nb::arg("mask") = true)
       .def(
           "forward",
           [](PyProjector& p, const Volume3& x, Out3& out) {
             const auto& d = p.projector->spectrum().dims;
             check_shape("Projector.forward: x", x.shape(0), x.shape(1), x.shape(2), d[2], d[1], d[0]);
             const ImageGeometry& ig = p.projector->image();
-            check_shape("Projector.forward: out", out.shape(0), out.shape(1), out.shape(2),
-                        p.projector->views().size(), std::size_t(ig.height), std::size_t(ig.width));
+            check_shape("Projector.forward: out", out.shape(0), out.shape(1), out.shape(2), p.projector->views().size(),
+                        std::size_t(ig.height), std::size_t(ig.width));
             nb::gil_scoped_release release;
             ObjectLock::Hold lock(p.mutex, "Projector");
             p.projector->forward(x.data(), out.data());
@@ -101,6 +140,67 @@ void bind_projector(nb::module_& m) {
             p.projector->adjoint(y.data(), out.data());
           },
           nb::arg("y"), nb::arg("out"))
+      .def(
+          "set_volume",
+          [](PyProjector& p, const Volume3& x) {
+            const auto& d = p.projector->spectrum().dims;
+            check_shape("Projector.set_volume: x", x.shape(0), x.shape(1), x.shape(2), d[2], d[1], d[0]);
+            nb::gil_scoped_release release;
+            ObjectLock::Hold lock(p.mutex, "Projector");
+            p.projector->set_volume(x.data());
+          },
+          nb::arg("x"))
+      .def(
+          "project",
+          [](PyProjector& p, const nb::object& rotations, const nb::object& isocenters) {
+            const std::vector<View> views = pose_views(p, rotations, isocenters);
+            const ImageGeometry& ig = p.projector->image();
+            const std::size_t n = views.size(), h = std::size_t(ig.height), w = std::size_t(ig.width);
+            std::vector<float> images(n * h * w);
+            {
+              nb::gil_scoped_release release;
+              ObjectLock::Hold lock(p.mutex, "Projector");
+              p.projector->project(views, images.data());
+            }
+            nb::module_ np = nb::module_::import_("numpy");
+            nb::object out = np.attr("empty")(nb::make_tuple(n, h, w), "dtype"_a = np.attr("float32"));
+            auto o = nb::cast<Out3>(out);
+            std::copy(images.begin(), images.end(), o.data());
+            return out;
+          },
+          nb::arg("rotations").none(), nb::arg("isocenters").none())
+      .def(
+          "backproject",
+          [](PyProjector& p, const Volume3& y, const nb::object& rotations, const nb::object& isocenters, Out3& out) {
+            const std::vector<View> views = pose_views(p, rotations, isocenters);
+            const ImageGeometry& ig = p.projector->image();
+            check_shape("Projector.backproject: y", y.shape(0), y.shape(1), y.shape(2), views.size(),
+                        std::size_t(ig.height), std::size_t(ig.width));
+            const auto& d = p.projector->spectrum().dims;
+            check_shape("Projector.backproject: out", out.shape(0), out.shape(1), out.shape(2), d[2], d[1], d[0]);
+            nb::gil_scoped_release release;
+            ObjectLock::Hold lock(p.mutex, "Projector");
+            p.projector->backproject_many(views, y.data(), out.data());
+          },
+          nb::arg("y"), nb::arg("rotations").none(), nb::arg("isocenters").none(), nb::arg("out"))
+      .def(
+          "pose_vjp",
+          [](PyProjector& p, const Volume3& y, const nb::object& rotations, const nb::object& isocenters) {
+            const std::vector<View> views = pose_views(p, rotations, isocenters);
+            const ImageGeometry& ig = p.projector->image();
+            check_shape("Projector.pose_vjp: y", y.shape(0), y.shape(1), y.shape(2), views.size(),
+                        std::size_t(ig.height), std::size_t(ig.width));
+            std::vector<double> g(views.size() * 6);
+            {
+              nb::gil_scoped_release release;
+              ObjectLock::Hold lock(p.mutex, "Projector");
+              p.projector->pose_vjp(views, y.data(), g.data());
+            }
+            nb::module_ np = nb::module_::import_("numpy");
+            nb::object out = np.attr("array")(nb::cast(g), "dtype"_a = np.attr("float64"));
+            return out.attr("reshape")(nb::make_tuple(views.size(), 6));
+          },
+          nb::arg("y"), nb::arg("rotations").none(), nb::arg("isocenters").none())
       .def_prop_ro("shape",
                    [](PyProjector& p) {
                      const auto& d = p.projector->spectrum().dims;
@@ -121,6 +221,7 @@ void bind_projector(nb::module_& m) {
         d["image_ms"] = t.image_ms;
         d["spread_ms"] = t.spread_ms;
         d["volume_ms"] = t.volume_ms;
+        d["pose_ms"] = t.pose_ms;
         d["total_ms"] = t.total_ms;
         return d;
       });

@@ -107,3 +107,84 @@ def test_torch_autograd_gives_the_adjoint():
     assert np.array_equal(y.grad.numpy(), p.forward(v.numpy()))
     with pytest.raises(fwvr.UsageError, match="shape"):
         ft.project(p, torch.zeros(8, 9))
+
+
+def rotvec_matrix(w):
+    angle = float(np.linalg.norm(w))
+    if angle == 0:
+        return np.eye(3)
+    k = np.asarray(w, float) / angle
+    kx = np.array([[0, -k[2], k[1]], [k[2], 0, -k[0]], [-k[1], k[0], 0]])
+    return np.eye(3) + np.sin(angle) * kx + (1 - np.cos(angle)) * kx @ kx
+
+
+def view_rotation(theta, phi):
+    t, p = np.radians(theta), np.radians(phi)
+    d = np.array([np.sin(t) * np.cos(p), np.sin(t) * np.sin(p), np.cos(t)])
+    u = np.array([-np.sin(p), np.cos(p), 0.0])
+    return np.stack([np.cross(u, d), u, d], axis=1)  # columns v, u, d
+
+
+def test_pose_vjp_matches_central_differences():
+    rng = np.random.default_rng(2)
+    z, y, x = np.mgrid[0:20, 0:22, 0:24].astype(np.float32)
+    # Smooth and ~0 (< 1e-6) on the box's faces: the shadow mask moves with the pose, and a
+    # volume that is not 0 at its faces would make pixels step in and out of it.
+    vol = np.exp(-((x - 11.5) ** 2 / 8 + (y - 11) ** 2 / 6 + (z - 9.5) ** 2 / 7)).astype(np.float32)
+    vol += 0.5 * np.exp(-((x - 14) ** 2 + (y - 9) ** 2 + (z - 11) ** 2) / 4).astype(np.float32)
+    p = fwvr.Projector(vol.shape, spacing=(1.0, 0.9, 1.1), views=[(63, 31)], size=36, kernel="es6", pad=0.5)
+    p.forward(vol)
+    assert np.allclose(p.project(rotations=[view_rotation(63, 31)]), p.forward(vol), rtol=0, atol=1e-4)
+    c = rng.uniform(size=(1,) + p.image_shape[1:]).astype(np.float32)
+    r0 = view_rotation(63, 31)
+    iso0 = np.zeros(3)  # the world centre of a volume without a transform
+    g = p.pose_vjp(c, rotations=[r0], isocenters=[iso0])[0]
+    fd = np.zeros(6)
+    for j in range(6):
+        h = 1e-3 if j < 3 else 1e-2
+        step = np.zeros(6)
+        step[j] = h
+        resp = []
+        for s in (1, -1):
+            rot = rotvec_matrix(s * step[:3]) @ r0
+            img = p.project(rotations=[rot], isocenters=[iso0 + s * step[3:]])
+            resp.append(float(np.dot(img.ravel().astype(np.float64), c.ravel())))
+        fd[j] = (resp[0] - resp[1]) / (2 * h)
+    assert np.linalg.norm(g - fd) <= 1e-2 * np.linalg.norm(fd)
+
+
+def test_torch_pose_gradients():
+    torch = pytest.importorskip("torch")
+    import fwvr.torch as ft
+
+    z, y, x = np.mgrid[0:20, 0:22, 0:24].astype(np.float32)
+    vol = np.exp(-((x - 11.5) ** 2 / 8 + (y - 11) ** 2 / 6 + (z - 9.5) ** 2 / 7)).astype(np.float32)
+    p = fwvr.Projector(vol.shape, views=[(63, 31), (90, 17)], size=36, kernel="es6", pad=0.5)
+    xt = torch.tensor(vol)
+    w = torch.tensor([[0.05, -0.02, 0.03], [0.0, 0.04, -0.01]], dtype=torch.float64, requires_grad=True)
+    t = torch.tensor([[0.5, -0.3, 0.2], [0.0, 0.1, 0.4]], dtype=torch.float64, requires_grad=True)
+    c = torch.tensor(np.random.default_rng(1).uniform(size=(2, 36, 36)), dtype=torch.float32)
+    (ft.project_pose(p, xt, w, t) * c).sum().backward()
+    # Central differences of the same function in w and t (away from w = 0: the exponential's
+    # Jacobian is in play).
+    def loss(wv, tv):
+        with torch.no_grad():
+            return float((ft.project_pose(p, xt, wv, tv) * c).double().sum())
+
+    for grad, param in ((w.grad, w), (t.grad, t)):
+        fd = np.zeros((2, 3))
+        h = 1e-3 if param is w else 1e-2
+        for i in range(2):
+            for j in range(3):
+                e = torch.zeros(2, 3, dtype=torch.float64)
+                e[i, j] = h
+                args_p = (w.detach() + e, t.detach()) if param is w else (w.detach(), t.detach() + e)
+                args_m = (w.detach() - e, t.detach()) if param is w else (w.detach(), t.detach() - e)
+                fd[i, j] = (loss(*args_p) - loss(*args_m)) / (2 * h)
+        assert np.linalg.norm(grad.numpy() - fd) <= 1e-2 * np.linalg.norm(fd)
+    # The volume's gradient at those poses is their transpose.
+    xg = xt.clone().requires_grad_(True)
+    (ft.project_pose(p, xg, w.detach(), t.detach()) * c).sum().backward()
+    rot = ft.rotvec_to_matrix(w.detach().numpy()) @ p._view_rotations()
+    iso = p.world_centre + t.detach().numpy()
+    assert np.array_equal(xg.grad.numpy(), p.backproject(c.numpy(), rotations=rot, isocenters=iso))
