@@ -14,7 +14,8 @@ nanobind_add_module(_fwvr NB_STATIC ${FWVR_PY_SOURCES})
 set(FWVR_PY_WARNINGS ${FWVR_WARNINGS})
 list(REMOVE_ITEM FWVR_PY_WARNINGS -Werror)
 target_compile_options(_fwvr PRIVATE ${FWVR_PY_WARNINGS})
-target_link_libraries(_fwvr PRIVATE fwvr)
+# OpenMP: fork_guard.cpp resets the forking thread's thread count in a forked child.
+target_link_libraries(_fwvr PRIVATE fwvr OpenMP::OpenMP_CXX)
 set_target_properties(_fwvr PROPERTIES INSTALL_RPATH "\$ORIGIN")
 set_target_properties(fwvr_cli PROPERTIES INSTALL_RPATH "\$ORIGIN/..")
 

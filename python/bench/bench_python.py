@@ -34,7 +34,7 @@ def main() -> None:
     args = ap.parse_args()
 
     vol = fwvr.load(args.volume)
-    r = fwvr.Renderer(vol, views=args.views)
+    r = fwvr.Renderer(vol, expected_views=args.views)
     size = args.size
     r.render(30, 40, size=size)  # warm: FFT plan and buffers of this size
     wall, frame = [], []

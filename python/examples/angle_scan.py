@@ -31,7 +31,7 @@ def main() -> None:
     thetas = np.arange(theta0 - 20, theta0 + 20 + 1e-9, args.step)
     phis = np.arange(phi0 - 20, phi0 + 20 + 1e-9, args.step)
     grid = np.array([(t, p) for t in thetas for p in phis])
-    r = fwvr.Renderer(vol, views=len(grid) + 1)
+    r = fwvr.Renderer(vol, expected_views=len(grid) + 1)
     g = r.geometry()
     pixel = g["pixel"] * g["width"] / args.size
     fixed = r.render(theta0, phi0, size=args.size, pixel=pixel)

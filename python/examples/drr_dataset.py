@@ -24,7 +24,7 @@ def main() -> None:
     args = ap.parse_args()
 
     vol = fwvr.load(args.volume)  # --values auto: HU data is mapped to attenuation, as the CLI does
-    r = fwvr.Renderer(vol, views=args.n)
+    r = fwvr.Renderer(vol, expected_views=args.n)
     g = r.geometry()
     pixel = g["pixel"] * g["width"] / args.size  # the default field of view at args.size pixels
     rng = np.random.default_rng(args.seed)

@@ -12,6 +12,7 @@
 #include <thread>
 #include <vector>
 
+#include "fork_guard.hpp"
 #include "fwvr/error.hpp"
 
 #include "fwvr/device.hpp"
@@ -30,6 +31,7 @@ class ObjectLock {
   class Hold {
    public:
     Hold(ObjectLock& l, const char* what) : l_(l) {
+      require_opencl_usable(what);  // before waiting on a runtime a fork() left behind
       if (l.owner_.load() == std::this_thread::get_id())
         fail(ErrorKind::Usage, std::string(what) +
                                    ": called from inside one of its own calls (a callback): re-entering it would "
@@ -59,11 +61,13 @@ struct PyVolume {
   Volume volume;
   nb::object owner;  // the array behind volume.external (None when volume owns its voxels)
   std::string value_map = "none";
+  std::string value_rule = "none: used as given";  // how value_map was chosen (Renderer.plan['values_rule'])
 };
 
 // The Python Device: shared so renderers keep it alive.
 struct PyDevice {
   std::shared_ptr<Device> device;
+  std::string selector;  // as given ("" = FWVR_DEVICE, else device 0): a pickled Renderer reopens it
 };
 
 // A Python number (int, float, NumPy scalar, anything with __float__ but str and bytes) as a

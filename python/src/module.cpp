@@ -7,6 +7,8 @@
 #include <mutex>
 
 #include "common.hpp"
+#include "fork_guard.hpp"
+#include "python_terms.hpp"
 #include "fwvr/accuracy.hpp"
 #include "fwvr/error.hpp"
 
@@ -45,7 +47,7 @@ void bind_errors(nb::module_& m) {
                        : e.kind() == ErrorKind::Data   ? g_data
                        : e.kind() == ErrorKind::Device ? g_device
                                                        : g_error;
-      PyErr_SetString(type, e.what());
+      PyErr_SetString(type, in_python_terms(e.what()).c_str());
     } catch (const std::bad_cast&) {
       // A cast nanobind could not make (an argument of the wrong type that no check named):
       // TypeError, as Python itself raises for one.
@@ -102,10 +104,12 @@ double number(const nb::handle& value, const std::string& what) {
 }
 
 std::shared_ptr<Device> device_or_default(const PyDevice* device) {
+  require_opencl_usable(device ? "Device" : "the default device");
   if (device) return device->device;
   static std::mutex mutex;
   static std::shared_ptr<Device> fallback;
   std::lock_guard lock(mutex);
+  note_opencl_use();
   if (!fallback) fallback = std::make_shared<Device>(Device::open(""));
   return fallback;
 }
@@ -150,11 +154,12 @@ std::optional<std::string> kernel_argument(const std::optional<std::string>& ker
 SpectrumOptions planned_options(const Volume& volume, const PlanArgs& a, const DeviceInfo& device, nb::dict& plan) {
   // The CLI's RenderSettings::spectrum and plan_accuracy_for, keyword for option.
   SpectrumOptions s;
+  auto shortest = [](double x) { return nb::cast<std::string>(nb::repr(nb::float_(x))); };
   if (a.pad && (!(*a.pad >= 0.0) || *a.pad > 4.0))
-    fail(ErrorKind::Usage, "pad " + std::to_string(*a.pad) + ": must be between 0 and 4");
+    fail(ErrorKind::Usage, "pad=" + shortest(*a.pad) + ": must be between 0 and 4");
   const double eps = a.tol.value_or(1e-3);
-  if (!(eps > 0.0 && eps < 1.0)) fail(ErrorKind::Usage, "tol " + std::to_string(eps) + ": must be > 0 and < 1");
-  if (!(a.views >= 1)) fail(ErrorKind::Usage, "views " + std::to_string(a.views) + ": must be >= 1");
+  if (!(eps > 0.0 && eps < 1.0)) fail(ErrorKind::Usage, "tol=" + shortest(eps) + ": must be > 0 and < 1");
+  if (!(a.views >= 1)) fail(ErrorKind::Usage, "expected_views=" + shortest(a.views) + ": must be >= 1");
   s.pad = a.pad.value_or(s.pad);
   s.plan_pad = !a.pad;
   if (a.kernel) s.kernel = parse_spectrum_kernel(*a.kernel);
@@ -166,7 +171,8 @@ SpectrumOptions planned_options(const Volume& volume, const PlanArgs& a, const D
   s.taper_planes = a.taper;
   const AccuracyPlan p = a.tol ? plan_accuracy(volume, s, ImageGeometry{}, device)
                                : plan_accuracy_default_tolerance(volume, s, ImageGeometry{}, device);
-  if (!p.problem.empty()) fail(p.problem_kind, volume.source + ": " + p.problem);
+  // A file's path says which volume; an array's "array" would read as part of the message.
+  if (!p.problem.empty()) fail(p.problem_kind, (volume.source == "array" ? "" : volume.source + ": ") + p.problem);
   plan["tolerance"] = p.tolerance;
   plan["planned_kernel"] = p.planned_kernel;
   plan["planned_pad"] = p.planned_pad;
@@ -208,10 +214,13 @@ NB_MODULE(_fwvr, m) {
   using namespace fwvr::py;
   m.doc() = "fwvr's C++ library (libfwvr) for Python; import fwvr, not this module.";
   bind_errors(m);
+  install_fork_handlers();
 
   m.def(
       "devices",
       [] {
+        require_opencl_usable("devices()");
+        note_opencl_use();
         nb::list out;
         for (const DeviceInfo& d : list_devices()) out.append(info_dict(d));
         return out;
@@ -228,7 +237,9 @@ NB_MODULE(_fwvr, m) {
           "__init__",
           [](PyDevice* self, const nb::object& sel) {
             const std::string selector = selector_of(sel);
-            new (self) PyDevice{std::make_shared<Device>(Device::open(selector))};
+            require_opencl_usable("Device");
+            note_opencl_use();
+            new (self) PyDevice{std::make_shared<Device>(Device::open(selector)), selector};
           },
           nb::arg("sel") = nb::none())
       .def_prop_ro(

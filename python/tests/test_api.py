@@ -99,7 +99,7 @@ def test_known_views_build_part_of_the_spectrum_and_serve_only_them(shepp32):
 
 
 def test_render_many_in_place_equals_render(shepp32):
-    r = fwvr.Renderer(shepp32, views=3)
+    r = fwvr.Renderer(shepp32, expected_views=3)
     views = np.array([[0, 0], [45, 30], [170, 200]], np.float64)
     out = np.full((3, 20, 30), np.nan, np.float32)
     got = r.render_many(views, size=(30, 20), pixel=1.5, out=out)
@@ -143,7 +143,7 @@ def test_progressive_levels_reach_the_fvr_image(shepp32):
     levels = list(p.refine(60, 20))
     assert [k for k, _ in levels] == [2, 1, 0]
     # views=100: the spectrum planned as a Progressive plans it (fwvr::kInteractiveViews).
-    exact = fwvr.Renderer(shepp32, views=100).render(60, 20)
+    exact = fwvr.Renderer(shepp32, expected_views=100).render(60, 20)
     errors = [rel_l2(img, exact) for _, img in levels]
     # Level 0 is the FVR image (measured 1.6e-7: float rounding of another slice grid size).
     assert errors[-1] <= 1e-5 and errors[0] > errors[1] > errors[-1]

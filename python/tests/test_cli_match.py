@@ -29,7 +29,7 @@ def test_render_many_equals_cli_views_file(cli, tmp_path):
     subprocess.run([cli, "render", "phantom:shepp-logan:32", "--views", str(views_file), "--size", "40x24",
                     "--pixel", "1.25", "-o", str(outdir) + "/"], check=True, capture_output=True)
     # The CLI plans for the number of views in the file; views= gives the planner the same hint.
-    r = fwvr.Renderer(fwvr.load("phantom:shepp-logan:32"), views=len(VIEWS))
+    r = fwvr.Renderer(fwvr.load("phantom:shepp-logan:32"), expected_views=len(VIEWS))
     batch = r.render_many(VIEWS, size=(40, 24), pixel=1.25)
     assert batch.shape == (len(VIEWS), 24, 40)
     for i in range(len(VIEWS)):
