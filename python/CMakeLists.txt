@@ -30,3 +30,7 @@ install(TARGETS fwvr_cli RUNTIME DESTINATION fwvr/bin COMPONENT python)
 nanobind_add_stub(_fwvr_stub MODULE _fwvr OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/_fwvr.pyi
                   PYTHON_PATH $<TARGET_FILE_DIR:_fwvr> DEPENDS _fwvr)
 install(FILES ${CMAKE_CURRENT_BINARY_DIR}/_fwvr.pyi DESTINATION fwvr COMPONENT python)
+
+# The pages the docstrings cite ("docs/contract.md", ...), so they are there for pip users too.
+install(FILES ${PROJECT_SOURCE_DIR}/docs/python.md ${PROJECT_SOURCE_DIR}/docs/contract.md
+              ${PROJECT_SOURCE_DIR}/docs/geometry.md DESTINATION fwvr/docs COMPONENT python)

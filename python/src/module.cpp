@@ -135,9 +135,9 @@ ImageGeometry image_geometry(const ImageGeometry& fallback, const nb::object& si
   if (!pixel.is_none()) {
     delta = number(pixel, "pixel");
     if (!(delta > 0) || !std::isfinite(delta))
-      fail(ErrorKind::Usage, "pixel " + std::to_string(delta) + ": must be a positive finite number");
+      fail(ErrorKind::Usage, "pixel=" + nb::cast<std::string>(nb::repr(pixel)) + ": must be a positive finite number");
     if (width == 0 && !(std::ceil(fallback.width * fallback.pixel / delta - 1e-9) <= kMaxImageSide))
-      fail(ErrorKind::Usage, "pixel " + std::to_string(delta) + ": the field of view would exceed " +
+      fail(ErrorKind::Usage, "pixel=" + nb::cast<std::string>(nb::repr(pixel)) + ": the field of view would exceed " +
                                  std::to_string(kMaxImageSide) + " pixels per side; give a larger pixel or a size");
   }
   return fallback.resized(delta, width, height);
