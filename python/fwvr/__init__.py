@@ -11,16 +11,28 @@ Conventions (docs/contract.md):
     named patient views: render(view='AP'), fwvr.named_view('AP') -> (theta, phi).
   * Views are (theta, phi) in DEGREES: ray direction d = (sin t cos p, sin t sin p, cos t); image
     columns run along u = (-sin p, cos p, 0), rows along v = u x d.
+  * Or per view a rotation R (R[:, 0] = rows, R[:, 1] = columns, R[:, 2] = the beam, world LPS;
+    R(theta, phi) = Rz(phi) @ Ry(theta)), a quaternion, a rotation vector or a 4x4 rigid pose
+    whose translation is the isocentre: render(rotation=...), render_many(poses=...).
   * Images are float32 (H, W), row 0 first; pixel values are line integrals in world units (a ray
-    through L world units of value 1 gives L); pixels outside the volume's shadow are 0.
+    through L world units of value 1 gives L); pixels outside the volume's shadow are 0. They are
+    seen from the detector (AP: the patient's right on the image's right); display='source'
+    mirrors the columns (the beam's-eye view of AP radiographs).
+  * values='auto' everywhere (fwvr.Volume as fwvr.load): data whose least value is below -500 is
+    taken as HU and mapped to mu = max(0, (HU+1000)/1000); the rule is in Renderer.plan.
+  * Volume and Renderer pickle (spawn workers rebuild them, bit-identical images); a process
+    forked after OpenCL was initialised raises DeviceError instead of hanging: use 'spawn'.
 
     import numpy as np, fwvr
     vol = fwvr.Volume(np.ones((64, 64, 64), np.float32), spacing=(1.0, 1.0, 1.0))
     r = fwvr.Renderer(vol, tol=1e-3)
     img = r.render(90, 0)                               # (H, W) float32
     stack = r.render_many([(0, 0), (45, 30), (90, 90)])  # (3, H, W)
+    moved = r.render_many(poses=np.tile(np.eye(4), (5, 1, 1)))  # (5, H, W), one pose per view
 
-Errors are fwvr.UsageError / DataError / DeviceError (all fwvr.Error) with the library's message.
+Errors are fwvr.UsageError / DataError / DeviceError (all fwvr.Error) with the library's message,
+naming the Python parameters. The docs cited (docs/contract.md, docs/python.md, docs/geometry.md)
+ship in the package's docs/ folder.
 """
 from __future__ import annotations
 

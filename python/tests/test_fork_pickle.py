@@ -61,10 +61,20 @@ def test_volume_pickles_as_its_voxels_and_geometry(shepp32):
 
 
 def test_renderer_pickle_round_trip_is_bit_identical(shepp32):
-    r = fwvr.Renderer(shepp32, tol=1e-4, expected_views=7, taper=2, known_views=None)
+    r = fwvr.Renderer(shepp32, tol=1e-4, expected_views=7)
     r2 = pickle.loads(pickle.dumps(r))
     assert r2.plan == r.plan
     assert np.array_equal(_render_views(r2), _render_views(r))
+    # Settings that change the images of a volume cut by its box: a taper, a kernel and padding
+    # given, int16 storage, crop. Each is part of the pickle (one left out changes the images).
+    cut = np.random.default_rng(11).uniform(0.5, 1.5, (20, 24, 28)).astype(np.float32)
+    cut[:, :, :3] = 0  # something to crop
+    for settings in ({"taper": 3}, {"kernel": "bspline3", "pad": 0.5}, {"precision": "int16"}, {"crop": True}):
+        a = fwvr.Renderer(fwvr.Volume(cut, spacing=(1, 1.2, 0.9)), **settings)
+        b = pickle.loads(pickle.dumps(a))
+        assert np.array_equal(_render_views(b), _render_views(a)), settings
+        default = fwvr.Renderer(fwvr.Volume(cut, spacing=(1, 1.2, 0.9)))
+        assert not np.array_equal(_render_views(default), _render_views(a)), settings  # the setting matters
     # Known views and a device given by selector travel too.
     k = fwvr.Renderer(shepp32, device=fwvr.Device(0), known_views=[(30, 40)], known_size=24)
     k2 = pickle.loads(pickle.dumps(k))
