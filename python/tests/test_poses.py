@@ -170,3 +170,18 @@ def test_ap_shows_the_patients_right_on_the_image_right_unless_display_source():
     assert cols[8:].sum() > 10 * cols[:8].sum()  # detector display: right on the right
     src = r.render(view="AP", size=16, display="source").sum(axis=0)
     assert src[:8].sum() > 10 * src[8:].sum()  # radiograph display: the patient's right on the left
+
+
+def test_wrong_pose_types_and_combinations(renderer):
+    with pytest.raises(TypeError, match="render_many: rotations: expected numbers"):
+        renderer.render_many(rotations="abc")
+    with pytest.raises(fwvr.UsageError, match="render_many: poses: expected numbers .*ragged"):
+        renderer.render_many(poses=[[1, 2], [3]])
+    with pytest.raises(fwvr.UsageError, match="none was given"):
+        renderer.render_many()
+    with pytest.raises(fwvr.UsageError, match="not several"):
+        renderer.render(30, 40, rotation=np.eye(3))
+    with pytest.raises(fwvr.UsageError, match="one of rotation, quaternion, rotvec or pose"):
+        renderer.render(rotation=np.eye(3), rotvec=(0, 0, 0))
+    with pytest.raises(fwvr.UsageError, match=r"render: quaternion: expected shape \(4,\)"):
+        renderer.render(quaternion=np.ones((1, 4)) / 2)
