@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cstdio>
 #include <mutex>
 
 #include "common.hpp"
@@ -77,8 +78,14 @@ void require_attenuation_image(const float* image, std::size_t n, const PyRender
   for (std::size_t i = 1; i < n; ++i) lo = std::min(lo, image[i]), hi = std::max(hi, image[i]);
   if (!(hi <= 0.0f && lo < 0.0f)) return;
   const std::string map = nb::cast<const PyVolume&>(r.volume).value_map;
-  fail(ErrorKind::Data, what + ": every line integral is <= 0 (min " + std::to_string(lo) + ", max " +
-                            std::to_string(hi) + "): the volume's values (values='" + map +
+  auto shortest = [](float x) {  // 6 significant digits, as NumPy prints float32: -24005.0, 0.0
+    char text[32];
+    std::snprintf(text, sizeof text, "%.6g", double(x));
+    std::string s = text;
+    return s.find_first_of(".e") == std::string::npos ? s + ".0" : s;
+  };
+  fail(ErrorKind::Data, what + ": every line integral is <= 0 (min " + shortest(lo) + ", max " + shortest(hi) +
+                            "): the volume's values (values='" + map +
                             "') are not attenuations; CT numbers in Hounsfield units need values='hu' "
                             "(mu = max(0, (HU+1000)/1000)), other scales values='window:LO,HI'");
 }

@@ -83,8 +83,9 @@ def test_volume_defaults_to_auto_as_load_does():
 
 def test_a_drr_that_is_all_nonpositive_is_an_error_saying_how_to_map():
     r = fwvr.Renderer(fwvr.Volume(hu_phantom(), values="none"))
-    with pytest.raises(fwvr.DataError, match=r"render: every line integral is <= 0 .*values='none'.*values='hu'"):
+    with pytest.raises(fwvr.DataError, match=r"render: every line integral is <= 0 .*values='none'.*values='hu'") as e:
         r.render(view="AP")
+    assert "max 0.0)" in str(e.value) and "000000" not in str(e.value)
     with pytest.raises(fwvr.DataError, match=r"render_many: image 0: every line integral is <= 0"):
         r.render_many([(0, 0), (90, 0)])
     # Mapped, the same data renders; a view that misses the volume (all exactly 0) is no error.
