@@ -8,9 +8,9 @@
 
 #include "common.hpp"
 #include "fork_guard.hpp"
-#include "python_terms.hpp"
 #include "fwvr/accuracy.hpp"
 #include "fwvr/error.hpp"
+#include "python_terms.hpp"
 
 namespace fwvr::py {
 namespace {

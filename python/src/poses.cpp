@@ -59,11 +59,12 @@ View rotation_view(const double* r, const std::string& name) {
         fail(ErrorKind::Usage, name + ": not a rotation: its columns are not orthonormal within 1e-6 (column " +
                                    std::to_string(c) + " . column " + std::to_string(e) + " = " + repr(dot) + ")");
     }
-  const double det = r[0] * (r[4] * r[8] - r[5] * r[7]) - r[1] * (r[3] * r[8] - r[5] * r[6]) +
-                     r[2] * (r[3] * r[7] - r[4] * r[6]);
+  const double det =
+      r[0] * (r[4] * r[8] - r[5] * r[7]) - r[1] * (r[3] * r[8] - r[5] * r[6]) + r[2] * (r[3] * r[7] - r[4] * r[6]);
   if (det < 0)
-    fail(ErrorKind::Usage, name + ": a reflection (determinant -1), not a rotation; mirror images with "
-                                  "display='source' instead");
+    fail(ErrorKind::Usage, name +
+                               ": a reflection (determinant -1), not a rotation; mirror images with "
+                               "display='source' instead");
   View v;
   const Vec3 rows{r[0], r[3], r[6]}, cols{r[1], r[4], r[7]}, beam{r[2], r[5], r[8]};
   v.basis = ViewBasis{beam, cols, rows};
@@ -75,7 +76,8 @@ std::array<double, 9> quaternion_matrix(const double* q, const std::string& name
   require_finite(q, 4, name);
   const double n = std::sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]);
   if (!(std::fabs(n - 1.0) <= kOrthoTol))
-    fail(ErrorKind::Usage, name + ": norm " + repr(n) + ": a rotation quaternion (w, x, y, z) has norm 1 (within 1e-6)");
+    fail(ErrorKind::Usage,
+         name + ": norm " + repr(n) + ": a rotation quaternion (w, x, y, z) has norm 1 (within 1e-6)");
   const double w = q[0] / n, x = q[1] / n, y = q[2] / n, z = q[3] / n;
   return {1 - 2 * (y * y + z * z), 2 * (x * y - w * z),     2 * (x * z + w * y),
           2 * (x * y + w * z),     1 - 2 * (x * x + z * z), 2 * (y * z - w * x),
@@ -143,8 +145,9 @@ std::optional<Vec3> isocenter_of(const nb::object& iso, const std::string& what)
   const long ndim = nb::cast<long>(a.attr("ndim"));
   const long size = nb::cast<long>(a.attr("size"));
   if (ndim == 2 && nb::cast<long>(a.attr("shape")[1]) == 3)
-    fail(ErrorKind::Usage, what + ": one point (x, y, z) shared by the batch; per-view isocentres go in "
-                                  "isocenters= as an (N, 3) array");
+    fail(ErrorKind::Usage, what +
+                               ": one point (x, y, z) shared by the batch; per-view isocentres go in "
+                               "isocenters= as an (N, 3) array");
   if (ndim != 1 || size != 3) fail(ErrorKind::Usage, what + ": expected three numbers (x, y, z), world LPS");
   a = np.attr("ascontiguousarray")(a);
   const auto c = nb::cast<Rows>(a);
@@ -169,9 +172,9 @@ std::vector<View> batch_views(const PoseArgs& a, const std::string& what) {
   for (const Source& s : sources)
     if (!s.value->is_none()) given.push_back(s.name);
   if (given.size() != 1)
-    fail(ErrorKind::Usage, what + ": give exactly one of views, rotations, quaternions, rotvecs or poses" +
-                               (given.empty() ? std::string(" (none was given)")
-                                              : " (got " + given[0] + " and " + given[1] + ")"));
+    fail(ErrorKind::Usage,
+         what + ": give exactly one of views, rotations, quaternions, rotvecs or poses" +
+             (given.empty() ? std::string(" (none was given)") : " (got " + given[0] + " and " + given[1] + ")"));
   if (!a.isocenter.is_none() && !a.isocenters.is_none())
     fail(ErrorKind::Usage, what + ": give isocenter (one for all views) or isocenters (one per view), not both");
   if (!a.poses.is_none() && (!a.isocenter.is_none() || !a.isocenters.is_none()))
@@ -224,8 +227,8 @@ std::vector<View> batch_views(const PoseArgs& a, const std::string& what) {
   return out;
 }
 
-std::optional<View> single_pose_view(const nb::object& rotation, const nb::object& quaternion,
-                                     const nb::object& rotvec, const nb::object& pose, const nb::object& isocenter) {
+std::optional<View> single_pose_view(const nb::object& rotation, const nb::object& quaternion, const nb::object& rotvec,
+                                     const nb::object& pose, const nb::object& isocenter) {
   const nb::object* given[] = {&rotation, &quaternion, &rotvec, &pose};
   int count = 0;
   for (const nb::object* g : given) count += g->is_none() ? 0 : 1;
@@ -242,7 +245,8 @@ std::optional<View> single_pose_view(const nb::object& rotation, const nb::objec
     const nb::object r = float_rows(rotation, "render: rotation", {3, 3}, false, "(3, 3): a rotation matrix");
     v = rotation_view(nb::cast<Rows>(r).data(), "render: rotation");
   } else if (!quaternion.is_none()) {
-    const nb::object q = float_rows(quaternion, "render: quaternion", {4}, false, "(4,): a unit quaternion (w, x, y, z)");
+    const nb::object q =
+        float_rows(quaternion, "render: quaternion", {4}, false, "(4,): a unit quaternion (w, x, y, z)");
     v = rotation_view(quaternion_matrix(nb::cast<Rows>(q).data(), "render: quaternion").data(), "render: quaternion");
   } else {
     const nb::object r = float_rows(rotvec, "render: rotvec", {3}, false, "(3,): a rotation vector (axis * radians)");

@@ -28,8 +28,8 @@ struct PoseArgs {
 std::vector<View> batch_views(const PoseArgs& args, const std::string& what);
 // render()'s single pose keywords as a batch of one: rotation (3, 3), quaternion (4,), rotvec
 // (3,), pose (4, 4); None where not given. Empty when none of them was given.
-std::optional<View> single_pose_view(const nb::object& rotation, const nb::object& quaternion,
-                                     const nb::object& rotvec, const nb::object& pose, const nb::object& isocenter);
+std::optional<View> single_pose_view(const nb::object& rotation, const nb::object& quaternion, const nb::object& rotvec,
+                                     const nb::object& pose, const nb::object& isocenter);
 // (theta, phi) in degrees as a View; theta outside [0, 180] is UsageError naming `what`.
 View angle_view(double theta, double phi, const std::string& what);
 // A sequence of (theta, phi) pairs or an (N, 2) array (known_views= too).

@@ -10,9 +10,9 @@
 #include <mutex>
 
 #include "common.hpp"
+#include "fwvr/error.hpp"
 #include "poses.hpp"
 #include "renderer_state.hpp"
-#include "fwvr/error.hpp"
 
 namespace fwvr::py {
 namespace {
@@ -171,7 +171,8 @@ void bind_renderer(nb::module_& m) {
              std::optional<double> views) {
             const PyVolume& vol = nb::cast<const PyVolume&>(volume);
             if (views) {
-              if (expected_views) throw nb::type_error("give expected_views= alone (views= is its deprecated spelling)");
+              if (expected_views)
+                throw nb::type_error("give expected_views= alone (views= is its deprecated spelling)");
               if (PyErr_WarnEx(PyExc_DeprecationWarning,
                                "Renderer(views=N) is deprecated: use expected_views=N (render_many's views= is the "
                                "list of views)",
@@ -181,17 +182,16 @@ void bind_renderer(nb::module_& m) {
             }
             auto dev = device_or_default(device);
             nb::dict plan;
-            SpectrumOptions options = planned_options(
-                vol.volume,
-                PlanArgs{tol, kernel_argument(kernel, interp), pad, expected_views.value_or(1.0), taper, crop,
-                         precision},
-                dev->info(), plan);
+            SpectrumOptions options = planned_options(vol.volume,
+                                                      PlanArgs{tol, kernel_argument(kernel, interp), pad,
+                                                               expected_views.value_or(1.0), taper, crop, precision},
+                                                      dev->info(), plan);
             plan["values"] = vol.value_map;
             plan["values_rule"] = vol.value_rule;
             if (!known_views.is_none()) {
               options.known_views = angle_views(known_views, "Renderer: known_views");
-              options.known_geometry = image_geometry(default_image_geometry(vol.volume.dims, vol.volume.spacing),
-                                                      known_size, known_pixel);
+              options.known_geometry =
+                  image_geometry(default_image_geometry(vol.volume.dims, vol.volume.spacing), known_size, known_pixel);
             }
             build(self, std::move(volume), std::move(dev), device ? device->selector : std::string(), options,
                   parse_fft_backend(fft), plan);
@@ -230,8 +230,8 @@ void bind_renderer(nb::module_& m) {
           "render",
           [](PyRenderer& r, const nb::object& theta, const nb::object& phi, const nb::object& size,
              const nb::object& pixel, const std::optional<std::string>& name, const nb::object& iso,
-             const nb::object& rotation, const nb::object& quaternion, const nb::object& rotvec,
-             const nb::object& pose, const std::string& display) {
+             const nb::object& rotation, const nb::object& quaternion, const nb::object& rotvec, const nb::object& pose,
+             const std::string& display) {
             const bool mirror = mirrored(display, "render");
             const View view = world_view(theta, phi, name, iso, rotation, quaternion, rotvec, pose);
             const ImageGeometry g = image_geometry(r.renderer->default_geometry(), size, pixel);

@@ -28,14 +28,26 @@ nb::tuple options_state(const SpectrumOptions& o) {
   for (const View& v : o.known_views) known.append(nb::make_tuple(v.theta, v.phi));
   const nb::tuple known_geometry =
       nb::make_tuple(o.known_geometry.width, o.known_geometry.height, o.known_geometry.pixel);
-  const nb::object fields[kFields] = {
-      nb::cast(spectrum_kernel_name(o.kernel)), nb::cast(o.es_beta),        nb::cast(o.deapodize),
-      nb::cast(o.prefilter),                    nb::cast(o.tolerance),      nb::cast(o.plan_kernel),
-      nb::cast(o.plan_pad),                     nb::cast(o.expected_views), nb::cast(o.mask_shadow),
-      nb::cast(o.taper_planes),                 nb::cast(o.crop),           nb::cast(o.crop_threshold),
-      nb::cast(o.pad),                          triple(o.pad_axes),         nb::cast(o.cubic_padding),
-      nb::cast(precision_name(o.precision)),    triple(o.quant_block),      nb::tuple(known),
-      known_geometry,                           nb::none()};
+  const nb::object fields[kFields] = {nb::cast(spectrum_kernel_name(o.kernel)),
+                                      nb::cast(o.es_beta),
+                                      nb::cast(o.deapodize),
+                                      nb::cast(o.prefilter),
+                                      nb::cast(o.tolerance),
+                                      nb::cast(o.plan_kernel),
+                                      nb::cast(o.plan_pad),
+                                      nb::cast(o.expected_views),
+                                      nb::cast(o.mask_shadow),
+                                      nb::cast(o.taper_planes),
+                                      nb::cast(o.crop),
+                                      nb::cast(o.crop_threshold),
+                                      nb::cast(o.pad),
+                                      triple(o.pad_axes),
+                                      nb::cast(o.cubic_padding),
+                                      nb::cast(precision_name(o.precision)),
+                                      triple(o.quant_block),
+                                      nb::tuple(known),
+                                      known_geometry,
+                                      nb::none()};
   nb::list out;
   for (const nb::object& f : fields) out.append(f);
   return nb::tuple(out);

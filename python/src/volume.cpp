@@ -190,8 +190,9 @@ std::array<std::size_t, 3> dims_of(const nb::object& dims, const std::string& wh
       PyErr_Clear();
       fail(ErrorKind::Usage, what + ": dims must be three positive integers (Nx, Ny, Nz), x first");
     }
-    if (n < 1) fail(ErrorKind::Usage, what + ": dims " + std::string("xyz").substr(a, 1) + " = " +
-                                          std::to_string(n) + ": must be a positive integer");
+    if (n < 1)
+      fail(ErrorKind::Usage, what + ": dims " + std::string("xyz").substr(a, 1) + " = " + std::to_string(n) +
+                                 ": must be a positive integer");
     out[a] = std::size_t(n);
   }
   return out;
@@ -229,8 +230,9 @@ PyVolume* load(const std::string& path, const std::string& values, const nb::obj
 // against dims=(Nx, Ny, Nz) when given.
 nb::object ordered_voxels(const nb::handle& array, const std::string& axes, const nb::object& dims) {
   if (axes != "zyx" && axes != "xyz")
-    fail(ErrorKind::Usage, "Volume: axes='" + axes + "' is unknown: 'zyx' (array[z][y][x], NumPy/SimpleITK order) or "
-                                                    "'xyz' (array[x][y][z], nibabel order)");
+    fail(ErrorKind::Usage, "Volume: axes='" + axes +
+                               "' is unknown: 'zyx' (array[z][y][x], NumPy/SimpleITK order) or "
+                               "'xyz' (array[x][y][z], nibabel order)");
   nb::object a = as_float32(array);
   if (axes == "xyz") {
     nb::module_ np = nb::module_::import_("numpy");
@@ -321,8 +323,8 @@ void bind_volume(nb::module_& m) {
              nb::module_ np = nb::module_::import_("numpy");
              nb::object voxels = np.attr("array")(nb::ndarray<nb::numpy, const float>(v.data(), 3, shape, self.h));
              const Mat3& d = v.direction;
-             return nb::make_tuple(1, voxels, nb::make_tuple(v.spacing[0], v.spacing[1], v.spacing[2]),
-                                   v.has_transform, nb::make_tuple(v.origin[0], v.origin[1], v.origin[2]),
+             return nb::make_tuple(1, voxels, nb::make_tuple(v.spacing[0], v.spacing[1], v.spacing[2]), v.has_transform,
+                                   nb::make_tuple(v.origin[0], v.origin[1], v.origin[2]),
                                    nb::make_tuple(d[0], d[1], d[2], d[3], d[4], d[5], d[6], d[7], d[8]), v.source,
                                    v.stored_type, p.value_map, p.value_rule);
            })
