@@ -198,3 +198,31 @@ def test_torch_dataloader_with_two_workers(shepp32):
     with pytest.raises(Exception, match="spawn"):
         list(loader)
     del torch
+
+
+def test_torch_dataloader_default_start_method_with_renderers_made_in_the_workers():
+    pytest.importorskip("torch")
+    # The pattern that works under fork: the parent holds the Volume, and each worker builds its
+    # own Renderer on first use (the parent touches no OpenCL before the workers start).
+    out = _run_script(f"""
+        import numpy as np, fwvr
+        from torch.utils.data import DataLoader
+        VIEWS = {VIEWS!r}
+        class Views:
+            def __init__(self, volume):
+                self.volume, self.renderer = volume, None
+            def __len__(self):
+                return len(VIEWS)
+            def __getitem__(self, i):
+                if self.renderer is None:
+                    self.renderer = fwvr.Renderer(self.volume)
+                return self.renderer.render(*VIEWS[i])
+        data = Views(fwvr.load("phantom:shepp-logan:32"))
+        loader = DataLoader(data, batch_size=1, num_workers=2, timeout={FORK_DEADLINE_S})
+        assert loader.multiprocessing_context is None  # the default start method: fork on Linux
+        got = np.concatenate([b.numpy() for b in loader])
+        want = np.stack([data[i] for i in range(len(VIEWS))])  # the parent's own renderer, after
+        assert np.array_equal(got, want)
+        print("ok")
+    """, timeout=180)
+    assert out.strip() == "ok"
