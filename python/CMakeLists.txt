@@ -14,7 +14,8 @@ nanobind_add_module(_fwvr NB_STATIC ${FWVR_PY_SOURCES})
 set(FWVR_PY_WARNINGS ${FWVR_WARNINGS})
 list(REMOVE_ITEM FWVR_PY_WARNINGS -Werror)
 target_compile_options(_fwvr PRIVATE ${FWVR_PY_WARNINGS})
-target_link_libraries(_fwvr PRIVATE fwvr)
+# OpenMP: fork_guard.cpp resets the forking thread's thread count in a forked child.
+target_link_libraries(_fwvr PRIVATE fwvr OpenMP::OpenMP_CXX)
 set_target_properties(_fwvr PROPERTIES INSTALL_RPATH "\$ORIGIN")
 set_target_properties(fwvr_cli PROPERTIES INSTALL_RPATH "\$ORIGIN/..")
 
@@ -29,3 +30,7 @@ install(TARGETS fwvr_cli RUNTIME DESTINATION fwvr/bin COMPONENT python)
 nanobind_add_stub(_fwvr_stub MODULE _fwvr OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/_fwvr.pyi
                   PYTHON_PATH $<TARGET_FILE_DIR:_fwvr> DEPENDS _fwvr)
 install(FILES ${CMAKE_CURRENT_BINARY_DIR}/_fwvr.pyi DESTINATION fwvr COMPONENT python)
+
+# The pages the docstrings cite ("docs/contract.md", ...), so they are there for pip users too.
+install(FILES ${PROJECT_SOURCE_DIR}/docs/python.md ${PROJECT_SOURCE_DIR}/docs/contract.md
+              ${PROJECT_SOURCE_DIR}/docs/geometry.md DESTINATION fwvr/docs COMPONENT python)
