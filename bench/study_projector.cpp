@@ -3,6 +3,7 @@
 //   adjoint per view   the views' 2-D transposed FFTs and spread kernels (Pᵀ without the one
 //                      fold + 3-D FFT + weights at the end, reported apart as volume_ms)
 //   set_volume_ms      the spectrum rebuilt from a new volume (P's per-volume cost)
+//   pose per view      pose_vjp of the views (the cotangents' 2-D FFTs and the pose sums)
 // Rounds alternate forward and adjoint (in_turn), so load drift hits both alike; medians.
 #include "fwvr/projector.hpp"
 #include "harness.hpp"
@@ -29,7 +30,8 @@ json study_projector(Context& ctx) {
     p.set_volume(vol.voxels.data());
     p.project(views, images.data());  // warm-up: programs, FFT plans
     p.backproject_many(views, images.data(), back.data());
-    std::vector<double> fwd, adj, spread, image, volume_ms, set_ms;
+    std::vector<double> fwd, adj, spread, image, volume_ms, set_ms, pose;
+    std::vector<double> gradients(6 * views.size());
     const int rounds = ctx.quick() ? 2 : 5;
     for (int k = 0; k < rounds; ++k) {
       in_turn(
@@ -48,6 +50,8 @@ json study_projector(Context& ctx) {
           });
       p.set_volume(vol.voxels.data());
       set_ms.push_back(p.last_times().spectrum_ms);
+      p.pose_vjp(views, images.data(), gradients.data());
+      pose.push_back(p.last_times().pose_ms / double(n));
     }
     const double ratio = stats_of(adj).median / stats_of(fwd).median;
     sets.push_back({{"views", kind},
@@ -59,11 +63,13 @@ json study_projector(Context& ctx) {
                     {"adjoint_image_fft_per_view_ms", stats_json(image)},
                     {"adjoint_volume_ms", stats_json(volume_ms)},
                     {"set_volume_ms", stats_json(set_ms)},
-                    {"adjoint_over_forward", ratio}});
+                    {"pose_vjp_per_view_ms", stats_json(pose)},
+                    {"adjoint_over_forward", ratio},
+                    {"pose_over_forward", stats_of(pose).median / stats_of(fwd).median}});
     std::cerr << "projector " << kind << ": forward " << stats_of(fwd).median << " ms/view, adjoint "
               << stats_of(adj).median << " ms/view (spread " << stats_of(spread).median << "), ratio " << ratio
               << ", volume stage " << stats_of(volume_ms).median << " ms, set_volume " << stats_of(set_ms).median
-              << " ms\n";
+              << " ms, pose_vjp " << stats_of(pose).median << " ms/view\n";
   }
   r["image"] = g;
   r["sets"] = sets;

@@ -32,5 +32,5 @@ nanobind_add_stub(_fwvr_stub MODULE _fwvr OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/_fw
 install(FILES ${CMAKE_CURRENT_BINARY_DIR}/_fwvr.pyi DESTINATION fwvr COMPONENT python)
 
 # The pages the docstrings cite ("docs/contract.md", ...), so they are there for pip users too.
-install(FILES ${PROJECT_SOURCE_DIR}/docs/python.md ${PROJECT_SOURCE_DIR}/docs/contract.md
+install(FILES ${PROJECT_SOURCE_DIR}/docs/python.md ${PROJECT_SOURCE_DIR}/docs/contract.md ${PROJECT_SOURCE_DIR}/docs/projector.md
               ${PROJECT_SOURCE_DIR}/docs/geometry.md DESTINATION fwvr/docs COMPONENT python)

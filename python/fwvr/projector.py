@@ -74,6 +74,10 @@ class Projector:
                  pad=None, origin=None, direction=None, device=None, mask: bool = True):
         if views is None:
             raise UsageError("Projector: views is required ((theta, phi) pairs in degrees, shape (N, 2))")
+        # What a pickle holds: the inputs, so a receiver (a spawn worker) rebuilds the same plan.
+        self._args = dict(shape=tuple(shape), spacing=spacing, views=_np.asarray(views, _np.float64).copy(), size=size,
+                          pixel=pixel, tol=tol, kernel=kernel, pad=pad, origin=origin, direction=direction,
+                          mask=bool(mask), device=None if device is None else device.name)
         try:
             dims = tuple(int(n) for n in shape)
         except TypeError:
@@ -88,6 +92,19 @@ class Projector:
         self.world_centre = corner + _np.asarray(grid.direction) @ (far / 2)
         self._p = _Projector(grid, views, size=size, pixel=pixel, tol=tol, kernel=kernel, pad=pad, device=device,
                              mask=bool(mask))
+
+    def __getstate__(self):
+        return self._args
+
+    def __setstate__(self, state):
+        # The plan is rebuilt from the same inputs; the volume is not part of the operator (the
+        # first forward() sets it).
+        args = dict(state)
+        if args.get("device") is not None:
+            from ._fwvr import Device
+
+            args["device"] = Device(args["device"])
+        self.__init__(**args)
 
     def _view_rotations(self):
         """The projector's (theta, phi) views as rotations, columns (v, u, d)."""

@@ -188,3 +188,14 @@ def test_torch_pose_gradients():
     rot = ft.rotvec_to_matrix(w.detach().numpy()) @ p._view_rotations()
     iso = p.world_centre + t.detach().numpy()
     assert np.array_equal(xg.grad.numpy(), p.backproject(c.numpy(), rotations=rot, isocenters=iso))
+
+
+def test_projector_pickles_as_its_inputs():
+    import pickle
+
+    p = fwvr.Projector((8, 9, 10), spacing=(1.0, 1.2, 0.9), views=VIEWS[:3], size=14, kernel="es4", pad=0.3)
+    q = pickle.loads(pickle.dumps(p))
+    x = np.random.default_rng(8).uniform(size=p.shape).astype(np.float32)
+    y = np.random.default_rng(9).uniform(size=p.image_shape).astype(np.float32)
+    assert np.array_equal(q.forward(x), p.forward(x))
+    assert np.array_equal(q.adjoint(y), p.adjoint(y))
