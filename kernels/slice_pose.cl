@@ -39,7 +39,7 @@ inline float tap_slope(float t) {
 }
 
 // One work-item per evaluated point (mm ∈ [0, M/2] and -M/2, nn ∈ [-M/2, M/2]); `sums` gets
-// 8 floats per point at point_index order (rows nn + M/2, columns mm, M/2 + 1 for -M/2).
+// 8 floats per point (any order: the host sums them all).
 __kernel void pose_sums(__global const float2* restrict spec, int4 ext, int4 origin, int4 nyq, int M, float dw,
                         __global const int4* restrict col_bin, __global const float4* restrict col_frac,
                         __global const int4* restrict row_bin, __global const float4* restrict row_frac,

@@ -36,9 +36,10 @@ inline bool evaluated(int mm, int nn, int M) {
   return (mm >= 0 || mm == -M / 2) && mm <= M / 2 && nn >= -M / 2 && nn <= M / 2;
 }
 
-// Index of evaluated point (mm, nn) in the per-point records: rows nn + M/2, columns mm
-// (0 .. M/2) and M/2 + 1 for mm = -M/2.
-inline int point_index(int mm, int nn, int M) { return (nn + M / 2) * (M / 2 + 2) + (mm >= 0 ? mm : M / 2 + 1); }
+// Index of evaluated point (mm, nn) in the per-point records: rows mm (0 .. M/2, and M/2 + 1 for
+// mm = -M/2), columns nn + M/2, so that the run of nn a column's work-item scans per mm is
+// contiguous.
+inline int point_index(int mm, int nn, int M) { return (mm >= 0 ? mm : M / 2 + 1) * (M + 1) + (nn + M / 2); }
 
 // Pass 1, one work-item per evaluated point: what the forward computes for it (its first taps
 // after the Hermitian mirror, its KW weights per axis, prepare_point's arithmetic), and its
