@@ -64,6 +64,26 @@ else()
   set(FWVR_GDCM_LIBS "")
 endif()
 
+# NIfTI input through the NIfTI C library (Debian libnifti2-dev: nifti2_io reads NIfTI-1 and
+# NIfTI-2, gzip through znzlib). AUTO: used when found, else NIfTI input is refused at run time
+# with one line saying so; ON (CI): required. The headers and library are found directly:
+# Debian's NIFTIConfig.cmake names the nifti-bin tools and fails without them.
+set(FWVR_NIFTI AUTO CACHE STRING "NIfTI input via libnifti2: AUTO, ON or OFF")
+set(FWVR_NIFTI_LIBS "")
+if(NOT FWVR_NIFTI STREQUAL "OFF")
+  find_path(FWVR_NIFTI_INCLUDE_DIR nifti2_io.h PATH_SUFFIXES nifti)
+  find_library(FWVR_NIFTI2_LIBRARY nifti2)
+  if(FWVR_NIFTI_INCLUDE_DIR AND FWVR_NIFTI2_LIBRARY)
+    set(FWVR_NIFTI_LIBS ${FWVR_NIFTI2_LIBRARY})
+    message(STATUS "fwvr: NIfTI input via ${FWVR_NIFTI2_LIBRARY}")
+  elseif(FWVR_NIFTI STREQUAL "ON")
+    message(FATAL_ERROR "FWVR_NIFTI=ON: libnifti2 not found (nifti/nifti2_io.h, libnifti2.so): install libnifti2-dev")
+  endif()
+endif()
+if(NOT FWVR_NIFTI_LIBS)
+  message(STATUS "fwvr: libnifti2 not found (install libnifti2-dev): NIfTI input disabled")
+endif()
+
 set(FWVR_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion)
 # CI builds the project's own targets (library layers, plugin, MPI layer, CLI, benchmarks,
 # Python module) with -Werror, so a new warning fails the submission instead of piling up.
@@ -158,6 +178,10 @@ fwvr_layer(pipeline BELOW cl base validation)                  # spectrum, slice
 fwvr_layer(render BELOW pipeline cl base validation)           # FVR, FWVR, ray caster, batches
 # io sees dicom/ for the plugin's interface (dicom_plugin.hpp); the plugin itself is below.
 fwvr_layer(io BELOW dicom base)                                # volume and image files
+if(FWVR_NIFTI_LIBS)
+  target_compile_definitions(fwvr_io PRIVATE FWVR_HAVE_NIFTI)
+  target_include_directories(fwvr_io SYSTEM PRIVATE ${FWVR_NIFTI_INCLUDE_DIR})
+endif()
 fwvr_layer(stack BELOW render pipeline io cl base validation)  # view-interpolation stacks
 fwvr_layer(experimental BELOW pipeline cl base validation)     # stage-level API
 # One network stack: `fwvr serve` / `fwvr client` (host/net/) on Boost.Asio and `fwvr view` on
@@ -173,7 +197,7 @@ target_link_libraries(fwvr_stream PRIVATE Boost::headers)
 add_library(fwvr_base_archive STATIC $<TARGET_OBJECTS:fwvr_base>)
 target_link_libraries(fwvr_base_archive PUBLIC ZLIB::ZLIB)
 set(FWVR_LINK_LIBS OpenCL::OpenCL clFFT PkgConfig::FFTW3F ${FFTW3F_THREADS_LIB} ZLIB::ZLIB PNG::PNG OpenMP::OpenMP_CXX
-    ${FWVR_DEFLATE_LIBS} ${CMAKE_DL_LIBS})
+    ${FWVR_DEFLATE_LIBS} ${FWVR_NIFTI_LIBS} ${CMAKE_DL_LIBS})
 
 # libfwvr_dicom.so: the GDCM reader, dlopen()ed by the library on the first DICOM read (GDCM's
 # libraries and dictionaries cost every process ~20 ms at start-up otherwise). It sits beside

@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "nifti_bytes.hpp"
 #include "test_io_helpers.hpp"
 
 namespace {
@@ -256,6 +257,12 @@ TEST_CASE("fuzz the full readers on mutated small files", "[fuzz]") {
   seeds.push_back({"h.raw.gz",
                    iotest::gzip_wrap(gz_payload.substr(10, gz_payload.size() - 18), iotest::pack(vol.voxels, false)),
                    "", ""});
+  if (fwvr::nifti_supported()) {  // NIfTI-1, plain and gzipped, through the NIfTI library
+    const float offset[3] = {1, -2, 3};
+    const std::string nii = niftitest::nifti1_int16(3, 2, 2, shorts, 0.5f, 1, 2, 2, -1, offset);
+    seeds.push_back({"i.nii", nii, "", ""});
+    seeds.push_back({"j.nii.gz", iotest::gzip_wrap(iotest::deflate_stored(nii), nii), "", ""});
+  }
   fwvr::RawOptions raw;
   raw.dims = std::array<std::size_t, 3>{4, 3, 2};
   raw.type = "float";

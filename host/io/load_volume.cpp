@@ -11,22 +11,28 @@ using namespace fwvr::base;  // the readers' bounded reads, messages and parsers
 namespace fwvr {
 
 namespace {
-enum class Format { Nrrd, Meta, Npy, Raw };
+enum class Format { Nrrd, Meta, Nifti, Npy, Raw };
+
+bool is_nifti_name(const std::string& path) {
+  return base::has_suffix_ci(path, ".nii") || base::has_suffix_ci(path, ".nii.gz") || base::has_suffix_ci(path, ".hdr");
+}
 
 Format volume_format(const std::string& path, const RawOptions& raw) {
   const std::string ext = base::extension_lower(path);
-  const bool header_format = ext == ".nrrd" || ext == ".nhdr" || ext == ".mhd" || ext == ".mha" || ext == ".npy";
+  const bool header_format = ext == ".nrrd" || ext == ".nhdr" || ext == ".mhd" || ext == ".mha" || ext == ".npy" ||
+                             is_nifti_name(path);
   const bool raw_options = raw.dims || raw.type || raw.spacing || raw.big_endian || raw.header_bytes != 0;
   if (header_format && raw_options)
     base::usage_error(path, "RawOptions apply only to headerless raw files; this file has a header");
   if (ext == ".nrrd" || ext == ".nhdr") return Format::Nrrd;
   if (ext == ".mhd" || ext == ".mha") return Format::Meta;
+  if (is_nifti_name(path)) return Format::Nifti;
   if (ext == ".npy") return Format::Npy;
   // .raw, .raw.gz, or any other file described by --dims and --type.
   if (ext == ".raw" || base::has_suffix_ci(path, ".raw.gz") || raw_options) return Format::Raw;
   base::usage_error(
       path, "unknown volume format " + base::quote(ext.empty() ? path : ext) +
-                " (expected .nrrd, .nhdr, .mhd, .mha, .npy, or .raw[.gz] with RawOptions::dims and RawOptions::type)");
+                " (expected .nrrd, .nhdr, .mhd, .mha, .nii, .nii.gz, .hdr, .npy, or .raw[.gz] with RawOptions::dims and RawOptions::type)");
 }
 }  // namespace
 
@@ -37,6 +43,8 @@ Volume load_volume_file(const std::string& path, const RawOptions& raw) {
   switch (volume_format(path, raw)) {
     case Format::Nrrd:
       return read_nrrd(path);
+    case Format::Nifti:
+      return read_nifti(path);
     case Format::Meta:
       return read_metaimage(path);
     case Format::Npy:
@@ -52,6 +60,8 @@ Volume read_volume_planes(const std::string& path, const RawOptions& raw, std::s
   switch (volume_format(path, raw)) {
     case Format::Nrrd:
       return read_nrrd_planes(path, z_begin, z_end);
+    case Format::Nifti:
+      return read_nifti_planes(path, z_begin, z_end);
     case Format::Meta:
       return read_metaimage_planes(path, z_begin, z_end);
     case Format::Npy:
@@ -67,6 +77,8 @@ Volume read_volume_header(const std::string& path, const RawOptions& raw) {
   switch (volume_format(path, raw)) {
     case Format::Nrrd:
       return read_nrrd_header(path);
+    case Format::Nifti:
+      return read_nifti_header(path);
     case Format::Meta:
       return read_metaimage_header(path);
     case Format::Npy:

@@ -11,6 +11,7 @@ namespace fwvr {
 
 Volume read_nrrd_planes(const std::string& path, std::size_t z_begin, std::size_t z_end);
 Volume read_metaimage_planes(const std::string& path, std::size_t z_begin, std::size_t z_end);
+Volume read_nifti_planes(const std::string& path, std::size_t z_begin, std::size_t z_end);
 Volume read_npy_planes(const std::string& path, std::size_t z_begin, std::size_t z_end);
 Volume read_raw_planes(const std::string& path, const RawOptions& raw, std::size_t z_begin, std::size_t z_end);
 

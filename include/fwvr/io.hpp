@@ -25,10 +25,10 @@ struct FWVR_API RawOptions {
 // Largest volume the readers accept (voxels); protects against absurd headers.
 inline constexpr std::size_t kMaxVoxels = std::size_t(1) << 31;  // 2 Gi voxels (8 GiB as float)
 
-// Loads .nrrd/.nhdr, .mhd/.mha, .npy or .raw (needs RawOptions), or a directory holding a
+// Loads .nrrd/.nhdr, .mhd/.mha, .nii/.nii.gz/.hdr (NIfTI), .npy or .raw (needs RawOptions), or a directory holding a
 // DICOM CT series (fwvr/dicom.hpp; RawOptions::series picks one). Values converted to float.
 // Rejects NaN/Inf voxels, zero or absurd dimensions, truncated or oversized data.
-// Dispatch is by extension (case-insensitive): .nrrd/.nhdr, .mhd/.mha, .npy; .raw or .raw.gz
+// Dispatch is by extension (case-insensitive): .nrrd/.nhdr, .mhd/.mha, .nii/.nii.gz/.hdr, .npy; .raw or .raw.gz
 // (gzip by extension), or any other file when RawOptions gives dims/type. RawOptions set for a
 // file with a header, or an unknown extension without them, is Error(Usage). Phantom specs
 // ("phantom:...") are not handled here.
@@ -50,6 +50,11 @@ inline constexpr std::size_t kMaxVoxels = std::size_t(1) << 31;  // 2 Gi voxels 
 //    ElementDataFile LOCAL or one file relative to the header.
 //  - .npy: versions 1.0/2.0/3.0, 3-D, dtypes [<>|=]{u1,i1,u2,i2,u4,i4,u8,i8,f4,f8}; shape
 //    (nz, ny, nx) -> dims (nx, ny, nz); fortran_order True is transposed to x-fastest.
+//  - NIfTI (.nii, .nii.gz, .hdr + .img[.gz]): NIfTI-1 and NIfTI-2 (and Analyze 7.5) through the
+//    NIfTI C library (libnifti2); dims 4..7 must be 1; datatypes uint8..int64/uint64, float32,
+//    float64; scl_slope/scl_inter applied (slope 0: none). The transform is the sform or the
+//    qform by ITK's rule (docs/geometry.md "NIfTI"), converted from RAS to LPS; with neither
+//    code set, none (centred). Without the library (nifti_supported() false) Error(Data).
 //  - raw: header_bytes are skipped after decompression for .raw.gz.
 // Every byte count must match the header exactly (truncated and oversized data are errors).
 FWVR_API Volume load_volume_file(const std::string& path, const RawOptions& raw = {});
@@ -82,6 +87,10 @@ FWVR_API Volume read_nrrd_header(const std::string& path);
 FWVR_API Volume read_metaimage_header(const std::string& path);
 FWVR_API Volume read_npy_header(const std::string& path);
 FWVR_API Volume read_raw_header(const std::string& path, const RawOptions& raw);
+FWVR_API Volume read_nifti(const std::string& path);
+FWVR_API Volume read_nifti_header(const std::string& path);
+// Whether this build reads NIfTI (built with libnifti2-dev).
+FWVR_API bool nifti_supported();
 
 // Header-only parsing from memory (no data read): used by the fuzz tests. Throws Error(Data).
 struct FWVR_API HeaderInfo {

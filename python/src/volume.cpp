@@ -256,6 +256,7 @@ void bind_volume(nb::module_& m) {
   m.def("load", &load, nb::arg("path"), nb::arg("values") = "auto", nb::arg("spacing") = nb::none(),
         nb::rv_policy::take_ownership,
         "Loads a volume file with the library's readers (the CLI's VOLUME): .nrrd/.nhdr, .mhd/.mha, .npy,\n"
+        "NIfTI (.nii, .nii.gz, .hdr/.img: the sform or qform as ITK picks it, RAS turned to LPS),\n"
         "a DICOM CT series directory, or a phantom spec 'phantom:NAME[:N]' (shepp-logan, gaussians; extent N,\n"
         "spacing 1). The file's origin and direction (LPS) come with it (.origin, .direction).\n"
         "values: the CLI's --values, default 'auto' (data with min < -500 is taken as HU and mapped to\n"
