@@ -39,6 +39,8 @@ if ! "$venv/bin/pip" install "${pipq[@]}" "scikit-build-core>=0.10" "nanobind>=2
 fi
 # Optional: the SimpleITK round-trip test skips without it.
 "$venv/bin/pip" install "${pipq[@]}" SimpleITK || echo "python tests: SimpleITK not installed (its test skips)"
+# Optional: the NIfTI test writes its files with nibabel and skips without it.
+"$venv/bin/pip" install "${pipq[@]}" nibabel || echo "python tests: nibabel not installed (the NIfTI test skips)"
 # Optional: fwvr.mpi's test needs mpi4py built against the system's MPI (the mpirun on PATH):
 # Debian's python3-mpi4py, made visible to the venv alone (a .pth naming a directory that holds
 # only it, not the rest of dist-packages). A PyPI wheel would bring an MPI of its own, and a

@@ -8,11 +8,12 @@ namespace fwvr::cli {
 namespace {
 
 // Longer names first where one is a prefix of another (SpectrumOptions::precision/pad).
-constexpr std::array<std::pair<std::string_view, std::string_view>, 28> kApiToFlag{{
+constexpr std::array<std::pair<std::string_view, std::string_view>, 29> kApiToFlag{{
     {"SpectrumOptions::precision/pad", "--precision/--pad"},
     {"SpectrumOptions::pad_axes", "--pad"},
     {"SpectrumOptions::tolerance", "--tol"},
     {"SpectrumOptions::expected_views", "--views"},
+    {"SpectrumOptions::max_memory", "--max-memory"},
     {"RawOptions apply", "--dims/--type/--spacing/--endian apply"},
     {"SpectrumOptions::precision", "--precision"},
     {"SpectrumOptions::pad", "--pad"},

@@ -33,7 +33,7 @@ double parse_number(const std::string& text, const std::string& what) {
 
 void VolumeOptions::add(CLI::App& app) {
   app.add_option("VOLUME", inputs,
-                 "volume file (.nrrd .nhdr .mhd .mha .npy .raw), a DICOM directory or DICOM files, or "
+                 "volume file (.nrrd .nhdr .mhd .mha .nii .nii.gz .hdr .npy .raw), a DICOM directory or DICOM files, or "
                  "phantom:shepp-logan[:N] / phantom:gaussians[:N]")
       ->required()
       ->each([this](const std::string& s) {
@@ -89,7 +89,8 @@ bool has_own_geometry(const std::string& spec) {
   const std::string ext = std::filesystem::path(spec).extension().string();
   auto lower = ext;
   for (char& ch : lower) ch = char(std::tolower(static_cast<unsigned char>(ch)));
-  return lower == ".nrrd" || lower == ".nhdr" || lower == ".mhd" || lower == ".mha" || is_dicom_input(spec);
+  const bool nifti = lower == ".nii" || lower == ".hdr" || base::has_suffix_ci(spec, ".nii.gz");
+  return lower == ".nrrd" || lower == ".nhdr" || lower == ".mhd" || lower == ".mha" || nifti || is_dicom_input(spec);
 }
 
 // --spacing / --origin / --direction on a format without a transform of its own (.npy, .raw).
@@ -353,6 +354,13 @@ void RenderSettings::add_common(CLI::App& app) {
   app.add_option("--fft", fft, "inverse FFT backend: auto, clfft, fftw")->capture_default_str();
   app.add_option("--device", device, "OpenCL device: index or name substring (env FWVR_DEVICE)");
   add_taper(app);
+  add_memory(app);
+}
+
+void RenderSettings::add_memory(CLI::App& app) {
+  app.add_option("--max-memory", max_memory,
+                 "memory budget of the plan, e.g. 300M or 2G (powers of 1024): the planner picks the cheapest "
+                 "setting meeting --tol within it (default: half of the available host memory)");
 }
 
 void RenderSettings::add_spectrum(CLI::App& app) {
@@ -410,6 +418,7 @@ SpectrumOptions RenderSettings::spectrum() const {
   s.precision = parse_precision(precision);
   s.crop = crop == "auto";
   s.taper_planes = taper;
+  if (!max_memory.empty()) s.max_memory = parse_memory_size(max_memory);
   return s;
 }
 
@@ -460,6 +469,8 @@ AccuracyPlan plan_accuracy_for(const Volume& volume, SpectrumOptions& options, c
   const AccuracyPlan plan = tolerance_given ? plan_accuracy(volume, options, image, device)
                                             : plan_accuracy_default_tolerance(volume, options, image, device);
   if (!plan.problem.empty()) fail(plan.problem_kind, volume.source + ": " + in_cli_terms(plan.problem));
+  // What the memory budget gave up: one line, the run goes on.
+  if (!plan.budget_note.empty()) std::cerr << "fwvr: " << in_cli_terms(plan.budget_note) << "\n";
   options = plan.options;
   return plan;
 }
@@ -481,7 +492,16 @@ nlohmann::json to_json(const AccuracyPlan& p) {
           {"views", p.views},
           {"predicted_frame_ms", p.frame_ms},
           {"predicted_preprocess_ms", p.preprocess_ms},
-          {"slice_size", p.slice_size}};
+          {"slice_size", p.slice_size},
+          {"memory_budget",
+           {{"budget_bytes", p.memory.budget},
+            {"budget_given", p.memory.budget_given},
+            {"need_bytes", p.memory.need()},
+            {"limited_by_budget", p.limited_by_budget},
+            {"gave_up", p.limited_by_budget ? nlohmann::json(p.gave_up) : nlohmann::json(nullptr)},
+            {"gave_up_bytes", p.gave_up_bytes},
+            {"gave_up_predicted_ms", p.gave_up_cost_ms},
+            {"note", in_cli_terms(p.budget_note)}}}};
 }
 
 nlohmann::json to_json(const LoadedVolume& loaded) {

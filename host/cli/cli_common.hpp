@@ -117,6 +117,7 @@ struct RenderSettings {
   // cannot be met; with a given --kernel the default falls back to --pad 0.2.
   std::optional<double> tol;
   double views_hint = 1;              // expected views per preprocessing (the command sets it)
+  std::string max_memory;             // --max-memory SIZE (empty: the library's default budget)
   std::string precision = "float32";  // --precision float32|int16
   std::string crop = "off";           // --crop auto|off
   int taper = 0;                      // --taper N: raised-cosine planes beyond cut faces
@@ -133,6 +134,7 @@ struct RenderSettings {
   void add_common(CLI::App& app);
   void add_spectrum(CLI::App& app);  // --precision, --crop (also used by fwvr info)
   void add_taper(CLI::App& app);     // --taper (in add_common; fwvr info adds it alone)
+  void add_memory(CLI::App& app);    // --max-memory (in add_common; fwvr info adds it alone)
   // The options as given: plan_kernel / plan_pad where --kernel / --pad are not.
   SpectrumOptions spectrum() const;
   WaveletOptions wavelet_options() const;

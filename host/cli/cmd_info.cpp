@@ -61,6 +61,7 @@ void add_info_command(CLI::App& root, Action& run) {
   cmd->add_option("--pad", settings->pad, "zero-padding fraction (default 0.2, or planned with --tol)");
   settings->add_spectrum(*cmd);
   settings->add_taper(*cmd);
+  settings->add_memory(*cmd);
   cmd->add_option("--size", settings->size, "image size W or WxH the plan is for (default: the volume's diagonal)");
   cmd->add_option("--device", settings->device, "OpenCL device whose limits the plan is checked against");
   cmd->add_flag("--json", *json, "print one JSON object");
@@ -141,7 +142,10 @@ void add_info_command(CLI::App& root, Action& run) {
            {{"device_global_bytes", plan.device_global},
             {"device_max_allocation_bytes", plan.device_max_allocation},
             {"host_ram_bytes", plan.host_ram},
-            {"from_env", plan.limited_by_env}}},
+            {"from_env", plan.limited_by_env},
+            {"budget_bytes", plan.budget},
+            {"budget_given", plan.budget_given}}},
+          {"need_bytes", plan.need()},
           {"fits", plan.problem.empty()},
           {"problem", in_cli_terms(plan.problem)}};
       nlohmann::json out = {{"source", v.source},
@@ -214,7 +218,8 @@ void add_info_command(CLI::App& root, Action& run) {
                 << (plan.unified ? ", device memory is host memory" : "") << "\n"
                 << "  limits      device global " << mib(plan.device_global) << ", max allocation "
                 << mib(plan.device_max_allocation) << ", host available " << mib(plan.host_ram)
-                << (plan.limited_by_env ? " (FWVR_MEMORY_LIMIT_MB)" : "") << "\n"
+                << (plan.limited_by_env ? " (FWVR_MEMORY_LIMIT_MB)" : "") << ", budget " << mib(plan.budget)
+                << (plan.budget_given ? " (--max-memory)" : " (default: half of the available host memory)") << "\n"
                 << "  verdict     " << (plan.problem.empty() ? "fits" : "does not fit: " + in_cli_terms(plan.problem))
                 << "\n";
       return 0;

@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <optional>
 #include <sstream>
 #include <vector>
 
@@ -58,6 +59,13 @@ struct Setting {
   std::array<int, 3> pad;  // indices into the pad list per axis
   double error, cost;
 };
+
+// "es6 pad 0.4,0.4,0.3": a setting in the budget note.
+std::string setting_text(SpectrumKernel kernel, const std::array<double, 3>& pad) {
+  std::ostringstream s;
+  s << spectrum_kernel_name(kernel) << " pad " << pad[0] << "," << pad[1] << "," << pad[2];
+  return s.str();
+}
 
 std::string number(double v) {
   std::ostringstream s;
@@ -186,11 +194,11 @@ AccuracyPlan plan_accuracy(const Volume& volume, const SpectrumOptions& options,
     o.plan_kernel = o.plan_pad = false;
     return o;
   };
-  auto memory_of = [&](const SpectrumOptions& o, SpectrumGeometry& g) {
+  auto memory_of = [&](const SpectrumOptions& o, SpectrumGeometry& g, std::size_t budget) {
     g = detail::plan_spectrum_box(volume, given.box_offset, given.box, detail::storage_options(o),
                                   detail::kernel_options(o));
     return detail::plan_memory(g, volume.dims[0] * volume.dims[1] * held.count(), img, device, o.partition.get(),
-                               spectrum_kernel_width(o.kernel));
+                               spectrum_kernel_width(o.kernel), budget);
   };
   auto fill = [&](AccuracyPlan& plan, const Setting& s, const SpectrumOptions& o, const SpectrumGeometry& g,
                   const MemoryPlan& mem) {
@@ -241,6 +249,10 @@ AccuracyPlan plan_accuracy(const Volume& volume, const SpectrumOptions& options,
     for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
     std::sort(order.begin(), order.end(), cheaper);
   };
+  // The first setting passed over for the budget alone (it fits the host and the device): what
+  // the budget cost, when a setting that fits is found after it.
+  std::optional<std::size_t> over_budget;
+  std::size_t over_budget_bytes = 0;
   // Fills the plan from the first setting in `order` whose memory plan fits (and that meets the
   // tolerance when `must_meet`); null when none does.
   auto first_that_fits = [&](bool must_meet) -> const Setting* {
@@ -249,17 +261,49 @@ AccuracyPlan plan_accuracy(const Volume& volume, const SpectrumOptions& options,
       if (must_meet && s.error > options.tolerance) continue;
       SpectrumOptions o = options_of(s);
       SpectrumGeometry g;
-      MemoryPlan mem = memory_of(o, g);
-      if (!mem.problem.empty()) continue;
+      MemoryPlan mem = memory_of(o, g, options.max_memory);
+      if (!mem.problem.empty()) {
+        if (!over_budget && mem.need() > mem.budget) {
+          const MemoryPlan unbudgeted = memory_of(o, g, std::size_t(-1));
+          if (unbudgeted.problem.empty()) {
+            over_budget = i;
+            over_budget_bytes = unbudgeted.need();
+          }
+        }
+        continue;
+      }
       fill(plan, s, o, g, mem);
       plan.best_error = plan.predicted_error;
       return &s;
     }
     return nullptr;
   };
-  if (first_that_fits(true)) return plan;
+  // What the budget gave up for the plan found (in API terms; the CLI names its flags).
+  auto note_budget = [&](const Setting& chosen) {
+    if (!over_budget) return;
+    const Setting& s = settings[*over_budget];
+    if (!(s.cost < chosen.cost)) return;  // nothing cheaper was given up
+    plan.limited_by_budget = true;
+    plan.gave_up = setting_text(s.kernel, options_of(s).pad_axes);
+    plan.gave_up_bytes = over_budget_bytes;
+    plan.gave_up_cost_ms = s.cost;
+    std::ostringstream line;
+    line << (plan.memory.budget_given ? "SpectrumOptions::max_memory " : "the default memory budget ")
+         << detail::mib(plan.memory.budget) << ": planned " << setting_text(chosen.kernel, plan.options.pad_axes)
+         << " (" << detail::mib(plan.memory.need()) << ", predicted " << number(plan.cost_ms) << " ms per view) instead of "
+         << plan.gave_up << " (" << detail::mib(plan.gave_up_bytes) << ", " << number(plan.gave_up_cost_ms)
+         << " ms per view)";
+    plan.budget_note = line.str();
+  };
+  if (const Setting* s = first_that_fits(true)) {
+    note_budget(*s);
+    return plan;
+  }
   sort_all();
-  if (first_that_fits(true)) return plan;
+  if (const Setting* s = first_that_fits(true)) {
+    note_budget(*s);
+    return plan;
+  }
   // Not met: the most accurate setting that fits names the best reachable error.
   std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
     if (settings[a].error != settings[b].error) return settings[a].error < settings[b].error;
@@ -275,17 +319,29 @@ AccuracyPlan plan_accuracy(const Volume& volume, const SpectrumOptions& options,
            << "predicted error is " << number(plan.best_error) << " (" << spectrum_kernel_name(s.kernel) << ", padded "
            << padded[0] << "x" << padded[1] << "x" << padded[2] << ", " << precision_name(plan.options.precision)
            << (plan.rounding_error > plan.kernel_error ? ", limited by rounding" : "")
-           << (s.error > settings[order.front()].error ? ", limited by memory" : "") << ")";
+           << (s.error > settings[order.front()].error ? ", limited by memory" : "")
+           << (s.error > settings[order.front()].error && over_budget
+                   ? std::string(plan.memory.budget_given ? " (SpectrumOptions::max_memory " : " (the default budget ") +
+                         detail::mib(plan.memory.budget) + ")"
+                   : std::string())
+           << ")";
       plan.problem = line.str();
       plan.problem_kind = ErrorKind::Data;
     }
     return plan;
   }
-  // Nothing fits at all: report the memory plan's own problem for the cheapest setting.
-  const Setting& s = settings[order.front()];
+  // Nothing fits at all: report the memory plan's own problem for the setting that needs the
+  // least memory (no padding; the most accurate of those), which says by how much it fails.
+  std::size_t least = order.front();
+  for (std::size_t i : order)
+    if (settings[i].pad == std::array<int, 3>{0, 0, 0}) {
+      least = i;
+      break;
+    }
+  const Setting& s = settings[least];
   SpectrumOptions o = options_of(s);
   SpectrumGeometry g;
-  fill(plan, s, o, g, memory_of(o, g));
+  fill(plan, s, o, g, memory_of(o, g, options.max_memory));
   plan.memory = plan_memory(volume, o, img, device);
   plan.problem = "memory plan: " + plan.memory.problem;
   plan.problem_kind = plan.memory.problem_kind;

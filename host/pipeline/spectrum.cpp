@@ -67,7 +67,8 @@ DeviceSpectrum build_device_spectrum(DeviceState& device, const Volume& volume, 
   std::exception_ptr failed;
   try {
     out.plan = plan_memory(g, volume.dims[0] * volume.dims[1] * held_z.count() + tapered.volume.count(),
-                           default_image_geometry(g.dims, g.spacing), device.info, partition, out.kernel.width);
+                           default_image_geometry(g.dims, g.spacing), device.info, partition, out.kernel.width,
+                           options.max_memory);
     if (!out.plan.problem.empty()) {
       // Re-plan through the public entry point to name an option that fits.
       out.plan = fwvr::plan_memory(volume, options, default_image_geometry(g.dims, g.spacing), device.info);

@@ -42,8 +42,11 @@ VolumePlanes held_planes(const Volume& volume, const StorageOptions& storage, co
 // The memory plan for a spectrum geometry (the library's own numbers). With a partition of
 // more than one part: this part's, for its held rows of a kernel `kernel_width` wide, and its
 // share of the plane spectra (its own planes and their send buffer: 2/K of them).
+// `max_memory`: SpectrumOptions::max_memory (0: the default budget; size_t(-1): none, which the
+// planner uses to tell a setting the budget excludes from one the host or device cannot hold).
 MemoryPlan plan_memory(const SpectrumGeometry& g, std::size_t volume_voxels, const ImageGeometry& image,
-                       const DeviceInfo& device, const SpectrumPartition* partition = nullptr, int kernel_width = 1);
+                       const DeviceInfo& device, const SpectrumPartition* partition = nullptr, int kernel_width = 1,
+                       std::size_t max_memory = 0);
 // FWVR_MEMORY_LIMIT_MB in bytes (a cap on every memory the plan compares with, for tests and
 // shared machines); size_t(-1) when unset.
 std::size_t env_memory_limit();

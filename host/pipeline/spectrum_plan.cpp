@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cctype>
 #include <cmath>
 #include <complex>
 #include <cstdint>
@@ -11,6 +12,7 @@
 #include <cstring>
 #include <iomanip>
 #include <limits>
+#include <locale>
 #include <sstream>
 #include <vector>
 
@@ -179,7 +181,8 @@ std::size_t env_memory_limit() {
 }
 
 MemoryPlan plan_memory(const SpectrumGeometry& whole, std::size_t volume_voxels, const ImageGeometry& image,
-                       const DeviceInfo& device, const SpectrumPartition* partition, int kernel_width) {
+                       const DeviceInfo& device, const SpectrumPartition* partition, int kernel_width,
+                       std::size_t max_memory) {
   const bool split = partition && partition->parts > 1;
   const SpectrumGeometry g =
       split ? held_geometry(whole, partition_footprint(whole, kernel_width, partition->part, partition->parts)) : whole;
@@ -222,6 +225,10 @@ MemoryPlan plan_memory(const SpectrumGeometry& whole, std::size_t volume_voxels,
   p.device_global = device.global_memory;
   p.device_max_allocation = device.max_allocation;
   p.host_ram = validation::available_host_memory().available;  // available now, not total RAM
+  // The budget: given, or the default fraction of what the host has available (not of a
+  // FWVR_MEMORY_LIMIT_MB cap, which stays a limit of its own below).
+  p.budget_given = max_memory != 0;
+  p.budget = p.budget_given ? max_memory : to_bytes(kDefaultMemoryFraction * double(p.host_ram));
   if (const std::size_t cap = env_memory_limit(); cap != std::size_t(-1)) {
     p.device_global = std::min(p.device_global, cap);
     p.device_max_allocation = std::min(p.device_max_allocation, cap);
@@ -246,6 +253,19 @@ MemoryPlan plan_memory(const SpectrumGeometry& whole, std::size_t volume_voxels,
                 mib(p.volume_host) + ", plane spectra " + mib(p.planes_host) + ", work " + mib(p.work_host) +
                 (p.unified ? ", spectrum " + mib(p.spectrum_device) : std::string()) + "), more than the host's " +
                 mib(p.host_ram) + limit_note;
+  } else if (p.need() > p.budget) {
+    p.problem_kind = ErrorKind::Data;
+    std::ostringstream line;
+    line << "the plan needs " << mib(p.need()) << " (" << what.str() << "; host peak " << mib(p.host_peak)
+         << ", while rendering " << mib(p.host_render);
+    if (!p.unified) line << ", device " << mib(p.device_total);
+    line << "), more than ";
+    if (p.budget_given)
+      line << "SpectrumOptions::max_memory " << mib(p.budget);
+    else
+      line << "the default memory budget of " << mib(p.budget) << " (" << kDefaultMemoryFraction
+           << " of the host's " << mib(p.host_ram) << " available; SpectrumOptions::max_memory sets it)";
+    p.problem = line.str();
   }
   return p;
 }
@@ -280,6 +300,39 @@ SpectrumGeometry plan_spectrum(const Volume& volume, const SpectrumOptions& opti
   return detail::plan_spectrum_box(volume, offset, box, storage, detail::kernel_options(options));
 }
 
+std::size_t parse_memory_size(const std::string& text) {
+  auto bad = [&](const char* why) -> std::size_t {
+    fail(ErrorKind::Usage, "SpectrumOptions::max_memory '" + text + "': " + why);
+  };
+  std::size_t i = 0;
+  while (i < text.size() && std::isspace(static_cast<unsigned char>(text[i]))) ++i;
+  const std::size_t start = i;
+  while (i < text.size() && (std::isdigit(static_cast<unsigned char>(text[i])) || text[i] == '.')) ++i;
+  if (i == start) return bad("expected a size such as 300M, 2G or a byte count");
+  double value = 0;
+  {
+    std::istringstream number(text.substr(start, i - start));
+    number.imbue(std::locale::classic());
+    if (!(number >> value) || !number.eof()) return bad("expected a size such as 300M, 2G or a byte count");
+  }
+  std::string unit;
+  for (; i < text.size(); ++i)
+    if (!std::isspace(static_cast<unsigned char>(text[i]))) unit += char(std::tolower(static_cast<unsigned char>(text[i])));
+  double scale = 1;
+  const std::string prefixes = "kmgt";
+  if (!unit.empty() && unit != "b") {
+    const std::size_t p = prefixes.find(unit[0]);
+    const std::string rest = unit.substr(1);
+    if (p == std::string::npos || !(rest.empty() || rest == "b" || rest == "ib"))
+      return bad("unknown unit (expected K, M, G or T, optionally with B or iB: powers of 1024)");
+    scale = std::pow(1024.0, double(p + 1));
+  }
+  const double bytes = value * scale;
+  if (!(bytes >= 1)) return bad("must be at least 1 byte");
+  if (bytes > std::pow(2.0, 60)) return bad("more than 2^60 bytes");
+  return static_cast<std::size_t>(bytes);
+}
+
 MemoryPlan plan_memory(const Volume& volume, const SpectrumOptions& options, const ImageGeometry& image,
                        const DeviceInfo& device) {
   SpectrumGeometry g = plan_spectrum(volume, options);
@@ -288,8 +341,8 @@ MemoryPlan plan_memory(const Volume& volume, const SpectrumOptions& options, con
   const std::size_t voxels =
       volume.dims[0] * volume.dims[1] * detail::slab_planes(volume.dims[2], options.partition.get()).count() +
       (options.taper_planes != 0 ? detail::taper_faces(volume, options.taper_planes).volume.count() : 0);
-  MemoryPlan p =
-      detail::plan_memory(g, voxels, img, device, options.partition.get(), spectrum_kernel_width(options.kernel));
+  MemoryPlan p = detail::plan_memory(g, voxels, img, device, options.partition.get(),
+                                     spectrum_kernel_width(options.kernel), options.max_memory);
   if (p.problem.empty()) return p;
   // Name the first cheaper setting that would fit.
   struct Alt {
@@ -312,8 +365,8 @@ MemoryPlan plan_memory(const Volume& volume, const SpectrumOptions& options, con
   for (const auto& alt : alts) {
     SpectrumGeometry ga = detail::plan_spectrum_box(volume, g.box_offset, g.box, detail::storage_options(alt.o),
                                                     detail::kernel_options(alt.o));
-    MemoryPlan pa =
-        detail::plan_memory(ga, voxels, img, device, alt.o.partition.get(), spectrum_kernel_width(alt.o.kernel));
+    MemoryPlan pa = detail::plan_memory(ga, voxels, img, device, alt.o.partition.get(),
+                                        spectrum_kernel_width(alt.o.kernel), alt.o.max_memory);
     if (pa.problem.empty()) {
       p.problem += "; " + std::string(alt.flags) + " would fit (spectrum " + detail::mib(pa.spectrum_device) +
                    ", host peak " + detail::mib(pa.host_peak) + ")";

@@ -47,6 +47,16 @@ struct FWVR_API AccuracyPlan {
   double frame_ms = 0, preprocess_ms = 0, views = 1, cost_ms = 0;
   int slice_size = 0;  // M of the image the frame time is predicted for
   MemoryPlan memory;   // of the chosen setting
+  // What the memory budget (memory.budget) cost: when the cheapest setting that meets the
+  // tolerance needs more than the budget (but fits the host and device), the plan is the
+  // cheapest that fits it, and these name the setting given up. budget_note is then one line,
+  // e.g. "SpectrumOptions::max_memory 300 MiB: planned es6 pad 0.4,0.4,0.3 (250 MiB) instead of
+  // bspline3 pad 2,1.5,2 (1.01 GiB)"; empty when the budget changed nothing.
+  bool limited_by_budget = false;
+  std::string gave_up;              // "bspline3 pad 2,1.5,2"
+  std::size_t gave_up_bytes = 0;    // its MemoryPlan::need
+  double gave_up_cost_ms = 0;       // its cost_ms (the chosen plan's is cost_ms)
+  std::string budget_note;
   // Empty, or one line: the tolerance is out of range (ErrorKind::Usage) or cannot be met
   // within the kernels, paddings and memory available (problem_kind Data or Device).
   std::string problem;

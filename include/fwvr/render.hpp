@@ -3,6 +3,7 @@
 //   auto device = fwvr::Device::open();
 //   fwvr::FvrRenderer fvr(device, volume, {});          // pads, deapodises, 3-D FFT, uploads
 //   fwvr::Image img = fvr.render(fwvr::View::degrees(90, 0), fvr.default_geometry());
+#include <algorithm>
 #include <array>
 #include <cstddef>
 #include <functional>
@@ -42,6 +43,15 @@ FWVR_API std::string fft_backend_name(FftBackend backend);
 enum class Precision { float32, int16 };
 FWVR_API Precision parse_precision(const std::string& name);  // "float32" | "int16", else Error(Usage)
 FWVR_API std::string precision_name(Precision precision);
+
+// SpectrumOptions::max_memory's default: this fraction of the host memory available when the
+// plan is made (MemAvailable), so a process leaves room for its neighbours (data-loader workers,
+// a second renderer) instead of planning up to all of it.
+inline constexpr double kDefaultMemoryFraction = 0.5;
+// "300M", "2G", "1.5GiB", "512k", "1000000" (bytes): K, M, G, T (optionally followed by "iB"
+// or "B") are powers of 1024, case-insensitive. Error(Usage) naming SpectrumOptions::max_memory
+// for anything else, 0, or more than 2^60 bytes.
+FWVR_API std::size_t parse_memory_size(const std::string& text);
 
 struct FWVR_API SpectrumOptions {
   // --- Kernel and accuracy: the spectrum kernel, its pre-weight, the accuracy planner ---
@@ -83,6 +93,15 @@ struct FWVR_API SpectrumOptions {
   // int16 scale blocks in stored bins per axis (x, y, z); 0 = the whole axis, so {0, 0, 1}
   // is one scale per z-plane. 8×8×8 measured best (the compact study, bench/).
   std::array<int, 3> quant_block{8, 8, 8};
+
+  // --- Memory: the budget the plan must fit ---
+  // Bytes the plan may need at most (MemoryPlan::need: the largest of the host memory at the
+  // preprocessing peak, the host memory while rendering and the device memory). 0: the default
+  // budget, kDefaultMemoryFraction of the host memory available when planning. The accuracy
+  // planner takes the cheapest setting predicted to meet the tolerance whose plan fits it
+  // (AccuracyPlan::budget_note says what that gave up); a renderer whose setting does not fit
+  // is refused with Error(Data), as a plan beyond the host's memory is.
+  std::size_t max_memory = 0;
 
   // --- Scope: which bins are built, and where ---
   // A spectrum split over processes (fwvr/partition.hpp): null, the whole spectrum here.
@@ -145,6 +164,13 @@ struct FWVR_API MemoryPlan {
   std::size_t host_render = 0;       // while rendering (volume + ifft + image [+ device_total])
   std::size_t device_global = 0, device_max_allocation = 0, host_ram = 0;  // the limits checked
   bool limited_by_env = false;  // FWVR_MEMORY_LIMIT_MB capped the limits (testing)
+  // The budget (SpectrumOptions::max_memory, or the default fraction of the available memory)
+  // that need() must not exceed.
+  std::size_t budget = 0;
+  bool budget_given = false;  // SpectrumOptions::max_memory set (else the default)
+  std::size_t need() const {
+    return std::max(std::max(host_peak, host_render), device_total);
+  }
   // Empty when the plan fits, else one line naming the sizes and an option that would fit.
   std::string problem;
   ErrorKind problem_kind = ErrorKind::Other;  // Device (device memory) or Data (host memory)

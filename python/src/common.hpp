@@ -88,7 +88,10 @@ struct PlanArgs {
   int taper = 0;
   bool crop = false;
   std::string precision = "float32";
+  std::size_t max_memory = 0;  // max_memory= (0: the library's default budget)
 };
+// max_memory=: None (0, the default budget), a byte count, or a size string "300M", "2G".
+std::size_t memory_argument(const nb::object& max_memory);
 // The spectrum kernel from `kernel=`, or from its old spelling `interp=` with a DeprecationWarning
 // (TypeError when both are given).
 std::optional<std::string> kernel_argument(const std::optional<std::string>& kernel,

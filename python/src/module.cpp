@@ -147,6 +147,17 @@ std::optional<std::string> kernel_argument(const std::optional<std::string>& ker
   return interp;
 }
 
+std::size_t memory_argument(const nb::object& max_memory) {
+  if (max_memory.is_none()) return 0;
+  if (nb::isinstance<nb::str>(max_memory)) return parse_memory_size(nb::cast<std::string>(max_memory));
+  if (nb::isinstance<nb::int_>(max_memory) && !nb::isinstance<nb::bool_>(max_memory)) {
+    const long long bytes = nb::cast<long long>(max_memory);
+    if (bytes < 1) fail(ErrorKind::Usage, "max_memory " + std::to_string(bytes) + ": must be at least 1 byte");
+    return std::size_t(bytes);
+  }
+  throw nb::type_error("max_memory must be None, a byte count or a size string such as '300M' or '2G'");
+}
+
 SpectrumOptions planned_options(const Volume& volume, const PlanArgs& a, const DeviceInfo& device, nb::dict& plan) {
   // The CLI's RenderSettings::spectrum and plan_accuracy_for, keyword for option.
   SpectrumOptions s;
@@ -164,6 +175,7 @@ SpectrumOptions planned_options(const Volume& volume, const PlanArgs& a, const D
   s.precision = parse_precision(a.precision);
   s.crop = a.crop;
   s.taper_planes = a.taper;
+  s.max_memory = a.max_memory;
   const AccuracyPlan p = a.tol ? plan_accuracy(volume, s, ImageGeometry{}, device)
                                : plan_accuracy_default_tolerance(volume, s, ImageGeometry{}, device);
   if (!p.problem.empty()) fail(p.problem_kind, volume.source + ": " + p.problem);
@@ -185,6 +197,15 @@ SpectrumOptions planned_options(const Volume& volume, const PlanArgs& a, const D
   plan["slice_size"] = p.slice_size;
   plan["precision"] = precision_name(p.options.precision);
   plan["taper_planes"] = p.options.taper_planes;
+  plan["memory_budget_bytes"] = p.memory.budget;
+  plan["memory_need_bytes"] = p.memory.need();
+  plan["limited_by_budget"] = p.limited_by_budget;
+  plan["gave_up"] = p.limited_by_budget ? nb::object(nb::str(p.gave_up.c_str())) : nb::none();
+  plan["gave_up_bytes"] = p.gave_up_bytes;
+  std::string note = p.budget_note;  // in the keyword's terms
+  if (const auto at = note.find("SpectrumOptions::max_memory"); at != std::string::npos)
+    note.replace(at, std::string("SpectrumOptions::max_memory").size(), "max_memory");
+  plan["budget_note"] = note;
   return p.options;
 }
 

@@ -101,6 +101,9 @@ void bind_renderer(nb::module_& m) {
       "  kernel  the spectrum kernel: nearest|trilinear|keys|bspline3|es4|es6|es8 (interp= is its\n"
       "          deprecated spelling); pad: zero-padding fraction per axis (0..4).\n"
       "  views   views expected per preprocessing (the plan amortises preprocessing over them).\n"
+      "  max_memory  memory budget of the plan: bytes or '300M', '2G' (powers of 1024); default half of the\n"
+      "          available host memory. The plan is the cheapest meeting tol within it; plan['budget_note']\n"
+      "          says what it gave up, and a budget nothing fits raises DataError.\n"
       "  known_views  (theta, phi) pairs in degrees (or an (N, 2) array) rendered at known_size /\n"
       "          known_pixel (the render() defaults otherwise): the spectrum is built only where their\n"
       "          slices read it (one view: a few percent of it) and render() accepts only those view\n"
@@ -117,12 +120,12 @@ void bind_renderer(nb::module_& m) {
           [](PyRenderer* self, const PyVolume& volume, std::optional<double> tol, std::optional<std::string> kernel,
              std::optional<double> pad, const PyDevice* device, double views, const std::string& fft, int taper,
              bool crop, const std::string& precision, const nb::object& known_views, const nb::object& known_size,
-             const nb::object& known_pixel, std::optional<std::string> interp) {
+             const nb::object& known_pixel, std::optional<std::string> interp, const nb::object& max_memory) {
             auto dev = device_or_default(device);
             nb::dict plan;
-            SpectrumOptions options = planned_options(
-                volume.volume, PlanArgs{tol, kernel_argument(kernel, interp), pad, views, taper, crop, precision},
-                dev->info(), plan);
+            PlanArgs args{tol, kernel_argument(kernel, interp), pad, views, taper, crop, precision};
+            args.max_memory = memory_argument(max_memory);
+            SpectrumOptions options = planned_options(volume.volume, args, dev->info(), plan);
             if (!known_views.is_none()) {
               options.known_views = views_of(known_views);
               options.known_geometry = image_geometry(default_image_geometry(volume.volume.dims, volume.volume.spacing),
@@ -148,7 +151,7 @@ void bind_renderer(nb::module_& m) {
           nb::arg("pad") = nb::none(), nb::arg("device").none() = nb::none(), nb::arg("views") = 1.0,
           nb::arg("fft") = "auto", nb::arg("taper") = 0, nb::arg("crop") = false, nb::arg("precision") = "float32",
           nb::arg("known_views") = nb::none(), nb::arg("known_size") = nb::none(), nb::arg("known_pixel") = nb::none(),
-          nb::arg("interp") = nb::none())
+          nb::arg("interp") = nb::none(), nb::arg("max_memory") = nb::none())
       .def(
           "render",
           [](PyRenderer& r, const nb::object& theta, const nb::object& phi, const nb::object& size,
