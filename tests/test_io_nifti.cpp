@@ -157,12 +157,20 @@ TEST_CASE("NIfTI: bad files are one clear line and exit 3", "[io][nifti][cli][ab
   dtype[70] = 32;  // DT_COMPLEX64
   dtype[72] = 64;
   iotest::write_bytes(tmp.file("complex.nii"), dtype);
-  // A gzip stream cut in the data (a gzip of the good file, cut after the header).
+  // gzip streams cut in the data and in the header (noise voxels: the stream is about as long
+  // as the data, so half of it holds the header and part of the data).
   {
-    const std::string cmd = "gzip -c '" + tmp.file("good.nii") + "' > '" + tmp.file("full.nii.gz") + "'";
+    std::vector<std::int16_t> noise(40 * 40 * 10);
+    std::uint32_t x = 12345;
+    for (auto& n : noise) n = std::int16_t((x = x * 1664525u + 1013904223u) >> 16);
+    iotest::write_bytes(tmp.file("big.nii"), niftitest::nifti1_int16(40, 40, 10, noise));
+    const std::string cmd = "gzip -c '" + tmp.file("big.nii") + "' > '" + tmp.file("full.nii.gz") + "'";
     REQUIRE(std::system(cmd.c_str()) == 0);
+    REQUIRE_NOTHROW(load_volume_file(tmp.file("full.nii.gz")));
     const std::string gz = iotest::read_bytes(tmp.file("full.nii.gz"));
+    REQUIRE(gz.size() > 20000);
     iotest::write_bytes(tmp.file("cut.nii.gz"), gz.substr(0, gz.size() / 2));
+    iotest::write_bytes(tmp.file("cut_header.nii.gz"), gz.substr(0, 30));
   }
   REQUIRE(mkfifo(tmp.file("fifo.nii").c_str(), 0600) == 0);
 
@@ -173,9 +181,10 @@ TEST_CASE("NIfTI: bad files are one clear line and exit 3", "[io][nifti][cli][ab
                        {tmp.file("long_data.nii"), "bytes after the"},
                        {tmp.file("short_header.nii"), "truncated NIfTI header"},
                        {tmp.file("empty.nii"), "truncated NIfTI header"},
-                       {tmp.file("magic.nii"), "not a readable NIfTI"},
+                       {tmp.file("magic.nii"), "its magic is not"},
                        {tmp.file("complex.nii"), "datatype 32"},
                        {tmp.file("cut.nii.gz"), "truncated or unreadable NIfTI data"},
+                       {tmp.file("cut_header.nii.gz"), "truncated NIfTI header"},
                        {tmp.file("fifo.nii"), "fifo.nii"},
                        {tmp.file("missing.nii"), "missing.nii"}};
   if (missing.empty()) {

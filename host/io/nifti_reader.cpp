@@ -22,6 +22,10 @@
 #include "io/voxel_convert.hpp"
 
 #ifdef FWVR_HAVE_NIFTI
+#include <zlib.h>
+
+#include <cstring>
+
 extern "C" {
 #include <nifti2_io.h>
 }
@@ -84,6 +88,38 @@ void quiet_library() {
   std::call_once(once, [] { nifti_set_debug_level(0); });
 }
 
+// The library takes a 348-byte header without NIfTI's magic as Analyze 7.5, which has no
+// transform: only a .hdr may be one, so a .nii whose magic is damaged is refused here instead
+// of being read as a centred volume. zlib's gzread reads plain and gzipped files alike.
+void check_magic(const std::string& path) {
+  gzFile f = gzopen(path.c_str(), "rb");
+  if (!f) data_error(path, "cannot open");
+  unsigned char h[348] = {};
+  const int got = gzread(f, h, sizeof h);
+  gzclose(f);
+  if (got < 4) {
+    if (gzipped(path))
+      data_error(path, "truncated NIfTI header: " + std::to_string(std::max(got, 0)) +
+                           " bytes after decompression, a NIfTI-1 header is 348 (NIfTI-2: 540)");
+    return;  // (a plain file this short was refused by its size)
+  }
+  std::int32_t sizeof_hdr = 0;
+  std::memcpy(&sizeof_hdr, h, 4);
+  const std::int32_t swapped = std::int32_t(__builtin_bswap32(std::uint32_t(sizeof_hdr)));
+  const bool v1 = sizeof_hdr == 348 || swapped == 348, v2 = sizeof_hdr == 540 || swapped == 540;
+  auto is = [&](std::size_t at, char version) {
+    return h[at] == 'n' && (h[at + 1] == '+' || h[at + 1] == 'i') && h[at + 2] == version && h[at + 3] == 0;
+  };
+  if ((v1 && got < 348) || (v2 && got < 8))
+    data_error(path, "truncated NIfTI header: " + std::to_string(got) + " bytes" +
+                         (gzipped(path) ? " after decompression" : "") + ", a NIfTI-1 header is 348 (NIfTI-2: 540)");
+  if (v2 && is(4, '2')) return;
+  if (v1 && is(344, '1')) return;
+  if (v1 && base::has_suffix_ci(path, ".hdr")) return;  // Analyze 7.5
+  if (v1 || v2)
+    data_error(path, "not a NIfTI file: its magic is not \"n+1\" (NIfTI-1) or \"n+2\" (NIfTI-2)");
+}
+
 // The header through the library; every failure one Error(Data) line naming the file.
 NiftiPtr open_header(const std::string& path) {
   quiet_library();
@@ -91,6 +127,7 @@ NiftiPtr open_header(const std::string& path) {
   if (!gzipped(path) && size < 348)
     data_error(path, "truncated NIfTI header: the file has " + std::to_string(size) +
                          " bytes, a NIfTI-1 header alone is 348 (NIfTI-2: 540)");
+  check_magic(path);
   NiftiPtr nim(nifti_image_read(path.c_str(), 0));
   if (!nim)
     data_error(path,

@@ -299,18 +299,28 @@ AccuracyPlan plan_accuracy(const Volume& volume, const SpectrumOptions& options,
     note_budget(*s);
     return plan;
   }
+  // Memory grows with the padding: the settings without padding (pad index 0 on every axis)
+  // need the least. When none of them fits, nothing does, and the scans of every setting
+  // below (tens of thousands of memory plans under a tight budget) are skipped.
+  bool least_fits = false;
+  for (std::size_t i = 0; i < settings.size() && !least_fits; ++i)
+    if (settings[i].pad == std::array<int, 3>{0, 0, 0}) {
+      SpectrumGeometry g;
+      least_fits = memory_of(options_of(settings[i]), g, options.max_memory).problem.empty();
+    }
   sort_all();
-  if (const Setting* s = first_that_fits(true)) {
-    note_budget(*s);
-    return plan;
-  }
+  if (least_fits)
+    if (const Setting* s = first_that_fits(true)) {
+      note_budget(*s);
+      return plan;
+    }
   // Not met: the most accurate setting that fits names the best reachable error.
   std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
     if (settings[a].error != settings[b].error) return settings[a].error < settings[b].error;
     if (settings[a].cost != settings[b].cost) return settings[a].cost < settings[b].cost;
     return a < b;
   });
-  if (const Setting* best = first_that_fits(false)) {
+  if (const Setting* best = least_fits ? first_that_fits(false) : nullptr) {
     const Setting& s = *best;
     const std::array<std::size_t, 3>& padded = plan.padded;
     if (options.plan_kernel || options.plan_pad) {

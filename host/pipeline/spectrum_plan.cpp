@@ -13,6 +13,7 @@
 #include <iomanip>
 #include <limits>
 #include <locale>
+#include <mutex>
 #include <sstream>
 #include <vector>
 
@@ -30,6 +31,22 @@ bool smooth_2357(std::size_t n) {
   for (std::size_t p : {2, 3, 5, 7})
     while (n % p == 0) n /= p;
   return n == 1;
+}
+
+// The host memory available, read at most every 200 ms: a planner's search asks for a memory
+// plan per setting (tens of thousands when the budget excludes most), and each reading is six
+// small files of /proc and /sys.
+std::size_t host_available_now() {
+  static std::mutex lock;
+  static std::chrono::steady_clock::time_point read_at{};
+  static std::size_t value = 0;
+  const std::lock_guard<std::mutex> hold(lock);
+  const auto now = std::chrono::steady_clock::now();
+  if (value == 0 || now - read_at > std::chrono::milliseconds(200)) {
+    value = validation::available_host_memory().available;
+    read_at = now;
+  }
+  return value;
 }
 
 // Byte counts in double, so absurd dimensions cannot overflow; saturated on the way out.
@@ -224,7 +241,7 @@ MemoryPlan plan_memory(const SpectrumGeometry& whole, std::size_t volume_voxels,
 
   p.device_global = device.global_memory;
   p.device_max_allocation = device.max_allocation;
-  p.host_ram = validation::available_host_memory().available;  // available now, not total RAM
+  p.host_ram = host_available_now();  // available now, not total RAM
   // The budget: given, or the default fraction of what the host has available (not of a
   // FWVR_MEMORY_LIMIT_MB cap, which stays a limit of its own below).
   p.budget_given = max_memory != 0;
