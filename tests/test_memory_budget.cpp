@@ -164,8 +164,8 @@ TEST_CASE("CLI: --max-memory 300M plans the CThead for 500 views within it and s
   CHECK(tiny.err.find("--max-memory 1 MiB") != std::string::npos);
   CHECK(std::count(tiny.err.begin(), tiny.err.end(), '\n') == 1);
   CHECK_FALSE(std::filesystem::exists(tmp.file("b.npy")));
-  const auto bad = clitest::run_cli({"render", volume, "--theta", "90", "--phi", "90", "--max-memory", "lots",
-                                     "-o", tmp.file("c.npy")});
+  const auto bad = clitest::run_cli(
+      {"render", volume, "--theta", "90", "--phi", "90", "--max-memory", "lots", "-o", tmp.file("c.npy")});
   CHECK(bad.code == 2);
   CHECK(bad.err.find("--max-memory 'lots'") != std::string::npos);
 }

@@ -32,9 +32,10 @@ double parse_number(const std::string& text, const std::string& what) {
 }  // namespace
 
 void VolumeOptions::add(CLI::App& app) {
-  app.add_option("VOLUME", inputs,
-                 "volume file (.nrrd .nhdr .mhd .mha .nii .nii.gz .hdr .npy .raw), a DICOM directory or DICOM files, or "
-                 "phantom:shepp-logan[:N] / phantom:gaussians[:N]")
+  app.add_option(
+         "VOLUME", inputs,
+         "volume file (.nrrd .nhdr .mhd .mha .nii .nii.gz .hdr .npy .raw), a DICOM directory or DICOM files, or "
+         "phantom:shepp-logan[:N] / phantom:gaussians[:N]")
       ->required()
       ->each([this](const std::string& s) {
         if (spec.empty()) spec = s;

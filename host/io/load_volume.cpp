@@ -19,8 +19,8 @@ bool is_nifti_name(const std::string& path) {
 
 Format volume_format(const std::string& path, const RawOptions& raw) {
   const std::string ext = base::extension_lower(path);
-  const bool header_format = ext == ".nrrd" || ext == ".nhdr" || ext == ".mhd" || ext == ".mha" || ext == ".npy" ||
-                             is_nifti_name(path);
+  const bool header_format =
+      ext == ".nrrd" || ext == ".nhdr" || ext == ".mhd" || ext == ".mha" || ext == ".npy" || is_nifti_name(path);
   const bool raw_options = raw.dims || raw.type || raw.spacing || raw.big_endian || raw.header_bytes != 0;
   if (header_format && raw_options)
     base::usage_error(path, "RawOptions apply only to headerless raw files; this file has a header");
@@ -30,9 +30,9 @@ Format volume_format(const std::string& path, const RawOptions& raw) {
   if (ext == ".npy") return Format::Npy;
   // .raw, .raw.gz, or any other file described by --dims and --type.
   if (ext == ".raw" || base::has_suffix_ci(path, ".raw.gz") || raw_options) return Format::Raw;
-  base::usage_error(
-      path, "unknown volume format " + base::quote(ext.empty() ? path : ext) +
-                " (expected .nrrd, .nhdr, .mhd, .mha, .nii, .nii.gz, .hdr, .npy, or .raw[.gz] with RawOptions::dims and RawOptions::type)");
+  base::usage_error(path, "unknown volume format " + base::quote(ext.empty() ? path : ext) +
+                              " (expected .nrrd, .nhdr, .mhd, .mha, .nii, .nii.gz, .hdr, .npy, or .raw[.gz] with "
+                              "RawOptions::dims and RawOptions::type)");
 }
 }  // namespace
 

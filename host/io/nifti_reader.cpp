@@ -65,17 +65,28 @@ using NiftiPtr = std::unique_ptr<nifti_image, NiftiFree>;
 
 std::optional<io::VoxelType> voxel_type(int datatype) {
   switch (datatype) {
-    case NIFTI_TYPE_UINT8: return io::VoxelType::UInt8;
-    case NIFTI_TYPE_INT8: return io::VoxelType::Int8;
-    case NIFTI_TYPE_UINT16: return io::VoxelType::UInt16;
-    case NIFTI_TYPE_INT16: return io::VoxelType::Int16;
-    case NIFTI_TYPE_UINT32: return io::VoxelType::UInt32;
-    case NIFTI_TYPE_INT32: return io::VoxelType::Int32;
-    case NIFTI_TYPE_UINT64: return io::VoxelType::UInt64;
-    case NIFTI_TYPE_INT64: return io::VoxelType::Int64;
-    case NIFTI_TYPE_FLOAT32: return io::VoxelType::Float;
-    case NIFTI_TYPE_FLOAT64: return io::VoxelType::Double;
-    default: return std::nullopt;
+    case NIFTI_TYPE_UINT8:
+      return io::VoxelType::UInt8;
+    case NIFTI_TYPE_INT8:
+      return io::VoxelType::Int8;
+    case NIFTI_TYPE_UINT16:
+      return io::VoxelType::UInt16;
+    case NIFTI_TYPE_INT16:
+      return io::VoxelType::Int16;
+    case NIFTI_TYPE_UINT32:
+      return io::VoxelType::UInt32;
+    case NIFTI_TYPE_INT32:
+      return io::VoxelType::Int32;
+    case NIFTI_TYPE_UINT64:
+      return io::VoxelType::UInt64;
+    case NIFTI_TYPE_INT64:
+      return io::VoxelType::Int64;
+    case NIFTI_TYPE_FLOAT32:
+      return io::VoxelType::Float;
+    case NIFTI_TYPE_FLOAT64:
+      return io::VoxelType::Double;
+    default:
+      return std::nullopt;
   }
 }
 
@@ -116,8 +127,7 @@ void check_magic(const std::string& path) {
   if (v2 && is(4, '2')) return;
   if (v1 && is(344, '1')) return;
   if (v1 && base::has_suffix_ci(path, ".hdr")) return;  // Analyze 7.5
-  if (v1 || v2)
-    data_error(path, "not a NIfTI file: its magic is not \"n+1\" (NIfTI-1) or \"n+2\" (NIfTI-2)");
+  if (v1 || v2) data_error(path, "not a NIfTI file: its magic is not \"n+1\" (NIfTI-1) or \"n+2\" (NIfTI-2)");
 }
 
 // The header through the library; every failure one Error(Data) line naming the file.
@@ -191,8 +201,7 @@ double pixdim(const std::string& path, double v, int axis) {
 
 // Header fields → Volume (no voxels): dims, spacing, type, transform.
 Volume volume_of(const std::string& path, const nifti_image& nim, io::VoxelType& type) {
-  if (nim.ndim < 3)
-    data_error(path, "dim[0] is " + std::to_string(nim.ndim) + ": only 3-D volumes are supported");
+  if (nim.ndim < 3) data_error(path, "dim[0] is " + std::to_string(nim.ndim) + ": only 3-D volumes are supported");
   for (int d = 4; d <= 7 && d <= nim.dim[0]; ++d)
     if (nim.dim[d] > 1)
       data_error(path, "dim[" + std::to_string(d) + "] is " + std::to_string(nim.dim[d]) +
@@ -214,8 +223,9 @@ Volume volume_of(const std::string& path, const nifti_image& nim, io::VoxelType&
   const Form form = choose_form(nim);
   if (form == Form::none) {
     if (nim.sform_code > 0)
-      data_error(path, "the sform is sheared (its columns are not orthogonal) and there is no qform: "
-                       "a sheared grid is not supported");
+      data_error(path,
+                 "the sform is sheared (its columns are not orthogonal) and there is no qform: "
+                 "a sheared grid is not supported");
     return v;  // no transform: centred identity
   }
   const nifti_dmat44& m = form == Form::sform ? nim.sto_xyz : nim.qto_xyz;
@@ -226,8 +236,8 @@ Volume volume_of(const std::string& path, const nifti_image& nim, io::VoxelType&
   v.direction = base::unit_columns(cols, len, path, form == Form::sform ? "the sform" : "the qform");
   v.origin = {m.m[0][3], m.m[1][3], m.m[2][3]};
   for (double o : v.origin)
-    if (!std::isfinite(o)) data_error(path, form == Form::sform ? "the sform's offset is not finite"
-                                                                : "the qform's offset is not finite");
+    if (!std::isfinite(o))
+      data_error(path, form == Form::sform ? "the sform's offset is not finite" : "the qform's offset is not finite");
   base::flip_world_axes(v.origin, v.direction, true, true);  // NIfTI's RAS+ → LPS
   v.has_transform = true;
   return v;
@@ -267,8 +277,7 @@ Volume read_whole(const std::string& path, bool with_data) {
   // "scl_slope"); 0 or NaN means no scaling, as nibabel reads it.
   const double slope = nim->scl_slope, inter = std::isnan(nim->scl_inter) ? 0.0 : nim->scl_inter;
   if (slope != 0 && !std::isnan(slope)) {
-    if (!std::isfinite(slope) || !std::isfinite(inter))
-      data_error(path, "scl_slope/scl_inter are not finite");
+    if (!std::isfinite(slope) || !std::isfinite(inter)) data_error(path, "scl_slope/scl_inter are not finite");
     if (slope != 1 || inter != 0) {
       for (float& x : v.voxels) x = static_cast<float>(double(x) * slope + inter);
       io::check_finite_values(v.voxels, path, v.dims);

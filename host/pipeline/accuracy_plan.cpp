@@ -290,9 +290,9 @@ AccuracyPlan plan_accuracy(const Volume& volume, const SpectrumOptions& options,
     std::ostringstream line;
     line << (plan.memory.budget_given ? "SpectrumOptions::max_memory " : "the default memory budget ")
          << detail::mib(plan.memory.budget) << ": planned " << setting_text(chosen.kernel, plan.options.pad_axes)
-         << " (" << detail::mib(plan.memory.need()) << ", predicted " << number(plan.cost_ms) << " ms per view) instead of "
-         << plan.gave_up << " (" << detail::mib(plan.gave_up_bytes) << ", " << number(plan.gave_up_cost_ms)
-         << " ms per view)";
+         << " (" << detail::mib(plan.memory.need()) << ", predicted " << number(plan.cost_ms)
+         << " ms per view) instead of " << plan.gave_up << " (" << detail::mib(plan.gave_up_bytes) << ", "
+         << number(plan.gave_up_cost_ms) << " ms per view)";
     plan.budget_note = line.str();
   };
   if (const Setting* s = first_that_fits(true)) {
@@ -331,7 +331,8 @@ AccuracyPlan plan_accuracy(const Volume& volume, const SpectrumOptions& options,
            << (plan.rounding_error > plan.kernel_error ? ", limited by rounding" : "")
            << (s.error > settings[order.front()].error ? ", limited by memory" : "")
            << (s.error > settings[order.front()].error && over_budget
-                   ? std::string(plan.memory.budget_given ? " (SpectrumOptions::max_memory " : " (the default budget ") +
+                   ? std::string(plan.memory.budget_given ? " (SpectrumOptions::max_memory "
+                                                          : " (the default budget ") +
                          detail::mib(plan.memory.budget) + ")"
                    : std::string())
            << ")";

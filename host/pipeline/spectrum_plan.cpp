@@ -3,8 +3,8 @@
 #include <omp.h>
 
 #include <algorithm>
-#include <chrono>
 #include <cctype>
+#include <chrono>
 #include <cmath>
 #include <complex>
 #include <cstdint>
@@ -280,8 +280,8 @@ MemoryPlan plan_memory(const SpectrumGeometry& whole, std::size_t volume_voxels,
     if (p.budget_given)
       line << "SpectrumOptions::max_memory " << mib(p.budget);
     else
-      line << "the default memory budget of " << mib(p.budget) << " (" << kDefaultMemoryFraction
-           << " of the host's " << mib(p.host_ram) << " available; SpectrumOptions::max_memory sets it)";
+      line << "the default memory budget of " << mib(p.budget) << " (" << kDefaultMemoryFraction << " of the host's "
+           << mib(p.host_ram) << " available; SpectrumOptions::max_memory sets it)";
     p.problem = line.str();
   }
   return p;
@@ -334,7 +334,8 @@ std::size_t parse_memory_size(const std::string& text) {
   }
   std::string unit;
   for (; i < text.size(); ++i)
-    if (!std::isspace(static_cast<unsigned char>(text[i]))) unit += char(std::tolower(static_cast<unsigned char>(text[i])));
+    if (!std::isspace(static_cast<unsigned char>(text[i])))
+      unit += char(std::tolower(static_cast<unsigned char>(text[i])));
   double scale = 1;
   const std::string prefixes = "kmgt";
   if (!unit.empty() && unit != "b") {

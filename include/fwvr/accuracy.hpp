@@ -50,12 +50,13 @@ struct FWVR_API AccuracyPlan {
   // What the memory budget (memory.budget) cost: when the cheapest setting that meets the
   // tolerance needs more than the budget (but fits the host and device), the plan is the
   // cheapest that fits it, and these name the setting given up. budget_note is then one line,
-  // e.g. "SpectrumOptions::max_memory 300 MiB: planned es6 pad 0.4,0.4,0.3 (250 MiB) instead of
-  // bspline3 pad 2,1.5,2 (1.01 GiB)"; empty when the budget changed nothing.
+  // e.g. (the CThead for 500 views) "SpectrumOptions::max_memory 300 MiB: planned es8 pad
+  // 0.15,0.15,0.15 (127 MiB, predicted 23 ms per view) instead of bspline3 pad 2,1.5,2 (938 MiB,
+  // 13 ms per view)"; empty when the budget changed nothing.
   bool limited_by_budget = false;
-  std::string gave_up;              // "bspline3 pad 2,1.5,2"
-  std::size_t gave_up_bytes = 0;    // its MemoryPlan::need
-  double gave_up_cost_ms = 0;       // its cost_ms (the chosen plan's is cost_ms)
+  std::string gave_up;            // "bspline3 pad 2,1.5,2"
+  std::size_t gave_up_bytes = 0;  // its MemoryPlan::need
+  double gave_up_cost_ms = 0;     // its cost_ms (the chosen plan's is cost_ms)
   std::string budget_note;
   // Empty, or one line: the tolerance is out of range (ErrorKind::Usage) or cannot be met
   // within the kernels, paddings and memory available (problem_kind Data or Device).

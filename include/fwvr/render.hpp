@@ -168,9 +168,7 @@ struct FWVR_API MemoryPlan {
   // that need() must not exceed.
   std::size_t budget = 0;
   bool budget_given = false;  // SpectrumOptions::max_memory set (else the default)
-  std::size_t need() const {
-    return std::max(std::max(host_peak, host_render), device_total);
-  }
+  std::size_t need() const { return std::max(std::max(host_peak, host_render), device_total); }
   // Empty when the plan fits, else one line naming the sizes and an option that would fit.
   std::string problem;
   ErrorKind problem_kind = ErrorKind::Other;  // Device (device memory) or Data (host memory)

@@ -32,8 +32,14 @@ def test_load_nifti_gz_matches_the_same_volume_given_as_an_array(tmp_path):
     np.testing.assert_allclose(v.spacing, zooms, rtol=1e-6)
     assert v.shape == (14, 22, 18)
 
-    ref = fwvr.Volume(np.ascontiguousarray(xyz.transpose(2, 1, 0)), spacing=tuple(zooms),
-                      origin=tuple(flip @ ras[:3, 3]), direction=flip @ rot)
+    # The reference: the sform and pixdim as stored (float32 fields, read back by nibabel):
+    # on white noise the float32 rounding of the spacing alone moves the shadow's edge pixels
+    # by 1e-5 of the image.
+    hdr = nib.load(str(path)).header
+    stored = hdr.get_sform()
+    cols = stored[:3, :3] / np.linalg.norm(stored[:3, :3], axis=0)
+    ref = fwvr.Volume(np.ascontiguousarray(xyz.transpose(2, 1, 0)), spacing=tuple(float(z) for z in hdr.get_zooms()),
+                      origin=tuple(flip @ stored[:3, 3]), direction=flip @ cols)
     a = fwvr.Renderer(v, kernel="es4", pad=0.3).render(60, 30)
     b = fwvr.Renderer(ref, kernel="es4", pad=0.3).render(60, 30)
     assert rel_l2(a, b) <= 1e-6
