@@ -50,6 +50,8 @@ if [ "${CI:-}" = true ] || [ "${FWVR_PY_TORCH:-}" = 1 ]; then
     echo "python tests: torch installed in $((SECONDS - torch_start)) s"
   fi
 fi
+# Optional: the NIfTI test writes its files with nibabel and skips without it.
+"$venv/bin/pip" install "${pipq[@]}" nibabel || echo "python tests: nibabel not installed (the NIfTI test skips)"
 # Optional: fwvr.mpi's test needs mpi4py built against the system's MPI (the mpirun on PATH):
 # Debian's python3-mpi4py, made visible to the venv alone (a .pth naming a directory that holds
 # only it, not the rest of dist-packages). A PyPI wheel would bring an MPI of its own, and a

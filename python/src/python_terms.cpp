@@ -14,6 +14,7 @@ std::string in_python_terms(std::string message) {
       {"SpectrumOptions::known_views", "known_views"},
       {"SpectrumOptions::tolerance", "tol"},
       {"SpectrumOptions::expected_views", "expected_views"},
+      {"SpectrumOptions::max_memory", "max_memory"},
       {"SpectrumOptions::interp", "kernel"},
       {"SpectrumOptions::kernel", "kernel"},
       {"SpectrumOptions::pad_axes", "pad"},

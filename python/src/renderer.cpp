@@ -146,6 +146,9 @@ void bind_renderer(nb::module_& m) {
       "          deprecated spelling); pad: zero-padding fraction per axis (0..4).\n"
       "  expected_views  views expected per preprocessing (the plan amortises preprocessing over them;\n"
       "          views= is its deprecated spelling).\n"
+      "  max_memory  memory budget of the plan: bytes or '300M', '2G' (powers of 1024); default half of the\n"
+      "          available host memory. The plan is the cheapest meeting tol within it; plan['budget_note']\n"
+      "          says what it gave up, and a budget nothing fits raises DataError.\n"
       "  known_views  (theta, phi) pairs in degrees (or an (N, 2) array) rendered at known_size /\n"
       "          known_pixel (the render() defaults otherwise): the spectrum is built only where their\n"
       "          slices read it (one view: a few percent of it) and render() accepts only those view\n"
@@ -168,7 +171,7 @@ void bind_renderer(nb::module_& m) {
              std::optional<double> pad, const PyDevice* device, std::optional<double> expected_views,
              const std::string& fft, int taper, bool crop, const std::string& precision, const nb::object& known_views,
              const nb::object& known_size, const nb::object& known_pixel, std::optional<std::string> interp,
-             std::optional<double> views) {
+             std::optional<double> views, const nb::object& max_memory) {
             const PyVolume& vol = nb::cast<const PyVolume&>(volume);
             if (views) {
               if (expected_views)
@@ -182,10 +185,10 @@ void bind_renderer(nb::module_& m) {
             }
             auto dev = device_or_default(device);
             nb::dict plan;
-            SpectrumOptions options = planned_options(vol.volume,
-                                                      PlanArgs{tol, kernel_argument(kernel, interp), pad,
-                                                               expected_views.value_or(1.0), taper, crop, precision},
-                                                      dev->info(), plan);
+            PlanArgs args{tol, kernel_argument(kernel, interp), pad, expected_views.value_or(1.0), taper, crop,
+                          precision};
+            args.max_memory = memory_argument(max_memory);
+            SpectrumOptions options = planned_options(vol.volume, args, dev->info(), plan);
             plan["values"] = vol.value_map;
             plan["values_rule"] = vol.value_rule;
             if (!known_views.is_none()) {
@@ -200,7 +203,8 @@ void bind_renderer(nb::module_& m) {
           nb::arg("pad") = nb::none(), nb::arg("device").none() = nb::none(), nb::arg("expected_views") = nb::none(),
           nb::arg("fft") = "auto", nb::arg("taper") = 0, nb::arg("crop") = false, nb::arg("precision") = "float32",
           nb::arg("known_views") = nb::none(), nb::arg("known_size") = nb::none(), nb::arg("known_pixel") = nb::none(),
-          nb::arg("interp") = nb::none(), nb::arg("views") = nb::none())
+          nb::arg("interp") = nb::none(), nb::arg("views") = nb::none(),
+          nb::arg("max_memory") = nb::none())
       .def("__getstate__",
            [](const PyRenderer& r) {
              return nb::make_tuple(kRendererStateVersion, r.volume, options_state(r.options),

@@ -47,7 +47,7 @@ nb::tuple options_state(const SpectrumOptions& o) {
                                       triple(o.quant_block),
                                       nb::tuple(known),
                                       known_geometry,
-                                      nb::none()};
+                                      nb::cast(o.max_memory)};
   nb::list out;
   for (const nb::object& f : fields) out.append(f);
   return nb::tuple(out);
@@ -77,6 +77,7 @@ SpectrumOptions options_from_state(const nb::handle& state) {
   for (const nb::handle& v : nb::cast<nb::tuple>(t[17]))
     o.known_views.emplace_back(nb::cast<double>(v[0]), nb::cast<double>(v[1]));
   o.known_geometry = ImageGeometry{nb::cast<int>(t[18][0]), nb::cast<int>(t[18][1]), nb::cast<double>(t[18][2])};
+  if (!t[19].is_none()) o.max_memory = nb::cast<std::size_t>(t[19]);
   return o;
 }
 
