@@ -185,7 +185,7 @@ void bind_renderer(nb::module_& m) {
             }
             auto dev = device_or_default(device);
             nb::dict plan;
-            PlanArgs args{tol, kernel_argument(kernel, interp), pad, expected_views.value_or(1.0), taper, crop,
+            PlanArgs args{tol,      kernel_argument(kernel, interp), pad, expected_views.value_or(1.0), taper, crop,
                           precision};
             args.max_memory = memory_argument(max_memory);
             SpectrumOptions options = planned_options(vol.volume, args, dev->info(), plan);
@@ -203,8 +203,7 @@ void bind_renderer(nb::module_& m) {
           nb::arg("pad") = nb::none(), nb::arg("device").none() = nb::none(), nb::arg("expected_views") = nb::none(),
           nb::arg("fft") = "auto", nb::arg("taper") = 0, nb::arg("crop") = false, nb::arg("precision") = "float32",
           nb::arg("known_views") = nb::none(), nb::arg("known_size") = nb::none(), nb::arg("known_pixel") = nb::none(),
-          nb::arg("interp") = nb::none(), nb::arg("views") = nb::none(),
-          nb::arg("max_memory") = nb::none())
+          nb::arg("interp") = nb::none(), nb::arg("views") = nb::none(), nb::arg("max_memory") = nb::none())
       .def("__getstate__",
            [](const PyRenderer& r) {
              return nb::make_tuple(kRendererStateVersion, r.volume, options_state(r.options),
