@@ -93,7 +93,7 @@ __kernel void pose_sums(__global const float2* restrict spec, int4 ext, int4 ori
     gy = (float2)(-gy.x, gy.y);
     gz = (float2)(-gz.x, gz.y);
   }
-  const int m = mm < 0 ? -mm : mm;
+  const int m = mm < 0 ? M / 2 : mm;  // mm < 0 only for -M/2 (and no abs: Oclgrind lacks llvm.abs)
   const int ns = nn == M / 2 ? -M / 2 : nn;
   const int row = ns < 0 ? ns + M : ns;
   const float2 t = adj[row * (M / 2 + 1) + m];

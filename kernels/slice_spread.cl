@@ -74,7 +74,7 @@ __kernel void spread_points(int M, int4 nyq, __global const int4* restrict col_b
     for (int t = 0; t < KW; ++t) weights[(id * 3 + a) * KW + t] = tap_weight((float)(ib[a] - ft[a] - t) + fb[a]);
   }
   first[id] = (int4)(ft[0], ft[1], ft[2], 1 | (mirrored ? 2 : 0));
-  const int m = mm < 0 ? -mm : mm;
+  const int m = mm < 0 ? M / 2 : mm;  // mm < 0 only for -M/2 (and no abs: Oclgrind lacks llvm.abs)
   const int ns = nn == M / 2 ? -M / 2 : nn;
   const int row = ns < 0 ? ns + M : ns;
   const float2 t = adj[row * (M / 2 + 1) + m];

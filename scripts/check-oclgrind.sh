@@ -203,6 +203,12 @@ run_case "render-to-mask" "extract_slice zero_outside_shadow" bash -c \
   '"$1" "[shadow]" > shadow.log 2>&1; cat shadow.log; grep -q "^All tests passed" shadow.log' _ \
   "$root/$build/tests/fwvr_tests"
 
+# The projector pair (fwvr::Projector): the adjoint's two spread kernels and the pose sums, from
+# the test binary's tiny case (no CLI command runs them; the same exit-134 note applies).
+run_case "projector-tiny" "extract_slice spread_points spread_slice pose_sums" bash -c \
+  '"$1" "[tiny]" > projector.log 2>&1; cat projector.log; grep -q "^All tests passed" projector.log' _ \
+  "$root/$build/tests/fwvr_tests"
+
 # FWVR (Algorithm 2): the non-pyramidal and pyramidal reconstructions, full size and native.
 run_case "fwvr-L0" "extract_slice expand_hermitian fwd_level np_approx np_details" \
   "$fwvr" render "$vol" --size 16 --method fwvr --levels 2 --level 0 "${view[@]}" -o fwvr-L0.npy

@@ -269,3 +269,16 @@ TEST_CASE("Projector pose gradients on the CThead agree with central differences
   std::array<double, 6> g{};
   CHECK(pose_gradient_error(p, view, vol.world_centre(), c, 1e-3, 1e-2, g) <= 1e-2);
 }
+
+// Small enough for scripts/check-oclgrind.sh, which runs it on the simulator: every kernel of the
+// pair (spread_points, spread_slice, pose_sums) on a tiny grid, with the identity as the check.
+TEST_CASE("Projector on a tiny grid: the identity and the pose sums", "[projector][tiny]") {
+  const Volume g = grid({9, 8, 7}, {1.0, 1.1, 0.9});
+  Projector p(test::device(), g, {View::degrees(37, 123), View::degrees(90, 30)}, ImageGeometry{11, 10, 1.0});
+  const Identity r = check_identity(p, 3);
+  CHECK(r.random_y <= 1e-5);
+  std::vector<float> c(p.image_values(), 1.0f);
+  std::vector<double> grad(12);
+  p.pose_vjp(p.views(), c.data(), grad.data());
+  for (double v : grad) CHECK(std::isfinite(v));
+}
