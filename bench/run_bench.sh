@@ -35,7 +35,7 @@ while [[ $# -gt 0 ]]; do
 done
 common+=(--data "$data")
 # In the order they run: cheap and central ones first; then the scripts beside fwvr-bench (full run only).
-suite=(fvr table1 peers compact interp scaling stability stream tolerance)
+suite=(fvr table1 peers compact interp scaling stability stream tolerance projector)
 scripts=(process known_views viewer python mpi)
 wanted() { [[ -z "${BENCH:-}" || ",$BENCH," == *",$1,"* ]]; }
 

@@ -741,6 +741,24 @@ def sec_tolerance(r, res):
                      rows)
 
 
+def sec_projector(r, res):
+    L = section("The projector pair: Pᵀ and the pose VJP against P", r)
+    L += [f"Skipped: {r['skipped']}." ] if r.get("skipped") else []
+    g = r.get("image", {})
+    L += [f"CThead, images {g.get('width')}×{g.get('height')}, one plan, the same views; rounds alternate P and Pᵀ, "
+          "medians. Pᵀ per view is the views' 2-D transposed FFTs and spread kernels; its fold, 3-D FFT and "
+          "weights run once per call (volume stage). set_volume rebuilds the spectrum from a new volume.", ""]
+    rows = []
+    for v in r.get("sets", []):
+        med = lambda k: get(v, k, "median")  # noqa: E731
+        rows.append([f"{v['views']} ({v['count']}, {v['kernel']})", fmt(med("forward_per_view_ms")),
+                     fmt(med("adjoint_per_view_ms")), fmt(med("adjoint_spread_per_view_ms")),
+                     fmt(v.get("adjoint_over_forward")), fmt(med("pose_vjp_per_view_ms")),
+                     fmt(v.get("pose_over_forward")), fmt(med("adjoint_volume_ms"), 0), fmt(med("set_volume_ms"), 0)])
+    return L + table(["views", "P ms/view", "Pᵀ ms/view", "of it spread", "Pᵀ / P", "pose VJP ms/view",
+                      "pose / P", "Pᵀ volume stage ms", "set_volume ms"], rows)
+
+
 def script_section(title, r, name, how):
     """A section of a result written by a script beside fwvr-bench (process_bench.py, ...): provenance, or why not."""
     L = [f"## {title}", ""] + provenance(r, name, f", written by {how}")
@@ -886,6 +904,7 @@ SECTIONS = [  # title (for a missing file), file stem, writer, what makes the fi
     ("Whole processes against plastimatch, side by side", "process_bench", sec_process, "bench/process_bench.py"),
     ("One view by view", "known_views", sec_known_views, "bench/known_views_bench.py"),
     ("Client–server progressive streaming", "stream", sec_stream, "fwvr-bench stream"),
+    ("The projector pair: Pᵀ and the pose VJP against P", "projector", sec_projector, "fwvr-bench projector"),
     ("Accuracy on demand: the --tol planner vs a brute-force sweep", "tolerance", sec_tolerance,
      "fwvr-bench tolerance"),
     ("Python binding overhead", "python_bench", sec_python, "python/bench/bench_python.py"),
