@@ -130,6 +130,16 @@ inline void store_row(row_t r, float* lanes) {
   vstore8(r.head, 0, lanes);
   vstore4(r.tail, 0, lanes + 8);
 }
+inline row_t load_private_row(const float* lanes) {
+  row_t r;
+  r.head = vload8(0, lanes);
+  r.tail = vload4(0, lanes + 8);
+  return r;
+}
+inline void store_global_row(row_t r, __global float* p) {
+  vstore8(r.head, 0, p);
+  vstore4(r.tail, 0, p + 8);
+}
 #else
 #if KW == 1
 typedef float2 row_t;
@@ -155,6 +165,8 @@ inline row_t load_row(__global const float* p) { return vload_row(0, p); }
 // acc + w · r, lane by lane (one multiply-add per lane, as `acc += w * r`).
 inline row_t add_weighted(row_t acc, float w, row_t r) { return acc + w * r; }
 inline void store_row(row_t r, float* lanes) { vstore_row(r, 0, lanes); }
+inline row_t load_private_row(const float* lanes) { return vload_row(0, lanes); }
+inline void store_global_row(row_t r, __global float* p) { vstore_row(r, 0, p); }
 #endif
 
 // The x weights applied to the (re, im) lanes of a point's weighted row sum.

@@ -205,7 +205,7 @@ run_case "render-to-mask" "extract_slice zero_outside_shadow" bash -c \
 
 # The projector pair (fwvr::Projector): the adjoint's two spread kernels and the pose sums, from
 # the test binary's tiny case (no CLI command runs them; the same exit-134 note applies).
-run_case "projector-tiny" "extract_slice spread_points spread_slice pose_sums" bash -c \
+run_case "projector-tiny" "extract_slice spread_points spread_scatter pose_sums" bash -c \
   '"$1" "[tiny]" > projector.log 2>&1; cat projector.log; grep -q "^All tests passed" projector.log' _ \
   "$root/$build/tests/fwvr_tests"
 

@@ -18,6 +18,7 @@
 #include "fwvr/io.hpp"
 #include "fwvr/projector.hpp"
 #include "fwvr/render.hpp"
+#include "pipeline/slice_spread.hpp"
 #include "test_support.hpp"
 
 using namespace fwvr;
@@ -281,4 +282,49 @@ TEST_CASE("Projector on a tiny grid: the identity and the pose sums", "[projecto
   std::vector<double> grad(12);
   p.pose_vjp(p.views(), c.data(), grad.data());
   for (double v : grad) CHECK(std::isfinite(v));
+}
+
+// The scatter's colour classes: two plane positions of one class never share a stencil bin, for
+// random planes (orientation, per-axis bin steps 0.2..2, every kernel width), checked by brute
+// force over a window of positions with the stencil's own first-tap rule.
+TEST_CASE("Projector's colour classes keep one class's stencils apart", "[projector][classes]") {
+  std::mt19937 rng(17);
+  std::uniform_real_distribution<double> unit(-1.0, 1.0), scale(0.2, 2.0);
+  for (int trial = 0; trial < 200; ++trial) {
+    Vec3 a{unit(rng), unit(rng), unit(rng)}, b{unit(rng), unit(rng), unit(rng)};
+    // Orthonormal u, v (Gram-Schmidt), then the spectrum's per-axis bins per step.
+    const double na = std::sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2]);
+    for (double& x : a) x /= na;
+    const double ab = a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+    for (int i = 0; i < 3; ++i) b[i] -= ab * a[i];
+    const double nb = std::sqrt(b[0] * b[0] + b[1] * b[1] + b[2] * b[2]);
+    for (double& x : b) x /= nb;
+    std::array<double, 3> bu{}, bv{};
+    for (int i = 0; i < 3; ++i) {
+      const double s = scale(rng);
+      bu[std::size_t(i)] = a[std::size_t(i)] * s;
+      bv[std::size_t(i)] = b[std::size_t(i)] * s;
+    }
+    for (int width : {1, 2, 4, 6, 8}) {
+      const auto [cm, cn] = detail::colour_classes(bu, bv, width);
+      auto first = [&](int m, int n, int axis) {
+        const double q = m * bu[std::size_t(axis)] + n * bv[std::size_t(axis)];
+        return width == 1 ? int(std::floor(q + 0.5)) : int(std::floor(q)) - width / 2 + 1;
+      };
+      bool overlap = false;
+      for (int i = -3; i <= 3 && !overlap; ++i)
+        for (int j = -3; j <= 3 && !overlap; ++j) {
+          if (i == 0 && j == 0) continue;
+          for (int m = -2; m <= 2 && !overlap; ++m)
+            for (int n = -2; n <= 2 && !overlap; ++n) {
+              bool all = true;
+              for (int axis = 0; axis < 3; ++axis)
+                all = all && std::abs(first(m + i * cm, n + j * cn, axis) - first(m, n, axis)) < width;
+              overlap = all;
+            }
+        }
+      INFO("trial " << trial << " width " << width << " classes " << cm << " x " << cn);
+      CHECK_FALSE(overlap);
+    }
+  }
 }

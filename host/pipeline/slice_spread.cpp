@@ -2,7 +2,11 @@
 
 #include <omp.h>
 
+#include <algorithm>
+#include <chrono>
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <string>
 
@@ -42,13 +46,48 @@ void SliceImageAdjoint::apply(const float* image, int width, int height, std::co
     }
 }
 
+std::pair<int, int> colour_classes(const std::array<double, 3>& bu, const std::array<double, 3>& bv, int width) {
+  // Positions (Cm·i, Cn·j) apart, (i, j) ≠ 0, must be at least KW + 1 bins apart along some axis
+  // (stencils start at floor(q) − KW/2 + 1, so they then share no bin), with 0.01 bins of slack
+  // for a mirrored point, whose stencil sits at −q(−p) = q(p) to rounding. Checked over
+  // |i|, |j| ≤ 8; beyond, σ_min·|(Cm·i, Cn·j)|/√3 ≥ σ_min·9·min(Cm, Cn)/√3 bounds the distance
+  // (σ_min: the smaller singular value of [bu bv]). The cheapest Cm·Cn launches win.
+  const double need = width + 1.01;
+  double uu = 0, uv = 0, vv = 0;
+  for (int a = 0; a < 3; ++a) uu += bu[a] * bu[a], uv += bu[a] * bv[a], vv += bv[a] * bv[a];
+  const double sigma_min = std::sqrt(std::max(0.0, (uu + vv - std::sqrt((uu - vv) * (uu - vv) + 4 * uv * uv)) / 2));
+  if (!(sigma_min > 0)) fail(ErrorKind::Other, "internal: a degenerate slice plane");
+  auto separated = [&](int cm, int cn) {
+    if (sigma_min * 9.0 * std::min(cm, cn) / std::sqrt(3.0) < need) return false;
+    for (int i = -8; i <= 8; ++i)
+      for (int j = -8; j <= 8; ++j) {
+        if (i == 0 && j == 0) continue;
+        double d = 0;
+        for (int a = 0; a < 3; ++a) d = std::max(d, std::fabs(i * cm * bu[a] + j * cn * bv[a]));
+        if (d < need) return false;
+      }
+    return true;
+  };
+  std::pair<int, int> best{0, 0};
+  for (int cm = 1; cm <= 64; ++cm)
+    for (int cn = 1; cn <= 64; ++cn) {
+      if (best.first && cm * cn >= best.first * best.second) break;
+      if (separated(cm, cn)) {
+        best = {cm, cn};
+        break;
+      }
+    }
+  if (!best.first) fail(ErrorKind::Other, "internal: no colour classes separate the slice's stencils");
+  return best;
+}
+
 SliceSpreader::SliceSpreader(DeviceState& device, const DeviceSpectrum& spectrum)
     : device_(device), spectrum_(spectrum) {
   if (spectrum.geometry.precision != Precision::float32 || spectrum.partitioned() ||
       spectrum.footprint.limits_columns())
     fail(ErrorKind::Usage, "the adjoint needs a whole float32 spectrum (no int16, partition or known views)");
-  kernel_ = device.kernel("slice_spread.cl", spectrum.kernel.build_options(), "spread_slice");
   points_ = device.kernel("slice_spread.cl", spectrum.kernel.build_options(), "spread_points");
+  scatter_ = device.kernel("slice_spread.cl", spectrum.kernel.build_options(), "spread_scatter");
   pose_ = device.kernel("slice_pose.cl", spectrum.kernel.build_options(), "pose_sums");
 }
 
@@ -70,7 +109,6 @@ void SliceSpreader::ensure_size(int size) {
                            points * 3 * std::size_t(spectrum_.kernel.width) * sizeof(cl_float), "spread points");
   pose_sums_ =
       create_buffer(device_, CL_MEM_READ_WRITE | CL_MEM_ALLOC_HOST_PTR, points * 8 * sizeof(cl_float), "pose sums");
-  if (!bad_) bad_ = create_buffer(device_, CL_MEM_READ_WRITE, sizeof(cl_int), "spread check");
   size_ = size;
 }
 
@@ -102,48 +140,31 @@ double SliceSpreader::spread(const View& view, const SliceGrid& grid, const std:
   const SpectrumGeometry& g = spectrum_.geometry;
   const SlicePlane plane = slice_plane(g, view, grid);
   const std::size_t n = std::size_t(M) + 1;
-  cl_command_queue q = device_.queue.get();
-  // The plane's linear model in bins: its normal (the column axis is the normal's largest
-  // component, so each column crosses the plane once) and the inverse of the plane's
-  // projection onto the two other axes.
   const auto& bu = plane.bins_u;
   const auto& bv = plane.bins_v;
-  const std::array<double, 3> normal{bu[1] * bv[2] - bu[2] * bv[1], bu[2] * bv[0] - bu[0] * bv[2],
-                                     bu[0] * bv[1] - bu[1] * bv[0]};
-  int axis = 0;
-  for (int a = 1; a < 3; ++a)
-    if (std::fabs(normal[a]) > std::fabs(normal[axis])) axis = a;
-  const int a1 = axis == 0 ? 1 : 0, a2 = axis == 2 ? 1 : 2;
-  const double det = bu[a1] * bv[a2] - bv[a1] * bu[a2];
-  if (!(std::fabs(det) > 0)) fail(ErrorKind::Other, "internal: a degenerate slice plane");
-  cl_float4 inv{{float(bv[a2] / det), float(-bv[a1] / det), float(-bu[a2] / det), float(bu[a1] / det)}};
-  cl_float4 fu{}, fv{}, fnormal{};
-  for (int a = 0; a < 3; ++a) {
-    fu.s[a] = float(bu[a]);
-    fv.s[a] = float(bv[a]);
-    fnormal.s[a] = float(normal[a]);
-  }
   const auto origin = spectrum_.origin();
   cl_int4 ext = {{cl_int(g.stored[0]), cl_int(g.stored[1]), cl_int(g.stored[2]), 0}};
   cl_int4 org = {{origin[0], origin[1], origin[2], 0}};
   cl_int4 nyq = {{cl_int(g.padded[0] / 2), cl_int(g.padded[1] / 2), cl_int(g.padded[2] / 2), 0}};
-  cl_int m_arg = M, axis_arg = axis;
-  cl_kernel k = kernel_.get();
-  const cl_int clear = 0;
-  cl::check(clEnqueueWriteBuffer(q, bad_.get(), CL_FALSE, 0, sizeof clear, &clear, 0, nullptr, nullptr),
-            "clEnqueueWriteBuffer(spread check)");
+  cl_int m_arg = M;
+  const auto [cls_m, cls_n] = colour_classes(bu, bv, spectrum_.kernel.width);
+  const std::size_t span_m = (std::size_t(M) + std::size_t(cls_m)) / std::size_t(cls_m);
+  const std::size_t span_n = (std::size_t(M) + std::size_t(cls_n)) / std::size_t(cls_n);
+  // The classes' launches run back to back on the in-order queue: timed from the first enqueue
+  // to the last one's completion (their events are not kept).
+  const auto t0 = std::chrono::steady_clock::now();
   set_args(points_.get(), m_arg, nyq, col_bin_.get(), col_frac_.get(), row_bin_.get(), row_frac_.get(),
            col_phase_.get(), row_phase_.get(), adj_.get(), first_.get(), value_.get(), weights_.get());
-  cl::Event prepared = enqueue_kernel(device_, points_.get(), "spread_points", {std::size_t(M / 2 + 2), n});
-  set_args(k, acc, ext, org, m_arg, fu, fv, inv, fnormal, axis_arg, first_.get(), value_.get(), weights_.get(),
-           bad_.get());
-  cl::Event spread = enqueue_kernel(device_, k, "spread_slice", {g.stored[std::size_t(a1)], g.stored[std::size_t(a2)]});
-  const double ms = wait_ms(spread, "spread_slice") + event_ms(prepared.get());
-  cl_int fault = 0;
-  cl::check(clEnqueueReadBuffer(q, bad_.get(), CL_TRUE, 0, sizeof fault, &fault, 0, nullptr, nullptr),
-            "clEnqueueReadBuffer(spread check)");
-  if (fault) fail(ErrorKind::Other, "internal: the adjoint's spread lost a share (a bin beyond its run)");
-  return ms;
+  enqueue_kernel(device_, points_.get(), "spread_points", {std::size_t(M / 2 + 2), n});
+  cl_kernel sk = scatter_.get();
+  cl::Event last;
+  for (cl_int cm = 0; cm < cls_m; ++cm)
+    for (cl_int cn = 0; cn < cls_n; ++cn) {
+      set_args(sk, acc, ext, org, m_arg, cls_m, cls_n, cm, cn, first_.get(), value_.get(), weights_.get());
+      last = enqueue_kernel(device_, sk, "spread_scatter", {span_m, span_n});
+    }
+  wait_ms(last, "spread_scatter");
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
 }
 
 std::array<double, 8> SliceSpreader::pose_sums(const View& view, const SliceGrid& grid,

@@ -7,6 +7,7 @@
 #include <array>
 #include <complex>
 #include <map>
+#include <utility>
 #include <vector>
 
 #include "cl/cl_handles.hpp"
@@ -34,6 +35,10 @@ class SliceImageAdjoint {
   FftwPlan plan_;
 };
 
+// The colour classes (Cm, Cn) of the spread's scatter: plane positions Cm·i, Cn·j apart never
+// share a stencil bin (kernels/slice_spread.cl, spread_scatter).
+std::pair<int, int> colour_classes(const std::array<double, 3>& bins_u, const std::array<double, 3>& bins_v, int width);
+
 class SliceSpreader {
  public:
   // `spectrum`: a whole float32 spectrum (no partition, no known-view footprint).
@@ -53,10 +58,9 @@ class SliceSpreader {
   SliceTables upload(const View& view, const SliceGrid& grid, const std::complex<float>* slice_adjoint);
   DeviceState& device_;
   const DeviceSpectrum& spectrum_;
-  cl::Kernel kernel_;
   int size_ = 0;
-  cl::Mem col_bin_, col_frac_, row_bin_, row_frac_, col_phase_, row_phase_, adj_, bad_;
-  cl::Kernel points_, pose_;
+  cl::Mem col_bin_, col_frac_, row_bin_, row_frac_, col_phase_, row_phase_, adj_;
+  cl::Kernel points_, pose_, scatter_;
   cl::Mem pose_sums_;
   std::vector<float> pose_host_;
   cl::Mem first_, value_, weights_;  // per evaluated point: first taps, adjoint value, weights
