@@ -52,14 +52,9 @@ __kernel void pose_sums(__global const float2* restrict spec, int4 ext, int4 ori
   for (int i = 0; i < 8; ++i) out[i] = 0.0f;
   int ib[3];
   float fb[3];
-  point_bins(col_bin[mm + M / 2], col_frac[mm + M / 2], row_bin[nn + M / 2], row_frac[nn + M / 2], &ib[0], &fb[0],
-             &ib[1], &fb[1], &ib[2], &fb[2]);
-  const bool mirrored = (float)ib[0] + fb[0] < 0.0f;
-  const float band =
-      band_weight(ib[0], fb[0], nyq.x) * band_weight(ib[1], fb[1], nyq.y) * band_weight(ib[2], fb[2], nyq.z);
+  bool mirrored;
+  const float band = evaluated_point(mm, nn, M, nyq, col_bin, col_frac, row_bin, row_frac, ib, fb, &mirrored);
   if (band == 0.0f) return;
-  if (mirrored)
-    for (int a = 0; a < 3; ++a) mirror(&ib[a], &fb[a]);
   float w[3][KW], d[3][KW];
   int ft[3];
   for (int a = 0; a < 3; ++a) {
@@ -93,10 +88,7 @@ __kernel void pose_sums(__global const float2* restrict spec, int4 ext, int4 ori
     gy = (float2)(-gy.x, gy.y);
     gz = (float2)(-gz.x, gz.y);
   }
-  const int m = mm < 0 ? M / 2 : mm;  // mm < 0 only for -M/2 (and no abs: Oclgrind lacks llvm.abs)
-  const int ns = nn == M / 2 ? -M / 2 : nn;
-  const int row = ns < 0 ? ns + M : ns;
-  const float2 t = adj[row * (M / 2 + 1) + m];
+  const float2 t = fed_entry(adj, mm, nn, M);
   const float2 z = band * cmul((float2)(t.x, -t.y), cmul(col_phase[mm + M / 2], row_phase[nn + M / 2]));
   const float alpha = 2.0f * M_PI_F * dw * cmul(z, f).y;
   const float bx = cmul(z, gx).x, by = cmul(z, gy).x, bz = cmul(z, gz).x;

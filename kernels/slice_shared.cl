@@ -92,6 +92,32 @@ inline float band_weight(int i, float f, int nyq) {
   return 1.0f;
 }
 
+// The adjoint's and the pose's view of evaluated point (mm, nn) (kernels/slice_spread.cl,
+// slice_pose.cl): its spectrum position (bin, fraction per axis) after the Hermitian mirror,
+// *mirrored when kx < 0 (the forward reads -q there and takes the conjugate), and the band
+// weight it returns (0: the point has no share; the position is then not mirrored).
+inline float evaluated_point(int mm, int nn, int M, int4 nyq, __global const int4* restrict col_bin,
+                             __global const float4* restrict col_frac, __global const int4* restrict row_bin,
+                             __global const float4* restrict row_frac, int* ib, float* fb, bool* mirrored) {
+  point_bins(col_bin[mm + M / 2], col_frac[mm + M / 2], row_bin[nn + M / 2], row_frac[nn + M / 2], &ib[0], &fb[0],
+             &ib[1], &fb[1], &ib[2], &fb[2]);
+  *mirrored = (float)ib[0] + fb[0] < 0.0f;
+  const float band =
+      band_weight(ib[0], fb[0], nyq.x) * band_weight(ib[1], fb[1], nyq.y) * band_weight(ib[2], fb[2], nyq.z);
+  if (band != 0.0f && *mirrored)
+    for (int a = 0; a < 3; ++a) mirror(&ib[a], &fb[a]);
+  return band;
+}
+
+// The entry of a (M/2+1) × M half-plane (rows n) that evaluated point (mm, nn) feeds: column |mm|
+// (mm < 0 only for -M/2; written without abs, which Oclgrind lacks), row nn with +M/2 folded
+// onto -M/2.
+inline float2 fed_entry(__global const float2* restrict entries, int mm, int nn, int M) {
+  const int m = mm < 0 ? M / 2 : mm;
+  const int ns = nn == M / 2 ? -M / 2 : nn;
+  return entries[(ns < 0 ? ns + M : ns) * (M / 2 + 1) + m];
+}
+
 // Row n of the half-plane grid as a signed frequency (-M/2 .. M/2 - 1).
 inline int signed_row(int n, int M) { return n < M / 2 ? n : n - M; }
 // On the image grid's Nyquist row/column one bin stands for both +M/2 and -M/2: the points

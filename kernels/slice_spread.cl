@@ -41,27 +41,19 @@ __kernel void spread_points(int M, int4 nyq, __global const int4* restrict col_b
   const int id = point_index(mm, nn, M);
   int ib[3];
   float fb[3];
-  point_bins(col_bin[mm + M / 2], col_frac[mm + M / 2], row_bin[nn + M / 2], row_frac[nn + M / 2], &ib[0], &fb[0],
-             &ib[1], &fb[1], &ib[2], &fb[2]);
-  const bool mirrored = (float)ib[0] + fb[0] < 0.0f;
-  const float band =
-      band_weight(ib[0], fb[0], nyq.x) * band_weight(ib[1], fb[1], nyq.y) * band_weight(ib[2], fb[2], nyq.z);
+  bool mirrored;
+  const float band = evaluated_point(mm, nn, M, nyq, col_bin, col_frac, row_bin, row_frac, ib, fb, &mirrored);
   if (band == 0.0f) {
     first[id] = (int4)(0, 0, 0, 0);
     return;
   }
-  if (mirrored)
-    for (int a = 0; a < 3; ++a) mirror(&ib[a], &fb[a]);
   int ft[3];
   for (int a = 0; a < 3; ++a) {
     ft[a] = first_tap(ib[a], fb[a]);
     for (int t = 0; t < KW; ++t) weights[(id * 3 + a) * KW + t] = tap_weight((float)(ib[a] - ft[a] - t) + fb[a]);
   }
   first[id] = (int4)(ft[0], ft[1], ft[2], 1 | (mirrored ? 2 : 0));
-  const int m = mm < 0 ? M / 2 : mm;  // mm < 0 only for -M/2 (and no abs: Oclgrind lacks llvm.abs)
-  const int ns = nn == M / 2 ? -M / 2 : nn;
-  const int row = ns < 0 ? ns + M : ns;
-  const float2 t = adj[row * (M / 2 + 1) + m];
+  const float2 t = fed_entry(adj, mm, nn, M);
   // forward: value += (col_phase · row_phase) · band · [conj](Σ w G); its transpose takes the
   // conjugate phase, and the conjugate again for a mirrored point.
   const float2 ph = cmul(col_phase[mm + M / 2], row_phase[nn + M / 2]);

@@ -1,7 +1,7 @@
 // BinFootprint's producers, checked against the properties the stages rely on (no device):
 // a partition's parts own every stored row exactly once and hold the rows their points' taps
 // reach; a footprint's plane values are the ones its columns come from; the buffer layout
-// (held_geometry) is the footprint's box. The images these footprints give are checked bit
+// (footprint_geometry) is the footprint's box. The images these footprints give are checked bit
 // for bit in test_spectrum_partition.cpp and test_known_views.cpp.
 #include <catch2/catch.hpp>
 
@@ -43,7 +43,7 @@ TEST_CASE("the whole footprint is every stored bin, its layout the stored array"
   CHECK(f.box_bins() == g.bins());
   CHECK(f.bins == g.bins());
   CHECK(f.fraction() == 1.0);
-  const SpectrumGeometry held = held_geometry(g, f);
+  const SpectrumGeometry held = footprint_geometry(g, f);
   CHECK(held.stored == g.stored);
   // A single part is the whole spectrum.
   const BinFootprint one = partition_footprint(g, 4, 0, 1);
@@ -79,7 +79,7 @@ TEST_CASE("a partition's parts own every stored row once and hold their taps' ro
           CHECK((f.box_end[1] % align == 0 || f.box_end[1] == sy));
           CHECK(f.box_size(0) == long(g.stored[0]));
           CHECK(f.box_size(2) == long(g.stored[2]));
-          const SpectrumGeometry held = held_geometry(g, f);
+          const SpectrumGeometry held = footprint_geometry(g, f);
           CHECK(held.bins() == f.box_bins());
           if (precision == Precision::int16)
             CHECK(held.scale_blocks[1] == std::size_t((f.box_size(1) + align - 1) / align));

@@ -247,7 +247,7 @@ TEST_CASE("slab inputs: parts holding only their z-planes render one process's i
     InMemoryTransport transport(parts);
     std::vector<Volume> slabs;
     for (int p = 0; p < parts; ++p) {
-      const VolumePlanes planes = volume_planes(dims[2], p, parts);
+      const PlaneRange planes = part_planes(dims[2], p, parts);
       slabs.push_back(sample_phantom(phantom, dims, {1.0, 1.0, 1.0}, planes.begin, planes.end));
       REQUIRE(slabs.back().voxels.size() == dims[0] * dims[1] * planes.count());
     }

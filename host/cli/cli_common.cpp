@@ -272,7 +272,7 @@ LoadedVolume load_volume(const VolumeOptions& o, const PlanRequest* plan, const 
     if (plan && !deferred) check_plan(header, with_device());
     const RawOptions raw = raw_options(o);
     if (slab) {
-      const VolumePlanes planes = volume_planes(header.dims[2], slab->part, slab->parts);
+      const PlaneRange planes = part_planes(header.dims[2], slab->part, slab->parts);
       out.volume = o.inputs.size() > 1 ? read_dicom_planes(o.inputs, o.series, planes.begin, planes.end)
                                        : read_volume_planes(o.spec, raw, planes.begin, planes.end);
     } else {
@@ -286,7 +286,7 @@ LoadedVolume load_volume(const VolumeOptions& o, const PlanRequest* plan, const 
   } else {
     if (plan) check_plan(out.volume, with_device());
     if (slab) {
-      const VolumePlanes planes = volume_planes(out.volume.dims[2], slab->part, slab->parts);
+      const PlaneRange planes = part_planes(out.volume.dims[2], slab->part, slab->parts);
       Volume sampled = sample_phantom(phantom, out.volume.dims, out.volume.spacing, planes.begin, planes.end);
       out.volume.voxels = std::move(sampled.voxels);
     }

@@ -78,7 +78,7 @@ Volume probe_volume(const VolumeOptions& options);
 void check_plan(const Volume& header, const PlanRequest& request);
 // probe_volume, check_plan (when `plan` is given), then the voxels, the value mapping and
 // the float32-range check of the values.
-// With `slab`, only the part's volume_planes are read (the volume's header otherwise whole); an
+// With `slab`, only the part's part_planes are read (the volume's header otherwise whole); an
 // automatic value mapping is then left pending (mapping_pending), since it depends on the
 // whole volume's minimum.
 LoadedVolume load_volume(const VolumeOptions& options, const PlanRequest* plan = nullptr,

@@ -27,7 +27,7 @@ MassProfile mass_profile(const Volume& volume, const std::array<std::size_t, 3>&
   const long vx = long(volume.dims[0]), vy = long(volume.dims[1]), oz = long(offset[2]);
   // The box planes held here: all, or those of a slab input's planes.
   const bool slab = partition && partition->slab_input;
-  const VolumePlanes held = slab_planes(volume.dims[2], partition);
+  const PlaneRange held = partition_planes(volume.dims[2], partition);
   const long k_begin = std::clamp(long(held.begin) - oz, 0L, nz), k_end = std::clamp(long(held.end) - oz, 0L, nz);
 #pragma omp parallel
   {

@@ -101,8 +101,8 @@ AccuracyPlan plan_accuracy(const Volume& volume, const SpectrumOptions& options,
   const SpectrumGeometry given = plan_spectrum(volume, options);  // validates the rest; crop box
   const ImageGeometry img = image.width > 0 ? image : default_image_geometry(given.dims, given.spacing);
   const int m = detail::slice_grid_size(given, img, 4);
-  const VolumePlanes held =
-      detail::held_planes(volume, detail::storage_options(options), detail::scope_options(options));
+  const PlaneRange held =
+      detail::checked_partition_planes(volume, detail::storage_options(options), detail::scope_options(options));
   const detail::MassProfile mass = detail::mass_profile(volume, given.box_offset, given.box, options.partition.get());
 
   // The lists to search: the given value where it is fixed.

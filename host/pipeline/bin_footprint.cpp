@@ -26,15 +26,15 @@ BinFootprint whole_footprint(const SpectrumGeometry& g) {
 BinFootprint partition_footprint(const SpectrumGeometry& g, int kernel_width, int part, int parts) {
   BinFootprint f = whole_footprint(g);
   if (parts <= 1) return f;
-  const SpectrumRows rows =
-      spectrum_rows(g.stored[1], kernel_width, g.precision == Precision::int16 ? g.quant_block[1] : 1, part, parts);
+  const RowRange rows =
+      part_rows(g.stored[1], kernel_width, g.precision == Precision::int16 ? g.quant_block[1] : 1, part, parts);
   f.own_begin = long(rows.begin), f.own_end = long(rows.end);
   f.box_begin[1] = long(rows.begin), f.box_end[1] = long(rows.held_end);
   f.bins = f.box_bins();
   return f;
 }
 
-SpectrumGeometry held_geometry(const SpectrumGeometry& g, const BinFootprint& footprint) {
+SpectrumGeometry footprint_geometry(const SpectrumGeometry& g, const BinFootprint& footprint) {
   SpectrumGeometry held = g;
   for (std::size_t a = 0; a < 3; ++a) held.stored[a] = std::size_t(footprint.box_size(int(a)));
   if (g.precision == Precision::int16)

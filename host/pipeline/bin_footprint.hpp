@@ -70,13 +70,13 @@ struct BinFootprint {
 std::array<int, 3> stored_origin(const SpectrumGeometry& g);
 // Every stored bin, all rows owned.
 BinFootprint whole_footprint(const SpectrumGeometry& g);
-// Part `part` of `parts` (fwvr::spectrum_rows at the int16 block's rows): its owned rows, and
+// Part `part` of `parts` (fwvr::part_rows at the int16 block's rows): its owned rows, and
 // the box of the rows it holds (owned plus the kernel's width - 1 beyond); the whole spectrum
 // for a single part.
 BinFootprint partition_footprint(const SpectrumGeometry& g, int kernel_width, int part, int parts);
 // `g` as held in the footprint's box: stored[] the box's extent and, int16, its scale blocks
 // (g itself for the whole footprint).
-SpectrumGeometry held_geometry(const SpectrumGeometry& g, const BinFootprint& footprint);
+SpectrumGeometry footprint_geometry(const SpectrumGeometry& g, const BinFootprint& footprint);
 // The plane-spectrum values (offsets cy·hx + cx in a plane of hx·P_y) that the footprint's
 // computed columns come from, ascending and unique.
 std::vector<std::int64_t> plane_values(const SpectrumGeometry& g, const BinFootprint& footprint);

@@ -31,7 +31,7 @@ PlaneSpectra weight_pad_planes(const Volume& volume, const SpectrumGeometry& g, 
   const long z_begin = share.z_begin, z_end = share.z_end;
   const long planes_here = z_end - z_begin;
   // A slab input holds only its planes: plane oz + k sits at oz + k - held.begin.
-  const VolumePlanes held = share.held;
+  const PlaneRange held = share.held;
   const long first = long(held.begin);
   if (volume.size() != volume.dims[0] * volume.dims[1] * held.count() || z_begin < 0 || z_end > nz)
     fail(ErrorKind::Other, "internal: preprocessing planes that the volume does not hold");

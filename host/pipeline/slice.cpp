@@ -212,7 +212,7 @@ cl::Event SliceExtractor::enqueue(const View& view, const SliceGrid& grid, cl_me
   // owns (a partition's slab; else all rows, which no tap leaves).
   const auto origin = spectrum_.origin();
   const BinFootprint& fp = spectrum_.footprint;
-  const SpectrumGeometry held = held_geometry(g, fp);
+  const SpectrumGeometry held = footprint_geometry(g, fp);
   const auto& b0 = fp.box_begin;
   cl_int4 ext = {{cl_int(held.stored[0]), cl_int(held.stored[1]), cl_int(held.stored[2]), 0}};
   cl_int4 org = {{origin[0] - cl_int(b0[0]), origin[1] - cl_int(b0[1]), origin[2] - cl_int(b0[2]), 0}};

@@ -81,6 +81,17 @@ std::pair<int, int> colour_classes(const std::array<double, 3>& bu, const std::a
   return best;
 }
 
+namespace {
+// The kernels' view of the stored spectrum: its extent, the stored index of bin 0, the Nyquist bins.
+std::array<cl_int4, 3> layout_args(const DeviceSpectrum& spectrum) {
+  const SpectrumGeometry& g = spectrum.geometry;
+  const auto origin = spectrum.origin();
+  return {cl_int4{{cl_int(g.stored[0]), cl_int(g.stored[1]), cl_int(g.stored[2]), 0}},
+          cl_int4{{origin[0], origin[1], origin[2], 0}},
+          cl_int4{{cl_int(g.padded[0] / 2), cl_int(g.padded[1] / 2), cl_int(g.padded[2] / 2), 0}}};
+}
+}  // namespace
+
 SliceSpreader::SliceSpreader(DeviceState& device, const DeviceSpectrum& spectrum)
     : device_(device), spectrum_(spectrum) {
   if (spectrum.geometry.precision != Precision::float32 || spectrum.partitioned() ||
@@ -137,15 +148,11 @@ double SliceSpreader::spread(const View& view, const SliceGrid& grid, const std:
                              cl_mem acc) {
   const int M = grid.size;
   upload(view, grid, slice_adjoint);
-  const SpectrumGeometry& g = spectrum_.geometry;
-  const SlicePlane plane = slice_plane(g, view, grid);
+  const SlicePlane plane = slice_plane(spectrum_.geometry, view, grid);
   const std::size_t n = std::size_t(M) + 1;
   const auto& bu = plane.bins_u;
   const auto& bv = plane.bins_v;
-  const auto origin = spectrum_.origin();
-  cl_int4 ext = {{cl_int(g.stored[0]), cl_int(g.stored[1]), cl_int(g.stored[2]), 0}};
-  cl_int4 org = {{origin[0], origin[1], origin[2], 0}};
-  cl_int4 nyq = {{cl_int(g.padded[0] / 2), cl_int(g.padded[1] / 2), cl_int(g.padded[2] / 2), 0}};
+  const auto [ext, org, nyq] = layout_args(spectrum_);
   cl_int m_arg = M;
   const auto [cls_m, cls_n] = colour_classes(bu, bv, spectrum_.kernel.width);
   const std::size_t span_m = (std::size_t(M) + std::size_t(cls_m)) / std::size_t(cls_m);
@@ -171,11 +178,7 @@ std::array<double, 8> SliceSpreader::pose_sums(const View& view, const SliceGrid
                                                const std::complex<float>* slice_adjoint) {
   const int M = grid.size;
   upload(view, grid, slice_adjoint);
-  const SpectrumGeometry& g = spectrum_.geometry;
-  const auto origin = spectrum_.origin();
-  cl_int4 ext = {{cl_int(g.stored[0]), cl_int(g.stored[1]), cl_int(g.stored[2]), 0}};
-  cl_int4 org = {{origin[0], origin[1], origin[2], 0}};
-  cl_int4 nyq = {{cl_int(g.padded[0] / 2), cl_int(g.padded[1] / 2), cl_int(g.padded[2] / 2), 0}};
+  const auto [ext, org, nyq] = layout_args(spectrum_);
   cl_int m_arg = M;
   cl_float dw = float(grid.step());
   const std::size_t n = std::size_t(M) + 1, points = std::size_t(M / 2 + 2) * n;

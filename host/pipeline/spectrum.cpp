@@ -44,7 +44,7 @@ DeviceSpectrum build_device_spectrum(DeviceState& device, const Volume& volume, 
   refuse_slab_taper(storage, scope);
   // The planes the voxels hold (their count checked below, after the memory plan has named
   // any absurd size).
-  const VolumePlanes held_z = slab_planes(volume.dims[2], partition);
+  const PlaneRange held_z = partition_planes(volume.dims[2], partition);
   // With a taper the spectrum is the tapered copy's (its box holds the taper planes), placed
   // in the original volume's frame; the copy lives for the preprocessing only.
   detail::TaperedVolume tapered;
@@ -74,7 +74,7 @@ DeviceSpectrum build_device_spectrum(DeviceState& device, const Volume& volume, 
       out.plan = fwvr::plan_memory(volume, options, default_image_geometry(g.dims, g.spacing), device.info);
       require_fits(out.plan);
     }
-    held_planes(volume, storage, scope);
+    checked_partition_planes(volume, storage, scope);
     validation::check_volume_values(volume);
   } catch (...) {
     if (!out.partitioned()) throw;
@@ -85,7 +85,7 @@ DeviceSpectrum build_device_spectrum(DeviceState& device, const Volume& volume, 
   // Known views: the bins their slices read, when that is under half of them (float32 and
   // whole only: int16 block scales and a partition's slabs take whole blocks and rows), and
   // the plane values those come from, when compact planes pay.
-  PlaneShare share{slab_planes(source.dims[2], partition), 0, long(g.box[2]), {}};
+  PlaneShare share{partition_planes(source.dims[2], partition), 0, long(g.box[2]), {}};
   if (scope.known()) {
     const SliceGrid grid{slice_grid_size(g, scope.known_geometry, 4), scope.known_geometry};
     std::vector<SliceTables> tables;
@@ -112,7 +112,7 @@ DeviceSpectrum build_device_spectrum(DeviceState& device, const Volume& volume, 
   out.times.plane_stage_ms = planes.ms;
   out.fft_plan_ms = planes.plan_ms;
 
-  const SpectrumGeometry held = held_geometry(g, out.footprint);  // the buffer's layout
+  const SpectrumGeometry held = footprint_geometry(g, out.footprint);  // the buffer's layout
   const std::size_t stored_bytes = std::max<std::size_t>(held.bins(), 1) * held.bytes_per_bin();
   const bool some_bins = out.footprint.limits_columns();
   out.buffer = create_buffer(device, CL_MEM_READ_ONLY | CL_MEM_ALLOC_HOST_PTR, stored_bytes, "spectrum");
@@ -152,7 +152,7 @@ void rebuild_device_spectrum(DeviceState& device, DeviceSpectrum& spectrum, cons
   if (volume.dims != g.dims || volume.size() != volume.count())
     fail(ErrorKind::Usage, "the new volume's size does not match the plan's grid");
   validation::check_volume_values(volume);
-  const PlaneShare share{slab_planes(volume.dims[2], nullptr), 0, long(g.box[2]), {}};
+  const PlaneShare share{partition_planes(volume.dims[2], nullptr), 0, long(g.box[2]), {}};
   PlaneSpectra planes = weight_pad_planes(volume, g, spectrum.kernel, kernel_options(options), share);
   spectrum.times.plane_stage_ms = planes.ms;
   const std::size_t stored_bytes = std::max<std::size_t>(g.bins(), 1) * g.bytes_per_bin();

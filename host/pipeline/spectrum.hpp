@@ -32,13 +32,13 @@ SpectrumGeometry plan_spectrum_box(const Volume& volume, std::array<std::size_t,
 void content_box(const Volume& volume, float threshold, std::array<std::size_t, 3>& offset,
                  std::array<std::size_t, 3>& box, const SpectrumPartition* partition = nullptr);
 // The z-planes of a volume `depth` planes deep that its voxels hold: all of them, or under a
-// slab-input partition this part's volume_planes.
-VolumePlanes slab_planes(std::size_t depth, const SpectrumPartition* partition);
+// slab-input partition this part's part_planes.
+PlaneRange partition_planes(std::size_t depth, const SpectrumPartition* partition);
 // Error(Usage) for a taper of a slab input (its faces need every boundary plane on one part).
 void refuse_slab_taper(const StorageOptions& storage, const ScopeOptions& scope);
-// slab_planes of `volume`, checked: Error(Data) when the voxel count does not match them, and
+// partition_planes of `volume`, checked: Error(Data) when the voxel count does not match them, and
 // refuse_slab_taper.
-VolumePlanes held_planes(const Volume& volume, const StorageOptions& storage, const ScopeOptions& scope);
+PlaneRange checked_partition_planes(const Volume& volume, const StorageOptions& storage, const ScopeOptions& scope);
 // The memory plan for a spectrum geometry (the library's own numbers). With a partition of
 // more than one part: this part's, for its held rows of a kernel `kernel_width` wide, and its
 // share of the plane spectra (its own planes and their send buffer: 2/K of them).
@@ -117,10 +117,10 @@ struct PlaneSpectra {
 };
 // Which planes stage 1 transforms and what it keeps of them: box z-planes [z_begin, z_end)
 // (a partition's share; the whole box: 0 .. box[2]) of a volume holding the z-planes `held`
-// (slab_planes); `keep` (ascending offsets cy·hx + cx, plane_values): compact planes holding
+// (partition_planes); `keep` (ascending offsets cy·hx + cx, plane_values): compact planes holding
 // only those values (index = keep), empty: whole planes.
 struct PlaneShare {
-  VolumePlanes held;
+  PlaneRange held;
   long z_begin = 0, z_end = 0;
   std::vector<std::int64_t> keep;
 };
@@ -150,10 +150,10 @@ void column_sources(const std::array<AxisLayout, 3>& axes, std::array<int, 3> or
 // that gives every part the plane values its footprint reads (partition_footprint,
 // plane_values): compact planes of every box z-plane, ready for stage 2 on its rows (the
 // transport's own figures time the exchange). `held`: the z-planes `volume` holds
-// (slab_planes). `failed`: what this part threw before (memory plan, values); it still joins
+// (partition_planes). `failed`: what this part threw before (memory plan, values); it still joins
 // the exchange, so every part fails together: this one with its error, the others with
 // PartitionPeerFailed.
-PlaneSpectra exchange_planes(const Volume& volume, VolumePlanes held, const SpectrumGeometry& g,
+PlaneSpectra exchange_planes(const Volume& volume, PlaneRange held, const SpectrumGeometry& g,
                              const KernelFunction& kernel, const KernelOptions& options,
                              const SpectrumPartition& partition, std::exception_ptr failed);
 

@@ -13,7 +13,7 @@
 
 namespace fwvr {
 
-SpectrumRows spectrum_rows(std::size_t stored_rows, int kernel_width, std::size_t align, int part, int parts) {
+RowRange part_rows(std::size_t stored_rows, int kernel_width, std::size_t align, int part, int parts) {
   if (parts < 1 || part < 0 || part >= parts)
     fail(ErrorKind::Usage, "spectrum partition: part " + std::to_string(part) + " of " + std::to_string(parts));
   align = std::max<std::size_t>(align, 1);
@@ -22,7 +22,7 @@ SpectrumRows spectrum_rows(std::size_t stored_rows, int kernel_width, std::size_
     fail(ErrorKind::Usage, "spectrum split over " + std::to_string(parts) + " parts: the spectrum has only " +
                                std::to_string(blocks) + " row blocks (use fewer ranks)");
   const auto k = std::size_t(parts), r = std::size_t(part);
-  SpectrumRows rows;
+  RowRange rows;
   rows.begin = blocks * r / k * align;
   rows.end = std::min(stored_rows, blocks * (r + 1) / k * align);
   // An owned point's taps reach kernel_width - 1 rows past its first; int16 holds whole blocks.
@@ -32,7 +32,7 @@ SpectrumRows spectrum_rows(std::size_t stored_rows, int kernel_width, std::size_
   return rows;
 }
 
-VolumePlanes volume_planes(std::size_t depth, int part, int parts) {
+PlaneRange part_planes(std::size_t depth, int part, int parts) {
   if (parts < 1 || part < 0 || part >= parts)
     fail(ErrorKind::Usage, "spectrum partition: part " + std::to_string(part) + " of " + std::to_string(parts));
   const auto k = std::size_t(parts), r = std::size_t(part);
@@ -41,8 +41,8 @@ VolumePlanes volume_planes(std::size_t depth, int part, int parts) {
 
 namespace detail {
 
-VolumePlanes slab_planes(std::size_t depth, const SpectrumPartition* partition) {
-  if (partition && partition->slab_input) return volume_planes(depth, partition->part, partition->parts);
+PlaneRange partition_planes(std::size_t depth, const SpectrumPartition* partition) {
+  if (partition && partition->slab_input) return part_planes(depth, partition->part, partition->parts);
   return {0, depth};
 }
 
@@ -53,12 +53,12 @@ void refuse_slab_taper(const StorageOptions& storage, const ScopeOptions& scope)
          "whole volume on every part (read it whole, without SpectrumPartition::slab_input)");
 }
 
-VolumePlanes held_planes(const Volume& volume, const StorageOptions& storage, const ScopeOptions& scope) {
+PlaneRange checked_partition_planes(const Volume& volume, const StorageOptions& storage, const ScopeOptions& scope) {
   const SpectrumPartition* partition = scope.partition;
   const bool slab = partition && partition->slab_input;
   refuse_slab_taper(storage, scope);
   if (slab && !partition->all_reduce) fail(ErrorKind::Usage, "SpectrumPartition::all_reduce is not set");
-  const VolumePlanes planes = slab_planes(volume.dims[2], partition);
+  const PlaneRange planes = partition_planes(volume.dims[2], partition);
   const std::size_t expected = volume.dims[0] * volume.dims[1] * planes.count();
   if (volume.size() != expected)
     fail(ErrorKind::Data, volume.source + ": " + std::to_string(volume.size()) + " voxels for dims of " +
@@ -69,7 +69,7 @@ VolumePlanes held_planes(const Volume& volume, const StorageOptions& storage, co
   return planes;
 }
 
-PlaneSpectra exchange_planes(const Volume& volume, VolumePlanes held, const SpectrumGeometry& g,
+PlaneSpectra exchange_planes(const Volume& volume, PlaneRange held, const SpectrumGeometry& g,
                              const KernelFunction& kernel, const KernelOptions& options,
                              const SpectrumPartition& partition, std::exception_ptr failed) {
   if (!partition.all_to_all) fail(ErrorKind::Usage, "SpectrumPartition::all_to_all is not set");
@@ -85,7 +85,7 @@ PlaneSpectra exchange_planes(const Volume& volume, VolumePlanes held, const Spec
   const long oz = long(g.box_offset[2]);
   for (int q = 0; q < parts; ++q) {
     needs[std::size_t(q)] = plane_values(g, partition_footprint(g, kernel.width, q, parts));
-    z_begin[std::size_t(q)] = std::clamp(long(volume_planes(volume.dims[2], q, parts).begin) - oz, 0L, nz);
+    z_begin[std::size_t(q)] = std::clamp(long(part_planes(volume.dims[2], q, parts).begin) - oz, 0L, nz);
   }
   z_begin[std::size_t(parts)] = nz;
   const long zb = z_begin[std::size_t(me)], ze = z_begin[std::size_t(me) + 1];

@@ -75,7 +75,7 @@ void content_box(const Volume& volume, float threshold, std::array<std::size_t, 
   const long nx = long(volume.dims[0]), ny = long(volume.dims[1]), nz = long(volume.dims[2]);
   // The planes held: all, or a slab input's (whose boxes are joined below).
   const bool slab = partition && partition->slab_input;
-  const VolumePlanes planes = slab_planes(volume.dims[2], partition);
+  const PlaneRange planes = partition_planes(volume.dims[2], partition);
   const long first = long(planes.begin), held = long(planes.count());
   long lo[3] = {nx, ny, nz}, hi[3] = {-1, -1, -1};
 #pragma omp parallel
@@ -202,7 +202,8 @@ MemoryPlan plan_memory(const SpectrumGeometry& whole, std::size_t volume_voxels,
                        std::size_t max_memory) {
   const bool split = partition && partition->parts > 1;
   const SpectrumGeometry g =
-      split ? held_geometry(whole, partition_footprint(whole, kernel_width, partition->part, partition->parts)) : whole;
+      split ? footprint_geometry(whole, partition_footprint(whole, kernel_width, partition->part, partition->parts))
+            : whole;
   const double plane_share = split ? std::min(1.0, 2.0 / partition->parts) : 1.0;
   MemoryPlan p;
   const double px = double(g.padded[0]), py = double(g.padded[1]), pz = double(g.padded[2]);
@@ -311,7 +312,7 @@ SpectrumGeometry plan_spectrum(const Volume& volume, const SpectrumOptions& opti
   }
   std::array<std::size_t, 3> offset{0, 0, 0}, box = volume.dims;
   if (options.crop) {
-    detail::held_planes(volume, storage, scope);  // the voxels are there (a slab input's, or all)
+    detail::checked_partition_planes(volume, storage, scope);  // the voxels are there (a slab input's, or all)
     detail::content_box(volume, options.crop_threshold, offset, box, options.partition.get());
   }
   return detail::plan_spectrum_box(volume, offset, box, storage, detail::kernel_options(options));
@@ -357,7 +358,7 @@ MemoryPlan plan_memory(const Volume& volume, const SpectrumOptions& options, con
   ImageGeometry img = image.width > 0 ? image : default_image_geometry(g.dims, g.spacing);
   // A taper holds its copy of the volume during preprocessing, as build_device_spectrum counts it.
   const std::size_t voxels =
-      volume.dims[0] * volume.dims[1] * detail::slab_planes(volume.dims[2], options.partition.get()).count() +
+      volume.dims[0] * volume.dims[1] * detail::partition_planes(volume.dims[2], options.partition.get()).count() +
       (options.taper_planes != 0 ? detail::taper_faces(volume, options.taper_planes).volume.count() : 0);
   MemoryPlan p = detail::plan_memory(g, voxels, img, device, options.partition.get(),
                                      spectrum_kernel_width(options.kernel), options.max_memory);

@@ -37,7 +37,7 @@ struct FWVR_API SpectrumPartition {
 
   // Slab-wise input (optional): with `slab_input`, the Volume given to the renderer and to
   // plan_accuracy / plan_spectrum holds in `voxels` only this part's z-planes,
-  // volume_planes(dims[2], part, parts), in order (dims stay the whole volume's), so no part
+  // part_planes(dims[2], part, parts), in order (dims stay the whole volume's), so no part
   // ever holds the whole volume. The scans that need every plane (the crop box, the tolerance
   // model's mass profile) then combine the parts' partial results through `all_reduce`, which
   // every part calls at the same point. Not with a taper (its faces need the boundary planes
@@ -60,17 +60,28 @@ class FWVR_API PartitionPeerFailed : public Error {
 // owns its first kernel tap's row), and [begin, held_end) held (owned plus the kernel's
 // width - 1 rows beyond, so an owned point's taps are all local). Rows are split evenly, at
 // multiples of `align` (the int16 scale block's rows, else 1).
-struct FWVR_API SpectrumRows {
+struct FWVR_API RowRange {
   std::size_t begin = 0, end = 0, held_end = 0;
 };
-FWVR_API SpectrumRows spectrum_rows(std::size_t stored_rows, int kernel_width, std::size_t align, int part, int parts);
+FWVR_API RowRange part_rows(std::size_t stored_rows, int kernel_width, std::size_t align, int part, int parts);
 
 // The volume z-planes [begin, end) part `part` of `parts` reads (an even split of `depth`
 // planes): its share of preprocessing's plane stage and, with slab_input, all it holds.
-struct FWVR_API VolumePlanes {
+struct FWVR_API PlaneRange {
   std::size_t begin = 0, end = 0;
   std::size_t count() const { return end - begin; }
 };
-FWVR_API VolumePlanes volume_planes(std::size_t depth, int part, int parts);
+FWVR_API PlaneRange part_planes(std::size_t depth, int part, int parts);
+
+// The names of earlier releases (one range type per axis now: PlaneRange, RowRange).
+using VolumePlanes [[deprecated("use fwvr::PlaneRange")]] = PlaneRange;
+using SpectrumRows [[deprecated("use fwvr::RowRange")]] = RowRange;
+[[deprecated("use fwvr::part_planes")]] inline PlaneRange volume_planes(std::size_t depth, int part, int parts) {
+  return part_planes(depth, part, parts);
+}
+[[deprecated("use fwvr::part_rows")]] inline RowRange spectrum_rows(std::size_t stored_rows, int kernel_width,
+                                                                    std::size_t align, int part, int parts) {
+  return part_rows(stored_rows, kernel_width, align, part, parts);
+}
 
 }  // namespace fwvr
