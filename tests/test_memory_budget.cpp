@@ -149,8 +149,11 @@ TEST_CASE("CLI: --max-memory 300M plans the CThead for 500 views within it and s
   CHECK(mb["gave_up_bytes"].get<std::size_t>() > 300 * MiB);
   CHECK(j["accuracy_plan"]["meets"].get<bool>());
   // The process itself stayed within the budget (the plan's need plus the runtime's own, e.g.
-  // PoCL's: measured 212 MiB peak for a 127 MiB plan).
+  // PoCL's: measured 212 MiB peak for a 127 MiB plan). Not under AddressSanitizer, whose shadow
+  // memory and quarantine the budget does not plan for (measured 563 MiB peak there).
+#if !defined(__SANITIZE_ADDRESS__)
   CHECK(j["memory"]["peak_rss_bytes"].get<std::size_t>() <= 300 * MiB);
+#endif
   // One line on stderr, in the CLI's terms.
   CHECK(r.err.rfind("fwvr: --max-memory 300 MiB: planned ", 0) == 0);
   CHECK(std::count(r.err.begin(), r.err.end(), '\n') == 1);
