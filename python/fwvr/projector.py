@@ -7,9 +7,10 @@
     z = p.adjoint(y)      # (nz, ny, nx): Pᵀ y, the exact transpose of forward as implemented
 
 <P x, y> = <x, Pᵀ y> holds to float rounding (about 1e-7 relative) for every kernel, grid and
-view; see docs/projector.md. Arrays come in as NumPy arrays, PyTorch CPU tensors or anything
-NumPy can read (JAX CPU arrays, the buffer protocol); C-contiguous float32 input is used without
-a copy. Results are NumPy arrays, or PyTorch tensors when the input was one.
+view; see docs/projector.md. Arrays come in as NumPy arrays, PyTorch CPU tensors, DLPack
+exporters on the CPU (JAX, ...) or anything NumPy can read (the buffer protocol); C-contiguous
+float32 input is used without a copy. Results are NumPy arrays, or PyTorch tensors when the
+input was one.
 """
 from __future__ import annotations
 
@@ -37,6 +38,14 @@ def _as_float32(a, name: str, shape: tuple):
             a = a.float()
         a = a.contiguous().numpy()
     else:
+        if not isinstance(a, _np.ndarray) and hasattr(a, "__dlpack__"):
+            # DLPack first (JAX, CuPy, ...): NumPy reads a CPU DLPack capsule without a copy; a
+            # device array is refused by name instead of being copied behind the caller's back.
+            device = a.__dlpack_device__()[0] if hasattr(a, "__dlpack_device__") else 1
+            if device != 1:  # kDLCPU
+                raise UsageError(f"{name} lives on DLPack device type {device}: fwvr.Projector takes CPU "
+                                 f"arrays (copy it to the host first)")
+            a = _np.from_dlpack(a)
         a = _np.asarray(a)
         if a.dtype.kind not in "fiu":
             raise UsageError(f"{name} has dtype {a.dtype}: give real values (float32 is used as is)")

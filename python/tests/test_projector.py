@@ -199,3 +199,24 @@ def test_projector_pickles_as_its_inputs():
     y = np.random.default_rng(9).uniform(size=p.image_shape).astype(np.float32)
     assert np.array_equal(q.forward(x), p.forward(x))
     assert np.array_equal(q.adjoint(y), p.adjoint(y))
+
+
+class _DlpackOnly:
+    """An array that exports DLPack alone (no __array__, no buffer protocol), as JAX's do."""
+
+    def __init__(self, a, device=1):
+        self._a, self._device = a, device
+
+    def __dlpack__(self, **kwargs):
+        return self._a.__dlpack__(**kwargs)
+
+    def __dlpack_device__(self):
+        return (self._device, 0)
+
+
+def test_dlpack_exporters_are_read_and_device_arrays_refused():
+    p = fwvr.Projector((8, 8, 8), views=VIEWS[:2], size=12)
+    x = np.random.default_rng(3).uniform(size=p.shape).astype(np.float32)
+    assert np.array_equal(p.forward(_DlpackOnly(x)), p.forward(x))
+    with pytest.raises(fwvr.UsageError, match="DLPack device type 2"):
+        p.forward(_DlpackOnly(x, device=2))
