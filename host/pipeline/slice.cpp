@@ -25,6 +25,31 @@ int slice_grid_size(const SpectrumGeometry& spectrum, const ImageGeometry& image
   return static_cast<int>(fast_size_multiple(need, std::size_t(multiple)));
 }
 
+void SliceTableBuffers::create(DeviceState& device, int size, const char* purpose) {
+  const std::size_t n = std::size_t(size) + 1;
+  col_bin = create_buffer(device, CL_MEM_READ_ONLY, n * sizeof(cl_int4), purpose);
+  row_bin = create_buffer(device, CL_MEM_READ_ONLY, n * sizeof(cl_int4), purpose);
+  col_frac = create_buffer(device, CL_MEM_READ_ONLY, n * sizeof(cl_float4), purpose);
+  row_frac = create_buffer(device, CL_MEM_READ_ONLY, n * sizeof(cl_float4), purpose);
+  col_phase = create_buffer(device, CL_MEM_READ_ONLY, n * sizeof(cl_float2), purpose);
+  row_phase = create_buffer(device, CL_MEM_READ_ONLY, n * sizeof(cl_float2), purpose);
+}
+
+void SliceTableBuffers::write(cl_command_queue q, const SliceTables& t, bool blocking, cl_event* last) const {
+  const cl_bool block = blocking ? CL_TRUE : CL_FALSE;
+  auto put = [&](const cl::Mem& m, std::size_t bytes, const void* data, cl_event* done) {
+    cl::check(clEnqueueWriteBuffer(q, m.get(), block, 0, bytes, data, 0, nullptr, done),
+              "clEnqueueWriteBuffer(tables)");
+  };
+  const std::size_t n = t.col_bin.size();
+  put(col_bin, n * sizeof(cl_int4), t.col_bin.data(), nullptr);
+  put(row_bin, n * sizeof(cl_int4), t.row_bin.data(), nullptr);
+  put(col_frac, n * sizeof(cl_float4), t.col_frac.data(), nullptr);
+  put(row_frac, n * sizeof(cl_float4), t.row_frac.data(), nullptr);
+  put(col_phase, n * sizeof(cl_float2), t.col_phase.data(), nullptr);
+  put(row_phase, n * sizeof(cl_float2), t.row_phase.data(), last);
+}
+
 SliceExtractor::SliceExtractor(DeviceState& device, const DeviceSpectrum& spectrum)
     : device_(device),
       spectrum_(spectrum),
@@ -75,12 +100,7 @@ std::string SliceExtractor::build_options(const DeviceSpectrum& spectrum) {
 void SliceExtractor::ensure_tables(int size) {
   if (size == table_size_) return;
   std::size_t n = std::size_t(size) + 1;
-  col_bin_ = create_buffer(device_, CL_MEM_READ_ONLY, n * sizeof(cl_int4), "slice tables");
-  row_bin_ = create_buffer(device_, CL_MEM_READ_ONLY, n * sizeof(cl_int4), "slice tables");
-  col_frac_ = create_buffer(device_, CL_MEM_READ_ONLY, n * sizeof(cl_float4), "slice tables");
-  row_frac_ = create_buffer(device_, CL_MEM_READ_ONLY, n * sizeof(cl_float4), "slice tables");
-  col_phase_ = create_buffer(device_, CL_MEM_READ_ONLY, n * sizeof(cl_float2), "slice tables");
-  row_phase_ = create_buffer(device_, CL_MEM_READ_ONLY, n * sizeof(cl_float2), "slice tables");
+  tables_mem_.create(device_, size, "slice tables");
   if (line_sums_) {
     // The line path's per-line (at most M + 1 lines) and per-index tables, unfolded and folded.
     const std::size_t kw = std::size_t(spectrum_.kernel.width);
@@ -188,25 +208,7 @@ cl::Event SliceExtractor::enqueue(const View& view, const SliceGrid& grid, cl_me
          "this view or image geometry is not among SpectrumOptions::known_views at known_geometry, the only ones "
          "the renderer's spectrum was built for");
   std::size_t n = std::size_t(M) + 1;
-  cl_command_queue q = device_.queue.get();
-  cl::check(
-      clEnqueueWriteBuffer(q, col_bin_.get(), CL_FALSE, 0, n * sizeof(cl_int4), t.col_bin.data(), 0, nullptr, nullptr),
-      "clEnqueueWriteBuffer(tables)");
-  cl::check(
-      clEnqueueWriteBuffer(q, row_bin_.get(), CL_FALSE, 0, n * sizeof(cl_int4), t.row_bin.data(), 0, nullptr, nullptr),
-      "clEnqueueWriteBuffer(tables)");
-  cl::check(clEnqueueWriteBuffer(q, col_frac_.get(), CL_FALSE, 0, n * sizeof(cl_float4), t.col_frac.data(), 0, nullptr,
-                                 nullptr),
-            "clEnqueueWriteBuffer(tables)");
-  cl::check(clEnqueueWriteBuffer(q, row_frac_.get(), CL_FALSE, 0, n * sizeof(cl_float4), t.row_frac.data(), 0, nullptr,
-                                 nullptr),
-            "clEnqueueWriteBuffer(tables)");
-  cl::check(clEnqueueWriteBuffer(q, col_phase_.get(), CL_FALSE, 0, n * sizeof(cl_float2), t.col_phase.data(), 0,
-                                 nullptr, nullptr),
-            "clEnqueueWriteBuffer(tables)");
-  cl::check(clEnqueueWriteBuffer(q, row_phase_.get(), CL_FALSE, 0, n * sizeof(cl_float2), t.row_phase.data(), 0,
-                                 nullptr, tables_written_.out()),
-            "clEnqueueWriteBuffer(tables)");
+  tables_mem_.write(device_.queue.get(), t, false, tables_written_.out());
 
   // The buffer holds the footprint's box: coordinates are the box's, and so are the rows it
   // owns (a partition's slab; else all rows, which no tap leaves).
@@ -220,8 +222,9 @@ cl::Event SliceExtractor::enqueue(const View& view, const SliceGrid& grid, cl_me
   cl_int2 own_rows = {{cl_int(fp.own_begin - b0[1]), cl_int(fp.own_end - b0[1])}};
   cl_kernel k = kernel_.get();
   cl_mem spec = spectrum_.buffer.get();
-  cl_mem bufs[6] = {col_bin_.get(),  col_frac_.get(),  row_bin_.get(),
-                    row_frac_.get(), col_phase_.get(), row_phase_.get()};
+  const SliceTableBuffers& tm = tables_mem_;
+  cl_mem bufs[6] = {tm.col_bin.get(),  tm.col_frac.get(),  tm.row_bin.get(),
+                    tm.row_frac.get(), tm.col_phase.get(), tm.row_phase.get()};
   cl_int m_arg = M;
   const LinePlan plan = allow_lines_ && line_sums_ ? line_plan(t) : LinePlan{};
   const cl_int axis = plan.axis, transposed = plan.transposed ? 1 : 0;

@@ -47,6 +47,16 @@ struct SlicePlane {
 };
 SlicePlane slice_plane(const SpectrumGeometry& spectrum, const View& view, const SliceGrid& grid);
 
+// The six per-view tables of a slice grid of size M on the device (SliceTables' fields, M + 1
+// entries each), shared by the extraction and its transpose (pipeline/slice_spread.hpp).
+struct SliceTableBuffers {
+  cl::Mem col_bin, col_frac, row_bin, row_frac, col_phase, row_phase;
+  void create(DeviceState& device, int size, const char* purpose);
+  // Enqueues the writes of `t` in field order; non-blocking ones need `t` alive until `last`
+  // (the last write's event, when given) completes.
+  void write(cl_command_queue queue, const SliceTables& t, bool blocking, cl_event* last = nullptr) const;
+};
+
 // The same extraction as kernels/slice_extract.cl, as a plain C++/OpenMP loop over the
 // host-visible spectrum: the roofline proxy of the benchmarks and a cross-check in tests.
 void extract_slice_host(const std::complex<float>* spectrum, const SpectrumGeometry& geometry,
@@ -95,7 +105,7 @@ class SliceExtractor {
   cl::Kernel line_sums_, line_weights_, from_lines_;  // float32 spectra only
   bool allow_lines_ = true, last_lines_ = false;
   int table_size_ = 0;
-  cl::Mem col_bin_, col_frac_, row_bin_, row_frac_, col_phase_, row_phase_;
+  SliceTableBuffers tables_mem_;
   cl::Mem lines_, line_info_, line_first_, line_band_, line_weights_buf_;
   std::size_t lines_bytes_ = 0;
   SliceTables tables_;        // the host side of the last table writes

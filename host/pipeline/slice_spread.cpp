@@ -105,12 +105,7 @@ SliceSpreader::SliceSpreader(DeviceState& device, const DeviceSpectrum& spectrum
 void SliceSpreader::ensure_size(int size) {
   if (size == size_) return;
   const std::size_t n = std::size_t(size) + 1;
-  col_bin_ = create_buffer(device_, CL_MEM_READ_ONLY, n * sizeof(cl_int4), "spread tables");
-  row_bin_ = create_buffer(device_, CL_MEM_READ_ONLY, n * sizeof(cl_int4), "spread tables");
-  col_frac_ = create_buffer(device_, CL_MEM_READ_ONLY, n * sizeof(cl_float4), "spread tables");
-  row_frac_ = create_buffer(device_, CL_MEM_READ_ONLY, n * sizeof(cl_float4), "spread tables");
-  col_phase_ = create_buffer(device_, CL_MEM_READ_ONLY, n * sizeof(cl_float2), "spread tables");
-  row_phase_ = create_buffer(device_, CL_MEM_READ_ONLY, n * sizeof(cl_float2), "spread tables");
+  tables_.create(device_, size, "adjoint tables");
   adj_ = create_buffer(device_, CL_MEM_READ_ONLY, std::size_t(size / 2 + 1) * std::size_t(size) * sizeof(cl_float2),
                        "slice adjoint");
   const std::size_t points = std::size_t(size / 2 + 2) * n;
@@ -123,25 +118,14 @@ void SliceSpreader::ensure_size(int size) {
   size_ = size;
 }
 
-SliceTables SliceSpreader::upload(const View& view, const SliceGrid& grid, const std::complex<float>* slice_adjoint) {
+void SliceSpreader::upload(const View& view, const SliceGrid& grid, const std::complex<float>* slice_adjoint) {
   const int M = grid.size;
   ensure_size(M);
-  const SpectrumGeometry& g = spectrum_.geometry;
-  SliceTables t = make_slice_tables(g, view, grid);
-  const std::size_t n = std::size_t(M) + 1;
   cl_command_queue q = device_.queue.get();
-  auto write = [&](const cl::Mem& buffer, std::size_t bytes, const void* data) {
-    cl::check(clEnqueueWriteBuffer(q, buffer.get(), CL_TRUE, 0, bytes, data, 0, nullptr, nullptr),
-              "clEnqueueWriteBuffer(adjoint tables)");
-  };
-  write(col_bin_, n * sizeof(cl_int4), t.col_bin.data());
-  write(row_bin_, n * sizeof(cl_int4), t.row_bin.data());
-  write(col_frac_, n * sizeof(cl_float4), t.col_frac.data());
-  write(row_frac_, n * sizeof(cl_float4), t.row_frac.data());
-  write(col_phase_, n * sizeof(cl_float2), t.col_phase.data());
-  write(row_phase_, n * sizeof(cl_float2), t.row_phase.data());
-  write(adj_, std::size_t(M / 2 + 1) * std::size_t(M) * sizeof(cl_float2), slice_adjoint);
-  return t;
+  tables_.write(q, make_slice_tables(spectrum_.geometry, view, grid), true);
+  cl::check(clEnqueueWriteBuffer(q, adj_.get(), CL_TRUE, 0, std::size_t(M / 2 + 1) * std::size_t(M) * sizeof(cl_float2),
+                                 slice_adjoint, 0, nullptr, nullptr),
+            "clEnqueueWriteBuffer(slice adjoint)");
 }
 
 double SliceSpreader::spread(const View& view, const SliceGrid& grid, const std::complex<float>* slice_adjoint,
@@ -160,8 +144,9 @@ double SliceSpreader::spread(const View& view, const SliceGrid& grid, const std:
   // The classes' launches run back to back on the in-order queue: timed from the first enqueue
   // to the last one's completion (their events are not kept).
   const auto t0 = std::chrono::steady_clock::now();
-  set_args(points_.get(), m_arg, nyq, col_bin_.get(), col_frac_.get(), row_bin_.get(), row_frac_.get(),
-           col_phase_.get(), row_phase_.get(), adj_.get(), first_.get(), value_.get(), weights_.get());
+  set_args(points_.get(), m_arg, nyq, tables_.col_bin.get(), tables_.col_frac.get(), tables_.row_bin.get(),
+           tables_.row_frac.get(), tables_.col_phase.get(), tables_.row_phase.get(), adj_.get(), first_.get(),
+           value_.get(), weights_.get());
   enqueue_kernel(device_, points_.get(), "spread_points", {std::size_t(M / 2 + 2), n});
   cl_kernel sk = scatter_.get();
   cl::Event last;
@@ -182,8 +167,9 @@ std::array<double, 8> SliceSpreader::pose_sums(const View& view, const SliceGrid
   cl_int m_arg = M;
   cl_float dw = float(grid.step());
   const std::size_t n = std::size_t(M) + 1, points = std::size_t(M / 2 + 2) * n;
-  set_args(pose_.get(), spectrum_.buffer.get(), ext, org, nyq, m_arg, dw, col_bin_.get(), col_frac_.get(),
-           row_bin_.get(), row_frac_.get(), col_phase_.get(), row_phase_.get(), adj_.get(), pose_sums_.get());
+  set_args(pose_.get(), spectrum_.buffer.get(), ext, org, nyq, m_arg, dw, tables_.col_bin.get(), tables_.col_frac.get(),
+           tables_.row_bin.get(), tables_.row_frac.get(), tables_.col_phase.get(), tables_.row_phase.get(), adj_.get(),
+           pose_sums_.get());
   run_kernel(device_, pose_.get(), "pose_sums", {std::size_t(M / 2 + 2), n});
   pose_host_.resize(points * 8);
   cl::check(clEnqueueReadBuffer(device_.queue.get(), pose_sums_.get(), CL_TRUE, 0, points * 8 * sizeof(cl_float),

@@ -54,12 +54,13 @@ class SliceSpreader {
 
  private:
   void ensure_size(int size);
-  // Writes the view's tables and `slice_adjoint` (in order on the queue); returns the tables.
-  SliceTables upload(const View& view, const SliceGrid& grid, const std::complex<float>* slice_adjoint);
+  // Writes the view's tables and `slice_adjoint` (blocking: the tables are temporaries).
+  void upload(const View& view, const SliceGrid& grid, const std::complex<float>* slice_adjoint);
   DeviceState& device_;
   const DeviceSpectrum& spectrum_;
   int size_ = 0;
-  cl::Mem col_bin_, col_frac_, row_bin_, row_frac_, col_phase_, row_phase_, adj_;
+  SliceTableBuffers tables_;
+  cl::Mem adj_;
   cl::Kernel points_, pose_, scatter_;
   cl::Mem pose_sums_;
   std::vector<float> pose_host_;

@@ -20,6 +20,37 @@ namespace {
 // (beyond it the whole spectrum costs little more), and their plane values kept compact while
 // under this fraction of the whole planes.
 constexpr double kMaxReadFraction = 0.5;
+
+// Stage 2 into the device buffer: mapped for writing, filled by column_ffts, unmapped and waited
+// for (also when column_ffts throws, so the buffer is never left mapped). `poison` fills it
+// with NaN first (tests: a bin left unbuilt must not read as a plausible 0). Returns
+// column_ffts' milliseconds; the unmap's go to unmap_ms.
+double fill_spectrum_buffer(DeviceState& device, cl_mem buffer, std::size_t bytes, PlaneSpectra& planes,
+                            const SpectrumGeometry& g, const BinFootprint& footprint, bool poison,
+                            std::vector<float>& scales, double& plan_ms, double& unmap_ms) {
+  cl_command_queue q = device.queue.get();
+  cl_int err = CL_SUCCESS;
+  void* mapped =
+      clEnqueueMapBuffer(q, buffer, CL_TRUE, CL_MAP_WRITE_INVALIDATE_REGION, 0, bytes, 0, nullptr, nullptr, &err);
+  cl::check(err, "clEnqueueMapBuffer(spectrum)");
+  if (poison) {
+    auto* f = static_cast<float*>(mapped);
+    std::fill(f, f + bytes / sizeof(float), std::numeric_limits<float>::quiet_NaN());
+  }
+  double column_ms = 0;
+  try {
+    column_ms = column_ffts(planes, g, footprint, mapped, scales, plan_ms);
+  } catch (...) {
+    clEnqueueUnmapMemObject(q, buffer, mapped, 0, nullptr, nullptr);
+    clFinish(q);
+    throw;
+  }
+  const auto t0 = std::chrono::steady_clock::now();
+  cl::check(clEnqueueUnmapMemObject(q, buffer, mapped, 0, nullptr, nullptr), "clEnqueueUnmapMemObject(spectrum)");
+  cl::check(clFinish(q), "clFinish(spectrum)");
+  unmap_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  return column_ms;
+}
 }  // namespace
 
 std::string DeviceSpectrum::build_options() const {
@@ -116,28 +147,17 @@ DeviceSpectrum build_device_spectrum(DeviceState& device, const Volume& volume, 
   const std::size_t stored_bytes = std::max<std::size_t>(held.bins(), 1) * held.bytes_per_bin();
   const bool some_bins = out.footprint.limits_columns();
   out.buffer = create_buffer(device, CL_MEM_READ_ONLY | CL_MEM_ALLOC_HOST_PTR, stored_bytes, "spectrum");
-  cl_int err = CL_SUCCESS;
-  void* mapped = clEnqueueMapBuffer(device.queue.get(), out.buffer.get(), CL_TRUE, CL_MAP_WRITE_INVALIDATE_REGION, 0,
-                                    stored_bytes, 0, nullptr, nullptr, &err);
-  cl::check(err, "clEnqueueMapBuffer(spectrum)");
   // Tests: the bins left unbuilt read as NaN, so an image that used one cannot pass as finite
   // (a fresh allocation would read as zeros, which could hide a bin missed).
-  if (some_bins && std::getenv("FWVR_TEST_POISON_UNBUILT_BINS")) {
-    auto* f = static_cast<float*>(mapped);
-    std::fill(f, f + stored_bytes / sizeof(float), std::numeric_limits<float>::quiet_NaN());
-  }
+  const bool poison = some_bins && std::getenv("FWVR_TEST_POISON_UNBUILT_BINS");
   std::vector<float> scales;
-  out.times.column_fft_ms = column_ffts(planes, g, out.footprint, mapped, scales, out.fft_plan_ms);
-
+  double unmap_ms = 0;
+  out.times.column_fft_ms = fill_spectrum_buffer(device, out.buffer.get(), stored_bytes, planes, g, out.footprint,
+                                                 poison, scales, out.fft_plan_ms, unmap_ms);
   auto t0 = std::chrono::steady_clock::now();
-  cl::Event unmap_done;
-  cl::check(clEnqueueUnmapMemObject(device.queue.get(), out.buffer.get(), mapped, 0, nullptr, unmap_done.out()),
-            "clEnqueueUnmapMemObject(spectrum)");
-  cl_event unmap_event = unmap_done.get();
-  cl::check(clWaitForEvents(1, &unmap_event), "clWaitForEvents(spectrum)");
   out.scales = create_buffer(device, CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, scales.size() * sizeof(float),
                              "spectrum scales", scales.data());
-  out.times.upload_ms = ms_since(t0);
+  out.times.upload_ms = unmap_ms + ms_since(t0);
   out.times.total_ms = ms_since(t_start);
   return out;
 }
@@ -156,27 +176,14 @@ void rebuild_device_spectrum(DeviceState& device, DeviceSpectrum& spectrum, cons
   PlaneSpectra planes = weight_pad_planes(volume, g, spectrum.kernel, kernel_options(options), share);
   spectrum.times.plane_stage_ms = planes.ms;
   const std::size_t stored_bytes = std::max<std::size_t>(g.bins(), 1) * g.bytes_per_bin();
-  cl_int err = CL_SUCCESS;
-  void* mapped = clEnqueueMapBuffer(device.queue.get(), spectrum.buffer.get(), CL_TRUE, CL_MAP_WRITE_INVALIDATE_REGION,
-                                    0, stored_bytes, 0, nullptr, nullptr, &err);
-  cl::check(err, "clEnqueueMapBuffer(spectrum)");
   std::vector<float> scales;
   double plan_ms = 0;
-  try {
-    spectrum.times.column_fft_ms = column_ffts(planes, g, spectrum.footprint, mapped, scales, plan_ms);
-  } catch (...) {
-    clEnqueueUnmapMemObject(device.queue.get(), spectrum.buffer.get(), mapped, 0, nullptr, nullptr);
-    clFinish(device.queue.get());
-    throw;
-  }
-  const auto t0 = std::chrono::steady_clock::now();
-  cl::check(clEnqueueUnmapMemObject(device.queue.get(), spectrum.buffer.get(), mapped, 0, nullptr, nullptr),
-            "clEnqueueUnmapMemObject(spectrum)");
-  cl::check(clFinish(device.queue.get()), "clFinish(spectrum)");
+  spectrum.times.column_fft_ms =
+      fill_spectrum_buffer(device, spectrum.buffer.get(), stored_bytes, planes, g, spectrum.footprint, false, scales,
+                           plan_ms, spectrum.times.upload_ms);
   auto ms_since = [](std::chrono::steady_clock::time_point t) {
     return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t).count();
   };
-  spectrum.times.upload_ms = ms_since(t0);
   spectrum.times.total_ms = ms_since(t_start);
 }
 

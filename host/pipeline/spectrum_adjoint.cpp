@@ -15,16 +15,6 @@ namespace fwvr::detail {
 namespace {
 constexpr double kPi = 3.14159265358979323846;
 
-// The stored coordinates of one axis that fold onto each residue r ∈ [0, P) (k ≡ r mod P),
-// with their factor e^{2πi k δ/P}: at most a few per residue (the halo's copies).
-struct AxisFold {
-  struct Entry {
-    long stored;
-    std::complex<double> phase;
-  };
-  std::vector<std::vector<Entry>> by_residue;
-};
-
 AxisFold axis_fold(long stored, long origin, const AxisLayout& axis) {
   AxisFold f;
   const long p = axis.p_size;
@@ -50,6 +40,8 @@ SpectrumAdjoint::SpectrumAdjoint(const SpectrumGeometry& geometry, const KernelF
     weight_[a] = kernel.pre_weights(axes_[a].position(0) / p, 1.0 / p, std::size_t(axes_[a].n_size), options.deapodize,
                                     options.prefilter);
   }
+  const std::array<int, 3> origin = stored_origin(g_);
+  for (int a = 0; a < 3; ++a) fold_[a] = axis_fold(long(g_.stored[a]), origin[a], axes_[a]);
   const long px = axes_[0].p_size, py = axes_[1].p_size, pz = axes_[2].p_size;
   hx_ = px / 2 + 1;
   grid_ = fftw_alloc<std::complex<float>>(std::size_t(hx_) * std::size_t(py) * std::size_t(pz));
@@ -69,10 +61,8 @@ SpectrumAdjoint::SpectrumAdjoint(const SpectrumGeometry& geometry, const KernelF
 void SpectrumAdjoint::apply(const std::complex<float>* acc, float* volume) {
   const auto t0 = Clock::now();
   const long px = axes_[0].p_size, py = axes_[1].p_size, pz = axes_[2].p_size;
-  const std::array<int, 3> origin = stored_origin(g_);
-  const long sx = long(g_.stored[0]), sy = long(g_.stored[1]), sz = long(g_.stored[2]);
-  const AxisFold fx = axis_fold(sx, origin[0], axes_[0]), fy = axis_fold(sy, origin[1], axes_[1]),
-                 fz = axis_fold(sz, origin[2], axes_[2]);
+  const long sx = long(g_.stored[0]), sy = long(g_.stored[1]);
+  const AxisFold &fx = fold_[0], &fy = fold_[1], &fz = fold_[2];
   // F'(c) = Σ_{k ≡ c} H(k) e^{2πi k·δ/P}; the c2r input is its Hermitian part,
   // (F'(c) + conj F'(−c)) / 2, on the half grid c_x ∈ [0, P_x/2]. Each grid bin gathers its
   // own sums (no two threads write one bin), in a fixed order.

@@ -1,7 +1,9 @@
 #pragma once
 // The transpose of preprocessing (plane_stage.cpp, column_fft.cpp): bins of the stored
 // spectrum's layout back to voxels, through the same weights, padding and FFT sizes.
+#include <array>
 #include <complex>
+#include <vector>
 
 #include "pipeline/fftw_util.hpp"
 #include "pipeline/spectrum.hpp"
@@ -16,6 +18,16 @@ namespace fwvr::detail {
 // folded onto the periodic grid with e^{2πi k·δ/P} (which carries the sign of the
 // anti-periodic copies), made Hermitian, inverse-transformed by one c2r 3-D FFT, and read at
 // the voxels' padded positions through the weights.
+// The stored coordinates of one axis that fold onto each residue r ∈ [0, P) (k ≡ r mod P), with
+// their factor e^{2πi k δ/P}: at most a few per residue (the halo's copies).
+struct AxisFold {
+  struct Entry {
+    long stored;
+    std::complex<double> phase;
+  };
+  std::vector<std::vector<Entry>> by_residue;
+};
+
 class SpectrumAdjoint {
  public:
   SpectrumAdjoint(const SpectrumGeometry& geometry, const KernelFunction& kernel, const KernelOptions& options);
@@ -28,6 +40,7 @@ class SpectrumAdjoint {
   SpectrumGeometry g_;
   std::array<AxisLayout, 3> axes_;
   std::array<std::vector<double>, 3> weight_;
+  std::array<AxisFold, 3> fold_;  // per axis, from the geometry alone
   long hx_ = 0;
   FftwBuffer<std::complex<float>> grid_;  // [P_z][P_y][hx], in place
   FftwPlan plan_;

@@ -158,13 +158,6 @@ struct Projector::Impl {
     const detail::SliceGrid grid = fvr.grid(image);
     const std::size_t pixels = std::size_t(image.width) * std::size_t(image.height);
     const double dw = grid.step();
-    const Mat3& D = sg.direction;
-    // Dᵀx: world to index frame.
-    auto to_index = [&](const Vec3& x) {
-      Vec3 r{};
-      for (int c = 0; c < 3; ++c) r[c] = D[c] * x[0] + D[3 + c] * x[1] + D[6 + c] * x[2];
-      return r;
-    };
     auto cross = [](const Vec3& a, const Vec3& b) {
       return Vec3{a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
     };
@@ -176,8 +169,12 @@ struct Projector::Impl {
       for (int j = 0; j < 3; ++j) {
         Vec3 axis{0, 0, 0};
         axis[j] = 1;
-        // ∂u'/∂ω_j, ∂v'/∂ω_j in the index frame; the phases' ∂cu, ∂cv; the positions' ∂k.
-        const Vec3 du = to_index(cross(axis, u)), dv = to_index(cross(axis, w));
+        // ∂u'/∂ω_j, ∂v'/∂ω_j in the index frame (Dᵀ applied as index_frame applies it to a
+        // basis); the phases' ∂cu, ∂cv; the positions' ∂k.
+        View derivative;
+        derivative.basis = ViewBasis{cross(axis, v[i].direction()), cross(axis, u), cross(axis, w)};
+        const View d_index = fvr.index_frame(derivative);
+        const Vec3 du = d_index.basis->u, dv = d_index.basis->v;
         double dcu = 0, dcv = 0, dk = 0;
         for (int a = 0; a < 3; ++a) {
           dcu += du[a] * (sg.box_centre[a] - e[a]);
