@@ -150,17 +150,15 @@ def main() -> None:
                 res = minimize(lambda q: prob.loss(q, gradient=False), np.zeros(6), method="Powell",
                                options={"maxiter": 4000, "xtol": 1e-4, "ftol": 1e-12})
             seconds = time.perf_counter() - start
-            if os.environ.get("REGISTER_DEBUG"):
-                rv = matrix_to_rotvec(prob.pose(res.x)[0] @ r_true.T)
-                sh = prob.pose(res.x)[1] - iso_true
-                frame = r_true.T  # rows v, u, d
-                print(method, res.message, res.nit, res.fun, "rotation (v, u, d) deg", np.degrees(frame @ rv),
-                      "shift (v, u, d) mm", frame @ sh, file=sys.stderr)
             rot, iso = prob.pose(res.x)
             deg, mm = pose_error(rot, iso, r_true, iso_true)
+            # The residual pose in the true view's frame (rows v, u, beam d): where a bias sits.
+            frame = r_true.T
             ok = deg <= args.tol_deg and mm <= args.tol_mm
             results[method].append({"start_deg": float(np.degrees(np.linalg.norm(w0))),
                                     "start_mm": float(np.linalg.norm(t0)), "error_deg": deg, "error_mm": mm,
+                                    "rotation_vud_deg": list(np.degrees(frame @ matrix_to_rotvec(rot @ r_true.T))),
+                                    "shift_vud_mm": list(frame @ (iso - iso_true)), "message": str(res.message),
                                     "success": ok, "evaluations": prob.evaluations, "iterations": int(res.nit),
                                     "seconds": seconds, "loss": float(res.fun)})
             print(f"start {k:2d} {method:8s}: from {np.degrees(np.linalg.norm(w0)):5.2f} deg {np.linalg.norm(t0):5.2f}"

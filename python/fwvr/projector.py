@@ -101,6 +101,9 @@ class Projector:
         self.world_centre = corner + _np.asarray(grid.direction) @ (far / 2)
         self._p = _Projector(grid, views, size=size, pixel=pixel, tol=tol, kernel=kernel, pad=pad, device=device,
                              mask=bool(mask))
+        # Counts the spectra set (forward, project(x)): fwvr.torch's backward sets its forward's
+        # volume again only when another one came in between.
+        self._volume_set = 0
 
     def __getstate__(self):
         return self._args
@@ -114,6 +117,12 @@ class Projector:
 
             args["device"] = Device(args["device"])
         self.__init__(**args)
+
+    def _set_volume(self, x) -> int:
+        """The spectrum of the float32 volume x; returns its count (see _volume_set)."""
+        self._p.set_volume(x)
+        self._volume_set += 1
+        return self._volume_set
 
     def _view_rotations(self):
         """The projector's (theta, phi) views as rotations, columns (v, u, d)."""
@@ -149,6 +158,7 @@ class Projector:
         xa = _as_float32(x, "Projector.forward: x", self.shape)
         res = _np.empty(self.image_shape, _np.float32) if out is None else out
         self._p.forward(xa, _out_array(res, "Projector.forward: out", self.image_shape))
+        self._volume_set += 1
         return res if out is not None else _like(res, x)
 
     __call__ = forward
@@ -161,7 +171,7 @@ class Projector:
         isocenters (N, 3) world points the image centres' rays pass through. None: the projector's
         own views (and the volume's world centre)."""
         if x is not None:
-            self._p.set_volume(_as_float32(x, "Projector.project: x", self.shape))
+            self._set_volume(_as_float32(x, "Projector.project: x", self.shape))
         res = self._p.project(rotations, isocenters)
         return _like(res, x) if x is not None else res
 

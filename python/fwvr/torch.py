@@ -125,7 +125,7 @@ class _ProjectPose(_torch.autograd.Function):
         images = projector.project(xa, rotations=rot, isocenters=iso)
         ctx.projector, ctx.rot, ctx.iso, ctx.w = projector, rot, iso, w
         ctx.dtypes = (x.dtype, rotvec.dtype, translation.dtype)
-        ctx.volume = xa
+        ctx.volume, ctx.volume_set = xa, projector._volume_set
         return _torch.from_numpy(np.ascontiguousarray(images)).to(x.dtype)
 
     @staticmethod
@@ -136,7 +136,8 @@ class _ProjectPose(_torch.autograd.Function):
         c = grad.detach().to(_torch.float32).contiguous().numpy()
         gx = gw = gt = None
         if ctx.needs_input_grad[1] or ctx.needs_input_grad[2]:
-            p._p.set_volume(ctx.volume)
+            if p._volume_set != ctx.volume_set:  # another volume was set since this forward
+                ctx.volume_set = p._set_volume(ctx.volume)
             g = p.pose_vjp(c, rotations=ctx.rot, isocenters=ctx.iso)  # left-perturbation gradients
             # d/dw of exp(w)·R0 at w: the left gradient through J_l(w)ᵀ.
             gw_np = np.einsum("nji,nj->ni", _left_jacobian(ctx.w), g[:, :3])

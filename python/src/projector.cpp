@@ -9,6 +9,7 @@
 #include "common.hpp"
 #include "fwvr/error.hpp"
 #include "fwvr/projector.hpp"
+#include "poses.hpp"
 
 namespace fwvr::py {
 namespace {
@@ -17,59 +18,31 @@ using Volume3 = nb::ndarray<const float, nb::ndim<3>, nb::c_contig, nb::device::
 using Out3 = nb::ndarray<float, nb::ndim<3>, nb::c_contig, nb::device::cpu>;
 
 struct PyProjector {
+  nb::object angles;  // the (N, 2) views given, float64
   std::shared_ptr<Device> device;
   std::unique_ptr<Projector> projector;
   nb::dict plan;
   ObjectLock mutex;
 };
 
-// views: (N, 2) (theta, phi) in degrees, as render_many's.
-std::vector<View> projector_views(const nb::handle& views) {
+// views: (N, 2) (theta, phi) in degrees, as render_many's, N >= 1; the float64 array itself is kept
+// (pose_views passes it on when other poses give isocentres only).
+nb::object projector_angles(const nb::handle& views) {
   nb::module_ np = nb::module_::import_("numpy");
   nb::object a = np.attr("ascontiguousarray")(views, "dtype"_a = np.attr("float64"));
   const nb::tuple shape = nb::cast<nb::tuple>(a.attr("shape"));
   if (nb::cast<long>(a.attr("ndim")) != 2 || nb::cast<long>(shape[1]) != 2 || nb::cast<long>(shape[0]) < 1)
     fail(ErrorKind::Usage, "Projector: views must be (theta, phi) pairs in degrees, shape (N, 2) with N >= 1");
-  auto pairs = nb::cast<nb::ndarray<const double, nb::ndim<2>, nb::c_contig>>(a);
-  std::vector<View> out;
-  for (std::size_t i = 0; i < pairs.shape(0); ++i) out.push_back(View::degrees(pairs(i, 0), pairs(i, 1)));
-  return out;
+  return a;
 }
 
-// Poses: rotations (N, 3, 3), columns (v, u, d) — the image rows' direction, the columns', the beam
-// (R = I is theta = phi = 0, as Renderer.render_many's rotations=) — and isocentres (N, 3) or None
-// (the volume's world centre); both None: the projector's own views.
+// Other poses, through render_many's parser (poses.hpp): rotations (N, 3, 3), columns (v, u, d),
+// and/or isocentres (N, 3); neither: the projector's own views.
 std::vector<View> pose_views(PyProjector& p, const nb::object& rotations, const nb::object& isocenters) {
   if (rotations.is_none() && isocenters.is_none()) return p.projector->views();
-  nb::module_ np = nb::module_::import_("numpy");
-  std::vector<View> out;
-  if (!rotations.is_none()) {
-    nb::object a = np.attr("ascontiguousarray")(rotations, "dtype"_a = np.attr("float64"));
-    const nb::tuple shape = nb::cast<nb::tuple>(a.attr("shape"));
-    if (nb::cast<long>(a.attr("ndim")) != 3 || nb::cast<long>(shape[1]) != 3 || nb::cast<long>(shape[2]) != 3)
-      fail(ErrorKind::Usage, "Projector: rotations must have shape (N, 3, 3)");
-    auto r = nb::cast<nb::ndarray<const double, nb::ndim<3>, nb::c_contig>>(a);
-    for (std::size_t i = 0; i < r.shape(0); ++i) {
-      View v;
-      v.basis = ViewBasis{{r(i, 0, 2), r(i, 1, 2), r(i, 2, 2)},
-                          {r(i, 0, 1), r(i, 1, 1), r(i, 2, 1)},
-                          {r(i, 0, 0), r(i, 1, 0), r(i, 2, 0)}};
-      out.push_back(v);
-    }
-  } else {
-    out = p.projector->views();
-  }
-  if (!isocenters.is_none()) {
-    nb::object a = np.attr("ascontiguousarray")(isocenters, "dtype"_a = np.attr("float64"));
-    const nb::tuple shape = nb::cast<nb::tuple>(a.attr("shape"));
-    if (nb::cast<long>(a.attr("ndim")) != 2 || nb::cast<long>(shape[1]) != 3 ||
-        nb::cast<std::size_t>(shape[0]) != out.size())
-      fail(ErrorKind::Usage,
-           "Projector: isocenters must have shape (N, 3), one per view (N = " + std::to_string(out.size()) + ")");
-    auto c = nb::cast<nb::ndarray<const double, nb::ndim<2>, nb::c_contig>>(a);
-    for (std::size_t i = 0; i < out.size(); ++i) out[i].isocenter = Vec3{c(i, 0), c(i, 1), c(i, 2)};
-  }
-  return out;
+  const nb::object none = nb::none();
+  return batch_views(PoseArgs{rotations.is_none() ? p.angles : none, rotations, none, none, none, isocenters, none},
+                     "Projector");
 }
 
 void check_shape(const char* what, std::size_t a, std::size_t b, std::size_t c, std::size_t ea, std::size_t eb,
@@ -90,7 +63,8 @@ void bind_projector(nb::module_& m) {
              const nb::object& pixel, std::optional<double> tol, std::optional<std::string> kernel,
              std::optional<double> pad, const PyDevice* device, bool mask) {
             auto dev = device_or_default(device);
-            std::vector<View> list = projector_views(views);
+            nb::object angles = projector_angles(views);
+            std::vector<View> list = angle_views(angles, "Projector: views");
             nb::dict plan;
             SpectrumOptions options =
                 planned_options(grid.volume, PlanArgs{tol, kernel, pad, double(list.size())}, dev->info(), plan);
@@ -107,6 +81,7 @@ void bind_projector(nb::module_& m) {
             plan["spectrum_padded"] = nb::make_tuple(sg.padded[0], sg.padded[1], sg.padded[2]);
             plan["spectrum_bytes"] = sg.device_bytes();
             new (self) PyProjector;
+            self->angles = std::move(angles);
             self->device = std::move(dev);
             self->projector = std::move(p);
             self->plan = plan;
